@@ -1,0 +1,361 @@
+"""Survey areas: read them from GIS files or corners, validate, pick the UTM zone, reproject.
+
+Geometry is kept twice: in WGS84 lon/lat as read, and in the area's UTM zone (metres),
+where all planning happens. Holes are kept: they are not mapped.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import warnings
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import shapely
+from pyproj import CRS, Transformer
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from .coords import parse_corners
+from .errors import AreaError
+
+#: Default upper bound of a survey area (km²); ``max_area_km2`` overrides it.
+MAX_AREA_KM2 = 1000.0
+#: Smallest area worth planning (m²): below it the input is almost surely in wrong units.
+MIN_AREA_M2 = 10.0
+#: UTM's latitude range (beyond it a polar stereographic projection is needed).
+UTM_LAT_MIN, UTM_LAT_MAX = -80.0, 84.0
+#: Safety limits on KMZ archives: uncompressed size, and size over compressed size.
+KMZ_MAX_BYTES = 256 * 1024 * 1024
+KMZ_MAX_RATIO = 200
+
+READABLE = (".kml", ".kmz", ".geojson", ".json", ".gpkg", ".shp", ".zip")
+
+_WGS84 = CRS.from_epsg(4326)
+
+
+def utm_epsg_for(lon: float, lat: float) -> int:
+    """EPSG code of the UTM zone (WGS84) holding a point, north or south."""
+    zone = int(math.floor((((lon + 180.0) % 360.0)) / 6.0)) % 60 + 1
+    return (32600 if lat >= 0 else 32700) + zone
+
+
+def _polygons_only(geom: BaseGeometry | None) -> list[Polygon]:
+    """The polygons inside any geometry (GeometryCollection, MultiPolygon...), 2D."""
+    if geom is None or geom.is_empty:
+        return []
+    geom = shapely.force_2d(geom)
+    out = []
+    for part in shapely.get_parts(geom):
+        if isinstance(part, Polygon):
+            out.append(part)
+        elif part.geom_type in ("MultiPolygon", "GeometryCollection"):
+            out.extend(_polygons_only(part))
+    return [p for p in out if not p.is_empty]
+
+
+def _as_multi(polys) -> MultiPolygon | Polygon:
+    if len(polys) == 1:
+        return polys[0]
+    return MultiPolygon(polys)
+
+
+# --- safety checks before GDAL sees a file --------------------------------------------------
+
+
+def _check_xml_text(head: bytes, where: str) -> None:
+    """Reject document type declarations: real KML has none, and entities are an attack."""
+    probe = head[:65536].lower()
+    if b"<!doctype" in probe or b"<!entity" in probe:
+        raise AreaError(
+            f"{where} declares a DOCTYPE or entities, which KML never needs; they are not expanded "
+            "for safety: remove the declaration"
+        )
+
+
+def _check_kmz(path: Path) -> None:
+    try:
+        zf = zipfile.ZipFile(path)
+    except (zipfile.BadZipFile, OSError):
+        raise AreaError(f"{path} is not a KMZ (zip) archive; re-save it from Google Earth") from None
+    with zf:
+        infos = zf.infolist()
+        kmls = [i for i in infos if i.filename.lower().endswith(".kml")]
+        if not kmls:
+            raise AreaError(f"{path} holds no .kml document; a KMZ needs a doc.kml inside")
+        total = sum(i.file_size for i in infos)
+        packed = max(1, sum(i.compress_size for i in infos))
+        if total > KMZ_MAX_BYTES or total / packed > KMZ_MAX_RATIO:
+            raise AreaError(
+                f"{path} would expand to {total / 1e6:.0f} MB ({total / packed:.0f}x its size); "
+                "refusing to unpack it (not a survey area?)"
+            )
+        for info in kmls:
+            with zf.open(info) as fh:
+                _check_xml_text(fh.read(65536), f"{path}:{info.filename}")
+
+
+def _read_frame(path: Path, layer: str | None):
+    """Read every layer (or one) with geopandas' pyogrio engine into one GeoDataFrame (EPSG:4326)."""
+    import geopandas as gpd
+    import pandas as pd
+    import pyogrio
+
+    try:
+        layers = [layer] if layer else [str(row[0]) for row in pyogrio.list_layers(path)]
+    except Exception as exc:  # pyogrio raises DataSourceError and friends
+        raise AreaError(f"cannot read {path}: {_gdal_message(exc)}") from None
+    if not layers:
+        raise AreaError(f"{path} has no layers")
+    frames = []
+    for name in layers:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                df = gpd.read_file(path, layer=name, engine="pyogrio")
+        except UnicodeDecodeError:
+            try:
+                df = gpd.read_file(path, layer=name, engine="pyogrio", encoding="latin-1")
+            except Exception as exc:
+                raise AreaError(f"cannot read {path}: text is not UTF-8 ({_gdal_message(exc)})") from None
+        except Exception as exc:
+            msg = _gdal_message(exc)
+            if layer and "not found" in msg.lower():
+                raise AreaError(f"{path} has no layer {layer!r}; layers: {', '.join(_layers(path))}") from None
+            raise AreaError(f"cannot read {path}: {msg}") from None
+        if df.crs is None and len(df):
+            minx, miny, maxx, maxy = df.total_bounds
+            if not (-180 <= minx <= 360 and -180 <= maxx <= 360 and -90.5 <= miny and maxy <= 90.5):
+                raise AreaError(
+                    f"{path} has no CRS and its coordinates ({minx:.0f}, {miny:.0f}) are not degrees: "
+                    "add its .prj (or save it with a CRS)"
+                )
+            df = df.set_crs(4326)
+        elif df.crs is not None and not df.crs.equals(_WGS84):
+            df = df.to_crs(4326)
+        df["__layer"] = name
+        frames.append(df)
+    return pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
+
+
+def _layers(path) -> list[str]:
+    import pyogrio
+
+    try:
+        return [str(r[0]) for r in pyogrio.list_layers(path)]
+    except Exception:
+        return []
+
+
+def _gdal_message(exc: Exception) -> str:
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    return text[:300]
+
+
+# --- the survey area --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SurveyArea:
+    """A survey polygon (holes kept) in WGS84 and in its UTM zone."""
+
+    name: str
+    wgs84: Polygon | MultiPolygon
+    utm_epsg: int
+    utm: Polygon | MultiPolygon
+    lon_shift: float = 0.0  # 360 when the area crosses the antimeridian and was shifted east
+    source: str = ""
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    # transformers are cheap to build and not picklable in all versions: make them on demand
+    def to_utm(self):
+        return Transformer.from_crs(4326, self.utm_epsg, always_xy=True)
+
+    def to_wgs84(self):
+        return Transformer.from_crs(self.utm_epsg, 4326, always_xy=True)
+
+    def lonlat(self, x, y):
+        """UTM metres -> lon, lat degrees (arrays); lon normalised to -180..180."""
+        lon, lat = self.to_wgs84().transform(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        lon = (np.asarray(lon) + 180.0) % 360.0 - 180.0
+        return lon, np.asarray(lat)
+
+    def xy(self, lon, lat):
+        lon = np.asarray(lon, dtype=float)
+        if self.lon_shift:
+            lon = np.where(lon < 0, lon + self.lon_shift, lon)
+        return self.to_utm().transform(lon, np.asarray(lat, dtype=float))
+
+    @property
+    def convergence_deg(self) -> float:
+        """Meridian convergence at the centroid: true azimuth = grid azimuth + this."""
+        from pyproj import Proj
+
+        c = self.wgs84.centroid
+        return float(Proj(f"EPSG:{self.utm_epsg}").get_factors(c.x, c.y).meridian_convergence)
+
+    @property
+    def area_m2(self) -> float:
+        return float(self.utm.area)
+
+    def project(self, geom_wgs84: BaseGeometry) -> BaseGeometry:
+        """A lon/lat geometry into this area's UTM zone (antimeridian shift applied)."""
+        t = self.to_utm()
+        shift = self.lon_shift
+
+        def fn(coords):
+            lon = coords[:, 0]
+            if shift:
+                lon = np.where(lon < 0, lon + shift, lon)
+            x, y = t.transform(lon, coords[:, 1])
+            return np.column_stack([x, y])
+
+        return shapely.transform(geom_wgs84, fn)
+
+    # --- constructors ---------------------------------------------------------------------
+
+    @classmethod
+    def from_geometry(
+        cls, geom: BaseGeometry, name: str = "area", repair: bool = False, max_area_km2: float = MAX_AREA_KM2,
+        source: str = "",
+    ) -> "SurveyArea":
+        """Validate a lon/lat geometry and build the area in its UTM zone."""
+        polys = _polygons_only(geom)
+        if not polys:
+            kind = geom.geom_type if geom is not None and not geom.is_empty else "nothing"
+            raise AreaError(f"{source or name}: no polygon to survey (found {kind}); draw the area as a polygon")
+        g = _as_multi(polys)
+        minx, miny, maxx, maxy = g.bounds
+        if miny < -90 or maxy > 90:
+            hint = " (are longitude and latitude swapped?)" if -90 <= minx and maxx <= 90 else ""
+            raise AreaError(f"{source or name}: latitude {maxy if maxy > 90 else miny:g} is outside -90..90{hint}")
+        if minx < -180 or maxx > 360:
+            raise AreaError(f"{source or name}: longitude outside -180..180 ({minx:g}..{maxx:g})")
+        shift = 0.0
+        if maxx - minx > 180:
+            # across the antimeridian: shift the western longitudes by 360 and see if it closes up
+            shifted = shapely.transform(g, lambda c: np.column_stack([np.where(c[:, 0] < 0, c[:, 0] + 360, c[:, 0]), c[:, 1]]))
+            sx0, _, sx1, _ = shifted.bounds
+            if sx1 - sx0 < 180:
+                g, shift = shifted, 360.0
+            else:
+                raise AreaError(f"{source or name}: spans {maxx - minx:.0f} degrees of longitude; not a survey area")
+        if maxy > UTM_LAT_MAX or miny < UTM_LAT_MIN:
+            raise AreaError(
+                f"{source or name}: reaches latitude {maxy if maxy > UTM_LAT_MAX else miny:.2f}, beyond UTM's "
+                f"{UTM_LAT_MIN:g}..{UTM_LAT_MAX:g}; polar areas are not supported"
+            )
+        if not g.is_valid:
+            reason = shapely.is_valid_reason(g)
+            if not repair:
+                where = ""
+                if "[" in reason:
+                    try:
+                        xs, ys = reason[reason.index("[") + 1 : reason.index("]")].split()[:2]
+                        lon = (float(xs) + 180) % 360 - 180
+                        where = f" near lat {float(ys):.6f}, lon {lon:.6f}"
+                    except ValueError:
+                        where = ""
+                what = reason.split("[")[0].strip().lower() or "invalid geometry"
+                raise AreaError(f"{source or name}: the polygon is not valid: {what}{where}; fix it or pass --repair")
+            g = _as_multi(_polygons_only(shapely.make_valid(g)))
+            if g.is_empty:
+                raise AreaError(f"{source or name}: nothing left after --repair")
+        c = g.centroid
+        lon_c = (c.x + 180) % 360 - 180
+        epsg = utm_epsg_for(lon_c, c.y)
+        t = Transformer.from_crs(4326, epsg, always_xy=True)
+        utm = shapely.transform(g, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
+        utm = shapely.normalize(shapely.make_valid(utm)) if not utm.is_valid else utm
+        area = utm.area
+        if area < MIN_AREA_M2:
+            raise AreaError(
+                f"{source or name}: the area is {area:.2f} m², too small to survey (minimum {MIN_AREA_M2:g} m²); "
+                "check the coordinates' units"
+            )
+        if area > max_area_km2 * 1e6:
+            raise AreaError(
+                f"{source or name}: the area is {area / 1e6:,.0f} km², larger than the {max_area_km2:g} km² limit; "
+                "split it, or raise the limit with --max-area-km2"
+            )
+        notes = []
+        if shift:
+            notes.append("the area crosses the antimeridian; planned in one UTM zone")
+        zones = {utm_epsg_for(x, c.y) for x in (g.bounds[0], g.bounds[2])}
+        if len(zones) > 1:
+            notes.append(f"the area spans {len(zones)} UTM zones; planned in EPSG:{epsg} (its centroid's)")
+        return cls(name=name, wgs84=g, utm_epsg=epsg, utm=utm, lon_shift=shift, source=source, notes=tuple(notes))
+
+    @classmethod
+    def from_corners(cls, text: str, name: str = "corners", **kw) -> "SurveyArea":
+        """The NW;NE;SE;SW corners (Wade 2014, Appendix A) as a polygon."""
+        pts = parse_corners(text)
+        return cls.from_geometry(Polygon(pts), name=name, source="--corners", **kw)
+
+    @classmethod
+    def read(
+        cls, path, layer: str | None = None, feature: str | None = None, repair: bool = False,
+        max_area_km2: float = MAX_AREA_KM2,
+    ) -> "SurveyArea":
+        """Read a survey area file; several polygons make their union unless ``feature`` picks one."""
+        path = Path(path)
+        geom, name = read_polygons(path, layer=layer, feature=feature)
+        return cls.from_geometry(geom, name=name, repair=repair, max_area_km2=max_area_km2, source=str(path))
+
+
+def read_polygons(path, layer: str | None = None, feature: str | None = None):
+    """All polygons of a file (lon/lat) as one geometry, and a name for the outputs."""
+    path = Path(path)
+    if not path.exists():
+        raise AreaError(f"{path} does not exist")
+    if path.is_dir():
+        raise AreaError(f"{path} is a folder; give the area file")
+    suffix = path.suffix.lower()
+    if suffix not in READABLE:
+        raise AreaError(f"{path}: unknown format {suffix or '(none)'}; use KML, KMZ, GeoJSON, GeoPackage or Shapefile")
+    if path.stat().st_size == 0:
+        raise AreaError(f"{path} is empty")
+    if suffix == ".kml":
+        with open(path, "rb") as fh:
+            _check_xml_text(fh.read(65536), str(path))
+    elif suffix == ".kmz":
+        _check_kmz(path)
+    df = _read_frame(path, layer)
+    name_col = next((c for c in ("name", "Name", "NAME") if c in df.columns), None)
+    if feature is not None:
+        if name_col is None:
+            raise AreaError(f"{path}: features have no names, so --feature cannot pick one")
+        names = df[name_col].astype(str)
+        pick = df[names == feature]
+        if pick.empty:
+            known = sorted({n for n, g in zip(names, df.geometry) if _polygons_only(g)})
+            raise AreaError(f"{path}: no feature named {feature!r}; polygons: {', '.join(known[:10]) or 'none'}")
+        df = pick
+    polys = [p for g in df.geometry for p in _polygons_only(g)]
+    if not polys:
+        kinds = sorted({g.geom_type for g in df.geometry if g is not None})
+        found = ", ".join(kinds) if kinds else "no features"
+        raise AreaError(f"{path}: no polygon to survey (found {found}); the area must be a polygon")
+    geom = shapely.union_all(polys) if len(polys) > 1 else polys[0]
+    if feature is not None:
+        name = feature
+    else:
+        name = path.stem
+    return geom, _safe_name(name)
+
+
+def _safe_name(name: str) -> str:
+    keep = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name.strip())
+    return keep.strip("_") or "area"
+
+
+def read_no_fly(path, area: SurveyArea) -> Polygon | MultiPolygon:
+    """No-fly zones from a file, in the area's UTM zone."""
+    geom, _ = read_polygons(path)
+    if not geom.is_valid:
+        geom = shapely.make_valid(geom)
+    return area.project(_as_multi(_polygons_only(geom)))

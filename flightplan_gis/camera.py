@@ -1,0 +1,228 @@
+"""Cameras and lenses: the camera database and the user's own camera files.
+
+The database is a TOML file shipped in the package (``data/cameras.toml``). Users add
+cameras in a file of their own with the same layout, given with ``--cameras FILE`` or
+kept at ``$XDG_CONFIG_HOME/flightplan_gis/cameras.toml`` (``~/.config/...`` by default),
+as the thesis's "load camera" button does. A user's entry with the name of a shipped
+camera replaces it.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from .errors import CameraError, InputError
+
+#: Diagonal of the 35 mm full frame (36 x 24 mm), for the crop factor.
+FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
+
+_REQUIRED = {
+    "name": str,
+    "sensor_width_mm": (int, float),
+    "sensor_height_mm": (int, float),
+    "image_width_px": int,
+    "image_height_px": int,
+    "focal_mm": list,
+    "source": str,
+}
+_OPTIONAL = {"min_interval_s": (int, float), "weight_g": (int, float)}
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A camera body and the lenses it is used with.
+
+    The sensor's width (``sensor_width_mm``, ``image_width_px``) is its long side: the
+    thesis's x direction (Wade 2014, eq. 7 and 11).
+    """
+
+    name: str
+    sensor_width_mm: float
+    sensor_height_mm: float
+    image_width_px: int
+    image_height_px: int
+    focal_mm: tuple[float, ...]
+    source: str
+    min_interval_s: float | None = None
+    weight_g: float | None = None
+
+    @property
+    def pixel_pitch_mm(self) -> float:
+        """Size of one pixel on the sensor (mm), sensor width over image width."""
+        return self.sensor_width_mm / self.image_width_px
+
+    @property
+    def crop_factor(self) -> float:
+        """Full-frame diagonal over this sensor's diagonal."""
+        return FULL_FRAME_DIAGONAL_MM / math.hypot(self.sensor_width_mm, self.sensor_height_mm)
+
+    def equivalent_focal_mm(self, focal_mm: float) -> float:
+        """35 mm-equivalent focal length of a lens on this body."""
+        return focal_mm * self.crop_factor
+
+    @property
+    def fixed_lens(self) -> bool:
+        return len(self.focal_mm) == 1
+
+    def resolve_focal(self, focal_mm: float | None) -> float:
+        """The focal length to plan with: the given one, or the fixed lens's."""
+        if focal_mm is None:
+            if self.fixed_lens:
+                return float(self.focal_mm[0])
+            lenses = ", ".join(f"{f:g}" for f in self.focal_mm)
+            raise InputError(
+                f"{self.name} takes interchangeable lenses: give --focal MM "
+                f"(common lenses: {lenses} mm)"
+            )
+        if not (isinstance(focal_mm, (int, float)) and math.isfinite(focal_mm) and focal_mm > 0):
+            raise InputError(f"focal length must be a positive number of millimetres, got {focal_mm!r}")
+        return float(focal_mm)
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "sensor_width_mm": self.sensor_width_mm,
+            "sensor_height_mm": self.sensor_height_mm,
+            "image_width_px": self.image_width_px,
+            "image_height_px": self.image_height_px,
+            "focal_mm": list(self.focal_mm),
+            "min_interval_s": self.min_interval_s,
+            "weight_g": self.weight_g,
+            "crop_factor": round(self.crop_factor, 3),
+            "equivalent_focal_mm": [round(self.equivalent_focal_mm(f), 1) for f in self.focal_mm],
+            "source": self.source,
+        }
+
+
+def _check_entry(raw: object, where: str, index: int) -> Camera:
+    if not isinstance(raw, dict):
+        raise CameraError(f"{where}: camera entry {index} is not a table; write it as [[camera]]")
+    label = raw.get("name") if isinstance(raw.get("name"), str) else f"entry {index}"
+    for key, kind in _REQUIRED.items():
+        if key not in raw:
+            raise CameraError(f"{where}: camera {label!r} has no field {key!r}; add it")
+        value = raw[key]
+        if isinstance(value, bool) or not isinstance(value, kind):
+            raise CameraError(f"{where}: camera {label!r} field {key!r} has the wrong type ({value!r})")
+    for key, kind in _OPTIONAL.items():
+        if key in raw and (isinstance(raw[key], bool) or not isinstance(raw[key], kind)):
+            raise CameraError(f"{where}: camera {label!r} field {key!r} must be a number, got {raw[key]!r}")
+    unknown = set(raw) - set(_REQUIRED) - set(_OPTIONAL)
+    if unknown:
+        raise CameraError(f"{where}: camera {label!r} has unknown field(s) {', '.join(sorted(unknown))}")
+    name = raw["name"].strip()
+    if not name:
+        raise CameraError(f"{where}: camera entry {index} field 'name' is empty")
+    for key in ("sensor_width_mm", "sensor_height_mm", "image_width_px", "image_height_px"):
+        if not raw[key] > 0:
+            raise CameraError(f"{where}: camera {label!r} field {key!r} must be > 0, got {raw[key]!r}")
+    focals = raw["focal_mm"]
+    if not focals or any(isinstance(f, bool) or not isinstance(f, (int, float)) or not f > 0 for f in focals):
+        raise CameraError(f"{where}: camera {label!r} field 'focal_mm' must be a list of positive millimetres")
+    for key in _OPTIONAL:
+        if key in raw and not raw[key] > 0:
+            raise CameraError(f"{where}: camera {label!r} field {key!r} must be > 0, got {raw[key]!r}")
+    if raw["sensor_height_mm"] > raw["sensor_width_mm"] or raw["image_height_px"] > raw["image_width_px"]:
+        raise CameraError(
+            f"{where}: camera {label!r}: width is the sensor's long side; swap the width and height fields"
+        )
+    return Camera(
+        name=name,
+        sensor_width_mm=float(raw["sensor_width_mm"]),
+        sensor_height_mm=float(raw["sensor_height_mm"]),
+        image_width_px=int(raw["image_width_px"]),
+        image_height_px=int(raw["image_height_px"]),
+        focal_mm=tuple(float(f) for f in focals),
+        source=raw["source"],
+        min_interval_s=float(raw["min_interval_s"]) if "min_interval_s" in raw else None,
+        weight_g=float(raw["weight_g"]) if "weight_g" in raw else None,
+    )
+
+
+def parse_cameras(text: str, where: str) -> list[Camera]:
+    """Parse a camera file's text; ``where`` names it in error messages."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CameraError(f"{where}: not valid TOML ({exc})") from None
+    entries = doc.get("camera")
+    if not isinstance(entries, list) or not entries:
+        raise CameraError(f"{where}: no cameras; write each as a [[camera]] table")
+    cameras = [_check_entry(raw, where, i + 1) for i, raw in enumerate(entries)]
+    seen: set[str] = set()
+    for cam in cameras:
+        key = cam.name.casefold()
+        if key in seen:
+            raise CameraError(f"{where}: camera {cam.name!r} is listed twice")
+        seen.add(key)
+    return cameras
+
+
+def load_camera_file(path: str | os.PathLike) -> list[Camera]:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise CameraError(f"camera file {path} does not exist") from None
+    except UnicodeDecodeError:
+        raise CameraError(f"camera file {path} is not UTF-8 text; save it as UTF-8") from None
+    except OSError as exc:
+        raise CameraError(f"camera file {path} cannot be read: {exc.strerror}") from None
+    return parse_cameras(text, str(path))
+
+
+def user_camera_file() -> Path:
+    """The per-user camera file's location (it need not exist)."""
+    base = os.environ.get("XDG_CONFIG_HOME") or os.path.join(os.path.expanduser("~"), ".config")
+    return Path(base) / "flightplan_gis" / "cameras.toml"
+
+
+class CameraDatabase:
+    """The shipped cameras plus the user's, looked up by name (case-insensitive)."""
+
+    def __init__(self, cameras: list[Camera]):
+        self._by_key: dict[str, Camera] = {}
+        for cam in cameras:
+            self._by_key[cam.name.casefold()] = cam
+
+    @classmethod
+    def load(cls, extra_files: list[str | os.PathLike] | None = None, use_user_file: bool = True):
+        shipped = resources.files("flightplan_gis").joinpath("data/cameras.toml").read_text(encoding="utf-8")
+        cameras = parse_cameras(shipped, "flightplan_gis/data/cameras.toml")
+        files: list[Path] = []
+        if use_user_file and user_camera_file().is_file():
+            files.append(user_camera_file())
+        files.extend(Path(f) for f in extra_files or [])
+        for f in files:
+            cameras.extend(load_camera_file(f))
+        return cls(cameras)
+
+    def __iter__(self):
+        return iter(sorted(self._by_key.values(), key=lambda c: c.name.casefold()))
+
+    def __len__(self) -> int:
+        return len(self._by_key)
+
+    def names(self) -> list[str]:
+        return [c.name for c in self]
+
+    def get(self, name: str) -> Camera:
+        cam = self._by_key.get(name.strip().casefold())
+        if cam is not None:
+            return cam
+        keys = list(self._by_key)
+        close = difflib.get_close_matches(name.strip().casefold(), keys, n=3, cutoff=0.4)
+        if not close:
+            close = [k for k in keys if name.strip().casefold() in k][:3]
+        hint = (
+            "did you mean " + ", ".join(repr(self._by_key[k].name) for k in close) + "?"
+            if close
+            else "`flightplan cameras` lists them"
+        )
+        raise CameraError(f"unknown camera {name!r}: {hint}")

@@ -1,0 +1,473 @@
+"""plan_survey(): an area, a camera setup and the survey's wishes in, a FlightPlan out."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from . import layout as lay
+from . import photogrammetry as pg
+from .area import SurveyArea
+from .errors import InputError
+from .setup import Geometry, ImagingSetup, check_fraction, check_positive
+
+#: Height above ground that triggers a warning (m): the common regulatory limit.
+DEFAULT_HEIGHT_WARNING_M = 120.0
+
+
+@dataclass(frozen=True)
+class PlanSettings:
+    """The survey's wishes. Exactly one of ``height_m`` and ``gsd_m``."""
+
+    height_m: float | None = None
+    gsd_m: float | None = None
+    azimuth_deg: float | None = None  # strips' direction from true north; None: the best one
+    crosshatch: bool = False
+    max_speed_ms: float = 15.0  # the aircraft's limit
+    turn_s: float = 6.0  # time lost in each turn (decelerate, turn, accelerate)
+    home_lonlat: tuple[float, float] | None = None
+    endurance_min: float | None = None
+    reserve: float = 0.20  # share of the endurance kept in reserve
+    no_fly: BaseGeometry | None = None  # UTM, in the area's zone
+    height_warning_m: float = DEFAULT_HEIGHT_WARNING_M
+
+    def __post_init__(self):
+        if (self.height_m is None) == (self.gsd_m is None):
+            raise InputError("give exactly one of --height M and --gsd CM")
+        if self.height_m is not None:
+            check_positive("flying height", self.height_m, "metres")
+        if self.gsd_m is not None:
+            check_positive("ground pixel size", self.gsd_m, "metres")
+        if self.azimuth_deg is not None and not (
+            isinstance(self.azimuth_deg, (int, float)) and math.isfinite(self.azimuth_deg)
+        ):
+            raise InputError(f"azimuth must be a number of degrees, got {self.azimuth_deg!r}")
+        check_positive("maximum speed", self.max_speed_ms, "m/s")
+        if not (math.isfinite(self.turn_s) and self.turn_s >= 0):
+            raise InputError(f"turn time must be >= 0 s, got {self.turn_s!r}")
+        if self.endurance_min is not None:
+            check_positive("endurance", self.endurance_min, "minutes")
+        check_fraction("reserve", self.reserve, 0.0, 0.9)
+
+
+@dataclass(frozen=True)
+class Stations:
+    """Every camera station, in flight order (numpy arrays of one length)."""
+
+    seq: np.ndarray  # 1..n
+    strip: np.ndarray  # strip number across the area (second pass continues the count)
+    segment: np.ndarray  # index into FlightPlan.segments
+    flight: np.ndarray  # 1..flights
+    x: np.ndarray  # UTM easting (m)
+    y: np.ndarray  # UTM northing (m)
+    lon: np.ndarray
+    lat: np.ndarray
+    height_agl_m: np.ndarray
+    heading_deg: np.ndarray  # direction of flight, clockwise from true north
+    grid_heading_deg: np.ndarray  # the same from UTM grid north (footprints are drawn with it)
+
+    def __len__(self) -> int:
+        return len(self.seq)
+
+
+@dataclass(frozen=True)
+class FlightSegment:
+    """A photo segment as flown: from its first station to its last (UTM)."""
+
+    flight: int
+    strip: int
+    first: int  # index of the first station in Stations
+    last: int  # index of the last station (inclusive)
+    start: tuple[float, float]
+    end: tuple[float, float]
+    heading_deg: float
+    trigger_distance_m: float
+
+
+@dataclass(frozen=True)
+class Flight:
+    number: int
+    first: int  # station index
+    last: int
+    path: tuple[tuple[float, float], ...]  # UTM: home, transits, photo lines, home
+    length_m: float
+    time_s: float
+
+
+@dataclass(frozen=True)
+class FlightPlan:
+    area: SurveyArea
+    setup: ImagingSetup
+    settings: PlanSettings
+    geometry: Geometry  # the figures at the flying height (0-d arrays)
+    height_m: float
+    azimuth_deg: float  # strips' direction, clockwise from true north, 0..180
+    grid_azimuth_deg: float  # the same from UTM grid north
+    strips: int
+    stations: Stations
+    segments: tuple[FlightSegment, ...]
+    flights: tuple[Flight, ...]
+    home_xy: tuple[float, float]
+    speed_ms: float
+    path_length_m: float
+    flight_time_s: float
+    images_thesis: int
+    coverage: dict
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def images(self) -> int:
+        return len(self.stations)
+
+    @property
+    def gsd_m(self) -> float:
+        return float(self.geometry.gsd_m)
+
+    @property
+    def home_lonlat(self) -> tuple[float, float]:
+        lon, lat = self.area.lonlat([self.home_xy[0]], [self.home_xy[1]])
+        return float(lon[0]), float(lat[0])
+
+    def footprint_corners(self) -> np.ndarray:
+        """(n, 4, 2) UTM corners of every station's nadir footprint on flat ground."""
+        g = self.geometry
+        hu, hv = 0.5 * float(g.footprint_along_m), 0.5 * float(g.footprint_across_m)
+        a = np.radians(self.stations.grid_heading_deg)
+        s, c = np.sin(a), np.cos(a)
+        # along unit (s, c), across unit (-c, s)
+        du = np.array([1, 1, -1, -1], dtype=float) * hu
+        dv = np.array([1, -1, -1, 1], dtype=float) * hv
+        x = self.stations.x[:, None] + du[None, :] * s[:, None] - dv[None, :] * c[:, None]
+        y = self.stations.y[:, None] + du[None, :] * c[:, None] + dv[None, :] * s[:, None]
+        return np.stack([x, y], axis=-1)
+
+    def footprints(self) -> np.ndarray:
+        """Footprint polygons (UTM), one per station, in station order (shapely array)."""
+        return shapely.polygons(self.footprint_corners())
+
+    def summary(self) -> dict:
+        g = self.geometry
+        return {
+            "area_name": self.area.name,
+            "utm_epsg": self.area.utm_epsg,
+            "area_m2": round(self.area.area_m2, 1),
+            "camera": self.setup.camera.name,
+            "focal_mm": self.setup.focal_mm,
+            "long_side": self.setup.long_side,
+            "forward_overlap_pct": self.setup.forward * 100,
+            "side_overlap_pct": self.setup.side * 100,
+            "epoch_s": self.setup.epoch_s,
+            "height_m": self.height_m,
+            "azimuth_deg": round(self.azimuth_deg, 3),
+            "grid_azimuth_deg": round(self.grid_azimuth_deg, 3),
+            "crosshatch": self.settings.crosshatch,
+            "strips": self.strips,
+            "images": self.images,
+            "images_thesis": self.images_thesis,
+            "base_m": float(g.base_m),
+            "line_spacing_m": float(g.line_spacing_m),
+            "footprint_along_m": float(g.footprint_along_m),
+            "footprint_across_m": float(g.footprint_across_m),
+            "path_length_m": round(self.path_length_m, 1),
+            "flight_time_min": round(self.flight_time_s / 60.0, 2),
+            "flights": len(self.flights),
+            "gsd_cm": float(g.gsd_m) * 100,
+            "sigma_xy_mm": float(g.sigma_xy_m) * 1000,
+            "sigma_z_mm": float(g.sigma_z_m) * 1000,
+            "sigma_z_all_rays_mm": float(g.sigma_z_all_rays_m) * 1000,
+            "max_speed_ms": float(g.max_speed_ms),
+            "speed_ms": self.speed_ms,
+            "shutter_s": float(pg.shutter_s(g.gsd_m, self.speed_ms, self.setup.blur_px)),
+            "shutter_at_max_speed_s": float(g.shutter_s),
+            "home_lonlat": list(self.home_lonlat),
+            "coverage": dict(self.coverage),
+            "warnings": list(self.warnings),
+            "notes": list(self.area.notes),
+        }
+
+
+# --- the planner ------------------------------------------------------------------------------
+
+
+def _resolve_height(setup: ImagingSetup, settings: PlanSettings) -> float:
+    return float(settings.height_m) if settings.height_m is not None else setup.height_for_gsd(settings.gsd_m)
+
+
+def choose_azimuth(area_utm, g: Geometry, speed: float, turn_s: float, no_fly=None) -> float:
+    """The azimuth (grid) of least flight time over every edge direction and a sweep, refined.
+
+    Ties (within 0.1 s) go to the direction closest to one of the area's edges, so a
+    rectangle is flown along its sides.
+    """
+    base, spacing, along = float(g.base_m), float(g.line_spacing_m), float(g.footprint_along_m)
+    centre = (area_utm.centroid.x, area_utm.centroid.y)
+    edges = lay.candidate_azimuths(area_utm, sweep_deg=None)
+
+    def cost(az):
+        p = lay.layout_pass(area_utm, az, base, spacing, along, no_fly, centre)
+        d = np.abs((edges - az + 90.0) % 180.0 - 90.0).min() if len(edges) else 0.0
+        return (round(lay.estimate_time(p, speed, turn_s), 1), round(float(d), 6), float(az))
+
+    coarse = lay.candidate_azimuths(area_utm, sweep_deg=5.0)
+    best = min(cost(a) for a in coarse)
+    fine = (best[2] + np.arange(-4.5, 5.0, 0.5)) % 180.0
+    best = min([best] + [cost(a) for a in fine])
+    return best[2]
+
+
+def best_extent(area: SurveyArea, setup: ImagingSetup, height_m: float):
+    """Dx (along the strips) and Dy (across) of the area at its best azimuth, and the azimuth."""
+    g = setup.at(height_m)
+    az = choose_azimuth(area.utm, g, float(g.max_speed_ms), 6.0)
+    c = area.utm.centroid
+    minu, minv, maxu, maxv = lay.turn_geom(area.utm, az, c.x, c.y).bounds
+    return maxu - minu, maxv - minv, az
+
+
+def _stations_of_pass(p: lay.Pass, order, strip_offset: int):
+    """Arrays of one pass's stations in flight order (strip frame), vectorised per segment."""
+    counts = np.array([p.segments[i].stations for i, _ in order], dtype=int)
+    seg_of = np.repeat(np.arange(len(order)), counts)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]) if len(counts) else np.zeros(0, int)
+    k = np.arange(counts.sum()) - np.repeat(starts, counts)  # index within the segment
+    j0 = np.array([p.segments[i].j0 for i, _ in order])
+    j1 = np.array([p.segments[i].j1 for i, _ in order])
+    rev = np.array([r for _, r in order], dtype=bool)
+    j = np.where(rev[seg_of], j1[seg_of] - k, j0[seg_of] + k)
+    u = p.x0 + j * p.base
+    v = np.array([p.segments[i].v for i, _ in order])[seg_of]
+    strip = np.array([p.segments[i].strip for i, _ in order])[seg_of] + strip_offset
+    heading = np.where(rev[seg_of], (p.azimuth_deg + 180.0) % 360.0, p.azimuth_deg % 360.0)
+    return u, v, strip, heading, seg_of, counts
+
+
+def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
+    """Lay out strips and camera stations over ``area`` and predict what the survey gives."""
+    height = _resolve_height(setup, settings)
+    g = setup.at(height)
+    warnings = []
+    if height > settings.height_warning_m:
+        warnings.append(
+            f"flying height {height:.0f} m is above {settings.height_warning_m:g} m above ground: check the "
+            "airspace rules"
+        )
+    vmax = float(g.max_speed_ms)
+    speed = min(vmax, settings.max_speed_ms)
+    if vmax > settings.max_speed_ms:
+        warnings.append(
+            f"speed limited to {settings.max_speed_ms:g} m/s by the aircraft (the trigger interval allows "
+            f"{vmax:.1f} m/s)"
+        )
+    base, spacing, along = float(g.base_m), float(g.line_spacing_m), float(g.footprint_along_m)
+    utm = area.utm
+    no_fly = settings.no_fly
+    if no_fly is not None and not no_fly.is_empty:
+        mapped = utm.difference(no_fly)
+        if mapped.area < 1e-6 * utm.area:
+            raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
+    centre = (utm.centroid.x, utm.centroid.y)
+    if settings.azimuth_deg is not None:
+        az = (float(settings.azimuth_deg) - area.convergence_deg) % 180.0
+    else:
+        az = choose_azimuth(utm, g, speed, settings.turn_s, no_fly)
+    passes = [lay.layout_pass(utm, az, base, spacing, along, no_fly, centre)]
+    if settings.crosshatch:
+        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, base, spacing, along, no_fly, centre))
+    if not any(p.segments for p in passes):
+        raise InputError("no photo segment could be laid out (is the area inside a no-fly zone?)")
+
+    # home: the given point, else the first station of the plan
+    home_xy = None
+    if settings.home_lonlat is not None:
+        hx, hy = area.xy([settings.home_lonlat[0]], [settings.home_lonlat[1]])
+        home_xy = (float(hx[0]), float(hy[0]))
+        if no_fly is not None and not no_fly.is_empty and no_fly.contains(shapely.Point(home_xy)):
+            raise InputError("the home point lies inside a no-fly zone; take off elsewhere")
+
+    xs, ys, strips_, heads, segids = [], [], [], [], []
+    seg_records = []  # (strip, first, last, heading, start_xy, end_xy)
+    strip_offset = 0
+    n_done = 0
+    pos_xy = home_xy
+    for p in passes:
+        pcx, pcy = p.centre
+        start_uv = lay.turn(pos_xy[0], pos_xy[1], p.azimuth_deg, pcx, pcy) if pos_xy is not None else None
+        order = lay.order_segments(list(p.segments), start_uv)
+        u, v, strip, heading, seg_of, counts = _stations_of_pass(p, order, strip_offset)
+        x, y = lay.unturn(u, v, p.azimuth_deg, pcx, pcy)
+        ends = np.cumsum(counts) - 1
+        firsts = ends - counts + 1
+        for si in range(len(order)):
+            f, l = int(firsts[si]), int(ends[si])
+            seg_records.append((int(strip[f]), n_done + f, n_done + l, float(heading[f]),
+                                (float(x[f]), float(y[f])), (float(x[l]), float(y[l]))))
+        xs.append(x), ys.append(y), strips_.append(strip), heads.append(heading)
+        segids.append(seg_of + (len(seg_records) - len(order)))
+        n_done += len(u)
+        strip_offset += p.strips
+        pos_xy = (float(x[-1]), float(y[-1]))
+    x = np.concatenate(xs)
+    y = np.concatenate(ys)
+    strip = np.concatenate(strips_).astype(int)
+    heading = np.concatenate(heads)
+    segment = np.concatenate(segids).astype(int)
+    n = len(x)
+    if home_xy is None:
+        home_xy = (float(x[0]), float(y[0]))
+
+    # the route: path distance at every station, transits around no-fly zones
+    router = lay.Router(no_fly)
+    seg_start = np.array([r[1] for r in seg_records])
+    seg_len = np.array([math.dist(r[4], r[5]) for r in seg_records])
+    transits = []
+    prev_end = home_xy
+    for r in seg_records:
+        transits.append(router.path(prev_end, r[4]))
+        prev_end = r[5]
+    transit_len = np.array([lay.polyline_length(t) for t in transits])
+    # cumulative distance at each segment's start (the out leg from home excluded)
+    t_before = np.concatenate([[0.0], np.cumsum(transit_len[1:] + seg_len[:-1])]) if len(seg_records) else np.zeros(0)
+    offset_in_seg = np.hypot(x - x[seg_start[segment]], y - y[seg_start[segment]])
+    dist = t_before[segment] + offset_in_seg
+    turns = segment.astype(float)  # turns flown before each station: one a segment change
+    t_station = dist / speed + turns * settings.turn_s
+
+    flights_idx = _split_flights(x, y, t_station, home_xy, speed, settings, router)
+    flight = np.zeros(n, dtype=int)
+    flights: list[Flight] = []
+    for fnum, (i0, i1) in enumerate(flights_idx, start=1):
+        flight[i0 : i1 + 1] = fnum
+    segments: list[FlightSegment] = []
+    for r in seg_records:
+        strip_no, f, l, hd, _, _ = r
+        # a flight boundary may cut a segment: split it there
+        cuts = [f] + [i0 for (i0, _) in flights_idx if f < i0 <= l] + [l + 1]
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            segments.append(FlightSegment(int(flight[a]), strip_no, a, b - 1, (float(x[a]), float(y[a])),
+                                          (float(x[b - 1]), float(y[b - 1])), hd, base))
+    total_len = 0.0
+    total_t = 0.0
+    for fnum, (i0, i1) in enumerate(flights_idx, start=1):
+        segs = [s for s in segments if s.flight == fnum]
+        path = list(router.path(home_xy, segs[0].start))
+        for s_prev, s in zip([None] + segs[:-1], segs):
+            if s_prev is not None:
+                path.extend(router.path(s_prev.end, s.start)[1:])
+            if s.end != s.start:
+                path.append(s.end)
+        path.extend(router.path(segs[-1].end, home_xy)[1:])
+        length = lay.polyline_length(path)
+        time_s = length / speed + settings.turn_s * (len(segs) - 1)
+        flights.append(Flight(fnum, i0, i1, tuple(path), length, time_s))
+        total_len += length
+        total_t += time_s
+    if no_fly is not None and not no_fly.is_empty:
+        for fl in flights:
+            line = shapely.LineString(fl.path)
+            if no_fly.intersection(line).length > 1e-3:
+                raise InputError(
+                    f"flight {fl.number} cannot reach every segment without crossing a no-fly zone; "
+                    "move the home point or split the area"
+                )
+
+    lon, lat = area.lonlat(x, y)
+    conv = area.convergence_deg
+    stations = Stations(
+        seq=np.arange(1, n + 1), strip=strip, segment=segment, flight=flight, x=x, y=y, lon=lon, lat=lat,
+        height_agl_m=np.full(n, height), heading_deg=(heading + conv) % 360.0, grid_heading_deg=heading,
+    )
+    segments = [replace(s, heading_deg=(s.heading_deg + conv) % 360.0) for s in segments]
+    c = area.utm.centroid
+    minu, minv, maxu, maxv = lay.turn_geom(area.utm, az, c.x, c.y).bounds
+    images_thesis = int(pg.images_thesis(maxu - minu, maxv - minv, base, spacing)[2])
+    strips_total = sum(p.strips for p in passes)
+    plan = FlightPlan(
+        area=area, setup=setup, settings=settings, geometry=g, height_m=height,
+        azimuth_deg=float((az + area.convergence_deg) % 180.0), grid_azimuth_deg=float(az),
+        strips=strips_total, stations=stations, segments=tuple(segments), flights=tuple(flights),
+        home_xy=home_xy, speed_ms=speed, path_length_m=total_len, flight_time_s=total_t,
+        images_thesis=images_thesis, coverage={}, warnings=tuple(warnings),
+    )
+    return replace(plan, coverage=coverage(plan, az))
+
+
+def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, router):
+    """Station index ranges of the flights that each fit a battery (with the reserve)."""
+    n = len(x)
+    if settings.endurance_min is None:
+        return [(0, n - 1)]
+    usable = settings.endurance_min * 60.0 * (1.0 - settings.reserve)
+    back = np.hypot(x - home_xy[0], y - home_xy[1]) / speed
+    out = []
+    i0 = 0
+    while i0 < n:
+        t_out = back[i0]
+        total = t_out + (t_station[i0:] - t_station[i0]) + back[i0:]
+        ok = total <= usable
+        if not ok[0]:
+            raise InputError(
+                f"a {settings.endurance_min:g} min battery ({(1 - settings.reserve) * 100:.0f} % usable) cannot "
+                "fly out to the area and back: move the home point closer or raise --endurance-min"
+            )
+        bad = np.flatnonzero(~ok)
+        i1 = i0 + (int(bad[0]) - 1 if len(bad) else n - 1 - i0)
+        out.append((i0, i1))
+        i0 = i1 + 1
+        if len(out) > 10000:
+            raise InputError("more than 10000 flights: raise --endurance-min")
+    return out
+
+
+def coverage(plan: FlightPlan, az: float, max_cells: int = 4_000_000) -> dict:
+    """Share of the area seen by at least one and at least two images (from the footprints).
+
+    Rasterised in the first pass's strip frame, where every footprint (of either pass) is an
+    axis-aligned rectangle: a 2D difference array counts them exactly at each cell centre.
+    """
+    st = plan.stations
+    area = plan.area.utm
+    g = plan.geometry
+    c = area.centroid
+    a = lay.turn_geom(area, az, c.x, c.y)
+    minu, minv, maxu, maxv = a.bounds
+    cell = max(math.sqrt(area.area / max_cells * 1.0), min(float(g.base_m), float(g.line_spacing_m)) / 8.0)
+    cell = max(cell, math.sqrt((maxu - minu) * (maxv - minv) / max_cells))
+    nu = max(1, int(math.ceil((maxu - minu) / cell)))
+    nv = max(1, int(math.ceil((maxv - minv) / cell)))
+    u, v = lay.turn(st.x, st.y, az, c.x, c.y)
+    hu, hv = 0.5 * float(g.footprint_along_m), 0.5 * float(g.footprint_across_m)
+    rel = (np.asarray(st.grid_heading_deg) - az) % 180.0
+    crossed = np.abs(rel - 90.0) < 45.0  # second pass: the footprint is turned by 90 degrees
+    eu = np.where(crossed, hv, hu)
+    ev = np.where(crossed, hu, hv)
+    # cell centres at min + (i + 0.5) * cell; rectangle covers centres i0..i1
+    i0 = np.clip(np.ceil((u - eu - minu) / cell - 0.5), 0, nu).astype(int)
+    i1 = np.clip(np.floor((u + eu - minu) / cell - 0.5), -1, nu - 1).astype(int)
+    j0 = np.clip(np.ceil((v - ev - minv) / cell - 0.5), 0, nv).astype(int)
+    j1 = np.clip(np.floor((v + ev - minv) / cell - 0.5), -1, nv - 1).astype(int)
+    keep = (i1 >= i0) & (j1 >= j0)
+    i0, i1, j0, j1 = i0[keep], i1[keep], j0[keep], j1[keep]
+    diff = np.zeros((nv + 1, nu + 1), dtype=np.int32)
+    np.add.at(diff, (j0, i0), 1)
+    np.add.at(diff, (j0, i1 + 1), -1)
+    np.add.at(diff, (j1 + 1, i0), -1)
+    np.add.at(diff, (j1 + 1, i1 + 1), 1)
+    count = diff.cumsum(axis=0).cumsum(axis=1)[:nv, :nu]
+    cu = minu + (np.arange(nu) + 0.5) * cell
+    cv = minv + (np.arange(nv) + 0.5) * cell
+    gu, gv = np.meshgrid(cu, cv)
+    inside = shapely.contains_xy(a, gu, gv)
+    cells = int(inside.sum())
+    if cells == 0:
+        return {"seen_1": 0.0, "seen_2": 0.0, "cell_m": cell, "cells": 0}
+    seen = count[inside]
+    return {
+        "seen_1": round(float((seen >= 1).mean()), 6),
+        "seen_2": round(float((seen >= 2).mean()), 6),
+        "cell_m": round(cell, 3),
+        "cells": cells,
+    }

@@ -1,0 +1,118 @@
+"""The imaging setup: camera, lens, overlaps, trigger interval, and what they give at a height.
+
+One validated record that the options table, the planner and the report share, so that a
+figure means the same everywhere.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import photogrammetry as pg
+from .camera import Camera
+from .errors import InputError
+
+MAX_OVERLAP = 0.95
+
+
+def check_fraction(name: str, value: float, low: float = 0.0, high: float = MAX_OVERLAP) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    if not low <= value <= high:
+        raise InputError(f"{name} must be between {low * 100:g} and {high * 100:g} %, got {value * 100:g} %")
+    return float(value)
+
+
+def check_positive(name: str, value, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise InputError(f"{name} must be a positive number of {unit}, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class ImagingSetup:
+    """Camera, lens and overlaps; fractions for the overlaps (0.8 = 80 %)."""
+
+    camera: Camera
+    focal_mm: float
+    forward: float = 0.80
+    side: float = 0.60
+    epoch_s: float = 2.0
+    long_side: str = "along"
+    pixel_error: float = 0.5
+    blur_px: float = 0.5
+
+    def __post_init__(self):
+        check_positive("focal length", self.focal_mm, "millimetres")
+        check_fraction("forward overlap", self.forward)
+        check_fraction("side overlap", self.side)
+        check_positive("trigger interval (epoch)", self.epoch_s, "seconds")
+        check_positive("pixel error", self.pixel_error, "pixels")
+        check_positive("motion blur", self.blur_px, "pixels")
+        if self.long_side not in pg.LONG_SIDES:
+            raise InputError(f"long side must be 'along' or 'across', got {self.long_side!r}")
+        if self.camera.min_interval_s is not None and self.epoch_s < self.camera.min_interval_s - 1e-9:
+            raise InputError(
+                f"trigger interval {self.epoch_s:g} s is below the {self.camera.name}'s minimum of "
+                f"{self.camera.min_interval_s:g} s; use --epoch {self.camera.min_interval_s:g} or more"
+            )
+
+    @property
+    def rays_along(self) -> int:
+        return pg.rays_along_strip(self.forward)
+
+    def at(self, height_m) -> "Geometry":
+        """Every figure of the thesis's method at one height or an array of heights."""
+        cam = self.camera
+        d = np.asarray(height_m, dtype=float)
+        if np.any(~np.isfinite(d)) or np.any(d <= 0):
+            raise InputError(f"flying height must be a positive number of metres, got {height_m!r}")
+        along, across = pg.footprint_m(d, cam.sensor_width_mm, cam.sensor_height_mm, self.focal_mm, self.long_side)
+        gsd = pg.gsd_m(d, cam.sensor_width_mm, cam.image_width_px, self.focal_mm)
+        base = pg.base_m(along, self.forward)
+        spacing = pg.line_spacing_m(across, self.side)
+        sxy = pg.sigma_xy_m(gsd, self.pixel_error)
+        sz = pg.sigma_z_m(d, base, sxy)
+        vmax = pg.max_speed_ms(base, self.epoch_s)
+        return Geometry(
+            height_m=d,
+            footprint_along_m=along,
+            footprint_across_m=across,
+            gsd_m=gsd,
+            base_m=base,
+            line_spacing_m=spacing,
+            sigma_xy_m=sxy,
+            sigma_z_m=sz,
+            sigma_z_all_rays_m=pg.sigma_z_all_rays_m(d, base, sxy, self.rays_along),
+            max_speed_ms=vmax,
+            shutter_s=pg.shutter_s(gsd, vmax, self.blur_px),
+        )
+
+    def height_for_gsd(self, gsd_m: float) -> float:
+        check_positive("ground pixel size", gsd_m, "metres")
+        cam = self.camera
+        return float(pg.height_for_gsd(gsd_m, cam.sensor_width_mm, cam.image_width_px, self.focal_mm))
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The figures at one height (or arrays over heights); SI units."""
+
+    height_m: np.ndarray
+    footprint_along_m: np.ndarray
+    footprint_across_m: np.ndarray
+    gsd_m: np.ndarray
+    base_m: np.ndarray
+    line_spacing_m: np.ndarray
+    sigma_xy_m: np.ndarray
+    sigma_z_m: np.ndarray
+    sigma_z_all_rays_m: np.ndarray
+    max_speed_ms: np.ndarray
+    shutter_s: np.ndarray
+
+    @property
+    def footprint_diagonal_half_m(self):
+        return 0.5 * np.hypot(self.footprint_along_m, self.footprint_across_m)

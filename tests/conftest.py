@@ -1,0 +1,27 @@
+import os
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+ROOT = Path(__file__).resolve().parent.parent
+SAMPLES = ROOT / "sample_areas"
+
+settings.register_profile(
+    "ci", max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+settings.register_profile("long", max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+@pytest.fixture(scope="session")
+def db():
+    from flightplan_gis.camera import CameraDatabase
+
+    return CameraDatabase.load(use_user_file=False)
+
+
+@pytest.fixture(autouse=True)
+def _no_user_cameras(tmp_path, monkeypatch):
+    """Tests never see the developer's own camera file."""
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
