@@ -270,7 +270,8 @@ class SurveyArea:
         epsg = utm_epsg_for(lon_c, c.y)
         t = Transformer.from_crs(4326, epsg, always_xy=True)
         utm = shapely.transform(g, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
-        utm = shapely.normalize(shapely.make_valid(utm)) if not utm.is_valid else utm
+        if not utm.is_valid:
+            utm = _as_multi(_polygons_only(shapely.make_valid(utm)) or [Polygon()])
         area = utm.area
         if area < MIN_AREA_M2:
             raise AreaError(

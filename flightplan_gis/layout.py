@@ -141,34 +141,43 @@ def layout_pass(
     margin = 0.5 * footprint_along
     x0 = 0.0  # stations on the lattice through the centre
     nf = turn_geom(no_fly, az_deg, cx, cy) if no_fly is not None and not no_fly.is_empty else None
+    # every band's pieces at once: their along-strip extents, grouped by strip
+    parts, owner = shapely.get_parts(pieces, return_index=True)
+    if len(parts):
+        keep = shapely.area(parts) > 0
+        parts, owner = parts[keep], owner[keep]
+    pb = shapely.bounds(parts) if len(parts) else np.zeros((0, 4))
+    blocked: dict[int, list] = {}
+    if nf is not None:
+        lines = shapely.linestrings(
+            np.stack([np.column_stack([np.full(n, minu - margin - 1.0), vs]),
+                      np.column_stack([np.full(n, maxu + margin + 1.0), vs])], axis=1))
+        hits = shapely.intersection(lines, nf)
+        hparts, hown = shapely.get_parts(hits, return_index=True)
+        if len(hparts):
+            hb = shapely.bounds(hparts)
+            for k, a0, a1 in zip(hown, hb[:, 0], hb[:, 2]):
+                blocked.setdefault(int(k), []).append((a0, a1))
+    order = np.argsort(owner, kind="stable")
+    owner, pb = owner[order], pb[order]
+    splits = np.flatnonzero(np.diff(owner)) + 1
     segments: list[Segment] = []
-    for k in range(n):
-        piece = pieces[k]
-        if piece.is_empty:
-            continue
-        parts = shapely.get_parts(piece)
-        parts = parts[shapely.area(parts) > 0] if len(parts) else parts
-        if len(parts) == 0:
-            continue
-        b = shapely.bounds(parts)
-        ivs = _merge([(u0 - margin, u1 + margin) for u0, u1 in zip(b[:, 0], b[:, 2])])
-        if nf is not None:
-            line = LineString([(minu - margin - 1.0, vs[k]), (maxu + margin + 1.0, vs[k])])
-            hit = line.intersection(nf)
-            if not hit.is_empty:
-                hb = shapely.bounds(shapely.get_parts(hit))
-                ivs = _subtract(ivs, _merge([(p, q) for p, q in zip(hb[:, 0], hb[:, 2])]))
+    for idx in np.split(np.arange(len(owner)), splits) if len(owner) else []:
+        k = int(owner[idx[0]])
+        ivs = _merge([(u0 - margin, u1 + margin) for u0, u1 in zip(pb[idx, 0], pb[idx, 2])])
+        if k in blocked:
+            ivs = _subtract(ivs, _merge(blocked[k]))
         for u0, u1 in ivs:
             j0 = int(math.ceil((u0 - x0) / base - _EPS))
             j1 = int(math.floor((u1 - x0) / base + _EPS))
-            if nf is not None:
+            if k in blocked:
                 # stations exactly on a no-fly boundary are inside: keep strictly clear of it
                 while j0 <= j1 and nf.intersects(Point(x0 + j0 * base, vs[k])):
                     j0 += 1
                 while j1 >= j0 and nf.intersects(Point(x0 + j1 * base, vs[k])):
                     j1 -= 1
             if j1 < j0:
-                if nf is not None:
+                if k in blocked:
                     continue
                 j0 = j1 = int(round(((u0 + u1) / 2 - x0) / base))
             segments.append(Segment(k + 1, float(vs[k]), x0 + j0 * base, x0 + j1 * base, j0, j1))

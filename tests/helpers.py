@@ -1,0 +1,38 @@
+"""Build test areas in metres and plan them."""
+
+import numpy as np
+import shapely
+from pyproj import Transformer
+from shapely.geometry import Polygon
+
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.camera import Camera
+from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.setup import ImagingSetup
+
+#: A full-frame test camera: at 25 m with a 24 mm lens the across footprint is 25 m, so
+#: 60 % side overlap gives 10 m between strips, and the base at 80 % is 7.5 m.
+TEST_CAMERA = Camera("Test FF", 36.0, 24.0, 6000, 4000, (24.0,), "tests")
+EPSG = 32633  # UTM 33N
+ORIGIN = (500000.0, 5000000.0)  # on the central meridian, 45 N
+
+
+def area_from_metres(geom, name="test"):
+    """A geometry in metres around ORIGIN (UTM 33N) as a SurveyArea."""
+    inv = Transformer.from_crs(EPSG, 4326, always_xy=True)
+    moved = shapely.transform(geom, lambda xy: np.column_stack(inv.transform(xy[:, 0] + ORIGIN[0], xy[:, 1] + ORIGIN[1])))
+    return SurveyArea.from_geometry(moved, name=name)
+
+
+def imaging_setup(**kw):
+    return ImagingSetup(TEST_CAMERA, 24.0, **kw)
+
+
+def rotated_rect(w, h, deg):
+    r = Polygon([(-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2)])
+    return shapely.affinity.rotate(r, deg, origin=(0, 0))
+
+
+def plan(geom, height=25.0, **kw):
+    area = area_from_metres(geom) if not isinstance(geom, SurveyArea) else geom
+    return plan_survey(area, imaging_setup(), PlanSettings(height_m=height, **kw))

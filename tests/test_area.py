@@ -1,0 +1,141 @@
+"""Reading survey areas: formats, CRSs, several polygons, corners, validation."""
+
+import json
+import zipfile
+
+import geopandas as gpd
+import pytest
+import shapely
+from shapely.geometry import Polygon
+
+from flightplan_gis.area import SurveyArea, utm_epsg_for
+from flightplan_gis.coords import parse_angle, parse_point
+from flightplan_gis.errors import AreaError, InputError
+from tests.conftest import SAMPLES
+
+
+@pytest.mark.parametrize("name", ["football_field", "quarry_l_shape", "paddock_with_dam"])
+def test_kml_and_geojson_samples_agree(name):
+    k = SurveyArea.read(SAMPLES / f"{name}.kml")
+    g = SurveyArea.read(SAMPLES / f"{name}.geojson")
+    assert k.utm_epsg == g.utm_epsg == 32756
+    assert k.area_m2 == pytest.approx(g.area_m2, rel=1e-9)
+
+
+def test_football_field_is_100_by_60():
+    a = SurveyArea.read(SAMPLES / "football_field.kml")
+    assert a.area_m2 == pytest.approx(6000, rel=1e-4)
+
+
+def test_hole_is_kept():
+    a = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    assert len(a.utm.interiors) == 1
+
+
+def test_gpkg_shapefile_kmz_in_other_crs(tmp_path):
+    src = gpd.read_file(SAMPLES / "quarry_l_shape.geojson")
+    ref = SurveyArea.read(SAMPLES / "quarry_l_shape.geojson").area_m2
+    src.to_crs(3857).to_file(tmp_path / "q.gpkg", layer="site", engine="pyogrio")
+    src.to_crs(28356).to_file(tmp_path / "q.shp", engine="pyogrio")
+    for f in ("q.gpkg", "q.shp"):
+        assert SurveyArea.read(tmp_path / f).area_m2 == pytest.approx(ref, rel=1e-6)
+    with zipfile.ZipFile(tmp_path / "q.kmz", "w") as z:
+        z.write(SAMPLES / "quarry_l_shape.kml", "doc.kml")
+    assert SurveyArea.read(tmp_path / "q.kmz").area_m2 == pytest.approx(ref, rel=1e-6)
+
+
+GOOGLE_EARTH_KML = """<?xml version="1.0" encoding="UTF-8"?>
+<kml xmlns="http://www.opengis.net/kml/2.2" xmlns:gx="http://www.google.com/kml/ext/2.2">
+<Document><name>site.kml</name>
+<Style id="s"><PolyStyle><color>7f00ff00</color></PolyStyle></Style>
+<Folder><name>Blocks</name>
+ <Placemark><name>North</name><styleUrl>#s</styleUrl>
+  <MultiGeometry>
+   <Polygon><outerBoundaryIs><LinearRing><coordinates>
+    151.70,-32.890,12 151.702,-32.890,12 151.702,-32.889,12 151.70,-32.889,12 151.70,-32.890,12
+   </coordinates></LinearRing></outerBoundaryIs></Polygon>
+   <Point><coordinates>151.701,-32.8895,0</coordinates></Point>
+  </MultiGeometry></Placemark>
+ <Folder><name>Sub</name>
+ <Placemark><name>South</name><styleUrl>#s</styleUrl>
+   <Polygon><outerBoundaryIs><LinearRing><coordinates>
+    151.70,-32.892,5 151.702,-32.892,5 151.702,-32.891,5 151.70,-32.891,5 151.70,-32.892,5
+   </coordinates></LinearRing></outerBoundaryIs></Polygon></Placemark>
+ </Folder>
+ <Placemark><name>Pin</name><Point><coordinates>151.71,-32.89,0</coordinates></Point></Placemark>
+</Folder></Document></kml>"""
+
+
+def test_google_earth_kml_folders_multigeometry_3d(tmp_path):
+    f = tmp_path / "site.kml"
+    f.write_text(GOOGLE_EARTH_KML)
+    both = SurveyArea.read(f)
+    north = SurveyArea.read(f, feature="North")
+    south = SurveyArea.read(f, feature="South")
+    assert both.area_m2 == pytest.approx(north.area_m2 + south.area_m2, rel=1e-9)
+    assert north.name == "North"
+    with pytest.raises(AreaError, match="North"):
+        SurveyArea.read(f, feature="Nord")
+
+
+def test_corners_decimal_and_dms_agree():
+    dd = "-32.8933,151.7028;-32.8933,151.7039;-32.8939,151.7039;-32.8939,151.7028"
+    a = SurveyArea.from_corners(dd)
+    assert a.utm_epsg == 32756
+    lat, hemi = parse_angle("32°53'35.88\"S")
+    assert hemi == "S" and lat == pytest.approx(-32.8933)
+    assert parse_point("32°53'35.88\"S 151°42'10.08\"E") == pytest.approx((151.7028, -32.8933))
+    assert parse_point("151°42'10.08\"E, 32°53'35.88\"S") == pytest.approx((151.7028, -32.8933))
+    with pytest.raises(InputError):
+        parse_angle("32°61'00\"S")
+
+
+def test_utm_zone_north_and_south():
+    assert utm_epsg_for(151.7, -32.9) == 32756
+    assert utm_epsg_for(8.55, 47.4) == 32632
+    assert utm_epsg_for(-0.1, 51.5) == 32630
+
+
+def test_area_across_two_zones_is_planned_in_one_and_stays_right():
+    # a 2 km x 1 km block straddling 12 E (zones 32 and 33)
+    g = Polygon([(11.987, 47.0), (12.013, 47.0), (12.013, 47.009), (11.987, 47.009)])
+    a = SurveyArea.from_geometry(g)
+    assert a.utm_epsg in (32632, 32633)
+    geod_area = abs(__import__("pyproj").Geod(ellps="WGS84").geometry_area_perimeter(g)[0])
+    assert a.area_m2 == pytest.approx(geod_area, rel=2e-3)
+    assert any("zones" in n for n in a.notes)
+
+
+def test_antimeridian_is_planned():
+    g = Polygon([(179.995, -16.0), (-179.995, -16.0), (-179.995, -16.005), (179.995, -16.005)])
+    a = SurveyArea.from_geometry(g)
+    assert a.area_m2 == pytest.approx(1070 * 553, rel=0.02)
+    assert a.lon_shift == 360
+
+
+@pytest.mark.parametrize("geom,needle", [
+    (Polygon([(0, 0), (1, 1), (1, 0), (0, 1)]), "self-intersection"),
+    (Polygon([(-32.9, 151.7), (-32.9, 151.71), (-32.91, 151.71)]), "swapped"),
+    (Polygon([(10, 84.1), (10.1, 84.1), (10.1, 84.2)]), "beyond UTM"),
+    (Polygon([(151.7, -32.9), (151.700001, -32.9), (151.700001, -32.900001)]), "too small"),
+    (Polygon([(100, 10), (130, 10), (130, 40), (100, 40)]), "larger than"),
+    (shapely.LineString([(0, 0), (1, 1)]), "no polygon"),
+])
+def test_validation(geom, needle):
+    with pytest.raises(AreaError, match=needle):
+        SurveyArea.from_geometry(geom)
+
+
+def test_repair_fixes_a_bow_tie():
+    bow = Polygon([(151.70, -32.89), (151.71, -32.90), (151.71, -32.89), (151.70, -32.90)])
+    with pytest.raises(AreaError, match="--repair"):
+        SurveyArea.from_geometry(bow)
+    assert SurveyArea.from_geometry(bow, repair=True).area_m2 > 0
+
+
+def test_points_only_geojson(tmp_path):
+    f = tmp_path / "pts.geojson"
+    f.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {"type": "Point", "coordinates": [151.7, -32.9]}}]}))
+    with pytest.raises(AreaError, match="no polygon"):
+        SurveyArea.read(f)

@@ -1,0 +1,69 @@
+"""Property tests over random areas and settings (fixed seed in CI; `make test-long` runs more)."""
+
+import math
+
+import numpy as np
+import shapely
+from hypothesis import given, strategies as st
+from shapely.geometry import Polygon
+
+from flightplan_gis.errors import FlightPlanError
+from flightplan_gis.plan import PlanSettings, plan_survey
+from tests.helpers import area_from_metres, imaging_setup
+
+
+@st.composite
+def areas(draw):
+    """Random star-shaped polygons (convex or concave), sometimes with a hole."""
+    n = draw(st.integers(3, 12))
+    angles = np.sort(np.array(draw(st.lists(st.floats(0, 2 * math.pi), min_size=n, max_size=n, unique=True))))
+    radii = np.array(draw(st.lists(st.floats(60, 400), min_size=n, max_size=n)))
+    pts = np.column_stack([np.cos(angles) * radii, np.sin(angles) * radii])
+    poly = Polygon(pts)
+    if not poly.is_valid or poly.area < 2000:
+        poly = shapely.convex_hull(shapely.MultiPoint(pts)).buffer(0)
+    if poly.area < 2000:
+        poly = shapely.box(0, 0, 120, 80)
+    if draw(st.booleans()):
+        hole = poly.centroid.buffer(draw(st.floats(10, 40)), quad_segs=4)
+        if poly.buffer(-5).contains(hole):
+            poly = Polygon(poly.exterior.coords, [hole.exterior.coords])
+    return poly
+
+
+SETTINGS = st.fixed_dictionaries({
+    "height_m": st.floats(20, 80),
+    "azimuth_deg": st.one_of(st.none(), st.floats(0, 180)),
+    "crosshatch": st.booleans(),
+})
+
+
+@given(areas(), SETTINGS, st.floats(0.6, 0.9), st.floats(0.2, 0.8), st.sampled_from(["along", "across"]))
+def test_random_areas_full_coverage_inside_margin(geom, kw, forward, side, long_side):
+    setup = imaging_setup(forward=forward, side=side, long_side=long_side)
+    try:
+        area = area_from_metres(geom)
+        p = plan_survey(area, setup, PlanSettings(**kw))
+    except FlightPlanError:
+        return  # a clear user error is allowed; anything else fails the test
+    assert p.coverage["seen_2"] >= 0.999  # rasterisation error only
+    g = p.geometry
+    margin = math.hypot(0.5 * float(g.footprint_along_m), 0.5 * float(g.line_spacing_m)) + 1e-6
+    grown = p.area.utm.buffer(margin)
+    assert shapely.contains_xy(grown, p.stations.x, p.stations.y).all()
+    assert p.images == len(np.unique(np.column_stack([p.stations.x.round(3), p.stations.y.round(3),
+                                                      p.stations.heading_deg.round(0) % 180]), axis=0))
+
+
+@given(areas(), st.floats(20, 60), st.floats(-150, 150), st.floats(-150, 150), st.floats(20, 80))
+def test_no_fly_zone_never_entered(geom, height, nx, ny, r):
+    try:
+        area = area_from_metres(geom)
+        nf_local = shapely.Point(nx, ny).buffer(r, quad_segs=3)
+        nf = area.project(area_from_metres(nf_local).wgs84)
+        p = plan_survey(area, imaging_setup(), PlanSettings(height_m=height, no_fly=nf))
+    except FlightPlanError:
+        return
+    assert not shapely.contains_xy(nf, p.stations.x, p.stations.y).any()
+    for fl in p.flights:
+        assert nf.intersection(shapely.LineString(fl.path)).length < 1e-3
