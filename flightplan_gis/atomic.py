@@ -29,7 +29,8 @@ def temp_path_for(final: Path) -> Path:
     """A fresh hidden name beside ``final`` (same folder, so rename is atomic)."""
     _prepare_dir(final.parent)
     try:
-        fd, name = tempfile.mkstemp(prefix=f".{final.name}.", suffix=".part", dir=final.parent)
+        # keep the final suffix: GDAL picks drivers and checks conformance by it
+        fd, name = tempfile.mkstemp(prefix=f".{final.stem}.part-", suffix=final.suffix, dir=final.parent)
     except OSError as exc:
         raise ExportError(f"cannot write in {final.parent}: {exc.strerror}; choose another --out") from None
     os.close(fd)

@@ -1,0 +1,87 @@
+"""Writing a FlightPlan out: one module a format, each a function ``write(plan, path)``.
+
+``write_outputs`` writes the chosen formats into a folder, every file staged under a
+temporary name and renamed into place only when all of them were written (a failed run
+leaves the folder as it was). File names come from the area's name; a plan split into
+flights writes one mission file a flight (``_f1``, ``_f2``...), each resuming where the
+last stopped.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..atomic import staged
+from ..errors import ExportError
+
+#: format -> (suffix, per flight?)
+SUFFIX = {
+    "kml": (".kml", False),
+    "kmz": (".kmz", False),
+    "gpkg": (".gpkg", False),
+    "csv": ("_stations.csv", False),
+    "qgc": (".plan", True),
+    "wpl": (".waypoints", True),
+    "litchi": ("_litchi.csv", True),
+    "wpml": ("_wpml.kmz", True),
+}
+
+#: Above this many stations the KML footprints are thinned by default.
+KML_FOOTPRINTS_AUTO = 5000
+
+
+def _footprint_step(plan, footprints: str) -> int:
+    """0 = no footprints, else every Nth."""
+    if footprints in ("none", "0"):
+        return 0
+    if footprints == "all":
+        return 1
+    if footprints == "auto":
+        return 1 if plan.images <= KML_FOOTPRINTS_AUTO else -(-plan.images // KML_FOOTPRINTS_AUTO)
+    try:
+        n = int(footprints)
+    except ValueError:
+        n = -1
+    if n < 1:
+        from ..errors import InputError
+
+        raise InputError(f"--footprints must be all, none or a whole number N >= 1, got {footprints!r}")
+    return n
+
+
+def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "auto") -> list[Path]:
+    from . import gpkg, kml, litchi, qgc, stations_csv, wpl, wpml  # noqa: F401
+
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ExportError(f"--out {out} is a file, not a folder")
+    name = plan.area.name
+    step = _footprint_step(plan, footprints)
+    jobs = []  # (final path, writer)
+    flights = [f.number for f in plan.flights]
+    for fmt in formats:
+        suffix, per_flight = SUFFIX[fmt]
+        if per_flight:
+            for n in flights:
+                tag = f"_f{n}" if len(flights) > 1 else ""
+                parts = litchi.parts(plan, n) if fmt == "litchi" else 1
+                for k in range(parts):
+                    ptag = f"_p{k + 1}" if parts > 1 else ""
+                    jobs.append((out / f"{name}{tag}{ptag}{suffix}", fmt, (n, k)))
+        else:
+            jobs.append((out / f"{name}{suffix}", fmt, (None, 0)))
+    writers = {
+        "kml": lambda p, f: kml.write(plan, p, footprint_step=step),
+        "kmz": lambda p, f: kml.write(plan, p, footprint_step=step, kmz=True),
+        "gpkg": lambda p, f: gpkg.write(plan, p, crs=crs),
+        "csv": lambda p, f: stations_csv.write(plan, p),
+        "qgc": lambda p, f: qgc.write(plan, p, flight=f[0]),
+        "wpl": lambda p, f: wpl.write(plan, p, flight=f[0]),
+        "litchi": lambda p, f: litchi.write(plan, p, flight=f[0], part=f[1]),
+        "wpml": lambda p, f: wpml.write(plan, p, flight=f[0]),
+    }
+    finals = [j[0] for j in jobs]
+    with staged(finals) as temps:
+        for tmp, (final, fmt, flight) in zip(temps, jobs):
+            writers[fmt](tmp, flight)
+    return finals

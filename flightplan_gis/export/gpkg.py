@@ -1,0 +1,99 @@
+"""GIS review: a GeoPackage (pyogrio) with the plan's layers.
+
+Layers ``survey_area``, ``flight_lines`` (LineStringZ), ``camera_stations`` (PointZ),
+``footprints``, ``no_fly`` (when given) and a non-spatial ``plan_summary`` (key, value).
+CRS: the plan's UTM zone (lengths and areas measure right in QGIS) or EPSG:4326.
+Heights name their reference: ``height_agl_m`` above ground, ``alt_rel_home_m`` above the
+take-off point.
+"""
+
+from __future__ import annotations
+
+import json
+
+import geopandas as gpd
+import numpy as np
+import pandas as pd
+import pyogrio
+import shapely
+
+from ..errors import ExportError
+
+
+def station_table(plan) -> dict:
+    """The station attributes every GIS output shares (the plugin's sinks too)."""
+    st = plan.stations
+    return {
+        "seq": st.seq.astype("int32"),
+        "strip": st.strip.astype("int32"),
+        "flight": st.flight.astype("int32"),
+        "lon": st.lon,
+        "lat": st.lat,
+        "height_agl_m": st.height_agl_m,
+        "alt_rel_home_m": st.height_agl_m,
+        "heading_deg": np.round(st.heading_deg, 3),
+        "gsd_cm": np.full(len(st), plan.gsd_m * 100),
+    }
+
+
+def _reproject(plan, geoms, crs: str):
+    if crs == "utm":
+        return geoms, f"EPSG:{plan.area.utm_epsg}"
+    t = plan.area.to_wgs84()
+
+    def fn(xy):
+        lon, lat = t.transform(xy[:, 0], xy[:, 1])
+        return np.column_stack([(np.asarray(lon) + 180) % 360 - 180, lat])
+
+    return shapely.transform(geoms, fn), "EPSG:4326"
+
+
+def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
+    st = plan.stations
+    pts = shapely.points(st.x, st.y, st.height_agl_m)
+    pts, crs_name = _reproject(plan, pts, crs)
+    if crs != "utm":  # transform drops z? keep it explicitly
+        pts = shapely.points(st.lon, st.lat, st.height_agl_m)
+    out = {}
+    out["survey_area"] = gpd.GeoDataFrame(
+        {"name": [plan.area.name], "area_m2": [plan.area.area_m2]},
+        geometry=_reproject(plan, np.array([plan.area.utm]), crs)[0], crs=crs_name)
+    paths = []
+    for fl in plan.flights:
+        xy = np.asarray(fl.path)
+        paths.append(shapely.linestrings(np.column_stack([xy, np.full(len(xy), plan.height_m)])))
+    lines = np.array(paths, dtype=object)
+    if crs != "utm":
+        lines = np.array([shapely.linestrings(np.column_stack([*plan.area.lonlat(*np.asarray(fl.path).T),
+                                                               np.full(len(fl.path), plan.height_m)]))
+                          for fl in plan.flights], dtype=object)
+    out["flight_lines"] = gpd.GeoDataFrame(
+        {"flight": [f.number for f in plan.flights], "length_m": [f.length_m for f in plan.flights],
+         "time_min": [f.time_s / 60 for f in plan.flights],
+         "first_seq": [f.first + 1 for f in plan.flights], "last_seq": [f.last + 1 for f in plan.flights]},
+        geometry=lines, crs=crs_name)
+    out["camera_stations"] = gpd.GeoDataFrame(station_table(plan), geometry=pts, crs=crs_name)
+    fps, _ = _reproject(plan, plan.footprints(), crs)
+    out["footprints"] = gpd.GeoDataFrame({"seq": st.seq.astype("int32")}, geometry=fps, crs=crs_name)
+    if plan.settings.no_fly is not None and not plan.settings.no_fly.is_empty:
+        nf, _ = _reproject(plan, np.array([plan.settings.no_fly]), crs)
+        out["no_fly"] = gpd.GeoDataFrame({"name": ["no-fly"]}, geometry=nf, crs=crs_name)
+    return out
+
+
+def summary_table(plan) -> pd.DataFrame:
+    rows = []
+    for k, v in plan.summary().items():
+        rows.append({"key": k, "value": v if isinstance(v, str) else json.dumps(v)})
+    return pd.DataFrame(rows)
+
+
+def write(plan, path, crs: str = "utm") -> None:
+    try:
+        for name, df in frames(plan, crs).items():
+            pyogrio.write_dataframe(df, path, layer=name, driver="GPKG", append=False)
+        pyogrio.write_dataframe(summary_table(plan), path, layer="plan_summary", driver="GPKG")
+    except ExportError:
+        raise
+    except Exception as exc:
+        raise ExportError(f"cannot write the GeoPackage {path}: {str(exc).splitlines()[0]}") from None

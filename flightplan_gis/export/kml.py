@@ -1,0 +1,120 @@
+"""Google Earth: KML and KMZ (simplekml).
+
+Folders for the survey area, flight lines, camera stations and footprints; one shared
+style a kind. Stations are extruded points at their height above ground
+(``relativeToGround``: with no terrain model the plan keeps a constant height above
+ground, which is what that mode draws); footprints and the area are clamped to the ground
+and tessellated. Each station's balloon shows its sequence, strip, height and GSD.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import simplekml
+import simplekml.base
+
+
+def _style(color: str, width: float = 2.0, fill: str | None = None, icon_scale: float | None = None):
+    s = simplekml.Style()
+    s.linestyle.color = color
+    s.linestyle.width = width
+    if fill is not None:
+        s.polystyle.color = fill
+    if icon_scale is not None:
+        s.iconstyle.scale = icon_scale
+        s.iconstyle.color = color
+        s.iconstyle.icon.href = "http://maps.google.com/mapfiles/kml/shapes/camera.png"
+        s.labelstyle.scale = 0
+    return s
+
+
+def _ring(coords):
+    return [(float(x), float(y)) for x, y in coords]
+
+
+def build(plan, footprint_step: int = 1) -> simplekml.Kml:
+    # simplekml numbers its ids from a process-wide counter: restart it so that the same
+    # plan gives the same bytes
+    simplekml.base.Kmlable._globalid = 0
+    s = plan.summary()
+    doc = simplekml.Kml(name=f"Flight plan: {plan.area.name}")
+    doc.document.description = (
+        f"{s['camera']} {s['focal_mm']:g} mm at {s['height_m']:.1f} m above ground, GSD {s['gsd_cm']:.2f} cm; "
+        f"{s['images']} images on {s['strips']} strips, azimuth {s['azimuth_deg']:.1f} deg; "
+        f"{s['flight_time_min']:.1f} min in {s['flights']} flight(s). Station altitudes are relativeToGround: "
+        "the plan keeps a constant height above flat ground (no terrain model)."
+    )
+    st_area = _style("ff00ffff", 2.5, "3300ffff")
+    st_line = _style("ff0000ff", 2.0)
+    st_station = _style("ffffffff", 1.0, icon_scale=0.6)
+    st_fp = _style("9900ff00", 1.0, "1a00ff00")
+    st_nofly = _style("ff0000ff", 2.5, "600000ff")
+    for sty in (st_area, st_line, st_station, st_fp, st_nofly):
+        doc.document.styles.append(sty)
+
+    f_area = doc.newfolder(name="Survey area")
+    for poly in _parts(plan.area.wgs84):
+        pg = f_area.newpolygon(name=plan.area.name, outerboundaryis=_ring(_unshift(poly.exterior.coords)),
+                               innerboundaryis=[_ring(_unshift(r.coords)) for r in poly.interiors])
+        pg.tessellate = 1
+        pg.altitudemode = simplekml.AltitudeMode.clamptoground
+        pg.style = st_area
+    if plan.settings.no_fly is not None and not plan.settings.no_fly.is_empty:
+        f_nf = doc.newfolder(name="No-fly zones")
+        for poly in _parts(plan.settings.no_fly):
+            x, y = np.asarray(poly.exterior.coords).T
+            lon, lat = plan.area.lonlat(x, y)
+            pg = f_nf.newpolygon(name="no-fly", outerboundaryis=list(zip(lon, lat)))
+            pg.tessellate = 1
+            pg.style = st_nofly
+
+    f_lines = doc.newfolder(name="Flight lines")
+    for fl in plan.flights:
+        x, y = np.asarray(fl.path).T
+        lon, lat = plan.area.lonlat(x, y)
+        ln = f_lines.newlinestring(name=f"Flight {fl.number}", coords=[
+            (float(a), float(b), float(plan.height_m)) for a, b in zip(lon, lat)])
+        ln.altitudemode = simplekml.AltitudeMode.relativetoground
+        ln.style = st_line
+
+    st = plan.stations
+    gsd_cm = plan.gsd_m * 100
+    f_st = doc.newfolder(name="Camera stations")
+    for i in range(len(st)):
+        p = f_st.newpoint(name=str(int(st.seq[i])),
+                          coords=[(float(st.lon[i]), float(st.lat[i]), float(st.height_agl_m[i]))])
+        p.altitudemode = simplekml.AltitudeMode.relativetoground
+        p.extrude = 1
+        p.style = st_station
+        p.description = (f"Station {int(st.seq[i])}<br/>strip {int(st.strip[i])}, flight {int(st.flight[i])}<br/>"
+                         f"height {float(st.height_agl_m[i]):.1f} m above ground<br/>GSD {gsd_cm:.2f} cm")
+    if footprint_step:
+        f_fp = doc.newfolder(name="Footprints" + (f" (every {footprint_step}th)" if footprint_step > 1 else ""))
+        corners = plan.footprint_corners()[::footprint_step]
+        seqs = st.seq[::footprint_step]
+        lon, lat = plan.area.lonlat(corners[..., 0].ravel(), corners[..., 1].ravel())
+        lon = lon.reshape(-1, 4)
+        lat = lat.reshape(-1, 4)
+        for k in range(len(seqs)):
+            ring = [(float(lon[k, j]), float(lat[k, j])) for j in (0, 1, 2, 3, 0)]
+            pg = f_fp.newpolygon(name=f"footprint {int(seqs[k])}", outerboundaryis=ring)
+            pg.tessellate = 1
+            pg.altitudemode = simplekml.AltitudeMode.clamptoground
+            pg.style = st_fp
+    return doc
+
+
+def _parts(g):
+    return list(getattr(g, "geoms", [g]))
+
+
+def _unshift(coords):
+    return [(((x + 180.0) % 360.0) - 180.0, y) for x, y in coords]
+
+
+def write(plan, path, footprint_step: int = 1, kmz: bool = False) -> None:
+    doc = build(plan, footprint_step)
+    if kmz:
+        doc.savekmz(str(path), format=False)
+    else:
+        doc.save(str(path), format=False)

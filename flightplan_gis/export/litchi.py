@@ -1,0 +1,48 @@
+"""Litchi mission CSV: 46 columns, photos by distance interval, at most 99 waypoints a file.
+
+Waypoints at each photo segment's start (photo_distinterval = the base) and end (-1: off).
+Altitudes above the take-off point (altitudemode 0). A mission with more waypoints is split
+into parts of whole segments (98 waypoints) that fly in order.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import ExportError
+from .common import strip_waypoints
+
+MAX_WAYPOINTS = 99
+PER_PART = 98  # whole segments (two waypoints each)
+
+HEADER = (
+    ["latitude", "longitude", "altitude(m)", "heading(deg)", "curvesize(m)", "rotationdir", "gimbalmode",
+     "gimbalpitchangle"]
+    + [x for k in range(1, 16) for x in (f"actiontype{k}", f"actionparam{k}")]
+    + ["altitudemode", "speed(m/s)", "poi_latitude", "poi_longitude", "poi_altitude(m)", "poi_altitudemode",
+       "photo_timeinterval", "photo_distinterval"]
+)
+
+
+def parts(plan, flight: int | None) -> int:
+    return max(1, math.ceil(len(strip_waypoints(plan, flight)) / PER_PART))
+
+
+def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
+    wps = strip_waypoints(plan, flight)[part * PER_PART : (part + 1) * PER_PART]
+    if any(not -200 <= wp.alt_rel_home_m <= 500 for wp in wps):
+        raise ExportError("Litchi takes altitudes from -200 to 500 m above take-off; this plan flies higher")
+    out = []
+    for wp in wps:
+        actions = [-1, 0] * 15
+        dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else -1
+        out.append(
+            [f"{wp.lat:.8f}", f"{wp.lon:.8f}", f"{wp.alt_rel_home_m:.2f}", f"{wp.heading_deg % 360:.1f}",
+             0, 0, 2, -90] + actions + [0, f"{plan.speed_ms:.2f}", 0, 0, 0, 0, -1, dist])
+    return out
+
+
+def write(plan, path, flight: int | None = None, part: int = 0) -> None:
+    lines = [",".join(HEADER)] + [",".join(str(v) for v in r) for r in rows(plan, flight, part)]
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write("\n".join(lines) + "\n")

@@ -1,0 +1,71 @@
+"""QGroundControl ``.plan`` (JSON) for PX4 and ArduPilot, as plain SimpleItems.
+
+Takeoff, speed, then per photo segment a waypoint at its start, camera trigger distance
+on (MAV_CMD_DO_SET_CAM_TRIGG_DIST), a waypoint at its end, trigger off; return to launch.
+Altitudes are relative to home (frame 3, AltitudeMode 1): with no terrain model the plan
+keeps a constant height above flat ground at the home's elevation.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from .common import strip_waypoints
+
+NAV_WAYPOINT, NAV_TAKEOFF, NAV_RTL = 16, 22, 20
+DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST = 178, 206
+FRAME_MISSION, FRAME_REL_HOME = 2, 3
+
+
+def _item(jump, command, frame, params, alt=None, mode=None):
+    params = [None if (isinstance(p, float) and math.isnan(p)) else p for p in params]
+    d = {"autoContinue": True, "command": command, "doJumpId": jump, "frame": frame, "params": params,
+         "type": "SimpleItem"}
+    if alt is not None:
+        d.update(AMSLAltAboveTerrain=None, Altitude=alt, AltitudeMode=mode)
+    return d
+
+
+def build(plan, flight: int | None = None, firmware: int = 12) -> dict:
+    wps = strip_waypoints(plan, flight)
+    home_lon, home_lat = plan.home_lonlat
+    items = []
+    jump = 1
+
+    def add(cmd, frame, params, alt=None, mode=None):
+        nonlocal jump
+        items.append(_item(jump, cmd, frame, params, alt, mode))
+        jump += 1
+
+    h = round(float(plan.height_m), 2)
+    add(NAV_TAKEOFF, FRAME_REL_HOME, [0, 0, 0, None, home_lat, home_lon, h], h, 1)
+    add(DO_CHANGE_SPEED, FRAME_MISSION, [1, round(plan.speed_ms, 2), -1, 0, 0, 0, 0])
+    for wp in wps:
+        alt = round(wp.alt_rel_home_m, 2)
+        add(NAV_WAYPOINT, FRAME_REL_HOME, [0, 0, 0, None, round(wp.lat, 8), round(wp.lon, 8), alt], alt, 1)
+        dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else 0
+        add(DO_SET_CAM_TRIGG_DIST, FRAME_MISSION, [dist, 0, 1 if wp.kind == "start" else 0, 0, 0, 0, 0])
+    add(NAV_RTL, FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0])
+    return {
+        "fileType": "Plan",
+        "version": 1,
+        "groundStation": "flightplan_gis",
+        "mission": {
+            "version": 2,
+            "firmwareType": firmware,
+            "vehicleType": 2,
+            "cruiseSpeed": round(plan.speed_ms, 2),
+            "hoverSpeed": round(plan.speed_ms, 2),
+            "globalPlanAltitudeMode": 1,
+            "plannedHomePosition": [round(home_lat, 8), round(home_lon, 8), 0],
+            "items": items,
+        },
+        "geoFence": {"circles": [], "polygons": [], "version": 2},
+        "rallyPoints": {"points": [], "version": 2},
+    }
+
+
+def write(plan, path, flight: int | None = None) -> None:
+    with open(path, "w", encoding="utf-8") as fh:
+        json.dump(build(plan, flight), fh, indent=1, allow_nan=False)

@@ -1,0 +1,29 @@
+"""The station list: one row a camera station (the thesis's "text output file").
+
+Columns ``seq, lon, lat, height_m`` first (Wade 2014, Appendix A: longitude, latitude and
+height), then ``strip, flight, heading_deg, alt_rel_home_m, easting_m, northing_m,
+utm_epsg``. Degrees are WGS84; ``height_m`` is above ground; ``alt_rel_home_m`` is above the
+take-off point (equal to it on flat ground with no terrain model).
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+HEADER = "seq,lon,lat,height_m,strip,flight,heading_deg,alt_rel_home_m,easting_m,northing_m,utm_epsg"
+
+
+def write(plan, path) -> None:
+    st = plan.stations
+    buf = io.StringIO()
+    buf.write(HEADER + "\n")
+    table = np.column_stack([
+        st.seq, st.lon, st.lat, st.height_agl_m, st.strip, st.flight, st.heading_deg, st.height_agl_m, st.x, st.y,
+        np.full(len(st), plan.area.utm_epsg),
+    ])
+    np.savetxt(buf, table, delimiter=",", fmt=["%d", "%.8f", "%.8f", "%.2f", "%d", "%d", "%.2f", "%.2f", "%.3f",
+                                              "%.3f", "%d"])
+    with open(path, "w", encoding="utf-8", newline="") as fh:
+        fh.write(buf.getvalue())

@@ -1,0 +1,231 @@
+"""Every output format read back by a real reader; counts, order and coordinates match the plan."""
+
+import csv
+import json
+import zipfile
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pyogrio
+import pytest
+import shapely
+
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.errors import ExportError
+from flightplan_gis.export import write_outputs
+from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.setup import ImagingSetup
+from tests.conftest import SAMPLES
+
+ALL = ["kml", "kmz", "gpkg", "csv", "qgc", "wpl", "litchi", "wpml"]
+
+
+@pytest.fixture(scope="module")
+def plans(db):
+    out = {}
+    for name in ("football_field", "paddock_with_dam"):
+        area = SurveyArea.read(SAMPLES / f"{name}.kml")
+        out[name] = plan_survey(area, ImagingSetup(db.get("Canon EOS 6D"), 24), PlanSettings(height_m=30))
+    return out
+
+
+@pytest.fixture(scope="module")
+def written(plans, tmp_path_factory):
+    res = {}
+    for name, plan in plans.items():
+        d = tmp_path_factory.mktemp(name)
+        res[name] = (plan, d, write_outputs(plan, d, ALL))
+    return res
+
+
+@pytest.mark.parametrize("name", ["football_field", "paddock_with_dam"])
+def test_gpkg_layers_and_stations(written, name):
+    plan, d, _ = written[name]
+    f = d / f"{name}.gpkg"
+    layers = {row[0] for row in pyogrio.list_layers(f)}
+    assert {"survey_area", "flight_lines", "camera_stations", "footprints", "plan_summary"} <= layers
+    st = pyogrio.read_dataframe(f, layer="camera_stations")
+    assert len(st) == plan.images
+    for col in ("seq", "strip", "flight", "lon", "lat", "height_agl_m", "alt_rel_home_m", "heading_deg", "gsd_cm"):
+        assert col in st.columns
+    assert np.allclose(st["lon"], plan.stations.lon, atol=1e-7) and np.allclose(st["lat"], plan.stations.lat, atol=1e-7)
+    assert st.crs.to_epsg() == plan.area.utm_epsg
+    fp = pyogrio.read_dataframe(f, layer="footprints")
+    assert len(fp) == plan.images and list(fp["seq"]) == list(plan.stations.seq)
+    summary = pyogrio.read_dataframe(f, layer="plan_summary")
+    assert dict(zip(summary["key"], summary["value"]))["images"] == str(plan.images)
+
+
+@pytest.mark.parametrize("name", ["football_field", "paddock_with_dam"])
+def test_footprints_read_back_cover_the_area(written, name):
+    """Rasterise the area on a 1 m grid and count the GeoPackage's footprints over each cell."""
+    plan, d, _ = written[name]
+    fp = pyogrio.read_dataframe(d / f"{name}.gpkg", layer="footprints")
+    area = plan.area.utm
+    minx, miny, maxx, maxy = area.bounds
+    gx, gy = np.meshgrid(np.arange(minx + 0.5, maxx, 2.0), np.arange(miny + 0.5, maxy, 2.0))
+    inside = shapely.contains_xy(area, gx, gy)
+    px, py = gx[inside], gy[inside]
+    tree = shapely.STRtree(fp.geometry.values)
+    pts = shapely.points(px, py)
+    pairs = tree.query(pts, predicate="within")
+    counts = np.bincount(pairs[0], minlength=len(pts))
+    assert (counts >= 2).all()
+
+
+@pytest.mark.parametrize("ext", ["kml", "kmz"])
+def test_kml_read_by_gdal(written, ext):
+    plan, d, _ = written["football_field"]
+    f = d / f"football_field.{ext}"
+    layers = [row[0] for row in pyogrio.list_layers(f)]
+    assert {"Survey area", "Flight lines", "Camera stations", "Footprints"} <= set(layers)
+    st = pyogrio.read_dataframe(f, layer="Camera stations")
+    assert len(st) == plan.images
+    xy = shapely.get_coordinates(st.geometry.values, include_z=True)
+    assert np.allclose(xy[:, 0], plan.stations.lon, atol=1e-7)
+    assert np.allclose(xy[:, 1], plan.stations.lat, atol=1e-7)
+    assert np.allclose(xy[:, 2], plan.height_m)
+    assert len(pyogrio.read_dataframe(f, layer="Footprints")) == plan.images
+
+
+def test_kml_styles_shared_and_modes(written):
+    plan, d, _ = written["football_field"]
+    root = ET.parse(d / "football_field.kml").getroot()
+    ns = {"k": "http://www.opengis.net/kml/2.2"}
+    doc = root.find("k:Document", ns)
+    assert len(doc.findall("k:Style", ns)) == 5  # one a kind, at Document level
+    pts = root.findall(".//k:Point", ns)
+    assert len(pts) == plan.images
+    assert all(p.find("k:altitudeMode", ns).text == "relativeToGround" and p.find("k:extrude", ns).text == "1"
+               for p in pts)
+    assert "relativeToGround" in doc.find("k:description", ns).text
+
+
+def test_wpl_by_pymavlink(written):
+    from pymavlink import mavwp
+
+    plan, d, _ = written["paddock_with_dam"]
+    loader = mavwp.MAVWPLoader()
+    n = loader.load(str(d / "paddock_with_dam.waypoints"))
+    wps = [loader.wp(i) for i in range(n)]
+    assert wps[0].seq == 0 and wps[0].frame == 0  # home row
+    nav = [w for w in wps[1:] if w.command == 16]
+    segs = plan.segments
+    assert len(nav) == 2 * len(segs)
+    st = plan.stations
+    idx = [i for s in segs for i in (s.first, s.last)]
+    assert np.allclose([w.x for w in nav], st.lat[idx], atol=1e-7)  # x is latitude
+    assert np.allclose([w.y for w in nav], st.lon[idx], atol=1e-7)
+    assert all(w.frame == 3 for w in nav)
+    trig = [w for w in wps if w.command == 206]
+    assert [round(w.param1, 3) for w in trig[:2]] == [round(float(plan.geometry.base_m), 3), 0]
+    for line in (d / "paddock_with_dam.waypoints").read_text().splitlines()[1:]:
+        assert len(line.split("\t")) == 12
+
+
+def test_qgc_plan_loading_rules(written):
+    plan, d, _ = written["paddock_with_dam"]
+    doc = json.loads((d / "paddock_with_dam.plan").read_text())
+    assert doc["fileType"] == "Plan" and doc["version"] == 1
+    m = doc["mission"]
+    assert m["version"] == 2 and len(m["plannedHomePosition"]) == 3
+    items = m["items"]
+    assert [it["doJumpId"] for it in items] == list(range(1, len(items) + 1))
+    for it in items:
+        assert it["type"] == "SimpleItem" and len(it["params"]) == 7
+        assert it["frame"] in (2, 3)
+        if it["command"] in (16, 22):
+            assert it["frame"] == 3 and it["AltitudeMode"] == 1 and it["Altitude"] == it["params"][6]
+    nav = [it for it in items if it["command"] == 16]
+    st = plan.stations
+    idx = [i for s in plan.segments for i in (s.first, s.last)]
+    assert np.allclose([it["params"][4] for it in nav], st.lat[idx], atol=1e-7)
+    assert np.allclose([it["params"][5] for it in nav], st.lon[idx], atol=1e-7)
+    assert items[-1]["command"] == 20
+    # stations triggered: sum over segments of segment length / base + 1 equals the images
+    base = float(plan.geometry.base_m)
+    total = sum(round(np.hypot(s.end[0] - s.start[0], s.end[1] - s.start[1]) / base) + 1 for s in plan.segments)
+    assert total == plan.images
+
+
+def test_litchi_columns(written):
+    plan, d, _ = written["football_field"]
+    rows = list(csv.reader(open(d / "football_field_litchi.csv")))
+    assert len(rows[0]) == 46 and all(len(r) == 46 for r in rows)
+    assert rows[0][0] == "latitude" and rows[0][-1] == "photo_distinterval"
+    assert len(rows) - 1 == 2 * len(plan.segments) <= 99
+    assert float(rows[1][-1]) == pytest.approx(float(plan.geometry.base_m), abs=1e-3) and rows[2][-1] == "-1"
+
+
+def test_litchi_splits_over_99_waypoints(plans, tmp_path):
+    plan = plans["paddock_with_dam"]
+    files = write_outputs(plan, tmp_path, ["litchi"])
+    n_wp = 2 * len(plan.segments)
+    if n_wp > 99:
+        assert len(files) > 1
+    total = sum(len(open(f).read().splitlines()) - 1 for f in files)
+    assert total == n_wp and all(len(open(f).read().splitlines()) - 1 <= 99 for f in files)
+
+
+def test_wpml_kmz(written):
+    plan, d, _ = written["football_field"]
+    with zipfile.ZipFile(d / "football_field_wpml.kmz") as z:
+        assert sorted(z.namelist()) == ["wpmz/template.kml", "wpmz/waylines.wpml"]
+        root = ET.fromstring(z.read("wpmz/waylines.wpml"))
+    ns = {"k": "http://www.opengis.net/kml/2.2", "wpml": "http://www.dji.com/wpmz/1.0.2"}
+    pms = root.findall(".//k:Placemark", ns)
+    assert len(pms) == 2 * len(plan.segments)
+    lonlat = [tuple(map(float, p.find("k:Point/k:coordinates", ns).text.split(","))) for p in pms]
+    idx = [i for s in plan.segments for i in (s.first, s.last)]
+    assert np.allclose([c[0] for c in lonlat], plan.stations.lon[idx], atol=1e-7)
+    assert [int(p.find("wpml:index", ns).text) for p in pms] == list(range(len(pms)))
+    assert root.find(".//wpml:executeHeightMode", ns).text == "relativeToStartPoint"
+    ids = [int(e.text) for e in root.findall(".//wpml:actionGroupId", ns)]
+    assert len(ids) == len(set(ids)) == len(plan.segments)
+
+
+def test_csv_station_list(written):
+    plan, d, _ = written["football_field"]
+    rows = list(csv.DictReader(open(d / "football_field_stations.csv")))
+    assert list(rows[0])[:4] == ["seq", "lon", "lat", "height_m"]
+    assert len(rows) == plan.images
+    assert np.allclose([float(r["lon"]) for r in rows], plan.stations.lon, atol=1e-7)
+
+
+def test_battery_split_writes_one_mission_a_flight(db, tmp_path):
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.kml")
+    plan = plan_survey(area, ImagingSetup(db.get("Canon EOS 6D"), 24), PlanSettings(height_m=30, endurance_min=10))
+    assert len(plan.flights) > 1
+    files = write_outputs(plan, tmp_path, ["qgc", "wpl"])
+    assert len(files) == 2 * len(plan.flights)
+    first = json.loads((tmp_path / "paddock_with_dam_f2.plan").read_text())["mission"]["items"]
+    nav = [it for it in first if it["command"] == 16]
+    s2 = plan.stations.flight == 2
+    assert nav[0]["params"][4] == pytest.approx(plan.stations.lat[s2][0], abs=1e-7)  # resumes there
+
+
+def test_unwritable_output_is_one_error(plans, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    with pytest.raises(ExportError):
+        write_outputs(plans["football_field"], blocker, ["csv"])
+
+
+def test_failed_run_leaves_no_partial_files(plans, tmp_path, monkeypatch):
+    from flightplan_gis.export import wpml
+
+    def boom(*a, **k):
+        raise ExportError("simulated failure")
+
+    monkeypatch.setattr(wpml, "write", boom)
+    (tmp_path / "keep.txt").write_text("old")
+    with pytest.raises(ExportError):
+        write_outputs(plans["football_field"], tmp_path, ALL)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
+
+
+def test_outputs_are_byte_identical_across_runs(plans, tmp_path):
+    a = write_outputs(plans["football_field"], tmp_path / "a", ["kml", "csv", "qgc", "wpl", "litchi", "wpml"])
+    b = write_outputs(plans["football_field"], tmp_path / "b", ["kml", "csv", "qgc", "wpl", "litchi", "wpml"])
+    for x, y in zip(a, b):
+        assert x.read_bytes() == y.read_bytes(), x.name
