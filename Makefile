@@ -39,6 +39,9 @@ test: venv qgis-deps
 test-long: venv
 	HYPOTHESIS_PROFILE=long $(PY) -m pytest -q tests/test_properties.py
 
+plugin: venv
+	$(PY) scripts/build_plugin.py dist/flightplan_qgis.zip
+
 samples: venv
 	$(PY) sample_areas/make_samples.py
 

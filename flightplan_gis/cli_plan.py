@@ -5,19 +5,9 @@ from __future__ import annotations
 import json
 import sys
 
+
 from .errors import InputError
-
-FORMATS = ("kml", "kmz", "gpkg", "csv", "qgc", "wpl", "litchi", "wpml")
-
-
-def _formats(text: str) -> list[str]:
-    items = [t.strip().lower() for t in text.split(",") if t.strip()]
-    if items == ["all"]:
-        return list(FORMATS)
-    bad = [t for t in items if t not in FORMATS]
-    if bad or not items:
-        raise InputError(f"unknown format {', '.join(bad) or '(none)'}: choose from {','.join(FORMATS)} or all")
-    return list(dict.fromkeys(items))
+from .export import FORMATS, parse_formats
 
 
 def add_plan_commands(sub) -> None:
@@ -124,7 +114,7 @@ def cmd_plan(args) -> int:
     if args.out:
         from .export import write_outputs
 
-        written = write_outputs(plan, args.out, _formats(args.format), crs=args.crs, footprints=args.footprints)
+        written = write_outputs(plan, args.out, parse_formats(args.format), crs=args.crs, footprints=args.footprints)
     if args.json:
         out = plan.summary()
         if written:

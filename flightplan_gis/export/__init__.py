@@ -26,6 +26,22 @@ SUFFIX = {
     "wpml": ("_wpml.kmz", True),
 }
 
+FORMATS = tuple(SUFFIX)
+
+
+def parse_formats(text: str) -> list[str]:
+    """``kml,gpkg`` or ``all`` -> the list of formats; an unknown name is a user error."""
+    from ..errors import InputError
+
+    items = [t.strip().lower() for t in text.split(",") if t.strip()]
+    if items == ["all"]:
+        return list(FORMATS)
+    bad = [t for t in items if t not in FORMATS]
+    if bad or not items:
+        raise InputError(f"unknown format {', '.join(bad) or '(none)'}: choose from {','.join(FORMATS)} or all")
+    return list(dict.fromkeys(items))
+
+
 #: Above this many stations the KML footprints are thinned by default.
 KML_FOOTPRINTS_AUTO = 5000
 

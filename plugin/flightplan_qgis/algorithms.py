@@ -1,0 +1,387 @@
+"""Processing algorithms: thin adapters that convert QGIS layers to the library's geometry
+(WKB) and the library's results back to layers. No planning happens here."""
+
+import html
+import math
+
+from qgis.core import (
+    QgsCoordinateReferenceSystem,
+    QgsCoordinateTransform,
+    QgsFeature,
+    QgsFeatureSink,
+    QgsField,
+    QgsFields,
+    QgsGeometry,
+    QgsProcessing,
+    QgsProcessingAlgorithm,
+    QgsProcessingException,
+    QgsProcessingOutputNumber,
+    QgsProcessingParameterBoolean,
+    QgsProcessingParameterEnum,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterFileDestination,
+    QgsProcessingParameterFolderDestination,
+    QgsProcessingParameterNumber,
+    QgsProcessingParameterString,
+    QgsWkbTypes,
+)
+from qgis.PyQt.QtCore import QVariant
+
+LONG_SIDES = ["along", "across"]
+WGS84 = QgsCoordinateReferenceSystem("EPSG:4326")
+
+
+def _camera_names():
+    from flightplan_gis.camera import CameraDatabase
+
+    return CameraDatabase.load().names()
+
+
+def source_to_wgs84(source, context, feedback=None):
+    """A feature source's polygons as one shapely geometry in EPSG:4326 (via WKB)."""
+    import shapely
+
+    xform = QgsCoordinateTransform(source.sourceCrs(), WGS84, context.transformContext())
+    geoms = []
+    for feat in source.getFeatures():
+        if feedback is not None and feedback.isCanceled():
+            break
+        g = QgsGeometry(feat.geometry())
+        if g.isNull() or g.isEmpty():
+            continue
+        g.transform(xform)
+        geoms.append(shapely.from_wkb(bytes(g.asWkb())))
+    if not geoms:
+        raise QgsProcessingException("the input layer has no polygon features (or none are selected)")
+    return shapely.union_all(geoms) if len(geoms) > 1 else geoms[0]
+
+
+def _value(v):
+    if hasattr(v, "item"):
+        v = v.item()
+    return v
+
+
+def write_sink(alg, parameters, context, name, frame, wkb_type, crs, feedback=None):
+    """A GeoDataFrame (or DataFrame for NoGeometry) into a Processing feature sink."""
+    import shapely
+
+    geo = hasattr(frame, "geometry") and wkb_type != QgsWkbTypes.NoGeometry
+    cols = [c for c in frame.columns if not (geo and c == frame.geometry.name)]
+    fields = QgsFields()
+    for col in cols:
+        kind = frame[col].dtype.kind
+        qtype = QVariant.Int if kind in "iu" else QVariant.Double if kind == "f" else QVariant.String
+        fields.append(QgsField(col, qtype))
+    sink, dest = alg.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
+    if sink is None:
+        raise QgsProcessingException(alg.invalidSinkError(parameters, name))
+    wkbs = shapely.to_wkb(frame.geometry.to_numpy(), output_dimension=3) if geo else None
+    values = [frame[c].to_numpy() for c in cols]
+    n = len(frame)
+    for i in range(n):
+        if feedback is not None and feedback.isCanceled():
+            break
+        f = QgsFeature(fields)
+        if geo:
+            g = QgsGeometry()
+            g.fromWkb(wkbs[i])
+            f.setGeometry(g)
+        f.setAttributes([_value(v[i]) for v in values])
+        sink.addFeature(f, QgsFeatureSink.FastInsert)
+    return dest
+
+
+class _Base(QgsProcessingAlgorithm):
+    def group(self):
+        return "Flight planning"
+
+    def groupId(self):  # noqa: N802
+        return "flightplanning"
+
+    def createInstance(self):  # noqa: N802
+        return type(self)()
+
+    def _imaging_params(self, with_epoch=True):
+        self.addParameter(QgsProcessingParameterEnum("CAMERA", "Camera", options=self._cameras, defaultValue=0))
+        self.addParameter(QgsProcessingParameterNumber(
+            "FOCAL_MM", "Focal length (mm; 0 = the camera's fixed lens)", QgsProcessingParameterNumber.Double,
+            defaultValue=0.0, minValue=0.0))
+        self.addParameter(QgsProcessingParameterNumber(
+            "FORWARD_OVERLAP", "Forward overlap (%)", QgsProcessingParameterNumber.Double, 80.0, minValue=0, maxValue=95))
+        self.addParameter(QgsProcessingParameterNumber(
+            "SIDE_OVERLAP", "Side overlap (%)", QgsProcessingParameterNumber.Double, 60.0, minValue=0, maxValue=95))
+        if with_epoch:
+            self.addParameter(QgsProcessingParameterNumber(
+                "EPOCH_S", "Seconds between exposures", QgsProcessingParameterNumber.Double, 2.0, minValue=0.01))
+        self.addParameter(QgsProcessingParameterEnum(
+            "LONG_SIDE", "Sensor side along the strip", options=LONG_SIDES, defaultValue=0))
+
+    def _setup(self, parameters, context):
+        from flightplan_gis.camera import CameraDatabase
+        from flightplan_gis.setup import ImagingSetup
+
+        db = CameraDatabase.load()
+        cam = db.get(self._cameras[self.parameterAsEnum(parameters, "CAMERA", context)])
+        focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
+        epoch = self.parameterAsDouble(parameters, "EPOCH_S", context)
+        return ImagingSetup(
+            camera=cam,
+            focal_mm=cam.resolve_focal(focal if focal > 0 else None),
+            forward=self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context) / 100.0,
+            side=self.parameterAsDouble(parameters, "SIDE_OVERLAP", context) / 100.0,
+            epoch_s=epoch,
+            long_side=LONG_SIDES[self.parameterAsEnum(parameters, "LONG_SIDE", context)],
+        )
+
+    def _area(self, parameters, context, feedback):
+        from flightplan_gis.area import SurveyArea
+
+        source = self.parameterAsSource(parameters, "INPUT", context)
+        if source is None:
+            raise QgsProcessingException(self.invalidSourceError(parameters, "INPUT"))
+        name = getattr(source, "sourceName", lambda: "area")() or "area"
+        return SurveyArea.from_geometry(source_to_wgs84(source, context, feedback), name=_safe(name))
+
+
+def _safe(name):
+    keep = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in str(name))
+    return keep.strip("_") or "area"
+
+
+def _run(fn):
+    """Turn the library's user errors into Processing errors (one line, no traceback)."""
+    from flightplan_gis.errors import FlightPlanError
+
+    try:
+        return fn()
+    except FlightPlanError as exc:
+        raise QgsProcessingException(str(exc)) from None
+
+
+class PlanSurveyAlgorithm(_Base):
+    def name(self):
+        return "plan_survey"
+
+    def displayName(self):  # noqa: N802
+        return "Plan survey"
+
+    def shortHelpString(self):  # noqa: N802
+        return ("Plans a photogrammetric UAV survey over the input polygons: strips at the best azimuth, camera "
+                "stations, footprints and flight lines (Wade 2014 method). Give a flying height or a ground "
+                "pixel size. Optionally writes missions for flight software into a folder.")
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self._cameras = _camera_names()
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
+        self._imaging_params()
+        self.addParameter(QgsProcessingParameterNumber(
+            "HEIGHT_M", "Flying height above ground (m)", QgsProcessingParameterNumber.Double, optional=True,
+            minValue=0.1))
+        self.addParameter(QgsProcessingParameterNumber(
+            "GSD_CM", "Ground pixel size (cm), instead of the height", QgsProcessingParameterNumber.Double,
+            optional=True, minValue=0.001))
+        self.addParameter(QgsProcessingParameterNumber(
+            "AZIMUTH", "Strip azimuth from true north (deg; blank = best)", QgsProcessingParameterNumber.Double,
+            optional=True, minValue=-360, maxValue=360))
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            "NO_FLY", "No-fly zones", [QgsProcessing.TypeVectorPolygon], optional=True))
+        self.addParameter(QgsProcessingParameterBoolean("CROSSHATCH", "Crosshatch (second pass at 90°)", False))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            "OUTPUT_STATIONS", "Camera stations", QgsProcessing.TypeVectorPoint))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            "OUTPUT_FOOTPRINTS", "Footprints", QgsProcessing.TypeVectorPolygon))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            "OUTPUT_LINES", "Flight lines", QgsProcessing.TypeVectorLine))
+        self.addParameter(QgsProcessingParameterFolderDestination(
+            "OUTPUT_MISSION_DIR", "Mission files folder", optional=True, createByDefault=False))
+        self.addParameter(QgsProcessingParameterString(
+            "MISSION_FORMATS", "Mission formats (kml,kmz,gpkg,csv,qgc,wpl,litchi,wpml or all)",
+            defaultValue="qgc,wpl,litchi,wpml", optional=True))
+        for key, desc in (("IMAGES", "Images"), ("STRIPS", "Strips"), ("FLIGHT_TIME_MIN", "Flight time (min)"),
+                          ("GSD_CM_OUT", "Ground pixel size (cm)"), ("AZIMUTH_DEG", "Azimuth (deg)")):
+            self.addOutput(QgsProcessingOutputNumber(key, desc))
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+        return _run(lambda: self._process(parameters, context, feedback))
+
+    def _process(self, parameters, context, feedback):
+        from flightplan_gis.export import write_outputs
+        from flightplan_gis.export.gpkg import frames
+        from flightplan_gis.plan import PlanSettings, plan_survey
+
+        feedback.pushInfo("Reading the survey area")
+        area = self._area(parameters, context, feedback)
+        setup = self._setup(parameters, context)
+        height = parameters.get("HEIGHT_M")
+        gsd = parameters.get("GSD_CM")
+        height = self.parameterAsDouble(parameters, "HEIGHT_M", context) if height not in (None, "") else None
+        gsd = self.parameterAsDouble(parameters, "GSD_CM", context) / 100.0 if gsd not in (None, "") else None
+        az = parameters.get("AZIMUTH")
+        az = self.parameterAsDouble(parameters, "AZIMUTH", context) if az not in (None, "") else None
+        no_fly = None
+        nf_source = self.parameterAsSource(parameters, "NO_FLY", context)
+        if nf_source is not None:
+            no_fly = area.project(source_to_wgs84(nf_source, context, feedback))
+        feedback.setProgress(10)
+        if feedback.isCanceled():
+            return {}
+        feedback.pushInfo("Laying out strips and camera stations")
+        plan = plan_survey(area, setup, PlanSettings(
+            height_m=height, gsd_m=gsd, azimuth_deg=az, no_fly=no_fly,
+            crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context)))
+        feedback.setProgress(40)
+        feedback.pushInfo(f"{plan.images} images on {plan.strips} strips, {plan.flight_time_s / 60:.1f} min")
+        crs = QgsCoordinateReferenceSystem(f"EPSG:{plan.area.utm_epsg}")
+        layers = frames(plan, "utm")
+        out = {}
+        out["OUTPUT_STATIONS"] = write_sink(self, parameters, context, "OUTPUT_STATIONS", layers["camera_stations"],
+                                            QgsWkbTypes.PointZ, crs, feedback)
+        feedback.setProgress(60)
+        out["OUTPUT_FOOTPRINTS"] = write_sink(self, parameters, context, "OUTPUT_FOOTPRINTS", layers["footprints"],
+                                              QgsWkbTypes.Polygon, crs, feedback)
+        feedback.setProgress(80)
+        out["OUTPUT_LINES"] = write_sink(self, parameters, context, "OUTPUT_LINES", layers["flight_lines"],
+                                         QgsWkbTypes.LineStringZ, crs, feedback)
+        folder = parameters.get("OUTPUT_MISSION_DIR")
+        if folder not in (None, "") and not feedback.isCanceled():
+            from flightplan_gis.export import parse_formats
+
+            path = self.parameterAsString(parameters, "OUTPUT_MISSION_DIR", context)
+            fmts = parse_formats(self.parameterAsString(parameters, "MISSION_FORMATS", context) or "qgc,wpl,litchi,wpml")
+            files = write_outputs(plan, path, fmts)
+            feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
+            out["OUTPUT_MISSION_DIR"] = path
+        feedback.setProgress(100)
+        out.update(IMAGES=plan.images, STRIPS=plan.strips, FLIGHT_TIME_MIN=plan.flight_time_s / 60.0,
+                   GSD_CM_OUT=plan.gsd_m * 100, AZIMUTH_DEG=plan.azimuth_deg)
+        return out
+
+
+class FlightOptionsAlgorithm(_Base):
+    def name(self):
+        return "flight_options"
+
+    def displayName(self):  # noqa: N802
+        return "Flight options table (WADE_flight2014)"
+
+    def shortHelpString(self):  # noqa: N802
+        return ("The WADE_flight2014 options table for the layer's area: eight flying heights side by side with "
+                "GSD, footprint, base, strips, images, accuracies, speed, shutter and flight time.")
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self._cameras = _camera_names()
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
+        self._imaging_params()
+        self.addParameter(QgsProcessingParameterNumber(
+            "MIN_HEIGHT_M", "Lowest flying height (m)", QgsProcessingParameterNumber.Double, 20.0, minValue=0.1))
+        self.addParameter(QgsProcessingParameterNumber(
+            "STEP_M", "Height step (m)", QgsProcessingParameterNumber.Double, 5.0, minValue=0.1))
+        self.addParameter(QgsProcessingParameterNumber(
+            "COUNT", "Number of heights", QgsProcessingParameterNumber.Integer, 8, minValue=1, maxValue=100))
+        self.addParameter(QgsProcessingParameterFeatureSink("OUTPUT", "Options table", QgsProcessing.TypeVector))
+        self.addParameter(QgsProcessingParameterFileDestination(
+            "OUTPUT_HTML", "Options table (HTML)", "HTML files (*.html)", optional=True, createByDefault=False))
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+        return _run(lambda: self._process(parameters, context, feedback))
+
+    def _process(self, parameters, context, feedback):
+        import pandas as pd
+
+        from flightplan_gis.options import flight_options
+        from flightplan_gis.plan import PlanSettings, best_extent, plan_survey
+
+        area = self._area(parameters, context, feedback)
+        setup = self._setup(parameters, context)
+        h0 = self.parameterAsDouble(parameters, "MIN_HEIGHT_M", context)
+        dx, dy, az_grid = best_extent(area, setup, h0)
+        az = az_grid + area.convergence_deg
+
+        def planned(h):
+            return plan_survey(area, setup, PlanSettings(height_m=h, azimuth_deg=az)).images
+
+        table = flight_options(setup, dx, dy, h0, self.parameterAsDouble(parameters, "STEP_M", context),
+                               self.parameterAsInt(parameters, "COUNT", context), planned_images=planned)
+        df = pd.DataFrame(list(table.rows))
+        out = {"OUTPUT": write_sink(self, parameters, context, "OUTPUT", df, QgsWkbTypes.NoGeometry,
+                                    QgsCoordinateReferenceSystem(), feedback)}
+        path = parameters.get("OUTPUT_HTML")
+        if path not in (None, ""):
+            path = self.parameterAsFileOutput(parameters, "OUTPUT_HTML", context)
+            head = "".join(f"<th>{html.escape(c)}</th>" for c in df.columns)
+            body = "".join("<tr>" + "".join(f"<td>{v:.4g}</td>" if isinstance(v, float) else f"<td>{v}</td>"
+                                            for v in row) + "</tr>" for row in df.itertuples(index=False))
+            from flightplan_gis.atomic import atomic_write_text
+
+            atomic_write_text(path, f"<html><body><h1>Flight options: {html.escape(area.name)}</h1>"
+                                    f"<p>{html.escape(setup.camera.name)}, {setup.focal_mm:g} mm; Dx {dx:.1f} m, "
+                                    f"Dy {dy:.1f} m</p><table border=1><tr>{head}</tr>{body}</table></body></html>")
+            out["OUTPUT_HTML"] = path
+        return out
+
+
+class GeorefBudgetAlgorithm(_Base):
+    def name(self):
+        return "georef_budget"
+
+    def displayName(self):  # noqa: N802
+        return "Direct georeferencing budget"
+
+    def shortHelpString(self):  # noqa: N802
+        return ("Ground error of each direct georeferencing term (GNSS position, roll/pitch, yaw at the image "
+                "corner, time synchronisation) and combined, horizontal and vertical, in metres (1 sigma).")
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self._cameras = _camera_names()
+        for key, desc, default in (
+            ("HEIGHT_M", "Flying height above ground (m)", 50.0), ("SPEED_MS", "Ground speed (m/s)", 5.0),
+            ("GNSS_H_M", "GNSS horizontal sigma (m)", 0.02), ("GNSS_V_M", "GNSS vertical sigma (m)", 0.03),
+            ("ROLL_PITCH_DEG", "Roll/pitch sigma (deg)", 0.05), ("YAW_DEG", "Yaw sigma (deg)", 0.1),
+            ("SYNC_MS", "Time synchronisation error (ms)", 1.0),
+        ):
+            self.addParameter(QgsProcessingParameterNumber(key, desc, QgsProcessingParameterNumber.Double, default,
+                                                           minValue=0.0))
+        self.addParameter(QgsProcessingParameterEnum("CAMERA", "Camera (for the footprint)", options=self._cameras,
+                                                     defaultValue=0))
+        self.addParameter(QgsProcessingParameterNumber(
+            "FOCAL_MM", "Focal length (mm; 0 = the camera's fixed lens)", QgsProcessingParameterNumber.Double,
+            defaultValue=0.0, minValue=0.0))
+        self.addParameter(QgsProcessingParameterFileDestination(
+            "OUTPUT_HTML", "Budget (HTML)", "HTML files (*.html)", optional=True, createByDefault=False))
+        for key in ("POSITION_M", "TILT_M", "YAW_M", "SYNC_M", "HORIZONTAL_M", "VERTICAL_M"):
+            self.addOutput(QgsProcessingOutputNumber(key, key.lower()))
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+        return _run(lambda: self._process(parameters, context, feedback))
+
+    def _process(self, parameters, context, feedback):
+        from flightplan_gis import georef
+        from flightplan_gis.camera import CameraDatabase
+        from flightplan_gis.setup import ImagingSetup
+
+        v = {k: self.parameterAsDouble(parameters, k, context) for k in (
+            "HEIGHT_M", "SPEED_MS", "GNSS_H_M", "GNSS_V_M", "ROLL_PITCH_DEG", "YAW_DEG", "SYNC_MS")}
+        cam = CameraDatabase.load().get(self._cameras[self.parameterAsEnum(parameters, "CAMERA", context)])
+        focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
+        setup = ImagingSetup(cam, cam.resolve_focal(focal if focal > 0 else None))
+        corner = float(setup.at(v["HEIGHT_M"]).footprint_diagonal_half_m)
+        b = georef.budget(v["HEIGHT_M"], v["SPEED_MS"], v["GNSS_H_M"], v["GNSS_V_M"], v["ROLL_PITCH_DEG"],
+                          v["YAW_DEG"], v["SYNC_MS"] / 1000.0, corner)
+        out = {"POSITION_M": b.position_m, "TILT_M": b.tilt_m, "YAW_M": b.yaw_m, "SYNC_M": b.sync_m,
+               "HORIZONTAL_M": b.horizontal_m, "VERTICAL_M": b.vertical_m}
+        for k, val in out.items():
+            feedback.pushInfo(f"{k.lower()}: {val:.4f} m")
+        path = parameters.get("OUTPUT_HTML")
+        if path not in (None, ""):
+            from flightplan_gis.atomic import atomic_write_text
+
+            path = self.parameterAsFileOutput(parameters, "OUTPUT_HTML", context)
+            rows = "".join(f"<tr><td>{k.lower()}</td><td>{val:.4f}</td></tr>" for k, val in out.items())
+            atomic_write_text(path, "<html><body><h1>Direct georeferencing budget (1 sigma, m)</h1>"
+                                    f"<table border=1>{rows}</table></body></html>")
+            out["OUTPUT_HTML"] = path
+        return out

@@ -1,0 +1,40 @@
+"""Build dist/flightplan_qgis.zip: the QGIS plugin with the library inside (lib/).
+
+Installable through QGIS's Plugins > Install from ZIP. The archive is deterministic: fixed
+timestamps, sorted entries, no caches.
+"""
+
+import sys
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def files():
+    plugin = ROOT / "plugin" / "flightplan_qgis"
+    for p in sorted(plugin.rglob("*")):
+        if p.is_file() and "__pycache__" not in p.parts:
+            yield p, Path("flightplan_qgis") / p.relative_to(plugin)
+    lib = ROOT / "flightplan_gis"
+    for p in sorted(lib.rglob("*")):
+        if p.is_file() and "__pycache__" not in p.parts and p.suffix in (".py", ".toml"):
+            yield p, Path("flightplan_qgis") / "lib" / "flightplan_gis" / p.relative_to(lib)
+
+
+def build(out: Path) -> Path:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".part")
+    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for src, arc in files():
+            info = zipfile.ZipInfo(arc.as_posix(), date_time=(2020, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            z.writestr(info, src.read_bytes())
+    tmp.replace(out)
+    return out
+
+
+if __name__ == "__main__":
+    target = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "dist" / "flightplan_qgis.zip"
+    print(build(target))

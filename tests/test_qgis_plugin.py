@@ -1,0 +1,170 @@
+"""The QGIS plugin inside real QGIS (Debian's python3-qgis, headless).
+
+Skipped with the reason when QGIS's Python bindings are missing; under CI=true that is a
+failure instead, so CI never passes without having run them.
+"""
+
+import os
+import sys
+import zipfile
+
+import numpy as np
+import pyogrio
+import pytest
+
+from tests.conftest import ROOT, SAMPLES
+
+os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+
+
+def _qgis_or_skip():
+    try:
+        from qgis.core import QgsApplication  # noqa: F401
+    except Exception as exc:
+        reason = f"QGIS's Python bindings are not importable ({exc}); install python3-qgis (make test does on Debian)"
+        if os.environ.get("CI") == "true":
+            pytest.fail("CI=true: QGIS plugin tests may not be skipped: " + reason)
+        pytest.skip(reason)
+
+
+@pytest.fixture(scope="module")
+def qgis(tmp_path_factory):
+    _qgis_or_skip()
+    from qgis.core import QgsApplication
+
+    app = QgsApplication.instance()
+    if app is None:
+        app = QgsApplication([], False)
+        app.initQgis()
+    sys.path.append("/usr/share/qgis/python/plugins")
+    from processing.core.Processing import Processing
+
+    Processing.initialize()
+    # install the plugin from the built ZIP
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from build_plugin import build
+
+    plugins = tmp_path_factory.mktemp("plugins")
+    zpath = build(tmp_path_factory.mktemp("dist") / "flightplan_qgis.zip")
+    with zipfile.ZipFile(zpath) as z:
+        z.extractall(plugins)
+    sys.path.insert(0, str(plugins))
+    import flightplan_qgis
+
+    assert os.path.realpath(flightplan_qgis.__file__).startswith(os.path.realpath(str(plugins)))
+    plugin = flightplan_qgis.classFactory(None)
+    plugin.initProcessing()
+    yield app
+    plugin.unload()
+
+
+def _camera_index(name):
+    from flightplan_gis.camera import CameraDatabase
+
+    return CameraDatabase.load().names().index(name)
+
+
+def test_provider_and_algorithms_registered(qgis):
+    from qgis.core import QgsApplication
+
+    reg = QgsApplication.processingRegistry()
+    prov = reg.providerById("flightplan")
+    assert prov is not None
+    ids = sorted(a.id() for a in prov.algorithms())
+    assert ids == ["flightplan:flight_options", "flightplan:georef_budget", "flightplan:plan_survey"]
+
+
+def _run_plan(layer, tmp_path, tag, **extra):
+    import processing
+
+    params = {
+        "INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+        "FORWARD_OVERLAP": 80, "SIDE_OVERLAP": 60, "EPOCH_S": 2, "LONG_SIDE": 0,
+        "OUTPUT_STATIONS": str(tmp_path / f"{tag}_st.gpkg"),
+        "OUTPUT_FOOTPRINTS": str(tmp_path / f"{tag}_fp.gpkg"),
+        "OUTPUT_LINES": str(tmp_path / f"{tag}_ln.gpkg"),
+    }
+    params.update(extra)
+    return processing.run("flightplan:plan_survey", params)
+
+
+@pytest.mark.parametrize("name", ["football_field", "quarry_l_shape", "paddock_with_dam"])
+def test_plan_survey_equals_the_library(qgis, name, tmp_path, db):
+    from qgis.core import QgsVectorLayer
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    layer = QgsVectorLayer(str(SAMPLES / f"{name}.geojson"), name, "ogr")
+    assert layer.isValid()
+    res = _run_plan(layer, tmp_path, name)
+    plan = plan_survey(SurveyArea.read(SAMPLES / f"{name}.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
+                       PlanSettings(height_m=30))
+    st = pyogrio.read_dataframe(res["OUTPUT_STATIONS"])
+    assert len(st) == plan.images == res["IMAGES"]
+    assert list(st["seq"]) == list(plan.stations.seq)
+    for col in ("seq", "strip", "flight", "lon", "lat", "height_agl_m", "alt_rel_home_m", "heading_deg", "gsd_cm"):
+        assert col in st.columns
+    assert np.allclose(st["lon"], plan.stations.lon, atol=1e-9)
+    assert np.allclose(st["strip"], plan.stations.strip)
+    fp = pyogrio.read_dataframe(res["OUTPUT_FOOTPRINTS"])
+    assert len(fp) == plan.images
+    ln = pyogrio.read_dataframe(res["OUTPUT_LINES"])
+    assert len(ln) == len(plan.flights)
+
+
+def test_projected_layer_plans_like_its_wgs84_copy(qgis, tmp_path):
+    import geopandas as gpd
+    from qgis.core import QgsVectorLayer
+
+    gpd.read_file(SAMPLES / "quarry_l_shape.geojson").to_crs(28356).to_file(tmp_path / "mga.gpkg")
+    a = _run_plan(QgsVectorLayer(str(SAMPLES / "quarry_l_shape.geojson"), "wgs", "ogr"), tmp_path, "wgs")
+    b = _run_plan(QgsVectorLayer(str(tmp_path / "mga.gpkg"), "mga", "ogr"), tmp_path, "mga")
+    assert a["IMAGES"] == b["IMAGES"] and a["STRIPS"] == b["STRIPS"]
+    sa = pyogrio.read_dataframe(a["OUTPUT_STATIONS"])
+    sb = pyogrio.read_dataframe(b["OUTPUT_STATIONS"])
+    assert np.allclose(sa["lon"], sb["lon"], atol=1e-6) and np.allclose(sa["lat"], sb["lat"], atol=1e-6)
+
+
+def test_mission_files_and_bad_input(qgis, tmp_path):
+    from qgis.core import QgsProcessingException, QgsVectorLayer
+
+    layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
+    res = _run_plan(layer, tmp_path, "m", OUTPUT_MISSION_DIR=str(tmp_path / "missions"), MISSION_FORMATS="qgc,wpl")
+    assert sorted(p.name for p in (tmp_path / "missions").iterdir()) == ["ff.plan", "ff.waypoints"]
+    with pytest.raises(QgsProcessingException, match="exactly one"):
+        _run_plan(layer, tmp_path, "bad", HEIGHT_M=None)
+
+
+def test_flight_options_and_georef(qgis, tmp_path):
+    import processing
+    from qgis.core import QgsVectorLayer
+
+    layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
+    res = processing.run("flightplan:flight_options", {
+        "INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "EPOCH_S": 2,
+        "MIN_HEIGHT_M": 20, "OUTPUT": str(tmp_path / "opt.gpkg"), "OUTPUT_HTML": str(tmp_path / "opt.html")})
+    rows = pyogrio.read_dataframe(res["OUTPUT"], read_geometry=False)
+    assert list(rows["height_m"]) == [20, 25, 30, 35, 40, 45, 50, 55]
+    assert "images" in rows.columns and (tmp_path / "opt.html").read_text().count("<tr>") == 9
+    g = processing.run("flightplan:georef_budget", {
+        "HEIGHT_M": 50, "SPEED_MS": 5, "GNSS_H_M": 0, "GNSS_V_M": 0, "ROLL_PITCH_DEG": 0, "YAW_DEG": 0,
+        "SYNC_MS": 100, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24})
+    assert g["SYNC_M"] == pytest.approx(0.5)  # Wade 2014 section 2.4.2
+
+
+def test_missing_dependency_is_named_not_a_crash(qgis, monkeypatch):
+    from qgis.core import QgsApplication
+
+    import flightplan_qgis
+    from flightplan_qgis import deps
+
+    monkeypatch.setattr(deps, "REQUIRED", deps.REQUIRED + ("no_such_module_xyz",))
+    assert deps.missing() == ["no_such_module_xyz"]
+    assert "pip install --user no_such_module_xyz" in deps.install_hint(deps.missing())
+    plugin = flightplan_qgis.classFactory(None)
+    before = len(QgsApplication.processingRegistry().providers())
+    plugin.initProcessing()  # logs the hint, registers nothing, raises nothing
+    assert plugin.provider is None
+    assert len(QgsApplication.processingRegistry().providers()) == before
