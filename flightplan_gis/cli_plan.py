@@ -27,7 +27,7 @@ def add_plan_commands(sub) -> None:
     f = p.add_argument_group("flight")
     f.add_argument("--azimuth", type=_number("azimuth (deg)", -360, 360), help="strip direction from true north (deg); default: the best")
     f.add_argument("--crosshatch", action="store_true", help="add a second pass at 90 degrees")
-    f.add_argument("--max-speed", type=_number("speed (m/s)", 0, low_open=True), default=15.0,
+    f.add_argument("--max-speed", type=_number("survey speed (m/s)", 0, 40, low_open=True), default=15.0,
                    help="the aircraft's top survey speed (m/s, default 15)")
     f.add_argument("--turn-time", type=_number("turn time (s)", 0), default=6.0, help="seconds lost in each turn (default 6)")
     f.add_argument("--home", metavar="LAT,LON", help="take-off point")
@@ -109,12 +109,14 @@ def format_summary(plan) -> str:
 
 
 def cmd_plan(args) -> int:
+    from .export import _footprint_step, write_outputs
+
+    formats = parse_formats(args.format)  # checked before the work, with or without --out
+    _footprint_step(None, args.footprints)
     plan = build_plan(args)
     written = []
     if args.out:
-        from .export import write_outputs
-
-        written = write_outputs(plan, args.out, parse_formats(args.format), crs=args.crs, footprints=args.footprints)
+        written = write_outputs(plan, args.out, formats, crs=args.crs, footprints=args.footprints)
     if args.json:
         out = plan.summary()
         if written:

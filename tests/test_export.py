@@ -225,7 +225,7 @@ def test_failed_run_leaves_no_partial_files(plans, tmp_path, monkeypatch):
 
 
 def test_outputs_are_byte_identical_across_runs(plans, tmp_path):
-    a = write_outputs(plans["football_field"], tmp_path / "a", ["kml", "csv", "qgc", "wpl", "litchi", "wpml"])
-    b = write_outputs(plans["football_field"], tmp_path / "b", ["kml", "csv", "qgc", "wpl", "litchi", "wpml"])
+    a = write_outputs(plans["football_field"], tmp_path / "a", ALL)
+    b = write_outputs(plans["football_field"], tmp_path / "b", ALL)
     for x, y in zip(a, b):
         assert x.read_bytes() == y.read_bytes(), x.name

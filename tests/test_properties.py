@@ -67,3 +67,34 @@ def test_no_fly_zone_never_entered(geom, height, nx, ny, r):
     assert not shapely.contains_xy(nf, p.stations.x, p.stations.y).any()
     for fl in p.flights:
         assert nf.intersection(shapely.LineString(fl.path)).length < 1e-3
+
+
+@given(areas(), st.floats(25, 70), st.booleans())
+def test_exports_always_read_back(geom, height, split):
+    import json
+    import tempfile
+    from pathlib import Path
+
+    import pyogrio
+    from pymavlink import mavwp
+
+    from flightplan_gis.export import write_outputs
+
+    try:
+        area = area_from_metres(geom)
+        p = plan_survey(area, imaging_setup(), PlanSettings(height_m=height, endurance_min=6 if split else None))
+    except FlightPlanError:
+        return
+    with tempfile.TemporaryDirectory() as d:
+        files = write_outputs(p, d, ["gpkg", "kmz", "qgc", "wpl"])
+        assert len(pyogrio.read_dataframe(Path(d) / "test.gpkg", layer="camera_stations")) == p.images
+        assert len(pyogrio.read_dataframe(Path(d) / "test.kmz", layer="Camera stations")) == p.images
+        n_nav = 0
+        for f in files:
+            if f.suffix == ".waypoints":
+                loader = mavwp.MAVWPLoader()
+                loader.load(str(f))
+                n_nav += sum(1 for i in range(loader.count()) if loader.wp(i).command == 16) - 1  # minus home
+            if f.suffix == ".plan":
+                json.loads(f.read_text())
+        assert n_nav == 2 * len(p.segments)

@@ -53,6 +53,8 @@ def _footprint_step(plan, footprints: str) -> int:
     if footprints == "all":
         return 1
     if footprints == "auto":
+        if plan is None:
+            return 1
         return 1 if plan.images <= KML_FOOTPRINTS_AUTO else -(-plan.images // KML_FOOTPRINTS_AUTO)
     try:
         n = int(footprints)

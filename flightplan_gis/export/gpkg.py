@@ -88,7 +88,20 @@ def summary_table(plan) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+#: GeoPackages record a last-change time; a fixed one keeps the file byte-identical.
+FIXED_DATE = "2000-01-01T00:00:00.000Z"
+
+
 def write(plan, path, crs: str = "utm") -> None:
+    old = pyogrio.get_gdal_config_option("OGR_CURRENT_DATE")
+    pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": FIXED_DATE})
+    try:
+        _write(plan, path, crs)
+    finally:
+        pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": old})
+
+
+def _write(plan, path, crs: str) -> None:
     try:
         for name, df in frames(plan, crs).items():
             pyogrio.write_dataframe(df, path, layer=name, driver="GPKG", append=False)

@@ -114,7 +114,13 @@ def _unshift(coords):
 
 def write(plan, path, footprint_step: int = 1, kmz: bool = False) -> None:
     doc = build(plan, footprint_step)
-    if kmz:
-        doc.savekmz(str(path), format=False)
-    else:
+    if not kmz:
         doc.save(str(path), format=False)
+        return
+    # a KMZ is a zip with one top-level doc.kml; fixed timestamps keep it byte-identical
+    import zipfile
+
+    info = zipfile.ZipInfo("doc.kml", date_time=(2020, 1, 1, 0, 0, 0))
+    info.compress_type = zipfile.ZIP_DEFLATED
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr(info, doc.kml(format=False).encode("utf-8"))
