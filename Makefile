@@ -39,6 +39,9 @@ test: venv qgis-deps
 test-long: venv
 	HYPOTHESIS_PROFILE=long $(PY) -m pytest -q tests/test_properties.py
 
+bench: venv
+	$(PY) bench/bench_scale.py
+
 plugin: venv
 	$(PY) scripts/build_plugin.py dist/flightplan_qgis.zip
 

@@ -347,6 +347,61 @@ def longest_edge_azimuth(area: BaseGeometry) -> float:
     return az
 
 
+def ring_edges(g: BaseGeometry) -> np.ndarray:
+    """Every edge of every ring (exteriors and holes) as an (E, 4) array x0, y0, x1, y1."""
+    rings = shapely.get_rings(shapely.get_parts(g))
+    coords, idx = shapely.get_coordinates(rings, return_index=True)
+    same = idx[1:] == idx[:-1]
+    return np.column_stack([coords[:-1][same], coords[1:][same]])
+
+
+def scanline(edges: np.ndarray, vs: np.ndarray):
+    """Where horizontal lines v = vs cut a polygon, by the even-odd rule, vectorised.
+
+    ``edges`` from :func:`ring_edges` (in the same frame); ``vs`` sorted ascending. Returns
+    (line index, u start, u end) of every inside piece. An edge counts for the lines in
+    [min(y0, y1), max(y0, y1)), so a line through a vertex is not cut twice.
+    """
+    x0, y0, x1, y1 = edges.T
+    lo_y, hi_y = np.minimum(y0, y1), np.maximum(y0, y1)
+    lo = np.searchsorted(vs, lo_y, side="left")
+    hi = np.searchsorted(vs, hi_y, side="left")
+    counts = np.maximum(hi - lo, 0)
+    e = np.repeat(np.arange(len(edges)), counts)
+    starts = np.repeat(lo, counts)
+    line = starts + (np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts))
+    v = vs[line]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = x0[e] + (v - y0[e]) * (x1[e] - x0[e]) / (y1[e] - y0[e])
+    order = np.lexsort((u, line))
+    line, u = line[order], u[order]
+    # crossings alternate in/out along each line: pair them up
+    first = np.r_[True, line[1:] != line[:-1]]
+    rank = np.arange(len(line)) - np.maximum.accumulate(np.where(first, np.arange(len(line)), 0))
+    start = rank % 2 == 0
+    ok = start & (np.r_[line[1:], -1] == line)
+    i = np.flatnonzero(ok)
+    return line[i], u[i], u[i + 1]
+
+
+def quick_estimate(edges_uv: np.ndarray, bounds, spacing: float, footprint_along: float, speed: float,
+                   turn_s: float) -> float:
+    """A coarse flight-time estimate from the strips' centre lines (a numpy scanline).
+
+    Each piece of a line inside the area is a photo segment flown half a footprint past
+    both ends, with a turn and a hop of one spacing between segments. It screens the
+    azimuth candidates; the best few are then compared with exact layouts.
+    """
+    minu, minv, maxu, maxv = bounds
+    n = strip_count(maxv - minv, spacing)
+    vs = 0.5 * (minv + maxv) + (np.arange(n) - (n - 1) / 2.0) * spacing
+    vs = np.clip(vs, minv + 1e-6 * spacing, maxv - 1e-6 * spacing)
+    _, ua, ub = scanline(edges_uv, vs)
+    k = max(len(ua), 1)
+    dist = float((ub - ua).sum()) + k * footprint_along + (n - 1) * spacing
+    return dist / speed + turn_s * (k - 1)
+
+
 def estimate_time(p: Pass, speed: float, turn_s: float) -> float:
     """Quick flight-time estimate of a pass: photo lines, turns and the hops between strips."""
     if not p.segments:

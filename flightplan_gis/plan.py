@@ -197,25 +197,39 @@ def _resolve_height(setup: ImagingSetup, settings: PlanSettings) -> float:
     return float(settings.height_m) if settings.height_m is not None else setup.height_for_gsd(settings.gsd_m)
 
 
-def choose_azimuth(area_utm, g: Geometry, speed: float, turn_s: float, no_fly=None) -> float:
-    """The azimuth (grid) of least flight time over every edge direction and a sweep, refined.
+def choose_azimuth(area_utm, g: Geometry, speed: float, turn_s: float, no_fly=None, shortlist: int = 6) -> float:
+    """The azimuth (grid) of least flight time.
 
-    Ties (within 0.1 s) go to the direction closest to one of the area's edges, so a
-    rectangle is flown along its sides.
+    Every edge direction and a 5-degree sweep are screened with a quick estimate from the
+    strip lines; the best ``shortlist`` are laid out exactly, and the best of those is
+    refined in half-degree steps. Ties (within 0.1 s) go to the direction closest to one of
+    the area's edges, so a rectangle is flown along its sides.
     """
     base, spacing, along = float(g.base_m), float(g.line_spacing_m), float(g.footprint_along_m)
     centre = (area_utm.centroid.x, area_utm.centroid.y)
     edges = lay.candidate_azimuths(area_utm, sweep_deg=None)
+    flown = area_utm.difference(no_fly) if no_fly is not None and not no_fly.is_empty else area_utm
+    edges_xy = lay.ring_edges(flown)
 
-    def cost(az):
+    def quick(az):
+        u0, v0 = lay.turn(edges_xy[:, 0], edges_xy[:, 1], az, *centre)
+        u1, v1 = lay.turn(edges_xy[:, 2], edges_xy[:, 3], az, *centre)
+        e = np.column_stack([u0, v0, u1, v1])
+        bounds = (min(u0.min(), u1.min()), min(v0.min(), v1.min()), max(u0.max(), u1.max()), max(v0.max(), v1.max()))
+        return lay.quick_estimate(e, bounds, spacing, along, speed, turn_s)
+
+    def edge_distance(az):
+        return round(float(np.abs((edges - az + 90.0) % 180.0 - 90.0).min()), 6) if len(edges) else 0.0
+
+    def exact(az):
         p = lay.layout_pass(area_utm, az, base, spacing, along, no_fly, centre)
-        d = np.abs((edges - az + 90.0) % 180.0 - 90.0).min() if len(edges) else 0.0
-        return (round(lay.estimate_time(p, speed, turn_s), 1), round(float(d), 6), float(az))
+        return (round(lay.estimate_time(p, speed, turn_s), 1), edge_distance(az), float(az))
 
     coarse = lay.candidate_azimuths(area_utm, sweep_deg=5.0)
-    best = min(cost(a) for a in coarse)
-    fine = (best[2] + np.arange(-4.5, 5.0, 0.5)) % 180.0
-    best = min([best] + [cost(a) for a in fine])
+    ranked = sorted((round(quick(a), 1), edge_distance(a), float(a)) for a in coarse)
+    best = min(exact(q[2]) for q in ranked[:shortlist])
+    fine = (best[2] + np.arange(-2.0, 2.5, 0.5)) % 180.0
+    best = min([best] + [exact(a) for a in fine if abs(a - best[2]) > 1e-9])
     return best[2]
 
 
@@ -457,10 +471,15 @@ def coverage(plan: FlightPlan, az: float, max_cells: int = 4_000_000) -> dict:
     np.add.at(diff, (j1 + 1, i0), -1)
     np.add.at(diff, (j1 + 1, i1 + 1), 1)
     count = diff.cumsum(axis=0).cumsum(axis=1)[:nv, :nu]
-    cu = minu + (np.arange(nu) + 0.5) * cell
+    # the area's cells by a scanline through the cell centres (even-odd rule)
     cv = minv + (np.arange(nv) + 0.5) * cell
-    gu, gv = np.meshgrid(cu, cv)
-    inside = shapely.contains_xy(a, gu, gv)
+    row, ua, ub = lay.scanline(lay.ring_edges(a), cv)
+    ia = np.clip(np.ceil((ua - minu) / cell - 0.5), 0, nu).astype(int)
+    ib = np.clip(np.ceil((ub - minu) / cell - 0.5), 0, nu).astype(int)
+    mark = np.zeros((nv, nu + 1), dtype=np.int32)
+    np.add.at(mark, (row, ia), 1)
+    np.add.at(mark, (row, ib), -1)
+    inside = mark.cumsum(axis=1)[:, :nu] > 0
     cells = int(inside.sum())
     if cells == 0:
         return {"seen_1": 0.0, "seen_2": 0.0, "cell_m": cell, "cells": 0}
