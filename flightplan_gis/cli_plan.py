@@ -36,11 +36,22 @@ def add_plan_commands(sub) -> None:
     f.add_argument("--reserve", type=_number("reserve (%)", 0, 90), default=20.0, help="battery reserve in %% (default 20)")
     f.add_argument("--no-fly", metavar="FILE", help="polygons the flight path must never enter")
     f.add_argument("--height-warning", type=METRES, default=120.0, help="warn above this height (m, default 120)")
+    t = p.add_argument_group("terrain")
+    t.add_argument("--dem", metavar="FILE", help="GeoTIFF DEM (any CRS): heights above the real ground")
+    t.add_argument("--terrain", choices=("strip", "follow"), default="strip",
+                   help="with --dem: one altitude a strip (default) or follow the terrain along each strip")
+    t.add_argument("--terrain-tolerance", type=_number("terrain tolerance (m)", 0, low_open=True), default=5.0,
+                   help="follow mode: height above ground stays within this many metres (default 5)")
+    t.add_argument("--max-climb", type=_number("climb rate (m/s)", 0, low_open=True), default=3.0,
+                   help="follow mode: the aircraft's climb rate (m/s, default 3)")
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print the summary as JSON")
     o.add_argument("--out", metavar="DIR", help="write outputs into DIR")
     o.add_argument("--format", default="kml,gpkg,csv", help=f"outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)")
     o.add_argument("--crs", choices=("utm", "wgs84"), default="utm", help="GeoPackage CRS (default the plan's UTM zone)")
+    o.add_argument("--alt-frame", choices=("home", "amsl", "terrain"), default="home",
+                   help=".plan and WPL altitudes: relative to home (frame 3, default), AMSL (frame 0, needs --dem) "
+                        "or terrain (frame 10)")
     o.add_argument("--footprints", default="auto", metavar="all|none|N",
                    help="KML footprints: all, none, or every Nth (default: all up to 5000, thinned beyond)")
     p.set_defaults(func=cmd_plan)
@@ -66,6 +77,11 @@ def build_plan(args):
     area = load_area(args)
     setup = _setup(args)
     no_fly = read_no_fly(args.no_fly, area) if args.no_fly else None
+    dem = None
+    if args.dem:
+        from .terrain import Dem
+
+        dem = Dem.open(args.dem, area.utm, area.utm_epsg)
     settings = PlanSettings(
         height_m=args.height,
         gsd_m=args.gsd / 100.0 if args.gsd is not None else None,
@@ -78,6 +94,10 @@ def build_plan(args):
         reserve=args.reserve / 100.0,
         no_fly=no_fly,
         height_warning_m=args.height_warning,
+        dem=dem,
+        terrain=args.terrain,
+        terrain_tolerance_m=args.terrain_tolerance,
+        max_climb_ms=args.max_climb,
     )
     return plan_survey(area, setup, settings)
 
@@ -88,7 +108,10 @@ def format_summary(plan) -> str:
     lines = [
         f"Survey area   {s['area_name']}: {s['area_m2']:,.0f} m² ({s['area_m2'] / 1e4:.2f} ha), UTM EPSG:{s['utm_epsg']}",
         f"Camera        {s['camera']}, {s['focal_mm']:g} mm, long side {s['long_side']} the strip",
-        f"Height        {s['height_m']:.1f} m above ground; GSD {s['gsd_cm']:.2f} cm",
+        f"Height        {s['height_m']:.1f} m above ground; GSD {s['gsd_cm']:.2f} cm"
+        + (f" ({s['gsd_cm_min']:.2f} to {s['gsd_cm_max']:.2f} cm over the terrain, "
+           f"{s['gsd_within_10pct'] * 100:.0f} % of the stations within 10 %; terrain mode {s['terrain']})"
+           if s["terrain"] else ""),
         f"Footprint     {s['footprint_along_m']:.1f} m along x {s['footprint_across_m']:.1f} m across; "
         f"base {s['base_m']:.2f} m, strip spacing {s['line_spacing_m']:.2f} m",
         f"Strips        {s['strips']} at azimuth {s['azimuth_deg']:.1f}° (true north)"
@@ -116,7 +139,8 @@ def cmd_plan(args) -> int:
     plan = build_plan(args)
     written = []
     if args.out:
-        written = write_outputs(plan, args.out, formats, crs=args.crs, footprints=args.footprints)
+        written = write_outputs(plan, args.out, formats, crs=args.crs, footprints=args.footprints,
+                                alt_frame=args.alt_frame)
     if args.json:
         out = plan.summary()
         if written:

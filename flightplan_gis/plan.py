@@ -13,6 +13,7 @@ from . import layout as lay
 from . import photogrammetry as pg
 from .area import SurveyArea
 from .errors import InputError
+from . import terrain as terrain_mod
 from .setup import Geometry, ImagingSetup, check_fraction, check_positive
 
 #: Height above ground that triggers a warning (m): the common regulatory limit.
@@ -34,6 +35,10 @@ class PlanSettings:
     reserve: float = 0.20  # share of the endurance kept in reserve
     no_fly: BaseGeometry | None = None  # UTM, in the area's zone
     height_warning_m: float = DEFAULT_HEIGHT_WARNING_M
+    dem: object = field(default=None, compare=False, repr=False)  # terrain.Dem
+    terrain: str = "strip"  # with a DEM: "strip" (one altitude a strip) or "follow"
+    terrain_tolerance_m: float = 5.0
+    max_climb_ms: float = 3.0
 
     def __post_init__(self):
         if (self.height_m is None) == (self.gsd_m is None):
@@ -52,6 +57,10 @@ class PlanSettings:
         if self.endurance_min is not None:
             check_positive("endurance", self.endurance_min, "minutes")
         check_fraction("reserve", self.reserve, 0.0, 0.9)
+        if self.terrain not in ("strip", "follow"):
+            raise InputError(f"terrain mode must be strip or follow, got {self.terrain!r}")
+        check_positive("terrain tolerance", self.terrain_tolerance_m, "metres")
+        check_positive("maximum climb rate", self.max_climb_ms, "m/s")
 
 
 @dataclass(frozen=True)
@@ -67,6 +76,9 @@ class Stations:
     lon: np.ndarray
     lat: np.ndarray
     height_agl_m: np.ndarray
+    alt_rel_home_m: np.ndarray  # above the take-off point
+    ground_m: np.ndarray | None  # ground elevation (DEM's vertical datum); None without a DEM
+    alt_amsl_m: np.ndarray | None  # the station's altitude in the DEM's datum; None without a DEM
     heading_deg: np.ndarray  # direction of flight, clockwise from true north
     grid_heading_deg: np.ndarray  # the same from UTM grid north (footprints are drawn with it)
 
@@ -86,6 +98,7 @@ class FlightSegment:
     end: tuple[float, float]
     heading_deg: float
     trigger_distance_m: float
+    profile: tuple = ()  # waypoints along the segment: ((x, y, alt_rel_home_m), ...), start to end
 
 
 @dataclass(frozen=True)
@@ -103,7 +116,8 @@ class FlightPlan:
     area: SurveyArea
     setup: ImagingSetup
     settings: PlanSettings
-    geometry: Geometry  # the figures at the flying height (0-d arrays)
+    geometry: Geometry  # the layout's figures: base, spacing, footprint (0-d arrays)
+    target: Geometry  # the figures at the flying height: GSD, accuracies
     height_m: float
     azimuth_deg: float  # strips' direction, clockwise from true north, 0..180
     grid_azimuth_deg: float  # the same from UTM grid north
@@ -117,6 +131,7 @@ class FlightPlan:
     flight_time_s: float
     images_thesis: int
     coverage: dict
+    home_ground_m: float | None = None
     warnings: tuple[str, ...] = field(default_factory=tuple)
 
     @property
@@ -125,7 +140,19 @@ class FlightPlan:
 
     @property
     def gsd_m(self) -> float:
-        return float(self.geometry.gsd_m)
+        return float(self.target.gsd_m)
+
+    def station_gsd_m(self) -> np.ndarray:
+        """Ground pixel size under every station, from its height above ground."""
+        cam = self.setup.camera
+        return pg.gsd_m(self.stations.height_agl_m, cam.sensor_width_mm, cam.image_width_px, self.setup.focal_mm)
+
+    def footprint_half_sizes(self):
+        """Half the footprint along and across the strip at every station (m), from its height."""
+        cam = self.setup.camera
+        along, across = pg.footprint_m(self.stations.height_agl_m, cam.sensor_width_mm, cam.sensor_height_mm,
+                                       self.setup.focal_mm, self.setup.long_side)
+        return 0.5 * along, 0.5 * across
 
     @property
     def home_lonlat(self) -> tuple[float, float]:
@@ -134,15 +161,15 @@ class FlightPlan:
 
     def footprint_corners(self) -> np.ndarray:
         """(n, 4, 2) UTM corners of every station's nadir footprint on flat ground."""
-        g = self.geometry
-        hu, hv = 0.5 * float(g.footprint_along_m), 0.5 * float(g.footprint_across_m)
+        hu, hv = self.footprint_half_sizes()
+        hu, hv = hu[:, None], hv[:, None]
         a = np.radians(self.stations.grid_heading_deg)
         s, c = np.sin(a), np.cos(a)
         # along unit (s, c), across unit (-c, s)
-        du = np.array([1, 1, -1, -1], dtype=float) * hu
-        dv = np.array([1, -1, -1, 1], dtype=float) * hv
-        x = self.stations.x[:, None] + du[None, :] * s[:, None] - dv[None, :] * c[:, None]
-        y = self.stations.y[:, None] + du[None, :] * c[:, None] + dv[None, :] * s[:, None]
+        du = np.array([1, 1, -1, -1], dtype=float)[None, :] * hu
+        dv = np.array([1, -1, -1, 1], dtype=float)[None, :] * hv
+        x = self.stations.x[:, None] + du * s[:, None] - dv * c[:, None]
+        y = self.stations.y[:, None] + du * c[:, None] + dv * s[:, None]
         return np.stack([x, y], axis=-1)
 
     def footprints(self) -> np.ndarray:
@@ -151,6 +178,9 @@ class FlightPlan:
 
     def summary(self) -> dict:
         g = self.geometry
+        t = self.target
+        gsd = self.station_gsd_m()
+        within = float(np.mean(np.abs(gsd / float(t.gsd_m) - 1.0) <= 0.10)) if len(gsd) else 0.0
         return {
             "area_name": self.area.name,
             "utm_epsg": self.area.utm_epsg,
@@ -175,14 +205,19 @@ class FlightPlan:
             "path_length_m": round(self.path_length_m, 1),
             "flight_time_min": round(self.flight_time_s / 60.0, 2),
             "flights": len(self.flights),
-            "gsd_cm": float(g.gsd_m) * 100,
-            "sigma_xy_mm": float(g.sigma_xy_m) * 1000,
-            "sigma_z_mm": float(g.sigma_z_m) * 1000,
-            "sigma_z_all_rays_mm": float(g.sigma_z_all_rays_m) * 1000,
+            "gsd_cm": float(t.gsd_m) * 100,
+            "gsd_cm_min": float(gsd.min()) * 100,
+            "gsd_cm_max": float(gsd.max()) * 100,
+            "gsd_within_10pct": round(within, 4),
+            "sigma_xy_mm": float(t.sigma_xy_m) * 1000,
+            "sigma_z_mm": float(t.sigma_z_m) * 1000,
+            "sigma_z_all_rays_mm": float(t.sigma_z_all_rays_m) * 1000,
             "max_speed_ms": float(g.max_speed_ms),
             "speed_ms": self.speed_ms,
-            "shutter_s": float(pg.shutter_s(g.gsd_m, self.speed_ms, self.setup.blur_px)),
+            "shutter_s": float(pg.shutter_s(gsd.min(), self.speed_ms, self.setup.blur_px)),
             "shutter_at_max_speed_s": float(g.shutter_s),
+            "terrain": self.settings.terrain if self.settings.dem is not None else None,
+            "home_ground_m": self.home_ground_m,
             "home_lonlat": list(self.home_lonlat),
             "coverage": dict(self.coverage),
             "warnings": list(self.warnings),
@@ -262,7 +297,17 @@ def _stations_of_pass(p: lay.Pass, order, strip_offset: int):
 def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
     """Lay out strips and camera stations over ``area`` and predict what the survey gives."""
     height = _resolve_height(setup, settings)
-    g = setup.at(height)
+    target = setup.at(height)
+    dem = settings.dem
+    follow = dem is not None and settings.terrain == "follow"
+    tol = settings.terrain_tolerance_m
+    if follow and tol >= height:
+        raise InputError(
+            f"a terrain tolerance of {tol:g} m at {height:g} m above ground would let the aircraft touch the ground; "
+            "use a smaller --terrain-tolerance"
+        )
+    # base and spacing for the smallest footprint: the overlap never drops below the target
+    g = setup.at(height - tol) if follow else target
     warnings = []
     if height > settings.height_warning_m:
         warnings.append(
@@ -333,10 +378,65 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     if home_xy is None:
         home_xy = (float(x[0]), float(y[0]))
 
-    # the route: path distance at every station, transits around no-fly zones
-    router = lay.Router(no_fly)
     seg_start = np.array([r[1] for r in seg_records])
     seg_len = np.array([math.dist(r[4], r[5]) for r in seg_records])
+    offset_in_seg = np.hypot(x - x[seg_start[segment]], y - y[seg_start[segment]])
+
+    # altitudes: flat ground, or fitted to the DEM
+    ground = alt_amsl = None
+    home_ground = None
+    profiles = [(np.array([0.0, L]), np.array([height, height])) for L in seg_len]  # (s, alt_rel_home)
+    agl = np.full(n, height)
+    alt_rel = agl
+    if dem is not None:
+        epsg = area.utm_epsg
+        ground = dem.sample_checked(x, y, epsg, "camera stations")
+        home_ground = float(dem.sample_checked([home_xy[0]], [home_xy[1]], epsg, "home point")[0])
+        step = terrain_mod.profile_step(dem)
+        alt_amsl = np.empty(n)
+        zprof = []
+        if not follow:
+            half = 0.5 * float(g.footprint_across_m)
+            strip_top: dict[int, float] = {}
+            for r in seg_records:
+                a_rad = math.radians(r[3])
+                nx, ny = -math.cos(a_rad), math.sin(a_rad)  # across the strip
+                top = -math.inf
+                for off in (-1.0, -0.5, 0.0, 0.5, 1.0):
+                    sx, sy = r[4][0] + off * half * nx, r[4][1] + off * half * ny
+                    ex, ey = r[5][0] + off * half * nx, r[5][1] + off * half * ny
+                    top = max(top, float(terrain_mod.strip_profile(dem, (sx, sy), (ex, ey), epsg, step)[3].max()))
+                strip_top[r[0]] = max(strip_top.get(r[0], -math.inf), top)
+            for k, r in enumerate(seg_records):
+                z = strip_top[r[0]] + height
+                alt_amsl[r[1] : r[2] + 1] = z
+                zprof.append((np.array([0.0, seg_len[k]]), np.array([z, z])))
+        else:
+            steepest = 0.0
+            for k, r in enumerate(seg_records):
+                sd, _, _, gz = terrain_mod.strip_profile(dem, r[4], r[5], epsg, step)
+                want = gz + height
+                keep = terrain_mod.douglas_peucker(sd, want, 0.8 * tol)
+                ws, wz = sd[keep], want[keep]
+                if len(ws) > 1:
+                    steepest = max(steepest, float(np.max(np.abs(np.diff(wz) / np.maximum(np.diff(ws), 1e-9)))))
+                alt_amsl[r[1] : r[2] + 1] = np.interp(offset_in_seg[r[1] : r[2] + 1], ws, wz)
+                zprof.append((ws, wz))
+            if steepest > 0 and speed * steepest > settings.max_climb_ms:
+                slow = settings.max_climb_ms / steepest
+                warnings.append(
+                    f"speed lowered to {slow:.2f} m/s so that following the terrain (slopes up to "
+                    f"{math.degrees(math.atan(steepest)):.0f} deg) needs no more than {settings.max_climb_ms:g} m/s climb"
+                )
+                speed = slow
+        agl = alt_amsl - ground
+        if np.any(agl <= 0):
+            raise InputError("at this height the aircraft would be below the ground somewhere; fly higher")
+        alt_rel = alt_amsl - home_ground
+        profiles = [(ps, pz - home_ground) for ps, pz in zprof]
+
+    # the route: path distance at every station, transits around no-fly zones
+    router = lay.Router(no_fly)
     transits = []
     prev_end = home_xy
     for r in seg_records:
@@ -345,7 +445,6 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     transit_len = np.array([lay.polyline_length(t) for t in transits])
     # cumulative distance at each segment's start (the out leg from home excluded)
     t_before = np.concatenate([[0.0], np.cumsum(transit_len[1:] + seg_len[:-1])]) if len(seg_records) else np.zeros(0)
-    offset_in_seg = np.hypot(x - x[seg_start[segment]], y - y[seg_start[segment]])
     dist = t_before[segment] + offset_in_seg
     turns = segment.astype(float)  # turns flown before each station: one a segment change
     t_station = dist / speed + turns * settings.turn_s
@@ -356,13 +455,21 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         flight[i0 : i1 + 1] = fnum
     segments: list[FlightSegment] = []
-    for r in seg_records:
-        strip_no, f, l, hd, _, _ = r
+    for k, r in enumerate(seg_records):
+        strip_no, f, l, hd, p0, p1 = r
+        ps, pz = profiles[k]
         # a flight boundary may cut a segment: split it there
         cuts = [f] + [i0 for (i0, _) in flights_idx if f < i0 <= l] + [l + 1]
         for a, b in zip(cuts[:-1], cuts[1:]):
+            sa, sb = offset_in_seg[a], offset_in_seg[b - 1]
+            inner = (ps > sa + 1e-6) & (ps < sb - 1e-6)
+            svals = np.concatenate([[sa], ps[inner], [sb]])
+            zvals = np.concatenate([[alt_rel[a]], pz[inner], [alt_rel[b - 1]]])
+            L = seg_len[k] if seg_len[k] > 0 else 1.0
+            prof = tuple((float(p0[0] + (p1[0] - p0[0]) * sv / L), float(p0[1] + (p1[1] - p0[1]) * sv / L),
+                          float(zv)) for sv, zv in zip(svals, zvals))
             segments.append(FlightSegment(int(flight[a]), strip_no, a, b - 1, (float(x[a]), float(y[a])),
-                                          (float(x[b - 1]), float(y[b - 1])), hd, base))
+                                          (float(x[b - 1]), float(y[b - 1])), hd, base, prof))
     total_len = 0.0
     total_t = 0.0
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
@@ -392,7 +499,8 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     conv = area.convergence_deg
     stations = Stations(
         seq=np.arange(1, n + 1), strip=strip, segment=segment, flight=flight, x=x, y=y, lon=lon, lat=lat,
-        height_agl_m=np.full(n, height), heading_deg=(heading + conv) % 360.0, grid_heading_deg=heading,
+        height_agl_m=agl, alt_rel_home_m=alt_rel, ground_m=ground, alt_amsl_m=alt_amsl,
+        heading_deg=(heading + conv) % 360.0, grid_heading_deg=heading,
     )
     segments = [replace(s, heading_deg=(s.heading_deg + conv) % 360.0) for s in segments]
     c = area.utm.centroid
@@ -400,11 +508,11 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     images_thesis = int(pg.images_thesis(maxu - minu, maxv - minv, base, spacing)[2])
     strips_total = sum(p.strips for p in passes)
     plan = FlightPlan(
-        area=area, setup=setup, settings=settings, geometry=g, height_m=height,
+        area=area, setup=setup, settings=settings, geometry=g, target=target, height_m=height,
         azimuth_deg=float((az + area.convergence_deg) % 180.0), grid_azimuth_deg=float(az),
         strips=strips_total, stations=stations, segments=tuple(segments), flights=tuple(flights),
         home_xy=home_xy, speed_ms=speed, path_length_m=total_len, flight_time_s=total_t,
-        images_thesis=images_thesis, coverage={}, warnings=tuple(warnings),
+        images_thesis=images_thesis, coverage={}, home_ground_m=home_ground, warnings=tuple(warnings),
     )
     return replace(plan, coverage=coverage(plan, az))
 
@@ -453,7 +561,7 @@ def coverage(plan: FlightPlan, az: float, max_cells: int = 4_000_000) -> dict:
     nu = max(1, int(math.ceil((maxu - minu) / cell)))
     nv = max(1, int(math.ceil((maxv - minv) / cell)))
     u, v = lay.turn(st.x, st.y, az, c.x, c.y)
-    hu, hv = 0.5 * float(g.footprint_along_m), 0.5 * float(g.footprint_across_m)
+    hu, hv = plan.footprint_half_sizes()
     rel = (np.asarray(st.grid_heading_deg) - az) % 180.0
     crossed = np.abs(rel - 90.0) < 45.0  # second pass: the footprint is turned by 90 degrees
     eu = np.where(crossed, hv, hu)

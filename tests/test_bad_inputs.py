@@ -42,10 +42,17 @@ def test_bad_camera_file(name, tmp_path):
     assert str(BAD / name) in r.stderr  # names the file
 
 
+@pytest.mark.parametrize("name", sorted(EXPECTED["dem"]))
+def test_bad_dem(name, tmp_path):
+    out = tmp_path / "out"
+    r = flightplan(*PLAN, str(SAMPLES / "football_field.kml"), "--dem", str(BAD / name), "--out", str(out))
+    check(r, EXPECTED["dem"][name], out)
+
+
 def test_every_corpus_file_has_an_expected_error():
-    files = {p.name for p in BAD.iterdir() if p.suffix in (".kml", ".kmz", ".geojson", ".shp", ".toml")}
+    files = {p.name for p in BAD.iterdir() if p.suffix in (".kml", ".kmz", ".geojson", ".shp", ".toml", ".tif")}
     files.discard("expected.toml")
-    assert files == set(EXPECTED["area"]) | set(EXPECTED["cameras"])
+    assert files == set(EXPECTED["area"]) | set(EXPECTED["cameras"]) | set(EXPECTED["dem"])
 
 
 @pytest.mark.parametrize("args,needle", [

@@ -67,14 +67,18 @@ def _footprint_step(plan, footprints: str) -> int:
     return n
 
 
-def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "auto") -> list[Path]:
+def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "auto", alt_frame: str = "home") -> list[Path]:
     from . import gpkg, kml, litchi, qgc, stations_csv, wpl, wpml  # noqa: F401
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ExportError(f"--out {out} is a file, not a folder")
+    from .common import check_frame
+
     name = plan.area.name
     step = _footprint_step(plan, footprints)
+    if any(f in formats for f in ("qgc", "wpl")):
+        check_frame(plan, alt_frame)
     jobs = []  # (final path, writer)
     flights = [f.number for f in plan.flights]
     for fmt in formats:
@@ -93,8 +97,8 @@ def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "a
         "kmz": lambda p, f: kml.write(plan, p, footprint_step=step, kmz=True),
         "gpkg": lambda p, f: gpkg.write(plan, p, crs=crs),
         "csv": lambda p, f: stations_csv.write(plan, p),
-        "qgc": lambda p, f: qgc.write(plan, p, flight=f[0]),
-        "wpl": lambda p, f: wpl.write(plan, p, flight=f[0]),
+        "qgc": lambda p, f: qgc.write(plan, p, flight=f[0], alt_frame=alt_frame),
+        "wpl": lambda p, f: wpl.write(plan, p, flight=f[0], alt_frame=alt_frame),
         "litchi": lambda p, f: litchi.write(plan, p, flight=f[0], part=f[1]),
         "wpml": lambda p, f: wpml.write(plan, p, flight=f[0]),
     }

@@ -22,20 +22,51 @@ def flight_segments(plan, flight: int | None):
 
 
 def strip_waypoints(plan, flight: int | None) -> list[Waypoint]:
-    """Per photo segment a waypoint at its first and its last station, in flight order.
+    """Per photo segment a waypoint at its first station (trigger on), the terrain-following
+    waypoints between (trigger stays on), and its last station (trigger off), in flight order.
 
     Heights are relative to the home point; with no terrain model the ground is taken as
     flat at the home's elevation, so they equal the height above ground.
     """
-    st = plan.stations
+    segs = flight_segments(plan, flight)
+    pts = [(x, y, z, k == 0, k == len(s.profile) - 1, s) for s in segs for k, (x, y, z) in enumerate(s.profile)]
+    if not pts:
+        return []
+    lon, lat = plan.area.lonlat(np.array([p[0] for p in pts]), np.array([p[1] for p in pts]))
     out = []
-    for s in flight_segments(plan, flight):
-        for i, kind in ((s.first, "start"), (s.last, "end")):
-            out.append(Waypoint(float(st.lon[i]), float(st.lat[i]), float(st.height_agl_m[i]), kind, s.strip,
-                                s.heading_deg))
+    for (x, y, z, first, last, s), lo, la in zip(pts, lon, lat):
+        kind = "start" if first else "end" if last else "follow"
+        out.append(Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg))
     return out
+
+
+def ground_known(plan) -> bool:
+    return plan.stations.ground_m is not None
 
 
 def flight_stations(plan, flight: int | None) -> np.ndarray:
     st = plan.stations
     return np.arange(len(st)) if flight is None else np.flatnonzero(st.flight == flight)
+
+
+#: Altitude frames for MAVLink missions: name -> (MAV_FRAME, QGroundControl AltitudeMode)
+ALT_FRAMES = {"home": (3, 1), "amsl": (0, 2), "terrain": (10, 4)}
+
+
+def mission_altitude(plan, wp: Waypoint, frame: str) -> float:
+    """A waypoint's altitude in a MAVLink frame: above home, above the DEM's datum, or
+    above the terrain (the autopilot follows its own terrain data at the planned height)."""
+    if frame == "home":
+        return wp.alt_rel_home_m
+    if frame == "amsl":
+        return wp.alt_rel_home_m + (plan.home_ground_m or 0.0)
+    return float(plan.height_m)
+
+
+def check_frame(plan, frame: str) -> None:
+    from ..errors import InputError
+
+    if frame not in ALT_FRAMES:
+        raise InputError(f"altitude frame must be one of {', '.join(ALT_FRAMES)}, got {frame!r}")
+    if frame == "amsl" and not ground_known(plan):
+        raise InputError("--alt-frame amsl needs the ground elevation: give --dem FILE")

@@ -23,17 +23,21 @@ from ..errors import ExportError
 def station_table(plan) -> dict:
     """The station attributes every GIS output shares (the plugin's sinks too)."""
     st = plan.stations
-    return {
+    out = {
         "seq": st.seq.astype("int32"),
         "strip": st.strip.astype("int32"),
         "flight": st.flight.astype("int32"),
         "lon": st.lon,
         "lat": st.lat,
         "height_agl_m": st.height_agl_m,
-        "alt_rel_home_m": st.height_agl_m,
-        "heading_deg": np.round(st.heading_deg, 3),
-        "gsd_cm": np.full(len(st), plan.gsd_m * 100),
+        "alt_rel_home_m": st.alt_rel_home_m,
     }
+    if st.ground_m is not None:
+        out["alt_amsl_m"] = st.alt_amsl_m
+        out["ground_m"] = st.ground_m
+    out["heading_deg"] = np.round(st.heading_deg, 3)
+    out["gsd_cm"] = plan.station_gsd_m() * 100
+    return out
 
 
 def _reproject(plan, geoms, crs: str):
@@ -50,23 +54,22 @@ def _reproject(plan, geoms, crs: str):
 
 def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
     st = plan.stations
-    pts = shapely.points(st.x, st.y, st.height_agl_m)
-    pts, crs_name = _reproject(plan, pts, crs)
-    if crs != "utm":  # transform drops z? keep it explicitly
-        pts = shapely.points(st.lon, st.lat, st.height_agl_m)
+    z = st.alt_amsl_m if st.alt_amsl_m is not None else st.alt_rel_home_m
+    if crs == "utm":
+        pts, crs_name = shapely.points(st.x, st.y, z), f"EPSG:{plan.area.utm_epsg}"
+    else:
+        pts, crs_name = shapely.points(st.lon, st.lat, z), "EPSG:4326"
     out = {}
     out["survey_area"] = gpd.GeoDataFrame(
         {"name": [plan.area.name], "area_m2": [plan.area.area_m2]},
         geometry=_reproject(plan, np.array([plan.area.utm]), crs)[0], crs=crs_name)
-    paths = []
+    lines = []
     for fl in plan.flights:
         xy = np.asarray(fl.path)
-        paths.append(shapely.linestrings(np.column_stack([xy, np.full(len(xy), plan.height_m)])))
-    lines = np.array(paths, dtype=object)
-    if crs != "utm":
-        lines = np.array([shapely.linestrings(np.column_stack([*plan.area.lonlat(*np.asarray(fl.path).T),
-                                                               np.full(len(fl.path), plan.height_m)]))
-                          for fl in plan.flights], dtype=object)
+        if crs != "utm":
+            xy = np.column_stack(plan.area.lonlat(xy[:, 0], xy[:, 1]))
+        lines.append(shapely.linestrings(np.column_stack([xy, np.full(len(xy), plan.height_m)])))
+    lines = np.array(lines, dtype=object)
     out["flight_lines"] = gpd.GeoDataFrame(
         {"flight": [f.number for f in plan.flights], "length_m": [f.length_m for f in plan.flights],
          "time_min": [f.time_s / 60 for f in plan.flights],

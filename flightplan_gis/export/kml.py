@@ -1,10 +1,11 @@
 """Google Earth: KML and KMZ (simplekml).
 
 Folders for the survey area, flight lines, camera stations and footprints; one shared
-style a kind. Stations are extruded points at their height above ground
-(``relativeToGround``: with no terrain model the plan keeps a constant height above
-ground, which is what that mode draws); footprints and the area are clamped to the ground
-and tessellated. Each station's balloon shows its sequence, strip, height and GSD.
+style a kind. Stations are extruded points at their true altitude: ``absolute`` (the
+DEM's elevations) when the plan was made over a DEM, otherwise ``relativeToGround`` (with
+no terrain model the plan keeps a constant height above ground, which is what that mode
+draws; the document's description says which). Footprints and the area are clamped to the
+ground and tessellated. Each station's balloon shows its sequence, strip, height and GSD.
 """
 
 from __future__ import annotations
@@ -37,12 +38,19 @@ def build(plan, footprint_step: int = 1) -> simplekml.Kml:
     # plan gives the same bytes
     simplekml.base.Kmlable._globalid = 0
     s = plan.summary()
+    st = plan.stations
+    absolute = st.alt_amsl_m is not None
+    mode = simplekml.AltitudeMode.absolute if absolute else simplekml.AltitudeMode.relativetoground
+    station_z = st.alt_amsl_m if absolute else st.height_agl_m
     doc = simplekml.Kml(name=f"Flight plan: {plan.area.name}")
     doc.document.description = (
         f"{s['camera']} {s['focal_mm']:g} mm at {s['height_m']:.1f} m above ground, GSD {s['gsd_cm']:.2f} cm; "
         f"{s['images']} images on {s['strips']} strips, azimuth {s['azimuth_deg']:.1f} deg; "
-        f"{s['flight_time_min']:.1f} min in {s['flights']} flight(s). Station altitudes are relativeToGround: "
-        "the plan keeps a constant height above flat ground (no terrain model)."
+        f"{s['flight_time_min']:.1f} min in {s['flights']} flight(s). "
+        + ("Station altitudes are absolute, from the DEM's elevations plus the height above ground."
+           if absolute else
+           "Station altitudes are relativeToGround: the plan keeps a constant height above flat ground "
+           "(no terrain model).")
     )
     st_area = _style("ff00ffff", 2.5, "3300ffff")
     st_line = _style("ff0000ff", 2.0)
@@ -70,24 +78,30 @@ def build(plan, footprint_step: int = 1) -> simplekml.Kml:
 
     f_lines = doc.newfolder(name="Flight lines")
     for fl in plan.flights:
-        x, y = np.asarray(fl.path).T
+        if absolute:  # through the terrain-fitted waypoints, from and back to home
+            segs = [sg for sg in plan.segments if sg.flight == fl.number]
+            pts = [(*plan.home_xy, plan.home_ground_m)] + [(px, py, z + plan.home_ground_m) for sg in segs
+                                                          for px, py, z in sg.profile] + [(*plan.home_xy, plan.home_ground_m)]
+            x, y, z = np.asarray(pts).T
+        else:
+            x, y = np.asarray(fl.path).T
+            z = np.full(len(x), float(plan.height_m))
         lon, lat = plan.area.lonlat(x, y)
         ln = f_lines.newlinestring(name=f"Flight {fl.number}", coords=[
-            (float(a), float(b), float(plan.height_m)) for a, b in zip(lon, lat)])
-        ln.altitudemode = simplekml.AltitudeMode.relativetoground
+            (float(a), float(b), float(c)) for a, b, c in zip(lon, lat, z)])
+        ln.altitudemode = mode
         ln.style = st_line
 
-    st = plan.stations
-    gsd_cm = plan.gsd_m * 100
+    gsd_cm = plan.station_gsd_m() * 100
     f_st = doc.newfolder(name="Camera stations")
     for i in range(len(st)):
         p = f_st.newpoint(name=str(int(st.seq[i])),
-                          coords=[(float(st.lon[i]), float(st.lat[i]), float(st.height_agl_m[i]))])
-        p.altitudemode = simplekml.AltitudeMode.relativetoground
+                          coords=[(float(st.lon[i]), float(st.lat[i]), float(station_z[i]))])
+        p.altitudemode = mode
         p.extrude = 1
         p.style = st_station
         p.description = (f"Station {int(st.seq[i])}<br/>strip {int(st.strip[i])}, flight {int(st.flight[i])}<br/>"
-                         f"height {float(st.height_agl_m[i]):.1f} m above ground<br/>GSD {gsd_cm:.2f} cm")
+                         f"height {float(st.height_agl_m[i]):.1f} m above ground<br/>GSD {gsd_cm[i]:.2f} cm")
     if footprint_step:
         f_fp = doc.newfolder(name="Footprints" + (f" (every {footprint_step}th)" if footprint_step > 1 else ""))
         corners = plan.footprint_corners()[::footprint_step]

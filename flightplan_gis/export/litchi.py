@@ -13,7 +13,7 @@ from ..errors import ExportError
 from .common import strip_waypoints
 
 MAX_WAYPOINTS = 99
-PER_PART = 98  # whole segments (two waypoints each)
+PER_PART = 98  # waypoints a part: split at a segment's end where the segments allow
 
 HEADER = (
     ["latitude", "longitude", "altitude(m)", "heading(deg)", "curvesize(m)", "rotationdir", "gimbalmode",
@@ -24,18 +24,34 @@ HEADER = (
 )
 
 
+def _chunks(wps) -> list[tuple[int, int]]:
+    """Waypoint ranges of the parts: up to PER_PART each, cut after a segment's end."""
+    out, i = [], 0
+    while i < len(wps):
+        j = min(len(wps), i + PER_PART)
+        if j < len(wps):
+            ends = [k + 1 for k in range(i, j) if wps[k].kind == "end"]
+            if ends:
+                j = ends[-1]
+        out.append((i, j))
+        i = j
+    return out or [(0, 0)]
+
+
 def parts(plan, flight: int | None) -> int:
-    return max(1, math.ceil(len(strip_waypoints(plan, flight)) / PER_PART))
+    return len(_chunks(strip_waypoints(plan, flight)))
 
 
 def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
-    wps = strip_waypoints(plan, flight)[part * PER_PART : (part + 1) * PER_PART]
+    allw = strip_waypoints(plan, flight)
+    a, b = _chunks(allw)[part]
+    wps = allw[a:b]
     if any(not -200 <= wp.alt_rel_home_m <= 500 for wp in wps):
         raise ExportError("Litchi takes altitudes from -200 to 500 m above take-off; this plan flies higher")
     out = []
     for wp in wps:
         actions = [-1, 0] * 15
-        dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else -1
+        dist = round(float(plan.geometry.base_m), 3) if wp.kind in ("start", "follow") else -1
         out.append(
             [f"{wp.lat:.8f}", f"{wp.lon:.8f}", f"{wp.alt_rel_home_m:.2f}", f"{wp.heading_deg % 360:.1f}",
              0, 0, 2, -90] + actions + [0, f"{plan.speed_ms:.2f}", 0, 0, 0, 0, -1, dist])

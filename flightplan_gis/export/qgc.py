@@ -2,8 +2,9 @@
 
 Takeoff, speed, then per photo segment a waypoint at its start, camera trigger distance
 on (MAV_CMD_DO_SET_CAM_TRIGG_DIST), a waypoint at its end, trigger off; return to launch.
-Altitudes are relative to home (frame 3, AltitudeMode 1): with no terrain model the plan
-keeps a constant height above flat ground at the home's elevation.
+Altitudes are relative to home by default (frame 3, AltitudeMode 1): with no terrain model
+the plan keeps a constant height above flat ground at the home's elevation. With a DEM,
+``amsl`` writes frame 0 (AltitudeMode 2) and ``terrain`` frame 10 (AltitudeMode 4).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 
-from .common import strip_waypoints
+from .common import ALT_FRAMES, check_frame, mission_altitude, strip_waypoints
 
 NAV_WAYPOINT, NAV_TAKEOFF, NAV_RTL = 16, 22, 20
 DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST = 178, 206
@@ -27,7 +28,9 @@ def _item(jump, command, frame, params, alt=None, mode=None):
     return d
 
 
-def build(plan, flight: int | None = None, firmware: int = 12) -> dict:
+def build(plan, flight: int | None = None, firmware: int = 12, alt_frame: str = "home") -> dict:
+    check_frame(plan, alt_frame)
+    frame, mode = ALT_FRAMES[alt_frame]
     wps = strip_waypoints(plan, flight)
     home_lon, home_lat = plan.home_lonlat
     items = []
@@ -38,12 +41,14 @@ def build(plan, flight: int | None = None, firmware: int = 12) -> dict:
         items.append(_item(jump, cmd, frame, params, alt, mode))
         jump += 1
 
-    h = round(float(plan.height_m), 2)
-    add(NAV_TAKEOFF, FRAME_REL_HOME, [0, 0, 0, None, home_lat, home_lon, h], h, 1)
+    h = round(mission_altitude(plan, wps[0], alt_frame), 2)
+    add(NAV_TAKEOFF, frame, [0, 0, 0, None, home_lat, home_lon, h], h, mode)
     add(DO_CHANGE_SPEED, FRAME_MISSION, [1, round(plan.speed_ms, 2), -1, 0, 0, 0, 0])
     for wp in wps:
-        alt = round(wp.alt_rel_home_m, 2)
-        add(NAV_WAYPOINT, FRAME_REL_HOME, [0, 0, 0, None, round(wp.lat, 8), round(wp.lon, 8), alt], alt, 1)
+        alt = round(mission_altitude(plan, wp, alt_frame), 2)
+        add(NAV_WAYPOINT, frame, [0, 0, 0, None, round(wp.lat, 8), round(wp.lon, 8), alt], alt, mode)
+        if wp.kind == "follow":
+            continue
         dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else 0
         add(DO_SET_CAM_TRIGG_DIST, FRAME_MISSION, [dist, 0, 1 if wp.kind == "start" else 0, 0, 0, 0, 0])
     add(NAV_RTL, FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0])
@@ -57,8 +62,8 @@ def build(plan, flight: int | None = None, firmware: int = 12) -> dict:
             "vehicleType": 2,
             "cruiseSpeed": round(plan.speed_ms, 2),
             "hoverSpeed": round(plan.speed_ms, 2),
-            "globalPlanAltitudeMode": 1,
-            "plannedHomePosition": [round(home_lat, 8), round(home_lon, 8), 0],
+            "globalPlanAltitudeMode": mode,
+            "plannedHomePosition": [round(home_lat, 8), round(home_lon, 8), round(plan.home_ground_m or 0.0, 2)],
             "items": items,
         },
         "geoFence": {"circles": [], "polygons": [], "version": 2},
@@ -66,6 +71,6 @@ def build(plan, flight: int | None = None, firmware: int = 12) -> dict:
     }
 
 
-def write(plan, path, flight: int | None = None) -> None:
+def write(plan, path, flight: int | None = None, alt_frame: str = "home") -> None:
     with open(path, "w", encoding="utf-8") as fh:
-        json.dump(build(plan, flight), fh, indent=1, allow_nan=False)
+        json.dump(build(plan, flight, alt_frame=alt_frame), fh, indent=1, allow_nan=False)

@@ -2,8 +2,9 @@
 
 Columns ``seq, lon, lat, height_m`` first (Wade 2014, Appendix A: longitude, latitude and
 height), then ``strip, flight, heading_deg, alt_rel_home_m, easting_m, northing_m,
-utm_epsg``. Degrees are WGS84; ``height_m`` is above ground; ``alt_rel_home_m`` is above the
-take-off point (equal to it on flat ground with no terrain model).
+utm_epsg``, and with a DEM ``ground_m, alt_amsl_m``. Degrees are WGS84; ``height_m`` is
+above ground; ``alt_rel_home_m`` is above the take-off point (equal to it on flat ground
+with no terrain model); ``ground_m`` and ``alt_amsl_m`` are in the DEM's vertical datum.
 """
 
 from __future__ import annotations
@@ -18,12 +19,15 @@ HEADER = "seq,lon,lat,height_m,strip,flight,heading_deg,alt_rel_home_m,easting_m
 def write(plan, path) -> None:
     st = plan.stations
     buf = io.StringIO()
-    buf.write(HEADER + "\n")
-    table = np.column_stack([
-        st.seq, st.lon, st.lat, st.height_agl_m, st.strip, st.flight, st.heading_deg, st.height_agl_m, st.x, st.y,
-        np.full(len(st), plan.area.utm_epsg),
-    ])
-    np.savetxt(buf, table, delimiter=",", fmt=["%d", "%.8f", "%.8f", "%.2f", "%d", "%d", "%.2f", "%.2f", "%.3f",
-                                              "%.3f", "%d"])
+    cols = [st.seq, st.lon, st.lat, st.height_agl_m, st.strip, st.flight, st.heading_deg, st.alt_rel_home_m, st.x,
+            st.y, np.full(len(st), plan.area.utm_epsg)]
+    fmt = ["%d", "%.8f", "%.8f", "%.2f", "%d", "%d", "%.2f", "%.2f", "%.3f", "%.3f", "%d"]
+    header = HEADER
+    if st.ground_m is not None:
+        cols += [st.ground_m, st.alt_amsl_m]
+        fmt += ["%.2f", "%.2f"]
+        header += ",ground_m,alt_amsl_m"
+    buf.write(header + "\n")
+    np.savetxt(buf, np.column_stack(cols), delimiter=",", fmt=fmt)
     with open(path, "w", encoding="utf-8", newline="") as fh:
         fh.write(buf.getvalue())

@@ -38,11 +38,12 @@ def _placemarks(plan, wps, with_actions: bool) -> str:
     for i, wp in enumerate(wps):
         action = ""
         if with_actions and wp.kind == "start":
+            end = next(k for k in range(i, len(wps)) if wps[k].kind == "end")
             action = f"""
       <wpml:actionGroup>
         <wpml:actionGroupId>{group}</wpml:actionGroupId>
         <wpml:actionGroupStartIndex>{i}</wpml:actionGroupStartIndex>
-        <wpml:actionGroupEndIndex>{i + 1}</wpml:actionGroupEndIndex>
+        <wpml:actionGroupEndIndex>{end}</wpml:actionGroupEndIndex>
         <wpml:actionGroupMode>sequence</wpml:actionGroupMode>
         <wpml:actionTrigger>
           <wpml:actionTriggerType>multipleDistance</wpml:actionTriggerType>

@@ -69,6 +69,13 @@ def main():
     (HERE / "no_crs_metres.cpg").unlink(missing_ok=True)
     w("camera_missing_field.toml", '[[camera]]\nname = "Half Cam"\nsensor_width_mm = 23.5\n'
                                    'image_width_px = 6000\nimage_height_px = 4000\nfocal_mm = [20]\nsource = "x"\n')
+    # a DEM whose CRS was lost
+    import rasterio
+    from rasterio.transform import from_origin
+
+    with rasterio.open(HERE / "dem_no_crs.tif", "w", driver="GTiff", width=4, height=4, count=1, dtype="float32",
+                       transform=from_origin(151.69, -32.88, 0.005, 0.005)) as dst:
+        dst.write(__import__("numpy").full((4, 4), 100, dtype="float32"), 1)
     # valid but awkward: Latin-1 names (read, not refused) and an area across the antimeridian
     (HERE.parent / "latin1_names.geojson").write_bytes(fc([{"type": "Polygon", "coordinates": [SQUARE]}],
                                                           {"name": "Caf\u00e9 Ried"}).encode("latin-1"))

@@ -1,0 +1,143 @@
+"""Terrain: sample a DEM (GeoTIFF, any CRS) under the plan, and fit altitudes to it.
+
+- :class:`Dem` reads the part of a GeoTIFF under the area (rasterio) and samples it with
+  bilinear interpolation at UTM points, vectorised (pyproj to the DEM's CRS, the inverse
+  affine transform to fractional pixels).
+- ``strip`` mode flies each strip at one altitude: the highest ground under it plus the
+  height, so the height above ground is never below the target.
+- ``follow`` mode inserts waypoints along each strip (a Douglas-Peucker fit of the
+  ground-plus-height profile) so the height above ground stays within the tolerance.
+
+Base and strip spacing are computed for the smallest footprint: at the height in ``strip``
+mode, at height - tolerance in ``follow`` mode, so the overlap never drops below the target.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pyproj import CRS, Transformer
+
+from .errors import TerrainError
+
+MODES = ("strip", "follow")
+
+
+@dataclass(frozen=True)
+class Dem:
+    """A DEM window in memory: elevations (m), its affine transform, CRS and nodata mask."""
+
+    path: str
+    data: np.ndarray  # float64, NaN where nodata
+    transform: tuple  # affine a, b, c, d, e, f
+    crs_wkt: str
+    resolution_m: float
+
+    @classmethod
+    def open(cls, path, area_utm, utm_epsg: int, margin_m: float = 200.0) -> "Dem":
+        """Read the window of ``path`` that covers ``area_utm`` (grown by ``margin_m``)."""
+        import rasterio
+        from rasterio.windows import from_bounds
+
+        try:
+            src = rasterio.open(path)
+        except Exception as exc:  # rasterio raises RasterioIOError and friends
+            raise TerrainError(f"cannot read the DEM {path}: {str(exc).splitlines()[0]}") from None
+        with src:
+            if src.crs is None:
+                raise TerrainError(f"the DEM {path} has no CRS: assign one (e.g. gdal_edit.py -a_srs EPSG:...)")
+            dem_crs = CRS.from_wkt(src.crs.to_wkt())
+            t = Transformer.from_crs(utm_epsg, dem_crs, always_xy=True)
+            grown = area_utm.buffer(margin_m)
+            gx, gy = np.asarray(grown.exterior.coords).T
+            dx, dy = t.transform(gx, gy)
+            left, bottom, right, top = src.bounds
+            # how much of the area the DEM misses
+            import shapely
+
+            inv = Transformer.from_crs(dem_crs, utm_epsg, always_xy=True)
+            box = shapely.box(left, bottom, right, top).segmentize(max(right - left, top - bottom) / 64)
+            bx, by = np.asarray(box.exterior.coords).T
+            box_utm = shapely.Polygon(np.column_stack(inv.transform(bx, by)))
+            missing = area_utm.difference(box_utm).area
+            if missing > 1e-6 * area_utm.area:
+                raise TerrainError(
+                    f"the DEM {path} does not cover the area: {missing:,.0f} m² "
+                    f"({missing / area_utm.area * 100:.1f} %) lie outside it; use a DEM that covers the whole area"
+                )
+            w = from_bounds(max(left, dx.min()), max(bottom, dy.min()), min(right, dx.max()), min(top, dy.max()),
+                            src.transform).round_offsets().round_lengths()
+            w = w.intersection(rasterio.windows.Window(0, 0, src.width, src.height))
+            band = src.read(1, window=w, masked=True).astype("float64")
+            data = np.where(np.ma.getmaskarray(band), np.nan, np.ma.getdata(band))
+            tr = src.window_transform(w)
+            res = abs(tr.a) if dem_crs.is_projected else abs(tr.a) * 111_320.0
+        return cls(str(path), data, (tr.a, tr.b, tr.c, tr.d, tr.e, tr.f), dem_crs.to_wkt(), float(res))
+
+    def sample(self, x_utm, y_utm, utm_epsg: int) -> np.ndarray:
+        """Bilinear elevations at UTM points; NaN outside the window or over nodata."""
+        t = Transformer.from_crs(utm_epsg, CRS.from_wkt(self.crs_wkt), always_xy=True)
+        x, y = t.transform(np.asarray(x_utm, dtype=float), np.asarray(y_utm, dtype=float))
+        a, b, c, d, e, f = self.transform
+        det = a * e - b * d
+        col = ((x - c) * e - (y - f) * b) / det - 0.5
+        row = ((y - f) * a - (x - c) * d) / det - 0.5
+        h, w = self.data.shape
+        c0 = np.floor(col).astype(int)
+        r0 = np.floor(row).astype(int)
+        fc, fr = col - c0, row - r0
+        c0c, c1c = np.clip(c0, 0, w - 1), np.clip(c0 + 1, 0, w - 1)
+        r0c, r1c = np.clip(r0, 0, h - 1), np.clip(r0 + 1, 0, h - 1)
+        z = (self.data[r0c, c0c] * (1 - fc) * (1 - fr) + self.data[r0c, c1c] * fc * (1 - fr)
+             + self.data[r1c, c0c] * (1 - fc) * fr + self.data[r1c, c1c] * fc * fr)
+        outside = (col < -0.5) | (row < -0.5) | (col > w - 0.5) | (row > h - 0.5)
+        return np.where(outside, np.nan, z)
+
+    def sample_checked(self, x_utm, y_utm, utm_epsg: int, what: str) -> np.ndarray:
+        z = self.sample(x_utm, y_utm, utm_epsg)
+        bad = ~np.isfinite(z)
+        if bad.any():
+            raise TerrainError(
+                f"the DEM {self.path} has no data under {int(bad.sum())} of {bad.size} {what}; "
+                "fill its gaps or use another DEM"
+            )
+        return z
+
+
+def douglas_peucker(s: np.ndarray, z: np.ndarray, tol: float) -> np.ndarray:
+    """Indices of the profile points (s, z) kept so no point lies more than ``tol`` off
+    the straight lines between kept ones (vertical distance)."""
+    keep = np.zeros(len(s), dtype=bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, len(s) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        ss, zz = s[i + 1 : j], z[i + 1 : j]
+        line = z[i] + (z[j] - z[i]) * (ss - s[i]) / (s[j] - s[i]) if s[j] > s[i] else np.full_like(zz, z[i])
+        dev = np.abs(zz - line)
+        k = int(np.argmax(dev))
+        if dev[k] > tol:
+            m = i + 1 + k
+            keep[m] = True
+            stack.append((i, m))
+            stack.append((m, j))
+    return np.flatnonzero(keep)
+
+
+def profile_step(dem: Dem) -> float:
+    """Sampling step along a strip: half the DEM's resolution, at least 1 m."""
+    return max(1.0, 0.5 * dem.resolution_m)
+
+
+def strip_profile(dem: Dem, start, end, utm_epsg: int, step: float):
+    """Ground along a segment: distances from the start, points and elevations."""
+    length = math.dist(start, end)
+    n = max(2, int(math.ceil(length / step)) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    x = start[0] + (end[0] - start[0]) * t
+    y = start[1] + (end[1] - start[1]) * t
+    return t * length, x, y, dem.sample_checked(x, y, utm_epsg, "points along the strips")

@@ -1,0 +1,196 @@
+"""Planning over a DEM: heights above the real ground, coverage on the terrain, exports."""
+
+import csv
+import json
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+
+import numpy as np
+import pyogrio
+import pytest
+import rasterio
+from pymavlink import mavwp
+from rasterio.transform import from_origin
+
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.errors import InputError, TerrainError
+from flightplan_gis.export import write_outputs
+from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.setup import ImagingSetup
+from flightplan_gis.terrain import Dem, douglas_peucker
+from tests.conftest import SAMPLES
+from tests.helpers import EPSG, ORIGIN, area_from_metres, imaging_setup, rotated_rect
+
+
+def slope_dem(path, grade=0.15, crs=EPSG, nodata_box=None, with_crs=True):
+    """A plane rising `grade` to the east around the helpers' origin, 5 m cells, 2 km square."""
+    res, n = 5.0, 400
+    x0, y0 = ORIGIN[0] - 1000, ORIGIN[1] + 1000
+    gx, gy = np.meshgrid(x0 + (np.arange(n) + 0.5) * res, y0 - (np.arange(n) + 0.5) * res)
+    z = (300.0 + grade * (gx - ORIGIN[0])).astype("float32")
+    if nodata_box is not None:
+        z[nodata_box] = -9999
+    kw = dict(crs=f"EPSG:{crs}") if with_crs else {}
+    with rasterio.open(path, "w", driver="GTiff", width=n, height=n, count=1, dtype="float32",
+                       transform=from_origin(x0, y0, res, res), nodata=-9999, **kw) as dst:
+        dst.write(z, 1)
+    return path
+
+
+def plan_over(area, dem_path, **kw):
+    dem = Dem.open(dem_path, area.utm, area.utm_epsg)
+    return plan_survey(area, imaging_setup(), PlanSettings(height_m=kw.pop("height", 40.0), dem=dem, **kw))
+
+
+@pytest.fixture(scope="module")
+def hill_plans(db):
+    area = SurveyArea.read(SAMPLES / "hill_site.geojson")
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg)
+    return {mode: plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, terrain=mode, terrain_tolerance_m=4))
+            for mode in ("strip", "follow")}
+
+
+def test_slope_follow_keeps_height_within_tolerance(tmp_path):
+    area = area_from_metres(rotated_rect(600, 300, 0))
+    p = plan_over(area, slope_dem(tmp_path / "slope.tif"), terrain="follow", terrain_tolerance_m=3.0)
+    assert np.all(np.abs(p.stations.height_agl_m - 40.0) <= 3.0 + 1e-6)
+    assert p.stations.ground_m.max() - p.stations.ground_m.min() > 80  # the slope is really there
+    assert p.coverage["seen_2"] == 1.0
+
+
+def test_slope_strip_never_below_target(tmp_path):
+    area = area_from_metres(rotated_rect(600, 300, 0))
+    p = plan_over(area, slope_dem(tmp_path / "slope.tif"), terrain="strip", azimuth_deg=0.0)  # strips up the slope
+    assert np.all(p.stations.height_agl_m >= 40.0 - 1e-6)
+    for s in np.unique(p.stations.strip):  # one altitude a strip
+        assert np.ptp(p.stations.alt_amsl_m[p.stations.strip == s]) < 1e-9
+    assert p.coverage["seen_2"] == 1.0
+
+
+def test_hill_follow_and_strip(hill_plans):
+    f, s = hill_plans["follow"], hill_plans["strip"]
+    assert np.all(np.abs(f.stations.height_agl_m - 60) <= 4 + 1e-6)
+    assert np.all(s.stations.height_agl_m >= 60 - 1e-6)
+    assert f.coverage["seen_2"] == 1.0 and s.coverage["seen_2"] == 1.0
+    sf, ss = f.summary(), s.summary()
+    assert sf["gsd_within_10pct"] == 1.0 and ss["gsd_within_10pct"] < 0.5  # following keeps the GSD
+    assert ss["gsd_cm_max"] > 2 * ss["gsd_cm_min"]
+    # follow mode lays out for the smallest footprint (height - tolerance)
+    assert float(f.geometry.base_m) == pytest.approx(float(s.geometry.base_m) * 56 / 60)
+
+
+def test_douglas_peucker_bound():
+    s = np.linspace(0, 1000, 501)
+    z = 50 * np.sin(s / 90.0) + 0.02 * s
+    keep = douglas_peucker(s, z, 2.0)
+    assert keep[0] == 0 and keep[-1] == 500 and len(keep) < 100
+    assert np.max(np.abs(np.interp(s, s[keep], z[keep]) - z)) <= 2.0 + 1e-9
+
+
+def test_heights_round_trip_through_every_export(hill_plans, tmp_path):
+    p = hill_plans["follow"]
+    st = p.stations
+    files = write_outputs(p, tmp_path, ["kml", "gpkg", "csv", "qgc", "wpl", "litchi", "wpml"])
+    home = p.home_ground_m
+    # KML: absolute, the DEM's elevations
+    ns = {"k": "http://www.opengis.net/kml/2.2"}
+    root = ET.parse(tmp_path / "hill_site.kml").getroot()
+    pts = root.findall(".//k:Folder[k:name='Camera stations']//k:Point", ns)
+    assert {pt.find("k:altitudeMode", ns).text for pt in pts} == {"absolute"}
+    z = np.array([float(pt.find("k:coordinates", ns).text.split(",")[2]) for pt in pts])
+    assert np.allclose(z, st.alt_amsl_m, atol=1e-6)
+    # GeoPackage
+    g = pyogrio.read_dataframe(tmp_path / "hill_site.gpkg", layer="camera_stations")
+    assert np.allclose(g["alt_amsl_m"], st.alt_amsl_m) and np.allclose(g["ground_m"], st.ground_m)
+    assert np.allclose(g["alt_amsl_m"] - g["ground_m"], g["height_agl_m"])
+    assert np.allclose(g["alt_rel_home_m"], st.alt_amsl_m - home)
+    # CSV
+    rows = list(csv.DictReader(open(tmp_path / "hill_site_stations.csv")))
+    assert np.allclose([float(r["alt_amsl_m"]) for r in rows], st.alt_amsl_m, atol=0.006)
+    # .plan relative to home: the first waypoint is the first station
+    items = json.loads((tmp_path / "hill_site.plan").read_text())["mission"]["items"]
+    nav = [it for it in items if it["command"] == 16]
+    assert nav[0]["frame"] == 3 and nav[0]["params"][6] == pytest.approx(st.alt_amsl_m[0] - home, abs=0.01)
+    # WPL: home row at the ground's elevation, items relative to home
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(tmp_path / "hill_site.waypoints"))
+    assert loader.wp(0).z == pytest.approx(home, abs=1e-3)
+    first = next(loader.wp(i) for i in range(1, loader.count()) if loader.wp(i).command == 16)
+    assert first.z == pytest.approx(st.alt_amsl_m[0] - home, abs=1e-3)
+    # Litchi above take-off, WPML relative to the start point
+    lit = sorted(f for f in files if f.name.endswith("_litchi.csv"))
+    assert float(list(csv.reader(open(lit[0])))[1][2]) == pytest.approx(st.alt_amsl_m[0] - home, abs=0.01)
+    with zipfile.ZipFile(tmp_path / "hill_site_wpml.kmz") as zf:
+        w = ET.fromstring(zf.read("wpmz/waylines.wpml"))
+    wns = {"wpml": "http://www.dji.com/wpmz/1.0.2"}
+    assert float(w.find(".//wpml:executeHeight", wns).text) == pytest.approx(st.alt_amsl_m[0] - home, abs=0.01)
+    # AMSL and terrain frames on request
+    write_outputs(p, tmp_path / "amsl", ["qgc", "wpl"], alt_frame="amsl")
+    a = [it for it in json.loads((tmp_path / "amsl" / "hill_site.plan").read_text())["mission"]["items"]
+         if it["command"] == 16]
+    assert a[0]["frame"] == 0 and a[0]["AltitudeMode"] == 2
+    assert a[0]["params"][6] == pytest.approx(st.alt_amsl_m[0], abs=0.01)
+    write_outputs(p, tmp_path / "terr", ["qgc"], alt_frame="terrain")
+    t = [it for it in json.loads((tmp_path / "terr" / "hill_site.plan").read_text())["mission"]["items"]
+         if it["command"] == 16]
+    assert t[0]["frame"] == 10 and t[0]["params"][6] == 60
+
+
+def test_follow_waypoints_between_strip_ends(hill_plans):
+    p = hill_plans["follow"]
+    assert max(len(s.profile) for s in p.segments) > 2  # waypoints inserted over the hill
+
+
+def test_home_elevation_from_the_dem(db):
+    area = SurveyArea.read(SAMPLES / "hill_site.geojson")
+    dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg)
+    c = area.wgs84.centroid
+    p = plan_survey(area, ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5),
+                    PlanSettings(height_m=60, dem=dem, home_lonlat=(c.x, c.y)))
+    hx, hy = p.home_xy
+    assert p.home_ground_m == pytest.approx(float(dem.sample([hx], [hy], area.utm_epsg)[0]))
+
+
+def test_dem_that_misses_part_of_the_area(tmp_path):
+    """The slope DEM spans 2 km around the origin; an area 900 m east sticks out of it."""
+    import shapely
+
+    path = slope_dem(tmp_path / "s.tif")
+    inside = area_from_metres(rotated_rect(600, 300, 0))
+    assert Dem.open(path, inside.utm, inside.utm_epsg).data.size > 0
+    moved = area_from_metres(shapely.affinity.translate(rotated_rect(600, 300, 0), 900, 0))
+    with pytest.raises(TerrainError, match=r"does not cover the area: [\d,]+ m² \(\d+\.\d %\)"):
+        Dem.open(path, moved.utm, moved.utm_epsg)
+
+
+def test_dem_without_crs_and_with_nodata(tmp_path):
+    area = area_from_metres(rotated_rect(600, 300, 0))
+    with pytest.raises(TerrainError, match="no CRS"):
+        Dem.open(slope_dem(tmp_path / "n.tif", with_crs=False), area.utm, area.utm_epsg)
+    holes = slope_dem(tmp_path / "h.tif", nodata_box=(slice(190, 210), slice(190, 210)))
+    with pytest.raises(TerrainError, match="no data under"):
+        plan_over(area, holes)
+
+
+def test_tolerance_that_reaches_the_ground(tmp_path):
+    area = area_from_metres(rotated_rect(600, 300, 0))
+    with pytest.raises(InputError, match="tolerance"):
+        plan_over(area, slope_dem(tmp_path / "s.tif"), height=10, terrain="follow", terrain_tolerance_m=10)
+
+
+def test_cli_terrain_and_bad_dem(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "flightplan_gis.cli", "plan", str(SAMPLES / "hill_site.geojson"),
+                        "--camera", "DJI Phantom 4 RTK", "--epoch", "2.5", "--height", "60", "--dem",
+                        str(SAMPLES / "hill_dem.tif"), "--terrain", "follow", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["terrain"] == "follow" and d["gsd_cm_min"] < d["gsd_cm"] < d["gsd_cm_max"]
+    bad = tmp_path / "nocrs.tif"
+    slope_dem(bad, with_crs=False)
+    r = subprocess.run([sys.executable, "-m", "flightplan_gis.cli", "plan", str(SAMPLES / "football_field.kml"),
+                        "--camera", "Canon EOS 6D", "--focal", "24", "--height", "30", "--dem", str(bad)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "no CRS" in r.stderr
