@@ -78,10 +78,11 @@ SECONDS = _number("trigger interval (s)", 0, low_open=True)
 METRES = _number("height (m)", 0, low_open=True)
 
 
-def _add_imaging(p: argparse.ArgumentParser, epoch_default: float | None = 2.0) -> None:
+def _add_imaging(p: argparse.ArgumentParser, epoch_default: float | None = 2.0, camera: bool = True) -> None:
     g = p.add_argument_group("camera and overlaps")
-    g.add_argument("--camera", required=True, help="camera name from `flightplan cameras`")
-    g.add_argument("--focal", type=POSITIVE_MM, help="lens focal length in mm (optional for fixed-lens cameras)")
+    if camera:
+        g.add_argument("--camera", required=True, help="camera name from `flightplan cameras`")
+        g.add_argument("--focal", type=POSITIVE_MM, help="lens focal length in mm (optional for fixed-lens cameras)")
     g.add_argument("--forward", type=PERCENT, default=80.0, help="forward overlap in %% (default 80)")
     g.add_argument("--side", type=PERCENT, default=60.0, help="side overlap in %% (default 60)")
     g.add_argument("--epoch", type=SECONDS, default=epoch_default, help="seconds between exposures (default 2)")
@@ -194,6 +195,10 @@ def cmd_options(args) -> int:
     table = flight_options(setup, dx, dy, args.min_height, args.step, args.count, planned_images=planned)
     if args.csv:
         write_csv(table, args.csv)
+    if args.plot:
+        from .report import write_height_plot
+
+        write_height_plot(setup, args.min_height, args.plot)
     if args.json:
         print(json.dumps(table.to_dict(), indent=2))
     else:
@@ -285,6 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--count", type=_count, default=8, help="number of heights (default 8)")
     o.add_argument("--json", action="store_true", help="machine-readable output")
     o.add_argument("--csv", metavar="FILE", help="also write the table as CSV")
+    o.add_argument("--plot", metavar="FILE.png", help="draw GSD and accuracy against height (thesis figs. 23, 25)")
     o.set_defaults(func=cmd_options)
 
     g = sub.add_parser("georef", help="direct georeferencing error budget")

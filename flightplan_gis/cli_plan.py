@@ -11,9 +11,53 @@ from .export import FORMATS, parse_formats
 
 
 def add_plan_commands(sub) -> None:
+    p = sub.add_parser("plan", help="plan a survey area: strips, camera stations, outputs")
+    _add_plan_args(p)
+    o = p.add_argument_group("output")
+    o.add_argument("--json", action="store_true", help="print the summary as JSON")
+    o.add_argument("--out", metavar="DIR", help="write outputs into DIR")
+    o.add_argument("--format", default="kml,gpkg,csv", help=f"outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)")
+    o.add_argument("--crs", choices=("utm", "wgs84"), default="utm", help="GeoPackage CRS (default the plan's UTM zone)")
+    o.add_argument("--alt-frame", choices=("home", "amsl", "terrain"), default="home",
+                   help=".plan and WPL altitudes: relative to home (frame 3, default), AMSL (frame 0, needs --dem) "
+                        "or terrain (frame 10)")
+    o.add_argument("--footprints", default="auto", metavar="all|none|N",
+                   help="KML footprints: all, none, or every Nth (default: all up to 5000, thinned beyond)")
+    p.set_defaults(func=cmd_plan)
+
+    r = sub.add_parser("report", help="the survey report: HTML and PDF with map, tables and plots")
+    _add_plan_args(r)
+    r.add_argument("--out", metavar="DIR", required=True, help="write NAME_report.html and NAME_report.pdf here")
+    r.set_defaults(func=cmd_report)
+
+    from .cli import _add_imaging
+
+    c = sub.add_parser("compare", help="several cameras and lenses side by side for one area")
+    c.add_argument("area", nargs="?", metavar="AREA", help="area file")
+    c.add_argument("--corners", metavar="NW;NE;SE;SW")
+    c.add_argument("--layer"), c.add_argument("--feature")
+    c.add_argument("--repair", action="store_true")
+    c.add_argument("--max-area-km2", type=float, default=1000.0)
+    c.add_argument("--setup", action="append", required=True, metavar="CAMERA@FOCAL",
+                   help='a camera and lens, e.g. "Sony SLT-A99@20"; repeat for each choice')
+    _add_height(c)
+    _add_imaging(c, camera=False)
+    c.add_argument("--json", action="store_true")
+    c.add_argument("--plot", metavar="FILE.png", help="draw the comparison as a bar chart")
+    c.set_defaults(func=cmd_compare)
+
+
+def _add_height(p) -> None:
+    from .cli import METRES, _number
+
+    h = p.add_mutually_exclusive_group(required=True)
+    h.add_argument("--height", type=METRES, help="flying height above ground (m)")
+    h.add_argument("--gsd", type=_number("ground pixel size (cm)", 0, low_open=True), help="target GSD (cm)")
+
+
+def _add_plan_args(p) -> None:
     from .cli import METRES, _add_imaging, _number
 
-    p = sub.add_parser("plan", help="plan a survey area: strips, camera stations, outputs")
     p.add_argument("area", nargs="?", metavar="AREA", help="area file: KML, KMZ, GeoJSON, GeoPackage, Shapefile")
     p.add_argument("--corners", metavar="NW;NE;SE;SW", help="the area as four corners instead of a file")
     p.add_argument("--layer", help="layer of the area file")
@@ -21,9 +65,7 @@ def add_plan_commands(sub) -> None:
     p.add_argument("--repair", action="store_true", help="repair an invalid (self-intersecting) polygon")
     p.add_argument("--max-area-km2", type=_number("area limit (km²)", 0, low_open=True), default=1000.0)
     _add_imaging(p)
-    h = p.add_mutually_exclusive_group(required=True)
-    h.add_argument("--height", type=METRES, help="flying height above ground (m)")
-    h.add_argument("--gsd", type=_number("ground pixel size (cm)", 0, low_open=True), help="target GSD (cm)")
+    _add_height(p)
     f = p.add_argument_group("flight")
     f.add_argument("--azimuth", type=_number("azimuth (deg)", -360, 360), help="strip direction from true north (deg); default: the best")
     f.add_argument("--crosshatch", action="store_true", help="add a second pass at 90 degrees")
@@ -44,17 +86,6 @@ def add_plan_commands(sub) -> None:
                    help="follow mode: height above ground stays within this many metres (default 5)")
     t.add_argument("--max-climb", type=_number("climb rate (m/s)", 0, low_open=True), default=3.0,
                    help="follow mode: the aircraft's climb rate (m/s, default 3)")
-    o = p.add_argument_group("output")
-    o.add_argument("--json", action="store_true", help="print the summary as JSON")
-    o.add_argument("--out", metavar="DIR", help="write outputs into DIR")
-    o.add_argument("--format", default="kml,gpkg,csv", help=f"outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)")
-    o.add_argument("--crs", choices=("utm", "wgs84"), default="utm", help="GeoPackage CRS (default the plan's UTM zone)")
-    o.add_argument("--alt-frame", choices=("home", "amsl", "terrain"), default="home",
-                   help=".plan and WPL altitudes: relative to home (frame 3, default), AMSL (frame 0, needs --dem) "
-                        "or terrain (frame 10)")
-    o.add_argument("--footprints", default="auto", metavar="all|none|N",
-                   help="KML footprints: all, none, or every Nth (default: all up to 5000, thinned beyond)")
-    p.set_defaults(func=cmd_plan)
 
 
 def load_area(args):
@@ -68,13 +99,15 @@ def load_area(args):
                            max_area_km2=args.max_area_km2)
 
 
-def build_plan(args):
+def build_plan(args, progress=None):
     from .area import read_no_fly
     from .cli import _setup
     from .coords import parse_point
     from .plan import PlanSettings, plan_survey
 
     area = load_area(args)
+    if progress:
+        progress("layout", f"area read: {area.area_m2 / 1e4:,.2f} ha, EPSG:{area.utm_epsg}")
     setup = _setup(args)
     no_fly = read_no_fly(args.no_fly, area) if args.no_fly else None
     dem = None
@@ -131,14 +164,33 @@ def format_summary(plan) -> str:
     return "\n".join(lines)
 
 
+class Progress:
+    """Stages of a long run on stderr (rich), only when stderr is a terminal."""
+
+    def __init__(self):
+        self.console = None
+        if sys.stderr.isatty():
+            from rich.console import Console
+
+            self.console = Console(stderr=True)
+
+    def __call__(self, stage: str, detail: str = "") -> None:
+        if self.console is not None:
+            self.console.log(f"[bold]{stage}[/bold] {detail}")
+
+
 def cmd_plan(args) -> int:
     from .export import _footprint_step, write_outputs
 
     formats = parse_formats(args.format)  # checked before the work, with or without --out
     _footprint_step(None, args.footprints)
-    plan = build_plan(args)
+    progress = Progress()
+    progress("reading", args.area or "corners")
+    plan = build_plan(args, progress)
+    progress("footprints", f"{plan.images:,} stations on {plan.strips} strips, coverage checked")
     written = []
     if args.out:
+        progress("writing", f"{len(formats)} format(s) into {args.out}")
         written = write_outputs(plan, args.out, formats, crs=args.crs, footprints=args.footprints,
                                 alt_frame=args.alt_frame)
     if args.json:
@@ -152,4 +204,86 @@ def cmd_plan(args) -> int:
             print(f"wrote {w}")
     for w in plan.warnings:
         print(f"flightplan: warning: {w}", file=sys.stderr)
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .report import write_report
+
+    progress = Progress()
+    progress("reading", args.area or "corners")
+    plan = build_plan(args, progress)
+    progress("writing", "report (map, tables, plots)")
+    for f in write_report(plan, args.out):
+        print(f"wrote {f}")
+    for w in plan.warnings:
+        print(f"flightplan: warning: {w}", file=sys.stderr)
+    return 0
+
+
+def parse_setup(text: str):
+    """``CAMERA@FOCAL`` (or ``CAMERA`` for a fixed lens) -> (name, focal or None)."""
+    name, _, focal = text.rpartition("@") if "@" in text else (text, "", "")
+    if not name.strip():
+        raise InputError(f"--setup {text!r}: write CAMERA@FOCAL, e.g. \"Sony SLT-A99@20\"")
+    if focal:
+        try:
+            return name.strip(), float(focal)
+        except ValueError:
+            raise InputError(f"--setup {text!r}: the focal length after @ must be millimetres") from None
+    return name.strip(), None
+
+
+def compare_rows(area, setups, settings) -> list[dict]:
+    from .plan import plan_survey
+
+    rows = []
+    for label, setup in setups:
+        p = plan_survey(area, setup, settings)
+        s = p.summary()
+        rows.append({"setup": label, "camera": setup.camera.name, "focal_mm": setup.focal_mm,
+                     "height_m": s["height_m"], "images": s["images"], "strips": s["strips"],
+                     "flight_time_min": s["flight_time_min"], "gsd_mm": s["gsd_cm"] * 10,
+                     "sigma_xy_mm": s["sigma_xy_mm"], "sigma_z_mm": s["sigma_z_mm"]})
+    return rows
+
+
+def cmd_compare(args) -> int:
+    from dataclasses import replace
+
+    from .cli import _camera_db
+    from .plan import PlanSettings
+    from .setup import ImagingSetup
+
+    area = load_area(args)
+    db = _camera_db(args)
+    setups = []
+    for text in args.setup:
+        name, focal = parse_setup(text)
+        cam = db.get(name)
+        f = cam.resolve_focal(focal)
+        setups.append((f"{cam.name} {f:g} mm", ImagingSetup(cam, f, forward=args.forward / 100, side=args.side / 100,
+                                                           epoch_s=args.epoch, long_side=args.long_side,
+                                                           pixel_error=args.pixel_error)))
+    settings = PlanSettings(height_m=args.height, gsd_m=args.gsd / 100 if args.gsd is not None else None)
+    rows = compare_rows(area, setups, settings)
+    if args.plot:
+        from .atomic import staged
+        from .report import _png, compare_chart
+        from pathlib import Path
+
+        with staged([Path(args.plot)]) as (tmp,):
+            tmp.write_bytes(_png(compare_chart(rows)))
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    head = ("Setup", "Height (m)", "Images", "Strips", "Time (min)", "GSD (mm)", "σxy (mm)", "σz (mm)")
+    table = [head] + [(r["setup"], f"{r['height_m']:.1f}", str(r["images"]), str(r["strips"]),
+                       f"{r['flight_time_min']:.1f}", f"{r['gsd_mm']:.1f}", f"{r['sigma_xy_mm']:.1f}",
+                       f"{r['sigma_z_mm']:.1f}") for r in rows]
+    widths = [max(len(t[i]) for t in table) for i in range(len(head))]
+    for t in table:
+        print("  ".join(x.ljust(widths[0]) if i == 0 else x.rjust(widths[i]) for i, x in enumerate(t)))
+    if args.plot:
+        print(f"wrote {args.plot}")
     return 0

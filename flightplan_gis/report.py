@@ -1,0 +1,417 @@
+"""The survey report: one self-contained HTML page and a PDF a surveyor can hand over.
+
+A map of the plan, the summary, the WADE_flight2014 options table with the chosen height
+marked, the plots of ground pixel size and accuracy against height (Wade 2014, figures 23
+and 25), the camera settings (shutter for 0.5 and 1 px blur, an f-number that keeps the
+ground sharp, the thesis's ISO advice), a direct georeferencing budget for two classes of
+positioning, and the assumptions. Figures are drawn with matplotlib (Agg); nothing is
+fetched at render time. Every number in the HTML sits in an element with a ``data-key``
+attribute, so tests (and people) can find it.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from pathlib import Path
+
+import numpy as np
+
+from . import georef
+from . import photogrammetry as pg
+from .atomic import staged
+from .options import COLUMNS, flight_options
+
+#: Two classes of on-board positioning for the georeferencing table (assumptions, stated).
+GNSS_CLASSES = (
+    ("RTK/PPK GNSS with a survey-grade IMU", dict(gnss_h_m=0.02, gnss_v_m=0.03, roll_pitch_deg=0.02, yaw_deg=0.05,
+                                                  sync_s=0.001)),
+    ("Stand-alone GNSS with a consumer IMU", dict(gnss_h_m=1.5, gnss_v_m=3.0, roll_pitch_deg=0.5, yaw_deg=1.0,
+                                                  sync_s=0.05)),
+)
+
+ISO_ADVICE = (
+    "Set the shutter first (it is fixed by the motion blur), then the aperture for depth of field; raise the ISO "
+    "only as far as the light needs: higher ISO makes grainy images whose pixels measure worse "
+    "(Wade 2014, section 3.5.4)."
+)
+
+
+def _mpl():
+    import warnings
+
+    import matplotlib
+
+    # Debian's mpl_toolkits (pulled in by QGIS's packages) may sit beside this matplotlib;
+    # the 3D axes it warns about are not used here
+    warnings.filterwarnings("ignore", message="Unable to import Axes3D")
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "svg.hashsalt": "flightplan"})
+    return plt
+
+
+# --- figures ----------------------------------------------------------------------------------
+
+
+def height_plot(setup, chosen_m: float, max_m: float | None = None):
+    """Gp, planimetric and height accuracy against the flying height (thesis figs. 23, 25)."""
+    plt = _mpl()
+    top = max_m or max(160.0, 1.5 * chosen_m)
+    h = np.linspace(5.0, top, 200)
+    g = setup.at(h)
+    fig, ax = plt.subplots(figsize=(7.0, 3.6), dpi=110)
+    ax.plot(h, g.gsd_m * 1000, label="Ground pixel size Gp")
+    ax.plot(h, g.sigma_xy_m * 1000, label=f"Planimetric σ ({setup.pixel_error:g} px)")
+    ax.plot(h, g.sigma_z_m * 1000, label="Height σ (neighbouring pair, eq. 13)")
+    ax.plot(h, g.sigma_z_all_rays_m * 1000, "--", label=f"Height σ (all {setup.rays_along} rays)")
+    ax.axvline(chosen_m, color="k", lw=0.8)
+    ax.annotate(f"planned: {chosen_m:.0f} m", (chosen_m, ax.get_ylim()[1] * 0.05), xytext=(4, 0),
+                textcoords="offset points")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_xlabel("Flying height above ground, Dtarget (m)")
+    ax.set_ylabel("millimetres")
+    ax.set_title(f"{setup.camera.name}, {setup.focal_mm:g} mm lens")
+    fig.tight_layout()
+    return fig
+
+
+def plan_map(plan, max_footprints: int = 1500):
+    """The plan on a map in UTM metres: area, holes, no-fly zones, flight path, stations,
+    footprints (thinned), home."""
+    plt = _mpl()
+    import shapely
+
+    fig, ax = plt.subplots(figsize=(7.0, 5.6), dpi=110)
+    step = max(1, -(-plan.images // max_footprints))
+    corners = plan.footprint_corners()[::step]
+    for c in corners:
+        ax.fill(c[:, 0], c[:, 1], facecolor="#2ca02c", alpha=0.04, edgecolor="#2ca02c", lw=0.2)
+    for poly in shapely.get_parts(plan.area.utm):
+        x, y = poly.exterior.xy
+        ax.plot(x, y, color="#d4a000", lw=2, label="survey area" if poly is shapely.get_parts(plan.area.utm)[0] else None)
+        for ring in poly.interiors:
+            hx, hy = ring.xy
+            ax.fill(hx, hy, facecolor="white", edgecolor="#d4a000", lw=1.2, hatch="//")
+    nf = plan.settings.no_fly
+    if nf is not None and not nf.is_empty:
+        for poly in shapely.get_parts(nf):
+            x, y = poly.exterior.xy
+            ax.fill(x, y, facecolor="#d62728", alpha=0.25, edgecolor="#d62728", lw=1.5)
+    for fl in plan.flights:
+        p = np.asarray(fl.path)
+        ax.plot(p[:, 0], p[:, 1], lw=0.8, label=f"flight {fl.number}" if len(plan.flights) > 1 else "flight path")
+    st = plan.stations
+    ax.scatter(st.x, st.y, s=2 if plan.images > 2000 else 5, color="k", zorder=3, label="camera stations")
+    ax.scatter([plan.home_xy[0]], [plan.home_xy[1]], marker="^", s=70, color="#d62728", zorder=4, label="home")
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"Easting (m), EPSG:{plan.area.utm_epsg}")
+    ax.set_ylabel("Northing (m)")
+    ax.ticklabel_format(useOffset=False, style="plain")
+    ax.tick_params(axis="x", labelrotation=30)
+    note = f" (every {step}th footprint)" if step > 1 else ""
+    ax.set_title(f"{plan.area.name}: {plan.images} images on {plan.strips} strips{note}")
+    ax.legend(loc="best", fontsize=7, framealpha=0.8)
+    fig.tight_layout()
+    return fig
+
+
+def compare_chart(rows):
+    """Bar chart of flight time, height accuracy and pixel size for several setups
+    (as the thesis's figures 26, 27 and 33)."""
+    plt = _mpl()
+    fig, axes = plt.subplots(1, 3, figsize=(9.0, 3.4), dpi=110)
+    labels = [r["setup"] for r in rows]
+    for ax, key, title in zip(axes, ("flight_time_min", "sigma_z_mm", "gsd_mm"),
+                              ("Flight time (min)", "Height σ (mm)", "Ground pixel size (mm)")):
+        ax.bar(range(len(rows)), [r[key] for r in rows], color=["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd",
+                                                               "#8c564b", "#e377c2"][: len(rows)])
+        ax.set_xticks(range(len(rows)), labels, rotation=20, ha="right", fontsize=7)
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    _mpl().close(fig)
+    return buf.getvalue()
+
+
+# --- the report's numbers -------------------------------------------------------------------
+
+
+def aperture_text(cam: dict, k: int) -> str:
+    """The aperture range for a circle of confusion of k pixels, in words."""
+    lo, hi = cam[f"f_stop_coc{k}px"], cam[f"f_diffraction_coc{k}px"]
+    if lo is None:
+        return "no full stop up to f/32 keeps the ground sharp: fly higher or use a shorter lens"
+    if lo > hi:
+        return f"f/{lo:g} for depth of field, beyond the diffraction limit f/{hi:.1f}: fly higher"
+    return (f"any f-number from f/{lo:g} (depth of field, focused at the hyperfocal distance) up to "
+            f"f/{hi:.1f} (beyond it diffraction blurs more than the circle of confusion)")
+
+
+def camera_settings(plan) -> dict:
+    """Shutter, aperture and ISO advice at the plan's speed and height."""
+    s = plan.setup
+    cam = s.camera
+    gsd_min = float(plan.station_gsd_m().min())
+    nearest = float(plan.stations.height_agl_m.min())
+    out = {
+        "shutter_05px_s": float(pg.shutter_s(gsd_min, plan.speed_ms, 0.5)),
+        "shutter_1px_s": float(pg.shutter_s(gsd_min, plan.speed_ms, 1.0)),
+        "pixel_pitch_um": cam.pixel_pitch_mm * 1000,
+    }
+    for k in (1, 2):
+        coc = k * cam.pixel_pitch_mm
+        n_min = float(pg.min_f_number_for_ground(nearest, s.focal_mm, coc))
+        out[f"f_min_coc{k}px"] = n_min
+        out[f"f_stop_coc{k}px"] = pg.round_up_f_stop(max(n_min, 1.0))
+        out[f"f_diffraction_coc{k}px"] = float(pg.max_f_number_for_diffraction(coc))
+        out[f"hyperfocal_at_f_stop_coc{k}px_m"] = float(pg.hyperfocal_m(s.focal_mm, out[f"f_stop_coc{k}px"] or 32, coc))
+    return out
+
+
+def georef_rows(plan) -> list[dict]:
+    corner = float(plan.geometry.footprint_diagonal_half_m)
+    rows = []
+    for name, kw in GNSS_CLASSES:
+        b = georef.budget(plan.height_m, plan.speed_ms, kw["gnss_h_m"], kw["gnss_v_m"], kw["roll_pitch_deg"],
+                          kw["yaw_deg"], kw["sync_s"], corner)
+        rows.append({"class": name, **kw, **{k: getattr(b, k) for k in (
+            "position_m", "tilt_m", "yaw_m", "sync_m", "horizontal_m", "vertical_m")}})
+    return rows
+
+
+def options_for(plan, count: int = 8, step_m: float = 5.0):
+    """The options table around the plan's height (eight heights, the chosen one included)."""
+    import math
+
+    c = plan.area.utm.centroid
+    from . import layout as lay
+
+    minu, minv, maxu, maxv = lay.turn_geom(plan.area.utm, plan.grid_azimuth_deg, c.x, c.y).bounds
+    low = max(step_m, plan.height_m - step_m * math.floor((count - 1) / 2))
+    low = plan.height_m - step_m * round((plan.height_m - low) / step_m)
+    return flight_options(plan.setup, maxu - minu, maxv - minv, low, step_m, count)
+
+
+def assumptions(plan) -> list[str]:
+    s = plan.setup
+    out = [
+        f"Forward overlap {s.forward * 100:g} %, side overlap {s.side * 100:g} %; the sensor's long side lies "
+        f"{s.long_side} the strip ({'as in the thesis' if s.long_side == 'along' else 'landscape, fewer strips'}).",
+        f"Image measurement error {s.pixel_error:g} px (Wade 2014 eq. 12); height σ from the neighbouring pair "
+        f"(eq. 13) and, as an extra, from all {s.rays_along} images of a strip that see a point.",
+        f"One photo every {s.epoch_s:g} s; speed {plan.speed_ms:.2f} m/s; {plan.settings.turn_s:g} s lost a turn.",
+        "GSD = sensor width / image width x height / focal length; footprints are nadir rectangles.",
+    ]
+    if plan.settings.dem is None:
+        out.append("Flat ground at the take-off point's elevation (no DEM).")
+    else:
+        out.append(f"Heights above a DEM ({plan.settings.terrain} mode).")
+    out.extend(plan.area.notes)
+    out.extend(plan.warnings)
+    return out
+
+
+# --- HTML and PDF ----------------------------------------------------------------------------
+
+_CSS = """
+body{font-family:'DejaVu Sans',Helvetica,Arial,sans-serif;margin:2em auto;max-width:60em;color:#222;line-height:1.35}
+h1{font-size:1.6em;margin-bottom:.2em}h2{font-size:1.15em;border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
+table{border-collapse:collapse;font-size:.85em;margin:.5em 0}
+th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right}th{background:#f2f2f2}
+td.l,th.l{text-align:left}tr.chosen td{background:#fff4c2;font-weight:bold}
+img{max-width:100%}.muted{color:#666;font-size:.85em}
+"""
+
+
+def _fmt(v, digits=2):
+    if isinstance(v, (int, np.integer)):
+        return f"{int(v)}"
+    if isinstance(v, float):
+        return f"{v:.{digits}f}"
+    return html.escape(str(v))
+
+
+def _summary_rows(plan):
+    s = plan.summary()
+    cov = s["coverage"]
+    rows = [
+        ("Area", "area_m2", s["area_m2"], "m²", 0), ("UTM zone", "utm_epsg", s["utm_epsg"], "EPSG", 0),
+        ("Camera", "camera", s["camera"], "", 0), ("Focal length", "focal_mm", s["focal_mm"], "mm", 2),
+        ("Flying height", "height_m", s["height_m"], "m above ground", 1),
+        ("Ground pixel size", "gsd_cm", s["gsd_cm"], "cm", 2),
+        ("Strips", "strips", s["strips"], "", 0), ("Azimuth", "azimuth_deg", s["azimuth_deg"], "° from true north", 1),
+        ("Images (planned)", "images", s["images"], "", 0),
+        ("Images (thesis eq. 8)", "images_thesis", s["images_thesis"], "", 0),
+        ("Flights", "flights", s["flights"], "", 0),
+        ("Flight time", "flight_time_min", s["flight_time_min"], "min", 1),
+        ("Path length", "path_length_m", s["path_length_m"], "m", 0),
+        ("Speed", "speed_ms", s["speed_ms"], "m/s", 2),
+        ("Planimetric σ", "sigma_xy_mm", s["sigma_xy_mm"], "mm", 1),
+        ("Height σ (pair)", "sigma_z_mm", s["sigma_z_mm"], "mm", 1),
+        ("Height σ (all rays)", "sigma_z_all_rays_mm", s["sigma_z_all_rays_mm"], "mm", 1),
+        ("Seen by ≥ 2 images", "seen_2", cov["seen_2"] * 100, "% of the area", 1),
+    ]
+    return rows
+
+
+def render_html(plan, options_table, figures: dict[str, bytes]) -> str:
+    cam = camera_settings(plan)
+    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Survey plan: "
+             f"{html.escape(plan.area.name)}</title><style>{_CSS}</style></head><body>"]
+    parts.append(f"<h1>Survey plan: {html.escape(plan.area.name)}</h1>")
+    parts.append(f"<p class='muted'>Photogrammetric UAV survey planned with flightplan_gis after Wade (2014), "
+                 f"WADE_flight2014.</p>")
+    parts.append("<h2>Map</h2>")
+    parts.append(f"<img alt='plan map' src='data:image/png;base64,{base64.b64encode(figures['map']).decode()}'>")
+    parts.append("<h2>Summary</h2><table>")
+    for label, key, value, unit, d in _summary_rows(plan):
+        parts.append(f"<tr><th class='l'>{label}</th><td data-key='{key}'>{_fmt(value, d)}</td>"
+                     f"<td class='l'>{unit}</td></tr>")
+    parts.append("</table>")
+    parts.append("<h2>Options (WADE_flight2014)</h2><table><tr>")
+    cols = list(COLUMNS)
+    parts.append("".join(f"<th>{h}<br><span class='muted'>{u}</span></th>" for _, h, u, _ in cols) + "</tr>")
+    for row in options_table.rows:
+        chosen = abs(row["height_m"] - plan.height_m) < 1e-9
+        parts.append(f"<tr{' class=chosen' if chosen else ''} data-height='{row['height_m']:g}'>")
+        for key, _, _, fmt in cols:
+            v = row[key]
+            text = fmt.format(1.0 / v) if key == "shutter_s" else fmt.format(v)
+            parts.append(f"<td data-key='{key}'>{text}</td>")
+        parts.append("</tr>")
+    parts.append("</table><p class='muted'>The chosen height is marked. Images: the thesis's estimate (eq. 8). "
+                 "Time: strips × Dx / max speed, no turns.</p>")
+    parts.append("<h2>Ground pixel size and accuracy against height</h2>")
+    parts.append(f"<img alt='height plot' src='data:image/png;base64,{base64.b64encode(figures['heights']).decode()}'>")
+    parts.append("<h2>Camera settings</h2><table>")
+    rows = [
+        ("Shutter for 0.5 px blur", "shutter_05px_s", f"1/{1 / cam['shutter_05px_s']:.0f}", "s or faster"),
+        ("Shutter for 1 px blur", "shutter_1px_s", f"1/{1 / cam['shutter_1px_s']:.0f}", "s or faster"),
+        ("Aperture (circle of confusion 1 px)", "f_stop_coc1px",
+         f"f/{cam['f_stop_coc1px']:g}" if cam["f_stop_coc1px"] else "beyond f/32", aperture_text(cam, 1)),
+        ("Aperture (circle of confusion 2 px)", "f_stop_coc2px",
+         f"f/{cam['f_stop_coc2px']:g}" if cam["f_stop_coc2px"] else "beyond f/32", aperture_text(cam, 2)),
+    ]
+    for label, key, value, note in rows:
+        parts.append(f"<tr><th class='l'>{label}</th><td data-key='{key}'>{value}</td><td class='l'>{note}</td></tr>")
+    parts.append(f"</table><p>{html.escape(ISO_ADVICE)}</p>")
+    parts.append("<h2>Direct georeferencing budget</h2><table><tr><th class='l'>Positioning (assumed)</th>"
+                 "<th>GNSS h / v (m)</th><th>roll-pitch / yaw (°)</th><th>sync (ms)</th><th>position</th>"
+                 "<th>tilt</th><th>yaw</th><th>sync</th><th>horizontal</th><th>vertical</th></tr>")
+    for i, r in enumerate(georef_rows(plan)):
+        parts.append(
+            f"<tr><td class='l'>{html.escape(r['class'])}</td><td>{r['gnss_h_m']:g} / {r['gnss_v_m']:g}</td>"
+            f"<td>{r['roll_pitch_deg']:g} / {r['yaw_deg']:g}</td><td>{r['sync_s'] * 1000:g}</td>"
+            + "".join(f"<td data-key='georef{i}_{k}'>{r[k]:.3f}</td>" for k in (
+                "position_m", "tilt_m", "yaw_m", "sync_m", "horizontal_m", "vertical_m")) + "</tr>")
+    parts.append("</table><p class='muted'>Ground errors in metres (1 σ) at the plan's height and speed; yaw at "
+                 "the image corner.</p>")
+    parts.append("<h2>Assumptions</h2><ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in assumptions(plan))
+                 + "</ul></body></html>")
+    return "\n".join(parts)
+
+
+def _text_page(pdf, title, lines, plt):
+    fig = plt.figure(figsize=(8.27, 11.69))
+    fig.text(0.07, 0.95, title, fontsize=15, weight="bold", va="top")
+    y = 0.91
+    for line in lines:
+        bold = line.startswith("## ")
+        fig.text(0.07, y, line[3:] if bold else line, fontsize=11 if bold else 8.5, va="top",
+                 weight="bold" if bold else "normal", family="DejaVu Sans", wrap=True)
+        y -= 0.028 if bold else 0.02
+    pdf.savefig(fig)
+    plt.close(fig)
+
+
+def render_pdf(plan, options_table, path) -> None:
+    plt = _mpl()
+    from matplotlib.backends.backend_pdf import PdfPages
+
+    cam = camera_settings(plan)
+    with PdfPages(path, metadata={"Creator": "flightplan_gis", "Producer": None, "CreationDate": None}) as pdf:
+        # page 1: summary and map
+        fig = plt.figure(figsize=(8.27, 11.69))
+        fig.text(0.07, 0.965, f"Survey plan: {plan.area.name}", fontsize=15, weight="bold", va="top")
+        y = 0.93
+        for label, _, value, unit, d in _summary_rows(plan):
+            fig.text(0.07, y, label, fontsize=9, va="top")
+            fig.text(0.42, y, f"{_fmt(value, d)} {unit}".replace("&amp;", "&"), fontsize=9, va="top")
+            y -= 0.0165
+        ax_img = fig.add_axes([0.05, 0.02, 0.9, 0.6])
+        import matplotlib.image as mpimg
+
+        ax_img.imshow(mpimg.imread(io.BytesIO(_png(plan_map(plan))), format="png"))
+        ax_img.axis("off")
+        pdf.savefig(fig)
+        plt.close(fig)
+        # page 2: options table and the height plot
+        fig = plt.figure(figsize=(11.69, 8.27))
+        fig.text(0.04, 0.95, "Options (WADE_flight2014)", fontsize=14, weight="bold", va="top")
+        cols = list(COLUMNS)
+        cells = [[(fmt.format(1.0 / r[k]) if k == "shutter_s" else fmt.format(r[k])) for k, _, _, fmt in cols]
+                 for r in options_table.rows]
+        ax = fig.add_axes([0.03, 0.52, 0.94, 0.38])
+        ax.axis("off")
+        tab = ax.table(cellText=cells, colLabels=[f"{h}\n{u}" if u else h for _, h, u, _ in cols], loc="upper center",
+                       cellLoc="right")
+        tab.auto_set_font_size(False)
+        tab.set_fontsize(7.5)
+        tab.scale(1, 1.5)
+        for i, r in enumerate(options_table.rows, start=1):
+            if abs(r["height_m"] - plan.height_m) < 1e-9:
+                for j in range(len(cols)):
+                    tab[i, j].set_facecolor("#fff4c2")
+        ax2 = fig.add_axes([0.08, 0.05, 0.84, 0.42])
+        ax2.axis("off")
+        ax2.imshow(mpimg.imread(io.BytesIO(_png(height_plot(plan.setup, plan.height_m))), format="png"))
+        pdf.savefig(fig)
+        plt.close(fig)
+        # page 3: camera settings, georeferencing, assumptions
+        import textwrap
+
+        def para(text, bullet=""):
+            out = textwrap.wrap(text, 105)
+            return [bullet + out[0]] + ["   " + t for t in out[1:]] if bullet else out
+
+        lines = ["## Camera settings"]
+        lines += para(f"Shutter 1/{1 / cam['shutter_05px_s']:.0f} s or faster for 0.5 px blur, "
+                      f"1/{1 / cam['shutter_1px_s']:.0f} s for 1 px.")
+        lines += para("Aperture, circle of confusion 1 px: " + aperture_text(cam, 1) + ".")
+        lines += para("Aperture, circle of confusion 2 px: " + aperture_text(cam, 2) + ".")
+        lines += para(ISO_ADVICE) + ["", "## Direct georeferencing budget (1 σ, m)"]
+        for r in georef_rows(plan):
+            lines += para(f"{r['class']}: horizontal {r['horizontal_m']:.3f}, vertical {r['vertical_m']:.3f} "
+                          f"(position {r['position_m']:.3f}, tilt {r['tilt_m']:.3f}, yaw {r['yaw_m']:.3f}, "
+                          f"sync {r['sync_m']:.3f})", "• ")
+        lines += ["", "## Assumptions"]
+        for a in assumptions(plan):
+            lines += para(a, "• ")
+        _text_page(pdf, "Camera, georeferencing and assumptions", lines, plt)
+
+
+def write_report(plan, out_dir) -> list[Path]:
+    """Write NAME_report.html and NAME_report.pdf into ``out_dir`` (atomically)."""
+    out = Path(out_dir)
+    table = options_for(plan)
+    figures = {"map": _png(plan_map(plan)), "heights": _png(height_plot(plan.setup, plan.height_m))}
+    finals = [out / f"{plan.area.name}_report.html", out / f"{plan.area.name}_report.pdf"]
+    with staged(finals) as (t_html, t_pdf):
+        t_html.write_text(render_html(plan, table, figures), encoding="utf-8")
+        render_pdf(plan, table, t_pdf)
+    return finals
+
+
+def write_height_plot(setup, chosen_m: float, path) -> Path:
+    with staged([Path(path)]) as (tmp,):
+        tmp.write_bytes(_png(height_plot(setup, chosen_m)))
+    return Path(path)

@@ -1,0 +1,141 @@
+"""The survey report: the numbers in the HTML equal the plan's; the PDF has its pages."""
+
+import json
+import subprocess
+import sys
+from html.parser import HTMLParser
+
+import pytest
+from pypdf import PdfReader
+
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.report import camera_settings, options_for, write_report
+from flightplan_gis.setup import ImagingSetup
+from tests.conftest import SAMPLES
+
+
+class Keyed(HTMLParser):
+    """Collects the text of every element with a data-key, and the chosen options row."""
+
+    def __init__(self):
+        super().__init__()
+        self.values, self.stack, self.rows, self.chosen, self.imgs = {}, [], [], None, 0
+        self._row = None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img" and a.get("src", "").startswith("data:image/png;base64,"):
+            self.imgs += 1
+        if tag == "tr" and "data-height" in a:
+            self._row = {"height": float(a["data-height"]), "chosen": a.get("class") == "chosen"}
+            self.rows.append(self._row)
+        self.stack.append(a.get("data-key"))
+
+    def handle_endtag(self, tag):
+        if self.stack:
+            self.stack.pop()
+        if tag == "tr":
+            self._row = None
+
+    def handle_data(self, data):
+        key = self.stack[-1] if self.stack else None
+        if key:
+            if self._row is not None:
+                self._row[key] = data
+            else:
+                self.values[key] = data
+
+
+@pytest.fixture(scope="module", params=["football_field", "quarry_l_shape", "paddock_with_dam"])
+def rendered(request, db, tmp_path_factory):
+    area = SurveyArea.read(SAMPLES / f"{request.param}.geojson")
+    plan = plan_survey(area, ImagingSetup(db.get("Sony SLT-A99"), 35), PlanSettings(height_m=50))
+    out = tmp_path_factory.mktemp(request.param)
+    html_path, pdf_path = write_report(plan, out)
+    parser = Keyed()
+    parser.feed(html_path.read_text(encoding="utf-8"))
+    return plan, parser, pdf_path
+
+
+def test_summary_numbers_equal_the_plan(rendered):
+    plan, p, _ = rendered
+    s = plan.summary()
+    v = p.values
+    assert int(v["images"]) == s["images"] and int(v["strips"]) == s["strips"]
+    assert int(v["images_thesis"]) == s["images_thesis"] and int(v["flights"]) == s["flights"]
+    assert float(v["gsd_cm"]) == pytest.approx(s["gsd_cm"], abs=0.005)
+    assert float(v["sigma_xy_mm"]) == pytest.approx(s["sigma_xy_mm"], abs=0.05)
+    assert float(v["sigma_z_mm"]) == pytest.approx(s["sigma_z_mm"], abs=0.05)
+    assert float(v["flight_time_min"]) == pytest.approx(s["flight_time_min"], abs=0.05)
+    assert float(v["area_m2"]) == pytest.approx(s["area_m2"], abs=0.5)
+    # Wade 2014 section 3.3.2: the Sony SLT-A99 with 35 mm at 50 m gives 4.3 mm and 21 mm
+    assert float(v["sigma_xy_mm"]) == pytest.approx(4.3, abs=0.05)
+    assert float(v["sigma_z_mm"]) == pytest.approx(21, abs=0.5)
+    assert p.imgs == 2  # map and height plot, embedded
+
+
+def test_options_table_marks_the_chosen_height(rendered):
+    plan, p, _ = rendered
+    assert len(p.rows) == 8
+    chosen = [r for r in p.rows if r["chosen"]]
+    assert len(chosen) == 1 and chosen[0]["height"] == plan.height_m
+    table = options_for(plan)
+    for r, t in zip(p.rows, table.rows):
+        assert int(r["images_thesis"]) == t["images_thesis"]
+        assert float(r["sigma_z_mm"]) == pytest.approx(t["sigma_z_mm"], abs=0.05)
+
+
+def test_camera_settings_in_the_report(rendered):
+    plan, p, _ = rendered
+    cam = camera_settings(plan)
+    assert p.values["shutter_05px_s"] == f"1/{1 / cam['shutter_05px_s']:.0f}"
+    assert cam["shutter_1px_s"] == pytest.approx(2 * cam["shutter_05px_s"])
+    assert p.values["f_stop_coc1px"].startswith("f/")
+
+
+def test_pdf_has_its_pages(rendered):
+    plan, _, pdf = rendered
+    reader = PdfReader(str(pdf))
+    assert len(reader.pages) == 3
+    text = reader.pages[0].extract_text()
+    assert plan.area.name in text and str(plan.images) in text
+    assert "Direct georeferencing" in reader.pages[2].extract_text()
+
+
+def test_report_is_deterministic(db, tmp_path):
+    area = SurveyArea.read(SAMPLES / "football_field.geojson")
+    plan = plan_survey(area, ImagingSetup(db.get("Canon EOS 6D"), 24), PlanSettings(height_m=20))
+    a = write_report(plan, tmp_path / "a")
+    b = write_report(plan, tmp_path / "b")
+    assert a[0].read_bytes() == b[0].read_bytes() and a[1].read_bytes() == b[1].read_bytes()
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "flightplan_gis.cli", *args], capture_output=True, text=True)
+
+
+def test_compare_cli_thesis_figure_33(tmp_path):
+    """Wade 2014 fig. 33: with the same focal length, cameras take the same flight time;
+    the Sony with a 20 mm lens is faster."""
+    r = run("compare", str(SAMPLES / "football_field.kml"), "--setup", "Canon EOS 6D@24", "--setup",
+            "Nikon D800@24", "--setup", "Sony SLT-A99@20", "--height", "20", "--json", "--plot",
+            str(tmp_path / "c.png"))
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    assert rows[0]["flight_time_min"] == rows[1]["flight_time_min"] > rows[2]["flight_time_min"]
+    assert rows[1]["gsd_mm"] < rows[0]["gsd_mm"]
+    assert (tmp_path / "c.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bad = run("compare", str(SAMPLES / "football_field.kml"), "--setup", "Canon EOS 6D@wide", "--height", "20")
+    assert bad.returncode == 2 and "millimetres" in bad.stderr
+
+
+def test_options_plot_and_report_cli(tmp_path):
+    r = run("options", "--size", "100x60", "--camera", "Canon EOS 6D", "--focal", "28", "--min-height", "20",
+            "--plot", str(tmp_path / "h.png"))
+    assert r.returncode == 0 and (tmp_path / "h.png").stat().st_size > 1000
+    r = run("report", str(SAMPLES / "football_field.kml"), "--camera", "Canon EOS 6D", "--focal", "24",
+            "--height", "20", "--out", str(tmp_path / "rep"))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "rep").iterdir()) == ["football_field_report.html",
+                                                                     "football_field_report.pdf"]
