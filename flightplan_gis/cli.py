@@ -183,16 +183,22 @@ def cmd_options(args) -> int:
 
     setup = _setup(args)
     dx, dy, area = _options_extent(args)
-    planned = None
+    home = None
+    if args.home is not None:
+        if area is None:
+            raise InputError("--home needs a located area: give --corners or --area instead of --size")
+        from .coords import parse_point
+
+        lon, lat = parse_point(args.home)
+        hx, hy = area.xy([lon], [lat])
+        c = area.utm.centroid
+        home = {"home_lonlat": [lon, lat], "home_to_centre_m": round(float(math.hypot(hx[0] - c.x, hy[0] - c.y)), 1)}
     if area is not None:
-        from .plan import PlanSettings, best_extent, plan_survey
+        from .plan import area_options
 
-        dx, dy, az = best_extent(area, setup, args.min_height)
-
-        def planned(h):
-            return plan_survey(area, setup, PlanSettings(height_m=h, azimuth_deg=az)).images
-
-    table = flight_options(setup, dx, dy, args.min_height, args.step, args.count, planned_images=planned)
+        table = area_options(area, setup, args.min_height, args.step, args.count)
+    else:
+        table = flight_options(setup, dx, dy, args.min_height, args.step, args.count)
     if args.csv:
         write_csv(table, args.csv)
     if args.plot:
@@ -200,9 +206,16 @@ def cmd_options(args) -> int:
 
         write_height_plot(setup, args.min_height, args.plot)
     if args.json:
-        print(json.dumps(table.to_dict(), indent=2))
+        d = table.to_dict()
+        if area is not None:
+            d.update(utm_epsg=area.utm_epsg, area_m2=round(area.area_m2, 1))
+        d.update(home or {})
+        print(json.dumps(d, indent=2))
     else:
         print(format_table(table))
+        if home:
+            lon, lat = home["home_lonlat"]
+            print(f"Home point {lat:.6f}, {lon:.6f}: {home['home_to_centre_m']:.0f} m from the area's centre.")
     return 0
 
 
@@ -283,7 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--corners", metavar="NW;NE;SE;SW", help="four corners, each LAT,LON in decimal degrees or DMS")
     a.add_argument("--layer", help="layer of the area file")
     a.add_argument("--feature", help="feature of the area file, by name")
-    a.add_argument("--home", metavar="LAT,LON", help="home point (reported with the corners)")
+    a.add_argument("--home", metavar="LAT,LON", help="home point (decimal degrees or DMS): its distance to the area")
     _add_imaging(o)
     o.add_argument("--min-height", type=METRES, required=True, help="lowest flying height in m")
     o.add_argument("--step", type=METRES, default=5.0, help="height step in m (default 5)")
@@ -318,9 +331,29 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+#: Options whose values are coordinates that may start with a minus sign (southern or
+#: western hemispheres): "--home -32.9,151.7" is read as "--home=-32.9,151.7".
+_COORD_OPTIONS = ("--corners", "--home")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _COORD_OPTIONS and i + 1 < len(argv) and re.match(r"^-\d", argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     try:
+        argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
         args = parser.parse_args(argv)
         if getattr(args, "command", None) is None:
             parser.print_help()

@@ -72,6 +72,8 @@ def _add_plan_args(p) -> None:
     f.add_argument("--max-speed", type=_number("survey speed (m/s)", 0, 40, low_open=True), default=15.0,
                    help="the aircraft's top survey speed (m/s, default 15)")
     f.add_argument("--turn-time", type=_number("turn time (s)", 0), default=6.0, help="seconds lost in each turn (default 6)")
+    f.add_argument("--turnaround", type=_number("turnaround distance (m)", 0, 1000), default=0.0,
+                   help="straight run before and after every strip, e.g. for a fixed wing (m, default 0)")
     f.add_argument("--home", metavar="LAT,LON", help="take-off point")
     f.add_argument("--endurance-min", type=_number("endurance (min)", 0, low_open=True),
                    help="battery endurance (min): split the plan into flights")
@@ -122,6 +124,7 @@ def build_plan(args, progress=None):
         crosshatch=args.crosshatch,
         max_speed_ms=args.max_speed,
         turn_s=args.turn_time,
+        turnaround_m=args.turnaround,
         home_lonlat=parse_point(args.home) if args.home else None,
         endurance_min=args.endurance_min,
         reserve=args.reserve / 100.0,
@@ -202,6 +205,13 @@ def cmd_plan(args) -> int:
         print(format_summary(plan))
         for w in written:
             print(f"wrote {w}")
+        if any(f in formats for f in ("kml", "kmz")) and written:
+            step = _footprint_step(plan, args.footprints)
+            if step == 0:
+                print("KML footprints left out (--footprints none); the GeoPackage has them all")
+            elif step > 1:
+                print(f"KML footprints thinned to every {step}th of {plan.images:,} to keep Google Earth usable "
+                      "(--footprints all writes them all; the GeoPackage has them all)")
     for w in plan.warnings:
         print(f"flightplan: warning: {w}", file=sys.stderr)
     return 0

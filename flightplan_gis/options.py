@@ -144,3 +144,19 @@ def write_csv(table: OptionsTable, path) -> None:
     for row in table.rows:
         lines.append(",".join(f"{row[k]:.6g}" if isinstance(row[k], float) else str(row[k]) for k in keys))
     atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def to_html(table: OptionsTable, title: str = "Flight options") -> str:
+    """The table as a small standalone HTML page."""
+    import html
+
+    s = table.setup
+    keys = list(table.rows[0].keys()) if table.rows else []
+    head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
+    body = "".join(
+        "<tr>" + "".join(f"<td>{r[k]:.4g}</td>" if isinstance(r[k], float) else f"<td>{r[k]}</td>" for k in keys)
+        + "</tr>" for r in table.rows)
+    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title></head><body>"
+            f"<h1>{html.escape(title)}</h1><p>{html.escape(s.camera.name)}, {s.focal_mm:g} mm; Dx {table.dx_m:.1f} m, "
+            f"Dy {table.dy_m:.1f} m; overlap {s.forward * 100:g} / {s.side * 100:g} %; one photo every {s.epoch_s:g} s"
+            f"</p><table border=1><tr>{head}</tr>{body}</table></body></html>")

@@ -30,6 +30,7 @@ class PlanSettings:
     crosshatch: bool = False
     max_speed_ms: float = 15.0  # the aircraft's limit
     turn_s: float = 6.0  # time lost in each turn (decelerate, turn, accelerate)
+    turnaround_m: float = 0.0  # straight run before and after every photo segment
     home_lonlat: tuple[float, float] | None = None
     endurance_min: float | None = None
     reserve: float = 0.20  # share of the endurance kept in reserve
@@ -54,6 +55,8 @@ class PlanSettings:
         check_positive("maximum speed", self.max_speed_ms, "m/s")
         if not (math.isfinite(self.turn_s) and self.turn_s >= 0):
             raise InputError(f"turn time must be >= 0 s, got {self.turn_s!r}")
+        if not (math.isfinite(self.turnaround_m) and 0 <= self.turnaround_m <= 1000):
+            raise InputError(f"turnaround distance must be 0 to 1000 m, got {self.turnaround_m!r}")
         if self.endurance_min is not None:
             check_positive("endurance", self.endurance_min, "minutes")
         check_fraction("reserve", self.reserve, 0.0, 0.9)
@@ -99,6 +102,8 @@ class FlightSegment:
     heading_deg: float
     trigger_distance_m: float
     profile: tuple = ()  # waypoints along the segment: ((x, y, alt_rel_home_m), ...), start to end
+    lead_in: tuple[float, float] | None = None  # where the straight run-in starts (turnaround)
+    lead_out: tuple[float, float] | None = None  # where the run-out ends
 
 
 @dataclass(frozen=True)
@@ -277,6 +282,20 @@ def best_extent(area: SurveyArea, setup: ImagingSetup, height_m: float):
     return maxu - minu, maxv - minv, az
 
 
+def area_options(area: SurveyArea, setup: ImagingSetup, min_height_m: float, step_m: float = 5.0, count: int = 8):
+    """The options table for a real area: Dx, Dy along and across its best azimuth, and an
+    ``images`` column with the count the layout really plans at each height."""
+    from .options import flight_options
+
+    dx, dy, az_grid = best_extent(area, setup, min_height_m)
+    az = az_grid + area.convergence_deg
+
+    def planned(h):
+        return plan_survey(area, setup, PlanSettings(height_m=h, azimuth_deg=az)).images
+
+    return flight_options(setup, dx, dy, min_height_m, step_m, count, planned_images=planned)
+
+
 def _stations_of_pass(p: lay.Pass, order, strip_offset: int):
     """Arrays of one pass's stations in flight order (strip frame), vectorised per segment."""
     counts = np.array([p.segments[i].stations for i, _ in order], dtype=int)
@@ -437,14 +456,23 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
 
     # the route: path distance at every station, transits around no-fly zones
     router = lay.Router(no_fly)
+    lead = settings.turnaround_m
+
+    def leads(p0, p1, grid_heading):
+        a = math.radians(grid_heading)
+        dx, dy = lead * math.sin(a), lead * math.cos(a)
+        return (p0[0] - dx, p0[1] - dy), (p1[0] + dx, p1[1] + dy)
+
     transits = []
     prev_end = home_xy
     for r in seg_records:
-        transits.append(router.path(prev_end, r[4]))
-        prev_end = r[5]
+        li, lo = leads(r[4], r[5], r[3])
+        transits.append(router.path(prev_end, li))
+        prev_end = lo
     transit_len = np.array([lay.polyline_length(t) for t in transits])
-    # cumulative distance at each segment's start (the out leg from home excluded)
-    t_before = np.concatenate([[0.0], np.cumsum(transit_len[1:] + seg_len[:-1])]) if len(seg_records) else np.zeros(0)
+    # cumulative distance at each segment's first station (the out leg from home excluded)
+    t_before = lead + np.concatenate([[0.0], np.cumsum(transit_len[1:] + seg_len[:-1] + 2 * lead)]) \
+        if len(seg_records) else np.zeros(0)
     dist = t_before[segment] + offset_in_seg
     turns = segment.astype(float)  # turns flown before each station: one a segment change
     t_station = dist / speed + turns * settings.turn_s
@@ -468,19 +496,21 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
             L = seg_len[k] if seg_len[k] > 0 else 1.0
             prof = tuple((float(p0[0] + (p1[0] - p0[0]) * sv / L), float(p0[1] + (p1[1] - p0[1]) * sv / L),
                           float(zv)) for sv, zv in zip(svals, zvals))
-            segments.append(FlightSegment(int(flight[a]), strip_no, a, b - 1, (float(x[a]), float(y[a])),
-                                          (float(x[b - 1]), float(y[b - 1])), hd, base, prof))
+            start, end = (float(x[a]), float(y[a])), (float(x[b - 1]), float(y[b - 1]))
+            li, lo = leads(start, end, hd)
+            segments.append(FlightSegment(int(flight[a]), strip_no, a, b - 1, start, end, hd, base, prof, li, lo))
     total_len = 0.0
     total_t = 0.0
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         segs = [s for s in segments if s.flight == fnum]
-        path = list(router.path(home_xy, segs[0].start))
+        path = list(router.path(home_xy, segs[0].lead_in))
         for s_prev, s in zip([None] + segs[:-1], segs):
             if s_prev is not None:
-                path.extend(router.path(s_prev.end, s.start)[1:])
-            if s.end != s.start:
-                path.append(s.end)
-        path.extend(router.path(segs[-1].end, home_xy)[1:])
+                path.extend(router.path(s_prev.lead_out, s.lead_in)[1:])
+            for pt in (s.start, s.end, s.lead_out):
+                if pt != path[-1]:
+                    path.append(pt)
+        path.extend(router.path(segs[-1].lead_out, home_xy)[1:])
         length = lay.polyline_length(path)
         time_s = length / speed + settings.turn_s * (len(segs) - 1)
         flights.append(Flight(fnum, i0, i1, tuple(path), length, time_s))

@@ -229,3 +229,36 @@ def test_outputs_are_byte_identical_across_runs(plans, tmp_path):
     b = write_outputs(plans["football_field"], tmp_path / "b", ALL)
     for x, y in zip(a, b):
         assert x.read_bytes() == y.read_bytes(), x.name
+
+
+def test_turnaround_waypoints_in_missions(db, tmp_path):
+    from pymavlink import mavwp
+
+    area = SurveyArea.read(SAMPLES / "football_field.kml")
+    plan = plan_survey(area, ImagingSetup(db.get("Canon EOS 6D"), 24), PlanSettings(height_m=30, turnaround_m=20))
+    write_outputs(plan, tmp_path, ["wpl", "litchi", "wpml"])
+    loader = mavwp.MAVWPLoader()
+    loader.load(str(tmp_path / "football_field.waypoints"))
+    nav = [loader.wp(i) for i in range(1, loader.count()) if loader.wp(i).command == 16]
+    assert len(nav) == 4 * len(plan.segments)  # run-in, start, end, run-out
+    trig = [loader.wp(i) for i in range(1, loader.count()) if loader.wp(i).command == 206]
+    assert len(trig) == 2 * len(plan.segments)  # trigger only between start and end
+    rows = list(csv.reader(open(tmp_path / "football_field_litchi.csv")))[1:]
+    assert [r[-1] != "-1" for r in rows[:4]] == [False, True, False, False]
+    with zipfile.ZipFile(tmp_path / "football_field_wpml.kmz") as z:
+        root = ET.fromstring(z.read("wpmz/waylines.wpml"))
+    ns = {"wpml": "http://www.dji.com/wpmz/1.0.2"}
+    starts = [int(e.text) for e in root.findall(".//wpml:actionGroupStartIndex", ns)]
+    ends = [int(e.text) for e in root.findall(".//wpml:actionGroupEndIndex", ns)]
+    assert starts[0] == 1 and ends[0] == 2
+
+
+def test_gpkg_in_wgs84(plans, tmp_path):
+    plan = plans["football_field"]
+    write_outputs(plan, tmp_path, ["gpkg"], crs="wgs84")
+    st = pyogrio.read_dataframe(tmp_path / "football_field.gpkg", layer="camera_stations")
+    assert st.crs.to_epsg() == 4326
+    xy = shapely.get_coordinates(st.geometry.values)
+    assert np.allclose(xy[:, 0], plan.stations.lon, atol=1e-9) and np.allclose(xy[:, 1], plan.stations.lat, atol=1e-9)
+    fp = pyogrio.read_dataframe(tmp_path / "football_field.gpkg", layer="footprints")
+    assert fp.crs.to_epsg() == 4326 and fp.total_bounds[0] > 151

@@ -171,3 +171,12 @@ def test_speed_is_the_trigger_limit_or_the_aircraft():
 def test_gsd_target_sets_the_height():
     p = plan(rotated_rect(300, 200, 0), height=None, gsd_m=0.01)
     assert p.gsd_m == pytest.approx(0.01)
+
+
+def test_turnaround_lengthens_each_strip_by_twice_the_run():
+    a = plan(rotated_rect(400, 200, 0), azimuth_deg=None)
+    b = plan(rotated_rect(400, 200, 0), azimuth_deg=a.azimuth_deg, turnaround_m=30.0)
+    assert b.images == a.images
+    assert b.path_length_m > a.path_length_m + 2 * 30.0 * len(a.segments) * 0.9
+    s = b.segments[0]
+    assert math.dist(s.lead_in, s.start) == pytest.approx(30.0) and math.dist(s.end, s.lead_out) == pytest.approx(30.0)

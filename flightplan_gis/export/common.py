@@ -12,9 +12,10 @@ class Waypoint:
     lon: float
     lat: float
     alt_rel_home_m: float
-    kind: str  # "start" (trigger on), "end" (trigger off), "transit"
+    kind: str  # "lead" (run-in/out), "start" (trigger on), "follow" (trigger stays on), "end" (trigger off)
     strip: int
     heading_deg: float
+    segment: int = 0  # index of the segment in the flight
 
 
 def flight_segments(plan, flight: int | None):
@@ -29,15 +30,20 @@ def strip_waypoints(plan, flight: int | None) -> list[Waypoint]:
     flat at the home's elevation, so they equal the height above ground.
     """
     segs = flight_segments(plan, flight)
-    pts = [(x, y, z, k == 0, k == len(s.profile) - 1, s) for s in segs for k, (x, y, z) in enumerate(s.profile)]
+    pts = []  # (x, y, alt, kind, segment number, segment)
+    for n, s in enumerate(segs):
+        last = len(s.profile) - 1
+        if s.lead_in is not None and s.lead_in != s.start:
+            pts.append((*s.lead_in, s.profile[0][2], "lead", n, s))
+        for k, (x, y, z) in enumerate(s.profile):
+            pts.append((x, y, z, "start" if k == 0 else "end" if k == last else "follow", n, s))
+        if s.lead_out is not None and s.lead_out != s.end:
+            pts.append((*s.lead_out, s.profile[-1][2], "lead", n, s))
     if not pts:
         return []
     lon, lat = plan.area.lonlat(np.array([p[0] for p in pts]), np.array([p[1] for p in pts]))
-    out = []
-    for (x, y, z, first, last, s), lo, la in zip(pts, lon, lat):
-        kind = "start" if first else "end" if last else "follow"
-        out.append(Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg))
-    return out
+    return [Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n)
+            for (_, _, z, kind, n, s), lo, la in zip(pts, lon, lat)]
 
 
 def ground_known(plan) -> bool:

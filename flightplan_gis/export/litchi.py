@@ -25,14 +25,14 @@ HEADER = (
 
 
 def _chunks(wps) -> list[tuple[int, int]]:
-    """Waypoint ranges of the parts: up to PER_PART each, cut after a segment's end."""
+    """Waypoint ranges of the parts: up to PER_PART each, cut between segments."""
     out, i = [], 0
     while i < len(wps):
         j = min(len(wps), i + PER_PART)
         if j < len(wps):
-            ends = [k + 1 for k in range(i, j) if wps[k].kind == "end"]
-            if ends:
-                j = ends[-1]
+            cuts = [k for k in range(i + 1, j + 1) if wps[k].segment != wps[k - 1].segment]
+            if cuts:
+                j = cuts[-1]
         out.append((i, j))
         i = j
     return out or [(0, 0)]

@@ -47,7 +47,7 @@ def build(plan, flight: int | None = None, firmware: int = 12, alt_frame: str = 
     for wp in wps:
         alt = round(mission_altitude(plan, wp, alt_frame), 2)
         add(NAV_WAYPOINT, frame, [0, 0, 0, None, round(wp.lat, 8), round(wp.lon, 8), alt], alt, mode)
-        if wp.kind == "follow":
+        if wp.kind in ("follow", "lead"):
             continue
         dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else 0
         add(DO_SET_CAM_TRIGG_DIST, FRAME_MISSION, [dist, 0, 1 if wp.kind == "start" else 0, 0, 0, 0, 0])

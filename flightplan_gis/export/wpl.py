@@ -24,7 +24,7 @@ def rows(plan, flight: int | None = None, alt_frame: str = "home") -> list[list]
     for wp in wps:
         out.append([len(out), 0, frame, NAV_WAYPOINT, 0, 0, 0, 0, wp.lat, wp.lon,
                     mission_altitude(plan, wp, alt_frame), 1])
-        if wp.kind == "follow":
+        if wp.kind in ("follow", "lead"):
             continue
         dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else 0
         out.append([len(out), 0, 3, DO_SET_CAM_TRIGG_DIST, dist, 0, 1 if wp.kind == "start" else 0, 0, 0, 0, 0, 1])

@@ -1,9 +1,6 @@
 """Processing algorithms: thin adapters that convert QGIS layers to the library's geometry
 (WKB) and the library's results back to layers. No planning happens here."""
 
-import html
-import math
-
 from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsCoordinateTransform,
@@ -292,34 +289,20 @@ class FlightOptionsAlgorithm(_Base):
     def _process(self, parameters, context, feedback):
         import pandas as pd
 
-        from flightplan_gis.options import flight_options
-        from flightplan_gis.plan import PlanSettings, best_extent, plan_survey
+        from flightplan_gis.atomic import atomic_write_text
+        from flightplan_gis.options import to_html
+        from flightplan_gis.plan import area_options
 
         area = self._area(parameters, context, feedback)
         setup = self._setup(parameters, context)
-        h0 = self.parameterAsDouble(parameters, "MIN_HEIGHT_M", context)
-        dx, dy, az_grid = best_extent(area, setup, h0)
-        az = az_grid + area.convergence_deg
-
-        def planned(h):
-            return plan_survey(area, setup, PlanSettings(height_m=h, azimuth_deg=az)).images
-
-        table = flight_options(setup, dx, dy, h0, self.parameterAsDouble(parameters, "STEP_M", context),
-                               self.parameterAsInt(parameters, "COUNT", context), planned_images=planned)
-        df = pd.DataFrame(list(table.rows))
-        out = {"OUTPUT": write_sink(self, parameters, context, "OUTPUT", df, QgsWkbTypes.NoGeometry,
-                                    QgsCoordinateReferenceSystem(), feedback)}
-        path = parameters.get("OUTPUT_HTML")
-        if path not in (None, ""):
+        table = area_options(area, setup, self.parameterAsDouble(parameters, "MIN_HEIGHT_M", context),
+                             self.parameterAsDouble(parameters, "STEP_M", context),
+                             self.parameterAsInt(parameters, "COUNT", context))
+        out = {"OUTPUT": write_sink(self, parameters, context, "OUTPUT", pd.DataFrame(list(table.rows)),
+                                    QgsWkbTypes.NoGeometry, QgsCoordinateReferenceSystem(), feedback)}
+        if parameters.get("OUTPUT_HTML") not in (None, ""):
             path = self.parameterAsFileOutput(parameters, "OUTPUT_HTML", context)
-            head = "".join(f"<th>{html.escape(c)}</th>" for c in df.columns)
-            body = "".join("<tr>" + "".join(f"<td>{v:.4g}</td>" if isinstance(v, float) else f"<td>{v}</td>"
-                                            for v in row) + "</tr>" for row in df.itertuples(index=False))
-            from flightplan_gis.atomic import atomic_write_text
-
-            atomic_write_text(path, f"<html><body><h1>Flight options: {html.escape(area.name)}</h1>"
-                                    f"<p>{html.escape(setup.camera.name)}, {setup.focal_mm:g} mm; Dx {dx:.1f} m, "
-                                    f"Dy {dy:.1f} m</p><table border=1><tr>{head}</tr>{body}</table></body></html>")
+            atomic_write_text(path, to_html(table, f"Flight options: {area.name}"))
             out["OUTPUT_HTML"] = path
         return out
 
