@@ -168,3 +168,29 @@ def test_missing_dependency_is_named_not_a_crash(qgis, monkeypatch):
     plugin.initProcessing()  # logs the hint, registers nothing, raises nothing
     assert plugin.provider is None
     assert len(QgsApplication.processingRegistry().providers()) == before
+
+
+def test_selected_features_only(qgis, tmp_path, db):
+    import geopandas as gpd
+    import pandas as pd
+    from qgis.core import QgsProcessingFeatureSourceDefinition, QgsProject, QgsVectorLayer
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    both = pd.concat([gpd.read_file(SAMPLES / "football_field.geojson"),
+                      gpd.read_file(SAMPLES / "quarry_l_shape.geojson")], ignore_index=True)
+    both.to_file(tmp_path / "both.gpkg")
+    layer = QgsVectorLayer(str(tmp_path / "both.gpkg"), "both", "ogr")
+    QgsProject.instance().addMapLayer(layer)
+    first = next(f.id() for f in layer.getFeatures() if f["name"] == "football_field")
+    layer.selectByIds([first])
+    src = QgsProcessingFeatureSourceDefinition(layer.id(), selectedFeaturesOnly=True)
+    res = _run_plan(src, tmp_path, "sel")
+    plan = plan_survey(SurveyArea.read(SAMPLES / "football_field.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
+                       PlanSettings(height_m=30))
+    assert res["IMAGES"] == plan.images
+    everything = _run_plan(layer, tmp_path, "all")
+    assert everything["IMAGES"] > plan.images
+    QgsProject.instance().removeMapLayer(layer.id())
