@@ -6,9 +6,7 @@ where all planning happens. Holes are kept: they are not mapped.
 
 from __future__ import annotations
 
-import io
 import math
-import os
 import warnings
 import zipfile
 from dataclasses import dataclass, field

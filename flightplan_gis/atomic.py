@@ -43,11 +43,6 @@ def atomic_write_text(path, text: str) -> None:
         tmp.write_text(text, encoding="utf-8")
 
 
-def atomic_write_bytes(path, data: bytes) -> None:
-    with staged([Path(path)]) as (tmp,):
-        tmp.write_bytes(data)
-
-
 @contextlib.contextmanager
 def staged(finals: list[Path]):
     """Yield temporary paths for ``finals``; rename them all into place on success only."""

@@ -135,10 +135,10 @@ def cmd_cameras(args) -> int:
         print(f"  image           {cam.image_width_px} x {cam.image_height_px} px")
         print(f"  pixel pitch     {cam.pixel_pitch_mm * 1000:.2f} µm")
         print(f"  crop factor     {cam.crop_factor:.2f}")
-        print(f"  lenses          " + ", ".join(
+        print("  lenses          " + ", ".join(
             f"{f:g} mm ({cam.equivalent_focal_mm(f):.0f} mm equiv.)" for f in cam.focal_mm) + f" [{lens}]")
-        print(f"  min interval    " + (f"{cam.min_interval_s:g} s" if cam.min_interval_s else "not known"))
-        print(f"  weight          " + (f"{cam.weight_g:g} g" if cam.weight_g else "not known"))
+        print("  min interval    " + (f"{cam.min_interval_s:g} s" if cam.min_interval_s else "not known"))
+        print("  weight          " + (f"{cam.weight_g:g} g" if cam.weight_g else "not known"))
         print(f"  source          {cam.source}")
         return 0
     if args.action not in (None, "list"):

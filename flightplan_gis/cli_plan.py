@@ -35,7 +35,8 @@ def add_plan_commands(sub) -> None:
     c = sub.add_parser("compare", help="several cameras and lenses side by side for one area")
     c.add_argument("area", nargs="?", metavar="AREA", help="area file")
     c.add_argument("--corners", metavar="NW;NE;SE;SW")
-    c.add_argument("--layer"), c.add_argument("--feature")
+    c.add_argument("--layer")
+    c.add_argument("--feature")
     c.add_argument("--repair", action="store_true")
     c.add_argument("--max-area-km2", type=float, default=1000.0)
     c.add_argument("--setup", action="append", required=True, metavar="CAMERA@FOCAL",
@@ -259,8 +260,6 @@ def compare_rows(area, setups, settings) -> list[dict]:
 
 
 def cmd_compare(args) -> int:
-    from dataclasses import replace
-
     from .cli import _camera_db
     from .plan import PlanSettings
     from .setup import ImagingSetup

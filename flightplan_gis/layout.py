@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Point, Polygon
+from shapely.geometry import LineString, Point
 from shapely.geometry.base import BaseGeometry
 
 _EPS = 1e-9
@@ -52,8 +52,11 @@ def turn_geom(g: BaseGeometry, az_deg: float, cx: float, cy: float) -> BaseGeome
     return shapely.transform(g, lambda xy: np.column_stack(turn(xy[:, 0], xy[:, 1], az_deg, cx, cy)))
 
 
-def unturn_geom(g: BaseGeometry, az_deg: float, cx: float, cy: float) -> BaseGeometry:
-    return shapely.transform(g, lambda uv: np.column_stack(unturn(uv[:, 0], uv[:, 1], az_deg, cx, cy)))
+def extent(g: BaseGeometry, az_deg: float, centre=None) -> tuple[float, float]:
+    """The geometry's extent along and across strips at ``az_deg``: the thesis's Dx, Dy."""
+    cx, cy = centre if centre is not None else (g.centroid.x, g.centroid.y)
+    minu, minv, maxu, maxv = turn_geom(g, az_deg, cx, cy).bounds
+    return maxu - minu, maxv - minv
 
 
 def strip_count(extent: float, spacing: float) -> int:
@@ -117,10 +120,6 @@ class Pass:
     spacing: float
     strips: int
     segments: tuple[Segment, ...]
-
-    @property
-    def photo_length(self) -> float:
-        return sum(s.u1 - s.u0 for s in self.segments)
 
 
 def layout_pass(

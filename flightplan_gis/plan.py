@@ -18,6 +18,8 @@ from .setup import Geometry, ImagingSetup, check_fraction, check_positive
 
 #: Height above ground that triggers a warning (m): the common regulatory limit.
 DEFAULT_HEIGHT_WARNING_M = 120.0
+#: Time lost in each turn (s) unless the user says otherwise.
+DEFAULT_TURN_S = 6.0
 
 
 @dataclass(frozen=True)
@@ -29,7 +31,7 @@ class PlanSettings:
     azimuth_deg: float | None = None  # strips' direction from true north; None: the best one
     crosshatch: bool = False
     max_speed_ms: float = 15.0  # the aircraft's limit
-    turn_s: float = 6.0  # time lost in each turn (decelerate, turn, accelerate)
+    turn_s: float = DEFAULT_TURN_S  # time lost in each turn (decelerate, turn, accelerate)
     turnaround_m: float = 0.0  # straight run before and after every photo segment
     home_lonlat: tuple[float, float] | None = None
     endurance_min: float | None = None
@@ -276,10 +278,9 @@ def choose_azimuth(area_utm, g: Geometry, speed: float, turn_s: float, no_fly=No
 def best_extent(area: SurveyArea, setup: ImagingSetup, height_m: float):
     """Dx (along the strips) and Dy (across) of the area at its best azimuth, and the azimuth."""
     g = setup.at(height_m)
-    az = choose_azimuth(area.utm, g, float(g.max_speed_ms), 6.0)
-    c = area.utm.centroid
-    minu, minv, maxu, maxv = lay.turn_geom(area.utm, az, c.x, c.y).bounds
-    return maxu - minu, maxv - minv, az
+    az = choose_azimuth(area.utm, g, float(g.max_speed_ms), DEFAULT_TURN_S)
+    dx, dy = lay.extent(area.utm, az)
+    return dx, dy, az
 
 
 def area_options(area: SurveyArea, setup: ImagingSetup, min_height_m: float, step_m: float = 5.0, count: int = 8):
@@ -533,9 +534,7 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
         heading_deg=(heading + conv) % 360.0, grid_heading_deg=heading,
     )
     segments = [replace(s, heading_deg=(s.heading_deg + conv) % 360.0) for s in segments]
-    c = area.utm.centroid
-    minu, minv, maxu, maxv = lay.turn_geom(area.utm, az, c.x, c.y).bounds
-    images_thesis = int(pg.images_thesis(maxu - minu, maxv - minv, base, spacing)[2])
+    images_thesis = int(pg.images_thesis(*lay.extent(area.utm, az), base, spacing)[2])
     strips_total = sum(p.strips for p in passes)
     plan = FlightPlan(
         area=area, setup=setup, settings=settings, geometry=g, target=target, height_m=height,

@@ -189,16 +189,13 @@ def georef_rows(plan) -> list[dict]:
 
 
 def options_for(plan, count: int = 8, step_m: float = 5.0):
-    """The options table around the plan's height (eight heights, the chosen one included)."""
-    import math
-
-    c = plan.area.utm.centroid
+    """The options table around the plan's height: ``count`` heights in ``step_m`` steps,
+    the chosen one among them, with up to half of them below it but none below one step."""
     from . import layout as lay
 
-    minu, minv, maxu, maxv = lay.turn_geom(plan.area.utm, plan.grid_azimuth_deg, c.x, c.y).bounds
-    low = max(step_m, plan.height_m - step_m * math.floor((count - 1) / 2))
-    low = plan.height_m - step_m * round((plan.height_m - low) / step_m)
-    return flight_options(plan.setup, maxu - minu, maxv - minv, low, step_m, count)
+    below = max(0, min((count - 1) // 2, round(plan.height_m / step_m - 1)))
+    dx, dy = lay.extent(plan.area.utm, plan.grid_azimuth_deg)
+    return flight_options(plan.setup, dx, dy, plan.height_m - below * step_m, step_m, count)
 
 
 def assumptions(plan) -> list[str]:
@@ -268,8 +265,8 @@ def render_html(plan, options_table, figures: dict[str, bytes]) -> str:
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Survey plan: "
              f"{html.escape(plan.area.name)}</title><style>{_CSS}</style></head><body>"]
     parts.append(f"<h1>Survey plan: {html.escape(plan.area.name)}</h1>")
-    parts.append(f"<p class='muted'>Photogrammetric UAV survey planned with flightplan_gis after Wade (2014), "
-                 f"WADE_flight2014.</p>")
+    parts.append("<p class='muted'>Photogrammetric UAV survey planned with flightplan_gis after Wade (2014), "
+                 "WADE_flight2014.</p>")
     parts.append("<h2>Map</h2>")
     parts.append(f"<img alt='plan map' src='data:image/png;base64,{base64.b64encode(figures['map']).decode()}'>")
     parts.append("<h2>Summary</h2><table>")

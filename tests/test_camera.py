@@ -1,5 +1,3 @@
-import json
-
 import pytest
 
 from flightplan_gis.camera import CameraDatabase, load_camera_file

@@ -19,7 +19,7 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 def _qgis_or_skip():
     try:
-        from qgis.core import QgsApplication  # noqa: F401
+        import qgis.core  # noqa: F401
     except Exception as exc:
         reason = f"QGIS's Python bindings are not importable ({exc}); install python3-qgis (make test does on Debian)"
         if os.environ.get("CI") == "true":
@@ -131,7 +131,7 @@ def test_mission_files_and_bad_input(qgis, tmp_path):
     from qgis.core import QgsProcessingException, QgsVectorLayer
 
     layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
-    res = _run_plan(layer, tmp_path, "m", OUTPUT_MISSION_DIR=str(tmp_path / "missions"), MISSION_FORMATS="qgc,wpl")
+    _run_plan(layer, tmp_path, "m", OUTPUT_MISSION_DIR=str(tmp_path / "missions"), MISSION_FORMATS="qgc,wpl")
     assert sorted(p.name for p in (tmp_path / "missions").iterdir()) == ["ff.plan", "ff.waypoints"]
     with pytest.raises(QgsProcessingException, match="exactly one"):
         _run_plan(layer, tmp_path, "bad", HEIGHT_M=None)

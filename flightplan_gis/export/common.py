@@ -50,10 +50,6 @@ def ground_known(plan) -> bool:
     return plan.stations.ground_m is not None
 
 
-def flight_stations(plan, flight: int | None) -> np.ndarray:
-    st = plan.stations
-    return np.arange(len(st)) if flight is None else np.flatnonzero(st.flight == flight)
-
 
 #: Altitude frames for MAVLink missions: name -> (MAV_FRAME, QGroundControl AltitudeMode)
 ALT_FRAMES = {"home": (3, 1), "amsl": (0, 2), "terrain": (10, 4)}

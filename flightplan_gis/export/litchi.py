@@ -7,8 +7,6 @@ into parts of whole segments (98 waypoints) that fly in order.
 
 from __future__ import annotations
 
-import math
-
 from ..errors import ExportError
 from .common import strip_waypoints
 

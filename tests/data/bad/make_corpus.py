@@ -5,9 +5,7 @@ the error each must give.
 """
 
 import json
-import struct
 import zipfile
-import zlib
 from pathlib import Path
 
 HERE = Path(__file__).parent
