@@ -59,43 +59,14 @@ def extent(g: BaseGeometry, az_deg: float, centre=None) -> tuple[float, float]:
     return maxu - minu, maxv - minv
 
 
-def strip_count(extent: float, spacing: float) -> int:
-    return int(math.ceil(extent / spacing - _EPS)) + 1 if extent > _EPS else 1
-
-
-def _merge(intervals: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    out: list[list[float]] = []
-    for a, b in sorted(intervals):
-        if out and a <= out[-1][1] + _EPS:
-            out[-1][1] = max(out[-1][1], b)
-        else:
-            out.append([a, b])
-    return [(a, b) for a, b in out]
-
-
-def _subtract(intervals, blocked):
-    """Intervals minus blocked intervals (both sorted lists)."""
-    out = []
-    for a, b in intervals:
-        pieces = [(a, b)]
-        for c, d in blocked:
-            nxt = []
-            for p, q in pieces:
-                if d <= p or c >= q:
-                    nxt.append((p, q))
-                    continue
-                if c > p:
-                    nxt.append((p, c))
-                if d < q:
-                    nxt.append((d, q))
-            pieces = nxt
-        out.extend(pieces)
-    return out
-
-
 @dataclass(frozen=True)
 class Segment:
-    """A photo segment of one strip in the strip frame: stations from u0 to u1 at v."""
+    """A flight line of one strip in the strip frame: flown straight from u0 to u1 at v.
+
+    Stations sit on the pass's lattice u = x0 + j * base; ``runs`` are the inclusive index
+    ranges (j_start, j_end) where photos are taken, in increasing order. Between two runs the
+    aircraft flies on with the camera off (no area point there needs the images).
+    """
 
     strip: int  # 1-based, counted across the area
     v: float
@@ -103,15 +74,20 @@ class Segment:
     u1: float
     j0: int  # lattice index of the first station
     j1: int  # lattice index of the last station (inclusive)
+    runs: tuple[tuple[int, int], ...] = ()
+
+    def __post_init__(self):
+        if not self.runs:
+            object.__setattr__(self, "runs", ((self.j0, self.j1),))
 
     @property
     def stations(self) -> int:
-        return self.j1 - self.j0 + 1
+        return sum(b - a + 1 for a, b in self.runs)
 
 
 @dataclass(frozen=True)
 class Pass:
-    """One pass over the area at one azimuth: its segments in the strip frame."""
+    """One pass over the area at one azimuth: its flight lines in the strip frame."""
 
     azimuth_deg: float
     centre: tuple[float, float]
@@ -120,67 +96,215 @@ class Pass:
     spacing: float
     strips: int
     segments: tuple[Segment, ...]
+    lower_bound: int = 0  # the fewest images that keep the promise with these strips
+
+    @property
+    def stations(self) -> int:
+        return sum(s.stations for s in self.segments)
+
+
+@dataclass(frozen=True)
+class Promise:
+    """What the overlaps promise every point (holes excluded), and the figures that keep it.
+
+    ``forward`` images of one strip and ``side`` different strips see each point; a footprint
+    ``along`` x ``across`` (m) at stations ``base`` apart on strips ``spacing`` apart.
+    """
+
+    forward: int
+    side: int
+    base: float
+    spacing: float
+    along: float
+    across: float
+
+    @property
+    def tol(self) -> float:
+        """Safety margin (m) kept at the promise's limits against rounding."""
+        return min(0.01, 1e-3 * min(self.base, self.spacing))
+
+    @property
+    def reach(self) -> float:
+        """How far along the strip a station's footprint reaches, less the margin."""
+        return 0.5 * self.along - self.tol
+
+    @property
+    def inset(self) -> float:
+        """How far inside the area's edge the outermost strip may lie: the side-overlap slack
+        (negative: outside). The edge point is then still ``side`` strips from the edge
+        within half a footprint: inset + (side - 1) * spacing <= across / 2."""
+        return 0.5 * self.across - (self.side - 1) * self.spacing - self.tol
+
+    @property
+    def band(self) -> float:
+        """Half-width of the band of area a strip answers for: every point has ``side``
+        strips within it (side * spacing / 2 <= across / 2)."""
+        return 0.5 * self.side * self.spacing + self.tol
+
+    def strips_for(self, width: float) -> int:
+        """Strips for an across-strip extent ``width``: the outer ones inset by the slack."""
+        span = width - 2.0 * self.inset
+        n = int(math.ceil(span / self.spacing - _EPS)) + 1 if span > _EPS else 1
+        return max(n, self.side)
+
+
+def strip_lines(width_v: tuple[float, float], pr: Promise) -> np.ndarray:
+    """Strip positions across (v), centred on the extent [minv, maxv]."""
+    minv, maxv = width_v
+    n = pr.strips_for(maxv - minv)
+    return 0.5 * (minv + maxv) + (np.arange(n) - (n - 1) / 2.0) * pr.spacing
+
+
+def _bands(vs: np.ndarray, pr: Promise, minv: float, maxv: float):
+    """Each strip's band of responsibility: the points for which it is one of the ``side``
+    nearest strips. The outer ``side`` strips answer for everything beyond them."""
+    n = len(vs)
+    k = np.arange(n)
+    lo = np.where(k < pr.side, minv - 1.0, vs - pr.band)
+    hi = np.where(k >= n - pr.side, maxv + 1.0, vs + pr.band)
+    return lo, hi
+
+
+def _needed_ranges(u0, u1, x0, pr: Promise):
+    """The fewest consecutive stations that give every point of [u0, u1] ``forward`` images.
+
+    A point u is seen by the stations within ``reach`` of it. The end u1 needs the first
+    ``forward`` stations from jf = ceil((u1 - reach) / base), the start u0 the last
+    ``forward`` up to jl = floor((u0 + reach) / base). A short piece (jl - jf >= forward - 1)
+    is served by one block of ``forward`` stations between them, nearest its middle; a longer
+    one by everything from jl - forward + 1 to jf + forward - 1.
+    """
+    nf = pr.forward
+    jf = np.ceil((u1 - pr.reach - x0) / pr.base - _EPS).astype(np.int64)
+    jl = np.floor((u0 + pr.reach - x0) / pr.base + _EPS).astype(np.int64)
+    short = jl - jf >= nf - 1
+    mid = np.round((0.5 * (u0 + u1) - x0) / pr.base - 0.5 * (nf - 1)).astype(np.int64)
+    block = np.clip(mid, jf, jl - nf + 1)
+    j0 = np.where(short, block, jl - nf + 1)
+    j1 = np.where(short, block + nf - 1, jf + nf - 1)
+    return j0, j1
+
+
+def phase_and_bound(strip_of, u0, u1, pr: Promise, candidates: int = 32) -> tuple[float, int]:
+    """The lattice phase x0 in [0, base) that needs the fewest stations, and the lower bound.
+
+    Pieces sorted by (strip, u0). For each candidate phase, every strip's stations are the
+    union of its pieces' needed ranges; the phase of the least total is the pass's, and the
+    sum over strips of each strip's least count (any phase) is a lower bound on the images
+    that keep the promise with these strips.
+    """
+    if len(u0) == 0:
+        return 0.0, 0
+    phases = np.arange(candidates)[:, None] * (pr.base / candidates)
+    j0, j1 = _needed_ranges(np.asarray(u0)[None, :], np.asarray(u1)[None, :], phases, pr)
+    big = np.int64(1) << 40
+    off = np.asarray(strip_of, dtype=np.int64)[None, :] * big
+    k0, k1 = j0 + off, j1 + off
+    prev = np.maximum.accumulate(k1, axis=1)
+    prev = np.concatenate([np.full((candidates, 1), np.iinfo(np.int64).min // 2), prev[:, :-1]], axis=1)
+    new = np.maximum(0, k1 - np.maximum(k0, prev + 1) + 1)
+    starts = np.flatnonzero(np.r_[True, np.diff(np.asarray(strip_of)) != 0])
+    per_strip = np.add.reduceat(new, starts, axis=1)  # (phases, strips)
+    best = int(np.argmin(per_strip.sum(axis=1)))
+    return float(phases[best, 0]), int(per_strip.min(axis=0).sum())
+
+
+def _strip_lines_of(ranges: list[tuple[int, int]], blocked: list[tuple[int, int]], max_gap: int):
+    """Station index ranges of one strip -> flight lines, each a list of photo runs.
+
+    Runs closer than ``max_gap`` stations share a line (flown on with the camera off).
+    ``blocked``: (a, c) no-fly ranges, stations a..c inside a zone (c = a - 1: the zone lies
+    between stations c and a); a line never spans one.
+    """
+    lo = min(a for a, _ in ranges) - 1
+    hi = max(b for _, b in ranges) + 1
+    need = np.zeros(hi - lo + 2, dtype=np.int32)
+    for a, b in ranges:
+        need[a - lo] += 1
+        need[b - lo + 1] -= 1
+    mask = np.cumsum(need)[:-1] > 0
+    cut = np.zeros(len(mask), dtype=bool)  # cut[i]: no flying from station lo+i to lo+i+1
+    for a, c in blocked:
+        a0, c0 = max(a, lo), min(c, hi)
+        if a0 <= c0:
+            mask[a0 - lo : c0 - lo + 1] = False
+        ca, cb = max(a - 1, lo), min(c, hi)
+        if ca <= cb:
+            cut[ca - lo : cb - lo + 1] = True
+    idx = np.flatnonzero(mask)
+    if not len(idx):
+        return []
+    breaks = np.flatnonzero((np.diff(idx) > 1) | cut[idx[:-1]])
+    starts = (np.r_[idx[0], idx[breaks + 1]] + lo).tolist()
+    ends = (np.r_[idx[breaks], idx[-1]] + lo).tolist()
+    lines: list[list[tuple[int, int]]] = []
+    for a, b in zip(starts, ends):
+        if lines:
+            pa = lines[-1][-1][1]
+            if not cut[pa - lo : a - lo].any() and a - pa - 1 <= max_gap:
+                lines[-1].append((a, b))
+                continue
+        lines.append([(a, b)])
+    return lines
+
+
+def _blocked_stations(lines_geom, nf, x0: float, base: float) -> dict[int, list[tuple[int, int]]]:
+    """Each strip's no-fly ranges on the lattice: (a, c) with stations a..c in or on a zone
+    (c = a - 1 when the zone lies between two stations). Strips that miss every zone have none."""
+    hits = shapely.intersection(lines_geom, nf)
+    parts, own = shapely.get_parts(hits, return_index=True)
+    out: dict[int, list[tuple[int, int]]] = {}
+    if not len(parts):
+        return out
+    keep = ~shapely.is_empty(parts)  # a strip that misses the zones gives an empty part
+    parts, own = parts[keep], own[keep]
+    b = shapely.bounds(parts)
+    ja = np.ceil((b[:, 0] - x0) / base - 1e-6).astype(np.int64)
+    jc = np.floor((b[:, 2] - x0) / base + 1e-6).astype(np.int64)
+    for k, a, c in zip(own.tolist(), ja.tolist(), jc.tolist()):
+        out.setdefault(int(k), []).append((a, max(c, a - 1)))
+    return out
 
 
 def layout_pass(
-    area: BaseGeometry, az_deg: float, base: float, spacing: float, footprint_along: float,
-    no_fly: BaseGeometry | None = None, centre=None,
+    area: BaseGeometry, az_deg: float, pr: Promise, no_fly: BaseGeometry | None = None, centre=None,
 ) -> Pass:
-    """Strips and photo segments of one pass at ``az_deg``."""
+    """Strips, flight lines and photo runs of one pass at ``az_deg`` that keep the promise."""
     cx, cy = centre if centre is not None else (area.centroid.x, area.centroid.y)
     a = turn_geom(area, az_deg, cx, cy)
     minu, minv, maxu, maxv = a.bounds
-    n = strip_count(maxv - minv, spacing)
-    vc = 0.5 * (minv + maxv)
-    vs = vc + (np.arange(n) - (n - 1) / 2.0) * spacing
-    half = 0.5 * spacing
-    bands = shapely.box(minu - 1.0, vs - half, maxu + 1.0, vs + half)
+    vs = strip_lines((minv, maxv), pr)
+    n = len(vs)
+    lo, hi = _bands(vs, pr, minv, maxv)
+    bands = shapely.box(minu - 1.0, lo, maxu + 1.0, hi)
     shapely.prepare(a)
     pieces = shapely.intersection(bands, a)
-    margin = 0.5 * footprint_along
-    x0 = 0.0  # stations on the lattice through the centre
-    nf = turn_geom(no_fly, az_deg, cx, cy) if no_fly is not None and not no_fly.is_empty else None
-    # every band's pieces at once: their along-strip extents, grouped by strip
     parts, owner = shapely.get_parts(pieces, return_index=True)
     if len(parts):
         keep = shapely.area(parts) > 0
         parts, owner = parts[keep], owner[keep]
     pb = shapely.bounds(parts) if len(parts) else np.zeros((0, 4))
-    blocked: dict[int, list] = {}
-    if nf is not None:
-        lines = shapely.linestrings(
-            np.stack([np.column_stack([np.full(n, minu - margin - 1.0), vs]),
-                      np.column_stack([np.full(n, maxu + margin + 1.0), vs])], axis=1))
-        hits = shapely.intersection(lines, nf)
-        hparts, hown = shapely.get_parts(hits, return_index=True)
-        if len(hparts):
-            hb = shapely.bounds(hparts)
-            for k, a0, a1 in zip(hown, hb[:, 0], hb[:, 2]):
-                blocked.setdefault(int(k), []).append((a0, a1))
-    order = np.argsort(owner, kind="stable")
+    order = np.lexsort((pb[:, 0], owner))
     owner, pb = owner[order], pb[order]
+    x0, bound = phase_and_bound(owner, pb[:, 0], pb[:, 2], pr)
+    j0, j1 = _needed_ranges(pb[:, 0], pb[:, 2], x0, pr)
+    blocked: dict[int, list[tuple[int, int]]] = {}
+    if no_fly is not None and not no_fly.is_empty:
+        nf = turn_geom(no_fly, az_deg, cx, cy)
+        reach = (pr.forward + 1) * pr.base + pr.along
+        lines = shapely.linestrings(
+            np.stack([np.column_stack([np.full(n, minu - reach), vs]),
+                      np.column_stack([np.full(n, maxu + reach), vs])], axis=1))
+        blocked = _blocked_stations(lines, nf, x0, pr.base)
+    max_gap = int(math.floor(2.0 * pr.along / pr.base))
     splits = np.flatnonzero(np.diff(owner)) + 1
     segments: list[Segment] = []
     for idx in np.split(np.arange(len(owner)), splits) if len(owner) else []:
         k = int(owner[idx[0]])
-        ivs = _merge([(u0 - margin, u1 + margin) for u0, u1 in zip(pb[idx, 0], pb[idx, 2])])
-        if k in blocked:
-            ivs = _subtract(ivs, _merge(blocked[k]))
-        for u0, u1 in ivs:
-            j0 = int(math.ceil((u0 - x0) / base - _EPS))
-            j1 = int(math.floor((u1 - x0) / base + _EPS))
-            if k in blocked:
-                # stations exactly on a no-fly boundary are inside: keep strictly clear of it
-                while j0 <= j1 and nf.intersects(Point(x0 + j0 * base, vs[k])):
-                    j0 += 1
-                while j1 >= j0 and nf.intersects(Point(x0 + j1 * base, vs[k])):
-                    j1 -= 1
-            if j1 < j0:
-                if k in blocked:
-                    continue
-                j0 = j1 = int(round(((u0 + u1) / 2 - x0) / base))
-            segments.append(Segment(k + 1, float(vs[k]), x0 + j0 * base, x0 + j1 * base, j0, j1))
-    return Pass(float(az_deg), (float(cx), float(cy)), x0, base, spacing, n, tuple(segments))
+        for runs in _strip_lines_of(list(zip(j0[idx].tolist(), j1[idx].tolist())), blocked.get(k, []), max_gap):
+            ja, jb = runs[0][0], runs[-1][1]
+            segments.append(Segment(k + 1, float(vs[k]), x0 + ja * pr.base, x0 + jb * pr.base, ja, jb, tuple(runs)))
+    return Pass(float(az_deg), (float(cx), float(cy)), x0, pr.base, pr.spacing, n, tuple(segments), bound)
 
 
 # --- ordering: cells, boustrophedon ---------------------------------------------------------
@@ -383,32 +507,32 @@ def scanline(edges: np.ndarray, vs: np.ndarray):
     return line[i], u[i], u[i + 1]
 
 
-def quick_estimate(edges_uv: np.ndarray, bounds, spacing: float, footprint_along: float, speed: float,
-                   turn_s: float) -> float:
+def quick_estimate(edges_uv: np.ndarray, bounds, pr: Promise, speed: float, turn_s: float) -> float:
     """A coarse flight-time estimate from the strips' centre lines (a numpy scanline).
 
-    Each piece of a line inside the area is a photo segment flown half a footprint past
-    both ends, with a turn and a hop of one spacing between segments. It screens the
-    azimuth candidates; the best few are then compared with exact layouts.
+    Each piece of a line inside the area is a photo line flown as far past both ends as
+    the forward promise needs, with a turn and a hop of one spacing between lines. It
+    screens the azimuth candidates; the best few are then compared with exact layouts.
     """
     minu, minv, maxu, maxv = bounds
-    n = strip_count(maxv - minv, spacing)
-    vs = 0.5 * (minv + maxv) + (np.arange(n) - (n - 1) / 2.0) * spacing
-    vs = np.clip(vs, minv + 1e-6 * spacing, maxv - 1e-6 * spacing)
+    vs = strip_lines((minv, maxv), pr)
+    vs = np.clip(vs, minv + 1e-6 * pr.spacing, maxv - 1e-6 * pr.spacing)
     _, ua, ub = scanline(edges_uv, vs)
     k = max(len(ua), 1)
-    dist = float((ub - ua).sum()) + k * footprint_along + (n - 1) * spacing
+    past = 2.0 * ((pr.forward - 1) * pr.base - pr.reach)
+    dist = float((ub - ua).sum()) + k * past + (len(vs) - 1) * pr.spacing
     return dist / speed + turn_s * (k - 1)
 
 
-def estimate_time(p: Pass, speed: float, turn_s: float) -> float:
-    """Quick flight-time estimate of a pass: photo lines, turns and the hops between strips."""
+def estimate_time(p: Pass, speed: float, turn_s: float, start_uv=None) -> float:
+    """Flight-time estimate of a pass: photo lines, turns and the hops between lines (no
+    no-fly detours), from ``start_uv`` when given."""
     if not p.segments:
         return math.inf
     segs = list(p.segments)
-    order = order_segments(segs)
+    order = order_segments(segs, start_uv)
     dist = 0.0
-    pos = None
+    pos = start_uv
     for i, rev in order:
         s = segs[i]
         a, b = (s.u1, s.u0) if rev else (s.u0, s.u1)
@@ -416,4 +540,6 @@ def estimate_time(p: Pass, speed: float, turn_s: float) -> float:
             dist += math.hypot(a - pos[0], s.v - pos[1])
         dist += abs(b - a)
         pos = (b, s.v)
+    if start_uv is not None:
+        dist += math.hypot(pos[0] - start_uv[0], pos[1] - start_uv[1])
     return dist / speed + turn_s * (len(order) - 1)

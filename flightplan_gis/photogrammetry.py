@@ -93,6 +93,15 @@ def rays_along_strip(forward) -> int:
     return max(2, int(math.floor(1.0 / (1.0 - forward) + _EPS)))
 
 
+def promised_views(overlap) -> int:
+    """The overlap's promise: floor(1 / (1 - overlap)) views of every ground point, at least 1.
+
+    Forward overlap: images of one strip that see a point (5 at 80 %); side overlap: strips
+    that see it (2 at 60 %). The small epsilon keeps 1 / (1 - 0.8) = 4.999... at 5.
+    """
+    return max(1, int(math.floor(1.0 / (1.0 - overlap) + _EPS)))
+
+
 def sigma_z_all_rays_m(height_m, base, sigma_xy, rays):
     """Height standard deviation from all ``rays`` images of a strip that see a point.
 

@@ -42,6 +42,7 @@ class PlanSettings:
     terrain: str = "strip"  # with a DEM: "strip" (one altitude a strip) or "follow"
     terrain_tolerance_m: float = 5.0
     max_climb_ms: float = 3.0
+    long_side: str | None = None  # "along", "across", "auto" (the faster); None: the imaging setup's
 
     def __post_init__(self):
         if (self.height_m is None) == (self.gsd_m is None):
@@ -66,6 +67,8 @@ class PlanSettings:
             raise InputError(f"terrain mode must be strip or follow, got {self.terrain!r}")
         check_positive("terrain tolerance", self.terrain_tolerance_m, "metres")
         check_positive("maximum climb rate", self.max_climb_ms, "m/s")
+        if self.long_side not in (None, "auto") + pg.LONG_SIDES:
+            raise InputError(f"long side must be along, across or auto, got {self.long_side!r}")
 
 
 @dataclass(frozen=True)
@@ -86,6 +89,7 @@ class Stations:
     alt_amsl_m: np.ndarray | None  # the station's altitude in the DEM's datum; None without a DEM
     heading_deg: np.ndarray  # direction of flight, clockwise from true north
     grid_heading_deg: np.ndarray  # the same from UTM grid north (footprints are drawn with it)
+    pass_no: np.ndarray | None = None  # 1, or 2 for the crosshatch pass
 
     def __len__(self) -> int:
         return len(self.seq)
@@ -106,6 +110,7 @@ class FlightSegment:
     profile: tuple = ()  # waypoints along the segment: ((x, y, alt_rel_home_m), ...), start to end
     lead_in: tuple[float, float] | None = None  # where the straight run-in starts (turnaround)
     lead_out: tuple[float, float] | None = None  # where the run-out ends
+    line: int = 0  # the flight line it lies on, counted in flight order (runs of one line: no turn)
 
 
 @dataclass(frozen=True)
@@ -140,6 +145,8 @@ class FlightPlan:
     coverage: dict
     home_ground_m: float | None = None
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    images_lower_bound: int = 0  # the fewest images that keep the promise on these strips
+    promise_gaps: BaseGeometry | None = field(default=None, compare=False, repr=False)  # UTM; None: no gap
 
     @property
     def images(self) -> int:
@@ -195,6 +202,7 @@ class FlightPlan:
             "camera": self.setup.camera.name,
             "focal_mm": self.setup.focal_mm,
             "long_side": self.setup.long_side,
+            "long_side_auto": self.settings.long_side == "auto",
             "forward_overlap_pct": self.setup.forward * 100,
             "side_overlap_pct": self.setup.side * 100,
             "epoch_s": self.setup.epoch_s,
@@ -205,6 +213,7 @@ class FlightPlan:
             "strips": self.strips,
             "images": self.images,
             "images_thesis": self.images_thesis,
+            "images_lower_bound": self.images_lower_bound,
             "base_m": float(g.base_m),
             "line_spacing_m": float(g.line_spacing_m),
             "footprint_along_m": float(g.footprint_along_m),
@@ -239,17 +248,24 @@ def _resolve_height(setup: ImagingSetup, settings: PlanSettings) -> float:
     return float(settings.height_m) if settings.height_m is not None else setup.height_for_gsd(settings.gsd_m)
 
 
-def choose_azimuth(area_utm, g: Geometry, speed: float, turn_s: float, no_fly=None, shortlist: int = 6) -> float:
-    """The azimuth (grid) of least flight time.
+def promise_of(setup: ImagingSetup, g: Geometry) -> lay.Promise:
+    """The overlaps' promise with the layout's figures at the flying height ``g``."""
+    return lay.Promise(pg.promised_views(setup.forward), pg.promised_views(setup.side), float(g.base_m),
+                       float(g.line_spacing_m), float(g.footprint_along_m), float(g.footprint_across_m))
 
-    Every edge direction and a 5-degree sweep are screened with a quick estimate from the
-    strip lines; the best ``shortlist`` are laid out exactly, and the best of those is
-    refined in half-degree steps. Ties (within 0.1 s) go to the direction closest to one of
-    the area's edges, so a rectangle is flown along its sides.
+
+def rank_azimuths(area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly=None, shortlist: int = 6,
+                  start_xy=None) -> list[float]:
+    """Grid azimuths, best first, by the flight time of their exact layouts.
+
+    The cost is the flight time with turns and the hops between lines (from and back to
+    ``start_xy`` when given), images the tie-break. Every edge direction and a 5-degree
+    sweep are screened with a quick scanline estimate; the best ``shortlist`` and the four
+    longest edge directions are laid out exactly, and the best is refined in half-degree
+    steps. An edge direction within 1 % of the best time wins, so a rectangle is flown along
+    its sides.
     """
-    base, spacing, along = float(g.base_m), float(g.line_spacing_m), float(g.footprint_along_m)
     centre = (area_utm.centroid.x, area_utm.centroid.y)
-    edges = lay.candidate_azimuths(area_utm, sweep_deg=None)
     flown = area_utm.difference(no_fly) if no_fly is not None and not no_fly.is_empty else area_utm
     edges_xy = lay.ring_edges(flown)
 
@@ -258,27 +274,48 @@ def choose_azimuth(area_utm, g: Geometry, speed: float, turn_s: float, no_fly=No
         u1, v1 = lay.turn(edges_xy[:, 2], edges_xy[:, 3], az, *centre)
         e = np.column_stack([u0, v0, u1, v1])
         bounds = (min(u0.min(), u1.min()), min(v0.min(), v1.min()), max(u0.max(), u1.max()), max(v0.max(), v1.max()))
-        return lay.quick_estimate(e, bounds, spacing, along, speed, turn_s)
+        return lay.quick_estimate(e, bounds, pr, speed, turn_s)
 
-    def edge_distance(az):
-        return round(float(np.abs((edges - az + 90.0) % 180.0 - 90.0).min()), 6) if len(edges) else 0.0
+    cache: dict[float, tuple] = {}
 
     def exact(az):
-        p = lay.layout_pass(area_utm, az, base, spacing, along, no_fly, centre)
-        return (round(lay.estimate_time(p, speed, turn_s), 1), edge_distance(az), float(az))
+        az = round(float(az) % 180.0, 6)
+        if az not in cache:
+            p = lay.layout_pass(area_utm, az, pr, no_fly, centre)
+            start = lay.turn(start_xy[0], start_xy[1], az, *centre) if start_xy is not None else None
+            cache[az] = (round(lay.estimate_time(p, speed, turn_s, start), 1), p.stations, az)
+        return cache[az]
 
     coarse = lay.candidate_azimuths(area_utm, sweep_deg=5.0)
-    ranked = sorted((round(quick(a), 1), edge_distance(a), float(a)) for a in coarse)
-    best = min(exact(q[2]) for q in ranked[:shortlist])
-    fine = (best[2] + np.arange(-2.0, 2.5, 0.5)) % 180.0
-    best = min([best] + [exact(a) for a in fine if abs(a - best[2]) > 1e-9])
-    return best[2]
+    ranked = sorted((round(quick(a), 1), float(a)) for a in coarse)
+    edge_dirs = lay.candidate_azimuths(area_utm, sweep_deg=None, max_edges=4)
+    for _, a in ranked[:shortlist]:
+        exact(a)
+    for a in edge_dirs:
+        exact(a)
+    best = min(cache.values())
+    for a in best[2] + np.arange(-2.0, 2.5, 0.5):
+        exact(a)
+    best = min(cache.values())
+    edges = [cache[round(float(a) % 180.0, 6)] for a in edge_dirs]
+    near = [e for e in edges if e[0] <= best[0] * 1.01]
+    order = sorted(cache.values())
+    if near:
+        top = min(near)
+        order.remove(top)
+        order.insert(0, top)
+    return [o[2] for o in order]
+
+
+def choose_azimuth(area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly=None) -> float:
+    """The best grid azimuth (see :func:`rank_azimuths`)."""
+    return rank_azimuths(area_utm, pr, speed, turn_s, no_fly)[0]
 
 
 def best_extent(area: SurveyArea, setup: ImagingSetup, height_m: float):
     """Dx (along the strips) and Dy (across) of the area at its best azimuth, and the azimuth."""
     g = setup.at(height_m)
-    az = choose_azimuth(area.utm, g, float(g.max_speed_ms), DEFAULT_TURN_S)
+    az = choose_azimuth(area.utm, promise_of(setup, g), float(g.max_speed_ms), DEFAULT_TURN_S)
     dx, dy = lay.extent(area.utm, az)
     return dx, dy, az
 
@@ -297,29 +334,111 @@ def area_options(area: SurveyArea, setup: ImagingSetup, min_height_m: float, ste
     return flight_options(setup, dx, dy, min_height_m, step_m, count, planned_images=planned)
 
 
-def _stations_of_pass(p: lay.Pass, order, strip_offset: int):
-    """Arrays of one pass's stations in flight order (strip frame), vectorised per segment."""
-    counts = np.array([p.segments[i].stations for i, _ in order], dtype=int)
-    seg_of = np.repeat(np.arange(len(order)), counts)
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]) if len(counts) else np.zeros(0, int)
-    k = np.arange(counts.sum()) - np.repeat(starts, counts)  # index within the segment
-    j0 = np.array([p.segments[i].j0 for i, _ in order])
-    j1 = np.array([p.segments[i].j1 for i, _ in order])
-    rev = np.array([r for _, r in order], dtype=bool)
-    j = np.where(rev[seg_of], j1[seg_of] - k, j0[seg_of] + k)
+@dataclass(frozen=True)
+class Run:
+    """A photo run as flown: consecutive stations of one flight line (trigger on to off)."""
+
+    line: int  # flight line, counted in flight order over the plan
+    strip: int
+    first: int  # index of its first station
+    last: int  # index of its last station (inclusive)
+    heading_deg: float  # grid heading
+    start: tuple[float, float]
+    end: tuple[float, float]
+    continues: bool  # the previous run is on the same line: flown on straight, no turn
+
+    @property
+    def length_m(self) -> float:
+        return math.dist(self.start, self.end)
+
+
+@dataclass(frozen=True)
+class Sequence:
+    """Every station of every pass in flight order, and the photo runs that hold them."""
+
+    x: np.ndarray
+    y: np.ndarray
+    strip: np.ndarray
+    heading: np.ndarray  # grid heading
+    run: np.ndarray  # index into runs
+    pass_no: np.ndarray
+    runs: tuple[Run, ...]
+
+
+def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
+    """One pass's stations in flight order (strip frame), vectorised per photo run."""
+    runs = []  # (line, lattice start, lattice end, reversed, segment index)
+    for li, (i, rev) in enumerate(order):
+        rs = p.segments[i].runs[::-1] if rev else p.segments[i].runs
+        runs.extend((li + line_offset, a, b, rev, i) for a, b in rs)
+    ja = np.array([r[1] for r in runs], dtype=np.int64)
+    jb = np.array([r[2] for r in runs], dtype=np.int64)
+    rev = np.array([r[3] for r in runs], dtype=bool)
+    seg = np.array([r[4] for r in runs], dtype=int)
+    counts = jb - ja + 1
+    run_of = np.repeat(np.arange(len(runs)), counts)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    k = np.arange(counts.sum()) - np.repeat(starts, counts)  # index within the run
+    j = np.where(rev[run_of], jb[run_of] - k, ja[run_of] + k)
     u = p.x0 + j * p.base
-    v = np.array([p.segments[i].v for i, _ in order])[seg_of]
-    strip = np.array([p.segments[i].strip for i, _ in order])[seg_of] + strip_offset
-    heading = np.where(rev[seg_of], (p.azimuth_deg + 180.0) % 360.0, p.azimuth_deg % 360.0)
-    return u, v, strip, heading, seg_of, counts
+    v = np.array([s.v for s in p.segments])[seg][run_of]
+    strip = np.array([s.strip for s in p.segments])[seg][run_of] + strip_offset
+    heading = np.where(rev[run_of], (p.azimuth_deg + 180.0) % 360.0, p.azimuth_deg % 360.0)
+    lines = np.array([r[0] for r in runs], dtype=int)
+    return u, v, strip, heading, run_of, counts, lines
 
 
-def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
-    """Lay out strips and camera stations over ``area`` and predict what the survey gives."""
+def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
+    """Order every pass's lines (nearest to home first) and lay out their stations."""
+    xs, ys, strips, heads, run_ids, pass_ids = [], [], [], [], [], []
+    runs: list[Run] = []
+    strip_offset = line_offset = n_done = 0
+    pos_xy = home_xy
+    for pass_no, p in enumerate(passes, start=1):
+        if not p.segments:
+            continue
+        start_uv = lay.turn(pos_xy[0], pos_xy[1], p.azimuth_deg, *p.centre) if pos_xy is not None else None
+        order = lay.order_segments(list(p.segments), start_uv)
+        u, v, strip, heading, run_of, counts, lines = _stations_of_pass(p, order, strip_offset, line_offset)
+        x, y = lay.unturn(u, v, p.azimuth_deg, *p.centre)
+        ends = np.cumsum(counts) - 1
+        firsts = ends - counts + 1
+        for r in range(len(counts)):
+            f, l_ = int(firsts[r]), int(ends[r])
+            runs.append(Run(int(lines[r]), int(strip[f]), n_done + f, n_done + l_, float(heading[f]),
+                            (float(x[f]), float(y[f])), (float(x[l_]), float(y[l_])),
+                            bool(r > 0 and lines[r] == lines[r - 1])))
+        xs.append(x), ys.append(y), strips.append(strip), heads.append(heading)
+        run_ids.append(run_of + (len(runs) - len(counts)))
+        pass_ids.append(np.full(len(x), pass_no))
+        n_done += len(x)
+        strip_offset += p.strips
+        line_offset += len(order)
+        pos_xy = (float(x[-1]), float(y[-1]))
+    return Sequence(np.concatenate(xs), np.concatenate(ys), np.concatenate(strips).astype(int),
+                    np.concatenate(heads), np.concatenate(run_ids).astype(int), np.concatenate(pass_ids),
+                    tuple(runs))
+
+
+@dataclass(frozen=True)
+class Altitudes:
+    """Heights of every station and the altitude profile of every run."""
+
+    agl: np.ndarray
+    alt_rel: np.ndarray
+    ground: np.ndarray | None
+    alt_amsl: np.ndarray | None
+    home_ground: float | None
+    profiles: list  # per run: (distance along the run, altitude above home)
+    speed: float
+    warnings: tuple[str, ...]
+
+
+def _figures(setup: ImagingSetup, settings: PlanSettings):
+    """Flying height, the layout's figures, the target figures, the speed and its warnings."""
     height = _resolve_height(setup, settings)
     target = setup.at(height)
-    dem = settings.dem
-    follow = dem is not None and settings.terrain == "follow"
+    follow = settings.dem is not None and settings.terrain == "follow"
     tol = settings.terrain_tolerance_m
     if follow and tol >= height:
         raise InputError(
@@ -341,167 +460,220 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
             f"speed limited to {settings.max_speed_ms:g} m/s by the aircraft (the trigger interval allows "
             f"{vmax:.1f} m/s)"
         )
-    base, spacing, along = float(g.base_m), float(g.line_spacing_m), float(g.footprint_along_m)
-    utm = area.utm
+    return height, g, target, speed, warnings
+
+
+def _home(area: SurveyArea, settings: PlanSettings):
+    if settings.home_lonlat is None:
+        return None
+    hx, hy = area.xy([settings.home_lonlat[0]], [settings.home_lonlat[1]])
+    home_xy = (float(hx[0]), float(hy[0]))
     no_fly = settings.no_fly
-    if no_fly is not None and not no_fly.is_empty:
-        mapped = utm.difference(no_fly)
-        if mapped.area < 1e-6 * utm.area:
-            raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
+    if no_fly is not None and not no_fly.is_empty and no_fly.contains(shapely.Point(home_xy)):
+        raise InputError("the home point lies inside a no-fly zone; take off elsewhere")
+    return home_xy
+
+
+def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings) -> list[lay.Pass]:
+    utm = area.utm
     centre = (utm.centroid.x, utm.centroid.y)
-    if settings.azimuth_deg is not None:
-        az = (float(settings.azimuth_deg) - area.convergence_deg) % 180.0
-    else:
-        az = choose_azimuth(utm, g, speed, settings.turn_s, no_fly)
-    passes = [lay.layout_pass(utm, az, base, spacing, along, no_fly, centre)]
+    passes = [lay.layout_pass(utm, az, pr, settings.no_fly, centre)]
     if settings.crosshatch:
-        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, base, spacing, along, no_fly, centre))
+        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.no_fly, centre))
     if not any(p.segments for p in passes):
         raise InputError("no photo segment could be laid out (is the area inside a no-fly zone?)")
+    return passes
 
-    # home: the given point, else the first station of the plan
-    home_xy = None
-    if settings.home_lonlat is not None:
-        hx, hy = area.xy([settings.home_lonlat[0]], [settings.home_lonlat[1]])
-        home_xy = (float(hx[0]), float(hy[0]))
-        if no_fly is not None and not no_fly.is_empty and no_fly.contains(shapely.Point(home_xy)):
-            raise InputError("the home point lies inside a no-fly zone; take off elsewhere")
 
-    xs, ys, strips_, heads, segids = [], [], [], [], []
-    seg_records = []  # (strip, first, last, heading, start_xy, end_xy)
-    strip_offset = 0
-    n_done = 0
-    pos_xy = home_xy
-    for p in passes:
-        pcx, pcy = p.centre
-        start_uv = lay.turn(pos_xy[0], pos_xy[1], p.azimuth_deg, pcx, pcy) if pos_xy is not None else None
-        order = lay.order_segments(list(p.segments), start_uv)
-        u, v, strip, heading, seg_of, counts = _stations_of_pass(p, order, strip_offset)
-        x, y = lay.unturn(u, v, p.azimuth_deg, pcx, pcy)
-        ends = np.cumsum(counts) - 1
-        firsts = ends - counts + 1
-        for si in range(len(order)):
-            f, l = int(firsts[si]), int(ends[si])
-            seg_records.append((int(strip[f]), n_done + f, n_done + l, float(heading[f]),
-                                (float(x[f]), float(y[f])), (float(x[l]), float(y[l]))))
-        xs.append(x), ys.append(y), strips_.append(strip), heads.append(heading)
-        segids.append(seg_of + (len(seg_records) - len(order)))
-        n_done += len(u)
-        strip_offset += p.strips
-        pos_xy = (float(x[-1]), float(y[-1]))
-    x = np.concatenate(xs)
-    y = np.concatenate(ys)
-    strip = np.concatenate(strips_).astype(int)
-    heading = np.concatenate(heads)
-    segment = np.concatenate(segids).astype(int)
-    n = len(x)
+def _azimuths(area: SurveyArea, pr: lay.Promise, speed: float, settings: PlanSettings, home_xy) -> list[float]:
+    no_fly = settings.no_fly
+    if no_fly is not None and not no_fly.is_empty:
+        if area.utm.difference(no_fly).area < 1e-6 * area.utm.area:
+            raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
+    if settings.azimuth_deg is not None:
+        return [(float(settings.azimuth_deg) - area.convergence_deg) % 180.0]
+    return rank_azimuths(area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy)
+
+
+def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
+    """Lay out strips and camera stations over ``area`` and predict what the survey gives.
+
+    With ``settings.long_side == "auto"`` both sensor orientations are planned and the one
+    that flies the area faster (fewer images on a tie) is returned.
+    """
+    if settings.long_side == "auto":
+        plans = [_plan(area, replace(setup, long_side=side), settings) for side in pg.LONG_SIDES]
+        return min(plans, key=lambda p: (round(p.flight_time_s, 1), p.images))
+    if settings.long_side is not None:
+        setup = replace(setup, long_side=settings.long_side)
+    return _plan(area, setup, settings)
+
+
+#: An auto azimuth whose plan misses the promise is replaced by the next of this many.
+AZIMUTH_RETRIES = 3
+
+
+def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
+    height, g, target, speed, warnings = _figures(setup, settings)
+    pr = promise_of(setup, g)
+    home_xy = _home(area, settings)
+    best = None
+    for az in _azimuths(area, pr, speed, settings, home_xy)[:AZIMUTH_RETRIES]:
+        plan = _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, warnings)
+        if best is None or plan.coverage["promised"] > best.coverage["promised"] + 1e-9:
+            best = plan
+        if plan.coverage["promised"] >= 1.0:
+            break
+    if best.coverage["promised"] < 1.0:
+        best = replace(best, warnings=best.warnings + (
+            f"the overlap promise ({pr.forward} images of one strip, {pr.side} strips) is kept on "
+            f"{best.coverage['promised'] * 100:.1f} % of the area; the gaps are in the outputs' promise_gaps layer",))
+    return best
+
+
+def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, warnings) -> FlightPlan:
+    passes = _passes(area, pr, az, settings)
+    seq = sequence_stations(passes, home_xy)
     if home_xy is None:
-        home_xy = (float(x[0]), float(y[0]))
+        home_xy = (float(seq.x[0]), float(seq.y[0]))
+    alt = altitudes(seq, area, settings, g, height, speed, home_xy)
+    flights, segments, total_len, total_t = route(seq, alt, settings, home_xy, float(g.base_m))
+    n = len(seq.x)
+    lon, lat = area.lonlat(seq.x, seq.y)
+    conv = area.convergence_deg
+    stations = Stations(
+        seq=np.arange(1, n + 1), strip=seq.strip, segment=seq.run, flight=_flight_of(flights, n), x=seq.x, y=seq.y,
+        lon=lon, lat=lat, height_agl_m=alt.agl, alt_rel_home_m=alt.alt_rel, ground_m=alt.ground,
+        alt_amsl_m=alt.alt_amsl, heading_deg=(seq.heading + conv) % 360.0, grid_heading_deg=seq.heading,
+        pass_no=seq.pass_no,
+    )
+    segments = [replace(s, heading_deg=(s.heading_deg + conv) % 360.0) for s in segments]
+    images_thesis = int(pg.images_thesis(*lay.extent(area.utm, az), float(g.base_m), float(g.line_spacing_m))[2])
+    plan = FlightPlan(
+        area=area, setup=setup, settings=settings, geometry=g, target=target, height_m=height,
+        azimuth_deg=float((az + conv) % 180.0), grid_azimuth_deg=float(az),
+        strips=sum(p.strips for p in passes), stations=stations, segments=tuple(segments), flights=tuple(flights),
+        home_xy=home_xy, speed_ms=alt.speed, path_length_m=total_len, flight_time_s=total_t,
+        images_thesis=images_thesis, coverage={}, home_ground_m=alt.home_ground,
+        warnings=tuple(warnings) + alt.warnings, images_lower_bound=sum(p.lower_bound for p in passes),
+    )
+    cov, gaps = coverage(plan, az, pr)
+    return replace(plan, coverage=cov, promise_gaps=gaps)
 
-    seg_start = np.array([r[1] for r in seg_records])
-    seg_len = np.array([math.dist(r[4], r[5]) for r in seg_records])
-    offset_in_seg = np.hypot(x - x[seg_start[segment]], y - y[seg_start[segment]])
 
-    # altitudes: flat ground, or fitted to the DEM
-    ground = alt_amsl = None
-    home_ground = None
-    profiles = [(np.array([0.0, L]), np.array([height, height])) for L in seg_len]  # (s, alt_rel_home)
-    agl = np.full(n, height)
-    alt_rel = agl
-    if dem is not None:
-        epsg = area.utm_epsg
-        ground = dem.sample_checked(x, y, epsg, "camera stations")
-        home_ground = float(dem.sample_checked([home_xy[0]], [home_xy[1]], epsg, "home point")[0])
-        step = terrain_mod.profile_step(dem)
-        alt_amsl = np.empty(n)
-        zprof = []
-        if not follow:
-            half = 0.5 * float(g.footprint_across_m)
-            strip_top: dict[int, float] = {}
-            for r in seg_records:
-                a_rad = math.radians(r[3])
-                nx, ny = -math.cos(a_rad), math.sin(a_rad)  # across the strip
-                top = -math.inf
-                for off in (-1.0, -0.5, 0.0, 0.5, 1.0):
-                    sx, sy = r[4][0] + off * half * nx, r[4][1] + off * half * ny
-                    ex, ey = r[5][0] + off * half * nx, r[5][1] + off * half * ny
-                    top = max(top, float(terrain_mod.strip_profile(dem, (sx, sy), (ex, ey), epsg, step)[3].max()))
-                strip_top[r[0]] = max(strip_top.get(r[0], -math.inf), top)
-            for k, r in enumerate(seg_records):
-                z = strip_top[r[0]] + height
-                alt_amsl[r[1] : r[2] + 1] = z
-                zprof.append((np.array([0.0, seg_len[k]]), np.array([z, z])))
-        else:
-            steepest = 0.0
-            for k, r in enumerate(seg_records):
-                sd, _, _, gz = terrain_mod.strip_profile(dem, r[4], r[5], epsg, step)
-                want = gz + height
-                keep = terrain_mod.douglas_peucker(sd, want, 0.8 * tol)
-                ws, wz = sd[keep], want[keep]
-                if len(ws) > 1:
-                    steepest = max(steepest, float(np.max(np.abs(np.diff(wz) / np.maximum(np.diff(ws), 1e-9)))))
-                alt_amsl[r[1] : r[2] + 1] = np.interp(offset_in_seg[r[1] : r[2] + 1], ws, wz)
-                zprof.append((ws, wz))
-            if steepest > 0 and speed * steepest > settings.max_climb_ms:
-                slow = settings.max_climb_ms / steepest
-                warnings.append(
-                    f"speed lowered to {slow:.2f} m/s so that following the terrain (slopes up to "
-                    f"{math.degrees(math.atan(steepest)):.0f} deg) needs no more than {settings.max_climb_ms:g} m/s climb"
-                )
-                speed = slow
-        agl = alt_amsl - ground
-        if np.any(agl <= 0):
-            raise InputError("at this height the aircraft would be below the ground somewhere; fly higher")
-        alt_rel = alt_amsl - home_ground
-        profiles = [(ps, pz - home_ground) for ps, pz in zprof]
+def _flight_of(flights, n: int) -> np.ndarray:
+    out = np.zeros(n, dtype=int)
+    for f in flights:
+        out[f.first : f.last + 1] = f.number
+    return out
 
-    # the route: path distance at every station, transits around no-fly zones
-    router = lay.Router(no_fly)
-    lead = settings.turnaround_m
 
-    def leads(p0, p1, grid_heading):
-        a = math.radians(grid_heading)
-        dx, dy = lead * math.sin(a), lead * math.cos(a)
-        return (p0[0] - dx, p0[1] - dy), (p1[0] + dx, p1[1] + dy)
+def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Geometry, height: float,
+              speed: float, home_xy) -> Altitudes:
+    """Station heights: constant over flat ground, or fitted to the DEM (strip or follow)."""
+    n = len(seq.x)
+    runs = seq.runs
+    run_len = np.array([r.length_m for r in runs])
+    flat = [(np.array([0.0, L]), np.array([height, height])) for L in run_len]
+    dem = settings.dem
+    if dem is None:
+        return Altitudes(np.full(n, height), np.full(n, height), None, None, None, flat, speed, ())
+    epsg = area.utm_epsg
+    first = np.array([r.first for r in runs])
+    offset = np.hypot(seq.x - seq.x[first[seq.run]], seq.y - seq.y[first[seq.run]])
+    ground = dem.sample_checked(seq.x, seq.y, epsg, "camera stations")
+    home_ground = float(dem.sample_checked([home_xy[0]], [home_xy[1]], epsg, "home point")[0])
+    step = terrain_mod.profile_step(dem)
+    alt_amsl = np.empty(n)
+    zprof = []
+    warnings = []
+    if settings.terrain != "follow":
+        half = 0.5 * float(g.footprint_across_m)
+        strip_top: dict[int, float] = {}
+        for r in runs:
+            a_rad = math.radians(r.heading_deg)
+            nx, ny = -math.cos(a_rad), math.sin(a_rad)  # across the strip
+            top = -math.inf
+            for off in (-1.0, -0.5, 0.0, 0.5, 1.0):
+                sx, sy = r.start[0] + off * half * nx, r.start[1] + off * half * ny
+                ex, ey = r.end[0] + off * half * nx, r.end[1] + off * half * ny
+                top = max(top, float(terrain_mod.strip_profile(dem, (sx, sy), (ex, ey), epsg, step)[3].max()))
+            strip_top[r.strip] = max(strip_top.get(r.strip, -math.inf), top)
+        for k, r in enumerate(runs):
+            z = strip_top[r.strip] + height
+            alt_amsl[r.first : r.last + 1] = z
+            zprof.append((np.array([0.0, run_len[k]]), np.array([z, z])))
+    else:
+        steepest = 0.0
+        tol = settings.terrain_tolerance_m
+        for r in runs:
+            sd, _, _, gz = terrain_mod.strip_profile(dem, r.start, r.end, epsg, step)
+            want = gz + height
+            keep = terrain_mod.douglas_peucker(sd, want, 0.8 * tol)
+            ws, wz = sd[keep], want[keep]
+            if len(ws) > 1:
+                steepest = max(steepest, float(np.max(np.abs(np.diff(wz) / np.maximum(np.diff(ws), 1e-9)))))
+            alt_amsl[r.first : r.last + 1] = np.interp(offset[r.first : r.last + 1], ws, wz)
+            zprof.append((ws, wz))
+        if steepest > 0 and speed * steepest > settings.max_climb_ms:
+            slow = settings.max_climb_ms / steepest
+            warnings.append(
+                f"speed lowered to {slow:.2f} m/s so that following the terrain (slopes up to "
+                f"{math.degrees(math.atan(steepest)):.0f} deg) needs no more than {settings.max_climb_ms:g} m/s climb"
+            )
+            speed = slow
+    agl = alt_amsl - ground
+    if np.any(agl <= 0):
+        raise InputError("at this height the aircraft would be below the ground somewhere; fly higher")
+    profiles = [(ps, pz - home_ground) for ps, pz in zprof]
+    return Altitudes(agl, alt_amsl - home_ground, ground, alt_amsl, home_ground, profiles, speed, tuple(warnings))
 
-    transits = []
+
+def _leads(seq: Sequence, lead: float):
+    """Turnaround run-in and run-out of every run: only where a flight line starts or ends."""
+    runs = seq.runs
+    out = []
+    for k, r in enumerate(runs):
+        a = math.radians(r.heading_deg)
+        dx, dy = math.sin(a), math.cos(a)
+        li_len = 0.0 if r.continues else lead
+        lo_len = 0.0 if k + 1 < len(runs) and runs[k + 1].continues else lead
+        out.append(((r.start[0] - li_len * dx, r.start[1] - li_len * dy),
+                    (r.end[0] + lo_len * dx, r.end[1] + lo_len * dy), li_len, lo_len))
+    return out
+
+
+def _shift(p, grid_heading_deg: float, d: float):
+    a = math.radians(grid_heading_deg)
+    return (p[0] + d * math.sin(a), p[1] + d * math.cos(a))
+
+
+def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: float):
+    """Transits around no-fly zones, the battery split, and each flight's path and time."""
+    router = lay.Router(settings.no_fly)
+    runs = seq.runs
+    speed = alt.speed
+    leads = _leads(seq, settings.turnaround_m)
+    run_len = np.array([r.length_m for r in runs])
+    transit = np.zeros(len(runs))
     prev_end = home_xy
-    for r in seg_records:
-        li, lo = leads(r[4], r[5], r[3])
-        transits.append(router.path(prev_end, li))
-        prev_end = lo
-    transit_len = np.array([lay.polyline_length(t) for t in transits])
-    # cumulative distance at each segment's first station (the out leg from home excluded)
-    t_before = lead + np.concatenate([[0.0], np.cumsum(transit_len[1:] + seg_len[:-1] + 2 * lead)]) \
-        if len(seg_records) else np.zeros(0)
-    dist = t_before[segment] + offset_in_seg
-    turns = segment.astype(float)  # turns flown before each station: one a segment change
-    t_station = dist / speed + turns * settings.turn_s
-
-    flights_idx = _split_flights(x, y, t_station, home_xy, speed, settings, router)
-    flight = np.zeros(n, dtype=int)
-    flights: list[Flight] = []
+    for k, r in enumerate(runs):
+        transit[k] = lay.polyline_length(router.path(prev_end, leads[k][0])) if k else 0.0
+        prev_end = leads[k][1]
+    li = np.array([x[2] for x in leads])
+    lo = np.array([x[3] for x in leads])
+    # distance flown before each run's first station (the out leg from home excluded)
+    before = np.concatenate([[0.0], np.cumsum(li[:-1] + run_len[:-1] + lo[:-1])]) + np.cumsum(transit) + li
+    first = np.array([r.first for r in runs])
+    offset = np.hypot(seq.x - seq.x[first[seq.run]], seq.y - seq.y[first[seq.run]])
+    line = np.array([r.line for r in runs])
+    t_station = (before[seq.run] + offset) / speed + (line[seq.run] - line[0]) * settings.turn_s
+    flights_idx = _split_flights(seq.x, seq.y, t_station, home_xy, speed, settings, router)
+    flight = np.zeros(len(seq.x), dtype=int)
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         flight[i0 : i1 + 1] = fnum
-    segments: list[FlightSegment] = []
-    for k, r in enumerate(seg_records):
-        strip_no, f, l, hd, p0, p1 = r
-        ps, pz = profiles[k]
-        # a flight boundary may cut a segment: split it there
-        cuts = [f] + [i0 for (i0, _) in flights_idx if f < i0 <= l] + [l + 1]
-        for a, b in zip(cuts[:-1], cuts[1:]):
-            sa, sb = offset_in_seg[a], offset_in_seg[b - 1]
-            inner = (ps > sa + 1e-6) & (ps < sb - 1e-6)
-            svals = np.concatenate([[sa], ps[inner], [sb]])
-            zvals = np.concatenate([[alt_rel[a]], pz[inner], [alt_rel[b - 1]]])
-            L = seg_len[k] if seg_len[k] > 0 else 1.0
-            prof = tuple((float(p0[0] + (p1[0] - p0[0]) * sv / L), float(p0[1] + (p1[1] - p0[1]) * sv / L),
-                          float(zv)) for sv, zv in zip(svals, zvals))
-            start, end = (float(x[a]), float(y[a])), (float(x[b - 1]), float(y[b - 1]))
-            li, lo = leads(start, end, hd)
-            segments.append(FlightSegment(int(flight[a]), strip_no, a, b - 1, start, end, hd, base, prof, li, lo))
-    total_len = 0.0
-    total_t = 0.0
+    segments = _cut_runs(seq, alt, flights_idx, flight, leads, base, offset, settings.turnaround_m)
+    flights = []
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         segs = [s for s in segments if s.flight == fnum]
         path = list(router.path(home_xy, segs[0].lead_in))
@@ -513,37 +685,40 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
                     path.append(pt)
         path.extend(router.path(segs[-1].lead_out, home_xy)[1:])
         length = lay.polyline_length(path)
-        time_s = length / speed + settings.turn_s * (len(segs) - 1)
-        flights.append(Flight(fnum, i0, i1, tuple(path), length, time_s))
-        total_len += length
-        total_t += time_s
+        lines = len({s.line for s in segs})
+        flights.append(Flight(fnum, i0, i1, tuple(path), length, length / speed + settings.turn_s * (lines - 1)))
+    no_fly = settings.no_fly
     if no_fly is not None and not no_fly.is_empty:
         for fl in flights:
-            line = shapely.LineString(fl.path)
-            if no_fly.intersection(line).length > 1e-3:
+            if no_fly.intersection(shapely.LineString(fl.path)).length > 1e-3:
                 raise InputError(
                     f"flight {fl.number} cannot reach every segment without crossing a no-fly zone; "
                     "move the home point or split the area"
                 )
+    return flights, segments, sum(f.length_m for f in flights), sum(f.time_s for f in flights)
 
-    lon, lat = area.lonlat(x, y)
-    conv = area.convergence_deg
-    stations = Stations(
-        seq=np.arange(1, n + 1), strip=strip, segment=segment, flight=flight, x=x, y=y, lon=lon, lat=lat,
-        height_agl_m=agl, alt_rel_home_m=alt_rel, ground_m=ground, alt_amsl_m=alt_amsl,
-        heading_deg=(heading + conv) % 360.0, grid_heading_deg=heading,
-    )
-    segments = [replace(s, heading_deg=(s.heading_deg + conv) % 360.0) for s in segments]
-    images_thesis = int(pg.images_thesis(*lay.extent(area.utm, az), base, spacing)[2])
-    strips_total = sum(p.strips for p in passes)
-    plan = FlightPlan(
-        area=area, setup=setup, settings=settings, geometry=g, target=target, height_m=height,
-        azimuth_deg=float((az + area.convergence_deg) % 180.0), grid_azimuth_deg=float(az),
-        strips=strips_total, stations=stations, segments=tuple(segments), flights=tuple(flights),
-        home_xy=home_xy, speed_ms=speed, path_length_m=total_len, flight_time_s=total_t,
-        images_thesis=images_thesis, coverage={}, home_ground_m=home_ground, warnings=tuple(warnings),
-    )
-    return replace(plan, coverage=coverage(plan, az))
+
+def _cut_runs(seq: Sequence, alt: Altitudes, flights_idx, flight, leads, base: float, offset, lead: float) -> list:
+    """FlightSegments: the runs, cut where a flight ends, with their altitude profiles."""
+    segments: list[FlightSegment] = []
+    for k, r in enumerate(seq.runs):
+        ps, pz = alt.profiles[k]
+        p0, p1 = r.start, r.end
+        cuts = [r.first] + [i0 for (i0, _) in flights_idx if r.first < i0 <= r.last] + [r.last + 1]
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            sa, sb = offset[a], offset[b - 1]
+            inner = (ps > sa + 1e-6) & (ps < sb - 1e-6)
+            svals = np.concatenate([[sa], ps[inner], [sb]])
+            zvals = np.concatenate([[alt.alt_rel[a]], pz[inner], [alt.alt_rel[b - 1]]])
+            L = r.length_m if r.length_m > 0 else 1.0
+            prof = tuple((float(p0[0] + (p1[0] - p0[0]) * sv / L), float(p0[1] + (p1[1] - p0[1]) * sv / L),
+                          float(zv)) for sv, zv in zip(svals, zvals))
+            start, end = (float(seq.x[a]), float(seq.y[a])), (float(seq.x[b - 1]), float(seq.y[b - 1]))
+            lead_in = leads[k][0] if a == r.first else _shift(start, r.heading_deg, -lead)
+            lead_out = leads[k][1] if b == r.last + 1 else _shift(end, r.heading_deg, lead)
+            segments.append(FlightSegment(int(flight[a]), r.strip, a, b - 1, start, end, r.heading_deg, base, prof,
+                                          lead_in, lead_out, r.line))
+    return segments
 
 
 def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, router):
@@ -573,42 +748,92 @@ def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, rout
     return out
 
 
-def coverage(plan: FlightPlan, az: float, max_cells: int = 4_000_000) -> dict:
-    """Share of the area seen by at least one and at least two images (from the footprints).
+def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_000_000):
+    """The promise, measured: the share of the area (holes excluded) seen by at least
+    ``pr.forward`` images of one strip and from at least ``pr.side`` strips, in every pass;
+    and the shares seen by one and by two images. Returns (figures, gaps as a UTM geometry
+    or None).
 
     Rasterised in the first pass's strip frame, where every footprint (of either pass) is an
-    axis-aligned rectangle: a 2D difference array counts them exactly at each cell centre.
+    axis-aligned rectangle: a 2D difference array a strip counts its images exactly at each
+    cell centre.
     """
     st = plan.stations
-    area = plan.area.utm
-    g = plan.geometry
-    c = area.centroid
-    a = lay.turn_geom(area, az, c.x, c.y)
+    c = plan.area.utm.centroid
+    a = lay.turn_geom(plan.area.utm, az, c.x, c.y)
     minu, minv, maxu, maxv = a.bounds
-    cell = max(math.sqrt(area.area / max_cells * 1.0), min(float(g.base_m), float(g.line_spacing_m)) / 8.0)
-    cell = max(cell, math.sqrt((maxu - minu) * (maxv - minv) / max_cells))
+    g = plan.geometry
+    cell = max(min(float(g.base_m), float(g.line_spacing_m)) / 8.0,
+               math.sqrt((maxu - minu) * (maxv - minv) / max_cells))
     nu = max(1, int(math.ceil((maxu - minu) / cell)))
     nv = max(1, int(math.ceil((maxv - minv) / cell)))
+    inside = _inside_cells(a, minu, minv, cell, nu, nv)
+    cells = int(inside.sum())
+    if cells == 0:
+        return {"promised": 0.0, "seen_1": 0.0, "seen_2": 0.0, "cell_m": cell, "cells": 0}, None
     u, v = lay.turn(st.x, st.y, az, c.x, c.y)
     hu, hv = plan.footprint_half_sizes()
-    rel = (np.asarray(st.grid_heading_deg) - az) % 180.0
-    crossed = np.abs(rel - 90.0) < 45.0  # second pass: the footprint is turned by 90 degrees
-    eu = np.where(crossed, hv, hu)
-    ev = np.where(crossed, hu, hv)
-    # cell centres at min + (i + 0.5) * cell; rectangle covers centres i0..i1
+    crossed = np.abs((np.asarray(st.grid_heading_deg) - az) % 180.0 - 90.0) < 45.0  # turned by 90 degrees
+    eu, ev = np.where(crossed, hv, hu), np.where(crossed, hu, hv)
     i0 = np.clip(np.ceil((u - eu - minu) / cell - 0.5), 0, nu).astype(int)
     i1 = np.clip(np.floor((u + eu - minu) / cell - 0.5), -1, nu - 1).astype(int)
     j0 = np.clip(np.ceil((v - ev - minv) / cell - 0.5), 0, nv).astype(int)
     j1 = np.clip(np.floor((v + ev - minv) / cell - 0.5), -1, nv - 1).astype(int)
-    keep = (i1 >= i0) & (j1 >= j0)
-    i0, i1, j0, j1 = i0[keep], i1[keep], j0[keep], j1[keep]
-    diff = np.zeros((nv + 1, nu + 1), dtype=np.int32)
+    total = np.zeros((nv, nu), dtype=np.int32)
+    keeps = np.ones((nv, nu), dtype=bool)
+    worst_images, worst_strips = math.inf, math.inf
+    passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    for pno in np.unique(passes):
+        best = np.zeros((nv, nu), dtype=np.int32)  # images of the best strip
+        distinct = np.zeros((nv, nu), dtype=np.int32)  # strips that see the cell
+        sel = np.flatnonzero(passes == pno)
+        order = sel[np.argsort(st.strip[sel], kind="stable")]
+        bounds = np.flatnonzero(np.diff(st.strip[order])) + 1
+        for idx in np.split(order, bounds):
+            idx = idx[(i1[idx] >= i0[idx]) & (j1[idx] >= j0[idx])]
+            if not len(idx):
+                continue
+            r0, r1 = int(j0[idx].min()), int(j1[idx].max())
+            count = _rect_counts(i0[idx], i1[idx], j0[idx] - r0, j1[idx] - r0, r1 - r0 + 1, nu)
+            np.maximum(best[r0 : r1 + 1], count, out=best[r0 : r1 + 1])
+            distinct[r0 : r1 + 1] += count > 0
+            total[r0 : r1 + 1] += count
+        ok = (best >= pr.forward) & (distinct >= pr.side)
+        keeps &= ok
+        worst_images = min(worst_images, int(best[inside].min()))
+        worst_strips = min(worst_strips, int(distinct[inside].min()))
+    seen = total[inside]
+    fails = inside & ~keeps
+    promised = 1.0 - float(fails.sum()) / cells
+    out = {
+        "promised": round(promised, 6),
+        "forward_images": pr.forward,
+        "side_strips": pr.side,
+        "images_min": int(worst_images),
+        "strips_min": int(worst_strips),
+        "seen_1": round(float((seen >= 1).mean()), 6),
+        "seen_2": round(float((seen >= 2).mean()), 6),
+        "cell_m": round(cell, 3),
+        "cells": cells,
+    }
+    gaps = _gap_geometry(fails, minu, minv, cell, az, c, plan.area.utm) if fails.any() else None
+    if gaps is not None:
+        out["gap_m2"] = round(float(gaps.area), 1)
+    return out, gaps
+
+
+def _rect_counts(i0, i1, j0, j1, nrows: int, ncols: int) -> np.ndarray:
+    """How many of the rectangles [i0..i1] x [j0..j1] (cell indices) cover each cell."""
+    diff = np.zeros((nrows + 1, ncols + 1), dtype=np.int32)
     np.add.at(diff, (j0, i0), 1)
     np.add.at(diff, (j0, i1 + 1), -1)
     np.add.at(diff, (j1 + 1, i0), -1)
     np.add.at(diff, (j1 + 1, i1 + 1), 1)
-    count = diff.cumsum(axis=0).cumsum(axis=1)[:nv, :nu]
-    # the area's cells by a scanline through the cell centres (even-odd rule)
+    return diff.cumsum(axis=0).cumsum(axis=1)[:nrows, :ncols]
+
+
+def _inside_cells(a, minu, minv, cell, nu, nv) -> np.ndarray:
+    """Cells whose centre lies in the (turned) area, by a scanline (even-odd rule)."""
     cv = minv + (np.arange(nv) + 0.5) * cell
     row, ua, ub = lay.scanline(lay.ring_edges(a), cv)
     ia = np.clip(np.ceil((ua - minu) / cell - 0.5), 0, nu).astype(int)
@@ -616,14 +841,17 @@ def coverage(plan: FlightPlan, az: float, max_cells: int = 4_000_000) -> dict:
     mark = np.zeros((nv, nu + 1), dtype=np.int32)
     np.add.at(mark, (row, ia), 1)
     np.add.at(mark, (row, ib), -1)
-    inside = mark.cumsum(axis=1)[:, :nu] > 0
-    cells = int(inside.sum())
-    if cells == 0:
-        return {"seen_1": 0.0, "seen_2": 0.0, "cell_m": cell, "cells": 0}
-    seen = count[inside]
-    return {
-        "seen_1": round(float((seen >= 1).mean()), 6),
-        "seen_2": round(float((seen >= 2).mean()), 6),
-        "cell_m": round(cell, 3),
-        "cells": cells,
-    }
+    return mark.cumsum(axis=1)[:, :nu] > 0
+
+
+def _gap_geometry(fails: np.ndarray, minu, minv, cell, az, c, area_utm) -> BaseGeometry:
+    """The failing cells as polygons (UTM): row runs merged, clipped to the area."""
+    pad = np.pad(fails, ((0, 0), (1, 1))).astype(np.int8)
+    d = np.diff(pad, axis=1)
+    rs, cs = np.nonzero(d == 1)
+    re, ce = np.nonzero(d == -1)
+    boxes = shapely.box(minu + cs * cell, minv + rs * cell, minu + ce * cell, minv + (rs + 1) * cell)
+    merged = shapely.union_all(boxes)
+    x, y = lay.unturn(*np.asarray(shapely.get_coordinates(merged)).T, az, c.x, c.y)
+    back = shapely.set_coordinates(merged, np.column_stack([x, y]))
+    return shapely.intersection(back, area_utm)

@@ -38,18 +38,40 @@ SETTINGS = st.fixed_dictionaries({
 })
 
 
-@given(areas(), SETTINGS, st.floats(0.6, 0.9), st.floats(0.2, 0.8), st.sampled_from(["along", "across"]))
-def test_random_areas_full_coverage_inside_margin(geom, kw, forward, side, long_side):
-    setup = imaging_setup(forward=forward, side=side, long_side=long_side)
+@given(areas(), SETTINGS, st.floats(0.6, 0.9), st.floats(0.2, 0.8), st.sampled_from(["along", "across", "auto"]))
+def test_random_areas_keep_the_promise_from_the_written_footprints(geom, kw, forward, side, long_side):
+    """The overlap promise on random polygons with holes, counted independently from the
+    footprints read back from the GeoPackage (tests/independent.py), not by the planner."""
+    import tempfile
+    from pathlib import Path
+
+    import pyogrio
+
+    from flightplan_gis.export import write_outputs
+    from tests.independent import promise_share
+
+    setup = imaging_setup(forward=forward, side=side)
     try:
         area = area_from_metres(geom)
-        p = plan_survey(area, setup, PlanSettings(**kw))
+        p = plan_survey(area, setup, PlanSettings(long_side=long_side, **kw))
     except FlightPlanError:
         return  # a clear user error is allowed; anything else fails the test
-    assert p.coverage["seen_2"] >= 0.999  # rasterisation error only
+    with tempfile.TemporaryDirectory() as d:
+        write_outputs(p, d, ["gpkg"])
+        fp = pyogrio.read_dataframe(Path(d) / "test.gpkg", layer="footprints")
+        layers = [name for name, _ in pyogrio.list_layers(Path(d) / "test.gpkg")]
+    share, missed = promise_share(p.area.utm, fp.geometry.values, fp["strip"], fp["pass"], forward, side,
+                                  points=20_000)
+    assert share == 1.0, f"{len(missed)} points miss the promise, e.g. {missed[:3].tolist()}"
+    assert p.coverage["promised"] == 1.0 and "promise_gaps" not in layers
+    assert p.images >= p.images_lower_bound
+    # no station further out than the promise needs: along, the forward images past the end
+    # (a short piece: one block of them about its middle); across, half a footprint (an edge
+    # point's farthest needed strip)
     g = p.geometry
-    margin = math.hypot(0.5 * float(g.footprint_along_m), 0.5 * float(g.line_spacing_m)) + 1e-6
-    grown = p.area.utm.buffer(margin)
+    nf = math.floor(1 / (1 - forward) + 1e-9)
+    along = max(nf * float(g.base_m) - 0.5 * float(g.footprint_along_m), 0.5 * nf * float(g.base_m))
+    grown = p.area.utm.buffer(math.hypot(max(along, 0.0), 0.5 * float(g.footprint_across_m)) + 0.05)
     assert shapely.contains_xy(grown, p.stations.x, p.stations.y).all()
     assert p.images == len(np.unique(np.column_stack([p.stations.x.round(3), p.stations.y.round(3),
                                                       p.stations.heading_deg.round(0) % 180]), axis=0))

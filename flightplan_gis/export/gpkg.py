@@ -1,7 +1,8 @@
 """GIS review: a GeoPackage (pyogrio) with the plan's layers.
 
 Layers ``survey_area``, ``flight_lines`` (LineStringZ), ``camera_stations`` (PointZ),
-``footprints``, ``no_fly`` (when given) and a non-spatial ``plan_summary`` (key, value).
+``footprints`` (with their strip and pass), ``no_fly`` (when given), ``promise_gaps`` (where
+the overlap promise is not kept, when anywhere) and a non-spatial ``plan_summary`` (key, value).
 CRS: the plan's UTM zone (lengths and areas measure right in QGIS) or EPSG:4326.
 Heights name their reference: ``height_agl_m`` above ground, ``alt_rel_home_m`` above the
 take-off point.
@@ -77,7 +78,17 @@ def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
         geometry=lines, crs=crs_name)
     out["camera_stations"] = gpd.GeoDataFrame(station_table(plan), geometry=pts, crs=crs_name)
     fps, _ = _reproject(plan, plan.footprints(), crs)
-    out["footprints"] = gpd.GeoDataFrame({"seq": st.seq.astype("int32")}, geometry=fps, crs=crs_name)
+    pass_no = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    out["footprints"] = gpd.GeoDataFrame(
+        {"seq": st.seq.astype("int32"), "strip": st.strip.astype("int32"), "pass": pass_no.astype("int32")},
+        geometry=fps, crs=crs_name)
+    if plan.promise_gaps is not None and not plan.promise_gaps.is_empty:
+        gaps, _ = _reproject(plan, np.array([plan.promise_gaps]), crs)
+        cov = plan.coverage
+        out["promise_gaps"] = gpd.GeoDataFrame(
+            {"area_m2": [float(plan.promise_gaps.area)],
+             "promise": [f"{cov['forward_images']} images of one strip, {cov['side_strips']} strips"]},
+            geometry=gaps, crs=crs_name)
     if plan.settings.no_fly is not None and not plan.settings.no_fly.is_empty:
         nf, _ = _reproject(plan, np.array([plan.settings.no_fly]), crs)
         out["no_fly"] = gpd.GeoDataFrame({"name": ["no-fly"]}, geometry=nf, crs=crs_name)

@@ -1,0 +1,115 @@
+"""Plan quality: the overlap promise and what it costs, on the samples and on test shapes.
+
+For each area (DJI Phantom 4 RTK, GSD 2 cm, 80 % forward, 60 % side): strips, images, the
+lower bound on images for the promise, path length, the length flown outside the area, and
+``promised`` — the share of the area that keeps the promise (5 images of one strip, seen
+from 2 strips), counted independently from the plan's footprint polygons at about 40,000
+points by ``tests/independent.py`` (no planner code). The "before" columns are read from
+``bench/quality_before.json``, recorded with ``--record`` on the commit before the promise
+work (4875f2e); the "after" columns are measured in this run.
+
+    python bench/quality.py                 # the table, before and after
+    python bench/quality.py --record FILE   # write this run's rows as JSON
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import shapely
+from shapely.geometry import Polygon
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from flightplan_gis.area import SurveyArea  # noqa: E402
+from flightplan_gis.camera import CameraDatabase  # noqa: E402
+from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
+from flightplan_gis.setup import ImagingSetup  # noqa: E402
+from tests.helpers import area_from_metres, rotated_rect  # noqa: E402
+from tests.independent import length_outside, promise_share  # noqa: E402
+
+
+def l_shape():
+    return Polygon([(0, 0), (600, 0), (600, 200), (200, 200), (200, 450), (0, 450)])
+
+
+def comb():
+    """A 600 m x 400 m comb: a 100 m spine and five 60 m teeth 300 m long, 120 m apart."""
+    pts = [(0, 0), (600, 0), (600, 400), (540, 400), (540, 100), (420, 100), (420, 400), (360, 400),
+           (360, 100), (240, 100), (240, 400), (180, 400), (180, 100), (60, 100), (60, 400), (0, 400)]
+    return Polygon(pts)
+
+
+def pond():
+    outer = shapely.box(0, 0, 500, 350)
+    return Polygon(outer.exterior.coords, [shapely.Point(260, 170).buffer(70, quad_segs=8).exterior.coords])
+
+
+def areas():
+    out = []
+    for name in ("football_field", "paddock_with_dam", "quarry_l_shape", "hill_site"):
+        ext = ".kml" if (ROOT / "sample_areas" / f"{name}.kml").exists() else ".geojson"
+        out.append((name, SurveyArea.read(ROOT / "sample_areas" / f"{name}{ext}")))
+    for deg in (0, 30, 45):
+        out.append((f"rectangle 1000x100 at {deg}°", area_from_metres(rotated_rect(1000, 100, deg))))
+    out.append(("L shape 600x450", area_from_metres(l_shape())))
+    out.append(("comb 600x400", area_from_metres(comb())))
+    out.append(("500x350 with a pond", area_from_metres(pond())))
+    return out
+
+
+def measure(area, setup) -> dict:
+    p = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
+    fps = p.footprints()
+    npass = getattr(p.stations, "pass_", None)
+    passes = npass if npass is not None else (p.stations.strip > 10**9)
+    share, _ = promise_share(area.utm, fps, p.stations.strip, passes, setup.forward, setup.side)
+    lines = [shapely.LineString(f.path) for f in p.flights]
+    s = p.summary()
+    return {
+        "strips": p.strips,
+        "images": p.images,
+        "lower_bound": s.get("images_lower_bound"),
+        "path_km": round(p.path_length_m / 1000, 3),
+        "outside_km": round(length_outside(lines, area.utm) / 1000, 3),
+        "promised": round(share, 4),
+        "long_side": s["long_side"],
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--record", metavar="FILE", help="write this run's rows as JSON")
+    args = ap.parse_args(argv)
+    db = CameraDatabase.load(use_user_file=False)
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    rows = {name: measure(area, setup) for name, area in areas()}
+    if args.record:
+        Path(args.record).write_text(json.dumps(rows, indent=2) + "\n")
+        return 0
+    before_file = Path(__file__).with_name("quality_before.json")
+    before = json.loads(before_file.read_text()) if before_file.exists() else {}
+    head = ("area", "strips", "images", "bound", "path km", "outside km", "promised %")
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for name, r in rows.items():
+        b = before.get(name, {})
+
+        def pair(key, fmt="{}", scale=1.0):
+            old = b.get(key)
+            new = r[key]
+            o = fmt.format(old * scale if scale != 1 else old) if old is not None else "–"
+            return f"{o} → {fmt.format(new * scale if scale != 1 else new)}"
+
+        bound = r["lower_bound"]
+        print(f"| {name} | {pair('strips')} | {pair('images')} | {bound if bound is not None else '–'} | "
+              f"{pair('path_km', '{:.2f}')} | {pair('outside_km', '{:.2f}')} | {pair('promised', '{:.1f}', 100)} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
