@@ -78,7 +78,8 @@ SECONDS = _number("trigger interval (s)", 0, low_open=True)
 METRES = _number("height (m)", 0, low_open=True)
 
 
-def _add_imaging(p: argparse.ArgumentParser, epoch_default: float | None = 2.0, camera: bool = True) -> None:
+def _add_imaging(p: argparse.ArgumentParser, epoch_default: float | None = 2.0, camera: bool = True,
+                 auto_side: bool = False) -> None:
     g = p.add_argument_group("camera and overlaps")
     if camera:
         g.add_argument("--camera", required=True, help="camera name from `flightplan cameras`")
@@ -86,10 +87,16 @@ def _add_imaging(p: argparse.ArgumentParser, epoch_default: float | None = 2.0, 
     g.add_argument("--forward", type=PERCENT, default=80.0, help="forward overlap in %% (default 80)")
     g.add_argument("--side", type=PERCENT, default=60.0, help="side overlap in %% (default 60)")
     g.add_argument("--epoch", type=SECONDS, default=epoch_default, help="seconds between exposures (default 2)")
-    g.add_argument(
-        "--long-side", choices=("along", "across"), default="along",
-        help="sensor side along the strip: along (the thesis's, default) or across",
-    )
+    if auto_side:
+        g.add_argument(
+            "--long-side", choices=("auto", "along", "across"), default="auto",
+            help="sensor side along the strip: auto (the faster plan, default), along (the thesis's) or across",
+        )
+    else:
+        g.add_argument(
+            "--long-side", choices=("along", "across"), default="along",
+            help="sensor side along the strip: along (the thesis's, default) or across",
+        )
     g.add_argument("--pixel-error", type=_number("pixel error (px)", 0, low_open=True), default=0.5,
                    help="image measurement sigma in pixels (default 0.5)")
 
@@ -111,7 +118,7 @@ def _setup(args, db=None):
         forward=args.forward / 100.0,
         side=args.side / 100.0,
         epoch_s=args.epoch,
-        long_side=args.long_side,
+        long_side="along" if args.long_side == "auto" else args.long_side,
         pixel_error=args.pixel_error,
     )
 

@@ -42,7 +42,7 @@ def add_plan_commands(sub) -> None:
     c.add_argument("--setup", action="append", required=True, metavar="CAMERA@FOCAL",
                    help='a camera and lens, e.g. "Sony SLT-A99@20"; repeat for each choice')
     _add_height(c)
-    _add_imaging(c, camera=False)
+    _add_imaging(c, camera=False, auto_side=True)
     c.add_argument("--json", action="store_true")
     c.add_argument("--plot", metavar="FILE.png", help="draw the comparison as a bar chart")
     c.set_defaults(func=cmd_compare)
@@ -65,7 +65,7 @@ def _add_plan_args(p) -> None:
     p.add_argument("--feature", help="plan one feature of the file, by name (default: the union of all)")
     p.add_argument("--repair", action="store_true", help="repair an invalid (self-intersecting) polygon")
     p.add_argument("--max-area-km2", type=_number("area limit (km²)", 0, low_open=True), default=1000.0)
-    _add_imaging(p)
+    _add_imaging(p, auto_side=True)
     _add_height(p)
     f = p.add_argument_group("flight")
     f.add_argument("--azimuth", type=_number("azimuth (deg)", -360, 360), help="strip direction from true north (deg); default: the best")
@@ -135,6 +135,7 @@ def build_plan(args, progress=None):
         terrain=args.terrain,
         terrain_tolerance_m=args.terrain_tolerance,
         max_climb_ms=args.max_climb,
+        long_side=args.long_side,
     )
     return plan_survey(area, setup, settings)
 
@@ -144,7 +145,8 @@ def format_summary(plan) -> str:
     cov = s["coverage"]
     lines = [
         f"Survey area   {s['area_name']}: {s['area_m2']:,.0f} m² ({s['area_m2'] / 1e4:.2f} ha), UTM EPSG:{s['utm_epsg']}",
-        f"Camera        {s['camera']}, {s['focal_mm']:g} mm, long side {s['long_side']} the strip",
+        f"Camera        {s['camera']}, {s['focal_mm']:g} mm, long side {s['long_side']} the strip"
+        + (" (auto: the faster)" if s["long_side_auto"] else ""),
         f"Height        {s['height_m']:.1f} m above ground; GSD {s['gsd_cm']:.2f} cm"
         + (f" ({s['gsd_cm_min']:.2f} to {s['gsd_cm_max']:.2f} cm over the terrain, "
            f"{s['gsd_within_10pct'] * 100:.0f} % of the stations within 10 %; terrain mode {s['terrain']})"
@@ -153,12 +155,15 @@ def format_summary(plan) -> str:
         f"base {s['base_m']:.2f} m, strip spacing {s['line_spacing_m']:.2f} m",
         f"Strips        {s['strips']} at azimuth {s['azimuth_deg']:.1f}° (true north)"
         + (" with a crosshatch pass" if s["crosshatch"] else ""),
-        f"Images        {s['images']} planned (Wade 2014 eq. 8 estimate: {s['images_thesis']})",
+        f"Images        {s['images']} planned; at least {s['images_lower_bound']} keep the promise on these strips "
+        f"(Wade 2014 eq. 8 estimate: {s['images_thesis']})",
         f"Accuracy      σxy {s['sigma_xy_mm']:.1f} mm, σz {s['sigma_z_mm']:.1f} mm (neighbouring pair; "
         f"{s['sigma_z_all_rays_mm']:.1f} mm with all rays along the strip)",
         f"Speed         {s['speed_ms']:.2f} m/s (trigger interval allows {s['max_speed_ms']:.2f} m/s); "
         f"shutter 1/{1 / s['shutter_s']:.0f} s or faster",
         f"Flight        {s['path_length_m'] / 1000:.2f} km, {s['flight_time_min']:.1f} min in {s['flights']} flight(s)",
+        f"Promise       {cov['promised'] * 100:.1f} % of the area seen by ≥{cov['forward_images']} images of one strip "
+        f"and from ≥{cov['side_strips']} strips" + (f"; {cov['gap_m2']:,.0f} m² short of it" if "gap_m2" in cov else ""),
         f"Coverage      {cov['seen_1'] * 100:.1f} % of the area in ≥1 image, {cov['seen_2'] * 100:.1f} % in ≥2",
     ]
     for note in s["notes"]:
@@ -272,9 +277,9 @@ def cmd_compare(args) -> int:
         cam = db.get(name)
         f = cam.resolve_focal(focal)
         setups.append((f"{cam.name} {f:g} mm", ImagingSetup(cam, f, forward=args.forward / 100, side=args.side / 100,
-                                                           epoch_s=args.epoch, long_side=args.long_side,
-                                                           pixel_error=args.pixel_error)))
-    settings = PlanSettings(height_m=args.height, gsd_m=args.gsd / 100 if args.gsd is not None else None)
+                                                           epoch_s=args.epoch, pixel_error=args.pixel_error)))
+    settings = PlanSettings(height_m=args.height, gsd_m=args.gsd / 100 if args.gsd is not None else None,
+                            long_side=args.long_side)
     rows = compare_rows(area, setups, settings)
     if args.plot:
         from .atomic import staged

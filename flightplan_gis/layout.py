@@ -290,7 +290,7 @@ def layout_pass(
     j0, j1 = _needed_ranges(pb[:, 0], pb[:, 2], x0, pr)
     blocked: dict[int, list[tuple[int, int]]] = {}
     if no_fly is not None and not no_fly.is_empty:
-        nf = turn_geom(no_fly, az_deg, cx, cy)
+        nf = turn_geom(no_fly, az_deg, cx, cy).buffer(1e-3, quad_segs=1)  # a line on a zone's edge is in it
         reach = (pr.forward + 1) * pr.base + pr.along
         lines = shapely.linestrings(
             np.stack([np.column_stack([np.full(n, minu - reach), vs]),

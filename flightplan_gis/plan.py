@@ -388,6 +388,20 @@ def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
     return u, v, strip, heading, run_of, counts, lines
 
 
+def _nearer_home(p: lay.Pass, order, home_uv):
+    """The order or its reverse, whichever starts and ends nearer home (the lines between are
+    the same length both ways)."""
+    def ends(o):
+        (i, r), (k, q) = o[0], o[-1]
+        a, b = p.segments[i], p.segments[k]
+        entry = (a.u1 if r else a.u0, a.v)
+        exit_ = (b.u0 if q else b.u1, b.v)
+        return math.dist(home_uv, entry) + math.dist(exit_, home_uv)
+
+    back = [(i, not r) for i, r in reversed(order)]
+    return back if ends(back) < ends(order) - 1e-6 else order
+
+
 def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
     """Order every pass's lines (nearest to home first) and lay out their stations."""
     xs, ys, strips, heads, run_ids, pass_ids = [], [], [], [], [], []
@@ -399,6 +413,8 @@ def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
             continue
         start_uv = lay.turn(pos_xy[0], pos_xy[1], p.azimuth_deg, *p.centre) if pos_xy is not None else None
         order = lay.order_segments(list(p.segments), start_uv)
+        if start_uv is not None and len(passes) == 1:
+            order = _nearer_home(p, order, start_uv)
         u, v, strip, heading, run_of, counts, lines = _stations_of_pass(p, order, strip_offset, line_offset)
         x, y = lay.unturn(u, v, p.azimuth_deg, *p.centre)
         ends = np.cumsum(counts) - 1

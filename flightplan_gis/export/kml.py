@@ -11,6 +11,7 @@ ground and tessellated. Each station's balloon shows its sequence, strip, height
 from __future__ import annotations
 
 import numpy as np
+import shapely
 import simplekml
 import simplekml.base
 
@@ -57,7 +58,9 @@ def build(plan, footprint_step: int = 1) -> simplekml.Kml:
     st_station = _style("ffffffff", 1.0, icon_scale=0.6)
     st_fp = _style("9900ff00", 1.0, "1a00ff00")
     st_nofly = _style("ff0000ff", 2.5, "600000ff")
-    for sty in (st_area, st_line, st_station, st_fp, st_nofly):
+    has_gaps = plan.promise_gaps is not None and not plan.promise_gaps.is_empty
+    st_gap = _style("ff0080ff", 2.0, "990080ff")
+    for sty in (st_area, st_line, st_station, st_fp, st_nofly) + ((st_gap,) if has_gaps else ()):
         doc.document.styles.append(sty)
 
     f_area = doc.newfolder(name="Survey area")
@@ -75,6 +78,21 @@ def build(plan, footprint_step: int = 1) -> simplekml.Kml:
             pg = f_nf.newpolygon(name="no-fly", outerboundaryis=list(zip(lon, lat)))
             pg.tessellate = 1
             pg.style = st_nofly
+
+    if has_gaps:
+        cov = plan.coverage
+        f_gap = doc.newfolder(name="Promise gaps")
+        f_gap.description = (f"Where the area is not seen by {cov['forward_images']} images of one strip and from "
+                             f"{cov['side_strips']} strips: {cov.get('gap_m2', 0):,.0f} m²")
+        for poly in _parts(shapely.get_parts(plan.promise_gaps)):
+            if poly.geom_type != "Polygon" or poly.is_empty:
+                continue
+            rings = [np.column_stack(plan.area.lonlat(*np.asarray(r.coords).T)) for r in [poly.exterior, *poly.interiors]]
+            pg = f_gap.newpolygon(name="gap", outerboundaryis=_ring(_unshift(rings[0])),
+                                  innerboundaryis=[_ring(_unshift(r)) for r in rings[1:]])
+            pg.tessellate = 1
+            pg.altitudemode = simplekml.AltitudeMode.clamptoground
+            pg.style = st_gap
 
     f_lines = doc.newfolder(name="Flight lines")
     for fl in plan.flights:
@@ -119,6 +137,8 @@ def build(plan, footprint_step: int = 1) -> simplekml.Kml:
 
 
 def _parts(g):
+    if isinstance(g, np.ndarray):
+        return list(g)
     return list(getattr(g, "geoms", [g]))
 
 
