@@ -100,7 +100,7 @@ def test_plan_survey_equals_the_library(qgis, name, tmp_path, db):
     assert layer.isValid()
     res = _run_plan(layer, tmp_path, name)
     plan = plan_survey(SurveyArea.read(SAMPLES / f"{name}.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
-                       PlanSettings(height_m=30))
+                       PlanSettings(height_m=30, long_side="auto"))  # LONG_SIDE 0: auto
     st = pyogrio.read_dataframe(res["OUTPUT_STATIONS"])
     assert len(st) == plan.images == res["IMAGES"]
     assert list(st["seq"]) == list(plan.stations.seq)
@@ -189,7 +189,7 @@ def test_selected_features_only(qgis, tmp_path, db):
     src = QgsProcessingFeatureSourceDefinition(layer.id(), selectedFeaturesOnly=True)
     res = _run_plan(src, tmp_path, "sel")
     plan = plan_survey(SurveyArea.read(SAMPLES / "football_field.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
-                       PlanSettings(height_m=30))
+                       PlanSettings(height_m=30, long_side="auto"))  # LONG_SIDE 0: auto
     assert res["IMAGES"] == plan.images
     everything = _run_plan(layer, tmp_path, "all")
     assert everything["IMAGES"] > plan.images

@@ -26,6 +26,7 @@ from qgis.core import (
 from qgis.PyQt.QtCore import QVariant
 
 LONG_SIDES = ["along", "across"]
+PLAN_LONG_SIDES = ["auto", "along", "across"]  # auto: the faster of the two (the CLI's default)
 WGS84 = QgsCoordinateReferenceSystem("EPSG:4326")
 
 
@@ -100,7 +101,8 @@ class _Base(QgsProcessingAlgorithm):
     def createInstance(self):  # noqa: N802
         return type(self)()
 
-    def _imaging_params(self, with_epoch=True):
+    def _imaging_params(self, with_epoch=True, auto_side=False):
+        self._long_sides = PLAN_LONG_SIDES if auto_side else LONG_SIDES
         self.addParameter(QgsProcessingParameterEnum("CAMERA", "Camera", options=self._cameras, defaultValue=0))
         self.addParameter(QgsProcessingParameterNumber(
             "FOCAL_MM", "Focal length (mm; 0 = the camera's fixed lens)", QgsProcessingParameterNumber.Double,
@@ -113,7 +115,10 @@ class _Base(QgsProcessingAlgorithm):
             self.addParameter(QgsProcessingParameterNumber(
                 "EPOCH_S", "Seconds between exposures", QgsProcessingParameterNumber.Double, 2.0, minValue=0.01))
         self.addParameter(QgsProcessingParameterEnum(
-            "LONG_SIDE", "Sensor side along the strip", options=LONG_SIDES, defaultValue=0))
+            "LONG_SIDE", "Sensor side along the strip", options=self._long_sides, defaultValue=0))
+
+    def _long_side(self, parameters, context) -> str:
+        return self._long_sides[self.parameterAsEnum(parameters, "LONG_SIDE", context)]
 
     def _setup(self, parameters, context):
         from flightplan_gis.camera import CameraDatabase
@@ -129,7 +134,7 @@ class _Base(QgsProcessingAlgorithm):
             forward=self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context) / 100.0,
             side=self.parameterAsDouble(parameters, "SIDE_OVERLAP", context) / 100.0,
             epoch_s=epoch,
-            long_side=LONG_SIDES[self.parameterAsEnum(parameters, "LONG_SIDE", context)],
+            long_side="along" if self._long_side(parameters, context) == "auto" else self._long_side(parameters, context),
         )
 
     def _area(self, parameters, context, feedback):
@@ -173,7 +178,7 @@ class PlanSurveyAlgorithm(_Base):
         self._cameras = _camera_names()
         self.addParameter(QgsProcessingParameterFeatureSource(
             "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
-        self._imaging_params()
+        self._imaging_params(auto_side=True)
         self.addParameter(QgsProcessingParameterNumber(
             "HEIGHT_M", "Flying height above ground (m)", QgsProcessingParameterNumber.Double, optional=True,
             minValue=0.1))
@@ -227,7 +232,7 @@ class PlanSurveyAlgorithm(_Base):
             return {}
         feedback.pushInfo("Laying out strips and camera stations")
         plan = plan_survey(area, setup, PlanSettings(
-            height_m=height, gsd_m=gsd, azimuth_deg=az, no_fly=no_fly,
+            height_m=height, gsd_m=gsd, azimuth_deg=az, no_fly=no_fly, long_side=self._long_side(parameters, context),
             crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context)))
         feedback.setProgress(40)
         feedback.pushInfo(f"{plan.images} images on {plan.strips} strips, {plan.flight_time_s / 60:.1f} min")
