@@ -37,9 +37,85 @@ _WGS84 = CRS.from_epsg(4326)
 
 
 def utm_epsg_for(lon: float, lat: float) -> int:
-    """EPSG code of the UTM zone (WGS84) holding a point, north or south."""
-    zone = int(math.floor((((lon + 180.0) % 360.0)) / 6.0)) % 60 + 1
-    return (32600 if lat >= 0 else 32700) + zone
+    """EPSG code of the UTM zone (WGS84) holding a point, north or south, with the zone
+    exceptions of the standard grid: 32V over south-western Norway (56-64 N, 3-12 E) and the
+    Svalbard zones 31X, 33X, 35X, 37X (72-84 N)."""
+    return (32600 if lat >= 0 else 32700) + utm_zone_for(lon, lat)
+
+
+def utm_zone_for(lon: float, lat: float) -> int:
+    lon = (lon + 180.0) % 360.0 - 180.0
+    zone = int(math.floor((lon + 180.0) / 6.0)) % 60 + 1
+    if 56.0 <= lat < 64.0 and 3.0 <= lon < 12.0:
+        return 32
+    if 72.0 <= lat <= 84.0 and 0.0 <= lon < 42.0:
+        for west, z in ((0.0, 31), (9.0, 33), (21.0, 35), (33.0, 37)):
+            if lon >= west:
+                zone = z
+    return zone
+
+
+def _is_exception(lon: float, lat: float) -> bool:
+    lon = (lon + 180.0) % 360.0 - 180.0
+    return utm_zone_for(lon, lat) != int(math.floor((lon + 180.0) / 6.0)) % 60 + 1
+
+
+def check_utm_epsg(epsg: int) -> int:
+    if not (32601 <= epsg <= 32660 or 32701 <= epsg <= 32760):
+        raise AreaError(f"--utm-epsg {epsg} is not a WGS84 UTM zone: use 32601..32660 (north) or 32701..32760 (south)")
+    return epsg
+
+
+#: Largest share by which the area in the chosen UTM zone may differ from the area on the
+#: ellipsoid before the area is refused as too wide for one zone (0.5 %: about 480 km from
+#: the central meridian; a zone's own edge is 0.19 %).
+MAX_ZONE_AREA_ERROR = 0.005
+#: Edges are densified to this spacing in degrees before projecting: an edge is straight in
+#: lon/lat (RFC 7946), not in UTM.
+DENSIFY_DEG = 0.001
+
+
+def _repair(g, where: str):
+    """--repair: each polygon becomes its outer ring made valid, less its holes made valid.
+
+    A repair never adds area and never drops a hole: a hole that reaches outside its outer
+    ring (a hole larger than the ring, or beside it) is refused, since no repair can tell
+    what was meant.
+    """
+    with np.errstate(invalid="ignore"):
+        return _repair_parts(g, where)
+
+
+def _repair_parts(g, where: str):
+    parts = []
+    for poly in _polygons_only(g):
+        shell = shapely.union_all(_polygons_only(shapely.make_valid(Polygon(poly.exterior))))
+        holes = [shapely.union_all(_polygons_only(shapely.make_valid(Polygon(r)))) for r in poly.interiors]
+        for h in holes:
+            if h.is_empty or h.area == 0:
+                continue
+            outside = h.difference(shell).area
+            if outside > 1e-6 * h.area:
+                c = h.representative_point()
+                lon = (c.x + 180) % 360 - 180
+                raise AreaError(
+                    f"{where}: a hole near lat {c.y:.6f}, lon {lon:.6f} reaches outside its polygon's outer ring "
+                    f"({outside / h.area * 100:.0f} % of it); --repair will not guess what was meant: fix the hole"
+                )
+        parts.append(shell.difference(shapely.union_all(holes)) if holes else shell)
+    out = _polygons_only(shapely.union_all(parts))
+    if not out:
+        raise AreaError(f"{where}: nothing left after --repair")
+    return _as_multi(out)
+
+
+def _geodesic_area(g) -> float:
+    """Area on the WGS84 ellipsoid (m²), holes subtracted (rings oriented first)."""
+    from pyproj import Geod
+    from shapely.geometry.polygon import orient
+
+    geod = Geod(ellps="WGS84")
+    return sum(float(geod.geometry_area_perimeter(orient(p, 1.0))[0]) for p in _polygons_only(g))
 
 
 def _polygons_only(geom: BaseGeometry | None) -> list[Polygon]:
@@ -196,6 +272,13 @@ class SurveyArea:
         c = self.wgs84.centroid
         return float(Proj(f"EPSG:{self.utm_epsg}").get_factors(c.x, c.y).meridian_convergence)
 
+    def convergence_at(self, lon, lat) -> np.ndarray:
+        """Meridian convergence (deg) at each point: true azimuth = grid azimuth + this."""
+        from pyproj import Proj
+
+        f = Proj(f"EPSG:{self.utm_epsg}").get_factors(np.asarray(lon, dtype=float), np.asarray(lat, dtype=float))
+        return np.asarray(f.meridian_convergence, dtype=float)
+
     @property
     def area_m2(self) -> float:
         return float(self.utm.area)
@@ -212,14 +295,14 @@ class SurveyArea:
             x, y = t.transform(lon, coords[:, 1])
             return np.column_stack([x, y])
 
-        return shapely.transform(geom_wgs84, fn)
+        return shapely.transform(shapely.segmentize(geom_wgs84, DENSIFY_DEG), fn)
 
     # --- constructors ---------------------------------------------------------------------
 
     @classmethod
     def from_geometry(
         cls, geom: BaseGeometry, name: str = "area", repair: bool = False, max_area_km2: float = MAX_AREA_KM2,
-        source: str = "",
+        source: str = "", utm_epsg: int | None = None,
     ) -> "SurveyArea":
         """Validate a lon/lat geometry and build the area in its UTM zone."""
         polys = _polygons_only(geom)
@@ -260,33 +343,49 @@ class SurveyArea:
                         where = ""
                 what = reason.split("[")[0].strip().lower() or "invalid geometry"
                 raise AreaError(f"{source or name}: the polygon is not valid: {what}{where}; fix it or pass --repair")
-            g = _as_multi(_polygons_only(shapely.make_valid(g)))
-            if g.is_empty:
-                raise AreaError(f"{source or name}: nothing left after --repair")
+            g = _repair(g, source or name)
         c = g.centroid
         lon_c = (c.x + 180) % 360 - 180
-        epsg = utm_epsg_for(lon_c, c.y)
+        notes = []
+        if utm_epsg is not None:
+            epsg = check_utm_epsg(int(utm_epsg))
+        else:
+            epsg = utm_epsg_for(lon_c, c.y)
+            if _is_exception(lon_c, c.y):
+                notes.append(f"planned in EPSG:{epsg}, the UTM zone exception that holds the area (32V or Svalbard)")
         t = Transformer.from_crs(4326, epsg, always_xy=True)
-        utm = shapely.transform(g, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
+        dense = shapely.segmentize(g, DENSIFY_DEG)
+        utm = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
         if not utm.is_valid:
-            utm = _as_multi(_polygons_only(shapely.make_valid(utm)) or [Polygon()])
+            with np.errstate(invalid="ignore"):  # coordinates far outside the zone are not finite
+                utm = _as_multi(_polygons_only(shapely.make_valid(utm)) or [Polygon()])
         area = utm.area
-        if area < MIN_AREA_M2:
-            raise AreaError(
-                f"{source or name}: the area is {area:.2f} m², too small to survey (minimum {MIN_AREA_M2:g} m²); "
-                "check the coordinates' units"
-            )
         if area > max_area_km2 * 1e6:
             raise AreaError(
                 f"{source or name}: the area is {area / 1e6:,.0f} km², larger than the {max_area_km2:g} km² limit; "
                 "split it, or raise the limit with --max-area-km2"
             )
-        notes = []
+        geodesic = _geodesic_area(dense)
+        error = abs(area / geodesic - 1.0) if geodesic > 0 and math.isfinite(area) else math.inf
+        if not error <= MAX_ZONE_AREA_ERROR:
+            span = g.bounds[2] - g.bounds[0]
+            raise AreaError(
+                f"{source or name}: the area spans {span:.2f} degrees of longitude, too wide for one UTM zone "
+                f"(EPSG:{epsg} would distort its area by {min(error, 1.0) * 100:.1f} %, more than "
+                f"{MAX_ZONE_AREA_ERROR * 100:g} %); plan parts that far apart one at a time (--feature NAME), "
+                "or choose the zone with --utm-epsg"
+            )
+        if area < MIN_AREA_M2:
+            raise AreaError(
+                f"{source or name}: the area is {area:.2f} m², too small to survey (minimum {MIN_AREA_M2:g} m²); "
+                "check the coordinates' units"
+            )
         if shift:
             notes.append("the area crosses the antimeridian; planned in one UTM zone")
-        zones = {utm_epsg_for(x, c.y) for x in (g.bounds[0], g.bounds[2])}
+        zones = {utm_epsg_for(x, c.y) for x in (g.bounds[0], g.bounds[2])} | {epsg}
         if len(zones) > 1:
-            notes.append(f"the area spans {len(zones)} UTM zones; planned in EPSG:{epsg} (its centroid's)")
+            notes.append(f"the area spans {len(zones)} UTM zones; planned in EPSG:{epsg}"
+                         + (" (its centroid's)" if utm_epsg is None else " (--utm-epsg)"))
         return cls(name=name, wgs84=g, utm_epsg=epsg, utm=utm, lon_shift=shift, source=source, notes=tuple(notes))
 
     @classmethod
@@ -298,12 +397,13 @@ class SurveyArea:
     @classmethod
     def read(
         cls, path, layer: str | None = None, feature: str | None = None, repair: bool = False,
-        max_area_km2: float = MAX_AREA_KM2,
+        max_area_km2: float = MAX_AREA_KM2, utm_epsg: int | None = None,
     ) -> "SurveyArea":
         """Read a survey area file; several polygons make their union unless ``feature`` picks one."""
         path = Path(path)
         geom, name = read_polygons(path, layer=layer, feature=feature)
-        return cls.from_geometry(geom, name=name, repair=repair, max_area_km2=max_area_km2, source=str(path))
+        return cls.from_geometry(geom, name=name, repair=repair, max_area_km2=max_area_km2, source=str(path),
+                                 utm_epsg=utm_epsg)
 
 
 def read_polygons(path, layer: str | None = None, feature: str | None = None):

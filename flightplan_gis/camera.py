@@ -100,6 +100,11 @@ class Camera:
         }
 
 
+#: What real survey cameras have: sensors from 1 to 100 mm, images from 100 to 100,000 pixels.
+_RANGES = {"sensor_width_mm": (1.0, 100.0), "sensor_height_mm": (1.0, 100.0),
+           "image_width_px": (100, 100_000), "image_height_px": (100, 100_000)}
+
+
 def _check_entry(raw: object, where: str, index: int) -> Camera:
     if not isinstance(raw, dict):
         raise CameraError(f"{where}: camera entry {index} is not a table; write it as [[camera]]")
@@ -119,15 +124,16 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
     name = raw["name"].strip()
     if not name:
         raise CameraError(f"{where}: camera entry {index} field 'name' is empty")
-    for key in ("sensor_width_mm", "sensor_height_mm", "image_width_px", "image_height_px"):
-        if not raw[key] > 0:
-            raise CameraError(f"{where}: camera {label!r} field {key!r} must be > 0, got {raw[key]!r}")
+    for key, (lo, hi) in _RANGES.items():
+        if not lo <= raw[key] <= hi:  # NaN and inf fail too
+            raise CameraError(f"{where}: camera {label!r} field {key!r} must be {lo:g} to {hi:g}, got {raw[key]!r}")
     focals = raw["focal_mm"]
-    if not focals or any(isinstance(f, bool) or not isinstance(f, (int, float)) or not f > 0 for f in focals):
-        raise CameraError(f"{where}: camera {label!r} field 'focal_mm' must be a list of positive millimetres")
+    if not focals or any(isinstance(f, bool) or not isinstance(f, (int, float)) or not 1.0 <= f <= 2000.0
+                         for f in focals):
+        raise CameraError(f"{where}: camera {label!r} field 'focal_mm' must be a list of 1 to 2000 millimetres")
     for key in _OPTIONAL:
-        if key in raw and not raw[key] > 0:
-            raise CameraError(f"{where}: camera {label!r} field {key!r} must be > 0, got {raw[key]!r}")
+        if key in raw and not 0 < raw[key] < 1e6:
+            raise CameraError(f"{where}: camera {label!r} field {key!r} must be a positive number, got {raw[key]!r}")
     if raw["sensor_height_mm"] > raw["sensor_width_mm"] or raw["image_height_px"] > raw["image_width_px"]:
         raise CameraError(
             f"{where}: camera {label!r}: width is the sensor's long side; swap the width and height fields"

@@ -35,9 +35,14 @@ def _number(kind: str, low=None, high=None, low_open=False):
             raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
         if not math.isfinite(v):
             raise argparse.ArgumentTypeError(f"{kind} must be finite, got {text!r}")
-        if low is not None and (v < low or (low_open and v <= low)):
+        too_low = low is not None and (v < low or (low_open and v <= low))
+        too_high = high is not None and v > high
+        if (too_low or too_high) and low is not None and high is not None:
+            op = "above" if low_open else "from"
+            raise argparse.ArgumentTypeError(f"{kind} must be {op} {low:g} to {high:g}, got {text}")
+        if too_low:
             raise argparse.ArgumentTypeError(f"{kind} must be {'>' if low_open else '>='} {low:g}, got {text}")
-        if high is not None and v > high:
+        if too_high:
             raise argparse.ArgumentTypeError(f"{kind} must be <= {high:g}, got {text}")
         return v
 
@@ -72,10 +77,11 @@ def _triple(text: str) -> tuple[float, float, float]:
     return tuple(parts)
 
 
-POSITIVE_MM = _number("focal length (mm)", 0, low_open=True)
+POSITIVE_MM = _number("focal length (mm)", 1, 2000)
 PERCENT = _number("overlap (%)", 0, 95)
-SECONDS = _number("trigger interval (s)", 0, low_open=True)
-METRES = _number("height (m)", 0, low_open=True)
+SECONDS = _number("trigger interval (s)", 0.1, 3600)
+METRES = _number("height (m)", 1, 1500)
+STEP = _number("height step (m)", 0.1, 1500)
 
 
 def _add_imaging(p: argparse.ArgumentParser, epoch_default: float | None = 2.0, camera: bool = True,
@@ -306,7 +312,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--home", metavar="LAT,LON", help="home point (decimal degrees or DMS): its distance to the area")
     _add_imaging(o)
     o.add_argument("--min-height", type=METRES, required=True, help="lowest flying height in m")
-    o.add_argument("--step", type=METRES, default=5.0, help="height step in m (default 5)")
+    o.add_argument("--step", type=STEP, default=5.0, help="height step in m (default 5)")
     o.add_argument("--count", type=_count, default=8, help="number of heights (default 8)")
     o.add_argument("--json", action="store_true", help="machine-readable output")
     o.add_argument("--csv", metavar="FILE", help="also write the table as CSV")
@@ -315,17 +321,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     g = sub.add_parser("georef", help="direct georeferencing error budget")
     g.add_argument("--height", type=METRES, required=True, help="flying height above ground (m)")
-    g.add_argument("--speed", type=_number("speed (m/s)", 0), required=True, help="ground speed (m/s)")
-    g.add_argument("--gnss-h", type=_number("GNSS horizontal sigma (m)", 0), required=True, help="GNSS horizontal sigma (m)")
-    g.add_argument("--gnss-v", type=_number("GNSS vertical sigma (m)", 0), required=True, help="GNSS vertical sigma (m)")
+    g.add_argument("--speed", type=_number("speed (m/s)", 0, 100), required=True, help="ground speed (m/s)")
+    g.add_argument("--gnss-h", type=_number("GNSS horizontal sigma (m)", 0, 1000), required=True,
+                   help="GNSS horizontal sigma (m)")
+    g.add_argument("--gnss-v", type=_number("GNSS vertical sigma (m)", 0, 1000), required=True,
+                   help="GNSS vertical sigma (m)")
     g.add_argument("--roll-pitch-deg", type=_number("roll/pitch sigma (deg)", 0, 45), default=0.0)
     g.add_argument("--yaw-deg", type=_number("yaw sigma (deg)", 0, 45), default=0.0)
-    g.add_argument("--sync-ms", type=_number("sync error (ms)", 0), default=0.0, help="camera/GNSS time offset (ms)")
+    g.add_argument("--sync-ms", type=_number("sync error (ms)", 0, 60_000), default=0.0, help="camera/GNSS time offset (ms)")
     g.add_argument("--lever-arm", type=_triple, help="camera-to-antenna vector X,Y,Z in the body frame (m)")
     g.add_argument("--roll-deg", type=_number("roll (deg)", -180, 180), default=0.0, help="attitude for the lever arm")
     g.add_argument("--pitch-deg", type=_number("pitch (deg)", -90, 90), default=0.0)
     g.add_argument("--heading-deg", type=_number("heading (deg)", -360, 360), default=0.0)
-    g.add_argument("--target", type=_number("target accuracy (m)", 0, low_open=True),
+    g.add_argument("--target", type=_number("target accuracy (m)", 0, 1000, low_open=True),
                    help="inverse: what attitude and sync a horizontal target (m) needs")
     g.add_argument("--camera", help="camera, for the footprint (yaw term)")
     g.add_argument("--focal", type=POSITIVE_MM)

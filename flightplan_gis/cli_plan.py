@@ -33,12 +33,7 @@ def add_plan_commands(sub) -> None:
     from .cli import _add_imaging
 
     c = sub.add_parser("compare", help="several cameras and lenses side by side for one area")
-    c.add_argument("area", nargs="?", metavar="AREA", help="area file")
-    c.add_argument("--corners", metavar="NW;NE;SE;SW")
-    c.add_argument("--layer")
-    c.add_argument("--feature")
-    c.add_argument("--repair", action="store_true")
-    c.add_argument("--max-area-km2", type=float, default=1000.0)
+    _add_area_args(c)
     c.add_argument("--setup", action="append", required=True, metavar="CAMERA@FOCAL",
                    help='a camera and lens, e.g. "Sony SLT-A99@20"; repeat for each choice')
     _add_height(c)
@@ -53,41 +48,51 @@ def _add_height(p) -> None:
 
     h = p.add_mutually_exclusive_group(required=True)
     h.add_argument("--height", type=METRES, help="flying height above ground (m)")
-    h.add_argument("--gsd", type=_number("ground pixel size (cm)", 0, low_open=True), help="target GSD (cm)")
+    h.add_argument("--gsd", type=_number("ground pixel size (cm)", 0.01, 100), help="target GSD (cm)")
 
 
-def _add_plan_args(p) -> None:
-    from .cli import METRES, _add_imaging, _number
+def _add_area_args(p) -> None:
+    """The survey area's options, the same for every command that plans an area."""
+    from .cli import _number
 
     p.add_argument("area", nargs="?", metavar="AREA", help="area file: KML, KMZ, GeoJSON, GeoPackage, Shapefile")
     p.add_argument("--corners", metavar="NW;NE;SE;SW", help="the area as four corners instead of a file")
     p.add_argument("--layer", help="layer of the area file")
     p.add_argument("--feature", help="plan one feature of the file, by name (default: the union of all)")
-    p.add_argument("--repair", action="store_true", help="repair an invalid (self-intersecting) polygon")
-    p.add_argument("--max-area-km2", type=_number("area limit (km²)", 0, low_open=True), default=1000.0)
+    p.add_argument("--repair", action="store_true",
+                   help="repair an invalid polygon (never adds area, never drops a hole)")
+    p.add_argument("--max-area-km2", type=_number("area limit (km²)", 0, 1e6, low_open=True), default=1000.0)
+    p.add_argument("--utm-epsg", type=int, metavar="EPSG",
+                   help="plan in this WGS84 UTM zone (326xx/327xx; default: the zone of the area's centroid)")
+
+
+def _add_plan_args(p) -> None:
+    from .cli import METRES, _add_imaging, _number
+
+    _add_area_args(p)
     _add_imaging(p, auto_side=True)
     _add_height(p)
     f = p.add_argument_group("flight")
     f.add_argument("--azimuth", type=_number("azimuth (deg)", -360, 360), help="strip direction from true north (deg); default: the best")
     f.add_argument("--crosshatch", action="store_true", help="add a second pass at 90 degrees")
-    f.add_argument("--max-speed", type=_number("survey speed (m/s)", 0, 40, low_open=True), default=15.0,
+    f.add_argument("--max-speed", type=_number("survey speed (m/s)", 0.5, 40), default=15.0,
                    help="the aircraft's top survey speed (m/s, default 15)")
-    f.add_argument("--turn-time", type=_number("turn time (s)", 0), default=6.0, help="seconds lost in each turn (default 6)")
+    f.add_argument("--turn-time", type=_number("turn time (s)", 0, 600), default=6.0, help="seconds lost in each turn (default 6)")
     f.add_argument("--turnaround", type=_number("turnaround distance (m)", 0, 1000), default=0.0,
                    help="straight run before and after every strip, e.g. for a fixed wing (m, default 0)")
     f.add_argument("--home", metavar="LAT,LON", help="take-off point")
-    f.add_argument("--endurance-min", type=_number("endurance (min)", 0, low_open=True),
+    f.add_argument("--endurance-min", type=_number("endurance (min)", 1, 600),
                    help="battery endurance (min): split the plan into flights")
     f.add_argument("--reserve", type=_number("reserve (%)", 0, 90), default=20.0, help="battery reserve in %% (default 20)")
     f.add_argument("--no-fly", metavar="FILE", help="polygons the flight path must never enter")
-    f.add_argument("--height-warning", type=METRES, default=120.0, help="warn above this height (m, default 120)")
+    f.add_argument("--height-warning", type=_number("height warning (m)", 1, 10_000), default=120.0, help="warn above this height (m, default 120)")
     t = p.add_argument_group("terrain")
     t.add_argument("--dem", metavar="FILE", help="GeoTIFF DEM (any CRS): heights above the real ground")
     t.add_argument("--terrain", choices=("strip", "follow"), default="strip",
                    help="with --dem: one altitude a strip (default) or follow the terrain along each strip")
-    t.add_argument("--terrain-tolerance", type=_number("terrain tolerance (m)", 0, low_open=True), default=5.0,
+    t.add_argument("--terrain-tolerance", type=_number("terrain tolerance (m)", 0.1, 500), default=5.0,
                    help="follow mode: height above ground stays within this many metres (default 5)")
-    t.add_argument("--max-climb", type=_number("climb rate (m/s)", 0, low_open=True), default=3.0,
+    t.add_argument("--max-climb", type=_number("climb rate (m/s)", 0.1, 30), default=3.0,
                    help="follow mode: the aircraft's climb rate (m/s, default 3)")
 
 
@@ -97,9 +102,10 @@ def load_area(args):
     if (args.area is None) == (args.corners is None):
         raise InputError("give the area as a file (AREA) or as --corners NW;NE;SE;SW, not both or neither")
     if args.corners is not None:
-        return SurveyArea.from_corners(args.corners, repair=args.repair, max_area_km2=args.max_area_km2)
+        return SurveyArea.from_corners(args.corners, repair=args.repair, max_area_km2=args.max_area_km2,
+                                       utm_epsg=args.utm_epsg)
     return SurveyArea.read(args.area, layer=args.layer, feature=args.feature, repair=args.repair,
-                           max_area_km2=args.max_area_km2)
+                           max_area_km2=args.max_area_km2, utm_epsg=args.utm_epsg)
 
 
 def build_plan(args, progress=None):

@@ -14,12 +14,16 @@ from . import photogrammetry as pg
 from .area import SurveyArea
 from .errors import InputError
 from . import terrain as terrain_mod
-from .setup import Geometry, ImagingSetup, check_fraction, check_positive
+from .setup import HEIGHT_RANGE_M, Geometry, ImagingSetup, check_fraction, check_positive, check_range
 
 #: Height above ground that triggers a warning (m): the common regulatory limit.
 DEFAULT_HEIGHT_WARNING_M = 120.0
 #: Time lost in each turn (s) unless the user says otherwise.
 DEFAULT_TURN_S = 6.0
+#: Survey speeds a real aircraft holds (m/s): below the lower one no mission format carries it.
+SPEED_RANGE_MS = (0.5, 40.0)
+#: The most camera stations a plan may have; a larger one is refused before it is laid out.
+MAX_STATIONS = 5_000_000
 
 
 @dataclass(frozen=True)
@@ -48,25 +52,25 @@ class PlanSettings:
         if (self.height_m is None) == (self.gsd_m is None):
             raise InputError("give exactly one of --height M and --gsd CM")
         if self.height_m is not None:
-            check_positive("flying height", self.height_m, "metres")
+            check_range("flying height", self.height_m, "m", *HEIGHT_RANGE_M, "--height")
         if self.gsd_m is not None:
             check_positive("ground pixel size", self.gsd_m, "metres")
         if self.azimuth_deg is not None and not (
             isinstance(self.azimuth_deg, (int, float)) and math.isfinite(self.azimuth_deg)
         ):
             raise InputError(f"azimuth must be a number of degrees, got {self.azimuth_deg!r}")
-        check_positive("maximum speed", self.max_speed_ms, "m/s")
-        if not (math.isfinite(self.turn_s) and self.turn_s >= 0):
-            raise InputError(f"turn time must be >= 0 s, got {self.turn_s!r}")
+        check_range("maximum speed", self.max_speed_ms, "m/s", *SPEED_RANGE_MS, "--max-speed")
+        check_range("turn time", self.turn_s, "s", 0.0, 600.0, "--turn-time")
         if not (math.isfinite(self.turnaround_m) and 0 <= self.turnaround_m <= 1000):
             raise InputError(f"turnaround distance must be 0 to 1000 m, got {self.turnaround_m!r}")
         if self.endurance_min is not None:
-            check_positive("endurance", self.endurance_min, "minutes")
+            check_range("endurance", self.endurance_min, "min", 1.0, 600.0, "--endurance-min")
         check_fraction("reserve", self.reserve, 0.0, 0.9)
         if self.terrain not in ("strip", "follow"):
             raise InputError(f"terrain mode must be strip or follow, got {self.terrain!r}")
-        check_positive("terrain tolerance", self.terrain_tolerance_m, "metres")
-        check_positive("maximum climb rate", self.max_climb_ms, "m/s")
+        check_range("terrain tolerance", self.terrain_tolerance_m, "m", 0.1, 500.0, "--terrain-tolerance")
+        check_range("maximum climb rate", self.max_climb_ms, "m/s", 0.1, 30.0, "--max-climb")
+        check_range("height warning", self.height_warning_m, "m", 1.0, 10_000.0, "--height-warning")
         if self.long_side not in (None, "auto") + pg.LONG_SIDES:
             raise InputError(f"long side must be along, across or auto, got {self.long_side!r}")
 
@@ -471,6 +475,11 @@ def _figures(setup: ImagingSetup, settings: PlanSettings):
         )
     vmax = float(g.max_speed_ms)
     speed = min(vmax, settings.max_speed_ms)
+    if speed < SPEED_RANGE_MS[0]:
+        raise InputError(
+            f"one photo every {setup.epoch_s:g} s at a {float(g.base_m):.2f} m base needs {vmax:.3g} m/s, slower than "
+            f"the {SPEED_RANGE_MS[0]:g} m/s an aircraft can hold on a survey line; shorten --epoch or fly higher"
+        )
     if vmax > settings.max_speed_ms:
         warnings.append(
             f"speed limited to {settings.max_speed_ms:g} m/s by the aircraft (the trigger interval allows "
@@ -532,6 +541,12 @@ AZIMUTH_RETRIES = 3
 def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
     height, g, target, speed, warnings = _figures(setup, settings)
     pr = promise_of(setup, g)
+    expected = area.utm.area / (pr.base * pr.spacing) * (2 if settings.crosshatch else 1)
+    if expected > MAX_STATIONS:
+        raise InputError(
+            f"this plan would take about {expected:,.0f} images, more than the {MAX_STATIONS:,} a plan may have; "
+            "fly higher, or split the area"
+        )
     home_xy = _home(area, settings)
     best = None
     for az in _azimuths(area, pr, speed, settings, home_xy)[:AZIMUTH_RETRIES]:
@@ -556,14 +571,15 @@ def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, 
     flights, segments, total_len, total_t = route(seq, alt, settings, home_xy, float(g.base_m))
     n = len(seq.x)
     lon, lat = area.lonlat(seq.x, seq.y)
-    conv = area.convergence_deg
+    conv = area.convergence_at(lon, lat)  # each station's own: true heading = grid heading + it
     stations = Stations(
         seq=np.arange(1, n + 1), strip=seq.strip, segment=seq.run, flight=_flight_of(flights, n), x=seq.x, y=seq.y,
         lon=lon, lat=lat, height_agl_m=alt.agl, alt_rel_home_m=alt.alt_rel, ground_m=alt.ground,
         alt_amsl_m=alt.alt_amsl, heading_deg=(seq.heading + conv) % 360.0, grid_heading_deg=seq.heading,
         pass_no=seq.pass_no,
     )
-    segments = [replace(s, heading_deg=(s.heading_deg + conv) % 360.0) for s in segments]
+    segments = [replace(s, heading_deg=(s.heading_deg + conv[s.first]) % 360.0) for s in segments]
+    conv = area.convergence_deg
     images_thesis = int(pg.images_thesis(*lay.extent(area.utm, az), float(g.base_m), float(g.line_spacing_m))[2])
     plan = FlightPlan(
         area=area, setup=setup, settings=settings, geometry=g, target=target, height_m=height,

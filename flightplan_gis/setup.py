@@ -16,6 +16,20 @@ from .camera import Camera
 from .errors import InputError
 
 MAX_OVERLAP = 0.95
+#: Ranges of the physical inputs that real survey aircraft and cameras have.
+HEIGHT_RANGE_M = (1.0, 1500.0)
+FOCAL_RANGE_MM = (1.0, 2000.0)
+EPOCH_RANGE_S = (0.1, 3600.0)
+PIXEL_RANGE = (0.01, 10.0)
+
+
+def check_range(name: str, value, unit: str, low: float, high: float, flag: str = "") -> float:
+    """A number within [low, high], or an error that names the range (NaN and inf fail)."""
+    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and low <= value <= high
+    if not ok:
+        hint = f" ({flag})" if flag else ""
+        raise InputError(f"{name}{hint} must be {low:g} to {high:g} {unit}, got {value!r}")
+    return float(value)
 
 
 def check_fraction(name: str, value: float, low: float = 0.0, high: float = MAX_OVERLAP) -> float:
@@ -46,12 +60,12 @@ class ImagingSetup:
     blur_px: float = 0.5
 
     def __post_init__(self):
-        check_positive("focal length", self.focal_mm, "millimetres")
+        check_range("focal length", self.focal_mm, "mm", *FOCAL_RANGE_MM, "--focal")
         check_fraction("forward overlap", self.forward)
         check_fraction("side overlap", self.side)
-        check_positive("trigger interval (epoch)", self.epoch_s, "seconds")
-        check_positive("pixel error", self.pixel_error, "pixels")
-        check_positive("motion blur", self.blur_px, "pixels")
+        check_range("trigger interval", self.epoch_s, "s", *EPOCH_RANGE_S, "--epoch")
+        check_range("pixel error", self.pixel_error, "px", *PIXEL_RANGE, "--pixel-error")
+        check_range("motion blur", self.blur_px, "px", *PIXEL_RANGE)
         if self.long_side not in pg.LONG_SIDES:
             raise InputError(f"long side must be 'along' or 'across', got {self.long_side!r}")
         if self.camera.min_interval_s is not None and self.epoch_s < self.camera.min_interval_s - 1e-9:
@@ -68,8 +82,10 @@ class ImagingSetup:
         """Every figure of the thesis's method at one height or an array of heights."""
         cam = self.camera
         d = np.asarray(height_m, dtype=float)
-        if np.any(~np.isfinite(d)) or np.any(d <= 0):
-            raise InputError(f"flying height must be a positive number of metres, got {height_m!r}")
+        lo, hi = HEIGHT_RANGE_M
+        if not np.all((d >= lo) & (d <= hi)):  # NaN fails too
+            bad = d[~((d >= lo) & (d <= hi))].ravel()[0]
+            raise InputError(f"flying height must be {lo:g} to {hi:g} m above ground, got {bad:g} m")
         along, across = pg.footprint_m(d, cam.sensor_width_mm, cam.sensor_height_mm, self.focal_mm, self.long_side)
         gsd = pg.gsd_m(d, cam.sensor_width_mm, cam.image_width_px, self.focal_mm)
         base = pg.base_m(along, self.forward)
@@ -94,7 +110,16 @@ class ImagingSetup:
     def height_for_gsd(self, gsd_m: float) -> float:
         check_positive("ground pixel size", gsd_m, "metres")
         cam = self.camera
-        return float(pg.height_for_gsd(gsd_m, cam.sensor_width_mm, cam.image_width_px, self.focal_mm))
+        h = float(pg.height_for_gsd(gsd_m, cam.sensor_width_mm, cam.image_width_px, self.focal_mm))
+        lo, hi = HEIGHT_RANGE_M
+        if not lo <= h <= hi:
+            g_lo = gsd_m * lo / h * 100
+            g_hi = gsd_m * hi / h * 100
+            raise InputError(
+                f"a GSD of {gsd_m * 100:g} cm needs a flying height of {h:.4g} m with the {cam.name} at "
+                f"{self.focal_mm:g} mm, outside {lo:g} to {hi:g} m; give --gsd {g_lo:.3g} to {g_hi:.3g} cm"
+            )
+        return h
 
 
 @dataclass(frozen=True)

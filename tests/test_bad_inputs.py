@@ -62,7 +62,16 @@ def test_every_corpus_file_has_an_expected_error():
     (["--reserve", "95"], "reserve"),
     (["--home", "200,151"], "latitude"),
     (["--azimuth", "north"], "number"),
-    (["--endurance-min", "0.2"], "battery"),
+    (["--endurance-min", "0.2"], "endurance"),
+    # issue #17, cases 4, 5 and 10: absurd values a real aircraft or camera does not have
+    (["--max-speed", "0.004"], "0.5 to 40"),
+    (["--epoch", "1e6"], "0.1 to 3600"),
+    (["--epoch", "1000"], "slower than the 0.5 m/s"),
+    (["--height", "1e300"], "1 to 1500"),
+    (["--height", "0.001"], "1 to 1500"),
+    (["--focal", "1e-6"], "1 to 2000"),
+    (["--max-area-km2", "nan"], "finite"),
+    (["--utm-epsg", "4326"], "not a WGS84 UTM zone"),
     (["--format", "shp"], "unknown format"),
     (["--footprints", "-3", "--out", "{out}"], "--footprints"),
 ])

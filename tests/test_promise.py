@@ -65,10 +65,10 @@ def test_outer_strips_sit_inside_the_edges_by_the_slack():
                     PlanSettings(height_m=25, azimuth_deg=None, long_side="along"))
     g = p.geometry
     w, s = float(g.footprint_across_m), float(g.line_spacing_m)
-    y = np.unique(np.round(p.stations.y - 5_000_000.0, 6))
-    assert len(y) == p.strips == math.ceil((93 - 2 * (w / 2 - s)) / s) + 1 == 10  # not ceil(93 / 10) + 1 = 11
-    assert y.min() >= -46.5 and y.max() <= 46.5  # inside the edges
-    assert y.min() - (-46.5) <= w / 2 - s + 1e-6
+    y = p.stations.y - 5_000_000.0  # strips run east-west (the edges, straight in lon/lat, bow by < 1 cm)
+    assert len(np.unique(np.round((y - y.min()) / s))) == p.strips == math.ceil((93 - 2 * (w / 2 - s)) / s) + 1 == 10
+    assert y.min() >= -46.5 and y.max() <= 46.5  # inside the edges, not ceil(93 / 10) + 1 = 11 strips on them
+    assert y.min() - (-46.5) <= w / 2 - s + 0.01
 
 
 def test_the_measure_counts_strips_not_images():
