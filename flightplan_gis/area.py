@@ -200,7 +200,11 @@ def _read_frame(path: Path, layer: str | None):
             msg = _gdal_message(exc)
             if layer and "not found" in msg.lower():
                 raise AreaError(f"{path} has no layer {layer!r}; layers: {', '.join(_layers(path))}") from None
-            raise AreaError(f"cannot read {path}: {msg}") from None
+            df = _read_layer_leniently(path, name)
+            if df is None:
+                raise AreaError(f"cannot read {path}: {msg}") from None
+        if not isinstance(df, gpd.GeoDataFrame) or "geometry" not in df:
+            continue  # a table without geometry (the planner's own plan_summary, say)
         if df.crs is None and len(df):
             minx, miny, maxx, maxy = df.total_bounds
             if not (-180 <= minx <= 360 and -180 <= maxx <= 360 and -90.5 <= miny and maxy <= 90.5):
@@ -213,7 +217,28 @@ def _read_frame(path: Path, layer: str | None):
             df = df.to_crs(4326)
         df["__layer"] = name
         frames.append(df)
+    if not frames:
+        raise AreaError(f"{path} has no layer with geometry; give a file with the area's polygon")
     return pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
+
+
+def _read_layer_leniently(path: Path, name: str):
+    """A layer whose features shapely cannot all build (a one-point gx:Track beside the area's
+    polygon): read as WKB and keep the features that are geometries; None if none is."""
+    import geopandas as gpd
+    import pyogrio.raw
+
+    try:
+        meta, _, wkb, _ = pyogrio.raw.read(path, layer=name)
+    except Exception:
+        return None
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        geoms = shapely.from_wkb(wkb, on_invalid="ignore")
+    geoms = geoms[[g is not None for g in geoms]]
+    if not len(geoms):
+        return gpd.GeoDataFrame({"Name": []}, geometry=[], crs=meta.get("crs"))
+    return gpd.GeoDataFrame({"Name": [""] * len(geoms)}, geometry=list(geoms), crs=meta.get("crs"))
 
 
 def _layers(path) -> list[str]:
@@ -448,7 +473,10 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
 
 
 def _safe_name(name: str) -> str:
+    """A file-name stem from a feature's name: letters, digits, - and _, at most 100 bytes
+    (outputs add their suffixes; a file name is at most 255 bytes)."""
     keep = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name.strip())
+    keep = keep.encode("utf-8")[:100].decode("utf-8", "ignore")
     return keep.strip("_") or "area"
 
 

@@ -25,12 +25,17 @@ def _prepare_dir(folder: Path) -> None:
         raise ExportError(f"output folder {folder} is not writable; choose another --out")
 
 
+#: Bytes of the final name kept in a temporary name (file names are at most 255 bytes).
+_STEM_BYTES = 80
+
+
 def temp_path_for(final: Path) -> Path:
     """A fresh hidden name beside ``final`` (same folder, so rename is atomic)."""
     _prepare_dir(final.parent)
+    stem = final.stem.encode("utf-8")[:_STEM_BYTES].decode("utf-8", "ignore")
     try:
         # keep the final suffix: GDAL picks drivers and checks conformance by it
-        fd, name = tempfile.mkstemp(prefix=f".{final.stem}.part-", suffix=final.suffix, dir=final.parent)
+        fd, name = tempfile.mkstemp(prefix=f".{stem}.part-", suffix=final.suffix, dir=final.parent)
     except OSError as exc:
         raise ExportError(f"cannot write in {final.parent}: {exc.strerror}; choose another --out") from None
     os.close(fd)
@@ -43,10 +48,25 @@ def atomic_write_text(path, text: str) -> None:
         tmp.write_text(text, encoding="utf-8")
 
 
+def _remove(path: Path) -> None:
+    """A temporary file and what SQLite (GeoPackage) may have left beside it."""
+    for p in (path, Path(f"{path}-journal"), Path(f"{path}-wal"), Path(f"{path}-shm")):
+        with contextlib.suppress(OSError):
+            p.unlink()
+
+
 @contextlib.contextmanager
-def staged(finals: list[Path]):
-    """Yield temporary paths for ``finals``; rename them all into place on success only."""
+def staged(finals: list[Path], remove: list[Path] = ()):
+    """Yield temporary paths for ``finals``; on success put them all in place and delete
+    ``remove`` (stale files of an earlier run), or change nothing at all.
+
+    The commit is a transaction: files in the way are first moved aside, then the new ones
+    renamed in; if any rename fails, the new files are taken out and the old ones put back.
+    """
     finals = [Path(p) for p in finals]
+    for f in finals:
+        if f.is_dir():
+            raise ExportError(f"cannot write {f}: a folder of that name is in the way; remove it or choose another --out")
     temps = [temp_path_for(p) for p in finals]
     try:
         yield temps
@@ -55,14 +75,33 @@ def staged(finals: list[Path]):
                 raise ExportError(f"internal: {t.name} was not written")
     except BaseException:
         for t in temps:
-            with contextlib.suppress(OSError):
-                t.unlink()
+            _remove(t)
         raise
+    _commit(temps, finals, [Path(r) for r in remove if Path(r).is_file()])
+
+
+def _commit(temps: list[Path], finals: list[Path], remove: list[Path]) -> None:
+    moved: list[tuple[Path, Path]] = []  # (final, its old content moved aside)
+    placed: list[Path] = []
     try:
+        for f in finals + remove:
+            if f.exists():
+                aside = temp_path_for(f)
+                os.replace(f, aside)
+                moved.append((f, aside))
         for t, f in zip(temps, finals):
             os.replace(t, f)
-    except OSError as exc:
-        for t in temps:
+            placed.append(f)
+    except (OSError, ExportError) as exc:
+        for f in placed:
             with contextlib.suppress(OSError):
-                t.unlink()
-        raise ExportError(f"cannot write {f}: {exc.strerror}") from None
+                f.unlink()
+        for f, aside in moved:
+            with contextlib.suppress(OSError):
+                os.replace(aside, f)
+        for t in temps:
+            _remove(t)
+        what = getattr(exc, "strerror", None) or str(exc)
+        raise ExportError(f"cannot write the outputs into {finals[0].parent}: {what}; nothing was changed") from None
+    for _, aside in moved:
+        _remove(aside)

@@ -365,8 +365,16 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+def _terminate(signum, frame):
+    raise KeyboardInterrupt  # unwinds through the staged outputs, which remove their temporary files
+
+
 def main(argv=None) -> int:
+    import signal
+
     parser = build_parser()
+    if argv is None:  # the command itself, not a caller's main(argv)
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
         args = parser.parse_args(argv)
@@ -376,6 +384,10 @@ def main(argv=None) -> int:
         return args.func(args) or 0
     except FlightPlanError as exc:
         print(f"flightplan: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # a full disk, a vanished folder: the run wrote nothing
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"flightplan: error: cannot write{where}: {exc.strerror or exc}; nothing was written", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("flightplan: interrupted; no output was written", file=sys.stderr)

@@ -198,6 +198,8 @@ def cmd_plan(args) -> int:
     from .export import _footprint_step, write_outputs
 
     formats = parse_formats(args.format)  # checked before the work, with or without --out
+    if args.out is not None and not args.out.strip():
+        raise InputError("--out needs a folder name; give --out DIR or leave it out")
     _footprint_step(None, args.footprints)
     progress = Progress()
     progress("reading", args.area or "corners")
@@ -232,6 +234,8 @@ def cmd_plan(args) -> int:
 def cmd_report(args) -> int:
     from .report import write_report
 
+    if not args.out.strip():
+        raise InputError("--out needs a folder name for the report")
     progress = Progress()
     progress("reading", args.area or "corners")
     plan = build_plan(args, progress)

@@ -276,9 +276,9 @@ def layout_pass(
     vs = strip_lines((minv, maxv), pr)
     n = len(vs)
     lo, hi = _bands(vs, pr, minv, maxv)
-    bands = shapely.box(minu - 1.0, lo, maxu + 1.0, hi)
-    shapely.prepare(a)
-    pieces = shapely.intersection(bands, a)
+    # the area's pieces in each band: clipping by a rectangle is much cheaper than an overlay
+    pieces = np.array([shapely.clip_by_rect(a, minu - 1.0, b0, maxu + 1.0, b1) for b0, b1 in zip(lo, hi)],
+                      dtype=object)
     parts, owner = shapely.get_parts(pieces, return_index=True)
     if len(parts):
         keep = shapely.area(parts) > 0
@@ -384,18 +384,21 @@ class Router:
         self.zone = None
         if no_fly is not None and not no_fly.is_empty:
             self.zone = shapely.make_valid(no_fly)
-            grown = self.zone.buffer(clearance * 1.5, quad_segs=2, join_style="mitre")
+            # a path may run along a zone's edge, never into it
+            self.core = self.zone.buffer(-1e-3)
+            shapely.prepare(self.core)
+            # corners to route by: the zone grown by the clearance, thinned (Douglas-Peucker keeps a
+            # subset of the grown outline's vertices, so every node stays clear of the zone)
+            grown = self.zone.buffer(clearance * 1.5, quad_segs=2, join_style="mitre").simplify(0.5 * clearance)
             nodes = []
             for poly in shapely.get_parts(grown):
                 nodes.extend(list(poly.exterior.coords)[:-1])
             self.nodes = np.asarray(nodes, dtype=float)
-            shapely.prepare(self.zone)
 
     def _clear(self, p, q) -> bool:
         if self.zone is None:
             return True
-        line = LineString([p, q])
-        return not self.zone.intersects(line) or self.zone.intersection(line).length < 1e-6
+        return not self.core.intersects(LineString([p, q]))
 
     def path(self, p, q) -> list[tuple[float, float]]:
         """Vertices from p to q (both included) avoiding the zones."""

@@ -721,8 +721,9 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
         flights.append(Flight(fnum, i0, i1, tuple(path), length, length / speed + settings.turn_s * (lines - 1)))
     no_fly = settings.no_fly
     if no_fly is not None and not no_fly.is_empty:
+        inside = no_fly.buffer(-1e-3)  # along a zone's edge is outside it
         for fl in flights:
-            if no_fly.intersection(shapely.LineString(fl.path)).length > 1e-3:
+            if inside.intersection(shapely.LineString(fl.path)).length > 1e-3:
                 raise InputError(
                     f"flight {fl.number} cannot reach every segment without crossing a no-fly zone; "
                     "move the home point or split the area"

@@ -39,7 +39,7 @@ class Dem:
     def open(cls, path, area_utm, utm_epsg: int, margin_m: float = 200.0) -> "Dem":
         """Read the window of ``path`` that covers ``area_utm`` (grown by ``margin_m``)."""
         import rasterio
-        from rasterio.windows import from_bounds
+        import rasterio.windows
 
         try:
             src = rasterio.open(path)
@@ -50,27 +50,35 @@ class Dem:
                 raise TerrainError(f"the DEM {path} has no CRS: assign one (e.g. gdal_edit.py -a_srs EPSG:...)")
             dem_crs = CRS.from_wkt(src.crs.to_wkt())
             t = Transformer.from_crs(utm_epsg, dem_crs, always_xy=True)
-            grown = area_utm.buffer(margin_m)
-            gx, gy = np.asarray(grown.exterior.coords).T
-            dx, dy = t.transform(gx, gy)
-            left, bottom, right, top = src.bounds
-            # how much of the area the DEM misses
             import shapely
 
-            inv = Transformer.from_crs(dem_crs, utm_epsg, always_xy=True)
-            box = shapely.box(left, bottom, right, top).segmentize(max(right - left, top - bottom) / 64)
-            bx, by = np.asarray(box.exterior.coords).T
-            box_utm = shapely.Polygon(np.column_stack(inv.transform(bx, by)))
-            missing = area_utm.difference(box_utm).area
-            if missing > 1e-6 * area_utm.area:
+            # how much of the area the DEM misses, measured in the DEM's own CRS
+            left, bottom, right, top = src.bounds
+            dense = shapely.segmentize(area_utm, max(1.0, math.sqrt(area_utm.area) / 64))
+            with np.errstate(invalid="ignore"):
+                in_dem = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
+            covered = shapely.box(min(left, right), min(bottom, top), max(left, right), max(bottom, top))
+            share = 1.0 - in_dem.intersection(covered).area / in_dem.area if in_dem.area > 0 else 1.0
+            if not share <= 1e-6:
                 raise TerrainError(
-                    f"the DEM {path} does not cover the area: {missing:,.0f} m² "
-                    f"({missing / area_utm.area * 100:.1f} %) lie outside it; use a DEM that covers the whole area"
+                    f"the DEM {path} does not cover the area: {share * area_utm.area:,.0f} m² "
+                    f"({share * 100:.1f} %) lie outside it; use a DEM that covers the whole area"
                 )
-            w = from_bounds(max(left, dx.min()), max(bottom, dy.min()), min(right, dx.max()), min(top, dy.max()),
-                            src.transform).round_offsets().round_lengths()
-            w = w.intersection(rasterio.windows.Window(0, 0, src.width, src.height))
-            band = src.read(1, window=w, masked=True).astype("float64")
+            gx, gy = shapely.get_coordinates(area_utm.buffer(margin_m)).T
+            dx, dy = t.transform(gx, gy)
+            # the pixels under the grown area, one more on every side, clipped to the raster
+            cols, rows = ~src.transform * (dx, dy)
+            c0 = max(0, int(math.floor(np.min(cols))) - 1)
+            r0 = max(0, int(math.floor(np.min(rows))) - 1)
+            c1 = min(src.width, int(math.ceil(np.max(cols))) + 1)
+            r1 = min(src.height, int(math.ceil(np.max(rows))) + 1)
+            w = rasterio.windows.Window(c0, r0, max(1, c1 - c0), max(1, r1 - r0))
+            try:
+                band = src.read(1, window=w, masked=True).astype("float64")
+            except Exception as exc:  # a damaged or truncated file
+                del exc
+                raise TerrainError(f"the DEM {path} cannot be read: the file is damaged or truncated; export it again") \
+                    from None
             data = np.where(np.ma.getmaskarray(band), np.nan, np.ma.getdata(band))
             tr = src.window_transform(w)
             res = abs(tr.a) if dem_crs.is_projected else abs(tr.a) * 111_320.0

@@ -67,6 +67,27 @@ def _footprint_step(plan, footprints: str) -> int:
     return n
 
 
+def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
+    """Mission files of an earlier run of the same area in another split (``_f2``, ``_p3`` or
+    the unsplit name) that this run does not write: left beside the new ones they would be
+    flown by mistake."""
+    import re
+
+    if not out.is_dir():
+        return []
+    keep = set(finals)
+    stale = []
+    for fmt in formats:
+        suffix, per_flight = SUFFIX[fmt]
+        if not per_flight:
+            continue
+        pattern = re.compile(re.escape(name) + r"(_f\d+)?(_p\d+)?" + re.escape(suffix) + "$")
+        for p in out.iterdir():
+            if p not in keep and p.is_file() and pattern.fullmatch(p.name):
+                stale.append(p)
+    return stale
+
+
 def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "auto", alt_frame: str = "home") -> list[Path]:
     from . import gpkg, kml, litchi, qgc, stations_csv, wpl, wpml  # noqa: F401
 
@@ -103,7 +124,8 @@ def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "a
         "wpml": lambda p, f: wpml.write(plan, p, flight=f[0]),
     }
     finals = [j[0] for j in jobs]
-    with staged(finals) as temps:
+    stale = _stale_mission_files(out, name, formats, finals)
+    with staged(finals, remove=stale) as temps:
         for tmp, (final, fmt, flight) in zip(temps, jobs):
             writers[fmt](tmp, flight)
     return finals

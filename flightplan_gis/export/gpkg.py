@@ -45,12 +45,23 @@ def _reproject(plan, geoms, crs: str):
     if crs == "utm":
         return geoms, f"EPSG:{plan.area.utm_epsg}"
     t = plan.area.to_wgs84()
+    shifted = bool(plan.area.lon_shift)
 
     def fn(xy):
         lon, lat = t.transform(xy[:, 0], xy[:, 1])
-        return np.column_stack([(np.asarray(lon) + 180) % 360 - 180, lat])
+        lon = np.asarray(lon)
+        # across the antimeridian: continuous longitudes 0..360 first, split below
+        lon = np.where(lon < 0, lon + 360.0, lon) if shifted else (lon + 180) % 360 - 180
+        return np.column_stack([lon, lat])
 
-    return shapely.transform(geoms, fn), "EPSG:4326"
+    out = shapely.transform(geoms, fn)
+    if shifted:
+        west = shapely.intersection(out, shapely.box(-180.0, -90.0, 180.0, 90.0))
+        east = shapely.transform(shapely.intersection(out, shapely.box(180.0, -90.0, 540.0, 90.0)),
+                                 lambda c: np.column_stack([c[:, 0] - 360.0, c[:, 1]]))
+        out = np.where(shapely.is_empty(east), west, np.where(shapely.is_empty(west), east,
+                                                              shapely.union(west, east)))
+    return out, "EPSG:4326"
 
 
 def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
@@ -66,11 +77,8 @@ def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
         geometry=_reproject(plan, np.array([plan.area.utm]), crs)[0], crs=crs_name)
     lines = []
     for fl in plan.flights:
-        xy = np.asarray(fl.path)
-        if crs != "utm":
-            xy = np.column_stack(plan.area.lonlat(xy[:, 0], xy[:, 1]))
-        lines.append(shapely.linestrings(np.column_stack([xy, np.full(len(xy), plan.height_m)])))
-    lines = np.array(lines, dtype=object)
+        lines.append(shapely.linestrings(np.asarray(fl.path)))
+    lines = shapely.force_3d(_reproject(plan, np.array(lines, dtype=object), crs)[0], plan.height_m)
     out["flight_lines"] = gpd.GeoDataFrame(
         {"flight": [f.number for f in plan.flights], "length_m": [f.length_m for f in plan.flights],
          "time_min": [f.time_s / 60 for f in plan.flights],
