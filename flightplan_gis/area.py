@@ -222,6 +222,14 @@ def _read_frame(path: Path, layer: str | None):
     return pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
 
 
+def _wkb_type(w: bytes) -> int:
+    """The 2D geometry type of a WKB blob (3 polygon, 6 multipolygon...), ISO or EWKB."""
+    if len(w) < 5:
+        return 0
+    t = int.from_bytes(w[1:5], "little" if w[0] == 1 else "big")
+    return (t & 0x0FFFFFFF) % 1000
+
+
 def _read_layer_leniently(path: Path, name: str):
     """A layer whose features shapely cannot all build (a one-point gx:Track beside the area's
     polygon): read as WKB and keep the features that are geometries; None if none is."""
@@ -229,12 +237,17 @@ def _read_layer_leniently(path: Path, name: str):
     import pyogrio.raw
 
     try:
-        meta, _, wkb, _ = pyogrio.raw.read(path, layer=name)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            meta, _, wkb, _ = pyogrio.raw.read(path, layer=name)
     except Exception:
         return None
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore")
         geoms = shapely.from_wkb(wkb, on_invalid="ignore")
+    bad = [w for w, g in zip(wkb, geoms) if g is None and w is not None]
+    if any(_wkb_type(w) in (3, 6) for w in bad):
+        return None  # a broken polygon is the area's: its own error says what is wrong
     geoms = geoms[[g is not None for g in geoms]]
     if not len(geoms):
         return gpd.GeoDataFrame({"Name": []}, geometry=[], crs=meta.get("crs"))
