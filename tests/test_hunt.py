@@ -170,3 +170,12 @@ def test_station_count_is_guarded_before_layout():
     with pytest.raises(InputError, match="would take about"):
         plan_survey(area_from_metres(rotated_rect(20_000, 20_000, 0)), imaging_setup(epoch_s=0.5),
                     PlanSettings(height_m=2))
+
+
+def test_no_fly_zone_outside_the_area_changes_nothing():
+    """Issue #17, case 1: a zone wholly outside the area was refused ('no photo segment')."""
+    area = area_from_metres(rotated_rect(400, 300, 0))
+    nf = area.project(area_from_metres(shapely.box(400, 400, 450, 450)).wgs84)
+    free = plan_survey(area, imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90))
+    p = plan_survey(area, imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90, no_fly=nf))
+    assert p.images == free.images and p.coverage["promised"] == 1.0
