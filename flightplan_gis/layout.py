@@ -266,6 +266,28 @@ def _blocked_stations(lines_geom, nf, x0: float, base: float) -> dict[int, list[
     return out
 
 
+def _clip_bands(a, u0: float, u1: float, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The area's pieces in each band [lo, hi] (bands sorted by lo).
+
+    Clipping by a rectangle is much cheaper than an overlay; halving the bands recursively
+    and clipping each half from its parent's clip keeps the work near vertices x log(bands),
+    not vertices x bands.
+    """
+    out = np.empty(len(lo), dtype=object)
+
+    def rec(g, idx):
+        if len(idx) <= 4:
+            for i in idx:
+                out[i] = shapely.clip_by_rect(g, u0, lo[i], u1, hi[i])
+            return
+        mid = len(idx) // 2
+        for part in (idx[:mid], idx[mid:]):
+            rec(shapely.clip_by_rect(g, u0, float(lo[part].min()), u1, float(hi[part].max())), part)
+
+    rec(a, np.arange(len(lo)))
+    return out
+
+
 def layout_pass(
     area: BaseGeometry, az_deg: float, pr: Promise, no_fly: BaseGeometry | None = None, centre=None,
 ) -> Pass:
@@ -276,9 +298,7 @@ def layout_pass(
     vs = strip_lines((minv, maxv), pr)
     n = len(vs)
     lo, hi = _bands(vs, pr, minv, maxv)
-    # the area's pieces in each band: clipping by a rectangle is much cheaper than an overlay
-    pieces = np.array([shapely.clip_by_rect(a, minu - 1.0, b0, maxu + 1.0, b1) for b0, b1 in zip(lo, hi)],
-                      dtype=object)
+    pieces = _clip_bands(a, minu - 1.0, maxu + 1.0, lo, hi)
     parts, owner = shapely.get_parts(pieces, return_index=True)
     if len(parts):
         keep = shapely.area(parts) > 0
@@ -343,34 +363,44 @@ def _cells(segments: list[Segment]) -> list[list[int]]:
 
 
 def order_segments(segments: list[Segment], start_uv=None) -> list[tuple[int, bool]]:
-    """Flight order: (segment index, reversed?) cell by cell, nearest cell next."""
+    """Flight order: (segment index, reversed?) cell by cell, nearest cell next.
+
+    Each cell can be entered at either end of its first or its last line; the next cell is
+    the one with the nearest entry (ties: the lowest cell, then from its first line, then
+    forward). The search is vectorised over the cells left.
+    """
     if not segments:
         return []
     cells = _cells(list(segments))
-    left = set(range(len(cells)))
+    ncell = len(cells)
+    entry = np.empty((ncell, 4, 2))  # option k = 2 * from_end + rev
+    exit_ = np.empty((ncell, 4, 2))
+    for c, cell in enumerate(cells):
+        for from_end in (0, 1):
+            seq = cell[::-1] if from_end else cell
+            first, last = segments[seq[0]], segments[seq[-1]]
+            for rev in (0, 1):
+                k = 2 * from_end + rev
+                entry[c, k] = (first.u1 if rev else first.u0, first.v)
+                last_rev = rev ^ ((len(seq) - 1) % 2)
+                exit_[c, k] = (last.u0 if last_rev else last.u1, last.v)
+    left = np.ones(ncell, dtype=bool)
     pos = np.asarray(start_uv, dtype=float) if start_uv is not None else None
     order: list[tuple[int, bool]] = []
-    while left:
-        best = None
-        for c in left:
-            cell = cells[c]
-            for from_end in (False, True):
-                seq = cell[::-1] if from_end else cell
-                first = segments[seq[0]]
-                for rev in (False, True):
-                    entry = (first.u1 if rev else first.u0, first.v)
-                    d = 0.0 if pos is None else math.hypot(entry[0] - pos[0], entry[1] - pos[1])
-                    key = (d, c, from_end, rev)
-                    if best is None or key < best:
-                        best = key
-        _, c, from_end, rev = best
-        seq = cells[c][::-1] if from_end else cells[c]
-        for i in seq:
+    for _ in range(ncell):
+        if pos is None:
+            d = np.zeros((ncell, 4))
+        else:
+            d = np.hypot(entry[..., 0] - pos[0], entry[..., 1] - pos[1])
+        d[~left] = np.inf
+        flat = int(np.argmin(d))  # the first minimum: lowest cell, then option
+        c, k = divmod(flat, 4)
+        from_end, rev = bool(k // 2), bool(k % 2)
+        for i in (cells[c][::-1] if from_end else cells[c]):
             order.append((i, rev))
-            s = segments[i]
-            pos = np.array([s.u0 if rev else s.u1, s.v])
             rev = not rev
-        left.remove(c)
+        pos = exit_[c, k]
+        left[c] = False
     return order
 
 

@@ -270,6 +270,9 @@ def rank_azimuths(area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly
     its sides.
     """
     centre = (area_utm.centroid.x, area_utm.centroid.y)
+    # the search compares azimuths on the outline simplified far below the strip spacing (a
+    # 100k-vertex outline costs what a few hundred do); the plan is laid out on the real one
+    area_utm = area_utm.simplify(SEARCH_TOLERANCE * min(pr.base, pr.spacing), preserve_topology=True)
     flown = area_utm.difference(no_fly) if no_fly is not None and not no_fly.is_empty else area_utm
     edges_xy = lay.ring_edges(flown)
 
@@ -534,6 +537,8 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     return _plan(area, setup, settings)
 
 
+#: The azimuth search simplifies the outline by this share of the smaller of base and spacing.
+SEARCH_TOLERANCE = 0.005
 #: An auto azimuth whose plan misses the promise is replaced by the next of this many.
 AZIMUTH_RETRIES = 3
 
@@ -706,8 +711,11 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
         flight[i0 : i1 + 1] = fnum
     segments = _cut_runs(seq, alt, flights_idx, flight, leads, base, offset, settings.turnaround_m)
     flights = []
+    by_flight: dict[int, list[FlightSegment]] = {}
+    for s in segments:
+        by_flight.setdefault(s.flight, []).append(s)
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
-        segs = [s for s in segments if s.flight == fnum]
+        segs = by_flight[fnum]
         path = list(router.path(home_xy, segs[0].lead_in))
         for s_prev, s in zip([None] + segs[:-1], segs):
             if s_prev is not None:
@@ -734,10 +742,12 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
 def _cut_runs(seq: Sequence, alt: Altitudes, flights_idx, flight, leads, base: float, offset, lead: float) -> list:
     """FlightSegments: the runs, cut where a flight ends, with their altitude profiles."""
     segments: list[FlightSegment] = []
+    starts = np.array([i0 for i0, _ in flights_idx])
     for k, r in enumerate(seq.runs):
         ps, pz = alt.profiles[k]
         p0, p1 = r.start, r.end
-        cuts = [r.first] + [i0 for (i0, _) in flights_idx if r.first < i0 <= r.last] + [r.last + 1]
+        inner = starts[np.searchsorted(starts, r.first, side="right"):np.searchsorted(starts, r.last, side="right")]
+        cuts = [r.first] + inner.tolist() + [r.last + 1]
         for a, b in zip(cuts[:-1], cuts[1:]):
             sa, sb = offset[a], offset[b - 1]
             inner = (ps > sa + 1e-6) & (ps < sb - 1e-6)
@@ -765,7 +775,9 @@ def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, rout
     i0 = 0
     while i0 < n:
         t_out = back[i0]
-        total = t_out + (t_station[i0:] - t_station[i0]) + back[i0:]
+        # only stations reached within the usable time can be in this flight: a window
+        end = min(n, int(np.searchsorted(t_station, t_station[i0] + usable, side="right")) + 1)
+        total = t_out + (t_station[i0:end] - t_station[i0]) + back[i0:end]
         ok = total <= usable
         if not ok[0]:
             raise InputError(
@@ -773,7 +785,7 @@ def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, rout
                 "fly out to the area and back: move the home point closer or raise --endurance-min"
             )
         bad = np.flatnonzero(~ok)
-        i1 = i0 + (int(bad[0]) - 1 if len(bad) else n - 1 - i0)
+        i1 = i0 + (int(bad[0]) - 1 if len(bad) else end - 1 - i0)
         out.append((i0, i1))
         i0 = i1 + 1
         if len(out) > 10000:

@@ -1,0 +1,104 @@
+"""Superlinear paths: inputs a peer plans in seconds must not take minutes.
+
+Prints, measured in one run, each case beside its baseline and the ratio:
+
+- a 10 km² disc outlined with 100,000 vertices against its 10-vertex twin (goal <= 2x);
+- 100 km² with 1000 ponds against the same square without them (goal <= 3x);
+- ordering 2000 cells of photo lines against 200 (a linear order gives about 10x; the goal
+  is 2000 cells in under 0.5 s);
+- the battery split of a 4 km² plan into many flights against one flight.
+
+DJI Phantom 4 RTK, GSD 2 cm, 80/60 %. Times are the best of a few runs.
+
+    python bench/bench_paths.py
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from flightplan_gis import layout as lay  # noqa: E402
+from flightplan_gis.camera import CameraDatabase  # noqa: E402
+from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
+from flightplan_gis.setup import ImagingSetup  # noqa: E402
+from tests.helpers import area_from_metres  # noqa: E402
+
+
+def best(fn, repeat=3):
+    t_best, out = float("inf"), None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = fn()
+        t_best = min(t_best, time.perf_counter() - t)
+    return t_best, out
+
+
+def disc(vertices: int, area_m2: float = 10e6):
+    r = np.sqrt(area_m2 / np.pi)
+    a = np.linspace(0, 2 * np.pi, vertices, endpoint=False)
+    return shapely.Polygon(np.column_stack([r * np.cos(a), r * np.sin(a)]))
+
+
+def ponds(count: int, side: float = 10_000.0):
+    rng = np.random.default_rng(1)
+    c = rng.uniform(-side / 2 + 300, side / 2 - 300, (count, 2))
+    water = shapely.union_all([shapely.Point(x, y).buffer(25, quad_segs=4) for x, y in c])
+    outer = shapely.box(-side / 2, -side / 2, side / 2, side / 2)
+    return shapely.Polygon(outer.exterior.coords, [p.exterior.coords for p in shapely.get_parts(water)])
+
+
+def staggered_segments(cells: int):
+    """Photo lines on 10 per strip, each overlapping two of the next strip's: no two join
+    one-to-one, so every line is a cell of its own."""
+    segs = []
+    strips = cells // 10
+    for k in range(strips):
+        shift = 50.0 if k % 2 else 0.0
+        for i in range(10):
+            u0 = i * 100.0 + shift
+            segs.append(lay.Segment(k + 1, k * 30.0, u0, u0 + 60.0, 0, 0))
+    return segs
+
+
+def main() -> int:
+    cam = CameraDatabase.load(use_user_file=False).get("DJI Phantom 4 RTK")
+    setup = ImagingSetup(cam, 8.8, epoch_s=2.5)
+    gsd = PlanSettings(gsd_m=0.02)
+    rows = []
+
+    def plan_of(geom, settings=gsd):
+        area = area_from_metres(geom)
+        return lambda: plan_survey(area, setup, settings)
+
+    base, _ = best(plan_of(disc(10)))
+    t, _ = best(plan_of(disc(100_000)))
+    rows.append(("10 km² disc, 100k vs 10 vertices", t, base))
+    base, _ = best(plan_of(shapely.box(-5000, -5000, 5000, 5000)), repeat=1)
+    t, _ = best(plan_of(ponds(1000)), repeat=1)
+    rows.append(("100 km², 1000 ponds vs none", t, base))
+    small, big = staggered_segments(200), staggered_segments(2000)
+    assert len(lay._cells(big)) == 2000
+    base, _ = best(lambda: lay.order_segments(small, (0.0, 0.0)))
+    t, _ = best(lambda: lay.order_segments(big, (0.0, 0.0)))
+    rows.append(("segment order, 2000 vs 200 cells", t, base))
+    field = area_from_metres(shapely.box(-1000, -1000, 1000, 1000))
+    home = tuple(float(v[0]) for v in field.lonlat([500000.0], [5000000.0]))
+    base, one = best(lambda: plan_survey(field, setup, PlanSettings(gsd_m=0.02, home_lonlat=home)), repeat=1)
+    t, many = best(lambda: plan_survey(field, setup, PlanSettings(gsd_m=0.02, home_lonlat=home, endurance_min=8)),
+                   repeat=1)
+    rows.append((f"4 km², {len(many.flights)} flights vs {len(one.flights)}", t, base))
+    print(f"{'case':40s} {'s':>7s} {'base s':>7s} {'ratio':>6s}")
+    for name, t, b in rows:
+        print(f"{name:40s} {t:7.3f} {b:7.3f} {t / b:6.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
