@@ -87,12 +87,14 @@ def plan_map(plan, max_footprints: int = 1500):
 
     fig, ax = plt.subplots(figsize=(7.0, 5.6), dpi=110)
     step = max(1, -(-plan.images // max_footprints))
-    corners = plan.footprint_corners()[::step]
-    for c in corners:
-        ax.fill(c[:, 0], c[:, 1], facecolor="#2ca02c", alpha=0.04, edgecolor="#2ca02c", lw=0.2)
-    for poly in shapely.get_parts(plan.area.utm):
+    from matplotlib.collections import PolyCollection
+
+    # every footprint in one collection: one artist, drawn once
+    ax.add_collection(PolyCollection(plan.footprint_corners()[::step], facecolors="#2ca02c", alpha=0.04,
+                                     edgecolors="#2ca02c", linewidths=0.2))
+    for k, poly in enumerate(shapely.get_parts(plan.area.utm)):
         x, y = poly.exterior.xy
-        ax.plot(x, y, color="#d4a000", lw=2, label="survey area" if poly is shapely.get_parts(plan.area.utm)[0] else None)
+        ax.plot(x, y, color="#d4a000", lw=2, label="survey area" if k == 0 else None)
         for ring in poly.interiors:
             hx, hy = ring.xy
             ax.fill(hx, hy, facecolor="white", edgecolor="#d4a000", lw=1.2, hatch="//")
@@ -114,7 +116,8 @@ def plan_map(plan, max_footprints: int = 1500):
     ax.tick_params(axis="x", labelrotation=30)
     note = f" (every {step}th footprint)" if step > 1 else ""
     ax.set_title(f"{plan.area.name}: {plan.images} images on {plan.strips} strips{note}")
-    ax.legend(loc="best", fontsize=7, framealpha=0.8)
+    ax.autoscale_view()
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.8)  # "best" searches every artist
     fig.tight_layout()
     return fig
 
@@ -330,7 +333,7 @@ def _text_page(pdf, title, lines, plt):
     plt.close(fig)
 
 
-def render_pdf(plan, options_table, path) -> None:
+def render_pdf(plan, options_table, path, map_png: bytes | None = None) -> None:
     plt = _mpl()
     from matplotlib.backends.backend_pdf import PdfPages
 
@@ -347,7 +350,8 @@ def render_pdf(plan, options_table, path) -> None:
         ax_img = fig.add_axes([0.05, 0.02, 0.9, 0.6])
         import matplotlib.image as mpimg
 
-        ax_img.imshow(mpimg.imread(io.BytesIO(_png(plan_map(plan))), format="png"))
+        ax_img.imshow(mpimg.imread(io.BytesIO(map_png if map_png is not None else _png(plan_map(plan))),
+                                   format="png"))
         ax_img.axis("off")
         pdf.savefig(fig)
         plt.close(fig)
@@ -404,7 +408,7 @@ def write_report(plan, out_dir) -> list[Path]:
     finals = [out / f"{plan.area.name}_report.html", out / f"{plan.area.name}_report.pdf"]
     with staged(finals) as (t_html, t_pdf):
         t_html.write_text(render_html(plan, table, figures), encoding="utf-8")
-        render_pdf(plan, table, t_pdf)
+        render_pdf(plan, table, t_pdf, map_png=figures["map"])
     return finals
 
 
