@@ -3,11 +3,13 @@
 Prints, for the full area and for 1/4 and 1/16 of it: stations, the time to plan (layout,
 footprints, summary, coverage), the time to write the GeoPackage (stations, footprints,
 lines), the floor (pyogrio alone writing the same number of points and polygons), the
-ratios end-to-end / floor and plan / floor, the KMZ time, and the peak memory. All ratios
+ratios end-to-end / floor and plan / floor, the KMZ time and its ratio to the GeoPackage's,
+the share of the area that keeps the overlap promise, and the peak memory. All ratios
 are measured in the same run, so a busy machine slows both sides.
 
     python bench/bench_scale.py            # full size and the two fractions
     python bench/bench_scale.py --smoke    # the smallest size only (CI)
+    python bench/bench_scale.py --scale 6  # about 660 km², 1.6 million stations
 """
 
 from __future__ import annotations
@@ -88,24 +90,26 @@ def run(scale: float, tmp: Path) -> dict:
     kml.write(plan, tmp / f"plan_{scale}.kmz", footprint_step=max(1, -(-plan.images // 5000)), kmz=True)
     t_kmz = time.perf_counter() - t0
     return dict(scale=scale, area_km2=area.area_m2 / 1e6, stations=plan.images, plan=t_plan, gpkg=t_gpkg,
-                floor=t_floor, kmz=t_kmz, seen_2=plan.coverage["seen_2"])
+                floor=t_floor, kmz=t_kmz, promised=plan.coverage["promised"])
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--smoke", action="store_true", help="the smallest size only")
+    ap.add_argument("--scale", type=float, action="append", help="these sizes only (6: about 1.6 M stations)")
     args = ap.parse_args()
-    scales = [1 / 16] if args.smoke else [1 / 16, 1 / 4, 1.0]
+    scales = [1 / 16] if args.smoke else (args.scale or [1 / 16, 1 / 4, 1.0])
     print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
           f"{__import__('os').cpu_count()} cores")
     print(f"{'scale':>6} {'km²':>7} {'stations':>9} {'plan s':>7} {'gpkg s':>7} {'floor s':>7} "
-          f"{'e2e/floor':>9} {'plan/floor':>10} {'kmz s':>6} {'seen_2':>7}")
+          f"{'e2e/floor':>9} {'plan/floor':>10} {'kmz s':>6} {'kmz/gpkg':>8} {'promised':>8}")
     with tempfile.TemporaryDirectory() as d:
         for s in scales:
             r = run(s, Path(d))
             e2e = (r["plan"] + r["gpkg"]) / r["floor"]
             print(f"{s:6.4g} {r['area_km2']:7.1f} {r['stations']:9d} {r['plan']:7.2f} {r['gpkg']:7.2f} "
-                  f"{r['floor']:7.2f} {e2e:9.2f} {r['plan'] / r['floor']:10.2f} {r['kmz']:6.2f} {r['seen_2']:7.4f}")
+                  f"{r['floor']:7.2f} {e2e:9.2f} {r['plan'] / r['floor']:10.2f} {r['kmz']:6.2f} "
+                  f"{r['kmz'] / r['gpkg']:8.2f} {r['promised']:8.4f}")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak memory: {peak:.0f} MB")
 

@@ -6,6 +6,7 @@ where all planning happens. Holes are kept: they are not mapped.
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 import zipfile
@@ -34,6 +35,19 @@ KMZ_MAX_RATIO = 200
 READABLE = (".kml", ".kmz", ".geojson", ".json", ".gpkg", ".shp", ".zip")
 
 _WGS84 = CRS.from_epsg(4326)
+
+
+@functools.lru_cache(maxsize=64)
+def transformer(src, dst) -> Transformer:
+    """A lon/lat-ordered pyproj Transformer, built once a pair (building one takes ms)."""
+    return Transformer.from_crs(src, dst, always_xy=True)
+
+
+@functools.lru_cache(maxsize=16)
+def _proj(epsg: int):
+    from pyproj import Proj
+
+    return Proj(f"EPSG:{epsg}")
 
 
 def utm_epsg_for(lon: float, lat: float) -> int:
@@ -283,12 +297,11 @@ class SurveyArea:
     source: str = ""
     notes: tuple[str, ...] = field(default_factory=tuple)
 
-    # transformers are cheap to build and not picklable in all versions: make them on demand
     def to_utm(self):
-        return Transformer.from_crs(4326, self.utm_epsg, always_xy=True)
+        return transformer(4326, self.utm_epsg)
 
     def to_wgs84(self):
-        return Transformer.from_crs(self.utm_epsg, 4326, always_xy=True)
+        return transformer(self.utm_epsg, 4326)
 
     def lonlat(self, x, y):
         """UTM metres -> lon, lat degrees (arrays); lon normalised to -180..180."""
@@ -305,16 +318,12 @@ class SurveyArea:
     @property
     def convergence_deg(self) -> float:
         """Meridian convergence at the centroid: true azimuth = grid azimuth + this."""
-        from pyproj import Proj
-
         c = self.wgs84.centroid
-        return float(Proj(f"EPSG:{self.utm_epsg}").get_factors(c.x, c.y).meridian_convergence)
+        return float(_proj(self.utm_epsg).get_factors(c.x, c.y).meridian_convergence)
 
     def convergence_at(self, lon, lat) -> np.ndarray:
         """Meridian convergence (deg) at each point: true azimuth = grid azimuth + this."""
-        from pyproj import Proj
-
-        f = Proj(f"EPSG:{self.utm_epsg}").get_factors(np.asarray(lon, dtype=float), np.asarray(lat, dtype=float))
+        f = _proj(self.utm_epsg).get_factors(np.asarray(lon, dtype=float), np.asarray(lat, dtype=float))
         return np.asarray(f.meridian_convergence, dtype=float)
 
     @property
@@ -391,7 +400,7 @@ class SurveyArea:
             epsg = utm_epsg_for(lon_c, c.y)
             if _is_exception(lon_c, c.y):
                 notes.append(f"planned in EPSG:{epsg}, the UTM zone exception that holds the area (32V or Svalbard)")
-        t = Transformer.from_crs(4326, epsg, always_xy=True)
+        t = transformer(4326, epsg)
         dense = shapely.segmentize(g, DENSIFY_DEG)
         utm = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
         if not utm.is_valid:
@@ -461,6 +470,9 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
             _check_xml_text(fh.read(65536), str(path))
     elif suffix == ".kmz":
         _check_kmz(path)
+    fast = _read_plain(path, suffix) if layer is None else None
+    if fast is not None:
+        return _pick_feature(path, fast, feature)
     df = _read_frame(path, layer)
     name_col = next((c for c in ("name", "Name", "NAME") if c in df.columns), None)
     if feature is not None:
@@ -483,6 +495,94 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
     else:
         name = path.stem
     return geom, _safe_name(name)
+
+
+def _pick_feature(path: Path, features: list[tuple[str, list[Polygon]]], feature: str | None):
+    """(name, polygons) features -> the area (all, or the one named) and its output name."""
+    if feature is not None:
+        picked = [polys for name, polys in features if name == feature]
+        if not picked:
+            known = sorted({name for name, polys in features if polys and name})
+            raise AreaError(f"{path}: no feature named {feature!r}; polygons: {', '.join(known[:10]) or 'none'}")
+        features = [(feature, picked[0])]
+    polys = [p for _, ps in features for p in ps]
+    geom = shapely.union_all(polys) if len(polys) > 1 else polys[0]
+    return geom, _safe_name(feature if feature is not None else path.stem)
+
+
+def _read_plain(path: Path, suffix: str):
+    """Plain KML and GeoJSON polygons read without GDAL (a small plan starts in a third of
+    the time): a list of (name, polygons), or None to let GDAL read the file (and word any
+    error) whenever it holds anything this reader does not fully understand."""
+    try:
+        if suffix == ".kml":
+            return _plain_kml(path.read_bytes())
+        if suffix in (".geojson", ".json"):
+            return _plain_geojson(path.read_bytes())
+    except (ValueError, TypeError, KeyError, AttributeError, UnicodeDecodeError, shapely.errors.GEOSException):
+        return None
+    return None
+
+
+def _ring(coords) -> np.ndarray | None:
+    a = np.asarray(coords, dtype=float)
+    if a.ndim != 2 or a.shape[0] < 4 or a.shape[1] < 2 or not np.isfinite(a).all() or not (a[0] == a[-1]).all():
+        return None
+    return a[:, :2]
+
+
+def _plain_geojson(data: bytes):
+    import json
+
+    doc = json.loads(data.decode("utf-8"))
+    if not isinstance(doc, dict) or "crs" in doc:
+        return None  # a pre-RFC 7946 CRS member: GDAL knows them
+    items = doc["features"] if doc.get("type") == "FeatureCollection" else [doc]
+    out = []
+    for f in items:
+        g = f.get("geometry") if f.get("type") == "Feature" else f
+        props = (f.get("properties") or {}) if f.get("type") == "Feature" else {}
+        if g is None or g.get("type") not in ("Polygon", "MultiPolygon"):
+            return None
+        parts = [g["coordinates"]] if g["type"] == "Polygon" else g["coordinates"]
+        polys = []
+        for rings in parts:
+            rr = [_ring(r) for r in rings]
+            if not rr or any(r is None for r in rr):
+                return None
+            polys.append(Polygon(rr[0], rr[1:]))
+        name = next((str(props[k]) for k in ("name", "Name", "NAME") if props.get(k) is not None), "")
+        out.append((name, polys))
+    return out or None
+
+
+def _plain_kml(data: bytes):
+    import xml.etree.ElementTree as ET
+
+    if b"<!doctype" in data[:65536].lower() or b"<!entity" in data.lower():
+        return None
+    root = ET.fromstring(data)
+    kml = "{http://www.opengis.net/kml/2.2}"
+    if not root.tag.startswith(kml):
+        return None
+    out = []
+    for pm in root.iter(f"{kml}Placemark"):
+        name = (pm.findtext(f"{kml}name") or "").strip()
+        polys = []
+        for poly in pm.iter(f"{kml}Polygon"):
+            outer = poly.findall(f"{kml}outerBoundaryIs/{kml}LinearRing/{kml}coordinates")
+            inner = poly.findall(f"{kml}innerBoundaryIs/{kml}LinearRing/{kml}coordinates")
+            rings = [_ring([c.split(",") for c in (e.text or "").split()]) for e in outer + inner]
+            if len(outer) != 1 or any(r is None for r in rings):
+                return None
+            polys.append(Polygon(rings[0], rings[1:]))
+        kinds = {el.tag for el in pm.iter()} - {f"{kml}{t}" for t in (
+            "Placemark", "name", "description", "styleUrl", "Polygon", "outerBoundaryIs", "innerBoundaryIs",
+            "LinearRing", "coordinates", "tessellate", "altitudeMode", "extrude", "MultiGeometry", "visibility")}
+        if kinds or not polys:
+            return None  # other geometries or extensions: GDAL reads them
+        out.append((name, polys))
+    return out or None
 
 
 def _safe_name(name: str) -> str:

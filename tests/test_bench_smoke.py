@@ -13,5 +13,5 @@ def test_bench_smoke():
     lines = r.stdout.splitlines()
     row = lines[2].split()
     assert int(row[2]) > 10000  # stations planned
-    assert float(row[-1]) == 1.0  # seen_2: full coverage at scale too
+    assert float(row[-1]) == 1.0  # promised: the overlap promise kept at scale too
     assert lines[-1].startswith("peak memory:")

@@ -34,7 +34,9 @@ def _ring(coords):
     return [(float(x), float(y)) for x, y in coords]
 
 
-def build(plan, footprint_step: int = 1) -> simplekml.Kml:
+def build(plan):
+    """The document with its styles and the small folders (area, no-fly zones, promise gaps,
+    flight lines), and the ids of the station and footprint styles."""
     # simplekml numbers its ids from a process-wide counter: restart it so that the same
     # plan gives the same bytes
     simplekml.base.Kmlable._globalid = 0
@@ -110,30 +112,62 @@ def build(plan, footprint_step: int = 1) -> simplekml.Kml:
         ln.altitudemode = mode
         ln.style = st_line
 
+    return doc, st_station.id, st_fp.id
+
+
+def _station_folder(plan, style_id: str, chunk: int = 20_000):
+    """The camera stations folder as KML text, streamed in chunks (one Placemark a station,
+    elements in the OGC schema's order); written directly, not through simplekml objects,
+    so a million stations take seconds and little memory."""
+    st = plan.stations
+    absolute = st.alt_amsl_m is not None
+    mode = "absolute" if absolute else "relativeToGround"
+    z = st.alt_amsl_m if absolute else st.height_agl_m
     gsd_cm = plan.station_gsd_m() * 100
-    f_st = doc.newfolder(name="Camera stations")
-    for i in range(len(st)):
-        p = f_st.newpoint(name=str(int(st.seq[i])),
-                          coords=[(float(st.lon[i]), float(st.lat[i]), float(station_z[i]))])
-        p.altitudemode = mode
-        p.extrude = 1
-        p.style = st_station
-        p.description = (f"Station {int(st.seq[i])}<br/>strip {int(st.strip[i])}, flight {int(st.flight[i])}<br/>"
-                         f"height {float(st.height_agl_m[i]):.1f} m above ground<br/>GSD {gsd_cm[i]:.2f} cm")
+    yield "<Folder><name>Camera stations</name>"
+    for i0 in range(0, len(st), chunk):
+        sl = slice(i0, i0 + chunk)
+        yield "".join(
+            f"<Placemark><name>{q}</name><description>Station {q}&lt;br/&gt;strip {k}, flight {f}&lt;br/&gt;"
+            f"height {h:.1f} m above ground&lt;br/&gt;GSD {g:.2f} cm</description><styleUrl>#{style_id}</styleUrl>"
+            f"<Point><extrude>1</extrude><altitudeMode>{mode}</altitudeMode>"
+            f"<coordinates>{lo!r},{la!r},{zz!r}</coordinates></Point></Placemark>"
+            for q, k, f, h, g, lo, la, zz in zip(
+                st.seq[sl].tolist(), st.strip[sl].tolist(), st.flight[sl].tolist(), st.height_agl_m[sl].tolist(),
+                gsd_cm[sl].tolist(), st.lon[sl].tolist(), st.lat[sl].tolist(), np.asarray(z, dtype=float)[sl].tolist()))
+    yield "</Folder>"
+
+
+def _footprint_folder(plan, step: int, style_id: str, chunk: int = 20_000):
+    """Every ``step``-th footprint, clamped to the ground, as streamed KML text."""
+    title = "Footprints" + (f" (every {step}th)" if step > 1 else "")
+    corners = plan.footprint_corners()[::step]
+    seqs = plan.stations.seq[::step]
+    lon, lat = plan.area.lonlat(corners[..., 0].ravel(), corners[..., 1].ravel())
+    lon, lat = lon.reshape(-1, 4), lat.reshape(-1, 4)
+    yield f"<Folder><name>{title}</name>"
+    for i0 in range(0, len(seqs), chunk):
+        rows = zip(seqs[i0:i0 + chunk].tolist(), lon[i0:i0 + chunk].tolist(), lat[i0:i0 + chunk].tolist())
+        yield "".join(
+            f"<Placemark><name>footprint {q}</name><styleUrl>#{style_id}</styleUrl><Polygon><tessellate>1</tessellate>"
+            "<altitudeMode>clampToGround</altitudeMode><outerBoundaryIs><LinearRing><coordinates>"
+            + " ".join(f"{x!r},{y!r},0.0" for x, y in zip(xs + xs[:1], ys + ys[:1]))
+            + "</coordinates></LinearRing></outerBoundaryIs></Polygon></Placemark>"
+            for q, xs, ys in rows)
+    yield "</Folder>"
+
+
+def document_chunks(plan, footprint_step: int = 1):
+    """The whole KML document as text chunks: simplekml for the document, its styles and the
+    small folders; the stations and footprints streamed after them."""
+    doc, station_style, fp_style = build(plan)
+    text = doc.kml(format=False)
+    end = text.rindex("</Document>")
+    yield text[:end]
+    yield from _station_folder(plan, station_style)
     if footprint_step:
-        f_fp = doc.newfolder(name="Footprints" + (f" (every {footprint_step}th)" if footprint_step > 1 else ""))
-        corners = plan.footprint_corners()[::footprint_step]
-        seqs = st.seq[::footprint_step]
-        lon, lat = plan.area.lonlat(corners[..., 0].ravel(), corners[..., 1].ravel())
-        lon = lon.reshape(-1, 4)
-        lat = lat.reshape(-1, 4)
-        for k in range(len(seqs)):
-            ring = [(float(lon[k, j]), float(lat[k, j])) for j in (0, 1, 2, 3, 0)]
-            pg = f_fp.newpolygon(name=f"footprint {int(seqs[k])}", outerboundaryis=ring)
-            pg.tessellate = 1
-            pg.altitudemode = simplekml.AltitudeMode.clamptoground
-            pg.style = st_fp
-    return doc
+        yield from _footprint_folder(plan, footprint_step, fp_style)
+    yield text[end:]
 
 
 def _parts(g):
@@ -147,14 +181,17 @@ def _unshift(coords):
 
 
 def write(plan, path, footprint_step: int = 1, kmz: bool = False) -> None:
-    doc = build(plan, footprint_step)
+    chunks = document_chunks(plan, footprint_step)
     if not kmz:
-        doc.save(str(path), format=False)
+        with open(path, "w", encoding="utf-8") as fh:
+            for c in chunks:
+                fh.write(c)
         return
     # a KMZ is a zip with one top-level doc.kml; fixed timestamps keep it byte-identical
     import zipfile
 
     info = zipfile.ZipInfo("doc.kml", date_time=(2020, 1, 1, 0, 0, 0))
     info.compress_type = zipfile.ZIP_DEFLATED
-    with zipfile.ZipFile(path, "w") as z:
-        z.writestr(info, doc.kml(format=False).encode("utf-8"))
+    with zipfile.ZipFile(path, "w") as z, z.open(info, "w") as fh:
+        for c in chunks:
+            fh.write(c.encode("utf-8"))
