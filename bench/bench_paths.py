@@ -6,7 +6,10 @@ Prints, measured in one run, each case beside its baseline and the ratio:
 - 100 km² with 1000 ponds against the same square without them (goal <= 3x);
 - ordering 2000 cells of photo lines against 200 (a linear order gives about 10x; the goal
   is 2000 cells in under 0.5 s);
-- the battery split of a 4 km² plan into many flights against one flight.
+- the battery split of a 4 km² plan into many flights against one flight;
+- the start-up of a small `flightplan plan --json` against `python -c "import numpy,
+  shapely, pyproj"` (goal under 0.4 s);
+- the survey report of the paddock sample (time only).
 
 DJI Phantom 4 RTK, GSD 2 cm, 80/60 %. Times are the best of a few runs.
 
@@ -94,6 +97,24 @@ def main() -> int:
     t, many = best(lambda: plan_survey(field, setup, PlanSettings(gsd_m=0.02, home_lonlat=home, endurance_min=8)),
                    repeat=1)
     rows.append((f"4 km², {len(many.flights)} flights vs {len(one.flights)}", t, base))
+    import subprocess
+    import tempfile
+
+    def start(cmd):
+        return lambda: subprocess.run(cmd, check=True, capture_output=True)
+
+    root = Path(__file__).resolve().parent.parent
+    base, _ = best(start([sys.executable, "-c", "import numpy, shapely, pyproj"]), repeat=5)
+    t, _ = best(start([sys.executable, "-m", "flightplan_gis.cli", "plan", str(root / "sample_areas/football_field.kml"),
+                       "--camera", "Canon EOS 6D", "--focal", "24", "--height", "30", "--json"]), repeat=5)
+    rows.append(("start-up: plan --json vs import floor", t, base))
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.report import write_report
+
+    paddock = plan_survey(SurveyArea.read(root / "sample_areas/paddock_with_dam.kml"), setup, gsd)
+    with tempfile.TemporaryDirectory() as d:
+        t, _ = best(lambda: write_report(paddock, d), repeat=2)
+    rows.append(("report (HTML + PDF), paddock", t, t))
     print(f"{'case':40s} {'s':>7s} {'base s':>7s} {'ratio':>6s}")
     for name, t, b in rows:
         print(f"{name:40s} {t:7.3f} {b:7.3f} {t / b:6.1f}")

@@ -384,24 +384,66 @@ def order_segments(segments: list[Segment], start_uv=None) -> list[tuple[int, bo
                 entry[c, k] = (first.u1 if rev else first.u0, first.v)
                 last_rev = rev ^ ((len(seq) - 1) % 2)
                 exit_[c, k] = (last.u0 if last_rev else last.u1, last.v)
-    left = np.ones(ncell, dtype=bool)
+    nearest = _NearestEntry(entry.reshape(-1, 2))
     pos = np.asarray(start_uv, dtype=float) if start_uv is not None else None
     order: list[tuple[int, bool]] = []
     for _ in range(ncell):
-        if pos is None:
-            d = np.zeros((ncell, 4))
-        else:
-            d = np.hypot(entry[..., 0] - pos[0], entry[..., 1] - pos[1])
-        d[~left] = np.inf
-        flat = int(np.argmin(d))  # the first minimum: lowest cell, then option
+        flat = nearest.lowest() if pos is None else nearest.pop_nearest(pos)
         c, k = divmod(flat, 4)
+        nearest.remove(range(4 * c, 4 * c + 4))
         from_end, rev = bool(k // 2), bool(k % 2)
         for i in (cells[c][::-1] if from_end else cells[c]):
             order.append((i, rev))
             rev = not rev
         pos = exit_[c, k]
-        left[c] = False
     return order
+
+
+class _NearestEntry:
+    """Points in a uniform grid of buckets: the nearest one left to a position (ties: the
+    lowest index), found by searching rings of buckets outwards. Near-linear over a whole
+    ordering, where comparing with every point left is quadratic."""
+
+    def __init__(self, pts: np.ndarray):
+        self.pts = pts
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        w, h = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+        span = max(w, h, 1e-9)
+        # about four points a bucket, whatever the shape of their extent
+        self.size = max(2.0 * math.sqrt(max(w, span * 1e-3) * max(h, span * 1e-3) / len(pts)), span * 1e-6)
+        self.lo = lo
+        keys = np.floor((pts - lo) / self.size).astype(np.int64)
+        self.buckets: dict[tuple[int, int], list[int]] = {}
+        for i, (a, b) in enumerate(keys.tolist()):
+            self.buckets.setdefault((a, b), []).append(i)
+        self.keys = keys
+        self.alive = np.ones(len(pts), dtype=bool)
+        self.reach = int(np.abs(keys).max()) + 2
+
+    def lowest(self) -> int:
+        return int(np.flatnonzero(self.alive)[0])
+
+    def remove(self, idx) -> None:
+        for i in idx:
+            if self.alive[i]:
+                self.alive[i] = False
+                self.buckets[tuple(self.keys[i].tolist())].remove(i)
+
+    def pop_nearest(self, pos) -> int:
+        px, py = float(pos[0]), float(pos[1])
+        ca, cb = (int(math.floor((px - self.lo[0]) / self.size)), int(math.floor((py - self.lo[1]) / self.size)))
+        best = (math.inf, -1)
+        r = 0
+        while best[0] >= max(r - 1, 0) * self.size and r <= self.reach + abs(ca) + abs(cb):
+            for a in range(ca - r, ca + r + 1):
+                for b in (range(cb - r, cb + r + 1) if a in (ca - r, ca + r) else (cb - r, cb + r)):
+                    for i in self.buckets.get((a, b), ()):
+                        x, y = self.pts[i]
+                        d = math.hypot(x - px, y - py)
+                        if (d, i) < best:
+                            best = (d, i)
+            r += 1
+        return best[1]
 
 
 # --- transits that keep out of no-fly zones ------------------------------------------------

@@ -270,9 +270,10 @@ def rank_azimuths(area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly
     its sides.
     """
     centre = (area_utm.centroid.x, area_utm.centroid.y)
-    # the search compares azimuths on the outline simplified far below the strip spacing (a
-    # 100k-vertex outline costs what a few hundred do); the plan is laid out on the real one
-    area_utm = area_utm.simplify(SEARCH_TOLERANCE * min(pr.base, pr.spacing), preserve_topology=True)
+    # a detailed outline is compared on a copy simplified far below the strip spacing (a
+    # 100k-vertex outline costs what a few thousand do); the plan is laid out on the real one
+    if shapely.get_num_coordinates(area_utm) > SEARCH_SIMPLIFY_ABOVE:
+        area_utm = area_utm.simplify(SEARCH_TOLERANCE * min(pr.base, pr.spacing), preserve_topology=True)
     flown = area_utm.difference(no_fly) if no_fly is not None and not no_fly.is_empty else area_utm
     edges_xy = lay.ring_edges(flown)
 
@@ -537,7 +538,9 @@ def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     return _plan(area, setup, settings)
 
 
-#: The azimuth search simplifies the outline by this share of the smaller of base and spacing.
+#: The azimuth search simplifies an outline of more than this many vertices by this share of
+#: the smaller of base and spacing.
+SEARCH_SIMPLIFY_ABOVE = 5000
 SEARCH_TOLERANCE = 0.005
 #: An auto azimuth whose plan misses the promise is replaced by the next of this many.
 AZIMUTH_RETRIES = 3

@@ -139,3 +139,34 @@ def test_points_only_geojson(tmp_path):
         {"type": "Feature", "properties": {}, "geometry": {"type": "Point", "coordinates": [151.7, -32.9]}}]}))
     with pytest.raises(AreaError, match="no polygon"):
         SurveyArea.read(f)
+
+
+@pytest.mark.parametrize("path", sorted(SAMPLES.glob("*.kml")) + sorted(SAMPLES.glob("*.geojson")),
+                         ids=lambda p: p.name)
+def test_plain_reader_agrees_with_gdal(path, monkeypatch):
+    """Plain KML and GeoJSON are read without GDAL (start-up time); the same file through GDAL
+    gives the same polygons and name."""
+    from flightplan_gis import area as area_mod
+
+    assert area_mod._read_plain(path, path.suffix) is not None
+    fast_geom, fast_name = area_mod.read_polygons(path)
+    monkeypatch.setattr(area_mod, "_read_plain", lambda *a: None)
+    gdal_geom, gdal_name = area_mod.read_polygons(path)
+    assert fast_name == gdal_name
+    assert shapely.equals_exact(fast_geom, shapely.force_2d(gdal_geom), 1e-12)
+
+
+def test_a_small_plan_imports_no_pandas():
+    """`flightplan plan --json` on a KML area needs numpy, shapely and pyproj only."""
+    import subprocess
+    import sys
+
+    code = ("import sys, io, contextlib; from flightplan_gis import cli\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            f"    cli.main(['plan', r'{SAMPLES / 'football_field.kml'}', '--camera', 'Canon EOS 6D', '--focal', '24',"
+            " '--height', '30', '--json'])\n"
+            "print(sorted(m for m in ('pandas', 'geopandas', 'pyogrio', 'fiona', 'rasterio', 'matplotlib')"
+            " if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "[]"

@@ -182,3 +182,44 @@ def test_turnaround_lengthens_each_strip_by_twice_the_run():
     assert b.path_length_m > a.path_length_m + 2 * 30.0 * len(a.segments) * 0.9
     s = b.segments[0]
     assert math.dist(s.lead_in, s.start) == pytest.approx(30.0) and math.dist(s.end, s.lead_out) == pytest.approx(30.0)
+
+
+def _greedy_reference(segments, start):
+    """The nearest-cell order by brute force: every entry of every cell left compared."""
+    cells = lay._cells(list(segments))
+    left = list(range(len(cells)))
+    pos = start
+    order = []
+    while left:
+        best = None
+        for c in left:
+            for from_end in (False, True):
+                seq = cells[c][::-1] if from_end else cells[c]
+                first = segments[seq[0]]
+                for rev in (False, True):
+                    d = math.hypot((first.u1 if rev else first.u0) - pos[0], first.v - pos[1])
+                    if best is None or (d, c, from_end, rev) < best:
+                        best = (d, c, from_end, rev)
+        _, c, from_end, rev = best
+        for i in (cells[c][::-1] if from_end else cells[c]):
+            order.append((i, rev))
+            s = segments[i]
+            pos = (s.u0 if rev else s.u1, s.v)
+            rev = not rev
+        left.remove(c)
+    return order
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_segment_order_equals_the_brute_force_greedy(seed):
+    rng = np.random.default_rng(seed)
+    segs = []
+    for k in range(int(rng.integers(3, 30))):
+        u = -500.0
+        for _ in range(int(rng.integers(1, 5))):
+            u0 = u + float(rng.uniform(5, 200))
+            u1 = u0 + float(rng.uniform(1, 300))
+            segs.append(lay.Segment(k + 1, k * 25.0, u0, u1, 0, 0))
+            u = u1
+    start = (float(rng.uniform(-600, 600)), float(rng.uniform(-100, 800)))
+    assert lay.order_segments(segs, start) == _greedy_reference(segs, start)

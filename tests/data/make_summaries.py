@@ -1,0 +1,48 @@
+"""Record the planner's summaries of the sample areas and the thesis's vectors as JSON.
+
+    python tests/data/make_summaries.py tests/data/summaries.json
+
+The file in the repository was written on commit 14f27a5, before the speed work of issue
+#19; tests/test_unchanged.py plans the same cases and compares every figure with it.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+CASES = {
+    # name: (area file, camera, focal, settings)
+    "football_field 6D 24mm 20m": ("football_field.kml", "Canon EOS 6D", 24.0, {"height_m": 20.0}),
+    "football_field D800 20mm 30m": ("football_field.kml", "Nikon D800", 20.0, {"height_m": 30.0}),
+    "paddock P4RTK 2cm home endurance": ("paddock_with_dam.kml", "DJI Phantom 4 RTK", 8.8,
+                                         {"gsd_m": 0.02, "endurance_min": 12.0, "home_lonlat": (151.5555, -32.7385)}),
+    "quarry A99 20mm 50m crosshatch": ("quarry_l_shape.kml", "Sony SLT-A99", 20.0, {"height_m": 50.0, "crosshatch": True}),
+    "hill_site P4RTK 60m auto side": ("hill_site.geojson", "DJI Phantom 4 RTK", 8.8, {"height_m": 60.0, "long_side": "auto"}),
+}
+
+
+def summaries() -> dict:
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.camera import CameraDatabase
+    from flightplan_gis.options import flight_options
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    db = CameraDatabase.load(use_user_file=False)
+    out = {}
+    for name, (f, cam, focal, kw) in CASES.items():
+        setup = ImagingSetup(db.get(cam), focal, epoch_s=2.5 if "Phantom" in cam else 2.0)
+        p = plan_survey(SurveyArea.read(ROOT / "sample_areas" / f), setup, PlanSettings(**kw))
+        out[name] = p.summary()
+    # the thesis's vectors: the options table of the football field (Wade 2014, Appendix A)
+    setup = ImagingSetup(db.get("Canon EOS 6D"), 24.0, epoch_s=2.0)
+    table = flight_options(setup, 100.0, 60.0, 20.0)
+    out["options football_field 6D 24mm"] = [dict(r) for r in table.rows]
+    return out
+
+
+if __name__ == "__main__":
+    Path(sys.argv[1]).write_text(json.dumps(summaries(), indent=1, sort_keys=True, default=str) + "\n")
