@@ -100,8 +100,14 @@ def main() -> int:
     import subprocess
     import tempfile
 
+    import os
+
+    # as a user runs it: with compiled bytecode (the first run writes it)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
     def start(cmd):
-        return lambda: subprocess.run(cmd, check=True, capture_output=True)
+        subprocess.run(cmd, check=True, capture_output=True, env=env)
+        return lambda: subprocess.run(cmd, check=True, capture_output=True, env=env)
 
     root = Path(__file__).resolve().parent.parent
     base, _ = best(start([sys.executable, "-c", "import numpy, shapely, pyproj"]), repeat=5)
