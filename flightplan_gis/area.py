@@ -519,7 +519,7 @@ def _read_plain(path: Path, suffix: str):
             return _plain_kml(path.read_bytes())
         if suffix in (".geojson", ".json"):
             return _plain_geojson(path.read_bytes())
-    except (ValueError, TypeError, KeyError, AttributeError, UnicodeDecodeError, shapely.errors.GEOSException):
+    except Exception:  # malformed, unusual or not ours to judge: GDAL reads it and words the error
         return None
     return None
 
