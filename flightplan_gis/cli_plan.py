@@ -67,7 +67,7 @@ def _add_area_args(p) -> None:
 
 
 def _add_plan_args(p) -> None:
-    from .cli import METRES, _add_imaging, _number
+    from .cli import _add_imaging, _number
 
     _add_area_args(p)
     _add_imaging(p, auto_side=True)

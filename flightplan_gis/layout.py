@@ -4,16 +4,22 @@ All geometry here is in the area's UTM zone (metres). A layout works in a frame 
 that the strips run along +x: for an azimuth a (clockwise from north) the along-strip unit
 vector is (sin a, cos a) and the across-strip one (-cos a, sin a).
 
-- Strips: n = ceil(H / spacing) + 1 lines centred on the area's across-strip extent H, so
-  the outermost lines lie on or just beyond the edges and the edge gets the side overlap of
-  the interior (for a 1000 m x 100 m rectangle at 10 m spacing: 11 strips).
-- Each strip is responsible for the band of the area within half a spacing of its line;
-  the band's pieces give the strip's photo segments. Stations run past each end by half a
-  footprint, so every point of the area, edges included, is seen by all the images the
-  forward overlap promises; segments closer than that merge. Stations of every strip sit
-  on one lattice x = x0 + j * base (one phase).
-- No-fly zones cut the flight lines; transits between segments go around them.
-- Segments are flown cell by cell (boustrophedon inside a cell, nearest cell next).
+The layout keeps the overlap promise (:class:`Promise`): every point of the area is seen by
+``forward`` = floor(1 / (1 - p)) images of one strip and from ``side`` = floor(1 / (1 - q))
+strips, at the least cost.
+
+- Strips: centred on the area's across-strip extent H, the outer ones inset by the
+  side-overlap slack W/2 - (side - 1) * spacing, so an edge point still has ``side`` strips
+  within half a footprint: max(side, ceil((H - 2 * inset) / spacing) + 1) lines (a
+  1000 m x 100 m rectangle at 10 m spacing and a 25 m footprint: 11 strips).
+- Each strip answers for the band of area of which it is one of the ``side`` nearest strips
+  (the outer ``side`` strips for everything beyond them). Each piece of a band needs the
+  stations that give its two ends ``forward`` images; all stations sit on one lattice
+  u = x0 + j * base, at the phase that needs the fewest.
+- A strip's needed stations make photo runs; runs close together share a flight line, flown
+  straight with the camera off between them; no-fly zones end a line, and transits between
+  lines go around them.
+- Lines are flown cell by cell (boustrophedon inside a cell, nearest cell next).
 
 Per-station work is numpy; Python loops run over strips, segments and cells only.
 """
@@ -26,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, Point
+from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
 _EPS = 1e-9

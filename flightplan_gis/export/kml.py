@@ -44,7 +44,6 @@ def build(plan):
     st = plan.stations
     absolute = st.alt_amsl_m is not None
     mode = simplekml.AltitudeMode.absolute if absolute else simplekml.AltitudeMode.relativetoground
-    station_z = st.alt_amsl_m if absolute else st.height_agl_m
     doc = simplekml.Kml(name=f"Flight plan: {plan.area.name}")
     doc.document.description = (
         f"{s['camera']} {s['focal_mm']:g} mm at {s['height_m']:.1f} m above ground, GSD {s['gsd_cm']:.2f} cm; "
