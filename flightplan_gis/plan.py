@@ -665,8 +665,31 @@ def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Geomet
     agl = alt_amsl - ground
     if np.any(agl <= 0):
         raise InputError("at this height the aircraft would be below the ground somewhere; fly higher")
+    top = _highest_above_ground(seq, alt_amsl, agl, dem, epsg, settings, g)
+    if top > settings.height_warning_m and top > height + 1e-6:
+        warnings.append(
+            f"over the terrain the aircraft reaches {top:.0f} m above the ground under its footprints (the "
+            f"target is {height:.0f} m), above {settings.height_warning_m:g} m: check the airspace rules"
+        )
     profiles = [(ps, pz - home_ground) for ps, pz in zprof]
     return Altitudes(agl, alt_amsl - home_ground, ground, alt_amsl, home_ground, profiles, speed, tuple(warnings))
+
+
+def _highest_above_ground(seq: Sequence, alt_amsl, agl, dem, epsg: int, settings: PlanSettings, g: Geometry):
+    """The greatest height above the ground any station reaches over the lowest ground under
+    its footprint (the station and its four corners on the DEM)."""
+    setup_along, setup_across = float(g.footprint_along_m), float(g.footprint_across_m)
+    scale = agl / float(g.height_m)  # footprints grow with the height above the ground
+    hu, hv = 0.5 * setup_along * scale, 0.5 * setup_across * scale
+    a = np.radians(seq.heading)
+    s_, c_ = np.sin(a), np.cos(a)
+    lowest = alt_amsl - agl
+    for du, dv in ((1, 1), (1, -1), (-1, -1), (-1, 1)):
+        x = seq.x + du * hu * s_ - dv * hv * c_
+        y = seq.y + du * hu * c_ + dv * hv * s_
+        z = dem.sample(x, y, epsg)
+        lowest = np.fmin(lowest, z)  # outside the DEM (NaN): the station's own ground
+    return float(np.max(alt_amsl - lowest))
 
 
 def _leads(seq: Sequence, lead: float):

@@ -194,3 +194,51 @@ def test_cli_terrain_and_bad_dem(tmp_path):
                         "--camera", "Canon EOS 6D", "--focal", "24", "--height", "30", "--dem", str(bad)],
                        capture_output=True, text=True)
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "no CRS" in r.stderr
+
+
+def _dem_at(lon, lat):
+    """Ground elevations from the sample DEM at lon/lat points: rasterio reads the raster,
+    the test interpolates bilinearly between cell centres itself (not the planner's code)."""
+    from pyproj import Transformer
+
+    with rasterio.open(SAMPLES / "hill_dem.tif") as src:
+        x, y = Transformer.from_crs(4326, src.crs.to_epsg(), always_xy=True).transform(lon, lat)
+        z = src.read(1).astype(float)
+        col, row = ~src.transform * (np.asarray(x), np.asarray(y))
+    col, row = col - 0.5, row - 0.5  # from cell corners to cell centres
+    c0, r0 = np.floor(col).astype(int), np.floor(row).astype(int)
+    fc, fr = col - c0, row - r0
+    return (z[r0, c0] * (1 - fc) * (1 - fr) + z[r0, c0 + 1] * fc * (1 - fr)
+            + z[r0 + 1, c0] * (1 - fc) * fr + z[r0 + 1, c0 + 1] * fc * fr)
+
+
+def test_strip_mode_warns_when_the_terrain_lifts_it_above_the_limit(hill_plans):
+    """Issue #18: strip mode gave no warning although its stations reach 172.5 m above the
+    ground (a flat plan at 130 m warns): the warning comes from the highest height above the
+    ground any station reaches under its footprint."""
+    s, f = hill_plans["strip"], hill_plans["follow"]
+    st = s.stations
+    top = np.max(st.alt_amsl_m - _dem_at(st.lon, st.lat))
+    assert top > 120  # the test's own DEM reading: the hill really lifts the strips that high
+    assert any("above the ground under its footprints" in w for w in s.warnings)
+    assert not any("above the ground under its footprints" in w for w in f.warnings)  # follow holds 60 +- 4 m
+
+
+def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plans, tmp_path):
+    """Issue #18: --alt-frame terrain wrote 60.0 m on every waypoint of a strip-mode plan whose
+    stations are 63.5-172.5 m above the ground. Each waypoint now carries its height above the
+    ground under it: plus the DEM's ground there it gives the strip's altitude."""
+    from flightplan_gis.export import write_outputs
+
+    s = hill_plans["strip"]
+    write_outputs(s, tmp_path, ["qgc"], alt_frame="terrain")
+    items = json.loads((tmp_path / "hill_site.plan").read_text())["mission"]["items"]
+    wps = [i for i in items if i["command"] == 16 and i["frame"] == 10]
+    lat = np.array([w["params"][4] for w in wps])
+    lon = np.array([w["params"][5] for w in wps])
+    alt = np.array([w["params"][6] for w in wps])
+    amsl = alt + _dem_at(lon, lat)
+    levels = np.unique(np.round(s.stations.alt_amsl_m, 3))
+    nearest = levels[np.abs(amsl[:, None] - levels[None, :]).argmin(axis=1)]
+    assert np.abs(amsl - nearest).max() < 0.05  # QGC's altitudes are rounded to cm
+    assert alt.min() >= 60 - 0.05 and alt.max() > 100  # not 60.0 everywhere

@@ -16,6 +16,7 @@ class Waypoint:
     strip: int
     heading_deg: float
     segment: int = 0  # index of the segment in the flight
+    above_ground_m: float | None = None  # over the DEM's ground under the waypoint; None without a DEM
 
 
 def flight_segments(plan, flight: int | None):
@@ -41,9 +42,15 @@ def strip_waypoints(plan, flight: int | None) -> list[Waypoint]:
             pts.append((*s.lead_out, s.profile[-1][2], "lead", n, s))
     if not pts:
         return []
-    lon, lat = plan.area.lonlat(np.array([p[0] for p in pts]), np.array([p[1] for p in pts]))
-    return [Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n)
-            for (_, _, z, kind, n, s), lo, la in zip(pts, lon, lat)]
+    x, y = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+    lon, lat = plan.area.lonlat(x, y)
+    above = [None] * len(pts)
+    dem = plan.settings.dem
+    if dem is not None and plan.home_ground_m is not None:
+        ground = dem.sample_checked(x, y, plan.area.utm_epsg, "waypoints")
+        above = (np.array([p[2] for p in pts]) + plan.home_ground_m - ground).tolist()
+    return [Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n, ag)
+            for (_, _, z, kind, n, s), lo, la, ag in zip(pts, lon, lat, above)]
 
 
 def ground_known(plan) -> bool:
@@ -56,13 +63,14 @@ ALT_FRAMES = {"home": (3, 1), "amsl": (0, 2), "terrain": (10, 4)}
 
 
 def mission_altitude(plan, wp: Waypoint, frame: str) -> float:
-    """A waypoint's altitude in a MAVLink frame: above home, above the DEM's datum, or
-    above the terrain (the autopilot follows its own terrain data at the planned height)."""
+    """A waypoint's altitude in a MAVLink frame: above home, above the DEM's datum, or above
+    the terrain: over a DEM the waypoint's own height above the ground under it (a strip flown
+    at one altitude is higher above a valley than above a ridge), on flat ground the height."""
     if frame == "home":
         return wp.alt_rel_home_m
     if frame == "amsl":
         return wp.alt_rel_home_m + (plan.home_ground_m or 0.0)
-    return float(plan.height_m)
+    return float(wp.above_ground_m) if wp.above_ground_m is not None else float(plan.height_m)
 
 
 def check_frame(plan, frame: str) -> None:
