@@ -262,3 +262,40 @@ def test_gpkg_in_wgs84(plans, tmp_path):
     assert np.allclose(xy[:, 0], plan.stations.lon, atol=1e-9) and np.allclose(xy[:, 1], plan.stations.lat, atol=1e-9)
     fp = pyogrio.read_dataframe(tmp_path / "football_field.gpkg", layer="footprints")
     assert fp.crs.to_epsg() == 4326 and fp.total_bounds[0] > 151
+
+
+@pytest.mark.parametrize("side", ["along", "across"])
+def test_missions_turn_the_aircraft_for_the_planned_sensor_side(side, tmp_path, db):
+    """A drone's nadir image has its long side across the aircraft: flying forward lays it
+    across the strip. A plan with the long side along the strip (its base and spacing
+    computed so) must turn the aircraft 90 degrees to its track, in every mission format;
+    checked against the geodesic bearing of each photo line (pyproj)."""
+    from pyproj import Geod
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    p = plan_survey(SurveyArea.read(SAMPLES / "paddock_with_dam.kml"),
+                    ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5), PlanSettings(gsd_m=0.02, long_side=side))
+    write_outputs(p, tmp_path, ["qgc", "litchi", "wpml"])
+    turn = 90.0 if side == "along" else 0.0
+    geod = Geod(ellps="WGS84")
+    items = json.loads((tmp_path / "paddock_with_dam.plan").read_text())["mission"]["items"]
+    nav = [i for i in items if i["command"] == 16]
+    yaws = [i for i in items if i["command"] == 115]
+    bearing = [geod.inv(a["params"][5], a["params"][4], b["params"][5], b["params"][4])[0] % 360
+               for a, b in zip(nav[0::2], nav[1::2])]  # start and end of each photo line
+    if side == "across":
+        assert not yaws and all(i["params"][3] is None for i in nav)
+    else:
+        assert len(yaws) == len(bearing)
+        for y, b in zip(yaws, bearing):
+            assert abs((y["params"][0] - (b + turn) + 180) % 360 - 180) < 0.05
+    rows = list(csv.reader((tmp_path / "paddock_with_dam_litchi.csv").read_text().splitlines()))[1:]
+    heads = [float(r[3]) for r in rows]
+    for k, b in enumerate(bearing):
+        assert abs((heads[2 * k] - (b + turn) + 180) % 360 - 180) < 0.1
+    with zipfile.ZipFile(tmp_path / "paddock_with_dam_wpml.kmz") as z:
+        wpml = z.read("wpmz/waylines.wpml").decode()
+    assert ("smoothTransition" in wpml) == (side == "along")

@@ -17,6 +17,7 @@ class Waypoint:
     heading_deg: float
     segment: int = 0  # index of the segment in the flight
     above_ground_m: float | None = None  # over the DEM's ground under the waypoint; None without a DEM
+    yaw_deg: float = 0.0  # the aircraft's heading that lays the image as planned (see camera_yaw)
 
 
 def flight_segments(plan, flight: int | None):
@@ -49,8 +50,24 @@ def strip_waypoints(plan, flight: int | None) -> list[Waypoint]:
     if dem is not None and plan.home_ground_m is not None:
         ground = dem.sample_checked(x, y, plan.area.utm_epsg, "waypoints")
         above = (np.array([p[2] for p in pts]) + plan.home_ground_m - ground).tolist()
-    return [Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n, ag)
+    return [Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n, ag,
+                     camera_yaw(plan, s.heading_deg))
             for (_, _, z, kind, n, s), lo, la, ag in zip(pts, lon, lat, above)]
+
+
+def camera_yaw(plan, track_deg: float) -> float:
+    """The aircraft heading (deg from true north, 0..360) that lays the image as planned.
+
+    A drone's nadir camera has its image width (the sensor's long side) across the aircraft,
+    so flying forward lays the long side across the strip (``across``, the ground stations'
+    "landscape"). A plan with the long side ``along`` the strip (the thesis's) needs the
+    aircraft turned 90 degrees to its track; its base and spacing are computed for that.
+    """
+    return (track_deg + (90.0 if plan.setup.long_side == "along" else 0.0)) % 360.0
+
+
+def yaw_is_track(plan) -> bool:
+    return plan.setup.long_side != "along"
 
 
 def ground_known(plan) -> bool:

@@ -51,7 +51,7 @@ def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
         actions = [-1, 0] * 15
         dist = round(float(plan.geometry.base_m), 3) if wp.kind in ("start", "follow") else -1
         out.append(
-            [f"{wp.lat:.8f}", f"{wp.lon:.8f}", f"{wp.alt_rel_home_m:.2f}", f"{wp.heading_deg % 360:.1f}",
+            [f"{wp.lat:.8f}", f"{wp.lon:.8f}", f"{wp.alt_rel_home_m:.2f}", f"{wp.yaw_deg % 360:.1f}",
              0, 0, 2, -90] + actions + [0, f"{plan.speed_ms:.2f}", 0, 0, 0, 0, -1, dist])
     return out
 

@@ -2,6 +2,8 @@
 
 Takeoff, speed, then per photo segment a waypoint at its start, camera trigger distance
 on (MAV_CMD_DO_SET_CAM_TRIGG_DIST), a waypoint at its end, trigger off; return to launch.
+A plan with the sensor's long side along the strip turns the aircraft 90 degrees to its track
+on the photo lines (waypoint yaw, param 4, for PX4; MAV_CMD_CONDITION_YAW for ArduPilot).
 Altitudes are relative to home by default (frame 3, AltitudeMode 1): with no terrain model
 the plan keeps a constant height above flat ground at the home's elevation. With a DEM,
 ``amsl`` writes frame 0 (AltitudeMode 2) and ``terrain`` frame 10 (AltitudeMode 4).
@@ -12,10 +14,11 @@ from __future__ import annotations
 import json
 import math
 
-from .common import ALT_FRAMES, check_frame, mission_altitude, strip_waypoints
+from .common import ALT_FRAMES, check_frame, mission_altitude, strip_waypoints, yaw_is_track
 
 NAV_WAYPOINT, NAV_TAKEOFF, NAV_RTL = 16, 22, 20
 DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST = 178, 206
+CONDITION_YAW = 115
 FRAME_MISSION, FRAME_REL_HOME = 2, 3
 
 
@@ -44,9 +47,13 @@ def build(plan, flight: int | None = None, firmware: int = 12, alt_frame: str = 
     h = round(mission_altitude(plan, wps[0], alt_frame), 2)
     add(NAV_TAKEOFF, frame, [0, 0, 0, None, home_lat, home_lon, h], h, mode)
     add(DO_CHANGE_SPEED, FRAME_MISSION, [1, round(plan.speed_ms, 2), -1, 0, 0, 0, 0])
+    turned = not yaw_is_track(plan)
     for wp in wps:
         alt = round(mission_altitude(plan, wp, alt_frame), 2)
-        add(NAV_WAYPOINT, frame, [0, 0, 0, None, round(wp.lat, 8), round(wp.lon, 8), alt], alt, mode)
+        yaw = round(wp.yaw_deg, 2) if turned else None  # param 4: PX4 holds it
+        add(NAV_WAYPOINT, frame, [0, 0, 0, yaw, round(wp.lat, 8), round(wp.lon, 8), alt], alt, mode)
+        if turned and wp.kind in ("lead", "start", "follow"):  # ArduPilot: the heading to the next waypoint
+            add(CONDITION_YAW, FRAME_MISSION, [round(wp.yaw_deg, 2), 0, 0, 0, 0, 0, 0])
         if wp.kind in ("follow", "lead"):
             continue
         dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else 0

@@ -8,8 +8,8 @@ are relative to home (frame 3) by default, or AMSL (frame 0) or terrain (frame 1
 
 from __future__ import annotations
 
-from .common import ALT_FRAMES, check_frame, mission_altitude, strip_waypoints
-from .qgc import DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST, NAV_RTL, NAV_TAKEOFF, NAV_WAYPOINT
+from .common import ALT_FRAMES, check_frame, mission_altitude, strip_waypoints, yaw_is_track
+from .qgc import CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST, NAV_RTL, NAV_TAKEOFF, NAV_WAYPOINT
 
 
 def rows(plan, flight: int | None = None, alt_frame: str = "home") -> list[list]:
@@ -21,9 +21,12 @@ def rows(plan, flight: int | None = None, alt_frame: str = "home") -> list[list]
     out.append([len(out), 0, frame, NAV_TAKEOFF, 0, 0, 0, 0, home_lat, home_lon,
                 mission_altitude(plan, wps[0], alt_frame), 1])
     out.append([len(out), 0, 3, DO_CHANGE_SPEED, 1, round(plan.speed_ms, 2), -1, 0, 0, 0, 0, 1])
+    turned = not yaw_is_track(plan)
     for wp in wps:
-        out.append([len(out), 0, frame, NAV_WAYPOINT, 0, 0, 0, 0, wp.lat, wp.lon,
+        out.append([len(out), 0, frame, NAV_WAYPOINT, 0, 0, 0, round(wp.yaw_deg, 2) if turned else 0, wp.lat, wp.lon,
                     mission_altitude(plan, wp, alt_frame), 1])
+        if turned and wp.kind in ("lead", "start", "follow"):
+            out.append([len(out), 0, 3, CONDITION_YAW, round(wp.yaw_deg, 2), 0, 0, 0, 0, 0, 0, 1])
         if wp.kind in ("follow", "lead"):
             continue
         dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else 0

@@ -10,7 +10,7 @@ from __future__ import annotations
 import zipfile
 from xml.sax.saxutils import escape
 
-from .common import strip_waypoints
+from .common import strip_waypoints, yaw_is_track
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 WPML_NS = "http://www.dji.com/wpmz/1.0.2"
@@ -30,6 +30,17 @@ def _mission_config(plan, home_lon, home_lat) -> str:
     <wpml:payloadInfo><wpml:payloadEnumValue>66</wpml:payloadEnumValue><wpml:payloadPositionIndex>0</wpml:payloadPositionIndex></wpml:payloadInfo>
   </wpml:missionConfig>
 """
+
+
+def _heading(plan, wp) -> str:
+    """Along the wayline; or, with the sensor's long side along the strip, turned 90 degrees
+    to it (a fixed heading, -180..180 as WPML counts it)."""
+    if yaw_is_track(plan):
+        return ("<wpml:waypointHeadingParam><wpml:waypointHeadingMode>followWayline</wpml:waypointHeadingMode>"
+                "</wpml:waypointHeadingParam>")
+    angle = (wp.yaw_deg + 180.0) % 360.0 - 180.0
+    return ("<wpml:waypointHeadingParam><wpml:waypointHeadingMode>smoothTransition</wpml:waypointHeadingMode>"
+            f"<wpml:waypointHeadingAngle>{angle:.1f}</wpml:waypointHeadingAngle></wpml:waypointHeadingParam>")
 
 
 def _placemarks(plan, wps, with_actions: bool) -> str:
@@ -61,7 +72,7 @@ def _placemarks(plan, wps, with_actions: bool) -> str:
       <wpml:index>{i}</wpml:index>
       <wpml:executeHeight>{wp.alt_rel_home_m:.2f}</wpml:executeHeight>
       <wpml:waypointSpeed>{plan.speed_ms:.2f}</wpml:waypointSpeed>
-      <wpml:waypointHeadingParam><wpml:waypointHeadingMode>followWayline</wpml:waypointHeadingMode></wpml:waypointHeadingParam>
+      {_heading(plan, wp)}
       <wpml:waypointTurnParam><wpml:waypointTurnMode>toPointAndStopWithDiscontinuityCurvature</wpml:waypointTurnMode><wpml:waypointTurnDampingDist>0</wpml:waypointTurnDampingDist></wpml:waypointTurnParam>{action}
     </Placemark>""")
     return "\n".join(out)
