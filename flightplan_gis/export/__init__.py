@@ -67,6 +67,12 @@ def _footprint_step(plan, footprints: str) -> int:
     return n
 
 
+def _gpkg():
+    from . import gpkg
+
+    return gpkg
+
+
 def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
     """Mission files of an earlier run of the same area in another split (``_f2``, ``_p3`` or
     the unsplit name) that this run does not write: left beside the new ones they would be
@@ -89,7 +95,7 @@ def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
 
 
 def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "auto", alt_frame: str = "home") -> list[Path]:
-    from . import gpkg, kml, litchi, qgc, stations_csv, wpl, wpml  # noqa: F401
+    from . import kml, litchi, qgc, stations_csv, wpl, wpml  # the GeoPackage's GDAL stack only when asked for
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -116,7 +122,7 @@ def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "a
     writers = {
         "kml": lambda p, f: kml.write(plan, p, footprint_step=step),
         "kmz": lambda p, f: kml.write(plan, p, footprint_step=step, kmz=True),
-        "gpkg": lambda p, f: gpkg.write(plan, p, crs=crs),
+        "gpkg": lambda p, f: _gpkg().write(plan, p, crs=crs),
         "csv": lambda p, f: stations_csv.write(plan, p),
         "qgc": lambda p, f: qgc.write(plan, p, flight=f[0], alt_frame=alt_frame),
         "wpl": lambda p, f: wpl.write(plan, p, flight=f[0], alt_frame=alt_frame),
