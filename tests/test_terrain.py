@@ -242,3 +242,25 @@ def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plan
     nearest = levels[np.abs(amsl[:, None] - levels[None, :]).argmin(axis=1)]
     assert np.abs(amsl - nearest).max() < 0.05  # QGC's altitudes are rounded to cm
     assert alt.min() >= 60 - 0.05 and alt.max() > 100  # not 60.0 everywhere
+
+
+def test_geopackage_lines_carry_every_waypoint_in_the_stations_frame(hill_plans, tmp_path):
+    """Issue #15: over a DEM the flight lines stayed at the flying height while the stations
+    were AMSL, and a terrain-follow line had 60 vertices for 143 waypoints. Now each line
+    passes through every station at the station's own altitude, and through every waypoint."""
+    import shapely
+
+    from flightplan_gis.export.common import strip_waypoints
+
+    f = hill_plans["follow"]
+    write_outputs(f, tmp_path, ["gpkg"])
+    lines = pyogrio.read_dataframe(tmp_path / "hill_site.gpkg", layer="flight_lines")
+    st = pyogrio.read_dataframe(tmp_path / "hill_site.gpkg", layer="camera_stations")
+    line = lines.geometry.iloc[0]
+    assert shapely.get_num_coordinates(line) >= len(strip_waypoints(f, 1)) + 2  # + home, out and back
+    st = st[shapely.distance(st.geometry.values, shapely.Point(f.home_xy)) > 1e-6]  # home: the climb is vertical
+    on = shapely.line_interpolate_point(line, shapely.line_locate_point(line, st.geometry.values))
+    assert np.abs(shapely.get_coordinates(on, include_z=True)[:, 2] - st["alt_amsl_m"]).max() < 0.01
+    assert lines["z_reference"].iloc[0].startswith("AMSL")
+    nf = pyogrio.read_dataframe(tmp_path / "hill_site.gpkg", layer="no_fly")
+    assert len(nf) == 0  # the layer is always there

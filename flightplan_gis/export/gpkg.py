@@ -1,7 +1,8 @@
 """GIS review: a GeoPackage (pyogrio) with the plan's layers.
 
-Layers ``survey_area``, ``flight_lines`` (LineStringZ), ``camera_stations`` (PointZ),
-``footprints`` (with their strip and pass), ``no_fly`` (when given), ``promise_gaps`` (where
+Layers ``survey_area``, ``flight_lines`` (LineStringZ, a vertex at every waypoint, Z in the
+stations' frame, said by ``z_reference``), ``camera_stations`` (PointZ), ``footprints`` (with
+their strip and pass), ``no_fly`` (always; empty without zones), ``promise_gaps`` (where
 the overlap promise is not kept, when anywhere) and a non-spatial ``plan_summary`` (key, value).
 CRS: the plan's UTM zone (lengths and areas measure right in QGIS) or EPSG:4326.
 Heights name their reference: ``height_agl_m`` above ground, ``alt_rel_home_m`` above the
@@ -75,14 +76,13 @@ def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
     out["survey_area"] = gpd.GeoDataFrame(
         {"name": [plan.area.name], "area_m2": [plan.area.area_m2]},
         geometry=_reproject(plan, np.array([plan.area.utm]), crs)[0], crs=crs_name)
-    lines = []
-    for fl in plan.flights:
-        lines.append(shapely.linestrings(np.asarray(fl.path)))
-    lines = shapely.force_3d(_reproject(plan, np.array(lines, dtype=object), crs)[0], plan.height_m)
+    lines = np.array([_line_3d(plan, fl, crs) for fl in plan.flights], dtype=object)
+    frame = "AMSL (the DEM's datum)" if st.alt_amsl_m is not None else "above the take-off point"
     out["flight_lines"] = gpd.GeoDataFrame(
         {"flight": [f.number for f in plan.flights], "length_m": [f.length_m for f in plan.flights],
          "time_min": [f.time_s / 60 for f in plan.flights],
-         "first_seq": [f.first + 1 for f in plan.flights], "last_seq": [f.last + 1 for f in plan.flights]},
+         "first_seq": [f.first + 1 for f in plan.flights], "last_seq": [f.last + 1 for f in plan.flights],
+         "z_reference": [frame] * len(plan.flights)},
         geometry=lines, crs=crs_name)
     out["camera_stations"] = gpd.GeoDataFrame(station_table(plan), geometry=pts, crs=crs_name)
     fps, _ = _reproject(plan, plan.footprints(), crs)
@@ -100,7 +100,33 @@ def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
     if plan.settings.no_fly is not None and not plan.settings.no_fly.is_empty:
         nf, _ = _reproject(plan, np.array([plan.settings.no_fly]), crs)
         out["no_fly"] = gpd.GeoDataFrame({"name": ["no-fly"]}, geometry=nf, crs=crs_name)
+    else:  # always there, empty without zones, so a project's styles and joins find it
+        out["no_fly"] = gpd.GeoDataFrame({"name": np.array([], dtype=object)}, geometry=[], crs=crs_name)
     return out
+
+
+def _line_3d(plan, fl, crs: str):
+    """A flight's line with a vertex at every waypoint (the terrain-following ones too) and
+    the altitudes of the stations' frame: AMSL over a DEM, else above the take-off point.
+    It starts and ends at home on the ground, so the climb and the descent are drawn."""
+    segs = [s for s in plan.segments if s.flight == fl.number]
+    path = [tuple(p) for p in fl.path]
+    pts: list[tuple[float, float, float]] = [(*path[0], 0.0)]
+    k, z = 1, segs[0].profile[0][2]
+    for s in segs:
+        i = next(j for j in range(k, len(path)) if path[j] == s.start)
+        pts += [(*p, z) for p in path[k:i]]
+        pts += [tuple(v) for v in s.profile]
+        z = s.profile[-1][2]
+        k = next(j for j in range(i, len(path)) if path[j] == s.end) + 1
+    pts += [(*p, z) for p in path[k:-1]] + [(*path[-1], 0.0)]
+    xyz = np.asarray(pts, dtype=float)
+    if plan.stations.alt_amsl_m is not None:
+        xyz[:, 2] += plan.home_ground_m
+    line2d, _ = _reproject(plan, np.array([shapely.linestrings(xyz[:, :2])], dtype=object), crs)
+    if shapely.get_num_geometries(line2d[0]) == 1 and shapely.get_num_coordinates(line2d[0]) == len(xyz):
+        return shapely.linestrings(np.column_stack([shapely.get_coordinates(line2d[0]), xyz[:, 2]]))
+    return shapely.force_3d(line2d[0], float(np.median(xyz[:, 2])))  # split at the antimeridian
 
 
 def summary_table(plan) -> pd.DataFrame:
@@ -126,7 +152,8 @@ def write(plan, path, crs: str = "utm") -> None:
 def _write(plan, path, crs: str) -> None:
     try:
         for name, df in frames(plan, crs).items():
-            pyogrio.write_dataframe(df, path, layer=name, driver="GPKG", append=False)
+            kw = {"geometry_type": "MultiPolygon"} if df.empty else {}
+            pyogrio.write_dataframe(df, path, layer=name, driver="GPKG", append=False, **kw)
         pyogrio.write_dataframe(summary_table(plan), path, layer="plan_summary", driver="GPKG")
     except ExportError:
         raise
