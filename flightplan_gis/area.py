@@ -559,8 +559,9 @@ def _plain_geojson(data: bytes):
 def _plain_kml(data: bytes):
     import xml.etree.ElementTree as ET
 
-    if b"<!doctype" in data[:65536].lower() or b"<!entity" in data.lower():
-        return None
+    low = data.lower()
+    if b"<!doctype" in low or b"<!entity" in low:
+        return None  # GDAL's path refuses it with the reason
     root = ET.fromstring(data)
     kml = "{http://www.opengis.net/kml/2.2}"
     if not root.tag.startswith(kml):

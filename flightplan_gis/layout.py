@@ -373,7 +373,7 @@ def order_segments(segments: list[Segment], start_uv=None) -> list[tuple[int, bo
 
     Each cell can be entered at either end of its first or its last line; the next cell is
     the one with the nearest entry (ties: the lowest cell, then from its first line, then
-    forward). The search is vectorised over the cells left.
+    forward), found in a grid of buckets (:class:`_NearestEntry`).
     """
     if not segments:
         return []

@@ -127,6 +127,20 @@ class Flight:
     time_s: float
 
 
+def footprint_corners(x, y, grid_heading_deg, half_along, half_across) -> np.ndarray:
+    """(n, 4, 2) corners of rectangles centred on (x, y), turned to the grid headings, with
+    the given half sizes along and across the track (arrays or scalars)."""
+    hu, hv = np.asarray(half_along, dtype=float)[..., None], np.asarray(half_across, dtype=float)[..., None]
+    a = np.radians(np.asarray(grid_heading_deg, dtype=float))[:, None]
+    s, c = np.sin(a), np.cos(a)
+    # along unit (s, c), across unit (-c, s)
+    du = np.array([1, 1, -1, -1], dtype=float)[None, :] * hu
+    dv = np.array([1, -1, -1, 1], dtype=float)[None, :] * hv
+    px = np.asarray(x, dtype=float)[:, None] + du * s - dv * c
+    py = np.asarray(y, dtype=float)[:, None] + du * c + dv * s
+    return np.stack([px, py], axis=-1)
+
+
 @dataclass(frozen=True)
 class FlightPlan:
     area: SurveyArea
@@ -180,15 +194,7 @@ class FlightPlan:
     def footprint_corners(self) -> np.ndarray:
         """(n, 4, 2) UTM corners of every station's nadir footprint on flat ground."""
         hu, hv = self.footprint_half_sizes()
-        hu, hv = hu[:, None], hv[:, None]
-        a = np.radians(self.stations.grid_heading_deg)
-        s, c = np.sin(a), np.cos(a)
-        # along unit (s, c), across unit (-c, s)
-        du = np.array([1, 1, -1, -1], dtype=float)[None, :] * hu
-        dv = np.array([1, -1, -1, 1], dtype=float)[None, :] * hv
-        x = self.stations.x[:, None] + du * s[:, None] - dv * c[:, None]
-        y = self.stations.y[:, None] + du * c[:, None] + dv * s[:, None]
-        return np.stack([x, y], axis=-1)
+        return footprint_corners(self.stations.x, self.stations.y, self.stations.grid_heading_deg, hu, hv)
 
     def footprints(self) -> np.ndarray:
         """Footprint polygons (UTM), one per station, in station order (shapely array)."""
@@ -371,6 +377,7 @@ class Sequence:
     run: np.ndarray  # index into runs
     pass_no: np.ndarray
     runs: tuple[Run, ...]
+    offset: np.ndarray  # distance of each station from its run's first station (m)
 
 
 def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
@@ -439,9 +446,10 @@ def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
         strip_offset += p.strips
         line_offset += len(order)
         pos_xy = (float(x[-1]), float(y[-1]))
-    return Sequence(np.concatenate(xs), np.concatenate(ys), np.concatenate(strips).astype(int),
-                    np.concatenate(heads), np.concatenate(run_ids).astype(int), np.concatenate(pass_ids),
-                    tuple(runs))
+    x, y, run = np.concatenate(xs), np.concatenate(ys), np.concatenate(run_ids).astype(int)
+    first = np.array([r.first for r in runs])[run]
+    return Sequence(x, y, np.concatenate(strips).astype(int), np.concatenate(heads), run, np.concatenate(pass_ids),
+                    tuple(runs), np.hypot(x - x[first], y - y[first]))
 
 
 @dataclass(frozen=True)
@@ -619,8 +627,7 @@ def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Geomet
     if dem is None:
         return Altitudes(np.full(n, height), np.full(n, height), None, None, None, flat, speed, ())
     epsg = area.utm_epsg
-    first = np.array([r.first for r in runs])
-    offset = np.hypot(seq.x - seq.x[first[seq.run]], seq.y - seq.y[first[seq.run]])
+    offset = seq.offset
     ground = dem.sample_checked(seq.x, seq.y, epsg, "camera stations")
     home_ground = float(dem.sample_checked([home_xy[0]], [home_xy[1]], epsg, "home point")[0])
     step = terrain_mod.profile_step(dem)
@@ -665,7 +672,7 @@ def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Geomet
     agl = alt_amsl - ground
     if np.any(agl <= 0):
         raise InputError("at this height the aircraft would be below the ground somewhere; fly higher")
-    top = _highest_above_ground(seq, alt_amsl, agl, dem, epsg, settings, g)
+    top = _highest_above_ground(seq, alt_amsl, agl, dem, epsg, g)
     if top > settings.height_warning_m and top > height + 1e-6:
         warnings.append(
             f"over the terrain the aircraft reaches {top:.0f} m above the ground under its footprints (the "
@@ -675,20 +682,14 @@ def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Geomet
     return Altitudes(agl, alt_amsl - home_ground, ground, alt_amsl, home_ground, profiles, speed, tuple(warnings))
 
 
-def _highest_above_ground(seq: Sequence, alt_amsl, agl, dem, epsg: int, settings: PlanSettings, g: Geometry):
+def _highest_above_ground(seq: Sequence, alt_amsl, agl, dem, epsg: int, g: Geometry) -> float:
     """The greatest height above the ground any station reaches over the lowest ground under
     its footprint (the station and its four corners on the DEM)."""
-    setup_along, setup_across = float(g.footprint_along_m), float(g.footprint_across_m)
     scale = agl / float(g.height_m)  # footprints grow with the height above the ground
-    hu, hv = 0.5 * setup_along * scale, 0.5 * setup_across * scale
-    a = np.radians(seq.heading)
-    s_, c_ = np.sin(a), np.cos(a)
-    lowest = alt_amsl - agl
-    for du, dv in ((1, 1), (1, -1), (-1, -1), (-1, 1)):
-        x = seq.x + du * hu * s_ - dv * hv * c_
-        y = seq.y + du * hu * c_ + dv * hv * s_
-        z = dem.sample(x, y, epsg)
-        lowest = np.fmin(lowest, z)  # outside the DEM (NaN): the station's own ground
+    corners = footprint_corners(seq.x, seq.y, seq.heading, 0.5 * float(g.footprint_along_m) * scale,
+                                0.5 * float(g.footprint_across_m) * scale)
+    z = dem.sample(corners[..., 0].ravel(), corners[..., 1].ravel(), epsg).reshape(-1, 4)
+    lowest = np.fmin(alt_amsl - agl, np.nanmin(np.where(np.isnan(z), np.inf, z), axis=1))  # NaN: off the DEM
     return float(np.max(alt_amsl - lowest))
 
 
@@ -727,8 +728,7 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
     lo = np.array([x[3] for x in leads])
     # distance flown before each run's first station (the out leg from home excluded)
     before = np.concatenate([[0.0], np.cumsum(li[:-1] + run_len[:-1] + lo[:-1])]) + np.cumsum(transit) + li
-    first = np.array([r.first for r in runs])
-    offset = np.hypot(seq.x - seq.x[first[seq.run]], seq.y - seq.y[first[seq.run]])
+    offset = seq.offset
     line = np.array([r.line for r in runs])
     t_station = (before[seq.run] + offset) / speed + (line[seq.run] - line[0]) * settings.turn_s
     flights_idx = _split_flights(seq.x, seq.y, t_station, home_xy, speed, settings, router)

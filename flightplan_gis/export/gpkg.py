@@ -76,7 +76,10 @@ def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
     out["survey_area"] = gpd.GeoDataFrame(
         {"name": [plan.area.name], "area_m2": [plan.area.area_m2]},
         geometry=_reproject(plan, np.array([plan.area.utm]), crs)[0], crs=crs_name)
-    lines = np.array([_line_3d(plan, fl, crs) for fl in plan.flights], dtype=object)
+    by_flight: dict[int, list] = {}
+    for seg in plan.segments:
+        by_flight.setdefault(seg.flight, []).append(seg)
+    lines = np.array([_line_3d(plan, fl, by_flight[fl.number], crs) for fl in plan.flights], dtype=object)
     frame = "AMSL (the DEM's datum)" if st.alt_amsl_m is not None else "above the take-off point"
     out["flight_lines"] = gpd.GeoDataFrame(
         {"flight": [f.number for f in plan.flights], "length_m": [f.length_m for f in plan.flights],
@@ -105,11 +108,11 @@ def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
     return out
 
 
-def _line_3d(plan, fl, crs: str):
-    """A flight's line with a vertex at every waypoint (the terrain-following ones too) and
-    the altitudes of the stations' frame: AMSL over a DEM, else above the take-off point.
-    It starts and ends at home on the ground, so the climb and the descent are drawn."""
-    segs = [s for s in plan.segments if s.flight == fl.number]
+def _line_3d(plan, fl, segs, crs: str):
+    """A flight's line (``segs``: its photo runs) with a vertex at every waypoint (the
+    terrain-following ones too) and the altitudes of the stations' frame: AMSL over a DEM,
+    else above the take-off point. It starts and ends at home on the ground, so the climb and
+    the descent are drawn."""
     path = [tuple(p) for p in fl.path]
     pts: list[tuple[float, float, float]] = [(*path[0], 0.0)]
     k, z = 1, segs[0].profile[0][2]
