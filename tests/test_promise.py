@@ -37,6 +37,28 @@ def written_promise(plan, tmp_path, points=40_000):
 def test_needed_views_are_floor_of_the_overlap():
     # 1 / (1 - 0.8) is 4.999... in floating point: the promise is still 5
     assert (needed(0.8), needed(0.6), needed(0.75), needed(0.3)) == (5, 2, 4, 1)
+    from flightplan_gis import photogrammetry as pg
+
+    assert [pg.promised_views(o) for o in (0.8, 0.6, 0.75, 0.3)] == [5, 2, 4, 1]  # the planner's own
+
+
+def _fewest_on_a_lattice(length, footprint, spacing, views, step=0.25, phases=64):
+    """By brute force: the fewest points of a lattice ``spacing`` apart (best of ``phases``
+    phases) such that every sample of [0, length] has ``views`` of them within half a
+    footprint. Samples every ``step`` m; the needed points of an interval are consecutive."""
+    pts = np.arange(0.0, length + step / 2, step)
+    best = None
+    for ph in np.arange(phases) * spacing / phases:
+        lattice = ph + spacing * np.arange(-int(footprint / spacing) - 3, int(length / spacing) + int(footprint / spacing) + 4)
+        seen = np.abs(pts[:, None] - lattice[None, :]) <= footprint / 2
+        lo, hi = 0, len(lattice) - 1
+        while lo < hi and (seen[:, lo + 1 : hi + 1].sum(axis=1) >= views).all():
+            lo += 1
+        while hi > lo and (seen[:, lo : hi].sum(axis=1) >= views).all():
+            hi -= 1
+        n = hi - lo + 1
+        best = n if best is None else min(best, n)
+    return best
 
 
 @pytest.mark.parametrize("deg", [0, 30, 45])
@@ -49,6 +71,12 @@ def test_rectangle_1000_by_100_four_strips_at_the_bound(deg, p4rtk, tmp_path):
     p = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, long_side="along"))
     assert p.strips == 4
     assert p.images <= 1.03 * p.images_lower_bound
+    # the bound against brute force: the fewest strips, and stations a strip, that give every
+    # point 2 strips and 5 images of one strip within half a footprint
+    g = p.geometry
+    strips = _fewest_on_a_lattice(100.0, float(g.footprint_across_m), float(g.line_spacing_m), 2)
+    per_strip = _fewest_on_a_lattice(1000.0, float(g.footprint_along_m), float(g.base_m), 5)
+    assert p.strips == strips and p.images_lower_bound == strips * per_strip
     share, _ = written_promise(p, tmp_path)
     assert share == 1.0 and p.coverage["promised"] == 1.0
     outside = length_outside([shapely.LineString(f.path) for f in p.flights], area.utm)
