@@ -299,3 +299,9 @@ def test_missions_turn_the_aircraft_for_the_planned_sensor_side(side, tmp_path, 
     with zipfile.ZipFile(tmp_path / "paddock_with_dam_wpml.kmz") as z:
         wpml = z.read("wpmz/waylines.wpml").decode()
     assert ("smoothTransition" in wpml) == (side == "along")
+    if side == "along":
+        import re
+
+        angles = [float(a) for a in re.findall(r"<wpml:waypointHeadingAngle>([-0-9.]+)<", wpml)]
+        for k, b in enumerate(bearing):  # each photo line's start waypoint
+            assert abs((angles[2 * k] - (b + turn) + 180) % 360 - 180) < 0.1
