@@ -32,6 +32,19 @@ _REQUIRED = {
     "source": str,
 }
 _OPTIONAL = {"min_interval_s": (int, float), "weight_g": (int, float)}
+_DJI = {"dji_payload": list, "dji_aircraft": list}
+
+#: The DJI aircraft whose DJI Pilot 2 flies WPML missions: key -> (name, droneEnumValue,
+#: droneSubEnumValue), from DJI's Cloud API documentation (DJI WPML common elements and
+#: the product type enumeration, github.com/dji-sdk/Cloud-API-Doc).
+DJI_AIRCRAFT = {
+    "m3e": ("DJI Mavic 3 Enterprise", 77, 0),
+    "m3m": ("DJI Mavic 3 Multispectral", 77, 2),
+    "m30": ("DJI Matrice 30", 67, 0),
+    "m30t": ("DJI Matrice 30T", 67, 1),
+    "m300": ("DJI Matrice 300 RTK", 60, 0),
+    "m350": ("DJI Matrice 350 RTK", 89, 0),
+}
 
 
 @dataclass(frozen=True)
@@ -51,6 +64,10 @@ class Camera:
     source: str
     min_interval_s: float | None = None
     weight_g: float | None = None
+    #: DJI WPML: the payload's (payloadEnumValue, payloadSubEnumValue) and the aircraft
+    #: (keys of DJI_AIRCRAFT) that carry it; empty for cameras DJI Pilot 2 does not fly
+    dji_payload: tuple[int, int] | None = None
+    dji_aircraft: tuple[str, ...] = ()
 
     @property
     def pixel_pitch_mm(self) -> float:
@@ -94,6 +111,8 @@ class Camera:
             "focal_mm": list(self.focal_mm),
             "min_interval_s": self.min_interval_s,
             "weight_g": self.weight_g,
+            "dji_payload": list(self.dji_payload) if self.dji_payload else None,
+            "dji_aircraft": list(self.dji_aircraft),
             "crop_factor": round(self.crop_factor, 3),
             "equivalent_focal_mm": [round(self.equivalent_focal_mm(f), 1) for f in self.focal_mm],
             "source": self.source,
@@ -118,7 +137,8 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
     for key, kind in _OPTIONAL.items():
         if key in raw and (isinstance(raw[key], bool) or not isinstance(raw[key], kind)):
             raise CameraError(f"{where}: camera {label!r} field {key!r} must be a number, got {raw[key]!r}")
-    unknown = set(raw) - set(_REQUIRED) - set(_OPTIONAL)
+    _check_dji(raw, where, label)
+    unknown = set(raw) - set(_REQUIRED) - set(_OPTIONAL) - set(_DJI)
     if unknown:
         raise CameraError(f"{where}: camera {label!r} has unknown field(s) {', '.join(sorted(unknown))}")
     name = raw["name"].strip()
@@ -148,7 +168,25 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
         source=raw["source"],
         min_interval_s=float(raw["min_interval_s"]) if "min_interval_s" in raw else None,
         weight_g=float(raw["weight_g"]) if "weight_g" in raw else None,
+        dji_payload=tuple(raw["dji_payload"]) if "dji_payload" in raw else None,
+        dji_aircraft=tuple(raw.get("dji_aircraft", ())),
     )
+
+
+def _check_dji(raw: dict, where: str, label: str) -> None:
+    """``dji_payload = [type, sub_type]`` and ``dji_aircraft = ["m300", ...]`` come together."""
+    if ("dji_payload" in raw) != ("dji_aircraft" in raw):
+        raise CameraError(f"{where}: camera {label!r}: give dji_payload and dji_aircraft together, or neither")
+    if "dji_payload" not in raw:
+        return
+    pay, craft = raw["dji_payload"], raw["dji_aircraft"]
+    if (not isinstance(pay, list) or len(pay) != 2
+            or any(isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 1_000_000 for v in pay)):
+        raise CameraError(f"{where}: camera {label!r} field 'dji_payload' must be [payloadEnumValue, payloadSubEnumValue]")
+    bad = [c for c in craft if c not in DJI_AIRCRAFT] if isinstance(craft, list) else [craft]
+    if bad or not craft:
+        raise CameraError(f"{where}: camera {label!r} field 'dji_aircraft' must list some of "
+                          f"{', '.join(DJI_AIRCRAFT)}, got {bad or craft!r}")
 
 
 def parse_cameras(text: str, where: str) -> list[Camera]:

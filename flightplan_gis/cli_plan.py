@@ -5,12 +5,15 @@ from __future__ import annotations
 import json
 import sys
 
-
+from .camera import DJI_AIRCRAFT
 from .errors import InputError
 from .export import FORMATS, parse_formats
+from .export.common import FIRMWARE
 
 
 def add_plan_commands(sub) -> None:
+    from .cli import _number
+
     p = sub.add_parser("plan", help="plan a survey area: strips, camera stations, outputs")
     _add_plan_args(p)
     o = p.add_argument_group("output")
@@ -20,7 +23,18 @@ def add_plan_commands(sub) -> None:
     o.add_argument("--crs", choices=("utm", "wgs84"), default="utm", help="GeoPackage CRS (default the plan's UTM zone)")
     o.add_argument("--alt-frame", choices=("home", "amsl", "terrain"), default="home",
                    help=".plan and WPL altitudes: relative to home (frame 3, default), AMSL (frame 0, needs --dem) "
-                        "or terrain (frame 10)")
+                        "or above the terrain (frame 10 for ArduPilot; for PX4 computed from --dem)")
+    o.add_argument("--gpkg-frame", choices=("home", "amsl", "terrain"),
+                   help="GeoPackage Z: above home, AMSL (needs --dem) or above the terrain "
+                        "(default: AMSL with --dem, else above home)")
+    o.add_argument("--firmware", choices=tuple(FIRMWARE), default="px4",
+                   help=".plan autopilot: px4 (default) or ardupilot (QGroundControl's firmwareType)")
+    o.add_argument("--qgc-survey", action="store_true",
+                   help="write the .plan's photo lines as QGroundControl's editable Survey item")
+    o.add_argument("--drone", choices=tuple(DJI_AIRCRAFT),
+                   help="DJI aircraft of the WPML mission (default: the camera's only one)")
+    o.add_argument("--home-alt", type=_number("home elevation (m)", -500, 9000), metavar="M",
+                   help="the take-off point's ground elevation AMSL (m) for the missions, when no --dem gives it")
     o.add_argument("--footprints", default="auto", metavar="all|none|N",
                    help="KML footprints: all, none, or every Nth (default: all up to 5000, thinned beyond)")
     p.set_defaults(func=cmd_plan)
@@ -194,6 +208,30 @@ class Progress:
             self.console.log(f"[bold]{stage}[/bold] {detail}")
 
 
+def _mission(args, plan):
+    from .export.common import MissionOptions
+
+    if args.home_alt is not None and plan.home_ground_m is not None:
+        raise InputError("--home-alt is for plans without --dem: the DEM gives the take-off point's elevation "
+                         f"({plan.home_ground_m:.1f} m); leave --home-alt out")
+    return MissionOptions(drone=args.drone, firmware=args.firmware, home_alt_m=args.home_alt,
+                          qgc_survey=args.qgc_survey)
+
+
+def _not_writable(plan, mission) -> str | None:
+    """``--format all`` means every format this plan can be written to. A DJI WPML mission
+    needs a camera DJI Pilot 2 flies (and the aircraft, where the camera has several): the
+    reason when it cannot be written, so the others are and a note says why (naming ``wpml``
+    itself makes it an error)."""
+    from .export import wpml
+
+    try:
+        wpml.aircraft(plan, mission.drone)
+    except InputError as exc:
+        return str(exc)
+    return None
+
+
 def cmd_plan(args) -> int:
     from .export import _footprint_step, write_outputs
 
@@ -207,9 +245,15 @@ def cmd_plan(args) -> int:
     progress("footprints", f"{plan.images:,} stations on {plan.strips} strips, coverage checked")
     written = []
     if args.out:
+        mission = _mission(args, plan)
+        left_out = _not_writable(plan, mission) if args.format.strip().lower() == "all" else None
+        if left_out:
+            formats = [f for f in formats if f != "wpml"]
         progress("writing", f"{len(formats)} format(s) into {args.out}")
         written = write_outputs(plan, args.out, formats, crs=args.crs, footprints=args.footprints,
-                                alt_frame=args.alt_frame)
+                                alt_frame=args.alt_frame, gpkg_frame=args.gpkg_frame, mission=mission)
+        if left_out:
+            print(f"flightplan: note: no DJI WPML mission written: {left_out}", file=sys.stderr)
     if args.json:
         out = plan.summary()
         if written:

@@ -500,10 +500,34 @@ def _figures(setup: ImagingSetup, settings: PlanSettings):
     return height, g, target, speed, warnings
 
 
+#: A take-off point farther from the area than this is a typing error, not a plan.
+HOME_MAX_KM = 50.0
+
+
+def _distance_to_area_m(area: SurveyArea, lon: float, lat: float) -> float:
+    """How far a point is from the area: on the UTM grid near it, on the ellipsoid (to the
+    area's centre, less its radius) when it is far enough for the grid to mislead."""
+    from pyproj import Geod
+
+    c = area.utm.centroid
+    clon, clat = (float(v[0]) for v in area.lonlat([c.x], [c.y]))
+    _, _, d = Geod(ellps="WGS84").inv(clon, clat, lon, lat)
+    radius = shapely.hausdorff_distance(c, area.utm)
+    if d > radius + 2 * HOME_MAX_KM * 1000:
+        return d - radius
+    return area.utm.distance(shapely.Point(*(float(v[0]) for v in area.xy([lon], [lat]))))
+
+
 def _home(area: SurveyArea, settings: PlanSettings):
     if settings.home_lonlat is None:
         return None
-    hx, hy = area.xy([settings.home_lonlat[0]], [settings.home_lonlat[1]])
+    lon, lat = settings.home_lonlat
+    far = _distance_to_area_m(area, lon, lat)
+    if not far <= HOME_MAX_KM * 1000:
+        raise InputError(
+            f"the home point ({lat:.5f}, {lon:.5f}) is {far / 1000:,.0f} km from the area; a take-off point must be "
+            f"within {HOME_MAX_KM:g} km of it (is --home given as LAT,LON?)")
+    hx, hy = area.xy([lon], [lat])
     home_xy = (float(hx[0]), float(hy[0]))
     no_fly = settings.no_fly
     if no_fly is not None and not no_fly.is_empty and no_fly.contains(shapely.Point(home_xy)):

@@ -48,8 +48,8 @@ from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.export import write_outputs
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.setup import ImagingSetup
-cam = CameraDatabase.load(use_user_file=False).get("DJI Phantom 4 RTK")
-p = plan_survey(SurveyArea.read(r"{SAMPLES / 'paddock_with_dam.kml'}"), ImagingSetup(cam, 8.8, epoch_s=2.5),
+cam = CameraDatabase.load(use_user_file=False).get("DJI Mavic 3 Enterprise")
+p = plan_survey(SurveyArea.read(r"{SAMPLES / 'paddock_with_dam.kml'}"), ImagingSetup(cam, 12.29, epoch_s=2.5),
                 PlanSettings(gsd_m=0.02, endurance_min=12))
 files = write_outputs(p, r"{tmp_path}", ["kml", "kmz", "csv", "qgc", "wpl", "litchi", "wpml"])
 print(p.images, len(files))

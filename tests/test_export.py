@@ -18,6 +18,7 @@ from flightplan_gis.setup import ImagingSetup
 from tests.conftest import SAMPLES
 
 ALL = ["kml", "kmz", "gpkg", "csv", "qgc", "wpl", "litchi", "wpml"]
+NOT_DJI = [f for f in ALL if f != "wpml"]  # the Canon flies no DJI WPML mission
 
 
 @pytest.fixture(scope="module")
@@ -30,11 +31,15 @@ def plans(db):
 
 
 @pytest.fixture(scope="module")
-def written(plans, tmp_path_factory):
+def written(plans, tmp_path_factory, db):
+    """Every format of the two samples: WPML with the DJI camera it needs, the rest with the
+    thesis's Canon."""
     res = {}
     for name, plan in plans.items():
         d = tmp_path_factory.mktemp(name)
-        res[name] = (plan, d, write_outputs(plan, d, ALL))
+        res[name] = (plan, d, write_outputs(plan, d, NOT_DJI))
+        dji = plan_survey(plan.area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=30))
+        res[name + "_dji"] = (dji, d, write_outputs(dji, d, ["wpml"]))
     return res
 
 
@@ -93,9 +98,10 @@ def test_kml_styles_shared_and_modes(written):
     root = ET.parse(d / "football_field.kml").getroot()
     ns = {"k": "http://www.opengis.net/kml/2.2"}
     doc = root.find("k:Document", ns)
-    assert len(doc.findall("k:Style", ns)) == 5  # one a kind, at Document level
-    pts = root.findall(".//k:Point", ns)
+    assert len(doc.findall("k:Style", ns)) == 6  # one a kind (area, lines, stations, footprints, no-fly, home)
+    pts = root.findall(".//k:Folder[k:name='Camera stations']//k:Point", ns)
     assert len(pts) == plan.images
+    assert len(root.findall(".//k:Point", ns)) == plan.images + 1  # and the home
     assert all(p.find("k:altitudeMode", ns).text == "relativeToGround" and p.find("k:extrude", ns).text == "1"
                for p in pts)
     assert "relativeToGround" in doc.find("k:description", ns).text
@@ -168,7 +174,7 @@ def test_litchi_splits_over_99_waypoints(plans, tmp_path):
 
 
 def test_wpml_kmz(written):
-    plan, d, _ = written["football_field"]
+    plan, d, _ = written["football_field_dji"]
     with zipfile.ZipFile(d / "football_field_wpml.kmz") as z:
         assert sorted(z.namelist()) == ["wpmz/template.kml", "wpmz/waylines.wpml"]
         root = ET.fromstring(z.read("wpmz/waylines.wpml"))
@@ -181,7 +187,7 @@ def test_wpml_kmz(written):
     assert [int(p.find("wpml:index", ns).text) for p in pms] == list(range(len(pms)))
     assert root.find(".//wpml:executeHeightMode", ns).text == "relativeToStartPoint"
     ids = [int(e.text) for e in root.findall(".//wpml:actionGroupId", ns)]
-    assert len(ids) == len(set(ids)) == len(plan.segments)
+    assert len(ids) == len(set(ids)) == len(plan.segments) + 1  # a photo group a segment, the gimbal to nadir
 
 
 def test_csv_station_list(written):
@@ -211,7 +217,13 @@ def test_unwritable_output_is_one_error(plans, tmp_path):
         write_outputs(plans["football_field"], blocker, ["csv"])
 
 
-def test_failed_run_leaves_no_partial_files(plans, tmp_path, monkeypatch):
+@pytest.fixture(scope="module")
+def dji_plan(db):
+    area = SurveyArea.read(SAMPLES / "football_field.kml")
+    return plan_survey(area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=30))
+
+
+def test_failed_run_leaves_no_partial_files(dji_plan, tmp_path, monkeypatch):
     from flightplan_gis.export import wpml
 
     def boom(*a, **k):
@@ -220,13 +232,14 @@ def test_failed_run_leaves_no_partial_files(plans, tmp_path, monkeypatch):
     monkeypatch.setattr(wpml, "write", boom)
     (tmp_path / "keep.txt").write_text("old")
     with pytest.raises(ExportError):
-        write_outputs(plans["football_field"], tmp_path, ALL)
+        write_outputs(dji_plan, tmp_path, ALL)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
 
 
-def test_outputs_are_byte_identical_across_runs(plans, tmp_path):
-    a = write_outputs(plans["football_field"], tmp_path / "a", ALL)
-    b = write_outputs(plans["football_field"], tmp_path / "b", ALL)
+def test_outputs_are_byte_identical_across_runs(dji_plan, tmp_path):
+    a = write_outputs(dji_plan, tmp_path / "a", ALL)
+    b = write_outputs(dji_plan, tmp_path / "b", ALL)
+    assert len(a) == len(ALL)
     for x, y in zip(a, b):
         assert x.read_bytes() == y.read_bytes(), x.name
 
@@ -235,7 +248,8 @@ def test_turnaround_waypoints_in_missions(db, tmp_path):
     from pymavlink import mavwp
 
     area = SurveyArea.read(SAMPLES / "football_field.kml")
-    plan = plan_survey(area, ImagingSetup(db.get("Canon EOS 6D"), 24), PlanSettings(height_m=30, turnaround_m=20))
+    plan = plan_survey(area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29),
+                       PlanSettings(height_m=30, turnaround_m=20))
     write_outputs(plan, tmp_path, ["wpl", "litchi", "wpml"])
     loader = mavwp.MAVWPLoader()
     loader.load(str(tmp_path / "football_field.waypoints"))
@@ -248,9 +262,11 @@ def test_turnaround_waypoints_in_missions(db, tmp_path):
     with zipfile.ZipFile(tmp_path / "football_field_wpml.kmz") as z:
         root = ET.fromstring(z.read("wpmz/waylines.wpml"))
     ns = {"wpml": "http://www.dji.com/wpmz/1.0.2"}
-    starts = [int(e.text) for e in root.findall(".//wpml:actionGroupStartIndex", ns)]
-    ends = [int(e.text) for e in root.findall(".//wpml:actionGroupEndIndex", ns)]
-    assert starts[0] == 1 and ends[0] == 2
+    groups = [g for g in root.iter("{http://www.dji.com/wpmz/1.0.2}actionGroup")
+              if g.findtext("wpml:actionTrigger/wpml:actionTriggerType", namespaces=ns) == "multipleDistance"]
+    starts = [int(g.findtext("wpml:actionGroupStartIndex", namespaces=ns)) for g in groups]
+    ends = [int(g.findtext("wpml:actionGroupEndIndex", namespaces=ns)) for g in groups]
+    assert starts[0] == 1 and ends[0] == 2  # the run-in waypoint 0 takes no photos
 
 
 def test_gpkg_in_wgs84(plans, tmp_path):
@@ -277,7 +293,8 @@ def test_missions_turn_the_aircraft_for_the_planned_sensor_side(side, tmp_path, 
     from flightplan_gis.setup import ImagingSetup
 
     p = plan_survey(SurveyArea.read(SAMPLES / "paddock_with_dam.kml"),
-                    ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5), PlanSettings(gsd_m=0.02, long_side=side))
+                    ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29, epoch_s=2.5),
+                    PlanSettings(gsd_m=0.02, long_side=side))
     write_outputs(p, tmp_path, ["qgc", "litchi", "wpml"])
     turn = 90.0 if side == "along" else 0.0
     geod = Geod(ellps="WGS84")

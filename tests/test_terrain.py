@@ -19,6 +19,7 @@ from flightplan_gis.errors import InputError, TerrainError
 from flightplan_gis.export import write_outputs
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.setup import ImagingSetup
+from flightplan_gis.export.common import MissionOptions
 from flightplan_gis.terrain import Dem, douglas_peucker
 from tests.conftest import SAMPLES
 from tests.helpers import EPSG, ORIGIN, area_from_metres, imaging_setup, rotated_rect
@@ -90,10 +91,10 @@ def test_douglas_peucker_bound():
     assert np.max(np.abs(np.interp(s, s[keep], z[keep]) - z)) <= 2.0 + 1e-9
 
 
-def test_heights_round_trip_through_every_export(hill_plans, tmp_path):
+def test_heights_round_trip_through_every_export(hill_plans, tmp_path, db):
     p = hill_plans["follow"]
     st = p.stations
-    files = write_outputs(p, tmp_path, ["kml", "gpkg", "csv", "qgc", "wpl", "litchi", "wpml"])
+    files = write_outputs(p, tmp_path, ["kml", "gpkg", "csv", "qgc", "wpl", "litchi"])
     home = p.home_ground_m
     # KML: absolute, the DEM's elevations
     ns = {"k": "http://www.opengis.net/kml/2.2"}
@@ -123,17 +124,25 @@ def test_heights_round_trip_through_every_export(hill_plans, tmp_path):
     # Litchi above take-off, WPML relative to the start point
     lit = sorted(f for f in files if f.name.endswith("_litchi.csv"))
     assert float(list(csv.reader(open(lit[0])))[1][2]) == pytest.approx(st.alt_amsl_m[0] - home, abs=0.01)
-    with zipfile.ZipFile(tmp_path / "hill_site_wpml.kmz") as zf:
+    # WPML (the Phantom 4 RTK flies none: the same plan with the Mavic 3 Enterprise)
+    from flightplan_gis.setup import ImagingSetup as Setup
+
+    m3e = plan_survey(p.area, Setup(db.get("DJI Mavic 3 Enterprise"), 12.29, epoch_s=2.5), p.settings)
+    write_outputs(m3e, tmp_path / "dji", ["wpml"])
+    with zipfile.ZipFile(tmp_path / "dji" / "hill_site_wpml.kmz") as zf:
         w = ET.fromstring(zf.read("wpmz/waylines.wpml"))
     wns = {"wpml": "http://www.dji.com/wpmz/1.0.2"}
-    assert float(w.find(".//wpml:executeHeight", wns).text) == pytest.approx(st.alt_amsl_m[0] - home, abs=0.01)
+    heights = [float(e.text) for e in w.iter("{http://www.dji.com/wpmz/1.0.2}executeHeight")]
+    assert heights[0] == pytest.approx(m3e.stations.alt_amsl_m[0] - m3e.home_ground_m, abs=0.01)
+    assert len(set(heights)) > 3  # the terrain-following waypoints keep their own heights
+    assert w.find(".//wpml:takeOffRefPoint", wns).text.endswith(f",{m3e.home_ground_m:.2f}")
     # AMSL and terrain frames on request
     write_outputs(p, tmp_path / "amsl", ["qgc", "wpl"], alt_frame="amsl")
     a = [it for it in json.loads((tmp_path / "amsl" / "hill_site.plan").read_text())["mission"]["items"]
          if it["command"] == 16]
     assert a[0]["frame"] == 0 and a[0]["AltitudeMode"] == 2
     assert a[0]["params"][6] == pytest.approx(st.alt_amsl_m[0], abs=0.01)
-    write_outputs(p, tmp_path / "terr", ["qgc"], alt_frame="terrain")
+    write_outputs(p, tmp_path / "terr", ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="ardupilot"))
     t = [it for it in json.loads((tmp_path / "terr" / "hill_site.plan").read_text())["mission"]["items"]
          if it["command"] == 16]
     assert t[0]["frame"] == 10 and t[0]["params"][6] == 60
@@ -231,7 +240,7 @@ def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plan
     from flightplan_gis.export import write_outputs
 
     s = hill_plans["strip"]
-    write_outputs(s, tmp_path, ["qgc"], alt_frame="terrain")
+    write_outputs(s, tmp_path, ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="ardupilot"))
     items = json.loads((tmp_path / "hill_site.plan").read_text())["mission"]["items"]
     wps = [i for i in items if i["command"] == 16 and i["frame"] == 10]
     lat = np.array([w["params"][4] for w in wps])
@@ -261,6 +270,6 @@ def test_geopackage_lines_carry_every_waypoint_in_the_stations_frame(hill_plans,
     st = st[shapely.distance(st.geometry.values, shapely.Point(f.home_xy)) > 1e-6]  # home: the climb is vertical
     on = shapely.line_interpolate_point(line, shapely.line_locate_point(line, st.geometry.values))
     assert np.abs(shapely.get_coordinates(on, include_z=True)[:, 2] - st["alt_amsl_m"]).max() < 0.01
-    assert lines["z_reference"].iloc[0].startswith("AMSL")
+    assert "above mean sea level" in lines["z_reference"].iloc[0]
     nf = pyogrio.read_dataframe(tmp_path / "hill_site.gpkg", layer="no_fly")
     assert len(nf) == 0  # the layer is always there

@@ -94,7 +94,11 @@ def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
     return stale
 
 
-def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "auto", alt_frame: str = "home") -> list[Path]:
+def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "auto", alt_frame: str = "home",
+                  gpkg_frame: str | None = None, mission=None) -> list[Path]:
+    """``alt_frame``: the MAVLink missions' altitudes; ``gpkg_frame``: the GeoPackage's Z
+    (default AMSL over a DEM, else above home); ``mission``: the aircraft and take-off
+    settings of the mission files (:class:`MissionOptions`)."""
     from . import kml, litchi, qgc, stations_csv, wpl, wpml  # the GeoPackage's GDAL stack only when asked for
 
     out = Path(out_dir)
@@ -102,10 +106,19 @@ def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "a
         raise ExportError(f"--out {out} is a file, not a folder")
     from .common import check_frame
 
+    from .common import MissionOptions
+
+    mission = mission or MissionOptions()
     name = plan.area.name
     step = _footprint_step(plan, footprints)
-    if any(f in formats for f in ("qgc", "wpl")):
+    if any(f in formats for f in ("qgc", "wpl")):  # every input error before the first file
         check_frame(plan, alt_frame)
+    if "qgc" in formats:
+        qgc.frame_and_mode(plan, alt_frame, mission.firmware)
+    if "wpml" in formats:
+        wpml.aircraft(plan, mission.drone)
+    if "gpkg" in formats and gpkg_frame is not None:
+        check_frame(plan, gpkg_frame)
     jobs = []  # (final path, writer)
     flights = [f.number for f in plan.flights]
     for fmt in formats:
@@ -122,12 +135,12 @@ def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "a
     writers = {
         "kml": lambda p, f: kml.write(plan, p, footprint_step=step),
         "kmz": lambda p, f: kml.write(plan, p, footprint_step=step, kmz=True),
-        "gpkg": lambda p, f: _gpkg().write(plan, p, crs=crs),
+        "gpkg": lambda p, f: _gpkg().write(plan, p, crs=crs, alt_frame=gpkg_frame),
         "csv": lambda p, f: stations_csv.write(plan, p),
-        "qgc": lambda p, f: qgc.write(plan, p, flight=f[0], alt_frame=alt_frame),
-        "wpl": lambda p, f: wpl.write(plan, p, flight=f[0], alt_frame=alt_frame),
+        "qgc": lambda p, f: qgc.write(plan, p, flight=f[0], alt_frame=alt_frame, mission=mission),
+        "wpl": lambda p, f: wpl.write(plan, p, flight=f[0], alt_frame=alt_frame, mission=mission),
         "litchi": lambda p, f: litchi.write(plan, p, flight=f[0], part=f[1]),
-        "wpml": lambda p, f: wpml.write(plan, p, flight=f[0]),
+        "wpml": lambda p, f: wpml.write(plan, p, flight=f[0], mission=mission),
     }
     finals = [j[0] for j in jobs]
     stale = _stale_mission_files(out, name, formats, finals)

@@ -70,9 +70,61 @@ def yaw_is_track(plan) -> bool:
     return plan.setup.long_side != "along"
 
 
+def flight_line_xyz(plan, fl, segs, frame: str = "home") -> np.ndarray:
+    """A flight's line in the area's UTM frame with a vertex at every waypoint (the
+    terrain-following ones too), ``segs`` its photo runs in order. It starts and ends at home
+    on the ground, so the climb and the descent are drawn, and no vertex repeats the one
+    before it. Z in the altitude frame: above home, AMSL (the DEM's datum), or above the
+    ground under each vertex (the DEM's, or flat ground at the home's level)."""
+    path = [tuple(p) for p in fl.path]
+    pts: list[tuple[float, float, float]] = [(*path[0], 0.0)]
+    k, z = 1, segs[0].profile[0][2]
+    for s in segs:
+        i = next(j for j in range(k, len(path)) if path[j] == s.start)
+        pts += [(*p, z) for p in path[k:i]]
+        pts += [tuple(v) for v in s.profile]
+        z = s.profile[-1][2]
+        k = next(j for j in range(i, len(path)) if path[j] == s.end) + 1
+    pts += [(*p, z) for p in path[k:-1]] + [(*path[-1], 0.0)]
+    xyz = np.asarray(pts, dtype=float)
+    keep = np.ones(len(xyz), dtype=bool)
+    keep[1:] = np.any(np.diff(xyz, axis=0) != 0.0, axis=1)
+    xyz = xyz[keep]
+    if frame == "amsl":
+        xyz[:, 2] += plan.home_ground_m
+    elif frame == "terrain" and plan.settings.dem is not None and plan.home_ground_m is not None:
+        ground = plan.settings.dem.sample_checked(xyz[:, 0], xyz[:, 1], plan.area.utm_epsg, "flight line")
+        xyz[:, 2] += plan.home_ground_m - ground
+        xyz[[0, -1], 2] = 0.0  # take-off and landing on the ground
+    return xyz
+
+
 def ground_known(plan) -> bool:
     return plan.stations.ground_m is not None
 
+
+
+@dataclass(frozen=True)
+class MissionOptions:
+    """What the mission files need beyond the plan: the DJI aircraft (a key of
+    ``camera.DJI_AIRCRAFT``; None: the camera's only one), the MAVLink autopilot, the take-off
+    point's elevation AMSL where no DEM gives it, and QGroundControl's editable survey."""
+
+    drone: str | None = None
+    firmware: str = "px4"
+    home_alt_m: float | None = None
+    qgc_survey: bool = False
+
+
+#: MAVLink autopilots: name -> QGroundControl's firmwareType (MAV_AUTOPILOT)
+FIRMWARE = {"px4": 12, "ardupilot": 3}
+
+
+def home_amsl(plan, mission: MissionOptions | None) -> float | None:
+    """The take-off point's ground elevation AMSL: the DEM's, else the one given, else unknown."""
+    if plan.home_ground_m is not None:
+        return float(plan.home_ground_m)
+    return mission.home_alt_m if mission is not None else None
 
 
 #: Altitude frames for MAVLink missions: name -> (MAV_FRAME, QGroundControl AltitudeMode)

@@ -1,12 +1,14 @@
 """GIS review: a GeoPackage (pyogrio) with the plan's layers.
 
-Layers ``survey_area``, ``flight_lines`` (LineStringZ, a vertex at every waypoint, Z in the
-stations' frame, said by ``z_reference``), ``camera_stations`` (PointZ), ``footprints`` (with
+Layers ``survey_area``, ``flight_lines`` (LineStringZ, a vertex at every waypoint, home to
+home on the ground), ``camera_stations`` (PointZ), ``footprints`` (with
 their strip and pass), ``no_fly`` (always; empty without zones), ``promise_gaps`` (where
 the overlap promise is not kept, when anywhere) and a non-spatial ``plan_summary`` (key, value).
 CRS: the plan's UTM zone (lengths and areas measure right in QGIS) or EPSG:4326.
 Heights name their reference: ``height_agl_m`` above ground, ``alt_rel_home_m`` above the
-take-off point.
+take-off point. The Z of the lines and stations is in the altitude frame asked for (above home,
+AMSL or above the terrain; by default AMSL over a DEM, else above home), said by each layer's
+description in ``gpkg_contents`` and by the lines' ``z_reference``.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import pyogrio
 import shapely
 
 from ..errors import ExportError
+from .common import flight_line_xyz
 
 
 def station_table(plan) -> dict:
@@ -65,9 +68,33 @@ def _reproject(plan, geoms, crs: str):
     return out, "EPSG:4326"
 
 
-def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
+#: The words each layer's metadata uses for its Z.
+Z_REFERENCE = {
+    "home": "Z: metres above the take-off point",
+    "amsl": "Z: metres above mean sea level (the DEM's vertical datum)",
+    "terrain": "Z: metres above the ground under each vertex (the DEM's, else flat ground at the take-off point's level)",
+}
+
+
+def z_frame(plan, alt_frame: str | None) -> str:
+    """The GeoPackage's altitude frame: the one asked for, else AMSL over a DEM, else above home."""
+    if alt_frame is not None:
+        from .common import check_frame
+
+        check_frame(plan, alt_frame)
+        return alt_frame
+    return "amsl" if plan.stations.alt_amsl_m is not None else "home"
+
+
+def station_z(plan, frame: str) -> np.ndarray:
     st = plan.stations
-    z = st.alt_amsl_m if st.alt_amsl_m is not None else st.alt_rel_home_m
+    return {"home": st.alt_rel_home_m, "amsl": st.alt_amsl_m, "terrain": st.height_agl_m}[frame]
+
+
+def frames(plan, crs: str = "utm", alt_frame: str | None = None) -> dict[str, gpd.GeoDataFrame]:
+    st = plan.stations
+    frame = z_frame(plan, alt_frame)
+    z = station_z(plan, frame)
     if crs == "utm":
         pts, crs_name = shapely.points(st.x, st.y, z), f"EPSG:{plan.area.utm_epsg}"
     else:
@@ -79,13 +106,12 @@ def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
     by_flight: dict[int, list] = {}
     for seg in plan.segments:
         by_flight.setdefault(seg.flight, []).append(seg)
-    lines = np.array([_line_3d(plan, fl, by_flight[fl.number], crs) for fl in plan.flights], dtype=object)
-    frame = "AMSL (the DEM's datum)" if st.alt_amsl_m is not None else "above the take-off point"
+    lines = np.array([_line_3d(plan, fl, by_flight[fl.number], crs, frame) for fl in plan.flights], dtype=object)
     out["flight_lines"] = gpd.GeoDataFrame(
         {"flight": [f.number for f in plan.flights], "length_m": [f.length_m for f in plan.flights],
          "time_min": [f.time_s / 60 for f in plan.flights],
          "first_seq": [f.first + 1 for f in plan.flights], "last_seq": [f.last + 1 for f in plan.flights],
-         "z_reference": [frame] * len(plan.flights)},
+         "z_reference": [Z_REFERENCE[frame]] * len(plan.flights)},
         geometry=lines, crs=crs_name)
     out["camera_stations"] = gpd.GeoDataFrame(station_table(plan), geometry=pts, crs=crs_name)
     fps, _ = _reproject(plan, plan.footprints(), crs)
@@ -108,24 +134,9 @@ def frames(plan, crs: str = "utm") -> dict[str, gpd.GeoDataFrame]:
     return out
 
 
-def _line_3d(plan, fl, segs, crs: str):
-    """A flight's line (``segs``: its photo runs) with a vertex at every waypoint (the
-    terrain-following ones too) and the altitudes of the stations' frame: AMSL over a DEM,
-    else above the take-off point. It starts and ends at home on the ground, so the climb and
-    the descent are drawn."""
-    path = [tuple(p) for p in fl.path]
-    pts: list[tuple[float, float, float]] = [(*path[0], 0.0)]
-    k, z = 1, segs[0].profile[0][2]
-    for s in segs:
-        i = next(j for j in range(k, len(path)) if path[j] == s.start)
-        pts += [(*p, z) for p in path[k:i]]
-        pts += [tuple(v) for v in s.profile]
-        z = s.profile[-1][2]
-        k = next(j for j in range(i, len(path)) if path[j] == s.end) + 1
-    pts += [(*p, z) for p in path[k:-1]] + [(*path[-1], 0.0)]
-    xyz = np.asarray(pts, dtype=float)
-    if plan.stations.alt_amsl_m is not None:
-        xyz[:, 2] += plan.home_ground_m
+def _line_3d(plan, fl, segs, crs: str, frame: str):
+    """A flight's line through every waypoint, Z in the layer's altitude frame."""
+    xyz = flight_line_xyz(plan, fl, segs, frame)
     line2d, _ = _reproject(plan, np.array([shapely.linestrings(xyz[:, :2])], dtype=object), crs)
     if shapely.get_num_geometries(line2d[0]) == 1 and shapely.get_num_coordinates(line2d[0]) == len(xyz):
         return shapely.linestrings(np.column_stack([shapely.get_coordinates(line2d[0]), xyz[:, 2]]))
@@ -143,21 +154,37 @@ def summary_table(plan) -> pd.DataFrame:
 FIXED_DATE = "2000-01-01T00:00:00.000Z"
 
 
-def write(plan, path, crs: str = "utm") -> None:
+#: Each layer's description (the GeoPackage's gpkg_contents.description).
+DESCRIPTION = {
+    "survey_area": "The survey area",
+    "flight_lines": "One line a flight, home to home, a vertex at every waypoint",
+    "camera_stations": "One point a photo, in flight order",
+    "footprints": "Each photo's ground footprint on the ground under its station",
+    "promise_gaps": "Where the area is not seen by the promised images and strips",
+    "no_fly": "Zones the flight path never enters",
+    "plan_summary": "The plan's printed numbers, key and value",
+}
+
+
+def write(plan, path, crs: str = "utm", alt_frame: str | None = None) -> None:
     old = pyogrio.get_gdal_config_option("OGR_CURRENT_DATE")
     pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": FIXED_DATE})
     try:
-        _write(plan, path, crs)
+        _write(plan, path, crs, alt_frame)
     finally:
         pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": old})
 
 
-def _write(plan, path, crs: str) -> None:
+def _write(plan, path, crs: str, alt_frame: str | None) -> None:
+    zref = Z_REFERENCE[z_frame(plan, alt_frame)]
     try:
-        for name, df in frames(plan, crs).items():
+        for name, df in frames(plan, crs, alt_frame).items():
             kw = {"geometry_type": "MultiPolygon"} if df.empty else {}
-            pyogrio.write_dataframe(df, path, layer=name, driver="GPKG", append=False, **kw)
-        pyogrio.write_dataframe(summary_table(plan), path, layer="plan_summary", driver="GPKG")
+            text = DESCRIPTION[name] + (f". {zref}" if name in ("flight_lines", "camera_stations") else "")
+            pyogrio.write_dataframe(df, path, layer=name, driver="GPKG", append=False,
+                                    layer_options={"DESCRIPTION": text}, **kw)
+        pyogrio.write_dataframe(summary_table(plan), path, layer="plan_summary", driver="GPKG",
+                                layer_options={"DESCRIPTION": DESCRIPTION["plan_summary"]})
     except ExportError:
         raise
     except Exception as exc:

@@ -15,8 +15,14 @@ import shapely
 import simplekml
 import simplekml.base
 
+from .common import flight_line_xyz
 
-def _style(color: str, width: float = 2.0, fill: str | None = None, icon_scale: float | None = None):
+#: simplekml names objects by bare numbers, which are not XML names (xs:ID): prefixed here.
+ID_PREFIX = "fp"
+
+
+def _style(color: str, width: float = 2.0, fill: str | None = None, icon_scale: float | None = None,
+           icon: str = "http://maps.google.com/mapfiles/kml/shapes/camera.png"):
     s = simplekml.Style()
     s.linestyle.color = color
     s.linestyle.width = width
@@ -25,7 +31,7 @@ def _style(color: str, width: float = 2.0, fill: str | None = None, icon_scale: 
     if icon_scale is not None:
         s.iconstyle.scale = icon_scale
         s.iconstyle.color = color
-        s.iconstyle.icon.href = "http://maps.google.com/mapfiles/kml/shapes/camera.png"
+        s.iconstyle.icon.href = icon
         s.labelstyle.scale = 0
     return s
 
@@ -61,7 +67,8 @@ def build(plan):
     st_nofly = _style("ff0000ff", 2.5, "600000ff")
     has_gaps = plan.promise_gaps is not None and not plan.promise_gaps.is_empty
     st_gap = _style("ff0080ff", 2.0, "990080ff")
-    for sty in (st_area, st_line, st_station, st_fp, st_nofly) + ((st_gap,) if has_gaps else ()):
+    st_home = _style("ff00a5ff", 1.0, icon_scale=1.1, icon="http://maps.google.com/mapfiles/kml/shapes/heliport.png")
+    for sty in (st_area, st_line, st_station, st_fp, st_nofly, st_home) + ((st_gap,) if has_gaps else ()):
         doc.document.styles.append(sty)
 
     f_area = doc.newfolder(name="Survey area")
@@ -96,20 +103,21 @@ def build(plan):
             pg.style = st_gap
 
     f_lines = doc.newfolder(name="Flight lines")
-    for fl in plan.flights:
-        if absolute:  # through the terrain-fitted waypoints, from and back to home
-            segs = [sg for sg in plan.segments if sg.flight == fl.number]
-            pts = [(*plan.home_xy, plan.home_ground_m)] + [(px, py, z + plan.home_ground_m) for sg in segs
-                                                          for px, py, z in sg.profile] + [(*plan.home_xy, plan.home_ground_m)]
-            x, y, z = np.asarray(pts).T
-        else:
-            x, y = np.asarray(fl.path).T
-            z = np.full(len(x), float(plan.height_m))
+    by_flight: dict[int, list] = {}
+    for sg in plan.segments:
+        by_flight.setdefault(sg.flight, []).append(sg)
+    for fl in plan.flights:  # from home on the ground, through every waypoint, back down to home
+        x, y, z = flight_line_xyz(plan, fl, by_flight[fl.number], "amsl" if absolute else "home").T
         lon, lat = plan.area.lonlat(x, y)
         ln = f_lines.newlinestring(name=f"Flight {fl.number}", coords=[
             (float(a), float(b), float(c)) for a, b, c in zip(lon, lat, z)])
         ln.altitudemode = mode
         ln.style = st_line
+    hlon, hlat = plan.home_lonlat
+    home = doc.newpoint(name="Home", coords=[(hlon, hlat)],
+                        description="Take-off and landing point" + (
+                            f", ground {plan.home_ground_m:.1f} m AMSL" if plan.home_ground_m is not None else ""))
+    home.style = st_home
 
     return doc, st_station.id, st_fp.id
 
@@ -160,13 +168,28 @@ def document_chunks(plan, footprint_step: int = 1):
     """The whole KML document as text chunks: simplekml for the document, its styles and the
     small folders; the stations and footprints streamed after them."""
     doc, station_style, fp_style = build(plan)
-    text = doc.kml(format=False)
+    text = schema_order(doc.kml(format=False))
+    station_style, fp_style = ID_PREFIX + station_style, ID_PREFIX + fp_style
     end = text.rindex("</Document>")
     yield text[:end]
     yield from _station_folder(plan, station_style)
     if footprint_step:
         yield from _footprint_folder(plan, footprint_step, fp_style)
     yield text[end:]
+
+
+def schema_order(text: str) -> str:
+    """simplekml's document made valid against the OGC KML 2.2 schema: ids that are XML names
+    (``fp12``, not ``12``, and the ``styleUrl`` references with them), and the Document's
+    shared styles after its name and description, where the schema puts StyleSelectors."""
+    import re
+
+    text = re.sub(r' id="(\d+)"', rf' id="{ID_PREFIX}\1"', text)
+    text = re.sub(r"<styleUrl>#(\d+)</styleUrl>", rf"<styleUrl>#{ID_PREFIX}\1</styleUrl>", text)
+    m = re.match(r"(.*?<Document[^>]*>)((?:<Style [^>]*>.*?</Style>)*)(<name>.*?</name>)?(<description>.*?</description>)?",
+                 text, flags=re.S)
+    head, styles, name, desc = m.group(1), m.group(2), m.group(3) or "", m.group(4) or ""
+    return head + name + desc + styles + text[m.end():]
 
 
 def _parts(g):

@@ -1,12 +1,23 @@
-"""QGroundControl ``.plan`` (JSON) for PX4 and ArduPilot, as plain SimpleItems.
+"""QGroundControl ``.plan`` (JSON) for PX4 and ArduPilot.
 
 Takeoff, speed, then per photo segment a waypoint at its start, camera trigger distance
 on (MAV_CMD_DO_SET_CAM_TRIGG_DIST), a waypoint at its end, trigger off; return to launch.
 A plan with the sensor's long side along the strip turns the aircraft 90 degrees to its track
 on the photo lines (waypoint yaw, param 4, for PX4; MAV_CMD_CONDITION_YAW for ArduPilot).
+
 Altitudes are relative to home by default (frame 3, AltitudeMode 1): with no terrain model
 the plan keeps a constant height above flat ground at the home's elevation. With a DEM,
-``amsl`` writes frame 0 (AltitudeMode 2) and ``terrain`` frame 10 (AltitudeMode 4).
+``amsl`` writes frame 0 (AltitudeMode 2). ``terrain`` writes each waypoint's own height
+above the ground: for ArduPilot in the terrain frame (frame 10, AltitudeMode 4); PX4 flies no
+terrain frame (QGroundControl offers it for ArduPilot only), so for PX4 it is QGC's
+"calculated above terrain" (AltitudeMode 3): frame 0, the AMSL altitude from the DEM.
+
+By default the items are plain SimpleItems, which every loader replays. ``qgc_survey``
+wraps the photo lines in QGroundControl's own Survey complex item (version 5), the way QGC
+saves one: the area's polygon, the camera calculation (sensor, focal length, image size,
+overlaps, height), the planner's angle, turnaround and terrain settings, and the expanded
+items. QGC draws it as an editable survey and flies the stored items until the user edits
+it (QGC's survey knows no holes: an edit re-plans the outer polygon).
 """
 
 from __future__ import annotations
@@ -14,63 +25,95 @@ from __future__ import annotations
 import json
 import math
 
-from .common import ALT_FRAMES, check_frame, mission_altitude, strip_waypoints, yaw_is_track
+from ..errors import InputError
+from .common import (ALT_FRAMES, FIRMWARE, MissionOptions, check_frame, home_amsl, mission_altitude,
+                     strip_waypoints, yaw_is_track)
 
 NAV_WAYPOINT, NAV_TAKEOFF, NAV_RTL = 16, 22, 20
 DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST = 178, 206
 CONDITION_YAW = 115
-FRAME_MISSION, FRAME_REL_HOME = 2, 3
+FRAME_MISSION, FRAME_AMSL, FRAME_REL_HOME = 2, 0, 3
+ALT_CALC_ABOVE_TERRAIN = 3  # QGroundControl's AltitudeMode: AMSL altitudes computed from terrain
 
 
-def _item(jump, command, frame, params, alt=None, mode=None):
+def _item(jump, command, frame, params, alt=None, mode=None, amsl=None):
     params = [None if (isinstance(p, float) and math.isnan(p)) else p for p in params]
     d = {"autoContinue": True, "command": command, "doJumpId": jump, "frame": frame, "params": params,
          "type": "SimpleItem"}
     if alt is not None:
-        d.update(AMSLAltAboveTerrain=None, Altitude=alt, AltitudeMode=mode)
+        d.update(AMSLAltAboveTerrain=amsl, Altitude=alt, AltitudeMode=mode)
     return d
 
 
-def build(plan, flight: int | None = None, firmware: int = 12, alt_frame: str = "home") -> dict:
+def frame_and_mode(plan, alt_frame: str, firmware: str) -> tuple[int, int]:
+    """The MAV_FRAME and QGroundControl AltitudeMode of the waypoints."""
     check_frame(plan, alt_frame)
-    frame, mode = ALT_FRAMES[alt_frame]
-    wps = strip_waypoints(plan, flight)
-    home_lon, home_lat = plan.home_lonlat
+    if firmware not in FIRMWARE:
+        raise InputError(f"firmware must be one of {', '.join(FIRMWARE)}, got {firmware!r}")
+    if alt_frame == "terrain" and firmware == "px4":
+        if plan.home_ground_m is None:
+            raise InputError("PX4 flies no terrain frame: --alt-frame terrain for PX4 needs --dem FILE (the "
+                             "altitudes are then computed above the DEM's terrain), or use --firmware ardupilot")
+        return FRAME_AMSL, ALT_CALC_ABOVE_TERRAIN
+    return ALT_FRAMES[alt_frame]
+
+
+def _waypoint_alt(plan, wp, alt_frame: str, mode: int) -> tuple[float, float | None, float]:
+    """(the item's Altitude, its AMSLAltAboveTerrain, params[6]) in the chosen frame."""
+    if mode == ALT_CALC_ABOVE_TERRAIN:
+        amsl = round(mission_altitude(plan, wp, "amsl"), 2)
+        return round(mission_altitude(plan, wp, "terrain"), 2), amsl, amsl
+    a = round(mission_altitude(plan, wp, alt_frame), 2)
+    return a, None, a
+
+
+def _photo_items(plan, wps, alt_frame, frame, mode, first_jump: int) -> list[dict]:
+    """The waypoints and camera triggers of the photo lines, numbered from ``first_jump``."""
     items = []
-    jump = 1
-
-    def add(cmd, frame, params, alt=None, mode=None):
-        nonlocal jump
-        items.append(_item(jump, cmd, frame, params, alt, mode))
-        jump += 1
-
-    h = round(mission_altitude(plan, wps[0], alt_frame), 2)
-    add(NAV_TAKEOFF, frame, [0, 0, 0, None, home_lat, home_lon, h], h, mode)
-    add(DO_CHANGE_SPEED, FRAME_MISSION, [1, round(plan.speed_ms, 2), -1, 0, 0, 0, 0])
     turned = not yaw_is_track(plan)
     for wp in wps:
-        alt = round(mission_altitude(plan, wp, alt_frame), 2)
+        alt, amsl, p7 = _waypoint_alt(plan, wp, alt_frame, mode)
         yaw = round(wp.yaw_deg, 2) if turned else None  # param 4: PX4 holds it
-        add(NAV_WAYPOINT, frame, [0, 0, 0, yaw, round(wp.lat, 8), round(wp.lon, 8), alt], alt, mode)
+        items.append(_item(first_jump + len(items), NAV_WAYPOINT, frame,
+                           [0, 0, 0, yaw, round(wp.lat, 8), round(wp.lon, 8), p7], alt, mode, amsl))
         if turned and wp.kind in ("lead", "start", "follow"):  # ArduPilot: the heading to the next waypoint
-            add(CONDITION_YAW, FRAME_MISSION, [round(wp.yaw_deg, 2), 0, 0, 0, 0, 0, 0])
+            items.append(_item(first_jump + len(items), CONDITION_YAW, FRAME_MISSION,
+                               [round(wp.yaw_deg, 2), 0, 0, 0, 0, 0, 0]))
         if wp.kind in ("follow", "lead"):
             continue
         dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else 0
-        add(DO_SET_CAM_TRIGG_DIST, FRAME_MISSION, [dist, 0, 1 if wp.kind == "start" else 0, 0, 0, 0, 0])
-    add(NAV_RTL, FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0])
+        items.append(_item(first_jump + len(items), DO_SET_CAM_TRIGG_DIST, FRAME_MISSION,
+                           [dist, 0, 1 if wp.kind == "start" else 0, 0, 0, 0, 0]))
+    return items
+
+
+def build(plan, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> dict:
+    mission = mission or MissionOptions()
+    frame, mode = frame_and_mode(plan, alt_frame, mission.firmware)
+    wps = strip_waypoints(plan, flight)
+    home_lon, home_lat = plan.home_lonlat
+    h, amsl, p7 = _waypoint_alt(plan, wps[0], alt_frame, mode)
+    items = [_item(1, NAV_TAKEOFF, frame, [0, 0, 0, None, home_lat, home_lon, p7], h, mode, amsl),
+             _item(2, DO_CHANGE_SPEED, FRAME_MISSION, [1, round(plan.speed_ms, 2), -1, 0, 0, 0, 0])]
+    photo = _photo_items(plan, wps, alt_frame, frame, mode, first_jump=3)
+    if mission.qgc_survey:
+        items.append(survey_item(plan, flight, wps, photo, mode))
+    else:
+        items += photo
+    items.append(_item(3 + len(photo), NAV_RTL, FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0]))
+    home_alt = home_amsl(plan, mission)
     return {
         "fileType": "Plan",
         "version": 1,
         "groundStation": "flightplan_gis",
         "mission": {
             "version": 2,
-            "firmwareType": firmware,
+            "firmwareType": FIRMWARE[mission.firmware],
             "vehicleType": 2,
             "cruiseSpeed": round(plan.speed_ms, 2),
             "hoverSpeed": round(plan.speed_ms, 2),
             "globalPlanAltitudeMode": mode,
-            "plannedHomePosition": [round(home_lat, 8), round(home_lon, 8), round(plan.home_ground_m or 0.0, 2)],
+            "plannedHomePosition": [round(home_lat, 8), round(home_lon, 8), round(home_alt or 0.0, 2)],
             "items": items,
         },
         "geoFence": {"circles": [], "polygons": [], "version": 2},
@@ -78,6 +121,64 @@ def build(plan, flight: int | None = None, firmware: int = 12, alt_frame: str = 
     }
 
 
-def write(plan, path, flight: int | None = None, alt_frame: str = "home") -> None:
+def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
+    """QGroundControl's Survey complex item (version 5, TransectStyleComplexItem version 2,
+    CameraCalc version 2) over the plan's photo lines, as QGC's SurveyComplexItem saves it."""
+    cam, s, st = plan.setup.camera, plan.settings, plan.stations
+    mine = (st.flight == flight) if flight is not None else slice(None)
+    # the survey's polygon: the area's largest part (QGC's survey has no holes or parts)
+    parts = list(getattr(plan.area.wgs84, "geoms", [plan.area.wgs84]))
+    outer = max(parts, key=lambda p: p.area).exterior.coords[:-1]
+    inner = [{k: v for k, v in it.items() if k not in ("Altitude", "AltitudeMode", "AMSLAltAboveTerrain")}
+             for it in photo]
+    if mode == ALT_FRAMES["amsl"][1] and s.dem is not None and s.terrain == "follow":
+        mode = ALT_CALC_ABOVE_TERRAIN  # AMSL altitudes that follow the DEM: QGC's terrain-following survey
+    transect = {
+        "CameraCalc": {
+            "AdjustedFootprintFrontal": round(float(plan.geometry.base_m), 3),
+            "AdjustedFootprintSide": round(float(plan.geometry.line_spacing_m), 3),
+            "CameraName": "Custom Camera",
+            "DistanceMode": mode,
+            "DistanceToSurface": round(float(plan.height_m), 2),
+            "FixedOrientation": True,
+            "FocalLength": round(float(plan.setup.focal_mm), 3),
+            "FrontalOverlap": round(plan.setup.forward * 100, 2),
+            "ImageDensity": round(float(plan.geometry.gsd_m) * 100, 3),
+            "ImageHeight": cam.image_height_px,
+            "ImageWidth": cam.image_width_px,
+            "Landscape": plan.setup.long_side != "along",
+            "MinTriggerInterval": float(cam.min_interval_s or 0.0),
+            "SensorHeight": cam.sensor_height_mm,
+            "SensorWidth": cam.sensor_width_mm,
+            "SideOverlap": round(plan.setup.side * 100, 2),
+            "ValueSetIsDistance": True,
+            "version": 2,
+        },
+        "CameraShots": int(len(st.seq[mine])),
+        "CameraTriggerInTurnAround": False,
+        "HoverAndCapture": False,
+        "Items": inner,
+        "Refly90Degrees": bool(s.crosshatch),
+        "TurnAroundDistance": float(s.turnaround_m),
+        "VisualTransectPoints": [[round(w.lat, 8), round(w.lon, 8)] for w in wps if w.kind in ("start", "end")],
+        "version": 2,
+    }
+    if mode == ALT_CALC_ABOVE_TERRAIN:
+        transect.update(TerrainAdjustMaxClimbRate=float(s.max_climb_ms), TerrainAdjustMaxDescentRate=float(s.max_climb_ms),
+                        TerrainAdjustTolerance=float(s.terrain_tolerance_m), TerrainFlightSpeed=round(plan.speed_ms, 2))
+    return {
+        "TransectStyleComplexItem": transect,
+        "angle": round(float(plan.azimuth_deg) % 360.0, 3),
+        "complexItemType": "survey",
+        "entryLocation": 0,
+        "flyAlternateTransects": False,
+        "polygon": [[round(lat, 8), round(lon, 8)] for lon, lat in outer],
+        "splitConcavePolygons": False,
+        "type": "ComplexItem",
+        "version": 5,
+    }
+
+
+def write(plan, path, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> None:
     with open(path, "w", encoding="utf-8") as fh:
-        json.dump(build(plan, flight, alt_frame=alt_frame), fh, indent=1, allow_nan=False)
+        json.dump(build(plan, flight, alt_frame=alt_frame, mission=mission), fh, indent=1, allow_nan=False)

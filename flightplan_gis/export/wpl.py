@@ -1,22 +1,22 @@
 """MAVLink waypoint file ``QGC WPL 110`` for Mission Planner and ArduPilot.
 
 Tab-separated, 12 fields a line: index, current, frame, command, p1..p4, lat, lon, alt,
-autocontinue. Row 0 is home (frame 0, AMSL: the DEM's ground there, or 0 where the
-elevation is unknown; Mission Planner replaces it with the vehicle's home). Mission items
+autocontinue. Row 0 is home (frame 0, AMSL: the DEM's ground there, or ``--home-alt``, or 0 where
+the elevation is unknown; Mission Planner replaces it with the vehicle's home). Mission items
 are relative to home (frame 3) by default, or AMSL (frame 0) or terrain (frame 10).
 """
 
 from __future__ import annotations
 
-from .common import ALT_FRAMES, check_frame, mission_altitude, strip_waypoints, yaw_is_track
+from .common import ALT_FRAMES, MissionOptions, check_frame, home_amsl, mission_altitude, strip_waypoints, yaw_is_track
 from .qgc import CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST, NAV_RTL, NAV_TAKEOFF, NAV_WAYPOINT
 
 
-def rows(plan, flight: int | None = None, alt_frame: str = "home") -> list[list]:
+def rows(plan, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> list[list]:
     check_frame(plan, alt_frame)
     frame = ALT_FRAMES[alt_frame][0]
     home_lon, home_lat = plan.home_lonlat
-    out = [[0, 1, 0, NAV_WAYPOINT, 0, 0, 0, 0, home_lat, home_lon, float(plan.home_ground_m or 0.0), 1]]
+    out = [[0, 1, 0, NAV_WAYPOINT, 0, 0, 0, 0, home_lat, home_lon, float(home_amsl(plan, mission) or 0.0), 1]]
     wps = strip_waypoints(plan, flight)
     out.append([len(out), 0, frame, NAV_TAKEOFF, 0, 0, 0, 0, home_lat, home_lon,
                 mission_altitude(plan, wps[0], alt_frame), 1])
@@ -41,7 +41,7 @@ def _fmt(v) -> str:
     return f"{v:.8f}".rstrip("0").rstrip(".") if v != int(v) else f"{v:.6f}"
 
 
-def write(plan, path, flight: int | None = None, alt_frame: str = "home") -> None:
-    lines = ["QGC WPL 110"] + ["\t".join(_fmt(v) for v in r) for r in rows(plan, flight, alt_frame)]
+def write(plan, path, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> None:
+    lines = ["QGC WPL 110"] + ["\t".join(_fmt(v) for v in r) for r in rows(plan, flight, alt_frame, mission)]
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write("\n".join(lines) + "\n")

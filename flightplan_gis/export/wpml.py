@@ -1,124 +1,268 @@
 """DJI WPML waypoint KMZ for DJI Pilot 2: ``wpmz/template.kml`` and ``wpmz/waylines.wpml``.
 
-A waypoint at each photo segment's start and end; at the start an action group photographs
-at equal distances (multipleDistance, the base) until the segment's end. Heights relative
-to the take-off point (executeHeightMode relativeToStartPoint).
+Shaped as DJI's own sample files (the Payload-SDK waypoint v3 sample and the Mobile SDK V5
+sample; copies in ``tests/data/dji_wpml``) and DJI's WPML reference (Cloud API, "DJI WPML"):
+
+- ``missionConfig`` names the aircraft and payload by DJI's enums, from the camera
+  database (``dji_payload``, ``dji_aircraft``) and ``--drone``; the take-off reference point
+  carries the home's ground elevation (the DEM's, or ``--home-alt``) and is left out when
+  it is not known.
+- the template's Folder holds the global settings (height, speed, heading, turn mode,
+  nadir gimbal) and one Placemark a waypoint with ``height``/``ellipsoidHeight`` and the
+  ``useGlobal*`` switches; ``waylines.wpml`` holds the executable wayline with its
+  ``distance`` and ``duration``.
+- a waypoint at each photo segment's start and end (and the terrain-following ones
+  between); at the start an action group photographs at equal distances (the base,
+  ``multipleDistance``) until the segment's end; the first waypoint turns the gimbal to
+  nadir.
+
+Heights are relative to the take-off point (``relativeToStartPoint``; DJI's samples write
+``ellipsoidHeight`` equal to ``height`` in that mode). Written with ElementTree, never by
+string formatting.
 """
 
 from __future__ import annotations
 
+import math
+import xml.etree.ElementTree as ET
 import zipfile
-from xml.sax.saxutils import escape
 
-from .common import strip_waypoints, yaw_is_track
+from ..camera import DJI_AIRCRAFT
+from ..errors import InputError
+from .common import MissionOptions, home_amsl, strip_waypoints, yaw_is_track
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 WPML_NS = "http://www.dji.com/wpmz/1.0.2"
+TURN_MODE = "toPointAndStopWithDiscontinuityCurvature"  # stop at each waypoint: square turns, as planned
 
 
-def _mission_config(plan, home_lon, home_lat) -> str:
-    return f"""  <wpml:missionConfig>
-    <wpml:flyToWaylineMode>safely</wpml:flyToWaylineMode>
-    <wpml:finishAction>goHome</wpml:finishAction>
-    <wpml:exitOnRCLost>executeLostAction</wpml:exitOnRCLost>
-    <wpml:executeRCLostAction>goBack</wpml:executeRCLostAction>
-    <wpml:takeOffSecurityHeight>{max(1.2, min(1500.0, plan.height_m)):.1f}</wpml:takeOffSecurityHeight>
-    <wpml:globalTransitionalSpeed>{plan.speed_ms:.2f}</wpml:globalTransitionalSpeed>
-    <wpml:globalRTHHeight>{plan.height_m:.1f}</wpml:globalRTHHeight>
-    <wpml:takeOffRefPoint>{home_lat:.8f},{home_lon:.8f},0</wpml:takeOffRefPoint>
-    <wpml:droneInfo><wpml:droneEnumValue>77</wpml:droneEnumValue><wpml:droneSubEnumValue>0</wpml:droneSubEnumValue></wpml:droneInfo>
-    <wpml:payloadInfo><wpml:payloadEnumValue>66</wpml:payloadEnumValue><wpml:payloadPositionIndex>0</wpml:payloadPositionIndex></wpml:payloadInfo>
-  </wpml:missionConfig>
-"""
+def aircraft(plan, drone: str | None) -> tuple[int, int, int, int]:
+    """(droneEnumValue, droneSubEnumValue, payloadEnumValue, payloadSubEnumValue) for the
+    plan's camera on ``drone``; a clear error where DJI Pilot 2 cannot fly it."""
+    cam = plan.setup.camera
+    if cam.dji_payload is None:
+        raise InputError(
+            f"DJI WPML needs a camera DJI Pilot 2 flies, and the {cam.name} is none (WPML carries the "
+            f"{', '.join(v[0] for v in DJI_AIRCRAFT.values())}; the Phantom 4 RTK flies DJI GS RTK missions "
+            "instead): choose such a camera, or write the qgc, wpl or litchi format")
+    if drone is None:
+        if len(cam.dji_aircraft) > 1:
+            raise InputError(f"the {cam.name} flies on {' and '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)}: "
+                             f"give --drone {' or --drone '.join(cam.dji_aircraft)}")
+        drone = cam.dji_aircraft[0]
+    if drone not in DJI_AIRCRAFT:
+        raise InputError(f"unknown DJI aircraft {drone!r}: choose from {', '.join(DJI_AIRCRAFT)}")
+    if drone not in cam.dji_aircraft:
+        raise InputError(f"the {DJI_AIRCRAFT[drone][0]} does not carry the {cam.name}; it flies on "
+                         f"{', '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)} (--drone "
+                         f"{' or '.join(cam.dji_aircraft)})")
+    _, d, dsub = DJI_AIRCRAFT[drone]
+    return d, dsub, cam.dji_payload[0], cam.dji_payload[1]
 
 
-def _heading(plan, wp) -> str:
-    """Along the wayline; or, with the sensor's long side along the strip, turned 90 degrees
-    to it (a fixed heading, -180..180 as WPML counts it)."""
-    if yaw_is_track(plan):
-        return ("<wpml:waypointHeadingParam><wpml:waypointHeadingMode>followWayline</wpml:waypointHeadingMode>"
-                "</wpml:waypointHeadingParam>")
-    angle = (wp.yaw_deg + 180.0) % 360.0 - 180.0
-    return ("<wpml:waypointHeadingParam><wpml:waypointHeadingMode>smoothTransition</wpml:waypointHeadingMode>"
-            f"<wpml:waypointHeadingAngle>{angle:.1f}</wpml:waypointHeadingAngle></wpml:waypointHeadingParam>")
+def _w(parent, tag: str, text=None) -> ET.Element:
+    el = ET.SubElement(parent, f"{{{WPML_NS}}}{tag}")
+    if text is not None:
+        el.text = _num(text) if not isinstance(text, str) else text
+    return el
 
 
-def _placemarks(plan, wps, with_actions: bool) -> str:
-    out = []
+def _num(v) -> str:
+    if isinstance(v, int):
+        return str(v)
+    return f"{v:.6f}".rstrip("0").rstrip(".") or "0"
+
+
+def _mission_config(parent, plan, enums, home_alt) -> None:
+    cfg = _w(parent, "missionConfig")
+    _w(cfg, "flyToWaylineMode", "safely")
+    _w(cfg, "finishAction", "goHome")
+    _w(cfg, "exitOnRCLost", "executeLostAction")
+    _w(cfg, "executeRCLostAction", "goBack")
+    _w(cfg, "takeOffSecurityHeight", round(max(1.2, min(1500.0, plan.height_m)), 1))
+    _w(cfg, "globalTransitionalSpeed", round(plan.speed_ms, 2))
+    _w(cfg, "globalRTHHeight", round(max(2.0, min(1500.0, plan.height_m)), 1))
+    if home_alt is not None:
+        lon, lat = plan.home_lonlat
+        _w(cfg, "takeOffRefPoint", f"{lat:.8f},{lon:.8f},{home_alt:.2f}")
+        _w(cfg, "takeOffRefPointAGLHeight", 0)
+    drone = _w(cfg, "droneInfo")
+    _w(drone, "droneEnumValue", enums[0])
+    _w(drone, "droneSubEnumValue", enums[1])
+    payload = _w(cfg, "payloadInfo")
+    _w(payload, "payloadEnumValue", enums[2])
+    _w(payload, "payloadSubEnumValue", enums[3])
+    _w(payload, "payloadPositionIndex", 0)
+
+
+def _heading_param(parent, tag: str, mode: str, angle: float = 0.0, enable: bool = False) -> None:
+    h = _w(parent, tag)
+    _w(h, "waypointHeadingMode", mode)
+    _w(h, "waypointHeadingAngle", round(angle, 1))
+    _w(h, "waypointPoiPoint", "0.000000,0.000000,0.000000")
+    if tag == "waypointHeadingParam":
+        _w(h, "waypointHeadingAngleEnable", int(enable))
+    _w(h, "waypointHeadingPoiIndex", 0)
+
+
+def _point(parent, wp) -> None:
+    pm = ET.SubElement(parent, f"{{{KML_NS}}}Placemark")
+    pt = ET.SubElement(pm, f"{{{KML_NS}}}Point")
+    ET.SubElement(pt, f"{{{KML_NS}}}coordinates").text = f"{wp.lon:.8f},{wp.lat:.8f}"
+    return pm
+
+
+def _actions(pm, plan, wps, i: int, group: int) -> int:
+    """The waypoint's action groups (nadir gimbal at the first, equal-distance photos from
+    each segment's start to its end); returns the next free group id."""
+    if i == 0:
+        g = _group(pm, group, 0, 0, "reachPoint")
+        a = _action(g, 0, "gimbalRotate")
+        for k, v in (("gimbalRotateMode", "absoluteAngle"), ("gimbalPitchRotateEnable", 1),
+                     ("gimbalPitchRotateAngle", -90), ("gimbalRollRotateEnable", 0), ("gimbalRollRotateAngle", 0),
+                     ("gimbalYawRotateEnable", 0), ("gimbalYawRotateAngle", 0), ("gimbalRotateTimeEnable", 0),
+                     ("gimbalRotateTime", 0), ("payloadPositionIndex", 0)):
+            _w(a, k, v)
+        group += 1
+    if wps[i].kind == "start":
+        end = next(k for k in range(i, len(wps)) if wps[k].kind == "end")
+        g = _group(pm, group, i, end, "multipleDistance", round(float(plan.geometry.base_m), 3))
+        a = _action(g, 0, "takePhoto")
+        _w(a, "payloadPositionIndex", 0)
+        _w(a, "useGlobalPayloadLensIndex", 0)
+        group += 1
+    return group
+
+
+def _group(pm, gid: int, start: int, end: int, trigger: str, param=None) -> ET.Element:
+    g = _w(pm, "actionGroup")
+    _w(g, "actionGroupId", gid)
+    _w(g, "actionGroupStartIndex", start)
+    _w(g, "actionGroupEndIndex", end)
+    _w(g, "actionGroupMode", "sequence")
+    t = _w(g, "actionTrigger")
+    _w(t, "actionTriggerType", trigger)
+    if param is not None:
+        _w(t, "actionTriggerParam", param)
+    return g
+
+
+def _action(group, aid: int, func: str) -> ET.Element:
+    a = _w(group, "action")
+    _w(a, "actionId", aid)
+    _w(a, "actionActuatorFunc", func)
+    return _w(a, "actionActuatorFuncParam")
+
+
+def _template_folder(doc, plan, wps) -> None:
+    folder = ET.SubElement(doc, f"{{{KML_NS}}}Folder")
+    _w(folder, "templateType", "waypoint")
+    _w(folder, "templateId", 0)
+    cs = _w(folder, "waylineCoordinateSysParam")
+    _w(cs, "coordinateMode", "WGS84")
+    _w(cs, "heightMode", "relativeToStartPoint")
+    _w(cs, "positioningType", "GPS")
+    _w(folder, "autoFlightSpeed", round(plan.speed_ms, 2))
+    _w(folder, "globalHeight", round(plan.height_m, 2))
+    _w(folder, "caliFlightEnable", 0)
+    _w(folder, "gimbalPitchMode", "manual")
+    _heading_param(folder, "globalWaypointHeadingParam", "followWayline")
+    _w(folder, "globalWaypointTurnMode", TURN_MODE)
+    _w(folder, "globalUseStraightLine", 1)
+    track = yaw_is_track(plan)
     group = 0
     for i, wp in enumerate(wps):
-        action = ""
-        if with_actions and wp.kind == "start":
-            end = next(k for k in range(i, len(wps)) if wps[k].kind == "end")
-            action = f"""
-      <wpml:actionGroup>
-        <wpml:actionGroupId>{group}</wpml:actionGroupId>
-        <wpml:actionGroupStartIndex>{i}</wpml:actionGroupStartIndex>
-        <wpml:actionGroupEndIndex>{end}</wpml:actionGroupEndIndex>
-        <wpml:actionGroupMode>sequence</wpml:actionGroupMode>
-        <wpml:actionTrigger>
-          <wpml:actionTriggerType>multipleDistance</wpml:actionTriggerType>
-          <wpml:actionTriggerParam>{float(plan.geometry.base_m):.3f}</wpml:actionTriggerParam>
-        </wpml:actionTrigger>
-        <wpml:action>
-          <wpml:actionId>0</wpml:actionId>
-          <wpml:actionActuatorFunc>takePhoto</wpml:actionActuatorFunc>
-          <wpml:actionActuatorFuncParam><wpml:payloadPositionIndex>0</wpml:payloadPositionIndex></wpml:actionActuatorFuncParam>
-        </wpml:action>
-      </wpml:actionGroup>"""
-            group += 1
-        out.append(f"""    <Placemark>
-      <Point><coordinates>{wp.lon:.8f},{wp.lat:.8f}</coordinates></Point>
-      <wpml:index>{i}</wpml:index>
-      <wpml:executeHeight>{wp.alt_rel_home_m:.2f}</wpml:executeHeight>
-      <wpml:waypointSpeed>{plan.speed_ms:.2f}</wpml:waypointSpeed>
-      {_heading(plan, wp)}
-      <wpml:waypointTurnParam><wpml:waypointTurnMode>toPointAndStopWithDiscontinuityCurvature</wpml:waypointTurnMode><wpml:waypointTurnDampingDist>0</wpml:waypointTurnDampingDist></wpml:waypointTurnParam>{action}
-    </Placemark>""")
-    return "\n".join(out)
+        pm = _point(folder, wp)
+        _w(pm, "index", i)
+        h = round(wp.alt_rel_home_m, 2)
+        _w(pm, "ellipsoidHeight", h)
+        _w(pm, "height", h)
+        _w(pm, "useGlobalHeight", int(math.isclose(h, round(plan.height_m, 2))))
+        _w(pm, "useGlobalSpeed", 1)
+        _w(pm, "useGlobalHeadingParam", int(track))
+        _w(pm, "useGlobalTurnParam", 1)
+        _w(pm, "useStraightLine", 1)
+        if not track:
+            _heading_param(pm, "waypointHeadingParam", "smoothTransition", _signed(wp.yaw_deg), True)
+        group = _actions(pm, plan, wps, i, group)
 
 
-def documents(plan, flight: int | None = None) -> tuple[str, str]:
+def _waylines_folder(doc, plan, wps) -> None:
+    folder = ET.SubElement(doc, f"{{{KML_NS}}}Folder")
+    _w(folder, "templateId", 0)
+    _w(folder, "executeHeightMode", "relativeToStartPoint")
+    _w(folder, "waylineId", 0)
+    distance, duration = wayline_length(plan, wps)
+    _w(folder, "distance", round(distance, 2))
+    _w(folder, "duration", round(duration, 1))
+    _w(folder, "autoFlightSpeed", round(plan.speed_ms, 2))
+    track = yaw_is_track(plan)
+    group = 0
+    for i, wp in enumerate(wps):
+        pm = _point(folder, wp)
+        _w(pm, "index", i)
+        _w(pm, "executeHeight", round(wp.alt_rel_home_m, 2))
+        _w(pm, "waypointSpeed", round(plan.speed_ms, 2))
+        if track:
+            _heading_param(pm, "waypointHeadingParam", "followWayline")
+        else:
+            _heading_param(pm, "waypointHeadingParam", "smoothTransition", _signed(wp.yaw_deg), True)
+        turn = _w(pm, "waypointTurnParam")
+        _w(turn, "waypointTurnMode", TURN_MODE)
+        _w(turn, "waypointTurnDampingDist", 0)
+        _w(pm, "useStraightLine", 1)
+        group = _actions(pm, plan, wps, i, group)
+
+
+def _signed(deg: float) -> float:
+    """A heading as WPML counts it, -180..180 degrees from true north."""
+    return (deg + 180.0) % 360.0 - 180.0
+
+
+def wayline_length(plan, wps) -> tuple[float, float]:
+    """The wayline's length (m, along the ellipsoid and through the height changes) and its
+    duration (s): at the survey speed, plus the plan's turn time at every stop-and-turn
+    waypoint between the first and the last."""
+    from pyproj import Geod
+
+    if len(wps) < 2:
+        return 0.0, 0.0
+    lon = [w.lon for w in wps]
+    lat = [w.lat for w in wps]
+    _, _, d = Geod(ellps="WGS84").inv(lon[:-1], lat[:-1], lon[1:], lat[1:])
+    dz = [b.alt_rel_home_m - a.alt_rel_home_m for a, b in zip(wps[:-1], wps[1:])]
+    length = float(sum(math.hypot(a, b) for a, b in zip(d, dz)))
+    turns = sum(1 for a, b in zip(wps[:-1], wps[1:]) if a.segment != b.segment)
+    return length, length / plan.speed_ms + turns * float(plan.settings.turn_s)
+
+
+def _document(build_folder, plan, wps, enums, home_alt, author: bool) -> bytes:
+    ET.register_namespace("", KML_NS)
+    ET.register_namespace("wpml", WPML_NS)
+    root = ET.Element(f"{{{KML_NS}}}kml")
+    doc = ET.SubElement(root, f"{{{KML_NS}}}Document")
+    if author:
+        _w(doc, "author", "flightplan_gis")
+    _mission_config(doc, plan, enums, home_alt)
+    build_folder(doc, plan, wps)
+    ET.indent(root, space="  ")
+    return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
+
+
+def documents(plan, flight: int | None = None, mission: MissionOptions | None = None) -> tuple[bytes, bytes]:
+    """``template.kml`` and ``waylines.wpml`` of one flight, as UTF-8 bytes."""
+    mission = mission or MissionOptions()
+    enums = aircraft(plan, mission.drone)
     wps = strip_waypoints(plan, flight)
-    home_lon, home_lat = plan.home_lonlat
-    cfg = _mission_config(plan, home_lon, home_lat)
-    name = escape(plan.area.name)
-    template = f"""<?xml version="1.0" encoding="UTF-8"?>
-<kml xmlns="{KML_NS}" xmlns:wpml="{WPML_NS}">
-<Document>
-  <wpml:author>flightplan_gis</wpml:author>
-{cfg}  <Folder>
-    <name>{name}</name>
-    <wpml:templateType>waypoint</wpml:templateType>
-    <wpml:templateId>0</wpml:templateId>
-    <wpml:waylineCoordinateSysParam><wpml:coordinateMode>WGS84</wpml:coordinateMode><wpml:heightMode>relativeToStartPoint</wpml:heightMode></wpml:waylineCoordinateSysParam>
-    <wpml:autoFlightSpeed>{plan.speed_ms:.2f}</wpml:autoFlightSpeed>
-    <wpml:globalHeight>{plan.height_m:.2f}</wpml:globalHeight>
-{_placemarks(plan, wps, with_actions=True)}
-  </Folder>
-</Document>
-</kml>
-"""
-    waylines = f"""<?xml version="1.0" encoding="UTF-8"?>
-<kml xmlns="{KML_NS}" xmlns:wpml="{WPML_NS}">
-<Document>
-{cfg}  <Folder>
-    <wpml:templateId>0</wpml:templateId>
-    <wpml:executeHeightMode>relativeToStartPoint</wpml:executeHeightMode>
-    <wpml:waylineId>0</wpml:waylineId>
-    <wpml:autoFlightSpeed>{plan.speed_ms:.2f}</wpml:autoFlightSpeed>
-{_placemarks(plan, wps, with_actions=True)}
-  </Folder>
-</Document>
-</kml>
-"""
-    return template, waylines
+    home_alt = home_amsl(plan, mission)
+    return (_document(_template_folder, plan, wps, enums, home_alt, author=True),
+            _document(_waylines_folder, plan, wps, enums, home_alt, author=False))
 
 
-def write(plan, path, flight: int | None = None) -> None:
-    template, waylines = documents(plan, flight)
+def write(plan, path, flight: int | None = None, mission: MissionOptions | None = None) -> None:
+    template, waylines = documents(plan, flight, mission)
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
-        for name, text in (("wpmz/template.kml", template), ("wpmz/waylines.wpml", waylines)):
+        for name, data in (("wpmz/template.kml", template), ("wpmz/waylines.wpml", waylines)):
             info = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
-            z.writestr(info, text)
+            z.writestr(info, data)
