@@ -243,7 +243,7 @@ def cmd_plan(args) -> int:
     progress("reading", args.area or "corners")
     plan = build_plan(args, progress)
     progress("footprints", f"{plan.images:,} stations on {plan.strips} strips, coverage checked")
-    written = []
+    written, notes = [], []
     if args.out:
         mission = _mission(args, plan)
         left_out = _not_writable(plan, mission) if args.format.strip().lower() == "all" else None
@@ -253,7 +253,7 @@ def cmd_plan(args) -> int:
         written = write_outputs(plan, args.out, formats, crs=args.crs, footprints=args.footprints,
                                 alt_frame=args.alt_frame, gpkg_frame=args.gpkg_frame, mission=mission)
         if left_out:
-            print(f"flightplan: note: no DJI WPML mission written: {left_out}", file=sys.stderr)
+            notes.append(f"no DJI WPML mission written: {left_out}")
     if args.json:
         out = plan.summary()
         if written:
@@ -272,6 +272,8 @@ def cmd_plan(args) -> int:
                       "(--footprints all writes them all; the GeoPackage has them all)")
     for w in plan.warnings:
         print(f"flightplan: warning: {w}", file=sys.stderr)
+    for n in notes:
+        print(f"flightplan: note: {n}", file=sys.stderr)
     return 0
 
 

@@ -41,10 +41,10 @@ def aircraft(plan, drone: str | None) -> tuple[int, int, int, int]:
     plan's camera on ``drone``; a clear error where DJI Pilot 2 cannot fly it."""
     cam = plan.setup.camera
     if cam.dji_payload is None:
-        raise InputError(
-            f"DJI WPML needs a camera DJI Pilot 2 flies, and the {cam.name} is none (WPML carries the "
-            f"{', '.join(v[0] for v in DJI_AIRCRAFT.values())}; the Phantom 4 RTK flies DJI GS RTK missions "
-            "instead): choose such a camera, or write the qgc, wpl or litchi format")
+        names = ", ".join(v[0].removeprefix("DJI ") for v in DJI_AIRCRAFT.values())
+        gs_rtk = "; the Phantom 4 RTK flies DJI GS RTK missions, not WPML" if "Phantom 4" in cam.name else ""
+        raise InputError(f"DJI WPML needs a camera DJI Pilot 2 flies ({names}); the {cam.name} is not one{gs_rtk}: "
+                         "write the qgc, wpl or litchi format instead")
     if drone is None:
         if len(cam.dji_aircraft) > 1:
             raise InputError(f"the {cam.name} flies on {' and '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)}: "
