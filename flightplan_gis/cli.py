@@ -152,6 +152,11 @@ def cmd_cameras(args) -> int:
             f"{f:g} mm ({cam.equivalent_focal_mm(f):.0f} mm equiv.)" for f in cam.focal_mm) + f" [{lens}]")
         print("  min interval    " + (f"{cam.min_interval_s:g} s" if cam.min_interval_s else "not known"))
         print("  weight          " + (f"{cam.weight_g:g} g" if cam.weight_g else "not known"))
+        if cam.dji_payload:
+            from .camera import DJI_AIRCRAFT
+
+            print("  DJI WPML        " + ", ".join(f"{DJI_AIRCRAFT[c][0]} (--drone {c})" for c in cam.dji_aircraft)
+                  + f"; payload {cam.dji_payload[0]}/{cam.dji_payload[1]}")
         print(f"  source          {cam.source}")
         return 0
     if args.action not in (None, "list"):

@@ -218,22 +218,8 @@ def _mission(args, plan):
                           qgc_survey=args.qgc_survey)
 
 
-def _not_writable(plan, mission) -> str | None:
-    """``--format all`` means every format this plan can be written to. A DJI WPML mission
-    needs a camera DJI Pilot 2 flies (and the aircraft, where the camera has several): the
-    reason when it cannot be written, so the others are and a note says why (naming ``wpml``
-    itself makes it an error)."""
-    from .export import wpml
-
-    try:
-        wpml.aircraft(plan, mission.drone)
-    except InputError as exc:
-        return str(exc)
-    return None
-
-
 def cmd_plan(args) -> int:
-    from .export import _footprint_step, write_outputs
+    from .export import _footprint_step, wpml, write_outputs
 
     formats = parse_formats(args.format)  # checked before the work, with or without --out
     if args.out is not None and not args.out.strip():
@@ -246,7 +232,9 @@ def cmd_plan(args) -> int:
     written, notes = [], []
     if args.out:
         mission = _mission(args, plan)
-        left_out = _not_writable(plan, mission) if args.format.strip().lower() == "all" else None
+        # --format all: every format this plan can be written to; a WPML mission needs a camera
+        # DJI Pilot 2 flies, so without one the others are written and a note says why
+        left_out = wpml.unavailable(plan, mission.drone) if args.format.strip().lower() == "all" else None
         if left_out:
             formats = [f for f in formats if f != "wpml"]
         progress("writing", f"{len(formats)} format(s) into {args.out}")

@@ -55,3 +55,22 @@ def test_per_user_default_file(tmp_path, monkeypatch):
     )
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "cfg"))
     assert CameraDatabase.load().get("Field Cam").image_width_px == 4000
+
+
+def test_dji_enums_in_the_database_and_user_files(db, tmp_path):
+    """DJI's Cloud API enumerations: Mavic 3E camera 66 on drone 77/0, Zenmuse P1 50 (sub
+    65535) on the Matrice 300/350 RTK; a user file's DJI fields are checked like the rest."""
+    from flightplan_gis.camera import DJI_AIRCRAFT, parse_cameras
+
+    assert db.get("DJI Mavic 3 Enterprise").dji_payload == (66, 0)
+    assert db.get("DJI Mavic 3 Enterprise").dji_aircraft == ("m3e",)
+    assert db.get("DJI Zenmuse P1").dji_payload == (50, 65535)
+    assert DJI_AIRCRAFT["m350"][1:] == (89, 0) and DJI_AIRCRAFT["m300"][1:] == (60, 0)
+    assert db.get("Canon EOS 6D").dji_payload is None and db.get("DJI Phantom 4 RTK").dji_payload is None
+    base = ('[[camera]]\nname = "X"\nsensor_width_mm = 13.2\nsensor_height_mm = 8.8\nimage_width_px = 5472\n'
+            'image_height_px = 3648\nfocal_mm = [8.8]\nsource = "t"\n')
+    assert parse_cameras(base + 'dji_payload = [42, 0]\ndji_aircraft = ["m300"]\n', "f")[0].dji_aircraft == ("m300",)
+    for bad, word in (('dji_payload = [42, 0]\n', "together"), ('dji_payload = [42]\ndji_aircraft = ["m300"]\n', "dji_payload"),
+                      ('dji_payload = [42, 0]\ndji_aircraft = ["m2e"]\n', "m2e")):
+        with pytest.raises(CameraError, match=word):
+            parse_cameras(base + bad, "f")

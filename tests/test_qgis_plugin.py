@@ -133,6 +133,24 @@ def test_mission_files_and_bad_input(qgis, tmp_path):
     layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
     _run_plan(layer, tmp_path, "m", OUTPUT_MISSION_DIR=str(tmp_path / "missions"), MISSION_FORMATS="qgc,wpl")
     assert sorted(p.name for p in (tmp_path / "missions").iterdir()) == ["ff.plan", "ff.waypoints"]
+    # the default formats with a camera DJI Pilot 2 does not fly: all but WPML, and a warning says why
+    from qgis.core import QgsProcessingFeedback
+
+    class Log(QgsProcessingFeedback):
+        warnings = []
+
+        def pushWarning(self, text):  # noqa: N802
+            self.warnings.append(text)
+
+    import processing
+
+    log = Log()
+    params = {"INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+              "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",
+              "OUTPUT_MISSION_DIR": str(tmp_path / "all")}
+    processing.run("flightplan:plan_survey", params, feedback=log)
+    assert sorted(p.name for p in (tmp_path / "all").iterdir()) == ["ff.plan", "ff.waypoints", "ff_litchi.csv"]
+    assert any("No DJI WPML mission" in w and "Canon EOS 6D" in w for w in log.warnings)
     with pytest.raises(QgsProcessingException, match="exactly one"):
         _run_plan(layer, tmp_path, "bad", HEIGHT_M=None)
 

@@ -60,6 +60,15 @@ def aircraft(plan, drone: str | None) -> tuple[int, int, int, int]:
     return d, dsub, cam.dji_payload[0], cam.dji_payload[1]
 
 
+def unavailable(plan, drone: str | None = None) -> str | None:
+    """Why this plan can have no WPML mission (the camera or aircraft), or None when it can."""
+    try:
+        aircraft(plan, drone)
+    except InputError as exc:
+        return str(exc)
+    return None
+
+
 def _w(parent, tag: str, text=None) -> ET.Element:
     el = ET.SubElement(parent, f"{{{WPML_NS}}}{tag}")
     if text is not None:

@@ -253,6 +253,12 @@ class PlanSurveyAlgorithm(_Base):
 
             path = self.parameterAsString(parameters, "OUTPUT_MISSION_DIR", context)
             fmts = parse_formats(self.parameterAsString(parameters, "MISSION_FORMATS", context) or "qgc,wpl,litchi,wpml")
+            from flightplan_gis.export import wpml
+
+            why = wpml.unavailable(plan) if "wpml" in fmts else None
+            if why:
+                feedback.pushWarning(f"No DJI WPML mission: {why}")
+                fmts = [f for f in fmts if f != "wpml"]
             files = write_outputs(plan, path, fmts)
             feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
             out["OUTPUT_MISSION_DIR"] = path
