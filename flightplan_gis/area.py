@@ -326,9 +326,21 @@ class SurveyArea:
         f = _proj(self.utm_epsg).get_factors(np.asarray(lon, dtype=float), np.asarray(lat, dtype=float))
         return np.asarray(f.meridian_convergence, dtype=float)
 
-    @property
+    @functools.cached_property
     def area_m2(self) -> float:
-        return float(self.utm.area)
+        """The area on the WGS84 ellipsoid (m²), not on the UTM grid."""
+        from pyproj import Geod
+        from shapely.geometry.polygon import orient
+
+        geod = Geod(ellps="WGS84")  # counter-clockwise shells, clockwise holes: the holes subtract
+        return float(sum(geod.geometry_area_perimeter(orient(p, 1.0))[0] for p in getattr(self.wgs84, "geoms", [self.wgs84])))
+
+    @functools.cached_property
+    def scale_factor(self) -> float:
+        """UTM's point scale factor k at the centroid: a ground metre is k grid metres there
+        (0.9996 on the central meridian, about 1.001 at a zone's edge)."""
+        c = self.wgs84.centroid
+        return float(_proj(self.utm_epsg).get_factors(c.x, c.y).meridional_scale)
 
     def project(self, geom_wgs84: BaseGeometry) -> BaseGeometry:
         """A lon/lat geometry into this area's UTM zone (antimeridian shift applied)."""

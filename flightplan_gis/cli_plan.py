@@ -186,6 +186,13 @@ def format_summary(plan) -> str:
         f"and from ≥{cov['side_strips']} strips" + (f"; {cov['gap_m2']:,.0f} m² short of it" if "gap_m2" in cov else ""),
         f"Coverage      {cov['seen_1'] * 100:.1f} % of the area in ≥1 image, {cov['seen_2'] * 100:.1f} % in ≥2",
     ]
+    if "ground_forward_min" in cov:
+        kf, ks = cov["ground_narrowed"]
+        lines.append(
+            f"On the ground neighbouring photos overlap ≥{cov['ground_forward_min'] * 100:.1f} % forward and "
+            f"≥{cov['ground_side_min'] * 100:.1f} % side (footprints cast onto the DEM)"
+            + (f"; base and spacing {kf * 100:.0f} % and {ks * 100:.0f} % of the flat ground's for it"
+               if (kf, ks) != (1.0, 1.0) else ""))
     for note in s["notes"]:
         lines.append(f"Note          {note}")
     for w in s["warnings"]:

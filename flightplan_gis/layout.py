@@ -534,9 +534,25 @@ def candidate_azimuths(area: BaseGeometry, sweep_deg: float | None = 1.0, max_ed
         lens.append(ln)
     dirs = np.concatenate(dirs)
     lens = np.concatenate(lens)
-    edge_az = dirs[np.argsort(-lens)][:max_edges]
+    edge_az = _edge_directions(dirs, lens)[:max_edges]
     sweep = np.arange(0.0, 180.0, sweep_deg) if sweep_deg else np.zeros(0)
     return np.unique(np.round(np.concatenate([edge_az, sweep]), 6))
+
+
+def _edge_directions(dirs: np.ndarray, lens: np.ndarray, bin_deg: float = 0.5) -> np.ndarray:
+    """Edge directions, the longest first, with the pieces of one straight side (a densified
+    edge, a side drawn in several segments) counted together: lengths summed within
+    ``bin_deg``, the direction of the longest piece of each."""
+    if len(dirs) == 0:
+        return dirs
+    key = np.floor(((dirs + bin_deg / 2) % 180.0) / bin_deg).astype(int)
+    total = np.bincount(key, weights=lens)
+    order = np.argsort(-lens)
+    first = {}
+    for i in order:  # each bin's longest piece
+        first.setdefault(int(key[i]), dirs[i])
+    bins = sorted(first, key=lambda b: -total[b])
+    return np.array([first[b] for b in bins])
 
 
 def longest_edge_azimuth(area: BaseGeometry) -> float:

@@ -192,8 +192,11 @@ class FlightPlan:
         return float(lon[0]), float(lat[0])
 
     def footprint_corners(self) -> np.ndarray:
-        """(n, 4, 2) UTM corners of every station's nadir footprint on flat ground."""
+        """(n, 4, 2) UTM corners of every station's nadir footprint on flat ground (ground
+        metres turned into grid metres by the scale factor)."""
         hu, hv = self.footprint_half_sizes()
+        k = self.area.scale_factor
+        hu, hv = hu * k, hv * k
         return footprint_corners(self.stations.x, self.stations.y, self.stations.grid_heading_deg, hu, hv)
 
     def footprints(self) -> np.ndarray:
@@ -258,10 +261,11 @@ def _resolve_height(setup: ImagingSetup, settings: PlanSettings) -> float:
     return float(settings.height_m) if settings.height_m is not None else setup.height_for_gsd(settings.gsd_m)
 
 
-def promise_of(setup: ImagingSetup, g: Geometry) -> lay.Promise:
-    """The overlaps' promise with the layout's figures at the flying height ``g``."""
-    return lay.Promise(pg.promised_views(setup.forward), pg.promised_views(setup.side), float(g.base_m),
-                       float(g.line_spacing_m), float(g.footprint_along_m), float(g.footprint_across_m))
+def promise_of(setup: ImagingSetup, g: Geometry, k: float = 1.0) -> lay.Promise:
+    """The overlaps' promise with the layout's figures at the flying height ``g``, in grid
+    metres: ground metres times the UTM scale factor ``k`` (the layout is drawn on the grid)."""
+    return lay.Promise(pg.promised_views(setup.forward), pg.promised_views(setup.side), float(g.base_m) * k,
+                       float(g.line_spacing_m) * k, float(g.footprint_along_m) * k, float(g.footprint_across_m) * k)
 
 
 def rank_azimuths(area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly=None, shortlist: int = 6,
@@ -580,7 +584,131 @@ AZIMUTH_RETRIES = 3
 
 def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
     height, g, target, speed, warnings = _figures(setup, settings)
-    pr = promise_of(setup, g)
+    plan = _plan_with(area, setup, settings, height, g, target, speed, warnings)
+    if settings.dem is None:
+        return plan
+    return _fit_to_the_ground(area, setup, settings, height, g, target, warnings, plan)
+
+
+#: Over a DEM, base and spacing shrink until every pair of neighbouring photos overlaps by the
+#: target on the real ground (footprints cast onto the DEM), within this share.
+GROUND_SLACK = 0.002
+GROUND_FITS = 6
+
+
+def _fit_to_the_ground(area, setup, settings, height, g, target, warnings, plan) -> FlightPlan:
+    """Narrow the base and the strip spacing by the worst pair's shortfall (an overlap o of a
+    base B means a footprint of B / (1 - o) there: the base that gives p is B (1 - p) / (1 - o)),
+    re-plan (on the first plan's azimuth), and repeat until the overlap holds on the ground."""
+    kf = ks = 1.0
+    chosen = settings
+    if settings.azimuth_deg is None:  # the search is not repeated: the narrowing barely moves it
+        settings = replace(settings, azimuth_deg=plan.azimuth_deg)
+    for _ in range(GROUND_FITS):
+        fwd, side = ground_overlaps(plan)
+        lo_f = float(fwd.min()) if fwd.size else 1.0
+        lo_s = float(side.min()) if side.size else 1.0
+        short_f, short_s = lo_f < setup.forward - GROUND_SLACK, lo_s < setup.side - GROUND_SLACK
+        plan = replace(plan, settings=chosen, coverage={
+            **plan.coverage, "ground_forward_min": round(lo_f, 4), "ground_side_min": round(lo_s, 4),
+            "ground_narrowed": [round(kf, 4), round(ks, 4)]})
+        if not (short_f or short_s):
+            return _searched_again(area, setup, chosen, height, g, target, warnings, plan, kf, ks)
+        kf *= (1 - setup.forward) / (1 - lo_f) * (1 - GROUND_SLACK) if short_f else 1.0
+        ks *= (1 - setup.side) / (1 - lo_s) * (1 - GROUND_SLACK) if short_s else 1.0
+        g2 = _narrowed(setup, g, kf, ks)
+        speed = min(float(g2.max_speed_ms), settings.max_speed_ms)
+        if speed < SPEED_RANGE_MS[0]:
+            break
+        plan = _plan_with(area, setup, settings, height, g2, target, speed, warnings)
+    fwd, side = ground_overlaps(plan)
+    lo_f, lo_s = float(fwd.min()) if fwd.size else 1.0, float(side.min()) if side.size else 1.0
+    return replace(plan, settings=chosen, coverage={**plan.coverage, "ground_forward_min": round(lo_f, 4),
+                                   "ground_side_min": round(lo_s, 4), "ground_narrowed": [round(kf, 4), round(ks, 4)]},
+                   warnings=plan.warnings + (
+                       f"over this terrain the photos overlap by at least {lo_f * 100:.1f} % forward and "
+                       f"{lo_s * 100:.1f} % side on the real ground, short of the target; fly higher",))
+
+
+def _searched_again(area, setup, settings, height, g, target, warnings, plan, kf, ks) -> FlightPlan:
+    """With the narrowed base and spacing, the azimuth search once more: its plan replaces
+    the fitted one when it is faster and keeps the overlap on the ground too."""
+    if settings.azimuth_deg is not None or (kf, ks) == (1.0, 1.0):
+        return plan
+    g2 = _narrowed(setup, g, kf, ks)
+    other = _plan_with(area, setup, settings, height, g2, target, min(float(g2.max_speed_ms), settings.max_speed_ms),
+                       warnings)
+    if other.flight_time_s >= plan.flight_time_s or other.coverage["promised"] < plan.coverage["promised"]:
+        return plan
+    fwd, side = ground_overlaps(other)
+    lo_f, lo_s = float(fwd.min()) if fwd.size else 1.0, float(side.min()) if side.size else 1.0
+    if lo_f < setup.forward - GROUND_SLACK or lo_s < setup.side - GROUND_SLACK:
+        return plan
+    return replace(other, coverage={**other.coverage, "ground_forward_min": round(lo_f, 4),
+                                    "ground_side_min": round(lo_s, 4), "ground_narrowed": [round(kf, 4), round(ks, 4)]})
+
+
+def _narrowed(setup: ImagingSetup, g: Geometry, kf: float, ks: float) -> Geometry:
+    """The layout's figures with the base and the strip spacing scaled (and the speed the
+    shorter base allows)."""
+    base = g.base_m * kf
+    vmax = pg.max_speed_ms(base, setup.epoch_s)
+    return replace(g, base_m=base, line_spacing_m=g.line_spacing_m * ks, max_speed_ms=vmax,
+                   shutter_s=pg.shutter_s(g.gsd_m, vmax, setup.blur_px),
+                   sigma_z_m=pg.sigma_z_m(g.height_m, base, g.sigma_xy_m),
+                   sigma_z_all_rays_m=pg.sigma_z_all_rays_m(g.height_m, base, g.sigma_xy_m, setup.rays_along))
+
+
+def ground_overlaps(plan: FlightPlan) -> tuple[np.ndarray, np.ndarray]:
+    """Over a DEM, the overlap on the real ground of each photo with the next of its run
+    (forward) and with the nearest photo of the neighbouring strip (side): their footprints
+    cast onto the DEM, the shared area over each one's area, the smaller."""
+    st, cam, s = plan.stations, plan.setup.camera, plan.setup
+    along, across = ((cam.sensor_width_mm, cam.sensor_height_mm) if s.long_side == "along"
+                     else (cam.sensor_height_mm, cam.sensor_width_mm))
+    fps = terrain_mod.ray_footprints(plan.settings.dem, plan.area.utm_epsg, st.x, st.y, st.alt_amsl_m,
+                                     st.grid_heading_deg, along / 2 / s.focal_mm, across / 2 / s.focal_mm)
+    same = st.segment[1:] == st.segment[:-1]
+    fwd = _shared(fps[:-1][same], fps[1:][same])
+    a, b = _side_neighbours(st, float(plan.geometry.line_spacing_m))
+    return fwd, _shared(fps[a], fps[b])
+
+
+def _shared(fa, fb) -> np.ndarray:
+    if len(fa) == 0:
+        return np.array([])
+    inter = shapely.area(shapely.intersection(fa, fb))
+    return np.minimum(inter / shapely.area(fa), inter / shapely.area(fb))
+
+
+def _side_neighbours(st: Stations, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each station and the station of the next strip (same pass) nearest along the strip."""
+    pass_no = st.pass_no if st.pass_no is not None else np.ones(len(st.x), dtype=int)
+    out_a, out_b = [], []
+    for p in np.unique(pass_no):
+        inp = pass_no == p
+        h = math.radians(float(st.grid_heading_deg[np.flatnonzero(inp)[0]]))
+        u = st.x * math.sin(h) + st.y * math.cos(h)  # along the strips
+        for k in np.unique(st.strip[inp]):
+            a = np.flatnonzero(inp & (st.strip == k))
+            b = np.flatnonzero(inp & (st.strip == k + 1))
+            if len(b) == 0:
+                continue
+            b = b[np.argsort(u[b])]
+            j = np.clip(np.searchsorted(u[b], u[a]), 1, len(b) - 1) if len(b) > 1 else np.zeros(len(a), dtype=int)
+            cand = np.stack([b[np.maximum(j - 1, 0)], b[j]], axis=1)
+            d = np.hypot(st.x[cand] - st.x[a, None], st.y[cand] - st.y[a, None])
+            near, dist = cand[np.arange(len(a)), d.argmin(axis=1)], d.min(axis=1)
+            ok = dist < 1.5 * spacing  # a neighbour beside it, not across a gap
+            out_a.append(a[ok])
+            out_b.append(near[ok])
+    if not out_a:
+        return np.array([], dtype=int), np.array([], dtype=int)
+    return np.concatenate(out_a), np.concatenate(out_b)
+
+
+def _plan_with(area, setup, settings, height, g, target, speed, warnings) -> FlightPlan:
+    pr = promise_of(setup, g, area.scale_factor)
     expected = area.utm.area / (pr.base * pr.spacing) * (2 if settings.crosshatch else 1)
     if expected > MAX_STATIONS:
         raise InputError(
@@ -589,7 +717,7 @@ def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> Flig
         )
     home_xy = _home(area, settings)
     best = None
-    for az in _azimuths(area, pr, speed, settings, home_xy)[:AZIMUTH_RETRIES]:
+    for az in _azimuths(area, pr, speed * area.scale_factor, settings, home_xy)[:AZIMUTH_RETRIES]:
         plan = _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, warnings)
         if best is None or plan.coverage["promised"] > best.coverage["promised"] + 1e-9:
             best = plan
@@ -608,7 +736,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, 
     if home_xy is None:
         home_xy = (float(seq.x[0]), float(seq.y[0]))
     alt = altitudes(seq, area, settings, g, height, speed, home_xy)
-    flights, segments, total_len, total_t = route(seq, alt, settings, home_xy, float(g.base_m))
+    flights, segments, total_len, total_t = route(seq, alt, settings, home_xy, float(g.base_m), area.scale_factor)
     n = len(seq.x)
     lon, lat = area.lonlat(seq.x, seq.y)
     conv = area.convergence_at(lon, lat)  # each station's own: true heading = grid heading + it
@@ -736,12 +864,14 @@ def _shift(p, grid_heading_deg: float, d: float):
     return (p[0] + d * math.sin(a), p[1] + d * math.cos(a))
 
 
-def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: float):
-    """Transits around no-fly zones, the battery split, and each flight's path and time."""
+def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: float, scale: float = 1.0):
+    """Transits around no-fly zones, the battery split, and each flight's path and time.
+    Paths are drawn on the UTM grid, where a ground metre is ``scale`` grid metres: speeds
+    and the turnaround become grid metres for the times, lengths are reported in ground metres."""
     router = lay.Router(settings.no_fly)
     runs = seq.runs
-    speed = alt.speed
-    leads = _leads(seq, settings.turnaround_m)
+    speed = alt.speed * scale  # grid metres a second
+    leads = _leads(seq, settings.turnaround_m * scale)
     run_len = np.array([r.length_m for r in runs])
     transit = np.zeros(len(runs))
     prev_end = home_xy
@@ -759,7 +889,7 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
     flight = np.zeros(len(seq.x), dtype=int)
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         flight[i0 : i1 + 1] = fnum
-    segments = _cut_runs(seq, alt, flights_idx, flight, leads, base, offset, settings.turnaround_m)
+    segments = _cut_runs(seq, alt, flights_idx, flight, leads, base, offset, settings.turnaround_m * scale)
     flights = []
     by_flight: dict[int, list[FlightSegment]] = {}
     for s in segments:
@@ -776,7 +906,7 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
         path.extend(router.path(segs[-1].lead_out, home_xy)[1:])
         length = lay.polyline_length(path)
         lines = len({s.line for s in segs})
-        flights.append(Flight(fnum, i0, i1, tuple(path), length, length / speed + settings.turn_s * (lines - 1)))
+        flights.append(Flight(fnum, i0, i1, tuple(path), length / scale, length / speed + settings.turn_s * (lines - 1)))
     no_fly = settings.no_fly
     if no_fly is not None and not no_fly.is_empty:
         inside = no_fly.buffer(-1e-3)  # along a zone's edge is outside it

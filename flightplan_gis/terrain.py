@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from pyproj import CRS, Transformer
@@ -86,7 +87,7 @@ class Dem:
 
     def sample(self, x_utm, y_utm, utm_epsg: int) -> np.ndarray:
         """Bilinear elevations at UTM points; NaN outside the window or over nodata."""
-        t = Transformer.from_crs(utm_epsg, CRS.from_wkt(self.crs_wkt), always_xy=True)
+        t = _to_dem(utm_epsg, self.crs_wkt)
         x, y = t.transform(np.asarray(x_utm, dtype=float), np.asarray(y_utm, dtype=float))
         a, b, c, d, e, f = self.transform
         det = a * e - b * d
@@ -112,6 +113,42 @@ class Dem:
                 "fill its gaps or use another DEM"
             )
         return z
+
+
+@lru_cache(maxsize=16)
+def _to_dem(utm_epsg: int, crs_wkt: str) -> Transformer:
+    return Transformer.from_crs(utm_epsg, CRS.from_wkt(crs_wkt), always_xy=True)
+
+
+def ray_footprints(dem: Dem, utm_epsg: int, x, y, alt_amsl, heading_deg, tan_along: float, tan_across: float,
+                   edge: int = 5, iterations: int = 40) -> np.ndarray:
+    """Each station's footprint on the DEM's ground: rays from the camera (nadir, turned to
+    the grid heading) through ``edge`` points a side of the image border meet the ground
+    where the depth t below the camera equals the altitude less the ground there (bisection).
+    ``tan_along``/``tan_across``: half the image's extent over the focal length. Returns
+    shapely polygons in the UTM frame; off the DEM the ground is taken as the station's."""
+    import shapely
+
+    t = np.linspace(-1.0, 1.0, edge)[:-1]
+    one = np.ones(edge - 1)
+    u = np.concatenate([t, one, -t, -one])
+    v = np.concatenate([-one, t, one, -t])
+    h = np.radians(np.asarray(heading_deg, dtype=float))[:, None]
+    dx = u * tan_along * np.sin(h) + v * tan_across * np.cos(h)
+    dy = u * tan_along * np.cos(h) - v * tan_across * np.sin(h)
+    X, Y = np.asarray(x, dtype=float)[:, None], np.asarray(y, dtype=float)[:, None]
+    A = np.asarray(alt_amsl, dtype=float)[:, None]
+    nadir = np.nan_to_num(dem.sample(X.ravel(), Y.ravel(), utm_epsg), nan=float(np.nanmin(dem.data)))[:, None]
+    lo = np.zeros_like(dx)
+    hi = np.broadcast_to(A - float(np.nanmin(dem.data)) + 1.0, dx.shape).copy()
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        gz = dem.sample((X + dx * mid).ravel(), (Y + dy * mid).ravel(), utm_epsg).reshape(mid.shape)
+        above = A - mid > np.where(np.isnan(gz), nadir, gz)
+        lo = np.where(above, mid, lo)
+        hi = np.where(above, hi, mid)
+    depth = 0.5 * (lo + hi)
+    return shapely.polygons(np.stack([X + dx * depth, Y + dy * depth], axis=-1))
 
 
 def douglas_peucker(s: np.ndarray, z: np.ndarray, tol: float) -> np.ndarray:

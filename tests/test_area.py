@@ -23,8 +23,16 @@ def test_kml_and_geojson_samples_agree(name):
 
 
 def test_football_field_is_100_by_60():
+    """The sample was drawn 100 x 60 m on the UTM grid; on the ground (the ellipsoid, pyproj's
+    geodesic area of its corners) it is 6000 / k² with the zone's scale factor k there."""
+    from pyproj import Geod
+
     a = SurveyArea.read(SAMPLES / "football_field.kml")
-    assert a.area_m2 == pytest.approx(6000, rel=1e-4)
+    assert a.utm.area == pytest.approx(6000, rel=1e-4)
+    lon, lat = a.wgs84.exterior.coords.xy
+    geodesic = abs(Geod(ellps="WGS84").polygon_area_perimeter(lon, lat)[0])
+    assert a.area_m2 == pytest.approx(geodesic, rel=1e-9)
+    assert a.area_m2 == pytest.approx(6000 / a.scale_factor**2, rel=1e-5) and a.area_m2 > 6002
 
 
 def test_hole_is_kept():

@@ -109,10 +109,11 @@ def test_stations_share_one_phase_and_run_past_the_ends():
     p = plan(rotated_rect(300, 100, 0), azimuth_deg=None)
     st = p.stations
     u, v = lay.turn(st.x, st.y, p.grid_azimuth_deg, *map(float, p.area.utm.centroid.coords[0]))
-    base = float(p.geometry.base_m)
+    k = p.area.scale_factor  # the layout is on the UTM grid: a ground metre is k grid metres
+    base = float(p.geometry.base_m) * k
     phase = np.mod(u - u[0], base)
     assert np.all(np.minimum(phase, base - phase) < 1e-6)
-    half = 0.5 * float(p.geometry.footprint_along_m)
+    half = 0.5 * float(p.geometry.footprint_along_m) * k
     assert u.min() <= -150 - half + base + 1e-6 and u.max() >= 150 + half - base - 1e-6
 
 
@@ -181,7 +182,8 @@ def test_turnaround_lengthens_each_strip_by_twice_the_run():
     assert b.images == a.images
     assert b.path_length_m > a.path_length_m + 2 * 30.0 * len(a.segments) * 0.9
     s = b.segments[0]
-    assert math.dist(s.lead_in, s.start) == pytest.approx(30.0) and math.dist(s.end, s.lead_out) == pytest.approx(30.0)
+    k = b.area.scale_factor  # 30 ground metres on the grid
+    assert math.dist(s.lead_in, s.start) == pytest.approx(30.0 * k) and math.dist(s.end, s.lead_out) == pytest.approx(30.0 * k)
 
 
 def _greedy_reference(segments, start):

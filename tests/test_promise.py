@@ -109,7 +109,7 @@ def test_the_measure_counts_strips_not_images():
                                             for f in dataclasses.fields(p.stations)
                                             if getattr(p.stations, f.name) is not None})
     thin = dataclasses.replace(p, stations=st)
-    cov, gaps = coverage(thin, p.grid_azimuth_deg, promise_of(p.setup, p.geometry))
+    cov, gaps = coverage(thin, p.grid_azimuth_deg, promise_of(p.setup, p.geometry, p.area.scale_factor))
     assert cov["seen_2"] == 1.0
     assert cov["promised"] < 0.9 and cov["strips_min"] == 1
     share, _ = promise_share(p.area.utm, thin.footprints(), st.strip, st.pass_no, 0.8, 0.6)

@@ -79,8 +79,12 @@ def test_hill_follow_and_strip(hill_plans):
     sf, ss = f.summary(), s.summary()
     assert sf["gsd_within_10pct"] == 1.0 and ss["gsd_within_10pct"] < 0.5  # following keeps the GSD
     assert ss["gsd_cm_max"] > 2 * ss["gsd_cm_min"]
-    # follow mode lays out for the smallest footprint (height - tolerance)
-    assert float(f.geometry.base_m) == pytest.approx(float(s.geometry.base_m) * 56 / 60)
+    # follow mode lays out for the smallest footprint (height - tolerance), and both modes then
+    # narrow base and spacing by what the real ground needs (tests/test_ground_overlap.py)
+    kf_f, _ = f.coverage["ground_narrowed"]
+    kf_s, _ = s.coverage["ground_narrowed"]
+    assert float(f.geometry.base_m) == pytest.approx(float(f.target.base_m) * 56 / 60 * kf_f, rel=1e-3)
+    assert float(s.geometry.base_m) == pytest.approx(float(s.target.base_m) * kf_s, rel=1e-3)
 
 
 def test_douglas_peucker_bound():
@@ -268,8 +272,17 @@ def test_geopackage_lines_carry_every_waypoint_in_the_stations_frame(hill_plans,
     line = lines.geometry.iloc[0]
     assert shapely.get_num_coordinates(line) >= len(strip_waypoints(f, 1)) + 2  # + home, out and back
     st = st[shapely.distance(st.geometry.values, shapely.Point(f.home_xy)) > 1e-6]  # home: the climb is vertical
-    on = shapely.line_interpolate_point(line, shapely.line_locate_point(line, st.geometry.values))
-    assert np.abs(shapely.get_coordinates(on, include_z=True)[:, 2] - st["alt_amsl_m"]).max() < 0.01
+    # every station is passed at its own altitude: some vertex or point of the line at its
+    # position has its Z (the path may cross itself, so each crossing is tried)
+    xyz = shapely.get_coordinates(line, include_z=True)
+    seg_a, seg_b = xyz[:-1], xyz[1:]
+    pts = shapely.get_coordinates(st.geometry.values)
+    for (px, py), z in zip(pts, st["alt_amsl_m"]):
+        d = seg_b[:, :2] - seg_a[:, :2]
+        t = np.clip(((px - seg_a[:, 0]) * d[:, 0] + (py - seg_a[:, 1]) * d[:, 1]) / np.maximum((d ** 2).sum(1), 1e-12), 0, 1)
+        near = np.hypot(seg_a[:, 0] + t * d[:, 0] - px, seg_a[:, 1] + t * d[:, 1] - py) < 1e-6
+        zs = seg_a[near, 2] + t[near] * (seg_b[near, 2] - seg_a[near, 2])
+        assert np.abs(zs - z).min() < 0.01
     assert "above mean sea level" in lines["z_reference"].iloc[0]
     nf = pyogrio.read_dataframe(tmp_path / "hill_site.gpkg", layer="no_fly")
     assert len(nf) == 0  # the layer is always there

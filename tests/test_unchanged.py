@@ -1,6 +1,7 @@
-"""The speed work (issue #19) changed no result: the summaries of the sample areas and the
-thesis's options table equal those recorded on commit 14f27a5, before it
-(tests/data/summaries.json, written by tests/data/make_summaries.py)."""
+"""The summaries of the sample areas and the thesis's options table equal the recorded ones
+(tests/data/summaries.json, written by tests/data/make_summaries.py): first recorded before
+the speed work of issue #19, which changed no result, and again after issue #18's ground
+metres, which changed areas and lengths by hundredths of a percent)."""
 
 import json
 import math
