@@ -132,6 +132,81 @@ def _geodesic_area(g) -> float:
     return sum(float(geod.geometry_area_perimeter(orient(p, 1.0))[0]) for p in _polygons_only(g))
 
 
+def _checked_lonlat(g, label: str):
+    """Latitudes and longitudes in range, and the area shifted east by 360 degrees when it
+    crosses the antimeridian: (the geometry, the shift)."""
+    minx, miny, maxx, maxy = g.bounds
+    if miny < -90 or maxy > 90:
+        hint = " (are longitude and latitude swapped?)" if -90 <= minx and maxx <= 90 else ""
+        raise AreaError(f"{label}: latitude {maxy if maxy > 90 else miny:g} is outside -90..90{hint}")
+    if minx < -180 or maxx > 360:
+        raise AreaError(f"{label}: longitude outside -180..180 ({minx:g}..{maxx:g})")
+    shift = 0.0
+    if maxx - minx > 180:
+        # across the antimeridian: shift the western longitudes by 360 and see if it closes up
+        shifted = shapely.transform(g, lambda c: np.column_stack([np.where(c[:, 0] < 0, c[:, 0] + 360, c[:, 0]), c[:, 1]]))
+        sx0, _, sx1, _ = shifted.bounds
+        if sx1 - sx0 >= 180:
+            raise AreaError(f"{label}: spans {maxx - minx:.0f} degrees of longitude; not a survey area")
+        g, shift = shifted, 360.0
+    if maxy > UTM_LAT_MAX or miny < UTM_LAT_MIN:
+        raise AreaError(
+            f"{label}: reaches latitude {maxy if maxy > UTM_LAT_MAX else miny:.2f}, beyond UTM's "
+            f"{UTM_LAT_MIN:g}..{UTM_LAT_MAX:g}; polar areas are not supported"
+        )
+    return g, shift
+
+
+def _valid_or_repaired(g, label: str, repair: bool):
+    """An invalid polygon repaired when asked, else refused with the reason and the place."""
+    if repair:
+        return _repair(g, label)
+    reason = shapely.is_valid_reason(g)
+    where = ""
+    if "[" in reason:
+        try:
+            xs, ys = reason[reason.index("[") + 1 : reason.index("]")].split()[:2]
+            lon = (float(xs) + 180) % 360 - 180
+            where = f" near lat {float(ys):.6f}, lon {lon:.6f}"
+        except ValueError:
+            where = ""
+    what = reason.split("[")[0].strip().lower() or "invalid geometry"
+    raise AreaError(f"{label}: the polygon is not valid: {what}{where}; fix it or pass --repair")
+
+
+def _projected_checked(g, epsg: int, label: str, max_area_km2: float):
+    """The area densified and projected into ``epsg``, refused when larger than the limit,
+    distorted by the zone beyond MAX_ZONE_AREA_ERROR, or too small to survey."""
+    t = transformer(4326, epsg)
+    dense = shapely.segmentize(g, DENSIFY_DEG)
+    utm = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
+    if not utm.is_valid:
+        with np.errstate(invalid="ignore"):  # coordinates far outside the zone are not finite
+            utm = _as_multi(_polygons_only(shapely.make_valid(utm)) or [Polygon()])
+    area = utm.area
+    if area > max_area_km2 * 1e6:
+        raise AreaError(
+            f"{label}: the area is {area / 1e6:,.0f} km², larger than the {max_area_km2:g} km² limit; "
+            "split it, or raise the limit with --max-area-km2"
+        )
+    geodesic = _geodesic_area(dense)
+    error = abs(area / geodesic - 1.0) if geodesic > 0 and math.isfinite(area) else math.inf
+    if not error <= MAX_ZONE_AREA_ERROR:
+        span = g.bounds[2] - g.bounds[0]
+        raise AreaError(
+            f"{label}: the area spans {span:.2f} degrees of longitude, too wide for one UTM zone "
+            f"(EPSG:{epsg} would distort its area by {min(error, 1.0) * 100:.1f} %, more than "
+            f"{MAX_ZONE_AREA_ERROR * 100:g} %); plan parts that far apart one at a time (--feature NAME), "
+            "or choose the zone with --utm-epsg"
+        )
+    if area < MIN_AREA_M2:
+        raise AreaError(
+            f"{label}: the area is {area:.2f} m², too small to survey (minimum {MIN_AREA_M2:g} m²); "
+            "check the coordinates' units"
+        )
+    return utm
+
+
 def _polygons_only(geom: BaseGeometry | None) -> list[Polygon]:
     """The polygons inside any geometry (GeometryCollection, MultiPolygon...), 2D."""
     if geom is None or geom.is_empty:
@@ -329,11 +404,7 @@ class SurveyArea:
     @functools.cached_property
     def area_m2(self) -> float:
         """The area on the WGS84 ellipsoid (m²), not on the UTM grid."""
-        from pyproj import Geod
-        from shapely.geometry.polygon import orient
-
-        geod = Geod(ellps="WGS84")  # counter-clockwise shells, clockwise holes: the holes subtract
-        return float(sum(geod.geometry_area_perimeter(orient(p, 1.0))[0] for p in getattr(self.wgs84, "geoms", [self.wgs84])))
+        return _geodesic_area(self.wgs84)
 
     @functools.cached_property
     def scale_factor(self) -> float:
@@ -364,45 +435,14 @@ class SurveyArea:
         source: str = "", utm_epsg: int | None = None,
     ) -> "SurveyArea":
         """Validate a lon/lat geometry and build the area in its UTM zone."""
+        label = source or name
         polys = _polygons_only(geom)
         if not polys:
             kind = geom.geom_type if geom is not None and not geom.is_empty else "nothing"
-            raise AreaError(f"{source or name}: no polygon to survey (found {kind}); draw the area as a polygon")
-        g = _as_multi(polys)
-        minx, miny, maxx, maxy = g.bounds
-        if miny < -90 or maxy > 90:
-            hint = " (are longitude and latitude swapped?)" if -90 <= minx and maxx <= 90 else ""
-            raise AreaError(f"{source or name}: latitude {maxy if maxy > 90 else miny:g} is outside -90..90{hint}")
-        if minx < -180 or maxx > 360:
-            raise AreaError(f"{source or name}: longitude outside -180..180 ({minx:g}..{maxx:g})")
-        shift = 0.0
-        if maxx - minx > 180:
-            # across the antimeridian: shift the western longitudes by 360 and see if it closes up
-            shifted = shapely.transform(g, lambda c: np.column_stack([np.where(c[:, 0] < 0, c[:, 0] + 360, c[:, 0]), c[:, 1]]))
-            sx0, _, sx1, _ = shifted.bounds
-            if sx1 - sx0 < 180:
-                g, shift = shifted, 360.0
-            else:
-                raise AreaError(f"{source or name}: spans {maxx - minx:.0f} degrees of longitude; not a survey area")
-        if maxy > UTM_LAT_MAX or miny < UTM_LAT_MIN:
-            raise AreaError(
-                f"{source or name}: reaches latitude {maxy if maxy > UTM_LAT_MAX else miny:.2f}, beyond UTM's "
-                f"{UTM_LAT_MIN:g}..{UTM_LAT_MAX:g}; polar areas are not supported"
-            )
+            raise AreaError(f"{label}: no polygon to survey (found {kind}); draw the area as a polygon")
+        g, shift = _checked_lonlat(_as_multi(polys), label)
         if not g.is_valid:
-            reason = shapely.is_valid_reason(g)
-            if not repair:
-                where = ""
-                if "[" in reason:
-                    try:
-                        xs, ys = reason[reason.index("[") + 1 : reason.index("]")].split()[:2]
-                        lon = (float(xs) + 180) % 360 - 180
-                        where = f" near lat {float(ys):.6f}, lon {lon:.6f}"
-                    except ValueError:
-                        where = ""
-                what = reason.split("[")[0].strip().lower() or "invalid geometry"
-                raise AreaError(f"{source or name}: the polygon is not valid: {what}{where}; fix it or pass --repair")
-            g = _repair(g, source or name)
+            g = _valid_or_repaired(g, label, repair)
         c = g.centroid
         lon_c = (c.x + 180) % 360 - 180
         notes = []
@@ -412,33 +452,7 @@ class SurveyArea:
             epsg = utm_epsg_for(lon_c, c.y)
             if _is_exception(lon_c, c.y):
                 notes.append(f"planned in EPSG:{epsg}, the UTM zone exception that holds the area (32V or Svalbard)")
-        t = transformer(4326, epsg)
-        dense = shapely.segmentize(g, DENSIFY_DEG)
-        utm = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
-        if not utm.is_valid:
-            with np.errstate(invalid="ignore"):  # coordinates far outside the zone are not finite
-                utm = _as_multi(_polygons_only(shapely.make_valid(utm)) or [Polygon()])
-        area = utm.area
-        if area > max_area_km2 * 1e6:
-            raise AreaError(
-                f"{source or name}: the area is {area / 1e6:,.0f} km², larger than the {max_area_km2:g} km² limit; "
-                "split it, or raise the limit with --max-area-km2"
-            )
-        geodesic = _geodesic_area(dense)
-        error = abs(area / geodesic - 1.0) if geodesic > 0 and math.isfinite(area) else math.inf
-        if not error <= MAX_ZONE_AREA_ERROR:
-            span = g.bounds[2] - g.bounds[0]
-            raise AreaError(
-                f"{source or name}: the area spans {span:.2f} degrees of longitude, too wide for one UTM zone "
-                f"(EPSG:{epsg} would distort its area by {min(error, 1.0) * 100:.1f} %, more than "
-                f"{MAX_ZONE_AREA_ERROR * 100:g} %); plan parts that far apart one at a time (--feature NAME), "
-                "or choose the zone with --utm-epsg"
-            )
-        if area < MIN_AREA_M2:
-            raise AreaError(
-                f"{source or name}: the area is {area:.2f} m², too small to survey (minimum {MIN_AREA_M2:g} m²); "
-                "check the coordinates' units"
-            )
+        utm = _projected_checked(g, epsg, label, max_area_km2)
         if shift:
             notes.append("the area crosses the antimeridian; planned in one UTM zone")
         zones = {utm_epsg_for(x, c.y) for x in (g.bounds[0], g.bounds[2])} | {epsg}

@@ -779,41 +779,15 @@ def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Geomet
     if dem is None:
         return Altitudes(np.full(n, height), np.full(n, height), None, None, None, flat, speed, ())
     epsg = area.utm_epsg
-    offset = seq.offset
     ground = dem.sample_checked(seq.x, seq.y, epsg, "camera stations")
     home_ground = float(dem.sample_checked([home_xy[0]], [home_xy[1]], epsg, "home point")[0])
     step = terrain_mod.profile_step(dem)
-    alt_amsl = np.empty(n)
-    zprof = []
     warnings = []
     if settings.terrain != "follow":
-        half = 0.5 * float(g.footprint_across_m)
-        strip_top: dict[int, float] = {}
-        for r in runs:
-            a_rad = math.radians(r.heading_deg)
-            nx, ny = -math.cos(a_rad), math.sin(a_rad)  # across the strip
-            top = -math.inf
-            for off in (-1.0, -0.5, 0.0, 0.5, 1.0):
-                sx, sy = r.start[0] + off * half * nx, r.start[1] + off * half * ny
-                ex, ey = r.end[0] + off * half * nx, r.end[1] + off * half * ny
-                top = max(top, float(terrain_mod.strip_profile(dem, (sx, sy), (ex, ey), epsg, step)[3].max()))
-            strip_top[r.strip] = max(strip_top.get(r.strip, -math.inf), top)
-        for k, r in enumerate(runs):
-            z = strip_top[r.strip] + height
-            alt_amsl[r.first : r.last + 1] = z
-            zprof.append((np.array([0.0, run_len[k]]), np.array([z, z])))
+        alt_amsl, zprof = _strip_altitudes(runs, dem, epsg, step, 0.5 * float(g.footprint_across_m), height, n)
     else:
-        steepest = 0.0
-        tol = settings.terrain_tolerance_m
-        for r in runs:
-            sd, _, _, gz = terrain_mod.strip_profile(dem, r.start, r.end, epsg, step)
-            want = gz + height
-            keep = terrain_mod.douglas_peucker(sd, want, 0.8 * tol)
-            ws, wz = sd[keep], want[keep]
-            if len(ws) > 1:
-                steepest = max(steepest, float(np.max(np.abs(np.diff(wz) / np.maximum(np.diff(ws), 1e-9)))))
-            alt_amsl[r.first : r.last + 1] = np.interp(offset[r.first : r.last + 1], ws, wz)
-            zprof.append((ws, wz))
+        alt_amsl, zprof, steepest = _follow_altitudes(runs, dem, epsg, step, height, settings.terrain_tolerance_m,
+                                                      seq.offset, n)
         if steepest > 0 and speed * steepest > settings.max_climb_ms:
             slow = settings.max_climb_ms / steepest
             warnings.append(
@@ -832,6 +806,46 @@ def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Geomet
         )
     profiles = [(ps, pz - home_ground) for ps, pz in zprof]
     return Altitudes(agl, alt_amsl - home_ground, ground, alt_amsl, home_ground, profiles, speed, tuple(warnings))
+
+
+def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: float, n: int):
+    """Strip mode: each strip at the highest ground under its footprints (five lines across
+    it, ``half`` each side) plus the height. The stations' AMSL altitudes and each run's profile."""
+    strip_top: dict[int, float] = {}
+    for r in runs:
+        a_rad = math.radians(r.heading_deg)
+        nx, ny = -math.cos(a_rad), math.sin(a_rad)  # across the strip
+        top = -math.inf
+        for off in (-1.0, -0.5, 0.0, 0.5, 1.0):
+            sx, sy = r.start[0] + off * half * nx, r.start[1] + off * half * ny
+            ex, ey = r.end[0] + off * half * nx, r.end[1] + off * half * ny
+            top = max(top, float(terrain_mod.strip_profile(dem, (sx, sy), (ex, ey), epsg, step)[3].max()))
+        strip_top[r.strip] = max(strip_top.get(r.strip, -math.inf), top)
+    alt_amsl = np.empty(n)
+    zprof = []
+    for r in runs:
+        z = strip_top[r.strip] + height
+        alt_amsl[r.first : r.last + 1] = z
+        zprof.append((np.array([0.0, r.length_m]), np.array([z, z])))
+    return alt_amsl, zprof
+
+
+def _follow_altitudes(runs, dem, epsg: int, step: float, height: float, tol: float, offset, n: int):
+    """Follow mode: ground + height along each run, fitted (Douglas-Peucker) within 0.8 x the
+    tolerance. The stations' AMSL altitudes, each run's profile, and the steepest slope flown."""
+    alt_amsl = np.empty(n)
+    zprof = []
+    steepest = 0.0
+    for r in runs:
+        sd, _, _, gz = terrain_mod.strip_profile(dem, r.start, r.end, epsg, step)
+        want = gz + height
+        keep = terrain_mod.douglas_peucker(sd, want, 0.8 * tol)
+        ws, wz = sd[keep], want[keep]
+        if len(ws) > 1:
+            steepest = max(steepest, float(np.max(np.abs(np.diff(wz) / np.maximum(np.diff(ws), 1e-9)))))
+        alt_amsl[r.first : r.last + 1] = np.interp(offset[r.first : r.last + 1], ws, wz)
+        zprof.append((ws, wz))
+    return alt_amsl, zprof, steepest
 
 
 def _highest_above_ground(seq: Sequence, alt_amsl, agl, dem, epsg: int, g: Geometry) -> float:
@@ -998,35 +1012,14 @@ def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_00
         return {"promised": 0.0, "seen_1": 0.0, "seen_2": 0.0, "cell_m": cell, "cells": 0}, None
     u, v = lay.turn(st.x, st.y, az, c.x, c.y)
     hu, hv = plan.footprint_half_sizes()
+    k = plan.area.scale_factor  # ground metres on the grid
     crossed = np.abs((np.asarray(st.grid_heading_deg) - az) % 180.0 - 90.0) < 45.0  # turned by 90 degrees
-    eu, ev = np.where(crossed, hv, hu), np.where(crossed, hu, hv)
+    eu, ev = np.where(crossed, hv, hu) * k, np.where(crossed, hu, hv) * k
     i0 = np.clip(np.ceil((u - eu - minu) / cell - 0.5), 0, nu).astype(int)
     i1 = np.clip(np.floor((u + eu - minu) / cell - 0.5), -1, nu - 1).astype(int)
     j0 = np.clip(np.ceil((v - ev - minv) / cell - 0.5), 0, nv).astype(int)
     j1 = np.clip(np.floor((v + ev - minv) / cell - 0.5), -1, nv - 1).astype(int)
-    total = np.zeros((nv, nu), dtype=np.int32)
-    keeps = np.ones((nv, nu), dtype=bool)
-    worst_images, worst_strips = math.inf, math.inf
-    passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
-    for pno in np.unique(passes):
-        best = np.zeros((nv, nu), dtype=np.int32)  # images of the best strip
-        distinct = np.zeros((nv, nu), dtype=np.int32)  # strips that see the cell
-        sel = np.flatnonzero(passes == pno)
-        order = sel[np.argsort(st.strip[sel], kind="stable")]
-        bounds = np.flatnonzero(np.diff(st.strip[order])) + 1
-        for idx in np.split(order, bounds):
-            idx = idx[(i1[idx] >= i0[idx]) & (j1[idx] >= j0[idx])]
-            if not len(idx):
-                continue
-            r0, r1 = int(j0[idx].min()), int(j1[idx].max())
-            count = _rect_counts(i0[idx], i1[idx], j0[idx] - r0, j1[idx] - r0, r1 - r0 + 1, nu)
-            np.maximum(best[r0 : r1 + 1], count, out=best[r0 : r1 + 1])
-            distinct[r0 : r1 + 1] += count > 0
-            total[r0 : r1 + 1] += count
-        ok = (best >= pr.forward) & (distinct >= pr.side)
-        keeps &= ok
-        worst_images = min(worst_images, int(best[inside].min()))
-        worst_strips = min(worst_strips, int(distinct[inside].min()))
+    keeps, total, worst_images, worst_strips = _counted(st, pr, (i0, i1, j0, j1), inside, nu, nv)
     seen = total[inside]
     fails = inside & ~keeps
     promised = 1.0 - float(fails.sum()) / cells
@@ -1045,6 +1038,34 @@ def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_00
     if gaps is not None:
         out["gap_m2"] = round(float(gaps.area), 1)
     return out, gaps
+
+
+def _counted(st: Stations, pr: lay.Promise, cells_of, inside, nu: int, nv: int):
+    """Per pass, each cell's images of its best strip and the strips that see it: where the
+    promise holds in every pass, all images a cell is in, and the worst cell's images and strips."""
+    i0, i1, j0, j1 = cells_of
+    total = np.zeros((nv, nu), dtype=np.int32)
+    keeps = np.ones((nv, nu), dtype=bool)
+    worst_images, worst_strips = math.inf, math.inf
+    passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    for pno in np.unique(passes):
+        best = np.zeros((nv, nu), dtype=np.int32)  # images of the best strip
+        distinct = np.zeros((nv, nu), dtype=np.int32)  # strips that see the cell
+        sel = np.flatnonzero(passes == pno)
+        order = sel[np.argsort(st.strip[sel], kind="stable")]
+        for idx in np.split(order, np.flatnonzero(np.diff(st.strip[order])) + 1):
+            idx = idx[(i1[idx] >= i0[idx]) & (j1[idx] >= j0[idx])]
+            if not len(idx):
+                continue
+            r0, r1 = int(j0[idx].min()), int(j1[idx].max())
+            count = _rect_counts(i0[idx], i1[idx], j0[idx] - r0, j1[idx] - r0, r1 - r0 + 1, nu)
+            np.maximum(best[r0 : r1 + 1], count, out=best[r0 : r1 + 1])
+            distinct[r0 : r1 + 1] += count > 0
+            total[r0 : r1 + 1] += count
+        keeps &= (best >= pr.forward) & (distinct >= pr.side)
+        worst_images = min(worst_images, int(best[inside].min()))
+        worst_strips = min(worst_strips, int(distinct[inside].min()))
+    return keeps, total, worst_images, worst_strips
 
 
 def _rect_counts(i0, i1, j0, j1, nrows: int, ncols: int) -> np.ndarray:

@@ -342,67 +342,80 @@ def render_pdf(plan, options_table, path, map_png: bytes | None = None) -> None:
     plt = _mpl()
     from matplotlib.backends.backend_pdf import PdfPages
 
-    cam = camera_settings(plan)
     with PdfPages(path, metadata={"Creator": "flightplan_gis", "Producer": None, "CreationDate": None}) as pdf:
-        # page 1: summary and map
-        fig = plt.figure(figsize=(8.27, 11.69))
-        fig.text(0.07, 0.965, f"Survey plan: {plan.area.name}", fontsize=15, weight="bold", va="top")
-        y = 0.93
-        for label, _, value, unit, d in _summary_rows(plan):
-            fig.text(0.07, y, label, fontsize=9, va="top")
-            fig.text(0.42, y, f"{_fmt(value, d)} {unit}".replace("&amp;", "&"), fontsize=9, va="top")
-            y -= 0.0165
-        ax_img = fig.add_axes([0.05, 0.02, 0.9, 0.6])
-        import matplotlib.image as mpimg
+        _summary_page(pdf, plt, plan, map_png)
+        _options_page(pdf, plt, plan, options_table)
+        _text_page(pdf, "Camera, georeferencing and assumptions", _notes_lines(plan), plt)
 
-        ax_img.imshow(mpimg.imread(io.BytesIO(map_png if map_png is not None else _png(plan_map(plan))),
-                                   format="png"))
-        ax_img.axis("off")
-        pdf.savefig(fig)
-        plt.close(fig)
-        # page 2: options table and the height plot
-        fig = plt.figure(figsize=(11.69, 8.27))
-        fig.text(0.04, 0.95, "Options (WADE_flight2014)", fontsize=14, weight="bold", va="top")
-        cols = list(COLUMNS)
-        cells = [[(fmt.format(1.0 / r[k]) if k == "shutter_s" else fmt.format(r[k])) for k, _, _, fmt in cols]
-                 for r in options_table.rows]
-        ax = fig.add_axes([0.03, 0.52, 0.94, 0.38])
-        ax.axis("off")
-        tab = ax.table(cellText=cells, colLabels=[f"{h}\n{u}" if u else h for _, h, u, _ in cols], loc="upper center",
-                       cellLoc="right")
-        tab.auto_set_font_size(False)
-        tab.set_fontsize(7.5)
-        tab.scale(1, 1.5)
-        for i, r in enumerate(options_table.rows, start=1):
-            if abs(r["height_m"] - plan.height_m) < 1e-9:
-                for j in range(len(cols)):
-                    tab[i, j].set_facecolor("#fff4c2")
-        ax2 = fig.add_axes([0.08, 0.05, 0.84, 0.42])
-        ax2.axis("off")
-        ax2.imshow(mpimg.imread(io.BytesIO(_png(height_plot(plan.setup, plan.height_m))), format="png"))
-        pdf.savefig(fig)
-        plt.close(fig)
-        # page 3: camera settings, georeferencing, assumptions
-        import textwrap
 
-        def para(text, bullet=""):
-            out = textwrap.wrap(text, 105)
-            return [bullet + out[0]] + ["   " + t for t in out[1:]] if bullet else out
+def _summary_page(pdf, plt, plan, map_png) -> None:
+    """Page 1: the summary and the map."""
+    import matplotlib.image as mpimg
 
-        lines = ["## Camera settings"]
-        lines += para(f"Shutter 1/{1 / cam['shutter_05px_s']:.0f} s or faster for 0.5 px blur, "
-                      f"1/{1 / cam['shutter_1px_s']:.0f} s for 1 px.")
-        lines += para("Aperture, circle of confusion 1 px: " + aperture_text(cam, 1) + ".")
-        lines += para("Aperture, circle of confusion 2 px: " + aperture_text(cam, 2) + ".")
-        lines += para(ISO_ADVICE) + ["", "## Direct georeferencing budget (1 σ, m)"]
-        for r in georef_rows(plan):
-            lines += para(f"{r['class']}: horizontal {r['horizontal_m']:.3f}, vertical {r['vertical_m']:.3f} "
-                          f"(position {r['position_m']:.3f}, tilt {r['tilt_m']:.3f}, yaw {r['yaw_m']:.3f}, "
-                          f"sync {r['sync_m']:.3f})", "• ")
-        lines += ["", "## Assumptions"]
-        for a in assumptions(plan):
-            lines += para(a, "• ")
-        _text_page(pdf, "Camera, georeferencing and assumptions", lines, plt)
+    fig = plt.figure(figsize=(8.27, 11.69))
+    fig.text(0.07, 0.965, f"Survey plan: {plan.area.name}", fontsize=15, weight="bold", va="top")
+    y = 0.93
+    for label, _, value, unit, d in _summary_rows(plan):
+        fig.text(0.07, y, label, fontsize=9, va="top")
+        fig.text(0.42, y, f"{_fmt(value, d)} {unit}".replace("&amp;", "&"), fontsize=9, va="top")
+        y -= 0.0165
+    ax_img = fig.add_axes([0.05, 0.02, 0.9, 0.6])
+    ax_img.imshow(mpimg.imread(io.BytesIO(map_png if map_png is not None else _png(plan_map(plan))), format="png"))
+    ax_img.axis("off")
+    pdf.savefig(fig)
+    plt.close(fig)
+
+
+def _options_page(pdf, plt, plan, options_table) -> None:
+    """Page 2: the options table, the plan's height marked, and the height plot."""
+    import matplotlib.image as mpimg
+
+    fig = plt.figure(figsize=(11.69, 8.27))
+    fig.text(0.04, 0.95, "Options (WADE_flight2014)", fontsize=14, weight="bold", va="top")
+    cols = list(COLUMNS)
+    cells = [[(fmt.format(1.0 / r[k]) if k == "shutter_s" else fmt.format(r[k])) for k, _, _, fmt in cols]
+             for r in options_table.rows]
+    ax = fig.add_axes([0.03, 0.52, 0.94, 0.38])
+    ax.axis("off")
+    tab = ax.table(cellText=cells, colLabels=[f"{h}\n{u}" if u else h for _, h, u, _ in cols], loc="upper center",
+                   cellLoc="right")
+    tab.auto_set_font_size(False)
+    tab.set_fontsize(7.5)
+    tab.scale(1, 1.5)
+    for i, r in enumerate(options_table.rows, start=1):
+        if abs(r["height_m"] - plan.height_m) < 1e-9:
+            for j in range(len(cols)):
+                tab[i, j].set_facecolor("#fff4c2")
+    ax2 = fig.add_axes([0.08, 0.05, 0.84, 0.42])
+    ax2.axis("off")
+    ax2.imshow(mpimg.imread(io.BytesIO(_png(height_plot(plan.setup, plan.height_m))), format="png"))
+    pdf.savefig(fig)
+    plt.close(fig)
+
+
+def _notes_lines(plan) -> list[str]:
+    """Page 3's text: camera settings, the georeferencing budget, the assumptions."""
+    import textwrap
+
+    def para(text, bullet=""):
+        out = textwrap.wrap(text, 105)
+        return [bullet + out[0]] + ["   " + t for t in out[1:]] if bullet else out
+
+    cam = camera_settings(plan)
+    lines = ["## Camera settings"]
+    lines += para(f"Shutter 1/{1 / cam['shutter_05px_s']:.0f} s or faster for 0.5 px blur, "
+                  f"1/{1 / cam['shutter_1px_s']:.0f} s for 1 px.")
+    lines += para("Aperture, circle of confusion 1 px: " + aperture_text(cam, 1) + ".")
+    lines += para("Aperture, circle of confusion 2 px: " + aperture_text(cam, 2) + ".")
+    lines += para(ISO_ADVICE) + ["", "## Direct georeferencing budget (1 σ, m)"]
+    for r in georef_rows(plan):
+        lines += para(f"{r['class']}: horizontal {r['horizontal_m']:.3f}, vertical {r['vertical_m']:.3f} "
+                      f"(position {r['position_m']:.3f}, tilt {r['tilt_m']:.3f}, yaw {r['yaw_m']:.3f}, "
+                      f"sync {r['sync_m']:.3f})", "• ")
+    lines += ["", "## Assumptions"]
+    for a in assumptions(plan):
+        lines += para(a, "• ")
+    return lines
 
 
 def write_report(plan, out_dir) -> list[Path]:

@@ -58,3 +58,74 @@ print(p.images, len(files))
     assert r.returncode == 0, r.stderr
     images, files = map(int, r.stdout.split())
     assert images > 200 and files >= 7
+
+
+def _import_graph():
+    """Every flightplan_gis module and the flightplan_gis modules it imports (top-level and
+    inside functions alike), read from the source's import statements."""
+    import ast
+
+    root = ROOT / "flightplan_gis"
+    mods = {}
+    for p in root.rglob("*.py"):
+        parts = list(p.relative_to(ROOT).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        mods[".".join(parts)] = p
+    graph = {}
+    for m, p in mods.items():
+        pkg = m.split(".") if p.name == "__init__.py" else m.split(".")[:-1]
+        deps = set()
+        for n in ast.walk(ast.parse(p.read_text())):
+            if isinstance(n, ast.ImportFrom):
+                base = ".".join(pkg[: len(pkg) - n.level + 1] + ([n.module] if n.module else [])) if n.level else n.module
+                subs = {f"{base}.{a.name}" for a in n.names} & set(mods)
+                deps |= subs or ({base} & set(mods))  # "from . import x" needs x, not the package
+            elif isinstance(n, ast.Import):
+                deps |= {a.name for a in n.names} & set(mods)
+        graph[m] = deps - {m}
+    return graph
+
+
+def test_no_import_cycle():
+    graph = _import_graph()
+    assert len(graph) > 25 and "flightplan_gis.cli.plan" in graph
+    state, path, cycles = {}, [], []
+
+    def visit(u):
+        state[u] = "open"
+        path.append(u)
+        for v in sorted(graph[u]):
+            if state.get(v) == "open":
+                cycles.append(" -> ".join(path[path.index(v):] + [v]))
+            elif v not in state:
+                visit(v)
+        path.pop()
+        state[u] = "done"
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m)
+    assert cycles == []
+
+
+def test_only_the_package_imports_the_entry_point():
+    graph = _import_graph()
+    users = sorted(m for m, deps in graph.items() if "flightplan_gis.cli.app" in deps)
+    assert users == ["flightplan_gis.cli", "flightplan_gis.cli.__main__"]
+    # the core never reaches the command line
+    core = ("flightplan_gis.plan", "flightplan_gis.layout", "flightplan_gis.area", "flightplan_gis.terrain",
+            "flightplan_gis.setup", "flightplan_gis.photogrammetry", "flightplan_gis.export")
+    for m in core:
+        assert not any(d.startswith("flightplan_gis.cli") for d in graph[m]), m
+
+
+def test_no_function_over_60_lines():
+    import ast
+
+    long = []
+    for p in sorted((ROOT / "flightplan_gis").rglob("*.py")):
+        for n in ast.walk(ast.parse(p.read_text())):
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.end_lineno - n.lineno + 1 > 60:
+                long.append(f"{p.relative_to(ROOT)}:{n.lineno} {n.name} ({n.end_lineno - n.lineno + 1} lines)")
+    assert long == []

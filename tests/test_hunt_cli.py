@@ -12,7 +12,7 @@ import pyogrio
 import pytest
 import shapely
 
-from flightplan_gis import cli
+from flightplan_gis.cli import app as cli
 from tests.conftest import SAMPLES
 from tests.test_bad_inputs import check
 
@@ -179,7 +179,7 @@ def test_stale_flight_files_are_removed(tmp_path, capsys):
 
 
 def test_interrupt_removes_every_temporary(tmp_path, monkeypatch, capsys):
-    """SIGTERM is turned into the same unwinding as Ctrl-C (cli._terminate), which removes
+    """SIGTERM is turned into the same unwinding as Ctrl-C (cli.app._terminate), which removes
     the staged files and SQLite's journal beside a half-written GeoPackage."""
     from flightplan_gis.export import gpkg
 

@@ -42,14 +42,12 @@ def _ring(coords):
 
 def build(plan):
     """The document with its styles and the small folders (area, no-fly zones, promise gaps,
-    flight lines), and the ids of the station and footprint styles."""
+    flight lines, home), and the ids of the station and footprint styles."""
     # simplekml numbers its ids from a process-wide counter: restart it so that the same
     # plan gives the same bytes
     simplekml.base.Kmlable._globalid = 0
     s = plan.summary()
-    st = plan.stations
-    absolute = st.alt_amsl_m is not None
-    mode = simplekml.AltitudeMode.absolute if absolute else simplekml.AltitudeMode.relativetoground
+    absolute = plan.stations.alt_amsl_m is not None
     doc = simplekml.Kml(name=f"Flight plan: {plan.area.name}")
     doc.document.description = (
         f"{s['camera']} {s['focal_mm']:g} mm at {s['height_m']:.1f} m above ground, GSD {s['gsd_cm']:.2f} cm; "
@@ -60,33 +58,42 @@ def build(plan):
            "Station altitudes are relativeToGround: the plan keeps a constant height above flat ground "
            "(no terrain model).")
     )
-    st_area = _style("ff00ffff", 2.5, "3300ffff")
-    st_line = _style("ff0000ff", 2.0)
-    st_station = _style("ffffffff", 1.0, icon_scale=0.6)
-    st_fp = _style("9900ff00", 1.0, "1a00ff00")
-    st_nofly = _style("ff0000ff", 2.5, "600000ff")
     has_gaps = plan.promise_gaps is not None and not plan.promise_gaps.is_empty
-    st_gap = _style("ff0080ff", 2.0, "990080ff")
-    st_home = _style("ff00a5ff", 1.0, icon_scale=1.1, icon="http://maps.google.com/mapfiles/kml/shapes/heliport.png")
-    for sty in (st_area, st_line, st_station, st_fp, st_nofly, st_home) + ((st_gap,) if has_gaps else ()):
+    styles = {
+        "area": _style("ff00ffff", 2.5, "3300ffff"), "line": _style("ff0000ff", 2.0),
+        "station": _style("ffffffff", 1.0, icon_scale=0.6), "footprint": _style("9900ff00", 1.0, "1a00ff00"),
+        "no_fly": _style("ff0000ff", 2.5, "600000ff"),
+        "home": _style("ff00a5ff", 1.0, icon_scale=1.1, icon="http://maps.google.com/mapfiles/kml/shapes/heliport.png"),
+    }
+    if has_gaps:
+        styles["gap"] = _style("ff0080ff", 2.0, "990080ff")
+    for sty in styles.values():
         doc.document.styles.append(sty)
+    _area_folders(doc, plan, styles, has_gaps)
+    _line_folder(doc, plan, styles, absolute)
+    return doc, styles["station"].id, styles["footprint"].id
 
+
+def _clamped_polygon(folder, name: str, rings, style) -> None:
+    """A polygon on the ground: lon/lat rings, the first the outer one."""
+    pg = folder.newpolygon(name=name, outerboundaryis=_ring(_unshift(rings[0])),
+                           innerboundaryis=[_ring(_unshift(r)) for r in rings[1:]])
+    pg.tessellate = 1
+    pg.altitudemode = simplekml.AltitudeMode.clamptoground
+    pg.style = style
+
+
+def _area_folders(doc, plan, styles, has_gaps: bool) -> None:
+    """The survey area, the no-fly zones and the promise's gaps, clamped to the ground."""
     f_area = doc.newfolder(name="Survey area")
     for poly in _parts(plan.area.wgs84):
-        pg = f_area.newpolygon(name=plan.area.name, outerboundaryis=_ring(_unshift(poly.exterior.coords)),
-                               innerboundaryis=[_ring(_unshift(r.coords)) for r in poly.interiors])
-        pg.tessellate = 1
-        pg.altitudemode = simplekml.AltitudeMode.clamptoground
-        pg.style = st_area
+        _clamped_polygon(f_area, plan.area.name, [poly.exterior.coords, *(r.coords for r in poly.interiors)],
+                         styles["area"])
     if plan.settings.no_fly is not None and not plan.settings.no_fly.is_empty:
         f_nf = doc.newfolder(name="No-fly zones")
         for poly in _parts(plan.settings.no_fly):
-            x, y = np.asarray(poly.exterior.coords).T
-            lon, lat = plan.area.lonlat(x, y)
-            pg = f_nf.newpolygon(name="no-fly", outerboundaryis=list(zip(lon, lat)))
-            pg.tessellate = 1
-            pg.style = st_nofly
-
+            _clamped_polygon(f_nf, "no-fly", [np.column_stack(plan.area.lonlat(*np.asarray(poly.exterior.coords).T))],
+                             styles["no_fly"])
     if has_gaps:
         cov = plan.coverage
         f_gap = doc.newfolder(name="Promise gaps")
@@ -96,30 +103,29 @@ def build(plan):
             if poly.geom_type != "Polygon" or poly.is_empty:
                 continue
             rings = [np.column_stack(plan.area.lonlat(*np.asarray(r.coords).T)) for r in [poly.exterior, *poly.interiors]]
-            pg = f_gap.newpolygon(name="gap", outerboundaryis=_ring(_unshift(rings[0])),
-                                  innerboundaryis=[_ring(_unshift(r)) for r in rings[1:]])
-            pg.tessellate = 1
-            pg.altitudemode = simplekml.AltitudeMode.clamptoground
-            pg.style = st_gap
+            _clamped_polygon(f_gap, "gap", rings, styles["gap"])
 
+
+def _line_folder(doc, plan, styles, absolute: bool) -> None:
+    """The flight lines, from home on the ground through every waypoint back down to home,
+    and the home placemark."""
+    mode = simplekml.AltitudeMode.absolute if absolute else simplekml.AltitudeMode.relativetoground
     f_lines = doc.newfolder(name="Flight lines")
     by_flight: dict[int, list] = {}
     for sg in plan.segments:
         by_flight.setdefault(sg.flight, []).append(sg)
-    for fl in plan.flights:  # from home on the ground, through every waypoint, back down to home
+    for fl in plan.flights:
         x, y, z = flight_line_xyz(plan, fl, by_flight[fl.number], "amsl" if absolute else "home").T
         lon, lat = plan.area.lonlat(x, y)
         ln = f_lines.newlinestring(name=f"Flight {fl.number}", coords=[
             (float(a), float(b), float(c)) for a, b, c in zip(lon, lat, z)])
         ln.altitudemode = mode
-        ln.style = st_line
+        ln.style = styles["line"]
     hlon, hlat = plan.home_lonlat
     home = doc.newpoint(name="Home", coords=[(hlon, hlat)],
                         description="Take-off and landing point" + (
                             f", ground {plan.home_ground_m:.1f} m AMSL" if plan.home_ground_m is not None else ""))
-    home.style = st_home
-
-    return doc, st_station.id, st_fp.id
+    home.style = styles["home"]
 
 
 def _station_folder(plan, style_id: str, chunk: int = 20_000):

@@ -1,19 +1,21 @@
-"""The ``flightplan plan`` command: plan an area and write the outputs."""
+"""``flightplan plan`` and ``flightplan report``: plan an area, print the summary, write the
+outputs or the report."""
 
 from __future__ import annotations
 
 import json
 import sys
 
-from .camera import DJI_AIRCRAFT
-from .errors import InputError
-from .export import FORMATS, parse_formats
-from .export.common import FIRMWARE
+from ..camera import DJI_AIRCRAFT
+from ..errors import InputError
+from ..export import FORMATS, parse_formats
+from ..export.common import FIRMWARE
+from .args import _number, add_area, add_height, add_imaging, load_area
+from .args import setup_from_args as _setup
 
 
-def add_plan_commands(sub) -> None:
-    from .cli import _number
-
+def add_commands(sub) -> None:
+    """``plan`` and ``report``."""
     p = sub.add_parser("plan", help="plan a survey area: strips, camera stations, outputs")
     _add_plan_args(p)
     o = p.add_argument_group("output")
@@ -44,48 +46,11 @@ def add_plan_commands(sub) -> None:
     r.add_argument("--out", metavar="DIR", required=True, help="write NAME_report.html and NAME_report.pdf here")
     r.set_defaults(func=cmd_report)
 
-    from .cli import _add_imaging
-
-    c = sub.add_parser("compare", help="several cameras and lenses side by side for one area")
-    _add_area_args(c)
-    c.add_argument("--setup", action="append", required=True, metavar="CAMERA@FOCAL",
-                   help='a camera and lens, e.g. "Sony SLT-A99@20"; repeat for each choice')
-    _add_height(c)
-    _add_imaging(c, camera=False, auto_side=True)
-    c.add_argument("--json", action="store_true")
-    c.add_argument("--plot", metavar="FILE.png", help="draw the comparison as a bar chart")
-    c.set_defaults(func=cmd_compare)
-
-
-def _add_height(p) -> None:
-    from .cli import METRES, _number
-
-    h = p.add_mutually_exclusive_group(required=True)
-    h.add_argument("--height", type=METRES, help="flying height above ground (m)")
-    h.add_argument("--gsd", type=_number("ground pixel size (cm)", 0.01, 100), help="target GSD (cm)")
-
-
-def _add_area_args(p) -> None:
-    """The survey area's options, the same for every command that plans an area."""
-    from .cli import _number
-
-    p.add_argument("area", nargs="?", metavar="AREA", help="area file: KML, KMZ, GeoJSON, GeoPackage, Shapefile")
-    p.add_argument("--corners", metavar="NW;NE;SE;SW", help="the area as four corners instead of a file")
-    p.add_argument("--layer", help="layer of the area file")
-    p.add_argument("--feature", help="plan one feature of the file, by name (default: the union of all)")
-    p.add_argument("--repair", action="store_true",
-                   help="repair an invalid polygon (never adds area, never drops a hole)")
-    p.add_argument("--max-area-km2", type=_number("area limit (km²)", 0, 1e6, low_open=True), default=1000.0)
-    p.add_argument("--utm-epsg", type=int, metavar="EPSG",
-                   help="plan in this WGS84 UTM zone (326xx/327xx; default: the zone of the area's centroid)")
-
 
 def _add_plan_args(p) -> None:
-    from .cli import _add_imaging, _number
-
-    _add_area_args(p)
-    _add_imaging(p, auto_side=True)
-    _add_height(p)
+    add_area(p)
+    add_imaging(p, auto_side=True)
+    add_height(p)
     f = p.add_argument_group("flight")
     f.add_argument("--azimuth", type=_number("azimuth (deg)", -360, 360), help="strip direction from true north (deg); default: the best")
     f.add_argument("--crosshatch", action="store_true", help="add a second pass at 90 degrees")
@@ -110,23 +75,10 @@ def _add_plan_args(p) -> None:
                    help="follow mode: the aircraft's climb rate (m/s, default 3)")
 
 
-def load_area(args):
-    from .area import SurveyArea
-
-    if (args.area is None) == (args.corners is None):
-        raise InputError("give the area as a file (AREA) or as --corners NW;NE;SE;SW, not both or neither")
-    if args.corners is not None:
-        return SurveyArea.from_corners(args.corners, repair=args.repair, max_area_km2=args.max_area_km2,
-                                       utm_epsg=args.utm_epsg)
-    return SurveyArea.read(args.area, layer=args.layer, feature=args.feature, repair=args.repair,
-                           max_area_km2=args.max_area_km2, utm_epsg=args.utm_epsg)
-
-
 def build_plan(args, progress=None):
-    from .area import read_no_fly
-    from .cli import _setup
-    from .coords import parse_point
-    from .plan import PlanSettings, plan_survey
+    from ..area import read_no_fly
+    from ..coords import parse_point
+    from ..plan import PlanSettings, plan_survey
 
     area = load_area(args)
     if progress:
@@ -135,7 +87,7 @@ def build_plan(args, progress=None):
     no_fly = read_no_fly(args.no_fly, area) if args.no_fly else None
     dem = None
     if args.dem:
-        from .terrain import Dem
+        from ..terrain import Dem
 
         dem = Dem.open(args.dem, area.utm, area.utm_epsg)
     settings = PlanSettings(
@@ -216,7 +168,7 @@ class Progress:
 
 
 def _mission(args, plan):
-    from .export.common import MissionOptions
+    from ..export.common import MissionOptions
 
     if args.home_alt is not None and plan.home_ground_m is not None:
         raise InputError("--home-alt is for plans without --dem: the DEM gives the take-off point's elevation "
@@ -226,7 +178,7 @@ def _mission(args, plan):
 
 
 def cmd_plan(args) -> int:
-    from .export import _footprint_step, wpml, write_outputs
+    from ..export import _footprint_step, wpml, write_outputs
 
     formats = parse_formats(args.format)  # checked before the work, with or without --out
     if args.out is not None and not args.out.strip():
@@ -273,7 +225,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_report(args) -> int:
-    from .report import write_report
+    from ..report import write_report
 
     if not args.out.strip():
         raise InputError("--out needs a folder name for the report")
@@ -285,70 +237,4 @@ def cmd_report(args) -> int:
         print(f"wrote {f}")
     for w in plan.warnings:
         print(f"flightplan: warning: {w}", file=sys.stderr)
-    return 0
-
-
-def parse_setup(text: str):
-    """``CAMERA@FOCAL`` (or ``CAMERA`` for a fixed lens) -> (name, focal or None)."""
-    name, _, focal = text.rpartition("@") if "@" in text else (text, "", "")
-    if not name.strip():
-        raise InputError(f"--setup {text!r}: write CAMERA@FOCAL, e.g. \"Sony SLT-A99@20\"")
-    if focal:
-        try:
-            return name.strip(), float(focal)
-        except ValueError:
-            raise InputError(f"--setup {text!r}: the focal length after @ must be millimetres") from None
-    return name.strip(), None
-
-
-def compare_rows(area, setups, settings) -> list[dict]:
-    from .plan import plan_survey
-
-    rows = []
-    for label, setup in setups:
-        p = plan_survey(area, setup, settings)
-        s = p.summary()
-        rows.append({"setup": label, "camera": setup.camera.name, "focal_mm": setup.focal_mm,
-                     "height_m": s["height_m"], "images": s["images"], "strips": s["strips"],
-                     "flight_time_min": s["flight_time_min"], "gsd_mm": s["gsd_cm"] * 10,
-                     "sigma_xy_mm": s["sigma_xy_mm"], "sigma_z_mm": s["sigma_z_mm"]})
-    return rows
-
-
-def cmd_compare(args) -> int:
-    from .cli import _camera_db
-    from .plan import PlanSettings
-    from .setup import ImagingSetup
-
-    area = load_area(args)
-    db = _camera_db(args)
-    setups = []
-    for text in args.setup:
-        name, focal = parse_setup(text)
-        cam = db.get(name)
-        f = cam.resolve_focal(focal)
-        setups.append((f"{cam.name} {f:g} mm", ImagingSetup(cam, f, forward=args.forward / 100, side=args.side / 100,
-                                                           epoch_s=args.epoch, pixel_error=args.pixel_error)))
-    settings = PlanSettings(height_m=args.height, gsd_m=args.gsd / 100 if args.gsd is not None else None,
-                            long_side=args.long_side)
-    rows = compare_rows(area, setups, settings)
-    if args.plot:
-        from .atomic import staged
-        from .report import _png, compare_chart
-        from pathlib import Path
-
-        with staged([Path(args.plot)]) as (tmp,):
-            tmp.write_bytes(_png(compare_chart(rows)))
-    if args.json:
-        print(json.dumps(rows, indent=2))
-        return 0
-    head = ("Setup", "Height (m)", "Images", "Strips", "Time (min)", "GSD (mm)", "σxy (mm)", "σz (mm)")
-    table = [head] + [(r["setup"], f"{r['height_m']:.1f}", str(r["images"]), str(r["strips"]),
-                       f"{r['flight_time_min']:.1f}", f"{r['gsd_mm']:.1f}", f"{r['sigma_xy_mm']:.1f}",
-                       f"{r['sigma_z_mm']:.1f}") for r in rows]
-    widths = [max(len(t[i]) for t in table) for i in range(len(head))]
-    for t in table:
-        print("  ".join(x.ljust(widths[0]) if i == 0 else x.rjust(widths[i]) for i, x in enumerate(t)))
-    if args.plot:
-        print(f"wrote {args.plot}")
     return 0

@@ -1,0 +1,79 @@
+"""The ``flightplan`` command: the parser of every command, and ``main``.
+
+Every user error is one line on stderr and exit code 2, with no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+
+from .. import __version__
+from ..errors import FlightPlanError
+from . import cameras, compare, georef, options, plan
+from .args import EXIT_USAGE, _Parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="flightplan", description="Photogrammetric flight planning for UAV surveys.")
+    p.add_argument("--version", action="version", version=f"flightplan {__version__}")
+    p.add_argument("--cameras", action="append", metavar="FILE", help="extra camera file (TOML); repeatable")
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+
+    for command in (cameras, options, georef, plan, compare):
+        if hasattr(command, "add_commands"):
+            command.add_commands(sub)
+        else:
+            command.add_command(sub)
+    return p
+
+
+#: Options whose values are coordinates that may start with a minus sign (southern or
+#: western hemispheres): "--home -32.9,151.7" is read as "--home=-32.9,151.7".
+_COORD_OPTIONS = ("--corners", "--home")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _COORD_OPTIONS and i + 1 < len(argv) and re.match(r"^-\d", argv[i + 1]):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt  # unwinds through the staged outputs, which remove their temporary files
+
+
+def main(argv=None) -> int:
+    import signal
+
+    parser = build_parser()
+    if argv is None:  # the command itself, not a caller's main(argv)
+        signal.signal(signal.SIGTERM, _terminate)
+    try:
+        argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
+        args = parser.parse_args(argv)
+        if getattr(args, "command", None) is None:
+            parser.print_help()
+            return EXIT_USAGE
+        return args.func(args) or 0
+    except FlightPlanError as exc:
+        print(f"flightplan: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # a full disk, a vanished folder: the run wrote nothing
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"flightplan: error: cannot write{where}: {exc.strerror or exc}; nothing was written", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("flightplan: interrupted; no output was written", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0

@@ -1,0 +1,164 @@
+"""What every command shares: the parser whose errors are one line, the argument types
+(each says what was wrong), and the option groups defined once (camera and overlaps, the
+flying height, the survey area) with the code that turns them into library objects."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+
+from ..errors import InputError
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose errors are one line (what was wrong, how to get help)."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        raise InputError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+# --- argument types: each says what was wrong in one line ------------------------------------
+
+
+def _number(kind: str, low=None, high=None, low_open=False):
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{kind} must be finite, got {text!r}")
+        too_low = low is not None and (v < low or (low_open and v <= low))
+        too_high = high is not None and v > high
+        if (too_low or too_high) and low is not None and high is not None:
+            op = "above" if low_open else "from"
+            raise argparse.ArgumentTypeError(f"{kind} must be {op} {low:g} to {high:g}, got {text}")
+        if too_low:
+            raise argparse.ArgumentTypeError(f"{kind} must be {'>' if low_open else '>='} {low:g}, got {text}")
+        if too_high:
+            raise argparse.ArgumentTypeError(f"{kind} must be <= {high:g}, got {text}")
+        return v
+
+    parse.__name__ = kind
+    return parse
+
+
+def _count(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if not 1 <= v <= 100:
+        raise argparse.ArgumentTypeError(f"must be from 1 to 100, got {v}")
+    return v
+
+
+def _size(text: str) -> tuple[float, float]:
+    m = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*[xX×*]\s*(\d+(?:\.\d+)?)\s*", text)
+    if not m or float(m.group(1)) <= 0 or float(m.group(2)) <= 0:
+        raise argparse.ArgumentTypeError(f"size must be DXxDY in metres, e.g. 100x60, got {text!r}")
+    return float(m.group(1)), float(m.group(2))
+
+
+def _triple(text: str) -> tuple[float, float, float]:
+    try:
+        parts = [float(p) for p in text.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) != 3 or not all(math.isfinite(p) for p in parts):
+        raise argparse.ArgumentTypeError(f"lever arm must be X,Y,Z in metres, got {text!r}")
+    return tuple(parts)
+
+
+POSITIVE_MM = _number("focal length (mm)", 1, 2000)
+PERCENT = _number("overlap (%)", 0, 95)
+SECONDS = _number("trigger interval (s)", 0.1, 3600)
+METRES = _number("height (m)", 1, 1500)
+STEP = _number("height step (m)", 0.1, 1500)
+
+
+# --- option groups -----------------------------------------------------------------------------
+
+
+def add_imaging(p: argparse.ArgumentParser, epoch_default: float | None = 2.0, camera: bool = True,
+                 auto_side: bool = False) -> None:
+    g = p.add_argument_group("camera and overlaps")
+    if camera:
+        g.add_argument("--camera", required=True, help="camera name from `flightplan cameras`")
+        g.add_argument("--focal", type=POSITIVE_MM, help="lens focal length in mm (optional for fixed-lens cameras)")
+    g.add_argument("--forward", type=PERCENT, default=80.0, help="forward overlap in %% (default 80)")
+    g.add_argument("--side", type=PERCENT, default=60.0, help="side overlap in %% (default 60)")
+    g.add_argument("--epoch", type=SECONDS, default=epoch_default, help="seconds between exposures (default 2)")
+    if auto_side:
+        g.add_argument(
+            "--long-side", choices=("auto", "along", "across"), default="auto",
+            help="sensor side along the strip: auto (the faster plan, default), along (the thesis's) or across",
+        )
+    else:
+        g.add_argument(
+            "--long-side", choices=("along", "across"), default="along",
+            help="sensor side along the strip: along (the thesis's, default) or across",
+        )
+    g.add_argument("--pixel-error", type=_number("pixel error (px)", 0, low_open=True), default=0.5,
+                   help="image measurement sigma in pixels (default 0.5)")
+
+
+def add_height(p) -> None:
+    h = p.add_mutually_exclusive_group(required=True)
+    h.add_argument("--height", type=METRES, help="flying height above ground (m)")
+    h.add_argument("--gsd", type=_number("ground pixel size (cm)", 0.01, 100), help="target GSD (cm)")
+
+
+def add_area(p, positional: bool = True) -> None:
+    """The survey area's options, the same for every command that reads an area: the file
+    (``AREA``, or ``--area FILE`` where the command takes other kinds of area too) or its
+    corners, and how it is read."""
+    if positional:
+        p.add_argument("area", nargs="?", metavar="AREA", help="area file: KML, KMZ, GeoJSON, GeoPackage, Shapefile")
+    else:
+        p.add_argument("--area", metavar="FILE", help="survey area file (KML, KMZ, GeoJSON, GeoPackage, Shapefile)")
+    p.add_argument("--corners", metavar="NW;NE;SE;SW", help="four corners, each LAT,LON in decimal degrees or DMS")
+    p.add_argument("--layer", help="layer of the area file")
+    p.add_argument("--feature", help="one feature of the file, by name (default: the union of all)")
+    p.add_argument("--repair", action="store_true",
+                   help="repair an invalid polygon (never adds area, never drops a hole)")
+    p.add_argument("--max-area-km2", type=_number("area limit (km²)", 0, 1e6, low_open=True), default=1000.0)
+    p.add_argument("--utm-epsg", type=int, metavar="EPSG",
+                   help="plan in this WGS84 UTM zone (326xx/327xx; default: the zone of the area's centroid)")
+
+
+def load_area(args):
+    from ..area import SurveyArea
+
+    if (args.area is None) == (args.corners is None):
+        raise InputError("give the area as a file (AREA) or as --corners NW;NE;SE;SW, not both or neither")
+    if args.corners is not None:
+        return SurveyArea.from_corners(args.corners, repair=args.repair, max_area_km2=args.max_area_km2,
+                                       utm_epsg=args.utm_epsg)
+    return SurveyArea.read(args.area, layer=args.layer, feature=args.feature, repair=args.repair,
+                           max_area_km2=args.max_area_km2, utm_epsg=args.utm_epsg)
+
+
+def camera_db(args):
+    from ..camera import CameraDatabase
+
+    return CameraDatabase.load(extra_files=args.cameras)
+
+
+def setup_from_args(args, db=None):
+    from ..setup import ImagingSetup
+
+    db = db or camera_db(args)
+    cam = db.get(args.camera)
+    return ImagingSetup(
+        camera=cam,
+        focal_mm=cam.resolve_focal(args.focal),
+        forward=args.forward / 100.0,
+        side=args.side / 100.0,
+        epoch_s=args.epoch,
+        long_side="along" if args.long_side == "auto" else args.long_side,
+        pixel_error=args.pixel_error,
+    )
