@@ -28,3 +28,7 @@ class TerrainError(FlightPlanError):
 
 class ExportError(FlightPlanError):
     """An output cannot be written."""
+
+
+class Cancelled(FlightPlanError):
+    """The run was cancelled by its caller (the plugin's Cancel button, a progress hook)."""

@@ -9,6 +9,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from . import hooks
 from . import layout as lay
 from . import photogrammetry as pg
 from .area import SurveyArea
@@ -299,6 +300,7 @@ def rank_azimuths(area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly
     def exact(az):
         az = round(float(az) % 180.0, 6)
         if az not in cache:
+            hooks.checkpoint("azimuth search", counts=False)
             p = lay.layout_pass(area_utm, az, pr, no_fly, centre)
             start = lay.turn(start_xy[0], start_xy[1], az, *centre) if start_xy is not None else None
             cache[az] = (round(lay.estimate_time(p, speed, turn_s, start), 1), p.stations, az)
@@ -560,12 +562,25 @@ def _azimuths(area: SurveyArea, pr: lay.Promise, speed: float, settings: PlanSet
     return rank_azimuths(area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy)
 
 
-def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
+def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, progress=None,
+                cancelled=None) -> FlightPlan:
     """Lay out strips and camera stations over ``area`` and predict what the survey gives.
 
     With ``settings.long_side == "auto"`` both sensor orientations are planned and the one
-    that flies the area faster (fewer images on a tie) is returned.
+    that flies the area faster (fewer images on a tie) is returned. ``progress(stage, done,
+    total)`` hears every stage; ``cancelled()`` returning True stops the run with
+    :class:`~flightplan_gis.errors.Cancelled` (see :mod:`flightplan_gis.hooks`).
     """
+    sides = 2 if settings.long_side == "auto" else 1
+    with hooks.running(progress, cancelled, total=sides * (len(STAGES) + 1)):
+        return _plan_sides(area, setup, settings)
+
+
+#: The stages of one layout, in order (each a :func:`hooks.checkpoint`).
+STAGES = ("strips", "stations", "altitudes", "route", "coverage")
+
+
+def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
     if settings.long_side == "auto":
         plans = [_plan(area, replace(setup, long_side=side), settings) for side in pg.LONG_SIDES]
         return min(plans, key=lambda p: (round(p.flight_time_s, 1), p.images))
@@ -605,6 +620,7 @@ def _fit_to_the_ground(area, setup, settings, height, g, target, warnings, plan)
     if settings.azimuth_deg is None:  # the search is not repeated: the narrowing barely moves it
         settings = replace(settings, azimuth_deg=plan.azimuth_deg)
     for _ in range(GROUND_FITS):
+        hooks.checkpoint("overlap on the ground")
         fwd, side = ground_overlaps(plan)
         lo_f = float(fwd.min()) if fwd.size else 1.0
         lo_s = float(side.min()) if side.size else 1.0
@@ -716,6 +732,7 @@ def _plan_with(area, setup, settings, height, g, target, speed, warnings) -> Fli
             "fly higher, or split the area"
         )
     home_xy = _home(area, settings)
+    hooks.checkpoint("azimuth search")
     best = None
     for az in _azimuths(area, pr, speed * area.scale_factor, settings, home_xy)[:AZIMUTH_RETRIES]:
         plan = _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, warnings)
@@ -731,11 +748,15 @@ def _plan_with(area, setup, settings, height, g, target, speed, warnings) -> Fli
 
 
 def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, warnings) -> FlightPlan:
+    hooks.checkpoint("strips")
     passes = _passes(area, pr, az, settings)
+    hooks.checkpoint("stations")
     seq = sequence_stations(passes, home_xy)
     if home_xy is None:
         home_xy = (float(seq.x[0]), float(seq.y[0]))
+    hooks.checkpoint("altitudes")
     alt = altitudes(seq, area, settings, g, height, speed, home_xy)
+    hooks.checkpoint("route")
     flights, segments, total_len, total_t = route(seq, alt, settings, home_xy, float(g.base_m), area.scale_factor)
     n = len(seq.x)
     lon, lat = area.lonlat(seq.x, seq.y)
@@ -757,6 +778,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, 
         images_thesis=images_thesis, coverage={}, home_ground_m=alt.home_ground,
         warnings=tuple(warnings) + alt.warnings, images_lower_bound=sum(p.lower_bound for p in passes),
     )
+    hooks.checkpoint("coverage")
     cov, gaps = coverage(plan, az, pr)
     return replace(plan, coverage=cov, promise_gaps=gaps)
 

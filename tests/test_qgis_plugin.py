@@ -212,3 +212,25 @@ def test_selected_features_only(qgis, tmp_path, db):
     everything = _run_plan(layer, tmp_path, "all")
     assert everything["IMAGES"] > plan.images
     QgsProject.instance().removeMapLayer(layer.id())
+
+
+def test_cancel_reports_cancelled_not_an_empty_success(qgis, tmp_path):
+    """Cancelling stops the run inside the planner (its cancel hook) and reports it as
+    cancelled; the run wrote nothing."""
+    import processing
+    from qgis.core import QgsProcessingException, QgsProcessingFeedback, QgsVectorLayer
+
+    class CancelDuringPlanning(QgsProcessingFeedback):
+        calls = 0
+
+        def isCanceled(self):  # noqa: N802
+            self.calls += 1
+            return self.calls > 3  # after the layer was read: inside plan_survey
+
+    layer = QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "p", "ogr")
+    params = {"INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+              "OUTPUT_STATIONS": str(tmp_path / "st.gpkg"), "OUTPUT_FOOTPRINTS": str(tmp_path / "fp.gpkg"),
+              "OUTPUT_LINES": str(tmp_path / "ln.gpkg"), "OUTPUT_MISSION_DIR": str(tmp_path / "m")}
+    with pytest.raises(QgsProcessingException, match="cancelled during"):
+        processing.run("flightplan:plan_survey", params, feedback=CancelDuringPlanning())
+    assert not (tmp_path / "m").exists()

@@ -109,7 +109,7 @@ def build_plan(args, progress=None):
         max_climb_ms=args.max_climb,
         long_side=args.long_side,
     )
-    return plan_survey(area, setup, settings)
+    return plan_survey(area, setup, settings, progress=progress.hook() if isinstance(progress, Progress) else None)
 
 
 def format_summary(plan) -> str:
@@ -165,6 +165,12 @@ class Progress:
     def __call__(self, stage: str, detail: str = "") -> None:
         if self.console is not None:
             self.console.log(f"[bold]{stage}[/bold] {detail}")
+
+    def hook(self):
+        """The library's progress hook (stage, done, total), or None off a terminal."""
+        if self.console is None:
+            return None
+        return lambda stage, done, total: self(stage, f"({done} of about {total})")
 
 
 def _mission(args, plan):

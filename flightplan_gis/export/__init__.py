@@ -95,10 +95,18 @@ def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
 
 
 def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "auto", alt_frame: str = "home",
-                  gpkg_frame: str | None = None, mission=None) -> list[Path]:
+                  gpkg_frame: str | None = None, mission=None, progress=None, cancelled=None) -> list[Path]:
     """``alt_frame``: the MAVLink missions' altitudes; ``gpkg_frame``: the GeoPackage's Z
     (default AMSL over a DEM, else above home); ``mission``: the aircraft and take-off
-    settings of the mission files (:class:`MissionOptions`)."""
+    settings of the mission files (:class:`MissionOptions`); ``progress``/``cancelled``: the
+    hooks of :mod:`flightplan_gis.hooks` (a cancelled run leaves no file)."""
+    from .. import hooks
+
+    with hooks.running(progress, cancelled, total=len(formats)):
+        return _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_frame, mission)
+
+
+def _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_frame, mission) -> list[Path]:
     from . import kml, litchi, qgc, stations_csv, wpl, wpml  # the GeoPackage's GDAL stack only when asked for
 
     out = Path(out_dir)
@@ -144,7 +152,10 @@ def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "a
     }
     finals = [j[0] for j in jobs]
     stale = _stale_mission_files(out, name, formats, finals)
+    from .. import hooks
+
     with staged(finals, remove=stale) as temps:
         for tmp, (final, fmt, flight) in zip(temps, jobs):
+            hooks.checkpoint(f"writing {final.name}")
             writers[fmt](tmp, flight)
     return finals

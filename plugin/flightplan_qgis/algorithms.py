@@ -44,7 +44,9 @@ def source_to_wgs84(source, context, feedback=None):
     geoms = []
     for feat in source.getFeatures():
         if feedback is not None and feedback.isCanceled():
-            break
+            from flightplan_gis.errors import Cancelled
+
+            raise Cancelled("cancelled while reading the layer")
         g = QgsGeometry(feat.geometry())
         if g.isNull() or g.isEmpty():
             continue
@@ -80,7 +82,9 @@ def write_sink(alg, parameters, context, name, frame, wkb_type, crs, feedback=No
     n = len(frame)
     for i in range(n):
         if feedback is not None and feedback.isCanceled():
-            break
+            from flightplan_gis.errors import Cancelled
+
+            raise Cancelled("cancelled while writing the outputs")
         f = QgsFeature(fields)
         if geo:
             g = QgsGeometry()
@@ -228,12 +232,12 @@ class PlanSurveyAlgorithm(_Base):
         if nf_source is not None:
             no_fly = area.project(source_to_wgs84(nf_source, context, feedback))
         feedback.setProgress(10)
-        if feedback.isCanceled():
-            return {}
         feedback.pushInfo("Laying out strips and camera stations")
         plan = plan_survey(area, setup, PlanSettings(
             height_m=height, gsd_m=gsd, azimuth_deg=az, no_fly=no_fly, long_side=self._long_side(parameters, context),
-            crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context)))
+            crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context)),
+            progress=lambda stage, done, total: feedback.setProgress(10 + 30 * done / total),
+            cancelled=feedback.isCanceled)
         feedback.setProgress(40)
         feedback.pushInfo(f"{plan.images} images on {plan.strips} strips, {plan.flight_time_s / 60:.1f} min")
         crs = QgsCoordinateReferenceSystem(f"EPSG:{plan.area.utm_epsg}")
@@ -248,7 +252,7 @@ class PlanSurveyAlgorithm(_Base):
         out["OUTPUT_LINES"] = write_sink(self, parameters, context, "OUTPUT_LINES", layers["flight_lines"],
                                          QgsWkbTypes.LineStringZ, crs, feedback)
         folder = parameters.get("OUTPUT_MISSION_DIR")
-        if folder not in (None, "") and not feedback.isCanceled():
+        if folder not in (None, ""):
             from flightplan_gis.export import parse_formats
 
             path = self.parameterAsString(parameters, "OUTPUT_MISSION_DIR", context)
@@ -259,7 +263,7 @@ class PlanSurveyAlgorithm(_Base):
             if why:
                 feedback.pushWarning(f"No DJI WPML mission: {why}")
                 fmts = [f for f in fmts if f != "wpml"]
-            files = write_outputs(plan, path, fmts)
+            files = write_outputs(plan, path, fmts, cancelled=feedback.isCanceled)
             feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
             out["OUTPUT_MISSION_DIR"] = path
         feedback.setProgress(100)
