@@ -322,3 +322,31 @@ def test_missions_turn_the_aircraft_for_the_planned_sensor_side(side, tmp_path, 
         angles = [float(a) for a in re.findall(r"<wpml:waypointHeadingAngle>([-0-9.]+)<", wpml)]
         for k, b in enumerate(bearing):  # each photo line's start waypoint
             assert abs((angles[2 * k] - (b + turn) + 180) % 360 - 180) < 0.1
+
+
+def test_one_mission_item_list_serialised_by_every_mission_format(dji_plan, tmp_path):
+    """The .plan, WPL, Litchi and WPML writers serialise the same format-neutral items: the
+    .plan's commands are the items one for one, WPL's rows too (after its home row), and
+    Litchi's and WPML's photo runs are the items' trigger spans."""
+    from flightplan_gis.export.common import Do, mission_items, photo_spans
+
+    items = mission_items(dji_plan, None)
+    command = {Do.TAKE_OFF: 22, Do.SPEED: 178, Do.WAYPOINT: 16, Do.YAW: 115, Do.TRIGGER_ON: 206,
+               Do.TRIGGER_OFF: 206, Do.RETURN: 20}
+    write_outputs(dji_plan, tmp_path, ["qgc", "wpl", "litchi", "wpml"])
+    qgc = json.loads((tmp_path / "football_field.plan").read_text())["mission"]["items"]
+    assert [i["command"] for i in qgc] == [command[it.do] for it in items]
+    wpl = [int(r.split("\t")[3]) for r in (tmp_path / "football_field.waypoints").read_text().splitlines()[2:]]
+    assert wpl == [command[it.do] for it in items]
+    spans = photo_spans(items)
+    assert len(spans) == len(dji_plan.segments)
+    rows = list(csv.reader(open(tmp_path / "football_field_litchi.csv")))[1:]
+    on = [k for k, r in enumerate(rows) if r[-1] != "-1"]
+    assert on == [k for a, b, _ in spans for k in range(a, b)]
+    with zipfile.ZipFile(tmp_path / "football_field_wpml.kmz") as z:
+        root = ET.fromstring(z.read("wpmz/waylines.wpml"))
+    ns = {"w": "http://www.dji.com/wpmz/1.0.2"}
+    groups = [(int(g.findtext("w:actionGroupStartIndex", namespaces=ns)), int(g.findtext("w:actionGroupEndIndex", namespaces=ns)))
+              for g in root.iter("{http://www.dji.com/wpmz/1.0.2}actionGroup")
+              if g.findtext("w:actionTrigger/w:actionTriggerType", namespaces=ns) == "multipleDistance"]
+    assert groups == [(a, b) for a, b, _ in spans]

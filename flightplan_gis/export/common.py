@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
 
@@ -53,6 +54,61 @@ def strip_waypoints(plan, flight: int | None) -> list[Waypoint]:
     return [Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n, ag,
                      camera_yaw(plan, s.heading_deg))
             for (_, _, z, kind, n, s), lo, la, ag in zip(pts, lon, lat, above)]
+
+
+class Do(Enum):
+    """What a mission item does, whatever the format that carries it."""
+
+    TAKE_OFF = "take off"  # to the first waypoint's altitude, at home
+    SPEED = "speed"  # value: m/s over the ground
+    WAYPOINT = "waypoint"  # wp: where to fly
+    YAW = "yaw"  # value: the heading to hold to the next waypoint (deg from true north)
+    TRIGGER_ON = "trigger on"  # value: photos every this many metres
+    TRIGGER_OFF = "trigger off"
+    RETURN = "return"  # home, and land
+
+
+@dataclass(frozen=True)
+class Item:
+    """One format-neutral mission item; the writers (.plan, WPL, Litchi, WPML) serialise them."""
+
+    do: Do
+    wp: Waypoint | None = None
+    value: float = 0.0
+
+
+def mission_items(plan, flight: int | None) -> list[Item]:
+    """A flight's mission, once for every format: take-off, speed, then per photo segment its
+    waypoints with the trigger on at the first (photos every base) and off at the last, a
+    yaw command where the aircraft must be turned to its track, and the return home."""
+    wps = strip_waypoints(plan, flight)
+    items = [Item(Do.TAKE_OFF, wps[0]), Item(Do.SPEED, value=float(plan.speed_ms))]
+    turned = not yaw_is_track(plan)
+    for wp in wps:
+        items.append(Item(Do.WAYPOINT, wp))
+        if turned and wp.kind in ("lead", "start", "follow"):
+            items.append(Item(Do.YAW, wp, wp.yaw_deg))
+        if wp.kind == "start":
+            items.append(Item(Do.TRIGGER_ON, wp, float(plan.geometry.base_m)))
+        elif wp.kind == "end":
+            items.append(Item(Do.TRIGGER_OFF, wp))
+    items.append(Item(Do.RETURN))
+    return items
+
+
+def photo_spans(items: list[Item]) -> list[tuple[int, int, float]]:
+    """(first, last) waypoint numbers (counted from 0 over the WAYPOINT items) of every run of
+    photos, and its trigger distance."""
+    spans, n, start = [], -1, None
+    for it in items:
+        if it.do is Do.WAYPOINT:
+            n += 1
+        elif it.do is Do.TRIGGER_ON:
+            start = (n, it.value)
+        elif it.do is Do.TRIGGER_OFF and start is not None:
+            spans.append((start[0], n, start[1]))
+            start = None
+    return spans
 
 
 def camera_yaw(plan, track_deg: float) -> float:

@@ -8,7 +8,7 @@ into parts of whole segments (98 waypoints) that fly in order.
 from __future__ import annotations
 
 from ..errors import ExportError
-from .common import strip_waypoints
+from .common import mission_items, photo_spans, strip_waypoints
 
 MAX_WAYPOINTS = 99
 PER_PART = 98  # waypoints a part: split at a segment's end where the segments allow
@@ -46,10 +46,13 @@ def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
     wps = allw[a:b]
     if any(not -200 <= wp.alt_rel_home_m <= 500 for wp in wps):
         raise ExportError("Litchi takes altitudes from -200 to 500 m above take-off; this plan flies higher")
+    photos = {}  # waypoint number -> trigger distance, for each waypoint that flies with the camera on
+    for first, last, dist in photo_spans(mission_items(plan, flight)):
+        photos.update({k: round(dist, 3) for k in range(first, last)})
     out = []
-    for wp in wps:
+    for n, wp in enumerate(wps, start=a):
         actions = [-1, 0] * 15
-        dist = round(float(plan.geometry.base_m), 3) if wp.kind in ("start", "follow") else -1
+        dist = photos.get(n, -1)
         out.append(
             [f"{wp.lat:.8f}", f"{wp.lon:.8f}", f"{wp.alt_rel_home_m:.2f}", f"{wp.yaw_deg % 360:.1f}",
              0, 0, 2, -90] + actions + [0, f"{plan.speed_ms:.2f}", 0, 0, 0, 0, -1, dist])

@@ -26,8 +26,8 @@ import json
 import math
 
 from ..errors import InputError
-from .common import (ALT_FRAMES, FIRMWARE, MissionOptions, check_frame, home_amsl, mission_altitude,
-                     strip_waypoints, yaw_is_track)
+from .common import (ALT_FRAMES, FIRMWARE, Do, MissionOptions, check_frame, home_amsl, mission_altitude,
+                     mission_items, yaw_is_track)
 
 NAV_WAYPOINT, NAV_TAKEOFF, NAV_RTL = 16, 22, 20
 DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST = 178, 206
@@ -67,35 +67,38 @@ def _waypoint_alt(plan, wp, alt_frame: str, mode: int) -> tuple[float, float | N
     return a, None, a
 
 
-def _photo_items(plan, wps, alt_frame, frame, mode, first_jump: int) -> list[dict]:
-    """The waypoints and camera triggers of the photo lines, numbered from ``first_jump``."""
-    items = []
+def _photo_items(plan, items, alt_frame, frame, mode, first_jump: int) -> list[dict]:
+    """The photo lines' items (waypoints, yaw, camera triggers) as SimpleItems numbered from
+    ``first_jump``."""
+    out = []
     turned = not yaw_is_track(plan)
-    for wp in wps:
-        alt, amsl, p7 = _waypoint_alt(plan, wp, alt_frame, mode)
-        yaw = round(wp.yaw_deg, 2) if turned else None  # param 4: PX4 holds it
-        items.append(_item(first_jump + len(items), NAV_WAYPOINT, frame,
-                           [0, 0, 0, yaw, round(wp.lat, 8), round(wp.lon, 8), p7], alt, mode, amsl))
-        if turned and wp.kind in ("lead", "start", "follow"):  # ArduPilot: the heading to the next waypoint
-            items.append(_item(first_jump + len(items), CONDITION_YAW, FRAME_MISSION,
-                               [round(wp.yaw_deg, 2), 0, 0, 0, 0, 0, 0]))
-        if wp.kind in ("follow", "lead"):
-            continue
-        dist = round(float(plan.geometry.base_m), 3) if wp.kind == "start" else 0
-        items.append(_item(first_jump + len(items), DO_SET_CAM_TRIGG_DIST, FRAME_MISSION,
-                           [dist, 0, 1 if wp.kind == "start" else 0, 0, 0, 0, 0]))
-    return items
+    for it in items:
+        jump = first_jump + len(out)
+        if it.do is Do.WAYPOINT:
+            wp = it.wp
+            alt, amsl, p7 = _waypoint_alt(plan, wp, alt_frame, mode)
+            yaw = round(wp.yaw_deg, 2) if turned else None  # param 4: PX4 holds it
+            out.append(_item(jump, NAV_WAYPOINT, frame, [0, 0, 0, yaw, round(wp.lat, 8), round(wp.lon, 8), p7],
+                             alt, mode, amsl))
+        elif it.do is Do.YAW:  # ArduPilot: the heading to the next waypoint
+            out.append(_item(jump, CONDITION_YAW, FRAME_MISSION, [round(it.value, 2), 0, 0, 0, 0, 0, 0]))
+        elif it.do is Do.TRIGGER_ON:
+            out.append(_item(jump, DO_SET_CAM_TRIGG_DIST, FRAME_MISSION, [round(it.value, 3), 0, 1, 0, 0, 0, 0]))
+        elif it.do is Do.TRIGGER_OFF:
+            out.append(_item(jump, DO_SET_CAM_TRIGG_DIST, FRAME_MISSION, [0, 0, 0, 0, 0, 0, 0]))
+    return out
 
 
 def build(plan, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> dict:
     mission = mission or MissionOptions()
     frame, mode = frame_and_mode(plan, alt_frame, mission.firmware)
-    wps = strip_waypoints(plan, flight)
+    steps = mission_items(plan, flight)
+    wps = [it.wp for it in steps if it.do is Do.WAYPOINT]
     home_lon, home_lat = plan.home_lonlat
-    h, amsl, p7 = _waypoint_alt(plan, wps[0], alt_frame, mode)
+    h, amsl, p7 = _waypoint_alt(plan, steps[0].wp, alt_frame, mode)
     items = [_item(1, NAV_TAKEOFF, frame, [0, 0, 0, None, home_lat, home_lon, p7], h, mode, amsl),
-             _item(2, DO_CHANGE_SPEED, FRAME_MISSION, [1, round(plan.speed_ms, 2), -1, 0, 0, 0, 0])]
-    photo = _photo_items(plan, wps, alt_frame, frame, mode, first_jump=3)
+             _item(2, DO_CHANGE_SPEED, FRAME_MISSION, [1, round(steps[1].value, 2), -1, 0, 0, 0, 0])]
+    photo = _photo_items(plan, steps[2:-1], alt_frame, frame, mode, first_jump=3)
     if mission.qgc_survey:
         items.append(survey_item(plan, flight, wps, photo, mode))
     else:

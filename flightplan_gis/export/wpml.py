@@ -29,7 +29,7 @@ import zipfile
 
 from ..camera import DJI_AIRCRAFT
 from ..errors import InputError
-from .common import MissionOptions, home_amsl, strip_waypoints, yaw_is_track
+from .common import Do, MissionOptions, home_amsl, mission_items, photo_spans, yaw_is_track
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 WPML_NS = "http://www.dji.com/wpmz/1.0.2"
@@ -121,7 +121,7 @@ def _point(parent, wp) -> None:
     return pm
 
 
-def _actions(pm, plan, wps, i: int, group: int) -> int:
+def _actions(pm, spans, i: int, group: int) -> int:
     """The waypoint's action groups (nadir gimbal at the first, equal-distance photos from
     each segment's start to its end); returns the next free group id."""
     if i == 0:
@@ -133,9 +133,9 @@ def _actions(pm, plan, wps, i: int, group: int) -> int:
                      ("gimbalRotateTime", 0), ("payloadPositionIndex", 0)):
             _w(a, k, v)
         group += 1
-    if wps[i].kind == "start":
-        end = next(k for k in range(i, len(wps)) if wps[k].kind == "end")
-        g = _group(pm, group, i, end, "multipleDistance", round(float(plan.geometry.base_m), 3))
+    if i in spans:
+        end, dist = spans[i]
+        g = _group(pm, group, i, end, "multipleDistance", round(dist, 3))
         a = _action(g, 0, "takePhoto")
         _w(a, "payloadPositionIndex", 0)
         _w(a, "useGlobalPayloadLensIndex", 0)
@@ -163,7 +163,7 @@ def _action(group, aid: int, func: str) -> ET.Element:
     return _w(a, "actionActuatorFuncParam")
 
 
-def _template_folder(doc, plan, wps) -> None:
+def _template_folder(doc, plan, wps, spans) -> None:
     folder = ET.SubElement(doc, f"{{{KML_NS}}}Folder")
     _w(folder, "templateType", "waypoint")
     _w(folder, "templateId", 0)
@@ -193,10 +193,10 @@ def _template_folder(doc, plan, wps) -> None:
         _w(pm, "useStraightLine", 1)
         if not track:
             _heading_param(pm, "waypointHeadingParam", "smoothTransition", _signed(wp.yaw_deg), True)
-        group = _actions(pm, plan, wps, i, group)
+        group = _actions(pm, spans, i, group)
 
 
-def _waylines_folder(doc, plan, wps) -> None:
+def _waylines_folder(doc, plan, wps, spans) -> None:
     folder = ET.SubElement(doc, f"{{{KML_NS}}}Folder")
     _w(folder, "templateId", 0)
     _w(folder, "executeHeightMode", "relativeToStartPoint")
@@ -220,7 +220,7 @@ def _waylines_folder(doc, plan, wps) -> None:
         _w(turn, "waypointTurnMode", TURN_MODE)
         _w(turn, "waypointTurnDampingDist", 0)
         _w(pm, "useStraightLine", 1)
-        group = _actions(pm, plan, wps, i, group)
+        group = _actions(pm, spans, i, group)
 
 
 def _signed(deg: float) -> float:
@@ -245,7 +245,7 @@ def wayline_length(plan, wps) -> tuple[float, float]:
     return length, length / plan.speed_ms + turns * float(plan.settings.turn_s)
 
 
-def _document(build_folder, plan, wps, enums, home_alt, author: bool) -> bytes:
+def _document(build_folder, plan, route, enums, home_alt, author: bool) -> bytes:
     ET.register_namespace("", KML_NS)
     ET.register_namespace("wpml", WPML_NS)
     root = ET.Element(f"{{{KML_NS}}}kml")
@@ -253,7 +253,7 @@ def _document(build_folder, plan, wps, enums, home_alt, author: bool) -> bytes:
     if author:
         _w(doc, "author", "flightplan_gis")
     _mission_config(doc, plan, enums, home_alt)
-    build_folder(doc, plan, wps)
+    build_folder(doc, plan, *route)
     ET.indent(root, space="  ")
     return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
 
@@ -262,10 +262,12 @@ def documents(plan, flight: int | None = None, mission: MissionOptions | None = 
     """``template.kml`` and ``waylines.wpml`` of one flight, as UTF-8 bytes."""
     mission = mission or MissionOptions()
     enums = aircraft(plan, mission.drone)
-    wps = strip_waypoints(plan, flight)
+    items = mission_items(plan, flight)
+    wps = [it.wp for it in items if it.do is Do.WAYPOINT]
+    spans = {first: (last, dist) for first, last, dist in photo_spans(items)}  # photos from first to last
     home_alt = home_amsl(plan, mission)
-    return (_document(_template_folder, plan, wps, enums, home_alt, author=True),
-            _document(_waylines_folder, plan, wps, enums, home_alt, author=False))
+    return (_document(_template_folder, plan, (wps, spans), enums, home_alt, author=True),
+            _document(_waylines_folder, plan, (wps, spans), enums, home_alt, author=False))
 
 
 def write(plan, path, flight: int | None = None, mission: MissionOptions | None = None) -> None:
