@@ -36,3 +36,33 @@ def rotated_rect(w, h, deg):
 def plan(geom, height=25.0, **kw):
     area = area_from_metres(geom) if not isinstance(geom, SurveyArea) else geom
     return plan_survey(area, imaging_setup(), PlanSettings(height_m=height, **kw))
+
+
+def flightplan_in_process(*args, cwd=None):
+    """The command line run in this interpreter (``main(argv)``), as a CompletedProcess with
+    its exit code, stdout and stderr; an uncaught exception is written to stderr as its
+    traceback, so a "no traceback" check still sees one."""
+    import contextlib
+    import io
+    import os
+    import subprocess
+    import traceback
+
+    from flightplan_gis.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    old = os.getcwd()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main([str(a) for a in args])
+            except SystemExit as exc:  # argparse's --help and --version
+                code = exc.code if isinstance(exc.code, int) else 0
+            except Exception:
+                traceback.print_exc()
+                code = 1
+    finally:
+        os.chdir(old)
+    return subprocess.CompletedProcess(["flightplan", *map(str, args)], code, out.getvalue(), err.getvalue())

@@ -1,14 +1,13 @@
 """The bad-input corpus (tests/data/bad): exit code 2, one line naming the problem, no
 traceback, and no output file left behind."""
 
-import subprocess
-import sys
 import tomllib
 from pathlib import Path
 
 import pytest
 
 from tests.conftest import SAMPLES
+from tests.helpers import flightplan_in_process
 
 BAD = Path(__file__).parent / "data" / "bad"
 EXPECTED = tomllib.loads((BAD / "expected.toml").read_text(encoding="utf-8"))
@@ -16,7 +15,8 @@ PLAN = ["plan", "--camera", "Canon EOS 6D", "--focal", "24", "--height", "30", "
 
 
 def flightplan(*args):
-    return subprocess.run([sys.executable, "-m", "flightplan_gis.cli", *args], capture_output=True, text=True)
+    """In-process (main(argv)); the subprocess runs stay in test_cli and test_hunt_cli."""
+    return flightplan_in_process(*args)
 
 
 def check(r, needle, out: Path):

@@ -7,11 +7,17 @@ import sys
 import pytest
 
 from tests.conftest import SAMPLES
+from tests.helpers import flightplan_in_process
 
 FLIGHTPLAN = [sys.executable, "-m", "flightplan_gis.cli"]
 
 
 def run(*args, cwd=None):
+    """In-process (main(argv)); test_subprocess_exit_codes runs the real command."""
+    return flightplan_in_process(*args, cwd=cwd)
+
+
+def run_process(*args, cwd=None):
     return subprocess.run([*FLIGHTPLAN, *args], capture_output=True, text=True, cwd=cwd)
 
 
@@ -106,3 +112,16 @@ def test_plan_json_keys():
     assert d["utm_epsg"] == 32756
     assert d["area_m2"] == pytest.approx(6000, rel=1e-3)
     assert d["coverage"]["seen_2"] == 1.0
+
+
+def test_subprocess_exit_codes(tmp_path):
+    """The real command (python -m flightplan_gis.cli): a user error is exit code 2 and one
+    line without traceback; a plan is exit code 0 with its files; no argument prints help."""
+    bad = run_process("plan", str(SAMPLES / "football_field.kml"), "--camera", "Canon EOS 6D", "--focal", "24",
+                      "--height", "-5", "--out", str(tmp_path / "x"))
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "Traceback" not in bad.stderr
+    assert not (tmp_path / "x").exists()
+    ok = run_process("plan", str(SAMPLES / "football_field.kml"), "--camera", "Canon EOS 6D", "--focal", "24",
+                     "--height", "20", "--out", str(tmp_path / "o"), "--format", "csv")
+    assert ok.returncode == 0 and (tmp_path / "o" / "football_field_stations.csv").exists()
+    assert run_process().returncode == 2

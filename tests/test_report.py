@@ -1,8 +1,6 @@
 """The survey report: the numbers in the HTML equal the plan's; the PDF has its pages."""
 
 import json
-import subprocess
-import sys
 from html.parser import HTMLParser
 
 import pytest
@@ -13,6 +11,7 @@ from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.report import camera_settings, options_for, write_report
 from flightplan_gis.setup import ImagingSetup
 from tests.conftest import SAMPLES
+from tests.helpers import flightplan_in_process
 
 
 class Keyed(HTMLParser):
@@ -115,7 +114,7 @@ def test_report_is_deterministic(db, tmp_path):
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "flightplan_gis.cli", *args], capture_output=True, text=True)
+    return flightplan_in_process(*args)
 
 
 def test_compare_cli_thesis_figure_33(tmp_path):
