@@ -12,10 +12,18 @@ from shapely.geometry.base import BaseGeometry
 from . import hooks
 from . import layout as lay
 from . import photogrammetry as pg
+from . import terrain as terrain_mod
 from .area import SurveyArea
 from .errors import InputError
-from . import terrain as terrain_mod
-from .setup import HEIGHT_RANGE_M, Geometry, ImagingSetup, check_fraction, check_positive, check_range
+from .setup import (
+    HEIGHT_RANGE_M,
+    Figures,
+    ImagingSetup,
+    check_fraction,
+    check_positive,
+    check_range,
+)
+from .terrain import Dem
 
 #: Height above ground that triggers a warning (m): the common regulatory limit.
 DEFAULT_HEIGHT_WARNING_M = 120.0
@@ -43,7 +51,7 @@ class PlanSettings:
     reserve: float = 0.20  # share of the endurance kept in reserve
     no_fly: BaseGeometry | None = None  # UTM, in the area's zone
     height_warning_m: float = DEFAULT_HEIGHT_WARNING_M
-    dem: object = field(default=None, compare=False, repr=False)  # terrain.Dem
+    dem: Dem | None = field(default=None, compare=False, repr=False)
     terrain: str = "strip"  # with a DEM: "strip" (one altitude a strip) or "follow"
     terrain_tolerance_m: float = 5.0
     max_climb_ms: float = 3.0
@@ -147,8 +155,8 @@ class FlightPlan:
     area: SurveyArea
     setup: ImagingSetup
     settings: PlanSettings
-    geometry: Geometry  # the layout's figures: base, spacing, footprint (0-d arrays)
-    target: Geometry  # the figures at the flying height: GSD, accuracies
+    geometry: Figures  # the layout's figures: base, spacing, footprint (0-d arrays)
+    target: Figures  # the figures at the flying height: GSD, accuracies
     height_m: float
     azimuth_deg: float  # strips' direction, clockwise from true north, 0..180
     grid_azimuth_deg: float  # the same from UTM grid north
@@ -262,7 +270,7 @@ def _resolve_height(setup: ImagingSetup, settings: PlanSettings) -> float:
     return float(settings.height_m) if settings.height_m is not None else setup.height_for_gsd(settings.gsd_m)
 
 
-def promise_of(setup: ImagingSetup, g: Geometry, k: float = 1.0) -> lay.Promise:
+def promise_of(setup: ImagingSetup, g: Figures, k: float = 1.0) -> lay.Promise:
     """The overlaps' promise with the layout's figures at the flying height ``g``, in grid
     metres: ground metres times the UTM scale factor ``k`` (the layout is drawn on the grid)."""
     return lay.Promise(pg.promised_views(setup.forward), pg.promised_views(setup.side), float(g.base_m) * k,
@@ -664,7 +672,7 @@ def _searched_again(area, setup, settings, height, g, target, warnings, plan, kf
                                     "ground_side_min": round(lo_s, 4), "ground_narrowed": [round(kf, 4), round(ks, 4)]})
 
 
-def _narrowed(setup: ImagingSetup, g: Geometry, kf: float, ks: float) -> Geometry:
+def _narrowed(setup: ImagingSetup, g: Figures, kf: float, ks: float) -> Figures:
     """The layout's figures with the base and the strip spacing scaled (and the speed the
     shorter base allows)."""
     base = g.base_m * kf
@@ -790,7 +798,7 @@ def _flight_of(flights, n: int) -> np.ndarray:
     return out
 
 
-def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Geometry, height: float,
+def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Figures, height: float,
               speed: float, home_xy) -> Altitudes:
     """Station heights: constant over flat ground, or fitted to the DEM (strip or follow)."""
     n = len(seq.x)
@@ -870,7 +878,7 @@ def _follow_altitudes(runs, dem, epsg: int, step: float, height: float, tol: flo
     return alt_amsl, zprof, steepest
 
 
-def _highest_above_ground(seq: Sequence, alt_amsl, agl, dem, epsg: int, g: Geometry) -> float:
+def _highest_above_ground(seq: Sequence, alt_amsl, agl, dem, epsg: int, g: Figures) -> float:
     """The greatest height above the ground any station reaches over the lowest ground under
     its footprint (the station and its four corners on the DEM)."""
     scale = agl / float(g.height_m)  # footprints grow with the height above the ground

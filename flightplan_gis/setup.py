@@ -78,7 +78,7 @@ class ImagingSetup:
     def rays_along(self) -> int:
         return pg.rays_along_strip(self.forward)
 
-    def at(self, height_m) -> "Geometry":
+    def at(self, height_m) -> "Figures":
         """Every figure of the thesis's method at one height or an array of heights."""
         cam = self.camera
         d = np.asarray(height_m, dtype=float)
@@ -93,7 +93,7 @@ class ImagingSetup:
         sxy = pg.sigma_xy_m(gsd, self.pixel_error)
         sz = pg.sigma_z_m(d, base, sxy)
         vmax = pg.max_speed_ms(base, self.epoch_s)
-        return Geometry(
+        return Figures(
             height_m=d,
             footprint_along_m=along,
             footprint_across_m=across,
@@ -123,7 +123,7 @@ class ImagingSetup:
 
 
 @dataclass(frozen=True)
-class Geometry:
+class Figures:
     """The figures at one height (or arrays over heights); SI units."""
 
     height_m: np.ndarray

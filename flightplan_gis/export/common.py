@@ -8,12 +8,21 @@ from enum import Enum
 import numpy as np
 
 
+class WpKind(str, Enum):
+    """What the camera does at a waypoint (a str, so ``wp.kind == "start"`` reads as before)."""
+
+    LEAD = "lead"  # the run-in or run-out of a turnaround: camera off
+    START = "start"  # a photo segment's first station: trigger on
+    FOLLOW = "follow"  # a terrain-following waypoint inside a segment: the trigger stays on
+    END = "end"  # a segment's last station: trigger off
+
+
 @dataclass(frozen=True)
 class Waypoint:
     lon: float
     lat: float
     alt_rel_home_m: float
-    kind: str  # "lead" (run-in/out), "start" (trigger on), "follow" (trigger stays on), "end" (trigger off)
+    kind: WpKind
     strip: int
     heading_deg: float
     segment: int = 0  # index of the segment in the flight
@@ -37,11 +46,11 @@ def strip_waypoints(plan, flight: int | None) -> list[Waypoint]:
     for n, s in enumerate(segs):
         last = len(s.profile) - 1
         if s.lead_in is not None and s.lead_in != s.start:
-            pts.append((*s.lead_in, s.profile[0][2], "lead", n, s))
+            pts.append((*s.lead_in, s.profile[0][2], WpKind.LEAD, n, s))
         for k, (x, y, z) in enumerate(s.profile):
-            pts.append((x, y, z, "start" if k == 0 else "end" if k == last else "follow", n, s))
+            pts.append((x, y, z, WpKind.START if k == 0 else WpKind.END if k == last else WpKind.FOLLOW, n, s))
         if s.lead_out is not None and s.lead_out != s.end:
-            pts.append((*s.lead_out, s.profile[-1][2], "lead", n, s))
+            pts.append((*s.lead_out, s.profile[-1][2], WpKind.LEAD, n, s))
     if not pts:
         return []
     x, y = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
