@@ -90,7 +90,7 @@ def run(scale: float, tmp: Path) -> dict:
     kml.write(plan, tmp / f"plan_{scale}.kmz", footprint_step=max(1, -(-plan.images // 5000)), kmz=True)
     t_kmz = time.perf_counter() - t0
     return dict(scale=scale, area_km2=area.area_m2 / 1e6, stations=plan.images, plan=t_plan, gpkg=t_gpkg,
-                floor=t_floor, kmz=t_kmz, promised=plan.coverage["promised"])
+                floor=t_floor, kmz=t_kmz, promised=plan.coverage.promised)
 
 
 def main():

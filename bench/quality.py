@@ -73,11 +73,11 @@ def measure(area, setup) -> dict:
     return {
         "strips": p.strips,
         "images": p.images,
-        "lower_bound": s.get("images_lower_bound"),
+        "lower_bound": s.images_lower_bound,
         "path_km": round(p.path_length_m / 1000, 3),
         "outside_km": round(length_outside(lines, area.utm) / 1000, 3),
         "promised": round(share, 4),
-        "long_side": s["long_side"],
+        "long_side": s.long_side,
     }
 
 

@@ -15,6 +15,7 @@ from . import photogrammetry as pg
 from . import terrain as terrain_mod
 from .area import SurveyArea
 from .errors import InputError
+from .results import Coverage, PlanSummary
 from .setup import (
     HEIGHT_RANGE_M,
     Figures,
@@ -169,7 +170,7 @@ class FlightPlan:
     path_length_m: float
     flight_time_s: float
     images_thesis: int
-    coverage: dict
+    coverage: Coverage
     home_ground_m: float | None = None
     warnings: tuple[str, ...] = field(default_factory=tuple)
     images_lower_bound: int = 0  # the fewest images that keep the promise on these strips
@@ -212,55 +213,55 @@ class FlightPlan:
         """Footprint polygons (UTM), one per station, in station order (shapely array)."""
         return shapely.polygons(self.footprint_corners())
 
-    def summary(self) -> dict:
+    def summary(self) -> PlanSummary:
         g = self.geometry
         t = self.target
         gsd = self.station_gsd_m()
         within = float(np.mean(np.abs(gsd / float(t.gsd_m) - 1.0) <= 0.10)) if len(gsd) else 0.0
-        return {
-            "area_name": self.area.name,
-            "utm_epsg": self.area.utm_epsg,
-            "area_m2": round(self.area.area_m2, 1),
-            "camera": self.setup.camera.name,
-            "focal_mm": self.setup.focal_mm,
-            "long_side": self.setup.long_side,
-            "long_side_auto": self.settings.long_side == "auto",
-            "forward_overlap_pct": self.setup.forward * 100,
-            "side_overlap_pct": self.setup.side * 100,
-            "epoch_s": self.setup.epoch_s,
-            "height_m": self.height_m,
-            "azimuth_deg": round(self.azimuth_deg, 3),
-            "grid_azimuth_deg": round(self.grid_azimuth_deg, 3),
-            "crosshatch": self.settings.crosshatch,
-            "strips": self.strips,
-            "images": self.images,
-            "images_thesis": self.images_thesis,
-            "images_lower_bound": self.images_lower_bound,
-            "base_m": float(g.base_m),
-            "line_spacing_m": float(g.line_spacing_m),
-            "footprint_along_m": float(g.footprint_along_m),
-            "footprint_across_m": float(g.footprint_across_m),
-            "path_length_m": round(self.path_length_m, 1),
-            "flight_time_min": round(self.flight_time_s / 60.0, 2),
-            "flights": len(self.flights),
-            "gsd_cm": float(t.gsd_m) * 100,
-            "gsd_cm_min": float(gsd.min()) * 100,
-            "gsd_cm_max": float(gsd.max()) * 100,
-            "gsd_within_10pct": round(within, 4),
-            "sigma_xy_mm": float(t.sigma_xy_m) * 1000,
-            "sigma_z_mm": float(t.sigma_z_m) * 1000,
-            "sigma_z_all_rays_mm": float(t.sigma_z_all_rays_m) * 1000,
-            "max_speed_ms": float(g.max_speed_ms),
-            "speed_ms": self.speed_ms,
-            "shutter_s": float(pg.shutter_s(gsd.min(), self.speed_ms, self.setup.blur_px)),
-            "shutter_at_max_speed_s": float(g.shutter_s),
-            "terrain": self.settings.terrain if self.settings.dem is not None else None,
-            "home_ground_m": self.home_ground_m,
-            "home_lonlat": list(self.home_lonlat),
-            "coverage": dict(self.coverage),
-            "warnings": list(self.warnings),
-            "notes": list(self.area.notes),
-        }
+        return PlanSummary(
+            area_name=self.area.name,
+            utm_epsg=self.area.utm_epsg,
+            area_m2=round(self.area.area_m2, 1),
+            camera=self.setup.camera.name,
+            focal_mm=self.setup.focal_mm,
+            long_side=self.setup.long_side,
+            long_side_auto=self.settings.long_side == "auto",
+            forward_overlap_pct=self.setup.forward * 100,
+            side_overlap_pct=self.setup.side * 100,
+            epoch_s=self.setup.epoch_s,
+            height_m=self.height_m,
+            azimuth_deg=round(self.azimuth_deg, 3),
+            grid_azimuth_deg=round(self.grid_azimuth_deg, 3),
+            crosshatch=self.settings.crosshatch,
+            strips=self.strips,
+            images=self.images,
+            images_thesis=self.images_thesis,
+            images_lower_bound=self.images_lower_bound,
+            base_m=float(g.base_m),
+            line_spacing_m=float(g.line_spacing_m),
+            footprint_along_m=float(g.footprint_along_m),
+            footprint_across_m=float(g.footprint_across_m),
+            path_length_m=round(self.path_length_m, 1),
+            flight_time_min=round(self.flight_time_s / 60.0, 2),
+            flights=len(self.flights),
+            gsd_cm=float(t.gsd_m) * 100,
+            gsd_cm_min=float(gsd.min()) * 100,
+            gsd_cm_max=float(gsd.max()) * 100,
+            gsd_within_10pct=round(within, 4),
+            sigma_xy_mm=float(t.sigma_xy_m) * 1000,
+            sigma_z_mm=float(t.sigma_z_m) * 1000,
+            sigma_z_all_rays_mm=float(t.sigma_z_all_rays_m) * 1000,
+            max_speed_ms=float(g.max_speed_ms),
+            speed_ms=self.speed_ms,
+            shutter_s=float(pg.shutter_s(gsd.min(), self.speed_ms, self.setup.blur_px)),
+            shutter_at_max_speed_s=float(g.shutter_s),
+            terrain=self.settings.terrain if self.settings.dem is not None else None,
+            home_ground_m=self.home_ground_m,
+            home_lonlat=self.home_lonlat,
+            coverage=self.coverage,
+            warnings=tuple(self.warnings),
+            notes=tuple(self.area.notes),
+        )
 
 
 # --- the planner ------------------------------------------------------------------------------
@@ -633,9 +634,7 @@ def _fit_to_the_ground(area, setup, settings, height, g, target, warnings, plan)
         lo_f = float(fwd.min()) if fwd.size else 1.0
         lo_s = float(side.min()) if side.size else 1.0
         short_f, short_s = lo_f < setup.forward - GROUND_SLACK, lo_s < setup.side - GROUND_SLACK
-        plan = replace(plan, settings=chosen, coverage={
-            **plan.coverage, "ground_forward_min": round(lo_f, 4), "ground_side_min": round(lo_s, 4),
-            "ground_narrowed": [round(kf, 4), round(ks, 4)]})
+        plan = replace(plan, settings=chosen, coverage=_on_the_ground(plan.coverage, lo_f, lo_s, kf, ks))
         if not (short_f or short_s):
             return _searched_again(area, setup, chosen, height, g, target, warnings, plan, kf, ks)
         kf *= (1 - setup.forward) / (1 - lo_f) * (1 - GROUND_SLACK) if short_f else 1.0
@@ -647,8 +646,7 @@ def _fit_to_the_ground(area, setup, settings, height, g, target, warnings, plan)
         plan = _plan_with(area, setup, settings, height, g2, target, speed, warnings)
     fwd, side = ground_overlaps(plan)
     lo_f, lo_s = float(fwd.min()) if fwd.size else 1.0, float(side.min()) if side.size else 1.0
-    return replace(plan, settings=chosen, coverage={**plan.coverage, "ground_forward_min": round(lo_f, 4),
-                                   "ground_side_min": round(lo_s, 4), "ground_narrowed": [round(kf, 4), round(ks, 4)]},
+    return replace(plan, settings=chosen, coverage=_on_the_ground(plan.coverage, lo_f, lo_s, kf, ks),
                    warnings=plan.warnings + (
                        f"over this terrain the photos overlap by at least {lo_f * 100:.1f} % forward and "
                        f"{lo_s * 100:.1f} % side on the real ground, short of the target; fly higher",))
@@ -662,14 +660,18 @@ def _searched_again(area, setup, settings, height, g, target, warnings, plan, kf
     g2 = _narrowed(setup, g, kf, ks)
     other = _plan_with(area, setup, settings, height, g2, target, min(float(g2.max_speed_ms), settings.max_speed_ms),
                        warnings)
-    if other.flight_time_s >= plan.flight_time_s or other.coverage["promised"] < plan.coverage["promised"]:
+    if other.flight_time_s >= plan.flight_time_s or other.coverage.promised < plan.coverage.promised:
         return plan
     fwd, side = ground_overlaps(other)
     lo_f, lo_s = float(fwd.min()) if fwd.size else 1.0, float(side.min()) if side.size else 1.0
     if lo_f < setup.forward - GROUND_SLACK or lo_s < setup.side - GROUND_SLACK:
         return plan
-    return replace(other, coverage={**other.coverage, "ground_forward_min": round(lo_f, 4),
-                                    "ground_side_min": round(lo_s, 4), "ground_narrowed": [round(kf, 4), round(ks, 4)]})
+    return replace(other, coverage=_on_the_ground(other.coverage, lo_f, lo_s, kf, ks))
+
+
+def _on_the_ground(cov: Coverage, lo_f: float, lo_s: float, kf: float, ks: float) -> Coverage:
+    return replace(cov, ground_forward_min=round(lo_f, 4), ground_side_min=round(lo_s, 4),
+                   ground_narrowed=(round(kf, 4), round(ks, 4)))
 
 
 def _narrowed(setup: ImagingSetup, g: Figures, kf: float, ks: float) -> Figures:
@@ -744,14 +746,14 @@ def _plan_with(area, setup, settings, height, g, target, speed, warnings) -> Fli
     best = None
     for az in _azimuths(area, pr, speed * area.scale_factor, settings, home_xy)[:AZIMUTH_RETRIES]:
         plan = _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, warnings)
-        if best is None or plan.coverage["promised"] > best.coverage["promised"] + 1e-9:
+        if best is None or plan.coverage.promised > best.coverage.promised + 1e-9:
             best = plan
-        if plan.coverage["promised"] >= 1.0:
+        if plan.coverage.promised >= 1.0:
             break
-    if best.coverage["promised"] < 1.0:
+    if best.coverage.promised < 1.0:
         best = replace(best, warnings=best.warnings + (
             f"the overlap promise ({pr.forward} images of one strip, {pr.side} strips) is kept on "
-            f"{best.coverage['promised'] * 100:.1f} % of the area; the gaps are in the outputs' promise_gaps layer",))
+            f"{best.coverage.promised * 100:.1f} % of the area; the gaps are in the outputs' promise_gaps layer",))
     return best
 
 
@@ -783,7 +785,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, 
         azimuth_deg=float((az + conv) % 180.0), grid_azimuth_deg=float(az),
         strips=sum(p.strips for p in passes), stations=stations, segments=tuple(segments), flights=tuple(flights),
         home_xy=home_xy, speed_ms=alt.speed, path_length_m=total_len, flight_time_s=total_t,
-        images_thesis=images_thesis, coverage={}, home_ground_m=alt.home_ground,
+        images_thesis=images_thesis, coverage=Coverage(promised=0.0), home_ground_m=alt.home_ground,
         warnings=tuple(warnings) + alt.warnings, images_lower_bound=sum(p.lower_bound for p in passes),
     )
     hooks.checkpoint("coverage")
@@ -1039,7 +1041,7 @@ def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_00
     inside = _inside_cells(a, minu, minv, cell, nu, nv)
     cells = int(inside.sum())
     if cells == 0:
-        return {"promised": 0.0, "seen_1": 0.0, "seen_2": 0.0, "cell_m": cell, "cells": 0}, None
+        return Coverage(promised=0.0, cell_m=cell), None
     u, v = lay.turn(st.x, st.y, az, c.x, c.y)
     hu, hv = plan.footprint_half_sizes()
     k = plan.area.scale_factor  # ground metres on the grid
@@ -1053,21 +1055,13 @@ def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_00
     seen = total[inside]
     fails = inside & ~keeps
     promised = 1.0 - float(fails.sum()) / cells
-    out = {
-        "promised": round(promised, 6),
-        "forward_images": pr.forward,
-        "side_strips": pr.side,
-        "images_min": int(worst_images),
-        "strips_min": int(worst_strips),
-        "seen_1": round(float((seen >= 1).mean()), 6),
-        "seen_2": round(float((seen >= 2).mean()), 6),
-        "cell_m": round(cell, 3),
-        "cells": cells,
-    }
     gaps = _gap_geometry(fails, minu, minv, cell, az, c, plan.area.utm) if fails.any() else None
-    if gaps is not None:
-        out["gap_m2"] = round(float(gaps.area), 1)
-    return out, gaps
+    return Coverage(
+        promised=round(promised, 6), forward_images=pr.forward, side_strips=pr.side, images_min=int(worst_images),
+        strips_min=int(worst_strips), seen_1=round(float((seen >= 1).mean()), 6),
+        seen_2=round(float((seen >= 2).mean()), 6), cell_m=round(cell, 3), cells=cells,
+        gap_m2=round(float(gaps.area), 1) if gaps is not None else None,
+    ), gaps
 
 
 def _counted(st: Stations, pr: lay.Promise, cells_of, inside, nu: int, nv: int):

@@ -242,28 +242,28 @@ def _fmt(v, digits=2):
 
 def _summary_rows(plan):
     s = plan.summary()
-    cov = s["coverage"]
+    cov = s.coverage
     rows = [
-        ("Area", "area_m2", s["area_m2"], "m²", 0), ("UTM zone", "utm_epsg", s["utm_epsg"], "EPSG", 0),
-        ("Camera", "camera", s["camera"], "", 0), ("Focal length", "focal_mm", s["focal_mm"], "mm", 2),
-        ("Flying height", "height_m", s["height_m"], "m above ground", 1),
-        ("Ground pixel size", "gsd_cm", s["gsd_cm"], "cm", 2),
-        ("Strips", "strips", s["strips"], "", 0), ("Azimuth", "azimuth_deg", s["azimuth_deg"], "° from true north", 1),
-        ("Images (planned)", "images", s["images"], "", 0),
-        ("Images (thesis eq. 8)", "images_thesis", s["images_thesis"], "", 0),
-        ("Images (least for the promise)", "images_lower_bound", s["images_lower_bound"], "", 0),
-        ("Sensor long side", "long_side", s["long_side"], "the strip" + (" (auto: the faster)" if s["long_side_auto"]
+        ("Area", "area_m2", s.area_m2, "m²", 0), ("UTM zone", "utm_epsg", s.utm_epsg, "EPSG", 0),
+        ("Camera", "camera", s.camera, "", 0), ("Focal length", "focal_mm", s.focal_mm, "mm", 2),
+        ("Flying height", "height_m", s.height_m, "m above ground", 1),
+        ("Ground pixel size", "gsd_cm", s.gsd_cm, "cm", 2),
+        ("Strips", "strips", s.strips, "", 0), ("Azimuth", "azimuth_deg", s.azimuth_deg, "° from true north", 1),
+        ("Images (planned)", "images", s.images, "", 0),
+        ("Images (thesis eq. 8)", "images_thesis", s.images_thesis, "", 0),
+        ("Images (least for the promise)", "images_lower_bound", s.images_lower_bound, "", 0),
+        ("Sensor long side", "long_side", s.long_side, "the strip" + (" (auto: the faster)" if s.long_side_auto
                                                                         else ""), 0),
-        ("Flights", "flights", s["flights"], "", 0),
-        ("Flight time", "flight_time_min", s["flight_time_min"], "min", 1),
-        ("Path length", "path_length_m", s["path_length_m"], "m", 0),
-        ("Speed", "speed_ms", s["speed_ms"], "m/s", 2),
-        ("Planimetric σ", "sigma_xy_mm", s["sigma_xy_mm"], "mm", 1),
-        ("Height σ (pair)", "sigma_z_mm", s["sigma_z_mm"], "mm", 1),
-        ("Height σ (all rays)", "sigma_z_all_rays_mm", s["sigma_z_all_rays_mm"], "mm", 1),
-        ("Overlap promise kept", "promised", cov["promised"] * 100,
-         f"% of the area ({cov['forward_images']} images of one strip, {cov['side_strips']} strips)", 1),
-        ("Seen by ≥ 2 images", "seen_2", cov["seen_2"] * 100, "% of the area", 1),
+        ("Flights", "flights", s.flights, "", 0),
+        ("Flight time", "flight_time_min", s.flight_time_min, "min", 1),
+        ("Path length", "path_length_m", s.path_length_m, "m", 0),
+        ("Speed", "speed_ms", s.speed_ms, "m/s", 2),
+        ("Planimetric σ", "sigma_xy_mm", s.sigma_xy_mm, "mm", 1),
+        ("Height σ (pair)", "sigma_z_mm", s.sigma_z_mm, "mm", 1),
+        ("Height σ (all rays)", "sigma_z_all_rays_mm", s.sigma_z_all_rays_mm, "mm", 1),
+        ("Overlap promise kept", "promised", cov.promised * 100,
+         f"% of the area ({cov.forward_images} images of one strip, {cov.side_strips} strips)", 1),
+        ("Seen by ≥ 2 images", "seen_2", cov.seen_2 * 100, "% of the area", 1),
     ]
     return rows
 

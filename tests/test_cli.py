@@ -125,3 +125,21 @@ def test_subprocess_exit_codes(tmp_path):
                      "--height", "20", "--out", str(tmp_path / "o"), "--format", "csv")
     assert ok.returncode == 0 and (tmp_path / "o" / "football_field_stations.csv").exists()
     assert run_process().returncode == 2
+
+
+def test_json_is_the_librarys_typed_summary(db):
+    """--json prints PlanSummary.to_dict(): the CLI computes nothing of its own."""
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.results import Coverage, PlanSummary
+    from flightplan_gis.setup import ImagingSetup
+
+    r = run("plan", str(SAMPLES / "football_field.kml"), "--camera", "Canon EOS 6D", "--focal", "24", "--height", "20",
+            "--json")
+    assert r.returncode == 0, r.stderr
+    plan = plan_survey(SurveyArea.read(SAMPLES / "football_field.kml"), ImagingSetup(db.get("Canon EOS 6D"), 24),
+                       PlanSettings(height_m=20, long_side="auto"))
+    s = plan.summary()
+    assert isinstance(s, PlanSummary) and isinstance(s.coverage, Coverage)
+    assert json.loads(r.stdout) == json.loads(json.dumps(s.to_dict()))
+    assert "gap_m2" not in s.coverage.to_dict() and "ground_forward_min" not in s.coverage.to_dict()  # not applicable

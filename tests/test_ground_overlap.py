@@ -59,10 +59,10 @@ def test_overlap_on_synthetic_ground(shape, mode, tmp_path):
     dem = Dem.open(path, area.utm, area.utm_epsg)
     plan = plan_survey(area, imaging_setup(), PlanSettings(height_m=40, dem=dem, terrain=mode, terrain_tolerance_m=3))
     fwd, side = _check(plan, from_raster(path, area.utm_epsg))
-    assert plan.coverage["promised"] == 1.0
+    assert plan.coverage.promised == 1.0
     if shape == "flat":  # the control: nothing to narrow, the flat plan's base and spacing
         flat = plan_survey(area, imaging_setup(), PlanSettings(height_m=40, terrain=mode))
-        assert plan.coverage["ground_narrowed"] == [1.0, 1.0]
+        assert plan.coverage.ground_narrowed == (1.0, 1.0)
         if mode == "strip":
             assert plan.images == flat.images and float(plan.geometry.base_m) == float(flat.geometry.base_m)
             assert fwd.min() == pytest.approx(0.80, abs=0.002) and side.min() == pytest.approx(0.60, abs=0.002)
@@ -75,6 +75,6 @@ def test_overlap_on_the_hill_sample(db, mode):
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     plan = plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, terrain=mode, terrain_tolerance_m=4))
     _check(plan, from_raster(SAMPLES / "hill_dem.tif", area.utm_epsg))
-    kf, ks = plan.coverage["ground_narrowed"]
+    kf, ks = plan.coverage.ground_narrowed
     assert kf < 1.0 or ks < 1.0  # the hill needed it: the flat figures broke the overlap (issue #18)
-    assert plan.coverage["ground_forward_min"] >= 0.8 - 0.002 and plan.coverage["ground_side_min"] >= 0.6 - 0.002
+    assert plan.coverage.ground_forward_min >= 0.8 - 0.002 and plan.coverage.ground_side_min >= 0.6 - 0.002

@@ -178,4 +178,4 @@ def test_no_fly_zone_outside_the_area_changes_nothing():
     nf = area.project(area_from_metres(shapely.box(400, 400, 450, 450)).wgs84)
     free = plan_survey(area, imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90))
     p = plan_survey(area, imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90, no_fly=nf))
-    assert p.images == free.images and p.coverage["promised"] == 1.0
+    assert p.images == free.images and p.coverage.promised == 1.0

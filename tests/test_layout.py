@@ -21,7 +21,7 @@ def test_rectangle_1000_by_100_has_11_strips_along_its_long_axis(deg):
     long_axis_grid = (90.0 - deg) % 180.0  # the rectangle's long side, clockwise from grid north
     d = abs((p.grid_azimuth_deg - long_axis_grid + 90) % 180 - 90)
     assert d < 0.01
-    assert p.coverage["seen_2"] == 1.0
+    assert p.coverage.seen_2 == 1.0
 
 
 CONVEX = {
@@ -71,7 +71,7 @@ def test_convex_strip_bound(name):
     narrow = time_at(geom, min_width_azimuth(geom))
     assert narrow.strips <= math.ceil(min_width(geom) / spacing) + 1
     assert p.flight_time_s <= narrow.flight_time_s * 1.001
-    assert p.coverage["seen_2"] == 1.0
+    assert p.coverage.seen_2 == 1.0
 
 
 def time_at(geom, az_grid):
@@ -130,7 +130,7 @@ def test_hole_is_not_photographed_and_strips_split():
     hole_utm = shapely.Polygon(list(a.interiors[0].coords))
     inner = hole_utm.buffer(-0.5 * float(p.geometry.footprint_along_m) - 1e-6)
     assert not shapely.contains_xy(inner, p.stations.x, p.stations.y).any()
-    assert p.coverage["seen_2"] == 1.0
+    assert p.coverage.seen_2 == 1.0
 
 
 def test_no_fly_zone_is_never_entered():
@@ -161,7 +161,7 @@ def test_crosshatch_adds_a_pass_at_90_degrees():
     assert two.images > one.images
     heads = np.round(two.stations.heading_deg - two.stations.heading_deg[0]) % 90
     assert set(np.unique(heads)) == {0}
-    assert two.coverage["seen_2"] == 1.0
+    assert two.coverage.seen_2 == 1.0
 
 
 def test_speed_is_the_trigger_limit_or_the_aircraft():

@@ -78,7 +78,7 @@ def test_rectangle_1000_by_100_four_strips_at_the_bound(deg, p4rtk, tmp_path):
     per_strip = _fewest_on_a_lattice(1000.0, float(g.footprint_along_m), float(g.base_m), 5)
     assert p.strips == strips and p.images_lower_bound == strips * per_strip
     share, _ = written_promise(p, tmp_path)
-    assert share == 1.0 and p.coverage["promised"] == 1.0
+    assert share == 1.0 and p.coverage.promised == 1.0
     outside = length_outside([shapely.LineString(f.path) for f in p.flights], area.utm)
     assert outside <= 0.5 * 2747.0
     # flown along its sides: the long edge's grid direction
@@ -110,11 +110,11 @@ def test_the_measure_counts_strips_not_images():
                                             if getattr(p.stations, f.name) is not None})
     thin = dataclasses.replace(p, stations=st)
     cov, gaps = coverage(thin, p.grid_azimuth_deg, promise_of(p.setup, p.geometry, p.area.scale_factor))
-    assert cov["seen_2"] == 1.0
-    assert cov["promised"] < 0.9 and cov["strips_min"] == 1
+    assert cov.seen_2 == 1.0
+    assert cov.promised < 0.9 and cov.strips_min == 1
     share, _ = promise_share(p.area.utm, thin.footprints(), st.strip, st.pass_no, 0.8, 0.6)
     # one raster cell at each edge of the 5 m bands two strips share, every 20 m
-    assert cov["promised"] == pytest.approx(share, abs=2 * cov["cell_m"] / 20)
+    assert cov.promised == pytest.approx(share, abs=2 * cov.cell_m / 20)
     assert gaps is not None and gaps.area == pytest.approx((1 - share) * p.area.utm.area, rel=0.05)
 
 
@@ -125,10 +125,10 @@ def test_a_gap_is_reported_and_written(tmp_path):
     area = area_from_metres(rotated_rect(400, 300, 0))
     nf = area.project(area_from_metres(shapely.box(-40, -40, 40, 40)).wgs84)
     p = plan_survey(area, imaging_setup(), PlanSettings(height_m=25, no_fly=nf))
-    assert p.coverage["promised"] < 1.0
+    assert p.coverage.promised < 1.0
     assert any("promise" in w for w in p.warnings)
     share, _ = written_promise(p, tmp_path)
-    assert p.coverage["promised"] == pytest.approx(share, abs=0.005)
+    assert p.coverage.promised == pytest.approx(share, abs=0.005)
     gaps = pyogrio.read_dataframe(tmp_path / "test.gpkg", layer="promise_gaps")
     assert gaps.geometry.iloc[0].area == pytest.approx((1 - share) * area.utm.area, rel=0.1)
     write_outputs(p, tmp_path / "k", ["kml"])
@@ -145,7 +145,7 @@ def test_no_fly_corner_keeps_the_rest_of_the_plan():
     p = plan_survey(area, imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90, no_fly=nf))
     assert p.images >= 0.95 * free.images
     assert not shapely.contains_xy(nf, p.stations.x, p.stations.y).any()
-    assert p.coverage["promised"] > 0.95
+    assert p.coverage.promised > 0.95
 
 
 def test_auto_azimuth_on_the_football_field_is_its_edge(p4rtk, tmp_path):
@@ -192,7 +192,7 @@ def test_no_photo_over_a_pond_that_no_point_needs():
         by_line.setdefault(s.line, set()).add(s.strip)
     assert any(len([s for s in p.segments if s.line == k]) == 2 for k in by_line)
     assert all(len(v) == 1 for v in by_line.values())  # a line never changes strip
-    assert p.coverage["promised"] == 1.0
+    assert p.coverage.promised == 1.0
 
 
 def test_long_side_auto_takes_the_faster(p4rtk):
@@ -204,7 +204,7 @@ def test_long_side_auto_takes_the_faster(p4rtk):
     fastest = min(plans.values(), key=lambda q: q.flight_time_s)
     assert auto.flight_time_s == pytest.approx(fastest.flight_time_s)
     assert auto.setup.long_side == fastest.setup.long_side
-    assert auto.summary()["long_side_auto"] is True
+    assert auto.summary().long_side_auto is True
 
 
 def test_turns_are_counted_per_line_not_per_run():

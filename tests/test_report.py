@@ -59,7 +59,7 @@ def rendered(request, db, tmp_path_factory):
 
 def test_summary_numbers_equal_the_plan(rendered):
     plan, p, _ = rendered
-    s = plan.summary()
+    s = plan.summary().to_dict()
     v = p.values
     assert int(v["images"]) == s["images"] and int(v["strips"]) == s["strips"]
     assert int(v["images_thesis"]) == s["images_thesis"] and int(v["flights"]) == s["flights"]

@@ -59,7 +59,7 @@ def test_slope_follow_keeps_height_within_tolerance(tmp_path):
     p = plan_over(area, slope_dem(tmp_path / "slope.tif"), terrain="follow", terrain_tolerance_m=3.0)
     assert np.all(np.abs(p.stations.height_agl_m - 40.0) <= 3.0 + 1e-6)
     assert p.stations.ground_m.max() - p.stations.ground_m.min() > 80  # the slope is really there
-    assert p.coverage["seen_2"] == 1.0
+    assert p.coverage.seen_2 == 1.0
 
 
 def test_slope_strip_never_below_target(tmp_path):
@@ -68,21 +68,21 @@ def test_slope_strip_never_below_target(tmp_path):
     assert np.all(p.stations.height_agl_m >= 40.0 - 1e-6)
     for s in np.unique(p.stations.strip):  # one altitude a strip
         assert np.ptp(p.stations.alt_amsl_m[p.stations.strip == s]) < 1e-9
-    assert p.coverage["seen_2"] == 1.0
+    assert p.coverage.seen_2 == 1.0
 
 
 def test_hill_follow_and_strip(hill_plans):
     f, s = hill_plans["follow"], hill_plans["strip"]
     assert np.all(np.abs(f.stations.height_agl_m - 60) <= 4 + 1e-6)
     assert np.all(s.stations.height_agl_m >= 60 - 1e-6)
-    assert f.coverage["seen_2"] == 1.0 and s.coverage["seen_2"] == 1.0
-    sf, ss = f.summary(), s.summary()
+    assert f.coverage.seen_2 == 1.0 and s.coverage.seen_2 == 1.0
+    sf, ss = f.summary().to_dict(), s.summary().to_dict()
     assert sf["gsd_within_10pct"] == 1.0 and ss["gsd_within_10pct"] < 0.5  # following keeps the GSD
     assert ss["gsd_cm_max"] > 2 * ss["gsd_cm_min"]
     # follow mode lays out for the smallest footprint (height - tolerance), and both modes then
     # narrow base and spacing by what the real ground needs (tests/test_ground_overlap.py)
-    kf_f, _ = f.coverage["ground_narrowed"]
-    kf_s, _ = s.coverage["ground_narrowed"]
+    kf_f, _ = f.coverage.ground_narrowed
+    kf_s, _ = s.coverage.ground_narrowed
     assert float(f.geometry.base_m) == pytest.approx(float(f.target.base_m) * 56 / 60 * kf_f, rel=1e-3)
     assert float(s.geometry.base_m) == pytest.approx(float(s.target.base_m) * kf_s, rel=1e-3)
 

@@ -42,9 +42,9 @@ def compare_rows(area, setups, settings) -> list[dict]:
         p = plan_survey(area, setup, settings)
         s = p.summary()
         rows.append({"setup": label, "camera": setup.camera.name, "focal_mm": setup.focal_mm,
-                     "height_m": s["height_m"], "images": s["images"], "strips": s["strips"],
-                     "flight_time_min": s["flight_time_min"], "gsd_mm": s["gsd_cm"] * 10,
-                     "sigma_xy_mm": s["sigma_xy_mm"], "sigma_z_mm": s["sigma_z_mm"]})
+                     "height_m": s.height_m, "images": s.images, "strips": s.strips,
+                     "flight_time_min": s.flight_time_min, "gsd_mm": s.gsd_cm * 10,
+                     "sigma_xy_mm": s.sigma_xy_mm, "sigma_z_mm": s.sigma_z_mm})
     return rows
 
 

@@ -124,7 +124,7 @@ def frames(plan, crs: str = "utm", alt_frame: str | None = None) -> dict[str, gp
         cov = plan.coverage
         out["promise_gaps"] = gpd.GeoDataFrame(
             {"area_m2": [float(plan.promise_gaps.area)],
-             "promise": [f"{cov['forward_images']} images of one strip, {cov['side_strips']} strips"]},
+             "promise": [f"{cov.forward_images} images of one strip, {cov.side_strips} strips"]},
             geometry=gaps, crs=crs_name)
     if plan.settings.no_fly is not None and not plan.settings.no_fly.is_empty:
         nf, _ = _reproject(plan, np.array([plan.settings.no_fly]), crs)
@@ -145,7 +145,7 @@ def _line_3d(plan, fl, segs, crs: str, frame: str):
 
 def summary_table(plan) -> pd.DataFrame:
     rows = []
-    for k, v in plan.summary().items():
+    for k, v in plan.summary().to_dict().items():
         rows.append({"key": k, "value": v if isinstance(v, str) else json.dumps(v)})
     return pd.DataFrame(rows)
 

@@ -50,9 +50,9 @@ def build(plan):
     absolute = plan.stations.alt_amsl_m is not None
     doc = simplekml.Kml(name=f"Flight plan: {plan.area.name}")
     doc.document.description = (
-        f"{s['camera']} {s['focal_mm']:g} mm at {s['height_m']:.1f} m above ground, GSD {s['gsd_cm']:.2f} cm; "
-        f"{s['images']} images on {s['strips']} strips, azimuth {s['azimuth_deg']:.1f} deg; "
-        f"{s['flight_time_min']:.1f} min in {s['flights']} flight(s). "
+        f"{s.camera} {s.focal_mm:g} mm at {s.height_m:.1f} m above ground, GSD {s.gsd_cm:.2f} cm; "
+        f"{s.images} images on {s.strips} strips, azimuth {s.azimuth_deg:.1f} deg; "
+        f"{s.flight_time_min:.1f} min in {s.flights} flight(s). "
         + ("Station altitudes are absolute, from the DEM's elevations plus the height above ground."
            if absolute else
            "Station altitudes are relativeToGround: the plan keeps a constant height above flat ground "
@@ -97,8 +97,8 @@ def _area_folders(doc, plan, styles, has_gaps: bool) -> None:
     if has_gaps:
         cov = plan.coverage
         f_gap = doc.newfolder(name="Promise gaps")
-        f_gap.description = (f"Where the area is not seen by {cov['forward_images']} images of one strip and from "
-                             f"{cov['side_strips']} strips: {cov.get('gap_m2', 0):,.0f} m²")
+        f_gap.description = (f"Where the area is not seen by {cov.forward_images} images of one strip and from "
+                             f"{cov.side_strips} strips: {cov.gap_m2 or 0:,.0f} m²")
         for poly in _parts(shapely.get_parts(plan.promise_gaps)):
             if poly.geom_type != "Polygon" or poly.is_empty:
                 continue

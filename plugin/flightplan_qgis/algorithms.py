@@ -267,8 +267,9 @@ class PlanSurveyAlgorithm(_Base):
             feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
             out["OUTPUT_MISSION_DIR"] = path
         feedback.setProgress(100)
-        out.update(IMAGES=plan.images, STRIPS=plan.strips, FLIGHT_TIME_MIN=plan.flight_time_s / 60.0,
-                   GSD_CM_OUT=plan.gsd_m * 100, AZIMUTH_DEG=plan.azimuth_deg)
+        s = plan.summary()  # the library's typed summary, as the CLI's --json prints it
+        out.update(IMAGES=s.images, STRIPS=s.strips, FLIGHT_TIME_MIN=s.flight_time_min, GSD_CM_OUT=s.gsd_cm,
+                   AZIMUTH_DEG=s.azimuth_deg)
         return out
 
 

@@ -38,7 +38,7 @@ def summaries() -> dict:
     for name, (f, cam, focal, kw) in CASES.items():
         setup = ImagingSetup(db.get(cam), focal, epoch_s=2.5 if "Phantom" in cam else 2.0)
         p = plan_survey(SurveyArea.read(ROOT / "sample_areas" / f), setup, PlanSettings(**kw))
-        out[name] = p.summary()
+        out[name] = p.summary().to_dict()
     # the thesis's vectors: the options table of the football field (Wade 2014, Appendix A)
     setup = ImagingSetup(db.get("Canon EOS 6D"), 24.0, epoch_s=2.0)
     table = flight_options(setup, 100.0, 60.0, 20.0)

@@ -1,0 +1,93 @@
+"""The planner's typed results: what a plan promises and measures (:class:`Coverage`) and the
+figures every shell prints (:class:`PlanSummary`). The CLI's ``--json``, the report, the KML
+description, the GeoPackage's ``plan_summary`` table and the QGIS plugin read these; their
+``to_dict`` gives the JSON keys."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """The overlap promise measured on a raster of the area (holes excluded), and over a DEM
+    the least overlap of neighbouring photos on the real ground."""
+
+    promised: float  # share of the area that keeps the promise
+    forward_images: int = 0  # the promise: images of one strip ...
+    side_strips: int = 0  # ... and strips that see every point
+    images_min: int = 0  # the worst cell's images of its best strip
+    strips_min: int = 0  # the worst cell's strips
+    seen_1: float = 0.0  # share in at least one image
+    seen_2: float = 0.0  # share in at least two
+    cell_m: float = 0.0  # the raster's cell
+    cells: int = 0
+    gap_m2: float | None = None  # where the promise is not kept; None: nowhere
+    ground_forward_min: float | None = None  # over a DEM: the least forward overlap on the ground
+    ground_side_min: float | None = None
+    ground_narrowed: tuple[float, float] | None = None  # base and spacing over the flat ground's
+
+    def to_dict(self) -> dict:
+        """The fields, those that do not apply (None) left out."""
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if v is not None:
+                out[f.name] = list(v) if isinstance(v, tuple) else v
+        return out
+
+
+@dataclass(frozen=True)
+class PlanSummary:
+    """Every figure a plan prints, with its unit in its name."""
+
+    area_name: str
+    utm_epsg: int
+    area_m2: float
+    camera: str
+    focal_mm: float
+    long_side: str
+    long_side_auto: bool
+    forward_overlap_pct: float
+    side_overlap_pct: float
+    epoch_s: float
+    height_m: float
+    azimuth_deg: float
+    grid_azimuth_deg: float
+    crosshatch: bool
+    strips: int
+    images: int
+    images_thesis: int
+    images_lower_bound: int
+    base_m: float
+    line_spacing_m: float
+    footprint_along_m: float
+    footprint_across_m: float
+    path_length_m: float
+    flight_time_min: float
+    flights: int
+    gsd_cm: float
+    gsd_cm_min: float
+    gsd_cm_max: float
+    gsd_within_10pct: float
+    sigma_xy_mm: float
+    sigma_z_mm: float
+    sigma_z_all_rays_mm: float
+    max_speed_ms: float
+    speed_ms: float
+    shutter_s: float
+    shutter_at_max_speed_s: float
+    terrain: str | None
+    home_ground_m: float | None
+    home_lonlat: tuple[float, float]
+    coverage: Coverage
+    warnings: tuple[str, ...]
+    notes: tuple[str, ...]
+
+    def to_dict(self) -> dict:
+        """The summary as JSON keys and values (lists for tuples, the coverage as a dict)."""
+        out = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            out[f.name] = v.to_dict() if isinstance(v, Coverage) else list(v) if isinstance(v, tuple) else v
+        return out
