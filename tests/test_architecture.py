@@ -129,3 +129,47 @@ def test_no_function_over_60_lines():
             if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.end_lineno - n.lineno + 1 > 60:
                 long.append(f"{p.relative_to(ROOT)}:{n.lineno} {n.name} ({n.end_lineno - n.lineno + 1} lines)")
     assert long == []
+
+
+def test_the_core_plans_over_a_dem_array_without_rasterio(tmp_path):
+    """The terrain modes need only the DEM's array and its affine transform: with rasterio
+    (and the rest of the GDAL stack) unimportable, a Dem built from a numpy array plans the
+    hill sample in follow mode and writes its missions."""
+    import subprocess
+    import sys
+
+    from tests.conftest import SAMPLES
+
+    code = f"""
+import importlib.abc, sys
+BLOCKED = {{"geopandas", "pandas", "pyogrio", "fiona", "rasterio", "matplotlib"}}
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in BLOCKED:
+            raise ImportError(f"{{name}} is blocked")
+sys.meta_path.insert(0, Block())
+import numpy as np
+from pyproj import CRS
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.camera import CameraDatabase
+from flightplan_gis.export import write_outputs
+from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.setup import ImagingSetup
+from flightplan_gis.terrain import Dem
+area = SurveyArea.read(r"{SAMPLES / 'hill_site.geojson'}")
+x0, y0, x1, y1 = area.utm.buffer(300).bounds
+res = 5.0
+cols, rows = int((x1 - x0) / res) + 1, int((y1 - y0) / res) + 1
+gx, gy = np.meshgrid(x0 + (np.arange(cols) + 0.5) * res, y1 - (np.arange(rows) + 0.5) * res)
+c = area.utm.centroid
+z = 100.0 + 60.0 * np.exp(-((gx - c.x) ** 2 + (gy - c.y) ** 2) / 2 / 250.0 ** 2)
+dem = Dem("array", z, (res, 0.0, x0, 0.0, -res, y1), CRS.from_epsg(area.utm_epsg).to_wkt(), res)
+cam = CameraDatabase.load(use_user_file=False).get("DJI Mavic 3 Enterprise")
+p = plan_survey(area, ImagingSetup(cam, 12.29), PlanSettings(height_m=60, dem=dem, terrain="follow"))
+files = write_outputs(p, r"{tmp_path}", ["kml", "qgc", "wpml"], alt_frame="amsl")
+print(p.images, len(files), round(p.coverage.ground_forward_min, 3), round(float(p.stations.alt_amsl_m.max()), 1))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    images, files, fwd, top = r.stdout.split()
+    assert int(images) > 500 and int(files) == 3 and float(fwd) >= 0.798 and float(top) > 200  # 160 m hill + 60 m
