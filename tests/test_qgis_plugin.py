@@ -71,7 +71,8 @@ def test_provider_and_algorithms_registered(qgis):
     prov = reg.providerById("flightplan")
     assert prov is not None
     ids = sorted(a.id() for a in prov.algorithms())
-    assert ids == ["flightplan:flight_options", "flightplan:georef_budget", "flightplan:plan_survey"]
+    assert ids == ["flightplan:flight_options", "flightplan:georef_budget", "flightplan:install_dependencies",
+                   "flightplan:plan_survey"]
 
 
 def _run_plan(layer, tmp_path, tag, **extra):
@@ -172,20 +173,24 @@ def test_flight_options_and_georef(qgis, tmp_path):
     assert g["SYNC_M"] == pytest.approx(0.5)  # Wade 2014 section 2.4.2
 
 
-def test_missing_dependency_is_named_not_a_crash(qgis, monkeypatch):
+def test_missing_dependency_leaves_only_the_installer(qgis, monkeypatch):
+    """With a package missing the provider offers only install_dependencies (and says why);
+    once it is there, a refresh registers every algorithm, without a restart."""
     from qgis.core import QgsApplication
 
-    import flightplan_qgis
     from flightplan_qgis import deps
 
+    prov = QgsApplication.processingRegistry().providerById("flightplan")
+    monkeypatch.setitem(deps.PACKAGES, "no_such_module_xyz", ("no-such-module-xyz", "planning"))
     monkeypatch.setattr(deps, "REQUIRED", deps.REQUIRED + ("no_such_module_xyz",))
-    assert deps.missing() == ["no_such_module_xyz"]
-    assert "pip install --user no_such_module_xyz" in deps.install_hint(deps.missing())
-    plugin = flightplan_qgis.classFactory(None)
-    before = len(QgsApplication.processingRegistry().providers())
-    plugin.initProcessing()  # logs the hint, registers nothing, raises nothing
-    assert plugin.provider is None
-    assert len(QgsApplication.processingRegistry().providers()) == before
+    assert deps.missing() == ["no-such-module-xyz"]
+    assert "Install dependencies" in deps.install_hint(deps.missing())
+    assert "--target" in deps.pip_command(deps.missing()) and "--no-deps" in deps.pip_command(deps.missing())
+    prov.refreshAlgorithms()
+    assert [a.id() for a in prov.algorithms()] == ["flightplan:install_dependencies"]
+    monkeypatch.undo()
+    prov.refreshAlgorithms()
+    assert len(prov.algorithms()) == 4
 
 
 def test_selected_features_only(qgis, tmp_path, db):
@@ -234,3 +239,49 @@ def test_cancel_reports_cancelled_not_an_empty_success(qgis, tmp_path):
     with pytest.raises(QgsProcessingException, match="cancelled during"):
         processing.run("flightplan:plan_survey", params, feedback=CancelDuringPlanning())
     assert not (tmp_path / "m").exists()
+
+
+def test_the_plugin_path_needs_no_gdal_python_stack(qgis, tmp_path):
+    """Inside QGIS the plugin reads and writes through QGIS and plans with the core: with
+    geopandas, pandas, pyogrio, fiona, rasterio and matplotlib unimportable, plan_survey runs
+    on a sample and writes its sinks and mission files."""
+    import subprocess
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from build_plugin import build
+
+    zpath = build(tmp_path / "dist" / "flightplan_qgis.zip")
+    with zipfile.ZipFile(zpath) as z:
+        z.extractall(tmp_path / "plugins")
+    code = f"""
+import importlib.abc, os, sys
+BLOCKED = {{"geopandas", "pandas", "pyogrio", "fiona", "rasterio", "matplotlib"}}
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in BLOCKED:
+            raise ImportError(f"{{name}} is blocked")
+sys.meta_path.insert(0, Block())
+os.environ["QT_QPA_PLATFORM"] = "offscreen"
+from qgis.core import QgsApplication, QgsVectorLayer
+app = QgsApplication([], False)
+app.initQgis()
+sys.path.append("/usr/share/qgis/python/plugins")
+from processing.core.Processing import Processing
+Processing.initialize()
+sys.path.insert(0, r"{tmp_path / 'plugins'}")
+import flightplan_qgis
+plugin = flightplan_qgis.classFactory(None)
+plugin.initProcessing()
+import processing
+from flightplan_gis.camera import CameraDatabase
+layer = QgsVectorLayer(r"{SAMPLES / 'football_field.geojson'}", "ff", "ogr")
+res = processing.run("flightplan:plan_survey", {{
+    "INPUT": layer, "CAMERA": CameraDatabase.load().names().index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+    "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",
+    "OUTPUT_MISSION_DIR": r"{tmp_path / 'missions'}", "MISSION_FORMATS": "qgc,wpl,litchi"}})
+print(int(res["IMAGES"]), sorted(os.listdir(r"{tmp_path / 'missions'}")))
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-2000:]
+    images, files = r.stdout.strip().splitlines()[-1].split(" ", 1)
+    assert int(images) > 50 and "ff.plan" in files and "ff.waypoints" in files

@@ -57,31 +57,25 @@ def source_to_wgs84(source, context, feedback=None):
     return shapely.union_all(geoms) if len(geoms) > 1 else geoms[0]
 
 
-def _value(v):
-    if hasattr(v, "item"):
-        v = v.item()
-    return v
-
-
-def write_sink(alg, parameters, context, name, frame, wkb_type, crs, feedback=None):
-    """A GeoDataFrame (or DataFrame for NoGeometry) into a Processing feature sink."""
+def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=None):
+    """One of the library's layers (flightplan_gis.export.layers: numpy columns and shapely
+    geometries, no geopandas) into a Processing feature sink, in one addFeatures call."""
     import shapely
 
-    geo = hasattr(frame, "geometry") and wkb_type != QgsWkbTypes.NoGeometry
-    cols = [c for c in frame.columns if not (geo and c == frame.geometry.name)]
+    geo = layer.geometry is not None and wkb_type != QgsWkbTypes.NoGeometry
     fields = QgsFields()
-    for col in cols:
-        kind = frame[col].dtype.kind
+    for col, values in layer.columns.items():
+        kind = values.dtype.kind
         qtype = QVariant.Int if kind in "iu" else QVariant.Double if kind == "f" else QVariant.String
         fields.append(QgsField(col, qtype))
     sink, dest = alg.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
     if sink is None:
         raise QgsProcessingException(alg.invalidSinkError(parameters, name))
-    wkbs = shapely.to_wkb(frame.geometry.to_numpy(), output_dimension=3) if geo else None
-    values = [frame[c].to_numpy() for c in cols]
-    n = len(frame)
-    for i in range(n):
-        if feedback is not None and feedback.isCanceled():
+    wkbs = shapely.to_wkb(layer.geometry, output_dimension=3) if geo else None
+    rows = zip(*(v.tolist() for v in layer.columns.values()))
+    features = []
+    for i, attrs in enumerate(rows):
+        if feedback is not None and i % 10000 == 0 and feedback.isCanceled():
             from flightplan_gis.errors import Cancelled
 
             raise Cancelled("cancelled while writing the outputs")
@@ -90,8 +84,9 @@ def write_sink(alg, parameters, context, name, frame, wkb_type, crs, feedback=No
             g = QgsGeometry()
             g.fromWkb(wkbs[i])
             f.setGeometry(g)
-        f.setAttributes([_value(v[i]) for v in values])
-        sink.addFeature(f, QgsFeatureSink.FastInsert)
+        f.setAttributes(list(attrs))
+        features.append(f)
+    sink.addFeatures(features, QgsFeatureSink.FastInsert)
     return dest
 
 
@@ -215,7 +210,7 @@ class PlanSurveyAlgorithm(_Base):
 
     def _process(self, parameters, context, feedback):
         from flightplan_gis.export import write_outputs
-        from flightplan_gis.export.gpkg import frames
+        from flightplan_gis.export.layers import layers as plan_layers
         from flightplan_gis.plan import PlanSettings, plan_survey
 
         feedback.pushInfo("Reading the survey area")
@@ -241,7 +236,7 @@ class PlanSurveyAlgorithm(_Base):
         feedback.setProgress(40)
         feedback.pushInfo(f"{plan.images} images on {plan.strips} strips, {plan.flight_time_s / 60:.1f} min")
         crs = QgsCoordinateReferenceSystem(f"EPSG:{plan.area.utm_epsg}")
-        layers = frames(plan, "utm")
+        layers = plan_layers(plan, "utm")
         out = {}
         out["OUTPUT_STATIONS"] = write_sink(self, parameters, context, "OUTPUT_STATIONS", layers["camera_stations"],
                                             QgsWkbTypes.PointZ, crs, feedback)
@@ -303,9 +298,10 @@ class FlightOptionsAlgorithm(_Base):
         return _run(lambda: self._process(parameters, context, feedback))
 
     def _process(self, parameters, context, feedback):
-        import pandas as pd
+        import numpy as np
 
         from flightplan_gis.atomic import atomic_write_text
+        from flightplan_gis.export.layers import Layer
         from flightplan_gis.options import to_html
         from flightplan_gis.plan import area_options
 
@@ -314,7 +310,10 @@ class FlightOptionsAlgorithm(_Base):
         table = area_options(area, setup, self.parameterAsDouble(parameters, "MIN_HEIGHT_M", context),
                              self.parameterAsDouble(parameters, "STEP_M", context),
                              self.parameterAsInt(parameters, "COUNT", context))
-        out = {"OUTPUT": write_sink(self, parameters, context, "OUTPUT", pd.DataFrame(list(table.rows)),
+        rows = list(table.rows)
+        columns = {k: np.array([r[k] for r in rows]) for k in rows[0]}
+        out = {"OUTPUT": write_sink(self, parameters, context, "OUTPUT",
+                                    Layer("options", columns, None, None, None, "the options table"),
                                     QgsWkbTypes.NoGeometry, QgsCoordinateReferenceSystem(), feedback)}
         if parameters.get("OUTPUT_HTML") not in (None, ""):
             path = self.parameterAsFileOutput(parameters, "OUTPUT_HTML", context)

@@ -1,4 +1,5 @@
-"""The plugin object QGIS loads: it registers the Processing provider."""
+"""The plugin object QGIS loads: it registers the Processing provider, and says (with a
+button) when the packages must be installed first."""
 
 from qgis.core import Qgis, QgsApplication, QgsMessageLog
 
@@ -11,17 +12,33 @@ class FlightplanPlugin:
         self.provider = None
 
     def initProcessing(self):  # noqa: N802 - QGIS's name
+        from .provider import FlightplanProvider
+
+        deps.add_to_path()
+        self.provider = FlightplanProvider()
+        QgsApplication.processingRegistry().addProvider(self.provider)
         lacking = deps.missing()
         if lacking:
             msg = deps.install_hint(lacking)
             QgsMessageLog.logMessage(msg, "Flight Plan GIS", Qgis.Warning)
             if self.iface is not None:
-                self.iface.messageBar().pushWarning("Flight Plan GIS", msg)
-            return
-        from .provider import FlightplanProvider
+                self._offer_install(msg)
 
-        self.provider = FlightplanProvider()
-        QgsApplication.processingRegistry().addProvider(self.provider)
+    def _offer_install(self, msg):
+        from qgis.PyQt.QtWidgets import QPushButton
+
+        bar = self.iface.messageBar()
+        item = bar.createMessage("Flight Plan GIS", msg)
+        button = QPushButton("Install dependencies")
+
+        def run():
+            import processing
+
+            processing.execAlgorithmDialog("flightplan:install_dependencies")
+
+        button.clicked.connect(run)
+        item.layout().addWidget(button)
+        bar.pushWidget(item, Qgis.Warning)
 
     def initGui(self):  # noqa: N802
         self.initProcessing()

@@ -1,8 +1,10 @@
-"""The Processing provider ``flightplan``."""
+"""The Processing provider ``flightplan``: every algorithm when the packages are there,
+else only ``install_dependencies``."""
 
 from qgis.core import QgsProcessingProvider
 
-from .algorithms import FlightOptionsAlgorithm, GeorefBudgetAlgorithm, PlanSurveyAlgorithm
+from . import deps
+from .install import InstallDependenciesAlgorithm
 
 
 class FlightplanProvider(QgsProcessingProvider):
@@ -16,5 +18,10 @@ class FlightplanProvider(QgsProcessingProvider):
         return "Flight Plan GIS: photogrammetric UAV survey planning"
 
     def loadAlgorithms(self):  # noqa: N802
+        self.addAlgorithm(InstallDependenciesAlgorithm())
+        if deps.missing():
+            return
+        from .algorithms import FlightOptionsAlgorithm, GeorefBudgetAlgorithm, PlanSurveyAlgorithm
+
         for alg in (PlanSurveyAlgorithm(), FlightOptionsAlgorithm(), GeorefBudgetAlgorithm()):
             self.addAlgorithm(alg)
