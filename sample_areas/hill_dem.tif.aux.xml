@@ -1,0 +1,11 @@
+<PAMDataset>
+  <PAMRasterBand band="1">
+    <Metadata>
+      <MDI key="STATISTICS_MAXIMUM">232.5004119873</MDI>
+      <MDI key="STATISTICS_MEAN">124.37727856411</MDI>
+      <MDI key="STATISTICS_MINIMUM">105.05000305176</MDI>
+      <MDI key="STATISTICS_STDDEV">17.845882451815</MDI>
+      <MDI key="STATISTICS_VALID_PERCENT">100</MDI>
+    </Metadata>
+  </PAMRasterBand>
+</PAMDataset>
