@@ -37,8 +37,61 @@ class Dem:
     resolution_m: float
 
     @classmethod
+    def from_array(cls, data, transform, crs_wkt: str, path: str = "array", nodata=None) -> "Dem":
+        """A DEM from an elevation array and its affine transform (a, b, c, d, e, f: x = a col
+        + b row + c, y = d col + e row + f, at cell corners) in the CRS ``crs_wkt``; ``nodata``
+        cells become NaN. No raster library needed: any shell can read the raster its way."""
+        z = np.asarray(data, dtype="float64")
+        if nodata is not None and np.isfinite(nodata):
+            z = np.where(z == nodata, np.nan, z)
+        crs = CRS.from_wkt(crs_wkt)
+        a = float(transform[0])
+        res = abs(a) if crs.is_projected else abs(a) * 111_320.0
+        return cls(str(path), z, tuple(float(v) for v in transform), crs.to_wkt(), float(res))
+
+    @staticmethod
+    def window(area_utm, utm_epsg: int, crs_wkt: str, transform, width: int, height: int, path: str,
+               margin_m: float = 200.0) -> tuple[int, int, int, int]:
+        """The pixel window (col, row, width, height) of a raster that covers ``area_utm``
+        grown by ``margin_m``, one pixel more on every side; refused when the raster misses
+        part of the area."""
+        import shapely
+
+        a, b, c, d, e, f = transform
+        t = Transformer.from_crs(utm_epsg, CRS.from_wkt(crs_wkt), always_xy=True)
+        xs = [c, c + a * width, c + b * height, c + a * width + b * height]
+        ys = [f, f + d * width, f + e * height, f + d * width + e * height]
+        dense = shapely.segmentize(area_utm, max(1.0, math.sqrt(area_utm.area) / 64))
+        with np.errstate(invalid="ignore"):
+            in_dem = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
+        covered = shapely.box(min(xs), min(ys), max(xs), max(ys))
+        share = 1.0 - in_dem.intersection(covered).area / in_dem.area if in_dem.area > 0 else 1.0
+        if not share <= 1e-6:
+            raise TerrainError(
+                f"the DEM {path} does not cover the area: {share * area_utm.area:,.0f} m² "
+                f"({share * 100:.1f} %) lie outside it; use a DEM that covers the whole area"
+            )
+        gx, gy = shapely.get_coordinates(area_utm.buffer(margin_m)).T
+        dx, dy = t.transform(gx, gy)
+        det = a * e - b * d
+        cols = ((dx - c) * e - (dy - f) * b) / det
+        rows = ((dy - f) * a - (dx - c) * d) / det
+        c0 = max(0, int(math.floor(np.min(cols))) - 1)
+        r0 = max(0, int(math.floor(np.min(rows))) - 1)
+        c1 = min(width, int(math.ceil(np.max(cols))) + 1)
+        r1 = min(height, int(math.ceil(np.max(rows))) + 1)
+        return c0, r0, max(1, c1 - c0), max(1, r1 - r0)
+
+    @staticmethod
+    def shifted(transform, col: int, row: int) -> tuple:
+        """The affine transform of a window starting at (col, row)."""
+        a, b, c, d, e, f = transform
+        return (a, b, c + a * col + b * row, d, e, f + d * col + e * row)
+
+    @classmethod
     def open(cls, path, area_utm, utm_epsg: int, margin_m: float = 200.0) -> "Dem":
-        """Read the window of ``path`` that covers ``area_utm`` (grown by ``margin_m``)."""
+        """Read the window of the GeoTIFF ``path`` that covers ``area_utm`` (grown by
+        ``margin_m``) with rasterio: the command line's raster adapter."""
         import rasterio
         import rasterio.windows
 
@@ -49,41 +102,18 @@ class Dem:
         with src:
             if src.crs is None:
                 raise TerrainError(f"the DEM {path} has no CRS: assign one (e.g. gdal_edit.py -a_srs EPSG:...)")
-            dem_crs = CRS.from_wkt(src.crs.to_wkt())
-            t = Transformer.from_crs(utm_epsg, dem_crs, always_xy=True)
-            import shapely
-
-            # how much of the area the DEM misses, measured in the DEM's own CRS
-            left, bottom, right, top = src.bounds
-            dense = shapely.segmentize(area_utm, max(1.0, math.sqrt(area_utm.area) / 64))
-            with np.errstate(invalid="ignore"):
-                in_dem = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
-            covered = shapely.box(min(left, right), min(bottom, top), max(left, right), max(bottom, top))
-            share = 1.0 - in_dem.intersection(covered).area / in_dem.area if in_dem.area > 0 else 1.0
-            if not share <= 1e-6:
-                raise TerrainError(
-                    f"the DEM {path} does not cover the area: {share * area_utm.area:,.0f} m² "
-                    f"({share * 100:.1f} %) lie outside it; use a DEM that covers the whole area"
-                )
-            gx, gy = shapely.get_coordinates(area_utm.buffer(margin_m)).T
-            dx, dy = t.transform(gx, gy)
-            # the pixels under the grown area, one more on every side, clipped to the raster
-            cols, rows = ~src.transform * (dx, dy)
-            c0 = max(0, int(math.floor(np.min(cols))) - 1)
-            r0 = max(0, int(math.floor(np.min(rows))) - 1)
-            c1 = min(src.width, int(math.ceil(np.max(cols))) + 1)
-            r1 = min(src.height, int(math.ceil(np.max(rows))) + 1)
-            w = rasterio.windows.Window(c0, r0, max(1, c1 - c0), max(1, r1 - r0))
+            tr = src.transform
+            full = (tr.a, tr.b, tr.c, tr.d, tr.e, tr.f)
+            c0, r0, w, h = cls.window(area_utm, utm_epsg, src.crs.to_wkt(), full, src.width, src.height, str(path),
+                                      margin_m)
             try:
-                band = src.read(1, window=w, masked=True).astype("float64")
+                band = src.read(1, window=rasterio.windows.Window(c0, r0, w, h), masked=True).astype("float64")
             except Exception as exc:  # a damaged or truncated file
                 del exc
                 raise TerrainError(f"the DEM {path} cannot be read: the file is damaged or truncated; export it again") \
                     from None
             data = np.where(np.ma.getmaskarray(band), np.nan, np.ma.getdata(band))
-            tr = src.window_transform(w)
-            res = abs(tr.a) if dem_crs.is_projected else abs(tr.a) * 111_320.0
-        return cls(str(path), data, (tr.a, tr.b, tr.c, tr.d, tr.e, tr.f), dem_crs.to_wkt(), float(res))
+            return cls.from_array(data, cls.shifted(full, c0, r0), src.crs.to_wkt(), str(path))
 
     def sample(self, x_utm, y_utm, utm_epsg: int) -> np.ndarray:
         """Bilinear elevations at UTM points; NaN outside the window or over nodata."""

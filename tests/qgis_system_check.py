@@ -7,7 +7,7 @@ import json
 import os
 import sys
 
-plugins, profile, wheels, sample, dem, dem_area = sys.argv[1:7]
+plugins, profile, wheels, sample, dem, dem_area, no_fly, home = sys.argv[1:9]
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 out = {"numpy_before": None}
 import numpy  # noqa: E402  QGIS's own
@@ -46,6 +46,21 @@ st = st if not isinstance(st, str) else QgsVectorLayer(st, "st", "ogr")
 feats = sorted(st.getFeatures(), key=lambda f: f["seq"])
 out["images"] = int(r["IMAGES"])
 out["stations"] = [[f["seq"], f["lon"], f["lat"], f["height_agl_m"]] for f in feats]
+# parity with the command line: DEM, home, endurance and a no-fly zone on the hill sample
+from qgis.core import QgsRasterLayer  # noqa: E402
+
+hlon, hlat = (float(v) for v in home.split(","))
+r2 = processing.run("flightplan:plan_survey", {
+    "INPUT": QgsVectorLayer(dem_area, "hill", "ogr"), "CAMERA": CameraDatabase.load().names().index("DJI Phantom 4 RTK"),
+    "FOCAL_MM": 0, "HEIGHT_M": 60, "EPOCH_S": 2.5, "DEM": QgsRasterLayer(dem, "dem"), "TERRAIN": 0,
+    "HOME": f"{hlon},{hlat} [EPSG:4326]", "ENDURANCE_MIN": 12, "NO_FLY": QgsVectorLayer(no_fly, "nf", "ogr"),
+    "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",
+    "OUTPUT_MISSION_DIR": os.path.join(profile, "missions"), "MISSION_FORMATS": "qgc"})
+st2 = r2["OUTPUT_STATIONS"]
+st2 = st2 if not isinstance(st2, str) else QgsVectorLayer(st2, "st2", "ogr")
+out["terrain_stations"] = [[f["seq"], f["flight"], f["lon"], f["lat"], f["alt_amsl_m"]]
+                           for f in sorted(st2.getFeatures(), key=lambda f: f["seq"])]
+out["terrain_missions"] = sorted(os.listdir(os.path.join(profile, "missions")))
 # QGIS's own numpy-based parts after the install
 from osgeo import gdal_array  # noqa: E402, F401
 

@@ -67,6 +67,12 @@ def _footprint_step(plan, footprints: str) -> int:
     return n
 
 
+def _kml():
+    from . import kml
+
+    return kml
+
+
 def _gpkg():
     from . import gpkg
 
@@ -107,7 +113,7 @@ def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "a
 
 
 def _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_frame, mission) -> list[Path]:
-    from . import kml, litchi, qgc, stations_csv, wpl, wpml  # the GeoPackage's GDAL stack only when asked for
+    from . import litchi, qgc, stations_csv, wpl, wpml  # simplekml and the GDAL stack only when asked for
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
@@ -141,8 +147,8 @@ def _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_fram
         else:
             jobs.append((out / f"{name}{suffix}", fmt, (None, 0)))
     writers = {
-        "kml": lambda p, f: kml.write(plan, p, footprint_step=step),
-        "kmz": lambda p, f: kml.write(plan, p, footprint_step=step, kmz=True),
+        "kml": lambda p, f: _kml().write(plan, p, footprint_step=step),
+        "kmz": lambda p, f: _kml().write(plan, p, footprint_step=step, kmz=True),
         "gpkg": lambda p, f: _gpkg().write(plan, p, crs=crs, alt_frame=gpkg_frame),
         "csv": lambda p, f: stations_csv.write(plan, p),
         "qgc": lambda p, f: qgc.write(plan, p, flight=f[0], alt_frame=alt_frame, mission=mission),

@@ -19,7 +19,10 @@ from qgis.core import (
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterFileDestination,
     QgsProcessingParameterFolderDestination,
+    QgsProcessingParameterDefinition,
     QgsProcessingParameterNumber,
+    QgsProcessingParameterPoint,
+    QgsProcessingParameterRasterLayer,
     QgsProcessingParameterString,
     QgsWkbTypes,
 )
@@ -27,6 +30,10 @@ from qgis.PyQt.QtCore import QVariant
 
 LONG_SIDES = ["along", "across"]
 PLAN_LONG_SIDES = ["auto", "along", "across"]  # auto: the faster of the two (the CLI's default)
+TERRAIN_MODES = ["strip", "follow"]
+ALT_FRAMES = ["home", "amsl", "terrain"]
+FIRMWARES = ["px4", "ardupilot"]
+DRONES = ["m3e", "m3m", "m30", "m30t", "m300", "m350"]  # flightplan_gis.camera.DJI_AIRCRAFT
 WGS84 = QgsCoordinateReferenceSystem("EPSG:4326")
 
 
@@ -190,6 +197,7 @@ class PlanSurveyAlgorithm(_Base):
         self.addParameter(QgsProcessingParameterFeatureSource(
             "NO_FLY", "No-fly zones", [QgsProcessing.TypeVectorPolygon], optional=True))
         self.addParameter(QgsProcessingParameterBoolean("CROSSHATCH", "Crosshatch (second pass at 90°)", False))
+        self._flight_params()
         self.addParameter(QgsProcessingParameterFeatureSink(
             "OUTPUT_STATIONS", "Camera stations", QgsProcessing.TypeVectorPoint))
         self.addParameter(QgsProcessingParameterFeatureSink(
@@ -205,34 +213,118 @@ class PlanSurveyAlgorithm(_Base):
                           ("GSD_CM_OUT", "Ground pixel size (cm)"), ("AZIMUTH_DEG", "Azimuth (deg)")):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
 
+    def _flight_params(self):
+        """The flight, terrain and mission settings of ``flightplan plan`` (advanced)."""
+        adv = []
+        adv.append(QgsProcessingParameterPoint("HOME", "Take-off point (blank: the first strip's start)",
+                                               optional=True))
+        adv.append(QgsProcessingParameterNumber("ENDURANCE_MIN", "Battery endurance (min; blank: one flight)",
+                                                QgsProcessingParameterNumber.Double, optional=True, minValue=1,
+                                                maxValue=600))
+        adv.append(QgsProcessingParameterNumber("RESERVE_PCT", "Battery reserve (%)", QgsProcessingParameterNumber.Double,
+                                                20.0, minValue=0, maxValue=90))
+        adv.append(QgsProcessingParameterNumber("MAX_SPEED_MS", "Top survey speed (m/s)",
+                                                QgsProcessingParameterNumber.Double, 15.0, minValue=0.5, maxValue=40))
+        adv.append(QgsProcessingParameterNumber("TURN_TIME_S", "Time lost in each turn (s)",
+                                                QgsProcessingParameterNumber.Double, 6.0, minValue=0, maxValue=600))
+        adv.append(QgsProcessingParameterNumber("TURNAROUND_M", "Turnaround run before and after each strip (m)",
+                                                QgsProcessingParameterNumber.Double, 0.0, minValue=0, maxValue=1000))
+        adv.append(QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True))
+        adv.append(QgsProcessingParameterEnum("TERRAIN", "With a DEM: terrain mode", options=TERRAIN_MODES,
+                                              defaultValue=0))
+        adv.append(QgsProcessingParameterNumber("TERRAIN_TOLERANCE_M", "Follow mode: height tolerance (m)",
+                                                QgsProcessingParameterNumber.Double, 5.0, minValue=0.1, maxValue=500))
+        adv.append(QgsProcessingParameterNumber("MAX_CLIMB_MS", "Follow mode: climb rate (m/s)",
+                                                QgsProcessingParameterNumber.Double, 3.0, minValue=0.1, maxValue=30))
+        adv.append(QgsProcessingParameterEnum("ALT_FRAME", "Mission altitudes (.plan, WPL)", options=ALT_FRAMES,
+                                              defaultValue=0))
+        adv.append(QgsProcessingParameterEnum("FIRMWARE", "Autopilot (.plan)", options=FIRMWARES, defaultValue=0))
+        adv.append(QgsProcessingParameterBoolean("QGC_SURVEY", "QGroundControl survey item (.plan)", False))
+        adv.append(QgsProcessingParameterEnum("DRONE", "DJI aircraft (WPML; blank: the camera's only one)",
+                                              options=DRONES, optional=True, allowMultiple=False))
+        for prm in adv:
+            prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+            self.addParameter(prm)
+
+    def _settings(self, parameters, context, feedback, area):
+        """PlanSettings from the dialog, as ``flightplan plan`` builds them from its options."""
+        from flightplan_gis.plan import PlanSettings
+
+        def number(name, optional=False):
+            """An optional number left blank is None; the others take their defaults."""
+            if optional and parameters.get(name) in (None, ""):
+                return None
+            return self.parameterAsDouble(parameters, name, context)
+
+        height, gsd, az = number("HEIGHT_M", True), number("GSD_CM", True), number("AZIMUTH", True)
+        no_fly = None
+        nf_source = self.parameterAsSource(parameters, "NO_FLY", context)
+        if nf_source is not None:
+            no_fly = area.project(source_to_wgs84(nf_source, context, feedback))
+        home = None
+        if parameters.get("HOME") not in (None, ""):
+            pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
+            home = (pt.x(), pt.y())
+        return PlanSettings(
+            height_m=height, gsd_m=gsd / 100.0 if gsd is not None else None, azimuth_deg=az, no_fly=no_fly,
+            long_side=self._long_side(parameters, context), crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context),
+            home_lonlat=home, endurance_min=number("ENDURANCE_MIN", True), reserve=number("RESERVE_PCT") / 100.0,
+            max_speed_ms=number("MAX_SPEED_MS"), turn_s=number("TURN_TIME_S"), turnaround_m=number("TURNAROUND_M"),
+            dem=self._dem(parameters, context, area), terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, "TERRAIN", context)],
+            terrain_tolerance_m=number("TERRAIN_TOLERANCE_M"), max_climb_ms=number("MAX_CLIMB_MS"))
+
+    def _dem(self, parameters, context, area):
+        """The DEM under the area, read with GDAL (QGIS's own) into the library's Dem."""
+        layer = self.parameterAsRasterLayer(parameters, "DEM", context)
+        if layer is None:
+            return None
+        from osgeo import gdal
+
+        from flightplan_gis.errors import TerrainError
+        from flightplan_gis.terrain import Dem
+
+        path = layer.source()
+        ds = gdal.Open(path)
+        if ds is None:
+            raise TerrainError(f"cannot read the DEM {path}")
+        wkt = ds.GetProjection()
+        if not wkt:
+            raise TerrainError(f"the DEM {path} has no CRS: assign one in its layer properties or with gdal_edit.py")
+        g = ds.GetGeoTransform()
+        full = (g[1], g[2], g[0], g[4], g[5], g[3])
+        c0, r0, w, h = Dem.window(area.utm, area.utm_epsg, wkt, full, ds.RasterXSize, ds.RasterYSize, path)
+        band = ds.GetRasterBand(1)
+        return Dem.from_array(band.ReadAsArray(c0, r0, w, h), Dem.shifted(full, c0, r0), wkt, path,
+                              nodata=band.GetNoDataValue())
+
+    def _mission(self, parameters, context):
+        from flightplan_gis.export.common import MissionOptions
+
+        drone = parameters.get("DRONE")
+        return MissionOptions(
+            drone=DRONES[self.parameterAsEnum(parameters, "DRONE", context)] if drone not in (None, "") else None,
+            firmware=FIRMWARES[self.parameterAsEnum(parameters, "FIRMWARE", context)],
+            qgc_survey=self.parameterAsBool(parameters, "QGC_SURVEY", context))
+
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
         return _run(lambda: self._process(parameters, context, feedback))
 
     def _process(self, parameters, context, feedback):
         from flightplan_gis.export import write_outputs
         from flightplan_gis.export.layers import layers as plan_layers
-        from flightplan_gis.plan import PlanSettings, plan_survey
+        from flightplan_gis.plan import plan_survey
 
         feedback.pushInfo("Reading the survey area")
         area = self._area(parameters, context, feedback)
         setup = self._setup(parameters, context)
-        height = parameters.get("HEIGHT_M")
-        gsd = parameters.get("GSD_CM")
-        height = self.parameterAsDouble(parameters, "HEIGHT_M", context) if height not in (None, "") else None
-        gsd = self.parameterAsDouble(parameters, "GSD_CM", context) / 100.0 if gsd not in (None, "") else None
-        az = parameters.get("AZIMUTH")
-        az = self.parameterAsDouble(parameters, "AZIMUTH", context) if az not in (None, "") else None
-        no_fly = None
-        nf_source = self.parameterAsSource(parameters, "NO_FLY", context)
-        if nf_source is not None:
-            no_fly = area.project(source_to_wgs84(nf_source, context, feedback))
+        settings = self._settings(parameters, context, feedback, area)
         feedback.setProgress(10)
         feedback.pushInfo("Laying out strips and camera stations")
-        plan = plan_survey(area, setup, PlanSettings(
-            height_m=height, gsd_m=gsd, azimuth_deg=az, no_fly=no_fly, long_side=self._long_side(parameters, context),
-            crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context)),
-            progress=lambda stage, done, total: feedback.setProgress(10 + 30 * done / total),
-            cancelled=feedback.isCanceled)
+        plan = plan_survey(area, setup, settings,
+                           progress=lambda stage, done, total: feedback.setProgress(10 + 30 * done / total),
+                           cancelled=feedback.isCanceled)
+        for w in plan.warnings:
+            feedback.pushWarning(w)
         feedback.setProgress(40)
         feedback.pushInfo(f"{plan.images} images on {plan.strips} strips, {plan.flight_time_s / 60:.1f} min")
         crs = QgsCoordinateReferenceSystem(f"EPSG:{plan.area.utm_epsg}")
@@ -258,7 +350,9 @@ class PlanSurveyAlgorithm(_Base):
             if why:
                 feedback.pushWarning(f"No DJI WPML mission: {why}")
                 fmts = [f for f in fmts if f != "wpml"]
-            files = write_outputs(plan, path, fmts, cancelled=feedback.isCanceled)
+            files = write_outputs(plan, path, fmts, cancelled=feedback.isCanceled,
+                                  alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, "ALT_FRAME", context)],
+                                  mission=self._mission(parameters, context))
             feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
             out["OUTPUT_MISSION_DIR"] = path
         feedback.setProgress(100)
