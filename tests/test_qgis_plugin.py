@@ -285,3 +285,25 @@ print(int(res["IMAGES"]), sorted(os.listdir(r"{tmp_path / 'missions'}")))
     assert r.returncode == 0, r.stderr[-2000:]
     images, files = r.stdout.strip().splitlines()[-1].split(" ", 1)
     assert int(images) > 50 and "ff.plan" in files and "ff.waypoints" in files
+
+
+def test_invalid_polygon_then_a_valid_run(qgis, tmp_path):
+    """Issue #13: after a layer with an invalid polygon the next run segfaulted QGIS 3.22. Now
+    the library's one-line reason comes back in the dialog's words, the next run plans, and
+    'Repair invalid polygons' plans the bow-tie itself."""
+    import processing
+    from qgis.core import QgsProcessingException, QgsVectorLayer
+
+    bowtie = tmp_path / "bowtie.geojson"
+    bowtie.write_text('{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {}, '
+                      '"geometry": {"type": "Polygon", "coordinates": [[[151.70, -32.89], [151.703, -32.893], '
+                      '[151.703, -32.89], [151.70, -32.893], [151.70, -32.89]]]}}]}')
+    bad = QgsVectorLayer(str(bowtie), "bowtie", "ogr")
+    with pytest.raises(QgsProcessingException) as err:
+        _run_plan(bad, tmp_path, "bad")
+    text = str(err.value)
+    assert "not valid" in text and "'Repair invalid polygons'" in text and "--repair" not in text
+    ok = _run_plan(QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr"), tmp_path, "ok")
+    assert ok["IMAGES"] > 0
+    fixed = _run_plan(bad, tmp_path, "fixed", REPAIR=True)
+    assert fixed["IMAGES"] > 0

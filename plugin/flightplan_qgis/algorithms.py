@@ -5,6 +5,7 @@ from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsCoordinateTransform,
     QgsFeature,
+    QgsFeatureRequest,
     QgsFeatureSink,
     QgsField,
     QgsFields,
@@ -12,6 +13,7 @@ from qgis.core import (
     QgsProcessing,
     QgsProcessingAlgorithm,
     QgsProcessingException,
+    QgsProcessingFeatureSource,
     QgsProcessingOutputNumber,
     QgsProcessingParameterBoolean,
     QgsProcessingParameterEnum,
@@ -49,7 +51,13 @@ def source_to_wgs84(source, context, feedback=None):
 
     xform = QgsCoordinateTransform(source.sourceCrs(), WGS84, context.transformContext())
     geoms = []
-    for feat in source.getFeatures():
+    # the library says what is wrong with an invalid polygon; QGIS 3.22's own validity check
+    # of a processing source can crash QGIS on the next run, so it is skipped here
+    if isinstance(source, QgsProcessingFeatureSource):
+        features = source.getFeatures(QgsFeatureRequest(), QgsProcessingFeatureSource.FlagSkipGeometryValidityChecks)
+    else:
+        features = source.getFeatures()
+    for feat in features:
         if feedback is not None and feedback.isCanceled():
             from flightplan_gis.errors import Cancelled
 
@@ -150,7 +158,8 @@ class _Base(QgsProcessingAlgorithm):
         if source is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, "INPUT"))
         name = getattr(source, "sourceName", lambda: "area")() or "area"
-        return SurveyArea.from_geometry(source_to_wgs84(source, context, feedback), name=_safe(name))
+        repair = self.parameterAsBool(parameters, "REPAIR", context) if self.parameterDefinition("REPAIR") else False
+        return SurveyArea.from_geometry(source_to_wgs84(source, context, feedback), name=_safe(name), repair=repair)
 
 
 def _safe(name):
@@ -158,14 +167,39 @@ def _safe(name):
     return keep.strip("_") or "area"
 
 
+#: The command line's options in the library's messages, as this dialog names them.
+DIALOG_NAMES = {
+    "--repair": "'Repair invalid polygons'", "--focal": "'Focal length'", "--height": "'Flying height'",
+    "--gsd": "'Ground pixel size'", "--epoch": "'Seconds between exposures'", "--dem": "a 'Terrain model (DEM)'",
+    "--endurance-min": "'Battery endurance'", "--max-speed": "'Top survey speed'", "--turn-time": "'Time lost in each turn'",
+    "--terrain-tolerance": "'Follow mode: height tolerance'", "--max-climb": "'Follow mode: climb rate'",
+    "--drone": "'DJI aircraft'", "--firmware": "'Autopilot'", "--alt-frame": "'Mission altitudes'",
+    "--forward": "'Forward overlap'", "--side": "'Side overlap'", "--home": "'Take-off point'",
+    "--no-fly": "'No-fly zones'", "--azimuth": "'Strip azimuth'", "--turnaround": "'Turnaround run'",
+}
+
+
+def dialog_message(text: str) -> str:
+    """A library message with the command line's option names replaced by the dialog's."""
+    import re
+
+    def name(m):
+        return DIALOG_NAMES.get(m.group(1), m.group(0))
+
+    text = re.sub(r"(--[a-z][a-z0-9-]*)(?: (?:MM|FILE|N|NAME|M)\b)?", name, text)
+    return text.replace("pass 'Repair invalid polygons'", "tick 'Repair invalid polygons'").replace(
+        "give 'Focal length'", "set 'Focal length'")
+
+
 def _run(fn):
-    """Turn the library's user errors into Processing errors (one line, no traceback)."""
+    """Turn the library's user errors into Processing errors (one line, no traceback), in the
+    dialog's words."""
     from flightplan_gis.errors import FlightPlanError
 
     try:
         return fn()
     except FlightPlanError as exc:
-        raise QgsProcessingException(str(exc)) from None
+        raise QgsProcessingException(dialog_message(str(exc))) from None
 
 
 class PlanSurveyAlgorithm(_Base):
@@ -184,6 +218,8 @@ class PlanSurveyAlgorithm(_Base):
         self._cameras = _camera_names()
         self.addParameter(QgsProcessingParameterFeatureSource(
             "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
+        self.addParameter(QgsProcessingParameterBoolean(
+            "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False))
         self._imaging_params(auto_side=True)
         self.addParameter(QgsProcessingParameterNumber(
             "HEIGHT_M", "Flying height above ground (m)", QgsProcessingParameterNumber.Double, optional=True,
