@@ -16,6 +16,8 @@ def files():
     for p in sorted(plugin.rglob("*")):
         if p.is_file() and "__pycache__" not in p.parts:
             yield p, Path("flightplan_qgis") / p.relative_to(plugin)
+    yield ROOT / "LICENSE", Path("flightplan_qgis") / "LICENSE"  # the plugin repository requires it
+    yield ROOT / "CHANGELOG.md", Path("flightplan_qgis") / "CHANGELOG.md"
     lib = ROOT / "flightplan_gis"
     for p in sorted(lib.rglob("*")):
         if p.is_file() and "__pycache__" not in p.parts and p.suffix in (".py", ".toml"):

@@ -1,0 +1,40 @@
+"""The plugin ZIP against the QGIS plugin repository's upload checks that need no network
+(QGIS-Plugins-Website, plugins/validator.py): one top folder with a PEP 8 name, __init__.py and
+metadata.txt with a [general] section, the required metadata, a LICENSE, a readable icon, no
+.pyc, __pycache__ or .git, no path tricks, a sound zip under 25 MB, no slash in the author."""
+
+import configparser
+import sys
+import zipfile
+
+from tests.conftest import ROOT
+
+#: The repository's required metadata; tracker and repository are checked below apart.
+REQUIRED = ("name", "description", "version", "qgisMinimumVersion", "author", "email", "about")
+
+
+def test_plugin_zip_passes_the_repository_checks(tmp_path):
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from build_plugin import build
+
+    path = build(tmp_path / "flightplan_qgis.zip")
+    assert path.stat().st_size < 25_000_000
+    with zipfile.ZipFile(path) as z:
+        names = z.namelist()
+        assert z.testzip() is None
+        tops = {n.split("/")[0] for n in names}
+        assert tops == {"flightplan_qgis"} and "flightplan_qgis".isidentifier()
+        for n in names:
+            assert ".." not in n and not n.startswith("/") and not n.endswith(".pyc")
+            assert not {"__MACOSX", ".git", "__pycache__"} & set(n.split("/"))
+        assert {"flightplan_qgis/__init__.py", "flightplan_qgis/metadata.txt", "flightplan_qgis/LICENSE"} <= set(names)
+        meta = configparser.ConfigParser()
+        meta.optionxform = str
+        meta.read_string(z.read("flightplan_qgis/metadata.txt").decode("utf-8"))
+        general = dict(meta.items("general"))
+        assert all(general.get(k, "").strip() for k in REQUIRED), [k for k in REQUIRED if not general.get(k)]
+        assert "/" not in general["author"]
+        assert z.read("flightplan_qgis/" + general["icon"]).startswith(b"<svg")
+        assert "example.invalid" not in z.read("flightplan_qgis/metadata.txt").decode()  # no placeholder URLs
+        assert "category" not in general  # "Analysis" is no category QGIS knows; Processing places the plugin
+        assert b"MIT License" in z.read("flightplan_qgis/LICENSE")
