@@ -291,7 +291,6 @@ def test_invalid_polygon_then_a_valid_run(qgis, tmp_path):
     """Issue #13: after a layer with an invalid polygon the next run segfaulted QGIS 3.22. Now
     the library's one-line reason comes back in the dialog's words, the next run plans, and
     'Repair invalid polygons' plans the bow-tie itself."""
-    import processing
     from qgis.core import QgsProcessingException, QgsVectorLayer
 
     bowtie = tmp_path / "bowtie.geojson"
