@@ -306,3 +306,26 @@ def test_invalid_polygon_then_a_valid_run(qgis, tmp_path):
     assert ok["IMAGES"] > 0
     fixed = _run_plan(bad, tmp_path, "fixed", REPAIR=True)
     assert fixed["IMAGES"] > 0
+
+
+def test_outputs_load_styled_and_named_after_the_area(qgis, tmp_path):
+    """Loaded into the project, each output carries the plugin's style and the area's name."""
+    import processing
+    from qgis.core import QgsArrowSymbolLayer, QgsProject, QgsVectorLayer
+
+    layer = QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock_with_dam", "ogr")
+    processing.runAndLoadResults("flightplan:plan_survey", {
+        "INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 40,
+        "OUTPUT_STATIONS": "TEMPORARY_OUTPUT", "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT",
+        "OUTPUT_LINES": "TEMPORARY_OUTPUT"})
+    project = QgsProject.instance()
+    fp = project.mapLayersByName("Footprints – paddock_with_dam")
+    st = project.mapLayersByName("Camera stations – paddock_with_dam")
+    ln = project.mapLayersByName("Flight lines – paddock_with_dam")
+    assert len(fp) == len(st) == len(ln) == 1
+    fill = fp[0].renderer().symbol()
+    assert fill.color().alpha() == 0 and fill.symbolLayer(0).strokeColor().alpha() < 255  # translucent outline
+    assert st[0].labelsEnabled() and st[0].labeling().settings().fieldName == "seq"
+    assert isinstance(ln[0].renderer().symbol().symbolLayer(0), QgsArrowSymbolLayer)
+    for lyr in fp + st + ln:
+        project.removeMapLayer(lyr.id())

@@ -374,6 +374,9 @@ class PlanSurveyAlgorithm(_Base):
         feedback.setProgress(80)
         out["OUTPUT_LINES"] = write_sink(self, parameters, context, "OUTPUT_LINES", layers["flight_lines"],
                                          QgsWkbTypes.LineStringZ, crs, feedback)
+        from .styles import style_outputs
+
+        style_outputs(context, out, plan.area.name)
         folder = parameters.get("OUTPUT_MISSION_DIR")
         if folder not in (None, ""):
             from flightplan_gis.export import parse_formats
