@@ -18,6 +18,7 @@ def files():
             yield p, Path("flightplan_qgis") / p.relative_to(plugin)
     yield ROOT / "LICENSE", Path("flightplan_qgis") / "LICENSE"  # the plugin repository requires it
     yield ROOT / "CHANGELOG.md", Path("flightplan_qgis") / "CHANGELOG.md"
+    yield ROOT / "README.md", Path("flightplan_qgis") / "README.md"  # the algorithms' help links to it
     lib = ROOT / "flightplan_gis"
     for p in sorted(lib.rglob("*")):
         if p.is_file() and "__pycache__" not in p.parts and p.suffix in (".py", ".toml"):

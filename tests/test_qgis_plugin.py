@@ -329,3 +329,52 @@ def test_outputs_load_styled_and_named_after_the_area(qgis, tmp_path):
     assert isinstance(ln[0].renderer().symbol().symbolLayer(0), QgsArrowSymbolLayer)
     for lyr in fp + st + ln:
         project.removeMapLayer(lyr.id())
+
+
+def test_every_parameter_has_help_and_the_menu_opens_the_plan(qgis, monkeypatch):
+    """setHelp on every parameter, a help link to the README shipped in the ZIP, and a
+    Plugins-menu entry and toolbar button (added and removed again) that open the plan dialog."""
+    from qgis.core import QgsApplication
+    from qgis.PyQt.QtWidgets import QWidget
+
+    import flightplan_qgis
+
+    prov = QgsApplication.processingRegistry().providerById("flightplan")
+    for alg in prov.algorithms():
+        for p in alg.parameterDefinitions():
+            assert p.help().strip(), (alg.id(), p.name())
+        assert alg.helpUrl().startswith("file://") and alg.helpUrl().endswith("#the-qgis-plugin")
+        assert os.path.exists(alg.helpUrl()[len("file://"):].split("#")[0])
+    assert "Example:" in prov.algorithm("plan_survey").shortHelpString()
+
+    calls = []
+
+    class Iface:
+        def mainWindow(self):
+            return window
+
+        def addPluginToMenu(self, menu, action):  # noqa: N802
+            calls.append(("menu", menu, action.text()))
+
+        def addToolBarIcon(self, action):  # noqa: N802
+            calls.append(("toolbar", action.text()))
+
+        def removePluginMenu(self, menu, action):  # noqa: N802
+            calls.append(("unmenu", menu))
+
+        def removeToolBarIcon(self, action):  # noqa: N802
+            calls.append(("untoolbar",))
+
+    window = QWidget()
+    plugin = flightplan_qgis.classFactory(Iface())
+    plugin.initProcessing = lambda: None  # the provider is the fixture's; only the GUI wiring is tested
+    import processing
+
+    opened = []
+    monkeypatch.setattr(processing, "execAlgorithmDialog", lambda name, *a, **k: opened.append(name))
+    plugin.initGui()
+    plugin.action.trigger()
+    plugin.unload()
+    assert calls[:2] == [("menu", "&Flight Plan GIS", "Plan a survey…"), ("toolbar", "Plan a survey…")]
+    assert ("unmenu", "&Flight Plan GIS") in calls and ("untoolbar",) in calls
+    assert opened == ["flightplan:plan_survey"]

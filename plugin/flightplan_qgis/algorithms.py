@@ -105,9 +105,54 @@ def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=No
     return dest
 
 
+#: What each parameter means, shown as its help in the dialog (the others show their label).
+HELP = {
+    "INPUT": "The survey area: polygons in any CRS, holes kept; several features are planned as their union.",
+    "REPAIR": "Repair an invalid polygon (a self-intersection, a bow-tie) instead of refusing it; the repair "
+              "never adds area and never drops a hole.",
+    "CAMERA": "The camera body, from the plugin's camera database (sensor size, image size, lenses).",
+    "FOCAL_MM": "The lens's focal length in millimetres; 0 takes a fixed-lens camera's own lens.",
+    "FORWARD_OVERLAP": "Overlap of consecutive photos along a strip (%). 80 % means every point is in 5 photos of a strip.",
+    "SIDE_OVERLAP": "Overlap of neighbouring strips (%). 60 % means every point is seen from 2 strips.",
+    "EPOCH_S": "The shortest time between two photos the camera allows (s); it sets the top speed.",
+    "LONG_SIDE": "Which sensor side lies along the strip: auto plans both and keeps the faster.",
+    "HEIGHT_M": "Flying height above the ground (m). Give this or the ground pixel size.",
+    "GSD_CM": "The ground pixel size to reach (cm); the height follows from it. Give this or the height.",
+    "AZIMUTH": "The strips' direction from true north (degrees); blank: the fastest direction.",
+    "NO_FLY": "Polygons the flight path never enters; photos inside them are dropped and reported.",
+    "CROSSHATCH": "Fly a second pass at 90 degrees (for 3D models of buildings and cliffs).",
+    "HOME": "The take-off and landing point; blank: the start of the first strip.",
+    "ENDURANCE_MIN": "Battery endurance (min): the plan is split into flights that each fit one battery.",
+    "RESERVE_PCT": "The share of the battery kept in reserve (%).",
+    "DEM": "A terrain model (any CRS): heights above the real ground, and the overlap kept on it.",
+    "TERRAIN": "With a DEM: one altitude a strip (strip) or follow the terrain along each strip (follow).",
+    "ALT_FRAME": "Altitudes of the .plan and WPL missions: above home, AMSL (needs a DEM) or above the terrain.",
+    "DRONE": "The DJI aircraft of the WPML mission, for a camera that flies on several.",
+    "OUTPUT_MISSION_DIR": "A folder for the mission files; nothing is written there when left empty.",
+    "MISSION_FORMATS": "Comma-separated: kml, kmz, csv, qgc, wpl, litchi, wpml (gpkg needs geopandas), or all.",
+}
+
+#: The plugin's documentation, shipped in the ZIP.
+README = __import__("os").path.join(__import__("os").path.dirname(__file__), "README.md")
+
+
 class _Base(QgsProcessingAlgorithm):
+    def tr(self, text):
+        from qgis.PyQt.QtCore import QCoreApplication
+
+        return QCoreApplication.translate("FlightPlanGIS", text)
+
+    def addParameter(self, param, createOutput=True):  # noqa: N802 - every parameter gets its help
+        param.setHelp(self.tr(HELP.get(param.name(), param.description())))
+        return super().addParameter(param, createOutput)
+
+    def helpUrl(self):  # noqa: N802
+        from qgis.PyQt.QtCore import QUrl
+
+        return QUrl.fromLocalFile(README).toString() + "#the-qgis-plugin"
+
     def group(self):
-        return "Flight planning"
+        return self.tr("Flight planning")
 
     def groupId(self):  # noqa: N802
         return "flightplanning"
@@ -207,12 +252,16 @@ class PlanSurveyAlgorithm(_Base):
         return "plan_survey"
 
     def displayName(self):  # noqa: N802
-        return "Plan survey"
+        return self.tr("Plan survey")
 
     def shortHelpString(self):  # noqa: N802
-        return ("Plans a photogrammetric UAV survey over the input polygons: strips at the best azimuth, camera "
-                "stations, footprints and flight lines (Wade 2014 method). Give a flying height or a ground "
-                "pixel size. Optionally writes missions for flight software into a folder.")
+        return self.tr(
+            "Plans a photogrammetric UAV survey over the input polygons: strips at the best azimuth, camera "
+            "stations, footprints and flight lines (Wade 2014 method), keeping every point in 5 photos of a strip "
+            "and 2 strips at 80/60 % overlap. Give a flying height or a ground pixel size; a DEM keeps the "
+            "overlap on the real ground. Optionally writes missions for flight software into a folder.\n\n"
+            "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives camera stations on 12 strips, "
+            "their footprints and the flight line; with a mission folder, a .plan for QGroundControl too.")
 
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = _camera_names()

@@ -37,11 +37,23 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
     def createInstance(self):  # noqa: N802
         return type(self)()
 
+    def helpUrl(self):  # noqa: N802
+        import os
+
+        from qgis.PyQt.QtCore import QUrl
+
+        return QUrl.fromLocalFile(os.path.join(os.path.dirname(__file__), "README.md")).toString() + "#the-qgis-plugin"
+
     def initAlgorithm(self, config=None):  # noqa: N802
-        self.addParameter(QgsProcessingParameterFile(
+        wheels = QgsProcessingParameterFile(
             "WHEELS", "Folder of downloaded wheels (offline; leave empty to use PyPI)",
-            behavior=QgsProcessingParameterFile.Folder, optional=True))
-        self.addParameter(QgsProcessingParameterBoolean("KML", "Also simplekml (KML and KMZ mission files)", True))
+            behavior=QgsProcessingParameterFile.Folder, optional=True)
+        wheels.setHelp("A folder of wheel files (.whl) downloaded on a machine with internet, for an offline "
+                       "install; the log of a failed online run prints the download command.")
+        kml = QgsProcessingParameterBoolean("KML", "Also simplekml (KML and KMZ mission files)", True)
+        kml.setHelp("simplekml is needed only to write KML and KMZ files from the plugin's mission folder.")
+        self.addParameter(wheels)
+        self.addParameter(kml)
         self.addOutput(QgsProcessingOutputString("FOLDER", "Package folder"))
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802

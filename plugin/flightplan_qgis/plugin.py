@@ -6,10 +6,14 @@ from qgis.core import Qgis, QgsApplication, QgsMessageLog
 from . import deps
 
 
+MENU = "&Flight Plan GIS"
+
+
 class FlightplanPlugin:
     def __init__(self, iface):
         self.iface = iface
         self.provider = None
+        self.action = None
 
     def initProcessing(self):  # noqa: N802 - QGIS's name
         from .provider import FlightplanProvider
@@ -41,9 +45,32 @@ class FlightplanPlugin:
         bar.pushWidget(item, Qgis.Warning)
 
     def initGui(self):  # noqa: N802
+        """The provider, and a Plugins-menu entry and a toolbar button that open the plan dialog."""
         self.initProcessing()
+        if self.iface is None:
+            return
+        import os
+
+        from qgis.PyQt.QtGui import QIcon
+        from qgis.PyQt.QtWidgets import QAction
+
+        icon = QIcon(os.path.join(os.path.dirname(__file__), "icon.svg"))
+        self.action = QAction(icon, "Plan a survey…", self.iface.mainWindow())
+        self.action.triggered.connect(self.open_plan_dialog)
+        self.iface.addPluginToMenu(MENU, self.action)
+        self.iface.addToolBarIcon(self.action)
+
+    def open_plan_dialog(self):
+        import processing
+
+        name = "flightplan:plan_survey" if not deps.missing() else "flightplan:install_dependencies"
+        processing.execAlgorithmDialog(name)
 
     def unload(self):
+        if self.action is not None and self.iface is not None:
+            self.iface.removePluginMenu(MENU, self.action)
+            self.iface.removeToolBarIcon(self.action)
+            self.action = None
         if self.provider is not None:
             QgsApplication.processingRegistry().removeProvider(self.provider)
             self.provider = None
