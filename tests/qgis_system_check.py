@@ -55,7 +55,7 @@ r2 = processing.run("flightplan:plan_survey", {
     "FOCAL_MM": 0, "HEIGHT_M": 60, "EPOCH_S": 2.5, "DEM": QgsRasterLayer(dem, "dem"), "TERRAIN": 0,
     "HOME": f"{hlon},{hlat} [EPSG:4326]", "ENDURANCE_MIN": 12, "NO_FLY": QgsVectorLayer(no_fly, "nf", "ogr"),
     "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",
-    "OUTPUT_MISSION_DIR": os.path.join(profile, "missions"), "MISSION_FORMATS": "qgc"})
+    "OUTPUT_MISSION_DIR": os.path.join(profile, "missions"), "MISSION_FORMATS": [0]})
 st2 = r2["OUTPUT_STATIONS"]
 st2 = st2 if not isinstance(st2, str) else QgsVectorLayer(st2, "st2", "ogr")
 out["terrain_stations"] = [[f["seq"], f["flight"], f["lon"], f["lat"], f["alt_amsl_m"]]

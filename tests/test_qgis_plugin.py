@@ -132,7 +132,7 @@ def test_mission_files_and_bad_input(qgis, tmp_path):
     from qgis.core import QgsProcessingException, QgsVectorLayer
 
     layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
-    _run_plan(layer, tmp_path, "m", OUTPUT_MISSION_DIR=str(tmp_path / "missions"), MISSION_FORMATS="qgc,wpl")
+    _run_plan(layer, tmp_path, "m", OUTPUT_MISSION_DIR=str(tmp_path / "missions"), MISSION_FORMATS=[0, 1])  # qgc, wpl
     assert sorted(p.name for p in (tmp_path / "missions").iterdir()) == ["ff.plan", "ff.waypoints"]
     # the default formats with a camera DJI Pilot 2 does not fly: all but WPML, and a warning says why
     from qgis.core import QgsProcessingFeedback
@@ -278,7 +278,7 @@ layer = QgsVectorLayer(r"{SAMPLES / 'football_field.geojson'}", "ff", "ogr")
 res = processing.run("flightplan:plan_survey", {{
     "INPUT": layer, "CAMERA": CameraDatabase.load().names().index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
     "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",
-    "OUTPUT_MISSION_DIR": r"{tmp_path / 'missions'}", "MISSION_FORMATS": "qgc,wpl,litchi"}})
+    "OUTPUT_MISSION_DIR": r"{tmp_path / 'missions'}", "MISSION_FORMATS": [0, 1, 2]}})
 print(int(res["IMAGES"]), sorted(os.listdir(r"{tmp_path / 'missions'}")))
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -378,3 +378,22 @@ def test_every_parameter_has_help_and_the_menu_opens_the_plan(qgis, monkeypatch)
     assert calls[:2] == [("menu", "&Flight Plan GIS", "Plan a survey…"), ("toolbar", "Plan a survey…")]
     assert ("unmenu", "&Flight Plan GIS") in calls and ("untoolbar",) in calls
     assert opened == ["flightplan:plan_survey"]
+
+
+def test_output_crs_turns_the_layers(qgis, tmp_path, db):
+    """OUTPUT_CRS: the stations in EPSG:4326 sit at the library's lon/lat."""
+    from qgis.core import QgsVectorLayer
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
+    res = _run_plan(layer, tmp_path, "crs", OUTPUT_CRS="EPSG:4326")
+    st = QgsVectorLayer(res["OUTPUT_STATIONS"], "st", "ogr")
+    assert st.crs().authid() == "EPSG:4326"
+    xy = np.array([[f.geometry().constGet().x(), f.geometry().constGet().y()]
+                   for f in sorted(st.getFeatures(), key=lambda f: f["seq"])])
+    plan = plan_survey(SurveyArea.read(SAMPLES / "football_field.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
+                       PlanSettings(height_m=30, long_side="auto"))
+    assert np.allclose(xy[:, 0], plan.stations.lon, atol=1e-8) and np.allclose(xy[:, 1], plan.stations.lat, atol=1e-8)

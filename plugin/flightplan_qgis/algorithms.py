@@ -21,11 +21,11 @@ from qgis.core import (
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterFileDestination,
     QgsProcessingParameterFolderDestination,
+    QgsProcessingParameterCrs,
     QgsProcessingParameterDefinition,
     QgsProcessingParameterNumber,
     QgsProcessingParameterPoint,
     QgsProcessingParameterRasterLayer,
-    QgsProcessingParameterString,
     QgsWkbTypes,
 )
 from qgis.PyQt.QtCore import QVariant
@@ -36,6 +36,7 @@ TERRAIN_MODES = ["strip", "follow"]
 ALT_FRAMES = ["home", "amsl", "terrain"]
 FIRMWARES = ["px4", "ardupilot"]
 DRONES = ["m3e", "m3m", "m30", "m30t", "m300", "m350"]  # flightplan_gis.camera.DJI_AIRCRAFT
+MISSION_FORMATS = ["qgc", "wpl", "litchi", "wpml", "csv", "kml", "kmz"]  # without QGIS's GeoPackage: the sinks are it
 WGS84 = QgsCoordinateReferenceSystem("EPSG:4326")
 
 
@@ -72,7 +73,7 @@ def source_to_wgs84(source, context, feedback=None):
     return shapely.union_all(geoms) if len(geoms) > 1 else geoms[0]
 
 
-def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=None):
+def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=None, xform=None):
     """One of the library's layers (flightplan_gis.export.layers: numpy columns and shapely
     geometries, no geopandas) into a Processing feature sink, in one addFeatures call."""
     import shapely
@@ -98,6 +99,8 @@ def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=No
         if geo:
             g = QgsGeometry()
             g.fromWkb(wkbs[i])
+            if xform is not None:
+                g.transform(xform)
             f.setGeometry(g)
         f.setAttributes(list(attrs))
         features.append(f)
@@ -129,7 +132,9 @@ HELP = {
     "ALT_FRAME": "Altitudes of the .plan and WPL missions: above home, AMSL (needs a DEM) or above the terrain.",
     "DRONE": "The DJI aircraft of the WPML mission, for a camera that flies on several.",
     "OUTPUT_MISSION_DIR": "A folder for the mission files; nothing is written there when left empty.",
-    "MISSION_FORMATS": "Comma-separated: kml, kmz, csv, qgc, wpl, litchi, wpml (gpkg needs geopandas), or all.",
+    "MISSION_FORMATS": "The files to write into the mission folder: QGroundControl .plan, Mission Planner WPL, "
+                       "Litchi CSV, DJI WPML, the station list, KML/KMZ (KML needs simplekml).",
+    "OUTPUT_CRS": "The CRS of the output layers; blank: the plan's UTM zone (lengths and areas measure right).",
 }
 
 #: The plugin's documentation, shipped in the ZIP.
@@ -291,9 +296,11 @@ class PlanSurveyAlgorithm(_Base):
             "OUTPUT_LINES", "Flight lines", QgsProcessing.TypeVectorLine))
         self.addParameter(QgsProcessingParameterFolderDestination(
             "OUTPUT_MISSION_DIR", "Mission files folder", optional=True, createByDefault=False))
-        self.addParameter(QgsProcessingParameterString(
-            "MISSION_FORMATS", "Mission formats (kml,kmz,gpkg,csv,qgc,wpl,litchi,wpml or all)",
-            defaultValue="qgc,wpl,litchi,wpml", optional=True))
+        self.addParameter(QgsProcessingParameterEnum(
+            "MISSION_FORMATS", "Mission files", options=MISSION_FORMATS, allowMultiple=True,
+            defaultValue=[MISSION_FORMATS.index(f) for f in ("qgc", "wpl", "litchi", "wpml")], optional=True))
+        self.addParameter(QgsProcessingParameterCrs("OUTPUT_CRS", "Output CRS (blank: the plan's UTM zone)",
+                                                    optional=True))
         for key, desc in (("IMAGES", "Images"), ("STRIPS", "Strips"), ("FLIGHT_TIME_MIN", "Flight time (min)"),
                           ("GSD_CM_OUT", "Ground pixel size (cm)"), ("AZIMUTH_DEG", "Azimuth (deg)")):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
@@ -413,16 +420,21 @@ class PlanSurveyAlgorithm(_Base):
         feedback.setProgress(40)
         feedback.pushInfo(f"{plan.images} images on {plan.strips} strips, {plan.flight_time_s / 60:.1f} min")
         crs = QgsCoordinateReferenceSystem(f"EPSG:{plan.area.utm_epsg}")
+        wanted = self.parameterAsCrs(parameters, "OUTPUT_CRS", context)
+        xform = None
+        if wanted.isValid() and wanted != crs:  # the library's UTM layers, turned by QGIS
+            xform = QgsCoordinateTransform(crs, wanted, context.transformContext())
+            crs = wanted
         layers = plan_layers(plan, "utm")
         out = {}
         out["OUTPUT_STATIONS"] = write_sink(self, parameters, context, "OUTPUT_STATIONS", layers["camera_stations"],
-                                            QgsWkbTypes.PointZ, crs, feedback)
+                                            QgsWkbTypes.PointZ, crs, feedback, xform)
         feedback.setProgress(60)
         out["OUTPUT_FOOTPRINTS"] = write_sink(self, parameters, context, "OUTPUT_FOOTPRINTS", layers["footprints"],
-                                              QgsWkbTypes.Polygon, crs, feedback)
+                                              QgsWkbTypes.Polygon, crs, feedback, xform)
         feedback.setProgress(80)
         out["OUTPUT_LINES"] = write_sink(self, parameters, context, "OUTPUT_LINES", layers["flight_lines"],
-                                         QgsWkbTypes.LineStringZ, crs, feedback)
+                                         QgsWkbTypes.LineStringZ, crs, feedback, xform)
         from .styles import style_outputs
 
         style_outputs(context, out, plan.area.name)
@@ -431,7 +443,8 @@ class PlanSurveyAlgorithm(_Base):
             from flightplan_gis.export import parse_formats
 
             path = self.parameterAsString(parameters, "OUTPUT_MISSION_DIR", context)
-            fmts = parse_formats(self.parameterAsString(parameters, "MISSION_FORMATS", context) or "qgc,wpl,litchi,wpml")
+            chosen = self.parameterAsEnums(parameters, "MISSION_FORMATS", context)
+            fmts = parse_formats(",".join(MISSION_FORMATS[i] for i in chosen) or "qgc,wpl,litchi,wpml")
             from flightplan_gis.export import wpml
 
             why = wpml.unavailable(plan) if "wpml" in fmts else None
