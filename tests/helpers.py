@@ -66,3 +66,16 @@ def flightplan_in_process(*args, cwd=None):
     finally:
         os.chdir(old)
     return subprocess.CompletedProcess(["flightplan", *map(str, args)], code, out.getvalue(), err.getvalue())
+
+
+#: Python source that makes the GDAL Python stack (and pandas, matplotlib) unimportable: the
+#: first lines of a subprocess that proves a path needs only numpy, shapely and pyproj.
+BLOCK_GDAL_STACK = '''
+import importlib.abc, sys
+BLOCKED = {"geopandas", "pandas", "pyogrio", "fiona", "rasterio", "matplotlib"}
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in BLOCKED:
+            raise ImportError(f"{name} is blocked")
+sys.meta_path.insert(0, Block())
+'''

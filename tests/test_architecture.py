@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 from tests.conftest import ROOT
+from tests.helpers import BLOCK_GDAL_STACK
 
 
 def test_library_never_imports_qgis():
@@ -35,14 +36,7 @@ def test_the_core_plans_without_the_gdal_stack(tmp_path):
 
     from tests.conftest import SAMPLES
 
-    code = f"""
-import importlib.abc, sys
-BLOCKED = {{"geopandas", "pandas", "pyogrio", "fiona", "rasterio", "matplotlib"}}
-class Block(importlib.abc.MetaPathFinder):
-    def find_spec(self, name, path=None, target=None):
-        if name.split(".")[0] in BLOCKED:
-            raise ImportError(f"{{name}} is blocked")
-sys.meta_path.insert(0, Block())
+    code = BLOCK_GDAL_STACK + f"""
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.export import write_outputs
@@ -140,14 +134,7 @@ def test_the_core_plans_over_a_dem_array_without_rasterio(tmp_path):
 
     from tests.conftest import SAMPLES
 
-    code = f"""
-import importlib.abc, sys
-BLOCKED = {{"geopandas", "pandas", "pyogrio", "fiona", "rasterio", "matplotlib"}}
-class Block(importlib.abc.MetaPathFinder):
-    def find_spec(self, name, path=None, target=None):
-        if name.split(".")[0] in BLOCKED:
-            raise ImportError(f"{{name}} is blocked")
-sys.meta_path.insert(0, Block())
+    code = BLOCK_GDAL_STACK + f"""
 import numpy as np
 from pyproj import CRS
 from flightplan_gis.area import SurveyArea

@@ -253,14 +253,10 @@ def test_the_plugin_path_needs_no_gdal_python_stack(qgis, tmp_path):
     zpath = build(tmp_path / "dist" / "flightplan_qgis.zip")
     with zipfile.ZipFile(zpath) as z:
         z.extractall(tmp_path / "plugins")
-    code = f"""
-import importlib.abc, os, sys
-BLOCKED = {{"geopandas", "pandas", "pyogrio", "fiona", "rasterio", "matplotlib"}}
-class Block(importlib.abc.MetaPathFinder):
-    def find_spec(self, name, path=None, target=None):
-        if name.split(".")[0] in BLOCKED:
-            raise ImportError(f"{{name}} is blocked")
-sys.meta_path.insert(0, Block())
+    from tests.helpers import BLOCK_GDAL_STACK
+
+    code = BLOCK_GDAL_STACK + f"""
+import os
 os.environ["QT_QPA_PLATFORM"] = "offscreen"
 from qgis.core import QgsApplication, QgsVectorLayer
 app = QgsApplication([], False)
