@@ -22,10 +22,19 @@ def test_library_never_imports_qgis():
 
 
 def test_plugin_uses_the_planner_not_its_parts():
-    src = (ROOT / "plugin" / "flightplan_qgis" / "algorithms.py").read_text()
-    for part in ("flightplan_gis.layout", "flightplan_gis.photogrammetry", "flightplan_gis.terrain"):
-        assert part not in src
-    assert "plan_survey(" in src and "area_options(" in src
+    """The plugin's imports of the library (read from its import statements): the planner, the
+    writers and the data it hands over (the area, the camera, a DEM array), never the layout,
+    the photogrammetric formulas or the terrain modes."""
+    import ast
+
+    used = set()
+    for p in (ROOT / "plugin" / "flightplan_qgis").glob("*.py"):
+        for n in ast.walk(ast.parse(p.read_text())):
+            if isinstance(n, ast.ImportFrom) and (n.module or "").startswith("flightplan_gis"):
+                used |= {f"{n.module}.{a.name}" for a in n.names}
+    assert {"flightplan_gis.plan.plan_survey", "flightplan_gis.plan.area_options"} <= used
+    assert not [u for u in used if u.startswith(("flightplan_gis.layout", "flightplan_gis.photogrammetry"))]
+    assert [u for u in used if u.startswith("flightplan_gis.terrain")] == ["flightplan_gis.terrain.Dem"]
 
 
 def test_the_core_plans_without_the_gdal_stack(tmp_path):
