@@ -72,7 +72,7 @@ def test_provider_and_algorithms_registered(qgis):
     assert prov is not None
     ids = sorted(a.id() for a in prov.algorithms())
     assert ids == ["flightplan:flight_options", "flightplan:georef_budget", "flightplan:install_dependencies",
-                   "flightplan:plan_survey"]
+                   "flightplan:plan_survey", "flightplan:survey_report"]
 
 
 def _run_plan(layer, tmp_path, tag, **extra):
@@ -190,7 +190,7 @@ def test_missing_dependency_leaves_only_the_installer(qgis, monkeypatch):
     assert [a.id() for a in prov.algorithms()] == ["flightplan:install_dependencies"]
     monkeypatch.undo()
     prov.refreshAlgorithms()
-    assert len(prov.algorithms()) == 4
+    assert len(prov.algorithms()) == 5
 
 
 def test_selected_features_only(qgis, tmp_path, db):
@@ -393,3 +393,25 @@ def test_output_crs_turns_the_layers(qgis, tmp_path, db):
     plan = plan_survey(SurveyArea.read(SAMPLES / "football_field.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
                        PlanSettings(height_m=30, long_side="auto"))
     assert np.allclose(xy[:, 0], plan.stations.lon, atol=1e-8) and np.allclose(xy[:, 1], plan.stations.lat, atol=1e-8)
+
+
+def test_camera_by_name_from_a_user_file_and_the_report(qgis, tmp_path):
+    """A camera named in CAMERA_NAME (here from the user's own camera file) wins over the
+    list's index; the report algorithm writes the report's HTML and PDF."""
+    import processing
+    from qgis.core import QgsVectorLayer
+
+    cams = tmp_path / "mine.toml"
+    cams.write_text('[[camera]]\nname = "My Survey Cam"\nsensor_width_mm = 23.5\nsensor_height_mm = 15.6\n'
+                    'image_width_px = 6000\nimage_height_px = 4000\nfocal_mm = [20]\nsource = "the test"\n')
+    layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
+    by_index = _run_plan(layer, tmp_path, "idx")
+    by_name = _run_plan(layer, tmp_path, "name", CAMERA_NAME="My Survey Cam", CAMERAS_FILE=str(cams), FOCAL_MM=0)
+    assert by_name["GSD_CM_OUT"] != pytest.approx(by_index["GSD_CM_OUT"])
+    # the APS-C camera at 30 m with 20 mm: GSD = 30 * 23.5 / 6000 / 20 m (Wade 2014 eq. 11)
+    assert by_name["GSD_CM_OUT"] == pytest.approx(30 * 23.5 / 6000 / 20 * 100, rel=1e-6)
+    res = processing.run("flightplan:survey_report", {
+        "INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+        "OUTPUT_REPORT_DIR": str(tmp_path / "report")})
+    assert sorted(p.name for p in (tmp_path / "report").iterdir()) == ["ff_report.html", "ff_report.pdf"]
+    assert res["OUTPUT_REPORT_DIR"] == str(tmp_path / "report")

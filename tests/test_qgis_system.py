@@ -79,7 +79,8 @@ def test_only_the_installer_until_the_dependencies_are_there(system_run):
     found, base = system_run
     assert found["before"] == ["flightplan:install_dependencies"]  # Debian's QGIS has no shapely 2
     assert found["after"] == ["flightplan:flight_options", "flightplan:georef_budget",
-                              "flightplan:install_dependencies", "flightplan:plan_survey"]
+                              "flightplan:install_dependencies", "flightplan:plan_survey",
+                              "flightplan:survey_report"]
     version, where = found["shapely"]
     assert int(version.split(".")[0]) >= 2
     assert Path(where).is_relative_to(base / "profile") and found["folder"].startswith(str(base / "profile"))

@@ -19,6 +19,7 @@ from qgis.core import (
     QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterFile,
     QgsProcessingParameterFileDestination,
     QgsProcessingParameterFolderDestination,
     QgsProcessingParameterCrs,
@@ -26,6 +27,7 @@ from qgis.core import (
     QgsProcessingParameterNumber,
     QgsProcessingParameterPoint,
     QgsProcessingParameterRasterLayer,
+    QgsProcessingParameterString,
     QgsWkbTypes,
 )
 from qgis.PyQt.QtCore import QVariant
@@ -134,6 +136,11 @@ HELP = {
     "OUTPUT_MISSION_DIR": "A folder for the mission files; nothing is written there when left empty.",
     "MISSION_FORMATS": "The files to write into the mission folder: QGroundControl .plan, Mission Planner WPL, "
                        "Litchi CSV, DJI WPML, the station list, KML/KMZ (KML needs simplekml).",
+    "CAMERA_NAME": "A camera's name as `flightplan cameras` lists it; it overrides the list and keeps a saved "
+                   "model right when cameras are added.",
+    "CAMERAS_FILE": "A TOML file of your own cameras (the layout of the shipped database); use their names in "
+                    "'Camera by name'.",
+    "OUTPUT_REPORT_DIR": "The folder for NAME_report.html and NAME_report.pdf.",
     "OUTPUT_CRS": "The CRS of the output layers; blank: the plan's UTM zone (lengths and areas measure right).",
 }
 
@@ -168,6 +175,12 @@ class _Base(QgsProcessingAlgorithm):
     def _imaging_params(self, with_epoch=True, auto_side=False):
         self._long_sides = PLAN_LONG_SIDES if auto_side else LONG_SIDES
         self.addParameter(QgsProcessingParameterEnum("CAMERA", "Camera", options=self._cameras, defaultValue=0))
+        for prm in (QgsProcessingParameterString("CAMERA_NAME", "Camera by name (overrides the list; for saved models)",
+                                                 optional=True),
+                    QgsProcessingParameterFile("CAMERAS_FILE", "Your own camera file (TOML, as flightplan --cameras)",
+                                               extension="toml", optional=True)):
+            prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+            self.addParameter(prm)
         self.addParameter(QgsProcessingParameterNumber(
             "FOCAL_MM", "Focal length (mm; 0 = the camera's fixed lens)", QgsProcessingParameterNumber.Double,
             defaultValue=0.0, minValue=0.0))
@@ -188,8 +201,10 @@ class _Base(QgsProcessingAlgorithm):
         from flightplan_gis.camera import CameraDatabase
         from flightplan_gis.setup import ImagingSetup
 
-        db = CameraDatabase.load()
-        cam = db.get(self._cameras[self.parameterAsEnum(parameters, "CAMERA", context)])
+        extra = self.parameterAsFile(parameters, "CAMERAS_FILE", context) if self.parameterDefinition("CAMERAS_FILE") else ""
+        db = CameraDatabase.load(extra_files=[extra] if extra else None)
+        by_name = self.parameterAsString(parameters, "CAMERA_NAME", context) if self.parameterDefinition("CAMERA_NAME") else ""
+        cam = db.get(by_name.strip() if by_name.strip() else self._cameras[self.parameterAsEnum(parameters, "CAMERA", context)])
         focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
         epoch = self.parameterAsDouble(parameters, "EPOCH_S", context)
         return ImagingSetup(
@@ -268,8 +283,8 @@ class PlanSurveyAlgorithm(_Base):
             "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives camera stations on 12 strips, "
             "their footprints and the flight line; with a mission folder, a .plan for QGroundControl too.")
 
-    def initAlgorithm(self, config=None):  # noqa: N802
-        self._cameras = _camera_names()
+    def _plan_inputs(self):
+        """The plan's inputs, shared with the report."""
         self.addParameter(QgsProcessingParameterFeatureSource(
             "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
         self.addParameter(QgsProcessingParameterBoolean(
@@ -288,6 +303,10 @@ class PlanSurveyAlgorithm(_Base):
             "NO_FLY", "No-fly zones", [QgsProcessing.TypeVectorPolygon], optional=True))
         self.addParameter(QgsProcessingParameterBoolean("CROSSHATCH", "Crosshatch (second pass at 90°)", False))
         self._flight_params()
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self._cameras = _camera_names()
+        self._plan_inputs()
         self.addParameter(QgsProcessingParameterFeatureSink(
             "OUTPUT_STATIONS", "Camera stations", QgsProcessing.TypeVectorPoint))
         self.addParameter(QgsProcessingParameterFeatureSink(
@@ -461,6 +480,43 @@ class PlanSurveyAlgorithm(_Base):
         out.update(IMAGES=s.images, STRIPS=s.strips, FLIGHT_TIME_MIN=s.flight_time_min, GSD_CM_OUT=s.gsd_cm,
                    AZIMUTH_DEG=s.azimuth_deg)
         return out
+
+
+class SurveyReportAlgorithm(PlanSurveyAlgorithm):
+    """The survey report (HTML and PDF) of the plan the dialog describes."""
+
+    def name(self):
+        return "survey_report"
+
+    def displayName(self):  # noqa: N802
+        return self.tr("Survey report")
+
+    def shortHelpString(self):  # noqa: N802
+        return self.tr("Plans the survey as 'Plan survey' does and writes its report: map, summary, options table, "
+                       "camera settings, georeferencing budget and assumptions, as HTML and PDF (needs matplotlib).")
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self._cameras = _camera_names()
+        self._plan_inputs()
+        self.addParameter(QgsProcessingParameterFolderDestination("OUTPUT_REPORT_DIR", "Report folder"))
+
+    def _process(self, parameters, context, feedback):
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise QgsProcessingException("the survey report needs matplotlib in QGIS's Python") from None
+        from flightplan_gis.plan import plan_survey
+        from flightplan_gis.report import write_report
+
+        area = self._area(parameters, context, feedback)
+        plan = plan_survey(area, self._setup(parameters, context), self._settings(parameters, context, feedback, area),
+                           cancelled=feedback.isCanceled)
+        for w in plan.warnings:
+            feedback.pushWarning(w)
+        folder = self.parameterAsString(parameters, "OUTPUT_REPORT_DIR", context)
+        files = write_report(plan, folder)
+        feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
+        return {"OUTPUT_REPORT_DIR": folder}
 
 
 class FlightOptionsAlgorithm(_Base):

@@ -21,7 +21,7 @@ class FlightplanProvider(QgsProcessingProvider):
         self.addAlgorithm(InstallDependenciesAlgorithm())
         if deps.missing():
             return
-        from .algorithms import FlightOptionsAlgorithm, GeorefBudgetAlgorithm, PlanSurveyAlgorithm
+        from .algorithms import FlightOptionsAlgorithm, GeorefBudgetAlgorithm, PlanSurveyAlgorithm, SurveyReportAlgorithm
 
-        for alg in (PlanSurveyAlgorithm(), FlightOptionsAlgorithm(), GeorefBudgetAlgorithm()):
+        for alg in (PlanSurveyAlgorithm(), SurveyReportAlgorithm(), FlightOptionsAlgorithm(), GeorefBudgetAlgorithm()):
             self.addAlgorithm(alg)
