@@ -35,6 +35,7 @@ qgis-deps:
 
 test: venv qgis-deps
 	$(PY) -m pytest -q
+	@bash scripts/qgis-tests.sh
 
 test-long: venv
 	HYPOTHESIS_PROFILE=long $(PY) -m pytest -q tests/test_properties.py

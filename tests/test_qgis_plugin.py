@@ -1,4 +1,6 @@
-"""The QGIS plugin inside real QGIS (Debian's python3-qgis, headless).
+"""The QGIS plugin inside real QGIS (Debian's python3-qgis, headless), run by
+scripts/qgis-tests.sh in QGIS's own Python (/usr/bin/python3, the system's packages plus
+pytest and shapely 2), never in the project's venv; layers are read and written through QGIS.
 
 Skipped with the reason when QGIS's Python bindings are missing; under CI=true that is a
 failure instead, so CI never passes without having run them.
@@ -9,7 +11,6 @@ import sys
 import zipfile
 
 import numpy as np
-import pyogrio
 import pytest
 
 from tests.conftest import ROOT, SAMPLES
@@ -75,6 +76,43 @@ def test_provider_and_algorithms_registered(qgis):
                    "flightplan:plan_survey", "flightplan:survey_report"]
 
 
+def read_layer(path):
+    """A layer's attributes as columns (QGIS's own reader: these tests run in QGIS's Python)."""
+    from qgis.core import QgsVectorLayer
+
+    layer = QgsVectorLayer(str(path), "read", "ogr")
+    assert layer.isValid(), path
+    names = [f.name() for f in layer.fields()]
+    rows = [f.attributes() for f in layer.getFeatures()]
+    cols = {n: [r[i] for r in rows] for i, n in enumerate(names)}
+    return cols, len(rows)
+
+
+def write_layer(features, path, crs="EPSG:4326"):
+    """Polygons (shapely, lon/lat) with a name into a GeoPackage, through QGIS."""
+    from qgis.core import (QgsCoordinateTransformContext, QgsFeature, QgsField, QgsFields, QgsGeometry,
+                           QgsVectorFileWriter, QgsVectorLayer)
+    from qgis.PyQt.QtCore import QVariant
+
+    mem = QgsVectorLayer(f"MultiPolygon?crs={crs}", "w", "memory")
+    fields = QgsFields()
+    fields.append(QgsField("name", QVariant.String))
+    mem.dataProvider().addAttributes(fields.toList())
+    mem.updateFields()
+    feats = []
+    for name, geom in features:
+        f = QgsFeature(mem.fields())
+        f.setGeometry(QgsGeometry.fromWkt(geom.wkt))
+        f.setAttributes([name])
+        feats.append(f)
+    mem.dataProvider().addFeatures(feats)
+    opts = QgsVectorFileWriter.SaveVectorOptions()
+    opts.driverName = "GPKG"
+    err = QgsVectorFileWriter.writeAsVectorFormatV3(mem, str(path), QgsCoordinateTransformContext(), opts)
+    assert err[0] == QgsVectorFileWriter.NoError, err
+    return path
+
+
 def _run_plan(layer, tmp_path, tag, **extra):
     import processing
 
@@ -102,29 +140,33 @@ def test_plan_survey_equals_the_library(qgis, name, tmp_path, db):
     res = _run_plan(layer, tmp_path, name)
     plan = plan_survey(SurveyArea.read(SAMPLES / f"{name}.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
                        PlanSettings(height_m=30, long_side="auto"))  # LONG_SIDE 0: auto
-    st = pyogrio.read_dataframe(res["OUTPUT_STATIONS"])
-    assert len(st) == plan.images == res["IMAGES"]
+    st, n = read_layer(res["OUTPUT_STATIONS"])
+    assert n == plan.images == res["IMAGES"]
     assert list(st["seq"]) == list(plan.stations.seq)
     for col in ("seq", "strip", "flight", "lon", "lat", "height_agl_m", "alt_rel_home_m", "heading_deg", "gsd_cm"):
-        assert col in st.columns
+        assert col in st
     assert np.allclose(st["lon"], plan.stations.lon, atol=1e-9)
     assert np.allclose(st["strip"], plan.stations.strip)
-    fp = pyogrio.read_dataframe(res["OUTPUT_FOOTPRINTS"])
-    assert len(fp) == plan.images
-    ln = pyogrio.read_dataframe(res["OUTPUT_LINES"])
-    assert len(ln) == len(plan.flights)
+    assert read_layer(res["OUTPUT_FOOTPRINTS"])[1] == plan.images
+    assert read_layer(res["OUTPUT_LINES"])[1] == len(plan.flights)
 
 
 def test_projected_layer_plans_like_its_wgs84_copy(qgis, tmp_path):
-    import geopandas as gpd
+    from pyproj import Transformer
     from qgis.core import QgsVectorLayer
 
-    gpd.read_file(SAMPLES / "quarry_l_shape.geojson").to_crs(28356).to_file(tmp_path / "mga.gpkg")
+    import shapely
+
+    from flightplan_gis.area import SurveyArea
+
+    quarry = SurveyArea.read(SAMPLES / "quarry_l_shape.geojson").wgs84
+    t = Transformer.from_crs(4326, 28356, always_xy=True)
+    mga = shapely.transform(quarry, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
+    write_layer([("quarry", mga)], tmp_path / "mga.gpkg", crs="EPSG:28356")
     a = _run_plan(QgsVectorLayer(str(SAMPLES / "quarry_l_shape.geojson"), "wgs", "ogr"), tmp_path, "wgs")
     b = _run_plan(QgsVectorLayer(str(tmp_path / "mga.gpkg"), "mga", "ogr"), tmp_path, "mga")
     assert a["IMAGES"] == b["IMAGES"] and a["STRIPS"] == b["STRIPS"]
-    sa = pyogrio.read_dataframe(a["OUTPUT_STATIONS"])
-    sb = pyogrio.read_dataframe(b["OUTPUT_STATIONS"])
+    sa, sb = read_layer(a["OUTPUT_STATIONS"])[0], read_layer(b["OUTPUT_STATIONS"])[0]
     assert np.allclose(sa["lon"], sb["lon"], atol=1e-6) and np.allclose(sa["lat"], sb["lat"], atol=1e-6)
 
 
@@ -164,9 +206,9 @@ def test_flight_options_and_georef(qgis, tmp_path):
     res = processing.run("flightplan:flight_options", {
         "INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "EPOCH_S": 2,
         "MIN_HEIGHT_M": 20, "OUTPUT": str(tmp_path / "opt.gpkg"), "OUTPUT_HTML": str(tmp_path / "opt.html")})
-    rows = pyogrio.read_dataframe(res["OUTPUT"], read_geometry=False)
+    rows, _ = read_layer(res["OUTPUT"])
     assert list(rows["height_m"]) == [20, 25, 30, 35, 40, 45, 50, 55]
-    assert "images" in rows.columns and (tmp_path / "opt.html").read_text().count("<tr>") == 9
+    assert "images" in rows and (tmp_path / "opt.html").read_text().count("<tr>") == 9
     g = processing.run("flightplan:georef_budget", {
         "HEIGHT_M": 50, "SPEED_MS": 5, "GNSS_H_M": 0, "GNSS_V_M": 0, "ROLL_PITCH_DEG": 0, "YAW_DEG": 0,
         "SYNC_MS": 100, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24})
@@ -194,17 +236,14 @@ def test_missing_dependency_leaves_only_the_installer(qgis, monkeypatch):
 
 
 def test_selected_features_only(qgis, tmp_path, db):
-    import geopandas as gpd
-    import pandas as pd
     from qgis.core import QgsProcessingFeatureSourceDefinition, QgsProject, QgsVectorLayer
 
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.plan import PlanSettings, plan_survey
     from flightplan_gis.setup import ImagingSetup
 
-    both = pd.concat([gpd.read_file(SAMPLES / "football_field.geojson"),
-                      gpd.read_file(SAMPLES / "quarry_l_shape.geojson")], ignore_index=True)
-    both.to_file(tmp_path / "both.gpkg")
+    write_layer([("football_field", SurveyArea.read(SAMPLES / "football_field.geojson").wgs84),
+                 ("quarry_l_shape", SurveyArea.read(SAMPLES / "quarry_l_shape.geojson").wgs84)], tmp_path / "both.gpkg")
     layer = QgsVectorLayer(str(tmp_path / "both.gpkg"), "both", "ogr")
     QgsProject.instance().addMapLayer(layer)
     first = next(f.id() for f in layer.getFeatures() if f["name"] == "football_field")
