@@ -454,3 +454,24 @@ def test_camera_by_name_from_a_user_file_and_the_report(qgis, tmp_path):
         "OUTPUT_REPORT_DIR": str(tmp_path / "report")})
     assert sorted(p.name for p in (tmp_path / "report").iterdir()) == ["ff_report.html", "ff_report.pdf"]
     assert res["OUTPUT_REPORT_DIR"] == str(tmp_path / "report")
+
+
+def test_library_warnings_reach_the_feedback_log(qgis, tmp_path):
+    """A plan above the height warning (120 m) says so in the algorithm's log."""
+    import processing
+    from qgis.core import QgsProcessingFeedback, QgsVectorLayer
+
+    class Log(QgsProcessingFeedback):
+        def __init__(self):
+            super().__init__()
+            self.warnings = []
+
+        def pushWarning(self, text):  # noqa: N802
+            self.warnings.append(text)
+
+    log = Log()
+    processing.run("flightplan:plan_survey", {
+        "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "p", "ogr"),
+        "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 130,
+        "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:"}, feedback=log)
+    assert any("above 120 m" in w for w in log.warnings), log.warnings
