@@ -151,7 +151,7 @@ def _to_dem(utm_epsg: int, crs_wkt: str) -> Transformer:
 
 
 def ray_footprints(dem: Dem, utm_epsg: int, x, y, alt_amsl, heading_deg, tan_along: float, tan_across: float,
-                   edge: int = 5, iterations: int = 40) -> np.ndarray:
+                   edge: int = 4, iterations: int = 26) -> np.ndarray:
     """Each station's footprint on the DEM's ground: rays from the camera (nadir, turned to
     the grid heading) through ``edge`` points a side of the image border meet the ground
     where the depth t below the camera equals the altitude less the ground there (bisection).
