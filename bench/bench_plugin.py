@@ -1,8 +1,8 @@
 """Plugin benchmark: writing the plan's layers into Processing sinks against planning.
 
 Plans a ~25 km² concave site with holes (bench_scale's, at a quarter of its size) once with
-the library and once through flightplan:plan_survey with memory-layer outputs, in the same
-run, and prints the time the plugin adds (reading the layer, writing the stations, footprints
+the library and once through flightplan:plan_survey with memory-layer outputs and the
+dialog's defaults (the best azimuth, the faster sensor side), in the same run, and prints the time the plugin adds (reading the layer, writing the stations, footprints
 and lines into memory layers) over the library's planning time. Needs QGIS's Python bindings.
 
     QT_QPA_PLATFORM=offscreen python bench/bench_plugin.py
@@ -26,7 +26,7 @@ def main():
     import shapely
     from qgis.core import QgsApplication, QgsVectorLayer
 
-    from bench_scale import CAMERA, site
+    from bench_scale import site
     from flightplan_gis.plan import PlanSettings, plan_survey
     from flightplan_gis.setup import ImagingSetup
 
@@ -57,21 +57,24 @@ def main():
     # the bench camera is not in the database: the nearest full-frame body with a 35 mm lens
     cam = "Nikon D800"
     setup = ImagingSetup(CameraDatabase.load().get(cam), 35)
-    t0 = time.perf_counter()
-    plan = plan_survey(area, setup, PlanSettings(height_m=120, long_side="along", azimuth_deg=0))
-    t_plan = time.perf_counter() - t0
     layer = QgsVectorLayer(str(tmp / "site.geojson"), "site", "ogr")
-    t0 = time.perf_counter()
-    res = processing.run("flightplan:plan_survey", {
-        "INPUT": layer, "CAMERA": names.index(cam), "FOCAL_MM": 35, "HEIGHT_M": 120, "LONG_SIDE": 1, "AZIMUTH": 0,
-        "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:"})
-    t_alg = time.perf_counter() - t0
-    assert int(res["IMAGES"]) == plan.images, (res["IMAGES"], plan.images)
-    extra = t_alg - t_plan
-    print(f"area {area.area_m2 / 1e6:.1f} km², {plan.images:,} stations ({CAMERA.name} site, {cam} 35 mm at 120 m)")
-    print(f"library plan {t_plan:.2f} s; plugin run {t_alg:.2f} s; the plugin's reading and writing {extra:.2f} s")
-    print(f"writing / planning = {extra / t_plan:.2f} (target <= 1.5)")
-
+    print(f"area {area.area_m2 / 1e6:.1f} km² ({cam} 35 mm at 120 m)")
+    cases = (("the dialog's defaults (best azimuth, faster side)", {"long_side": "auto"}, {}),
+             ("azimuth and sensor side given (no search)", {"long_side": "along", "azimuth_deg": 0},
+              {"LONG_SIDE": 1, "AZIMUTH": 0}))
+    for label, lib, dialog in cases:
+        t0 = time.perf_counter()
+        plan = plan_survey(area, setup, PlanSettings(height_m=120, **lib))
+        t_plan = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res = processing.run("flightplan:plan_survey", {
+            "INPUT": layer, "CAMERA": names.index(cam), "FOCAL_MM": 35, "HEIGHT_M": 120, **dialog,
+            "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:"})
+        t_alg = time.perf_counter() - t0
+        assert int(res["IMAGES"]) == plan.images, (res["IMAGES"], plan.images)
+        extra = t_alg - t_plan
+        print(f"{label}: {plan.images:,} stations; library plan {t_plan:.2f} s, plugin run {t_alg:.2f} s, "
+              f"its reading and writing {extra:.2f} s = {extra / t_plan:.2f} x the planning (target <= 1.5)")
 
 if __name__ == "__main__":
     main()
