@@ -696,7 +696,8 @@ def ground_overlaps(plan: FlightPlan) -> tuple[np.ndarray, np.ndarray]:
                                      st.grid_heading_deg, along / 2 / s.focal_mm, across / 2 / s.focal_mm)
     same = st.segment[1:] == st.segment[:-1]
     fwd = _shared(fps[:-1][same], fps[1:][same])
-    a, b = _side_neighbours(st, float(plan.geometry.line_spacing_m))
+    k = plan.area.scale_factor  # grid metres
+    a, b = _side_neighbours(st, float(plan.geometry.line_spacing_m) * k, float(plan.geometry.base_m) * k)
     return fwd, _shared(fps[a], fps[b])
 
 
@@ -707,8 +708,10 @@ def _shared(fa, fb) -> np.ndarray:
     return np.minimum(inter / shapely.area(fa), inter / shapely.area(fb))
 
 
-def _side_neighbours(st: Stations, spacing: float) -> tuple[np.ndarray, np.ndarray]:
-    """Each station and the station of the next strip (same pass) nearest along the strip."""
+def _side_neighbours(st: Stations, spacing: float, base: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each station and the station of the next strip (same pass) beside it: the nearest along
+    the strip, within half a base (a pass's stations share one lattice) and a strip and a half
+    across; a strip's end with no neighbour beside it has no side pair."""
     pass_no = st.pass_no if st.pass_no is not None else np.ones(len(st.x), dtype=int)
     out_a, out_b = [], []
     for p in np.unique(pass_no):
@@ -725,7 +728,7 @@ def _side_neighbours(st: Stations, spacing: float) -> tuple[np.ndarray, np.ndarr
             cand = np.stack([b[np.maximum(j - 1, 0)], b[j]], axis=1)
             d = np.hypot(st.x[cand] - st.x[a, None], st.y[cand] - st.y[a, None])
             near, dist = cand[np.arange(len(a)), d.argmin(axis=1)], d.min(axis=1)
-            ok = dist < 1.5 * spacing  # a neighbour beside it, not across a gap
+            ok = (dist < 1.5 * spacing) & (np.abs(u[near] - u[a]) < 0.5 * base)  # beside it, not past its end
             out_a.append(a[ok])
             out_b.append(near[ok])
     if not out_a:

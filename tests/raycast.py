@@ -120,6 +120,9 @@ def plan_overlaps(plan, dem: Grid):
                 continue
             d = np.hypot(st.x[a][:, None] - st.x[b][None, :], st.y[a][:, None] - st.y[b][None, :])
             near = b[d.argmin(axis=1)]
-            ok = d.min(axis=1) < 1.5 * plan.geometry.line_spacing_m  # a neighbour beside it
+            # beside it: across the strip (not past the neighbour's end, where other photos see the ground)
+            h = np.radians(st.grid_heading_deg[a])
+            along = np.abs((st.x[near] - st.x[a]) * np.sin(h) + (st.y[near] - st.y[a]) * np.cos(h))
+            ok = (d.min(axis=1) < 1.5 * plan.geometry.line_spacing_m) & (along < 0.5 * plan.geometry.base_m)
             side.append(pair_overlap(fps[a[ok]], fps[near[ok]]))
     return fwd, np.concatenate(side) if side else np.array([])

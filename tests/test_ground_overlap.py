@@ -78,3 +78,17 @@ def test_overlap_on_the_hill_sample(db, mode):
     kf, ks = plan.coverage.ground_narrowed
     assert kf < 1.0 or ks < 1.0  # the hill needed it: the flat figures broke the overlap (issue #18)
     assert plan.coverage.ground_forward_min >= 0.8 - 0.002 and plan.coverage.ground_side_min >= 0.6 - 0.002
+
+
+def test_strip_ends_are_not_side_pairs(db):
+    """At 45 degrees the strips of the hill's rectangle end at different places; the last
+    photo of a strip is not a side pair of the neighbour's photo two bases beyond its end
+    (other photos see that ground). Counting it narrowed the spacing to 50 % (1,620 -> 2,798
+    images) for a side overlap of 66 %."""
+    area = SurveyArea.read(SAMPLES / "hill_site.geojson")
+    dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg)
+    setup = ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29)
+    plan = plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, azimuth_deg=45, long_side="across"))
+    _check(plan, from_raster(SAMPLES / "hill_dem.tif", area.utm_epsg))
+    assert plan.coverage.ground_narrowed[1] > 0.8
+    assert plan.coverage.ground_side_min < 0.6 + 0.02  # narrowed to the target, not far past it
