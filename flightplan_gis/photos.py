@@ -1,0 +1,162 @@
+"""Photos as flown: where each was taken from and where it looked (issue #16, first part).
+
+:func:`read_photo` reads a JPEG's (or TIFF's) EXIF with Pillow, from the file's header only,
+and DJI's XMP with a hardened XML parser (defusedxml); DJI writes its XMP fields both as
+attributes of ``rdf:Description`` and as elements, and both are read:
+
+- position: EXIF GPS latitude and longitude;
+- altitude: DJI ``RelativeAltitude`` (above the take-off point) and ``AbsoluteAltitude``,
+  else the EXIF GPS altitude;
+- attitude: DJI ``GimbalPitchDegree``/``GimbalRollDegree``/``GimbalYawDegree`` (and
+  ``FlightYawDegree``), else nadir;
+- time (``DateTimeOriginal``), exposure time, focal length, make and model.
+
+:func:`footprint` projects the image's border onto a horizontal ground through the camera's
+attitude. The rotation is intrinsic z-x-y from a camera looking horizontally north with the
+image's width to the east: first the yaw about the vertical (clockwise from north), then
+the pitch about the camera's right axis (-90 looks straight down), then the roll about its
+optical axis (positive: the image's right side down).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+DJI_NS = "http://www.dji.com/drone-dji/1.0/"
+RDF_NS = "http://www.w3.org/1999/02/22-rdf-syntax-ns#"
+#: XMP sits in the file's first segments; no more is read than this.
+HEADER_BYTES = 512 * 1024
+
+
+@dataclass(frozen=True)
+class Photo:
+    path: str
+    lon: float
+    lat: float
+    gps_alt_m: float | None  # EXIF GPS altitude (above the ellipsoid or the geoid, as the receiver says)
+    rel_alt_m: float | None  # DJI: above the take-off point
+    abs_alt_m: float | None  # DJI: absolute altitude
+    pitch_deg: float  # gimbal pitch: -90 straight down
+    roll_deg: float
+    yaw_deg: float | None  # the camera's heading from true north; None: not recorded
+    flight_yaw_deg: float | None
+    time: datetime | None
+    exposure_s: float | None
+    focal_mm: float | None
+    make: str
+    model: str
+
+
+def _ratio(v) -> float:
+    try:
+        return float(v)
+    except TypeError:  # (numerator, denominator)
+        return float(v[0]) / float(v[1])
+
+
+def _dms(values, ref: str) -> float:
+    d, m, s = (_ratio(v) for v in values)
+    deg = d + m / 60.0 + s / 3600.0
+    return -deg if ref in ("S", "W") else deg
+
+
+def _xmp_fields(head: bytes) -> dict:
+    """DJI's XMP fields (attributes and elements) by local name."""
+    m = re.search(rb"<x:xmpmeta.*?</x:xmpmeta>", head, flags=re.S)
+    if not m:
+        return {}
+    from defusedxml import ElementTree as SafeET
+
+    try:
+        root = SafeET.fromstring(m.group(0))
+    except Exception:
+        return {}
+    out = {}
+    for el in root.iter():
+        for key, value in el.attrib.items():
+            if key.startswith("{" + DJI_NS + "}"):
+                out[key.split("}", 1)[1]] = value
+        if el.tag.startswith("{" + DJI_NS + "}") and el.text and el.text.strip():
+            out[el.tag.split("}", 1)[1]] = el.text.strip()
+    return out
+
+
+def _float(fields: dict, key: str) -> float | None:
+    try:
+        return float(str(fields[key]).replace("+", ""))
+    except (KeyError, ValueError):
+        return None
+
+
+def read_photo(path) -> Photo:
+    """One photo's position, altitude, attitude and exposure; an InputError names a photo
+    without a GPS position."""
+    from PIL import Image
+
+    path = Path(path)
+    with open(path, "rb") as fh:
+        head = fh.read(HEADER_BYTES)
+    try:
+        with Image.open(path) as im:  # reads the header, not the pixels
+            exif = im.getexif()
+            gps = exif.get_ifd(0x8825)
+            sub = exif.get_ifd(0x8769)
+    except Exception as exc:
+        raise InputError(f"{path.name}: not a readable image ({exc})") from None
+    if 2 not in gps or 4 not in gps:
+        raise InputError(f"{path.name}: no GPS position in its EXIF")
+    lat, lon = _dms(gps[2], gps.get(1, "N")), _dms(gps[4], gps.get(3, "E"))
+    gps_alt = _ratio(gps[6]) * (-1 if gps.get(5, 0) in (1, b"\x01") else 1) if 6 in gps else None
+    x = _xmp_fields(head)
+    when = sub.get(0x9003) or exif.get(0x0132)
+    try:
+        time = datetime.strptime(str(when).strip("\x00 "), "%Y:%m:%d %H:%M:%S") if when else None
+    except ValueError:
+        time = None
+    pitch = _float(x, "GimbalPitchDegree")
+    return Photo(
+        path=str(path), lon=lon, lat=lat, gps_alt_m=gps_alt,
+        rel_alt_m=_float(x, "RelativeAltitude"), abs_alt_m=_float(x, "AbsoluteAltitude"),
+        pitch_deg=-90.0 if pitch is None else pitch, roll_deg=_float(x, "GimbalRollDegree") or 0.0,
+        yaw_deg=_float(x, "GimbalYawDegree"), flight_yaw_deg=_float(x, "FlightYawDegree"), time=time,
+        exposure_s=_ratio(sub[0x829A]) if 0x829A in sub else None,
+        focal_mm=_ratio(sub[0x920A]) if 0x920A in sub else None,
+        make=str(exif.get(0x010F, "")).strip("\x00 "), model=str(exif.get(0x0110, "")).strip("\x00 "),
+    )
+
+
+def camera_axes(yaw_deg: float, pitch_deg: float, roll_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The camera's optical axis, image-right and image-up as east-north-up unit vectors."""
+    y, p, r = (math.radians(v) for v in (yaw_deg, pitch_deg, roll_deg))
+    fwd = np.array([math.sin(y) * math.cos(p), math.cos(y) * math.cos(p), math.sin(p)])
+    right0 = np.array([math.cos(y), -math.sin(y), 0.0])  # horizontal, to the right of the heading
+    up0 = np.cross(right0, fwd)
+    right = math.cos(r) * right0 - math.sin(r) * up0  # roll: the right side goes down
+    up = math.sin(r) * right0 + math.cos(r) * up0
+    return fwd, right, up
+
+
+def footprint(x: float, y: float, height_m: float, yaw_deg: float, pitch_deg: float, roll_deg: float,
+              tan_width: float, tan_height: float, edge: int = 9) -> np.ndarray:
+    """The ground points (east, north) the image's border sees from a camera ``height_m``
+    above a horizontal ground at (x, y): ``edge`` points a side; ``tan_width``/``tan_height``
+    are half the sensor's width/height over the focal length. An InputError when part of the
+    image sees the sky."""
+    fwd, right, up = camera_axes(yaw_deg, pitch_deg, roll_deg)
+    t = np.linspace(-1.0, 1.0, edge)[:-1]
+    one = np.ones(edge - 1)
+    u = np.concatenate([t, one, -t, -one])
+    v = np.concatenate([-one, t, one, -t])
+    rays = fwd[None, :] + (u * tan_width)[:, None] * right[None, :] + (v * tan_height)[:, None] * up[None, :]
+    if np.any(rays[:, 2] >= -1e-9):
+        raise InputError("part of the image sees the horizon: the camera is tilted too far for a ground footprint")
+    s = height_m / -rays[:, 2]
+    return np.column_stack([x + s * rays[:, 0], y + s * rays[:, 1]])
