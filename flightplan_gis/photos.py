@@ -20,7 +20,6 @@ optical axis (positive: the image's right side down).
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from datetime import datetime
@@ -133,30 +132,41 @@ def read_photo(path) -> Photo:
     )
 
 
-def camera_axes(yaw_deg: float, pitch_deg: float, roll_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The camera's optical axis, image-right and image-up as east-north-up unit vectors."""
-    y, p, r = (math.radians(v) for v in (yaw_deg, pitch_deg, roll_deg))
-    fwd = np.array([math.sin(y) * math.cos(p), math.cos(y) * math.cos(p), math.sin(p)])
-    right0 = np.array([math.cos(y), -math.sin(y), 0.0])  # horizontal, to the right of the heading
+def camera_axes(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The camera's optical axis, image-right and image-up as east-north-up unit vectors
+    (shape (3,) for scalars, (n, 3) for arrays of n photos), in the module's rotation order."""
+    y, p, r = (np.radians(np.asarray(v, dtype=float)) for v in (yaw_deg, pitch_deg, roll_deg))
+    zero = np.zeros_like(y + p + r)
+    y, p, r = y + zero, p + zero, r + zero
+    fwd = np.stack([np.sin(y) * np.cos(p), np.cos(y) * np.cos(p), np.sin(p)], axis=-1)
+    right0 = np.stack([np.cos(y), -np.sin(y), zero], axis=-1)  # horizontal, right of the heading
     up0 = np.cross(right0, fwd)
-    right = math.cos(r) * right0 - math.sin(r) * up0  # roll: the right side goes down
-    up = math.sin(r) * right0 + math.cos(r) * up0
+    right = np.cos(r)[..., None] * right0 - np.sin(r)[..., None] * up0
+    up = np.sin(r)[..., None] * right0 + np.cos(r)[..., None] * up0
     return fwd, right, up
+
+
+def footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float,
+               edge: int = 9) -> np.ndarray:
+    """The ground points (east, north) each image's border sees from cameras ``height_m``
+    above a horizontal ground at (x, y): shape (n, 4 * (edge - 1), 2) for n photos, the
+    corners and ``edge - 2`` points between them on every side; ``tan_width``/``tan_height``
+    are half the sensor's width/height over the focal length. An InputError when part of an
+    image sees the sky."""
+    x, y, h = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, height_m))
+    fwd, right, up = (np.atleast_2d(a) for a in camera_axes(yaw_deg, pitch_deg, roll_deg))
+    t = np.linspace(-1.0, 1.0, edge)[:-1]
+    one = np.ones(edge - 1)
+    u = np.concatenate([t, one, -t, -one]) * tan_width
+    v = np.concatenate([-one, t, one, -t]) * tan_height
+    rays = fwd[:, None, :] + u[None, :, None] * right[:, None, :] + v[None, :, None] * up[:, None, :]
+    if np.any(rays[..., 2] >= -1e-9):
+        raise InputError("part of the image sees the horizon: the camera is tilted too far for a ground footprint")
+    s = h[:, None] / -rays[..., 2]
+    return np.stack([x[:, None] + s * rays[..., 0], y[:, None] + s * rays[..., 1]], axis=-1)
 
 
 def footprint(x: float, y: float, height_m: float, yaw_deg: float, pitch_deg: float, roll_deg: float,
               tan_width: float, tan_height: float, edge: int = 9) -> np.ndarray:
-    """The ground points (east, north) the image's border sees from a camera ``height_m``
-    above a horizontal ground at (x, y): ``edge`` points a side; ``tan_width``/``tan_height``
-    are half the sensor's width/height over the focal length. An InputError when part of the
-    image sees the sky."""
-    fwd, right, up = camera_axes(yaw_deg, pitch_deg, roll_deg)
-    t = np.linspace(-1.0, 1.0, edge)[:-1]
-    one = np.ones(edge - 1)
-    u = np.concatenate([t, one, -t, -one])
-    v = np.concatenate([-one, t, one, -t])
-    rays = fwd[None, :] + (u * tan_width)[:, None] * right[None, :] + (v * tan_height)[:, None] * up[None, :]
-    if np.any(rays[:, 2] >= -1e-9):
-        raise InputError("part of the image sees the horizon: the camera is tilted too far for a ground footprint")
-    s = height_m / -rays[:, 2]
-    return np.column_stack([x + s * rays[:, 0], y + s * rays[:, 1]])
+    """One image's ground border, shape (4 * (edge - 1), 2): see ``footprints``."""
+    return footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width, tan_height, edge)[0]

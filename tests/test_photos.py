@@ -26,7 +26,7 @@ def _xmp(fields: dict, as_elements: bool) -> bytes:
             "</x:xmpmeta>").encode()
 
 
-def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True):
+def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="2026:12:14 10:00:01"):
     """A small JPEG with DJI-like EXIF (GPS, exposure, focal length, time) and XMP."""
     im = Image.new("RGB", (64, 48), (120, 130, 110))
     exif = Image.Exif()
@@ -40,7 +40,7 @@ def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True):
 
     if gps:
         exif[0x8825] = {1: "S" if lat < 0 else "N", 2: dms(lat), 3: "W" if lon < 0 else "E", 4: dms(lon), 5: 0, 6: 155.5}
-    exif[0x8769] = {0x829A: exposure, 0x920A: 12.29, 0x9003: "2026:12:14 10:00:01"}
+    exif[0x8769] = {0x829A: exposure, 0x920A: 12.29, 0x9003: when}
     kw = {"xmp": xmp} if xmp is not None else {}
     im.save(path, exif=exif, **kw)
     return path

@@ -1,0 +1,98 @@
+"""After the flight (issue #16): photo sets built from a plan's stations, written as DJI-like
+JPEGs (attribute and element XMP in turn), checked against the promise; then with photos
+removed, some 15 m too high, some tilted 20 degrees and some with a long exposure: the check
+finds those gaps where those photos were and names their causes."""
+
+import datetime as dt
+
+import numpy as np
+import pytest
+import shapely
+
+from flightplan_gis.check import check_photos
+from flightplan_gis.photos import read_photo
+from flightplan_gis.plan import PlanSettings, plan_survey
+from tests.helpers import area_from_metres, imaging_setup, rotated_rect
+from tests.test_photos import _xmp, write_photo
+
+HEIGHT = 25.0
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    area = area_from_metres(rotated_rect(300, 200, 0))
+    setup = imaging_setup(long_side="across")
+    plan = plan_survey(area, setup, PlanSettings(height_m=HEIGHT, long_side="across"))
+    return area, setup, plan, tmp_path_factory.mktemp("photos")
+
+
+def photos_of(flown, folder, change=None):
+    """The plan's stations as JPEGs, one every base/speed seconds, nadir and heading the
+    track; ``change(seq)`` gives XMP or exposure changes, or None to leave the photo out."""
+    area, setup, plan, base = flown
+    d = base / folder
+    d.mkdir(exist_ok=True)
+    st = plan.stations
+    step = float(plan.geometry.base_m) / plan.speed_ms
+    t0 = dt.datetime(2026, 12, 14, 10, 0, 0)
+    out = []
+    for i in range(len(st)):
+        seq = int(st.seq[i])
+        fields = {"RelativeAltitude": f"+{HEIGHT:.2f}", "GimbalPitchDegree": "-90.0", "GimbalRollDegree": "0.0",
+                  "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.2f}"}
+        exposure = 1 / 2000
+        c = change(seq) if change is not None else {}
+        if c is None:
+            continue
+        fields.update(c.get("xmp", {}))
+        exposure = c.get("exposure", exposure)
+        when = (t0 + dt.timedelta(seconds=round((seq - 1) * step))).strftime("%Y:%m:%d %H:%M:%S")
+        path = write_photo(d / f"P{seq:04d}.jpg", float(st.lat[i]), float(st.lon[i]), _xmp(fields, i % 2 == 0),
+                           exposure, when=when)
+        out.append(read_photo(path))
+    return out
+
+
+def test_the_plan_as_flown_keeps_the_promise(flown):
+    area, setup, plan, _ = flown
+    res = check_photos(photos_of(flown, "all"), area, setup, HEIGHT)
+    assert len(res.photos) == plan.images and res.usable.all() and res.outside == 0
+    assert res.promised == pytest.approx(plan.coverage.promised, abs=0.01) and res.promised > 0.99
+    assert res.gaps == ()
+    assert len(np.unique(res.strip)) == plan.strips
+    assert np.allclose(res.gsd_m, plan.gsd_m) and res.blur_px.max() < 0.5
+
+
+def test_gaps_and_their_causes(flown):
+    area, setup, plan, _ = flown
+    st = plan.stations
+    runs = {}
+    for s, q in zip(st.strip, st.seq):
+        runs.setdefault(int(s), []).append(int(q))
+    mid = {s: v[len(v) // 2 - 3: len(v) // 2 + 3] for s, v in runs.items()}  # six photos mid-strip
+    # strips three apart (45 m, beyond the 37.5 m footprint): no point needs two of them
+    removed, high, tilted, blurred = mid[2], mid[5], mid[8], mid[11]
+
+    def change(seq):
+        if seq in removed:
+            return None
+        if seq in high:
+            return {"xmp": {"RelativeAltitude": f"+{HEIGHT + 15:.2f}"}}
+        if seq in tilted:
+            return {"xmp": {"GimbalPitchDegree": "-70.0"}}
+        if seq in blurred:
+            return {"exposure": 1 / 50}
+        return {}
+
+    res = check_photos(photos_of(flown, "faulty", change), area, setup, HEIGHT)
+    assert res.promised < 0.99
+    by_cause = {}
+    for g, cause in res.gaps:
+        by_cause.setdefault(cause, []).append(g)
+    assert set(by_cause) == {"missing photos", "too_high", "tilted", "blurred"}, [c for _, c in res.gaps]
+    at = {s: shapely.MultiPoint(np.column_stack([st.x[np.isin(st.seq, v)], st.y[np.isin(st.seq, v)]]))
+          for s, v in (("missing photos", removed), ("too_high", high), ("tilted", tilted), ("blurred", blurred))}
+    for cause, gaps in by_cause.items():  # each gap lies where those photos were (or should have been)
+        assert all(g.distance(at[cause]) < plan.geometry.footprint_along_m for g in gaps), cause
+    flagged = {p.path.split("/")[-1]: f for p, f in zip(res.photos, res.flags) if f}
+    assert {int(n[1:5]) for n in flagged} == set(high) | set(tilted) | set(blurred)
