@@ -32,6 +32,7 @@ _REQUIRED = {
     "source": str,
 }
 _OPTIONAL = {"min_interval_s": (int, float), "weight_g": (int, float)}
+_TEXTS = {"exif_model": list}  # EXIF Model values of the camera's photos
 _DJI = {"dji_payload": list, "dji_aircraft": list}
 
 #: The DJI aircraft whose DJI Pilot 2 flies WPML missions: key -> (name, droneEnumValue,
@@ -68,6 +69,8 @@ class Camera:
     #: (keys of DJI_AIRCRAFT) that carry it; empty for cameras DJI Pilot 2 does not fly
     dji_payload: tuple[int, int] | None = None
     dji_aircraft: tuple[str, ...] = ()
+    #: the EXIF ``Model`` values its photos carry (how ``flightplan check`` knows the camera)
+    exif_model: tuple[str, ...] = ()
 
     @property
     def pixel_pitch_mm(self) -> float:
@@ -113,6 +116,7 @@ class Camera:
             "weight_g": self.weight_g,
             "dji_payload": list(self.dji_payload) if self.dji_payload else None,
             "dji_aircraft": list(self.dji_aircraft),
+            "exif_model": list(self.exif_model),
             "crop_factor": round(self.crop_factor, 3),
             "equivalent_focal_mm": [round(self.equivalent_focal_mm(f), 1) for f in self.focal_mm],
             "source": self.source,
@@ -138,7 +142,12 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
         if key in raw and (isinstance(raw[key], bool) or not isinstance(raw[key], kind)):
             raise CameraError(f"{where}: camera {label!r} field {key!r} must be a number, got {raw[key]!r}")
     _check_dji(raw, where, label)
-    unknown = set(raw) - set(_REQUIRED) - set(_OPTIONAL) - set(_DJI)
+    models = raw.get("exif_model", [])
+    if not isinstance(models, list) or not models and "exif_model" in raw or any(
+            not isinstance(m, str) or not m.strip() for m in models):
+        raise CameraError(f"{where}: camera {label!r} field 'exif_model' must be a list of EXIF Model names, "
+                          f"got {models!r}")
+    unknown = set(raw) - set(_REQUIRED) - set(_OPTIONAL) - set(_DJI) - set(_TEXTS)
     if unknown:
         raise CameraError(f"{where}: camera {label!r} has unknown field(s) {', '.join(sorted(unknown))}")
     name = raw["name"].strip()
@@ -170,6 +179,7 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
         weight_g=float(raw["weight_g"]) if "weight_g" in raw else None,
         dji_payload=tuple(raw["dji_payload"]) if "dji_payload" in raw else None,
         dji_aircraft=tuple(raw.get("dji_aircraft", ())),
+        exif_model=tuple(m.strip() for m in models),
     )
 
 
@@ -255,6 +265,18 @@ class CameraDatabase:
 
     def names(self) -> list[str]:
         return [c.name for c in self]
+
+    def identify(self, make: str, model: str) -> Camera | None:
+        """The camera whose photos carry this EXIF make and model: by its ``exif_model``
+        names, else by its name being the make and model together; None when none is."""
+        key = model.strip().casefold()
+        if not key:
+            return None
+        for cam in self:
+            if key in (m.casefold() for m in cam.exif_model):
+                return cam
+        whole = f"{make.strip()} {model.strip()}".casefold()
+        return self._by_key.get(whole) or self._by_key.get(key)
 
     def get(self, name: str) -> Camera:
         cam = self._by_key.get(name.strip().casefold())

@@ -1,19 +1,23 @@
-"""After the flight: the photos as flown against the overlap promise (issue #16).
+"""After the flight: the photos as flown against the overlap promise.
 
-Each photo's footprint is projected through its camera's attitude onto the ground (flat, at
-the take-off point's level: its altitude is the DJI ``RelativeAltitude``); photos that cannot
-serve the plan are flagged and left out of the count:
+Each photo's footprint is its image border projected through the camera's attitude (see
+:mod:`.photos` for the rotation order) onto the ground: the DEM where one is given, else a
+level ground at the take-off point's height. The photo's height above the take-off point is
+DJI's ``RelativeAltitude``, else its EXIF GPS altitude less the take-off point's ground
+(``home_ground_m``). Photos that cannot serve the plan are flagged and left out of the count:
 
-- ``too_high``: more than 10 % above the planned height (the GSD is that much coarser);
+- ``too_high``: more than 10 % above the planned height over the ground (the GSD is that
+  much coarser);
 - ``tilted``: the optical axis more than 10 degrees off nadir;
 - ``blurred``: the motion blur (speed from the neighbouring photos' positions and times,
   times the exposure, over the GSD) above 1.2 times the plan's 0.5 px.
 
-The usable photos are grouped into strips (a new strip where the track turns by more than
-30 degrees) and the promise is counted on a raster of the area: every cell seen by
-floor(1/(1-forward)) photos of one strip and from floor(1/(1-side)) strips. The cells that
-fail form the gaps; each gap is explained by the flagged photos over it, or else by missing
-photos.
+The usable photos are grouped into strips (a new strip where the track leaves the photos'
+heading by more than 30 degrees) and the promise is counted on a raster of the area: every
+cell seen by floor(1/(1-forward)) photos of one strip and from floor(1/(1-side)) strips. The
+cells that fail form the gaps; each gap is put down to the flagged photos that were to
+cover at least half of it (their footprints at the planned height, looking down), else to
+missing photos.
 """
 
 from __future__ import annotations
@@ -26,20 +30,23 @@ import shapely
 
 from . import photogrammetry as pg
 from .errors import InputError
-from .photos import Photo, camera_axes, footprints
+from .photos import Photo, camera_axes, footprints, image_rays
 
 TOO_HIGH = 1.10  # of the planned height
 TILT_DEG = 10.0
 BLUR_FACTOR = 1.2  # of the plan's blur limit
 TURN_DEG = 30.0  # a new strip where the track turns more
+CAUSES = ("missing photos", "too_high", "tilted", "blurred")
 
 
 @dataclass(frozen=True)
 class CheckResult:
+    """The verdict: per photo (in time order) and over the area."""
+
     photos: tuple[Photo, ...]
     x: np.ndarray  # UTM
     y: np.ndarray
-    height_m: np.ndarray  # above the take-off point's level
+    height_m: np.ndarray  # above the ground below the image centre
     footprints: np.ndarray  # shapely polygons, UTM
     gsd_m: np.ndarray  # at the image centre
     blur_px: np.ndarray
@@ -47,12 +54,24 @@ class CheckResult:
     strip: np.ndarray  # 1.. in flight order
     flags: tuple[tuple[str, ...], ...]  # per photo: too_high, tilted, blurred
     promised: float  # share of the area that keeps the promise
-    gaps: tuple[tuple[object, str], ...]  # (polygon, cause) per gap
-    outside: int  # photos whose footprint misses the area
+    gaps: tuple[tuple[object, str], ...]  # (polygon, cause) per gap, UTM
+    inside: np.ndarray  # per photo: its footprint meets the area
+    planned_height_m: float
+    planned_gsd_m: float
+    forward_views: int
+    side_views: int
 
     @property
     def usable(self) -> np.ndarray:
         return np.array([not f for f in self.flags])
+
+    @property
+    def outside(self) -> int:
+        """Photos whose footprints miss the area."""
+        return int(np.sum(~self.inside))
+
+    def gap_area_m2(self, cause: str | None = None) -> float:
+        return float(sum(g.area for g, c in self.gaps if cause is None or cause in c.split(", ")))
 
 
 def _legs(x, y) -> tuple[np.ndarray, np.ndarray]:
@@ -79,6 +98,7 @@ def _turned(a, b) -> np.ndarray:
 
 
 def _speeds(x, y, photos) -> np.ndarray:
+    """Ground speed at each photo (grid m/s), the slower of its two legs; 0 without times."""
     times = np.array([p.time.timestamp() if p.time else np.nan for p in photos])
     d = np.hypot(np.diff(x), np.diff(y))
     dt = np.diff(times)
@@ -99,87 +119,134 @@ def _strips(x, y, heading) -> np.ndarray:
     return np.concatenate([[1], 1 + np.cumsum(new)]).astype(int)
 
 
-def check_photos(photos, area, setup, planned_height_m: float, cell_m: float | None = None) -> CheckResult:
-    """The photos (in any order; sorted by time here) against the promise over ``area``."""
+def heights_above_home(photos, home_ground_m: float | None) -> np.ndarray:
+    """Each photo's height above the take-off point: DJI's RelativeAltitude, else the EXIF
+    GPS altitude less the take-off point's ground. An InputError names the first photo that
+    has neither."""
+    out = np.empty(len(photos))
+    for i, p in enumerate(photos):
+        if p.rel_alt_m is not None:
+            out[i] = p.rel_alt_m
+        elif p.gps_alt_m is not None and home_ground_m is not None:
+            out[i] = p.gps_alt_m - home_ground_m
+        else:
+            name = p.path.replace("\\", "/").rsplit("/", 1)[-1]
+            raise InputError(f"{name}: no height above the take-off point (no DJI RelativeAltitude); give the "
+                             "take-off point's ground elevation (--home-alt M, or --home LAT,LON with --dem) to use "
+                             "its GPS altitude")
+    return out
+
+
+def _attitudes(photos, x, y, convergence_deg):
+    """Grid yaw, pitch and roll of every photo: the gimbal's, else the flight's yaw, else the
+    track's heading."""
+    track = _track_heading(x, y)
+    flight = np.array([np.nan if p.flight_yaw_deg is None else p.flight_yaw_deg for p in photos], dtype=float)
+    heading = np.where(np.isnan(flight), track, (flight - convergence_deg) % 360.0)
+    yaw = np.array([np.nan if p.yaw_deg is None else p.yaw_deg for p in photos], dtype=float)
+    yaw = np.where(np.isnan(yaw), heading, (yaw - convergence_deg) % 360.0)
+    pitch = np.array([p.pitch_deg for p in photos], dtype=float)
+    roll = np.array([p.roll_deg for p in photos], dtype=float)
+    return heading, yaw, pitch, roll
+
+
+def _project(area, x, y, above_home, yaw, pitch, roll, tw, th, dem, home_ground_m):
+    """Footprint polygons (UTM) and each image centre's depth below the camera to the ground
+    and slant range to it. Over a DEM, the camera's altitude is the take-off point's ground
+    plus its height above home, and the rays meet the DEM; else the ground is level at home."""
+    k = area.scale_factor
+    rays = image_rays(yaw, pitch, roll, tw, th)
+    fwd = np.atleast_2d(camera_axes(yaw, pitch, roll)[0])
+    down = -fwd[:, 2]
+    if dem is None:
+        pts = footprints(0.0, 0.0, above_home, yaw, pitch, roll, tw, th) * k
+        depth = above_home
+    else:
+        from .terrain import ray_depths
+
+        if home_ground_m is None:
+            raise InputError("the photos' heights are above the take-off point: give its ground elevation "
+                             "(--home LAT,LON on the DEM, or --home-alt M) to place them over the DEM")
+        all_rays = np.concatenate([rays, fwd[:, None, :]], axis=1)
+        dx, dy = all_rays[..., 0] / -all_rays[..., 2] * k, all_rays[..., 1] / -all_rays[..., 2] * k
+        t = ray_depths(dem, area.utm_epsg, x[:, None], y[:, None], (home_ground_m + above_home)[:, None], dx, dy)
+        pts = np.stack([dx[:, :-1] * t[:, :-1], dy[:, :-1] * t[:, :-1]], axis=-1)
+        depth = t[:, -1]
+    polys = shapely.polygons(pts + np.stack([x, y], axis=-1)[:, None, :])
+    return polys, depth, depth / down
+
+
+def check_photos(photos, area, setup, planned_height_m: float, dem=None, home_ground_m: float | None = None,
+                 cell_m: float | None = None) -> CheckResult:
+    """The photos (in any order; sorted by time here) against the promise over ``area``,
+    for the camera and overlaps of ``setup`` flown at ``planned_height_m`` above ground."""
     photos = sorted(photos, key=lambda p: (p.time is None, p.time or 0, p.path))
     if not photos:
         raise InputError("no photos to check")
-    if any(p.rel_alt_m is None for p in photos):
-        raise InputError("a photo has no height above the take-off point (DJI RelativeAltitude) to check against")
-    x, y = area.xy([p.lon for p in photos], [p.lat for p in photos])
-    x, y = np.asarray(x, float), np.asarray(y, float)
-    k, conv = area.scale_factor, area.convergence_deg
-    h = np.array([p.rel_alt_m for p in photos], dtype=float)
-    track = _track_heading(x, y)
-    flight = np.array([(p.flight_yaw_deg if p.flight_yaw_deg is not None else p.yaw_deg) for p in photos], dtype=float)
-    heading = np.where(np.isnan(flight), track, (flight - conv) % 360.0)  # grid
+    x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
+    above_home = heights_above_home(photos, home_ground_m)
+    heading, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg)
     cam, f = setup.camera, setup.focal_mm
     tw, th = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
-    yaw = np.array([np.nan if p.yaw_deg is None else p.yaw_deg for p in photos], dtype=float)
-    yaw = np.where(np.isnan(yaw), heading, yaw - conv)  # grid
-    pitch = np.array([p.pitch_deg for p in photos], dtype=float)
-    roll = np.array([p.roll_deg for p in photos], dtype=float)
-    fps = _polygons(x, y, footprints(0.0, 0.0, h, yaw, pitch, roll, tw, th) * k)
-    nominal = _polygons(x, y, footprints(0.0, 0.0, np.full(len(h), planned_height_m), yaw, -90.0, 0.0, tw, th) * k)
-    down = -camera_axes(yaw, pitch, roll)[0][:, 2]
-    tilt = np.degrees(np.arccos(np.clip(down, -1.0, 1.0)))
-    gsd = h / down * cam.pixel_pitch_mm / f
+    fps, h, slant = _project(area, x, y, above_home, yaw, pitch, roll, tw, th, dem, home_ground_m)
+    nominal = shapely.polygons(footprints(x, y, np.full(len(x), planned_height_m), yaw, -90.0, 0.0, tw, th))
+    tilt = np.degrees(np.arccos(np.clip(-np.atleast_2d(camera_axes(yaw, pitch, roll)[0])[:, 2], -1.0, 1.0)))
+    gsd = slant * cam.pixel_pitch_mm / f
     exposure = np.array([p.exposure_s or 0.0 for p in photos])
     blur = _speeds(x, y, photos) * exposure / gsd
-    flags = tuple(tuple(name for name, bad in (("too_high", h[i] > TOO_HIGH * planned_height_m),
-                                               ("tilted", tilt[i] > TILT_DEG),
-                                               ("blurred", blur[i] > BLUR_FACTOR * setup.blur_px)) if bad)
-                  for i in range(len(photos)))
+    bad = {"too_high": h > TOO_HIGH * planned_height_m, "tilted": tilt > TILT_DEG,
+           "blurred": blur > BLUR_FACTOR * setup.blur_px}
+    flags = tuple(tuple(name for name, b in bad.items() if b[i]) for i in range(len(photos)))
     strip = _strips(x, y, heading)
-    promised, gaps = _promise(area.utm, fps, nominal, strip, flags, setup, cell_m)
-    outside = int(np.sum(~shapely.intersects(fps, area.utm)))
-    return CheckResult(tuple(photos), x, y, h, fps, gsd, blur, tilt, strip, flags, promised, gaps, outside)
+    fwd_views, side_views = pg.promised_views(setup.forward), pg.promised_views(setup.side)
+    promised, gaps = _promise(area.utm, fps, nominal, strip, flags, (fwd_views, side_views), cell_m)
+    planned_gsd = planned_height_m * cam.pixel_pitch_mm / f
+    return CheckResult(tuple(photos), x, y, h, fps, gsd, blur, tilt, strip, flags, promised, gaps,
+                       shapely.intersects(fps, area.utm), planned_height_m, planned_gsd, fwd_views, side_views)
 
 
-def _polygons(x, y, rings) -> np.ndarray:
-    """Footprint polygons from rings about each photo's ground point."""
-    pts = rings + np.stack([x, y], axis=-1)[:, None, :]
-    return shapely.polygons(pts)
-
-
-def _promise(area_utm, fps, nominal, strip, flags, setup, cell_m):
-    """The share of the area that keeps the promise with the usable photos, and the gaps,
-    each explained by the flagged photos that were to cover most of it (their footprints
-    at the planned height, looking down), else by missing photos."""
-    usable = np.array([not f for f in flags])
+def _counts(area_utm, fps, strip, usable, cell_m):
+    """On a raster of the area: the most photos of one strip and the strips seeing each cell."""
     minx, miny, maxx, maxy = area_utm.bounds
-    if cell_m is None:
-        widths = shapely.bounds(fps)
-        cell_m = max(0.2, float(np.median(np.minimum(widths[:, 2] - widths[:, 0], widths[:, 3] - widths[:, 1]))) / 40)
     nu, nv = max(1, int(math.ceil((maxx - minx) / cell_m))), max(1, int(math.ceil((maxy - miny) / cell_m)))
     cx, cy = np.meshgrid(minx + (np.arange(nu) + 0.5) * cell_m, miny + (np.arange(nv) + 0.5) * cell_m)
     inside = shapely.contains_xy(area_utm, cx, cy)
     best = np.zeros((nv, nu), dtype=np.int32)
     distinct = np.zeros((nv, nu), dtype=np.int32)
+    boxes = shapely.bounds(fps)
     for s in np.unique(strip[usable]):
         count = np.zeros((nv, nu), dtype=np.int32)
         for i in np.flatnonzero(usable & (strip == s)):
-            x0, y0, x1, y1 = fps[i].bounds
+            x0, y0, x1, y1 = boxes[i]
             c0, c1 = max(0, int((x0 - minx) / cell_m)), min(nu, int((x1 - minx) / cell_m) + 1)
             r0, r1 = max(0, int((y0 - miny) / cell_m)), min(nv, int((y1 - miny) / cell_m) + 1)
-            if c1 <= c0 or r1 <= r0:
-                continue
-            count[r0:r1, c0:c1] += shapely.contains_xy(fps[i], cx[r0:r1, c0:c1], cy[r0:r1, c0:c1])
+            if c1 > c0 and r1 > r0:
+                count[r0:r1, c0:c1] += shapely.contains_xy(fps[i], cx[r0:r1, c0:c1], cy[r0:r1, c0:c1])
         np.maximum(best, count, out=best)
         distinct += count > 0
-    keeps = (best >= pg.promised_views(setup.forward)) & (distinct >= pg.promised_views(setup.side))
-    fails = inside & ~keeps
+    return inside, best, distinct, (minx, miny)
+
+
+def _promise(area_utm, fps, nominal, strip, flags, views, cell_m):
+    """The share of the area that keeps the promise with the usable photos, and the gaps,
+    each with its cause."""
+    usable = np.array([not f for f in flags])
+    if cell_m is None:  # 40 cells across the median footprint's short side
+        b = shapely.bounds(fps)
+        cell_m = max(0.2, float(np.median(np.minimum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]))) / 40)
+    inside, best, distinct, (minx, miny) = _counts(area_utm, fps, strip, usable, cell_m)
+    fails = inside & ~((best >= views[0]) & (distinct >= views[1]))
     promised = 1.0 - float(fails.sum()) / max(1, int(inside.sum()))
     if not fails.any():
         return promised, ()
     geom = _cells_to_polygons(fails, minx, miny, cell_m).intersection(area_utm)
+    flagged = np.flatnonzero(~usable)
     gaps = []
-    flagged = np.array([i for i, f in enumerate(flags) if f], dtype=int)
     for g in shapely.get_parts(geom):
         if g.is_empty or g.area < 4 * cell_m * cell_m:
             continue
-        share = {}
-        for i in flagged[shapely.intersects(nominal[flagged], g)] if len(flagged) else ():
+        share: dict[str, float] = {}
+        for i in flagged[shapely.intersects(nominal[flagged], g)]:
             part = nominal[i].intersection(g).area / g.area
             for name in flags[i]:
                 share[name] = share.get(name, 0.0) + part
@@ -200,3 +267,13 @@ def _cells_to_polygons(mask, minx, miny, cell_m):
         return shapely.GeometryCollection()
     b = np.array(boxes)
     return shapely.union_all(shapely.box(b[:, 0], b[:, 1], b[:, 2], b[:, 3]))
+
+
+def planned_vs_taken(result: CheckResult, x, y, strip, base_m: float) -> list[tuple[int, int, int]]:
+    """Per planned strip: (strip, stations planned, stations with a photo taken within half a
+    base of them), from a plan's stations (UTM x, y and strip)."""
+    x, y, strip = (np.asarray(v) for v in (x, y, strip))
+    tree = shapely.STRtree(shapely.points(result.x, result.y))
+    _, dist = tree.query_nearest(shapely.points(x, y), return_distance=True, all_matches=False)
+    taken = dist <= base_m / 2
+    return [(int(s), int(np.sum(strip == s)), int(np.sum(taken & (strip == s)))) for s in np.unique(strip)]

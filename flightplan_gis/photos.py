@@ -146,14 +146,11 @@ def camera_axes(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.ndarray, n
     return fwd, right, up
 
 
-def footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float,
-               edge: int = 9) -> np.ndarray:
-    """The ground points (east, north) each image's border sees from cameras ``height_m``
-    above a horizontal ground at (x, y): shape (n, 4 * (edge - 1), 2) for n photos, the
-    corners and ``edge - 2`` points between them on every side; ``tan_width``/``tan_height``
-    are half the sensor's width/height over the focal length. An InputError when part of an
-    image sees the sky."""
-    x, y, h = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, height_m))
+def image_rays(yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float, edge: int = 9) -> np.ndarray:
+    """Rays (east, north, up; not unit length) from each camera through its image border:
+    shape (n, 4 * (edge - 1), 3), the corners and ``edge - 2`` points between them on every
+    side; ``tan_width``/``tan_height`` are half the sensor's width/height over the focal
+    length. An InputError when part of an image sees the sky."""
     fwd, right, up = (np.atleast_2d(a) for a in camera_axes(yaw_deg, pitch_deg, roll_deg))
     t = np.linspace(-1.0, 1.0, edge)[:-1]
     one = np.ones(edge - 1)
@@ -162,6 +159,15 @@ def footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width: float, t
     rays = fwd[:, None, :] + u[None, :, None] * right[:, None, :] + v[None, :, None] * up[:, None, :]
     if np.any(rays[..., 2] >= -1e-9):
         raise InputError("part of the image sees the horizon: the camera is tilted too far for a ground footprint")
+    return rays
+
+
+def footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float,
+               edge: int = 9) -> np.ndarray:
+    """The ground points (east, north) each image's border sees from cameras ``height_m``
+    above a horizontal ground at (x, y): shape (n, 4 * (edge - 1), 2); see ``image_rays``."""
+    x, y, h = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, height_m))
+    rays = image_rays(yaw_deg, pitch_deg, roll_deg, tan_width, tan_height, edge)
     s = h[:, None] / -rays[..., 2]
     return np.stack([x[:, None] + s * rays[..., 0], y[:, None] + s * rays[..., 1]], axis=-1)
 
@@ -170,3 +176,29 @@ def footprint(x: float, y: float, height_m: float, yaw_deg: float, pitch_deg: fl
               tan_width: float, tan_height: float, edge: int = 9) -> np.ndarray:
     """One image's ground border, shape (4 * (edge - 1), 2): see ``footprints``."""
     return footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width, tan_height, edge)[0]
+
+
+#: The files a photo folder is searched for (any case).
+PHOTO_SUFFIXES = (".jpg", ".jpeg", ".tif", ".tiff", ".dng")
+
+
+def read_photos(folder) -> tuple[list[Photo], list[tuple[str, str]]]:
+    """Every photo in ``folder`` (not its subfolders) and the files skipped, each with why
+    (no GPS position, not a readable image). An InputError when the folder has no photo
+    that can be checked."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise InputError(f"{folder} is not a folder of photos; give the folder the flight's photos were copied to")
+    files = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in PHOTO_SUFFIXES)
+    if not files:
+        raise InputError(f"{folder} has no photos ({', '.join(PHOTO_SUFFIXES)}); give the folder of the flight's photos")
+    photos, skipped = [], []
+    for f in files:
+        try:
+            photos.append(read_photo(f))
+        except InputError as exc:
+            skipped.append((f.name, str(exc).split(": ", 1)[-1]))
+    if not photos:
+        why = sorted({w for _, w in skipped})
+        raise InputError(f"none of the {len(files)} photos in {folder} can be checked: {'; '.join(why)}")
+    return photos, skipped

@@ -150,6 +150,23 @@ def _to_dem(utm_epsg: int, crs_wkt: str) -> Transformer:
     return Transformer.from_crs(utm_epsg, CRS.from_wkt(crs_wkt), always_xy=True)
 
 
+def ray_depths(dem: Dem, utm_epsg: int, X, Y, A, dx, dy, iterations: int = 26) -> np.ndarray:
+    """How far below cameras at (X, Y, A) (UTM, AMSL; shape (n, 1)) rays that move (dx, dy)
+    per metre of descent (shape (n, m)) meet the DEM's ground: the depth t where the
+    altitude less t equals the ground at (X + dx t, Y + dy t), by bisection; off the DEM
+    the ground is taken as the one below the camera."""
+    nadir = np.nan_to_num(dem.sample(X.ravel(), Y.ravel(), utm_epsg), nan=float(np.nanmin(dem.data)))[:, None]
+    lo = np.zeros_like(dx)
+    hi = np.broadcast_to(A - float(np.nanmin(dem.data)) + 1.0, dx.shape).copy()
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        gz = dem.sample((X + dx * mid).ravel(), (Y + dy * mid).ravel(), utm_epsg).reshape(mid.shape)
+        above = A - mid > np.where(np.isnan(gz), nadir, gz)
+        lo = np.where(above, mid, lo)
+        hi = np.where(above, hi, mid)
+    return 0.5 * (lo + hi)
+
+
 def ray_footprints(dem: Dem, utm_epsg: int, x, y, alt_amsl, heading_deg, tan_along: float, tan_across: float,
                    edge: int = 4, iterations: int = 26) -> np.ndarray:
     """Each station's footprint on the DEM's ground: rays from the camera (nadir, turned to
@@ -167,17 +184,7 @@ def ray_footprints(dem: Dem, utm_epsg: int, x, y, alt_amsl, heading_deg, tan_alo
     dx = u * tan_along * np.sin(h) + v * tan_across * np.cos(h)
     dy = u * tan_along * np.cos(h) - v * tan_across * np.sin(h)
     X, Y = np.asarray(x, dtype=float)[:, None], np.asarray(y, dtype=float)[:, None]
-    A = np.asarray(alt_amsl, dtype=float)[:, None]
-    nadir = np.nan_to_num(dem.sample(X.ravel(), Y.ravel(), utm_epsg), nan=float(np.nanmin(dem.data)))[:, None]
-    lo = np.zeros_like(dx)
-    hi = np.broadcast_to(A - float(np.nanmin(dem.data)) + 1.0, dx.shape).copy()
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        gz = dem.sample((X + dx * mid).ravel(), (Y + dy * mid).ravel(), utm_epsg).reshape(mid.shape)
-        above = A - mid > np.where(np.isnan(gz), nadir, gz)
-        lo = np.where(above, mid, lo)
-        hi = np.where(above, hi, mid)
-    depth = 0.5 * (lo + hi)
+    depth = ray_depths(dem, utm_epsg, X, Y, np.asarray(alt_amsl, dtype=float)[:, None], dx, dy, iterations)
     return shapely.polygons(np.stack([X + dx * depth, Y + dy * depth], axis=-1))
 
 
