@@ -137,14 +137,16 @@ def heights_above_home(photos, home_ground_m: float | None) -> np.ndarray:
     return out
 
 
-def _attitudes(photos, x, y, convergence_deg):
-    """Grid yaw, pitch and roll of every photo: the gimbal's, else the flight's yaw, else the
-    track's heading."""
+def _attitudes(photos, x, y, convergence_deg, long_side: str):
+    """Grid yaw, pitch and roll of every photo: the gimbal's, else the heading (the flight's
+    yaw, else the track's) turned as the plan turns the camera (a quarter turn when the
+    sensor's long side lies along the strip)."""
     track = _track_heading(x, y)
     flight = np.array([np.nan if p.flight_yaw_deg is None else p.flight_yaw_deg for p in photos], dtype=float)
     heading = np.where(np.isnan(flight), track, (flight - convergence_deg) % 360.0)
     yaw = np.array([np.nan if p.yaw_deg is None else p.yaw_deg for p in photos], dtype=float)
-    yaw = np.where(np.isnan(yaw), heading, (yaw - convergence_deg) % 360.0)
+    turn = 90.0 if long_side == "along" else 0.0
+    yaw = np.where(np.isnan(yaw), (heading + turn) % 360.0, (yaw - convergence_deg) % 360.0)
     pitch = np.array([p.pitch_deg for p in photos], dtype=float)
     roll = np.array([p.roll_deg for p in photos], dtype=float)
     return heading, yaw, pitch, roll
@@ -185,7 +187,7 @@ def check_photos(photos, area, setup, planned_height_m: float, dem=None, home_gr
         raise InputError("no photos to check")
     x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
     above_home = heights_above_home(photos, home_ground_m)
-    heading, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg)
+    heading, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     cam, f = setup.camera, setup.focal_mm
     tw, th = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
     fps, h, slant = _project(area, x, y, above_home, yaw, pitch, roll, tw, th, dem, home_ground_m)
@@ -277,3 +279,24 @@ def planned_vs_taken(result: CheckResult, x, y, strip, base_m: float) -> list[tu
     _, dist = tree.query_nearest(shapely.points(x, y), return_distance=True, all_matches=False)
     taken = dist <= base_m / 2
     return [(int(s), int(np.sum(strip == s)), int(np.sum(taken & (strip == s)))) for s in np.unique(strip)]
+
+
+def reflight_area(result: CheckResult, area):
+    """The gaps as a survey area of their own (in the area's UTM zone), for a plan that flies
+    them alone; None when there is no gap."""
+    from shapely.geometry import MultiPolygon
+
+    from .area import SurveyArea
+
+    polys = [p for g, _ in result.gaps for p in getattr(g, "geoms", [g]) if p.geom_type == "Polygon"]
+    if not polys:
+        return None
+    to_lonlat = area.to_wgs84()
+
+    def fn(xy):
+        lon, lat = to_lonlat.transform(xy[:, 0], xy[:, 1])
+        return np.column_stack([(np.asarray(lon) + 180.0) % 360.0 - 180.0, lat])
+
+    wgs = shapely.transform(MultiPolygon(polys), fn)
+    return SurveyArea.from_geometry(wgs, name=f"{area.name}_reflight", source="the check's gaps",
+                                    utm_epsg=area.utm_epsg)

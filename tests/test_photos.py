@@ -26,11 +26,11 @@ def _xmp(fields: dict, as_elements: bool) -> bytes:
             "</x:xmpmeta>").encode()
 
 
-def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="2026:12:14 10:00:01"):
+def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="2026:12:14 10:00:01", model="M3E"):
     """A small JPEG with DJI-like EXIF (GPS, exposure, focal length, time) and XMP."""
     im = Image.new("RGB", (64, 48), (120, 130, 110))
     exif = Image.Exif()
-    exif[0x010F], exif[0x0110] = "DJI", "M3E"
+    exif[0x010F], exif[0x0110] = "DJI", model
 
     def dms(v):
         v = abs(v)

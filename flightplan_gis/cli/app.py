@@ -11,7 +11,7 @@ import sys
 
 from .. import __version__
 from ..errors import FlightPlanError
-from . import cameras, compare, georef, options, plan
+from . import cameras, check, compare, georef, options, plan
 from .args import EXIT_USAGE, _Parser
 
 
@@ -21,7 +21,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--cameras", action="append", metavar="FILE", help="extra camera file (TOML); repeatable")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
 
-    for command in (cameras, options, georef, plan, compare):
+    for command in (cameras, options, georef, plan, compare, check):
         if hasattr(command, "add_commands"):
             command.add_commands(sub)
         else:

@@ -33,17 +33,22 @@ FIXED_DATE = "2000-01-01T00:00:00.000Z"
 
 
 def write(plan, path, crs: str = "utm", alt_frame: str | None = None) -> None:
+    write_layers(layers(plan, crs, alt_frame), path)
+
+
+def write_layers(named_layers: dict, path) -> None:
+    """Core layers (:class:`.layers.Layer`) into one GeoPackage, each with its description."""
     old = pyogrio.get_gdal_config_option("OGR_CURRENT_DATE")
     pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": FIXED_DATE})
     try:
-        _write(plan, path, crs, alt_frame)
+        _write_layers(named_layers, path)
     finally:
         pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": old})
 
 
-def _write(plan, path, crs: str, alt_frame: str | None) -> None:
+def _write_layers(named_layers: dict, path) -> None:
     try:
-        for name, layer in layers(plan, crs, alt_frame).items():
+        for name, layer in named_layers.items():
             df = frame_of(layer)
             kw = {"geometry_type": layer.geometry_type} if layer.geometry is not None and not len(layer) else {}
             pyogrio.write_dataframe(df, path, layer=name, driver="GPKG", append=False,

@@ -1,0 +1,226 @@
+"""``flightplan check``: a folder of flown photos against the overlap promise; the gaps, why,
+and a plan that flies them again."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ..errors import InputError
+from ..export import FORMATS, parse_formats
+from .args import METRES, PERCENT, POSITIVE_MM, _number, add_area, camera_db, load_area
+
+
+def add_command(sub) -> None:
+    c = sub.add_parser("check", help="check a flight's photos against the overlap promise: gaps, causes, reflight")
+    c.add_argument("photos", metavar="PHOTOS_DIR", help="folder of the flight's photos (JPEG, TIFF, DNG)")
+    add_area(c, positional=False)
+    c.add_argument("--plan", metavar="PLAN.gpkg", help="the plan's GeoPackage: its camera, height and overlaps, "
+                                                       "and the planned-versus-taken count per strip")
+    g = c.add_argument_group("camera and plan (default: from --plan, else the photos' EXIF)")
+    g.add_argument("--camera", help="camera name from `flightplan cameras` (default: the photos' EXIF make and model)")
+    g.add_argument("--focal", type=POSITIVE_MM, help="lens focal length in mm (default: the photos' EXIF)")
+    g.add_argument("--height", type=METRES, help="planned height above ground (m; default: the plan's, else the "
+                                                 "photos' median)")
+    g.add_argument("--forward", type=PERCENT, help="planned forward overlap in %% (default: the plan's, else 80)")
+    g.add_argument("--side", type=PERCENT, help="planned side overlap in %% (default: the plan's, else 60)")
+    t = c.add_argument_group("ground")
+    t.add_argument("--dem", metavar="FILE", help="GeoTIFF DEM: project the footprints onto it (default: level ground "
+                                                 "at the take-off point)")
+    t.add_argument("--home", metavar="LAT,LON", help="take-off point: its ground on the DEM places the photos")
+    t.add_argument("--home-alt", type=_number("home elevation (m)", -500, 9000), metavar="M",
+                   help="take-off point's ground elevation AMSL (m), for photos with GPS altitude only or a DEM")
+    o = c.add_argument_group("output")
+    o.add_argument("--out", metavar="DIR", help="write check.gpkg and check.kml (and the reflight) into DIR")
+    o.add_argument("--reflight", action="store_true", help="also plan a flight over the gaps alone (needs --out)")
+    o.add_argument("--format", default="kml,gpkg,csv",
+                   help=f"reflight outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)")
+    o.add_argument("--json", action="store_true", help="print the verdict as JSON")
+    c.set_defaults(func=cmd_check)
+
+
+def _plan_summary(path) -> dict:
+    """The plan GeoPackage's summary table (key -> text) and its stations."""
+    import pyogrio
+
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"--plan {path} does not exist; give the GeoPackage `flightplan plan` wrote")
+    try:
+        table = pyogrio.read_dataframe(p, layer="plan_summary")
+        st = pyogrio.read_dataframe(p, layer="camera_stations", columns=["strip", "lon", "lat"])
+    except Exception:
+        raise InputError(f"--plan {path} is not a plan GeoPackage (no plan_summary and camera_stations layers); "
+                         "give the .gpkg `flightplan plan` wrote") from None
+    out = dict(zip(table["key"], table["value"]))
+    out["_stations"] = (st["lon"].to_numpy(), st["lat"].to_numpy(), st["strip"].to_numpy())
+    return out
+
+
+def _camera(args, db, photos, plan):
+    """The camera: --camera, else the plan's, else the one the photos' EXIF names."""
+    if args.camera:
+        return db.get(args.camera)
+    if plan:
+        return db.get(plan["camera"])
+    seen = {(p.make, p.model) for p in photos}
+    cams = {db.identify(make, model) for make, model in seen}
+    if None in cams or not cams:
+        names = ", ".join(sorted(f"{m} {n}".strip() or "none" for m, n in seen))
+        raise InputError(f"cannot tell the camera from the photos' EXIF make and model ({names}); give --camera NAME "
+                         "(`flightplan cameras` lists them) or add exif_model to your camera file")
+    if len(cams) > 1:
+        raise InputError(f"the photos come from {len(cams)} cameras ({', '.join(sorted(c.name for c in cams))}); "
+                         "check each camera's photos in a folder of their own")
+    return cams.pop()
+
+
+def _setup(args, photos, plan):
+    import numpy as np
+
+    from ..setup import ImagingSetup
+
+    cam = _camera(args, camera_db(args), photos, plan)
+    focal = args.focal or (float(plan["focal_mm"]) if plan else None)
+    if focal is None:
+        exif = [p.focal_mm for p in photos if p.focal_mm]
+        focal = float(np.median(exif)) if exif else None
+        if focal is not None and len(cam.focal_mm) == 1 and abs(focal - cam.focal_mm[0]) > 0.05 * cam.focal_mm[0]:
+            focal = None  # a fixed lens whose EXIF says otherwise: the database's
+    forward = args.forward if args.forward is not None else float(plan["forward_overlap_pct"]) if plan else 80.0
+    side = args.side if args.side is not None else float(plan["side_overlap_pct"]) if plan else 60.0
+    long_side = plan["long_side"] if plan else "along"
+    return ImagingSetup(camera=cam, focal_mm=cam.resolve_focal(focal), forward=forward / 100.0, side=side / 100.0,
+                        long_side=long_side)
+
+
+def _home_ground(args, area, dem):
+    if args.home_alt is not None:
+        return args.home_alt
+    if args.home:
+        from ..coords import parse_point
+
+        if dem is None:
+            raise InputError("--home places the photos over a DEM: give --dem too, or give --home-alt M")
+        lon, lat = parse_point(args.home)
+        x, y = area.xy([lon], [lat])
+        return float(dem.sample_checked(x, y, area.utm_epsg, "take-off point")[0])
+    return None
+
+
+def _planned_height(args, plan, photos, heights) -> tuple[float, str]:
+    import numpy as np
+
+    if args.height is not None:
+        return args.height, "--height"
+    if plan:
+        return float(plan["height_m"]), "the plan"
+    return float(np.median(heights)), "the photos' median"
+
+
+def run_check(args):
+    """Read, check and (with --out) write; returns the result, its summary and the files."""
+
+    from ..check import check_photos, heights_above_home, planned_vs_taken
+    from ..photos import read_photos
+
+    if args.reflight and not args.out:
+        raise InputError("--reflight writes a plan: give --out DIR too")
+    formats = parse_formats(args.format)
+    area = load_area(args)
+    plan = _plan_summary(args.plan) if args.plan else None
+    photos, skipped = read_photos(args.photos)
+    setup = _setup(args, photos, plan)
+    dem = None
+    if args.dem:
+        from ..terrain import Dem
+
+        dem = Dem.open(args.dem, area.utm, area.utm_epsg)
+    home = _home_ground(args, area, dem)
+    height, height_from = _planned_height(args, plan, photos, heights_above_home(photos, home))
+    result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home)
+    per_strip = None
+    if plan:
+        lon, lat, strip = plan["_stations"]
+        x, y = area.xy(lon, lat)
+        per_strip = planned_vs_taken(result, x, y, strip, setup.at(height).base_m)
+    written = _write(args, result, area, skipped, setup, height, formats) if args.out else []
+    return result, area, skipped, setup, (height, height_from), per_strip, written
+
+
+def _write(args, result, area, skipped, setup, height, formats):
+    from ..atomic import staged
+    from ..check import reflight_area
+    from ..export import write_outputs
+    from ..export.check import layers, write_kml
+    from ..export.gpkg import write_layers
+    from ..plan import PlanSettings, plan_survey
+
+    out = Path(args.out)
+    finals = [out / "check.gpkg", out / "check.kml"]
+    written = list(finals)
+    with staged(finals) as (gpkg, kml):
+        write_layers(layers(result, area, skipped), gpkg)
+        write_kml(result, area, kml)
+        if args.reflight:
+            gaps = reflight_area(result, area)
+            if gaps is not None:
+                again = plan_survey(gaps, setup, PlanSettings(height_m=height, long_side=setup.long_side))
+                written += write_outputs(again, out, formats)
+    return written
+
+
+def format_verdict(result, area, skipped, setup, height, per_strip) -> str:
+    from ..export.check import summary
+
+    s = summary(result, area, skipped)
+    h, h_from = height
+    lines = [
+        f"Survey area   {area.name}: {s['area_m2']:,.0f} m² ({s['area_m2'] / 1e4:.2f} ha), UTM EPSG:{area.utm_epsg}",
+        f"Camera        {setup.camera.name}, {setup.focal_mm:g} mm; planned {h:.1f} m above ground ({h_from}), "
+        f"GSD {s['planned_gsd_cm']:.2f} cm",
+        f"Photos        {s['photos']} read, {s['skipped']} skipped, {s['usable']} usable, "
+        f"{s['outside_area']} outside the area, {s['strips']} strips flown",
+        f"Flagged       {s['too_high']} too high (> {110:.0f} % of the height), {s['tilted']} tilted (> 10 deg), "
+        f"{s['blurred']} blurred (> {1.2 * setup.blur_px:.2f} px)",
+        f"GSD           median {s['gsd_cm_median']:.2f} cm, worst {s['gsd_cm_max']:.2f} cm "
+        f"(planned {s['planned_gsd_cm']:.2f}); blur worst {s['blur_px_max']:.2f} px",
+        f"Promise       {s['forward_images']} photos of one strip and {s['side_strips']} strips: kept on "
+        f"{s['promised_pct']:.2f} % of the area",
+    ]
+    if result.gaps:
+        by = ", ".join(f"{c} {m:,.0f} m²" for c, m in s["gap_m2_by_cause"].items())
+        lines.append(f"Gaps          {s['gaps']}, {s['gap_m2']:,.0f} m²: {by}")
+    else:
+        lines.append("Gaps          none")
+    if per_strip:
+        short = [(st, n, t) for st, n, t in per_strip if t < n]
+        lines.append(f"Plan          {sum(n for _, n, _ in per_strip)} stations planned, "
+                     f"{sum(t for _, _, t in per_strip)} taken; " +
+                     ("every strip complete" if not short else
+                      "short: " + ", ".join(f"strip {st} {t}/{n}" for st, n, t in short)))
+    return "\n".join(lines)
+
+
+def cmd_check(args) -> int:
+    result, area, skipped, setup, height, per_strip, written = run_check(args)
+    if args.json:
+        from ..export.check import summary
+
+        out = summary(result, area, skipped)
+        out["gap_polygons"] = [{"cause": c, "area_m2": round(g.area, 1)} for g, c in result.gaps]
+        if per_strip:
+            out["per_strip"] = [{"strip": s, "planned": n, "taken": t} for s, n, t in per_strip]
+        out["skipped_files"] = [{"file": f, "why": w} for f, w in skipped]
+        out["outputs"] = [str(w) for w in written]
+        print(json.dumps(out, indent=2))
+    else:
+        print(format_verdict(result, area, skipped, setup, height, per_strip))
+        for w in written:
+            print(f"wrote {w}")
+    for f, why in skipped:
+        print(f"flightplan: warning: skipped {f}: {why}", file=sys.stderr)
+    if args.reflight and not result.gaps:
+        print("flightplan: note: no gaps, no reflight to plan", file=sys.stderr)
+    return 0

@@ -1,0 +1,130 @@
+"""The check's outputs: its layers (core: numpy and shapely), ``check.gpkg`` (through
+:mod:`.gpkg`) and ``check.kml`` for Google Earth (simplekml).
+
+Layers: ``photo_footprints`` (each photo's ground footprint as flown, with its file, time,
+strip, height, GSD, blur, tilt and flags), ``photo_centres`` (where each was taken), ``gaps``
+(where the promise is not kept, with the cause and area) and the non-spatial
+``check_summary`` (key, value). CRS: the area's UTM zone.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+from .layers import Layer
+
+
+def _name(path: str) -> str:
+    return Path(path).name
+
+
+def summary(result, area, skipped=()) -> dict:
+    """The verdict in numbers, the keys of ``--json`` and the ``check_summary`` table."""
+    r = result
+    causes = sorted({c for _, cause in r.gaps for c in cause.split(", ")})
+    return {
+        "area_name": area.name,
+        "area_m2": round(area.area_m2, 1),
+        "photos": len(r.photos),
+        "skipped": len(skipped),
+        "usable": int(r.usable.sum()),
+        "too_high": int(sum("too_high" in f for f in r.flags)),
+        "tilted": int(sum("tilted" in f for f in r.flags)),
+        "blurred": int(sum("blurred" in f for f in r.flags)),
+        "outside_area": r.outside,
+        "strips": int(len(np.unique(r.strip))),
+        "promised_pct": round(100.0 * r.promised, 2),
+        "forward_images": r.forward_views,
+        "side_strips": r.side_views,
+        "gaps": len(r.gaps),
+        "gap_m2": round(r.gap_area_m2(), 1),
+        "gap_m2_by_cause": {c: round(r.gap_area_m2(c), 1) for c in causes},
+        "planned_height_m": round(r.planned_height_m, 2),
+        "planned_gsd_cm": round(100.0 * r.planned_gsd_m, 3),
+        "gsd_cm_median": round(100.0 * float(np.median(r.gsd_m)), 3),
+        "gsd_cm_max": round(100.0 * float(np.max(r.gsd_m)), 3),
+        "blur_px_max": round(float(np.max(r.blur_px)), 3),
+        "height_m_median": round(float(np.median(r.height_m)), 2),
+    }
+
+
+def layers(result, area, skipped=()) -> dict[str, Layer]:
+    r = result
+    crs = f"EPSG:{area.utm_epsg}"
+    attrs = {
+        "file": np.array([_name(p.path) for p in r.photos], dtype=object),
+        "time": np.array([p.time.isoformat() if p.time else "" for p in r.photos], dtype=object),
+        "strip": r.strip.astype("int32"),
+        "lon": np.array([p.lon for p in r.photos]),
+        "lat": np.array([p.lat for p in r.photos]),
+        "height_m": np.round(r.height_m, 3),
+        "gsd_cm": np.round(r.gsd_m * 100, 4),
+        "blur_px": np.round(r.blur_px, 3),
+        "tilt_deg": np.round(r.tilt_deg, 2),
+        "exposure_s": np.array([p.exposure_s if p.exposure_s else np.nan for p in r.photos]),
+        "faults": np.array([", ".join(f) for f in r.flags], dtype=object),
+        "usable": r.usable.astype("int32"),
+        "in_area": r.inside.astype("int32"),
+    }
+    gaps = [g for g, _ in r.gaps]
+    s = summary(r, area, skipped)
+    return {
+        "photo_footprints": Layer("photo_footprints", attrs, np.asarray(r.footprints, dtype=object), crs, "Polygon",
+                                  "Each photo's ground footprint as flown (through its gimbal's attitude), with its "
+                                  "height above ground, GSD, motion blur, tilt and why it cannot serve the plan"),
+        "photo_centres": Layer("photo_centres", dict(attrs), shapely.points(r.x, r.y), crs, "Point",
+                               "Where each photo was taken (EXIF GPS)"),
+        "gaps": Layer("gaps", {"cause": np.array([c for _, c in r.gaps], dtype=object),
+                               "area_m2": np.round(np.array([g.area for g in gaps], dtype=float), 2)},
+                      np.array(gaps, dtype=object), crs, "Polygon",
+                      f"Where the area is not seen by {r.forward_views} photos of one strip and from "
+                      f"{r.side_views} strips, and why"),
+        "check_summary": Layer("check_summary", {"key": np.array(list(s), dtype=object),
+                                                 "value": np.array([str(v) for v in s.values()], dtype=object)},
+                               None, None, None, "The check's verdict in numbers"),
+    }
+
+
+def write_kml(result, area, path) -> None:
+    """Google Earth: the area, the gaps (red, with their cause), the flagged photos'
+    footprints (orange) and every photo's position (its balloon: file, strip, height, GSD,
+    blur, tilt and flags)."""
+    import simplekml
+    import simplekml.base
+
+    from .kml import _clamped_polygon, _style, schema_order
+
+    simplekml.base.Kmlable._globalid = 0
+    r = result
+    s = summary(r, area)
+    doc = simplekml.Kml(name=f"Photo check: {area.name}")
+    doc.document.description = (f"{s['photos']} photos, {s['usable']} usable; the promise kept on "
+                                f"{s['promised_pct']:.1f} % of the area; {s['gaps']} gap(s), {s['gap_m2']:,.0f} m²")
+    st = {"area": _style("ff00ffff", 2.5, "2200ffff"), "gap": _style("ff0000ff", 2.0, "990000ff"),
+          "flagged": _style("ff00a5ff", 1.5, "3300a5ff"), "fp": _style("9900ff00", 0.8, "0000ff00"),
+          "photo": _style("ffffffff", 1.0, icon_scale=0.5), "bad": _style("ff0000ff", 1.0, icon_scale=0.7)}
+    for sty in st.values():
+        doc.document.styles.append(sty)
+    f_area = doc.newfolder(name="Survey area")
+    for poly in getattr(area.wgs84, "geoms", [area.wgs84]):
+        _clamped_polygon(f_area, area.name, [poly.exterior.coords, *(x.coords for x in poly.interiors)], st["area"])
+    f_gap = doc.newfolder(name="Gaps")
+    for g, cause in r.gaps:
+        for poly in getattr(g, "geoms", [g]):
+            rings = [np.column_stack(area.lonlat(*np.asarray(x.coords).T)) for x in [poly.exterior, *poly.interiors]]
+            _clamped_polygon(f_gap, f"gap: {cause} ({poly.area:,.0f} m²)", rings, st["gap"])
+    f_fp = doc.newfolder(name="Flagged footprints")
+    for i in np.flatnonzero(~r.usable):
+        ring = np.column_stack(area.lonlat(*np.asarray(r.footprints[i].exterior.coords).T))
+        _clamped_polygon(f_fp, f"{_name(r.photos[i].path)}: {', '.join(r.flags[i])}", [ring], st["flagged"])
+    f_ph = doc.newfolder(name="Photos")
+    for i, p in enumerate(r.photos):
+        pt = f_ph.newpoint(name=_name(p.path), coords=[(p.lon, p.lat)])
+        pt.description = (f"strip {r.strip[i]}, {r.height_m[i]:.1f} m above ground, GSD {100 * r.gsd_m[i]:.2f} cm, "
+                          f"blur {r.blur_px[i]:.2f} px, tilt {r.tilt_deg[i]:.1f} deg"
+                          + (f"; {', '.join(r.flags[i])}" if r.flags[i] else ""))
+        pt.style = st["bad"] if r.flags[i] else st["photo"]
+    Path(path).write_text(schema_order(doc.kml(format=False)), encoding="utf-8")
