@@ -96,3 +96,45 @@ def test_gaps_and_their_causes(flown):
         assert all(g.distance(at[cause]) < plan.geometry.footprint_along_m for g in gaps), cause
     flagged = {p.path.split("/")[-1]: f for p, f in zip(res.photos, res.flags) if f}
     assert {int(n[1:5]) for n in flagged} == set(high) | set(tilted) | set(blurred)
+
+
+def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
+    """A terrain-following plan over the hill, flown as photos that carry only the height
+    above the take-off point: placed over the DEM from the take-off point's ground, their
+    footprints equal tests/raycast.py's independent ray cast, and the plan keeps the promise."""
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.camera import CameraDatabase
+    from flightplan_gis.setup import ImagingSetup
+    from flightplan_gis.terrain import Dem
+    from tests import raycast
+    from tests.conftest import SAMPLES
+
+    hill = SurveyArea.read(SAMPLES / "hill_site.geojson")
+    dem = Dem.open(SAMPLES / "hill_dem.tif", hill.utm, hill.utm_epsg)
+    c = hill.utm.centroid
+    home = tuple(float(v[0]) for v in hill.lonlat([c.x - 200], [c.y - 150]))
+    setup = ImagingSetup(CameraDatabase.load().get("DJI Mavic 3 Enterprise"), 12.29, long_side="across")
+    plan = plan_survey(hill, setup, PlanSettings(height_m=60, dem=dem, terrain="follow", home_lonlat=home,
+                                                 long_side="across"))
+    st = plan.stations
+    photos = []
+    for i in range(len(st)):
+        fields = {"RelativeAltitude": f"{st.alt_rel_home_m[i]:+.3f}", "GimbalPitchDegree": "-90.0",
+                  "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.3f}"}
+        when = (dt.datetime(2026, 12, 14, 9) + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S")
+        photos.append(read_photo(write_photo(tmp_path / f"P{i:04d}.jpg", float(st.lat[i]), float(st.lon[i]),
+                                             _xmp(fields, i % 2 == 0), 1 / 2000, when=when)))
+    res = check_photos(photos, hill, setup, 60.0, dem=dem, home_ground_m=plan.home_ground_m)
+    assert res.usable.all() and res.promised > 0.995
+    assert np.allclose(res.height_m, 60.0, atol=setup.at(60.0).footprint_along_m * 0.2)
+    grid = raycast.from_raster(SAMPLES / "hill_dem.tif", hill.utm_epsg)
+    cam = setup.camera
+    order = np.argsort([p.path for p in res.photos])  # the photos in station order
+    grid_heading = (st.heading_deg - hill.convergence_at(st.lon, st.lat)) % 360.0
+    # long side across the strip: the image's height lies along it
+    theirs = raycast.footprints(st.x, st.y, st.alt_amsl_m, grid_heading, cam.sensor_height_mm / 2 / 12.29,
+                                cam.sensor_width_mm / 2 / 12.29, grid)
+    ours = res.footprints[order]
+    off = shapely.area(shapely.symmetric_difference(ours, theirs)) / shapely.area(theirs)
+    assert off.max() < 0.005, off.max()
+
