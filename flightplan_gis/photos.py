@@ -31,7 +31,9 @@ from .errors import InputError
 
 DJI_NS = "http://www.dji.com/drone-dji/1.0/"
 RDF_NS = "http://www.w3.org/1999/02/22-rdf-syntax-ns#"
-#: XMP sits in the file's first segments; no more is read than this.
+#: XMP sits in the file's first segments: the first read takes this much, and reads on (to
+#: HEADER_BYTES at most) only while an XMP packet has begun and not ended.
+FIRST_BYTES = 64 * 1024
 HEADER_BYTES = 512 * 1024
 
 
@@ -102,7 +104,9 @@ def read_photo(path) -> Photo:
 
     path = Path(path)
     with open(path, "rb") as fh:
-        head = fh.read(HEADER_BYTES)
+        head = fh.read(FIRST_BYTES)
+        if b"<x:xmpmeta" in head and b"</x:xmpmeta>" not in head:
+            head += fh.read(HEADER_BYTES - FIRST_BYTES)
     try:
         with Image.open(path) as im:  # reads the header, not the pixels
             exif = im.getexif()

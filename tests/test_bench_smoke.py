@@ -15,3 +15,14 @@ def test_bench_smoke():
     assert int(row[2]) > 10000  # stations planned
     assert float(row[-1]) == 1.0  # promised: the overlap promise kept at scale too
     assert lines[-1].startswith("peak memory:")
+
+
+def test_bench_check_smoke():
+    """The photo check's benchmark at 200 photos: every stage reported, the promise kept."""
+    r = subprocess.run([sys.executable, str(ROOT / "bench" / "bench_check.py"), "--smoke"], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert "promise kept on 100.00 %" in lines[0] and 150 < int(lines[0].split()[0]) < 260
+    assert [ln.split()[0] for ln in lines[2:]] == ["read", "check", "write", "all"]
+    assert float(lines[-1].split()[-1]) == 1.0

@@ -1,0 +1,99 @@
+"""How fast ``flightplan check`` reads and checks a flight's photos.
+
+A plan of about 2,000 stations is flown as DJI-like JPEGs (EXIF GPS, DJI XMP), each file
+padded to a camera's size (12 MB, sparse on disk) so that reading only the header shows;
+then the photos are read (``read_photos``) and checked (``check_photos``), and the outputs
+written. Prints photos per second for each stage and each stage's share of the whole, all
+measured in this run. ``--photos N`` changes the size; ``--smoke`` runs 200.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from flightplan_gis.area import SurveyArea  # noqa: E402
+from flightplan_gis.camera import CameraDatabase  # noqa: E402
+from flightplan_gis.check import check_photos  # noqa: E402
+from flightplan_gis.photos import read_photos  # noqa: E402
+from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
+from flightplan_gis.setup import ImagingSetup  # noqa: E402
+
+FILE_BYTES = 12 * 1024 * 1024
+
+
+def photo_set(folder: Path, n: int):
+    """Photos of a plan over the paddock sample, at the height that gives about ``n``."""
+    from PIL import Image
+
+    area = SurveyArea.read(ROOT / "sample_areas" / "paddock_with_dam.geojson")
+    setup = ImagingSetup(CameraDatabase.load().get("DJI Mavic 3 Enterprise"), 12.29, long_side="across")
+    height = 80.0 * (230.0 / n) ** 0.5  # images grow as 1 / height²
+    plan = plan_survey(area, setup, PlanSettings(height_m=height, long_side="across"))
+    height *= (plan.images / n) ** 0.5
+    plan = plan_survey(area, setup, PlanSettings(height_m=height, long_side="across"))
+    st = plan.stations
+    t0 = dt.datetime(2026, 12, 14, 9)
+    for i in range(len(st)):
+        exif = Image.Exif()
+        exif[0x010F], exif[0x0110] = "DJI", "M3E"
+
+        def dms(v):
+            v = abs(v)
+            d, m = int(v), int((v - int(v)) * 60)
+            return (float(d), float(m), (v - d - m / 60) * 3600)
+
+        exif[0x8825] = {1: "S", 2: dms(st.lat[i]), 3: "E", 4: dms(st.lon[i]), 5: 0, 6: 150.0}
+        exif[0x8769] = {0x829A: 1 / 2000, 0x920A: 12.29,
+                        0x9003: (t0 + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S")}
+        xmp = (f'<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">'
+               f'<rdf:Description xmlns:drone-dji="http://www.dji.com/drone-dji/1.0/" '
+               f'drone-dji:RelativeAltitude="+{height:.2f}" drone-dji:GimbalPitchDegree="-90.0" '
+               f'drone-dji:GimbalRollDegree="0.0" drone-dji:GimbalYawDegree="{(st.heading_deg[i] + 180) % 360 - 180:.2f}"/>'
+               "</rdf:RDF></x:xmpmeta>").encode()
+        path = folder / f"DJI_{i:05d}.JPG"
+        Image.new("RGB", (64, 48), (100, 120, 90)).save(path, exif=exif, xmp=xmp)
+        os.truncate(path, FILE_BYTES)  # a camera-sized file; the padding is never read
+    return area, setup, height, len(st)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--photos", type=int, default=2000)
+    ap.add_argument("--smoke", action="store_true")
+    a = ap.parse_args()
+    n = 200 if a.smoke else a.photos
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp) / "photos"
+        folder.mkdir()
+        area, setup, height, count = photo_set(folder, n)
+        t0 = time.perf_counter()
+        photos, skipped = read_photos(folder)
+        t1 = time.perf_counter()
+        res = check_photos(photos, area, setup, height)
+        t2 = time.perf_counter()
+        from flightplan_gis.export.check import layers, write_kml
+        from flightplan_gis.export.gpkg import write_layers
+
+        write_layers(layers(res, area), Path(tmp) / "check.gpkg")
+        write_kml(res, area, Path(tmp) / "check.kml")
+        t3 = time.perf_counter()
+    total = t3 - t0
+    print(f"{count} photos of {FILE_BYTES / 2**20:.0f} MB, {len(skipped)} skipped; promise kept on "
+          f"{100 * res.promised:.2f} %")
+    print(f"{'stage':8s} {'photos/s':>9s} {'share':>6s}")
+    for name, dt_s in (("read", t1 - t0), ("check", t2 - t1), ("write", t3 - t2), ("all", total)):
+        print(f"{name:8s} {count / dt_s:9.0f} {dt_s / total:6.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
