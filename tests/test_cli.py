@@ -143,3 +143,17 @@ def test_json_is_the_librarys_typed_summary(db):
     assert isinstance(s, PlanSummary) and isinstance(s.coverage, Coverage)
     assert json.loads(r.stdout) == json.loads(json.dumps(s.to_dict()))
     assert "gap_m2" not in s.coverage.to_dict() and "ground_forward_min" not in s.coverage.to_dict()  # not applicable
+
+
+def test_a_reader_that_leaves_early_is_not_an_error():
+    """``flightplan plan ... | head -1``: exit 0 and no error line (the broken pipe used to
+    be reported as "cannot write ... nothing was written", exit 2)."""
+    import subprocess
+    import sys
+
+    p = subprocess.Popen([sys.executable, "-m", "flightplan_gis.cli", "options", "--size", "100x100", "--camera",
+                          "Canon EOS 6D", "--focal", "24", "--min-height", "20"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()  # before the command (still starting) prints anything
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=120) == 0 and "error" not in err, err

@@ -68,6 +68,11 @@ def main(argv=None) -> int:
     except FlightPlanError as exc:
         print(f"flightplan: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:  # the reader of our output left (``| head``): not an error of the run
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error at exit
+        return 0
     except OSError as exc:  # a full disk, a vanished folder: the run wrote nothing
         where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
         print(f"flightplan: error: cannot write{where}: {exc.strerror or exc}; nothing was written", file=sys.stderr)
@@ -75,5 +80,3 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("flightplan: interrupted; no output was written", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        return 0
