@@ -120,8 +120,8 @@ def _planned_height(args, plan, photos, heights) -> tuple[float, str]:
 
 
 def run_check(args):
-    """Read, check and (with --out) write; returns the result, its summary and the files."""
-
+    """Read, check and (with --out) write: the result, the area, the skipped files, the
+    setup, the planned height and its source, planned-versus-taken, the files, the reflight."""
     from ..check import check_photos, heights_above_home, planned_vs_taken
     from ..photos import read_photos
 
@@ -145,8 +145,8 @@ def run_check(args):
         lon, lat, strip = plan["_stations"]
         x, y = area.xy(lon, lat)
         per_strip = planned_vs_taken(result, x, y, strip, setup.at(height).base_m)
-    written = _write(args, result, area, skipped, setup, height, formats) if args.out else []
-    return result, area, skipped, setup, (height, height_from), per_strip, written
+    written, again = _write(args, result, area, skipped, setup, height, formats) if args.out else ([], None)
+    return result, area, skipped, setup, (height, height_from), per_strip, written, again
 
 
 def _write(args, result, area, skipped, setup, height, formats):
@@ -159,7 +159,7 @@ def _write(args, result, area, skipped, setup, height, formats):
 
     out = Path(args.out)
     finals = [out / "check.gpkg", out / "check.kml"]
-    written = list(finals)
+    written, again = list(finals), None
     with staged(finals) as (gpkg, kml):
         write_layers(layers(result, area, skipped), gpkg)
         write_kml(result, area, kml)
@@ -168,10 +168,10 @@ def _write(args, result, area, skipped, setup, height, formats):
             if gaps is not None:
                 again = plan_survey(gaps, setup, PlanSettings(height_m=height, long_side=setup.long_side))
                 written += write_outputs(again, out, formats)
-    return written
+    return written, again
 
 
-def format_verdict(result, area, skipped, setup, height, per_strip) -> str:
+def format_verdict(result, area, skipped, setup, height, per_strip, again=None) -> str:
     from ..export.check import summary
 
     s = summary(result, area, skipped)
@@ -200,11 +200,14 @@ def format_verdict(result, area, skipped, setup, height, per_strip) -> str:
                      f"{sum(t for _, _, t in per_strip)} taken; " +
                      ("every strip complete" if not short else
                       "short: " + ", ".join(f"strip {st} {t}/{n}" for st, n, t in short)))
+    if again is not None:
+        lines.append(f"Reflight      {again.images} images on {again.strips} strips over the gaps, "
+                     f"{again.flight_time_s / 60:.1f} min, promise kept on {100 * again.coverage.promised:.1f} % of them")
     return "\n".join(lines)
 
 
 def cmd_check(args) -> int:
-    result, area, skipped, setup, height, per_strip, written = run_check(args)
+    result, area, skipped, setup, height, per_strip, written, again = run_check(args)
     if args.json:
         from ..export.check import summary
 
@@ -214,9 +217,13 @@ def cmd_check(args) -> int:
             out["per_strip"] = [{"strip": s, "planned": n, "taken": t} for s, n, t in per_strip]
         out["skipped_files"] = [{"file": f, "why": w} for f, w in skipped]
         out["outputs"] = [str(w) for w in written]
+        if again is not None:
+            out["reflight"] = {"images": again.images, "strips": again.strips,
+                               "flight_time_min": round(again.flight_time_s / 60, 2),
+                               "promised_pct": round(100 * again.coverage.promised, 2)}
         print(json.dumps(out, indent=2))
     else:
-        print(format_verdict(result, area, skipped, setup, height, per_strip))
+        print(format_verdict(result, area, skipped, setup, height, per_strip, again))
         for w in written:
             print(f"wrote {w}")
     for f, why in skipped:

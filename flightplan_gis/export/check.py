@@ -1,7 +1,7 @@
 """The check's outputs: its layers (core: numpy and shapely), ``check.gpkg`` (through
 :mod:`.gpkg`) and ``check.kml`` for Google Earth (simplekml).
 
-Layers: ``photo_footprints`` (each photo's ground footprint as flown, with its file, time,
+Layers: ``survey_area``, ``photo_footprints`` (each photo's ground footprint as flown, with its file, time,
 strip, height, GSD, blur, tilt and flags), ``photo_centres`` (where each was taken), ``gaps``
 (where the promise is not kept, with the cause and area) and the non-spatial
 ``check_summary`` (key, value). CRS: the area's UTM zone.
@@ -72,6 +72,8 @@ def layers(result, area, skipped=()) -> dict[str, Layer]:
     gaps = [g for g, _ in r.gaps]
     s = summary(r, area, skipped)
     return {
+        "survey_area": Layer("survey_area", {"name": np.array([area.name], dtype=object)},
+                             np.array([area.utm], dtype=object), crs, "MultiPolygon", "The survey area checked"),
         "photo_footprints": Layer("photo_footprints", attrs, np.asarray(r.footprints, dtype=object), crs, "Polygon",
                                   "Each photo's ground footprint as flown (through its gimbal's attitude), with its "
                                   "height above ground, GSD, motion blur, tilt and why it cannot serve the plan"),
