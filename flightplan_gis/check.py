@@ -119,6 +119,31 @@ def _strips(x, y, heading) -> np.ndarray:
     return np.concatenate([[1], 1 + np.cumsum(new)]).astype(int)
 
 
+def camera_of(db, photos, hint: str = "--camera NAME"):
+    """The database's camera that the photos' EXIF make and model name (``exif_model``); an
+    InputError when it names none, or several."""
+    seen = {(p.make, p.model) for p in photos}
+    cams = {db.identify(make, model) for make, model in seen}
+    if None in cams or not cams:
+        names = ", ".join(sorted(f"{m} {n}".strip() or "none" for m, n in seen))
+        raise InputError(f"cannot tell the camera from the photos' EXIF make and model ({names}); give {hint} "
+                         "(`flightplan cameras` lists them) or add exif_model to your camera file")
+    if len(cams) > 1:
+        raise InputError(f"the photos come from {len(cams)} cameras ({', '.join(sorted(c.name for c in cams))}); "
+                         "check each camera's photos in a folder of their own")
+    return cams.pop()
+
+
+def focal_of(camera, photos) -> float:
+    """The lens: the photos' EXIF focal length (their median), unless the camera has one
+    fixed lens that the EXIF does not match within 5 % (then the database's)."""
+    exif = [p.focal_mm for p in photos if p.focal_mm]
+    focal = float(np.median(exif)) if exif else None
+    if focal is not None and len(camera.focal_mm) == 1 and abs(focal - camera.focal_mm[0]) > 0.05 * camera.focal_mm[0]:
+        focal = None
+    return camera.resolve_focal(focal)
+
+
 def heights_above_home(photos, home_ground_m: float | None) -> np.ndarray:
     """Each photo's height above the take-off point: DJI's RelativeAltitude, else the EXIF
     GPS altitude less the take-off point's ground. An InputError names the first photo that

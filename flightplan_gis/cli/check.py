@@ -58,41 +58,19 @@ def _plan_summary(path) -> dict:
     return out
 
 
-def _camera(args, db, photos, plan):
-    """The camera: --camera, else the plan's, else the one the photos' EXIF names."""
-    if args.camera:
-        return db.get(args.camera)
-    if plan:
-        return db.get(plan["camera"])
-    seen = {(p.make, p.model) for p in photos}
-    cams = {db.identify(make, model) for make, model in seen}
-    if None in cams or not cams:
-        names = ", ".join(sorted(f"{m} {n}".strip() or "none" for m, n in seen))
-        raise InputError(f"cannot tell the camera from the photos' EXIF make and model ({names}); give --camera NAME "
-                         "(`flightplan cameras` lists them) or add exif_model to your camera file")
-    if len(cams) > 1:
-        raise InputError(f"the photos come from {len(cams)} cameras ({', '.join(sorted(c.name for c in cams))}); "
-                         "check each camera's photos in a folder of their own")
-    return cams.pop()
-
-
 def _setup(args, photos, plan):
-    import numpy as np
-
+    """The camera (--camera, the plan's, else the photos' EXIF), lens and overlaps."""
+    from ..check import camera_of, focal_of
     from ..setup import ImagingSetup
 
-    cam = _camera(args, camera_db(args), photos, plan)
-    focal = args.focal or (float(plan["focal_mm"]) if plan else None)
-    if focal is None:
-        exif = [p.focal_mm for p in photos if p.focal_mm]
-        focal = float(np.median(exif)) if exif else None
-        if focal is not None and len(cam.focal_mm) == 1 and abs(focal - cam.focal_mm[0]) > 0.05 * cam.focal_mm[0]:
-            focal = None  # a fixed lens whose EXIF says otherwise: the database's
+    db = camera_db(args)
+    cam = db.get(args.camera) if args.camera else db.get(plan["camera"]) if plan else camera_of(db, photos)
+    focal = cam.resolve_focal(args.focal) if args.focal else (
+        cam.resolve_focal(float(plan["focal_mm"])) if plan else focal_of(cam, photos))
     forward = args.forward if args.forward is not None else float(plan["forward_overlap_pct"]) if plan else 80.0
     side = args.side if args.side is not None else float(plan["side_overlap_pct"]) if plan else 60.0
     long_side = plan["long_side"] if plan else "along"
-    return ImagingSetup(camera=cam, focal_mm=cam.resolve_focal(focal), forward=forward / 100.0, side=side / 100.0,
-                        long_side=long_side)
+    return ImagingSetup(camera=cam, focal_mm=focal, forward=forward / 100.0, side=side / 100.0, long_side=long_side)
 
 
 def _home_ground(args, area, dem):
