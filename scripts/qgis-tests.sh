@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Run the QGIS plugin tests in QGIS's own Python (/usr/bin/python3), never in the project's
 # venv: a clean environment with the system's packages, plus a private folder holding only
-# the test runner (pytest) and the plugin's one missing dependency (shapely 2), fetched by
-# the venv's pip. Without QGIS's bindings the tests are skipped with the reason; under
+# the test runner (pytest) and the plugin's missing dependencies (shapely 2; defusedxml for
+# the photo check), fetched by the venv's pip. Without QGIS's bindings the tests are skipped with the reason; under
 # CI=true that is a failure.
 set -u
 PY=${SYSTEM_PYTHON:-/usr/bin/python3}
@@ -15,15 +15,17 @@ if ! env -i PATH=/usr/bin:/bin QT_QPA_PLATFORM=offscreen "$PY" -I -c "import qgi
     echo "$msg" >&2
     exit 0
 fi
-if [ ! -f "$DEPS/.ok" ]; then
+REQS="pytest pluggy iniconfig packaging pygments shapely>=2,<3 defusedxml>=0.7"
+if [ "$(cat "$DEPS/.ok" 2>/dev/null)" != "$REQS" ]; then
     rm -rf "$DEPS"
+    # shellcheck disable=SC2086  # REQS is a list of requirements
     if ! "$VENV_PY" -m pip install --quiet --disable-pip-version-check --only-binary :all: --no-deps --target "$DEPS" \
-            pytest pluggy iniconfig packaging pygments "shapely>=2,<3" >build/qgis-test-deps.log 2>&1; then
+            $REQS >build/qgis-test-deps.log 2>&1; then
         cat build/qgis-test-deps.log >&2
         echo "qgis-tests: pip could not fetch pytest and shapely for QGIS's Python (see above)" >&2
         exit 1
     fi
-    touch "$DEPS/.ok"
+    echo "$REQS" >"$DEPS/.ok"
 fi
 echo "QGIS plugin tests in $PY (system packages + $DEPS)"
 exec env -i PATH=/usr/bin:/bin HOME="${HOME:-/tmp}" QT_QPA_PLATFORM=offscreen ${CI:+CI=$CI} \

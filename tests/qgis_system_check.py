@@ -29,7 +29,7 @@ plugin = flightplan_qgis.classFactory(None)
 plugin.initProcessing()
 reg = QgsApplication.processingRegistry()
 out["before"] = sorted(a.id() for a in reg.providerById("flightplan").algorithms())
-res = processing.run("flightplan:install_dependencies", {"WHEELS": wheels, "KML": False})
+res = processing.run("flightplan:install_dependencies", {"WHEELS": wheels, "KML": False, "PHOTO_CHECK": False})
 out["folder"] = res["FOLDER"]
 out["after"] = sorted(a.id() for a in reg.providerById("flightplan").algorithms())
 import shapely  # noqa: E402

@@ -72,8 +72,8 @@ def test_provider_and_algorithms_registered(qgis):
     prov = reg.providerById("flightplan")
     assert prov is not None
     ids = sorted(a.id() for a in prov.algorithms())
-    assert ids == ["flightplan:flight_options", "flightplan:georef_budget", "flightplan:install_dependencies",
-                   "flightplan:plan_survey", "flightplan:survey_report"]
+    assert ids == ["flightplan:check_photos", "flightplan:flight_options", "flightplan:georef_budget",
+                   "flightplan:install_dependencies", "flightplan:plan_survey", "flightplan:survey_report"]
 
 
 def read_layer(path):
@@ -232,7 +232,7 @@ def test_missing_dependency_leaves_only_the_installer(qgis, monkeypatch):
     assert [a.id() for a in prov.algorithms()] == ["flightplan:install_dependencies"]
     monkeypatch.undo()
     prov.refreshAlgorithms()
-    assert len(prov.algorithms()) == 5
+    assert len(prov.algorithms()) == 6
 
 
 def test_selected_features_only(qgis, tmp_path, db):
@@ -475,3 +475,75 @@ def test_library_warnings_reach_the_feedback_log(qgis, tmp_path):
         "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 130,
         "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:"}, feedback=log)
     assert any("above 120 m" in w for w in log.warnings), log.warnings
+
+
+def _dji_jpeg(path, lat, lon, rel_alt, yaw, when):
+    """A JPEG with a DJI drone's EXIF (Pillow, QGIS's own 9.4) and its XMP packet put in an
+    APP1 segment by hand (that Pillow cannot write XMP into a JPEG)."""
+    import io
+
+    from PIL import Image
+
+    def dms(v):
+        v = abs(v)
+        d, m = int(v), int((v - int(v)) * 60)
+        return (float(d), float(m), (v - d - m / 60) * 3600)
+
+    exif = Image.Exif()
+    exif[0x010F], exif[0x0110] = "DJI", "M3E"
+    exif[0x8825] = {1: "S" if lat < 0 else "N", 2: dms(lat), 3: "E", 4: dms(lon), 5: 0, 6: 150.0}
+    exif[0x8769] = {0x829A: 1 / 2000, 0x920A: 12.29, 0x9003: when}
+    buf = io.BytesIO()
+    Image.new("RGB", (64, 48), (90, 110, 80)).save(buf, "JPEG", exif=exif)
+    xmp = ('<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">'
+           '<rdf:Description xmlns:drone-dji="http://www.dji.com/drone-dji/1.0/">'
+           f'<drone-dji:RelativeAltitude>{rel_alt:+.2f}</drone-dji:RelativeAltitude>'
+           '<drone-dji:GimbalPitchDegree>-90.0</drone-dji:GimbalPitchDegree>'
+           f'<drone-dji:GimbalYawDegree>{(yaw + 180) % 360 - 180:.2f}</drone-dji:GimbalYawDegree>'
+           '</rdf:Description></rdf:RDF></x:xmpmeta>').encode()
+    seg = b"http://ns.adobe.com/xap/1.0/\x00" + xmp
+    data = buf.getvalue()
+    with open(path, "wb") as fh:
+        fh.write(data[:2] + b"\xff\xe1" + (len(seg) + 2).to_bytes(2, "big") + seg + data[2:])
+
+
+def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, db):
+    """Photos of the paddock's plan with the middle of strips 3 and 4 left out: the
+    algorithm (camera from the EXIF) gives the library's verdict, a 'missing photos' gap
+    where they were, and a reflight mission."""
+    import datetime as dt
+
+    import processing
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.check import check_photos
+    from flightplan_gis.photos import read_photos
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    setup = ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29, long_side="across")
+    plan = plan_survey(area, setup, PlanSettings(height_m=80, long_side="across"))
+    st = plan.stations
+    az = np.radians(plan.grid_azimuth_deg)
+    along = (st.x - st.x.mean()) * np.sin(az) + (st.y - st.y.mean()) * np.cos(az)
+    gone = np.isin(st.strip, [3, 4]) & (np.abs(along) < 60)
+    folder = tmp_path / "photos"
+    folder.mkdir()
+    t0 = dt.datetime(2026, 12, 14, 9)
+    for i in np.flatnonzero(~gone):
+        _dji_jpeg(folder / f"DJI_{i:04d}.JPG", float(st.lat[i]), float(st.lon[i]), 80.0, float(st.heading_deg[i]),
+                  (t0 + dt.timedelta(seconds=2 * int(i))).strftime("%Y:%m:%d %H:%M:%S"))
+    layer = write_layer([("paddock", area.wgs84)], tmp_path / "area.gpkg")
+    res = processing.run("flightplan:check_photos", {
+        "PHOTOS_DIR": str(folder), "INPUT": str(layer), "CHECK_CAMERA": 0, "CHECK_HEIGHT_M": 80,
+        "LONG_SIDE": 1, "OUTPUT_FOOTPRINTS": str(tmp_path / "fp.gpkg"), "OUTPUT_GAPS": str(tmp_path / "gaps.gpkg"),
+        "OUTPUT_REFLIGHT_DIR": str(tmp_path / "reflight")})
+    photos, _ = read_photos(folder)
+    lib = check_photos(photos, area, setup, 80.0)
+    assert res["PHOTOS"] == int((~gone).sum()) == len(photos)
+    assert res["PROMISED_PCT"] == pytest.approx(100 * lib.promised, abs=0.01) and res["PROMISED_PCT"] < 99
+    gaps, n = read_layer(res["OUTPUT_GAPS"])
+    assert n == len(lib.gaps) and set(gaps["cause"]) == {"missing photos"}
+    _, nfp = read_layer(res["OUTPUT_FOOTPRINTS"])
+    assert nfp == len(photos)
+    assert list((tmp_path / "reflight").glob("*.plan"))

@@ -78,7 +78,7 @@ def system_run(tmp_path_factory):
 def test_only_the_installer_until_the_dependencies_are_there(system_run):
     found, base = system_run
     assert found["before"] == ["flightplan:install_dependencies"]  # Debian's QGIS has no shapely 2
-    assert found["after"] == ["flightplan:flight_options", "flightplan:georef_budget",
+    assert found["after"] == ["flightplan:check_photos", "flightplan:flight_options", "flightplan:georef_budget",
                               "flightplan:install_dependencies", "flightplan:plan_survey",
                               "flightplan:survey_report"]
     version, where = found["shapely"]

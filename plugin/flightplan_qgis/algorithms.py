@@ -226,6 +226,30 @@ class _Base(QgsProcessingAlgorithm):
         repair = self.parameterAsBool(parameters, "REPAIR", context) if self.parameterDefinition("REPAIR") else False
         return SurveyArea.from_geometry(source_to_wgs84(source, context, feedback), name=_safe(name), repair=repair)
 
+    def _dem(self, parameters, context, area):
+        """The DEM under the area, read with GDAL (QGIS's own) into the library's Dem."""
+        layer = self.parameterAsRasterLayer(parameters, "DEM", context)
+        if layer is None:
+            return None
+        from osgeo import gdal
+
+        from flightplan_gis.errors import TerrainError
+        from flightplan_gis.terrain import Dem
+
+        path = layer.source()
+        ds = gdal.Open(path)
+        if ds is None:
+            raise TerrainError(f"cannot read the DEM {path}")
+        wkt = ds.GetProjection()
+        if not wkt:
+            raise TerrainError(f"the DEM {path} has no CRS: assign one in its layer properties or with gdal_edit.py")
+        g = ds.GetGeoTransform()
+        full = (g[1], g[2], g[0], g[4], g[5], g[3])
+        c0, r0, w, h = Dem.window(area.utm, area.utm_epsg, wkt, full, ds.RasterXSize, ds.RasterYSize, path)
+        band = ds.GetRasterBand(1)
+        return Dem.from_array(band.ReadAsArray(c0, r0, w, h), Dem.shifted(full, c0, r0), wkt, path,
+                              nodata=band.GetNoDataValue())
+
 
 def _safe(name):
     keep = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in str(name))
@@ -383,30 +407,6 @@ class PlanSurveyAlgorithm(_Base):
             max_speed_ms=number("MAX_SPEED_MS"), turn_s=number("TURN_TIME_S"), turnaround_m=number("TURNAROUND_M"),
             dem=self._dem(parameters, context, area), terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, "TERRAIN", context)],
             terrain_tolerance_m=number("TERRAIN_TOLERANCE_M"), max_climb_ms=number("MAX_CLIMB_MS"))
-
-    def _dem(self, parameters, context, area):
-        """The DEM under the area, read with GDAL (QGIS's own) into the library's Dem."""
-        layer = self.parameterAsRasterLayer(parameters, "DEM", context)
-        if layer is None:
-            return None
-        from osgeo import gdal
-
-        from flightplan_gis.errors import TerrainError
-        from flightplan_gis.terrain import Dem
-
-        path = layer.source()
-        ds = gdal.Open(path)
-        if ds is None:
-            raise TerrainError(f"cannot read the DEM {path}")
-        wkt = ds.GetProjection()
-        if not wkt:
-            raise TerrainError(f"the DEM {path} has no CRS: assign one in its layer properties or with gdal_edit.py")
-        g = ds.GetGeoTransform()
-        full = (g[1], g[2], g[0], g[4], g[5], g[3])
-        c0, r0, w, h = Dem.window(area.utm, area.utm_epsg, wkt, full, ds.RasterXSize, ds.RasterYSize, path)
-        band = ds.GetRasterBand(1)
-        return Dem.from_array(band.ReadAsArray(c0, r0, w, h), Dem.shifted(full, c0, r0), wkt, path,
-                              nodata=band.GetNoDataValue())
 
     def _mission(self, parameters, context):
         from flightplan_gis.export.common import MissionOptions

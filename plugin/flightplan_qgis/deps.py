@@ -22,7 +22,10 @@ PACKAGES = {
     "pyproj": ("pyproj>=3.3", "planning"),
     "shapely": ("shapely>=2,<3", "planning"),
     "simplekml": ("simplekml>=1.3", "KML and KMZ mission files"),
+    "PIL": ("pillow", "the photo check (EXIF)"),
+    "defusedxml": ("defusedxml>=0.7", "the photo check (DJI's XMP)"),
 }
+PHOTO_CHECK = ("PIL", "defusedxml")
 REQUIRED = ("numpy", "pyproj", "shapely")
 
 

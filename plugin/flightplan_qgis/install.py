@@ -28,8 +28,8 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
 
     def shortHelpString(self):  # noqa: N802
         return (
-            "Installs the Python packages Flight Plan GIS needs and QGIS lacks (shapely 2, and simplekml for KML "
-            "mission files) into a folder of your QGIS profile, with QGIS's own Python and pip's --target: "
+            "Installs the Python packages Flight Plan GIS needs and QGIS lacks (shapely 2, simplekml for KML "
+            "mission files, defusedxml and Pillow for the photo check) into a folder of your QGIS profile, with QGIS's own Python and pip's --target: "
             "nothing of QGIS's is replaced, numpy is never installed. Offline, give a folder of wheels "
             "downloaded elsewhere; the log prints the command for that."
         )
@@ -52,13 +52,19 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
                        "install; the log of a failed online run prints the download command.")
         kml = QgsProcessingParameterBoolean("KML", "Also simplekml (KML and KMZ mission files)", True)
         kml.setHelp("simplekml is needed only to write KML and KMZ files from the plugin's mission folder.")
+        photo = QgsProcessingParameterBoolean("PHOTO_CHECK", "Also defusedxml and Pillow (the photo check)", True)
+        photo.setHelp("defusedxml reads DJI's XMP safely and Pillow the EXIF, for 'Check flight photos'; QGIS "
+                      "usually has Pillow already.")
         self.addParameter(wheels)
         self.addParameter(kml)
+        self.addParameter(photo)
         self.addOutput(QgsProcessingOutputString("FOLDER", "Package folder"))
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
         wheels = self.parameterAsFile(parameters, "WHEELS", context) or None
         names = list(deps.REQUIRED) + (["simplekml"] if self.parameterAsBool(parameters, "KML", context) else [])
+        if self.parameterAsBool(parameters, "PHOTO_CHECK", context):
+            names += list(deps.PHOTO_CHECK)
         wanted = [deps.PACKAGES[n][0] for n in names if not deps._usable(n)]
         if not wanted:
             feedback.pushInfo("Every package is there already.")

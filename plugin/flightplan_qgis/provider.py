@@ -22,6 +22,8 @@ class FlightplanProvider(QgsProcessingProvider):
         if deps.missing():
             return
         from .algorithms import FlightOptionsAlgorithm, GeorefBudgetAlgorithm, PlanSurveyAlgorithm, SurveyReportAlgorithm
+        from .check_alg import CheckPhotosAlgorithm
 
-        for alg in (PlanSurveyAlgorithm(), SurveyReportAlgorithm(), FlightOptionsAlgorithm(), GeorefBudgetAlgorithm()):
+        for alg in (PlanSurveyAlgorithm(), SurveyReportAlgorithm(), FlightOptionsAlgorithm(), GeorefBudgetAlgorithm(),
+                    CheckPhotosAlgorithm()):
             self.addAlgorithm(alg)

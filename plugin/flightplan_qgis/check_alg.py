@@ -1,0 +1,194 @@
+"""``flightplan:check_photos``: a flight's photos against the overlap promise, as
+``flightplan check`` does it, with QGIS reading the area and the DEM and writing the layers.
+The checking is the library's (``flightplan_gis.check``)."""
+
+from qgis.core import (
+    QgsCoordinateReferenceSystem,
+    QgsProcessing,
+    QgsProcessingException,
+    QgsProcessingOutputNumber,
+    QgsProcessingParameterBoolean,
+    QgsProcessingParameterDefinition,
+    QgsProcessingParameterEnum,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterFile,
+    QgsProcessingParameterFolderDestination,
+    QgsProcessingParameterNumber,
+    QgsProcessingParameterPoint,
+    QgsProcessingParameterRasterLayer,
+    QgsProcessingParameterString,
+    QgsWkbTypes,
+)
+
+from .algorithms import HELP, LONG_SIDES, WGS84, _Base, _camera_names, _run, write_sink
+
+FROM_PHOTOS = "(from the photos' EXIF)"
+
+HELP.update({
+    "PHOTOS_DIR": "The folder the flight's photos were copied to (JPEG, TIFF, DNG); photos without GPS are "
+                  "listed in the log and skipped.",
+    "CHECK_CAMERA": "The camera that took the photos; the first entry reads it from their EXIF make and model.",
+    "CHECK_HEIGHT_M": "The planned height above the ground (m); blank: the photos' median.",
+    "HOME_ALT_M": "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the height "
+                  "of photos that have only a GPS altitude.",
+    "OUTPUT_REFLIGHT_DIR": "A folder for a plan over the gaps alone (same camera, height and overlaps); nothing "
+                           "is written when left empty.",
+})
+
+
+class CheckPhotosAlgorithm(_Base):
+    def name(self):
+        return "check_photos"
+
+    def displayName(self):  # noqa: N802
+        return self.tr("Check flight photos")
+
+    def shortHelpString(self):  # noqa: N802
+        return self.tr(
+            "Checks a flight's photos against the overlap promise over the survey area: each photo's footprint "
+            "through its gimbal's attitude (DJI XMP) onto the DEM or level ground, the photos too high, tilted or "
+            "blurred, and the gaps where the area is not seen by 5 photos of one strip and from 2 strips (at "
+            "80/60 %), each with its cause. Optionally plans a reflight over the gaps.\n\n"
+            "Example: the paddock flown at 80 m with a Mavic 3 Enterprise, with the middle of two strips missing, "
+            "gives a 'missing photos' gap there and the share of the area that keeps the promise.")
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self._cameras = [FROM_PHOTOS] + _camera_names()
+        self.addParameter(QgsProcessingParameterFile("PHOTOS_DIR", "Photos folder",
+                                                     behavior=QgsProcessingParameterFile.Folder))
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
+        self.addParameter(QgsProcessingParameterBoolean(
+            "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False))
+        self.addParameter(QgsProcessingParameterEnum("CHECK_CAMERA", "Camera", options=self._cameras, defaultValue=0))
+        name = QgsProcessingParameterString("CAMERA_NAME", "Camera by name (overrides the list; for saved models)",
+                                            optional=True)
+        name.setFlags(name.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+        self.addParameter(name)
+        self.addParameter(QgsProcessingParameterNumber(
+            "FOCAL_MM", "Focal length (mm; 0 = from the photos)", QgsProcessingParameterNumber.Double, 0.0,
+            minValue=0.0))
+        self.addParameter(QgsProcessingParameterNumber(
+            "CHECK_HEIGHT_M", "Planned height above ground (m; blank = the photos' median)",
+            QgsProcessingParameterNumber.Double, optional=True, minValue=1))
+        self.addParameter(QgsProcessingParameterNumber(
+            "FORWARD_OVERLAP", "Planned forward overlap (%)", QgsProcessingParameterNumber.Double, 80.0, minValue=0,
+            maxValue=95))
+        self.addParameter(QgsProcessingParameterNumber(
+            "SIDE_OVERLAP", "Planned side overlap (%)", QgsProcessingParameterNumber.Double, 60.0, minValue=0,
+            maxValue=95))
+        self.addParameter(QgsProcessingParameterEnum(
+            "LONG_SIDE", "Sensor side along the strip (photos without a gimbal yaw)", options=LONG_SIDES,
+            defaultValue=0))
+        adv = [QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True),
+               QgsProcessingParameterPoint("HOME", "Take-off point (its ground on the DEM)", optional=True),
+               QgsProcessingParameterNumber("HOME_ALT_M", "Take-off point's ground elevation (m AMSL)",
+                                            QgsProcessingParameterNumber.Double, optional=True, minValue=-500,
+                                            maxValue=9000)]
+        for prm in adv:
+            prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+            self.addParameter(prm)
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            "OUTPUT_FOOTPRINTS", "Photo footprints as flown", QgsProcessing.TypeVectorPolygon))
+        self.addParameter(QgsProcessingParameterFeatureSink("OUTPUT_GAPS", "Gaps", QgsProcessing.TypeVectorPolygon))
+        self.addParameter(QgsProcessingParameterFolderDestination(
+            "OUTPUT_REFLIGHT_DIR", "Reflight mission folder", optional=True, createByDefault=False))
+        for key, desc in (("PHOTOS", "Photos read"), ("USABLE", "Usable photos"),
+                          ("PROMISED_PCT", "Share of the area that keeps the promise (%)"), ("GAPS", "Gaps"),
+                          ("GAP_M2", "Gap area (m²)")):
+            self.addOutput(QgsProcessingOutputNumber(key, desc))
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+        from . import deps
+
+        lacking = deps.missing(["PIL", "defusedxml"])
+        if lacking:
+            raise QgsProcessingException(deps.install_hint(lacking))
+        return _run(lambda: self._process(parameters, context, feedback))
+
+    def _check_setup(self, parameters, context, photos):
+        from flightplan_gis.camera import CameraDatabase
+        from flightplan_gis.check import camera_of, focal_of
+        from flightplan_gis.setup import ImagingSetup
+
+        db = CameraDatabase.load()
+        by_name = self.parameterAsString(parameters, "CAMERA_NAME", context).strip()
+        chosen = self._cameras[self.parameterAsEnum(parameters, "CHECK_CAMERA", context)]
+        if by_name:
+            cam = db.get(by_name)
+        elif chosen != FROM_PHOTOS:
+            cam = db.get(chosen)
+        else:
+            cam = camera_of(db, photos, hint="a 'Camera'")
+        focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
+        return ImagingSetup(camera=cam, focal_mm=cam.resolve_focal(focal) if focal > 0 else focal_of(cam, photos),
+                            forward=self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context) / 100.0,
+                            side=self.parameterAsDouble(parameters, "SIDE_OVERLAP", context) / 100.0,
+                            long_side=LONG_SIDES[self.parameterAsEnum(parameters, "LONG_SIDE", context)])
+
+    def _home_ground(self, parameters, context, area, dem):
+        if parameters.get("HOME_ALT_M") not in (None, ""):
+            return self.parameterAsDouble(parameters, "HOME_ALT_M", context)
+        if parameters.get("HOME") in (None, ""):
+            return None
+        if dem is None:
+            raise QgsProcessingException("the take-off point places the photos over a DEM: give a 'Terrain model "
+                                         "(DEM)' too, or its ground elevation")
+        pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
+        x, y = area.xy([pt.x()], [pt.y()])
+        return float(dem.sample_checked(x, y, area.utm_epsg, "take-off point")[0])
+
+    def _process(self, parameters, context, feedback):
+        import numpy as np
+
+        from flightplan_gis.check import check_photos, heights_above_home
+        from flightplan_gis.export.check import layers, summary
+        from flightplan_gis.photos import read_photos
+
+        folder = self.parameterAsFile(parameters, "PHOTOS_DIR", context)
+        feedback.pushInfo(f"Reading the photos in {folder}")
+        photos, skipped = read_photos(folder)
+        for f, why in skipped:
+            feedback.pushWarning(f"Skipped {f}: {why}")
+        area = self._area(parameters, context, feedback)
+        setup = self._check_setup(parameters, context, photos)
+        dem = self._dem(parameters, context, area)
+        home = self._home_ground(parameters, context, area, dem)
+        if parameters.get("CHECK_HEIGHT_M") not in (None, ""):
+            height = self.parameterAsDouble(parameters, "CHECK_HEIGHT_M", context)
+        else:
+            height = float(np.median(heights_above_home(photos, home)))
+            feedback.pushInfo(f"Planned height taken as the photos' median: {height:.1f} m")
+        feedback.setProgress(30)
+        result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home)
+        feedback.setProgress(70)
+        s = summary(result, area, skipped)
+        feedback.pushInfo(f"{s['photos']} photos, {s['usable']} usable ({s['too_high']} too high, {s['tilted']} "
+                          f"tilted, {s['blurred']} blurred); the promise kept on {s['promised_pct']:.2f} % of the "
+                          f"area; {s['gaps']} gap(s), {s['gap_m2']:,.0f} m²")
+        crs = QgsCoordinateReferenceSystem(f"EPSG:{area.utm_epsg}")
+        lay = layers(result, area, skipped)
+        out = {"OUTPUT_FOOTPRINTS": write_sink(self, parameters, context, "OUTPUT_FOOTPRINTS",
+                                               lay["photo_footprints"], QgsWkbTypes.Polygon, crs, feedback),
+               "OUTPUT_GAPS": write_sink(self, parameters, context, "OUTPUT_GAPS", lay["gaps"], QgsWkbTypes.Polygon,
+                                         crs, feedback)}
+        if parameters.get("OUTPUT_REFLIGHT_DIR") not in (None, "") and result.gaps:
+            out["OUTPUT_REFLIGHT_DIR"] = self._reflight(parameters, context, feedback, result, area, setup, height)
+        out.update(PHOTOS=s["photos"], USABLE=s["usable"], PROMISED_PCT=s["promised_pct"], GAPS=s["gaps"],
+                   GAP_M2=s["gap_m2"])
+        return out
+
+    def _reflight(self, parameters, context, feedback, result, area, setup, height):
+        from flightplan_gis.check import reflight_area
+        from flightplan_gis.export import wpml, write_outputs
+        from flightplan_gis.plan import PlanSettings, plan_survey
+
+        path = self.parameterAsString(parameters, "OUTPUT_REFLIGHT_DIR", context)
+        again = plan_survey(reflight_area(result, area), setup, PlanSettings(height_m=height, long_side=setup.long_side),
+                            cancelled=feedback.isCanceled)
+        fmts = ["qgc", "wpl", "litchi", "csv"] + (["wpml"] if not wpml.unavailable(again) else [])
+        files = write_outputs(again, path, fmts, cancelled=feedback.isCanceled)
+        feedback.pushInfo(f"Reflight: {again.images} images on {again.strips} strips, "
+                          f"{again.flight_time_s / 60:.1f} min; wrote " + ", ".join(f.name for f in files))
+        return path
