@@ -547,3 +547,18 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
     _, nfp = read_layer(res["OUTPUT_FOOTPRINTS"])
     assert nfp == len(photos)
     assert list((tmp_path / "reflight").glob("*.plan"))
+    # loaded into the project: named after the area, the gaps filled red, the flagged footprints orange
+    from qgis.core import QgsProject, QgsRuleBasedRenderer
+
+    processing.runAndLoadResults("flightplan:check_photos", {
+        "PHOTOS_DIR": str(folder), "INPUT": str(layer), "CHECK_CAMERA": 0, "CHECK_HEIGHT_M": 80, "LONG_SIDE": 1,
+        "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT", "OUTPUT_GAPS": "TEMPORARY_OUTPUT"})
+    project = QgsProject.instance()
+    loaded = {lyr.name(): lyr for lyr in project.mapLayers().values()}
+    gaps_layer = [v for k, v in loaded.items() if k.startswith("Gaps – ")]
+    flown = [v for k, v in loaded.items() if k.startswith("Photo footprints as flown – ")]
+    assert len(gaps_layer) == len(flown) == 1
+    assert gaps_layer[0].renderer().symbol().color().red() > 200
+    assert isinstance(flown[0].renderer(), QgsRuleBasedRenderer)
+    for lyr in gaps_layer + flown:
+        project.removeMapLayer(lyr.id())

@@ -173,6 +173,9 @@ class CheckPhotosAlgorithm(_Base):
                                                lay["photo_footprints"], QgsWkbTypes.Polygon, crs, feedback),
                "OUTPUT_GAPS": write_sink(self, parameters, context, "OUTPUT_GAPS", lay["gaps"], QgsWkbTypes.Polygon,
                                          crs, feedback)}
+        from .styles import CHECK_STYLES, style_outputs
+
+        style_outputs(context, out, area.name, CHECK_STYLES)
         if parameters.get("OUTPUT_REFLIGHT_DIR") not in (None, "") and result.gaps:
             out["OUTPUT_REFLIGHT_DIR"] = self._reflight(parameters, context, feedback, result, area, setup, height)
         out.update(PHOTOS=s["photos"], USABLE=s["usable"], PROMISED_PCT=s["promised_pct"], GAPS=s["gaps"],

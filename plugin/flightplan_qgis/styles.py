@@ -66,6 +66,32 @@ def no_fly_renderer():
     return QgsSingleSymbolRenderer(symbol)
 
 
+def gaps_renderer():
+    return QgsSingleSymbolRenderer(QgsFillSymbol.createSimple(
+        {"color": "214,39,40,150", "outline_color": "120,20,20,255", "outline_width": "0.4"}))
+
+
+def flown_renderer():
+    """Photo footprints as flown: outlines, the flagged ones filled orange."""
+    from qgis.core import QgsRuleBasedRenderer
+
+    root = QgsRuleBasedRenderer.Rule(None)
+    for expr, props in (("\"faults\" <> ''", {"color": "255,165,0,70", "outline_color": "224,128,0,255",
+                                              "outline_width": "0.3"}),
+                        ("ELSE", {"color": "0,0,0,0", "outline_color": "46,125,50,140", "outline_width": "0.2"})):
+        rule = QgsRuleBasedRenderer.Rule(QgsFillSymbol.createSimple(props), filterExp=expr if expr != "ELSE" else "")
+        if expr == "ELSE":
+            rule.setIsElse(True)
+        root.appendChild(rule)
+    return QgsRuleBasedRenderer(root)
+
+
+#: The photo check's outputs (flightplan:check_photos).
+CHECK_STYLES = {
+    "OUTPUT_FOOTPRINTS": ("Photo footprints as flown", flown_renderer, None),
+    "OUTPUT_GAPS": ("Gaps", gaps_renderer, None),
+}
+
 #: output parameter -> (the layer's title, its renderer, its labels or None)
 STYLES = {
     "OUTPUT_STATIONS": ("Camera stations", stations_renderer, stations_labels),
@@ -93,12 +119,13 @@ class Styler(QgsProcessingLayerPostProcessorInterface):
 _keep = []  # the post-processors must outlive the algorithm's run
 
 
-def style_outputs(context, outputs: dict, area_name: str) -> None:
+def style_outputs(context, outputs: dict, area_name: str, styles: dict | None = None) -> None:
     """Name every output that will be loaded after its area, and style it when it is."""
+    styles = STYLES if styles is None else styles
     for key, dest in outputs.items():
-        if key not in STYLES or not isinstance(dest, str) or not context.willLoadLayerOnCompletion(dest):
+        if key not in styles or not isinstance(dest, str) or not context.willLoadLayerOnCompletion(dest):
             continue
-        title, renderer, labels = STYLES[key]
+        title, renderer, labels = styles[key]
         details = context.layerToLoadOnCompletionDetails(dest)
         details.name = f"{title} – {area_name}"
         styler = Styler(renderer, labels)
