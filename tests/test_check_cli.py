@@ -100,6 +100,17 @@ def test_gaps_causes_per_strip_and_reflight(planned, tmp_path):
     share, _ = promise_share(union, again.geometry.values, again["strip"], again["pass"], 0.8, 0.6, points=20_000)
     assert share > 0.999
     assert len(again) < len(st) / 2  # the gaps alone, not the area again
+    # the report says what the GeoPackage says
+    import re
+
+    page = (out_dir / "check_report.html").read_text(encoding="utf-8")
+    summary = pyogrio.read_dataframe(out_dir / "check.gpkg", layer="check_summary")
+    said = dict(zip(summary.key, summary.value))
+    assert re.search(r"data-key='promised_pct'>([\d.]+)<", page).group(1) == f"{float(said['promised_pct']):.2f}"
+    causes = re.findall(r"data-key='gap\d+_cause'>([^<]+)<", page)
+    assert sorted(causes) == sorted(gaps["cause"]) and "<img alt='gap map' src='data:image/png;base64," in page
+    assert re.search(r"data-key='strip3_taken'>(\d+)<", page).group(1) == str(
+        int((st.strip == 3).sum()) - len([q for q in removed if int(st.strip[st.seq == q].iloc[0]) == 3]))
 
 
 def test_check_kml_is_valid_kml(planned, tmp_path):

@@ -123,11 +123,11 @@ def run_check(args):
         lon, lat, strip = plan["_stations"]
         x, y = area.xy(lon, lat)
         per_strip = planned_vs_taken(result, x, y, strip, setup.at(height).base_m)
-    written, again = _write(args, result, area, skipped, setup, height, formats) if args.out else ([], None)
+    written, again = _write(args, result, area, skipped, setup, height, formats, per_strip) if args.out else ([], None)
     return result, area, skipped, setup, (height, height_from), per_strip, written, again
 
 
-def _write(args, result, area, skipped, setup, height, formats):
+def _write(args, result, area, skipped, setup, height, formats, per_strip):
     from ..atomic import staged
     from ..check import reflight_area
     from ..export import write_outputs
@@ -135,17 +135,23 @@ def _write(args, result, area, skipped, setup, height, formats):
     from ..export.gpkg import write_layers
     from ..plan import PlanSettings, plan_survey
 
+    from ..check_report import render_html
+    from ..export.check import summary
+
     out = Path(args.out)
-    finals = [out / "check.gpkg", out / "check.kml"]
+    finals = [out / "check.gpkg", out / "check.kml", out / "check_report.html"]
     written, again = list(finals), None
-    with staged(finals) as (gpkg, kml):
+    with staged(finals) as (gpkg, kml, report):
         write_layers(layers(result, area, skipped), gpkg)
         write_kml(result, area, kml)
         if args.reflight:
             gaps = reflight_area(result, area)
             if gaps is not None:
                 again = plan_survey(gaps, setup, PlanSettings(height_m=height, long_side=setup.long_side))
-                written += write_outputs(again, out, formats)
+        report.write_text(render_html(result, area, summary(result, area, skipped), skipped, per_strip, again),
+                          encoding="utf-8")
+        if again is not None:
+            written += write_outputs(again, out, formats)
     return written, again
 
 
