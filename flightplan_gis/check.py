@@ -177,45 +177,58 @@ def _attitudes(photos, x, y, convergence_deg, long_side: str):
     return heading, yaw, pitch, roll
 
 
-def _project(area, x, y, above_home, yaw, pitch, roll, tw, th, dem, home_ground_m):
+def camera_altitudes(photos, home_ground_m: float | None) -> np.ndarray:
+    """Over a DEM, each camera's altitude AMSL: the take-off point's ground plus the height
+    above it where that ground is known, else DJI's AbsoluteAltitude."""
+    if home_ground_m is not None:
+        return home_ground_m + heights_above_home(photos, home_ground_m)
+    absolute = [p.abs_alt_m for p in photos]
+    if any(a is None for a in absolute):
+        raise InputError("the photos' heights are above the take-off point: give its ground elevation "
+                         "(--home LAT,LON on the DEM, or --home-alt M) to place them over the DEM")
+    return np.array(absolute, dtype=float)
+
+
+def _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m):
     """Footprint polygons (UTM) and each image centre's depth below the camera to the ground
-    and slant range to it. Over a DEM, the camera's altitude is the take-off point's ground
-    plus its height above home, and the rays meet the DEM; else the ground is level at home."""
+    and slant range to it. Over a DEM, the rays from the camera's altitude
+    (:func:`camera_altitudes`) meet the DEM; else the ground is level at the take-off point."""
     k = area.scale_factor
     rays = image_rays(yaw, pitch, roll, tw, th)
     fwd = np.atleast_2d(camera_axes(yaw, pitch, roll)[0])
     down = -fwd[:, 2]
     if dem is None:
+        above_home = heights_above_home(photos, home_ground_m)
         pts = footprints(0.0, 0.0, above_home, yaw, pitch, roll, tw, th) * k
         depth = above_home
     else:
         from .terrain import ray_depths
 
-        if home_ground_m is None:
-            raise InputError("the photos' heights are above the take-off point: give its ground elevation "
-                             "(--home LAT,LON on the DEM, or --home-alt M) to place them over the DEM")
+        alt = camera_altitudes(photos, home_ground_m)
         all_rays = np.concatenate([rays, fwd[:, None, :]], axis=1)
         dx, dy = all_rays[..., 0] / -all_rays[..., 2] * k, all_rays[..., 1] / -all_rays[..., 2] * k
-        t = ray_depths(dem, area.utm_epsg, x[:, None], y[:, None], (home_ground_m + above_home)[:, None], dx, dy)
+        t = ray_depths(dem, area.utm_epsg, x[:, None], y[:, None], alt[:, None], dx, dy)
         pts = np.stack([dx[:, :-1] * t[:, :-1], dy[:, :-1] * t[:, :-1]], axis=-1)
         depth = t[:, -1]
     polys = shapely.polygons(pts + np.stack([x, y], axis=-1)[:, None, :])
     return polys, depth, depth / down
 
 
-def check_photos(photos, area, setup, planned_height_m: float, dem=None, home_ground_m: float | None = None,
+def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, home_ground_m: float | None = None,
                  cell_m: float | None = None) -> CheckResult:
     """The photos (in any order; sorted by time here) against the promise over ``area``,
-    for the camera and overlaps of ``setup`` flown at ``planned_height_m`` above ground."""
+    for the camera and overlaps of ``setup`` flown at ``planned_height_m`` above ground
+    (None: the photos' median height above the ground)."""
     photos = sorted(photos, key=lambda p: (p.time is None, p.time or 0, p.path))
     if not photos:
         raise InputError("no photos to check")
     x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
-    above_home = heights_above_home(photos, home_ground_m)
     heading, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     cam, f = setup.camera, setup.focal_mm
     tw, th = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
-    fps, h, slant = _project(area, x, y, above_home, yaw, pitch, roll, tw, th, dem, home_ground_m)
+    fps, h, slant = _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m)
+    if planned_height_m is None:
+        planned_height_m = float(np.median(h))
     nominal = shapely.polygons(footprints(x, y, np.full(len(x), planned_height_m), yaw, -90.0, 0.0, tw, th))
     tilt = np.degrees(np.arccos(np.clip(-np.atleast_2d(camera_axes(yaw, pitch, roll)[0])[:, 2], -1.0, 1.0)))
     gsd = slant * cam.pixel_pitch_mm / f

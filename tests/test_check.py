@@ -99,9 +99,10 @@ def test_gaps_and_their_causes(flown):
 
 
 def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
-    """A terrain-following plan over the hill, flown as photos that carry only the height
-    above the take-off point: placed over the DEM from the take-off point's ground, their
-    footprints equal tests/raycast.py's independent ray cast, and the plan keeps the promise."""
+    """A terrain-following plan over the hill, flown as photos: placed over the DEM from the
+    take-off point's ground and their height above it (or by DJI's AbsoluteAltitude alone),
+    their footprints equal tests/raycast.py's independent ray cast, and the plan keeps the
+    promise."""
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.camera import CameraDatabase
     from flightplan_gis.setup import ImagingSetup
@@ -119,7 +120,8 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
     st = plan.stations
     photos = []
     for i in range(len(st)):
-        fields = {"RelativeAltitude": f"{st.alt_rel_home_m[i]:+.3f}", "GimbalPitchDegree": "-90.0",
+        fields = {"RelativeAltitude": f"{st.alt_rel_home_m[i]:+.3f}", "AbsoluteAltitude": f"{st.alt_amsl_m[i]:+.3f}",
+                  "GimbalPitchDegree": "-90.0",
                   "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.3f}"}
         when = (dt.datetime(2026, 12, 14, 9) + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S")
         photos.append(read_photo(write_photo(tmp_path / f"P{i:04d}.jpg", float(st.lat[i]), float(st.lon[i]),
@@ -137,4 +139,8 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
     ours = res.footprints[order]
     off = shapely.area(shapely.symmetric_difference(ours, theirs)) / shapely.area(theirs)
     assert off.max() < 0.005, off.max()
+    # without the take-off point's ground, DJI's AbsoluteAltitude places them: the same footprints
+    by_abs = check_photos(photos, hill, setup, 60.0, dem=dem)
+    assert shapely.equals_exact(by_abs.footprints, res.footprints, tolerance=0.01).all()
+    assert by_abs.promised == res.promised
 

@@ -110,3 +110,13 @@ def test_tilted_footprint_equals_an_independent_projection(yaw, pitch, roll):
 def test_a_camera_that_sees_the_horizon_is_refused():
     with pytest.raises(InputError, match="horizon"):
         footprint(0.0, 0.0, 60.0, 0.0, -20.0, 0.0, 0.7, 0.5)
+
+
+def test_a_tiff_photo_reads_like_a_jpeg(tmp_path):
+    """TIFF (and DNG, a TIFF) photos: the EXIF GPS and exposure in their IFDs, read alike."""
+    jpg = read_photo(write_photo(tmp_path / "a.jpg", -32.7381, 151.5556, exposure=1 / 800))
+    im = Image.open(tmp_path / "a.jpg")
+    im.save(tmp_path / "a.tif", exif=im.getexif())
+    tif = read_photo(tmp_path / "a.tif")
+    assert tif.lat == pytest.approx(jpg.lat, abs=1e-9) and tif.lon == pytest.approx(jpg.lon, abs=1e-9)
+    assert tif.exposure_s == pytest.approx(1 / 800) and tif.model == "M3E" and tif.time == jpg.time

@@ -87,20 +87,18 @@ def _home_ground(args, area, dem):
     return None
 
 
-def _planned_height(args, plan, photos, heights) -> tuple[float, str]:
-    import numpy as np
-
+def _planned_height(args, plan) -> tuple[float | None, str]:
     if args.height is not None:
         return args.height, "--height"
     if plan:
         return float(plan["height_m"]), "the plan"
-    return float(np.median(heights)), "the photos' median"
+    return None, "the photos' median"
 
 
 def run_check(args):
     """Read, check and (with --out) write: the result, the area, the skipped files, the
     setup, the planned height and its source, planned-versus-taken, the files, the reflight."""
-    from ..check import check_photos, heights_above_home, planned_vs_taken
+    from ..check import check_photos, planned_vs_taken
     from ..photos import read_photos
 
     if args.reflight and not args.out:
@@ -116,8 +114,9 @@ def run_check(args):
 
         dem = Dem.open(args.dem, area.utm, area.utm_epsg)
     home = _home_ground(args, area, dem)
-    height, height_from = _planned_height(args, plan, photos, heights_above_home(photos, home))
+    height, height_from = _planned_height(args, plan)
     result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home)
+    height = result.planned_height_m
     per_strip = None
     if plan:
         lon, lat, strip = plan["_stations"]

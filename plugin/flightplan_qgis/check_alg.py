@@ -140,9 +140,7 @@ class CheckPhotosAlgorithm(_Base):
         return float(dem.sample_checked(x, y, area.utm_epsg, "take-off point")[0])
 
     def _process(self, parameters, context, feedback):
-        import numpy as np
-
-        from flightplan_gis.check import check_photos, heights_above_home
+        from flightplan_gis.check import check_photos
         from flightplan_gis.export.check import layers, summary
         from flightplan_gis.photos import read_photos
 
@@ -155,13 +153,13 @@ class CheckPhotosAlgorithm(_Base):
         setup = self._check_setup(parameters, context, photos)
         dem = self._dem(parameters, context, area)
         home = self._home_ground(parameters, context, area, dem)
-        if parameters.get("CHECK_HEIGHT_M") not in (None, ""):
-            height = self.parameterAsDouble(parameters, "CHECK_HEIGHT_M", context)
-        else:
-            height = float(np.median(heights_above_home(photos, home)))
-            feedback.pushInfo(f"Planned height taken as the photos' median: {height:.1f} m")
+        given = parameters.get("CHECK_HEIGHT_M") not in (None, "")
+        height = self.parameterAsDouble(parameters, "CHECK_HEIGHT_M", context) if given else None
         feedback.setProgress(30)
         result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home)
+        height = result.planned_height_m
+        if not given:
+            feedback.pushInfo(f"Planned height taken as the photos' median: {height:.1f} m above ground")
         feedback.setProgress(70)
         s = summary(result, area, skipped)
         feedback.pushInfo(f"{s['photos']} photos, {s['usable']} usable ({s['too_high']} too high, {s['tilted']} "
