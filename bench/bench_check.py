@@ -27,13 +27,14 @@ from flightplan_gis.photos import read_photos  # noqa: E402
 from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
 from flightplan_gis.setup import ImagingSetup  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "scripts"))
+from simulate_photos import write_dji_photo  # noqa: E402
+
 FILE_BYTES = 12 * 1024 * 1024
 
 
 def photo_set(folder: Path, n: int):
     """Photos of a plan over the paddock sample, at the height that gives about ``n``."""
-    from PIL import Image
-
     area = SurveyArea.read(ROOT / "sample_areas" / "paddock_with_dam.geojson")
     setup = ImagingSetup(CameraDatabase.load().get("DJI Mavic 3 Enterprise"), 12.29, long_side="across")
     height = 80.0 * (230.0 / n) ** 0.5  # images grow as 1 / height²
@@ -43,24 +44,8 @@ def photo_set(folder: Path, n: int):
     st = plan.stations
     t0 = dt.datetime(2026, 12, 14, 9)
     for i in range(len(st)):
-        exif = Image.Exif()
-        exif[0x010F], exif[0x0110] = "DJI", "M3E"
-
-        def dms(v):
-            v = abs(v)
-            d, m = int(v), int((v - int(v)) * 60)
-            return (float(d), float(m), (v - d - m / 60) * 3600)
-
-        exif[0x8825] = {1: "S", 2: dms(st.lat[i]), 3: "E", 4: dms(st.lon[i]), 5: 0, 6: 150.0}
-        exif[0x8769] = {0x829A: 1 / 2000, 0x920A: 12.29,
-                        0x9003: (t0 + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S")}
-        xmp = (f'<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">'
-               f'<rdf:Description xmlns:drone-dji="http://www.dji.com/drone-dji/1.0/" '
-               f'drone-dji:RelativeAltitude="+{height:.2f}" drone-dji:GimbalPitchDegree="-90.0" '
-               f'drone-dji:GimbalRollDegree="0.0" drone-dji:GimbalYawDegree="{(st.heading_deg[i] + 180) % 360 - 180:.2f}"/>'
-               "</rdf:RDF></x:xmpmeta>").encode()
-        path = folder / f"DJI_{i:05d}.JPG"
-        Image.new("RGB", (64, 48), (100, 120, 90)).save(path, exif=exif, xmp=xmp)
+        path = write_dji_photo(folder / f"DJI_{i:05d}.JPG", float(st.lat[i]), float(st.lon[i]), height,
+                               float(st.heading_deg[i]), when=t0 + dt.timedelta(seconds=2 * i))
         os.truncate(path, FILE_BYTES)  # a camera-sized file; the padding is never read
     return area, setup, height, len(st)
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import io
 import sys
 from pathlib import Path
 
@@ -49,7 +50,13 @@ def write_dji_photo(path, lat, lon, rel_alt_m, yaw_deg, pitch_deg=-90.0, roll_de
            f'<rdf:Description xmlns:drone-dji="{DJI_NS}" drone-dji:RelativeAltitude="{rel_alt_m:+.2f}" '
            f'drone-dji:GimbalPitchDegree="{pitch_deg:.1f}" drone-dji:GimbalRollDegree="{roll_deg:.1f}" '
            f'drone-dji:GimbalYawDegree="{(yaw_deg + 180) % 360 - 180:.2f}"/></rdf:RDF></x:xmpmeta>').encode()
-    Image.new("RGB", (64, 48), (100, 120, 90)).save(path, exif=exif, xmp=xmp)
+    buf = io.BytesIO()
+    Image.new("RGB", (64, 48), (100, 120, 90)).save(buf, "JPEG", exif=exif)
+    # the XMP packet in an APP1 segment after the SOI, as cameras write it (Pillow writes XMP
+    # into a JPEG only from version 11)
+    seg = b"http://ns.adobe.com/xap/1.0/\x00" + xmp
+    data = buf.getvalue()
+    Path(path).write_bytes(data[:2] + b"\xff\xe1" + (len(seg) + 2).to_bytes(2, "big") + seg + data[2:])
     return Path(path)
 
 

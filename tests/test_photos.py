@@ -41,9 +41,19 @@ def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="202
     if gps:
         exif[0x8825] = {1: "S" if lat < 0 else "N", 2: dms(lat), 3: "W" if lon < 0 else "E", 4: dms(lon), 5: 0, 6: 155.5}
     exif[0x8769] = {0x829A: exposure, 0x920A: 12.29, 0x9003: when}
-    kw = {"xmp": xmp} if xmp is not None else {}
-    im.save(path, exif=exif, **kw)
+    im.save(path, exif=exif)
+    if xmp is not None:
+        add_xmp(path, xmp)
     return path
+
+
+def add_xmp(path, xmp: bytes) -> None:
+    """The XMP packet in an APP1 segment after the JPEG's SOI, as cameras write it (by hand:
+    Pillow writes XMP only from version 11, and QGIS's Python has 9.4)."""
+    data = open(path, "rb").read()
+    seg = b"http://ns.adobe.com/xap/1.0/\x00" + xmp
+    with open(path, "wb") as fh:
+        fh.write(data[:2] + b"\xff\xe1" + (len(seg) + 2).to_bytes(2, "big") + seg + data[2:])
 
 
 @pytest.mark.parametrize("as_elements", [False, True])
