@@ -53,7 +53,6 @@ def main():
     plugin.initProcessing()
     from flightplan_gis.camera import CameraDatabase
 
-    names = CameraDatabase.load().names()
     # the bench camera is not in the database: the nearest full-frame body with a 35 mm lens
     cam = "Nikon D800"
     setup = ImagingSetup(CameraDatabase.load().get(cam), 35)
@@ -68,7 +67,7 @@ def main():
         t_plan = time.perf_counter() - t0
         t0 = time.perf_counter()
         res = processing.run("flightplan:plan_survey", {
-            "INPUT": layer, "CAMERA": names.index(cam), "FOCAL_MM": 35, "HEIGHT_M": 120, **dialog,
+            "INPUT": layer, "CAMERA": cam, "FOCAL_MM": 35, "HEIGHT_M": 120, **dialog,
             "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:"})
         t_alg = time.perf_counter() - t0
         assert int(res["IMAGES"]) == plan.images, (res["IMAGES"], plan.images)

@@ -39,11 +39,10 @@ def main(out: Path) -> Path:
 
     plugin = flightplan_qgis.classFactory(None)  # kept: it holds the provider
     plugin.initProcessing()
-    from flightplan_gis.camera import CameraDatabase
 
     area = QgsVectorLayer(str(ROOT / "sample_areas" / "paddock_with_dam.geojson"), "paddock_with_dam", "ogr")
     processing.runAndLoadResults("flightplan:plan_survey", {
-        "INPUT": area, "CAMERA": CameraDatabase.load().names().index("DJI Mavic 3 Enterprise"), "FOCAL_MM": 0,
+        "INPUT": area, "CAMERA": "DJI Mavic 3 Enterprise", "FOCAL_MM": 0,
         "HEIGHT_M": 60, "OUTPUT_STATIONS": "TEMPORARY_OUTPUT", "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT",
         "OUTPUT_LINES": "TEMPORARY_OUTPUT"})
     project = QgsProject.instance()

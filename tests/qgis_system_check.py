@@ -35,11 +35,9 @@ out["after"] = sorted(a.id() for a in reg.providerById("flightplan").algorithms(
 import shapely  # noqa: E402
 
 out["shapely"] = [shapely.__version__, shapely.__file__]
-from flightplan_gis.camera import CameraDatabase  # noqa: E402
-
 layer = QgsVectorLayer(sample, "sample", "ogr")
 r = processing.run("flightplan:plan_survey", {
-    "INPUT": layer, "CAMERA": CameraDatabase.load().names().index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+    "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
     "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:"})
 st = r["OUTPUT_STATIONS"]
 st = st if not isinstance(st, str) else QgsVectorLayer(st, "st", "ogr")
@@ -51,7 +49,7 @@ from qgis.core import QgsRasterLayer  # noqa: E402
 
 hlon, hlat = (float(v) for v in home.split(","))
 r2 = processing.run("flightplan:plan_survey", {
-    "INPUT": QgsVectorLayer(dem_area, "hill", "ogr"), "CAMERA": CameraDatabase.load().names().index("DJI Phantom 4 RTK"),
+    "INPUT": QgsVectorLayer(dem_area, "hill", "ogr"), "CAMERA": "DJI Phantom 4 RTK",
     "FOCAL_MM": 0, "HEIGHT_M": 60, "EPOCH_S": 2.5, "DEM": QgsRasterLayer(dem, "dem"), "TERRAIN": 0,
     "HOME": f"{hlon},{hlat} [EPSG:4326]", "ENDURANCE_MIN": 12, "NO_FLY": QgsVectorLayer(no_fly, "nf", "ogr"),
     "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",

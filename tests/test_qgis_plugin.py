@@ -59,12 +59,6 @@ def qgis(tmp_path_factory):
     plugin.unload()
 
 
-def _camera_index(name):
-    from flightplan_gis.camera import CameraDatabase
-
-    return CameraDatabase.load().names().index(name)
-
-
 def test_provider_and_algorithms_registered(qgis):
     from qgis.core import QgsApplication
 
@@ -117,7 +111,7 @@ def _run_plan(layer, tmp_path, tag, **extra):
     import processing
 
     params = {
-        "INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+        "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
         "FORWARD_OVERLAP": 80, "SIDE_OVERLAP": 60, "EPOCH_S": 2, "LONG_SIDE": 0,
         "OUTPUT_STATIONS": str(tmp_path / f"{tag}_st.gpkg"),
         "OUTPUT_FOOTPRINTS": str(tmp_path / f"{tag}_fp.gpkg"),
@@ -188,7 +182,7 @@ def test_mission_files_and_bad_input(qgis, tmp_path):
     import processing
 
     log = Log()
-    params = {"INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+    params = {"INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
               "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",
               "OUTPUT_MISSION_DIR": str(tmp_path / "all")}
     processing.run("flightplan:plan_survey", params, feedback=log)
@@ -204,14 +198,14 @@ def test_flight_options_and_georef(qgis, tmp_path):
 
     layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
     res = processing.run("flightplan:flight_options", {
-        "INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "EPOCH_S": 2,
+        "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "EPOCH_S": 2,
         "MIN_HEIGHT_M": 20, "OUTPUT": str(tmp_path / "opt.gpkg"), "OUTPUT_HTML": str(tmp_path / "opt.html")})
     rows, _ = read_layer(res["OUTPUT"])
     assert list(rows["height_m"]) == [20, 25, 30, 35, 40, 45, 50, 55]
     assert "images" in rows and (tmp_path / "opt.html").read_text().count("<tr>") == 9
     g = processing.run("flightplan:georef_budget", {
         "HEIGHT_M": 50, "SPEED_MS": 5, "GNSS_H_M": 0, "GNSS_V_M": 0, "ROLL_PITCH_DEG": 0, "YAW_DEG": 0,
-        "SYNC_MS": 100, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24})
+        "SYNC_MS": 100, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24})
     assert g["SYNC_M"] == pytest.approx(0.5)  # Wade 2014 section 2.4.2
 
 
@@ -272,7 +266,7 @@ def test_cancel_reports_cancelled_not_an_empty_success(qgis, tmp_path):
             return self.calls > 3  # after the layer was read: inside plan_survey
 
     layer = QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "p", "ogr")
-    params = {"INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+    params = {"INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
               "OUTPUT_STATIONS": str(tmp_path / "st.gpkg"), "OUTPUT_FOOTPRINTS": str(tmp_path / "fp.gpkg"),
               "OUTPUT_LINES": str(tmp_path / "ln.gpkg"), "OUTPUT_MISSION_DIR": str(tmp_path / "m")}
     with pytest.raises(QgsProcessingException, match="cancelled during"):
@@ -308,10 +302,9 @@ import flightplan_qgis
 plugin = flightplan_qgis.classFactory(None)
 plugin.initProcessing()
 import processing
-from flightplan_gis.camera import CameraDatabase
 layer = QgsVectorLayer(r"{SAMPLES / 'football_field.geojson'}", "ff", "ogr")
 res = processing.run("flightplan:plan_survey", {{
-    "INPUT": layer, "CAMERA": CameraDatabase.load().names().index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+    "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
     "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",
     "OUTPUT_MISSION_DIR": r"{tmp_path / 'missions'}", "MISSION_FORMATS": [0, 1, 2]}})
 print(int(res["IMAGES"]), sorted(os.listdir(r"{tmp_path / 'missions'}")))
@@ -350,7 +343,7 @@ def test_outputs_load_styled_and_named_after_the_area(qgis, tmp_path):
 
     layer = QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock_with_dam", "ogr")
     processing.runAndLoadResults("flightplan:plan_survey", {
-        "INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 40,
+        "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 40,
         "OUTPUT_STATIONS": "TEMPORARY_OUTPUT", "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT",
         "OUTPUT_LINES": "TEMPORARY_OUTPUT"})
     project = QgsProject.instance()
@@ -381,6 +374,12 @@ def test_every_parameter_has_help_and_the_menu_opens_the_plan(qgis, monkeypatch)
         assert alg.helpUrl().startswith("file://") and alg.helpUrl().endswith("#the-qgis-plugin")
         assert os.path.exists(alg.helpUrl()[len("file://"):].split("#")[0])
     assert "Example:" in prov.algorithm("plan_survey").shortHelpString()
+    # cameras are kept by name, not by their place in a list that grows
+    for alg_id, key in (("plan_survey", "CAMERA"), ("survey_report", "CAMERA"), ("flight_options", "CAMERA"),
+                        ("georef_budget", "CAMERA"), ("check_photos", "CHECK_CAMERA")):
+        prm = prov.algorithm(alg_id).parameterDefinition(key)
+        assert prm.usesStaticStrings() and not prm.checkValueIsAcceptable(0), alg_id
+        assert prm.checkValueIsAcceptable("Canon EOS 6D"), alg_id
 
     calls = []
 
@@ -450,7 +449,7 @@ def test_camera_by_name_from_a_user_file_and_the_report(qgis, tmp_path):
     # the APS-C camera at 30 m with 20 mm: GSD = 30 * 23.5 / 6000 / 20 m (Wade 2014 eq. 11)
     assert by_name["GSD_CM_OUT"] == pytest.approx(30 * 23.5 / 6000 / 20 * 100, rel=1e-6)
     res = processing.run("flightplan:survey_report", {
-        "INPUT": layer, "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 30,
+        "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
         "OUTPUT_REPORT_DIR": str(tmp_path / "report")})
     assert sorted(p.name for p in (tmp_path / "report").iterdir()) == ["ff_report.html", "ff_report.pdf"]
     assert res["OUTPUT_REPORT_DIR"] == str(tmp_path / "report")
@@ -472,7 +471,7 @@ def test_library_warnings_reach_the_feedback_log(qgis, tmp_path):
     log = Log()
     processing.run("flightplan:plan_survey", {
         "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "p", "ogr"),
-        "CAMERA": _camera_index("Canon EOS 6D"), "FOCAL_MM": 24, "HEIGHT_M": 130,
+        "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 130,
         "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:"}, feedback=log)
     assert any("above 120 m" in w for w in log.warnings), log.warnings
 
@@ -535,7 +534,7 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
                   (t0 + dt.timedelta(seconds=2 * int(i))).strftime("%Y:%m:%d %H:%M:%S"))
     layer = write_layer([("paddock", area.wgs84)], tmp_path / "area.gpkg")
     res = processing.run("flightplan:check_photos", {
-        "PHOTOS_DIR": str(folder), "INPUT": str(layer), "CHECK_CAMERA": 0, "CHECK_HEIGHT_M": 80,
+        "PHOTOS_DIR": str(folder), "INPUT": str(layer), "CHECK_CAMERA": "(from the photos' EXIF)", "CHECK_HEIGHT_M": 80,
         "LONG_SIDE": 1, "OUTPUT_FOOTPRINTS": str(tmp_path / "fp.gpkg"), "OUTPUT_GAPS": str(tmp_path / "gaps.gpkg"),
         "OUTPUT_REFLIGHT_DIR": str(tmp_path / "reflight")})
     photos, _ = read_photos(folder)
@@ -551,7 +550,7 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
     from qgis.core import QgsProject, QgsRuleBasedRenderer
 
     processing.runAndLoadResults("flightplan:check_photos", {
-        "PHOTOS_DIR": str(folder), "INPUT": str(layer), "CHECK_CAMERA": 0, "CHECK_HEIGHT_M": 80, "LONG_SIDE": 1,
+        "PHOTOS_DIR": str(folder), "INPUT": str(layer), "CHECK_CAMERA": "(from the photos' EXIF)", "CHECK_HEIGHT_M": 80, "LONG_SIDE": 1,
         "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT", "OUTPUT_GAPS": "TEMPORARY_OUTPUT"})
     project = QgsProject.instance()
     loaded = {lyr.name(): lyr for lyr in project.mapLayers().values()}

@@ -48,6 +48,13 @@ def _camera_names():
     return CameraDatabase.load().names()
 
 
+def camera_parameter(name, description, cameras):
+    """A camera list whose value is the camera's name (static strings), so a saved model or
+    script keeps its camera when cameras are added to the database."""
+    return QgsProcessingParameterEnum(name, description, options=cameras, defaultValue=cameras[0],
+                                      usesStaticStrings=True)
+
+
 def source_to_wgs84(source, context, feedback=None):
     """A feature source's polygons as one shapely geometry in EPSG:4326 (via WKB)."""
     import shapely
@@ -115,7 +122,8 @@ HELP = {
     "INPUT": "The survey area: polygons in any CRS, holes kept; several features are planned as their union.",
     "REPAIR": "Repair an invalid polygon (a self-intersection, a bow-tie) instead of refusing it; the repair "
               "never adds area and never drops a hole.",
-    "CAMERA": "The camera body, from the plugin's camera database (sensor size, image size, lenses).",
+    "CAMERA": "The camera body, from the plugin's camera database (sensor size, image size, lenses); saved "
+              "models and scripts keep it by its name.",
     "FOCAL_MM": "The lens's focal length in millimetres; 0 takes a fixed-lens camera's own lens.",
     "FORWARD_OVERLAP": "Overlap of consecutive photos along a strip (%). 80 % means every point is in 5 photos of a strip.",
     "SIDE_OVERLAP": "Overlap of neighbouring strips (%). 60 % means every point is seen from 2 strips.",
@@ -136,8 +144,8 @@ HELP = {
     "OUTPUT_MISSION_DIR": "A folder for the mission files; nothing is written there when left empty.",
     "MISSION_FORMATS": "The files to write into the mission folder: QGroundControl .plan, Mission Planner WPL, "
                        "Litchi CSV, DJI WPML, the station list, KML/KMZ (KML needs simplekml).",
-    "CAMERA_NAME": "A camera's name as `flightplan cameras` lists it; it overrides the list and keeps a saved "
-                   "model right when cameras are added.",
+    "CAMERA_NAME": "A camera's name as `flightplan cameras` lists it, for one not in the list (from your own "
+                   "camera file); it overrides the list.",
     "CAMERAS_FILE": "A TOML file of your own cameras (the layout of the shipped database); use their names in "
                     "'Camera by name'.",
     "OUTPUT_REPORT_DIR": "The folder for NAME_report.html and NAME_report.pdf.",
@@ -174,7 +182,7 @@ class _Base(QgsProcessingAlgorithm):
 
     def _imaging_params(self, with_epoch=True, auto_side=False):
         self._long_sides = PLAN_LONG_SIDES if auto_side else LONG_SIDES
-        self.addParameter(QgsProcessingParameterEnum("CAMERA", "Camera", options=self._cameras, defaultValue=0))
+        self.addParameter(camera_parameter("CAMERA", "Camera", self._cameras))
         for prm in (QgsProcessingParameterString("CAMERA_NAME", "Camera by name (overrides the list; for saved models)",
                                                  optional=True),
                     QgsProcessingParameterFile("CAMERAS_FILE", "Your own camera file (TOML, as flightplan --cameras)",
@@ -204,7 +212,7 @@ class _Base(QgsProcessingAlgorithm):
         extra = self.parameterAsFile(parameters, "CAMERAS_FILE", context) if self.parameterDefinition("CAMERAS_FILE") else ""
         db = CameraDatabase.load(extra_files=[extra] if extra else None)
         by_name = self.parameterAsString(parameters, "CAMERA_NAME", context) if self.parameterDefinition("CAMERA_NAME") else ""
-        cam = db.get(by_name.strip() if by_name.strip() else self._cameras[self.parameterAsEnum(parameters, "CAMERA", context)])
+        cam = db.get(by_name.strip() if by_name.strip() else self.parameterAsEnumString(parameters, "CAMERA", context))
         focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
         epoch = self.parameterAsDouble(parameters, "EPOCH_S", context)
         return ImagingSetup(
@@ -594,8 +602,7 @@ class GeorefBudgetAlgorithm(_Base):
         ):
             self.addParameter(QgsProcessingParameterNumber(key, desc, QgsProcessingParameterNumber.Double, default,
                                                            minValue=0.0))
-        self.addParameter(QgsProcessingParameterEnum("CAMERA", "Camera (for the footprint)", options=self._cameras,
-                                                     defaultValue=0))
+        self.addParameter(camera_parameter("CAMERA", "Camera (for the footprint)", self._cameras))
         self.addParameter(QgsProcessingParameterNumber(
             "FOCAL_MM", "Focal length (mm; 0 = the camera's fixed lens)", QgsProcessingParameterNumber.Double,
             defaultValue=0.0, minValue=0.0))
@@ -614,7 +621,7 @@ class GeorefBudgetAlgorithm(_Base):
 
         v = {k: self.parameterAsDouble(parameters, k, context) for k in (
             "HEIGHT_M", "SPEED_MS", "GNSS_H_M", "GNSS_V_M", "ROLL_PITCH_DEG", "YAW_DEG", "SYNC_MS")}
-        cam = CameraDatabase.load().get(self._cameras[self.parameterAsEnum(parameters, "CAMERA", context)])
+        cam = CameraDatabase.load().get(self.parameterAsEnumString(parameters, "CAMERA", context))
         focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
         setup = ImagingSetup(cam, cam.resolve_focal(focal if focal > 0 else None))
         corner = float(setup.at(v["HEIGHT_M"]).footprint_diagonal_half_m)

@@ -21,7 +21,7 @@ from qgis.core import (
     QgsWkbTypes,
 )
 
-from .algorithms import HELP, LONG_SIDES, WGS84, _Base, _camera_names, _run, write_sink
+from .algorithms import HELP, LONG_SIDES, WGS84, _Base, _camera_names, _run, camera_parameter, write_sink
 
 FROM_PHOTOS = "(from the photos' EXIF)"
 
@@ -61,7 +61,7 @@ class CheckPhotosAlgorithm(_Base):
             "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
         self.addParameter(QgsProcessingParameterBoolean(
             "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False))
-        self.addParameter(QgsProcessingParameterEnum("CHECK_CAMERA", "Camera", options=self._cameras, defaultValue=0))
+        self.addParameter(camera_parameter("CHECK_CAMERA", "Camera", self._cameras))
         name = QgsProcessingParameterString("CAMERA_NAME", "Camera by name (overrides the list; for saved models)",
                                             optional=True)
         name.setFlags(name.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
@@ -114,7 +114,7 @@ class CheckPhotosAlgorithm(_Base):
 
         db = CameraDatabase.load()
         by_name = self.parameterAsString(parameters, "CAMERA_NAME", context).strip()
-        chosen = self._cameras[self.parameterAsEnum(parameters, "CHECK_CAMERA", context)]
+        chosen = self.parameterAsEnumString(parameters, "CHECK_CAMERA", context)
         if by_name:
             cam = db.get(by_name)
         elif chosen != FROM_PHOTOS:
