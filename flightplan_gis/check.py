@@ -60,6 +60,8 @@ class CheckResult:
     planned_gsd_m: float
     forward_views: int
     side_views: int
+    #: what could not be checked and was assumed, each a sentence
+    warnings: tuple[str, ...] = ()
 
     @property
     def usable(self) -> np.ndarray:
@@ -241,8 +243,26 @@ def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, 
     fwd_views, side_views = pg.promised_views(setup.forward), pg.promised_views(setup.side)
     promised, gaps = _promise(area.utm, fps, nominal, strip, flags, (fwd_views, side_views), cell_m)
     planned_gsd = planned_height_m * cam.pixel_pitch_mm / f
-    return CheckResult(tuple(photos), x, y, h, fps, gsd, blur, tilt, strip, flags, promised, gaps,
-                       shapely.intersects(fps, area.utm), planned_height_m, planned_gsd, fwd_views, side_views)
+    inside = shapely.intersects(fps, area.utm)
+    return CheckResult(tuple(photos), x, y, h, fps, gsd, blur, tilt, strip, flags, promised, gaps, inside,
+                       planned_height_m, planned_gsd, fwd_views, side_views, _unchecked(photos, inside))
+
+
+def _unchecked(photos, inside) -> tuple[str, ...]:
+    """What the check had to assume, said rather than passed over."""
+    out = []
+    n = len(photos)
+    no_time = sum(p.time is None for p in photos)
+    no_exposure = sum(not p.exposure_s for p in photos)
+    if no_time or no_exposure:
+        out.append(f"motion blur not checked for {max(no_time, no_exposure)} of {n} photos: "
+                   f"{no_time} have no time (DateTimeOriginal), {no_exposure} no exposure time")
+    no_yaw = sum(p.yaw_deg is None for p in photos)
+    if no_yaw:
+        out.append(f"{no_yaw} of {n} photos record no gimbal yaw: their footprints are turned along the track")
+    if not inside.all():
+        out.append(f"{int((~inside).sum())} of {n} photos do not see the area (another site, or the transit legs)")
+    return tuple(out)
 
 
 def _counts(area_utm, fps, strip, usable, cell_m):

@@ -144,3 +144,19 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
     assert shapely.equals_exact(by_abs.footprints, res.footprints, tolerance=0.01).all()
     assert by_abs.promised == res.promised
 
+
+
+def test_what_could_not_be_checked_is_said(flown):
+    """Photos without a time or a gimbal yaw are still checked, and the result says what was
+    assumed: no blur without times, footprints along the track without a yaw."""
+    import dataclasses
+
+    photos = photos_of(flown, "assumed")
+    photos = [dataclasses.replace(p, time=None) if i < 4 else dataclasses.replace(p, yaw_deg=None) if i < 10 else p
+              for i, p in enumerate(photos)]
+    area, setup, plan, _ = flown
+    res = check_photos(photos, area, setup, HEIGHT)
+    said = " | ".join(res.warnings)
+    assert f"motion blur not checked for 4 of {len(photos)} photos: 4 have no time" in said
+    assert f"6 of {len(photos)} photos record no gimbal yaw" in said
+    assert res.blur_px[np.isin([p.path for p in res.photos], [p.path for p in photos[:4]])].max() == 0.0

@@ -199,6 +199,7 @@ def cmd_check(args) -> int:
         if per_strip:
             out["per_strip"] = [{"strip": s, "planned": n, "taken": t} for s, n, t in per_strip]
         out["skipped_files"] = [{"file": f, "why": w} for f, w in skipped]
+        out["warnings"] = list(result.warnings)
         out["outputs"] = [str(w) for w in written]
         if again is not None:
             out["reflight"] = {"images": again.images, "strips": again.strips,
@@ -211,6 +212,8 @@ def cmd_check(args) -> int:
             print(f"wrote {w}")
     for f, why in skipped:
         print(f"flightplan: warning: skipped {f}: {why}", file=sys.stderr)
+    for w in result.warnings:
+        print(f"flightplan: warning: {w}", file=sys.stderr)
     if args.reflight and not result.gaps:
         print("flightplan: note: no gaps, no reflight to plan", file=sys.stderr)
     return 0

@@ -161,6 +161,8 @@ class CheckPhotosAlgorithm(_Base):
         if not given:
             feedback.pushInfo(f"Planned height taken as the photos' median: {height:.1f} m above ground")
         feedback.setProgress(70)
+        for w in result.warnings:
+            feedback.pushWarning(w)
         s = summary(result, area, skipped)
         feedback.pushInfo(f"{s['photos']} photos, {s['usable']} usable ({s['too_high']} too high, {s['tilted']} "
                           f"tilted, {s['blurred']} blurred); the promise kept on {s['promised_pct']:.2f} % of the "
