@@ -245,12 +245,20 @@ def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, 
     planned_gsd = planned_height_m * cam.pixel_pitch_mm / f
     inside = shapely.intersects(fps, area.utm)
     return CheckResult(tuple(photos), x, y, h, fps, gsd, blur, tilt, strip, flags, promised, gaps, inside,
-                       planned_height_m, planned_gsd, fwd_views, side_views, _unchecked(photos, inside))
+                       planned_height_m, planned_gsd, fwd_views, side_views,
+                       _unchecked(photos, inside, None if dem is not None else h))
 
 
-def _unchecked(photos, inside) -> tuple[str, ...]:
-    """What the check had to assume, said rather than passed over."""
+def _unchecked(photos, inside, level_heights=None) -> tuple[str, ...]:
+    """What the check had to assume, said rather than passed over; ``level_heights``: the
+    heights above the take-off point when the ground was taken as level (no DEM)."""
     out = []
+    if level_heights is not None and len(level_heights) > 1:
+        lo, hi = np.percentile(level_heights, [5, 95])
+        if hi - lo > 0.1 * max(float(np.median(level_heights)), 1.0):
+            out.append(f"the photos' heights above the take-off point vary from {lo:.0f} to {hi:.0f} m (5-95 %): "
+                       "a terrain-following flight or hilly ground; the ground was taken as level, so give the DEM "
+                       "(--dem) to check heights and footprints over the real ground")
     n = len(photos)
     no_time = sum(p.time is None for p in photos)
     no_exposure = sum(not p.exposure_s for p in photos)

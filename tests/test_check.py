@@ -143,6 +143,9 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
     by_abs = check_photos(photos, hill, setup, 60.0, dem=dem)
     assert shapely.equals_exact(by_abs.footprints, res.footprints, tolerance=0.01).all()
     assert by_abs.promised == res.promised
+    # the same photos without the DEM: the level ground is said to be an assumption
+    level = check_photos(photos, hill, setup, 60.0, home_ground_m=plan.home_ground_m)
+    assert any("give the DEM" in w for w in level.warnings) and not any("give the DEM" in w for w in res.warnings)
 
 
 
