@@ -217,10 +217,11 @@ def _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m):
 
 
 def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, home_ground_m: float | None = None,
-                 cell_m: float | None = None) -> CheckResult:
+                 cell_m: float | None = None, crosshatch: bool = False) -> CheckResult:
     """The photos (in any order; sorted by time here) against the promise over ``area``,
     for the camera and overlaps of ``setup`` flown at ``planned_height_m`` above ground
-    (None: the photos' median height above the ground)."""
+    (None: the photos' median height above the ground). ``crosshatch``: the plan flew a second
+    pass at 90 degrees, and the promise is kept in each pass."""
     photos = sorted(photos, key=lambda p: (p.time is None, p.time or 0, p.path))
     if not photos:
         raise InputError("no photos to check")
@@ -240,8 +241,10 @@ def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, 
            "blurred": blur > BLUR_FACTOR * setup.blur_px}
     flags = tuple(tuple(name for name, b in bad.items() if b[i]) for i in range(len(photos)))
     strip = _strips(x, y, heading)
+    pass_no = _passes(heading, strip) if crosshatch else np.ones(len(strip), dtype=int)
     fwd_views, side_views = pg.promised_views(setup.forward), pg.promised_views(setup.side)
-    promised, gaps = _promise(area.utm, fps, nominal, strip, flags, (fwd_views, side_views), cell_m)
+    promised, gaps = _promise(area.utm, fps, nominal, strip, flags, (fwd_views, side_views), cell_m,
+                              pass_no, 2 if crosshatch else 1)
     planned_gsd = planned_height_m * cam.pixel_pitch_mm / f
     inside = shapely.intersects(fps, area.utm)
     return CheckResult(tuple(photos), x, y, h, fps, gsd, blur, tilt, strip, flags, promised, gaps, inside,
@@ -295,15 +298,30 @@ def _counts(area_utm, fps, strip, usable, cell_m):
     return inside, best, distinct, (minx, miny)
 
 
-def _promise(area_utm, fps, nominal, strip, flags, views, cell_m):
-    """The share of the area that keeps the promise with the usable photos, and the gaps,
-    each with its cause."""
+def _passes(heading, strip) -> np.ndarray:
+    """Each photo's pass of a crosshatch flight: 1 for the strips along the first strip's
+    direction (either way), 2 for those across it."""
+    along = np.array([np.median(heading[strip == s] % 180.0) for s in np.unique(strip)])
+    first = along[0]
+    off = np.abs((along - first + 90.0) % 180.0 - 90.0)
+    by_strip = dict(zip(np.unique(strip), np.where(off < 45.0, 1, 2)))
+    return np.array([by_strip[s] for s in strip], dtype=int)
+
+
+def _promise(area_utm, fps, nominal, strip, flags, views, cell_m, pass_no=None, n_passes: int = 1):
+    """The share of the area that keeps the promise with the usable photos (in every pass),
+    and the gaps, each with its cause."""
     usable = np.array([not f for f in flags])
     if cell_m is None:  # 40 cells across the median footprint's short side
         b = shapely.bounds(fps)
         cell_m = max(0.2, float(np.median(np.minimum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]))) / 40)
-    inside, best, distinct, (minx, miny) = _counts(area_utm, fps, strip, usable, cell_m)
-    fails = inside & ~((best >= views[0]) & (distinct >= views[1]))
+    pass_no = np.ones(len(fps), dtype=int) if pass_no is None else pass_no
+    keeps = None
+    for p in range(1, n_passes + 1):
+        inside, best, distinct, (minx, miny) = _counts(area_utm, fps, strip, usable & (pass_no == p), cell_m)
+        this = (best >= views[0]) & (distinct >= views[1])
+        keeps = this if keeps is None else keeps & this
+    fails = inside & ~keeps
     promised = 1.0 - float(fails.sum()) / max(1, int(inside.sum()))
     if not fails.any():
         return promised, ()

@@ -163,3 +163,27 @@ def test_what_could_not_be_checked_is_said(flown):
     assert f"motion blur not checked for 4 of {len(photos)} photos: 4 have no time" in said
     assert f"6 of {len(photos)} photos record no gimbal yaw" in said
     assert res.blur_px[np.isin([p.path for p in res.photos], [p.path for p in photos[:4]])].max() == 0.0
+
+
+def test_a_crosshatch_flight_keeps_the_promise_in_each_pass(tmp_path):
+    """A crosshatch plan flown whole keeps the promise in both passes; without its second
+    pass, the check that knows it was a crosshatch flight finds the whole area short, while
+    counted as one pass it would pass."""
+    area = area_from_metres(rotated_rect(160, 120, 0))
+    setup = imaging_setup(long_side="across")
+    plan = plan_survey(area, setup, PlanSettings(height_m=HEIGHT, long_side="across", crosshatch=True))
+    st = plan.stations
+    photos = []
+    for i in range(len(st)):
+        fields = {"RelativeAltitude": f"+{HEIGHT:.2f}", "GimbalPitchDegree": "-90.0",
+                  "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.2f}"}
+        when = (dt.datetime(2026, 12, 14, 9) + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S")
+        photos.append(read_photo(write_photo(tmp_path / f"P{i:04d}.jpg", float(st.lat[i]), float(st.lon[i]),
+                                             _xmp(fields, False), 1 / 2000, when=when)))
+    whole = check_photos(photos, area, setup, HEIGHT, crosshatch=True)
+    assert whole.promised == pytest.approx(plan.coverage.promised, abs=0.01) and whole.promised > 0.99
+    first = [p for p, n in zip(photos, st.pass_no) if n == 1]
+    assert 0 < len(first) < len(photos)
+    half = check_photos(first, area, setup, HEIGHT, crosshatch=True)
+    assert half.promised < 0.01 and {c for _, c in half.gaps} == {"missing photos"}
+    assert check_photos(first, area, setup, HEIGHT).promised > 0.99

@@ -25,6 +25,8 @@ def add_command(sub) -> None:
                                                  "photos' median)")
     g.add_argument("--forward", type=PERCENT, help="planned forward overlap in %% (default: the plan's, else 80)")
     g.add_argument("--side", type=PERCENT, help="planned side overlap in %% (default: the plan's, else 60)")
+    g.add_argument("--crosshatch", action="store_true",
+                   help="the flight had a second pass at 90 degrees: keep the promise in each (default: the plan's)")
     t = c.add_argument_group("ground")
     t.add_argument("--dem", metavar="FILE", help="GeoTIFF DEM: project the footprints onto it (default: level ground "
                                                  "at the take-off point)")
@@ -115,7 +117,8 @@ def run_check(args):
         dem = Dem.open(args.dem, area.utm, area.utm_epsg)
     home = _home_ground(args, area, dem)
     height, height_from = _planned_height(args, plan)
-    result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home)
+    crosshatch = args.crosshatch or bool(plan and str(plan.get("crosshatch", "")).lower() == "true")
+    result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home, crosshatch=crosshatch)
     height = result.planned_height_m
     per_strip = None
     if plan:

@@ -32,6 +32,7 @@ HELP.update({
     "CHECK_HEIGHT_M": "The planned height above the ground (m); blank: the photos' median.",
     "HOME_ALT_M": "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the height "
                   "of photos that have only a GPS altitude.",
+    "CROSSHATCH": "The flight had a second pass at 90 degrees: the promise must be kept in each pass.",
     "OUTPUT_REFLIGHT_DIR": "A folder for a plan over the gaps alone (same camera, height and overlaps); nothing "
                            "is written when left empty.",
 })
@@ -81,6 +82,8 @@ class CheckPhotosAlgorithm(_Base):
         self.addParameter(QgsProcessingParameterEnum(
             "LONG_SIDE", "Sensor side along the strip (photos without a gimbal yaw)", options=LONG_SIDES,
             defaultValue=0))
+        self.addParameter(QgsProcessingParameterBoolean(
+            "CROSSHATCH", "Crosshatch flight (a second pass at 90°)", False))
         adv = [QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True),
                QgsProcessingParameterPoint("HOME", "Take-off point (its ground on the DEM)", optional=True),
                QgsProcessingParameterNumber("HOME_ALT_M", "Take-off point's ground elevation (m AMSL)",
@@ -156,7 +159,8 @@ class CheckPhotosAlgorithm(_Base):
         given = parameters.get("CHECK_HEIGHT_M") not in (None, "")
         height = self.parameterAsDouble(parameters, "CHECK_HEIGHT_M", context) if given else None
         feedback.setProgress(30)
-        result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home)
+        result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home,
+                              crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context))
         height = result.planned_height_m
         if not given:
             feedback.pushInfo(f"Planned height taken as the photos' median: {height:.1f} m above ground")
