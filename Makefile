@@ -1,6 +1,7 @@
 # flightplan_gis: the two commands of the quick start build what they need themselves.
 #   make demo   plan the bundled football field and write every output into out/
 #   make test   the whole test suite, the QGIS plugin tests inside real QGIS included
+#   make demo-check  the README's photo check: a flight simulated from a plan, checked
 #
 # The environment is .venv/, made from the system's Python with its site packages visible,
 # so that QGIS's Python bindings (Debian's python3-qgis) and the project's dependencies meet.
@@ -11,7 +12,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 CAMERA ?= Canon EOS 6D
 
-.PHONY: venv demo test test-long bench plugin clean qgis-deps samples
+.PHONY: venv demo demo-check test test-long bench plugin clean qgis-deps samples
 
 venv: $(STAMP)
 
@@ -29,6 +30,19 @@ demo: venv
 		--height 20 --out out --format all
 	@echo
 	@ls -l out
+
+demo-check: venv
+	@echo "== Plan the paddock at 80 m with a Mavic 3 Enterprise"
+	$(VENV)/bin/flightplan plan sample_areas/paddock_with_dam.geojson --camera "DJI Mavic 3 Enterprise" --height 80 \
+		--out out/check-demo/plan --format gpkg
+	@echo
+	@echo "== Its photos, simulated: strips 2-3 missing, 6-7 flown 15 m high, 10 tilted 20 degrees"
+	$(PY) scripts/simulate_photos.py out/check-demo/plan/paddock_with_dam.gpkg out/check-demo/photos \
+		--leave-out 2,3 --too-high 6,7 --tilted 10 --within 70
+	@echo
+	@echo "== The check, with a reflight over the gaps"
+	$(VENV)/bin/flightplan check out/check-demo/photos --area sample_areas/paddock_with_dam.geojson \
+		--plan out/check-demo/plan/paddock_with_dam.gpkg --out out/check-demo/check --reflight
 
 qgis-deps:
 	@bash scripts/ensure-qgis.sh

@@ -257,11 +257,11 @@ def _unchecked(photos, inside, level_heights=None) -> tuple[str, ...]:
     heights above the take-off point when the ground was taken as level (no DEM)."""
     out = []
     if level_heights is not None and len(level_heights) > 1:
-        lo, hi = np.percentile(level_heights, [5, 95])
+        lo, hi = np.percentile(level_heights, [25, 75])  # the middle half: a few photos too high are flagged, not this
         if hi - lo > 0.1 * max(float(np.median(level_heights)), 1.0):
-            out.append(f"the photos' heights above the take-off point vary from {lo:.0f} to {hi:.0f} m (5-95 %): "
-                       "a terrain-following flight or hilly ground; the ground was taken as level, so give the DEM "
-                       "(--dem) to check heights and footprints over the real ground")
+            out.append(f"the photos' heights above the take-off point vary (the middle half from {lo:.0f} to "
+                       f"{hi:.0f} m): a terrain-following flight or hilly ground; the ground was taken as level, so "
+                       "give the DEM (--dem) to check heights and footprints over the real ground")
     n = len(photos)
     no_time = sum(p.time is None for p in photos)
     no_exposure = sum(not p.exposure_s for p in photos)

@@ -90,6 +90,7 @@ def test_gaps_causes_per_strip_and_reflight(planned, tmp_path):
     r = run("check", d, "--area", AREA, "--plan", gpkg, "--out", out_dir, "--reflight", "--format", "gpkg,kml")
     assert r.returncode == 0, r.stderr
     assert "short: strip 3 " in r.stdout and " strip 4 " in r.stdout and "Gaps" in r.stdout
+    assert "give the DEM" not in r.stderr  # photos too high are flagged, not taken for hilly ground
     gaps = pyogrio.read_dataframe(out_dir / "check.gpkg", layer="gaps")
     assert set(gaps["cause"]) == {"missing photos", "too_high"}
     fps = pyogrio.read_dataframe(out_dir / "check.gpkg", layer="photo_footprints")
