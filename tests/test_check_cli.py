@@ -167,3 +167,42 @@ def test_bad_input_one_line_exit_2_nothing_written(planned, tmp_path, case, need
     assert r.returncode == 2, r.stdout
     assert needle in r.stderr and len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_the_reflight_of_a_terrain_plan_follows_the_terrain(tmp_path):
+    """A terrain-following plan over the hill: the reflight needs the plan's DEM (refused in
+    one line without it, nothing written) and then follows the terrain at the plan's height
+    above the ground, from the plan's take-off point."""
+    hill, dem, home = SAMPLES / "hill_site.geojson", SAMPLES / "hill_dem.tif", "-32.8945,151.5405"
+    r = run("plan", hill, "--camera", "DJI Mavic 3 Enterprise", "--height", 60, "--dem", dem, "--terrain", "follow",
+            "--home", home, "--out", tmp_path / "plan", "--format", "gpkg")
+    assert r.returncode == 0, r.stderr
+    gpkg = tmp_path / "plan" / "hill_site.gpkg"
+    st = pyogrio.read_dataframe(gpkg, layer="camera_stations")
+    summary = pyogrio.read_dataframe(gpkg, layer="plan_summary")
+    turn = 90.0 if dict(zip(summary.key, summary.value))["long_side"] == "along" else 0.0
+    x, y = st.geometry.x.to_numpy(), st.geometry.y.to_numpy()
+    gone = np.isin(st.strip, [6, 7]) & (np.abs(x - x.mean()) < 60)
+    d = tmp_path / "photos"
+    d.mkdir()
+    t0 = dt.datetime(2026, 12, 14, 9)
+    for i, row in enumerate(st.itertuples()):
+        if gone[i]:
+            continue
+        fields = {"RelativeAltitude": f"{row.alt_rel_home_m:+.2f}", "GimbalPitchDegree": "-90.0",
+                  "GimbalYawDegree": f"{(row.heading_deg + turn + 180) % 360 - 180:.2f}"}
+        write_photo(d / f"DJI_{i:04d}.JPG", row.lat, row.lon, _xmp(fields, False), 1 / 2000,
+                    when=(t0 + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S"))
+    out = tmp_path / "out"
+    r = run("check", d, "--area", hill, "--plan", gpkg, "--out", out, "--reflight")
+    assert r.returncode == 2 and "give the same --dem for the reflight" in r.stderr
+    assert not out.exists() or not any(out.iterdir())
+    r = run("check", d, "--area", hill, "--plan", gpkg, "--dem", dem, "--home", home, "--out", out, "--reflight")
+    assert r.returncode == 0, r.stderr
+    assert "Gaps          " in r.stdout and "missing photos" in r.stdout and "Flagged       0 too high" in r.stdout
+    again = pyogrio.read_dataframe(out / "hill_site_reflight.gpkg", layer="camera_stations")
+    assert len(again) > 0 and np.allclose(again.height_agl_m, 60.0, atol=6.0)  # the follow mode's 5 m tolerance
+    assert again.alt_amsl_m.max() - again.alt_amsl_m.min() > 5  # it climbs with the ground
+    lines = pyogrio.read_dataframe(out / "hill_site_reflight.gpkg", layer="flight_lines")
+    first = lines.to_crs(4326).geometry.iloc[0].coords[0]
+    assert first[0] == pytest.approx(151.5405, abs=1e-6) and first[1] == pytest.approx(-32.8945, abs=1e-6)

@@ -72,7 +72,9 @@ def _setup(args, photos, plan):
     forward = args.forward if args.forward is not None else float(plan["forward_overlap_pct"]) if plan else 80.0
     side = args.side if args.side is not None else float(plan["side_overlap_pct"]) if plan else 60.0
     long_side = plan["long_side"] if plan else "along"
-    return ImagingSetup(camera=cam, focal_mm=focal, forward=forward / 100.0, side=side / 100.0, long_side=long_side)
+    epoch = float(plan["epoch_s"]) if plan and plan.get("epoch_s") not in (None, "null") else 2.0
+    return ImagingSetup(camera=cam, focal_mm=focal, forward=forward / 100.0, side=side / 100.0, epoch_s=epoch,
+                        long_side=long_side)
 
 
 def _home_ground(args, area, dem):
@@ -97,6 +99,36 @@ def _planned_height(args, plan) -> tuple[float | None, str]:
     return None, "the photos' median"
 
 
+def _reflight_terrain(args, plan, dem):
+    """The reflight's terrain mode: the plan's over its DEM (which --dem must give again), or
+    strip mode over a --dem without a plan; None for flat ground."""
+    terrain = plan.get("terrain") if plan else None
+    terrain = None if terrain in (None, "", "null") else terrain
+    if terrain and dem is None:
+        raise InputError(f"the plan flew over a DEM ({terrain} mode): give the same --dem for the reflight, "
+                         "or leave --reflight out")
+    if terrain is None and dem is not None and not plan:
+        return "strip"
+    return terrain
+
+
+def _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch):
+    """The reflight's settings: the plan's height, sensor side, crosshatch and terrain, from
+    --home or the plan's take-off point."""
+    import json as _json
+
+    from ..coords import parse_point
+    from ..plan import PlanSettings
+
+    home = None
+    if args.home:
+        home = parse_point(args.home)
+    elif plan and plan.get("home_lonlat") not in (None, "", "null"):
+        home = tuple(float(v) for v in _json.loads(plan["home_lonlat"]))
+    return PlanSettings(height_m=height, long_side=setup.long_side, crosshatch=crosshatch, home_lonlat=home,
+                        dem=dem if terrain else None, terrain=terrain or "strip")
+
+
 def run_check(args):
     """Read, check and (with --out) write: the result, the area, the skipped files, the
     setup, the planned height and its source, planned-versus-taken, the files, the reflight."""
@@ -117,6 +149,7 @@ def run_check(args):
         dem = Dem.open(args.dem, area.utm, area.utm_epsg)
     home = _home_ground(args, area, dem)
     height, height_from = _planned_height(args, plan)
+    terrain = _reflight_terrain(args, plan, dem) if args.reflight else None
     crosshatch = args.crosshatch or bool(plan and str(plan.get("crosshatch", "")).lower() == "true")
     result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home, crosshatch=crosshatch)
     height = result.planned_height_m
@@ -125,20 +158,19 @@ def run_check(args):
         lon, lat, strip = plan["_stations"]
         x, y = area.xy(lon, lat)
         per_strip = planned_vs_taken(result, x, y, strip, setup.at(height).base_m)
-    written, again = _write(args, result, area, skipped, setup, height, formats, per_strip) if args.out else ([], None)
+    settings = _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch) if args.reflight else None
+    written, again = _write(args, result, area, skipped, settings, setup, formats, per_strip) if args.out else ([], None)
     return result, area, skipped, setup, (height, height_from), per_strip, written, again
 
 
-def _write(args, result, area, skipped, setup, height, formats, per_strip):
+def _write(args, result, area, skipped, settings, setup, formats, per_strip):
     from ..atomic import staged
     from ..check import reflight_area
-    from ..export import write_outputs
-    from ..export.check import layers, write_kml
-    from ..export.gpkg import write_layers
-    from ..plan import PlanSettings, plan_survey
-
     from ..check_report import render_html
-    from ..export.check import summary
+    from ..export import write_outputs
+    from ..export.check import layers, summary, write_kml
+    from ..export.gpkg import write_layers
+    from ..plan import plan_survey
 
     out = Path(args.out)
     finals = [out / "check.gpkg", out / "check.kml", out / "check_report.html"]
@@ -149,7 +181,7 @@ def _write(args, result, area, skipped, setup, height, formats, per_strip):
         if args.reflight:
             gaps = reflight_area(result, area)
             if gaps is not None:
-                again = plan_survey(gaps, setup, PlanSettings(height_m=height, long_side=setup.long_side))
+                again = plan_survey(gaps, setup, settings)
         report.write_text(render_html(result, area, summary(result, area, skipped), skipped, per_strip, again),
                           encoding="utf-8")
         if again is not None:
