@@ -181,19 +181,26 @@ class CheckPhotosAlgorithm(_Base):
 
         style_outputs(context, out, area.name, CHECK_STYLES)
         if parameters.get("OUTPUT_REFLIGHT_DIR") not in (None, "") and result.gaps:
-            out["OUTPUT_REFLIGHT_DIR"] = self._reflight(parameters, context, feedback, result, area, setup, height)
+            out["OUTPUT_REFLIGHT_DIR"] = self._reflight(parameters, context, feedback, result, area, setup, height, dem)
         out.update(PHOTOS=s["photos"], USABLE=s["usable"], PROMISED_PCT=s["promised_pct"], GAPS=s["gaps"],
                    GAP_M2=s["gap_m2"])
         return out
 
-    def _reflight(self, parameters, context, feedback, result, area, setup, height):
+    def _reflight(self, parameters, context, feedback, result, area, setup, height, dem):
+        """A plan over the gaps: the same camera, height and overlaps, over the DEM (strip mode)
+        when one is given, from the take-off point when one is given."""
         from flightplan_gis.check import reflight_area
         from flightplan_gis.export import wpml, write_outputs
         from flightplan_gis.plan import PlanSettings, plan_survey
 
         path = self.parameterAsString(parameters, "OUTPUT_REFLIGHT_DIR", context)
-        again = plan_survey(reflight_area(result, area), setup, PlanSettings(height_m=height, long_side=setup.long_side),
-                            cancelled=feedback.isCanceled)
+        home = None
+        if parameters.get("HOME") not in (None, ""):
+            pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
+            home = (pt.x(), pt.y())
+        settings = PlanSettings(height_m=height, long_side=setup.long_side, dem=dem, home_lonlat=home,
+                                crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context))
+        again = plan_survey(reflight_area(result, area), setup, settings, cancelled=feedback.isCanceled)
         fmts = ["qgc", "wpl", "litchi", "csv"] + (["wpml"] if not wpml.unavailable(again) else [])
         files = write_outputs(again, path, fmts, cancelled=feedback.isCanceled)
         feedback.pushInfo(f"Reflight: {again.images} images on {again.strips} strips, "
