@@ -30,11 +30,13 @@ def add_command(sub) -> None:
     t = c.add_argument_group("ground")
     t.add_argument("--dem", metavar="FILE", help="GeoTIFF DEM: project the footprints onto it (default: level ground "
                                                  "at the take-off point)")
-    t.add_argument("--home", metavar="LAT,LON", help="take-off point: its ground on the DEM places the photos")
+    t.add_argument("--home", metavar="LAT,LON",
+                   help="take-off point: its ground on the DEM places the photos; the reflight starts there")
     t.add_argument("--home-alt", type=_number("home elevation (m)", -500, 9000), metavar="M",
                    help="take-off point's ground elevation AMSL (m), for photos with GPS altitude only or a DEM")
     o = c.add_argument_group("output")
-    o.add_argument("--out", metavar="DIR", help="write check.gpkg and check.kml (and the reflight) into DIR")
+    o.add_argument("--out", metavar="DIR",
+                   help="write check.gpkg, check.kml and check_report.html (and the reflight) into DIR")
     o.add_argument("--reflight", action="store_true", help="also plan a flight over the gaps alone (needs --out)")
     o.add_argument("--format", default="kml,gpkg,csv",
                    help=f"reflight outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)")
@@ -78,13 +80,13 @@ def _setup(args, photos, plan):
 
 
 def _home_ground(args, area, dem):
+    """The take-off point's ground elevation: --home-alt, else --home sampled on the DEM
+    (without a DEM --home only starts the reflight)."""
     if args.home_alt is not None:
         return args.home_alt
-    if args.home:
+    if args.home and dem is not None:
         from ..coords import parse_point
 
-        if dem is None:
-            raise InputError("--home places the photos over a DEM: give --dem too, or give --home-alt M")
         lon, lat = parse_point(args.home)
         x, y = area.xy([lon], [lat])
         return float(dem.sample_checked(x, y, area.utm_epsg, "take-off point")[0])
