@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import shapely
@@ -36,7 +37,6 @@ TOO_HIGH = 1.10  # of the planned height
 TILT_DEG = 10.0
 BLUR_FACTOR = 1.2  # of the plan's blur limit
 TURN_DEG = 30.0  # a new strip where the track turns more
-CAUSES = ("missing photos", "too_high", "tilted", "blurred")
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,7 @@ class CheckResult:
     planned_gsd_m: float
     forward_views: int
     side_views: int
+    blur_limit_px: float  # above it a photo is blurred
     #: what could not be checked and was assumed, each a sentence
     warnings: tuple[str, ...] = ()
 
@@ -71,6 +72,11 @@ class CheckResult:
     def outside(self) -> int:
         """Photos whose footprints miss the area."""
         return int(np.sum(~self.inside))
+
+    def rules(self) -> dict[str, str]:
+        """Each flag's threshold, in words."""
+        return {"too_high": f"> {100 * TOO_HIGH:.0f} % of the height", "tilted": f"> {TILT_DEG:g} deg off nadir",
+                "blurred": f"> {self.blur_limit_px:.2f} px"}
 
     def gap_area_m2(self, cause: str | None = None) -> float:
         return float(sum(g.area for g, c in self.gaps if cause is None or cause in c.split(", ")))
@@ -157,8 +163,7 @@ def heights_above_home(photos, home_ground_m: float | None) -> np.ndarray:
         elif p.gps_alt_m is not None and home_ground_m is not None:
             out[i] = p.gps_alt_m - home_ground_m
         else:
-            name = p.path.replace("\\", "/").rsplit("/", 1)[-1]
-            raise InputError(f"{name}: no height above the take-off point (no DJI RelativeAltitude); give the "
+            raise InputError(f"{Path(p.path).name}: no height above the take-off point (no DJI RelativeAltitude); give the "
                              "take-off point's ground elevation (--home-alt M, or --home LAT,LON with --dem) to use "
                              "its GPS altitude")
     return out
@@ -237,8 +242,8 @@ def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, 
     gsd = slant * cam.pixel_pitch_mm / f
     exposure = np.array([p.exposure_s or 0.0 for p in photos])
     blur = _speeds(x, y, photos) * exposure / gsd
-    bad = {"too_high": h > TOO_HIGH * planned_height_m, "tilted": tilt > TILT_DEG,
-           "blurred": blur > BLUR_FACTOR * setup.blur_px}
+    blur_limit = BLUR_FACTOR * setup.blur_px
+    bad = {"too_high": h > TOO_HIGH * planned_height_m, "tilted": tilt > TILT_DEG, "blurred": blur > blur_limit}
     flags = tuple(tuple(name for name, b in bad.items() if b[i]) for i in range(len(photos)))
     strip = _strips(x, y, heading)
     pass_no = _passes(heading, strip) if crosshatch else np.ones(len(strip), dtype=int)
@@ -248,7 +253,7 @@ def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, 
     planned_gsd = planned_height_m * cam.pixel_pitch_mm / f
     inside = shapely.intersects(fps, area.utm)
     return CheckResult(tuple(photos), x, y, h, fps, gsd, blur, tilt, strip, flags, promised, gaps, inside,
-                       planned_height_m, planned_gsd, fwd_views, side_views,
+                       planned_height_m, planned_gsd, fwd_views, side_views, blur_limit,
                        _unchecked(photos, inside, None if dem is not None else h))
 
 
@@ -325,7 +330,9 @@ def _promise(area_utm, fps, nominal, strip, flags, views, cell_m, pass_no=None, 
     promised = 1.0 - float(fails.sum()) / max(1, int(inside.sum()))
     if not fails.any():
         return promised, ()
-    geom = _cells_to_polygons(fails, minx, miny, cell_m).intersection(area_utm)
+    from .plan import cells_to_polygons
+
+    geom = cells_to_polygons(fails, minx, miny, cell_m).intersection(area_utm)
     flagged = np.flatnonzero(~usable)
     gaps = []
     for g in shapely.get_parts(geom):
@@ -339,20 +346,6 @@ def _promise(area_utm, fps, nominal, strip, flags, views, cell_m, pass_no=None, 
         causes = sorted(name for name, s in share.items() if s >= 0.5)
         gaps.append((g, ", ".join(causes) if causes else "missing photos"))
     return promised, tuple(gaps)
-
-
-def _cells_to_polygons(mask, minx, miny, cell_m):
-    """The union of a raster mask's cells, as one box per run of cells in a row."""
-    boxes = []
-    for r in np.flatnonzero(mask.any(axis=1)):
-        row = np.concatenate([[False], mask[r], [False]])
-        edges = np.flatnonzero(row[1:] != row[:-1])
-        for c0, c1 in zip(edges[::2], edges[1::2]):
-            boxes.append((minx + c0 * cell_m, miny + r * cell_m, minx + c1 * cell_m, miny + (r + 1) * cell_m))
-    if not boxes:
-        return shapely.GeometryCollection()
-    b = np.array(boxes)
-    return shapely.union_all(shapely.box(b[:, 0], b[:, 1], b[:, 2], b[:, 3]))
 
 
 def planned_vs_taken(result: CheckResult, x, y, strip, base_m: float) -> list[tuple[int, int, int]]:
@@ -375,12 +368,6 @@ def reflight_area(result: CheckResult, area):
     polys = [p for g, _ in result.gaps for p in getattr(g, "geoms", [g]) if p.geom_type == "Polygon"]
     if not polys:
         return None
-    to_lonlat = area.to_wgs84()
-
-    def fn(xy):
-        lon, lat = to_lonlat.transform(xy[:, 0], xy[:, 1])
-        return np.column_stack([(np.asarray(lon) + 180.0) % 360.0 - 180.0, lat])
-
-    wgs = shapely.transform(MultiPolygon(polys), fn)
+    wgs = shapely.transform(MultiPolygon(polys), lambda xy: np.column_stack(area.lonlat(xy[:, 0], xy[:, 1])))
     return SurveyArea.from_geometry(wgs, name=f"{area.name}_reflight", source="the check's gaps",
                                     utm_epsg=area.utm_epsg)

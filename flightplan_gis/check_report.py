@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import base64
 import html
+from pathlib import Path
 
 import numpy as np
 import shapely
@@ -66,6 +67,7 @@ def _map_of(result, area, again=None):
 
 def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=None) -> str:
     s = summary
+    rule = result.rules()
     png = _png(_map_of(result, area, again))
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Photo check: "
              f"{html.escape(area.name)}</title><style>{_CSS}</style></head><body>",
@@ -73,8 +75,8 @@ def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=N
              "<p class='muted'>The flight's photos against the overlap promise, checked with flightplan_gis.</p>",
              "<h2>Verdict</h2><table>"]
     rows = [("Photos read", "photos", s["photos"], ""), ("Skipped", "skipped", s["skipped"], "no GPS or unreadable"),
-            ("Usable", "usable", s["usable"], ""), ("Too high", "too_high", s["too_high"], "> 110 % of the height"),
-            ("Tilted", "tilted", s["tilted"], "> 10° off nadir"), ("Blurred", "blurred", s["blurred"], "> 1.2 × 0.5 px"),
+            ("Usable", "usable", s["usable"], ""), ("Too high", "too_high", s["too_high"], rule["too_high"]),
+            ("Tilted", "tilted", s["tilted"], rule["tilted"]), ("Blurred", "blurred", s["blurred"], rule["blurred"]),
             ("Outside the area", "outside_area", s["outside_area"], ""), ("Strips flown", "strips", s["strips"], ""),
             ("Promise kept", "promised_pct", f"{s['promised_pct']:.2f}",
              f"% of the area ({s['forward_images']} photos of one strip, {s['side_strips']} strips)"),
@@ -102,8 +104,7 @@ def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=N
     parts.append("<h2>Flagged photos</h2><table><tr><th class='l'>File</th><th class='l'>Why</th><th>Height (m)</th>"
                  "<th>Tilt (°)</th><th>Blur (px)</th></tr>")
     for p, f, i in flagged:
-        name = p.path.replace("\\", "/").rsplit("/", 1)[-1]
-        parts.append(f"<tr><td class='l'>{html.escape(name)}</td><td class='l'>{', '.join(f)}</td>"
+        parts.append(f"<tr><td class='l'>{html.escape(Path(p.path).name)}</td><td class='l'>{', '.join(f)}</td>"
                      f"<td>{result.height_m[i]:.1f}</td><td>{result.tilt_deg[i]:.1f}</td><td>{result.blur_px[i]:.2f}"
                      "</td></tr>")
     parts.append("</table>")

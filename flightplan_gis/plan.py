@@ -1117,14 +1117,21 @@ def _inside_cells(a, minu, minv, cell, nu, nv) -> np.ndarray:
     return mark.cumsum(axis=1)[:, :nu] > 0
 
 
-def _gap_geometry(fails: np.ndarray, minu, minv, cell, az, c, area_utm) -> BaseGeometry:
-    """The failing cells as polygons (UTM): row runs merged, clipped to the area."""
-    pad = np.pad(fails, ((0, 0), (1, 1))).astype(np.int8)
+def cells_to_polygons(mask: np.ndarray, minu, minv, cell) -> BaseGeometry:
+    """A raster mask's cells (row r, column c at minu + c·cell, minv + r·cell) as polygons:
+    one box per run of cells in a row, merged."""
+    pad = np.pad(mask, ((0, 0), (1, 1))).astype(np.int8)
     d = np.diff(pad, axis=1)
     rs, cs = np.nonzero(d == 1)
     re, ce = np.nonzero(d == -1)
     boxes = shapely.box(minu + cs * cell, minv + rs * cell, minu + ce * cell, minv + (rs + 1) * cell)
-    merged = shapely.union_all(boxes)
+    return shapely.union_all(boxes)
+
+
+def _gap_geometry(fails: np.ndarray, minu, minv, cell, az, c, area_utm) -> BaseGeometry:
+    """The failing cells as polygons (UTM): row runs merged, turned back from the strip
+    frame, clipped to the area."""
+    merged = cells_to_polygons(fails, minu, minv, cell)
     x, y = lay.unturn(*np.asarray(shapely.get_coordinates(merged)).T, az, c.x, c.y)
     back = shapely.set_coordinates(merged, np.column_stack([x, y]))
     return shapely.intersection(back, area_utm)

@@ -195,6 +195,7 @@ def format_verdict(result, area, skipped, setup, height, per_strip, again=None) 
     from ..export.check import summary
 
     s = summary(result, area, skipped)
+    rule = result.rules()
     h, h_from = height
     lines = [
         f"Survey area   {area.name}: {s['area_m2']:,.0f} m² ({s['area_m2'] / 1e4:.2f} ha), UTM EPSG:{area.utm_epsg}",
@@ -202,8 +203,8 @@ def format_verdict(result, area, skipped, setup, height, per_strip, again=None) 
         f"GSD {s['planned_gsd_cm']:.2f} cm",
         f"Photos        {s['photos']} read, {s['skipped']} skipped, {s['usable']} usable, "
         f"{s['outside_area']} outside the area, {s['strips']} strips flown",
-        f"Flagged       {s['too_high']} too high (> {110:.0f} % of the height), {s['tilted']} tilted (> 10 deg), "
-        f"{s['blurred']} blurred (> {1.2 * setup.blur_px:.2f} px)",
+        f"Flagged       {s['too_high']} too high ({rule['too_high']}), {s['tilted']} tilted ({rule['tilted']}), "
+        f"{s['blurred']} blurred ({rule['blurred']})",
         f"GSD           median {s['gsd_cm_median']:.2f} cm, worst {s['gsd_cm_max']:.2f} cm "
         f"(planned {s['planned_gsd_cm']:.2f}); blur worst {s['blur_px_max']:.2f} px",
         f"Promise       {s['forward_images']} photos of one strip and {s['side_strips']} strips: kept on "

@@ -106,7 +106,7 @@ def write_kml(result, area, path) -> None:
     doc.document.description = (f"{s['photos']} photos, {s['usable']} usable; the promise kept on "
                                 f"{s['promised_pct']:.1f} % of the area; {s['gaps']} gap(s), {s['gap_m2']:,.0f} m²")
     st = {"area": _style("ff00ffff", 2.5, "2200ffff"), "gap": _style("ff0000ff", 2.0, "990000ff"),
-          "flagged": _style("ff00a5ff", 1.5, "3300a5ff"), "fp": _style("9900ff00", 0.8, "0000ff00"),
+          "flagged": _style("ff00a5ff", 1.5, "3300a5ff"),
           "photo": _style("ffffffff", 1.0, icon_scale=0.5), "bad": _style("ff0000ff", 1.0, icon_scale=0.7)}
     for sty in st.values():
         doc.document.styles.append(sty)
