@@ -197,28 +197,22 @@ def camera_altitudes(photos, home_ground_m: float | None) -> np.ndarray:
 
 
 def _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m):
-    """Footprint polygons (UTM) and each image centre's depth below the camera to the ground
-    and slant range to it. Over a DEM, the rays from the camera's altitude
+    """Footprint polygons (UTM), each image centre's depth below the camera to the ground, and
+    the cosine of its optical axis off nadir. Over a DEM, the rays from the camera's altitude
     (:func:`camera_altitudes`) meet the DEM; else the ground is level at the take-off point."""
     k = area.scale_factor
-    rays = image_rays(yaw, pitch, roll, tw, th)
     fwd = np.atleast_2d(camera_axes(yaw, pitch, roll)[0])
-    down = -fwd[:, 2]
+    rays = np.concatenate([image_rays(yaw, pitch, roll, tw, th), fwd[:, None, :]], axis=1)  # the border, the centre
+    dx, dy = rays[..., 0] / -rays[..., 2] * k, rays[..., 1] / -rays[..., 2] * k  # grid metres per metre of descent
     if dem is None:
-        above_home = heights_above_home(photos, home_ground_m)
-        pts = footprints(0.0, 0.0, above_home, yaw, pitch, roll, tw, th) * k
-        depth = above_home
+        t = np.broadcast_to(heights_above_home(photos, home_ground_m)[:, None], dx.shape)
     else:
         from .terrain import ray_depths
 
         alt = camera_altitudes(photos, home_ground_m)
-        all_rays = np.concatenate([rays, fwd[:, None, :]], axis=1)
-        dx, dy = all_rays[..., 0] / -all_rays[..., 2] * k, all_rays[..., 1] / -all_rays[..., 2] * k
         t = ray_depths(dem, area.utm_epsg, x[:, None], y[:, None], alt[:, None], dx, dy)
-        pts = np.stack([dx[:, :-1] * t[:, :-1], dy[:, :-1] * t[:, :-1]], axis=-1)
-        depth = t[:, -1]
-    polys = shapely.polygons(pts + np.stack([x, y], axis=-1)[:, None, :])
-    return polys, depth, depth / down
+    pts = np.stack([x[:, None] + dx[:, :-1] * t[:, :-1], y[:, None] + dy[:, :-1] * t[:, :-1]], axis=-1)
+    return shapely.polygons(pts), t[:, -1], -fwd[:, 2]
 
 
 def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, home_ground_m: float | None = None,
@@ -234,17 +228,22 @@ def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, 
     heading, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     cam, f = setup.camera, setup.focal_mm
     tw, th = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
-    fps, h, slant = _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m)
+    fps, h, down = _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m)
     if planned_height_m is None:
         planned_height_m = float(np.median(h))
-    nominal = shapely.polygons(footprints(x, y, np.full(len(x), planned_height_m), yaw, -90.0, 0.0, tw, th))
-    tilt = np.degrees(np.arccos(np.clip(-np.atleast_2d(camera_axes(yaw, pitch, roll)[0])[:, 2], -1.0, 1.0)))
-    gsd = slant * cam.pixel_pitch_mm / f
+    tilt = np.degrees(np.arccos(np.clip(down, -1.0, 1.0)))
+    gsd = h / down * cam.pixel_pitch_mm / f  # along the slant range to the image centre
     exposure = np.array([p.exposure_s or 0.0 for p in photos])
     blur = _speeds(x, y, photos) * exposure / gsd
     blur_limit = BLUR_FACTOR * setup.blur_px
     bad = {"too_high": h > TOO_HIGH * planned_height_m, "tilted": tilt > TILT_DEG, "blurred": blur > blur_limit}
     flags = tuple(tuple(name for name, b in bad.items() if b[i]) for i in range(len(photos)))
+    # what each flagged photo was to cover: its footprint at the planned height, looking down
+    nominal = np.full(len(photos), None, dtype=object)
+    fl = np.flatnonzero([bool(f) for f in flags])
+    if fl.size:
+        nominal[fl] = shapely.polygons(footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), yaw[fl], -90.0,
+                                                  0.0, tw, th))
     strip = _strips(x, y, heading)
     pass_no = _passes(heading, strip) if crosshatch else np.ones(len(strip), dtype=int)
     fwd_views, side_views = pg.promised_views(setup.forward), pg.promised_views(setup.side)
