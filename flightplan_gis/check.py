@@ -12,8 +12,8 @@ DJI's ``RelativeAltitude``, else its EXIF GPS altitude less the take-off point's
 - ``blurred``: the motion blur (speed from the neighbouring photos' positions and times,
   times the exposure, over the GSD) above 1.2 times the plan's 0.5 px.
 
-The usable photos are grouped into strips (a new strip where the track leaves the photos'
-heading by more than 30 degrees) and the promise is counted on a raster of the area: every
+The usable photos are grouped into strips (a new strip where the track turns by more than 30
+degrees; the aircraft's yaw is not the track's when it flies crabbed to turn the camera) and the promise is counted on a raster of the area: every
 cell seen by floor(1/(1-forward)) photos of one strip and from floor(1/(1-side)) strips. The
 cells that fail form the gaps; each gap is put down to the flagged photos that were to
 cover at least half of it (their footprints at the planned height, looking down), else to
@@ -170,18 +170,20 @@ def heights_above_home(photos, home_ground_m: float | None) -> np.ndarray:
 
 
 def _attitudes(photos, x, y, convergence_deg, long_side: str):
-    """Grid yaw, pitch and roll of every photo: the gimbal's, else the heading (the flight's
-    yaw, else the track's) turned as the plan turns the camera (a quarter turn when the
+    """The track's grid heading at every photo (the strips are found from it), and each
+    camera's grid yaw, pitch and roll: the gimbal's yaw, else the aircraft's (FlightYawDegree:
+    a camera fixed to the body looks where the body does, turned as the plan turned it),
+    else the track's heading turned as the plan turns the camera (a quarter turn when the
     sensor's long side lies along the strip)."""
     track = _track_heading(x, y)
-    flight = np.array([np.nan if p.flight_yaw_deg is None else p.flight_yaw_deg for p in photos], dtype=float)
-    heading = np.where(np.isnan(flight), track, (flight - convergence_deg) % 360.0)
-    yaw = np.array([np.nan if p.yaw_deg is None else p.yaw_deg for p in photos], dtype=float)
+    gimbal = np.array([np.nan if p.yaw_deg is None else p.yaw_deg for p in photos], dtype=float)
+    body = np.array([np.nan if p.flight_yaw_deg is None else p.flight_yaw_deg for p in photos], dtype=float)
     turn = 90.0 if long_side == "along" else 0.0
-    yaw = np.where(np.isnan(yaw), (heading + turn) % 360.0, (yaw - convergence_deg) % 360.0)
+    recorded = np.where(np.isnan(gimbal), body, gimbal)
+    yaw = np.where(np.isnan(recorded), (track + turn) % 360.0, (recorded - convergence_deg) % 360.0)
     pitch = np.array([p.pitch_deg for p in photos], dtype=float)
     roll = np.array([p.roll_deg for p in photos], dtype=float)
-    return heading, yaw, pitch, roll
+    return track, yaw, pitch, roll
 
 
 def camera_altitudes(photos, home_ground_m: float | None) -> np.ndarray:
@@ -225,7 +227,7 @@ def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, 
     if not photos:
         raise InputError("no photos to check")
     x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
-    heading, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
+    track, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     cam, f = setup.camera, setup.focal_mm
     tw, th = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
     fps, h, down = _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m)
@@ -244,8 +246,8 @@ def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, 
     if fl.size:
         nominal[fl] = shapely.polygons(footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), yaw[fl], -90.0,
                                                   0.0, tw, th))
-    strip = _strips(x, y, heading)
-    pass_no = _passes(heading, strip) if crosshatch else np.ones(len(strip), dtype=int)
+    strip = _strips(x, y, track)
+    pass_no = _passes(track, strip) if crosshatch else np.ones(len(strip), dtype=int)
     fwd_views, side_views = pg.promised_views(setup.forward), pg.promised_views(setup.side)
     promised, gaps = _promise(area.utm, fps, nominal, strip, flags, (fwd_views, side_views), cell_m,
                               pass_no, 2 if crosshatch else 1)
@@ -272,9 +274,10 @@ def _unchecked(photos, inside, level_heights=None) -> tuple[str, ...]:
     if no_time or no_exposure:
         out.append(f"motion blur not checked for {max(no_time, no_exposure)} of {n} photos: "
                    f"{no_time} have no time (DateTimeOriginal), {no_exposure} no exposure time")
-    no_yaw = sum(p.yaw_deg is None for p in photos)
+    no_yaw = sum(p.yaw_deg is None and p.flight_yaw_deg is None for p in photos)
     if no_yaw:
-        out.append(f"{no_yaw} of {n} photos record no gimbal yaw: their footprints are turned along the track")
+        out.append(f"{no_yaw} of {n} photos record no gimbal yaw (nor the aircraft's): their footprints are turned "
+                   "along the track")
     if not inside.all():
         out.append(f"{int((~inside).sum())} of {n} photos do not see the area (another site, or the transit legs)")
     return tuple(out)

@@ -187,3 +187,26 @@ def test_a_crosshatch_flight_keeps_the_promise_in_each_pass(tmp_path):
     half = check_photos(first, area, setup, HEIGHT, crosshatch=True)
     assert half.promised < 0.01 and {c for _, c in half.gaps} == {"missing photos"}
     assert check_photos(first, area, setup, HEIGHT).promised > 0.99
+
+
+def test_a_crabbed_flight_is_still_its_strips(tmp_path):
+    """Long side along the strip on a drone whose camera is fixed to its body: the aircraft
+    flies crabbed, its yaw (FlightYawDegree) a quarter turn off the track. The strips come
+    from the track, so the check finds the plan's strips and keeps the promise; taken from
+    the aircraft's yaw, every leg looked like a turn (945 one-photo strips, 0 % kept)."""
+    area = area_from_metres(rotated_rect(300, 200, 0))
+    setup = imaging_setup(long_side="along")
+    plan = plan_survey(area, setup, PlanSettings(height_m=HEIGHT, long_side="along"))
+    st = plan.stations
+    photos = []
+    for i in range(len(st)):
+        yaw = f"{(st.heading_deg[i] + 90 + 180) % 360 - 180:.2f}"
+        fields = {"RelativeAltitude": f"+{HEIGHT:.2f}", "GimbalPitchDegree": "-90.0", "FlightYawDegree": yaw,
+                  **({"GimbalYawDegree": yaw} if i % 2 else {})}  # half of them with the aircraft's yaw alone
+        when = (dt.datetime(2026, 12, 14, 9) + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S")
+        photos.append(read_photo(write_photo(tmp_path / f"P{i:04d}.jpg", float(st.lat[i]), float(st.lon[i]),
+                                             _xmp(fields, False), 1 / 2000, when=when)))
+    res = check_photos(photos, area, setup, HEIGHT)
+    assert len(np.unique(res.strip)) == plan.strips
+    assert res.promised == pytest.approx(plan.coverage.promised, abs=0.01) and res.promised > 0.99
+    assert not any("yaw" in w for w in res.warnings)
