@@ -206,3 +206,20 @@ def test_the_reflight_of_a_terrain_plan_follows_the_terrain(tmp_path):
     lines = pyogrio.read_dataframe(out / "hill_site_reflight.gpkg", layer="flight_lines")
     first = lines.to_crs(4326).geometry.iloc[0].coords[0]
     assert first[0] == pytest.approx(151.5405, abs=1e-6) and first[1] == pytest.approx(-32.8945, abs=1e-6)
+
+
+def test_the_share_kept_is_counted_again_without_the_check(planned, tmp_path):
+    """The check's promise share, counted independently (tests/independent.py, an STRtree
+    over points) from the footprints it wrote: the usable photos, their strips, the area."""
+    base, gpkg, st = planned
+    removed, high = middle(st, [3, 4]), middle(st, [7, 8])
+    d = fly(planned, "recount", lambda q: None if q in removed else
+            {"RelativeAltitude": f"+{HEIGHT + 15:.2f}"} if q in high else {})
+    r = run("check", d, "--area", AREA, "--plan", gpkg, "--out", tmp_path, "--json")
+    assert r.returncode == 0, r.stderr
+    said = json.loads(r.stdout)["promised_pct"] / 100
+    fps = pyogrio.read_dataframe(tmp_path / "check.gpkg", layer="photo_footprints")
+    area = pyogrio.read_dataframe(tmp_path / "check.gpkg", layer="survey_area").geometry.iloc[0]
+    ok = fps[fps["usable"] == 1]
+    share, _ = promise_share(area, ok.geometry.values, ok["strip"], np.ones(len(ok)), 0.8, 0.6)
+    assert 0.5 < said < 0.99 and share == pytest.approx(said, abs=0.01)
