@@ -30,7 +30,6 @@ import numpy as np
 from .errors import InputError
 
 DJI_NS = "http://www.dji.com/drone-dji/1.0/"
-RDF_NS = "http://www.w3.org/1999/02/22-rdf-syntax-ns#"
 #: XMP sits in the file's first segments: the first read takes this much, and reads on (to
 #: HEADER_BYTES at most) only while an XMP packet has begun and not ended.
 FIRST_BYTES = 64 * 1024
