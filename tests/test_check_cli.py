@@ -181,7 +181,7 @@ def test_the_reflight_of_a_terrain_plan_follows_the_terrain(tmp_path):
     st = pyogrio.read_dataframe(gpkg, layer="camera_stations")
     summary = pyogrio.read_dataframe(gpkg, layer="plan_summary")
     turn = 90.0 if dict(zip(summary.key, summary.value))["long_side"] == "along" else 0.0
-    x, y = st.geometry.x.to_numpy(), st.geometry.y.to_numpy()
+    x = st.geometry.x.to_numpy()  # the strips run east-west (azimuth 90.8 deg): x is along them
     gone = np.isin(st.strip, [6, 7]) & (np.abs(x - x.mean()) < 60)
     d = tmp_path / "photos"
     d.mkdir()

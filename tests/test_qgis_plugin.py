@@ -476,36 +476,6 @@ def test_library_warnings_reach_the_feedback_log(qgis, tmp_path):
     assert any("above 120 m" in w for w in log.warnings), log.warnings
 
 
-def _dji_jpeg(path, lat, lon, rel_alt, yaw, when):
-    """A JPEG with a DJI drone's EXIF (Pillow, QGIS's own 9.4) and its XMP packet put in an
-    APP1 segment by hand (that Pillow cannot write XMP into a JPEG)."""
-    import io
-
-    from PIL import Image
-
-    def dms(v):
-        v = abs(v)
-        d, m = int(v), int((v - int(v)) * 60)
-        return (float(d), float(m), (v - d - m / 60) * 3600)
-
-    exif = Image.Exif()
-    exif[0x010F], exif[0x0110] = "DJI", "M3E"
-    exif[0x8825] = {1: "S" if lat < 0 else "N", 2: dms(lat), 3: "E", 4: dms(lon), 5: 0, 6: 150.0}
-    exif[0x8769] = {0x829A: 1 / 2000, 0x920A: 12.29, 0x9003: when}
-    buf = io.BytesIO()
-    Image.new("RGB", (64, 48), (90, 110, 80)).save(buf, "JPEG", exif=exif)
-    xmp = ('<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">'
-           '<rdf:Description xmlns:drone-dji="http://www.dji.com/drone-dji/1.0/">'
-           f'<drone-dji:RelativeAltitude>{rel_alt:+.2f}</drone-dji:RelativeAltitude>'
-           '<drone-dji:GimbalPitchDegree>-90.0</drone-dji:GimbalPitchDegree>'
-           f'<drone-dji:GimbalYawDegree>{(yaw + 180) % 360 - 180:.2f}</drone-dji:GimbalYawDegree>'
-           '</rdf:Description></rdf:RDF></x:xmpmeta>').encode()
-    seg = b"http://ns.adobe.com/xap/1.0/\x00" + xmp
-    data = buf.getvalue()
-    with open(path, "wb") as fh:
-        fh.write(data[:2] + b"\xff\xe1" + (len(seg) + 2).to_bytes(2, "big") + seg + data[2:])
-
-
 def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, db):
     """Photos of the paddock's plan with the middle of strips 3 and 4 left out: the
     algorithm (camera from the EXIF) gives the library's verdict, a 'missing photos' gap
@@ -518,6 +488,7 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
     from flightplan_gis.photos import read_photos
     from flightplan_gis.plan import PlanSettings, plan_survey
     from flightplan_gis.setup import ImagingSetup
+    from tests.test_photos import _xmp, write_photo
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     setup = ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29, long_side="across")
@@ -530,8 +501,11 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
     folder.mkdir()
     t0 = dt.datetime(2026, 12, 14, 9)
     for i in np.flatnonzero(~gone):
-        _dji_jpeg(folder / f"DJI_{i:04d}.JPG", float(st.lat[i]), float(st.lon[i]), 80.0, float(st.heading_deg[i]),
-                  (t0 + dt.timedelta(seconds=2 * int(i))).strftime("%Y:%m:%d %H:%M:%S"))
+        # QGIS's own Pillow (9.4) writes the EXIF; the XMP goes in by hand (tests.test_photos.add_xmp)
+        fields = {"RelativeAltitude": "+80.00", "GimbalPitchDegree": "-90.0",
+                  "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.2f}"}
+        write_photo(folder / f"DJI_{i:04d}.JPG", float(st.lat[i]), float(st.lon[i]), _xmp(fields, True), 1 / 2000,
+                    when=(t0 + dt.timedelta(seconds=2 * int(i))).strftime("%Y:%m:%d %H:%M:%S"))
     layer = write_layer([("paddock", area.wgs84)], tmp_path / "area.gpkg")
     res = processing.run("flightplan:check_photos", {
         "PHOTOS_DIR": str(folder), "INPUT": str(layer), "CHECK_CAMERA": "(from the photos' EXIF)", "CHECK_HEIGHT_M": 80,
