@@ -117,8 +117,6 @@ def _reflight_terrain(args, plan, dem):
 def _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch):
     """The reflight's settings: the plan's height, sensor side, crosshatch and terrain, from
     --home or the plan's take-off point."""
-    import json as _json
-
     from ..coords import parse_point
     from ..plan import PlanSettings
 
@@ -126,7 +124,7 @@ def _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch):
     if args.home:
         home = parse_point(args.home)
     elif plan and plan.get("home_lonlat") not in (None, "", "null"):
-        home = tuple(float(v) for v in _json.loads(plan["home_lonlat"]))
+        home = tuple(float(v) for v in json.loads(plan["home_lonlat"]))
     return PlanSettings(height_m=height, long_side=setup.long_side, crosshatch=crosshatch, home_lonlat=home,
                         dem=dem if terrain else None, terrain=terrain or "strip")
 
