@@ -3,22 +3,26 @@
 #   make test   the whole test suite, the QGIS plugin tests inside real QGIS included
 #   make demo-check  the README's photo check: a flight simulated from a plan, checked
 #
-# The environment is .venv/, made from the system's Python with its site packages visible,
-# so that QGIS's Python bindings (Debian's python3-qgis) and the project's dependencies meet.
+#   make lint   ruff (lint and format) and mypy, as make test runs them
+#
+# The environment is .venv/: a clean venv with the project's dependencies only (the system's
+# packages are not seen). The plugin's tests never run in it: scripts/qgis-tests.sh runs them
+# inside QGIS's own executables. After `make demo`, the command line is .venv/bin/flightplan
+# (or `source .venv/bin/activate`, then flightplan).
 
-SYSTEM_PYTHON ?= $(shell test -x /usr/bin/python3 && echo /usr/bin/python3 || command -v python3)
+SYSTEM_PYTHON ?= $(shell command -v python3)
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 CAMERA ?= Canon EOS 6D
 
-.PHONY: venv demo demo-check test test-long bench plugin clean qgis-deps samples
+.PHONY: venv demo demo-check test lint test-long bench plugin plugin-picture clean qgis-deps samples
 
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
-	@test -x $(PY) || $(SYSTEM_PYTHON) -m venv --system-site-packages $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	@test -x $(PY) || $(SYSTEM_PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev]'
 	@touch $@
 
 demo: venv
@@ -47,9 +51,14 @@ demo-check: venv
 qgis-deps:
 	@bash scripts/ensure-qgis.sh
 
-test: venv qgis-deps
+test: venv qgis-deps lint
 	$(PY) -m pytest -q
 	@bash scripts/qgis-tests.sh
+
+lint: venv
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
 
 test-long: venv
 	HYPOTHESIS_PROFILE=long $(PY) -m pytest -q tests/test_properties.py
@@ -59,6 +68,9 @@ bench: venv
 
 plugin: venv
 	$(PY) scripts/build_plugin.py dist/flightplan_qgis.zip
+
+plugin-picture: venv qgis-deps
+	$(PY) scripts/render_plugin_picture.py docs/plugin_result.png
 
 samples: venv
 	$(PY) sample_areas/make_samples.py

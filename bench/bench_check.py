@@ -44,8 +44,14 @@ def photo_set(folder: Path, n: int):
     st = plan.stations
     t0 = dt.datetime(2026, 12, 14, 9)
     for i in range(len(st)):
-        path = write_dji_photo(folder / f"DJI_{i:05d}.JPG", float(st.lat[i]), float(st.lon[i]), height,
-                               float(st.heading_deg[i]), when=t0 + dt.timedelta(seconds=2 * i))
+        path = write_dji_photo(
+            folder / f"DJI_{i:05d}.JPG",
+            float(st.lat[i]),
+            float(st.lon[i]),
+            height,
+            float(st.heading_deg[i]),
+            when=t0 + dt.timedelta(seconds=2 * i),
+        )
         os.truncate(path, FILE_BYTES)  # a camera-sized file; the padding is never read
     return area, setup, height, len(st)
 
@@ -72,8 +78,10 @@ def main() -> int:
         write_kml(res, area, Path(tmp) / "check.kml")
         t3 = time.perf_counter()
     total = t3 - t0
-    print(f"{count} photos of {FILE_BYTES / 2**20:.0f} MB, {len(skipped)} skipped; promise kept on "
-          f"{100 * res.promised:.2f} %")
+    print(
+        f"{count} photos of {FILE_BYTES / 2**20:.0f} MB, {len(skipped)} skipped; promise kept on "
+        f"{100 * res.promised:.2f} %"
+    )
     print(f"{'stage':8s} {'photos/s':>9s} {'share':>6s}")
     for name, dt_s in (("read", t1 - t0), ("check", t2 - t1), ("write", t3 - t2), ("all", total)):
         print(f"{name:8s} {count / dt_s:9.0f} {dt_s / total:6.2f}")

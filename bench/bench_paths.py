@@ -94,13 +94,13 @@ def main() -> int:
     field = area_from_metres(shapely.box(-1000, -1000, 1000, 1000))
     home = tuple(float(v[0]) for v in field.lonlat([500000.0], [5000000.0]))
     base, one = best(lambda: plan_survey(field, setup, PlanSettings(gsd_m=0.02, home_lonlat=home)), repeat=1)
-    t, many = best(lambda: plan_survey(field, setup, PlanSettings(gsd_m=0.02, home_lonlat=home, endurance_min=8)),
-                   repeat=1)
+    t, many = best(
+        lambda: plan_survey(field, setup, PlanSettings(gsd_m=0.02, home_lonlat=home, endurance_min=8)), repeat=1
+    )
     rows.append((f"4 km², {len(many.flights)} flights vs {len(one.flights)}", t, base))
+    import os
     import subprocess
     import tempfile
-
-    import os
 
     # as a user runs it: with compiled bytecode (the first run writes it)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
@@ -111,8 +111,25 @@ def main() -> int:
 
     root = Path(__file__).resolve().parent.parent
     base, _ = best(start([sys.executable, "-c", "import numpy, shapely, pyproj"]), repeat=5)
-    t, _ = best(start([sys.executable, "-m", "flightplan_gis.cli", "plan", str(root / "sample_areas/football_field.kml"),
-                       "--camera", "Canon EOS 6D", "--focal", "24", "--height", "30", "--json"]), repeat=5)
+    t, _ = best(
+        start(
+            [
+                sys.executable,
+                "-m",
+                "flightplan_gis.cli",
+                "plan",
+                str(root / "sample_areas/football_field.kml"),
+                "--camera",
+                "Canon EOS 6D",
+                "--focal",
+                "24",
+                "--height",
+                "30",
+                "--json",
+            ]
+        ),
+        repeat=5,
+    )
     rows.append(("start-up: plan --json vs import floor", t, base))
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.report import write_report

@@ -44,12 +44,15 @@ def site(scale: float):
     """A concave site with holes: a 12.5 km x 10 km block with a bay cut in, minus 3 lakes,
     about 100 km² at scale 1; lengths scale with sqrt(scale)."""
     k = math.sqrt(scale)
-    outer = shapely.Polygon([(0, 0), (12500, 0), (12500, 10000), (7000, 10000), (7000, 4500), (5200, 4500),
-                             (5200, 10000), (0, 10000)])
+    outer = shapely.Polygon(
+        [(0, 0), (12500, 0), (12500, 10000), (7000, 10000), (7000, 4500), (5200, 4500), (5200, 10000), (0, 10000)]
+    )
     outer = shapely.affinity.scale(outer, k, k, origin=(0, 0))
-    lakes = [shapely.Point(2500 * k, 3000 * k).buffer(600 * k, quad_segs=8),
-             shapely.Point(9800 * k, 6500 * k).buffer(800 * k, quad_segs=8),
-             shapely.box(2000 * k, 7000 * k, 3500 * k, 8000 * k)]
+    lakes = [
+        shapely.Point(2500 * k, 3000 * k).buffer(600 * k, quad_segs=8),
+        shapely.Point(9800 * k, 6500 * k).buffer(800 * k, quad_segs=8),
+        shapely.box(2000 * k, 7000 * k, 3500 * k, 8000 * k),
+    ]
     g = outer.difference(shapely.union_all(lakes))
     inv = Transformer.from_crs(EPSG, 4326, always_xy=True)
     lonlat = shapely.transform(g, lambda xy: np.column_stack(inv.transform(xy[:, 0] + ORIGIN[0], xy[:, 1] + ORIGIN[1])))
@@ -68,8 +71,9 @@ def floor_write(n: int, path: Path, epsg: int) -> float:
     attrs.update({k: np.arange(n, dtype="int32") for k in ("seq", "strip", "flight")})
     t0 = time.perf_counter()
     pts = gpd.GeoDataFrame(attrs, geometry=shapely.points(x, y, np.full(n, 100.0)), crs=epsg)
-    corners = np.stack([np.column_stack([x + dx, y + dy]) for dx, dy in ((-40, -30), (40, -30), (40, 30), (-40, 30))],
-                       axis=1)
+    corners = np.stack(
+        [np.column_stack([x + dx, y + dy]) for dx, dy in ((-40, -30), (40, -30), (40, 30), (-40, 30))], axis=1
+    )
     polys = gpd.GeoDataFrame({"seq": np.arange(n, dtype="int32")}, geometry=shapely.polygons(corners), crs=epsg)
     pyogrio.write_dataframe(pts, path, layer="camera_stations", driver="GPKG")
     pyogrio.write_dataframe(polys, path, layer="footprints", driver="GPKG")
@@ -89,8 +93,16 @@ def run(scale: float, tmp: Path) -> dict:
     t0 = time.perf_counter()
     kml.write(plan, tmp / f"plan_{scale}.kmz", footprint_step=max(1, -(-plan.images // 5000)), kmz=True)
     t_kmz = time.perf_counter() - t0
-    return dict(scale=scale, area_km2=area.area_m2 / 1e6, stations=plan.images, plan=t_plan, gpkg=t_gpkg,
-                floor=t_floor, kmz=t_kmz, promised=plan.coverage.promised)
+    return dict(
+        scale=scale,
+        area_km2=area.area_m2 / 1e6,
+        stations=plan.images,
+        plan=t_plan,
+        gpkg=t_gpkg,
+        floor=t_floor,
+        kmz=t_kmz,
+        promised=plan.coverage.promised,
+    )
 
 
 def main():
@@ -99,17 +111,23 @@ def main():
     ap.add_argument("--scale", type=float, action="append", help="these sizes only (6: about 1.6 M stations)")
     args = ap.parse_args()
     scales = [1 / 16] if args.smoke else (args.scale or [1 / 16, 1 / 4, 1.0])
-    print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
-          f"{__import__('os').cpu_count()} cores")
-    print(f"{'scale':>6} {'km²':>7} {'stations':>9} {'plan s':>7} {'gpkg s':>7} {'floor s':>7} "
-          f"{'e2e/floor':>9} {'plan/floor':>10} {'kmz s':>6} {'kmz/gpkg':>8} {'promised':>8}")
+    print(
+        f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
+        f"{__import__('os').cpu_count()} cores"
+    )
+    print(
+        f"{'scale':>6} {'km²':>7} {'stations':>9} {'plan s':>7} {'gpkg s':>7} {'floor s':>7} "
+        f"{'e2e/floor':>9} {'plan/floor':>10} {'kmz s':>6} {'kmz/gpkg':>8} {'promised':>8}"
+    )
     with tempfile.TemporaryDirectory() as d:
         for s in scales:
             r = run(s, Path(d))
             e2e = (r["plan"] + r["gpkg"]) / r["floor"]
-            print(f"{s:6.4g} {r['area_km2']:7.1f} {r['stations']:9d} {r['plan']:7.2f} {r['gpkg']:7.2f} "
-                  f"{r['floor']:7.2f} {e2e:9.2f} {r['plan'] / r['floor']:10.2f} {r['kmz']:6.2f} "
-                  f"{r['kmz'] / r['gpkg']:8.2f} {r['promised']:8.4f}")
+            print(
+                f"{s:6.4g} {r['area_km2']:7.1f} {r['stations']:9d} {r['plan']:7.2f} {r['gpkg']:7.2f} "
+                f"{r['floor']:7.2f} {e2e:9.2f} {r['plan'] / r['floor']:10.2f} {r['kmz']:6.2f} "
+                f"{r['kmz'] / r['gpkg']:8.2f} {r['promised']:8.4f}"
+            )
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak memory: {peak:.0f} MB")
 

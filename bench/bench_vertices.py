@@ -50,13 +50,13 @@ def main() -> int:
     rows = []
     for nv in (64, 1000):
         zone = area.project(area_from_metres(shapely.Point(30, 20).buffer(60, quad_segs=nv // 4)).wgs84)
-        t, p = timed(lambda: plan_survey(area, imaging_setup(), PlanSettings(height_m=25, no_fly=zone)))
+        t, p = timed(lambda zone=zone: plan_survey(area, imaging_setup(), PlanSettings(height_m=25, no_fly=zone)))
         rows.append((f"no-fly zone, {nv} vertices", t, p.images))
     cam = CameraDatabase.load(use_user_file=False).get("DJI Phantom 4 RTK")
     setup = ImagingSetup(cam, 8.8, epoch_s=2.5)
     for nv in (500, 50_000):
         a = area_from_metres(wavy_disc(nv))
-        t, p = timed(lambda: plan_survey(a, setup, PlanSettings(gsd_m=0.02)), repeat=1 if nv > 1000 else 3)
+        t, p = timed(lambda a=a: plan_survey(a, setup, PlanSettings(gsd_m=0.02)), repeat=1 if nv > 1000 else 3)
         rows.append((f"6 km² outline, {nv} vertices", t, p.images))
     print(f"{'case':32s} {'s':>7s} {'images':>7s} {'ratio':>6s}")
     for i, (name, t, n) in enumerate(rows):

@@ -39,8 +39,24 @@ def l_shape():
 
 def comb():
     """A 600 m x 400 m comb: a 100 m spine and five 60 m teeth 300 m long, 120 m apart."""
-    pts = [(0, 0), (600, 0), (600, 400), (540, 400), (540, 100), (420, 100), (420, 400), (360, 400),
-           (360, 100), (240, 100), (240, 400), (180, 400), (180, 100), (60, 100), (60, 400), (0, 400)]
+    pts = [
+        (0, 0),
+        (600, 0),
+        (600, 400),
+        (540, 400),
+        (540, 100),
+        (420, 100),
+        (420, 400),
+        (360, 400),
+        (360, 100),
+        (240, 100),
+        (240, 400),
+        (180, 400),
+        (180, 100),
+        (60, 100),
+        (60, 400),
+        (0, 400),
+    ]
     return Polygon(pts)
 
 
@@ -99,15 +115,17 @@ def main(argv=None) -> int:
     for name, r in rows.items():
         b = before.get(name, {})
 
-        def pair(key, fmt="{}", scale=1.0):
+        def pair(key, fmt="{}", scale=1.0, b=b, r=r):
             old = b.get(key)
             new = r[key]
             o = fmt.format(old * scale if scale != 1 else old) if old is not None else "–"
             return f"{o} → {fmt.format(new * scale if scale != 1 else new)}"
 
         bound = r["lower_bound"]
-        print(f"| {name} | {pair('strips')} | {pair('images')} | {bound if bound is not None else '–'} | "
-              f"{pair('path_km', '{:.2f}')} | {pair('outside_km', '{:.2f}')} | {pair('promised', '{:.1f}', 100)} |")
+        print(
+            f"| {name} | {pair('strips')} | {pair('images')} | {bound if bound is not None else '–'} | "
+            f"{pair('path_km', '{:.2f}')} | {pair('outside_km', '{:.2f}')} | {pair('promised', '{:.1f}', 100)} |"
+        )
     return 0
 
 

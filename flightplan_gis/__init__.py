@@ -8,6 +8,6 @@ camera stations and the exports that flight software loads.
 
 from .errors import FlightPlanError
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = ["FlightPlanError", "__version__"]

@@ -137,14 +137,16 @@ def _checked_lonlat(g, label: str):
     crosses the antimeridian: (the geometry, the shift)."""
     minx, miny, maxx, maxy = g.bounds
     if miny < -90 or maxy > 90:
-        hint = " (are longitude and latitude swapped?)" if -90 <= minx and maxx <= 90 else ""
+        hint = " (are longitude and latitude swapped?)" if minx >= -90 and maxx <= 90 else ""
         raise AreaError(f"{label}: latitude {maxy if maxy > 90 else miny:g} is outside -90..90{hint}")
     if minx < -180 or maxx > 360:
         raise AreaError(f"{label}: longitude outside -180..180 ({minx:g}..{maxx:g})")
     shift = 0.0
     if maxx - minx > 180:
         # across the antimeridian: shift the western longitudes by 360 and see if it closes up
-        shifted = shapely.transform(g, lambda c: np.column_stack([np.where(c[:, 0] < 0, c[:, 0] + 360, c[:, 0]), c[:, 1]]))
+        shifted = shapely.transform(
+            g, lambda c: np.column_stack([np.where(c[:, 0] < 0, c[:, 0] + 360, c[:, 0]), c[:, 1]])
+        )
         sx0, _, sx1, _ = shifted.bounds
         if sx1 - sx0 >= 180:
             raise AreaError(f"{label}: spans {maxx - minx:.0f} degrees of longitude; not a survey area")
@@ -296,7 +298,7 @@ def _read_frame(path: Path, layer: str | None):
             continue  # a table without geometry (the planner's own plan_summary, say)
         if df.crs is None and len(df):
             minx, miny, maxx, maxy = df.total_bounds
-            if not (-180 <= minx <= 360 and -180 <= maxx <= 360 and -90.5 <= miny and maxy <= 90.5):
+            if not (-180 <= minx <= 360 and -180 <= maxx <= 360 and miny >= -90.5 and maxy <= 90.5):
                 raise AreaError(
                     f"{path} has no CRS and its coordinates ({minx:.0f}, {miny:.0f}) are not degrees: "
                     "add its .prj (or save it with a CRS)"
@@ -431,9 +433,14 @@ class SurveyArea:
 
     @classmethod
     def from_geometry(
-        cls, geom: BaseGeometry, name: str = "area", repair: bool = False, max_area_km2: float = MAX_AREA_KM2,
-        source: str = "", utm_epsg: int | None = None,
-    ) -> "SurveyArea":
+        cls,
+        geom: BaseGeometry,
+        name: str = "area",
+        repair: bool = False,
+        max_area_km2: float = MAX_AREA_KM2,
+        source: str = "",
+        utm_epsg: int | None = None,
+    ) -> SurveyArea:
         """Validate a lon/lat geometry and build the area in its UTM zone."""
         label = source or name
         polys = _polygons_only(geom)
@@ -457,26 +464,34 @@ class SurveyArea:
             notes.append("the area crosses the antimeridian; planned in one UTM zone")
         zones = {utm_epsg_for(x, c.y) for x in (g.bounds[0], g.bounds[2])} | {epsg}
         if len(zones) > 1:
-            notes.append(f"the area spans {len(zones)} UTM zones; planned in EPSG:{epsg}"
-                         + (" (its centroid's)" if utm_epsg is None else " (--utm-epsg)"))
+            notes.append(
+                f"the area spans {len(zones)} UTM zones; planned in EPSG:{epsg}"
+                + (" (its centroid's)" if utm_epsg is None else " (--utm-epsg)")
+            )
         return cls(name=name, wgs84=g, utm_epsg=epsg, utm=utm, lon_shift=shift, source=source, notes=tuple(notes))
 
     @classmethod
-    def from_corners(cls, text: str, name: str = "corners", **kw) -> "SurveyArea":
+    def from_corners(cls, text: str, name: str = "corners", **kw) -> SurveyArea:
         """The NW;NE;SE;SW corners (Wade 2014, Appendix A) as a polygon."""
         pts = parse_corners(text)
         return cls.from_geometry(Polygon(pts), name=name, source="--corners", **kw)
 
     @classmethod
     def read(
-        cls, path, layer: str | None = None, feature: str | None = None, repair: bool = False,
-        max_area_km2: float = MAX_AREA_KM2, utm_epsg: int | None = None,
-    ) -> "SurveyArea":
+        cls,
+        path,
+        layer: str | None = None,
+        feature: str | None = None,
+        repair: bool = False,
+        max_area_km2: float = MAX_AREA_KM2,
+        utm_epsg: int | None = None,
+    ) -> SurveyArea:
         """Read a survey area file; several polygons make their union unless ``feature`` picks one."""
         path = Path(path)
         geom, name = read_polygons(path, layer=layer, feature=feature)
-        return cls.from_geometry(geom, name=name, repair=repair, max_area_km2=max_area_km2, source=str(path),
-                                 utm_epsg=utm_epsg)
+        return cls.from_geometry(
+            geom, name=name, repair=repair, max_area_km2=max_area_km2, source=str(path), utm_epsg=utm_epsg
+        )
 
 
 def read_polygons(path, layer: str | None = None, feature: str | None = None):
@@ -603,9 +618,25 @@ def _plain_kml(data: bytes):
             if len(outer) != 1 or any(r is None for r in rings):
                 return None
             polys.append(Polygon(rings[0], rings[1:]))
-        kinds = {el.tag for el in pm.iter()} - {f"{kml}{t}" for t in (
-            "Placemark", "name", "description", "styleUrl", "Polygon", "outerBoundaryIs", "innerBoundaryIs",
-            "LinearRing", "coordinates", "tessellate", "altitudeMode", "extrude", "MultiGeometry", "visibility")}
+        kinds = {el.tag for el in pm.iter()} - {
+            f"{kml}{t}"
+            for t in (
+                "Placemark",
+                "name",
+                "description",
+                "styleUrl",
+                "Polygon",
+                "outerBoundaryIs",
+                "innerBoundaryIs",
+                "LinearRing",
+                "coordinates",
+                "tessellate",
+                "altitudeMode",
+                "extrude",
+                "MultiGeometry",
+                "visibility",
+            )
+        }
         if kinds or not polys:
             return None  # other geometries or extensions: GDAL reads them
         out.append((name, polys))

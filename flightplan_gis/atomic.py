@@ -66,7 +66,9 @@ def staged(finals: list[Path], remove: list[Path] = ()):
     finals = [Path(p) for p in finals]
     for f in finals:
         if f.is_dir():
-            raise ExportError(f"cannot write {f}: a folder of that name is in the way; remove it or choose another --out")
+            raise ExportError(
+                f"cannot write {f}: a folder of that name is in the way; remove it or choose another --out"
+            )
     temps = [temp_path_for(p) for p in finals]
     try:
         yield temps

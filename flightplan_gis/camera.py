@@ -20,6 +20,7 @@ from pathlib import Path
 from .errors import CameraError, InputError
 
 #: Diagonal of the 35 mm full frame (36 x 24 mm), for the crop factor.
+DEFAULT_INTERVAL_S = 2.0  # s between exposures (Wade 2014, the options table's)
 FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
 
 _REQUIRED = {
@@ -87,6 +88,12 @@ class Camera:
         return focal_mm * self.crop_factor
 
     @property
+    def default_interval_s(self) -> float:
+        """The trigger interval to plan with when none is given: 2 s (the thesis's), or the
+        camera's own shortest interval where that is longer."""
+        return max(DEFAULT_INTERVAL_S, self.min_interval_s or 0.0)
+
+    @property
     def fixed_lens(self) -> bool:
         return len(self.focal_mm) == 1
 
@@ -96,10 +103,7 @@ class Camera:
             if self.fixed_lens:
                 return float(self.focal_mm[0])
             lenses = ", ".join(f"{f:g}" for f in self.focal_mm)
-            raise InputError(
-                f"{self.name} takes interchangeable lenses: give --focal MM "
-                f"(common lenses: {lenses} mm)"
-            )
+            raise InputError(f"{self.name} takes interchangeable lenses: give --focal MM (common lenses: {lenses} mm)")
         if not (isinstance(focal_mm, (int, float)) and math.isfinite(focal_mm) and focal_mm > 0):
             raise InputError(f"focal length must be a positive number of millimetres, got {focal_mm!r}")
         return float(focal_mm)
@@ -124,8 +128,24 @@ class Camera:
 
 
 #: What real survey cameras have: sensors from 1 to 100 mm, images from 100 to 100,000 pixels.
-_RANGES = {"sensor_width_mm": (1.0, 100.0), "sensor_height_mm": (1.0, 100.0),
-           "image_width_px": (100, 100_000), "image_height_px": (100, 100_000)}
+_RANGES = {
+    "sensor_width_mm": (1.0, 100.0),
+    "sensor_height_mm": (1.0, 100.0),
+    "image_width_px": (100, 100_000),
+    "image_height_px": (100, 100_000),
+}
+
+
+def _check_exif_models(raw: dict, where: str, label: str) -> None:
+    models = raw.get("exif_model", [])
+    if (
+        not isinstance(models, list)
+        or (not models and "exif_model" in raw)
+        or any(not isinstance(m, str) or not m.strip() for m in models)
+    ):
+        raise CameraError(
+            f"{where}: camera {label!r} field 'exif_model' must be a list of EXIF Model names, got {models!r}"
+        )
 
 
 def _check_entry(raw: object, where: str, index: int) -> Camera:
@@ -142,11 +162,7 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
         if key in raw and (isinstance(raw[key], bool) or not isinstance(raw[key], kind)):
             raise CameraError(f"{where}: camera {label!r} field {key!r} must be a number, got {raw[key]!r}")
     _check_dji(raw, where, label)
-    models = raw.get("exif_model", [])
-    if not isinstance(models, list) or not models and "exif_model" in raw or any(
-            not isinstance(m, str) or not m.strip() for m in models):
-        raise CameraError(f"{where}: camera {label!r} field 'exif_model' must be a list of EXIF Model names, "
-                          f"got {models!r}")
+    _check_exif_models(raw, where, label)
     unknown = set(raw) - set(_REQUIRED) - set(_OPTIONAL) - set(_DJI) - set(_TEXTS)
     if unknown:
         raise CameraError(f"{where}: camera {label!r} has unknown field(s) {', '.join(sorted(unknown))}")
@@ -157,8 +173,9 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
         if not lo <= raw[key] <= hi:  # NaN and inf fail too
             raise CameraError(f"{where}: camera {label!r} field {key!r} must be {lo:g} to {hi:g}, got {raw[key]!r}")
     focals = raw["focal_mm"]
-    if not focals or any(isinstance(f, bool) or not isinstance(f, (int, float)) or not 1.0 <= f <= 2000.0
-                         for f in focals):
+    if not focals or any(
+        isinstance(f, bool) or not isinstance(f, (int, float)) or not 1.0 <= f <= 2000.0 for f in focals
+    ):
         raise CameraError(f"{where}: camera {label!r} field 'focal_mm' must be a list of 1 to 2000 millimetres")
     for key in _OPTIONAL:
         if key in raw and not 0 < raw[key] < 1e6:
@@ -179,7 +196,7 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
         weight_g=float(raw["weight_g"]) if "weight_g" in raw else None,
         dji_payload=tuple(raw["dji_payload"]) if "dji_payload" in raw else None,
         dji_aircraft=tuple(raw.get("dji_aircraft", ())),
-        exif_model=tuple(m.strip() for m in models),
+        exif_model=tuple(m.strip() for m in raw.get("exif_model", [])),
     )
 
 
@@ -190,13 +207,20 @@ def _check_dji(raw: dict, where: str, label: str) -> None:
     if "dji_payload" not in raw:
         return
     pay, craft = raw["dji_payload"], raw["dji_aircraft"]
-    if (not isinstance(pay, list) or len(pay) != 2
-            or any(isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 1_000_000 for v in pay)):
-        raise CameraError(f"{where}: camera {label!r} field 'dji_payload' must be [payloadEnumValue, payloadSubEnumValue]")
+    if (
+        not isinstance(pay, list)
+        or len(pay) != 2
+        or any(isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 1_000_000 for v in pay)
+    ):
+        raise CameraError(
+            f"{where}: camera {label!r} field 'dji_payload' must be [payloadEnumValue, payloadSubEnumValue]"
+        )
     bad = [c for c in craft if c not in DJI_AIRCRAFT] if isinstance(craft, list) else [craft]
     if bad or not craft:
-        raise CameraError(f"{where}: camera {label!r} field 'dji_aircraft' must list some of "
-                          f"{', '.join(DJI_AIRCRAFT)}, got {bad or craft!r}")
+        raise CameraError(
+            f"{where}: camera {label!r} field 'dji_aircraft' must list some of "
+            f"{', '.join(DJI_AIRCRAFT)}, got {bad or craft!r}"
+        )
 
 
 def parse_cameras(text: str, where: str) -> list[Camera]:

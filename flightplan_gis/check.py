@@ -13,7 +13,8 @@ DJI's ``RelativeAltitude``, else its EXIF GPS altitude less the take-off point's
   times the exposure, over the GSD) above 1.2 times the plan's 0.5 px.
 
 The usable photos are grouped into strips (a new strip where the track turns by more than 30
-degrees; the aircraft's yaw is not the track's when it flies crabbed to turn the camera) and the promise is counted on a raster of the area: every
+degrees; the aircraft's yaw is not the track's when it flies crabbed to turn the camera) and the
+promise is counted on a raster of the area: every
 cell seen by floor(1/(1-forward)) photos of one strip and from floor(1/(1-side)) strips. The
 cells that fail form the gaps; each gap is put down to the flagged photos that were to
 cover at least half of it (their footprints at the planned height, looking down), else to
@@ -75,8 +76,11 @@ class CheckResult:
 
     def rules(self) -> dict[str, str]:
         """Each flag's threshold, in words."""
-        return {"too_high": f"> {100 * TOO_HIGH:.0f} % of the height", "tilted": f"> {TILT_DEG:g} deg off nadir",
-                "blurred": f"> {self.blur_limit_px:.2f} px"}
+        return {
+            "too_high": f"> {100 * TOO_HIGH:.0f} % of the height",
+            "tilted": f"> {TILT_DEG:g} deg off nadir",
+            "blurred": f"> {self.blur_limit_px:.2f} px",
+        }
 
     def gap_area_m2(self, cause: str | None = None) -> float:
         return float(sum(g.area for g, c in self.gaps if cause is None or cause in c.split(", ")))
@@ -134,11 +138,15 @@ def camera_of(db, photos, hint: str = "--camera NAME"):
     cams = {db.identify(make, model) for make, model in seen}
     if None in cams or not cams:
         names = ", ".join(sorted(f"{m} {n}".strip() or "none" for m, n in seen))
-        raise InputError(f"cannot tell the camera from the photos' EXIF make and model ({names}); give {hint} "
-                         "(`flightplan cameras` lists them) or add exif_model to your camera file")
+        raise InputError(
+            f"cannot tell the camera from the photos' EXIF make and model ({names}); give {hint} "
+            "(`flightplan cameras` lists them) or add exif_model to your camera file"
+        )
     if len(cams) > 1:
-        raise InputError(f"the photos come from {len(cams)} cameras ({', '.join(sorted(c.name for c in cams))}); "
-                         "check each camera's photos in a folder of their own")
+        raise InputError(
+            f"the photos come from {len(cams)} cameras ({', '.join(sorted(c.name for c in cams))}); "
+            "check each camera's photos in a folder of their own"
+        )
     return cams.pop()
 
 
@@ -163,9 +171,11 @@ def heights_above_home(photos, home_ground_m: float | None) -> np.ndarray:
         elif p.gps_alt_m is not None and home_ground_m is not None:
             out[i] = p.gps_alt_m - home_ground_m
         else:
-            raise InputError(f"{Path(p.path).name}: no height above the take-off point (no DJI RelativeAltitude); give the "
-                             "take-off point's ground elevation (--home-alt M, or --home LAT,LON with --dem) to use "
-                             "its GPS altitude")
+            raise InputError(
+                f"{Path(p.path).name}: no height above the take-off point (no DJI RelativeAltitude); give the "
+                "take-off point's ground elevation (--home-alt M, or --home LAT,LON with --dem) to use "
+                "its GPS altitude"
+            )
     return out
 
 
@@ -193,8 +203,10 @@ def camera_altitudes(photos, home_ground_m: float | None) -> np.ndarray:
         return home_ground_m + heights_above_home(photos, home_ground_m)
     absolute = [p.abs_alt_m for p in photos]
     if any(a is None for a in absolute):
-        raise InputError("the photos' heights are above the take-off point: give its ground elevation "
-                         "(--home LAT,LON on the DEM, or --home-alt M) to place them over the DEM")
+        raise InputError(
+            "the photos' heights are above the take-off point: give its ground elevation "
+            "(--home LAT,LON on the DEM, or --home-alt M) to place them over the DEM"
+        )
     return np.array(absolute, dtype=float)
 
 
@@ -217,8 +229,16 @@ def _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m):
     return shapely.polygons(pts), t[:, -1], -fwd[:, 2]
 
 
-def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, home_ground_m: float | None = None,
-                 cell_m: float | None = None, crosshatch: bool = False) -> CheckResult:
+def check_photos(
+    photos,
+    area,
+    setup,
+    planned_height_m: float | None,
+    dem=None,
+    home_ground_m: float | None = None,
+    cell_m: float | None = None,
+    crosshatch: bool = False,
+) -> CheckResult:
     """The photos (in any order; sorted by time here) against the promise over ``area``,
     for the camera and overlaps of ``setup`` flown at ``planned_height_m`` above ground
     (None: the photos' median height above the ground). ``crosshatch``: the plan flew a second
@@ -244,18 +264,38 @@ def check_photos(photos, area, setup, planned_height_m: float | None, dem=None, 
     nominal = np.full(len(photos), None, dtype=object)
     fl = np.flatnonzero([bool(f) for f in flags])
     if fl.size:
-        nominal[fl] = shapely.polygons(footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), yaw[fl], -90.0,
-                                                  0.0, tw, th))
+        nominal[fl] = shapely.polygons(
+            footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), yaw[fl], -90.0, 0.0, tw, th)
+        )
     strip = _strips(x, y, track)
     pass_no = _passes(track, strip) if crosshatch else np.ones(len(strip), dtype=int)
     fwd_views, side_views = pg.promised_views(setup.forward), pg.promised_views(setup.side)
-    promised, gaps = _promise(area.utm, fps, nominal, strip, flags, (fwd_views, side_views), cell_m,
-                              pass_no, 2 if crosshatch else 1)
+    promised, gaps = _promise(
+        area.utm, fps, nominal, strip, flags, (fwd_views, side_views), cell_m, pass_no, 2 if crosshatch else 1
+    )
     planned_gsd = planned_height_m * cam.pixel_pitch_mm / f
     inside = shapely.intersects(fps, area.utm)
-    return CheckResult(tuple(photos), x, y, h, fps, gsd, blur, tilt, strip, flags, promised, gaps, inside,
-                       planned_height_m, planned_gsd, fwd_views, side_views, blur_limit,
-                       _unchecked(photos, inside, None if dem is not None else h))
+    return CheckResult(
+        tuple(photos),
+        x,
+        y,
+        h,
+        fps,
+        gsd,
+        blur,
+        tilt,
+        strip,
+        flags,
+        promised,
+        gaps,
+        inside,
+        planned_height_m,
+        planned_gsd,
+        fwd_views,
+        side_views,
+        blur_limit,
+        _unchecked(photos, inside, None if dem is not None else h),
+    )
 
 
 def _unchecked(photos, inside, level_heights=None) -> tuple[str, ...]:
@@ -265,19 +305,25 @@ def _unchecked(photos, inside, level_heights=None) -> tuple[str, ...]:
     if level_heights is not None and len(level_heights) > 1:
         lo, hi = np.percentile(level_heights, [25, 75])  # the middle half: a few photos too high are flagged, not this
         if hi - lo > 0.1 * max(float(np.median(level_heights)), 1.0):
-            out.append(f"the photos' heights above the take-off point vary (the middle half from {lo:.0f} to "
-                       f"{hi:.0f} m): a terrain-following flight or hilly ground; the ground was taken as level, so "
-                       "give the DEM (--dem) to check heights and footprints over the real ground")
+            out.append(
+                f"the photos' heights above the take-off point vary (the middle half from {lo:.0f} to "
+                f"{hi:.0f} m): a terrain-following flight or hilly ground; the ground was taken as level, so "
+                "give the DEM (--dem) to check heights and footprints over the real ground"
+            )
     n = len(photos)
     no_time = sum(p.time is None for p in photos)
     no_exposure = sum(not p.exposure_s for p in photos)
     if no_time or no_exposure:
-        out.append(f"motion blur not checked for {max(no_time, no_exposure)} of {n} photos: "
-                   f"{no_time} have no time (DateTimeOriginal), {no_exposure} no exposure time")
+        out.append(
+            f"motion blur not checked for {max(no_time, no_exposure)} of {n} photos: "
+            f"{no_time} have no time (DateTimeOriginal), {no_exposure} no exposure time"
+        )
     no_yaw = sum(p.yaw_deg is None and p.flight_yaw_deg is None for p in photos)
     if no_yaw:
-        out.append(f"{no_yaw} of {n} photos record no gimbal yaw (nor the aircraft's): their footprints are turned "
-                   "along the track")
+        out.append(
+            f"{no_yaw} of {n} photos record no gimbal yaw (nor the aircraft's): their footprints are turned "
+            "along the track"
+        )
     if not inside.all():
         out.append(f"{int((~inside).sum())} of {n} photos do not see the area (another site, or the transit legs)")
     return tuple(out)
@@ -371,5 +417,6 @@ def reflight_area(result: CheckResult, area):
     if not polys:
         return None
     wgs = shapely.transform(MultiPolygon(polys), lambda xy: np.column_stack(area.lonlat(xy[:, 0], xy[:, 1])))
-    return SurveyArea.from_geometry(wgs, name=f"{area.name}_reflight", source="the check's gaps",
-                                    utm_epsg=area.utm_epsg)
+    return SurveyArea.from_geometry(
+        wgs, name=f"{area.name}_reflight", source="the check's gaps", utm_epsg=area.utm_epsg
+    )

@@ -27,18 +27,40 @@ def gap_map(area_utm, footprints, faults, gaps, causes, lines=(), title: str = "
     fig, ax = plt.subplots(figsize=(8, 6), dpi=110)
     rings = [np.asarray(g.exterior.coords) for g in footprints]
     bad = np.array([bool(f) for f in faults], dtype=bool)
-    ax.add_collection(PolyCollection([r for r, b in zip(rings, bad) if not b], facecolors="none",
-                                     edgecolors="#2e8b57", linewidths=0.25, alpha=0.5))
-    ax.add_collection(PolyCollection([r for r, b in zip(rings, bad) if b], facecolors="#ffa50033",
-                                     edgecolors="#e08000", linewidths=0.8))
+    ax.add_collection(
+        PolyCollection(
+            [r for r, b in zip(rings, bad) if not b],
+            facecolors="none",
+            edgecolors="#2e8b57",
+            linewidths=0.25,
+            alpha=0.5,
+        )
+    )
+    ax.add_collection(
+        PolyCollection(
+            [r for r, b in zip(rings, bad) if b], facecolors="#ffa50033", edgecolors="#e08000", linewidths=0.8
+        )
+    )
     for g, cause in zip(gaps, causes):
         for poly in shapely.get_parts(g):
             x, y = poly.exterior.xy
-            ax.fill(x, y, facecolor=CAUSE_COLOURS.get(cause.split(", ")[0], "#d62728"), alpha=0.75,
-                    edgecolor="black", linewidth=0.6)
+            ax.fill(
+                x,
+                y,
+                facecolor=CAUSE_COLOURS.get(cause.split(", ")[0], "#d62728"),
+                alpha=0.75,
+                edgecolor="black",
+                linewidth=0.6,
+            )
         c = g.representative_point()
-        ax.annotate(f"{cause}\n{g.area:,.0f} m²", (c.x, c.y), fontsize=8, ha="center", va="center",
-                    bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8})
+        ax.annotate(
+            f"{cause}\n{g.area:,.0f} m²",
+            (c.x, c.y),
+            fontsize=8,
+            ha="center",
+            va="center",
+            bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8},
+        )
     for line in lines:
         for part in shapely.get_parts(line):
             x, y = np.asarray(part.coords)[:, 0], np.asarray(part.coords)[:, 1]
@@ -59,61 +81,100 @@ def gap_map(area_utm, footprints, faults, gaps, causes, lines=(), title: str = "
 
 def _map_of(result, area, again=None):
     lines = [shapely.LineString(np.asarray(f.path)) for f in again.flights] if again is not None else []
-    title = (f"{area.name}: promise kept on {100 * result.promised:.1f} % ({len(result.photos)} photos, "
-             f"{len(result.gaps)} gaps)" + ("; dashed: the reflight" if lines else ""))
-    return gap_map(area.utm, result.footprints, result.flags, [g for g, _ in result.gaps],
-                   [c for _, c in result.gaps], lines, title, area.utm_epsg)
+    title = (
+        f"{area.name}: promise kept on {100 * result.promised:.1f} % ({len(result.photos)} photos, "
+        f"{len(result.gaps)} gaps)" + ("; dashed: the reflight" if lines else "")
+    )
+    return gap_map(
+        area.utm,
+        result.footprints,
+        result.flags,
+        [g for g, _ in result.gaps],
+        [c for _, c in result.gaps],
+        lines,
+        title,
+        area.utm_epsg,
+    )
 
 
 def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=None) -> str:
     s = summary
     rule = result.rules()
     png = _png(_map_of(result, area, again))
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Photo check: "
-             f"{html.escape(area.name)}</title><style>{_CSS}</style></head><body>",
-             f"<h1>Photo check: {html.escape(area.name)}</h1>",
-             "<p class='muted'>The flight's photos against the overlap promise, checked with flightplan_gis.</p>",
-             "<h2>Verdict</h2><table>"]
-    rows = [("Photos read", "photos", s["photos"], ""), ("Skipped", "skipped", s["skipped"], "no GPS or unreadable"),
-            ("Usable", "usable", s["usable"], ""), ("Too high", "too_high", s["too_high"], rule["too_high"]),
-            ("Tilted", "tilted", s["tilted"], rule["tilted"]), ("Blurred", "blurred", s["blurred"], rule["blurred"]),
-            ("Outside the area", "outside_area", s["outside_area"], ""), ("Strips flown", "strips", s["strips"], ""),
-            ("Promise kept", "promised_pct", f"{s['promised_pct']:.2f}",
-             f"% of the area ({s['forward_images']} photos of one strip, {s['side_strips']} strips)"),
-            ("Gaps", "gaps", s["gaps"], f"{s['gap_m2']:,.0f} m²"),
-            ("Planned height", "planned_height_m", f"{s['planned_height_m']:.1f}", "m above ground"),
-            ("GSD planned / median / worst", "gsd_cm_median",
-             f"{s['planned_gsd_cm']:.2f} / {s['gsd_cm_median']:.2f} / {s['gsd_cm_max']:.2f}", "cm"),
-            ("Worst blur", "blur_px_max", f"{s['blur_px_max']:.2f}", "px")]
+    parts = [
+        f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Photo check: "
+        f"{html.escape(area.name)}</title><style>{_CSS}</style></head><body>",
+        f"<h1>Photo check: {html.escape(area.name)}</h1>",
+        "<p class='muted'>The flight's photos against the overlap promise, checked with flightplan_gis.</p>",
+        "<h2>Verdict</h2><table>",
+    ]
+    rows = [
+        ("Photos read", "photos", s["photos"], ""),
+        ("Skipped", "skipped", s["skipped"], "no GPS or unreadable"),
+        ("Usable", "usable", s["usable"], ""),
+        ("Too high", "too_high", s["too_high"], rule["too_high"]),
+        ("Tilted", "tilted", s["tilted"], rule["tilted"]),
+        ("Blurred", "blurred", s["blurred"], rule["blurred"]),
+        ("Outside the area", "outside_area", s["outside_area"], ""),
+        ("Strips flown", "strips", s["strips"], ""),
+        (
+            "Promise kept",
+            "promised_pct",
+            f"{s['promised_pct']:.2f}",
+            f"% of the area ({s['forward_images']} photos of one strip, {s['side_strips']} strips)",
+        ),
+        ("Gaps", "gaps", s["gaps"], f"{s['gap_m2']:,.0f} m²"),
+        ("Planned height", "planned_height_m", f"{s['planned_height_m']:.1f}", "m above ground"),
+        (
+            "GSD planned / median / worst",
+            "gsd_cm_median",
+            f"{s['planned_gsd_cm']:.2f} / {s['gsd_cm_median']:.2f} / {s['gsd_cm_max']:.2f}",
+            "cm",
+        ),
+        ("Worst blur", "blur_px_max", f"{s['blur_px_max']:.2f}", "px"),
+    ]
     for label, key, value, unit in rows:
         parts.append(f"<tr><th class='l'>{label}</th><td data-key='{key}'>{value}</td><td class='l'>{unit}</td></tr>")
     parts.append("</table><h2>Gap map</h2>")
     parts.append(f"<img alt='gap map' src='data:image/png;base64,{base64.b64encode(png).decode()}'>")
     parts.append("<h2>Gaps</h2><table><tr><th>#</th><th class='l'>Cause</th><th>Area (m²)</th></tr>")
     for i, (g, cause) in enumerate(result.gaps, 1):
-        parts.append(f"<tr><td>{i}</td><td class='l' data-key='gap{i}_cause'>{html.escape(cause)}</td>"
-                     f"<td data-key='gap{i}_m2'>{g.area:,.0f}</td></tr>")
+        parts.append(
+            f"<tr><td>{i}</td><td class='l' data-key='gap{i}_cause'>{html.escape(cause)}</td>"
+            f"<td data-key='gap{i}_m2'>{g.area:,.0f}</td></tr>"
+        )
     parts.append("</table>")
     if per_strip:
         parts.append("<h2>Planned and taken per strip</h2><table><tr><th>Strip</th><th>Planned</th><th>Taken</th></tr>")
         for st, n, t in per_strip:
-            parts.append(f"<tr{' class=chosen' if t < n else ''}><td>{st}</td><td>{n}</td>"
-                         f"<td data-key='strip{st}_taken'>{t}</td></tr>")
+            parts.append(
+                f"<tr{' class=chosen' if t < n else ''}><td>{st}</td><td>{n}</td>"
+                f"<td data-key='strip{st}_taken'>{t}</td></tr>"
+            )
         parts.append("</table>")
     flagged = [(p, f, i) for i, (p, f) in enumerate(zip(result.photos, result.flags)) if f]
-    parts.append("<h2>Flagged photos</h2><table><tr><th class='l'>File</th><th class='l'>Why</th><th>Height (m)</th>"
-                 "<th>Tilt (°)</th><th>Blur (px)</th></tr>")
+    parts.append(
+        "<h2>Flagged photos</h2><table><tr><th class='l'>File</th><th class='l'>Why</th><th>Height (m)</th>"
+        "<th>Tilt (°)</th><th>Blur (px)</th></tr>"
+    )
     for p, f, i in flagged:
-        parts.append(f"<tr><td class='l'>{html.escape(Path(p.path).name)}</td><td class='l'>{', '.join(f)}</td>"
-                     f"<td>{result.height_m[i]:.1f}</td><td>{result.tilt_deg[i]:.1f}</td><td>{result.blur_px[i]:.2f}"
-                     "</td></tr>")
+        parts.append(
+            f"<tr><td class='l'>{html.escape(Path(p.path).name)}</td><td class='l'>{', '.join(f)}</td>"
+            f"<td>{result.height_m[i]:.1f}</td><td>{result.tilt_deg[i]:.1f}</td><td>{result.blur_px[i]:.2f}"
+            "</td></tr>"
+        )
     parts.append("</table>")
     if skipped:
-        parts.append("<h2>Skipped files</h2><ul>" + "".join(f"<li>{html.escape(f)}: {html.escape(w)}</li>"
-                                                           for f, w in skipped) + "</ul>")
+        parts.append(
+            "<h2>Skipped files</h2><ul>"
+            + "".join(f"<li>{html.escape(f)}: {html.escape(w)}</li>" for f, w in skipped)
+            + "</ul>"
+        )
     if again is not None:
-        parts.append(f"<h2>Reflight</h2><p data-key='reflight'>{again.images} images on {again.strips} strips over "
-                     f"the gaps, {again.flight_time_s / 60:.1f} min; the promise kept on "
-                     f"{100 * again.coverage.promised:.1f} % of them.</p>")
+        parts.append(
+            f"<h2>Reflight</h2><p data-key='reflight'>{again.images} images on {again.strips} strips over "
+            f"the gaps, {again.flight_time_s / 60:.1f} min; the promise kept on "
+            f"{100 * again.coverage.promised:.1f} % of them.</p>"
+        )
     parts.append("</body></html>")
     return "\n".join(parts)

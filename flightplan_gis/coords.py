@@ -82,9 +82,7 @@ def parse_corners(text: str) -> list[tuple[float, float]]:
     """Four corners NW;NE;SE;SW, each LAT,LON -> list of (lon, lat)."""
     parts = [p for p in text.split(";") if p.strip()]
     if len(parts) != 4:
-        raise InputError(
-            f"--corners takes four points NW;NE;SE;SW separated by ';', got {len(parts)}"
-        )
+        raise InputError(f"--corners takes four points NW;NE;SE;SW separated by ';', got {len(parts)}")
     pts = [parse_point(p) for p in parts]
     # longitudes unwrapped about the NW corner, so corners across the antimeridian compare right
     lon0 = pts[0][0]

@@ -32,3 +32,19 @@ class ExportError(FlightPlanError):
 
 class Cancelled(FlightPlanError):
     """The run was cancelled by its caller (the plugin's Cancel button, a progress hook)."""
+
+
+class MissingExtra(FlightPlanError):
+    """A part of flightplan_gis whose packages (one of its extras) are not installed."""
+
+
+def require(module: str, extra: str, what: str):
+    """Import ``module`` for ``what``, or say which extra of the package brings it."""
+    import importlib
+
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtra(
+            f"{what} needs {module}, which is not installed: pip install 'flightplan_gis[{extra}]'"
+        ) from None

@@ -11,10 +11,10 @@ another fit to the ground), so ``done / total`` only approaches 1.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
-from typing import Callable
 
 from .errors import Cancelled
 

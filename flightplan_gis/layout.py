@@ -295,7 +295,11 @@ def _clip_bands(a, u0: float, u1: float, lo: np.ndarray, hi: np.ndarray) -> np.n
 
 
 def layout_pass(
-    area: BaseGeometry, az_deg: float, pr: Promise, no_fly: BaseGeometry | None = None, centre=None,
+    area: BaseGeometry,
+    az_deg: float,
+    pr: Promise,
+    no_fly: BaseGeometry | None = None,
+    centre=None,
 ) -> Pass:
     """Strips, flight lines and photo runs of one pass at ``az_deg`` that keep the promise."""
     cx, cy = centre if centre is not None else (area.centroid.x, area.centroid.y)
@@ -319,8 +323,11 @@ def layout_pass(
         nf = turn_geom(no_fly, az_deg, cx, cy).buffer(1e-3, quad_segs=1)  # a line on a zone's edge is in it
         reach = (pr.forward + 1) * pr.base + pr.along
         lines = shapely.linestrings(
-            np.stack([np.column_stack([np.full(n, minu - reach), vs]),
-                      np.column_stack([np.full(n, maxu + reach), vs])], axis=1))
+            np.stack(
+                [np.column_stack([np.full(n, minu - reach), vs]), np.column_stack([np.full(n, maxu + reach), vs])],
+                axis=1,
+            )
+        )
         blocked = _blocked_stations(lines, nf, x0, pr.base)
     max_gap = int(math.floor(2.0 * pr.along / pr.base))
     splits = np.flatnonzero(np.diff(owner)) + 1
@@ -398,7 +405,7 @@ def order_segments(segments: list[Segment], start_uv=None) -> list[tuple[int, bo
         c, k = divmod(flat, 4)
         nearest.remove(range(4 * c, 4 * c + 4))
         from_end, rev = bool(k // 2), bool(k % 2)
-        for i in (cells[c][::-1] if from_end else cells[c]):
+        for i in cells[c][::-1] if from_end else cells[c]:
             order.append((i, rev))
             rev = not rev
         pos = exit_[c, k]
@@ -442,7 +449,7 @@ class _NearestEntry:
         r = 0
         while best[0] >= max(r - 1, 0) * self.size and r <= self.reach + abs(ca) + abs(cb):
             for a in range(ca - r, ca + r + 1):
-                for b in (range(cb - r, cb + r + 1) if a in (ca - r, ca + r) else (cb - r, cb + r)):
+                for b in range(cb - r, cb + r + 1) if a in (ca - r, ca + r) else (cb - r, cb + r):
                     for i in self.buckets.get((a, b), ()):
                         x, y = self.pts[i]
                         d = math.hypot(x - px, y - py)

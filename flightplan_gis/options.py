@@ -63,7 +63,12 @@ def heights(min_height_m: float, step_m: float = 5.0, count: int = 8) -> np.ndar
 
 
 def flight_options(
-    setup: ImagingSetup, dx_m: float, dy_m: float, min_height_m: float, step_m: float = 5.0, count: int = 8,
+    setup: ImagingSetup,
+    dx_m: float,
+    dy_m: float,
+    min_height_m: float,
+    step_m: float = 5.0,
+    count: int = 8,
     planned_images=None,
 ) -> OptionsTable:
     """The options table over ``count`` heights from ``min_height_m`` in ``step_m`` steps.
@@ -128,7 +133,8 @@ def format_table(table: OptionsTable) -> str:
     legend = (
         "Images: Wade (2014) eq. 8, ceil(Dx/base) x ceil(Dy/spacing), no photos past the ends. "
         f"σz: eq. 13 (neighbouring pair); σz all rays: the {s.rays_along} images of a strip that see a point. "
-        f"Shutter: longest exposure for {s.blur_px:g} px blur at the max speed. Time: strips x Dx / max speed, no turns."
+        f"Shutter: longest exposure for {s.blur_px:g} px blur at the max speed. "
+        "Time: strips x Dx / max speed, no turns."
     )
     if table.rows and "images" in table.rows[0]:
         legend += " Planned: the images the real layout takes (edges covered, strips past each side)."
@@ -153,9 +159,14 @@ def to_html(table: OptionsTable, title: str = "Flight options") -> str:
     keys = list(table.rows[0].keys()) if table.rows else []
     head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
     body = "".join(
-        "<tr>" + "".join(f"<td>{r[k]:.4g}</td>" if isinstance(r[k], float) else f"<td>{r[k]}</td>" for k in keys)
-        + "</tr>" for r in table.rows)
-    return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title></head><body>"
-            f"<h1>{html.escape(title)}</h1><p>{html.escape(s.camera.name)}, {s.focal_mm:g} mm; Dx {table.dx_m:.1f} m, "
-            f"Dy {table.dy_m:.1f} m; overlap {s.forward * 100:g} / {s.side * 100:g} %; one photo every {s.epoch_s:g} s"
-            f"</p><table border=1><tr>{head}</tr>{body}</table></body></html>")
+        "<tr>"
+        + "".join(f"<td>{r[k]:.4g}</td>" if isinstance(r[k], float) else f"<td>{r[k]}</td>" for k in keys)
+        + "</tr>"
+        for r in table.rows
+    )
+    return (
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title></head><body>"
+        f"<h1>{html.escape(title)}</h1><p>{html.escape(s.camera.name)}, {s.focal_mm:g} mm; Dx {table.dx_m:.1f} m, "
+        f"Dy {table.dy_m:.1f} m; overlap {s.forward * 100:g} / {s.side * 100:g} %; one photo every {s.epoch_s:g} s"
+        f"</p><table border=1><tr>{head}</tr>{body}</table></body></html>"
+    )

@@ -161,7 +161,9 @@ def height_for_sigma_z(
     which is the thesis's finding in section 3.3.2.
     """
     along_mm, _ = sensor_along_across_mm(sensor_width_mm, sensor_height_mm, long_side)
-    return np.asarray(sigma_z, dtype=float) * (1.0 - forward) * along_mm * image_width_px / (pixel_error * sensor_width_mm)
+    return (
+        np.asarray(sigma_z, dtype=float) * (1.0 - forward) * along_mm * image_width_px / (pixel_error * sensor_width_mm)
+    )
 
 
 # --- depth of field (section 3.5.3) ---------------------------------------------------------

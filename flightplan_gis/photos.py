@@ -99,6 +99,9 @@ def _float(fields: dict, key: str) -> float | None:
 def read_photo(path) -> Photo:
     """One photo's position, altitude, attitude and exposure; an InputError names a photo
     without a GPS position."""
+    from .errors import require
+
+    require("PIL", "photos", "the photo check")
     from PIL import Image
 
     path = Path(path)
@@ -125,13 +128,21 @@ def read_photo(path) -> Photo:
         time = None
     pitch = _float(x, "GimbalPitchDegree")
     return Photo(
-        path=str(path), lon=lon, lat=lat, gps_alt_m=gps_alt,
-        rel_alt_m=_float(x, "RelativeAltitude"), abs_alt_m=_float(x, "AbsoluteAltitude"),
-        pitch_deg=-90.0 if pitch is None else pitch, roll_deg=_float(x, "GimbalRollDegree") or 0.0,
-        yaw_deg=_float(x, "GimbalYawDegree"), flight_yaw_deg=_float(x, "FlightYawDegree"), time=time,
+        path=str(path),
+        lon=lon,
+        lat=lat,
+        gps_alt_m=gps_alt,
+        rel_alt_m=_float(x, "RelativeAltitude"),
+        abs_alt_m=_float(x, "AbsoluteAltitude"),
+        pitch_deg=-90.0 if pitch is None else pitch,
+        roll_deg=_float(x, "GimbalRollDegree") or 0.0,
+        yaw_deg=_float(x, "GimbalYawDegree"),
+        flight_yaw_deg=_float(x, "FlightYawDegree"),
+        time=time,
         exposure_s=_ratio(sub[0x829A]) if 0x829A in sub else None,
         focal_mm=_ratio(sub[0x920A]) if 0x920A in sub else None,
-        make=str(exif.get(0x010F, "")).strip("\x00 "), model=str(exif.get(0x0110, "")).strip("\x00 "),
+        make=str(exif.get(0x010F, "")).strip("\x00 "),
+        model=str(exif.get(0x0110, "")).strip("\x00 "),
     )
 
 
@@ -165,8 +176,9 @@ def image_rays(yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float
     return rays
 
 
-def footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float,
-               edge: int = 9) -> np.ndarray:
+def footprints(
+    x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float, edge: int = 9
+) -> np.ndarray:
     """The ground points (east, north) each image's border sees from cameras ``height_m``
     above a horizontal ground at (x, y): shape (n, 4 * (edge - 1), 2); see ``image_rays``."""
     x, y, h = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, height_m))
@@ -175,8 +187,17 @@ def footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width: float, t
     return np.stack([x[:, None] + s * rays[..., 0], y[:, None] + s * rays[..., 1]], axis=-1)
 
 
-def footprint(x: float, y: float, height_m: float, yaw_deg: float, pitch_deg: float, roll_deg: float,
-              tan_width: float, tan_height: float, edge: int = 9) -> np.ndarray:
+def footprint(
+    x: float,
+    y: float,
+    height_m: float,
+    yaw_deg: float,
+    pitch_deg: float,
+    roll_deg: float,
+    tan_width: float,
+    tan_height: float,
+    edge: int = 9,
+) -> np.ndarray:
     """One image's ground border, shape (4 * (edge - 1), 2): see ``footprints``."""
     return footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width, tan_height, edge)[0]
 
@@ -194,7 +215,9 @@ def read_photos(folder) -> tuple[list[Photo], list[tuple[str, str]]]:
         raise InputError(f"{folder} is not a folder of photos; give the folder the flight's photos were copied to")
     files = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in PHOTO_SUFFIXES)
     if not files:
-        raise InputError(f"{folder} has no photos ({', '.join(PHOTO_SUFFIXES)}); give the folder of the flight's photos")
+        raise InputError(
+            f"{folder} has no photos ({', '.join(PHOTO_SUFFIXES)}); give the folder of the flight's photos"
+        )
     photos, skipped = [], []
     for f in files:
         try:

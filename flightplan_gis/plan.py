@@ -192,8 +192,13 @@ class FlightPlan:
     def footprint_half_sizes(self):
         """Half the footprint along and across the strip at every station (m), from its height."""
         cam = self.setup.camera
-        along, across = pg.footprint_m(self.stations.height_agl_m, cam.sensor_width_mm, cam.sensor_height_mm,
-                                       self.setup.focal_mm, self.setup.long_side)
+        along, across = pg.footprint_m(
+            self.stations.height_agl_m,
+            cam.sensor_width_mm,
+            cam.sensor_height_mm,
+            self.setup.focal_mm,
+            self.setup.long_side,
+        )
         return 0.5 * along, 0.5 * across
 
     @property
@@ -274,12 +279,19 @@ def _resolve_height(setup: ImagingSetup, settings: PlanSettings) -> float:
 def promise_of(setup: ImagingSetup, g: Figures, k: float = 1.0) -> lay.Promise:
     """The overlaps' promise with the layout's figures at the flying height ``g``, in grid
     metres: ground metres times the UTM scale factor ``k`` (the layout is drawn on the grid)."""
-    return lay.Promise(pg.promised_views(setup.forward), pg.promised_views(setup.side), float(g.base_m) * k,
-                       float(g.line_spacing_m) * k, float(g.footprint_along_m) * k, float(g.footprint_across_m) * k)
+    return lay.Promise(
+        pg.promised_views(setup.forward),
+        pg.promised_views(setup.side),
+        float(g.base_m) * k,
+        float(g.line_spacing_m) * k,
+        float(g.footprint_along_m) * k,
+        float(g.footprint_across_m) * k,
+    )
 
 
-def rank_azimuths(area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly=None, shortlist: int = 6,
-                  start_xy=None) -> list[float]:
+def rank_azimuths(
+    area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly=None, shortlist: int = 6, start_xy=None
+) -> list[float]:
     """Grid azimuths, best first, by the flight time of their exact layouts.
 
     The cost is the flight time with turns and the hops between lines (from and back to
@@ -421,6 +433,7 @@ def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
 def _nearer_home(p: lay.Pass, order, home_uv):
     """The order or its reverse, whichever starts and ends nearer home (the lines between are
     the same length both ways)."""
+
     def ends(o):
         (i, r), (k, q) = o[0], o[-1]
         a, b = p.segments[i], p.segments[k]
@@ -451,9 +464,18 @@ def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
         firsts = ends - counts + 1
         for r in range(len(counts)):
             f, l_ = int(firsts[r]), int(ends[r])
-            runs.append(Run(int(lines[r]), int(strip[f]), n_done + f, n_done + l_, float(heading[f]),
-                            (float(x[f]), float(y[f])), (float(x[l_]), float(y[l_])),
-                            bool(r > 0 and lines[r] == lines[r - 1])))
+            runs.append(
+                Run(
+                    int(lines[r]),
+                    int(strip[f]),
+                    n_done + f,
+                    n_done + l_,
+                    float(heading[f]),
+                    (float(x[f]), float(y[f])),
+                    (float(x[l_]), float(y[l_])),
+                    bool(r > 0 and lines[r] == lines[r - 1]),
+                )
+            )
         xs.append(x), ys.append(y), strips.append(strip), heads.append(heading)
         run_ids.append(run_of + (len(runs) - len(counts)))
         pass_ids.append(np.full(len(x), pass_no))
@@ -463,8 +485,16 @@ def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
         pos_xy = (float(x[-1]), float(y[-1]))
     x, y, run = np.concatenate(xs), np.concatenate(ys), np.concatenate(run_ids).astype(int)
     first = np.array([r.first for r in runs])[run]
-    return Sequence(x, y, np.concatenate(strips).astype(int), np.concatenate(heads), run, np.concatenate(pass_ids),
-                    tuple(runs), np.hypot(x - x[first], y - y[first]))
+    return Sequence(
+        x,
+        y,
+        np.concatenate(strips).astype(int),
+        np.concatenate(heads),
+        run,
+        np.concatenate(pass_ids),
+        tuple(runs),
+        np.hypot(x - x[first], y - y[first]),
+    )
 
 
 @dataclass(frozen=True)
@@ -541,7 +571,8 @@ def _home(area: SurveyArea, settings: PlanSettings):
     if not far <= HOME_MAX_KM * 1000:
         raise InputError(
             f"the home point ({lat:.5f}, {lon:.5f}) is {far / 1000:,.0f} km from the area; a take-off point must be "
-            f"within {HOME_MAX_KM:g} km of it (is --home given as LAT,LON?)")
+            f"within {HOME_MAX_KM:g} km of it (is --home given as LAT,LON?)"
+        )
     hx, hy = area.xy([lon], [lat])
     home_xy = (float(hx[0]), float(hy[0]))
     no_fly = settings.no_fly
@@ -563,16 +594,16 @@ def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings
 
 def _azimuths(area: SurveyArea, pr: lay.Promise, speed: float, settings: PlanSettings, home_xy) -> list[float]:
     no_fly = settings.no_fly
-    if no_fly is not None and not no_fly.is_empty:
-        if area.utm.difference(no_fly).area < 1e-6 * area.utm.area:
-            raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
+    if no_fly is not None and not no_fly.is_empty and area.utm.difference(no_fly).area < 1e-6 * area.utm.area:
+        raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
     if settings.azimuth_deg is not None:
         return [(float(settings.azimuth_deg) - area.convergence_deg) % 180.0]
     return rank_azimuths(area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy)
 
 
-def plan_survey(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, progress=None,
-                cancelled=None) -> FlightPlan:
+def plan_survey(
+    area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, progress=None, cancelled=None
+) -> FlightPlan:
     """Lay out strips and camera stations over ``area`` and predict what the survey gives.
 
     With ``settings.long_side == "auto"`` both sensor orientations are planned and the one
@@ -646,10 +677,16 @@ def _fit_to_the_ground(area, setup, settings, height, g, target, warnings, plan)
         plan = _plan_with(area, setup, settings, height, g2, target, speed, warnings)
     fwd, side = ground_overlaps(plan)
     lo_f, lo_s = float(fwd.min()) if fwd.size else 1.0, float(side.min()) if side.size else 1.0
-    return replace(plan, settings=chosen, coverage=_on_the_ground(plan.coverage, lo_f, lo_s, kf, ks),
-                   warnings=plan.warnings + (
-                       f"over this terrain the photos overlap by at least {lo_f * 100:.1f} % forward and "
-                       f"{lo_s * 100:.1f} % side on the real ground, short of the target; fly higher",))
+    return replace(
+        plan,
+        settings=chosen,
+        coverage=_on_the_ground(plan.coverage, lo_f, lo_s, kf, ks),
+        warnings=plan.warnings
+        + (
+            f"over this terrain the photos overlap by at least {lo_f * 100:.1f} % forward and "
+            f"{lo_s * 100:.1f} % side on the real ground, short of the target; fly higher",
+        ),
+    )
 
 
 def _searched_again(area, setup, settings, height, g, target, warnings, plan, kf, ks) -> FlightPlan:
@@ -658,8 +695,9 @@ def _searched_again(area, setup, settings, height, g, target, warnings, plan, kf
     if settings.azimuth_deg is not None or (kf, ks) == (1.0, 1.0):
         return plan
     g2 = _narrowed(setup, g, kf, ks)
-    other = _plan_with(area, setup, settings, height, g2, target, min(float(g2.max_speed_ms), settings.max_speed_ms),
-                       warnings)
+    other = _plan_with(
+        area, setup, settings, height, g2, target, min(float(g2.max_speed_ms), settings.max_speed_ms), warnings
+    )
     if other.flight_time_s >= plan.flight_time_s or other.coverage.promised < plan.coverage.promised:
         return plan
     fwd, side = ground_overlaps(other)
@@ -670,8 +708,12 @@ def _searched_again(area, setup, settings, height, g, target, warnings, plan, kf
 
 
 def _on_the_ground(cov: Coverage, lo_f: float, lo_s: float, kf: float, ks: float) -> Coverage:
-    return replace(cov, ground_forward_min=round(lo_f, 4), ground_side_min=round(lo_s, 4),
-                   ground_narrowed=(round(kf, 4), round(ks, 4)))
+    return replace(
+        cov,
+        ground_forward_min=round(lo_f, 4),
+        ground_side_min=round(lo_s, 4),
+        ground_narrowed=(round(kf, 4), round(ks, 4)),
+    )
 
 
 def _narrowed(setup: ImagingSetup, g: Figures, kf: float, ks: float) -> Figures:
@@ -679,10 +721,15 @@ def _narrowed(setup: ImagingSetup, g: Figures, kf: float, ks: float) -> Figures:
     shorter base allows)."""
     base = g.base_m * kf
     vmax = pg.max_speed_ms(base, setup.epoch_s)
-    return replace(g, base_m=base, line_spacing_m=g.line_spacing_m * ks, max_speed_ms=vmax,
-                   shutter_s=pg.shutter_s(g.gsd_m, vmax, setup.blur_px),
-                   sigma_z_m=pg.sigma_z_m(g.height_m, base, g.sigma_xy_m),
-                   sigma_z_all_rays_m=pg.sigma_z_all_rays_m(g.height_m, base, g.sigma_xy_m, setup.rays_along))
+    return replace(
+        g,
+        base_m=base,
+        line_spacing_m=g.line_spacing_m * ks,
+        max_speed_ms=vmax,
+        shutter_s=pg.shutter_s(g.gsd_m, vmax, setup.blur_px),
+        sigma_z_m=pg.sigma_z_m(g.height_m, base, g.sigma_xy_m),
+        sigma_z_all_rays_m=pg.sigma_z_all_rays_m(g.height_m, base, g.sigma_xy_m, setup.rays_along),
+    )
 
 
 def ground_overlaps(plan: FlightPlan) -> tuple[np.ndarray, np.ndarray]:
@@ -690,10 +737,21 @@ def ground_overlaps(plan: FlightPlan) -> tuple[np.ndarray, np.ndarray]:
     (forward) and with the nearest photo of the neighbouring strip (side): their footprints
     cast onto the DEM, the shared area over each one's area, the smaller."""
     st, cam, s = plan.stations, plan.setup.camera, plan.setup
-    along, across = ((cam.sensor_width_mm, cam.sensor_height_mm) if s.long_side == "along"
-                     else (cam.sensor_height_mm, cam.sensor_width_mm))
-    fps = terrain_mod.ray_footprints(plan.settings.dem, plan.area.utm_epsg, st.x, st.y, st.alt_amsl_m,
-                                     st.grid_heading_deg, along / 2 / s.focal_mm, across / 2 / s.focal_mm)
+    along, across = (
+        (cam.sensor_width_mm, cam.sensor_height_mm)
+        if s.long_side == "along"
+        else (cam.sensor_height_mm, cam.sensor_width_mm)
+    )
+    fps = terrain_mod.ray_footprints(
+        plan.settings.dem,
+        plan.area.utm_epsg,
+        st.x,
+        st.y,
+        st.alt_amsl_m,
+        st.grid_heading_deg,
+        along / 2 / s.focal_mm,
+        across / 2 / s.focal_mm,
+    )
     same = st.segment[1:] == st.segment[:-1]
     fwd = _shared(fps[:-1][same], fps[1:][same])
     k = plan.area.scale_factor  # grid metres
@@ -754,9 +812,14 @@ def _plan_with(area, setup, settings, height, g, target, speed, warnings) -> Fli
         if plan.coverage.promised >= 1.0:
             break
     if best.coverage.promised < 1.0:
-        best = replace(best, warnings=best.warnings + (
-            f"the overlap promise ({pr.forward} images of one strip, {pr.side} strips) is kept on "
-            f"{best.coverage.promised * 100:.1f} % of the area; the gaps are in the outputs' promise_gaps layer",))
+        best = replace(
+            best,
+            warnings=best.warnings
+            + (
+                f"the overlap promise ({pr.forward} images of one strip, {pr.side} strips) is kept on "
+                f"{best.coverage.promised * 100:.1f} % of the area; the gaps are in the outputs' promise_gaps layer",
+            ),
+        )
     return best
 
 
@@ -775,21 +838,47 @@ def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, 
     lon, lat = area.lonlat(seq.x, seq.y)
     conv = area.convergence_at(lon, lat)  # each station's own: true heading = grid heading + it
     stations = Stations(
-        seq=np.arange(1, n + 1), strip=seq.strip, segment=seq.run, flight=_flight_of(flights, n), x=seq.x, y=seq.y,
-        lon=lon, lat=lat, height_agl_m=alt.agl, alt_rel_home_m=alt.alt_rel, ground_m=alt.ground,
-        alt_amsl_m=alt.alt_amsl, heading_deg=(seq.heading + conv) % 360.0, grid_heading_deg=seq.heading,
+        seq=np.arange(1, n + 1),
+        strip=seq.strip,
+        segment=seq.run,
+        flight=_flight_of(flights, n),
+        x=seq.x,
+        y=seq.y,
+        lon=lon,
+        lat=lat,
+        height_agl_m=alt.agl,
+        alt_rel_home_m=alt.alt_rel,
+        ground_m=alt.ground,
+        alt_amsl_m=alt.alt_amsl,
+        heading_deg=(seq.heading + conv) % 360.0,
+        grid_heading_deg=seq.heading,
         pass_no=seq.pass_no,
     )
     segments = [replace(s, heading_deg=(s.heading_deg + conv[s.first]) % 360.0) for s in segments]
     conv = area.convergence_deg
     images_thesis = int(pg.images_thesis(*lay.extent(area.utm, az), float(g.base_m), float(g.line_spacing_m))[2])
     plan = FlightPlan(
-        area=area, setup=setup, settings=settings, geometry=g, target=target, height_m=height,
-        azimuth_deg=float((az + conv) % 180.0), grid_azimuth_deg=float(az),
-        strips=sum(p.strips for p in passes), stations=stations, segments=tuple(segments), flights=tuple(flights),
-        home_xy=home_xy, speed_ms=alt.speed, path_length_m=total_len, flight_time_s=total_t,
-        images_thesis=images_thesis, coverage=Coverage(promised=0.0), home_ground_m=alt.home_ground,
-        warnings=tuple(warnings) + alt.warnings, images_lower_bound=sum(p.lower_bound for p in passes),
+        area=area,
+        setup=setup,
+        settings=settings,
+        geometry=g,
+        target=target,
+        height_m=height,
+        azimuth_deg=float((az + conv) % 180.0),
+        grid_azimuth_deg=float(az),
+        strips=sum(p.strips for p in passes),
+        stations=stations,
+        segments=tuple(segments),
+        flights=tuple(flights),
+        home_xy=home_xy,
+        speed_ms=alt.speed,
+        path_length_m=total_len,
+        flight_time_s=total_t,
+        images_thesis=images_thesis,
+        coverage=Coverage(promised=0.0),
+        home_ground_m=alt.home_ground,
+        warnings=tuple(warnings) + alt.warnings,
+        images_lower_bound=sum(p.lower_bound for p in passes),
     )
     hooks.checkpoint("coverage")
     cov, gaps = coverage(plan, az, pr)
@@ -803,8 +892,9 @@ def _flight_of(flights, n: int) -> np.ndarray:
     return out
 
 
-def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Figures, height: float,
-              speed: float, home_xy) -> Altitudes:
+def altitudes(
+    seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Figures, height: float, speed: float, home_xy
+) -> Altitudes:
     """Station heights: constant over flat ground, or fitted to the DEM (strip or follow)."""
     n = len(seq.x)
     runs = seq.runs
@@ -821,8 +911,9 @@ def altitudes(seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Figure
     if settings.terrain != "follow":
         alt_amsl, zprof = _strip_altitudes(runs, dem, epsg, step, 0.5 * float(g.footprint_across_m), height, n)
     else:
-        alt_amsl, zprof, steepest = _follow_altitudes(runs, dem, epsg, step, height, settings.terrain_tolerance_m,
-                                                      seq.offset, n)
+        alt_amsl, zprof, steepest = _follow_altitudes(
+            runs, dem, epsg, step, height, settings.terrain_tolerance_m, seq.offset, n
+        )
         if steepest > 0 and speed * steepest > settings.max_climb_ms:
             slow = settings.max_climb_ms / steepest
             warnings.append(
@@ -887,8 +978,9 @@ def _highest_above_ground(seq: Sequence, alt_amsl, agl, dem, epsg: int, g: Figur
     """The greatest height above the ground any station reaches over the lowest ground under
     its footprint (the station and its four corners on the DEM)."""
     scale = agl / float(g.height_m)  # footprints grow with the height above the ground
-    corners = footprint_corners(seq.x, seq.y, seq.heading, 0.5 * float(g.footprint_along_m) * scale,
-                                0.5 * float(g.footprint_across_m) * scale)
+    corners = footprint_corners(
+        seq.x, seq.y, seq.heading, 0.5 * float(g.footprint_along_m) * scale, 0.5 * float(g.footprint_across_m) * scale
+    )
     z = dem.sample(corners[..., 0].ravel(), corners[..., 1].ravel(), epsg).reshape(-1, 4)
     lowest = np.fmin(alt_amsl - agl, np.nanmin(np.where(np.isnan(z), np.inf, z), axis=1))  # NaN: off the DEM
     return float(np.max(alt_amsl - lowest))
@@ -903,8 +995,14 @@ def _leads(seq: Sequence, lead: float):
         dx, dy = math.sin(a), math.cos(a)
         li_len = 0.0 if r.continues else lead
         lo_len = 0.0 if k + 1 < len(runs) and runs[k + 1].continues else lead
-        out.append(((r.start[0] - li_len * dx, r.start[1] - li_len * dy),
-                    (r.end[0] + lo_len * dx, r.end[1] + lo_len * dy), li_len, lo_len))
+        out.append(
+            (
+                (r.start[0] - li_len * dx, r.start[1] - li_len * dy),
+                (r.end[0] + lo_len * dx, r.end[1] + lo_len * dy),
+                li_len,
+                lo_len,
+            )
+        )
     return out
 
 
@@ -924,7 +1022,7 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
     run_len = np.array([r.length_m for r in runs])
     transit = np.zeros(len(runs))
     prev_end = home_xy
-    for k, r in enumerate(runs):
+    for k in range(len(runs)):
         transit[k] = lay.polyline_length(router.path(prev_end, leads[k][0])) if k else 0.0
         prev_end = leads[k][1]
     li = np.array([x[2] for x in leads])
@@ -955,7 +1053,9 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
         path.extend(router.path(segs[-1].lead_out, home_xy)[1:])
         length = lay.polyline_length(path)
         lines = len({s.line for s in segs})
-        flights.append(Flight(fnum, i0, i1, tuple(path), length / scale, length / speed + settings.turn_s * (lines - 1)))
+        flights.append(
+            Flight(fnum, i0, i1, tuple(path), length / scale, length / speed + settings.turn_s * (lines - 1))
+        )
     no_fly = settings.no_fly
     if no_fly is not None and not no_fly.is_empty:
         inside = no_fly.buffer(-1e-3)  # along a zone's edge is outside it
@@ -975,21 +1075,26 @@ def _cut_runs(seq: Sequence, alt: Altitudes, flights_idx, flight, leads, base: f
     for k, r in enumerate(seq.runs):
         ps, pz = alt.profiles[k]
         p0, p1 = r.start, r.end
-        inner = starts[np.searchsorted(starts, r.first, side="right"):np.searchsorted(starts, r.last, side="right")]
+        inner = starts[np.searchsorted(starts, r.first, side="right") : np.searchsorted(starts, r.last, side="right")]
         cuts = [r.first] + inner.tolist() + [r.last + 1]
         for a, b in zip(cuts[:-1], cuts[1:]):
             sa, sb = offset[a], offset[b - 1]
             inner = (ps > sa + 1e-6) & (ps < sb - 1e-6)
             svals = np.concatenate([[sa], ps[inner], [sb]])
             zvals = np.concatenate([[alt.alt_rel[a]], pz[inner], [alt.alt_rel[b - 1]]])
-            L = r.length_m if r.length_m > 0 else 1.0
-            prof = tuple((float(p0[0] + (p1[0] - p0[0]) * sv / L), float(p0[1] + (p1[1] - p0[1]) * sv / L),
-                          float(zv)) for sv, zv in zip(svals, zvals))
+            run_m = r.length_m if r.length_m > 0 else 1.0
+            prof = tuple(
+                (float(p0[0] + (p1[0] - p0[0]) * sv / run_m), float(p0[1] + (p1[1] - p0[1]) * sv / run_m), float(zv))
+                for sv, zv in zip(svals, zvals)
+            )
             start, end = (float(seq.x[a]), float(seq.y[a])), (float(seq.x[b - 1]), float(seq.y[b - 1]))
             lead_in = leads[k][0] if a == r.first else _shift(start, r.heading_deg, -lead)
             lead_out = leads[k][1] if b == r.last + 1 else _shift(end, r.heading_deg, lead)
-            segments.append(FlightSegment(int(flight[a]), r.strip, a, b - 1, start, end, r.heading_deg, base, prof,
-                                          lead_in, lead_out, r.line))
+            segments.append(
+                FlightSegment(
+                    int(flight[a]), r.strip, a, b - 1, start, end, r.heading_deg, base, prof, lead_in, lead_out, r.line
+                )
+            )
     return segments
 
 
@@ -1037,8 +1142,9 @@ def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_00
     a = lay.turn_geom(plan.area.utm, az, c.x, c.y)
     minu, minv, maxu, maxv = a.bounds
     g = plan.geometry
-    cell = max(min(float(g.base_m), float(g.line_spacing_m)) / 8.0,
-               math.sqrt((maxu - minu) * (maxv - minv) / max_cells))
+    cell = max(
+        min(float(g.base_m), float(g.line_spacing_m)) / 8.0, math.sqrt((maxu - minu) * (maxv - minv) / max_cells)
+    )
     nu = max(1, int(math.ceil((maxu - minu) / cell)))
     nv = max(1, int(math.ceil((maxv - minv) / cell)))
     inside = _inside_cells(a, minu, minv, cell, nu, nv)
@@ -1060,9 +1166,15 @@ def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_00
     promised = 1.0 - float(fails.sum()) / cells
     gaps = _gap_geometry(fails, minu, minv, cell, az, c, plan.area.utm) if fails.any() else None
     return Coverage(
-        promised=round(promised, 6), forward_images=pr.forward, side_strips=pr.side, images_min=int(worst_images),
-        strips_min=int(worst_strips), seen_1=round(float((seen >= 1).mean()), 6),
-        seen_2=round(float((seen >= 2).mean()), 6), cell_m=round(cell, 3), cells=cells,
+        promised=round(promised, 6),
+        forward_images=pr.forward,
+        side_strips=pr.side,
+        images_min=int(worst_images),
+        strips_min=int(worst_strips),
+        seen_1=round(float((seen >= 1).mean()), 6),
+        seen_2=round(float((seen >= 2).mean()), 6),
+        cell_m=round(cell, 3),
+        cells=cells,
         gap_m2=round(float(gaps.area), 1) if gaps is not None else None,
     ), gaps
 

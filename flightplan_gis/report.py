@@ -25,10 +25,14 @@ from .options import COLUMNS, flight_options
 
 #: Two classes of on-board positioning for the georeferencing table (assumptions, stated).
 GNSS_CLASSES = (
-    ("RTK/PPK GNSS with a survey-grade IMU", dict(gnss_h_m=0.02, gnss_v_m=0.03, roll_pitch_deg=0.02, yaw_deg=0.05,
-                                                  sync_s=0.001)),
-    ("Stand-alone GNSS with a consumer IMU", dict(gnss_h_m=1.5, gnss_v_m=3.0, roll_pitch_deg=0.5, yaw_deg=1.0,
-                                                  sync_s=0.05)),
+    (
+        "RTK/PPK GNSS with a survey-grade IMU",
+        dict(gnss_h_m=0.02, gnss_v_m=0.03, roll_pitch_deg=0.02, yaw_deg=0.05, sync_s=0.001),
+    ),
+    (
+        "Stand-alone GNSS with a consumer IMU",
+        dict(gnss_h_m=1.5, gnss_v_m=3.0, roll_pitch_deg=0.5, yaw_deg=1.0, sync_s=0.05),
+    ),
 )
 
 ISO_ADVICE = (
@@ -40,6 +44,10 @@ ISO_ADVICE = (
 
 def _mpl():
     import warnings
+
+    from .errors import require
+
+    require("matplotlib", "report", "the survey report")
 
     import matplotlib
 
@@ -69,8 +77,9 @@ def height_plot(setup, chosen_m: float, max_m: float | None = None):
     ax.plot(h, g.sigma_z_m * 1000, label="Height σ (neighbouring pair, eq. 13)")
     ax.plot(h, g.sigma_z_all_rays_m * 1000, "--", label=f"Height σ (all {setup.rays_along} rays)")
     ax.axvline(chosen_m, color="k", lw=0.8)
-    ax.annotate(f"planned: {chosen_m:.0f} m", (chosen_m, ax.get_ylim()[1] * 0.05), xytext=(4, 0),
-                textcoords="offset points")
+    ax.annotate(
+        f"planned: {chosen_m:.0f} m", (chosen_m, ax.get_ylim()[1] * 0.05), xytext=(4, 0), textcoords="offset points"
+    )
     ax.legend(loc="upper left", fontsize=8)
     ax.set_xlabel("Flying height above ground, Dtarget (m)")
     ax.set_ylabel("millimetres")
@@ -90,8 +99,11 @@ def plan_map(plan, max_footprints: int = 1500):
     from matplotlib.collections import PolyCollection
 
     # every footprint in one collection: one artist, drawn once
-    ax.add_collection(PolyCollection(plan.footprint_corners()[::step], facecolors="#2ca02c", alpha=0.04,
-                                     edgecolors="#2ca02c", linewidths=0.2))
+    ax.add_collection(
+        PolyCollection(
+            plan.footprint_corners()[::step], facecolors="#2ca02c", alpha=0.04, edgecolors="#2ca02c", linewidths=0.2
+        )
+    )
     for k, poly in enumerate(shapely.get_parts(plan.area.utm)):
         x, y = poly.exterior.xy
         ax.plot(x, y, color="#d4a000", lw=2, label="survey area" if k == 0 else None)
@@ -128,10 +140,16 @@ def compare_chart(rows):
     plt = _mpl()
     fig, axes = plt.subplots(1, 3, figsize=(9.0, 3.4), dpi=110)
     labels = [r["setup"] for r in rows]
-    for ax, key, title in zip(axes, ("flight_time_min", "sigma_z_mm", "gsd_mm"),
-                              ("Flight time (min)", "Height σ (mm)", "Ground pixel size (mm)")):
-        ax.bar(range(len(rows)), [r[key] for r in rows], color=["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd",
-                                                               "#8c564b", "#e377c2"][: len(rows)])
+    for ax, key, title in zip(
+        axes,
+        ("flight_time_min", "sigma_z_mm", "gsd_mm"),
+        ("Flight time (min)", "Height σ (mm)", "Ground pixel size (mm)"),
+    ):
+        ax.bar(
+            range(len(rows)),
+            [r[key] for r in rows],
+            color=["#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b", "#e377c2"][: len(rows)],
+        )
         ax.set_xticks(range(len(rows)), labels, rotation=20, ha="right", fontsize=7)
         ax.set_title(title)
     fig.tight_layout()
@@ -155,8 +173,10 @@ def aperture_text(cam: dict, k: int) -> str:
         return "no full stop up to f/32 keeps the ground sharp: fly higher or use a shorter lens"
     if lo > hi:
         return f"f/{lo:g} for depth of field, beyond the diffraction limit f/{hi:.1f}: fly higher"
-    return (f"any f-number from f/{lo:g} (depth of field, focused at the hyperfocal distance) up to "
-            f"f/{hi:.1f} (beyond it diffraction blurs more than the circle of confusion)")
+    return (
+        f"any f-number from f/{lo:g} (depth of field, focused at the hyperfocal distance) up to "
+        f"f/{hi:.1f} (beyond it diffraction blurs more than the circle of confusion)"
+    )
 
 
 def camera_settings(plan) -> dict:
@@ -184,10 +204,23 @@ def georef_rows(plan) -> list[dict]:
     corner = float(plan.geometry.footprint_diagonal_half_m)
     rows = []
     for name, kw in GNSS_CLASSES:
-        b = georef.budget(plan.height_m, plan.speed_ms, kw["gnss_h_m"], kw["gnss_v_m"], kw["roll_pitch_deg"],
-                          kw["yaw_deg"], kw["sync_s"], corner)
-        rows.append({"class": name, **kw, **{k: getattr(b, k) for k in (
-            "position_m", "tilt_m", "yaw_m", "sync_m", "horizontal_m", "vertical_m")}})
+        b = georef.budget(
+            plan.height_m,
+            plan.speed_ms,
+            kw["gnss_h_m"],
+            kw["gnss_v_m"],
+            kw["roll_pitch_deg"],
+            kw["yaw_deg"],
+            kw["sync_s"],
+            corner,
+        )
+        rows.append(
+            {
+                "class": name,
+                **kw,
+                **{k: getattr(b, k) for k in ("position_m", "tilt_m", "yaw_m", "sync_m", "horizontal_m", "vertical_m")},
+            }
+        )
     return rows
 
 
@@ -224,7 +257,8 @@ def assumptions(plan) -> list[str]:
 
 _CSS = """
 body{font-family:'DejaVu Sans',Helvetica,Arial,sans-serif;margin:2em auto;max-width:60em;color:#222;line-height:1.35}
-h1{font-size:1.6em;margin-bottom:.2em}h2{font-size:1.15em;border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
+h1{font-size:1.6em;margin-bottom:.2em}
+h2{font-size:1.15em;border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
 table{border-collapse:collapse;font-size:.85em;margin:.5em 0}
 th,td{border:1px solid #ccc;padding:.25em .5em;text-align:right}th{background:#f2f2f2}
 td.l,th.l{text-align:left}tr.chosen td{background:#fff4c2;font-weight:bold}
@@ -244,16 +278,24 @@ def _summary_rows(plan):
     s = plan.summary()
     cov = s.coverage
     rows = [
-        ("Area", "area_m2", s.area_m2, "m²", 0), ("UTM zone", "utm_epsg", s.utm_epsg, "EPSG", 0),
-        ("Camera", "camera", s.camera, "", 0), ("Focal length", "focal_mm", s.focal_mm, "mm", 2),
+        ("Area", "area_m2", s.area_m2, "m²", 0),
+        ("UTM zone", "utm_epsg", s.utm_epsg, "EPSG", 0),
+        ("Camera", "camera", s.camera, "", 0),
+        ("Focal length", "focal_mm", s.focal_mm, "mm", 2),
         ("Flying height", "height_m", s.height_m, "m above ground", 1),
         ("Ground pixel size", "gsd_cm", s.gsd_cm, "cm", 2),
-        ("Strips", "strips", s.strips, "", 0), ("Azimuth", "azimuth_deg", s.azimuth_deg, "° from true north", 1),
+        ("Strips", "strips", s.strips, "", 0),
+        ("Azimuth", "azimuth_deg", s.azimuth_deg, "° from true north", 1),
         ("Images (planned)", "images", s.images, "", 0),
         ("Images (thesis eq. 8)", "images_thesis", s.images_thesis, "", 0),
         ("Images (least for the promise)", "images_lower_bound", s.images_lower_bound, "", 0),
-        ("Sensor long side", "long_side", s.long_side, "the strip" + (" (auto: the faster)" if s.long_side_auto
-                                                                        else ""), 0),
+        (
+            "Sensor long side",
+            "long_side",
+            s.long_side,
+            "the strip" + (" (auto: the faster)" if s.long_side_auto else ""),
+            0,
+        ),
         ("Flights", "flights", s.flights, "", 0),
         ("Flight time", "flight_time_min", s.flight_time_min, "min", 1),
         ("Path length", "path_length_m", s.path_length_m, "m", 0),
@@ -261,8 +303,13 @@ def _summary_rows(plan):
         ("Planimetric σ", "sigma_xy_mm", s.sigma_xy_mm, "mm", 1),
         ("Height σ (pair)", "sigma_z_mm", s.sigma_z_mm, "mm", 1),
         ("Height σ (all rays)", "sigma_z_all_rays_mm", s.sigma_z_all_rays_mm, "mm", 1),
-        ("Overlap promise kept", "promised", cov.promised * 100,
-         f"% of the area ({cov.forward_images} images of one strip, {cov.side_strips} strips)", 1),
+        (
+            "Overlap promise kept",
+            "promised",
+            cov.promised * 100,
+            f"% of the area ({cov.forward_images} images of one strip, {cov.side_strips} strips)",
+            1,
+        ),
         ("Seen by ≥ 2 images", "seen_2", cov.seen_2 * 100, "% of the area", 1),
     ]
     return rows
@@ -270,17 +317,22 @@ def _summary_rows(plan):
 
 def render_html(plan, options_table, figures: dict[str, bytes]) -> str:
     cam = camera_settings(plan)
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Survey plan: "
-             f"{html.escape(plan.area.name)}</title><style>{_CSS}</style></head><body>"]
+    parts = [
+        f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Survey plan: "
+        f"{html.escape(plan.area.name)}</title><style>{_CSS}</style></head><body>"
+    ]
     parts.append(f"<h1>Survey plan: {html.escape(plan.area.name)}</h1>")
-    parts.append("<p class='muted'>Photogrammetric UAV survey planned with flightplan_gis after Wade (2014), "
-                 "WADE_flight2014.</p>")
+    parts.append(
+        "<p class='muted'>Photogrammetric UAV survey planned with flightplan_gis after Wade (2014), "
+        "WADE_flight2014.</p>"
+    )
     parts.append("<h2>Map</h2>")
     parts.append(f"<img alt='plan map' src='data:image/png;base64,{base64.b64encode(figures['map']).decode()}'>")
     parts.append("<h2>Summary</h2><table>")
     for label, key, value, unit, d in _summary_rows(plan):
-        parts.append(f"<tr><th class='l'>{label}</th><td data-key='{key}'>{_fmt(value, d)}</td>"
-                     f"<td class='l'>{unit}</td></tr>")
+        parts.append(
+            f"<tr><th class='l'>{label}</th><td data-key='{key}'>{_fmt(value, d)}</td><td class='l'>{unit}</td></tr>"
+        )
     parts.append("</table>")
     parts.append("<h2>Options (WADE_flight2014)</h2><table><tr>")
     cols = list(COLUMNS)
@@ -293,35 +345,56 @@ def render_html(plan, options_table, figures: dict[str, bytes]) -> str:
             text = fmt.format(1.0 / v) if key == "shutter_s" else fmt.format(v)
             parts.append(f"<td data-key='{key}'>{text}</td>")
         parts.append("</tr>")
-    parts.append("</table><p class='muted'>The chosen height is marked. Images: the thesis's estimate (eq. 8). "
-                 "Time: strips × Dx / max speed, no turns.</p>")
+    parts.append(
+        "</table><p class='muted'>The chosen height is marked. Images: the thesis's estimate (eq. 8). "
+        "Time: strips × Dx / max speed, no turns.</p>"
+    )
     parts.append("<h2>Ground pixel size and accuracy against height</h2>")
     parts.append(f"<img alt='height plot' src='data:image/png;base64,{base64.b64encode(figures['heights']).decode()}'>")
     parts.append("<h2>Camera settings</h2><table>")
     rows = [
         ("Shutter for 0.5 px blur", "shutter_05px_s", f"1/{1 / cam['shutter_05px_s']:.0f}", "s or faster"),
         ("Shutter for 1 px blur", "shutter_1px_s", f"1/{1 / cam['shutter_1px_s']:.0f}", "s or faster"),
-        ("Aperture (circle of confusion 1 px)", "f_stop_coc1px",
-         f"f/{cam['f_stop_coc1px']:g}" if cam["f_stop_coc1px"] else "beyond f/32", aperture_text(cam, 1)),
-        ("Aperture (circle of confusion 2 px)", "f_stop_coc2px",
-         f"f/{cam['f_stop_coc2px']:g}" if cam["f_stop_coc2px"] else "beyond f/32", aperture_text(cam, 2)),
+        (
+            "Aperture (circle of confusion 1 px)",
+            "f_stop_coc1px",
+            f"f/{cam['f_stop_coc1px']:g}" if cam["f_stop_coc1px"] else "beyond f/32",
+            aperture_text(cam, 1),
+        ),
+        (
+            "Aperture (circle of confusion 2 px)",
+            "f_stop_coc2px",
+            f"f/{cam['f_stop_coc2px']:g}" if cam["f_stop_coc2px"] else "beyond f/32",
+            aperture_text(cam, 2),
+        ),
     ]
     for label, key, value, note in rows:
         parts.append(f"<tr><th class='l'>{label}</th><td data-key='{key}'>{value}</td><td class='l'>{note}</td></tr>")
     parts.append(f"</table><p>{html.escape(ISO_ADVICE)}</p>")
-    parts.append("<h2>Direct georeferencing budget</h2><table><tr><th class='l'>Positioning (assumed)</th>"
-                 "<th>GNSS h / v (m)</th><th>roll-pitch / yaw (°)</th><th>sync (ms)</th><th>position</th>"
-                 "<th>tilt</th><th>yaw</th><th>sync</th><th>horizontal</th><th>vertical</th></tr>")
+    parts.append(
+        "<h2>Direct georeferencing budget</h2><table><tr><th class='l'>Positioning (assumed)</th>"
+        "<th>GNSS h / v (m)</th><th>roll-pitch / yaw (°)</th><th>sync (ms)</th><th>position</th>"
+        "<th>tilt</th><th>yaw</th><th>sync</th><th>horizontal</th><th>vertical</th></tr>"
+    )
     for i, r in enumerate(georef_rows(plan)):
         parts.append(
             f"<tr><td class='l'>{html.escape(r['class'])}</td><td>{r['gnss_h_m']:g} / {r['gnss_v_m']:g}</td>"
             f"<td>{r['roll_pitch_deg']:g} / {r['yaw_deg']:g}</td><td>{r['sync_s'] * 1000:g}</td>"
-            + "".join(f"<td data-key='georef{i}_{k}'>{r[k]:.3f}</td>" for k in (
-                "position_m", "tilt_m", "yaw_m", "sync_m", "horizontal_m", "vertical_m")) + "</tr>")
-    parts.append("</table><p class='muted'>Ground errors in metres (1 σ) at the plan's height and speed; yaw at "
-                 "the image corner.</p>")
-    parts.append("<h2>Assumptions</h2><ul>" + "".join(f"<li>{html.escape(a)}</li>" for a in assumptions(plan))
-                 + "</ul></body></html>")
+            + "".join(
+                f"<td data-key='georef{i}_{k}'>{r[k]:.3f}</td>"
+                for k in ("position_m", "tilt_m", "yaw_m", "sync_m", "horizontal_m", "vertical_m")
+            )
+            + "</tr>"
+        )
+    parts.append(
+        "</table><p class='muted'>Ground errors in metres (1 σ) at the plan's height and speed; yaw at "
+        "the image corner.</p>"
+    )
+    parts.append(
+        "<h2>Assumptions</h2><ul>"
+        + "".join(f"<li>{html.escape(a)}</li>" for a in assumptions(plan))
+        + "</ul></body></html>"
+    )
     return "\n".join(parts)
 
 
@@ -331,8 +404,16 @@ def _text_page(pdf, title, lines, plt):
     y = 0.91
     for line in lines:
         bold = line.startswith("## ")
-        fig.text(0.07, y, line[3:] if bold else line, fontsize=11 if bold else 8.5, va="top",
-                 weight="bold" if bold else "normal", family="DejaVu Sans", wrap=True)
+        fig.text(
+            0.07,
+            y,
+            line[3:] if bold else line,
+            fontsize=11 if bold else 8.5,
+            va="top",
+            weight="bold" if bold else "normal",
+            family="DejaVu Sans",
+            wrap=True,
+        )
         y -= 0.028 if bold else 0.02
     pdf.savefig(fig)
     plt.close(fig)
@@ -373,12 +454,15 @@ def _options_page(pdf, plt, plan, options_table) -> None:
     fig = plt.figure(figsize=(11.69, 8.27))
     fig.text(0.04, 0.95, "Options (WADE_flight2014)", fontsize=14, weight="bold", va="top")
     cols = list(COLUMNS)
-    cells = [[(fmt.format(1.0 / r[k]) if k == "shutter_s" else fmt.format(r[k])) for k, _, _, fmt in cols]
-             for r in options_table.rows]
+    cells = [
+        [(fmt.format(1.0 / r[k]) if k == "shutter_s" else fmt.format(r[k])) for k, _, _, fmt in cols]
+        for r in options_table.rows
+    ]
     ax = fig.add_axes([0.03, 0.52, 0.94, 0.38])
     ax.axis("off")
-    tab = ax.table(cellText=cells, colLabels=[f"{h}\n{u}" if u else h for _, h, u, _ in cols], loc="upper center",
-                   cellLoc="right")
+    tab = ax.table(
+        cellText=cells, colLabels=[f"{h}\n{u}" if u else h for _, h, u, _ in cols], loc="upper center", cellLoc="right"
+    )
     tab.auto_set_font_size(False)
     tab.set_fontsize(7.5)
     tab.scale(1, 1.5)
@@ -403,15 +487,20 @@ def _notes_lines(plan) -> list[str]:
 
     cam = camera_settings(plan)
     lines = ["## Camera settings"]
-    lines += para(f"Shutter 1/{1 / cam['shutter_05px_s']:.0f} s or faster for 0.5 px blur, "
-                  f"1/{1 / cam['shutter_1px_s']:.0f} s for 1 px.")
+    lines += para(
+        f"Shutter 1/{1 / cam['shutter_05px_s']:.0f} s or faster for 0.5 px blur, "
+        f"1/{1 / cam['shutter_1px_s']:.0f} s for 1 px."
+    )
     lines += para("Aperture, circle of confusion 1 px: " + aperture_text(cam, 1) + ".")
     lines += para("Aperture, circle of confusion 2 px: " + aperture_text(cam, 2) + ".")
     lines += para(ISO_ADVICE) + ["", "## Direct georeferencing budget (1 σ, m)"]
     for r in georef_rows(plan):
-        lines += para(f"{r['class']}: horizontal {r['horizontal_m']:.3f}, vertical {r['vertical_m']:.3f} "
-                      f"(position {r['position_m']:.3f}, tilt {r['tilt_m']:.3f}, yaw {r['yaw_m']:.3f}, "
-                      f"sync {r['sync_m']:.3f})", "• ")
+        lines += para(
+            f"{r['class']}: horizontal {r['horizontal_m']:.3f}, vertical {r['vertical_m']:.3f} "
+            f"(position {r['position_m']:.3f}, tilt {r['tilt_m']:.3f}, yaw {r['yaw_m']:.3f}, "
+            f"sync {r['sync_m']:.3f})",
+            "• ",
+        )
     lines += ["", "## Assumptions"]
     for a in assumptions(plan):
         lines += para(a, "• ")

@@ -78,7 +78,7 @@ class ImagingSetup:
     def rays_along(self) -> int:
         return pg.rays_along_strip(self.forward)
 
-    def at(self, height_m) -> "Figures":
+    def at(self, height_m) -> Figures:
         """Every figure of the thesis's method at one height or an array of heights."""
         cam = self.camera
         d = np.asarray(height_m, dtype=float)

@@ -37,7 +37,7 @@ class Dem:
     resolution_m: float
 
     @classmethod
-    def from_array(cls, data, transform, crs_wkt: str, path: str = "array", nodata=None) -> "Dem":
+    def from_array(cls, data, transform, crs_wkt: str, path: str = "array", nodata=None) -> Dem:
         """A DEM from an elevation array and its affine transform (a, b, c, d, e, f: x = a col
         + b row + c, y = d col + e row + f, at cell corners) in the CRS ``crs_wkt``; ``nodata``
         cells become NaN. No raster library needed: any shell can read the raster its way."""
@@ -50,8 +50,9 @@ class Dem:
         return cls(str(path), z, tuple(float(v) for v in transform), crs.to_wkt(), float(res))
 
     @staticmethod
-    def window(area_utm, utm_epsg: int, crs_wkt: str, transform, width: int, height: int, path: str,
-               margin_m: float = 200.0) -> tuple[int, int, int, int]:
+    def window(
+        area_utm, utm_epsg: int, crs_wkt: str, transform, width: int, height: int, path: str, margin_m: float = 200.0
+    ) -> tuple[int, int, int, int]:
         """The pixel window (col, row, width, height) of a raster that covers ``area_utm``
         grown by ``margin_m``, one pixel more on every side; refused when the raster misses
         part of the area."""
@@ -89,9 +90,12 @@ class Dem:
         return (a, b, c + a * col + b * row, d, e, f + d * col + e * row)
 
     @classmethod
-    def open(cls, path, area_utm, utm_epsg: int, margin_m: float = 200.0) -> "Dem":
+    def open(cls, path, area_utm, utm_epsg: int, margin_m: float = 200.0) -> Dem:
         """Read the window of the GeoTIFF ``path`` that covers ``area_utm`` (grown by
         ``margin_m``) with rasterio: the command line's raster adapter."""
+        from .errors import require
+
+        require("rasterio", "terrain", "reading a DEM")
         import rasterio
         import rasterio.windows
 
@@ -104,14 +108,16 @@ class Dem:
                 raise TerrainError(f"the DEM {path} has no CRS: assign one (e.g. gdal_edit.py -a_srs EPSG:...)")
             tr = src.transform
             full = (tr.a, tr.b, tr.c, tr.d, tr.e, tr.f)
-            c0, r0, w, h = cls.window(area_utm, utm_epsg, src.crs.to_wkt(), full, src.width, src.height, str(path),
-                                      margin_m)
+            c0, r0, w, h = cls.window(
+                area_utm, utm_epsg, src.crs.to_wkt(), full, src.width, src.height, str(path), margin_m
+            )
             try:
                 band = src.read(1, window=rasterio.windows.Window(c0, r0, w, h), masked=True).astype("float64")
             except Exception as exc:  # a damaged or truncated file
                 del exc
-                raise TerrainError(f"the DEM {path} cannot be read: the file is damaged or truncated; export it again") \
-                    from None
+                raise TerrainError(
+                    f"the DEM {path} cannot be read: the file is damaged or truncated; export it again"
+                ) from None
             data = np.where(np.ma.getmaskarray(band), np.nan, np.ma.getdata(band))
             return cls.from_array(data, cls.shifted(full, c0, r0), src.crs.to_wkt(), str(path))
 
@@ -129,8 +135,12 @@ class Dem:
         fc, fr = col - c0, row - r0
         c0c, c1c = np.clip(c0, 0, w - 1), np.clip(c0 + 1, 0, w - 1)
         r0c, r1c = np.clip(r0, 0, h - 1), np.clip(r0 + 1, 0, h - 1)
-        z = (self.data[r0c, c0c] * (1 - fc) * (1 - fr) + self.data[r0c, c1c] * fc * (1 - fr)
-             + self.data[r1c, c0c] * (1 - fc) * fr + self.data[r1c, c1c] * fc * fr)
+        z = (
+            self.data[r0c, c0c] * (1 - fc) * (1 - fr)
+            + self.data[r0c, c1c] * fc * (1 - fr)
+            + self.data[r1c, c0c] * (1 - fc) * fr
+            + self.data[r1c, c1c] * fc * fr
+        )
         outside = (col < -0.5) | (row < -0.5) | (col > w - 0.5) | (row > h - 0.5)
         return np.where(outside, np.nan, z)
 
@@ -150,25 +160,35 @@ def _to_dem(utm_epsg: int, crs_wkt: str) -> Transformer:
     return Transformer.from_crs(utm_epsg, CRS.from_wkt(crs_wkt), always_xy=True)
 
 
-def ray_depths(dem: Dem, utm_epsg: int, X, Y, A, dx, dy, iterations: int = 26) -> np.ndarray:
-    """How far below cameras at (X, Y, A) (UTM, AMSL; shape (n, 1)) rays that move (dx, dy)
+def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 26) -> np.ndarray:
+    """How far below cameras at (xc, yc, ac) (UTM east, north, AMSL altitude; shape (n, 1)) rays that move (dx, dy)
     per metre of descent (shape (n, m)) meet the DEM's ground: the depth t where the
-    altitude less t equals the ground at (X + dx t, Y + dy t), by bisection; off the DEM
+    altitude less t equals the ground at (xc + dx t, yc + dy t), by bisection; off the DEM
     the ground is taken as the one below the camera."""
-    nadir = np.nan_to_num(dem.sample(X.ravel(), Y.ravel(), utm_epsg), nan=float(np.nanmin(dem.data)))[:, None]
+    nadir = np.nan_to_num(dem.sample(xc.ravel(), yc.ravel(), utm_epsg), nan=float(np.nanmin(dem.data)))[:, None]
     lo = np.zeros_like(dx)
-    hi = np.broadcast_to(A - float(np.nanmin(dem.data)) + 1.0, dx.shape).copy()
+    hi = np.broadcast_to(ac - float(np.nanmin(dem.data)) + 1.0, dx.shape).copy()
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
-        gz = dem.sample((X + dx * mid).ravel(), (Y + dy * mid).ravel(), utm_epsg).reshape(mid.shape)
-        above = A - mid > np.where(np.isnan(gz), nadir, gz)
+        gz = dem.sample((xc + dx * mid).ravel(), (yc + dy * mid).ravel(), utm_epsg).reshape(mid.shape)
+        above = ac - mid > np.where(np.isnan(gz), nadir, gz)
         lo = np.where(above, mid, lo)
         hi = np.where(above, hi, mid)
     return 0.5 * (lo + hi)
 
 
-def ray_footprints(dem: Dem, utm_epsg: int, x, y, alt_amsl, heading_deg, tan_along: float, tan_across: float,
-                   edge: int = 4, iterations: int = 26) -> np.ndarray:
+def ray_footprints(
+    dem: Dem,
+    utm_epsg: int,
+    x,
+    y,
+    alt_amsl,
+    heading_deg,
+    tan_along: float,
+    tan_across: float,
+    edge: int = 4,
+    iterations: int = 26,
+) -> np.ndarray:
     """Each station's footprint on the DEM's ground: rays from the camera (nadir, turned to
     the grid heading) through ``edge`` points a side of the image border meet the ground
     where the depth t below the camera equals the altitude less the ground there (bisection).
@@ -183,9 +203,9 @@ def ray_footprints(dem: Dem, utm_epsg: int, x, y, alt_amsl, heading_deg, tan_alo
     h = np.radians(np.asarray(heading_deg, dtype=float))[:, None]
     dx = u * tan_along * np.sin(h) + v * tan_across * np.cos(h)
     dy = u * tan_along * np.cos(h) - v * tan_across * np.sin(h)
-    X, Y = np.asarray(x, dtype=float)[:, None], np.asarray(y, dtype=float)[:, None]
-    depth = ray_depths(dem, utm_epsg, X, Y, np.asarray(alt_amsl, dtype=float)[:, None], dx, dy, iterations)
-    return shapely.polygons(np.stack([X + dx * depth, Y + dy * depth], axis=-1))
+    xc, yc = np.asarray(x, dtype=float)[:, None], np.asarray(y, dtype=float)[:, None]
+    depth = ray_depths(dem, utm_epsg, xc, yc, np.asarray(alt_amsl, dtype=float)[:, None], dx, dy, iterations)
+    return shapely.polygons(np.stack([xc + dx * depth, yc + dy * depth], axis=-1))
 
 
 def douglas_peucker(s: np.ndarray, z: np.ndarray, tol: float) -> np.ndarray:

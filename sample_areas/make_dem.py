@@ -31,15 +31,39 @@ def main():
     gx, gy = np.meshgrid(cols, rows)
     hx, hy = cx + 250.0, cy + 150.0  # the hill's top
     z = 120.0 + 0.01 * (gx - cx) + 110.0 * np.exp(-(((gx - hx) / 380.0) ** 2 + ((gy - hy) / 300.0) ** 2))
-    with rasterio.open(HERE / "hill_dem.tif", "w", driver="GTiff", width=size, height=size, count=1,
-                       dtype="float32", crs=f"EPSG:{EPSG}", transform=from_origin(x0, y0, res, res),
-                       nodata=-9999.0, compress="deflate", predictor=3) as dst:
+    with rasterio.open(
+        HERE / "hill_dem.tif",
+        "w",
+        driver="GTiff",
+        width=size,
+        height=size,
+        count=1,
+        dtype="float32",
+        crs=f"EPSG:{EPSG}",
+        transform=from_origin(x0, y0, res, res),
+        nodata=-9999.0,
+        compress="deflate",
+        predictor=3,
+    ) as dst:
         dst.write(z.astype("float32"), 1)
-    ring = [(cx - 400, cy - 300), (cx + 400, cy - 300), (cx + 400, cy + 300), (cx - 400, cy + 300), (cx - 400, cy - 300)]
+    ring = [
+        (cx - 400, cy - 300),
+        (cx + 400, cy - 300),
+        (cx + 400, cy + 300),
+        (cx - 400, cy + 300),
+        (cx - 400, cy - 300),
+    ]
     lonlat = [tuple(round(v, 8) for v in inv.transform(x, y)) for x, y in ring]
-    gj = {"type": "FeatureCollection", "features": [{
-        "type": "Feature", "properties": {"name": "hill_site", "title": "Block over a hill (with hill_dem.tif)"},
-        "geometry": {"type": "Polygon", "coordinates": [[list(p) for p in lonlat]]}}]}
+    gj = {
+        "type": "FeatureCollection",
+        "features": [
+            {
+                "type": "Feature",
+                "properties": {"name": "hill_site", "title": "Block over a hill (with hill_dem.tif)"},
+                "geometry": {"type": "Polygon", "coordinates": [[list(p) for p in lonlat]]},
+            }
+        ],
+    }
     (HERE / "hill_site.geojson").write_text(json.dumps(gj, indent=1) + "\n", encoding="utf-8")
 
 

@@ -33,17 +33,23 @@ SAMPLES = {
     # The thesis's football field (Wade 2014, fig. 22): 100 m (Dx, east-west) x 60 m (Dy),
     # placed on a playing field of the University of Newcastle, Callaghan, NSW.
     "football_field": dict(
-        epsg=32756, origin=(151.70370, -32.89385), title="Football field 100 m x 60 m (Wade 2014, fig. 22)",
+        epsg=32756,
+        origin=(151.70370, -32.89385),
+        title="Football field 100 m x 60 m (Wade 2014, fig. 22)",
         rings=[centred_rect(100, 60)],
     ),
     # A concave (L-shaped) quarry bench, 600 m x 450 m overall, near Kurri Kurri, NSW.
     "quarry_l_shape": dict(
-        epsg=32756, origin=(151.4790, -32.8190), title="L-shaped quarry (concave)",
+        epsg=32756,
+        origin=(151.4790, -32.8190),
+        title="L-shaped quarry (concave)",
         rings=[[(0, 0), (600, 0), (600, 180), (230, 180), (230, 450), (0, 450)]],
     ),
     # A farm paddock with a dam that is not to be mapped (a hole), near Maitland, NSW.
     "paddock_with_dam": dict(
-        epsg=32756, origin=(151.5560, -32.7380), title="Paddock with a dam (hole)",
+        epsg=32756,
+        origin=(151.5560, -32.7380),
+        title="Paddock with a dam (hole)",
         rings=[
             [(0, 0), (420, -35), (460, 260), (60, 300)],
             [(170, 90), (260, 80), (280, 160), (190, 175)],
@@ -64,7 +70,8 @@ def kml(name, title, rings):
 <kml xmlns="http://www.opengis.net/kml/2.2">
 <Document>
   <name>{title}</name>
-  <Style id="area"><LineStyle><color>ff00ffff</color><width>2</width></LineStyle><PolyStyle><color>4000ffff</color></PolyStyle></Style>
+  <Style id="area"><LineStyle><color>ff00ffff</color><width>2</width></LineStyle>
+    <PolyStyle><color>4000ffff</color></PolyStyle></Style>
   <Folder>
     <name>Survey area</name>
     <Placemark>
@@ -84,11 +91,13 @@ def main():
         (HERE / f"{name}.kml").write_text(kml(name, s["title"], rings), encoding="utf-8")
         gj = {
             "type": "FeatureCollection",
-            "features": [{
-                "type": "Feature",
-                "properties": {"name": name, "title": s["title"]},
-                "geometry": {"type": "Polygon", "coordinates": [[list(p) for p in r] for r in rings]},
-            }],
+            "features": [
+                {
+                    "type": "Feature",
+                    "properties": {"name": name, "title": s["title"]},
+                    "geometry": {"type": "Polygon", "coordinates": [[list(p) for p in r] for r in rings]},
+                }
+            ],
         }
         (HERE / f"{name}.geojson").write_text(json.dumps(gj, indent=1) + "\n", encoding="utf-8")
 

@@ -4,11 +4,23 @@ Installable through QGIS's Plugins > Install from ZIP. The archive is determinis
 timestamps, sorted entries, no caches.
 """
 
+import re
 import sys
 import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+def version() -> str:
+    """The one version, ``flightplan_gis.__version__`` (read, not imported)."""
+    text = (ROOT / "flightplan_gis" / "__init__.py").read_text(encoding="utf-8")
+    return re.search(r'^__version__ = "([^"]+)"', text, re.M).group(1)
+
+
+def stamped_metadata(text: str) -> str:
+    """metadata.txt with the version stamped in (the source says version=dev)."""
+    return re.sub(r"^version=.*$", f"version={version()}", text, count=1, flags=re.M)
 
 
 def files():
@@ -33,7 +45,10 @@ def build(out: Path) -> Path:
             info = zipfile.ZipInfo(arc.as_posix(), date_time=(2020, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             info.external_attr = 0o644 << 16
-            z.writestr(info, src.read_bytes())
+            data = src.read_bytes()
+            if arc.name == "metadata.txt" and arc.parent == Path("flightplan_qgis"):
+                data = stamped_metadata(data.decode("utf-8")).encode("utf-8")
+            z.writestr(info, data)
     tmp.replace(out)
     return out
 

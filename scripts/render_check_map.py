@@ -31,10 +31,20 @@ def main(argv=None) -> int:
     info = dict(zip(*pyogrio.read_dataframe(gpkg, layer="check_summary")[["key", "value"]].T.values))
     reflight = sorted(folder.glob("*_reflight.gpkg"))
     lines = list(pyogrio.read_dataframe(reflight[0], layer="flight_lines").geometry) if reflight else []
-    title = (f"{info['area_name']}: promise kept on {float(info['promised_pct']):.1f} % ({info['photos']} photos, "
-             f"{info['gaps']} gaps)" + ("; dashed: the reflight" if lines else ""))
-    fig = gap_map(area.geometry.iloc[0], list(fps.geometry), list(fps["faults"]), list(gaps.geometry),
-                  list(gaps["cause"]), lines, title, fps.crs.to_epsg())
+    title = (
+        f"{info['area_name']}: promise kept on {float(info['promised_pct']):.1f} % ({info['photos']} photos, "
+        f"{info['gaps']} gaps)" + ("; dashed: the reflight" if lines else "")
+    )
+    fig = gap_map(
+        area.geometry.iloc[0],
+        list(fps.geometry),
+        list(fps["faults"]),
+        list(gaps.geometry),
+        list(gaps["cause"]),
+        lines,
+        title,
+        fps.crs.to_epsg(),
+    )
     out.write_bytes(_png(fig))
     print(f"wrote {out}")
     return 0

@@ -16,8 +16,14 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 
 def main(out: Path) -> Path:
-    from qgis.core import (QgsApplication, QgsMapRendererParallelJob, QgsMapSettings, QgsProject,
-                           QgsRectangle, QgsVectorLayer)
+    from qgis.core import (
+        QgsApplication,
+        QgsMapRendererParallelJob,
+        QgsMapSettings,
+        QgsProject,
+        QgsRectangle,
+        QgsVectorLayer,
+    )
     from qgis.PyQt.QtCore import QSize
     from qgis.PyQt.QtGui import QColor
 
@@ -34,17 +40,26 @@ def main(out: Path) -> Path:
     with zipfile.ZipFile(build(tmp / "flightplan_qgis.zip")) as z:
         z.extractall(tmp / "plugins")
     sys.path.insert(0, str(tmp / "plugins"))
-    import flightplan_qgis
     import processing
+
+    import flightplan_qgis
 
     plugin = flightplan_qgis.classFactory(None)  # kept: it holds the provider
     plugin.initProcessing()
 
     area = QgsVectorLayer(str(ROOT / "sample_areas" / "paddock_with_dam.geojson"), "paddock_with_dam", "ogr")
-    processing.runAndLoadResults("flightplan:plan_survey", {
-        "INPUT": area, "CAMERA": "DJI Mavic 3 Enterprise", "FOCAL_MM": 0,
-        "HEIGHT_M": 60, "OUTPUT_STATIONS": "TEMPORARY_OUTPUT", "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT",
-        "OUTPUT_LINES": "TEMPORARY_OUTPUT"})
+    processing.runAndLoadResults(
+        "flightplan:plan_survey",
+        {
+            "INPUT": area,
+            "CAMERA": "DJI Mavic 3 Enterprise",
+            "FOCAL_MM": 0,
+            "HEIGHT_M": 60,
+            "OUTPUT_STATIONS": "TEMPORARY_OUTPUT",
+            "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT",
+            "OUTPUT_LINES": "TEMPORARY_OUTPUT",
+        },
+    )
     project = QgsProject.instance()
     names = ["Camera stations", "Flight lines", "Footprints"]
     layers = [project.mapLayersByName(f"{n} – paddock_with_dam")[0] for n in names]

@@ -33,23 +33,42 @@ def _dms(v: float):
     return (float(d), float(m), (v - d - m / 60) * 3600)
 
 
-def write_dji_photo(path, lat, lon, rel_alt_m, yaw_deg, pitch_deg=-90.0, roll_deg=0.0, when=None,
-                    exposure_s=1 / 2000, focal_mm=12.29, model="M3E") -> Path:
+def write_dji_photo(
+    path,
+    lat,
+    lon,
+    rel_alt_m,
+    yaw_deg,
+    pitch_deg=-90.0,
+    roll_deg=0.0,
+    when=None,
+    exposure_s=1 / 2000,
+    focal_mm=12.29,
+    model="M3E",
+) -> Path:
     """One 64 x 48 JPEG with a DJI drone's EXIF and XMP (attribute form)."""
     from PIL import Image
 
     exif = Image.Exif()
     exif[0x010F], exif[0x0110] = "DJI", model
-    exif[0x8825] = {1: "S" if lat < 0 else "N", 2: _dms(lat), 3: "W" if lon < 0 else "E", 4: _dms(lon), 5: 0,
-                    6: 100.0 + rel_alt_m}
+    exif[0x8825] = {
+        1: "S" if lat < 0 else "N",
+        2: _dms(lat),
+        3: "W" if lon < 0 else "E",
+        4: _dms(lon),
+        5: 0,
+        6: 100.0 + rel_alt_m,
+    }
     sub = {0x829A: exposure_s, 0x920A: focal_mm}
     if when is not None:
         sub[0x9003] = when.strftime("%Y:%m:%d %H:%M:%S")
     exif[0x8769] = sub
-    xmp = (f'<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="{RDF_NS}">'
-           f'<rdf:Description xmlns:drone-dji="{DJI_NS}" drone-dji:RelativeAltitude="{rel_alt_m:+.2f}" '
-           f'drone-dji:GimbalPitchDegree="{pitch_deg:.1f}" drone-dji:GimbalRollDegree="{roll_deg:.1f}" '
-           f'drone-dji:GimbalYawDegree="{(yaw_deg + 180) % 360 - 180:.2f}"/></rdf:RDF></x:xmpmeta>').encode()
+    xmp = (
+        f'<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="{RDF_NS}">'
+        f'<rdf:Description xmlns:drone-dji="{DJI_NS}" drone-dji:RelativeAltitude="{rel_alt_m:+.2f}" '
+        f'drone-dji:GimbalPitchDegree="{pitch_deg:.1f}" drone-dji:GimbalRollDegree="{roll_deg:.1f}" '
+        f'drone-dji:GimbalYawDegree="{(yaw_deg + 180) % 360 - 180:.2f}"/></rdf:RDF></x:xmpmeta>'
+    ).encode()
     buf = io.BytesIO()
     Image.new("RGB", (64, 48), (100, 120, 90)).save(buf, "JPEG", exif=exif)
     # the XMP packet in an APP1 segment after the SOI, as cameras write it (Pillow writes XMP
@@ -91,10 +110,17 @@ def main(argv=None) -> int:
         hit = {k for k, s in faults.items() if middle[i] and int(row.strip) in s}
         if "leave_out" in hit:
             continue
-        write_dji_photo(out / f"DJI_{int(row.seq):04d}.JPG", row.lat, row.lon,
-                        row.alt_rel_home_m + (15.0 if "too_high" in hit else 0.0), row.heading_deg + turn,
-                        pitch_deg=-70.0 if "tilted" in hit else -90.0, when=t0 + dt.timedelta(seconds=2 * int(row.seq)),
-                        exposure_s=1 / 50 if "blurred" in hit else 1 / 2000, focal_mm=float(info["focal_mm"]))
+        write_dji_photo(
+            out / f"DJI_{int(row.seq):04d}.JPG",
+            row.lat,
+            row.lon,
+            row.alt_rel_home_m + (15.0 if "too_high" in hit else 0.0),
+            row.heading_deg + turn,
+            pitch_deg=-70.0 if "tilted" in hit else -90.0,
+            when=t0 + dt.timedelta(seconds=2 * int(row.seq)),
+            exposure_s=1 / 50 if "blurred" in hit else 1 / 2000,
+            focal_mm=float(info["focal_mm"]),
+        )
     print(f"wrote {len(list(out.glob('*.JPG')))} photos into {out}")
     return 0
 

@@ -20,7 +20,9 @@ ORIGIN = (500000.0, 5000000.0)  # on the central meridian, 45 N
 def area_from_metres(geom, name="test"):
     """A geometry in metres around ORIGIN (UTM 33N) as a SurveyArea."""
     inv = Transformer.from_crs(EPSG, 4326, always_xy=True)
-    moved = shapely.transform(geom, lambda xy: np.column_stack(inv.transform(xy[:, 0] + ORIGIN[0], xy[:, 1] + ORIGIN[1])))
+    moved = shapely.transform(
+        geom, lambda xy: np.column_stack(inv.transform(xy[:, 0] + ORIGIN[0], xy[:, 1] + ORIGIN[1]))
+    )
     return SurveyArea.from_geometry(moved, name=name)
 
 
@@ -70,7 +72,7 @@ def flightplan_in_process(*args, cwd=None):
 
 #: Python source that makes the GDAL Python stack (and pandas, matplotlib) unimportable: the
 #: first lines of a subprocess that proves a path needs only numpy, shapely and pyproj.
-BLOCK_GDAL_STACK = '''
+BLOCK_GDAL_STACK = """
 import importlib.abc, sys
 BLOCKED = {"geopandas", "pandas", "pyogrio", "fiona", "rasterio", "matplotlib"}
 class Block(importlib.abc.MetaPathFinder):
@@ -78,4 +80,4 @@ class Block(importlib.abc.MetaPathFinder):
         if name.split(".")[0] in BLOCKED:
             raise ImportError(f"{name} is blocked")
 sys.meta_path.insert(0, Block())
-'''
+"""

@@ -34,8 +34,9 @@ def grid_points(area, points: int = 40_000):
     return gx[inside], gy[inside], cell
 
 
-def promise_share(area, footprints, strips, passes, forward: float, side: float, points: int = 40_000,
-                  shrink: float = 0.0):
+def promise_share(
+    area, footprints, strips, passes, forward: float, side: float, points: int = 40_000, shrink: float = 0.0
+):
     """Share of grid points of ``area`` that keep the promise in every pass.
 
     ``footprints``: shapely polygons; ``strips``: each footprint's strip number;

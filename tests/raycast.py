@@ -40,7 +40,8 @@ def from_raster(path, epsg: int) -> Grid:
         tr = Transformer.from_crs(epsg, src.crs.to_epsg(), always_xy=True)
         left, bottom, right, top = src.bounds
         corners = Transformer.from_crs(src.crs.to_epsg(), epsg, always_xy=True).transform(
-            [left, right, left, right], [bottom, bottom, top, top])
+            [left, right, left, right], [bottom, bottom, top, top]
+        )
         x0, x1 = min(corners[0]), max(corners[0])
         y0, y1 = min(corners[1]), max(corners[1])
         step = 2.0
@@ -55,8 +56,12 @@ def _bilinear(z, col, row):
     c0 = np.clip(np.floor(col).astype(int), 0, z.shape[1] - 2)
     r0 = np.clip(np.floor(row).astype(int), 0, z.shape[0] - 2)
     fc, fr = np.clip(col - c0, 0, 1), np.clip(row - r0, 0, 1)
-    return (z[r0, c0] * (1 - fc) * (1 - fr) + z[r0, c0 + 1] * fc * (1 - fr)
-            + z[r0 + 1, c0] * (1 - fc) * fr + z[r0 + 1, c0 + 1] * fc * fr)
+    return (
+        z[r0, c0] * (1 - fc) * (1 - fr)
+        + z[r0, c0 + 1] * fc * (1 - fr)
+        + z[r0 + 1, c0] * (1 - fc) * fr
+        + z[r0 + 1, c0 + 1] * fc * fr
+    )
 
 
 def image_border(n: int = EDGE):
@@ -79,16 +84,16 @@ def footprints(x, y, alt, heading_deg, tan_along, tan_across, dem: Grid, iterati
     cx, cy = np.cos(h), -np.sin(h)  # across, to the right
     dx = u[None, :] * tan_along * ax + v[None, :] * tan_across * cx
     dy = u[None, :] * tan_along * ay + v[None, :] * tan_across * cy
-    X, Y, A = np.asarray(x)[:, None], np.asarray(y)[:, None], np.asarray(alt)[:, None]
+    xc, yc, ac = np.asarray(x)[:, None], np.asarray(y)[:, None], np.asarray(alt)[:, None]
     lo = np.zeros_like(dx)
-    hi = np.full_like(dx, 0.0) + (A - dem.z.min() + 1.0)
+    hi = np.full_like(dx, 0.0) + (ac - dem.z.min() + 1.0)
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
-        above = A - mid > dem(X + dx * mid, Y + dy * mid)  # the ray is still above the ground
+        above = ac - mid > dem(xc + dx * mid, yc + dy * mid)  # the ray is still above the ground
         lo = np.where(above, mid, lo)
         hi = np.where(above, hi, mid)
     t = 0.5 * (lo + hi)
-    px, py = X + dx * t, Y + dy * t
+    px, py = xc + dx * t, yc + dy * t
     return shapely.polygons(np.stack([px, py], axis=-1))
 
 
@@ -103,12 +108,15 @@ def plan_overlaps(plan, dem: Grid):
     nearest photo of the neighbouring strip) of a written plan, from its stations alone."""
     st = plan.stations
     cam, s = plan.setup.camera, plan.setup
-    along_mm, across_mm = ((cam.sensor_width_mm, cam.sensor_height_mm) if s.long_side == "along"
-                           else (cam.sensor_height_mm, cam.sensor_width_mm))
+    along_mm, across_mm = (
+        (cam.sensor_width_mm, cam.sensor_height_mm)
+        if s.long_side == "along"
+        else (cam.sensor_height_mm, cam.sensor_width_mm)
+    )
     f = s.focal_mm
     alt = st.alt_amsl_m if st.alt_amsl_m is not None else st.height_agl_m + dem(st.x, st.y)
     fps = footprints(st.x, st.y, alt, st.grid_heading_deg, along_mm / 2 / f, across_mm / 2 / f, dem)
-    same = (st.segment[1:] == st.segment[:-1])
+    same = st.segment[1:] == st.segment[:-1]
     fwd = pair_overlap(fps[:-1][same], fps[1:][same])
     side = []
     pass_no = st.pass_no if st.pass_no is not None else np.ones(len(st.x), int)

@@ -45,18 +45,21 @@ def test_the_core_plans_without_the_gdal_stack(tmp_path):
 
     from tests.conftest import SAMPLES
 
-    code = BLOCK_GDAL_STACK + f"""
+    code = (
+        BLOCK_GDAL_STACK
+        + f"""
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.export import write_outputs
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.setup import ImagingSetup
 cam = CameraDatabase.load(use_user_file=False).get("DJI Mavic 3 Enterprise")
-p = plan_survey(SurveyArea.read(r"{SAMPLES / 'paddock_with_dam.kml'}"), ImagingSetup(cam, 12.29, epoch_s=2.5),
+p = plan_survey(SurveyArea.read(r"{SAMPLES / "paddock_with_dam.kml"}"), ImagingSetup(cam, 12.29, epoch_s=2.5),
                 PlanSettings(gsd_m=0.02, endurance_min=12))
 files = write_outputs(p, r"{tmp_path}", ["kml", "kmz", "csv", "qgc", "wpl", "litchi", "wpml"])
 print(p.images, len(files))
 """
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     images, files = map(int, r.stdout.split())
@@ -81,7 +84,9 @@ def _import_graph():
         deps = set()
         for n in ast.walk(ast.parse(p.read_text())):
             if isinstance(n, ast.ImportFrom):
-                base = ".".join(pkg[: len(pkg) - n.level + 1] + ([n.module] if n.module else [])) if n.level else n.module
+                base = (
+                    ".".join(pkg[: len(pkg) - n.level + 1] + ([n.module] if n.module else [])) if n.level else n.module
+                )
                 subs = {f"{base}.{a.name}" for a in n.names} & set(mods)
                 deps |= subs or ({base} & set(mods))  # "from . import x" needs x, not the package
             elif isinstance(n, ast.Import):
@@ -100,7 +105,7 @@ def test_no_import_cycle():
         path.append(u)
         for v in sorted(graph[u]):
             if state.get(v) == "open":
-                cycles.append(" -> ".join(path[path.index(v):] + [v]))
+                cycles.append(" -> ".join(path[path.index(v) :] + [v]))
             elif v not in state:
                 visit(v)
         path.pop()
@@ -117,8 +122,15 @@ def test_only_the_package_imports_the_entry_point():
     users = sorted(m for m, deps in graph.items() if "flightplan_gis.cli.app" in deps)
     assert users == ["flightplan_gis.cli", "flightplan_gis.cli.__main__"]
     # the core never reaches the command line
-    core = ("flightplan_gis.plan", "flightplan_gis.layout", "flightplan_gis.area", "flightplan_gis.terrain",
-            "flightplan_gis.setup", "flightplan_gis.photogrammetry", "flightplan_gis.export")
+    core = (
+        "flightplan_gis.plan",
+        "flightplan_gis.layout",
+        "flightplan_gis.area",
+        "flightplan_gis.terrain",
+        "flightplan_gis.setup",
+        "flightplan_gis.photogrammetry",
+        "flightplan_gis.export",
+    )
     for m in core:
         assert not any(d.startswith("flightplan_gis.cli") for d in graph[m]), m
 
@@ -143,7 +155,9 @@ def test_the_core_plans_over_a_dem_array_without_rasterio(tmp_path):
 
     from tests.conftest import SAMPLES
 
-    code = BLOCK_GDAL_STACK + f"""
+    code = (
+        BLOCK_GDAL_STACK
+        + f"""
 import numpy as np
 from pyproj import CRS
 from flightplan_gis.area import SurveyArea
@@ -152,7 +166,7 @@ from flightplan_gis.export import write_outputs
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
-area = SurveyArea.read(r"{SAMPLES / 'hill_site.geojson'}")
+area = SurveyArea.read(r"{SAMPLES / "hill_site.geojson"}")
 x0, y0, x1, y1 = area.utm.buffer(300).bounds
 res = 5.0
 cols, rows = int((x1 - x0) / res) + 1, int((y1 - y0) / res) + 1
@@ -165,6 +179,7 @@ p = plan_survey(area, ImagingSetup(cam, 12.29), PlanSettings(height_m=60, dem=de
 files = write_outputs(p, r"{tmp_path}", ["kml", "qgc", "wpml"], alt_frame="amsl")
 print(p.images, len(files), round(p.coverage.ground_forward_min, 3), round(float(p.stations.alt_amsl_m.max()), 1))
 """
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     images, files, fwd, top = r.stdout.split()

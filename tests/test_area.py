@@ -121,14 +121,17 @@ def test_antimeridian_is_planned():
     assert a.lon_shift == 360
 
 
-@pytest.mark.parametrize("geom,needle", [
-    (Polygon([(0, 0), (1, 1), (1, 0), (0, 1)]), "self-intersection"),
-    (Polygon([(-32.9, 151.7), (-32.9, 151.71), (-32.91, 151.71)]), "swapped"),
-    (Polygon([(10, 84.1), (10.1, 84.1), (10.1, 84.2)]), "beyond UTM"),
-    (Polygon([(151.7, -32.9), (151.700001, -32.9), (151.700001, -32.900001)]), "too small"),
-    (Polygon([(100, 10), (130, 10), (130, 40), (100, 40)]), "larger than"),
-    (shapely.LineString([(0, 0), (1, 1)]), "no polygon"),
-])
+@pytest.mark.parametrize(
+    "geom,needle",
+    [
+        (Polygon([(0, 0), (1, 1), (1, 0), (0, 1)]), "self-intersection"),
+        (Polygon([(-32.9, 151.7), (-32.9, 151.71), (-32.91, 151.71)]), "swapped"),
+        (Polygon([(10, 84.1), (10.1, 84.1), (10.1, 84.2)]), "beyond UTM"),
+        (Polygon([(151.7, -32.9), (151.700001, -32.9), (151.700001, -32.900001)]), "too small"),
+        (Polygon([(100, 10), (130, 10), (130, 40), (100, 40)]), "larger than"),
+        (shapely.LineString([(0, 0), (1, 1)]), "no polygon"),
+    ],
+)
 def test_validation(geom, needle):
     with pytest.raises(AreaError, match=needle):
         SurveyArea.from_geometry(geom)
@@ -143,14 +146,23 @@ def test_repair_fixes_a_bow_tie():
 
 def test_points_only_geojson(tmp_path):
     f = tmp_path / "pts.geojson"
-    f.write_text(json.dumps({"type": "FeatureCollection", "features": [
-        {"type": "Feature", "properties": {}, "geometry": {"type": "Point", "coordinates": [151.7, -32.9]}}]}))
+    f.write_text(
+        json.dumps(
+            {
+                "type": "FeatureCollection",
+                "features": [
+                    {"type": "Feature", "properties": {}, "geometry": {"type": "Point", "coordinates": [151.7, -32.9]}}
+                ],
+            }
+        )
+    )
     with pytest.raises(AreaError, match="no polygon"):
         SurveyArea.read(f)
 
 
-@pytest.mark.parametrize("path", sorted(SAMPLES.glob("*.kml")) + sorted(SAMPLES.glob("*.geojson")),
-                         ids=lambda p: p.name)
+@pytest.mark.parametrize(
+    "path", sorted(SAMPLES.glob("*.kml")) + sorted(SAMPLES.glob("*.geojson")), ids=lambda p: p.name
+)
 def test_plain_reader_agrees_with_gdal(path, monkeypatch):
     """Plain KML and GeoJSON are read without GDAL (start-up time); the same file through GDAL
     gives the same polygons and name."""
@@ -169,12 +181,14 @@ def test_a_small_plan_imports_no_pandas():
     import subprocess
     import sys
 
-    code = ("import sys, io, contextlib; from flightplan_gis import cli\n"
-            "with contextlib.redirect_stdout(io.StringIO()):\n"
-            f"    cli.main(['plan', r'{SAMPLES / 'football_field.kml'}', '--camera', 'Canon EOS 6D', '--focal', '24',"
-            " '--height', '30', '--json'])\n"
-            "print(sorted(m for m in ('pandas', 'geopandas', 'pyogrio', 'fiona', 'rasterio', 'matplotlib')"
-            " if m in sys.modules))")
+    code = (
+        "import sys, io, contextlib; from flightplan_gis import cli\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    cli.main(['plan', r'{SAMPLES / 'football_field.kml'}', '--camera', 'Canon EOS 6D', '--focal', '24',"
+        " '--height', '30', '--json'])\n"
+        "print(sorted(m for m in ('pandas', 'geopandas', 'pyogrio', 'fiona', 'rasterio', 'matplotlib')"
+        " if m in sys.modules))"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "[]"

@@ -55,26 +55,29 @@ def test_every_corpus_file_has_an_expected_error():
     assert files == set(EXPECTED["area"]) | set(EXPECTED["cameras"]) | set(EXPECTED["dem"])
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["--max-speed", "0"], "speed"),
-    (["--max-speed", "80"], "speed"),
-    (["--epoch", "-1"], "interval"),
-    (["--reserve", "95"], "reserve"),
-    (["--home", "200,151"], "latitude"),
-    (["--azimuth", "north"], "number"),
-    (["--endurance-min", "0.2"], "endurance"),
-    # issue #17, cases 4, 5 and 10: absurd values a real aircraft or camera does not have
-    (["--max-speed", "0.004"], "0.5 to 40"),
-    (["--epoch", "1e6"], "0.1 to 3600"),
-    (["--epoch", "1000"], "slower than the 0.5 m/s"),
-    (["--height", "1e300"], "1 to 1500"),
-    (["--height", "0.001"], "1 to 1500"),
-    (["--focal", "1e-6"], "1 to 2000"),
-    (["--max-area-km2", "nan"], "finite"),
-    (["--utm-epsg", "4326"], "not a WGS84 UTM zone"),
-    (["--format", "shp"], "unknown format"),
-    (["--footprints", "-3", "--out", "{out}"], "--footprints"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--max-speed", "0"], "speed"),
+        (["--max-speed", "80"], "speed"),
+        (["--epoch", "-1"], "interval"),
+        (["--reserve", "95"], "reserve"),
+        (["--home", "200,151"], "latitude"),
+        (["--azimuth", "north"], "number"),
+        (["--endurance-min", "0.2"], "endurance"),
+        # issue #17, cases 4, 5 and 10: absurd values a real aircraft or camera does not have
+        (["--max-speed", "0.004"], "0.5 to 40"),
+        (["--epoch", "1e6"], "0.1 to 3600"),
+        (["--epoch", "1000"], "slower than the 0.5 m/s"),
+        (["--height", "1e300"], "1 to 1500"),
+        (["--height", "0.001"], "1 to 1500"),
+        (["--focal", "1e-6"], "1 to 2000"),
+        (["--max-area-km2", "nan"], "finite"),
+        (["--utm-epsg", "4326"], "not a WGS84 UTM zone"),
+        (["--format", "shp"], "unknown format"),
+        (["--footprints", "-3", "--out", "{out}"], "--footprints"),
+    ],
+)
 def test_bad_plan_arguments(args, needle, tmp_path):
     out = tmp_path / "out"
     args = [a.replace("{out}", str(out)) for a in args]
@@ -90,12 +93,32 @@ def test_output_folder_that_cannot_be_written(tmp_path):
 
 
 def test_height_above_the_limit_warns(tmp_path):
-    r = flightplan("plan", str(SAMPLES / "football_field.kml"), "--camera", "Canon EOS 6D", "--focal", "24",
-                   "--height", "150", "--json")
+    r = flightplan(
+        "plan",
+        str(SAMPLES / "football_field.kml"),
+        "--camera",
+        "Canon EOS 6D",
+        "--focal",
+        "24",
+        "--height",
+        "150",
+        "--json",
+    )
     assert r.returncode == 0
     assert "above 120 m" in r.stderr
-    r = flightplan("plan", str(SAMPLES / "football_field.kml"), "--camera", "Canon EOS 6D", "--focal", "24",
-                   "--height", "150", "--height-warning", "200", "--json")
+    r = flightplan(
+        "plan",
+        str(SAMPLES / "football_field.kml"),
+        "--camera",
+        "Canon EOS 6D",
+        "--focal",
+        "24",
+        "--height",
+        "150",
+        "--height-warning",
+        "200",
+        "--json",
+    )
     assert "above" not in r.stderr
 
 

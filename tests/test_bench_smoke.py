@@ -7,8 +7,9 @@ from tests.conftest import ROOT
 
 
 def test_bench_smoke():
-    r = subprocess.run([sys.executable, str(ROOT / "bench" / "bench_scale.py"), "--smoke"], capture_output=True,
-                       text=True, timeout=600)
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "bench_scale.py"), "--smoke"], capture_output=True, text=True, timeout=600
+    )
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     row = lines[2].split()
@@ -19,8 +20,9 @@ def test_bench_smoke():
 
 def test_bench_check_smoke():
     """The photo check's benchmark at 200 photos: every stage reported, the promise kept."""
-    r = subprocess.run([sys.executable, str(ROOT / "bench" / "bench_check.py"), "--smoke"], capture_output=True,
-                       text=True, timeout=600)
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "bench_check.py"), "--smoke"], capture_output=True, text=True, timeout=600
+    )
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
     assert "promise kept on 100.00 %" in lines[0] and 150 < int(lines[0].split()[0]) < 260

@@ -6,7 +6,12 @@ from flightplan_gis.errors import CameraError
 
 def test_thesis_cameras_as_appendix_b(db):
     d800 = db.get("Nikon D800")
-    assert (d800.sensor_width_mm, d800.sensor_height_mm, d800.image_width_px, d800.image_height_px) == (35.9, 24, 7360, 4912)
+    assert (d800.sensor_width_mm, d800.sensor_height_mm, d800.image_width_px, d800.image_height_px) == (
+        35.9,
+        24,
+        7360,
+        4912,
+    )
     c6d = db.get("canon eos 6d")
     assert (c6d.sensor_width_mm, c6d.image_width_px, c6d.image_height_px) == (36, 5472, 3648)
     a99 = db.get("Sony SLT-A99")
@@ -67,10 +72,15 @@ def test_dji_enums_in_the_database_and_user_files(db, tmp_path):
     assert db.get("DJI Zenmuse P1").dji_payload == (50, 65535)
     assert DJI_AIRCRAFT["m350"][1:] == (89, 0) and DJI_AIRCRAFT["m300"][1:] == (60, 0)
     assert db.get("Canon EOS 6D").dji_payload is None and db.get("DJI Phantom 4 RTK").dji_payload is None
-    base = ('[[camera]]\nname = "X"\nsensor_width_mm = 13.2\nsensor_height_mm = 8.8\nimage_width_px = 5472\n'
-            'image_height_px = 3648\nfocal_mm = [8.8]\nsource = "t"\n')
+    base = (
+        '[[camera]]\nname = "X"\nsensor_width_mm = 13.2\nsensor_height_mm = 8.8\nimage_width_px = 5472\n'
+        'image_height_px = 3648\nfocal_mm = [8.8]\nsource = "t"\n'
+    )
     assert parse_cameras(base + 'dji_payload = [42, 0]\ndji_aircraft = ["m300"]\n', "f")[0].dji_aircraft == ("m300",)
-    for bad, word in (('dji_payload = [42, 0]\n', "together"), ('dji_payload = [42]\ndji_aircraft = ["m300"]\n', "dji_payload"),
-                      ('dji_payload = [42, 0]\ndji_aircraft = ["m2e"]\n', "m2e")):
+    for bad, word in (
+        ("dji_payload = [42, 0]\n", "together"),
+        ('dji_payload = [42]\ndji_aircraft = ["m300"]\n', "dji_payload"),
+        ('dji_payload = [42, 0]\ndji_aircraft = ["m2e"]\n', "m2e"),
+    ):
         with pytest.raises(CameraError, match=word):
             parse_cameras(base + bad, "f")

@@ -38,8 +38,12 @@ def photos_of(flown, folder, change=None):
     out = []
     for i in range(len(st)):
         seq = int(st.seq[i])
-        fields = {"RelativeAltitude": f"+{HEIGHT:.2f}", "GimbalPitchDegree": "-90.0", "GimbalRollDegree": "0.0",
-                  "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.2f}"}
+        fields = {
+            "RelativeAltitude": f"+{HEIGHT:.2f}",
+            "GimbalPitchDegree": "-90.0",
+            "GimbalRollDegree": "0.0",
+            "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.2f}",
+        }
         exposure = 1 / 2000
         c = change(seq) if change is not None else {}
         if c is None:
@@ -47,8 +51,9 @@ def photos_of(flown, folder, change=None):
         fields.update(c.get("xmp", {}))
         exposure = c.get("exposure", exposure)
         when = (t0 + dt.timedelta(seconds=round((seq - 1) * step))).strftime("%Y:%m:%d %H:%M:%S")
-        path = write_photo(d / f"P{seq:04d}.jpg", float(st.lat[i]), float(st.lon[i]), _xmp(fields, i % 2 == 0),
-                           exposure, when=when)
+        path = write_photo(
+            d / f"P{seq:04d}.jpg", float(st.lat[i]), float(st.lon[i]), _xmp(fields, i % 2 == 0), exposure, when=when
+        )
         out.append(read_photo(path))
     return out
 
@@ -69,7 +74,7 @@ def test_gaps_and_their_causes(flown):
     runs = {}
     for s, q in zip(st.strip, st.seq):
         runs.setdefault(int(s), []).append(int(q))
-    mid = {s: v[len(v) // 2 - 3: len(v) // 2 + 3] for s, v in runs.items()}  # six photos mid-strip
+    mid = {s: v[len(v) // 2 - 3 : len(v) // 2 + 3] for s, v in runs.items()}  # six photos mid-strip
     # strips three apart (45 m, beyond the 37.5 m footprint): no point needs two of them
     removed, high, tilted, blurred = mid[2], mid[5], mid[8], mid[11]
 
@@ -90,8 +95,10 @@ def test_gaps_and_their_causes(flown):
     for g, cause in res.gaps:
         by_cause.setdefault(cause, []).append(g)
     assert set(by_cause) == {"missing photos", "too_high", "tilted", "blurred"}, [c for _, c in res.gaps]
-    at = {s: shapely.MultiPoint(np.column_stack([st.x[np.isin(st.seq, v)], st.y[np.isin(st.seq, v)]]))
-          for s, v in (("missing photos", removed), ("too_high", high), ("tilted", tilted), ("blurred", blurred))}
+    at = {
+        s: shapely.MultiPoint(np.column_stack([st.x[np.isin(st.seq, v)], st.y[np.isin(st.seq, v)]]))
+        for s, v in (("missing photos", removed), ("too_high", high), ("tilted", tilted), ("blurred", blurred))
+    }
     for cause, gaps in by_cause.items():  # each gap lies where those photos were (or should have been)
         assert all(g.distance(at[cause]) < plan.geometry.footprint_along_m for g in gaps), cause
     flagged = {p.path.split("/")[-1]: f for p, f in zip(res.photos, res.flags) if f}
@@ -115,17 +122,31 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
     c = hill.utm.centroid
     home = tuple(float(v[0]) for v in hill.lonlat([c.x - 200], [c.y - 150]))
     setup = ImagingSetup(CameraDatabase.load().get("DJI Mavic 3 Enterprise"), 12.29, long_side="across")
-    plan = plan_survey(hill, setup, PlanSettings(height_m=60, dem=dem, terrain="follow", home_lonlat=home,
-                                                 long_side="across"))
+    plan = plan_survey(
+        hill, setup, PlanSettings(height_m=60, dem=dem, terrain="follow", home_lonlat=home, long_side="across")
+    )
     st = plan.stations
     photos = []
     for i in range(len(st)):
-        fields = {"RelativeAltitude": f"{st.alt_rel_home_m[i]:+.3f}", "AbsoluteAltitude": f"{st.alt_amsl_m[i]:+.3f}",
-                  "GimbalPitchDegree": "-90.0",
-                  "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.3f}"}
+        fields = {
+            "RelativeAltitude": f"{st.alt_rel_home_m[i]:+.3f}",
+            "AbsoluteAltitude": f"{st.alt_amsl_m[i]:+.3f}",
+            "GimbalPitchDegree": "-90.0",
+            "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.3f}",
+        }
         when = (dt.datetime(2026, 12, 14, 9) + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S")
-        photos.append(read_photo(write_photo(tmp_path / f"P{i:04d}.jpg", float(st.lat[i]), float(st.lon[i]),
-                                             _xmp(fields, i % 2 == 0), 1 / 2000, when=when)))
+        photos.append(
+            read_photo(
+                write_photo(
+                    tmp_path / f"P{i:04d}.jpg",
+                    float(st.lat[i]),
+                    float(st.lon[i]),
+                    _xmp(fields, i % 2 == 0),
+                    1 / 2000,
+                    when=when,
+                )
+            )
+        )
     res = check_photos(photos, hill, setup, 60.0, dem=dem, home_ground_m=plan.home_ground_m)
     assert res.usable.all() and res.promised > 0.995
     assert np.allclose(res.height_m, 60.0, atol=setup.at(60.0).footprint_along_m * 0.2)
@@ -134,8 +155,9 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
     order = np.argsort([p.path for p in res.photos])  # the photos in station order
     grid_heading = (st.heading_deg - hill.convergence_at(st.lon, st.lat)) % 360.0
     # long side across the strip: the image's height lies along it
-    theirs = raycast.footprints(st.x, st.y, st.alt_amsl_m, grid_heading, cam.sensor_height_mm / 2 / 12.29,
-                                cam.sensor_width_mm / 2 / 12.29, grid)
+    theirs = raycast.footprints(
+        st.x, st.y, st.alt_amsl_m, grid_heading, cam.sensor_height_mm / 2 / 12.29, cam.sensor_width_mm / 2 / 12.29, grid
+    )
     ours = res.footprints[order]
     off = shapely.area(shapely.symmetric_difference(ours, theirs)) / shapely.area(theirs)
     assert off.max() < 0.005, off.max()
@@ -148,15 +170,16 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
     assert any("give the DEM" in w for w in level.warnings) and not any("give the DEM" in w for w in res.warnings)
 
 
-
 def test_what_could_not_be_checked_is_said(flown):
     """Photos without a time or a gimbal yaw are still checked, and the result says what was
     assumed: no blur without times, footprints along the track without a yaw."""
     import dataclasses
 
     photos = photos_of(flown, "assumed")
-    photos = [dataclasses.replace(p, time=None) if i < 4 else dataclasses.replace(p, yaw_deg=None) if i < 10 else p
-              for i, p in enumerate(photos)]
+    photos = [
+        dataclasses.replace(p, time=None) if i < 4 else dataclasses.replace(p, yaw_deg=None) if i < 10 else p
+        for i, p in enumerate(photos)
+    ]
     area, setup, plan, _ = flown
     res = check_photos(photos, area, setup, HEIGHT)
     said = " | ".join(res.warnings)
@@ -175,11 +198,24 @@ def test_a_crosshatch_flight_keeps_the_promise_in_each_pass(tmp_path):
     st = plan.stations
     photos = []
     for i in range(len(st)):
-        fields = {"RelativeAltitude": f"+{HEIGHT:.2f}", "GimbalPitchDegree": "-90.0",
-                  "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.2f}"}
+        fields = {
+            "RelativeAltitude": f"+{HEIGHT:.2f}",
+            "GimbalPitchDegree": "-90.0",
+            "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.2f}",
+        }
         when = (dt.datetime(2026, 12, 14, 9) + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S")
-        photos.append(read_photo(write_photo(tmp_path / f"P{i:04d}.jpg", float(st.lat[i]), float(st.lon[i]),
-                                             _xmp(fields, False), 1 / 2000, when=when)))
+        photos.append(
+            read_photo(
+                write_photo(
+                    tmp_path / f"P{i:04d}.jpg",
+                    float(st.lat[i]),
+                    float(st.lon[i]),
+                    _xmp(fields, False),
+                    1 / 2000,
+                    when=when,
+                )
+            )
+        )
     whole = check_photos(photos, area, setup, HEIGHT, crosshatch=True)
     assert whole.promised == pytest.approx(plan.coverage.promised, abs=0.01) and whole.promised > 0.99
     first = [p for p, n in zip(photos, st.pass_no) if n == 1]
@@ -201,11 +237,25 @@ def test_a_crabbed_flight_is_still_its_strips(tmp_path):
     photos = []
     for i in range(len(st)):
         yaw = f"{(st.heading_deg[i] + 90 + 180) % 360 - 180:.2f}"
-        fields = {"RelativeAltitude": f"+{HEIGHT:.2f}", "GimbalPitchDegree": "-90.0", "FlightYawDegree": yaw,
-                  **({"GimbalYawDegree": yaw} if i % 2 else {})}  # half of them with the aircraft's yaw alone
+        fields = {
+            "RelativeAltitude": f"+{HEIGHT:.2f}",
+            "GimbalPitchDegree": "-90.0",
+            "FlightYawDegree": yaw,
+            **({"GimbalYawDegree": yaw} if i % 2 else {}),
+        }  # half of them with the aircraft's yaw alone
         when = (dt.datetime(2026, 12, 14, 9) + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S")
-        photos.append(read_photo(write_photo(tmp_path / f"P{i:04d}.jpg", float(st.lat[i]), float(st.lon[i]),
-                                             _xmp(fields, False), 1 / 2000, when=when)))
+        photos.append(
+            read_photo(
+                write_photo(
+                    tmp_path / f"P{i:04d}.jpg",
+                    float(st.lat[i]),
+                    float(st.lon[i]),
+                    _xmp(fields, False),
+                    1 / 2000,
+                    when=when,
+                )
+            )
+        )
     res = check_photos(photos, area, setup, HEIGHT)
     assert len(np.unique(res.strip)) == plan.strips
     assert res.promised == pytest.approx(plan.coverage.promised, abs=0.01) and res.promised > 0.99

@@ -26,8 +26,18 @@ AREA = SAMPLES / "paddock_with_dam.geojson"
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory):
     base = tmp_path_factory.mktemp("check_cli")
-    r = run("plan", AREA, "--camera", "DJI Mavic 3 Enterprise", "--height", HEIGHT, "--out", base / "plan",
-            "--format", "gpkg")
+    r = run(
+        "plan",
+        AREA,
+        "--camera",
+        "DJI Mavic 3 Enterprise",
+        "--height",
+        HEIGHT,
+        "--out",
+        base / "plan",
+        "--format",
+        "gpkg",
+    )
     assert r.returncode == 0, r.stderr
     gpkg = base / "plan" / "paddock_with_dam.gpkg"
     st = pyogrio.read_dataframe(gpkg, layer="camera_stations")
@@ -50,8 +60,13 @@ def fly(planned, folder, change=lambda seq: {}):
         c = change(int(row.seq))
         if c is None:
             continue
-        fields = {"RelativeAltitude": f"+{HEIGHT:.2f}", "GimbalPitchDegree": "-90.0", "GimbalRollDegree": "0.0",
-                  "GimbalYawDegree": f"{(row.camera_yaw + 180) % 360 - 180:.2f}", **c}
+        fields = {
+            "RelativeAltitude": f"+{HEIGHT:.2f}",
+            "GimbalPitchDegree": "-90.0",
+            "GimbalRollDegree": "0.0",
+            "GimbalYawDegree": f"{(row.camera_yaw + 180) % 360 - 180:.2f}",
+            **c,
+        }
         when = (t0 + dt.timedelta(seconds=2 * int(row.seq))).strftime("%Y:%m:%d %H:%M:%S")
         write_photo(d / f"DJI_{int(row.seq):04d}.JPG", row.lat, row.lon, _xmp(fields, i % 2 == 1), 1 / 2000, when=when)
     return d
@@ -84,8 +99,11 @@ def test_gaps_causes_per_strip_and_reflight(planned, tmp_path):
     base, gpkg, st = planned
     removed, high = middle(st, [3, 4]), middle(st, [7, 8])
     assert 6 <= len(removed) <= 10 and 6 <= len(high) <= 10
-    d = fly(planned, "faulty", lambda q: None if q in removed else
-            {"RelativeAltitude": f"+{HEIGHT + 15:.2f}"} if q in high else {})
+    d = fly(
+        planned,
+        "faulty",
+        lambda q: None if q in removed else {"RelativeAltitude": f"+{HEIGHT + 15:.2f}"} if q in high else {},
+    )
     out_dir = tmp_path / "out"
     r = run("check", d, "--area", AREA, "--plan", gpkg, "--out", out_dir, "--reflight", "--format", "gpkg,kml")
     assert r.returncode == 0, r.stderr
@@ -95,7 +113,8 @@ def test_gaps_causes_per_strip_and_reflight(planned, tmp_path):
     assert set(gaps["cause"]) == {"missing photos", "too_high"}
     fps = pyogrio.read_dataframe(out_dir / "check.gpkg", layer="photo_footprints")
     assert len(fps) == len(st) - len(removed) and set(fps.loc[fps["faults"] != "", "file"]) == {
-        f"DJI_{q:04d}.JPG" for q in high}
+        f"DJI_{q:04d}.JPG" for q in high
+    }
     # the reflight, read back and counted without the planner: the promise over every gap
     again = pyogrio.read_dataframe(out_dir / "paddock_with_dam_reflight.gpkg", layer="footprints")
     union = shapely.union_all(gaps.geometry.values)
@@ -112,7 +131,8 @@ def test_gaps_causes_per_strip_and_reflight(planned, tmp_path):
     causes = re.findall(r"data-key='gap\d+_cause'>([^<]+)<", page)
     assert sorted(causes) == sorted(gaps["cause"]) and "<img alt='gap map' src='data:image/png;base64," in page
     assert re.search(r"data-key='strip3_taken'>(\d+)<", page).group(1) == str(
-        int((st.strip == 3).sum()) - len([q for q in removed if int(st.strip[st.seq == q].iloc[0]) == 3]))
+        int((st.strip == 3).sum()) - len([q for q in removed if int(st.strip[st.seq == q].iloc[0]) == 3])
+    )
 
 
 def test_check_kml_is_valid_kml(planned, tmp_path):
@@ -140,13 +160,16 @@ def test_a_photo_without_gps_is_listed_and_skipped(planned, tmp_path):
     assert f"{len(st)} read, 2 skipped" in r.stdout
 
 
-@pytest.mark.parametrize("case, needle", [
-    ("empty", "has no photos"),
-    ("unknown_camera", "cannot tell the camera"),
-    ("reflight_no_out", "--reflight writes a plan"),
-    ("all_unreadable", "none of the 1 photos"),
-    ("not_a_plan", "is not a plan GeoPackage"),
-])
+@pytest.mark.parametrize(
+    "case, needle",
+    [
+        ("empty", "has no photos"),
+        ("unknown_camera", "cannot tell the camera"),
+        ("reflight_no_out", "--reflight writes a plan"),
+        ("all_unreadable", "none of the 1 photos"),
+        ("not_a_plan", "is not a plan GeoPackage"),
+    ],
+)
 def test_bad_input_one_line_exit_2_nothing_written(planned, tmp_path, case, needle):
     d = tmp_path / "photos"
     d.mkdir()
@@ -174,8 +197,24 @@ def test_the_reflight_of_a_terrain_plan_follows_the_terrain(tmp_path):
     one line without it, nothing written) and then follows the terrain at the plan's height
     above the ground, from the plan's take-off point."""
     hill, dem, home = SAMPLES / "hill_site.geojson", SAMPLES / "hill_dem.tif", "-32.8945,151.5405"
-    r = run("plan", hill, "--camera", "DJI Mavic 3 Enterprise", "--height", 60, "--dem", dem, "--terrain", "follow",
-            "--home", home, "--out", tmp_path / "plan", "--format", "gpkg")
+    r = run(
+        "plan",
+        hill,
+        "--camera",
+        "DJI Mavic 3 Enterprise",
+        "--height",
+        60,
+        "--dem",
+        dem,
+        "--terrain",
+        "follow",
+        "--home",
+        home,
+        "--out",
+        tmp_path / "plan",
+        "--format",
+        "gpkg",
+    )
     assert r.returncode == 0, r.stderr
     gpkg = tmp_path / "plan" / "hill_site.gpkg"
     st = pyogrio.read_dataframe(gpkg, layer="camera_stations")
@@ -189,10 +228,19 @@ def test_the_reflight_of_a_terrain_plan_follows_the_terrain(tmp_path):
     for i, row in enumerate(st.itertuples()):
         if gone[i]:
             continue
-        fields = {"RelativeAltitude": f"{row.alt_rel_home_m:+.2f}", "GimbalPitchDegree": "-90.0",
-                  "GimbalYawDegree": f"{(row.heading_deg + turn + 180) % 360 - 180:.2f}"}
-        write_photo(d / f"DJI_{i:04d}.JPG", row.lat, row.lon, _xmp(fields, False), 1 / 2000,
-                    when=(t0 + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S"))
+        fields = {
+            "RelativeAltitude": f"{row.alt_rel_home_m:+.2f}",
+            "GimbalPitchDegree": "-90.0",
+            "GimbalYawDegree": f"{(row.heading_deg + turn + 180) % 360 - 180:.2f}",
+        }
+        write_photo(
+            d / f"DJI_{i:04d}.JPG",
+            row.lat,
+            row.lon,
+            _xmp(fields, False),
+            1 / 2000,
+            when=(t0 + dt.timedelta(seconds=2 * i)).strftime("%Y:%m:%d %H:%M:%S"),
+        )
     out = tmp_path / "out"
     r = run("check", d, "--area", hill, "--plan", gpkg, "--out", out, "--reflight")
     assert r.returncode == 2 and "give the same --dem for the reflight" in r.stderr
@@ -213,8 +261,11 @@ def test_the_share_kept_is_counted_again_without_the_check(planned, tmp_path):
     over points) from the footprints it wrote: the usable photos, their strips, the area."""
     base, gpkg, st = planned
     removed, high = middle(st, [3, 4]), middle(st, [7, 8])
-    d = fly(planned, "recount", lambda q: None if q in removed else
-            {"RelativeAltitude": f"+{HEIGHT + 15:.2f}"} if q in high else {})
+    d = fly(
+        planned,
+        "recount",
+        lambda q: None if q in removed else {"RelativeAltitude": f"+{HEIGHT + 15:.2f}"} if q in high else {},
+    )
     r = run("check", d, "--area", AREA, "--plan", gpkg, "--out", tmp_path, "--json")
     assert r.returncode == 0, r.stderr
     said = json.loads(r.stdout)["promised_pct"] / 100

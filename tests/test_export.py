@@ -2,8 +2,9 @@
 
 import csv
 import json
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pyogrio
@@ -102,8 +103,9 @@ def test_kml_styles_shared_and_modes(written):
     pts = root.findall(".//k:Folder[k:name='Camera stations']//k:Point", ns)
     assert len(pts) == plan.images
     assert len(root.findall(".//k:Point", ns)) == plan.images + 1  # and the home
-    assert all(p.find("k:altitudeMode", ns).text == "relativeToGround" and p.find("k:extrude", ns).text == "1"
-               for p in pts)
+    assert all(
+        p.find("k:altitudeMode", ns).text == "relativeToGround" and p.find("k:extrude", ns).text == "1" for p in pts
+    )
     assert "relativeToGround" in doc.find("k:description", ns).text
 
 
@@ -156,7 +158,7 @@ def test_qgc_plan_loading_rules(written):
 
 def test_litchi_columns(written):
     plan, d, _ = written["football_field"]
-    rows = list(csv.reader(open(d / "football_field_litchi.csv")))
+    rows = list(csv.reader(Path(d / "football_field_litchi.csv").read_text().splitlines()))
     assert len(rows[0]) == 46 and all(len(r) == 46 for r in rows)
     assert rows[0][0] == "latitude" and rows[0][-1] == "photo_distinterval"
     assert len(rows) - 1 == 2 * len(plan.segments) <= 99
@@ -169,8 +171,8 @@ def test_litchi_splits_over_99_waypoints(plans, tmp_path):
     n_wp = 2 * len(plan.segments)
     if n_wp > 99:
         assert len(files) > 1
-    total = sum(len(open(f).read().splitlines()) - 1 for f in files)
-    assert total == n_wp and all(len(open(f).read().splitlines()) - 1 <= 99 for f in files)
+    total = sum(len(Path(f).read_text().splitlines()) - 1 for f in files)
+    assert total == n_wp and all(len(Path(f).read_text().splitlines()) - 1 <= 99 for f in files)
 
 
 def test_wpml_kmz(written):
@@ -192,7 +194,7 @@ def test_wpml_kmz(written):
 
 def test_csv_station_list(written):
     plan, d, _ = written["football_field"]
-    rows = list(csv.DictReader(open(d / "football_field_stations.csv")))
+    rows = list(csv.DictReader(Path(d / "football_field_stations.csv").read_text().splitlines()))
     assert list(rows[0])[:4] == ["seq", "lon", "lat", "height_m"]
     assert len(rows) == plan.images
     assert np.allclose([float(r["lon"]) for r in rows], plan.stations.lon, atol=1e-7)
@@ -248,8 +250,9 @@ def test_turnaround_waypoints_in_missions(db, tmp_path):
     from pymavlink import mavwp
 
     area = SurveyArea.read(SAMPLES / "football_field.kml")
-    plan = plan_survey(area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29),
-                       PlanSettings(height_m=30, turnaround_m=20))
+    plan = plan_survey(
+        area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=30, turnaround_m=20)
+    )
     write_outputs(plan, tmp_path, ["wpl", "litchi", "wpml"])
     loader = mavwp.MAVWPLoader()
     loader.load(str(tmp_path / "football_field.waypoints"))
@@ -257,13 +260,16 @@ def test_turnaround_waypoints_in_missions(db, tmp_path):
     assert len(nav) == 4 * len(plan.segments)  # run-in, start, end, run-out
     trig = [loader.wp(i) for i in range(1, loader.count()) if loader.wp(i).command == 206]
     assert len(trig) == 2 * len(plan.segments)  # trigger only between start and end
-    rows = list(csv.reader(open(tmp_path / "football_field_litchi.csv")))[1:]
+    rows = list(csv.reader(Path(tmp_path / "football_field_litchi.csv").read_text().splitlines()))[1:]
     assert [r[-1] != "-1" for r in rows[:4]] == [False, True, False, False]
     with zipfile.ZipFile(tmp_path / "football_field_wpml.kmz") as z:
         root = ET.fromstring(z.read("wpmz/waylines.wpml"))
     ns = {"wpml": "http://www.dji.com/wpmz/1.0.2"}
-    groups = [g for g in root.iter("{http://www.dji.com/wpmz/1.0.2}actionGroup")
-              if g.findtext("wpml:actionTrigger/wpml:actionTriggerType", namespaces=ns) == "multipleDistance"]
+    groups = [
+        g
+        for g in root.iter("{http://www.dji.com/wpmz/1.0.2}actionGroup")
+        if g.findtext("wpml:actionTrigger/wpml:actionTriggerType", namespaces=ns) == "multipleDistance"
+    ]
     starts = [int(g.findtext("wpml:actionGroupStartIndex", namespaces=ns)) for g in groups]
     ends = [int(g.findtext("wpml:actionGroupEndIndex", namespaces=ns)) for g in groups]
     assert starts[0] == 1 and ends[0] == 2  # the run-in waypoint 0 takes no photos
@@ -292,17 +298,21 @@ def test_missions_turn_the_aircraft_for_the_planned_sensor_side(side, tmp_path, 
     from flightplan_gis.plan import PlanSettings, plan_survey
     from flightplan_gis.setup import ImagingSetup
 
-    p = plan_survey(SurveyArea.read(SAMPLES / "paddock_with_dam.kml"),
-                    ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29, epoch_s=2.5),
-                    PlanSettings(gsd_m=0.02, long_side=side))
+    p = plan_survey(
+        SurveyArea.read(SAMPLES / "paddock_with_dam.kml"),
+        ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29, epoch_s=2.5),
+        PlanSettings(gsd_m=0.02, long_side=side),
+    )
     write_outputs(p, tmp_path, ["qgc", "litchi", "wpml"])
     turn = 90.0 if side == "along" else 0.0
     geod = Geod(ellps="WGS84")
     items = json.loads((tmp_path / "paddock_with_dam.plan").read_text())["mission"]["items"]
     nav = [i for i in items if i["command"] == 16]
     yaws = [i for i in items if i["command"] == 115]
-    bearing = [geod.inv(a["params"][5], a["params"][4], b["params"][5], b["params"][4])[0] % 360
-               for a, b in zip(nav[0::2], nav[1::2])]  # start and end of each photo line
+    bearing = [
+        geod.inv(a["params"][5], a["params"][4], b["params"][5], b["params"][4])[0] % 360
+        for a, b in zip(nav[0::2], nav[1::2])
+    ]  # start and end of each photo line
     if side == "across":
         assert not yaws and all(i["params"][3] is None for i in nav)
     else:
@@ -331,8 +341,15 @@ def test_one_mission_item_list_serialised_by_every_mission_format(dji_plan, tmp_
     from flightplan_gis.export.common import Do, mission_items, photo_spans
 
     items = mission_items(dji_plan, None)
-    command = {Do.TAKE_OFF: 22, Do.SPEED: 178, Do.WAYPOINT: 16, Do.YAW: 115, Do.TRIGGER_ON: 206,
-               Do.TRIGGER_OFF: 206, Do.RETURN: 20}
+    command = {
+        Do.TAKE_OFF: 22,
+        Do.SPEED: 178,
+        Do.WAYPOINT: 16,
+        Do.YAW: 115,
+        Do.TRIGGER_ON: 206,
+        Do.TRIGGER_OFF: 206,
+        Do.RETURN: 20,
+    }
     write_outputs(dji_plan, tmp_path, ["qgc", "wpl", "litchi", "wpml"])
     qgc = json.loads((tmp_path / "football_field.plan").read_text())["mission"]["items"]
     assert [i["command"] for i in qgc] == [command[it.do] for it in items]
@@ -340,13 +357,18 @@ def test_one_mission_item_list_serialised_by_every_mission_format(dji_plan, tmp_
     assert wpl == [command[it.do] for it in items]
     spans = photo_spans(items)
     assert len(spans) == len(dji_plan.segments)
-    rows = list(csv.reader(open(tmp_path / "football_field_litchi.csv")))[1:]
+    rows = list(csv.reader(Path(tmp_path / "football_field_litchi.csv").read_text().splitlines()))[1:]
     on = [k for k, r in enumerate(rows) if r[-1] != "-1"]
     assert on == [k for a, b, _ in spans for k in range(a, b)]
     with zipfile.ZipFile(tmp_path / "football_field_wpml.kmz") as z:
         root = ET.fromstring(z.read("wpmz/waylines.wpml"))
     ns = {"w": "http://www.dji.com/wpmz/1.0.2"}
-    groups = [(int(g.findtext("w:actionGroupStartIndex", namespaces=ns)), int(g.findtext("w:actionGroupEndIndex", namespaces=ns)))
-              for g in root.iter("{http://www.dji.com/wpmz/1.0.2}actionGroup")
-              if g.findtext("w:actionTrigger/w:actionTriggerType", namespaces=ns) == "multipleDistance"]
+    groups = [
+        (
+            int(g.findtext("w:actionGroupStartIndex", namespaces=ns)),
+            int(g.findtext("w:actionGroupEndIndex", namespaces=ns)),
+        )
+        for g in root.iter("{http://www.dji.com/wpmz/1.0.2}actionGroup")
+        if g.findtext("w:actionTrigger/w:actionTriggerType", namespaces=ns) == "multipleDistance"
+    ]
     assert groups == [(a, b) for a, b, _ in spans]

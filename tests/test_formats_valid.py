@@ -12,8 +12,8 @@ import json
 import sqlite3
 import subprocess
 import sys
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 
 import numpy as np
 import pyogrio
@@ -55,9 +55,12 @@ def cases(db):
     hlon, hlat = (float(v[0]) for v in hill.lonlat([hc.x - 200], [hc.y - 150]))
     return {
         "flat": plan_survey(paddock, m3e, PlanSettings(height_m=80)),
-        "home_nofly": plan_survey(paddock, m3e, PlanSettings(height_m=60, home_lonlat=(151.5555, -32.7382), no_fly=nofly)),
-        "hill_follow": plan_survey(hill, m3e, PlanSettings(height_m=60, dem=dem, terrain="follow",
-                                                           home_lonlat=(hlon, hlat))),
+        "home_nofly": plan_survey(
+            paddock, m3e, PlanSettings(height_m=60, home_lonlat=(151.5555, -32.7382), no_fly=nofly)
+        ),
+        "hill_follow": plan_survey(
+            hill, m3e, PlanSettings(height_m=60, dem=dem, terrain="follow", home_lonlat=(hlon, hlat))
+        ),
         "split": plan_survey(paddock, m3e, PlanSettings(height_m=40, endurance_min=8)),
     }
 
@@ -115,8 +118,11 @@ def test_gpkg_z_in_each_frame(cases, frame, tmp_path):
     f = tmp_path / "hill_site.gpkg"
     st = pyogrio.read_dataframe(f, layer="camera_stations")
     z = shapely.get_coordinates(st.geometry.values, include_z=True)[:, 2]
-    expect = {"home": plan.stations.alt_rel_home_m, "amsl": plan.stations.alt_amsl_m,
-              "terrain": plan.stations.height_agl_m}[frame]
+    expect = {
+        "home": plan.stations.alt_rel_home_m,
+        "amsl": plan.stations.alt_amsl_m,
+        "terrain": plan.stations.height_agl_m,
+    }[frame]
     assert np.abs(z - expect).max() < 1e-6
     line = pyogrio.read_dataframe(f, layer="flight_lines").geometry.iloc[0]
     inner = st[shapely.distance(st.geometry.values, shapely.Point(plan.home_xy)) > 1e-6]
@@ -209,10 +215,18 @@ def test_wpml_shaped_as_djis_samples(cases, dji_samples, case, tmp_path):
         extra = {p for p in paths - s_paths if not any(p == d or p.startswith(d + "/") for d in DOCUMENTED)}
         assert not extra, sorted(extra)
         # what both samples carry (every mission has it), we carry too
-        core = {p for p in s_paths if "action" not in p and "payloadParam" not in p
-                and "transitional" not in p.lower() and "waylineCoordinateSysParam/globalHeight" not in p
-                and "HeadingAngleEnable" not in p and "PoiIndex" not in p and "createTime" not in p
-                and "updateTime" not in p}
+        core = {
+            p
+            for p in s_paths
+            if "action" not in p
+            and "payloadParam" not in p
+            and "transitional" not in p.lower()
+            and "waylineCoordinateSysParam/globalHeight" not in p
+            and "HeadingAngleEnable" not in p
+            and "PoiIndex" not in p
+            and "createTime" not in p
+            and "updateTime" not in p
+        }
         assert core <= paths, sorted(core - paths)
         for parent, kids in order.items():
             if parent in s_order:
@@ -225,20 +239,32 @@ def test_wpml_aircraft_payload_and_take_off_point(cases, tmp_path):
     root = ET.fromstring(_wpml(plan, tmp_path)["waylines.wpml"])
     cfg = root.find("k:Document/w:missionConfig", ns)
     # DJI Cloud API: Mavic 3 Enterprise is drone 77 sub 0, its camera payload 66
-    assert [cfg.findtext(f"w:droneInfo/w:{k}", namespaces=ns) for k in ("droneEnumValue", "droneSubEnumValue")] == ["77", "0"]
+    assert [cfg.findtext(f"w:droneInfo/w:{k}", namespaces=ns) for k in ("droneEnumValue", "droneSubEnumValue")] == [
+        "77",
+        "0",
+    ]
     assert cfg.findtext("w:payloadInfo/w:payloadEnumValue", namespaces=ns) == "66"
     lat, lon, alt = map(float, cfg.findtext("w:takeOffRefPoint", namespaces=ns).split(","))  # lat,lon,alt
     assert (lon, lat) == pytest.approx(plan.home_lonlat, abs=1e-7)
     assert alt == pytest.approx(plan.home_ground_m, abs=0.01) and alt > 50  # the DEM's ground, not 0
     # photos at equal distances, the base, from each segment's start to its end
     pms = root.findall(".//k:Folder/k:Placemark", ns)
-    groups = [g for p in pms for g in p.findall("w:actionGroup", ns)
-              if g.findtext("w:actionTrigger/w:actionTriggerType", namespaces=ns) == "multipleDistance"]
+    groups = [
+        g
+        for p in pms
+        for g in p.findall("w:actionGroup", ns)
+        if g.findtext("w:actionTrigger/w:actionTriggerType", namespaces=ns) == "multipleDistance"
+    ]
     assert len(groups) == len(plan.segments)
     trig = [float(g.findtext("w:actionTrigger/w:actionTriggerParam", namespaces=ns)) for g in groups]
     assert trig == pytest.approx([float(plan.geometry.base_m)] * len(groups), abs=1e-3)
-    spans = [(int(g.findtext("w:actionGroupStartIndex", namespaces=ns)), int(g.findtext("w:actionGroupEndIndex", namespaces=ns)))
-             for g in groups]
+    spans = [
+        (
+            int(g.findtext("w:actionGroupStartIndex", namespaces=ns)),
+            int(g.findtext("w:actionGroupEndIndex", namespaces=ns)),
+        )
+        for g in groups
+    ]
     assert all(a < b for a, b in spans) and all(b1 < a2 for (_, b1), (a2, _) in zip(spans, spans[1:]))
     ids = [int(e.text) for e in root.iter(f"{{{ns['w']}}}actionGroupId")]
     assert ids == list(range(len(ids)))
@@ -283,7 +309,8 @@ def _require(obj: dict, keys: dict, where: str):
     for key, kind in keys.items():
         assert key in obj, f"{where}: the following required keys are missing: {key}"
         assert isinstance(obj[key], kind) and not (kind in (int, float, (int, float)) and isinstance(obj[key], bool)), (
-            f"{where}: {key} has the wrong type")
+            f"{where}: {key} has the wrong type"
+        )
 
 
 NUM = (int, float)
@@ -296,30 +323,82 @@ def qgc_load_survey(item: dict) -> None:
     _require(item, {"version": NUM}, "survey")
     assert 2 <= item["version"] <= 5, f"Survey items do not support version {item['version']}"
     assert item["version"] == 5  # the version QGC writes today
-    _require(item, {"type": str, "complexItemType": str, "entryLocation": NUM, "angle": NUM,
-                    "splitConcavePolygons": bool, "polygon": list, "TransectStyleComplexItem": dict}, "survey")
+    _require(
+        item,
+        {
+            "type": str,
+            "complexItemType": str,
+            "entryLocation": NUM,
+            "angle": NUM,
+            "splitConcavePolygons": bool,
+            "polygon": list,
+            "TransectStyleComplexItem": dict,
+        },
+        "survey",
+    )
     assert item["type"] == "ComplexItem" and item["complexItemType"] == "survey"
     assert len(item["polygon"]) >= 3 and all(len(c) == 2 and -90 <= c[0] <= 90 for c in item["polygon"])
     t = item["TransectStyleComplexItem"]
     assert t.get("version") == 2, "TransectStyleComplexItem version not supported"
-    _require(t, {"version": NUM, "TurnAroundDistance": NUM, "CameraTriggerInTurnAround": bool, "HoverAndCapture": bool,
-                 "Refly90Degrees": bool, "CameraCalc": dict, "VisualTransectPoints": list, "Items": list,
-                 "CameraShots": NUM}, "TransectStyleComplexItem")
+    _require(
+        t,
+        {
+            "version": NUM,
+            "TurnAroundDistance": NUM,
+            "CameraTriggerInTurnAround": bool,
+            "HoverAndCapture": bool,
+            "Refly90Degrees": bool,
+            "CameraCalc": dict,
+            "VisualTransectPoints": list,
+            "Items": list,
+            "CameraShots": NUM,
+        },
+        "TransectStyleComplexItem",
+    )
     for it in t["Items"]:
-        _require(it, {"autoContinue": bool, "command": int, "doJumpId": int, "frame": int, "params": list,
-                      "type": str}, "MissionItem")
+        _require(
+            it,
+            {"autoContinue": bool, "command": int, "doJumpId": int, "frame": int, "params": list, "type": str},
+            "MissionItem",
+        )
         assert it["type"] == "SimpleItem" and len(it["params"]) == 7
     c = t["CameraCalc"]
     assert c.get("version") == 2, "CameraCalc section version not supported"
-    _require(c, {"CameraName": str, "AdjustedFootprintSide": NUM, "AdjustedFootprintFrontal": NUM,
-                 "DistanceToSurface": NUM, "DistanceMode": NUM}, "CameraCalc")
+    _require(
+        c,
+        {
+            "CameraName": str,
+            "AdjustedFootprintSide": NUM,
+            "AdjustedFootprintFrontal": NUM,
+            "DistanceToSurface": NUM,
+            "DistanceMode": NUM,
+        },
+        "CameraCalc",
+    )
     if c["CameraName"] != "Manual (no camera specs)":
-        _require(c, {"ValueSetIsDistance": bool, "ImageDensity": NUM, "FrontalOverlap": NUM, "SideOverlap": NUM,
-                     "SensorWidth": NUM, "SensorHeight": NUM, "ImageWidth": NUM, "ImageHeight": NUM,
-                     "FocalLength": NUM, "Landscape": bool, "FixedOrientation": bool}, "CameraSpec")
+        _require(
+            c,
+            {
+                "ValueSetIsDistance": bool,
+                "ImageDensity": NUM,
+                "FrontalOverlap": NUM,
+                "SideOverlap": NUM,
+                "SensorWidth": NUM,
+                "SensorHeight": NUM,
+                "ImageWidth": NUM,
+                "ImageHeight": NUM,
+                "FocalLength": NUM,
+                "Landscape": bool,
+                "FixedOrientation": bool,
+            },
+            "CameraSpec",
+        )
     if c["DistanceMode"] == 3:  # calculated above terrain
-        _require(t, {"TerrainAdjustTolerance": NUM, "TerrainAdjustMaxClimbRate": NUM,
-                     "TerrainAdjustMaxDescentRate": NUM}, "terrain")
+        _require(
+            t,
+            {"TerrainAdjustTolerance": NUM, "TerrainAdjustMaxClimbRate": NUM, "TerrainAdjustMaxDescentRate": NUM},
+            "terrain",
+        )
 
 
 def _plan_file(plan, tmp_path, **kw):
@@ -340,7 +419,8 @@ def test_qgc_survey_item_loads_by_qgcs_rules(cases, case, tmp_path):
         inner = survey["TransectStyleComplexItem"]["Items"]
         # the jump ids run on through the survey's items to the return
         assert [i["doJumpId"] for i in items[:2]] + [i["doJumpId"] for i in inner] + [items[3]["doJumpId"]] == list(
-            range(1, len(inner) + 4))
+            range(1, len(inner) + 4)
+        )
         calc = survey["TransectStyleComplexItem"]["CameraCalc"]
         assert calc["AdjustedFootprintFrontal"] == pytest.approx(float(plan.geometry.base_m), abs=1e-3)
         assert calc["AdjustedFootprintSide"] == pytest.approx(float(plan.geometry.line_spacing_m), abs=1e-3)
@@ -374,14 +454,31 @@ def test_qgc_firmware_frames_and_home_altitude(cases, tmp_path):
 
 
 def test_cli_mission_options(tmp_path):
-    base = [sys.executable, "-m", "flightplan_gis.cli", "plan", str(SAMPLES / "hill_site.geojson"), "--camera",
-            "DJI Mavic 3 Enterprise", "--height", "60", "--out", str(tmp_path / "o")]
-    r = subprocess.run(base + ["--dem", str(SAMPLES / "hill_dem.tif"), "--home-alt", "100", "--format", "qgc"],
-                       capture_output=True, text=True)
+    base = [
+        sys.executable,
+        "-m",
+        "flightplan_gis.cli",
+        "plan",
+        str(SAMPLES / "hill_site.geojson"),
+        "--camera",
+        "DJI Mavic 3 Enterprise",
+        "--height",
+        "60",
+        "--out",
+        str(tmp_path / "o"),
+    ]
+    r = subprocess.run(
+        base + ["--dem", str(SAMPLES / "hill_dem.tif"), "--home-alt", "100", "--format", "qgc"],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and "--home-alt is for plans without --dem" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "o").exists()
-    r = subprocess.run(base + ["--format", "qgc,wpml", "--qgc-survey", "--firmware", "ardupilot", "--home-alt", "88"],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        base + ["--format", "qgc,wpml", "--qgc-survey", "--firmware", "ardupilot", "--home-alt", "88"],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     doc = json.loads((tmp_path / "o" / "hill_site.plan").read_text())
     assert doc["mission"]["firmwareType"] == 3 and doc["mission"]["plannedHomePosition"][2] == 88
@@ -389,16 +486,52 @@ def test_cli_mission_options(tmp_path):
 
 
 def test_format_all_leaves_out_wpml_for_a_camera_dji_pilot_does_not_fly(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "flightplan_gis.cli", "plan", str(SAMPLES / "football_field.kml"),
-                        "--camera", "Canon EOS 6D", "--focal", "24", "--height", "30", "--out", str(tmp_path),
-                        "--format", "all"], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "flightplan_gis.cli",
+            "plan",
+            str(SAMPLES / "football_field.kml"),
+            "--camera",
+            "Canon EOS 6D",
+            "--focal",
+            "24",
+            "--height",
+            "30",
+            "--out",
+            str(tmp_path),
+            "--format",
+            "all",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in tmp_path.iterdir())
     assert "football_field.plan" in names and not any(n.endswith("_wpml.kmz") for n in names)
     assert "note: no DJI WPML mission written" in r.stderr and "Canon EOS 6D" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "flightplan_gis.cli", "plan", str(SAMPLES / "football_field.kml"),
-                        "--camera", "Canon EOS 6D", "--focal", "24", "--height", "30", "--out", str(tmp_path / "w"),
-                        "--format", "wpml"], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "flightplan_gis.cli",
+            "plan",
+            str(SAMPLES / "football_field.kml"),
+            "--camera",
+            "Canon EOS 6D",
+            "--focal",
+            "24",
+            "--height",
+            "30",
+            "--out",
+            str(tmp_path / "w"),
+            "--format",
+            "wpml",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "w").exists()
 
 

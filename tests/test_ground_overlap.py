@@ -30,8 +30,17 @@ def surface(path, fn):
     x0, y0 = ORIGIN[0] - 1000, ORIGIN[1] + 1000
     gx, gy = np.meshgrid(x0 + (np.arange(n) + 0.5) * res, y0 - (np.arange(n) + 0.5) * res)
     z = fn(gx - ORIGIN[0], gy - ORIGIN[1]).astype("float32")
-    with rasterio.open(path, "w", driver="GTiff", width=n, height=n, count=1, dtype="float32",
-                       transform=from_origin(x0, y0, res, res), crs=f"EPSG:{EPSG}") as dst:
+    with rasterio.open(
+        path,
+        "w",
+        driver="GTiff",
+        width=n,
+        height=n,
+        count=1,
+        dtype="float32",
+        transform=from_origin(x0, y0, res, res),
+        crs=f"EPSG:{EPSG}",
+    ) as dst:
         dst.write(z, 1)
     return path
 
@@ -39,7 +48,7 @@ def surface(path, fn):
 SURFACES = {
     "flat": lambda x, y: np.full_like(x, 300.0),
     "tilted": lambda x, y: 300.0 + 0.10 * x + 0.05 * y,  # a 10 % plane rising east (and 5 % north)
-    "valley": lambda x, y: 300.0 + 40.0 * (1 - np.exp(-(x / 120.0) ** 2)) + 0.03 * y,  # across the strips
+    "valley": lambda x, y: 300.0 + 40.0 * (1 - np.exp(-((x / 120.0) ** 2))) + 0.03 * y,  # across the strips
 }
 
 

@@ -18,8 +18,11 @@ def inputs(db):
 
 def test_progress_reports_every_stage_in_order(inputs):
     seen = []
-    plan = plan_survey(*inputs, PlanSettings(height_m=40, long_side="along"),
-                       progress=lambda stage, done, total: seen.append((stage, done, total)))
+    plan = plan_survey(
+        *inputs,
+        PlanSettings(height_m=40, long_side="along"),
+        progress=lambda stage, done, total: seen.append((stage, done, total)),
+    )
     stages = [s for s, _, _ in seen]
     assert stages[0] == "azimuth search"
     first = [stages.index(s) for s in STAGES]
@@ -52,8 +55,9 @@ def test_a_cancelled_write_leaves_no_file(inputs, tmp_path):
         written.append(stage)
 
     with pytest.raises(Cancelled):
-        write_outputs(plan, tmp_path, ["kml", "gpkg", "csv", "qgc"], progress=progress,
-                      cancelled=lambda: len(written) >= 2)  # after two files were written to their temporaries
+        write_outputs(
+            plan, tmp_path, ["kml", "gpkg", "csv", "qgc"], progress=progress, cancelled=lambda: len(written) >= 2
+        )  # after two files were written to their temporaries
     assert written[:2] == ["writing paddock_with_dam.kml", "writing paddock_with_dam.gpkg"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.txt"]
     files = write_outputs(plan, tmp_path, ["kml", "csv"], progress=progress, cancelled=lambda: False)

@@ -5,7 +5,8 @@ areas on the ellipsoid, coverage counted from footprints)."""
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from pyproj import Geod, Transformer
 from shapely.geometry import MultiPolygon, Polygon
 
@@ -53,8 +54,11 @@ def test_repair_keeps_a_hole_on_the_shell_edge():
     assert not a.wgs84.buffer(-1e-7).intersects(notch.buffer(-1e-7))
 
 
-@pytest.mark.parametrize("hole", [square(-0.005, -0.005, 0.03), square(0.02, 0.02, 0.002)],
-                         ids=["hole bigger than the shell", "hole outside"])
+@pytest.mark.parametrize(
+    "hole",
+    [square(-0.005, -0.005, 0.03), square(0.02, 0.02, 0.002)],
+    ids=["hole bigger than the shell", "hole outside"],
+)
 def test_repair_refuses_a_hole_outside_its_ring(hole):
     shell = square(0, 0, 0.01)
     with pytest.raises(AreaError, match="reaches outside its polygon's outer ring"):
@@ -80,7 +84,7 @@ def test_station_heading_is_the_geodesic_bearing(lon0, lon1, lat):
     area = SurveyArea.from_geometry(band, utm_epsg=32631 if lon1 <= 6.0 else None)
     p = plan_survey(area, imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90.0))
     st_ = p.stations
-    same = (st_.segment[1:] == st_.segment[:-1])
+    same = st_.segment[1:] == st_.segment[:-1]
     fwd, _, _ = GEOD.inv(st_.lon[:-1][same], st_.lat[:-1][same], st_.lon[1:][same], st_.lat[1:][same])
     off = (st_.heading_deg[:-1][same] - np.asarray(fwd) + 180.0) % 360.0 - 180.0
     assert np.abs(off).max() < 0.01
@@ -89,8 +93,10 @@ def test_station_heading_is_the_geodesic_bearing(lon0, lon1, lat):
 # --- case 7: the UTM zone exceptions ----------------------------------------------------------
 
 
-@pytest.mark.parametrize("lat,lon,epsg", [(60.0, 5.0, 32632), (78.0, 7.5, 32631), (83.9, 10.05, 32633),
-                                          (45.0, 5.0, 32631), (-33.0, 151.0, 32756)])
+@pytest.mark.parametrize(
+    "lat,lon,epsg",
+    [(60.0, 5.0, 32632), (78.0, 7.5, 32631), (83.9, 10.05, 32633), (45.0, 5.0, 32631), (-33.0, 151.0, 32756)],
+)
 def test_utm_zone_exceptions(lat, lon, epsg):
     """32V over south-western Norway and the Svalbard X zones (the UTM grid's exceptions)."""
     a = SurveyArea.from_geometry(square(lon, lat, 0.001))
@@ -128,8 +134,14 @@ def test_long_edges_across_a_zone_edge_are_covered(tmp_path):
 
 def test_antimeridian_corners_in_order():
     a = SurveyArea.from_corners("-16.49,179.99;-16.49,-179.99;-16.5,-179.99;-16.5,179.99")
-    assert a.area_m2 == pytest.approx(abs(GEOD.geometry_area_perimeter(
-        Polygon([(179.99, -16.49), (180.01, -16.49), (180.01, -16.5), (179.99, -16.5)]))[0]), rel=0.003)
+    assert a.area_m2 == pytest.approx(
+        abs(
+            GEOD.geometry_area_perimeter(
+                Polygon([(179.99, -16.49), (180.01, -16.49), (180.01, -16.5), (179.99, -16.5)])
+            )[0]
+        ),
+        rel=0.003,
+    )
 
 
 # --- no-fly zones: the plan loses no more than the zones take --------------------------------
@@ -155,21 +167,22 @@ def test_no_fly_zones_take_only_their_share(geom, nx, ny, r):
     assert p.images >= free.images * (1 - lost) - 2 * p.strips
     away = area.utm.difference(nf.buffer(reach))
     if away.area > 0.05 * area.utm.area:
-        share, _ = promise_share(away, p.footprints(), p.stations.strip, p.stations.pass_no, 0.8, 0.6,
-                                 points=10_000)
+        share, _ = promise_share(away, p.footprints(), p.stations.strip, p.stations.pass_no, 0.8, 0.6, points=10_000)
         assert share == 1.0
 
 
 def test_speed_too_low_for_the_trigger_is_refused():
     with pytest.raises(InputError, match="slower than the 0.5 m/s"):
-        plan_survey(area_from_metres(rotated_rect(300, 200, 0)), imaging_setup(epoch_s=100.0),
-                    PlanSettings(height_m=25))
+        plan_survey(
+            area_from_metres(rotated_rect(300, 200, 0)), imaging_setup(epoch_s=100.0), PlanSettings(height_m=25)
+        )
 
 
 def test_station_count_is_guarded_before_layout():
     with pytest.raises(InputError, match="would take about"):
-        plan_survey(area_from_metres(rotated_rect(20_000, 20_000, 0)), imaging_setup(epoch_s=0.5),
-                    PlanSettings(height_m=2))
+        plan_survey(
+            area_from_metres(rotated_rect(20_000, 20_000, 0)), imaging_setup(epoch_s=0.5), PlanSettings(height_m=2)
+        )
 
 
 def test_no_fly_zone_outside_the_area_changes_nothing():

@@ -42,8 +42,9 @@ def test_the_planners_own_geopackage_is_an_area(tmp_path, capsys):
 def _dem(path, width, height, transform, crs="EPSG:4326", value=100.0):
     import rasterio
 
-    with rasterio.open(path, "w", driver="GTiff", width=width, height=height, count=1, dtype="float32", crs=crs,
-                       transform=transform) as d:
+    with rasterio.open(
+        path, "w", driver="GTiff", width=width, height=height, count=1, dtype="float32", crs=crs, transform=transform
+    ) as d:
         d.write(np.full((1, height, width), value, "float32"))
 
 
@@ -72,11 +73,26 @@ def test_multipolygon_area_over_a_dem(tmp_path, capsys):
     d = 0.0008
 
     def sq(dx):
-        return [[[151.541 + dx, -32.893], [151.541 + dx + d, -32.893], [151.541 + dx + d, -32.893 + d],
-                 [151.541 + dx, -32.893 + d], [151.541 + dx, -32.893]]]
+        return [
+            [
+                [151.541 + dx, -32.893],
+                [151.541 + dx + d, -32.893],
+                [151.541 + dx + d, -32.893 + d],
+                [151.541 + dx, -32.893 + d],
+                [151.541 + dx, -32.893],
+            ]
+        ]
 
-    fc = {"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {"name": "two"}, "geometry": {
-        "type": "MultiPolygon", "coordinates": [sq(0.0), sq(0.006)]}}]}
+    fc = {
+        "type": "FeatureCollection",
+        "features": [
+            {
+                "type": "Feature",
+                "properties": {"name": "two"},
+                "geometry": {"type": "MultiPolygon", "coordinates": [sq(0.0), sq(0.006)]},
+            }
+        ],
+    }
     (tmp_path / "two.geojson").write_text(json.dumps(fc))
     for mode in ("strip", "follow"):
         assert main(*PLAN, tmp_path / "two.geojson", "--dem", SAMPLES / "hill_dem.tif", "--terrain", mode) == 0
@@ -98,37 +114,100 @@ def test_disk_full_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys)
 def test_camera_name_with_markup_and_dollars(tmp_path, capsys):
     """A '$' reached matplotlib's mathtext; a '<script>' reached the KML balloon as markup."""
     cams = tmp_path / "cams.toml"
-    cams.write_text('[[camera]]\nname = "Cam $x^2$ <script>alert(1)</script>"\nsensor_width_mm = 13.2\n'
-                    'sensor_height_mm = 8.8\nimage_width_px = 5472\nimage_height_px = 3648\nfocal_mm = [8.8]\n'
-                    'source = "test"\n')
+    cams.write_text(
+        '[[camera]]\nname = "Cam $x^2$ <script>alert(1)</script>"\nsensor_width_mm = 13.2\n'
+        "sensor_height_mm = 8.8\nimage_width_px = 5472\nimage_height_px = 3648\nfocal_mm = [8.8]\n"
+        'source = "test"\n'
+    )
     name = "Cam $x^2$ <script>alert(1)</script>"
-    assert main("--cameras", cams, "report", SAMPLES / "football_field.kml", "--camera", name, "--height", 30,
-                "--out", tmp_path / "r") == 0
-    assert main("--cameras", cams, "plan", SAMPLES / "football_field.kml", "--camera", name, "--height", 30,
-                "--out", tmp_path / "k", "--format", "kml") == 0
+    assert (
+        main(
+            "--cameras",
+            cams,
+            "report",
+            SAMPLES / "football_field.kml",
+            "--camera",
+            name,
+            "--height",
+            30,
+            "--out",
+            tmp_path / "r",
+        )
+        == 0
+    )
+    assert (
+        main(
+            "--cameras",
+            cams,
+            "plan",
+            SAMPLES / "football_field.kml",
+            "--camera",
+            name,
+            "--height",
+            30,
+            "--out",
+            tmp_path / "k",
+            "--format",
+            "kml",
+        )
+        == 0
+    )
     text = (tmp_path / "k" / "football_field.kml").read_text()
     assert "<script>" not in text and "&lt;script&gt;" in text
     assert "<script>" not in (tmp_path / "r" / "football_field_report.html").read_text()
 
 
-@pytest.mark.parametrize("args,needle", [
-    (["georef", "--height", "50", "--speed", "1e308", "--gnss-h", "0.02", "--gnss-v", "0.03"], "speed"),
-    (["options", "--size", "100x60", "--camera", "Canon EOS 6D", "--focal", "24", "--min-height", "1e308",
-      "--step", "1e308"], "height"),
-    (["compare", str(SAMPLES / "football_field.kml"), "--setup", "Canon EOS 6D@24", "--height", "20",
-      "--max-area-km2", "nan"], "finite"),
-    (PLAN + [str(SAMPLES / "football_field.kml"), "--out", ""], "--out needs a folder"),
-])
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["georef", "--height", "50", "--speed", "1e308", "--gnss-h", "0.02", "--gnss-v", "0.03"], "speed"),
+        (
+            [
+                "options",
+                "--size",
+                "100x60",
+                "--camera",
+                "Canon EOS 6D",
+                "--focal",
+                "24",
+                "--min-height",
+                "1e308",
+                "--step",
+                "1e308",
+            ],
+            "height",
+        ),
+        (
+            [
+                "compare",
+                str(SAMPLES / "football_field.kml"),
+                "--setup",
+                "Canon EOS 6D@24",
+                "--height",
+                "20",
+                "--max-area-km2",
+                "nan",
+            ],
+            "finite",
+        ),
+        (PLAN + [str(SAMPLES / "football_field.kml"), "--out", ""], "--out needs a folder"),
+    ],
+)
 def test_absurd_arguments_are_one_line(args, needle, tmp_path):
     check(run(*args), needle, tmp_path / "none")
 
 
 def test_camera_file_with_infinite_sensor(tmp_path):
     cams = tmp_path / "cams.toml"
-    cams.write_text('[[camera]]\nname = "Inf"\nsensor_width_mm = inf\nsensor_height_mm = 8.8\n'
-                    'image_width_px = 5472\nimage_height_px = 3648\nfocal_mm = [8.8]\nsource = "test"\n')
-    check(run("--cameras", cams, "plan", SAMPLES / "football_field.kml", "--camera", "Inf", "--height", "30"),
-          "sensor_width_mm", tmp_path / "none")
+    cams.write_text(
+        '[[camera]]\nname = "Inf"\nsensor_width_mm = inf\nsensor_height_mm = 8.8\n'
+        'image_width_px = 5472\nimage_height_px = 3648\nfocal_mm = [8.8]\nsource = "test"\n'
+    )
+    check(
+        run("--cameras", cams, "plan", SAMPLES / "football_field.kml", "--camera", "Inf", "--height", "30"),
+        "sensor_width_mm",
+        tmp_path / "none",
+    )
 
 
 # --- case 11: a failed run changes nothing ----------------------------------------------------
@@ -170,8 +249,20 @@ def test_a_failed_rename_puts_the_old_files_back(tmp_path, monkeypatch, capsys):
 
 def test_stale_flight_files_are_removed(tmp_path, capsys):
     out = tmp_path / "out"
-    args = ["plan", "--camera", "DJI Phantom 4 RTK", "--gsd", "2", "--epoch", "2.5", str(SAMPLES / "paddock_with_dam.kml"),
-            "--out", str(out), "--format", "qgc,wpl"]
+    args = [
+        "plan",
+        "--camera",
+        "DJI Phantom 4 RTK",
+        "--gsd",
+        "2",
+        "--epoch",
+        "2.5",
+        str(SAMPLES / "paddock_with_dam.kml"),
+        "--out",
+        str(out),
+        "--format",
+        "qgc,wpl",
+    ]
     assert main(*args, "--endurance-min", 8) == 0
     assert (out / "paddock_with_dam_f2.plan").exists()
     assert main(*args) == 0
@@ -211,11 +302,17 @@ def test_long_feature_names_fit_in_a_file_name(tmp_path, capsys):
 
 def test_kml_with_a_one_point_track(tmp_path, capsys):
     kml = (SAMPLES / "football_field.kml").read_text()
-    kml = kml.replace("</Document>", '<Placemark><name>track</name><gx:Track><when>2020-01-01T00:00:00Z</when>'
-                      '<gx:coord>151.7037 -32.8938 10</gx:coord></gx:Track></Placemark></Document>')
+    kml = kml.replace(
+        "</Document>",
+        "<Placemark><name>track</name><gx:Track><when>2020-01-01T00:00:00Z</when>"
+        "<gx:coord>151.7037 -32.8938 10</gx:coord></gx:Track></Placemark></Document>",
+    )
     if "xmlns:gx" not in kml:
-        kml = kml.replace('xmlns="http://www.opengis.net/kml/2.2"',
-                          'xmlns="http://www.opengis.net/kml/2.2" xmlns:gx="http://www.google.com/kml/ext/2.2"', 1)
+        kml = kml.replace(
+            'xmlns="http://www.opengis.net/kml/2.2"',
+            'xmlns="http://www.opengis.net/kml/2.2" xmlns:gx="http://www.google.com/kml/ext/2.2"',
+            1,
+        )
     (tmp_path / "track.kml").write_text(kml)
     assert main(*PLAN, tmp_path / "track.kml", "--json") == 0
     assert json.loads(capsys.readouterr().out)["area_m2"] == pytest.approx(6000, rel=0.01)
@@ -223,8 +320,22 @@ def test_kml_with_a_one_point_track(tmp_path, capsys):
 
 def test_wgs84_geopackage_across_the_antimeridian(tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(*PLAN, "--height", 60, "--corners", "-16.49,179.99;-16.49,-179.99;-16.5,-179.99;-16.5,179.99",
-                "--out", out, "--format", "gpkg", "--crs", "wgs84") == 0
+    assert (
+        main(
+            *PLAN,
+            "--height",
+            60,
+            "--corners",
+            "-16.49,179.99;-16.49,-179.99;-16.5,-179.99;-16.5,179.99",
+            "--out",
+            out,
+            "--format",
+            "gpkg",
+            "--crs",
+            "wgs84",
+        )
+        == 0
+    )
     for layer in ("footprints", "survey_area", "flight_lines"):
         df = pyogrio.read_dataframe(out / "corners.gpkg", layer=layer)
         widest = max(p.bounds[2] - p.bounds[0] for g in df.geometry for p in shapely.get_parts(g))
@@ -232,7 +343,21 @@ def test_wgs84_geopackage_across_the_antimeridian(tmp_path, capsys):
 
 
 def test_unclosed_ring_is_one_line(tmp_path):
-    (tmp_path / "open.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [{
-        "type": "Feature", "properties": {}, "geometry": {"type": "Polygon", "coordinates": [
-            [[151.7, -32.9], [151.701, -32.9], [151.701, -32.899]]]}}]}))
+    (tmp_path / "open.geojson").write_text(
+        json.dumps(
+            {
+                "type": "FeatureCollection",
+                "features": [
+                    {
+                        "type": "Feature",
+                        "properties": {},
+                        "geometry": {
+                            "type": "Polygon",
+                            "coordinates": [[[151.7, -32.9], [151.701, -32.9], [151.701, -32.899]]],
+                        },
+                    }
+                ],
+            }
+        )
+    )
     check(run(*PLAN, tmp_path / "open.geojson"), "closed", tmp_path / "none")

@@ -87,8 +87,15 @@ def sawtooth_rectangle():
     return Polygon(bottom + top)
 
 
-@pytest.mark.parametrize("geom", [sawtooth_rectangle(), CONVEX["parallelogram"], CONVEX["triangle"],
-                                  Polygon([(0, 0), (500, 0), (500, 150), (150, 150), (150, 400), (0, 400)])])
+@pytest.mark.parametrize(
+    "geom",
+    [
+        sawtooth_rectangle(),
+        CONVEX["parallelogram"],
+        CONVEX["triangle"],
+        Polygon([(0, 0), (500, 0), (500, 150), (150, 150), (150, 400), (0, 400)]),
+    ],
+)
 def test_best_azimuth_never_worse_than_longest_edge(geom):
     best = plan(geom)
     edge = time_at(geom, lay.longest_edge_azimuth(area_from_metres(geom).utm))
@@ -183,7 +190,9 @@ def test_turnaround_lengthens_each_strip_by_twice_the_run():
     assert b.path_length_m > a.path_length_m + 2 * 30.0 * len(a.segments) * 0.9
     s = b.segments[0]
     k = b.area.scale_factor  # 30 ground metres on the grid
-    assert math.dist(s.lead_in, s.start) == pytest.approx(30.0 * k) and math.dist(s.end, s.lead_out) == pytest.approx(30.0 * k)
+    assert math.dist(s.lead_in, s.start) == pytest.approx(30.0 * k) and math.dist(s.end, s.lead_out) == pytest.approx(
+        30.0 * k
+    )
 
 
 def _greedy_reference(segments, start):
@@ -203,7 +212,7 @@ def _greedy_reference(segments, start):
                     if best is None or (d, c, from_end, rev) < best:
                         best = (d, c, from_end, rev)
         _, c, from_end, rev = best
-        for i in (cells[c][::-1] if from_end else cells[c]):
+        for i in cells[c][::-1] if from_end else cells[c]:
             order.append((i, rev))
             s = segments[i]
             pos = (s.u0 if rev else s.u1, s.v)

@@ -68,9 +68,22 @@ def test_options_table_heights_and_columns(db):
     """Appendix A: eight heights from the minimum in 5 m steps."""
     t = flight_options(setup(db, "Canon EOS 6D", 24), 100, 60, 20)
     assert [r["height_m"] for r in t.rows] == [20, 25, 30, 35, 40, 45, 50, 55]
-    keys = {"height_m", "gsd_mm", "footprint_along_m", "footprint_across_m", "base_m", "line_spacing_m",
-            "images_per_strip", "strips", "images_thesis", "sigma_xy_mm", "sigma_z_mm", "max_speed_ms",
-            "shutter_s", "flight_time_min"}
+    keys = {
+        "height_m",
+        "gsd_mm",
+        "footprint_along_m",
+        "footprint_across_m",
+        "base_m",
+        "line_spacing_m",
+        "images_per_strip",
+        "strips",
+        "images_thesis",
+        "sigma_xy_mm",
+        "sigma_z_mm",
+        "max_speed_ms",
+        "shutter_s",
+        "flight_time_min",
+    }
     assert keys <= set(t.rows[0])
     # eq. 14: speed = base / epoch; time = strips * Dx / speed
     r = t.rows[0]
@@ -94,7 +107,8 @@ def test_inverses_round_trip(db):
     assert np.allclose(pg.height_for_gsd(g.gsd_m, cam.sensor_width_mm, cam.image_width_px, 35), h)
     assert np.allclose(pg.height_for_sigma_xy(g.sigma_xy_m, cam.sensor_width_mm, cam.image_width_px, 35), h)
     assert np.allclose(
-        pg.height_for_sigma_z(g.sigma_z_m, cam.sensor_width_mm, cam.sensor_height_mm, cam.image_width_px, 0.8), h)
+        pg.height_for_sigma_z(g.sigma_z_m, cam.sensor_width_mm, cam.sensor_height_mm, cam.image_width_px, 0.8), h
+    )
 
 
 def test_all_rays_height_accuracy():

@@ -22,8 +22,7 @@ def _xmp(fields: dict, as_elements: bool) -> bytes:
     else:
         attrs = " ".join(f'drone-dji:{k}="{v}"' for k, v in fields.items())
         desc = f'<rdf:Description xmlns:drone-dji="{DJI}" {attrs}/>'
-    return (f'<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="{RDF}">{desc}</rdf:RDF>'
-            "</x:xmpmeta>").encode()
+    return (f'<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="{RDF}">{desc}</rdf:RDF></x:xmpmeta>').encode()
 
 
 def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="2026:12:14 10:00:01", model="M3E"):
@@ -39,7 +38,14 @@ def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="202
         return (float(d), float(m), (v - d - m / 60) * 3600)
 
     if gps:
-        exif[0x8825] = {1: "S" if lat < 0 else "N", 2: dms(lat), 3: "W" if lon < 0 else "E", 4: dms(lon), 5: 0, 6: 155.5}
+        exif[0x8825] = {
+            1: "S" if lat < 0 else "N",
+            2: dms(lat),
+            3: "W" if lon < 0 else "E",
+            4: dms(lon),
+            5: 0,
+            6: 155.5,
+        }
     exif[0x8769] = {0x829A: exposure, 0x920A: 12.29, 0x9003: when}
     im.save(path, exif=exif)
     if xmp is not None:
@@ -50,7 +56,8 @@ def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="202
 def add_xmp(path, xmp: bytes) -> None:
     """The XMP packet in an APP1 segment after the JPEG's SOI, as cameras write it (by hand:
     Pillow writes XMP only from version 11, and QGIS's Python has 9.4)."""
-    data = open(path, "rb").read()
+    with open(path, "rb") as fh:
+        data = fh.read()
     seg = b"http://ns.adobe.com/xap/1.0/\x00" + xmp
     with open(path, "wb") as fh:
         fh.write(data[:2] + b"\xff\xe1" + (len(seg) + 2).to_bytes(2, "big") + seg + data[2:])
@@ -58,8 +65,14 @@ def add_xmp(path, xmp: bytes) -> None:
 
 @pytest.mark.parametrize("as_elements", [False, True])
 def test_exif_and_dji_xmp_in_both_forms(tmp_path, as_elements):
-    fields = {"RelativeAltitude": "+60.20", "AbsoluteAltitude": "+175.70", "GimbalPitchDegree": "-70.5",
-              "GimbalRollDegree": "+1.5", "GimbalYawDegree": "-123.4", "FlightYawDegree": "-120.0"}
+    fields = {
+        "RelativeAltitude": "+60.20",
+        "AbsoluteAltitude": "+175.70",
+        "GimbalPitchDegree": "-70.5",
+        "GimbalRollDegree": "+1.5",
+        "GimbalYawDegree": "-123.4",
+        "FlightYawDegree": "-120.0",
+    }
     p = read_photo(write_photo(tmp_path / "p.jpg", -32.7382, 151.5571, _xmp(fields, as_elements)))
     assert (p.lat, p.lon) == pytest.approx((-32.7382, 151.5571), abs=1e-9)
     assert (p.rel_alt_m, p.abs_alt_m, p.gps_alt_m) == (60.2, 175.7, 155.5)

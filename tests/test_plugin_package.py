@@ -38,3 +38,27 @@ def test_plugin_zip_passes_the_repository_checks(tmp_path):
         assert "example.invalid" not in z.read("flightplan_qgis/metadata.txt").decode()  # no placeholder URLs
         assert "category" not in general  # "Analysis" is no category QGIS knows; Processing places the plugin
         assert b"MIT License" in z.read("flightplan_qgis/LICENSE")
+
+
+def test_one_version_stated_once(tmp_path):
+    """flightplan_gis.__version__ is the version: the wheel's (dynamic), the plugin ZIP's
+    metadata (stamped at build) and the CHANGELOG's newest release heading."""
+    import re
+
+    import flightplan_gis
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from build_plugin import build
+
+    v = flightplan_gis.__version__
+    with zipfile.ZipFile(build(tmp_path / "p.zip")) as z:
+        meta = configparser.ConfigParser()
+        meta.read_string(z.read("flightplan_qgis/metadata.txt").decode())
+    assert meta["general"]["version"] == v
+    assert "version=dev" in (ROOT / "plugin" / "flightplan_qgis" / "metadata.txt").read_text()
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert "version" in project["dynamic"] and "version" not in project
+    releases = re.findall(r"^## (\d+\.\d+\.\d+) — (\d{4}-\d{2}-\d{2})$", (ROOT / "CHANGELOG.md").read_text(), re.M)
+    assert releases and releases[0][0] == v

@@ -30,8 +30,9 @@ def written_promise(plan, tmp_path, points=40_000):
     write_outputs(plan, tmp_path, ["gpkg"])
     gpkg = tmp_path / f"{plan.area.name}.gpkg"
     fp = pyogrio.read_dataframe(gpkg, layer="footprints")
-    return promise_share(plan.area.utm, fp.geometry.values, fp["strip"], fp["pass"], plan.setup.forward,
-                         plan.setup.side, points=points)
+    return promise_share(
+        plan.area.utm, fp.geometry.values, fp["strip"], fp["pass"], plan.setup.forward, plan.setup.side, points=points
+    )
 
 
 def test_needed_views_are_floor_of_the_overlap():
@@ -49,12 +50,14 @@ def _fewest_on_a_lattice(length, footprint, spacing, views, step=0.25, phases=64
     pts = np.arange(0.0, length + step / 2, step)
     best = None
     for ph in np.arange(phases) * spacing / phases:
-        lattice = ph + spacing * np.arange(-int(footprint / spacing) - 3, int(length / spacing) + int(footprint / spacing) + 4)
+        lattice = ph + spacing * np.arange(
+            -int(footprint / spacing) - 3, int(length / spacing) + int(footprint / spacing) + 4
+        )
         seen = np.abs(pts[:, None] - lattice[None, :]) <= footprint / 2
         lo, hi = 0, len(lattice) - 1
         while lo < hi and (seen[:, lo + 1 : hi + 1].sum(axis=1) >= views).all():
             lo += 1
-        while hi > lo and (seen[:, lo : hi].sum(axis=1) >= views).all():
+        while hi > lo and (seen[:, lo:hi].sum(axis=1) >= views).all():
             hi -= 1
         n = hi - lo + 1
         best = n if best is None else min(best, n)
@@ -89,8 +92,11 @@ def test_rectangle_1000_by_100_four_strips_at_the_bound(deg, p4rtk, tmp_path):
 def test_outer_strips_sit_inside_the_edges_by_the_slack():
     """With 60 % side overlap an edge point needs 2 strips within half a footprint: the
     outer strip may lie W/2 - spacing inside the edge (test camera: 12.5 - 10 = 2.5 m)."""
-    p = plan_survey(area_from_metres(rotated_rect(400, 93, 0)), imaging_setup(),
-                    PlanSettings(height_m=25, azimuth_deg=None, long_side="along"))
+    p = plan_survey(
+        area_from_metres(rotated_rect(400, 93, 0)),
+        imaging_setup(),
+        PlanSettings(height_m=25, azimuth_deg=None, long_side="along"),
+    )
     g = p.geometry
     w, s = float(g.footprint_across_m), float(g.line_spacing_m)
     y = p.stations.y - 5_000_000.0  # strips run east-west (the edges, straight in lon/lat, bow by < 1 cm)
@@ -105,9 +111,14 @@ def test_the_measure_counts_strips_not_images():
     figure agrees with the independent count."""
     p = plan_survey(area_from_metres(rotated_rect(300, 200, 0)), imaging_setup(), PlanSettings(height_m=25))
     keep = p.stations.strip % 2 == 1
-    st = dataclasses.replace(p.stations, **{f.name: getattr(p.stations, f.name)[keep]
-                                            for f in dataclasses.fields(p.stations)
-                                            if getattr(p.stations, f.name) is not None})
+    st = dataclasses.replace(
+        p.stations,
+        **{
+            f.name: getattr(p.stations, f.name)[keep]
+            for f in dataclasses.fields(p.stations)
+            if getattr(p.stations, f.name) is not None
+        },
+    )
     thin = dataclasses.replace(p, stations=st)
     cov, gaps = coverage(thin, p.grid_azimuth_deg, promise_of(p.setup, p.geometry, p.area.scale_factor))
     assert cov.seen_2 == 1.0

@@ -4,7 +4,8 @@ import math
 
 import numpy as np
 import shapely
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from shapely.geometry import Polygon
 
 from flightplan_gis.errors import FlightPlanError
@@ -31,11 +32,13 @@ def areas(draw):
     return poly
 
 
-SETTINGS = st.fixed_dictionaries({
-    "height_m": st.floats(20, 80),
-    "azimuth_deg": st.one_of(st.none(), st.floats(0, 180)),
-    "crosshatch": st.booleans(),
-})
+SETTINGS = st.fixed_dictionaries(
+    {
+        "height_m": st.floats(20, 80),
+        "azimuth_deg": st.one_of(st.none(), st.floats(0, 180)),
+        "crosshatch": st.booleans(),
+    }
+)
 
 
 @given(areas(), SETTINGS, st.floats(0.6, 0.9), st.floats(0.2, 0.8), st.sampled_from(["along", "across", "auto"]))
@@ -60,8 +63,7 @@ def test_random_areas_keep_the_promise_from_the_written_footprints(geom, kw, for
         write_outputs(p, d, ["gpkg"])
         fp = pyogrio.read_dataframe(Path(d) / "test.gpkg", layer="footprints")
         layers = [name for name, _ in pyogrio.list_layers(Path(d) / "test.gpkg")]
-    share, missed = promise_share(p.area.utm, fp.geometry.values, fp["strip"], fp["pass"], forward, side,
-                                  points=20_000)
+    share, missed = promise_share(p.area.utm, fp.geometry.values, fp["strip"], fp["pass"], forward, side, points=20_000)
     assert share == 1.0, f"{len(missed)} points miss the promise, e.g. {missed[:3].tolist()}"
     assert p.coverage.promised == 1.0 and "promise_gaps" not in layers
     assert p.images >= p.images_lower_bound
@@ -73,8 +75,12 @@ def test_random_areas_keep_the_promise_from_the_written_footprints(geom, kw, for
     along = max(nf * float(g.base_m) - 0.5 * float(g.footprint_along_m), 0.5 * nf * float(g.base_m))
     grown = p.area.utm.buffer(math.hypot(max(along, 0.0), 0.5 * float(g.footprint_across_m)) + 0.05)
     assert shapely.contains_xy(grown, p.stations.x, p.stations.y).all()
-    assert p.images == len(np.unique(np.column_stack([p.stations.x.round(3), p.stations.y.round(3),
-                                                      p.stations.heading_deg.round(0) % 180]), axis=0))
+    assert p.images == len(
+        np.unique(
+            np.column_stack([p.stations.x.round(3), p.stations.y.round(3), p.stations.heading_deg.round(0) % 180]),
+            axis=0,
+        )
+    )
 
 
 @given(areas(), st.floats(20, 60), st.floats(-150, 150), st.floats(-150, 150), st.floats(20, 80))

@@ -1,62 +1,51 @@
-"""The QGIS plugin inside real QGIS (Debian's python3-qgis, headless), run by
-scripts/qgis-tests.sh in QGIS's own Python (/usr/bin/python3, the system's packages plus
-pytest and shapely 2), never in the project's venv; layers are read and written through QGIS.
+"""The QGIS plugin inside QGIS itself: these tests run inside ``qgis_process.bin`` (pytest
+started by the harness plugin tests/qgis/flightplan_tests, see ``python -m tests.qgis.apps
+suite``), in a fresh profile where the plugin was installed from its ZIP and its packages by
+its own 'Install dependencies', so QGIS's GEOS, PROJ and GDAL are loaded the way QGIS loads
+them. Never in the project's venv, nor in a bare /usr/bin/python3.
 
-Skipped with the reason when QGIS's Python bindings are missing; under CI=true that is a
-failure instead, so CI never passes without having run them.
+Skipped with the reason outside QGIS; under CI=true that is a failure instead, so CI never
+passes without having run them.
 """
 
 import os
 import sys
-import zipfile
 
 import numpy as np
 import pytest
 
-from tests.conftest import ROOT, SAMPLES
+from tests.conftest import SAMPLES
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 
-def _qgis_or_skip():
-    try:
-        import qgis.core  # noqa: F401
-    except Exception as exc:
-        reason = f"QGIS's Python bindings are not importable ({exc}); install python3-qgis (make test does on Debian)"
-        if os.environ.get("CI") == "true":
-            pytest.fail("CI=true: QGIS plugin tests may not be skipped: " + reason)
-        pytest.skip(reason)
+def _skip_or_fail(reason):
+    if os.environ.get("CI") == "true":
+        pytest.fail("CI=true: QGIS plugin tests may not be skipped: " + reason)
+    pytest.skip(reason)
 
 
 @pytest.fixture(scope="module")
-def qgis(tmp_path_factory):
-    _qgis_or_skip()
-    from qgis.core import QgsApplication
-
+def qgis():
+    """The running QGIS, with the plugin as QGIS loaded it from the profile."""
+    try:
+        import qgis.utils
+        from qgis.core import QgsApplication
+    except Exception as exc:
+        _skip_or_fail(f"not inside QGIS ({exc}); make test runs these inside qgis_process.bin")
     app = QgsApplication.instance()
-    if app is None:
-        app = QgsApplication([], False)
-        app.initQgis()
-    sys.path.append("/usr/share/qgis/python/plugins")
-    from processing.core.Processing import Processing
-
-    Processing.initialize()
-    # install the plugin from the built ZIP
-    sys.path.insert(0, str(ROOT / "scripts"))
-    from build_plugin import build
-
-    plugins = tmp_path_factory.mktemp("plugins")
-    zpath = build(tmp_path_factory.mktemp("dist") / "flightplan_qgis.zip")
-    with zipfile.ZipFile(zpath) as z:
-        z.extractall(plugins)
-    sys.path.insert(0, str(plugins))
+    if app is None or "flightplan_qgis" not in qgis.utils.plugins:
+        _skip_or_fail(
+            "the plugin is not loaded by a QGIS executable; make test runs these inside "
+            "qgis_process.bin (python -m tests.qgis.apps suite)"
+        )
+    import flightplan_gis
     import flightplan_qgis
 
-    assert os.path.realpath(flightplan_qgis.__file__).startswith(os.path.realpath(str(plugins)))
-    plugin = flightplan_qgis.classFactory(None)
-    plugin.initProcessing()
+    home = os.path.realpath(qgis.utils.home_plugin_path)
+    assert os.path.realpath(flightplan_qgis.__file__).startswith(home + os.sep)  # from the ZIP, in the profile
+    assert os.path.realpath(flightplan_gis.__file__).startswith(os.path.join(home, "flightplan_qgis", "lib"))
     yield app
-    plugin.unload()
 
 
 def test_provider_and_algorithms_registered(qgis):
@@ -66,8 +55,14 @@ def test_provider_and_algorithms_registered(qgis):
     prov = reg.providerById("flightplan")
     assert prov is not None
     ids = sorted(a.id() for a in prov.algorithms())
-    assert ids == ["flightplan:check_photos", "flightplan:flight_options", "flightplan:georef_budget",
-                   "flightplan:install_dependencies", "flightplan:plan_survey", "flightplan:survey_report"]
+    assert ids == [
+        "flightplan:check_photos",
+        "flightplan:flight_options",
+        "flightplan:georef_budget",
+        "flightplan:install_dependencies",
+        "flightplan:plan_survey",
+        "flightplan:survey_report",
+    ]
 
 
 def read_layer(path):
@@ -84,8 +79,15 @@ def read_layer(path):
 
 def write_layer(features, path, crs="EPSG:4326"):
     """Polygons (shapely, lon/lat) with a name into a GeoPackage, through QGIS."""
-    from qgis.core import (QgsCoordinateTransformContext, QgsFeature, QgsField, QgsFields, QgsGeometry,
-                           QgsVectorFileWriter, QgsVectorLayer)
+    from qgis.core import (
+        QgsCoordinateTransformContext,
+        QgsFeature,
+        QgsField,
+        QgsFields,
+        QgsGeometry,
+        QgsVectorFileWriter,
+        QgsVectorLayer,
+    )
     from qgis.PyQt.QtCore import QVariant
 
     mem = QgsVectorLayer(f"MultiPolygon?crs={crs}", "w", "memory")
@@ -111,8 +113,14 @@ def _run_plan(layer, tmp_path, tag, **extra):
     import processing
 
     params = {
-        "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
-        "FORWARD_OVERLAP": 80, "SIDE_OVERLAP": 60, "EPOCH_S": 2, "LONG_SIDE": 0,
+        "INPUT": layer,
+        "CAMERA": "Canon EOS 6D",
+        "FOCAL_MM": 24,
+        "HEIGHT_M": 30,
+        "FORWARD_OVERLAP": 80,
+        "SIDE_OVERLAP": 60,
+        "EPOCH_S": 2,
+        "LONG_SIDE": 0,
         "OUTPUT_STATIONS": str(tmp_path / f"{tag}_st.gpkg"),
         "OUTPUT_FOOTPRINTS": str(tmp_path / f"{tag}_fp.gpkg"),
         "OUTPUT_LINES": str(tmp_path / f"{tag}_ln.gpkg"),
@@ -132,8 +140,11 @@ def test_plan_survey_equals_the_library(qgis, name, tmp_path, db):
     layer = QgsVectorLayer(str(SAMPLES / f"{name}.geojson"), name, "ogr")
     assert layer.isValid()
     res = _run_plan(layer, tmp_path, name)
-    plan = plan_survey(SurveyArea.read(SAMPLES / f"{name}.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
-                       PlanSettings(height_m=30, long_side="auto"))  # LONG_SIDE 0: auto
+    plan = plan_survey(
+        SurveyArea.read(SAMPLES / f"{name}.geojson"),
+        ImagingSetup(db.get("Canon EOS 6D"), 24),
+        PlanSettings(height_m=30, long_side="auto"),
+    )  # LONG_SIDE 0: auto
     st, n = read_layer(res["OUTPUT_STATIONS"])
     assert n == plan.images == res["IMAGES"]
     assert list(st["seq"]) == list(plan.stations.seq)
@@ -146,10 +157,9 @@ def test_plan_survey_equals_the_library(qgis, name, tmp_path, db):
 
 
 def test_projected_layer_plans_like_its_wgs84_copy(qgis, tmp_path):
+    import shapely
     from pyproj import Transformer
     from qgis.core import QgsVectorLayer
-
-    import shapely
 
     from flightplan_gis.area import SurveyArea
 
@@ -182,9 +192,16 @@ def test_mission_files_and_bad_input(qgis, tmp_path):
     import processing
 
     log = Log()
-    params = {"INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
-              "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",
-              "OUTPUT_MISSION_DIR": str(tmp_path / "all")}
+    params = {
+        "INPUT": layer,
+        "CAMERA": "Canon EOS 6D",
+        "FOCAL_MM": 24,
+        "HEIGHT_M": 30,
+        "OUTPUT_STATIONS": "memory:",
+        "OUTPUT_FOOTPRINTS": "memory:",
+        "OUTPUT_LINES": "memory:",
+        "OUTPUT_MISSION_DIR": str(tmp_path / "all"),
+    }
     processing.run("flightplan:plan_survey", params, feedback=log)
     assert sorted(p.name for p in (tmp_path / "all").iterdir()) == ["ff.plan", "ff.waypoints", "ff_litchi.csv"]
     assert any("No DJI WPML mission" in w and "Canon EOS 6D" in w for w in log.warnings)
@@ -197,15 +214,35 @@ def test_flight_options_and_georef(qgis, tmp_path):
     from qgis.core import QgsVectorLayer
 
     layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
-    res = processing.run("flightplan:flight_options", {
-        "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "EPOCH_S": 2,
-        "MIN_HEIGHT_M": 20, "OUTPUT": str(tmp_path / "opt.gpkg"), "OUTPUT_HTML": str(tmp_path / "opt.html")})
+    res = processing.run(
+        "flightplan:flight_options",
+        {
+            "INPUT": layer,
+            "CAMERA": "Canon EOS 6D",
+            "FOCAL_MM": 24,
+            "EPOCH_S": 2,
+            "MIN_HEIGHT_M": 20,
+            "OUTPUT": str(tmp_path / "opt.gpkg"),
+            "OUTPUT_HTML": str(tmp_path / "opt.html"),
+        },
+    )
     rows, _ = read_layer(res["OUTPUT"])
     assert list(rows["height_m"]) == [20, 25, 30, 35, 40, 45, 50, 55]
     assert "images" in rows and (tmp_path / "opt.html").read_text().count("<tr>") == 9
-    g = processing.run("flightplan:georef_budget", {
-        "HEIGHT_M": 50, "SPEED_MS": 5, "GNSS_H_M": 0, "GNSS_V_M": 0, "ROLL_PITCH_DEG": 0, "YAW_DEG": 0,
-        "SYNC_MS": 100, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24})
+    g = processing.run(
+        "flightplan:georef_budget",
+        {
+            "HEIGHT_M": 50,
+            "SPEED_MS": 5,
+            "GNSS_H_M": 0,
+            "GNSS_V_M": 0,
+            "ROLL_PITCH_DEG": 0,
+            "YAW_DEG": 0,
+            "SYNC_MS": 100,
+            "CAMERA": "Canon EOS 6D",
+            "FOCAL_MM": 24,
+        },
+    )
     assert g["SYNC_M"] == pytest.approx(0.5)  # Wade 2014 section 2.4.2
 
 
@@ -236,16 +273,24 @@ def test_selected_features_only(qgis, tmp_path, db):
     from flightplan_gis.plan import PlanSettings, plan_survey
     from flightplan_gis.setup import ImagingSetup
 
-    write_layer([("football_field", SurveyArea.read(SAMPLES / "football_field.geojson").wgs84),
-                 ("quarry_l_shape", SurveyArea.read(SAMPLES / "quarry_l_shape.geojson").wgs84)], tmp_path / "both.gpkg")
+    write_layer(
+        [
+            ("football_field", SurveyArea.read(SAMPLES / "football_field.geojson").wgs84),
+            ("quarry_l_shape", SurveyArea.read(SAMPLES / "quarry_l_shape.geojson").wgs84),
+        ],
+        tmp_path / "both.gpkg",
+    )
     layer = QgsVectorLayer(str(tmp_path / "both.gpkg"), "both", "ogr")
     QgsProject.instance().addMapLayer(layer)
     first = next(f.id() for f in layer.getFeatures() if f["name"] == "football_field")
     layer.selectByIds([first])
     src = QgsProcessingFeatureSourceDefinition(layer.id(), selectedFeaturesOnly=True)
     res = _run_plan(src, tmp_path, "sel")
-    plan = plan_survey(SurveyArea.read(SAMPLES / "football_field.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
-                       PlanSettings(height_m=30, long_side="auto"))  # LONG_SIDE 0: auto
+    plan = plan_survey(
+        SurveyArea.read(SAMPLES / "football_field.geojson"),
+        ImagingSetup(db.get("Canon EOS 6D"), 24),
+        PlanSettings(height_m=30, long_side="auto"),
+    )  # LONG_SIDE 0: auto
     assert res["IMAGES"] == plan.images
     everything = _run_plan(layer, tmp_path, "all")
     assert everything["IMAGES"] > plan.images
@@ -266,53 +311,61 @@ def test_cancel_reports_cancelled_not_an_empty_success(qgis, tmp_path):
             return self.calls > 3  # after the layer was read: inside plan_survey
 
     layer = QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "p", "ogr")
-    params = {"INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
-              "OUTPUT_STATIONS": str(tmp_path / "st.gpkg"), "OUTPUT_FOOTPRINTS": str(tmp_path / "fp.gpkg"),
-              "OUTPUT_LINES": str(tmp_path / "ln.gpkg"), "OUTPUT_MISSION_DIR": str(tmp_path / "m")}
+    params = {
+        "INPUT": layer,
+        "CAMERA": "Canon EOS 6D",
+        "FOCAL_MM": 24,
+        "HEIGHT_M": 30,
+        "OUTPUT_STATIONS": str(tmp_path / "st.gpkg"),
+        "OUTPUT_FOOTPRINTS": str(tmp_path / "fp.gpkg"),
+        "OUTPUT_LINES": str(tmp_path / "ln.gpkg"),
+        "OUTPUT_MISSION_DIR": str(tmp_path / "m"),
+    }
     with pytest.raises(QgsProcessingException, match="cancelled during"):
         processing.run("flightplan:plan_survey", params, feedback=CancelDuringPlanning())
     assert not (tmp_path / "m").exists()
 
 
-def test_the_plugin_path_needs_no_gdal_python_stack(qgis, tmp_path):
+def test_the_plugin_path_needs_no_gdal_python_stack(qgis, tmp_path, monkeypatch):
     """Inside QGIS the plugin reads and writes through QGIS and plans with the core: with
-    geopandas, pandas, pyogrio, fiona, rasterio and matplotlib unimportable, plan_survey runs
-    on a sample and writes its sinks and mission files."""
-    import subprocess
+    geopandas, pandas, pyogrio, fiona, rasterio and matplotlib made unimportable, plan_survey
+    runs on a sample and writes its sinks and mission files."""
+    import importlib.abc
 
-    sys.path.insert(0, str(ROOT / "scripts"))
-    from build_plugin import build
+    import processing
+    from qgis.core import QgsVectorLayer
 
-    zpath = build(tmp_path / "dist" / "flightplan_qgis.zip")
-    with zipfile.ZipFile(zpath) as z:
-        z.extractall(tmp_path / "plugins")
-    from tests.helpers import BLOCK_GDAL_STACK
+    blocked = ("geopandas", "pandas", "pyogrio", "fiona", "rasterio", "matplotlib")
 
-    code = BLOCK_GDAL_STACK + f"""
-import os
-os.environ["QT_QPA_PLATFORM"] = "offscreen"
-from qgis.core import QgsApplication, QgsVectorLayer
-app = QgsApplication([], False)
-app.initQgis()
-sys.path.append("/usr/share/qgis/python/plugins")
-from processing.core.Processing import Processing
-Processing.initialize()
-sys.path.insert(0, r"{tmp_path / 'plugins'}")
-import flightplan_qgis
-plugin = flightplan_qgis.classFactory(None)
-plugin.initProcessing()
-import processing
-layer = QgsVectorLayer(r"{SAMPLES / 'football_field.geojson'}", "ff", "ogr")
-res = processing.run("flightplan:plan_survey", {{
-    "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
-    "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:",
-    "OUTPUT_MISSION_DIR": r"{tmp_path / 'missions'}", "MISSION_FORMATS": [0, 1, 2]}})
-print(int(res["IMAGES"]), sorted(os.listdir(r"{tmp_path / 'missions'}")))
-"""
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr[-2000:]
-    images, files = r.stdout.strip().splitlines()[-1].split(" ", 1)
-    assert int(images) > 50 and "ff.plan" in files and "ff.waypoints" in files
+    class Block(importlib.abc.MetaPathFinder):
+        tried = []
+
+        def find_spec(self, name, path=None, target=None):
+            if name.split(".")[0] in blocked:
+                self.tried.append(name)
+                raise ImportError(f"{name} is blocked by the test")
+            return None
+
+    for name in [m for m in sys.modules if m.split(".")[0] in blocked]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setattr(sys, "meta_path", [Block()] + sys.meta_path)
+    layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
+    res = processing.run(
+        "flightplan:plan_survey",
+        {
+            "INPUT": layer,
+            "CAMERA": "Canon EOS 6D",
+            "FOCAL_MM": 24,
+            "HEIGHT_M": 30,
+            "OUTPUT_STATIONS": "memory:",
+            "OUTPUT_FOOTPRINTS": "memory:",
+            "OUTPUT_LINES": "memory:",
+            "OUTPUT_MISSION_DIR": str(tmp_path / "missions"),
+            "MISSION_FORMATS": [0, 1, 2],
+        },
+    )
+    assert res["IMAGES"] > 50 and Block.tried == []
+    assert sorted(p.name for p in (tmp_path / "missions").iterdir()) == ["ff.plan", "ff.waypoints", "ff_litchi.csv"]
 
 
 def test_invalid_polygon_then_a_valid_run(qgis, tmp_path):
@@ -322,9 +375,11 @@ def test_invalid_polygon_then_a_valid_run(qgis, tmp_path):
     from qgis.core import QgsProcessingException, QgsVectorLayer
 
     bowtie = tmp_path / "bowtie.geojson"
-    bowtie.write_text('{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {}, '
-                      '"geometry": {"type": "Polygon", "coordinates": [[[151.70, -32.89], [151.703, -32.893], '
-                      '[151.703, -32.89], [151.70, -32.893], [151.70, -32.89]]]}}]}')
+    bowtie.write_text(
+        '{"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {}, '
+        '"geometry": {"type": "Polygon", "coordinates": [[[151.70, -32.89], [151.703, -32.893], '
+        "[151.703, -32.89], [151.70, -32.893], [151.70, -32.89]]]}}]}"
+    )
     bad = QgsVectorLayer(str(bowtie), "bowtie", "ogr")
     with pytest.raises(QgsProcessingException) as err:
         _run_plan(bad, tmp_path, "bad")
@@ -342,10 +397,18 @@ def test_outputs_load_styled_and_named_after_the_area(qgis, tmp_path):
     from qgis.core import QgsArrowSymbolLayer, QgsProject, QgsVectorLayer
 
     layer = QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock_with_dam", "ogr")
-    processing.runAndLoadResults("flightplan:plan_survey", {
-        "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 40,
-        "OUTPUT_STATIONS": "TEMPORARY_OUTPUT", "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT",
-        "OUTPUT_LINES": "TEMPORARY_OUTPUT"})
+    processing.runAndLoadResults(
+        "flightplan:plan_survey",
+        {
+            "INPUT": layer,
+            "CAMERA": "Canon EOS 6D",
+            "FOCAL_MM": 24,
+            "HEIGHT_M": 40,
+            "OUTPUT_STATIONS": "TEMPORARY_OUTPUT",
+            "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT",
+            "OUTPUT_LINES": "TEMPORARY_OUTPUT",
+        },
+    )
     project = QgsProject.instance()
     fp = project.mapLayersByName("Footprints – paddock_with_dam")
     st = project.mapLayersByName("Camera stations – paddock_with_dam")
@@ -372,11 +435,16 @@ def test_every_parameter_has_help_and_the_menu_opens_the_plan(qgis, monkeypatch)
         for p in alg.parameterDefinitions():
             assert p.help().strip(), (alg.id(), p.name())
         assert alg.helpUrl().startswith("file://") and alg.helpUrl().endswith("#the-qgis-plugin")
-        assert os.path.exists(alg.helpUrl()[len("file://"):].split("#")[0])
+        assert os.path.exists(alg.helpUrl()[len("file://") :].split("#")[0])
     assert "Example:" in prov.algorithm("plan_survey").shortHelpString()
     # cameras are kept by name, not by their place in a list that grows
-    for alg_id, key in (("plan_survey", "CAMERA"), ("survey_report", "CAMERA"), ("flight_options", "CAMERA"),
-                        ("georef_budget", "CAMERA"), ("check_photos", "CHECK_CAMERA")):
+    for alg_id, key in (
+        ("plan_survey", "CAMERA"),
+        ("survey_report", "CAMERA"),
+        ("flight_options", "CAMERA"),
+        ("georef_budget", "CAMERA"),
+        ("check_photos", "CHECK_CAMERA"),
+    ):
         prm = prov.algorithm(alg_id).parameterDefinition(key)
         assert prm.usesStaticStrings() and not prm.checkValueIsAcceptable(0), alg_id
         assert prm.checkValueIsAcceptable("Canon EOS 6D"), alg_id
@@ -426,10 +494,17 @@ def test_output_crs_turns_the_layers(qgis, tmp_path, db):
     res = _run_plan(layer, tmp_path, "crs", OUTPUT_CRS="EPSG:4326")
     st = QgsVectorLayer(res["OUTPUT_STATIONS"], "st", "ogr")
     assert st.crs().authid() == "EPSG:4326"
-    xy = np.array([[f.geometry().constGet().x(), f.geometry().constGet().y()]
-                   for f in sorted(st.getFeatures(), key=lambda f: f["seq"])])
-    plan = plan_survey(SurveyArea.read(SAMPLES / "football_field.geojson"), ImagingSetup(db.get("Canon EOS 6D"), 24),
-                       PlanSettings(height_m=30, long_side="auto"))
+    xy = np.array(
+        [
+            [f.geometry().constGet().x(), f.geometry().constGet().y()]
+            for f in sorted(st.getFeatures(), key=lambda f: f["seq"])
+        ]
+    )
+    plan = plan_survey(
+        SurveyArea.read(SAMPLES / "football_field.geojson"),
+        ImagingSetup(db.get("Canon EOS 6D"), 24),
+        PlanSettings(height_m=30, long_side="auto"),
+    )
     assert np.allclose(xy[:, 0], plan.stations.lon, atol=1e-8) and np.allclose(xy[:, 1], plan.stations.lat, atol=1e-8)
 
 
@@ -440,17 +515,26 @@ def test_camera_by_name_from_a_user_file_and_the_report(qgis, tmp_path):
     from qgis.core import QgsVectorLayer
 
     cams = tmp_path / "mine.toml"
-    cams.write_text('[[camera]]\nname = "My Survey Cam"\nsensor_width_mm = 23.5\nsensor_height_mm = 15.6\n'
-                    'image_width_px = 6000\nimage_height_px = 4000\nfocal_mm = [20]\nsource = "the test"\n')
+    cams.write_text(
+        '[[camera]]\nname = "My Survey Cam"\nsensor_width_mm = 23.5\nsensor_height_mm = 15.6\n'
+        'image_width_px = 6000\nimage_height_px = 4000\nfocal_mm = [20]\nsource = "the test"\n'
+    )
     layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
     by_index = _run_plan(layer, tmp_path, "idx")
     by_name = _run_plan(layer, tmp_path, "name", CAMERA_NAME="My Survey Cam", CAMERAS_FILE=str(cams), FOCAL_MM=0)
     assert by_name["GSD_CM_OUT"] != pytest.approx(by_index["GSD_CM_OUT"])
     # the APS-C camera at 30 m with 20 mm: GSD = 30 * 23.5 / 6000 / 20 m (Wade 2014 eq. 11)
     assert by_name["GSD_CM_OUT"] == pytest.approx(30 * 23.5 / 6000 / 20 * 100, rel=1e-6)
-    res = processing.run("flightplan:survey_report", {
-        "INPUT": layer, "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 30,
-        "OUTPUT_REPORT_DIR": str(tmp_path / "report")})
+    res = processing.run(
+        "flightplan:survey_report",
+        {
+            "INPUT": layer,
+            "CAMERA": "Canon EOS 6D",
+            "FOCAL_MM": 24,
+            "HEIGHT_M": 30,
+            "OUTPUT_REPORT_DIR": str(tmp_path / "report"),
+        },
+    )
     assert sorted(p.name for p in (tmp_path / "report").iterdir()) == ["ff_report.html", "ff_report.pdf"]
     assert res["OUTPUT_REPORT_DIR"] == str(tmp_path / "report")
 
@@ -469,10 +553,19 @@ def test_library_warnings_reach_the_feedback_log(qgis, tmp_path):
             self.warnings.append(text)
 
     log = Log()
-    processing.run("flightplan:plan_survey", {
-        "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "p", "ogr"),
-        "CAMERA": "Canon EOS 6D", "FOCAL_MM": 24, "HEIGHT_M": 130,
-        "OUTPUT_STATIONS": "memory:", "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_LINES": "memory:"}, feedback=log)
+    processing.run(
+        "flightplan:plan_survey",
+        {
+            "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "p", "ogr"),
+            "CAMERA": "Canon EOS 6D",
+            "FOCAL_MM": 24,
+            "HEIGHT_M": 130,
+            "OUTPUT_STATIONS": "memory:",
+            "OUTPUT_FOOTPRINTS": "memory:",
+            "OUTPUT_LINES": "memory:",
+        },
+        feedback=log,
+    )
     assert any("above 120 m" in w for w in log.warnings), log.warnings
 
 
@@ -483,6 +576,7 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
     import datetime as dt
 
     import processing
+
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.check import check_photos
     from flightplan_gis.photos import read_photos
@@ -502,15 +596,33 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
     t0 = dt.datetime(2026, 12, 14, 9)
     for i in np.flatnonzero(~gone):
         # QGIS's own Pillow (9.4) writes the EXIF; the XMP goes in by hand (tests.test_photos.add_xmp)
-        fields = {"RelativeAltitude": "+80.00", "GimbalPitchDegree": "-90.0",
-                  "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.2f}"}
-        write_photo(folder / f"DJI_{i:04d}.JPG", float(st.lat[i]), float(st.lon[i]), _xmp(fields, True), 1 / 2000,
-                    when=(t0 + dt.timedelta(seconds=2 * int(i))).strftime("%Y:%m:%d %H:%M:%S"))
+        fields = {
+            "RelativeAltitude": "+80.00",
+            "GimbalPitchDegree": "-90.0",
+            "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.2f}",
+        }
+        write_photo(
+            folder / f"DJI_{i:04d}.JPG",
+            float(st.lat[i]),
+            float(st.lon[i]),
+            _xmp(fields, True),
+            1 / 2000,
+            when=(t0 + dt.timedelta(seconds=2 * int(i))).strftime("%Y:%m:%d %H:%M:%S"),
+        )
     layer = write_layer([("paddock", area.wgs84)], tmp_path / "area.gpkg")
-    res = processing.run("flightplan:check_photos", {
-        "PHOTOS_DIR": str(folder), "INPUT": str(layer), "CHECK_CAMERA": "(from the photos' EXIF)", "CHECK_HEIGHT_M": 80,
-        "LONG_SIDE": 1, "OUTPUT_FOOTPRINTS": str(tmp_path / "fp.gpkg"), "OUTPUT_GAPS": str(tmp_path / "gaps.gpkg"),
-        "OUTPUT_REFLIGHT_DIR": str(tmp_path / "reflight")})
+    res = processing.run(
+        "flightplan:check_photos",
+        {
+            "PHOTOS_DIR": str(folder),
+            "INPUT": str(layer),
+            "CHECK_CAMERA": "(from the photos' EXIF)",
+            "CHECK_HEIGHT_M": 80,
+            "LONG_SIDE": 1,
+            "OUTPUT_FOOTPRINTS": str(tmp_path / "fp.gpkg"),
+            "OUTPUT_GAPS": str(tmp_path / "gaps.gpkg"),
+            "OUTPUT_REFLIGHT_DIR": str(tmp_path / "reflight"),
+        },
+    )
     photos, _ = read_photos(folder)
     lib = check_photos(photos, area, setup, 80.0)
     assert res["PHOTOS"] == int((~gone).sum()) == len(photos)
@@ -523,9 +635,18 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
     # loaded into the project: named after the area, the gaps filled red, the flagged footprints orange
     from qgis.core import QgsProject, QgsRuleBasedRenderer
 
-    processing.runAndLoadResults("flightplan:check_photos", {
-        "PHOTOS_DIR": str(folder), "INPUT": str(layer), "CHECK_CAMERA": "(from the photos' EXIF)", "CHECK_HEIGHT_M": 80, "LONG_SIDE": 1,
-        "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT", "OUTPUT_GAPS": "TEMPORARY_OUTPUT"})
+    processing.runAndLoadResults(
+        "flightplan:check_photos",
+        {
+            "PHOTOS_DIR": str(folder),
+            "INPUT": str(layer),
+            "CHECK_CAMERA": "(from the photos' EXIF)",
+            "CHECK_HEIGHT_M": 80,
+            "LONG_SIDE": 1,
+            "OUTPUT_FOOTPRINTS": "TEMPORARY_OUTPUT",
+            "OUTPUT_GAPS": "TEMPORARY_OUTPUT",
+        },
+    )
     project = QgsProject.instance()
     loaded = {lyr.name(): lyr for lyr in project.mapLayers().values()}
     gaps_layer = [v for k, v in loaded.items() if k.startswith("Gaps – ")]
@@ -535,3 +656,166 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
     assert isinstance(flown[0].renderer(), QgsRuleBasedRenderer)
     for lyr in gaps_layer + flown:
         project.removeMapLayer(lyr.id())
+
+
+def test_plan_with_dem_home_endurance_and_no_fly_equals_the_library(qgis, tmp_path, db):
+    """Parity with ``flightplan plan``: the dialog's DEM (read by QGIS's GDAL), home point,
+    endurance and no-fly layer give the stations, flights and altitudes the library gives."""
+    import json
+
+    import processing
+    import shapely
+    from qgis.core import QgsRasterLayer, QgsVectorLayer
+
+    from flightplan_gis.area import SurveyArea, read_no_fly
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+    from flightplan_gis.terrain import Dem
+
+    area = SurveyArea.read(SAMPLES / "hill_site.geojson")
+    c = area.utm.centroid
+    zone = shapely.Point(c.x + 100, c.y + 50).buffer(40)
+    lon, lat = area.lonlat(*np.asarray(zone.exterior.coords).T)
+    no_fly = tmp_path / "no_fly.geojson"
+    no_fly.write_text(
+        json.dumps(
+            {
+                "type": "FeatureCollection",
+                "features": [
+                    {
+                        "type": "Feature",
+                        "properties": {},
+                        "geometry": {
+                            "type": "Polygon",
+                            "coordinates": [[[float(a), float(b)] for a, b in zip(lon, lat)]],
+                        },
+                    }
+                ],
+            }
+        )
+    )
+    hlon, hlat = (float(v[0]) for v in area.lonlat([c.x - 300], [c.y - 250]))
+    res = processing.run(
+        "flightplan:plan_survey",
+        {
+            "INPUT": QgsVectorLayer(str(SAMPLES / "hill_site.geojson"), "hill", "ogr"),
+            "CAMERA": "DJI Phantom 4 RTK",
+            "HEIGHT_M": 60,
+            "DEM": QgsRasterLayer(str(SAMPLES / "hill_dem.tif"), "dem"),
+            "TERRAIN": 0,
+            "HOME": f"{hlon!r},{hlat!r} [EPSG:4326]",
+            "ENDURANCE_MIN": 12,
+            "NO_FLY": QgsVectorLayer(str(no_fly), "nf", "ogr"),
+            "OUTPUT_STATIONS": "memory:",
+            "OUTPUT_FOOTPRINTS": "memory:",
+            "OUTPUT_LINES": "memory:",
+            "OUTPUT_MISSION_DIR": str(tmp_path / "missions"),
+            "MISSION_FORMATS": [0],
+        },
+    )
+    # the dialog's default trigger interval is the Phantom 4 RTK's own 2.5 s (its minimum)
+    cam = db.get("DJI Phantom 4 RTK")
+    from osgeo import gdal  # the whole raster, read here (the plugin reads a window of it)
+
+    ds = gdal.Open(str(SAMPLES / "hill_dem.tif"))
+    g, band = ds.GetGeoTransform(), ds.GetRasterBand(1)
+    dem = Dem.from_array(
+        band.ReadAsArray(),
+        (g[1], g[2], g[0], g[4], g[5], g[3]),
+        ds.GetProjection(),
+        str(SAMPLES / "hill_dem.tif"),
+        nodata=band.GetNoDataValue(),
+    )
+    plan = plan_survey(
+        area,
+        ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s),
+        PlanSettings(
+            height_m=60,
+            dem=dem,
+            terrain="strip",
+            home_lonlat=(hlon, hlat),
+            endurance_min=12,
+            no_fly=read_no_fly(no_fly, area),
+            long_side="auto",
+        ),
+    )
+    assert cam.default_interval_s == 2.5
+    feats = sorted(res["OUTPUT_STATIONS"].getFeatures(), key=lambda f: f["seq"])
+    st = np.array([[f["flight"], f["lon"], f["lat"], f["alt_amsl_m"]] for f in feats], dtype=float)
+    assert len(plan.flights) > 1 and len(st) == plan.images == res["IMAGES"]
+    assert np.array_equal(st[:, 0], plan.stations.flight)
+    assert np.allclose(st[:, 1], plan.stations.lon, atol=1e-9) and np.allclose(st[:, 2], plan.stations.lat, atol=1e-9)
+    assert np.allclose(st[:, 3], plan.stations.alt_amsl_m, atol=1e-6)
+    assert sorted(p.name for p in (tmp_path / "missions").iterdir()) == sorted(
+        f"hill_f{k}.plan" for k in range(1, len(plan.flights) + 1)
+    )
+
+
+def test_qgis_own_numpy_parts_still_work(qgis, tmp_path):
+    """After 'Install dependencies' (numpy never installed), QGIS's numpy, GDAL's gdal_array
+    and a numpy-based QGIS algorithm still work."""
+    import numpy
+    import processing
+    from osgeo import gdal_array
+
+    assert numpy.__file__.startswith("/usr/lib/python3") and gdal_array.BandReadAsArray
+    h = processing.run(
+        "qgis:hypsometriccurves",
+        {
+            "INPUT_DEM": str(SAMPLES / "hill_dem.tif"),
+            "BOUNDARY_LAYER": str(SAMPLES / "hill_site.geojson"),
+            "STEP": 10,
+            "USE_PERCENTAGE": False,
+            "OUTPUT_DIRECTORY": str(tmp_path / "hyps"),
+        },
+    )
+    assert os.listdir(h["OUTPUT_DIRECTORY"])
+
+
+def test_every_algorithm_runs_on_its_dialogs_defaults(qgis, tmp_path):
+    """Each algorithm with its parameters' defaults and only what a user must choose (the
+    area, the photos folder): no 'give exactly one of', no focal 0, no interval below the
+    camera's minimum."""
+    import processing
+    from qgis.core import QgsApplication, QgsProcessingDestinationParameter
+
+    prov = QgsApplication.processingRegistry().providerById("flightplan")
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    from flightplan_gis.area import SurveyArea
+    from tests.test_photos import _xmp, write_photo
+
+    area = SurveyArea.read(SAMPLES / "football_field.geojson")
+    c = area.utm.centroid
+    for k in range(-3, 4):  # one strip of photos over the field, 60 m high
+        lon, lat = (float(v[0]) for v in area.lonlat([c.x + 12 * k], [c.y]))
+        write_photo(
+            photos / f"DJI_{k + 3:04d}.JPG",
+            lat,
+            lon,
+            _xmp({"RelativeAltitude": "+60.00", "GimbalPitchDegree": "-90.0", "GimbalYawDegree": "90.0"}, True),
+            1 / 1000,
+            when=f"2026:12:14 09:00:{2 * (k + 3):02d}",
+        )
+    must = {"INPUT": str(SAMPLES / "football_field.geojson"), "PHOTOS_DIR": str(photos)}
+    ran = []
+    for alg in prov.algorithms():
+        params = {}
+        for p in alg.parameterDefinitions():
+            if p.name() in must:
+                params[p.name()] = must[p.name()]
+            elif isinstance(p, QgsProcessingDestinationParameter) and not (p.flags() & p.FlagOptional):
+                params[p.name()] = "TEMPORARY_OUTPUT"  # what the dialog fills in
+            elif p.defaultValue() is not None:
+                params[p.name()] = p.defaultValue()
+        if alg.id() == "flightplan:install_dependencies":
+            continue  # run by every fresh-profile test
+        processing.run(alg.id(), params)
+        ran.append(alg.id())
+    assert sorted(ran) == [
+        "flightplan:check_photos",
+        "flightplan:flight_options",
+        "flightplan:georef_budget",
+        "flightplan:plan_survey",
+        "flightplan:survey_report",
+    ]

@@ -120,9 +120,21 @@ def run(*args):
 def test_compare_cli_thesis_figure_33(tmp_path):
     """Wade 2014 fig. 33: with the same focal length, cameras take the same flight time;
     the Sony with a 20 mm lens is faster."""
-    r = run("compare", str(SAMPLES / "football_field.kml"), "--setup", "Canon EOS 6D@24", "--setup",
-            "Nikon D800@24", "--setup", "Sony SLT-A99@20", "--height", "20", "--json", "--plot",
-            str(tmp_path / "c.png"))
+    r = run(
+        "compare",
+        str(SAMPLES / "football_field.kml"),
+        "--setup",
+        "Canon EOS 6D@24",
+        "--setup",
+        "Nikon D800@24",
+        "--setup",
+        "Sony SLT-A99@20",
+        "--height",
+        "20",
+        "--json",
+        "--plot",
+        str(tmp_path / "c.png"),
+    )
     assert r.returncode == 0, r.stderr
     rows = json.loads(r.stdout)
     assert rows[0]["flight_time_min"] == rows[1]["flight_time_min"] > rows[2]["flight_time_min"]
@@ -133,11 +145,34 @@ def test_compare_cli_thesis_figure_33(tmp_path):
 
 
 def test_options_plot_and_report_cli(tmp_path):
-    r = run("options", "--size", "100x60", "--camera", "Canon EOS 6D", "--focal", "28", "--min-height", "20",
-            "--plot", str(tmp_path / "h.png"))
+    r = run(
+        "options",
+        "--size",
+        "100x60",
+        "--camera",
+        "Canon EOS 6D",
+        "--focal",
+        "28",
+        "--min-height",
+        "20",
+        "--plot",
+        str(tmp_path / "h.png"),
+    )
     assert r.returncode == 0 and (tmp_path / "h.png").stat().st_size > 1000
-    r = run("report", str(SAMPLES / "football_field.kml"), "--camera", "Canon EOS 6D", "--focal", "24",
-            "--height", "20", "--out", str(tmp_path / "rep"))
+    r = run(
+        "report",
+        str(SAMPLES / "football_field.kml"),
+        "--camera",
+        "Canon EOS 6D",
+        "--focal",
+        "24",
+        "--height",
+        "20",
+        "--out",
+        str(tmp_path / "rep"),
+    )
     assert r.returncode == 0, r.stderr
-    assert sorted(p.name for p in (tmp_path / "rep").iterdir()) == ["football_field_report.html",
-                                                                     "football_field_report.pdf"]
+    assert sorted(p.name for p in (tmp_path / "rep").iterdir()) == [
+        "football_field_report.html",
+        "football_field_report.pdf",
+    ]

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pyogrio
@@ -17,9 +18,9 @@ from rasterio.transform import from_origin
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError, TerrainError
 from flightplan_gis.export import write_outputs
+from flightplan_gis.export.common import MissionOptions
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.setup import ImagingSetup
-from flightplan_gis.export.common import MissionOptions
 from flightplan_gis.terrain import Dem, douglas_peucker
 from tests.conftest import SAMPLES
 from tests.helpers import EPSG, ORIGIN, area_from_metres, imaging_setup, rotated_rect
@@ -34,8 +35,18 @@ def slope_dem(path, grade=0.15, crs=EPSG, nodata_box=None, with_crs=True):
     if nodata_box is not None:
         z[nodata_box] = -9999
     kw = dict(crs=f"EPSG:{crs}") if with_crs else {}
-    with rasterio.open(path, "w", driver="GTiff", width=n, height=n, count=1, dtype="float32",
-                       transform=from_origin(x0, y0, res, res), nodata=-9999, **kw) as dst:
+    with rasterio.open(
+        path,
+        "w",
+        driver="GTiff",
+        width=n,
+        height=n,
+        count=1,
+        dtype="float32",
+        transform=from_origin(x0, y0, res, res),
+        nodata=-9999,
+        **kw,
+    ) as dst:
         dst.write(z, 1)
     return path
 
@@ -50,8 +61,10 @@ def hill_plans(db):
     area = SurveyArea.read(SAMPLES / "hill_site.geojson")
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg)
-    return {mode: plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, terrain=mode, terrain_tolerance_m=4))
-            for mode in ("strip", "follow")}
+    return {
+        mode: plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, terrain=mode, terrain_tolerance_m=4))
+        for mode in ("strip", "follow")
+    }
 
 
 def test_slope_follow_keeps_height_within_tolerance(tmp_path):
@@ -113,7 +126,7 @@ def test_heights_round_trip_through_every_export(hill_plans, tmp_path, db):
     assert np.allclose(g["alt_amsl_m"] - g["ground_m"], g["height_agl_m"])
     assert np.allclose(g["alt_rel_home_m"], st.alt_amsl_m - home)
     # CSV
-    rows = list(csv.DictReader(open(tmp_path / "hill_site_stations.csv")))
+    rows = list(csv.DictReader(Path(tmp_path / "hill_site_stations.csv").read_text().splitlines()))
     assert np.allclose([float(r["alt_amsl_m"]) for r in rows], st.alt_amsl_m, atol=0.006)
     # .plan relative to home: the first waypoint is the first station
     items = json.loads((tmp_path / "hill_site.plan").read_text())["mission"]["items"]
@@ -127,7 +140,9 @@ def test_heights_round_trip_through_every_export(hill_plans, tmp_path, db):
     assert first.z == pytest.approx(st.alt_amsl_m[0] - home, abs=1e-3)
     # Litchi above take-off, WPML relative to the start point
     lit = sorted(f for f in files if f.name.endswith("_litchi.csv"))
-    assert float(list(csv.reader(open(lit[0])))[1][2]) == pytest.approx(st.alt_amsl_m[0] - home, abs=0.01)
+    assert float(list(csv.reader(Path(lit[0]).read_text().splitlines()))[1][2]) == pytest.approx(
+        st.alt_amsl_m[0] - home, abs=0.01
+    )
     # WPML (the Phantom 4 RTK flies none: the same plan with the Mavic 3 Enterprise)
     from flightplan_gis.setup import ImagingSetup as Setup
 
@@ -142,13 +157,19 @@ def test_heights_round_trip_through_every_export(hill_plans, tmp_path, db):
     assert w.find(".//wpml:takeOffRefPoint", wns).text.endswith(f",{m3e.home_ground_m:.2f}")
     # AMSL and terrain frames on request
     write_outputs(p, tmp_path / "amsl", ["qgc", "wpl"], alt_frame="amsl")
-    a = [it for it in json.loads((tmp_path / "amsl" / "hill_site.plan").read_text())["mission"]["items"]
-         if it["command"] == 16]
+    a = [
+        it
+        for it in json.loads((tmp_path / "amsl" / "hill_site.plan").read_text())["mission"]["items"]
+        if it["command"] == 16
+    ]
     assert a[0]["frame"] == 0 and a[0]["AltitudeMode"] == 2
     assert a[0]["params"][6] == pytest.approx(st.alt_amsl_m[0], abs=0.01)
     write_outputs(p, tmp_path / "terr", ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="ardupilot"))
-    t = [it for it in json.loads((tmp_path / "terr" / "hill_site.plan").read_text())["mission"]["items"]
-         if it["command"] == 16]
+    t = [
+        it
+        for it in json.loads((tmp_path / "terr" / "hill_site.plan").read_text())["mission"]["items"]
+        if it["command"] == 16
+    ]
     assert t[0]["frame"] == 10 and t[0]["params"][6] == 60
 
 
@@ -161,8 +182,11 @@ def test_home_elevation_from_the_dem(db):
     area = SurveyArea.read(SAMPLES / "hill_site.geojson")
     dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg)
     c = area.wgs84.centroid
-    p = plan_survey(area, ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5),
-                    PlanSettings(height_m=60, dem=dem, home_lonlat=(c.x, c.y)))
+    p = plan_survey(
+        area,
+        ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5),
+        PlanSettings(height_m=60, dem=dem, home_lonlat=(c.x, c.y)),
+    )
     hx, hy = p.home_xy
     assert p.home_ground_m == pytest.approx(float(dem.sample([hx], [hy], area.utm_epsg)[0]))
 
@@ -195,17 +219,52 @@ def test_tolerance_that_reaches_the_ground(tmp_path):
 
 
 def test_cli_terrain_and_bad_dem(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "flightplan_gis.cli", "plan", str(SAMPLES / "hill_site.geojson"),
-                        "--camera", "DJI Phantom 4 RTK", "--epoch", "2.5", "--height", "60", "--dem",
-                        str(SAMPLES / "hill_dem.tif"), "--terrain", "follow", "--json"], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "flightplan_gis.cli",
+            "plan",
+            str(SAMPLES / "hill_site.geojson"),
+            "--camera",
+            "DJI Phantom 4 RTK",
+            "--epoch",
+            "2.5",
+            "--height",
+            "60",
+            "--dem",
+            str(SAMPLES / "hill_dem.tif"),
+            "--terrain",
+            "follow",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["terrain"] == "follow" and d["gsd_cm_min"] < d["gsd_cm"] < d["gsd_cm_max"]
     bad = tmp_path / "nocrs.tif"
     slope_dem(bad, with_crs=False)
-    r = subprocess.run([sys.executable, "-m", "flightplan_gis.cli", "plan", str(SAMPLES / "football_field.kml"),
-                        "--camera", "Canon EOS 6D", "--focal", "24", "--height", "30", "--dem", str(bad)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "flightplan_gis.cli",
+            "plan",
+            str(SAMPLES / "football_field.kml"),
+            "--camera",
+            "Canon EOS 6D",
+            "--focal",
+            "24",
+            "--height",
+            "30",
+            "--dem",
+            str(bad),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "no CRS" in r.stderr
 
 
@@ -221,8 +280,12 @@ def _dem_at(lon, lat):
     col, row = col - 0.5, row - 0.5  # from cell corners to cell centres
     c0, r0 = np.floor(col).astype(int), np.floor(row).astype(int)
     fc, fr = col - c0, row - r0
-    return (z[r0, c0] * (1 - fc) * (1 - fr) + z[r0, c0 + 1] * fc * (1 - fr)
-            + z[r0 + 1, c0] * (1 - fc) * fr + z[r0 + 1, c0 + 1] * fc * fr)
+    return (
+        z[r0, c0] * (1 - fc) * (1 - fr)
+        + z[r0, c0 + 1] * fc * (1 - fr)
+        + z[r0 + 1, c0] * (1 - fc) * fr
+        + z[r0 + 1, c0 + 1] * fc * fr
+    )
 
 
 def test_strip_mode_warns_when_the_terrain_lifts_it_above_the_limit(hill_plans):
@@ -279,7 +342,9 @@ def test_geopackage_lines_carry_every_waypoint_in_the_stations_frame(hill_plans,
     pts = shapely.get_coordinates(st.geometry.values)
     for (px, py), z in zip(pts, st["alt_amsl_m"]):
         d = seg_b[:, :2] - seg_a[:, :2]
-        t = np.clip(((px - seg_a[:, 0]) * d[:, 0] + (py - seg_a[:, 1]) * d[:, 1]) / np.maximum((d ** 2).sum(1), 1e-12), 0, 1)
+        t = np.clip(
+            ((px - seg_a[:, 0]) * d[:, 0] + (py - seg_a[:, 1]) * d[:, 1]) / np.maximum((d**2).sum(1), 1e-12), 0, 1
+        )
         near = np.hypot(seg_a[:, 0] + t * d[:, 0] - px, seg_a[:, 1] + t * d[:, 1] - py) < 1e-6
         zs = seg_a[near, 2] + t[near] * (seg_b[near, 2] - seg_a[near, 2])
         assert np.abs(zs - z).min() < 0.01

@@ -83,27 +83,39 @@ STEP = _number("height step (m)", 0.1, 1500)
 # --- option groups -----------------------------------------------------------------------------
 
 
-def add_imaging(p: argparse.ArgumentParser, epoch_default: float | None = 2.0, camera: bool = True,
-                 auto_side: bool = False) -> None:
+def add_imaging(p: argparse.ArgumentParser, camera: bool = True, auto_side: bool = False) -> None:
     g = p.add_argument_group("camera and overlaps")
     if camera:
         g.add_argument("--camera", required=True, help="camera name from `flightplan cameras`")
         g.add_argument("--focal", type=POSITIVE_MM, help="lens focal length in mm (optional for fixed-lens cameras)")
     g.add_argument("--forward", type=PERCENT, default=80.0, help="forward overlap in %% (default 80)")
     g.add_argument("--side", type=PERCENT, default=60.0, help="side overlap in %% (default 60)")
-    g.add_argument("--epoch", type=SECONDS, default=epoch_default, help="seconds between exposures (default 2)")
+    g.add_argument(
+        "--epoch",
+        type=SECONDS,
+        default=None,
+        help="seconds between exposures (default 2, or the camera's shortest interval where it is longer)",
+    )
     if auto_side:
         g.add_argument(
-            "--long-side", choices=("auto", "along", "across"), default="auto",
+            "--long-side",
+            choices=("auto", "along", "across"),
+            default="auto",
             help="sensor side along the strip: auto (the faster plan, default), along (the thesis's) or across",
         )
     else:
         g.add_argument(
-            "--long-side", choices=("along", "across"), default="along",
+            "--long-side",
+            choices=("along", "across"),
+            default="along",
             help="sensor side along the strip: along (the thesis's, default) or across",
         )
-    g.add_argument("--pixel-error", type=_number("pixel error (px)", 0, low_open=True), default=0.5,
-                   help="image measurement sigma in pixels (default 0.5)")
+    g.add_argument(
+        "--pixel-error",
+        type=_number("pixel error (px)", 0, low_open=True),
+        default=0.5,
+        help="image measurement sigma in pixels (default 0.5)",
+    )
 
 
 def add_height(p) -> None:
@@ -123,11 +135,16 @@ def add_area(p, positional: bool = True) -> None:
     p.add_argument("--corners", metavar="NW;NE;SE;SW", help="four corners, each LAT,LON in decimal degrees or DMS")
     p.add_argument("--layer", help="layer of the area file")
     p.add_argument("--feature", help="one feature of the file, by name (default: the union of all)")
-    p.add_argument("--repair", action="store_true",
-                   help="repair an invalid polygon (never adds area, never drops a hole)")
+    p.add_argument(
+        "--repair", action="store_true", help="repair an invalid polygon (never adds area, never drops a hole)"
+    )
     p.add_argument("--max-area-km2", type=_number("area limit (km²)", 0, 1e6, low_open=True), default=1000.0)
-    p.add_argument("--utm-epsg", type=int, metavar="EPSG",
-                   help="plan in this WGS84 UTM zone (326xx/327xx; default: the zone of the area's centroid)")
+    p.add_argument(
+        "--utm-epsg",
+        type=int,
+        metavar="EPSG",
+        help="plan in this WGS84 UTM zone (326xx/327xx; default: the zone of the area's centroid)",
+    )
 
 
 def load_area(args):
@@ -136,10 +153,17 @@ def load_area(args):
     if (args.area is None) == (args.corners is None):
         raise InputError("give the area as a file (AREA) or as --corners NW;NE;SE;SW, not both or neither")
     if args.corners is not None:
-        return SurveyArea.from_corners(args.corners, repair=args.repair, max_area_km2=args.max_area_km2,
-                                       utm_epsg=args.utm_epsg)
-    return SurveyArea.read(args.area, layer=args.layer, feature=args.feature, repair=args.repair,
-                           max_area_km2=args.max_area_km2, utm_epsg=args.utm_epsg)
+        return SurveyArea.from_corners(
+            args.corners, repair=args.repair, max_area_km2=args.max_area_km2, utm_epsg=args.utm_epsg
+        )
+    return SurveyArea.read(
+        args.area,
+        layer=args.layer,
+        feature=args.feature,
+        repair=args.repair,
+        max_area_km2=args.max_area_km2,
+        utm_epsg=args.utm_epsg,
+    )
 
 
 def camera_db(args):
@@ -158,7 +182,7 @@ def setup_from_args(args, db=None):
         focal_mm=cam.resolve_focal(args.focal),
         forward=args.forward / 100.0,
         side=args.side / 100.0,
-        epoch_s=args.epoch,
+        epoch_s=args.epoch if args.epoch is not None else cam.default_interval_s,
         long_side="along" if args.long_side == "auto" else args.long_side,
         pixel_error=args.pixel_error,
     )

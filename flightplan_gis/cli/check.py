@@ -16,30 +16,51 @@ def add_command(sub) -> None:
     c = sub.add_parser("check", help="check a flight's photos against the overlap promise: gaps, causes, reflight")
     c.add_argument("photos", metavar="PHOTOS_DIR", help="folder of the flight's photos (JPEG, TIFF, DNG)")
     add_area(c, positional=False)
-    c.add_argument("--plan", metavar="PLAN.gpkg", help="the plan's GeoPackage: its camera, height and overlaps, "
-                                                       "and the planned-versus-taken count per strip")
+    c.add_argument(
+        "--plan",
+        metavar="PLAN.gpkg",
+        help="the plan's GeoPackage: its camera, height and overlaps, and the planned-versus-taken count per strip",
+    )
     g = c.add_argument_group("camera and plan (default: from --plan, else the photos' EXIF)")
     g.add_argument("--camera", help="camera name from `flightplan cameras` (default: the photos' EXIF make and model)")
     g.add_argument("--focal", type=POSITIVE_MM, help="lens focal length in mm (default: the photos' EXIF)")
-    g.add_argument("--height", type=METRES, help="planned height above ground (m; default: the plan's, else the "
-                                                 "photos' median)")
+    g.add_argument(
+        "--height", type=METRES, help="planned height above ground (m; default: the plan's, else the photos' median)"
+    )
     g.add_argument("--forward", type=PERCENT, help="planned forward overlap in %% (default: the plan's, else 80)")
     g.add_argument("--side", type=PERCENT, help="planned side overlap in %% (default: the plan's, else 60)")
-    g.add_argument("--crosshatch", action="store_true",
-                   help="the flight had a second pass at 90 degrees: keep the promise in each (default: the plan's)")
+    g.add_argument(
+        "--crosshatch",
+        action="store_true",
+        help="the flight had a second pass at 90 degrees: keep the promise in each (default: the plan's)",
+    )
     t = c.add_argument_group("ground")
-    t.add_argument("--dem", metavar="FILE", help="GeoTIFF DEM: project the footprints onto it (default: level ground "
-                                                 "at the take-off point)")
-    t.add_argument("--home", metavar="LAT,LON",
-                   help="take-off point: its ground on the DEM places the photos; the reflight starts there")
-    t.add_argument("--home-alt", type=_number("home elevation (m)", -500, 9000), metavar="M",
-                   help="take-off point's ground elevation AMSL (m), for photos with GPS altitude only or a DEM")
+    t.add_argument(
+        "--dem",
+        metavar="FILE",
+        help="GeoTIFF DEM: project the footprints onto it (default: level ground at the take-off point)",
+    )
+    t.add_argument(
+        "--home",
+        metavar="LAT,LON",
+        help="take-off point: its ground on the DEM places the photos; the reflight starts there",
+    )
+    t.add_argument(
+        "--home-alt",
+        type=_number("home elevation (m)", -500, 9000),
+        metavar="M",
+        help="take-off point's ground elevation AMSL (m), for photos with GPS altitude only or a DEM",
+    )
     o = c.add_argument_group("output")
-    o.add_argument("--out", metavar="DIR",
-                   help="write check.gpkg, check.kml and check_report.html (and the reflight) into DIR")
+    o.add_argument(
+        "--out", metavar="DIR", help="write check.gpkg, check.kml and check_report.html (and the reflight) into DIR"
+    )
     o.add_argument("--reflight", action="store_true", help="also plan a flight over the gaps alone (needs --out)")
-    o.add_argument("--format", default="kml,gpkg,csv",
-                   help=f"reflight outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)")
+    o.add_argument(
+        "--format",
+        default="kml,gpkg,csv",
+        help=f"reflight outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)",
+    )
     o.add_argument("--json", action="store_true", help="print the verdict as JSON")
     c.set_defaults(func=cmd_check)
 
@@ -55,8 +76,10 @@ def _plan_summary(path) -> dict:
         table = pyogrio.read_dataframe(p, layer="plan_summary")
         st = pyogrio.read_dataframe(p, layer="camera_stations", columns=["strip", "lon", "lat"])
     except Exception:
-        raise InputError(f"--plan {path} is not a plan GeoPackage (no plan_summary and camera_stations layers); "
-                         "give the .gpkg `flightplan plan` wrote") from None
+        raise InputError(
+            f"--plan {path} is not a plan GeoPackage (no plan_summary and camera_stations layers); "
+            "give the .gpkg `flightplan plan` wrote"
+        ) from None
     out = dict(zip(table["key"], table["value"]))
     out["_stations"] = (st["lon"].to_numpy(), st["lat"].to_numpy(), st["strip"].to_numpy())
     return out
@@ -69,14 +92,18 @@ def _setup(args, photos, plan):
 
     db = camera_db(args)
     cam = db.get(args.camera) if args.camera else db.get(plan["camera"]) if plan else camera_of(db, photos)
-    focal = cam.resolve_focal(args.focal) if args.focal else (
-        cam.resolve_focal(float(plan["focal_mm"])) if plan else focal_of(cam, photos))
+    focal = (
+        cam.resolve_focal(args.focal)
+        if args.focal
+        else (cam.resolve_focal(float(plan["focal_mm"])) if plan else focal_of(cam, photos))
+    )
     forward = args.forward if args.forward is not None else float(plan["forward_overlap_pct"]) if plan else 80.0
     side = args.side if args.side is not None else float(plan["side_overlap_pct"]) if plan else 60.0
     long_side = plan["long_side"] if plan else "along"
     epoch = float(plan["epoch_s"]) if plan and plan.get("epoch_s") not in (None, "null") else 2.0
-    return ImagingSetup(camera=cam, focal_mm=focal, forward=forward / 100.0, side=side / 100.0, epoch_s=epoch,
-                        long_side=long_side)
+    return ImagingSetup(
+        camera=cam, focal_mm=focal, forward=forward / 100.0, side=side / 100.0, epoch_s=epoch, long_side=long_side
+    )
 
 
 def _home_ground(args, area, dem):
@@ -107,8 +134,9 @@ def _reflight_terrain(args, plan, dem):
     terrain = plan.get("terrain") if plan else None
     terrain = None if terrain in (None, "", "null") else terrain
     if terrain and dem is None:
-        raise InputError(f"the plan flew over a DEM ({terrain} mode): give the same --dem for the reflight, "
-                         "or leave --reflight out")
+        raise InputError(
+            f"the plan flew over a DEM ({terrain} mode): give the same --dem for the reflight, or leave --reflight out"
+        )
     if terrain is None and dem is not None and not plan:
         return "strip"
     return terrain
@@ -125,15 +153,26 @@ def _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch):
         home = parse_point(args.home)
     elif plan and plan.get("home_lonlat") not in (None, "", "null"):
         home = tuple(float(v) for v in json.loads(plan["home_lonlat"]))
-    return PlanSettings(height_m=height, long_side=setup.long_side, crosshatch=crosshatch, home_lonlat=home,
-                        dem=dem if terrain else None, terrain=terrain or "strip")
+    return PlanSettings(
+        height_m=height,
+        long_side=setup.long_side,
+        crosshatch=crosshatch,
+        home_lonlat=home,
+        dem=dem if terrain else None,
+        terrain=terrain or "strip",
+    )
 
 
 def run_check(args):
     """Read, check and (with --out) write: the result, the area, the skipped files, the
     setup, the planned height and its source, planned-versus-taken, the files, the reflight."""
     from ..check import check_photos, planned_vs_taken
+    from ..errors import require
     from ..photos import read_photos
+
+    require("PIL", "photos", "the photo check")  # before any work, with the extra to install
+    if getattr(args, "out", None):
+        require("matplotlib", "photos", "the check's report")
 
     if args.reflight and not args.out:
         raise InputError("--reflight writes a plan: give --out DIR too")
@@ -159,7 +198,9 @@ def run_check(args):
         x, y = area.xy(lon, lat)
         per_strip = planned_vs_taken(result, x, y, strip, setup.at(height).base_m)
     settings = _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch) if args.reflight else None
-    written, again = _write(args, result, area, skipped, settings, setup, formats, per_strip) if args.out else ([], None)
+    written, again = (
+        _write(args, result, area, skipped, settings, setup, formats, per_strip) if args.out else ([], None)
+    )
     return result, area, skipped, setup, (height, height_from), per_strip, written, again
 
 
@@ -182,8 +223,9 @@ def _write(args, result, area, skipped, settings, setup, formats, per_strip):
             gaps = reflight_area(result, area)
             if gaps is not None:
                 again = plan_survey(gaps, setup, settings)
-        report.write_text(render_html(result, area, summary(result, area, skipped), skipped, per_strip, again),
-                          encoding="utf-8")
+        report.write_text(
+            render_html(result, area, summary(result, area, skipped), skipped, per_strip, again), encoding="utf-8"
+        )
         if again is not None:
             written += write_outputs(again, out, formats)
     return written, again
@@ -215,13 +257,20 @@ def format_verdict(result, area, skipped, setup, height, per_strip, again=None) 
         lines.append("Gaps          none")
     if per_strip:
         short = [(st, n, t) for st, n, t in per_strip if t < n]
-        lines.append(f"Plan          {sum(n for _, n, _ in per_strip)} stations planned, "
-                     f"{sum(t for _, _, t in per_strip)} taken; " +
-                     ("every strip complete" if not short else
-                      "short: " + ", ".join(f"strip {st} {t}/{n}" for st, n, t in short)))
+        lines.append(
+            f"Plan          {sum(n for _, n, _ in per_strip)} stations planned, "
+            f"{sum(t for _, _, t in per_strip)} taken; "
+            + (
+                "every strip complete"
+                if not short
+                else "short: " + ", ".join(f"strip {st} {t}/{n}" for st, n, t in short)
+            )
+        )
     if again is not None:
-        lines.append(f"Reflight      {again.images} images on {again.strips} strips over the gaps, "
-                     f"{again.flight_time_s / 60:.1f} min, promise kept on {100 * again.coverage.promised:.1f} % of them")
+        lines.append(
+            f"Reflight      {again.images} images on {again.strips} strips over the gaps, "
+            f"{again.flight_time_s / 60:.1f} min, promise kept on {100 * again.coverage.promised:.1f} % of them"
+        )
     return "\n".join(lines)
 
 
@@ -238,9 +287,12 @@ def cmd_check(args) -> int:
         out["warnings"] = list(result.warnings)
         out["outputs"] = [str(w) for w in written]
         if again is not None:
-            out["reflight"] = {"images": again.images, "strips": again.strips,
-                               "flight_time_min": round(again.flight_time_s / 60, 2),
-                               "promised_pct": round(100 * again.coverage.promised, 2)}
+            out["reflight"] = {
+                "images": again.images,
+                "strips": again.strips,
+                "flight_time_min": round(again.flight_time_s / 60, 2),
+                "promised_pct": round(100 * again.coverage.promised, 2),
+            }
         print(json.dumps(out, indent=2))
     else:
         print(format_verdict(result, area, skipped, setup, height, per_strip, again))

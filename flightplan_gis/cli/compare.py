@@ -12,8 +12,13 @@ from .args import camera_db as _camera_db
 def add_command(sub) -> None:
     c = sub.add_parser("compare", help="several cameras and lenses side by side for one area")
     add_area(c)
-    c.add_argument("--setup", action="append", required=True, metavar="CAMERA@FOCAL",
-                   help='a camera and lens, e.g. "Sony SLT-A99@20"; repeat for each choice')
+    c.add_argument(
+        "--setup",
+        action="append",
+        required=True,
+        metavar="CAMERA@FOCAL",
+        help='a camera and lens, e.g. "Sony SLT-A99@20"; repeat for each choice',
+    )
     add_height(c)
     add_imaging(c, camera=False, auto_side=True)
     c.add_argument("--json", action="store_true")
@@ -25,7 +30,7 @@ def parse_setup(text: str):
     """``CAMERA@FOCAL`` (or ``CAMERA`` for a fixed lens) -> (name, focal or None)."""
     name, _, focal = text.rpartition("@") if "@" in text else (text, "", "")
     if not name.strip():
-        raise InputError(f"--setup {text!r}: write CAMERA@FOCAL, e.g. \"Sony SLT-A99@20\"")
+        raise InputError(f'--setup {text!r}: write CAMERA@FOCAL, e.g. "Sony SLT-A99@20"')
     if focal:
         try:
             return name.strip(), float(focal)
@@ -41,10 +46,20 @@ def compare_rows(area, setups, settings) -> list[dict]:
     for label, setup in setups:
         p = plan_survey(area, setup, settings)
         s = p.summary()
-        rows.append({"setup": label, "camera": setup.camera.name, "focal_mm": setup.focal_mm,
-                     "height_m": s.height_m, "images": s.images, "strips": s.strips,
-                     "flight_time_min": s.flight_time_min, "gsd_mm": s.gsd_cm * 10,
-                     "sigma_xy_mm": s.sigma_xy_mm, "sigma_z_mm": s.sigma_z_mm})
+        rows.append(
+            {
+                "setup": label,
+                "camera": setup.camera.name,
+                "focal_mm": setup.focal_mm,
+                "height_m": s.height_m,
+                "images": s.images,
+                "strips": s.strips,
+                "flight_time_min": s.flight_time_min,
+                "gsd_mm": s.gsd_cm * 10,
+                "sigma_xy_mm": s.sigma_xy_mm,
+                "sigma_z_mm": s.sigma_z_mm,
+            }
+        )
     return rows
 
 
@@ -59,15 +74,28 @@ def cmd_compare(args) -> int:
         name, focal = parse_setup(text)
         cam = db.get(name)
         f = cam.resolve_focal(focal)
-        setups.append((f"{cam.name} {f:g} mm", ImagingSetup(cam, f, forward=args.forward / 100, side=args.side / 100,
-                                                           epoch_s=args.epoch, pixel_error=args.pixel_error)))
-    settings = PlanSettings(height_m=args.height, gsd_m=args.gsd / 100 if args.gsd is not None else None,
-                            long_side=args.long_side)
+        setups.append(
+            (
+                f"{cam.name} {f:g} mm",
+                ImagingSetup(
+                    cam,
+                    f,
+                    forward=args.forward / 100,
+                    side=args.side / 100,
+                    epoch_s=args.epoch if args.epoch is not None else cam.default_interval_s,
+                    pixel_error=args.pixel_error,
+                ),
+            )
+        )
+    settings = PlanSettings(
+        height_m=args.height, gsd_m=args.gsd / 100 if args.gsd is not None else None, long_side=args.long_side
+    )
     rows = compare_rows(area, setups, settings)
     if args.plot:
+        from pathlib import Path
+
         from ..atomic import staged
         from ..report import _png, compare_chart
-        from pathlib import Path
 
         with staged([Path(args.plot)]) as (tmp,):
             tmp.write_bytes(_png(compare_chart(rows)))
@@ -75,9 +103,19 @@ def cmd_compare(args) -> int:
         print(json.dumps(rows, indent=2))
         return 0
     head = ("Setup", "Height (m)", "Images", "Strips", "Time (min)", "GSD (mm)", "σxy (mm)", "σz (mm)")
-    table = [head] + [(r["setup"], f"{r['height_m']:.1f}", str(r["images"]), str(r["strips"]),
-                       f"{r['flight_time_min']:.1f}", f"{r['gsd_mm']:.1f}", f"{r['sigma_xy_mm']:.1f}",
-                       f"{r['sigma_z_mm']:.1f}") for r in rows]
+    table = [head] + [
+        (
+            r["setup"],
+            f"{r['height_m']:.1f}",
+            str(r["images"]),
+            str(r["strips"]),
+            f"{r['flight_time_min']:.1f}",
+            f"{r['gsd_mm']:.1f}",
+            f"{r['sigma_xy_mm']:.1f}",
+            f"{r['sigma_z_mm']:.1f}",
+        )
+        for r in rows
+    ]
     widths = [max(len(t[i]) for t in table) for i in range(len(head))]
     for t in table:
         print("  ".join(x.ljust(widths[0]) if i == 0 else x.rjust(widths[i]) for i, x in enumerate(t)))

@@ -12,19 +12,26 @@ def add_command(sub) -> None:
     g = sub.add_parser("georef", help="direct georeferencing error budget")
     g.add_argument("--height", type=METRES, required=True, help="flying height above ground (m)")
     g.add_argument("--speed", type=_number("speed (m/s)", 0, 100), required=True, help="ground speed (m/s)")
-    g.add_argument("--gnss-h", type=_number("GNSS horizontal sigma (m)", 0, 1000), required=True,
-                   help="GNSS horizontal sigma (m)")
-    g.add_argument("--gnss-v", type=_number("GNSS vertical sigma (m)", 0, 1000), required=True,
-                   help="GNSS vertical sigma (m)")
+    g.add_argument(
+        "--gnss-h", type=_number("GNSS horizontal sigma (m)", 0, 1000), required=True, help="GNSS horizontal sigma (m)"
+    )
+    g.add_argument(
+        "--gnss-v", type=_number("GNSS vertical sigma (m)", 0, 1000), required=True, help="GNSS vertical sigma (m)"
+    )
     g.add_argument("--roll-pitch-deg", type=_number("roll/pitch sigma (deg)", 0, 45), default=0.0)
     g.add_argument("--yaw-deg", type=_number("yaw sigma (deg)", 0, 45), default=0.0)
-    g.add_argument("--sync-ms", type=_number("sync error (ms)", 0, 60_000), default=0.0, help="camera/GNSS time offset (ms)")
+    g.add_argument(
+        "--sync-ms", type=_number("sync error (ms)", 0, 60_000), default=0.0, help="camera/GNSS time offset (ms)"
+    )
     g.add_argument("--lever-arm", type=_triple, help="camera-to-antenna vector X,Y,Z in the body frame (m)")
     g.add_argument("--roll-deg", type=_number("roll (deg)", -180, 180), default=0.0, help="attitude for the lever arm")
     g.add_argument("--pitch-deg", type=_number("pitch (deg)", -90, 90), default=0.0)
     g.add_argument("--heading-deg", type=_number("heading (deg)", -360, 360), default=0.0)
-    g.add_argument("--target", type=_number("target accuracy (m)", 0, 1000, low_open=True),
-                   help="inverse: what attitude and sync a horizontal target (m) needs")
+    g.add_argument(
+        "--target",
+        type=_number("target accuracy (m)", 0, 1000, low_open=True),
+        help="inverse: what attitude and sync a horizontal target (m) needs",
+    )
     g.add_argument("--camera", help="camera, for the footprint (yaw term)")
     g.add_argument("--focal", type=POSITIVE_MM)
     g.add_argument("--json", action="store_true")
@@ -43,22 +50,33 @@ def cmd_georef(args) -> int:
         if args.json:
             print(json.dumps(req.to_dict(), indent=2))
         else:
-            print(f"For {req.target_m:g} m horizontal at {args.height:g} m and {args.speed:g} m/s with "
-                  f"{args.gnss_h:g} m GNSS, each remaining term may take {req.share_m:.3f} m:")
+            print(
+                f"For {req.target_m:g} m horizontal at {args.height:g} m and {args.speed:g} m/s with "
+                f"{args.gnss_h:g} m GNSS, each remaining term may take {req.share_m:.3f} m:"
+            )
             print(f"  roll/pitch sigma  <= {req.roll_pitch_deg:.4f} deg")
             if req.yaw_deg is not None:
                 print(f"  yaw sigma         <= {req.yaw_deg:.4f} deg (at the image corner, {corner:.1f} m from nadir)")
             if req.sync_ms is not None:
                 print(f"  time sync         <= {req.sync_ms:.2f} ms")
         return 0
-    b = georef.budget(args.height, args.speed, args.gnss_h, args.gnss_v, args.roll_pitch_deg, args.yaw_deg,
-                      args.sync_ms / 1000.0, corner)
+    b = georef.budget(
+        args.height,
+        args.speed,
+        args.gnss_h,
+        args.gnss_v,
+        args.roll_pitch_deg,
+        args.yaw_deg,
+        args.sync_ms / 1000.0,
+        corner,
+    )
     lever = None
     if args.lever_arm is not None:
         import numpy as np
 
-        lever = georef.camera_centre_from_antenna(np.zeros(3), args.lever_arm, args.roll_deg, args.pitch_deg,
-                                                  args.heading_deg)
+        lever = georef.camera_centre_from_antenna(
+            np.zeros(3), args.lever_arm, args.roll_deg, args.pitch_deg, args.heading_deg
+        )
     if args.json:
         d = b.to_dict()
         out = {k: d[k] for k in ("position_m", "tilt_m", "yaw_m", "sync_m", "horizontal_m", "vertical_m")}

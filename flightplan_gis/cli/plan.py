@@ -21,24 +21,51 @@ def add_commands(sub) -> None:
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print the summary as JSON")
     o.add_argument("--out", metavar="DIR", help="write outputs into DIR")
-    o.add_argument("--format", default="kml,gpkg,csv", help=f"outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)")
-    o.add_argument("--crs", choices=("utm", "wgs84"), default="utm", help="GeoPackage CRS (default the plan's UTM zone)")
-    o.add_argument("--alt-frame", choices=("home", "amsl", "terrain"), default="home",
-                   help=".plan and WPL altitudes: relative to home (frame 3, default), AMSL (frame 0, needs --dem) "
-                        "or above the terrain (frame 10 for ArduPilot; for PX4 computed from --dem)")
-    o.add_argument("--gpkg-frame", choices=("home", "amsl", "terrain"),
-                   help="GeoPackage Z: above home, AMSL (needs --dem) or above the terrain "
-                        "(default: AMSL with --dem, else above home)")
-    o.add_argument("--firmware", choices=tuple(FIRMWARE), default="px4",
-                   help=".plan autopilot: px4 (default) or ardupilot (QGroundControl's firmwareType)")
-    o.add_argument("--qgc-survey", action="store_true",
-                   help="write the .plan's photo lines as QGroundControl's editable Survey item")
-    o.add_argument("--drone", choices=tuple(DJI_AIRCRAFT),
-                   help="DJI aircraft of the WPML mission (default: the camera's only one)")
-    o.add_argument("--home-alt", type=_number("home elevation (m)", -500, 9000), metavar="M",
-                   help="the take-off point's ground elevation AMSL (m) for the missions, when no --dem gives it")
-    o.add_argument("--footprints", default="auto", metavar="all|none|N",
-                   help="KML footprints: all, none, or every Nth (default: all up to 5000, thinned beyond)")
+    o.add_argument(
+        "--format", default="kml,gpkg,csv", help=f"outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)"
+    )
+    o.add_argument(
+        "--crs", choices=("utm", "wgs84"), default="utm", help="GeoPackage CRS (default the plan's UTM zone)"
+    )
+    o.add_argument(
+        "--alt-frame",
+        choices=("home", "amsl", "terrain"),
+        default="home",
+        help=".plan and WPL altitudes: relative to home (frame 3, default), AMSL (frame 0, needs --dem) "
+        "or above the terrain (frame 10 for ArduPilot; for PX4 computed from --dem)",
+    )
+    o.add_argument(
+        "--gpkg-frame",
+        choices=("home", "amsl", "terrain"),
+        help="GeoPackage Z: above home, AMSL (needs --dem) or above the terrain "
+        "(default: AMSL with --dem, else above home)",
+    )
+    o.add_argument(
+        "--firmware",
+        choices=tuple(FIRMWARE),
+        default="px4",
+        help=".plan autopilot: px4 (default) or ardupilot (QGroundControl's firmwareType)",
+    )
+    o.add_argument(
+        "--qgc-survey",
+        action="store_true",
+        help="write the .plan's photo lines as QGroundControl's editable Survey item",
+    )
+    o.add_argument(
+        "--drone", choices=tuple(DJI_AIRCRAFT), help="DJI aircraft of the WPML mission (default: the camera's only one)"
+    )
+    o.add_argument(
+        "--home-alt",
+        type=_number("home elevation (m)", -500, 9000),
+        metavar="M",
+        help="the take-off point's ground elevation AMSL (m) for the missions, when no --dem gives it",
+    )
+    o.add_argument(
+        "--footprints",
+        default="auto",
+        metavar="all|none|N",
+        help="KML footprints: all, none, or every Nth (default: all up to 5000, thinned beyond)",
+    )
     p.set_defaults(func=cmd_plan)
 
     r = sub.add_parser("report", help="the survey report: HTML and PDF with map, tables and plots")
@@ -52,27 +79,63 @@ def _add_plan_args(p) -> None:
     add_imaging(p, auto_side=True)
     add_height(p)
     f = p.add_argument_group("flight")
-    f.add_argument("--azimuth", type=_number("azimuth (deg)", -360, 360), help="strip direction from true north (deg); default: the best")
+    f.add_argument(
+        "--azimuth",
+        type=_number("azimuth (deg)", -360, 360),
+        help="strip direction from true north (deg); default: the best",
+    )
     f.add_argument("--crosshatch", action="store_true", help="add a second pass at 90 degrees")
-    f.add_argument("--max-speed", type=_number("survey speed (m/s)", 0.5, 40), default=15.0,
-                   help="the aircraft's top survey speed (m/s, default 15)")
-    f.add_argument("--turn-time", type=_number("turn time (s)", 0, 600), default=6.0, help="seconds lost in each turn (default 6)")
-    f.add_argument("--turnaround", type=_number("turnaround distance (m)", 0, 1000), default=0.0,
-                   help="straight run before and after every strip, e.g. for a fixed wing (m, default 0)")
+    f.add_argument(
+        "--max-speed",
+        type=_number("survey speed (m/s)", 0.5, 40),
+        default=15.0,
+        help="the aircraft's top survey speed (m/s, default 15)",
+    )
+    f.add_argument(
+        "--turn-time", type=_number("turn time (s)", 0, 600), default=6.0, help="seconds lost in each turn (default 6)"
+    )
+    f.add_argument(
+        "--turnaround",
+        type=_number("turnaround distance (m)", 0, 1000),
+        default=0.0,
+        help="straight run before and after every strip, e.g. for a fixed wing (m, default 0)",
+    )
     f.add_argument("--home", metavar="LAT,LON", help="take-off point")
-    f.add_argument("--endurance-min", type=_number("endurance (min)", 1, 600),
-                   help="battery endurance (min): split the plan into flights")
-    f.add_argument("--reserve", type=_number("reserve (%)", 0, 90), default=20.0, help="battery reserve in %% (default 20)")
+    f.add_argument(
+        "--endurance-min",
+        type=_number("endurance (min)", 1, 600),
+        help="battery endurance (min): split the plan into flights",
+    )
+    f.add_argument(
+        "--reserve", type=_number("reserve (%)", 0, 90), default=20.0, help="battery reserve in %% (default 20)"
+    )
     f.add_argument("--no-fly", metavar="FILE", help="polygons the flight path must never enter")
-    f.add_argument("--height-warning", type=_number("height warning (m)", 1, 10_000), default=120.0, help="warn above this height (m, default 120)")
+    f.add_argument(
+        "--height-warning",
+        type=_number("height warning (m)", 1, 10_000),
+        default=120.0,
+        help="warn above this height (m, default 120)",
+    )
     t = p.add_argument_group("terrain")
     t.add_argument("--dem", metavar="FILE", help="GeoTIFF DEM (any CRS): heights above the real ground")
-    t.add_argument("--terrain", choices=("strip", "follow"), default="strip",
-                   help="with --dem: one altitude a strip (default) or follow the terrain along each strip")
-    t.add_argument("--terrain-tolerance", type=_number("terrain tolerance (m)", 0.1, 500), default=5.0,
-                   help="follow mode: height above ground stays within this many metres (default 5)")
-    t.add_argument("--max-climb", type=_number("climb rate (m/s)", 0.1, 30), default=3.0,
-                   help="follow mode: the aircraft's climb rate (m/s, default 3)")
+    t.add_argument(
+        "--terrain",
+        choices=("strip", "follow"),
+        default="strip",
+        help="with --dem: one altitude a strip (default) or follow the terrain along each strip",
+    )
+    t.add_argument(
+        "--terrain-tolerance",
+        type=_number("terrain tolerance (m)", 0.1, 500),
+        default=5.0,
+        help="follow mode: height above ground stays within this many metres (default 5)",
+    )
+    t.add_argument(
+        "--max-climb",
+        type=_number("climb rate (m/s)", 0.1, 30),
+        default=3.0,
+        help="follow mode: the aircraft's climb rate (m/s, default 3)",
+    )
 
 
 def build_plan(args, progress=None):
@@ -120,9 +183,12 @@ def format_summary(plan) -> str:
         f"Camera        {s.camera}, {s.focal_mm:g} mm, long side {s.long_side} the strip"
         + (" (auto: the faster)" if s.long_side_auto else ""),
         f"Height        {s.height_m:.1f} m above ground; GSD {s.gsd_cm:.2f} cm"
-        + (f" ({s.gsd_cm_min:.2f} to {s.gsd_cm_max:.2f} cm over the terrain, "
-           f"{s.gsd_within_10pct * 100:.0f} % of the stations within 10 %; terrain mode {s.terrain})"
-           if s.terrain else ""),
+        + (
+            f" ({s.gsd_cm_min:.2f} to {s.gsd_cm_max:.2f} cm over the terrain, "
+            f"{s.gsd_within_10pct * 100:.0f} % of the stations within 10 %; terrain mode {s.terrain})"
+            if s.terrain
+            else ""
+        ),
         f"Footprint     {s.footprint_along_m:.1f} m along x {s.footprint_across_m:.1f} m across; "
         f"base {s.base_m:.2f} m, strip spacing {s.line_spacing_m:.2f} m",
         f"Strips        {s.strips} at azimuth {s.azimuth_deg:.1f}° (true north)"
@@ -135,7 +201,8 @@ def format_summary(plan) -> str:
         f"shutter 1/{1 / s.shutter_s:.0f} s or faster",
         f"Flight        {s.path_length_m / 1000:.2f} km, {s.flight_time_min:.1f} min in {s.flights} flight(s)",
         f"Promise       {cov.promised * 100:.1f} % of the area seen by ≥{cov.forward_images} images of one strip "
-        f"and from ≥{cov.side_strips} strips" + (f"; {cov.gap_m2:,.0f} m² short of it" if cov.gap_m2 is not None else ""),
+        f"and from ≥{cov.side_strips} strips"
+        + (f"; {cov.gap_m2:,.0f} m² short of it" if cov.gap_m2 is not None else ""),
         f"Coverage      {cov.seen_1 * 100:.1f} % of the area in ≥1 image, {cov.seen_2 * 100:.1f} % in ≥2",
     ]
     if cov.ground_forward_min is not None:
@@ -143,8 +210,12 @@ def format_summary(plan) -> str:
         lines.append(
             f"On the ground neighbouring photos overlap ≥{cov.ground_forward_min * 100:.1f} % forward and "
             f"≥{cov.ground_side_min * 100:.1f} % side (footprints cast onto the DEM)"
-            + (f"; base and spacing {kf * 100:.0f} % and {ks * 100:.0f} % of the flat ground's for it"
-               if (kf, ks) != (1.0, 1.0) else ""))
+            + (
+                f"; base and spacing {kf * 100:.0f} % and {ks * 100:.0f} % of the flat ground's for it"
+                if (kf, ks) != (1.0, 1.0)
+                else ""
+            )
+        )
     for note in s.notes:
         lines.append(f"Note          {note}")
     for w in s.warnings:
@@ -177,14 +248,17 @@ def _mission(args, plan):
     from ..export.common import MissionOptions
 
     if args.home_alt is not None and plan.home_ground_m is not None:
-        raise InputError("--home-alt is for plans without --dem: the DEM gives the take-off point's elevation "
-                         f"({plan.home_ground_m:.1f} m); leave --home-alt out")
-    return MissionOptions(drone=args.drone, firmware=args.firmware, home_alt_m=args.home_alt,
-                          qgc_survey=args.qgc_survey)
+        raise InputError(
+            "--home-alt is for plans without --dem: the DEM gives the take-off point's elevation "
+            f"({plan.home_ground_m:.1f} m); leave --home-alt out"
+        )
+    return MissionOptions(
+        drone=args.drone, firmware=args.firmware, home_alt_m=args.home_alt, qgc_survey=args.qgc_survey
+    )
 
 
 def cmd_plan(args) -> int:
-    from ..export import _footprint_step, wpml, write_outputs
+    from ..export import _footprint_step, mission_formats, write_outputs
 
     formats = parse_formats(args.format)  # checked before the work, with or without --out
     if args.out is not None and not args.out.strip():
@@ -197,16 +271,18 @@ def cmd_plan(args) -> int:
     written, notes = [], []
     if args.out:
         mission = _mission(args, plan)
-        # --format all: every format this plan can be written to; a WPML mission needs a camera
-        # DJI Pilot 2 flies, so without one the others are written and a note says why
-        left_out = wpml.unavailable(plan, mission.drone) if args.format.strip().lower() == "all" else None
-        if left_out:
-            formats = [f for f in formats if f != "wpml"]
+        formats, notes = mission_formats(plan, formats, mission.drone, every=args.format.strip().lower() == "all")
         progress("writing", f"{len(formats)} format(s) into {args.out}")
-        written = write_outputs(plan, args.out, formats, crs=args.crs, footprints=args.footprints,
-                                alt_frame=args.alt_frame, gpkg_frame=args.gpkg_frame, mission=mission)
-        if left_out:
-            notes.append(f"no DJI WPML mission written: {left_out}")
+        written = write_outputs(
+            plan,
+            args.out,
+            formats,
+            crs=args.crs,
+            footprints=args.footprints,
+            alt_frame=args.alt_frame,
+            gpkg_frame=args.gpkg_frame,
+            mission=mission,
+        )
     if args.json:
         out = plan.summary().to_dict()
         if written:
@@ -221,8 +297,10 @@ def cmd_plan(args) -> int:
             if step == 0:
                 print("KML footprints left out (--footprints none); the GeoPackage has them all")
             elif step > 1:
-                print(f"KML footprints thinned to every {step}th of {plan.images:,} to keep Google Earth usable "
-                      "(--footprints all writes them all; the GeoPackage has them all)")
+                print(
+                    f"KML footprints thinned to every {step}th of {plan.images:,} to keep Google Earth usable "
+                    "(--footprints all writes them all; the GeoPackage has them all)"
+                )
     for w in plan.warnings:
         print(f"flightplan: warning: {w}", file=sys.stderr)
     for n in notes:
@@ -231,7 +309,10 @@ def cmd_plan(args) -> int:
 
 
 def cmd_report(args) -> int:
+    from ..errors import require
     from ..report import write_report
+
+    require("matplotlib", "report", "the survey report")  # before the planning, not after it
 
     if not args.out.strip():
         raise InputError("--out needs a folder name for the report")

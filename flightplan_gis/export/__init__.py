@@ -100,8 +100,36 @@ def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
     return stale
 
 
-def write_outputs(plan, out_dir, formats, crs: str = "utm", footprints: str = "auto", alt_frame: str = "home",
-                  gpkg_frame: str | None = None, mission=None, progress=None, cancelled=None) -> list[Path]:
+def mission_formats(plan, formats, drone: str | None = None, every: bool = False) -> tuple[list[str], list[str]]:
+    """The formats this plan is written to, and a note for each one left out: the one rule of
+    the command line and the QGIS plugin. ``every``: the formats were not chosen one by one
+    (``--format all``, the plugin's defaults), so a format that cannot carry this plan (WPML
+    for a camera DJI Pilot 2 does not fly, or one that fits several aircraft with no drone
+    given) is left out with a note; chosen by name, it is an error when written."""
+    from . import wpml
+
+    formats = list(formats)
+    notes = []
+    if every and "wpml" in formats:
+        why = wpml.unavailable(plan, drone)
+        if why:
+            formats.remove("wpml")
+            notes.append(f"no DJI WPML mission written: {why}")
+    return formats, notes
+
+
+def write_outputs(
+    plan,
+    out_dir,
+    formats,
+    crs: str = "utm",
+    footprints: str = "auto",
+    alt_frame: str = "home",
+    gpkg_frame: str | None = None,
+    mission=None,
+    progress=None,
+    cancelled=None,
+) -> list[Path]:
     """``alt_frame``: the MAVLink missions' altitudes; ``gpkg_frame``: the GeoPackage's Z
     (default AMSL over a DEM, else above home); ``mission``: the aircraft and take-off
     settings of the mission files (:class:`MissionOptions`); ``progress``/``cancelled``: the
@@ -118,9 +146,7 @@ def _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_fram
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ExportError(f"--out {out} is a file, not a folder")
-    from .common import check_frame
-
-    from .common import MissionOptions
+    from .common import MissionOptions, check_frame
 
     mission = mission or MissionOptions()
     name = plan.area.name

@@ -72,21 +72,51 @@ def layers(result, area, skipped=()) -> dict[str, Layer]:
     gaps = [g for g, _ in r.gaps]
     s = summary(r, area, skipped)
     return {
-        "survey_area": Layer("survey_area", {"name": np.array([area.name], dtype=object)},
-                             np.array([area.utm], dtype=object), crs, "MultiPolygon", "The survey area checked"),
-        "photo_footprints": Layer("photo_footprints", attrs, np.asarray(r.footprints, dtype=object), crs, "Polygon",
-                                  "Each photo's ground footprint as flown (through its gimbal's attitude), with its "
-                                  "height above ground, GSD, motion blur, tilt and why it cannot serve the plan"),
-        "photo_centres": Layer("photo_centres", dict(attrs), shapely.points(r.x, r.y), crs, "Point",
-                               "Where each photo was taken (EXIF GPS)"),
-        "gaps": Layer("gaps", {"cause": np.array([c for _, c in r.gaps], dtype=object),
-                               "area_m2": np.round(np.array([g.area for g in gaps], dtype=float), 2)},
-                      np.array(gaps, dtype=object), crs, "Polygon",
-                      f"Where the area is not seen by {r.forward_views} photos of one strip and from "
-                      f"{r.side_views} strips, and why"),
-        "check_summary": Layer("check_summary", {"key": np.array(list(s), dtype=object),
-                                                 "value": np.array([str(v) for v in s.values()], dtype=object)},
-                               None, None, None, "The check's verdict in numbers"),
+        "survey_area": Layer(
+            "survey_area",
+            {"name": np.array([area.name], dtype=object)},
+            np.array([area.utm], dtype=object),
+            crs,
+            "MultiPolygon",
+            "The survey area checked",
+        ),
+        "photo_footprints": Layer(
+            "photo_footprints",
+            attrs,
+            np.asarray(r.footprints, dtype=object),
+            crs,
+            "Polygon",
+            "Each photo's ground footprint as flown (through its gimbal's attitude), with its "
+            "height above ground, GSD, motion blur, tilt and why it cannot serve the plan",
+        ),
+        "photo_centres": Layer(
+            "photo_centres",
+            dict(attrs),
+            shapely.points(r.x, r.y),
+            crs,
+            "Point",
+            "Where each photo was taken (EXIF GPS)",
+        ),
+        "gaps": Layer(
+            "gaps",
+            {
+                "cause": np.array([c for _, c in r.gaps], dtype=object),
+                "area_m2": np.round(np.array([g.area for g in gaps], dtype=float), 2),
+            },
+            np.array(gaps, dtype=object),
+            crs,
+            "Polygon",
+            f"Where the area is not seen by {r.forward_views} photos of one strip and from "
+            f"{r.side_views} strips, and why",
+        ),
+        "check_summary": Layer(
+            "check_summary",
+            {"key": np.array(list(s), dtype=object), "value": np.array([str(v) for v in s.values()], dtype=object)},
+            None,
+            None,
+            None,
+            "The check's verdict in numbers",
+        ),
     }
 
 
@@ -103,11 +133,17 @@ def write_kml(result, area, path) -> None:
     r = result
     s = summary(r, area)
     doc = simplekml.Kml(name=f"Photo check: {area.name}")
-    doc.document.description = (f"{s['photos']} photos, {s['usable']} usable; the promise kept on "
-                                f"{s['promised_pct']:.1f} % of the area; {s['gaps']} gap(s), {s['gap_m2']:,.0f} m²")
-    st = {"area": _style("ff00ffff", 2.5, "2200ffff"), "gap": _style("ff0000ff", 2.0, "990000ff"),
-          "flagged": _style("ff00a5ff", 1.5, "3300a5ff"),
-          "photo": _style("ffffffff", 1.0, icon_scale=0.5), "bad": _style("ff0000ff", 1.0, icon_scale=0.7)}
+    doc.document.description = (
+        f"{s['photos']} photos, {s['usable']} usable; the promise kept on "
+        f"{s['promised_pct']:.1f} % of the area; {s['gaps']} gap(s), {s['gap_m2']:,.0f} m²"
+    )
+    st = {
+        "area": _style("ff00ffff", 2.5, "2200ffff"),
+        "gap": _style("ff0000ff", 2.0, "990000ff"),
+        "flagged": _style("ff00a5ff", 1.5, "3300a5ff"),
+        "photo": _style("ffffffff", 1.0, icon_scale=0.5),
+        "bad": _style("ff0000ff", 1.0, icon_scale=0.7),
+    }
     for sty in st.values():
         doc.document.styles.append(sty)
     f_area = doc.newfolder(name="Survey area")
@@ -125,8 +161,10 @@ def write_kml(result, area, path) -> None:
     f_ph = doc.newfolder(name="Photos")
     for i, p in enumerate(r.photos):
         pt = f_ph.newpoint(name=_name(p.path), coords=[(p.lon, p.lat)])
-        pt.description = (f"strip {r.strip[i]}, {r.height_m[i]:.1f} m above ground, GSD {100 * r.gsd_m[i]:.2f} cm, "
-                          f"blur {r.blur_px[i]:.2f} px, tilt {r.tilt_deg[i]:.1f} deg"
-                          + (f"; {', '.join(r.flags[i])}" if r.flags[i] else ""))
+        pt.description = (
+            f"strip {r.strip[i]}, {r.height_m[i]:.1f} m above ground, GSD {100 * r.gsd_m[i]:.2f} cm, "
+            f"blur {r.blur_px[i]:.2f} px, tilt {r.tilt_deg[i]:.1f} deg"
+            + (f"; {', '.join(r.flags[i])}" if r.flags[i] else "")
+        )
         pt.style = st["bad"] if r.flags[i] else st["photo"]
     Path(path).write_text(schema_order(doc.kml(format=False)), encoding="utf-8")

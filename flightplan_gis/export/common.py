@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
+from enum import Enum, StrEnum
 
 import numpy as np
 
 
-class WpKind(str, Enum):
+class WpKind(StrEnum):
     """What the camera does at a waypoint (a str, so ``wp.kind == "start"`` reads as before)."""
 
     LEAD = "lead"  # the run-in or run-out of a turnaround: camera off
@@ -60,9 +60,10 @@ def strip_waypoints(plan, flight: int | None) -> list[Waypoint]:
     if dem is not None and plan.home_ground_m is not None:
         ground = dem.sample_checked(x, y, plan.area.utm_epsg, "waypoints")
         above = (np.array([p[2] for p in pts]) + plan.home_ground_m - ground).tolist()
-    return [Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n, ag,
-                     camera_yaw(plan, s.heading_deg))
-            for (_, _, z, kind, n, s), lo, la, ag in zip(pts, lon, lat, above)]
+    return [
+        Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n, ag, camera_yaw(plan, s.heading_deg))
+        for (_, _, z, kind, n, s), lo, la, ag in zip(pts, lon, lat, above)
+    ]
 
 
 class Do(Enum):
@@ -166,7 +167,6 @@ def flight_line_xyz(plan, fl, segs, frame: str = "home") -> np.ndarray:
 
 def ground_known(plan) -> bool:
     return plan.stations.ground_m is not None
-
 
 
 @dataclass(frozen=True)

@@ -19,8 +19,9 @@ def frame_of(layer):
     """A layer as a GeoDataFrame (a DataFrame for a table)."""
     if layer.geometry is None:
         return pd.DataFrame(layer.columns)
-    return gpd.GeoDataFrame(layer.columns, geometry=list(layer.geometry) if not len(layer.geometry) else layer.geometry,
-                            crs=layer.crs)
+    return gpd.GeoDataFrame(
+        layer.columns, geometry=list(layer.geometry) if not len(layer.geometry) else layer.geometry, crs=layer.crs
+    )
 
 
 def frames(plan, crs: str = "utm", alt_frame: str | None = None) -> dict:
@@ -51,8 +52,15 @@ def _write_layers(named_layers: dict, path) -> None:
         for name, layer in named_layers.items():
             df = frame_of(layer)
             kw = {"geometry_type": layer.geometry_type} if layer.geometry is not None and not len(layer) else {}
-            pyogrio.write_dataframe(df, path, layer=name, driver="GPKG", append=False,
-                                    layer_options={"DESCRIPTION": layer.description}, **kw)
+            pyogrio.write_dataframe(
+                df,
+                path,
+                layer=name,
+                driver="GPKG",
+                append=False,
+                layer_options={"DESCRIPTION": layer.description},
+                **kw,
+            )
     except ExportError:
         raise
     except Exception as exc:

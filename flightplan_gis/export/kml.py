@@ -21,8 +21,13 @@ from .common import flight_line_xyz
 ID_PREFIX = "fp"
 
 
-def _style(color: str, width: float = 2.0, fill: str | None = None, icon_scale: float | None = None,
-           icon: str = "http://maps.google.com/mapfiles/kml/shapes/camera.png"):
+def _style(
+    color: str,
+    width: float = 2.0,
+    fill: str | None = None,
+    icon_scale: float | None = None,
+    icon: str = "http://maps.google.com/mapfiles/kml/shapes/camera.png",
+):
     s = simplekml.Style()
     s.linestyle.color = color
     s.linestyle.width = width
@@ -53,15 +58,19 @@ def build(plan):
         f"{s.camera} {s.focal_mm:g} mm at {s.height_m:.1f} m above ground, GSD {s.gsd_cm:.2f} cm; "
         f"{s.images} images on {s.strips} strips, azimuth {s.azimuth_deg:.1f} deg; "
         f"{s.flight_time_min:.1f} min in {s.flights} flight(s). "
-        + ("Station altitudes are absolute, from the DEM's elevations plus the height above ground."
-           if absolute else
-           "Station altitudes are relativeToGround: the plan keeps a constant height above flat ground "
-           "(no terrain model).")
+        + (
+            "Station altitudes are absolute, from the DEM's elevations plus the height above ground."
+            if absolute
+            else "Station altitudes are relativeToGround: the plan keeps a constant height above flat ground "
+            "(no terrain model)."
+        )
     )
     has_gaps = plan.promise_gaps is not None and not plan.promise_gaps.is_empty
     styles = {
-        "area": _style("ff00ffff", 2.5, "3300ffff"), "line": _style("ff0000ff", 2.0),
-        "station": _style("ffffffff", 1.0, icon_scale=0.6), "footprint": _style("9900ff00", 1.0, "1a00ff00"),
+        "area": _style("ff00ffff", 2.5, "3300ffff"),
+        "line": _style("ff0000ff", 2.0),
+        "station": _style("ffffffff", 1.0, icon_scale=0.6),
+        "footprint": _style("9900ff00", 1.0, "1a00ff00"),
         "no_fly": _style("ff0000ff", 2.5, "600000ff"),
         "home": _style("ff00a5ff", 1.0, icon_scale=1.1, icon="http://maps.google.com/mapfiles/kml/shapes/heliport.png"),
     }
@@ -76,8 +85,9 @@ def build(plan):
 
 def _clamped_polygon(folder, name: str, rings, style) -> None:
     """A polygon on the ground: lon/lat rings, the first the outer one."""
-    pg = folder.newpolygon(name=name, outerboundaryis=_ring(_unshift(rings[0])),
-                           innerboundaryis=[_ring(_unshift(r)) for r in rings[1:]])
+    pg = folder.newpolygon(
+        name=name, outerboundaryis=_ring(_unshift(rings[0])), innerboundaryis=[_ring(_unshift(r)) for r in rings[1:]]
+    )
     pg.tessellate = 1
     pg.altitudemode = simplekml.AltitudeMode.clamptoground
     pg.style = style
@@ -87,22 +97,31 @@ def _area_folders(doc, plan, styles, has_gaps: bool) -> None:
     """The survey area, the no-fly zones and the promise's gaps, clamped to the ground."""
     f_area = doc.newfolder(name="Survey area")
     for poly in _parts(plan.area.wgs84):
-        _clamped_polygon(f_area, plan.area.name, [poly.exterior.coords, *(r.coords for r in poly.interiors)],
-                         styles["area"])
+        _clamped_polygon(
+            f_area, plan.area.name, [poly.exterior.coords, *(r.coords for r in poly.interiors)], styles["area"]
+        )
     if plan.settings.no_fly is not None and not plan.settings.no_fly.is_empty:
         f_nf = doc.newfolder(name="No-fly zones")
         for poly in _parts(plan.settings.no_fly):
-            _clamped_polygon(f_nf, "no-fly", [np.column_stack(plan.area.lonlat(*np.asarray(poly.exterior.coords).T))],
-                             styles["no_fly"])
+            _clamped_polygon(
+                f_nf,
+                "no-fly",
+                [np.column_stack(plan.area.lonlat(*np.asarray(poly.exterior.coords).T))],
+                styles["no_fly"],
+            )
     if has_gaps:
         cov = plan.coverage
         f_gap = doc.newfolder(name="Promise gaps")
-        f_gap.description = (f"Where the area is not seen by {cov.forward_images} images of one strip and from "
-                             f"{cov.side_strips} strips: {cov.gap_m2 or 0:,.0f} m²")
+        f_gap.description = (
+            f"Where the area is not seen by {cov.forward_images} images of one strip and from "
+            f"{cov.side_strips} strips: {cov.gap_m2 or 0:,.0f} m²"
+        )
         for poly in _parts(shapely.get_parts(plan.promise_gaps)):
             if poly.geom_type != "Polygon" or poly.is_empty:
                 continue
-            rings = [np.column_stack(plan.area.lonlat(*np.asarray(r.coords).T)) for r in [poly.exterior, *poly.interiors]]
+            rings = [
+                np.column_stack(plan.area.lonlat(*np.asarray(r.coords).T)) for r in [poly.exterior, *poly.interiors]
+            ]
             _clamped_polygon(f_gap, "gap", rings, styles["gap"])
 
 
@@ -117,14 +136,18 @@ def _line_folder(doc, plan, styles, absolute: bool) -> None:
     for fl in plan.flights:
         x, y, z = flight_line_xyz(plan, fl, by_flight[fl.number], "amsl" if absolute else "home").T
         lon, lat = plan.area.lonlat(x, y)
-        ln = f_lines.newlinestring(name=f"Flight {fl.number}", coords=[
-            (float(a), float(b), float(c)) for a, b, c in zip(lon, lat, z)])
+        ln = f_lines.newlinestring(
+            name=f"Flight {fl.number}", coords=[(float(a), float(b), float(c)) for a, b, c in zip(lon, lat, z)]
+        )
         ln.altitudemode = mode
         ln.style = styles["line"]
     hlon, hlat = plan.home_lonlat
-    home = doc.newpoint(name="Home", coords=[(hlon, hlat)],
-                        description="Take-off and landing point" + (
-                            f", ground {plan.home_ground_m:.1f} m AMSL" if plan.home_ground_m is not None else ""))
+    home = doc.newpoint(
+        name="Home",
+        coords=[(hlon, hlat)],
+        description="Take-off and landing point"
+        + (f", ground {plan.home_ground_m:.1f} m AMSL" if plan.home_ground_m is not None else ""),
+    )
     home.style = styles["home"]
 
 
@@ -146,8 +169,16 @@ def _station_folder(plan, style_id: str, chunk: int = 20_000):
             f"<Point><extrude>1</extrude><altitudeMode>{mode}</altitudeMode>"
             f"<coordinates>{lo!r},{la!r},{zz!r}</coordinates></Point></Placemark>"
             for q, k, f, h, g, lo, la, zz in zip(
-                st.seq[sl].tolist(), st.strip[sl].tolist(), st.flight[sl].tolist(), st.height_agl_m[sl].tolist(),
-                gsd_cm[sl].tolist(), st.lon[sl].tolist(), st.lat[sl].tolist(), np.asarray(z, dtype=float)[sl].tolist()))
+                st.seq[sl].tolist(),
+                st.strip[sl].tolist(),
+                st.flight[sl].tolist(),
+                st.height_agl_m[sl].tolist(),
+                gsd_cm[sl].tolist(),
+                st.lon[sl].tolist(),
+                st.lat[sl].tolist(),
+                np.asarray(z, dtype=float)[sl].tolist(),
+            )
+        )
     yield "</Folder>"
 
 
@@ -160,13 +191,14 @@ def _footprint_folder(plan, step: int, style_id: str, chunk: int = 20_000):
     lon, lat = lon.reshape(-1, 4), lat.reshape(-1, 4)
     yield f"<Folder><name>{title}</name>"
     for i0 in range(0, len(seqs), chunk):
-        rows = zip(seqs[i0:i0 + chunk].tolist(), lon[i0:i0 + chunk].tolist(), lat[i0:i0 + chunk].tolist())
+        rows = zip(seqs[i0 : i0 + chunk].tolist(), lon[i0 : i0 + chunk].tolist(), lat[i0 : i0 + chunk].tolist())
         yield "".join(
             f"<Placemark><name>footprint {q}</name><styleUrl>#{style_id}</styleUrl><Polygon><tessellate>1</tessellate>"
             "<altitudeMode>clampToGround</altitudeMode><outerBoundaryIs><LinearRing><coordinates>"
             + " ".join(f"{x!r},{y!r},0.0" for x, y in zip(xs + xs[:1], ys + ys[:1]))
             + "</coordinates></LinearRing></outerBoundaryIs></Polygon></Placemark>"
-            for q, xs, ys in rows)
+            for q, xs, ys in rows
+        )
     yield "</Folder>"
 
 
@@ -192,10 +224,13 @@ def schema_order(text: str) -> str:
 
     text = re.sub(r' id="(\d+)"', rf' id="{ID_PREFIX}\1"', text)
     text = re.sub(r"<styleUrl>#(\d+)</styleUrl>", rf"<styleUrl>#{ID_PREFIX}\1</styleUrl>", text)
-    m = re.match(r"(.*?<Document[^>]*>)((?:<Style [^>]*>.*?</Style>)*)(<name>.*?</name>)?(<description>.*?</description>)?",
-                 text, flags=re.S)
+    m = re.match(
+        r"(.*?<Document[^>]*>)((?:<Style [^>]*>.*?</Style>)*)(<name>.*?</name>)?(<description>.*?</description>)?",
+        text,
+        flags=re.S,
+    )
     head, styles, name, desc = m.group(1), m.group(2), m.group(3) or "", m.group(4) or ""
-    return head + name + desc + styles + text[m.end():]
+    return head + name + desc + styles + text[m.end() :]
 
 
 def _parts(g):

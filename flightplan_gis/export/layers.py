@@ -74,10 +74,11 @@ def _reproject(plan, geoms, crs: str):
     out = shapely.transform(geoms, fn)
     if shifted:
         west = shapely.intersection(out, shapely.box(-180.0, -90.0, 180.0, 90.0))
-        east = shapely.transform(shapely.intersection(out, shapely.box(180.0, -90.0, 540.0, 90.0)),
-                                 lambda c: np.column_stack([c[:, 0] - 360.0, c[:, 1]]))
-        out = np.where(shapely.is_empty(east), west, np.where(shapely.is_empty(west), east,
-                                                              shapely.union(west, east)))
+        east = shapely.transform(
+            shapely.intersection(out, shapely.box(180.0, -90.0, 540.0, 90.0)),
+            lambda c: np.column_stack([c[:, 0] - 360.0, c[:, 1]]),
+        )
+        out = np.where(shapely.is_empty(east), west, np.where(shapely.is_empty(west), east, shapely.union(west, east)))
     return out, "EPSG:4326"
 
 
@@ -85,7 +86,9 @@ def _reproject(plan, geoms, crs: str):
 Z_REFERENCE = {
     "home": "Z: metres above the take-off point",
     "amsl": "Z: metres above mean sea level (the DEM's vertical datum)",
-    "terrain": "Z: metres above the ground under each vertex (the DEM's, else flat ground at the take-off point's level)",
+    "terrain": (
+        "Z: metres above the ground under each vertex (the DEM's, else flat ground at the take-off point's level)"
+    ),
 }
 
 
@@ -120,40 +123,78 @@ def layers(plan, crs: str = "utm", alt_frame: str | None = None) -> dict[str, La
         return Layer(name, {k: np.asarray(v) for k, v in columns.items()}, geometry, crs_name, kind, text)
 
     out = {}
-    out["survey_area"] = layer("survey_area", {"name": [plan.area.name], "area_m2": [plan.area.area_m2]},
-                               _reproject(plan, np.array([plan.area.utm]), crs)[0], "MultiPolygon")
+    out["survey_area"] = layer(
+        "survey_area",
+        {"name": [plan.area.name], "area_m2": [plan.area.area_m2]},
+        _reproject(plan, np.array([plan.area.utm]), crs)[0],
+        "MultiPolygon",
+    )
     by_flight: dict[int, list] = {}
     for seg in plan.segments:
         by_flight.setdefault(seg.flight, []).append(seg)
     lines = np.array([_line_3d(plan, fl, by_flight[fl.number], crs, frame) for fl in plan.flights], dtype=object)
     fl = plan.flights
-    out["flight_lines"] = layer("flight_lines", {
-        "flight": [f.number for f in fl], "length_m": [f.length_m for f in fl],
-        "time_min": [f.time_s / 60 for f in fl], "first_seq": [f.first + 1 for f in fl],
-        "last_seq": [f.last + 1 for f in fl],
-        "z_reference": np.array([zref] * len(fl), dtype=object)}, lines, "LineStringZ", z_said=True)
+    out["flight_lines"] = layer(
+        "flight_lines",
+        {
+            "flight": [f.number for f in fl],
+            "length_m": [f.length_m for f in fl],
+            "time_min": [f.time_s / 60 for f in fl],
+            "first_seq": [f.first + 1 for f in fl],
+            "last_seq": [f.last + 1 for f in fl],
+            "z_reference": np.array([zref] * len(fl), dtype=object),
+        },
+        lines,
+        "LineStringZ",
+        z_said=True,
+    )
     out["camera_stations"] = layer("camera_stations", station_table(plan), pts, "PointZ", z_said=True)
     fps, _ = _reproject(plan, plan.footprints(), crs)
     pass_no = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
-    out["footprints"] = layer("footprints", {"seq": st.seq.astype("int32"), "strip": st.strip.astype("int32"),
-                                             "pass": pass_no.astype("int32")}, fps, "Polygon")
+    out["footprints"] = layer(
+        "footprints",
+        {"seq": st.seq.astype("int32"), "strip": st.strip.astype("int32"), "pass": pass_no.astype("int32")},
+        fps,
+        "Polygon",
+    )
     if plan.promise_gaps is not None and not plan.promise_gaps.is_empty:
         gaps, _ = _reproject(plan, np.array([plan.promise_gaps]), crs)
         cov = plan.coverage
-        out["promise_gaps"] = layer("promise_gaps", {
-            "area_m2": [float(plan.promise_gaps.area)],
-            "promise": np.array([f"{cov.forward_images} images of one strip, {cov.side_strips} strips"], dtype=object)},
-            gaps, "MultiPolygon")
+        out["promise_gaps"] = layer(
+            "promise_gaps",
+            {
+                "area_m2": [float(plan.promise_gaps.area)],
+                "promise": np.array(
+                    [f"{cov.forward_images} images of one strip, {cov.side_strips} strips"], dtype=object
+                ),
+            },
+            gaps,
+            "MultiPolygon",
+        )
     nf = plan.settings.no_fly
     if nf is not None and not nf.is_empty:
-        out["no_fly"] = layer("no_fly", {"name": np.array(["no-fly"], dtype=object)},
-                              _reproject(plan, np.array([nf]), crs)[0], "MultiPolygon")
+        out["no_fly"] = layer(
+            "no_fly",
+            {"name": np.array(["no-fly"], dtype=object)},
+            _reproject(plan, np.array([nf]), crs)[0],
+            "MultiPolygon",
+        )
     else:  # always there, empty without zones, so a project's styles and joins find it
-        out["no_fly"] = layer("no_fly", {"name": np.array([], dtype=object)}, np.array([], dtype=object), "MultiPolygon")
+        out["no_fly"] = layer(
+            "no_fly", {"name": np.array([], dtype=object)}, np.array([], dtype=object), "MultiPolygon"
+        )
     summary = [(k, v if isinstance(v, str) else json.dumps(v)) for k, v in plan.summary().to_dict().items()]
-    out["plan_summary"] = Layer("plan_summary", {"key": np.array([k for k, _ in summary], dtype=object),
-                                                 "value": np.array([v for _, v in summary], dtype=object)},
-                                None, None, None, DESCRIPTION["plan_summary"])
+    out["plan_summary"] = Layer(
+        "plan_summary",
+        {
+            "key": np.array([k for k, _ in summary], dtype=object),
+            "value": np.array([v for _, v in summary], dtype=object),
+        },
+        None,
+        None,
+        None,
+        DESCRIPTION["plan_summary"],
+    )
     return out
 
 
@@ -176,5 +217,3 @@ DESCRIPTION = {
     "no_fly": "Zones the flight path never enters",
     "plan_summary": "The plan's printed numbers, key and value",
 }
-
-

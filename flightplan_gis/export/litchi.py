@@ -14,11 +14,27 @@ MAX_WAYPOINTS = 99
 PER_PART = 98  # waypoints a part: split at a segment's end where the segments allow
 
 HEADER = (
-    ["latitude", "longitude", "altitude(m)", "heading(deg)", "curvesize(m)", "rotationdir", "gimbalmode",
-     "gimbalpitchangle"]
+    [
+        "latitude",
+        "longitude",
+        "altitude(m)",
+        "heading(deg)",
+        "curvesize(m)",
+        "rotationdir",
+        "gimbalmode",
+        "gimbalpitchangle",
+    ]
     + [x for k in range(1, 16) for x in (f"actiontype{k}", f"actionparam{k}")]
-    + ["altitudemode", "speed(m/s)", "poi_latitude", "poi_longitude", "poi_altitude(m)", "poi_altitudemode",
-       "photo_timeinterval", "photo_distinterval"]
+    + [
+        "altitudemode",
+        "speed(m/s)",
+        "poi_latitude",
+        "poi_longitude",
+        "poi_altitude(m)",
+        "poi_altitudemode",
+        "photo_timeinterval",
+        "photo_distinterval",
+    ]
 )
 
 
@@ -54,8 +70,10 @@ def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
         actions = [-1, 0] * 15
         dist = photos.get(n, -1)
         out.append(
-            [f"{wp.lat:.8f}", f"{wp.lon:.8f}", f"{wp.alt_rel_home_m:.2f}", f"{wp.yaw_deg % 360:.1f}",
-             0, 0, 2, -90] + actions + [0, f"{plan.speed_ms:.2f}", 0, 0, 0, 0, -1, dist])
+            [f"{wp.lat:.8f}", f"{wp.lon:.8f}", f"{wp.alt_rel_home_m:.2f}", f"{wp.yaw_deg % 360:.1f}", 0, 0, 2, -90]
+            + actions
+            + [0, f"{plan.speed_ms:.2f}", 0, 0, 0, 0, -1, dist]
+        )
     return out
 
 

@@ -26,8 +26,17 @@ import json
 import math
 
 from ..errors import InputError
-from .common import (ALT_FRAMES, FIRMWARE, Do, MissionOptions, check_frame, home_amsl, mission_altitude,
-                     mission_items, yaw_is_track)
+from .common import (
+    ALT_FRAMES,
+    FIRMWARE,
+    Do,
+    MissionOptions,
+    check_frame,
+    home_amsl,
+    mission_altitude,
+    mission_items,
+    yaw_is_track,
+)
 
 NAV_WAYPOINT, NAV_TAKEOFF, NAV_RTL = 16, 22, 20
 DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST = 178, 206
@@ -38,8 +47,14 @@ ALT_CALC_ABOVE_TERRAIN = 3  # QGroundControl's AltitudeMode: AMSL altitudes comp
 
 def _item(jump, command, frame, params, alt=None, mode=None, amsl=None):
     params = [None if (isinstance(p, float) and math.isnan(p)) else p for p in params]
-    d = {"autoContinue": True, "command": command, "doJumpId": jump, "frame": frame, "params": params,
-         "type": "SimpleItem"}
+    d = {
+        "autoContinue": True,
+        "command": command,
+        "doJumpId": jump,
+        "frame": frame,
+        "params": params,
+        "type": "SimpleItem",
+    }
     if alt is not None:
         d.update(AMSLAltAboveTerrain=amsl, Altitude=alt, AltitudeMode=mode)
     return d
@@ -52,8 +67,10 @@ def frame_and_mode(plan, alt_frame: str, firmware: str) -> tuple[int, int]:
         raise InputError(f"firmware must be one of {', '.join(FIRMWARE)}, got {firmware!r}")
     if alt_frame == "terrain" and firmware == "px4":
         if plan.home_ground_m is None:
-            raise InputError("PX4 flies no terrain frame: --alt-frame terrain for PX4 needs --dem FILE (the "
-                             "altitudes are then computed above the DEM's terrain), or use --firmware ardupilot")
+            raise InputError(
+                "PX4 flies no terrain frame: --alt-frame terrain for PX4 needs --dem FILE (the "
+                "altitudes are then computed above the DEM's terrain), or use --firmware ardupilot"
+            )
         return FRAME_AMSL, ALT_CALC_ABOVE_TERRAIN
     return ALT_FRAMES[alt_frame]
 
@@ -78,8 +95,11 @@ def _photo_items(plan, items, alt_frame, frame, mode, first_jump: int) -> list[d
             wp = it.wp
             alt, amsl, p7 = _waypoint_alt(plan, wp, alt_frame, mode)
             yaw = round(wp.yaw_deg, 2) if turned else None  # param 4: PX4 holds it
-            out.append(_item(jump, NAV_WAYPOINT, frame, [0, 0, 0, yaw, round(wp.lat, 8), round(wp.lon, 8), p7],
-                             alt, mode, amsl))
+            out.append(
+                _item(
+                    jump, NAV_WAYPOINT, frame, [0, 0, 0, yaw, round(wp.lat, 8), round(wp.lon, 8), p7], alt, mode, amsl
+                )
+            )
         elif it.do is Do.YAW:  # ArduPilot: the heading to the next waypoint
             out.append(_item(jump, CONDITION_YAW, FRAME_MISSION, [round(it.value, 2), 0, 0, 0, 0, 0, 0]))
         elif it.do is Do.TRIGGER_ON:
@@ -96,8 +116,10 @@ def build(plan, flight: int | None = None, alt_frame: str = "home", mission: Mis
     wps = [it.wp for it in steps if it.do is Do.WAYPOINT]
     home_lon, home_lat = plan.home_lonlat
     h, amsl, p7 = _waypoint_alt(plan, steps[0].wp, alt_frame, mode)
-    items = [_item(1, NAV_TAKEOFF, frame, [0, 0, 0, None, home_lat, home_lon, p7], h, mode, amsl),
-             _item(2, DO_CHANGE_SPEED, FRAME_MISSION, [1, round(steps[1].value, 2), -1, 0, 0, 0, 0])]
+    items = [
+        _item(1, NAV_TAKEOFF, frame, [0, 0, 0, None, home_lat, home_lon, p7], h, mode, amsl),
+        _item(2, DO_CHANGE_SPEED, FRAME_MISSION, [1, round(steps[1].value, 2), -1, 0, 0, 0, 0]),
+    ]
     photo = _photo_items(plan, steps[2:-1], alt_frame, frame, mode, first_jump=3)
     if mission.qgc_survey:
         items.append(survey_item(plan, flight, wps, photo, mode))
@@ -132,8 +154,9 @@ def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
     # the survey's polygon: the area's largest part (QGC's survey has no holes or parts)
     parts = list(getattr(plan.area.wgs84, "geoms", [plan.area.wgs84]))
     outer = max(parts, key=lambda p: p.area).exterior.coords[:-1]
-    inner = [{k: v for k, v in it.items() if k not in ("Altitude", "AltitudeMode", "AMSLAltAboveTerrain")}
-             for it in photo]
+    inner = [
+        {k: v for k, v in it.items() if k not in ("Altitude", "AltitudeMode", "AMSLAltAboveTerrain")} for it in photo
+    ]
     if mode == ALT_FRAMES["amsl"][1] and s.dem is not None and s.terrain == "follow":
         mode = ALT_CALC_ABOVE_TERRAIN  # AMSL altitudes that follow the DEM: QGC's terrain-following survey
     transect = {
@@ -167,8 +190,12 @@ def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
         "version": 2,
     }
     if mode == ALT_CALC_ABOVE_TERRAIN:
-        transect.update(TerrainAdjustMaxClimbRate=float(s.max_climb_ms), TerrainAdjustMaxDescentRate=float(s.max_climb_ms),
-                        TerrainAdjustTolerance=float(s.terrain_tolerance_m), TerrainFlightSpeed=round(plan.speed_ms, 2))
+        transect.update(
+            TerrainAdjustMaxClimbRate=float(s.max_climb_ms),
+            TerrainAdjustMaxDescentRate=float(s.max_climb_ms),
+            TerrainAdjustTolerance=float(s.terrain_tolerance_m),
+            TerrainFlightSpeed=round(plan.speed_ms, 2),
+        )
     return {
         "TransectStyleComplexItem": transect,
         "angle": round(float(plan.azimuth_deg) % 360.0, 3),
@@ -182,6 +209,8 @@ def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
     }
 
 
-def write(plan, path, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> None:
+def write(
+    plan, path, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None
+) -> None:
     with open(path, "w", encoding="utf-8") as fh:
         json.dump(build(plan, flight, alt_frame=alt_frame, mission=mission), fh, indent=1, allow_nan=False)

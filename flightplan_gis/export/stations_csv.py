@@ -19,8 +19,19 @@ HEADER = "seq,lon,lat,height_m,strip,flight,heading_deg,alt_rel_home_m,easting_m
 def write(plan, path) -> None:
     st = plan.stations
     buf = io.StringIO()
-    cols = [st.seq, st.lon, st.lat, st.height_agl_m, st.strip, st.flight, st.heading_deg, st.alt_rel_home_m, st.x,
-            st.y, np.full(len(st), plan.area.utm_epsg)]
+    cols = [
+        st.seq,
+        st.lon,
+        st.lat,
+        st.height_agl_m,
+        st.strip,
+        st.flight,
+        st.heading_deg,
+        st.alt_rel_home_m,
+        st.x,
+        st.y,
+        np.full(len(st), plan.area.utm_epsg),
+    ]
     fmt = ["%d", "%.8f", "%.8f", "%.2f", "%d", "%d", "%.2f", "%.2f", "%.3f", "%.3f", "%d"]
     header = HEADER
     if st.ground_m is not None:

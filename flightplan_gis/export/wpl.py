@@ -8,7 +8,16 @@ are relative to home (frame 3) by default, or AMSL (frame 0) or terrain (frame 1
 
 from __future__ import annotations
 
-from .common import ALT_FRAMES, Do, MissionOptions, check_frame, home_amsl, mission_altitude, mission_items, yaw_is_track
+from .common import (
+    ALT_FRAMES,
+    Do,
+    MissionOptions,
+    check_frame,
+    home_amsl,
+    mission_altitude,
+    mission_items,
+    yaw_is_track,
+)
 from .qgc import CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST, NAV_RTL, NAV_TAKEOFF, NAV_WAYPOINT
 
 
@@ -18,21 +27,50 @@ def rows(plan, flight: int | None = None, alt_frame: str = "home", mission: Miss
     home_lon, home_lat = plan.home_lonlat
     out = [[0, 1, 0, NAV_WAYPOINT, 0, 0, 0, 0, home_lat, home_lon, float(home_amsl(plan, mission) or 0.0), 1]]
     items = mission_items(plan, flight)
-    out.append([len(out), 0, frame, NAV_TAKEOFF, 0, 0, 0, 0, home_lat, home_lon,
-                mission_altitude(plan, items[0].wp, alt_frame), 1])
+    out.append(
+        [
+            len(out),
+            0,
+            frame,
+            NAV_TAKEOFF,
+            0,
+            0,
+            0,
+            0,
+            home_lat,
+            home_lon,
+            mission_altitude(plan, items[0].wp, alt_frame),
+            1,
+        ]
+    )
     out.append([len(out), 0, 3, DO_CHANGE_SPEED, 1, round(items[1].value, 2), -1, 0, 0, 0, 0, 1])
     turned = not yaw_is_track(plan)
     for it in items[2:-1]:
         if it.do is Do.WAYPOINT:
             wp = it.wp
-            out.append([len(out), 0, frame, NAV_WAYPOINT, 0, 0, 0, round(wp.yaw_deg, 2) if turned else 0, wp.lat,
-                        wp.lon, mission_altitude(plan, wp, alt_frame), 1])
+            out.append(
+                [
+                    len(out),
+                    0,
+                    frame,
+                    NAV_WAYPOINT,
+                    0,
+                    0,
+                    0,
+                    round(wp.yaw_deg, 2) if turned else 0,
+                    wp.lat,
+                    wp.lon,
+                    mission_altitude(plan, wp, alt_frame),
+                    1,
+                ]
+            )
         elif it.do is Do.YAW:
             out.append([len(out), 0, 3, CONDITION_YAW, round(it.value, 2), 0, 0, 0, 0, 0, 0, 1])
         elif it.do in (Do.TRIGGER_ON, Do.TRIGGER_OFF):
             on = it.do is Do.TRIGGER_ON
-            out.append([len(out), 0, 3, DO_SET_CAM_TRIGG_DIST, round(it.value, 3) if on else 0, 0, int(on), 0, 0, 0,
-                        0, 1])
+            out.append(
+                [len(out), 0, 3, DO_SET_CAM_TRIGG_DIST, round(it.value, 3) if on else 0, 0, int(on), 0, 0, 0, 0, 1]
+            )
     out.append([len(out), 0, 3, NAV_RTL, 0, 0, 0, 0, 0, 0, 0, 1])
     return out
 
@@ -43,7 +81,9 @@ def _fmt(v) -> str:
     return f"{v:.8f}".rstrip("0").rstrip(".") if v != int(v) else f"{v:.6f}"
 
 
-def write(plan, path, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> None:
+def write(
+    plan, path, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None
+) -> None:
     lines = ["QGC WPL 110"] + ["\t".join(_fmt(v) for v in r) for r in rows(plan, flight, alt_frame, mission)]
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write("\n".join(lines) + "\n")

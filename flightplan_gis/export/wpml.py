@@ -43,19 +43,25 @@ def aircraft(plan, drone: str | None) -> tuple[int, int, int, int]:
     if cam.dji_payload is None:
         names = ", ".join(v[0].removeprefix("DJI ") for v in DJI_AIRCRAFT.values())
         gs_rtk = "; the Phantom 4 RTK flies DJI GS RTK missions, not WPML" if "Phantom 4" in cam.name else ""
-        raise InputError(f"DJI WPML needs a camera DJI Pilot 2 flies ({names}); the {cam.name} is not one{gs_rtk}: "
-                         "write the qgc, wpl or litchi format instead")
+        raise InputError(
+            f"DJI WPML needs a camera DJI Pilot 2 flies ({names}); the {cam.name} is not one{gs_rtk}: "
+            "write the qgc, wpl or litchi format instead"
+        )
     if drone is None:
         if len(cam.dji_aircraft) > 1:
-            raise InputError(f"the {cam.name} flies on {' and '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)}: "
-                             f"give --drone {' or --drone '.join(cam.dji_aircraft)}")
+            raise InputError(
+                f"the {cam.name} flies on {' and '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)}: "
+                f"give --drone {' or --drone '.join(cam.dji_aircraft)}"
+            )
         drone = cam.dji_aircraft[0]
     if drone not in DJI_AIRCRAFT:
         raise InputError(f"unknown DJI aircraft {drone!r}: choose from {', '.join(DJI_AIRCRAFT)}")
     if drone not in cam.dji_aircraft:
-        raise InputError(f"the {DJI_AIRCRAFT[drone][0]} does not carry the {cam.name}; it flies on "
-                         f"{', '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)} (--drone "
-                         f"{' or '.join(cam.dji_aircraft)})")
+        raise InputError(
+            f"the {DJI_AIRCRAFT[drone][0]} does not carry the {cam.name}; it flies on "
+            f"{', '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)} (--drone "
+            f"{' or '.join(cam.dji_aircraft)})"
+        )
     _, d, dsub = DJI_AIRCRAFT[drone]
     return d, dsub, cam.dji_payload[0], cam.dji_payload[1]
 
@@ -127,10 +133,18 @@ def _actions(pm, spans, i: int, group: int) -> int:
     if i == 0:
         g = _group(pm, group, 0, 0, "reachPoint")
         a = _action(g, 0, "gimbalRotate")
-        for k, v in (("gimbalRotateMode", "absoluteAngle"), ("gimbalPitchRotateEnable", 1),
-                     ("gimbalPitchRotateAngle", -90), ("gimbalRollRotateEnable", 0), ("gimbalRollRotateAngle", 0),
-                     ("gimbalYawRotateEnable", 0), ("gimbalYawRotateAngle", 0), ("gimbalRotateTimeEnable", 0),
-                     ("gimbalRotateTime", 0), ("payloadPositionIndex", 0)):
+        for k, v in (
+            ("gimbalRotateMode", "absoluteAngle"),
+            ("gimbalPitchRotateEnable", 1),
+            ("gimbalPitchRotateAngle", -90),
+            ("gimbalRollRotateEnable", 0),
+            ("gimbalRollRotateAngle", 0),
+            ("gimbalYawRotateEnable", 0),
+            ("gimbalYawRotateAngle", 0),
+            ("gimbalRotateTimeEnable", 0),
+            ("gimbalRotateTime", 0),
+            ("payloadPositionIndex", 0),
+        ):
             _w(a, k, v)
         group += 1
     if i in spans:
@@ -266,8 +280,10 @@ def documents(plan, flight: int | None = None, mission: MissionOptions | None = 
     wps = [it.wp for it in items if it.do is Do.WAYPOINT]
     spans = {first: (last, dist) for first, last, dist in photo_spans(items)}  # photos from first to last
     home_alt = home_amsl(plan, mission)
-    return (_document(_template_folder, plan, (wps, spans), enums, home_alt, author=True),
-            _document(_waylines_folder, plan, (wps, spans), enums, home_alt, author=False))
+    return (
+        _document(_template_folder, plan, (wps, spans), enums, home_alt, author=True),
+        _document(_waylines_folder, plan, (wps, spans), enums, home_alt, author=False),
+    )
 
 
 def write(plan, path, flight: int | None = None, mission: MissionOptions | None = None) -> None:

@@ -16,14 +16,14 @@ from qgis.core import (
     QgsProcessingFeatureSource,
     QgsProcessingOutputNumber,
     QgsProcessingParameterBoolean,
+    QgsProcessingParameterCrs,
+    QgsProcessingParameterDefinition,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterFile,
     QgsProcessingParameterFileDestination,
     QgsProcessingParameterFolderDestination,
-    QgsProcessingParameterCrs,
-    QgsProcessingParameterDefinition,
     QgsProcessingParameterNumber,
     QgsProcessingParameterPoint,
     QgsProcessingParameterRasterLayer,
@@ -39,7 +39,9 @@ ALT_FRAMES = ["home", "amsl", "terrain"]
 FIRMWARES = ["px4", "ardupilot"]
 DRONES = ["m3e", "m3m", "m30", "m30t", "m300", "m350"]  # flightplan_gis.camera.DJI_AIRCRAFT
 MISSION_FORMATS = ["qgc", "wpl", "litchi", "wpml", "csv", "kml", "kmz"]  # without QGIS's GeoPackage: the sinks are it
+DEFAULT_FORMATS = [MISSION_FORMATS.index(f) for f in ("qgc", "wpl", "litchi", "wpml")]
 WGS84 = QgsCoordinateReferenceSystem("EPSG:4326")
+DEFAULT_HEIGHT_M = 60.0  # the dialog's flying height: a common mapping height, below the 120 m limits
 
 
 def _camera_names():
@@ -48,11 +50,15 @@ def _camera_names():
     return CameraDatabase.load().names()
 
 
-def camera_parameter(name, description, cameras):
+#: The dialogs' default camera: a fixed-lens survey drone, so that a dialog runs on its defaults.
+DEFAULT_CAMERA = "DJI Mavic 3 Enterprise"
+
+
+def camera_parameter(name, description, cameras, default=None):
     """A camera list whose value is the camera's name (static strings), so a saved model or
     script keeps its camera when cameras are added to the database."""
-    return QgsProcessingParameterEnum(name, description, options=cameras, defaultValue=cameras[0],
-                                      usesStaticStrings=True)
+    default = default or (DEFAULT_CAMERA if DEFAULT_CAMERA in cameras else cameras[0])
+    return QgsProcessingParameterEnum(name, description, options=cameras, defaultValue=default, usesStaticStrings=True)
 
 
 def source_to_wgs84(source, context, feedback=None):
@@ -97,6 +103,7 @@ def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=No
     if sink is None:
         raise QgsProcessingException(alg.invalidSinkError(parameters, name))
     wkbs = shapely.to_wkb(layer.geometry, output_dimension=3) if geo else None
+    multi = geo and QgsWkbTypes.isMultiType(wkb_type)
     rows = zip(*(v.tolist() for v in layer.columns.values()))
     features = []
     for i, attrs in enumerate(rows):
@@ -110,6 +117,8 @@ def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=No
             g.fromWkb(wkbs[i])
             if xform is not None:
                 g.transform(xform)
+            if multi:
+                g.convertToMultiType()
             f.setGeometry(g)
         f.setAttributes(list(attrs))
         features.append(f)
@@ -121,16 +130,19 @@ def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=No
 HELP = {
     "INPUT": "The survey area: polygons in any CRS, holes kept; several features are planned as their union.",
     "REPAIR": "Repair an invalid polygon (a self-intersection, a bow-tie) instead of refusing it; the repair "
-              "never adds area and never drops a hole.",
+    "never adds area and never drops a hole.",
     "CAMERA": "The camera body, from the plugin's camera database (sensor size, image size, lenses); saved "
-              "models and scripts keep it by its name.",
+    "models and scripts keep it by its name.",
     "FOCAL_MM": "The lens's focal length in millimetres; 0 takes a fixed-lens camera's own lens.",
-    "FORWARD_OVERLAP": "Overlap of consecutive photos along a strip (%). 80 % means every point is in 5 photos of a strip.",
+    "FORWARD_OVERLAP": "Overlap of consecutive photos along a strip (%). 80 % means every point is in 5 photos "
+    "of a strip.",
     "SIDE_OVERLAP": "Overlap of neighbouring strips (%). 60 % means every point is seen from 2 strips.",
-    "EPOCH_S": "The shortest time between two photos the camera allows (s); it sets the top speed.",
+    "EPOCH_S": "The time between two photos (s); it sets the top speed. 0: 2 s, or the camera's own shortest "
+    "interval where that is longer.",
     "LONG_SIDE": "Which sensor side lies along the strip: auto plans both and keeps the faster.",
-    "HEIGHT_M": "Flying height above the ground (m). Give this or the ground pixel size.",
-    "GSD_CM": "The ground pixel size to reach (cm); the height follows from it. Give this or the height.",
+    "HEIGHT_M": "Flying height above the ground (m); a ground pixel size, when given, sets the height instead.",
+    "GSD_CM": "The ground pixel size to reach (cm); when given, the height follows from it and 'Flying height' "
+    "is not used.",
     "AZIMUTH": "The strips' direction from true north (degrees); blank: the fastest direction.",
     "NO_FLY": "Polygons the flight path never enters; photos inside them are dropped and reported.",
     "CROSSHATCH": "Fly a second pass at 90 degrees (for 3D models of buildings and cliffs).",
@@ -143,12 +155,14 @@ HELP = {
     "DRONE": "The DJI aircraft of the WPML mission, for a camera that flies on several.",
     "OUTPUT_MISSION_DIR": "A folder for the mission files; nothing is written there when left empty.",
     "MISSION_FORMATS": "The files to write into the mission folder: QGroundControl .plan, Mission Planner WPL, "
-                       "Litchi CSV, DJI WPML, the station list, KML/KMZ (KML needs simplekml).",
+    "Litchi CSV, DJI WPML, the station list, KML/KMZ (KML needs simplekml).",
     "CAMERA_NAME": "A camera's name as `flightplan cameras` lists it, for one not in the list (from your own "
-                   "camera file); it overrides the list.",
+    "camera file); it overrides the list.",
     "CAMERAS_FILE": "A TOML file of your own cameras (the layout of the shipped database); use their names in "
-                    "'Camera by name'.",
+    "'Camera by name'.",
     "OUTPUT_REPORT_DIR": "The folder for NAME_report.html and NAME_report.pdf.",
+    "OUTPUT_AREA": "The survey area as planned (holes kept, after any repair), loaded above the footprints so "
+    "its outline stays visible.",
     "OUTPUT_CRS": "The CRS of the output layers; blank: the plan's UTM zone (lengths and areas measure right).",
 }
 
@@ -183,24 +197,55 @@ class _Base(QgsProcessingAlgorithm):
     def _imaging_params(self, with_epoch=True, auto_side=False):
         self._long_sides = PLAN_LONG_SIDES if auto_side else LONG_SIDES
         self.addParameter(camera_parameter("CAMERA", "Camera", self._cameras))
-        for prm in (QgsProcessingParameterString("CAMERA_NAME", "Camera by name (overrides the list; for saved models)",
-                                                 optional=True),
-                    QgsProcessingParameterFile("CAMERAS_FILE", "Your own camera file (TOML, as flightplan --cameras)",
-                                               extension="toml", optional=True)):
+        for prm in (
+            QgsProcessingParameterString(
+                "CAMERA_NAME", "Camera by name (overrides the list; for saved models)", optional=True
+            ),
+            QgsProcessingParameterFile(
+                "CAMERAS_FILE", "Your own camera file (TOML, as flightplan --cameras)", extension="toml", optional=True
+            ),
+        ):
             prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
             self.addParameter(prm)
-        self.addParameter(QgsProcessingParameterNumber(
-            "FOCAL_MM", "Focal length (mm; 0 = the camera's fixed lens)", QgsProcessingParameterNumber.Double,
-            defaultValue=0.0, minValue=0.0))
-        self.addParameter(QgsProcessingParameterNumber(
-            "FORWARD_OVERLAP", "Forward overlap (%)", QgsProcessingParameterNumber.Double, 80.0, minValue=0, maxValue=95))
-        self.addParameter(QgsProcessingParameterNumber(
-            "SIDE_OVERLAP", "Side overlap (%)", QgsProcessingParameterNumber.Double, 60.0, minValue=0, maxValue=95))
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "FOCAL_MM",
+                "Focal length (mm; 0 = the camera's fixed lens)",
+                QgsProcessingParameterNumber.Double,
+                defaultValue=0.0,
+                minValue=0.0,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "FORWARD_OVERLAP",
+                "Forward overlap (%)",
+                QgsProcessingParameterNumber.Double,
+                80.0,
+                minValue=0,
+                maxValue=95,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "SIDE_OVERLAP", "Side overlap (%)", QgsProcessingParameterNumber.Double, 60.0, minValue=0, maxValue=95
+            )
+        )
         if with_epoch:
-            self.addParameter(QgsProcessingParameterNumber(
-                "EPOCH_S", "Seconds between exposures", QgsProcessingParameterNumber.Double, 2.0, minValue=0.01))
-        self.addParameter(QgsProcessingParameterEnum(
-            "LONG_SIDE", "Sensor side along the strip", options=self._long_sides, defaultValue=0))
+            self.addParameter(
+                QgsProcessingParameterNumber(
+                    "EPOCH_S",
+                    "Seconds between exposures (0 = 2 s, or the camera's shortest interval)",
+                    QgsProcessingParameterNumber.Double,
+                    0.0,
+                    minValue=0.0,
+                )
+            )
+        self.addParameter(
+            QgsProcessingParameterEnum(
+                "LONG_SIDE", "Sensor side along the strip", options=self._long_sides, defaultValue=0
+            )
+        )
 
     def _long_side(self, parameters, context) -> str:
         return self._long_sides[self.parameterAsEnum(parameters, "LONG_SIDE", context)]
@@ -209,19 +254,29 @@ class _Base(QgsProcessingAlgorithm):
         from flightplan_gis.camera import CameraDatabase
         from flightplan_gis.setup import ImagingSetup
 
-        extra = self.parameterAsFile(parameters, "CAMERAS_FILE", context) if self.parameterDefinition("CAMERAS_FILE") else ""
+        extra = (
+            self.parameterAsFile(parameters, "CAMERAS_FILE", context)
+            if self.parameterDefinition("CAMERAS_FILE")
+            else ""
+        )
         db = CameraDatabase.load(extra_files=[extra] if extra else None)
-        by_name = self.parameterAsString(parameters, "CAMERA_NAME", context) if self.parameterDefinition("CAMERA_NAME") else ""
+        by_name = (
+            self.parameterAsString(parameters, "CAMERA_NAME", context)
+            if self.parameterDefinition("CAMERA_NAME")
+            else ""
+        )
         cam = db.get(by_name.strip() if by_name.strip() else self.parameterAsEnumString(parameters, "CAMERA", context))
         focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
-        epoch = self.parameterAsDouble(parameters, "EPOCH_S", context)
+        epoch = self.parameterAsDouble(parameters, "EPOCH_S", context) if self.parameterDefinition("EPOCH_S") else 0.0
         return ImagingSetup(
             camera=cam,
             focal_mm=cam.resolve_focal(focal if focal > 0 else None),
             forward=self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context) / 100.0,
             side=self.parameterAsDouble(parameters, "SIDE_OVERLAP", context) / 100.0,
-            epoch_s=epoch,
-            long_side="along" if self._long_side(parameters, context) == "auto" else self._long_side(parameters, context),
+            epoch_s=epoch if epoch > 0 else cam.default_interval_s,
+            long_side="along"
+            if self._long_side(parameters, context) == "auto"
+            else self._long_side(parameters, context),
         )
 
     def _area(self, parameters, context, feedback):
@@ -255,8 +310,9 @@ class _Base(QgsProcessingAlgorithm):
         full = (g[1], g[2], g[0], g[4], g[5], g[3])
         c0, r0, w, h = Dem.window(area.utm, area.utm_epsg, wkt, full, ds.RasterXSize, ds.RasterYSize, path)
         band = ds.GetRasterBand(1)
-        return Dem.from_array(band.ReadAsArray(c0, r0, w, h), Dem.shifted(full, c0, r0), wkt, path,
-                              nodata=band.GetNoDataValue())
+        return Dem.from_array(
+            band.ReadAsArray(c0, r0, w, h), Dem.shifted(full, c0, r0), wkt, path, nodata=band.GetNoDataValue()
+        )
 
 
 def _safe(name):
@@ -266,13 +322,26 @@ def _safe(name):
 
 #: The command line's options in the library's messages, as this dialog names them.
 DIALOG_NAMES = {
-    "--repair": "'Repair invalid polygons'", "--focal": "'Focal length'", "--height": "'Flying height'",
-    "--gsd": "'Ground pixel size'", "--epoch": "'Seconds between exposures'", "--dem": "a 'Terrain model (DEM)'",
-    "--endurance-min": "'Battery endurance'", "--max-speed": "'Top survey speed'", "--turn-time": "'Time lost in each turn'",
-    "--terrain-tolerance": "'Follow mode: height tolerance'", "--max-climb": "'Follow mode: climb rate'",
-    "--drone": "'DJI aircraft'", "--firmware": "'Autopilot'", "--alt-frame": "'Mission altitudes'",
-    "--forward": "'Forward overlap'", "--side": "'Side overlap'", "--home": "'Take-off point'",
-    "--no-fly": "'No-fly zones'", "--azimuth": "'Strip azimuth'", "--turnaround": "'Turnaround run'",
+    "--repair": "'Repair invalid polygons'",
+    "--focal": "'Focal length'",
+    "--height": "'Flying height'",
+    "--gsd": "'Ground pixel size'",
+    "--epoch": "'Seconds between exposures'",
+    "--dem": "a 'Terrain model (DEM)'",
+    "--endurance-min": "'Battery endurance'",
+    "--max-speed": "'Top survey speed'",
+    "--turn-time": "'Time lost in each turn'",
+    "--terrain-tolerance": "'Follow mode: height tolerance'",
+    "--max-climb": "'Follow mode: climb rate'",
+    "--drone": "'DJI aircraft'",
+    "--firmware": "'Autopilot'",
+    "--alt-frame": "'Mission altitudes'",
+    "--forward": "'Forward overlap'",
+    "--side": "'Side overlap'",
+    "--home": "'Take-off point'",
+    "--no-fly": "'No-fly zones'",
+    "--azimuth": "'Strip azimuth'",
+    "--turnaround": "'Turnaround run'",
 }
 
 
@@ -283,9 +352,10 @@ def dialog_message(text: str) -> str:
     def name(m):
         return DIALOG_NAMES.get(m.group(1), m.group(0))
 
-    text = re.sub(r"(--[a-z][a-z0-9-]*)(?: (?:MM|FILE|N|NAME|M)\b)?", name, text)
+    text = re.sub(r"(--[a-z][a-z0-9-]*)(?: [A-Z][A-Z_]*\b)?", name, text)
     return text.replace("pass 'Repair invalid polygons'", "tick 'Repair invalid polygons'").replace(
-        "give 'Focal length'", "set 'Focal length'")
+        "give 'Focal length'", "set 'Focal length'"
+    )
 
 
 def _run(fn):
@@ -313,78 +383,195 @@ class PlanSurveyAlgorithm(_Base):
             "and 2 strips at 80/60 % overlap. Give a flying height or a ground pixel size; a DEM keeps the "
             "overlap on the real ground. Optionally writes missions for flight software into a folder.\n\n"
             "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives camera stations on 12 strips, "
-            "their footprints and the flight line; with a mission folder, a .plan for QGroundControl too.")
+            "their footprints and the flight line; with a mission folder, a .plan for QGroundControl too."
+        )
 
     def _plan_inputs(self):
         """The plan's inputs, shared with the report."""
-        self.addParameter(QgsProcessingParameterFeatureSource(
-            "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
-        self.addParameter(QgsProcessingParameterBoolean(
-            "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False))
+        self.addParameter(
+            QgsProcessingParameterFeatureSource("INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+        )
+        self.addParameter(
+            QgsProcessingParameterBoolean(
+                "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False
+            )
+        )
         self._imaging_params(auto_side=True)
-        self.addParameter(QgsProcessingParameterNumber(
-            "HEIGHT_M", "Flying height above ground (m)", QgsProcessingParameterNumber.Double, optional=True,
-            minValue=0.1))
-        self.addParameter(QgsProcessingParameterNumber(
-            "GSD_CM", "Ground pixel size (cm), instead of the height", QgsProcessingParameterNumber.Double,
-            optional=True, minValue=0.001))
-        self.addParameter(QgsProcessingParameterNumber(
-            "AZIMUTH", "Strip azimuth from true north (deg; blank = best)", QgsProcessingParameterNumber.Double,
-            optional=True, minValue=-360, maxValue=360))
-        self.addParameter(QgsProcessingParameterFeatureSource(
-            "NO_FLY", "No-fly zones", [QgsProcessing.TypeVectorPolygon], optional=True))
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "HEIGHT_M",
+                "Flying height above ground (m)",
+                QgsProcessingParameterNumber.Double,
+                DEFAULT_HEIGHT_M,
+                optional=True,
+                minValue=0.1,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "GSD_CM",
+                "Ground pixel size (cm; when given, it sets the height)",
+                QgsProcessingParameterNumber.Double,
+                optional=True,
+                minValue=0.001,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "AZIMUTH",
+                "Strip azimuth from true north (deg; blank = best)",
+                QgsProcessingParameterNumber.Double,
+                optional=True,
+                minValue=-360,
+                maxValue=360,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterFeatureSource(
+                "NO_FLY", "No-fly zones", [QgsProcessing.TypeVectorPolygon], optional=True
+            )
+        )
         self.addParameter(QgsProcessingParameterBoolean("CROSSHATCH", "Crosshatch (second pass at 90°)", False))
         self._flight_params()
 
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = _camera_names()
         self._plan_inputs()
-        self.addParameter(QgsProcessingParameterFeatureSink(
-            "OUTPUT_STATIONS", "Camera stations", QgsProcessing.TypeVectorPoint))
-        self.addParameter(QgsProcessingParameterFeatureSink(
-            "OUTPUT_FOOTPRINTS", "Footprints", QgsProcessing.TypeVectorPolygon))
-        self.addParameter(QgsProcessingParameterFeatureSink(
-            "OUTPUT_LINES", "Flight lines", QgsProcessing.TypeVectorLine))
-        self.addParameter(QgsProcessingParameterFolderDestination(
-            "OUTPUT_MISSION_DIR", "Mission files folder", optional=True, createByDefault=False))
-        self.addParameter(QgsProcessingParameterEnum(
-            "MISSION_FORMATS", "Mission files", options=MISSION_FORMATS, allowMultiple=True,
-            defaultValue=[MISSION_FORMATS.index(f) for f in ("qgc", "wpl", "litchi", "wpml")], optional=True))
-        self.addParameter(QgsProcessingParameterCrs("OUTPUT_CRS", "Output CRS (blank: the plan's UTM zone)",
-                                                    optional=True))
-        for key, desc in (("IMAGES", "Images"), ("STRIPS", "Strips"), ("FLIGHT_TIME_MIN", "Flight time (min)"),
-                          ("GSD_CM_OUT", "Ground pixel size (cm)"), ("AZIMUTH_DEG", "Azimuth (deg)")):
+        self.addParameter(
+            QgsProcessingParameterFeatureSink("OUTPUT_STATIONS", "Camera stations", QgsProcessing.TypeVectorPoint)
+        )
+        self.addParameter(
+            QgsProcessingParameterFeatureSink("OUTPUT_FOOTPRINTS", "Footprints", QgsProcessing.TypeVectorPolygon)
+        )
+        self.addParameter(
+            QgsProcessingParameterFeatureSink("OUTPUT_LINES", "Flight lines", QgsProcessing.TypeVectorLine)
+        )
+        self.addParameter(
+            QgsProcessingParameterFeatureSink(
+                "OUTPUT_AREA",
+                "Survey area (as planned, in the output CRS)",
+                QgsProcessing.TypeVectorPolygon,
+                optional=True,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterFolderDestination(
+                "OUTPUT_MISSION_DIR", "Mission files folder", optional=True, createByDefault=False
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterEnum(
+                "MISSION_FORMATS",
+                "Mission files",
+                options=MISSION_FORMATS,
+                allowMultiple=True,
+                defaultValue=DEFAULT_FORMATS,
+                optional=True,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterCrs("OUTPUT_CRS", "Output CRS (blank: the plan's UTM zone)", optional=True)
+        )
+        for key, desc in (
+            ("IMAGES", "Images"),
+            ("STRIPS", "Strips"),
+            ("FLIGHT_TIME_MIN", "Flight time (min)"),
+            ("GSD_CM_OUT", "Ground pixel size (cm)"),
+            ("AZIMUTH_DEG", "Azimuth (deg)"),
+        ):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
 
     def _flight_params(self):
         """The flight, terrain and mission settings of ``flightplan plan`` (advanced)."""
         adv = []
-        adv.append(QgsProcessingParameterPoint("HOME", "Take-off point (blank: the first strip's start)",
-                                               optional=True))
-        adv.append(QgsProcessingParameterNumber("ENDURANCE_MIN", "Battery endurance (min; blank: one flight)",
-                                                QgsProcessingParameterNumber.Double, optional=True, minValue=1,
-                                                maxValue=600))
-        adv.append(QgsProcessingParameterNumber("RESERVE_PCT", "Battery reserve (%)", QgsProcessingParameterNumber.Double,
-                                                20.0, minValue=0, maxValue=90))
-        adv.append(QgsProcessingParameterNumber("MAX_SPEED_MS", "Top survey speed (m/s)",
-                                                QgsProcessingParameterNumber.Double, 15.0, minValue=0.5, maxValue=40))
-        adv.append(QgsProcessingParameterNumber("TURN_TIME_S", "Time lost in each turn (s)",
-                                                QgsProcessingParameterNumber.Double, 6.0, minValue=0, maxValue=600))
-        adv.append(QgsProcessingParameterNumber("TURNAROUND_M", "Turnaround run before and after each strip (m)",
-                                                QgsProcessingParameterNumber.Double, 0.0, minValue=0, maxValue=1000))
+        adv.append(
+            QgsProcessingParameterPoint("HOME", "Take-off point (blank: the first strip's start)", optional=True)
+        )
+        adv.append(
+            QgsProcessingParameterNumber(
+                "ENDURANCE_MIN",
+                "Battery endurance (min; blank: one flight)",
+                QgsProcessingParameterNumber.Double,
+                optional=True,
+                minValue=1,
+                maxValue=600,
+            )
+        )
+        adv.append(
+            QgsProcessingParameterNumber(
+                "RESERVE_PCT", "Battery reserve (%)", QgsProcessingParameterNumber.Double, 20.0, minValue=0, maxValue=90
+            )
+        )
+        adv.append(
+            QgsProcessingParameterNumber(
+                "MAX_SPEED_MS",
+                "Top survey speed (m/s)",
+                QgsProcessingParameterNumber.Double,
+                15.0,
+                minValue=0.5,
+                maxValue=40,
+            )
+        )
+        adv.append(
+            QgsProcessingParameterNumber(
+                "TURN_TIME_S",
+                "Time lost in each turn (s)",
+                QgsProcessingParameterNumber.Double,
+                6.0,
+                minValue=0,
+                maxValue=600,
+            )
+        )
+        adv.append(
+            QgsProcessingParameterNumber(
+                "TURNAROUND_M",
+                "Turnaround run before and after each strip (m)",
+                QgsProcessingParameterNumber.Double,
+                0.0,
+                minValue=0,
+                maxValue=1000,
+            )
+        )
         adv.append(QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True))
-        adv.append(QgsProcessingParameterEnum("TERRAIN", "With a DEM: terrain mode", options=TERRAIN_MODES,
-                                              defaultValue=0))
-        adv.append(QgsProcessingParameterNumber("TERRAIN_TOLERANCE_M", "Follow mode: height tolerance (m)",
-                                                QgsProcessingParameterNumber.Double, 5.0, minValue=0.1, maxValue=500))
-        adv.append(QgsProcessingParameterNumber("MAX_CLIMB_MS", "Follow mode: climb rate (m/s)",
-                                                QgsProcessingParameterNumber.Double, 3.0, minValue=0.1, maxValue=30))
-        adv.append(QgsProcessingParameterEnum("ALT_FRAME", "Mission altitudes (.plan, WPL)", options=ALT_FRAMES,
-                                              defaultValue=0))
+        adv.append(
+            QgsProcessingParameterEnum("TERRAIN", "With a DEM: terrain mode", options=TERRAIN_MODES, defaultValue=0)
+        )
+        adv.append(
+            QgsProcessingParameterNumber(
+                "TERRAIN_TOLERANCE_M",
+                "Follow mode: height tolerance (m)",
+                QgsProcessingParameterNumber.Double,
+                5.0,
+                minValue=0.1,
+                maxValue=500,
+            )
+        )
+        adv.append(
+            QgsProcessingParameterNumber(
+                "MAX_CLIMB_MS",
+                "Follow mode: climb rate (m/s)",
+                QgsProcessingParameterNumber.Double,
+                3.0,
+                minValue=0.1,
+                maxValue=30,
+            )
+        )
+        adv.append(
+            QgsProcessingParameterEnum(
+                "ALT_FRAME", "Mission altitudes (.plan, WPL)", options=ALT_FRAMES, defaultValue=0
+            )
+        )
         adv.append(QgsProcessingParameterEnum("FIRMWARE", "Autopilot (.plan)", options=FIRMWARES, defaultValue=0))
         adv.append(QgsProcessingParameterBoolean("QGC_SURVEY", "QGroundControl survey item (.plan)", False))
-        adv.append(QgsProcessingParameterEnum("DRONE", "DJI aircraft (WPML; blank: the camera's only one)",
-                                              options=DRONES, optional=True, allowMultiple=False))
+        adv.append(
+            QgsProcessingParameterEnum(
+                "DRONE",
+                "DJI aircraft (WPML; blank: the camera's only one)",
+                options=DRONES,
+                optional=True,
+                allowMultiple=False,
+            )
+        )
         for prm in adv:
             prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
             self.addParameter(prm)
@@ -394,12 +581,18 @@ class PlanSurveyAlgorithm(_Base):
         from flightplan_gis.plan import PlanSettings
 
         def number(name, optional=False):
-            """An optional number left blank is None; the others take their defaults."""
-            if optional and parameters.get(name) in (None, ""):
+            """An optional number left blank is None; the others take their defaults (also when
+            a script leaves them out)."""
+            value = parameters.get(name, self.parameterDefinition(name).defaultValue())
+            if optional and value in (None, ""):
                 return None
             return self.parameterAsDouble(parameters, name, context)
 
         height, gsd, az = number("HEIGHT_M", True), number("GSD_CM", True), number("AZIMUTH", True)
+        if gsd is not None:  # the ground pixel size, when given, sets the height (the dialog's rule)
+            height = None
+            if feedback is not None:
+                feedback.pushInfo(f"Ground pixel size {gsd:g} cm given: the height follows from it")
         no_fly = None
         nf_source = self.parameterAsSource(parameters, "NO_FLY", context)
         if nf_source is not None:
@@ -409,12 +602,23 @@ class PlanSurveyAlgorithm(_Base):
             pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
             home = (pt.x(), pt.y())
         return PlanSettings(
-            height_m=height, gsd_m=gsd / 100.0 if gsd is not None else None, azimuth_deg=az, no_fly=no_fly,
-            long_side=self._long_side(parameters, context), crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context),
-            home_lonlat=home, endurance_min=number("ENDURANCE_MIN", True), reserve=number("RESERVE_PCT") / 100.0,
-            max_speed_ms=number("MAX_SPEED_MS"), turn_s=number("TURN_TIME_S"), turnaround_m=number("TURNAROUND_M"),
-            dem=self._dem(parameters, context, area), terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, "TERRAIN", context)],
-            terrain_tolerance_m=number("TERRAIN_TOLERANCE_M"), max_climb_ms=number("MAX_CLIMB_MS"))
+            height_m=height,
+            gsd_m=gsd / 100.0 if gsd is not None else None,
+            azimuth_deg=az,
+            no_fly=no_fly,
+            long_side=self._long_side(parameters, context),
+            crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context),
+            home_lonlat=home,
+            endurance_min=number("ENDURANCE_MIN", True),
+            reserve=number("RESERVE_PCT") / 100.0,
+            max_speed_ms=number("MAX_SPEED_MS"),
+            turn_s=number("TURN_TIME_S"),
+            turnaround_m=number("TURNAROUND_M"),
+            dem=self._dem(parameters, context, area),
+            terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, "TERRAIN", context)],
+            terrain_tolerance_m=number("TERRAIN_TOLERANCE_M"),
+            max_climb_ms=number("MAX_CLIMB_MS"),
+        )
 
     def _mission(self, parameters, context):
         from flightplan_gis.export.common import MissionOptions
@@ -423,7 +627,8 @@ class PlanSurveyAlgorithm(_Base):
         return MissionOptions(
             drone=DRONES[self.parameterAsEnum(parameters, "DRONE", context)] if drone not in (None, "") else None,
             firmware=FIRMWARES[self.parameterAsEnum(parameters, "FIRMWARE", context)],
-            qgc_survey=self.parameterAsBool(parameters, "QGC_SURVEY", context))
+            qgc_survey=self.parameterAsBool(parameters, "QGC_SURVEY", context),
+        )
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
         return _run(lambda: self._process(parameters, context, feedback))
@@ -439,9 +644,13 @@ class PlanSurveyAlgorithm(_Base):
         settings = self._settings(parameters, context, feedback, area)
         feedback.setProgress(10)
         feedback.pushInfo("Laying out strips and camera stations")
-        plan = plan_survey(area, setup, settings,
-                           progress=lambda stage, done, total: feedback.setProgress(10 + 30 * done / total),
-                           cancelled=feedback.isCanceled)
+        plan = plan_survey(
+            area,
+            setup,
+            settings,
+            progress=lambda stage, done, total: feedback.setProgress(10 + 30 * done / total),
+            cancelled=feedback.isCanceled,
+        )
         for w in plan.warnings:
             feedback.pushWarning(w)
         feedback.setProgress(40)
@@ -454,39 +663,89 @@ class PlanSurveyAlgorithm(_Base):
             crs = wanted
         layers = plan_layers(plan, "utm")
         out = {}
-        out["OUTPUT_STATIONS"] = write_sink(self, parameters, context, "OUTPUT_STATIONS", layers["camera_stations"],
-                                            QgsWkbTypes.PointZ, crs, feedback, xform)
+        out["OUTPUT_STATIONS"] = write_sink(
+            self,
+            parameters,
+            context,
+            "OUTPUT_STATIONS",
+            layers["camera_stations"],
+            QgsWkbTypes.PointZ,
+            crs,
+            feedback,
+            xform,
+        )
         feedback.setProgress(60)
-        out["OUTPUT_FOOTPRINTS"] = write_sink(self, parameters, context, "OUTPUT_FOOTPRINTS", layers["footprints"],
-                                              QgsWkbTypes.Polygon, crs, feedback, xform)
+        out["OUTPUT_FOOTPRINTS"] = write_sink(
+            self,
+            parameters,
+            context,
+            "OUTPUT_FOOTPRINTS",
+            layers["footprints"],
+            QgsWkbTypes.Polygon,
+            crs,
+            feedback,
+            xform,
+        )
         feedback.setProgress(80)
-        out["OUTPUT_LINES"] = write_sink(self, parameters, context, "OUTPUT_LINES", layers["flight_lines"],
-                                         QgsWkbTypes.LineStringZ, crs, feedback, xform)
+        out["OUTPUT_LINES"] = write_sink(
+            self,
+            parameters,
+            context,
+            "OUTPUT_LINES",
+            layers["flight_lines"],
+            QgsWkbTypes.LineStringZ,
+            crs,
+            feedback,
+            xform,
+        )
+        if parameters.get("OUTPUT_AREA") not in (None, ""):
+            out["OUTPUT_AREA"] = write_sink(
+                self,
+                parameters,
+                context,
+                "OUTPUT_AREA",
+                layers["survey_area"],
+                QgsWkbTypes.MultiPolygon,
+                crs,
+                feedback,
+                xform,
+            )
         from .styles import style_outputs
 
         style_outputs(context, out, plan.area.name)
         folder = parameters.get("OUTPUT_MISSION_DIR")
         if folder not in (None, ""):
-            from flightplan_gis.export import parse_formats
+            from flightplan_gis.export import mission_formats, parse_formats
 
             path = self.parameterAsString(parameters, "OUTPUT_MISSION_DIR", context)
             chosen = self.parameterAsEnums(parameters, "MISSION_FORMATS", context)
             fmts = parse_formats(",".join(MISSION_FORMATS[i] for i in chosen) or "qgc,wpl,litchi,wpml")
-            from flightplan_gis.export import wpml
-
-            why = wpml.unavailable(plan) if "wpml" in fmts else None
-            if why:
-                feedback.pushWarning(f"No DJI WPML mission: {why}")
-                fmts = [f for f in fmts if f != "wpml"]
-            files = write_outputs(plan, path, fmts, cancelled=feedback.isCanceled,
-                                  alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, "ALT_FRAME", context)],
-                                  mission=self._mission(parameters, context))
+            mission = self._mission(parameters, context)
+            # the command line's rule: the default formats leave out what this plan cannot be
+            # written to, with a note; a format chosen by hand that cannot carry it is an error
+            defaults = parameters.get("MISSION_FORMATS") in (None, "", []) or sorted(chosen) == DEFAULT_FORMATS
+            fmts, notes = mission_formats(plan, fmts, mission.drone, every=defaults)
+            for note in notes:
+                feedback.pushWarning(dialog_message(note[0].upper() + note[1:]))
+            files = write_outputs(
+                plan,
+                path,
+                fmts,
+                cancelled=feedback.isCanceled,
+                alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, "ALT_FRAME", context)],
+                mission=mission,
+            )
             feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
             out["OUTPUT_MISSION_DIR"] = path
         feedback.setProgress(100)
         s = plan.summary()  # the library's typed summary, as the CLI's --json prints it
-        out.update(IMAGES=s.images, STRIPS=s.strips, FLIGHT_TIME_MIN=s.flight_time_min, GSD_CM_OUT=s.gsd_cm,
-                   AZIMUTH_DEG=s.azimuth_deg)
+        out.update(
+            IMAGES=s.images,
+            STRIPS=s.strips,
+            FLIGHT_TIME_MIN=s.flight_time_min,
+            GSD_CM_OUT=s.gsd_cm,
+            AZIMUTH_DEG=s.azimuth_deg,
+        )
         return out
 
 
@@ -500,8 +759,10 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
         return self.tr("Survey report")
 
     def shortHelpString(self):  # noqa: N802
-        return self.tr("Plans the survey as 'Plan survey' does and writes its report: map, summary, options table, "
-                       "camera settings, georeferencing budget and assumptions, as HTML and PDF (needs matplotlib).")
+        return self.tr(
+            "Plans the survey as 'Plan survey' does and writes its report: map, summary, options table, "
+            "camera settings, georeferencing budget and assumptions, as HTML and PDF (needs matplotlib)."
+        )
 
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = _camera_names()
@@ -517,8 +778,12 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
         from flightplan_gis.report import write_report
 
         area = self._area(parameters, context, feedback)
-        plan = plan_survey(area, self._setup(parameters, context), self._settings(parameters, context, feedback, area),
-                           cancelled=feedback.isCanceled)
+        plan = plan_survey(
+            area,
+            self._setup(parameters, context),
+            self._settings(parameters, context, feedback, area),
+            cancelled=feedback.isCanceled,
+        )
         for w in plan.warnings:
             feedback.pushWarning(w)
         folder = self.parameterAsString(parameters, "OUTPUT_REPORT_DIR", context)
@@ -535,23 +800,38 @@ class FlightOptionsAlgorithm(_Base):
         return "Flight options table (WADE_flight2014)"
 
     def shortHelpString(self):  # noqa: N802
-        return ("The WADE_flight2014 options table for the layer's area: eight flying heights side by side with "
-                "GSD, footprint, base, strips, images, accuracies, speed, shutter and flight time.")
+        return (
+            "The WADE_flight2014 options table for the layer's area: eight flying heights side by side with "
+            "GSD, footprint, base, strips, images, accuracies, speed, shutter and flight time."
+        )
 
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = _camera_names()
-        self.addParameter(QgsProcessingParameterFeatureSource(
-            "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
+        self.addParameter(
+            QgsProcessingParameterFeatureSource("INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+        )
         self._imaging_params()
-        self.addParameter(QgsProcessingParameterNumber(
-            "MIN_HEIGHT_M", "Lowest flying height (m)", QgsProcessingParameterNumber.Double, 20.0, minValue=0.1))
-        self.addParameter(QgsProcessingParameterNumber(
-            "STEP_M", "Height step (m)", QgsProcessingParameterNumber.Double, 5.0, minValue=0.1))
-        self.addParameter(QgsProcessingParameterNumber(
-            "COUNT", "Number of heights", QgsProcessingParameterNumber.Integer, 8, minValue=1, maxValue=100))
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "MIN_HEIGHT_M", "Lowest flying height (m)", QgsProcessingParameterNumber.Double, 20.0, minValue=0.1
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "STEP_M", "Height step (m)", QgsProcessingParameterNumber.Double, 5.0, minValue=0.1
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "COUNT", "Number of heights", QgsProcessingParameterNumber.Integer, 8, minValue=1, maxValue=100
+            )
+        )
         self.addParameter(QgsProcessingParameterFeatureSink("OUTPUT", "Options table", QgsProcessing.TypeVector))
-        self.addParameter(QgsProcessingParameterFileDestination(
-            "OUTPUT_HTML", "Options table (HTML)", "HTML files (*.html)", optional=True, createByDefault=False))
+        self.addParameter(
+            QgsProcessingParameterFileDestination(
+                "OUTPUT_HTML", "Options table (HTML)", "HTML files (*.html)", optional=True, createByDefault=False
+            )
+        )
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
         return _run(lambda: self._process(parameters, context, feedback))
@@ -566,14 +846,27 @@ class FlightOptionsAlgorithm(_Base):
 
         area = self._area(parameters, context, feedback)
         setup = self._setup(parameters, context)
-        table = area_options(area, setup, self.parameterAsDouble(parameters, "MIN_HEIGHT_M", context),
-                             self.parameterAsDouble(parameters, "STEP_M", context),
-                             self.parameterAsInt(parameters, "COUNT", context))
+        table = area_options(
+            area,
+            setup,
+            self.parameterAsDouble(parameters, "MIN_HEIGHT_M", context),
+            self.parameterAsDouble(parameters, "STEP_M", context),
+            self.parameterAsInt(parameters, "COUNT", context),
+        )
         rows = list(table.rows)
         columns = {k: np.array([r[k] for r in rows]) for k in rows[0]}
-        out = {"OUTPUT": write_sink(self, parameters, context, "OUTPUT",
-                                    Layer("options", columns, None, None, None, "the options table"),
-                                    QgsWkbTypes.NoGeometry, QgsCoordinateReferenceSystem(), feedback)}
+        out = {
+            "OUTPUT": write_sink(
+                self,
+                parameters,
+                context,
+                "OUTPUT",
+                Layer("options", columns, None, None, None, "the options table"),
+                QgsWkbTypes.NoGeometry,
+                QgsCoordinateReferenceSystem(),
+                feedback,
+            )
+        }
         if parameters.get("OUTPUT_HTML") not in (None, ""):
             path = self.parameterAsFileOutput(parameters, "OUTPUT_HTML", context)
             atomic_write_text(path, to_html(table, f"Flight options: {area.name}"))
@@ -589,25 +882,40 @@ class GeorefBudgetAlgorithm(_Base):
         return "Direct georeferencing budget"
 
     def shortHelpString(self):  # noqa: N802
-        return ("Ground error of each direct georeferencing term (GNSS position, roll/pitch, yaw at the image "
-                "corner, time synchronisation) and combined, horizontal and vertical, in metres (1 sigma).")
+        return (
+            "Ground error of each direct georeferencing term (GNSS position, roll/pitch, yaw at the image "
+            "corner, time synchronisation) and combined, horizontal and vertical, in metres (1 sigma)."
+        )
 
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = _camera_names()
         for key, desc, default in (
-            ("HEIGHT_M", "Flying height above ground (m)", 50.0), ("SPEED_MS", "Ground speed (m/s)", 5.0),
-            ("GNSS_H_M", "GNSS horizontal sigma (m)", 0.02), ("GNSS_V_M", "GNSS vertical sigma (m)", 0.03),
-            ("ROLL_PITCH_DEG", "Roll/pitch sigma (deg)", 0.05), ("YAW_DEG", "Yaw sigma (deg)", 0.1),
+            ("HEIGHT_M", "Flying height above ground (m)", 50.0),
+            ("SPEED_MS", "Ground speed (m/s)", 5.0),
+            ("GNSS_H_M", "GNSS horizontal sigma (m)", 0.02),
+            ("GNSS_V_M", "GNSS vertical sigma (m)", 0.03),
+            ("ROLL_PITCH_DEG", "Roll/pitch sigma (deg)", 0.05),
+            ("YAW_DEG", "Yaw sigma (deg)", 0.1),
             ("SYNC_MS", "Time synchronisation error (ms)", 1.0),
         ):
-            self.addParameter(QgsProcessingParameterNumber(key, desc, QgsProcessingParameterNumber.Double, default,
-                                                           minValue=0.0))
+            self.addParameter(
+                QgsProcessingParameterNumber(key, desc, QgsProcessingParameterNumber.Double, default, minValue=0.0)
+            )
         self.addParameter(camera_parameter("CAMERA", "Camera (for the footprint)", self._cameras))
-        self.addParameter(QgsProcessingParameterNumber(
-            "FOCAL_MM", "Focal length (mm; 0 = the camera's fixed lens)", QgsProcessingParameterNumber.Double,
-            defaultValue=0.0, minValue=0.0))
-        self.addParameter(QgsProcessingParameterFileDestination(
-            "OUTPUT_HTML", "Budget (HTML)", "HTML files (*.html)", optional=True, createByDefault=False))
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "FOCAL_MM",
+                "Focal length (mm; 0 = the camera's fixed lens)",
+                QgsProcessingParameterNumber.Double,
+                defaultValue=0.0,
+                minValue=0.0,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterFileDestination(
+                "OUTPUT_HTML", "Budget (HTML)", "HTML files (*.html)", optional=True, createByDefault=False
+            )
+        )
         for key in ("POSITION_M", "TILT_M", "YAW_M", "SYNC_M", "HORIZONTAL_M", "VERTICAL_M"):
             self.addOutput(QgsProcessingOutputNumber(key, key.lower()))
 
@@ -619,16 +927,32 @@ class GeorefBudgetAlgorithm(_Base):
         from flightplan_gis.camera import CameraDatabase
         from flightplan_gis.setup import ImagingSetup
 
-        v = {k: self.parameterAsDouble(parameters, k, context) for k in (
-            "HEIGHT_M", "SPEED_MS", "GNSS_H_M", "GNSS_V_M", "ROLL_PITCH_DEG", "YAW_DEG", "SYNC_MS")}
+        v = {
+            k: self.parameterAsDouble(parameters, k, context)
+            for k in ("HEIGHT_M", "SPEED_MS", "GNSS_H_M", "GNSS_V_M", "ROLL_PITCH_DEG", "YAW_DEG", "SYNC_MS")
+        }
         cam = CameraDatabase.load().get(self.parameterAsEnumString(parameters, "CAMERA", context))
         focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
         setup = ImagingSetup(cam, cam.resolve_focal(focal if focal > 0 else None))
         corner = float(setup.at(v["HEIGHT_M"]).footprint_diagonal_half_m)
-        b = georef.budget(v["HEIGHT_M"], v["SPEED_MS"], v["GNSS_H_M"], v["GNSS_V_M"], v["ROLL_PITCH_DEG"],
-                          v["YAW_DEG"], v["SYNC_MS"] / 1000.0, corner)
-        out = {"POSITION_M": b.position_m, "TILT_M": b.tilt_m, "YAW_M": b.yaw_m, "SYNC_M": b.sync_m,
-               "HORIZONTAL_M": b.horizontal_m, "VERTICAL_M": b.vertical_m}
+        b = georef.budget(
+            v["HEIGHT_M"],
+            v["SPEED_MS"],
+            v["GNSS_H_M"],
+            v["GNSS_V_M"],
+            v["ROLL_PITCH_DEG"],
+            v["YAW_DEG"],
+            v["SYNC_MS"] / 1000.0,
+            corner,
+        )
+        out = {
+            "POSITION_M": b.position_m,
+            "TILT_M": b.tilt_m,
+            "YAW_M": b.yaw_m,
+            "SYNC_M": b.sync_m,
+            "HORIZONTAL_M": b.horizontal_m,
+            "VERTICAL_M": b.vertical_m,
+        }
         for k, val in out.items():
             feedback.pushInfo(f"{k.lower()}: {val:.4f} m")
         path = parameters.get("OUTPUT_HTML")
@@ -637,7 +961,10 @@ class GeorefBudgetAlgorithm(_Base):
 
             path = self.parameterAsFileOutput(parameters, "OUTPUT_HTML", context)
             rows = "".join(f"<tr><td>{k.lower()}</td><td>{val:.4f}</td></tr>" for k, val in out.items())
-            atomic_write_text(path, "<html><body><h1>Direct georeferencing budget (1 sigma, m)</h1>"
-                                    f"<table border=1>{rows}</table></body></html>")
+            atomic_write_text(
+                path,
+                "<html><body><h1>Direct georeferencing budget (1 sigma, m)</h1>"
+                f"<table border=1>{rows}</table></body></html>",
+            )
             out["OUTPUT_HTML"] = path
         return out

@@ -25,17 +25,19 @@ from .algorithms import HELP, LONG_SIDES, WGS84, _Base, _camera_names, _run, cam
 
 FROM_PHOTOS = "(from the photos' EXIF)"
 
-HELP.update({
-    "PHOTOS_DIR": "The folder the flight's photos were copied to (JPEG, TIFF, DNG); photos without GPS are "
-                  "listed in the log and skipped.",
-    "CHECK_CAMERA": "The camera that took the photos; the first entry reads it from their EXIF make and model.",
-    "CHECK_HEIGHT_M": "The planned height above the ground (m); blank: the photos' median.",
-    "HOME_ALT_M": "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the height "
-                  "of photos that have only a GPS altitude.",
-    "CROSSHATCH": "The flight had a second pass at 90 degrees: the promise must be kept in each pass.",
-    "OUTPUT_REFLIGHT_DIR": "A folder for a plan over the gaps alone (same camera, height and overlaps); nothing "
-                           "is written when left empty.",
-})
+HELP.update(
+    {
+        "PHOTOS_DIR": "The folder the flight's photos were copied to (JPEG, TIFF, DNG); photos without GPS are "
+        "listed in the log and skipped.",
+        "CHECK_CAMERA": "The camera that took the photos; the first entry reads it from their EXIF make and model.",
+        "CHECK_HEIGHT_M": "The planned height above the ground (m); blank: the photos' median.",
+        "HOME_ALT_M": "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the height "
+        "of photos that have only a GPS altitude.",
+        "CROSSHATCH": "The flight had a second pass at 90 degrees: the promise must be kept in each pass.",
+        "OUTPUT_REFLIGHT_DIR": "A folder for a plan over the gaps alone (same camera, height and overlaps); nothing "
+        "is written when left empty.",
+    }
+)
 
 
 class CheckPhotosAlgorithm(_Base):
@@ -52,54 +54,110 @@ class CheckPhotosAlgorithm(_Base):
             "blurred, and the gaps where the area is not seen by 5 photos of one strip and from 2 strips (at "
             "80/60 %), each with its cause. Optionally plans a reflight over the gaps.\n\n"
             "Example: the paddock flown at 80 m with a Mavic 3 Enterprise, with the middle of two strips missing, "
-            "gives a 'missing photos' gap there and the share of the area that keeps the promise.")
+            "gives a 'missing photos' gap there and the share of the area that keeps the promise."
+        )
 
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = [FROM_PHOTOS] + _camera_names()
-        self.addParameter(QgsProcessingParameterFile("PHOTOS_DIR", "Photos folder",
-                                                     behavior=QgsProcessingParameterFile.Folder))
-        self.addParameter(QgsProcessingParameterFeatureSource(
-            "INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon]))
-        self.addParameter(QgsProcessingParameterBoolean(
-            "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False))
-        self.addParameter(camera_parameter("CHECK_CAMERA", "Camera", self._cameras))
-        name = QgsProcessingParameterString("CAMERA_NAME", "Camera by name (overrides the list; for saved models)",
-                                            optional=True)
+        self.addParameter(
+            QgsProcessingParameterFile("PHOTOS_DIR", "Photos folder", behavior=QgsProcessingParameterFile.Folder)
+        )
+        self.addParameter(
+            QgsProcessingParameterFeatureSource("INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+        )
+        self.addParameter(
+            QgsProcessingParameterBoolean(
+                "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False
+            )
+        )
+        self.addParameter(camera_parameter("CHECK_CAMERA", "Camera", self._cameras, default=FROM_PHOTOS))
+        name = QgsProcessingParameterString(
+            "CAMERA_NAME", "Camera by name (overrides the list; for saved models)", optional=True
+        )
         name.setFlags(name.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
         self.addParameter(name)
-        self.addParameter(QgsProcessingParameterNumber(
-            "FOCAL_MM", "Focal length (mm; 0 = from the photos)", QgsProcessingParameterNumber.Double, 0.0,
-            minValue=0.0))
-        self.addParameter(QgsProcessingParameterNumber(
-            "CHECK_HEIGHT_M", "Planned height above ground (m; blank = the photos' median)",
-            QgsProcessingParameterNumber.Double, optional=True, minValue=1))
-        self.addParameter(QgsProcessingParameterNumber(
-            "FORWARD_OVERLAP", "Planned forward overlap (%)", QgsProcessingParameterNumber.Double, 80.0, minValue=0,
-            maxValue=95))
-        self.addParameter(QgsProcessingParameterNumber(
-            "SIDE_OVERLAP", "Planned side overlap (%)", QgsProcessingParameterNumber.Double, 60.0, minValue=0,
-            maxValue=95))
-        self.addParameter(QgsProcessingParameterEnum(
-            "LONG_SIDE", "Sensor side along the strip (photos without a gimbal yaw)", options=LONG_SIDES,
-            defaultValue=0))
-        self.addParameter(QgsProcessingParameterBoolean(
-            "CROSSHATCH", "Crosshatch flight (a second pass at 90°)", False))
-        adv = [QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True),
-               QgsProcessingParameterPoint("HOME", "Take-off point (its ground on the DEM)", optional=True),
-               QgsProcessingParameterNumber("HOME_ALT_M", "Take-off point's ground elevation (m AMSL)",
-                                            QgsProcessingParameterNumber.Double, optional=True, minValue=-500,
-                                            maxValue=9000)]
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "FOCAL_MM",
+                "Focal length (mm; 0 = from the photos)",
+                QgsProcessingParameterNumber.Double,
+                0.0,
+                minValue=0.0,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "CHECK_HEIGHT_M",
+                "Planned height above ground (m; blank = the photos' median)",
+                QgsProcessingParameterNumber.Double,
+                optional=True,
+                minValue=1,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "FORWARD_OVERLAP",
+                "Planned forward overlap (%)",
+                QgsProcessingParameterNumber.Double,
+                80.0,
+                minValue=0,
+                maxValue=95,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "SIDE_OVERLAP",
+                "Planned side overlap (%)",
+                QgsProcessingParameterNumber.Double,
+                60.0,
+                minValue=0,
+                maxValue=95,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterEnum(
+                "LONG_SIDE",
+                "Sensor side along the strip (photos without a gimbal yaw)",
+                options=LONG_SIDES,
+                defaultValue=0,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterBoolean("CROSSHATCH", "Crosshatch flight (a second pass at 90°)", False)
+        )
+        adv = [
+            QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True),
+            QgsProcessingParameterPoint("HOME", "Take-off point (its ground on the DEM)", optional=True),
+            QgsProcessingParameterNumber(
+                "HOME_ALT_M",
+                "Take-off point's ground elevation (m AMSL)",
+                QgsProcessingParameterNumber.Double,
+                optional=True,
+                minValue=-500,
+                maxValue=9000,
+            ),
+        ]
         for prm in adv:
             prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
             self.addParameter(prm)
-        self.addParameter(QgsProcessingParameterFeatureSink(
-            "OUTPUT_FOOTPRINTS", "Photo footprints as flown", QgsProcessing.TypeVectorPolygon))
+        self.addParameter(
+            QgsProcessingParameterFeatureSink(
+                "OUTPUT_FOOTPRINTS", "Photo footprints as flown", QgsProcessing.TypeVectorPolygon
+            )
+        )
         self.addParameter(QgsProcessingParameterFeatureSink("OUTPUT_GAPS", "Gaps", QgsProcessing.TypeVectorPolygon))
-        self.addParameter(QgsProcessingParameterFolderDestination(
-            "OUTPUT_REFLIGHT_DIR", "Reflight mission folder", optional=True, createByDefault=False))
-        for key, desc in (("PHOTOS", "Photos read"), ("USABLE", "Usable photos"),
-                          ("PROMISED_PCT", "Share of the area that keeps the promise (%)"), ("GAPS", "Gaps"),
-                          ("GAP_M2", "Gap area (m²)")):
+        self.addParameter(
+            QgsProcessingParameterFolderDestination(
+                "OUTPUT_REFLIGHT_DIR", "Reflight mission folder", optional=True, createByDefault=False
+            )
+        )
+        for key, desc in (
+            ("PHOTOS", "Photos read"),
+            ("USABLE", "Usable photos"),
+            ("PROMISED_PCT", "Share of the area that keeps the promise (%)"),
+            ("GAPS", "Gaps"),
+            ("GAP_M2", "Gap area (m²)"),
+        ):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
@@ -125,10 +183,13 @@ class CheckPhotosAlgorithm(_Base):
         else:
             cam = camera_of(db, photos, hint="a 'Camera'")
         focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
-        return ImagingSetup(camera=cam, focal_mm=cam.resolve_focal(focal) if focal > 0 else focal_of(cam, photos),
-                            forward=self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context) / 100.0,
-                            side=self.parameterAsDouble(parameters, "SIDE_OVERLAP", context) / 100.0,
-                            long_side=LONG_SIDES[self.parameterAsEnum(parameters, "LONG_SIDE", context)])
+        return ImagingSetup(
+            camera=cam,
+            focal_mm=cam.resolve_focal(focal) if focal > 0 else focal_of(cam, photos),
+            forward=self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context) / 100.0,
+            side=self.parameterAsDouble(parameters, "SIDE_OVERLAP", context) / 100.0,
+            long_side=LONG_SIDES[self.parameterAsEnum(parameters, "LONG_SIDE", context)],
+        )
 
     def _home_ground(self, parameters, context, area, dem):
         if parameters.get("HOME_ALT_M") not in (None, ""):
@@ -136,8 +197,10 @@ class CheckPhotosAlgorithm(_Base):
         if parameters.get("HOME") in (None, ""):
             return None
         if dem is None:
-            raise QgsProcessingException("the take-off point places the photos over a DEM: give a 'Terrain model "
-                                         "(DEM)' too, or its ground elevation")
+            raise QgsProcessingException(
+                "the take-off point places the photos over a DEM: give a 'Terrain model "
+                "(DEM)' too, or its ground elevation"
+            )
         pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
         x, y = area.xy([pt.x()], [pt.y()])
         return float(dem.sample_checked(x, y, area.utm_epsg, "take-off point")[0])
@@ -159,8 +222,15 @@ class CheckPhotosAlgorithm(_Base):
         given = parameters.get("CHECK_HEIGHT_M") not in (None, "")
         height = self.parameterAsDouble(parameters, "CHECK_HEIGHT_M", context) if given else None
         feedback.setProgress(30)
-        result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home,
-                              crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context))
+        result = check_photos(
+            photos,
+            area,
+            setup,
+            height,
+            dem=dem,
+            home_ground_m=home,
+            crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context),
+        )
         height = result.planned_height_m
         if not given:
             feedback.pushInfo(f"Planned height taken as the photos' median: {height:.1f} m above ground")
@@ -168,22 +238,36 @@ class CheckPhotosAlgorithm(_Base):
         for w in result.warnings:
             feedback.pushWarning(w)
         s = summary(result, area, skipped)
-        feedback.pushInfo(f"{s['photos']} photos, {s['usable']} usable ({s['too_high']} too high, {s['tilted']} "
-                          f"tilted, {s['blurred']} blurred); the promise kept on {s['promised_pct']:.2f} % of the "
-                          f"area; {s['gaps']} gap(s), {s['gap_m2']:,.0f} m²")
+        feedback.pushInfo(
+            f"{s['photos']} photos, {s['usable']} usable ({s['too_high']} too high, {s['tilted']} "
+            f"tilted, {s['blurred']} blurred); the promise kept on {s['promised_pct']:.2f} % of the "
+            f"area; {s['gaps']} gap(s), {s['gap_m2']:,.0f} m²"
+        )
         crs = QgsCoordinateReferenceSystem(f"EPSG:{area.utm_epsg}")
         lay = layers(result, area, skipped)
-        out = {"OUTPUT_FOOTPRINTS": write_sink(self, parameters, context, "OUTPUT_FOOTPRINTS",
-                                               lay["photo_footprints"], QgsWkbTypes.Polygon, crs, feedback),
-               "OUTPUT_GAPS": write_sink(self, parameters, context, "OUTPUT_GAPS", lay["gaps"], QgsWkbTypes.Polygon,
-                                         crs, feedback)}
+        out = {
+            "OUTPUT_FOOTPRINTS": write_sink(
+                self,
+                parameters,
+                context,
+                "OUTPUT_FOOTPRINTS",
+                lay["photo_footprints"],
+                QgsWkbTypes.Polygon,
+                crs,
+                feedback,
+            ),
+            "OUTPUT_GAPS": write_sink(
+                self, parameters, context, "OUTPUT_GAPS", lay["gaps"], QgsWkbTypes.Polygon, crs, feedback
+            ),
+        }
         from .styles import CHECK_STYLES, style_outputs
 
         style_outputs(context, out, area.name, CHECK_STYLES)
         if parameters.get("OUTPUT_REFLIGHT_DIR") not in (None, "") and result.gaps:
             out["OUTPUT_REFLIGHT_DIR"] = self._reflight(parameters, context, feedback, result, area, setup, height, dem)
-        out.update(PHOTOS=s["photos"], USABLE=s["usable"], PROMISED_PCT=s["promised_pct"], GAPS=s["gaps"],
-                   GAP_M2=s["gap_m2"])
+        out.update(
+            PHOTOS=s["photos"], USABLE=s["usable"], PROMISED_PCT=s["promised_pct"], GAPS=s["gaps"], GAP_M2=s["gap_m2"]
+        )
         return out
 
     def _reflight(self, parameters, context, feedback, result, area, setup, height, dem):
@@ -198,11 +282,18 @@ class CheckPhotosAlgorithm(_Base):
         if parameters.get("HOME") not in (None, ""):
             pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
             home = (pt.x(), pt.y())
-        settings = PlanSettings(height_m=height, long_side=setup.long_side, dem=dem, home_lonlat=home,
-                                crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context))
+        settings = PlanSettings(
+            height_m=height,
+            long_side=setup.long_side,
+            dem=dem,
+            home_lonlat=home,
+            crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context),
+        )
         again = plan_survey(reflight_area(result, area), setup, settings, cancelled=feedback.isCanceled)
         fmts = ["qgc", "wpl", "litchi", "csv"] + (["wpml"] if not wpml.unavailable(again) else [])
         files = write_outputs(again, path, fmts, cancelled=feedback.isCanceled)
-        feedback.pushInfo(f"Reflight: {again.images} images on {again.strips} strips, "
-                          f"{again.flight_time_s / 60:.1f} min; wrote " + ", ".join(f.name for f in files))
+        feedback.pushInfo(
+            f"Reflight: {again.images} images on {again.strips} strips, "
+            f"{again.flight_time_s / 60:.1f} min; wrote " + ", ".join(f.name for f in files)
+        )
         return path

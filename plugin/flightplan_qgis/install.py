@@ -29,13 +29,19 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
     def shortHelpString(self):  # noqa: N802
         return (
             "Installs the Python packages Flight Plan GIS needs and QGIS lacks (shapely 2, simplekml for KML "
-            "mission files, defusedxml and Pillow for the photo check) into a folder of your QGIS profile, with QGIS's own Python and pip's --target: "
-            "nothing of QGIS's is replaced, numpy is never installed. Offline, give a folder of wheels "
-            "downloaded elsewhere; the log prints the command for that."
+            "mission files, defusedxml and Pillow for the photo check) into a folder of your QGIS profile: "
+            "nothing of QGIS's is replaced, numpy is never installed. It uses pip where QGIS's Python has it, "
+            "and otherwise installs the wheels itself, from the package index over QGIS's network settings. "
+            "Offline, give a folder of wheels downloaded elsewhere; a failed run's message gives the command."
         )
 
     def createInstance(self):  # noqa: N802
         return type(self)()
+
+    def flags(self):
+        # on QGIS's main thread: it re-registers the provider's algorithms, which the
+        # Processing toolbox shows, and QGIS's GUI objects live on that thread
+        return super().flags() | QgsProcessingAlgorithm.FlagNoThreading
 
     def helpUrl(self):  # noqa: N802
         import os
@@ -46,15 +52,22 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
 
     def initAlgorithm(self, config=None):  # noqa: N802
         wheels = QgsProcessingParameterFile(
-            "WHEELS", "Folder of downloaded wheels (offline; leave empty to use PyPI)",
-            behavior=QgsProcessingParameterFile.Folder, optional=True)
-        wheels.setHelp("A folder of wheel files (.whl) downloaded on a machine with internet, for an offline "
-                       "install; the log of a failed online run prints the download command.")
+            "WHEELS",
+            "Folder of downloaded wheels (offline; leave empty to use PyPI)",
+            behavior=QgsProcessingParameterFile.Folder,
+            optional=True,
+        )
+        wheels.setHelp(
+            "A folder of wheel files (.whl) downloaded on a machine with internet, for an offline "
+            "install; the log of a failed online run prints the download command."
+        )
         kml = QgsProcessingParameterBoolean("KML", "Also simplekml (KML and KMZ mission files)", True)
         kml.setHelp("simplekml is needed only to write KML and KMZ files from the plugin's mission folder.")
         photo = QgsProcessingParameterBoolean("PHOTO_CHECK", "Also defusedxml and Pillow (the photo check)", True)
-        photo.setHelp("defusedxml reads DJI's XMP safely and Pillow the EXIF, for 'Check flight photos'; QGIS "
-                      "usually has Pillow already.")
+        photo.setHelp(
+            "defusedxml reads DJI's XMP safely and Pillow the EXIF, for 'Check flight photos'; QGIS "
+            "usually has Pillow already."
+        )
         self.addParameter(wheels)
         self.addParameter(kml)
         self.addParameter(photo)
@@ -70,13 +83,15 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
             feedback.pushInfo("Every package is there already.")
         else:
             try:
-                deps.install(wanted, wheels, log=feedback.pushInfo)
+                how = deps.install(wanted, wheels, log=feedback.pushInfo)
+                feedback.pushInfo("Installed with " + ("pip" if how == "pip" else "the plugin's own wheel installer"))
             except RuntimeError as exc:
                 raise QgsProcessingException(str(exc)) from None
         still = deps.missing()
         if still:
-            raise QgsProcessingException("still missing after the install: " + ", ".join(still) + "; "
-                                         + deps.offline_commands(still))
+            raise QgsProcessingException(
+                "still missing after the install: " + ", ".join(still) + "; " + deps.offline_hint(still)
+            )
         provider = QgsApplication.processingRegistry().providerById("flightplan")
         if provider is not None:
             provider.refreshAlgorithms()  # every algorithm, without restarting QGIS

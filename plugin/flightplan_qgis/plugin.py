@@ -5,7 +5,6 @@ from qgis.core import Qgis, QgsApplication, QgsMessageLog
 
 from . import deps
 
-
 MENU = "&Flight Plan GIS"
 
 

@@ -21,9 +21,19 @@ class FlightplanProvider(QgsProcessingProvider):
         self.addAlgorithm(InstallDependenciesAlgorithm())
         if deps.missing():
             return
-        from .algorithms import FlightOptionsAlgorithm, GeorefBudgetAlgorithm, PlanSurveyAlgorithm, SurveyReportAlgorithm
+        from .algorithms import (
+            FlightOptionsAlgorithm,
+            GeorefBudgetAlgorithm,
+            PlanSurveyAlgorithm,
+            SurveyReportAlgorithm,
+        )
         from .check_alg import CheckPhotosAlgorithm
 
-        for alg in (PlanSurveyAlgorithm(), SurveyReportAlgorithm(), FlightOptionsAlgorithm(), GeorefBudgetAlgorithm(),
-                    CheckPhotosAlgorithm()):
+        for alg in (
+            PlanSurveyAlgorithm(),
+            SurveyReportAlgorithm(),
+            FlightOptionsAlgorithm(),
+            GeorefBudgetAlgorithm(),
+            CheckPhotosAlgorithm(),
+        ):
             self.addAlgorithm(alg)

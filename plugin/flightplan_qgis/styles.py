@@ -13,6 +13,7 @@ from qgis.core import (
     QgsMarkerSymbol,
     QgsPalLayerSettings,
     QgsProcessingLayerPostProcessorInterface,
+    QgsProject,
     QgsSimpleLineSymbolLayer,
     QgsSingleSymbolRenderer,
     QgsTextFormat,
@@ -22,19 +23,36 @@ from qgis.PyQt.QtGui import QColor
 
 
 def footprints_renderer():
-    return QgsSingleSymbolRenderer(QgsFillSymbol.createSimple(
-        {"color": "0,0,0,0", "outline_color": "46,125,50,140", "outline_width": "0.2"}))
+    return QgsSingleSymbolRenderer(
+        QgsFillSymbol.createSimple({"color": "0,0,0,0", "outline_color": "46,125,50,140", "outline_width": "0.2"})
+    )
 
 
 def stations_renderer():
-    return QgsSingleSymbolRenderer(QgsMarkerSymbol.createSimple(
-        {"name": "circle", "size": "1.6", "color": "255,235,59,255", "outline_color": "33,33,33,255",
-         "outline_width": "0.2"}))
+    return QgsSingleSymbolRenderer(
+        QgsMarkerSymbol.createSimple(
+            {
+                "name": "circle",
+                "size": "1.6",
+                "color": "255,235,59,255",
+                "outline_color": "33,33,33,255",
+                "outline_width": "0.2",
+            }
+        )
+    )
+
+
+#: station numbers are drawn from this scale on (1:2,500 and closer): at the scale a whole
+#: survey is shown, hundreds of numbers would only crowd the map
+LABEL_SCALE = 2500
 
 
 def stations_labels():
     pal = QgsPalLayerSettings()
     pal.fieldName = "seq"
+    pal.scaleVisibility = True
+    pal.minimumScale = LABEL_SCALE  # "minimum" is the most zoomed-out scale the labels show at
+    pal.maximumScale = 0
     fmt = QgsTextFormat()
     fmt.setSize(6)
     fmt.setColor(QColor(33, 33, 33))
@@ -56,6 +74,13 @@ def lines_renderer():
     return QgsSingleSymbolRenderer(symbol)
 
 
+def area_renderer():
+    """The survey area's outline, bold, drawn above the footprints so it stays readable."""
+    return QgsSingleSymbolRenderer(
+        QgsFillSymbol.createSimple({"color": "0,0,0,0", "outline_color": "21,101,192,255", "outline_width": "0.7"})
+    )
+
+
 def no_fly_renderer():
     symbol = QgsFillSymbol.createSimple({"color": "0,0,0,0", "outline_color": "198,40,40,255", "outline_width": "0.5"})
     hatch = QgsLinePatternFillSymbolLayer()
@@ -67,8 +92,9 @@ def no_fly_renderer():
 
 
 def gaps_renderer():
-    return QgsSingleSymbolRenderer(QgsFillSymbol.createSimple(
-        {"color": "214,39,40,150", "outline_color": "120,20,20,255", "outline_width": "0.4"}))
+    return QgsSingleSymbolRenderer(
+        QgsFillSymbol.createSimple({"color": "214,39,40,150", "outline_color": "120,20,20,255", "outline_width": "0.4"})
+    )
 
 
 def flown_renderer():
@@ -76,9 +102,10 @@ def flown_renderer():
     from qgis.core import QgsRuleBasedRenderer
 
     root = QgsRuleBasedRenderer.Rule(None)
-    for expr, props in (("\"faults\" <> ''", {"color": "255,165,0,70", "outline_color": "224,128,0,255",
-                                              "outline_width": "0.3"}),
-                        ("ELSE", {"color": "0,0,0,0", "outline_color": "46,125,50,140", "outline_width": "0.2"})):
+    for expr, props in (
+        ("\"faults\" <> ''", {"color": "255,165,0,70", "outline_color": "224,128,0,255", "outline_width": "0.3"}),
+        ("ELSE", {"color": "0,0,0,0", "outline_color": "46,125,50,140", "outline_width": "0.2"}),
+    ):
         rule = QgsRuleBasedRenderer.Rule(QgsFillSymbol.createSimple(props), filterExp=expr if expr != "ELSE" else "")
         if expr == "ELSE":
             rule.setIsElse(True)
@@ -92,28 +119,61 @@ CHECK_STYLES = {
     "OUTPUT_GAPS": ("Gaps", gaps_renderer, None),
 }
 
-#: output parameter -> (the layer's title, its renderer, its labels or None)
+#: output parameter -> (the layer's title, its renderer, its labels or None), top to bottom:
+#: the order they are stacked in the layer tree (the footprints at the bottom, where their
+#: hundreds of outlines hide nothing)
 STYLES = {
     "OUTPUT_STATIONS": ("Camera stations", stations_renderer, stations_labels),
-    "OUTPUT_FOOTPRINTS": ("Footprints", footprints_renderer, None),
     "OUTPUT_LINES": ("Flight lines", lines_renderer, None),
     "OUTPUT_NO_FLY": ("No-fly zones", no_fly_renderer, None),
+    "OUTPUT_AREA": ("Survey area", area_renderer, None),
+    "OUTPUT_FOOTPRINTS": ("Footprints", footprints_renderer, None),
 }
+RANK = "flightplan/rank"  # a loaded output's place in that order (a layer custom property)
 
 
 class Styler(QgsProcessingLayerPostProcessorInterface):
-    """Applies one output's style when QGIS loads it."""
+    """Applies one output's style when QGIS loads it, and puts it in its place among the
+    run's other outputs."""
 
-    def __init__(self, renderer, labels):
+    def __init__(self, renderer, labels, rank, run):
         super().__init__()
-        self.renderer, self.labels = renderer, labels
+        self.renderer, self.labels, self.rank, self.run = renderer, labels, rank, run
 
     def postProcessLayer(self, layer, context, feedback):  # noqa: N802
         layer.setRenderer(self.renderer())
         if self.labels is not None:
             layer.setLabeling(self.labels())
             layer.setLabelsEnabled(True)
+        layer.setCustomProperty(RANK, f"{self.run}:{self.rank}")
+        project = context.project() or QgsProject.instance()
+        stack_run(project, self.run)
         layer.triggerRepaint()
+
+
+def stack_run(project, run: str) -> None:
+    """Reorder one run's loaded outputs in their layer-tree group: by rank, where the first of
+    them stands (each output is loaded on top of the last, so footprints would hide the rest)."""
+    root = project.layerTreeRoot()
+    ours = []
+    for node in root.findLayers():
+        layer = node.layer()
+        tag = str(layer.customProperty(RANK, "")) if layer is not None else ""
+        if tag.startswith(run + ":"):
+            ours.append((int(tag.split(":")[1]), node))
+    if len(ours) < 2:
+        return
+    parent = ours[0][1].parent()
+    ours = [(r, n) for r, n in ours if n.parent() is parent]
+    children = parent.children()
+    first = min(children.index(n) for _, n in ours)
+    for k, (_, node) in enumerate(sorted(ours, key=lambda rn: rn[0])):
+        if children.index(node) == first + k:
+            continue
+        clone = node.clone()
+        parent.insertChildNode(first + k, clone)
+        parent.removeChildNode(node)
+        children = parent.children()
 
 
 _keep = []  # the post-processors must outlive the algorithm's run
@@ -121,13 +181,17 @@ _keep = []  # the post-processors must outlive the algorithm's run
 
 def style_outputs(context, outputs: dict, area_name: str, styles: dict | None = None) -> None:
     """Name every output that will be loaded after its area, and style it when it is."""
+    import uuid
+
     styles = STYLES if styles is None else styles
+    run = uuid.uuid4().hex[:8]
+    order = list(styles)
     for key, dest in outputs.items():
         if key not in styles or not isinstance(dest, str) or not context.willLoadLayerOnCompletion(dest):
             continue
         title, renderer, labels = styles[key]
         details = context.layerToLoadOnCompletionDetails(dest)
         details.name = f"{title} – {area_name}"
-        styler = Styler(renderer, labels)
+        styler = Styler(renderer, labels, order.index(key), run)
         _keep.append(styler)
         details.setPostProcessor(styler)

@@ -19,10 +19,24 @@ CASES = {
     # name: (area file, camera, focal, settings)
     "football_field 6D 24mm 20m": ("football_field.kml", "Canon EOS 6D", 24.0, {"height_m": 20.0}),
     "football_field D800 20mm 30m": ("football_field.kml", "Nikon D800", 20.0, {"height_m": 30.0}),
-    "paddock P4RTK 2cm home endurance": ("paddock_with_dam.kml", "DJI Phantom 4 RTK", 8.8,
-                                         {"gsd_m": 0.02, "endurance_min": 12.0, "home_lonlat": (151.5555, -32.7385)}),
-    "quarry A99 20mm 50m crosshatch": ("quarry_l_shape.kml", "Sony SLT-A99", 20.0, {"height_m": 50.0, "crosshatch": True}),
-    "hill_site P4RTK 60m auto side": ("hill_site.geojson", "DJI Phantom 4 RTK", 8.8, {"height_m": 60.0, "long_side": "auto"}),
+    "paddock P4RTK 2cm home endurance": (
+        "paddock_with_dam.kml",
+        "DJI Phantom 4 RTK",
+        8.8,
+        {"gsd_m": 0.02, "endurance_min": 12.0, "home_lonlat": (151.5555, -32.7385)},
+    ),
+    "quarry A99 20mm 50m crosshatch": (
+        "quarry_l_shape.kml",
+        "Sony SLT-A99",
+        20.0,
+        {"height_m": 50.0, "crosshatch": True},
+    ),
+    "hill_site P4RTK 60m auto side": (
+        "hill_site.geojson",
+        "DJI Phantom 4 RTK",
+        8.8,
+        {"height_m": 60.0, "long_side": "auto"},
+    ),
 }
 
 

@@ -1,0 +1,186 @@
+"""Run by the QGIS desktop at start-up (``qgis.bin --code``) under Xvfb, in a fresh profile:
+what a new user does, through QGIS's own GUI code paths.
+
+1. Plugins > Install from ZIP (``pyplugin_installer``'s own installFromZipFile);
+2. the message bar's *Install dependencies* button, clicked: its dialog opens and is run
+   with its defaults (the package index), or with the wheels folder given in the job;
+3. *Plan survey* in its dialog with the area only (every other parameter its default), run
+   and its layers loaded as the dialog loads them;
+4. *Survey report* and *Check flight photos* through ``processing.run``;
+5. optionally, the loaded map rendered through a print layout (legend, scale bar) to PNG.
+
+The job comes as JSON in the file named by $FLIGHTPLAN_E2E; the findings go, as JSON, to the
+job's "out" file; then QGIS quits. Any failure is written there too, with its traceback.
+"""
+
+import json
+import os
+import time
+import traceback
+
+from qgis.core import QgsApplication, QgsProject, QgsVectorLayer
+from qgis.PyQt.QtCore import QTimer
+from qgis.PyQt.QtWidgets import QApplication, QPushButton
+from qgis.utils import iface
+
+with open(os.environ["FLIGHTPLAN_E2E"], encoding="utf-8") as _fh:
+    JOB = json.load(_fh)
+found = {"steps": []}
+
+
+def wait_for(test, seconds=600.0):
+    end = time.monotonic() + seconds
+    while not test():
+        if time.monotonic() > end:
+            raise TimeoutError("timed out")
+        QApplication.processEvents()
+        time.sleep(0.05)
+
+
+def run_dialog(opener, parameters):
+    """Call ``opener``, which opens a modal algorithm dialog (a button's click, the toolbox's
+    execAlgorithmDialog) and returns when it is closed; run the dialog with ``parameters`` set
+    on top of its defaults; close it when it has results; return them."""
+    done = {}
+
+    def drive():
+        from processing.gui.AlgorithmDialog import AlgorithmDialog
+
+        dlg = None
+        try:
+            dialogs = [w for w in QApplication.topLevelWidgets() if isinstance(w, AlgorithmDialog) and w.isVisible()]
+            if not dialogs:
+                raise RuntimeError(
+                    "the button opened no algorithm dialog: "
+                    + repr([type(w).__name__ for w in QApplication.topLevelWidgets() if w.isVisible()])
+                )
+            dlg = dialogs[0]
+            done["title"] = dlg.windowTitle()
+            if parameters:
+                current = dlg.createProcessingParameters()
+                current.update(parameters)
+                dlg.setParameters(current)
+            dlg.runAlgorithm()
+            wait_for(lambda: bool(dlg.results()))
+            done["results"] = dict(dlg.results())
+        except Exception:
+            done["error"] = traceback.format_exc()
+        finally:
+            if dlg is not None:
+                dlg.close()
+            for w in QApplication.topLevelWidgets():  # whatever else opened, so exec_() returns
+                if w.isModal() and w.isVisible():
+                    w.close()
+
+    QTimer.singleShot(1000, drive)
+    opener()  # returns when the dialog is closed
+    if "error" in done:
+        raise RuntimeError(done["error"])
+    return done
+
+
+def main():
+    import pyplugin_installer
+    import qgis.utils
+
+    pyplugin_installer.instance().installFromZipFile(JOB["zip"])
+    found["active"] = "flightplan_qgis" in qgis.utils.active_plugins
+    reg = QgsApplication.processingRegistry()
+    found["before"] = sorted(a.id() for a in reg.providerById("flightplan").algorithms())
+    buttons = [b for b in iface.messageBar().findChildren(QPushButton) if b.text() == "Install dependencies"]
+    found["buttons"] = len(buttons)
+    install = run_dialog(buttons[0].click, {"WHEELS": JOB["wheels"]} if JOB.get("wheels") else {})
+    found["install_title"] = install["title"]
+    found["install"] = install["results"]
+    found["after"] = sorted(a.id() for a in reg.providerById("flightplan").algorithms())
+    found["steps"].append("install")
+
+    import processing
+
+    area = QgsVectorLayer(JOB["area"], os.path.splitext(os.path.basename(JOB["area"]))[0], "ogr")
+    QgsProject.instance().addMapLayer(area)
+    # the toolbox's way: the dialog with the area chosen, every other parameter its default
+    plan = run_dialog(lambda: processing.execAlgorithmDialog("flightplan:plan_survey", {"INPUT": area.id()}), {})
+    plan = {k: v for k, v in plan["results"].items() if isinstance(v, (int, float))}
+    found["plan"] = plan
+    found["layer_order"] = [n.name() for n in QgsProject.instance().layerTreeRoot().findLayers()]
+    found["steps"].append("plan")
+
+    report = processing.run("flightplan:survey_report", {"INPUT": area, "OUTPUT_REPORT_DIR": JOB["report_dir"]})
+    found["report"] = sorted(os.listdir(report["OUTPUT_REPORT_DIR"]))
+    found["steps"].append("report")
+
+    if JOB.get("photos"):
+        check = processing.run(
+            "flightplan:check_photos",
+            {"PHOTOS_DIR": JOB["photos"], "INPUT": area, "OUTPUT_FOOTPRINTS": "memory:", "OUTPUT_GAPS": "memory:"},
+        )
+        found["check"] = {k: v for k, v in check.items() if isinstance(v, (int, float))}
+        found["steps"].append("check")
+
+    if JOB.get("picture"):
+        found["picture"] = render(JOB["picture"], area)
+
+
+def render(path, area):
+    """The loaded result through a print layout: the map, a legend and a scale bar."""
+    from qgis.core import (
+        QgsLayout,
+        QgsLayoutExporter,
+        QgsLayoutItemLegend,
+        QgsLayoutItemMap,
+        QgsLayoutItemScaleBar,
+        QgsLayoutPoint,
+        QgsLayoutSize,
+        QgsRectangle,
+        QgsUnitTypes,
+    )
+
+    project = QgsProject.instance()
+    layout = QgsLayout(project)
+    layout.initializeDefaults()
+    page = layout.pageCollection().page(0)
+    page.setPageSize(QgsLayoutSize(240, 150, QgsUnitTypes.LayoutMillimeters))
+    fmap = QgsLayoutItemMap(layout)
+    fmap.attemptMove(QgsLayoutPoint(5, 5, QgsUnitTypes.LayoutMillimeters))
+    fmap.attemptResize(QgsLayoutSize(170, 140, QgsUnitTypes.LayoutMillimeters))
+    footprints = next(lyr for lyr in project.mapLayers().values() if lyr.name().startswith("Footprints"))
+    fmap.setCrs(footprints.crs())
+    extent = QgsRectangle(footprints.extent())
+    extent.scale(1.08)
+    fmap.setExtent(extent)
+    layout.addLayoutItem(fmap)
+    legend = QgsLayoutItemLegend(layout)
+    legend.setTitle("Plan survey")
+    legend.setLinkedMap(fmap)
+    legend.attemptMove(QgsLayoutPoint(178, 5, QgsUnitTypes.LayoutMillimeters))
+    layout.addLayoutItem(legend)
+    bar = QgsLayoutItemScaleBar(layout)
+    bar.setStyle("Single Box")
+    bar.setLinkedMap(fmap)
+    bar.applyDefaultSize()
+    bar.attemptMove(QgsLayoutPoint(10, 130, QgsUnitTypes.LayoutMillimeters))
+    layout.addLayoutItem(bar)
+    settings = QgsLayoutExporter.ImageExportSettings()
+    settings.dpi = 110
+    result = QgsLayoutExporter(layout).exportToImage(path, settings)
+    return {
+        "ok": result == QgsLayoutExporter.Success,
+        "legend": [n.name() for n in project.layerTreeRoot().findLayers()],
+    }
+
+
+def finish():
+    try:
+        main()
+    except Exception:
+        found["error"] = traceback.format_exc()
+    with open(JOB["out"], "w", encoding="utf-8") as fh:
+        json.dump(found, fh)
+    # QGIS 3.22 can crash at exit after a dialog's run loaded temporary layers (native:buffer
+    # does too): the project is cleared first, as closing it in the GUI does
+    QgsProject.instance().clear()
+    QTimer.singleShot(0, QgsApplication.instance().quit)
+
+
+QTimer.singleShot(0, finish)
