@@ -56,7 +56,7 @@ def _remove(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def staged(finals: list[Path], remove: list[Path] = ()):
+def staged(finals: list[Path], remove: list[Path] | tuple[()] = ()):
     """Yield temporary paths for ``finals``; on success put them all in place and delete
     ``remove`` (stale files of an earlier run), or change nothing at all.
 

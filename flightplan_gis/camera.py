@@ -23,7 +23,7 @@ from .errors import CameraError, InputError
 DEFAULT_INTERVAL_S = 2.0  # s between exposures (Wade 2014, the options table's)
 FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
 
-_REQUIRED = {
+_REQUIRED: dict[str, type | tuple[type, ...]] = {
     "name": str,
     "sensor_width_mm": (int, float),
     "sensor_height_mm": (int, float),
@@ -32,7 +32,7 @@ _REQUIRED = {
     "focal_mm": list,
     "source": str,
 }
-_OPTIONAL = {"min_interval_s": (int, float), "weight_g": (int, float)}
+_OPTIONAL: dict[str, type | tuple[type, ...]] = {"min_interval_s": (int, float), "weight_g": (int, float)}
 _TEXTS = {"exif_model": list}  # EXIF Model values of the camera's photos
 _DJI = {"dji_payload": list, "dji_aircraft": list}
 
@@ -151,7 +151,8 @@ def _check_exif_models(raw: dict, where: str, label: str) -> None:
 def _check_entry(raw: object, where: str, index: int) -> Camera:
     if not isinstance(raw, dict):
         raise CameraError(f"{where}: camera entry {index} is not a table; write it as [[camera]]")
-    label = raw.get("name") if isinstance(raw.get("name"), str) else f"entry {index}"
+    name_field = raw.get("name")
+    label: str = name_field if isinstance(name_field, str) else f"entry {index}"
     for key, kind in _REQUIRED.items():
         if key not in raw:
             raise CameraError(f"{where}: camera {label!r} has no field {key!r}; add it")

@@ -55,7 +55,7 @@ class CheckResult:
     strip: np.ndarray  # 1.. in flight order
     flags: tuple[tuple[str, ...], ...]  # per photo: too_high, tilted, blurred
     promised: float  # share of the area that keeps the promise
-    gaps: tuple[tuple[object, str], ...]  # (polygon, cause) per gap, UTM
+    gaps: tuple[tuple[shapely.Geometry, str], ...]  # (polygon, cause) per gap, UTM
     inside: np.ndarray  # per photo: its footprint meets the area
     planned_height_m: float
     planned_gsd_m: float
@@ -369,11 +369,12 @@ def _promise(area_utm, fps, nominal, strip, flags, views, cell_m, pass_no=None, 
         b = shapely.bounds(fps)
         cell_m = max(0.2, float(np.median(np.minimum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]))) / 40)
     pass_no = np.ones(len(fps), dtype=int) if pass_no is None else pass_no
-    keeps = None
+    keeps: np.ndarray | None = None
     for p in range(1, n_passes + 1):
         inside, best, distinct, (minx, miny) = _counts(area_utm, fps, strip, usable & (pass_no == p), cell_m)
         this = (best >= views[0]) & (distinct >= views[1])
         keeps = this if keeps is None else keeps & this
+    assert keeps is not None  # n_passes >= 1
     fails = inside & ~keeps
     promised = 1.0 - float(fails.sum()) / max(1, int(inside.sum()))
     if not fails.any():

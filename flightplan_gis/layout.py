@@ -531,17 +531,15 @@ def candidate_azimuths(area: BaseGeometry, sweep_deg: float | None = 1.0, max_ed
     ring_pts = []
     for poly in shapely.get_parts(area):
         ring_pts.append(np.asarray(poly.exterior.coords))
-    dirs = []
-    lens = []
+    dirs: list[np.ndarray] = []
+    lens: list[np.ndarray] = []
     for c in ring_pts:
         d = np.diff(c, axis=0)
         ln = np.hypot(d[:, 0], d[:, 1])
         az = np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 180.0
         dirs.append(az)
         lens.append(ln)
-    dirs = np.concatenate(dirs)
-    lens = np.concatenate(lens)
-    edge_az = _edge_directions(dirs, lens)[:max_edges]
+    edge_az = _edge_directions(np.concatenate(dirs), np.concatenate(lens))[:max_edges]
     sweep = np.arange(0.0, 180.0, sweep_deg) if sweep_deg else np.zeros(0)
     return np.unique(np.round(np.concatenate([edge_az, sweep]), 6))
 
@@ -555,7 +553,7 @@ def _edge_directions(dirs: np.ndarray, lens: np.ndarray, bin_deg: float = 0.5) -
     key = np.floor(((dirs + bin_deg / 2) % 180.0) / bin_deg).astype(int)
     total = np.bincount(key, weights=lens)
     order = np.argsort(-lens)
-    first = {}
+    first: dict[int, float] = {}
     for i in order:  # each bin's longest piece
         first.setdefault(int(key[i]), dirs[i])
     bins = sorted(first, key=lambda b: -total[b])

@@ -273,7 +273,10 @@ class FlightPlan:
 
 
 def _resolve_height(setup: ImagingSetup, settings: PlanSettings) -> float:
-    return float(settings.height_m) if settings.height_m is not None else setup.height_for_gsd(settings.gsd_m)
+    if settings.height_m is not None:
+        return float(settings.height_m)
+    assert settings.gsd_m is not None  # PlanSettings asks for exactly one of them
+    return setup.height_for_gsd(settings.gsd_m)
 
 
 def promise_of(setup: ImagingSetup, g: Figures, k: float = 1.0) -> lay.Promise:
@@ -409,14 +412,14 @@ class Sequence:
 
 def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
     """One pass's stations in flight order (strip frame), vectorised per photo run."""
-    runs = []  # (line, lattice start, lattice end, reversed, segment index)
+    runs: list[tuple[int, int, int, bool, int]] = []  # (line, lattice start, lattice end, reversed, segment)
     for li, (i, rev) in enumerate(order):
         rs = p.segments[i].runs[::-1] if rev else p.segments[i].runs
         runs.extend((li + line_offset, a, b, rev, i) for a, b in rs)
     ja = np.array([r[1] for r in runs], dtype=np.int64)
     jb = np.array([r[2] for r in runs], dtype=np.int64)
     rev = np.array([r[3] for r in runs], dtype=bool)
-    seg = np.array([r[4] for r in runs], dtype=int)
+    seg = np.array([r[4] for r in runs], dtype=np.int_)
     counts = jb - ja + 1
     run_of = np.repeat(np.arange(len(runs)), counts)
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
@@ -426,7 +429,7 @@ def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
     v = np.array([s.v for s in p.segments])[seg][run_of]
     strip = np.array([s.strip for s in p.segments])[seg][run_of] + strip_offset
     heading = np.where(rev[run_of], (p.azimuth_deg + 180.0) % 360.0, p.azimuth_deg % 360.0)
-    lines = np.array([r[0] for r in runs], dtype=int)
+    lines = np.array([r[0] for r in runs], dtype=np.int_)
     return u, v, strip, heading, run_of, counts, lines
 
 
@@ -476,7 +479,10 @@ def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
                     bool(r > 0 and lines[r] == lines[r - 1]),
                 )
             )
-        xs.append(x), ys.append(y), strips.append(strip), heads.append(heading)
+        xs.append(x)
+        ys.append(y)
+        strips.append(strip)
+        heads.append(heading)
         run_ids.append(run_of + (len(runs) - len(counts)))
         pass_ids.append(np.full(len(x), pass_no))
         n_done += len(x)
@@ -737,6 +743,7 @@ def ground_overlaps(plan: FlightPlan) -> tuple[np.ndarray, np.ndarray]:
     (forward) and with the nearest photo of the neighbouring strip (side): their footprints
     cast onto the DEM, the shared area over each one's area, the smaller."""
     st, cam, s = plan.stations, plan.setup.camera, plan.setup
+    assert plan.settings.dem is not None  # the ground overlaps are measured over a DEM only
     along, across = (
         (cam.sensor_width_mm, cam.sensor_height_mm)
         if s.long_side == "along"
@@ -804,13 +811,14 @@ def _plan_with(area, setup, settings, height, g, target, speed, warnings) -> Fli
         )
     home_xy = _home(area, settings)
     hooks.checkpoint("azimuth search")
-    best = None
+    best: FlightPlan | None = None
     for az in _azimuths(area, pr, speed * area.scale_factor, settings, home_xy)[:AZIMUTH_RETRIES]:
         plan = _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, warnings)
         if best is None or plan.coverage.promised > best.coverage.promised + 1e-9:
             best = plan
         if plan.coverage.promised >= 1.0:
             break
+    assert best is not None  # _azimuths gives at least one azimuth
     if best.coverage.promised < 1.0:
         best = replace(
             best,
@@ -1044,11 +1052,12 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         segs = by_flight[fnum]
         path = list(router.path(home_xy, segs[0].lead_in))
-        for s_prev, s in zip([None] + segs[:-1], segs):
+        prevs: list[FlightSegment | None] = [None, *segs[:-1]]
+        for s_prev, s in zip(prevs, segs):
             if s_prev is not None:
                 path.extend(router.path(s_prev.lead_out, s.lead_in)[1:])
             for pt in (s.start, s.end, s.lead_out):
-                if pt != path[-1]:
+                if pt is not None and pt != path[-1]:
                     path.append(pt)
         path.extend(router.path(segs[-1].lead_out, home_xy)[1:])
         length = lay.polyline_length(path)
@@ -1244,6 +1253,7 @@ def _gap_geometry(fails: np.ndarray, minu, minv, cell, az, c, area_utm) -> BaseG
     """The failing cells as polygons (UTM): row runs merged, turned back from the strip
     frame, clipped to the area."""
     merged = cells_to_polygons(fails, minu, minv, cell)
-    x, y = lay.unturn(*np.asarray(shapely.get_coordinates(merged)).T, az, c.x, c.y)
+    coords = np.asarray(shapely.get_coordinates(merged))
+    x, y = lay.unturn(coords[:, 0], coords[:, 1], az, c.x, c.y)
     back = shapely.set_coordinates(merged, np.column_stack([x, y]))
     return shapely.intersection(back, area_utm)

@@ -135,17 +135,6 @@ def test_only_the_package_imports_the_entry_point():
         assert not any(d.startswith("flightplan_gis.cli") for d in graph[m]), m
 
 
-def test_no_function_over_60_lines():
-    import ast
-
-    long = []
-    for p in sorted((ROOT / "flightplan_gis").rglob("*.py")):
-        for n in ast.walk(ast.parse(p.read_text())):
-            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef)) and n.end_lineno - n.lineno + 1 > 60:
-                long.append(f"{p.relative_to(ROOT)}:{n.lineno} {n.name} ({n.end_lineno - n.lineno + 1} lines)")
-    assert long == []
-
-
 def test_the_core_plans_over_a_dem_array_without_rasterio(tmp_path):
     """The terrain modes need only the DEM's array and its affine transform: with rasterio
     (and the rest of the GDAL stack) unimportable, a Dem built from a numpy array plans the

@@ -70,7 +70,7 @@ def _triple(text: str) -> tuple[float, float, float]:
         parts = []
     if len(parts) != 3 or not all(math.isfinite(p) for p in parts):
         raise argparse.ArgumentTypeError(f"lever arm must be X,Y,Z in metres, got {text!r}")
-    return tuple(parts)
+    return parts[0], parts[1], parts[2]
 
 
 POSITIVE_MM = _number("focal length (mm)", 1, 2000)

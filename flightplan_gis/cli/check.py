@@ -152,7 +152,8 @@ def _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch):
     if args.home:
         home = parse_point(args.home)
     elif plan and plan.get("home_lonlat") not in (None, "", "null"):
-        home = tuple(float(v) for v in json.loads(plan["home_lonlat"]))
+        hlon, hlat = (float(v) for v in json.loads(plan["home_lonlat"]))
+        home = (hlon, hlat)
     return PlanSettings(
         height_m=height,
         long_side=setup.long_side,

@@ -41,7 +41,7 @@ def cmd_options(args) -> int:
 
     setup = _setup(args)
     dx, dy, area = _options_extent(args)
-    home = None
+    home: dict | None = None
     if args.home is not None:
         if area is None:
             raise InputError("--home needs a located area: give --corners or --area instead of --size")

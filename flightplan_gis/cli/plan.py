@@ -268,7 +268,8 @@ def cmd_plan(args) -> int:
     progress("reading", args.area or "corners")
     plan = build_plan(args, progress)
     progress("footprints", f"{plan.images:,} stations on {plan.strips} strips, coverage checked")
-    written, notes = [], []
+    written: list = []
+    notes: list[str] = []
     if args.out:
         mission = _mission(args, plan)
         formats, notes = mission_formats(plan, formats, mission.drone, every=args.format.strip().lower() == "all")

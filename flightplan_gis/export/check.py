@@ -155,9 +155,9 @@ def write_kml(result, area, path) -> None:
             rings = [np.column_stack(area.lonlat(*np.asarray(x.coords).T)) for x in [poly.exterior, *poly.interiors]]
             _clamped_polygon(f_gap, f"gap: {cause} ({poly.area:,.0f} m²)", rings, st["gap"])
     f_fp = doc.newfolder(name="Flagged footprints")
-    for i in np.flatnonzero(~r.usable):
-        ring = np.column_stack(area.lonlat(*np.asarray(r.footprints[i].exterior.coords).T))
-        _clamped_polygon(f_fp, f"{_name(r.photos[i].path)}: {', '.join(r.flags[i])}", [ring], st["flagged"])
+    for j in np.flatnonzero(~r.usable).tolist():
+        ring = np.column_stack(area.lonlat(*np.asarray(r.footprints[j].exterior.coords).T))
+        _clamped_polygon(f_fp, f"{_name(r.photos[j].path)}: {', '.join(r.flags[j])}", [ring], st["flagged"])
     f_ph = doc.newfolder(name="Photos")
     for i, p in enumerate(r.photos):
         pt = f_ph.newpoint(name=_name(p.path), coords=[(p.lon, p.lat)])

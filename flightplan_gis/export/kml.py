@@ -229,6 +229,8 @@ def schema_order(text: str) -> str:
         text,
         flags=re.S,
     )
+    if m is None:  # simplekml always writes a Document; nothing to move otherwise
+        return text
     head, styles, name, desc = m.group(1), m.group(2), m.group(3) or "", m.group(4) or ""
     return head + name + desc + styles + text[m.end() :]
 

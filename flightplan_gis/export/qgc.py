@@ -87,7 +87,7 @@ def _waypoint_alt(plan, wp, alt_frame: str, mode: int) -> tuple[float, float | N
 def _photo_items(plan, items, alt_frame, frame, mode, first_jump: int) -> list[dict]:
     """The photo lines' items (waypoints, yaw, camera triggers) as SimpleItems numbered from
     ``first_jump``."""
-    out = []
+    out: list[dict] = []
     turned = not yaw_is_track(plan)
     for it in items:
         jump = first_jump + len(out)

@@ -12,6 +12,7 @@ from .common import (
     ALT_FRAMES,
     Do,
     MissionOptions,
+    Waypoint,
     check_frame,
     home_amsl,
     mission_altitude,
@@ -39,7 +40,7 @@ def rows(plan, flight: int | None = None, alt_frame: str = "home", mission: Miss
             0,
             home_lat,
             home_lon,
-            mission_altitude(plan, items[0].wp, alt_frame),
+            mission_altitude(plan, _wp(items[0]), alt_frame),
             1,
         ]
     )
@@ -47,7 +48,7 @@ def rows(plan, flight: int | None = None, alt_frame: str = "home", mission: Miss
     turned = not yaw_is_track(plan)
     for it in items[2:-1]:
         if it.do is Do.WAYPOINT:
-            wp = it.wp
+            wp = _wp(it)
             out.append(
                 [
                     len(out),
@@ -87,3 +88,9 @@ def write(
     lines = ["QGC WPL 110"] + ["\t".join(_fmt(v) for v in r) for r in rows(plan, flight, alt_frame, mission)]
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write("\n".join(lines) + "\n")
+
+
+def _wp(item) -> Waypoint:
+    """A waypoint item's waypoint (every WAYPOINT item carries one)."""
+    assert item.wp is not None, item
+    return item.wp

@@ -120,7 +120,7 @@ def _heading_param(parent, tag: str, mode: str, angle: float = 0.0, enable: bool
     _w(h, "waypointHeadingPoiIndex", 0)
 
 
-def _point(parent, wp) -> None:
+def _point(parent, wp) -> ET.Element:
     pm = ET.SubElement(parent, f"{{{KML_NS}}}Placemark")
     pt = ET.SubElement(pm, f"{{{KML_NS}}}Point")
     ET.SubElement(pt, f"{{{KML_NS}}}coordinates").text = f"{wp.lon:.8f},{wp.lat:.8f}"
