@@ -27,12 +27,18 @@ def main(out: Path) -> Path:
         config = base / "qgis-config"
         (config / "profiles" / "default").mkdir(parents=True)
         picture = base / "picture.png"
-        job = {"zip": str(apps.plugin_zip()), "area": str(ROOT / "sample_areas" / "paddock_with_dam.geojson"),
-               "report_dir": str(base / "report"), "out": str(base / "found.json"),
-               "wheels": str(apps.wheels_folder()), "picture": str(picture)}
+        job = {
+            "zip": str(apps.plugin_zip()),
+            "area": str(ROOT / "sample_areas" / "paddock_with_dam.geojson"),
+            "report_dir": str(base / "report"),
+            "out": str(base / "found.json"),
+            "wheels": str(apps.wheels_folder()),
+            "picture": str(picture),
+        }
         (base / "job.json").write_text(json.dumps(job))
-        r = apps.desktop(config, ROOT / "tests" / "qgis" / "desktop_e2e.py", extra_env={
-            "FLIGHTPLAN_E2E": str(base / "job.json")})
+        r = apps.desktop(
+            config, ROOT / "tests" / "qgis" / "desktop_e2e.py", extra_env={"FLIGHTPLAN_E2E": str(base / "job.json")}
+        )
         found = json.loads((base / "found.json").read_text())
         if "error" in found or not found.get("picture", {}).get("ok"):
             raise SystemExit(f"render_plugin_picture: the desktop run failed: {found.get('error')}\n{r.stderr[-2000:]}")
