@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 import warnings
 import zipfile
 from dataclasses import dataclass, field
@@ -242,6 +243,22 @@ def _check_xml_text(head: bytes, where: str) -> None:
         )
 
 
+_KML_POLYGON = re.compile(rb"<(?:[\w-]+:)?Polygon\b.*?</(?:[\w-]+:)?Polygon\s*>", re.S)
+_KML_OUTER = re.compile(rb"<(?:[\w-]+:)?outerBoundaryIs\b")
+
+
+def _check_kml_rings(data: bytes, where: str) -> None:
+    """A KML Polygon has one outer boundary. GDAL keeps the first of several and drops the
+    rest without a word (a field lost from the plan): refuse such a polygon instead."""
+    for k, m in enumerate(_KML_POLYGON.finditer(data), start=1):
+        n = len(_KML_OUTER.findall(m.group(0)))
+        if n > 1:
+            raise AreaError(
+                f"{where}: polygon {k} has {n} outer boundaries, and KML allows one; write each as its own "
+                "Polygon (inside a MultiGeometry to keep them one feature)"
+            )
+
+
 def _check_kmz(path: Path) -> None:
     try:
         zf = zipfile.ZipFile(path)
@@ -261,7 +278,9 @@ def _check_kmz(path: Path) -> None:
             )
         for info in kmls:
             with zf.open(info) as fh:
-                _check_xml_text(fh.read(65536), f"{path}:{info.filename}")
+                data = fh.read()
+            _check_xml_text(data[:65536], f"{path}:{info.filename}")
+            _check_kml_rings(data, f"{path}:{info.filename}")
 
 
 def _read_frame(path: Path, layer: str | None):
@@ -276,6 +295,10 @@ def _read_frame(path: Path, layer: str | None):
         raise AreaError(f"cannot read {path}: {_gdal_message(exc)}") from None
     if not layers:
         raise AreaError(f"{path} has no layers")
+    if layer is None and {"survey_area", "footprints", "plan_summary"} <= set(layers):
+        # this planner's own output: its area is the survey_area layer, not that layer united
+        # with every footprint, flight line and gap beside it
+        layers = ["survey_area"]
     frames = []
     for name in layers:
         try:
@@ -507,8 +530,9 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
     if path.stat().st_size == 0:
         raise AreaError(f"{path} is empty")
     if suffix == ".kml":
-        with open(path, "rb") as fh:
-            _check_xml_text(fh.read(65536), str(path))
+        data = path.read_bytes()
+        _check_xml_text(data[:65536], str(path))
+        _check_kml_rings(data, str(path))
     elif suffix == ".kmz":
         _check_kmz(path)
     fast = _read_plain(path, suffix) if layer is None else None
@@ -541,11 +565,13 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
 def _pick_feature(path: Path, features: list[tuple[str, list[Polygon]]], feature: str | None):
     """(name, polygons) features -> the area (all, or the one named) and its output name."""
     if feature is not None:
-        picked = [polys for name, polys in features if name == feature]
+        # every feature of that name, as the GeoPackage path takes them: two parcels both
+        # called "Field" are one field to survey, never only the first of them
+        picked = [p for name, polys in features if name == feature for p in polys]
         if not picked:
             known = sorted({name for name, polys in features if polys and name})
             raise AreaError(f"{path}: no feature named {feature!r}; polygons: {', '.join(known[:10]) or 'none'}")
-        features = [(feature, picked[0])]
+        features = [(feature, picked)]
     polys = [p for _, ps in features for p in ps]
     geom = shapely.union_all(polys) if len(polys) > 1 else polys[0]
     return geom, _safe_name(feature if feature is not None else path.stem)

@@ -17,7 +17,7 @@ _DMS = re.compile(
     r"""^\s*(?P<h1>[NSEW])?\s*
     (?P<deg>[+-]?\d+(?:\.\d+)?)\s*(?:°|º|d|deg|\s|:)?\s*
     (?:(?P<min>\d+(?:\.\d+)?)\s*(?:'|′|m|min|\s|:)?\s*)?
-    (?:(?P<sec>\d+(?:\.\d+)?)\s*(?:"|″|''|s|sec)?\s*)?
+    (?:(?P<sec>\d+(?:\.\d+)?)\s*(?:"|″|''|sec)?\s*)?
     (?P<h2>[NSEW])?\s*$""",
     re.IGNORECASE | re.VERBOSE,
 )
@@ -31,6 +31,17 @@ def parse_angle(text: str) -> tuple[float, str | None]:
         raise InputError(
             f"cannot read {text!r} as an angle: write decimal degrees (-32.8921) or "
             "degrees minutes seconds (32°53'31.6\"S)"
+        )
+    if (
+        (m.group("h2") or "").upper() == "S"
+        and re.search(r"\d\s*s\s*$", s, re.I)
+        and re.search(r"\d\s*(m|min)\b|\d\s*m\s*\d", s, re.I)
+    ):
+        # "32d53m31.6s": the letter s is both seconds and south; a guess would put the point
+        # on the other side of the equator
+        raise InputError(
+            f"cannot read {text!r}: is its last 's' seconds or south? write the seconds with \" "
+            'and the hemisphere after it (32d53m31.6"S), or give decimal degrees'
         )
     deg = float(m.group("deg"))
     minutes = float(m.group("min")) if m.group("min") else 0.0

@@ -1,0 +1,159 @@
+"""Readers that trusted a name, a count or a letter (issue #25, rows 1, 2, 4 and 9), checked as
+classes on inputs of their own: every feature of a name is kept, every ring of a KML polygon
+is kept or the polygon refused, the planner's own GeoPackage reads as its survey area, and a
+hemisphere letter is never taken for a unit. Areas are measured with pyproj's geodesic,
+independently of the code under test."""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+from pyproj import Geod
+
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.coords import parse_angle, parse_point
+from flightplan_gis.errors import AreaError, InputError
+from tests.conftest import SAMPLES
+
+GEOD = Geod(ellps="WGS84")
+
+
+def square(lon0, lat0, d=0.002):
+    return [[lon0, lat0], [lon0 + d, lat0], [lon0 + d, lat0 + d], [lon0, lat0 + d], [lon0, lat0]]
+
+
+def geodesic_m2(ring):
+    lons, lats = zip(*ring)
+    return abs(GEOD.polygon_area_perimeter(lons, lats)[0])
+
+
+PARCELS = [
+    ("Block A", square(146.10, -41.20)),
+    ("Block B", square(146.11, -41.20)),
+    ("Block A", square(146.12, -41.205, 0.003)),
+]
+
+
+def _geojson(path):
+    path.write_text(
+        json.dumps(
+            {
+                "type": "FeatureCollection",
+                "features": [
+                    {"type": "Feature", "properties": {"name": n}, "geometry": {"type": "Polygon", "coordinates": [r]}}
+                    for n, r in PARCELS
+                ],
+            }
+        )
+    )
+    return path
+
+
+def _kml(path, polygons_xml):
+    path.write_text(
+        '<?xml version="1.0" encoding="UTF-8"?><kml xmlns="http://www.opengis.net/kml/2.2"><Document>'
+        + polygons_xml
+        + "</Document></kml>"
+    )
+    return path
+
+
+def _ring_xml(ring, outer=True):
+    tag = "outerBoundaryIs" if outer else "innerBoundaryIs"
+    coords = " ".join(f"{a},{b},0" for a, b in ring)
+    return f"<{tag}><LinearRing><coordinates>{coords}</coordinates></LinearRing></{tag}>"
+
+
+@pytest.mark.parametrize("kind", ["geojson", "kml", "gpkg"])
+def test_every_feature_of_the_name_is_planned(tmp_path, kind):
+    if kind == "geojson":
+        path = _geojson(tmp_path / "parcels.geojson")
+    elif kind == "kml":
+        marks = "".join(f"<Placemark><name>{n}</name><Polygon>{_ring_xml(r)}</Polygon></Placemark>" for n, r in PARCELS)
+        path = _kml(tmp_path / "parcels.kml", marks)
+    else:
+        import geopandas as gpd
+        import shapely
+
+        path = tmp_path / "parcels.gpkg"
+        gpd.GeoDataFrame(
+            {"name": [n for n, _ in PARCELS]}, geometry=[shapely.Polygon(r) for _, r in PARCELS], crs=4326
+        ).to_file(path, engine="pyogrio")
+    want = sum(geodesic_m2(r) for n, r in PARCELS if n == "Block A")
+    area = SurveyArea.read(path, feature="Block A")
+    assert area.area_m2 == pytest.approx(want, rel=2e-3)
+    assert area.name == "Block_A"
+
+
+def test_a_kml_polygon_with_several_outer_rings_is_refused_never_cut(tmp_path):
+    rings = [square(8.40, 47.30), square(8.41, 47.30), square(8.42, 47.30)]
+    body = "".join(_ring_xml(r) for r in rings)
+    path = _kml(tmp_path / "three.kml", f"<Placemark><name>x</name><Polygon>{body}</Polygon></Placemark>")
+    with pytest.raises(AreaError, match="3 outer boundaries"):
+        SurveyArea.read(path)
+    # the same inside a KMZ, and with a namespace prefix, which GDAL would read as one ring
+    prefixed = path.read_text().replace("<kml xmlns=", "<kml:kml xmlns:kml=").replace("</kml>", "</kml:kml>")
+    for tag in ("Document", "Placemark", "name", "Polygon", "outerBoundaryIs", "LinearRing", "coordinates"):
+        prefixed = prefixed.replace(f"<{tag}>", f"<kml:{tag}>").replace(f"</{tag}>", f"</kml:{tag}>")
+    kmz = tmp_path / "three.kmz"
+    with zipfile.ZipFile(kmz, "w") as z:
+        z.writestr("doc.kml", prefixed)
+    with pytest.raises(AreaError, match="3 outer boundaries"):
+        SurveyArea.read(kmz)
+    # one outer ring with two holes is an ordinary polygon, kept whole
+    hole1, hole2 = square(8.4005, 47.3005, 0.0004), square(8.4012, 47.3012, 0.0004)
+    ok = _kml(
+        tmp_path / "holes.kml",
+        "<Placemark><name>y</name><Polygon>"
+        + _ring_xml(rings[0])
+        + _ring_xml(hole1, False)
+        + _ring_xml(hole2, False)
+        + "</Polygon></Placemark>",
+    )
+    want = geodesic_m2(rings[0]) - geodesic_m2(hole1) - geodesic_m2(hole2)
+    assert SurveyArea.read(ok).area_m2 == pytest.approx(want, rel=2e-3)
+
+
+def test_the_planners_own_geopackage_reads_as_its_survey_area(tmp_path, db):
+    from flightplan_gis.export import write_outputs
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    area = SurveyArea.read(SAMPLES / "quarry_l_shape.geojson")
+    plan = plan_survey(area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=70))
+    (gpkg,) = write_outputs(plan, tmp_path, ["gpkg"])
+    again = SurveyArea.read(gpkg)
+    assert again.area_m2 == pytest.approx(area.area_m2, rel=1e-4)  # not the footprints' union (+47 %)
+    assert again.utm.symmetric_difference(area.utm).area < 1e-4 * area.area_m2
+
+
+@pytest.mark.parametrize(
+    "text, lat, lon",
+    [
+        ("45 30 15 S, 170 10 5 E", -45.504167, 170.168056),
+        ("45:30:15S, 170:10:05E", -45.504167, 170.168056),
+        ("S 45 30 15, W 70 0 0", -45.504167, -70.0),
+        ("2 0 0 S 30 0 0 W", -2.0, -30.0),
+        ("45°30'15\"S 170°10'05\"E", -45.504167, 170.168056),
+    ],
+)
+def test_a_south_or_west_letter_is_a_hemisphere(text, lat, lon):
+    got_lon, got_lat = parse_point(text)
+    assert got_lat == pytest.approx(lat, abs=1e-6) and got_lon == pytest.approx(lon, abs=1e-6)
+
+
+def test_an_s_that_could_be_seconds_or_south_is_refused():
+    with pytest.raises(InputError, match="seconds or south"):
+        parse_angle("45d30m15s")
+    assert parse_angle('45d30m15"S')[0] == pytest.approx(-45.504167, abs=1e-6)
+    assert parse_angle("45d30m15sec")[0] == pytest.approx(45.504167, abs=1e-6)
+
+
+def test_southern_corners_in_dms_read_in_order():
+    from flightplan_gis.coords import parse_corners
+
+    pts = parse_corners(
+        "33 51 00 S, 151 12 00 E; 33 51 00 S, 151 13 00 E; 33 52 00 S, 151 13 00 E; 33 52 00 S, 151 12 00 E"
+    )
+    assert np.allclose([p[1] for p in pts], [-33.85, -33.85, -33.866667, -33.866667], atol=1e-6)
