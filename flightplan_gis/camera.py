@@ -148,6 +148,24 @@ def _check_exif_models(raw: dict, where: str, label: str) -> None:
         )
 
 
+#: how far a camera's pixels may be from square: the shipped cameras' published sensor and
+#: image sizes agree to 1.7 % (the Phantom 4's); a 16:9 image size on a 3:2 sensor is 19 % off
+SQUARE_PIXEL_TOLERANCE = 0.03
+
+
+def _check_square_pixels(raw: dict, where: str, label: str) -> None:
+    """The sensor and the image must have one aspect: the planner takes one pixel size for both
+    sides, and a mismatch gives one side a ground pixel several times the printed one."""
+    pitch_w = raw["sensor_width_mm"] / raw["image_width_px"] * 1000
+    pitch_h = raw["sensor_height_mm"] / raw["image_height_px"] * 1000
+    if abs(pitch_w / pitch_h - 1) > SQUARE_PIXEL_TOLERANCE:
+        raise CameraError(
+            f"{where}: camera {label!r}: its pixels would be {pitch_w:.2f} x {pitch_h:.2f} µm, not square; the "
+            "sensor (mm) and the image (px) must have the same aspect: for an image that uses part of the "
+            "sensor (16:9 on a 4:3 sensor), give the size of that part"
+        )
+
+
 def _check_entry(raw: object, where: str, index: int) -> Camera:
     if not isinstance(raw, dict):
         raise CameraError(f"{where}: camera entry {index} is not a table; write it as [[camera]]")
@@ -185,6 +203,7 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
         raise CameraError(
             f"{where}: camera {label!r}: width is the sensor's long side; swap the width and height fields"
         )
+    _check_square_pixels(raw, where, label)
     return Camera(
         name=name,
         sensor_width_mm=float(raw["sensor_width_mm"]),

@@ -874,7 +874,9 @@ def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, 
         height_m=height,
         azimuth_deg=float((az + conv) % 180.0),
         grid_azimuth_deg=float(az),
-        strips=sum(p.strips for p in passes),
+        # the strips flown: the lattice's strips that hold stations (two parcels far apart
+        # leave lattice strips between them empty, and no file holds those)
+        strips=int(len(np.unique(stations.strip))),
         stations=stations,
         segments=tuple(segments),
         flights=tuple(flights),

@@ -157,3 +157,58 @@ def test_southern_corners_in_dms_read_in_order():
         "33 51 00 S, 151 12 00 E; 33 51 00 S, 151 13 00 E; 33 52 00 S, 151 13 00 E; 33 52 00 S, 151 12 00 E"
     )
     assert np.allclose([p[1] for p in pts], [-33.85, -33.85, -33.866667, -33.866667], atol=1e-6)
+
+
+@pytest.mark.parametrize("w_px, h_px, ok", [(6000, 4000, True), (6000, 3376, False), (4000, 6000, None)])
+def test_a_camera_whose_pixels_are_not_square_is_refused(tmp_path, w_px, h_px, ok):
+    """One pixel size serves both sides of the footprint: a 16:9 image size given for a 3:2
+    APS-C sensor would print a GSD the short side misses by 19 %."""
+    from flightplan_gis.camera import CameraDatabase
+    from flightplan_gis.errors import CameraError
+
+    f = tmp_path / "mine.toml"
+    f.write_text(
+        f'[[camera]]\nname = "APS-C test"\nsensor_width_mm = 23.5\nsensor_height_mm = 15.6\n'
+        f'image_width_px = {w_px}\nimage_height_px = {h_px}\nfocal_mm = [16]\nsource = "test"\n'
+    )
+    if ok:
+        cam = CameraDatabase.load(extra_files=[f], use_user_file=False).get("APS-C test")
+        assert cam.pixel_pitch_mm == pytest.approx(23.5 / 6000)
+        return
+    with pytest.raises(CameraError, match="not square" if ok is False else "long side"):
+        CameraDatabase.load(extra_files=[f], use_user_file=False)
+
+
+def test_the_summary_counts_the_strips_the_files_hold(tmp_path, db):
+    """Two parcels 600 m apart: the lattice strips between them are empty and no file holds
+    them; the summary's strip count is the stations' (issue #25 row 15)."""
+    import geopandas as gpd
+
+    from flightplan_gis.export import write_outputs
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    path = tmp_path / "two.geojson"
+    a, b = square(-71.50, 42.30, 0.003), square(-71.50, 42.3084, 0.003)  # ~600 m apart north-south
+    path.write_text(
+        json.dumps(
+            {
+                "type": "FeatureCollection",
+                "features": [
+                    {
+                        "type": "Feature",
+                        "properties": {},
+                        "geometry": {"type": "MultiPolygon", "coordinates": [[a], [b]]},
+                    }
+                ],
+            }
+        )
+    )
+    area = SurveyArea.read(path)
+    plan = plan_survey(
+        area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=60, azimuth_deg=90.0)
+    )
+    (gpkg,) = write_outputs(plan, tmp_path / "out", ["gpkg"])
+    st = gpd.read_file(gpkg, layer="camera_stations", engine="pyogrio")
+    assert plan.strips == st["strip"].nunique() == plan.summary().strips
+    assert st["strip"].max() - st["strip"].min() + 1 > st["strip"].nunique()  # empty lattice strips between
