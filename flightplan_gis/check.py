@@ -32,7 +32,7 @@ import shapely
 
 from . import photogrammetry as pg
 from .errors import InputError
-from .photos import Photo, camera_axes, footprints, image_rays
+from .photos import Photo, camera_axes, footprints, image_rays, screen
 
 TOO_HIGH = 1.10  # of the planned height
 TILT_DEG = 10.0
@@ -64,6 +64,9 @@ class CheckResult:
     blur_limit_px: float  # above it a photo is blurred
     #: what could not be checked and was assumed, each a sentence
     warnings: tuple[str, ...] = ()
+    #: photos left out before the check, each (file name, why): copies, ones on the ground,
+    #: ones whose image sees the horizon (photos.screen)
+    dropped: tuple[tuple[str, str], ...] = ()
 
     @property
     def usable(self) -> np.ndarray:
@@ -246,13 +249,22 @@ def check_photos(
     photos = sorted(photos, key=lambda p: (p.time is None, p.time or 0, p.path))
     if not photos:
         raise InputError("no photos to check")
-    x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
-    track, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     cam, f = setup.camera, setup.focal_mm
     tw, th = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
+    photos, dropped = screen(photos, tw, th)
+    if not photos:
+        why = "; ".join(sorted({w.split(" (")[0] for _, w in dropped}))
+        raise InputError(f"none of the photos can be checked: {why}")
+    x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
+    track, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     fps, h, down = _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m)
     if planned_height_m is None:
         planned_height_m = float(np.median(h))
+    if not planned_height_m > 0:
+        raise InputError(
+            f"the photos' median height above the ground is {planned_height_m:.1f} m: their altitudes are not "
+            "above this ground (check the DEM's datum and --home-alt), or give the planned height (--height)"
+        )
     tilt = np.degrees(np.arccos(np.clip(down, -1.0, 1.0)))
     gsd = h / down * cam.pixel_pitch_mm / f  # along the slant range to the image centre
     exposure = np.array([p.exposure_s or 0.0 for p in photos])
@@ -295,6 +307,7 @@ def check_photos(
         side_views,
         blur_limit,
         _unchecked(photos, inside, None if dem is not None else h),
+        dropped=tuple(dropped),
     )
 
 

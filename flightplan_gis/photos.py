@@ -20,6 +20,7 @@ optical axis (positive: the image's right side down).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from datetime import datetime
@@ -56,13 +57,33 @@ class Photo:
 
 
 def _ratio(v) -> float:
+    """An EXIF rational as a float; a ValueError for one that is no number (0/0, 1/0)."""
     try:
-        return float(v)
+        out = float(v)
     except TypeError:  # (numerator, denominator)
-        return float(v[0]) / float(v[1])
+        den = float(v[1])
+        if den == 0:
+            raise ValueError(f"the rational {v[0]}/{v[1]} has a zero denominator") from None
+        out = float(v[0]) / den
+    if not math.isfinite(out):
+        raise ValueError(f"{v!r} is not a finite number")
+    return out
+
+
+def _optional_ratio(ifd, tag: int) -> float | None:
+    """An optional EXIF number (exposure, focal length): None when absent or unreadable."""
+    if tag not in ifd:
+        return None
+    try:
+        return _ratio(ifd[tag])
+    except (ValueError, TypeError, IndexError):
+        return None
 
 
 def _dms(values, ref: str) -> float:
+    if not isinstance(values, (tuple, list)) or len(values) != 3:
+        n = len(values) if isinstance(values, (tuple, list)) else 1
+        raise ValueError(f"it has {n} value(s) where EXIF gives degrees, minutes and seconds")
     d, m, s = (_ratio(v) for v in values)
     deg = d + m / 60.0 + s / 3600.0
     return -deg if ref in ("S", "W") else deg
@@ -118,8 +139,15 @@ def read_photo(path) -> Photo:
         raise InputError(f"{path.name}: not a readable image ({exc})") from None
     if 2 not in gps or 4 not in gps:
         raise InputError(f"{path.name}: no GPS position in its EXIF")
-    lat, lon = _dms(gps[2], gps.get(1, "N")), _dms(gps[4], gps.get(3, "E"))
-    gps_alt = _ratio(gps[6]) * (-1 if gps.get(5, 0) in (1, b"\x01") else 1) if 6 in gps else None
+    try:
+        lat, lon = _dms(gps[2], str(gps.get(1, "N")).strip("\x00 ")), _dms(gps[4], str(gps.get(3, "E")).strip("\x00 "))
+    except (ValueError, TypeError, IndexError) as exc:
+        raise InputError(f"{path.name}: its EXIF GPS position cannot be read: {exc}") from None
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 360.0):
+        raise InputError(f"{path.name}: its EXIF GPS position ({lat:g}, {lon:g}) is off the globe")
+    gps_alt = _optional_ratio(gps, 6)
+    if gps_alt is not None and gps.get(5, 0) in (1, b"\x01"):
+        gps_alt = -gps_alt
     x = _xmp_fields(head)
     when = sub.get(0x9003) or exif.get(0x0132)
     try:
@@ -139,8 +167,8 @@ def read_photo(path) -> Photo:
         yaw_deg=_float(x, "GimbalYawDegree"),
         flight_yaw_deg=_float(x, "FlightYawDegree"),
         time=time,
-        exposure_s=_ratio(sub[0x829A]) if 0x829A in sub else None,
-        focal_mm=_ratio(sub[0x920A]) if 0x920A in sub else None,
+        exposure_s=_optional_ratio(sub, 0x829A),
+        focal_mm=_optional_ratio(sub, 0x920A),
         make=str(exif.get(0x010F, "")).strip("\x00 "),
         model=str(exif.get(0x0110, "")).strip("\x00 "),
     )
@@ -171,9 +199,50 @@ def image_rays(yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float
     u = np.concatenate([t, one, -t, -one]) * tan_width
     v = np.concatenate([-one, t, one, -t]) * tan_height
     rays = fwd[:, None, :] + u[None, :, None] * right[:, None, :] + v[None, :, None] * up[:, None, :]
-    if np.any(rays[..., 2] >= -1e-9):
+    if np.any(sees_sky(rays)):
         raise InputError("part of the image sees the horizon: the camera is tilted too far for a ground footprint")
     return rays
+
+
+def sees_sky(rays: np.ndarray) -> np.ndarray:
+    """Per image: part of its border looks at or above the horizon (no ground footprint)."""
+    return np.any(rays[..., 2] >= -1e-9, axis=-1)
+
+
+def screen(photos, tan_width: float, tan_height: float) -> tuple[list[Photo], list[tuple[str, str]]]:
+    """The photos a check can use, and the others with why, each by its file name: a copy of
+    another photo (the same time, position and heights: ``DJI_0001 (1).JPG``), one taken at or
+    below the take-off point (a RelativeAltitude of zero or less: on the ground, or a sign
+    error), and one whose image sees the horizon (a gimbal-level test shot). Vectorised."""
+    keep = np.ones(len(photos), dtype=bool)
+    why: dict[int, str] = {}
+    seen: dict[tuple, int] = {}
+    for i, p in enumerate(photos):
+        if p.time is not None:
+            key = (p.time, round(p.lat, 8), round(p.lon, 8), p.rel_alt_m, p.abs_alt_m, p.gps_alt_m)
+            if key in seen:
+                why[i] = f"a copy of {Path(photos[seen[key]].path).name} (the same time, position and height)"
+                continue
+            seen[key] = i
+        if p.rel_alt_m is not None and p.rel_alt_m <= 0:
+            why[i] = f"taken at or below the take-off point (RelativeAltitude {p.rel_alt_m:+.1f} m)"
+    if photos:
+        rays = _rays_of(photos, tan_width, tan_height)
+        for i in np.flatnonzero(sees_sky(rays)).tolist():
+            why.setdefault(i, f"its image sees the horizon (gimbal pitch {photos[i].pitch_deg:.0f} deg): no footprint")
+    keep[list(why)] = False
+    dropped = [(Path(photos[i].path).name, why[i]) for i in sorted(why)]
+    return [p for p, k in zip(photos, keep) if k], dropped
+
+
+def _rays_of(photos, tan_width: float, tan_height: float) -> np.ndarray:
+    yaw = np.array([p.yaw_deg or 0.0 for p in photos])  # the yaw does not tilt a ray up or down
+    pitch = np.array([p.pitch_deg for p in photos])
+    roll = np.array([p.roll_deg for p in photos])
+    fwd, right, up = (np.atleast_2d(a) for a in camera_axes(yaw, pitch, roll))
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float)  # the border's extremes
+    u, v = corners[:, 0] * tan_width, corners[:, 1] * tan_height
+    return fwd[:, None, :] + u[None, :, None] * right[:, None, :] + v[None, :, None] * up[:, None, :]
 
 
 def footprints(

@@ -192,6 +192,7 @@ def run_check(args):
     terrain = _reflight_terrain(args, plan, dem) if args.reflight else None
     crosshatch = args.crosshatch or bool(plan and str(plan.get("crosshatch", "")).lower() == "true")
     result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home, crosshatch=crosshatch)
+    skipped = list(skipped) + list(result.dropped)  # the copies, the shots on the ground, the level ones
     height = result.planned_height_m
     per_strip = None
     if plan:

@@ -231,6 +231,9 @@ class CheckPhotosAlgorithm(_Base):
             home_ground_m=home,
             crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context),
         )
+        for f, why in result.dropped:
+            feedback.pushWarning(f"Left out {f}: {why}")
+        skipped = list(skipped) + list(result.dropped)
         height = result.planned_height_m
         if not given:
             feedback.pushInfo(f"Planned height taken as the photos' median: {height:.1f} m above ground")
