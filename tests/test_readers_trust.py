@@ -212,3 +212,27 @@ def test_the_summary_counts_the_strips_the_files_hold(tmp_path, db):
     st = gpd.read_file(gpkg, layer="camera_stations", engine="pyogrio")
     assert plan.strips == st["strip"].nunique() == plan.summary().strips
     assert st["strip"].max() - st["strip"].min() + 1 > st["strip"].nunique()  # empty lattice strips between
+
+
+def test_an_overlap_given_as_a_fraction_is_refused_and_all_combines(tmp_path):
+    import subprocess
+    import sys
+
+    run = [
+        sys.executable,
+        "-m",
+        "flightplan_gis",
+        "plan",
+        str(SAMPLES / "football_field.kml"),
+        "--camera",
+        "DJI Mavic 3 Enterprise",
+        "--height",
+        "40",
+    ]
+    r = subprocess.run(run + ["--side", "0.65"], capture_output=True, text=True)
+    assert r.returncode == 2 and "looks like a fraction" in r.stderr and "65" in r.stderr
+    r = subprocess.run(
+        run + ["--format", "kml,all", "--out", str(tmp_path / "o"), "--json"], capture_output=True, text=True
+    )
+    assert r.returncode == 0, r.stderr
+    assert len(json.loads(r.stdout)["outputs"]) >= 7  # every format, WPML included for this camera

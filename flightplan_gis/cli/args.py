@@ -74,7 +74,20 @@ def _triple(text: str) -> tuple[float, float, float]:
 
 
 POSITIVE_MM = _number("focal length (mm)", 1, 2000)
-PERCENT = _number("overlap (%)", 0, 95)
+_OVERLAP = _number("overlap (%)", 0, 95)
+
+
+def PERCENT(text: str) -> float:  # noqa: N802 - an argparse type, named like the others
+    """An overlap in percent; a value in (0, 1] looks like a fraction and is refused."""
+    v = _OVERLAP(text)
+    if 0 < v <= 1:
+        raise argparse.ArgumentTypeError(
+            f"overlap {text} looks like a fraction: overlaps are in percent (write {v * 100:g} for {v * 100:g} %)"
+        )
+    return v
+
+
+PERCENT.__name__ = "overlap (%)"
 SECONDS = _number("trigger interval (s)", 0.1, 3600)
 METRES = _number("height (m)", 1, 1500)
 STEP = _number("height step (m)", 0.1, 1500)

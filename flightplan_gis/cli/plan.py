@@ -258,7 +258,7 @@ def _mission(args, plan):
 
 
 def cmd_plan(args) -> int:
-    from ..export import _footprint_step, mission_formats, write_outputs
+    from ..export import _footprint_step, every_format, mission_formats, write_outputs
 
     formats = parse_formats(args.format)  # checked before the work, with or without --out
     if args.out is not None and not args.out.strip():
@@ -272,7 +272,7 @@ def cmd_plan(args) -> int:
     notes: list[str] = []
     if args.out:
         mission = _mission(args, plan)
-        formats, notes = mission_formats(plan, formats, mission.drone, every=args.format.strip().lower() == "all")
+        formats, notes = mission_formats(plan, formats, mission.drone, every=every_format(args.format))
         progress("writing", f"{len(formats)} format(s) into {args.out}")
         written = write_outputs(
             plan,

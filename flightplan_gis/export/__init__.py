@@ -29,12 +29,20 @@ SUFFIX = {
 FORMATS = tuple(SUFFIX)
 
 
+def every_format(text: str) -> bool:
+    """Whether a --format list asks for every format ("all" among its names)."""
+    return "all" in (t.strip().lower() for t in text.split(","))
+
+
 def parse_formats(text: str) -> list[str]:
     """``kml,gpkg`` or ``all`` -> the list of formats; an unknown name is a user error."""
     from ..errors import InputError
 
     items = [t.strip().lower() for t in text.split(",") if t.strip()]
-    if items == ["all"]:
+    if "all" in items:  # "all,kml" is all of them too
+        bad = [t for t in items if t != "all" and t not in FORMATS]
+        if bad:
+            raise InputError(f"unknown format {', '.join(bad)}: choose from {','.join(FORMATS)} or all")
         return list(FORMATS)
     bad = [t for t in items if t not in FORMATS]
     if bad or not items:
