@@ -25,6 +25,49 @@ from .errors import TerrainError
 
 MODES = ("strip", "follow")
 
+#: band unit names GDAL writers use, in metres per unit ("" and None: not declared)
+_UNITS = {
+    "m": 1.0,
+    "metre": 1.0,
+    "metres": 1.0,
+    "meter": 1.0,
+    "meters": 1.0,
+    "ft": 0.3048,
+    "foot": 0.3048,
+    "feet": 0.3048,
+    "international foot": 0.3048,
+    "us-ft": 1200 / 3937,
+    "ftus": 1200 / 3937,
+    "us survey foot": 1200 / 3937,
+    "foot_us": 1200 / 3937,
+}
+
+
+def vertical_scale(unit: str | None, crs: CRS, path: str) -> float:
+    """Metres per elevation unit of a DEM, from the unit its band declares and the vertical
+    axis of its CRS (a compound CRS such as EPSG:32756+8228, NAVD88 height in feet). Every
+    unit declared is honoured; one that is unknown, or two that disagree, are refused: a DEM
+    in feet read as metres puts the aircraft hundreds of metres off its height."""
+    scales = []
+    name = (unit or "").strip().lower()
+    if name:
+        if name not in _UNITS:
+            raise TerrainError(
+                f"the DEM {path} declares its elevations in {unit!r}, a unit this planner does not know: "
+                "convert it to metres (gdal_calc.py), or set its band unit to m or ft"
+            )
+        scales.append((f"its band unit {unit!r}", _UNITS[name]))
+    vertical = [s for s in (crs.sub_crs_list if crs.is_compound else []) if s.is_vertical]
+    if vertical and vertical[0].axis_info:
+        axis = vertical[0].axis_info[0]
+        scales.append((f"its vertical CRS {vertical[0].name!r} ({axis.unit_name})", float(axis.unit_conversion_factor)))
+    if len(scales) == 2 and not math.isclose(scales[0][1], scales[1][1], rel_tol=1e-6):
+        raise TerrainError(
+            f"the DEM {path} declares two vertical units, {scales[0][0]} and {scales[1][0]}: "
+            "correct the one that is wrong (gdal_edit.py)"
+        )
+    return scales[0][1] if scales else 1.0
+
 
 @dataclass(frozen=True)
 class Dem:
@@ -37,14 +80,21 @@ class Dem:
     resolution_m: float
 
     @classmethod
-    def from_array(cls, data, transform, crs_wkt: str, path: str = "array", nodata=None) -> Dem:
+    def from_array(
+        cls, data, transform, crs_wkt: str, path: str = "array", nodata=None, unit: str | None = None
+    ) -> Dem:
         """A DEM from an elevation array and its affine transform (a, b, c, d, e, f: x = a col
         + b row + c, y = d col + e row + f, at cell corners) in the CRS ``crs_wkt``; ``nodata``
-        cells become NaN. No raster library needed: any shell can read the raster its way."""
+        cells become NaN; ``unit``: the band's declared unit (with the CRS's vertical axis, see
+        :func:`vertical_scale`), the elevations converted to metres. No raster library needed:
+        any shell can read the raster its way."""
         z = np.asarray(data, dtype="float64")
         if nodata is not None and np.isfinite(nodata):
             z = np.where(z == nodata, np.nan, z)
         crs = CRS.from_wkt(crs_wkt)
+        scale = vertical_scale(unit, crs, str(path))
+        if scale != 1.0:
+            z = z * scale
         a = float(transform[0])
         res = abs(a) if crs.is_projected else abs(a) * 111_320.0
         return cls(str(path), z, tuple(float(v) for v in transform), crs.to_wkt(), float(res))
@@ -119,7 +169,8 @@ class Dem:
                     f"the DEM {path} cannot be read: the file is damaged or truncated; export it again"
                 ) from None
             data = np.where(np.ma.getmaskarray(band), np.nan, np.ma.getdata(band))
-            return cls.from_array(data, cls.shifted(full, c0, r0), src.crs.to_wkt(), str(path))
+            unit = src.units[0] if src.units else None
+            return cls.from_array(data, cls.shifted(full, c0, r0), src.crs.to_wkt(), str(path), unit=unit)
 
     def sample(self, x_utm, y_utm, utm_epsg: int) -> np.ndarray:
         """Bilinear elevations at UTM points; NaN outside the window or over nodata."""

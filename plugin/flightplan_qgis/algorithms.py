@@ -311,7 +311,12 @@ class _Base(QgsProcessingAlgorithm):
         c0, r0, w, h = Dem.window(area.utm, area.utm_epsg, wkt, full, ds.RasterXSize, ds.RasterYSize, path)
         band = ds.GetRasterBand(1)
         return Dem.from_array(
-            band.ReadAsArray(c0, r0, w, h), Dem.shifted(full, c0, r0), wkt, path, nodata=band.GetNoDataValue()
+            band.ReadAsArray(c0, r0, w, h),
+            Dem.shifted(full, c0, r0),
+            wkt,
+            path,
+            nodata=band.GetNoDataValue(),
+            unit=band.GetUnitType(),  # the library honours or refuses it, with the CRS's vertical unit
         )
 
 

@@ -1,0 +1,76 @@
+"""Every vertical unit a DEM declares is honoured or refused (issue #25, row 5): a band unit
+in feet, a compound CRS whose vertical axis is in feet, an unknown unit, two that disagree.
+The DEMs are written here with rasterio and the expected ground is computed by hand (feet
+times 0.3048), not by the code under test."""
+
+import numpy as np
+import pytest
+import rasterio
+from pyproj import CRS
+from rasterio.transform import from_origin
+
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.errors import TerrainError
+from flightplan_gis.terrain import Dem
+from tests.conftest import SAMPLES
+
+AREA = SurveyArea.read(SAMPLES / "football_field.geojson")
+
+
+def _dem(path, crs, units=None, value=1000.0):
+    c = AREA.utm.centroid
+    # the field's own UTM zone, 2 km around it, 10 m cells
+    with rasterio.open(
+        path,
+        "w",
+        driver="GTiff",
+        width=400,
+        height=400,
+        count=1,
+        dtype="float32",
+        crs=rasterio.crs.CRS.from_wkt(crs.to_wkt()),
+        transform=from_origin(c.x - 2000, c.y + 2000, 10, 10),
+    ) as dst:
+        dst.write(np.full((400, 400), value, dtype="float32"), 1)
+        if units is not None:
+            dst.units = (units,)
+    return path
+
+
+def _ground(path):
+    dem = Dem.open(path, AREA.utm, AREA.utm_epsg)
+    c = AREA.utm.centroid
+    return float(dem.sample([c.x], [c.y], AREA.utm_epsg)[0])
+
+
+def test_band_units(tmp_path):
+    utm = CRS.from_epsg(AREA.utm_epsg)
+    assert _ground(_dem(tmp_path / "m.tif", utm, "metre")) == pytest.approx(1000.0)
+    assert _ground(_dem(tmp_path / "none.tif", utm)) == pytest.approx(1000.0)
+    assert _ground(_dem(tmp_path / "ft.tif", utm, "ft")) == pytest.approx(304.8)
+    assert _ground(_dem(tmp_path / "usft.tif", utm, "US survey foot")) == pytest.approx(1000 * 1200 / 3937)
+    with pytest.raises(TerrainError, match="'fathom'"):
+        _ground(_dem(tmp_path / "odd.tif", utm, "fathom"))
+
+
+def test_a_compound_crs_in_feet_and_units_that_disagree(tmp_path):
+    feet = CRS.from_user_input(f"EPSG:{AREA.utm_epsg}+8228")  # NAVD88 height (ft)
+    assert _ground(_dem(tmp_path / "navd_ft.tif", feet)) == pytest.approx(304.8)
+    assert _ground(_dem(tmp_path / "navd_ft2.tif", feet, "ft")) == pytest.approx(304.8)
+    with pytest.raises(TerrainError, match="two vertical units"):
+        _ground(_dem(tmp_path / "clash.tif", feet, "m"))
+    metres = CRS.from_user_input(f"EPSG:{AREA.utm_epsg}+5703")  # NAVD88 height (m)
+    assert _ground(_dem(tmp_path / "navd_m.tif", metres)) == pytest.approx(1000.0)
+
+
+def test_a_plan_over_a_dem_in_feet_flies_its_height_above_the_real_ground(tmp_path, db):
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    path = _dem(tmp_path / "ft.tif", CRS.from_epsg(AREA.utm_epsg), "ft", value=2000.0)
+    plan = plan_survey(
+        AREA,
+        ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29),
+        PlanSettings(height_m=50, dem=Dem.open(path, AREA.utm, AREA.utm_epsg), terrain="strip"),
+    )
+    assert np.allclose(plan.stations.alt_amsl_m, 2000 * 0.3048 + 50, atol=0.01)
