@@ -485,6 +485,51 @@ class Router:
             return True
         return not self.core.intersects(LineString([p, q]))
 
+    def lengths_from(self, p, xs, ys) -> np.ndarray:
+        """The shortest path lengths from ``p`` to every point (xs, ys) around the zones, as
+        :meth:`path` flies them: a straight line where it is clear, else through the zones'
+        corners (one shortest-path search from ``p``, then one vectorised visibility test a
+        corner for the points whose straight line is blocked)."""
+        xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+        d = np.hypot(xs - p[0], ys - p[1])
+        if self.zone is None or not len(xs):
+            return d
+        blocked = shapely.intersects(self.core, _segments((float(p[0]), float(p[1])), xs, ys))
+        if not blocked.any():
+            return d
+        node_d = self._node_distances((float(p[0]), float(p[1])))
+        bi = np.flatnonzero(blocked)
+        qx, qy = xs[bi], ys[bi]
+        best = np.full(len(bi), np.inf)
+        for k in np.flatnonzero(np.isfinite(node_d)).tolist():
+            nx, ny = self.nodes[k]
+            clear = ~shapely.intersects(self.core, _segments((nx, ny), qx, qy))
+            cand = node_d[k] + np.hypot(qx - nx, qy - ny)
+            best = np.where(clear & (cand < best), cand, best)
+        d[bi] = np.where(np.isfinite(best), best, d[bi])  # no way around: the straight line, as path()
+        return d
+
+    def _node_distances(self, p) -> np.ndarray:
+        """Shortest path lengths from ``p`` to each routing corner (inf where none reaches)."""
+        pts = [p] + [tuple(n) for n in self.nodes]
+        dist = np.full(len(pts), np.inf)
+        dist[0] = 0.0
+        heap = [(0.0, 0)]
+        done: set[int] = set()
+        while heap:
+            d, i = heapq.heappop(heap)
+            if i in done:
+                continue
+            done.add(i)
+            for j in range(1, len(pts)):
+                if j in done or not self._clear(pts[i], pts[j]):
+                    continue
+                nd = d + math.dist(pts[i], pts[j])
+                if nd < dist[j]:
+                    dist[j] = nd
+                    heapq.heappush(heap, (nd, j))
+        return dist[1:]
+
     def path(self, p, q) -> list[tuple[float, float]]:
         """Vertices from p to q (both included) avoiding the zones."""
         p, q = (float(p[0]), float(p[1])), (float(q[0]), float(q[1]))
@@ -516,6 +561,13 @@ class Router:
         while out[-1] != 0:
             out.append(prev[out[-1]])
         return [pts[i] for i in reversed(out)]
+
+
+def _segments(p, xs, ys):
+    """Line segments from the point p to each (xs, ys), as one shapely array."""
+    n = len(xs)
+    starts = np.broadcast_to(np.asarray(p, dtype=float), (n, 2))
+    return shapely.linestrings(np.stack([starts, np.column_stack([xs, ys])], axis=1))
 
 
 def polyline_length(pts) -> float:

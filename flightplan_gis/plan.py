@@ -1115,7 +1115,8 @@ def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, rout
     if settings.endurance_min is None:
         return [(0, n - 1)]
     usable = settings.endurance_min * 60.0 * (1.0 - settings.reserve)
-    back = np.hypot(x - home_xy[0], y - home_xy[1]) / speed
+    # out and back as the route flies them: around the no-fly zones, not straight through
+    back = router.lengths_from(home_xy, x, y) / speed
     out = []
     i0 = 0
     while i0 < n:
