@@ -206,6 +206,24 @@ class Dem:
         return z
 
 
+#: the least DEM margin read around an area (m)
+MIN_MARGIN_M = 200.0
+
+
+def margin_for(setup, height_m: float | None, gsd_m: float | None = None, turnaround_m: float = 0.0) -> float:
+    """How far past the area a plan's DEM must be read: the stations lie up to a footprint
+    past its edges (the strips' end stations, the outer strips), and each footprint reaches
+    half its diagonal further; the turnaround runs out past them. At least 200 m. A fixed
+    200 m refused plans flown high over a DEM that covers them ("no data under 3 of 30 camera
+    stations" at 400 m)."""
+    if height_m is None:
+        if gsd_m is None:
+            return MIN_MARGIN_M
+        height_m = setup.height_for_gsd(gsd_m)
+    diag = float(setup.at(float(height_m)).footprint_diagonal_half_m)
+    return max(MIN_MARGIN_M, 3.0 * diag + float(turnaround_m) + 50.0)
+
+
 @lru_cache(maxsize=16)
 def _to_dem(utm_epsg: int, crs_wkt: str) -> Transformer:
     return Transformer.from_crs(utm_epsg, CRS.from_wkt(crs_wkt), always_xy=True)

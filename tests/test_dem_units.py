@@ -74,3 +74,45 @@ def test_a_plan_over_a_dem_in_feet_flies_its_height_above_the_real_ground(tmp_pa
         PlanSettings(height_m=50, dem=Dem.open(path, AREA.utm, AREA.utm_epsg), terrain="strip"),
     )
     assert np.allclose(plan.stations.alt_amsl_m, 2000 * 0.3048 + 50, atol=0.01)
+
+
+def test_a_high_plan_reads_as_much_dem_as_its_stations_need(tmp_path):
+    """A DEM 2 km around the field and a plan at 400 m: the stations and footprints reach
+    ~500 m past the field, beyond the fixed 200 m margin that was read (issue #25, row 13)."""
+    import json
+    import subprocess
+    import sys
+
+    path = _dem(tmp_path / "wide.tif", CRS.from_epsg(AREA.utm_epsg), "m", value=30.0)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "flightplan_gis",
+            "plan",
+            str(SAMPLES / "football_field.geojson"),
+            "--camera",
+            "DJI Mavic 3 Enterprise",
+            "--height",
+            "400",
+            "--dem",
+            str(path),
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["images"] > 0
+    with pytest.raises(TerrainError, match="no data under"):  # the old fixed margin, as the control
+        from flightplan_gis.camera import CameraDatabase
+        from flightplan_gis.plan import PlanSettings, plan_survey
+        from flightplan_gis.setup import ImagingSetup
+
+        cam = CameraDatabase.load(use_user_file=False).get("DJI Mavic 3 Enterprise")
+        plan_survey(
+            AREA,
+            ImagingSetup(cam, 12.29),
+            PlanSettings(height_m=400, dem=Dem.open(path, AREA.utm, AREA.utm_epsg, margin_m=200.0), terrain="strip"),
+        )

@@ -150,9 +150,11 @@ def build_plan(args, progress=None):
     no_fly = read_no_fly(args.no_fly, area) if args.no_fly else None
     dem = None
     if args.dem:
-        from ..terrain import Dem
+        from ..terrain import Dem, margin_for
 
-        dem = Dem.open(args.dem, area.utm, area.utm_epsg)
+        gsd = args.gsd / 100.0 if args.gsd is not None else None
+        margin = margin_for(setup, args.height, gsd, args.turnaround or 0.0)
+        dem = Dem.open(args.dem, area.utm, area.utm_epsg, margin_m=margin)
     settings = PlanSettings(
         height_m=args.height,
         gsd_m=args.gsd / 100.0 if args.gsd is not None else None,

@@ -289,8 +289,9 @@ class _Base(QgsProcessingAlgorithm):
         repair = self.parameterAsBool(parameters, "REPAIR", context) if self.parameterDefinition("REPAIR") else False
         return SurveyArea.from_geometry(source_to_wgs84(source, context, feedback), name=_safe(name), repair=repair)
 
-    def _dem(self, parameters, context, area):
-        """The DEM under the area, read with GDAL (QGIS's own) into the library's Dem."""
+    def _dem(self, parameters, context, area, margin_m=None):
+        """The DEM under the area (and ``margin_m`` around it, the library's default without
+        one), read with GDAL (QGIS's own) into the library's Dem."""
         layer = self.parameterAsRasterLayer(parameters, "DEM", context)
         if layer is None:
             return None
@@ -308,7 +309,8 @@ class _Base(QgsProcessingAlgorithm):
             raise TerrainError(f"the DEM {path} has no CRS: assign one in its layer properties or with gdal_edit.py")
         g = ds.GetGeoTransform()
         full = (g[1], g[2], g[0], g[4], g[5], g[3])
-        c0, r0, w, h = Dem.window(area.utm, area.utm_epsg, wkt, full, ds.RasterXSize, ds.RasterYSize, path)
+        extra = {} if margin_m is None else {"margin_m": margin_m}
+        c0, r0, w, h = Dem.window(area.utm, area.utm_epsg, wkt, full, ds.RasterXSize, ds.RasterYSize, path, **extra)
         band = ds.GetRasterBand(1)
         return Dem.from_array(
             band.ReadAsArray(c0, r0, w, h),
@@ -619,11 +621,21 @@ class PlanSurveyAlgorithm(_Base):
             max_speed_ms=number("MAX_SPEED_MS"),
             turn_s=number("TURN_TIME_S"),
             turnaround_m=number("TURNAROUND_M"),
-            dem=self._dem(parameters, context, area),
+            dem=self._dem(parameters, context, area, self._dem_margin(parameters, context, height, gsd)),
             terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, "TERRAIN", context)],
             terrain_tolerance_m=number("TERRAIN_TOLERANCE_M"),
             max_climb_ms=number("MAX_CLIMB_MS"),
         )
+
+    def _dem_margin(self, parameters, context, height, gsd):
+        """The library's DEM margin for this plan (terrain.margin_for), as the command line reads it."""
+        if self.parameterAsRasterLayer(parameters, "DEM", context) is None:
+            return None
+        from flightplan_gis.terrain import margin_for
+
+        turnaround = self.parameterAsDouble(parameters, "TURNAROUND_M", context)
+        gsd_m = gsd / 100.0 if gsd is not None else None
+        return margin_for(self._setup(parameters, context), height, gsd_m, turnaround)
 
     def _mission(self, parameters, context):
         from flightplan_gis.export.common import MissionOptions
