@@ -236,3 +236,56 @@ def test_an_overlap_given_as_a_fraction_is_refused_and_all_combines(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     assert len(json.loads(r.stdout)["outputs"]) >= 7  # every format, WPML included for this camera
+
+
+@pytest.mark.parametrize("long_side", ["along", "across"])
+def test_every_output_states_the_aircrafts_yaw_the_mission_flies(tmp_path, long_side):
+    """heading_deg is the track; yaw_deg in the CSV and the GeoPackage is the heading the
+    .plan commands (CONDITION_YAW), a quarter turn off the track for a long-side-along plan
+    (issue #25, row 17: the files said 90 where the .plan yawed to 180)."""
+    import csv
+    import subprocess
+    import sys
+
+    out = tmp_path / long_side
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "flightplan_gis",
+            "plan",
+            str(SAMPLES / "quarry_l_shape.geojson"),
+            "--camera",
+            "DJI Phantom 4 RTK",
+            "--height",
+            "70",
+            "--long-side",
+            long_side,
+            "--out",
+            str(out),
+            "--format",
+            "csv,gpkg,qgc",
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader((out / "quarry_l_shape_stations.csv").read_text().splitlines()))
+    yaw = np.array([float(r["yaw_deg"]) for r in rows])
+    track = np.array([float(r["heading_deg"]) for r in rows])
+    turn = (yaw - track) % 360
+    assert np.allclose(turn, 90.0 if long_side == "along" else 0.0, atol=0.02)
+    mission = json.loads((out / "quarry_l_shape.plan").read_text())
+    items = [it for it in mission["mission"]["items"] if it.get("type") == "SimpleItem"]
+    commanded = {round(it["params"][0]) % 360 for it in items if it["command"] == 115}  # CONDITION_YAW
+    commanded |= {
+        round(it["params"][3]) % 360
+        for it in items  # a waypoint's yaw (PX4)
+        if it["command"] == 16 and it["params"][3] is not None
+    }
+    if long_side == "along":
+        assert commanded and commanded <= {round(v) % 360 for v in yaw}
+    import geopandas as gpd
+
+    st = gpd.read_file(out / "quarry_l_shape.gpkg", layer="camera_stations", engine="pyogrio")
+    assert np.allclose(st.sort_values("seq")["yaw_deg"].to_numpy(), yaw, atol=0.01)

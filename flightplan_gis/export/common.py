@@ -121,8 +121,9 @@ def photo_spans(items: list[Item]) -> list[tuple[int, int, float]]:
     return spans
 
 
-def camera_yaw(plan, track_deg: float) -> float:
-    """The aircraft heading (deg from true north, 0..360) that lays the image as planned.
+def camera_yaw(plan, track_deg):
+    """The aircraft heading (deg from true north, 0..360) that lays the image as planned, for
+    one track or a numpy array of them.
 
     A drone's nadir camera has its image width (the sensor's long side) across the aircraft,
     so flying forward lays the long side across the strip (``across``, the ground stations'

@@ -38,6 +38,14 @@ class Layer:
         return len(next(iter(self.columns.values()))) if self.columns else 0
 
 
+def station_yaw(plan) -> np.ndarray:
+    """Each station's aircraft heading (deg from true north) as the mission files command it
+    (``common.camera_yaw``): the track, or a quarter turn off it for a long-side-along plan."""
+    from .common import camera_yaw
+
+    return np.asarray(camera_yaw(plan, np.asarray(plan.stations.heading_deg, dtype=float)), dtype=float)
+
+
 def station_table(plan) -> dict:
     """The station attributes every GIS output shares (the plugin's sinks too)."""
     st = plan.stations
@@ -53,7 +61,8 @@ def station_table(plan) -> dict:
     if st.ground_m is not None:
         out["alt_amsl_m"] = st.alt_amsl_m
         out["ground_m"] = st.ground_m
-    out["heading_deg"] = np.round(st.heading_deg, 3)
+    out["heading_deg"] = np.round(st.heading_deg, 3)  # the track: the direction flown
+    out["yaw_deg"] = np.round(station_yaw(plan), 3)  # the aircraft's heading, as every mission commands it
     out["gsd_cm"] = plan.station_gsd_m() * 100
     return out
 

@@ -1,10 +1,12 @@
 """The station list: one row a camera station (the thesis's "text output file").
 
 Columns ``seq, lon, lat, height_m`` first (Wade 2014, Appendix A: longitude, latitude and
-height), then ``strip, flight, heading_deg, alt_rel_home_m, easting_m, northing_m,
-utm_epsg``, and with a DEM ``ground_m, alt_amsl_m``. Degrees are WGS84; ``height_m`` is
-above ground; ``alt_rel_home_m`` is above the take-off point (equal to it on flat ground
-with no terrain model); ``ground_m`` and ``alt_amsl_m`` are in the DEM's vertical datum.
+height), then ``strip, flight, heading_deg`` (the track, the direction flown), ``yaw_deg``
+(the aircraft's heading as the mission files command it: a quarter turn off the track for a
+long-side-along plan), ``alt_rel_home_m, easting_m, northing_m, utm_epsg``, and with a DEM
+``ground_m, alt_amsl_m``. Degrees are WGS84; ``height_m`` is above ground;
+``alt_rel_home_m`` is above the take-off point (equal to it on flat ground with no terrain
+model); ``ground_m`` and ``alt_amsl_m`` are in the DEM's vertical datum.
 """
 
 from __future__ import annotations
@@ -13,7 +15,9 @@ import io
 
 import numpy as np
 
-HEADER = "seq,lon,lat,height_m,strip,flight,heading_deg,alt_rel_home_m,easting_m,northing_m,utm_epsg"
+from .layers import station_yaw
+
+HEADER = "seq,lon,lat,height_m,strip,flight,heading_deg,yaw_deg,alt_rel_home_m,easting_m,northing_m,utm_epsg"
 
 
 def write(plan, path) -> None:
@@ -27,12 +31,13 @@ def write(plan, path) -> None:
         st.strip,
         st.flight,
         st.heading_deg,
+        station_yaw(plan),
         st.alt_rel_home_m,
         st.x,
         st.y,
         np.full(len(st), plan.area.utm_epsg),
     ]
-    fmt = ["%d", "%.8f", "%.8f", "%.2f", "%d", "%d", "%.2f", "%.2f", "%.3f", "%.3f", "%d"]
+    fmt = ["%d", "%.8f", "%.8f", "%.2f", "%d", "%d", "%.2f", "%.2f", "%.2f", "%.3f", "%.3f", "%d"]
     header = HEADER
     if st.ground_m is not None:
         cols += [st.ground_m, st.alt_amsl_m]
