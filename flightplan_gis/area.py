@@ -442,12 +442,15 @@ class SurveyArea:
         """A lon/lat geometry into this area's UTM zone (antimeridian shift applied)."""
         t = self.to_utm()
         shift = self.lon_shift
+        if shift:
+            # shifted before it is densified: an edge written from 179.9 to -179.9 spans 0.2
+            # degrees, not 359.8 (densified first, a zone became 720,000 vertices)
+            geom_wgs84 = shapely.transform(
+                geom_wgs84, lambda c: np.column_stack([np.where(c[:, 0] < 0, c[:, 0] + shift, c[:, 0]), c[:, 1]])
+            )
 
         def fn(coords):
-            lon = coords[:, 0]
-            if shift:
-                lon = np.where(lon < 0, lon + shift, lon)
-            x, y = t.transform(lon, coords[:, 1])
+            x, y = t.transform(coords[:, 0], coords[:, 1])
             return np.column_stack([x, y])
 
         return shapely.transform(shapely.segmentize(geom_wgs84, DENSIFY_DEG), fn)
@@ -471,6 +474,10 @@ class SurveyArea:
             kind = geom.geom_type if geom is not None and not geom.is_empty else "nothing"
             raise AreaError(f"{label}: no polygon to survey (found {kind}); draw the area as a polygon")
         g, shift = _checked_lonlat(_as_multi(polys), label)
+        if shift and len(polys) > 1:
+            # parts split at the antimeridian (RFC 7946 asks GeoJSON writers to cut there) meet
+            # again along lon 180 once shifted: one polygon, not two touching ones
+            g = _as_multi(_polygons_only(shapely.union_all(shapely.get_parts(g))))
         if not g.is_valid:
             g = _valid_or_repaired(g, label, repair)
         c = g.centroid

@@ -289,3 +289,49 @@ def test_every_output_states_the_aircrafts_yaw_the_mission_flies(tmp_path, long_
 
     st = gpd.read_file(out / "quarry_l_shape.gpkg", layer="camera_stations", engine="pyogrio")
     assert np.allclose(st.sort_values("seq")["yaw_deg"].to_numpy(), yaw, atol=0.01)
+
+
+def _fiji(lon_w, lon_e, lat0=-16.80, lat1=-16.79):
+    """A ring from lon_w east to lon_e across 180 (lon_e < 0), in -180..180."""
+    return [[lon_w, lat0], [180.0, lat0], [180.0, lat1], [lon_w, lat1], [lon_w, lat0]], [
+        [-180.0, lat0],
+        [lon_e, lat0],
+        [lon_e, lat1],
+        [-180.0, lat1],
+        [-180.0, lat0],
+    ]
+
+
+def test_a_geojson_cut_at_the_antimeridian_reads_as_one_area(tmp_path):
+    """RFC 7946 section 3.1.9: a geometry crossing 180 is cut into parts there."""
+    west, east = _fiji(179.994, -179.993)
+    path = tmp_path / "cut.geojson"
+    path.write_text(
+        json.dumps(
+            {"type": "Feature", "properties": {}, "geometry": {"type": "MultiPolygon", "coordinates": [[west], [east]]}}
+        )
+    )
+    area = SurveyArea.read(path)
+    assert area.area_m2 == pytest.approx(geodesic_m2(west) + geodesic_m2(east), rel=2e-3)
+    assert area.utm.geom_type == "Polygon"  # one piece, the cut closed
+
+
+def test_a_no_fly_zone_across_the_antimeridian_stays_small(tmp_path, db):
+    import shapely
+
+    from flightplan_gis.area import read_no_fly
+
+    ring = [[179.994, -16.80], [-179.993, -16.80], [-179.993, -16.79], [179.994, -16.79], [179.994, -16.80]]
+    area = SurveyArea.from_geometry(shapely.Polygon(ring), name="fiji")
+    zone = [[179.999, -16.797], [-179.999, -16.797], [-179.999, -16.795], [179.999, -16.795], [179.999, -16.797]]
+    path = tmp_path / "zone.geojson"
+    path.write_text(
+        json.dumps({"type": "Feature", "properties": {}, "geometry": {"type": "Polygon", "coordinates": [zone]}})
+    )
+    nf = read_no_fly(path, area)
+    assert shapely.get_num_coordinates(nf) < 2000  # densified before the shift it had 720,003
+    assert nf.area == pytest.approx(
+        abs(Geod(ellps="WGS84").polygon_area_perimeter([p[0] for p in zone], [p[1] for p in zone])[0])
+        * area.scale_factor**2,
+        rel=0.02,
+    )
