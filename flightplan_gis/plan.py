@@ -919,13 +919,21 @@ def altitudes(
     step = terrain_mod.profile_step(dem)
     warnings = []
     if settings.terrain != "follow":
-        alt_amsl, zprof = _strip_altitudes(runs, dem, epsg, step, 0.5 * float(g.footprint_across_m), height, n)
+        alt_amsl, zprof = _strip_altitudes(
+            runs, dem, epsg, step, 0.5 * float(g.footprint_across_m), height, n, 0.5 * float(g.footprint_along_m)
+        )
     else:
         alt_amsl, zprof, steepest = _follow_altitudes(
             runs, dem, epsg, step, height, settings.terrain_tolerance_m, seq.offset, n
         )
         if steepest > 0 and speed * steepest > settings.max_climb_ms:
             slow = settings.max_climb_ms / steepest
+            if slow < SPEED_RANGE_MS[0]:
+                raise InputError(
+                    f"following this terrain (slopes up to {math.degrees(math.atan(steepest)):.0f} deg) at no more "
+                    f"than {settings.max_climb_ms:g} m/s climb needs a speed of {slow:.2f} m/s, below the "
+                    f"{SPEED_RANGE_MS[0]:g} m/s a plan may fly: use --terrain strip, raise --max-climb, or fly higher"
+                )
             warnings.append(
                 f"speed lowered to {slow:.2f} m/s so that following the terrain (slopes up to "
                 f"{math.degrees(math.atan(steepest)):.0f} deg) needs no more than {settings.max_climb_ms:g} m/s climb"
@@ -934,6 +942,15 @@ def altitudes(
     agl = alt_amsl - ground
     if np.any(agl <= 0):
         raise InputError("at this height the aircraft would be below the ground somewhere; fly higher")
+    if settings.terrain == "follow":
+        off = np.abs(agl - height) > settings.terrain_tolerance_m + 0.01
+        if off.any():
+            worst = int(np.argmax(np.abs(agl - height)))
+            warnings.append(
+                f"{int(off.sum())} of {n} stations are more than {settings.terrain_tolerance_m:g} m off {height:.0f} m "
+                f"above the ground under them (worst {agl[worst]:.1f} m, station {worst + 1}): the ground changes "
+                "faster than the aircraft can follow there"
+            )
     top = _highest_above_ground(seq, alt_amsl, agl, dem, epsg, g)
     if top > settings.height_warning_m and top > height + 1e-6:
         warnings.append(
@@ -944,18 +961,27 @@ def altitudes(
     return Altitudes(agl, alt_amsl - home_ground, ground, alt_amsl, home_ground, profiles, speed, tuple(warnings))
 
 
-def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: float, n: int):
-    """Strip mode: each strip at the highest ground under its footprints (five lines across
-    it, ``half`` each side) plus the height. The stations' AMSL altitudes and each run's profile."""
+def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: float, n: int, half_along: float = 0.0):
+    """Strip mode: each strip at the highest ground under its footprints (every DEM cell of
+    the band the run's footprints cover, ``half`` each side and ``half_along`` past its end
+    stations) plus the height. The stations' AMSL altitudes and each run's profile."""
     strip_top: dict[int, float] = {}
     for r in runs:
         a_rad = math.radians(r.heading_deg)
+        ux, uy = math.sin(a_rad), math.cos(a_rad)  # along the strip
         nx, ny = -math.cos(a_rad), math.sin(a_rad)  # across the strip
-        top = -math.inf
-        for off in (-1.0, -0.5, 0.0, 0.5, 1.0):
-            sx, sy = r.start[0] + off * half * nx, r.start[1] + off * half * ny
-            ex, ey = r.end[0] + off * half * nx, r.end[1] + off * half * ny
-            top = max(top, float(terrain_mod.strip_profile(dem, (sx, sy), (ex, ey), epsg, step)[3].max()))
+        sx, sy = r.start[0] - half_along * ux, r.start[1] - half_along * uy
+        ex, ey = r.end[0] + half_along * ux, r.end[1] + half_along * uy
+        band = shapely.Polygon(
+            [
+                (sx + half * nx, sy + half * ny),
+                (ex + half * nx, ey + half * ny),
+                (ex - half * nx, ey - half * ny),
+                (sx - half * nx, sy - half * ny),
+            ]
+        )
+        centre = float(terrain_mod.strip_profile(dem, r.start, r.end, epsg, step)[3].max())  # the bilinear ground
+        top = max(centre, dem.highest_under(band, epsg, f"strip {r.strip}'s footprints"))
         strip_top[r.strip] = max(strip_top.get(r.strip, -math.inf), top)
     alt_amsl = np.empty(n)
     zprof = []

@@ -195,6 +195,42 @@ class Dem:
         outside = (col < -0.5) | (row < -0.5) | (col > w - 0.5) | (row > h - 0.5)
         return np.where(outside, np.nan, z)
 
+    def highest_under(self, polygon_utm, utm_epsg: int, what: str = "the footprints") -> float:
+        """The highest DEM cell under a UTM polygon: every cell whose area meets it, not
+        samples along a few lines (a mast one cell wide lies between them). A TerrainError
+        when part of the polygon has no data under it (off the DEM, or nodata)."""
+        import shapely
+
+        t = _to_dem(utm_epsg, self.crs_wkt)
+        dense = shapely.segmentize(polygon_utm, max(1.0, self.resolution_m))
+        poly = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
+        a, b, c, d, e, f = self.transform
+        det = a * e - b * d
+        bx0, by0, bx1, by1 = poly.bounds
+        xs, ys = np.array([bx0, bx1, bx0, bx1]), np.array([by0, by0, by1, by1])
+        cols = ((xs - c) * e - (ys - f) * b) / det
+        rows = ((ys - f) * a - (xs - c) * d) / det
+        h, w = self.data.shape
+        if cols.min() < 0 or rows.min() < 0 or cols.max() > w or rows.max() > h:
+            raise TerrainError(
+                f"the DEM {self.path} has no data under part of {what}: use a DEM that covers the area and "
+                "a footprint around it"
+            )
+        c0, c1 = max(0, int(np.floor(cols.min())) - 1), min(w, int(np.ceil(cols.max())) + 1)
+        r0, r1 = max(0, int(np.floor(rows.min())) - 1), min(h, int(np.ceil(rows.max())) + 1)
+        cc, rr = np.meshgrid(np.arange(c0, c1) + 0.5, np.arange(r0, r1) + 0.5)
+        cx, cy = c + a * cc + b * rr, f + d * cc + e * rr
+        # a cell is under the polygon when its centre lies within half a cell's diagonal of it
+        reach = 0.5 * math.hypot(abs(a) + abs(b), abs(d) + abs(e))
+        under = shapely.contains_xy(poly.buffer(reach, quad_segs=2), cx, cy)
+        z = self.data[r0:r1, c0:c1][under]
+        if not z.size or not np.isfinite(z).all():
+            raise TerrainError(
+                f"the DEM {self.path} has no data under part of {what} (nodata cells): fill its holes "
+                "(gdal_fillnodata.py) or use a DEM without them there"
+            )
+        return float(z.max())
+
     def sample_checked(self, x_utm, y_utm, utm_epsg: int, what: str) -> np.ndarray:
         z = self.sample(x_utm, y_utm, utm_epsg)
         bad = ~np.isfinite(z)

@@ -34,7 +34,11 @@ def test_plugin_uses_the_planner_not_its_parts():
                 used |= {f"{n.module}.{a.name}" for a in n.names}
     assert {"flightplan_gis.plan.plan_survey", "flightplan_gis.plan.area_options"} <= used
     assert not [u for u in used if u.startswith(("flightplan_gis.layout", "flightplan_gis.photogrammetry"))]
-    assert [u for u in used if u.startswith("flightplan_gis.terrain")] == ["flightplan_gis.terrain.Dem"]
+    # the DEM reader and how much of the DEM to read: I/O, not planning
+    assert sorted(u for u in used if u.startswith("flightplan_gis.terrain")) == [
+        "flightplan_gis.terrain.Dem",
+        "flightplan_gis.terrain.margin_for",
+    ]
 
 
 def test_the_core_plans_without_the_gdal_stack(tmp_path):
