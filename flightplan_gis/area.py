@@ -177,9 +177,10 @@ def _valid_or_repaired(g, label: str, repair: bool):
     raise AreaError(f"{label}: the polygon is not valid: {what}{where}; fix it or pass --repair")
 
 
-def _projected_checked(g, epsg: int, label: str, max_area_km2: float):
+def _projected_checked(g, epsg: int, label: str, max_area_km2: float, chosen: bool = False):
     """The area densified and projected into ``epsg``, refused when larger than the limit,
-    distorted by the zone beyond MAX_ZONE_AREA_ERROR, or too small to survey."""
+    distorted by the zone beyond MAX_ZONE_AREA_ERROR, or too small to survey; ``chosen``:
+    the zone is the user's (--utm-epsg), so a distortion is said to be the zone's fault."""
     t = transformer(4326, epsg)
     dense = shapely.segmentize(g, DENSIFY_DEG)
     utm = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
@@ -194,6 +195,13 @@ def _projected_checked(g, epsg: int, label: str, max_area_km2: float):
         )
     geodesic = _geodesic_area(dense)
     error = abs(area / geodesic - 1.0) if geodesic > 0 and math.isfinite(area) else math.inf
+    if not error <= MAX_ZONE_AREA_ERROR and chosen:
+        c = g.centroid
+        own = utm_epsg_for((c.x + 180) % 360 - 180, c.y)
+        raise AreaError(
+            f"{label}: EPSG:{epsg} (--utm-epsg) is not this area's zone: it would distort the area by "
+            f"{min(error, 1.0) * 100:.1f} %; the area lies in EPSG:{own}: give --utm-epsg {own} or leave it out"
+        )
     if not error <= MAX_ZONE_AREA_ERROR:
         span = g.bounds[2] - g.bounds[0]
         raise AreaError(
@@ -489,7 +497,7 @@ class SurveyArea:
             epsg = utm_epsg_for(lon_c, c.y)
             if _is_exception(lon_c, c.y):
                 notes.append(f"planned in EPSG:{epsg}, the UTM zone exception that holds the area (32V or Svalbard)")
-        utm = _projected_checked(g, epsg, label, max_area_km2)
+        utm = _projected_checked(g, epsg, label, max_area_km2, chosen=utm_epsg is not None)
         if shift:
             notes.append("the area crosses the antimeridian; planned in one UTM zone")
         zones = {utm_epsg_for(x, c.y) for x in (g.bounds[0], g.bounds[2])} | {epsg}

@@ -335,3 +335,30 @@ def test_a_no_fly_zone_across_the_antimeridian_stays_small(tmp_path, db):
         * area.scale_factor**2,
         rel=0.02,
     )
+
+
+def test_a_rerun_names_an_earlier_plans_mission_files_and_a_wrong_zone(tmp_path):
+    import subprocess
+    import sys
+
+    run = [
+        sys.executable,
+        "-m",
+        "flightplan_gis",
+        "plan",
+        str(SAMPLES / "quarry_l_shape.geojson"),
+        "--camera",
+        "DJI Mavic 3 Enterprise",
+        "--out",
+        str(tmp_path),
+    ]
+    first = subprocess.run(
+        run + ["--height", "60", "--endurance-min", "5", "--format", "qgc"], capture_output=True, text=True
+    )
+    assert first.returncode == 0, first.stderr
+    flights = sorted(p.name for p in tmp_path.glob("*.plan"))
+    assert len(flights) > 1
+    again = subprocess.run(run + ["--height", "90", "--format", "gpkg"], capture_output=True, text=True)
+    assert again.returncode == 0 and "earlier plan of this area" in again.stderr and flights[0] in again.stderr
+    wrong = subprocess.run(run + ["--height", "90", "--utm-epsg", "32610"], capture_output=True, text=True)
+    assert wrong.returncode == 2 and "is not this area's zone" in wrong.stderr and "32756" in wrong.stderr

@@ -260,7 +260,7 @@ def _mission(args, plan):
 
 
 def cmd_plan(args) -> int:
-    from ..export import _footprint_step, every_format, mission_formats, write_outputs
+    from ..export import _footprint_step, every_format, mission_formats, other_plans_files, write_outputs
 
     formats = parse_formats(args.format)  # checked before the work, with or without --out
     if args.out is not None and not args.out.strip():
@@ -286,6 +286,13 @@ def cmd_plan(args) -> int:
             gpkg_frame=args.gpkg_frame,
             mission=mission,
         )
+        older = other_plans_files(args.out, plan.area.name, formats)
+        if older:
+            names = ", ".join(p.name for p in older[:6]) + (", ..." if len(older) > 6 else "")
+            notes.append(
+                f"{args.out} also holds mission files of an earlier plan of this area that may not match this one: "
+                f"{names}; remove them, or write their formats again"
+            )
     if args.json:
         out = plan.summary().to_dict()
         if written:

@@ -108,6 +108,24 @@ def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
     return stale
 
 
+def other_plans_files(out_dir, name: str, formats) -> list[Path]:
+    """Mission files of this area's name in ``out_dir`` in formats this run did not write: an
+    earlier plan's, which no longer match this one (a ``--format gpkg`` rerun beside an older
+    five-flight ``.plan``). Not removed (they were not asked for), but named."""
+    import re
+
+    out = Path(out_dir)
+    if not out.is_dir():
+        return []
+    found = []
+    for fmt, (suffix, per_flight) in SUFFIX.items():
+        if fmt in formats or not per_flight:
+            continue
+        pattern = re.compile(re.escape(name) + r"(_f\d+)?(_p\d+)?" + re.escape(suffix) + "$")
+        found += [p for p in out.iterdir() if p.is_file() and pattern.fullmatch(p.name)]
+    return sorted(found)
+
+
 def mission_formats(plan, formats, drone: str | None = None, every: bool = False) -> tuple[list[str], list[str]]:
     """The formats this plan is written to, and a note for each one left out: the one rule of
     the command line and the QGIS plugin. ``every``: the formats were not chosen one by one
