@@ -924,7 +924,7 @@ def altitudes(
         )
     else:
         alt_amsl, zprof, steepest = _follow_altitudes(
-            runs, dem, epsg, step, height, settings.terrain_tolerance_m, seq.offset, n
+            runs, dem, epsg, step, height, settings.terrain_tolerance_m, seq.offset, n, ground
         )
         if steepest > 0 and speed * steepest > settings.max_climb_ms:
             slow = settings.max_climb_ms / steepest
@@ -992,9 +992,11 @@ def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: flo
     return alt_amsl, zprof
 
 
-def _follow_altitudes(runs, dem, epsg: int, step: float, height: float, tol: float, offset, n: int):
+def _follow_altitudes(runs, dem, epsg: int, step: float, height: float, tol: float, offset, n: int, ground=None):
     """Follow mode: ground + height along each run, fitted (Douglas-Peucker) within 0.8 x the
-    tolerance. The stations' AMSL altitudes, each run's profile, and the steepest slope flown."""
+    tolerance; a station the fit leaves more than the tolerance off (the ground jumps between
+    the profile's samples: a cliff edge) gets a vertex of its own at its ground + height. The
+    stations' AMSL altitudes, each run's profile, and the steepest slope flown."""
     alt_amsl = np.empty(n)
     zprof = []
     steepest = 0.0
@@ -1003,6 +1005,16 @@ def _follow_altitudes(runs, dem, epsg: int, step: float, height: float, tol: flo
         want = gz + height
         keep = terrain_mod.douglas_peucker(sd, want, 0.8 * tol)
         ws, wz = sd[keep], want[keep]
+        if ground is not None:
+            st_s, st_g = offset[r.first : r.last + 1], ground[r.first : r.last + 1]
+            off = np.abs(np.interp(st_s, ws, wz) - st_g - height) > tol
+            if off.any():
+                ws = np.concatenate([st_s[off], ws])  # the stations first: at a tie, theirs is kept
+                wz = np.concatenate([st_g[off] + height, wz])
+                order = np.argsort(ws, kind="stable")
+                ws, wz = ws[order], wz[order]
+                ws, first = np.unique(ws, return_index=True)  # one altitude a place: the station's wins
+                wz = wz[first]
         if len(ws) > 1:
             steepest = max(steepest, float(np.max(np.abs(np.diff(wz) / np.maximum(np.diff(ws), 1e-9)))))
         alt_amsl[r.first : r.last + 1] = np.interp(offset[r.first : r.last + 1], ws, wz)

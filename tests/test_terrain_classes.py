@@ -78,3 +78,37 @@ def test_follow_mode_refuses_a_cliff_it_could_only_crawl_up(tmp_path, db):
     setup = ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29)
     with pytest.raises(InputError, match="below the 0.5 m/s"):
         plan_survey(AREA, setup, PlanSettings(height_m=60, azimuth_deg=90.0, dem=dem, terrain="follow"))
+
+
+def _bilinear(z, x0, y0, x, y):
+    """The test's own bilinear sample of the DEM array at UTM points (cell centres as nodes)."""
+    col = (np.asarray(x) - x0) / CELL - 0.5
+    row = (y0 - np.asarray(y)) / CELL - 0.5
+    c0, r0 = np.floor(col).astype(int), np.floor(row).astype(int)
+    fc, fr = col - c0, row - r0
+    return (1 - fr) * ((1 - fc) * z[r0, c0] + fc * z[r0, c0 + 1]) + fr * (
+        (1 - fc) * z[r0 + 1, c0] + fc * z[r0 + 1, c0 + 1]
+    )
+
+
+@pytest.mark.parametrize("step_m", [25.0, 45.0])
+def test_follow_mode_keeps_every_station_within_its_tolerance_over_steps(tmp_path, db, step_m):
+    """Terraces with steps one cell wide, across the strips: every station within the
+    tolerance of its height above the ground under it, by the test's own bilinear sample."""
+    z = np.full((240, 240), 80.0)
+    for k, c0 in enumerate(range(40, 220, 37)):
+        z[:, c0:] += step_m if k % 2 == 0 else -0.6 * step_m
+    x0, y0 = _dem(tmp_path / "terraces.tif", z)
+    dem = Dem.open(tmp_path / "terraces.tif", AREA.utm, AREA.utm_epsg)
+    setup = ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29)
+    tol = 5.0
+    plan = plan_survey(
+        AREA,
+        setup,
+        PlanSettings(
+            height_m=60, azimuth_deg=90.0, dem=dem, terrain="follow", terrain_tolerance_m=tol, max_climb_ms=15.0
+        ),
+    )
+    st = plan.stations
+    agl = st.alt_amsl_m - _bilinear(z, x0, y0, st.x, st.y)
+    assert np.all(np.abs(agl - 60.0) <= tol + 0.05), (agl.min(), agl.max())

@@ -184,9 +184,13 @@ def run_check(args):
     setup = _setup(args, photos, plan)
     dem = None
     if args.dem:
-        from ..terrain import Dem
+        from ..terrain import Dem, margin_for
 
-        dem = Dem.open(args.dem, area.utm, area.utm_epsg)
+        # as far as the highest photo's footprint reaches (a fixed 200 m let the rays of photos
+        # flown high run off the DEM, where the ground is taken as the one below the camera)
+        highest = max([p.rel_alt_m for p in photos if p.rel_alt_m is not None and p.rel_alt_m > 0] or [0.0])
+        reach = max(args.height or 0.0, highest)
+        dem = Dem.open(args.dem, area.utm, area.utm_epsg, margin_m=margin_for(setup, reach or None))
     home = _home_ground(args, area, dem)
     height, height_from = _planned_height(args, plan)
     terrain = _reflight_terrain(args, plan, dem) if args.reflight else None
