@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 from .errors import ExportError
@@ -43,7 +44,7 @@ def temp_path_for(final: Path) -> Path:
     return Path(name)
 
 
-def atomic_write_text(path, text: str) -> None:
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     with staged([Path(path)]) as (tmp,):
         tmp.write_text(text, encoding="utf-8")
 
@@ -56,7 +57,7 @@ def _remove(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def staged(finals: list[Path], remove: list[Path] | tuple[()] = ()):
+def staged(finals: list[Path], remove: list[Path] | tuple[()] = ()) -> Iterator[list[Path]]:
     """Yield temporary paths for ``finals``; on success put them all in place and delete
     ``remove`` (stale files of an earlier run), or change nothing at all.
 

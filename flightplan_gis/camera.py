@@ -13,6 +13,7 @@ import difflib
 import math
 import os
 import tomllib
+from collections.abc import Iterator
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -290,7 +291,7 @@ class CameraDatabase:
             self._by_key[cam.name.casefold()] = cam
 
     @classmethod
-    def load(cls, extra_files: list[str | os.PathLike] | None = None, use_user_file: bool = True):
+    def load(cls, extra_files: list[str | os.PathLike] | None = None, use_user_file: bool = True) -> CameraDatabase:
         shipped = resources.files("flightplan_gis").joinpath("data/cameras.toml").read_text(encoding="utf-8")
         cameras = parse_cameras(shipped, "flightplan_gis/data/cameras.toml")
         files: list[Path] = []
@@ -301,7 +302,7 @@ class CameraDatabase:
             cameras.extend(load_camera_file(f))
         return cls(cameras)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Camera]:
         return iter(sorted(self._by_key.values(), key=lambda c: c.name.casefold()))
 
     def __len__(self) -> int:

@@ -5,6 +5,10 @@ says what was wrong and how to fix it, in one line. The command line prints that
 and exits with code 2; the QGIS plugin reports it through the algorithm's feedback.
 """
 
+from __future__ import annotations
+
+from types import ModuleType
+
 
 class FlightPlanError(Exception):
     """Base class of every error caused by the user's input."""
@@ -38,7 +42,7 @@ class MissingExtra(FlightPlanError):
     """A part of flightplan_gis whose packages (one of its extras) are not installed."""
 
 
-def require(module: str, extra: str, what: str):
+def require(module: str, extra: str, what: str) -> ModuleType:
     """Import ``module`` for ``what``, or say which extra of the package brings it."""
     import importlib
 

@@ -154,7 +154,7 @@ def requirement(
     )
 
 
-def rotation_body_to_ned(roll_rad, pitch_rad, yaw_rad) -> np.ndarray:
+def rotation_body_to_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
     """R = Rz(yaw) @ Ry(pitch) @ Rx(roll), body (forward, right, down) to north-east-down."""
     cr, sr = math.cos(roll_rad), math.sin(roll_rad)
     cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
@@ -165,7 +165,13 @@ def rotation_body_to_ned(roll_rad, pitch_rad, yaw_rad) -> np.ndarray:
     return rz @ ry @ rx
 
 
-def camera_centre_from_antenna(antenna_ned, lever_arm_body, roll_deg=0.0, pitch_deg=0.0, yaw_deg=0.0):
+def camera_centre_from_antenna(
+    antenna_ned: np.ndarray | list[float],
+    lever_arm_body: np.ndarray | list[float],
+    roll_deg: float = 0.0,
+    pitch_deg: float = 0.0,
+    yaw_deg: float = 0.0,
+) -> np.ndarray:
     """Lever-arm correction x0 = xa - R*e (eqs. 4, 5), all in metres, NED axes.
 
     ``antenna_ned`` may be one position (3,) or many (n, 3) with one attitude.

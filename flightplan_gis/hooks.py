@@ -11,7 +11,7 @@ another fit to the ground), so ``done / total`` only approaches 1.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass
@@ -33,7 +33,9 @@ _current: ContextVar[_Run | None] = ContextVar("flightplan_run", default=None)
 
 
 @contextmanager
-def running(progress: Progress | None = None, cancelled: Callable[[], bool] | None = None, total: int = 1):
+def running(
+    progress: Progress | None = None, cancelled: Callable[[], bool] | None = None, total: int = 1
+) -> Iterator[None]:
     """The hooks for the calls inside; an enclosing run's hooks are kept (its count goes on)."""
     outer = _current.get()
     if outer is not None or (progress is None and cancelled is None):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,7 +71,7 @@ def flight_options(
     min_height_m: float,
     step_m: float = 5.0,
     count: int = 8,
-    planned_images=None,
+    planned_images: Callable[[float], int] | None = None,
 ) -> OptionsTable:
     """The options table over ``count`` heights from ``min_height_m`` in ``step_m`` steps.
 
@@ -141,7 +143,7 @@ def format_table(table: OptionsTable) -> str:
     return "\n".join([notes, "", *out, "", legend])
 
 
-def write_csv(table: OptionsTable, path) -> None:
+def write_csv(table: OptionsTable, path: str | os.PathLike) -> None:
     from .atomic import atomic_write_text
 
     keys = list(table.rows[0].keys())

@@ -23,10 +23,9 @@ EPOCH_RANGE_S = (0.1, 3600.0)
 PIXEL_RANGE = (0.01, 10.0)
 
 
-def check_range(name: str, value, unit: str, low: float, high: float, flag: str = "") -> float:
+def check_range(name: str, value: object, unit: str, low: float, high: float, flag: str = "") -> float:
     """A number within [low, high], or an error that names the range (NaN and inf fail)."""
-    ok = not isinstance(value, bool) and isinstance(value, (int, float)) and low <= value <= high
-    if not ok:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
         hint = f" ({flag})" if flag else ""
         raise InputError(f"{name}{hint} must be {low:g} to {high:g} {unit}, got {value!r}")
     return float(value)
@@ -40,7 +39,7 @@ def check_fraction(name: str, value: float, low: float = 0.0, high: float = MAX_
     return float(value)
 
 
-def check_positive(name: str, value, unit: str) -> float:
+def check_positive(name: str, value: object, unit: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
         raise InputError(f"{name} must be a positive number of {unit}, got {value!r}")
     return float(value)
@@ -59,7 +58,7 @@ class ImagingSetup:
     pixel_error: float = 0.5
     blur_px: float = 0.5
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         check_range("focal length", self.focal_mm, "mm", *FOCAL_RANGE_MM, "--focal")
         check_fraction("forward overlap", self.forward)
         check_fraction("side overlap", self.side)
@@ -78,7 +77,7 @@ class ImagingSetup:
     def rays_along(self) -> int:
         return pg.rays_along_strip(self.forward)
 
-    def at(self, height_m) -> Figures:
+    def at(self, height_m: float | np.ndarray) -> Figures:
         """Every figure of the thesis's method at one height or an array of heights."""
         cam = self.camera
         d = np.asarray(height_m, dtype=float)
@@ -139,5 +138,5 @@ class Figures:
     shutter_s: np.ndarray
 
     @property
-    def footprint_diagonal_half_m(self):
+    def footprint_diagonal_half_m(self) -> np.ndarray:
         return 0.5 * np.hypot(self.footprint_along_m, self.footprint_across_m)
