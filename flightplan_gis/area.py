@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import re
 import warnings
 import zipfile
@@ -517,7 +518,7 @@ class SurveyArea:
     @classmethod
     def read(
         cls,
-        path,
+        path: str | os.PathLike,
         layer: str | None = None,
         feature: str | None = None,
         repair: bool = False,

@@ -24,8 +24,10 @@ missing photos.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -33,6 +35,11 @@ import shapely
 from . import photogrammetry as pg
 from .errors import InputError
 from .photos import Photo, camera_axes, footprints, image_rays, screen
+
+if TYPE_CHECKING:
+    from .area import SurveyArea
+    from .setup import ImagingSetup
+    from .terrain import Dem
 
 TOO_HIGH = 1.10  # of the planned height
 TILT_DEG = 10.0
@@ -233,11 +240,11 @@ def _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m):
 
 
 def check_photos(
-    photos,
-    area,
-    setup,
+    photos: Sequence[Photo],
+    area: SurveyArea,
+    setup: ImagingSetup,
     planned_height_m: float | None,
-    dem=None,
+    dem: Dem | None = None,
     home_ground_m: float | None = None,
     cell_m: float | None = None,
     crosshatch: bool = False,

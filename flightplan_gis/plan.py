@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -608,7 +609,11 @@ def _azimuths(area: SurveyArea, pr: lay.Promise, speed: float, settings: PlanSet
 
 
 def plan_survey(
-    area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, progress=None, cancelled=None
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    progress: hooks.Progress | None = None,
+    cancelled: Callable[[], bool] | None = None,
 ) -> FlightPlan:
     """Lay out strips and camera stations over ``area`` and predict what the survey gives.
 

@@ -9,10 +9,18 @@ last stopped.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..atomic import staged
 from ..errors import ExportError
+
+if TYPE_CHECKING:
+    from ..hooks import Progress
+    from ..plan import FlightPlan
+    from .common import MissionOptions
 
 #: format -> (suffix, per flight?)
 SUFFIX = {
@@ -145,16 +153,16 @@ def mission_formats(plan, formats, drone: str | None = None, every: bool = False
 
 
 def write_outputs(
-    plan,
-    out_dir,
-    formats,
+    plan: FlightPlan,
+    out_dir: str | os.PathLike,
+    formats: Sequence[str],
     crs: str = "utm",
     footprints: str = "auto",
     alt_frame: str = "home",
     gpkg_frame: str | None = None,
-    mission=None,
-    progress=None,
-    cancelled=None,
+    mission: MissionOptions | None = None,
+    progress: Progress | None = None,
+    cancelled: Callable[[], bool] | None = None,
 ) -> list[Path]:
     """``alt_frame``: the MAVLink missions' altitudes; ``gpkg_frame``: the GeoPackage's Z
     (default AMSL over a DEM, else above home); ``mission``: the aircraft and take-off
