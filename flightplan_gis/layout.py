@@ -509,34 +509,12 @@ class Router:
         d[bi] = np.where(np.isfinite(best), best, d[bi])  # no way around: the straight line, as path()
         return d
 
-    def _node_distances(self, p) -> np.ndarray:
-        """Shortest path lengths from ``p`` to each routing corner (inf where none reaches)."""
-        pts = [p] + [tuple(n) for n in self.nodes]
+    def _search(self, pts: list, stop: int | None = None) -> tuple[np.ndarray, dict[int, int]]:
+        """Dijkstra from ``pts[0]`` over the visibility graph of ``pts`` (the start, maybe a
+        goal, the zones' corners): each point's shortest distance (inf: unreachable) and its
+        predecessor; stops early once ``stop`` is settled."""
         dist = np.full(len(pts), np.inf)
         dist[0] = 0.0
-        heap = [(0.0, 0)]
-        done: set[int] = set()
-        while heap:
-            d, i = heapq.heappop(heap)
-            if i in done:
-                continue
-            done.add(i)
-            for j in range(1, len(pts)):
-                if j in done or not self._clear(pts[i], pts[j]):
-                    continue
-                nd = d + math.dist(pts[i], pts[j])
-                if nd < dist[j]:
-                    dist[j] = nd
-                    heapq.heappush(heap, (nd, j))
-        return dist[1:]
-
-    def path(self, p, q) -> list[tuple[float, float]]:
-        """Vertices from p to q (both included) avoiding the zones."""
-        p, q = (float(p[0]), float(p[1])), (float(q[0]), float(q[1]))
-        if self._clear(p, q):
-            return [p, q]
-        pts = [p, q] + [tuple(n) for n in self.nodes]
-        dist = {0: 0.0}
         prev: dict[int, int] = {}
         heap = [(0.0, 0)]
         done: set[int] = set()
@@ -545,16 +523,29 @@ class Router:
             if i in done:
                 continue
             done.add(i)
-            if i == 1:
+            if i == stop:
                 break
             for j in range(1, len(pts)):
                 if j in done or not self._clear(pts[i], pts[j]):
                     continue
                 nd = d + math.dist(pts[i], pts[j])
-                if nd < dist.get(j, math.inf):
+                if nd < dist[j]:
                     dist[j] = nd
                     prev[j] = i
                     heapq.heappush(heap, (nd, j))
+        return dist, prev
+
+    def _node_distances(self, p) -> np.ndarray:
+        """Shortest path lengths from ``p`` to each routing corner (inf where none reaches)."""
+        return self._search([p] + [tuple(n) for n in self.nodes])[0][1:]
+
+    def path(self, p, q) -> list[tuple[float, float]]:
+        """Vertices from p to q (both included) avoiding the zones."""
+        p, q = (float(p[0]), float(p[1])), (float(q[0]), float(q[1]))
+        if self._clear(p, q):
+            return [p, q]
+        pts = [p, q] + [tuple(n) for n in self.nodes]
+        _, prev = self._search(pts, stop=1)
         if 1 not in prev:
             return [p, q]  # no way around: the caller reports it
         out = [1]

@@ -61,6 +61,17 @@ def camera_parameter(name, description, cameras, default=None):
     return QgsProcessingParameterEnum(name, description, options=cameras, defaultValue=default, usesStaticStrings=True)
 
 
+def focal_parameter():
+    """The lens's focal length; 0 takes a fixed-lens camera's own lens."""
+    return QgsProcessingParameterNumber(
+        "FOCAL_MM",
+        "Focal length (mm; 0 = the camera's fixed lens)",
+        QgsProcessingParameterNumber.Double,
+        defaultValue=0.0,
+        minValue=0.0,
+    )
+
+
 def source_to_wgs84(source, context, feedback=None):
     """A feature source's polygons as one shapely geometry in EPSG:4326 (via WKB)."""
     import shapely
@@ -207,15 +218,7 @@ class _Base(QgsProcessingAlgorithm):
         ):
             prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
             self.addParameter(prm)
-        self.addParameter(
-            QgsProcessingParameterNumber(
-                "FOCAL_MM",
-                "Focal length (mm; 0 = the camera's fixed lens)",
-                QgsProcessingParameterNumber.Double,
-                defaultValue=0.0,
-                minValue=0.0,
-            )
-        )
+        self.addParameter(focal_parameter())
         self.addParameter(
             QgsProcessingParameterNumber(
                 "FORWARD_OVERLAP",
@@ -919,15 +922,7 @@ class GeorefBudgetAlgorithm(_Base):
                 QgsProcessingParameterNumber(key, desc, QgsProcessingParameterNumber.Double, default, minValue=0.0)
             )
         self.addParameter(camera_parameter("CAMERA", "Camera (for the footprint)", self._cameras))
-        self.addParameter(
-            QgsProcessingParameterNumber(
-                "FOCAL_MM",
-                "Focal length (mm; 0 = the camera's fixed lens)",
-                QgsProcessingParameterNumber.Double,
-                defaultValue=0.0,
-                minValue=0.0,
-            )
-        )
+        self.addParameter(focal_parameter())
         self.addParameter(
             QgsProcessingParameterFileDestination(
                 "OUTPUT_HTML", "Budget (HTML)", "HTML files (*.html)", optional=True, createByDefault=False
