@@ -850,10 +850,13 @@ def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, 
     n = len(seq.x)
     lon, lat = area.lonlat(seq.x, seq.y)
     conv = area.convergence_at(lon, lat)  # each station's own: true heading = grid heading + it
+    # each station's segment of FlightPlan.segments: a run the battery split cut in two is two
+    # segments, so the run's index is not it
+    seg_first = np.array([s.first for s in segments], dtype=np.int_)
     stations = Stations(
         seq=np.arange(1, n + 1),
         strip=seq.strip,
-        segment=seq.run,
+        segment=np.searchsorted(seg_first, np.arange(n), side="right") - 1,
         flight=_flight_of(flights, n),
         x=seq.x,
         y=seq.y,

@@ -362,3 +362,21 @@ def test_a_rerun_names_an_earlier_plans_mission_files_and_a_wrong_zone(tmp_path)
     assert again.returncode == 0 and "earlier plan of this area" in again.stderr and flights[0] in again.stderr
     wrong = subprocess.run(run + ["--height", "90", "--utm-epsg", "32610"], capture_output=True, text=True)
     assert wrong.returncode == 2 and "is not this area's zone" in wrong.stderr and "32756" in wrong.stderr
+
+
+def test_each_station_names_its_own_segment_when_a_flight_splits_a_run(db):
+    """Stations.segment indexes FlightPlan.segments (it held the run's index: a run the battery
+    split cut in two put its second half's stations in the wrong segment)."""
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    plan = plan_survey(
+        area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=60, endurance_min=7)
+    )
+    assert len(plan.flights) > 1
+    split = sum(1 for f in plan.flights[1:] if plan.stations.strip[f.first] == plan.stations.strip[f.first - 1])
+    assert split >= 1  # a flight starts mid-strip: the case that was wrong
+    for i, k in enumerate(plan.stations.segment):
+        seg = plan.segments[k]
+        assert seg.first <= i <= seg.last and seg.flight == plan.stations.flight[i]
