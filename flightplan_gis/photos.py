@@ -135,8 +135,15 @@ def read_photo(path) -> Photo:
             exif = im.getexif()
             gps = exif.get_ifd(0x8825)
             sub = exif.get_ifd(0x8769)
+            # a TIFF's XMP is its tag 700, which may lie anywhere in the file: DJI's P4
+            # Multispectral and XT2 TIFFs put it after the pixels, megabytes in
+            packet = im.tag_v2.get(700) if hasattr(im, "tag_v2") else None
     except Exception as exc:
         raise InputError(f"{path.name}: not a readable image ({exc})") from None
+    if isinstance(packet, (bytes, bytearray)) and b"<x:xmpmeta" in packet:
+        head = bytes(packet)
+    elif isinstance(packet, str) and "<x:xmpmeta" in packet:
+        head = packet.encode("utf-8")
     if 2 not in gps or 4 not in gps:
         raise InputError(f"{path.name}: no GPS position in its EXIF")
     try:
