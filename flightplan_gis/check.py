@@ -34,7 +34,7 @@ import shapely
 
 from . import photogrammetry as pg
 from .errors import InputError
-from .photos import Photo, camera_axes, footprints, image_rays, screen
+from .photos import Photo, camera_axes, footprints, image_rays, recorded_tangents, screen
 
 if TYPE_CHECKING:
     from .area import SurveyArea
@@ -257,13 +257,14 @@ def check_photos(
     if not photos:
         raise InputError("no photos to check")
     cam, f = setup.camera, setup.focal_mm
-    tw, th = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
-    photos, dropped = screen(photos, tw, th)
+    tw0, th0 = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
+    photos, dropped = screen(photos, tw0, th0)
     if not photos:
         why = "; ".join(sorted({w.split(" (")[0] for _, w in dropped}))
         raise InputError(f"none of the photos can be checked: {why}")
     x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
     track, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
+    tw, th = recorded_tangents(photos, tw0, th0)  # each image as recorded: a 16:9 one is a crop
     fps, h, down = _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m)
     if planned_height_m is None:
         planned_height_m = float(np.median(h))
@@ -284,7 +285,7 @@ def check_photos(
     fl = np.flatnonzero([bool(f) for f in flags])
     if fl.size:
         nominal[fl] = shapely.polygons(
-            footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), yaw[fl], -90.0, 0.0, tw, th)
+            footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), yaw[fl], -90.0, 0.0, tw[fl], th[fl])
         )
     strip = _strips(x, y, track)
     pass_no = _passes(track, strip) if crosshatch else np.ones(len(strip), dtype=int)

@@ -54,6 +54,8 @@ class Photo:
     focal_mm: float | None
     make: str
     model: str
+    #: the image as recorded, its long side over its short (4000 x 2250: 1.78); None: unknown
+    aspect: float | None = None
 
 
 def _ratio(v) -> float:
@@ -78,6 +80,22 @@ def _optional_ratio(ifd, tag: int) -> float | None:
         return _ratio(ifd[tag])
     except (ValueError, TypeError, IndexError):
         return None
+
+
+#: below this many pixels on its long side an image is a thumbnail or a preview (a DNG's first
+#: image), not the camera's frame: its aspect is not taken for the footprint's
+FRAME_MIN_PX = 640
+
+
+def _aspect(size) -> float | None:
+    """The image's long side over its short one; None for a size that is no size, or a thumbnail's."""
+    try:
+        w, h = (int(v) for v in size)
+    except (TypeError, ValueError):
+        return None
+    if min(w, h) <= 0 or max(w, h) < FRAME_MIN_PX:
+        return None
+    return max(w, h) / min(w, h)
 
 
 def _dms(values, ref: str) -> float:
@@ -138,6 +156,7 @@ def read_photo(path) -> Photo:
             # a TIFF's XMP is its tag 700, which may lie anywhere in the file: DJI's P4
             # Multispectral and XT2 TIFFs put it after the pixels, megabytes in
             packet = im.tag_v2.get(700) if hasattr(im, "tag_v2") else None
+            size = (sub.get(0xA002), sub.get(0xA003)) if 0xA002 in sub and 0xA003 in sub else im.size
     except Exception as exc:
         raise InputError(f"{path.name}: not a readable image ({exc})") from None
     if isinstance(packet, (bytes, bytearray)) and b"<x:xmpmeta" in packet:
@@ -178,6 +197,7 @@ def read_photo(path) -> Photo:
         focal_mm=_optional_ratio(sub, 0x920A),
         make=str(exif.get(0x010F, "")).strip("\x00 "),
         model=str(exif.get(0x0110, "")).strip("\x00 "),
+        aspect=_aspect(size),
     )
 
 
@@ -195,7 +215,9 @@ def camera_axes(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.ndarray, n
     return fwd, right, up
 
 
-def image_rays(yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float, edge: int = 9) -> np.ndarray:
+def image_rays(
+    yaw_deg, pitch_deg, roll_deg, tan_width: float | np.ndarray, tan_height: float | np.ndarray, edge: int = 9
+) -> np.ndarray:
     """Rays (east, north, up; not unit length) from each camera through its image border:
     shape (n, 4 * (edge - 1), 3), the corners and ``edge - 2`` points between them on every
     side; ``tan_width``/``tan_height`` are half the sensor's width/height over the focal
@@ -203,12 +225,27 @@ def image_rays(yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float
     fwd, right, up = (np.atleast_2d(a) for a in camera_axes(yaw_deg, pitch_deg, roll_deg))
     t = np.linspace(-1.0, 1.0, edge)[:-1]
     one = np.ones(edge - 1)
-    u = np.concatenate([t, one, -t, -one]) * tan_width
-    v = np.concatenate([-one, t, one, -t]) * tan_height
-    rays = fwd[:, None, :] + u[None, :, None] * right[:, None, :] + v[None, :, None] * up[:, None, :]
+    # the half-angles' tangents: one for every image, or one each (an image cropped from the sensor)
+    tw = np.atleast_1d(np.asarray(tan_width, dtype=float))[:, None]
+    th = np.atleast_1d(np.asarray(tan_height, dtype=float))[:, None]
+    u = np.concatenate([t, one, -t, -one])[None, :] * tw
+    v = np.concatenate([-one, t, one, -t])[None, :] * th
+    rays = fwd[:, None, :] + u[:, :, None] * right[:, None, :] + v[:, :, None] * up[:, None, :]
     if np.any(sees_sky(rays)):
         raise InputError("part of the image sees the horizon: the camera is tilted too far for a ground footprint")
     return rays
+
+
+def recorded_tangents(photos, tan_width: float, tan_height: float) -> tuple[np.ndarray, np.ndarray]:
+    """Each photo's half-angle tangents as the image was recorded: an image of another aspect
+    than the sensor's (16:9 on a 4:3 sensor, 4:3 on a 3:2 one) is a centred crop that keeps
+    the sensor's width or its height, whichever the aspect allows; unknown: the full sensor."""
+    sensor = tan_width / tan_height
+    aspect = np.array([p.aspect if p.aspect else sensor for p in photos], dtype=float)
+    wider = aspect >= sensor
+    tw = np.where(wider, tan_width, tan_height * aspect)
+    th = np.where(wider, tan_width / aspect, tan_height)
+    return tw, th
 
 
 def sees_sky(rays: np.ndarray) -> np.ndarray:
@@ -253,7 +290,15 @@ def _rays_of(photos, tan_width: float, tan_height: float) -> np.ndarray:
 
 
 def footprints(
-    x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width: float, tan_height: float, edge: int = 9
+    x,
+    y,
+    height_m,
+    yaw_deg,
+    pitch_deg,
+    roll_deg,
+    tan_width: float | np.ndarray,
+    tan_height: float | np.ndarray,
+    edge: int = 9,
 ) -> np.ndarray:
     """The ground points (east, north) each image's border sees from cameras ``height_m``
     above a horizontal ground at (x, y): shape (n, 4 * (edge - 1), 2); see ``image_rays``."""

@@ -4,6 +4,7 @@ here byte by byte (Pillow puts tag data before the pixels), its layout as those 
 
 import struct
 
+import numpy as np
 import pytest
 
 from flightplan_gis.photos import read_photo
@@ -85,3 +86,53 @@ def test_the_xmp_after_a_tiffs_pixels_is_read(tmp_path):
     assert (p.lat, p.lon) == pytest.approx((-27.4705, 153.0260), abs=1e-6)
     assert p.rel_alt_m == pytest.approx(57.8) and p.pitch_deg == pytest.approx(-89.9)
     assert p.yaw_deg == pytest.approx(35.2) and p.roll_deg == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("size, ratio", [((4000, 2250), 16 / 9), ((5280, 3956), None), ((3956, 5280), None)])
+def test_the_footprint_follows_the_image_as_recorded(tmp_path, db, size, ratio):
+    """A 16:9 frame of a 4:3 sensor (the Mavic 3 Enterprise at 4000 x 2250) sees a crop of it:
+    the footprint keeps the sensor's width and loses height (issue #26, item 2); the camera's
+    full frame, either way up, keeps the sensor's aspect. Expected sizes from the sensor's
+    millimetres and the focal length, not from the code under test."""
+    from PIL import Image
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.check import check_photos
+    from flightplan_gis.photos import read_photos
+    from flightplan_gis.setup import ImagingSetup
+    from tests.conftest import SAMPLES
+    from tests.test_photos import _xmp, add_xmp
+
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    cam = db.get("DJI Mavic 3 Enterprise")
+    c = area.utm.centroid
+    folder = tmp_path / "p"
+    folder.mkdir()
+    for k in range(3):
+        lon, lat = (float(v[0]) for v in area.lonlat([c.x + 30 * k], [c.y]))
+        exif = Image.Exif()
+        exif[0x010F], exif[0x0110] = "DJI", "M3E"
+        d = lambda v: (float(int(abs(v))), float(int(abs(v) % 1 * 60)), (abs(v) * 3600) % 60)  # noqa: E731
+        exif[0x8825] = {1: "S" if lat < 0 else "N", 2: d(lat), 3: "W" if lon < 0 else "E", 4: d(lon), 5: 0, 6: 150.0}
+        exif[0x8769] = {
+            0x829A: 1 / 1000,
+            0x920A: 12.29,
+            0x9003: f"2026:12:14 10:00:0{2 * k}",
+            0xA002: size[0],
+            0xA003: size[1],
+        }
+        path = folder / f"DJI_{k}.JPG"
+        Image.new("RGB", (64, 36), (120, 130, 110)).save(path, exif=exif)
+        add_xmp(
+            path, _xmp({"RelativeAltitude": "+80.0", "GimbalPitchDegree": "-90.0", "GimbalYawDegree": "90.0"}, True)
+        )
+    photos, _ = read_photos(folder)
+    res = check_photos(photos, area, ImagingSetup(cam, 12.29, long_side="across"), 80.0)
+    import shapely
+
+    box = np.asarray(shapely.minimum_rotated_rectangle(res.footprints[0]).exterior.coords)
+    sides = np.hypot(*np.diff(box[:3], axis=0).T) / area.scale_factor  # two neighbouring sides, ground metres
+    width, height = float(sides.max()), float(sides.min())
+    assert width == pytest.approx(80.0 * cam.sensor_width_mm / 12.29, rel=0.01)
+    want = ratio if ratio else cam.sensor_width_mm / cam.sensor_height_mm
+    assert width / height == pytest.approx(want, rel=0.01)
