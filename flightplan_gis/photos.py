@@ -171,6 +171,10 @@ def read_photo(path) -> Photo:
         raise InputError(f"{path.name}: its EXIF GPS position cannot be read: {exc}") from None
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 360.0):
         raise InputError(f"{path.name}: its EXIF GPS position ({lat:g}, {lon:g}) is off the globe")
+    if str(gps.get(9, "A")).strip("\x00 ").upper() == "V":
+        raise InputError(f"{path.name}: its GPS status is void (no fix when it was taken)")
+    if lat == 0.0 and lon == 0.0:
+        raise InputError(f"{path.name}: its GPS position is 0, 0 (a receiver without a fix writes that)")
     gps_alt = _optional_ratio(gps, 6)
     if gps_alt is not None and gps.get(5, 0) in (1, b"\x01"):
         gps_alt = -gps_alt

@@ -136,3 +136,53 @@ def test_unreadable_gps_numbers_skip_the_photo_by_name(tmp_path, gps, why):
         pytest.fail(str(exc))
     assert [p.path for p in photos] == [str(good)]
     assert skipped and skipped[0][0] == "odd.JPG" and why in skipped[0][1], skipped
+
+
+def test_the_check_needs_no_interval_and_says_gaps_in_its_exit_code(flown, tmp_path):
+    """A Phantom 4 RTK's photos are checked without --plan (its 2.5 s minimum interval is not
+    broken by a default 2 s nobody asked for); --exit-code exits 1 on gaps, 0 without; a
+    reflight in every format leaves out what the camera cannot fly, with a note."""
+    import shutil
+
+    folder = tmp_path / "p4"
+    folder.mkdir()
+    for p in sorted(flown.glob("*.JPG"))[:40]:
+        shutil.copyfile(p, folder / p.name)
+    base = RUN + ["check", str(folder), "--area", str(AREA), "--camera", "DJI Phantom 4 RTK", "--focal", "8.8"]
+    r = subprocess.run(base, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr  # the gaps of 40 photos, yet 0 without --exit-code
+    r = subprocess.run(base + ["--exit-code"], capture_output=True, text=True)
+    assert r.returncode == 1, r.stderr
+    r = subprocess.run(
+        base + ["--out", str(tmp_path / "o"), "--reflight", "--format", "all"], capture_output=True, text=True
+    )
+    assert r.returncode == 0, r.stderr
+    assert "no DJI WPML mission written" in r.stderr and list((tmp_path / "o").glob("*.plan"))
+    full = subprocess.run(
+        RUN + ["check", str(flown), "--area", str(AREA), "--exit-code"], capture_output=True, text=True
+    )
+    assert full.returncode == 0, full.stderr  # the whole simulated flight keeps the promise
+
+
+def test_a_void_or_null_gps_fix_skips_the_photo(tmp_path):
+    from flightplan_gis.photos import read_photos
+
+    folder = tmp_path / "fix"
+    folder.mkdir()
+    write_photo(folder / "good.JPG", 45.5, 15.0)
+    for name, gps in (
+        ("void.JPG", {1: "N", 2: (45.0, 30.0, 0.0), 3: "E", 4: (15.0, 0.0, 0.0), 9: "V"}),
+        ("null.JPG", {1: "N", 2: (0.0, 0.0, 0.0), 3: "E", 4: (0.0, 0.0, 0.0)}),
+    ):
+        exif = Image.Exif()
+        exif[0x8825] = gps
+        Image.new("RGB", (32, 24)).save(folder / name, exif=exif)
+    photos, skipped = read_photos(folder)
+    why = dict(skipped)
+    assert [p.path.split("/")[-1] for p in photos] == ["good.JPG"]
+    assert "void" in why["void.JPG"] and "0, 0" in why["null.JPG"]
+
+
+def test_micasense_models_are_known_by_their_exif_names(db):
+    for model in ("RedEdge", "RedEdge-M", "RedEdge-MX"):
+        assert db.identify("MicaSense", model).name == "MicaSense RedEdge"

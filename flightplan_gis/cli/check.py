@@ -8,8 +8,11 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ..export import FORMATS, parse_formats
+from ..export import FORMATS, every_format, mission_formats, parse_formats
 from .args import METRES, PERCENT, POSITIVE_MM, _number, add_area, camera_db, load_area
+
+#: ``check --exit-code``: the exit status when the promise has gaps (as ``git diff --exit-code``)
+GAPS_FOUND = 1
 
 
 def add_command(sub) -> None:
@@ -57,6 +60,11 @@ def add_command(sub) -> None:
     )
     o.add_argument("--reflight", action="store_true", help="also plan a flight over the gaps alone (needs --out)")
     o.add_argument(
+        "--exit-code",
+        action="store_true",
+        help=f"exit with {GAPS_FOUND} when the promise has gaps (0 when it is kept everywhere; 2 is bad input)",
+    )
+    o.add_argument(
         "--format",
         default="kml,gpkg,csv",
         help=f"reflight outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)",
@@ -100,7 +108,9 @@ def _setup(args, photos, plan):
     forward = args.forward if args.forward is not None else float(plan["forward_overlap_pct"]) if plan else 80.0
     side = args.side if args.side is not None else float(plan["side_overlap_pct"]) if plan else 60.0
     long_side = plan["long_side"] if plan else "along"
-    epoch = float(plan["epoch_s"]) if plan and plan.get("epoch_s") not in (None, "null") else 2.0
+    # the check has no use for a planned interval (the photos' times say what was flown): the
+    # plan's, else the camera's own default, never one below the camera's minimum
+    epoch = float(plan["epoch_s"]) if plan and plan.get("epoch_s") not in (None, "null") else cam.default_interval_s
     return ImagingSetup(
         camera=cam, focal_mm=focal, forward=forward / 100.0, side=side / 100.0, epoch_s=epoch, long_side=long_side
     )
@@ -233,6 +243,9 @@ def _write(args, result, area, skipped, settings, setup, formats, per_strip):
             render_html(result, area, summary(result, area, skipped), skipped, per_strip, again), encoding="utf-8"
         )
         if again is not None:
+            formats, notes = mission_formats(again, formats, None, every=every_format(args.format))
+            for note in notes:
+                print(f"flightplan: note: reflight: {note}", file=sys.stderr)
             written += write_outputs(again, out, formats)
     return written, again
 
@@ -310,4 +323,4 @@ def cmd_check(args) -> int:
         print(f"flightplan: warning: {w}", file=sys.stderr)
     if args.reflight and not result.gaps:
         print("flightplan: note: no gaps, no reflight to plan", file=sys.stderr)
-    return 0
+    return GAPS_FOUND if args.exit_code and result.gaps else 0

@@ -277,7 +277,7 @@ class CheckPhotosAlgorithm(_Base):
         """A plan over the gaps: the same camera, height and overlaps, over the DEM (strip mode)
         when one is given, from the take-off point when one is given."""
         from flightplan_gis.check import reflight_area
-        from flightplan_gis.export import wpml, write_outputs
+        from flightplan_gis.export import mission_formats, write_outputs
         from flightplan_gis.plan import PlanSettings, plan_survey
 
         path = self.parameterAsString(parameters, "OUTPUT_REFLIGHT_DIR", context)
@@ -293,7 +293,10 @@ class CheckPhotosAlgorithm(_Base):
             crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context),
         )
         again = plan_survey(reflight_area(result, area), setup, settings, cancelled=feedback.isCanceled)
-        fmts = ["qgc", "wpl", "litchi", "csv"] + (["wpml"] if not wpml.unavailable(again) else [])
+        # the command line's rule: every mission format this reflight can be written to, and why not WPML
+        fmts, notes = mission_formats(again, ["qgc", "wpl", "litchi", "csv", "wpml"], None, every=True)
+        for note in notes:
+            feedback.pushWarning(f"Reflight: {note}")
         files = write_outputs(again, path, fmts, cancelled=feedback.isCanceled)
         feedback.pushInfo(
             f"Reflight: {again.images} images on {again.strips} strips, "
