@@ -545,13 +545,14 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
         raise AreaError(f"{path}: unknown format {suffix or '(none)'}; use KML, KMZ, GeoJSON, GeoPackage or Shapefile")
     if path.stat().st_size == 0:
         raise AreaError(f"{path} is empty")
+    data: bytes | None = None  # a KML's bytes, read once for the checks and the plain reader
     if suffix == ".kml":
         data = path.read_bytes()
         _check_xml_text(data[:65536], str(path))
         _check_kml_rings(data, str(path))
     elif suffix == ".kmz":
         _check_kmz(path)
-    fast = _read_plain(path, suffix) if layer is None else None
+    fast = _read_plain(path, suffix, data) if layer is None else None
     if fast is not None:
         return _pick_feature(path, fast, feature)
     df = _read_frame(path, layer)
@@ -593,13 +594,13 @@ def _pick_feature(path: Path, features: list[tuple[str, list[Polygon]]], feature
     return geom, _safe_name(feature if feature is not None else path.stem)
 
 
-def _read_plain(path: Path, suffix: str):
+def _read_plain(path: Path, suffix: str, data: bytes | None = None):
     """Plain KML and GeoJSON polygons read without GDAL (a small plan starts in a third of
     the time): a list of (name, polygons), or None to let GDAL read the file (and word any
     error) whenever it holds anything this reader does not fully understand."""
     try:
         if suffix == ".kml":
-            return _plain_kml(path.read_bytes())
+            return _plain_kml(data if data is not None else path.read_bytes())
         if suffix in (".geojson", ".json"):
             return _plain_geojson(path.read_bytes())
     except Exception:  # malformed, unusual or not ours to judge: GDAL reads it and words the error

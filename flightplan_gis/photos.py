@@ -226,6 +226,17 @@ def image_rays(
     shape (n, 4 * (edge - 1), 3), the corners and ``edge - 2`` points between them on every
     side; ``tan_width``/``tan_height`` are half the sensor's width/height over the focal
     length. An InputError when part of an image sees the sky."""
+    rays = border_rays(yaw_deg, pitch_deg, roll_deg, tan_width, tan_height, edge)
+    if np.any(sees_sky(rays)):
+        raise InputError("part of the image sees the horizon: the camera is tilted too far for a ground footprint")
+    return rays
+
+
+def border_rays(
+    yaw_deg, pitch_deg, roll_deg, tan_width: float | np.ndarray, tan_height: float | np.ndarray, edge: int = 9
+) -> np.ndarray:
+    """The rays of :func:`image_rays`, whether or not they reach the ground (``edge=2``: the
+    corners alone)."""
     fwd, right, up = (np.atleast_2d(a) for a in camera_axes(yaw_deg, pitch_deg, roll_deg))
     t = np.linspace(-1.0, 1.0, edge)[:-1]
     one = np.ones(edge - 1)
@@ -234,10 +245,7 @@ def image_rays(
     th = np.atleast_1d(np.asarray(tan_height, dtype=float))[:, None]
     u = np.concatenate([t, one, -t, -one])[None, :] * tw
     v = np.concatenate([-one, t, one, -t])[None, :] * th
-    rays = fwd[:, None, :] + u[:, :, None] * right[:, None, :] + v[:, :, None] * up[:, None, :]
-    if np.any(sees_sky(rays)):
-        raise InputError("part of the image sees the horizon: the camera is tilted too far for a ground footprint")
-    return rays
+    return fwd[:, None, :] + u[:, :, None] * right[:, None, :] + v[:, :, None] * up[:, None, :]
 
 
 def recorded_tangents(photos, tan_width: float, tan_height: float) -> tuple[np.ndarray, np.ndarray]:
@@ -275,22 +283,13 @@ def screen(photos, tan_width: float, tan_height: float) -> tuple[list[Photo], li
         if p.rel_alt_m is not None and p.rel_alt_m <= 0:
             why[i] = f"taken at or below the take-off point (RelativeAltitude {p.rel_alt_m:+.1f} m)"
     if photos:
-        rays = _rays_of(photos, tan_width, tan_height)
+        yaw = [p.yaw_deg or 0.0 for p in photos]  # the yaw does not tilt a ray up or down
+        rays = border_rays(yaw, [p.pitch_deg for p in photos], [p.roll_deg for p in photos], tan_width, tan_height, 2)
         for i in np.flatnonzero(sees_sky(rays)).tolist():
             why.setdefault(i, f"its image sees the horizon (gimbal pitch {photos[i].pitch_deg:.0f} deg): no footprint")
     keep[list(why)] = False
     dropped = [(Path(photos[i].path).name, why[i]) for i in sorted(why)]
     return [p for p, k in zip(photos, keep) if k], dropped
-
-
-def _rays_of(photos, tan_width: float, tan_height: float) -> np.ndarray:
-    yaw = np.array([p.yaw_deg or 0.0 for p in photos])  # the yaw does not tilt a ray up or down
-    pitch = np.array([p.pitch_deg for p in photos])
-    roll = np.array([p.roll_deg for p in photos])
-    fwd, right, up = (np.atleast_2d(a) for a in camera_axes(yaw, pitch, roll))
-    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float)  # the border's extremes
-    u, v = corners[:, 0] * tan_width, corners[:, 1] * tan_height
-    return fwd[:, None, :] + u[None, :, None] * right[:, None, :] + v[None, :, None] * up[:, None, :]
 
 
 def footprints(

@@ -94,14 +94,12 @@ def test_the_footprint_follows_the_image_as_recorded(tmp_path, db, size, ratio):
     the footprint keeps the sensor's width and loses height (issue #26, item 2); the camera's
     full frame, either way up, keeps the sensor's aspect. Expected sizes from the sensor's
     millimetres and the focal length, not from the code under test."""
-    from PIL import Image
-
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.check import check_photos
     from flightplan_gis.photos import read_photos
     from flightplan_gis.setup import ImagingSetup
     from tests.conftest import SAMPLES
-    from tests.test_photos import _xmp, add_xmp
+    from tests.test_photos import _xmp, write_photo
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     cam = db.get("DJI Mavic 3 Enterprise")
@@ -110,22 +108,8 @@ def test_the_footprint_follows_the_image_as_recorded(tmp_path, db, size, ratio):
     folder.mkdir()
     for k in range(3):
         lon, lat = (float(v[0]) for v in area.lonlat([c.x + 30 * k], [c.y]))
-        exif = Image.Exif()
-        exif[0x010F], exif[0x0110] = "DJI", "M3E"
-        d = lambda v: (float(int(abs(v))), float(int(abs(v) % 1 * 60)), (abs(v) * 3600) % 60)  # noqa: E731
-        exif[0x8825] = {1: "S" if lat < 0 else "N", 2: d(lat), 3: "W" if lon < 0 else "E", 4: d(lon), 5: 0, 6: 150.0}
-        exif[0x8769] = {
-            0x829A: 1 / 1000,
-            0x920A: 12.29,
-            0x9003: f"2026:12:14 10:00:0{2 * k}",
-            0xA002: size[0],
-            0xA003: size[1],
-        }
-        path = folder / f"DJI_{k}.JPG"
-        Image.new("RGB", (64, 36), (120, 130, 110)).save(path, exif=exif)
-        add_xmp(
-            path, _xmp({"RelativeAltitude": "+80.0", "GimbalPitchDegree": "-90.0", "GimbalYawDegree": "90.0"}, True)
-        )
+        xmp = _xmp({"RelativeAltitude": "+80.0", "GimbalPitchDegree": "-90.0", "GimbalYawDegree": "90.0"}, True)
+        write_photo(folder / f"DJI_{k}.JPG", lat, lon, xmp, when=f"2026:12:14 10:00:0{2 * k}", frame=size)
     photos, _ = read_photos(folder)
     res = check_photos(photos, area, ImagingSetup(cam, 12.29, long_side="across"), 80.0)
     import shapely

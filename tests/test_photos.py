@@ -25,8 +25,11 @@ def _xmp(fields: dict, as_elements: bool) -> bytes:
     return (f'<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="{RDF}">{desc}</rdf:RDF></x:xmpmeta>').encode()
 
 
-def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="2026:12:14 10:00:01", model="M3E"):
-    """A small JPEG with DJI-like EXIF (GPS, exposure, focal length, time) and XMP."""
+def write_photo(
+    path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="2026:12:14 10:00:01", model="M3E", frame=None
+):
+    """A small JPEG with DJI-like EXIF (GPS, exposure, focal length, time) and XMP; ``frame``:
+    the camera's frame size (EXIF PixelX/YDimension) the tiny image stands for."""
     im = Image.new("RGB", (64, 48), (120, 130, 110))
     exif = Image.Exif()
     exif[0x010F], exif[0x0110] = "DJI", model
@@ -46,7 +49,10 @@ def write_photo(path, lat, lon, xmp=None, exposure=1 / 1000, gps=True, when="202
             5: 0,
             6: 155.5,
         }
-    exif[0x8769] = {0x829A: exposure, 0x920A: 12.29, 0x9003: when}
+    sub = {0x829A: exposure, 0x920A: 12.29, 0x9003: when}
+    if frame is not None:
+        sub.update({0xA002: frame[0], 0xA003: frame[1]})
+    exif[0x8769] = sub
     im.save(path, exif=exif)
     if xmp is not None:
         add_xmp(path, xmp)

@@ -95,43 +95,34 @@ def _gpkg():
     return gpkg
 
 
-def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
-    """Mission files of an earlier run of the same area in another split (``_f2``, ``_p3`` or
-    the unsplit name) that this run does not write: left beside the new ones they would be
-    flown by mistake."""
+def _mission_files(out: Path, name: str, formats) -> list[Path]:
+    """The per-flight mission files of area ``name`` in ``out`` in these formats, in any split
+    (``_f2``, ``_p3`` or the unsplit name)."""
     import re
 
     if not out.is_dir():
         return []
-    keep = set(finals)
-    stale = []
+    found = []
     for fmt in formats:
         suffix, per_flight = SUFFIX[fmt]
-        if not per_flight:
-            continue
-        pattern = re.compile(re.escape(name) + r"(_f\d+)?(_p\d+)?" + re.escape(suffix) + "$")
-        for p in out.iterdir():
-            if p not in keep and p.is_file() and pattern.fullmatch(p.name):
-                stale.append(p)
-    return stale
+        if per_flight:
+            pattern = re.compile(re.escape(name) + r"(_f\d+)?(_p\d+)?" + re.escape(suffix) + "$")
+            found += [p for p in out.iterdir() if p.is_file() and pattern.fullmatch(p.name)]
+    return sorted(found)
+
+
+def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
+    """Mission files of an earlier run of the same area in another split that this run does
+    not write: left beside the new ones they would be flown by mistake."""
+    keep = set(finals)
+    return [p for p in _mission_files(out, name, formats) if p not in keep]
 
 
 def other_plans_files(out_dir, name: str, formats) -> list[Path]:
     """Mission files of this area's name in ``out_dir`` in formats this run did not write: an
     earlier plan's, which no longer match this one (a ``--format gpkg`` rerun beside an older
     five-flight ``.plan``). Not removed (they were not asked for), but named."""
-    import re
-
-    out = Path(out_dir)
-    if not out.is_dir():
-        return []
-    found = []
-    for fmt, (suffix, per_flight) in SUFFIX.items():
-        if fmt in formats or not per_flight:
-            continue
-        pattern = re.compile(re.escape(name) + r"(_f\d+)?(_p\d+)?" + re.escape(suffix) + "$")
-        found += [p for p in out.iterdir() if p.is_file() and pattern.fullmatch(p.name)]
-    return sorted(found)
+    return _mission_files(Path(out_dir), name, [f for f in SUFFIX if f not in formats])
 
 
 def mission_formats(plan, formats, drone: str | None = None, every: bool = False) -> tuple[list[str], list[str]]:

@@ -586,7 +586,7 @@ class PlanSurveyAlgorithm(_Base):
             prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
             self.addParameter(prm)
 
-    def _settings(self, parameters, context, feedback, area):
+    def _settings(self, parameters, context, feedback, area, setup):
         """PlanSettings from the dialog, as ``flightplan plan`` builds them from its options."""
         from flightplan_gis.plan import PlanSettings
 
@@ -624,13 +624,13 @@ class PlanSurveyAlgorithm(_Base):
             max_speed_ms=number("MAX_SPEED_MS"),
             turn_s=number("TURN_TIME_S"),
             turnaround_m=number("TURNAROUND_M"),
-            dem=self._dem(parameters, context, area, self._dem_margin(parameters, context, height, gsd)),
+            dem=self._dem(parameters, context, area, self._dem_margin(parameters, context, setup, height, gsd)),
             terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, "TERRAIN", context)],
             terrain_tolerance_m=number("TERRAIN_TOLERANCE_M"),
             max_climb_ms=number("MAX_CLIMB_MS"),
         )
 
-    def _dem_margin(self, parameters, context, height, gsd):
+    def _dem_margin(self, parameters, context, setup, height, gsd):
         """The library's DEM margin for this plan (terrain.margin_for), as the command line reads it."""
         if self.parameterAsRasterLayer(parameters, "DEM", context) is None:
             return None
@@ -638,7 +638,7 @@ class PlanSurveyAlgorithm(_Base):
 
         turnaround = self.parameterAsDouble(parameters, "TURNAROUND_M", context)
         gsd_m = gsd / 100.0 if gsd is not None else None
-        return margin_for(self._setup(parameters, context), height, gsd_m, turnaround)
+        return margin_for(setup, height, gsd_m, turnaround)
 
     def _mission(self, parameters, context):
         from flightplan_gis.export.common import MissionOptions
@@ -661,7 +661,7 @@ class PlanSurveyAlgorithm(_Base):
         feedback.pushInfo("Reading the survey area")
         area = self._area(parameters, context, feedback)
         setup = self._setup(parameters, context)
-        settings = self._settings(parameters, context, feedback, area)
+        settings = self._settings(parameters, context, feedback, area, setup)
         feedback.setProgress(10)
         feedback.pushInfo("Laying out strips and camera stations")
         plan = plan_survey(
@@ -798,10 +798,11 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
         from flightplan_gis.report import write_report
 
         area = self._area(parameters, context, feedback)
+        setup = self._setup(parameters, context)
         plan = plan_survey(
             area,
-            self._setup(parameters, context),
-            self._settings(parameters, context, feedback, area),
+            setup,
+            self._settings(parameters, context, feedback, area, setup),
             cancelled=feedback.isCanceled,
         )
         for w in plan.warnings:

@@ -115,9 +115,8 @@ def _env(config: Path, extra: dict | None = None) -> dict:
         "LANG": "C.UTF-8",
         "PYTHONDONTWRITEBYTECODE": "1",
     }
-    for k in ("CI",):
-        if k in os.environ:
-            env[k] = os.environ[k]
+    if "CI" in os.environ:  # a skipped QGIS test fails under CI=true, inside QGIS too
+        env["CI"] = os.environ["CI"]
     Path(env["HOME"]).mkdir(exist_ok=True)
     Path(env["XDG_RUNTIME_DIR"]).mkdir(mode=0o700, exist_ok=True)
     env.update(extra or {})
