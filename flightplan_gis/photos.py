@@ -1,15 +1,25 @@
 """Photos as flown: where each was taken from and where it looked (issue #16, first part).
 
-:func:`read_photo` reads a JPEG's (or TIFF's) EXIF with Pillow, from the file's header only,
-and DJI's XMP with a hardened XML parser (defusedxml); DJI writes its XMP fields both as
-attributes of ``rdf:Description`` and as elements, and both are read:
+:func:`read_photo` reads a JPEG's (or TIFF's) EXIF with Pillow, from the file's header only
+(a TIFF's XMP from its tag 700, wherever it lies), and the makers' XMP with a hardened XML
+parser (defusedxml); fields are read as attributes of ``rdf:Description``, as elements, and
+as the items of an ``rdf:Seq``:
 
 - position: EXIF GPS latitude and longitude;
-- altitude: DJI ``RelativeAltitude`` (above the take-off point) and ``AbsoluteAltitude``,
-  else the EXIF GPS altitude;
+- altitude: DJI ``RelativeAltitude`` (above the take-off point) and ``AbsoluteAltitude``
+  (above the WGS84 ellipsoid), and the EXIF GPS altitude: above the ellipsoid where DJI
+  wrote it (it writes its AbsoluteAltitude there), else above sea level as EXIF defines it
+  (``gps_alt_datum``; :mod:`.geoid` converts);
 - attitude: DJI ``GimbalPitchDegree``/``GimbalRollDegree``/``GimbalYawDegree`` (and
-  ``FlightYawDegree``), else nadir;
-- time (``DateTimeOriginal``), exposure time, focal length, make and model.
+  ``FlightYawDegree``); else the Pix4D camera namespace's ``Camera:Yaw``/``Pitch``/``Roll``
+  that Parrot (Sequoia) and MicaSense write, the attitude of a camera looking down with its
+  image's top forward (yaw clockwise from north, pitch nose-up, roll right side down; all
+  zero: straight down, as orthority reads them with no offset where DJI's gimbal pitch
+  needs +90), converted by :func:`from_body_attitude`; else nadir;
+- the band and capture of a multispectral rig (``Camera:BandName``, ``MicaSense:CaptureId``,
+  DJI's ``CaptureUUID``), for :func:`one_band_per_capture`;
+- time (``DateTimeOriginal`` with ``SubSecTimeOriginal``), exposure time, focal length,
+  make and model, and the image's size as recorded.
 
 :func:`footprint` projects the image's border onto a horizontal ground through the camera's
 attitude. The rotation is intrinsic z-x-y from a camera looking horizontally north with the
@@ -31,6 +41,15 @@ import numpy as np
 from .errors import InputError
 
 DJI_NS = "http://www.dji.com/drone-dji/1.0/"
+#: the XMP namespaces read, by the prefix the fields are keyed with (DJI's fields bare); the
+#: Pix4D camera namespace is written with and without its trailing slash
+XMP_NAMESPACES = {
+    DJI_NS: "",
+    "http://pix4d.com/camera/1.0/": "Camera:",
+    "http://pix4d.com/camera/1.0": "Camera:",
+    "http://micasense.com/MicaSense/1.0/": "MicaSense:",
+}
+RDF_LI = "{http://www.w3.org/1999/02/22-rdf-syntax-ns#}li"
 #: XMP sits in the file's first segments: the first read takes this much, and reads on (to
 #: HEADER_BYTES at most) only while an XMP packet has begun and not ended.
 FIRST_BYTES = 64 * 1024
@@ -56,6 +75,13 @@ class Photo:
     model: str
     #: the image as recorded, its long side over its short (4000 x 2250: 1.78); None: unknown
     aspect: float | None = None
+    #: the datum of ``gps_alt_m``: "ellipsoid" (WGS84) or "geoid" (sea level)
+    gps_alt_datum: str = "geoid"
+    #: a multispectral rig's band (``Camera:BandName``) and capture id; None: not one
+    band: str | None = None
+    capture: str | None = None
+    #: where the attitude came from: "gimbal" (DJI), "camera" (Pix4D namespace), "none" (nadir assumed)
+    attitude_from: str = "none"
 
 
 def _ratio(v) -> float:
@@ -108,8 +134,12 @@ def _dms(values, ref: str) -> float:
 
 
 def _xmp_fields(head: bytes) -> dict:
-    """DJI's XMP fields (attributes and elements) by local name."""
-    m = re.search(rb"<x:xmpmeta.*?</x:xmpmeta>", head, flags=re.S)
+    """The XMP fields of :data:`XMP_NAMESPACES` (attributes, elements, the items of an
+    ``rdf:Seq``/``rdf:Bag`` joined by commas), keyed by prefix and local name (DJI's bare)."""
+    # the packet in its x:xmpmeta wrapper, or bare (FLIR's Vue Pro writes an rdf:RDF alone)
+    m = re.search(rb"<x:xmpmeta.*?</x:xmpmeta>", head, flags=re.S) or re.search(
+        rb"<rdf:RDF.*?</rdf:RDF>", head, flags=re.S
+    )
     if not m:
         return {}
     from defusedxml import ElementTree as SafeET
@@ -118,20 +148,41 @@ def _xmp_fields(head: bytes) -> dict:
         root = SafeET.fromstring(m.group(0))
     except Exception:
         return {}
+
+    def key(name: str) -> str | None:
+        if not name.startswith("{"):
+            return None
+        ns, local = name[1:].split("}", 1)
+        prefix = XMP_NAMESPACES.get(ns)
+        return None if prefix is None else prefix + local
+
     out = {}
     for el in root.iter():
-        for key, value in el.attrib.items():
-            if key.startswith("{" + DJI_NS + "}"):
-                out[key.split("}", 1)[1]] = value
-        if el.tag.startswith("{" + DJI_NS + "}") and el.text and el.text.strip():
-            out[el.tag.split("}", 1)[1]] = el.text.strip()
+        for name, value in el.attrib.items():
+            k = key(name)
+            if k is not None:
+                out[k] = value
+        k = key(el.tag)
+        if k is None:
+            continue
+        if el.text and el.text.strip():
+            out[k] = el.text.strip()
+        else:
+            items = [li.text.strip() for li in el.iter(RDF_LI) if li.text and li.text.strip()]
+            if items:
+                out[k] = ", ".join(items)
     return out
 
 
 def _float(fields: dict, key: str) -> float | None:
+    """A field as a number: decimal (DJI writes "+1.00") or a rational ("0/100")."""
+    text = str(fields.get(key, "")).replace("+", "").strip()
     try:
-        return float(str(fields[key]).replace("+", ""))
-    except (KeyError, ValueError):
+        if "/" in text:
+            num, den = (float(v) for v in text.split("/", 1))
+            return num / den if den else None
+        return float(text)
+    except ValueError:
         return None
 
 
@@ -159,10 +210,10 @@ def read_photo(path) -> Photo:
             size = (sub.get(0xA002), sub.get(0xA003)) if 0xA002 in sub and 0xA003 in sub else im.size
     except Exception as exc:
         raise InputError(f"{path.name}: not a readable image ({exc})") from None
-    if isinstance(packet, (bytes, bytearray)) and b"<x:xmpmeta" in packet:
+    if isinstance(packet, str):
+        packet = packet.encode("utf-8")
+    if isinstance(packet, (bytes, bytearray)) and b"<rdf:RDF" in packet:
         head = bytes(packet)
-    elif isinstance(packet, str) and "<x:xmpmeta" in packet:
-        head = packet.encode("utf-8")
     if 2 not in gps or 4 not in gps:
         raise InputError(f"{path.name}: no GPS position in its EXIF")
     try:
@@ -184,17 +235,22 @@ def read_photo(path) -> Photo:
         time = datetime.strptime(str(when).strip("\x00 "), "%Y:%m:%d %H:%M:%S") if when else None
     except ValueError:
         time = None
-    pitch = _float(x, "GimbalPitchDegree")
+    subsec = str(sub.get(0x9291, "")).strip("\x00 ")
+    if time is not None and subsec.isdigit():
+        time = time.replace(microsecond=int(subsec[:6].ljust(6, "0")))
+    yaw, pitch, roll, source = _attitude(x)
+    abs_alt = _float(x, "AbsoluteAltitude")
+    capture = x.get("MicaSense:CaptureId") or x.get("CaptureUUID")
     return Photo(
         path=str(path),
         lon=lon,
         lat=lat,
         gps_alt_m=gps_alt,
         rel_alt_m=_float(x, "RelativeAltitude"),
-        abs_alt_m=_float(x, "AbsoluteAltitude"),
-        pitch_deg=-90.0 if pitch is None else pitch,
-        roll_deg=_float(x, "GimbalRollDegree") or 0.0,
-        yaw_deg=_float(x, "GimbalYawDegree"),
+        abs_alt_m=abs_alt,
+        pitch_deg=pitch,
+        roll_deg=roll,
+        yaw_deg=yaw,
         flight_yaw_deg=_float(x, "FlightYawDegree"),
         time=time,
         exposure_s=_optional_ratio(sub, 0x829A),
@@ -202,7 +258,50 @@ def read_photo(path) -> Photo:
         make=str(exif.get(0x010F, "")).strip("\x00 "),
         model=str(exif.get(0x0110, "")).strip("\x00 "),
         aspect=_aspect(size),
+        # DJI writes its AbsoluteAltitude, above the ellipsoid, as the EXIF GPS altitude too
+        gps_alt_datum="ellipsoid" if abs_alt is not None else "geoid",
+        band=x.get("Camera:BandName"),
+        capture=str(capture) if capture else None,
+        attitude_from=source,
     )
+
+
+def _attitude(x: dict) -> tuple[float | None, float, float, str]:
+    """(yaw, pitch, roll, source) in this module's convention: DJI's gimbal angles, else the
+    Pix4D camera namespace's body attitude (:func:`from_body_attitude`), else nadir with no
+    yaw."""
+    pitch = _float(x, "GimbalPitchDegree")
+    if pitch is not None:
+        return _float(x, "GimbalYawDegree"), pitch, _float(x, "GimbalRollDegree") or 0.0, "gimbal"
+    body = [_float(x, f"Camera:{k}") for k in ("Yaw", "Pitch", "Roll")]
+    # all three exactly nought is what a camera writes with no attitude source (FLIR's Vue Pro
+    # without its aircraft link): not a measurement
+    if all(v is not None for v in body) and any(body):
+        yaw, pitch, roll = (float(v) for v in from_body_attitude(*body))
+        return yaw, pitch, roll, "camera"
+    return _float(x, "GimbalYawDegree"), -90.0, _float(x, "GimbalRollDegree") or 0.0, "none"
+
+
+def from_body_attitude(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A camera fixed looking down with its image's top toward the nose, on a body at the
+    aircraft angles (yaw clockwise from north, pitch nose-up, roll right side down; applied
+    yaw, pitch, roll): its (yaw, pitch, roll) in this module's convention, where -90 pitch
+    looks straight down. Vectorised. Nose-up pitch turns the view forward, toward the image's
+    top; a roll to the right turns it to the image's left."""
+    y, p, r = (np.radians(np.asarray(v, dtype=float)) for v in (yaw_deg, pitch_deg, roll_deg))
+    cy, sy, cp, sp, cr, sr = np.cos(y), np.sin(y), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
+    # the body's axes (nose, right, down) in north-east-down: the columns of Rz(y) Ry(p) Rx(r)
+    nose = np.stack([cy * cp, sy * cp, -sp], axis=-1)
+    down = np.stack([cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr], axis=-1)
+    enu = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED to ENU
+    fwd, up = down @ enu.T, nose @ enu.T  # the optical axis, the image's up
+    pitch = np.degrees(np.arcsin(np.clip(fwd[..., 2], -1.0, 1.0)))
+    level = np.hypot(fwd[..., 0], fwd[..., 1]) > 1e-9
+    # straight down the yaw is where the image's top points, the roll nil
+    yaw = np.degrees(np.where(level, np.arctan2(fwd[..., 0], fwd[..., 1]), np.arctan2(up[..., 0], up[..., 1]))) % 360.0
+    _, right0, up0 = camera_axes(yaw, pitch, np.zeros_like(yaw))
+    roll = np.degrees(np.arctan2(np.sum(up * right0, axis=-1), np.sum(up * up0, axis=-1)))
+    return yaw, pitch, roll
 
 
 def camera_axes(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -290,6 +389,35 @@ def screen(photos, tan_width: float, tan_height: float) -> tuple[list[Photo], li
     keep[list(why)] = False
     dropped = [(Path(photos[i].path).name, why[i]) for i in sorted(why)]
     return [p for p, k in zip(photos, keep) if k], dropped
+
+
+def one_band_per_capture(photos) -> tuple[list[Photo], list[str]]:
+    """A multispectral rig writes one image per band of each capture (MicaSense five TIFFs,
+    Parrot's Sequoia four): counted apart, one capture would be several photos. The bands of
+    a capture share its capture id (``MicaSense:CaptureId``, DJI's ``CaptureUUID``), else its
+    time to the microsecond and its position; one band is kept per capture, the band of the
+    first capture's first image (by file name), and the rest are said in one sentence.
+    Photos of no band, or of several (an RGB image: "Red, Green, Blue"), pass unchanged."""
+    groups: dict[tuple, list[int]] = {}
+    for i, p in enumerate(photos):
+        if p.band and "," not in p.band:
+            key = ("id", p.capture) if p.capture else ("at", p.time, round(p.lat, 6), round(p.lon, 6))
+            groups.setdefault(key, []).append(i)
+    if not groups or all(len(g) == 1 for g in groups.values()):
+        return list(photos), []
+    order = sorted(groups.values(), key=lambda g: min(photos[i].path for i in g))
+    first = min(order[0], key=lambda i: photos[i].path)
+    band = photos[first].band
+    drop: set[int] = set()
+    for g in order:
+        keep = min(g, key=lambda i: (photos[i].band != band, photos[i].path))
+        drop.update(i for i in g if i != keep)
+    bands = sorted({photos[i].band for g in order for i in g if photos[i].band})
+    note = (
+        f"{sum(len(g) for g in order)} images are {len(order)} multispectral captures of {len(bands)} bands "
+        f"({', '.join(str(b) for b in bands)}): one band a capture is checked, the {band} band"
+    )
+    return [p for i, p in enumerate(photos) if i not in drop], [note]
 
 
 def footprints(
