@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -34,7 +33,8 @@ import shapely
 
 from . import photogrammetry as pg
 from .errors import InputError
-from .photos import Photo, camera_axes, footprints, image_rays, recorded_tangents, screen
+from .heights import Heights, photo_heights
+from .photos import Photo, camera_axes, footprints, image_rays, one_band_per_capture, recorded_tangents, screen
 
 if TYPE_CHECKING:
     from .area import SurveyArea
@@ -74,6 +74,8 @@ class CheckResult:
     #: photos left out before the check, each (file name, why): copies, ones on the ground,
     #: ones whose image sees the horizon (photos.screen)
     dropped: tuple[tuple[str, str], ...] = ()
+    #: which heights were combined, on which datums (:func:`photo_heights`)
+    heights: str = ""
 
     @property
     def usable(self) -> np.ndarray:
@@ -170,25 +172,6 @@ def focal_of(camera, photos) -> float:
     return camera.resolve_focal(focal)
 
 
-def heights_above_home(photos, home_ground_m: float | None) -> np.ndarray:
-    """Each photo's height above the take-off point: DJI's RelativeAltitude, else the EXIF
-    GPS altitude less the take-off point's ground. An InputError names the first photo that
-    has neither."""
-    out = np.empty(len(photos))
-    for i, p in enumerate(photos):
-        if p.rel_alt_m is not None:
-            out[i] = p.rel_alt_m
-        elif p.gps_alt_m is not None and home_ground_m is not None:
-            out[i] = p.gps_alt_m - home_ground_m
-        else:
-            raise InputError(
-                f"{Path(p.path).name}: no height above the take-off point (no DJI RelativeAltitude); give the "
-                "take-off point's ground elevation (--home-alt M, or --home LAT,LON with --dem) to use "
-                "its GPS altitude"
-            )
-    return out
-
-
 def _attitudes(photos, x, y, convergence_deg, long_side: str):
     """The track's grid heading at every photo (the strips are found from it), and each
     camera's grid yaw, pitch and roll: the gimbal's yaw, else the aircraft's (FlightYawDegree:
@@ -206,35 +189,21 @@ def _attitudes(photos, x, y, convergence_deg, long_side: str):
     return track, yaw, pitch, roll
 
 
-def camera_altitudes(photos, home_ground_m: float | None) -> np.ndarray:
-    """Over a DEM, each camera's altitude AMSL: the take-off point's ground plus the height
-    above it where that ground is known, else DJI's AbsoluteAltitude."""
-    if home_ground_m is not None:
-        return home_ground_m + heights_above_home(photos, home_ground_m)
-    absolute = [p.abs_alt_m for p in photos]
-    if any(a is None for a in absolute):
-        raise InputError(
-            "the photos' heights are above the take-off point: give its ground elevation "
-            "(--home LAT,LON on the DEM, or --home-alt M) to place them over the DEM"
-        )
-    return np.array(absolute, dtype=float)
-
-
-def _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m):
+def _project(area, x, y, yaw, pitch, roll, tw, th, dem, heights: Heights):
     """Footprint polygons (UTM), each image centre's depth below the camera to the ground, and
     the cosine of its optical axis off nadir. Over a DEM, the rays from the camera's altitude
-    (:func:`camera_altitudes`) meet the DEM; else the ground is level at the take-off point."""
+    meet the DEM; else the ground is level at the take-off point."""
     k = area.scale_factor
     fwd = np.atleast_2d(camera_axes(yaw, pitch, roll)[0])
     rays = np.concatenate([image_rays(yaw, pitch, roll, tw, th), fwd[:, None, :]], axis=1)  # the border, the centre
     dx, dy = rays[..., 0] / -rays[..., 2] * k, rays[..., 1] / -rays[..., 2] * k  # grid metres per metre of descent
-    if dem is None:
-        t = np.broadcast_to(heights_above_home(photos, home_ground_m)[:, None], dx.shape)
+    if heights.altitude is None:
+        assert heights.above_home is not None
+        t = np.broadcast_to(heights.above_home[:, None], dx.shape)
     else:
         from .terrain import ray_depths
 
-        alt = camera_altitudes(photos, home_ground_m)
-        t = ray_depths(dem, area.utm_epsg, x[:, None], y[:, None], alt[:, None], dx, dy)
+        t = ray_depths(dem, area.utm_epsg, x[:, None], y[:, None], heights.altitude[:, None], dx, dy)
     pts = np.stack([x[:, None] + dx[:, :-1] * t[:, :-1], y[:, None] + dy[:, :-1] * t[:, :-1]], axis=-1)
     return shapely.polygons(pts), t[:, -1], -fwd[:, 2]
 
@@ -256,6 +225,7 @@ def check_photos(
     photos = sorted(photos, key=lambda p: (p.time is None, p.time or 0, p.path))
     if not photos:
         raise InputError("no photos to check")
+    photos, notes = one_band_per_capture(photos)
     cam, f = setup.camera, setup.focal_mm
     tw0, th0 = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
     photos, dropped = screen(photos, tw0, th0)
@@ -265,7 +235,8 @@ def check_photos(
     x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
     track, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     tw, th = recorded_tangents(photos, tw0, th0)  # each image as recorded: a 16:9 one is a crop
-    fps, h, down = _project(area, photos, x, y, yaw, pitch, roll, tw, th, dem, home_ground_m)
+    heights = photo_heights(photos, dem, home_ground_m, x, y, area.utm_epsg)
+    fps, h, down = _project(area, x, y, yaw, pitch, roll, tw, th, dem, heights)
     if planned_height_m is None:
         planned_height_m = float(np.median(h))
     if not planned_height_m > 0:
@@ -314,8 +285,9 @@ def check_photos(
         fwd_views,
         side_views,
         blur_limit,
-        _unchecked(photos, inside, None if dem is not None else h),
+        _unchecked(photos, inside, None if dem is not None else h) + tuple(notes),
         dropped=tuple(dropped),
+        heights=heights.how,
     )
 
 

@@ -135,7 +135,11 @@ def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=N
     ]
     for label, key, value, unit in rows:
         parts.append(f"<tr><th class='l'>{label}</th><td data-key='{key}'>{value}</td><td class='l'>{unit}</td></tr>")
-    parts.append("</table><h2>Gap map</h2>")
+    parts.append("</table>")
+    parts.append(f"<p data-key='heights'>Heights: {html.escape(s.get('heights', ''))}.</p>")
+    if result.warnings:
+        parts.append("<ul>" + "".join(f"<li>{html.escape(w)}</li>" for w in result.warnings) + "</ul>")
+    parts.append("<h2>Gap map</h2>")
     parts.append(f"<img alt='gap map' src='data:image/png;base64,{base64.b64encode(png).decode()}'>")
     parts.append("<h2>Gaps</h2><table><tr><th>#</th><th class='l'>Cause</th><th>Area (m²)</th></tr>")
     for i, (g, cause) in enumerate(result.gaps, 1):

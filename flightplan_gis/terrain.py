@@ -172,6 +172,20 @@ class Dem:
             unit = src.units[0] if src.units else None
             return cls.from_array(data, cls.shifted(full, c0, r0), src.crs.to_wkt(), str(path), unit=unit)
 
+    @property
+    def datum(self) -> tuple[str, str]:
+        """What the elevations are above: ("ellipsoid", name) where the CRS has an ellipsoidal
+        height axis (a 3D CRS such as EPSG:4979), else ("geoid", name): the vertical CRS the
+        DEM declares (``EGM2008 height``), or, declaring none, mean sea level as DEMs give it."""
+        crs = CRS.from_wkt(self.crs_wkt)
+        axes = crs.axis_info if not crs.is_compound else []
+        if any("ellipsoidal height" in a.name.lower() for a in axes):
+            return "ellipsoid", f"the WGS84 ellipsoid ({crs.name})"
+        vertical = [s for s in (crs.sub_crs_list if crs.is_compound else []) if s.is_vertical]
+        if vertical:
+            return "geoid", vertical[0].name
+        return "geoid", "sea level (the DEM declares no vertical datum)"
+
     def sample(self, x_utm, y_utm, utm_epsg: int) -> np.ndarray:
         """Bilinear elevations at UTM points; NaN outside the window or over nodata."""
         t = _to_dem(utm_epsg, self.crs_wkt)

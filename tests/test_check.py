@@ -126,11 +126,16 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
         hill, setup, PlanSettings(height_m=60, dem=dem, terrain="follow", home_lonlat=home, long_side="across")
     )
     st = plan.stations
+    # DJI writes AbsoluteAltitude above the WGS84 ellipsoid: the DEM's heights plus the geoid's
+    # undulation (EGM96; tests/test_geoid.py checks it against the NGA's values and PROJ)
+    from flightplan_gis.geoid import undulation
+
+    ellipsoidal = st.alt_amsl_m + undulation(st.lon, st.lat)
     photos = []
     for i in range(len(st)):
         fields = {
             "RelativeAltitude": f"{st.alt_rel_home_m[i]:+.3f}",
-            "AbsoluteAltitude": f"{st.alt_amsl_m[i]:+.3f}",
+            "AbsoluteAltitude": f"{ellipsoidal[i]:+.3f}",
             "GimbalPitchDegree": "-90.0",
             "GimbalYawDegree": f"{(st.heading_deg[i] + 180) % 360 - 180:.3f}",
         }
@@ -161,10 +166,21 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
     ours = res.footprints[order]
     off = shapely.area(shapely.symmetric_difference(ours, theirs)) / shapely.area(theirs)
     assert off.max() < 0.005, off.max()
-    # without the take-off point's ground, DJI's AbsoluteAltitude places them: the same footprints
+    # without the take-off point's ground, DJI's AbsoluteAltitude less the RelativeAltitude
+    # places the take-off, brought from the ellipsoid to the DEM's heights: the same footprints
     by_abs = check_photos(photos, hill, setup, 60.0, dem=dem)
     assert shapely.equals_exact(by_abs.footprints, res.footprints, tolerance=0.01).all()
     assert by_abs.promised == res.promised
+    assert "above the WGS84 ellipsoid, less EGM96's geoid undulation +25.7 m" in by_abs.heights
+    assert "take-off point's ground, 128.0 m" in res.heights and "above sea level" in res.heights
+    # the control: the same DEM declared above the ellipsoid takes the AbsoluteAltitude as it
+    # is, and the cameras come out the undulation higher above the same ground
+    from pyproj import CRS
+
+    on_ellipsoid = Dem.from_array(dem.data, dem.transform, CRS.from_wkt(dem.crs_wkt).to_3d().to_wkt())
+    assert on_ellipsoid.datum[0] == "ellipsoid"
+    high = check_photos(photos, hill, setup, 60.0, dem=on_ellipsoid)
+    assert abs(np.median(high.height_m - by_abs.height_m) - 25.7) < 0.5
     # the same photos without the DEM: the level ground is said to be an assumption
     level = check_photos(photos, hill, setup, 60.0, home_ground_m=plan.home_ground_m)
     assert any("give the DEM" in w for w in level.warnings) and not any("give the DEM" in w for w in res.warnings)

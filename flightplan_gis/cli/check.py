@@ -52,7 +52,7 @@ def add_command(sub) -> None:
         "--home-alt",
         type=_number("home elevation (m)", -500, 9000),
         metavar="M",
-        help="take-off point's ground elevation AMSL (m), for photos with GPS altitude only or a DEM",
+        help="take-off point's ground elevation (m), in the DEM's heights (above sea level without a DEM)",
     )
     o = c.add_argument_group("output")
     o.add_argument(
@@ -260,6 +260,7 @@ def format_verdict(result, area, skipped, setup, height, per_strip, again=None) 
         f"Survey area   {area.name}: {s['area_m2']:,.0f} m² ({s['area_m2'] / 1e4:.2f} ha), UTM EPSG:{area.utm_epsg}",
         f"Camera        {setup.camera.name}, {setup.focal_mm:g} mm; planned {h:.1f} m above ground ({h_from}), "
         f"GSD {s['planned_gsd_cm']:.2f} cm",
+        f"Heights       {s['heights']}",
         f"Photos        {s['photos']} read, {s['skipped']} skipped, {s['usable']} usable, "
         f"{s['outside_area']} outside the area, {s['strips']} strips flown",
         f"Flagged       {s['too_high']} too high ({rule['too_high']}), {s['tilted']} tilted ({rule['tilted']}), "

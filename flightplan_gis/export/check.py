@@ -48,6 +48,7 @@ def summary(result, area, skipped=()) -> dict:
         "gsd_cm_max": round(100.0 * float(np.max(r.gsd_m)), 3),
         "blur_px_max": round(float(np.max(r.blur_px)), 3),
         "height_m_median": round(float(np.median(r.height_m)), 2),
+        "heights": r.heights,
     }
 
 

@@ -238,6 +238,7 @@ class CheckPhotosAlgorithm(_Base):
         if not given:
             feedback.pushInfo(f"Planned height taken as the photos' median: {height:.1f} m above ground")
         feedback.setProgress(70)
+        feedback.pushInfo(f"Heights: {result.heights}")
         for w in result.warnings:
             feedback.pushWarning(w)
         s = summary(result, area, skipped)
