@@ -17,7 +17,7 @@ as the items of an ``rdf:Seq``:
   zero: straight down, as orthority reads them with no offset where DJI's gimbal pitch
   needs +90), converted by :func:`from_body_attitude`; else nadir;
 - the band and capture of a multispectral rig (``Camera:BandName``, ``MicaSense:CaptureId``,
-  DJI's ``CaptureUUID``), for :func:`one_band_per_capture`;
+  DJI's and the Sequoia's ``CaptureUUID``), for :func:`one_band_per_capture`;
 - time (``DateTimeOriginal`` with ``SubSecTimeOriginal``), exposure time, focal length,
   make and model, and the image's size as recorded.
 
@@ -240,7 +240,7 @@ def read_photo(path) -> Photo:
         time = time.replace(microsecond=int(subsec[:6].ljust(6, "0")))
     yaw, pitch, roll, source = _attitude(x)
     abs_alt = _float(x, "AbsoluteAltitude")
-    capture = x.get("MicaSense:CaptureId") or x.get("CaptureUUID")
+    capture = x.get("MicaSense:CaptureId") or x.get("CaptureUUID") or x.get("Camera:CaptureUUID")
     return Photo(
         path=str(path),
         lon=lon,
@@ -394,7 +394,7 @@ def screen(photos, tan_width: float, tan_height: float) -> tuple[list[Photo], li
 def one_band_per_capture(photos) -> tuple[list[Photo], list[str]]:
     """A multispectral rig writes one image per band of each capture (MicaSense five TIFFs,
     Parrot's Sequoia four): counted apart, one capture would be several photos. The bands of
-    a capture share its capture id (``MicaSense:CaptureId``, DJI's ``CaptureUUID``), else its
+    a capture share its capture id (``MicaSense:CaptureId``, DJI's and the Sequoia's ``CaptureUUID``), else its
     time to the microsecond and its position; one band is kept per capture, the band of the
     first capture's first image (by file name), and the rest are said in one sentence.
     Photos of no band, or of several (an RGB image: "Red, Green, Blue"), pass unchanged."""

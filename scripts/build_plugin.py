@@ -33,7 +33,8 @@ def files():
     yield ROOT / "README.md", Path("flightplan_qgis") / "README.md"  # the algorithms' help links to it
     lib = ROOT / "flightplan_gis"
     for p in sorted(lib.rglob("*")):
-        if p.is_file() and "__pycache__" not in p.parts and p.suffix in (".py", ".toml"):
+        # the whole package, its data too (the camera database, the EGM96 grid), as the wheel has it
+        if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc":
             yield p, Path("flightplan_qgis") / "lib" / "flightplan_gis" / p.relative_to(lib)
 
 

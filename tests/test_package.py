@@ -143,3 +143,21 @@ def test_an_extra_left_out_is_named_in_one_line(installed, tmp_path):
     assert "flightplan_gis[report]" in r.stderr and "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "rep").exists()
+
+
+def test_the_installed_package_carries_its_geoid(installed, tmp_path):
+    """The EGM96 grid is package data: the installed wheel gives NGA's test value at
+    0.4667 S, 0.0023 E (17.329 m) from any folder."""
+    r = subprocess.run(
+        [
+            str(installed / "python"),
+            "-c",
+            "from flightplan_gis.geoid import undulation; print(undulation(0.0023, -0.466744))",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env={**os.environ, "PYTHONPATH": ""},
+    )
+    assert r.returncode == 0, r.stderr
+    assert abs(float(r.stdout) - 17.329) < 0.06

@@ -28,6 +28,14 @@ def test_plugin_zip_passes_the_repository_checks(tmp_path):
             assert ".." not in n and not n.startswith("/") and not n.endswith(".pyc")
             assert not {"__MACOSX", ".git", "__pycache__"} & set(n.split("/"))
         assert {"flightplan_qgis/__init__.py", "flightplan_qgis/metadata.txt", "flightplan_qgis/LICENSE"} <= set(names)
+        # the library whole, its data too (the camera database, the EGM96 grid)
+        lib = ROOT / "flightplan_gis"
+        carried = {
+            "flightplan_qgis/lib/flightplan_gis/" + f.relative_to(lib).as_posix()
+            for f in lib.rglob("*")
+            if f.is_file() and "__pycache__" not in f.parts
+        }
+        assert carried <= set(names), sorted(carried - set(names))
         meta = configparser.ConfigParser()
         meta.optionxform = str
         meta.read_string(z.read("flightplan_qgis/metadata.txt").decode("utf-8"))

@@ -819,3 +819,62 @@ def test_every_algorithm_runs_on_its_dialogs_defaults(qgis, tmp_path):
         "flightplan:plan_survey",
         "flightplan:survey_report",
     ]
+
+
+def test_check_photos_on_a_real_tiff_over_a_dem_says_its_heights(qgis, tmp_path):
+    """A real DJI XT2 TIFF (tests/data/real_photos) over a DEM, no take-off point: inside
+    QGIS the plugin's library places it from its ellipsoidal AbsoluteAltitude with the EGM96
+    grid it carries in its ZIP, 34.7 m (its RelativeAltitude) above a DEM whose ground is
+    that take-off, and the log says which heights were used."""
+    import processing
+    from osgeo import gdal, osr
+    from qgis.core import QgsProcessingFeedback
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.geoid import undulation
+    from tests.test_real_photos import EXIFTOOL, area_around, unpack
+
+    want = EXIFTOOL["dji_zenmuse_xt2_002.tiff"]
+    folder = tmp_path / "photos"
+    folder.mkdir()
+    unpack("dji_zenmuse_xt2_002.tiff", folder)
+    area = area_around(-2.82502444444444, 39.9169997222222)
+    assert isinstance(area, SurveyArea)  # the library the plugin carries (the fixture checks where from)
+    ground = want["abs"] - want["rel"] - float(undulation(-2.82502444444444, 39.9169997222222))
+    minx, miny, maxx, maxy = area.utm.buffer(400).bounds
+    ds = gdal.GetDriverByName("GTiff").Create(str(tmp_path / "dem.tif"), 40, 40, 1, gdal.GDT_Float32)
+    ds.SetGeoTransform((minx, (maxx - minx) / 40, 0, maxy, 0, -(maxy - miny) / 40))
+    srs = osr.SpatialReference()
+    srs.ImportFromEPSG(area.utm_epsg)
+    ds.SetProjection(srs.ExportToWkt())
+    ds.GetRasterBand(1).WriteArray(np.full((40, 40), ground))
+    ds = None
+    layer = write_layer([("site", area.wgs84)], tmp_path / "area.gpkg")
+
+    class Log(QgsProcessingFeedback):
+        def __init__(self):
+            super().__init__()
+            self.infos = []
+
+        def pushInfo(self, text):  # noqa: N802
+            self.infos.append(text)
+
+    log = Log()
+    res = processing.run(
+        "flightplan:check_photos",
+        {
+            "PHOTOS_DIR": str(folder),
+            "INPUT": str(layer),
+            "CAMERA_NAME": "DJI Zenmuse XT 640",
+            "FOCAL_MM": 13,
+            "DEM": str(tmp_path / "dem.tif"),
+            "OUTPUT_FOOTPRINTS": str(tmp_path / "fp.gpkg"),
+            "OUTPUT_GAPS": str(tmp_path / "gaps.gpkg"),
+        },
+        feedback=log,
+    )
+    assert res["PHOTOS"] == 1
+    fp, n = read_layer(res["OUTPUT_FOOTPRINTS"])
+    assert n == 1 and abs(float(fp["height_m"][0]) - want["rel"]) < 0.05
+    said = [t for t in log.infos if t.startswith("Heights: ")]
+    assert said and "above the WGS84 ellipsoid, less EGM96's geoid undulation" in said[0]
