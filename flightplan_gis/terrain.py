@@ -279,21 +279,64 @@ def _to_dem(utm_epsg: int, crs_wkt: str) -> Transformer:
     return Transformer.from_crs(utm_epsg, CRS.from_wkt(crs_wkt), always_xy=True)
 
 
-def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 26) -> np.ndarray:
+#: the march of :func:`ray_depths` takes at most this many steps a ray
+MAX_MARCH_STEPS = 256
+
+
+def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22) -> np.ndarray:
     """How far below cameras at (xc, yc, ac) (UTM east, north, AMSL altitude; shape (n, 1)) rays that move (dx, dy)
-    per metre of descent (shape (n, m)) meet the DEM's ground: the depth t where the
-    altitude less t equals the ground at (xc + dx t, yc + dy t), by bisection; off the DEM
-    the ground is taken as the one below the camera."""
-    nadir = np.nan_to_num(dem.sample(xc.ravel(), yc.ravel(), utm_epsg), nan=float(np.nanmin(dem.data)))[:, None]
-    lo = np.zeros_like(dx)
-    hi = np.broadcast_to(ac - float(np.nanmin(dem.data)) + 1.0, dx.shape).copy()
+    per metre of descent (shape (n, m)) first meet the DEM's ground: the least depth t where
+    the altitude less t reaches the ground at (xc + dx t, yc + dy t). Each ray is marched
+    from the depth of the highest ground to that of the lowest in steps of at most one DEM
+    cell along the ground (at most :data:`MAX_MARCH_STEPS`), and the step where it first
+    goes under is bisected: bisection alone between the two depths finds some crossing, and
+    past a cliff's edge a later one. Off the DEM the ground is taken as the one below the
+    camera."""
+    xc, yc, ac = (np.asarray(v, dtype=float) for v in (xc, yc, ac))
+    dx, dy = np.asarray(dx, dtype=float), np.asarray(dy, dtype=float)
+    shape = np.broadcast_shapes(dx.shape, dy.shape, xc.shape, ac.shape)
+    zmin, zmax = float(np.nanmin(dem.data)), float(np.nanmax(dem.data))
+    nadir = np.nan_to_num(dem.sample(xc.ravel(), yc.ravel(), utm_epsg), nan=zmin).reshape(xc.shape)
+
+    # every ray's camera, nadir ground and direction, flattened
+    rx, ry, ra, rn, rdx, rdy = (np.broadcast_to(v, shape).reshape(-1) for v in (xc, yc, ac, nadir, dx, dy))
+
+    def under(t, idx=None):
+        """Whether each ray (or the rays ``idx``, flattened) is at or under the ground at depth t."""
+        sel = slice(None) if idx is None else idx
+        gz = dem.sample(rx[sel] + rdx[sel] * t, ry[sel] + rdy[sel] * t, utm_epsg)
+        return ra[sel] - t <= np.where(np.isnan(gz), rn[sel], gz)
+
+    a = np.broadcast_to(ac, shape)
+    t0 = np.maximum(a - zmax, 0.0)  # above the highest ground the ray meets nothing
+    t1 = np.maximum(a - zmin + 1.0, t0)
+    slope = np.broadcast_to(np.hypot(dx, dy), shape)
+    step = np.maximum(dem.resolution_m / np.maximum(slope, 1e-9), (t1 - t0) / MAX_MARCH_STEPS)
+    step = np.minimum(np.maximum(step, 1e-6), np.maximum(t1 - t0, 1e-6))
+    lo, hi = t0.reshape(-1).copy(), t1.reshape(-1).copy()
+    stp = step.reshape(-1)
+    start = under(t0.reshape(-1))
+    hi[start] = lo[start]  # at or under the ground already where the march begins
+    active = np.flatnonzero(~start)
+    k = 1
+    while active.size:
+        t = np.minimum(t0.reshape(-1)[active] + k * stp[active], t1.reshape(-1)[active])
+        hit = under(t, active)
+        done = active[hit]
+        hi[done], lo[done] = t[hit], np.maximum(t[hit] - stp[done], t0.reshape(-1)[done])
+        left = ~hit & (t < t1.reshape(-1)[active])
+        lo[active[left]] = t[left]
+        active = active[left]
+        k += 1
+    todo = np.flatnonzero(hi > lo)
     for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        gz = dem.sample((xc + dx * mid).ravel(), (yc + dy * mid).ravel(), utm_epsg).reshape(mid.shape)
-        above = ac - mid > np.where(np.isnan(gz), nadir, gz)
-        lo = np.where(above, mid, lo)
-        hi = np.where(above, hi, mid)
-    return 0.5 * (lo + hi)
+        if not todo.size:
+            break
+        mid = 0.5 * (lo[todo] + hi[todo])
+        down = under(mid, todo)
+        hi[todo[down]] = mid[down]
+        lo[todo[~down]] = mid[~down]
+    return (0.5 * (lo + hi)).reshape(shape)
 
 
 def ray_footprints(

@@ -351,3 +351,31 @@ def test_geopackage_lines_carry_every_waypoint_in_the_stations_frame(hill_plans,
     assert "above mean sea level" in lines["z_reference"].iloc[0]
     nf = pyogrio.read_dataframe(tmp_path / "hill_site.gpkg", layer="no_fly")
     assert len(nf) == 0  # the layer is always there
+
+
+def test_a_ray_stops_at_the_first_ground_it_meets():
+    """A wall 2 m thick and 80 m high stands on level ground: a ray from 150 m that reaches
+    the wall at 100 m of descent stops there (the march finds the first crossing), where a
+    bisection between the highest and the lowest ground's depths, run here as the control,
+    passes through the wall to the ground beyond it at 150 m."""
+    from pyproj import CRS
+
+    from flightplan_gis.terrain import ray_depths
+
+    z = np.zeros((20, 400))
+    z[:, 100:102] = 80.0  # the wall, columns 100 and 101 of a 1 m grid (x from 0 to 400)
+    dem = Dem.from_array(z, (1.0, 0, 0.0, 0, -1.0, 20.0), CRS.from_epsg(EPSG).to_wkt())
+    xc, yc, ac = np.array([[0.5]]), np.array([[10.0]]), np.array([[150.0]])
+    dx, dy = np.array([[1.0, 0.0, 0.5]]), np.array([[0.0, 0.0, 0.0]])
+    t = ray_depths(dem, EPSG, xc, yc, ac, dx, dy)
+    # the wall's face at x = 100 (1 m cells: the ground steps up between the cell centres 99.5
+    # and 100.5, bilinear), nadir level ground, and a ray that lands before the wall
+    assert t[0, 0] == pytest.approx(99.5, abs=1.0)
+    assert t[0, 1] == pytest.approx(150.0, abs=1e-3)
+    assert t[0, 2] == pytest.approx(150.0, abs=1e-3) and 0.5 + 0.5 * 150 < 99.5
+    lo, hi = 150.0 - 80.0, 151.0
+    for _ in range(40):  # the control: bisection alone
+        mid = 0.5 * (lo + hi)
+        ground = dem.sample(np.array([0.5 + mid]), np.array([10.0]), EPSG)[0]
+        lo, hi = (mid, hi) if 150.0 - mid > ground else (lo, mid)
+    assert lo == pytest.approx(149.5, abs=1.0)
