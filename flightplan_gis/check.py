@@ -372,7 +372,7 @@ def _promise(area_utm, fps, nominal, strip, flags, views, cell_m, pass_no=None, 
     promised = 1.0 - float(fails.sum()) / max(1, int(inside.sum()))
     if not fails.any():
         return promised, ()
-    from .plan import cells_to_polygons
+    from .raster import cells_to_polygons
 
     geom = cells_to_polygons(fails, minx, miny, cell_m).intersection(area_utm)
     flagged = np.flatnonzero(~usable)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -16,259 +16,23 @@ from . import photogrammetry as pg
 from . import terrain as terrain_mod
 from .area import SurveyArea
 from .errors import InputError
-from .results import Coverage, PlanSummary
+from .model import (
+    DEFAULT_TURN_S,
+    MAX_STATIONS,
+    Flight,
+    FlightPlan,
+    FlightSegment,
+    PlanSettings,
+    Stations,
+    footprint_corners,
+)
+from .raster import cells_to_polygons
+from .results import Coverage, percent
 from .setup import (
-    HEIGHT_RANGE_M,
+    SPEED_RANGE_MS,
     Figures,
     ImagingSetup,
-    check_fraction,
-    check_positive,
-    check_range,
 )
-from .terrain import Dem
-
-#: Height above ground that triggers a warning (m): the common regulatory limit.
-DEFAULT_HEIGHT_WARNING_M = 120.0
-#: Time lost in each turn (s) unless the user says otherwise.
-DEFAULT_TURN_S = 6.0
-#: Survey speeds a real aircraft holds (m/s): below the lower one no mission format carries it.
-SPEED_RANGE_MS = (0.5, 40.0)
-#: The most camera stations a plan may have; a larger one is refused before it is laid out.
-MAX_STATIONS = 5_000_000
-
-
-@dataclass(frozen=True)
-class PlanSettings:
-    """The survey's wishes. Exactly one of ``height_m`` and ``gsd_m``."""
-
-    height_m: float | None = None
-    gsd_m: float | None = None
-    azimuth_deg: float | None = None  # strips' direction from true north; None: the best one
-    crosshatch: bool = False
-    max_speed_ms: float = 15.0  # the aircraft's limit
-    turn_s: float = DEFAULT_TURN_S  # time lost in each turn (decelerate, turn, accelerate)
-    turnaround_m: float = 0.0  # straight run before and after every photo segment
-    home_lonlat: tuple[float, float] | None = None
-    endurance_min: float | None = None
-    reserve: float = 0.20  # share of the endurance kept in reserve
-    no_fly: BaseGeometry | None = None  # UTM, in the area's zone
-    height_warning_m: float = DEFAULT_HEIGHT_WARNING_M
-    dem: Dem | None = field(default=None, compare=False, repr=False)
-    terrain: str = "strip"  # with a DEM: "strip" (one altitude a strip) or "follow"
-    terrain_tolerance_m: float = 5.0
-    max_climb_ms: float = 3.0
-    long_side: str | None = None  # "along", "across", "auto" (the faster); None: the imaging setup's
-
-    def __post_init__(self):
-        if (self.height_m is None) == (self.gsd_m is None):
-            raise InputError("give exactly one of --height M and --gsd CM")
-        if self.height_m is not None:
-            check_range("flying height", self.height_m, "m", *HEIGHT_RANGE_M, "--height")
-        if self.gsd_m is not None:
-            check_positive("ground pixel size", self.gsd_m, "metres")
-        if self.azimuth_deg is not None and not (
-            isinstance(self.azimuth_deg, (int, float)) and math.isfinite(self.azimuth_deg)
-        ):
-            raise InputError(f"azimuth must be a number of degrees, got {self.azimuth_deg!r}")
-        check_range("maximum speed", self.max_speed_ms, "m/s", *SPEED_RANGE_MS, "--max-speed")
-        check_range("turn time", self.turn_s, "s", 0.0, 600.0, "--turn-time")
-        if not (math.isfinite(self.turnaround_m) and 0 <= self.turnaround_m <= 1000):
-            raise InputError(f"turnaround distance must be 0 to 1000 m, got {self.turnaround_m!r}")
-        if self.endurance_min is not None:
-            check_range("endurance", self.endurance_min, "min", 1.0, 600.0, "--endurance-min")
-        check_fraction("reserve", self.reserve, 0.0, 0.9)
-        if self.terrain not in ("strip", "follow"):
-            raise InputError(f"terrain mode must be strip or follow, got {self.terrain!r}")
-        check_range("terrain tolerance", self.terrain_tolerance_m, "m", 0.1, 500.0, "--terrain-tolerance")
-        check_range("maximum climb rate", self.max_climb_ms, "m/s", 0.1, 30.0, "--max-climb")
-        check_range("height warning", self.height_warning_m, "m", 1.0, 10_000.0, "--height-warning")
-        if self.long_side not in (None, "auto") + pg.LONG_SIDES:
-            raise InputError(f"long side must be along, across or auto, got {self.long_side!r}")
-
-
-@dataclass(frozen=True)
-class Stations:
-    """Every camera station, in flight order (numpy arrays of one length)."""
-
-    seq: np.ndarray  # 1..n
-    strip: np.ndarray  # strip number across the area (second pass continues the count)
-    segment: np.ndarray  # index into FlightPlan.segments
-    flight: np.ndarray  # 1..flights
-    x: np.ndarray  # UTM easting (m)
-    y: np.ndarray  # UTM northing (m)
-    lon: np.ndarray
-    lat: np.ndarray
-    height_agl_m: np.ndarray
-    alt_rel_home_m: np.ndarray  # above the take-off point
-    ground_m: np.ndarray | None  # ground elevation (DEM's vertical datum); None without a DEM
-    alt_amsl_m: np.ndarray | None  # the station's altitude in the DEM's datum; None without a DEM
-    heading_deg: np.ndarray  # direction of flight, clockwise from true north
-    grid_heading_deg: np.ndarray  # the same from UTM grid north (footprints are drawn with it)
-    pass_no: np.ndarray | None = None  # 1, or 2 for the crosshatch pass
-
-    def __len__(self) -> int:
-        return len(self.seq)
-
-
-@dataclass(frozen=True)
-class FlightSegment:
-    """A photo segment as flown: from its first station to its last (UTM)."""
-
-    flight: int
-    strip: int
-    first: int  # index of the first station in Stations
-    last: int  # index of the last station (inclusive)
-    start: tuple[float, float]
-    end: tuple[float, float]
-    heading_deg: float
-    trigger_distance_m: float
-    profile: tuple = ()  # waypoints along the segment: ((x, y, alt_rel_home_m), ...), start to end
-    lead_in: tuple[float, float] | None = None  # where the straight run-in starts (turnaround)
-    lead_out: tuple[float, float] | None = None  # where the run-out ends
-    line: int = 0  # the flight line it lies on, counted in flight order (runs of one line: no turn)
-
-
-@dataclass(frozen=True)
-class Flight:
-    number: int
-    first: int  # station index
-    last: int
-    path: tuple[tuple[float, float], ...]  # UTM: home, transits, photo lines, home
-    length_m: float
-    time_s: float
-
-
-def footprint_corners(x, y, grid_heading_deg, half_along, half_across) -> np.ndarray:
-    """(n, 4, 2) corners of rectangles centred on (x, y), turned to the grid headings, with
-    the given half sizes along and across the track (arrays or scalars)."""
-    hu, hv = np.asarray(half_along, dtype=float)[..., None], np.asarray(half_across, dtype=float)[..., None]
-    a = np.radians(np.asarray(grid_heading_deg, dtype=float))[:, None]
-    s, c = np.sin(a), np.cos(a)
-    # along unit (s, c), across unit (-c, s)
-    du = np.array([1, 1, -1, -1], dtype=float)[None, :] * hu
-    dv = np.array([1, -1, -1, 1], dtype=float)[None, :] * hv
-    px = np.asarray(x, dtype=float)[:, None] + du * s - dv * c
-    py = np.asarray(y, dtype=float)[:, None] + du * c + dv * s
-    return np.stack([px, py], axis=-1)
-
-
-@dataclass(frozen=True)
-class FlightPlan:
-    area: SurveyArea
-    setup: ImagingSetup
-    settings: PlanSettings
-    geometry: Figures  # the layout's figures: base, spacing, footprint (0-d arrays)
-    target: Figures  # the figures at the flying height: GSD, accuracies
-    height_m: float
-    azimuth_deg: float  # strips' direction, clockwise from true north, 0..180
-    grid_azimuth_deg: float  # the same from UTM grid north
-    strips: int
-    stations: Stations
-    segments: tuple[FlightSegment, ...]
-    flights: tuple[Flight, ...]
-    home_xy: tuple[float, float]
-    speed_ms: float
-    path_length_m: float
-    flight_time_s: float
-    images_thesis: int
-    coverage: Coverage
-    home_ground_m: float | None = None
-    warnings: tuple[str, ...] = field(default_factory=tuple)
-    images_lower_bound: int = 0  # the fewest images that keep the promise on these strips
-    promise_gaps: BaseGeometry | None = field(default=None, compare=False, repr=False)  # UTM; None: no gap
-
-    @property
-    def images(self) -> int:
-        return len(self.stations)
-
-    @property
-    def gsd_m(self) -> float:
-        return float(self.target.gsd_m)
-
-    def station_gsd_m(self) -> np.ndarray:
-        """Ground pixel size under every station, from its height above ground."""
-        cam = self.setup.camera
-        return pg.gsd_m(self.stations.height_agl_m, cam.sensor_width_mm, cam.image_width_px, self.setup.focal_mm)
-
-    def footprint_half_sizes(self):
-        """Half the footprint along and across the strip at every station (m), from its height."""
-        cam = self.setup.camera
-        along, across = pg.footprint_m(
-            self.stations.height_agl_m,
-            cam.sensor_width_mm,
-            cam.sensor_height_mm,
-            self.setup.focal_mm,
-            self.setup.long_side,
-        )
-        return 0.5 * along, 0.5 * across
-
-    @property
-    def home_lonlat(self) -> tuple[float, float]:
-        lon, lat = self.area.lonlat([self.home_xy[0]], [self.home_xy[1]])
-        return float(lon[0]), float(lat[0])
-
-    def footprint_corners(self) -> np.ndarray:
-        """(n, 4, 2) UTM corners of every station's nadir footprint on flat ground (ground
-        metres turned into grid metres by the scale factor)."""
-        hu, hv = self.footprint_half_sizes()
-        k = self.area.scale_factor
-        hu, hv = hu * k, hv * k
-        return footprint_corners(self.stations.x, self.stations.y, self.stations.grid_heading_deg, hu, hv)
-
-    def footprints(self) -> np.ndarray:
-        """Footprint polygons (UTM), one per station, in station order (shapely array)."""
-        return shapely.polygons(self.footprint_corners())
-
-    def summary(self) -> PlanSummary:
-        g = self.geometry
-        t = self.target
-        gsd = self.station_gsd_m()
-        within = float(np.mean(np.abs(gsd / float(t.gsd_m) - 1.0) <= 0.10)) if len(gsd) else 0.0
-        return PlanSummary(
-            area_name=self.area.name,
-            utm_epsg=self.area.utm_epsg,
-            area_m2=round(self.area.area_m2, 1),
-            camera=self.setup.camera.name,
-            focal_mm=self.setup.focal_mm,
-            long_side=self.setup.long_side,
-            long_side_auto=self.settings.long_side == "auto",
-            forward_overlap_pct=self.setup.forward * 100,
-            side_overlap_pct=self.setup.side * 100,
-            epoch_s=self.setup.epoch_s,
-            height_m=self.height_m,
-            azimuth_deg=round(self.azimuth_deg, 3),
-            grid_azimuth_deg=round(self.grid_azimuth_deg, 3),
-            crosshatch=self.settings.crosshatch,
-            strips=self.strips,
-            images=self.images,
-            images_thesis=self.images_thesis,
-            images_lower_bound=self.images_lower_bound,
-            base_m=float(g.base_m),
-            line_spacing_m=float(g.line_spacing_m),
-            footprint_along_m=float(g.footprint_along_m),
-            footprint_across_m=float(g.footprint_across_m),
-            path_length_m=round(self.path_length_m, 1),
-            flight_time_min=round(self.flight_time_s / 60.0, 2),
-            flights=len(self.flights),
-            gsd_cm=float(t.gsd_m) * 100,
-            gsd_cm_min=float(gsd.min()) * 100,
-            gsd_cm_max=float(gsd.max()) * 100,
-            gsd_within_10pct=round(within, 4),
-            sigma_xy_mm=float(t.sigma_xy_m) * 1000,
-            sigma_z_mm=float(t.sigma_z_m) * 1000,
-            sigma_z_all_rays_mm=float(t.sigma_z_all_rays_m) * 1000,
-            max_speed_ms=float(g.max_speed_ms),
-            speed_ms=self.speed_ms,
-            shutter_s=float(pg.shutter_s(gsd.min(), self.speed_ms, self.setup.blur_px)),
-            shutter_at_max_speed_s=float(g.shutter_s),
-            terrain=self.settings.terrain if self.settings.dem is not None else None,
-            home_ground_m=self.home_ground_m,
-            home_lonlat=self.home_lonlat,
-            coverage=self.coverage,
-            warnings=tuple(self.warnings),
-            notes=tuple(self.area.notes),
-        )
-
 
 # --- the planner ------------------------------------------------------------------------------
 
@@ -650,164 +414,24 @@ AZIMUTH_RETRIES = 3
 
 def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
     height, g, target, speed, warnings = _figures(setup, settings)
-    plan = _plan_with(area, setup, settings, height, g, target, speed, warnings)
+    plan = plan_with(area, setup, settings, height, g, target, speed, warnings)
     if settings.dem is None:
         return plan
-    return _fit_to_the_ground(area, setup, settings, height, g, target, warnings, plan)
+    from .ground_fit import fit_to_the_ground
+
+    def replan(fixed: PlanSettings, g: Figures, speed: float, reach: tuple[float, float] = (1.0, 1.0)) -> FlightPlan:
+        return plan_with(area, setup, fixed, height, g, target, speed, warnings, reach)
+
+    return fit_to_the_ground(setup, settings, g, plan, replan)
 
 
-#: Over a DEM, base and spacing shrink until every pair of neighbouring photos overlaps by the
-#: target on the real ground (footprints cast onto the DEM), within this share.
-GROUND_SLACK = 0.002
-GROUND_FITS = 6
-
-
-def _fit_to_the_ground(area, setup, settings, height, g, target, warnings, plan) -> FlightPlan:
-    """Narrow the base and the strip spacing by the worst pair's shortfall (an overlap o of a
-    base B means a footprint of B / (1 - o) there: the base that gives p is B (1 - p) / (1 - o)),
-    re-plan (on the first plan's azimuth), and repeat until the overlap holds on the ground."""
-    kf = ks = 1.0
-    chosen = settings
-    if settings.azimuth_deg is None:  # the search is not repeated: the narrowing barely moves it
-        settings = replace(settings, azimuth_deg=plan.azimuth_deg)
-    for _ in range(GROUND_FITS):
-        hooks.checkpoint("overlap on the ground")
-        fwd, side = ground_overlaps(plan)
-        lo_f = float(fwd.min()) if fwd.size else 1.0
-        lo_s = float(side.min()) if side.size else 1.0
-        short_f, short_s = lo_f < setup.forward - GROUND_SLACK, lo_s < setup.side - GROUND_SLACK
-        plan = replace(plan, settings=chosen, coverage=_on_the_ground(plan.coverage, lo_f, lo_s, kf, ks))
-        if not (short_f or short_s):
-            return _searched_again(area, setup, chosen, height, g, target, warnings, plan, kf, ks)
-        kf *= (1 - setup.forward) / (1 - lo_f) * (1 - GROUND_SLACK) if short_f else 1.0
-        ks *= (1 - setup.side) / (1 - lo_s) * (1 - GROUND_SLACK) if short_s else 1.0
-        g2 = _narrowed(setup, g, kf, ks)
-        speed = min(float(g2.max_speed_ms), settings.max_speed_ms)
-        if speed < SPEED_RANGE_MS[0]:
-            break
-        plan = _plan_with(area, setup, settings, height, g2, target, speed, warnings)
-    fwd, side = ground_overlaps(plan)
-    lo_f, lo_s = float(fwd.min()) if fwd.size else 1.0, float(side.min()) if side.size else 1.0
-    return replace(
-        plan,
-        settings=chosen,
-        coverage=_on_the_ground(plan.coverage, lo_f, lo_s, kf, ks),
-        warnings=plan.warnings
-        + (
-            f"over this terrain the photos overlap by at least {lo_f * 100:.1f} % forward and "
-            f"{lo_s * 100:.1f} % side on the real ground, short of the target; fly higher",
-        ),
-    )
-
-
-def _searched_again(area, setup, settings, height, g, target, warnings, plan, kf, ks) -> FlightPlan:
-    """With the narrowed base and spacing, the azimuth search once more: its plan replaces
-    the fitted one when it is faster and keeps the overlap on the ground too."""
-    if settings.azimuth_deg is not None or (kf, ks) == (1.0, 1.0):
-        return plan
-    g2 = _narrowed(setup, g, kf, ks)
-    other = _plan_with(
-        area, setup, settings, height, g2, target, min(float(g2.max_speed_ms), settings.max_speed_ms), warnings
-    )
-    if other.flight_time_s >= plan.flight_time_s or other.coverage.promised < plan.coverage.promised:
-        return plan
-    fwd, side = ground_overlaps(other)
-    lo_f, lo_s = float(fwd.min()) if fwd.size else 1.0, float(side.min()) if side.size else 1.0
-    if lo_f < setup.forward - GROUND_SLACK or lo_s < setup.side - GROUND_SLACK:
-        return plan
-    return replace(other, coverage=_on_the_ground(other.coverage, lo_f, lo_s, kf, ks))
-
-
-def _on_the_ground(cov: Coverage, lo_f: float, lo_s: float, kf: float, ks: float) -> Coverage:
-    return replace(
-        cov,
-        ground_forward_min=round(lo_f, 4),
-        ground_side_min=round(lo_s, 4),
-        ground_narrowed=(round(kf, 4), round(ks, 4)),
-    )
-
-
-def _narrowed(setup: ImagingSetup, g: Figures, kf: float, ks: float) -> Figures:
-    """The layout's figures with the base and the strip spacing scaled (and the speed the
-    shorter base allows)."""
-    base = g.base_m * kf
-    vmax = pg.max_speed_ms(base, setup.epoch_s)
-    return replace(
-        g,
-        base_m=base,
-        line_spacing_m=g.line_spacing_m * ks,
-        max_speed_ms=vmax,
-        shutter_s=pg.shutter_s(g.gsd_m, vmax, setup.blur_px),
-        sigma_z_m=pg.sigma_z_m(g.height_m, base, g.sigma_xy_m),
-        sigma_z_all_rays_m=pg.sigma_z_all_rays_m(g.height_m, base, g.sigma_xy_m, setup.rays_along),
-    )
-
-
-def ground_overlaps(plan: FlightPlan) -> tuple[np.ndarray, np.ndarray]:
-    """Over a DEM, the overlap on the real ground of each photo with the next of its run
-    (forward) and with the nearest photo of the neighbouring strip (side): their footprints
-    cast onto the DEM, the shared area over each one's area, the smaller."""
-    st, cam, s = plan.stations, plan.setup.camera, plan.setup
-    assert plan.settings.dem is not None  # the ground overlaps are measured over a DEM only
-    along, across = (
-        (cam.sensor_width_mm, cam.sensor_height_mm)
-        if s.long_side == "along"
-        else (cam.sensor_height_mm, cam.sensor_width_mm)
-    )
-    fps = terrain_mod.ray_footprints(
-        plan.settings.dem,
-        plan.area.utm_epsg,
-        st.x,
-        st.y,
-        st.alt_amsl_m,
-        st.grid_heading_deg,
-        along / 2 / s.focal_mm,
-        across / 2 / s.focal_mm,
-    )
-    same = st.segment[1:] == st.segment[:-1]
-    fwd = _shared(fps[:-1][same], fps[1:][same])
-    k = plan.area.scale_factor  # grid metres
-    a, b = _side_neighbours(st, float(plan.geometry.line_spacing_m) * k, float(plan.geometry.base_m) * k)
-    return fwd, _shared(fps[a], fps[b])
-
-
-def _shared(fa, fb) -> np.ndarray:
-    if len(fa) == 0:
-        return np.array([])
-    inter = shapely.area(shapely.intersection(fa, fb))
-    return np.minimum(inter / shapely.area(fa), inter / shapely.area(fb))
-
-
-def _side_neighbours(st: Stations, spacing: float, base: float) -> tuple[np.ndarray, np.ndarray]:
-    """Each station and the station of the next strip (same pass) beside it: the nearest along
-    the strip, within half a base (a pass's stations share one lattice) and a strip and a half
-    across; a strip's end with no neighbour beside it has no side pair."""
-    pass_no = st.pass_no if st.pass_no is not None else np.ones(len(st.x), dtype=int)
-    out_a, out_b = [], []
-    for p in np.unique(pass_no):
-        inp = pass_no == p
-        h = math.radians(float(st.grid_heading_deg[np.flatnonzero(inp)[0]]))
-        u = st.x * math.sin(h) + st.y * math.cos(h)  # along the strips
-        for k in np.unique(st.strip[inp]):
-            a = np.flatnonzero(inp & (st.strip == k))
-            b = np.flatnonzero(inp & (st.strip == k + 1))
-            if len(b) == 0:
-                continue
-            b = b[np.argsort(u[b])]
-            j = np.clip(np.searchsorted(u[b], u[a]), 1, len(b) - 1) if len(b) > 1 else np.zeros(len(a), dtype=int)
-            cand = np.stack([b[np.maximum(j - 1, 0)], b[j]], axis=1)
-            d = np.hypot(st.x[cand] - st.x[a, None], st.y[cand] - st.y[a, None])
-            near, dist = cand[np.arange(len(a)), d.argmin(axis=1)], d.min(axis=1)
-            ok = (dist < 1.5 * spacing) & (np.abs(u[near] - u[a]) < 0.5 * base)  # beside it, not past its end
-            out_a.append(a[ok])
-            out_b.append(near[ok])
-    if not out_a:
-        return np.array([], dtype=int), np.array([], dtype=int)
-    return np.concatenate(out_a), np.concatenate(out_b)
-
-
-def _plan_with(area, setup, settings, height, g, target, speed, warnings) -> FlightPlan:
+def plan_with(area, setup, settings, height, g, target, speed, warnings, reach=(1.0, 1.0)) -> FlightPlan:
+    """The plan on the layout's figures ``g``; ``reach``: the shares of the footprint's length
+    and width the layout counts on at the runs' ends and the outermost strips (below 1 over
+    ground that rises at the edges: the runs reach farther, the strips lie farther out)."""
     pr = promise_of(setup, g, area.scale_factor)
+    if reach != (1.0, 1.0):
+        pr = replace(pr, along=pr.along * reach[0], across=pr.across * reach[1])
     expected = area.utm.area / (pr.base * pr.spacing) * (2 if settings.crosshatch else 1)
     if expected > MAX_STATIONS:
         raise InputError(
@@ -830,7 +454,7 @@ def _plan_with(area, setup, settings, height, g, target, speed, warnings) -> Fli
             warnings=best.warnings
             + (
                 f"the overlap promise ({pr.forward} images of one strip, {pr.side} strips) is kept on "
-                f"{best.coverage.promised * 100:.1f} % of the area; the gaps are in the outputs' promise_gaps layer",
+                f"{percent(best.coverage.promised)} % of the area; the gaps are in the outputs' promise_gaps layer",
             ),
         )
     return best
@@ -1285,17 +909,6 @@ def _inside_cells(a, minu, minv, cell, nu, nv) -> np.ndarray:
     np.add.at(mark, (row, ia), 1)
     np.add.at(mark, (row, ib), -1)
     return mark.cumsum(axis=1)[:, :nu] > 0
-
-
-def cells_to_polygons(mask: np.ndarray, minu, minv, cell) -> BaseGeometry:
-    """A raster mask's cells (row r, column c at minu + c·cell, minv + r·cell) as polygons:
-    one box per run of cells in a row, merged."""
-    pad = np.pad(mask, ((0, 0), (1, 1))).astype(np.int8)
-    d = np.diff(pad, axis=1)
-    rs, cs = np.nonzero(d == 1)
-    re, ce = np.nonzero(d == -1)
-    boxes = shapely.box(minu + cs * cell, minv + rs * cell, minu + ce * cell, minv + (rs + 1) * cell)
-    return shapely.union_all(boxes)
 
 
 def _gap_geometry(fails: np.ndarray, minu, minv, cell, az, c, area_utm) -> BaseGeometry:

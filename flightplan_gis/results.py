@@ -26,6 +26,8 @@ class Coverage:
     ground_forward_min: float | None = None  # over a DEM: the least forward overlap on the ground
     ground_side_min: float | None = None
     ground_narrowed: tuple[float, float] | None = None  # base and spacing over the flat ground's
+    #: over a DEM, True: the promise was counted on the footprints cast onto the ground
+    on_ground: bool | None = None
 
     def to_dict(self) -> dict:
         """The fields, those that do not apply (None) left out."""
@@ -35,6 +37,12 @@ class Coverage:
             if v is not None:
                 out[f.name] = list(v) if isinstance(v, tuple) else v
         return out
+
+
+def percent(share: float) -> str:
+    """A share as a percentage to a tenth, never rounded up to 100.0 when short of it."""
+    pct = 100.0 * share
+    return f"{min(pct, 99.9):.1f}" if share < 1.0 and round(pct, 1) >= 100.0 else f"{pct:.1f}"
 
 
 @dataclass(frozen=True)

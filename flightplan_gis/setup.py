@@ -21,6 +21,8 @@ HEIGHT_RANGE_M = (1.0, 1500.0)
 FOCAL_RANGE_MM = (1.0, 2000.0)
 EPOCH_RANGE_S = (0.1, 3600.0)
 PIXEL_RANGE = (0.01, 10.0)
+#: the slowest an aircraft holds on a survey line and the fastest a plan may fly (m/s)
+SPEED_RANGE_MS = (0.5, 40.0)
 
 
 def check_range(name: str, value: object, unit: str, low: float, high: float, flag: str = "") -> float:

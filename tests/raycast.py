@@ -76,8 +76,10 @@ def footprints(x, y, alt, heading_deg, tan_along, tan_across, dem: Grid, iterati
     """Each station's ground footprint: rays through the image border onto ``dem``.
 
     ``tan_along``/``tan_across``: half the image's extent over the focal length, along and
-    across the flight. A ray from (x, y, alt) with ground direction d per metre of depth meets
-    the ground where depth t = alt - ground(x + d t); solved by bisection."""
+    across the flight. A ray from (x, y, alt) with ground direction d per metre of depth first
+    meets the ground at the least depth t where alt - t <= ground(x + d t): found by stepping
+    t a quarter of the grid's cell along the ground at a time, from the depth of the highest
+    ground, then bisecting the step it went under in."""
     u, v = image_border()
     h = np.radians(np.asarray(heading_deg))[:, None]
     ax, ay = np.sin(h), np.cos(h)  # along the flight
@@ -85,8 +87,21 @@ def footprints(x, y, alt, heading_deg, tan_along, tan_across, dem: Grid, iterati
     dx = u[None, :] * tan_along * ax + v[None, :] * tan_across * cx
     dy = u[None, :] * tan_along * ay + v[None, :] * tan_across * cy
     xc, yc, ac = np.asarray(x)[:, None], np.asarray(y)[:, None], np.asarray(alt)[:, None]
-    lo = np.zeros_like(dx)
-    hi = np.full_like(dx, 0.0) + (ac - dem.z.min() + 1.0)
+    ac = np.broadcast_to(ac, dx.shape)
+    start = np.maximum(ac - dem.z.max(), 0.0)
+    end = ac - dem.z.min() + 1.0
+    step = 0.25 * min(dem.dx, dem.dy) / np.maximum(np.hypot(dx, dy), 1e-6)
+    step = np.minimum(step, end - start)
+    lo, hi = start.copy(), end.copy()
+    found = np.zeros(dx.shape, dtype=bool)
+    t = start.copy()
+    while not found.all():
+        t = np.minimum(t + step, end)
+        under = ac - t <= dem(xc + dx * t, yc + dy * t)
+        new = under & ~found
+        hi = np.where(new, t, hi)
+        lo = np.where(new, t - step, lo)
+        found |= under | (t >= end)
     for _ in range(iterations):
         mid = 0.5 * (lo + hi)
         above = ac - mid > dem(xc + dx * mid, yc + dy * mid)  # the ray is still above the ground
@@ -103,9 +118,8 @@ def pair_overlap(fa, fb) -> np.ndarray:
     return np.minimum(inter / shapely.area(fa), inter / shapely.area(fb))
 
 
-def plan_overlaps(plan, dem: Grid):
-    """(forward overlaps of consecutive photos of a run, side overlaps of each photo with the
-    nearest photo of the neighbouring strip) of a written plan, from its stations alone."""
+def plan_footprints(plan, dem: Grid):
+    """A written plan's footprints on ``dem``, from its stations alone."""
     st = plan.stations
     cam, s = plan.setup.camera, plan.setup
     along_mm, across_mm = (
@@ -115,7 +129,14 @@ def plan_overlaps(plan, dem: Grid):
     )
     f = s.focal_mm
     alt = st.alt_amsl_m if st.alt_amsl_m is not None else st.height_agl_m + dem(st.x, st.y)
-    fps = footprints(st.x, st.y, alt, st.grid_heading_deg, along_mm / 2 / f, across_mm / 2 / f, dem)
+    return footprints(st.x, st.y, alt, st.grid_heading_deg, along_mm / 2 / f, across_mm / 2 / f, dem)
+
+
+def plan_overlaps(plan, dem: Grid):
+    """(forward overlaps of consecutive photos of a run, side overlaps of each photo with the
+    nearest photo of the neighbouring strip) of a written plan, from its stations alone."""
+    st = plan.stations
+    fps = plan_footprints(plan, dem)
     same = st.segment[1:] == st.segment[:-1]
     fwd = pair_overlap(fps[:-1][same], fps[1:][same])
     side = []

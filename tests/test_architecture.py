@@ -170,10 +170,12 @@ dem = Dem("array", z, (res, 0.0, x0, 0.0, -res, y1), CRS.from_epsg(area.utm_epsg
 cam = CameraDatabase.load(use_user_file=False).get("DJI Mavic 3 Enterprise")
 p = plan_survey(area, ImagingSetup(cam, 12.29), PlanSettings(height_m=60, dem=dem, terrain="follow"))
 files = write_outputs(p, r"{tmp_path}", ["kml", "qgc", "wpml"], alt_frame="amsl")
-print(p.images, len(files), round(p.coverage.ground_forward_min, 3), round(float(p.stations.alt_amsl_m.max()), 1))
+cov = p.coverage
+print(p.images, len(files), cov.promised if cov.on_ground else -1, round(float(p.stations.alt_amsl_m.max()), 1))
 """
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     images, files, fwd, top = r.stdout.split()
-    assert int(images) > 500 and int(files) == 3 and float(fwd) >= 0.798 and float(top) > 200  # 160 m hill + 60 m
+    # the promise counted on the ground, kept
+    assert int(images) > 500 and int(files) == 3 and float(fwd) >= 0.999 and float(top) > 200  # 160 m hill + 60 m

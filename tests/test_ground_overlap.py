@@ -1,10 +1,12 @@
-"""Issue #18: the overlap on the real ground, checked by rays cast from every written station
-through its image onto the DEM (tests/raycast.py, its own code, not the planner's).
+"""Issues #18 and #27: the overlap on the real ground, checked by rays cast from every
+written station through its image onto the DEM (tests/raycast.py, its own code, not the
+planner's), the promise counted on those footprints (tests/independent.py).
 
-Over the hill sample the plans kept 80/60 % only under the nadir: with the ground inside
-the footprints nearer the camera, forward overlap fell to 74.9 % and side to 53.9 %. Base
-and spacing are now narrowed until every pair of neighbouring photos overlaps by the target
-on the ground; the flat control keeps the flat plan's figures.
+Over the hill sample the plans kept 80/60 % only under the nadir (issue #18). The fit was
+then judged by every pair of neighbouring photos overlapping by the target, the whole plan
+narrowed by its worst pair: many times the images the promise needs (issue #27). It is now
+judged by the promise itself on the ground: every point seen by 5 images of one strip and
+from 2 strips; the flat control keeps the flat plan's figures.
 """
 
 import numpy as np
@@ -18,10 +20,11 @@ from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
 from tests.conftest import SAMPLES
 from tests.helpers import EPSG, ORIGIN, area_from_metres, imaging_setup, rotated_rect
-from tests.raycast import from_raster, plan_overlaps
+from tests.independent import promise_share
+from tests.raycast import from_raster, plan_footprints, plan_overlaps
 
-#: The issue's bar: every pair within half a point of the target.
-SLACK = 0.005
+#: issue #27's bar: the promise on the ray-cast ground on at least this share of the area
+KEPT = 0.999
 
 
 def surface(path, fn):
@@ -53,10 +56,20 @@ SURFACES = {
 
 
 def _check(plan, grid):
+    """The promise on the independent ray-cast ground holds on KEPT of 40,000 points, and the
+    plan's own count (printed) says the same within 0.2 %; the pair overlaps it prints are
+    the independent ones."""
+    st = plan.stations
+    passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    share, _ = promise_share(
+        plan.area.utm, plan_footprints(plan, grid), st.strip, passes, plan.setup.forward, plan.setup.side
+    )
+    assert share >= KEPT, share
+    assert plan.coverage.on_ground and abs(share - plan.coverage.promised) < 0.002, (share, plan.coverage.promised)
     fwd, side = plan_overlaps(plan, grid)
     assert len(fwd) > 100 and len(side) > 100
-    assert fwd.min() >= plan.setup.forward - SLACK, (fwd.min(), int(np.sum(fwd < plan.setup.forward - SLACK)))
-    assert side.min() >= plan.setup.side - SLACK, (side.min(), int(np.sum(side < plan.setup.side - SLACK)))
+    assert plan.coverage.ground_forward_min == pytest.approx(fwd.min(), abs=0.01)
+    assert plan.coverage.ground_side_min == pytest.approx(side.min(), abs=0.01)
     return fwd, side
 
 
@@ -84,9 +97,9 @@ def test_overlap_on_the_hill_sample(db, mode):
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     plan = plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, terrain=mode, terrain_tolerance_m=4))
     _check(plan, from_raster(SAMPLES / "hill_dem.tif", area.utm_epsg))
-    kf, ks = plan.coverage.ground_narrowed
-    assert kf < 1.0 or ks < 1.0  # the hill needed it: the flat figures broke the overlap (issue #18)
-    assert plan.coverage.ground_forward_min >= 0.8 - 0.002 and plan.coverage.ground_side_min >= 0.6 - 0.002
+    # at a cost a surveyor accepts: issue #27's 1.5 times the flat plan's images
+    flat = plan_survey(area, setup, PlanSettings(height_m=60))
+    assert plan.images <= 1.5 * flat.images, (plan.images, flat.images)
 
 
 def test_strip_ends_are_not_side_pairs(db):

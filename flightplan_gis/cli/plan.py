@@ -10,6 +10,7 @@ from ..camera import DJI_AIRCRAFT
 from ..errors import InputError
 from ..export import FORMATS, parse_formats
 from ..export.common import FIRMWARE
+from ..results import percent
 from .args import _number, add_area, add_height, add_imaging, load_area
 from .args import setup_from_args as _setup
 
@@ -202,8 +203,9 @@ def format_summary(plan) -> str:
         f"Speed         {s.speed_ms:.2f} m/s (trigger interval allows {s.max_speed_ms:.2f} m/s); "
         f"shutter 1/{1 / s.shutter_s:.0f} s or faster",
         f"Flight        {s.path_length_m / 1000:.2f} km, {s.flight_time_min:.1f} min in {s.flights} flight(s)",
-        f"Promise       {cov.promised * 100:.1f} % of the area seen by ≥{cov.forward_images} images of one strip "
+        f"Promise       {percent(cov.promised)} % of the area seen by ≥{cov.forward_images} images of one strip "
         f"and from ≥{cov.side_strips} strips"
+        + (" on the real ground (footprints cast onto the DEM)" if cov.on_ground else "")
         + (f"; {cov.gap_m2:,.0f} m² short of it" if cov.gap_m2 is not None else ""),
         f"Coverage      {cov.seen_1 * 100:.1f} % of the area in ≥1 image, {cov.seen_2 * 100:.1f} % in ≥2",
     ]

@@ -1,0 +1,180 @@
+"""The promise on the real ground (issue #27): over a DEM, each photo's footprint is cast onto
+the ground (:func:`.terrain.ray_footprints`: rays through its border marched to the first
+ground they meet), and the promise is counted on those footprints, not on the rectangles
+a level ground at each station's height would give. Where the ground at the area's edge
+rises above the ground under the last stations, the real footprints reach less far than
+the rectangles, and only this count sees it.
+
+The count is a raster of the area (UTM, cell centres inside the area, holes excluded): for
+every footprint the cells of its bounding box are tested against its polygon (shapely,
+vectorised over all pairs at once), and per pass each cell's images of its best strip and
+its distinct strips are counted from the (strip, cell) pairs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from . import terrain as terrain_mod
+
+if TYPE_CHECKING:
+    from .model import FlightPlan
+
+#: the raster's cell: this share of the shorter of the base and the strip spacing, made coarser
+#: when the footprints' cells would make more (footprint, cell) pairs than MAX_PAIRS
+CELL_SHARE = 1.0 / 6.0
+MAX_PAIRS = 20_000_000
+
+
+def ground_footprints(plan: FlightPlan, edge: int = 4) -> np.ndarray:
+    """Each station's footprint cast onto the DEM (shapely polygons, UTM)."""
+    st, cam, s = plan.stations, plan.setup.camera, plan.setup
+    assert plan.settings.dem is not None  # the ground is a DEM's
+    along, across = (
+        (cam.sensor_width_mm, cam.sensor_height_mm)
+        if s.long_side == "along"
+        else (cam.sensor_height_mm, cam.sensor_width_mm)
+    )
+    return terrain_mod.ray_footprints(
+        plan.settings.dem,
+        plan.area.utm_epsg,
+        st.x,
+        st.y,
+        st.alt_amsl_m,
+        st.grid_heading_deg,
+        along / 2 / s.focal_mm,
+        across / 2 / s.focal_mm,
+        edge=edge,
+    )
+
+
+def _cell(plan: FlightPlan, boxes: np.ndarray) -> float:
+    k = plan.area.scale_factor
+    cell = CELL_SHARE * min(float(plan.geometry.base_m), float(plan.geometry.line_spacing_m)) * k
+    pairs = float(np.sum((boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1]))) / (cell * cell)
+    if pairs > MAX_PAIRS:
+        cell *= math.sqrt(pairs / MAX_PAIRS)
+    minx, miny, maxx, maxy = plan.area.utm.bounds
+    return max(cell, math.sqrt((maxx - minx) * (maxy - miny) / 4_000_000))
+
+
+def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tuple[dict, BaseGeometry | None]:
+    """The promise counted on the footprints cast onto the DEM: the :class:`.Coverage` fields
+    it measures (promised, images_min, strips_min, seen_1, seen_2, cell_m, cells, gap_m2) and
+    the gaps (UTM; None where there is none)."""
+    from .raster import cells_to_polygons
+
+    st = plan.stations
+    fps = ground_footprints(plan) if fps is None else fps
+    boxes = shapely.bounds(fps)
+    cell = _cell(plan, boxes)
+    minx, miny, maxx, maxy = plan.area.utm.bounds
+    nu, nv = max(1, math.ceil((maxx - minx) / cell)), max(1, math.ceil((maxy - miny) / cell))
+    cx = minx + (np.arange(nu) + 0.5) * cell
+    cy = miny + (np.arange(nv) + 0.5) * cell
+    inside = shapely.contains_xy(plan.area.utm, *np.meshgrid(cx, cy)).ravel()
+    cells = int(inside.sum())
+    # every footprint's candidate cells: those of its bounding box
+    c0 = np.clip(np.ceil((boxes[:, 0] - minx) / cell - 0.5), 0, nu).astype(np.int64)
+    c1 = np.clip(np.floor((boxes[:, 2] - minx) / cell - 0.5), -1, nu - 1).astype(np.int64)
+    r0 = np.clip(np.ceil((boxes[:, 1] - miny) / cell - 0.5), 0, nv).astype(np.int64)
+    r1 = np.clip(np.floor((boxes[:, 3] - miny) / cell - 0.5), -1, nv - 1).astype(np.int64)
+    w, h = np.maximum(c1 - c0 + 1, 0), np.maximum(r1 - r0 + 1, 0)
+    n = w * h
+    station = np.repeat(np.arange(len(fps)), n)
+    k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)  # the pair's rank in its box
+    col = c0[station] + k % np.repeat(np.maximum(w, 1), n)
+    row = r0[station] + k // np.repeat(np.maximum(w, 1), n)
+    flat = row * nu + col
+    hit = inside[flat]
+    station, flat = station[hit], flat[hit]
+    seen = shapely.contains_xy(fps[station], cx[flat % nu], cy[flat // nu])
+    station, flat = station[seen], flat[seen]
+    ncell = nu * nv
+    total = np.bincount(flat, minlength=ncell)
+    passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    keeps = inside.copy()
+    worst_images = worst_strips = math.inf
+    for p in np.unique(passes):
+        sel = passes[station] == p
+        key = st.strip[station[sel]].astype(np.int64) * ncell + flat[sel]
+        uniq, count = np.unique(key, return_counts=True)
+        where = uniq % ncell
+        best = np.zeros(ncell, dtype=np.int64)
+        np.maximum.at(best, where, count)
+        distinct = np.bincount(where, minlength=ncell)
+        keeps &= (best >= plan.coverage.forward_images) & (distinct >= plan.coverage.side_strips)
+        worst_images = min(worst_images, int(best[inside].min()) if cells else 0)
+        worst_strips = min(worst_strips, int(distinct[inside].min()) if cells else 0)
+    fails = (inside & ~keeps).reshape(nv, nu)
+    gaps = None
+    if fails.any():
+        gaps = shapely.intersection(cells_to_polygons(fails, minx, miny, cell), plan.area.utm)
+    on = total[inside]
+    return {
+        "promised": round(1.0 - float(fails.sum()) / max(cells, 1), 6),
+        "images_min": int(worst_images),
+        "strips_min": int(worst_strips),
+        "seen_1": round(float((on >= 1).mean()), 6) if cells else 0.0,
+        "seen_2": round(float((on >= 2).mean()), 6) if cells else 0.0,
+        "cell_m": round(cell, 3),
+        "cells": cells,
+        "gap_m2": round(float(gaps.area), 1) if gaps is not None else None,
+    }, gaps
+
+
+def reach_shares(plan: FlightPlan, fps: np.ndarray) -> tuple[float, float]:
+    """How far the footprints at the plan's edges reach on the ground, as shares of the
+    layout's footprint: along the strip, the least of the runs' first and last stations'
+    reaches past their ends; across, the least of the outermost strips' reaches outward.
+    A reach is the nearest of a side's border points, measured from the station along the
+    strip's axes."""
+    st = plan.stations
+    k = plan.area.scale_factor
+    # the layout's footprint, the one its runs' ends and outer strips were drawn with
+    half_along = 0.5 * float(plan.geometry.footprint_along_m) * k
+    half_across = 0.5 * float(plan.geometry.footprint_across_m) * k
+    h = np.radians(np.asarray(st.grid_heading_deg, dtype=float))[:, None]
+    coords = shapely.get_coordinates(fps).reshape(len(fps), -1, 2)[:, :-1]  # the ring, closed once
+    dx, dy = coords[..., 0] - st.x[:, None], coords[..., 1] - st.y[:, None]
+    u = dx * np.sin(h) + dy * np.cos(h)  # along the heading
+    v = dx * np.cos(h) - dy * np.sin(h)  # to its right
+    on_end = np.abs(u) / half_along >= np.abs(v) / half_across  # on the nominal rectangle's ends
+    # a run's first station reaches back (u < 0), its last forward; runs are the segments
+    n = len(st.x)
+    seg = np.asarray(st.segment)
+    first = np.r_[True, seg[1:] != seg[:-1]]
+    last = np.r_[seg[1:] != seg[:-1], True]
+    back = np.where(on_end & (u < 0), -u, np.inf).min(axis=1) / half_along
+    ahead = np.where(on_end & (u > 0), u, np.inf).min(axis=1) / half_along
+    ends = np.concatenate([back[first], ahead[last]])
+    # the outermost strips of each pass reach outward: left of the first, right of the last
+    passes = st.pass_no if st.pass_no is not None else np.ones(n, dtype=int)
+    left = np.where(~on_end & (v < 0), -v, np.inf).min(axis=1) / half_across
+    right = np.where(~on_end & (v > 0), v, np.inf).min(axis=1) / half_across
+    sides = []
+    for p in np.unique(passes):
+        inp = passes == p
+        lo, hi = st.strip[inp].min(), st.strip[inp].max()
+        # which way is "out" depends on the strips' order across: the outer strip's side that
+        # faces away from its neighbour
+        for outer, inner in ((lo, lo + 1), (hi, hi - 1)):
+            sel = inp & (st.strip == outer)
+            nb = inp & (st.strip == inner)
+            if not nb.any():
+                sides.append(np.minimum(left[sel], right[sel]))
+                continue
+            hh = float(h[np.flatnonzero(sel)[0], 0])
+            off = (st.x[nb].mean() - st.x[sel].mean()) * math.cos(hh) - (st.y[nb].mean() - st.y[sel].mean()) * math.sin(
+                hh
+            )
+            sides.append(left[sel] if off > 0 else right[sel])
+    across = np.concatenate(sides) if sides else np.array([1.0])
+    fa = float(np.min(ends[np.isfinite(ends)], initial=1.0))
+    fc = float(np.min(across[np.isfinite(across)], initial=1.0))
+    return fa, fc

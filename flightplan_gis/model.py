@@ -1,0 +1,259 @@
+"""The plan's model: what a survey asks for (:class:`PlanSettings`) and what the planner
+gives (:class:`FlightPlan` with its :class:`Stations`, segments and flights). The stages of
+:mod:`.plan` and the ground fit (:mod:`.ground_fit`) pass these; none of them plans."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from . import photogrammetry as pg
+from .area import SurveyArea
+from .errors import InputError
+from .results import Coverage, PlanSummary
+from .setup import HEIGHT_RANGE_M, SPEED_RANGE_MS, Figures, ImagingSetup, check_fraction, check_positive, check_range
+from .terrain import Dem
+
+#: Height above ground that triggers a warning (m): the common regulatory limit.
+DEFAULT_HEIGHT_WARNING_M = 120.0
+#: Time lost in each turn (s) unless the user says otherwise.
+DEFAULT_TURN_S = 6.0
+#: The most camera stations a plan may have; a larger one is refused before it is laid out.
+MAX_STATIONS = 5_000_000
+
+
+@dataclass(frozen=True)
+class PlanSettings:
+    """The survey's wishes. Exactly one of ``height_m`` and ``gsd_m``."""
+
+    height_m: float | None = None
+    gsd_m: float | None = None
+    azimuth_deg: float | None = None  # strips' direction from true north; None: the best one
+    crosshatch: bool = False
+    max_speed_ms: float = 15.0  # the aircraft's limit
+    turn_s: float = DEFAULT_TURN_S  # time lost in each turn (decelerate, turn, accelerate)
+    turnaround_m: float = 0.0  # straight run before and after every photo segment
+    home_lonlat: tuple[float, float] | None = None
+    endurance_min: float | None = None
+    reserve: float = 0.20  # share of the endurance kept in reserve
+    no_fly: BaseGeometry | None = None  # UTM, in the area's zone
+    height_warning_m: float = DEFAULT_HEIGHT_WARNING_M
+    dem: Dem | None = field(default=None, compare=False, repr=False)
+    terrain: str = "strip"  # with a DEM: "strip" (one altitude a strip) or "follow"
+    terrain_tolerance_m: float = 5.0
+    max_climb_ms: float = 3.0
+    long_side: str | None = None  # "along", "across", "auto" (the faster); None: the imaging setup's
+
+    def __post_init__(self):
+        if (self.height_m is None) == (self.gsd_m is None):
+            raise InputError("give exactly one of --height M and --gsd CM")
+        if self.height_m is not None:
+            check_range("flying height", self.height_m, "m", *HEIGHT_RANGE_M, "--height")
+        if self.gsd_m is not None:
+            check_positive("ground pixel size", self.gsd_m, "metres")
+        if self.azimuth_deg is not None and not (
+            isinstance(self.azimuth_deg, (int, float)) and math.isfinite(self.azimuth_deg)
+        ):
+            raise InputError(f"azimuth must be a number of degrees, got {self.azimuth_deg!r}")
+        check_range("maximum speed", self.max_speed_ms, "m/s", *SPEED_RANGE_MS, "--max-speed")
+        check_range("turn time", self.turn_s, "s", 0.0, 600.0, "--turn-time")
+        if not (math.isfinite(self.turnaround_m) and 0 <= self.turnaround_m <= 1000):
+            raise InputError(f"turnaround distance must be 0 to 1000 m, got {self.turnaround_m!r}")
+        if self.endurance_min is not None:
+            check_range("endurance", self.endurance_min, "min", 1.0, 600.0, "--endurance-min")
+        check_fraction("reserve", self.reserve, 0.0, 0.9)
+        if self.terrain not in ("strip", "follow"):
+            raise InputError(f"terrain mode must be strip or follow, got {self.terrain!r}")
+        check_range("terrain tolerance", self.terrain_tolerance_m, "m", 0.1, 500.0, "--terrain-tolerance")
+        check_range("maximum climb rate", self.max_climb_ms, "m/s", 0.1, 30.0, "--max-climb")
+        check_range("height warning", self.height_warning_m, "m", 1.0, 10_000.0, "--height-warning")
+        if self.long_side not in (None, "auto") + pg.LONG_SIDES:
+            raise InputError(f"long side must be along, across or auto, got {self.long_side!r}")
+
+
+@dataclass(frozen=True)
+class Stations:
+    """Every camera station, in flight order (numpy arrays of one length)."""
+
+    seq: np.ndarray  # 1..n
+    strip: np.ndarray  # strip number across the area (second pass continues the count)
+    segment: np.ndarray  # index into FlightPlan.segments
+    flight: np.ndarray  # 1..flights
+    x: np.ndarray  # UTM easting (m)
+    y: np.ndarray  # UTM northing (m)
+    lon: np.ndarray
+    lat: np.ndarray
+    height_agl_m: np.ndarray
+    alt_rel_home_m: np.ndarray  # above the take-off point
+    ground_m: np.ndarray | None  # ground elevation (DEM's vertical datum); None without a DEM
+    alt_amsl_m: np.ndarray | None  # the station's altitude in the DEM's datum; None without a DEM
+    heading_deg: np.ndarray  # direction of flight, clockwise from true north
+    grid_heading_deg: np.ndarray  # the same from UTM grid north (footprints are drawn with it)
+    pass_no: np.ndarray | None = None  # 1, or 2 for the crosshatch pass
+
+    def __len__(self) -> int:
+        return len(self.seq)
+
+
+@dataclass(frozen=True)
+class FlightSegment:
+    """A photo segment as flown: from its first station to its last (UTM)."""
+
+    flight: int
+    strip: int
+    first: int  # index of the first station in Stations
+    last: int  # index of the last station (inclusive)
+    start: tuple[float, float]
+    end: tuple[float, float]
+    heading_deg: float
+    trigger_distance_m: float
+    profile: tuple = ()  # waypoints along the segment: ((x, y, alt_rel_home_m), ...), start to end
+    lead_in: tuple[float, float] | None = None  # where the straight run-in starts (turnaround)
+    lead_out: tuple[float, float] | None = None  # where the run-out ends
+    line: int = 0  # the flight line it lies on, counted in flight order (runs of one line: no turn)
+
+
+@dataclass(frozen=True)
+class Flight:
+    number: int
+    first: int  # station index
+    last: int
+    path: tuple[tuple[float, float], ...]  # UTM: home, transits, photo lines, home
+    length_m: float
+    time_s: float
+
+
+def footprint_corners(x, y, grid_heading_deg, half_along, half_across) -> np.ndarray:
+    """(n, 4, 2) corners of rectangles centred on (x, y), turned to the grid headings, with
+    the given half sizes along and across the track (arrays or scalars)."""
+    hu, hv = np.asarray(half_along, dtype=float)[..., None], np.asarray(half_across, dtype=float)[..., None]
+    a = np.radians(np.asarray(grid_heading_deg, dtype=float))[:, None]
+    s, c = np.sin(a), np.cos(a)
+    # along unit (s, c), across unit (-c, s)
+    du = np.array([1, 1, -1, -1], dtype=float)[None, :] * hu
+    dv = np.array([1, -1, -1, 1], dtype=float)[None, :] * hv
+    px = np.asarray(x, dtype=float)[:, None] + du * s - dv * c
+    py = np.asarray(y, dtype=float)[:, None] + du * c + dv * s
+    return np.stack([px, py], axis=-1)
+
+
+@dataclass(frozen=True)
+class FlightPlan:
+    area: SurveyArea
+    setup: ImagingSetup
+    settings: PlanSettings
+    geometry: Figures  # the layout's figures: base, spacing, footprint (0-d arrays)
+    target: Figures  # the figures at the flying height: GSD, accuracies
+    height_m: float
+    azimuth_deg: float  # strips' direction, clockwise from true north, 0..180
+    grid_azimuth_deg: float  # the same from UTM grid north
+    strips: int
+    stations: Stations
+    segments: tuple[FlightSegment, ...]
+    flights: tuple[Flight, ...]
+    home_xy: tuple[float, float]
+    speed_ms: float
+    path_length_m: float
+    flight_time_s: float
+    images_thesis: int
+    coverage: Coverage
+    home_ground_m: float | None = None
+    warnings: tuple[str, ...] = field(default_factory=tuple)
+    images_lower_bound: int = 0  # the fewest images that keep the promise on these strips
+    promise_gaps: BaseGeometry | None = field(default=None, compare=False, repr=False)  # UTM; None: no gap
+
+    @property
+    def images(self) -> int:
+        return len(self.stations)
+
+    @property
+    def gsd_m(self) -> float:
+        return float(self.target.gsd_m)
+
+    def station_gsd_m(self) -> np.ndarray:
+        """Ground pixel size under every station, from its height above ground."""
+        cam = self.setup.camera
+        return pg.gsd_m(self.stations.height_agl_m, cam.sensor_width_mm, cam.image_width_px, self.setup.focal_mm)
+
+    def footprint_half_sizes(self):
+        """Half the footprint along and across the strip at every station (m), from its height."""
+        cam = self.setup.camera
+        along, across = pg.footprint_m(
+            self.stations.height_agl_m,
+            cam.sensor_width_mm,
+            cam.sensor_height_mm,
+            self.setup.focal_mm,
+            self.setup.long_side,
+        )
+        return 0.5 * along, 0.5 * across
+
+    @property
+    def home_lonlat(self) -> tuple[float, float]:
+        lon, lat = self.area.lonlat([self.home_xy[0]], [self.home_xy[1]])
+        return float(lon[0]), float(lat[0])
+
+    def footprint_corners(self) -> np.ndarray:
+        """(n, 4, 2) UTM corners of every station's nadir footprint on flat ground (ground
+        metres turned into grid metres by the scale factor)."""
+        hu, hv = self.footprint_half_sizes()
+        k = self.area.scale_factor
+        hu, hv = hu * k, hv * k
+        return footprint_corners(self.stations.x, self.stations.y, self.stations.grid_heading_deg, hu, hv)
+
+    def footprints(self) -> np.ndarray:
+        """Footprint polygons (UTM), one per station, in station order (shapely array)."""
+        return shapely.polygons(self.footprint_corners())
+
+    def summary(self) -> PlanSummary:
+        g = self.geometry
+        t = self.target
+        gsd = self.station_gsd_m()
+        within = float(np.mean(np.abs(gsd / float(t.gsd_m) - 1.0) <= 0.10)) if len(gsd) else 0.0
+        return PlanSummary(
+            area_name=self.area.name,
+            utm_epsg=self.area.utm_epsg,
+            area_m2=round(self.area.area_m2, 1),
+            camera=self.setup.camera.name,
+            focal_mm=self.setup.focal_mm,
+            long_side=self.setup.long_side,
+            long_side_auto=self.settings.long_side == "auto",
+            forward_overlap_pct=self.setup.forward * 100,
+            side_overlap_pct=self.setup.side * 100,
+            epoch_s=self.setup.epoch_s,
+            height_m=self.height_m,
+            azimuth_deg=round(self.azimuth_deg, 3),
+            grid_azimuth_deg=round(self.grid_azimuth_deg, 3),
+            crosshatch=self.settings.crosshatch,
+            strips=self.strips,
+            images=self.images,
+            images_thesis=self.images_thesis,
+            images_lower_bound=self.images_lower_bound,
+            base_m=float(g.base_m),
+            line_spacing_m=float(g.line_spacing_m),
+            footprint_along_m=float(g.footprint_along_m),
+            footprint_across_m=float(g.footprint_across_m),
+            path_length_m=round(self.path_length_m, 1),
+            flight_time_min=round(self.flight_time_s / 60.0, 2),
+            flights=len(self.flights),
+            gsd_cm=float(t.gsd_m) * 100,
+            gsd_cm_min=float(gsd.min()) * 100,
+            gsd_cm_max=float(gsd.max()) * 100,
+            gsd_within_10pct=round(within, 4),
+            sigma_xy_mm=float(t.sigma_xy_m) * 1000,
+            sigma_z_mm=float(t.sigma_z_m) * 1000,
+            sigma_z_all_rays_mm=float(t.sigma_z_all_rays_m) * 1000,
+            max_speed_ms=float(g.max_speed_ms),
+            speed_ms=self.speed_ms,
+            shutter_s=float(pg.shutter_s(gsd.min(), self.speed_ms, self.setup.blur_px)),
+            shutter_at_max_speed_s=float(g.shutter_s),
+            terrain=self.settings.terrain if self.settings.dem is not None else None,
+            home_ground_m=self.home_ground_m,
+            home_lonlat=self.home_lonlat,
+            coverage=self.coverage,
+            warnings=tuple(self.warnings),
+            notes=tuple(self.area.notes),
+        )
