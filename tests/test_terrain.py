@@ -302,17 +302,24 @@ def test_strip_mode_warns_when_the_terrain_lifts_it_above_the_limit(hill_plans):
 
 def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plans, tmp_path):
     """Issue #18: --alt-frame terrain wrote 60.0 m on every waypoint of a strip-mode plan whose
-    stations are 63.5-172.5 m above the ground. Each waypoint now carries its height above the
-    ground under it: plus the DEM's ground there it gives the strip's altitude."""
+    stations are 63.5-172.5 m above the ground. For PX4 (QGC's "calculated above terrain")
+    each waypoint carries its height above the ground under it: plus the DEM's ground there it
+    gives the strip's altitude. Issue #27: ArduPilot's terrain frame would hold that height
+    between the waypoints, flying another plan; refused, with the way out."""
     from flightplan_gis.export import write_outputs
 
     s = hill_plans["strip"]
-    write_outputs(s, tmp_path, ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="ardupilot"))
+    with pytest.raises(InputError, match="strip-mode plan flies one altitude a strip: use --alt-frame amsl"):
+        write_outputs(s, tmp_path / "ap", ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="ardupilot"))
+    with pytest.raises(InputError, match="WPL's frame 10"):
+        write_outputs(s, tmp_path / "wpl", ["wpl"], alt_frame="terrain")
+    assert not (tmp_path / "ap").exists() and not (tmp_path / "wpl").exists()
+    write_outputs(s, tmp_path, ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="px4"))
     items = json.loads((tmp_path / "hill_site.plan").read_text())["mission"]["items"]
-    wps = [i for i in items if i["command"] == 16 and i["frame"] == 10]
+    wps = [i for i in items if i["command"] == 16 and i["AltitudeMode"] == 3]
     lat = np.array([w["params"][4] for w in wps])
     lon = np.array([w["params"][5] for w in wps])
-    alt = np.array([w["params"][6] for w in wps])
+    alt = np.array([w["Altitude"] for w in wps])
     amsl = alt + _dem_at(lon, lat)
     levels = np.unique(np.round(s.stations.alt_amsl_m, 3))
     nearest = levels[np.abs(amsl[:, None] - levels[None, :]).argmin(axis=1)]

@@ -171,13 +171,15 @@ def _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_fram
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ExportError(f"--out {out} is a file, not a folder")
-    from .common import MissionOptions, check_frame
+    from .common import MissionOptions, check_frame, terrain_frame_flies_the_plan
 
     mission = mission or MissionOptions()
     name = plan.area.name
     step = _footprint_step(plan, footprints)
     if any(f in formats for f in ("qgc", "wpl")):  # every input error before the first file
         check_frame(plan, alt_frame)
+    if "wpl" in formats and alt_frame == "terrain":
+        terrain_frame_flies_the_plan(plan, "WPL's frame 10")
     if "qgc" in formats:
         qgc.frame_and_mode(plan, alt_frame, mission.firmware)
     if "wpml" in formats:

@@ -215,3 +215,21 @@ def check_frame(plan, frame: str) -> None:
         raise InputError(f"altitude frame must be one of {', '.join(ALT_FRAMES)}, got {frame!r}")
     if frame == "amsl" and not ground_known(plan):
         raise InputError("--alt-frame amsl needs the ground elevation: give --dem FILE")
+
+
+def terrain_frame_flies_the_plan(plan, how: str) -> None:
+    """MAV_FRAME 10 (GLOBAL_TERRAIN_ALT), as ArduPilot flies it, holds the height above its
+    terrain data between two waypoints, interpolated between theirs. A follow-mode plan's
+    heights above the ground stay within the tolerance between its waypoints, and so are
+    flown; a strip-mode plan flies one altitude a strip, which the frame meets only at the
+    waypoints (over a ridge it climbs and descends with the ground): refused with the way
+    out. A plan on level ground (no DEM) is flown at its height above the ground, its own
+    assumption."""
+    from ..errors import InputError
+
+    if plan.settings.dem is not None and plan.settings.terrain == "strip":
+        raise InputError(
+            f"--alt-frame terrain ({how}) holds a height above the ground between the waypoints, where a "
+            "strip-mode plan flies one altitude a strip: use --alt-frame amsl (or home) for this plan, or plan "
+            "it with --terrain follow"
+        )

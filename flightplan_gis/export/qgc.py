@@ -35,6 +35,7 @@ from .common import (
     home_amsl,
     mission_altitude,
     mission_items,
+    terrain_frame_flies_the_plan,
     yaw_is_track,
 )
 
@@ -72,6 +73,8 @@ def frame_and_mode(plan, alt_frame: str, firmware: str) -> tuple[int, int]:
                 "altitudes are then computed above the DEM's terrain), or use --firmware ardupilot"
             )
         return FRAME_AMSL, ALT_CALC_ABOVE_TERRAIN
+    if alt_frame == "terrain":
+        terrain_frame_flies_the_plan(plan, "--firmware ardupilot")
     return ALT_FRAMES[alt_frame]
 
 

@@ -17,6 +17,7 @@ from .common import (
     home_amsl,
     mission_altitude,
     mission_items,
+    terrain_frame_flies_the_plan,
     yaw_is_track,
 )
 from .qgc import CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST, NAV_RTL, NAV_TAKEOFF, NAV_WAYPOINT
@@ -24,6 +25,8 @@ from .qgc import CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST, NAV_RTL,
 
 def rows(plan, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> list[list]:
     check_frame(plan, alt_frame)
+    if alt_frame == "terrain":
+        terrain_frame_flies_the_plan(plan, "WPL's frame 10")
     frame = ALT_FRAMES[alt_frame][0]
     home_lon, home_lat = plan.home_lonlat
     out = [[0, 1, 0, NAV_WAYPOINT, 0, 0, 0, 0, home_lat, home_lon, float(home_amsl(plan, mission) or 0.0), 1]]
