@@ -59,25 +59,34 @@ def _cell(plan: FlightPlan, boxes: np.ndarray) -> float:
     pairs = float(np.sum((boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1]))) / (cell * cell)
     if pairs > MAX_PAIRS:
         cell *= math.sqrt(pairs / MAX_PAIRS)
-    minx, miny, maxx, maxy = plan.area.utm.bounds
+    minx, miny = float(boxes[:, 0].min()), float(boxes[:, 1].min())
+    maxx, maxy = float(boxes[:, 2].max()), float(boxes[:, 3].max())
     return max(cell, math.sqrt((maxx - minx) * (maxy - miny) / 4_000_000))
 
 
-def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tuple[dict, BaseGeometry | None]:
+def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tuple[dict, BaseGeometry | None, float]:
     """The promise counted on the footprints cast onto the DEM: the :class:`.Coverage` fields
-    it measures (promised, images_min, strips_min, seen_1, seen_2, cell_m, cells, gap_m2) and
-    the gaps (UTM; None where there is none)."""
+    it measures (promised, images_min, strips_min, seen_1, seen_2, cell_m, cells, gap_m2),
+    the gaps (UTM; None where there is none) and the greatest height any camera is above the
+    lowest ground its real footprint sees (m)."""
     from .raster import cells_to_polygons
 
     st = plan.stations
     fps = ground_footprints(plan) if fps is None else fps
     boxes = shapely.bounds(fps)
     cell = _cell(plan, boxes)
-    minx, miny, maxx, maxy = plan.area.utm.bounds
+    # the raster spans the area and every footprint: the count is the area's cells', the
+    # lowest ground under a footprint its own cells' wherever they lie
+    ax0, ay0, ax1, ay1 = plan.area.utm.bounds
+    minx, miny = min(ax0, float(boxes[:, 0].min())), min(ay0, float(boxes[:, 1].min()))
+    maxx, maxy = max(ax1, float(boxes[:, 2].max())), max(ay1, float(boxes[:, 3].max()))
     nu, nv = max(1, math.ceil((maxx - minx) / cell)), max(1, math.ceil((maxy - miny) / cell))
     cx = minx + (np.arange(nu) + 0.5) * cell
     cy = miny + (np.arange(nv) + 0.5) * cell
-    inside = shapely.contains_xy(plan.area.utm, *np.meshgrid(cx, cy)).ravel()
+    gx, gy = np.meshgrid(cx, cy)
+    inside = shapely.contains_xy(plan.area.utm, gx, gy).ravel()
+    assert plan.settings.dem is not None  # the ground is a DEM's
+    ground = plan.settings.dem.sample(gx.ravel(), gy.ravel(), plan.area.utm_epsg)
     cells = int(inside.sum())
     # every footprint's candidate cells: those of its bounding box
     c0 = np.clip(np.ceil((boxes[:, 0] - minx) / cell - 0.5), 0, nu).astype(np.int64)
@@ -91,10 +100,12 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tu
     col = c0[station] + k % np.repeat(np.maximum(w, 1), n)
     row = r0[station] + k // np.repeat(np.maximum(w, 1), n)
     flat = row * nu + col
-    hit = inside[flat]
-    station, flat = station[hit], flat[hit]
     seen = shapely.contains_xy(fps[station], cx[flat % nu], cy[flat // nu])
     station, flat = station[seen], flat[seen]
+    lowest = np.full(len(fps), np.inf)
+    np.minimum.at(lowest, station, np.where(np.isnan(ground[flat]), np.inf, ground[flat]))
+    hit = inside[flat]
+    station, flat = station[hit], flat[hit]
     ncell = nu * nv
     total = np.bincount(flat, minlength=ncell)
     passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
@@ -116,16 +127,28 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tu
     if fails.any():
         gaps = shapely.intersection(cells_to_polygons(fails, minx, miny, cell), plan.area.utm)
     on = total[inside]
-    return {
-        "promised": round(1.0 - float(fails.sum()) / max(cells, 1), 6),
-        "images_min": int(worst_images),
-        "strips_min": int(worst_strips),
-        "seen_1": round(float((on >= 1).mean()), 6) if cells else 0.0,
-        "seen_2": round(float((on >= 2).mean()), 6) if cells else 0.0,
-        "cell_m": round(cell, 3),
-        "cells": cells,
-        "gap_m2": round(float(gaps.area), 1) if gaps is not None else None,
-    }, gaps
+    return (
+        {
+            "promised": round(1.0 - float(fails.sum()) / max(cells, 1), 6),
+            "images_min": int(worst_images),
+            "strips_min": int(worst_strips),
+            "seen_1": round(float((on >= 1).mean()), 6) if cells else 0.0,
+            "seen_2": round(float((on >= 2).mean()), 6) if cells else 0.0,
+            "cell_m": round(cell, 3),
+            "cells": cells,
+            "gap_m2": round(float(gaps.area), 1) if gaps is not None else None,
+        },
+        gaps,
+        _highest_above(st, lowest),
+    )
+
+
+def _highest_above(st, lowest: np.ndarray) -> float:
+    """The greatest height a camera is above the lowest ground its footprint sees (the
+    ground under the camera where the footprint's cells have no data)."""
+    under = np.asarray(st.ground_m, dtype=float)
+    low = np.where(np.isfinite(lowest), np.minimum(lowest, under), under)
+    return float(np.max(np.asarray(st.alt_amsl_m, dtype=float) - low)) if len(low) else 0.0
 
 
 def reach_shares(plan: FlightPlan, fps: np.ndarray) -> tuple[float, float]:

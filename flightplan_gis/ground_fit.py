@@ -41,6 +41,8 @@ EDGE_FITS = 3
 MIN_REACH = 0.5
 #: how the warning of a promise not kept everywhere begins
 PROMISE_SHORT = "the overlap promise ("
+#: how the height warning begins (the layout's, on level rectangles, is replaced by the ground's)
+HIGH_ABOVE = "over the terrain the aircraft reaches "
 
 
 class Replan(Protocol):
@@ -108,9 +110,15 @@ def fit_to_the_ground(
 def counted_on_the_ground(plan: FlightPlan) -> FlightPlan:
     """The plan with the promise counted on its footprints cast onto the ground
     (:mod:`.ground`) in place of the level rectangles the layout was drawn with."""
-    measured, gaps = promise_on_the_ground(plan)
+    measured, gaps, top = promise_on_the_ground(plan)
     cov = replace(plan.coverage, **measured, on_ground=True)
-    warnings = tuple(w for w in plan.warnings if not w.startswith(PROMISE_SHORT))
+    warnings = tuple(w for w in plan.warnings if not w.startswith((PROMISE_SHORT, HIGH_ABOVE)))
+    limit = plan.settings.height_warning_m
+    if top > limit and top > plan.height_m + 1e-6:
+        warnings += (
+            f"{HIGH_ABOVE}{top:.0f} m above the lowest ground its photos see (footprints cast onto the DEM; the "
+            f"target is {plan.height_m:.0f} m), above {limit:g} m: check the airspace rules",
+        )
     return replace(plan, coverage=cov, promise_gaps=gaps, warnings=warnings)
 
 

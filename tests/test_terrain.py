@@ -296,8 +296,24 @@ def test_strip_mode_warns_when_the_terrain_lifts_it_above_the_limit(hill_plans):
     st = s.stations
     top = np.max(st.alt_amsl_m - _dem_at(st.lon, st.lat))
     assert top > 120  # the test's own DEM reading: the hill really lifts the strips that high
-    assert any("above the ground under its footprints" in w for w in s.warnings)
-    assert not any("above the ground under its footprints" in w for w in f.warnings)  # follow holds 60 +- 4 m
+    said = [w for w in s.warnings if "above the lowest ground its photos see" in w]
+    assert len(said) == 1
+    # issue #27: measured on the real footprints, not on rectangles: at least as high as the
+    # camera is above the lowest ground where its border rays (tests/raycast.py) land
+    import re
+
+    import shapely
+
+    from tests.raycast import from_raster, plan_footprints
+
+    fps = plan_footprints(s, from_raster(SAMPLES / "hill_dem.tif", s.area.utm_epsg))
+    xy = shapely.get_coordinates(fps).reshape(len(fps), -1, 2)
+    lon, lat = s.area.lonlat(xy[..., 0].ravel(), xy[..., 1].ravel())
+    border = _dem_at(np.asarray(lon), np.asarray(lat)).reshape(len(fps), -1).min(axis=1)
+    seen = float(np.max(st.alt_amsl_m - np.minimum(border, _dem_at(st.lon, st.lat))))
+    printed = float(re.search(r"reaches (\d+) m above the lowest ground", said[0]).group(1))
+    assert seen - 1.0 <= printed <= seen + 15.0, (printed, seen)
+    assert not any("above the lowest ground its photos see" in w for w in f.warnings)  # follow holds 60 +- 4 m
 
 
 def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plans, tmp_path):
