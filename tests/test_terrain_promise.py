@@ -6,8 +6,9 @@ footprint is cast onto the DEM by tests/raycast.py (its own ray caster: first cr
 bisection) and the promise counted on 40,000 points by tests/independent.py: it holds on
 99.9 % of the area wherever the plan prints 100 %, the printed count is the ground's, and a
 terrain plan costs at most 1.5 times the flat plan's images (the issue's bar for slopes up
-to 35 degrees; the fractal's and the pit's steepest cells are steeper). Following an 80 m
-cliff one cell wide needs a climb no aircraft makes at survey speed: refused, with the way out.
+to 35 degrees; the fractal's and the pit's steepest cells are steeper) and 2.5 times over an
+80 m cliff face (76 degrees). Following an 80 m cliff one cell wide needs a climb no aircraft
+makes at survey speed: refused, with the way out.
 """
 
 from __future__ import annotations
@@ -48,13 +49,17 @@ SURFACES = {
     "ridge_along": 60.0 * np.exp(-((GY / 90.0) ** 2)),
     "fractal": _fractal(),
     "cliff": np.where(GX > 0, 80.0, 0.0),
+    "cliff_face": np.clip((GX + 10.0) / 20.0, 0.0, 1.0) * 80.0,  # 80 m over 20 m: a 76 degree face
     "pit": -60.0 * np.exp(-((np.hypot(GX, GY) / 80.0) ** 4)),
 }
 AREA = area_from_metres(rotated_rect(600, 400, 0))
 CASES = [(s, m, 100) for s in SURFACES for m in ("strip", "follow")] + [
     ("fractal", "follow", 60),
     ("ridge_across", "follow", 60),
+    ("cliff_face", "follow", 60),
 ]
+#: the issue's bars: 1.5 times the flat plan's images, 2.5 times over an 80 m cliff
+COST = {"cliff": 2.5, "cliff_face": 2.5}
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +91,7 @@ def test_the_promise_holds_on_the_ground_at_a_bounded_cost(surface, mode, height
     if plan.coverage.promised >= 1.0:
         assert share >= 0.999, share
     assert plan.coverage.promised >= 0.999
-    assert plan.images <= 1.5 * flat_images[height], (plan.images, flat_images[height])
+    assert plan.images <= COST.get(surface, 1.5) * flat_images[height], (plan.images, flat_images[height])
     if surface == "flat":  # the control: nothing to fit, the flat plan's own stations in strip mode
         assert plan.coverage.ground_narrowed == (1.0, 1.0)
         if mode == "strip":
