@@ -147,8 +147,25 @@ class Promise:
         strips within it (side * spacing / 2 <= across / 2)."""
         return 0.5 * self.side * self.spacing + self.tol
 
+    def narrow(self, width: float) -> bool:
+        """An extent narrower than a footprint: ``side`` strips see all of it, closer together."""
+        return width < self.across - 2.0 * self.tol
+
+    def spacing_for(self, width: float) -> float:
+        """The strips' spacing for an across-strip extent ``width``: the nominal one; across an
+        extent narrower than a footprint the widest at or below it that gives every point
+        ``side`` strips (the edge is then within half a footprint of the farthest of them:
+        width / 2 + (side - 1) * spacing / 2 <= across / 2)."""
+        if self.side >= 2 and self.narrow(width):
+            return min(self.spacing, (0.5 * self.across - self.tol - 0.5 * width) / (0.5 * (self.side - 1)))
+        return self.spacing
+
     def strips_for(self, width: float) -> int:
-        """Strips for an across-strip extent ``width``: the outer ones inset by the slack."""
+        """Strips for an across-strip extent ``width``: the outer ones inset by the slack;
+        ``side`` of them across an extent narrower than a footprint (:meth:`spacing_for`),
+        the fewest that give every point ``side`` strips."""
+        if self.narrow(width):
+            return self.side
         span = width - 2.0 * self.inset
         n = int(math.ceil(span / self.spacing - _EPS)) + 1 if span > _EPS else 1
         return max(n, self.side)
@@ -158,7 +175,7 @@ def strip_lines(width_v: tuple[float, float], pr: Promise) -> np.ndarray:
     """Strip positions across (v), centred on the extent [minv, maxv]."""
     minv, maxv = width_v
     n = pr.strips_for(maxv - minv)
-    return 0.5 * (minv + maxv) + (np.arange(n) - (n - 1) / 2.0) * pr.spacing
+    return 0.5 * (minv + maxv) + (np.arange(n) - (n - 1) / 2.0) * pr.spacing_for(maxv - minv)
 
 
 def _bands(vs: np.ndarray, pr: Promise, minv: float, maxv: float):
@@ -337,7 +354,8 @@ def layout_pass(
         for runs in _strip_lines_of(list(zip(j0[idx].tolist(), j1[idx].tolist())), blocked.get(k, []), max_gap):
             ja, jb = runs[0][0], runs[-1][1]
             segments.append(Segment(k + 1, float(vs[k]), x0 + ja * pr.base, x0 + jb * pr.base, ja, jb, tuple(runs)))
-    return Pass(float(az_deg), (float(cx), float(cy)), x0, pr.base, pr.spacing, n, tuple(segments), bound)
+    spacing = pr.spacing_for(maxv - minv)
+    return Pass(float(az_deg), (float(cx), float(cy)), x0, pr.base, spacing, n, tuple(segments), bound)
 
 
 # --- ordering: cells, boustrophedon ---------------------------------------------------------
@@ -665,7 +683,7 @@ def quick_estimate(edges_uv: np.ndarray, bounds, pr: Promise, speed: float, turn
     _, ua, ub = scanline(edges_uv, vs)
     k = max(len(ua), 1)
     past = 2.0 * ((pr.forward - 1) * pr.base - pr.reach)
-    dist = float((ub - ua).sum()) + k * past + (len(vs) - 1) * pr.spacing
+    dist = float((ub - ua).sum()) + k * past + (len(vs) - 1) * pr.spacing_for(maxv - minv)
     return dist / speed + turn_s * (k - 1)
 
 

@@ -165,6 +165,8 @@ class FlightPlan:
     warnings: tuple[str, ...] = field(default_factory=tuple)
     images_lower_bound: int = 0  # the fewest images that keep the promise on these strips
     promise_gaps: BaseGeometry | None = field(default=None, compare=False, repr=False)  # UTM; None: no gap
+    #: what the plan did that the figures do not show, each a sentence
+    notes: tuple[str, ...] = ()
 
     @property
     def images(self) -> int:
@@ -255,5 +257,5 @@ class FlightPlan:
             home_lonlat=self.home_lonlat,
             coverage=self.coverage,
             warnings=tuple(self.warnings),
-            notes=tuple(self.area.notes),
+            notes=tuple(self.area.notes) + tuple(self.notes),
         )

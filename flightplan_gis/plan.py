@@ -521,10 +521,23 @@ def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, 
         home_ground_m=alt.home_ground,
         warnings=tuple(warnings) + alt.warnings,
         images_lower_bound=sum(p.lower_bound for p in passes),
+        notes=_narrow_notes(passes, float(g.line_spacing_m), pr.side, area.scale_factor),
     )
     hooks.checkpoint("coverage")
     cov, gaps = coverage(plan, az, pr)
     return replace(plan, coverage=cov, promise_gaps=gaps)
+
+
+def _narrow_notes(passes, spacing: float, side: int, k: float) -> tuple[str, ...]:
+    """A pass across an extent narrower than a footprint flies its strips closer together
+    than the nominal spacing (:meth:`.layout.Promise.spacing_for`; ``k``: the UTM scale factor
+    of the layout's grid metres): said, in ground metres."""
+    return tuple(
+        f"narrower than a footprint across the strips: {p.strips} strips {p.spacing / k:.2f} m apart where the "
+        f"spacing is {spacing:.2f} m, the fewest that give every point {side} strips"
+        for p in passes
+        if p.strips > 1 and p.spacing < spacing * k - 1e-6
+    )
 
 
 def _flight_of(flights, n: int) -> np.ndarray:

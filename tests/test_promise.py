@@ -170,9 +170,16 @@ def test_auto_azimuth_on_the_football_field_is_its_edge(p4rtk, tmp_path):
     c = np.asarray(area.utm.exterior.coords)
     for (x0, y0), (x1, y1) in zip(c[:-1], c[1:]):
         edges.append(math.degrees(math.atan2(x1 - x0, y1 - y0)) % 180)
-    assert min(abs((p.grid_azimuth_deg - e + 90) % 180 - 90) for e in edges) < 0.01
     share, _ = written_promise(p, tmp_path)
     assert share == 1.0
+    if min(abs((p.grid_azimuth_deg - e + 90) % 180 - 90) for e in edges) < 0.01:
+        return
+    # Issue #28: narrower than a footprint, two strips closer together see the whole field at
+    # other azimuths too; an azimuth off the edges is chosen only when it is more than 1 %
+    # faster than every edge direction, with no more images
+    for e in sorted(set(round(v, 6) for v in edges)):
+        at_edge = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, azimuth_deg=(e + area.convergence_deg) % 180))
+        assert p.flight_time_s < 0.99 * at_edge.flight_time_s and p.images <= at_edge.images
 
 
 @pytest.mark.parametrize("name", ["paddock_with_dam", "quarry_l_shape"])
