@@ -29,3 +29,21 @@ def db():
 def _no_user_cameras(tmp_path, monkeypatch):
     """Tests never see the developer's own camera file."""
     monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
+
+
+@pytest.fixture(scope="session")
+def hill_plans(db):
+    """The hill sample planned over its DEM in both terrain modes: Phantom 4 RTK, 60 m,
+    a 4 m terrain tolerance."""
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.setup import ImagingSetup
+    from flightplan_gis.terrain import Dem
+
+    area = SurveyArea.read(SAMPLES / "hill_site.geojson")
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg)
+    return {
+        mode: plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, terrain=mode, terrain_tolerance_m=4))
+        for mode in ("strip", "follow")
+    }

@@ -20,28 +20,12 @@ import pytest
 from pymavlink import mavwp
 from pyproj import Transformer
 
-from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError
 from flightplan_gis.export import write_outputs
 from flightplan_gis.export.common import MissionOptions
-from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
-from flightplan_gis.terrain import Dem
-from tests.conftest import SAMPLES
 from tests.test_terrain import _dem_at
 
-TOL = 4.0  # the plans' terrain tolerance (m)
-
-
-@pytest.fixture(scope="module")
-def plans(db):
-    area = SurveyArea.read(SAMPLES / "hill_site.geojson")
-    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
-    dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg)
-    return {
-        mode: plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, terrain=mode, terrain_tolerance_m=TOL))
-        for mode in ("strip", "follow")
-    }
+TOL = 4.0  # the hill plans' terrain tolerance (m): tests/conftest.py's hill_plans
 
 
 def _plan_waypoints(path):
@@ -110,8 +94,9 @@ CASES = [
 
 
 @pytest.mark.parametrize("mode, firmware, frame", CASES)
-def test_every_mission_flies_the_printed_altitudes(plans, tmp_path, mode, firmware, frame):
-    plan = plans[mode]
+def test_every_mission_flies_the_printed_altitudes(hill_plans, tmp_path, mode, firmware, frame):
+    plan = hill_plans[mode]
+    assert plan.settings.terrain_tolerance_m == TOL
     written = write_outputs(
         plan,
         tmp_path,
@@ -131,11 +116,11 @@ def test_every_mission_flies_the_printed_altitudes(plans, tmp_path, mode, firmwa
         assert off.max() <= slack, (path.name, float(off.max()))
 
 
-def test_the_control_a_strip_plan_in_the_terrain_frame_flies_another_plan(plans, tmp_path):
+def test_the_control_a_strip_plan_in_the_terrain_frame_flies_another_plan(hill_plans, tmp_path):
     """The refused case, flown anyway: a strip-mode plan's waypoints in ArduPilot's terrain
     frame (written here from the PX4 file's heights above the terrain, which carry them) put
     the aircraft far from the printed altitudes between the waypoints; so it is refused."""
-    plan = plans["strip"]
+    plan = hill_plans["strip"]
     with pytest.raises(InputError, match="strip-mode plan flies one altitude a strip"):
         write_outputs(plan, tmp_path / "ap", ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="ardupilot"))
     (path,) = write_outputs(

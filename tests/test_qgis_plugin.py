@@ -65,6 +65,24 @@ def test_provider_and_algorithms_registered(qgis):
     ]
 
 
+def recording_feedback():
+    """A Processing feedback that keeps what the algorithm logs: ``infos`` and ``warnings``."""
+    from qgis.core import QgsProcessingFeedback
+
+    class Log(QgsProcessingFeedback):
+        def __init__(self):
+            super().__init__()
+            self.infos, self.warnings = [], []
+
+        def pushInfo(self, text):  # noqa: N802
+            self.infos.append(text)
+
+        def pushWarning(self, text):  # noqa: N802
+            self.warnings.append(text)
+
+    return Log()
+
+
 def read_layer(path):
     """A layer's attributes as columns (QGIS's own reader: these tests run in QGIS's Python)."""
     from qgis.core import QgsVectorLayer
@@ -542,17 +560,9 @@ def test_camera_by_name_from_a_user_file_and_the_report(qgis, tmp_path):
 def test_library_warnings_reach_the_feedback_log(qgis, tmp_path):
     """A plan above the height warning (120 m) says so in the algorithm's log."""
     import processing
-    from qgis.core import QgsProcessingFeedback, QgsVectorLayer
+    from qgis.core import QgsVectorLayer
 
-    class Log(QgsProcessingFeedback):
-        def __init__(self):
-            super().__init__()
-            self.warnings = []
-
-        def pushWarning(self, text):  # noqa: N802
-            self.warnings.append(text)
-
-    log = Log()
+    log = recording_feedback()
     processing.run(
         "flightplan:plan_survey",
         {
@@ -828,7 +838,6 @@ def test_check_photos_on_a_real_tiff_over_a_dem_says_its_heights(qgis, tmp_path)
     that take-off, and the log says which heights were used."""
     import processing
     from osgeo import gdal, osr
-    from qgis.core import QgsProcessingFeedback
 
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.geoid import undulation
@@ -851,15 +860,7 @@ def test_check_photos_on_a_real_tiff_over_a_dem_says_its_heights(qgis, tmp_path)
     ds = None
     layer = write_layer([("site", area.wgs84)], tmp_path / "area.gpkg")
 
-    class Log(QgsProcessingFeedback):
-        def __init__(self):
-            super().__init__()
-            self.infos = []
-
-        def pushInfo(self, text):  # noqa: N802
-            self.infos.append(text)
-
-    log = Log()
+    log = recording_feedback()
     res = processing.run(
         "flightplan:check_photos",
         {

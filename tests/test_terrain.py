@@ -56,17 +56,6 @@ def plan_over(area, dem_path, **kw):
     return plan_survey(area, imaging_setup(), PlanSettings(height_m=kw.pop("height", 40.0), dem=dem, **kw))
 
 
-@pytest.fixture(scope="module")
-def hill_plans(db):
-    area = SurveyArea.read(SAMPLES / "hill_site.geojson")
-    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
-    dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg)
-    return {
-        mode: plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, terrain=mode, terrain_tolerance_m=4))
-        for mode in ("strip", "follow")
-    }
-
-
 def test_slope_follow_keeps_height_within_tolerance(tmp_path):
     area = area_from_metres(rotated_rect(600, 300, 0))
     p = plan_over(area, slope_dem(tmp_path / "slope.tif"), terrain="follow", terrain_tolerance_m=3.0)
