@@ -9,6 +9,8 @@ Prints, measured in one run, each case beside its baseline and the ratio:
 - the battery split of a 4 km² plan into many flights against one flight;
 - the start-up of a small `flightplan plan --json` against `python -c "import numpy,
   shapely, pyproj"` (goal under 0.4 s);
+- the CPU time of `flightplan plan --json` on a 40 ha field against that import's (goal
+  <= 1.5x);
 - the survey report of the paddock sample (time only).
 
 DJI Phantom 4 RTK, GSD 2 cm, 80/60 %. Times are the best of a few runs.
@@ -93,6 +95,7 @@ def main() -> int:
     rows.append(("segment order, 2000 vs 200 cells", t, base))
     field = area_from_metres(shapely.box(-1000, -1000, 1000, 1000))
     home = tuple(float(v[0]) for v in field.lonlat([500000.0], [5000000.0]))
+    field40 = area_from_metres(shapely.box(0, 0, 800, 500))  # 40 ha
     base, one = best(lambda: plan_survey(field, setup, PlanSettings(gsd_m=0.02, home_lonlat=home)), repeat=1)
     t, many = best(
         lambda: plan_survey(field, setup, PlanSettings(gsd_m=0.02, home_lonlat=home, endurance_min=8)), repeat=1
@@ -131,6 +134,44 @@ def main() -> int:
         repeat=5,
     )
     rows.append(("start-up: plan --json vs import floor", t, base))
+
+    def cpu(cmd, repeat=5):
+        """The least CPU time (user + system) of ``cmd`` as a child process, seconds."""
+        import resource
+
+        subprocess.run(cmd, check=True, capture_output=True, env=env)  # compiles the bytecode
+        least = float("inf")
+        for _ in range(repeat):
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            subprocess.run(cmd, check=True, capture_output=True, env=env)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            least = min(least, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime))
+        return least
+
+    with tempfile.TemporaryDirectory() as d:
+        import json
+
+        ring = np.column_stack(field40.lonlat(*np.asarray(field40.utm.exterior.coords).T)).tolist()
+        area_file = Path(d) / "field_40ha.geojson"
+        area_file.write_text(json.dumps({"type": "Polygon", "coordinates": [ring]}))
+        floor_cpu = cpu([sys.executable, "-c", "import numpy, shapely, pyproj"])
+        plan_cpu = cpu(
+            [
+                sys.executable,
+                "-m",
+                "flightplan_gis.cli",
+                "plan",
+                str(area_file),
+                "--camera",
+                "DJI Phantom 4 RTK",
+                "--epoch",
+                "2.5",
+                "--gsd",
+                "2",
+                "--json",
+            ]
+        )
+    rows.append(("40 ha: plan CPU vs import CPU", plan_cpu, floor_cpu))
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.report import write_report
 

@@ -271,6 +271,35 @@ def _strip_lines_of(ranges: list[tuple[int, int]], blocked: list[tuple[int, int]
     return lines
 
 
+def _segment(k: int, runs: list[tuple[int, int]], vs: np.ndarray, x0: float, base: float) -> Segment:
+    ja, jb = runs[0][0], runs[-1][1]
+    return Segment(k + 1, float(vs[k]), x0 + ja * base, x0 + jb * base, ja, jb, tuple(runs))
+
+
+def _lines_of_strips(owner: np.ndarray, j0: np.ndarray, j1: np.ndarray, max_gap: int):
+    """:func:`_strip_lines_of` for many strips without no-fly ranges, vectorised: each
+    strip's station ranges (``owner`` sorted) merged into runs, and runs closer than
+    ``max_gap`` stations joined into one line. Yields (strip index, runs) in strip order."""
+    if not len(owner):
+        return
+    order = np.lexsort((j0, owner))
+    k, a, b = owner[order], j0[order].astype(np.int64), j1[order].astype(np.int64)
+    first = np.r_[True, k[1:] != k[:-1]]
+    # the running end of the ranges within each strip: offset each strip far above the last
+    span = int(b.max() - a.min()) + 2 * max_gap + 10
+    shift = (np.cumsum(first) - 1) * span
+    reach = np.maximum.accumulate(b + shift) - shift
+    new_run = first | (a > np.r_[0, reach[:-1]] + 1)
+    rs = np.flatnonzero(new_run)
+    run_k, run_a = k[rs], a[rs]
+    run_b = reach[np.r_[rs[1:] - 1, len(a) - 1]]
+    new_line = np.r_[True, (run_k[1:] != run_k[:-1]) | (run_a[1:] - run_b[:-1] - 1 > max_gap)]
+    ls = np.flatnonzero(new_line).tolist() + [len(rs)]
+    ra, rb, rk = run_a.tolist(), run_b.tolist(), run_k.tolist()
+    for i, j in zip(ls[:-1], ls[1:]):
+        yield int(rk[i]), list(zip(ra[i:j], rb[i:j]))
+
+
 def _blocked_stations(lines_geom, nf, x0: float, base: float) -> dict[int, list[tuple[int, int]]]:
     """Each strip's no-fly ranges on the lattice: (a, c) with stations a..c in or on a zone
     (c = a - 1 when the zone lies between two stations). Strips that miss every zone have none."""
@@ -347,13 +376,17 @@ def layout_pass(
         )
         blocked = _blocked_stations(lines, nf, x0, pr.base)
     max_gap = int(math.floor(2.0 * pr.along / pr.base))
-    splits = np.flatnonzero(np.diff(owner)) + 1
     segments: list[Segment] = []
-    for idx in np.split(np.arange(len(owner)), splits) if len(owner) else []:
+    free = ~np.isin(owner, np.fromiter(blocked, dtype=np.int64, count=len(blocked)))
+    # the strips that cross no zone, all at once; those that do, one by one around their zones
+    for k, runs in _lines_of_strips(owner[free], j0[free], j1[free], max_gap):
+        segments.append(_segment(k, runs, vs, x0, pr.base))
+    splits = np.flatnonzero(np.diff(owner[~free])) + 1
+    for idx in np.split(np.flatnonzero(~free), splits) if (~free).any() else []:
         k = int(owner[idx[0]])
         for runs in _strip_lines_of(list(zip(j0[idx].tolist(), j1[idx].tolist())), blocked.get(k, []), max_gap):
-            ja, jb = runs[0][0], runs[-1][1]
-            segments.append(Segment(k + 1, float(vs[k]), x0 + ja * pr.base, x0 + jb * pr.base, ja, jb, tuple(runs)))
+            segments.append(_segment(k, runs, vs, x0, pr.base))
+    segments.sort(key=lambda sg: (sg.strip, sg.j0))
     spacing = pr.spacing_for(maxv - minv)
     return Pass(float(az_deg), (float(cx), float(cy)), x0, pr.base, spacing, n, tuple(segments), bound)
 

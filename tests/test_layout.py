@@ -234,3 +234,24 @@ def test_segment_order_equals_the_brute_force_greedy(seed):
             u = u1
     start = (float(rng.uniform(-600, 600)), float(rng.uniform(-100, 800)))
     assert lay.order_segments(segs, start) == _greedy_reference(segs, start)
+
+
+def test_the_strips_lines_at_once_equal_them_one_by_one():
+    """The layout merges every zone-free strip's station ranges into runs and lines at once
+    (issue #30); on 3,000 random sets of strips, ranges and gaps it gives what the one-strip
+    routine gives strip by strip."""
+    from flightplan_gis.layout import _lines_of_strips, _strip_lines_of
+
+    rng = np.random.default_rng(0)
+    for _ in range(3000):
+        n = int(rng.integers(1, 30))
+        owner = np.sort(rng.integers(0, 6, n))
+        a = rng.integers(-20, 60, n)
+        b = a + rng.integers(0, 15, n)
+        gap = int(rng.integers(0, 8))
+        one_by_one = [
+            (int(k), runs)
+            for k in np.unique(owner)
+            for runs in _strip_lines_of(list(zip(a[owner == k].tolist(), b[owner == k].tolist())), [], gap)
+        ]
+        assert list(_lines_of_strips(owner, a, b, gap)) == one_by_one
