@@ -1,6 +1,7 @@
 """Scale benchmark: plan and write a ~100 km² concave area with holes, against the I/O floor.
 
-Prints, for the full area and for 1/4 and 1/16 of it: stations, the time to plan (layout,
+Prints, for the full area and for 1/4 and 1/16 of it: stations, the time to plan as the
+command line does by default (both sensor sides planned, the faster kept: layout,
 footprints, summary, coverage), the time to write the GeoPackage (stations, footprints,
 lines), the floor (pyogrio alone writing the same number of points and polygons), the
 ratios end-to-end / floor and plan / floor, the KMZ time and its ratio to the GeoPackage's,
@@ -84,7 +85,7 @@ def run(scale: float, tmp: Path) -> dict:
     area = site(scale)
     setup = ImagingSetup(CAMERA, 35.0, forward=0.80, side=0.70, epoch_s=1.0)
     t0 = time.perf_counter()
-    plan = plan_survey(area, setup, PlanSettings(height_m=100.0, max_speed_ms=15.0))
+    plan = plan_survey(area, setup, PlanSettings(height_m=100.0, max_speed_ms=15.0, long_side="auto"))
     t_plan = time.perf_counter() - t0
     t0 = time.perf_counter()
     gpkg.write(plan, tmp / f"plan_{scale}.gpkg")
