@@ -311,6 +311,13 @@ def _unchecked(photos, inside, level_heights=None) -> tuple[str, ...]:
             f"motion blur not checked for {max(no_time, no_exposure)} of {n} photos: "
             f"{no_time} have no time (DateTimeOriginal), {no_exposure} no exposure time"
         )
+    no_attitude = sum(p.attitude_from == "none" for p in photos)
+    if no_attitude:
+        out.append(
+            f"{no_attitude} of {n} photos record no camera attitude (no DJI gimbal angles, no Camera:Pitch/Roll): "
+            "checked as looking straight down, so a tilt is not found; MicaSense's DLS angles describe its light "
+            "sensor, not the camera, and are not taken"
+        )
     no_yaw = sum(p.yaw_deg is None and p.flight_yaw_deg is None for p in photos)
     if no_yaw:
         out.append(

@@ -24,8 +24,9 @@ def _rationals(value):
     return struct.pack("<6I", d, 1, m, 1, s, 1000)
 
 
-def write_tiff_xmp_after_pixels(path, lat, lon, width=1280, height=960):
-    """II TIFF: header, 8-bit pixels, the XMP, the GPS IFD, the main IFD last."""
+def write_tiff_xmp_after_pixels(path, lat, lon, width=1280, height=960, xmp_type=1):
+    """II TIFF: header, 8-bit pixels, the XMP, the GPS IFD, the main IFD last; the XMP tag
+    of TIFF type ``xmp_type`` (1 BYTE as DJI writes it, 7 UNDEFINED as MicaSense does)."""
     pixels = bytes(width * height)
     xmp_at = 8 + len(pixels)
     lat_at = xmp_at + len(XMP)
@@ -57,7 +58,7 @@ def write_tiff_xmp_after_pixels(path, lat, lon, width=1280, height=960):
         (277, 3, 1, short(1)),
         (278, 4, 1, struct.pack("<I", height)),
         (279, 4, 1, struct.pack("<I", len(pixels))),
-        (700, 1, len(XMP), struct.pack("<I", xmp_at)),
+        (700, xmp_type, len(XMP), struct.pack("<I", xmp_at)),
         (34853, 4, 1, struct.pack("<I", gps_at)),
     ]
     ifd = (
@@ -120,3 +121,12 @@ def test_the_footprint_follows_the_image_as_recorded(tmp_path, db, size, ratio):
     assert width == pytest.approx(80.0 * cam.sensor_width_mm / 12.29, rel=0.01)
     want = ratio if ratio else cam.sensor_width_mm / cam.sensor_height_mm
     assert width / height == pytest.approx(want, rel=0.01)
+
+
+def test_an_undefined_xmp_tag_is_read(tmp_path):
+    """MicaSense writes its TIFFs' XMP as UNDEFINED (type 7), which Pillow hands over as a
+    tuple of byte strings; it is read as the DJI's BYTE one is. A real RedEdge capture's
+    band and capture id were lost that way, so its 5 bands counted as 5 photos."""
+    path = write_tiff_xmp_after_pixels(tmp_path / "t7.tif", -32.7, 151.5, xmp_type=7)
+    p = read_photo(path)
+    assert (p.rel_alt_m, p.pitch_deg, p.yaw_deg) == (57.8, -89.9, 35.2)

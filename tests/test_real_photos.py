@@ -202,6 +202,18 @@ def test_an_xt2_tiff_on_level_ground_is_where_its_metadata_says(tmp_path):
     long_az = az[int(np.argmax(dist))] % 180.0
     assert min(abs(long_az - (want["gimbal"][1] + 90) % 180), 180 - abs(long_az - (want["gimbal"][1] + 90) % 180)) < 0.5
     assert "RelativeAltitude (1 of 1)" in res.heights and "level" in res.heights
+    assert not any("record no camera attitude" in w for w in res.warnings)  # the gimbal's angles
+
+
+def test_a_photo_without_an_attitude_is_said_to_be_taken_as_nadir(tmp_path):
+    """The FLIR Vue Pro's Camera:Yaw/Pitch/Roll are all nought (no aircraft link): checked as
+    looking straight down, and the check says so."""
+    photo = read_photo(unpack("flir_vuepro_640.tiff", tmp_path))
+    area = area_around(photo.lon, photo.lat)
+    setup = ImagingSetup(CameraDatabase.load().get("DJI Zenmuse XT 640"), 9.0)
+    res = check_photos([photo], area, setup, 40.0, home_ground_m=EXIFTOOL["flir_vuepro_640.tiff"]["gps_alt"] - 40.0)
+    assert res.tilt_deg[0] == 0.0
+    assert any(w.startswith("1 of 1 photos record no camera attitude") for w in res.warnings)
 
 
 def _flat_dem(area: SurveyArea, ground_m: float) -> Dem:
