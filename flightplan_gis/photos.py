@@ -210,9 +210,11 @@ def read_photo(path) -> Photo:
             size = (sub.get(0xA002), sub.get(0xA003)) if 0xA002 in sub and 0xA003 in sub else im.size
     except Exception as exc:
         raise InputError(f"{path.name}: not a readable image ({exc})") from None
-    if isinstance(packet, (tuple, list)):  # some writers' XMP (MicaSense's): one or more byte strings, or bytes
-        parts = [v.encode("utf-8") if isinstance(v, str) else v for v in packet]
-        packet = b"".join(parts) if all(isinstance(v, (bytes, bytearray)) for v in parts) else bytes(parts)
+    if isinstance(packet, (tuple, list)):  # an UNDEFINED tag (MicaSense's): byte strings, or byte values
+        if all(isinstance(v, int) for v in packet):
+            packet = bytes(packet)
+        else:
+            packet = b"".join(v.encode("utf-8") if isinstance(v, str) else bytes(v) for v in packet)
     if isinstance(packet, str):
         packet = packet.encode("utf-8")
     if isinstance(packet, (bytes, bytearray)) and b"<rdf:RDF" in packet:
