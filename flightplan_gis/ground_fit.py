@@ -15,7 +15,7 @@ The pair overlaps on the ground are still measured and printed, as figures.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -64,7 +64,7 @@ def fit_to_the_ground(
     chosen = settings
     fixed = settings if settings.azimuth_deg is not None else replace(settings, azimuth_deg=plan.azimuth_deg)
     kf = ks = 1.0
-    best = None
+    best: OnTheGround | None = None
     for step in range(GROUND_FITS + 1):
         hooks.checkpoint("the promise on the ground")
         if step:
@@ -73,10 +73,12 @@ def fit_to_the_ground(
             if speed < SPEED_RANGE_MS[0]:  # a base narrower than the slowest survey speed allows
                 break
             plan = replan(fixed, g2, speed)
-        plan = kept_at_the_edges(counted_on_the_ground(replace(plan, settings=chosen)), replan, fixed)
-        plan = replace(plan, coverage=replace(plan.coverage, ground_narrowed=(round(kf, 4), round(ks, 4))))
-        if best is None or plan.coverage.promised > best.coverage.promised:
-            best = plan
+        fitted = kept_at_the_edges(counted_on_the_ground(replace(plan, settings=chosen)), replan, fixed)
+        plan = replace(
+            fitted.plan, coverage=replace(fitted.plan.coverage, ground_narrowed=(round(kf, 4), round(ks, 4)))
+        )
+        if best is None or plan.coverage.promised > best.plan.coverage.promised:
+            best = replace(fitted, plan=plan)
         cov = plan.coverage
         if cov.promised >= 1.0:
             break
@@ -86,13 +88,13 @@ def fit_to_the_ground(
         kf *= FIT_STEP if short_f else 1.0
         ks *= FIT_STEP if short_s else 1.0
     assert best is not None  # the loop's first pass always plans
-    fwd, side = ground_overlaps(best)
+    fwd, side = ground_overlaps(best.plan, best.footprints)
     cov = replace(
-        best.coverage,
+        best.plan.coverage,
         ground_forward_min=round(float(fwd.min()) if fwd.size else 1.0, 4),
         ground_side_min=round(float(side.min()) if side.size else 1.0, 4),
     )
-    out = replace(best, coverage=cov)
+    out = replace(best.plan, coverage=cov)
     if cov.promised < 1.0:
         out = replace(
             out,
@@ -107,10 +109,20 @@ def fit_to_the_ground(
     return out
 
 
-def counted_on_the_ground(plan: FlightPlan) -> FlightPlan:
+@dataclass(frozen=True)
+class OnTheGround:
+    """A plan with its promise counted on the ground, and the footprints it was counted on
+    (cast once, used by the count, the edges' reach and the pair overlaps)."""
+
+    plan: FlightPlan
+    footprints: np.ndarray
+
+
+def counted_on_the_ground(plan: FlightPlan) -> OnTheGround:
     """The plan with the promise counted on its footprints cast onto the ground
     (:mod:`.ground`) in place of the level rectangles the layout was drawn with."""
-    measured, gaps, top = promise_on_the_ground(plan)
+    fps = ground_footprints(plan)
+    measured, gaps, top = promise_on_the_ground(plan, fps)
     cov = replace(plan.coverage, **measured, on_ground=True)
     warnings = tuple(w for w in plan.warnings if not w.startswith((PROMISE_SHORT, HIGH_ABOVE)))
     limit = plan.settings.height_warning_m
@@ -119,10 +131,10 @@ def counted_on_the_ground(plan: FlightPlan) -> FlightPlan:
             f"{HIGH_ABOVE}{top:.0f} m above the lowest ground its photos see (footprints cast onto the DEM; the "
             f"target is {plan.height_m:.0f} m), above {limit:g} m: check the airspace rules",
         )
-    return replace(plan, coverage=cov, promise_gaps=gaps, warnings=warnings)
+    return OnTheGround(replace(plan, coverage=cov, promise_gaps=gaps, warnings=warnings), fps)
 
 
-def kept_at_the_edges(plan: FlightPlan, replan: Replan, fixed: PlanSettings) -> FlightPlan:
+def kept_at_the_edges(counted: OnTheGround, replan: Replan, fixed: PlanSettings) -> OnTheGround:
     """Where the ground at the area's edge rises above the ground under the last stations,
     their real footprints reach less far than the layout counted: the runs are extended and
     the outermost strips moved out by the shortfall (the least share of its nominal
@@ -130,19 +142,20 @@ def kept_at_the_edges(plan: FlightPlan, replan: Replan, fixed: PlanSettings) -> 
     :data:`EDGE_FITS` times, while the promise on the ground improves."""
     reach = (1.0, 1.0)
     for _ in range(EDGE_FITS):
+        plan = counted.plan
         if plan.coverage.promised >= 1.0:
             break
-        fa, fc = reach_shares(plan, ground_footprints(plan))
+        fa, fc = reach_shares(plan, counted.footprints)
         if (fa >= 0.999 or reach[0] <= MIN_REACH) and (fc >= 0.999 or reach[1] <= MIN_REACH):
             break
         reach = (max(reach[0] * min(fa, 0.999), MIN_REACH), max(reach[1] * min(fc, 0.999), MIN_REACH))
         speed = min(float(plan.geometry.max_speed_ms), plan.settings.max_speed_ms)
         other = replan(fixed, plan.geometry, speed, reach)
-        other = counted_on_the_ground(replace(other, settings=plan.settings))
-        if other.coverage.promised <= plan.coverage.promised:
+        other_counted = counted_on_the_ground(replace(other, settings=plan.settings))
+        if other_counted.plan.coverage.promised <= plan.coverage.promised:
             break
-        plan = other
-    return plan
+        counted = other_counted
+    return counted
 
 
 def narrowed(setup: ImagingSetup, g: Figures, kf: float, ks: float) -> Figures:
@@ -161,13 +174,12 @@ def narrowed(setup: ImagingSetup, g: Figures, kf: float, ks: float) -> Figures:
     )
 
 
-def ground_overlaps(plan: FlightPlan) -> tuple[np.ndarray, np.ndarray]:
+def ground_overlaps(plan: FlightPlan, fps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Over a DEM, the overlap on the real ground of each photo with the next of its run
     (forward) and with the nearest photo of the neighbouring strip (side): their footprints
-    cast onto the DEM, the shared area over each one's area, the smaller."""
+    cast onto the DEM (``fps``, :func:`.ground.ground_footprints`), the shared area over each
+    one's area, the smaller."""
     st = plan.stations
-    assert plan.settings.dem is not None  # the ground overlaps are measured over a DEM only
-    fps = ground_footprints(plan)
     same = st.segment[1:] == st.segment[:-1]
     fwd = _shared(fps[:-1][same], fps[1:][same])
     k = plan.area.scale_factor  # grid metres

@@ -36,24 +36,24 @@ class Heights:
     how: str
 
 
-def _to_datum(h: ArrayLike, datum: str, target: str, lon: ArrayLike, lat: ArrayLike) -> np.ndarray:
-    """Heights from one datum ("ellipsoid", "geoid") to another, with EGM96's undulation."""
-    h = np.asarray(h, dtype=float)
-    if datum == target:
+def _to_datum(h: ArrayLike, datum: ArrayLike, target: str, lon: ArrayLike, lat: ArrayLike) -> np.ndarray:
+    """Heights from their datum ("ellipsoid", "geoid"; one, or one each) to ``target``, with
+    EGM96's undulation."""
+    h, datum = np.asarray(h, dtype=float), np.asarray(datum)
+    if not (datum != target).any():
         return h
     from .geoid import undulation
 
     n = undulation(lon, lat)
-    return h - n if target == "geoid" else h + n
+    return np.where(datum == target, h, h - n if target == "geoid" else h + n)
 
 
 def _gps_heights(photos: Sequence[Photo], idx: np.ndarray, target: str) -> np.ndarray:
     """The EXIF GPS altitudes of ``photos[idx]`` on ``target``'s datum."""
-    out = np.empty(len(idx))
-    for k, i in enumerate(idx.tolist()):
-        p = photos[i]
-        out[k] = _to_datum(p.gps_alt_m, p.gps_alt_datum, target, p.lon, p.lat)
-    return out
+    sel = [photos[i] for i in idx.tolist()]
+    return _to_datum(
+        [p.gps_alt_m for p in sel], [p.gps_alt_datum for p in sel], target, [p.lon for p in sel], [p.lat for p in sel]
+    )
 
 
 def _need_home(photo: Photo) -> InputError:
@@ -116,10 +116,12 @@ def photo_heights(
             placed = [photos[i] for i in np.flatnonzero(both).tolist()]
             off = np.array([p.abs_alt_m for p in placed], dtype=float) - rel[both]
             lon, lat = float(np.median([p.lon for p in placed])), float(np.median([p.lat for p in placed]))
-            takeoff = float(_to_datum(np.median(off), "ellipsoid", target, lon, lat))
+            above_ellipsoid = float(np.median(off))
+            takeoff = float(_to_datum(above_ellipsoid, "ellipsoid", target, lon, lat))
             _check_takeoff(takeoff, dem, x, y, epsg, name)
             out[both] = takeoff + rel[both]
-            shift = "" if target == "ellipsoid" else f", less EGM96's geoid undulation {_undulation(lon, lat):+.1f} m"
+            undulation = above_ellipsoid - takeoff
+            shift = "" if target == "ellipsoid" else f", less EGM96's geoid undulation {undulation:+.1f} m"
             parts.append(
                 f"RelativeAltitude above a take-off at {takeoff:.1f} m: DJI's AbsoluteAltitude less RelativeAltitude "
                 f"(the median of {int(both.sum())}), above the WGS84 ellipsoid{shift} ({int(both.sum())} of {n})"
@@ -132,12 +134,6 @@ def photo_heights(
         datums = sorted({photos[i].gps_alt_datum for i in rest.tolist()})
         parts.append(f"the EXIF GPS altitude above the {' or '.join(datums)} ({rest.size} of {n})")
     return Heights(None, out, f"altitudes in the DEM's heights (above {name}) by {'; '.join(parts)}")
-
-
-def _undulation(lon: float, lat: float) -> float:
-    from .geoid import undulation
-
-    return float(undulation(lon, lat))
 
 
 def _check_takeoff(

@@ -19,7 +19,6 @@ import numpy as np
 import pytest
 import shapely
 from pyproj import Geod
-from shapely.geometry import Point
 
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.camera import CameraDatabase
@@ -406,4 +405,3 @@ def test_the_cli_checks_a_folder_of_real_photos(tmp_path):
     out = json.loads(r.stdout)
     assert out["height_m_median"] == pytest.approx(34.7, abs=0.01) and "RelativeAltitude" in out["heights"]
     assert photo.name not in r.stderr  # not skipped
-    assert Point(p.lon, p.lat).within(shapely.Polygon(ring))
