@@ -1,18 +1,21 @@
-"""A corridor's bends: each offset line's two legs share the stations about the bend.
+"""A corridor's bends: each offset line's legs share the stations about the bend.
 
 Each leg's runs keep the promise on the leg's own share, so both reach past the bend's
-bisector as far as their own forward images need, and the offset line goes back along the
-centreline where one hands over to the next. Counted with both legs' photos (a strip is its
-offset line on either leg), the stations at the two ends are more than the promise needs:
-they are dropped, the nearest the bend first, alternately from each leg, while every piece of
-the corridor about the bend keeps what it kept. The count is exact: the footprints' outlines
-cut the window about the bend into faces, in each of which every strip's images are one
-number.
+bisector as far as their own forward images need: an offset line's two pieces then cross,
+and the line would loop back through the crossing where one leg hands over to the next.
+Counted with every leg's photos (a strip is its offset line on any leg), the loop is taken
+out: one leg's stations past the crossing are dropped and the other's run extended until every
+piece of the corridor about it keeps what it kept, whichever costs fewer images, so each
+offset line is flown without crossing itself. Then the stations at the two ends of each bend
+that the promise no longer needs are dropped, the nearest the bend first, alternately from
+each leg. The count is exact: the footprints' outlines cut a window about the bend into faces,
+in each of which every strip's images are one number.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
@@ -23,63 +26,155 @@ from .prune import with_runs
 
 #: Stations dropped at most at each end of a bend.
 MAX_DROP = 12
+#: Stations a run may be extended by past a crossing, so that the other leg's can stop short.
+MAX_EXTEND = 12
+#: Loops taken out of one offset line at most (a few a bend).
+MAX_UNTANGLE = 64
+#: Faces thinner than this many of the promise's margins are slivers, not ground.
+SLIVER_TOLS = 4
 #: Stations whose footprints the corridor's coverage rasterises at once.
 COVERAGE_CHUNK = 200
 
+COLUMNS = ("x", "y", "az", "strip", "pass", "seg", "j")
+
 
 def prune_joints(passes: list[lay.Pass], legs, pr: lay.Promise, area) -> list[lay.Pass]:
-    """The passes (one a leg, in order) with the stations about each bend that the promise,
-    counted with both legs' photos, does not need."""
+    """The passes (one a leg, in order) with each offset line's loops about the bends taken
+    out and the stations about each bend that the promise, counted with every leg's photos,
+    does not need."""
     half = (0.5 * pr.along - pr.tol, 0.5 * pr.across - pr.tol)
     out = list(passes)
+    for strip in sorted({sg.strip for p in out for sg in p.segments}):
+        for _ in range(MAX_UNTANGLE):
+            loop = _first_loop(out, strip)
+            if loop is None:
+                break
+            untangled = _untangle(out, strip, loop, half, pr, area)
+            if untangled is None:
+                break  # left as laid out: the promise first
+            out = untangled
     for k in range(len(out) - 1):
-        out[k], out[k + 1] = _at_bend(out, k, legs[k].end, half, pr, area)
+        out = _drop_ends(out, k, legs[k].end, half, pr, area)
     return out
 
 
 def _stations(passes) -> dict[str, np.ndarray]:
     """Every station as arrays: x, y, grid azimuth, strip, pass, segment, lattice index."""
-    cols: dict[str, list] = {key: [] for key in ("x", "y", "az", "strip", "pass", "seg", "j")}
+    cols: dict[str, list] = {key: [] for key in COLUMNS}
     for pi, p in enumerate(passes):
         for si, sg in enumerate(p.segments):
-            j = np.concatenate([np.arange(a, b + 1) for a, b in sg.runs])
-            x, y = lay.unturn(p.x0 + j * p.base, np.full(len(j), sg.v), p.azimuth_deg, *p.centre)
-            for key, val in zip(cols, (x, y, p.azimuth_deg, sg.strip, pi, si, j)):
-                cols[key].append(np.broadcast_to(val, j.shape))
-    return {key: np.concatenate(v) for key, v in cols.items()}
+            _add(cols, p, pi, si, sg, np.concatenate([np.arange(a, b + 1) for a, b in sg.runs]))
+    return _joined(cols)
 
 
-def _at_bend(passes, k: int, vertex, half, pr: lay.Promise, area):
-    """Passes ``k`` and ``k + 1`` with the stations about their bend that neither needs."""
-    pa, pb = passes[k], passes[k + 1]
+def _add(cols, p: lay.Pass, pi: int, si: int, sg: lay.Segment, j: np.ndarray) -> None:
+    x, y = lay.unturn(p.x0 + j * p.base, np.full(len(j), sg.v), p.azimuth_deg, *p.centre)
+    for key, val in zip(COLUMNS, (x, y, p.azimuth_deg, sg.strip, pi, si, j)):
+        cols[key].append(np.broadcast_to(val, j.shape))
+
+
+def _joined(cols) -> dict[str, np.ndarray]:
+    return {key: np.concatenate(v) if v else np.zeros(0) for key, v in cols.items()}
+
+
+def _path(st, strip: int) -> np.ndarray:
+    """Strip ``strip``'s stations (indices into ``st``) in the order its offset line flies
+    them: leg by leg, along each leg."""
+    mine = np.flatnonzero(st["strip"] == strip)
+    return mine[np.lexsort((st["j"][mine], st["pass"][mine]))]
+
+
+@dataclass(frozen=True)
+class Loop:
+    """Where an offset line crosses itself: the crossing, the legs before and after it, and
+    the stations flown between the two crossing segments."""
+
+    at: tuple[float, float]
+    first: int  # pass index of the leg flown into the loop
+    last: int  # pass index of the leg flown out of it
+    inside: tuple[tuple[int, int, int], ...]  # (pass, segment, lattice index) of each station
+
+
+def _first_loop(passes, strip: int) -> Loop | None:
     st = _stations(passes)
-    diag = math.hypot(*half)
-    reach = 2.0 * diag
-    dist = np.hypot(st["x"] - vertex[0], st["y"] - vertex[1])
-    near = np.flatnonzero(dist <= reach + diag)
-    if not len(near):
-        return pa, pb
-    window = shapely.intersection(area, shapely.Point(*vertex).buffer(reach + 2 * diag, quad_segs=32))
-    fps = shapely.polygons(footprint_corners(st["x"][near], st["y"][near], st["az"][near], *half))
-    lines = shapely.union_all(np.concatenate([shapely.get_exterior_ring(fps), [shapely.boundary(window)]]))
-    faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(lines)))
-    faces = faces[shapely.area(faces) > 1e-9]
-    if not len(faces):
-        return pa, pb
-    pts = shapely.get_coordinates(shapely.point_on_surface(faces))
-    pts = pts[shapely.contains_xy(window, pts[:, 0], pts[:, 1])]
-    member = np.array([shapely.contains_xy(f, pts[:, 0], pts[:, 1]) for f in fps])  # stations x faces
-    strips, strip_of = np.unique(st["strip"][near], return_inverse=True)
-    counts = np.zeros((len(strips), len(pts)), dtype=np.int32)
-    np.add.at(counts, strip_of, member.astype(np.int32))
-    kept = _keeps(counts, pr)
-    drop = np.zeros(len(near), dtype=bool)
-    for s in range(len(strips)):
-        # each leg's stations of the strip within reach of the bend, the bend first
-        ends = []
-        for pi, back in ((k, True), (k + 1, False)):
-            mine = np.flatnonzero((st["pass"][near] == pi) & (strip_of == s) & (dist[near] <= reach))
-            ends.append(mine[np.argsort(st["j"][near][mine])[::-1] if back else np.argsort(st["j"][near][mine])])
+    order = _path(st, strip)
+    if len(order) < 4:
+        return None
+    xy = np.column_stack([st["x"][order], st["y"][order]])
+    segs = shapely.linestrings(np.stack([xy[:-1], xy[1:]], axis=1))
+    a, b = shapely.STRtree(segs).query(segs, predicate="intersects")
+    far = b > a + 1
+    if not far.any():
+        return None
+    i = int(a[far].min())
+    k = int(b[far][a[far] == i].max())  # the widest loop from the first crossing: all of it goes at once
+    at = shapely.intersection(segs[i], segs[k]).centroid
+    inside = order[i + 1 : k + 1]
+    return Loop(
+        at=(float(at.x), float(at.y)),
+        first=int(st["pass"][order[i]]),
+        last=int(st["pass"][order[k + 1]]),
+        inside=tuple((int(st["pass"][n]), int(st["seg"][n]), int(st["j"][n])) for n in inside),
+    )
+
+
+def _untangle(passes, strip: int, loop: Loop, half, pr: lay.Promise, area):
+    """The passes with ``loop`` taken out of strip ``strip``'s line, or None where no way
+    found keeps every face about it what it kept: the stations in the loop of one leg (the
+    one flown into it, or out of it) are kept and the rest dropped, then runs are extended
+    (that leg's on this line, any leg's on the other lines) while a face lacks what it had,
+    whichever costs fewer images and leaves no other line crossing itself."""
+    if loop.first == loop.last:
+        return None  # a loop within one leg's piece is not a bend's
+    legs = range(min(loop.first, loop.last), max(loop.first, loop.last) + 1)
+    strips = sorted({sg.strip for pi in legs for sg in passes[pi].segments})
+    ext = _extensions(passes, [(pi, s, after) for pi in legs for s in strips for after in (True, False)])
+    inside = np.array(loop.inside)
+    st = _stations(passes)
+    here = np.isin(_key(st["pass"], st["seg"], st["j"]), _key(*inside.T)) & (st["strip"] == strip)
+    radius = 2.0 * math.hypot(*half) + float(np.hypot(st["x"][here] - loop.at[0], st["y"][here] - loop.at[1]).max())
+    w = _Window.about(passes, ext, loop.at, radius, half, pr, area)
+    if w is None:
+        return None
+    s = w.strip_index(strip)
+    in_loop = np.flatnonzero(
+        np.isin(_key(w.st["pass"], w.st["seg"], w.st["j"]), _key(*inside.T)) & (w.strip_of == s) & w.on
+    )
+    loops_before = {int(t) for t in w.strips if t != strip and _first_loop(passes, int(t)) is not None}
+    base_on, base_counts = w.on.copy(), w.counts.copy()
+    best = None
+    for owner, after in ((loop.first, True), (loop.last, False)):
+        gone = in_loop[w.st["pass"][in_loop] != owner]
+        if not w.movable[gone].all():
+            continue
+        own = [w.candidates(s, owner, after)]
+        others = [w.candidates(t, pi, a) for t in range(len(w.strips)) if t != s for pi in legs for a in (True, False)]
+        # the leg's own run on, until the faces keep what they kept; or, a station at a time,
+        # the next of whichever run (this line's leg's, or any leg's on the others) helps most
+        for fronts in (own, own + others):
+            w.on, w.counts = base_on.copy(), base_counts.copy()
+            w.on[gone] = False
+            w.counts = w.trial(s, remove=gone)
+            added = w.extend_run(fronts[0]) if fronts is own else w.extend(fronts)
+            if added is None or (best is not None and len(added) - len(gone) >= best[0]):
+                continue
+            out = w.applied(passes)
+            if any(_first_loop(out, int(t)) is not None for t in w.strips if t != strip and int(t) not in loops_before):
+                continue
+            best = (len(added) - len(gone), out)
+    return None if best is None else best[1]
+
+
+def _drop_ends(passes, k: int, vertex, half, pr: lay.Promise, area):
+    """The passes without the stations about bend ``k`` that neither leg needs: each strip's
+    dropped from the bend outwards, alternately from each leg, while every face keeps what it
+    kept and the offset line still does not cross itself."""
+    w = _Window.about(passes, None, vertex, 2.0 * math.hypot(*half), half, pr, area)
+    if w is None:
+        return passes
+    for s, strip in enumerate(w.strips):
+        before = w.on.copy()
+        ends = [w.ends(s, k, True), w.ends(s, k + 1, False)]
         stopped = [False, False]
         for step in range(MAX_DROP):
             for side in (0, 1):
@@ -87,44 +182,188 @@ def _at_bend(passes, k: int, vertex, half, pr: lay.Promise, area):
                     stopped[side] = True
                     continue
                 n = ends[side][step]
-                trial = counts.copy()
-                trial[s] -= member[n]
-                if (~kept | _keeps(trial, pr)).all() and _more_than_one_left(st, near, n, drop):
-                    counts = trial
-                    drop[n] = True
+                trial = w.trial(s, remove=[n])
+                if w.holds(trial) and w.more_than_one_left(n):
+                    w.counts, w.on[n] = trial, False
                 else:
                     stopped[side] = True
-    if not drop.any():
-        return pa, pb
-    gone = near[drop]
-    return _without(pa, k, st, gone), _without(pb, k + 1, st, gone)
+        if (before != w.on).any() and _first_loop(w.applied(passes), int(strip)) is not None:
+            w.on = before  # a shortcut across the bend that crosses the line: keep the stations
+            w.recount()
+    return w.applied(passes)
+
+
+def _key(p, s, j) -> np.ndarray:
+    return (np.asarray(p, dtype=np.int64) * 4096 + np.asarray(s, dtype=np.int64)) * 1_000_003 + np.asarray(j)
+
+
+def _extensions(passes, ends) -> dict[str, np.ndarray]:
+    """Stations that could be added: for each (pass, strip, after), MAX_EXTEND lattice
+    stations beyond the strip's last station on the pass (after) or before its first."""
+    cols: dict[str, list] = {key: [] for key in COLUMNS}
+    for pi, strip, after in ends:
+        p = passes[pi]
+        mine = [si for si, sg in enumerate(p.segments) if sg.strip == strip]
+        if not mine:
+            continue
+        si = max(mine, key=lambda i: p.segments[i].u0) if after else min(mine, key=lambda i: p.segments[i].u0)
+        sg = p.segments[si]
+        step = np.arange(1, MAX_EXTEND + 1)
+        _add(cols, p, pi, si, sg, sg.runs[-1][1] + step if after else sg.runs[0][0] - step)
+    return _joined(cols)
+
+
+class _Window:
+    """The stations about a point (those flown and those that could be added), the faces
+    their footprints' outlines cut the window into, and each strip's images in each face."""
+
+    def __init__(self, st, on, movable, member, pr: lay.Promise):
+        self.st, self.on, self.movable, self.member, self.pr = st, on, movable, member, pr
+        self.extra = ~on  # the stations that could be added (none flown yet)
+        self.strips, self.strip_of = np.unique(st["strip"], return_inverse=True)
+        self.recount()
+        self.kept = _keeps(self.counts, pr)  # what the legs' own layouts keep: kept to the end
+
+    @classmethod
+    def about(cls, passes, ext, centre, movable_r: float, half, pr: lay.Promise, area) -> _Window | None:
+        st = _stations(passes)
+        n_on = len(st["x"])
+        if ext is not None and len(ext["x"]):
+            st = {key: np.concatenate([st[key], ext[key]]) for key in COLUMNS}
+        diag = math.hypot(*half)
+        dist = np.hypot(st["x"] - centre[0], st["y"] - centre[1])
+        near = np.flatnonzero(dist <= movable_r + 3 * diag)  # every footprint that reaches the window
+        if not len(near):
+            return None
+        window = shapely.intersection(area, shapely.Point(*centre).buffer(movable_r + 2 * diag, quad_segs=32))
+        fps = shapely.polygons(footprint_corners(st["x"][near], st["y"][near], st["az"][near], *half))
+        lines = shapely.union_all(np.concatenate([shapely.get_exterior_ring(fps), [shapely.boundary(window)]]))
+        faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(lines)))
+        # the slivers the margin opens between consecutive footprints of a strip (2 tol wide:
+        # the legs' layouts keep their images at the footprints' full size) are not ground
+        faces = faces[shapely.area(faces) > SLIVER_TOLS * pr.tol * 0.5 * shapely.length(faces)]
+        if not len(faces):
+            return None
+        pts = shapely.get_coordinates(shapely.point_on_surface(faces))
+        pts = pts[shapely.contains_xy(window, pts[:, 0], pts[:, 1])]
+        member = np.array([shapely.contains_xy(f, pts[:, 0], pts[:, 1]) for f in fps])  # stations x faces
+        on = near < n_on
+        return cls({key: v[near] for key, v in st.items()}, on, dist[near] <= movable_r, member, pr)
+
+    def recount(self) -> None:
+        self.counts = np.zeros((len(self.strips), self.member.shape[1]), dtype=np.int32)
+        np.add.at(self.counts, self.strip_of[self.on], self.member[self.on].astype(np.int32))
+
+    def strip_index(self, strip: int) -> int:
+        return int(np.searchsorted(self.strips, strip))
+
+    def holds(self, counts) -> bool:
+        return bool((~self.kept | _keeps(counts, self.pr)).all())
+
+    def trial(self, s: int, add=(), remove=()) -> np.ndarray:
+        c = self.counts.copy()
+        for n in add:
+            c[s] += self.member[n]
+        for n in remove:
+            c[s] -= self.member[n]
+        return c
+
+    def _mine(self, s: int, pi: int, on: bool) -> np.ndarray:
+        """Strip ``s``'s stations of pass ``pi`` within reach: flown (on), or those that could
+        extend its runs and are not yet added."""
+        which = self.on if on else self.extra & ~self.on
+        return np.flatnonzero((self.st["pass"] == pi) & (self.strip_of == s) & which & self.movable)
+
+    def ends(self, s: int, pi: int, from_last: bool) -> np.ndarray:
+        """Strip ``s``'s stations of pass ``pi`` within reach, from its last (or first) on."""
+        mine = self._mine(s, pi, True)
+        order = np.argsort(self.st["j"][mine])
+        return mine[order[::-1] if from_last else order]
+
+    def candidates(self, s: int, pi: int, after: bool) -> np.ndarray:
+        """The stations that could extend strip ``s`` on pass ``pi``, outwards."""
+        mine = self._mine(s, pi, False)
+        order = np.argsort(self.st["j"][mine])
+        return mine[order if after else order[::-1]]
+
+    def deficit(self, counts) -> tuple[int, int]:
+        """How far the faces kept before are from keeping the promise now: the forward images
+        their best strip lacks and the strips; then the images every strip lacks (so that a
+        station on a strip not yet the best counts too)."""
+        k = self.kept
+        c = counts[:, k]
+        short_fwd = np.maximum(0, self.pr.forward - c.max(axis=0))
+        short_side = np.maximum(0, self.pr.side - (c > 0).sum(axis=0))
+        failing = (short_fwd > 0) | (short_side > 0)
+        return int(short_fwd.sum() + short_side.sum()), int(np.maximum(0, self.pr.forward - c[:, failing]).sum())
+
+    def extend_run(self, front: np.ndarray) -> list[int] | None:
+        """Stations of one run's extension added, outwards, until the faces keep what they
+        kept; None where all of them do not."""
+        for m, n in enumerate(front):
+            if self.deficit(self.counts)[0] == 0:
+                return [int(i) for i in front[:m]]
+            self.counts[self.strip_of[n]] += self.member[n]
+            self.on[n] = True
+        return [int(i) for i in front] if self.deficit(self.counts)[0] == 0 else None
+
+    def extend(self, fronts: list[np.ndarray]) -> list[int] | None:
+        """Stations added, each the next of one front (a run's extension, outwards), the one
+        that brings the faces nearest what they kept first, until they keep it; None where
+        no front brings them nearer."""
+        pos = [0] * len(fronts)
+        added: list[int] = []
+        need = self.deficit(self.counts)
+        while need[0] > 0:
+            best = None
+            for f, front in enumerate(fronts):
+                if pos[f] >= len(front):
+                    continue
+                n = int(front[pos[f]])
+                trial = self.counts.copy()
+                trial[self.strip_of[n]] += self.member[n]
+                d = self.deficit(trial)
+                if d < need and (best is None or d < best[0]):
+                    best = (d, f, n, trial)
+            if best is None:
+                return None
+            need, f, n, self.counts = best
+            pos[f] += 1
+            self.on[n] = True
+            added.append(n)
+        return added
+
+    def more_than_one_left(self, n: int) -> bool:
+        """Whether station ``n``'s segment keeps a station without it (in this window)."""
+        same = (self.st["pass"] == self.st["pass"][n]) & (self.st["seg"] == self.st["seg"][n])
+        return int((same & self.on).sum()) > 1
+
+    def applied(self, passes) -> list[lay.Pass]:
+        """The passes with this window's stations as they now are."""
+        out = list(passes)
+        for pi in np.unique(self.st["pass"]).astype(int):
+            out[pi] = self._rebuilt(passes[pi], pi)
+        return out
+
+    def _rebuilt(self, p: lay.Pass, pi: int) -> lay.Pass:
+        st = self.st
+        runs: dict[int, list[tuple[int, int]]] = {}
+        for si, sg in enumerate(p.segments):
+            here = (st["pass"] == pi) & (st["seg"] == si)
+            if not here.any():
+                continue
+            j = set(np.concatenate([np.arange(a, e + 1) for a, e in sg.runs]).tolist())
+            j -= set(st["j"][here & ~self.on].astype(int).tolist())
+            j |= set(st["j"][here & self.on].astype(int).tolist())
+            ordered = np.array(sorted(j), dtype=int)
+            cut = np.flatnonzero(np.diff(ordered) > 1) + 1
+            runs[si] = [(int(r[0]), int(r[-1])) for r in np.split(ordered, cut)] if len(ordered) else []
+        return with_runs(p, runs)
 
 
 def _keeps(counts: np.ndarray, pr: lay.Promise) -> np.ndarray:
     """Which faces keep the promise: the forward images of one strip, and the strips."""
     return ((counts >= pr.forward).sum(axis=0) >= 1) & ((counts >= 1).sum(axis=0) >= pr.side)
-
-
-def _more_than_one_left(st, near, n: int, drop) -> bool:
-    """Whether station ``near[n]``'s segment keeps a station without it."""
-    same = (st["pass"] == st["pass"][near[n]]) & (st["seg"] == st["seg"][near[n]])
-    return int(same.sum()) - int(drop[same[near]].sum()) > 1
-
-
-def _without(p: lay.Pass, pi: int, st, gone) -> lay.Pass:
-    """Pass ``pi`` without the ``gone`` stations (they are at its runs' ends about the bend)."""
-    mine = gone[st["pass"][gone] == pi]
-    if not len(mine):
-        return p
-    runs: dict[int, list[tuple[int, int]]] = {}
-    for si, sg in enumerate(p.segments):
-        out = st["j"][mine][st["seg"][mine] == si]
-        runs[si] = []
-        for a, b in sg.runs:
-            keep = np.setdiff1d(np.arange(a, b + 1), out)
-            if len(keep):  # only a run's ends about the bend go: what is kept is one range
-                runs[si].append((int(keep[0]), int(keep[-1])))
-    return with_runs(p, runs)
 
 
 def corridor_coverage(plan, pr: lay.Promise, max_cells: int = 4_000_000):

@@ -120,12 +120,10 @@ def test_the_offset_lines_are_flown_in_order(name, plans, tmp_path):
     along = shapely.line_locate_point(line, shapely.points(st.x, st.y))
     first = strips == strips[0]
     assert along[first][-1] - along[first][0] > 1000 and along[~first][0] - along[~first][-1] > 1000
-    # Where one leg's run hands over to the next, each reaches past the bend's bisector as far
-    # as its own share's forward images need, so an offset line goes back along the centreline
-    # there (the inside one at a hairpin the most): measured, and held to two footprints'
-    # length (README, Limits). Within a leg it never goes back.
+    # what going back along the centreline is left: the one leg's run past the crossing, a
+    # quarter of a footprint's length at most (it was 98 m at 30° with both legs' runs past it)
     back = np.concatenate([-np.diff(along[first]), np.diff(along[~first])])
-    assert back.max() <= 2 * 100.0, back.max()
+    assert back.max() <= 0.25 * 100.0, back.max()
     legs = [leg for leg in cor.legs if not leg.part.is_empty]
     for strip_no, sign in ((strips[0], 1.0), (strips[-1], -1.0)):
         for k, leg in enumerate(legs, start=1):
@@ -142,6 +140,59 @@ def test_the_offset_lines_are_flown_in_order(name, plans, tmp_path):
         np.hypot(st.x[None, :] - np.asarray(x)[:, None], st.y[None, :] - np.asarray(y)[:, None]), axis=1
     )
     assert (np.diff(nearest) >= 0).all() and nearest[0] == 0 and nearest[-1] == len(st) - 1
+
+
+@pytest.mark.parametrize("name", list(LINES))
+def test_no_offset_line_loops_back_through_a_bend(name, plans):
+    """Each offset line is flown without crossing itself: where one leg hands over to the
+    next, only one of them runs past the crossing of their two lines (the other stops short
+    of it), so the line never loops back through it. (Laid out leg by leg, both run past it.)"""
+    plan, _ = plans[name]
+    st = plan.stations
+    strips = np.asarray(st.strip)
+    for strip_no in np.unique(strips):
+        sel = strips == strip_no
+        path = LineString(np.column_stack([st.x[sel], st.y[sel]]))
+        assert shapely.is_simple(path), (name, strip_no)
+
+
+def random_centrelines(seed: int, n: int):
+    """Polylines of 2 to 5 legs, 150-700 m each, turning up to 150° at each bend, whose
+    non-adjacent legs stay 1.5 corridor widths apart (where a corridor overlaps itself its
+    offset lines must cross)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        pts, az = [(0.0, 0.0)], rng.uniform(0, 2 * math.pi)
+        for _ in range(int(rng.integers(2, 6))):
+            length = rng.uniform(150, 700)
+            az += rng.uniform(-2.6, 2.6)
+            pts.append((pts[-1][0] + length * math.sin(az), pts[-1][1] + length * math.cos(az)))
+        width = float(rng.choice([40.0, 100.0, 180.0]))
+        legs = [LineString(pts[i : i + 2]) for i in range(len(pts) - 1)]
+        apart = [legs[i].distance(legs[j]) for i in range(len(legs)) for j in range(i + 2, len(legs))]
+        if min(apart, default=math.inf) >= 1.5 * width:
+            out.append((pts, width))
+    return out
+
+
+@pytest.mark.parametrize("pts,width", random_centrelines(7, 6))
+def test_random_centrelines_keep_the_promise_without_loops(pts, width, tmp_path):
+    """Bends of any angle and legs of any length: the promise counted on the written
+    footprints, and every offset line flown without crossing itself."""
+    area, cor = corridor_area(lonlat(pts), width, "corridor")
+    plan = plan_survey(area, SETUP, PlanSettings(height_m=100, long_side="across", corridor=cor))
+    fp = written(plan, tmp_path)
+    to_utm = Transformer.from_crs(4326, plan.area.utm_epsg, always_xy=True)
+    line = shapely.transform(lonlat(pts), lambda xy: np.column_stack(to_utm.transform(xy[:, 0], xy[:, 1])))
+    corridor = line.buffer(width / 2 * plan.area.scale_factor, cap_style="flat", join_style="round", quad_segs=16)
+    share, missed = promise_share(corridor, fp.geometry.values, fp["strip"], np.zeros(len(fp)), 0.8, 0.6)
+    assert share >= 0.999, (share, missed[:3].tolist())
+    st = plan.stations
+    strips = np.asarray(st.strip)
+    for strip_no in np.unique(strips):
+        sel = strips == strip_no
+        assert shapely.is_simple(LineString(np.column_stack([st.x[sel], st.y[sel]]))), strip_no
 
 
 def test_a_curve_coming_back_near_itself_keeps_each_arm_apart(plans):
