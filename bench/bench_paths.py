@@ -141,18 +141,22 @@ def main() -> int:
     )
     rows.append(("start-up: plan --json vs import floor", t, base))
 
-    def cpu(cmd, repeat=5):
-        """The least CPU time (user + system) of ``cmd`` as a child process, seconds."""
+    def cpu_pair(cmd, floor, repeat=9):
+        """The least CPU time (user + system) of ``cmd`` and of ``floor`` as child processes,
+        seconds, the two run in turn so that a machine slowing down slows both alike."""
         import resource
 
-        subprocess.run(cmd, check=True, capture_output=True, env=env)  # compiles the bytecode
-        least = float("inf")
-        for _ in range(repeat):
+        def once(c):
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
-            subprocess.run(cmd, check=True, capture_output=True, env=env)
+            subprocess.run(c, check=True, capture_output=True, env=env)
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
-            least = min(least, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime))
-        return least
+            return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+        subprocess.run(cmd, check=True, capture_output=True, env=env)  # compiles the bytecode
+        least = [float("inf"), float("inf")]
+        for _ in range(repeat):
+            least = [min(least[0], once(cmd)), min(least[1], once(floor))]
+        return least[0], least[1]
 
     with tempfile.TemporaryDirectory() as d:
         import json
@@ -160,8 +164,7 @@ def main() -> int:
         ring = np.column_stack(field40.lonlat(*np.asarray(field40.utm.exterior.coords).T)).tolist()
         area_file = Path(d) / "field_40ha.geojson"
         area_file.write_text(json.dumps({"type": "Polygon", "coordinates": [ring]}))
-        floor_cpu = cpu([sys.executable, "-c", "import numpy, shapely, pyproj"])
-        plan_cpu = cpu(
+        plan_cpu, floor_cpu = cpu_pair(
             [
                 sys.executable,
                 "-m",
@@ -175,7 +178,8 @@ def main() -> int:
                 "--gsd",
                 "2",
                 "--json",
-            ]
+            ],
+            [sys.executable, "-c", "import numpy, shapely, pyproj"],
         )
     rows.append(("40 ha: plan CPU vs import CPU", plan_cpu, floor_cpu))
     from flightplan_gis.area import SurveyArea

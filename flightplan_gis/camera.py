@@ -9,7 +9,6 @@ camera replaces it.
 
 from __future__ import annotations
 
-import difflib
 import math
 import os
 import tomllib
@@ -337,6 +336,8 @@ class CameraDatabase:
         if cam is not None:
             return cam
         keys = list(self._by_key)
+        import difflib  # only for the message: a tenth of the start-up of a plan otherwise
+
         close = difflib.get_close_matches(name.strip().casefold(), keys, n=3, cutoff=0.4)
         if not close:
             close = [k for k in keys if name.strip().casefold() in k][:3]

@@ -21,6 +21,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from . import terrain as terrain_mod
+from .arrays import unique_sorted
 
 if TYPE_CHECKING:
     from .model import FlightPlan
@@ -111,7 +112,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tu
     passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
     keeps = inside.copy()
     worst_images = worst_strips = math.inf
-    for p in np.unique(passes):
+    for p in unique_sorted(passes):
         sel = passes[station] == p
         key = st.strip[station[sel]].astype(np.int64) * ncell + flat[sel]
         uniq, count = np.unique(key, return_counts=True)
@@ -181,7 +182,7 @@ def reach_shares(plan: FlightPlan, fps: np.ndarray) -> tuple[float, float]:
     left = np.where(~on_end & (v < 0), -v, np.inf).min(axis=1) / half_across
     right = np.where(~on_end & (v > 0), v, np.inf).min(axis=1) / half_across
     sides = []
-    for p in np.unique(passes):
+    for p in unique_sorted(passes):
         inp = passes == p
         lo, hi = st.strip[inp].min(), st.strip[inp].max()
         # which way is "out" depends on the strips' order across: the outer strip's side that

@@ -23,6 +23,7 @@ import shapely
 
 from . import hooks
 from . import photogrammetry as pg
+from .arrays import unique_sorted
 from .ground import ground_footprints, promise_on_the_ground, reach_shares
 from .results import percent
 
@@ -199,11 +200,11 @@ def _side_neighbours(st: Stations, spacing: float, base: float) -> tuple[np.ndar
     across; a strip's end with no neighbour beside it has no side pair."""
     pass_no = st.pass_no if st.pass_no is not None else np.ones(len(st.x), dtype=int)
     out_a, out_b = [], []
-    for p in np.unique(pass_no):
+    for p in unique_sorted(pass_no):
         inp = pass_no == p
         h = math.radians(float(st.grid_heading_deg[np.flatnonzero(inp)[0]]))
         u = st.x * math.sin(h) + st.y * math.cos(h)  # along the strips
-        for k in np.unique(st.strip[inp]):
+        for k in unique_sorted(st.strip[inp]):
             a = np.flatnonzero(inp & (st.strip == k))
             b = np.flatnonzero(inp & (st.strip == k + 1))
             if len(b) == 0:

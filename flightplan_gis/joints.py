@@ -21,6 +21,7 @@ import numpy as np
 import shapely
 
 from . import layout as lay
+from .arrays import unique_sorted
 from .model import footprint_corners
 from .prune import with_runs
 
@@ -341,7 +342,7 @@ class _Window:
     def applied(self, passes) -> list[lay.Pass]:
         """The passes with this window's stations as they now are."""
         out = list(passes)
-        for pi in np.unique(self.st["pass"]).astype(int):
+        for pi in unique_sorted(self.st["pass"]).astype(int):
             out[pi] = self._rebuilt(passes[pi], pi)
         return out
 

@@ -35,6 +35,8 @@ import shapely
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
+from .arrays import unique_sorted
+
 _EPS = 1e-9
 
 
@@ -635,7 +637,7 @@ def candidate_azimuths(area: BaseGeometry, sweep_deg: float | None = 1.0, max_ed
         lens.append(ln)
     edge_az = _edge_directions(np.concatenate(dirs), np.concatenate(lens))[:max_edges]
     sweep = np.arange(0.0, 180.0, sweep_deg) if sweep_deg else np.zeros(0)
-    return np.unique(np.round(np.concatenate([edge_az, sweep]), 6))
+    return unique_sorted(np.round(np.concatenate([edge_az, sweep]), 6))
 
 
 def _edge_directions(dirs: np.ndarray, lens: np.ndarray, bin_deg: float = 0.5) -> np.ndarray:

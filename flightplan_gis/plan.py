@@ -16,6 +16,7 @@ from . import photogrammetry as pg
 from . import prune as prune_mod
 from . import terrain as terrain_mod
 from .area import SurveyArea
+from .arrays import unique_sorted
 from .errors import InputError
 from .model import (
     DEFAULT_TURN_S,
@@ -621,7 +622,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, height, g, target, speed, 
         grid_azimuth_deg=float(az),
         # the strips flown: the lattice's strips that hold stations (two parcels far apart
         # leave lattice strips between them empty, and no file holds those)
-        strips=int(len(np.unique(stations.strip))),
+        strips=int(len(unique_sorted(stations.strip))),
         stations=stations,
         segments=tuple(segments),
         flights=tuple(flights),
@@ -1024,7 +1025,7 @@ def _counted(passes: np.ndarray, strips: np.ndarray, pr: lay.Promise, cells_of, 
     total = np.zeros((nv, nu), dtype=np.int32)
     keeps = np.ones((nv, nu), dtype=bool)
     worst_images, worst_strips = math.inf, math.inf
-    for pno in np.unique(passes):
+    for pno in unique_sorted(passes):
         best = np.zeros((nv, nu), dtype=np.int32)  # images of the best strip
         distinct = np.zeros((nv, nu), dtype=np.int32)  # strips that see the cell
         sel = np.flatnonzero(passes == pno)

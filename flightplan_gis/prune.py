@@ -24,6 +24,7 @@ import numpy as np
 import shapely
 
 from . import layout as lay
+from .arrays import unique_sorted
 
 #: Passes with more stations, or more cells times strips, are not pruned (the saving is a
 #: strip's ends, a small share of a large plan, and the count grows with the area).
@@ -55,7 +56,7 @@ def prune_run_ends(p: lay.Pass, pr: lay.Promise, area) -> lay.Pass:
     half = (0.5 * pr.along - pr.tol, 0.5 * pr.across - pr.tol)
     m = max(MARGIN_M, MARGIN_SHARE * min(pr.along, pr.across))
     inner = (half[0] - m, half[1] - m)
-    cells = _cells(p, area, u, v, (half, inner), len(np.unique(strip)))
+    cells = _cells(p, area, u, v, (half, inner), len(unique_sorted(strip)))
     if cells is None:
         return p
     firsts = np.concatenate([[0], np.cumsum(counts_of)[:-1]])
@@ -101,40 +102,51 @@ def _cells(p: lay.Pass, area, u, v, halves, strips: int):
 class _Count:
     """The promise counted on the cells with one size of footprint: per strip, the images of
     each cell, the strips with the forward images and the strips that see it, and the cells
-    that keep it."""
+    that keep it.
+
+    Each strip's images are kept only on its own rows of cells (those its footprints reach),
+    a few strips' width, not the whole frame's."""
 
     def __init__(self, inside, ranges, strip_of, strips: int, pr: lay.Promise):
         self.i0, self.i1, self.k0, self.k1 = ranges
         self.pr = pr
-        # every station's rectangle of cells at once: a difference array per strip
         rows, cols = inside.shape
-        diff = np.zeros((strips, rows + 1, cols + 1), dtype=np.int32)
-        for r, c, sign in (
-            (self.k0, self.i0, 1),
-            (self.k0, self.i1, -1),
-            (self.k1, self.i0, -1),
-            (self.k1, self.i1, 1),
-        ):
-            np.add.at(diff, (strip_of, r, c), sign)
-        self.grid = diff.cumsum(axis=1).cumsum(axis=2)[:, :rows, :cols]
-        self.nkf = (self.grid >= pr.forward).sum(axis=0)
-        self.nd = (self.grid >= 1).sum(axis=0)
+        self.nkf = np.zeros((rows, cols), dtype=np.int32)
+        self.nd = np.zeros((rows, cols), dtype=np.int32)
+        self.row0 = np.zeros(strips, dtype=np.int64)
+        self.grid: list[np.ndarray] = []
+        for k in range(strips):
+            mine = strip_of == k
+            r0, r1 = int(self.k0[mine].min()), int(self.k1[mine].max())
+            # the strip's rectangles of cells at once: a difference array on its own rows
+            diff = np.zeros((r1 - r0 + 1, cols + 1), dtype=np.int32)
+            k0, k1 = self.k0[mine] - r0, self.k1[mine] - r0
+            i0, i1 = self.i0[mine], self.i1[mine]
+            for r, c, sign in ((k0, i0, 1), (k0, i1, -1), (k1, i0, -1), (k1, i1, 1)):
+                np.add.at(diff, (r, c), sign)
+            g = diff.cumsum(axis=0).cumsum(axis=1)[: r1 - r0, :cols]
+            self.row0[k] = r0
+            self.grid.append(g)
+            self.nkf[r0:r1] += g >= pr.forward
+            self.nd[r0:r1] += g >= 1
         self.kept = inside & (self.nkf >= 1) & (self.nd >= pr.side)
 
     def without(self, s: int, strip: int):
         """The counts of station ``s``'s cells without it, or None where a cell that kept the
         promise would lose it."""
         rows, cols = slice(self.k0[s], self.k1[s]), slice(self.i0[s], self.i1[s])
-        c = self.grid[strip, rows, cols]
+        r0 = self.row0[strip]
+        c = self.grid[strip][self.k0[s] - r0 : self.k1[s] - r0, cols]
         nkf = self.nkf[rows, cols] - (c == self.pr.forward)
         nd = self.nd[rows, cols] - (c == 1)
         if not ((~self.kept[rows, cols]) | ((nkf >= 1) & (nd >= self.pr.side))).all():
             return None
         return rows, cols, nkf, nd
 
-    def drop(self, strip: int, change) -> None:
+    def drop(self, s: int, strip: int, change) -> None:
         rows, cols, nkf, nd = change
-        self.grid[strip, rows, cols] -= 1
+        r0 = self.row0[strip]
+        self.grid[strip][self.k0[s] - r0 : self.k1[s] - r0, cols] -= 1
         self.nkf[rows, cols], self.nd[rows, cols] = nkf, nd
 
 
@@ -156,7 +168,7 @@ def _dropped(cells, strip, firsts, counts_of, pr: lay.Promise) -> np.ndarray:
                 if any(ch is None for ch in changes):
                     break
                 for c, ch in zip(counts, changes):
-                    c.drop(strip_of[s], ch)
+                    c.drop(s, strip_of[s], ch)
                 drop[s] = True
                 s += step
     return drop

@@ -1,0 +1,18 @@
+"""Small array helpers the planner uses on its hot paths."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def unique_sorted(a) -> np.ndarray:
+    """The sorted distinct values of ``a`` (flattened), as ``np.unique(a)`` gives them for
+    numbers without NaN.
+
+    numpy's plain ``unique`` imports ``numpy.ma`` on its first call (to ask whether the array
+    is masked), a sixth of a small plan's own CPU time; a sort does without it.
+    """
+    s = np.sort(np.ravel(a))
+    if len(s) < 2:
+        return s
+    return s[np.concatenate([[True], s[1:] != s[:-1]])]
