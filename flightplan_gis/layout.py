@@ -228,7 +228,7 @@ def phase_and_bound(strip_of, u0, u1, pr: Promise, candidates: int = 32) -> tupl
     prev = np.maximum.accumulate(k1, axis=1)
     prev = np.concatenate([np.full((candidates, 1), np.iinfo(np.int64).min // 2), prev[:, :-1]], axis=1)
     new = np.maximum(0, k1 - np.maximum(k0, prev + 1) + 1)
-    starts = np.flatnonzero(np.r_[True, np.diff(np.asarray(strip_of)) != 0])
+    starts = np.flatnonzero(np.concatenate([[True], np.diff(np.asarray(strip_of)) != 0]))
     per_strip = np.add.reduceat(new, starts, axis=1)  # (phases, strips)
     best = int(np.argmin(per_strip.sum(axis=1)))
     return float(phases[best, 0]), int(per_strip.min(axis=0).sum())
@@ -260,8 +260,8 @@ def _strip_lines_of(ranges: list[tuple[int, int]], blocked: list[tuple[int, int]
     if not len(idx):
         return []
     breaks = np.flatnonzero((np.diff(idx) > 1) | cut[idx[:-1]])
-    starts = (np.r_[idx[0], idx[breaks + 1]] + lo).tolist()
-    ends = (np.r_[idx[breaks], idx[-1]] + lo).tolist()
+    starts = (np.concatenate([idx[:1], idx[breaks + 1]]) + lo).tolist()
+    ends = (np.concatenate([idx[breaks], idx[-1:]]) + lo).tolist()
     lines: list[list[tuple[int, int]]] = []
     for a, b in zip(starts, ends):
         if lines:
@@ -286,16 +286,16 @@ def _lines_of_strips(owner: np.ndarray, j0: np.ndarray, j1: np.ndarray, max_gap:
         return
     order = np.lexsort((j0, owner))
     k, a, b = owner[order], j0[order].astype(np.int64), j1[order].astype(np.int64)
-    first = np.r_[True, k[1:] != k[:-1]]
+    first = np.concatenate([[True], k[1:] != k[:-1]])
     # the running end of the ranges within each strip: offset each strip far above the last
     span = int(b.max() - a.min()) + 2 * max_gap + 10
     shift = (np.cumsum(first) - 1) * span
     reach = np.maximum.accumulate(b + shift) - shift
-    new_run = first | (a > np.r_[0, reach[:-1]] + 1)
+    new_run = first | (a > np.concatenate([[0], reach[:-1]]) + 1)
     rs = np.flatnonzero(new_run)
     run_k, run_a = k[rs], a[rs]
-    run_b = reach[np.r_[rs[1:] - 1, len(a) - 1]]
-    new_line = np.r_[True, (run_k[1:] != run_k[:-1]) | (run_a[1:] - run_b[:-1] - 1 > max_gap)]
+    run_b = reach[np.concatenate([rs[1:] - 1, [len(a) - 1]])]
+    new_line = np.concatenate([[True], (run_k[1:] != run_k[:-1]) | (run_a[1:] - run_b[:-1] - 1 > max_gap)])
     ls = np.flatnonzero(new_line).tolist() + [len(rs)]
     ra, rb, rk = run_a.tolist(), run_b.tolist(), run_k.tolist()
     for i, j in zip(ls[:-1], ls[1:]):
@@ -320,14 +320,22 @@ def _blocked_stations(lines_geom, nf, x0: float, base: float) -> dict[int, list[
     return out
 
 
+#: Below this many vertices times bands each band is clipped from the whole area at once.
+DIRECT_CLIP_WORK = 1_000_000
+
+
 def _clip_bands(a, u0: float, u1: float, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """The area's pieces in each band [lo, hi] (bands sorted by lo).
 
     Clipping by a rectangle is much cheaper than an overlay; halving the bands recursively
     and clipping each half from its parent's clip keeps the work near vertices x log(bands),
-    not vertices x bands.
+    not vertices x bands, where that product is large.
     """
     out = np.empty(len(lo), dtype=object)
+    if shapely.get_num_coordinates(a) * len(lo) <= DIRECT_CLIP_WORK:
+        for i in range(len(lo)):  # few vertices: a clip's fixed cost is most of it
+            out[i] = shapely.clip_by_rect(a, u0, lo[i], u1, hi[i])
+        return out
 
     def rec(g, idx):
         if len(idx) <= 4:
@@ -676,17 +684,26 @@ def ring_edges(g: BaseGeometry) -> np.ndarray:
     return np.column_stack([coords[:-1][same], coords[1:][same]])
 
 
-def scanline(edges: np.ndarray, vs: np.ndarray):
+def scanline(edges: np.ndarray, vs: np.ndarray, shift=None):
     """Where horizontal lines v = vs cut a polygon, by the even-odd rule, vectorised.
 
     ``edges`` from :func:`ring_edges` (in the same frame); ``vs`` sorted ascending. Returns
     (line index, u start, u end) of every inside piece. An edge counts for the lines in
-    [min(y0, y1), max(y0, y1)), so a line through a vertex is not cut twice.
+    [min(y0, y1), max(y0, y1)), so a line through a vertex is not cut twice. ``shift``, a
+    pair (per edge, per line), cuts several frames at once: the lines of a frame meet only
+    the edges moved as far as they are (the lines sorted with their shifts), and the cuts
+    are computed in each frame's own coordinates.
     """
     x0, y0, x1, y1 = edges.T
     lo_y, hi_y = np.minimum(y0, y1), np.maximum(y0, y1)
-    lo = np.searchsorted(vs, lo_y, side="left")
-    hi = np.searchsorted(vs, hi_y, side="left")
+    if shift is not None:  # several frames at once: each frame's edges and lines moved apart
+        edge_shift, line_shift = shift
+        keys = vs + line_shift
+        lo = np.searchsorted(keys, lo_y + edge_shift, side="left")
+        hi = np.searchsorted(keys, hi_y + edge_shift, side="left")
+    else:
+        lo = np.searchsorted(vs, lo_y, side="left")
+        hi = np.searchsorted(vs, hi_y, side="left")
     counts = np.maximum(hi - lo, 0)
     e = np.repeat(np.arange(len(edges)), counts)
     starts = np.repeat(lo, counts)
@@ -697,29 +714,56 @@ def scanline(edges: np.ndarray, vs: np.ndarray):
     order = np.lexsort((u, line))
     line, u = line[order], u[order]
     # crossings alternate in/out along each line: pair them up
-    first = np.r_[True, line[1:] != line[:-1]]
+    first = np.concatenate([[True], line[1:] != line[:-1]])
     rank = np.arange(len(line)) - np.maximum.accumulate(np.where(first, np.arange(len(line)), 0))
     start = rank % 2 == 0
-    ok = start & (np.r_[line[1:], -1] == line)
+    ok = start & (np.concatenate([line[1:], [-1]]) == line)
     i = np.flatnonzero(ok)
     return line[i], u[i], u[i + 1]
 
 
-def quick_estimate(edges_uv: np.ndarray, bounds, pr: Promise, speed: float, turn_s: float) -> float:
-    """A coarse flight-time estimate from the strips' centre lines (a numpy scanline).
+#: The quick estimates turn at most this many edges (azimuths times the outline's) at once.
+QUICK_BATCH_EDGES = 400_000
+
+
+def quick_estimates(edges_xy: np.ndarray, azimuths, centre, pr: Promise, speed: float, turn_s: float) -> np.ndarray:
+    """A coarse flight-time estimate at each azimuth from the strips' centre lines.
 
     Each piece of a line inside the area is a photo line flown as far past both ends as
     the forward promise needs, with a turn and a hop of one spacing between lines. It
-    screens the azimuth candidates; the best few are then compared with exact layouts.
+    screens the azimuth candidates; the best few are then compared with exact layouts. All
+    azimuths are cut in one scanline, each frame turned about ``centre`` and, for the search
+    only, moved across by its own offset, far enough that no frame's lines meet another's
+    edges.
     """
-    minu, minv, maxu, maxv = bounds
-    vs = strip_lines((minv, maxv), pr)
-    vs = np.clip(vs, minv + 1e-6 * pr.spacing, maxv - 1e-6 * pr.spacing)
-    _, ua, ub = scanline(edges_uv, vs)
-    k = max(len(ua), 1)
+    az = np.asarray(azimuths, dtype=float)
+    if len(az) > 1 and len(az) * len(edges_xy) > QUICK_BATCH_EDGES:  # bounded memory: in parts
+        half = len(az) // 2
+        return np.concatenate(
+            [quick_estimates(edges_xy, part, centre, pr, speed, turn_s) for part in (az[:half], az[half:])]
+        )
+    a = np.radians(az)[:, None]
+    sa, ca = np.sin(a), np.cos(a)
+    dx0, dy0 = edges_xy[:, 0] - centre[0], edges_xy[:, 1] - centre[1]
+    dx1, dy1 = edges_xy[:, 2] - centre[0], edges_xy[:, 3] - centre[1]
+    u0, v0 = dx0 * sa + dy0 * ca, -dx0 * ca + dy0 * sa  # (azimuths, edges), as turn() does
+    u1, v1 = dx1 * sa + dy1 * ca, -dx1 * ca + dy1 * sa
+    minv, maxv = np.minimum(v0, v1).min(axis=1), np.maximum(v0, v1).max(axis=1)
+    minu, maxu = np.minimum(u0, u1).min(axis=1), np.maximum(u0, u1).max(axis=1)
+    lines = [strip_lines((lo, hi), pr) for lo, hi in zip(minv.tolist(), maxv.tolist())]
+    lines = [np.clip(vs, lo + 1e-6 * pr.spacing, hi - 1e-6 * pr.spacing) for vs, lo, hi in zip(lines, minv, maxv)]
+    step = 2.0 * float((maxv - minv).max() + (maxu - minu).max()) + 1.0
+    edges = np.column_stack([u0.ravel(), v0.ravel(), u1.ravel(), v1.ravel()])
+    vs = np.concatenate(lines)
+    owner = np.repeat(np.arange(len(az)), [len(v) for v in lines])
+    shift = (np.repeat(np.arange(len(az)), u0.shape[1]) * step, owner * step)
+    line, ua, ub = scanline(edges, vs, shift)
+    pieces = np.bincount(owner[line], minlength=len(az))
+    length = np.bincount(owner[line], weights=ub - ua, minlength=len(az))
+    k = np.maximum(pieces, 1)
     past = 2.0 * ((pr.forward - 1) * pr.base - pr.reach)
-    dist = float((ub - ua).sum()) + k * past + (len(vs) - 1) * pr.spacing_for(maxv - minv)
-    return dist / speed + turn_s * (k - 1)
+    hops = np.array([(len(vs) - 1) * pr.spacing_for(hi - lo) for vs, lo, hi in zip(lines, minv, maxv)])
+    return (length + k * past + hops) / speed + turn_s * (k - 1)
 
 
 def estimate_time(p: Pass, speed: float, turn_s: float, start_uv=None) -> float:

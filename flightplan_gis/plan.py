@@ -78,13 +78,6 @@ def rank_azimuths(
     flown = area_utm.difference(no_fly) if no_fly is not None and not no_fly.is_empty else area_utm
     edges_xy = lay.ring_edges(flown)
 
-    def quick(az):
-        u0, v0 = lay.turn(edges_xy[:, 0], edges_xy[:, 1], az, *centre)
-        u1, v1 = lay.turn(edges_xy[:, 2], edges_xy[:, 3], az, *centre)
-        e = np.column_stack([u0, v0, u1, v1])
-        bounds = (min(u0.min(), u1.min()), min(v0.min(), v1.min()), max(u0.max(), u1.max()), max(v0.max(), v1.max()))
-        return lay.quick_estimate(e, bounds, pr, speed, turn_s)
-
     cache: dict[float, tuple] = {}
 
     def exact(az):
@@ -97,7 +90,8 @@ def rank_azimuths(
         return cache[az]
 
     coarse = lay.candidate_azimuths(area_utm, sweep_deg=5.0)
-    ranked = sorted((round(quick(a), 1), float(a)) for a in coarse)
+    quick = lay.quick_estimates(edges_xy, coarse, centre, pr, speed, turn_s)
+    ranked = sorted((round(float(t), 1), float(a)) for t, a in zip(quick, coarse))
     edge_dirs = lay.candidate_azimuths(area_utm, sweep_deg=None, max_edges=4)
     for _, a in ranked[:shortlist]:
         exact(a)
