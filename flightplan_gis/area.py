@@ -78,7 +78,7 @@ def _is_exception(lon: float, lat: float) -> bool:
 
 def check_utm_epsg(epsg: int) -> int:
     if not (32601 <= epsg <= 32660 or 32701 <= epsg <= 32760):
-        raise AreaError(f"--utm-epsg {epsg} is not a WGS84 UTM zone: use 32601..32660 (north) or 32701..32760 (south)")
+        raise AreaError(f"⟦utm_epsg⟧ {epsg} is not a WGS84 UTM zone: use 32601..32660 (north) or 32701..32760 (south)")
     return epsg
 
 
@@ -120,12 +120,12 @@ def _repair_parts(g, where: str):
                 lon = (c.x + 180) % 360 - 180
                 raise AreaError(
                     f"{where}: a hole near lat {c.y:.6f}, lon {lon:.6f} reaches outside its polygon's outer ring "
-                    f"({outside / h.area * 100:.0f} % of it); --repair will not guess what was meant: fix the hole"
+                    f"({outside / h.area * 100:.0f} % of it); ⟦repair⟧ will not guess what was meant: fix the hole"
                 )
         parts.append(shell.difference(shapely.union_all(holes)) if holes else shell)
     out = _polygons_only(shapely.union_all(parts))
     if not out:
-        raise AreaError(f"{where}: nothing left after --repair")
+        raise AreaError(f"{where}: nothing left after ⟦repair⟧")
     return _as_multi(out)
 
 
@@ -179,7 +179,7 @@ def _valid_or_repaired(g, label: str, repair: bool):
         except ValueError:
             where = ""
     what = reason.split("[")[0].strip().lower() or "invalid geometry"
-    raise AreaError(f"{label}: the polygon is not valid: {what}{where}; fix it or pass --repair")
+    raise AreaError(f"{label}: the polygon is not valid: {what}{where}; fix it or pass ⟦repair⟧")
 
 
 def _projected_checked(g, epsg: int, label: str, max_area_km2: float, chosen: bool = False):
@@ -196,7 +196,7 @@ def _projected_checked(g, epsg: int, label: str, max_area_km2: float, chosen: bo
     if area > max_area_km2 * 1e6:
         raise AreaError(
             f"{label}: the area is {area / 1e6:,.0f} km², larger than the {max_area_km2:g} km² limit; "
-            "split it, or raise the limit with --max-area-km2"
+            "split it, or raise the limit with ⟦max_area_km2⟧"
         )
     geodesic = _geodesic_area(dense)
     error = abs(area / geodesic - 1.0) if geodesic > 0 and math.isfinite(area) else math.inf
@@ -204,16 +204,16 @@ def _projected_checked(g, epsg: int, label: str, max_area_km2: float, chosen: bo
         c = g.centroid
         own = utm_epsg_for((c.x + 180) % 360 - 180, c.y)
         raise AreaError(
-            f"{label}: EPSG:{epsg} (--utm-epsg) is not this area's zone: it would distort the area by "
-            f"{min(error, 1.0) * 100:.1f} %; the area lies in EPSG:{own}: give --utm-epsg {own} or leave it out"
+            f"{label}: EPSG:{epsg} (⟦utm_epsg⟧) is not this area's zone: it would distort the area by "
+            f"{min(error, 1.0) * 100:.1f} %; the area lies in EPSG:{own}: give ⟦utm_epsg⟧ {own} or leave it out"
         )
     if not error <= MAX_ZONE_AREA_ERROR:
         span = g.bounds[2] - g.bounds[0]
         raise AreaError(
             f"{label}: the area spans {span:.2f} degrees of longitude, too wide for one UTM zone "
             f"(EPSG:{epsg} would distort its area by {min(error, 1.0) * 100:.1f} %, more than "
-            f"{MAX_ZONE_AREA_ERROR * 100:g} %); plan parts that far apart one at a time (--feature NAME), "
-            "or choose the zone with --utm-epsg"
+            f"{MAX_ZONE_AREA_ERROR * 100:g} %); plan parts that far apart one at a time (⟦feature⟧), "
+            "or choose the zone with ⟦utm_epsg⟧"
         )
     if area < MIN_AREA_M2:
         raise AreaError(
@@ -533,7 +533,7 @@ class SurveyArea:
         if len(zones) > 1:
             notes.append(
                 f"the area spans {len(zones)} UTM zones; planned in EPSG:{epsg}"
-                + (" (its centroid's)" if utm_epsg is None else " (--utm-epsg)")
+                + (" (its centroid's)" if utm_epsg is None else " (⟦utm_epsg⟧)")
             )
         return cls(name=name, wgs84=g, utm_epsg=epsg, utm=utm, lon_shift=shift, source=source, notes=tuple(notes))
 
@@ -541,7 +541,7 @@ class SurveyArea:
     def from_corners(cls, text: str, name: str = "corners", **kw) -> SurveyArea:
         """The NW;NE;SE;SW corners (Wade 2014, Appendix A) as a polygon."""
         pts = parse_corners(text)
-        return cls.from_geometry(Polygon(pts), name=name, source="--corners", **kw)
+        return cls.from_geometry(Polygon(pts), name=name, source="corners", **kw)
 
     @classmethod
     def read(
@@ -587,7 +587,7 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
     name_col = next((c for c in ("name", "Name", "NAME") if c in df.columns), None)
     if feature is not None:
         if name_col is None:
-            raise AreaError(f"{path}: features have no names, so --feature cannot pick one")
+            raise AreaError(f"{path}: features have no names, so ⟦feature⟧ cannot pick one")
         names = df[name_col].astype(str)
         pick = df[names == feature]
         if pick.empty:
@@ -598,7 +598,7 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
     if not polys:
         kinds = sorted({g.geom_type for g in df.geometry if g is not None})
         found = ", ".join(kinds) if kinds else "no features"
-        hint = " (a line: give --corridor-width M to map a corridor along it)" if "LineString" in found else ""
+        hint = " (a line: give ⟦corridor_width_m⟧ to map a corridor along it)" if "LineString" in found else ""
         raise AreaError(f"{path}: no polygon to survey (found {found}); the area must be a polygon{hint}")
     geom = shapely.union_all(polys) if len(polys) > 1 else polys[0]
     if feature is not None:

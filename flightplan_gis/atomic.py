@@ -21,9 +21,9 @@ def _prepare_dir(folder: Path) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ExportError(f"cannot create output folder {folder}: {exc.strerror}; choose another --out") from None
+        raise ExportError(f"cannot create output folder {folder}: {exc.strerror}; choose another ⟦out⟧") from None
     if not os.access(folder, os.W_OK):
-        raise ExportError(f"output folder {folder} is not writable; choose another --out")
+        raise ExportError(f"output folder {folder} is not writable; choose another ⟦out⟧")
 
 
 #: Bytes of the final name kept in a temporary name (file names are at most 255 bytes).
@@ -38,7 +38,7 @@ def temp_path_for(final: Path) -> Path:
         # keep the final suffix: GDAL picks drivers and checks conformance by it
         fd, name = tempfile.mkstemp(prefix=f".{stem}.part-", suffix=final.suffix, dir=final.parent)
     except OSError as exc:
-        raise ExportError(f"cannot write in {final.parent}: {exc.strerror}; choose another --out") from None
+        raise ExportError(f"cannot write in {final.parent}: {exc.strerror}; choose another ⟦out⟧") from None
     os.close(fd)
     os.unlink(name)
     return Path(name)
@@ -68,7 +68,7 @@ def staged(finals: list[Path], remove: list[Path] | tuple[()] = ()) -> Iterator[
     for f in finals:
         if f.is_dir():
             raise ExportError(
-                f"cannot write {f}: a folder of that name is in the way; remove it or choose another --out"
+                f"cannot write {f}: a folder of that name is in the way; remove it or choose another ⟦out⟧"
             )
     temps = [temp_path_for(p) for p in finals]
     try:

@@ -110,7 +110,7 @@ class Camera:
             if self.fixed_lens:
                 return float(self.focal_mm[0])
             lenses = ", ".join(f"{f:g}" for f in self.focal_mm)
-            raise InputError(f"{self.name} takes interchangeable lenses: give --focal MM (common lenses: {lenses} mm)")
+            raise InputError(f"{self.name} takes interchangeable lenses: give ⟦focal_mm⟧ (common lenses: {lenses} mm)")
         if not (isinstance(focal_mm, (int, float)) and math.isfinite(focal_mm) and focal_mm > 0):
             raise InputError(f"focal length must be a positive number of millimetres, got {focal_mm!r}")
         return float(focal_mm)

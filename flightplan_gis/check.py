@@ -143,7 +143,7 @@ def _strips(x, y, heading) -> np.ndarray:
     return np.concatenate([[1], 1 + np.cumsum(new)]).astype(int)
 
 
-def camera_of(db, photos, hint: str = "--camera NAME"):
+def camera_of(db, photos, hint: str = "⟦camera⟧"):
     """The database's camera that the photos' EXIF make and model name (``exif_model``); an
     InputError when it names none, or several."""
     seen = {(p.make, p.model) for p in photos}
@@ -242,7 +242,7 @@ def check_photos(
     if not planned_height_m > 0:
         raise InputError(
             f"the photos' median height above the ground is {planned_height_m:.1f} m: their altitudes are not "
-            "above this ground (check the DEM's datum and --home-alt), or give the planned height (--height)"
+            "above this ground (check the DEM's datum and ⟦home_alt_m⟧), or give the planned height (⟦height_m⟧)"
         )
     tilt = np.degrees(np.arccos(np.clip(down, -1.0, 1.0)))
     gsd = h / down * cam.pixel_pitch_mm / f  # along the slant range to the image centre
@@ -301,7 +301,7 @@ def _unchecked(photos, inside, level_heights=None) -> tuple[str, ...]:
             out.append(
                 f"the photos' heights above the take-off point vary (the middle half from {lo:.0f} to "
                 f"{hi:.0f} m): a terrain-following flight or hilly ground; the ground was taken as level, so "
-                "give the DEM (--dem) to check heights and footprints over the real ground"
+                "give the DEM (⟦dem⟧) to check heights and footprints over the real ground"
             )
     n = len(photos)
     no_time = sum(p.time is None for p in photos)

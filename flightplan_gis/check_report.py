@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
+from .fields import render
 from .report import CSS, mpl_pyplot, png_bytes
 
 CAUSE_COLOURS = {"missing photos": "#d62728", "too_high": "#9467bd", "tilted": "#1f77b4", "blurred": "#8c564b"}
@@ -138,7 +139,7 @@ def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=N
     parts.append("</table>")
     parts.append(f"<p data-key='heights'>Heights: {html.escape(s.get('heights', ''))}.</p>")
     if result.warnings:
-        parts.append("<ul>" + "".join(f"<li>{html.escape(w)}</li>" for w in result.warnings) + "</ul>")
+        parts.append("<ul>" + "".join(f"<li>{html.escape(render(w))}</li>" for w in result.warnings) + "</ul>")
     parts.append("<h2>Gap map</h2>")
     parts.append(f"<img alt='gap map' src='data:image/png;base64,{base64.b64encode(png).decode()}'>")
     parts.append("<h2>Gaps</h2><table><tr><th>#</th><th class='l'>Cause</th><th>Area (m²)</th></tr>")

@@ -93,11 +93,11 @@ def parse_corners(text: str) -> list[tuple[float, float]]:
     """Four corners NW;NE;SE;SW, each LAT,LON -> list of (lon, lat)."""
     parts = [p for p in text.split(";") if p.strip()]
     if len(parts) != 4:
-        raise InputError(f"--corners takes four points NW;NE;SE;SW separated by ';', got {len(parts)}")
+        raise InputError(f"⟦corners⟧ takes four points NW;NE;SE;SW separated by ';', got {len(parts)}")
     pts = [parse_point(p) for p in parts]
     # longitudes unwrapped about the NW corner, so corners across the antimeridian compare right
     lon0 = pts[0][0]
     (nw, ne, se, sw) = [(lon0 + ((lon - lon0 + 180.0) % 360.0 - 180.0), lat) for lon, lat in pts]
     if not (nw[1] > sw[1] and ne[1] > se[1] and ne[0] > nw[0] and se[0] > sw[0]):
-        raise InputError("--corners must be given in the order NW;NE;SE;SW (north-west first, clockwise)")
+        raise InputError("⟦corners⟧ must be given in the order NW;NE;SE;SW (north-west first, clockwise)")
     return pts

@@ -103,7 +103,7 @@ def read_centreline(path, layer: str | None = None, feature: str | None = None) 
     if feature is not None:
         col = next((c for c in ("name", "Name", "NAME") if c in df.columns), None)
         if col is None:
-            raise AreaError(f"{path}: features have no names, so --feature cannot pick one")
+            raise AreaError(f"{path}: features have no names, so ⟦feature⟧ cannot pick one")
         df = df[df[col].astype(str) == feature]
     lines = [
         part for g in df.geometry if g is not None for part in shapely.get_parts(g) if part.geom_type == "LineString"
@@ -117,7 +117,7 @@ def read_centreline(path, layer: str | None = None, feature: str | None = None) 
     if merged.geom_type != "LineString":
         raise AreaError(
             f"{path}: {len(shapely.get_parts(merged))} separate lines; a corridor follows one centreline: "
-            "join them, or pick one with --feature"
+            "join them, or pick one with ⟦feature⟧"
         )
     return LineString(np.asarray(merged.coords)[:, :2]), safe_name(feature if feature is not None else path.stem)
 

@@ -2,16 +2,39 @@
 
 Every error the user can fix raises a :class:`FlightPlanError` subclass whose message
 says what was wrong and how to fix it, in one line. The command line prints that line
-and exits with code 2; the QGIS plugin reports it through the algorithm's feedback.
+and exits with code 2; the QGIS plugin reports it through the algorithm's feedback. A
+message names the options by their fields (:mod:`.fields`): ``str()`` gives the command
+line's words, :meth:`FlightPlanError.in_words` a dialog's.
 """
 
 from __future__ import annotations
 
 from types import ModuleType
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .fields import Shell
 
 
 class FlightPlanError(Exception):
     """Base class of every error caused by the user's input."""
+
+    @property
+    def message(self) -> str:
+        """The message with its options as fields, for a caller that passes it on to be
+        said in its shell's words."""
+        return super().__str__()
+
+    def in_words(self, shell: Shell) -> str:
+        """The message with each option named as ``shell`` (:class:`.fields.Shell`) names it."""
+        from .fields import render
+
+        return render(self.message, shell)
+
+    def __str__(self) -> str:
+        from .fields import Shell
+
+        return self.in_words(Shell.CLI)
 
 
 class InputError(FlightPlanError, ValueError):

@@ -89,7 +89,7 @@ def budget(
     if rp >= math.pi / 2 or yw >= math.pi / 2:
         raise InputError("attitude sigmas must be below 90 degrees")
     if corner_distance_m is None and yaw_deg > 0:
-        raise InputError("the yaw term needs the footprint: give --camera NAME (and --focal MM)")
+        raise InputError("the yaw term needs the footprint: give ⟦camera⟧ (and ⟦focal_mm⟧)")
     r = corner_distance_m or 0.0
     tilt = height_m * math.tan(rp)
     yaw = r * math.tan(yw)

@@ -59,8 +59,8 @@ def _gps_heights(photos: Sequence[Photo], idx: np.ndarray, target: str) -> np.nd
 def _need_home(photo: Photo) -> InputError:
     return InputError(
         f"{Path(photo.path).name}: no height above the take-off point (no DJI RelativeAltitude) and no GPS "
-        "altitude to place it by; give the take-off point's ground elevation (--home-alt M, or --home LAT,LON "
-        "with --dem)"
+        "altitude to place it by; give the take-off point's ground elevation (⟦home_alt_m⟧, or ⟦home_lonlat⟧ "
+        "with ⟦dem⟧)"
     )
 
 
@@ -151,6 +151,6 @@ def _check_takeoff(
     raise InputError(
         f"the photos' AbsoluteAltitude puts the take-off at {takeoff:.1f} m above {name}, where the DEM's ground "
         f"under them lies from {lo:.1f} to {hi:.1f} m: those altitudes are not on a datum the check knows (DJI's "
-        "aircraft without RTK write barometric ones); give the take-off point (--home LAT,LON) or its ground "
-        "elevation (--home-alt M)"
+        "aircraft without RTK write barometric ones); give the take-off point (⟦home_lonlat⟧) or its ground "
+        "elevation (⟦home_alt_m⟧)"
     )

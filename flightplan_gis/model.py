@@ -4,7 +4,6 @@ gives (:class:`FlightPlan` with its :class:`Stations`, segments and flights). Th
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,8 +15,9 @@ from .area import SurveyArea
 from .choices import LongSide, TerrainMode
 from .corridor import Corridor
 from .errors import InputError
+from .fields import Shell, render
 from .results import Coverage, PlanSummary
-from .setup import HEIGHT_RANGE_M, SPEED_RANGE_MS, Figures, ImagingSetup, check_fraction, check_positive, check_range
+from .setup import Figures, ImagingSetup, check_field
 from .terrain import Dem
 
 #: Height above ground that triggers a warning (m): the common regulatory limit.
@@ -37,7 +37,7 @@ class PlanSettings:
     azimuth_deg: float | None = None  # strips' direction from true north; None: the best one
     crosshatch: bool = False
     max_speed_ms: float = 15.0  # the aircraft's limit
-    min_speed_ms: float = SPEED_RANGE_MS[0]  # the slowest it holds on a survey line (a fixed wing's stall margin)
+    min_speed_ms: float = 0.5  # the slowest it holds on a survey line (a fixed wing's stall margin)
     turn_s: float = DEFAULT_TURN_S  # time lost in each turn (decelerate, turn, accelerate)
     turnaround_m: float = 0.0  # straight run before and after every photo segment
     home_lonlat: tuple[float, float] | None = None
@@ -57,39 +57,36 @@ class PlanSettings:
 
     def __post_init__(self):
         if self.corridor is not None and self.crosshatch:
-            raise InputError("a corridor is flown along its centreline: leave out --crosshatch")
+            raise InputError("a corridor is flown along its centreline: leave out ⟦crosshatch⟧")
         if self.corridor is not None and self.dem is not None:
             raise InputError(
-                "a corridor is planned over flat ground: leave out --dem (terrain corridors are not planned yet)"
+                "a corridor is planned over flat ground: leave out ⟦dem⟧ (terrain corridors are not planned yet)"
             )
         if (self.height_m is None) == (self.gsd_m is None):
-            raise InputError("give exactly one of --height M and --gsd CM")
+            raise InputError("give exactly one of ⟦height_m⟧ and ⟦gsd_m⟧")
         if self.height_m is not None:
-            check_range("flying height", self.height_m, "m", *HEIGHT_RANGE_M, "--height")
+            check_field("height_m", self.height_m)
         if self.gsd_m is not None:
-            check_positive("ground pixel size", self.gsd_m, "metres")
-        if self.azimuth_deg is not None and not (
-            isinstance(self.azimuth_deg, (int, float)) and math.isfinite(self.azimuth_deg)
-        ):
-            raise InputError(f"azimuth must be a number of degrees, got {self.azimuth_deg!r}")
-        check_range("maximum speed", self.max_speed_ms, "m/s", *SPEED_RANGE_MS, "--max-speed")
-        check_range("minimum speed", self.min_speed_ms, "m/s", *SPEED_RANGE_MS, "--min-speed")
+            check_field("gsd_m", self.gsd_m)
+        if self.azimuth_deg is not None:
+            check_field("azimuth_deg", self.azimuth_deg)
+        check_field("max_speed_ms", self.max_speed_ms)
+        check_field("min_speed_ms", self.min_speed_ms)
         if self.min_speed_ms > self.max_speed_ms:
             raise InputError(
-                f"--min-speed {self.min_speed_ms:g} m/s is above --max-speed {self.max_speed_ms:g} m/s; "
+                f"⟦min_speed_ms⟧ {self.min_speed_ms:g} m/s is above ⟦max_speed_ms⟧ {self.max_speed_ms:g} m/s; "
                 "give the aircraft's slowest and fastest survey speeds"
             )
-        check_range("turn time", self.turn_s, "s", 0.0, 600.0, "--turn-time")
-        if not (math.isfinite(self.turnaround_m) and 0 <= self.turnaround_m <= 1000):
-            raise InputError(f"turnaround distance must be 0 to 1000 m, got {self.turnaround_m!r}")
+        check_field("turn_s", self.turn_s)
+        check_field("turnaround_m", self.turnaround_m)
         if self.endurance_min is not None:
-            check_range("endurance", self.endurance_min, "min", 1.0, 600.0, "--endurance-min")
-        check_fraction("reserve", self.reserve, 0.0, 0.9)
+            check_field("endurance_min", self.endurance_min)
+        check_field("reserve", self.reserve)
         if self.terrain not in TerrainMode.words():
             raise InputError(f"terrain mode must be strip or follow, got {self.terrain!r}")
-        check_range("terrain tolerance", self.terrain_tolerance_m, "m", 0.1, 500.0, "--terrain-tolerance")
-        check_range("maximum climb rate", self.max_climb_ms, "m/s", 0.1, 30.0, "--max-climb")
-        check_range("height warning", self.height_warning_m, "m", 1.0, 10_000.0, "--height-warning")
+        check_field("terrain_tolerance_m", self.terrain_tolerance_m)
+        check_field("max_climb_ms", self.max_climb_ms)
+        check_field("height_warning_m", self.height_warning_m)
         if self.long_side is not None and self.long_side not in LongSide.words():
             raise InputError(f"long side must be along, across or auto, got {self.long_side!r}")
 
@@ -232,7 +229,8 @@ class FlightPlan:
         """Footprint polygons (UTM), one per station, in station order (shapely array)."""
         return shapely.polygons(self.footprint_corners())
 
-    def summary(self) -> PlanSummary:
+    def summary(self, shell: Shell = Shell.CLI) -> PlanSummary:
+        """The plan's figures; its warnings and notes name the options as ``shell`` does."""
         g = self.geometry
         t = self.target
         gsd = self.station_gsd_m()
@@ -280,6 +278,6 @@ class FlightPlan:
             home_ground_m=self.home_ground_m,
             home_lonlat=self.home_lonlat,
             coverage=self.coverage,
-            warnings=tuple(self.warnings),
-            notes=tuple(self.area.notes) + tuple(self.notes),
+            warnings=tuple(render(w, shell) for w in self.warnings),
+            notes=tuple(render(n, shell) for n in tuple(self.area.notes) + tuple(self.notes)),
         )

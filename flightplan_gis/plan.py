@@ -317,7 +317,7 @@ def _figures(setup: ImagingSetup, settings: PlanSettings):
     if follow and tol >= height:
         raise InputError(
             f"a terrain tolerance of {tol:g} m at {height:g} m above ground would let the aircraft touch the ground; "
-            "use a smaller --terrain-tolerance"
+            "use a smaller ⟦terrain_tolerance_m⟧"
         )
     # base and spacing for the smallest footprint: the overlap never drops below the target
     g = setup.at(height - tol) if follow else target
@@ -332,8 +332,8 @@ def _figures(setup: ImagingSetup, settings: PlanSettings):
     if speed < settings.min_speed_ms:
         raise InputError(
             f"one photo every {setup.epoch_s:g} s at a {float(g.base_m):.2f} m base needs {vmax:.3g} m/s, slower than "
-            f"the {settings.min_speed_ms:g} m/s the aircraft holds on a survey line (--min-speed); shorten --epoch "
-            "or fly higher"
+            f"the {settings.min_speed_ms:g} m/s the aircraft holds on a survey line (⟦min_speed_ms⟧); "
+            "shorten ⟦epoch_s⟧ or fly higher"
         )
     if vmax > settings.max_speed_ms:
         warnings.append(
@@ -369,7 +369,7 @@ def _home(area: SurveyArea, settings: PlanSettings):
     if not far <= HOME_MAX_KM * 1000:
         raise InputError(
             f"the home point ({lat:.5f}, {lon:.5f}) is {far / 1000:,.0f} km from the area; a take-off point must be "
-            f"within {HOME_MAX_KM:g} km of it (is --home given as LAT,LON?)"
+            f"within {HOME_MAX_KM:g} km of it (is ⟦home_lonlat⟧ given as LAT,LON?)"
         )
     hx, hy = area.xy([lon], [lat])
     home_xy = (float(hx[0]), float(hy[0]))
@@ -430,7 +430,7 @@ def plan_survey(
     if settings.endurance_min is None and plan.flight_time_s > UNSPLIT_WARNING_S:
         warnings += (
             f"the {plan.flight_time_s / 60:.1f} min flight is not split into batteries: no endurance is known "
-            f"for the {setup.camera.name}; give --endurance-min",
+            f"for the {setup.camera.name}; give ⟦endurance_min⟧",
         )
     return replace(
         plan,
@@ -464,7 +464,7 @@ def _endurance(setup: ImagingSetup, settings: PlanSettings) -> tuple[PlanSetting
     m = setup.camera.endurance_min
     note = (
         f"flights split by a {m:g} min battery, the {setup.camera.name}'s rated flight time, "
-        f"{settings.reserve * 100:.0f} % kept in reserve (--endurance-min to change it)"
+        f"{settings.reserve * 100:.0f} % kept in reserve (⟦endurance_min⟧ to change it)"
     )
     return replace(settings, endurance_min=m), note
 
@@ -706,8 +706,8 @@ def altitudes(
                 raise InputError(
                     f"following this terrain (slopes up to {math.degrees(math.atan(steepest)):.0f} deg) at no more "
                     f"than {settings.max_climb_ms:g} m/s climb needs a speed of {slow:.2f} m/s, below the "
-                    f"{settings.min_speed_ms:g} m/s the aircraft holds (--min-speed): use --terrain strip, raise "
-                    "--max-climb, or fly higher"
+                    f"{settings.min_speed_ms:g} m/s the aircraft holds (⟦min_speed_ms⟧): use ⟦terrain⟧ strip, raise "
+                    "⟦max_climb_ms⟧, or fly higher"
                 )
             warnings.append(
                 f"speed lowered to {slow:.2f} m/s so that following the terrain (slopes up to "
@@ -942,14 +942,14 @@ def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, rout
             raise InputError(
                 f"a {settings.endurance_min:g} min battery ({(1 - settings.reserve) * 100:.0f} % usable) cannot "
                 f"fly out to a station {back[i0] * speed / 1000:.1f} km from the take-off point and back: take off "
-                "closer to it, plan the area in parts, or raise --endurance-min"
+                "closer to it, plan the area in parts, or raise ⟦endurance_min⟧"
             )
         bad = np.flatnonzero(~ok)
         i1 = i0 + (int(bad[0]) - 1 if len(bad) else end - 1 - i0)
         out.append((i0, i1))
         i0 = i1 + 1
         if len(out) > 10000:
-            raise InputError("more than 10000 flights: raise --endurance-min")
+            raise InputError("more than 10000 flights: raise ⟦endurance_min⟧")
     return out
 
 

@@ -27,7 +27,7 @@ class WrittenPlan:
     strip: np.ndarray
 
 
-def read_plan(path, option: str = "--plan") -> WrittenPlan:
+def read_plan(path, option: str = "⟦plan⟧") -> WrittenPlan:
     """The plan GeoPackage at ``path`` (``option``: how the user named it, for the message)."""
     import pyogrio
 

@@ -21,6 +21,7 @@ import numpy as np
 from . import georef
 from . import photogrammetry as pg
 from .atomic import staged
+from .fields import render
 from .options import COLUMNS, flight_options
 
 #: Two classes of on-board positioning for the georeferencing table (assumptions, stated).
@@ -248,8 +249,8 @@ def assumptions(plan) -> list[str]:
         out.append("Flat ground at the take-off point's elevation (no DEM).")
     else:
         out.append(f"Heights above a DEM ({plan.settings.terrain} mode).")
-    out.extend(plan.area.notes)
-    out.extend(plan.warnings)
+    out.extend(render(n) for n in plan.area.notes)
+    out.extend(render(w) for w in plan.warnings)
     return out
 
 

@@ -14,15 +14,12 @@ import numpy as np
 from . import photogrammetry as pg
 from .camera import Camera
 from .errors import InputError
+from .fields import FIELDS, ref
 
 MAX_OVERLAP = 0.95
 #: Ranges of the physical inputs that real survey aircraft and cameras have.
-HEIGHT_RANGE_M = (1.0, 1500.0)
-FOCAL_RANGE_MM = (1.0, 2000.0)
-EPOCH_RANGE_S = (0.1, 3600.0)
+HEIGHT_RANGE_M = (float(FIELDS["height_m"].low or 0.0), float(FIELDS["height_m"].high or 0.0))
 PIXEL_RANGE = (0.01, 10.0)
-#: the slowest an aircraft holds on a survey line and the fastest a plan may fly (m/s)
-SPEED_RANGE_MS = (0.5, 40.0)
 
 
 def check_range(name: str, value: object, unit: str, low: float, high: float, flag: str = "") -> float:
@@ -31,6 +28,25 @@ def check_range(name: str, value: object, unit: str, low: float, high: float, fl
         hint = f" ({flag})" if flag else ""
         raise InputError(f"{name}{hint} must be {low:g} to {high:g} {unit}, got {value!r}")
     return float(value)
+
+
+def check_field(name: str, value: object) -> float:
+    """The library's ``value`` of the field ``name`` (:mod:`.fields`) within its range, or an
+    error that names the field and the range in the unit a user types."""
+    f = FIELDS[name]
+    lo, hi = f.value(f.low), f.value(f.high)
+    number = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if number and (lo is None or value >= lo) and (hi is None or value <= hi):  # type: ignore[operator]
+        return float(value)  # type: ignore[arg-type]
+    got = f"{value / f.scale:g}" if number else repr(value)  # type: ignore[operator]
+    if f.low is not None and f.high is not None:
+        span = f"{f.low:g} to {f.high:g}"
+    elif f.low is not None:
+        span = f"at least {f.low:g}"
+    else:
+        span = "a number"
+    unit = f" {f.unit}" if f.unit and f.low is not None else ""
+    raise InputError(f"{f.label.lower()} ({ref(name)}) must be {span}{unit}, got {got}")
 
 
 def check_fraction(name: str, value: float, low: float = 0.0, high: float = MAX_OVERLAP) -> float:
@@ -61,18 +77,15 @@ class ImagingSetup:
     blur_px: float = 0.5
 
     def __post_init__(self) -> None:
-        check_range("focal length", self.focal_mm, "mm", *FOCAL_RANGE_MM, "--focal")
-        check_fraction("forward overlap", self.forward)
-        check_fraction("side overlap", self.side)
-        check_range("trigger interval", self.epoch_s, "s", *EPOCH_RANGE_S, "--epoch")
-        check_range("pixel error", self.pixel_error, "px", *PIXEL_RANGE, "--pixel-error")
+        for name in ("focal_mm", "forward", "side", "epoch_s", "pixel_error"):
+            check_field(name, getattr(self, name))
         check_range("motion blur", self.blur_px, "px", *PIXEL_RANGE)
         if self.long_side not in pg.LONG_SIDES:
             raise InputError(f"long side must be 'along' or 'across', got {self.long_side!r}")
         if self.camera.min_interval_s is not None and self.epoch_s < self.camera.min_interval_s - 1e-9:
             raise InputError(
                 f"trigger interval {self.epoch_s:g} s is below the {self.camera.name}'s minimum of "
-                f"{self.camera.min_interval_s:g} s; use --epoch {self.camera.min_interval_s:g} or more"
+                f"{self.camera.min_interval_s:g} s; use ⟦epoch_s⟧ {self.camera.min_interval_s:g} or more"
             )
 
     @property
@@ -118,7 +131,7 @@ class ImagingSetup:
             g_hi = gsd_m * hi / h * 100
             raise InputError(
                 f"a GSD of {gsd_m * 100:g} cm needs a flying height of {h:.4g} m with the {cam.name} at "
-                f"{self.focal_mm:g} mm, outside {lo:g} to {hi:g} m; give --gsd {g_lo:.3g} to {g_hi:.3g} cm"
+                f"{self.focal_mm:g} mm, outside {lo:g} to {hi:g} m; give ⟦gsd_m⟧ {g_lo:.3g} to {g_hi:.3g} cm"
             )
         return h
 

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+from .fields import Shell
 from .results import percent
 
 
-def summary_lines(plan, warnings: bool = True) -> list[str]:
+def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list[str]:
     """The plan's summary as the command line prints it, a line a figure, each with its unit;
     its notes, and its warnings unless ``warnings`` is False (a shell that shows them its own
     way)."""
-    s = plan.summary()
+    s = plan.summary(shell)
     cov = s.coverage
     lines = [
         f"Survey area   {s.area_name}: {s.area_m2:,.0f} m² ({s.area_m2 / 1e4:.2f} ha), UTM EPSG:{s.utm_epsg}",

@@ -224,7 +224,8 @@ def test_mission_files_and_bad_input(qgis, tmp_path):
     processing.run("flightplan:plan_survey", params, feedback=log)
     assert sorted(p.name for p in (tmp_path / "all").iterdir()) == ["ff.plan", "ff.waypoints", "ff_litchi.csv"]
     assert any("No DJI WPML mission" in w and "Canon EOS 6D" in w for w in log.warnings)
-    with pytest.raises(QgsProcessingException, match="exactly one"):
+    # the library's message in the dialog's words: its labels, no command-line flag
+    with pytest.raises(QgsProcessingException, match="exactly one of 'Flying height' and 'Ground pixel size'"):
         _run_plan(layer, tmp_path, "bad", HEIGHT_M=None)
 
 
@@ -480,13 +481,16 @@ def test_plan_corridor_equals_the_library(qgis, tmp_path, db):
     )
     st, n = read_layer(res["OUTPUT_STATIONS"])
     assert n == plan.images == res["IMAGES"] and res["STRIPS"] == plan.strips == 2
-    # the log has the command line's summary: the promise, the lower bound, the corridor's note
+    # the log has the command line's summary in the dialog's words: the promise, the lower
+    # bound, the corridor's note, the battery's ("'Battery endurance' to change it")
+    from flightplan_gis.fields import Shell
     from flightplan_gis.summary_text import summary_lines
 
     said = "\n".join(log.infos)
-    for line in summary_lines(plan, warnings=False):
+    for line in summary_lines(plan, warnings=False, shell=Shell.DIALOG):
         assert line in said, line
     assert "a corridor 80 m wide" in said and "Lower bound" in said
+    assert "('Battery endurance' to change it)" in said and "--endurance-min" not in said
     assert np.allclose(st["lon"], plan.stations.lon, atol=1e-9)
     assert list(st["strip"]) == list(plan.stations.strip)
     assert plan.coverage.promised == 1.0
@@ -629,6 +633,37 @@ def test_library_warnings_reach_the_feedback_log(qgis, tmp_path):
         feedback=log,
     )
     assert any("above 120 m" in w for w in log.warnings), log.warnings
+    # the notes in the dialog's words (the flag the command line would name, the label here)
+    assert any("'Battery endurance' to change it" in line for line in log.infos) or not any(
+        "to change it" in line for line in log.infos
+    ), log.infos
+    assert not any("--" in line or "⟦" in line for line in log.infos + log.warnings), log.infos + log.warnings
+
+
+def test_the_dialogs_numbers_are_the_librarys_fields(qgis):
+    """Every number parameter of a library field has the field's range and default, as the
+    command line's option has them (tests/test_fields.py); the dialog's own: a flying height
+    of 60 m by default, 0 for 'the camera's own' focal length and trigger interval."""
+    from qgis.core import QgsApplication
+
+    from flightplan_gis.fields import FIELDS
+
+    own_default = {"HEIGHT_M": 60.0, "FOCAL_MM": 0.0, "EPOCH_S": 0.0, "CORRIDOR_WIDTH_M": 60.0}
+    own_minimum = {"FOCAL_MM": 0.0, "EPOCH_S": 0.0}
+    by_param = {f.param: f for f in FIELDS.values() if f.param and f.low is not None}
+    prov = QgsApplication.processingRegistry().providerById("flightplan")
+    seen = set()
+    for alg_id in ("plan_survey", "plan_corridor", "survey_report", "check_photos"):
+        for p in prov.algorithm(alg_id).parameterDefinitions():
+            f = by_param.get(p.name())
+            if f is None or p.type() != "number":
+                continue
+            seen.add(p.name())
+            assert p.minimum() == own_minimum.get(p.name(), f.low), (alg_id, p.name())
+            assert p.maximum() == f.high, (alg_id, p.name())
+            default = own_default.get(p.name(), f.default)
+            assert (p.defaultValue() in (None, "")) if default is None else p.defaultValue() == default, p.name()
+    assert {"MAX_SPEED_MS", "RESERVE_PCT", "FORWARD_OVERLAP", "TERRAIN_TOLERANCE_M", "CORRIDOR_WIDTH_M"} <= seen
 
 
 def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, db):

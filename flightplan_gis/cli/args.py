@@ -9,6 +9,7 @@ import math
 import re
 
 from ..errors import InputError
+from ..fields import FIELDS
 
 EXIT_USAGE = 2
 
@@ -73,8 +74,31 @@ def triple_type(text: str) -> tuple[float, float, float]:
     return parts[0], parts[1], parts[2]
 
 
-POSITIVE_MM = number_type("focal length (mm)", 1, 2000)
-_OVERLAP = number_type("overlap (%)", 0, 95)
+def field_type(name: str):
+    """The argument type of the field ``name`` (:mod:`..fields`): a number in its range."""
+    f = FIELDS[name]
+    kind = f"{f.label[0].lower()}{f.label[1:]}" + (f" ({f.unit})" if f.unit else "")
+    return number_type(kind, f.low, f.high)
+
+
+def add_field(group, name: str, **kw):
+    """The option of the field ``name``: its flag, and for a number its range, its unit as
+    the metavar and its default in the help. ``kw`` as ``add_argument``'s."""
+    f = FIELDS[name]
+    if f.low is not None:
+        kw.setdefault("type", field_type(name))
+        kw.setdefault("metavar", {"%": "PCT"}.get(f.unit, f.unit.upper() or "N"))
+        if f.default is not None:
+            kw.setdefault("default", f.default)
+    default = kw.get("default")
+    text = kw.pop("help", f.help)
+    if f.low is not None and default is not None:
+        text += f" (default {default:g})"
+    return group.add_argument(f.flag, help=text.replace("%", "%%"), **kw)
+
+
+POSITIVE_MM = field_type("focal_mm")
+_OVERLAP = number_type("overlap (%)", FIELDS["forward"].low, FIELDS["forward"].high)
 
 
 def PERCENT(text: str) -> float:  # noqa: N802 - an argparse type, named like the others
@@ -88,9 +112,9 @@ def PERCENT(text: str) -> float:  # noqa: N802 - an argparse type, named like th
 
 
 PERCENT.__name__ = "overlap (%)"
-SECONDS = number_type("trigger interval (s)", 0.1, 3600)
-METRES = number_type("height (m)", 1, 1500)
-STEP = number_type("height step (m)", 0.1, 1500)
+SECONDS = field_type("epoch_s")
+METRES = field_type("height_m")
+STEP = number_type("height step (m)", 0.1, FIELDS["height_m"].high)
 
 
 # --- option groups -----------------------------------------------------------------------------
@@ -99,16 +123,11 @@ STEP = number_type("height step (m)", 0.1, 1500)
 def add_imaging(p: argparse.ArgumentParser, camera: bool = True, auto_side: bool = False) -> None:
     g = p.add_argument_group("camera and overlaps")
     if camera:
-        g.add_argument("--camera", required=True, help="camera name from `flightplan cameras`")
-        g.add_argument("--focal", type=POSITIVE_MM, help="lens focal length in mm (optional for fixed-lens cameras)")
-    g.add_argument("--forward", type=PERCENT, default=80.0, help="forward overlap in %% (default 80)")
-    g.add_argument("--side", type=PERCENT, default=60.0, help="side overlap in %% (default 60)")
-    g.add_argument(
-        "--epoch",
-        type=SECONDS,
-        default=None,
-        help="seconds between exposures (default 2, or the camera's shortest interval where it is longer)",
-    )
+        add_field(g, "camera", required=True, help="camera name from `flightplan cameras`")
+        add_field(g, "focal_mm")
+    add_field(g, "forward", type=PERCENT)
+    add_field(g, "side", type=PERCENT)
+    add_field(g, "epoch_s")
     if auto_side:
         g.add_argument(
             "--long-side",
@@ -123,18 +142,13 @@ def add_imaging(p: argparse.ArgumentParser, camera: bool = True, auto_side: bool
             default="along",
             help="sensor side along the strip: along (the thesis's, default) or across",
         )
-    g.add_argument(
-        "--pixel-error",
-        type=number_type("pixel error (px)", 0, low_open=True),
-        default=0.5,
-        help="image measurement sigma in pixels (default 0.5)",
-    )
+    add_field(g, "pixel_error")
 
 
 def add_height(p) -> None:
     h = p.add_mutually_exclusive_group(required=True)
-    h.add_argument("--height", type=METRES, help="flying height above ground (m)")
-    h.add_argument("--gsd", type=number_type("ground pixel size (cm)", 0.01, 100), help="target GSD (cm)")
+    add_field(h, "height_m")
+    add_field(h, "gsd_m")
 
 
 def add_area(p, positional: bool = True) -> None:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..export import FORMATS, every_format, mission_formats, parse_formats
+from ..fields import render
 from .args import METRES, PERCENT, POSITIVE_MM, add_area, camera_db, load_area, number_type
 
 #: ``check --exit-code``: the exit status when the promise has gaps (as ``git diff --exit-code``)
@@ -283,7 +284,7 @@ def cmd_check(args) -> int:
         if per_strip:
             out["per_strip"] = [{"strip": s, "planned": n, "taken": t} for s, n, t in per_strip]
         out["skipped_files"] = [{"file": f, "why": w} for f, w in skipped]
-        out["warnings"] = list(result.warnings)
+        out["warnings"] = [render(w) for w in result.warnings]
         out["outputs"] = [str(w) for w in written]
         if again is not None:
             out["reflight"] = {
@@ -300,7 +301,7 @@ def cmd_check(args) -> int:
     for f, why in skipped:
         print(f"flightplan: warning: skipped {f}: {why}", file=sys.stderr)
     for w in result.warnings:
-        print(f"flightplan: warning: {w}", file=sys.stderr)
+        print(f"flightplan: warning: {render(w)}", file=sys.stderr)
     if args.reflight and not result.gaps:
         print("flightplan: note: no gaps, no reflight to plan", file=sys.stderr)
     return GAPS_FOUND if args.exit_code and result.gaps else 0

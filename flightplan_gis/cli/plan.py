@@ -10,8 +10,9 @@ from ..camera import DJI_AIRCRAFT
 from ..choices import AltFrame, Firmware, TerrainMode
 from ..errors import InputError
 from ..export import FORMATS, parse_formats
+from ..fields import render
 from ..summary_text import summary_lines
-from .args import add_area, add_height, add_imaging, load_area, number_type
+from .args import add_area, add_field, add_height, add_imaging, load_area
 from .args import setup_from_args as _setup
 
 
@@ -55,12 +56,7 @@ def add_commands(sub) -> None:
     o.add_argument(
         "--drone", choices=tuple(DJI_AIRCRAFT), help="DJI aircraft of the WPML mission (default: the camera's only one)"
     )
-    o.add_argument(
-        "--home-alt",
-        type=number_type("home elevation (m)", -500, 9000),
-        metavar="M",
-        help="the take-off point's ground elevation AMSL (m) for the missions, when no --dem gives it",
-    )
+    add_field(o, "home_alt_m", metavar="M")
     o.add_argument(
         "--footprints",
         default="auto",
@@ -80,58 +76,21 @@ def _add_plan_args(p) -> None:
     add_imaging(p, auto_side=True)
     add_height(p)
     f = p.add_argument_group("flight")
-    f.add_argument(
-        "--azimuth",
-        type=number_type("azimuth (deg)", -360, 360),
-        help="strip direction from true north (deg); default: the best",
-    )
-    f.add_argument("--crosshatch", action="store_true", help="add a second pass at 90 degrees")
-    f.add_argument(
-        "--max-speed",
-        type=number_type("survey speed (m/s)", 0.5, 40),
-        default=15.0,
-        help="the aircraft's top survey speed (m/s, default 15)",
-    )
-    f.add_argument(
-        "--min-speed",
-        type=number_type("minimum survey speed (m/s)", 0.5, 40),
-        default=0.5,
-        help="the slowest the aircraft holds on a survey line (m/s, default 0.5; a fixed wing's above its stall)",
-    )
-    f.add_argument(
-        "--turn-time",
-        type=number_type("turn time (s)", 0, 600),
-        default=6.0,
-        help="seconds lost in each turn (default 6)",
-    )
-    f.add_argument(
-        "--turnaround",
-        type=number_type("turnaround distance (m)", 0, 1000),
-        default=0.0,
-        help="straight run before and after every strip, e.g. for a fixed wing (m, default 0)",
-    )
-    f.add_argument("--home", metavar="LAT,LON", help="take-off point")
-    f.add_argument(
-        "--endurance-min",
-        type=number_type("endurance (min)", 1, 600),
-        help="battery endurance (min): split the plan into flights",
-    )
-    f.add_argument(
-        "--reserve", type=number_type("reserve (%)", 0, 90), default=20.0, help="battery reserve in %% (default 20)"
-    )
-    f.add_argument("--no-fly", metavar="FILE", help="polygons the flight path must never enter")
-    f.add_argument(
-        "--height-warning",
-        type=number_type("height warning (m)", 1, 10_000),
-        default=120.0,
-        help="warn above this height (m, default 120)",
-    )
+    add_field(f, "azimuth_deg")
+    add_field(f, "crosshatch", action="store_true", help="add a second pass at 90 degrees")
+    for name in ("max_speed_ms", "min_speed_ms", "turn_s", "turnaround_m"):
+        add_field(f, name)
+    add_field(f, "home_lonlat", metavar="LAT,LON", help="take-off point")
+    add_field(f, "endurance_min")
+    add_field(f, "reserve")
+    add_field(f, "no_fly", metavar="FILE", help="polygons the flight path must never enter")
+    add_field(f, "height_warning_m")
     c = p.add_argument_group("corridor")
-    c.add_argument(
-        "--corridor-width",
-        type=number_type("corridor width (m)", 1, 5000),
+    add_field(
+        c,
+        "corridor_width_m",
         metavar="M",
-        help="map a corridor this wide (m) about a centreline: AREA is then a line (KML path, GeoJSON, "
+        help="map a corridor this wide about a centreline: AREA is then a line (KML path, GeoJSON, "
         "GeoPackage or Shapefile line layer), or give --centreline",
     )
     c.add_argument(
@@ -145,18 +104,8 @@ def _add_plan_args(p) -> None:
         default="strip",
         help="with --dem: one altitude a strip (default) or follow the terrain along each strip",
     )
-    t.add_argument(
-        "--terrain-tolerance",
-        type=number_type("terrain tolerance (m)", 0.1, 500),
-        default=5.0,
-        help="follow mode: height above ground stays within this many metres (default 5)",
-    )
-    t.add_argument(
-        "--max-climb",
-        type=number_type("climb rate (m/s)", 0.1, 30),
-        default=3.0,
-        help="follow mode: the aircraft's climb rate (m/s, default 3)",
-    )
+    add_field(t, "terrain_tolerance_m")
+    add_field(t, "max_climb_ms")
 
 
 def build_plan(args, progress=None):
@@ -319,9 +268,9 @@ def cmd_plan(args) -> int:
                     "(--footprints all writes them all; the GeoPackage has them all)"
                 )
     for w in plan.warnings:
-        print(f"flightplan: warning: {w}", file=sys.stderr)
+        print(f"flightplan: warning: {render(w)}", file=sys.stderr)
     for n in notes:
-        print(f"flightplan: note: {n}", file=sys.stderr)
+        print(f"flightplan: note: {render(n)}", file=sys.stderr)
     return 0
 
 
@@ -340,5 +289,5 @@ def cmd_report(args) -> int:
     for f in write_report(plan, args.out):
         print(f"wrote {f}")
     for w in plan.warnings:
-        print(f"flightplan: warning: {w}", file=sys.stderr)
+        print(f"flightplan: warning: {render(w)}", file=sys.stderr)
     return 0

@@ -79,7 +79,7 @@ def check_footprint_step(plan, footprints: str) -> int:
     if n < 1:
         from ..errors import InputError
 
-        raise InputError(f"--footprints must be all, none or a whole number N >= 1, got {footprints!r}")
+        raise InputError(f"⟦footprints⟧ must be all, none or a whole number N >= 1, got {footprints!r}")
     return n
 
 
@@ -170,7 +170,7 @@ def _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_fram
 
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise ExportError(f"--out {out} is a file, not a folder")
+        raise ExportError(f"⟦out⟧ {out} is a file, not a folder")
     from .common import MissionOptions, check_frame, terrain_frame_flies_the_plan
 
     mission = mission or MissionOptions()

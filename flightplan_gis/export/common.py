@@ -216,7 +216,7 @@ def check_frame(plan, frame: str) -> None:
     if frame not in ALT_FRAMES:
         raise InputError(f"altitude frame must be one of {', '.join(ALT_FRAMES)}, got {frame!r}")
     if frame == "amsl" and not ground_known(plan):
-        raise InputError("--alt-frame amsl needs the ground elevation: give --dem FILE")
+        raise InputError("⟦alt_frame⟧ amsl needs the ground elevation: give ⟦dem⟧")
 
 
 def terrain_frame_flies_the_plan(plan, how: str) -> None:
@@ -231,7 +231,7 @@ def terrain_frame_flies_the_plan(plan, how: str) -> None:
 
     if plan.settings.dem is not None and plan.settings.terrain == "strip":
         raise InputError(
-            f"--alt-frame terrain ({how}) holds a height above the ground between the waypoints, where a "
-            "strip-mode plan flies one altitude a strip: use --alt-frame amsl (or home) for this plan, or plan "
-            "it with --terrain follow"
+            f"⟦alt_frame⟧ terrain ({how}) holds a height above the ground between the waypoints, where a "
+            "strip-mode plan flies one altitude a strip: use ⟦alt_frame⟧ amsl (or home) for this plan, or plan "
+            "it with ⟦terrain⟧ follow"
         )

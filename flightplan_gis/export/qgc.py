@@ -69,12 +69,12 @@ def frame_and_mode(plan, alt_frame: str, firmware: str) -> tuple[int, int]:
     if alt_frame == "terrain" and firmware == "px4":
         if plan.home_ground_m is None:
             raise InputError(
-                "PX4 flies no terrain frame: --alt-frame terrain for PX4 needs --dem FILE (the "
-                "altitudes are then computed above the DEM's terrain), or use --firmware ardupilot"
+                "PX4 flies no terrain frame: ⟦alt_frame⟧ terrain for PX4 needs ⟦dem⟧ (the "
+                "altitudes are then computed above the DEM's terrain), or use ⟦firmware⟧ ardupilot"
             )
         return FRAME_AMSL, ALT_CALC_ABOVE_TERRAIN
     if alt_frame == "terrain":
-        terrain_frame_flies_the_plan(plan, "--firmware ardupilot")
+        terrain_frame_flies_the_plan(plan, "⟦firmware⟧ ardupilot")
     return ALT_FRAMES[alt_frame]
 
 
@@ -155,7 +155,7 @@ def survey_fits(plan) -> None:
     if plan.settings.corridor is not None:
         raise InputError(
             "a corridor's strips follow its legs, and QGroundControl's Survey item re-plans one azimuth over "
-            "the polygon when it is edited: leave out --qgc-survey (the plain waypoints fly the corridor)"
+            "the polygon when it is edited: leave out ⟦qgc_survey⟧ (the plain waypoints fly the corridor)"
         )
 
 

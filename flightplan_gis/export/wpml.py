@@ -51,7 +51,7 @@ def aircraft(plan, drone: str | None) -> tuple[int, int, int, int]:
         if len(cam.dji_aircraft) > 1:
             raise InputError(
                 f"the {cam.name} flies on {' and '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)}: "
-                f"give --drone {' or --drone '.join(cam.dji_aircraft)}"
+                f"give ⟦drone⟧ {' or ⟦drone⟧ '.join(cam.dji_aircraft)}"
             )
         drone = cam.dji_aircraft[0]
     if drone not in DJI_AIRCRAFT:
@@ -59,7 +59,7 @@ def aircraft(plan, drone: str | None) -> tuple[int, int, int, int]:
     if drone not in cam.dji_aircraft:
         raise InputError(
             f"the {DJI_AIRCRAFT[drone][0]} does not carry the {cam.name}; it flies on "
-            f"{', '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)} (--drone "
+            f"{', '.join(DJI_AIRCRAFT[c][0] for c in cam.dji_aircraft)} (⟦drone⟧ "
             f"{' or '.join(cam.dji_aircraft)})"
         )
     _, d, dsub = DJI_AIRCRAFT[drone]
@@ -71,7 +71,7 @@ def unavailable(plan, drone: str | None = None) -> str | None:
     try:
         aircraft(plan, drone)
     except InputError as exc:
-        return str(exc)
+        return exc.message  # said in the words of the shell that shows it
     return None
 
 

@@ -33,6 +33,7 @@ from qgis.core import (
 from qgis.PyQt.QtCore import QVariant
 
 from flightplan_gis.choices import SENSOR_SIDES, AltFrame, Firmware, LongSide, TerrainMode
+from flightplan_gis.fields import FIELDS, Shell, render
 
 # the library's choices, in its order (the dialog keeps them by index)
 LONG_SIDES = list(SENSOR_SIDES)
@@ -66,13 +67,34 @@ def camera_parameter(name, description, cameras, default=None):
 
 def focal_parameter():
     """The lens's focal length; 0 takes a fixed-lens camera's own lens."""
+    return field_parameter("focal_mm", 0.0, label="Focal length (mm; 0 = the camera's fixed lens)", low=0.0)
+
+
+def field_parameter(name, default=None, optional=False, label=None, low=None, param=None):
+    """The dialog's number parameter of the library's field ``name``
+    (:mod:`flightplan_gis.fields`): its parameter name, label with the unit, range and
+    default, as the command line's option has them. ``low`` lowers the range's floor for a
+    value the dialog reads as "the default" (0); ``param`` names a parameter of another
+    meaning of the same field (the check's planned height)."""
+    f = FIELDS[name]
+    kw = {}
+    if f.high is not None:
+        kw["maxValue"] = f.high
+    value = f.default if default is None else default
     return QgsProcessingParameterNumber(
-        "FOCAL_MM",
-        "Focal length (mm; 0 = the camera's fixed lens)",
+        param or f.param,
+        label or f.dialog_label,
         QgsProcessingParameterNumber.Double,
-        defaultValue=0.0,
-        minValue=0.0,
+        value,
+        optional=optional,
+        minValue=f.low if low is None else low,
+        **kw,
     )
+
+
+def in_dialog_words(text: str) -> str:
+    """A library message with each option named as this dialog names it."""
+    return render(text, Shell.DIALOG)
 
 
 def source_to_wgs84(source, context, feedback=None, kind="polygon"):
@@ -149,9 +171,6 @@ HELP = {
     "CAMERA": "The camera body, from the plugin's camera database (sensor size, image size, lenses); saved "
     "models and scripts keep it by its name.",
     "FOCAL_MM": "The lens's focal length in millimetres; 0 takes a fixed-lens camera's own lens.",
-    "FORWARD_OVERLAP": "Overlap of consecutive photos along a strip (%). 80 % means every point is in 5 photos "
-    "of a strip.",
-    "SIDE_OVERLAP": "Overlap of neighbouring strips (%). 60 % means every point is seen from 2 strips.",
     "EPOCH_S": "The time between two photos (s); it sets the top speed. 0: 2 s, or the camera's own shortest "
     "interval where that is longer.",
     "LONG_SIDE": "Which sensor side lies along the strip: auto plans both and keeps the faster.",
@@ -162,13 +181,9 @@ HELP = {
     "NO_FLY": "Polygons the flight path never enters; photos inside them are dropped and reported.",
     "CROSSHATCH": "Fly a second pass at 90 degrees (for 3D models of buildings and cliffs).",
     "HOME": "The take-off and landing point; blank: the start of the first strip.",
-    "CORRIDOR_WIDTH_M": "The corridor's whole width (m), half of it on each side of the centreline.",
     "ENDURANCE_MIN": "Battery endurance (min): the plan is split into flights that each fit one battery. "
     "Blank: the rated flight time of the aircraft a built-in camera flies on (a Mavic 3 Enterprise's 45 min); "
     "a camera without one is flown as one flight, with a warning when it is long.",
-    "RESERVE_PCT": "The share of the battery kept in reserve (%).",
-    "MIN_SPEED_MS": "The slowest the aircraft holds on a survey line (m/s): a fixed wing's, above its stall. A plan "
-    "that needs a slower one (a short base for the trigger interval, a steep follow-mode climb) is refused.",
     "DEM": "A terrain model (any CRS): heights above the real ground, and the overlap kept on it.",
     "TERRAIN": "With a DEM: one altitude a strip (strip) or follow the terrain along each strip (follow).",
     "ALT_FRAME": "Altitudes of the .plan and WPL missions: above home, AMSL (needs a DEM) or above the terrain.",
@@ -201,7 +216,13 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
 
     def addParameter(self, param, createOutput=True):  # noqa: N802 - every parameter gets its help
         name = param.name()
-        param.setHelp(self.tr(self.own_help.get(name) or HELP.get(name, param.description())))
+        field = next((f for f in FIELDS.values() if f.param == name), None)
+        text = (
+            self.own_help.get(name)
+            or HELP.get(name)
+            or (field.help[0].upper() + field.help[1:] + "." if field and field.help else param.description())
+        )
+        param.setHelp(self.tr(text))
         return super().addParameter(param, createOutput)
 
     def helpUrl(self):  # noqa: N802
@@ -232,29 +253,12 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
             prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
             self.addParameter(prm)
         self.addParameter(focal_parameter())
-        self.addParameter(
-            QgsProcessingParameterNumber(
-                "FORWARD_OVERLAP",
-                "Forward overlap (%)",
-                QgsProcessingParameterNumber.Double,
-                80.0,
-                minValue=0,
-                maxValue=95,
-            )
-        )
-        self.addParameter(
-            QgsProcessingParameterNumber(
-                "SIDE_OVERLAP", "Side overlap (%)", QgsProcessingParameterNumber.Double, 60.0, minValue=0, maxValue=95
-            )
-        )
+        self.addParameter(field_parameter("forward"))
+        self.addParameter(field_parameter("side"))
         if with_epoch:
             self.addParameter(
-                QgsProcessingParameterNumber(
-                    "EPOCH_S",
-                    "Seconds between exposures (0 = 2 s, or the camera's shortest interval)",
-                    QgsProcessingParameterNumber.Double,
-                    0.0,
-                    minValue=0.0,
+                field_parameter(
+                    "epoch_s", 0.0, label="Trigger interval (s; 0 = 2 s, or the camera's shortest interval)", low=0.0
                 )
             )
         self.addParameter(
@@ -287,8 +291,8 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         return ImagingSetup(
             camera=cam,
             focal_mm=cam.resolve_focal(focal if focal > 0 else None),
-            forward=self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context) / 100.0,
-            side=self.parameterAsDouble(parameters, "SIDE_OVERLAP", context) / 100.0,
+            forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context)),
+            side=FIELDS["side"].value(self.parameterAsDouble(parameters, "SIDE_OVERLAP", context)),
             epoch_s=epoch if epoch > 0 else cam.default_interval_s,
             long_side="along"
             if self._long_side(parameters, context) == "auto"
@@ -343,47 +347,6 @@ def _safe(name):
     return keep.strip("_") or "area"
 
 
-#: The command line's options in the library's messages, as this dialog names them.
-DIALOG_NAMES = {
-    "--repair": "'Repair invalid polygons'",
-    "--focal": "'Focal length'",
-    "--height": "'Flying height'",
-    "--gsd": "'Ground pixel size'",
-    "--epoch": "'Seconds between exposures'",
-    "--dem": "a 'Terrain model (DEM)'",
-    "--endurance-min": "'Battery endurance'",
-    "--corridor-width": "'Corridor width'",
-    "--crosshatch": "'Crosshatch'",
-    "--max-speed": "'Top survey speed'",
-    "--min-speed": "'Slowest survey speed'",
-    "--turn-time": "'Time lost in each turn'",
-    "--terrain-tolerance": "'Follow mode: height tolerance'",
-    "--max-climb": "'Follow mode: climb rate'",
-    "--drone": "'DJI aircraft'",
-    "--firmware": "'Autopilot'",
-    "--alt-frame": "'Mission altitudes'",
-    "--forward": "'Forward overlap'",
-    "--side": "'Side overlap'",
-    "--home": "'Take-off point'",
-    "--no-fly": "'No-fly zones'",
-    "--azimuth": "'Strip azimuth'",
-    "--turnaround": "'Turnaround run'",
-}
-
-
-def dialog_message(text: str) -> str:
-    """A library message with the command line's option names replaced by the dialog's."""
-    import re
-
-    def name(m):
-        return DIALOG_NAMES.get(m.group(1), m.group(0))
-
-    text = re.sub(r"(--[a-z][a-z0-9-]*)(?: [A-Z][A-Z_]*\b)?", name, text)
-    return text.replace("pass 'Repair invalid polygons'", "tick 'Repair invalid polygons'").replace(
-        "give 'Focal length'", "set 'Focal length'"
-    )
-
-
 def run_translated(fn):
     """Turn the library's user errors into Processing errors (one line, no traceback), in the
     dialog's words."""
@@ -392,7 +355,7 @@ def run_translated(fn):
     try:
         return fn()
     except FlightPlanError as exc:
-        raise QgsProcessingException(dialog_message(str(exc))) from None
+        raise QgsProcessingException(exc.in_words(Shell.DIALOG)) from None
 
 
 class PlanSurveyAlgorithm(BaseAlgorithm):
@@ -429,35 +392,13 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         """The plan's inputs, shared with the report."""
         self._area_inputs()
         self._imaging_params(auto_side=True)
+        self.addParameter(field_parameter("height_m", DEFAULT_HEIGHT_M, optional=True))
         self.addParameter(
-            QgsProcessingParameterNumber(
-                "HEIGHT_M",
-                "Flying height above ground (m)",
-                QgsProcessingParameterNumber.Double,
-                DEFAULT_HEIGHT_M,
-                optional=True,
-                minValue=0.1,
-            )
-        )
-        self.addParameter(
-            QgsProcessingParameterNumber(
-                "GSD_CM",
-                "Ground pixel size (cm; when given, it sets the height)",
-                QgsProcessingParameterNumber.Double,
-                optional=True,
-                minValue=0.001,
-            )
+            field_parameter("gsd_m", optional=True, label="Ground pixel size (cm; when given, it sets the height)")
         )
         if not self.corridor:
             self.addParameter(
-                QgsProcessingParameterNumber(
-                    "AZIMUTH",
-                    "Strip azimuth from true north (deg; blank = best)",
-                    QgsProcessingParameterNumber.Double,
-                    optional=True,
-                    minValue=-360,
-                    maxValue=360,
-                )
+                field_parameter("azimuth_deg", optional=True, label="Strip azimuth from true north (deg; blank = best)")
             )
         self.addParameter(
             QgsProcessingParameterFeatureSource(
@@ -522,84 +463,18 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             QgsProcessingParameterPoint("HOME", "Take-off point (blank: the first strip's start)", optional=True)
         )
         adv.append(
-            QgsProcessingParameterNumber(
-                "ENDURANCE_MIN",
-                "Battery endurance (min; blank: the aircraft's rated flight time)",
-                QgsProcessingParameterNumber.Double,
-                optional=True,
-                minValue=1,
-                maxValue=600,
+            field_parameter(
+                "endurance_min", optional=True, label="Battery endurance (min; blank: the aircraft's rated flight time)"
             )
         )
-        adv.append(
-            QgsProcessingParameterNumber(
-                "RESERVE_PCT", "Battery reserve (%)", QgsProcessingParameterNumber.Double, 20.0, minValue=0, maxValue=90
-            )
-        )
-        adv.append(
-            QgsProcessingParameterNumber(
-                "MAX_SPEED_MS",
-                "Top survey speed (m/s)",
-                QgsProcessingParameterNumber.Double,
-                15.0,
-                minValue=0.5,
-                maxValue=40,
-            )
-        )
-        adv.append(
-            QgsProcessingParameterNumber(
-                "MIN_SPEED_MS",
-                "Slowest survey speed (m/s)",
-                QgsProcessingParameterNumber.Double,
-                0.5,
-                minValue=0.5,
-                maxValue=40,
-            )
-        )
-        adv.append(
-            QgsProcessingParameterNumber(
-                "TURN_TIME_S",
-                "Time lost in each turn (s)",
-                QgsProcessingParameterNumber.Double,
-                6.0,
-                minValue=0,
-                maxValue=600,
-            )
-        )
-        adv.append(
-            QgsProcessingParameterNumber(
-                "TURNAROUND_M",
-                "Turnaround run before and after each strip (m)",
-                QgsProcessingParameterNumber.Double,
-                0.0,
-                minValue=0,
-                maxValue=1000,
-            )
-        )
+        for name in ("reserve", "max_speed_ms", "min_speed_ms", "turn_s", "turnaround_m"):
+            adv.append(field_parameter(name))
         adv.append(QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True))
         adv.append(
             QgsProcessingParameterEnum("TERRAIN", "With a DEM: terrain mode", options=TERRAIN_MODES, defaultValue=0)
         )
-        adv.append(
-            QgsProcessingParameterNumber(
-                "TERRAIN_TOLERANCE_M",
-                "Follow mode: height tolerance (m)",
-                QgsProcessingParameterNumber.Double,
-                5.0,
-                minValue=0.1,
-                maxValue=500,
-            )
-        )
-        adv.append(
-            QgsProcessingParameterNumber(
-                "MAX_CLIMB_MS",
-                "Follow mode: climb rate (m/s)",
-                QgsProcessingParameterNumber.Double,
-                3.0,
-                minValue=0.1,
-                maxValue=30,
-            )
-        )
+        adv.append(field_parameter("terrain_tolerance_m"))
+        adv.append(field_parameter("max_climb_ms"))
         adv.append(
             QgsProcessingParameterEnum(
                 "ALT_FRAME", "Mission altitudes (.plan, WPL)", options=ALT_FRAMES, defaultValue=0
@@ -648,7 +523,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             home = (pt.x(), pt.y())
         return PlanSettings(
             height_m=height,
-            gsd_m=gsd / 100.0 if gsd is not None else None,
+            gsd_m=FIELDS["gsd_m"].value(gsd),
             azimuth_deg=az,
             no_fly=no_fly,
             long_side=self._long_side(parameters, context),
@@ -656,7 +531,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             corridor=getattr(self, "_corridor", None),
             home_lonlat=home,
             endurance_min=number("ENDURANCE_MIN", True),
-            reserve=number("RESERVE_PCT") / 100.0,
+            reserve=FIELDS["reserve"].value(number("RESERVE_PCT")),
             max_speed_ms=number("MAX_SPEED_MS"),
             min_speed_ms=number("MIN_SPEED_MS"),
             turn_s=number("TURN_TIME_S"),
@@ -709,11 +584,13 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             cancelled=feedback.isCanceled,
         )
         for w in plan.warnings:
-            feedback.pushWarning(w)
+            feedback.pushWarning(in_dialog_words(w))
         feedback.setProgress(40)
         from flightplan_gis.summary_text import summary_lines
 
-        for line in summary_lines(plan, warnings=False):  # the command line's summary, its warnings above
+        for line in summary_lines(
+            plan, warnings=False, shell=Shell.DIALOG
+        ):  # the command line's summary, its warnings above
             feedback.pushInfo(line)
         crs = QgsCoordinateReferenceSystem(f"EPSG:{plan.area.utm_epsg}")
         wanted = self.parameterAsCrs(parameters, "OUTPUT_CRS", context)
@@ -786,7 +663,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             defaults = parameters.get("MISSION_FORMATS") in (None, "", []) or sorted(chosen) == DEFAULT_FORMATS
             fmts, notes = mission_formats(plan, fmts, mission.drone, every=defaults)
             for note in notes:
-                feedback.pushWarning(dialog_message(note[0].upper() + note[1:]))
+                feedback.pushWarning(in_dialog_words(note[0].upper() + note[1:]))
             files = write_outputs(
                 plan,
                 path,
@@ -846,7 +723,7 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
             cancelled=feedback.isCanceled,
         )
         for w in plan.warnings:
-            feedback.pushWarning(w)
+            feedback.pushWarning(in_dialog_words(w))
         folder = self.parameterAsString(parameters, "OUTPUT_REPORT_DIR", context)
         files = write_report(plan, folder)
         feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
@@ -884,11 +761,7 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
                 "INPUT", "Corridor centreline (one line)", [QgsProcessing.TypeVectorLine]
             )
         )
-        self.addParameter(
-            QgsProcessingParameterNumber(
-                "CORRIDOR_WIDTH_M", "Corridor width (m)", QgsProcessingParameterNumber.Double, 60.0, minValue=1.0
-            )
-        )
+        self.addParameter(field_parameter("corridor_width_m", 60.0))
 
     def _area(self, parameters, context, feedback):
         import shapely

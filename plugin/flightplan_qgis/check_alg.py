@@ -14,42 +14,42 @@ from qgis.core import (
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterFile,
     QgsProcessingParameterFolderDestination,
-    QgsProcessingParameterNumber,
     QgsProcessingParameterPoint,
     QgsProcessingParameterRasterLayer,
     QgsProcessingParameterString,
     QgsWkbTypes,
 )
 
+from flightplan_gis.fields import FIELDS
+
 from .algorithms import (
-    HELP,
     LONG_SIDES,
     WGS84,
     BaseAlgorithm,
     camera_names,
     camera_parameter,
+    field_parameter,
     run_translated,
     write_sink,
 )
 
 FROM_PHOTOS = "(from the photos' EXIF)"
 
-HELP.update(
-    {
+
+class CheckPhotosAlgorithm(BaseAlgorithm):
+    #: this algorithm's own help texts (a crosshatch here is the flight's, not a plan's)
+    own_help = {
         "PHOTOS_DIR": "The folder the flight's photos were copied to (JPEG, TIFF, DNG); photos without GPS are "
         "listed in the log and skipped.",
         "CHECK_CAMERA": "The camera that took the photos; the first entry reads it from their EXIF make and model.",
         "CHECK_HEIGHT_M": "The planned height above the ground (m); blank: the photos' median.",
-        "HOME_ALT_M": "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the height "
-        "of photos that have only a GPS altitude.",
+        "HOME_ALT_M": "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the "
+        "height of photos that have only a GPS altitude.",
         "CROSSHATCH": "The flight had a second pass at 90 degrees: the promise must be kept in each pass.",
-        "OUTPUT_REFLIGHT_DIR": "A folder for a plan over the gaps alone (same camera, height and overlaps); nothing "
-        "is written when left empty.",
+        "OUTPUT_REFLIGHT_DIR": "A folder for a plan over the gaps alone (same camera, height and overlaps); "
+        "nothing is written when left empty.",
     }
-)
 
-
-class CheckPhotosAlgorithm(BaseAlgorithm):
     def name(self):
         return "check_photos"
 
@@ -85,44 +85,17 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         )
         name.setFlags(name.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
         self.addParameter(name)
+        self.addParameter(field_parameter("focal_mm", 0.0, label="Focal length (mm; 0 = from the photos)", low=0.0))
         self.addParameter(
-            QgsProcessingParameterNumber(
-                "FOCAL_MM",
-                "Focal length (mm; 0 = from the photos)",
-                QgsProcessingParameterNumber.Double,
-                0.0,
-                minValue=0.0,
-            )
-        )
-        self.addParameter(
-            QgsProcessingParameterNumber(
-                "CHECK_HEIGHT_M",
-                "Planned height above ground (m; blank = the photos' median)",
-                QgsProcessingParameterNumber.Double,
+            field_parameter(
+                "height_m",
                 optional=True,
-                minValue=1,
+                label="Planned height above ground (m; blank = the photos' median)",
+                param="CHECK_HEIGHT_M",
             )
         )
-        self.addParameter(
-            QgsProcessingParameterNumber(
-                "FORWARD_OVERLAP",
-                "Planned forward overlap (%)",
-                QgsProcessingParameterNumber.Double,
-                80.0,
-                minValue=0,
-                maxValue=95,
-            )
-        )
-        self.addParameter(
-            QgsProcessingParameterNumber(
-                "SIDE_OVERLAP",
-                "Planned side overlap (%)",
-                QgsProcessingParameterNumber.Double,
-                60.0,
-                minValue=0,
-                maxValue=95,
-            )
-        )
+        self.addParameter(field_parameter("forward", label="Planned forward overlap (%)"))
+        self.addParameter(field_parameter("side", label="Planned side overlap (%)"))
         self.addParameter(
             QgsProcessingParameterEnum(
                 "LONG_SIDE",
@@ -137,14 +110,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         adv = [
             QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True),
             QgsProcessingParameterPoint("HOME", "Take-off point (its ground on the DEM)", optional=True),
-            QgsProcessingParameterNumber(
-                "HOME_ALT_M",
-                "Take-off point's ground elevation (m AMSL)",
-                QgsProcessingParameterNumber.Double,
-                optional=True,
-                minValue=-500,
-                maxValue=9000,
-            ),
+            field_parameter("home_alt_m", optional=True, label="Take-off point's ground elevation (m AMSL)"),
         ]
         for prm in adv:
             prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
@@ -195,8 +161,8 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         return ImagingSetup(
             camera=cam,
             focal_mm=cam.resolve_focal(focal) if focal > 0 else focal_of(cam, photos),
-            forward=self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context) / 100.0,
-            side=self.parameterAsDouble(parameters, "SIDE_OVERLAP", context) / 100.0,
+            forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context)),
+            side=FIELDS["side"].value(self.parameterAsDouble(parameters, "SIDE_OVERLAP", context)),
             long_side=LONG_SIDES[self.parameterAsEnum(parameters, "LONG_SIDE", context)],
         )
 

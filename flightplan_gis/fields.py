@@ -1,0 +1,307 @@
+"""Every option a user sets, defined once: its name, range, unit, default, help, and the
+words each shell calls it by.
+
+The command line builds its arguments from these fields and the QGIS plugin its dialog's
+parameters, and the library checks its settings against the same ranges. The library's
+messages name an option by its field, written ``⟦name⟧``: the command line renders it as its
+flag (``--height``), the dialog as its label (``'Flying height'``), so neither shell
+rewrites the other's words.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from enum import Enum
+
+
+class Shell(str, Enum):  # noqa: UP042 - not StrEnum: the plugin may run on older Pythons
+    """Who shows a message: the command line (flags) or a dialog (labels)."""
+
+    CLI = "cli"
+    DIALOG = "dialog"
+
+
+@dataclass(frozen=True)
+class Field:
+    """One option. ``low``/``high`` and ``default`` are in the unit a user types (% for an
+    overlap, cm for a ground pixel size); ``scale`` turns that into the library's value."""
+
+    name: str
+    flag: str  # the command line's option
+    label: str  # what a dialog calls it
+    param: str | None = None  # the QGIS parameter's name
+    unit: str = ""
+    low: float | None = None
+    high: float | None = None
+    default: float | None = None
+    scale: float = 1.0
+    help: str = ""
+
+    @property
+    def kind(self) -> str:
+        """How a one-line error names the value: ``survey speed (m/s)``."""
+        return f"{self.label[0].lower()}{self.label[1:]}" + (f" ({self.unit})" if self.unit else "")
+
+    @property
+    def dialog_label(self) -> str:
+        return f"{self.label} ({self.unit})" if self.unit else self.label
+
+    def value(self, typed: float | None) -> float | None:
+        """The library's value of what a user typed (None stays None)."""
+        return None if typed is None else typed * self.scale
+
+
+def _f(*args, **kw) -> Field:
+    return Field(*args, **kw)
+
+
+#: The options, by the library's name for each.
+FIELDS: dict[str, Field] = {
+    f.name: f
+    for f in (
+        # the camera and the overlaps
+        _f("camera", "--camera", "Camera", "CAMERA"),
+        _f(
+            "focal_mm",
+            "--focal",
+            "Focal length",
+            "FOCAL_MM",
+            "mm",
+            1.0,
+            2000.0,
+            help="the lens's focal length (optional for a fixed-lens camera)",
+        ),
+        _f(
+            "forward",
+            "--forward",
+            "Forward overlap",
+            "FORWARD_OVERLAP",
+            "%",
+            0.0,
+            95.0,
+            80.0,
+            0.01,
+            help="overlap of consecutive photos along a strip; 80 % puts every point in 5 photos of a strip",
+        ),
+        _f(
+            "side",
+            "--side",
+            "Side overlap",
+            "SIDE_OVERLAP",
+            "%",
+            0.0,
+            95.0,
+            60.0,
+            0.01,
+            help="overlap of neighbouring strips; 60 % puts every point in 2 strips",
+        ),
+        _f(
+            "epoch_s",
+            "--epoch",
+            "Trigger interval",
+            "EPOCH_S",
+            "s",
+            0.1,
+            3600.0,
+            help="the time between two photos; it sets the top speed (default 2 s, or the camera's shortest "
+            "interval where it is longer)",
+        ),
+        _f("long_side", "--long-side", "Sensor side along the strip", "LONG_SIDE"),
+        _f("pixel_error", "--pixel-error", "Pixel error", None, "px", 0.01, 10.0, 0.5, help="image measurement sigma"),
+        _f("cameras", "--cameras", "Your own camera file", "CAMERAS_FILE"),
+        # how high
+        _f(
+            "height_m", "--height", "Flying height", "HEIGHT_M", "m", 1.0, 1500.0, help="flying height above the ground"
+        ),
+        _f(
+            "gsd_m",
+            "--gsd",
+            "Ground pixel size",
+            "GSD_CM",
+            "cm",
+            0.01,
+            100.0,
+            None,
+            0.01,
+            help="the ground pixel size to reach; the height follows from it",
+        ),
+        # the flight
+        _f(
+            "azimuth_deg",
+            "--azimuth",
+            "Strip azimuth",
+            "AZIMUTH",
+            "deg",
+            -360.0,
+            360.0,
+            help="the strips' direction from true north (default: the fastest)",
+        ),
+        _f("crosshatch", "--crosshatch", "Crosshatch", "CROSSHATCH"),
+        _f(
+            "max_speed_ms",
+            "--max-speed",
+            "Top survey speed",
+            "MAX_SPEED_MS",
+            "m/s",
+            0.5,
+            40.0,
+            15.0,
+            help="the aircraft's top survey speed",
+        ),
+        _f(
+            "min_speed_ms",
+            "--min-speed",
+            "Slowest survey speed",
+            "MIN_SPEED_MS",
+            "m/s",
+            0.5,
+            40.0,
+            0.5,
+            help="the slowest the aircraft holds on a survey line (a fixed wing's, above its stall); a plan "
+            "that needs a slower one is refused",
+        ),
+        _f(
+            "turn_s",
+            "--turn-time",
+            "Time lost in each turn",
+            "TURN_TIME_S",
+            "s",
+            0.0,
+            600.0,
+            6.0,
+            help="time lost in each turn (decelerate, turn, accelerate)",
+        ),
+        _f(
+            "turnaround_m",
+            "--turnaround",
+            "Turnaround run",
+            "TURNAROUND_M",
+            "m",
+            0.0,
+            1000.0,
+            0.0,
+            help="straight run before and after every strip, e.g. for a fixed wing",
+        ),
+        _f("home_lonlat", "--home", "Take-off point", "HOME"),
+        _f(
+            "endurance_min",
+            "--endurance-min",
+            "Battery endurance",
+            "ENDURANCE_MIN",
+            "min",
+            1.0,
+            600.0,
+            help="battery endurance: the plan is split into flights that each fit one battery (default: the "
+            "rated flight time of the aircraft a built-in camera flies on)",
+        ),
+        _f(
+            "reserve",
+            "--reserve",
+            "Battery reserve",
+            "RESERVE_PCT",
+            "%",
+            0.0,
+            90.0,
+            20.0,
+            0.01,
+            help="the share of the battery kept in reserve",
+        ),
+        _f("no_fly", "--no-fly", "No-fly zones", "NO_FLY"),
+        _f(
+            "height_warning_m",
+            "--height-warning",
+            "Height warning",
+            None,
+            "m",
+            1.0,
+            10_000.0,
+            120.0,
+            help="warn above this height",
+        ),
+        # corridors
+        _f(
+            "corridor_width_m",
+            "--corridor-width",
+            "Corridor width",
+            "CORRIDOR_WIDTH_M",
+            "m",
+            1.0,
+            5000.0,
+            help="the corridor's whole width, half of it on each side of the centreline",
+        ),
+        _f("centreline", "--centreline", "Centreline", "INPUT"),
+        # terrain
+        _f("dem", "--dem", "Terrain model (DEM)", "DEM"),
+        _f("terrain", "--terrain", "Terrain mode", "TERRAIN"),
+        _f(
+            "terrain_tolerance_m",
+            "--terrain-tolerance",
+            "Follow mode: height tolerance",
+            "TERRAIN_TOLERANCE_M",
+            "m",
+            0.1,
+            500.0,
+            5.0,
+            help="follow mode: the height above the ground stays within this",
+        ),
+        _f(
+            "max_climb_ms",
+            "--max-climb",
+            "Follow mode: climb rate",
+            "MAX_CLIMB_MS",
+            "m/s",
+            0.1,
+            30.0,
+            3.0,
+            help="follow mode: the aircraft's climb rate",
+        ),
+        # the missions
+        _f("alt_frame", "--alt-frame", "Mission altitudes", "ALT_FRAME"),
+        _f("firmware", "--firmware", "Autopilot", "FIRMWARE"),
+        _f("drone", "--drone", "DJI aircraft", "DRONE"),
+        _f("qgc_survey", "--qgc-survey", "QGroundControl survey item", "QGC_SURVEY"),
+        _f(
+            "home_alt_m",
+            "--home-alt",
+            "Take-off elevation",
+            None,
+            "m",
+            -500.0,
+            9000.0,
+            help="the take-off point's ground elevation AMSL for the missions, when no DEM gives it",
+        ),
+        _f("footprints", "--footprints", "KML footprints"),
+        # the area and the outputs
+        _f("repair", "--repair", "Repair invalid polygons", "REPAIR"),
+        _f("corners", "--corners", "Corners"),
+        _f("feature", "--feature", "Feature"),
+        _f("utm_epsg", "--utm-epsg", "UTM zone"),
+        _f("max_area_km2", "--max-area-km2", "Area limit", None, "km²"),
+        _f("out", "--out", "Output folder", "OUTPUT_MISSION_DIR"),
+        _f("format", "--format", "Mission files", "MISSION_FORMATS"),
+        _f("json", "--json", "JSON summary"),
+        _f("plan", "--plan", "Plan"),
+    )
+}
+
+_REF = re.compile(r"⟦([a-z0-9_]+)⟧")
+
+
+def ref(name: str) -> str:
+    """The field ``name`` in a message, for each shell to render in its own words."""
+    if name not in FIELDS:
+        raise KeyError(f"no field {name!r}")
+    return f"⟦{name}⟧"
+
+
+def render(text: str, shell: Shell = Shell.CLI) -> str:
+    """``text`` with each field named as ``shell`` names it: a flag, or a quoted label."""
+
+    def word(m: re.Match) -> str:
+        f = FIELDS.get(m.group(1))
+        if f is None:
+            return m.group(0)
+        return f.flag if shell is Shell.CLI else f"'{f.label}'"
+
+    return _REF.sub(word, text)
