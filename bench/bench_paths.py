@@ -30,6 +30,7 @@ import shapely
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from flightplan_gis import layout as lay  # noqa: E402
+from flightplan_gis import ordering  # noqa: E402
 from flightplan_gis.camera import CameraDatabase  # noqa: E402
 from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
 from flightplan_gis.setup import ImagingSetup  # noqa: E402
@@ -92,9 +93,9 @@ def main() -> int:
     t, _ = best(plan_of(ponds(1000)), repeat=1)
     rows.append(("100 km², 1000 ponds vs none", t, base))
     small, big = staggered_segments(200), staggered_segments(2000)
-    assert len(lay._cells(big)) == 2000
-    base, _ = best(lambda: lay.order_segments(small, (0.0, 0.0)))
-    t, _ = best(lambda: lay.order_segments(big, (0.0, 0.0)))
+    assert len(ordering._cells(big)) == 2000
+    base, _ = best(lambda: ordering.order_segments(small, (0.0, 0.0)))
+    t, _ = best(lambda: ordering.order_segments(big, (0.0, 0.0)))
     rows.append(("segment order, 2000 vs 200 cells", t, base))
     field = area_from_metres(shapely.box(-1000, -1000, 1000, 1000))
     home = tuple(float(v[0]) for v in field.lonlat([500000.0], [5000000.0]))

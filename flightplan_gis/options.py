@@ -5,12 +5,16 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import photogrammetry as pg
 from .errors import InputError
 from .setup import ImagingSetup, check_positive
+
+if TYPE_CHECKING:
+    from .area import SurveyArea
 
 #: The table's columns, in order: (key, heading, unit, format).
 COLUMNS = (
@@ -172,3 +176,21 @@ def to_html(table: OptionsTable, title: str = "Flight options") -> str:
         f"Dy {table.dy_m:.1f} m; overlap {s.forward * 100:g} / {s.side * 100:g} %; one photo every {s.epoch_s:g} s"
         f"</p><table border=1><tr>{head}</tr>{body}</table></body></html>"
     )
+
+
+def area_options(
+    area: SurveyArea, setup: ImagingSetup, min_height_m: float, step_m: float = 5.0, count: int = 8
+) -> OptionsTable:
+    """The options table for a real area: Dx, Dy along and across its best azimuth, and an
+    ``images`` column with the count the layout really plans at each height."""
+    from .model import PlanSettings
+    from .planning.azimuth import best_extent
+    from .planning.pipeline import plan_survey
+
+    dx, dy, az_grid = best_extent(area, setup, min_height_m)
+    az = az_grid + area.convergence_deg
+
+    def planned(h: float) -> int:
+        return plan_survey(area, setup, PlanSettings(height_m=h, azimuth_deg=az)).images
+
+    return flight_options(setup, dx, dy, min_height_m, step_m, count, planned_images=planned)

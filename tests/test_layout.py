@@ -8,7 +8,9 @@ import shapely
 from shapely.geometry import Polygon
 
 from flightplan_gis import layout as lay
+from flightplan_gis import ordering
 from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning.azimuth import longest_edge_azimuth
 from tests.helpers import area_from_metres, imaging_setup, plan, rotated_rect
 
 
@@ -98,14 +100,14 @@ def sawtooth_rectangle():
 )
 def test_best_azimuth_never_worse_than_longest_edge(geom):
     best = plan(geom)
-    edge = time_at(geom, lay.longest_edge_azimuth(area_from_metres(geom).utm))
+    edge = time_at(geom, longest_edge_azimuth(area_from_metres(geom).utm))
     assert best.flight_time_s <= edge.flight_time_s * 1.001
 
 
 def test_best_azimuth_clearly_better_on_a_sawtooth():
     geom = sawtooth_rectangle()
     best = plan(geom)
-    edge = time_at(geom, lay.longest_edge_azimuth(area_from_metres(geom).utm))
+    edge = time_at(geom, longest_edge_azimuth(area_from_metres(geom).utm))
     # flying across has ~5x the turns; the run-outs past the ends are short, so the distance
     # flown is about the same both ways and the turns make the difference (~7 %)
     assert best.flight_time_s < 0.95 * edge.flight_time_s
@@ -197,7 +199,7 @@ def test_turnaround_lengthens_each_strip_by_twice_the_run():
 
 def _greedy_reference(segments, start):
     """The nearest-cell order by brute force: every entry of every cell left compared."""
-    cells = lay._cells(list(segments))
+    cells = ordering._cells(list(segments))
     left = list(range(len(cells)))
     pos = start
     order = []
@@ -233,7 +235,7 @@ def test_segment_order_equals_the_brute_force_greedy(seed):
             segs.append(lay.Segment(k + 1, k * 25.0, u0, u1, 0, 0))
             u = u1
     start = (float(rng.uniform(-600, 600)), float(rng.uniform(-100, 800)))
-    assert lay.order_segments(segs, start) == _greedy_reference(segs, start)
+    assert ordering.order_segments(segs, start) == _greedy_reference(segs, start)
 
 
 def test_the_strips_lines_at_once_equal_them_one_by_one():

@@ -1,0 +1,208 @@
+"""The strips' azimuth: candidate directions screened by a quick estimate, the best laid out
+exactly and compared by flight time; the options table over a real area."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from .. import hooks
+from .. import layout as lay
+from ..area import SurveyArea
+from ..arrays import unique_sorted
+from ..layout import Pass, Promise, strip_lines
+from ..model import (
+    DEFAULT_TURN_S,
+)
+from ..ordering import order_segments
+from ..scan import ring_edges, scanline
+from ..setup import (
+    ImagingSetup,
+)
+from .figures import promise_of
+
+
+def rank_azimuths(
+    area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly=None, shortlist: int = 6, start_xy=None
+) -> list[float]:
+    """Grid azimuths, best first, by the flight time of their exact layouts.
+
+    The cost is the flight time with turns and the hops between lines (from and back to
+    ``start_xy`` when given), images the tie-break. Every edge direction and a 5-degree
+    sweep are screened with a quick scanline estimate; the best ``shortlist`` and the four
+    longest edge directions are laid out exactly, and the best is refined in half-degree
+    steps. An edge direction within 1 % of the best time wins, so a rectangle is flown along
+    its sides.
+    """
+    centre = (area_utm.centroid.x, area_utm.centroid.y)
+    # a detailed outline is compared on a copy simplified far below the strip spacing (a
+    # 100k-vertex outline costs what a few thousand do); the plan is laid out on the real one
+    if shapely.get_num_coordinates(area_utm) > SEARCH_SIMPLIFY_ABOVE:
+        area_utm = area_utm.simplify(SEARCH_TOLERANCE * min(pr.base, pr.spacing), preserve_topology=True)
+    flown = area_utm.difference(no_fly) if no_fly is not None and not no_fly.is_empty else area_utm
+    edges_xy = ring_edges(flown)
+
+    cache: dict[float, tuple] = {}
+
+    def exact(az):
+        az = round(float(az) % 180.0, 6)
+        if az not in cache:
+            hooks.checkpoint("azimuth search", counts=False)
+            p = lay.layout_pass(area_utm, az, pr, no_fly, centre)
+            start = lay.turn(start_xy[0], start_xy[1], az, *centre) if start_xy is not None else None
+            cache[az] = (round(estimate_time(p, speed, turn_s, start), 1), p.stations, az)
+        return cache[az]
+
+    coarse = candidate_azimuths(area_utm, sweep_deg=5.0)
+    quick = quick_estimates(edges_xy, coarse, centre, pr, speed, turn_s)
+    ranked = sorted((round(float(t), 1), float(a)) for t, a in zip(quick, coarse))
+    edge_dirs = candidate_azimuths(area_utm, sweep_deg=None, max_edges=4)
+    for _, a in ranked[:shortlist]:
+        exact(a)
+    for a in edge_dirs:
+        exact(a)
+    best = min(cache.values())
+    for a in best[2] + np.arange(-2.0, 2.5, 0.5):
+        exact(a)
+    best = min(cache.values())
+    edges = [cache[round(float(a) % 180.0, 6)] for a in edge_dirs]
+    near = [e for e in edges if e[0] <= best[0] * 1.01]
+    order = sorted(cache.values())
+    if near:
+        top = min(near)
+        order.remove(top)
+        order.insert(0, top)
+    return [o[2] for o in order]
+
+
+def choose_azimuth(area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly=None) -> float:
+    """The best grid azimuth (see :func:`rank_azimuths`)."""
+    return rank_azimuths(area_utm, pr, speed, turn_s, no_fly)[0]
+
+
+def best_extent(area: SurveyArea, setup: ImagingSetup, height_m: float):
+    """Dx (along the strips) and Dy (across) of the area at its best azimuth, and the azimuth."""
+    g = setup.at(height_m)
+    az = choose_azimuth(area.utm, promise_of(setup, g), float(g.max_speed_ms), DEFAULT_TURN_S)
+    dx, dy = lay.extent(area.utm, az)
+    return dx, dy, az
+
+
+#: The azimuth search simplifies an outline of more than this many vertices by this share of
+#: the smaller of base and spacing.
+SEARCH_SIMPLIFY_ABOVE = 5000
+SEARCH_TOLERANCE = 0.005
+
+
+def candidate_azimuths(area: BaseGeometry, sweep_deg: float | None = 1.0, max_edges: int = 64) -> np.ndarray:
+    """Every edge direction of the area (the longest ``max_edges``) and a sweep over 0..180."""
+    ring_pts = []
+    for poly in shapely.get_parts(area):
+        ring_pts.append(np.asarray(poly.exterior.coords))
+    dirs: list[np.ndarray] = []
+    lens: list[np.ndarray] = []
+    for c in ring_pts:
+        d = np.diff(c, axis=0)
+        ln = np.hypot(d[:, 0], d[:, 1])
+        az = np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 180.0
+        dirs.append(az)
+        lens.append(ln)
+    edge_az = _edge_directions(np.concatenate(dirs), np.concatenate(lens))[:max_edges]
+    sweep = np.arange(0.0, 180.0, sweep_deg) if sweep_deg else np.zeros(0)
+    return unique_sorted(np.round(np.concatenate([edge_az, sweep]), 6))
+
+
+def _edge_directions(dirs: np.ndarray, lens: np.ndarray, bin_deg: float = 0.5) -> np.ndarray:
+    """Edge directions, the longest first, with the pieces of one straight side (a densified
+    edge, a side drawn in several segments) counted together: lengths summed within
+    ``bin_deg``, the direction of the longest piece of each."""
+    if len(dirs) == 0:
+        return dirs
+    key = np.floor(((dirs + bin_deg / 2) % 180.0) / bin_deg).astype(int)
+    total = np.bincount(key, weights=lens)
+    order = np.argsort(-lens)
+    first: dict[int, float] = {}
+    for i in order:  # each bin's longest piece
+        first.setdefault(int(key[i]), dirs[i])
+    bins = sorted(first, key=lambda b: -total[b])
+    return np.array([first[b] for b in bins])
+
+
+def longest_edge_azimuth(area: BaseGeometry) -> float:
+    best, az = -1.0, 0.0
+    for poly in shapely.get_parts(area):
+        c = np.asarray(poly.exterior.coords)
+        d = np.diff(c, axis=0)
+        ln = np.hypot(d[:, 0], d[:, 1])
+        i = int(np.argmax(ln))
+        if ln[i] > best:
+            best, az = float(ln[i]), float(np.degrees(np.arctan2(d[i, 0], d[i, 1])) % 180.0)
+    return az
+
+
+#: The quick estimates turn at most this many edges (azimuths times the outline's) at once.
+QUICK_BATCH_EDGES = 400_000
+
+
+def quick_estimates(edges_xy: np.ndarray, azimuths, centre, pr: Promise, speed: float, turn_s: float) -> np.ndarray:
+    """A coarse flight-time estimate at each azimuth from the strips' centre lines.
+
+    Each piece of a line inside the area is a photo line flown as far past both ends as
+    the forward promise needs, with a turn and a hop of one spacing between lines. It
+    screens the azimuth candidates; the best few are then compared with exact layouts. All
+    azimuths are cut in one scanline, each frame turned about ``centre`` and, for the search
+    only, moved across by its own offset, far enough that no frame's lines meet another's
+    edges.
+    """
+    az = np.asarray(azimuths, dtype=float)
+    if len(az) > 1 and len(az) * len(edges_xy) > QUICK_BATCH_EDGES:  # bounded memory: in parts
+        half = len(az) // 2
+        return np.concatenate(
+            [quick_estimates(edges_xy, part, centre, pr, speed, turn_s) for part in (az[:half], az[half:])]
+        )
+    a = np.radians(az)[:, None]
+    sa, ca = np.sin(a), np.cos(a)
+    dx0, dy0 = edges_xy[:, 0] - centre[0], edges_xy[:, 1] - centre[1]
+    dx1, dy1 = edges_xy[:, 2] - centre[0], edges_xy[:, 3] - centre[1]
+    u0, v0 = dx0 * sa + dy0 * ca, -dx0 * ca + dy0 * sa  # (azimuths, edges), as turn() does
+    u1, v1 = dx1 * sa + dy1 * ca, -dx1 * ca + dy1 * sa
+    minv, maxv = np.minimum(v0, v1).min(axis=1), np.maximum(v0, v1).max(axis=1)
+    minu, maxu = np.minimum(u0, u1).min(axis=1), np.maximum(u0, u1).max(axis=1)
+    lines = [strip_lines((lo, hi), pr) for lo, hi in zip(minv.tolist(), maxv.tolist())]
+    lines = [np.clip(vs, lo + 1e-6 * pr.spacing, hi - 1e-6 * pr.spacing) for vs, lo, hi in zip(lines, minv, maxv)]
+    step = 2.0 * float((maxv - minv).max() + (maxu - minu).max()) + 1.0
+    edges = np.column_stack([u0.ravel(), v0.ravel(), u1.ravel(), v1.ravel()])
+    vs = np.concatenate(lines)
+    owner = np.repeat(np.arange(len(az)), [len(v) for v in lines])
+    shift = (np.repeat(np.arange(len(az)), u0.shape[1]) * step, owner * step)
+    line, ua, ub = scanline(edges, vs, shift)
+    pieces = np.bincount(owner[line], minlength=len(az))
+    length = np.bincount(owner[line], weights=ub - ua, minlength=len(az))
+    k = np.maximum(pieces, 1)
+    past = 2.0 * ((pr.forward - 1) * pr.base - pr.reach)
+    hops = np.array([(len(vs) - 1) * pr.spacing_for(hi - lo) for vs, lo, hi in zip(lines, minv, maxv)])
+    return (length + k * past + hops) / speed + turn_s * (k - 1)
+
+
+def estimate_time(p: Pass, speed: float, turn_s: float, start_uv=None) -> float:
+    """Flight-time estimate of a pass: photo lines, turns and the hops between lines (no
+    no-fly detours), from ``start_uv`` when given."""
+    if not p.segments:
+        return math.inf
+    segs = list(p.segments)
+    order = order_segments(segs, start_uv)
+    dist = 0.0
+    pos = start_uv
+    for i, rev in order:
+        s = segs[i]
+        a, b = (s.u1, s.u0) if rev else (s.u0, s.u1)
+        if pos is not None:
+            dist += math.hypot(a - pos[0], s.v - pos[1])
+        dist += abs(b - a)
+        pos = (b, s.v)
+    if start_uv is not None:
+        dist += math.hypot(pos[0] - start_uv[0], pos[1] - start_uv[1])
+    return dist / speed + turn_s * (len(order) - 1)

@@ -1,0 +1,134 @@
+"""The promise counted on a raster of the area, each pass on its own: the images of each
+strip at every cell, the gaps as polygons."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from .. import layout as lay
+from ..arrays import unique_sorted
+from ..model import (
+    FlightPlan,
+)
+from ..raster import cells_to_polygons
+from ..results import Coverage
+from ..scan import ring_edges, scanline
+
+
+def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_000_000):
+    """The promise, measured: the share of the area (holes excluded) seen by at least
+    ``pr.forward`` images of one strip and from at least ``pr.side`` strips, in every pass;
+    and the shares seen by one and by two images. Returns (figures, gaps as a UTM geometry
+    or None).
+
+    Rasterised in the first pass's strip frame, where every footprint (of either pass) is an
+    axis-aligned rectangle: a 2D difference array a strip counts its images exactly at each
+    cell centre.
+    """
+    st = plan.stations
+    c = plan.area.utm.centroid
+    a = lay.turn_geom(plan.area.utm, az, c.x, c.y)
+    minu, minv, maxu, maxv = a.bounds
+    g = plan.geometry
+    cell = max(
+        min(float(g.base_m), float(g.line_spacing_m)) / 8.0, math.sqrt((maxu - minu) * (maxv - minv) / max_cells)
+    )
+    nu = max(1, int(math.ceil((maxu - minu) / cell)))
+    nv = max(1, int(math.ceil((maxv - minv) / cell)))
+    inside = _inside_cells(a, minu, minv, cell, nu, nv)
+    cells = int(inside.sum())
+    if cells == 0:
+        return Coverage(promised=0.0, cell_m=cell), None
+    u, v = lay.turn(st.x, st.y, az, c.x, c.y)
+    hu, hv = plan.footprint_half_sizes()
+    k = plan.area.scale_factor  # ground metres on the grid
+    crossed = np.abs((np.asarray(st.grid_heading_deg) - az) % 180.0 - 90.0) < 45.0  # turned by 90 degrees
+    eu, ev = np.where(crossed, hv, hu) * k, np.where(crossed, hu, hv) * k
+    i0 = np.clip(np.ceil((u - eu - minu) / cell - 0.5), 0, nu).astype(int)
+    i1 = np.clip(np.floor((u + eu - minu) / cell - 0.5), -1, nu - 1).astype(int)
+    j0 = np.clip(np.ceil((v - ev - minv) / cell - 0.5), 0, nv).astype(int)
+    j1 = np.clip(np.floor((v + ev - minv) / cell - 0.5), -1, nv - 1).astype(int)
+    passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    keeps, total, worst_images, worst_strips = _counted(passes, st.strip, pr, (i0, i1, j0, j1), inside, nu, nv)
+    seen = total[inside]
+    fails = inside & ~keeps
+    promised = 1.0 - float(fails.sum()) / cells
+    gaps = _gap_geometry(fails, minu, minv, cell, az, c, plan.area.utm) if fails.any() else None
+    return Coverage(
+        promised=round(promised, 6),
+        forward_images=pr.forward,
+        side_strips=pr.side,
+        images_min=int(worst_images),
+        strips_min=int(worst_strips),
+        seen_1=round(float((seen >= 1).mean()), 6),
+        seen_2=round(float((seen >= 2).mean()), 6),
+        cell_m=round(cell, 3),
+        cells=cells,
+        gap_m2=round(float(gaps.area), 1) if gaps is not None else None,
+    ), gaps
+
+
+def _counted(passes: np.ndarray, strips: np.ndarray, pr: lay.Promise, cells_of, inside, nu: int, nv: int):
+    """Per pass, each cell's images of its best strip and the strips that see it: where the
+    promise holds in every pass, all images a cell is in, and the worst cell's images and strips."""
+    i0, i1, j0, j1 = cells_of
+    total = np.zeros((nv, nu), dtype=np.int32)
+    keeps = np.ones((nv, nu), dtype=bool)
+    worst_images, worst_strips = math.inf, math.inf
+    for pno in unique_sorted(passes):
+        best = np.zeros((nv, nu), dtype=np.int32)  # images of the best strip
+        distinct = np.zeros((nv, nu), dtype=np.int32)  # strips that see the cell
+        sel = np.flatnonzero(passes == pno)
+        order = sel[np.argsort(strips[sel], kind="stable")]
+        for idx in np.split(order, np.flatnonzero(np.diff(strips[order])) + 1):
+            idx = idx[(i1[idx] >= i0[idx]) & (j1[idx] >= j0[idx])]
+            if not len(idx):
+                continue
+            # the strip's own block of cells: its rows and its columns
+            r0, r1 = int(j0[idx].min()), int(j1[idx].max())
+            c0, c1 = int(i0[idx].min()), int(i1[idx].max())
+            count = _rect_counts(i0[idx] - c0, i1[idx] - c0, j0[idx] - r0, j1[idx] - r0, r1 - r0 + 1, c1 - c0 + 1)
+            block = (slice(r0, r1 + 1), slice(c0, c1 + 1))
+            np.maximum(best[block], count, out=best[block])
+            distinct[block] += count > 0
+            total[block] += count
+        keeps &= (best >= pr.forward) & (distinct >= pr.side)
+        worst_images = min(worst_images, int(best[inside].min()))
+        worst_strips = min(worst_strips, int(distinct[inside].min()))
+    return keeps, total, worst_images, worst_strips
+
+
+def _rect_counts(i0, i1, j0, j1, nrows: int, ncols: int) -> np.ndarray:
+    """How many of the rectangles [i0..i1] x [j0..j1] (cell indices) cover each cell."""
+    diff = np.zeros((nrows + 1, ncols + 1), dtype=np.int32)
+    np.add.at(diff, (j0, i0), 1)
+    np.add.at(diff, (j0, i1 + 1), -1)
+    np.add.at(diff, (j1 + 1, i0), -1)
+    np.add.at(diff, (j1 + 1, i1 + 1), 1)
+    return diff.cumsum(axis=0).cumsum(axis=1)[:nrows, :ncols]
+
+
+def _inside_cells(a, minu, minv, cell, nu, nv) -> np.ndarray:
+    """Cells whose centre lies in the (turned) area, by a scanline (even-odd rule)."""
+    cv = minv + (np.arange(nv) + 0.5) * cell
+    row, ua, ub = scanline(ring_edges(a), cv)
+    ia = np.clip(np.ceil((ua - minu) / cell - 0.5), 0, nu).astype(int)
+    ib = np.clip(np.ceil((ub - minu) / cell - 0.5), 0, nu).astype(int)
+    mark = np.zeros((nv, nu + 1), dtype=np.int32)
+    np.add.at(mark, (row, ia), 1)
+    np.add.at(mark, (row, ib), -1)
+    return mark.cumsum(axis=1)[:, :nu] > 0
+
+
+def _gap_geometry(fails: np.ndarray, minu, minv, cell, az, c, area_utm) -> BaseGeometry:
+    """The failing cells as polygons (UTM): row runs merged, turned back from the strip
+    frame, clipped to the area."""
+    merged = cells_to_polygons(fails, minu, minv, cell)
+    coords = np.asarray(shapely.get_coordinates(merged))
+    x, y = lay.unturn(coords[:, 0], coords[:, 1], az, c.x, c.y)
+    back = shapely.set_coordinates(merged, np.column_stack([x, y]))
+    return shapely.intersection(back, area_utm)

@@ -1,0 +1,368 @@
+"""plan_survey(): an area, a camera setup and the survey's wishes in, a FlightPlan out; the
+stages in order (:mod:`flightplan_gis.planning`)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+import shapely
+
+from .. import bound, hooks, joints
+from .. import layout as lay
+from .. import photogrammetry as pg
+from .. import prune as prune_mod
+from ..area import SurveyArea
+from ..arrays import unique_sorted
+from ..errors import InputError
+from ..model import (
+    MAX_STATIONS,
+    FlightPlan,
+    PlanSettings,
+    Stations,
+)
+from ..results import Coverage, percent
+from ..setup import (
+    Figures,
+    ImagingSetup,
+)
+from .altitudes import altitudes
+from .azimuth import rank_azimuths
+from .coverage import coverage
+from .figures import Flying, figures_for, promise_of
+from .route import flight_of, route
+from .sequence import sequence_corridor, sequence_stations
+
+#: A take-off point farther from the area than this is a typing error, not a plan.
+HOME_MAX_KM = 50.0
+
+
+def _distance_to_area_m(area: SurveyArea, lon: float, lat: float) -> float:
+    """How far a point is from the area: on the UTM grid near it, on the ellipsoid (to the
+    area's centre, less its radius) when it is far enough for the grid to mislead."""
+    from pyproj import Geod
+
+    c = area.utm.centroid
+    clon, clat = (float(v[0]) for v in area.lonlat([c.x], [c.y]))
+    _, _, d = Geod(ellps="WGS84").inv(clon, clat, lon, lat)
+    radius = shapely.hausdorff_distance(c, area.utm)
+    if d > radius + 2 * HOME_MAX_KM * 1000:
+        return d - radius
+    return area.utm.distance(shapely.Point(*(float(v[0]) for v in area.xy([lon], [lat]))))
+
+
+def _home(area: SurveyArea, settings: PlanSettings):
+    if settings.home_lonlat is None:
+        return None
+    lon, lat = settings.home_lonlat
+    far = _distance_to_area_m(area, lon, lat)
+    if not far <= HOME_MAX_KM * 1000:
+        raise InputError(
+            f"the home point ({lat:.5f}, {lon:.5f}) is {far / 1000:,.0f} km from the area; a take-off point must be "
+            f"within {HOME_MAX_KM:g} km of it (is ⟦home_lonlat⟧ given as LAT,LON?)"
+        )
+    hx, hy = area.xy([lon], [lat])
+    home_xy = (float(hx[0]), float(hy[0]))
+    no_fly = settings.no_fly
+    if no_fly is not None and not no_fly.is_empty and no_fly.contains(shapely.Point(home_xy)):
+        raise InputError("the home point lies inside a no-fly zone; take off elsewhere")
+    return home_xy
+
+
+def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings) -> list[lay.Pass]:
+    utm = area.utm
+    centre = (utm.centroid.x, utm.centroid.y)
+    if settings.corridor is not None:
+        # one pass a leg, on the leg's share, its strips centred on the leg
+        legs = _flown_legs(settings)
+        passes = [lay.layout_pass(leg.part, leg.azimuth_deg, pr, settings.no_fly, leg.centre) for leg in legs]
+        if not any(p.segments for p in passes):
+            raise InputError("no photo segment could be laid out (is the corridor inside a no-fly zone?)")
+        return passes
+    passes = [lay.layout_pass(utm, az, pr, settings.no_fly, centre)]
+    if settings.crosshatch:
+        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.no_fly, centre))
+    if not any(p.segments for p in passes):
+        raise InputError("no photo segment could be laid out (is the area inside a no-fly zone?)")
+    return passes
+
+
+def _azimuths(area: SurveyArea, pr: lay.Promise, speed: float, settings: PlanSettings, home_xy) -> list[float]:
+    no_fly = settings.no_fly
+    if no_fly is not None and not no_fly.is_empty and area.utm.difference(no_fly).area < 1e-6 * area.utm.area:
+        raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
+    if settings.corridor is not None:
+        return [settings.corridor.legs[0].azimuth_deg % 180.0]  # each leg flies its own
+    if settings.azimuth_deg is not None:
+        return [(float(settings.azimuth_deg) - area.convergence_deg) % 180.0]
+    return rank_azimuths(area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy)
+
+
+def plan_survey(
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    progress: hooks.Progress | None = None,
+    cancelled: Callable[[], bool] | None = None,
+) -> FlightPlan:
+    """Lay out strips and camera stations over ``area`` and predict what the survey gives.
+
+    With ``settings.long_side == "auto"`` both sensor orientations are planned and the one
+    that flies the area faster (fewer images on a tie) is returned. ``progress(stage, done,
+    total)`` hears every stage; ``cancelled()`` returning True stops the run with
+    :class:`~flightplan_gis.errors.Cancelled` (see :mod:`flightplan_gis.hooks`).
+    """
+    sides = 2 if settings.long_side == "auto" else 1
+    settings, endurance_note = _endurance(setup, settings)
+    with hooks.running(progress, cancelled, total=sides * (len(STAGES) + 1)):
+        plan = _plan_sides(area, setup, settings)
+    warnings = plan.warnings
+    if settings.endurance_min is None and plan.flight_time_s > UNSPLIT_WARNING_S:
+        warnings += (
+            f"the {plan.flight_time_s / 60:.1f} min flight is not split into batteries: no endurance is known "
+            f"for the {setup.camera.name}; give ⟦endurance_min⟧",
+        )
+    return replace(
+        plan,
+        images_promise_bound=_promise_bound(plan),
+        warnings=warnings,
+        notes=plan.notes + ((endurance_note,) if endurance_note else ()) + _corridor_notes(settings),
+    )
+
+
+def _corridor_notes(settings: PlanSettings) -> tuple[str, ...]:
+    c = settings.corridor
+    if c is None:
+        return ()
+    bends = c.bends_deg()
+    return (
+        f"a corridor {c.width_m:g} m wide: strips parallel to its {len(c.legs)} straight leg(s)"
+        + (f", bends of up to {max(bends):.0f}°" if bends else "")
+        + "; the azimuth printed is the first leg's, and a strip is its offset line on every leg",
+    )
+
+
+#: A flight longer than this (s) that no endurance splits is warned of.
+UNSPLIT_WARNING_S = 15 * 60.0
+
+
+def _endurance(setup: ImagingSetup, settings: PlanSettings) -> tuple[PlanSettings, str | None]:
+    """The battery endurance to split flights by: the one given, else the rated flight time
+    of the aircraft the camera is built into (said in a note)."""
+    if settings.endurance_min is not None or setup.camera.endurance_min is None:
+        return settings, None
+    m = setup.camera.endurance_min
+    note = (
+        f"flights split by a {m:g} min battery, the {setup.camera.name}'s rated flight time, "
+        f"{settings.reserve * 100:.0f} % kept in reserve (⟦endurance_min⟧ to change it)"
+    )
+    return replace(settings, endurance_min=m), note
+
+
+def _promise_bound(plan: FlightPlan) -> int | None:
+    """The fewest images any plan of parallel strips needs to keep the promise on this area
+    (:mod:`.bound`); each pass of a crosshatch keeps it on its own. None over a DEM, where the
+    footprints are not the flat ones the bound counts on."""
+    if plan.settings.dem is not None:
+        return None
+    g = plan.geometry
+    one = bound.images_lower_bound(
+        plan.area.utm,
+        plan.area.area_m2,
+        float(g.footprint_along_m),
+        float(g.footprint_across_m),
+        pg.promised_views(plan.setup.forward),
+        pg.promised_views(plan.setup.side),
+        plan.area.scale_factor,
+    )
+    return one * (2 if plan.settings.crosshatch else 1)
+
+
+#: The stages of one layout, in order (each a :func:`hooks.checkpoint`).
+STAGES = ("strips", "stations", "altitudes", "route", "coverage")
+
+
+def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
+    if settings.long_side == "auto":
+        plans = [_plan(area, replace(setup, long_side=side), settings) for side in pg.LONG_SIDES]
+        return min(plans, key=lambda p: (round(p.flight_time_s, 1), p.images))
+    if settings.long_side is not None:
+        setup = replace(setup, long_side=settings.long_side)
+    return _plan(area, setup, settings)
+
+
+#: An auto azimuth whose plan misses the promise is replaced by the next of this many.
+AZIMUTH_RETRIES = 3
+
+
+def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
+    fly = figures_for(setup, settings)
+    plan = plan_with(area, setup, settings, fly)
+    if settings.dem is None:
+        return plan
+    from ..ground_fit import fit_to_the_ground
+
+    def replan(fixed: PlanSettings, g: Figures, speed: float, reach: tuple[float, float] = (1.0, 1.0)) -> FlightPlan:
+        """The plan again on other figures: the ground fit's narrowed base and spacing."""
+        return plan_with(area, setup, fixed, replace(fly, layout=g, speed_ms=speed), reach)
+
+    return fit_to_the_ground(setup, settings, fly.layout, plan, replan)
+
+
+def plan_with(
+    area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, fly: Flying, reach=(1.0, 1.0)
+) -> FlightPlan:
+    """The plan on the layout's figures ``fly.layout``; ``reach``: the shares of the
+    footprint's length and width the layout counts on at the runs' ends and the outermost
+    strips (below 1 over ground that rises at the edges: the runs reach farther, the strips
+    lie farther out)."""
+    pr = promise_of(setup, fly.layout, area.scale_factor)
+    if reach != (1.0, 1.0):
+        pr = replace(pr, along=pr.along * reach[0], across=pr.across * reach[1])
+    expected = area.utm.area / (pr.base * pr.spacing) * (2 if settings.crosshatch else 1)
+    if expected > MAX_STATIONS:
+        raise InputError(
+            f"this plan would take about {expected:,.0f} images, more than the {MAX_STATIONS:,} a plan may have; "
+            "fly higher, or split the area"
+        )
+    home_xy = _home(area, settings)
+    hooks.checkpoint("azimuth search")
+    best: FlightPlan | None = None
+    for az in _azimuths(area, pr, fly.speed_ms * area.scale_factor, settings, home_xy)[:AZIMUTH_RETRIES]:
+        plan = _assemble(area, setup, settings, pr, az, home_xy, fly)
+        if best is None or plan.coverage.promised > best.coverage.promised + 1e-9:
+            best = plan
+        if plan.coverage.promised >= 1.0:
+            break
+    assert best is not None  # _azimuths gives at least one azimuth
+    if best.coverage.promised < 1.0:
+        best = replace(
+            best,
+            warnings=best.warnings
+            + (
+                f"the overlap promise ({pr.forward} images of one strip, {pr.side} strips) is kept on "
+                f"{percent(best.coverage.promised)} % of the area; the gaps are in the outputs' promise_gaps layer",
+            ),
+        )
+    return best
+
+
+def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan:
+    """One plan at the grid azimuth ``az``: its strips and stations (the run ends and a
+    corridor's bends pruned), sequence, altitudes, route, and the promise counted on it."""
+    g, height, speed = fly.layout, fly.height_m, fly.speed_ms
+    hooks.checkpoint("strips")
+    passes = _passes(area, pr, az, settings)
+    laid_out = sum(p.stations for p in passes)
+    pruned = _prunable(settings) and (len(passes) == 1 or settings.corridor is not None)
+    if pruned:
+        # one frame a pass: the whole area, or each corridor leg's share
+        parts = [leg.part for leg in _flown_legs(settings)] if settings.corridor is not None else [area.utm]
+        passes = [prune_mod.prune_run_ends(p, pr, part) for p, part in zip(passes, parts)]
+        if settings.corridor is not None:  # and about the bends, counted with both legs' photos
+            passes = joints.prune_joints(passes, _flown_legs(settings), pr, area.utm)
+    hooks.checkpoint("stations")
+    seq = sequence_corridor(passes, home_xy) if settings.corridor is not None else sequence_stations(passes, home_xy)
+    if home_xy is None:
+        home_xy = (float(seq.x[0]), float(seq.y[0]))
+    hooks.checkpoint("altitudes")
+    alt = altitudes(seq, area, settings, g, height, speed, home_xy)
+    hooks.checkpoint("route")
+    way = route(seq, alt, settings, home_xy, float(g.base_m), area.scale_factor)
+    flights, segments = way.flights, way.segments
+    n = len(seq.x)
+    lon, lat = area.lonlat(seq.x, seq.y)
+    conv = area.convergence_at(lon, lat)  # each station's own: true heading = grid heading + it
+    # each station's segment of FlightPlan.segments: a run the battery split cut in two is two
+    # segments, so the run's index is not it
+    seg_first = np.array([s.first for s in segments], dtype=np.int_)
+    stations = Stations(
+        seq=np.arange(1, n + 1),
+        strip=seq.strip,
+        segment=np.searchsorted(seg_first, np.arange(n), side="right") - 1,
+        flight=flight_of(flights, n),
+        x=seq.x,
+        y=seq.y,
+        lon=lon,
+        lat=lat,
+        height_agl_m=alt.agl,
+        alt_rel_home_m=alt.alt_rel,
+        ground_m=alt.ground,
+        alt_amsl_m=alt.alt_amsl,
+        heading_deg=(seq.heading + conv) % 360.0,
+        grid_heading_deg=seq.heading,
+        pass_no=seq.pass_no,
+    )
+    segments = [replace(s, heading_deg=(s.heading_deg + conv[s.first]) % 360.0) for s in segments]
+    conv = area.convergence_deg
+    pieces = [(leg.part, leg.azimuth_deg) for leg in _flown_legs(settings)] if settings.corridor else [(area.utm, az)]
+    images_thesis = sum(
+        int(pg.images_thesis(*lay.extent(poly, a), float(g.base_m), float(g.line_spacing_m))[2]) for poly, a in pieces
+    )
+    plan = FlightPlan(
+        area=area,
+        setup=setup,
+        settings=settings,
+        geometry=g,
+        target=fly.target,
+        height_m=height,
+        azimuth_deg=float((az + conv) % 180.0),
+        grid_azimuth_deg=float(az),
+        # the strips flown: the lattice's strips that hold stations (two parcels far apart
+        # leave lattice strips between them empty, and no file holds those)
+        strips=int(len(unique_sorted(stations.strip))),
+        stations=stations,
+        segments=tuple(segments),
+        flights=tuple(flights),
+        home_xy=home_xy,
+        speed_ms=alt.speed,
+        path_length_m=way.length_m,
+        flight_time_s=way.time_s,
+        images_thesis=images_thesis,
+        coverage=Coverage(promised=0.0),
+        home_ground_m=alt.home_ground,
+        warnings=fly.warnings + alt.warnings,
+        images_own_bands=sum(p.lower_bound for p in passes),
+        images_laid_out=laid_out,
+        notes=_narrow_notes(passes, float(g.line_spacing_m), pr.side, area.scale_factor),
+    )
+    hooks.checkpoint("coverage")
+    if settings.corridor is not None:
+        cov, gaps = joints.corridor_coverage(plan, pr)
+    else:
+        cov, gaps = coverage(plan, az, pr)
+    if pruned and cov.promised < 1.0:
+        # the run ends dropped were counted exactly; a plan short of the promise anyway (a
+        # no-fly zone) is laid out again as it was, and the better of the two kept
+        whole = _assemble(area, setup, replace(settings, stagger_ends=False), pr, az, home_xy, fly)
+        if whole.coverage.promised > cov.promised:
+            return whole
+    return replace(plan, coverage=cov, promise_gaps=gaps)
+
+
+def _prunable(settings: PlanSettings) -> bool:
+    """Run ends are dropped where the neighbours see to it (:mod:`.prune`) on flat ground, in
+    one pass or on each corridor leg's share: over a DEM the ground fit counts the promise on
+    the real footprints itself, and a crosshatch's passes are two frames over one area."""
+    return settings.stagger_ends and settings.dem is None and not settings.crosshatch
+
+
+def _narrow_notes(passes, spacing: float, side: int, k: float) -> tuple[str, ...]:
+    """A pass across an extent narrower than a footprint flies its strips closer together
+    than the nominal spacing (:meth:`.layout.Promise.spacing_for`; ``k``: the UTM scale factor
+    of the layout's grid metres): said, in ground metres."""
+    return tuple(
+        dict.fromkeys(  # a corridor's legs say it once
+            f"narrower than a footprint across the strips: {p.strips} strips {p.spacing / k:.1f} m apart where the "
+            f"spacing is {spacing:.2f} m, the fewest that give every point {side} strips"
+            for p in passes
+            if p.strips > 1 and p.spacing < spacing * k - 1e-6
+        )
+    )
+
+
+def _flown_legs(settings: PlanSettings):
+    """The corridor's legs that have a share of it (one pass each, in order)."""
+    assert settings.corridor is not None
+    return [leg for leg in settings.corridor.legs if not leg.part.is_empty]

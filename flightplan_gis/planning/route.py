@@ -1,0 +1,182 @@
+"""The route: transits around no-fly zones, the battery split, path lengths (ground metres)
+and times."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from ..errors import InputError
+from ..model import (
+    Flight,
+    FlightSegment,
+    PlanSettings,
+)
+from ..router import Router, polyline_length
+from .altitudes import Altitudes
+from .sequence import Sequence
+
+
+def flight_of(flights, n: int) -> np.ndarray:
+    out = np.zeros(n, dtype=int)
+    for f in flights:
+        out[f.first : f.last + 1] = f.number
+    return out
+
+
+def _leads(seq: Sequence, lead: float):
+    """Turnaround run-in and run-out of every run: only where a flight line starts or ends."""
+    runs = seq.runs
+    out = []
+    for k, r in enumerate(runs):
+        a = math.radians(r.heading_deg)
+        dx, dy = math.sin(a), math.cos(a)
+        li_len = 0.0 if r.continues else lead
+        lo_len = 0.0 if k + 1 < len(runs) and runs[k + 1].continues else lead
+        out.append(
+            (
+                (r.start[0] - li_len * dx, r.start[1] - li_len * dy),
+                (r.end[0] + lo_len * dx, r.end[1] + lo_len * dy),
+                li_len,
+                lo_len,
+            )
+        )
+    return out
+
+
+def _shift(p, grid_heading_deg: float, d: float):
+    a = math.radians(grid_heading_deg)
+    return (p[0] + d * math.sin(a), p[1] + d * math.cos(a))
+
+
+@dataclass(frozen=True)
+class Route:
+    """The flights (one a battery), their photo segments in flight order, and the whole
+    path's length (ground metres) and time (s)."""
+
+    flights: list[Flight]
+    segments: list[FlightSegment]
+    length_m: float
+    time_s: float
+
+
+def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: float, scale: float = 1.0) -> Route:
+    """Transits around no-fly zones, the battery split, and each flight's path and time.
+    Paths are drawn on the UTM grid, where a ground metre is ``scale`` grid metres: speeds
+    and the turnaround become grid metres for the times, lengths are reported in ground metres."""
+    router = Router(settings.no_fly)
+    runs = seq.runs
+    speed = alt.speed * scale  # grid metres a second
+    leads = _leads(seq, settings.turnaround_m * scale)
+    run_len = np.array([r.length_m for r in runs])
+    transit = np.zeros(len(runs))
+    prev_end = home_xy
+    for k in range(len(runs)):
+        transit[k] = polyline_length(router.path(prev_end, leads[k][0])) if k else 0.0
+        prev_end = leads[k][1]
+    li = np.array([x[2] for x in leads])
+    lo = np.array([x[3] for x in leads])
+    # distance flown before each run's first station (the out leg from home excluded)
+    before = np.concatenate([[0.0], np.cumsum(li[:-1] + run_len[:-1] + lo[:-1])]) + np.cumsum(transit) + li
+    offset = seq.offset
+    line = np.array([r.line for r in runs])
+    t_station = (before[seq.run] + offset) / speed + (line[seq.run] - line[0]) * settings.turn_s
+    flights_idx = _split_flights(seq.x, seq.y, t_station, home_xy, speed, settings, router)
+    flight = np.zeros(len(seq.x), dtype=int)
+    for fnum, (i0, i1) in enumerate(flights_idx, start=1):
+        flight[i0 : i1 + 1] = fnum
+    segments = _cut_runs(seq, alt, flights_idx, flight, leads, base, offset, settings.turnaround_m * scale)
+    flights = []
+    by_flight: dict[int, list[FlightSegment]] = {}
+    for s in segments:
+        by_flight.setdefault(s.flight, []).append(s)
+    for fnum, (i0, i1) in enumerate(flights_idx, start=1):
+        segs = by_flight[fnum]
+        path = list(router.path(home_xy, segs[0].lead_in))
+        prevs: list[FlightSegment | None] = [None, *segs[:-1]]
+        for s_prev, s in zip(prevs, segs):
+            if s_prev is not None:
+                path.extend(router.path(s_prev.lead_out, s.lead_in)[1:])
+            for pt in (s.start, s.end, s.lead_out):
+                if pt is not None and pt != path[-1]:
+                    path.append(pt)
+        path.extend(router.path(segs[-1].lead_out, home_xy)[1:])
+        length = polyline_length(path)
+        lines = len({s.line for s in segs})
+        flights.append(
+            Flight(fnum, i0, i1, tuple(path), length / scale, length / speed + settings.turn_s * (lines - 1))
+        )
+    no_fly = settings.no_fly
+    if no_fly is not None and not no_fly.is_empty:
+        inside = no_fly.buffer(-1e-3)  # along a zone's edge is outside it
+        for fl in flights:
+            if inside.intersection(shapely.LineString(fl.path)).length > 1e-3:
+                raise InputError(
+                    f"flight {fl.number} cannot reach every segment without crossing a no-fly zone; "
+                    "move the home point or split the area"
+                )
+    return Route(flights, segments, sum(f.length_m for f in flights), sum(f.time_s for f in flights))
+
+
+def _cut_runs(seq: Sequence, alt: Altitudes, flights_idx, flight, leads, base: float, offset, lead: float) -> list:
+    """FlightSegments: the runs, cut where a flight ends, with their altitude profiles."""
+    segments: list[FlightSegment] = []
+    starts = np.array([i0 for i0, _ in flights_idx])
+    for k, r in enumerate(seq.runs):
+        ps, pz = alt.profiles[k]
+        p0, p1 = r.start, r.end
+        inner = starts[np.searchsorted(starts, r.first, side="right") : np.searchsorted(starts, r.last, side="right")]
+        cuts = [r.first] + inner.tolist() + [r.last + 1]
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            sa, sb = offset[a], offset[b - 1]
+            inner = (ps > sa + 1e-6) & (ps < sb - 1e-6)
+            svals = np.concatenate([[sa], ps[inner], [sb]])
+            zvals = np.concatenate([[alt.alt_rel[a]], pz[inner], [alt.alt_rel[b - 1]]])
+            run_m = r.length_m if r.length_m > 0 else 1.0
+            prof = tuple(
+                (float(p0[0] + (p1[0] - p0[0]) * sv / run_m), float(p0[1] + (p1[1] - p0[1]) * sv / run_m), float(zv))
+                for sv, zv in zip(svals, zvals)
+            )
+            start, end = (float(seq.x[a]), float(seq.y[a])), (float(seq.x[b - 1]), float(seq.y[b - 1]))
+            lead_in = leads[k][0] if a == r.first else _shift(start, r.heading_deg, -lead)
+            lead_out = leads[k][1] if b == r.last + 1 else _shift(end, r.heading_deg, lead)
+            segments.append(
+                FlightSegment(
+                    int(flight[a]), r.strip, a, b - 1, start, end, r.heading_deg, base, prof, lead_in, lead_out, r.line
+                )
+            )
+    return segments
+
+
+def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, router):
+    """Station index ranges of the flights that each fit a battery (with the reserve)."""
+    n = len(x)
+    if settings.endurance_min is None:
+        return [(0, n - 1)]
+    usable = settings.endurance_min * 60.0 * (1.0 - settings.reserve)
+    # out and back as the route flies them: around the no-fly zones, not straight through
+    back = router.lengths_from(home_xy, x, y) / speed
+    out = []
+    i0 = 0
+    while i0 < n:
+        t_out = back[i0]
+        # only stations reached within the usable time can be in this flight: a window
+        end = min(n, int(np.searchsorted(t_station, t_station[i0] + usable, side="right")) + 1)
+        total = t_out + (t_station[i0:end] - t_station[i0]) + back[i0:end]
+        ok = total <= usable
+        if not ok[0]:
+            raise InputError(
+                f"a {settings.endurance_min:g} min battery ({(1 - settings.reserve) * 100:.0f} % usable) cannot "
+                f"fly out to a station {back[i0] * speed / 1000:.1f} km from the take-off point and back: take off "
+                "closer to it, plan the area in parts, or raise ⟦endurance_min⟧"
+            )
+        bad = np.flatnonzero(~ok)
+        i1 = i0 + (int(bad[0]) - 1 if len(bad) else end - 1 - i0)
+        out.append((i0, i1))
+        i0 = i1 + 1
+        if len(out) > 10000:
+            raise InputError("more than 10000 flights: raise ⟦endurance_min⟧")
+    return out

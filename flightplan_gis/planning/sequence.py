@@ -1,0 +1,169 @@
+"""The stations in flight order: each pass's lines, boustrophedon, nearest the home point
+first; a corridor's offset lines leg by leg (:class:`Sequence`, :class:`Run`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import layout as lay
+from ..errors import InputError
+from ..ordering import order_segments
+
+
+@dataclass(frozen=True)
+class Run:
+    """A photo run as flown: consecutive stations of one flight line (trigger on to off)."""
+
+    line: int  # flight line, counted in flight order over the plan
+    strip: int
+    first: int  # index of its first station
+    last: int  # index of its last station (inclusive)
+    heading_deg: float  # grid heading
+    start: tuple[float, float]
+    end: tuple[float, float]
+    continues: bool  # the previous run is on the same line: flown on straight, no turn
+
+    @property
+    def length_m(self) -> float:
+        return math.dist(self.start, self.end)
+
+
+@dataclass(frozen=True)
+class Sequence:
+    """Every station of every pass in flight order, and the photo runs that hold them."""
+
+    x: np.ndarray
+    y: np.ndarray
+    strip: np.ndarray
+    heading: np.ndarray  # grid heading
+    run: np.ndarray  # index into runs
+    pass_no: np.ndarray
+    runs: tuple[Run, ...]
+    offset: np.ndarray  # distance of each station from its run's first station (m)
+
+
+def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
+    """One pass's stations in flight order (strip frame), vectorised per photo run."""
+    runs: list[tuple[int, int, int, bool, int]] = []  # (line, lattice start, lattice end, reversed, segment)
+    for li, (i, rev) in enumerate(order):
+        rs = p.segments[i].runs[::-1] if rev else p.segments[i].runs
+        runs.extend((li + line_offset, a, b, rev, i) for a, b in rs)
+    ja = np.array([r[1] for r in runs], dtype=np.int64)
+    jb = np.array([r[2] for r in runs], dtype=np.int64)
+    rev = np.array([r[3] for r in runs], dtype=bool)
+    seg = np.array([r[4] for r in runs], dtype=np.int_)
+    counts = jb - ja + 1
+    run_of = np.repeat(np.arange(len(runs)), counts)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    k = np.arange(counts.sum()) - np.repeat(starts, counts)  # index within the run
+    j = np.where(rev[run_of], jb[run_of] - k, ja[run_of] + k)
+    u = p.x0 + j * p.base
+    v = np.array([s.v for s in p.segments])[seg][run_of]
+    strip = np.array([s.strip for s in p.segments])[seg][run_of] + strip_offset
+    heading = np.where(rev[run_of], (p.azimuth_deg + 180.0) % 360.0, p.azimuth_deg % 360.0)
+    lines = np.array([r[0] for r in runs], dtype=np.int_)
+    return u, v, strip, heading, run_of, counts, lines
+
+
+def _nearer_home(p: lay.Pass, order, home_uv):
+    """The order or its reverse, whichever starts and ends nearer home (the lines between are
+    the same length both ways)."""
+
+    def ends(o):
+        (i, r), (k, q) = o[0], o[-1]
+        a, b = p.segments[i], p.segments[k]
+        entry = (a.u1 if r else a.u0, a.v)
+        exit_ = (b.u0 if q else b.u1, b.v)
+        return math.dist(home_uv, entry) + math.dist(exit_, home_uv)
+
+    back = [(i, not r) for i, r in reversed(order)]
+    return back if ends(back) < ends(order) - 1e-6 else order
+
+
+def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
+    """Order every pass's lines (nearest to home first) and lay out their stations."""
+    blocks: list[tuple] = []
+    strip_offset = line_offset = n_done = 0
+    pos_xy = home_xy
+    for pass_no, p in enumerate(passes, start=1):
+        if not p.segments:
+            continue
+        start_uv = lay.turn(pos_xy[0], pos_xy[1], p.azimuth_deg, *p.centre) if pos_xy is not None else None
+        order = order_segments(list(p.segments), start_uv)
+        if start_uv is not None and len(passes) == 1:
+            order = _nearer_home(p, order, start_uv)
+        block = _block(p, order, strip_offset, line_offset, n_done, pass_no, sum(len(b[5]) for b in blocks))
+        blocks.append(block)
+        n_done += len(block[0])
+        strip_offset += p.strips
+        line_offset += len(order)
+        pos_xy = (float(block[0][-1]), float(block[1][-1]))
+    return _sequence_of(blocks)
+
+
+def sequence_corridor(passes: list[lay.Pass], home_xy) -> Sequence:
+    """A corridor's offset lines in order: strip 0 of every leg from the first leg to the
+    last, strip 1 back from the last to the first, and so on; strip ``i`` of each leg keeps
+    the number ``i`` (the same offset from the centreline), each leg is a pass."""
+    blocks: list[tuple] = []
+    n_done = line_offset = 0
+    numbers = sorted({sg.strip for p in passes for sg in p.segments})
+    for n, i in enumerate(numbers):
+        back = n % 2 == 1
+        legs = list(enumerate(passes, start=1))
+        for pass_no, p in reversed(legs) if back else legs:
+            mine = sorted((k for k, sg in enumerate(p.segments) if sg.strip == i), key=lambda k: p.segments[k].u0)
+            if not mine:
+                continue
+            order = [(k, back) for k in (reversed(mine) if back else mine)]
+            block = _block(p, order, 0, line_offset, n_done, pass_no, sum(len(b[5]) for b in blocks))
+            blocks.append(block)
+            n_done += len(block[0])
+            line_offset += len(order)
+    if not blocks:
+        raise InputError("no photo segment could be laid out along the corridor")
+    return _sequence_of(blocks)
+
+
+def _block(p: lay.Pass, order, strip_offset: int, line_offset: int, n_done: int, pass_no: int, runs_before: int):
+    """One pass's lines in ``order``: (x, y, strip, heading, run index, runs, pass numbers)."""
+    u, v, strip, heading, run_of, counts, lines = _stations_of_pass(p, order, strip_offset, line_offset)
+    x, y = lay.unturn(u, v, p.azimuth_deg, *p.centre)
+    ends = np.cumsum(counts) - 1
+    firsts = ends - counts + 1
+    runs = []
+    for r in range(len(counts)):
+        f, l_ = int(firsts[r]), int(ends[r])
+        runs.append(
+            Run(
+                int(lines[r]),
+                int(strip[f]),
+                n_done + f,
+                n_done + l_,
+                float(heading[f]),
+                (float(x[f]), float(y[f])),
+                (float(x[l_]), float(y[l_])),
+                bool(r > 0 and lines[r] == lines[r - 1]),
+            )
+        )
+    return x, y, strip, heading, run_of + runs_before, runs, np.full(len(x), pass_no)
+
+
+def _sequence_of(blocks) -> Sequence:
+    runs: list[Run] = [r for b in blocks for r in b[5]]
+    x, y = np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])
+    run = np.concatenate([b[4] for b in blocks]).astype(int)
+    first = np.array([r.first for r in runs])[run]
+    return Sequence(
+        x,
+        y,
+        np.concatenate([b[2] for b in blocks]).astype(int),
+        np.concatenate([b[3] for b in blocks]),
+        run,
+        np.concatenate([b[6] for b in blocks]),
+        tuple(runs),
+        np.hypot(x - x[first], y - y[first]),
+    )

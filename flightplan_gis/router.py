@@ -1,0 +1,115 @@
+"""Transits that keep out of no-fly zones: the shortest path around the zones' corners."""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString
+from shapely.geometry.base import BaseGeometry
+
+
+class Router:
+    """Shortest paths around no-fly polygons (a visibility graph on their buffered corners)."""
+
+    def __init__(self, no_fly: BaseGeometry | None, clearance: float = 5.0):
+        self.zone = None
+        if no_fly is not None and not no_fly.is_empty:
+            self.zone = shapely.make_valid(no_fly)
+            # a path may run along a zone's edge, never into it
+            self.core = self.zone.buffer(-1e-3)
+            shapely.prepare(self.core)
+            # corners to route by: the zone grown by the clearance, thinned (Douglas-Peucker keeps a
+            # subset of the grown outline's vertices, so every node stays clear of the zone)
+            grown = self.zone.buffer(clearance * 1.5, quad_segs=2, join_style="mitre").simplify(0.5 * clearance)
+            nodes = []
+            for poly in shapely.get_parts(grown):
+                nodes.extend(list(poly.exterior.coords)[:-1])
+            self.nodes = np.asarray(nodes, dtype=float)
+
+    def _clear(self, p, q) -> bool:
+        if self.zone is None:
+            return True
+        return not self.core.intersects(LineString([p, q]))
+
+    def lengths_from(self, p, xs, ys) -> np.ndarray:
+        """The shortest path lengths from ``p`` to every point (xs, ys) around the zones, as
+        :meth:`path` flies them: a straight line where it is clear, else through the zones'
+        corners (one shortest-path search from ``p``, then one vectorised visibility test a
+        corner for the points whose straight line is blocked)."""
+        xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+        d = np.hypot(xs - p[0], ys - p[1])
+        if self.zone is None or not len(xs):
+            return d
+        blocked = shapely.intersects(self.core, _segments((float(p[0]), float(p[1])), xs, ys))
+        if not blocked.any():
+            return d
+        node_d = self._node_distances((float(p[0]), float(p[1])))
+        bi = np.flatnonzero(blocked)
+        qx, qy = xs[bi], ys[bi]
+        best = np.full(len(bi), np.inf)
+        for k in np.flatnonzero(np.isfinite(node_d)).tolist():
+            nx, ny = self.nodes[k]
+            clear = ~shapely.intersects(self.core, _segments((nx, ny), qx, qy))
+            cand = node_d[k] + np.hypot(qx - nx, qy - ny)
+            best = np.where(clear & (cand < best), cand, best)
+        d[bi] = np.where(np.isfinite(best), best, d[bi])  # no way around: the straight line, as path()
+        return d
+
+    def _search(self, pts: list, stop: int | None = None) -> tuple[np.ndarray, dict[int, int]]:
+        """Dijkstra from ``pts[0]`` over the visibility graph of ``pts`` (the start, maybe a
+        goal, the zones' corners): each point's shortest distance (inf: unreachable) and its
+        predecessor; stops early once ``stop`` is settled."""
+        dist = np.full(len(pts), np.inf)
+        dist[0] = 0.0
+        prev: dict[int, int] = {}
+        heap = [(0.0, 0)]
+        done: set[int] = set()
+        while heap:
+            d, i = heapq.heappop(heap)
+            if i in done:
+                continue
+            done.add(i)
+            if i == stop:
+                break
+            for j in range(1, len(pts)):
+                if j in done or not self._clear(pts[i], pts[j]):
+                    continue
+                nd = d + math.dist(pts[i], pts[j])
+                if nd < dist[j]:
+                    dist[j] = nd
+                    prev[j] = i
+                    heapq.heappush(heap, (nd, j))
+        return dist, prev
+
+    def _node_distances(self, p) -> np.ndarray:
+        """Shortest path lengths from ``p`` to each routing corner (inf where none reaches)."""
+        return self._search([p] + [tuple(n) for n in self.nodes])[0][1:]
+
+    def path(self, p, q) -> list[tuple[float, float]]:
+        """Vertices from p to q (both included) avoiding the zones."""
+        p, q = (float(p[0]), float(p[1])), (float(q[0]), float(q[1]))
+        if self._clear(p, q):
+            return [p, q]
+        pts = [p, q] + [tuple(n) for n in self.nodes]
+        _, prev = self._search(pts, stop=1)
+        if 1 not in prev:
+            return [p, q]  # no way around: the caller reports it
+        out = [1]
+        while out[-1] != 0:
+            out.append(prev[out[-1]])
+        return [pts[i] for i in reversed(out)]
+
+
+def _segments(p, xs, ys):
+    """Line segments from the point p to each (xs, ys), as one shapely array."""
+    n = len(xs)
+    starts = np.broadcast_to(np.asarray(p, dtype=float), (n, 2))
+    return shapely.linestrings(np.stack([starts, np.column_stack([xs, ys])], axis=1))
+
+
+def polyline_length(pts) -> float:
+    a = np.asarray(pts, dtype=float)
+    return float(np.hypot(*np.diff(a, axis=0).T).sum()) if len(a) > 1 else 0.0
