@@ -213,7 +213,7 @@ def test_the_command_lines_choices_are_the_librarys():
     offered = {a.dest: tuple(a.choices) for a in plan._actions if a.choices}
     assert offered["terrain"] == TerrainMode.words()
     assert offered["alt_frame"] == AltFrame.words() and offered["firmware"] == Firmware.words()
-    src = (ROOT / "plugin" / "flightplan_qgis" / "algorithms.py").read_text(encoding="utf-8")
+    src = (ROOT / "plugin" / "flightplan_qgis" / "base.py").read_text(encoding="utf-8")
     lists = {
         t.id: ast.unparse(n.value)
         for n in ast.walk(ast.parse(src))

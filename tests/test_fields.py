@@ -129,4 +129,4 @@ def test_the_plugin_builds_the_fields_parameters_from_them():
                 if isinstance(first, ast.Constant) and first.value in params:
                     by_hand.append(f"{path.name}:{node.lineno} {first.value}")
     assert not by_hand, by_hand
-    assert "DIALOG_NAMES" not in (PLUGIN / "algorithms.py").read_text()
+    assert not any("DIALOG_NAMES" in p.read_text() for p in PLUGIN.glob("*.py"))

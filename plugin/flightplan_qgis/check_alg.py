@@ -22,21 +22,14 @@ from qgis.core import (
 
 from flightplan_gis.fields import FIELDS
 
-from .algorithms import (
-    LONG_SIDES,
-    WGS84,
-    BaseAlgorithm,
-    camera_names,
-    camera_parameter,
-    field_parameter,
-    run_translated,
-    write_sink,
-)
+from .base import LONG_SIDES, BaseAlgorithm, camera_names, camera_parameter, field_parameter
+from .qgis_io import WGS84, write_sink
 
 FROM_PHOTOS = "(from the photos' EXIF)"
 
 
 class CheckPhotosAlgorithm(BaseAlgorithm):
+    needs = ("PIL", "defusedxml")  # the photos' EXIF and XMP
     #: this algorithm's own help texts (a crosshatch here is the flight's, not a plan's)
     own_help = {
         "PHOTOS_DIR": "The folder the flight's photos were copied to (JPEG, TIFF, DNG); photos without GPS are "
@@ -134,14 +127,6 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             ("GAP_M2", "Gap area (m²)"),
         ):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
-
-    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
-        from . import deps
-
-        lacking = deps.missing(["PIL", "defusedxml"])
-        if lacking:
-            raise QgsProcessingException(deps.install_hint(lacking))
-        return run_translated(lambda: self._process(parameters, context, feedback))
 
     def _check_setup(self, parameters, context, photos):
         from flightplan_gis.camera import CameraDatabase

@@ -21,14 +21,12 @@ class FlightplanProvider(QgsProcessingProvider):
         self.addAlgorithm(InstallDependenciesAlgorithm())
         if deps.missing():
             return
-        from .algorithms import (
-            FlightOptionsAlgorithm,
-            GeorefBudgetAlgorithm,
-            PlanCorridorAlgorithm,
-            PlanSurveyAlgorithm,
-            SurveyReportAlgorithm,
-        )
         from .check_alg import CheckPhotosAlgorithm
+        from .corridor_alg import PlanCorridorAlgorithm
+        from .georef_alg import GeorefBudgetAlgorithm
+        from .options_alg import FlightOptionsAlgorithm
+        from .plan_alg import PlanSurveyAlgorithm
+        from .report_alg import SurveyReportAlgorithm
 
         for alg in (
             PlanSurveyAlgorithm(),

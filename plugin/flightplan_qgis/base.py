@@ -1,0 +1,306 @@
+"""What the plugin's algorithms share: the base class (its help, its one processAlgorithm and
+the translation of the library's errors into the dialog's words), the choice lists and the
+parameters built from the library's fields."""
+
+from qgis.core import (
+    QgsProcessingAlgorithm,
+    QgsProcessingException,
+    QgsProcessingParameterDefinition,
+    QgsProcessingParameterEnum,
+    QgsProcessingParameterFile,
+    QgsProcessingParameterNumber,
+    QgsProcessingParameterString,
+)
+
+from flightplan_gis.choices import SENSOR_SIDES, AltFrame, Firmware, LongSide, TerrainMode
+from flightplan_gis.fields import FIELDS, Shell, render
+
+from .qgis_io import source_to_wgs84
+
+# the library's choices, in its order (the dialog keeps them by index)
+LONG_SIDES = list(SENSOR_SIDES)
+
+
+PLAN_LONG_SIDES = list(LongSide.words())  # auto: the faster of the two (the CLI's default)
+
+
+TERRAIN_MODES = list(TerrainMode.words())
+
+
+ALT_FRAMES = list(AltFrame.words())
+
+
+FIRMWARES = list(Firmware.words())
+
+
+DRONES = ["m3e", "m3m", "m30", "m30t", "m300", "m350"]  # flightplan_gis.camera.DJI_AIRCRAFT
+
+
+MISSION_FORMATS = ["qgc", "wpl", "litchi", "wpml", "csv", "kml", "kmz"]  # without QGIS's GeoPackage: the sinks are it
+
+
+DEFAULT_FORMATS = [MISSION_FORMATS.index(f) for f in ("qgc", "wpl", "litchi", "wpml")]
+
+
+DEFAULT_HEIGHT_M = 60.0  # the dialog's flying height: a common mapping height, below the 120 m limits
+
+
+def camera_names():
+    from flightplan_gis.camera import CameraDatabase
+
+    return CameraDatabase.load().names()
+
+
+#: The dialogs' default camera: a fixed-lens survey drone, so that a dialog runs on its defaults.
+DEFAULT_CAMERA = "DJI Mavic 3 Enterprise"
+
+
+def camera_parameter(name, description, cameras, default=None):
+    """A camera list whose value is the camera's name (static strings), so a saved model or
+    script keeps its camera when cameras are added to the database."""
+    default = default or (DEFAULT_CAMERA if DEFAULT_CAMERA in cameras else cameras[0])
+    return QgsProcessingParameterEnum(name, description, options=cameras, defaultValue=default, usesStaticStrings=True)
+
+
+def focal_parameter():
+    """The lens's focal length; 0 takes a fixed-lens camera's own lens."""
+    return field_parameter("focal_mm", 0.0, label="Focal length (mm; 0 = the camera's fixed lens)", low=0.0)
+
+
+def field_parameter(name, default=None, optional=False, label=None, low=None, param=None):
+    """The dialog's number parameter of the library's field ``name``
+    (:mod:`flightplan_gis.fields`): its parameter name, label with the unit, range and
+    default, as the command line's option has them. ``low`` lowers the range's floor for a
+    value the dialog reads as "the default" (0); ``param`` names a parameter of another
+    meaning of the same field (the check's planned height)."""
+    f = FIELDS[name]
+    kw = {}
+    if f.high is not None:
+        kw["maxValue"] = f.high
+    value = f.default if default is None else default
+    return QgsProcessingParameterNumber(
+        param or f.param,
+        label or f.dialog_label,
+        QgsProcessingParameterNumber.Double,
+        value,
+        optional=optional,
+        minValue=f.low if low is None else low,
+        **kw,
+    )
+
+
+def in_dialog_words(text: str) -> str:
+    """A library message with each option named as this dialog names it."""
+    return render(text, Shell.DIALOG)
+
+
+#: What each parameter means, shown as its help in the dialog (the others show their label).
+HELP = {
+    "INPUT": "The survey area: polygons in any CRS, holes kept; several features are planned as their union.",
+    "REPAIR": "Repair an invalid polygon (a self-intersection, a bow-tie) instead of refusing it; the repair "
+    "never adds area and never drops a hole.",
+    "CAMERA": "The camera body, from the plugin's camera database (sensor size, image size, lenses); saved "
+    "models and scripts keep it by its name.",
+    "FOCAL_MM": "The lens's focal length in millimetres; 0 takes a fixed-lens camera's own lens.",
+    "EPOCH_S": "The time between two photos (s); it sets the top speed. 0: 2 s, or the camera's own shortest "
+    "interval where that is longer.",
+    "LONG_SIDE": "Which sensor side lies along the strip: auto plans both and keeps the faster.",
+    "HEIGHT_M": "Flying height above the ground (m); a ground pixel size, when given, sets the height instead.",
+    "GSD_CM": "The ground pixel size to reach (cm); when given, the height follows from it and 'Flying height' "
+    "is not used.",
+    "AZIMUTH": "The strips' direction from true north (degrees); blank: the fastest direction.",
+    "NO_FLY": "Polygons the flight path never enters; photos inside them are dropped and reported.",
+    "CROSSHATCH": "Fly a second pass at 90 degrees (for 3D models of buildings and cliffs).",
+    "HOME": "The take-off and landing point; blank: the start of the first strip.",
+    "ENDURANCE_MIN": "Battery endurance (min): the plan is split into flights that each fit one battery. "
+    "Blank: the rated flight time of the aircraft a built-in camera flies on (a Mavic 3 Enterprise's 45 min); "
+    "a camera without one is flown as one flight, with a warning when it is long.",
+    "DEM": "A terrain model (any CRS): heights above the real ground, and the overlap kept on it.",
+    "TERRAIN": "With a DEM: one altitude a strip (strip) or follow the terrain along each strip (follow).",
+    "ALT_FRAME": "Altitudes of the .plan and WPL missions: above home, AMSL (needs a DEM) or above the terrain.",
+    "DRONE": "The DJI aircraft of the WPML mission, for a camera that flies on several.",
+    "OUTPUT_MISSION_DIR": "A folder for the mission files; nothing is written there when left empty.",
+    "MISSION_FORMATS": "The files to write into the mission folder: QGroundControl .plan, Mission Planner WPL, "
+    "Litchi CSV, DJI WPML, the station list, KML/KMZ (KML needs simplekml).",
+    "CAMERA_NAME": "A camera's name as `flightplan cameras` lists it, for one not in the list (from your own "
+    "camera file); it overrides the list.",
+    "CAMERAS_FILE": "A TOML file of your own cameras (the layout of the shipped database); use their names in "
+    "'Camera by name'.",
+    "OUTPUT_REPORT_DIR": "The folder for NAME_report.html and NAME_report.pdf.",
+    "OUTPUT_AREA": "The survey area as planned (holes kept, after any repair), loaded above the footprints so "
+    "its outline stays visible.",
+    "OUTPUT_CRS": "The CRS of the output layers; blank: the plan's UTM zone (lengths and areas measure right).",
+}
+
+
+#: The plugin's documentation, shipped in the ZIP.
+README = __import__("os").path.join(__import__("os").path.dirname(__file__), "README.md")
+
+
+class BaseAlgorithm(QgsProcessingAlgorithm):
+    def tr(self, text):
+        from qgis.PyQt.QtCore import QCoreApplication
+
+        return QCoreApplication.translate("FlightPlanGIS", text)
+
+    #: help texts of this algorithm's own, over HELP's
+    own_help: dict[str, str] = {}
+
+    def addParameter(self, param, createOutput=True):  # noqa: N802 - every parameter gets its help
+        name = param.name()
+        field = next((f for f in FIELDS.values() if f.param == name), None)
+        text = (
+            self.own_help.get(name)
+            or HELP.get(name)
+            or (field.help[0].upper() + field.help[1:] + "." if field and field.help else param.description())
+        )
+        param.setHelp(self.tr(text))
+        return super().addParameter(param, createOutput)
+
+    #: packages beyond the planner's this algorithm needs (said before it runs)
+    needs: tuple[str, ...] = ()
+
+    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 - every algorithm's one run
+        """:meth:`_process`, with the library's errors one line in the dialog's words."""
+        if self.needs:
+            from . import deps
+
+            lacking = deps.missing(list(self.needs))
+            if lacking:
+                raise QgsProcessingException(deps.install_hint(lacking))
+        return run_translated(lambda: self._process(parameters, context, feedback))
+
+    def _process(self, parameters, context, feedback):
+        raise NotImplementedError
+
+    def helpUrl(self):  # noqa: N802
+        from qgis.PyQt.QtCore import QUrl
+
+        return QUrl.fromLocalFile(README).toString() + "#the-qgis-plugin"
+
+    def group(self):
+        return self.tr("Flight planning")
+
+    def groupId(self):  # noqa: N802
+        return "flightplanning"
+
+    def createInstance(self):  # noqa: N802
+        return type(self)()
+
+    def _imaging_params(self, with_epoch=True, auto_side=False):
+        self._long_sides = PLAN_LONG_SIDES if auto_side else LONG_SIDES
+        self.addParameter(camera_parameter("CAMERA", "Camera", self._cameras))
+        for prm in (
+            QgsProcessingParameterString(
+                "CAMERA_NAME", "Camera by name (overrides the list; for saved models)", optional=True
+            ),
+            QgsProcessingParameterFile(
+                "CAMERAS_FILE", "Your own camera file (TOML, as flightplan --cameras)", extension="toml", optional=True
+            ),
+        ):
+            prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+            self.addParameter(prm)
+        self.addParameter(focal_parameter())
+        self.addParameter(field_parameter("forward"))
+        self.addParameter(field_parameter("side"))
+        if with_epoch:
+            self.addParameter(
+                field_parameter(
+                    "epoch_s", 0.0, label="Trigger interval (s; 0 = 2 s, or the camera's shortest interval)", low=0.0
+                )
+            )
+        self.addParameter(
+            QgsProcessingParameterEnum(
+                "LONG_SIDE", "Sensor side along the strip", options=self._long_sides, defaultValue=0
+            )
+        )
+
+    def _long_side(self, parameters, context) -> str:
+        return self._long_sides[self.parameterAsEnum(parameters, "LONG_SIDE", context)]
+
+    def _setup(self, parameters, context):
+        from flightplan_gis.camera import CameraDatabase
+        from flightplan_gis.setup import ImagingSetup
+
+        extra = (
+            self.parameterAsFile(parameters, "CAMERAS_FILE", context)
+            if self.parameterDefinition("CAMERAS_FILE")
+            else ""
+        )
+        db = CameraDatabase.load(extra_files=[extra] if extra else None)
+        by_name = (
+            self.parameterAsString(parameters, "CAMERA_NAME", context)
+            if self.parameterDefinition("CAMERA_NAME")
+            else ""
+        )
+        cam = db.get(by_name.strip() if by_name.strip() else self.parameterAsEnumString(parameters, "CAMERA", context))
+        focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
+        epoch = self.parameterAsDouble(parameters, "EPOCH_S", context) if self.parameterDefinition("EPOCH_S") else 0.0
+        return ImagingSetup(
+            camera=cam,
+            focal_mm=cam.resolve_focal(focal if focal > 0 else None),
+            forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context)),
+            side=FIELDS["side"].value(self.parameterAsDouble(parameters, "SIDE_OVERLAP", context)),
+            epoch_s=epoch if epoch > 0 else cam.default_interval_s,
+            long_side="along"
+            if self._long_side(parameters, context) == "auto"
+            else self._long_side(parameters, context),
+        )
+
+    def _area(self, parameters, context, feedback):
+        from flightplan_gis.area import SurveyArea
+
+        source = self.parameterAsSource(parameters, "INPUT", context)
+        if source is None:
+            raise QgsProcessingException(self.invalidSourceError(parameters, "INPUT"))
+        name = getattr(source, "sourceName", lambda: "area")() or "area"
+        repair = self.parameterAsBool(parameters, "REPAIR", context) if self.parameterDefinition("REPAIR") else False
+        return SurveyArea.from_geometry(source_to_wgs84(source, context, feedback), name=safe_name(name), repair=repair)
+
+    def _dem(self, parameters, context, area, margin_m=None):
+        """The DEM under the area (and ``margin_m`` around it, the library's default without
+        one), read with GDAL (QGIS's own) into the library's Dem."""
+        layer = self.parameterAsRasterLayer(parameters, "DEM", context)
+        if layer is None:
+            return None
+        from osgeo import gdal
+
+        from flightplan_gis.errors import TerrainError
+        from flightplan_gis.terrain import Dem
+
+        path = layer.source()
+        ds = gdal.Open(path)
+        if ds is None:
+            raise TerrainError(f"cannot read the DEM {path}")
+        wkt = ds.GetProjection()
+        if not wkt:
+            raise TerrainError(f"the DEM {path} has no CRS: assign one in its layer properties or with gdal_edit.py")
+        g = ds.GetGeoTransform()
+        full = (g[1], g[2], g[0], g[4], g[5], g[3])
+        extra = {} if margin_m is None else {"margin_m": margin_m}
+        c0, r0, w, h = Dem.window(area.utm, area.utm_epsg, wkt, full, ds.RasterXSize, ds.RasterYSize, path, **extra)
+        band = ds.GetRasterBand(1)
+        return Dem.from_array(
+            band.ReadAsArray(c0, r0, w, h),
+            Dem.shifted(full, c0, r0),
+            wkt,
+            path,
+            nodata=band.GetNoDataValue(),
+            unit=band.GetUnitType(),  # the library honours or refuses it, with the CRS's vertical unit
+        )
+
+
+def safe_name(name):
+    keep = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in str(name))
+    return keep.strip("_") or "area"
+
+
+def run_translated(fn):
+    """Turn the library's user errors into Processing errors (one line, no traceback), in the
+    dialog's words."""
+    from flightplan_gis.errors import FlightPlanError
+
+    try:
+        return fn()
+    except FlightPlanError as exc:
+        raise QgsProcessingException(exc.in_words(Shell.DIALOG)) from None

@@ -1,0 +1,64 @@
+"""*Plan corridor survey* (``flightplan:plan_corridor``): a line layer and a width."""
+
+from qgis.core import (
+    QgsProcessing,
+    QgsProcessingException,
+    QgsProcessingParameterFeatureSource,
+)
+
+from .base import field_parameter, safe_name
+from .plan_alg import PlanSurveyAlgorithm
+from .qgis_io import source_to_wgs84
+
+
+class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
+    """'Plan survey' along a centreline: a line layer and a width (flightplan_gis.corridor)."""
+
+    corridor = True
+    own_help = {
+        "INPUT": "The corridor's centreline: one line in any CRS (pieces that meet end to end are joined); "
+        "selected features only, when any are selected."
+    }
+
+    def name(self):
+        return "plan_corridor"
+
+    def displayName(self):  # noqa: N802
+        return self.tr("Plan corridor survey")
+
+    def shortHelpString(self):  # noqa: N802
+        return self.tr(
+            "Plans a corridor survey (a road, river, pipeline or power line) from its centreline and a width: "
+            "the corridor is shared between the centreline's straight legs, each flown with strips parallel to "
+            "it, the offset lines in order, and the overlap promise kept on each leg's share through every bend. "
+            "The outputs are those of 'Plan survey'.\n\n"
+            "Example: a 2.3 km road centreline and a width of 80 m with a Mavic 3 Enterprise at 80 m gives "
+            "2 offset lines of about 300 camera stations."
+        )
+
+    def _area_inputs(self):
+        self.addParameter(
+            QgsProcessingParameterFeatureSource(
+                "INPUT", "Corridor centreline (one line)", [QgsProcessing.TypeVectorLine]
+            )
+        )
+        self.addParameter(field_parameter("corridor_width_m", 60.0))
+
+    def _area(self, parameters, context, feedback):
+        import shapely
+
+        from flightplan_gis.corridor import corridor_area
+
+        source = self.parameterAsSource(parameters, "INPUT", context)
+        if source is None:
+            raise QgsProcessingException(self.invalidSourceError(parameters, "INPUT"))
+        name = getattr(source, "sourceName", lambda: "corridor")() or "corridor"
+        line = shapely.line_merge(source_to_wgs84(source, context, feedback, kind="line"))
+        if line.geom_type != "LineString":
+            raise QgsProcessingException(
+                f"the centreline is {len(shapely.get_parts(line))} separate lines; a corridor follows one: "
+                "join them, or select one"
+            )
+        width = self.parameterAsDouble(parameters, "CORRIDOR_WIDTH_M", context)
+        area, self._corridor = corridor_area(line, width, safe_name(name))
+        return area

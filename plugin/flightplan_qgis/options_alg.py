@@ -1,0 +1,93 @@
+"""*Flight options* (``flightplan:flight_options``): the WADE options table."""
+
+from qgis.core import (
+    QgsCoordinateReferenceSystem,
+    QgsProcessing,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterFileDestination,
+    QgsProcessingParameterNumber,
+    QgsWkbTypes,
+)
+
+from .base import BaseAlgorithm, camera_names
+from .qgis_io import write_sink
+
+
+class FlightOptionsAlgorithm(BaseAlgorithm):
+    def name(self):
+        return "flight_options"
+
+    def displayName(self):  # noqa: N802
+        return "Flight options table (WADE_flight2014)"
+
+    def shortHelpString(self):  # noqa: N802
+        return (
+            "The WADE_flight2014 options table for the layer's area: eight flying heights side by side with "
+            "GSD, footprint, base, strips, images, accuracies, speed, shutter and flight time."
+        )
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self._cameras = camera_names()
+        self.addParameter(
+            QgsProcessingParameterFeatureSource("INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+        )
+        self._imaging_params()
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "MIN_HEIGHT_M", "Lowest flying height (m)", QgsProcessingParameterNumber.Double, 20.0, minValue=0.1
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "STEP_M", "Height step (m)", QgsProcessingParameterNumber.Double, 5.0, minValue=0.1
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                "COUNT", "Number of heights", QgsProcessingParameterNumber.Integer, 8, minValue=1, maxValue=100
+            )
+        )
+        self.addParameter(QgsProcessingParameterFeatureSink("OUTPUT", "Options table", QgsProcessing.TypeVector))
+        self.addParameter(
+            QgsProcessingParameterFileDestination(
+                "OUTPUT_HTML", "Options table (HTML)", "HTML files (*.html)", optional=True, createByDefault=False
+            )
+        )
+
+    def _process(self, parameters, context, feedback):
+        import numpy as np
+
+        from flightplan_gis.atomic import atomic_write_text
+        from flightplan_gis.export.layers import Layer
+        from flightplan_gis.options import to_html
+        from flightplan_gis.plan import area_options
+
+        area = self._area(parameters, context, feedback)
+        setup = self._setup(parameters, context)
+        table = area_options(
+            area,
+            setup,
+            self.parameterAsDouble(parameters, "MIN_HEIGHT_M", context),
+            self.parameterAsDouble(parameters, "STEP_M", context),
+            self.parameterAsInt(parameters, "COUNT", context),
+        )
+        rows = list(table.rows)
+        columns = {k: np.array([r[k] for r in rows]) for k in rows[0]}
+        out = {
+            "OUTPUT": write_sink(
+                self,
+                parameters,
+                context,
+                "OUTPUT",
+                Layer("options", columns, None, None, None, "the options table"),
+                QgsWkbTypes.NoGeometry,
+                QgsCoordinateReferenceSystem(),
+                feedback,
+            )
+        }
+        if parameters.get("OUTPUT_HTML") not in (None, ""):
+            path = self.parameterAsFileOutput(parameters, "OUTPUT_HTML", context)
+            atomic_write_text(path, to_html(table, f"Flight options: {area.name}"))
+            out["OUTPUT_HTML"] = path
+        return out

@@ -1,0 +1,360 @@
+"""*Plan survey* (``flightplan:plan_survey``): the library's plan as layers and mission files."""
+
+from qgis.core import (
+    QgsCoordinateReferenceSystem,
+    QgsCoordinateTransform,
+    QgsProcessing,
+    QgsProcessingOutputNumber,
+    QgsProcessingParameterBoolean,
+    QgsProcessingParameterCrs,
+    QgsProcessingParameterDefinition,
+    QgsProcessingParameterEnum,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterFolderDestination,
+    QgsProcessingParameterPoint,
+    QgsProcessingParameterRasterLayer,
+    QgsWkbTypes,
+)
+
+from flightplan_gis.fields import FIELDS, Shell
+
+from .base import (
+    ALT_FRAMES,
+    DEFAULT_FORMATS,
+    DEFAULT_HEIGHT_M,
+    DRONES,
+    FIRMWARES,
+    MISSION_FORMATS,
+    TERRAIN_MODES,
+    BaseAlgorithm,
+    camera_names,
+    field_parameter,
+    in_dialog_words,
+)
+from .qgis_io import WGS84, source_to_wgs84, write_sink
+
+
+class PlanSurveyAlgorithm(BaseAlgorithm):
+    def name(self):
+        return "plan_survey"
+
+    def displayName(self):  # noqa: N802
+        return self.tr("Plan survey")
+
+    def shortHelpString(self):  # noqa: N802
+        return self.tr(
+            "Plans a photogrammetric UAV survey over the input polygons: strips at the best azimuth, camera "
+            "stations, footprints and flight lines (Wade 2014 method), keeping every point in 5 photos of a strip "
+            "and 2 strips at 80/60 % overlap. Give a flying height or a ground pixel size; a DEM keeps the "
+            "overlap on the real ground. Optionally writes missions for flight software into a folder.\n\n"
+            "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives camera stations on 12 strips, "
+            "their footprints and the flight line; with a mission folder, a .plan for QGroundControl too."
+        )
+
+    #: a corridor's plan: strips follow each leg of the centreline (no azimuth, no crosshatch)
+    corridor = False
+
+    def _area_inputs(self):
+        self.addParameter(
+            QgsProcessingParameterFeatureSource("INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+        )
+        self.addParameter(
+            QgsProcessingParameterBoolean(
+                "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False
+            )
+        )
+
+    def _plan_inputs(self):
+        """The plan's inputs, shared with the report."""
+        self._area_inputs()
+        self._imaging_params(auto_side=True)
+        self.addParameter(field_parameter("height_m", DEFAULT_HEIGHT_M, optional=True))
+        self.addParameter(
+            field_parameter("gsd_m", optional=True, label="Ground pixel size (cm; when given, it sets the height)")
+        )
+        if not self.corridor:
+            self.addParameter(
+                field_parameter("azimuth_deg", optional=True, label="Strip azimuth from true north (deg; blank = best)")
+            )
+        self.addParameter(
+            QgsProcessingParameterFeatureSource(
+                "NO_FLY", "No-fly zones", [QgsProcessing.TypeVectorPolygon], optional=True
+            )
+        )
+        if not self.corridor:
+            self.addParameter(QgsProcessingParameterBoolean("CROSSHATCH", "Crosshatch (second pass at 90°)", False))
+        self._flight_params()
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self._cameras = camera_names()
+        self._plan_inputs()
+        self.addParameter(
+            QgsProcessingParameterFeatureSink("OUTPUT_STATIONS", "Camera stations", QgsProcessing.TypeVectorPoint)
+        )
+        self.addParameter(
+            QgsProcessingParameterFeatureSink("OUTPUT_FOOTPRINTS", "Footprints", QgsProcessing.TypeVectorPolygon)
+        )
+        self.addParameter(
+            QgsProcessingParameterFeatureSink("OUTPUT_LINES", "Flight lines", QgsProcessing.TypeVectorLine)
+        )
+        self.addParameter(
+            QgsProcessingParameterFeatureSink(
+                "OUTPUT_AREA",
+                "Survey area (as planned, in the output CRS)",
+                QgsProcessing.TypeVectorPolygon,
+                optional=True,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterFolderDestination(
+                "OUTPUT_MISSION_DIR", "Mission files folder", optional=True, createByDefault=False
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterEnum(
+                "MISSION_FORMATS",
+                "Mission files",
+                options=MISSION_FORMATS,
+                allowMultiple=True,
+                defaultValue=DEFAULT_FORMATS,
+                optional=True,
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterCrs("OUTPUT_CRS", "Output CRS (blank: the plan's UTM zone)", optional=True)
+        )
+        for key, desc in (
+            ("IMAGES", "Images"),
+            ("STRIPS", "Strips"),
+            ("FLIGHT_TIME_MIN", "Flight time (min)"),
+            ("GSD_CM_OUT", "Ground pixel size (cm)"),
+            ("AZIMUTH_DEG", "Azimuth (deg)"),
+        ):
+            self.addOutput(QgsProcessingOutputNumber(key, desc))
+
+    def _flight_params(self):
+        """The flight, terrain and mission settings of ``flightplan plan`` (advanced)."""
+        adv = []
+        adv.append(
+            QgsProcessingParameterPoint("HOME", "Take-off point (blank: the first strip's start)", optional=True)
+        )
+        adv.append(
+            field_parameter(
+                "endurance_min", optional=True, label="Battery endurance (min; blank: the aircraft's rated flight time)"
+            )
+        )
+        for name in ("reserve", "max_speed_ms", "min_speed_ms", "turn_s", "turnaround_m"):
+            adv.append(field_parameter(name))
+        adv.append(QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True))
+        adv.append(
+            QgsProcessingParameterEnum("TERRAIN", "With a DEM: terrain mode", options=TERRAIN_MODES, defaultValue=0)
+        )
+        adv.append(field_parameter("terrain_tolerance_m"))
+        adv.append(field_parameter("max_climb_ms"))
+        adv.append(
+            QgsProcessingParameterEnum(
+                "ALT_FRAME", "Mission altitudes (.plan, WPL)", options=ALT_FRAMES, defaultValue=0
+            )
+        )
+        adv.append(QgsProcessingParameterEnum("FIRMWARE", "Autopilot (.plan)", options=FIRMWARES, defaultValue=0))
+        adv.append(QgsProcessingParameterBoolean("QGC_SURVEY", "QGroundControl survey item (.plan)", False))
+        adv.append(
+            QgsProcessingParameterEnum(
+                "DRONE",
+                "DJI aircraft (WPML; blank: the camera's only one)",
+                options=DRONES,
+                optional=True,
+                allowMultiple=False,
+            )
+        )
+        for prm in adv:
+            prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+            self.addParameter(prm)
+
+    def _settings(self, parameters, context, feedback, area, setup):
+        """PlanSettings from the dialog, as ``flightplan plan`` builds them from its options."""
+        from flightplan_gis.plan import PlanSettings
+
+        def number(name, optional=False):
+            """An optional number left blank is None; the others take their defaults (also when
+            a script leaves them out)."""
+            value = parameters.get(name, self.parameterDefinition(name).defaultValue())
+            if optional and value in (None, ""):
+                return None
+            return self.parameterAsDouble(parameters, name, context)
+
+        height, gsd = number("HEIGHT_M", True), number("GSD_CM", True)
+        az = None if self.corridor else number("AZIMUTH", True)
+        if gsd is not None:  # the ground pixel size, when given, sets the height (the dialog's rule)
+            height = None
+            if feedback is not None:
+                feedback.pushInfo(f"Ground pixel size {gsd:g} cm given: the height follows from it")
+        no_fly = None
+        nf_source = self.parameterAsSource(parameters, "NO_FLY", context)
+        if nf_source is not None:
+            no_fly = area.project(source_to_wgs84(nf_source, context, feedback))
+        home = None
+        if parameters.get("HOME") not in (None, ""):
+            pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
+            home = (pt.x(), pt.y())
+        return PlanSettings(
+            height_m=height,
+            gsd_m=FIELDS["gsd_m"].value(gsd),
+            azimuth_deg=az,
+            no_fly=no_fly,
+            long_side=self._long_side(parameters, context),
+            crosshatch=False if self.corridor else self.parameterAsBool(parameters, "CROSSHATCH", context),
+            corridor=getattr(self, "_corridor", None),
+            home_lonlat=home,
+            endurance_min=number("ENDURANCE_MIN", True),
+            reserve=FIELDS["reserve"].value(number("RESERVE_PCT")),
+            max_speed_ms=number("MAX_SPEED_MS"),
+            min_speed_ms=number("MIN_SPEED_MS"),
+            turn_s=number("TURN_TIME_S"),
+            turnaround_m=number("TURNAROUND_M"),
+            dem=self._dem(parameters, context, area, self._dem_margin(parameters, context, setup, height, gsd)),
+            terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, "TERRAIN", context)],
+            terrain_tolerance_m=number("TERRAIN_TOLERANCE_M"),
+            max_climb_ms=number("MAX_CLIMB_MS"),
+        )
+
+    def _dem_margin(self, parameters, context, setup, height, gsd):
+        """The library's DEM margin for this plan (terrain.margin_for), as the command line reads it."""
+        if self.parameterAsRasterLayer(parameters, "DEM", context) is None:
+            return None
+        from flightplan_gis.terrain import margin_for
+
+        turnaround = self.parameterAsDouble(parameters, "TURNAROUND_M", context)
+        gsd_m = gsd / 100.0 if gsd is not None else None
+        return margin_for(setup, height, gsd_m, turnaround)
+
+    def _mission(self, parameters, context):
+        from flightplan_gis.export.common import MissionOptions
+
+        drone = parameters.get("DRONE")
+        return MissionOptions(
+            drone=DRONES[self.parameterAsEnum(parameters, "DRONE", context)] if drone not in (None, "") else None,
+            firmware=FIRMWARES[self.parameterAsEnum(parameters, "FIRMWARE", context)],
+            qgc_survey=self.parameterAsBool(parameters, "QGC_SURVEY", context),
+        )
+
+    def _process(self, parameters, context, feedback):
+        from flightplan_gis.export import write_outputs
+        from flightplan_gis.export.layers import layers as plan_layers
+        from flightplan_gis.plan import plan_survey
+
+        feedback.pushInfo("Reading the survey area")
+        area = self._area(parameters, context, feedback)
+        setup = self._setup(parameters, context)
+        settings = self._settings(parameters, context, feedback, area, setup)
+        feedback.setProgress(10)
+        feedback.pushInfo("Laying out strips and camera stations")
+        plan = plan_survey(
+            area,
+            setup,
+            settings,
+            progress=lambda stage, done, total: feedback.setProgress(10 + 30 * done / total),
+            cancelled=feedback.isCanceled,
+        )
+        for w in plan.warnings:
+            feedback.pushWarning(in_dialog_words(w))
+        feedback.setProgress(40)
+        from flightplan_gis.summary_text import summary_lines
+
+        for line in summary_lines(
+            plan, warnings=False, shell=Shell.DIALOG
+        ):  # the command line's summary, its warnings above
+            feedback.pushInfo(line)
+        crs = QgsCoordinateReferenceSystem(f"EPSG:{plan.area.utm_epsg}")
+        wanted = self.parameterAsCrs(parameters, "OUTPUT_CRS", context)
+        xform = None
+        if wanted.isValid() and wanted != crs:  # the library's UTM layers, turned by QGIS
+            xform = QgsCoordinateTransform(crs, wanted, context.transformContext())
+            crs = wanted
+        layers = plan_layers(plan, "utm")
+        out = {}
+        out["OUTPUT_STATIONS"] = write_sink(
+            self,
+            parameters,
+            context,
+            "OUTPUT_STATIONS",
+            layers["camera_stations"],
+            QgsWkbTypes.PointZ,
+            crs,
+            feedback,
+            xform,
+        )
+        feedback.setProgress(60)
+        out["OUTPUT_FOOTPRINTS"] = write_sink(
+            self,
+            parameters,
+            context,
+            "OUTPUT_FOOTPRINTS",
+            layers["footprints"],
+            QgsWkbTypes.Polygon,
+            crs,
+            feedback,
+            xform,
+        )
+        feedback.setProgress(80)
+        out["OUTPUT_LINES"] = write_sink(
+            self,
+            parameters,
+            context,
+            "OUTPUT_LINES",
+            layers["flight_lines"],
+            QgsWkbTypes.LineStringZ,
+            crs,
+            feedback,
+            xform,
+        )
+        if parameters.get("OUTPUT_AREA") not in (None, ""):
+            out["OUTPUT_AREA"] = write_sink(
+                self,
+                parameters,
+                context,
+                "OUTPUT_AREA",
+                layers["survey_area"],
+                QgsWkbTypes.MultiPolygon,
+                crs,
+                feedback,
+                xform,
+            )
+        from .styles import style_outputs
+
+        style_outputs(context, out, plan.area.name)
+        folder = parameters.get("OUTPUT_MISSION_DIR")
+        if folder not in (None, ""):
+            from flightplan_gis.export import mission_formats, parse_formats
+
+            path = self.parameterAsString(parameters, "OUTPUT_MISSION_DIR", context)
+            chosen = self.parameterAsEnums(parameters, "MISSION_FORMATS", context)
+            fmts = parse_formats(",".join(MISSION_FORMATS[i] for i in chosen) or "qgc,wpl,litchi,wpml")
+            mission = self._mission(parameters, context)
+            # the command line's rule: the default formats leave out what this plan cannot be
+            # written to, with a note; a format chosen by hand that cannot carry it is an error
+            defaults = parameters.get("MISSION_FORMATS") in (None, "", []) or sorted(chosen) == DEFAULT_FORMATS
+            fmts, notes = mission_formats(plan, fmts, mission.drone, every=defaults)
+            for note in notes:
+                feedback.pushWarning(in_dialog_words(note[0].upper() + note[1:]))
+            files = write_outputs(
+                plan,
+                path,
+                fmts,
+                cancelled=feedback.isCanceled,
+                alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, "ALT_FRAME", context)],
+                mission=mission,
+            )
+            feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
+            out["OUTPUT_MISSION_DIR"] = path
+        feedback.setProgress(100)
+        s = plan.summary()  # the library's typed summary, as the CLI's --json prints it
+        out.update(
+            IMAGES=s.images,
+            STRIPS=s.strips,
+            FLIGHT_TIME_MIN=s.flight_time_min,
+            GSD_CM_OUT=s.gsd_cm,
+            AZIMUTH_DEG=s.azimuth_deg,
+        )
+        return out

@@ -1,0 +1,85 @@
+"""QGIS's layers in and out: a feature source to the library's lon/lat geometry (WKB), the
+library's arrays to a sink in one addFeatures."""
+
+from qgis.core import (
+    QgsCoordinateReferenceSystem,
+    QgsCoordinateTransform,
+    QgsFeature,
+    QgsFeatureRequest,
+    QgsFeatureSink,
+    QgsField,
+    QgsFields,
+    QgsGeometry,
+    QgsProcessingException,
+    QgsProcessingFeatureSource,
+    QgsWkbTypes,
+)
+from qgis.PyQt.QtCore import QVariant
+
+WGS84 = QgsCoordinateReferenceSystem("EPSG:4326")
+
+
+def source_to_wgs84(source, context, feedback=None, kind="polygon"):
+    """A feature source's geometries (``kind`` for the message) as one shapely geometry in
+    EPSG:4326 (via WKB)."""
+    import shapely
+
+    xform = QgsCoordinateTransform(source.sourceCrs(), WGS84, context.transformContext())
+    geoms = []
+    # the library says what is wrong with an invalid polygon; QGIS 3.22's own validity check
+    # of a processing source can crash QGIS on the next run, so it is skipped here
+    if isinstance(source, QgsProcessingFeatureSource):
+        features = source.getFeatures(QgsFeatureRequest(), QgsProcessingFeatureSource.FlagSkipGeometryValidityChecks)
+    else:
+        features = source.getFeatures()
+    for feat in features:
+        if feedback is not None and feedback.isCanceled():
+            from flightplan_gis.errors import Cancelled
+
+            raise Cancelled("cancelled while reading the layer")
+        g = QgsGeometry(feat.geometry())
+        if g.isNull() or g.isEmpty():
+            continue
+        g.transform(xform)
+        geoms.append(shapely.from_wkb(bytes(g.asWkb())))
+    if not geoms:
+        raise QgsProcessingException(f"the input layer has no {kind} features (or none are selected)")
+    return shapely.union_all(geoms) if len(geoms) > 1 else geoms[0]
+
+
+def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=None, xform=None):
+    """One of the library's layers (flightplan_gis.export.layers: numpy columns and shapely
+    geometries, no geopandas) into a Processing feature sink, in one addFeatures call."""
+    import shapely
+
+    geo = layer.geometry is not None and wkb_type != QgsWkbTypes.NoGeometry
+    fields = QgsFields()
+    for col, values in layer.columns.items():
+        kind = values.dtype.kind
+        qtype = QVariant.Int if kind in "iu" else QVariant.Double if kind == "f" else QVariant.String
+        fields.append(QgsField(col, qtype))
+    sink, dest = alg.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
+    if sink is None:
+        raise QgsProcessingException(alg.invalidSinkError(parameters, name))
+    wkbs = shapely.to_wkb(layer.geometry, output_dimension=3) if geo else None
+    multi = geo and QgsWkbTypes.isMultiType(wkb_type)
+    rows = zip(*(v.tolist() for v in layer.columns.values()))
+    features = []
+    for i, attrs in enumerate(rows):
+        if feedback is not None and i % 10000 == 0 and feedback.isCanceled():
+            from flightplan_gis.errors import Cancelled
+
+            raise Cancelled("cancelled while writing the outputs")
+        f = QgsFeature(fields)
+        if geo:
+            g = QgsGeometry()
+            g.fromWkb(wkbs[i])
+            if xform is not None:
+                g.transform(xform)
+            if multi:
+                g.convertToMultiType()
+            f.setGeometry(g)
+        f.setAttributes(list(attrs))
+        features.append(f)
+    sink.addFeatures(features, QgsFeatureSink.FastInsert)
+    return dest

@@ -1,0 +1,53 @@
+"""*Survey report* (``flightplan:survey_report``): the plan's HTML and PDF report."""
+
+from qgis.core import (
+    QgsProcessingException,
+    QgsProcessingParameterFolderDestination,
+)
+
+from .base import camera_names, in_dialog_words
+from .plan_alg import PlanSurveyAlgorithm
+
+
+class SurveyReportAlgorithm(PlanSurveyAlgorithm):
+    """The survey report (HTML and PDF) of the plan the dialog describes."""
+
+    def name(self):
+        return "survey_report"
+
+    def displayName(self):  # noqa: N802
+        return self.tr("Survey report")
+
+    def shortHelpString(self):  # noqa: N802
+        return self.tr(
+            "Plans the survey as 'Plan survey' does and writes its report: map, summary, options table, "
+            "camera settings, georeferencing budget and assumptions, as HTML and PDF (needs matplotlib)."
+        )
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self._cameras = camera_names()
+        self._plan_inputs()
+        self.addParameter(QgsProcessingParameterFolderDestination("OUTPUT_REPORT_DIR", "Report folder"))
+
+    def _process(self, parameters, context, feedback):
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise QgsProcessingException("the survey report needs matplotlib in QGIS's Python") from None
+        from flightplan_gis.plan import plan_survey
+        from flightplan_gis.report import write_report
+
+        area = self._area(parameters, context, feedback)
+        setup = self._setup(parameters, context)
+        plan = plan_survey(
+            area,
+            setup,
+            self._settings(parameters, context, feedback, area, setup),
+            cancelled=feedback.isCanceled,
+        )
+        for w in plan.warnings:
+            feedback.pushWarning(in_dialog_words(w))
+        folder = self.parameterAsString(parameters, "OUTPUT_REPORT_DIR", context)
+        files = write_report(plan, folder)
+        feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
+        return {"OUTPUT_REPORT_DIR": folder}
