@@ -71,7 +71,7 @@ def main() -> int:
         t1 = time.perf_counter()
         res = check_photos(photos, area, setup, height)
         t2 = time.perf_counter()
-        from flightplan_gis.export.check import layers, write_kml
+        from flightplan_gis.check.layers import layers, write_kml
         from flightplan_gis.export.gpkg import write_layers
 
         write_layers(layers(res, area), Path(tmp) / "check.gpkg")

@@ -1,5 +1,5 @@
 """The README's gap map: a ``flightplan check`` output folder drawn as the check's report
-draws it (``flightplan_gis.check_report.gap_map``).
+draws it (``flightplan_gis.check.report.gap_map``).
 
     python scripts/render_check_map.py CHECK_DIR docs/check_gaps.png
 
@@ -17,7 +17,7 @@ import pyogrio
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from flightplan_gis.check_report import gap_map  # noqa: E402
+from flightplan_gis.check.report import gap_map  # noqa: E402
 from flightplan_gis.report import png_bytes  # noqa: E402
 
 

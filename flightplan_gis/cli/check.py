@@ -203,9 +203,9 @@ def run_check(args):
 def _write(args, result, area, skipped, settings, setup, formats, per_strip):
     from ..atomic import staged
     from ..check import reflight_area
-    from ..check_report import render_html
+    from ..check.layers import layers, summary, write_kml
+    from ..check.report import render_html
     from ..export import write_outputs
-    from ..export.check import layers, summary, write_kml
     from ..export.gpkg import write_layers
     from ..plan import plan_survey
 
@@ -231,7 +231,7 @@ def _write(args, result, area, skipped, settings, setup, formats, per_strip):
 
 
 def format_verdict(result, area, skipped, setup, height, per_strip, again=None) -> str:
-    from ..export.check import summary
+    from ..check.layers import summary
 
     s = summary(result, area, skipped)
     rule = result.rules()
@@ -277,7 +277,7 @@ def format_verdict(result, area, skipped, setup, height, per_strip, again=None) 
 def cmd_check(args) -> int:
     result, area, skipped, setup, height, per_strip, written, again = run_check(args)
     if args.json:
-        from ..export.check import summary
+        from ..check.layers import summary
 
         out = summary(result, area, skipped)
         out["gap_polygons"] = [{"cause": c, "area_m2": round(g.area, 1)} for g, c in result.gaps]

@@ -167,7 +167,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
 
     def _process(self, parameters, context, feedback):
         from flightplan_gis.check import check_photos
-        from flightplan_gis.export.check import layers, summary
+        from flightplan_gis.check.layers import layers, summary
         from flightplan_gis.photos import read_photos
 
         folder = self.parameterAsFile(parameters, "PHOTOS_DIR", context)

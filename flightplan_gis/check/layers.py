@@ -1,5 +1,5 @@
 """The check's outputs: its layers (core: numpy and shapely), ``check.gpkg`` (through
-:mod:`.gpkg`) and ``check.kml`` for Google Earth (simplekml).
+:mod:`flightplan_gis.export.gpkg`) and ``check.kml`` for Google Earth (simplekml).
 
 Layers: ``survey_area``, ``photo_footprints`` (each photo's ground footprint as flown, with its file, time,
 strip, height, GSD, blur, tilt and flags), ``photo_centres`` (where each was taken), ``gaps``
@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from .layers import Layer
+from ..export.layers import Layer
 
 
 def _name(path: str) -> str:
@@ -128,7 +128,7 @@ def write_kml(result, area, path) -> None:
     import simplekml
     import simplekml.base
 
-    from .kml import clamped_polygon, kml_style, schema_order
+    from ..export.kml import clamped_polygon, kml_style, schema_order
 
     simplekml.base.Kmlable._globalid = 0
     r = result

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from .fields import render
-from .report import CSS, mpl_pyplot, png_bytes
+from ..fields import render
+from ..report import CSS, mpl_pyplot, png_bytes
 
 CAUSE_COLOURS = {"missing photos": "#d62728", "too_high": "#9467bd", "tilted": "#1f77b4", "blurred": "#8c564b"}
 

@@ -1,25 +1,5 @@
-"""After the flight: the photos as flown against the overlap promise.
-
-Each photo's footprint is its image border projected through the camera's attitude (see
-:mod:`.photos` for the rotation order) onto the ground: the DEM where one is given, else a
-level ground at the take-off point's height. The photo's height above the take-off point is
-DJI's ``RelativeAltitude``, else its EXIF GPS altitude less the take-off point's ground
-(``home_ground_m``). Photos that cannot serve the plan are flagged and left out of the count:
-
-- ``too_high``: more than 10 % above the planned height over the ground (the GSD is that
-  much coarser);
-- ``tilted``: the optical axis more than 10 degrees off nadir;
-- ``blurred``: the motion blur (speed from the neighbouring photos' positions and times,
-  times the exposure, over the GSD) above 1.2 times the plan's 0.5 px.
-
-The usable photos are grouped into strips (a new strip where the track turns by more than 30
-degrees; the aircraft's yaw is not the track's when it flies crabbed to turn the camera) and the
-promise is counted on a raster of the area: every
-cell seen by floor(1/(1-forward)) photos of one strip and from floor(1/(1-side)) strips. The
-cells that fail form the gaps; each gap is put down to the flagged photos that were to
-cover at least half of it (their footprints at the planned height, looking down), else to
-missing photos.
-"""
+"""The verdict: the flags, the promise counted on a raster of the area, each gap put down
+to its cause, planned against taken per strip, and the area to fly again."""
 
 from __future__ import annotations
 
@@ -31,20 +11,25 @@ from typing import TYPE_CHECKING
 import numpy as np
 import shapely
 
-from . import photogrammetry as pg
-from .errors import InputError
-from .heights import Heights, photo_heights
-from .photos import Photo, camera_axes, footprints, image_rays, one_band_per_capture, recorded_tangents, screen
+from .. import photogrammetry as pg
+from ..errors import InputError
+from ..heights import photo_heights
+from ..photos import Photo, footprints, one_band_per_capture, recorded_tangents, screen
+from .photos import attitudes, project, speeds, strips_of
 
 if TYPE_CHECKING:
-    from .area import SurveyArea
-    from .setup import ImagingSetup
-    from .terrain import Dem
+    from ..area import SurveyArea
+    from ..setup import ImagingSetup
+    from ..terrain import Dem
+
 
 TOO_HIGH = 1.10  # of the planned height
+
+
 TILT_DEG = 10.0
+
+
 BLUR_FACTOR = 1.2  # of the plan's blur limit
-TURN_DEG = 30.0  # a new strip where the track turns more
 
 
 @dataclass(frozen=True)
@@ -98,116 +83,6 @@ class CheckResult:
         return float(sum(g.area for g, c in self.gaps if cause is None or cause in c.split(", ")))
 
 
-def _legs(x, y) -> tuple[np.ndarray, np.ndarray]:
-    """Each leg's grid direction (deg) and length, from photo i to photo i + 1."""
-    dx, dy = np.diff(x), np.diff(y)
-    return np.degrees(np.arctan2(dx, dy)) % 360.0, np.hypot(dx, dy)
-
-
-def _track_heading(x, y) -> np.ndarray:
-    """Each photo's grid heading from the shorter of its two legs (along a strip the legs
-    are a base long; the legs of a turn are longer)."""
-    if len(x) < 2:
-        return np.zeros(len(x))
-    ang, length = _legs(x, y)
-    before = np.concatenate([[np.inf], length])
-    after = np.concatenate([length, [np.inf]])
-    a_before = np.concatenate([[ang[0]], ang])
-    a_after = np.concatenate([ang, [ang[-1]]])
-    return np.where(after <= before, a_after, a_before)
-
-
-def _turned(a, b) -> np.ndarray:
-    return np.abs((a - b + 180.0) % 360.0 - 180.0) > TURN_DEG
-
-
-def _speeds(x, y, photos) -> np.ndarray:
-    """Ground speed at each photo (grid m/s), the slower of its two legs; 0 without times."""
-    times = np.array([p.time.timestamp() if p.time else np.nan for p in photos])
-    d = np.hypot(np.diff(x), np.diff(y))
-    dt = np.diff(times)
-    leg = np.where(dt > 0, d / np.where(dt > 0, dt, 1), np.nan)
-    before = np.concatenate([[np.nan], leg])
-    after = np.concatenate([leg, [np.nan]])
-    with np.errstate(invalid="ignore"):
-        return np.nan_to_num(np.fmin(before, after), nan=0.0)
-
-
-def _strips(x, y, heading) -> np.ndarray:
-    """Strip numbers in flight order: a new strip where the leg between two photos leaves the
-    heading of either (the turn between two strips)."""
-    if len(x) < 2:
-        return np.ones(len(x), dtype=int)
-    ang, _ = _legs(x, y)
-    new = _turned(ang, heading[:-1]) | _turned(ang, heading[1:])
-    return np.concatenate([[1], 1 + np.cumsum(new)]).astype(int)
-
-
-def camera_of(db, photos, hint: str = "⟦camera⟧"):
-    """The database's camera that the photos' EXIF make and model name (``exif_model``); an
-    InputError when it names none, or several."""
-    seen = {(p.make, p.model) for p in photos}
-    cams = {db.identify(make, model) for make, model in seen}
-    if None in cams or not cams:
-        names = ", ".join(sorted(f"{m} {n}".strip() or "none" for m, n in seen))
-        raise InputError(
-            f"cannot tell the camera from the photos' EXIF make and model ({names}); give {hint} "
-            "(`flightplan cameras` lists them) or add exif_model to your camera file"
-        )
-    if len(cams) > 1:
-        raise InputError(
-            f"the photos come from {len(cams)} cameras ({', '.join(sorted(c.name for c in cams))}); "
-            "check each camera's photos in a folder of their own"
-        )
-    return cams.pop()
-
-
-def focal_of(camera, photos) -> float:
-    """The lens: the photos' EXIF focal length (their median), unless the camera has one
-    fixed lens that the EXIF does not match within 5 % (then the database's)."""
-    exif = [p.focal_mm for p in photos if p.focal_mm]
-    focal = float(np.median(exif)) if exif else None
-    if focal is not None and len(camera.focal_mm) == 1 and abs(focal - camera.focal_mm[0]) > 0.05 * camera.focal_mm[0]:
-        focal = None
-    return camera.resolve_focal(focal)
-
-
-def _attitudes(photos, x, y, convergence_deg, long_side: str):
-    """The track's grid heading at every photo (the strips are found from it), and each
-    camera's grid yaw, pitch and roll: the gimbal's yaw, else the aircraft's (FlightYawDegree:
-    a camera fixed to the body looks where the body does, turned as the plan turned it),
-    else the track's heading turned as the plan turns the camera (a quarter turn when the
-    sensor's long side lies along the strip)."""
-    track = _track_heading(x, y)
-    gimbal = np.array([np.nan if p.yaw_deg is None else p.yaw_deg for p in photos], dtype=float)
-    body = np.array([np.nan if p.flight_yaw_deg is None else p.flight_yaw_deg for p in photos], dtype=float)
-    turn = 90.0 if long_side == "along" else 0.0
-    recorded = np.where(np.isnan(gimbal), body, gimbal)
-    yaw = np.where(np.isnan(recorded), (track + turn) % 360.0, (recorded - convergence_deg) % 360.0)
-    pitch = np.array([p.pitch_deg for p in photos], dtype=float)
-    roll = np.array([p.roll_deg for p in photos], dtype=float)
-    return track, yaw, pitch, roll
-
-
-def _project(area, x, y, yaw, pitch, roll, tw, th, dem, heights: Heights):
-    """Footprint polygons (UTM), each image centre's depth below the camera to the ground, and
-    the cosine of its optical axis off nadir. Over a DEM, the rays from the camera's altitude
-    meet the DEM; else the ground is level at the take-off point."""
-    k = area.scale_factor
-    fwd = np.atleast_2d(camera_axes(yaw, pitch, roll)[0])
-    rays = np.concatenate([image_rays(yaw, pitch, roll, tw, th), fwd[:, None, :]], axis=1)  # the border, the centre
-    dx, dy = rays[..., 0] / -rays[..., 2] * k, rays[..., 1] / -rays[..., 2] * k  # grid metres per metre of descent
-    if heights.altitude is None:
-        assert heights.above_home is not None
-        t = np.broadcast_to(heights.above_home[:, None], dx.shape)
-    else:
-        from .terrain import ray_depths
-
-        t = ray_depths(dem, area.utm_epsg, x[:, None], y[:, None], heights.altitude[:, None], dx, dy)
-    pts = np.stack([x[:, None] + dx[:, :-1] * t[:, :-1], y[:, None] + dy[:, :-1] * t[:, :-1]], axis=-1)
-    return shapely.polygons(pts), t[:, -1], -fwd[:, 2]
-
-
 def check_photos(
     photos: Sequence[Photo],
     area: SurveyArea,
@@ -233,10 +108,10 @@ def check_photos(
         why = "; ".join(sorted({w.split(" (")[0] for _, w in dropped}))
         raise InputError(f"none of the photos can be checked: {why}")
     x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
-    track, yaw, pitch, roll = _attitudes(photos, x, y, area.convergence_deg, setup.long_side)
+    track, yaw, pitch, roll = attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     tw, th = recorded_tangents(photos, tw0, th0)  # each image as recorded: a 16:9 one is a crop
     heights = photo_heights(photos, dem, home_ground_m, x, y, area.utm_epsg)
-    fps, h, down = _project(area, x, y, yaw, pitch, roll, tw, th, dem, heights)
+    fps, h, down = project(area, x, y, yaw, pitch, roll, tw, th, dem, heights)
     if planned_height_m is None:
         planned_height_m = float(np.median(h))
     if not planned_height_m > 0:
@@ -247,7 +122,7 @@ def check_photos(
     tilt = np.degrees(np.arccos(np.clip(down, -1.0, 1.0)))
     gsd = h / down * cam.pixel_pitch_mm / f  # along the slant range to the image centre
     exposure = np.array([p.exposure_s or 0.0 for p in photos])
-    blur = _speeds(x, y, photos) * exposure / gsd
+    blur = speeds(x, y, photos) * exposure / gsd
     blur_limit = BLUR_FACTOR * setup.blur_px
     bad = {"too_high": h > TOO_HIGH * planned_height_m, "tilted": tilt > TILT_DEG, "blurred": blur > blur_limit}
     flags = tuple(tuple(name for name, b in bad.items() if b[i]) for i in range(len(photos)))
@@ -258,7 +133,7 @@ def check_photos(
         nominal[fl] = shapely.polygons(
             footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), yaw[fl], -90.0, 0.0, tw[fl], th[fl])
         )
-    strip = _strips(x, y, track)
+    strip = strips_of(x, y, track)
     pass_no = _passes(track, strip) if crosshatch else np.ones(len(strip), dtype=int)
     fwd_views, side_views = pg.promised_views(setup.forward), pg.promised_views(setup.side)
     promised, gaps = _promise(
@@ -379,7 +254,7 @@ def _promise(area_utm, fps, nominal, strip, flags, views, cell_m, pass_no=None, 
     promised = 1.0 - float(fails.sum()) / max(1, int(inside.sum()))
     if not fails.any():
         return promised, ()
-    from .raster import cells_to_polygons
+    from ..raster import cells_to_polygons
 
     geom = cells_to_polygons(fails, minx, miny, cell_m).intersection(area_utm)
     flagged = np.flatnonzero(~usable)
@@ -412,7 +287,7 @@ def reflight_area(result: CheckResult, area):
     them alone; None when there is no gap."""
     from shapely.geometry import MultiPolygon
 
-    from .area import SurveyArea
+    from ..area import SurveyArea
 
     polys = [p for g, _ in result.gaps for p in getattr(g, "geoms", [g]) if p.geom_type == "Polygon"]
     if not polys:
