@@ -9,9 +9,6 @@ from __future__ import annotations
 import functools
 import math
 import os
-import re
-import warnings
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +18,7 @@ from pyproj import CRS, Transformer
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
+from .area_files import polygons_only, read_polygons
 from .coords import parse_corners
 from .errors import AreaError
 
@@ -30,11 +28,7 @@ MAX_AREA_KM2 = 1000.0
 MIN_AREA_M2 = 10.0
 #: UTM's latitude range (beyond it a polar stereographic projection is needed).
 UTM_LAT_MIN, UTM_LAT_MAX = -80.0, 84.0
-#: Safety limits on KMZ archives: uncompressed size, and size over compressed size.
-KMZ_MAX_BYTES = 256 * 1024 * 1024
-KMZ_MAX_RATIO = 200
 
-READABLE = (".kml", ".kmz", ".geojson", ".json", ".gpkg", ".shp", ".zip")
 
 _WGS84 = CRS.from_epsg(4326)
 
@@ -108,9 +102,9 @@ def _repair(g, where: str):
 
 def _repair_parts(g, where: str):
     parts = []
-    for poly in _polygons_only(g):
-        shell = shapely.union_all(_polygons_only(shapely.make_valid(Polygon(poly.exterior))))
-        holes = [shapely.union_all(_polygons_only(shapely.make_valid(Polygon(r)))) for r in poly.interiors]
+    for poly in polygons_only(g):
+        shell = shapely.union_all(polygons_only(shapely.make_valid(Polygon(poly.exterior))))
+        holes = [shapely.union_all(polygons_only(shapely.make_valid(Polygon(r)))) for r in poly.interiors]
         for h in holes:
             if h.is_empty or h.area == 0:
                 continue
@@ -123,7 +117,7 @@ def _repair_parts(g, where: str):
                     f"({outside / h.area * 100:.0f} % of it); ⟦repair⟧ will not guess what was meant: fix the hole"
                 )
         parts.append(shell.difference(shapely.union_all(holes)) if holes else shell)
-    out = _polygons_only(shapely.union_all(parts))
+    out = polygons_only(shapely.union_all(parts))
     if not out:
         raise AreaError(f"{where}: nothing left after ⟦repair⟧")
     return _as_multi(out)
@@ -135,7 +129,7 @@ def _geodesic_area(g) -> float:
     from shapely.geometry.polygon import orient
 
     geod = Geod(ellps="WGS84")
-    return sum(float(geod.geometry_area_perimeter(orient(p, 1.0))[0]) for p in _polygons_only(g))
+    return sum(float(geod.geometry_area_perimeter(orient(p, 1.0))[0]) for p in polygons_only(g))
 
 
 def _checked_lonlat(g, label: str):
@@ -191,7 +185,7 @@ def _projected_checked(g, epsg: int, label: str, max_area_km2: float, chosen: bo
     utm = shapely.transform(dense, lambda xy: np.column_stack(t.transform(xy[:, 0], xy[:, 1])))
     if not utm.is_valid:
         with np.errstate(invalid="ignore"):  # coordinates far outside the zone are not finite
-            utm = _as_multi(_polygons_only(shapely.make_valid(utm)) or [Polygon()])
+            utm = _as_multi(polygons_only(shapely.make_valid(utm)) or [Polygon()])
     area = utm.area
     if area > max_area_km2 * 1e6:
         raise AreaError(
@@ -223,176 +217,10 @@ def _projected_checked(g, epsg: int, label: str, max_area_km2: float, chosen: bo
     return utm
 
 
-def _polygons_only(geom: BaseGeometry | None) -> list[Polygon]:
-    """The polygons inside any geometry (GeometryCollection, MultiPolygon...), 2D."""
-    if geom is None or geom.is_empty:
-        return []
-    geom = shapely.force_2d(geom)
-    out = []
-    for part in shapely.get_parts(geom):
-        if isinstance(part, Polygon):
-            out.append(part)
-        elif part.geom_type in ("MultiPolygon", "GeometryCollection"):
-            out.extend(_polygons_only(part))
-    return [p for p in out if not p.is_empty]
-
-
 def _as_multi(polys) -> MultiPolygon | Polygon:
     if len(polys) == 1:
         return polys[0]
     return MultiPolygon(polys)
-
-
-# --- safety checks before GDAL sees a file --------------------------------------------------
-
-
-def _check_xml_text(head: bytes, where: str) -> None:
-    """Reject document type declarations: real KML has none, and entities are an attack."""
-    probe = head[:65536].lower()
-    if b"<!doctype" in probe or b"<!entity" in probe:
-        raise AreaError(
-            f"{where} declares a DOCTYPE or entities, which KML never needs; they are not expanded "
-            "for safety: remove the declaration"
-        )
-
-
-_KML_POLYGON = re.compile(rb"<(?:[\w-]+:)?Polygon\b.*?</(?:[\w-]+:)?Polygon\s*>", re.S)
-_KML_OUTER = re.compile(rb"<(?:[\w-]+:)?outerBoundaryIs\b")
-
-
-def _check_kml_rings(data: bytes, where: str) -> None:
-    """A KML Polygon has one outer boundary. GDAL keeps the first of several and drops the
-    rest without a word (a field lost from the plan): refuse such a polygon instead."""
-    for k, m in enumerate(_KML_POLYGON.finditer(data), start=1):
-        n = len(_KML_OUTER.findall(m.group(0)))
-        if n > 1:
-            raise AreaError(
-                f"{where}: polygon {k} has {n} outer boundaries, and KML allows one; write each as its own "
-                "Polygon (inside a MultiGeometry to keep them one feature)"
-            )
-
-
-def _check_kmz(path: Path) -> None:
-    try:
-        zf = zipfile.ZipFile(path)
-    except (zipfile.BadZipFile, OSError):
-        raise AreaError(f"{path} is not a KMZ (zip) archive; re-save it from Google Earth") from None
-    with zf:
-        infos = zf.infolist()
-        kmls = [i for i in infos if i.filename.lower().endswith(".kml")]
-        if not kmls:
-            raise AreaError(f"{path} holds no .kml document; a KMZ needs a doc.kml inside")
-        total = sum(i.file_size for i in infos)
-        packed = max(1, sum(i.compress_size for i in infos))
-        if total > KMZ_MAX_BYTES or total / packed > KMZ_MAX_RATIO:
-            raise AreaError(
-                f"{path} would expand to {total / 1e6:.0f} MB ({total / packed:.0f}x its size); "
-                "refusing to unpack it (not a survey area?)"
-            )
-        for info in kmls:
-            with zf.open(info) as fh:
-                data = fh.read()
-            _check_xml_text(data[:65536], f"{path}:{info.filename}")
-            _check_kml_rings(data, f"{path}:{info.filename}")
-
-
-def read_frame(path: Path, layer: str | None):
-    """Read every layer (or one) with geopandas' pyogrio engine into one GeoDataFrame (EPSG:4326)."""
-    import geopandas as gpd
-    import pandas as pd
-    import pyogrio
-
-    try:
-        layers = [layer] if layer else [str(row[0]) for row in pyogrio.list_layers(path)]
-    except Exception as exc:  # pyogrio raises DataSourceError and friends
-        raise AreaError(f"cannot read {path}: {_gdal_message(exc)}") from None
-    if not layers:
-        raise AreaError(f"{path} has no layers")
-    if layer is None and {"survey_area", "footprints", "plan_summary"} <= set(layers):
-        # this planner's own output: its area is the survey_area layer, not that layer united
-        # with every footprint, flight line and gap beside it
-        layers = ["survey_area"]
-    frames = []
-    for name in layers:
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                df = gpd.read_file(path, layer=name, engine="pyogrio")
-        except UnicodeDecodeError:
-            try:
-                df = gpd.read_file(path, layer=name, engine="pyogrio", encoding="latin-1")
-            except Exception as exc:
-                raise AreaError(f"cannot read {path}: text is not UTF-8 ({_gdal_message(exc)})") from None
-        except Exception as exc:
-            msg = _gdal_message(exc)
-            if layer and "not found" in msg.lower():
-                raise AreaError(f"{path} has no layer {layer!r}; layers: {', '.join(_layers(path))}") from None
-            df = _read_layer_leniently(path, name)
-            if df is None:
-                raise AreaError(f"cannot read {path}: {msg}") from None
-        if not isinstance(df, gpd.GeoDataFrame) or "geometry" not in df:
-            continue  # a table without geometry (the planner's own plan_summary, say)
-        if df.crs is None and len(df):
-            minx, miny, maxx, maxy = df.total_bounds
-            if not (-180 <= minx <= 360 and -180 <= maxx <= 360 and miny >= -90.5 and maxy <= 90.5):
-                raise AreaError(
-                    f"{path} has no CRS and its coordinates ({minx:.0f}, {miny:.0f}) are not degrees: "
-                    "add its .prj (or save it with a CRS)"
-                )
-            df = df.set_crs(4326)
-        elif df.crs is not None and not df.crs.equals(_WGS84):
-            df = df.to_crs(4326)
-        df["__layer"] = name
-        frames.append(df)
-    if not frames:
-        raise AreaError(f"{path} has no layer with geometry; give a file with the area's polygon")
-    return pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
-
-
-def _wkb_type(w: bytes) -> int:
-    """The 2D geometry type of a WKB blob (3 polygon, 6 multipolygon...), ISO or EWKB."""
-    if len(w) < 5:
-        return 0
-    t = int.from_bytes(w[1:5], "little" if w[0] == 1 else "big")
-    return (t & 0x0FFFFFFF) % 1000
-
-
-def _read_layer_leniently(path: Path, name: str):
-    """A layer whose features shapely cannot all build (a one-point gx:Track beside the area's
-    polygon): read as WKB and keep the features that are geometries; None if none is."""
-    import geopandas as gpd
-    import pyogrio.raw
-
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            meta, _, wkb, _ = pyogrio.raw.read(path, layer=name)
-    except Exception:
-        return None
-    with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        geoms = shapely.from_wkb(wkb, on_invalid="ignore")
-    bad = [w for w, g in zip(wkb, geoms) if g is None and w is not None]
-    if any(_wkb_type(w) in (3, 6) for w in bad):
-        return None  # a broken polygon is the area's: its own error says what is wrong
-    geoms = geoms[[g is not None for g in geoms]]
-    if not len(geoms):
-        return gpd.GeoDataFrame({"Name": []}, geometry=[], crs=meta.get("crs"))
-    return gpd.GeoDataFrame({"Name": [""] * len(geoms)}, geometry=list(geoms), crs=meta.get("crs"))
-
-
-def _layers(path) -> list[str]:
-    import pyogrio
-
-    try:
-        return [str(r[0]) for r in pyogrio.list_layers(path)]
-    except Exception:
-        return []
-
-
-def _gdal_message(exc: Exception) -> str:
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    return text[:300]
 
 
 # --- the survey area --------------------------------------------------------------------------
@@ -506,7 +334,7 @@ class SurveyArea:
     ) -> SurveyArea:
         """Validate a lon/lat geometry and build the area in its UTM zone."""
         label = source or name
-        polys = _polygons_only(geom)
+        polys = polygons_only(geom)
         if not polys:
             kind = geom.geom_type if geom is not None and not geom.is_empty else "nothing"
             raise AreaError(f"{label}: no polygon to survey (found {kind}); draw the area as a polygon")
@@ -514,7 +342,7 @@ class SurveyArea:
         if shift and len(polys) > 1:
             # parts split at the antimeridian (RFC 7946 asks GeoJSON writers to cut there) meet
             # again along lon 180 once shifted: one polygon, not two touching ones
-            g = _as_multi(_polygons_only(shapely.union_all(shapely.get_parts(g))))
+            g = _as_multi(polygons_only(shapely.union_all(shapely.get_parts(g))))
         if not g.is_valid:
             g = _valid_or_repaired(g, label, repair)
         c = g.centroid
@@ -561,171 +389,9 @@ class SurveyArea:
         )
 
 
-def read_polygons(path, layer: str | None = None, feature: str | None = None):
-    """All polygons of a file (lon/lat) as one geometry, and a name for the outputs."""
-    path = Path(path)
-    if not path.exists():
-        raise AreaError(f"{path} does not exist")
-    if path.is_dir():
-        raise AreaError(f"{path} is a folder; give the area file")
-    suffix = path.suffix.lower()
-    if suffix not in READABLE:
-        raise AreaError(f"{path}: unknown format {suffix or '(none)'}; use KML, KMZ, GeoJSON, GeoPackage or Shapefile")
-    if path.stat().st_size == 0:
-        raise AreaError(f"{path} is empty")
-    data: bytes | None = None  # a KML's bytes, read once for the checks and the plain reader
-    if suffix == ".kml":
-        data = path.read_bytes()
-        _check_xml_text(data[:65536], str(path))
-        _check_kml_rings(data, str(path))
-    elif suffix == ".kmz":
-        _check_kmz(path)
-    fast = _read_plain(path, suffix, data) if layer is None else None
-    if fast is not None:
-        return _pick_feature(path, fast, feature)
-    df = read_frame(path, layer)
-    name_col = next((c for c in ("name", "Name", "NAME") if c in df.columns), None)
-    if feature is not None:
-        if name_col is None:
-            raise AreaError(f"{path}: features have no names, so ⟦feature⟧ cannot pick one")
-        names = df[name_col].astype(str)
-        pick = df[names == feature]
-        if pick.empty:
-            known = sorted({n for n, g in zip(names, df.geometry) if _polygons_only(g)})
-            raise AreaError(f"{path}: no feature named {feature!r}; polygons: {', '.join(known[:10]) or 'none'}")
-        df = pick
-    polys = [p for g in df.geometry for p in _polygons_only(g)]
-    if not polys:
-        kinds = sorted({g.geom_type for g in df.geometry if g is not None})
-        found = ", ".join(kinds) if kinds else "no features"
-        hint = " (a line: give ⟦corridor_width_m⟧ to map a corridor along it)" if "LineString" in found else ""
-        raise AreaError(f"{path}: no polygon to survey (found {found}); the area must be a polygon{hint}")
-    geom = shapely.union_all(polys) if len(polys) > 1 else polys[0]
-    if feature is not None:
-        name = feature
-    else:
-        name = path.stem
-    return geom, safe_name(name)
-
-
-def _pick_feature(path: Path, features: list[tuple[str, list[Polygon]]], feature: str | None):
-    """(name, polygons) features -> the area (all, or the one named) and its output name."""
-    if feature is not None:
-        # every feature of that name, as the GeoPackage path takes them: two parcels both
-        # called "Field" are one field to survey, never only the first of them
-        picked = [p for name, polys in features if name == feature for p in polys]
-        if not picked:
-            known = sorted({name for name, polys in features if polys and name})
-            raise AreaError(f"{path}: no feature named {feature!r}; polygons: {', '.join(known[:10]) or 'none'}")
-        features = [(feature, picked)]
-    polys = [p for _, ps in features for p in ps]
-    geom = shapely.union_all(polys) if len(polys) > 1 else polys[0]
-    return geom, safe_name(feature if feature is not None else path.stem)
-
-
-def _read_plain(path: Path, suffix: str, data: bytes | None = None):
-    """Plain KML and GeoJSON polygons read without GDAL (a small plan starts in a third of
-    the time): a list of (name, polygons), or None to let GDAL read the file (and word any
-    error) whenever it holds anything this reader does not fully understand."""
-    try:
-        if suffix == ".kml":
-            return _plain_kml(data if data is not None else path.read_bytes())
-        if suffix in (".geojson", ".json"):
-            return _plain_geojson(path.read_bytes())
-    except Exception:  # malformed, unusual or not ours to judge: GDAL reads it and words the error
-        return None
-    return None
-
-
-def _ring(coords) -> np.ndarray | None:
-    a = np.asarray(coords, dtype=float)
-    if a.ndim != 2 or a.shape[0] < 4 or a.shape[1] < 2 or not np.isfinite(a).all() or not (a[0] == a[-1]).all():
-        return None
-    return a[:, :2]
-
-
-def _plain_geojson(data: bytes):
-    import json
-
-    doc = json.loads(data.decode("utf-8"))
-    if not isinstance(doc, dict) or "crs" in doc:
-        return None  # a pre-RFC 7946 CRS member: GDAL knows them
-    items = doc["features"] if doc.get("type") == "FeatureCollection" else [doc]
-    out = []
-    for f in items:
-        g = f.get("geometry") if f.get("type") == "Feature" else f
-        props = (f.get("properties") or {}) if f.get("type") == "Feature" else {}
-        if g is None or g.get("type") not in ("Polygon", "MultiPolygon"):
-            return None
-        parts = [g["coordinates"]] if g["type"] == "Polygon" else g["coordinates"]
-        polys = []
-        for rings in parts:
-            rr = [_ring(r) for r in rings]
-            if not rr or any(r is None for r in rr):
-                return None
-            polys.append(Polygon(rr[0], rr[1:]))
-        name = next((str(props[k]) for k in ("name", "Name", "NAME") if props.get(k) is not None), "")
-        out.append((name, polys))
-    return out or None
-
-
-def _plain_kml(data: bytes):
-    import xml.etree.ElementTree as ET
-
-    low = data.lower()
-    if b"<!doctype" in low or b"<!entity" in low:
-        return None  # GDAL's path refuses it with the reason
-    root = ET.fromstring(data)
-    kml = "{http://www.opengis.net/kml/2.2}"
-    if not root.tag.startswith(kml):
-        return None
-    out = []
-    for pm in root.iter(f"{kml}Placemark"):
-        name = (pm.findtext(f"{kml}name") or "").strip()
-        polys = []
-        for poly in pm.iter(f"{kml}Polygon"):
-            outer = poly.findall(f"{kml}outerBoundaryIs/{kml}LinearRing/{kml}coordinates")
-            inner = poly.findall(f"{kml}innerBoundaryIs/{kml}LinearRing/{kml}coordinates")
-            rings = [_ring([c.split(",") for c in (e.text or "").split()]) for e in outer + inner]
-            if len(outer) != 1 or any(r is None for r in rings):
-                return None
-            polys.append(Polygon(rings[0], rings[1:]))
-        kinds = {el.tag for el in pm.iter()} - {
-            f"{kml}{t}"
-            for t in (
-                "Placemark",
-                "name",
-                "description",
-                "styleUrl",
-                "Polygon",
-                "outerBoundaryIs",
-                "innerBoundaryIs",
-                "LinearRing",
-                "coordinates",
-                "tessellate",
-                "altitudeMode",
-                "extrude",
-                "MultiGeometry",
-                "visibility",
-            )
-        }
-        if kinds or not polys:
-            return None  # other geometries or extensions: GDAL reads them
-        out.append((name, polys))
-    return out or None
-
-
-def safe_name(name: str) -> str:
-    """A file-name stem from a feature's name: letters, digits, - and _, at most 100 bytes
-    (outputs add their suffixes; a file name is at most 255 bytes)."""
-    keep = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in name.strip())
-    keep = keep.encode("utf-8")[:100].decode("utf-8", "ignore")
-    return keep.strip("_") or "area"
-
-
 def read_no_fly(path, area: SurveyArea) -> Polygon | MultiPolygon:
     """No-fly zones from a file, in the area's UTM zone."""
     geom, _ = read_polygons(path)
     if not geom.is_valid:
         geom = shapely.make_valid(geom)
-    return area.project(_as_multi(_polygons_only(geom)))
+    return area.project(_as_multi(polygons_only(geom)))

@@ -94,7 +94,7 @@ def parse_points(text: str) -> LineString:
 def read_centreline(path, layer: str | None = None, feature: str | None = None) -> tuple[LineString, str]:
     """The one line of a file (KML path, GeoJSON, GeoPackage or Shapefile line layer), lon/lat,
     and a name for the outputs; pieces that meet end to end are merged into one line."""
-    from .area import read_frame, safe_name
+    from .area_files import read_frame, safe_name
 
     path = Path(path)
     if not path.exists():

@@ -168,7 +168,7 @@ def test_points_only_geojson(tmp_path):
 def test_plain_reader_agrees_with_gdal(path, monkeypatch):
     """Plain KML and GeoJSON are read without GDAL (start-up time); the same file through GDAL
     gives the same polygons and name."""
-    from flightplan_gis import area as area_mod
+    from flightplan_gis import area_files as area_mod
 
     assert area_mod._read_plain(path, path.suffix) is not None
     fast_geom, fast_name = area_mod.read_polygons(path)
