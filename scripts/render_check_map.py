@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from flightplan_gis.check.report import gap_map  # noqa: E402
-from flightplan_gis.report import png_bytes  # noqa: E402
+from flightplan_gis.report_figures import png_bytes  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -14,7 +14,8 @@ import numpy as np
 import shapely
 
 from ..fields import render
-from ..report import CSS, mpl_pyplot, png_bytes
+from ..report import CSS
+from ..report_figures import mpl_pyplot, png_bytes
 
 CAUSE_COLOURS = {"missing photos": "#d62728", "too_high": "#9467bd", "tilted": "#1f77b4", "blurred": "#8c564b"}
 

@@ -95,7 +95,7 @@ def cmd_compare(args) -> int:
         from pathlib import Path
 
         from ..atomic import staged
-        from ..report import compare_chart, png_bytes
+        from ..report_figures import compare_chart, png_bytes
 
         with staged([Path(args.plot)]) as (tmp,):
             tmp.write_bytes(png_bytes(compare_chart(rows)))
