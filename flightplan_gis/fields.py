@@ -265,7 +265,7 @@ FIELDS: dict[str, Field] = {
             "home_alt_m",
             "--home-alt",
             "Take-off elevation",
-            None,
+            "HOME_ALT_M",
             "m",
             -500.0,
             9000.0,

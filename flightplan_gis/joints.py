@@ -372,6 +372,7 @@ def corridor_coverage(plan, pr: lay.Promise, max_cells: int = 4_000_000):
     any leg: at the centres of a grid of cells over the corridor (as :func:`.plan.coverage`
     counts, an eighth of the smaller of base and spacing apart), each photo's footprint turned
     with its leg. Returns (figures, gaps as a UTM geometry or None)."""
+    from .planning.coverage import coverage_record
     from .raster import cells_to_polygons
     from .results import Coverage
 
@@ -418,15 +419,5 @@ def corridor_coverage(plan, pr: lay.Promise, max_cells: int = 4_000_000):
     if fails.any():
         gaps = shapely.intersection(cells_to_polygons(fails, x0, y0, cell), area)
     seen = total[inside]
-    return Coverage(
-        promised=round(1.0 - float(fails.sum()) / cells, 6),
-        forward_images=pr.forward,
-        side_strips=pr.side,
-        images_min=int(best[inside].min()),
-        strips_min=int(distinct[inside].min()),
-        seen_1=round(float((seen >= 1).mean()), 6),
-        seen_2=round(float((seen >= 2).mean()), 6),
-        cell_m=round(cell, 3),
-        cells=cells,
-        gap_m2=round(float(gaps.area), 1) if gaps is not None else None,
-    ), gaps
+    worst = (best[inside].min(), distinct[inside].min())
+    return coverage_record(fails, cells, seen, worst, pr, cell, gaps), gaps

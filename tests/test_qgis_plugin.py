@@ -663,7 +663,10 @@ def test_the_dialogs_numbers_are_the_librarys_fields(qgis):
             assert p.maximum() == f.high, (alg_id, p.name())
             default = own_default.get(p.name(), f.default)
             assert (p.defaultValue() in (None, "")) if default is None else p.defaultValue() == default, p.name()
-    assert {"MAX_SPEED_MS", "RESERVE_PCT", "FORWARD_OVERLAP", "TERRAIN_TOLERANCE_M", "CORRIDOR_WIDTH_M"} <= seen
+    wanted = {"MAX_SPEED_MS", "RESERVE_PCT", "FORWARD_OVERLAP", "TERRAIN_TOLERANCE_M", "CORRIDOR_WIDTH_M", "HOME_ALT_M"}
+    assert wanted <= seen, wanted - seen
+    for alg in prov.algorithms():  # every parameter has a name a script can give it by
+        assert all(p.name() for p in alg.parameterDefinitions()), alg.id()
 
 
 def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, db):

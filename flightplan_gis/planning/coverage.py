@@ -56,20 +56,27 @@ def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_00
     keeps, total, worst_images, worst_strips = _counted(passes, st.strip, pr, (i0, i1, j0, j1), inside, nu, nv)
     seen = total[inside]
     fails = inside & ~keeps
-    promised = 1.0 - float(fails.sum()) / cells
     gaps = _gap_geometry(fails, minu, minv, cell, az, c, plan.area.utm) if fails.any() else None
+    return coverage_record(fails, cells, seen, (worst_images, worst_strips), pr, cell, gaps), gaps
+
+
+def coverage_record(fails, cells: int, seen, worst: tuple, pr: lay.Promise, cell: float, gaps) -> Coverage:
+    """The figures of a count of the promise on ``cells`` cells of the area: the share that
+    keeps it (``fails``: the cells that do not), the worst cell's images of one strip and
+    strips (``worst``), the shares in one image and in two (``seen``: each cell's images),
+    the cell size and the gaps' area."""
     return Coverage(
-        promised=round(promised, 6),
+        promised=round(1.0 - float(fails.sum()) / cells, 6),
         forward_images=pr.forward,
         side_strips=pr.side,
-        images_min=int(worst_images),
-        strips_min=int(worst_strips),
+        images_min=int(worst[0]),
+        strips_min=int(worst[1]),
         seen_1=round(float((seen >= 1).mean()), 6),
         seen_2=round(float((seen >= 2).mean()), 6),
         cell_m=round(cell, 3),
         cells=cells,
         gap_m2=round(float(gaps.area), 1) if gaps is not None else None,
-    ), gaps
+    )
 
 
 def _counted(passes: np.ndarray, strips: np.ndarray, pr: lay.Promise, cells_of, inside, nu: int, nv: int):

@@ -74,6 +74,8 @@ def field_parameter(name, default=None, optional=False, label=None, low=None, pa
     value the dialog reads as "the default" (0); ``param`` names a parameter of another
     meaning of the same field (the check's planned height)."""
     f = FIELDS[name]
+    if not (param or f.param):
+        raise ValueError(f"the field {name} has no dialog parameter")
     kw = {}
     if f.high is not None:
         kw["maxValue"] = f.high
