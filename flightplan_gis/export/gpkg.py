@@ -37,14 +37,20 @@ def write(plan, path, crs: str = "utm", alt_frame: str | None = None) -> None:
     write_layers(layers(plan, crs, alt_frame), path)
 
 
+#: SQLite's sync at every commit is left out: the file is written whole into a staging
+#: folder and moved into place when complete (:mod:`..atomic`), so a crash leaves the old
+#: outputs, never a half-written one, and the writer does not wait for the disk at each commit.
+WRITE_OPTIONS = {"OGR_CURRENT_DATE": FIXED_DATE, "OGR_SQLITE_SYNCHRONOUS": "OFF"}
+
+
 def write_layers(named_layers: dict, path) -> None:
     """Core layers (:class:`.layers.Layer`) into one GeoPackage, each with its description."""
-    old = pyogrio.get_gdal_config_option("OGR_CURRENT_DATE")
-    pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": FIXED_DATE})
+    old = {k: pyogrio.get_gdal_config_option(k) for k in WRITE_OPTIONS}
+    pyogrio.set_gdal_config_options(WRITE_OPTIONS)
     try:
         _write_layers(named_layers, path)
     finally:
-        pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": old})
+        pyogrio.set_gdal_config_options(old)
 
 
 def _write_layers(named_layers: dict, path) -> None:
