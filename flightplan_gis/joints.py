@@ -238,8 +238,19 @@ class _Window:
             return None
         window = shapely.intersection(area, shapely.Point(*centre).buffer(movable_r + 2 * diag, quad_segs=32))
         fps = shapely.polygons(footprint_corners(st["x"][near], st["y"][near], st["az"][near], *half))
-        lines = shapely.union_all(np.concatenate([shapely.get_exterior_ring(fps), [shapely.boundary(window)]]))
-        faces = shapely.get_parts(shapely.polygonize(shapely.get_parts(lines)))
+        # noded on a millimetre grid: footprints edge to edge or corner to corner otherwise leave
+        # slivers and self-touching rings that the polygonizer drops with the face beside them
+        rings = shapely.set_precision(
+            np.concatenate([shapely.get_exterior_ring(fps), [shapely.boundary(window)]]), 1e-3
+        )
+        lines = shapely.union_all(rings)
+        polys, _, _, invalid = shapely.polygonize_full(shapely.get_parts(lines))
+        faces = shapely.get_parts(polys)
+        if not shapely.is_empty(invalid):  # a face whose ring touches itself (footprints corner to corner)
+            rings = [shapely.Polygon(shapely.get_coordinates(r)) for r in shapely.get_parts(invalid)]
+            mended = shapely.make_valid(np.array(rings, dtype=object))
+            parts = shapely.get_parts(shapely.get_parts(mended))
+            faces = np.concatenate([faces, parts[shapely.get_type_id(parts) == 3]])
         # the slivers the margin opens between consecutive footprints of a strip (2 tol wide:
         # the legs' layouts keep their images at the footprints' full size) are not ground
         faces = faces[shapely.area(faces) > SLIVER_TOLS * pr.tol * 0.5 * shapely.length(faces)]

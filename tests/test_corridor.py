@@ -176,7 +176,21 @@ def random_centrelines(seed: int, n: int):
     return out
 
 
-@pytest.mark.parametrize("pts,width", random_centrelines(7, 6))
+#: A centreline whose footprints meet edge to edge and corner to corner about its first bend:
+#: the arrangement's polygonizer dropped the face between them, the count let a gap of 111 m²
+#: through, and the plan fell back to its loops (the arrangement is now noded on a 1 mm grid).
+CORNER_TO_CORNER = (
+    [
+        (0.0, 0.0),
+        (-138.7461705265632, 57.00635565900412),
+        (-406.60726443566773, 46.72590590055248),
+        (-32.276192046830886, 348.563736847322),
+    ],
+    100.0,
+)
+
+
+@pytest.mark.parametrize("pts,width", random_centrelines(7, 6) + [CORNER_TO_CORNER])
 def test_random_centrelines_keep_the_promise_without_loops(pts, width, tmp_path):
     """Bends of any angle and legs of any length: the promise counted on the written
     footprints, and every offset line flown without crossing itself."""
