@@ -22,6 +22,7 @@ from shapely.geometry.base import BaseGeometry
 
 from . import terrain as terrain_mod
 from .arrays import unique_sorted
+from .choices import LongSide
 
 if TYPE_CHECKING:
     from .model import FlightPlan
@@ -38,7 +39,7 @@ def ground_footprints(plan: FlightPlan, edge: int = 4) -> np.ndarray:
     assert plan.settings.dem is not None  # the ground is a DEM's
     along, across = (
         (cam.sensor_width_mm, cam.sensor_height_mm)
-        if s.long_side == "along"
+        if s.long_side == LongSide.ALONG
         else (cam.sensor_height_mm, cam.sensor_width_mm)
     )
     return terrain_mod.ray_footprints(

@@ -242,7 +242,7 @@ class FlightPlan:
             camera=self.setup.camera.name,
             focal_mm=self.setup.focal_mm,
             long_side=self.setup.long_side,
-            long_side_auto=self.settings.long_side == "auto",
+            long_side_auto=self.settings.long_side == LongSide.AUTO,
             forward_overlap_pct=self.setup.forward * 100,
             side_overlap_pct=self.setup.side * 100,
             epoch_s=self.setup.epoch_s,

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from .choices import SENSOR_SIDES
+from .choices import SENSOR_SIDES, LongSide
 
 LONG_SIDES = SENSOR_SIDES  # the sensor long side along or across the strip
 
@@ -45,9 +45,9 @@ def sensor_along_across_mm(
     sensor_width_mm: float, sensor_height_mm: float, long_side: str = "along"
 ) -> tuple[float, float]:
     """The sensor's extent along and across the strip (mm) for a mounting."""
-    if long_side == "along":
+    if long_side == LongSide.ALONG:
         return sensor_width_mm, sensor_height_mm
-    if long_side == "across":
+    if long_side == LongSide.ACROSS:
         return sensor_height_mm, sensor_width_mm
     raise ValueError(f"long_side must be 'along' or 'across', got {long_side!r}")
 

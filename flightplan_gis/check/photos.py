@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import shapely
 
+from ..choices import LongSide
 from ..errors import InputError
 from ..heights import Heights
 from ..photos import camera_axes, image_rays
@@ -102,7 +103,7 @@ def attitudes(photos, x, y, convergence_deg, long_side: str):
     track = _track_heading(x, y)
     gimbal = np.array([np.nan if p.yaw_deg is None else p.yaw_deg for p in photos], dtype=float)
     body = np.array([np.nan if p.flight_yaw_deg is None else p.flight_yaw_deg for p in photos], dtype=float)
-    turn = 90.0 if long_side == "along" else 0.0
+    turn = 90.0 if long_side == LongSide.ALONG else 0.0
     recorded = np.where(np.isnan(gimbal), body, gimbal)
     yaw = np.where(np.isnan(recorded), (track + turn) % 360.0, (recorded - convergence_deg) % 360.0)
     pitch = np.array([p.pitch_deg for p in photos], dtype=float)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..atomic import staged
+from ..choices import AltFrame
 from ..errors import ExportError
 
 if TYPE_CHECKING:
@@ -178,7 +179,7 @@ def _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_fram
     step = check_footprint_step(plan, footprints)
     if any(f in formats for f in ("qgc", "wpl")):  # every input error before the first file
         check_frame(plan, alt_frame)
-    if "wpl" in formats and alt_frame == "terrain":
+    if "wpl" in formats and alt_frame == AltFrame.TERRAIN:
         terrain_frame_flies_the_plan(plan, "WPL's frame 10")
     if "qgc" in formats:
         qgc.frame_and_mode(plan, alt_frame, mission.firmware)

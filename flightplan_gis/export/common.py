@@ -7,7 +7,7 @@ from enum import Enum, StrEnum
 
 import numpy as np
 
-from ..choices import AltFrame, Firmware
+from ..choices import AltFrame, Firmware, LongSide, TerrainMode
 
 
 class WpKind(StrEnum):
@@ -132,11 +132,11 @@ def camera_yaw(plan, track_deg):
     "landscape"). A plan with the long side ``along`` the strip (the thesis's) needs the
     aircraft turned 90 degrees to its track; its base and spacing are computed for that.
     """
-    return (track_deg + (90.0 if plan.setup.long_side == "along" else 0.0)) % 360.0
+    return (track_deg + (90.0 if plan.setup.long_side == LongSide.ALONG else 0.0)) % 360.0
 
 
 def yaw_is_track(plan) -> bool:
-    return plan.setup.long_side != "along"
+    return plan.setup.long_side != LongSide.ALONG
 
 
 def flight_line_xyz(plan, fl, segs, frame: str = "home") -> np.ndarray:
@@ -159,9 +159,9 @@ def flight_line_xyz(plan, fl, segs, frame: str = "home") -> np.ndarray:
     keep = np.ones(len(xyz), dtype=bool)
     keep[1:] = np.any(np.diff(xyz, axis=0) != 0.0, axis=1)
     xyz = xyz[keep]
-    if frame == "amsl":
+    if frame == AltFrame.AMSL:
         xyz[:, 2] += plan.home_ground_m
-    elif frame == "terrain" and plan.settings.dem is not None and plan.home_ground_m is not None:
+    elif frame == AltFrame.TERRAIN and plan.settings.dem is not None and plan.home_ground_m is not None:
         ground = plan.settings.dem.sample_checked(xyz[:, 0], xyz[:, 1], plan.area.utm_epsg, "flight line")
         xyz[:, 2] += plan.home_ground_m - ground
         xyz[[0, -1], 2] = 0.0  # take-off and landing on the ground
@@ -203,9 +203,9 @@ def mission_altitude(plan, wp: Waypoint, frame: str) -> float:
     """A waypoint's altitude in a MAVLink frame: above home, above the DEM's datum, or above
     the terrain: over a DEM the waypoint's own height above the ground under it (a strip flown
     at one altitude is higher above a valley than above a ridge), on flat ground the height."""
-    if frame == "home":
+    if frame == AltFrame.HOME:
         return wp.alt_rel_home_m
-    if frame == "amsl":
+    if frame == AltFrame.AMSL:
         return wp.alt_rel_home_m + (plan.home_ground_m or 0.0)
     return float(wp.above_ground_m) if wp.above_ground_m is not None else float(plan.height_m)
 
@@ -215,7 +215,7 @@ def check_frame(plan, frame: str) -> None:
 
     if frame not in ALT_FRAMES:
         raise InputError(f"altitude frame must be one of {', '.join(ALT_FRAMES)}, got {frame!r}")
-    if frame == "amsl" and not ground_known(plan):
+    if frame == AltFrame.AMSL and not ground_known(plan):
         raise InputError("⟦alt_frame⟧ amsl needs the ground elevation: give ⟦dem⟧")
 
 
@@ -229,7 +229,7 @@ def terrain_frame_flies_the_plan(plan, how: str) -> None:
     assumption."""
     from ..errors import InputError
 
-    if plan.settings.dem is not None and plan.settings.terrain == "strip":
+    if plan.settings.dem is not None and plan.settings.terrain == TerrainMode.STRIP:
         raise InputError(
             f"⟦alt_frame⟧ terrain ({how}) holds a height above the ground between the waypoints, where a "
             "strip-mode plan flies one altitude a strip: use ⟦alt_frame⟧ amsl (or home) for this plan, or plan "

@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 import math
 
+from ..choices import AltFrame, Firmware, LongSide, TerrainMode
 from ..errors import InputError
 from .common import (
     ALT_FRAMES,
@@ -66,14 +67,14 @@ def frame_and_mode(plan, alt_frame: str, firmware: str) -> tuple[int, int]:
     check_frame(plan, alt_frame)
     if firmware not in FIRMWARE:
         raise InputError(f"firmware must be one of {', '.join(FIRMWARE)}, got {firmware!r}")
-    if alt_frame == "terrain" and firmware == "px4":
+    if alt_frame == AltFrame.TERRAIN and firmware == Firmware.PX4:
         if plan.home_ground_m is None:
             raise InputError(
                 "PX4 flies no terrain frame: ⟦alt_frame⟧ terrain for PX4 needs ⟦dem⟧ (the "
                 "altitudes are then computed above the DEM's terrain), or use ⟦firmware⟧ ardupilot"
             )
         return FRAME_AMSL, ALT_CALC_ABOVE_TERRAIN
-    if alt_frame == "terrain":
+    if alt_frame == AltFrame.TERRAIN:
         terrain_frame_flies_the_plan(plan, "⟦firmware⟧ ardupilot")
     return ALT_FRAMES[alt_frame]
 
@@ -170,7 +171,7 @@ def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
     inner = [
         {k: v for k, v in it.items() if k not in ("Altitude", "AltitudeMode", "AMSLAltAboveTerrain")} for it in photo
     ]
-    if mode == ALT_FRAMES["amsl"][1] and s.dem is not None and s.terrain == "follow":
+    if mode == ALT_FRAMES["amsl"][1] and s.dem is not None and s.terrain == TerrainMode.FOLLOW:
         mode = ALT_CALC_ABOVE_TERRAIN  # AMSL altitudes that follow the DEM: QGC's terrain-following survey
     transect = {
         "CameraCalc": {
@@ -185,7 +186,7 @@ def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
             "ImageDensity": round(float(plan.geometry.gsd_m) * 100, 3),
             "ImageHeight": cam.image_height_px,
             "ImageWidth": cam.image_width_px,
-            "Landscape": plan.setup.long_side != "along",
+            "Landscape": plan.setup.long_side != LongSide.ALONG,
             "MinTriggerInterval": float(cam.min_interval_s or 0.0),
             "SensorHeight": cam.sensor_height_mm,
             "SensorWidth": cam.sensor_width_mm,

@@ -8,6 +8,7 @@ are relative to home (frame 3) by default, or AMSL (frame 0) or terrain (frame 1
 
 from __future__ import annotations
 
+from ..choices import AltFrame
 from .common import (
     ALT_FRAMES,
     Do,
@@ -25,7 +26,7 @@ from .qgc import CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST, NAV_RTL,
 
 def rows(plan, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> list[list]:
     check_frame(plan, alt_frame)
-    if alt_frame == "terrain":
+    if alt_frame == AltFrame.TERRAIN:
         terrain_frame_flies_the_plan(plan, "WPL's frame 10")
     frame = ALT_FRAMES[alt_frame][0]
     home_lon, home_lat = plan.home_lonlat

@@ -11,6 +11,7 @@ import shapely
 
 from .. import terrain as terrain_mod
 from ..area import SurveyArea
+from ..choices import TerrainMode
 from ..errors import InputError
 from ..model import (
     PlanSettings,
@@ -52,7 +53,7 @@ def altitudes(
     home_ground = float(dem.sample_checked([home_xy[0]], [home_xy[1]], epsg, "home point")[0])
     step = terrain_mod.profile_step(dem)
     warnings = []
-    if settings.terrain != "follow":
+    if settings.terrain != TerrainMode.FOLLOW:
         alt_amsl, zprof = _strip_altitudes(
             runs, dem, epsg, step, 0.5 * float(g.footprint_across_m), height, n, 0.5 * float(g.footprint_along_m)
         )
@@ -77,7 +78,7 @@ def altitudes(
     agl = alt_amsl - ground
     if np.any(agl <= 0):
         raise InputError("at this height the aircraft would be below the ground somewhere; fly higher")
-    if settings.terrain == "follow":
+    if settings.terrain == TerrainMode.FOLLOW:
         off = np.abs(agl - height) > settings.terrain_tolerance_m + 0.01
         if off.any():
             worst = int(np.argmax(np.abs(agl - height)))

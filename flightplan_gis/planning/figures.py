@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from .. import layout as lay
 from .. import photogrammetry as pg
+from ..choices import TerrainMode
 from ..errors import InputError
 from ..model import (
     PlanSettings,
@@ -54,7 +55,7 @@ def figures_for(setup: ImagingSetup, settings: PlanSettings) -> Flying:
     """The height, the layout's and the target's figures, the speed and their warnings."""
     height = _resolve_height(setup, settings)
     target = setup.at(height)
-    follow = settings.dem is not None and settings.terrain == "follow"
+    follow = settings.dem is not None and settings.terrain == TerrainMode.FOLLOW
     tol = settings.terrain_tolerance_m
     if follow and tol >= height:
         raise InputError(

@@ -15,6 +15,7 @@ from .. import photogrammetry as pg
 from .. import prune as prune_mod
 from ..area import SurveyArea
 from ..arrays import unique_sorted
+from ..choices import LongSide
 from ..errors import InputError
 from ..model import (
     MAX_STATIONS,
@@ -113,7 +114,7 @@ def plan_survey(
     total)`` hears every stage; ``cancelled()`` returning True stops the run with
     :class:`~flightplan_gis.errors.Cancelled` (see :mod:`flightplan_gis.hooks`).
     """
-    sides = 2 if settings.long_side == "auto" else 1
+    sides = 2 if settings.long_side == LongSide.AUTO else 1
     settings, endurance_note = _endurance(setup, settings)
     with hooks.running(progress, cancelled, total=sides * (len(STAGES) + 1)):
         plan = _plan_sides(area, setup, settings)
@@ -184,7 +185,7 @@ STAGES = ("strips", "stations", "altitudes", "route", "coverage")
 
 
 def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
-    if settings.long_side == "auto":
+    if settings.long_side == LongSide.AUTO:
         plans = [_plan(area, replace(setup, long_side=side), settings) for side in pg.LONG_SIDES]
         return min(plans, key=lambda p: (round(p.flight_time_s, 1), p.images))
     if settings.long_side is not None:
