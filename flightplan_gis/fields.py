@@ -40,7 +40,7 @@ class Field:
 
     @property
     def kind(self) -> str:
-        """How a one-line error names the value: ``survey speed (m/s)``."""
+        """How a one-line error names the value: ``top survey speed (m/s)``."""
         return f"{self.label[0].lower()}{self.label[1:]}" + (f" ({self.unit})" if self.unit else "")
 
     @property
@@ -52,17 +52,13 @@ class Field:
         return None if typed is None else typed * self.scale
 
 
-def _f(*args, **kw) -> Field:
-    return Field(*args, **kw)
-
-
 #: The options, by the library's name for each.
 FIELDS: dict[str, Field] = {
     f.name: f
     for f in (
         # the camera and the overlaps
-        _f("camera", "--camera", "Camera", "CAMERA"),
-        _f(
+        Field("camera", "--camera", "Camera", "CAMERA"),
+        Field(
             "focal_mm",
             "--focal",
             "Focal length",
@@ -72,7 +68,7 @@ FIELDS: dict[str, Field] = {
             2000.0,
             help="the lens's focal length (optional for a fixed-lens camera)",
         ),
-        _f(
+        Field(
             "forward",
             "--forward",
             "Forward overlap",
@@ -84,7 +80,7 @@ FIELDS: dict[str, Field] = {
             0.01,
             help="overlap of consecutive photos along a strip; 80 % puts every point in 5 photos of a strip",
         ),
-        _f(
+        Field(
             "side",
             "--side",
             "Side overlap",
@@ -96,7 +92,7 @@ FIELDS: dict[str, Field] = {
             0.01,
             help="overlap of neighbouring strips; 60 % puts every point in 2 strips",
         ),
-        _f(
+        Field(
             "epoch_s",
             "--epoch",
             "Trigger interval",
@@ -107,14 +103,16 @@ FIELDS: dict[str, Field] = {
             help="the time between two photos; it sets the top speed (default 2 s, or the camera's shortest "
             "interval where it is longer)",
         ),
-        _f("long_side", "--long-side", "Sensor side along the strip", "LONG_SIDE"),
-        _f("pixel_error", "--pixel-error", "Pixel error", None, "px", 0.01, 10.0, 0.5, help="image measurement sigma"),
-        _f("cameras", "--cameras", "Your own camera file", "CAMERAS_FILE"),
+        Field("long_side", "--long-side", "Sensor side along the strip", "LONG_SIDE"),
+        Field(
+            "pixel_error", "--pixel-error", "Pixel error", None, "px", 0.01, 10.0, 0.5, help="image measurement sigma"
+        ),
+        Field("cameras", "--cameras", "Your own camera file", "CAMERAS_FILE"),
         # how high
-        _f(
+        Field(
             "height_m", "--height", "Flying height", "HEIGHT_M", "m", 1.0, 1500.0, help="flying height above the ground"
         ),
-        _f(
+        Field(
             "gsd_m",
             "--gsd",
             "Ground pixel size",
@@ -127,7 +125,7 @@ FIELDS: dict[str, Field] = {
             help="the ground pixel size to reach; the height follows from it",
         ),
         # the flight
-        _f(
+        Field(
             "azimuth_deg",
             "--azimuth",
             "Strip azimuth",
@@ -137,8 +135,8 @@ FIELDS: dict[str, Field] = {
             360.0,
             help="the strips' direction from true north (default: the fastest)",
         ),
-        _f("crosshatch", "--crosshatch", "Crosshatch", "CROSSHATCH"),
-        _f(
+        Field("crosshatch", "--crosshatch", "Crosshatch", "CROSSHATCH"),
+        Field(
             "max_speed_ms",
             "--max-speed",
             "Top survey speed",
@@ -149,7 +147,7 @@ FIELDS: dict[str, Field] = {
             15.0,
             help="the aircraft's top survey speed",
         ),
-        _f(
+        Field(
             "min_speed_ms",
             "--min-speed",
             "Slowest survey speed",
@@ -161,7 +159,7 @@ FIELDS: dict[str, Field] = {
             help="the slowest the aircraft holds on a survey line (a fixed wing's, above its stall); a plan "
             "that needs a slower one is refused",
         ),
-        _f(
+        Field(
             "turn_s",
             "--turn-time",
             "Time lost in each turn",
@@ -172,7 +170,7 @@ FIELDS: dict[str, Field] = {
             6.0,
             help="time lost in each turn (decelerate, turn, accelerate)",
         ),
-        _f(
+        Field(
             "turnaround_m",
             "--turnaround",
             "Turnaround run",
@@ -183,8 +181,8 @@ FIELDS: dict[str, Field] = {
             0.0,
             help="straight run before and after every strip, e.g. for a fixed wing",
         ),
-        _f("home_lonlat", "--home", "Take-off point", "HOME"),
-        _f(
+        Field("home_lonlat", "--home", "Take-off point", "HOME"),
+        Field(
             "endurance_min",
             "--endurance-min",
             "Battery endurance",
@@ -195,7 +193,7 @@ FIELDS: dict[str, Field] = {
             help="battery endurance: the plan is split into flights that each fit one battery (default: the "
             "rated flight time of the aircraft a built-in camera flies on)",
         ),
-        _f(
+        Field(
             "reserve",
             "--reserve",
             "Battery reserve",
@@ -207,8 +205,8 @@ FIELDS: dict[str, Field] = {
             0.01,
             help="the share of the battery kept in reserve",
         ),
-        _f("no_fly", "--no-fly", "No-fly zones", "NO_FLY"),
-        _f(
+        Field("no_fly", "--no-fly", "No-fly zones", "NO_FLY"),
+        Field(
             "height_warning_m",
             "--height-warning",
             "Height warning",
@@ -220,7 +218,7 @@ FIELDS: dict[str, Field] = {
             help="warn above this height",
         ),
         # corridors
-        _f(
+        Field(
             "corridor_width_m",
             "--corridor-width",
             "Corridor width",
@@ -230,11 +228,11 @@ FIELDS: dict[str, Field] = {
             5000.0,
             help="the corridor's whole width, half of it on each side of the centreline",
         ),
-        _f("centreline", "--centreline", "Centreline", "INPUT"),
+        Field("centreline", "--centreline", "Centreline", "INPUT"),
         # terrain
-        _f("dem", "--dem", "Terrain model (DEM)", "DEM"),
-        _f("terrain", "--terrain", "Terrain mode", "TERRAIN"),
-        _f(
+        Field("dem", "--dem", "Terrain model (DEM)", "DEM"),
+        Field("terrain", "--terrain", "Terrain mode", "TERRAIN"),
+        Field(
             "terrain_tolerance_m",
             "--terrain-tolerance",
             "Follow mode: height tolerance",
@@ -245,7 +243,7 @@ FIELDS: dict[str, Field] = {
             5.0,
             help="follow mode: the height above the ground stays within this",
         ),
-        _f(
+        Field(
             "max_climb_ms",
             "--max-climb",
             "Follow mode: climb rate",
@@ -257,11 +255,11 @@ FIELDS: dict[str, Field] = {
             help="follow mode: the aircraft's climb rate",
         ),
         # the missions
-        _f("alt_frame", "--alt-frame", "Mission altitudes", "ALT_FRAME"),
-        _f("firmware", "--firmware", "Autopilot", "FIRMWARE"),
-        _f("drone", "--drone", "DJI aircraft", "DRONE"),
-        _f("qgc_survey", "--qgc-survey", "QGroundControl survey item", "QGC_SURVEY"),
-        _f(
+        Field("alt_frame", "--alt-frame", "Mission altitudes", "ALT_FRAME"),
+        Field("firmware", "--firmware", "Autopilot", "FIRMWARE"),
+        Field("drone", "--drone", "DJI aircraft", "DRONE"),
+        Field("qgc_survey", "--qgc-survey", "QGroundControl survey item", "QGC_SURVEY"),
+        Field(
             "home_alt_m",
             "--home-alt",
             "Take-off elevation",
@@ -271,17 +269,17 @@ FIELDS: dict[str, Field] = {
             9000.0,
             help="the take-off point's ground elevation AMSL for the missions, when no DEM gives it",
         ),
-        _f("footprints", "--footprints", "KML footprints"),
+        Field("footprints", "--footprints", "KML footprints"),
         # the area and the outputs
-        _f("repair", "--repair", "Repair invalid polygons", "REPAIR"),
-        _f("corners", "--corners", "Corners"),
-        _f("feature", "--feature", "Feature"),
-        _f("utm_epsg", "--utm-epsg", "UTM zone"),
-        _f("max_area_km2", "--max-area-km2", "Area limit", None, "km²"),
-        _f("out", "--out", "Output folder", "OUTPUT_MISSION_DIR"),
-        _f("format", "--format", "Mission files", "MISSION_FORMATS"),
-        _f("json", "--json", "JSON summary"),
-        _f("plan", "--plan", "Plan"),
+        Field("repair", "--repair", "Repair invalid polygons", "REPAIR"),
+        Field("corners", "--corners", "Corners"),
+        Field("feature", "--feature", "Feature"),
+        Field("utm_epsg", "--utm-epsg", "UTM zone"),
+        Field("max_area_km2", "--max-area-km2", "Area limit", None, "km²"),
+        Field("out", "--out", "Output folder", "OUTPUT_MISSION_DIR"),
+        Field("format", "--format", "Mission files", "MISSION_FORMATS"),
+        Field("json", "--json", "JSON summary"),
+        Field("plan", "--plan", "Plan"),
     )
 }
 

@@ -77,8 +77,7 @@ def triple_type(text: str) -> tuple[float, float, float]:
 def field_type(name: str):
     """The argument type of the field ``name`` (:mod:`..fields`): a number in its range."""
     f = FIELDS[name]
-    kind = f"{f.label[0].lower()}{f.label[1:]}" + (f" ({f.unit})" if f.unit else "")
-    return number_type(kind, f.low, f.high)
+    return number_type(f.kind, f.low, f.high)
 
 
 def add_field(group, name: str, **kw):
