@@ -148,15 +148,15 @@ def _untangle(passes, strip: int, loop: Loop, half, pr: lay.Promise, area):
         gone = in_loop[w.st["pass"][in_loop] != owner]
         if not w.movable[gone].all():
             continue
-        own = [w.candidates(s, owner, after)]
+        own = w.candidates(s, owner, after)
         others = [w.candidates(t, pi, a) for t in range(len(w.strips)) if t != s for pi in legs for a in (True, False)]
         # the leg's own run on, until the faces keep what they kept; or, a station at a time,
         # the next of whichever run (this line's leg's, or any leg's on the others) helps most
-        for fronts in (own, own + others):
+        for greedy in (False, True):
             w.on, w.counts = base_on.copy(), base_counts.copy()
             w.on[gone] = False
             w.counts = w.trial(s, remove=gone)
-            added = w.extend_run(fronts[0]) if fronts is own else w.extend(fronts)
+            added = w.extend([own, *others]) if greedy else w.extend_run(own)
             if added is None or (best is not None and len(added) - len(gone) >= best[0]):
                 continue
             out = w.applied(passes)

@@ -16,10 +16,10 @@ from .camera import Camera
 from .errors import InputError
 from .fields import FIELDS, ref
 
-MAX_OVERLAP = 0.95
 #: Ranges of the physical inputs that real survey aircraft and cameras have.
 HEIGHT_RANGE_M = (float(FIELDS["height_m"].low or 0.0), float(FIELDS["height_m"].high or 0.0))
-PIXEL_RANGE = (0.01, 10.0)
+#: an image measurement error or a motion blur, in pixels (the pixel error's field)
+PIXEL_RANGE = (float(FIELDS["pixel_error"].low or 0.0), float(FIELDS["pixel_error"].high or 0.0))
 
 
 def check_range(name: str, value: object, unit: str, low: float, high: float, flag: str = "") -> float:
@@ -47,14 +47,6 @@ def check_field(name: str, value: object) -> float:
         span = "a number"
     unit = f" {f.unit}" if f.unit and f.low is not None else ""
     raise InputError(f"{f.label.lower()} ({ref(name)}) must be {span}{unit}, got {got}")
-
-
-def check_fraction(name: str, value: float, low: float = 0.0, high: float = MAX_OVERLAP) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value):
-        raise InputError(f"{name} must be a number, got {value!r}")
-    if not low <= value <= high:
-        raise InputError(f"{name} must be between {low * 100:g} and {high * 100:g} %, got {value * 100:g} %")
-    return float(value)
 
 
 def check_positive(name: str, value: object, unit: str) -> float:
