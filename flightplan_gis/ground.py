@@ -21,6 +21,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from . import terrain as terrain_mod
+from .aim import Aim
 from .arrays import unique_sorted
 from .choices import LongSide
 
@@ -42,17 +43,8 @@ def ground_footprints(plan: FlightPlan, edge: int = 4) -> np.ndarray:
         if s.long_side == LongSide.ALONG
         else (cam.sensor_height_mm, cam.sensor_width_mm)
     )
-    return terrain_mod.ray_footprints(
-        plan.settings.dem,
-        plan.area.utm_epsg,
-        st.x,
-        st.y,
-        st.alt_amsl_m,
-        st.grid_heading_deg,
-        along / 2 / s.focal_mm,
-        across / 2 / s.focal_mm,
-        edge=edge,
-    )
+    aim = Aim.nadir(st.grid_heading_deg, along / 2 / s.focal_mm, across / 2 / s.focal_mm)
+    return terrain_mod.ray_footprints(plan.settings.dem, plan.area.utm_epsg, st.x, st.y, st.alt_amsl_m, aim, 1.0, edge)
 
 
 def _cell(plan: FlightPlan, boxes: np.ndarray) -> float:

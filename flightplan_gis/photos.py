@@ -21,11 +21,7 @@ as the items of an ``rdf:Seq``:
 - time (``DateTimeOriginal`` with ``SubSecTimeOriginal``), exposure time, focal length,
   make and model, and the image's size as recorded.
 
-:func:`footprint` projects the image's border onto a horizontal ground through the camera's
-attitude. The rotation is intrinsic z-x-y from a camera looking horizontally north with the
-image's width to the east: first the yaw about the vertical (clockwise from north), then
-the pitch about the camera's right axis (-90 looks straight down), then the roll about its
-optical axis (positive: the image's right side down).
+The attitude is in :mod:`.aim`'s convention, where the footprints are cast.
 """
 
 from __future__ import annotations
@@ -38,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .aim import Aim, from_body_attitude, sees_sky
 from .errors import InputError
 
 DJI_NS = "http://www.dji.com/drone-dji/1.0/"
@@ -287,71 +284,6 @@ def _attitude(x: dict) -> tuple[float | None, float, float, str]:
     return _float(x, "GimbalYawDegree"), -90.0, _float(x, "GimbalRollDegree") or 0.0, "none"
 
 
-def from_body_attitude(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A camera fixed looking down with its image's top toward the nose, on a body at the
-    aircraft angles (yaw clockwise from north, pitch nose-up, roll right side down; applied
-    yaw, pitch, roll): its (yaw, pitch, roll) in this module's convention, where -90 pitch
-    looks straight down. Vectorised. Nose-up pitch turns the view forward, toward the image's
-    top; a roll to the right turns it to the image's left."""
-    y, p, r = (np.radians(np.asarray(v, dtype=float)) for v in (yaw_deg, pitch_deg, roll_deg))
-    cy, sy, cp, sp, cr, sr = np.cos(y), np.sin(y), np.cos(p), np.sin(p), np.cos(r), np.sin(r)
-    # the body's axes (nose, right, down) in north-east-down: the columns of Rz(y) Ry(p) Rx(r)
-    nose = np.stack([cy * cp, sy * cp, -sp], axis=-1)
-    down = np.stack([cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr], axis=-1)
-    enu = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED to ENU
-    fwd, up = down @ enu.T, nose @ enu.T  # the optical axis, the image's up
-    pitch = np.degrees(np.arcsin(np.clip(fwd[..., 2], -1.0, 1.0)))
-    level = np.hypot(fwd[..., 0], fwd[..., 1]) > 1e-9
-    # straight down the yaw is where the image's top points, the roll nil
-    yaw = np.degrees(np.where(level, np.arctan2(fwd[..., 0], fwd[..., 1]), np.arctan2(up[..., 0], up[..., 1]))) % 360.0
-    _, right0, up0 = camera_axes(yaw, pitch, np.zeros_like(yaw))
-    roll = np.degrees(np.arctan2(np.sum(up * right0, axis=-1), np.sum(up * up0, axis=-1)))
-    return yaw, pitch, roll
-
-
-def camera_axes(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The camera's optical axis, image-right and image-up as east-north-up unit vectors
-    (shape (3,) for scalars, (n, 3) for arrays of n photos), in the module's rotation order."""
-    y, p, r = (np.radians(np.asarray(v, dtype=float)) for v in (yaw_deg, pitch_deg, roll_deg))
-    zero = np.zeros_like(y + p + r)
-    y, p, r = y + zero, p + zero, r + zero
-    fwd = np.stack([np.sin(y) * np.cos(p), np.cos(y) * np.cos(p), np.sin(p)], axis=-1)
-    right0 = np.stack([np.cos(y), -np.sin(y), zero], axis=-1)  # horizontal, right of the heading
-    up0 = np.cross(right0, fwd)
-    right = np.cos(r)[..., None] * right0 - np.sin(r)[..., None] * up0
-    up = np.sin(r)[..., None] * right0 + np.cos(r)[..., None] * up0
-    return fwd, right, up
-
-
-def image_rays(
-    yaw_deg, pitch_deg, roll_deg, tan_width: float | np.ndarray, tan_height: float | np.ndarray, edge: int = 9
-) -> np.ndarray:
-    """Rays (east, north, up; not unit length) from each camera through its image border:
-    shape (n, 4 * (edge - 1), 3), the corners and ``edge - 2`` points between them on every
-    side; ``tan_width``/``tan_height`` are half the sensor's width/height over the focal
-    length. An InputError when part of an image sees the sky."""
-    rays = border_rays(yaw_deg, pitch_deg, roll_deg, tan_width, tan_height, edge)
-    if np.any(sees_sky(rays)):
-        raise InputError("part of the image sees the horizon: the camera is tilted too far for a ground footprint")
-    return rays
-
-
-def border_rays(
-    yaw_deg, pitch_deg, roll_deg, tan_width: float | np.ndarray, tan_height: float | np.ndarray, edge: int = 9
-) -> np.ndarray:
-    """The rays of :func:`image_rays`, whether or not they reach the ground (``edge=2``: the
-    corners alone)."""
-    fwd, right, up = (np.atleast_2d(a) for a in camera_axes(yaw_deg, pitch_deg, roll_deg))
-    t = np.linspace(-1.0, 1.0, edge)[:-1]
-    one = np.ones(edge - 1)
-    # the half-angles' tangents: one for every image, or one each (an image cropped from the sensor)
-    tw = np.atleast_1d(np.asarray(tan_width, dtype=float))[:, None]
-    th = np.atleast_1d(np.asarray(tan_height, dtype=float))[:, None]
-    u = np.concatenate([t, one, -t, -one])[None, :] * tw
-    v = np.concatenate([-one, t, one, -t])[None, :] * th
-    return fwd[:, None, :] + u[:, :, None] * right[:, None, :] + v[:, :, None] * up[:, None, :]
-
-
 def recorded_tangents(photos, tan_width: float, tan_height: float) -> tuple[np.ndarray, np.ndarray]:
     """Each photo's half-angle tangents as the image was recorded: an image of another aspect
     than the sensor's (16:9 on a 4:3 sensor, 4:3 on a 3:2 one) is a centred crop that keeps
@@ -362,11 +294,6 @@ def recorded_tangents(photos, tan_width: float, tan_height: float) -> tuple[np.n
     tw = np.where(wider, tan_width, tan_height * aspect)
     th = np.where(wider, tan_width / aspect, tan_height)
     return tw, th
-
-
-def sees_sky(rays: np.ndarray) -> np.ndarray:
-    """Per image: part of its border looks at or above the horizon (no ground footprint)."""
-    return np.any(rays[..., 2] >= -1e-9, axis=-1)
 
 
 def screen(photos, tan_width: float, tan_height: float) -> tuple[list[Photo], list[tuple[str, str]]]:
@@ -388,7 +315,7 @@ def screen(photos, tan_width: float, tan_height: float) -> tuple[list[Photo], li
             why[i] = f"taken at or below the take-off point (RelativeAltitude {p.rel_alt_m:+.1f} m)"
     if photos:
         yaw = [p.yaw_deg or 0.0 for p in photos]  # the yaw does not tilt a ray up or down
-        rays = border_rays(yaw, [p.pitch_deg for p in photos], [p.roll_deg for p in photos], tan_width, tan_height, 2)
+        rays = Aim(yaw, [p.pitch_deg for p in photos], [p.roll_deg for p in photos], tan_width, tan_height).border(2)
         for i in np.flatnonzero(sees_sky(rays)).tolist():
             why.setdefault(i, f"its image sees the horizon (gimbal pitch {photos[i].pitch_deg:.0f} deg): no footprint")
     keep[list(why)] = False
@@ -423,40 +350,6 @@ def one_band_per_capture(photos) -> tuple[list[Photo], list[str]]:
         f"({', '.join(str(b) for b in bands)}): one band a capture is checked, the {band} band"
     )
     return [p for i, p in enumerate(photos) if i not in drop], [note]
-
-
-def footprints(
-    x,
-    y,
-    height_m,
-    yaw_deg,
-    pitch_deg,
-    roll_deg,
-    tan_width: float | np.ndarray,
-    tan_height: float | np.ndarray,
-    edge: int = 9,
-) -> np.ndarray:
-    """The ground points (east, north) each image's border sees from cameras ``height_m``
-    above a horizontal ground at (x, y): shape (n, 4 * (edge - 1), 2); see ``image_rays``."""
-    x, y, h = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, height_m))
-    rays = image_rays(yaw_deg, pitch_deg, roll_deg, tan_width, tan_height, edge)
-    s = h[:, None] / -rays[..., 2]
-    return np.stack([x[:, None] + s * rays[..., 0], y[:, None] + s * rays[..., 1]], axis=-1)
-
-
-def footprint(
-    x: float,
-    y: float,
-    height_m: float,
-    yaw_deg: float,
-    pitch_deg: float,
-    roll_deg: float,
-    tan_width: float,
-    tan_height: float,
-    edge: int = 9,
-) -> np.ndarray:
-    """One image's ground border, shape (4 * (edge - 1), 2): see ``footprints``."""
-    return footprints(x, y, height_m, yaw_deg, pitch_deg, roll_deg, tan_width, tan_height, edge)[0]
 
 
 #: The files a photo folder is searched for (any case).

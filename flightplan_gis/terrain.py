@@ -17,12 +17,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pyproj import CRS, Transformer
 
 from .choices import TerrainMode
 from .errors import TerrainError
+
+if TYPE_CHECKING:
+    from .aim import Aim
 
 MODES = TerrainMode.words()
 
@@ -340,34 +344,21 @@ def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22
     return (0.5 * (lo + hi)).reshape(shape)
 
 
-def ray_footprints(
-    dem: Dem,
-    utm_epsg: int,
-    x,
-    y,
-    alt_amsl,
-    heading_deg,
-    tan_along: float,
-    tan_across: float,
-    edge: int = 4,
-    iterations: int = 26,
-) -> np.ndarray:
-    """Each station's footprint on the DEM's ground: rays from the camera (nadir, turned to
-    the grid heading) through ``edge`` points a side of the image border meet the ground
-    where the depth t below the camera equals the altitude less the ground there (bisection).
-    ``tan_along``/``tan_across``: half the image's extent over the focal length. Returns
-    shapely polygons in the UTM frame; off the DEM the ground is taken as the station's."""
+#: the bisection steps of a footprint's rays (after the march): 2^-26 of the depth range
+RAY_ITERATIONS = 26
+
+
+def ray_footprints(dem: Dem, utm_epsg: int, x, y, alt_amsl, aim: Aim, scale: float = 1.0, edge: int = 4) -> np.ndarray:
+    """Each camera's footprint on the DEM's ground: the rays of ``aim`` through ``edge`` points
+    a side of the image border (:meth:`.aim.Aim.rays`), from the cameras at (x, y) (UTM) and
+    ``alt_amsl``, marched to the first ground they meet (:func:`ray_depths`); ``scale`` is the
+    grid's scale factor. Shapely polygons in the UTM frame; off the DEM the ground is taken as
+    the station's. The plan's ground count, its ground fit and the photo check cast with it."""
     import shapely
 
-    t = np.linspace(-1.0, 1.0, edge)[:-1]
-    one = np.ones(edge - 1)
-    u = np.concatenate([t, one, -t, -one])
-    v = np.concatenate([-one, t, one, -t])
-    h = np.radians(np.asarray(heading_deg, dtype=float))[:, None]
-    dx = u * tan_along * np.sin(h) + v * tan_across * np.cos(h)
-    dy = u * tan_along * np.cos(h) - v * tan_across * np.sin(h)
+    dx, dy = aim.descent(scale, edge)
     xc, yc = np.asarray(x, dtype=float)[:, None], np.asarray(y, dtype=float)[:, None]
-    depth = ray_depths(dem, utm_epsg, xc, yc, np.asarray(alt_amsl, dtype=float)[:, None], dx, dy, iterations)
+    depth = ray_depths(dem, utm_epsg, xc, yc, np.asarray(alt_amsl, dtype=float)[:, None], dx, dy, RAY_ITERATIONS)
     return shapely.polygons(np.stack([xc + dx * depth, yc + dy * depth], axis=-1))
 
 

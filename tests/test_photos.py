@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from flightplan_gis.aim import Aim, footprint
 from flightplan_gis.errors import InputError
-from flightplan_gis.photos import footprint, read_photo
+from flightplan_gis.photos import read_photo
 
 DJI = "http://www.dji.com/drone-dji/1.0/"
 RDF = "http://www.w3.org/1999/02/22-rdf-syntax-ns#"
@@ -128,7 +129,7 @@ def independent_corners(height, yaw, pitch, roll, tw, th):
 @pytest.mark.parametrize("yaw, pitch, roll", [(0, -90, 0), (37, -90, 0), (-120, -70, 0), (200, -80, 4), (15, -60, -3)])
 def test_tilted_footprint_equals_an_independent_projection(yaw, pitch, roll):
     tw, th = 17.3 / 2 / 12.29, 13.0 / 2 / 12.29  # the Mavic 3E's sensor and lens
-    pts = footprint(0.0, 0.0, 60.0, yaw, pitch, roll, tw, th, edge=9)
+    pts = footprint(0.0, 0.0, 60.0, Aim(yaw, pitch, roll, tw, th), edge=9)
     corners = pts[[0, 8, 16, 24]]
     assert np.abs(corners - independent_corners(60.0, yaw, pitch, roll, tw, th)).max() < 0.01
     if pitch == -90 and roll == 0:  # nadir: the rectangle of Wade (2014) eq. 7
@@ -138,7 +139,7 @@ def test_tilted_footprint_equals_an_independent_projection(yaw, pitch, roll):
 
 def test_a_camera_that_sees_the_horizon_is_refused():
     with pytest.raises(InputError, match="horizon"):
-        footprint(0.0, 0.0, 60.0, 0.0, -20.0, 0.0, 0.7, 0.5)
+        footprint(0.0, 0.0, 60.0, Aim(0.0, -20.0, 0.0, 0.7, 0.5))
 
 
 def test_a_tiff_photo_reads_like_a_jpeg(tmp_path):

@@ -8,10 +8,10 @@ from typing import TYPE_CHECKING
 import numpy as np
 import shapely
 
+from ..aim import Aim
 from ..choices import LongSide
 from ..errors import InputError
 from ..heights import Heights
-from ..photos import camera_axes, image_rays
 
 if TYPE_CHECKING:
     pass
@@ -111,14 +111,11 @@ def attitudes(photos, x, y, convergence_deg, long_side: str):
     return track, yaw, pitch, roll
 
 
-def project(area, x, y, yaw, pitch, roll, tw, th, dem, heights: Heights):
+def project(area, x, y, aim: Aim, dem, heights: Heights):
     """Footprint polygons (UTM), each image centre's depth below the camera to the ground, and
     the cosine of its optical axis off nadir. Over a DEM, the rays from the camera's altitude
     meet the DEM; else the ground is level at the take-off point."""
-    k = area.scale_factor
-    fwd = np.atleast_2d(camera_axes(yaw, pitch, roll)[0])
-    rays = np.concatenate([image_rays(yaw, pitch, roll, tw, th), fwd[:, None, :]], axis=1)  # the border, the centre
-    dx, dy = rays[..., 0] / -rays[..., 2] * k, rays[..., 1] / -rays[..., 2] * k  # grid metres per metre of descent
+    dx, dy = aim.descent(area.scale_factor, centre=True)  # the border, then the centre
     if heights.altitude is None:
         assert heights.above_home is not None
         t = np.broadcast_to(heights.above_home[:, None], dx.shape)
@@ -127,4 +124,4 @@ def project(area, x, y, yaw, pitch, roll, tw, th, dem, heights: Heights):
 
         t = ray_depths(dem, area.utm_epsg, x[:, None], y[:, None], heights.altitude[:, None], dx, dy)
     pts = np.stack([x[:, None] + dx[:, :-1] * t[:, :-1], y[:, None] + dy[:, :-1] * t[:, :-1]], axis=-1)
-    return shapely.polygons(pts), t[:, -1], -fwd[:, 2]
+    return shapely.polygons(pts), t[:, -1], -np.atleast_2d(aim.axes()[0])[:, 2]

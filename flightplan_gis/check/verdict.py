@@ -12,9 +12,10 @@ import numpy as np
 import shapely
 
 from .. import photogrammetry as pg
+from ..aim import Aim, footprints
 from ..errors import InputError
 from ..heights import photo_heights
-from ..photos import Photo, footprints, one_band_per_capture, recorded_tangents, screen
+from ..photos import Photo, one_band_per_capture, recorded_tangents, screen
 from .photos import attitudes, project, speeds, strips_of
 
 if TYPE_CHECKING:
@@ -111,7 +112,7 @@ def check_photos(
     track, yaw, pitch, roll = attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     tw, th = recorded_tangents(photos, tw0, th0)  # each image as recorded: a 16:9 one is a crop
     heights = photo_heights(photos, dem, home_ground_m, x, y, area.utm_epsg)
-    fps, h, down = project(area, x, y, yaw, pitch, roll, tw, th, dem, heights)
+    fps, h, down = project(area, x, y, Aim(yaw, pitch, roll, tw, th), dem, heights)
     if planned_height_m is None:
         planned_height_m = float(np.median(h))
     if not planned_height_m > 0:
@@ -131,7 +132,7 @@ def check_photos(
     fl = np.flatnonzero([bool(f) for f in flags])
     if fl.size:
         nominal[fl] = shapely.polygons(
-            footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), yaw[fl], -90.0, 0.0, tw[fl], th[fl])
+            footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), Aim(yaw[fl], -90.0, 0.0, tw[fl], th[fl]))
         )
     strip = strips_of(x, y, track)
     pass_no = _passes(track, strip) if crosshatch else np.ones(len(strip), dtype=int)

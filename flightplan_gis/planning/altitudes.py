@@ -59,7 +59,7 @@ def altitudes(
         )
     else:
         alt_amsl, zprof, steepest = _follow_altitudes(
-            runs, dem, epsg, step, height, settings.terrain_tolerance_m, seq.offset, n, ground
+            seq, dem, epsg, step, height, settings.terrain_tolerance_m, ground
         )
         if steepest > 0 and speed * steepest > settings.max_climb_ms:
             slow = settings.max_climb_ms / steepest
@@ -128,15 +128,16 @@ def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: flo
     return alt_amsl, zprof
 
 
-def _follow_altitudes(runs, dem, epsg: int, step: float, height: float, tol: float, offset, n: int, ground=None):
+def _follow_altitudes(seq: Sequence, dem, epsg: int, step: float, height: float, tol: float, ground=None):
     """Follow mode: ground + height along each run, fitted (Douglas-Peucker) within 0.8 x the
     tolerance; a station the fit leaves more than the tolerance off (the ground jumps between
     the profile's samples: a cliff edge) gets a vertex of its own at its ground + height. The
     stations' AMSL altitudes, each run's profile, and the steepest slope flown."""
-    alt_amsl = np.empty(n)
+    offset = seq.offset
+    alt_amsl = np.empty(len(seq.x))
     zprof = []
     steepest = 0.0
-    for r in runs:
+    for r in seq.runs:
         sd, _, _, gz = terrain_mod.strip_profile(dem, r.start, r.end, epsg, step)
         want = gz + height
         keep = terrain_mod.douglas_peucker(sd, want, 0.8 * tol)
