@@ -92,9 +92,9 @@ def test_gaps_and_their_causes(flown):
     res = check_photos(photos_of(flown, "faulty", change), area, setup, HEIGHT)
     assert res.promised < 0.99
     by_cause = {}
-    for g, cause in res.gaps:
-        by_cause.setdefault(cause, []).append(g)
-    assert set(by_cause) == {"missing photos", "too_high", "tilted", "blurred"}, [c for _, c in res.gaps]
+    for gap in res.gaps:
+        by_cause.setdefault(gap.cause, []).append(gap.polygon)
+    assert set(by_cause) == {"missing photos", "too_high", "tilted", "blurred"}, [g.cause for g in res.gaps]
     at = {
         s: shapely.MultiPoint(np.column_stack([st.x[np.isin(st.seq, v)], st.y[np.isin(st.seq, v)]]))
         for s, v in (("missing photos", removed), ("too_high", high), ("tilted", tilted), ("blurred", blurred))
@@ -237,7 +237,7 @@ def test_a_crosshatch_flight_keeps_the_promise_in_each_pass(tmp_path):
     first = [p for p, n in zip(photos, st.pass_no) if n == 1]
     assert 0 < len(first) < len(photos)
     half = check_photos(first, area, setup, HEIGHT, crosshatch=True)
-    assert half.promised < 0.01 and {c for _, c in half.gaps} == {"missing photos"}
+    assert half.promised < 0.01 and {g.cause for g in half.gaps} == {"missing photos"}
     assert check_photos(first, area, setup, HEIGHT).promised > 0.99
 
 

@@ -23,6 +23,7 @@ from pyproj import Geod
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.check import check_photos
+from flightplan_gis.check.faults import Fault
 from flightplan_gis.errors import InputError
 from flightplan_gis.photos import one_band_per_capture, read_photo, read_photos
 from flightplan_gis.setup import ImagingSetup
@@ -305,7 +306,7 @@ def test_a_sequoia_band_looks_where_its_camera_xmp_says_and_is_flagged_tilted(tm
     res = check_photos([photo], area, setup, 100.0, home_ground_m=want["gps_alt"] - 100.0)
     yaw, pitch, roll = want["camera"]
     assert res.tilt_deg[0] == pytest.approx(tilt_of(pitch, roll), abs=1e-3)
-    assert res.flags[0] == ("tilted",)
+    assert res.flags[0] == Fault.TILTED
     # the recorded 1280 x 964 frame: 4.8 mm wide, 964/1280 of it high (the reader's crop rule)
     tan_w, tan_h = 2.4 / 3.98, 2.4 / 3.98 * 964 / 1280
     theirs = _expected_footprint(photo.lon, photo.lat, 100.0, yaw, pitch, roll, tan_w, tan_h)

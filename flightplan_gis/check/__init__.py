@@ -1,10 +1,11 @@
 """After the flight: the photos as flown against the overlap promise.
 
 Each photo's footprint is its image border projected through the camera's attitude (see
-:mod:`flightplan_gis.photos` for the rotation order) onto the ground: the DEM where one is given, else a
+:mod:`flightplan_gis.aim` for the rotation order) onto the ground: the DEM where one is given, else a
 level ground at the take-off point's height. The photo's height above the take-off point is
 DJI's ``RelativeAltitude``, else its EXIF GPS altitude less the take-off point's ground
-(``home_ground_m``). Photos that cannot serve the plan are flagged and left out of the count:
+(``home_ground_m``). Photos that cannot serve the plan are flagged (a :class:`~.faults.Fault`
+set) and left out of the count:
 
 - ``too_high``: more than 10 % above the planned height over the ground (the GSD is that
   much coarser);
@@ -18,7 +19,7 @@ promise is counted on a raster of the area: every
 cell seen by floor(1/(1-forward)) photos of one strip and from floor(1/(1-side)) strips. The
 cells that fail form the gaps; each gap is put down to the flagged photos that were to
 cover at least half of it (their footprints at the planned height, looking down), else to
-missing photos.
+missing photos (a :class:`~.faults.Gap`, its causes a Fault set).
 """
 
 from .photos import camera_of, focal_of

@@ -15,6 +15,7 @@ import numpy as np
 import shapely
 
 from ..export.layers import Layer
+from .faults import ONE_BY_ONE, Fault, in_words
 
 
 def _name(path: str) -> str:
@@ -24,16 +25,16 @@ def _name(path: str) -> str:
 def summary(result, area, skipped=()) -> dict:
     """The verdict in numbers, the keys of ``--json`` and the ``check_summary`` table."""
     r = result
-    causes = sorted({c for _, cause in r.gaps for c in cause.split(", ")})
+    causes = [c for c in (*ONE_BY_ONE, Fault(0)) if any(g.put_down_to(c) for g in r.gaps)]
     return {
         "area_name": area.name,
         "area_m2": round(area.area_m2, 1),
         "photos": len(r.photos),
         "skipped": len(skipped),
         "usable": int(r.usable.sum()),
-        "too_high": int(sum("too_high" in f for f in r.flags)),
-        "tilted": int(sum("tilted" in f for f in r.flags)),
-        "blurred": int(sum("blurred" in f for f in r.flags)),
+        "too_high": r.flagged(Fault.TOO_HIGH),
+        "tilted": r.flagged(Fault.TILTED),
+        "blurred": r.flagged(Fault.BLURRED),
         "outside_area": r.outside,
         "strips": int(len(np.unique(r.strip))),
         "promised_pct": round(100.0 * r.promised, 2),
@@ -41,7 +42,7 @@ def summary(result, area, skipped=()) -> dict:
         "side_strips": r.side_views,
         "gaps": len(r.gaps),
         "gap_m2": round(r.gap_area_m2(), 1),
-        "gap_m2_by_cause": {c: round(r.gap_area_m2(c), 1) for c in causes},
+        "gap_m2_by_cause": {in_words(c): round(r.gap_area_m2(c), 1) for c in causes},
         "planned_height_m": round(r.planned_height_m, 2),
         "planned_gsd_cm": round(100.0 * r.planned_gsd_m, 3),
         "gsd_cm_median": round(100.0 * float(np.median(r.gsd_m)), 3),
@@ -66,11 +67,11 @@ def layers(result, area, skipped=()) -> dict[str, Layer]:
         "blur_px": np.round(r.blur_px, 3),
         "tilt_deg": np.round(r.tilt_deg, 2),
         "exposure_s": np.array([p.exposure_s if p.exposure_s else np.nan for p in r.photos]),
-        "faults": np.array([", ".join(f) for f in r.flags], dtype=object),
+        "faults": np.array([str(f) for f in r.flags], dtype=object),
         "usable": r.usable.astype("int32"),
         "in_area": r.inside.astype("int32"),
     }
-    gaps = [g for g, _ in r.gaps]
+    gaps = [g.polygon for g in r.gaps]
     s = summary(r, area, skipped)
     return {
         "survey_area": Layer(
@@ -101,7 +102,7 @@ def layers(result, area, skipped=()) -> dict[str, Layer]:
         "gaps": Layer(
             "gaps",
             {
-                "cause": np.array([c for _, c in r.gaps], dtype=object),
+                "cause": np.array([g.cause for g in r.gaps], dtype=object),
                 "area_m2": np.round(np.array([g.area for g in gaps], dtype=float), 2),
             },
             np.array(gaps, dtype=object),
@@ -151,21 +152,21 @@ def write_kml(result, area, path) -> None:
     for poly in getattr(area.wgs84, "geoms", [area.wgs84]):
         clamped_polygon(f_area, area.name, [poly.exterior.coords, *(x.coords for x in poly.interiors)], st["area"])
     f_gap = doc.newfolder(name="Gaps")
-    for g, cause in r.gaps:
-        for poly in getattr(g, "geoms", [g]):
+    for gap in r.gaps:
+        cause = gap.cause
+        for poly in getattr(gap.polygon, "geoms", [gap.polygon]):
             rings = [np.column_stack(area.lonlat(*np.asarray(x.coords).T)) for x in [poly.exterior, *poly.interiors]]
             clamped_polygon(f_gap, f"gap: {cause} ({poly.area:,.0f} m²)", rings, st["gap"])
     f_fp = doc.newfolder(name="Flagged footprints")
     for j in np.flatnonzero(~r.usable).tolist():
         ring = np.column_stack(area.lonlat(*np.asarray(r.footprints[j].exterior.coords).T))
-        clamped_polygon(f_fp, f"{_name(r.photos[j].path)}: {', '.join(r.flags[j])}", [ring], st["flagged"])
+        clamped_polygon(f_fp, f"{_name(r.photos[j].path)}: {r.flags[j]}", [ring], st["flagged"])
     f_ph = doc.newfolder(name="Photos")
     for i, p in enumerate(r.photos):
         pt = f_ph.newpoint(name=_name(p.path), coords=[(p.lon, p.lat)])
         pt.description = (
             f"strip {r.strip[i]}, {r.height_m[i]:.1f} m above ground, GSD {100 * r.gsd_m[i]:.2f} cm, "
-            f"blur {r.blur_px[i]:.2f} px, tilt {r.tilt_deg[i]:.1f} deg"
-            + (f"; {', '.join(r.flags[i])}" if r.flags[i] else "")
+            f"blur {r.blur_px[i]:.2f} px, tilt {r.tilt_deg[i]:.1f} deg" + (f"; {r.flags[i]}" if r.flags[i] else "")
         )
         pt.style = st["bad"] if r.flags[i] else st["photo"]
     Path(path).write_text(schema_order(doc.kml(format=False)), encoding="utf-8")

@@ -16,6 +16,7 @@ import shapely
 from ..fields import render
 from ..report import CSS
 from ..report_figures import mpl_pyplot, png_bytes
+from .faults import Fault
 
 CAUSE_COLOURS = {"missing photos": "#d62728", "too_high": "#9467bd", "tilted": "#1f77b4", "blurred": "#8c564b"}
 
@@ -91,8 +92,8 @@ def _map_of(result, area, again=None):
         area.utm,
         result.footprints,
         result.flags,
-        [g for g, _ in result.gaps],
-        [c for _, c in result.gaps],
+        [g.polygon for g in result.gaps],
+        [g.cause for g in result.gaps],
         lines,
         title,
         area.utm_epsg,
@@ -114,9 +115,9 @@ def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=N
         ("Photos read", "photos", s["photos"], ""),
         ("Skipped", "skipped", s["skipped"], "no GPS or unreadable"),
         ("Usable", "usable", s["usable"], ""),
-        ("Too high", "too_high", s["too_high"], rule["too_high"]),
-        ("Tilted", "tilted", s["tilted"], rule["tilted"]),
-        ("Blurred", "blurred", s["blurred"], rule["blurred"]),
+        ("Too high", "too_high", s["too_high"], rule[Fault.TOO_HIGH]),
+        ("Tilted", "tilted", s["tilted"], rule[Fault.TILTED]),
+        ("Blurred", "blurred", s["blurred"], rule[Fault.BLURRED]),
         ("Outside the area", "outside_area", s["outside_area"], ""),
         ("Strips flown", "strips", s["strips"], ""),
         (
@@ -144,10 +145,10 @@ def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=N
     parts.append("<h2>Gap map</h2>")
     parts.append(f"<img alt='gap map' src='data:image/png;base64,{base64.b64encode(png).decode()}'>")
     parts.append("<h2>Gaps</h2><table><tr><th>#</th><th class='l'>Cause</th><th>Area (m²)</th></tr>")
-    for i, (g, cause) in enumerate(result.gaps, 1):
+    for i, gap in enumerate(result.gaps, 1):
         parts.append(
-            f"<tr><td>{i}</td><td class='l' data-key='gap{i}_cause'>{html.escape(cause)}</td>"
-            f"<td data-key='gap{i}_m2'>{g.area:,.0f}</td></tr>"
+            f"<tr><td>{i}</td><td class='l' data-key='gap{i}_cause'>{html.escape(gap.cause)}</td>"
+            f"<td data-key='gap{i}_m2'>{gap.area_m2:,.0f}</td></tr>"
         )
     parts.append("</table>")
     if per_strip:
@@ -165,7 +166,7 @@ def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=N
     )
     for p, f, i in flagged:
         parts.append(
-            f"<tr><td class='l'>{html.escape(Path(p.path).name)}</td><td class='l'>{', '.join(f)}</td>"
+            f"<tr><td class='l'>{html.escape(Path(p.path).name)}</td><td class='l'>{f}</td>"
             f"<td>{result.height_m[i]:.1f}</td><td>{result.tilt_deg[i]:.1f}</td><td>{result.blur_px[i]:.2f}"
             "</td></tr>"
         )

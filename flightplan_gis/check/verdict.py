@@ -16,6 +16,7 @@ from ..aim import Aim, footprints
 from ..errors import InputError
 from ..heights import photo_heights
 from ..photos import Photo, one_band_per_capture, recorded_tangents, screen
+from .faults import ONE_BY_ONE, Fault, Gap
 from .photos import attitudes, project, speeds, strips_of
 
 if TYPE_CHECKING:
@@ -46,9 +47,9 @@ class CheckResult:
     blur_px: np.ndarray
     tilt_deg: np.ndarray
     strip: np.ndarray  # 1.. in flight order
-    flags: tuple[tuple[str, ...], ...]  # per photo: too_high, tilted, blurred
+    flags: tuple[Fault, ...]  # per photo: none, or why it cannot serve the plan
     promised: float  # share of the area that keeps the promise
-    gaps: tuple[tuple[shapely.Geometry, str], ...]  # (polygon, cause) per gap, UTM
+    gaps: tuple[Gap, ...]  # UTM
     inside: np.ndarray  # per photo: its footprint meets the area
     planned_height_m: float
     planned_gsd_m: float
@@ -72,16 +73,21 @@ class CheckResult:
         """Photos whose footprints miss the area."""
         return int(np.sum(~self.inside))
 
-    def rules(self) -> dict[str, str]:
-        """Each flag's threshold, in words."""
+    def rules(self) -> dict[Fault, str]:
+        """Each fault's threshold, in words."""
         return {
-            "too_high": f"> {100 * TOO_HIGH:.0f} % of the height",
-            "tilted": f"> {TILT_DEG:g} deg off nadir",
-            "blurred": f"> {self.blur_limit_px:.2f} px",
+            Fault.TOO_HIGH: f"> {100 * TOO_HIGH:.0f} % of the height",
+            Fault.TILTED: f"> {TILT_DEG:g} deg off nadir",
+            Fault.BLURRED: f"> {self.blur_limit_px:.2f} px",
         }
 
-    def gap_area_m2(self, cause: str | None = None) -> float:
-        return float(sum(g.area for g, c in self.gaps if cause is None or cause in c.split(", ")))
+    def flagged(self, fault: Fault) -> int:
+        """How many photos have this fault (among others)."""
+        return sum(fault in f for f in self.flags)
+
+    def gap_area_m2(self, cause: Fault | None = None) -> float:
+        """The gaps' area: all of them, or those put down to ``cause`` (``Fault(0)``: missing photos)."""
+        return float(sum(g.area_m2 for g in self.gaps if cause is None or g.put_down_to(cause)))
 
 
 def check_photos(
@@ -125,8 +131,12 @@ def check_photos(
     exposure = np.array([p.exposure_s or 0.0 for p in photos])
     blur = speeds(x, y, photos) * exposure / gsd
     blur_limit = BLUR_FACTOR * setup.blur_px
-    bad = {"too_high": h > TOO_HIGH * planned_height_m, "tilted": tilt > TILT_DEG, "blurred": blur > blur_limit}
-    flags = tuple(tuple(name for name, b in bad.items() if b[i]) for i in range(len(photos)))
+    bad = {
+        Fault.TOO_HIGH: h > TOO_HIGH * planned_height_m,
+        Fault.TILTED: tilt > TILT_DEG,
+        Fault.BLURRED: blur > blur_limit,
+    }
+    flags = tuple(_faults(bad, i) for i in range(len(photos)))
     # what each flagged photo was to cover: its footprint at the planned height, looking down
     nominal = np.full(len(photos), None, dtype=object)
     fl = np.flatnonzero([bool(f) for f in flags])
@@ -137,9 +147,14 @@ def check_photos(
     strip = strips_of(x, y, track)
     pass_no = _passes(track, strip) if crosshatch else np.ones(len(strip), dtype=int)
     fwd_views, side_views = pg.promised_views(setup.forward), pg.promised_views(setup.side)
-    promised, gaps = _promise(
-        area.utm, fps, nominal, strip, flags, (fwd_views, side_views), cell_m, pass_no, 2 if crosshatch else 1
+    usable = np.array([not f for f in flags])
+    if cell_m is None:  # 40 cells across the median footprint's short side
+        b = shapely.bounds(fps)
+        cell_m = max(0.2, float(np.median(np.minimum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]))) / 40)
+    promised, fails = _promise(
+        area.utm, fps, usable, strip, pass_no, 2 if crosshatch else 1, (fwd_views, side_views), cell_m
     )
+    gaps = _put_down(fails, nominal, flags, cell_m)
     planned_gsd = planned_height_m * cam.pixel_pitch_mm / f
     inside = shapely.intersects(fps, area.utm)
     return CheckResult(
@@ -237,14 +252,17 @@ def _passes(heading, strip) -> np.ndarray:
     return np.array([by_strip[s] for s in strip], dtype=int)
 
 
-def _promise(area_utm, fps, nominal, strip, flags, views, cell_m, pass_no=None, n_passes: int = 1):
-    """The share of the area that keeps the promise with the usable photos (in every pass),
-    and the gaps, each with its cause."""
-    usable = np.array([not f for f in flags])
-    if cell_m is None:  # 40 cells across the median footprint's short side
-        b = shapely.bounds(fps)
-        cell_m = max(0.2, float(np.median(np.minimum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]))) / 40)
-    pass_no = np.ones(len(fps), dtype=int) if pass_no is None else pass_no
+def _faults(bad: dict[Fault, np.ndarray], i: int) -> Fault:
+    out = Fault(0)
+    for fault, b in bad.items():
+        if b[i]:
+            out |= fault
+    return out
+
+
+def _promise(area_utm, fps, usable, strip, pass_no, n_passes: int, views, cell_m: float):
+    """The share of the area that keeps the promise with the usable photos (in each of the
+    ``n_passes`` passes), and where it fails (polygons, UTM; None where it holds)."""
     keeps: np.ndarray | None = None
     for p in range(1, n_passes + 1):
         inside, best, distinct, (minx, miny) = _counts(area_utm, fps, strip, usable & (pass_no == p), cell_m)
@@ -254,23 +272,34 @@ def _promise(area_utm, fps, nominal, strip, flags, views, cell_m, pass_no=None, 
     fails = inside & ~keeps
     promised = 1.0 - float(fails.sum()) / max(1, int(inside.sum()))
     if not fails.any():
-        return promised, ()
+        return promised, None
     from ..raster import cells_to_polygons
 
-    geom = cells_to_polygons(fails, minx, miny, cell_m).intersection(area_utm)
-    flagged = np.flatnonzero(~usable)
+    return promised, cells_to_polygons(fails, minx, miny, cell_m).intersection(area_utm)
+
+
+def _put_down(fails, nominal, flags, cell_m: float) -> tuple[Gap, ...]:
+    """Each gap (a part of ``fails`` of four cells or more), put down to the faults of the
+    flagged photos that were to cover at least half of it (their ``nominal`` footprints)."""
+    if fails is None:
+        return ()
+    flagged = np.flatnonzero([bool(f) for f in flags])
     gaps = []
-    for g in shapely.get_parts(geom):
+    for g in shapely.get_parts(fails):
         if g.is_empty or g.area < 4 * cell_m * cell_m:
             continue
-        share: dict[str, float] = {}
+        share: dict[Fault, float] = {}
         for i in flagged[shapely.intersects(nominal[flagged], g)]:
             part = nominal[i].intersection(g).area / g.area
-            for name in flags[i]:
-                share[name] = share.get(name, 0.0) + part
-        causes = sorted(name for name, s in share.items() if s >= 0.5)
-        gaps.append((g, ", ".join(causes) if causes else "missing photos"))
-    return promised, tuple(gaps)
+            for fault in ONE_BY_ONE:
+                if fault in flags[i]:
+                    share[fault] = share.get(fault, 0.0) + part
+        causes = Fault(0)
+        for fault, s in share.items():
+            if s >= 0.5:
+                causes |= fault
+        gaps.append(Gap(g, causes))
+    return tuple(gaps)
 
 
 def planned_vs_taken(result: CheckResult, x, y, strip, base_m: float) -> list[tuple[int, int, int]]:
@@ -290,7 +319,7 @@ def reflight_area(result: CheckResult, area):
 
     from ..area import SurveyArea
 
-    polys = [p for g, _ in result.gaps for p in getattr(g, "geoms", [g]) if p.geom_type == "Polygon"]
+    polys = [p for g in result.gaps for p in getattr(g.polygon, "geoms", [g.polygon]) if p.geom_type == "Polygon"]
     if not polys:
         return None
     wgs = shapely.transform(MultiPolygon(polys), lambda xy: np.column_stack(area.lonlat(xy[:, 0], xy[:, 1])))

@@ -231,6 +231,7 @@ def _write(args, result, area, skipped, settings, setup, formats, per_strip):
 
 
 def format_verdict(result, area, skipped, setup, height, per_strip, again=None) -> str:
+    from ..check.faults import Fault
     from ..check.layers import summary
 
     s = summary(result, area, skipped)
@@ -243,8 +244,8 @@ def format_verdict(result, area, skipped, setup, height, per_strip, again=None) 
         f"Heights       {s['heights']}",
         f"Photos        {s['photos']} read, {s['skipped']} skipped, {s['usable']} usable, "
         f"{s['outside_area']} outside the area, {s['strips']} strips flown",
-        f"Flagged       {s['too_high']} too high ({rule['too_high']}), {s['tilted']} tilted ({rule['tilted']}), "
-        f"{s['blurred']} blurred ({rule['blurred']})",
+        f"Flagged       {s['too_high']} too high ({rule[Fault.TOO_HIGH]}), {s['tilted']} tilted "
+        f"({rule[Fault.TILTED]}), {s['blurred']} blurred ({rule[Fault.BLURRED]})",
         f"GSD           median {s['gsd_cm_median']:.2f} cm, worst {s['gsd_cm_max']:.2f} cm "
         f"(planned {s['planned_gsd_cm']:.2f}); blur worst {s['blur_px_max']:.2f} px",
         f"Promise       {s['forward_images']} photos of one strip and {s['side_strips']} strips: kept on "
@@ -280,7 +281,7 @@ def cmd_check(args) -> int:
         from ..check.layers import summary
 
         out = summary(result, area, skipped)
-        out["gap_polygons"] = [{"cause": c, "area_m2": round(g.area, 1)} for g, c in result.gaps]
+        out["gap_polygons"] = [{"cause": g.cause, "area_m2": round(g.area_m2, 1)} for g in result.gaps]
         if per_strip:
             out["per_strip"] = [{"strip": s, "planned": n, "taken": t} for s, n, t in per_strip]
         out["skipped_files"] = [{"file": f, "why": w} for f, w in skipped]
