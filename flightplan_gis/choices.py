@@ -48,5 +48,18 @@ class Firmware(Choice):
     ARDUPILOT = "ardupilot"
 
 
+class Format(Choice):
+    """The files a plan is written to."""
+
+    KML = "kml"
+    KMZ = "kmz"
+    GPKG = "gpkg"
+    CSV = "csv"
+    QGC = "qgc"
+    WPL = "wpl"
+    LITCHI = "litchi"
+    WPML = "wpml"
+
+
 #: The sensor's two real orientations (without ``auto``).
 SENSOR_SIDES = (LongSide.ALONG.value, LongSide.ACROSS.value)

@@ -156,6 +156,7 @@ from pyproj import CRS
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.export import write_outputs
+from flightplan_gis.export.common import MissionOptions
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
@@ -169,7 +170,7 @@ z = 100.0 + 60.0 * np.exp(-((gx - c.x) ** 2 + (gy - c.y) ** 2) / 2 / 250.0 ** 2)
 dem = Dem("array", z, (res, 0.0, x0, 0.0, -res, y1), CRS.from_epsg(area.utm_epsg).to_wkt(), res)
 cam = CameraDatabase.load(use_user_file=False).get("DJI Mavic 3 Enterprise")
 p = plan_survey(area, ImagingSetup(cam, 12.29), PlanSettings(height_m=60, dem=dem, terrain="follow", endurance_min=600))
-files = write_outputs(p, r"{tmp_path}", ["kml", "qgc", "wpml"], alt_frame="amsl")
+files = write_outputs(p, r"{tmp_path}", ["kml", "qgc", "wpml"], mission=MissionOptions(alt_frame="amsl"))
 cov = p.coverage
 print(p.images, len(files), cov.promised if cov.on_ground else -1, round(float(p.stations.alt_amsl_m.max()), 1))
 """

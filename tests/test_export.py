@@ -14,6 +14,7 @@ import shapely
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import ExportError
 from flightplan_gis.export import write_outputs
+from flightplan_gis.export.common import LayerOptions
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.setup import ImagingSetup
 from tests.conftest import SAMPLES
@@ -277,7 +278,7 @@ def test_turnaround_waypoints_in_missions(db, tmp_path):
 
 def test_gpkg_in_wgs84(plans, tmp_path):
     plan = plans["football_field"]
-    write_outputs(plan, tmp_path, ["gpkg"], crs="wgs84")
+    write_outputs(plan, tmp_path, ["gpkg"], LayerOptions(crs="wgs84"))
     st = pyogrio.read_dataframe(tmp_path / "football_field.gpkg", layer="camera_stations")
     assert st.crs.to_epsg() == 4326
     xy = shapely.get_coordinates(st.geometry.values)

@@ -25,7 +25,7 @@ from pyproj import Geod
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError
 from flightplan_gis.export import write_outputs
-from flightplan_gis.export.common import MissionOptions
+from flightplan_gis.export.common import LayerOptions, MissionOptions
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
@@ -119,7 +119,7 @@ def test_kml_home_placemark_and_lines_from_the_ground(cases, case, tmp_path):
 @pytest.mark.parametrize("frame", ["home", "amsl", "terrain"])
 def test_gpkg_z_in_each_frame(cases, frame, tmp_path):
     plan = cases["hill_follow"]
-    write_outputs(plan, tmp_path, ["gpkg"], gpkg_frame=frame)
+    write_outputs(plan, tmp_path, ["gpkg"], LayerOptions(gpkg_frame=frame))
     f = tmp_path / "hill_site.gpkg"
     st = pyogrio.read_dataframe(f, layer="camera_stations")
     z = shapely.get_coordinates(st.geometry.values, include_z=True)[:, 2]
@@ -146,7 +146,7 @@ def test_gpkg_z_in_each_frame(cases, frame, tmp_path):
 
 def test_gpkg_amsl_frame_needs_a_dem(cases, tmp_path):
     with pytest.raises(InputError, match="--dem"):
-        write_outputs(cases["flat"], tmp_path, ["gpkg"], gpkg_frame="amsl")
+        write_outputs(cases["flat"], tmp_path, ["gpkg"], LayerOptions(gpkg_frame="amsl"))
     assert list(tmp_path.iterdir()) == []
 
 
@@ -407,8 +407,7 @@ def qgc_load_survey(item: dict) -> None:
 
 
 def _plan_file(plan, tmp_path, **kw):
-    mission = MissionOptions(**{k: v for k, v in kw.items() if k != "alt_frame"})
-    files = write_outputs(plan, tmp_path, ["qgc"], alt_frame=kw.get("alt_frame", "home"), mission=mission)
+    files = write_outputs(plan, tmp_path, ["qgc"], mission=MissionOptions(**kw))
     return [json.loads(f.read_text()) for f in files]
 
 

@@ -101,8 +101,7 @@ def test_every_mission_flies_the_printed_altitudes(hill_plans, tmp_path, mode, f
         plan,
         tmp_path,
         ["qgc", "wpl"] if firmware == "ardupilot" else ["qgc"],
-        alt_frame=frame,
-        mission=MissionOptions(firmware=firmware),
+        mission=MissionOptions(firmware=firmware, alt_frame=frame),
     )
     home = plan.home_ground_m
     want = plan.stations.alt_amsl_m
@@ -122,9 +121,9 @@ def test_the_control_a_strip_plan_in_the_terrain_frame_flies_another_plan(hill_p
     the aircraft far from the printed altitudes between the waypoints; so it is refused."""
     plan = hill_plans["strip"]
     with pytest.raises(InputError, match="strip-mode plan flies one altitude a strip"):
-        write_outputs(plan, tmp_path / "ap", ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="ardupilot"))
+        write_outputs(plan, tmp_path / "ap", ["qgc"], mission=MissionOptions(firmware="ardupilot", alt_frame="terrain"))
     (path,) = write_outputs(
-        plan, tmp_path / "px4", ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="px4")
+        plan, tmp_path / "px4", ["qgc"], mission=MissionOptions(firmware="px4", alt_frame="terrain")
     )
     items = [i for i in json.loads(path.read_text())["mission"]["items"] if i.get("command") == 16]
     lon, lat = np.array([i["params"][5] for i in items]), np.array([i["params"][4] for i in items])

@@ -145,7 +145,7 @@ def test_heights_round_trip_through_every_export(hill_plans, tmp_path, db):
     assert len(set(heights)) > 3  # the terrain-following waypoints keep their own heights
     assert w.find(".//wpml:takeOffRefPoint", wns).text.endswith(f",{m3e.home_ground_m:.2f}")
     # AMSL and terrain frames on request
-    write_outputs(p, tmp_path / "amsl", ["qgc", "wpl"], alt_frame="amsl")
+    write_outputs(p, tmp_path / "amsl", ["qgc", "wpl"], mission=MissionOptions(alt_frame="amsl"))
     a = [
         it
         for it in json.loads((tmp_path / "amsl" / "hill_site.plan").read_text())["mission"]["items"]
@@ -153,7 +153,7 @@ def test_heights_round_trip_through_every_export(hill_plans, tmp_path, db):
     ]
     assert a[0]["frame"] == 0 and a[0]["AltitudeMode"] == 2
     assert a[0]["params"][6] == pytest.approx(st.alt_amsl_m[0], abs=0.01)
-    write_outputs(p, tmp_path / "terr", ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="ardupilot"))
+    write_outputs(p, tmp_path / "terr", ["qgc"], mission=MissionOptions(firmware="ardupilot", alt_frame="terrain"))
     t = [
         it
         for it in json.loads((tmp_path / "terr" / "hill_site.plan").read_text())["mission"]["items"]
@@ -315,11 +315,11 @@ def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plan
 
     s = hill_plans["strip"]
     with pytest.raises(InputError, match="strip-mode plan flies one altitude a strip: use --alt-frame amsl"):
-        write_outputs(s, tmp_path / "ap", ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="ardupilot"))
+        write_outputs(s, tmp_path / "ap", ["qgc"], mission=MissionOptions(firmware="ardupilot", alt_frame="terrain"))
     with pytest.raises(InputError, match="WPL's frame 10"):
-        write_outputs(s, tmp_path / "wpl", ["wpl"], alt_frame="terrain")
+        write_outputs(s, tmp_path / "wpl", ["wpl"], mission=MissionOptions(alt_frame="terrain"))
     assert not (tmp_path / "ap").exists() and not (tmp_path / "wpl").exists()
-    write_outputs(s, tmp_path, ["qgc"], alt_frame="terrain", mission=MissionOptions(firmware="px4"))
+    write_outputs(s, tmp_path, ["qgc"], mission=MissionOptions(firmware="px4", alt_frame="terrain"))
     items = json.loads((tmp_path / "hill_site.plan").read_text())["mission"]["items"]
     wps = [i for i in items if i["command"] == 16 and i["AltitudeMode"] == 3]
     lat = np.array([w["params"][4] for w in wps])

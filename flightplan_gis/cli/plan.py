@@ -7,7 +7,7 @@ import json
 import sys
 
 from ..camera import DJI_AIRCRAFT
-from ..choices import AltFrame, Firmware, TerrainMode
+from ..choices import AltFrame, Firmware, Format, TerrainMode
 from ..errors import InputError
 from ..export import FORMATS, parse_formats
 from ..fields import render
@@ -211,12 +211,17 @@ def _mission(args, plan):
             f"({plan.home_ground_m:.1f} m); leave --home-alt out"
         )
     return MissionOptions(
-        drone=args.drone, firmware=args.firmware, home_alt_m=args.home_alt, qgc_survey=args.qgc_survey
+        drone=args.drone,
+        firmware=args.firmware,
+        home_alt_m=args.home_alt,
+        qgc_survey=args.qgc_survey,
+        alt_frame=args.alt_frame,
     )
 
 
 def cmd_plan(args) -> int:
     from ..export import check_footprint_step, every_format, mission_formats, other_plans_files, write_outputs
+    from ..export.common import LayerOptions
 
     formats = parse_formats(args.format)  # checked before the work, with or without --out
     if args.out is not None and not args.out.strip():
@@ -236,11 +241,8 @@ def cmd_plan(args) -> int:
             plan,
             args.out,
             formats,
-            crs=args.crs,
-            footprints=args.footprints,
-            alt_frame=args.alt_frame,
-            gpkg_frame=args.gpkg_frame,
-            mission=mission,
+            LayerOptions(crs=args.crs, footprints=args.footprints, gpkg_frame=args.gpkg_frame),
+            mission,
         )
         older = other_plans_files(args.out, plan.area.name, formats)
         if older:
@@ -258,7 +260,7 @@ def cmd_plan(args) -> int:
         print(format_summary(plan))
         for w in written:
             print(f"wrote {w}")
-        if any(f in formats for f in ("kml", "kmz")) and written:
+        if (Format.KML in formats or Format.KMZ in formats) and written:
             step = check_footprint_step(plan, args.footprints)
             if step == 0:
                 print("KML footprints left out (--footprints none); the GeoPackage has them all")

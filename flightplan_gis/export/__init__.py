@@ -15,27 +15,27 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..atomic import staged
-from ..choices import AltFrame
+from ..choices import AltFrame, Format
 from ..errors import ExportError
 
 if TYPE_CHECKING:
     from ..hooks import Progress
     from ..plan import FlightPlan
-    from .common import MissionOptions
+    from .common import LayerOptions, MissionOptions
 
 #: format -> (suffix, per flight?)
 SUFFIX = {
-    "kml": (".kml", False),
-    "kmz": (".kmz", False),
-    "gpkg": (".gpkg", False),
-    "csv": ("_stations.csv", False),
-    "qgc": (".plan", True),
-    "wpl": (".waypoints", True),
-    "litchi": ("_litchi.csv", True),
-    "wpml": ("_wpml.kmz", True),
+    Format.KML: (".kml", False),
+    Format.KMZ: (".kmz", False),
+    Format.GPKG: (".gpkg", False),
+    Format.CSV: ("_stations.csv", False),
+    Format.QGC: (".plan", True),
+    Format.WPL: (".waypoints", True),
+    Format.LITCHI: ("_litchi.csv", True),
+    Format.WPML: ("_wpml.kmz", True),
 }
 
-FORMATS = tuple(SUFFIX)
+FORMATS = Format.words()
 
 
 def every_format(text: str) -> bool:
@@ -43,7 +43,7 @@ def every_format(text: str) -> bool:
     return "all" in (t.strip().lower() for t in text.split(","))
 
 
-def parse_formats(text: str) -> list[str]:
+def parse_formats(text: str) -> list[Format]:
     """``kml,gpkg`` or ``all`` -> the list of formats; an unknown name is a user error."""
     from ..errors import InputError
 
@@ -52,11 +52,11 @@ def parse_formats(text: str) -> list[str]:
         bad = [t for t in items if t != "all" and t not in FORMATS]
         if bad:
             raise InputError(f"unknown format {', '.join(bad)}: choose from {','.join(FORMATS)} or all")
-        return list(FORMATS)
+        return list(Format)
     bad = [t for t in items if t not in FORMATS]
     if bad or not items:
         raise InputError(f"unknown format {', '.join(bad) or '(none)'}: choose from {','.join(FORMATS)} or all")
-    return list(dict.fromkeys(items))
+    return [Format(t) for t in dict.fromkeys(items)]
 
 
 #: Above this many stations the KML footprints are thinned by default.
@@ -105,7 +105,7 @@ def _mission_files(out: Path, name: str, formats) -> list[Path]:
         return []
     found = []
     for fmt in formats:
-        suffix, per_flight = SUFFIX[fmt]
+        suffix, per_flight = SUFFIX[Format(fmt)]
         if per_flight:
             pattern = re.compile(re.escape(name) + r"(_f\d+)?(_p\d+)?" + re.escape(suffix) + "$")
             found += [p for p in out.iterdir() if p.is_file() and pattern.fullmatch(p.name)]
@@ -123,10 +123,10 @@ def other_plans_files(out_dir, name: str, formats) -> list[Path]:
     """Mission files of this area's name in ``out_dir`` in formats this run did not write: an
     earlier plan's, which no longer match this one (a ``--format gpkg`` rerun beside an older
     five-flight ``.plan``). Not removed (they were not asked for), but named."""
-    return _mission_files(Path(out_dir), name, [f for f in SUFFIX if f not in formats])
+    return _mission_files(Path(out_dir), name, [f for f in Format if f not in formats])
 
 
-def mission_formats(plan, formats, drone: str | None = None, every: bool = False) -> tuple[list[str], list[str]]:
+def mission_formats(plan, formats, drone: str | None = None, every: bool = False) -> tuple[list[Format], list[str]]:
     """The formats this plan is written to, and a note for each one left out: the one rule of
     the command line and the QGIS plugin. ``every``: the formats were not chosen one by one
     (``--format all``, the plugin's defaults), so a format that cannot carry this plan (WPML
@@ -134,12 +134,12 @@ def mission_formats(plan, formats, drone: str | None = None, every: bool = False
     given) is left out with a note; chosen by name, it is an error when written."""
     from . import wpml
 
-    formats = list(formats)
+    formats = [Format(f) for f in formats]
     notes = []
-    if every and "wpml" in formats:
+    if every and Format.WPML in formats:
         why = wpml.unavailable(plan, drone)
         if why:
-            formats.remove("wpml")
+            formats.remove(Format.WPML)
             notes.append(f"no DJI WPML mission written: {why}")
     return formats, notes
 
@@ -147,48 +147,46 @@ def mission_formats(plan, formats, drone: str | None = None, every: bool = False
 def write_outputs(
     plan: FlightPlan,
     out_dir: str | os.PathLike,
-    formats: Sequence[str],
-    crs: str = "utm",
-    footprints: str = "auto",
-    alt_frame: str = "home",
-    gpkg_frame: str | None = None,
+    formats: Sequence[Format | str],
+    layers: LayerOptions | None = None,
     mission: MissionOptions | None = None,
     progress: Progress | None = None,
     cancelled: Callable[[], bool] | None = None,
 ) -> list[Path]:
-    """``alt_frame``: the MAVLink missions' altitudes; ``gpkg_frame``: the GeoPackage's Z
-    (default AMSL over a DEM, else above home); ``mission``: the aircraft and take-off
-    settings of the mission files (:class:`MissionOptions`); ``progress``/``cancelled``: the
-    hooks of :mod:`flightplan_gis.hooks` (a cancelled run leaves no file)."""
+    """``layers``: the GIS files' CRS, KML footprints and GeoPackage Z
+    (:class:`LayerOptions`); ``mission``: the aircraft, altitude frame and take-off settings
+    of the mission files (:class:`MissionOptions`); ``progress``/``cancelled``: the hooks of
+    :mod:`flightplan_gis.hooks` (a cancelled run leaves no file)."""
     from .. import hooks
+    from .common import LayerOptions, MissionOptions
 
-    with hooks.running(progress, cancelled, total=len(formats)):
-        return _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_frame, mission)
+    chosen = [Format(f) for f in formats]
+    with hooks.running(progress, cancelled, total=len(chosen)):
+        return _write_outputs(plan, Path(out_dir), chosen, layers or LayerOptions(), mission or MissionOptions())
 
 
-def _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_frame, mission) -> list[Path]:
+def _write_outputs(plan, out: Path, formats: list[Format], layers: LayerOptions, mission: MissionOptions) -> list[Path]:
     from . import litchi, qgc, stations_csv, wpl, wpml  # simplekml and the GDAL stack only when asked for
 
-    out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ExportError(f"⟦out⟧ {out} is a file, not a folder")
-    from .common import MissionOptions, check_frame, terrain_frame_flies_the_plan
+    from .common import check_frame, terrain_frame_flies_the_plan
 
-    mission = mission or MissionOptions()
     name = plan.area.name
-    step = check_footprint_step(plan, footprints)
-    if any(f in formats for f in ("qgc", "wpl")):  # every input error before the first file
+    step = check_footprint_step(plan, layers.footprints)
+    alt_frame = mission.alt_frame
+    if Format.QGC in formats or Format.WPL in formats:  # every input error before the first file
         check_frame(plan, alt_frame)
-    if "wpl" in formats and alt_frame == AltFrame.TERRAIN:
+    if Format.WPL in formats and alt_frame == AltFrame.TERRAIN:
         terrain_frame_flies_the_plan(plan, "WPL's frame 10")
-    if "qgc" in formats:
+    if Format.QGC in formats:
         qgc.frame_and_mode(plan, alt_frame, mission.firmware)
         if mission.qgc_survey:
             qgc.survey_fits(plan)
-    if "wpml" in formats:
+    if Format.WPML in formats:
         wpml.aircraft(plan, mission.drone)
-    if "gpkg" in formats and gpkg_frame is not None:
-        check_frame(plan, gpkg_frame)
+    if Format.GPKG in formats and layers.gpkg_frame is not None:
+        check_frame(plan, layers.gpkg_frame)
     jobs = []  # (final path, writer)
     flights = [f.number for f in plan.flights]
     for fmt in formats:
@@ -196,21 +194,21 @@ def _write_outputs(plan, out_dir, formats, crs, footprints, alt_frame, gpkg_fram
         if per_flight:
             for n in flights:
                 tag = f"_f{n}" if len(flights) > 1 else ""
-                parts = litchi.parts(plan, n) if fmt == "litchi" else 1
+                parts = litchi.parts(plan, n) if fmt == Format.LITCHI else 1
                 for k in range(parts):
                     ptag = f"_p{k + 1}" if parts > 1 else ""
                     jobs.append((out / f"{name}{tag}{ptag}{suffix}", fmt, (n, k)))
         else:
             jobs.append((out / f"{name}{suffix}", fmt, (None, 0)))
     writers = {
-        "kml": lambda p, f: _kml().write(plan, p, footprint_step=step),
-        "kmz": lambda p, f: _kml().write(plan, p, footprint_step=step, kmz=True),
-        "gpkg": lambda p, f: _gpkg().write(plan, p, crs=crs, alt_frame=gpkg_frame),
-        "csv": lambda p, f: stations_csv.write(plan, p),
-        "qgc": lambda p, f: qgc.write(plan, p, flight=f[0], alt_frame=alt_frame, mission=mission),
-        "wpl": lambda p, f: wpl.write(plan, p, flight=f[0], alt_frame=alt_frame, mission=mission),
-        "litchi": lambda p, f: litchi.write(plan, p, flight=f[0], part=f[1]),
-        "wpml": lambda p, f: wpml.write(plan, p, flight=f[0], mission=mission),
+        Format.KML: lambda p, f: _kml().write(plan, p, footprint_step=step),
+        Format.KMZ: lambda p, f: _kml().write(plan, p, footprint_step=step, kmz=True),
+        Format.GPKG: lambda p, f: _gpkg().write(plan, p, crs=layers.crs, alt_frame=layers.gpkg_frame),
+        Format.CSV: lambda p, f: stations_csv.write(plan, p),
+        Format.QGC: lambda p, f: qgc.write(plan, p, flight=f[0], mission=mission),
+        Format.WPL: lambda p, f: wpl.write(plan, p, flight=f[0], mission=mission),
+        Format.LITCHI: lambda p, f: litchi.write(plan, p, flight=f[0], part=f[1]),
+        Format.WPML: lambda p, f: wpml.write(plan, p, flight=f[0], mission=mission),
     }
     finals = [j[0] for j in jobs]
     stale = _stale_mission_files(out, name, formats, finals)

@@ -175,13 +175,26 @@ def ground_known(plan) -> bool:
 @dataclass(frozen=True)
 class MissionOptions:
     """What the mission files need beyond the plan: the DJI aircraft (a key of
-    ``camera.DJI_AIRCRAFT``; None: the camera's only one), the MAVLink autopilot, the take-off
+    ``camera.DJI_AIRCRAFT``; None: the camera's only one), the MAVLink autopilot and the
+    MAVLink missions' altitude frame (:class:`~flightplan_gis.choices.AltFrame`), the take-off
     point's elevation AMSL where no DEM gives it, and QGroundControl's editable survey."""
 
     drone: str | None = None
     firmware: str = "px4"
     home_alt_m: float | None = None
     qgc_survey: bool = False
+    alt_frame: str = "home"
+
+
+@dataclass(frozen=True)
+class LayerOptions:
+    """What the GIS files need beyond the plan: the GeoPackage's CRS (``utm`` or ``wgs84``),
+    the KML's footprints (``auto``, ``all``, ``none`` or every Nth) and the GeoPackage's Z
+    (None: AMSL over a DEM, else above home)."""
+
+    crs: str = "utm"
+    footprints: str = "auto"
+    gpkg_frame: str | None = None
 
 
 #: MAVLink autopilots: name -> QGroundControl's firmwareType (MAV_AUTOPILOT)

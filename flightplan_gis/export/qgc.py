@@ -113,8 +113,9 @@ def _photo_items(plan, items, alt_frame, frame, mode, first_jump: int) -> list[d
     return out
 
 
-def build(plan, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> dict:
+def build(plan, flight: int | None = None, mission: MissionOptions | None = None) -> dict:
     mission = mission or MissionOptions()
+    alt_frame = mission.alt_frame
     frame, mode = frame_and_mode(plan, alt_frame, mission.firmware)
     steps = mission_items(plan, flight)
     wps = [it.wp for it in steps if it.do is Do.WAYPOINT]
@@ -223,8 +224,6 @@ def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
     }
 
 
-def write(
-    plan, path, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None
-) -> None:
+def write(plan, path, flight: int | None = None, mission: MissionOptions | None = None) -> None:
     with open(path, "w", encoding="utf-8") as fh:
-        json.dump(build(plan, flight, alt_frame=alt_frame, mission=mission), fh, indent=1, allow_nan=False)
+        json.dump(build(plan, flight, mission=mission), fh, indent=1, allow_nan=False)

@@ -24,7 +24,8 @@ from .common import (
 from .qgc import CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST, NAV_RTL, NAV_TAKEOFF, NAV_WAYPOINT
 
 
-def rows(plan, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None) -> list[list]:
+def rows(plan, flight: int | None = None, mission: MissionOptions | None = None) -> list[list]:
+    alt_frame = (mission or MissionOptions()).alt_frame
     check_frame(plan, alt_frame)
     if alt_frame == AltFrame.TERRAIN:
         terrain_frame_flies_the_plan(plan, "WPL's frame 10")
@@ -86,10 +87,8 @@ def _fmt(v) -> str:
     return f"{v:.8f}".rstrip("0").rstrip(".") if v != int(v) else f"{v:.6f}"
 
 
-def write(
-    plan, path, flight: int | None = None, alt_frame: str = "home", mission: MissionOptions | None = None
-) -> None:
-    lines = ["QGC WPL 110"] + ["\t".join(_fmt(v) for v in r) for r in rows(plan, flight, alt_frame, mission)]
+def write(plan, path, flight: int | None = None, mission: MissionOptions | None = None) -> None:
+    lines = ["QGC WPL 110"] + ["\t".join(_fmt(v) for v in r) for r in rows(plan, flight, mission)]
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write("\n".join(lines) + "\n")
 

@@ -12,7 +12,7 @@ from qgis.core import (
     QgsProcessingParameterString,
 )
 
-from flightplan_gis.choices import SENSOR_SIDES, AltFrame, Firmware, LongSide, TerrainMode
+from flightplan_gis.choices import SENSOR_SIDES, AltFrame, Firmware, Format, LongSide, TerrainMode
 from flightplan_gis.fields import FIELDS, Shell, render
 
 from .qgis_io import source_to_wgs84
@@ -36,10 +36,11 @@ FIRMWARES = list(Firmware.words())
 DRONES = ["m3e", "m3m", "m30", "m30t", "m300", "m350"]  # flightplan_gis.camera.DJI_AIRCRAFT
 
 
-MISSION_FORMATS = ["qgc", "wpl", "litchi", "wpml", "csv", "kml", "kmz"]  # without QGIS's GeoPackage: the sinks are it
+# without QGIS's GeoPackage: the sinks are it
+MISSION_FORMATS = [Format.QGC, Format.WPL, Format.LITCHI, Format.WPML, Format.CSV, Format.KML, Format.KMZ]
 
 
-DEFAULT_FORMATS = [MISSION_FORMATS.index(f) for f in ("qgc", "wpl", "litchi", "wpml")]
+DEFAULT_FORMATS = [MISSION_FORMATS.index(f) for f in (Format.QGC, Format.WPL, Format.LITCHI, Format.WPML)]
 
 
 DEFAULT_HEIGHT_M = 60.0  # the dialog's flying height: a common mapping height, below the 120 m limits

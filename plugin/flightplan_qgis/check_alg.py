@@ -20,6 +20,7 @@ from qgis.core import (
     QgsWkbTypes,
 )
 
+from flightplan_gis.choices import Format
 from flightplan_gis.fields import FIELDS
 
 from .base import LONG_SIDES, BaseAlgorithm, camera_names, camera_parameter, field_parameter
@@ -255,7 +256,9 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         )
         again = plan_survey(reflight_area(result, area), setup, settings, cancelled=feedback.isCanceled)
         # the command line's rule: every mission format this reflight can be written to, and why not WPML
-        fmts, notes = mission_formats(again, ["qgc", "wpl", "litchi", "csv", "wpml"], None, every=True)
+        fmts, notes = mission_formats(
+            again, [Format.QGC, Format.WPL, Format.LITCHI, Format.CSV, Format.WPML], None, every=True
+        )
         for note in notes:
             feedback.pushWarning(f"Reflight: {note}")
         files = write_outputs(again, path, fmts, cancelled=feedback.isCanceled)

@@ -115,7 +115,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             QgsProcessingParameterEnum(
                 "MISSION_FORMATS",
                 "Mission files",
-                options=MISSION_FORMATS,
+                options=[f.value for f in MISSION_FORMATS],
                 allowMultiple=True,
                 defaultValue=DEFAULT_FORMATS,
                 optional=True,
@@ -237,6 +237,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             drone=DRONES[self.parameterAsEnum(parameters, "DRONE", context)] if drone not in (None, "") else None,
             firmware=FIRMWARES[self.parameterAsEnum(parameters, "FIRMWARE", context)],
             qgc_survey=self.parameterAsBool(parameters, "QGC_SURVEY", context),
+            alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, "ALT_FRAME", context)],
         )
 
     def _process(self, parameters, context, feedback):
@@ -342,9 +343,8 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
                 plan,
                 path,
                 fmts,
-                cancelled=feedback.isCanceled,
-                alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, "ALT_FRAME", context)],
                 mission=mission,
+                cancelled=feedback.isCanceled,
             )
             feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
             out["OUTPUT_MISSION_DIR"] = path
