@@ -97,50 +97,79 @@ def in_dialog_words(text: str) -> str:
     return render(text, Shell.DIALOG)
 
 
-#: What each parameter means, shown as its help in the dialog (the others show their label).
-HELP = {
-    "INPUT": "The survey area: polygons in any CRS, holes kept; several features are planned as their union.",
-    "REPAIR": "Repair an invalid polygon (a self-intersection, a bow-tie) instead of refusing it; the repair "
-    "never adds area and never drops a hole.",
-    "CAMERA": "The camera body, from the plugin's camera database (sensor size, image size, lenses); saved "
-    "models and scripts keep it by its name.",
-    "FOCAL_MM": "The lens's focal length in millimetres; 0 takes a fixed-lens camera's own lens.",
-    "EPOCH_S": "The time between two photos (s); it sets the top speed. 0: 2 s, or the camera's own shortest "
-    "interval where that is longer.",
-    "LONG_SIDE": "Which sensor side lies along the strip: auto plans both and keeps the faster.",
-    "HEIGHT_M": "Flying height above the ground (m); a ground pixel size, when given, sets the height instead.",
-    "GSD_CM": "The ground pixel size to reach (cm); when given, the height follows from it and 'Flying height' "
-    "is not used.",
-    "AZIMUTH": "The strips' direction from true north (degrees); blank: the fastest direction.",
-    "NO_FLY": "Polygons the flight path never enters; photos inside them are dropped and reported.",
-    "CROSSHATCH": "Fly a second pass at 90 degrees (for 3D models of buildings and cliffs).",
-    "HOME": "The take-off and landing point; blank: the start of the first strip.",
-    "ENDURANCE_MIN": "Battery endurance (min): the plan is split into flights that each fit one battery. "
-    "Blank: the rated flight time of the aircraft a built-in camera flies on (a Mavic 3 Enterprise's 45 min); "
-    "a camera without one is flown as one flight, with a warning when it is long.",
-    "DEM": "A terrain model (any CRS): heights above the real ground, and the overlap kept on it.",
-    "TERRAIN": "With a DEM: one altitude a strip (strip) or follow the terrain along each strip (follow).",
-    "ALT_FRAME": "Altitudes of the .plan and WPL missions: above home, AMSL (needs a DEM) or above the terrain.",
-    "DRONE": "The DJI aircraft of the WPML mission, for a camera that flies on several.",
-    "OUTPUT_MISSION_DIR": "A folder for the mission files; nothing is written there when left empty.",
-    "MISSION_FORMATS": "The files to write into the mission folder: QGroundControl .plan, Mission Planner WPL, "
-    "Litchi CSV, DJI WPML, the station list, KML/KMZ (KML needs simplekml).",
-    "CAMERA_NAME": "A camera's name as `flightplan cameras` lists it, for one not in the list (from your own "
-    "camera file); it overrides the list.",
-    "CAMERAS_FILE": "A TOML file of your own cameras (the layout of the shipped database); use their names in "
-    "'Camera by name'.",
-    "OUTPUT_REPORT_DIR": "The folder for NAME_report.html and NAME_report.pdf.",
-    "OUTPUT_AREA": "The survey area as planned (holes kept, after any repair), loaded above the footprints so "
-    "its outline stays visible.",
-    "OUTPUT_CRS": "The CRS of the output layers; blank: the plan's UTM zone (lengths and areas measure right).",
-}
-
-
 #: The plugin's documentation, shipped in the ZIP.
 README = __import__("os").path.join(__import__("os").path.dirname(__file__), "README.md")
 
 
 class BaseAlgorithm(QgsProcessingAlgorithm):
+    # the parameters' and outputs' names (saved models and scripts keep them)
+    ALT_FRAME = "ALT_FRAME"
+    AZIMUTH = FIELDS["azimuth_deg"].param
+    CAMERA = "CAMERA"
+    CAMERAS_FILE = "CAMERAS_FILE"
+    CAMERA_NAME = "CAMERA_NAME"
+    CROSSHATCH = "CROSSHATCH"
+    DEM = "DEM"
+    DRONE = "DRONE"
+    ENDURANCE_MIN = FIELDS["endurance_min"].param
+    EPOCH_S = FIELDS["epoch_s"].param
+    FOCAL_MM = FIELDS["focal_mm"].param
+    FORWARD_OVERLAP = FIELDS["forward"].param
+    GSD_CM = FIELDS["gsd_m"].param
+    HEIGHT_M = FIELDS["height_m"].param
+    HOME = "HOME"
+    INPUT = "INPUT"
+    LONG_SIDE = "LONG_SIDE"
+    MISSION_FORMATS = "MISSION_FORMATS"
+    NO_FLY = "NO_FLY"
+    OUTPUT_AREA = "OUTPUT_AREA"
+    OUTPUT_CRS = "OUTPUT_CRS"
+    OUTPUT_FOOTPRINTS = "OUTPUT_FOOTPRINTS"
+    OUTPUT_HTML = "OUTPUT_HTML"
+    OUTPUT_MISSION_DIR = "OUTPUT_MISSION_DIR"
+    OUTPUT_REPORT_DIR = "OUTPUT_REPORT_DIR"
+    REPAIR = "REPAIR"
+    SIDE_OVERLAP = FIELDS["side"].param
+    TERRAIN = "TERRAIN"
+
+    #: What each parameter means, shown as its help in the dialog (the others show their label).
+    HELP = {
+        INPUT: "The survey area: polygons in any CRS, holes kept; several features are planned as their union.",
+        REPAIR: "Repair an invalid polygon (a self-intersection, a bow-tie) instead of refusing it; the repair "
+        "never adds area and never drops a hole.",
+        CAMERA: "The camera body, from the plugin's camera database (sensor size, image size, lenses); saved "
+        "models and scripts keep it by its name.",
+        FOCAL_MM: "The lens's focal length in millimetres; 0 takes a fixed-lens camera's own lens.",
+        EPOCH_S: "The time between two photos (s); it sets the top speed. 0: 2 s, or the camera's own shortest "
+        "interval where that is longer.",
+        LONG_SIDE: "Which sensor side lies along the strip: auto plans both and keeps the faster.",
+        HEIGHT_M: "Flying height above the ground (m); a ground pixel size, when given, sets the height instead.",
+        GSD_CM: "The ground pixel size to reach (cm); when given, the height follows from it and 'Flying height' "
+        "is not used.",
+        AZIMUTH: "The strips' direction from true north (degrees); blank: the fastest direction.",
+        NO_FLY: "Polygons the flight path never enters; photos inside them are dropped and reported.",
+        CROSSHATCH: "Fly a second pass at 90 degrees (for 3D models of buildings and cliffs).",
+        HOME: "The take-off and landing point; blank: the start of the first strip.",
+        ENDURANCE_MIN: "Battery endurance (min): the plan is split into flights that each fit one battery. "
+        "Blank: the rated flight time of the aircraft a built-in camera flies on (a Mavic 3 Enterprise's 45 min); "
+        "a camera without one is flown as one flight, with a warning when it is long.",
+        DEM: "A terrain model (any CRS): heights above the real ground, and the overlap kept on it.",
+        TERRAIN: "With a DEM: one altitude a strip (strip) or follow the terrain along each strip (follow).",
+        ALT_FRAME: "Altitudes of the .plan and WPL missions: above home, AMSL (needs a DEM) or above the terrain.",
+        DRONE: "The DJI aircraft of the WPML mission, for a camera that flies on several.",
+        OUTPUT_MISSION_DIR: "A folder for the mission files; nothing is written there when left empty.",
+        MISSION_FORMATS: "The files to write into the mission folder: QGroundControl .plan, Mission Planner WPL, "
+        "Litchi CSV, DJI WPML, the station list, KML/KMZ (KML needs simplekml).",
+        CAMERA_NAME: "A camera's name as `flightplan cameras` lists it, for one not in the list (from your own "
+        "camera file); it overrides the list.",
+        CAMERAS_FILE: "A TOML file of your own cameras (the layout of the shipped database); use their names in "
+        "'Camera by name'.",
+        OUTPUT_REPORT_DIR: "The folder for NAME_report.html and NAME_report.pdf.",
+        OUTPUT_AREA: "The survey area as planned (holes kept, after any repair), loaded above the footprints so "
+        "its outline stays visible.",
+        OUTPUT_CRS: "The CRS of the output layers; blank: the plan's UTM zone (lengths and areas measure right).",
+    }
+
     def tr(self, text):
         from qgis.PyQt.QtCore import QCoreApplication
 
@@ -154,7 +183,7 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         field = next((f for f in FIELDS.values() if f.param == name), None)
         text = (
             self.own_help.get(name)
-            or HELP.get(name)
+            or self.HELP.get(name)
             or (field.help[0].upper() + field.help[1:] + "." if field and field.help else param.description())
         )
         param.setHelp(self.tr(text))
@@ -192,13 +221,16 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
 
     def _imaging_params(self, with_epoch=True, auto_side=False):
         self._long_sides = PLAN_LONG_SIDES if auto_side else LONG_SIDES
-        self.addParameter(camera_parameter("CAMERA", "Camera", self._cameras))
+        self.addParameter(camera_parameter(self.CAMERA, "Camera", self._cameras))
         for prm in (
             QgsProcessingParameterString(
-                "CAMERA_NAME", "Camera by name (overrides the list; for saved models)", optional=True
+                self.CAMERA_NAME, "Camera by name (overrides the list; for saved models)", optional=True
             ),
             QgsProcessingParameterFile(
-                "CAMERAS_FILE", "Your own camera file (TOML, as flightplan --cameras)", extension="toml", optional=True
+                self.CAMERAS_FILE,
+                "Your own camera file (TOML, as flightplan --cameras)",
+                extension="toml",
+                optional=True,
             ),
         ):
             prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
@@ -214,36 +246,40 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
             )
         self.addParameter(
             QgsProcessingParameterEnum(
-                "LONG_SIDE", "Sensor side along the strip", options=self._long_sides, defaultValue=0
+                self.LONG_SIDE, "Sensor side along the strip", options=self._long_sides, defaultValue=0
             )
         )
 
     def _long_side(self, parameters, context) -> str:
-        return self._long_sides[self.parameterAsEnum(parameters, "LONG_SIDE", context)]
+        return self._long_sides[self.parameterAsEnum(parameters, self.LONG_SIDE, context)]
 
     def _setup(self, parameters, context):
         from flightplan_gis.camera import CameraDatabase
         from flightplan_gis.setup import ImagingSetup
 
         extra = (
-            self.parameterAsFile(parameters, "CAMERAS_FILE", context)
-            if self.parameterDefinition("CAMERAS_FILE")
+            self.parameterAsFile(parameters, self.CAMERAS_FILE, context)
+            if self.parameterDefinition(self.CAMERAS_FILE)
             else ""
         )
         db = CameraDatabase.load(extra_files=[extra] if extra else None)
         by_name = (
-            self.parameterAsString(parameters, "CAMERA_NAME", context)
-            if self.parameterDefinition("CAMERA_NAME")
+            self.parameterAsString(parameters, self.CAMERA_NAME, context)
+            if self.parameterDefinition(self.CAMERA_NAME)
             else ""
         )
-        cam = db.get(by_name.strip() if by_name.strip() else self.parameterAsEnumString(parameters, "CAMERA", context))
-        focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
-        epoch = self.parameterAsDouble(parameters, "EPOCH_S", context) if self.parameterDefinition("EPOCH_S") else 0.0
+        cam = db.get(
+            by_name.strip() if by_name.strip() else self.parameterAsEnumString(parameters, self.CAMERA, context)
+        )
+        focal = self.parameterAsDouble(parameters, self.FOCAL_MM, context)
+        epoch = (
+            self.parameterAsDouble(parameters, self.EPOCH_S, context) if self.parameterDefinition(self.EPOCH_S) else 0.0
+        )
         return ImagingSetup(
             camera=cam,
             focal_mm=cam.resolve_focal(focal if focal > 0 else None),
-            forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context)),
-            side=FIELDS["side"].value(self.parameterAsDouble(parameters, "SIDE_OVERLAP", context)),
+            forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, self.FORWARD_OVERLAP, context)),
+            side=FIELDS["side"].value(self.parameterAsDouble(parameters, self.SIDE_OVERLAP, context)),
             epoch_s=epoch if epoch > 0 else cam.default_interval_s,
             long_side="along"
             if self._long_side(parameters, context) == "auto"
@@ -253,17 +289,19 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
     def _area(self, parameters, context, feedback):
         from flightplan_gis.area import SurveyArea
 
-        source = self.parameterAsSource(parameters, "INPUT", context)
+        source = self.parameterAsSource(parameters, self.INPUT, context)
         if source is None:
-            raise QgsProcessingException(self.invalidSourceError(parameters, "INPUT"))
+            raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
         name = getattr(source, "sourceName", lambda: "area")() or "area"
-        repair = self.parameterAsBool(parameters, "REPAIR", context) if self.parameterDefinition("REPAIR") else False
+        repair = (
+            self.parameterAsBool(parameters, self.REPAIR, context) if self.parameterDefinition(self.REPAIR) else False
+        )
         return SurveyArea.from_geometry(source_to_wgs84(source, context, feedback), name=safe_name(name), repair=repair)
 
     def _dem(self, parameters, context, area, margin_m=None):
         """The DEM under the area (and ``margin_m`` around it, the library's default without
         one), read with GDAL (QGIS's own) into the library's Dem."""
-        layer = self.parameterAsRasterLayer(parameters, "DEM", context)
+        layer = self.parameterAsRasterLayer(parameters, self.DEM, context)
         if layer is None:
             return None
         from osgeo import gdal

@@ -24,23 +24,36 @@ from flightplan_gis.choices import Format
 from flightplan_gis.fields import FIELDS
 
 from .base import LONG_SIDES, BaseAlgorithm, camera_names, camera_parameter, field_parameter
-from .qgis_io import WGS84, write_sink
+from .qgis_io import WGS84, Sinks
 
 FROM_PHOTOS = "(from the photos' EXIF)"
 
 
 class CheckPhotosAlgorithm(BaseAlgorithm):
+    # the parameters' and outputs' names (saved models and scripts keep them)
+    CHECK_CAMERA = "CHECK_CAMERA"
+    CHECK_HEIGHT_M = "CHECK_HEIGHT_M"
+    GAPS = "GAPS"
+    GAP_M2 = "GAP_M2"
+    HOME_ALT_M = FIELDS["home_alt_m"].param
+    OUTPUT_GAPS = "OUTPUT_GAPS"
+    OUTPUT_REFLIGHT_DIR = "OUTPUT_REFLIGHT_DIR"
+    PHOTOS = "PHOTOS"
+    PHOTOS_DIR = "PHOTOS_DIR"
+    PROMISED_PCT = "PROMISED_PCT"
+    USABLE = "USABLE"
+
     needs = ("PIL", "defusedxml")  # the photos' EXIF and XMP
     #: this algorithm's own help texts (a crosshatch here is the flight's, not a plan's)
     own_help = {
-        "PHOTOS_DIR": "The folder the flight's photos were copied to (JPEG, TIFF, DNG); photos without GPS are "
+        PHOTOS_DIR: "The folder the flight's photos were copied to (JPEG, TIFF, DNG); photos without GPS are "
         "listed in the log and skipped.",
-        "CHECK_CAMERA": "The camera that took the photos; the first entry reads it from their EXIF make and model.",
-        "CHECK_HEIGHT_M": "The planned height above the ground (m); blank: the photos' median.",
-        "HOME_ALT_M": "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the "
+        CHECK_CAMERA: "The camera that took the photos; the first entry reads it from their EXIF make and model.",
+        CHECK_HEIGHT_M: "The planned height above the ground (m); blank: the photos' median.",
+        HOME_ALT_M: "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the "
         "height of photos that have only a GPS altitude.",
-        "CROSSHATCH": "The flight had a second pass at 90 degrees: the promise must be kept in each pass.",
-        "OUTPUT_REFLIGHT_DIR": "A folder for a plan over the gaps alone (same camera, height and overlaps); "
+        BaseAlgorithm.CROSSHATCH: "The flight had a second pass at 90 degrees: the promise must be kept in each pass.",
+        OUTPUT_REFLIGHT_DIR: "A folder for a plan over the gaps alone (same camera, height and overlaps); "
         "nothing is written when left empty.",
     }
 
@@ -63,19 +76,19 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = [FROM_PHOTOS] + camera_names()
         self.addParameter(
-            QgsProcessingParameterFile("PHOTOS_DIR", "Photos folder", behavior=QgsProcessingParameterFile.Folder)
+            QgsProcessingParameterFile(self.PHOTOS_DIR, "Photos folder", behavior=QgsProcessingParameterFile.Folder)
         )
         self.addParameter(
-            QgsProcessingParameterFeatureSource("INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+            QgsProcessingParameterFeatureSource(self.INPUT, "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
         )
         self.addParameter(
             QgsProcessingParameterBoolean(
-                "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False
+                self.REPAIR, "Repair invalid polygons (never adds area, never drops a hole)", False
             )
         )
-        self.addParameter(camera_parameter("CHECK_CAMERA", "Camera", self._cameras, default=FROM_PHOTOS))
+        self.addParameter(camera_parameter(self.CHECK_CAMERA, "Camera", self._cameras, default=FROM_PHOTOS))
         name = QgsProcessingParameterString(
-            "CAMERA_NAME", "Camera by name (overrides the list; for saved models)", optional=True
+            self.CAMERA_NAME, "Camera by name (overrides the list; for saved models)", optional=True
         )
         name.setFlags(name.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
         self.addParameter(name)
@@ -85,25 +98,25 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
                 "height_m",
                 optional=True,
                 label="Planned height above ground (m; blank = the photos' median)",
-                param="CHECK_HEIGHT_M",
+                param=self.CHECK_HEIGHT_M,
             )
         )
         self.addParameter(field_parameter("forward", label="Planned forward overlap (%)"))
         self.addParameter(field_parameter("side", label="Planned side overlap (%)"))
         self.addParameter(
             QgsProcessingParameterEnum(
-                "LONG_SIDE",
+                self.LONG_SIDE,
                 "Sensor side along the strip (photos without a gimbal yaw)",
                 options=LONG_SIDES,
                 defaultValue=0,
             )
         )
         self.addParameter(
-            QgsProcessingParameterBoolean("CROSSHATCH", "Crosshatch flight (a second pass at 90°)", False)
+            QgsProcessingParameterBoolean(self.CROSSHATCH, "Crosshatch flight (a second pass at 90°)", False)
         )
         adv = [
-            QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True),
-            QgsProcessingParameterPoint("HOME", "Take-off point (its ground on the DEM)", optional=True),
+            QgsProcessingParameterRasterLayer(self.DEM, "Terrain model (DEM)", optional=True),
+            QgsProcessingParameterPoint(self.HOME, "Take-off point (its ground on the DEM)", optional=True),
             field_parameter("home_alt_m", optional=True, label="Take-off point's ground elevation (m AMSL)"),
         ]
         for prm in adv:
@@ -111,21 +124,21 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             self.addParameter(prm)
         self.addParameter(
             QgsProcessingParameterFeatureSink(
-                "OUTPUT_FOOTPRINTS", "Photo footprints as flown", QgsProcessing.TypeVectorPolygon
+                self.OUTPUT_FOOTPRINTS, "Photo footprints as flown", QgsProcessing.TypeVectorPolygon
             )
         )
-        self.addParameter(QgsProcessingParameterFeatureSink("OUTPUT_GAPS", "Gaps", QgsProcessing.TypeVectorPolygon))
+        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_GAPS, "Gaps", QgsProcessing.TypeVectorPolygon))
         self.addParameter(
             QgsProcessingParameterFolderDestination(
-                "OUTPUT_REFLIGHT_DIR", "Reflight mission folder", optional=True, createByDefault=False
+                self.OUTPUT_REFLIGHT_DIR, "Reflight mission folder", optional=True, createByDefault=False
             )
         )
         for key, desc in (
-            ("PHOTOS", "Photos read"),
-            ("USABLE", "Usable photos"),
-            ("PROMISED_PCT", "Share of the area that keeps the promise (%)"),
-            ("GAPS", "Gaps"),
-            ("GAP_M2", "Gap area (m²)"),
+            (self.PHOTOS, "Photos read"),
+            (self.USABLE, "Usable photos"),
+            (self.PROMISED_PCT, "Share of the area that keeps the promise (%)"),
+            (self.GAPS, "Gaps"),
+            (self.GAP_M2, "Gap area (m²)"),
         ):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
 
@@ -135,34 +148,34 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         from flightplan_gis.setup import ImagingSetup
 
         db = CameraDatabase.load()
-        by_name = self.parameterAsString(parameters, "CAMERA_NAME", context).strip()
-        chosen = self.parameterAsEnumString(parameters, "CHECK_CAMERA", context)
+        by_name = self.parameterAsString(parameters, self.CAMERA_NAME, context).strip()
+        chosen = self.parameterAsEnumString(parameters, self.CHECK_CAMERA, context)
         if by_name:
             cam = db.get(by_name)
         elif chosen != FROM_PHOTOS:
             cam = db.get(chosen)
         else:
             cam = camera_of(db, photos, hint="a 'Camera'")
-        focal = self.parameterAsDouble(parameters, "FOCAL_MM", context)
+        focal = self.parameterAsDouble(parameters, self.FOCAL_MM, context)
         return ImagingSetup(
             camera=cam,
             focal_mm=cam.resolve_focal(focal) if focal > 0 else focal_of(cam, photos),
-            forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, "FORWARD_OVERLAP", context)),
-            side=FIELDS["side"].value(self.parameterAsDouble(parameters, "SIDE_OVERLAP", context)),
-            long_side=LONG_SIDES[self.parameterAsEnum(parameters, "LONG_SIDE", context)],
+            forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, self.FORWARD_OVERLAP, context)),
+            side=FIELDS["side"].value(self.parameterAsDouble(parameters, self.SIDE_OVERLAP, context)),
+            long_side=LONG_SIDES[self.parameterAsEnum(parameters, self.LONG_SIDE, context)],
         )
 
     def _home_ground(self, parameters, context, area, dem):
-        if parameters.get("HOME_ALT_M") not in (None, ""):
-            return self.parameterAsDouble(parameters, "HOME_ALT_M", context)
-        if parameters.get("HOME") in (None, ""):
+        if parameters.get(self.HOME_ALT_M) not in (None, ""):
+            return self.parameterAsDouble(parameters, self.HOME_ALT_M, context)
+        if parameters.get(self.HOME) in (None, ""):
             return None
         if dem is None:
             raise QgsProcessingException(
                 "the take-off point places the photos over a DEM: give a 'Terrain model "
                 "(DEM)' too, or its ground elevation"
             )
-        pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
+        pt = self.parameterAsPoint(parameters, self.HOME, context, WGS84)
         x, y = area.xy([pt.x()], [pt.y()])
         return float(dem.sample_checked(x, y, area.utm_epsg, "take-off point")[0])
 
@@ -171,7 +184,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         from flightplan_gis.check.layers import layers, summary
         from flightplan_gis.photos import read_photos
 
-        folder = self.parameterAsFile(parameters, "PHOTOS_DIR", context)
+        folder = self.parameterAsFile(parameters, self.PHOTOS_DIR, context)
         feedback.pushInfo(f"Reading the photos in {folder}")
         photos, skipped = read_photos(folder)
         for f, why in skipped:
@@ -180,8 +193,8 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         setup = self._check_setup(parameters, context, photos)
         dem = self._dem(parameters, context, area)
         home = self._home_ground(parameters, context, area, dem)
-        given = parameters.get("CHECK_HEIGHT_M") not in (None, "")
-        height = self.parameterAsDouble(parameters, "CHECK_HEIGHT_M", context) if given else None
+        given = parameters.get(self.CHECK_HEIGHT_M) not in (None, "")
+        height = self.parameterAsDouble(parameters, self.CHECK_HEIGHT_M, context) if given else None
         feedback.setProgress(30)
         result = check_photos(
             photos,
@@ -190,7 +203,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             height,
             dem=dem,
             home_ground_m=home,
-            crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context),
+            crosshatch=self.parameterAsBool(parameters, self.CROSSHATCH, context),
         )
         for f, why in result.dropped:
             feedback.pushWarning(f"Left out {f}: {why}")
@@ -210,28 +223,26 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         )
         crs = QgsCoordinateReferenceSystem(f"EPSG:{area.utm_epsg}")
         lay = layers(result, area, skipped)
+        sinks = Sinks(self, parameters, context, crs, feedback)
         out = {
-            "OUTPUT_FOOTPRINTS": write_sink(
-                self,
-                parameters,
-                context,
-                "OUTPUT_FOOTPRINTS",
-                lay["photo_footprints"],
-                QgsWkbTypes.Polygon,
-                crs,
-                feedback,
-            ),
-            "OUTPUT_GAPS": write_sink(
-                self, parameters, context, "OUTPUT_GAPS", lay["gaps"], QgsWkbTypes.Polygon, crs, feedback
-            ),
+            self.OUTPUT_FOOTPRINTS: sinks.write(self.OUTPUT_FOOTPRINTS, lay["photo_footprints"], QgsWkbTypes.Polygon),
+            self.OUTPUT_GAPS: sinks.write(self.OUTPUT_GAPS, lay["gaps"], QgsWkbTypes.Polygon),
         }
         from .styles import CHECK_STYLES, style_outputs
 
         style_outputs(context, out, area.name, CHECK_STYLES)
-        if parameters.get("OUTPUT_REFLIGHT_DIR") not in (None, "") and result.gaps:
-            out["OUTPUT_REFLIGHT_DIR"] = self._reflight(parameters, context, feedback, result, area, setup, height, dem)
+        if parameters.get(self.OUTPUT_REFLIGHT_DIR) not in (None, "") and result.gaps:
+            out[self.OUTPUT_REFLIGHT_DIR] = self._reflight(
+                parameters, context, feedback, result, area, setup, height, dem
+            )
         out.update(
-            PHOTOS=s["photos"], USABLE=s["usable"], PROMISED_PCT=s["promised_pct"], GAPS=s["gaps"], GAP_M2=s["gap_m2"]
+            {
+                self.PHOTOS: s["photos"],
+                self.USABLE: s["usable"],
+                self.PROMISED_PCT: s["promised_pct"],
+                self.GAPS: s["gaps"],
+                self.GAP_M2: s["gap_m2"],
+            }
         )
         return out
 
@@ -242,17 +253,17 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         from flightplan_gis.export import mission_formats, write_outputs
         from flightplan_gis.plan import PlanSettings, plan_survey
 
-        path = self.parameterAsString(parameters, "OUTPUT_REFLIGHT_DIR", context)
+        path = self.parameterAsString(parameters, self.OUTPUT_REFLIGHT_DIR, context)
         home = None
-        if parameters.get("HOME") not in (None, ""):
-            pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
+        if parameters.get(self.HOME) not in (None, ""):
+            pt = self.parameterAsPoint(parameters, self.HOME, context, WGS84)
             home = (pt.x(), pt.y())
         settings = PlanSettings(
             height_m=height,
             long_side=setup.long_side,
             dem=dem,
             home_lonlat=home,
-            crosshatch=self.parameterAsBool(parameters, "CROSSHATCH", context),
+            crosshatch=self.parameterAsBool(parameters, self.CROSSHATCH, context),
         )
         again = plan_survey(reflight_area(result, area), setup, settings, cancelled=feedback.isCanceled)
         # the command line's rule: every mission format this reflight can be written to, and why not WPML

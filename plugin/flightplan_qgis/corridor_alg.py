@@ -6,6 +6,8 @@ from qgis.core import (
     QgsProcessingParameterFeatureSource,
 )
 
+from flightplan_gis.fields import FIELDS
+
 from .base import field_parameter, safe_name
 from .plan_alg import PlanSurveyAlgorithm
 from .qgis_io import source_to_wgs84
@@ -14,10 +16,13 @@ from .qgis_io import source_to_wgs84
 class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
     """'Plan survey' along a centreline: a line layer and a width (flightplan_gis.corridor)."""
 
+    # the parameters' and outputs' names (saved models and scripts keep them)
+    CORRIDOR_WIDTH_M = FIELDS["corridor_width_m"].param
+
     corridor = True
     own_help = {
-        "INPUT": "The corridor's centreline: one line in any CRS (pieces that meet end to end are joined); "
-        "selected features only, when any are selected."
+        PlanSurveyAlgorithm.INPUT: "The corridor's centreline: one line in any CRS (pieces that meet end to end are "
+        "joined); selected features only, when any are selected."
     }
 
     def name(self):
@@ -39,7 +44,7 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
     def _area_inputs(self):
         self.addParameter(
             QgsProcessingParameterFeatureSource(
-                "INPUT", "Corridor centreline (one line)", [QgsProcessing.TypeVectorLine]
+                self.INPUT, "Corridor centreline (one line)", [QgsProcessing.TypeVectorLine]
             )
         )
         self.addParameter(field_parameter("corridor_width_m", 60.0))
@@ -49,9 +54,9 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
 
         from flightplan_gis.corridor import corridor_area
 
-        source = self.parameterAsSource(parameters, "INPUT", context)
+        source = self.parameterAsSource(parameters, self.INPUT, context)
         if source is None:
-            raise QgsProcessingException(self.invalidSourceError(parameters, "INPUT"))
+            raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
         name = getattr(source, "sourceName", lambda: "corridor")() or "corridor"
         line = shapely.line_merge(source_to_wgs84(source, context, feedback, kind="line"))
         if line.geom_type != "LineString":
@@ -59,6 +64,6 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
                 f"the centreline is {len(shapely.get_parts(line))} separate lines; a corridor follows one: "
                 "join them, or select one"
             )
-        width = self.parameterAsDouble(parameters, "CORRIDOR_WIDTH_M", context)
+        width = self.parameterAsDouble(parameters, self.CORRIDOR_WIDTH_M, context)
         area, self._corridor = corridor_area(line, width, safe_name(name))
         return area

@@ -14,6 +14,12 @@ from . import deps
 
 
 class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
+    # the parameters' and outputs' names (saved models and scripts keep them)
+    FOLDER = "FOLDER"
+    KML = "KML"
+    PHOTO_CHECK = "PHOTO_CHECK"
+    WHEELS = "WHEELS"
+
     def name(self):
         return "install_dependencies"
 
@@ -52,7 +58,7 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
 
     def initAlgorithm(self, config=None):  # noqa: N802
         wheels = QgsProcessingParameterFile(
-            "WHEELS",
+            self.WHEELS,
             "Folder of downloaded wheels (offline; leave empty to use PyPI)",
             behavior=QgsProcessingParameterFile.Folder,
             optional=True,
@@ -61,9 +67,9 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
             "A folder of wheel files (.whl) downloaded on a machine with internet, for an offline "
             "install; the log of a failed online run prints the download command."
         )
-        kml = QgsProcessingParameterBoolean("KML", "Also simplekml (KML and KMZ mission files)", True)
+        kml = QgsProcessingParameterBoolean(self.KML, "Also simplekml (KML and KMZ mission files)", True)
         kml.setHelp("simplekml is needed only to write KML and KMZ files from the plugin's mission folder.")
-        photo = QgsProcessingParameterBoolean("PHOTO_CHECK", "Also defusedxml and Pillow (the photo check)", True)
+        photo = QgsProcessingParameterBoolean(self.PHOTO_CHECK, "Also defusedxml and Pillow (the photo check)", True)
         photo.setHelp(
             "defusedxml reads DJI's XMP safely and Pillow the EXIF, for 'Check flight photos'; QGIS "
             "usually has Pillow already."
@@ -71,12 +77,12 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
         self.addParameter(wheels)
         self.addParameter(kml)
         self.addParameter(photo)
-        self.addOutput(QgsProcessingOutputString("FOLDER", "Package folder"))
+        self.addOutput(QgsProcessingOutputString(self.FOLDER, "Package folder"))
 
     def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
-        wheels = self.parameterAsFile(parameters, "WHEELS", context) or None
-        names = list(deps.REQUIRED) + (["simplekml"] if self.parameterAsBool(parameters, "KML", context) else [])
-        if self.parameterAsBool(parameters, "PHOTO_CHECK", context):
+        wheels = self.parameterAsFile(parameters, self.WHEELS, context) or None
+        names = list(deps.REQUIRED) + (["simplekml"] if self.parameterAsBool(parameters, self.KML, context) else [])
+        if self.parameterAsBool(parameters, self.PHOTO_CHECK, context):
             names += list(deps.PHOTO_CHECK)
         wanted = [deps.PACKAGES[n][0] for n in names if not deps._usable(n)]
         if not wanted:
@@ -95,4 +101,4 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
         provider = QgsApplication.processingRegistry().providerById("flightplan")
         if provider is not None:
             provider.refreshAlgorithms()  # every algorithm, without restarting QGIS
-        return {"FOLDER": deps.target_dir()}
+        return {self.FOLDER: deps.target_dir()}

@@ -11,10 +11,16 @@ from qgis.core import (
 )
 
 from .base import BaseAlgorithm, camera_names
-from .qgis_io import write_sink
+from .qgis_io import Sinks
 
 
 class FlightOptionsAlgorithm(BaseAlgorithm):
+    # the parameters' and outputs' names (saved models and scripts keep them)
+    COUNT = "COUNT"
+    MIN_HEIGHT_M = "MIN_HEIGHT_M"
+    OUTPUT = "OUTPUT"
+    STEP_M = "STEP_M"
+
     def name(self):
         return "flight_options"
 
@@ -30,28 +36,28 @@ class FlightOptionsAlgorithm(BaseAlgorithm):
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = camera_names()
         self.addParameter(
-            QgsProcessingParameterFeatureSource("INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+            QgsProcessingParameterFeatureSource(self.INPUT, "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
         )
         self._imaging_params()
         self.addParameter(
             QgsProcessingParameterNumber(
-                "MIN_HEIGHT_M", "Lowest flying height (m)", QgsProcessingParameterNumber.Double, 20.0, minValue=0.1
+                self.MIN_HEIGHT_M, "Lowest flying height (m)", QgsProcessingParameterNumber.Double, 20.0, minValue=0.1
             )
         )
         self.addParameter(
             QgsProcessingParameterNumber(
-                "STEP_M", "Height step (m)", QgsProcessingParameterNumber.Double, 5.0, minValue=0.1
+                self.STEP_M, "Height step (m)", QgsProcessingParameterNumber.Double, 5.0, minValue=0.1
             )
         )
         self.addParameter(
             QgsProcessingParameterNumber(
-                "COUNT", "Number of heights", QgsProcessingParameterNumber.Integer, 8, minValue=1, maxValue=100
+                self.COUNT, "Number of heights", QgsProcessingParameterNumber.Integer, 8, minValue=1, maxValue=100
             )
         )
-        self.addParameter(QgsProcessingParameterFeatureSink("OUTPUT", "Options table", QgsProcessing.TypeVector))
+        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT, "Options table", QgsProcessing.TypeVector))
         self.addParameter(
             QgsProcessingParameterFileDestination(
-                "OUTPUT_HTML", "Options table (HTML)", "HTML files (*.html)", optional=True, createByDefault=False
+                self.OUTPUT_HTML, "Options table (HTML)", "HTML files (*.html)", optional=True, createByDefault=False
             )
         )
 
@@ -68,26 +74,17 @@ class FlightOptionsAlgorithm(BaseAlgorithm):
         table = area_options(
             area,
             setup,
-            self.parameterAsDouble(parameters, "MIN_HEIGHT_M", context),
-            self.parameterAsDouble(parameters, "STEP_M", context),
-            self.parameterAsInt(parameters, "COUNT", context),
+            self.parameterAsDouble(parameters, self.MIN_HEIGHT_M, context),
+            self.parameterAsDouble(parameters, self.STEP_M, context),
+            self.parameterAsInt(parameters, self.COUNT, context),
         )
         rows = list(table.rows)
         columns = {k: np.array([r[k] for r in rows]) for k in rows[0]}
-        out = {
-            "OUTPUT": write_sink(
-                self,
-                parameters,
-                context,
-                "OUTPUT",
-                Layer("options", columns, None, None, None, "the options table"),
-                QgsWkbTypes.NoGeometry,
-                QgsCoordinateReferenceSystem(),
-                feedback,
-            )
-        }
-        if parameters.get("OUTPUT_HTML") not in (None, ""):
-            path = self.parameterAsFileOutput(parameters, "OUTPUT_HTML", context)
+        sinks = Sinks(self, parameters, context, QgsCoordinateReferenceSystem(), feedback)
+        table_layer = Layer("options", columns, None, None, None, "the options table")
+        out = {self.OUTPUT: sinks.write(self.OUTPUT, table_layer, QgsWkbTypes.NoGeometry)}
+        if parameters.get(self.OUTPUT_HTML) not in (None, ""):
+            path = self.parameterAsFileOutput(parameters, self.OUTPUT_HTML, context)
             atomic_write_text(path, to_html(table, f"Flight options: {area.name}"))
-            out["OUTPUT_HTML"] = path
+            out[self.OUTPUT_HTML] = path
         return out

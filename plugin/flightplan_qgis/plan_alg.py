@@ -32,10 +32,28 @@ from .base import (
     field_parameter,
     in_dialog_words,
 )
-from .qgis_io import WGS84, source_to_wgs84, write_sink
+from .qgis_io import WGS84, Sinks, source_to_wgs84
 
 
 class PlanSurveyAlgorithm(BaseAlgorithm):
+    # the parameters' and outputs' names (saved models and scripts keep them)
+    AZIMUTH_DEG = "AZIMUTH_DEG"
+    FIRMWARE = "FIRMWARE"
+    FLIGHT_TIME_MIN = "FLIGHT_TIME_MIN"
+    GSD_CM_OUT = "GSD_CM_OUT"
+    IMAGES = "IMAGES"
+    MAX_CLIMB_MS = FIELDS["max_climb_ms"].param
+    MAX_SPEED_MS = FIELDS["max_speed_ms"].param
+    MIN_SPEED_MS = FIELDS["min_speed_ms"].param
+    OUTPUT_LINES = "OUTPUT_LINES"
+    OUTPUT_STATIONS = "OUTPUT_STATIONS"
+    QGC_SURVEY = "QGC_SURVEY"
+    RESERVE_PCT = FIELDS["reserve"].param
+    STRIPS = "STRIPS"
+    TERRAIN_TOLERANCE_M = FIELDS["terrain_tolerance_m"].param
+    TURNAROUND_M = FIELDS["turnaround_m"].param
+    TURN_TIME_S = FIELDS["turn_s"].param
+
     def name(self):
         return "plan_survey"
 
@@ -57,11 +75,11 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
 
     def _area_inputs(self):
         self.addParameter(
-            QgsProcessingParameterFeatureSource("INPUT", "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+            QgsProcessingParameterFeatureSource(self.INPUT, "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
         )
         self.addParameter(
             QgsProcessingParameterBoolean(
-                "REPAIR", "Repair invalid polygons (never adds area, never drops a hole)", False
+                self.REPAIR, "Repair invalid polygons (never adds area, never drops a hole)", False
             )
         )
 
@@ -79,28 +97,28 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             )
         self.addParameter(
             QgsProcessingParameterFeatureSource(
-                "NO_FLY", "No-fly zones", [QgsProcessing.TypeVectorPolygon], optional=True
+                self.NO_FLY, "No-fly zones", [QgsProcessing.TypeVectorPolygon], optional=True
             )
         )
         if not self.corridor:
-            self.addParameter(QgsProcessingParameterBoolean("CROSSHATCH", "Crosshatch (second pass at 90°)", False))
+            self.addParameter(QgsProcessingParameterBoolean(self.CROSSHATCH, "Crosshatch (second pass at 90°)", False))
         self._flight_params()
 
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = camera_names()
         self._plan_inputs()
         self.addParameter(
-            QgsProcessingParameterFeatureSink("OUTPUT_STATIONS", "Camera stations", QgsProcessing.TypeVectorPoint)
+            QgsProcessingParameterFeatureSink(self.OUTPUT_STATIONS, "Camera stations", QgsProcessing.TypeVectorPoint)
         )
         self.addParameter(
-            QgsProcessingParameterFeatureSink("OUTPUT_FOOTPRINTS", "Footprints", QgsProcessing.TypeVectorPolygon)
+            QgsProcessingParameterFeatureSink(self.OUTPUT_FOOTPRINTS, "Footprints", QgsProcessing.TypeVectorPolygon)
         )
         self.addParameter(
-            QgsProcessingParameterFeatureSink("OUTPUT_LINES", "Flight lines", QgsProcessing.TypeVectorLine)
+            QgsProcessingParameterFeatureSink(self.OUTPUT_LINES, "Flight lines", QgsProcessing.TypeVectorLine)
         )
         self.addParameter(
             QgsProcessingParameterFeatureSink(
-                "OUTPUT_AREA",
+                self.OUTPUT_AREA,
                 "Survey area (as planned, in the output CRS)",
                 QgsProcessing.TypeVectorPolygon,
                 optional=True,
@@ -108,12 +126,12 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         )
         self.addParameter(
             QgsProcessingParameterFolderDestination(
-                "OUTPUT_MISSION_DIR", "Mission files folder", optional=True, createByDefault=False
+                self.OUTPUT_MISSION_DIR, "Mission files folder", optional=True, createByDefault=False
             )
         )
         self.addParameter(
             QgsProcessingParameterEnum(
-                "MISSION_FORMATS",
+                self.MISSION_FORMATS,
                 "Mission files",
                 options=[f.value for f in MISSION_FORMATS],
                 allowMultiple=True,
@@ -122,14 +140,14 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             )
         )
         self.addParameter(
-            QgsProcessingParameterCrs("OUTPUT_CRS", "Output CRS (blank: the plan's UTM zone)", optional=True)
+            QgsProcessingParameterCrs(self.OUTPUT_CRS, "Output CRS (blank: the plan's UTM zone)", optional=True)
         )
         for key, desc in (
-            ("IMAGES", "Images"),
-            ("STRIPS", "Strips"),
-            ("FLIGHT_TIME_MIN", "Flight time (min)"),
-            ("GSD_CM_OUT", "Ground pixel size (cm)"),
-            ("AZIMUTH_DEG", "Azimuth (deg)"),
+            (self.IMAGES, "Images"),
+            (self.STRIPS, "Strips"),
+            (self.FLIGHT_TIME_MIN, "Flight time (min)"),
+            (self.GSD_CM_OUT, "Ground pixel size (cm)"),
+            (self.AZIMUTH_DEG, "Azimuth (deg)"),
         ):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
 
@@ -137,7 +155,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         """The flight, terrain and mission settings of ``flightplan plan`` (advanced)."""
         adv = []
         adv.append(
-            QgsProcessingParameterPoint("HOME", "Take-off point (blank: the first strip's start)", optional=True)
+            QgsProcessingParameterPoint(self.HOME, "Take-off point (blank: the first strip's start)", optional=True)
         )
         adv.append(
             field_parameter(
@@ -146,22 +164,22 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         )
         for name in ("reserve", "max_speed_ms", "min_speed_ms", "turn_s", "turnaround_m"):
             adv.append(field_parameter(name))
-        adv.append(QgsProcessingParameterRasterLayer("DEM", "Terrain model (DEM)", optional=True))
+        adv.append(QgsProcessingParameterRasterLayer(self.DEM, "Terrain model (DEM)", optional=True))
         adv.append(
-            QgsProcessingParameterEnum("TERRAIN", "With a DEM: terrain mode", options=TERRAIN_MODES, defaultValue=0)
+            QgsProcessingParameterEnum(self.TERRAIN, "With a DEM: terrain mode", options=TERRAIN_MODES, defaultValue=0)
         )
         adv.append(field_parameter("terrain_tolerance_m"))
         adv.append(field_parameter("max_climb_ms"))
         adv.append(
             QgsProcessingParameterEnum(
-                "ALT_FRAME", "Mission altitudes (.plan, WPL)", options=ALT_FRAMES, defaultValue=0
+                self.ALT_FRAME, "Mission altitudes (.plan, WPL)", options=ALT_FRAMES, defaultValue=0
             )
         )
-        adv.append(QgsProcessingParameterEnum("FIRMWARE", "Autopilot (.plan)", options=FIRMWARES, defaultValue=0))
-        adv.append(QgsProcessingParameterBoolean("QGC_SURVEY", "QGroundControl survey item (.plan)", False))
+        adv.append(QgsProcessingParameterEnum(self.FIRMWARE, "Autopilot (.plan)", options=FIRMWARES, defaultValue=0))
+        adv.append(QgsProcessingParameterBoolean(self.QGC_SURVEY, "QGroundControl survey item (.plan)", False))
         adv.append(
             QgsProcessingParameterEnum(
-                "DRONE",
+                self.DRONE,
                 "DJI aircraft (WPML; blank: the camera's only one)",
                 options=DRONES,
                 optional=True,
@@ -184,19 +202,19 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
                 return None
             return self.parameterAsDouble(parameters, name, context)
 
-        height, gsd = number("HEIGHT_M", True), number("GSD_CM", True)
-        az = None if self.corridor else number("AZIMUTH", True)
+        height, gsd = number(self.HEIGHT_M, True), number(self.GSD_CM, True)
+        az = None if self.corridor else number(self.AZIMUTH, True)
         if gsd is not None:  # the ground pixel size, when given, sets the height (the dialog's rule)
             height = None
             if feedback is not None:
                 feedback.pushInfo(f"Ground pixel size {gsd:g} cm given: the height follows from it")
         no_fly = None
-        nf_source = self.parameterAsSource(parameters, "NO_FLY", context)
+        nf_source = self.parameterAsSource(parameters, self.NO_FLY, context)
         if nf_source is not None:
             no_fly = area.project(source_to_wgs84(nf_source, context, feedback))
         home = None
-        if parameters.get("HOME") not in (None, ""):
-            pt = self.parameterAsPoint(parameters, "HOME", context, WGS84)
+        if parameters.get(self.HOME) not in (None, ""):
+            pt = self.parameterAsPoint(parameters, self.HOME, context, WGS84)
             home = (pt.x(), pt.y())
         return PlanSettings(
             height_m=height,
@@ -204,40 +222,40 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             azimuth_deg=az,
             no_fly=no_fly,
             long_side=self._long_side(parameters, context),
-            crosshatch=False if self.corridor else self.parameterAsBool(parameters, "CROSSHATCH", context),
+            crosshatch=False if self.corridor else self.parameterAsBool(parameters, self.CROSSHATCH, context),
             corridor=getattr(self, "_corridor", None),
             home_lonlat=home,
-            endurance_min=number("ENDURANCE_MIN", True),
-            reserve=FIELDS["reserve"].value(number("RESERVE_PCT")),
-            max_speed_ms=number("MAX_SPEED_MS"),
-            min_speed_ms=number("MIN_SPEED_MS"),
-            turn_s=number("TURN_TIME_S"),
-            turnaround_m=number("TURNAROUND_M"),
+            endurance_min=number(self.ENDURANCE_MIN, True),
+            reserve=FIELDS["reserve"].value(number(self.RESERVE_PCT)),
+            max_speed_ms=number(self.MAX_SPEED_MS),
+            min_speed_ms=number(self.MIN_SPEED_MS),
+            turn_s=number(self.TURN_TIME_S),
+            turnaround_m=number(self.TURNAROUND_M),
             dem=self._dem(parameters, context, area, self._dem_margin(parameters, context, setup, height, gsd)),
-            terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, "TERRAIN", context)],
-            terrain_tolerance_m=number("TERRAIN_TOLERANCE_M"),
-            max_climb_ms=number("MAX_CLIMB_MS"),
+            terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, self.TERRAIN, context)],
+            terrain_tolerance_m=number(self.TERRAIN_TOLERANCE_M),
+            max_climb_ms=number(self.MAX_CLIMB_MS),
         )
 
     def _dem_margin(self, parameters, context, setup, height, gsd):
         """The library's DEM margin for this plan (terrain.margin_for), as the command line reads it."""
-        if self.parameterAsRasterLayer(parameters, "DEM", context) is None:
+        if self.parameterAsRasterLayer(parameters, self.DEM, context) is None:
             return None
         from flightplan_gis.terrain import margin_for
 
-        turnaround = self.parameterAsDouble(parameters, "TURNAROUND_M", context)
+        turnaround = self.parameterAsDouble(parameters, self.TURNAROUND_M, context)
         gsd_m = gsd / 100.0 if gsd is not None else None
         return margin_for(setup, height, gsd_m, turnaround)
 
     def _mission(self, parameters, context):
         from flightplan_gis.export.common import MissionOptions
 
-        drone = parameters.get("DRONE")
+        drone = parameters.get(self.DRONE)
         return MissionOptions(
-            drone=DRONES[self.parameterAsEnum(parameters, "DRONE", context)] if drone not in (None, "") else None,
-            firmware=FIRMWARES[self.parameterAsEnum(parameters, "FIRMWARE", context)],
-            qgc_survey=self.parameterAsBool(parameters, "QGC_SURVEY", context),
-            alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, "ALT_FRAME", context)],
+            drone=DRONES[self.parameterAsEnum(parameters, self.DRONE, context)] if drone not in (None, "") else None,
+            firmware=FIRMWARES[self.parameterAsEnum(parameters, self.FIRMWARE, context)],
+            qgc_survey=self.parameterAsBool(parameters, self.QGC_SURVEY, context),
+            alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, self.ALT_FRAME, context)],
         )
 
     def _process(self, parameters, context, feedback):
@@ -268,74 +286,35 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         ):  # the command line's summary, its warnings above
             feedback.pushInfo(line)
         crs = QgsCoordinateReferenceSystem(f"EPSG:{plan.area.utm_epsg}")
-        wanted = self.parameterAsCrs(parameters, "OUTPUT_CRS", context)
+        wanted = self.parameterAsCrs(parameters, self.OUTPUT_CRS, context)
         xform = None
         if wanted.isValid() and wanted != crs:  # the library's UTM layers, turned by QGIS
             xform = QgsCoordinateTransform(crs, wanted, context.transformContext())
             crs = wanted
         layers = plan_layers(plan, "utm")
+        sinks = Sinks(self, parameters, context, crs, feedback, xform)
         out = {}
-        out["OUTPUT_STATIONS"] = write_sink(
-            self,
-            parameters,
-            context,
-            "OUTPUT_STATIONS",
-            layers["camera_stations"],
-            QgsWkbTypes.PointZ,
-            crs,
-            feedback,
-            xform,
-        )
+        out[self.OUTPUT_STATIONS] = sinks.write(self.OUTPUT_STATIONS, layers["camera_stations"], QgsWkbTypes.PointZ)
         feedback.setProgress(60)
-        out["OUTPUT_FOOTPRINTS"] = write_sink(
-            self,
-            parameters,
-            context,
-            "OUTPUT_FOOTPRINTS",
-            layers["footprints"],
-            QgsWkbTypes.Polygon,
-            crs,
-            feedback,
-            xform,
-        )
+        out[self.OUTPUT_FOOTPRINTS] = sinks.write(self.OUTPUT_FOOTPRINTS, layers["footprints"], QgsWkbTypes.Polygon)
         feedback.setProgress(80)
-        out["OUTPUT_LINES"] = write_sink(
-            self,
-            parameters,
-            context,
-            "OUTPUT_LINES",
-            layers["flight_lines"],
-            QgsWkbTypes.LineStringZ,
-            crs,
-            feedback,
-            xform,
-        )
-        if parameters.get("OUTPUT_AREA") not in (None, ""):
-            out["OUTPUT_AREA"] = write_sink(
-                self,
-                parameters,
-                context,
-                "OUTPUT_AREA",
-                layers["survey_area"],
-                QgsWkbTypes.MultiPolygon,
-                crs,
-                feedback,
-                xform,
-            )
+        out[self.OUTPUT_LINES] = sinks.write(self.OUTPUT_LINES, layers["flight_lines"], QgsWkbTypes.LineStringZ)
+        if parameters.get(self.OUTPUT_AREA) not in (None, ""):
+            out[self.OUTPUT_AREA] = sinks.write(self.OUTPUT_AREA, layers["survey_area"], QgsWkbTypes.MultiPolygon)
         from .styles import style_outputs
 
         style_outputs(context, out, plan.area.name)
-        folder = parameters.get("OUTPUT_MISSION_DIR")
+        folder = parameters.get(self.OUTPUT_MISSION_DIR)
         if folder not in (None, ""):
             from flightplan_gis.export import mission_formats, parse_formats
 
-            path = self.parameterAsString(parameters, "OUTPUT_MISSION_DIR", context)
-            chosen = self.parameterAsEnums(parameters, "MISSION_FORMATS", context)
+            path = self.parameterAsString(parameters, self.OUTPUT_MISSION_DIR, context)
+            chosen = self.parameterAsEnums(parameters, self.MISSION_FORMATS, context)
             fmts = parse_formats(",".join(MISSION_FORMATS[i] for i in chosen) or "qgc,wpl,litchi,wpml")
             mission = self._mission(parameters, context)
             # the command line's rule: the default formats leave out what this plan cannot be
             # written to, with a note; a format chosen by hand that cannot carry it is an error
-            defaults = parameters.get("MISSION_FORMATS") in (None, "", []) or sorted(chosen) == DEFAULT_FORMATS
+            defaults = parameters.get(self.MISSION_FORMATS) in (None, "", []) or sorted(chosen) == DEFAULT_FORMATS
             fmts, notes = mission_formats(plan, fmts, mission.drone, every=defaults)
             for note in notes:
                 feedback.pushWarning(in_dialog_words(note[0].upper() + note[1:]))
@@ -347,14 +326,16 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
                 cancelled=feedback.isCanceled,
             )
             feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
-            out["OUTPUT_MISSION_DIR"] = path
+            out[self.OUTPUT_MISSION_DIR] = path
         feedback.setProgress(100)
         s = plan.summary()  # the library's typed summary, as the CLI's --json prints it
         out.update(
-            IMAGES=s.images,
-            STRIPS=s.strips,
-            FLIGHT_TIME_MIN=s.flight_time_min,
-            GSD_CM_OUT=s.gsd_cm,
-            AZIMUTH_DEG=s.azimuth_deg,
+            {
+                self.IMAGES: s.images,
+                self.STRIPS: s.strips,
+                self.FLIGHT_TIME_MIN: s.flight_time_min,
+                self.GSD_CM_OUT: s.gsd_cm,
+                self.AZIMUTH_DEG: s.azimuth_deg,
+            }
         )
         return out

@@ -47,9 +47,25 @@ def source_to_wgs84(source, context, feedback=None, kind="polygon"):
     return shapely.union_all(geoms) if len(geoms) > 1 else geoms[0]
 
 
-def write_sink(alg, parameters, context, name, layer, wkb_type, crs, feedback=None, xform=None):
-    """One of the library's layers (flightplan_gis.export.layers: numpy columns and shapely
-    geometries, no geopandas) into a Processing feature sink, in one addFeatures call."""
+class Sinks:
+    """Where one run writes the library's layers: the algorithm's feature sinks for its
+    parameters, in one CRS (the layers' UTM geometry turned into it by ``xform`` where the
+    output CRS is another), checking ``feedback`` for a cancel."""
+
+    def __init__(self, alg, parameters, context, crs, feedback=None, xform=None):
+        self.alg, self.parameters, self.context = alg, parameters, context
+        self.crs, self.feedback, self.xform = crs, feedback, xform
+
+    def write(self, name, layer, wkb_type):
+        """One of the library's layers (flightplan_gis.export.layers: numpy columns and
+        shapely geometries, no geopandas) into the sink of parameter ``name``, in one
+        addFeatures call; the sink's destination."""
+        return _write_sink(self, name, layer, wkb_type)
+
+
+def _write_sink(sinks: Sinks, name, layer, wkb_type):
+    alg, parameters, context = sinks.alg, sinks.parameters, sinks.context
+    crs, feedback, xform = sinks.crs, sinks.feedback, sinks.xform
     import shapely
 
     geo = layer.geometry is not None and wkb_type != QgsWkbTypes.NoGeometry

@@ -27,7 +27,7 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
     def initAlgorithm(self, config=None):  # noqa: N802
         self._cameras = camera_names()
         self._plan_inputs()
-        self.addParameter(QgsProcessingParameterFolderDestination("OUTPUT_REPORT_DIR", "Report folder"))
+        self.addParameter(QgsProcessingParameterFolderDestination(self.OUTPUT_REPORT_DIR, "Report folder"))
 
     def _process(self, parameters, context, feedback):
         try:
@@ -47,7 +47,7 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
         )
         for w in plan.warnings:
             feedback.pushWarning(in_dialog_words(w))
-        folder = self.parameterAsString(parameters, "OUTPUT_REPORT_DIR", context)
+        folder = self.parameterAsString(parameters, self.OUTPUT_REPORT_DIR, context)
         files = write_report(plan, folder)
         feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
-        return {"OUTPUT_REPORT_DIR": folder}
+        return {self.OUTPUT_REPORT_DIR: folder}
