@@ -1,0 +1,87 @@
+"""The walk of the settings through the planner (issue #29): the pipeline hands them to each
+stage that needs them, and each stage is entered with them once for every plan it builds,
+never from another stage. Traced with ``sys.setprofile`` on real plans: flat ground with
+both sensor sides planned, and a follow-mode plan over fractal terrain, which the ground fit
+plans again on narrower figures (tests/test_terrain_promise.py's DEM)."""
+
+import sys
+from collections import Counter
+
+import pytest
+from pyproj import CRS
+
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.model import PlanSettings
+from flightplan_gis.plan import plan_survey
+from flightplan_gis.setup import ImagingSetup
+from flightplan_gis.terrain import Dem
+from tests.conftest import SAMPLES
+from tests.helpers import EPSG, ONE_FLIGHT
+
+PIPELINE = "flightplan_gis.planning.pipeline"
+#: the stages that take the settings, and the pipeline's function each is entered from once
+ONCE_PER = {
+    "flightplan_gis.planning.figures": "_plan",  # once a sensor side
+    "flightplan_gis.ground_fit": "_plan",
+    "flightplan_gis.planning.altitudes": "_assemble",  # once a plan laid out
+    "flightplan_gis.planning.route": "_assemble",
+}
+
+
+def _walk(area, setup, settings):
+    """(entries of a library module with a PlanSettings argument, from another module) and
+    the calls of the pipeline's own functions."""
+    entries: Counter = Counter()
+    calls: Counter = Counter()
+
+    def profile(frame, event, arg):
+        if event != "call":
+            return
+        mod = frame.f_globals.get("__name__", "")
+        if not mod.startswith("flightplan_gis"):
+            return
+        code = frame.f_code
+        if mod == PIPELINE:
+            calls[code.co_name] += 1
+        caller = frame.f_back.f_globals.get("__name__", "") if frame.f_back else ""
+        if caller == mod or code.co_name == "__init__":
+            return
+        args = code.co_varnames[: code.co_argcount + code.co_kwonlyargcount]
+        if any(isinstance(frame.f_locals.get(a), PlanSettings) for a in args):
+            entries[(mod, caller)] += 1
+
+    sys.setprofile(profile)
+    try:
+        plan_survey(area, setup, settings)
+    finally:
+        sys.setprofile(None)
+    return entries, calls
+
+
+@pytest.mark.parametrize("ground", ["flat", "fractal_follow"])
+def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground):
+    if ground == "flat":
+        area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+        settings = PlanSettings(height_m=80.0, long_side="auto", endurance_min=ONE_FLIGHT)
+    else:
+        from tests.test_terrain_promise import AREA, RES, SURFACES, X0, Y0
+
+        area = AREA
+        wkt = CRS.from_epsg(EPSG).to_wkt()
+        dem = Dem.from_array(SURFACES["fractal"] + 300.0, (RES, 0, X0, 0, -RES, Y0), wkt)
+        settings = PlanSettings(height_m=60.0, dem=dem, terrain="follow", long_side="across", endurance_min=ONE_FLIGHT)
+    cam = db.get("DJI Phantom 4 RTK")
+    entries, calls = _walk(area, ImagingSetup(cam, 8.8, epoch_s=2.5), settings)
+    stages = {mod for mod, _ in entries} - {PIPELINE}
+    callers = {caller for mod, caller in entries if mod != PIPELINE}
+    assert callers == {PIPELINE}, entries  # no stage hands the settings to another
+    sides = calls["_plan"]
+    assert sides == (2 if ground == "flat" else 1)
+    if ground != "flat":
+        assert calls["_assemble"] > 1  # the ground fit planned again
+    for mod, per in ONCE_PER.items():
+        if mod == "flightplan_gis.ground_fit" and ground == "flat":
+            assert entries[(mod, PIPELINE)] == 0
+            continue
+        assert entries[(mod, PIPELINE)] == calls[per], (mod, entries[(mod, PIPELINE)], per, calls[per])
+    assert stages <= set(ONCE_PER), stages - set(ONCE_PER)  # a stage not named here takes no settings
