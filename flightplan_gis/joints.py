@@ -22,7 +22,7 @@ import shapely
 
 from . import layout as lay
 from .arrays import unique_sorted
-from .model import footprint_corners
+from .model import Shots, footprint_corners
 from .prune import with_runs
 
 #: Stations dropped at most at each end of a bend.
@@ -378,7 +378,7 @@ def _keeps(counts: np.ndarray, pr: lay.Promise) -> np.ndarray:
     return ((counts >= pr.forward).sum(axis=0) >= 1) & ((counts >= 1).sum(axis=0) >= pr.side)
 
 
-def corridor_coverage(plan, pr: lay.Promise, max_cells: int = 4_000_000):
+def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000):
     """The promise of a corridor counted with every photo, a strip being its offset line on
     any leg: at the centres of a grid of cells over the corridor (as :func:`.plan.coverage`
     counts, an eighth of the smaller of base and spacing apart), each photo's footprint turned

@@ -158,6 +158,41 @@ def footprint_corners(x, y, grid_heading_deg, half_along, half_across) -> np.nda
 
 
 @dataclass(frozen=True)
+class Shots:
+    """The camera stations as the photos they take: where each is, at which height, and the
+    nadir footprint it sees, before any route or coverage (what the promise is counted on)."""
+
+    area: SurveyArea
+    setup: ImagingSetup
+    geometry: Figures
+    stations: Stations
+
+    def footprint_half_sizes(self):
+        """Half the footprint along and across the strip at every station (m), from its height."""
+        cam = self.setup.camera
+        along, across = pg.footprint_m(
+            self.stations.height_agl_m,
+            cam.sensor_width_mm,
+            cam.sensor_height_mm,
+            self.setup.focal_mm,
+            self.setup.long_side,
+        )
+        return 0.5 * along, 0.5 * across
+
+    def footprint_corners(self) -> np.ndarray:
+        """(n, 4, 2) UTM corners of every station's nadir footprint on flat ground (ground
+        metres turned into grid metres by the scale factor)."""
+        hu, hv = self.footprint_half_sizes()
+        k = self.area.scale_factor
+        hu, hv = hu * k, hv * k
+        return footprint_corners(self.stations.x, self.stations.y, self.stations.grid_heading_deg, hu, hv)
+
+    def footprints(self) -> np.ndarray:
+        """Footprint polygons (UTM), one per station, in station order (shapely array)."""
+        return shapely.polygons(self.footprint_corners())
+
+
+@dataclass(frozen=True)
 class FlightPlan:
     area: SurveyArea
     setup: ImagingSetup
@@ -200,34 +235,27 @@ class FlightPlan:
         cam = self.setup.camera
         return pg.gsd_m(self.stations.height_agl_m, cam.sensor_width_mm, cam.image_width_px, self.setup.focal_mm)
 
-    def footprint_half_sizes(self):
-        """Half the footprint along and across the strip at every station (m), from its height."""
-        cam = self.setup.camera
-        along, across = pg.footprint_m(
-            self.stations.height_agl_m,
-            cam.sensor_width_mm,
-            cam.sensor_height_mm,
-            self.setup.focal_mm,
-            self.setup.long_side,
-        )
-        return 0.5 * along, 0.5 * across
-
     @property
     def home_lonlat(self) -> tuple[float, float]:
         lon, lat = self.area.lonlat([self.home_xy[0]], [self.home_xy[1]])
         return float(lon[0]), float(lat[0])
 
+    @property
+    def shots(self) -> Shots:
+        """The plan's stations as the photos they take."""
+        return Shots(self.area, self.setup, self.geometry, self.stations)
+
+    def footprint_half_sizes(self):
+        """Half the footprint along and across the strip at every station (m), from its height."""
+        return self.shots.footprint_half_sizes()
+
     def footprint_corners(self) -> np.ndarray:
-        """(n, 4, 2) UTM corners of every station's nadir footprint on flat ground (ground
-        metres turned into grid metres by the scale factor)."""
-        hu, hv = self.footprint_half_sizes()
-        k = self.area.scale_factor
-        hu, hv = hu * k, hv * k
-        return footprint_corners(self.stations.x, self.stations.y, self.stations.grid_heading_deg, hu, hv)
+        """(n, 4, 2) UTM corners of every station's nadir footprint (:meth:`Shots.footprint_corners`)."""
+        return self.shots.footprint_corners()
 
     def footprints(self) -> np.ndarray:
         """Footprint polygons (UTM), one per station, in station order (shapely array)."""
-        return shapely.polygons(self.footprint_corners())
+        return self.shots.footprints()
 
     def summary(self, shell: Shell = Shell.CLI) -> PlanSummary:
         """The plan's figures; its warnings and notes name the options as ``shell`` does."""

@@ -11,15 +11,13 @@ from shapely.geometry.base import BaseGeometry
 
 from .. import layout as lay
 from ..arrays import unique_sorted
-from ..model import (
-    FlightPlan,
-)
+from ..model import Shots
 from ..raster import cells_to_polygons
 from ..results import Coverage
 from ..scan import ring_edges, scanline
 
 
-def coverage(plan: FlightPlan, az: float, pr: lay.Promise, max_cells: int = 4_000_000):
+def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000):
     """The promise, measured: the share of the area (holes excluded) seen by at least
     ``pr.forward`` images of one strip and from at least ``pr.side`` strips, in every pass;
     and the shares seen by one and by two images. Returns (figures, gaps as a UTM geometry

@@ -21,9 +21,10 @@ from ..model import (
     MAX_STATIONS,
     FlightPlan,
     PlanSettings,
+    Shots,
     Stations,
 )
-from ..results import Coverage, percent
+from ..results import percent
 from ..setup import (
     Figures,
     ImagingSetup,
@@ -301,7 +302,19 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
     images_thesis = sum(
         int(pg.images_thesis(*lay.extent(poly, a), float(g.base_m), float(g.line_spacing_m))[2]) for poly, a in pieces
     )
-    plan = FlightPlan(
+    hooks.checkpoint("coverage")
+    shots = Shots(area, setup, g, stations)
+    if settings.corridor is not None:
+        cov, gaps = joints.corridor_coverage(shots, pr)
+    else:
+        cov, gaps = coverage(shots, az, pr)
+    if pruned and cov.promised < 1.0:
+        # the run ends dropped were counted exactly; a plan short of the promise anyway (a
+        # no-fly zone) is laid out again as it was, and the better of the two kept
+        whole = _assemble(area, setup, replace(settings, stagger_ends=False), pr, az, home_xy, fly)
+        if whole.coverage.promised > cov.promised:
+            return whole
+    return FlightPlan(
         area=area,
         setup=setup,
         settings=settings,
@@ -321,25 +334,14 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
         path_length_m=way.length_m,
         flight_time_s=way.time_s,
         images_thesis=images_thesis,
-        coverage=Coverage(promised=0.0),
+        coverage=cov,
+        promise_gaps=gaps,
         home_ground_m=alt.home_ground,
         warnings=fly.warnings + alt.warnings,
         images_own_bands=sum(p.lower_bound for p in passes),
         images_laid_out=laid_out,
         notes=_narrow_notes(passes, float(g.line_spacing_m), pr.side, area.scale_factor),
     )
-    hooks.checkpoint("coverage")
-    if settings.corridor is not None:
-        cov, gaps = joints.corridor_coverage(plan, pr)
-    else:
-        cov, gaps = coverage(plan, az, pr)
-    if pruned and cov.promised < 1.0:
-        # the run ends dropped were counted exactly; a plan short of the promise anyway (a
-        # no-fly zone) is laid out again as it was, and the better of the two kept
-        whole = _assemble(area, setup, replace(settings, stagger_ends=False), pr, az, home_xy, fly)
-        if whole.coverage.promised > cov.promised:
-            return whole
-    return replace(plan, coverage=cov, promise_gaps=gaps)
 
 
 def _prunable(settings: PlanSettings) -> bool:
