@@ -385,7 +385,7 @@ def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000):
     with its leg. Returns (figures, gaps as a UTM geometry or None)."""
     from .planning.coverage import coverage_record
     from .raster import cells_to_polygons
-    from .results import Coverage
+    from .results import Counted, Coverage
 
     st = plan.stations
     area = plan.area.utm
@@ -424,11 +424,11 @@ def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000):
     keeps = (best >= pr.forward) & (distinct >= pr.side)
     cells = int(inside.sum())
     if cells == 0:
-        return Coverage(promised=0.0, cell_m=cell), None
+        return Counted(Coverage(promised=0.0, cell_m=cell))
     fails = inside & ~keeps
     gaps = None
     if fails.any():
         gaps = shapely.intersection(cells_to_polygons(fails, x0, y0, cell), area)
     seen = total[inside]
     worst = (best[inside].min(), distinct[inside].min())
-    return coverage_record(fails, cells, seen, worst, pr, cell, gaps), gaps
+    return Counted(coverage_record(fails, cells, seen, worst, pr, cell, gaps), gaps)

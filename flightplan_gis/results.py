@@ -57,6 +57,15 @@ def percent(share: float) -> str:
 
 
 @dataclass(frozen=True)
+class Counted:
+    """The promise counted on a plan's photos: its figures, and where it is not kept (a UTM
+    geometry; None: nowhere)."""
+
+    coverage: Coverage
+    gaps: Any = None
+
+
+@dataclass(frozen=True)
 class PlanSummary:
     """Every figure a plan prints, with its unit in its name."""
 

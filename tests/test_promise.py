@@ -123,7 +123,8 @@ def test_the_measure_counts_strips_not_images():
         },
     )
     thin = dataclasses.replace(p, stations=st)
-    cov, gaps = coverage(thin.shots, p.grid_azimuth_deg, promise_of(p.setup, p.geometry, p.area.scale_factor))
+    counted = coverage(thin.shots, p.grid_azimuth_deg, promise_of(p.setup, p.geometry, p.area.scale_factor))
+    cov, gaps = counted.coverage, counted.gaps
     assert cov.seen_2 == 1.0
     assert cov.promised < 0.9 and cov.strips_min == 1
     share, _ = promise_share(p.area.utm, thin.footprints(), st.strip, st.pass_no, 0.8, 0.6)

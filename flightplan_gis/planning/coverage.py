@@ -13,7 +13,7 @@ from .. import layout as lay
 from ..arrays import unique_sorted
 from ..model import Shots
 from ..raster import cells_to_polygons
-from ..results import Coverage
+from ..results import Counted, Coverage
 from ..scan import ring_edges, scanline
 
 
@@ -40,7 +40,7 @@ def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000
     inside = _inside_cells(a, minu, minv, cell, nu, nv)
     cells = int(inside.sum())
     if cells == 0:
-        return Coverage(promised=0.0, cell_m=cell), None
+        return Counted(Coverage(promised=0.0, cell_m=cell))
     u, v = lay.turn(st.x, st.y, az, c.x, c.y)
     hu, hv = plan.footprint_half_sizes()
     k = plan.area.scale_factor  # ground metres on the grid
@@ -55,7 +55,7 @@ def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000
     seen = total[inside]
     fails = inside & ~keeps
     gaps = _gap_geometry(fails, minu, minv, cell, az, c, plan.area.utm) if fails.any() else None
-    return coverage_record(fails, cells, seen, (worst_images, worst_strips), pr, cell, gaps), gaps
+    return Counted(coverage_record(fails, cells, seen, (worst_images, worst_strips), pr, cell, gaps), gaps)
 
 
 def coverage_record(fails, cells: int, seen, worst: tuple, pr: lay.Promise, cell: float, gaps) -> Coverage:

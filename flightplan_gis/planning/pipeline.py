@@ -305,9 +305,10 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
     hooks.checkpoint("coverage")
     shots = Shots(area, setup, g, stations)
     if settings.corridor is not None:
-        cov, gaps = joints.corridor_coverage(shots, pr)
+        counted = joints.corridor_coverage(shots, pr)
     else:
-        cov, gaps = coverage(shots, az, pr)
+        counted = coverage(shots, az, pr)
+    cov = counted.coverage
     if pruned and cov.promised < 1.0:
         # the run ends dropped were counted exactly; a plan short of the promise anyway (a
         # no-fly zone) is laid out again as it was, and the better of the two kept
@@ -335,7 +336,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
         flight_time_s=way.time_s,
         images_thesis=images_thesis,
         coverage=cov,
-        promise_gaps=gaps,
+        promise_gaps=counted.gaps,
         home_ground_m=alt.home_ground,
         warnings=fly.warnings + alt.warnings,
         images_own_bands=sum(p.lower_bound for p in passes),
