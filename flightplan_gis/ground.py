@@ -49,7 +49,7 @@ def ground_footprints(plan: FlightPlan, edge: int = 4) -> np.ndarray:
 
 def _cell(plan: FlightPlan, boxes: np.ndarray) -> float:
     k = plan.area.scale_factor
-    cell = CELL_SHARE * min(float(plan.geometry.base_m), float(plan.geometry.line_spacing_m)) * k
+    cell = CELL_SHARE * min(float(plan.figures.base_m), float(plan.figures.line_spacing_m)) * k
     pairs = float(np.sum((boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1]))) / (cell * cell)
     if pairs > MAX_PAIRS:
         cell *= math.sqrt(pairs / MAX_PAIRS)
@@ -154,8 +154,8 @@ def reach_shares(plan: FlightPlan, fps: np.ndarray) -> tuple[float, float]:
     st = plan.stations
     k = plan.area.scale_factor
     # the layout's footprint, the one its runs' ends and outer strips were drawn with
-    half_along = 0.5 * float(plan.geometry.footprint_along_m) * k
-    half_across = 0.5 * float(plan.geometry.footprint_across_m) * k
+    half_along = 0.5 * float(plan.figures.footprint_along_m) * k
+    half_across = 0.5 * float(plan.figures.footprint_across_m) * k
     h = np.radians(np.asarray(st.grid_heading_deg, dtype=float))[:, None]
     coords = shapely.get_coordinates(fps).reshape(len(fps), -1, 2)[:, :-1]  # the ring, closed once
     dx, dy = coords[..., 0] - st.x[:, None], coords[..., 1] - st.y[:, None]

@@ -149,8 +149,8 @@ def kept_at_the_edges(counted: OnTheGround, replan: Replan, fixed: PlanSettings)
         if (fa >= 0.999 or reach[0] <= MIN_REACH) and (fc >= 0.999 or reach[1] <= MIN_REACH):
             break
         reach = (max(reach[0] * min(fa, 0.999), MIN_REACH), max(reach[1] * min(fc, 0.999), MIN_REACH))
-        speed = min(float(plan.geometry.max_speed_ms), plan.settings.max_speed_ms)
-        other = replan(fixed, plan.geometry, speed, reach)
+        speed = min(float(plan.figures.max_speed_ms), plan.settings.max_speed_ms)
+        other = replan(fixed, plan.figures, speed, reach)
         other_counted = counted_on_the_ground(replace(other, settings=plan.settings))
         if other_counted.plan.coverage.promised <= plan.coverage.promised:
             break
@@ -183,7 +183,7 @@ def ground_overlaps(plan: FlightPlan, fps: np.ndarray) -> tuple[np.ndarray, np.n
     same = st.segment[1:] == st.segment[:-1]
     fwd = _shared(fps[:-1][same], fps[1:][same])
     k = plan.area.scale_factor  # grid metres
-    a, b = _side_neighbours(st, float(plan.geometry.line_spacing_m) * k, float(plan.geometry.base_m) * k)
+    a, b = _side_neighbours(st, float(plan.figures.line_spacing_m) * k, float(plan.figures.base_m) * k)
     return fwd, _shared(fps[a], fps[b])
 
 

@@ -164,7 +164,7 @@ class Shots:
 
     area: SurveyArea
     setup: ImagingSetup
-    geometry: Figures
+    figures: Figures
     stations: Stations
 
     def footprint_half_sizes(self):
@@ -197,7 +197,7 @@ class FlightPlan:
     area: SurveyArea
     setup: ImagingSetup
     settings: PlanSettings
-    geometry: Figures  # the layout's figures: base, spacing, footprint (0-d arrays)
+    figures: Figures  # the layout's figures: base, spacing, footprint (0-d arrays)
     target: Figures  # the figures at the flying height: GSD, accuracies
     height_m: float
     azimuth_deg: float  # strips' direction, clockwise from true north, 0..180
@@ -243,7 +243,7 @@ class FlightPlan:
     @property
     def shots(self) -> Shots:
         """The plan's stations as the photos they take."""
-        return Shots(self.area, self.setup, self.geometry, self.stations)
+        return Shots(self.area, self.setup, self.figures, self.stations)
 
     def footprint_half_sizes(self):
         """Half the footprint along and across the strip at every station (m), from its height."""
@@ -259,7 +259,7 @@ class FlightPlan:
 
     def summary(self, shell: Shell = Shell.CLI) -> PlanSummary:
         """The plan's figures; its warnings and notes name the options as ``shell`` does."""
-        g = self.geometry
+        g = self.figures
         t = self.target
         gsd = self.station_gsd_m()
         within = float(np.mean(np.abs(gsd / float(t.gsd_m) - 1.0) <= 0.10)) if len(gsd) else 0.0

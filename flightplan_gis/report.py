@@ -82,7 +82,7 @@ def camera_settings(plan) -> dict:
 
 
 def georef_rows(plan) -> list[dict]:
-    corner = float(plan.geometry.footprint_diagonal_half_m)
+    corner = float(plan.figures.footprint_diagonal_half_m)
     rows = []
     for name, kw in GNSS_CLASSES:
         b = georef.budget(

@@ -152,6 +152,6 @@ def plan_overlaps(plan, dem: Grid):
             # beside it: across the strip (not past the neighbour's end, where other photos see the ground)
             h = np.radians(st.grid_heading_deg[a])
             along = np.abs((st.x[near] - st.x[a]) * np.sin(h) + (st.y[near] - st.y[a]) * np.cos(h))
-            ok = (d.min(axis=1) < 1.5 * plan.geometry.line_spacing_m) & (along < 0.5 * plan.geometry.base_m)
+            ok = (d.min(axis=1) < 1.5 * plan.figures.line_spacing_m) & (along < 0.5 * plan.figures.base_m)
             side.append(pair_overlap(fps[a[ok]], fps[near[ok]]))
     return fwd, np.concatenate(side) if side else np.array([])

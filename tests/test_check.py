@@ -33,7 +33,7 @@ def photos_of(flown, folder, change=None):
     d = base / folder
     d.mkdir(exist_ok=True)
     st = plan.stations
-    step = float(plan.geometry.base_m) / plan.speed_ms
+    step = float(plan.figures.base_m) / plan.speed_ms
     t0 = dt.datetime(2026, 12, 14, 10, 0, 0)
     out = []
     for i in range(len(st)):
@@ -100,7 +100,7 @@ def test_gaps_and_their_causes(flown):
         for s, v in (("missing photos", removed), ("too_high", high), ("tilted", tilted), ("blurred", blurred))
     }
     for cause, gaps in by_cause.items():  # each gap lies where those photos were (or should have been)
-        assert all(g.distance(at[cause]) < plan.geometry.footprint_along_m for g in gaps), cause
+        assert all(g.distance(at[cause]) < plan.figures.footprint_along_m for g in gaps), cause
     flagged = {p.path.split("/")[-1]: f for p, f in zip(res.photos, res.flags) if f}
     assert {int(n[1:5]) for n in flagged} == set(high) | set(tilted) | set(blurred)
 

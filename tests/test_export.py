@@ -127,7 +127,7 @@ def test_wpl_by_pymavlink(written):
     assert np.allclose([w.y for w in nav], st.lon[idx], atol=1e-7)
     assert all(w.frame == 3 for w in nav)
     trig = [w for w in wps if w.command == 206]
-    assert [round(w.param1, 3) for w in trig[:2]] == [round(float(plan.geometry.base_m), 3), 0]
+    assert [round(w.param1, 3) for w in trig[:2]] == [round(float(plan.figures.base_m), 3), 0]
     for line in (d / "paddock_with_dam.waypoints").read_text().splitlines()[1:]:
         assert len(line.split("\t")) == 12
 
@@ -152,7 +152,7 @@ def test_qgc_plan_loading_rules(written):
     assert np.allclose([it["params"][5] for it in nav], st.lon[idx], atol=1e-7)
     assert items[-1]["command"] == 20
     # stations triggered: sum over segments of segment length / base + 1 equals the images
-    base = float(plan.geometry.base_m)
+    base = float(plan.figures.base_m)
     total = sum(round(np.hypot(s.end[0] - s.start[0], s.end[1] - s.start[1]) / base) + 1 for s in plan.segments)
     assert total == plan.images
 
@@ -163,7 +163,7 @@ def test_litchi_columns(written):
     assert len(rows[0]) == 46 and all(len(r) == 46 for r in rows)
     assert rows[0][0] == "latitude" and rows[0][-1] == "photo_distinterval"
     assert len(rows) - 1 == 2 * len(plan.segments) <= 99
-    assert float(rows[1][-1]) == pytest.approx(float(plan.geometry.base_m), abs=1e-3) and rows[2][-1] == "-1"
+    assert float(rows[1][-1]) == pytest.approx(float(plan.figures.base_m), abs=1e-3) and rows[2][-1] == "-1"
 
 
 def test_litchi_splits_over_99_waypoints(plans, tmp_path):

@@ -262,7 +262,7 @@ def test_wpml_aircraft_payload_and_take_off_point(cases, tmp_path):
     ]
     assert len(groups) == len(plan.segments)
     trig = [float(g.findtext("w:actionTrigger/w:actionTriggerParam", namespaces=ns)) for g in groups]
-    assert trig == pytest.approx([float(plan.geometry.base_m)] * len(groups), abs=1e-3)
+    assert trig == pytest.approx([float(plan.figures.base_m)] * len(groups), abs=1e-3)
     spans = [
         (
             int(g.findtext("w:actionGroupStartIndex", namespaces=ns)),
@@ -426,8 +426,8 @@ def test_qgc_survey_item_loads_by_qgcs_rules(cases, case, tmp_path):
             range(1, len(inner) + 4)
         )
         calc = survey["TransectStyleComplexItem"]["CameraCalc"]
-        assert calc["AdjustedFootprintFrontal"] == pytest.approx(float(plan.geometry.base_m), abs=1e-3)
-        assert calc["AdjustedFootprintSide"] == pytest.approx(float(plan.geometry.line_spacing_m), abs=1e-3)
+        assert calc["AdjustedFootprintFrontal"] == pytest.approx(float(plan.figures.base_m), abs=1e-3)
+        assert calc["AdjustedFootprintSide"] == pytest.approx(float(plan.figures.line_spacing_m), abs=1e-3)
         assert calc["DistanceToSurface"] == pytest.approx(plan.height_m)
         assert calc["Landscape"] == (plan.setup.long_side == "across")
         assert survey["angle"] == pytest.approx(plan.azimuth_deg, abs=1e-3)

@@ -33,7 +33,7 @@ def test_geodesic_base_and_spacing_equal_the_planned(where, lon, lat):
     assert (k < 0.99961) if where == "central meridian" else (k > 1.0008)
     plan = plan_survey(area, imaging_setup(), PlanSettings(height_m=60, azimuth_deg=0.0))
     st = plan.stations
-    base, spacing = float(plan.geometry.base_m), float(plan.geometry.line_spacing_m)
+    base, spacing = float(plan.figures.base_m), float(plan.figures.line_spacing_m)
     same = st.segment[1:] == st.segment[:-1]
     _, _, d = GEOD.inv(st.lon[:-1][same], st.lat[:-1][same], st.lon[1:][same], st.lat[1:][same])
     assert np.abs(d - base).max() < 0.005, (where, np.abs(d - base).max())

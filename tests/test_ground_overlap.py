@@ -87,7 +87,7 @@ def test_overlap_on_synthetic_ground(shape, mode, tmp_path):
         flat = plan_survey(area, imaging_setup(), PlanSettings(height_m=40, terrain=mode, stagger_ends=False))
         assert plan.coverage.ground_narrowed == (1.0, 1.0)
         if mode == "strip":
-            assert plan.images == flat.images and float(plan.geometry.base_m) == float(flat.geometry.base_m)
+            assert plan.images == flat.images and float(plan.figures.base_m) == float(flat.figures.base_m)
             assert fwd.min() == pytest.approx(0.80, abs=0.002) and side.min() == pytest.approx(0.60, abs=0.002)
 
 

@@ -161,7 +161,7 @@ def test_no_fly_zones_take_only_their_share(geom, nx, ny, r):
         p = plan_survey(area, setup, PlanSettings(height_m=25, azimuth_deg=90, no_fly=nf))
     except FlightPlanError:
         return
-    g = p.geometry
+    g = p.figures
     reach = float(g.footprint_along_m) + 2 * float(g.line_spacing_m)
     lost = area.utm.intersection(nf.buffer(reach)).area / area.utm.area
     assert p.images >= free.images * (1 - lost) - 2 * p.strips

@@ -18,7 +18,7 @@ from tests.helpers import area_from_metres, imaging_setup, plan, rotated_rect
 def test_rectangle_1000_by_100_has_11_strips_along_its_long_axis(deg):
     """Issue: a 1000 m x 100 m rectangle at any rotation, 10 m line spacing: 11 strips."""
     p = plan(rotated_rect(1000, 100, deg))
-    assert float(p.geometry.line_spacing_m) == pytest.approx(10.0)
+    assert float(p.figures.line_spacing_m) == pytest.approx(10.0)
     assert p.strips == 11
     long_axis_grid = (90.0 - deg) % 180.0  # the rectangle's long side, clockwise from grid north
     d = abs((p.grid_azimuth_deg - long_axis_grid + 90) % 180 - 90)
@@ -66,7 +66,7 @@ def test_convex_strip_bound(name):
     narrowest width (the fewest strips)."""
     geom = CONVEX[name]
     p = plan(geom)
-    spacing = float(p.geometry.line_spacing_m)
+    spacing = float(p.figures.line_spacing_m)
     c = p.area.utm.centroid
     _, v0, _, v1 = lay.turn_geom(p.area.utm, p.grid_azimuth_deg, c.x, c.y).bounds
     assert p.strips <= math.ceil((v1 - v0) / spacing) + 1
@@ -119,10 +119,10 @@ def test_stations_share_one_phase_and_run_past_the_ends():
     st = p.stations
     u, v = lay.turn(st.x, st.y, p.grid_azimuth_deg, *map(float, p.area.utm.centroid.coords[0]))
     k = p.area.scale_factor  # the layout is on the UTM grid: a ground metre is k grid metres
-    base = float(p.geometry.base_m) * k
+    base = float(p.figures.base_m) * k
     phase = np.mod(u - u[0], base)
     assert np.all(np.minimum(phase, base - phase) < 1e-6)
-    half = 0.5 * float(p.geometry.footprint_along_m) * k
+    half = 0.5 * float(p.figures.footprint_along_m) * k
     assert u.min() <= -150 - half + base + 1e-6 and u.max() >= 150 + half - base - 1e-6
 
 
@@ -137,7 +137,7 @@ def test_hole_is_not_photographed_and_strips_split():
     # no station over the hole's inside beyond the along-strip margin
     a = p.area.utm
     hole_utm = shapely.Polygon(list(a.interiors[0].coords))
-    inner = hole_utm.buffer(-0.5 * float(p.geometry.footprint_along_m) - 1e-6)
+    inner = hole_utm.buffer(-0.5 * float(p.figures.footprint_along_m) - 1e-6)
     assert not shapely.contains_xy(inner, p.stations.x, p.stations.y).any()
     assert p.coverage.seen_2 == 1.0
 
@@ -177,7 +177,7 @@ def test_speed_is_the_trigger_limit_or_the_aircraft():
     p = plan(rotated_rect(300, 200, 0), max_speed_ms=2.0)
     assert p.speed_ms == 2.0 and any("limited" in w for w in p.warnings)
     q = plan(rotated_rect(300, 200, 0))
-    assert q.speed_ms == pytest.approx(float(q.geometry.max_speed_ms))
+    assert q.speed_ms == pytest.approx(float(q.figures.max_speed_ms))
 
 
 def test_gsd_target_sets_the_height():

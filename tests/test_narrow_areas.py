@@ -51,7 +51,7 @@ def test_the_fewest_strips_keep_the_promise(share, deg, tmp_path):
     width = share * ACROSS
     area = area_from_metres(rotated_rect(1000, width, deg))
     p = plan_survey(area, SETUP, PlanSettings(height_m=100, long_side="across"))
-    g = p.geometry
+    g = p.figures
     assert (float(g.footprint_across_m), float(g.footprint_along_m)) == pytest.approx((ACROSS, ALONG))
     assert (float(g.line_spacing_m), float(g.base_m)) == pytest.approx((SPACING, BASE))
     strips = fewest_strips(width, ACROSS, SPACING, 2)

@@ -76,7 +76,7 @@ def test_rectangle_1000_by_100_four_strips_at_the_bound(deg, p4rtk, tmp_path):
     assert p.images <= 1.03 * p.images_own_bands
     # the bound against brute force: the fewest strips, and stations a strip, that give every
     # point 2 strips and 5 images of one strip within half a footprint
-    g = p.geometry
+    g = p.figures
     strips = _fewest_on_a_lattice(100.0, float(g.footprint_across_m), float(g.line_spacing_m), 2)
     per_strip = _fewest_on_a_lattice(1000.0, float(g.footprint_along_m), float(g.base_m), 5)
     assert p.strips == strips and p.images_own_bands == strips * per_strip
@@ -97,7 +97,7 @@ def test_outer_strips_sit_inside_the_edges_by_the_slack():
         imaging_setup(),
         PlanSettings(height_m=25, azimuth_deg=None, long_side="along"),
     )
-    g = p.geometry
+    g = p.figures
     w, s = float(g.footprint_across_m), float(g.line_spacing_m)
     y = p.stations.y - 5_000_000.0  # strips run east-west (the edges, straight in lon/lat, bow by < 1 cm)
     assert len(np.unique(np.round((y - y.min()) / s))) == p.strips == math.ceil((93 - 2 * (w / 2 - s)) / s) + 1 == 10
@@ -123,7 +123,7 @@ def test_the_measure_counts_strips_not_images():
         },
     )
     thin = dataclasses.replace(p, stations=st)
-    counted = coverage(thin.shots, p.grid_azimuth_deg, promise_of(p.setup, p.geometry, p.area.scale_factor))
+    counted = coverage(thin.shots, p.grid_azimuth_deg, promise_of(p.setup, p.figures, p.area.scale_factor))
     cov, gaps = counted.coverage, counted.gaps
     assert cov.seen_2 == 1.0
     assert cov.promised < 0.9 and cov.strips_min == 1
@@ -208,7 +208,7 @@ def test_no_photo_over_a_pond_that_no_point_needs():
     pond = shapely.Point(0, 0).buffer(120, quad_segs=16)
     geom = shapely.Polygon(outer.exterior.coords, [pond.exterior.coords])
     p = plan_survey(area_from_metres(geom), imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90))
-    g = p.geometry
+    g = p.figures
     # a station serves points within the forward reach along and the strip's band across
     reach = math.hypot(5 * float(g.base_m) - 0.5 * float(g.footprint_along_m), float(g.line_spacing_m))
     deep = shapely.Point(500000, 5000000).buffer(120 - reach - 0.1)

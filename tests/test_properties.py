@@ -71,7 +71,7 @@ def test_random_areas_keep_the_promise_from_the_written_footprints(geom, kw, for
     # no station further out than the promise needs: along, the forward images past the end
     # (a short piece: one block of them about its middle); across, half a footprint (an edge
     # point's farthest needed strip)
-    g = p.geometry
+    g = p.figures
     nf = math.floor(1 / (1 - forward) + 1e-9)
     along = max(nf * float(g.base_m) - 0.5 * float(g.footprint_along_m), 0.5 * nf * float(g.base_m))
     grown = p.area.utm.buffer(math.hypot(max(along, 0.0), 0.5 * float(g.footprint_across_m)) + 0.05)

@@ -85,8 +85,8 @@ def test_hill_follow_and_strip(hill_plans):
     # narrow base and spacing by what the real ground needs (tests/test_ground_overlap.py)
     kf_f, _ = f.coverage.ground_narrowed
     kf_s, _ = s.coverage.ground_narrowed
-    assert float(f.geometry.base_m) == pytest.approx(float(f.target.base_m) * 56 / 60 * kf_f, rel=1e-3)
-    assert float(s.geometry.base_m) == pytest.approx(float(s.target.base_m) * kf_s, rel=1e-3)
+    assert float(f.figures.base_m) == pytest.approx(float(f.target.base_m) * 56 / 60 * kf_f, rel=1e-3)
+    assert float(s.figures.base_m) == pytest.approx(float(s.target.base_m) * kf_s, rel=1e-3)
 
 
 def test_douglas_peucker_bound():

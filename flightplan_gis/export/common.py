@@ -101,7 +101,7 @@ def mission_items(plan, flight: int | None) -> list[Item]:
         if turned and wp.kind in ("lead", "start", "follow"):
             items.append(Item(Do.YAW, wp, wp.yaw_deg))
         if wp.kind == "start":
-            items.append(Item(Do.TRIGGER_ON, wp, float(plan.geometry.base_m)))
+            items.append(Item(Do.TRIGGER_ON, wp, float(plan.figures.base_m)))
         elif wp.kind == "end":
             items.append(Item(Do.TRIGGER_OFF, wp))
     items.append(Item(Do.RETURN))

@@ -176,15 +176,15 @@ def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
         mode = ALT_CALC_ABOVE_TERRAIN  # AMSL altitudes that follow the DEM: QGC's terrain-following survey
     transect = {
         "CameraCalc": {
-            "AdjustedFootprintFrontal": round(float(plan.geometry.base_m), 3),
-            "AdjustedFootprintSide": round(float(plan.geometry.line_spacing_m), 3),
+            "AdjustedFootprintFrontal": round(float(plan.figures.base_m), 3),
+            "AdjustedFootprintSide": round(float(plan.figures.line_spacing_m), 3),
             "CameraName": "Custom Camera",
             "DistanceMode": mode,
             "DistanceToSurface": round(float(plan.height_m), 2),
             "FixedOrientation": True,
             "FocalLength": round(float(plan.setup.focal_mm), 3),
             "FrontalOverlap": round(plan.setup.forward * 100, 2),
-            "ImageDensity": round(float(plan.geometry.gsd_m) * 100, 3),
+            "ImageDensity": round(float(plan.figures.gsd_m) * 100, 3),
             "ImageHeight": cam.image_height_px,
             "ImageWidth": cam.image_width_px,
             "Landscape": plan.setup.long_side != LongSide.ALONG,

@@ -31,7 +31,7 @@ def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000
     c = plan.area.utm.centroid
     a = lay.turn_geom(plan.area.utm, az, c.x, c.y)
     minu, minv, maxu, maxv = a.bounds
-    g = plan.geometry
+    g = plan.figures
     cell = max(
         min(float(g.base_m), float(g.line_spacing_m)) / 8.0, math.sqrt((maxu - minu) * (maxv - minv) / max_cells)
     )

@@ -168,7 +168,7 @@ def _promise_bound(plan: FlightPlan) -> int | None:
     footprints are not the flat ones the bound counts on."""
     if plan.settings.dem is not None:
         return None
-    g = plan.geometry
+    g = plan.figures
     one = bound.images_lower_bound(
         plan.area.utm,
         plan.area.area_m2,
@@ -319,7 +319,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
         area=area,
         setup=setup,
         settings=settings,
-        geometry=g,
+        figures=g,
         target=fly.target,
         height_m=height,
         azimuth_deg=float((az + conv) % 180.0),
