@@ -23,9 +23,9 @@ sys.path.insert(0, str(ROOT))
 from flightplan_gis.area import SurveyArea  # noqa: E402
 from flightplan_gis.camera import CameraDatabase  # noqa: E402
 from flightplan_gis.check import check_photos  # noqa: E402
+from flightplan_gis.imaging import ImagingSetup  # noqa: E402
 from flightplan_gis.photos import read_photos  # noqa: E402
 from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
-from flightplan_gis.setup import ImagingSetup  # noqa: E402
 
 sys.path.insert(0, str(ROOT / "scripts"))
 from simulate_photos import write_dji_photo  # noqa: E402

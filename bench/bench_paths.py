@@ -32,8 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from flightplan_gis import layout as lay  # noqa: E402
 from flightplan_gis import ordering  # noqa: E402
 from flightplan_gis.camera import CameraDatabase  # noqa: E402
+from flightplan_gis.imaging import ImagingSetup  # noqa: E402
 from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
-from flightplan_gis.setup import ImagingSetup  # noqa: E402
 from tests.helpers import area_from_metres  # noqa: E402
 
 

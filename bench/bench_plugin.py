@@ -28,8 +28,8 @@ def main():
     from bench_scale import site
     from qgis.core import QgsApplication, QgsVectorLayer
 
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     area = site(0.25)
     tmp = Path(tempfile.mkdtemp())

@@ -29,8 +29,8 @@ sys.path.insert(0, str(ROOT))
 
 from flightplan_gis.area import SurveyArea  # noqa: E402
 from flightplan_gis.camera import CameraDatabase  # noqa: E402
+from flightplan_gis.imaging import ImagingSetup  # noqa: E402
 from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
-from flightplan_gis.setup import ImagingSetup  # noqa: E402
 from tests.helpers import area_from_metres, rotated_rect  # noqa: E402
 from tests.independent import length_outside, promise_share  # noqa: E402
 

@@ -28,8 +28,8 @@ from .ground import ground_footprints, promise_on_the_ground, reach_shares
 from .results import percent
 
 if TYPE_CHECKING:
+    from .imaging import Figures, ImagingSetup
     from .model import FlightPlan, PlanSettings, Stations
-    from .setup import Figures, ImagingSetup
 
 #: each narrowing step scales the base (or the spacing) by this
 FIT_STEP = 0.9

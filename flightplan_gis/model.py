@@ -16,8 +16,8 @@ from .choices import LongSide, TerrainMode
 from .corridor import Corridor
 from .errors import InputError
 from .fields import Shell, render
+from .imaging import Figures, ImagingSetup, check_field
 from .results import Coverage, PlanSummary
-from .setup import Figures, ImagingSetup, check_field
 from .terrain import Dem
 
 #: Height above ground that triggers a warning (m): the common regulatory limit.

@@ -11,7 +11,7 @@ import numpy as np
 
 from . import photogrammetry as pg
 from .errors import InputError
-from .setup import ImagingSetup, check_positive
+from .imaging import ImagingSetup, check_positive
 
 if TYPE_CHECKING:
     from .area import SurveyArea

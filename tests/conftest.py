@@ -38,8 +38,8 @@ def hill_plans(db):
     """The hill sample planned over its DEM in both terrain modes: Phantom 4 RTK, 60 m,
     a 4 m terrain tolerance."""
     from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
     from flightplan_gis.terrain import Dem
 
     area = SurveyArea.read(SAMPLES / "hill_site.geojson")

@@ -7,8 +7,8 @@ from shapely.geometry import Polygon
 
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.camera import Camera
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 
 #: A full-frame test camera: at 25 m with a 24 mm lens the across footprint is 25 m, so
 #: 60 % side overlap gives 10 m between strips, and the base at 80 % is 7.5 m.

@@ -56,7 +56,7 @@ from flightplan_gis.area import SurveyArea
 from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.export import write_outputs
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
+from flightplan_gis.imaging import ImagingSetup
 cam = CameraDatabase.load(use_user_file=False).get("DJI Mavic 3 Enterprise")
 p = plan_survey(SurveyArea.read(r"{SAMPLES / "paddock_with_dam.kml"}"), ImagingSetup(cam, 12.29, epoch_s=2.5),
                 PlanSettings(gsd_m=0.02, endurance_min=12))
@@ -131,7 +131,7 @@ def test_only_the_package_imports_the_entry_point():
         "flightplan_gis.layout",
         "flightplan_gis.area",
         "flightplan_gis.terrain",
-        "flightplan_gis.setup",
+        "flightplan_gis.imaging",
         "flightplan_gis.photogrammetry",
         "flightplan_gis.export",
     )
@@ -158,7 +158,7 @@ from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.export import write_outputs
 from flightplan_gis.export.common import MissionOptions
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.terrain import Dem
 area = SurveyArea.read(r"{SAMPLES / "hill_site.geojson"}")
 x0, y0, x1, y1 = area.utm.buffer(300).bounds

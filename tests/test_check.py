@@ -112,7 +112,7 @@ def test_over_a_dem_the_footprints_meet_the_ground(tmp_path):
     promise."""
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.camera import CameraDatabase
-    from flightplan_gis.setup import ImagingSetup
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.terrain import Dem
     from tests import raycast
     from tests.conftest import SAMPLES

@@ -312,9 +312,9 @@ def test_subprocess_exit_codes(tmp_path):
 def test_json_is_the_librarys_typed_summary(db):
     """--json prints PlanSummary.to_dict(): the CLI computes nothing of its own."""
     from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
     from flightplan_gis.results import Coverage, PlanSummary
-    from flightplan_gis.setup import ImagingSetup
 
     r = run(
         "plan",

@@ -64,8 +64,8 @@ def test_a_compound_crs_in_feet_and_units_that_disagree(tmp_path):
 
 
 def test_a_plan_over_a_dem_in_feet_flies_its_height_above_the_real_ground(tmp_path, db):
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     path = _dem(tmp_path / "ft.tif", CRS.from_epsg(AREA.utm_epsg), "ft", value=2000.0)
     plan = plan_survey(
@@ -107,8 +107,8 @@ def test_a_high_plan_reads_as_much_dem_as_its_stations_need(tmp_path):
     assert s["images"] > 0
     with pytest.raises(TerrainError, match="no data under"):  # the old fixed margin, as the control
         from flightplan_gis.camera import CameraDatabase
+        from flightplan_gis.imaging import ImagingSetup
         from flightplan_gis.plan import PlanSettings, plan_survey
-        from flightplan_gis.setup import ImagingSetup
 
         cam = CameraDatabase.load(use_user_file=False).get("DJI Mavic 3 Enterprise")
         plan_survey(

@@ -19,8 +19,8 @@ import shapely
 
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.camera import CameraDatabase
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 
 ROOT = Path(__file__).resolve().parent.parent
 PADDOCK = ROOT / "sample_areas" / "paddock_with_dam.kml"

@@ -15,8 +15,8 @@ from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import ExportError
 from flightplan_gis.export import write_outputs
 from flightplan_gis.export.common import LayerOptions
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 from tests.conftest import SAMPLES
 
 ALL = ["kml", "kmz", "gpkg", "csv", "qgc", "wpl", "litchi", "wpml"]
@@ -296,8 +296,8 @@ def test_missions_turn_the_aircraft_for_the_planned_sensor_side(side, tmp_path, 
     from pyproj import Geod
 
     from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     p = plan_survey(
         SurveyArea.read(SAMPLES / "paddock_with_dam.kml"),

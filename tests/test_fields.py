@@ -14,8 +14,8 @@ import pytest
 from flightplan_gis.cli.app import build_parser
 from flightplan_gis.errors import InputError
 from flightplan_gis.fields import FIELDS, Shell, render
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings
-from flightplan_gis.setup import ImagingSetup
 
 ROOT = Path(__file__).resolve().parent.parent
 LIBRARY = ROOT / "flightplan_gis"

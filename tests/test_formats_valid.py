@@ -26,8 +26,8 @@ from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError
 from flightplan_gis.export import write_outputs
 from flightplan_gis.export.common import LayerOptions, MissionOptions
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
 from tests.conftest import ROOT, SAMPLES
 from tests.helpers import ONE_FLIGHT

@@ -15,8 +15,8 @@ import rasterio
 from rasterio.transform import from_origin
 
 from flightplan_gis.area import SurveyArea
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
 from tests.conftest import SAMPLES
 from tests.helpers import EPSG, ORIGIN, area_from_metres, imaging_setup, rotated_rect

@@ -6,8 +6,8 @@ import pytest
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import Cancelled, FlightPlanError
 from flightplan_gis.export import write_outputs
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import STAGES, PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 from tests.conftest import SAMPLES
 
 

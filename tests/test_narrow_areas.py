@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from flightplan_gis.camera import Camera
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 from tests.helpers import area_from_metres, rotated_rect
 from tests.test_promise import _fewest_on_a_lattice, written_promise
 

@@ -97,8 +97,8 @@ def test_the_footprint_follows_the_image_as_recorded(tmp_path, db, size, ratio):
     millimetres and the focal length, not from the code under test."""
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.check import check_photos
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.photos import read_photos
-    from flightplan_gis.setup import ImagingSetup
     from tests.conftest import SAMPLES
     from tests.test_photos import _xmp, write_photo
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from flightplan_gis import photogrammetry as pg
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.options import flight_options
-from flightplan_gis.setup import ImagingSetup
 
 
 def setup(db, name, focal, **kw):

@@ -12,10 +12,10 @@ import pytest
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError
 from flightplan_gis.export import write_outputs
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.plan_file import read_plan
 from flightplan_gis.results import PlanSummary
-from flightplan_gis.setup import ImagingSetup
 from tests.conftest import SAMPLES
 from tests.helpers import ONE_FLIGHT
 

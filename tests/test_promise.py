@@ -11,8 +11,8 @@ import pytest
 import shapely
 
 from flightplan_gis.export import write_outputs
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, coverage, plan_survey, promise_of
-from flightplan_gis.setup import ImagingSetup
 from tests.conftest import SAMPLES
 from tests.helpers import area_from_metres, imaging_setup, rotated_rect
 from tests.independent import length_outside, needed, promise_share

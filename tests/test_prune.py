@@ -15,8 +15,8 @@ import shapely
 
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.camera import CameraDatabase
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 from tests.conftest import SAMPLES
 from tests.helpers import ONE_FLIGHT, area_from_metres
 from tests.independent import promise_share

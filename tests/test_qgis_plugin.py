@@ -153,8 +153,8 @@ def test_plan_survey_equals_the_library(qgis, name, tmp_path, db):
     from qgis.core import QgsVectorLayer
 
     from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     layer = QgsVectorLayer(str(SAMPLES / f"{name}.geojson"), name, "ogr")
     assert layer.isValid()
@@ -290,8 +290,8 @@ def test_selected_features_only(qgis, tmp_path, db):
     from qgis.core import QgsProcessingFeatureSourceDefinition, QgsProject, QgsVectorLayer
 
     from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     write_layer(
         [
@@ -451,8 +451,8 @@ def test_plan_corridor_equals_the_library(qgis, tmp_path, db):
     from qgis.core import QgsVectorLayer
 
     from flightplan_gis.corridor import corridor_area
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     path = SAMPLES / "road_centreline.geojson"
     layer = QgsVectorLayer(str(path), "road", "ogr")
@@ -561,8 +561,8 @@ def test_output_crs_turns_the_layers(qgis, tmp_path, db):
     from qgis.core import QgsVectorLayer
 
     from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     layer = QgsVectorLayer(str(SAMPLES / "football_field.geojson"), "ff", "ogr")
     res = _run_plan(layer, tmp_path, "crs", OUTPUT_CRS="EPSG:4326")
@@ -679,9 +679,9 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
 
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.check import check_photos
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.photos import read_photos
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
     from tests.test_photos import _xmp, write_photo
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
@@ -768,8 +768,8 @@ def test_plan_with_dem_home_endurance_and_no_fly_equals_the_library(qgis, tmp_pa
     from qgis.core import QgsRasterLayer, QgsVectorLayer
 
     from flightplan_gis.area import SurveyArea, read_no_fly
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
     from flightplan_gis.terrain import Dem
 
     area = SurveyArea.read(SAMPLES / "hill_site.geojson")

@@ -117,8 +117,8 @@ def test_a_kml_polygon_with_several_outer_rings_is_refused_never_cut(tmp_path):
 
 def test_the_planners_own_geopackage_reads_as_its_survey_area(tmp_path, db):
     from flightplan_gis.export import write_outputs
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     area = SurveyArea.read(SAMPLES / "quarry_l_shape.geojson")
     plan = plan_survey(area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=70))
@@ -185,8 +185,8 @@ def test_the_summary_counts_the_strips_the_files_hold(tmp_path, db):
     import geopandas as gpd
 
     from flightplan_gis.export import write_outputs
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     path = tmp_path / "two.geojson"
     a, b = square(-71.50, 42.30, 0.003), square(-71.50, 42.3084, 0.003)  # ~600 m apart north-south
@@ -367,8 +367,8 @@ def test_a_rerun_names_an_earlier_plans_mission_files_and_a_wrong_zone(tmp_path)
 def test_each_station_names_its_own_segment_when_a_flight_splits_a_run(db):
     """Stations.segment indexes FlightPlan.segments (it held the run's index: a run the battery
     split cut in two put its second half's stations in the wrong segment)."""
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     plan = plan_survey(

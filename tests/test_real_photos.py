@@ -25,8 +25,8 @@ from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.check import check_photos
 from flightplan_gis.check.faults import Fault
 from flightplan_gis.errors import InputError
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.photos import one_band_per_capture, read_photo, read_photos
-from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
 
 DATA = Path(__file__).parent / "data" / "real_photos"

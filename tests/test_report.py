@@ -7,9 +7,9 @@ import pytest
 from pypdf import PdfReader
 
 from flightplan_gis.area import SurveyArea
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.report import camera_settings, options_for, write_report
-from flightplan_gis.setup import ImagingSetup
 from tests.conftest import SAMPLES
 from tests.helpers import flightplan_in_process
 

@@ -11,9 +11,9 @@ import pytest
 from pyproj import CRS
 
 from flightplan_gis.area import SurveyArea
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.model import PlanSettings
 from flightplan_gis.plan import plan_survey
-from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
 from tests.conftest import SAMPLES
 from tests.helpers import EPSG, ONE_FLIGHT

@@ -19,8 +19,8 @@ from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError, TerrainError
 from flightplan_gis.export import write_outputs
 from flightplan_gis.export.common import MissionOptions
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem, douglas_peucker
 from tests.conftest import SAMPLES
 from tests.helpers import EPSG, ORIGIN, area_from_metres, imaging_setup, rotated_rect
@@ -133,7 +133,7 @@ def test_heights_round_trip_through_every_export(hill_plans, tmp_path, db):
         st.alt_amsl_m[0] - home, abs=0.01
     )
     # WPML (the Phantom 4 RTK flies none: the same plan with the Mavic 3 Enterprise)
-    from flightplan_gis.setup import ImagingSetup as Setup
+    from flightplan_gis.imaging import ImagingSetup as Setup
 
     m3e = plan_survey(p.area, Setup(db.get("DJI Mavic 3 Enterprise"), 12.29, epoch_s=2.5), p.settings)
     write_outputs(m3e, tmp_path / "dji", ["wpml"])

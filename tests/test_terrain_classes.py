@@ -11,8 +11,8 @@ from rasterio.transform import from_origin
 
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
 from tests.conftest import SAMPLES
 

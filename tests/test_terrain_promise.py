@@ -19,8 +19,8 @@ from pyproj import CRS
 
 from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.errors import InputError
+from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.setup import ImagingSetup
 from flightplan_gis.terrain import Dem
 from tests.helpers import EPSG, ONE_FLIGHT, ORIGIN, area_from_metres, rotated_rect
 from tests.independent import promise_share

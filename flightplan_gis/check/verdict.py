@@ -21,7 +21,7 @@ from .photos import attitudes, project, speeds, strips_of
 
 if TYPE_CHECKING:
     from ..area import SurveyArea
-    from ..setup import ImagingSetup
+    from ..imaging import ImagingSetup
     from ..terrain import Dem
 
 

@@ -199,7 +199,7 @@ def camera_db(args):
 
 
 def setup_from_args(args, db=None):
-    from ..setup import ImagingSetup
+    from ..imaging import ImagingSetup
 
     db = db or camera_db(args)
     cam = db.get(args.camera)

@@ -77,7 +77,7 @@ def add_command(sub) -> None:
 def _setup(args, photos, plan):
     """The camera (--camera, the plan's, else the photos' EXIF), lens and overlaps."""
     from ..check import camera_of, focal_of
-    from ..setup import ImagingSetup
+    from ..imaging import ImagingSetup
 
     db = camera_db(args)
     cam = db.get(args.camera) if args.camera else db.get(plan.summary.camera) if plan else camera_of(db, photos)

@@ -64,8 +64,8 @@ def compare_rows(area, setups, settings) -> list[dict]:
 
 
 def cmd_compare(args) -> int:
+    from ..imaging import ImagingSetup
     from ..plan import PlanSettings
-    from ..setup import ImagingSetup
 
     area = load_area(args)
     db = _camera_db(args)

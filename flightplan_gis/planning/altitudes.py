@@ -13,12 +13,12 @@ from .. import terrain as terrain_mod
 from ..area import SurveyArea
 from ..choices import TerrainMode
 from ..errors import InputError
+from ..imaging import (
+    Figures,
+)
 from ..model import (
     PlanSettings,
     footprint_corners,
-)
-from ..setup import (
-    Figures,
 )
 from .sequence import Sequence
 

@@ -13,15 +13,15 @@ from .. import hooks
 from .. import layout as lay
 from ..area import SurveyArea
 from ..arrays import unique_sorted
+from ..imaging import (
+    ImagingSetup,
+)
 from ..layout import Pass, Promise, strip_lines
 from ..model import (
     DEFAULT_TURN_S,
 )
 from ..ordering import order_segments
 from ..scan import ring_edges, scanline
-from ..setup import (
-    ImagingSetup,
-)
 from .figures import promise_of
 
 

@@ -9,12 +9,12 @@ from .. import layout as lay
 from .. import photogrammetry as pg
 from ..choices import TerrainMode
 from ..errors import InputError
-from ..model import (
-    PlanSettings,
-)
-from ..setup import (
+from ..imaging import (
     Figures,
     ImagingSetup,
+)
+from ..model import (
+    PlanSettings,
 )
 
 

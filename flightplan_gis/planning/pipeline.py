@@ -17,6 +17,10 @@ from ..area import SurveyArea
 from ..arrays import unique_sorted
 from ..choices import LongSide
 from ..errors import InputError
+from ..imaging import (
+    Figures,
+    ImagingSetup,
+)
 from ..model import (
     MAX_STATIONS,
     FlightPlan,
@@ -25,10 +29,6 @@ from ..model import (
     Stations,
 )
 from ..results import percent
-from ..setup import (
-    Figures,
-    ImagingSetup,
-)
 from .altitudes import altitudes
 from .azimuth import rank_azimuths
 from .coverage import coverage

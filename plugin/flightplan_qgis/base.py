@@ -255,7 +255,7 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
 
     def _setup(self, parameters, context):
         from flightplan_gis.camera import CameraDatabase
-        from flightplan_gis.setup import ImagingSetup
+        from flightplan_gis.imaging import ImagingSetup
 
         extra = (
             self.parameterAsFile(parameters, self.CAMERAS_FILE, context)

@@ -145,7 +145,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
     def _check_setup(self, parameters, context, photos):
         from flightplan_gis.camera import CameraDatabase
         from flightplan_gis.check import camera_of, focal_of
-        from flightplan_gis.setup import ImagingSetup
+        from flightplan_gis.imaging import ImagingSetup
 
         db = CameraDatabase.load()
         by_name = self.parameterAsString(parameters, self.CAMERA_NAME, context).strip()

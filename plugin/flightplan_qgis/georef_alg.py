@@ -63,7 +63,7 @@ class GeorefBudgetAlgorithm(BaseAlgorithm):
     def _process(self, parameters, context, feedback):
         from flightplan_gis import georef
         from flightplan_gis.camera import CameraDatabase
-        from flightplan_gis.setup import ImagingSetup
+        from flightplan_gis.imaging import ImagingSetup
 
         v = {
             k: self.parameterAsDouble(parameters, k, context)

@@ -49,9 +49,9 @@ CASES = {
 def summaries() -> dict:
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.camera import CameraDatabase
+    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.options import flight_options
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.setup import ImagingSetup
 
     db = CameraDatabase.load(use_user_file=False)
     out = {}
