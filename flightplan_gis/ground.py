@@ -44,7 +44,9 @@ def ground_footprints(plan: FlightPlan, edge: int = 4) -> np.ndarray:
         else (cam.sensor_height_mm, cam.sensor_width_mm)
     )
     aim = Aim.nadir(st.grid_heading_deg, along / 2 / s.focal_mm, across / 2 / s.focal_mm)
-    return terrain_mod.ray_footprints(plan.settings.dem, plan.area.utm_epsg, st.x, st.y, st.alt_amsl_m, aim, 1.0, edge)
+    # the footprint's ground metres are the scale factor longer on the UTM grid the stations are in
+    k = plan.area.scale_factor
+    return terrain_mod.ray_footprints(plan.settings.dem, plan.area.utm_epsg, st.x, st.y, st.alt_amsl_m, aim, k, edge)
 
 
 def _cell(plan: FlightPlan, boxes: np.ndarray) -> float:

@@ -7,7 +7,7 @@ one strip and from floor(1/(1-side)) strips), not by a pair measure: the share t
 footprints share of the larger one punishes a small photo lying wholly inside a large one,
 and narrowing the whole plan by its worst pair cost many times the images the promise
 needs (an 80 m cliff cut to 7 % of the flat base). A shortfall of images along the strips
-narrows the base, of strips across them the spacing, a tenth at a time; the edges are
+narrows the base, of strips across them the spacing, 5 % at a time; the edges are
 reached farther by the least share of its footprint any station reaches on the ground.
 The pair overlaps on the ground are still measured and printed, as figures.
 """
@@ -32,9 +32,9 @@ if TYPE_CHECKING:
     from .model import FlightPlan, PlanSettings, Stations
 
 #: each narrowing step scales the base (or the spacing) by this
-FIT_STEP = 0.9
-#: at most this many narrowing steps (0.9^8: 43 % of the flat ground's base)
-GROUND_FITS = 8
+FIT_STEP = 0.95
+#: at most this many narrowing steps (0.95^16: 44 % of the flat ground's base)
+GROUND_FITS = 16
 #: at most this many times the runs and outer strips are reached farther, never counting on
 #: less than this share of the footprint
 EDGE_FITS = 3

@@ -118,6 +118,15 @@ def pair_overlap(fa, fb) -> np.ndarray:
     return np.minimum(inter / shapely.area(fa), inter / shapely.area(fb))
 
 
+def grid_scale(plan) -> float:
+    """The UTM grid's scale factor at the area's centre, from PROJ (grid metres per ground
+    metre): a footprint's ground extent is this much longer on the grid the stations are in."""
+    from pyproj import Proj
+
+    lon, lat = float(np.mean(plan.stations.lon)), float(np.mean(plan.stations.lat))
+    return float(Proj(f"EPSG:{plan.area.utm_epsg}").get_factors(lon, lat).parallel_scale)
+
+
 def plan_footprints(plan, dem: Grid):
     """A written plan's footprints on ``dem``, from its stations alone."""
     st = plan.stations
@@ -127,7 +136,7 @@ def plan_footprints(plan, dem: Grid):
         if s.long_side == "along"
         else (cam.sensor_height_mm, cam.sensor_width_mm)
     )
-    f = s.focal_mm
+    f = s.focal_mm / grid_scale(plan)
     alt = st.alt_amsl_m if st.alt_amsl_m is not None else st.height_agl_m + dem(st.x, st.y)
     return footprints(st.x, st.y, alt, st.grid_heading_deg, along_mm / 2 / f, across_mm / 2 / f, dem)
 
