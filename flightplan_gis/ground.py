@@ -14,6 +14,7 @@ its distinct strips are counted from the (strip, cell) pairs.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -60,11 +61,23 @@ def _cell(plan: FlightPlan, boxes: np.ndarray) -> float:
     return max(cell, math.sqrt((maxx - minx) * (maxy - miny) / 4_000_000))
 
 
-def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tuple[dict, BaseGeometry | None, float]:
+@dataclass(frozen=True)
+class GroundCount:
     """The promise counted on the footprints cast onto the DEM: the :class:`.Coverage` fields
     it measures (promised, images_min, strips_min, seen_1, seen_2, cell_m, cells, gap_m2),
-    the gaps (UTM; None where there is none) and the greatest height any camera is above the
-    lowest ground its real footprint sees (m)."""
+    the gaps (UTM; None where there is none), the greatest height any camera is above the
+    lowest ground its real footprint sees (m), and the cells short of images along a strip:
+    their centres (UTM, shape (m, 2)) and, for each, the strip that sees it most."""
+
+    measured: dict
+    gaps: BaseGeometry | None
+    highest_above_m: float
+    short_along_xy: np.ndarray
+    short_along_strip: np.ndarray
+
+
+def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> GroundCount:
+    """The promise counted on the footprints cast onto the DEM (:class:`GroundCount`)."""
     from .raster import cells_to_polygons
 
     st = plan.stations
@@ -106,6 +119,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tu
     total = np.bincount(flat, minlength=ncell)
     passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
     keeps = inside.copy()
+    short_xy, short_strip = [], []
     worst_images = worst_strips = math.inf
     for p in unique_sorted(passes):
         sel = passes[station] == p
@@ -116,6 +130,12 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tu
         np.maximum.at(best, where, count)
         distinct = np.bincount(where, minlength=ncell)
         keeps &= (best >= plan.coverage.forward_images) & (distinct >= plan.coverage.side_strips)
+        # the cells short along the strips, and each one's best strip (the last of the ties)
+        top = count == best[where]
+        short = top & inside[where] & (best[where] < plan.coverage.forward_images)
+        cells_short, strips_short = where[short], uniq[short] // ncell
+        short_xy.append(np.column_stack([cx[cells_short % nu], cy[cells_short // nu]]))
+        short_strip.append(strips_short)
         worst_images = min(worst_images, int(best[inside].min()) if cells else 0)
         worst_strips = min(worst_strips, int(distinct[inside].min()) if cells else 0)
     fails = (inside & ~keeps).reshape(nv, nu)
@@ -123,7 +143,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tu
     if fails.any():
         gaps = shapely.intersection(cells_to_polygons(fails, minx, miny, cell), plan.area.utm)
     on = total[inside]
-    return (
+    return GroundCount(
         {
             "promised": round(1.0 - float(fails.sum()) / max(cells, 1), 6),
             "images_min": int(worst_images),
@@ -136,6 +156,8 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> tu
         },
         gaps,
         _highest_above(st, lowest),
+        np.concatenate(short_xy) if short_xy else np.empty((0, 2)),
+        np.concatenate(short_strip) if short_strip else np.empty(0, dtype=np.int64),
     )
 
 

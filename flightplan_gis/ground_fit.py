@@ -15,7 +15,7 @@ The pair overlaps on the ground are still measured and printed, as figures.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -45,12 +45,23 @@ PROMISE_SHORT = "the overlap promise ("
 HIGH_ABOVE = "over the terrain the aircraft reaches "
 
 
+#: a stretch of a layout line, the interval from its lattice station j to j + 1 (pass from 1,
+#: the line's index among the pass's, j) -> the base there, as a share of the layout's
+RunShares = dict[tuple[int, int, int], float]
+
+
 class Replan(Protocol):
     """The pipeline's planner on other figures: the settings (the azimuth fixed), the layout's
-    figures, the speed and the shares of the footprint the edges count on."""
+    figures, the speed, the shares of the footprint the edges count on, and the runs whose
+    base is narrowed (a share of the layout's each)."""
 
     def __call__(
-        self, fixed: PlanSettings, g: Figures, speed: float, reach: tuple[float, float] = ...
+        self,
+        fixed: PlanSettings,
+        g: Figures,
+        speed: float,
+        reach: tuple[float, float] = ...,
+        narrowed: RunShares | None = ...,
     ) -> FlightPlan: ...
 
 
@@ -63,17 +74,19 @@ def fit_to_the_ground(
     first found, is kept, its promise and pair overlaps on the ground measured and said."""
     chosen = settings
     fixed = settings if settings.azimuth_deg is not None else replace(settings, azimuth_deg=plan.azimuth_deg)
-    kf = ks = 1.0
+    ks = 1.0
+    shares: RunShares = {}
     best: OnTheGround | None = None
     for step in range(GROUND_FITS + 1):
         hooks.checkpoint("the promise on the ground")
+        kf = min(shares.values(), default=1.0)
         if step:
-            g2 = narrowed(setup, g, kf, ks)
-            speed = min(float(g2.max_speed_ms), settings.max_speed_ms)
+            g2 = narrowed(setup, g, 1.0, ks)
+            speed = min(float(pg.max_speed_ms(float(g2.base_m) * kf, setup.epoch_s)), settings.max_speed_ms)
             if speed < settings.min_speed_ms:  # a base narrower than the slowest survey speed allows
                 break
-            plan = replan(fixed, g2, speed)
-        fitted = kept_at_the_edges(counted_on_the_ground(replace(plan, settings=chosen)), replan, fixed)
+            plan = replan(fixed, g2, speed, narrowed=dict(shares))
+        fitted = kept_at_the_edges(counted_on_the_ground(replace(plan, settings=chosen)), replan, fixed, shares)
         plan = replace(
             fitted.plan, coverage=replace(fitted.plan.coverage, ground_narrowed=(round(kf, 4), round(ks, 4)))
         )
@@ -85,9 +98,12 @@ def fit_to_the_ground(
         short_f, short_s = cov.images_min < cov.forward_images, cov.strips_min < cov.side_strips
         if not (short_f or short_s):
             break
-        kf *= FIT_STEP if short_f else 1.0
+        if short_f:  # the stretches whose photos see a cell short along their strip, each 5 % denser
+            for key in short_stretches(fitted):
+                shares[key] = shares.get(key, 1.0) * FIT_STEP
         ks *= FIT_STEP if short_s else 1.0
     assert best is not None  # the loop's first pass always plans
+    best = replace(best, plan=_said_narrowed(best.plan))
     fwd, side = ground_overlaps(best.plan, best.footprints)
     cov = replace(
         best.plan.coverage,
@@ -111,18 +127,70 @@ def fit_to_the_ground(
 
 @dataclass(frozen=True)
 class OnTheGround:
-    """A plan with its promise counted on the ground, and the footprints it was counted on
-    (cast once, used by the count, the edges' reach and the pair overlaps)."""
+    """A plan with its promise counted on the ground, the footprints it was counted on
+    (cast once, used by the count, the edges' reach and the pair overlaps) and the cells
+    short of images along a strip (:class:`.ground.GroundCount`)."""
 
     plan: FlightPlan
     footprints: np.ndarray
+    short_along_xy: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
+    short_along_strip: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+
+
+def short_stretches(counted: OnTheGround) -> set[tuple[int, int, int]]:
+    """The stretches of the layout's lines to narrow, as lattice intervals (pass, line, j):
+    for every cell short of images along its best strip (the strip whose photos would keep
+    it), the intervals between the stations of that strip whose ground footprints see it,
+    and one more on either side."""
+    pts = counted.short_along_xy
+    st, plan = counted.plan.stations, counted.plan
+    if not len(pts) or st.lattice is None:
+        return set()
+    cell, fp = shapely.STRtree(counted.footprints).query(shapely.points(pts), predicate="intersects")
+    own = st.strip[fp] == counted.short_along_strip[cell]
+    cell, fp = cell[own], fp[own]
+    lines = np.array([plan.segments[int(i)].key for i in st.segment[fp]], dtype=np.int64).reshape(-1, 2)
+    at = st.lattice[fp]
+    out: set[tuple[int, int, int]] = set()
+    if not len(cell):
+        return out
+    order = np.lexsort((lines[:, 1], lines[:, 0], cell))  # by cell, then pass and line
+    cell, lines, at = cell[order], lines[order], at[order]
+    new = np.concatenate([[True], (np.diff(cell) != 0) | np.any(np.diff(lines, axis=0) != 0, axis=1)])
+    starts = np.flatnonzero(new)
+    lo = np.floor(np.minimum.reduceat(at, starts) + 1e-6).astype(np.int64) - 1
+    hi = np.ceil(np.maximum.reduceat(at, starts) - 1e-6).astype(np.int64) + 1
+    for (pn, line), a, b in zip(lines[starts].tolist(), lo.tolist(), hi.tolist()):
+        out.update((pn, line, j) for j in range(a, b))
+    return out
+
+
+def _said_narrowed(plan: FlightPlan) -> FlightPlan:
+    """The plan with a note of the stretches the fit narrowed, if any, and the least base
+    flown as a share of the layout's (``Coverage.ground_narrowed``'s first)."""
+    base = float(plan.figures.base_m)
+    narrow = [s for s in plan.segments if s.trigger_distance_m < base * (1 - 1e-9)]
+    if not narrow:
+        return plan
+    least = min(s.trigger_distance_m for s in plan.segments) / base
+    lines = {s.key for s in narrow}
+    photos = sum(s.last - s.first + 1 for s in narrow)
+    note = (
+        f"the ground needs more images along {len(lines)} of the {len({s.key for s in plan.segments})} flight "
+        f"lines: {len(narrow)} stretches ({photos} of the {plan.images} photos) have a narrower base, down to "
+        f"{least * 100:.0f} % of the flat ground's, each with its own trigger distance"
+    )
+    kf, ks = plan.coverage.ground_narrowed or (1.0, 1.0)
+    cov = replace(plan.coverage, ground_narrowed=(round(least, 4), ks))
+    return replace(plan, notes=plan.notes + (note,), coverage=cov)
 
 
 def counted_on_the_ground(plan: FlightPlan) -> OnTheGround:
     """The plan with the promise counted on its footprints cast onto the ground
     (:mod:`.ground`) in place of the level rectangles the layout was drawn with."""
     fps = ground_footprints(plan)
-    measured, gaps, top = promise_on_the_ground(plan, fps)
+    count = promise_on_the_ground(plan, fps)
+    measured, gaps, top = count.measured, count.gaps, count.highest_above_m
     cov = replace(plan.coverage, **measured, on_ground=True)
     warnings = tuple(w for w in plan.warnings if not w.startswith((PROMISE_SHORT, HIGH_ABOVE)))
     limit = plan.settings.height_warning_m
@@ -131,10 +199,15 @@ def counted_on_the_ground(plan: FlightPlan) -> OnTheGround:
             f"{HIGH_ABOVE}{top:.0f} m above the lowest ground its photos see (footprints cast onto the DEM; the "
             f"target is {plan.height_m:.0f} m), above {limit:g} m: check the airspace rules",
         )
-    return OnTheGround(replace(plan, coverage=cov, promise_gaps=gaps, warnings=warnings), fps)
+    return OnTheGround(
+        replace(plan, coverage=cov, promise_gaps=gaps, warnings=warnings),
+        fps,
+        count.short_along_xy,
+        count.short_along_strip,
+    )
 
 
-def kept_at_the_edges(counted: OnTheGround, replan: Replan, fixed: PlanSettings) -> OnTheGround:
+def kept_at_the_edges(counted: OnTheGround, replan: Replan, fixed: PlanSettings, shares: RunShares) -> OnTheGround:
     """Where the ground at the area's edge rises above the ground under the last stations,
     their real footprints reach less far than the layout counted: the runs are extended and
     the outermost strips moved out by the shortfall (the least share of its nominal
@@ -150,7 +223,7 @@ def kept_at_the_edges(counted: OnTheGround, replan: Replan, fixed: PlanSettings)
             break
         reach = (max(reach[0] * min(fa, 0.999), MIN_REACH), max(reach[1] * min(fc, 0.999), MIN_REACH))
         speed = min(float(plan.figures.max_speed_ms), plan.settings.max_speed_ms)
-        other = replan(fixed, plan.figures, speed, reach)
+        other = replan(fixed, plan.figures, speed, reach, dict(shares))
         other_counted = counted_on_the_ground(replace(other, settings=plan.settings))
         if other_counted.plan.coverage.promised <= plan.coverage.promised:
             break

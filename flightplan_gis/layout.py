@@ -79,6 +79,10 @@ class Segment:
     j0: int  # lattice index of the first station
     j1: int  # lattice index of the last station (inclusive)
     runs: tuple[tuple[int, int], ...] = ()
+    #: per run, its base as a share of the pass's (the ground fit's, where the real ground
+    #: needs more images along it); empty: every run on the lattice. A narrowed run keeps its
+    #: ends and spaces its stations evenly between them, at most that share of the base apart.
+    narrowed: tuple[float, ...] = ()
 
     def __post_init__(self):
         if not self.runs:

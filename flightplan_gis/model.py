@@ -110,6 +110,8 @@ class Stations:
     heading_deg: np.ndarray  # direction of flight, clockwise from true north
     grid_heading_deg: np.ndarray  # the same from UTM grid north (footprints are drawn with it)
     pass_no: np.ndarray | None = None  # 1, or 2 for the crosshatch pass
+    #: each station's place on its pass's lattice, in bases (Sequence.lattice); None: not kept
+    lattice: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.seq)
@@ -131,6 +133,8 @@ class FlightSegment:
     lead_in: tuple[float, float] | None = None  # where the straight run-in starts (turnaround)
     lead_out: tuple[float, float] | None = None  # where the run-out ends
     line: int = 0  # the flight line it lies on, counted in flight order (runs of one line: no turn)
+    #: the layout's line it lies on: (pass from 1, the line's index among the pass's)
+    key: tuple[int, int] = (0, 0)
 
 
 @dataclass(frozen=True)

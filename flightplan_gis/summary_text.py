@@ -57,7 +57,8 @@ def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list
             f"On the ground neighbouring photos overlap ≥{cov.ground_forward_min * 100:.1f} % forward and "
             f"≥{cov.ground_side_min * 100:.1f} % side (footprints cast onto the DEM)"
             + (
-                f"; base and spacing {kf * 100:.0f} % and {ks * 100:.0f} % of the flat ground's for it"
+                f"; base down to {kf * 100:.0f} % of the flat ground's where it needs more images along the "
+                f"strips, spacing {ks * 100:.0f} %"
                 if (kf, ks) != (1.0, 1.0)
                 else ""
             )

@@ -91,9 +91,10 @@ class Item:
 
 def mission_items(plan, flight: int | None) -> list[Item]:
     """A flight's mission, once for every format: take-off, speed, then per photo segment its
-    waypoints with the trigger on at the first (photos every base) and off at the last, a
+    waypoints with the trigger on at the first (photos every segment's base) and off at the last, a
     yaw command where the aircraft must be turned to its track, and the return home."""
     wps = strip_waypoints(plan, flight)
+    segs = flight_segments(plan, flight)
     items = [Item(Do.TAKE_OFF, wps[0]), Item(Do.SPEED, value=float(plan.speed_ms))]
     turned = not yaw_is_track(plan)
     for wp in wps:
@@ -101,7 +102,7 @@ def mission_items(plan, flight: int | None) -> list[Item]:
         if turned and wp.kind in ("lead", "start", "follow"):
             items.append(Item(Do.YAW, wp, wp.yaw_deg))
         if wp.kind == "start":
-            items.append(Item(Do.TRIGGER_ON, wp, float(plan.figures.base_m)))
+            items.append(Item(Do.TRIGGER_ON, wp, float(segs[wp.segment].trigger_distance_m)))  # the segment's base
         elif wp.kind == "end":
             items.append(Item(Do.TRIGGER_OFF, wp))
     items.append(Item(Do.RETURN))

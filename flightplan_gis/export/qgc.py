@@ -153,11 +153,19 @@ def build(plan, flight: int | None = None, mission: MissionOptions | None = None
 
 
 def survey_fits(plan) -> None:
-    """Refuses a plan that QGroundControl's Survey item cannot hold: a corridor."""
+    """Refuses a plan that QGroundControl's Survey item cannot hold: a corridor, and a plan
+    whose segments have trigger distances of their own (the ground fit's narrowed stretches)."""
     if plan.settings.corridor is not None:
         raise InputError(
             "a corridor's strips follow its legs, and QGroundControl's Survey item re-plans one azimuth over "
             "the polygon when it is edited: leave out ⟦qgc_survey⟧ (the plain waypoints fly the corridor)"
+        )
+    distances = {round(s.trigger_distance_m, 3) for s in plan.segments}
+    if len(distances) > 1:
+        raise InputError(
+            f"the ground needs a narrower base on some stretches (trigger distances {min(distances):g} to "
+            f"{max(distances):g} m), and QGroundControl's Survey item holds one and re-plans with it when edited: "
+            "leave out ⟦qgc_survey⟧ (the plain waypoints carry each segment's own)"
         )
 
 

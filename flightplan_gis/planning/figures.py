@@ -49,6 +49,8 @@ class Flying:
     target: Figures
     speed_ms: float
     warnings: tuple[str, ...] = ()
+    #: the ground fit's narrower stretches: ((pass, line, lattice interval), share of the base) pairs
+    narrowed: tuple = ()
 
 
 def figures_for(setup: ImagingSetup, settings: PlanSettings) -> Flying:

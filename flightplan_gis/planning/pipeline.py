@@ -205,9 +205,10 @@ def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> Flig
         return plan
     from ..ground_fit import fit_to_the_ground
 
-    def replan(fixed: PlanSettings, g: Figures, speed: float, reach: tuple[float, float] = (1.0, 1.0)) -> FlightPlan:
-        """The plan again on other figures: the ground fit's narrowed base and spacing."""
-        return plan_with(area, setup, fixed, replace(fly, layout=g, speed_ms=speed), reach)
+    def replan(fixed: PlanSettings, g: Figures, speed: float, reach=(1.0, 1.0), narrowed=None) -> FlightPlan:
+        """The plan again on other figures: the ground fit's narrowed spacing and runs."""
+        again = replace(fly, layout=g, speed_ms=speed, narrowed=tuple(sorted((narrowed or {}).items())))
+        return plan_with(area, setup, fixed, again, reach)
 
     return fit_to_the_ground(setup, settings, fly.layout, plan, replan)
 
@@ -256,6 +257,8 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
     g, height, speed = fly.layout, fly.height_m, fly.speed_ms
     hooks.checkpoint("strips")
     passes = _passes(area, pr, az, settings)
+    if fly.narrowed:  # the ground fit's runs with a base of their own
+        passes = _narrowed_runs(passes, dict(fly.narrowed))
     laid_out = sum(p.stations for p in passes)
     pruned = _prunable(settings) and (len(passes) == 1 or settings.corridor is not None)
     if pruned:
@@ -268,6 +271,9 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
     seq = sequence_corridor(passes, home_xy) if settings.corridor is not None else sequence_stations(passes, home_xy)
     if home_xy is None:
         home_xy = (float(seq.x[0]), float(seq.y[0]))
+    narrowest = min((r.spacing_m for r in seq.runs if r.spacing_m), default=0.0)
+    if narrowest:  # a photo every trigger interval on the narrowest run too
+        speed = min(speed, float(pg.max_speed_ms(narrowest / area.scale_factor, setup.epoch_s)))
     hooks.checkpoint("altitudes")
     alt = altitudes(seq, area, settings, g, height, speed, home_xy)
     hooks.checkpoint("route")
@@ -295,6 +301,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
         heading_deg=(seq.heading + conv) % 360.0,
         grid_heading_deg=seq.heading,
         pass_no=seq.pass_no,
+        lattice=seq.lattice,
     )
     segments = [replace(s, heading_deg=(s.heading_deg + conv[s.first]) % 360.0) for s in segments]
     conv = area.convergence_deg
@@ -343,6 +350,60 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
         images_laid_out=laid_out,
         notes=_narrow_notes(passes, float(g.line_spacing_m), pr.side, area.scale_factor),
     )
+
+
+def _narrowed_runs(passes: list[lay.Pass], shares: dict) -> list[lay.Pass]:
+    """The passes with the stretches the ground fit narrowed (``shares``: (pass from 1, line,
+    j) -> the base between lattice stations j and j + 1, as a share of the pass's): each run
+    cut into its stretches, a narrowed one holding both its ends, flown on along the line."""
+    out = []
+    for pn, p in enumerate(passes, start=1):
+        segs = []
+        for i, s in enumerate(p.segments):
+            if not any(k[0] == pn and k[1] == i for k in shares):
+                segs.append(s)
+                continue
+            runs: list[tuple[int, int]] = []
+            narrowed: list[float] = []
+            for a, b in s.runs:
+                for lo, hi, share in _stretches(a, b, [shares.get((pn, i, j), 1.0) for j in range(a, b)]):
+                    runs.append((lo, hi))
+                    narrowed.append(share)
+            segs.append(replace(s, runs=tuple(runs), narrowed=tuple(narrowed)))
+        out.append(replace(p, segments=tuple(segs)))
+    return out
+
+
+def _stretches(a: int, b: int, interval_shares: list[float]):
+    """Run (a, b) cut where its intervals' shares change: (first, last, share) in order; a
+    narrowed stretch keeps both its ends, a lattice one gives them up to it."""
+    if b == a:
+        return [(a, b, 1.0)]
+    # neighbouring narrowed intervals make one stretch, at the least of their shares (two
+    # stretches evenly spaced on their own would both hold the lattice station between them)
+    interval_shares = list(interval_shares)
+    k = 0
+    while k < len(interval_shares):
+        if interval_shares[k] < 1.0:
+            e = k
+            while e + 1 < len(interval_shares) and interval_shares[e + 1] < 1.0:
+                e += 1
+            least = min(interval_shares[k : e + 1])
+            interval_shares[k : e + 1] = [least] * (e + 1 - k)
+            k = e + 1
+        else:
+            k += 1
+    cuts = [0] + [k for k in range(1, b - a) if interval_shares[k] != interval_shares[k - 1]] + [b - a]
+    parts = [(a + lo, a + hi, interval_shares[lo]) for lo, hi in zip(cuts[:-1], cuts[1:])]
+    out = []
+    for n, (lo, hi, share) in enumerate(parts):
+        if share >= 1.0:  # the lattice stretch's ends that a narrowed neighbour holds
+            lo += n > 0 and parts[n - 1][2] < 1.0
+            hi -= n + 1 < len(parts) and parts[n + 1][2] < 1.0
+            if hi < lo:
+                continue
+        out.append((lo, hi, share))
+    return out
 
 
 def _prunable(settings: PlanSettings) -> bool:

@@ -88,7 +88,7 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
     flight = np.zeros(len(seq.x), dtype=int)
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         flight[i0 : i1 + 1] = fnum
-    segments = _cut_runs(seq, alt, flights_idx, flight, leads, base, offset, settings.turnaround_m * scale)
+    segments = _cut_runs(seq, alt, flights_idx, flight, leads, base, settings.turnaround_m * scale, scale)
     flights = []
     by_flight: dict[int, list[FlightSegment]] = {}
     for s in segments:
@@ -121,8 +121,11 @@ def route(seq: Sequence, alt: Altitudes, settings: PlanSettings, home_xy, base: 
     return Route(flights, segments, sum(f.length_m for f in flights), sum(f.time_s for f in flights))
 
 
-def _cut_runs(seq: Sequence, alt: Altitudes, flights_idx, flight, leads, base: float, offset, lead: float) -> list:
+def _cut_runs(
+    seq: Sequence, alt: Altitudes, flights_idx, flight, leads, base: float, lead: float, scale: float
+) -> list:
     """FlightSegments: the runs, cut where a flight ends, with their altitude profiles."""
+    offset = seq.offset
     segments: list[FlightSegment] = []
     starts = np.array([i0 for i0, _ in flights_idx])
     for k, r in enumerate(seq.runs):
@@ -143,9 +146,22 @@ def _cut_runs(seq: Sequence, alt: Altitudes, flights_idx, flight, leads, base: f
             start, end = (float(seq.x[a]), float(seq.y[a])), (float(seq.x[b - 1]), float(seq.y[b - 1]))
             lead_in = leads[k][0] if a == r.first else _shift(start, r.heading_deg, -lead)
             lead_out = leads[k][1] if b == r.last + 1 else _shift(end, r.heading_deg, lead)
+            trigger = r.spacing_m / scale if r.spacing_m else base  # a narrowed run's own, in ground metres
             segments.append(
                 FlightSegment(
-                    int(flight[a]), r.strip, a, b - 1, start, end, r.heading_deg, base, prof, lead_in, lead_out, r.line
+                    int(flight[a]),
+                    r.strip,
+                    a,
+                    b - 1,
+                    start,
+                    end,
+                    r.heading_deg,
+                    trigger,
+                    prof,
+                    lead_in,
+                    lead_out,
+                    r.line,
+                    r.key,
                 )
             )
     return segments

@@ -25,6 +25,9 @@ class Run:
     start: tuple[float, float]
     end: tuple[float, float]
     continues: bool  # the previous run is on the same line: flown on straight, no turn
+    spacing_m: float = 0.0  # between its stations (grid m); 0: the pass's base
+    #: the layout's line it lies on: (pass from 1, the line's index among the pass's)
+    key: tuple[int, int] = (0, 0)
 
     @property
     def length_m(self) -> float:
@@ -43,29 +46,50 @@ class Sequence:
     pass_no: np.ndarray
     runs: tuple[Run, ...]
     offset: np.ndarray  # distance of each station from its run's first station (m)
+    #: each station's place on its pass's lattice, in bases from the lattice's origin (a whole
+    #: number on the lattice; between two where the ground fit narrowed the run)
+    lattice: np.ndarray | None = None
 
 
 def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
-    """One pass's stations in flight order (strip frame), vectorised per photo run."""
-    runs: list[tuple[int, int, int, bool, int]] = []  # (line, lattice start, lattice end, reversed, segment)
+    """One pass's stations in flight order (strip frame), vectorised per photo run: on the
+    lattice, or evenly between the run's ends where the ground fit narrowed its base."""
+    runs: list[tuple[int, int, int, bool, int, int]] = []  # (line, start, end, reversed, segment, run)
     for li, (i, rev) in enumerate(order):
-        rs = p.segments[i].runs[::-1] if rev else p.segments[i].runs
-        runs.extend((li + line_offset, a, b, rev, i) for a, b in rs)
+        idx = list(range(len(p.segments[i].runs)))
+        for r in idx[::-1] if rev else idx:
+            a, b = p.segments[i].runs[r]
+            runs.append((li + line_offset, a, b, rev, i, r))
     ja = np.array([r[1] for r in runs], dtype=np.int64)
     jb = np.array([r[2] for r in runs], dtype=np.int64)
     rev = np.array([r[3] for r in runs], dtype=bool)
     seg = np.array([r[4] for r in runs], dtype=np.int_)
-    counts = jb - ja + 1
+    share = np.array([_share(p.segments[r[4]], r[5]) for r in runs], dtype=float)
+    span = jb - ja
+    narrow = share < 1.0
+    counts = np.where(narrow & (span > 0), np.ceil(span / np.where(narrow, share, 1.0) - 1e-9) + 1, span + 1)
+    counts = counts.astype(np.int64)
     run_of = np.repeat(np.arange(len(runs)), counts)
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     k = np.arange(counts.sum()) - np.repeat(starts, counts)  # index within the run
     j = np.where(rev[run_of], jb[run_of] - k, ja[run_of] + k)
     u = p.x0 + j * p.base
+    spacing = np.where(narrow & (counts > 1), span * p.base / np.maximum(counts - 1, 1), 0.0)
+    if narrow.any():
+        ua, ub = p.x0 + ja * p.base, p.x0 + jb * p.base
+        t = k * spacing[run_of]
+        evenly = np.where(rev[run_of], ub[run_of] - t, ua[run_of] + t)
+        u = np.where(narrow[run_of], evenly, u)
     v = np.array([s.v for s in p.segments])[seg][run_of]
     strip = np.array([s.strip for s in p.segments])[seg][run_of] + strip_offset
     heading = np.where(rev[run_of], (p.azimuth_deg + 180.0) % 360.0, p.azimuth_deg % 360.0)
     lines = np.array([r[0] for r in runs], dtype=np.int_)
-    return u, v, strip, heading, run_of, counts, lines
+    keys = [r[4] for r in runs]
+    return u, v, strip, heading, run_of, counts, lines, spacing, keys, (u - p.x0) / p.base
+
+
+def _share(segment: lay.Segment, run: int) -> float:
+    return segment.narrowed[run] if segment.narrowed else 1.0
 
 
 def _nearer_home(p: lay.Pass, order, home_uv):
@@ -130,7 +154,9 @@ def sequence_corridor(passes: list[lay.Pass], home_xy) -> Sequence:
 
 def _block(p: lay.Pass, order, strip_offset: int, line_offset: int, n_done: int, pass_no: int, runs_before: int):
     """One pass's lines in ``order``: (x, y, strip, heading, run index, runs, pass numbers)."""
-    u, v, strip, heading, run_of, counts, lines = _stations_of_pass(p, order, strip_offset, line_offset)
+    u, v, strip, heading, run_of, counts, lines, spacing, keys, at = _stations_of_pass(
+        p, order, strip_offset, line_offset
+    )
     x, y = lay.unturn(u, v, p.azimuth_deg, *p.centre)
     ends = np.cumsum(counts) - 1
     firsts = ends - counts + 1
@@ -147,9 +173,11 @@ def _block(p: lay.Pass, order, strip_offset: int, line_offset: int, n_done: int,
                 (float(x[f]), float(y[f])),
                 (float(x[l_]), float(y[l_])),
                 bool(r > 0 and lines[r] == lines[r - 1]),
+                float(spacing[r]),
+                (pass_no, keys[r]),
             )
         )
-    return x, y, strip, heading, run_of + runs_before, runs, np.full(len(x), pass_no)
+    return x, y, strip, heading, run_of + runs_before, runs, np.full(len(x), pass_no), at
 
 
 def _sequence_of(blocks) -> Sequence:
@@ -166,4 +194,5 @@ def _sequence_of(blocks) -> Sequence:
         np.concatenate([b[6] for b in blocks]),
         tuple(runs),
         np.hypot(x - x[first], y - y[first]),
+        np.concatenate([b[7] for b in blocks]),
     )

@@ -1,0 +1,103 @@
+"""Issue #27: over a DEM the base is fitted per run, where the real ground needs it, and every
+mission carries each segment's own trigger distance.
+
+The plan is follow mode at 60 m over tests/test_terrain_promise.py's 150 m of fractal relief
+(Phantom 4 RTK, 80/60 %), where the flat ground's base leaves cells short of images along the
+strips. Checked independently: the stations' spacing on the ellipsoid (pyproj's geodesics),
+the promise on the ground by tests/raycast.py and tests/independent.py, and the trigger
+distances read back from the written .plan, WPL and Litchi files."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+from pyproj import CRS, Geod
+
+from flightplan_gis.camera import CameraDatabase
+from flightplan_gis.errors import InputError
+from flightplan_gis.export import write_outputs
+from flightplan_gis.export.common import MissionOptions
+from flightplan_gis.imaging import ImagingSetup
+from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.terrain import Dem
+from tests.helpers import EPSG, ONE_FLIGHT
+from tests.independent import promise_share
+from tests.raycast import Grid, plan_footprints
+from tests.test_terrain_promise import AREA, RES, SURFACES, X0, Y0
+
+GEOD = Geod(ellps="WGS84")
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    z = SURFACES["fractal"] + 300.0
+    dem = Dem.from_array(z, (RES, 0, X0, 0, -RES, Y0), CRS.from_epsg(EPSG).to_wkt())
+    setup = ImagingSetup(CameraDatabase.load().get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5, long_side="across")
+    settings = PlanSettings(height_m=60, dem=dem, terrain="follow", long_side="across", endurance_min=ONE_FLIGHT)
+    return plan_survey(AREA, setup, settings), z
+
+
+def test_only_the_runs_that_need_it_are_narrowed(fitted):
+    plan, z = fitted
+    base = float(plan.figures.base_m)
+    trig = np.array([s.trigger_distance_m for s in plan.segments])
+    narrowed = trig < base * (1 - 1e-9)
+    assert np.all(trig[~narrowed] == base)
+    # stretches of the lines, not the whole plan: most stations keep the flat ground's base
+    photos = np.array([s.last - s.first + 1 for s in plan.segments])
+    assert 0 < photos[narrowed].sum() < 0.5 * photos.sum(), (photos[narrowed].sum(), photos.sum())
+    assert plan.coverage.ground_narrowed[0] == pytest.approx(trig.min() / base, abs=1e-4)
+    assert any("a narrower base" in n for n in plan.notes)
+    # the promise on the ground, counted independently, is kept
+    st = plan.stations
+    share, _ = promise_share(
+        AREA.utm, plan_footprints(plan, Grid(z, X0, Y0, RES, RES)), st.strip, np.ones(len(st)), 0.8, 0.6
+    )
+    assert plan.coverage.promised == 1.0 and share >= 0.999, share
+
+
+def test_each_segment_is_photographed_at_its_own_trigger_distance(fitted):
+    """Along each segment the stations lie the segment's trigger distance apart on the
+    ellipsoid, and the speed lets the camera keep up on the narrowest."""
+    plan, _ = fitted
+    st = plan.stations
+    for s in plan.segments:
+        lon, lat = st.lon[s.first : s.last + 1], st.lat[s.first : s.last + 1]
+        if len(lon) < 2:
+            continue
+        _, _, d = GEOD.inv(lon[:-1], lat[:-1], lon[1:], lat[1:])
+        assert np.allclose(d, s.trigger_distance_m, atol=0.005), (s.key, d.min(), d.max(), s.trigger_distance_m)
+    least = min(s.trigger_distance_m for s in plan.segments)
+    assert plan.speed_ms <= least / plan.setup.epoch_s + 1e-9
+
+
+def test_every_mission_carries_each_segments_trigger_distance(fitted, tmp_path):
+    plan, _ = fitted
+    want = [round(s.trigger_distance_m, 3) for s in plan.segments]
+    assert len(set(want)) > 1
+    written = write_outputs(plan, tmp_path, ["qgc", "wpl", "litchi"])
+    files = {f.suffix: f for f in written}
+    items = json.loads(files[".plan"].read_text())["mission"]["items"]
+    qgc = [it["params"][0] for it in items if it.get("command") == 206 and it["params"][0] > 0]
+    assert qgc == pytest.approx(want, abs=1e-3)
+    rows = [line.split("\t") for line in files[".waypoints"].read_text().splitlines()[1:]]
+    wpl = [float(r[4]) for r in rows if int(r[3]) == 206 and float(r[4]) > 0]
+    assert wpl == pytest.approx(want, abs=1e-3)
+    litchi = []  # each part file's trigger distance at each waypoint; a segment starts where it turns on
+    for f in written:
+        if f.name.endswith("_litchi.csv"):
+            litchi.append([float(r["photo_distinterval"]) for r in csv.DictReader(f.open())])
+    starts = [d for part in litchi for k, d in enumerate(part) if d > 0 and (k == 0 or part[k - 1] <= 0)]
+    assert starts == pytest.approx(want, abs=1e-3)
+
+
+def test_the_survey_item_of_one_trigger_distance_is_refused(fitted, tmp_path):
+    """QGroundControl's Survey item holds one trigger distance and re-plans with it when
+    edited: a plan with stretches of their own is refused before any file is written."""
+    plan, _ = fitted
+    with pytest.raises(InputError, match="trigger distances .* leave out --qgc-survey"):
+        write_outputs(plan, tmp_path / "q", ["kml", "qgc"], mission=MissionOptions(qgc_survey=True))
+    assert not (tmp_path / "q").exists() or not any((tmp_path / "q").iterdir())
