@@ -180,7 +180,7 @@ def _said_narrowed(plan: FlightPlan) -> FlightPlan:
         f"lines: {len(narrow)} stretches ({photos} of the {plan.images} photos) have a narrower base, down to "
         f"{least * 100:.0f} % of the flat ground's, each with its own trigger distance"
     )
-    kf, ks = plan.coverage.ground_narrowed or (1.0, 1.0)
+    ks = (plan.coverage.ground_narrowed or (1.0, 1.0))[1]
     cov = replace(plan.coverage, ground_narrowed=(round(least, 4), ks))
     return replace(plan, notes=plan.notes + (note,), coverage=cov)
 

@@ -51,7 +51,23 @@ class Sequence:
     lattice: np.ndarray | None = None
 
 
-def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
+@dataclass(frozen=True)
+class _Laid:
+    """One pass's stations in flight order (strip frame) and its photo runs' figures."""
+
+    u: np.ndarray
+    v: np.ndarray
+    strip: np.ndarray
+    heading: np.ndarray
+    run_of: np.ndarray  # each station's run
+    counts: np.ndarray  # per run: its stations
+    lines: np.ndarray  # per run: its flight line over the plan
+    spacing: np.ndarray  # per run: between its stations (grid m); 0: the pass's base
+    keys: list[int]  # per run: its line's index among the pass's
+    lattice: np.ndarray  # each station's place on the pass's lattice, in bases
+
+
+def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int) -> _Laid:
     """One pass's stations in flight order (strip frame), vectorised per photo run: on the
     lattice, or evenly between the run's ends where the ground fit narrowed its base."""
     runs: list[tuple[int, int, int, bool, int, int]] = []  # (line, start, end, reversed, segment, run)
@@ -85,7 +101,7 @@ def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int):
     heading = np.where(rev[run_of], (p.azimuth_deg + 180.0) % 360.0, p.azimuth_deg % 360.0)
     lines = np.array([r[0] for r in runs], dtype=np.int_)
     keys = [r[4] for r in runs]
-    return u, v, strip, heading, run_of, counts, lines, spacing, keys, (u - p.x0) / p.base
+    return _Laid(u, v, strip, heading, run_of, counts, lines, spacing, keys, (u - p.x0) / p.base)
 
 
 def _share(segment: lay.Segment, run: int) -> float:
@@ -154,10 +170,9 @@ def sequence_corridor(passes: list[lay.Pass], home_xy) -> Sequence:
 
 def _block(p: lay.Pass, order, strip_offset: int, line_offset: int, n_done: int, pass_no: int, runs_before: int):
     """One pass's lines in ``order``: (x, y, strip, heading, run index, runs, pass numbers)."""
-    u, v, strip, heading, run_of, counts, lines, spacing, keys, at = _stations_of_pass(
-        p, order, strip_offset, line_offset
-    )
-    x, y = lay.unturn(u, v, p.azimuth_deg, *p.centre)
+    laid = _stations_of_pass(p, order, strip_offset, line_offset)
+    strip, heading, counts, lines = laid.strip, laid.heading, laid.counts, laid.lines
+    x, y = lay.unturn(laid.u, laid.v, p.azimuth_deg, *p.centre)
     ends = np.cumsum(counts) - 1
     firsts = ends - counts + 1
     runs = []
@@ -173,11 +188,11 @@ def _block(p: lay.Pass, order, strip_offset: int, line_offset: int, n_done: int,
                 (float(x[f]), float(y[f])),
                 (float(x[l_]), float(y[l_])),
                 bool(r > 0 and lines[r] == lines[r - 1]),
-                float(spacing[r]),
-                (pass_no, keys[r]),
+                float(laid.spacing[r]),
+                (pass_no, laid.keys[r]),
             )
         )
-    return x, y, strip, heading, run_of + runs_before, runs, np.full(len(x), pass_no), at
+    return x, y, strip, heading, laid.run_of + runs_before, runs, np.full(len(x), pass_no), laid.lattice
 
 
 def _sequence_of(blocks) -> Sequence:
