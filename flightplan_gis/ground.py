@@ -1,14 +1,18 @@
-"""The promise on the real ground (issue #27): over a DEM, each photo's footprint is cast onto
-the ground (:func:`.terrain.ray_footprints`: rays through its border marched to the first
-ground they meet), and the promise is counted on those footprints, not on the rectangles
-a level ground at each station's height would give. Where the ground at the area's edge
-rises above the ground under the last stations, the real footprints reach less far than
-the rectangles, and only this count sees it.
+"""The promise on the real ground (issue #27): over a DEM, the promise is counted on the
+ground each photo sees, not on the rectangles a level ground at each station's height would
+give. Where the ground at the area's edge rises above the ground under the last stations,
+the real footprints reach less far than the rectangles, and only this count sees it.
 
-The count is a raster of the area (UTM, cell centres inside the area, holes excluded): for
-every footprint the cells of its bounding box are tested against its polygon (shapely,
-vectorised over all pairs at once), and per pass each cell's images of its best strip and
-its distinct strips are counted from the (strip, cell) pairs.
+The count is a raster of the area (UTM, cell centres inside the area, holes excluded, each at
+the DEM's height): a cell is in an image when the ray from the camera to it lies within the
+image's half-angles, tested for every cell of the box about each photo's outline on the
+ground (:func:`.terrain.ray_footprints`: rays through its border marched to the first ground
+they meet), vectorised over all pairs at once; per pass each cell's images of its best strip
+and its distinct strips are counted from the (strip, cell) pairs. An outline of border rays
+would misplace the ground between two rays where a crest or a valley lies there; the cells
+are tested as they are. What a ridge hides inside an image is not tested (no occlusion).
+A plan is said to keep the promise on a finer count (:data:`FINE`), of cells that no whole
+number of makes a base.
 """
 
 from __future__ import annotations
@@ -32,27 +36,38 @@ if TYPE_CHECKING:
 #: the raster's cell: this share of the shorter of the base and the strip spacing, made coarser
 #: when the footprints' cells would make more (footprint, cell) pairs than MAX_PAIRS
 CELL_SHARE = 1.0 / 6.0
+#: the fine count's cells, as a share of the coarse count's: the golden ratio's inverse, so
+#: that no whole number of cells makes a base (a cell a twelfth of a base would sample every
+#: base at the same twelve places, and miss a sliver between two photos at every one)
+FINE = 2.0 / (1.0 + math.sqrt(5.0))
 MAX_PAIRS = 20_000_000
 
 
-def ground_footprints(plan: FlightPlan, edge: int = 4) -> np.ndarray:
-    """Each station's footprint cast onto the DEM (shapely polygons, UTM)."""
-    st, cam, s = plan.stations, plan.setup.camera, plan.setup
-    assert plan.settings.dem is not None  # the ground is a DEM's
+def half_angles(plan: FlightPlan) -> tuple[float, float]:
+    """The image's half-extent over the focal length, along the strip and across it."""
+    cam, s = plan.setup.camera, plan.setup
     along, across = (
         (cam.sensor_width_mm, cam.sensor_height_mm)
         if s.long_side == LongSide.ALONG
         else (cam.sensor_height_mm, cam.sensor_width_mm)
     )
-    aim = Aim.nadir(st.grid_heading_deg, along / 2 / s.focal_mm, across / 2 / s.focal_mm)
+    return along / 2 / s.focal_mm, across / 2 / s.focal_mm
+
+
+def ground_footprints(plan: FlightPlan, edge: int = 9) -> np.ndarray:
+    """Each station's footprint cast onto the DEM (shapely polygons, UTM): the outline its
+    image border's rays draw on the ground (``edge`` rays a side)."""
+    st = plan.stations
+    assert plan.settings.dem is not None  # the ground is a DEM's
+    aim = Aim.nadir(st.grid_heading_deg, *half_angles(plan))
     # the footprint's ground metres are the scale factor longer on the UTM grid the stations are in
     k = plan.area.scale_factor
     return terrain_mod.ray_footprints(plan.settings.dem, plan.area.utm_epsg, st.x, st.y, st.alt_amsl_m, aim, k, edge)
 
 
-def _cell(plan: FlightPlan, boxes: np.ndarray) -> float:
+def _cell(plan: FlightPlan, boxes: np.ndarray, share: float = CELL_SHARE) -> float:
     k = plan.area.scale_factor
-    cell = CELL_SHARE * min(float(plan.figures.base_m), float(plan.figures.line_spacing_m)) * k
+    cell = share * min(float(plan.figures.base_m), float(plan.figures.line_spacing_m)) * k
     pairs = float(np.sum((boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1]))) / (cell * cell)
     if pairs > MAX_PAIRS:
         cell *= math.sqrt(pairs / MAX_PAIRS)
@@ -63,27 +78,37 @@ def _cell(plan: FlightPlan, boxes: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class GroundCount:
-    """The promise counted on the footprints cast onto the DEM: the :class:`.Coverage` fields
+    """The promise counted on the ground cells each image sees: the :class:`.Coverage` fields
     it measures (promised, images_min, strips_min, seen_1, seen_2, cell_m, cells, gap_m2),
     the gaps (UTM; None where there is none), the greatest height any camera is above the
-    lowest ground its real footprint sees (m), and the cells short of images along a strip:
-    their centres (UTM, shape (m, 2)) and, for each, the strip that sees it most."""
+    lowest ground its real footprint sees (m), the cells short of images along a strip (their
+    centres, UTM, shape (m, 2), and for each the strip that sees it most) and the cells short
+    of strips (their centres, and each one's pass)."""
 
     measured: dict
     gaps: BaseGeometry | None
     highest_above_m: float
     short_along_xy: np.ndarray
     short_along_strip: np.ndarray
+    short_across_xy: np.ndarray
+    short_across_pass: np.ndarray
 
 
-def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> GroundCount:
-    """The promise counted on the footprints cast onto the DEM (:class:`GroundCount`)."""
+def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None, fine: bool = False) -> GroundCount:
+    """The promise counted on the ground cells each image sees (:class:`GroundCount`);
+    ``fine``: on cells half as large (:data:`FINE`), the count a plan is said to keep the
+    promise by: the slivers between photos' edges on rough ground can be narrower than a
+    cell."""
     from .raster import cells_to_polygons
 
     st = plan.stations
     fps = ground_footprints(plan) if fps is None else fps
+    # every ground point an image may see lies within its outline's box, widened by a fifth
+    # of it each way: between two border rays the outline bulges out over lower ground
     boxes = shapely.bounds(fps)
-    cell = _cell(plan, boxes)
+    grow = 0.2 * np.maximum(boxes[:, 2:] - boxes[:, :2], 0.0)
+    boxes = np.concatenate([boxes[:, :2] - grow, boxes[:, 2:] + grow], axis=1)
+    cell = _cell(plan, boxes, CELL_SHARE * (FINE if fine else 1.0))
     # the raster spans the area and every footprint: the count is the area's cells', the
     # lowest ground under a footprint its own cells' wherever they lie
     ax0, ay0, ax1, ay1 = plan.area.utm.bounds
@@ -109,7 +134,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> Gr
     col = c0[station] + k % np.repeat(np.maximum(w, 1), n)
     row = r0[station] + k // np.repeat(np.maximum(w, 1), n)
     flat = row * nu + col
-    seen = shapely.contains_xy(fps[station], cx[flat % nu], cy[flat // nu])
+    seen = _in_image(plan, station, cx[flat % nu], cy[flat // nu], ground[flat])
     station, flat = station[seen], flat[seen]
     lowest = np.full(len(fps), np.inf)
     np.minimum.at(lowest, station, np.where(np.isnan(ground[flat]), np.inf, ground[flat]))
@@ -119,7 +144,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> Gr
     total = np.bincount(flat, minlength=ncell)
     passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
     keeps = inside.copy()
-    short_xy, short_strip = [], []
+    shorts: list[tuple] = []  # per pass: the cells short along the strips, their strips, short across, pass
     worst_images = worst_strips = math.inf
     for p in unique_sorted(passes):
         sel = passes[station] == p
@@ -130,12 +155,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> Gr
         np.maximum.at(best, where, count)
         distinct = np.bincount(where, minlength=ncell)
         keeps &= (best >= plan.coverage.forward_images) & (distinct >= plan.coverage.side_strips)
-        # the cells short along the strips, and each one's best strip (the last of the ties)
-        top = count == best[where]
-        short = top & inside[where] & (best[where] < plan.coverage.forward_images)
-        cells_short, strips_short = where[short], uniq[short] // ncell
-        short_xy.append(np.column_stack([cx[cells_short % nu], cy[cells_short // nu]]))
-        short_strip.append(strips_short)
+        shorts.append(_short_cells(plan, (uniq, count, where), (best, distinct), inside, (cx, cy, nu), p))
         worst_images = min(worst_images, int(best[inside].min()) if cells else 0)
         worst_strips = min(worst_strips, int(distinct[inside].min()) if cells else 0)
     fails = (inside & ~keeps).reshape(nv, nu)
@@ -156,8 +176,45 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None) -> Gr
         },
         gaps,
         _highest_above(st, lowest),
-        np.concatenate(short_xy) if short_xy else np.empty((0, 2)),
-        np.concatenate(short_strip) if short_strip else np.empty(0, dtype=np.int64),
+        *(np.concatenate([s[i] for s in shorts]) for i in range(4)),
+    )
+
+
+def _in_image(plan: FlightPlan, station: np.ndarray, x, y, z) -> np.ndarray:
+    """Whether each ground point (x, y on the UTM grid, z in the DEM's datum) lies inside the
+    image of its station (nadir, turned to its grid heading): the ray from the camera to the
+    point within the image's half-angles, the grid's distances made ground metres. Points
+    an outline of border rays would misplace on rough ground (a crest between two rays) are
+    tested as they are; what a ridge hides inside the image is not (no occlusion test)."""
+    st = plan.stations
+    tan_along, tan_across = half_angles(plan)
+    k = plan.area.scale_factor
+    h = np.radians(np.asarray(st.grid_heading_deg, dtype=float))[station]
+    dx, dy = (x - st.x[station]) / k, (y - st.y[station]) / k
+    depth = np.asarray(st.alt_amsl_m, dtype=float)[station] - z
+    u = dx * np.sin(h) + dy * np.cos(h)  # along the heading
+    v = dx * np.cos(h) - dy * np.sin(h)  # to its right
+    with np.errstate(invalid="ignore"):
+        return (depth > 0) & (np.abs(u) <= tan_along * depth) & (np.abs(v) <= tan_across * depth)
+
+
+def _short_cells(plan: FlightPlan, keyed, counts, inside, grid, pass_no: int) -> tuple:
+    """One pass's cells short of images along a strip (centres, and each one's best strip, the
+    last of any tie) and short of strips (centres, and the pass): ``keyed`` the (strip, cell)
+    keys with their images and cells, ``counts`` each cell's best strip's images and strips."""
+    uniq, count, where = keyed
+    best, distinct = counts
+    cx, cy, nu = grid
+    ncell = len(best)
+    top = count == best[where]
+    short = top & inside[where] & (best[where] < plan.coverage.forward_images)
+    cells, strips = where[short], uniq[short] // ncell
+    few = np.flatnonzero(inside & (distinct < plan.coverage.side_strips))
+    return (
+        np.column_stack([cx[cells % nu], cy[cells // nu]]),
+        strips,
+        np.column_stack([cx[few % nu], cy[few // nu]]),
+        np.full(len(few), pass_no, dtype=np.int64),
     )
 
 

@@ -1,6 +1,6 @@
 """The ground fit (issue #27): over a DEM, the base and the strip spacing are narrowed, and
 the runs and outermost strips extended, until the promise holds on the real ground, counted
-on the footprints cast onto the DEM (:mod:`.ground`).
+on the real ground: each cell of the DEM's ground projected into every image (:mod:`.ground`).
 
 The fit is judged by the promise itself (every point seen by floor(1/(1-forward)) images of
 one strip and from floor(1/(1-side)) strips), not by a pair measure: the share two unequal
@@ -48,12 +48,15 @@ HIGH_ABOVE = "over the terrain the aircraft reaches "
 #: a stretch of a layout line, the interval from its lattice station j to j + 1 (pass from 1,
 #: the line's index among the pass's, j) -> the base there, as a share of the layout's
 RunShares = dict[tuple[int, int, int], float]
+#: a pair of neighbouring strips (pass from 1, the first strip's number) -> their spacing, as a
+#: share of the layout's
+GapShares = dict[tuple[int, int], float]
 
 
 class Replan(Protocol):
     """The pipeline's planner on other figures: the settings (the azimuth fixed), the layout's
-    figures, the speed, the shares of the footprint the edges count on, and the runs whose
-    base is narrowed (a share of the layout's each)."""
+    figures, the speed, the shares of the footprint the edges count on, the stretches whose
+    base is narrowed and the strip pairs closed up (a share of the layout's each)."""
 
     def __call__(
         self,
@@ -62,6 +65,7 @@ class Replan(Protocol):
         speed: float,
         reach: tuple[float, float] = ...,
         narrowed: RunShares | None = ...,
+        closer: GapShares | None = ...,
     ) -> FlightPlan: ...
 
 
@@ -74,19 +78,22 @@ def fit_to_the_ground(
     first found, is kept, its promise and pair overlaps on the ground measured and said."""
     chosen = settings
     fixed = settings if settings.azimuth_deg is not None else replace(settings, azimuth_deg=plan.azimuth_deg)
-    ks = 1.0
     shares: RunShares = {}
+    closer: GapShares = {}
     best: OnTheGround | None = None
     for step in range(GROUND_FITS + 1):
         hooks.checkpoint("the promise on the ground")
-        kf = min(shares.values(), default=1.0)
+        kf, ks = min(shares.values(), default=1.0), min(closer.values(), default=1.0)
         if step:
-            g2 = narrowed(setup, g, 1.0, ks)
-            speed = min(float(pg.max_speed_ms(float(g2.base_m) * kf, setup.epoch_s)), settings.max_speed_ms)
+            speed = min(float(pg.max_speed_ms(float(g.base_m) * kf, setup.epoch_s)), settings.max_speed_ms)
             if speed < settings.min_speed_ms:  # a base narrower than the slowest survey speed allows
                 break
-            plan = replan(fixed, g2, speed, narrowed=dict(shares))
-        fitted = kept_at_the_edges(counted_on_the_ground(replace(plan, settings=chosen)), replan, fixed, shares)
+            plan = replan(fixed, g, speed, narrowed=dict(shares), closer=dict(closer))
+        fitted = kept_at_the_edges(
+            counted_on_the_ground(replace(plan, settings=chosen)), replan, fixed, (shares, closer)
+        )
+        if fitted.plan.coverage.promised >= 1.0:  # said kept only on the fine cells
+            fitted = counted_on_the_ground(fitted.plan, fine=True)
         plan = replace(
             fitted.plan, coverage=replace(fitted.plan.coverage, ground_narrowed=(round(kf, 4), round(ks, 4)))
         )
@@ -101,9 +108,11 @@ def fit_to_the_ground(
         if short_f:  # the stretches whose photos see a cell short along their strip, each 5 % denser
             for key in short_stretches(fitted):
                 shares[key] = shares.get(key, 1.0) * FIT_STEP
-        ks *= FIT_STEP if short_s else 1.0
+        if short_s:  # the strip pairs beside a cell short of strips, each 5 % closer
+            for gap in short_gaps(fitted):
+                closer[gap] = closer.get(gap, 1.0) * FIT_STEP
     assert best is not None  # the loop's first pass always plans
-    best = replace(best, plan=_said_narrowed(best.plan))
+    best = replace(best, plan=_said_narrowed(best.plan, closer))
     fwd, side = ground_overlaps(best.plan, best.footprints)
     cov = replace(
         best.plan.coverage,
@@ -117,8 +126,9 @@ def fit_to_the_ground(
             warnings=tuple(w for w in out.warnings if not w.startswith(PROMISE_SHORT))
             + (
                 f"{PROMISE_SHORT}{cov.forward_images} images of one strip, {cov.side_strips} strips) is kept on "
-                f"{percent(cov.promised)} % of the area on the real ground (footprints cast onto the DEM), short "
-                "of it where the ground rises or falls too steeply for this height; fly higher. The gaps are in "
+                f"{percent(cov.promised)} % of the area on the real ground (the DEM's cells projected into the "
+                "images), short of it where the ground rises or falls too steeply for this height; fly higher. The "
+                "gaps are in "
                 "the outputs' promise_gaps layer",
             ),
         )
@@ -135,6 +145,35 @@ class OnTheGround:
     footprints: np.ndarray
     short_along_xy: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     short_along_strip: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+    short_across_xy: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
+    short_across_pass: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+
+
+def short_gaps(counted: OnTheGround, chunk: int = 512) -> set[tuple[int, int]]:
+    """The strip pairs to close up: for every cell short of strips, the two strips of its pass
+    nearest it (the least distance to any of their stations), when they are neighbours."""
+    pts, passes = counted.short_across_xy, counted.short_across_pass
+    st = counted.plan.stations
+    out: set[tuple[int, int]] = set()
+    own_pass = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    for p in unique_sorted(passes) if len(passes) else ():
+        mine = np.flatnonzero(own_pass == p)
+        order = mine[np.argsort(st.strip[mine], kind="stable")]
+        strips = st.strip[order]
+        firsts = np.flatnonzero(np.concatenate([[True], strips[1:] != strips[:-1]]))
+        if len(firsts) < 2:
+            continue
+        numbers = strips[firsts]
+        cells = pts[passes == p]
+        for c0 in range(0, len(cells), chunk):
+            c = cells[c0 : c0 + chunk]
+            d = np.hypot(c[:, :1] - st.x[order][None, :], c[:, 1:] - st.y[order][None, :])
+            near = np.minimum.reduceat(d, firsts, axis=1)  # per cell, per strip
+            two = np.argsort(near, axis=1)[:, :2]
+            a, b = numbers[two[:, 0]], numbers[two[:, 1]]
+            lo, hi = np.minimum(a, b), np.maximum(a, b)
+            out.update((int(p), int(k)) for k in lo[hi == lo + 1].tolist())
+    return out
 
 
 def short_stretches(counted: OnTheGround) -> set[tuple[int, int, int]]:
@@ -165,11 +204,21 @@ def short_stretches(counted: OnTheGround) -> set[tuple[int, int, int]]:
     return out
 
 
-def _said_narrowed(plan: FlightPlan) -> FlightPlan:
-    """The plan with a note of the stretches the fit narrowed, if any, and the least base
-    flown as a share of the layout's (``Coverage.ground_narrowed``'s first)."""
+def _said_narrowed(plan: FlightPlan, closer: GapShares) -> FlightPlan:
+    """The plan with a note of the stretches the fit narrowed and the strip pairs it closed
+    up, if any, and the least base flown as a share of the layout's
+    (``Coverage.ground_narrowed``'s first)."""
     base = float(plan.figures.base_m)
     narrow = [s for s in plan.segments if s.trigger_distance_m < base * (1 - 1e-9)]
+    if closer and plan.coverage.ground_narrowed is not None:
+        plan = replace(
+            plan,
+            notes=plan.notes
+            + (
+                f"the ground needs more strips between {len(closer)} strip pairs: they are flown closer, down to "
+                f"{min(closer.values()) * 100:.0f} % of the spacing (the strips beyond them close up)",
+            ),
+        )
     if not narrow:
         return plan
     least = min(s.trigger_distance_m for s in plan.segments) / base
@@ -185,11 +234,11 @@ def _said_narrowed(plan: FlightPlan) -> FlightPlan:
     return replace(plan, notes=plan.notes + (note,), coverage=cov)
 
 
-def counted_on_the_ground(plan: FlightPlan) -> OnTheGround:
-    """The plan with the promise counted on its footprints cast onto the ground
-    (:mod:`.ground`) in place of the level rectangles the layout was drawn with."""
+def counted_on_the_ground(plan: FlightPlan, fine: bool = False) -> OnTheGround:
+    """The plan with the promise counted on the ground its images see (:mod:`.ground`) in
+    place of the level rectangles the layout was drawn with; ``fine``: on the fine cells."""
     fps = ground_footprints(plan)
-    count = promise_on_the_ground(plan, fps)
+    count = promise_on_the_ground(plan, fps, fine)
     measured, gaps, top = count.measured, count.gaps, count.highest_above_m
     cov = replace(plan.coverage, **measured, on_ground=True)
     warnings = tuple(w for w in plan.warnings if not w.startswith((PROMISE_SHORT, HIGH_ABOVE)))
@@ -204,10 +253,14 @@ def counted_on_the_ground(plan: FlightPlan) -> OnTheGround:
         fps,
         count.short_along_xy,
         count.short_along_strip,
+        count.short_across_xy,
+        count.short_across_pass,
     )
 
 
-def kept_at_the_edges(counted: OnTheGround, replan: Replan, fixed: PlanSettings, shares: RunShares) -> OnTheGround:
+def kept_at_the_edges(
+    counted: OnTheGround, replan: Replan, fixed: PlanSettings, denser: tuple[RunShares, GapShares]
+) -> OnTheGround:
     """Where the ground at the area's edge rises above the ground under the last stations,
     their real footprints reach less far than the layout counted: the runs are extended and
     the outermost strips moved out by the shortfall (the least share of its nominal
@@ -223,7 +276,7 @@ def kept_at_the_edges(counted: OnTheGround, replan: Replan, fixed: PlanSettings,
             break
         reach = (max(reach[0] * min(fa, 0.999), MIN_REACH), max(reach[1] * min(fc, 0.999), MIN_REACH))
         speed = min(float(plan.figures.max_speed_ms), plan.settings.max_speed_ms)
-        other = replan(fixed, plan.figures, speed, reach, dict(shares))
+        other = replan(fixed, plan.figures, speed, reach, dict(denser[0]), dict(denser[1]))
         other_counted = counted_on_the_ground(replace(other, settings=plan.settings))
         if other_counted.plan.coverage.promised <= plan.coverage.promised:
             break

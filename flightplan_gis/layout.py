@@ -173,11 +173,24 @@ class Promise:
         return max(n, self.side)
 
 
-def strip_lines(width_v: tuple[float, float], pr: Promise) -> np.ndarray:
-    """Strip positions across (v), centred on the extent [minv, maxv]."""
+def strip_lines(width_v: tuple[float, float], pr: Promise, gaps: dict[int, float] | None = None) -> np.ndarray:
+    """Strip positions across (v), centred on the extent [minv, maxv]. ``gaps``: the ground
+    fit's narrower pairs (strip k, from 1, and k + 1 -> their spacing as a share of the
+    layout's): the first strip stays, the others close up, and strips are added beyond the
+    last until one lies where the layout's last did."""
     minv, maxv = width_v
     n = pr.strips_for(maxv - minv)
-    return 0.5 * (minv + maxv) + (np.arange(n) - (n - 1) / 2.0) * pr.spacing_for(maxv - minv)
+    spacing = pr.spacing_for(maxv - minv)
+    vs = 0.5 * (minv + maxv) + (np.arange(n) - (n - 1) / 2.0) * spacing
+    if not gaps:
+        return vs
+    steps = [spacing * gaps.get(k, 1.0) for k in range(1, n)]
+    out = [float(vs[0])]
+    for step in steps:
+        out.append(out[-1] + step)
+    while out[-1] < vs[-1] - 1e-9:  # the last where the layout's last was, never beyond it
+        out.append(min(out[-1] + spacing * gaps.get(len(out), 1.0), float(vs[-1])))
+    return np.array(out)
 
 
 def _bands(vs: np.ndarray, pr: Promise, minv: float, maxv: float):
@@ -356,12 +369,14 @@ def layout_pass(
     pr: Promise,
     no_fly: BaseGeometry | None = None,
     centre=None,
+    gaps: dict[int, float] | None = None,
 ) -> Pass:
-    """Strips, flight lines and photo runs of one pass at ``az_deg`` that keep the promise."""
+    """Strips, flight lines and photo runs of one pass at ``az_deg`` that keep the promise;
+    ``gaps``: the strip pairs the ground fit closed up (:func:`strip_lines`)."""
     cx, cy = centre if centre is not None else (area.centroid.x, area.centroid.y)
     a = turn_geom(area, az_deg, cx, cy)
     minu, minv, maxu, maxv = a.bounds
-    vs = strip_lines((minv, maxv), pr)
+    vs = strip_lines((minv, maxv), pr, gaps)
     n = len(vs)
     lo, hi = _bands(vs, pr, minv, maxv)
     pieces = _clip_bands(a, minu - 1.0, maxu + 1.0, lo, hi)

@@ -47,7 +47,7 @@ def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list
         f"Flight        {s.path_length_m / 1000:.2f} km, {s.flight_time_min:.1f} min in {s.flights} flight(s)",
         f"Promise       {percent(cov.promised)} % of the area seen by ≥{cov.forward_images} images of one strip "
         f"and from ≥{cov.side_strips} strips"
-        + (" on the real ground (footprints cast onto the DEM)" if cov.on_ground else "")
+        + (" on the real ground (every ground cell of the DEM projected into the images)" if cov.on_ground else "")
         + (f"; {cov.gap_m2:,.0f} m² short of it" if cov.gap_m2 is not None else ""),
         f"Coverage      {cov.seen_1 * 100:.1f} % of the area in ≥1 image, {cov.seen_2 * 100:.1f} % in ≥2",
     ]

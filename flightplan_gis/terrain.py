@@ -285,7 +285,9 @@ def _to_dem(utm_epsg: int, crs_wkt: str) -> Transformer:
 
 
 #: the march of :func:`ray_depths` takes at most this many steps a ray
-MAX_MARCH_STEPS = 256
+MAX_MARCH_STEPS = 1024
+#: the march's step along the ground, as a share of a DEM cell
+MARCH_CELL = 0.25
 
 
 def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22) -> np.ndarray:
@@ -316,7 +318,7 @@ def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22
     t0 = np.maximum(a - zmax, 0.0)  # above the highest ground the ray meets nothing
     t1 = np.maximum(a - zmin + 1.0, t0)
     slope = np.broadcast_to(np.hypot(dx, dy), shape)
-    step = np.maximum(dem.resolution_m / np.maximum(slope, 1e-9), (t1 - t0) / MAX_MARCH_STEPS)
+    step = np.maximum(MARCH_CELL * dem.resolution_m / np.maximum(slope, 1e-9), (t1 - t0) / MAX_MARCH_STEPS)
     step = np.minimum(np.maximum(step, 1e-6), np.maximum(t1 - t0, 1e-6))
     lo, hi = t0.reshape(-1).copy(), t1.reshape(-1).copy()
     stp = step.reshape(-1)

@@ -164,3 +164,43 @@ def plan_overlaps(plan, dem: Grid):
             ok = (d.min(axis=1) < 1.5 * plan.figures.line_spacing_m) & (along < 0.5 * plan.figures.base_m)
             side.append(pair_overlap(fps[a[ok]], fps[near[ok]]))
     return fwd, np.concatenate(side) if side else np.array([])
+
+
+def promise_by_projection(plan, dem: Grid, points: int = 40_000, seed: int = 7) -> float:
+    """The share of random ground points of the area (at the DEM's height) seen by
+    floor(1/(1-forward)) images of one strip and from floor(1/(1-side)) strips, each image
+    seeing a point when the point projects inside it (a pin-hole nadir camera at the
+    station, turned to its heading; no footprint outline, no occlusion)."""
+    rng = np.random.default_rng(seed)
+    area = plan.area.utm
+    x0, y0, x1, y1 = area.bounds
+    px, py = np.empty(0), np.empty(0)
+    while len(px) < points:
+        cx, cy = rng.uniform(x0, x1, points), rng.uniform(y0, y1, points)
+        keep = shapely.contains_xy(area, cx, cy)
+        px, py = np.concatenate([px, cx[keep]]), np.concatenate([py, cy[keep]])
+    px, py = px[:points], py[:points]
+    pz = dem(px, py)
+    st, cam, s = plan.stations, plan.setup.camera, plan.setup
+    along_mm, across_mm = (
+        (cam.sensor_width_mm, cam.sensor_height_mm)
+        if s.long_side == "along"
+        else (cam.sensor_height_mm, cam.sensor_width_mm)
+    )
+    ta, tc = along_mm / 2 / s.focal_mm, across_mm / 2 / s.focal_mm
+    k = grid_scale(plan)
+    fwd, side = int(1 / (1 - s.forward) + 1e-9), int(1 / (1 - s.side) + 1e-9)
+    strips = np.unique(st.strip)
+    best = np.zeros(points, dtype=int)
+    distinct = np.zeros(points, dtype=int)
+    for j in strips:
+        idx = np.flatnonzero(st.strip == j)
+        h = np.radians(st.grid_heading_deg[idx])[:, None]
+        dx, dy = (px[None, :] - st.x[idx][:, None]) / k, (py[None, :] - st.y[idx][:, None]) / k
+        depth = st.alt_amsl_m[idx][:, None] - pz[None, :]
+        u = dx * np.sin(h) + dy * np.cos(h)
+        v = dx * np.cos(h) - dy * np.sin(h)
+        count = np.sum((depth > 0) & (np.abs(u) <= ta * depth) & (np.abs(v) <= tc * depth), axis=0)
+        best = np.maximum(best, count)
+        distinct += count > 0
+    return float(np.mean((best >= fwd) & (distinct >= side)))

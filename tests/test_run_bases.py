@@ -14,6 +14,7 @@ import json
 
 import numpy as np
 import pytest
+import shapely
 from pyproj import CRS, Geod
 
 from flightplan_gis.camera import CameraDatabase
@@ -25,7 +26,7 @@ from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.terrain import Dem
 from tests.helpers import EPSG, ONE_FLIGHT
 from tests.independent import promise_share
-from tests.raycast import Grid, plan_footprints
+from tests.raycast import Grid, plan_footprints, promise_by_projection
 from tests.test_terrain_promise import AREA, RES, SURFACES, X0, Y0
 
 GEOD = Geod(ellps="WGS84")
@@ -101,3 +102,50 @@ def test_the_survey_item_of_one_trigger_distance_is_refused(fitted, tmp_path):
     with pytest.raises(InputError, match="trigger distances .* leave out --qgc-survey"):
         write_outputs(plan, tmp_path / "q", ["kml", "qgc"], mission=MissionOptions(qgc_survey=True))
     assert not (tmp_path / "q").exists() or not any((tmp_path / "q").iterdir())
+
+
+@pytest.fixture(scope="module")
+def ridged():
+    """Sharp ridges 50 m high every 45 m along the strips (east-west), flown following the
+    terrain at 100 m: over a valley the aircraft flies low, and the ridge beside it narrows
+    the photos' reach across the strip."""
+    from tests.test_terrain_promise import GY
+
+    z = 50.0 * np.maximum(0.0, np.cos(2 * np.pi * GY / 45.0)) ** 10 + 300.0
+    dem = Dem.from_array(z, (RES, 0, X0, 0, -RES, Y0), CRS.from_epsg(EPSG).to_wkt())
+    setup = ImagingSetup(CameraDatabase.load().get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5, long_side="across")
+    settings = PlanSettings(
+        height_m=100, dem=dem, terrain="follow", long_side="across", endurance_min=ONE_FLIGHT, azimuth_deg=90.0
+    )
+    return plan_survey(AREA, setup, settings), z
+
+
+def test_only_the_strip_pairs_that_need_it_are_closer(ridged):
+    plan, z = ridged
+    st = plan.stations
+    # each strip's offset across the strips (north, for east-west strips), from its stations
+    strips = np.unique(st.strip)
+    across = np.array([np.median(st.y[st.strip == k]) for k in strips])
+    gaps = np.diff(np.sort(across))
+    spacing = float(plan.figures.line_spacing_m) * plan.area.scale_factor
+    closer = gaps < spacing * (1 - 1e-3)
+    assert 0 < closer.sum() < len(gaps), (gaps.round(2), spacing)
+    assert np.allclose(gaps[~closer], spacing, atol=0.01)
+    assert any("flown closer" in n for n in plan.notes)
+    # the promise counted independently: every ground point projected into every image
+    share = promise_by_projection(plan, Grid(z, X0, Y0, RES, RES))
+    assert plan.coverage.promised == 1.0 and share >= 0.999, share
+
+
+def test_the_ray_cast_meets_each_crest(ridged):
+    """A ray that passes a crest narrower than a DEM cell between two of its march's samples
+    would land on the ground beyond it: the march steps a quarter cell, and the footprints
+    equal tests/raycast.py's (which steps a quarter cell too) everywhere; at one cell a step,
+    112 of 377 footprints here differed by more than 1 %."""
+    from flightplan_gis.ground import ground_footprints
+
+    plan, z = ridged
+    ours = ground_footprints(plan, edge=9)
+    theirs = plan_footprints(plan, Grid(z, X0, Y0, RES, RES))
+    off = shapely.area(shapely.symmetric_difference(ours, theirs)) / shapely.area(theirs)
+    assert off.max() < 1e-3, off.max()

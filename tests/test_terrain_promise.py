@@ -24,7 +24,7 @@ from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.terrain import Dem
 from tests.helpers import EPSG, ONE_FLIGHT, ORIGIN, area_from_metres, rotated_rect
 from tests.independent import promise_share
-from tests.raycast import Grid, plan_footprints
+from tests.raycast import Grid, plan_footprints, promise_by_projection
 
 RES, N = 4.0, 300  # a 1.2 km square DEM of 4 m cells around the helpers' origin
 X0, Y0 = ORIGIN[0] - N * RES / 2, ORIGIN[1] + N * RES / 2
@@ -97,6 +97,8 @@ def test_the_promise_holds_on_the_ground_at_a_bounded_cost(surface, mode, height
     assert abs(share - plan.coverage.promised) < 0.002, (share, plan.coverage.promised)
     if plan.coverage.promised >= 1.0:
         assert share >= 0.999, share
+        # and counted without footprint outlines: every ground point projected into every image
+        assert promise_by_projection(plan, Grid(z, X0, Y0, RES, RES)) >= 0.999
     assert plan.coverage.promised >= 0.999
     assert plan.images <= COST.get(surface, 1.5) * flat_images[height], (plan.images, flat_images[height])
     if surface == "flat":  # the control: nothing to fit, the flat plan's own stations in strip mode

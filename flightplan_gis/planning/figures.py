@@ -51,6 +51,8 @@ class Flying:
     warnings: tuple[str, ...] = ()
     #: the ground fit's narrower stretches: ((pass, line, lattice interval), share of the base) pairs
     narrowed: tuple = ()
+    #: the ground fit's closer strip pairs: ((pass, first strip), share of the spacing) pairs
+    closer: tuple = ()
 
 
 def figures_for(setup: ImagingSetup, settings: PlanSettings) -> Flying:

@@ -72,7 +72,10 @@ def _home(area: SurveyArea, settings: PlanSettings):
     return home_xy
 
 
-def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings) -> list[lay.Pass]:
+def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings, closer=()) -> list[lay.Pass]:
+    """The passes' layouts; ``closer``: the ground fit's strip pairs ((pass, first strip
+    numbered over the plan), share of the spacing)."""
+    gaps = dict(closer)
     utm = area.utm
     centre = (utm.centroid.x, utm.centroid.y)
     if settings.corridor is not None:
@@ -82,9 +85,11 @@ def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings
         if not any(p.segments for p in passes):
             raise InputError("no photo segment could be laid out (is the corridor inside a no-fly zone?)")
         return passes
-    passes = [lay.layout_pass(utm, az, pr, settings.no_fly, centre)]
-    if settings.crosshatch:
-        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.no_fly, centre))
+    mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
+    passes = [lay.layout_pass(utm, az, pr, settings.no_fly, centre, mine)]
+    if settings.crosshatch:  # its strips numbered on from the first pass's
+        mine = {k - passes[0].strips: v for (pn, k), v in gaps.items() if pn == 2}
+        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.no_fly, centre, mine))
     if not any(p.segments for p in passes):
         raise InputError("no photo segment could be laid out (is the area inside a no-fly zone?)")
     return passes
@@ -205,9 +210,15 @@ def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> Flig
         return plan
     from ..ground_fit import fit_to_the_ground
 
-    def replan(fixed: PlanSettings, g: Figures, speed: float, reach=(1.0, 1.0), narrowed=None) -> FlightPlan:
-        """The plan again on other figures: the ground fit's narrowed spacing and runs."""
-        again = replace(fly, layout=g, speed_ms=speed, narrowed=tuple(sorted((narrowed or {}).items())))
+    def replan(fixed: PlanSettings, g: Figures, speed: float, reach=(1.0, 1.0), narrowed=None, closer=None):
+        """The plan again on other figures: the ground fit's narrowed stretches and strip pairs."""
+        again = replace(
+            fly,
+            layout=g,
+            speed_ms=speed,
+            narrowed=tuple(sorted((narrowed or {}).items())),
+            closer=tuple(sorted((closer or {}).items())),
+        )
         return plan_with(area, setup, fixed, again, reach)
 
     return fit_to_the_ground(setup, settings, fly.layout, plan, replan)
@@ -256,7 +267,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
     corridor's bends pruned), sequence, altitudes, route, and the promise counted on it."""
     g, height, speed = fly.layout, fly.height_m, fly.speed_ms
     hooks.checkpoint("strips")
-    passes = _passes(area, pr, az, settings)
+    passes = _passes(area, pr, az, settings, fly.closer)
     if fly.narrowed:  # the ground fit's runs with a base of their own
         passes = _narrowed_runs(passes, dict(fly.narrowed))
     laid_out = sum(p.stations for p in passes)
