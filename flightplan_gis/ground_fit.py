@@ -1,13 +1,14 @@
-"""The ground fit (issue #27): over a DEM, the base and the strip spacing are narrowed, and
-the runs and outermost strips extended, until the promise holds on the real ground, counted
-on the real ground: each cell of the DEM's ground projected into every image (:mod:`.ground`).
+"""The ground fit (issue #27): over a DEM, the base and the strip spacing are narrowed where
+the ground needs it, and the runs and outermost strips extended, until the promise holds on
+the real ground: each cell of the DEM's ground projected into every image (:mod:`.ground`).
 
 The fit is judged by the promise itself (every point seen by floor(1/(1-forward)) images of
 one strip and from floor(1/(1-side)) strips), not by a pair measure: the share two unequal
 footprints share of the larger one punishes a small photo lying wholly inside a large one,
 and narrowing the whole plan by its worst pair cost many times the images the promise
 needs (an 80 m cliff cut to 7 % of the flat base). A shortfall of images along the strips
-narrows the base, of strips across them the spacing, 5 % at a time; the edges are
+narrows the base on the stretches of the lines whose photos see it, a shortfall of strips
+closes up the strip pair beside it, 5 % at a time; the edges are
 reached farther by the least share of its footprint any station reaches on the ground.
 The pair overlaps on the ground are still measured and printed, as figures.
 """
@@ -282,22 +283,6 @@ def kept_at_the_edges(
             break
         counted = other_counted
     return counted
-
-
-def narrowed(setup: ImagingSetup, g: Figures, kf: float, ks: float) -> Figures:
-    """The layout's figures with the base and the strip spacing scaled (and the speed the
-    shorter base allows)."""
-    base = g.base_m * kf
-    vmax = pg.max_speed_ms(base, setup.epoch_s)
-    return replace(
-        g,
-        base_m=base,
-        line_spacing_m=g.line_spacing_m * ks,
-        max_speed_ms=vmax,
-        shutter_s=pg.shutter_s(g.gsd_m, vmax, setup.blur_px),
-        sigma_z_m=pg.sigma_z_m(g.height_m, base, g.sigma_xy_m),
-        sigma_z_all_rays_m=pg.sigma_z_all_rays_m(g.height_m, base, g.sigma_xy_m, setup.rays_along),
-    )
 
 
 def ground_overlaps(plan: FlightPlan, fps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -367,11 +367,12 @@ def _narrowed_runs(passes: list[lay.Pass], shares: dict) -> list[lay.Pass]:
     """The passes with the stretches the ground fit narrowed (``shares``: (pass from 1, line,
     j) -> the base between lattice stations j and j + 1, as a share of the pass's): each run
     cut into its stretches, a narrowed one holding both its ends, flown on along the line."""
+    lines = {(pn, i) for pn, i, _ in shares}
     out = []
     for pn, p in enumerate(passes, start=1):
         segs = []
         for i, s in enumerate(p.segments):
-            if not any(k[0] == pn and k[1] == i for k in shares):
+            if (pn, i) not in lines:
                 segs.append(s)
                 continue
             runs: list[tuple[int, int]] = []
