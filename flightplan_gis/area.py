@@ -9,7 +9,7 @@ from __future__ import annotations
 import functools
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +18,7 @@ from pyproj import CRS, Transformer
 from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from .area_files import polygons_only, read_polygons
+from .area_files import DENSIFY_DEG, polygons_only, read_polygons
 from .coords import parse_corners
 from .errors import AreaError
 
@@ -80,9 +80,6 @@ def check_utm_epsg(epsg: int) -> int:
 #: ellipsoid before the area is refused as too wide for one zone (0.5 %: about 480 km from
 #: the central meridian; a zone's own edge is 0.19 %).
 MAX_ZONE_AREA_ERROR = 0.005
-#: Edges are densified to this spacing in degrees before projecting: an edge is straight in
-#: lon/lat (RFC 7946), not in UTM.
-DENSIFY_DEG = 0.001
 #: Up to this many points the convergence is PROJ's at each; beyond, interpolated on a grid
 #: of this many points a side.
 CONVERGENCE_EXACT_UP_TO = 5000
@@ -383,15 +380,16 @@ class SurveyArea:
     ) -> SurveyArea:
         """Read a survey area file; several polygons make their union unless ``feature`` picks one."""
         path = Path(path)
-        geom, name = read_polygons(path, layer=layer, feature=feature)
-        return cls.from_geometry(
-            geom, name=name, repair=repair, max_area_km2=max_area_km2, source=str(path), utm_epsg=utm_epsg
+        got = read_polygons(path, layer=layer, feature=feature)
+        area = cls.from_geometry(
+            got.geom, name=got.name, repair=repair, max_area_km2=max_area_km2, source=str(path), utm_epsg=utm_epsg
         )
+        return replace(area, notes=got.notes + area.notes) if got.notes else area
 
 
 def read_no_fly(path, area: SurveyArea) -> Polygon | MultiPolygon:
     """No-fly zones from a file, in the area's UTM zone."""
-    geom, _ = read_polygons(path)
+    geom = read_polygons(path).geom
     if not geom.is_valid:
         geom = shapely.make_valid(geom)
     return area.project(_as_multi(polygons_only(geom)))

@@ -7,7 +7,9 @@ from __future__ import annotations
 import re
 import warnings
 import zipfile
+import zlib
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -75,10 +77,24 @@ def _check_kmz(path: Path) -> None:
                 "refusing to unpack it (not a survey area?)"
             )
         for info in kmls:
-            with zf.open(info) as fh:
-                data = fh.read()
+            data = _member(zf, info, path)
             _check_xml_text(data[:65536], f"{path}:{info.filename}")
             _check_kml_rings(data, f"{path}:{info.filename}")
+
+
+def _member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path) -> bytes:
+    """One member of an archive, whole: a damaged one (bad checksum, truncated or corrupt
+    data, a compression or encryption it cannot undo) refused by name."""
+    try:
+        with zf.open(info) as fh:
+            return fh.read()
+    except RuntimeError as exc:  # encrypted
+        why = str(exc).split(",")[0] if "encrypted" in str(exc).lower() else "cannot be read"
+    except NotImplementedError:
+        why = "uses a compression this reader cannot undo"
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError) as exc:
+        why = f"is damaged ({str(exc).strip() or type(exc).__name__})"
+    raise AreaError(f"{path}: its member {info.filename} {why}; re-save the KMZ (or extract and give its .kml)")
 
 
 def read_frame(path: Path, layer: str | None):
@@ -93,11 +109,13 @@ def read_frame(path: Path, layer: str | None):
         raise AreaError(f"cannot read {path}: {_gdal_message(exc)}") from None
     if not layers:
         raise AreaError(f"{path} has no layers")
-    if layer is None and {"survey_area", "footprints", "plan_summary"} <= set(layers):
-        # this planner's own output: its area is the survey_area layer, not that layer united
-        # with every footprint, flight line and gap beside it
-        layers = ["survey_area"]
+    own = _own_area_layer(layers) if layer is None else None
+    if own is not None:
+        # this planner's own output (a plan's or a photo check's): its area is that layer, not
+        # the layer united with every footprint, flight line and gap beside it
+        layers = [own]
     frames = []
+    notes: list[str] = []
     for name in layers:
         try:
             with warnings.catch_warnings():
@@ -126,12 +144,91 @@ def read_frame(path: Path, layer: str | None):
                 )
             df = df.set_crs(4326)
         elif df.crs is not None and not df.crs.equals(_WGS84):
-            df = df.to_crs(4326)
+            df, said = _frame_to_wgs84(df, f"{path}" + (f" (layer {name})" if len(layers) > 1 else ""))
+            notes.extend(said)
         df["__layer"] = name
         frames.append(df)
     if not frames:
         raise AreaError(f"{path} has no layer with geometry; give a file with the area's polygon")
-    return pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
+    out = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
+    out.attrs["notes"] = tuple(dict.fromkeys(notes))
+    return out
+
+
+#: Edges of a file in lon/lat are densified to this spacing in degrees before projecting:
+#: an edge is straight in lon/lat (RFC 7946), not in UTM.
+DENSIFY_DEG = 0.001
+#: Edges of a file in a projected CRS are straight in that CRS, not in lon/lat: they are
+#: densified to this spacing (metres) in the file's CRS before reprojecting, so that a
+#: 30 km straight edge keeps its course to a millimetre (the bow of a chord grows with the
+#: square of its length). In a geographic CRS, to ``DENSIFY_DEG`` degrees.
+SOURCE_DENSIFY_M = 50.0
+
+
+def _frame_to_wgs84(df, where: str):
+    """A frame in another CRS, densified in it and taken to WGS 84 lon/lat by the
+    transformation PROJ ranks first for the frame's place (:mod:`.datum`): the frame and
+    the notes about its datum shift."""
+    from pyproj import Transformer
+
+    from .datum import to_wgs84
+
+    crs = df.crs
+    if not (crs.is_geographic or crs.is_projected):
+        raise AreaError(
+            f"{where}: its CRS {crs.name!r} is a local (engineering) one, not tied to the earth; "
+            "save the file in a geographic or projected CRS (WGS 84, UTM, a national grid)"
+        )
+    geoms = np.array(list(df.geometry), dtype=object)
+    if crs.is_projected:
+        unit = crs.axis_info[0].unit_conversion_factor if crs.axis_info else 1.0
+        step = SOURCE_DENSIFY_M / (unit or 1.0)
+    else:
+        step = DENSIFY_DEG
+    with np.errstate(invalid="ignore"):
+        bounds = Transformer.from_crs(crs, _WGS84, always_xy=True).transform_bounds(*df.total_bounds)
+    t, notes = to_wgs84(crs, bounds, where)
+    dense = shapely.segmentize(geoms, step)
+
+    def fn(xy):
+        x, y = t.transform(xy[:, 0], xy[:, 1])
+        return np.column_stack([x, y])
+
+    moved = shapely.transform(dense, fn)
+    out = df.set_geometry(list(moved), crs=None).set_crs(4326, allow_override=True)
+    return out, notes
+
+
+#: The layer holding the area in this planner's own outputs, and the layers beside it that
+#: tell those outputs apart (GeoPackage layer names; KML folder names, which GDAL reads as
+#: layers).
+_OWN_OUTPUTS = (
+    ("survey_area", {"plan_summary", "check_summary"}),
+    ("Survey area", {"Footprints", "Camera stations", "Flight lines", "Photos", "Gaps", "Flagged footprints"}),
+)
+
+
+def _own_area_layer(layers: list[str]) -> str | None:
+    names = set(layers)
+    for area, beside in _OWN_OUTPUTS:
+        if area in names and names & beside:
+            return area
+    return None
+
+
+def one_layer_of(path: Path, df, kind: str, has) -> object:
+    """A frame read from every layer of a multi-layer source, cut to the one layer with
+    ``kind`` features; refused when several have them, since which is meant cannot be told
+    (a KML's folders are not layers to its users: their features are all taken)."""
+    if "__layer" not in df or path.suffix.lower() in (".kml", ".kmz"):
+        return df
+    names = [n for n in dict.fromkeys(df["__layer"]) if any(has(g) for g in df.geometry[df["__layer"] == n])]
+    if len(names) > 1:
+        shown = ", ".join(repr(n) for n in names[:8]) + (", ..." if len(names) > 8 else "")
+        raise AreaError(
+            f"{path} has {len(names)} layers with {kind}s ({shown}); say which holds the area with ⟦layer⟧ NAME"
+        )
+    return df
 
 
 def _wkb_type(w: bytes) -> int:
@@ -180,7 +277,16 @@ def _gdal_message(exc: Exception) -> str:
     return text[:300]
 
 
-def read_polygons(path, layer: str | None = None, feature: str | None = None):
+class Polygons(NamedTuple):
+    """The polygons of an area file, lon/lat, as one geometry; a name for the outputs; and
+    what was said reading it (the datum shift from the file's CRS)."""
+
+    geom: BaseGeometry
+    name: str
+    notes: tuple[str, ...] = ()
+
+
+def read_polygons(path, layer: str | None = None, feature: str | None = None) -> Polygons:
     """All polygons of a file (lon/lat) as one geometry, and a name for the outputs."""
     path = Path(path)
     if not path.exists():
@@ -203,6 +309,8 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
     if fast is not None:
         return _pick_feature(path, fast, feature)
     df = read_frame(path, layer)
+    if layer is None:
+        df = one_layer_of(path, df, "polygon", polygons_only)
     name_col = next((c for c in ("name", "Name", "NAME") if c in df.columns), None)
     if feature is not None:
         if name_col is None:
@@ -220,11 +328,8 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None):
         hint = " (a line: give ⟦corridor_width_m⟧ to map a corridor along it)" if "LineString" in found else ""
         raise AreaError(f"{path}: no polygon to survey (found {found}); the area must be a polygon{hint}")
     geom = shapely.union_all(polys) if len(polys) > 1 else polys[0]
-    if feature is not None:
-        name = feature
-    else:
-        name = path.stem
-    return geom, safe_name(name)
+    name = feature if feature is not None else path.stem
+    return Polygons(geom, safe_name(name), tuple(df.attrs.get("notes", ())))
 
 
 def _pick_feature(path: Path, features: list[tuple[str, list[Polygon]]], feature: str | None):
@@ -239,7 +344,7 @@ def _pick_feature(path: Path, features: list[tuple[str, list[Polygon]]], feature
         features = [(feature, picked)]
     polys = [p for _, ps in features for p in ps]
     geom = shapely.union_all(polys) if len(polys) > 1 else polys[0]
-    return geom, safe_name(feature if feature is not None else path.stem)
+    return Polygons(geom, safe_name(feature if feature is not None else path.stem))
 
 
 def _read_plain(path: Path, suffix: str, data: bytes | None = None):

@@ -17,8 +17,9 @@ photo, a strip being its offset line on any leg.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import shapely
@@ -91,15 +92,26 @@ def parse_points(text: str) -> LineString:
     return LineString([parse_point(p) for p in parts])
 
 
-def read_centreline(path, layer: str | None = None, feature: str | None = None) -> tuple[LineString, str]:
+class Centreline(NamedTuple):
+    """A corridor's centreline (lon/lat), a name for the outputs, and what was said reading
+    it (the datum shift from the file's CRS)."""
+
+    line: LineString
+    name: str
+    notes: tuple[str, ...] = ()
+
+
+def read_centreline(path, layer: str | None = None, feature: str | None = None) -> Centreline:
     """The one line of a file (KML path, GeoJSON, GeoPackage or Shapefile line layer), lon/lat,
     and a name for the outputs; pieces that meet end to end are merged into one line."""
-    from .area_files import read_frame, safe_name
+    from .area_files import one_layer_of, read_frame, safe_name
 
     path = Path(path)
     if not path.exists():
         raise AreaError(f"{path} does not exist")
     df = read_frame(path, layer)
+    if layer is None:
+        df = one_layer_of(path, df, "line", lambda g: g is not None and "LineString" in g.geom_type)
     if feature is not None:
         col = next((c for c in ("name", "Name", "NAME") if c in df.columns), None)
         if col is None:
@@ -119,7 +131,8 @@ def read_centreline(path, layer: str | None = None, feature: str | None = None) 
             f"{path}: {len(shapely.get_parts(merged))} separate lines; a corridor follows one centreline: "
             "join them, or pick one with ⟦feature⟧"
         )
-    return LineString(np.asarray(merged.coords)[:, :2]), safe_name(feature if feature is not None else path.stem)
+    line = LineString(np.asarray(merged.coords)[:, :2])
+    return Centreline(line, safe_name(feature if feature is not None else path.stem), tuple(df.attrs.get("notes", ())))
 
 
 def corridor_area(
@@ -129,6 +142,7 @@ def corridor_area(
     source: str = "",
     utm_epsg: int | None = None,
     max_area_km2: float = MAX_AREA_KM2,
+    notes: tuple[str, ...] = (),
 ) -> tuple[SurveyArea, Corridor]:
     """The survey area of a corridor ``width_m`` wide about a lon/lat centreline, and its legs."""
     width_m = check_width(width_m)
@@ -156,6 +170,8 @@ def corridor_area(
     area = SurveyArea.from_geometry(
         poly_ll, name=name, source=source or name, utm_epsg=epsg, max_area_km2=max_area_km2, repair=True
     )
+    if notes:
+        area = replace(area, notes=tuple(notes) + area.notes)
     legs = _legs(line, area.utm, width_m * k)
     return area, Corridor(legs=legs, width_m=width_m)
 

@@ -285,6 +285,7 @@ FIELDS: dict[str, Field] = {
         Field("repair", "--repair", "Repair invalid polygons", "REPAIR"),
         Field("corners", "--corners", "Corners"),
         Field("feature", "--feature", "Feature"),
+        Field("layer", "--layer", "Layer"),
         Field("utm_epsg", "--utm-epsg", "UTM zone"),
         Field("max_area_km2", "--max-area-km2", "Area limit", None, "km²"),
         Field("out", "--out", "Output folder", "OUTPUT_MISSION_DIR"),

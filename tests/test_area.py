@@ -46,7 +46,10 @@ def test_gpkg_shapefile_kmz_in_other_crs(tmp_path):
     src.to_crs(3857).to_file(tmp_path / "q.gpkg", layer="site", engine="pyogrio")
     src.to_crs(28356).to_file(tmp_path / "q.shp", engine="pyogrio")
     for f in ("q.gpkg", "q.shp"):
-        assert SurveyArea.read(tmp_path / f).area_m2 == pytest.approx(ref, rel=1e-6)
+        # the same vertices; each edge is now straight in the file's CRS (a rhumb line in Web
+        # Mercator), not in lon/lat, so the area differs by the edges' bows (7e-6 here);
+        # test_input_crs holds the edges themselves to a centimetre
+        assert SurveyArea.read(tmp_path / f).area_m2 == pytest.approx(ref, rel=5e-5)
     with zipfile.ZipFile(tmp_path / "q.kmz", "w") as z:
         z.write(SAMPLES / "quarry_l_shape.kml", "doc.kml")
     assert SurveyArea.read(tmp_path / "q.kmz").area_m2 == pytest.approx(ref, rel=1e-6)
@@ -171,9 +174,9 @@ def test_plain_reader_agrees_with_gdal(path, monkeypatch):
     from flightplan_gis import area_files as area_mod
 
     assert area_mod._read_plain(path, path.suffix) is not None
-    fast_geom, fast_name = area_mod.read_polygons(path)
+    fast_geom, fast_name, _ = area_mod.read_polygons(path)
     monkeypatch.setattr(area_mod, "_read_plain", lambda *a: None)
-    gdal_geom, gdal_name = area_mod.read_polygons(path)
+    gdal_geom, gdal_name, _ = area_mod.read_polygons(path)
     assert fast_name == gdal_name
     assert shapely.equals_exact(fast_geom, shapely.force_2d(gdal_geom), 1e-12)
 

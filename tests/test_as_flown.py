@@ -194,7 +194,7 @@ def test_random_areas_keep_the_promise_as_flown(seed, cams, tmp_path):
 def test_a_corridor_keeps_the_promise_as_flown(cams, tmp_path):
     from flightplan_gis.corridor import corridor_area, read_centreline
 
-    line, name = read_centreline(SAMPLES / "road_centreline.geojson")
+    line, name, _ = read_centreline(SAMPLES / "road_centreline.geojson")
     area, cor = corridor_area(line, 80.0, name)
     plan = plan_survey(area, _setup(cams["m3e"], "across"), PlanSettings(height_m=80, corridor=cor))
     to_utm = Transformer.from_crs(4326, area.utm_epsg, always_xy=True)

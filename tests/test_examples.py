@@ -98,7 +98,7 @@ def test_the_corridor_help_example_gives_what_it_says(db):
     said = _help_example("corridor_alg.py")
     m = re.search(r"gives (\d+) offset lines of ([\d,]+) camera stations", said)
     assert m, said
-    line, name = read_centreline(SAMPLES / "road_centreline.geojson")
+    line, name, _ = read_centreline(SAMPLES / "road_centreline.geojson")
     area, cor = corridor_area(line, 80.0, name)
     cam = db.get("DJI Mavic 3 Enterprise")
     p = plan_survey(

@@ -194,6 +194,35 @@ def test_projected_layer_plans_like_its_wgs84_copy(qgis, tmp_path):
     assert np.allclose(sa["lon"], sb["lon"], atol=1e-6) and np.allclose(sa["lat"], sb["lat"], atol=1e-6)
 
 
+def test_a_projected_layers_straight_edges_stay_straight_in_its_crs(qgis, tmp_path):
+    """An 8 km straight edge in SWEREF99 TM: the plugin's survey area, read by QGIS from a
+    layer in that CRS, follows the edge as the library reads the file (pyproj's points of
+    the edge, within a centimetre), not the edge re-drawn straight in lon/lat (13-57 m off)."""
+    import shapely
+    from pyproj import Transformer
+    from qgis.core import QgsVectorLayer
+    from shapely.geometry import Polygon
+
+    x, y = Transformer.from_crs(4326, 3006, always_xy=True).transform(15.0, 60.0)
+    a = np.radians(20.0)
+    d, n = np.array([np.cos(a), np.sin(a)]) * 8_000.0, np.array([-np.sin(a), np.cos(a)]) * 300.0
+    p0 = np.array([x, y]) - d / 2
+    corners = [p0, p0 + d, p0 + d + n, p0 + n]
+    write_layer([("block", Polygon(corners))], tmp_path / "sweref.gpkg", crs="EPSG:3006")
+    res = _run_plan(
+        QgsVectorLayer(str(tmp_path / "sweref.gpkg"), "sweref", "ogr"), tmp_path, "sweref",
+        CAMERA="DJI Mavic 3 Enterprise", FOCAL_MM=12.29, HEIGHT_M=120,
+        OUTPUT_AREA=str(tmp_path / "sweref_area.gpkg"),
+    )  # fmt: skip
+    layer = QgsVectorLayer(str(res["OUTPUT_AREA"]), "area", "ogr")
+    epsg = int(layer.crs().authid().split(":")[1])
+    outline = shapely.from_wkb(bytes(next(layer.getFeatures()).geometry().asWkb()))
+    t = np.linspace(0.0, 1.0, 301)[:, None]
+    pts = np.vstack([c0 + t * (c1 - c0) for c0, c1 in zip(corners, corners[1:] + corners[:1])])
+    ux, uy = Transformer.from_crs(3006, epsg, always_xy=True).transform(pts[:, 0], pts[:, 1])
+    assert float(shapely.distance(shapely.points(ux, uy), outline.boundary).max()) < 0.01
+
+
 def test_dji_fly_missions_by_the_command_lines_rule(qgis, tmp_path, db):
     """The dialog's default formats with a DJI Fly aircraft: its DJI Fly missions, and no WPML
     (DJI Pilot 2 does not fly it), as the command line writes them."""

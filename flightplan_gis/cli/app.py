@@ -55,9 +55,14 @@ def _terminate(signum, frame):
 def main(argv=None) -> int:
     import signal
 
+    from ..atomic import committed
+
+    committed.clear()
     parser = build_parser()
     if argv is None:  # the command itself, not a caller's main(argv)
         signal.signal(signal.SIGTERM, _terminate)
+        if hasattr(signal, "SIGHUP"):  # the terminal closed
+            signal.signal(signal.SIGHUP, _terminate)
     try:
         argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
         args = parser.parse_args(argv)
@@ -78,5 +83,9 @@ def main(argv=None) -> int:
         print(f"flightplan: error: cannot write{where}: {exc.strerror or exc}; nothing was written", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        print("flightplan: interrupted; no output was written", file=sys.stderr)
+        if committed:
+            where = ", ".join(str(f) for f in dict.fromkeys(committed))
+            print(f"flightplan: interrupted after the outputs were written whole into {where}", file=sys.stderr)
+        else:
+            print("flightplan: interrupted; no output was written (earlier outputs are as they were)", file=sys.stderr)
         return 130

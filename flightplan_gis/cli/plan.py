@@ -171,12 +171,13 @@ def load_corridor(args):
             "not both or neither"
         )
     if args.centreline is not None:
+        notes: tuple[str, ...] = ()
         line, name, source = parse_points(args.centreline), "corridor", "--centreline"
     else:
-        line, name = read_centreline(args.area, layer=args.layer, feature=args.feature)
+        line, name, notes = read_centreline(args.area, layer=args.layer, feature=args.feature)
         source = str(args.area)
     return corridor_area(
-        line, args.corridor_width, name, source, utm_epsg=args.utm_epsg, max_area_km2=args.max_area_km2
+        line, args.corridor_width, name, source, utm_epsg=args.utm_epsg, max_area_km2=args.max_area_km2, notes=notes
     )
 
 

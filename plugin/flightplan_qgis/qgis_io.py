@@ -12,6 +12,7 @@ from qgis.core import (
     QgsGeometry,
     QgsProcessingException,
     QgsProcessingFeatureSource,
+    QgsUnitTypes,
     QgsWkbTypes,
 )
 from qgis.PyQt.QtCore import QVariant
@@ -24,7 +25,9 @@ def source_to_wgs84(source, context, feedback=None, kind="polygon"):
     EPSG:4326 (via WKB)."""
     import shapely
 
-    xform = QgsCoordinateTransform(source.sourceCrs(), WGS84, context.transformContext())
+    crs = source.sourceCrs()
+    xform = QgsCoordinateTransform(crs, WGS84, context.transformContext())
+    step = _densify_step(crs)
     geoms = []
     # the library says what is wrong with an invalid polygon; QGIS 3.22's own validity check
     # of a processing source can crash QGIS on the next run, so it is skipped here
@@ -40,11 +43,31 @@ def source_to_wgs84(source, context, feedback=None, kind="polygon"):
         g = QgsGeometry(feat.geometry())
         if g.isNull() or g.isEmpty():
             continue
+        if step:  # an edge is straight in the layer's CRS: it keeps its course in lon/lat
+            g = g.densifyByDistance(step)
         g.transform(xform)
         geoms.append(shapely.from_wkb(bytes(g.asWkb())))
     if not geoms:
         raise QgsProcessingException(f"the input layer has no {kind} features (or none are selected)")
     return shapely.union_all(geoms) if len(geoms) > 1 else geoms[0]
+
+
+def _densify_step(crs):
+    """The spacing, in the layer's units, at which a projected layer's edges are densified
+    before they are taken to lon/lat (the library's ``SOURCE_DENSIFY_M`` for files); None
+    for a geographic layer."""
+    from flightplan_gis.area_files import SOURCE_DENSIFY_M
+
+    if not crs.isValid() or crs.isGeographic():
+        return None
+    try:
+        from qgis.core import Qgis
+
+        metres = Qgis.DistanceUnit.Meters
+    except AttributeError:  # QGIS before 3.30
+        metres = QgsUnitTypes.DistanceMeters
+    k = QgsUnitTypes.fromUnitToUnitFactor(crs.mapUnits(), metres) or 1.0
+    return SOURCE_DENSIFY_M / k
 
 
 class Sinks:
