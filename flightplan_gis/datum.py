@@ -4,12 +4,12 @@ the grids it needs, and what is said when only a lesser one is at hand.
 PROJ knows several transformations between most datums and WGS 84, ranked by accuracy
 over an area of use; the best ones often need a grid (``us_noaa_conus.tif`` for NAD27,
 OSTN15 for OSGB36). pyproj looks for grids in its data directory, in the system's PROJ
-data folders (``SYSTEM_PROJ_DIRS``, added here) and in PROJ's user directory (:func:`pyproj.datadir.get_user_data_dir`, where ``pyproj sync --file NAME``
-puts them); it downloads them from cdn.proj.org only when the network is enabled
-(``PROJ_NETWORK=ON``; off by default). A
-transformation without its grid is skipped for the next best, and said so with both
-accuracies; where only PROJ's *ballpark* offset is left (no datum shift at all: tens to
-hundreds of metres for an old local datum), the file is refused.
+data folders (``SYSTEM_PROJ_DIRS``, added here) and in PROJ's user directory
+(:func:`pyproj.datadir.get_user_data_dir`, where ``pyproj sync --file NAME`` puts them);
+it downloads them from cdn.proj.org only when the network is enabled (``PROJ_NETWORK=ON``;
+off by default). A transformation without its grid is skipped for the next best, and said
+so with both accuracies; where only PROJ's *ballpark* offset is left (no datum shift at
+all: tens to hundreds of metres for an old local datum), the file is refused.
 """
 
 from __future__ import annotations
