@@ -133,6 +133,12 @@ def _checked_lonlat(g, label: str):
     """Latitudes and longitudes in range, and the area shifted east by 360 degrees when it
     crosses the antimeridian: (the geometry, the shift)."""
     minx, miny, maxx, maxy = g.bounds
+    if max(abs(minx), abs(maxx), abs(miny), abs(maxy)) > 1000:
+        raise AreaError(
+            f"{label}: its coordinates ({minx:.0f}, {miny:.0f}) look projected (metres or feet), not "
+            "lon/lat degrees: KML and GeoJSON are lon/lat (WGS 84); reproject it to EPSG:4326, or save it "
+            "as a GeoPackage with its CRS"
+        )
     if miny < -90 or maxy > 90:
         hint = " (are longitude and latitude swapped?)" if minx >= -90 and maxx <= 90 else ""
         raise AreaError(f"{label}: latitude {maxy if maxy > 90 else miny:g} is outside -90..90{hint}")
@@ -186,7 +192,7 @@ def _projected_checked(g, epsg: int, label: str, max_area_km2: float, chosen: bo
     area = utm.area
     if area > max_area_km2 * 1e6:
         raise AreaError(
-            f"{label}: the area is {area / 1e6:,.0f} km², larger than the {max_area_km2:g} km² limit; "
+            f"{label}: the area is {_km2(area)}, larger than the {max_area_km2:g} km² limit; "
             "split it, or raise the limit with ⟦max_area_km2⟧"
         )
     geodesic = _geodesic_area(dense)
@@ -212,6 +218,12 @@ def _projected_checked(g, epsg: int, label: str, max_area_km2: float, chosen: bo
             "check the coordinates' units"
         )
     return utm
+
+
+def _km2(m2: float) -> str:
+    """An area in km² with the digits that tell it from a limit (0.006 km², 1,204 km²)."""
+    km2 = m2 / 1e6
+    return f"{km2:,.0f} km²" if km2 >= 10 else f"{km2:.3g} km²"
 
 
 def _as_multi(polys) -> MultiPolygon | Polygon:
@@ -389,7 +401,7 @@ class SurveyArea:
 
 def read_no_fly(path, area: SurveyArea) -> Polygon | MultiPolygon:
     """No-fly zones from a file, in the area's UTM zone."""
-    geom = read_polygons(path).geom
+    geom = read_polygons(path, no_fly=True).geom
     if not geom.is_valid:
         geom = shapely.make_valid(geom)
     return area.project(_as_multi(polygons_only(geom)))

@@ -104,11 +104,15 @@ def read_frame(path: Path, layer: str | None):
     import pyogrio
 
     try:
-        layers = [layer] if layer else [str(row[0]) for row in pyogrio.list_layers(path)]
+        layers = [str(row[0]) for row in pyogrio.list_layers(path)]
     except Exception as exc:  # pyogrio raises DataSourceError and friends
-        raise AreaError(f"cannot read {path}: {_gdal_message(exc)}") from None
+        raise AreaError(_unreadable(path, exc)) from None
     if not layers:
-        raise AreaError(f"{path} has no layers")
+        raise AreaError(f"{path} has no layers: it holds no features; give the file with the area's polygon")
+    if layer is not None:
+        if layer not in layers:
+            raise AreaError(f"{path} has no layer {layer!r}; its layers: {', '.join(layers[:20])}")
+        layers = [layer]
     own = _own_area_layer(layers) if layer is None else None
     if own is not None:
         # this planner's own output (a plan's or a photo check's): its area is that layer, not
@@ -117,22 +121,7 @@ def read_frame(path: Path, layer: str | None):
     frames = []
     notes: list[str] = []
     for name in layers:
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                df = gpd.read_file(path, layer=name, engine="pyogrio")
-        except UnicodeDecodeError:
-            try:
-                df = gpd.read_file(path, layer=name, engine="pyogrio", encoding="latin-1")
-            except Exception as exc:
-                raise AreaError(f"cannot read {path}: text is not UTF-8 ({_gdal_message(exc)})") from None
-        except Exception as exc:
-            msg = _gdal_message(exc)
-            if layer and "not found" in msg.lower():
-                raise AreaError(f"{path} has no layer {layer!r}; layers: {', '.join(_layers(path))}") from None
-            df = _read_layer_leniently(path, name)
-            if df is None:
-                raise AreaError(f"cannot read {path}: {msg}") from None
+        df = _read_layer(path, name)
         if not isinstance(df, gpd.GeoDataFrame) or "geometry" not in df:
             continue  # a table without geometry (the planner's own plan_summary, say)
         if df.crs is None and len(df):
@@ -231,6 +220,25 @@ def one_layer_of(path: Path, df, kind: str, has) -> object:
     return df
 
 
+def _read_layer(path: Path, name: str):
+    import geopandas as gpd
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return gpd.read_file(path, layer=name, engine="pyogrio")
+    except UnicodeDecodeError:
+        try:
+            return gpd.read_file(path, layer=name, engine="pyogrio", encoding="latin-1")
+        except Exception as exc:
+            raise AreaError(f"cannot read {path}: text is not UTF-8 ({_gdal_message(exc)})") from None
+    except Exception as exc:
+        df = _read_layer_leniently(path, name)
+        if df is None:
+            raise AreaError(_unreadable(path, exc)) from None
+        return df
+
+
 def _wkb_type(w: bytes) -> int:
     """The 2D geometry type of a WKB blob (3 polygon, 6 multipolygon...), ISO or EWKB."""
     if len(w) < 5:
@@ -263,13 +271,59 @@ def _read_layer_leniently(path: Path, name: str):
     return gpd.GeoDataFrame({"Name": [""] * len(geoms)}, geometry=list(geoms), crs=meta.get("crs"))
 
 
-def _layers(path) -> list[str]:
-    import pyogrio
+_FORMAT_NAMES = {".geojson": "GeoJSON", ".json": "GeoJSON", ".gpkg": "GeoPackage", ".shp": "Shapefile",
+                 ".zip": "zipped Shapefile", ".kml": "KML", ".kmz": "KMZ"}  # fmt: skip
 
-    try:
-        return [str(r[0]) for r in pyogrio.list_layers(path)]
-    except Exception:
-        return []
+
+def _unreadable(path: Path, exc: Exception) -> str:
+    """What GDAL could not read, in the user's terms: what the file is not, or lacks."""
+    msg = _gdal_message(exc)
+    low = msg.lower()
+    suffix = path.suffix.lower()
+    kind = _FORMAT_NAMES.get(suffix, "GIS file")
+    if suffix == ".shp" and ("shx" in low or "shape_restore_shx" in low):
+        return f"{path}: its .shx index is missing; copy the Shapefile with all its files (.shp, .shx, .dbf, .prj)"
+    if suffix == ".zip":
+        try:
+            with zipfile.ZipFile(path) as zf:
+                names = [n.lower() for n in zf.namelist()]
+        except (zipfile.BadZipFile, OSError):
+            return f"{path} is not a zip archive; give the Shapefile zipped with all its files"
+        shps = [n for n in names if n.endswith(".shp")]
+        if not shps:
+            return f"{path} holds no Shapefile (.shp); zip the Shapefile with all its files"
+        stem = shps[0][:-4]
+        lacking = [e for e in (".shx", ".dbf") if stem + e not in names]
+        if lacking:
+            return (
+                f"{path}: the zipped Shapefile lacks its {' and '.join(lacking)}; "
+                "zip all its files (.shp, .shx, .dbf, .prj)"
+            )
+    if "linearring" in low and "closed" in low:
+        return (
+            f"{path}: a polygon's outline is not closed (its last point must repeat the first, and it needs "
+            "three corners or more), or its coordinates use ',' as the decimal separator (KML needs '.')"
+        )
+    if "gpkg_contents" in low or "gpkg_spatial_ref_sys" in low:
+        return f"{path} is not a GeoPackage with layers (its GeoPackage tables are missing); save it again from QGIS"
+    if "invalid root element" in low or "not well-formed" in low:
+        return _not_kml(path, kind)
+    if "not recognized as" in low or "not a supported" in low or "unsupported" in low:
+        head = path.read_bytes()[:512].lstrip().lower() if path.is_file() else b""
+        if head.startswith((b"<!doctype html", b"<html")):
+            return f"{path} is a web page (HTML), not a {kind}: download the file itself"
+        return f"{path} is not a readable {kind} (its content is not one); check the file, or its extension"
+    return f"cannot read {path}: {msg}"
+
+
+def _not_kml(path: Path, kind: str) -> str:
+    """A file that is not what its extension says: what it looks like instead."""
+    head = path.read_bytes()[:512].lstrip().lower() if path.is_file() else b""
+    if head.startswith((b"<!doctype html", b"<html")) or b"<html" in head:
+        return f"{path} is a web page (HTML), not a {kind}: download the file itself"
+    if head.startswith(b"{"):
+        return f"{path} is GeoJSON, not {kind}: rename it .geojson"
+    return f"{path} is not a readable {kind} (not well-formed XML with a <kml> root); check the file, or its extension"
 
 
 def _gdal_message(exc: Exception) -> str:
@@ -286,8 +340,9 @@ class Polygons(NamedTuple):
     notes: tuple[str, ...] = ()
 
 
-def read_polygons(path, layer: str | None = None, feature: str | None = None) -> Polygons:
-    """All polygons of a file (lon/lat) as one geometry, and a name for the outputs."""
+def read_polygons(path, layer: str | None = None, feature: str | None = None, no_fly: bool = False) -> Polygons:
+    """All polygons of a file (lon/lat) as one geometry, and a name for the outputs;
+    ``no_fly``: the file is the no-fly zones' (for the messages)."""
     path = Path(path)
     if not path.exists():
         raise AreaError(f"{path} does not exist")
@@ -301,6 +356,9 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None) ->
     data: bytes | None = None  # a KML's bytes, read once for the checks and the plain reader
     if suffix == ".kml":
         data = path.read_bytes()
+        head = data[:512].lstrip().lower()
+        if head.startswith((b"<!doctype html", b"<html", b"{")):
+            raise AreaError(_not_kml(path, "KML"))
         _check_xml_text(data[:65536], str(path))
         _check_kml_rings(data, str(path))
     elif suffix == ".kmz":
@@ -324,7 +382,9 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None) ->
     polys = [p for g in df.geometry for p in polygons_only(g)]
     if not polys:
         kinds = sorted({g.geom_type for g in df.geometry if g is not None})
-        found = ", ".join(kinds) if kinds else "no features"
+        found = ", ".join(kinds) if kinds else f"{len(df)} feature(s) without geometry" if len(df) else "no features"
+        if no_fly:
+            raise AreaError(f"{path} (⟦no_fly⟧): no polygon (found {found}); no-fly zones must be polygons")
         hint = " (a line: give ⟦corridor_width_m⟧ to map a corridor along it)" if "LineString" in found else ""
         raise AreaError(f"{path}: no polygon to survey (found {found}); the area must be a polygon{hint}")
     geom = shapely.union_all(polys) if len(polys) > 1 else polys[0]

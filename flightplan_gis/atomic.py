@@ -38,9 +38,9 @@ def _prepare_dir(folder: Path) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ExportError(f"cannot create output folder {folder}: {exc.strerror}; choose another ⟦out⟧") from None
+        raise ExportError(f"cannot create the output folder {folder}: {exc.strerror}; write somewhere else") from None
     if not os.access(folder, os.W_OK):
-        raise ExportError(f"output folder {folder} is not writable; choose another ⟦out⟧")
+        raise ExportError(f"the output folder {folder} is not writable; write somewhere else")
 
 
 #: Bytes of the final name kept in a temporary name (file names are at most 255 bytes).
@@ -55,7 +55,7 @@ def temp_path_for(final: Path) -> Path:
         # keep the final suffix: GDAL picks drivers and checks conformance by it
         fd, name = tempfile.mkstemp(prefix=f".{stem}.part-", suffix=final.suffix, dir=final.parent)
     except OSError as exc:
-        raise ExportError(f"cannot write in {final.parent}: {exc.strerror}; choose another ⟦out⟧") from None
+        raise ExportError(f"cannot write in {final.parent}: {exc.strerror}; write somewhere else") from None
     os.close(fd)
     os.unlink(name)
     return Path(name)
@@ -155,7 +155,7 @@ def _acquire(fcntl: Any, fd: int, folder: Path, wait_s: float) -> None:
         if time.monotonic() >= deadline:
             raise ExportError(
                 f"another run has been writing into {folder} for over {wait_s:g} s; "
-                "wait for it to finish or choose another ⟦out⟧"
+                "wait for it to finish or write somewhere else"
             )
         if not said:
             print(f"flightplan: waiting for another run writing into {folder}", file=sys.stderr, flush=True)
@@ -175,7 +175,7 @@ def staged(finals: list[Path], remove: list[Path] | tuple[()] = ()) -> Iterator[
     for f in finals:
         if f.is_dir():
             raise ExportError(
-                f"cannot write {f}: a folder of that name is in the way; remove it or choose another ⟦out⟧"
+                f"cannot write {f}: a folder of that name is in the way; remove it or write somewhere else"
             )
     with contextlib.ExitStack() as locks:
         for folder in dict.fromkeys(f.parent for f in finals):

@@ -21,6 +21,9 @@ from .errors import CameraError, InputError
 
 #: Diagonal of the 35 mm full frame (36 x 24 mm), for the crop factor.
 DEFAULT_INTERVAL_S = 2.0  # s between exposures (Wade 2014, the options table's)
+#: A focal length given for a fixed-lens camera may differ from its lens by this share (an
+#: EXIF rounding, a lens figure quoted to another digit), no more.
+FIXED_LENS_TOLERANCE = 0.05
 FULL_FRAME_DIAGONAL_MM = math.hypot(36.0, 24.0)
 
 _REQUIRED: dict[str, type | tuple[type, ...]] = {
@@ -109,6 +112,7 @@ class Camera:
 
     @property
     def fixed_lens(self) -> bool:
+        """One lens in the database: a fixed lens (a body takes several, listed)."""
         return len(self.focal_mm) == 1
 
     def resolve_focal(self, focal_mm: float | None) -> float:
@@ -120,6 +124,14 @@ class Camera:
             raise InputError(f"{self.name} takes interchangeable lenses: give ⟦focal_mm⟧ (common lenses: {lenses} mm)")
         if not (isinstance(focal_mm, (int, float)) and math.isfinite(focal_mm) and focal_mm > 0):
             raise InputError(f"focal length must be a positive number of millimetres, got {focal_mm!r}")
+        fixed = float(self.focal_mm[0])
+        if self.fixed_lens and abs(focal_mm - fixed) > FIXED_LENS_TOLERANCE * fixed:
+            equivalent = fixed * self.crop_factor
+            why = " (that is its 35 mm-equivalent)" if abs(focal_mm - equivalent) <= 0.1 * equivalent else ""
+            raise InputError(
+                f"the {self.name} has a fixed {fixed:g} mm lens, not {focal_mm:g} mm{why}: leave ⟦focal_mm⟧ out "
+                "(or give a camera file with that lens)"
+            )
         return float(focal_mm)
 
     def to_dict(self) -> dict:

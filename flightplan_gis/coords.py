@@ -98,6 +98,37 @@ def parse_corners(text: str) -> list[tuple[float, float]]:
     # longitudes unwrapped about the NW corner, so corners across the antimeridian compare right
     lon0 = pts[0][0]
     (nw, ne, se, sw) = [(lon0 + ((lon - lon0 + 180.0) % 360.0 - 180.0), lat) for lon, lat in pts]
+    corners = [nw, ne, se, sw]
+    if len(set(corners)) < 4:
+        raise InputError("⟦corners⟧: two or more of the four corners are the same point; give four distinct corners")
+    far = _farthest_corner(corners)
+    if far is not None:
+        k, km = far
+        raise InputError(
+            f"⟦corners⟧: corner {k + 1} ({parts[k].strip()}) lies {km:,.0f} km from the others: "
+            "check its hemisphere letter or sign"
+        )
     if not (nw[1] > sw[1] and ne[1] > se[1] and ne[0] > nw[0] and se[0] > sw[0]):
         raise InputError("⟦corners⟧ must be given in the order NW;NE;SE;SW (north-west first, clockwise)")
     return pts
+
+
+#: A corner farther than this from the others' centre (km) is a typo, not a survey area's.
+CORNER_SPREAD_KM = 200.0
+
+
+def _farthest_corner(corners: list[tuple[float, float]]) -> tuple[int, float] | None:
+    """The corner (index, km) lying far from the other three, when one does."""
+    from pyproj import Geod
+
+    geod = Geod(ellps="WGS84")
+    worst = None
+    for k, (lon, lat) in enumerate(corners):
+        rest = [c for j, c in enumerate(corners) if j != k]
+        clon = sum(c[0] for c in rest) / 3.0
+        clat = sum(c[1] for c in rest) / 3.0
+        spread = max(geod.inv(clon, clat, c[0], c[1])[2] for c in rest)
+        d = geod.inv(clon, clat, lon, lat)[2]
+        if d > CORNER_SPREAD_KM * 1e3 and d > 10 * spread and (worst is None or d > worst[1] * 1e3):
+            worst = (k, d / 1e3)
+    return worst

@@ -150,6 +150,10 @@ def corridor_area(
     xy = np.asarray(line_lonlat.coords, dtype=float)[:, :2]
     if len(xy) < 2 or not np.isfinite(xy).all():
         raise AreaError(f"{label}: the centreline needs two or more points")
+    if not np.ptp(xy, axis=0).any():
+        raise AreaError(
+            f"{label}: the centreline has no length (all its points are the same); give two or more distinct points"
+        )
     if np.abs(xy[:, 1]).max() > 84.0 or np.abs(xy[:, 0]).max() > 360.0:
         raise AreaError(f"{label}: the centreline's coordinates are not lon/lat degrees within UTM's 84° N to 80° S")
     c = line_lonlat.centroid

@@ -267,6 +267,7 @@ FIELDS: dict[str, Field] = {
         ),
         # the missions
         Field("alt_frame", "--alt-frame", "Mission altitudes", "ALT_FRAME"),
+        Field("gpkg_frame", "--gpkg-frame", "GeoPackage altitudes"),
         Field("firmware", "--firmware", "Autopilot", "FIRMWARE"),
         Field("drone", "--drone", "DJI aircraft", "DRONE"),
         Field("qgc_survey", "--qgc-survey", "QGroundControl survey item", "QGC_SURVEY"),

@@ -74,6 +74,27 @@ def vertical_scale(unit: str | None, crs: CRS, path: str) -> float:
     return scales[0][1] if scales else 1.0
 
 
+#: Elevations a DEM of the earth's land can hold (m): the Dead Sea shore is at -430 m,
+#: Everest at 8,849 m; a margin either side.
+ELEVATION_RANGE_M = (-500.0, 9000.0)
+
+
+def _check_elevations(z: np.ndarray, path: str) -> None:
+    """Refuse elevations no terrain has: a DEM in centimetres, or in feet or decimetres that
+    does not say so, an image read as a DEM."""
+    finite = z[np.isfinite(z)]
+    if not finite.size:
+        return
+    lo, hi = float(finite.min()), float(finite.max())
+    low, high = ELEVATION_RANGE_M
+    if lo < low or hi > high:
+        raise TerrainError(
+            f"the DEM {path} gives ground from {lo:,.0f} to {hi:,.0f} m, which no terrain has "
+            f"({low:g} to {high:g} m): are its heights in centimetres, or in feet without a declared unit? "
+            "Set its band unit (gdal_edit.py -units ft) or convert it to metres"
+        )
+
+
 @dataclass(frozen=True)
 class Dem:
     """A DEM window in memory: elevations (m), its affine transform, CRS and nodata mask."""
@@ -97,9 +118,16 @@ class Dem:
         if nodata is not None and np.isfinite(nodata):
             z = np.where(z == nodata, np.nan, z)
         crs = CRS.from_wkt(crs_wkt)
+        horizontal = crs.sub_crs_list[0] if crs.is_compound and crs.sub_crs_list else crs
+        if not (horizontal.is_geographic or horizontal.is_projected):
+            raise TerrainError(
+                f"the DEM {path} is in a local (engineering) CRS, {crs.name!r}, not tied to the earth: "
+                "give it a geographic or projected CRS (gdal_edit.py -a_srs EPSG:...) or use another DEM"
+            )
         scale = vertical_scale(unit, crs, str(path))
         if scale != 1.0:
             z = z * scale
+        _check_elevations(z, str(path))
         a = float(transform[0])
         res = abs(a) if crs.is_projected else abs(a) * 111_320.0
         return cls(str(path), z, tuple(float(v) for v in transform), crs.to_wkt(), float(res))
@@ -159,6 +187,11 @@ class Dem:
         except Exception as exc:  # rasterio raises RasterioIOError and friends
             raise TerrainError(f"cannot read the DEM {path}: {str(exc).splitlines()[0]}") from None
         with src:
+            if src.count >= 3 and all(d == "uint8" for d in src.dtypes[:3]):
+                raise TerrainError(
+                    f"the DEM {path} has {src.count} bands of 8-bit values: that is an image (an orthophoto?), "
+                    "not a DEM; give a one-band elevation GeoTIFF"
+                )
             if src.crs is None:
                 raise TerrainError(f"the DEM {path} has no CRS: assign one (e.g. gdal_edit.py -a_srs EPSG:...)")
             tr = src.transform

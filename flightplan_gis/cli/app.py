@@ -31,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 #: Options whose values are coordinates that may start with a minus sign (southern or
 #: western hemispheres): "--home -32.9,151.7" is read as "--home=-32.9,151.7".
-_COORD_OPTIONS = ("--corners", "--home")
+_COORD_OPTIONS = ("--corners", "--home", "--centreline")
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:
@@ -46,6 +46,20 @@ def _join_negative_values(argv: list[str]) -> list[str]:
         out.append(a)
         i += 1
     return out
+
+
+def _refuse_extra(args, extra: list[str]) -> None:
+    """Arguments no option took, said in the words of the command they were given to."""
+    from pathlib import Path
+
+    from ..area_files import READABLE
+
+    cmd = getattr(args, "command", None)
+    prog = f"flightplan {cmd}" if cmd else "flightplan"
+    files = [x for x in extra if Path(x).suffix.lower() in READABLE]
+    if cmd in ("options", "check") and files:
+        raise FlightPlanError(f"{prog} takes the survey area as --area FILE, not as a bare argument: --area {files[0]}")
+    raise FlightPlanError(f"{prog}: unrecognized arguments: {' '.join(extra)} (see {prog} --help)")
 
 
 def _terminate(signum, frame):
@@ -65,7 +79,9 @@ def main(argv=None) -> int:
             signal.signal(signal.SIGHUP, _terminate)
     try:
         argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
+        if extra:
+            _refuse_extra(args, extra)
         if getattr(args, "command", None) is None:
             parser.print_help()
             return EXIT_USAGE

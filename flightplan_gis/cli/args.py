@@ -77,7 +77,20 @@ def triple_type(text: str) -> tuple[float, float, float]:
 def field_type(name: str):
     """The argument type of the field ``name`` (:mod:`..fields`): a number in its range."""
     f = FIELDS[name]
-    return number_type(f.kind, f.low, f.high)
+    parse = number_type(f.kind, f.low, f.high)
+    if f.unit != "%":
+        return parse
+
+    def percent(text: str) -> float:
+        v = parse(text)
+        if 0 < v < 1:  # 0.2 meant 20 %, not a fifth of a percent
+            raise argparse.ArgumentTypeError(
+                f"{f.kind} {text} looks like a fraction: it is in percent (write {v * 100:g} for {v * 100:g} %)"
+            )
+        return v
+
+    percent.__name__ = f.kind
+    return percent
 
 
 def add_field(group, name: str, **kw):
@@ -177,7 +190,8 @@ def load_area(args):
     from ..area import SurveyArea
 
     if (args.area is None) == (args.corners is None):
-        raise InputError("give the area as a file (AREA) or as --corners NW;NE;SE;SW, not both or neither")
+        what = "--area FILE" if getattr(args, "command", "") in ("check", "options") else "a file (AREA)"
+        raise InputError(f"give the area as {what} or as --corners NW;NE;SE;SW, not both or neither")
     if args.corners is not None:
         return SurveyArea.from_corners(
             args.corners, repair=args.repair, max_area_km2=args.max_area_km2, utm_epsg=args.utm_epsg

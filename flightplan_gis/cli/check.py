@@ -169,6 +169,8 @@ def run_check(args):
     if args.reflight and not args.out:
         raise InputError("--reflight writes a plan: give --out DIR too")
     formats = parse_formats(args.format)
+    if args.area is None and args.corners is None and args.plan:
+        args.area = args.plan  # the plan's GeoPackage holds its survey_area
     area = load_area(args)
     plan = read_plan(args.plan) if args.plan else None
     photos, skipped = read_photos(args.photos)

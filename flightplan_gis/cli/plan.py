@@ -16,6 +16,9 @@ from ..summary_text import as_flown_lines, summary_lines
 from .args import add_area, add_field, add_height, add_imaging, load_area
 from .args import setup_from_args as _setup
 
+#: What ``plan --out`` writes when no --format is given.
+DEFAULT_FORMATS = "kml,gpkg,csv"
+
 
 def add_commands(sub) -> None:
     """``plan`` and ``report``."""
@@ -24,9 +27,7 @@ def add_commands(sub) -> None:
     o = p.add_argument_group("output")
     o.add_argument("--json", action="store_true", help="print the summary as JSON")
     o.add_argument("--out", metavar="DIR", help="write outputs into DIR")
-    o.add_argument(
-        "--format", default="kml,gpkg,csv", help=f"outputs: any of {','.join(FORMATS)} or all (default kml,gpkg,csv)"
-    )
+    o.add_argument("--format", help=f"outputs: any of {','.join(FORMATS)} or all (default {DEFAULT_FORMATS})")
     o.add_argument(
         "--crs", choices=("utm", "wgs84"), default="utm", help="GeoPackage CRS (default the plan's UTM zone)"
     )
@@ -223,13 +224,25 @@ def _mission(args, plan):
     )
 
 
+def _checked_args(args) -> tuple[list, list[str]]:
+    """The formats (checked before the work, with or without --out), and the options given
+    that only --out uses."""
+    given = args.format
+    args.format = given or DEFAULT_FORMATS
+    formats = parse_formats(args.format)
+    if args.out is not None and not args.out.strip():
+        raise InputError("--out needs a folder name; give --out DIR or leave it out")
+    if args.terrain == TerrainMode.FOLLOW and args.dem is None:
+        raise InputError("--terrain follow follows the ground of a DEM: give --dem FILE, or leave --terrain out")
+    unused = [w for w, on in (("--format", given is not None), ("--qgc-survey", args.qgc_survey)) if on]
+    return formats, unused
+
+
 def cmd_plan(args) -> int:
     from ..export import check_footprint_step, every_format, mission_formats, other_plans_files, write_outputs
     from ..export.common import LayerOptions
 
-    formats = parse_formats(args.format)  # checked before the work, with or without --out
-    if args.out is not None and not args.out.strip():
-        raise InputError("--out needs a folder name; give --out DIR or leave it out")
+    formats, unused = _checked_args(args)
     check_footprint_step(None, args.footprints)
     progress = Progress()
     progress("reading", args.area or "corners")
@@ -284,6 +297,8 @@ def cmd_plan(args) -> int:
                 )
     for w in plan.warnings:
         print(f"flightplan: warning: {render(w)}", file=sys.stderr)
+    if not args.out and unused:
+        notes.append(f"{' and '.join(unused)} without --out: no file was written; give --out DIR")
     for n in notes:
         print(f"flightplan: note: {render(n)}", file=sys.stderr)
     return 0

@@ -199,7 +199,7 @@ def check_inputs(plan, formats: list[Format], layers: LayerOptions, mission: Mis
     if Format.DJIFLY in formats:
         djifly.check(plan)
     if Format.GPKG in formats and layers.gpkg_frame is not None:
-        check_frame(plan, layers.gpkg_frame)
+        check_frame(plan, layers.gpkg_frame, "gpkg_frame")
 
 
 def _write_outputs(plan, out: Path, formats: list[Format], layers: LayerOptions, mission: MissionOptions) -> list[Path]:

@@ -506,13 +506,14 @@ def mission_altitude(plan, wp: Waypoint, frame: str) -> float:
     return float(wp.above_ground_m) if wp.above_ground_m is not None else float(plan.height_m)
 
 
-def check_frame(plan, frame: str) -> None:
+def check_frame(plan, frame: str, option: str = "alt_frame") -> None:
+    """``frame`` fits ``plan``; ``option``: the field that gave it (for the message)."""
     from ..errors import InputError
 
     if frame not in ALT_FRAMES:
-        raise InputError(f"altitude frame must be one of {', '.join(ALT_FRAMES)}, got {frame!r}")
+        raise InputError(f"⟦{option}⟧ must be one of {', '.join(ALT_FRAMES)}, got {frame!r}")
     if frame == AltFrame.AMSL and not ground_known(plan):
-        raise InputError("⟦alt_frame⟧ amsl needs the ground elevation: give ⟦dem⟧")
+        raise InputError(f"⟦{option}⟧ amsl needs the ground elevation: give ⟦dem⟧")
 
 
 def terrain_frame_flies_the_plan(plan, how: str) -> None:
