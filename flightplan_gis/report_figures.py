@@ -52,22 +52,52 @@ def height_plot(setup, chosen_m: float, max_m: float | None = None):
     return fig
 
 
+#: The map's drawing area in pixels (its axes in the 7 x 5.6 in figure at 110 dpi, about).
+MAP_PX = (600, 470)
+#: Smallest sizes on the map, in pixels, at which a reader still tells the things apart: a
+#: station from the next, a footprint's outline, one flight line from the next.
+STATION_PX, FOOTPRINT_PX, LINE_PX = 4.0, 8.0, 3.0
+#: Flights listed one by one in the legend up to this many; beyond, numbered on the map,
+#: the numbers at least LABEL_PX apart (some left out where they would overlap).
+LEGEND_FLIGHTS = 8
+LABEL_PX = 14.0
+
+
+def map_scale(plan) -> float:
+    """Metres of the plan's extent per pixel of the map."""
+    x0, y0, x1, y1 = plan.area.utm.bounds
+    for fl in plan.flights:
+        p = np.asarray(fl.path)
+        x0, y0 = min(x0, p[:, 0].min()), min(y0, p[:, 1].min())
+        x1, y1 = max(x1, p[:, 0].max()), max(y1, p[:, 1].max())
+    return max((x1 - x0) / MAP_PX[0], (y1 - y0) / MAP_PX[1], 1e-9)
+
+
 def plan_map(plan, max_footprints: int = 1500):
     """The plan on a map in UTM metres: area, holes, no-fly zones, flight path, stations,
-    footprints (thinned), home."""
+    footprints (thinned), home; each drawn only where a reader can tell its parts apart at
+    the map's scale (a 100 km² plan shows its flights, not 40,000 dots), and the title says
+    what was left out."""
     plt = mpl_pyplot()
     import shapely
 
     fig, ax = plt.subplots(figsize=(7.0, 5.6), dpi=110)
+    g = plan.figures
+    px = map_scale(plan)
+    left_out = []
     step = max(1, -(-plan.images // max_footprints))
-    from matplotlib.collections import PolyCollection
+    if min(g.footprint_along_m, g.footprint_across_m) / px >= FOOTPRINT_PX:
+        from matplotlib.collections import PolyCollection
 
-    # every footprint in one collection: one artist, drawn once
-    ax.add_collection(
-        PolyCollection(
-            plan.footprint_corners()[::step], facecolors="#2ca02c", alpha=0.04, edgecolors="#2ca02c", linewidths=0.2
+        # every footprint in one collection: one artist, drawn once
+        ax.add_collection(
+            PolyCollection(
+                plan.footprint_corners()[::step], facecolors="#2ca02c", alpha=0.04, edgecolors="#2ca02c", linewidths=0.2
+            )
         )
-    )
+    else:
+        left_out.append("footprints")
+        step = 1
     for k, poly in enumerate(shapely.get_parts(plan.area.utm)):
         x, y = poly.exterior.xy
         ax.plot(x, y, color="#d4a000", lw=2, label="survey area" if k == 0 else None)
@@ -79,11 +109,12 @@ def plan_map(plan, max_footprints: int = 1500):
         for poly in shapely.get_parts(nf):
             x, y = poly.exterior.xy
             ax.fill(x, y, facecolor="#d62728", alpha=0.25, edgecolor="#d62728", lw=1.5)
-    for fl in plan.flights:
-        p = np.asarray(fl.path)
-        ax.plot(p[:, 0], p[:, 1], lw=0.8, label=f"flight {fl.number}" if len(plan.flights) > 1 else "flight path")
-    st = plan.stations
-    ax.scatter(st.x, st.y, s=2 if plan.images > 2000 else 5, color="k", zorder=3, label="camera stations")
+    _flights(ax, plan, px, g.line_spacing_m / px >= LINE_PX, left_out)
+    if g.base_m / px >= STATION_PX:
+        st = plan.stations
+        ax.scatter(st.x, st.y, s=2 if plan.images > 2000 else 5, color="k", zorder=3, label="camera stations")
+    else:
+        left_out.append("stations")
     ax.scatter([plan.home_xy[0]], [plan.home_xy[1]], marker="^", s=70, color="#d62728", zorder=4, label="home")
     ax.set_aspect("equal")
     ax.set_xlabel(f"Easting (m), EPSG:{plan.area.utm_epsg}")
@@ -91,11 +122,49 @@ def plan_map(plan, max_footprints: int = 1500):
     ax.ticklabel_format(useOffset=False, style="plain")
     ax.tick_params(axis="x", labelrotation=30)
     note = f" (every {step}th footprint)" if step > 1 else ""
-    ax.set_title(f"{plan.area.name}: {plan.images} images on {plan.strips} strips{note}")
+    ax.set_title(f"{plan.area.name}: {plan.images:,} images on {plan.strips} strips{note}", fontsize=10)
+    if left_out:
+        ax.text(
+            0.01, 0.01, f"1 px ≈ {px:.0f} m: {' and '.join(left_out)} too dense to draw (see the GeoPackage)",
+            transform=ax.transAxes, fontsize=7, color="#444444", va="bottom",
+        )  # fmt: skip
     ax.autoscale_view()
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)  # "best" searches every artist
     fig.tight_layout()
     return fig
+
+
+def _flights(ax, plan, px: float, lines_apart: bool, left_out: list[str]) -> None:
+    """Each flight's path; where its lines merge at this scale, the ground it covers as one
+    shape (its path's outline) instead; beyond LEGEND_FLIGHTS flights, numbered on the map."""
+    import shapely
+
+    many = len(plan.flights) > LEGEND_FLIGHTS
+    st = plan.stations
+    labelled: list[np.ndarray] = []
+    for k, fl in enumerate(plan.flights):
+        p = np.asarray(fl.path)
+        if len(plan.flights) == 1:
+            label = "flight path"
+        elif many:
+            label = f"flights 1-{len(plan.flights)} (numbered)" if k == 0 else None
+        else:
+            label = f"flight {fl.number}"
+        color = f"C{k % 10}"
+        mine = st.flight == fl.number
+        xy = np.column_stack([st.x[mine], st.y[mine]]) if mine.any() else p[:, :2]
+        hull = shapely.MultiPoint(xy).convex_hull if len(xy) > 2 else None
+        if lines_apart or hull is None or hull.geom_type != "Polygon":
+            ax.plot(p[:, 0], p[:, 1], lw=0.8, color=color, label=label)
+        else:  # the ground its photos cover, not its transits from home
+            hx, hy = hull.exterior.xy
+            ax.fill(hx, hy, facecolor=color, alpha=0.45, edgecolor="white", lw=0.6, label=label)
+        c = xy.mean(axis=0)
+        if many and all(np.hypot(*(c - q)) > LABEL_PX * px for q in labelled):  # labels that do not collide
+            labelled.append(c)
+            ax.text(c[0], c[1], str(fl.number), fontsize=6, ha="center", va="center", zorder=5)
+    if not lines_apart:
+        left_out.append("flight lines")
 
 
 def compare_chart(rows):

@@ -184,3 +184,59 @@ def test_options_plot_and_report_cli(tmp_path):
         "football_field_report.html",
         "football_field_report.pdf",
     ]
+
+
+def _drawn(fig):
+    """What the map drew: station points, footprint polygons, text labels, legend entries."""
+    from matplotlib.collections import PathCollection, PolyCollection
+
+    ax = fig.axes[0]
+    points = sum(len(c.get_offsets()) for c in ax.collections if isinstance(c, PathCollection))
+    polys = sum(len(c.get_paths()) for c in ax.collections if type(c) is PolyCollection)
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    return points, polys, ax.texts, legend
+
+
+@pytest.mark.slow
+def test_the_map_of_a_100_km2_plan_draws_what_a_reader_can_see(db):
+    """10 km x 10 km at 120 m: 60,000 stations 30 m apart on strips 50 m apart, 1 px about
+    21 m. Drawn as dots and lines these were one black blob, and 123 flights one legend
+    taller than the map; now the flights are drawn as the ground each covers, numbered where
+    the numbers do not collide, and the map says what it left out."""
+    import numpy as np
+    from shapely.geometry import box
+
+    from flightplan_gis.report_figures import LABEL_PX, map_scale, plan_map
+    from tests.helpers import area_from_metres
+
+    plan = plan_survey(
+        area_from_metres(box(-5000, -5000, 5000, 5000), "big"),
+        ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29),
+        PlanSettings(height_m=120),
+    )
+    assert plan.images > 40_000 and len(plan.flights) > 50
+    fig = plan_map(plan)
+    points, polys, texts, legend = _drawn(fig)
+    assert points == 1 and polys == 0  # home alone; no station, no footprint
+    assert len(legend) <= 4, legend
+    notes = [t.get_text() for t in texts if "too dense" in t.get_text()]
+    assert notes and "stations" in notes[0] and "footprints" in notes[0]
+    px = map_scale(plan)
+    xy = np.array([t.get_position() for t in texts if t.get_text().isdigit()])
+    assert len(xy) >= 10
+    d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+    assert d[np.triu_indices(len(xy), 1)].min() > LABEL_PX * px
+
+
+def test_the_map_of_a_field_draws_every_station_and_footprint(db):
+    from flightplan_gis.report_figures import plan_map
+
+    plan = plan_survey(
+        SurveyArea.read(SAMPLES / "football_field.kml"),
+        ImagingSetup(db.get("Canon EOS 6D"), 24.0, epoch_s=2.0),
+        PlanSettings(height_m=20),
+    )
+    points, polys, texts, legend = _drawn(plan_map(plan))
+    assert points == plan.images + 1 and polys == plan.images
+    assert not [t for t in texts if "too dense" in t.get_text()]
+    assert "camera stations" in legend and "flight path" in legend
