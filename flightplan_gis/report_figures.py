@@ -144,6 +144,7 @@ def _flights(ax, plan, px: float, lines_apart: bool, left_out: list[str]) -> Non
     labelled: list[np.ndarray] = []
     for k, fl in enumerate(plan.flights):
         p = np.asarray(fl.path)
+        label: str | None
         if len(plan.flights) == 1:
             label = "flight path"
         elif many:
