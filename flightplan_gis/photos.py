@@ -42,10 +42,15 @@ DJI_NS = "http://www.dji.com/drone-dji/1.0/"
 #: Pix4D camera namespace is written with and without its trailing slash
 XMP_NAMESPACES = {
     DJI_NS: "",
+    # DJI's older namespace (the Zenmuse XT S, early Phantoms): the same field names
+    "http://www.dji.com": "",
+    "http://www.dji.com/": "",
     "http://pix4d.com/camera/1.0/": "Camera:",
     "http://pix4d.com/camera/1.0": "Camera:",
     "http://micasense.com/MicaSense/1.0/": "MicaSense:",
 }
+#: senseFly (eBee) writes its own namespace, whose URI has varied: any URI naming senseFly
+SENSEFLY = "senseFly:"
 RDF_LI = "{http://www.w3.org/1999/02/22-rdf-syntax-ns#}li"
 #: XMP sits in the file's first segments: the first read takes this much, and reads on (to
 #: HEADER_BYTES at most) only while an XMP packet has begun and not ended.
@@ -77,8 +82,16 @@ class Photo:
     #: a multispectral rig's band (``Camera:BandName``) and capture id; None: not one
     band: str | None = None
     capture: str | None = None
-    #: where the attitude came from: "gimbal" (DJI), "camera" (Pix4D namespace), "none" (nadir assumed)
+    #: where the attitude came from: "gimbal" (DJI), "camera" (Pix4D namespace), "body"
+    #: (senseFly's aircraft attitude, its camera fixed), "none" (nadir assumed)
     attitude_from: str = "none"
+    #: the image as recorded (pixels, as the EXIF gives them; None: unknown) and its EXIF
+    #: 35 mm-equivalent focal length
+    width_px: int | None = None
+    height_px: int | None = None
+    focal35_mm: float | None = None
+    #: the photo's own ground speed (m/s) where the aircraft recorded it (DJI FlightXSpeed/YSpeed)
+    speed_ms: float | None = None
 
 
 def _ratio(v) -> float:
@@ -141,6 +154,8 @@ def _xmp_fields(head: bytes) -> dict:
         return {}
     from defusedxml import ElementTree as SafeET
 
+    if re.search(rb"<!(ENTITY|DOCTYPE)", head[: m.end()]):
+        raise InputError("its XMP declares XML entities, which XMP never needs (not expanded, for safety)")
     try:
         root = SafeET.fromstring(m.group(0))
     except Exception:
@@ -151,6 +166,8 @@ def _xmp_fields(head: bytes) -> dict:
             return None
         ns, local = name[1:].split("}", 1)
         prefix = XMP_NAMESPACES.get(ns)
+        if prefix is None and "sensefly" in ns.lower():
+            prefix = SENSEFLY
         return None if prefix is None else prefix + local
 
     out = {}
@@ -181,6 +198,40 @@ def _float(fields: dict, key: str) -> float | None:
         return float(text)
     except ValueError:
         return None
+
+
+def _gps(gps, name: str) -> tuple[float, float, float | None]:
+    """The EXIF GPS latitude, longitude and altitude; an InputError for none, or one that
+    cannot be a fix."""
+    if 2 not in gps or 4 not in gps:
+        raise InputError(f"{name}: no GPS position in its EXIF")
+    try:
+        lat, lon = _dms(gps[2], str(gps.get(1, "N")).strip("\x00 ")), _dms(gps[4], str(gps.get(3, "E")).strip("\x00 "))
+    except (ValueError, TypeError, IndexError) as exc:
+        raise InputError(f"{name}: its EXIF GPS position cannot be read: {exc}") from None
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 360.0):
+        raise InputError(f"{name}: its EXIF GPS position ({lat:g}, {lon:g}) is off the globe")
+    if str(gps.get(9, "A")).strip("\x00 ").upper() == "V":
+        raise InputError(f"{name}: its GPS status is void (no fix when it was taken)")
+    if lat == 0.0 and lon == 0.0:
+        raise InputError(f"{name}: its GPS position is 0, 0 (a receiver without a fix writes that)")
+    gps_alt = _optional_ratio(gps, 6)
+    if gps_alt is not None and gps.get(5, 0) in (1, b"\x01"):
+        gps_alt = -gps_alt
+    return lat, lon, gps_alt
+
+
+def _time(sub, exif) -> datetime | None:
+    """DateTimeOriginal (else DateTime) with SubSecTimeOriginal."""
+    when = sub.get(0x9003) or exif.get(0x0132)
+    try:
+        time = datetime.strptime(str(when).strip("\x00 "), "%Y:%m:%d %H:%M:%S") if when else None
+    except ValueError:
+        time = None
+    subsec = str(sub.get(0x9291, "")).strip("\x00 ")
+    if time is not None and subsec.isdigit():
+        time = time.replace(microsecond=int(subsec[:6].ljust(6, "0")))
+    return time
 
 
 def read_photo(path) -> Photo:
@@ -216,39 +267,27 @@ def read_photo(path) -> Photo:
         packet = packet.encode("utf-8")
     if isinstance(packet, (bytes, bytearray)) and b"<rdf:RDF" in packet:
         head = bytes(packet)
-    if 2 not in gps or 4 not in gps:
-        raise InputError(f"{path.name}: no GPS position in its EXIF")
+    lat, lon, gps_alt = _gps(gps, path.name)
+    time = _time(sub, exif)
     try:
-        lat, lon = _dms(gps[2], str(gps.get(1, "N")).strip("\x00 ")), _dms(gps[4], str(gps.get(3, "E")).strip("\x00 "))
-    except (ValueError, TypeError, IndexError) as exc:
-        raise InputError(f"{path.name}: its EXIF GPS position cannot be read: {exc}") from None
-    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 360.0):
-        raise InputError(f"{path.name}: its EXIF GPS position ({lat:g}, {lon:g}) is off the globe")
-    if str(gps.get(9, "A")).strip("\x00 ").upper() == "V":
-        raise InputError(f"{path.name}: its GPS status is void (no fix when it was taken)")
-    if lat == 0.0 and lon == 0.0:
-        raise InputError(f"{path.name}: its GPS position is 0, 0 (a receiver without a fix writes that)")
-    gps_alt = _optional_ratio(gps, 6)
-    if gps_alt is not None and gps.get(5, 0) in (1, b"\x01"):
-        gps_alt = -gps_alt
-    x = _xmp_fields(head)
-    when = sub.get(0x9003) or exif.get(0x0132)
-    try:
-        time = datetime.strptime(str(when).strip("\x00 "), "%Y:%m:%d %H:%M:%S") if when else None
-    except ValueError:
-        time = None
-    subsec = str(sub.get(0x9291, "")).strip("\x00 ")
-    if time is not None and subsec.isdigit():
-        time = time.replace(microsecond=int(subsec[:6].ljust(6, "0")))
+        x = _xmp_fields(head)
+    except InputError as exc:
+        raise InputError(f"{path.name}: {exc}") from None
     yaw, pitch, roll, source = _attitude(x)
-    abs_alt = _float(x, "AbsoluteAltitude")
+    sensefly = any(k.startswith(SENSEFLY) for k in x)
+    # senseFly: AltitudeWGS84 above the ellipsoid (and so its EXIF GPS altitude), Height above
+    # the take-off point
+    abs_alt = _float(x, "AbsoluteAltitude") if not sensefly else _float(x, f"{SENSEFLY}AltitudeWGS84")
+    rel_alt = _float(x, "RelativeAltitude") if not sensefly else _float(x, f"{SENSEFLY}Height")
     capture = x.get("MicaSense:CaptureId") or x.get("CaptureUUID") or x.get("Camera:CaptureUUID")
+    w_px, h_px = _pixels(size)
+    vx, vy = _float(x, "FlightXSpeed"), _float(x, "FlightYSpeed")
     return Photo(
         path=str(path),
         lon=lon,
         lat=lat,
         gps_alt_m=gps_alt,
-        rel_alt_m=_float(x, "RelativeAltitude"),
+        rel_alt_m=rel_alt,
         abs_alt_m=abs_alt,
         pitch_deg=pitch,
         roll_deg=roll,
@@ -260,12 +299,24 @@ def read_photo(path) -> Photo:
         make=str(exif.get(0x010F, "")).strip("\x00 "),
         model=str(exif.get(0x0110, "")).strip("\x00 "),
         aspect=_aspect(size),
-        # DJI writes its AbsoluteAltitude, above the ellipsoid, as the EXIF GPS altitude too
-        gps_alt_datum="ellipsoid" if abs_alt is not None else "geoid",
+        # DJI and senseFly write their altitude above the ellipsoid as the EXIF GPS altitude too
+        gps_alt_datum="ellipsoid" if abs_alt is not None or sensefly else "geoid",
         band=x.get("Camera:BandName"),
         capture=str(capture) if capture else None,
         attitude_from=source,
+        width_px=w_px,
+        height_px=h_px,
+        focal35_mm=_optional_ratio(sub, 0xA405) or None,
+        speed_ms=math.hypot(vx, vy) if vx is not None and vy is not None else None,
     )
+
+
+def _pixels(size) -> tuple[int | None, int | None]:
+    try:
+        w, h = (int(v) for v in size)
+    except (TypeError, ValueError):
+        return None, None
+    return (w, h) if min(w, h) > 0 and max(w, h) >= FRAME_MIN_PX else (None, None)
 
 
 def _attitude(x: dict) -> tuple[float | None, float, float, str]:
@@ -273,14 +324,23 @@ def _attitude(x: dict) -> tuple[float | None, float, float, str]:
     Pix4D camera namespace's body attitude (:func:`from_body_attitude`), else nadir with no
     yaw."""
     pitch = _float(x, "GimbalPitchDegree")
-    if pitch is not None:
-        return _float(x, "GimbalYawDegree"), pitch, _float(x, "GimbalRollDegree") or 0.0, "gimbal"
-    body = [_float(x, f"Camera:{k}") for k in ("Yaw", "Pitch", "Roll")]
-    # all three exactly nought is what a camera writes with no attitude source (FLIR's Vue Pro
-    # without its aircraft link): not a measurement
-    if all(v is not None for v in body) and any(body):
-        yaw, pitch, roll = (float(v) for v in from_body_attitude(*body))
-        return yaw, pitch, roll, "camera"
+    gimbal = [pitch, _float(x, "GimbalRollDegree"), _float(x, "GimbalYawDegree")]
+    # every gimbal angle exactly nought is what DJI's Mini 2 and Mini 3 write: no attitude
+    # recorded (a real gimbal's yaw is never 0.00 on every photo), not a camera at the horizon
+    if pitch is not None and any(gimbal):
+        return gimbal[2], pitch, gimbal[1] or 0.0, "gimbal"
+    for prefix, names, source in (
+        ("Camera:", ("Yaw", "Pitch", "Roll"), "camera"),
+        (SENSEFLY, ("Heading", "PitchAngle", "RollAngle"), "body"),
+    ):
+        body = [_float(x, f"{prefix}{k}") for k in names]
+        # all three exactly nought is what a camera writes with no attitude source (FLIR's Vue
+        # Pro without its aircraft link): not a measurement
+        if all(v is not None for v in body) and any(body):
+            yaw, pitch, roll = (float(v) for v in from_body_attitude(*body))
+            return yaw, pitch, roll, source
+    if pitch is not None:  # all zero
+        return None, -90.0, 0.0, "none"
     return _float(x, "GimbalYawDegree"), -90.0, _float(x, "GimbalRollDegree") or 0.0, "none"
 
 
@@ -371,10 +431,92 @@ def read_photos(folder) -> tuple[list[Photo], list[tuple[str, str]]]:
     photos, skipped = [], []
     for f in files:
         try:
-            photos.append(read_photo(f))
+            photo = read_photo(f)
         except InputError as exc:
             skipped.append((f.name, str(exc).split(": ", 1)[-1]))
+            continue
+        damage = image_damage(f)
+        if damage is not None:
+            skipped.append((f.name, damage))
+            continue
+        photos.append(photo)
     if not photos:
-        why = sorted({w for _, w in skipped})
-        raise InputError(f"none of the {len(files)} photos in {folder} can be checked: {'; '.join(why)}")
+        raise InputError(f"none of the {len(files)} photos in {folder} can be checked: {why_each(skipped)}")
     return photos, skipped
+
+
+def why_each(skipped: list[tuple[str, str]], shown: int = 3) -> str:
+    """Each reason, with the files it holds for (a few named, the rest counted)."""
+    by: dict[str, list[str]] = {}
+    for name, why in skipped:
+        by.setdefault(why, []).append(name)
+    parts = []
+    for why, names in sorted(by.items(), key=lambda kv: -len(kv[1])):
+        more = f" and {len(names) - shown} more" if len(names) > shown else ""
+        parts.append(f"{why} ({', '.join(names[:shown])}{more})")
+    return "; ".join(parts)
+
+
+#: How much of a photo's image data is sampled for a blank (zeroed) one, and the share of
+#: zero bytes above which it is: compressed data holds few (a JPEG's stuffed 0xFF00 pairs).
+DAMAGE_SAMPLE_BYTES = 256 * 1024
+BLANK_SHARE = 0.98
+
+
+def image_damage(path) -> str | None:
+    """Why a photo's image cannot be what was seen, or None: a JPEG cut short (no end-of-image
+    marker in its last bytes) or a TIFF whose strips or tiles run past the file's end, and
+    image data that is all zeros (a failed copy). The structure is checked, not the pixels
+    decoded: a few reads a photo, so a folder of thousands stays quick."""
+    path = Path(path)
+    size = path.stat().st_size
+    with open(path, "rb") as fh:
+        head = fh.read(4)
+        if head[:2] == b"\xff\xd8":
+            return _jpeg_damage(fh, size)
+        if head in (b"II*\x00", b"MM\x00*"):
+            return _tiff_damage(path, fh, size)
+    return None
+
+
+def _jpeg_damage(fh, size: int) -> str | None:
+    pos = 2
+    while True:  # the markers up to the start of scan
+        fh.seek(pos)
+        marker = fh.read(4)
+        if len(marker) < 4 or marker[0] != 0xFF:
+            return "its JPEG structure is broken (no start of scan)"
+        if marker[1] == 0xDA:
+            start = pos + 2 + int.from_bytes(marker[2:4], "big")
+            break
+        pos += 2 + int.from_bytes(marker[2:4], "big")
+    fh.seek(max(start, size - 65536))
+    if b"\xff\xd9" not in fh.read():
+        return "its JPEG is cut short (no end of image: a truncated copy)"
+    fh.seek(start)
+    sample = fh.read(min(DAMAGE_SAMPLE_BYTES, max(0, size - start - 2)))
+    if sample and sample.count(0) > BLANK_SHARE * len(sample):
+        return "its image data is blank (all zeros: a failed copy)"
+    return None
+
+
+def _tiff_damage(path: Path, fh, size: int) -> str | None:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            tags = im.tag_v2
+            offsets = tags.get(273) or tags.get(324)
+            counts = tags.get(279) or tags.get(325)
+    except Exception:
+        return None  # read_photo has read it: not ours to judge further
+    if not offsets or not counts:
+        return None
+    offsets, counts = np.atleast_1d(offsets).astype(np.int64), np.atleast_1d(counts).astype(np.int64)
+    if int((offsets + counts).max()) > size:
+        return "its TIFF is cut short (its image data runs past the end of the file: a truncated copy)"
+    fh.seek(int(offsets[0]))
+    sample = fh.read(int(min(DAMAGE_SAMPLE_BYTES, counts.sum())))
+    if sample and sample.count(0) > BLANK_SHARE * len(sample):
+        return "its image data is blank (all zeros: a failed copy)"
+    return None

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import datetime as dt
 import gzip
+import io
 import json
 import math
 import subprocess
@@ -124,10 +125,21 @@ EXIFTOOL = {
 }
 
 
-def unpack(name: str, folder: Path) -> Path:
-    """A real photo as the camera wrote it (its pixels nought), into ``folder``."""
+def unpack(name: str, folder: Path, pixels: bool = False) -> Path:
+    """A real photo as the camera wrote it (its pixels nought), into ``folder``; ``pixels``:
+    its blanked TIFF strips refilled with noise, so that the check (which skips a photo whose
+    image data is all zeros, a failed copy) takes it."""
     out = folder / name
-    out.write_bytes(gzip.decompress((DATA / f"{name}.gz").read_bytes()))
+    data = bytearray(gzip.decompress((DATA / f"{name}.gz").read_bytes()))
+    if pixels:
+        from PIL import Image
+
+        with Image.open(io.BytesIO(bytes(data))) as im:
+            offsets, counts = im.tag_v2[273], im.tag_v2[279]
+        rng = np.random.default_rng(1)
+        for o, c in zip(np.atleast_1d(offsets), np.atleast_1d(counts)):
+            data[int(o) : int(o) + int(c)] = rng.integers(1, 256, int(c), dtype=np.uint8).tobytes()
+    out.write_bytes(bytes(data))
     return out
 
 
@@ -379,7 +391,7 @@ def test_the_cli_checks_a_folder_of_real_photos(tmp_path):
     the height its RelativeAltitude."""
     folder = tmp_path / "photos"
     folder.mkdir()
-    photo = unpack("dji_zenmuse_xt2_002.tiff", folder)
+    photo = unpack("dji_zenmuse_xt2_002.tiff", folder, pixels=True)
     p = read_photos(folder)[0][0]
     area = tmp_path / "area.geojson"
     ring = [list(c) for c in area_around(p.lon, p.lat).wgs84.exterior.coords]

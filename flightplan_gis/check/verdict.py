@@ -118,8 +118,9 @@ def check_photos(
     tw0, th0 = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
     photos, dropped = screen(photos, tw0, th0)
     if not photos:
-        why = "; ".join(sorted({w.split(" (")[0] for _, w in dropped}))
-        raise InputError(f"none of the photos can be checked: {why}")
+        from ..photos import why_each
+
+        raise InputError(f"none of the {len(dropped)} photos can be checked: {why_each(dropped)}")
     x, y = (np.asarray(v, dtype=float) for v in area.xy([p.lon for p in photos], [p.lat for p in photos]))
     track, yaw, pitch, roll = attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     tw, th = recorded_tangents(photos, tw0, th0)  # each image as recorded: a 16:9 one is a crop
