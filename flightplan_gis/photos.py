@@ -505,7 +505,7 @@ def _tiff_damage(path: Path, fh, size: int) -> str | None:
 
     try:
         with Image.open(path) as im:
-            tags = im.tag_v2
+            tags = getattr(im, "tag_v2", {})  # a TIFF's tags
             offsets = tags.get(273) or tags.get(324)
             counts = tags.get(279) or tags.get(325)
     except Exception:

@@ -22,7 +22,7 @@ cover at least half of it (their footprints at the planned height, looking down)
 missing photos (a :class:`~.faults.Gap`, its causes a Fault set).
 """
 
-from .photos import camera_of, focal_of
+from .photos import as_taken, camera_of, focal_of
 from .verdict import CheckResult, check_photos, planned_vs_taken, reflight_area
 
-__all__ = ["CheckResult", "camera_of", "check_photos", "focal_of", "planned_vs_taken", "reflight_area"]
+__all__ = ["CheckResult", "as_taken", "camera_of", "check_photos", "focal_of", "planned_vs_taken", "reflight_area"]

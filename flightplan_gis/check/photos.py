@@ -94,6 +94,105 @@ def focal_of(camera, photos) -> float:
     return camera.resolve_focal(focal)
 
 
+#: Image sizes within this share of the camera's are the camera's (a few rows of a DNG).
+SIZE_TOLERANCE = 0.02
+
+
+def _median(values) -> float | None:
+    v = [x for x in values if x]
+    return float(np.median(v)) if v else None
+
+
+def as_taken(db, photos, camera, focal_mm: float, given_by: str = "the plan"):
+    """The camera, lens and frame the photos were taken with, against ``camera`` and
+    ``focal_mm`` (the plan's): the photos' own where their EXIF says otherwise, each change
+    said in a note. A camera the EXIF names; a lens the EXIF focal length gives (a fixed
+    lens kept); an image of another size than the camera's: a crop of the sensor where it
+    keeps the long side (16:9 photos on a 4:3 sensor), else another camera of the same EXIF
+    model with that size (the Sequoia's RGB and its bands), else the sensor the EXIF 35 mm
+    equivalent gives. Returns ``(camera, focal_mm, notes)``."""
+    notes: list[str] = []
+    seen = {(p.make, p.model) for p in photos}
+    named = {db.identify(make, model) for make, model in seen}
+    if len(named) == 1 and None not in named:
+        own = named.pop()
+        if own.name != camera.name:
+            notes.append(
+                f"the photos were taken with a {own.name} (EXIF model {', '.join(sorted(m for _, m in seen))}), "
+                f"not {given_by}'s {camera.name}: checked with the photos' camera"
+            )
+            camera, focal_mm = own, float(own.focal_mm[0]) if own.fixed_lens else focal_mm
+    exif = _median(p.focal_mm for p in photos)
+    fixed_other = camera.fixed_lens and exif is not None and abs(exif - camera.focal_mm[0]) > 0.05 * camera.focal_mm[0]
+    if exif is not None and abs(exif - focal_mm) > 0.05 * focal_mm and not fixed_other:
+        notes.append(f"the photos' lens is {exif:g} mm (EXIF), not {given_by}'s {focal_mm:g} mm: checked with theirs")
+        focal_mm = exif
+    camera, focal_mm, said = _frame(db, photos, camera, focal_mm, {m.casefold() for _, m in seen})
+    return camera, focal_mm, tuple(notes + said)
+
+
+def _frame(db, photos, camera, focal_mm: float, models: set[str]):
+    """The camera whose frame the photos' image size is (see :func:`as_taken`)."""
+    import dataclasses
+
+    sized = [p for p in photos if p.width_px and p.height_px]
+    if not sized:
+        return camera, focal_mm, []
+    w = float(np.median([max(p.width_px, p.height_px) for p in sized]))
+    h = float(np.median([min(p.width_px, p.height_px) for p in sized]))
+    cw, ch = camera.image_width_px, camera.image_height_px
+    same_long = abs(w / cw - 1.0) <= SIZE_TOLERANCE
+    if same_long and abs(h / ch - 1.0) <= SIZE_TOLERANCE:
+        return camera, focal_mm, []
+    size = f"{int(w)} x {int(h)} px"
+    if same_long and h < ch:  # a crop of the sensor's height: 16:9 on 4:3, or 3:2
+        frame = dataclasses.replace(
+            camera,
+            name=f"{camera.name} ({int(w)}x{int(h)})",
+            sensor_height_mm=camera.sensor_width_mm * h / w,
+            image_height_px=int(h),
+        )
+        return (
+            frame,
+            focal_mm,
+            [f"the photos are {size}, a crop of the {camera.name}'s {cw} x {ch}: checked as recorded"],
+        )
+    for other in db:
+        same = (
+            abs(other.image_width_px / w - 1.0) <= SIZE_TOLERANCE
+            and abs(other.image_height_px / h - 1.0) <= SIZE_TOLERANCE
+        )
+        if same and {m.casefold() for m in other.exif_model} & models:
+            f = float(other.focal_mm[0]) if other.fixed_lens else focal_mm
+            return other, f, [f"the photos are {size}: those of the {other.name}, not the {camera.name}"]
+    exif, f35 = _median(p.focal_mm for p in photos), _median(p.focal35_mm for p in photos)
+    if f35 is None or exif is None:
+        raise InputError(
+            f"the photos are {size}, not the {camera.name}'s {cw} x {ch}, and their EXIF gives no 35 mm "
+            "equivalent to tell the sensor: give the camera they were taken with (⟦camera⟧, or a camera file)"
+        )
+    from ..camera import FULL_FRAME_DIAGONAL_MM
+
+    k = FULL_FRAME_DIAGONAL_MM * exif / f35 / float(np.hypot(w, h))  # mm a pixel
+    frame = dataclasses.replace(
+        camera,
+        name=f"{camera.name} as recorded ({int(w)}x{int(h)})",
+        sensor_width_mm=w * k,
+        sensor_height_mm=h * k,
+        image_width_px=int(w),
+        image_height_px=int(h),
+        focal_mm=(exif,),
+    )
+    return (
+        frame,
+        exif,
+        [
+            f"the photos are {size} at {exif:g} mm ({f35:g} mm equivalent), not the {camera.name}'s {cw} x {ch}: "
+            f"checked with the sensor their EXIF gives ({w * k:.2f} x {h * k:.2f} mm)"
+        ],
+    )
+
+
 def attitudes(photos, x, y, convergence_deg, long_side: str):
     """The track's grid heading at every photo (the strips are found from it), and each
     camera's grid yaw, pitch and roll: the gimbal's yaw, else the aircraft's (FlightYawDegree:

@@ -3,6 +3,7 @@ and a plan that flies them again."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -75,8 +76,9 @@ def add_command(sub) -> None:
 
 
 def _setup(args, photos, plan):
-    """The camera (--camera, the plan's, else the photos' EXIF), lens and overlaps."""
-    from ..check import camera_of, focal_of
+    """The camera (--camera, the plan's, else the photos' EXIF), lens and overlaps, as the
+    photos were taken (:func:`..check.as_taken`), and what was changed from the plan's."""
+    from ..check import as_taken, camera_of, focal_of
     from ..imaging import ImagingSetup
 
     db = camera_db(args)
@@ -86,6 +88,9 @@ def _setup(args, photos, plan):
         if args.focal
         else (cam.resolve_focal(plan.summary.focal_mm) if plan else focal_of(cam, photos))
     )
+    notes: tuple[str, ...] = ()
+    if not args.camera and not args.focal:
+        cam, focal, notes = as_taken(db, photos, cam, focal, "the plan" if plan else "the database")
     forward = args.forward if args.forward is not None else plan.summary.forward_overlap_pct if plan else 80.0
     side = args.side if args.side is not None else plan.summary.side_overlap_pct if plan else 60.0
     long_side = plan.summary.long_side if plan else "along"
@@ -94,7 +99,7 @@ def _setup(args, photos, plan):
     epoch = plan.summary.epoch_s if plan and plan.summary.epoch_s is not None else cam.default_interval_s
     return ImagingSetup(
         camera=cam, focal_mm=focal, forward=forward / 100.0, side=side / 100.0, epoch_s=epoch, long_side=long_side
-    )
+    ), notes
 
 
 def _home_ground(args, area, dem):
@@ -174,7 +179,7 @@ def run_check(args):
     area = load_area(args)
     plan = read_plan(args.plan) if args.plan else None
     photos, skipped = read_photos(args.photos)
-    setup = _setup(args, photos, plan)
+    setup, taken = _setup(args, photos, plan)
     dem = None
     if args.dem:
         from ..terrain import Dem, margin_for
@@ -189,6 +194,8 @@ def run_check(args):
     terrain = _reflight_terrain(args, plan, dem) if args.reflight else None
     crosshatch = args.crosshatch or bool(plan and plan.summary.crosshatch)
     result = check_photos(photos, area, setup, height, dem=dem, home_ground_m=home, crosshatch=crosshatch)
+    if taken:
+        result = dataclasses.replace(result, warnings=tuple(taken) + result.warnings)
     skipped = list(skipped) + list(result.dropped)  # the copies, the shots on the ground, the level ones
     height = result.planned_height_m
     per_strip = None
