@@ -47,6 +47,8 @@ XMP_NAMESPACES = {
     "http://www.dji.com/": "",
     "http://pix4d.com/camera/1.0/": "Camera:",
     "http://pix4d.com/camera/1.0": "Camera:",
+    "http://pix4d.com/1.0": "Camera:",  # MicaSense's RedEdge-M
+    "http://pix4d.com/1.0/": "Camera:",
     "http://micasense.com/MicaSense/1.0/": "MicaSense:",
 }
 #: senseFly (eBee) writes its own namespace, whose URI has varied: any URI naming senseFly
@@ -158,16 +160,14 @@ def _xmp_fields(head: bytes) -> dict:
         raise InputError("its XMP declares XML entities, which XMP never needs (not expanded, for safety)")
     try:
         root = SafeET.fromstring(m.group(0))
-    except Exception:
-        return {}
+    except Exception:  # not well-formed (DJI's XT S declares its namespace twice): read leniently
+        return _xmp_fields_leniently(m.group(0))
 
     def key(name: str) -> str | None:
         if not name.startswith("{"):
             return None
         ns, local = name[1:].split("}", 1)
-        prefix = XMP_NAMESPACES.get(ns)
-        if prefix is None and "sensefly" in ns.lower():
-            prefix = SENSEFLY
+        prefix = _prefix_of(ns)
         return None if prefix is None else prefix + local
 
     out = {}
@@ -185,6 +185,35 @@ def _xmp_fields(head: bytes) -> dict:
             items = [li.text.strip() for li in el.iter(RDF_LI) if li.text and li.text.strip()]
             if items:
                 out[k] = ", ".join(items)
+    return out
+
+
+def _prefix_of(uri: str) -> str | None:
+    prefix = XMP_NAMESPACES.get(uri)
+    if prefix is None and "sensefly" in uri.lower():
+        prefix = SENSEFLY
+    return prefix
+
+
+_XMLNS = re.compile(rb'xmlns:([\w.-]+)\s*=\s*"([^"]*)"')
+_XMP_ATTR = re.compile(rb'([\w.-]+):([\w.-]+)\s*=\s*"([^"]*)"')
+_XMP_ELEMENT = re.compile(rb"<([\w.-]+):([\w.-]+)>([^<]*)</\1:\2>")
+
+
+def _xmp_fields_leniently(packet: bytes) -> dict:
+    """The fields of a packet an XML parser refuses (a namespace declared twice on one
+    element): its ``prefix:Name="value"`` attributes and ``<prefix:Name>value</...>``
+    elements, for the prefixes declared with a namespace of :data:`XMP_NAMESPACES`."""
+    prefixes: dict[bytes, str] = {}
+    for name, uri in _XMLNS.findall(packet):
+        prefix = _prefix_of(uri.decode("utf-8", "replace"))
+        if prefix is not None:
+            prefixes[name] = prefix
+    out = {}
+    for rx in (_XMP_ATTR, _XMP_ELEMENT):
+        for pre, local, value in rx.findall(packet):
+            if pre in prefixes and value.strip():
+                out[prefixes[pre] + local.decode("utf-8", "replace")] = value.decode("utf-8", "replace").strip()
     return out
 
 
@@ -331,6 +360,9 @@ def _attitude(x: dict) -> tuple[float | None, float, float, str]:
         return gimbal[2], pitch, gimbal[1] or 0.0, "gimbal"
     for prefix, names, source in (
         ("Camera:", ("Yaw", "Pitch", "Roll"), "camera"),
+        # senseFly's eBee: the aircraft's attitude, its camera fixed looking down (the thermoMAP
+        # writes Yaw/Pitch/Roll, the Canon compacts Heading/PitchAngle/RollAngle)
+        (SENSEFLY, ("Yaw", "Pitch", "Roll"), "body"),
         (SENSEFLY, ("Heading", "PitchAngle", "RollAngle"), "body"),
     ):
         body = [_float(x, f"{prefix}{k}") for k in names]
@@ -490,13 +522,27 @@ def _jpeg_damage(fh, size: int) -> str | None:
             start = pos + 2 + int.from_bytes(marker[2:4], "big")
             break
         pos += 2 + int.from_bytes(marker[2:4], "big")
-    fh.seek(max(start, size - 65536))
-    if b"\xff\xd9" not in fh.read():
-        return "its JPEG is cut short (no end of image: a truncated copy)"
     fh.seek(start)
     sample = fh.read(min(DAMAGE_SAMPLE_BYTES, max(0, size - start - 2)))
     if sample and sample.count(0) > BLANK_SHARE * len(sample):
         return "its image data is blank (all zeros: a failed copy)"
+    fh.seek(max(start, size - 65536))
+    if b"\xff\xd9" not in fh.read():
+        # no end-of-image marker: cut short, or a camera that writes none (DJI's XT S):
+        # decoded (at an eighth of its size) to tell
+        return _jpeg_decode_damage(fh.name)
+    return None
+
+
+def _jpeg_decode_damage(path) -> str | None:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            im.draft("L", (max(1, im.width // 8), max(1, im.height // 8)))
+            im.load()
+    except Exception:
+        return "its JPEG is cut short (its image data ends early: a truncated copy)"
     return None
 
 

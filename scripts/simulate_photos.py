@@ -62,6 +62,7 @@ def write_dji_photo(
     sub = {0x829A: exposure_s, 0x920A: focal_mm}
     if when is not None:
         sub[0x9003] = when.strftime("%Y:%m:%d %H:%M:%S")
+        sub[0x9291] = f"{when.microsecond // 1000:03d}"  # SubSecTimeOriginal, milliseconds
     exif[0x8769] = sub
     xmp = (
         f'<x:xmpmeta xmlns:x="adobe:ns:meta/"><rdf:RDF xmlns:rdf="{RDF_NS}">'

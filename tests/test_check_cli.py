@@ -92,7 +92,9 @@ def test_the_plan_as_flown(planned):
     assert out["promised_pct"] > 99.9 and out["gaps"] == 0 and out["outside_area"] == 0
     assert all(s["planned"] == s["taken"] for s in out["per_strip"])
     assert out["planned_gsd_cm"] == pytest.approx(out["gsd_cm_median"], rel=1e-3)
-    assert out["warnings"] == []  # nothing had to be assumed
+    # nothing else had to be assumed: the photos' whole-second times are judged per strip
+    assert [w for w in out["warnings"] if "whole seconds" not in w] == []
+    assert not [w for w in out["warnings"] if "not judged" in w]
 
 
 @pytest.mark.slow

@@ -48,11 +48,18 @@ class Gap:
 
     polygon: shapely.Geometry
     causes: Fault  # none: missing photos
+    #: each cause's share of the gap, the largest first (``Fault(0)``: no photo was to cover it)
+    shares: tuple[tuple[Fault, float], ...] = ()
 
     @property
     def cause(self) -> str:
         """The causes in words: the faults, else missing photos."""
         return in_words(self.causes)
+
+    @property
+    def main_cause(self) -> str:
+        """The cause of the largest share of the gap, in words."""
+        return in_words(self.shares[0][0]) if self.shares else self.cause
 
     @property
     def area_m2(self) -> float:

@@ -42,7 +42,10 @@ def summary(result, area, skipped=()) -> dict:
         "side_strips": r.side_views,
         "gaps": len(r.gaps),
         "gap_m2": round(r.gap_area_m2(), 1),
-        "gap_m2_by_cause": {in_words(c): round(r.gap_area_m2(c), 1) for c in causes},
+        # the main cause first
+        "gap_m2_by_cause": dict(
+            sorted(((in_words(c), round(r.gap_area_m2(c), 1)) for c in causes), key=lambda kv: -kv[1])
+        ),
         "planned_height_m": round(r.planned_height_m, 2),
         "planned_gsd_cm": round(100.0 * r.planned_gsd_m, 3),
         "gsd_cm_median": round(100.0 * float(np.median(r.gsd_m)), 3),

@@ -43,8 +43,23 @@ def _turned(a, b) -> np.ndarray:
     return np.abs((a - b + 180.0) % 360.0 - 180.0) > TURN_DEG
 
 
-def speeds(x, y, photos) -> np.ndarray:
-    """Ground speed at each photo (grid m/s), the slower of its two legs; 0 without times."""
+#: With whole-second photo times a strip's speed is its length over its duration, judged
+#: only over this long a strip (s): the times' rounding is then a few per cent at most.
+COARSE_STRIP_S = 10.0
+
+
+def coarse_times(photos) -> bool:
+    """Whether the photos' times are whole seconds (no SubSecTimeOriginal): too coarse for
+    the speed between two photos taken a second or two apart."""
+    times = [p.time for p in photos if p.time is not None]
+    return bool(times) and all(t.microsecond == 0 for t in times)
+
+
+def speeds(x, y, photos, strip=None) -> tuple[np.ndarray, np.ndarray]:
+    """Ground speed at each photo (grid m/s) and whether it was judged: the aircraft's own
+    record where it wrote one (DJI's FlightXSpeed/YSpeed); else from the times, the slower
+    of its two legs; with whole-second times (:func:`coarse_times`), its strip's length over
+    its duration, not judged on a strip shorter than ``COARSE_STRIP_S``. 0 without times."""
     times = np.array([p.time.timestamp() if p.time else np.nan for p in photos])
     d = np.hypot(np.diff(x), np.diff(y))
     dt = np.diff(times)
@@ -52,7 +67,20 @@ def speeds(x, y, photos) -> np.ndarray:
     before = np.concatenate([[np.nan], leg])
     after = np.concatenate([leg, [np.nan]])
     with np.errstate(invalid="ignore"):
-        return np.nan_to_num(np.fmin(before, after), nan=0.0)
+        v = np.fmin(before, after)
+    judged = np.isfinite(times)
+    if strip is not None and coarse_times(photos):
+        v = np.full(len(photos), np.nan)
+        for s in np.unique(strip):
+            k = np.flatnonzero(strip == s)
+            span = np.nanmax(times[k]) - np.nanmin(times[k]) if np.isfinite(times[k]).any() else 0.0
+            if len(k) > 1 and span >= COARSE_STRIP_S:
+                v[k] = float(np.sum(np.hypot(np.diff(x[k]), np.diff(y[k])))) / span
+        judged = np.isfinite(v)
+    own = np.array([np.nan if p.speed_ms is None else p.speed_ms for p in photos], dtype=float)
+    recorded = np.isfinite(own)
+    v = np.where(recorded, own, v)
+    return np.nan_to_num(v, nan=0.0), judged | recorded
 
 
 def strips_of(x, y, heading) -> np.ndarray:

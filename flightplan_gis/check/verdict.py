@@ -136,7 +136,9 @@ def check_photos(
     tilt = np.degrees(np.arccos(np.clip(down, -1.0, 1.0)))
     gsd = h / down * cam.pixel_pitch_mm / f  # along the slant range to the image centre
     exposure = np.array([p.exposure_s or 0.0 for p in photos])
-    blur = speeds(x, y, photos) * exposure / gsd
+    strip = strips_of(x, y, track) if strips is None else np.array([strips[p.path] for p in photos], dtype=int)
+    speed, judged = speeds(x, y, photos, strip)
+    blur = speed * exposure / gsd
     blur_limit = BLUR_FACTOR * setup.blur_px
     bad = {
         Fault.TOO_HIGH: h > TOO_HIGH * planned_height_m,
@@ -151,7 +153,6 @@ def check_photos(
         nominal[fl] = shapely.polygons(
             footprints(x[fl], y[fl], np.full(fl.size, planned_height_m), Aim(yaw[fl], -90.0, 0.0, tw[fl], th[fl]))
         )
-    strip = strips_of(x, y, track) if strips is None else np.array([strips[p.path] for p in photos], dtype=int)
     pass_no = _passes(track, strip) if crosshatch else np.ones(len(strip), dtype=int)
     fwd_views, side_views = pg.promised_views(setup.forward), pg.promised_views(setup.side)
     usable = np.array([not f for f in flags])
@@ -184,13 +185,13 @@ def check_photos(
         fwd_views,
         side_views,
         blur_limit,
-        _unchecked(photos, inside, None if dem is not None else h) + tuple(notes),
+        _unchecked(photos, inside, None if dem is not None else h, judged) + tuple(notes),
         dropped=tuple(dropped),
         heights=heights.how,
     )
 
 
-def _unchecked(photos, inside, level_heights=None) -> tuple[str, ...]:
+def _unchecked(photos, inside, level_heights=None, judged=None) -> tuple[str, ...]:
     """What the check had to assume, said rather than passed over; ``level_heights``: the
     heights above the take-off point when the ground was taken as level (no DEM)."""
     out = []
@@ -210,10 +211,22 @@ def _unchecked(photos, inside, level_heights=None) -> tuple[str, ...]:
             f"motion blur not checked for {max(no_time, no_exposure)} of {n} photos: "
             f"{no_time} have no time (DateTimeOriginal), {no_exposure} no exposure time"
         )
+    from .photos import COARSE_STRIP_S, coarse_times
+
+    if coarse_times(photos):
+        unjudged = 0 if judged is None else int(np.sum(~np.asarray(judged)))
+        short = (
+            f"; motion blur not judged for {unjudged} photos on strips under {COARSE_STRIP_S:g} s" if unjudged else ""
+        )
+        out.append(
+            "the photos' times are whole seconds (no SubSecTimeOriginal): speeds are each strip's length over its "
+            f"duration, not photo to photo{short}"
+        )
     no_attitude = sum(p.attitude_from == "none" for p in photos)
     if no_attitude:
         out.append(
-            f"{no_attitude} of {n} photos record no camera attitude (no DJI gimbal angles, no Camera:Pitch/Roll): "
+            f"{no_attitude} of {n} photos record no camera attitude (no DJI gimbal angles, or all of them zero as "
+            "DJI's Mini 2 and Mini 3 write them; no Camera:Pitch/Roll, no senseFly attitude): "
             "checked as looking straight down, so a tilt is not found; MicaSense's DLS angles describe its light "
             "sensor, not the camera, and are not taken"
         )
@@ -297,17 +310,22 @@ def _put_down(fails, nominal, flags, cell_m: float) -> tuple[Gap, ...]:
     for g in shapely.get_parts(fails):
         if g.is_empty or g.area < 4 * cell_m * cell_m:
             continue
+        near = flagged[shapely.intersects(nominal[flagged], g)]
+        # each fault's share of the gap: the part its photos were to cover, counted once where
+        # their footprints overlap; the rest had no photo (missing)
         share: dict[Fault, float] = {}
-        for i in flagged[shapely.intersects(nominal[flagged], g)]:
-            part = nominal[i].intersection(g).area / g.area
-            for fault in ONE_BY_ONE:
-                if fault in flags[i]:
-                    share[fault] = share.get(fault, 0.0) + part
+        for fault in ONE_BY_ONE:
+            mine = [nominal[i] for i in near if fault in flags[i]]
+            if mine:
+                share[fault] = shapely.union_all(mine).intersection(g).area / g.area
+        covered = shapely.union_all(list(nominal[near])).intersection(g).area / g.area if len(near) else 0.0
+        share[Fault(0)] = 1.0 - covered
         causes = Fault(0)
         for fault, s in share.items():
-            if s >= 0.5:
+            if fault and s >= 0.5:
                 causes |= fault
-        gaps.append(Gap(g, causes))
+        order = tuple(sorted(((f, round(v, 3)) for f, v in share.items() if v > 0), key=lambda fv: -fv[1]))
+        gaps.append(Gap(g, causes, order))
     return tuple(gaps)
 
 
