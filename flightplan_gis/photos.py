@@ -286,6 +286,8 @@ def read_photo(path) -> Photo:
             packet = im.tag_v2.get(700) if hasattr(im, "tag_v2") else None
             size = (sub.get(0xA002), sub.get(0xA003)) if 0xA002 in sub and 0xA003 in sub else im.size
     except Exception as exc:
+        if "truncated" in str(exc).lower():
+            raise InputError(f"{path.name}: its file is cut short (a truncated copy)") from None
         raise InputError(f"{path.name}: not a readable image ({exc})") from None
     if isinstance(packet, (tuple, list)):  # an UNDEFINED tag (MicaSense's): byte strings, or byte values
         if all(isinstance(v, int) for v in packet):
