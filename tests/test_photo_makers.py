@@ -298,3 +298,35 @@ def test_with_whole_second_times_the_speed_is_each_strips(tmp_path):
     assert abs(v[0] - 8.0) / 8.0 < 0.05
     v_short, judged_short = speeds(x[:4], np.zeros(4), photos[:4], strip=np.ones(4, dtype=int))
     assert not judged_short.any()  # 4.5 s of strip: too coarse to judge
+
+
+def test_the_x3s_16_9_photo_on_level_ground_is_the_pin_hole_footprint(tmp_path):
+    """DJI's Zenmuse X3 (FC350, 1/2.3 inch sensor, 6.17 x 4.55 mm, 4000 x 3000 px, 3.61 mm):
+    a 4000 x 2250 photo 29.4 m above the take-off, gimbal -90 at yaw 46.6 (ExifTool). Its
+    footprint is the pin hole's: 29.4 x 6.17 / 3.61 m by 29.4 x 6.17 x 2250/4000 / 3.61 m,
+    its long side across the gimbal's yaw (a quarter turn: the image's width)."""
+    from pyproj import Geod
+
+    from flightplan_gis.camera import Camera
+
+    want = EXIFTOOL["dji_zenmuse_x3_fc350.jpg.gz"]
+    photo = read_photo(unpack("dji_zenmuse_x3_fc350.jpg.gz", tmp_path))
+    x3 = Camera("DJI Zenmuse X3", 6.17, 4.55, 4000, 3000, (3.61,), "test", exif_model=("FC350",))
+    db = CameraDatabase([x3])
+    cam, focal, notes = as_taken(db, [photo], x3, 3.61)
+    assert (cam.image_width_px, cam.image_height_px) == (4000, 2250) and "crop" in notes[0]
+    area = area_around(photo.lon, photo.lat)
+    res = check_photos([photo], area, ImagingSetup(cam, focal, long_side="across"), None)
+    h = float(want["XMP-drone-dji:RelativeAltitude"])
+    w_m, h_m = h * 6.17 / 3.61, h * 6.17 * 2250 / 4000 / 3.61
+    fp = res.footprints[0]
+    assert fp.area == pytest.approx(w_m * h_m, rel=0.002)
+    ring = np.asarray(fp.exterior.coords)
+    n = (len(ring) - 1) // 4
+    corner = ring[[0, n, 2 * n]]
+    lon, lat = area.lonlat(corner[:, 0], corner[:, 1])
+    az, _, dist = Geod(ellps="WGS84").inv(lon[[0, 1]], lat[[0, 1]], lon[[1, 2]], lat[[1, 2]])
+    assert sorted(dist) == [pytest.approx(h_m, rel=2e-3), pytest.approx(w_m, rel=2e-3)]
+    long_az = az[int(np.argmax(dist))] % 180.0
+    yaw = float(want["XMP-drone-dji:GimbalYawDegree"])
+    assert min(abs(long_az - (yaw + 90) % 180), 180 - abs(long_az - (yaw + 90) % 180)) < 0.5
