@@ -29,12 +29,12 @@ import shapely
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from flightplan_gis import layout as lay  # noqa: E402
-from flightplan_gis import ordering  # noqa: E402
-from flightplan_gis.camera import CameraDatabase  # noqa: E402
-from flightplan_gis.imaging import ImagingSetup  # noqa: E402
-from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
-from tests.helpers import area_from_metres  # noqa: E402
+from flightplan_gis import layout as lay
+from flightplan_gis import ordering
+from flightplan_gis.camera import CameraDatabase
+from flightplan_gis.imaging import ImagingSetup
+from flightplan_gis.plan import PlanSettings, plan_survey
+from tests.helpers import area_from_metres
 
 
 def best(fn, repeat=3):

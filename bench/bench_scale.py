@@ -30,11 +30,11 @@ from pyproj import Transformer
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from flightplan_gis.area import SurveyArea  # noqa: E402
-from flightplan_gis.camera import Camera  # noqa: E402
-from flightplan_gis.export import gpkg, kml  # noqa: E402
-from flightplan_gis.imaging import ImagingSetup  # noqa: E402
-from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.camera import Camera
+from flightplan_gis.export import gpkg, kml
+from flightplan_gis.imaging import ImagingSetup
+from flightplan_gis.plan import PlanSettings, plan_survey
 
 EPSG = 32633
 ORIGIN = (500000.0, 5000000.0)

@@ -23,10 +23,10 @@ import shapely
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from flightplan_gis.camera import CameraDatabase  # noqa: E402
-from flightplan_gis.imaging import ImagingSetup  # noqa: E402
-from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
-from tests.helpers import area_from_metres, imaging_setup, rotated_rect  # noqa: E402
+from flightplan_gis.camera import CameraDatabase
+from flightplan_gis.imaging import ImagingSetup
+from flightplan_gis.plan import PlanSettings, plan_survey
+from tests.helpers import area_from_metres, imaging_setup, rotated_rect
 
 
 def timed(fn, repeat=3):

@@ -175,7 +175,7 @@ def test_a_run_that_waits_too_long_is_refused_in_one_line(tmp_path, monkeypatch)
     monkeypatch.setattr(atomic, "LOCK_WAIT_S", 0.5)
     try:
         _group(out, "x")
-    except Exception as exc:  # noqa: BLE001 - the error is the point
+    except Exception as exc:
         got.append(exc)
     finally:
         done.set()

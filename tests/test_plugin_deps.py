@@ -20,7 +20,7 @@ import pytest
 from tests.conftest import ROOT
 
 sys.path.insert(0, str(ROOT / "plugin"))
-from flightplan_qgis import wheels  # noqa: E402  (the plugin's module; imports no QGIS)
+from flightplan_qgis import wheels
 
 LINUX_311 = [
     ("cp311", "cp311", "manylinux_2_28_x86_64"),
@@ -173,7 +173,7 @@ def test_shapely_wheel_beside_qgis_geos_runs_on_its_own_geos(shapely_wheel):
     r = _child(shapely_wheel, isolated=True)
     assert r.returncode == 0, r.stderr[-2000:]
     # oriented; buffered by 0.5 (the hole closes: 1 + perimeter * 0.5 + pi * 0.5², polygonal corners); the union
-    ccw, buffered, union, valid = eval(r.stdout.strip())  # noqa: S307 - our own child's list
+    ccw, buffered, union, valid = eval(r.stdout.strip())
     assert ccw is True and valid is True
     assert buffered == pytest.approx(1 + 4 * 0.5 + 3.14159 * 0.25, rel=2e-3)
     assert union == pytest.approx(1 - 0.02 + 2.25 - 0.25, rel=1e-6)

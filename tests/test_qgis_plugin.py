@@ -76,10 +76,10 @@ def recording_feedback():
             super().__init__()
             self.infos, self.warnings = [], []
 
-        def pushInfo(self, text):  # noqa: N802
+        def pushInfo(self, text):
             self.infos.append(text)
 
-        def pushWarning(self, text):  # noqa: N802
+        def pushWarning(self, text):
             self.warnings.append(text)
 
     return Log()
@@ -267,7 +267,7 @@ def test_mission_files_and_bad_input(qgis, tmp_path):
     class Log(QgsProcessingFeedback):
         warnings = []
 
-        def pushWarning(self, text):  # noqa: N802
+        def pushWarning(self, text):
             self.warnings.append(text)
 
     import processing
@@ -388,7 +388,7 @@ def test_cancel_reports_cancelled_not_an_empty_success(qgis, tmp_path):
     class CancelDuringPlanning(QgsProcessingFeedback):
         calls = 0
 
-        def isCanceled(self):  # noqa: N802
+        def isCanceled(self):
             self.calls += 1
             return self.calls > 3  # after the layer was read: inside plan_survey
 
@@ -591,16 +591,16 @@ def test_every_parameter_has_help_and_the_menu_opens_the_plan(qgis, monkeypatch)
         def mainWindow(self):
             return window
 
-        def addPluginToMenu(self, menu, action):  # noqa: N802
+        def addPluginToMenu(self, menu, action):
             calls.append(("menu", menu, action.text()))
 
-        def addToolBarIcon(self, action):  # noqa: N802
+        def addToolBarIcon(self, action):
             calls.append(("toolbar", action.text()))
 
-        def removePluginMenu(self, menu, action):  # noqa: N802
+        def removePluginMenu(self, menu, action):
             calls.append(("unmenu", menu))
 
-        def removeToolBarIcon(self, action):  # noqa: N802
+        def removeToolBarIcon(self, action):
             calls.append(("untoolbar",))
 
     window = QWidget()

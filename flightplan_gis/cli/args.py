@@ -17,7 +17,7 @@ EXIT_USAGE = 2
 class Parser(argparse.ArgumentParser):
     """argparse whose errors are one line (what was wrong, how to get help)."""
 
-    def error(self, message):  # noqa: D401 - argparse API
+    def error(self, message):
         raise InputError(f"{self.prog}: {message} (see {self.prog} --help)")
 
 

@@ -12,7 +12,7 @@ if os.path.isdir(_LIB) and _LIB not in sys.path:
     sys.path.insert(0, _LIB)
 
 
-def classFactory(iface):  # noqa: N802 - QGIS's name
+def classFactory(iface):
     from .plugin import FlightplanPlugin
 
     return FlightplanPlugin(iface)

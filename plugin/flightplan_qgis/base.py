@@ -191,7 +191,7 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
     #: help texts of this algorithm's own, over HELP's
     own_help: dict[str, str] = {}
 
-    def addParameter(self, param, createOutput=True):  # noqa: N802 - every parameter gets its help
+    def addParameter(self, param, createOutput=True):
         name = param.name()
         field = next((f for f in FIELDS.values() if f.param == name), None)
         text = (
@@ -205,7 +205,7 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
     #: packages beyond the planner's this algorithm needs (said before it runs)
     needs: tuple[str, ...] = ()
 
-    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802 - every algorithm's one run
+    def processAlgorithm(self, parameters, context, feedback):
         """:meth:`_process`, with the library's errors one line in the dialog's words."""
         if self.needs:
             from . import deps
@@ -218,7 +218,7 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
     def _process(self, parameters, context, feedback):
         raise NotImplementedError
 
-    def helpUrl(self):  # noqa: N802
+    def helpUrl(self):
         from qgis.PyQt.QtCore import QUrl
 
         return QUrl.fromLocalFile(README).toString() + "#the-qgis-plugin"
@@ -226,10 +226,10 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
     def group(self):
         return self.tr("Flight planning")
 
-    def groupId(self):  # noqa: N802
+    def groupId(self):
         return "flightplanning"
 
-    def createInstance(self):  # noqa: N802
+    def createInstance(self):
         return type(self)()
 
     def _imaging_params(self, with_epoch=True, auto_side=False):

@@ -60,10 +60,10 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
     def name(self):
         return "check_photos"
 
-    def displayName(self):  # noqa: N802
+    def displayName(self):
         return self.tr("Check flight photos")
 
-    def shortHelpString(self):  # noqa: N802
+    def shortHelpString(self):
         return self.tr(
             "Checks a flight's photos against the overlap promise over the survey area: each photo's footprint "
             "through its gimbal's attitude (DJI XMP) onto the DEM or level ground, the photos too high, tilted or "
@@ -73,7 +73,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             "gives a 'missing photos' gap there and the share of the area that keeps the promise."
         )
 
-    def initAlgorithm(self, config=None):  # noqa: N802
+    def initAlgorithm(self, config=None):
         self._cameras = [FROM_PHOTOS] + camera_names()
         self.addParameter(
             QgsProcessingParameterFile(self.PHOTOS_DIR, "Photos folder", behavior=QgsProcessingParameterFile.Folder)
@@ -144,7 +144,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
 
     def _check_setup(self, parameters, context, photos):
         from flightplan_gis.camera import CameraDatabase
-        from flightplan_gis.check import camera_of, focal_of
+        from flightplan_gis.check import as_taken, camera_of, focal_of
         from flightplan_gis.imaging import ImagingSetup
 
         db = CameraDatabase.load()
@@ -157,9 +157,13 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         else:
             cam = camera_of(db, photos, hint="a 'Camera'")
         focal = self.parameterAsDouble(parameters, self.FOCAL_MM, context)
+        focal = cam.resolve_focal(focal) if focal > 0 else focal_of(cam, photos)
+        self._taken = ()
+        if not by_name and chosen == FROM_PHOTOS:  # the frame as recorded (a 16:9 crop, say)
+            cam, focal, self._taken = as_taken(db, photos, cam, focal, "the database")
         return ImagingSetup(
             camera=cam,
-            focal_mm=cam.resolve_focal(focal) if focal > 0 else focal_of(cam, photos),
+            focal_mm=focal,
             forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, self.FORWARD_OVERLAP, context)),
             side=FIELDS["side"].value(self.parameterAsDouble(parameters, self.SIDE_OVERLAP, context)),
             long_side=LONG_SIDES[self.parameterAsEnum(parameters, self.LONG_SIDE, context)],
@@ -191,6 +195,8 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             feedback.pushWarning(f"Skipped {f}: {why}")
         area = self._area(parameters, context, feedback)
         setup = self._check_setup(parameters, context, photos)
+        for note in self._taken:
+            feedback.pushWarning(note)
         dem = self._dem(parameters, context, area)
         home = self._home_ground(parameters, context, area, dem)
         given = parameters.get(self.CHECK_HEIGHT_M) not in (None, "")

@@ -28,10 +28,10 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
     def name(self):
         return "plan_corridor"
 
-    def displayName(self):  # noqa: N802
+    def displayName(self):
         return self.tr("Plan corridor survey")
 
-    def shortHelpString(self):  # noqa: N802
+    def shortHelpString(self):
         return self.tr(
             "Plans a corridor survey (a road, river, pipeline or power line) from its centreline and a width: "
             "the corridor is shared between the centreline's straight legs, each flown with strips parallel to "

@@ -27,16 +27,16 @@ class GeorefBudgetAlgorithm(BaseAlgorithm):
     def name(self):
         return "georef_budget"
 
-    def displayName(self):  # noqa: N802
+    def displayName(self):
         return "Direct georeferencing budget"
 
-    def shortHelpString(self):  # noqa: N802
+    def shortHelpString(self):
         return (
             "Ground error of each direct georeferencing term (GNSS position, roll/pitch, yaw at the image "
             "corner, time synchronisation) and combined, horizontal and vertical, in metres (1 sigma)."
         )
 
-    def initAlgorithm(self, config=None):  # noqa: N802
+    def initAlgorithm(self, config=None):
         self._cameras = camera_names()
         for key, desc, default in (
             (self.HEIGHT_M, "Flying height above ground (m)", 50.0),

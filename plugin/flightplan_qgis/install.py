@@ -23,16 +23,16 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
     def name(self):
         return "install_dependencies"
 
-    def displayName(self):  # noqa: N802
+    def displayName(self):
         return "Install dependencies"
 
     def group(self):
         return "Set-up"
 
-    def groupId(self):  # noqa: N802
+    def groupId(self):
         return "setup"
 
-    def shortHelpString(self):  # noqa: N802
+    def shortHelpString(self):
         return (
             "Installs the Python packages Flight Plan GIS needs and QGIS lacks (shapely 2, simplekml for KML "
             "mission files, defusedxml and Pillow for the photo check) into a folder of your QGIS profile: "
@@ -41,7 +41,7 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
             "Offline, give a folder of wheels downloaded elsewhere; a failed run's message gives the command."
         )
 
-    def createInstance(self):  # noqa: N802
+    def createInstance(self):
         return type(self)()
 
     def flags(self):
@@ -49,14 +49,14 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
         # Processing toolbox shows, and QGIS's GUI objects live on that thread
         return super().flags() | QgsProcessingAlgorithm.FlagNoThreading
 
-    def helpUrl(self):  # noqa: N802
+    def helpUrl(self):
         import os
 
         from qgis.PyQt.QtCore import QUrl
 
         return QUrl.fromLocalFile(os.path.join(os.path.dirname(__file__), "README.md")).toString() + "#the-qgis-plugin"
 
-    def initAlgorithm(self, config=None):  # noqa: N802
+    def initAlgorithm(self, config=None):
         wheels = QgsProcessingParameterFile(
             self.WHEELS,
             "Folder of downloaded wheels (offline; leave empty to use PyPI)",
@@ -79,7 +79,7 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
         self.addParameter(photo)
         self.addOutput(QgsProcessingOutputString(self.FOLDER, "Package folder"))
 
-    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+    def processAlgorithm(self, parameters, context, feedback):
         wheels = self.parameterAsFile(parameters, self.WHEELS, context) or None
         names = list(deps.REQUIRED) + (["simplekml"] if self.parameterAsBool(parameters, self.KML, context) else [])
         if self.parameterAsBool(parameters, self.PHOTO_CHECK, context):

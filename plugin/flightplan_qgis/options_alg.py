@@ -24,16 +24,16 @@ class FlightOptionsAlgorithm(BaseAlgorithm):
     def name(self):
         return "flight_options"
 
-    def displayName(self):  # noqa: N802
+    def displayName(self):
         return "Flight options table (WADE_flight2014)"
 
-    def shortHelpString(self):  # noqa: N802
+    def shortHelpString(self):
         return (
             "The WADE_flight2014 options table for the layer's area: eight flying heights side by side with "
             "GSD, footprint, base, strips, images, accuracies, speed, shutter and flight time."
         )
 
-    def initAlgorithm(self, config=None):  # noqa: N802
+    def initAlgorithm(self, config=None):
         self._cameras = camera_names()
         self.addParameter(
             QgsProcessingParameterFeatureSource(self.INPUT, "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])

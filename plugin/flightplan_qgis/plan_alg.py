@@ -58,10 +58,10 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
     def name(self):
         return "plan_survey"
 
-    def displayName(self):  # noqa: N802
+    def displayName(self):
         return self.tr("Plan survey")
 
-    def shortHelpString(self):  # noqa: N802
+    def shortHelpString(self):
         return self.tr(
             "Plans a photogrammetric UAV survey over the input polygons: strips at the best azimuth, camera "
             "stations, footprints and flight lines (Wade 2014 method), keeping every point in 5 photos of a strip "
@@ -105,7 +105,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             self.addParameter(QgsProcessingParameterBoolean(self.CROSSHATCH, "Crosshatch (second pass at 90°)", False))
         self._flight_params()
 
-    def initAlgorithm(self, config=None):  # noqa: N802
+    def initAlgorithm(self, config=None):
         self._cameras = camera_names()
         self._plan_inputs()
         self.addParameter(

@@ -14,7 +14,7 @@ class FlightplanPlugin:
         self.provider = None
         self.action = None
 
-    def initProcessing(self):  # noqa: N802 - QGIS's name
+    def initProcessing(self):
         from .provider import FlightplanProvider
 
         deps.add_to_path()
@@ -43,7 +43,7 @@ class FlightplanPlugin:
         item.layout().addWidget(button)
         bar.pushWidget(item, Qgis.Warning)
 
-    def initGui(self):  # noqa: N802
+    def initGui(self):
         """The provider, and a Plugins-menu entry and a toolbar button that open the plan dialog."""
         self.initProcessing()
         if self.iface is None:

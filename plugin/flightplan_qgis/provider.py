@@ -14,10 +14,10 @@ class FlightplanProvider(QgsProcessingProvider):
     def name(self):
         return "Flight Plan GIS"
 
-    def longName(self):  # noqa: N802
+    def longName(self):
         return "Flight Plan GIS: photogrammetric UAV survey planning"
 
-    def loadAlgorithms(self):  # noqa: N802
+    def loadAlgorithms(self):
         self.addAlgorithm(InstallDependenciesAlgorithm())
         if deps.missing():
             return

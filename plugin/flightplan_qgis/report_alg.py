@@ -15,16 +15,16 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
     def name(self):
         return "survey_report"
 
-    def displayName(self):  # noqa: N802
+    def displayName(self):
         return self.tr("Survey report")
 
-    def shortHelpString(self):  # noqa: N802
+    def shortHelpString(self):
         return self.tr(
             "Plans the survey as 'Plan survey' does and writes its report: map, summary, options table, "
             "camera settings, georeferencing budget and assumptions, as HTML and PDF (needs matplotlib)."
         )
 
-    def initAlgorithm(self, config=None):  # noqa: N802
+    def initAlgorithm(self, config=None):
         self._cameras = camera_names()
         self._plan_inputs()
         self.addParameter(QgsProcessingParameterFolderDestination(self.OUTPUT_REPORT_DIR, "Report folder"))

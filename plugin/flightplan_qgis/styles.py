@@ -140,7 +140,7 @@ class Styler(QgsProcessingLayerPostProcessorInterface):
         super().__init__()
         self.renderer, self.labels, self.rank, self.run = renderer, labels, rank, run
 
-    def postProcessLayer(self, layer, context, feedback):  # noqa: N802
+    def postProcessLayer(self, layer, context, feedback):
         layer.setRenderer(self.renderer())
         if self.labels is not None:
             layer.setLabeling(self.labels())

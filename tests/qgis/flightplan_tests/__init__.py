@@ -8,7 +8,7 @@ class _Plugin:
     def __init__(self, iface):
         self.provider = None
 
-    def initProcessing(self):  # noqa: N802 - QGIS's name
+    def initProcessing(self):
         from qgis.core import QgsApplication
 
         from .provider import Provider
@@ -16,7 +16,7 @@ class _Plugin:
         self.provider = Provider()
         QgsApplication.processingRegistry().addProvider(self.provider)
 
-    def initGui(self):  # noqa: N802
+    def initGui(self):
         self.initProcessing()
 
     def unload(self):
@@ -26,5 +26,5 @@ class _Plugin:
             QgsApplication.processingRegistry().removeProvider(self.provider)
 
 
-def classFactory(iface):  # noqa: N802
+def classFactory(iface):
     return _Plugin(iface)

@@ -15,21 +15,21 @@ class PytestAlgorithm(QgsProcessingAlgorithm):
     def name(self):
         return "pytest"
 
-    def displayName(self):  # noqa: N802
+    def displayName(self):
         return "Run pytest in this QGIS process"
 
-    def createInstance(self):  # noqa: N802
+    def createInstance(self):
         return PytestAlgorithm()
 
     def flags(self):
         return super().flags() | QgsProcessingAlgorithm.FlagNoThreading
 
-    def initAlgorithm(self, config=None):  # noqa: N802
+    def initAlgorithm(self, config=None):
         self.addParameter(QgsProcessingParameterString("ARGS", "pytest arguments, separated by '|'"))
         self.addParameter(QgsProcessingParameterString("ROOT", "the project's folder (pytest's rootdir)"))
         self.addOutput(QgsProcessingOutputNumber("EXIT", "pytest's exit code"))
 
-    def processAlgorithm(self, parameters, context, feedback):  # noqa: N802
+    def processAlgorithm(self, parameters, context, feedback):
         import pytest
 
         root = self.parameterAsString(parameters, "ROOT", context)
@@ -50,5 +50,5 @@ class Provider(QgsProcessingProvider):
     def name(self):
         return "flightplan tests"
 
-    def loadAlgorithms(self):  # noqa: N802
+    def loadAlgorithms(self):
         self.addAlgorithm(PytestAlgorithm())
