@@ -70,3 +70,19 @@ def test_one_version_stated_once(tmp_path):
     assert "version" in project["dynamic"] and "version" not in project
     releases = re.findall(r"^## (\d+\.\d+\.\d+) — (\d{4}-\d{2}-\d{2})$", (ROOT / "CHANGELOG.md").read_text(), re.M)
     assert releases and releases[0][0] == v
+
+
+def test_on_a_python_older_than_the_librarys_the_plugin_says_so(monkeypatch):
+    """QGIS 3.22 on Debian 11 runs Python 3.9; the library needs 3.11 (tomllib, StrEnum). The
+    plugin loads there and says why it cannot run, instead of an ImportError at start-up."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("fp_plugin_init", ROOT / "plugin" / "flightplan_qgis" / "__init__.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    monkeypatch.setattr(sys, "version_info", (3, 9, 2, "final", 0))
+    plugin = mod.classFactory(object())
+    assert isinstance(plugin, mod.PythonTooOld)
+    assert "Python 3.11 or newer" in plugin.message and "Python 3.9.2" in plugin.message
+    plugin.initGui()  # no QGIS here: the message is only logged where QGIS is, never raised
+    plugin.unload()

@@ -12,7 +12,43 @@ if os.path.isdir(_LIB) and _LIB not in sys.path:
     sys.path.insert(0, _LIB)
 
 
+#: The library needs Python 3.11 (tomllib, enum.StrEnum); QGIS builds with an older Python
+#: (QGIS 3.22 on Debian 11 has 3.9) get a plugin that says so, not an ImportError.
+MIN_PYTHON = (3, 11)
+
+
+class PythonTooOld:
+    """The plugin on a QGIS whose Python is older than ``MIN_PYTHON``: it loads, says why it
+    cannot run in QGIS's message bar and log, and adds nothing."""
+
+    def __init__(self, iface):
+        self.iface = iface
+
+    @property
+    def message(self) -> str:
+        have = ".".join(map(str, sys.version_info[:3]))
+        need = ".".join(map(str, MIN_PYTHON))
+        return (
+            f"Flight planner needs Python {need} or newer; this QGIS runs Python {have}. "
+            "Install a QGIS built with a newer Python (QGIS 3.28 or later on most systems)."
+        )
+
+    def initGui(self):
+        try:
+            from qgis.core import Qgis, QgsMessageLog
+
+            QgsMessageLog.logMessage(self.message, "Flight planner", Qgis.Critical)
+            self.iface.messageBar().pushMessage("Flight planner", self.message, level=Qgis.Critical)
+        except Exception:  # a message only: never break QGIS's start-up
+            pass
+
+    def unload(self):
+        pass
+
+
 def classFactory(iface):
+    if sys.version_info < MIN_PYTHON:
+        return PythonTooOld(iface)
     from .plugin import FlightplanPlugin
 
     return FlightplanPlugin(iface)
