@@ -248,7 +248,9 @@ class Dem:
         return np.where(outside, np.nan, z)
 
     def highest_under(self, polygon_utm, utm_epsg: int, what: str = "the footprints") -> float:
-        """The highest DEM cell under a UTM polygon: every cell whose area meets it, not
+        """The highest ground under a UTM polygon as :meth:`sample` interpolates it: the
+        highest of every cell centre that shapes the bilinear surface anywhere on the polygon
+        (the four centres around each of its points: within a cell's diagonal of it), not
         samples along a few lines (a mast one cell wide lies between them). A TerrainError
         when part of the polygon has no data under it (off the DEM, or nodata)."""
         import shapely
@@ -272,8 +274,11 @@ class Dem:
         r0, r1 = max(0, int(np.floor(rows.min())) - 1), min(h, int(np.ceil(rows.max())) + 1)
         cc, rr = np.meshgrid(np.arange(c0, c1) + 0.5, np.arange(r0, r1) + 0.5)
         cx, cy = c + a * cc + b * rr, f + d * cc + e * rr
-        # a cell is under the polygon when its centre lies within half a cell's diagonal of it
-        reach = 0.5 * math.hypot(abs(a) + abs(b), abs(d) + abs(e))
+        # a point's bilinear elevation is drawn from the four cell centres around it, each up to
+        # a cell's diagonal away: every centre that near the polygon shapes the ground on it (half
+        # the diagonal, the cells whose area meets it, let the surface at a footprint's edge rise
+        # above the highest found: 45 photos of 1,568 flew 2 m low on a real mountain)
+        reach = math.hypot(abs(a) + abs(b), abs(d) + abs(e))
         under = shapely.contains_xy(poly.buffer(reach, quad_segs=2), cx, cy)
         z = self.data[r0:r1, c0:c1][under]
         if not z.size or not np.isfinite(z).all():
