@@ -526,6 +526,8 @@ def _jpeg_damage(fh, size: int) -> str | None:
         pos += 2 + int.from_bytes(marker[2:4], "big")
     fh.seek(start)
     sample = fh.read(min(DAMAGE_SAMPLE_BYTES, max(0, size - start - 2)))
+    end = sample.find(b"\xff\xd9")  # a small image's data ends within the sample: padding after it is not
+    sample = sample[:end] if end >= 0 else sample
     if sample and sample.count(0) > BLANK_SHARE * len(sample):
         return "its image data is blank (all zeros: a failed copy)"
     fh.seek(max(start, size - 65536))

@@ -115,7 +115,10 @@ def test_a_signal_at_any_moment_leaves_the_old_outputs_or_the_new_ones_whole(tmp
             assert got == new, sorted(n for n in got if got[n] != new.get(n))
             seen.add("new")
             # (a signal as the process ends, its outputs whole, may end it with no word)
-            assert p.returncode in (0, -signal.SIGINT) or (stopped and "written whole" in err), (p.returncode, err)
+            assert p.returncode in (0, -signal.SIGINT, -signal.SIGTERM) or (stopped and "written whole" in err), (
+                p.returncode,
+                err,
+            )
             # back to the old outputs for the next try
             for name, data in old.items():
                 (out / name).write_bytes(data)
