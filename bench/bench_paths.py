@@ -29,11 +29,11 @@ import shapely
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from flightplan_gis import layout as lay
-from flightplan_gis import ordering
 from flightplan_gis.camera import CameraDatabase
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import layout as lay
+from flightplan_gis.planning import line_order as ordering
 from tests.helpers import area_from_metres
 
 

@@ -2,7 +2,7 @@
 
 For each area (DJI Phantom 4 RTK, GSD 2 cm, 80 % forward, 60 % side): strips, images, the
 fewest images that keep the promise on the strips chosen, the lower bound for the area
-(``flightplan_gis.bound``: any plan of parallel strips) and the images' ratio to it, path
+(``flightplan_gis.planning.image_bound``: any plan of parallel strips) and the images' ratio to it, path
 length, the length flown outside the area and its share of the path, and
 ``promised`` — the share of the area that keeps the promise (5 images of one strip, seen
 from 2 strips), counted independently from the plan's footprint polygons at about 40,000

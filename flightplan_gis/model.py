@@ -50,7 +50,7 @@ class PlanSettings:
     terrain_tolerance_m: float = 5.0
     max_climb_ms: float = 3.0
     long_side: str | None = None  # "along", "across", "auto" (the faster); None: the imaging setup's
-    #: run ends left to the neighbouring strips where they keep the promise (flightplan_gis.prune)
+    #: run ends left to the neighbouring strips where they keep the promise (flightplan_gis.planning.run_ends)
     stagger_ends: bool = True
     #: a corridor's legs (flightplan_gis.corridor): strips parallel to each leg on its share
     corridor: Corridor | None = field(default=None, compare=False, repr=False)
@@ -230,7 +230,7 @@ class FlightPlan:
     warnings: tuple[str, ...] = field(default_factory=tuple)
     images_own_bands: int = 0  # the fewest images with each strip keeping the promise on its own band
     images_laid_out: int = 0  # the stations laid out before run ends were left to neighbouring strips
-    #: the fewest any plan of parallel strips needs to keep the promise here (flightplan_gis.bound)
+    #: the fewest any plan of parallel strips needs to keep the promise here (flightplan_gis.planning.image_bound)
     images_promise_bound: int | None = None
     promise_gaps: BaseGeometry | None = field(default=None, compare=False, repr=False)  # UTM; None: no gap
     #: what the plan did that the figures do not show, each a sentence

@@ -108,7 +108,7 @@ def georef_rows(plan) -> list[dict]:
 def options_for(plan, count: int = 8, step_m: float = 5.0):
     """The options table around the plan's height: ``count`` heights in ``step_m`` steps,
     the chosen one among them, with up to half of them below it but none below one step."""
-    from . import layout as lay
+    from .planning import layout as lay
 
     below = max(0, min((count - 1) // 2, round(plan.height_m / step_m - 1)))
     dx, dy = lay.extent(plan.area.utm, plan.grid_azimuth_deg)

@@ -4,7 +4,7 @@ The promise (shared/DESIGN.md): every point of the area, holes excluded, is seen
 floor(1 / (1 - forward)) images of one strip and from at least floor(1 / (1 - side))
 different strips. Here it is counted from footprint polygons as they were written (read
 back from the GeoPackage, or any polygons with a strip number), at points on a regular grid
-inside the area, with shapely's STRtree: nothing of ``flightplan_gis.layout`` or
+inside the area, with shapely's STRtree: nothing of ``flightplan_gis.planning.layout`` or
 ``flightplan_gis.plan`` is used.
 """
 

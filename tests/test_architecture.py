@@ -35,7 +35,7 @@ def test_plugin_uses_the_planner_not_its_parts():
             if isinstance(n, ast.ImportFrom) and (n.module or "").startswith("flightplan_gis"):
                 used |= {f"{n.module}.{a.name}" for a in n.names}
     assert {"flightplan_gis.plan.plan_survey", "flightplan_gis.plan.area_options"} <= used
-    assert not [u for u in used if u.startswith(("flightplan_gis.layout", "flightplan_gis.photogrammetry"))]
+    assert not [u for u in used if u.startswith(("flightplan_gis.planning.layout", "flightplan_gis.photogrammetry"))]
     # the DEM reader and how much of the DEM to read: I/O, not planning
     assert sorted(u for u in used if u.startswith("flightplan_gis.terrain")) == [
         "flightplan_gis.terrain.Dem",
@@ -130,7 +130,7 @@ def test_only_the_package_imports_the_entry_point():
     # the core never reaches the command line
     core = (
         "flightplan_gis.plan",
-        "flightplan_gis.layout",
+        "flightplan_gis.planning.layout",
         "flightplan_gis.area",
         "flightplan_gis.terrain",
         "flightplan_gis.imaging",

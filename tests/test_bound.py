@@ -18,8 +18,8 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 
-from flightplan_gis import bound
 from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import image_bound as bound
 from tests.helpers import area_from_metres, rotated_rect
 from tests.independent import promise_share
 from tests.test_narrow_areas import ALONG, SETUP

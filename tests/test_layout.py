@@ -7,9 +7,9 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 
-from flightplan_gis import layout as lay
-from flightplan_gis import ordering
 from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import layout as lay
+from flightplan_gis.planning import line_order as ordering
 from flightplan_gis.planning.azimuth import longest_edge_azimuth
 from tests.helpers import area_from_metres, imaging_setup, plan, rotated_rect
 
@@ -243,7 +243,7 @@ def test_the_strips_lines_at_once_equal_them_one_by_one():
     """The layout merges every zone-free strip's station ranges into runs and lines at once
     (issue #30); on 3,000 random sets of strips, ranges and gaps it gives what the one-strip
     routine gives strip by strip."""
-    from flightplan_gis.layout import _lines_of_strips, _strip_lines_of
+    from flightplan_gis.planning.layout import _lines_of_strips, _strip_lines_of
 
     rng = np.random.default_rng(0)
     for _ in range(3000):

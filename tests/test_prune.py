@@ -80,7 +80,7 @@ def test_ends_are_staggered(plans):
 def test_crosshatch_and_dem_plans_are_left_as_laid_out(monkeypatch, db):
     """Over a DEM the ground fit counts the promise on the real footprints; a crosshatch's
     two passes are two frames over one area: neither is pruned."""
-    from flightplan_gis import prune
+    from flightplan_gis.planning import run_ends as prune
     from flightplan_gis.terrain import Dem
 
     def refused(*a, **k):

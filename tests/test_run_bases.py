@@ -159,7 +159,7 @@ def test_the_ray_cast_meets_each_crest(ridged):
     would land on the ground beyond it: the march steps a quarter cell, and the footprints
     equal tests/raycast.py's (which steps a quarter cell too) everywhere; at one cell a step,
     112 of 377 footprints here differed by more than 1 %."""
-    from flightplan_gis.ground import ground_footprints
+    from flightplan_gis.planning.ground_promise import ground_footprints
 
     plan, z = ridged
     ours = ground_footprints(plan, edge=9)

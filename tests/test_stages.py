@@ -22,7 +22,7 @@ PIPELINE = "flightplan_gis.planning.pipeline"
 #: the stages that take the settings, and the pipeline's function each is entered from once
 ONCE_PER = {
     "flightplan_gis.planning.figures": "_plan",  # once a sensor side
-    "flightplan_gis.ground_fit": "_plan",
+    "flightplan_gis.planning.ground_fit": "_plan",
     "flightplan_gis.planning.altitudes": "_assemble",  # once a plan laid out
     "flightplan_gis.planning.route": "_assemble",
 }
@@ -81,7 +81,7 @@ def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground):
     if ground != "flat":
         assert calls["_assemble"] > 1  # the ground fit planned again
     for mod, per in ONCE_PER.items():
-        if mod == "flightplan_gis.ground_fit" and ground == "flat":
+        if mod == "flightplan_gis.planning.ground_fit" and ground == "flat":
             assert entries[(mod, PIPELINE)] == 0
             continue
         assert entries[(mod, PIPELINE)] == calls[per], (mod, entries[(mod, PIPELINE)], per, calls[per])

@@ -13,13 +13,8 @@ from .. import terrain as terrain_mod
 from ..area import SurveyArea
 from ..choices import TerrainMode
 from ..errors import InputError
-from ..imaging import (
-    Figures,
-)
-from ..model import (
-    PlanSettings,
-    footprint_corners,
-)
+from ..imaging import Figures
+from ..model import PlanSettings, footprint_corners
 from .sequence import Sequence
 
 

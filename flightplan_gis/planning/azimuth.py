@@ -10,19 +10,15 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from .. import hooks
-from .. import layout as lay
 from ..area import SurveyArea
 from ..arrays import unique_sorted
-from ..imaging import (
-    ImagingSetup,
-)
-from ..layout import Pass, Promise, strip_lines
-from ..model import (
-    DEFAULT_TURN_S,
-)
-from ..ordering import order_segments
-from ..scan import ring_edges, scanline
+from ..imaging import ImagingSetup
+from ..model import DEFAULT_TURN_S
+from . import layout as lay
 from .figures import promise_of
+from .layout import Pass, Promise, strip_lines
+from .line_order import order_segments
+from .scanlines import ring_edges, scanline
 
 
 def rank_azimuths(

@@ -9,12 +9,12 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from .. import layout as lay
 from ..arrays import unique_sorted
 from ..model import Shots
 from ..raster import cells_to_polygons
 from ..results import Counted, Coverage
-from ..scan import ring_edges, scanline
+from . import layout as lay
+from .scanlines import ring_edges, scanline
 
 
 def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000):

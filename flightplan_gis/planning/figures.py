@@ -5,17 +5,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .. import layout as lay
 from .. import photogrammetry as pg
 from ..choices import TerrainMode
 from ..errors import InputError
-from ..imaging import (
-    Figures,
-    ImagingSetup,
-)
-from ..model import (
-    PlanSettings,
-)
+from ..imaging import Figures, ImagingSetup
+from ..model import PlanSettings
+from . import layout as lay
 
 
 def _resolve_height(setup: ImagingSetup, settings: PlanSettings) -> float:

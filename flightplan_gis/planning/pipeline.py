@@ -9,26 +9,19 @@ from dataclasses import replace
 import numpy as np
 import shapely
 
-from .. import bound, hooks, joints
-from .. import layout as lay
+from .. import hooks
 from .. import photogrammetry as pg
-from .. import prune as prune_mod
 from ..area import SurveyArea
 from ..arrays import unique_sorted
 from ..choices import LongSide
 from ..errors import InputError
-from ..imaging import (
-    Figures,
-    ImagingSetup,
-)
-from ..model import (
-    MAX_STATIONS,
-    FlightPlan,
-    PlanSettings,
-    Shots,
-    Stations,
-)
+from ..imaging import Figures, ImagingSetup
+from ..model import MAX_STATIONS, FlightPlan, PlanSettings, Shots, Stations
 from ..results import percent
+from . import bends as joints
+from . import image_bound as bound
+from . import layout as lay
+from . import run_ends as prune_mod
 from .altitudes import altitudes
 from .azimuth import rank_azimuths
 from .coverage import coverage
@@ -231,7 +224,7 @@ def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> Flig
     plan = plan_with(area, setup, settings, fly)
     if settings.dem is None:
         return plan
-    from ..ground_fit import fit_to_the_ground
+    from .ground_fit import fit_to_the_ground
 
     def replan(fixed: PlanSettings, g: Figures, speed: float, reach=(1.0, 1.0), narrowed=None, closer=None):
         """The plan again on other figures: the ground fit's narrowed stretches and strip pairs."""

@@ -10,14 +10,10 @@ import numpy as np
 import shapely
 
 from ..errors import InputError
-from ..model import (
-    Flight,
-    FlightSegment,
-    PlanSettings,
-)
-from ..router import Router, polyline_length
+from ..model import Flight, FlightSegment, PlanSettings
 from .altitudes import Altitudes
 from .sequence import Sequence
+from .transits import Router, polyline_length
 
 
 def flight_of(flights, n: int) -> np.ndarray:

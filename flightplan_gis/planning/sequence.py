@@ -8,9 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import layout as lay
 from ..errors import InputError
-from ..ordering import order_segments
+from . import layout as lay
+from .line_order import order_segments
 
 
 @dataclass(frozen=True)

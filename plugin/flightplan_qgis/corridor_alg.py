@@ -1,10 +1,6 @@
 """*Plan corridor survey* (``flightplan:plan_corridor``): a line layer and a width."""
 
-from qgis.core import (
-    QgsProcessing,
-    QgsProcessingException,
-    QgsProcessingParameterFeatureSource,
-)
+from qgis.core import QgsProcessing, QgsProcessingException, QgsProcessingParameterFeatureSource
 
 from flightplan_gis.fields import FIELDS
 

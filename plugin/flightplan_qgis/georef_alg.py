@@ -1,10 +1,6 @@
 """*Georeferencing budget* (``flightplan:georef_budget``): what GNSS/IMU must give."""
 
-from qgis.core import (
-    QgsProcessingOutputNumber,
-    QgsProcessingParameterFileDestination,
-    QgsProcessingParameterNumber,
-)
+from qgis.core import QgsProcessingOutputNumber, QgsProcessingParameterFileDestination, QgsProcessingParameterNumber
 
 from .base import BaseAlgorithm, camera_names, camera_parameter, focal_parameter
 

@@ -1,9 +1,6 @@
 """*Survey report* (``flightplan:survey_report``): the plan's HTML and PDF report."""
 
-from qgis.core import (
-    QgsProcessingException,
-    QgsProcessingParameterFolderDestination,
-)
+from qgis.core import QgsProcessingException, QgsProcessingParameterFolderDestination
 
 from .base import camera_names, in_dialog_words
 from .plan_alg import PlanSurveyAlgorithm

@@ -23,8 +23,8 @@ from dataclasses import replace
 import numpy as np
 import shapely
 
+from ..arrays import unique_sorted
 from . import layout as lay
-from .arrays import unique_sorted
 
 #: Passes with more stations, or more cells times strips, are not pruned (the saving is a
 #: strip's ends, a small share of a large plan, and the count grows with the area).

@@ -25,13 +25,13 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
-from . import terrain as terrain_mod
-from .aim import Aim
-from .arrays import unique_sorted
-from .choices import LongSide
+from .. import terrain as terrain_mod
+from ..aim import Aim
+from ..arrays import unique_sorted
+from ..choices import LongSide
 
 if TYPE_CHECKING:
-    from .model import FlightPlan
+    from ..model import FlightPlan
 
 #: the raster's cell: this share of the shorter of the base and the strip spacing, made coarser
 #: when the footprints' cells would make more (footprint, cell) pairs than MAX_PAIRS
@@ -99,7 +99,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None, fine:
     ``fine``: on cells half as large (:data:`FINE`), the count a plan is said to keep the
     promise by: the slivers between photos' edges on rough ground can be narrower than a
     cell."""
-    from .raster import cells_to_polygons
+    from ..raster import cells_to_polygons
 
     st = plan.stations
     fps = ground_footprints(plan) if fps is None else fps

@@ -22,15 +22,15 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 import shapely
 
-from . import hooks
-from . import photogrammetry as pg
-from .arrays import unique_sorted
-from .ground import ground_footprints, promise_on_the_ground, reach_shares
-from .results import percent
+from .. import hooks
+from .. import photogrammetry as pg
+from ..arrays import unique_sorted
+from ..results import percent
+from .ground_promise import ground_footprints, promise_on_the_ground, reach_shares
 
 if TYPE_CHECKING:
-    from .imaging import Figures, ImagingSetup
-    from .model import FlightPlan, PlanSettings, Stations
+    from ..imaging import Figures, ImagingSetup
+    from ..model import FlightPlan, PlanSettings, Stations
 
 #: each narrowing step scales the base (or the spacing) by this
 FIT_STEP = 0.95

@@ -20,10 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from ..arrays import unique_sorted
+from ..model import Shots, footprint_corners
 from . import layout as lay
-from .arrays import unique_sorted
-from .model import Shots, footprint_corners
-from .prune import with_runs
+from .run_ends import with_runs
 
 #: Stations dropped at most at each end of a bend.
 MAX_DROP = 12
@@ -383,9 +383,9 @@ def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000):
     any leg: at the centres of a grid of cells over the corridor (as :func:`.plan.coverage`
     counts, an eighth of the smaller of base and spacing apart), each photo's footprint turned
     with its leg. Returns (figures, gaps as a UTM geometry or None)."""
-    from .planning.coverage import coverage_record
-    from .raster import cells_to_polygons
-    from .results import Counted, Coverage
+    from ..raster import cells_to_polygons
+    from ..results import Counted, Coverage
+    from .coverage import coverage_record
 
     st = plan.stations
     area = plan.area.utm
