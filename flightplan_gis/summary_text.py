@@ -35,8 +35,8 @@ def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list
         )
         + f"Wade 2014 eq. 8 estimate: {s.images_thesis})",
         (
-            f"Lower bound   {s.images_promise_bound} images keep the promise on this area with any parallel strips; "
-            f"the plan is {s.images / s.images_promise_bound:.2f}x it"
+            f"Lower bound   any plan of parallel strips needs at least {s.images_promise_bound} images to keep the "
+            f"promise on this area; this one takes {s.images / s.images_promise_bound:.2f}x that"
             if s.images_promise_bound
             else "Lower bound   none over a DEM (it counts flat footprints)"
         ),
