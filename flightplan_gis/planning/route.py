@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from ..choices import TerrainMode
 from ..errors import InputError
 from ..model import Flight, FlightSegment, PlanSettings
 from .altitudes import Altitudes
@@ -180,10 +181,17 @@ def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, rout
         total = t_out + (t_station[i0:end] - t_station[i0]) + back[i0:end]
         ok = total <= usable
         if not ok[0]:
+            slow = ""
+            if settings.dem is not None and settings.terrain == TerrainMode.FOLLOW:
+                slow = (
+                    f"; {speed:.2f} m/s is the speed at which following the terrain's steepest slope keeps the "
+                    "height: strip mode (⟦terrain⟧ strip) flies at the survey speed"
+                )
             raise InputError(
                 f"a {settings.endurance_min:g} min battery ({(1 - settings.reserve) * 100:.0f} % usable) cannot "
-                f"fly out to a station {back[i0] * speed / 1000:.1f} km from the take-off point and back: take off "
-                "closer to it, plan the area in parts, or raise ⟦endurance_min⟧"
+                f"fly out at {speed:.2f} m/s to a station {back[i0] * speed / 1000:.1f} km from the take-off point "
+                f"and back ({2 * back[i0] / 60:.0f} min): take off closer to it, plan the area in parts, or raise "
+                f"⟦endurance_min⟧{slow}"
             )
         bad = np.flatnonzero(~ok)
         i1 = i0 + (int(bad[0]) - 1 if len(bad) else end - 1 - i0)
