@@ -1000,7 +1000,7 @@ def test_check_photos_on_a_real_tiff_over_a_dem_says_its_heights(qgis, tmp_path)
     want = EXIFTOOL["dji_zenmuse_xt2_002.tiff"]
     folder = tmp_path / "photos"
     folder.mkdir()
-    unpack("dji_zenmuse_xt2_002.tiff", folder)
+    unpack("dji_zenmuse_xt2_002.tiff", folder, pixels=True)  # its blanked strips refilled
     area = area_around(-2.82502444444444, 39.9169997222222)
     assert isinstance(area, SurveyArea)  # the library the plugin carries (the fixture checks where from)
     ground = want["abs"] - want["rel"] - float(undulation(-2.82502444444444, 39.9169997222222))
