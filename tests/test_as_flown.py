@@ -363,7 +363,7 @@ def test_the_simulator_reads_only_the_files():
 
     from tests.conftest import ROOT
 
-    for name in ("program.py", "readers.py"):
+    for name in ("program.py", "readers.py", "terrain_grid.py"):
         tree = ast.parse((ROOT / "flightplan_gis" / "flown" / name).read_text())
         used = {
             n.module
@@ -372,4 +372,4 @@ def test_the_simulator_reads_only_the_files():
             and n.level > 0
             or (isinstance(n, ast.ImportFrom) and "flightplan_gis" in (n.module or ""))
         }
-        assert used <= {"errors", "program", None}, (name, used)
+        assert used <= {"errors", "program", "terrain_grid", None}, (name, used)

@@ -239,7 +239,14 @@ def _checked_args(args) -> tuple[list, list[str]]:
 
 
 def cmd_plan(args) -> int:
-    from ..export import check_footprint_step, every_format, mission_formats, other_plans_files, write_outputs
+    from ..export import (
+        check_footprint_step,
+        every_format,
+        mission_formats,
+        mission_warnings,
+        other_plans_files,
+        write_outputs,
+    )
     from ..export.common import LayerOptions
 
     formats, unused = _checked_args(args)
@@ -250,6 +257,7 @@ def cmd_plan(args) -> int:
     progress("footprints", f"{plan.images:,} stations on {plan.strips} strips, coverage checked")
     written: list = []
     notes: list[str] = []
+    warned: list[str] = []
     if args.out:
         mission = _mission(args, plan)
         formats, notes = mission_formats(plan, formats, mission.drone, every=every_format(args.format))
@@ -261,6 +269,7 @@ def cmd_plan(args) -> int:
             LayerOptions(crs=args.crs, footprints=args.footprints, gpkg_frame=args.gpkg_frame),
             mission,
         )
+        warned = mission_warnings(plan, formats, mission)
         older = other_plans_files(args.out, plan.area.name, formats)
         if older:
             names = ", ".join(p.name for p in older[:6]) + (", ..." if len(older) > 6 else "")
@@ -276,6 +285,7 @@ def cmd_plan(args) -> int:
         flown = as_flown_by_format(plan, written)
     if args.json:
         out = plan.summary().to_dict()
+        out["warnings"] = list(out.get("warnings", [])) + [render(w) for w in warned]
         if written:
             out["outputs"] = [str(w) for w in written]
             out["as_flown"] = [dataclasses.asdict(r) for r in flown]
@@ -295,7 +305,7 @@ def cmd_plan(args) -> int:
                     f"KML footprints thinned to every {step}th of {plan.images:,} to keep Google Earth usable "
                     "(--footprints all writes them all; the GeoPackage has them all)"
                 )
-    for w in plan.warnings:
+    for w in (*plan.warnings, *warned):
         print(f"flightplan: warning: {render(w)}", file=sys.stderr)
     if not args.out and unused:
         notes.append(f"{' and '.join(unused)} without --out: no file was written; give --out DIR")

@@ -173,6 +173,18 @@ def write_outputs(
         return _write_outputs(plan, Path(out_dir), chosen, layers or LayerOptions(), mission or MissionOptions())
 
 
+def mission_warnings(plan, formats, mission: MissionOptions) -> list[str]:
+    """What the written missions will fly otherwise than planned, said with the figures: a
+    terrain frame ArduPilot holds above its own terrain grid (:func:`.common.terrain_frame_warning`)."""
+    from .common import terrain_frame_warning
+
+    ardupilot_terrain = mission.alt_frame == AltFrame.TERRAIN and (
+        Format.WPL in formats or (Format.QGC in formats and mission.firmware == "ardupilot")
+    )
+    said = terrain_frame_warning(plan) if ardupilot_terrain else None
+    return [said] if said else []
+
+
 def check_inputs(plan, formats: list[Format], layers: LayerOptions, mission: MissionOptions) -> None:
     """Every input error of these formats, and every target limit the plan breaks, before the
     first file is written."""

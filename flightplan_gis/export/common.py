@@ -532,3 +532,47 @@ def terrain_frame_flies_the_plan(plan, how: str) -> None:
             "strip-mode plan flies one altitude a strip: use ⟦alt_frame⟧ amsl (or home) for this plan, or plan "
             "it with ⟦terrain⟧ follow"
         )
+
+
+def terrain_frame_warning(plan) -> str | None:
+    """What ArduPilot's terrain frame does to a plan over a DEM, when it takes the photos out
+    of the plan's height tolerance: it holds the height above ArduPilot's own terrain grid,
+    not above this DEM (:func:`heights_on_autopilot_terrain`); None within it, or without a
+    DEM."""
+    if plan.settings.dem is None:
+        return None
+    lo, hi = heights_on_autopilot_terrain(plan)
+    target, tol = float(plan.height_m), float(plan.settings.terrain_tolerance_m)
+    if target - tol - 0.05 <= lo and hi <= target + tol + 0.05:
+        return None
+    from ..flown.terrain_grid import TERRAIN_SPACING_M
+
+    return (
+        f"ArduPilot's terrain frame (⟦alt_frame⟧ terrain) holds the height above its own terrain grid (points "
+        f"{TERRAIN_SPACING_M:g} m apart, TERRAIN_SPACING, bilinear between them), not above this DEM: modelled on "
+        f"this DEM, the photos are taken {lo:.1f} to {hi:.1f} m above the ground for {target:g} ± {tol:g} m; "
+        "⟦alt_frame⟧ amsl flies this DEM's altitudes"
+    )
+
+
+def heights_on_autopilot_terrain(plan) -> tuple[float, float]:
+    """The lowest and highest height above this DEM's ground at which the stations are
+    photographed when a terrain-frame mission is flown over ArduPilot's terrain grid
+    (:mod:`..flown.terrain_grid`, sampled on this DEM): each station's own height above the
+    ground, plus how much more the grid rises from home there than the DEM does."""
+    from ..flown.terrain_grid import AutopilotTerrain
+
+    dem, area = plan.settings.dem, plan.area
+
+    def ground(lon: float, lat: float) -> float:
+        x, y = area.xy([lon], [lat])
+        return float(np.asarray(dem.sample(np.asarray(x), np.asarray(y), area.utm_epsg))[0])
+
+    grid = AutopilotTerrain(ground)
+    hlon, hlat = plan.home_lonlat
+    st = plan.stations
+    rise_grid = grid.many(st.lon, st.lat) - grid(hlon, hlat)
+    rise_dem = np.asarray(dem.sample(st.x, st.y, area.utm_epsg), dtype=float) - ground(hlon, hlat)
+    flown = np.asarray(st.height_agl_m, dtype=float) + rise_grid - rise_dem
+    flown = flown[np.isfinite(flown)]
+    return (float(flown.min()), float(flown.max())) if flown.size else (float(plan.height_m),) * 2

@@ -33,7 +33,7 @@ def fly_file(path, ground: Ground | None = None, accept_m: float | None = None) 
     """The photos one mission file takes, flown by its target; ``accept_m``: a MAVLink
     vehicle's acceptance radius (None: the firmware's default, ACCEPT_RADIUS_M)."""
     m = read_mission(path, ground, accept_m)
-    return replace(fly(m.steps, m.speed_ms, m.target), notes=m.notes)
+    return replace(fly(m.steps, m.speed_ms, m.target, terrain=m.terrain), notes=m.notes)
 
 
 @dataclass(frozen=True)

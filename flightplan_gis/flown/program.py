@@ -49,6 +49,8 @@ class Step:
     #: the heading it turns to on the way to it, from the previous waypoint's (DJI's smoothTransition)
     smooth: bool = False
     actions: tuple[Action, ...] = ()
+    #: a terrain-frame waypoint's height above the autopilot's terrain (None: another frame)
+    above_terrain_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -99,8 +101,10 @@ def _bearing(dx, dy):
     return np.degrees(np.arctan2(dx, dy)) % 360.0
 
 
-def fly(steps: list[Step], speed_ms: float, target: Target) -> Flown:
-    """The photos taken flying ``steps`` at ``speed_ms``."""
+def fly(steps: list[Step], speed_ms: float, target: Target, terrain=None) -> Flown:
+    """The photos taken flying ``steps`` at ``speed_ms``. ``terrain``: the autopilot's
+    terrain's rise from home at a point (lon, lat), which a terrain-frame leg holds its
+    height above all along it (the height itself linear between the two waypoints')."""
     if len(steps) < 2:
         none = np.zeros(0)
         return Flown(target.name, none, none, none, none, none, speed_ms, waypoints=len(steps))
@@ -146,6 +150,8 @@ def fly(steps: list[Step], speed_ms: float, target: Target) -> Flown:
     px, py, pz = path.at(s)
     heading = np.array([path.heading(v, held) for v in s], dtype=float)
     lon, lat = tr.transform(px, py, direction="INVERSE")
+    if terrain is not None:
+        pz = _above_terrain(path, s, np.asarray(pz, dtype=float), lon, lat, terrain)
     return Flown(
         target.name,
         np.asarray(lon, dtype=float),
@@ -156,6 +162,20 @@ def fly(steps: list[Step], speed_ms: float, target: Target) -> Flown:
         speed_ms,
         waypoints=len(steps),
     )
+
+
+def _above_terrain(path, s, pz, lon, lat, terrain):
+    """Photo altitudes (above home) on terrain-frame legs: the height above terrain, linear
+    between the leg's waypoints, plus the terrain's rise from home under the photo."""
+    h = np.array([np.nan if st.above_terrain_m is None else st.above_terrain_m for st in path.steps], dtype=float)
+    out = pz.copy()
+    for k, v in enumerate(s):
+        i = path.leg_of(float(v))
+        if np.isfinite(h[i]) and np.isfinite(h[i - 1]):
+            span = path.arc[i] - path.arc[i - 1]
+            f = (v - path.arc[i - 1]) / span if span > 0 else 1.0
+            out[k] = h[i - 1] + f * (h[i] - h[i - 1]) + terrain(float(lon[k]), float(lat[k]))
+    return out
 
 
 class _Path:

@@ -49,8 +49,12 @@ Ground = Callable[[float, float], float]  # (lon, lat) -> ground elevation, on t
 class Mission:
     """A file's steps, speed and target."""
 
-    def __init__(self, steps: list[Step], speed_ms: float, target: Target, notes: tuple[str, ...] = ()):
+    def __init__(
+        self, steps: list[Step], speed_ms: float, target: Target, notes: tuple[str, ...] = (), terrain=None
+    ):
         self.steps, self.speed_ms, self.target, self.notes = steps, speed_ms, target, notes
+        #: the autopilot's terrain's rise from home at (lon, lat), for terrain-frame legs
+        self.terrain = terrain
 
 
 def _alt(frame: int, alt: float, lon: float, lat: float, home_amsl: float | None, ground: Ground | None) -> float:
@@ -68,6 +72,25 @@ def _alt(frame: int, alt: float, lon: float, lat: float, home_amsl: float | None
     raise InputError(f"MAVLink frame {frame} is not flown here")
 
 
+def _autopilot_terrain(rows, home, ground: Ground | None):
+    """For a mission with terrain-frame items over a DEM: ArduPilot's terrain (its grid,
+    :mod:`.terrain_grid`), its height at home, and its rise from home at a point; else the
+    ground, home's altitude and None. ArduPilot holds such an item's height above that grid,
+    relative to home by the grid's rise from home's grid height."""
+    home_lon, home_lat, home_amsl = home
+    if ground is None or not any(frame in (FRAME_TERRAIN, 11) for _, frame, _ in rows):
+        return ground, home_amsl, None
+    from .terrain_grid import AutopilotTerrain
+
+    ap = AutopilotTerrain(ground)
+    at_home = ap(home_lon, home_lat)
+
+    def rise(lon: float, lat: float) -> float:
+        return ap(lon, lat) - at_home
+
+    return ap, at_home, rise
+
+
 def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float | None) -> Mission:
     """MAVLink mission items (command, frame, params[7]) as ``firmware`` runs them: a DO
     command after a waypoint runs when that waypoint is reached, in order. ``accept_m``: the
@@ -75,6 +98,12 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
     target = TARGETS[firmware]
     radius_default = ACCEPT_RADIUS_M[firmware] if accept_m is None else accept_m
     home_lon, home_lat, home_amsl = home
+    terrain_ground, terrain_home, rise = _autopilot_terrain(rows, home, ground)
+
+    def alt_of(frame: int, alt: float, lon: float, lat: float) -> float:
+        if frame in (FRAME_TERRAIN, 11):
+            return _alt(frame, alt, lon, lat, terrain_home, terrain_ground)
+        return _alt(frame, alt, lon, lat, home_amsl, ground)
     steps: list[Step] = []
     speed = 0.0
     notes: list[str] = []
@@ -87,7 +116,7 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
     for command, frame, p in rows:
         p = [math.nan if v is None else float(v) for v in p]
         if command == NAV_TAKEOFF:
-            steps.append(Step(home_lon, home_lat, _alt(frame, p[6], home_lon, home_lat, home_amsl, ground)))
+            steps.append(Step(home_lon, home_lat, alt_of(frame, p[6], home_lon, home_lat)))
         elif command == NAV_WAYPOINT:
             lat, lon = p[4], p[5]
             yaw = None
@@ -95,7 +124,10 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
                 yaw = p[3] % 360.0  # PX4 flies to the waypoint at its yaw; ArduPilot ignores param 4
             # PX4 takes a waypoint's own radius (param 2); ArduPilot's Copter ignores it
             radius = p[1] if firmware == "px4" and p[1] > 0 else radius_default
-            steps.append(Step(lon, lat, _alt(frame, p[6], lon, lat, home_amsl, ground), radius, yaw))
+            above = p[6] if frame in (FRAME_TERRAIN, 11) else None
+            steps.append(
+                Step(lon, lat, alt_of(frame, p[6], lon, lat), radius, yaw, above_terrain_m=above)
+            )
         elif command == NAV_RTL:
             alt = steps[-1].alt_rel_m if steps else 0.0
             steps.append(Step(home_lon, home_lat, alt))
@@ -109,7 +141,7 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
             speed = p[1] if p[1] > 0 else speed
         else:
             notes.append(f"MAVLink command {command} is not simulated")
-    return Mission(steps, speed, target, tuple(dict.fromkeys(notes)))
+    return Mission(steps, speed, target, tuple(dict.fromkeys(notes)), terrain=rise)
 
 
 def read_plan(path, ground: Ground | None = None, accept_m: float | None = None) -> Mission:

@@ -311,7 +311,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         style_outputs(context, out, plan.area.name)
         folder = parameters.get(self.OUTPUT_MISSION_DIR)
         if folder not in (None, ""):
-            from flightplan_gis.export import mission_formats, parse_formats
+            from flightplan_gis.export import mission_formats, mission_warnings, parse_formats
 
             path = self.parameterAsString(parameters, self.OUTPUT_MISSION_DIR, context)
             chosen = self.parameterAsEnums(parameters, self.MISSION_FORMATS, context)
@@ -331,6 +331,8 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
                 cancelled=feedback.isCanceled,
             )
             feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
+            for said in mission_warnings(plan, fmts, mission):
+                feedback.pushWarning(in_dialog_words(said))
             from flightplan_gis.flown import as_flown_by_format
             from flightplan_gis.summary_text import as_flown_lines
 
