@@ -49,9 +49,7 @@ Ground = Callable[[float, float], float]  # (lon, lat) -> ground elevation, on t
 class Mission:
     """A file's steps, speed and target."""
 
-    def __init__(
-        self, steps: list[Step], speed_ms: float, target: Target, notes: tuple[str, ...] = (), terrain=None
-    ):
+    def __init__(self, steps: list[Step], speed_ms: float, target: Target, notes: tuple[str, ...] = (), terrain=None):
         self.steps, self.speed_ms, self.target, self.notes = steps, speed_ms, target, notes
         #: the autopilot's terrain's rise from home at (lon, lat), for terrain-frame legs
         self.terrain = terrain
@@ -104,6 +102,7 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
         if frame in (FRAME_TERRAIN, 11):
             return _alt(frame, alt, lon, lat, terrain_home, terrain_ground)
         return _alt(frame, alt, lon, lat, home_amsl, ground)
+
     steps: list[Step] = []
     speed = 0.0
     notes: list[str] = []
@@ -125,9 +124,7 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
             # PX4 takes a waypoint's own radius (param 2); ArduPilot's Copter ignores it
             radius = p[1] if firmware == "px4" and p[1] > 0 else radius_default
             above = p[6] if frame in (FRAME_TERRAIN, 11) else None
-            steps.append(
-                Step(lon, lat, alt_of(frame, p[6], lon, lat), radius, yaw, above_terrain_m=above)
-            )
+            steps.append(Step(lon, lat, alt_of(frame, p[6], lon, lat), radius, yaw, above_terrain_m=above))
         elif command == NAV_RTL:
             alt = steps[-1].alt_rel_m if steps else 0.0
             steps.append(Step(home_lon, home_lat, alt))
