@@ -541,25 +541,32 @@ def terrain_frame_warning(plan) -> str | None:
     DEM."""
     if plan.settings.dem is None:
         return None
-    lo, hi = heights_on_autopilot_terrain(plan)
+    lo, hi, climb = heights_on_autopilot_terrain(plan)
     target, tol = float(plan.height_m), float(plan.settings.terrain_tolerance_m)
-    if target - tol - 0.05 <= lo and hi <= target + tol + 0.05:
+    limit = float(plan.settings.max_climb_ms)
+    out_of_tolerance = not (target - tol - 0.05 <= lo and hi <= target + tol + 0.05)
+    if not out_of_tolerance and climb <= limit + 0.005:
         return None
     from ..flown.terrain_grid import TERRAIN_SPACING_M
 
+    steep = ""
+    if climb > limit:
+        steep = f"; its climbs need up to {climb:.2f} m/s against the {limit:g} m/s the plan allows"
     return (
         f"ArduPilot's terrain frame (⟦alt_frame⟧ terrain) holds the height above its own terrain grid (points "
         f"{TERRAIN_SPACING_M:g} m apart, TERRAIN_SPACING, bilinear between them), not above this DEM: modelled on "
-        f"this DEM, the photos are taken {lo:.1f} to {hi:.1f} m above the ground for {target:g} ± {tol:g} m; "
+        f"this DEM, the photos are taken {lo:.1f} to {hi:.1f} m above the ground for {target:g} ± {tol:g} m{steep}; "
         "⟦alt_frame⟧ amsl flies this DEM's altitudes"
     )
 
 
-def heights_on_autopilot_terrain(plan) -> tuple[float, float]:
+def heights_on_autopilot_terrain(plan) -> tuple[float, float, float]:
     """The lowest and highest height above this DEM's ground at which the stations are
     photographed when a terrain-frame mission is flown over ArduPilot's terrain grid
     (:mod:`..flown.terrain_grid`, sampled on this DEM): each station's own height above the
-    ground, plus how much more the grid rises from home there than the DEM does."""
+    ground, plus how much more the grid rises from home there than the DEM does; and the
+    fastest climb or descent (m/s) holding that height from station to station of a strip
+    takes at the plan's speed."""
     from ..flown.terrain_grid import AutopilotTerrain
 
     dem, area = plan.settings.dem, plan.area
@@ -574,5 +581,16 @@ def heights_on_autopilot_terrain(plan) -> tuple[float, float]:
     rise_grid = grid.many(st.lon, st.lat) - grid(hlon, hlat)
     rise_dem = np.asarray(dem.sample(st.x, st.y, area.utm_epsg), dtype=float) - ground(hlon, hlat)
     flown = np.asarray(st.height_agl_m, dtype=float) + rise_grid - rise_dem
+    # the altitude flown: the height above the grid plus the grid's rise; from station to
+    # station of one strip, at the plan's speed
+    alt = np.asarray(st.height_agl_m, dtype=float) + rise_grid
+    same = (np.diff(st.strip) == 0) & (np.diff(st.flight) == 0)
+    run = np.hypot(np.diff(st.x), np.diff(st.y))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rate = np.abs(np.diff(alt)) / run * float(plan.speed_ms)
+    rate = rate[same & (run > 0) & np.isfinite(rate)]
+    climb = float(rate.max()) if rate.size else 0.0
     flown = flown[np.isfinite(flown)]
-    return (float(flown.min()), float(flown.max())) if flown.size else (float(plan.height_m),) * 2
+    if not flown.size:
+        return float(plan.height_m), float(plan.height_m), climb
+    return float(flown.min()), float(flown.max()), climb
