@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pyproj import CRS, Transformer
 
+from . import hooks
 from .choices import TerrainMode
 from .errors import TerrainError
 
@@ -365,6 +366,7 @@ def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22
     active = np.flatnonzero(~start)
     k = 1
     while active.size:
+        hooks.checkpoint("the ray cast onto the DEM", counts=False)  # a cancel stops it within a step
         t = np.minimum(t0.reshape(-1)[active] + k * stp[active], t1.reshape(-1)[active])
         hit = under(t, active)
         done = active[hit]
@@ -377,6 +379,7 @@ def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22
     for _ in range(iterations):
         if not todo.size:
             break
+        hooks.checkpoint("the ray cast onto the DEM", counts=False)
         mid = 0.5 * (lo[todo] + hi[todo])
         down = under(mid, todo)
         hi[todo[down]] = mid[down]

@@ -74,3 +74,26 @@ def test_a_battery_refusal_in_follow_mode_names_the_slow_speed_it_comes_from(db)
         plan_survey(area, setup, follow)
     msg = str(e.value)
     assert "m/s" in msg and "steepest slope" in msg and "strip" in msg
+
+
+@pytest.mark.parametrize(
+    "armed_at, stopped_in",
+    [("the promise on the ground", "ray cast"), ("coverage", "coverage")],
+)
+def test_a_cancel_stops_the_long_stages_from_within(hill_plans, armed_at, stopped_in):
+    """Cancelled once a long stage has begun, the run stops inside that stage (at its next
+    step), not after it: the terrain fit's ray cast and the coverage count check for a
+    cancel as they go (the plugin's cancel did nothing for the terrain fit's 6 s)."""
+    from flightplan_gis.errors import Cancelled
+    from flightplan_gis.plan import plan_survey
+
+    plan = hill_plans["follow"]
+    state = {"armed": False}
+
+    def progress(stage, done, total):
+        if stage == armed_at:
+            state["armed"] = True
+
+    with pytest.raises(Cancelled) as e:
+        plan_survey(plan.area, plan.setup, plan.settings, progress=progress, cancelled=lambda: state["armed"])
+    assert stopped_in in str(e.value)

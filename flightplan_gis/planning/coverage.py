@@ -9,6 +9,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from .. import hooks
 from ..arrays import unique_sorted
 from ..model import Shots
 from ..raster import cells_to_polygons
@@ -90,6 +91,7 @@ def _counted(passes: np.ndarray, strips: np.ndarray, pr: lay.Promise, cells_of, 
         sel = np.flatnonzero(passes == pno)
         order = sel[np.argsort(strips[sel], kind="stable")]
         for idx in np.split(order, np.flatnonzero(np.diff(strips[order])) + 1):
+            hooks.checkpoint("coverage", counts=False)  # a cancel stops the count within a strip
             idx = idx[(i1[idx] >= i0[idx]) & (j1[idx] >= j0[idx])]
             if not len(idx):
                 continue

@@ -25,6 +25,7 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from .. import hooks
 from .. import terrain as terrain_mod
 from ..aim import Aim
 from ..arrays import unique_sorted
@@ -134,6 +135,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None, fine:
     col = c0[station] + k % np.repeat(np.maximum(w, 1), n)
     row = r0[station] + k // np.repeat(np.maximum(w, 1), n)
     flat = row * nu + col
+    hooks.checkpoint("the promise on the ground", counts=False)
     seen = _in_image(plan, station, cx[flat % nu], cy[flat // nu], ground[flat])
     station, flat = station[seen], flat[seen]
     lowest = np.full(len(fps), np.inf)
@@ -147,6 +149,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None, fine:
     shorts: list[tuple] = []  # per pass: the cells short along the strips, their strips, short across, pass
     worst_images = worst_strips = math.inf
     for p in unique_sorted(passes):
+        hooks.checkpoint("the promise on the ground", counts=False)
         sel = passes[station] == p
         key = st.strip[station[sel]].astype(np.int64) * ncell + flat[sel]
         uniq, count = np.unique(key, return_counts=True)
