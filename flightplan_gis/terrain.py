@@ -211,6 +211,54 @@ class Dem:
             unit = src.units[0] if src.units else None
             return cls.from_array(data, cls.shifted(full, c0, r0), src.crs.to_wkt(), str(path), unit=unit)
 
+    def with_holes_filled(self) -> tuple[Dem, float]:
+        """This DEM with its holes filled, and the area filled (m²): a hole is nodata enclosed
+        by data (a lake a lidar DSM does not see, a gap between tiles), filled from its rim
+        inwards with the highest of each cell's neighbours, so that no strip flies lower over
+        it than over its shore. Nodata that reaches the window's edge (the DEM's own border)
+        is left: it is no hole, and what lies there is not known."""
+        z = self.data
+        missing = ~np.isfinite(z)
+        if not missing.any() or missing.all():
+            return self, 0.0
+        outside = np.zeros_like(missing)
+        outside[0, :], outside[-1, :], outside[:, 0], outside[:, -1] = (
+            missing[0, :],
+            missing[-1, :],
+            missing[:, 0],
+            missing[:, -1],
+        )
+        while True:  # the nodata connected to the window's edge
+            grown = outside.copy()
+            grown[1:, :] |= outside[:-1, :]
+            grown[:-1, :] |= outside[1:, :]
+            grown[:, 1:] |= outside[:, :-1]
+            grown[:, :-1] |= outside[:, 1:]
+            grown &= missing
+            if (grown == outside).all():
+                break
+            outside = grown
+        hole = missing & ~outside
+        if not hole.any():
+            return self, 0.0
+        filled = z.copy()
+        todo = hole.copy()
+        while todo.any():
+            pad = np.pad(np.where(todo | ~np.isfinite(filled), -np.inf, filled), 1, constant_values=-np.inf)
+            near = np.max(
+                [
+                    pad[1 + di : pad.shape[0] - 1 + di, 1 + dj : pad.shape[1] - 1 + dj]
+                    for di in (-1, 0, 1)
+                    for dj in (-1, 0, 1)
+                ],
+                axis=0,
+            )
+            ready = todo & np.isfinite(near)
+            filled[ready] = near[ready]
+            todo &= ~ready
+        cell_m2 = self.resolution_m**2
+        return Dem(self.path, filled, self.transform, self.crs_wkt, self.resolution_m), float(hole.sum() * cell_m2)
+
     @property
     def datum(self) -> tuple[str, str]:
         """What the elevations are above: ("ellipsoid", name) where the CRS has an ellipsoidal

@@ -198,9 +198,31 @@ def test_dem_without_crs_and_with_nodata(tmp_path):
     area = area_from_metres(rotated_rect(600, 300, 0))
     with pytest.raises(TerrainError, match="no CRS"):
         Dem.open(slope_dem(tmp_path / "n.tif", with_crs=False), area.utm, area.utm_epsg)
+    # a hole (nodata enclosed by data: a lake, a gap between tiles) is planned over from its
+    # rim's highest ground, and said (#41); nodata at the DEM's own border that leaves part of
+    # the area without ground is refused
     holes = slope_dem(tmp_path / "h.tif", nodata_box=(slice(190, 210), slice(190, 210)))
+    p = plan_over(area, holes)
+    assert any("no data over 10,000 m²" in n and "rim" in n for n in p.notes), p.notes
+    raw = Dem.open(holes, area.utm, area.utm_epsg)
+    filled, m2 = raw.with_holes_filled()
+    gap = ~np.isfinite(raw.data)
+    assert m2 == pytest.approx(10_000.0) and np.isfinite(filled.data).all()
+    ring = np.zeros_like(gap)  # the hole's rim: the data cells next to it
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            ring |= np.roll(np.roll(gap, di, 0), dj, 1)
+    ring &= ~gap
+    # from the rim inwards with the highest neighbour: never below the shore's lowest, never
+    # above its highest
+    assert raw.data[ring].min() - 1e-9 <= filled.data[gap].min() and filled.data[gap].max() <= raw.data[ring].max()
+    # each rim's edge cell takes its highest neighbour: the hole's cells next to the east rim
+    # (the slope's highest) stand at that rim's height
+    east = gap & ~np.roll(gap, -1, 1)
+    assert np.allclose(filled.data[east], np.roll(raw.data, -1, 1)[east])
+    border = slope_dem(tmp_path / "b.tif", nodata_box=(slice(0, 400), slice(0, 230)))  # the west half and more
     with pytest.raises(TerrainError, match="no data under"):
-        plan_over(area, holes)
+        plan_over(area, border)
 
 
 def test_tolerance_that_reaches_the_ground(tmp_path):

@@ -114,6 +114,7 @@ def plan_survey(
     :class:`~flightplan_gis.errors.Cancelled` (see :mod:`flightplan_gis.hooks`).
     """
     sides = 2 if settings.long_side == LongSide.AUTO else 1
+    settings, hole_note = _dem_holes_filled(settings)
     settings, endurance_note = _endurance(setup, settings)
     settings, position_note = _position_error(setup, settings)
     with hooks.running(progress, cancelled, total=sides * (len(STAGES) + 1)):
@@ -129,6 +130,7 @@ def plan_survey(
         images_promise_bound=_promise_bound(plan),
         warnings=warnings,
         notes=plan.notes
+        + ((hole_note,) if hole_note else ())
         + ((endurance_note,) if endurance_note else ())
         + ((position_note,) if position_note else ())
         + _corridor_notes(settings),
@@ -432,6 +434,21 @@ def _stretches(a: int, b: int, interval_shares: list[float]):
                 continue
         out.append((lo, hi, share))
     return out
+
+
+def _dem_holes_filled(settings: PlanSettings) -> tuple[PlanSettings, str | None]:
+    """The DEM with its holes (nodata enclosed by data) filled from their rims' highest
+    ground (:meth:`~flightplan_gis.terrain.Dem.with_holes_filled`), and the note that says
+    so; the settings as they are without a DEM or holes."""
+    if settings.dem is None:
+        return settings, None
+    dem, m2 = settings.dem.with_holes_filled()
+    if not m2:
+        return settings, None
+    return replace(settings, dem=dem), (
+        f"the DEM has no data over {m2:,.0f} m² inside its data (water, or gaps between tiles): planned over "
+        "with the highest ground of each hole's rim"
+    )
 
 
 def _prunable(settings: PlanSettings) -> bool:
