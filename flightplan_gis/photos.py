@@ -378,6 +378,20 @@ def _attitude(x: dict) -> tuple[float | None, float, float, str]:
     return _float(x, "GimbalYawDegree"), -90.0, _float(x, "GimbalRollDegree") or 0.0, "none"
 
 
+def as_mounted(photos, pitch_deg: float) -> list[Photo]:
+    """The photos that record no attitude (``attitude_from`` "none": DJI's Mini 2 and 3, a
+    fixed compact) at the camera's pitch as the user states it was mounted (-90: straight
+    down, what the check assumes otherwise); the others as they are."""
+    import dataclasses
+
+    if pitch_deg == -90.0:
+        return list(photos)
+    return [
+        dataclasses.replace(p, pitch_deg=float(pitch_deg), attitude_from="stated") if p.attitude_from == "none" else p
+        for p in photos
+    ]
+
+
 def recorded_tangents(photos, tan_width: float, tan_height: float) -> tuple[np.ndarray, np.ndarray]:
     """Each photo's half-angle tangents as the image was recorded: an image of another aspect
     than the sensor's (16:9 on a 4:3 sensor, 4:3 on a 3:2 one) is a centred crop that keeps

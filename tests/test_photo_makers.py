@@ -330,3 +330,21 @@ def test_the_x3s_16_9_photo_on_level_ground_is_the_pin_hole_footprint(tmp_path):
     long_az = az[int(np.argmax(dist))] % 180.0
     yaw = float(want["XMP-drone-dji:GimbalYawDegree"])
     assert min(abs(long_az - (yaw + 90) % 180), 180 - abs(long_az - (yaw + 90) % 180)) < 0.5
+
+
+def test_the_mounting_can_be_stated_for_photos_that_record_no_attitude(tmp_path):
+    """A Mini 2 flown with its camera pitched -60 writes zeros: checked as nadir, its photos'
+    footprints are the wrong ground; ``--mount-pitch -60`` states the mounting."""
+    from flightplan_gis.photos import as_mounted
+
+    _strip_of_photos(tmp_path)
+    photos, _ = read_photos(tmp_path)
+    stated = as_mounted(photos, -60.0)
+    assert all(p.pitch_deg == -60.0 and p.attitude_from == "stated" for p in stated)
+    cam = CameraDatabase.load().get("DJI Mini 4 Pro")
+    area = area_around(np.mean([p.lon for p in photos]), photos[0].lat, half_m=40.0)
+    nadir = check_photos(photos, area, ImagingSetup(cam, cam.focal_mm[0]), 60.0)
+    tilted = check_photos(stated, area, ImagingSetup(cam, cam.focal_mm[0]), 60.0)
+    assert tilted.tilt_deg == pytest.approx(30.0) and nadir.tilt_deg == pytest.approx(0.0)
+    assert any("mounting stated, pitch -60" in w for w in tilted.warnings)
+    assert not any("record no camera attitude" in w and "Mini 2" in w for w in tilted.warnings)

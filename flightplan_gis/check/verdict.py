@@ -222,11 +222,18 @@ def _unchecked(photos, inside, level_heights=None, judged=None) -> tuple[str, ..
             "the photos' times are whole seconds (no SubSecTimeOriginal): speeds are each strip's length over its "
             f"duration, not photo to photo{short}"
         )
+    stated = [p.pitch_deg for p in photos if p.attitude_from == "stated"]
+    if stated:
+        out.append(
+            f"{len(stated)} of {n} photos record no camera attitude: checked at the mounting stated, pitch "
+            f"{stated[0]:g} deg (⟦mount_pitch_deg⟧)"
+        )
     no_attitude = sum(p.attitude_from == "none" for p in photos)
     if no_attitude:
         out.append(
             f"{no_attitude} of {n} photos record no camera attitude (no DJI gimbal angles, or all of them zero as "
-            "DJI's Mini 2 and Mini 3 write them; no Camera:Pitch/Roll, no senseFly attitude): "
+            "DJI's Mini 2 and Mini 3 write them; no Camera:Pitch/Roll, no senseFly attitude; ⟦mount_pitch_deg⟧ "
+            "states another mounting): "
             "checked as looking straight down, so a tilt is not found; MicaSense's DLS angles describe its light "
             "sensor, not the camera, and are not taken"
         )

@@ -11,7 +11,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..export import FORMATS, every_format, mission_formats, parse_formats
 from ..fields import render
-from .args import METRES, PERCENT, POSITIVE_MM, add_area, camera_db, load_area, number_type
+from .args import METRES, PERCENT, POSITIVE_MM, add_area, add_field, camera_db, load_area, number_type
 
 #: ``check --exit-code``: the exit status when the promise has gaps (as ``git diff --exit-code``)
 GAPS_FOUND = 1
@@ -34,6 +34,7 @@ def add_command(sub) -> None:
     )
     g.add_argument("--forward", type=PERCENT, help="planned forward overlap in %% (default: the plan's, else 80)")
     g.add_argument("--side", type=PERCENT, help="planned side overlap in %% (default: the plan's, else 60)")
+    add_field(g, "mount_pitch_deg")
     g.add_argument(
         "--crosshatch",
         action="store_true",
@@ -164,7 +165,7 @@ def run_check(args):
     setup, the planned height and its source, planned-versus-taken, the files, the reflight."""
     from ..check import check_photos, planned_vs_taken
     from ..errors import require
-    from ..photos import read_photos
+    from ..photos import as_mounted, read_photos
     from ..plan_file import read_plan
 
     require("PIL", "photos", "the photo check")  # before any work, with the extra to install
@@ -179,6 +180,7 @@ def run_check(args):
     area = load_area(args)
     plan = read_plan(args.plan) if args.plan else None
     photos, skipped = read_photos(args.photos)
+    photos = as_mounted(photos, args.mount_pitch)
     setup, taken = _setup(args, photos, plan)
     dem = None
     if args.dem:

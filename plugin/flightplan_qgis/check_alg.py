@@ -50,6 +50,8 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         "listed in the log and skipped.",
         CHECK_CAMERA: "The camera that took the photos; the first entry reads it from their EXIF make and model.",
         CHECK_HEIGHT_M: "The planned height above the ground (m); blank: the photos' median.",
+        FIELDS["mount_pitch_deg"].param: "The camera's pitch as mounted (deg; -90 straight down), for photos that "
+        "record no attitude (DJI's Mini 2 and Mini 3 write every gimbal angle as zero).",
         HOME_ALT_M: "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the "
         "height of photos that have only a GPS altitude.",
         BaseAlgorithm.CROSSHATCH: "The flight had a second pass at 90 degrees: the promise must be kept in each pass.",
@@ -93,6 +95,9 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         name.setFlags(name.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
         self.addParameter(name)
         self.addParameter(field_parameter("focal_mm", 0.0, label="Focal length (mm; 0 = from the photos)", low=0.0))
+        mount = field_parameter("mount_pitch_deg")
+        mount.setFlags(mount.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+        self.addParameter(mount)
         self.addParameter(
             field_parameter(
                 "height_m",
@@ -186,11 +191,13 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
     def _process(self, parameters, context, feedback):
         from flightplan_gis.check import check_photos
         from flightplan_gis.check.layers import layers, summary
-        from flightplan_gis.photos import read_photos
+        from flightplan_gis.photos import as_mounted, read_photos
 
         folder = self.parameterAsFile(parameters, self.PHOTOS_DIR, context)
         feedback.pushInfo(f"Reading the photos in {folder}")
         photos, skipped = read_photos(folder)
+        pitch = self.parameterAsDouble(parameters, FIELDS["mount_pitch_deg"].param, context)
+        photos = as_mounted(photos, pitch)
         for f, why in skipped:
             feedback.pushWarning(f"Skipped {f}: {why}")
         area = self._area(parameters, context, feedback)
