@@ -100,7 +100,9 @@ def test_a_station_no_battery_reaches_is_refused_with_its_distance():
     area = area_from_metres(shapely.box(0, 0, 12_000, 12_000))
     home = tuple(float(v[0]) for v in area.lonlat([500000.0], [5000000.0]))
     setup = ImagingSetup(DB.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
-    with pytest.raises(InputError, match=r"a station [\d.]+ km from the take-off point and back: take off closer"):
+    with pytest.raises(
+        InputError, match=r"a station [\d.]+ km from the take-off point and back \(\d+ min\): take off closer"
+    ):
         plan_survey(area, setup, PlanSettings(gsd_m=0.05, home_lonlat=home))
     # the control: with a long enough battery the same area plans
     assert plan_survey(area, setup, PlanSettings(gsd_m=0.05, home_lonlat=home, endurance_min=600)).images > 0
