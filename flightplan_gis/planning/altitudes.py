@@ -15,6 +15,7 @@ from ..choices import TerrainMode
 from ..errors import InputError
 from ..imaging import Figures
 from ..model import PlanSettings, footprint_corners
+from ..said import Kind, Said
 from .sequence import Sequence
 
 
@@ -85,8 +86,11 @@ def altitudes(
     top = _highest_above_ground(seq, alt_amsl, agl, dem, epsg, g)
     if top > settings.height_warning_m and top > height + 1e-6:
         warnings.append(
-            f"over the terrain the aircraft reaches {top:.0f} m above the ground under its footprints (the "
-            f"target is {height:.0f} m), above {settings.height_warning_m:g} m: check the airspace rules"
+            Said(
+                f"over the terrain the aircraft reaches {top:.0f} m above the ground under its footprints (the "
+                f"target is {height:.0f} m), above {settings.height_warning_m:g} m: check the airspace rules",
+                Kind.HIGH_ABOVE,
+            )
         )
     profiles = [(ps, pz - home_ground) for ps, pz in zprof]
     return Altitudes(agl, alt_amsl - home_ground, ground, alt_amsl, home_ground, profiles, speed, tuple(warnings))

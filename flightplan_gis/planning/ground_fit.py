@@ -26,6 +26,7 @@ from .. import hooks
 from .. import photogrammetry as pg
 from ..arrays import unique_sorted
 from ..results import percent
+from ..said import Kind, Said, without
 from .ground_promise import ground_footprints, promise_on_the_ground, reach_shares
 
 if TYPE_CHECKING:
@@ -40,10 +41,6 @@ GROUND_FITS = 16
 #: less than this share of the footprint
 EDGE_FITS = 3
 MIN_REACH = 0.5
-#: how the warning of a promise not kept everywhere begins
-PROMISE_SHORT = "the overlap promise ("
-#: how the height warning begins (the layout's, on level rectangles, is replaced by the ground's)
-HIGH_ABOVE = "over the terrain the aircraft reaches "
 
 
 #: a stretch of a layout line, the interval from its lattice station j to j + 1 (pass from 1,
@@ -124,13 +121,15 @@ def fit_to_the_ground(
     if cov.promised < 1.0:
         out = replace(
             out,
-            warnings=tuple(w for w in out.warnings if not w.startswith(PROMISE_SHORT))
+            warnings=without(out.warnings, Kind.PROMISE_SHORT)
             + (
-                f"{PROMISE_SHORT}{cov.forward_images} images of one strip, {cov.side_strips} strips) is kept on "
-                f"{percent(cov.promised)} % of the area on the real ground (the DEM's cells projected into the "
-                "images), short of it where the ground rises or falls too steeply for this height; fly higher. The "
-                "gaps are in "
-                "the outputs' promise_gaps layer",
+                Said(
+                    f"the overlap promise ({cov.forward_images} images of one strip, {cov.side_strips} strips) is "
+                    f"kept on {percent(cov.promised)} % of the area on the real ground (the DEM's cells projected "
+                    "into the images), short of it where the ground rises or falls too steeply for this height; fly "
+                    "higher. The gaps are in the outputs' promise_gaps layer",
+                    Kind.PROMISE_SHORT,
+                ),
             ),
         )
     return out
@@ -242,12 +241,17 @@ def counted_on_the_ground(plan: FlightPlan, fine: bool = False) -> OnTheGround:
     count = promise_on_the_ground(plan, fps, fine)
     measured, gaps, top = count.measured, count.gaps, count.highest_above_m
     cov = replace(plan.coverage, **measured, on_ground=True)
-    warnings = tuple(w for w in plan.warnings if not w.startswith((PROMISE_SHORT, HIGH_ABOVE)))
+    # the layout's warnings on level rectangles give way to the ground's
+    warnings = without(plan.warnings, Kind.PROMISE_SHORT, Kind.HIGH_ABOVE)
     limit = plan.settings.height_warning_m
     if top > limit and top > plan.height_m + 1e-6:
         warnings += (
-            f"{HIGH_ABOVE}{top:.0f} m above the lowest ground its photos see (footprints cast onto the DEM; the "
-            f"target is {plan.height_m:.0f} m), above {limit:g} m: check the airspace rules",
+            Said(
+                f"over the terrain the aircraft reaches {top:.0f} m above the lowest ground its photos see "
+                f"(footprints cast onto the DEM; the target is {plan.height_m:.0f} m), above {limit:g} m: check "
+                "the airspace rules",
+                Kind.HIGH_ABOVE,
+            ),
         )
     return OnTheGround(
         replace(plan, coverage=cov, promise_gaps=gaps, warnings=warnings),

@@ -18,6 +18,7 @@ from ..errors import InputError
 from ..imaging import Figures, ImagingSetup
 from ..model import MAX_STATIONS, FlightPlan, PlanSettings, Shots, Stations
 from ..results import percent
+from ..said import Kind, Said
 from . import bends as joints
 from . import image_bound as bound
 from . import layout as lay
@@ -273,8 +274,12 @@ def plan_with(
             best,
             warnings=best.warnings
             + (
-                f"the overlap promise ({pr.forward} images of one strip, {pr.side} strips) is kept on "
-                f"{percent(best.coverage.promised)} % of the area; the gaps are in the outputs' promise_gaps layer",
+                Said(
+                    f"the overlap promise ({pr.forward} images of one strip, {pr.side} strips) is kept on "
+                    f"{percent(best.coverage.promised)} % of the area; the gaps are in the outputs' promise_gaps "
+                    "layer",
+                    Kind.PROMISE_SHORT,
+                ),
             ),
         )
     return best
