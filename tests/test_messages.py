@@ -203,3 +203,20 @@ def test_an_area_over_a_small_limit_is_not_said_to_be_0_km2():
 def test_features_without_geometry_are_said_so(tmp_path):
     doc = {"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {}, "geometry": None}]}
     refused(flightplan_in_process("plan", _write(tmp_path / "n.geojson", json.dumps(doc)), *MINI), "without geometry")
+
+
+def test_a_home_point_with_its_coordinates_swapped_is_said_so():
+    """Typed the command line's way (LAT,LON) into a dialog's x,y point, the home was "inf km
+    from the area"; now the swap is named, with both orders."""
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.camera import CameraDatabase
+    from flightplan_gis.errors import InputError
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+
+    area = SurveyArea.read(FIELD)
+    setup = ImagingSetup(CameraDatabase.load().get("DJI Mini 4 Pro"), 6.72)
+    with pytest.raises(InputError) as e:
+        plan_survey(area, setup, PlanSettings(height_m=60, home_lonlat=(-32.894, 151.703)))
+    msg = str(e.value)
+    assert "wrong way round" in msg and "LAT,LON" in msg and "LON,LAT" in msg and "inf" not in msg

@@ -3,6 +3,7 @@ stages in order (:mod:`flightplan_gis.planning`)."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -52,8 +53,16 @@ def _home(area: SurveyArea, settings: PlanSettings):
     if settings.home_lonlat is None:
         return None
     lon, lat = settings.home_lonlat
-    far = _distance_to_area_m(area, lon, lat)
+    far = _distance_to_area_m(area, lon, lat) if -90.0 <= lat <= 90.0 else math.inf
     if not far <= HOME_MAX_KM * 1000:
+        swapped = _distance_to_area_m(area, lat, lon) if -90.0 <= lon <= 90.0 else math.inf
+        if swapped <= HOME_MAX_KM * 1000:
+            raise InputError(
+                f"the home point's latitude and longitude are the wrong way round: as given it is "
+                f"{'off the globe' if not math.isfinite(far) else f'{far / 1000:,.0f} km from the area'}, swapped "
+                f"{swapped / 1000:,.1f} km from it (the command line's ⟦home_lonlat⟧ is LAT,LON; a dialog's point "
+                "is x,y: LON,LAT)"
+            )
         raise InputError(
             f"the home point ({lat:.5f}, {lon:.5f}) is {far / 1000:,.0f} km from the area; a take-off point must be "
             f"within {HOME_MAX_KM:g} km of it (is ⟦home_lonlat⟧ given as LAT,LON?)"
