@@ -552,8 +552,12 @@ def test_a_home_point_far_from_the_area_is_refused_at_once(db):
     a typing error, said in one line."""
     area = SurveyArea.read(SAMPLES / "football_field.kml")
     setup = ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29)
-    for home in ((0.0, 0.0), (151.70, -32.0), (-32.894, 151.703)):  # far, 100 km, LAT and LON swapped
-        with pytest.raises(InputError, match="km from the area"):
+    for home, said in (
+        ((0.0, 0.0), "km from the area"),  # far
+        ((151.70, -32.0), "km from the area"),  # 100 km
+        ((-32.894, 151.703), "wrong way round"),  # LAT and LON swapped: said so
+    ):
+        with pytest.raises(InputError, match=said):
             plan_survey(area, setup, PlanSettings(height_m=60, home_lonlat=home))
     near = plan_survey(area, setup, PlanSettings(height_m=60, home_lonlat=(151.70, -32.85)))  # about 5 km
     assert near.images > 0
