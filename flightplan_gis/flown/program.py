@@ -166,15 +166,20 @@ def fly(steps: list[Step], speed_ms: float, target: Target, terrain=None) -> Flo
 
 def _above_terrain(path, s, pz, lon, lat, terrain):
     """Photo altitudes (above home) on terrain-frame legs: the height above terrain, linear
-    between the leg's waypoints, plus the terrain's rise from home under the photo."""
+    between the leg's waypoints, plus the terrain's rise from home under the photo
+    (``terrain`` takes arrays of lon and lat)."""
     h = np.array([np.nan if st.above_terrain_m is None else st.above_terrain_m for st in path.steps], dtype=float)
+    s = np.asarray(s, dtype=float)
+    # each photo's leg, as _Path.leg_of finds it
+    i = np.clip(np.searchsorted(path.arc, s - 1e-9, side="left"), 1, len(path.arc) - 1)
+    on = np.isfinite(h[i]) & np.isfinite(h[i - 1])
+    if not on.any():
+        return pz
+    span = path.arc[i] - path.arc[i - 1]
+    f = np.where(span > 0, (s - path.arc[i - 1]) / np.where(span > 0, span, 1.0), 1.0)
     out = pz.copy()
-    for k, v in enumerate(s):
-        i = path.leg_of(float(v))
-        if np.isfinite(h[i]) and np.isfinite(h[i - 1]):
-            span = path.arc[i] - path.arc[i - 1]
-            f = (v - path.arc[i - 1]) / span if span > 0 else 1.0
-            out[k] = h[i - 1] + f * (h[i] - h[i - 1]) + terrain(float(lon[k]), float(lat[k]))
+    k = np.flatnonzero(on)
+    out[k] = h[i[k] - 1] + f[k] * (h[i[k]] - h[i[k] - 1]) + terrain(np.asarray(lon)[k], np.asarray(lat)[k])
     return out
 
 

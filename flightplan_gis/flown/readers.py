@@ -83,8 +83,8 @@ def _autopilot_terrain(rows, home, ground: Ground | None):
     ap = AutopilotTerrain(ground)
     at_home = ap(home_lon, home_lat)
 
-    def rise(lon: float, lat: float) -> float:
-        return ap(lon, lat) - at_home
+    def rise(lon, lat):  # arrays
+        return ap.many(lon, lat) - at_home
 
     return ap, at_home, rise
 

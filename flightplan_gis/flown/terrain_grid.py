@@ -50,19 +50,27 @@ class AutopilotTerrain:
         return z
 
     def __call__(self, lon: float, lat: float) -> float:
-        lat0, lon0 = math.floor(lat), math.floor(lon)
-        north = (lat - lat0) * LATLON_TO_M
-        east = (lon - lon0) * LATLON_TO_M * math.cos(math.radians(lat))
-        fx, fy = north / self.spacing, east / self.spacing
-        ix, iy = math.floor(fx), math.floor(fy)
-        fx, fy = fx - ix, fy - iy
-        h00, h01 = self._node(lat0, lon0, ix, iy), self._node(lat0, lon0, ix, iy + 1)
-        h10, h11 = self._node(lat0, lon0, ix + 1, iy), self._node(lat0, lon0, ix + 1, iy + 1)
-        if not all(map(math.isfinite, (h00, h01, h10, h11))):
-            return float(self.ground(lon, lat))
-        avg1 = (1 - fx) * h00 + fx * h10
-        avg2 = (1 - fx) * h01 + fx * h11
-        return (1 - fy) * avg1 + fy * avg2
+        return float(self.many([lon], [lat])[0])
 
     def many(self, lon, lat) -> np.ndarray:
-        return np.array([self(float(a), float(b)) for a, b in zip(np.ravel(lon), np.ravel(lat))], dtype=float)
+        """The terrain height at many points: each grid point sampled once (``ground`` is
+        asked per point of the grid, a few hundred a km², not per query), bilinear
+        between them, vectorised."""
+        lon, lat = np.ravel(np.asarray(lon, dtype=float)), np.ravel(np.asarray(lat, dtype=float))
+        lat0, lon0 = np.floor(lat).astype(int), np.floor(lon).astype(int)
+        fx = (lat - lat0) * LATLON_TO_M / self.spacing  # north
+        fy = (lon - lon0) * LATLON_TO_M * np.cos(np.radians(lat)) / self.spacing  # east
+        ix, iy = np.floor(fx).astype(int), np.floor(fy).astype(int)
+        fx, fy = fx - ix, fy - iy
+        h = {}
+        for dx in (0, 1):
+            for dy in (0, 1):
+                keys = np.column_stack([lat0, lon0, ix + dx, iy + dy])
+                nodes, back = np.unique(keys, axis=0, return_inverse=True)
+                heights = np.array([self._node(*map(int, k)) for k in nodes], dtype=float)
+                h[dx, dy] = heights[np.ravel(back)]
+        z = (1 - fy) * ((1 - fx) * h[0, 0] + fx * h[1, 0]) + fy * ((1 - fx) * h[0, 1] + fx * h[1, 1])
+        off = ~np.isfinite(z)  # a grid point off the DEM's window: the ground itself there
+        for k in np.flatnonzero(off):
+            z[k] = float(self.ground(float(lon[k]), float(lat[k])))
+        return z
