@@ -37,3 +37,6 @@ def test_over_a_dem_the_grounds_warnings_replace_the_layouts(hill_plans):
             assert len(mine) <= 1, (kind, mine)
             if mine and kind is Kind.PROMISE_SHORT:
                 assert "on the real ground" in mine[0]
+            if mine and kind is Kind.HIGH_ABOVE:  # the strip plan's: the ground's, not the layout's
+                assert "the lowest ground its photos see" in mine[0]
+    assert any(getattr(w, "kind", None) is Kind.HIGH_ABOVE for w in hill_plans["strip"].warnings)
