@@ -86,3 +86,52 @@ def test_on_a_python_older_than_the_librarys_the_plugin_says_so(monkeypatch):
     assert "Python 3.11 or newer" in plugin.message and "Python 3.9.2" in plugin.message
     plugin.initGui()  # no QGIS here: the message is only logged where QGIS is, never raised
     plugin.unload()
+
+
+def test_the_zip_carries_the_guide_as_the_plugins_help(tmp_path):
+    """help/index.html and help/plugin.html, with plugin.html's anchors for each algorithm's
+    Help; every relative link and image of the pages resolves inside the ZIP, anchors too."""
+    import posixpath
+    from html.parser import HTMLParser
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from build_plugin import build
+
+    class Page(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.ids, self.refs = set(), []
+
+        def handle_starttag(self, tag, attrs):
+            a = dict(attrs)
+            if a.get("id"):
+                self.ids.add(a["id"])
+            for key in ("href", "src"):
+                if a.get(key):
+                    self.refs.append(a[key])
+
+    with zipfile.ZipFile(build(tmp_path / "flightplan_qgis.zip")) as z:
+        names = set(z.namelist())
+        pages = {n: Page() for n in names if n.startswith("flightplan_qgis/help/") and n.endswith(".html")}
+        assert {"flightplan_qgis/help/index.html", "flightplan_qgis/help/plugin.html"} <= set(pages)
+        for name, page in pages.items():
+            page.feed(z.read(name).decode("utf-8"))
+        anchors = {
+            "plan-survey",
+            "plan-corridor",
+            "survey-options-table",
+            "direct-georeferencing-budget",
+            "check-flight-photos",
+            "survey-report",
+            "install-dependencies",
+        }
+        assert anchors <= pages["flightplan_qgis/help/plugin.html"].ids
+        for name, page in pages.items():
+            for ref in page.refs:
+                if ref.startswith(("http://", "https://", "mailto:")):
+                    continue
+                target, _, anchor = ref.partition("#")
+                path = posixpath.normpath(posixpath.join(posixpath.dirname(name), target)) if target else name
+                assert path in names, f"{name}: {ref}"
+                if anchor:
+                    assert anchor in pages[path].ids, f"{name}: {ref}"
