@@ -1,32 +1,53 @@
 # flightplan_gis: the two commands of the quick start build what they need themselves.
 #   make demo   plan the bundled football field and write every output into out/
 #   make test   the whole test suite, the QGIS plugin tests inside real QGIS included
-#   make demo-check  the README's photo check: a flight simulated from a plan, checked
+#   make demo-check  the guide's photo check: a flight simulated from a plan, checked
 #
 #   make lint   ruff (lint and format) and mypy, as make test runs them
 #   make check  the fast tests (about a minute): all but the slow ones and QGIS's
+#   make docs   docs/guide/cli.md from the parser, and the guide's pages into build/docs/
 #
 # The environment is .venv/: a clean venv with the project's dependencies only (the system's
-# packages are not seen). The plugin's tests never run in it: scripts/qgis-tests.sh runs them
-# inside QGIS's own executables. After `make demo`, the command line is .venv/bin/flightplan
-# (or `source .venv/bin/activate`, then flightplan).
+# packages are not seen). `make demo` installs the package alone (every output format needs
+# no extra); test, check, lint and docs add the dev extra (every extra, the test and lint
+# tools). The plugin's tests never run in it: scripts/qgis-tests.sh runs them inside QGIS's
+# own executables. After `make demo`, the command line is .venv/bin/flightplan (or
+# `source .venv/bin/activate`, then flightplan).
 
 SYSTEM_PYTHON ?= $(shell command -v python3)
 VENV := .venv
 PY := $(VENV)/bin/python
+PIP := $(PY) -m pip install --quiet --disable-pip-version-check
 STAMP := $(VENV)/.installed
+DEMO_STAMP := $(VENV)/.installed-demo
+PHOTOS_STAMP := $(VENV)/.installed-photos
 CAMERA ?= Canon EOS 6D
 
-.PHONY: venv demo demo-check test check lint test-long bench plugin plugin-picture clean qgis-deps samples
+.PHONY: venv venv-demo demo demo-check test check lint docs test-long bench plugin plugin-picture clean qgis-deps samples
 
+# the development venv: the package with its dev extra (the demo's packages are in it too)
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
 	@test -x $(PY) || $(SYSTEM_PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[dev]'
+	$(PIP) -e '.[dev]'
+	@touch $@ $(DEMO_STAMP) $(PHOTOS_STAMP)
+
+# the demo's venv: the package alone
+venv-demo: $(DEMO_STAMP)
+
+$(DEMO_STAMP): pyproject.toml
+	@test -x $(PY) || $(SYSTEM_PYTHON) -m venv $(VENV)
+	$(PIP) -e .
 	@touch $@
 
-demo: venv
+# the photo check's demo: the package and its photos extra (Pillow, matplotlib)
+$(PHOTOS_STAMP): pyproject.toml
+	@test -x $(PY) || $(SYSTEM_PYTHON) -m venv $(VENV)
+	$(PIP) -e '.[photos]'
+	@touch $@ $(DEMO_STAMP)
+
+demo: venv-demo
 	@echo "== The WADE_flight2014 options table: football field 100 m x 60 m, $(CAMERA), 24 mm, one photo every 2 s"
 	$(VENV)/bin/flightplan options --size 100x60 --camera "$(CAMERA)" --focal 24 --epoch 2 --min-height 20
 	@echo
@@ -36,7 +57,7 @@ demo: venv
 	@echo
 	@ls -l out
 
-demo-check: venv
+demo-check: $(PHOTOS_STAMP)
 	@echo "== Plan the paddock at 80 m with a Mavic 3 Enterprise"
 	$(VENV)/bin/flightplan plan sample_areas/paddock_with_dam.geojson --camera "DJI Mavic 3 Enterprise" --height 80 \
 		--out out/check-demo/plan --format gpkg
@@ -66,6 +87,9 @@ lint: venv
 
 test-long: venv
 	HYPOTHESIS_PROFILE=long $(PY) -m pytest -q tests/test_properties.py
+
+docs: venv
+	$(PY) scripts/build_docs.py build/docs
 
 bench: venv
 	$(PY) bench/bench_scale.py
