@@ -17,6 +17,15 @@ if os.path.isdir(_LIB) and _LIB not in sys.path:
 MIN_PYTHON = (3, 11)
 
 
+def _tr(text):
+    """The plugin's translation (its i18n module is plain Python, for any QGIS's Python)."""
+    try:
+        from .i18n import tr
+    except ImportError:  # this file loaded on its own, outside its package
+        return text
+    return tr(text)
+
+
 class PythonTooOld:
     """The plugin on a QGIS whose Python is older than ``MIN_PYTHON``: it loads, says why it
     cannot run in QGIS's message bar and log, and adds nothing."""
@@ -28,17 +37,17 @@ class PythonTooOld:
     def message(self) -> str:
         have = ".".join(map(str, sys.version_info[:3]))
         need = ".".join(map(str, MIN_PYTHON))
-        return (
-            f"Flight planner needs Python {need} or newer; this QGIS runs Python {have}. "
+        return _tr(
+            "Flight planner needs Python {need} or newer; this QGIS runs Python {have}. "
             "Install a QGIS built with a newer Python (QGIS 3.28 or later on most systems)."
-        )
+        ).format(need=need, have=have)
 
     def initGui(self):
         try:
             from qgis.core import Qgis, QgsMessageLog
 
-            QgsMessageLog.logMessage(self.message, "Flight planner", Qgis.Critical)
-            self.iface.messageBar().pushMessage("Flight planner", self.message, level=Qgis.Critical)
+            QgsMessageLog.logMessage(self.message, "Flight planner", Qgis.MessageLevel.Critical)
+            self.iface.messageBar().pushMessage(_tr("Flight planner"), self.message, level=Qgis.MessageLevel.Critical)
         except Exception:  # a message only: never break QGIS's start-up
             pass
 

@@ -5,16 +5,19 @@ parameters built from the library's fields."""
 from qgis.core import (
     QgsProcessingAlgorithm,
     QgsProcessingException,
-    QgsProcessingParameterDefinition,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFile,
     QgsProcessingParameterNumber,
     QgsProcessingParameterString,
 )
+from qgis.PyQt.QtCore import QT_TRANSLATE_NOOP
 
 from flightplan_gis.choices import SENSOR_SIDES, Airframe, AltFrame, Firmware, Format, LongSide, TerrainMode
 from flightplan_gis.fields import FIELDS, Shell, render
 
+from . import resources
+from .compat import ADVANCED, NUMBER_DOUBLE
+from .i18n import tr, tr_options
 from .qgis_io import source_to_wgs84
 
 # the library's choices, in its order (the dialog keeps them by index)
@@ -73,18 +76,20 @@ def camera_parameter(name, description, cameras, default=None):
     """A camera list whose value is the camera's name (static strings), so a saved model or
     script keeps its camera when cameras are added to the database."""
     default = default or (DEFAULT_CAMERA if DEFAULT_CAMERA in cameras else cameras[0])
+    # the options are the values here (static strings): camera names, never translated
     return QgsProcessingParameterEnum(name, description, options=cameras, defaultValue=default, usesStaticStrings=True)
 
 
 def focal_parameter():
     """The lens's focal length; 0 takes a fixed-lens camera's own lens."""
-    return field_parameter("focal_mm", 0.0, label="Focal length (mm; 0 = the camera's fixed lens)", low=0.0)
+    return field_parameter("focal_mm", 0.0, label=tr("Focal length (mm; 0 = the camera's fixed lens)"), low=0.0)
 
 
 def field_parameter(name, default=None, optional=False, label=None, low=None, param=None):
     """The dialog's number parameter of the library's field ``name``
     (:mod:`flightplan_gis.fields`): its parameter name, label with the unit, range and
-    default, as the command line's option has them. ``low`` lowers the range's floor for a
+    default, as the command line's option has them. ``label`` (translated already) replaces
+    the field's, which is translated here; ``low`` lowers the range's floor for a
     value the dialog reads as "the default" (0); ``param`` names a parameter of another
     meaning of the same field (the check's planned height)."""
     f = FIELDS[name]
@@ -96,8 +101,8 @@ def field_parameter(name, default=None, optional=False, label=None, low=None, pa
     value = f.default if default is None else default
     prm = QgsProcessingParameterNumber(
         param or f.param,
-        label or f.dialog_label,
-        QgsProcessingParameterNumber.Double,
+        label or tr(f.dialog_label),
+        NUMBER_DOUBLE,
         value,
         optional=optional,
         minValue=f.low if low is None else low,
@@ -111,10 +116,6 @@ def field_parameter(name, default=None, optional=False, label=None, low=None, pa
 def in_dialog_words(text: str) -> str:
     """A library message with each option named as this dialog names it."""
     return render(text, Shell.DIALOG)
-
-
-#: The plugin's documentation, shipped in the ZIP.
-README = __import__("os").path.join(__import__("os").path.dirname(__file__), "README.md")
 
 
 class BaseAlgorithm(QgsProcessingAlgorithm):
@@ -151,49 +152,120 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
 
     #: What each parameter means, shown as its help in the dialog (the others show their label).
     HELP = {
-        INPUT: "The survey area: polygons in any CRS, holes kept; several features are planned as their union.",
-        REPAIR: "Repair an invalid polygon (a self-intersection, a bow-tie) instead of refusing it; the repair "
-        "never adds area and never drops a hole.",
-        CAMERA: "The camera body, from the plugin's camera database (sensor size, image size, lenses); saved "
-        "models and scripts keep it by its name.",
-        FOCAL_MM: "The lens's focal length in millimetres; 0 takes a fixed-lens camera's own lens.",
-        EPOCH_S: "The time between two photos (s); it sets the top speed. 0: 2 s, or the camera's own shortest "
-        "interval where that is longer.",
-        LONG_SIDE: "Which sensor side lies along the strip: auto plans both and keeps the faster.",
-        HEIGHT_M: "Flying height above the ground (m); a ground pixel size, when given, sets the height instead.",
-        GSD_CM: "The ground pixel size to reach (cm); when given, the height follows from it and 'Flying height' "
-        "is not used.",
-        AZIMUTH: "The strips' direction from true north (degrees); blank: the fastest direction.",
-        NO_FLY: "Polygons the flight path never enters; photos inside them are dropped and reported.",
-        CROSSHATCH: "Fly a second pass at 90 degrees (for 3D models of buildings and cliffs).",
-        HOME: "The take-off and landing point; blank: the start of the first strip.",
-        ENDURANCE_MIN: "Battery endurance (min): the plan is split into flights that each fit one battery. "
-        "Blank: the rated flight time of the aircraft a built-in camera flies on (a Mavic 3 Enterprise's 45 min); "
-        "a camera without one is flown as one flight, with a warning when it is long.",
-        DEM: "A terrain model (any CRS): heights above the real ground, and the overlap kept on it.",
-        TERRAIN: "With a DEM: one altitude a strip (strip) or follow the terrain along each strip (follow).",
-        ALT_FRAME: "Altitudes of the .plan and WPL missions: above home, AMSL (needs a DEM) or above the terrain.",
-        DRONE: "The DJI aircraft of the WPML mission, for a camera that flies on several.",
-        OUTPUT_MISSION_DIR: "A folder for the mission files; nothing is written there when left empty.",
-        MISSION_FORMATS: "The files to write into the mission folder: QGroundControl .plan, Mission Planner WPL, "
-        "Litchi CSV, DJI WPML (DJI Pilot 2), the station list, KML/KMZ (KML needs simplekml), DJI Fly (the "
-        "Mini 4 Pro, Mini 5 Pro, Air 3 and Air 3S).",
-        CAMERA_NAME: "A camera's name as `flightplan cameras` lists it, for one not in the list (from your own "
-        "camera file); it overrides the list.",
-        CAMERAS_FILE: "A TOML file of your own cameras (the layout of the shipped database); use their names in "
-        "'Camera by name'.",
-        OUTPUT_REPORT_DIR: "The folder for NAME_report.html and NAME_report.pdf.",
-        OUTPUT_AREA: "The survey area as planned (holes kept, after any repair), loaded above the footprints so "
-        "its outline stays visible.",
-        "OUTPUT_GCPS": "The ground control points and checkpoints placed with the plan (with 'Ground control "
-        "points' auto or a count): the photos of one flight and the strips that see each.",
-        OUTPUT_CRS: "The CRS of the output layers; blank: the plan's UTM zone (lengths and areas measure right).",
+        INPUT: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The survey area: polygons in any CRS, holes kept; several features are planned as their union.",
+        ),
+        REPAIR: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "Repair an invalid polygon (a self-intersection, a bow-tie) instead of refusing it; the repair "
+            "never adds area and never drops a hole.",
+        ),
+        CAMERA: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The camera body, from the plugin's camera database (sensor size, image size, lenses); saved "
+            "models and scripts keep it by its name.",
+        ),
+        FOCAL_MM: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "The lens's focal length in millimetres; 0 takes a fixed-lens camera's own lens."
+        ),
+        EPOCH_S: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The time between two photos (s); it sets the top speed. 0: 2 s, or the camera's own shortest "
+            "interval where that is longer.",
+        ),
+        LONG_SIDE: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "Which sensor side lies along the strip: auto plans both and keeps the faster."
+        ),
+        HEIGHT_M: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "Flying height above the ground (m); a ground pixel size, when given, sets the height instead.",
+        ),
+        GSD_CM: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The ground pixel size to reach (cm); when given, the height follows from it and 'Flying height' "
+            "is not used.",
+        ),
+        AZIMUTH: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "The strips' direction from true north (degrees); blank: the fastest direction."
+        ),
+        NO_FLY: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "Polygons the flight path never enters; photos inside them are dropped and reported."
+        ),
+        CROSSHATCH: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "Fly a second pass at 90 degrees (for 3D models of buildings and cliffs)."
+        ),
+        HOME: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "The take-off and landing point; blank: the start of the first strip."
+        ),
+        ENDURANCE_MIN: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "Battery endurance (min): the plan is split into flights that each fit one battery. "
+            "Blank: the rated flight time of the aircraft a built-in camera flies on (a Mavic 3 Enterprise's 45 min); "
+            "a camera without one is flown as one flight, with a warning when it is long.",
+        ),
+        DEM: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "A terrain model (any CRS): heights above the real ground, and the overlap kept on it."
+        ),
+        TERRAIN: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "With a DEM: one altitude a strip (strip) or follow the terrain along each strip (follow)."
+        ),
+        ALT_FRAME: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "Altitudes of the .plan and WPL missions: above home, AMSL (needs a DEM) or above the terrain.",
+        ),
+        DRONE: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The DJI aircraft of the WPML mission, for a camera that flies on several; blank: the camera's only one.",
+        ),
+        FIELDS["wind"].param: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The day's wind as SPEED@FROM: the speed in m/s and the direction it blows from, in degrees or a "
+            "compass point (8@270, 8@W); blank: calm.",
+        ),
+        FIELDS["gcps"].param: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "Place ground control points and checkpoints with the plan: auto (by the area and the spacing rule) "
+            "or a count of control points; blank: none.",
+        ),
+        OUTPUT_MISSION_DIR: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "A folder for the mission files; nothing is written there when left empty."
+        ),
+        MISSION_FORMATS: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The files to write into the mission folder: QGroundControl .plan, Mission Planner WPL, "
+            "Litchi CSV, DJI WPML (DJI Pilot 2), the station list, KML/KMZ (KML needs simplekml), DJI Fly (the "
+            "Mini 4 Pro, Mini 5 Pro, Air 3 and Air 3S).",
+        ),
+        CAMERA_NAME: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "A camera's name as `flightplan cameras` lists it, for one not in the list (from your own "
+            "camera file); it overrides the list, and saved models and scripts keep it.",
+        ),
+        CAMERAS_FILE: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "A TOML file of your own cameras (the layout of the shipped database, as `flightplan --cameras` "
+            "reads it); use their names in 'Camera by name'.",
+        ),
+        OUTPUT_REPORT_DIR: QT_TRANSLATE_NOOP("FlightPlanGIS", "The folder for NAME_report.html and NAME_report.pdf."),
+        OUTPUT_AREA: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The survey area as planned (holes kept, after any repair), loaded above the footprints so "
+            "its outline stays visible.",
+        ),
+        "OUTPUT_GCPS": QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The ground control points and checkpoints placed with the plan (with 'Ground control "
+            "points' auto or a count): the photos of one flight and the strips that see each.",
+        ),
+        OUTPUT_CRS: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The CRS of the output layers; blank: the plan's UTM zone (lengths and areas measure right).",
+        ),
     }
 
     def tr(self, text):
-        from qgis.PyQt.QtCore import QCoreApplication
-
-        return QCoreApplication.translate("FlightPlanGIS", text)
+        return tr(text)
 
     #: help texts of this algorithm's own, over HELP's
     own_help: dict[str, str] = {}
@@ -226,9 +298,10 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         raise NotImplementedError
 
     def helpUrl(self):
-        from qgis.PyQt.QtCore import QUrl
+        return resources.help_url(self.name())
 
-        return QUrl.fromLocalFile(README).toString() + "#the-qgis-plugin"
+    def icon(self):
+        return resources.icon(self.name())
 
     def group(self):
         return self.tr("Flight planning")
@@ -241,32 +314,30 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
 
     def _imaging_params(self, with_epoch=True, auto_side=False):
         self._long_sides = PLAN_LONG_SIDES if auto_side else LONG_SIDES
-        self.addParameter(camera_parameter(self.CAMERA, "Camera", self._cameras))
+        self.addParameter(camera_parameter(self.CAMERA, self.tr("Camera"), self._cameras))
         for prm in (
             QgsProcessingParameterString(
-                self.CAMERA_NAME, "Camera by name (overrides the list; for saved models)", optional=True
+                self.CAMERA_NAME, self.tr("Camera by name (overrides the list)"), optional=True
             ),
             QgsProcessingParameterFile(
-                self.CAMERAS_FILE,
-                "Your own camera file (TOML, as flightplan --cameras)",
-                extension="toml",
-                optional=True,
+                self.CAMERAS_FILE, self.tr("Your own camera file (TOML)"), extension="toml", optional=True
             ),
         ):
-            prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+            prm.setFlags(prm.flags() | ADVANCED)
             self.addParameter(prm)
         self.addParameter(focal_parameter())
         self.addParameter(field_parameter("forward"))
         self.addParameter(field_parameter("side"))
         if with_epoch:
             self.addParameter(
-                field_parameter(
-                    "epoch_s", 0.0, label="Trigger interval (s; 0 = 2 s, or the camera's shortest interval)", low=0.0
-                )
+                field_parameter("epoch_s", 0.0, label=self.tr("Trigger interval (s; 0 = the camera's)"), low=0.0)
             )
         self.addParameter(
             QgsProcessingParameterEnum(
-                self.LONG_SIDE, "Sensor side along the strip", options=self._long_sides, defaultValue=0
+                self.LONG_SIDE,
+                self.tr("Sensor side along the strip"),
+                options=tr_options(self._long_sides),
+                defaultValue=0,
             )
         )
 
@@ -332,10 +403,14 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         path = layer.source()
         ds = gdal.Open(path)
         if ds is None:
-            raise TerrainError(f"cannot read the DEM {path}")
+            raise TerrainError(tr("cannot read the DEM {path}").format(path=path))
         wkt = ds.GetProjection()
         if not wkt:
-            raise TerrainError(f"the DEM {path} has no CRS: assign one in its layer properties or with gdal_edit.py")
+            raise TerrainError(
+                tr("the DEM {path} has no CRS: assign one in its layer properties or with gdal_edit.py").format(
+                    path=path
+                )
+            )
         g = ds.GetGeoTransform()
         full = (g[1], g[2], g[0], g[4], g[5], g[3])
         extra = {} if margin_m is None else {"margin_m": margin_m}

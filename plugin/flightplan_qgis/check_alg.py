@@ -4,11 +4,9 @@ The checking is the library's (``flightplan_gis.check``)."""
 
 from qgis.core import (
     QgsCoordinateReferenceSystem,
-    QgsProcessing,
     QgsProcessingException,
     QgsProcessingOutputNumber,
     QgsProcessingParameterBoolean,
-    QgsProcessingParameterDefinition,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterFeatureSource,
@@ -17,15 +15,17 @@ from qgis.core import (
     QgsProcessingParameterPoint,
     QgsProcessingParameterRasterLayer,
     QgsProcessingParameterString,
-    QgsWkbTypes,
 )
+from qgis.PyQt.QtCore import QT_TRANSLATE_NOOP
 
 from flightplan_gis.choices import Format
 from flightplan_gis.fields import FIELDS
 
-from .base import LONG_SIDES, BaseAlgorithm, camera_names, camera_parameter, field_parameter
+from .base import LONG_SIDES, BaseAlgorithm, camera_names, camera_parameter, field_parameter, tr_options
+from .compat import ADVANCED, FOLDER, TYPE_VECTOR_POLYGON, WKB_POLYGON
 from .qgis_io import WGS84, Sinks
 
+#: the camera list's first entry (the list's values are its strings: this one is never translated)
 FROM_PHOTOS = "(from the photos' EXIF)"
 
 
@@ -46,17 +46,40 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
     needs = ("PIL", "defusedxml")  # the photos' EXIF and XMP
     #: this algorithm's own help texts (a crosshatch here is the flight's, not a plan's)
     own_help = {
-        PHOTOS_DIR: "The folder the flight's photos were copied to (JPEG, TIFF, DNG); photos without GPS are "
-        "listed in the log and skipped.",
-        CHECK_CAMERA: "The camera that took the photos; the first entry reads it from their EXIF make and model.",
-        CHECK_HEIGHT_M: "The planned height above the ground (m); blank: the photos' median.",
-        FIELDS["mount_pitch_deg"].param: "The camera's pitch as mounted (deg; -90 straight down), for photos that "
-        "record no attitude (DJI's Mini 2 and Mini 3 write every gimbal angle as zero).",
-        HOME_ALT_M: "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the "
-        "height of photos that have only a GPS altitude.",
-        BaseAlgorithm.CROSSHATCH: "The flight had a second pass at 90 degrees: the promise must be kept in each pass.",
-        OUTPUT_REFLIGHT_DIR: "A folder for a plan over the gaps alone (same camera, height and overlaps); "
-        "nothing is written when left empty.",
+        PHOTOS_DIR: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The folder the flight's photos were copied to (JPEG, TIFF, DNG); photos without GPS are "
+            "listed in the log and skipped.",
+        ),
+        CHECK_CAMERA: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "The camera that took the photos; the first entry reads it from their EXIF make and model."
+        ),
+        CHECK_HEIGHT_M: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "The planned height above the ground (m); blank: the photos' median."
+        ),
+        FIELDS["mount_pitch_deg"].param: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The camera's pitch as mounted (deg; -90 straight down), for photos that "
+            "record no attitude (DJI's Mini 2 and Mini 3 write every gimbal angle as zero).",
+        ),
+        HOME_ALT_M: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The take-off point's ground elevation AMSL (m): places photos over the DEM, or gives the "
+            "height of photos that have only a GPS altitude.",
+        ),
+        BaseAlgorithm.CROSSHATCH: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS", "The flight had a second pass at 90 degrees: the promise must be kept in each pass."
+        ),
+        BaseAlgorithm.GCPS_FILE: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The surveyed ground control points, to find in the photos: a plan's _gcps.csv, a CSV with lon and "
+            "lat columns, or a points file (GeoJSON, KML, GeoPackage...).",
+        ),
+        OUTPUT_REFLIGHT_DIR: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "A folder for a plan over the gaps alone (same camera, height and overlaps); "
+            "nothing is written when left empty.",
+        ),
     }
 
     def name(self):
@@ -77,78 +100,70 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
 
     def initAlgorithm(self, config=None):
         self._cameras = [FROM_PHOTOS] + camera_names()
+        self.addParameter(QgsProcessingParameterFile(self.PHOTOS_DIR, self.tr("Photos folder"), behavior=FOLDER))
         self.addParameter(
-            QgsProcessingParameterFile(self.PHOTOS_DIR, "Photos folder", behavior=QgsProcessingParameterFile.Folder)
+            QgsProcessingParameterFeatureSource(self.INPUT, self.tr("Survey area (polygons)"), [TYPE_VECTOR_POLYGON])
         )
-        self.addParameter(
-            QgsProcessingParameterFeatureSource(self.INPUT, "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
-        )
-        self.addParameter(
-            QgsProcessingParameterBoolean(
-                self.REPAIR, "Repair invalid polygons (never adds area, never drops a hole)", False
-            )
-        )
-        self.addParameter(camera_parameter(self.CHECK_CAMERA, "Camera", self._cameras, default=FROM_PHOTOS))
+        self.addParameter(QgsProcessingParameterBoolean(self.REPAIR, self.tr("Repair invalid polygons"), False))
+        self.addParameter(camera_parameter(self.CHECK_CAMERA, self.tr("Camera"), self._cameras, default=FROM_PHOTOS))
         name = QgsProcessingParameterString(
-            self.CAMERA_NAME, "Camera by name (overrides the list; for saved models)", optional=True
+            self.CAMERA_NAME, self.tr("Camera by name (overrides the list)"), optional=True
         )
-        name.setFlags(name.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+        name.setFlags(name.flags() | ADVANCED)
         self.addParameter(name)
-        self.addParameter(field_parameter("focal_mm", 0.0, label="Focal length (mm; 0 = from the photos)", low=0.0))
+        self.addParameter(
+            field_parameter("focal_mm", 0.0, label=self.tr("Focal length (mm; 0 = from the photos)"), low=0.0)
+        )
         mount = field_parameter("mount_pitch_deg")
-        mount.setFlags(mount.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+        mount.setFlags(mount.flags() | ADVANCED)
         self.addParameter(mount)
         self.addParameter(
             field_parameter(
                 "height_m",
                 optional=True,
-                label="Planned height above ground (m; blank = the photos' median)",
+                label=self.tr("Planned height (m; blank = the photos' median)"),
                 param=self.CHECK_HEIGHT_M,
             )
         )
-        self.addParameter(field_parameter("forward", label="Planned forward overlap (%)"))
-        self.addParameter(field_parameter("side", label="Planned side overlap (%)"))
+        self.addParameter(field_parameter("forward", label=self.tr("Planned forward overlap (%)")))
+        self.addParameter(field_parameter("side", label=self.tr("Planned side overlap (%)")))
         self.addParameter(
             QgsProcessingParameterEnum(
                 self.LONG_SIDE,
-                "Sensor side along the strip (photos without a gimbal yaw)",
-                options=LONG_SIDES,
+                self.tr("Sensor side along the strip (without a yaw)"),
+                options=tr_options(LONG_SIDES),
                 defaultValue=0,
             )
         )
         self.addParameter(
-            QgsProcessingParameterBoolean(self.CROSSHATCH, "Crosshatch flight (a second pass at 90°)", False)
+            QgsProcessingParameterBoolean(self.CROSSHATCH, self.tr("Crosshatch flight (a second pass at 90°)"), False)
         )
         adv = [
-            QgsProcessingParameterRasterLayer(self.DEM, "Terrain model (DEM)", optional=True),
-            QgsProcessingParameterPoint(self.HOME, "Take-off point (its ground on the DEM)", optional=True),
-            field_parameter("home_alt_m", optional=True, label="Take-off point's ground elevation (m AMSL)"),
-            QgsProcessingParameterFile(
-                self.GCPS_FILE,
-                "Surveyed ground control points (a plan's _gcps.csv, a CSV with lon and lat, or a points file)",
-                optional=True,
-            ),
+            QgsProcessingParameterRasterLayer(self.DEM, self.tr("Terrain model (DEM)"), optional=True),
+            QgsProcessingParameterPoint(self.HOME, self.tr("Take-off point (its ground on the DEM)"), optional=True),
+            field_parameter("home_alt_m", optional=True, label=self.tr("Take-off point's ground elevation (m AMSL)")),
+            QgsProcessingParameterFile(self.GCPS_FILE, self.tr("Surveyed ground control points (file)"), optional=True),
         ]
         for prm in adv:
-            prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+            prm.setFlags(prm.flags() | ADVANCED)
             self.addParameter(prm)
         self.addParameter(
             QgsProcessingParameterFeatureSink(
-                self.OUTPUT_FOOTPRINTS, "Photo footprints as flown", QgsProcessing.TypeVectorPolygon
+                self.OUTPUT_FOOTPRINTS, self.tr("Photo footprints as flown"), TYPE_VECTOR_POLYGON
             )
         )
-        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_GAPS, "Gaps", QgsProcessing.TypeVectorPolygon))
+        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_GAPS, self.tr("Gaps"), TYPE_VECTOR_POLYGON))
         self.addParameter(
             QgsProcessingParameterFolderDestination(
-                self.OUTPUT_REFLIGHT_DIR, "Reflight mission folder", optional=True, createByDefault=False
+                self.OUTPUT_REFLIGHT_DIR, self.tr("Reflight mission folder"), optional=True, createByDefault=False
             )
         )
         for key, desc in (
-            (self.PHOTOS, "Photos read"),
-            (self.USABLE, "Usable photos"),
-            (self.PROMISED_PCT, "Share of the area that keeps the promise (%)"),
-            (self.GAPS, "Gaps"),
-            (self.GAP_M2, "Gap area (m²)"),
+            (self.PHOTOS, self.tr("Photos read")),
+            (self.USABLE, self.tr("Usable photos")),
+            (self.PROMISED_PCT, self.tr("Share of the area that keeps the promise (%)")),
+            (self.GAPS, self.tr("Gaps")),
+            (self.GAP_M2, self.tr("Gap area (m²)")),
         ):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
 
@@ -186,8 +201,10 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             return None
         if dem is None:
             raise QgsProcessingException(
-                "the take-off point places the photos over a DEM: give a 'Terrain model "
-                "(DEM)' too, or its ground elevation"
+                self.tr(
+                    "the take-off point places the photos over a DEM: give a 'Terrain model (DEM)' too, or its "
+                    "ground elevation"
+                )
             )
         pt = self.parameterAsPoint(parameters, self.HOME, context, WGS84)
         x, y = area.xy([pt.x()], [pt.y()])
@@ -199,15 +216,15 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         from flightplan_gis.photos import as_mounted, read_photos
 
         folder = self.parameterAsFile(parameters, self.PHOTOS_DIR, context)
-        feedback.pushInfo(f"Reading the photos in {folder}")
+        feedback.pushInfo(self.tr("Reading the photos in {folder}").format(folder=folder))
         photos, skipped = read_photos(folder)
         pitch = self.parameterAsDouble(parameters, FIELDS["mount_pitch_deg"].param, context)
         photos = as_mounted(photos, pitch)
         for f, why in skipped:
-            feedback.pushWarning(f"Skipped {f}: {why}")
+            feedback.pushWarning(self.tr("Skipped {file}: {why}").format(file=f, why=why))
         area = self._area(parameters, context, feedback)
         setup = self._check_setup(parameters, context, photos)
-        for note in self._taken:
+        for note in self._taken:  # the library's words
             feedback.pushWarning(note)
         dem = self._dem(parameters, context, area)
         home = self._home_ground(parameters, context, area, dem)
@@ -224,28 +241,31 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             crosshatch=self.parameterAsBool(parameters, self.CROSSHATCH, context),
         )
         for f, why in result.dropped:
-            feedback.pushWarning(f"Left out {f}: {why}")
+            feedback.pushWarning(self.tr("Left out {file}: {why}").format(file=f, why=why))
         skipped = list(skipped) + list(result.dropped)
         height = result.planned_height_m
         if not given:
-            feedback.pushInfo(f"Planned height taken as the photos' median: {height:.1f} m above ground")
+            feedback.pushInfo(
+                self.tr("Planned height taken as the photos' median: {height:.1f} m above ground").format(height=height)
+            )
         feedback.setProgress(70)
-        feedback.pushInfo(f"Heights: {result.heights}")
+        feedback.pushInfo(self.tr("Heights: {heights}").format(heights=result.heights))
         for w in result.warnings:
             feedback.pushWarning(w)
         s = summary(result, area, skipped)
         feedback.pushInfo(
-            f"{s['photos']} photos, {s['usable']} usable ({s['too_high']} too high, {s['tilted']} "
-            f"tilted, {s['blurred']} blurred); the promise kept on {s['promised_pct']:.2f} % of the "
-            f"area; {s['gaps']} gap(s), {s['gap_m2']:,.0f} m²"
+            self.tr(
+                "{photos} photos, {usable} usable ({too_high} too high, {tilted} tilted, {blurred} blurred); the "
+                "promise kept on {promised_pct:.2f} % of the area; {gaps} gap(s), {gap_m2:,.0f} m²"
+            ).format(**s)
         )
         self._points(parameters, context, feedback, result, area)
         crs = QgsCoordinateReferenceSystem(f"EPSG:{area.utm_epsg}")
         lay = layers(result, area, skipped)
         sinks = Sinks(self, parameters, context, crs, feedback)
         out = {
-            self.OUTPUT_FOOTPRINTS: sinks.write(self.OUTPUT_FOOTPRINTS, lay["photo_footprints"], QgsWkbTypes.Polygon),
-            self.OUTPUT_GAPS: sinks.write(self.OUTPUT_GAPS, lay["gaps"], QgsWkbTypes.Polygon),
+            self.OUTPUT_FOOTPRINTS: sinks.write(self.OUTPUT_FOOTPRINTS, lay["photo_footprints"], WKB_POLYGON),
+            self.OUTPUT_GAPS: sinks.write(self.OUTPUT_GAPS, lay["gaps"], WKB_POLYGON),
         }
         from .styles import CHECK_STYLES, style_outputs
 
@@ -305,10 +325,14 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             again, [Format.QGC, Format.WPL, Format.LITCHI, Format.CSV, Format.WPML], None, every=True
         )
         for note in notes:
-            feedback.pushWarning(f"Reflight: {note}")
+            feedback.pushWarning(self.tr("Reflight: {note}").format(note=note))
         files = write_outputs(again, path, fmts, cancelled=feedback.isCanceled)
         feedback.pushInfo(
-            f"Reflight: {again.images} images on {again.strips} strips, "
-            f"{again.flight_time_s / 60:.1f} min; wrote " + ", ".join(f.name for f in files)
+            self.tr("Reflight: {images} images on {strips} strips, {minutes:.1f} min; wrote {files}").format(
+                images=again.images,
+                strips=again.strips,
+                minutes=again.flight_time_s / 60,
+                files=", ".join(f.name for f in files),
+            )
         )
         return path

@@ -1,10 +1,12 @@
 """*Plan corridor survey* (``flightplan:plan_corridor``): a line layer and a width."""
 
-from qgis.core import QgsProcessing, QgsProcessingException, QgsProcessingParameterFeatureSource
+from qgis.core import QgsProcessingException, QgsProcessingParameterFeatureSource
+from qgis.PyQt.QtCore import QT_TRANSLATE_NOOP
 
 from flightplan_gis.fields import FIELDS
 
 from .base import field_parameter, safe_name
+from .compat import TYPE_VECTOR_LINE
 from .plan_alg import PlanSurveyAlgorithm
 from .qgis_io import source_to_wgs84
 
@@ -17,8 +19,11 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
 
     corridor = True
     own_help = {
-        PlanSurveyAlgorithm.INPUT: "The corridor's centreline: one line in any CRS (pieces that meet end to end are "
-        "joined); selected features only, when any are selected."
+        PlanSurveyAlgorithm.INPUT: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "The corridor's centreline: one line in any CRS (pieces that meet end to end are "
+            "joined); selected features only, when any are selected.",
+        )
     }
 
     def name(self):
@@ -40,7 +45,7 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
     def _area_inputs(self):
         self.addParameter(
             QgsProcessingParameterFeatureSource(
-                self.INPUT, "Corridor centreline (one line)", [QgsProcessing.TypeVectorLine]
+                self.INPUT, self.tr("Corridor centreline (one line)"), [TYPE_VECTOR_LINE]
             )
         )
         self.addParameter(field_parameter("corridor_width_m", 60.0))
@@ -57,8 +62,9 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
         line = shapely.line_merge(source_to_wgs84(source, context, feedback, kind="line"))
         if line.geom_type != "LineString":
             raise QgsProcessingException(
-                f"the centreline is {len(shapely.get_parts(line))} separate lines; a corridor follows one: "
-                "join them, or select one"
+                self.tr(
+                    "the centreline is {count} separate lines; a corridor follows one: join them, or select one"
+                ).format(count=len(shapely.get_parts(line)))
             )
         width = self.parameterAsDouble(parameters, self.CORRIDOR_WIDTH_M, context)
         area, self._corridor = corridor_area(line, width, safe_name(name))

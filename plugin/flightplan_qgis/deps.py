@@ -52,6 +52,8 @@ import shutil
 import subprocess
 import sys
 
+from .i18n import tr
+
 #: import name -> (pip requirement, needed for what)
 PACKAGES = {
     "numpy": ("numpy", "planning"),
@@ -239,12 +241,12 @@ def offline_hint(requirements) -> str:
     """How to install without internet: wheels downloaded elsewhere, given as the folder."""
     py = f"{sys.version_info.major}.{sys.version_info.minor}"
     reqs = " ".join(f'"{r}"' for r in requirements)
-    return (
-        f"without internet here: on a machine with internet run python3 -m pip download --only-binary=:all: "
-        f"--no-deps --python-version {py} --platform <this machine's, e.g. manylinux2014_x86_64 or win_amd64> "
-        f"-d flightplan_wheels {reqs}, copy the folder here and give it as the wheels folder of "
+    return tr(
+        "without internet here: on a machine with internet run python3 -m pip download --only-binary=:all: "
+        "--no-deps --python-version {py} --platform <this machine's, e.g. manylinux2014_x86_64 or win_amd64> "
+        "-d flightplan_wheels {requirements}, copy the folder here and give it as the wheels folder of "
         "'Install dependencies'"
-    )
+    ).format(py=py, requirements=reqs)
 
 
 def qgis_fetch(url: str) -> bytes:
@@ -256,8 +258,8 @@ def qgis_fetch(url: str) -> bytes:
     request = QNetworkRequest(QUrl(url))
     request.setRawHeader(b"Accept", b"application/vnd.pypi.simple.v1+json")
     blocking = QgsBlockingNetworkRequest()
-    if blocking.get(request, forceRefresh=True) != QgsBlockingNetworkRequest.NoError:
-        raise RuntimeError(f"cannot download {url}: {blocking.errorMessage()}")
+    if blocking.get(request, forceRefresh=True) != QgsBlockingNetworkRequest.ErrorCode.NoError:
+        raise RuntimeError(tr("cannot download {url}: {error}").format(url=url, error=blocking.errorMessage()))
     return bytes(blocking.reply().content())
 
 
@@ -280,15 +282,19 @@ def install(requirements, wheels: str | None = None, log=print, use_pip: bool | 
         use_pip = has_pip()
     if use_pip:
         cmd = pip_command(requirements, wheels)
-        log("Running: " + " ".join(cmd))
+        log(tr("Running: {command}").format(command=" ".join(cmd)))
         r = subprocess.run(cmd, capture_output=True, text=True, env=_clean_env(), stdin=subprocess.DEVNULL)
         for line in (r.stdout + r.stderr).splitlines()[-15:]:
             log(line)
         if r.returncode != 0:
-            raise RuntimeError("pip could not install " + ", ".join(requirements) + "; " + offline_hint(requirements))
+            raise RuntimeError(
+                tr("pip could not install {packages}; {hint}").format(
+                    packages=", ".join(requirements), hint=offline_hint(requirements)
+                )
+            )
         how = "pip"
     else:
-        log("QGIS's Python has no pip: installing the wheels with the plugin's own installer")
+        log(tr("QGIS's Python has no pip: installing the wheels with the plugin's own installer"))
         try:
             wheel_installer.install(requirements, target, wheels=wheels, fetch=None if wheels else qgis_fetch, log=log)
         except (wheel_installer.WheelError, RuntimeError, OSError) as exc:
@@ -302,10 +308,8 @@ def install(requirements, wheels: str | None = None, log=print, use_pip: bool | 
 
 def install_hint(names) -> str:
     why = "; ".join(f"{n}: {problems[n]}" for n in problems if PACKAGES.get(n, ("",))[0] in names)
-    return (
-        "Flight Plan GIS needs these Python packages in QGIS's Python: "
-        + ", ".join(names)
-        + ". Run Processing > Flight Plan GIS > Install dependencies: it installs them into a folder of "
-        "your QGIS profile (nothing of QGIS's own is replaced), then every algorithm appears."
-        + (f" ({why})" if why else "")
-    )
+    return tr(
+        "Flight Plan GIS needs these Python packages in QGIS's Python: {packages}. Run Processing > Flight Plan "
+        "GIS > Install dependencies: it installs them into a folder of your QGIS profile (nothing of QGIS's own "
+        "is replaced), then every algorithm appears."
+    ).format(packages=", ".join(names)) + (f" ({why})" if why else "")

@@ -3,6 +3,7 @@
 from qgis.core import QgsProcessingOutputNumber, QgsProcessingParameterFileDestination, QgsProcessingParameterNumber
 
 from .base import BaseAlgorithm, camera_names, camera_parameter, focal_parameter
+from .compat import NUMBER_DOUBLE
 
 
 class GeorefBudgetAlgorithm(BaseAlgorithm):
@@ -24,10 +25,10 @@ class GeorefBudgetAlgorithm(BaseAlgorithm):
         return "georef_budget"
 
     def displayName(self):
-        return "Direct georeferencing budget"
+        return self.tr("Direct georeferencing budget")
 
     def shortHelpString(self):
-        return (
+        return self.tr(
             "Ground error of each direct georeferencing term (GNSS position, roll/pitch, yaw at the image "
             "corner, time synchronisation) and combined, horizontal and vertical, in metres (1 sigma)."
         )
@@ -35,26 +36,28 @@ class GeorefBudgetAlgorithm(BaseAlgorithm):
     def initAlgorithm(self, config=None):
         self._cameras = camera_names()
         for key, desc, default in (
-            (self.HEIGHT_M, "Flying height above ground (m)", 50.0),
-            (self.SPEED_MS, "Ground speed (m/s)", 5.0),
-            (self.GNSS_H_M, "GNSS horizontal sigma (m)", 0.02),
-            (self.GNSS_V_M, "GNSS vertical sigma (m)", 0.03),
-            (self.ROLL_PITCH_DEG, "Roll/pitch sigma (deg)", 0.05),
-            (self.YAW_DEG, "Yaw sigma (deg)", 0.1),
-            (self.SYNC_MS, "Time synchronisation error (ms)", 1.0),
+            (self.HEIGHT_M, self.tr("Flying height above ground (m)"), 50.0),
+            (self.SPEED_MS, self.tr("Ground speed (m/s)"), 5.0),
+            (self.GNSS_H_M, self.tr("GNSS horizontal sigma (m)"), 0.02),
+            (self.GNSS_V_M, self.tr("GNSS vertical sigma (m)"), 0.03),
+            (self.ROLL_PITCH_DEG, self.tr("Roll/pitch sigma (deg)"), 0.05),
+            (self.YAW_DEG, self.tr("Yaw sigma (deg)"), 0.1),
+            (self.SYNC_MS, self.tr("Time synchronisation error (ms)"), 1.0),
         ):
-            self.addParameter(
-                QgsProcessingParameterNumber(key, desc, QgsProcessingParameterNumber.Double, default, minValue=0.0)
-            )
-        self.addParameter(camera_parameter(self.CAMERA, "Camera (for the footprint)", self._cameras))
+            self.addParameter(QgsProcessingParameterNumber(key, desc, NUMBER_DOUBLE, default, minValue=0.0))
+        self.addParameter(camera_parameter(self.CAMERA, self.tr("Camera (for the footprint)"), self._cameras))
         self.addParameter(focal_parameter())
         self.addParameter(
             QgsProcessingParameterFileDestination(
-                self.OUTPUT_HTML, "Budget (HTML)", "HTML files (*.html)", optional=True, createByDefault=False
+                self.OUTPUT_HTML,
+                self.tr("Budget (HTML)"),
+                self.tr("HTML files (*.html)"),
+                optional=True,
+                createByDefault=False,
             )
         )
         for key in (self.POSITION_M, self.TILT_M, self.YAW_M, self.SYNC_M, self.HORIZONTAL_M, self.VERTICAL_M):
-            self.addOutput(QgsProcessingOutputNumber(key, key.lower()))
+            self.addOutput(QgsProcessingOutputNumber(key, self.tr(key.lower())))
 
     def _process(self, parameters, context, feedback):
         from flightplan_gis import georef
@@ -96,7 +99,7 @@ class GeorefBudgetAlgorithm(BaseAlgorithm):
             self.VERTICAL_M: b.vertical_m,
         }
         for k, val in out.items():
-            feedback.pushInfo(f"{k.lower()}: {val:.4f} m")
+            feedback.pushInfo(self.tr("{term}: {metres:.4f} m").format(term=k.lower(), metres=val))
         path = parameters.get(self.OUTPUT_HTML)
         if path not in (None, ""):
             from flightplan_gis.atomic import atomic_write_text
@@ -105,8 +108,9 @@ class GeorefBudgetAlgorithm(BaseAlgorithm):
             rows = "".join(f"<tr><td>{k.lower()}</td><td>{val:.4f}</td></tr>" for k, val in out.items())
             atomic_write_text(
                 path,
-                "<html><body><h1>Direct georeferencing budget (1 sigma, m)</h1>"
-                f"<table border=1>{rows}</table></body></html>",
+                "<html><body><h1>"
+                + self.tr("Direct georeferencing budget (1 sigma, m)")
+                + f"</h1><table border=1>{rows}</table></body></html>",
             )
             out[self.OUTPUT_HTML] = path
         return out

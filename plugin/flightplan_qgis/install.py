@@ -10,7 +10,9 @@ from qgis.core import (
     QgsProcessingParameterFile,
 )
 
-from . import deps
+from . import deps, resources
+from .compat import FOLDER, NO_THREADING
+from .i18n import tr
 
 
 class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
@@ -24,16 +26,16 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
         return "install_dependencies"
 
     def displayName(self):
-        return "Install dependencies"
+        return tr("Install dependencies")
 
     def group(self):
-        return "Set-up"
+        return tr("Set-up")
 
     def groupId(self):
         return "setup"
 
     def shortHelpString(self):
-        return (
+        return tr(
             "Installs the Python packages Flight Plan GIS needs and QGIS lacks (shapely 2, simplekml for KML "
             "mission files, defusedxml and Pillow for the photo check) into a folder of your QGIS profile: "
             "nothing of QGIS's is replaced, numpy is never installed. It uses pip where QGIS's Python has it, "
@@ -47,37 +49,43 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
     def flags(self):
         # on QGIS's main thread: it re-registers the provider's algorithms, which the
         # Processing toolbox shows, and QGIS's GUI objects live on that thread
-        return super().flags() | QgsProcessingAlgorithm.FlagNoThreading
+        return super().flags() | NO_THREADING
 
     def helpUrl(self):
-        import os
+        return resources.help_url(self.name())
 
-        from qgis.PyQt.QtCore import QUrl
-
-        return QUrl.fromLocalFile(os.path.join(os.path.dirname(__file__), "README.md")).toString() + "#the-qgis-plugin"
+    def icon(self):
+        return resources.icon(self.name())
 
     def initAlgorithm(self, config=None):
         wheels = QgsProcessingParameterFile(
             self.WHEELS,
-            "Folder of downloaded wheels (offline; leave empty to use PyPI)",
-            behavior=QgsProcessingParameterFile.Folder,
+            tr("Folder of downloaded wheels (offline install)"),
+            behavior=FOLDER,
             optional=True,
         )
         wheels.setHelp(
-            "A folder of wheel files (.whl) downloaded on a machine with internet, for an offline "
-            "install; the log of a failed online run prints the download command."
+            tr(
+                "A folder of wheel files (.whl) downloaded on a machine with internet, for an offline "
+                "install; leave it empty to install from the package index (PyPI). The log of a failed online "
+                "run prints the download command."
+            )
         )
-        kml = QgsProcessingParameterBoolean(self.KML, "Also simplekml (KML and KMZ mission files)", True)
-        kml.setHelp("simplekml is needed only to write KML and KMZ files from the plugin's mission folder.")
-        photo = QgsProcessingParameterBoolean(self.PHOTO_CHECK, "Also defusedxml and Pillow (the photo check)", True)
+        kml = QgsProcessingParameterBoolean(self.KML, tr("Also simplekml (KML and KMZ mission files)"), True)
+        kml.setHelp(tr("simplekml is needed only to write KML and KMZ files from the plugin's mission folder."))
+        photo = QgsProcessingParameterBoolean(
+            self.PHOTO_CHECK, tr("Also defusedxml and Pillow (the photo check)"), True
+        )
         photo.setHelp(
-            "defusedxml reads DJI's XMP safely and Pillow the EXIF, for 'Check flight photos'; QGIS "
-            "usually has Pillow already."
+            tr(
+                "defusedxml reads DJI's XMP safely and Pillow the EXIF, for 'Check flight photos'; QGIS "
+                "usually has Pillow already."
+            )
         )
         self.addParameter(wheels)
         self.addParameter(kml)
         self.addParameter(photo)
-        self.addOutput(QgsProcessingOutputString(self.FOLDER, "Package folder"))
+        self.addOutput(QgsProcessingOutputString(self.FOLDER, tr("Package folder")))
 
     def processAlgorithm(self, parameters, context, feedback):
         wheels = self.parameterAsFile(parameters, self.WHEELS, context) or None
@@ -86,17 +94,21 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
             names += list(deps.PHOTO_CHECK)
         wanted = [deps.PACKAGES[n][0] for n in names if not deps._usable(n)]
         if not wanted:
-            feedback.pushInfo("Every package is there already.")
+            feedback.pushInfo(tr("Every package is there already."))
         else:
             try:
                 how = deps.install(wanted, wheels, log=feedback.pushInfo)
-                feedback.pushInfo("Installed with " + ("pip" if how == "pip" else "the plugin's own wheel installer"))
+                feedback.pushInfo(
+                    tr("Installed with pip") if how == "pip" else tr("Installed with the plugin's own wheel installer")
+                )
             except RuntimeError as exc:
                 raise QgsProcessingException(str(exc)) from None
         still = deps.missing()
         if still:
             raise QgsProcessingException(
-                "still missing after the install: " + ", ".join(still) + "; " + deps.offline_hint(still)
+                tr("still missing after the install: {packages}; {hint}").format(
+                    packages=", ".join(still), hint=deps.offline_hint(still)
+                )
             )
         provider = QgsApplication.processingRegistry().providerById("flightplan")
         if provider is not None:

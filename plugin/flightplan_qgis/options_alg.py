@@ -2,15 +2,14 @@
 
 from qgis.core import (
     QgsCoordinateReferenceSystem,
-    QgsProcessing,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterFileDestination,
     QgsProcessingParameterNumber,
-    QgsWkbTypes,
 )
 
 from .base import BaseAlgorithm, camera_names
+from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, TYPE_VECTOR_ANY, TYPE_VECTOR_POLYGON, WKB_NO_GEOMETRY
 from .qgis_io import Sinks
 
 
@@ -25,10 +24,10 @@ class FlightOptionsAlgorithm(BaseAlgorithm):
         return "flight_options"
 
     def displayName(self):
-        return "Flight options table (WADE_flight2014)"
+        return self.tr("Flight options table (WADE_flight2014)")
 
     def shortHelpString(self):
-        return (
+        return self.tr(
             "The WADE_flight2014 options table for the layer's area: eight flying heights side by side with "
             "GSD, footprint, base, strips, images, accuracies, speed, shutter and flight time."
         )
@@ -36,28 +35,30 @@ class FlightOptionsAlgorithm(BaseAlgorithm):
     def initAlgorithm(self, config=None):
         self._cameras = camera_names()
         self.addParameter(
-            QgsProcessingParameterFeatureSource(self.INPUT, "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+            QgsProcessingParameterFeatureSource(self.INPUT, self.tr("Survey area (polygons)"), [TYPE_VECTOR_POLYGON])
         )
         self._imaging_params()
         self.addParameter(
             QgsProcessingParameterNumber(
-                self.MIN_HEIGHT_M, "Lowest flying height (m)", QgsProcessingParameterNumber.Double, 20.0, minValue=0.1
+                self.MIN_HEIGHT_M, self.tr("Lowest flying height (m)"), NUMBER_DOUBLE, 20.0, minValue=0.1
             )
         )
         self.addParameter(
-            QgsProcessingParameterNumber(
-                self.STEP_M, "Height step (m)", QgsProcessingParameterNumber.Double, 5.0, minValue=0.1
-            )
+            QgsProcessingParameterNumber(self.STEP_M, self.tr("Height step (m)"), NUMBER_DOUBLE, 5.0, minValue=0.1)
         )
         self.addParameter(
             QgsProcessingParameterNumber(
-                self.COUNT, "Number of heights", QgsProcessingParameterNumber.Integer, 8, minValue=1, maxValue=100
+                self.COUNT, self.tr("Number of heights"), NUMBER_INTEGER, 8, minValue=1, maxValue=100
             )
         )
-        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT, "Options table", QgsProcessing.TypeVector))
+        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT, self.tr("Options table"), TYPE_VECTOR_ANY))
         self.addParameter(
             QgsProcessingParameterFileDestination(
-                self.OUTPUT_HTML, "Options table (HTML)", "HTML files (*.html)", optional=True, createByDefault=False
+                self.OUTPUT_HTML,
+                self.tr("Options table (HTML)"),
+                self.tr("HTML files (*.html)"),
+                optional=True,
+                createByDefault=False,
             )
         )
 
@@ -82,9 +83,9 @@ class FlightOptionsAlgorithm(BaseAlgorithm):
         columns = {k: np.array([r[k] for r in rows]) for k in rows[0]}
         sinks = Sinks(self, parameters, context, QgsCoordinateReferenceSystem(), feedback)
         table_layer = Layer("options", columns, None, None, None, "the options table")
-        out = {self.OUTPUT: sinks.write(self.OUTPUT, table_layer, QgsWkbTypes.NoGeometry)}
+        out = {self.OUTPUT: sinks.write(self.OUTPUT, table_layer, WKB_NO_GEOMETRY)}
         if parameters.get(self.OUTPUT_HTML) not in (None, ""):
             path = self.parameterAsFileOutput(parameters, self.OUTPUT_HTML, context)
-            atomic_write_text(path, to_html(table, f"Flight options: {area.name}"))
+            atomic_write_text(path, to_html(table, self.tr("Flight options: {area}").format(area=area.name)))
             out[self.OUTPUT_HTML] = path
         return out

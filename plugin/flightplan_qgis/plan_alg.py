@@ -3,11 +3,9 @@
 from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsCoordinateTransform,
-    QgsProcessing,
     QgsProcessingOutputNumber,
     QgsProcessingParameterBoolean,
     QgsProcessingParameterCrs,
-    QgsProcessingParameterDefinition,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterFeatureSource,
@@ -15,7 +13,6 @@ from qgis.core import (
     QgsProcessingParameterPoint,
     QgsProcessingParameterRasterLayer,
     QgsProcessingParameterString,
-    QgsWkbTypes,
 )
 
 from flightplan_gis.fields import FIELDS, Shell
@@ -33,6 +30,18 @@ from .base import (
     camera_names,
     field_parameter,
     in_dialog_words,
+    tr_options,
+)
+from .compat import (
+    ADVANCED,
+    TYPE_VECTOR_LINE,
+    TYPE_VECTOR_POINT,
+    TYPE_VECTOR_POLYGON,
+    WKB_LINESTRING_Z,
+    WKB_MULTIPOLYGON,
+    WKB_POINT,
+    WKB_POINT_Z,
+    WKB_POLYGON,
 )
 from .qgis_io import WGS84, Sinks, source_to_wgs84
 
@@ -84,13 +93,9 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
 
     def _area_inputs(self):
         self.addParameter(
-            QgsProcessingParameterFeatureSource(self.INPUT, "Survey area (polygons)", [QgsProcessing.TypeVectorPolygon])
+            QgsProcessingParameterFeatureSource(self.INPUT, self.tr("Survey area (polygons)"), [TYPE_VECTOR_POLYGON])
         )
-        self.addParameter(
-            QgsProcessingParameterBoolean(
-                self.REPAIR, "Repair invalid polygons (never adds area, never drops a hole)", False
-            )
-        )
+        self.addParameter(QgsProcessingParameterBoolean(self.REPAIR, self.tr("Repair invalid polygons"), False))
 
     def _plan_inputs(self):
         """The plan's inputs, shared with the report."""
@@ -98,79 +103,81 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         self._imaging_params(auto_side=True)
         self.addParameter(field_parameter("height_m", DEFAULT_HEIGHT_M, optional=True))
         self.addParameter(
-            field_parameter("gsd_m", optional=True, label="Ground pixel size (cm; when given, it sets the height)")
+            field_parameter("gsd_m", optional=True, label=self.tr("Ground pixel size (cm; overrides the height)"))
         )
         if not self.corridor:
             self.addParameter(
-                field_parameter("azimuth_deg", optional=True, label="Strip azimuth from true north (deg; blank = best)")
+                field_parameter("azimuth_deg", optional=True, label=self.tr("Strip azimuth (deg; blank = the fastest)"))
             )
         self.addParameter(
             QgsProcessingParameterFeatureSource(
-                self.NO_FLY, "No-fly zones", [QgsProcessing.TypeVectorPolygon], optional=True
+                self.NO_FLY, self.tr("No-fly zones"), [TYPE_VECTOR_POLYGON], optional=True
             )
         )
         if not self.corridor:
-            self.addParameter(QgsProcessingParameterBoolean(self.CROSSHATCH, "Crosshatch (second pass at 90°)", False))
+            self.addParameter(
+                QgsProcessingParameterBoolean(self.CROSSHATCH, self.tr("Crosshatch (second pass at 90°)"), False)
+            )
         self._flight_params()
 
     def initAlgorithm(self, config=None):
         self._cameras = camera_names()
         self._plan_inputs()
         self.addParameter(
-            QgsProcessingParameterFeatureSink(self.OUTPUT_STATIONS, "Camera stations", QgsProcessing.TypeVectorPoint)
+            QgsProcessingParameterFeatureSink(self.OUTPUT_STATIONS, self.tr("Camera stations"), TYPE_VECTOR_POINT)
         )
         self.addParameter(
-            QgsProcessingParameterFeatureSink(self.OUTPUT_FOOTPRINTS, "Footprints", QgsProcessing.TypeVectorPolygon)
+            QgsProcessingParameterFeatureSink(self.OUTPUT_FOOTPRINTS, self.tr("Footprints"), TYPE_VECTOR_POLYGON)
         )
         self.addParameter(
-            QgsProcessingParameterFeatureSink(self.OUTPUT_LINES, "Flight lines", QgsProcessing.TypeVectorLine)
+            QgsProcessingParameterFeatureSink(self.OUTPUT_LINES, self.tr("Flight lines"), TYPE_VECTOR_LINE)
         )
         self.addParameter(
             QgsProcessingParameterFeatureSink(
                 self.OUTPUT_AREA,
-                "Survey area (as planned, in the output CRS)",
-                QgsProcessing.TypeVectorPolygon,
+                self.tr("Survey area (as planned, in the output CRS)"),
+                TYPE_VECTOR_POLYGON,
                 optional=True,
             )
         )
         self.addParameter(
-            QgsProcessingParameterString(
-                self.GCPS, "Ground control points: auto, or a count (blank: none)", optional=True
-            )
+            QgsProcessingParameterString(self.GCPS, self.tr("Ground control points (auto or a count)"), optional=True)
         )
         self.addParameter(
             QgsProcessingParameterFeatureSink(
                 self.OUTPUT_GCPS,
-                "Ground control points and checkpoints",
-                QgsProcessing.TypeVectorPoint,
+                self.tr("Ground control points and checkpoints"),
+                TYPE_VECTOR_POINT,
                 optional=True,
                 createByDefault=False,
             )
         )
         self.addParameter(
             QgsProcessingParameterFolderDestination(
-                self.OUTPUT_MISSION_DIR, "Mission files folder", optional=True, createByDefault=False
+                self.OUTPUT_MISSION_DIR, self.tr("Mission files folder"), optional=True, createByDefault=False
             )
         )
         self.addParameter(
             QgsProcessingParameterEnum(
                 self.MISSION_FORMATS,
-                "Mission files",
-                options=[f.value for f in MISSION_FORMATS],
+                self.tr("Mission files"),
+                options=tr_options(f.value for f in MISSION_FORMATS),
                 allowMultiple=True,
                 defaultValue=DEFAULT_FORMATS,
                 optional=True,
             )
         )
         self.addParameter(
-            QgsProcessingParameterCrs(self.OUTPUT_CRS, "Output CRS (blank: the plan's UTM zone)", optional=True)
+            QgsProcessingParameterCrs(
+                self.OUTPUT_CRS, self.tr("Output CRS (blank: the plan's UTM zone)"), optional=True
+            )
         )
         for key, desc in (
-            (self.IMAGES, "Images"),
-            (self.STRIPS, "Strips"),
-            (self.FLIGHT_TIME_MIN, "Flight time (min)"),
-            (self.GSD_CM_OUT, "Ground pixel size (cm)"),
-            (self.AZIMUTH_DEG, "Azimuth (deg)"),
+            (self.IMAGES, self.tr("Images")),
+            (self.STRIPS, self.tr("Strips")),
+            (self.FLIGHT_TIME_MIN, self.tr("Flight time (min)")),
+            (self.GSD_CM_OUT, self.tr("Ground pixel size (cm)")),
+            (self.AZIMUTH_DEG, self.tr("Azimuth (deg)")),
         ):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
 
@@ -178,58 +185,75 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         """The flight, terrain and mission settings of ``flightplan plan`` (advanced)."""
         adv = []
         adv.append(
-            QgsProcessingParameterPoint(self.HOME, "Take-off point (blank: the first strip's start)", optional=True)
+            QgsProcessingParameterPoint(
+                self.HOME, self.tr("Take-off point (blank: the first strip's start)"), optional=True
+            )
         )
         adv.append(
             field_parameter(
-                "endurance_min", optional=True, label="Battery endurance (min; blank: the aircraft's rated flight time)"
+                "endurance_min", optional=True, label=self.tr("Battery endurance (min; blank: the aircraft's)")
             )
         )
         for name in ("reserve", "max_speed_ms", "min_speed_ms", "turn_s", "turnaround_m"):
             adv.append(field_parameter(name))
         adv.append(
-            field_parameter("position_error_m", optional=True, label="Position error (m; blank: the aircraft's)")
+            field_parameter(
+                "position_error_m", optional=True, label=self.tr("Position error (m; blank: the aircraft's)")
+            )
         )
         adv.append(
             QgsProcessingParameterString(
                 self.WIND,
-                "Wind: SPEED@FROM, m/s and the direction it blows from (8@270, 8@W; blank: calm)",
+                self.tr("Wind (SPEED@FROM, as 8@270 or 8@W; blank: calm)"),
                 optional=True,
             )
         )
         adv.append(
-            QgsProcessingParameterEnum(self.AIRFRAME, "Airframe (in the wind)", options=AIRFRAMES, defaultValue=0)
+            QgsProcessingParameterEnum(
+                self.AIRFRAME, self.tr("Airframe (in the wind)"), options=tr_options(AIRFRAMES), defaultValue=0
+            )
         )
         adv.append(
-            field_parameter("max_wind_ms", optional=True, label="Aircraft's wind limit (m/s; blank: the aircraft's)")
+            field_parameter("max_wind_ms", optional=True, label=self.tr("Aircraft's wind limit (m/s; blank: its own)"))
         )
         adv.append(
-            field_parameter("max_airspeed_ms", optional=True, label="Top airspeed (m/s; blank: the top survey speed)")
+            field_parameter(
+                "max_airspeed_ms", optional=True, label=self.tr("Top airspeed (m/s; blank: the top survey speed)")
+            )
         )
-        adv.append(QgsProcessingParameterRasterLayer(self.DEM, "Terrain model (DEM)", optional=True))
+        adv.append(QgsProcessingParameterRasterLayer(self.DEM, self.tr("Terrain model (DEM)"), optional=True))
         adv.append(
-            QgsProcessingParameterEnum(self.TERRAIN, "With a DEM: terrain mode", options=TERRAIN_MODES, defaultValue=0)
+            QgsProcessingParameterEnum(
+                self.TERRAIN, self.tr("With a DEM: terrain mode"), options=tr_options(TERRAIN_MODES), defaultValue=0
+            )
         )
         adv.append(field_parameter("terrain_tolerance_m"))
         adv.append(field_parameter("max_climb_ms"))
         adv.append(
             QgsProcessingParameterEnum(
-                self.ALT_FRAME, "Mission altitudes (.plan, WPL)", options=ALT_FRAMES, defaultValue=0
+                self.ALT_FRAME,
+                self.tr("Mission altitudes (.plan, WPL)"),
+                options=tr_options(ALT_FRAMES),
+                defaultValue=0,
             )
         )
-        adv.append(QgsProcessingParameterEnum(self.FIRMWARE, "Autopilot (.plan)", options=FIRMWARES, defaultValue=0))
-        adv.append(QgsProcessingParameterBoolean(self.QGC_SURVEY, "QGroundControl survey item (.plan)", False))
+        adv.append(
+            QgsProcessingParameterEnum(
+                self.FIRMWARE, self.tr("Autopilot (.plan)"), options=tr_options(FIRMWARES), defaultValue=0
+            )
+        )
+        adv.append(QgsProcessingParameterBoolean(self.QGC_SURVEY, self.tr("QGroundControl survey item (.plan)"), False))
         adv.append(
             QgsProcessingParameterEnum(
                 self.DRONE,
-                "DJI aircraft (WPML; blank: the camera's only one)",
-                options=DRONES,
+                self.tr("DJI aircraft (WPML; blank: the camera's own)"),
+                options=tr_options(DRONES),
                 optional=True,
                 allowMultiple=False,
             )
         )
         for prm in adv:
-            prm.setFlags(prm.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+            prm.setFlags(prm.flags() | ADVANCED)
             self.addParameter(prm)
 
     def _settings(self, parameters, context, feedback, area, setup):
@@ -249,7 +273,9 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         if gsd is not None:  # the ground pixel size, when given, sets the height (the dialog's rule)
             height = None
             if feedback is not None:
-                feedback.pushInfo(f"Ground pixel size {gsd:g} cm given: the height follows from it")
+                feedback.pushInfo(
+                    self.tr("Ground pixel size {gsd:g} cm given: the height follows from it").format(gsd=gsd)
+                )
         no_fly = None
         nf_source = self.parameterAsSource(parameters, self.NO_FLY, context)
         if nf_source is not None:
@@ -296,7 +322,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
 
         count, path = parse_gcps(text)
         if path is not None:
-            raise InputError(f"ground control points: give auto or a count, got {text!r}")
+            raise InputError(self.tr("ground control points: give auto or a count, got {text!r}").format(text=text))
         gc = place(plan, Rules(count))
         for line in summary_lines(gc):
             feedback.pushInfo(line)
@@ -335,12 +361,12 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         from flightplan_gis.export.layers import layers as plan_layers
         from flightplan_gis.plan import plan_survey
 
-        feedback.pushInfo("Reading the survey area")
+        feedback.pushInfo(self.tr("Reading the survey area"))
         area = self._area(parameters, context, feedback)
         setup = self._setup(parameters, context)
         settings = self._settings(parameters, context, feedback, area, setup)
         feedback.setProgress(10)
-        feedback.pushInfo("Laying out strips and camera stations")
+        feedback.pushInfo(self.tr("Laying out strips and camera stations"))
         plan = plan_survey(
             area,
             setup,
@@ -367,15 +393,15 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         layers = plan_layers(plan, "utm")
         sinks = Sinks(self, parameters, context, crs, feedback, xform)
         out = {}
-        out[self.OUTPUT_STATIONS] = sinks.write(self.OUTPUT_STATIONS, layers["camera_stations"], QgsWkbTypes.PointZ)
+        out[self.OUTPUT_STATIONS] = sinks.write(self.OUTPUT_STATIONS, layers["camera_stations"], WKB_POINT_Z)
         feedback.setProgress(60)
-        out[self.OUTPUT_FOOTPRINTS] = sinks.write(self.OUTPUT_FOOTPRINTS, layers["footprints"], QgsWkbTypes.Polygon)
+        out[self.OUTPUT_FOOTPRINTS] = sinks.write(self.OUTPUT_FOOTPRINTS, layers["footprints"], WKB_POLYGON)
         feedback.setProgress(80)
-        out[self.OUTPUT_LINES] = sinks.write(self.OUTPUT_LINES, layers["flight_lines"], QgsWkbTypes.LineStringZ)
+        out[self.OUTPUT_LINES] = sinks.write(self.OUTPUT_LINES, layers["flight_lines"], WKB_LINESTRING_Z)
         if parameters.get(self.OUTPUT_AREA) not in (None, ""):
-            out[self.OUTPUT_AREA] = sinks.write(self.OUTPUT_AREA, layers["survey_area"], QgsWkbTypes.MultiPolygon)
+            out[self.OUTPUT_AREA] = sinks.write(self.OUTPUT_AREA, layers["survey_area"], WKB_MULTIPOLYGON)
         if "gcps" in layers and parameters.get(self.OUTPUT_GCPS) not in (None, ""):
-            out[self.OUTPUT_GCPS] = sinks.write(self.OUTPUT_GCPS, layers["gcps"], QgsWkbTypes.Point)
+            out[self.OUTPUT_GCPS] = sinks.write(self.OUTPUT_GCPS, layers["gcps"], WKB_POINT)
         from .styles import style_outputs
 
         style_outputs(context, out, plan.area.name)
@@ -400,7 +426,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
                 mission=mission,
                 cancelled=feedback.isCanceled,
             )
-            feedback.pushInfo("Wrote " + ", ".join(f.name for f in files))
+            feedback.pushInfo(self.tr("Wrote {files}").format(files=", ".join(f.name for f in files)))
             for said in mission_warnings(plan, fmts, mission):
                 feedback.pushWarning(in_dialog_words(said))
             from flightplan_gis.flown import as_flown_by_format

@@ -2,10 +2,13 @@
 button) when the packages must be installed first."""
 
 from qgis.core import Qgis, QgsApplication, QgsMessageLog
+from qgis.PyQt.QtCore import QT_TRANSLATE_NOOP
 
-from . import deps
+from . import deps, i18n, resources
+from .i18n import tr
 
-MENU = "&Flight Plan GIS"
+#: the Plugins menu's entry (translated when it is added)
+MENU = QT_TRANSLATE_NOOP("FlightPlanGIS", "&Flight Plan GIS")
 
 
 class FlightplanPlugin:
@@ -18,6 +21,7 @@ class FlightplanPlugin:
     def initProcessing(self):
         from .provider import FlightplanProvider
 
+        i18n.install_translator()  # before the first label is made
         deps.add_to_path()
         self.provider = FlightplanProvider()
         QgsApplication.processingRegistry().addProvider(self.provider)
@@ -26,7 +30,7 @@ class FlightplanPlugin:
         lacking = deps.missing()
         if lacking:
             msg = deps.install_hint(lacking)
-            QgsMessageLog.logMessage(msg, "Flight Plan GIS", Qgis.Warning)
+            QgsMessageLog.logMessage(msg, "Flight Plan GIS", Qgis.MessageLevel.Warning)
             if self.iface is not None:
                 self._offer_install(msg)
 
@@ -34,8 +38,8 @@ class FlightplanPlugin:
         from qgis.PyQt.QtWidgets import QPushButton
 
         bar = self.iface.messageBar()
-        item = bar.createMessage("Flight Plan GIS", msg)
-        button = QPushButton("Install dependencies")
+        item = bar.createMessage(tr("Flight Plan GIS"), msg)
+        button = QPushButton(tr("Install dependencies"))
 
         def run():
             import processing
@@ -44,7 +48,7 @@ class FlightplanPlugin:
 
         button.clicked.connect(run)
         item.layout().addWidget(button)
-        bar.pushWidget(item, Qgis.Warning)
+        bar.pushWidget(item, Qgis.MessageLevel.Warning)
         self._message = item
 
     def _dependencies_met(self):
@@ -60,18 +64,15 @@ class FlightplanPlugin:
 
     def initGui(self):
         """The provider, and a Plugins-menu entry and a toolbar button that open the plan dialog."""
+        i18n.install_translator()
         self.initProcessing()
         if self.iface is None:
             return
-        import os
+        from .compat import QAction
 
-        from qgis.PyQt.QtGui import QIcon
-        from qgis.PyQt.QtWidgets import QAction
-
-        icon = QIcon(os.path.join(os.path.dirname(__file__), "icon.svg"))
-        self.action = QAction(icon, "Plan a survey…", self.iface.mainWindow())
+        self.action = QAction(resources.icon(), tr("Plan a survey…"), self.iface.mainWindow())
         self.action.triggered.connect(self.open_plan_dialog)
-        self.iface.addPluginToMenu(MENU, self.action)
+        self.iface.addPluginToMenu(tr(MENU), self.action)
         self.iface.addToolBarIcon(self.action)
 
     def open_plan_dialog(self):
@@ -82,9 +83,10 @@ class FlightplanPlugin:
 
     def unload(self):
         if self.action is not None and self.iface is not None:
-            self.iface.removePluginMenu(MENU, self.action)
+            self.iface.removePluginMenu(tr(MENU), self.action)
             self.iface.removeToolBarIcon(self.action)
             self.action = None
         if self.provider is not None:
             QgsApplication.processingRegistry().removeProvider(self.provider)
             self.provider = None
+        i18n.remove_translator()

@@ -3,7 +3,8 @@ else only ``install_dependencies``."""
 
 from qgis.core import QgsProcessingAlgorithm, QgsProcessingException, QgsProcessingProvider
 
-from . import deps
+from . import deps, resources
+from .i18n import tr
 from .install import InstallDependenciesAlgorithm
 
 
@@ -12,10 +13,13 @@ class FlightplanProvider(QgsProcessingProvider):
         return "flightplan"
 
     def name(self):
-        return "Flight Plan GIS"
+        return tr("Flight Plan GIS")
 
     def longName(self):
-        return "Flight Plan GIS: photogrammetric UAV survey planning"
+        return tr("Flight Plan GIS: photogrammetric UAV survey planning")
+
+    def icon(self):
+        return resources.icon("provider")
 
     def loadAlgorithms(self):
         self.addAlgorithm(InstallDependenciesAlgorithm())
@@ -43,7 +47,8 @@ class FlightplanProvider(QgsProcessingProvider):
             self.addAlgorithm(alg)
 
 
-#: The algorithms the provider offers once the packages are there: (name, title).
+#: The algorithms the provider offers once the packages are there: (name, title), the titles
+#: as each algorithm's displayName() has them (translated when shown).
 ALGORITHMS = (
     ("plan_survey", "Plan survey"),
     ("plan_corridor", "Plan corridor survey"),
@@ -69,10 +74,16 @@ class NeedsDependencies(QgsProcessingAlgorithm):
         return self._name
 
     def displayName(self):
-        return f"{self._title} (install dependencies first)"
+        return tr("{title} (install dependencies first)").format(title=tr(self._title))
 
     def shortHelpString(self):
         return deps.install_hint(deps.missing())
+
+    def icon(self):
+        return resources.icon(self._name)
+
+    def helpUrl(self):
+        return resources.help_url(self._name)
 
     def initAlgorithm(self, config=None):
         pass

@@ -15,7 +15,9 @@ from qgis.core import (
     QgsUnitTypes,
     QgsWkbTypes,
 )
-from qgis.PyQt.QtCore import QVariant
+
+from .compat import DISTANCE_METRES, FIELD_DOUBLE, FIELD_INT, FIELD_STRING, SKIP_GEOMETRY_CHECKS, WKB_NO_GEOMETRY
+from .i18n import tr
 
 WGS84 = QgsCoordinateReferenceSystem("EPSG:4326")
 
@@ -32,14 +34,14 @@ def source_to_wgs84(source, context, feedback=None, kind="polygon"):
     # the library says what is wrong with an invalid polygon; QGIS 3.22's own validity check
     # of a processing source can crash QGIS on the next run, so it is skipped here
     if isinstance(source, QgsProcessingFeatureSource):
-        features = source.getFeatures(QgsFeatureRequest(), QgsProcessingFeatureSource.FlagSkipGeometryValidityChecks)
+        features = source.getFeatures(QgsFeatureRequest(), SKIP_GEOMETRY_CHECKS)
     else:
         features = source.getFeatures()
     for feat in features:
         if feedback is not None and feedback.isCanceled():
             from flightplan_gis.errors import Cancelled
 
-            raise Cancelled("cancelled while reading the layer")
+            raise Cancelled(tr("cancelled while reading the layer"))
         g = QgsGeometry(feat.geometry())
         if g.isNull() or g.isEmpty():
             continue
@@ -48,7 +50,9 @@ def source_to_wgs84(source, context, feedback=None, kind="polygon"):
         g.transform(xform)
         geoms.append(shapely.from_wkb(bytes(g.asWkb())))
     if not geoms:
-        raise QgsProcessingException(f"the input layer has no {kind} features (or none are selected)")
+        raise QgsProcessingException(
+            tr("the input layer has no {kind} features (or none are selected)").format(kind=tr(kind))
+        )
     return shapely.union_all(geoms) if len(geoms) > 1 else geoms[0]
 
 
@@ -60,13 +64,7 @@ def _densify_step(crs):
 
     if not crs.isValid() or crs.isGeographic():
         return None
-    try:
-        from qgis.core import Qgis
-
-        metres = Qgis.DistanceUnit.Meters
-    except AttributeError:  # QGIS before 3.30
-        metres = QgsUnitTypes.DistanceMeters
-    k = QgsUnitTypes.fromUnitToUnitFactor(crs.mapUnits(), metres) or 1.0
+    k = QgsUnitTypes.fromUnitToUnitFactor(crs.mapUnits(), DISTANCE_METRES) or 1.0
     return SOURCE_DENSIFY_M / k
 
 
@@ -91,11 +89,11 @@ def _write_sink(sinks: Sinks, name, layer, wkb_type):
     crs, feedback, xform = sinks.crs, sinks.feedback, sinks.xform
     import shapely
 
-    geo = layer.geometry is not None and wkb_type != QgsWkbTypes.NoGeometry
+    geo = layer.geometry is not None and wkb_type != WKB_NO_GEOMETRY
     fields = QgsFields()
     for col, values in layer.columns.items():
         kind = values.dtype.kind
-        qtype = QVariant.Int if kind in "iu" else QVariant.Double if kind == "f" else QVariant.String
+        qtype = FIELD_INT if kind in "iu" else FIELD_DOUBLE if kind == "f" else FIELD_STRING
         fields.append(QgsField(col, qtype))
     sink, dest = alg.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
     if sink is None:
@@ -108,7 +106,7 @@ def _write_sink(sinks: Sinks, name, layer, wkb_type):
         if feedback is not None and i % 10000 == 0 and feedback.isCanceled():
             from flightplan_gis.errors import Cancelled
 
-            raise Cancelled("cancelled while writing the outputs")
+            raise Cancelled(tr("cancelled while writing the outputs"))
         f = QgsFeature(fields)
         if geo:
             g = QgsGeometry()
@@ -120,5 +118,5 @@ def _write_sink(sinks: Sinks, name, layer, wkb_type):
             f.setGeometry(g)
         f.setAttributes(list(attrs))
         features.append(f)
-    sink.addFeatures(features, QgsFeatureSink.FastInsert)
+    sink.addFeatures(features, QgsFeatureSink.Flag.FastInsert)
     return dest

@@ -24,13 +24,13 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
     def initAlgorithm(self, config=None):
         self._cameras = camera_names()
         self._plan_inputs()
-        self.addParameter(QgsProcessingParameterFolderDestination(self.OUTPUT_REPORT_DIR, "Report folder"))
+        self.addParameter(QgsProcessingParameterFolderDestination(self.OUTPUT_REPORT_DIR, self.tr("Report folder")))
 
     def _process(self, parameters, context, feedback):
         try:
             import matplotlib  # noqa: F401
         except ImportError:
-            raise QgsProcessingException("the survey report needs matplotlib in QGIS's Python") from None
+            raise QgsProcessingException(self.tr("the survey report needs matplotlib in QGIS's Python")) from None
         from flightplan_gis.plan import plan_survey
         from flightplan_gis.report import write_report
 
@@ -47,11 +47,13 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
         folder = self.parameterAsString(parameters, self.OUTPUT_REPORT_DIR, context)
         files = write_report(plan, folder)
         for f in files:  # the whole path (QGIS 3.22's feedback has no formatted messages for a link)
-            feedback.pushInfo(f"Wrote {f.resolve()}")
+            feedback.pushInfo(self.tr("Wrote {file}").format(file=f.resolve()))
         if _in_temporary_folder(folder):
             feedback.pushWarning(
-                f"The report is in QGIS's temporary folder ({folder}), which QGIS deletes when it closes: choose a "
-                "'Report folder' to keep it"
+                self.tr(
+                    "The report is in QGIS's temporary folder ({folder}), which QGIS deletes when it closes: choose a "
+                    "'Report folder' to keep it"
+                ).format(folder=folder)
             )
         return {self.OUTPUT_REPORT_DIR: folder}
 

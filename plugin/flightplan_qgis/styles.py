@@ -19,7 +19,10 @@ from qgis.core import (
     QgsTextFormat,
     QgsVectorLayerSimpleLabeling,
 )
+from qgis.PyQt.QtCore import QT_TRANSLATE_NOOP
 from qgis.PyQt.QtGui import QColor
+
+from .i18n import tr
 
 
 def footprints_renderer():
@@ -97,8 +100,8 @@ def gcps_renderer():
 
     cats = []
     for value, label, colour in (
-        ("control", "control point", "214,39,40,255"),
-        ("check", "checkpoint", "31,78,156,255"),
+        ("control", tr("control point"), "214,39,40,255"),
+        ("check", tr("checkpoint"), "31,78,156,255"),
     ):
         symbol = QgsMarkerSymbol.createSimple(
             {"name": "cross_fill", "size": "4", "color": colour, "outline_color": "255,255,255,255"}
@@ -131,9 +134,9 @@ def flown_renderer():
         (
             "\"faults\" <> ''",
             {"color": "255,165,0,70", "outline_color": "224,128,0,255", "outline_width": "0.3"},
-            "flagged: too high, tilted or blurred",
+            tr("flagged: too high, tilted or blurred"),
         ),
-        ("ELSE", {"color": "0,0,0,0", "outline_color": "46,125,50,140", "outline_width": "0.2"}, "usable"),
+        ("ELSE", {"color": "0,0,0,0", "outline_color": "46,125,50,140", "outline_width": "0.2"}, tr("usable")),
     ):
         rule = QgsRuleBasedRenderer.Rule(
             QgsFillSymbol.createSimple(props), filterExp=expr if expr != "ELSE" else "", label=label
@@ -147,20 +150,20 @@ def flown_renderer():
 #: The photo check's outputs (flightplan:check_photos), top to bottom: the gaps above the
 #: footprints, whose flagged fill would otherwise cover the gaps blamed on them
 CHECK_STYLES = {
-    "OUTPUT_GAPS": ("Gaps", gaps_renderer, None),
-    "OUTPUT_FOOTPRINTS": ("Photo footprints as flown", flown_renderer, None),
+    "OUTPUT_GAPS": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Gaps"), gaps_renderer, None),
+    "OUTPUT_FOOTPRINTS": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Photo footprints as flown"), flown_renderer, None),
 }
 
 #: output parameter -> (the layer's title, its renderer, its labels or None), top to bottom:
 #: the order they are stacked in the layer tree (the footprints at the bottom, where their
 #: hundreds of outlines hide nothing)
 STYLES = {
-    "OUTPUT_GCPS": ("Ground control", gcps_renderer, gcps_labels),
-    "OUTPUT_STATIONS": ("Camera stations", stations_renderer, stations_labels),
-    "OUTPUT_LINES": ("Flight lines", lines_renderer, None),
-    "OUTPUT_NO_FLY": ("No-fly zones", no_fly_renderer, None),
-    "OUTPUT_AREA": ("Survey area", area_renderer, None),
-    "OUTPUT_FOOTPRINTS": ("Footprints", footprints_renderer, None),
+    "OUTPUT_GCPS": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Ground control"), gcps_renderer, gcps_labels),
+    "OUTPUT_STATIONS": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Camera stations"), stations_renderer, stations_labels),
+    "OUTPUT_LINES": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Flight lines"), lines_renderer, None),
+    "OUTPUT_NO_FLY": (QT_TRANSLATE_NOOP("FlightPlanGIS", "No-fly zones"), no_fly_renderer, None),
+    "OUTPUT_AREA": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Survey area"), area_renderer, None),
+    "OUTPUT_FOOTPRINTS": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Footprints"), footprints_renderer, None),
 }
 RANK = "flightplan/rank"  # a loaded output's place in that order (a layer custom property)
 
@@ -224,7 +227,7 @@ def style_outputs(context, outputs: dict, area_name: str, styles: dict | None = 
             continue
         title, renderer, labels = styles[key]
         details = context.layerToLoadOnCompletionDetails(dest)
-        details.name = f"{title} – {area_name}"
+        details.name = f"{tr(title)} – {area_name}"
         styler = Styler(renderer, labels, order.index(key), run)
         _keep.append(styler)
         details.setPostProcessor(styler)

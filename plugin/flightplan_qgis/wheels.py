@@ -28,6 +28,8 @@ import zipfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
+from .i18n import tr
+
 INDEX = "https://pypi.org/simple/"
 _FINAL = re.compile(r"^\d+(\.\d+)*(\.post\d+)?$")
 _REQ = re.compile(r"^\s*([A-Za-z0-9][A-Za-z0-9._-]*)\s*(.*)$")
@@ -309,7 +311,11 @@ def install(
         req = Requirement.parse(text)
         cands = local if local is not None else from_index(req.name, fetch, index)  # type: ignore[arg-type]
         choice = best(req, cands)
-        log(f"Installing {choice.wheel.filename} from {'the folder ' + wheels if wheels else 'the package index'}")
+        name = choice.wheel.filename
+        if wheels:
+            log(tr("Installing {wheel} from the folder {folder}").format(wheel=name, folder=wheels))
+        else:
+            log(tr("Installing {wheel} from the package index").format(wheel=name))
         if local is not None:
             with open(choice.location, "rb") as fh:
                 data = fh.read()
