@@ -572,7 +572,8 @@ def test_plan_corridor_equals_the_library(qgis, tmp_path, db):
 
 
 def test_every_parameter_has_help_and_the_menu_opens_the_plan(qgis, monkeypatch):
-    """setHelp on every parameter, a help link to the README shipped in the ZIP, and a
+    """setHelp on every parameter, a help link to a page shipped in the ZIP (the built help
+    page's section of the algorithm, or the README where the ZIP has no built pages), and a
     Plugins-menu entry and toolbar button (added and removed again) that open the plan dialog."""
     from qgis.core import QgsApplication
     from qgis.PyQt.QtWidgets import QWidget
@@ -583,8 +584,8 @@ def test_every_parameter_has_help_and_the_menu_opens_the_plan(qgis, monkeypatch)
     for alg in prov.algorithms():
         for p in alg.parameterDefinitions():
             assert p.help().strip(), (alg.id(), p.name())
-        assert alg.helpUrl().startswith("file://") and alg.helpUrl().endswith("#the-qgis-plugin")
-        assert os.path.exists(alg.helpUrl()[len("file://") :].split("#")[0])
+        assert alg.helpUrl().startswith("file://"), alg.id()
+        assert os.path.isfile(alg.helpUrl()[len("file://") :].split("#")[0]), (alg.id(), alg.helpUrl())
     assert "Example:" in prov.algorithm("plan_survey").shortHelpString()
     # cameras are kept by name, not by their place in a list that grows
     for alg_id, key in (
@@ -1167,3 +1168,271 @@ def test_the_command_lines_geopackage_opens_styled_in_qgis(qgis, tmp_path, db):
     assert {c.value() for c in gc.renderer().categories()} == {"control", "check"}
     nf = QgsVectorLayer(f"{gpkg}|layername=no_fly", "nf", "ogr")
     assert nf.renderer().symbol().symbolLayerCount() == 2  # the outline and its hatch
+
+
+#: the dialog's labels are cut beyond this at QGIS's default Processing dialog width
+LABEL_WIDTH = 48
+
+
+def _stand_ins():
+    from flightplan_qgis.provider import ALGORITHMS, NeedsDependencies
+
+    return [NeedsDependencies(name, title) for name, title in ALGORITHMS]
+
+
+def test_every_label_fits_the_dialog(qgis):
+    """Every parameter's label (its description, as translated) fits QGIS's default dialog
+    width; the detail is in its help (the tooltip), which is longer than the label or says more."""
+    from qgis.core import QgsApplication
+
+    prov = QgsApplication.processingRegistry().providerById("flightplan")
+    long = []
+    for alg in prov.algorithms():
+        for p in alg.parameterDefinitions():
+            if len(p.description()) > LABEL_WIDTH:
+                long.append(f"{alg.id()} {p.name()}: {p.description()!r} ({len(p.description())})")
+            assert p.help().strip(), (alg.id(), p.name())
+    assert long == []
+
+
+def test_icons_of_the_provider_and_every_algorithm(qgis):
+    """The provider and each algorithm have an icon (an SVG of their own in icons/, the
+    plugin's icon where one is missing); a stand-in for an algorithm whose packages are not
+    installed has that algorithm's icon."""
+    from qgis.core import QgsApplication
+
+    from flightplan_qgis import resources
+
+    prov = QgsApplication.processingRegistry().providerById("flightplan")
+    assert not prov.icon().isNull()
+    for alg in prov.algorithms():
+        assert not alg.icon().isNull(), alg.id()
+        assert os.path.isfile(resources.icon_path(alg.name())), alg.id()
+    for stand_in in _stand_ins():
+        real = prov.algorithm(stand_in.name())
+        assert not stand_in.icon().isNull()
+        assert stand_in.icon().pixmap(32, 32).toImage() == real.icon().pixmap(32, 32).toImage(), stand_in.name()
+        assert stand_in.helpUrl() == real.helpUrl()
+
+
+def test_each_help_link_is_a_file_in_the_plugin(qgis):
+    """helpUrl: the built help page's section of the algorithm where the ZIP carries the
+    page (help/plugin.html#plan-survey...), else the README's plugin section; a file either way."""
+    from qgis.core import QgsApplication
+
+    from flightplan_qgis import resources
+
+    prov = QgsApplication.processingRegistry().providerById("flightplan")
+    assert sorted(resources.ANCHORS) == sorted(a.name() for a in prov.algorithms())
+    page = os.path.isfile(resources.HELP_PAGE)
+    for alg in prov.algorithms():
+        url = alg.helpUrl()
+        path, _, anchor = url[len("file://") :].partition("#")
+        assert url.startswith("file://") and os.path.isfile(path), (alg.id(), url)
+        if page:
+            assert os.path.samefile(path, resources.HELP_PAGE) and anchor == resources.ANCHORS[alg.name()], url
+        else:
+            assert os.path.samefile(path, resources.README) and anchor == "the-qgis-plugin", url
+
+
+def test_labels_and_messages_are_translated(qgis, tmp_path, monkeypatch):
+    """tr() asks QGIS's translators in the context FlightPlanGIS: with one installed, the
+    algorithms' titles, labels and help are its words; the plugin loads its .qm for the
+    user's locale (locale/userLocale) when it ships one, and none otherwise."""
+    from qgis.core import QgsApplication, QgsSettings
+    from qgis.PyQt.QtCore import QCoreApplication, QTranslator
+
+    from flightplan_qgis import i18n
+
+    class Shouting(QTranslator):
+        """Every word of the plugin's in capitals, its {placeholders} kept."""
+
+        def translate(self, context, text, disambiguation=None, n=-1):
+            if context != "FlightPlanGIS":
+                return ""  # no translation: QGIS's own words stay
+            return "".join(p if p.startswith("{") else p.upper() for p in re.split(r"(\{[^}]*\})", text))
+
+    shouting = Shouting()
+    QCoreApplication.installTranslator(shouting)
+    try:
+        assert i18n.tr("Plan survey") == "PLAN SURVEY"
+        alg = QgsApplication.processingRegistry().providerById("flightplan").algorithm("plan_survey").create()
+        assert alg.displayName() == "PLAN SURVEY"
+        height = alg.parameterDefinition("HEIGHT_M")
+        assert height.description() == "FLYING HEIGHT (M)" and height.help().isupper()
+        assert alg.parameterDefinition("REPAIR").description() == "REPAIR INVALID POLYGONS"
+        assert _stand_ins()[0].displayName() == "PLAN SURVEY (INSTALL DEPENDENCIES FIRST)"
+    finally:
+        QCoreApplication.removeTranslator(shouting)
+    assert i18n.tr("Plan survey") == "Plan survey"
+
+    # the loader: i18n/flightplan_qgis_<lang>.qm for the user's locale, when the plugin ships it
+    assert not os.path.isdir(i18n.I18N) or not any(Path(i18n.I18N).glob("*.qm"))  # none shipped
+    monkeypatch.setattr(i18n, "I18N", str(tmp_path))
+    settings = QgsSettings()
+    old = settings.value("locale/userLocale", "")
+    settings.setValue("locale/userLocale", "de_DE")
+    try:
+        assert i18n.translation_file() is None and i18n.install_translator() is None
+        import shutil
+        import subprocess
+
+        if shutil.which("lrelease"):  # Qt's tools; the path choice is checked without them
+            ts = tmp_path / "flightplan_qgis_de.ts"
+            ts.write_text(
+                '<?xml version="1.0" encoding="utf-8"?><!DOCTYPE TS><TS version="2.1" language="de">'
+                "<context><name>FlightPlanGIS</name><message><source>Plan survey</source>"
+                "<translation>Befliegung planen</translation></message></context></TS>"
+            )
+            subprocess.run(["lrelease", "-silent", str(ts)], check=True)
+        else:
+            (tmp_path / "flightplan_qgis_de.qm").write_bytes(b"")
+        assert i18n.translation_file() == str(tmp_path / "flightplan_qgis_de.qm")
+        assert i18n.translation_file("fr_FR") is None
+        if shutil.which("lrelease"):
+            assert i18n.install_translator() is not None
+            assert i18n.tr("Plan survey") == "Befliegung planen"
+    finally:
+        i18n.remove_translator()
+        settings.setValue("locale/userLocale", old)
+    assert i18n.tr("Plan survey") == "Plan survey"
+
+
+#: compat.py's names and the QGIS 3.22 spelling each stands for
+OLD_SPELLINGS = {
+    "ADVANCED": "QgsProcessingParameterDefinition.FlagAdvanced",
+    "DISTANCE_METRES": "QgsUnitTypes.DistanceMeters",
+    "FIELD_DOUBLE": "QVariant.Double",
+    "FIELD_INT": "QVariant.Int",
+    "FIELD_STRING": "QVariant.String",
+    "FOLDER": "QgsProcessingParameterFile.Folder",
+    "NO_THREADING": "QgsProcessingAlgorithm.FlagNoThreading",
+    "NUMBER_DOUBLE": "QgsProcessingParameterNumber.Double",
+    "NUMBER_INTEGER": "QgsProcessingParameterNumber.Integer",
+    "QAction": "QtWidgets.QAction",
+    "SKIP_GEOMETRY_CHECKS": "QgsProcessingFeatureSource.FlagSkipGeometryValidityChecks",
+    "TYPE_VECTOR_ANY": "QgsProcessing.TypeVector",
+    "TYPE_VECTOR_LINE": "QgsProcessing.TypeVectorLine",
+    "TYPE_VECTOR_POINT": "QgsProcessing.TypeVectorPoint",
+    "TYPE_VECTOR_POLYGON": "QgsProcessing.TypeVectorPolygon",
+    "WKB_LINESTRING_Z": "QgsWkbTypes.LineStringZ",
+    "WKB_MULTIPOLYGON": "QgsWkbTypes.MultiPolygon",
+    "WKB_NO_GEOMETRY": "QgsWkbTypes.NoGeometry",
+    "WKB_POINT": "QgsWkbTypes.Point",
+    "WKB_POINT_Z": "QgsWkbTypes.PointZ",
+    "WKB_POLYGON": "QgsWkbTypes.Polygon",
+}
+#: scoped spellings the plugin uses as they are: QGIS 3.22 has them (and QGIS 4)
+SCOPED_IN_322 = {
+    "Qgis.MessageLevel.Warning": "Qgis.Warning",
+    "Qgis.MessageLevel.Critical": "Qgis.Critical",
+    "QgsFeatureSink.Flag.FastInsert": "QgsFeatureSink.FastInsert",
+    "QgsBlockingNetworkRequest.ErrorCode.NoError": "QgsBlockingNetworkRequest.NoError",
+}
+
+
+def _qgis_namespace():
+    import qgis.core
+    import qgis.gui
+    from qgis.PyQt import QtCore, QtGui, QtWidgets
+
+    ns = {"QtCore": QtCore, "QtGui": QtGui, "QtWidgets": QtWidgets}
+    for mod in (qgis.core, qgis.gui, QtCore, QtGui, QtWidgets):
+        ns.update({k: v for k, v in vars(mod).items() if not k.startswith("_")})
+    return ns
+
+
+def test_compat_names_are_the_old_spellings_in_qgis_322(qgis):
+    """Each of compat.py's names is, in this QGIS, what the 3.x spelling is (the plugin's
+    results cannot change with the spelling); the scoped ones used as they are equal theirs.
+    This machine has only QGIS 3.22 (Qt5): the QGIS 4 (Qt6) branch of compat.py is not run here."""
+    from flightplan_qgis import compat
+
+    assert sorted(compat.__all__) == sorted(OLD_SPELLINGS)
+    ns = _qgis_namespace()
+    for name, old in OLD_SPELLINGS.items():
+        new, was = getattr(compat, name), eval(old, ns)
+        if name == "QAction":
+            assert new is was
+        else:
+            assert new == was and type(new) is type(was), (name, new, was)
+    for scoped, old in SCOPED_IN_322.items():
+        assert eval(scoped, ns) == eval(old, ns), scoped
+
+
+def _enum_member(holder, attr, ns):
+    """Whether ``holder.attr`` is a sip enum's member (``QgsProcessing.TypeVectorPolygon``, of
+    ``QgsProcessing.SourceType``), not a class, enum type or function."""
+    value = getattr(holder, attr, None)
+    kind = type(value)
+    if value is None or isinstance(value, bool) or kind is int or not isinstance(value, int):
+        return False
+    return any(getattr(h, kind.__name__, None) is kind for h in (holder, ns["Qgis"], ns["Qt"]))
+
+
+def unscoped_enums(path, ns):
+    """Every ``X.Y`` in the module at ``path`` where X is a name imported from qgis.core,
+    qgis.gui or qgis.PyQt and ``X.Y`` an enum member: ``line X.Y``. In compat.py, the
+    fallback branches (the else of a feature test, the except of an import) are left out."""
+    import ast
+
+    tree = ast.parse(Path(path).read_text(encoding="utf-8"))
+    imported = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(("qgis.core", "qgis.gui", "qgis.PyQt")):
+            for a in node.names:
+                if a.name in ns:
+                    imported[a.asname or a.name] = ns[a.name]
+    fallback = set()
+    if Path(path).name == "compat.py":
+        for node in ast.walk(tree):
+            branches = (
+                node.orelse if isinstance(node, ast.If) else node.body if isinstance(node, ast.ExceptHandler) else []
+            )
+            for stmt in branches:
+                fallback |= {id(n) for n in ast.walk(stmt)}
+    found = []
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in imported
+            and id(node) not in fallback
+            and _enum_member(imported[node.value.id], node.attr, ns)
+        ):
+            found.append(f"{node.lineno} {node.value.id}.{node.attr}")
+    return found
+
+
+def test_no_unscoped_enum_outside_compats_fallback(qgis, tmp_path):
+    """QGIS 4 has no unscoped enum members (``QgsProcessing.TypeVectorPolygon``, ``Qgis.Warning``,
+    ``QVariant.Int``): every plugin module names them scoped, or through compat.py, whose
+    fallback branches alone keep the 3.22 spelling. The members are found as QGIS 3.22 has
+    them. This machine has only QGIS 3.22 (Qt5), so the plugin is not run in a Qt6 QGIS 4 here."""
+    import flightplan_qgis
+
+    ns = _qgis_namespace()
+    folder = Path(flightplan_qgis.__file__).parent
+    modules = sorted(folder.glob("*.py"))
+    assert len(modules) > 15 and (folder / "compat.py") in modules
+    found = {p.name: unscoped_enums(p, ns) for p in modules}
+    assert {k: v for k, v in found.items() if v} == {}
+    # the control: the 3.22 spellings are found, in compat.py's first branch too
+    bad = tmp_path / "bad.py"
+    bad.write_text(
+        "from qgis.core import Qgis, QgsProcessing, QgsWkbTypes\nfrom qgis.PyQt.QtCore import QVariant\n"
+        "a = [QgsProcessing.TypeVectorPolygon, QgsWkbTypes.Polygon, Qgis.Warning, QVariant.Int]\n"
+        "b = [Qgis.MessageLevel.Warning, QgsWkbTypes.isMultiType, QgsProcessing.SourceType]\n"
+    )
+    assert unscoped_enums(bad, ns) == [
+        "3 QgsProcessing.TypeVectorPolygon",
+        "3 QgsWkbTypes.Polygon",
+        "3 Qgis.Warning",
+        "3 QVariant.Int",
+    ]
+    compat = tmp_path / "compat.py"
+    compat.write_text(
+        "from qgis.core import Qgis, QgsProcessing\nif hasattr(Qgis, 'X'):\n    A = QgsProcessing.TypeVectorLine\n"
+        "else:\n    A = QgsProcessing.TypeVectorPolygon\n"
+    )
+    assert unscoped_enums(compat, ns) == ["3 QgsProcessing.TypeVectorLine"]
