@@ -7,6 +7,10 @@ stages call :func:`checkpoint`, which reports the stage and raises
 ``cancelled()`` says so. Outputs being written are staged, so a cancelled run leaves none.
 ``total`` is the work foreseen; it grows when a stage has to be repeated (another azimuth,
 another fit to the ground), so ``done / total`` only approaches 1.
+
+A long stage also polls inside its loops (``checkpoint(stage, counts=False)``, or
+:func:`poll` in the stage the last checkpoint named), so that a cancel stops it within a
+fraction of a second, not when it ends; a poll reports nothing.
 """
 
 from __future__ import annotations
@@ -27,6 +31,13 @@ class _Run:
     cancelled: Callable[[], bool] | None
     done: int = 0
     total: int = 1
+    stage: str = "the run"
+    #: the stage that runs the ones polling now (the missions as flown run the photo check)
+    outer: str | None = None
+
+    def stopped(self, stage: str) -> Cancelled:
+        within = f" ({self.outer})" if self.outer is not None and self.outer != stage else ""
+        return Cancelled(f"cancelled during {stage}{within}; nothing was written")
 
 
 _current: ContextVar[_Run | None] = ContextVar("flightplan_run", default=None)
@@ -51,14 +62,46 @@ def running(
 
 
 def checkpoint(stage: str, counts: bool = True) -> None:
-    """A stage begins: stop here if the run was cancelled, else report it."""
+    """A stage begins (``counts``), or goes on: stop here if the run was cancelled, else
+    report it (a stage that begins)."""
     run = _current.get()
     if run is None:
         return
+    run.stage = stage
     if run.cancelled is not None and run.cancelled():
-        raise Cancelled(f"cancelled during {stage}; nothing was written")
+        raise run.stopped(stage)
     if counts:
         run.done += 1
         run.total = max(run.total, run.done + 1)
         if run.progress is not None:
             run.progress(stage, run.done, run.total)
+
+
+def poll() -> None:
+    """Stop here if the run was cancelled, in the stage the last checkpoint named (a loop of a
+    writer or a reader that does not know which file or stage it serves)."""
+    run = _current.get()
+    if run is not None and run.cancelled is not None and run.cancelled():
+        raise run.stopped(run.stage)
+
+
+@contextmanager
+def part_of(stage: str) -> Iterator[None]:
+    """The calls inside are part of ``stage``: a cancel in them names both (the photo check's
+    own polls, run by the missions as flown, say so); an enclosing one is kept."""
+    run = _current.get()
+    if run is None or run.outer is not None:
+        yield
+        return
+    run.outer = stage
+    try:
+        yield
+    finally:
+        run.outer = None
+
+
+def stage() -> str | None:
+    """The stage the running run's last checkpoint named (None outside a run): what a
+    ``cancelled`` or ``progress`` hook is called from."""
+    run = _current.get()
+    return None if run is None else run.stage
