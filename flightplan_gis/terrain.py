@@ -229,6 +229,7 @@ class Dem:
             missing[:, -1],
         )
         while True:  # the nodata connected to the window's edge
+            hooks.checkpoint("filling the DEM's holes", counts=False)
             grown = outside.copy()
             grown[1:, :] |= outside[:-1, :]
             grown[:-1, :] |= outside[1:, :]
@@ -244,6 +245,7 @@ class Dem:
         filled = z.copy()
         todo = hole.copy()
         while todo.any():
+            hooks.checkpoint("filling the DEM's holes", counts=False)
             pad = np.pad(np.where(todo | ~np.isfinite(filled), -np.inf, filled), 1, constant_values=-np.inf)
             near = np.max(
                 [

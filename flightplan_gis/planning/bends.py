@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from .. import hooks
 from ..arrays import unique_sorted
 from ..model import Shots, footprint_corners
 from . import layout as lay
@@ -404,6 +405,7 @@ def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000):
     w = int(math.ceil(2.0 * float(np.hypot(ha, hc).max()) / cell)) + 2
     a = np.radians(np.asarray(st.grid_heading_deg, dtype=float))
     for lo in range(0, len(st), COVERAGE_CHUNK):
+        hooks.checkpoint("coverage", counts=False)  # a chunk of stations at a time
         n = slice(lo, lo + COVERAGE_CHUNK)
         r = np.hypot(ha[n], hc[n])
         cols = np.floor((st.x[n] - r - x0) / cell).astype(int)[:, None] + np.arange(w)

@@ -42,6 +42,8 @@ CELL_SHARE = 1.0 / 6.0
 #: base at the same twelve places, and miss a sliver between two photos at every one)
 FINE = 2.0 / (1.0 + math.sqrt(5.0))
 MAX_PAIRS = 20_000_000
+#: the (footprint, cell) pairs tested between two polls for a cancel
+PAIRS_A_POLL = 2_000_000
 
 
 def half_angles(plan: FlightPlan) -> tuple[float, float]:
@@ -124,15 +126,7 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None, fine:
     r0 = np.clip(np.ceil((boxes[:, 1] - miny) / cell - 0.5), 0, nv).astype(np.int64)
     r1 = np.clip(np.floor((boxes[:, 3] - miny) / cell - 0.5), -1, nv - 1).astype(np.int64)
     w, h = np.maximum(c1 - c0 + 1, 0), np.maximum(r1 - r0 + 1, 0)
-    n = w * h
-    station = np.repeat(np.arange(len(fps)), n)
-    k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)  # the pair's rank in its box
-    col = c0[station] + k % np.repeat(np.maximum(w, 1), n)
-    row = r0[station] + k // np.repeat(np.maximum(w, 1), n)
-    flat = row * nu + col
-    hooks.checkpoint("the promise on the ground", counts=False)
-    seen = _in_image(plan, station, cx[flat % nu], cy[flat // nu], ground[flat])
-    station, flat = station[seen], flat[seen]
+    station, flat = _seen_pairs(plan, (c0, r0, w, h), (cx, cy, nu), ground)
     lowest = np.full(len(fps), np.inf)
     np.minimum.at(lowest, station, np.where(np.isnan(ground[flat]), np.inf, ground[flat]))
     hit = inside[flat]
@@ -176,6 +170,27 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None, fine:
         _highest_above(st, lowest),
         *(np.concatenate([s[i] for s in shorts]) for i in range(4)),
     )
+
+
+def _seen_pairs(plan: FlightPlan, boxes, grid, ground) -> tuple[np.ndarray, np.ndarray]:
+    """The (station, cell) pairs where the station's image sees the cell: every cell of each
+    footprint's box (``boxes``: its first column and row, width and height in cells) tested
+    by :func:`_in_image`, :data:`PAIRS_A_POLL` pairs at a time."""
+    c0, r0, w, h = boxes
+    cx, cy, nu = grid
+    n = w * h
+    station = np.repeat(np.arange(len(n)), n)
+    k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)  # the pair's rank in its box
+    wide = np.maximum(w, 1)
+    out_station, out_flat = [station[:0]], [station[:0]]
+    for p0 in range(0, len(station), PAIRS_A_POLL):
+        hooks.checkpoint("the promise on the ground", counts=False)
+        s, kk = station[p0 : p0 + PAIRS_A_POLL], k[p0 : p0 + PAIRS_A_POLL]
+        flat = (r0[s] + kk // wide[s]) * nu + (c0[s] + kk % wide[s])
+        seen = _in_image(plan, s, cx[flat % nu], cy[flat // nu], ground[flat])
+        out_station.append(s[seen])
+        out_flat.append(flat[seen])
+    return np.concatenate(out_station), np.concatenate(out_flat)
 
 
 def _in_image(plan: FlightPlan, station: np.ndarray, x, y, z) -> np.ndarray:

@@ -33,6 +33,8 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+from .. import hooks
+
 _EPS = 1e-9
 
 
@@ -372,7 +374,9 @@ def layout_pass(
     gaps: dict[int, float] | None = None,
 ) -> Pass:
     """Strips, flight lines and photo runs of one pass at ``az_deg`` that keep the promise;
-    ``gaps``: the strip pairs the ground fit closed up (:func:`strip_lines`)."""
+    ``gaps``: the strip pairs the ground fit closed up (:func:`strip_lines`). It polls for
+    a cancel in the stage that runs it (the azimuth search, the strips)."""
+    hooks.poll()
     cx, cy = centre if centre is not None else (area.centroid.x, area.centroid.y)
     a = turn_geom(area, az_deg, cx, cy)
     minu, minv, maxu, maxv = a.bounds
@@ -380,6 +384,7 @@ def layout_pass(
     n = len(vs)
     lo, hi = _bands(vs, pr, minv, maxv)
     pieces = _clip_bands(a, minu - 1.0, maxu + 1.0, lo, hi)
+    hooks.poll()
     parts, owner = shapely.get_parts(pieces, return_index=True)
     if len(parts):
         keep = shapely.area(parts) > 0
@@ -389,6 +394,7 @@ def layout_pass(
     owner, pb = owner[order], pb[order]
     x0, bound = phase_and_bound(owner, pb[:, 0], pb[:, 2], pr)
     j0, j1 = _needed_ranges(pb[:, 0], pb[:, 2], x0, pr)
+    hooks.poll()
     blocked: dict[int, list[tuple[int, int]]] = {}
     if no_fly is not None and not no_fly.is_empty:
         nf = turn_geom(no_fly, az_deg, cx, cy).buffer(1e-3, quad_segs=1)  # a line on a zone's edge is in it
@@ -411,6 +417,7 @@ def layout_pass(
         k = int(owner[idx[0]])
         for runs in _strip_lines_of(list(zip(j0[idx].tolist(), j1[idx].tolist())), blocked.get(k, []), max_gap):
             segments.append(_segment(k, runs, vs, x0, pr.base))
+    hooks.poll()
     segments.sort(key=lambda sg: (sg.strip, sg.j0))
     spacing = pr.spacing_for(maxv - minv)
     return Pass(float(az_deg), (float(cx), float(cy)), x0, pr.base, spacing, n, tuple(segments), bound)

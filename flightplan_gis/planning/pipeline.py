@@ -141,11 +141,11 @@ def plan_survey(
     :class:`~flightplan_gis.errors.Cancelled` (see :mod:`flightplan_gis.hooks`).
     """
     sides = 2 if settings.long_side == LongSide.AUTO else 1
-    settings, hole_note = _dem_holes_filled(settings)
-    settings, endurance_note = _endurance(setup, settings)
-    settings, position_note = _position_error(setup, settings)
-    settings, wind_note = _wind_limit(setup, settings)
     with hooks.running(progress, cancelled, total=sides * (len(STAGES) + 1)):
+        settings, hole_note = _dem_holes_filled(settings)
+        settings, endurance_note = _endurance(setup, settings)
+        settings, position_note = _position_error(setup, settings)
+        settings, wind_note = _wind_limit(setup, settings)
         plan = _plan_sides(area, setup, settings)
     warnings = plan.warnings
     if settings.endurance_min is None and plan.flight_time_s > UNSPLIT_WARNING_S:

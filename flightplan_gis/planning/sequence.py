@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import hooks
 from ..errors import InputError
 from . import layout as lay
 from .line_order import order_segments
@@ -129,6 +130,7 @@ def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
     strip_offset = line_offset = n_done = 0
     pos_xy = home_xy
     for pass_no, p in enumerate(passes, start=1):
+        hooks.poll()  # a pass at a time
         if not p.segments:
             continue
         start_uv = lay.turn(pos_xy[0], pos_xy[1], p.azimuth_deg, *p.centre) if pos_xy is not None else None
@@ -141,6 +143,7 @@ def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
         strip_offset += p.strips
         line_offset += len(order)
         pos_xy = (float(block[0][-1]), float(block[1][-1]))
+    hooks.poll()
     return _sequence_of(blocks)
 
 
@@ -155,6 +158,7 @@ def sequence_corridor(passes: list[lay.Pass], home_xy) -> Sequence:
         back = n % 2 == 1
         legs = list(enumerate(passes, start=1))
         for pass_no, p in reversed(legs) if back else legs:
+            hooks.poll()  # a leg's line at a time
             mine = sorted((k for k, sg in enumerate(p.segments) if sg.strip == i), key=lambda k: p.segments[k].u0)
             if not mine:
                 continue
