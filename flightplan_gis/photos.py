@@ -476,8 +476,11 @@ def read_photos(folder) -> tuple[list[Photo], list[tuple[str, str]]]:
         raise InputError(
             f"{folder} has no photos ({', '.join(PHOTO_SUFFIXES)}); give the folder of the flight's photos"
         )
+    from . import hooks
+
     photos, skipped = [], []
     for f in files:
+        hooks.checkpoint("reading the photos", counts=False)
         try:
             photo = read_photo(f)
         except InputError as exc:

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import shapely
 
+from .. import hooks
 from .. import photogrammetry as pg
 from ..aim import Aim, footprints
 from ..errors import InputError
@@ -110,6 +111,7 @@ def check_photos(
     keeps it; the missions as flown, :mod:`flightplan_gis.flown`). ``strips``: each photo's
     strip by its path, where the caller knows them (a corridor's offset line is one strip
     through its bends, which the track's turns would cut)."""
+    hooks.checkpoint("the photo check", counts=False)
     photos = sorted(photos, key=lambda p: (p.time is None, p.time or 0, p.path))
     if not photos:
         raise InputError("no photos to check")
@@ -117,6 +119,7 @@ def check_photos(
     cam, f = setup.camera, setup.focal_mm
     tw0, th0 = cam.sensor_width_mm / 2 / f, cam.sensor_height_mm / 2 / f
     photos, dropped = screen(photos, tw0, th0)
+    hooks.checkpoint("the photo check", counts=False)
     if not photos:
         from ..photos import why_each
 
@@ -125,7 +128,9 @@ def check_photos(
     track, yaw, pitch, roll = attitudes(photos, x, y, area.convergence_deg, setup.long_side)
     tw, th = recorded_tangents(photos, tw0, th0)  # each image as recorded: a 16:9 one is a crop
     heights = photo_heights(photos, dem, home_ground_m, x, y, area.utm_epsg)
+    hooks.checkpoint("the photo check", counts=False)
     fps, h, down = project(area, x, y, Aim(yaw, pitch, roll, tw, th), dem, heights)
+    hooks.checkpoint("the photo check", counts=False)
     if planned_height_m is None:
         planned_height_m = float(np.median(h))
     if not planned_height_m > 0:
@@ -159,11 +164,14 @@ def check_photos(
     if cell_m is None:  # 40 cells across the median footprint's short side
         b = shapely.bounds(fps)
         cell_m = max(0.2, float(np.median(np.minimum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]))) / 40)
+    hooks.checkpoint("the photo check", counts=False)
     counted = shapely.buffer(fps, -slack_m, join_style="mitre") if slack_m > 0 else fps
     promised, fails = _promise(
         area.utm, counted, usable, strip, pass_no, 2 if crosshatch else 1, (fwd_views, side_views), cell_m
     )
+    hooks.checkpoint("the photo check", counts=False)
     gaps = _put_down(fails, nominal, flags, cell_m)
+    hooks.checkpoint("the photo check", counts=False)
     planned_gsd = planned_height_m * cam.pixel_pitch_mm / f
     inside = shapely.intersects(fps, area.utm)
     return CheckResult(
@@ -261,6 +269,7 @@ def _counts(area_utm, fps, strip, usable, cell_m):
     for s in np.unique(strip[usable]):
         count = np.zeros((nv, nu), dtype=np.int32)
         for i in np.flatnonzero(usable & (strip == s)):
+            hooks.checkpoint("the photo check", counts=False)  # a photo's cells at a time
             x0, y0, x1, y1 = boxes[i]
             c0, c1 = max(0, int((x0 - minx) / cell_m)), min(nu, int((x1 - minx) / cell_m) + 1)
             r0, r1 = max(0, int((y0 - miny) / cell_m)), min(nv, int((y1 - miny) / cell_m) + 1)
@@ -315,6 +324,7 @@ def _put_down(fails, nominal, flags, cell_m: float) -> tuple[Gap, ...]:
     flagged = np.flatnonzero([bool(f) for f in flags])
     gaps = []
     for g in shapely.get_parts(fails):
+        hooks.checkpoint("the photo check", counts=False)  # a gap at a time
         if g.is_empty or g.area < 4 * cell_m * cell_m:
             continue
         near = flagged[shapely.intersects(nominal[flagged], g)]

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import hooks
 from .program import Air, Flown, fly
 from .readers import ACCEPT_RADIUS_M, Ground, read_mission
 
@@ -33,7 +34,9 @@ def fly_file(path, ground: Ground | None = None, accept_m: float | None = None, 
     """The photos one mission file takes, flown by its target; ``accept_m``: a MAVLink
     vehicle's acceptance radius (None: the firmware's default, ACCEPT_RADIUS_M); ``air_for``:
     the file's speed -> the wind it is flown in (:func:`air_of`; None: calm air)."""
+    hooks.checkpoint("the missions as flown", counts=False)
     m = read_mission(path, ground, accept_m)
+    hooks.checkpoint("the missions as flown", counts=False)
     air = air_for(m.speed_ms) if air_for is not None else None
     return replace(fly(m.steps, m.speed_ms, m.target, terrain=m.terrain, air=air), notes=m.notes)
 
@@ -72,6 +75,8 @@ def _photos(flown: Sequence[Flown]):
     offset = 0.0
     for f in flown:
         for k in range(len(f)):
+            if k % 1024 == 0:
+                hooks.checkpoint("the missions as flown", counts=False)
             out.append(
                 Photo(
                     path=f"{f.target}-{len(out) + 1}",
@@ -107,25 +112,29 @@ def as_flown(plan, files: Sequence[Path], label: str, position_error_m: float | 
     mount = _mount_deg(plan)
     if mount:  # the camera's yaw as its photos record it: turned on the airframe as mounted
         flown = [replace(f, heading_deg=(f.heading_deg + mount) % 360.0) for f in flown]
+    hooks.checkpoint("the missions as flown", counts=False)
     photos = _photos(flown)
+    hooks.checkpoint("the missions as flown", counts=False)
     notes = tuple(dict.fromkeys(n for f in flown for n in f.notes))
     if not photos:
         return AsFlown(label, len(files), 0, 0.0, float(e or 0.0), notes + ("the missions take no photo",))
     # the plan's own heights are not "too high": over a DEM a strip flies one altitude, higher
     # above the valleys than the target
     planned = max(float(plan.height_m), float(np.max(plan.stations.height_agl_m)))
-    r = check_photos(
-        photos,
-        plan.area,
-        plan.setup,
-        planned,
-        dem=plan.settings.dem,
-        home_ground_m=plan.home_ground_m,
-        crosshatch=plan.settings.crosshatch,
-        slack_m=float(e or 0.0),
-        strips=_strips(plan, photos),
-        cell_m=_cell(plan),
-    )
+    with hooks.part_of("the missions as flown"):
+        r = check_photos(
+            photos,
+            plan.area,
+            plan.setup,
+            planned,
+            dem=plan.settings.dem,
+            home_ground_m=plan.home_ground_m,
+            crosshatch=plan.settings.crosshatch,
+            slack_m=float(e or 0.0),
+            strips=_strips(plan, photos),
+            cell_m=_cell(plan),
+        )
+    hooks.checkpoint("the missions as flown", counts=False)
     return AsFlown(label, len(files), len(photos), float(r.promised), float(e or 0.0), notes)
 
 

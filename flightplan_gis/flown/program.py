@@ -19,6 +19,11 @@ from enum import Enum
 
 import numpy as np
 
+from .. import hooks
+
+#: the photos or trigger checks a loop of the flight handles between two polls for a cancel
+POLL_EVERY = 1024
+
 
 class Camera(Enum):
     """What a step's action does to the camera."""
@@ -142,6 +147,7 @@ def fly(steps: list[Step], speed_ms: float, target: Target, terrain=None, air: A
     held: dict[int, float] = {}  # leg (to waypoint i) -> CONDITION_YAW heading
     d, ref, s_on = 0.0, None, 0.0
     for i, st in enumerate(steps):
+        hooks.checkpoint("the missions as flown", counts=False)  # a waypoint at a time
         delay = 0.0  # arc metres the commands after this waypoint wait for a turn to end
         for a in st.actions:
             at = reached[i] + delay
@@ -195,7 +201,11 @@ def _as_taken(path, shots: list[float], series: list[float], held: dict, speed_m
         many = many[_taken(np.interp(many, path.arc, clock), air.min_interval_s)]
     s = np.sort(np.concatenate([one, many]))
     t = s / speed_ms if clock is None else np.interp(s, path.arc, clock)
-    heading = np.array([path.heading(v, held) for v in s], dtype=float)
+    heading = np.empty(len(s), dtype=float)
+    for k, v in enumerate(s):
+        if k % POLL_EVERY == 0:
+            hooks.checkpoint("the missions as flown", counts=False)
+        heading[k] = path.heading(v, held)
     if air is not None and air.crab is not None and len(s):
         legs = path.legs_of(s)
         tracks = _bearing(path.x[legs] - path.x[legs - 1], path.y[legs] - path.y[legs - 1])
@@ -209,6 +219,8 @@ def _taken(t: np.ndarray, least_s: float) -> np.ndarray:
     keep = np.zeros(len(t), dtype=bool)
     last = -math.inf
     for k, v in enumerate(t.tolist()):
+        if k % POLL_EVERY == 0:
+            hooks.checkpoint("the missions as flown", counts=False)
         if v - last >= least_s - 1e-9:
             keep[k] = True
             last = v
@@ -306,9 +318,12 @@ def _distance_shots(path: _Path, s0: float, s1: float, d: float, ref: float, spe
         return []
     sx, sy, _ = path.at(samples)
     rx, ry, _ = path.at([ref])
-    out, j, cx, cy = [], 0, float(rx[0]), float(ry[0])
+    out: list[float] = []
+    j, cx, cy = 0, float(rx[0]), float(ry[0])
     window = int(math.ceil(2.0 * d / step)) + 2
     while j < len(samples):
+        if len(out) % POLL_EVERY == 0:
+            hooks.checkpoint("the missions as flown", counts=False)
         k = slice(j, min(len(samples), j + window))
         far = np.flatnonzero(np.hypot(sx[k] - cx, sy[k] - cy) >= d)
         if not len(far):
