@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
+from . import hooks
 from . import photogrammetry as pg
 from .errors import InputError
 
@@ -148,6 +149,7 @@ def _counts(plan, pi: np.ndarray, si: np.ndarray, n: int):
     best_images = np.zeros(n, dtype=int)
     best_strips = np.zeros(n, dtype=int)
     for f in np.unique(fl) if len(fl) else []:
+        hooks.checkpoint("placing ground control", counts=False)  # a flight at a time
         m = fl == f
         imgs = np.bincount(pi[m], minlength=n)
         pairs = np.unique(np.column_stack([pi[m], strip[m]]), axis=0)
@@ -176,9 +178,11 @@ def _far_first(cands: np.ndarray, chosen: list[int], count: int, also=None) -> l
     picked = list(chosen)
     d = np.full(len(cands), np.inf)
     for q in [cands[i] for i in picked] + ([] if also is None else list(also)):
+        hooks.checkpoint("placing ground control", counts=False)
         d = np.minimum(d, np.hypot(cands[:, 0] - q[0], cands[:, 1] - q[1]))
     out: list[int] = []
     while len(out) < count and len(picked) + len(out) < len(cands):
+        hooks.checkpoint("placing ground control", counts=False)  # a pick at a time
         if np.all(d <= 0):
             break
         i = int(np.argmax(d))
@@ -190,6 +194,7 @@ def _far_first(cands: np.ndarray, chosen: list[int], count: int, also=None) -> l
 def place(plan, rules: Rules | None = None, candidates_xy: np.ndarray | None = None) -> GroundControl:
     """Control points and checkpoints for ``plan`` by ``rules``: among ``candidates_xy`` (UTM,
     the user's own points) or a grid over the area inset by a strip spacing."""
+    hooks.checkpoint("placing ground control", counts=False)
     rules = rules or Rules()
     area = plan.area
     problems: list[str] = []
@@ -199,6 +204,7 @@ def place(plan, rules: Rules | None = None, candidates_xy: np.ndarray | None = N
     if not len(cands):
         raise InputError("no candidate point for ground control lies in the area: give points inside it")
     pi, si = seen_by(plan, cands[:, 0], cands[:, 1])
+    hooks.checkpoint("placing ground control", counts=False)
     images, strips = _counts(plan, pi, si, len(cands))
     good = (images >= rules.min_images) & (strips >= rules.min_strips)
     if own:
@@ -224,6 +230,7 @@ def place(plan, rules: Rules | None = None, candidates_xy: np.ndarray | None = N
     taken = set(chosen)
     rest = [i for i in range(len(vc)) if i not in taken]
     checks = [rest[i] for i in _far_first(vc[rest], [], n_check, also=vc[chosen])] if n_check and rest else []
+    hooks.checkpoint("placing ground control", counts=False)
     if len(checks) < n_check:
         problems.append(f"only {len(checks)} checkpoints could be placed apart from the control: {n_check} asked for")
     return GroundControl(
@@ -302,6 +309,7 @@ def _cover(region, vc: np.ndarray, chosen: list[int], radius: float, step: float
     # each sample's distance to its nearest pick, brought down by each new pick alone
     d = np.min(np.hypot(sample[:, None, 0] - vc[chosen, 0], sample[:, None, 1] - vc[chosen, 1]), axis=1)
     while d.max() > radius and len(chosen) < len(vc):
+        hooks.checkpoint("placing ground control", counts=False)
         extra = _far_first(vc, chosen, 1)
         if not extra:
             break

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import georef
+from . import georef, hooks
 from . import photogrammetry as pg
 from .atomic import staged
 from .fields import render
@@ -342,6 +342,7 @@ def _text_page(pdf, title, lines, plt):
             wrap=True,
         )
         y -= 0.028 if bold else 0.02
+    hooks.poll()  # the page drawn, before it is rendered
     pdf.savefig(fig)
     plt.close(fig)
 
@@ -352,7 +353,9 @@ def render_pdf(plan, options_table, path, map_png: bytes | None = None) -> None:
 
     with PdfPages(path, metadata={"Creator": "flightplan_gis", "Producer": None, "CreationDate": None}) as pdf:
         _summary_page(pdf, plt, plan, map_png)
+        hooks.checkpoint("the report", counts=False)  # a page at a time
         _options_page(pdf, plt, plan, options_table)
+        hooks.checkpoint("the report", counts=False)
         _text_page(pdf, "Camera, georeferencing and assumptions", _notes_lines(plan), plt)
 
 
@@ -372,6 +375,7 @@ def _summary_page(pdf, plt, plan, map_png) -> None:
     ax_img = fig.add_axes([0.05, 0.02, 0.9, 0.6])
     ax_img.imshow(mpimg.imread(io.BytesIO(map_png if map_png is not None else png_bytes(plan_map(plan))), format="png"))
     ax_img.axis("off")
+    hooks.poll()  # the page drawn, before it is rendered
     pdf.savefig(fig)
     plt.close(fig)
 
@@ -402,6 +406,7 @@ def _options_page(pdf, plt, plan, options_table) -> None:
     ax2 = fig.add_axes([0.08, 0.05, 0.84, 0.42])
     ax2.axis("off")
     ax2.imshow(mpimg.imread(io.BytesIO(png_bytes(height_plot(plan.setup, plan.height_m))), format="png"))
+    hooks.poll()  # the page drawn, before it is rendered
     pdf.savefig(fig)
     plt.close(fig)
 
@@ -439,12 +444,19 @@ def _notes_lines(plan) -> list[str]:
 def write_report(plan, out_dir) -> list[Path]:
     """Write NAME_report.html and NAME_report.pdf into ``out_dir`` (atomically)."""
     out = Path(out_dir)
+    hooks.checkpoint("the report", counts=False)
     table = options_for(plan)
-    figures = {"map": png_bytes(plan_map(plan)), "heights": png_bytes(height_plot(plan.setup, plan.height_m))}
+    hooks.checkpoint("the report", counts=False)
+    figures = {"map": png_bytes(plan_map(plan))}
+    hooks.checkpoint("the report", counts=False)
+    figures["heights"] = png_bytes(height_plot(plan.setup, plan.height_m))
     finals = [out / f"{plan.area.name}_report.html", out / f"{plan.area.name}_report.pdf"]
     with staged(finals) as (t_html, t_pdf):
+        hooks.checkpoint("the report", counts=False)
         t_html.write_text(render_html(plan, table, figures), encoding="utf-8")
+        hooks.checkpoint("the report", counts=False)
         render_pdf(plan, table, t_pdf, map_png=figures["map"])
+        hooks.checkpoint("the report", counts=False)
     return finals
 
 

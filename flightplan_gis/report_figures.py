@@ -8,6 +8,8 @@ import io
 
 import numpy as np
 
+from . import hooks
+
 
 def mpl_pyplot():
     import warnings
@@ -81,6 +83,7 @@ def plan_map(plan, max_footprints: int = 1500):
     plt = mpl_pyplot()
     import shapely
 
+    hooks.poll()
     fig, ax = plt.subplots(figsize=(7.0, 5.6), dpi=110)
     g = plan.figures
     px = map_scale(plan)
@@ -109,7 +112,9 @@ def plan_map(plan, max_footprints: int = 1500):
         for poly in shapely.get_parts(nf):
             x, y = poly.exterior.xy
             ax.fill(x, y, facecolor="#d62728", alpha=0.25, edgecolor="#d62728", lw=1.5)
+    hooks.poll()
     _flights(ax, plan, px, g.line_spacing_m / px >= LINE_PX, left_out)
+    hooks.poll()
     if g.base_m / px >= STATION_PX:
         st = plan.stations
         ax.scatter(st.x, st.y, s=2 if plan.images > 2000 else 5, color="k", zorder=3, label="camera stations")
@@ -132,6 +137,7 @@ def plan_map(plan, max_footprints: int = 1500):
         )  # fmt: skip
     ax.autoscale_view()
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)  # "best" searches every artist
+    hooks.poll()
     fig.tight_layout()
     return fig
 
@@ -231,6 +237,7 @@ def compare_chart(rows):
 
 def png_bytes(fig) -> bytes:
     buf = io.BytesIO()
+    hooks.poll()  # the figure drawn, before it is rendered
     fig.savefig(buf, format="png", metadata={"Software": None})
     mpl_pyplot().close(fig)
     return buf.getvalue()

@@ -15,6 +15,7 @@ import shapely
 import simplekml
 import simplekml.base
 
+from .. import hooks
 from .common import flight_line_xyz
 
 #: simplekml names objects by bare numbers, which are not XML names (xs:ID): prefixed here.
@@ -269,7 +270,8 @@ def write(plan, path, footprint_step: int = 1, kmz: bool = False) -> None:
     chunks = document_chunks(plan, footprint_step)
     if not kmz:
         with open(path, "w", encoding="utf-8") as fh:
-            for c in chunks:
+            for c in chunks:  # a cancel stops the file between two chunks
+                hooks.poll()
                 fh.write(c)
         return
     # a KMZ is a zip with one top-level doc.kml; fixed timestamps keep it byte-identical
@@ -279,4 +281,5 @@ def write(plan, path, footprint_step: int = 1, kmz: bool = False) -> None:
     info.compress_type = zipfile.ZIP_DEFLATED
     with zipfile.ZipFile(path, "w") as z, z.open(info, "w") as fh:
         for c in chunks:
+            hooks.poll()
             fh.write(c.encode("utf-8"))
