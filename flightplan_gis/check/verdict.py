@@ -164,8 +164,7 @@ def check_photos(
     if cell_m is None:  # 40 cells across the median footprint's short side
         b = shapely.bounds(fps)
         cell_m = max(0.2, float(np.median(np.minimum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]))) / 40)
-    hooks.checkpoint("the photo check", counts=False)
-    counted = shapely.buffer(fps, -slack_m, join_style="mitre") if slack_m > 0 else fps
+    counted = _shrunk(fps, slack_m) if slack_m > 0 else fps
     promised, fails = _promise(
         area.utm, counted, usable, strip, pass_no, 2 if crosshatch else 1, (fwd_views, side_views), cell_m
     )
@@ -256,15 +255,33 @@ def _unchecked(photos, inside, level_heights=None, judged=None) -> tuple[str, ..
     return tuple(out)
 
 
+def _shrunk(fps: np.ndarray, slack_m: float, block: int = 2048) -> np.ndarray:
+    """Every footprint shrunk by ``slack_m`` on every side, ``block`` footprints a poll."""
+    out = np.empty(len(fps), dtype=object)
+    for i in range(0, len(fps), block):
+        hooks.checkpoint("the photo check", counts=False)
+        out[i : i + block] = shapely.buffer(fps[i : i + block], -slack_m, join_style="mitre")
+    return out
+
+
+#: the raster's cells tested against the area between two polls for a cancel
+CELLS_A_POLL = 250_000
+
+
 def _counts(area_utm, fps, strip, usable, cell_m):
     """On a raster of the area: the most photos of one strip and the strips seeing each cell."""
     minx, miny, maxx, maxy = area_utm.bounds
     nu, nv = max(1, int(math.ceil((maxx - minx) / cell_m))), max(1, int(math.ceil((maxy - miny) / cell_m)))
     cx, cy = np.meshgrid(minx + (np.arange(nu) + 0.5) * cell_m, miny + (np.arange(nv) + 0.5) * cell_m)
-    inside = shapely.contains_xy(area_utm, cx, cy)
+    inside = np.empty((nv, nu), dtype=bool)
+    rows = max(1, CELLS_A_POLL // nu)
+    for r0 in range(0, nv, rows):  # the area's cells, a block of rows a poll
+        hooks.checkpoint("the photo check", counts=False)
+        inside[r0 : r0 + rows] = shapely.contains_xy(area_utm, cx[r0 : r0 + rows], cy[r0 : r0 + rows])
     best = np.zeros((nv, nu), dtype=np.int32)
     distinct = np.zeros((nv, nu), dtype=np.int32)
     boxes = shapely.bounds(fps)
+    hooks.checkpoint("the photo check", counts=False)
     shapely.prepare(fps)  # many points a polygon: prepared, in place (the same geometries)
     for s in np.unique(strip[usable]):
         count = np.zeros((nv, nu), dtype=np.int32)
