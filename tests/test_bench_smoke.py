@@ -36,3 +36,36 @@ def test_bench_check_smoke():
     assert kept >= 99.9 and 150 < int(lines[0].split()[0]) < 260, lines[0]
     assert [ln.split()[0] for ln in lines[2:]] == ["read", "check", "write", "all"]
     assert float(lines[-1].split()[-1]) == 1.0
+
+
+@pytest.mark.slow
+def test_bench_cancel_smoke():
+    """The cancel benchmark on small inputs: every long stage measured and cancelled (no time
+    is asserted: the gaps are the benchmark's to print)."""
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "bench_cancel.py"), "--smoke"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[1].split()[:3] == ["input", "stage", "calls"]
+    rows = lines[2:-1]
+    stages = {ln[10:37].strip() for ln in rows}
+    for stage in (
+        "azimuth search",
+        "coverage",
+        "the ray cast onto the DEM",
+        "the promise on the ground",
+        "the ground fit",
+        "corridor coverage",
+        "placing ground control",
+        "writing the outputs",
+        "the missions as flown",
+        "the report",
+        "reading the photos",
+        "the photo check",
+    ):
+        assert stage in stages, (stage, r.stdout)
+    assert lines[-1].startswith("worst: gap ")
