@@ -188,8 +188,10 @@ def _photos_for_the_check(tmp_path):
 
 @pytest.mark.parametrize("hide_pip", [False, True], ids=["pip-package-index", "no-pip-wheels-folder"])
 def test_desktop_end_to_end(tools, cli_plan, tmp_path, hide_pip):
-    """The desktop under Xvfb: Install from ZIP, the message bar's button, Plan survey in its
-    dialog on its defaults, Survey report and Check flight photos; then QGIS quits cleanly."""
+    """The desktop under Xvfb: Install from ZIP, the message bar's button, Plan survey, Plan
+    corridor survey and Check flight photos in their dialogs on their defaults (each run's
+    layers in their order and with their styles as QGIS draws them), Survey report; the
+    screenshots the guide shows; then QGIS quits cleanly."""
     if hide_pip:
         _hidden_pip_or_skip()
     photos, cli_check = _photos_for_the_check(tmp_path)
@@ -199,8 +201,13 @@ def test_desktop_end_to_end(tools, cli_plan, tmp_path, hide_pip):
         "report_dir": str(tmp_path / "report"),
         "out": str(tmp_path / "found.json"),
         "photos": str(photos),
+        "centreline": str(SAMPLES / "road_centreline.geojson"),
         "wheels": str(tools) if hide_pip else None,
+        # the guide's screenshots, taken once (scripts/render_plugin_picture.py keeps them)
+        "screens": None if hide_pip else str(tmp_path / "screens"),
     }
+    if job["screens"]:
+        Path(job["screens"]).mkdir()
     (tmp_path / "job.json").write_text(json.dumps(job))
     config = tmp_path / "qgis-config"
     (config / "profiles" / "default").mkdir(parents=True)  # empty: a new user's QGIS
@@ -231,3 +238,70 @@ def test_desktop_end_to_end(tools, cli_plan, tmp_path, hide_pip):
     assert found["check"]["PHOTOS"] == cli_check["photos"]
     assert found["check"]["PROMISED_PCT"] == pytest.approx(cli_check["promised_pct"], abs=0.01)
     assert found["check"]["PROMISED_PCT"] < 99  # the middle of two strips is missing
+    _layers_as_drawn(found["loaded"], found)
+    if job["screens"]:
+        _screenshots(Path(job["screens"]))
+
+
+def _opaque(colour):
+    return colour is not None and colour[3] > 0
+
+
+def _layers_as_drawn(loaded, found):
+    """Each algorithm's loaded outputs, top to bottom, styled so that none hides another."""
+
+    # the algorithms whose outputs are layers; the others write files or print figures
+    assert set(loaded) == {"plan_survey", "plan_corridor", "check_photos"}
+    for alg in ("plan_survey", "plan_corridor"):
+        layers = loaded[alg]
+        titles = [d["name"].split(" – ")[0] for d in layers]
+        assert titles == ["Camera stations", "Flight lines", "Survey area", "Footprints"], (alg, titles)
+        by = dict(zip(titles, layers))
+        stations, lines, area, feet = (by[t] for t in titles)
+        # the footprints: outlines only, so the hundreds of them hide nothing beneath
+        assert all(not _opaque(sl["fill"]) and _opaque(sl["outline"]) for sym in feet["symbols"] for sl in sym)
+        assert feet["features"] == stations["features"] > 0
+        # the area's outline drawn, its inside left clear
+        assert all(not _opaque(sl["fill"]) and sl["outline"][3] == 255 for sym in area["symbols"] for sl in sym)
+        assert stations["labels"] and stations["renderer"] == "singleSymbol"
+        assert any(sl["type"] == "ArrowLine" for sym in lines["symbols"] for sl in sym)  # the flying direction
+    assert loaded["plan_survey"][0]["features"] == found["plan"]["IMAGES"]
+    assert loaded["plan_corridor"][0]["features"] == found["corridor"]["IMAGES"]
+
+    check = loaded["check_photos"]
+    titles = [d["name"].split(" – ")[0] for d in check]
+    # the gaps above the footprints as flown, whose flagged fill would cover the gaps blamed on them
+    assert titles[:2] == ["Gaps", "Photo footprints as flown"], titles
+    gaps, flown = check[0], check[1]
+    assert gaps["features"] > 0 and all(sl["fill"][3] >= 100 for sym in gaps["symbols"] for sl in sym)
+    assert flown["features"] == found["check"]["PHOTOS"]
+    # every legend entry of the footprints is named: flagged and usable
+    assert flown["renderer"] == "RuleRenderer" and len(flown["legend"]) == 2 and all(flown["legend"])
+
+    # each run's outputs one block in the layer tree, never loaded into the middle of another's
+    # (the user's own layers, added above the one selected, may stand anywhere)
+    runs = [run for _, run in found["tree"] if run]
+    assert len(set(runs)) == 3, found["tree"]
+    for run in set(runs):
+        at = [i for i, r in enumerate(runs) if r == run]
+        assert at == list(range(at[0], at[-1] + 1)), found["tree"]
+
+
+def _screenshots(folder):
+    """The guide's screenshots: the desktop after each algorithm, each dialog filled in."""
+    from PIL import Image
+
+    names = sorted(p.name for p in folder.glob("*.png"))
+    assert names == [
+        "plugin_check_photos.png",
+        "plugin_check_photos_dialog.png",
+        "plugin_plan_corridor.png",
+        "plugin_plan_corridor_dialog.png",
+        "plugin_plan_survey.png",
+        "plugin_plan_survey_dialog.png",
+    ]
+    for name in names:
+        with Image.open(folder / name) as im:
+            assert im.width >= 800 and im.height >= 600, (name, im.size)
+            # a window drawn, not a blank grab: many colours
+            assert len(im.convert("RGB").getcolors(maxcolors=1 << 20) or []) > 200, name

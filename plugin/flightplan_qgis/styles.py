@@ -187,22 +187,41 @@ class Styler(QgsProcessingLayerPostProcessorInterface):
         layer.triggerRepaint()
 
 
+def _run_tag(node) -> str:
+    """A layer-tree node's "run:rank" tag: the run of this plugin that loaded it, else ''."""
+    layer = node.layer() if hasattr(node, "layer") else None
+    return str(layer.customProperty(RANK, "")) if layer is not None else ""
+
+
 def stack_run(project, run: str) -> None:
     """Reorder one run's loaded outputs in their layer-tree group: by rank, where the first of
-    them stands (each output is loaded on top of the last, so footprints would hide the rest)."""
+    them stands (each output is loaded on top of the last, so footprints would hide the rest),
+    and as one block above an earlier run's, never inside it (QGIS loads a layer above the one
+    selected, which may be in the middle of the last run's outputs)."""
     root = project.layerTreeRoot()
     ours = []
     for node in root.findLayers():
-        layer = node.layer()
-        tag = str(layer.customProperty(RANK, "")) if layer is not None else ""
+        tag = _run_tag(node)
         if tag.startswith(run + ":"):
             ours.append((int(tag.split(":")[1]), node))
-    if len(ours) < 2:
+    if not ours:
         return
     parent = ours[0][1].parent()
     ours = [(r, n) for r, n in ours if n.parent() is parent]
     children = parent.children()
+    mine = {id(n) for _, n in ours}
     first = min(children.index(n) for _, n in ours)
+    spans: dict[str, list[int]] = {}  # another run's outputs: where they stand among the children
+    for i, child in enumerate(children):
+        other = _run_tag(child).split(":")[0]
+        if other and other != run and id(child) not in mine:
+            spans.setdefault(other, []).append(i)
+    moved = True
+    while moved:  # above every run whose outputs stand both above and below this one's
+        moved = False
+        for where in spans.values():
+            if min(where) < first < max(where):
+                first, moved = min(where), True
     for k, (_, node) in enumerate(sorted(ours, key=lambda rn: rn[0])):
         if children.index(node) == first + k:
             continue
