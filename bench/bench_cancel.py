@@ -308,6 +308,7 @@ def main() -> int:
     ap.add_argument("--smoke", action="store_true", help="small inputs")
     ap.add_argument("--scale", type=float, default=1 / 16, help="the inputs' size (bench_scale's scale)")
     ap.add_argument("--photos", type=int, default=2000, help="the photos checked")
+    ap.add_argument("--only", choices=("flat", "dem", "corridor", "photos"), action="append", help="these inputs only")
     a = ap.parse_args()
     scale, photos = (1 / 64, 100) if a.smoke else (a.scale, a.photos)
     print(
@@ -327,6 +328,8 @@ def main() -> int:
             ("corridor", lambda p: corridor_steps(scale, p)),
             ("photos", lambda p: check_steps(photos, p)),
         ):
+            if a.only and name not in a.only:
+                continue
             (tmp / name).mkdir()
             steps, _ = make(tmp / name)
             run(name, steps, rows)

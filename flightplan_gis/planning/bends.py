@@ -48,6 +48,7 @@ def prune_joints(passes: list[lay.Pass], legs, pr: lay.Promise, area) -> list[la
     out = list(passes)
     for strip in sorted({sg.strip for p in out for sg in p.segments}):
         for _ in range(MAX_UNTANGLE):
+            hooks.checkpoint("the corridor's bends", counts=False)  # a loop at a time
             loop = _first_loop(out, strip)
             if loop is None:
                 break
@@ -56,6 +57,7 @@ def prune_joints(passes: list[lay.Pass], legs, pr: lay.Promise, area) -> list[la
                 break  # left as laid out: the promise first
             out = untangled
     for k in range(len(out) - 1):
+        hooks.checkpoint("the corridor's bends", counts=False)  # a bend at a time
         out = _drop_ends(out, k, legs[k].end, half, pr, area)
     return out
 
@@ -154,6 +156,7 @@ def _untangle(passes, strip: int, loop: Loop, half, pr: lay.Promise, area):
         # the leg's own run on, until the faces keep what they kept; or, a station at a time,
         # the next of whichever run (this line's leg's, or any leg's on the others) helps most
         for greedy in (False, True):
+            hooks.checkpoint("the corridor's bends", counts=False)
             w.on, w.counts = base_on.copy(), base_counts.copy()
             w.on[gone] = False
             w.counts = w.trial(s, remove=gone)
@@ -175,6 +178,7 @@ def _drop_ends(passes, k: int, vertex, half, pr: lay.Promise, area):
     if w is None:
         return passes
     for s, strip in enumerate(w.strips):
+        hooks.checkpoint("the corridor's bends", counts=False)  # a strip at a time
         before = w.on.copy()
         ends = [w.ends(s, k, True), w.ends(s, k + 1, False)]
         stopped = [False, False]
@@ -244,7 +248,9 @@ class _Window:
         rings = shapely.set_precision(
             np.concatenate([shapely.get_exterior_ring(fps), [shapely.boundary(window)]]), 1e-3
         )
+        hooks.checkpoint("the corridor's bends", counts=False)
         lines = shapely.union_all(rings)
+        hooks.checkpoint("the corridor's bends", counts=False)
         polys, _, _, invalid = shapely.polygonize_full(shapely.get_parts(lines))
         faces = shapely.get_parts(polys)
         if not shapely.is_empty(invalid):  # a face whose ring touches itself (footprints corner to corner)
@@ -259,6 +265,7 @@ class _Window:
             return None
         pts = shapely.get_coordinates(shapely.point_on_surface(faces))
         pts = pts[shapely.contains_xy(window, pts[:, 0], pts[:, 1])]
+        hooks.checkpoint("the corridor's bends", counts=False)
         member = np.array([shapely.contains_xy(f, pts[:, 0], pts[:, 1]) for f in fps])  # stations x faces
         on = near < n_on
         return cls({key: v[near] for key, v in st.items()}, on, dist[near] <= movable_r, member, pr)
@@ -328,6 +335,7 @@ class _Window:
         added: list[int] = []
         need = self.deficit(self.counts)
         while need[0] > 0:
+            hooks.checkpoint("the corridor's bends", counts=False)  # a station added at a time
             best = None
             for f, front in enumerate(fronts):
                 if pos[f] >= len(front):
