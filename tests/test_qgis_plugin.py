@@ -1436,3 +1436,64 @@ def test_no_unscoped_enum_outside_compats_fallback(qgis, tmp_path):
         "else:\n    A = QgsProcessing.TypeVectorPolygon\n"
     )
     assert unscoped_enums(compat, ns) == ["3 QgsProcessing.TypeVectorLine"]
+
+
+def _iteration_layer(geom_wkt, fields):
+    """A one-feature layer as QGIS's per-feature run ("iterate over this layer") makes it:
+    ``QgsProcessingUtils.createFeatureSink('memory:')``, the feature copied in with its
+    attributes (processing/gui/AlgorithmExecutor.py, executeIterating)."""
+    from qgis.core import (
+        QgsCoordinateReferenceSystem,
+        QgsFeature,
+        QgsField,
+        QgsFields,
+        QgsGeometry,
+        QgsProcessingContext,
+        QgsProcessingUtils,
+        QgsProject,
+    )
+
+    from flightplan_qgis.compat import FIELD_STRING
+
+    context = QgsProcessingContext()
+    context.setProject(QgsProject.instance())
+    qfields = QgsFields()
+    for name in fields:
+        qfields.append(QgsField(name, FIELD_STRING))
+    geom = QgsGeometry.fromWkt(geom_wkt)
+    sink, sink_id = QgsProcessingUtils.createFeatureSink(
+        "memory:", context, qfields, geom.wkbType(), QgsCoordinateReferenceSystem("EPSG:4326")
+    )
+    feat = QgsFeature(qfields)
+    feat.setGeometry(geom)
+    feat.setAttributes(list(fields.values()))
+    sink.addFeature(feat)
+    del sink
+    layer = context.takeResultLayer(sink_id)  # the layer outlives the context that made it
+    assert layer.name() == "output" and layer.featureCount() == 1  # QGIS's own name for them
+    return layer
+
+
+def test_each_feature_of_a_per_feature_run_has_its_own_outputs(qgis, tmp_path):
+    """In a per-feature run every feature came as a layer named "output": its outputs were
+    named "Footprints – output" and each feature's missions overwrote the last's. A feature is
+    named by its own name field, else by where it lies."""
+    import shapely
+
+    from flightplan_qgis.base import source_name
+
+    field = shapely.from_geojson((SAMPLES / "football_field.geojson").read_text()).geoms[0]
+    moved = shapely.affinity.translate(field, 0.01, 0.0)
+    named = _iteration_layer(field.wkt, {"Name": "North field", "notes": ""})
+    unnamed = _iteration_layer(moved.wkt, {"notes": "x"})
+    other = _iteration_layer(field.wkt, {"notes": "y"})
+    for layer, tag in ((named, "a"), (unnamed, "b"), (other, "c")):
+        _run_plan(layer, tmp_path, tag, OUTPUT_MISSION_DIR=str(tmp_path / "missions"), MISSION_FORMATS=[0])
+    stems = sorted(p.stem for p in (tmp_path / "missions").iterdir())
+    assert len(stems) == 3 and "North_field" in stems, stems
+    # the unnamed ones by their centroid's place: apart by the 0.01 degrees they lie apart
+    from qgis.core import QgsProcessingContext, QgsProcessingFeatureSource
+
+    c = QgsProcessingContext()
+    lon = [float(source_name(QgsProcessingFeatureSource(x, c), "area").split("_")[2][:-1]) for x in (unnamed, other)]
+    assert abs(lon[0] - lon[1]) == pytest.approx(0.01, abs=1e-5)

@@ -383,7 +383,7 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         source = self.parameterAsSource(parameters, self.INPUT, context)
         if source is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
-        name = getattr(source, "sourceName", lambda: "area")() or "area"
+        name = source_name(source, "area")
         repair = (
             self.parameterAsBool(parameters, self.REPAIR, context) if self.parameterDefinition(self.REPAIR) else False
         )
@@ -424,6 +424,42 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
             nodata=band.GetNoDataValue(),
             unit=band.GetUnitType(),  # the library honours or refuses it, with the CRS's vertical unit
         )
+
+
+#: Field names a feature's own name is read from, in this order (case ignored): KML's Name,
+#: the usual GIS ones.
+NAME_FIELDS = ("name", "title", "label", "id", "fid")
+
+#: The layer name QGIS gives the one-feature memory layers of a run "iterated over this layer"
+#: (per-feature mode): every feature's outputs would be named "… – output", and each run's
+#: mission files would overwrite the last's.
+ITERATION_LAYER = "output"
+
+
+def source_name(source, fallback: str) -> str:
+    """The name a plan takes from its input (its outputs' names, its files' stem): the layer's
+    name; in a per-feature run, the feature's own name (a name-like field), else the place it
+    lies (lon/lat of its centroid), so that each feature's outputs and files are its own."""
+    name = getattr(source, "sourceName", lambda: fallback)() or fallback
+    if name != ITERATION_LAYER or source.featureCount() != 1:
+        return name
+    feature = next(source.getFeatures())
+    by_lower = {f.name().lower(): f.name() for f in source.fields()}
+    for key in NAME_FIELDS:
+        if key in by_lower:
+            value = feature[by_lower[key]]
+            if value not in (None, "") and str(value).strip() and str(value) != "NULL":
+                return str(value).strip()
+    from qgis.core import QgsCoordinateReferenceSystem, QgsCoordinateTransform, QgsProject
+
+    point = feature.geometry().centroid()
+    point.transform(
+        QgsCoordinateTransform(
+            source.sourceCrs(), QgsCoordinateReferenceSystem("EPSG:4326"), QgsProject.instance().transformContext()
+        )
+    )
+    pt = point.asPoint()
+    return f"{fallback}_{abs(pt.y()):.5f}{'N' if pt.y() >= 0 else 'S'}_{abs(pt.x()):.5f}{'E' if pt.x() >= 0 else 'W'}"
 
 
 def safe_name(name):

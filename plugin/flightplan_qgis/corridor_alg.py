@@ -5,7 +5,7 @@ from qgis.PyQt.QtCore import QT_TRANSLATE_NOOP
 
 from flightplan_gis.fields import FIELDS
 
-from .base import field_parameter, safe_name
+from .base import field_parameter, safe_name, source_name
 from .compat import TYPE_VECTOR_LINE
 from .plan_alg import PlanSurveyAlgorithm
 from .qgis_io import source_to_wgs84
@@ -58,7 +58,7 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
         source = self.parameterAsSource(parameters, self.INPUT, context)
         if source is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
-        name = getattr(source, "sourceName", lambda: "corridor")() or "corridor"
+        name = source_name(source, "corridor")
         line = shapely.line_merge(source_to_wgs84(source, context, feedback, kind="line"))
         if line.geom_type != "LineString":
             raise QgsProcessingException(
