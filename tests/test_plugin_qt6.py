@@ -2,8 +2,9 @@
 ``tr()`` (so a translation can reach it and pylupdate can extract it), and nothing in it ties
 the plugin to Qt5 (QGIS 4 runs on Qt6): metadata.txt declares Qt6 support, Qt comes only
 through ``qgis.PyQt``, no ``exec_()``, and ``QVariant`` types only in compat.py, which picks
-each enum's spelling for the running QGIS. Inside QGIS, tests/test_qgis_plugin.py checks the
-enums' spellings against QGIS itself."""
+each enum's spelling for the running QGIS. Every Qt name it uses is looked up in PyQt6 itself
+(from PyPI, in build/qt6). Inside QGIS, tests/test_qgis_plugin.py checks the enums' spellings
+against QGIS itself."""
 
 import ast
 import configparser
@@ -164,3 +165,102 @@ def test_qvariant_only_in_compat():
             elif isinstance(node, ast.ImportFrom) and any(a.name == "QVariant" for a in node.names):
                 found.append(f"{path.name}:{node.lineno} import")
     assert found == []
+
+
+# --- the plugin's Qt names in Qt6 itself -------------------------------------------------
+QT6_TARGET = Path(__file__).resolve().parent.parent / "build" / "qt6"
+
+
+def qt_names(source: str) -> list[tuple[str, str, bool]]:
+    """Every Qt name a module takes through ``qgis.PyQt``: (module, dotted name, fallback),
+    the dotted name with the attribute chain used on it (``Qt.Orientation.Horizontal``).
+    ``fallback``: written in an ``else`` or ``except`` branch (compat.py's spellings for QGIS
+    builds older than the one the first branch is for, which are Qt5 builds or patch the
+    name back in, as QGIS's Qt6 builds do for ``QVariant``'s types)."""
+    tree = ast.parse(source)
+    fallback: set[int] = set()
+    for node in ast.walk(tree):
+        branches = node.orelse if isinstance(node, ast.If) else []
+        if isinstance(node, ast.Try):
+            branches = [n for h in node.handlers for n in h.body]
+        for part in branches:
+            fallback.update(id(n) for n in ast.walk(part))
+    bound: dict[str, str] = {}
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("qgis.PyQt."):
+            mod = node.module.split(".", 2)[2]
+            for alias in node.names:
+                bound[alias.asname or alias.name] = mod
+                out.append((mod, alias.name, id(node) in fallback))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute):  # each chain and its prefixes: all must exist
+            chain, base = [], node
+            while isinstance(base, ast.Attribute):
+                chain.append(base.attr)
+                base = base.value
+            if isinstance(base, ast.Name) and base.id in bound:
+                out.append((bound[base.id], ".".join([base.id, *reversed(chain)]), id(node) in fallback))
+    return out
+
+
+def _pyqt6() -> Path:
+    """PyQt6 from PyPI in build/qt6 (pip --target, once): Qt6's own names to check against."""
+    import subprocess
+    import sys
+
+    stamp = QT6_TARGET / ".ok"
+    if not stamp.exists():
+        r = subprocess.run(
+            [sys.executable, "-m", "pip", "install", "-q", "--disable-pip-version-check", "--only-binary", ":all:"]
+            + ["--target", str(QT6_TARGET), "PyQt6"],
+            capture_output=True,
+            text=True,
+        )
+        if r.returncode != 0:
+            import os
+
+            msg = "PyQt6 could not be installed from PyPI for the Qt6 check: " + r.stderr.strip()[-300:]
+            if os.environ.get("CI") == "true":
+                pytest.fail(msg)
+            pytest.skip(msg)
+        stamp.write_text("PyQt6")
+    return QT6_TARGET
+
+
+@pytest.mark.slow
+def test_every_qt_name_the_plugin_uses_is_in_qt6():
+    """QGIS 4 runs on Qt6 (PyQt6): every Qt class, function and enum the plugin takes through
+    qgis.PyQt, with the attribute chain it uses (scoped enums), exists in PyQt6 as it is spelt
+    (this machine's QGIS is 3.22 on Qt5, so this is the Qt6 check it can run). Fails on a
+    Qt5-only spelling such as ``Qt.Horizontal`` or QAction from QtWidgets."""
+    import json
+    import subprocess
+    import sys
+
+    target = _pyqt6()
+    names = sorted({n for path in MODULES for n in qt_names(path.read_text(encoding="utf-8"))})
+    # the control: Qt5-only spellings are found missing
+    names_and_controls = names + [("QtCore", "Qt.Horizontal", False), ("QtWidgets", "QAction", False)]
+    probe = (
+        "import importlib, json, sys\n"
+        "missing = []\n"
+        "for mod, dotted, fb in json.loads(sys.stdin.read()):\n"
+        "    obj = importlib.import_module('PyQt6.' + mod)\n"
+        "    try:\n"
+        "        for part in dotted.split('.'):\n"
+        "            obj = getattr(obj, part)\n"
+        "    except AttributeError:\n"
+        "        missing.append([mod, dotted, fb])\n"
+        "print(json.dumps(missing))\n"
+    )
+    env = {"PYTHONPATH": str(target), "QT_QPA_PLATFORM": "offscreen", "PATH": "/usr/bin:/bin"}
+    r = subprocess.run(
+        [sys.executable, "-c", probe], input=json.dumps(names_and_controls), capture_output=True, text=True, env=env
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    missing = [tuple(m) for m in json.loads(r.stdout)]
+    assert ("QtCore", "Qt.Horizontal", False) in missing and ("QtWidgets", "QAction", False) in missing
+    wrong = [m for m in missing if m not in names_and_controls[len(names) :] and not m[2]]
+    assert not wrong, f"not in Qt6 (PyQt6) as the plugin spells them: {wrong}"
+    assert len(names) > 10  # the control: the plugin's names were found
