@@ -1,5 +1,5 @@
-"""The README's gap map: a ``flightplan check`` output folder drawn as the check's report
-draws it (``flightplan_gis.check.report.gap_map``).
+"""The photo check's gap map in the guide (docs/check_gaps.png): a ``flightplan check``
+output folder drawn as the check's report draws it (``flightplan_gis.check.report.gap_map``).
 
     python scripts/render_check_map.py CHECK_DIR docs/check_gaps.png
 

@@ -1,6 +1,6 @@
 """DJI Fly missions for the consumer DJI aircraft (Mini 4 Pro, Mini 5 Pro, Air 3, Air 3S), read
 back with zipfile and ElementTree against what DJI Fly's own missions hold (the facts in
-flightplan_gis/export/djifly.py's docstring and the README's "DJI Fly" section), flown as DJI
+flightplan_gis/export/djifly.py's docstring and the guide's "DJI Fly" section in docs/guide/missions.md), flown as DJI
 Fly flies them and counted independently (tests/test_as_flown.py's footprints and counter)."""
 
 from __future__ import annotations

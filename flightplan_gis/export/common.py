@@ -36,8 +36,8 @@ class Waypoint:
 
 @dataclass(frozen=True)
 class Style:
-    """How a target flies a mission, where the waypoints must allow for it (the README's
-    "Missions as flown" tables give the sources).
+    """How a target flies a mission, where the waypoints must allow for it (the guide's
+    "Missions as flown" tables, docs/guide/missions.md, give the sources).
 
     ``approach_m``: each run's first station is approached this far along its line, camera
     off, so the aircraft reaches it on the line and facing along it (a MAVLink autopilot counts

@@ -1,7 +1,7 @@
 """DJI Fly waypoint missions (``NAME_djifly.kmz``) for the consumer DJI aircraft that the
 DJI Fly app flies on the DJI RC 2 and RC-N2/N3: the Mini 4 Pro, Mini 5 Pro, Air 3 and Air 3S.
 
-What DJI Fly loads, as far as it is known (the README's "DJI Fly" section gives the evidence
+What DJI Fly loads, as far as it is known (the guide's "DJI Fly" section, docs/guide/missions.md, gives the evidence
 and what is assumed):
 
 - DJI Fly runs only ``reachPoint`` actions: a photo at a waypoint. Photos at equal distances

@@ -1,7 +1,7 @@
 """Each mission format read the way its target reads it, into :class:`~.program.Step` records.
 
-What each target does with each command, and where that is documented, is in the README's
-"Missions as flown" tables; the figures a file does not carry (acceptance radius, trigger
+What each target does with each command, and where that is documented, is in the guide's
+"Missions as flown" tables (docs/guide/missions.md); the figures a file does not carry (acceptance radius, trigger
 rate) are the targets' defaults, as :data:`TARGETS` gives them.
 """
 
