@@ -253,6 +253,7 @@ class _Window:
         hooks.checkpoint("the corridor's bends", counts=False)
         polys, _, _, invalid = shapely.polygonize_full(shapely.get_parts(lines))
         faces = shapely.get_parts(polys)
+        hooks.checkpoint("the corridor's bends", counts=False)
         if not shapely.is_empty(invalid):  # a face whose ring touches itself (footprints corner to corner)
             rings = [shapely.Polygon(shapely.get_coordinates(r)) for r in shapely.get_parts(invalid)]
             mended = shapely.make_valid(np.array(rings, dtype=object))
@@ -261,6 +262,7 @@ class _Window:
         # the slivers the margin opens between consecutive footprints of a strip (2 tol wide:
         # the legs' layouts keep their images at the footprints' full size) are not ground
         faces = faces[shapely.area(faces) > SLIVER_TOLS * pr.tol * 0.5 * shapely.length(faces)]
+        hooks.checkpoint("the corridor's bends", counts=False)
         if not len(faces):
             return None
         pts = shapely.get_coordinates(shapely.point_on_surface(faces))
