@@ -1497,3 +1497,51 @@ def test_each_feature_of_a_per_feature_run_has_its_own_outputs(qgis, tmp_path):
     c = QgsProcessingContext()
     lon = [float(source_name(QgsProcessingFeatureSource(x, c), "area").split("_")[2][:-1]) for x in (unnamed, other)]
     assert abs(lon[0] - lon[1]) == pytest.approx(0.01, abs=1e-5)
+
+
+class _CancelIn:
+    """A feedback whose Cancel is pressed once the library's run has entered ``stage``."""
+
+    @staticmethod
+    def feedback(stage):
+        from qgis.core import QgsProcessingFeedback
+
+        from flightplan_gis import hooks
+
+        class Feedback(QgsProcessingFeedback):
+            def isCanceled(self):
+                return (hooks.stage() or "") == stage or super().isCanceled()
+
+        return Feedback()
+
+
+@pytest.mark.parametrize(
+    "alg,stage",
+    [("plan_survey", "the missions as flown"), ("survey_report", "the report")],
+    ids=["missions-as-flown", "report"],
+)
+def test_cancel_stops_the_stages_after_the_plan(qgis, tmp_path, alg, stage):
+    """The stages the plugin runs after the plan (the missions flown as their targets fly
+    them, the report's pages) stop at the dialog's Cancel from within, naming the stage; they
+    ran to their end before."""
+    import processing
+    from qgis.core import QgsProcessingException, QgsVectorLayer
+
+    layer = QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "p", "ogr")
+    params = {"INPUT": layer, "CAMERA": "DJI Mavic 3 Enterprise", "HEIGHT_M": 80}
+    if alg == "plan_survey":
+        params.update(
+            {
+                "OUTPUT_STATIONS": "memory:",
+                "OUTPUT_FOOTPRINTS": "memory:",
+                "OUTPUT_LINES": "memory:",
+                "OUTPUT_MISSION_DIR": str(tmp_path / "m"),
+                "MISSION_FORMATS": [0],
+            }
+        )
+    else:
+        params["OUTPUT_REPORT_DIR"] = str(tmp_path / "report")
+    with pytest.raises(QgsProcessingException, match=f"cancelled during {stage}"):
+        processing.run(f"flightplan:{alg}", params, feedback=_CancelIn.feedback(stage))
+    if alg == "survey_report":
+        assert not list((tmp_path / "report").glob("*_report.*"))  # no page half-written

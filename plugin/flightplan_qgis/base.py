@@ -436,6 +436,14 @@ NAME_FIELDS = ("name", "title", "label", "id", "fid")
 ITERATION_LAYER = "output"
 
 
+def cancellable(feedback):
+    """The library's calls inside stop within their stages when the dialog's Cancel is
+    pressed (:mod:`flightplan_gis.hooks`), as a plan's own stages do."""
+    from flightplan_gis import hooks
+
+    return hooks.running(cancelled=feedback.isCanceled if feedback is not None else None)
+
+
 def source_name(source, fallback: str) -> str:
     """The name a plan takes from its input (its outputs' names, its files' stem): the layer's
     name; in a per-feature run, the feature's own name (a name-like field), else the place it

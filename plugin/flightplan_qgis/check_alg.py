@@ -21,7 +21,15 @@ from qgis.PyQt.QtCore import QT_TRANSLATE_NOOP
 from flightplan_gis.choices import Format
 from flightplan_gis.fields import FIELDS
 
-from .base import LONG_SIDES, BaseAlgorithm, camera_names, camera_parameter, field_parameter, tr_options
+from .base import (
+    LONG_SIDES,
+    BaseAlgorithm,
+    camera_names,
+    camera_parameter,
+    cancellable,
+    field_parameter,
+    tr_options,
+)
 from .compat import ADVANCED, FOLDER, TYPE_VECTOR_POLYGON, WKB_POLYGON
 from .qgis_io import WGS84, Sinks
 
@@ -217,7 +225,8 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
 
         folder = self.parameterAsFile(parameters, self.PHOTOS_DIR, context)
         feedback.pushInfo(self.tr("Reading the photos in {folder}").format(folder=folder))
-        photos, skipped = read_photos(folder)
+        with cancellable(feedback):
+            photos, skipped = read_photos(folder)
         pitch = self.parameterAsDouble(parameters, FIELDS["mount_pitch_deg"].param, context)
         photos = as_mounted(photos, pitch)
         for f, why in skipped:
@@ -231,15 +240,16 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         given = parameters.get(self.CHECK_HEIGHT_M) not in (None, "")
         height = self.parameterAsDouble(parameters, self.CHECK_HEIGHT_M, context) if given else None
         feedback.setProgress(30)
-        result = check_photos(
-            photos,
-            area,
-            setup,
-            height,
-            dem=dem,
-            home_ground_m=home,
-            crosshatch=self.parameterAsBool(parameters, self.CROSSHATCH, context),
-        )
+        with cancellable(feedback):
+            result = check_photos(
+                photos,
+                area,
+                setup,
+                height,
+                dem=dem,
+                home_ground_m=home,
+                crosshatch=self.parameterAsBool(parameters, self.CROSSHATCH, context),
+            )
         for f, why in result.dropped:
             feedback.pushWarning(self.tr("Left out {file}: {why}").format(file=f, why=why))
         skipped = list(skipped) + list(result.dropped)
@@ -296,7 +306,8 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
 
         lon, lat, names = read_points(path)
         x, y = area.xy(lon, lat)
-        found = found_in_photos(result, x, y, names, MIN_IMAGES, MIN_STRIPS)
+        with cancellable(feedback):
+            found = found_in_photos(result, x, y, names, MIN_IMAGES, MIN_STRIPS)
         for line, f in zip(found_lines(found, MIN_IMAGES, MIN_STRIPS), found):
             (feedback.pushWarning if f.too_few else feedback.pushInfo)(line)
 

@@ -28,6 +28,7 @@ from .base import (
     TERRAIN_MODES,
     BaseAlgorithm,
     camera_names,
+    cancellable,
     field_parameter,
     in_dialog_words,
     tr_options,
@@ -323,7 +324,8 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         count, path = parse_gcps(text)
         if path is not None:
             raise InputError(self.tr("ground control points: give auto or a count, got {text!r}").format(text=text))
-        gc = place(plan, Rules(count))
+        with cancellable(feedback):
+            gc = place(plan, Rules(count))
         for line in summary_lines(gc):
             feedback.pushInfo(line)
         return replace(plan, ground_control=gc)
@@ -432,7 +434,9 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             from flightplan_gis.flown import as_flown_by_format
             from flightplan_gis.summary_text import as_flown_lines
 
-            for line in as_flown_lines(as_flown_by_format(plan, files)):  # each mission flown as its target flies it
+            with cancellable(feedback):  # each mission flown as its target flies it
+                flown = as_flown_by_format(plan, files)
+            for line in as_flown_lines(flown):
                 feedback.pushInfo(line)
             out[self.OUTPUT_MISSION_DIR] = path
         feedback.setProgress(100)

@@ -2,7 +2,7 @@
 
 from qgis.core import QgsProcessingException, QgsProcessingParameterFolderDestination
 
-from .base import camera_names, in_dialog_words
+from .base import camera_names, cancellable, in_dialog_words
 from .plan_alg import PlanSurveyAlgorithm
 
 
@@ -45,7 +45,8 @@ class SurveyReportAlgorithm(PlanSurveyAlgorithm):
         for w in plan.warnings:
             feedback.pushWarning(in_dialog_words(w))
         folder = self.parameterAsString(parameters, self.OUTPUT_REPORT_DIR, context)
-        files = write_report(plan, folder)
+        with cancellable(feedback):
+            files = write_report(plan, folder)
         for f in files:  # the whole path (QGIS 3.22's feedback has no formatted messages for a link)
             feedback.pushInfo(self.tr("Wrote {file}").format(file=f.resolve()))
         if _in_temporary_folder(folder):
