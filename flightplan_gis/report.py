@@ -197,6 +197,16 @@ def _summary_rows(plan):
         ),
         ("Seen by ≥ 2 images", "seen_2", cov.seen_2 * 100, "% of the area", 1),
     ]
+    if cov.hidden:
+        rows.append(
+            (
+                "Hidden by the relief",
+                "hidden",
+                cov.hidden * 100,
+                "% of the area: in the images' frames, out of their cameras' sight (roofs, walls, trees, crests)",
+                1,
+            )
+        )
     gc = plan.ground_control
     if gc is not None:
         rows.append(

@@ -31,6 +31,10 @@ class Coverage:
     ground_narrowed: tuple[float, float] | None = None  # base and spacing over the flat ground's
     #: over a DEM, True: the promise was counted on the footprints cast onto the ground
     on_ground: bool | None = None
+    #: over a DEM whose relief hides ground from cameras whose images frame it: the share of
+    #: the area that keeps the promise in the frames but not in sight (the promise above
+    #: counts what the cameras see); None where nothing in a frame is hidden
+    hidden: float | None = None
 
     def to_dict(self) -> dict:
         """The fields, those that do not apply (None) left out."""

@@ -64,6 +64,12 @@ def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list
         + (f"; {cov.gap_m2:,.0f} m² short of it" if cov.gap_m2 is not None else ""),
         f"Coverage      {cov.seen_1 * 100:.1f} % of the area in ≥1 image, {cov.seen_2 * 100:.1f} % in ≥2",
     ]
+    if cov.hidden:
+        lines.append(
+            f"Hidden        {percent(cov.hidden)} % of the area keeps the promise in the images' frames but is "
+            "hidden from their cameras by the DEM's relief (roofs, walls, trees, crests); the promise counts what "
+            "they see"
+        )
     if cov.ground_forward_min is not None:
         kf, ks = cov.ground_narrowed
         lines.append(

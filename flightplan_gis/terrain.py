@@ -277,12 +277,20 @@ class Dem:
 
     def sample(self, x_utm, y_utm, utm_epsg: int) -> np.ndarray:
         """Bilinear elevations at UTM points; NaN outside the window or over nodata."""
+        return self.sample_pixels(*self.pixels(x_utm, y_utm, utm_epsg))
+
+    def pixels(self, x_utm, y_utm, utm_epsg: int) -> tuple[np.ndarray, np.ndarray]:
+        """UTM points as the DEM's fractional (column, row), cell centres at whole numbers."""
         t = _to_dem(utm_epsg, self.crs_wkt)
         x, y = t.transform(np.asarray(x_utm, dtype=float), np.asarray(y_utm, dtype=float))
         a, b, c, d, e, f = self.transform
         det = a * e - b * d
-        col = ((x - c) * e - (y - f) * b) / det - 0.5
-        row = ((y - f) * a - (x - c) * d) / det - 0.5
+        return ((x - c) * e - (y - f) * b) / det - 0.5, ((y - f) * a - (x - c) * d) / det - 0.5
+
+    def sample_pixels(self, col, row) -> np.ndarray:
+        """Bilinear elevations at fractional (column, row) of :meth:`pixels`; NaN outside the
+        window or over nodata."""
+        col, row = np.asarray(col, dtype=float), np.asarray(row, dtype=float)
         h, w = self.data.shape
         c0 = np.floor(col).astype(int)
         r0 = np.floor(row).astype(int)
@@ -297,6 +305,31 @@ class Dem:
         )
         outside = (col < -0.5) | (row < -0.5) | (col > w - 0.5) | (row > h - 0.5)
         return np.where(outside, np.nan, z)
+
+    def ceiling(self, x_utm, y_utm, utm_epsg: int, radius_m: float) -> np.ndarray:
+        """An upper bound of the ground within ``radius_m`` of each UTM point, as
+        :meth:`sample` interpolates it: the highest cell centre of the blocks of cells around
+        the point's (blocks at least the radius and a cell's diagonal wide, so every centre
+        that shapes the surface that near lies in one of the nine); the DEM's highest off
+        it."""
+        h, w = self.data.shape
+        side = max(1, math.ceil(radius_m / max(self.resolution_m, 1e-9) + 1.5))  # cells a block
+        nbr, nbc = -(-h // side), -(-w // side)
+        padded = np.full((nbr * side, nbc * side), -np.inf)
+        padded[:h, :w] = np.where(np.isnan(self.data), -np.inf, self.data)
+        blocks = padded.reshape(nbr, side, nbc, side).max(axis=(1, 3))
+        grown = np.pad(blocks, 1, constant_values=-np.inf)
+        top = blocks.copy()
+        for dr in (0, 1, 2):
+            for dc in (0, 1, 2):
+                np.maximum(top, grown[dr : dr + nbr, dc : dc + nbc], out=top)
+        highest = float(np.nanmax(self.data))
+        col, row = self.pixels(x_utm, y_utm, utm_epsg)
+        bc, br = np.floor((col + 0.5) / side).astype(np.int64), np.floor((row + 0.5) / side).astype(np.int64)
+        on = (bc >= 0) & (bc < nbc) & (br >= 0) & (br < nbr)
+        out = np.full(np.shape(col), highest)
+        out[on] = top[br[on], bc[on]]
+        return np.where(np.isfinite(out), out, highest)
 
     def highest_under(self, polygon_utm, utm_epsg: int, what: str = "the footprints") -> float:
         """The highest ground under a UTM polygon as :meth:`sample` interpolates it: the

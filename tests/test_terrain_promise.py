@@ -95,12 +95,17 @@ def test_the_promise_holds_on_the_ground_at_a_bounded_cost(surface, mode, height
         AREA.utm, plan_footprints(plan, Grid(z, X0, Y0, RES, RES)), st.strip, np.ones(len(st)), 0.8, 0.6
     )
     assert plan.coverage.on_ground
-    assert abs(share - plan.coverage.promised) < 0.002, (share, plan.coverage.promised)
+    # the count in the images' frames: the promise in sight and the share the relief hides
+    # (a vertical cliff hides its foot from the cameras above its top; tests/los.py counts
+    # what the cameras see on its own)
+    hidden = plan.coverage.hidden or 0.0
+    assert abs(share - (plan.coverage.promised + hidden)) < 0.002, (share, plan.coverage.promised, hidden)
+    assert hidden == 0.0 or surface in ("cliff", "fractal", "cliff_face", "pit"), hidden
     if plan.coverage.promised >= 1.0:
         assert share >= 0.999, share
         # and counted without footprint outlines: every ground point projected into every image
         assert promise_by_projection(plan, Grid(z, X0, Y0, RES, RES)) >= 0.999
-    assert plan.coverage.promised >= 0.999
+    assert plan.coverage.promised + hidden >= 0.999
     assert plan.images <= COST.get(surface, 1.5) * flat_images[height], (plan.images, flat_images[height])
     if surface == "flat":  # the control: nothing to fit, the flat plan's own stations in strip mode
         assert plan.coverage.ground_narrowed == (1.0, 1.0)

@@ -117,8 +117,9 @@ def fit_to_the_ground(
         ground_forward_min=round(float(fwd.min()) if fwd.size else 1.0, 4),
         ground_side_min=round(float(side.min()) if side.size else 1.0, 4),
     )
-    out = replace(best.plan, coverage=cov)
-    if cov.promised < 1.0:
+    out = in_sight(replace(best, plan=replace(best.plan, coverage=cov)))
+    cov = out.coverage
+    if cov.promised < 1.0 and not cov.hidden:
         out = replace(
             out,
             warnings=without(out.warnings, Kind.PROMISE_SHORT)
@@ -147,6 +148,10 @@ class OnTheGround:
     short_along_strip: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
     short_across_xy: np.ndarray = field(default_factory=lambda: np.empty((0, 2)))
     short_across_pass: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=np.int64))
+    fine: bool = False  # counted on the fine cells
+    #: the count on what the cameras see, where it was counted with this one
+    #: (:attr:`.ground_promise.GroundCount.in_sight`)
+    in_sight: tuple | None = None
 
 
 def short_gaps(counted: OnTheGround, chunk: int = 512) -> set[tuple[int, int]]:
@@ -236,9 +241,10 @@ def _said_narrowed(plan: FlightPlan, closer: GapShares) -> FlightPlan:
 
 def counted_on_the_ground(plan: FlightPlan, fine: bool = False) -> OnTheGround:
     """The plan with the promise counted on the ground its images see (:mod:`.ground`) in
-    place of the level rectangles the layout was drawn with; ``fine``: on the fine cells."""
+    place of the level rectangles the layout was drawn with; ``fine``: on the fine cells,
+    counted in sight of the cameras too (the count a plan is said to keep the promise by)."""
     fps = ground_footprints(plan)
-    count = promise_on_the_ground(plan, fps, fine)
+    count = promise_on_the_ground(plan, fps, fine, sight=fine)
     measured, gaps, top = count.measured, count.gaps, count.highest_above_m
     cov = replace(plan.coverage, **measured, on_ground=True)
     # the layout's warnings on level rectangles give way to the ground's
@@ -260,7 +266,39 @@ def counted_on_the_ground(plan: FlightPlan, fine: bool = False) -> OnTheGround:
         count.short_along_strip,
         count.short_across_xy,
         count.short_across_pass,
+        fine,
+        count.in_sight,
     )
+
+
+def in_sight(counted: OnTheGround) -> FlightPlan:
+    """The plan with the promise counted on what its cameras see: where the DEM's roofs,
+    walls, trees or crests hide ground in an image's frame from its camera
+    (:func:`.ground_promise.promise_on_the_ground` with ``sight``), the coverage, its gaps and
+    its warning are those of the ground in sight, and the share hidden is said. A plan with
+    nothing hidden is returned as it is."""
+    plan = counted.plan
+    seen = counted.in_sight
+    if seen is None:
+        seen = promise_on_the_ground(plan, counted.footprints, counted.fine, sight=True).in_sight
+        assert seen is not None  # counted in sight
+    measured, gaps, hidden = seen
+    if all(plan.coverage.to_dict().get(k) == v for k, v in measured.items()):
+        return plan
+    cov = replace(plan.coverage, **measured, hidden=hidden)
+    warnings = plan.warnings
+    if hidden:
+        warnings = without(warnings, Kind.PROMISE_SHORT) + (
+            Said(
+                f"the overlap promise ({cov.forward_images} images of one strip, {cov.side_strips} strips) is "
+                f"kept on {percent(cov.promised)} % of the area on the ground its cameras see: the DEM's relief "
+                f"(roofs, walls, trees, crests) hides {percent(hidden)} % of the area from the cameras whose "
+                "images frame it; a crosshatch, a higher flight or oblique photos see more of it. The gaps are "
+                "in the outputs' promise_gaps layer",
+                Kind.PROMISE_SHORT,
+            ),
+        )
+    return replace(plan, coverage=cov, promise_gaps=gaps, warnings=warnings)
 
 
 def kept_at_the_edges(

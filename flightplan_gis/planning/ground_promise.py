@@ -10,9 +10,12 @@ ground (:func:`.terrain.ray_footprints`: rays through its border marched to the 
 they meet), vectorised over all pairs at once; per pass each cell's images of its best strip
 and its distinct strips are counted from the (strip, cell) pairs. An outline of border rays
 would misplace the ground between two rays where a crest or a valley lies there; the cells
-are tested as they are. What a ridge hides inside an image is not tested (no occlusion).
-A plan is said to keep the promise on a finer count (:data:`FINE`), of cells that no whole
-number of makes a base.
+are tested as they are. A plan is said to keep the promise on a finer count (:data:`FINE`),
+of cells that no whole number of makes a base.
+
+With ``sight``, a cell in an image's frame counts only where the camera sees it
+(:func:`_in_sight`): the ground between them never rises above the ray, so the roofs, walls,
+trees and crests of a DSM hide the ground behind them; the share they hide is counted too.
 """
 
 from __future__ import annotations
@@ -44,6 +47,12 @@ FINE = 2.0 / (1.0 + math.sqrt(5.0))
 MAX_PAIRS = 20_000_000
 #: the (footprint, cell) pairs tested between two polls for a cancel
 PAIRS_A_POLL = 2_000_000
+#: the line of sight is marched from the ground towards the camera in steps of this share of
+#: a DEM cell (a wall or a mast one cell wide is met)
+SIGHT_STEP = 0.5
+#: the ground hides a cell from a camera where it rises this far above the ray between them
+#: (m): the bilinear surface's own bend on ground the ray grazes is not a wall
+SIGHT_TOLERANCE_M = 0.05
 
 
 def half_angles(plan: FlightPlan) -> tuple[float, float]:
@@ -90,15 +99,20 @@ class GroundCount:
     short_along_strip: np.ndarray
     short_across_xy: np.ndarray
     short_across_pass: np.ndarray
+    #: with ``sight``: the promise counted on what the cameras see (the measured fields and
+    #: the gaps, as above) and the share of the area that keeps the promise in the images'
+    #: frames but not in sight (the DEM's relief hides it); None when not counted
+    in_sight: tuple[dict, BaseGeometry | None, float] | None = None
 
 
-def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None, fine: bool = False) -> GroundCount:
+def promise_on_the_ground(
+    plan: FlightPlan, fps: np.ndarray | None = None, fine: bool = False, sight: bool = False
+) -> GroundCount:
     """The promise counted on the ground cells each image sees (:class:`GroundCount`);
     ``fine``: on cells half as large (:data:`FINE`), the count a plan is said to keep the
     promise by: the slivers between photos' edges on rough ground can be narrower than a
-    cell."""
-    from ..raster import cells_to_polygons
-
+    cell; ``sight``: a cell in an image's frame counts only where its camera sees it, and the
+    share hidden is counted."""
     st = plan.stations
     fps = ground_footprints(plan) if fps is None else fps
     # every ground point an image may see lies within its outline's box, widened by a fifth
@@ -119,19 +133,53 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None, fine:
     inside = shapely.contains_xy(plan.area.utm, gx, gy).ravel()
     assert plan.settings.dem is not None  # the ground is a DEM's
     ground = plan.settings.dem.sample(gx.ravel(), gy.ravel(), plan.area.utm_epsg)
-    cells = int(inside.sum())
     # every footprint's candidate cells: those of its bounding box
     c0 = np.clip(np.ceil((boxes[:, 0] - minx) / cell - 0.5), 0, nu).astype(np.int64)
     c1 = np.clip(np.floor((boxes[:, 2] - minx) / cell - 0.5), -1, nu - 1).astype(np.int64)
     r0 = np.clip(np.ceil((boxes[:, 1] - miny) / cell - 0.5), 0, nv).astype(np.int64)
     r1 = np.clip(np.floor((boxes[:, 3] - miny) / cell - 0.5), -1, nv - 1).astype(np.int64)
     w, h = np.maximum(c1 - c0 + 1, 0), np.maximum(r1 - r0 + 1, 0)
-    station, flat = _seen_pairs(plan, (c0, r0, w, h), (cx, cy, nu), ground)
+    seeing = _Sight.of(plan, boxes, gx.ravel(), gy.ravel()) if sight else None
+    station, flat, in_sight = _seen_pairs(plan, (c0, r0, w, h), (cx, cy, nu), ground, seeing)
     lowest = np.full(len(fps), np.inf)
     np.minimum.at(lowest, station, np.where(np.isnan(ground[flat]), np.inf, ground[flat]))
     hit = inside[flat]
-    station, flat = station[hit], flat[hit]
-    ncell = nu * nv
+    station, flat, in_sight = station[hit], flat[hit], in_sight[hit]
+    grid = _Raster(minx, miny, cell, nu, nv, cx, cy, inside)
+    measured, gaps, keeps, shorts = _tally(plan, station, flat, grid)
+    seen = None
+    if sight:  # the count on what the cameras see, and what keeps the promise only in the frames
+        seen_measured, seen_gaps, seen_keeps, _ = _tally(plan, station[in_sight], flat[in_sight], grid)
+        hidden = round(float((keeps & ~seen_keeps).sum()) / max(int(inside.sum()), 1), 6)
+        seen = (seen_measured, seen_gaps, hidden)
+    along_xy, along_strip, across_xy, across_pass = shorts
+    return GroundCount(measured, gaps, _highest_above(st, lowest), along_xy, along_strip, across_xy, across_pass, seen)
+
+
+@dataclass(frozen=True)
+class _Raster:
+    """The count's raster: its origin, cell and size (UTM), its cells' centres and which lie
+    inside the area."""
+
+    minx: float
+    miny: float
+    cell: float
+    nu: int
+    nv: int
+    cx: np.ndarray
+    cy: np.ndarray
+    inside: np.ndarray
+
+
+def _tally(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raster) -> tuple:
+    """The promise on the (station, cell) pairs given: the :class:`.Coverage` fields it
+    measures, the gaps (UTM; None where there is none), which cells keep it, and the cells
+    short of images along a strip and short of strips (:class:`GroundCount`'s four)."""
+    from ..raster import cells_to_polygons
+
+    st = plan.stations
+    inside, ncell = grid.inside, grid.nu * grid.nv
+    cells = int(inside.sum())
     total = np.bincount(flat, minlength=ncell)
     passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
     keeps = inside.copy()
@@ -147,50 +195,128 @@ def promise_on_the_ground(plan: FlightPlan, fps: np.ndarray | None = None, fine:
         np.maximum.at(best, where, count)
         distinct = np.bincount(where, minlength=ncell)
         keeps &= (best >= plan.coverage.forward_images) & (distinct >= plan.coverage.side_strips)
-        shorts.append(_short_cells(plan, (uniq, count, where), (best, distinct), inside, (cx, cy, nu), p))
+        shorts.append(
+            _short_cells(plan, (uniq, count, where), (best, distinct), inside, (grid.cx, grid.cy, grid.nu), p)
+        )
         worst_images = min(worst_images, int(best[inside].min()) if cells else 0)
         worst_strips = min(worst_strips, int(distinct[inside].min()) if cells else 0)
-    fails = (inside & ~keeps).reshape(nv, nu)
+    fails = (inside & ~keeps).reshape(grid.nv, grid.nu)
     gaps = None
     if fails.any():
-        gaps = shapely.intersection(cells_to_polygons(fails, minx, miny, cell), plan.area.utm)
+        gaps = shapely.intersection(cells_to_polygons(fails, grid.minx, grid.miny, grid.cell), plan.area.utm)
     on = total[inside]
-    return GroundCount(
-        {
-            "promised": round(1.0 - float(fails.sum()) / max(cells, 1), 6),
-            "images_min": int(worst_images),
-            "strips_min": int(worst_strips),
-            "seen_1": round(float((on >= 1).mean()), 6) if cells else 0.0,
-            "seen_2": round(float((on >= 2).mean()), 6) if cells else 0.0,
-            "cell_m": round(cell, 3),
-            "cells": cells,
-            "gap_m2": round(float(gaps.area), 1) if gaps is not None else None,
-        },
-        gaps,
-        _highest_above(st, lowest),
-        *(np.concatenate([s[i] for s in shorts]) for i in range(4)),
-    )
+    measured = {
+        "promised": round(1.0 - float(fails.sum()) / max(cells, 1), 6),
+        "images_min": int(worst_images),
+        "strips_min": int(worst_strips),
+        "seen_1": round(float((on >= 1).mean()), 6) if cells else 0.0,
+        "seen_2": round(float((on >= 2).mean()), 6) if cells else 0.0,
+        "cell_m": round(grid.cell, 3),
+        "cells": cells,
+        "gap_m2": round(float(gaps.area), 1) if gaps is not None else None,
+    }
+    return measured, gaps, keeps, tuple(np.concatenate([s[i] for s in shorts]) for i in range(4))
 
 
-def _seen_pairs(plan: FlightPlan, boxes, grid, ground) -> tuple[np.ndarray, np.ndarray]:
+@dataclass(frozen=True)
+class _Sight:
+    """What the line of sight is marched on, placed once on the DEM's own cells: each
+    station's ceiling (the highest ground within its footprint's box: no ray from its camera
+    can be hidden above it), the raster's cells and the stations as the DEM's (column, row)."""
+
+    ceiling: np.ndarray
+    cell_col: np.ndarray
+    cell_row: np.ndarray
+    station_col: np.ndarray
+    station_row: np.ndarray
+
+    @classmethod
+    def of(cls, plan: FlightPlan, boxes: np.ndarray, gx: np.ndarray, gy: np.ndarray) -> _Sight:
+        dem, epsg, st = plan.settings.dem, plan.area.utm_epsg, plan.stations
+        assert dem is not None  # the ground is a DEM's
+        reach = 0.5 * float(np.max(np.hypot(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])))
+        ceiling = dem.ceiling(st.x, st.y, epsg, reach / plan.area.scale_factor)
+        return cls(ceiling, *dem.pixels(gx, gy, epsg), *dem.pixels(st.x, st.y, epsg))
+
+
+def _kept(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, inside: np.ndarray, ncell: int) -> np.ndarray:
+    """Which cells keep the promise on the (station, cell) pairs given: in every pass, the
+    images of its best strip and its distinct strips."""
+    st = plan.stations
+    passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    keeps = inside.copy()
+    for p in unique_sorted(passes):
+        sel = passes[station] == p
+        uniq, count = np.unique(st.strip[station[sel]].astype(np.int64) * ncell + flat[sel], return_counts=True)
+        where = uniq % ncell
+        best = np.zeros(ncell, dtype=np.int64)
+        np.maximum.at(best, where, count)
+        distinct = np.bincount(where, minlength=ncell)
+        keeps &= (best >= plan.coverage.forward_images) & (distinct >= plan.coverage.side_strips)
+    return keeps
+
+
+def _seen_pairs(
+    plan: FlightPlan, boxes, grid, ground, seeing: _Sight | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The (station, cell) pairs where the station's image sees the cell: every cell of each
     footprint's box (``boxes``: its first column and row, width and height in cells) tested
-    by :func:`_in_image`, :data:`PAIRS_A_POLL` pairs at a time."""
+    by :func:`_in_image`, :data:`PAIRS_A_POLL` pairs at a time; and for each whether the
+    camera sees it (:func:`_in_sight`, with ``seeing``; all True without)."""
     c0, r0, w, h = boxes
     cx, cy, nu = grid
     n = w * h
     station = np.repeat(np.arange(len(n)), n)
     k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)  # the pair's rank in its box
     wide = np.maximum(w, 1)
-    out_station, out_flat = [station[:0]], [station[:0]]
+    out_station, out_flat, out_sight = [station[:0]], [station[:0]], [np.ones(0, dtype=bool)]
     for p0 in range(0, len(station), PAIRS_A_POLL):
         hooks.checkpoint("the promise on the ground", counts=False)
         s, kk = station[p0 : p0 + PAIRS_A_POLL], k[p0 : p0 + PAIRS_A_POLL]
         flat = (r0[s] + kk // wide[s]) * nu + (c0[s] + kk % wide[s])
         seen = _in_image(plan, s, cx[flat % nu], cy[flat // nu], ground[flat])
-        out_station.append(s[seen])
-        out_flat.append(flat[seen])
-    return np.concatenate(out_station), np.concatenate(out_flat)
+        s, flat = s[seen], flat[seen]
+        out_station.append(s)
+        out_flat.append(flat)
+        if seeing is None:
+            out_sight.append(np.ones(len(s), dtype=bool))
+        else:
+            out_sight.append(_in_sight(plan, s, flat, ground[flat], seeing))
+    return np.concatenate(out_station), np.concatenate(out_flat), np.concatenate(out_sight)
+
+
+def _in_sight(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.ndarray, seeing: _Sight) -> np.ndarray:
+    """Whether each raster cell (``flat``, its ground at ``z`` in the DEM's datum) is in sight
+    of its station's camera: the ground between them, followed from the cell towards the
+    camera in steps of :data:`SIGHT_STEP` of a DEM cell, never rises :data:`SIGHT_TOLERANCE_M`
+    above the ray; followed no farther than where the ray climbs above the station's
+    ceiling. The march runs on the DEM's own cells, between the cell and the ground below the
+    camera as the DEM's grid places them."""
+    dem = plan.settings.dem
+    assert dem is not None  # the ground is a DEM's
+    rise = np.asarray(plan.stations.alt_amsl_m, dtype=float)[station] - z
+    c0, r0 = seeing.cell_col[flat], seeing.cell_row[flat]
+    dc, dr = seeing.station_col[station] - c0, seeing.station_row[station] - r0
+    cells = np.hypot(dc, dr)  # DEM cells from the cell to below the camera
+    with np.errstate(invalid="ignore", divide="ignore"):
+        reach = np.where(
+            (rise > 0) & (cells > 0),
+            np.clip((seeing.ceiling[station] - z) / np.maximum(rise, 1e-9), 0.0, 1.0),
+            0.0,
+        )
+    steps = np.ceil(reach * cells / SIGHT_STEP).astype(np.int64)  # the march's steps, the last at ``reach``
+    visible = np.ones(len(z), dtype=bool)
+    active = np.flatnonzero(steps > 0)
+    k = 1
+    while active.size:
+        hooks.poll()
+        frac = np.minimum(k * SIGHT_STEP / cells[active], reach[active])
+        gz = dem.sample_pixels(c0[active] + dc[active] * frac, r0[active] + dr[active] * frac)
+        hid = np.nan_to_num(gz, nan=-np.inf) > z[active] + rise[active] * frac + SIGHT_TOLERANCE_M
+        visible[active[hid]] = False
+        active = active[~hid & (steps[active] > k)]
+        k += 1
+    return visible
 
 
 def _in_image(plan: FlightPlan, station: np.ndarray, x, y, z) -> np.ndarray:
