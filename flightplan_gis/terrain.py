@@ -312,24 +312,46 @@ class Dem:
         the point's (blocks at least the radius and a cell's diagonal wide, so every centre
         that shapes the surface that near lies in one of the nine); the DEM's highest off
         it."""
-        h, w = self.data.shape
+        z = np.where(np.isnan(self.data), -np.inf, self.data)
+        return self._near_most(z, x_utm, y_utm, utm_epsg, radius_m, float(np.nanmax(self.data)))
+
+    def steepest(self, x_utm, y_utm, utm_epsg: int, radius_m: float) -> np.ndarray:
+        """An upper bound of the ground's slope (rise over run, in any direction) within
+        ``radius_m`` of each UTM point, as :meth:`sample` interpolates it: between four cell
+        centres the bilinear surface is never steeper than the hypotenuse of its steepest
+        differences along the rows and the columns; infinite where nodata or the DEM's edge
+        is near."""
+        z = self.data
+        run = max(self.resolution_m, 1e-9)
+        along = np.abs(np.diff(z, axis=1))  # (h, w - 1): between the columns
+        down = np.abs(np.diff(z, axis=0))  # (h - 1, w): between the rows
+        gx = np.fmax(along[:-1, :], along[1:, :])  # a square of four centres: its two row differences
+        gy = np.fmax(down[:, :-1], down[:, 1:])
+        slope = np.hypot(gx, gy) / run  # (h - 1, w - 1), the square whose top-left centre is (r, c)
+        square = np.full(z.shape, np.inf)
+        square[:-1, :-1] = np.where(np.isnan(slope), np.inf, slope)
+        return self._near_most(square, x_utm, y_utm, utm_epsg, radius_m + run, np.inf)
+
+    def _near_most(self, values: np.ndarray, x_utm, y_utm, utm_epsg: int, radius_m: float, off: float) -> np.ndarray:
+        """The greatest of ``values`` (a grid of the DEM's shape) within about ``radius_m`` of
+        each UTM point, from above: the blocks of cells about the point's; ``off`` off it."""
+        h, w = values.shape
         side = max(1, math.ceil(radius_m / max(self.resolution_m, 1e-9) + 1.5))  # cells a block
         nbr, nbc = -(-h // side), -(-w // side)
         padded = np.full((nbr * side, nbc * side), -np.inf)
-        padded[:h, :w] = np.where(np.isnan(self.data), -np.inf, self.data)
+        padded[:h, :w] = values
         blocks = padded.reshape(nbr, side, nbc, side).max(axis=(1, 3))
         grown = np.pad(blocks, 1, constant_values=-np.inf)
         top = blocks.copy()
         for dr in (0, 1, 2):
             for dc in (0, 1, 2):
                 np.maximum(top, grown[dr : dr + nbr, dc : dc + nbc], out=top)
-        highest = float(np.nanmax(self.data))
         col, row = self.pixels(x_utm, y_utm, utm_epsg)
         bc, br = np.floor((col + 0.5) / side).astype(np.int64), np.floor((row + 0.5) / side).astype(np.int64)
         on = (bc >= 0) & (bc < nbc) & (br >= 0) & (br < nbr)
-        out = np.full(np.shape(col), highest)
+        out = np.full(np.shape(col), off)
         out[on] = top[br[on], bc[on]]
-        return np.where(np.isfinite(out), out, highest)
+        return np.where(np.isneginf(out), off, out)
 
     def highest_under(self, polygon_utm, utm_epsg: int, what: str = "the footprints") -> float:
         """The highest ground under a UTM polygon as :meth:`sample` interpolates it: the

@@ -49,7 +49,7 @@ MAX_PAIRS = 20_000_000
 PAIRS_A_POLL = 2_000_000
 #: the line of sight is marched from the ground towards the camera in steps of this share of
 #: a DEM cell (a wall or a mast one cell wide is met)
-SIGHT_STEP = 0.5
+SIGHT_STEP = 0.25
 #: the ground hides a cell from a camera where it rises this far above the ray between them
 #: (m): the bilinear surface's own bend on ground the ray grazes is not a wall
 SIGHT_TOLERANCE_M = 0.05
@@ -222,9 +222,12 @@ def _tally(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raste
 class _Sight:
     """What the line of sight is marched on, placed once on the DEM's own cells: each
     station's ceiling (the highest ground within its footprint's box: no ray from its camera
-    can be hidden above it), the raster's cells and the stations as the DEM's (column, row)."""
+    can be hidden above it) and steepest slope there (a ray that climbs faster from its cell
+    than the ground can is never hidden), the raster's cells and the stations as the DEM's
+    (column, row)."""
 
     ceiling: np.ndarray
+    steepest: np.ndarray
     cell_col: np.ndarray
     cell_row: np.ndarray
     station_col: np.ndarray
@@ -235,8 +238,9 @@ class _Sight:
         dem, epsg, st = plan.settings.dem, plan.area.utm_epsg, plan.stations
         assert dem is not None  # the ground is a DEM's
         reach = 0.5 * float(np.max(np.hypot(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])))
-        ceiling = dem.ceiling(st.x, st.y, epsg, reach / plan.area.scale_factor)
-        return cls(ceiling, *dem.pixels(gx, gy, epsg), *dem.pixels(st.x, st.y, epsg))
+        radius = reach / plan.area.scale_factor
+        ceiling, steepest = dem.ceiling(st.x, st.y, epsg, radius), dem.steepest(st.x, st.y, epsg, radius)
+        return cls(ceiling, steepest, *dem.pixels(gx, gy, epsg), *dem.pixels(st.x, st.y, epsg))
 
 
 def _kept(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, inside: np.ndarray, ncell: int) -> np.ndarray:
@@ -290,17 +294,22 @@ def _in_sight(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.nda
     of its station's camera: the ground between them, followed from the cell towards the
     camera in steps of :data:`SIGHT_STEP` of a DEM cell, never rises :data:`SIGHT_TOLERANCE_M`
     above the ray; followed no farther than where the ray climbs above the station's
-    ceiling. The march runs on the DEM's own cells, between the cell and the ground below the
-    camera as the DEM's grid places them."""
+    ceiling, and not at all where the ray climbs faster than the ground near the station can.
+    The march runs on the DEM's own cells, between the cell and the ground below the camera
+    as the DEM's grid places them."""
     dem = plan.settings.dem
     assert dem is not None  # the ground is a DEM's
     rise = np.asarray(plan.stations.alt_amsl_m, dtype=float)[station] - z
     c0, r0 = seeing.cell_col[flat], seeing.cell_row[flat]
     dc, dr = seeing.station_col[station] - c0, seeing.station_row[station] - r0
     cells = np.hypot(dc, dr)  # DEM cells from the cell to below the camera
+    # a ray that climbs from its cell faster than the ground near the station can rise
+    # (a hundredth more, for the grid's scale) is never under it
+    climbs = rise / np.maximum(cells * dem.resolution_m, 1e-9)
+    free = climbs > 1.01 * seeing.steepest[station]
     with np.errstate(invalid="ignore", divide="ignore"):
         reach = np.where(
-            (rise > 0) & (cells > 0),
+            (rise > 0) & (cells > 0) & ~free,
             np.clip((seeing.ceiling[station] - z) / np.maximum(rise, 1e-9), 0.0, 1.0),
             0.0,
         )
