@@ -211,8 +211,9 @@ def dem_steps(scale: float, out: Path):
     return _plan_steps(lambda c: plan_survey(area, setup, settings, cancelled=c), out, gcps=True)
 
 
-def corridor_steps(scale: float, out: Path):
-    """A corridor 200 m wide along a centreline of ``30 * sqrt(scale * 4)`` km with bends."""
+def corridor_steps(scale: float, out: Path, legs: int = 8):
+    """A corridor 200 m wide along a centreline of ``30 * sqrt(scale * 4)`` km with bends
+    (``legs`` straight legs)."""
     from pyproj import Transformer
     from shapely.geometry import LineString
 
@@ -223,7 +224,6 @@ def corridor_steps(scale: float, out: Path):
     from tests.helpers import EPSG, ONE_FLIGHT, ORIGIN
 
     length = 30_000.0 * math.sqrt(scale * 4)
-    legs = 8
     pts = [(0.0, 0.0)]
     for i in range(legs):
         a = math.radians(60.0 + (15.0 if i % 2 else -15.0))
@@ -325,7 +325,8 @@ def main() -> int:
         for name, make in (
             ("flat", lambda p: flat_steps(scale, p)),
             ("dem", lambda p: dem_steps(scale, p)),
-            ("corridor", lambda p: corridor_steps(scale, p)),
+            # the smoke run's corridor of two legs: each bend costs seconds
+            ("corridor", lambda p: corridor_steps(scale, p, legs=2 if a.smoke else 8)),
             ("photos", lambda p: check_steps(photos, p)),
         ):
             if a.only and name not in a.only:
