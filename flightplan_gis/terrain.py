@@ -306,48 +306,61 @@ class Dem:
         outside = (col < -0.5) | (row < -0.5) | (col > w - 0.5) | (row > h - 0.5)
         return np.where(outside, np.nan, z)
 
-    def ceiling(self, x_utm, y_utm, utm_epsg: int, radius_m: float) -> np.ndarray:
-        """An upper bound of the ground within ``radius_m`` of each UTM point, as
-        :meth:`sample` interpolates it: the highest cell centre of the blocks of cells around
-        the point's (blocks at least the radius and a cell's diagonal wide, so every centre
-        that shapes the surface that near lies in one of the nine); the DEM's highest off
-        it."""
-        z = np.where(np.isnan(self.data), -np.inf, self.data)
-        return self._near_most(z, x_utm, y_utm, utm_epsg, radius_m, float(np.nanmax(self.data)))
+    def pixel_metres(self, x_utm: float, y_utm: float, utm_epsg: int) -> tuple[float, float]:
+        """A cell's width and height on the ground (m) at a UTM point: a geographic DEM's
+        columns narrow with the latitude, a DEM in feet has cells of feet."""
+        col, row = self.pixels(np.array([x_utm]), np.array([y_utm]), utm_epsg)
+        a, b, c, d, e, f = self.transform
+        cc = float(col[0]) + 0.5 + np.array([0.0, 1.0, 0.0])
+        rr = float(row[0]) + 0.5 + np.array([0.0, 0.0, 1.0])
+        x, y = _to_dem(utm_epsg, self.crs_wkt).transform(a * cc + b * rr + c, d * cc + e * rr + f, direction="INVERSE")
+        return float(math.hypot(x[1] - x[0], y[1] - y[0])), float(math.hypot(x[2] - x[0], y[2] - y[0]))
 
-    def steepest(self, x_utm, y_utm, utm_epsg: int, radius_m: float) -> np.ndarray:
-        """An upper bound of the ground's slope (rise over run, in any direction) within
-        ``radius_m`` of each UTM point, as :meth:`sample` interpolates it: between four cell
-        centres the bilinear surface is never steeper than the hypotenuse of its steepest
-        differences along the rows and the columns; infinite where nodata or the DEM's edge
-        is near."""
+    def ceiling(self, col, row, reach_cols: float, reach_rows: float) -> np.ndarray:
+        """An upper bound of the ground within ``reach_cols`` columns and ``reach_rows`` rows
+        of each fractional (column, row) of :meth:`pixels`, as :meth:`sample_pixels`
+        interpolates it: the highest cell centre of the blocks of cells around the point's
+        (blocks at least the reach and a cell's diagonal wide, so every centre that shapes
+        the surface that near lies in one of the nine); the DEM's highest off it."""
+        z = np.where(np.isnan(self.data), -np.inf, self.data)
+        return self._near_most(z, col, row, reach_cols, reach_rows, float(np.nanmax(self.data)))
+
+    def steepest(self, col, row, reach_cols: float, reach_rows: float, cell_m: tuple[float, float]) -> np.ndarray:
+        """An upper bound of the ground's slope (rise over run on the ground, in any
+        direction) within the reach of each fractional (column, row), as
+        :meth:`sample_pixels` interpolates it: between four cell centres the bilinear
+        surface is never steeper than the hypotenuse of its steepest differences along the
+        rows and the columns, each over its cell's side on the ground (``cell_m``: width,
+        height); infinite where nodata or the DEM's edge is near."""
         z = self.data
-        run = max(self.resolution_m, 1e-9)
         along = np.abs(np.diff(z, axis=1))  # (h, w - 1): between the columns
         down = np.abs(np.diff(z, axis=0))  # (h - 1, w): between the rows
-        gx = np.fmax(along[:-1, :], along[1:, :])  # a square of four centres: its two row differences
-        gy = np.fmax(down[:, :-1], down[:, 1:])
-        slope = np.hypot(gx, gy) / run  # (h - 1, w - 1), the square whose top-left centre is (r, c)
+        # a square of four centres: its two differences each way (NaN where either is nodata)
+        gx = np.maximum(along[:-1, :], along[1:, :]) / max(cell_m[0], 1e-9)
+        gy = np.maximum(down[:, :-1], down[:, 1:]) / max(cell_m[1], 1e-9)
+        slope = np.hypot(gx, gy)  # (h - 1, w - 1), the square whose top-left centre is (r, c)
         square = np.full(z.shape, np.inf)
         square[:-1, :-1] = np.where(np.isnan(slope), np.inf, slope)
-        return self._near_most(square, x_utm, y_utm, utm_epsg, radius_m + run, np.inf)
+        return self._near_most(square, col, row, reach_cols + 1.0, reach_rows + 1.0, np.inf)
 
-    def _near_most(self, values: np.ndarray, x_utm, y_utm, utm_epsg: int, radius_m: float, off: float) -> np.ndarray:
-        """The greatest of ``values`` (a grid of the DEM's shape) within about ``radius_m`` of
-        each UTM point, from above: the blocks of cells about the point's; ``off`` off it."""
+    def _near_most(self, values: np.ndarray, col, row, reach_cols: float, reach_rows: float, off: float) -> np.ndarray:
+        """The greatest of ``values`` (a grid of the DEM's shape) within ``reach_cols``
+        columns and ``reach_rows`` rows of each fractional (column, row), from above: the
+        blocks of cells about the point's; ``off`` off the DEM."""
         h, w = values.shape
-        side = max(1, math.ceil(radius_m / max(self.resolution_m, 1e-9) + 1.5))  # cells a block
-        nbr, nbc = -(-h // side), -(-w // side)
-        padded = np.full((nbr * side, nbc * side), -np.inf)
+        sc = max(1, math.ceil(reach_cols + 1.5))  # columns a block
+        sr = max(1, math.ceil(reach_rows + 1.5))  # rows a block
+        nbr, nbc = -(-h // sr), -(-w // sc)
+        padded = np.full((nbr * sr, nbc * sc), -np.inf)
         padded[:h, :w] = values
-        blocks = padded.reshape(nbr, side, nbc, side).max(axis=(1, 3))
+        blocks = padded.reshape(nbr, sr, nbc, sc).max(axis=(1, 3))
         grown = np.pad(blocks, 1, constant_values=-np.inf)
         top = blocks.copy()
         for dr in (0, 1, 2):
             for dc in (0, 1, 2):
                 np.maximum(top, grown[dr : dr + nbr, dc : dc + nbc], out=top)
-        col, row = self.pixels(x_utm, y_utm, utm_epsg)
-        bc, br = np.floor((col + 0.5) / side).astype(np.int64), np.floor((row + 0.5) / side).astype(np.int64)
+        col, row = np.asarray(col, dtype=float), np.asarray(row, dtype=float)
+        bc, br = np.floor((col + 0.5) / sc).astype(np.int64), np.floor((row + 0.5) / sr).astype(np.int64)
         on = (bc >= 0) & (bc < nbc) & (br >= 0) & (br < nbr)
         out = np.full(np.shape(col), off)
         out[on] = top[br[on], bc[on]]

@@ -52,6 +52,7 @@ def test_a_building_hides_the_foot_of_its_walls(city):
     cov = plan.coverage
     assert cov.on_ground and cov.hidden is not None and cov.hidden > 0.0
     assert cov.promised < 1.0
+    assert f"{cov.hidden * 100:.1f}" == "0.9"  # as docs/guide/terrain.md says
     # the count in the frames, independently: the promise in sight and the hidden share
     st = plan.stations
     framed, _ = promise_share(
@@ -78,3 +79,79 @@ def test_open_ground_hides_nothing():
     """The control: the same plan over open ground has nothing hidden and keeps the promise."""
     plan = _plan(np.full((N, N), 300.0))
     assert plan.coverage.hidden is None and plan.coverage.promised == 1.0
+
+
+@pytest.mark.slow
+def test_a_geographic_dem_hides_what_its_utm_twin_hides(city):
+    """The same building on a DEM in longitude and latitude (its columns narrower on the
+    ground than its rows, at 45 N): the same share hidden, within what the two grids' cells
+    differ by. The windows about each station were sized in metres taken as the DEM's cells,
+    and missed the roofs east and west of a station."""
+    from pyproj import Transformer
+
+    _, plan = city
+    to_utm = Transformer.from_crs(4326, EPSG, always_xy=True)
+    lon0, lat0 = Transformer.from_crs(EPSG, 4326, always_xy=True).transform(*ORIGIN)
+    dlat, dlon = 1.0 / 111_132.0, 1.0 / (111_320.0 * np.cos(np.radians(lat0)))
+    n = 500
+    lons = lon0 + (np.arange(n) - n / 2 + 0.5) * dlon
+    lats = lat0 + (n / 2 - np.arange(n) - 0.5) * dlat
+    glon, glat = np.meshgrid(lons, lats)
+    x, y = to_utm.transform(glon, glat)
+    building = (np.abs(x - ORIGIN[0]) < HALF) & (np.abs(y - ORIGIN[1]) < HALF)
+    z = 300.0 + np.where(building, TALL, 0.0)
+    dem = Dem.from_array(z, (dlon, 0, lon0 - n / 2 * dlon, 0, -dlat, lat0 + n / 2 * dlat), CRS.from_epsg(4326).to_wkt())
+    setup = ImagingSetup(CameraDatabase.load().get("DJI Mavic 3 Enterprise"), 12.29, long_side="across")
+    settings = PlanSettings(
+        height_m=60.0, dem=dem, terrain="strip", long_side="across", endurance_min=ONE_FLIGHT, position_error_m=0.0
+    )
+    geo = plan_survey(AREA, setup, settings)
+    assert geo.coverage.hidden is not None
+    assert geo.coverage.hidden == pytest.approx(plan.coverage.hidden, rel=0.25), (geo.coverage, plan.coverage)
+
+
+@pytest.mark.parametrize(
+    "crs",
+    [
+        "EPSG:4326",  # geographic: at 60 N a column is half as wide on the ground as a row is tall
+        "+proj=tmerc +lat_0=0 +lon_0=15 +k=0.9996 +x_0=500000 +y_0=0 +ellps=WGS84 +units=us-ft +no_defs",
+    ],
+    ids=["geographic", "feet"],
+)
+def test_the_windows_about_a_station_reach_as_far_on_the_ground_in_any_crs(crs):
+    """A 50 m tower 60 m east of a station: the highest ground and the steepest slope within
+    80 m of the station see it, whatever the DEM's cells are on the ground."""
+    from pyproj import Transformer
+
+    wkt = CRS.from_user_input(crs).to_wkt()
+    utm = 32633
+    lon0, lat0 = 15.0, (60.0 if crs == "EPSG:4326" else 45.0)
+    to_dem = Transformer.from_crs(4326, CRS.from_wkt(wkt), always_xy=True)
+    to_utm = Transformer.from_crs(4326, utm, always_xy=True)
+    cx, cy = to_dem.transform(lon0, lat0)
+    sx, sy = to_utm.transform(lon0, lat0)
+    # cells of 1 m north-south on the ground: 1 m in feet, or the degrees of 1 m of latitude
+    step = 1.0 / 0.3048006096 if "ft" in crs else 1.0 / 111_400.0
+    n = 400
+    x0, y0 = cx - n / 2 * step, cy + n / 2 * step
+    z = np.zeros((n, n))
+    dem = Dem.from_array(z, (step, 0, x0, 0, -step, y0), wkt, unit="metre")
+    # the tower: the cells 58 to 62 m east on the ground
+    tx, ty = Transformer.from_crs(utm, CRS.from_wkt(wkt), always_xy=True).transform(
+        np.array([sx + 58.0, sx + 62.0]), np.array([sy, sy])
+    )
+    c0, c1 = (np.array(tx) - x0) / step
+    r = int((y0 - ty[0]) / step)
+    z[r - 2 : r + 2, int(c0) : int(c1) + 1] = 50.0
+    dem = Dem.from_array(z, (step, 0, x0, 0, -step, y0), wkt, unit="metre")
+    col, row = dem.pixels(np.array([sx]), np.array([sy]), utm)
+    cw, ch = dem.pixel_metres(sx, sy, utm)
+    reach_c, reach_r = 80.0 / cw, 80.0 / ch
+    assert dem.ceiling(col, row, reach_c, reach_r)[0] == 50.0
+    assert dem.steepest(col, row, reach_c, reach_r, (cw, ch))[0] > 1.0
+    # the cells as they lie on the ground: half as wide as tall at 60 N; 3.28 of the CRS's feet
+    # square (1 m), where 80 of the CRS's units would have reached 24 m
+    if crs == "EPSG:4326":
+        assert cw == pytest.approx(0.5 * ch, rel=0.01)
+    else:
+        assert cw == pytest.approx(1.0, rel=0.01) and ch == pytest.approx(1.0, rel=0.01)

@@ -293,7 +293,7 @@ def in_sight(counted: OnTheGround) -> FlightPlan:
                 f"the overlap promise ({cov.forward_images} images of one strip, {cov.side_strips} strips) is "
                 f"kept on {percent(cov.promised)} % of the area on the ground its cameras see: the DEM's relief "
                 f"(roofs, walls, trees, crests) hides {percent(hidden)} % of the area from the cameras whose "
-                "images frame it; a crosshatch, a higher flight or oblique photos see more of it. The gaps are "
+                "images frame it; a higher flight or oblique photos see more of it. The gaps are "
                 "in the outputs' promise_gaps layer",
                 Kind.PROMISE_SHORT,
             ),

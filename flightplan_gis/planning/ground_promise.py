@@ -102,7 +102,7 @@ class GroundCount:
     #: with ``sight``: the promise counted on what the cameras see (the measured fields and
     #: the gaps, as above) and the share of the area that keeps the promise in the images'
     #: frames but not in sight (the DEM's relief hides it); None when not counted
-    in_sight: tuple[dict, BaseGeometry | None, float] | None = None
+    in_sight: tuple[dict, BaseGeometry | None, float | None] | None = None
 
 
 def promise_on_the_ground(
@@ -150,7 +150,8 @@ def promise_on_the_ground(
     seen = None
     if sight:  # the count on what the cameras see, and what keeps the promise only in the frames
         seen_measured, seen_gaps, seen_keeps, _ = _tally(plan, station[in_sight], flat[in_sight], grid)
-        hidden = round(float((keeps & ~seen_keeps).sum()) / max(int(inside.sum()), 1), 6)
+        lost = int((keeps & ~seen_keeps).sum())
+        hidden = max(round(lost / max(int(inside.sum()), 1), 6), 1e-6) if lost else None
         seen = (seen_measured, seen_gaps, hidden)
     along_xy, along_strip, across_xy, across_pass = shorts
     return GroundCount(measured, gaps, _highest_above(st, lowest), along_xy, along_strip, across_xy, across_pass, seen)
@@ -220,14 +221,16 @@ def _tally(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raste
 
 @dataclass(frozen=True)
 class _Sight:
-    """What the line of sight is marched on, placed once on the DEM's own cells: each
-    station's ceiling (the highest ground within its footprint's box: no ray from its camera
-    can be hidden above it) and steepest slope there (a ray that climbs faster from its cell
-    than the ground can is never hidden), the raster's cells and the stations as the DEM's
-    (column, row)."""
+    """What the line of sight is marched on, placed once: each station's ceiling (the
+    highest ground within its footprint's box: no ray from its camera can be hidden above
+    it) and steepest slope there (a ray that climbs faster from its cell than the ground can
+    is never hidden), the raster's cells (UTM, and as the DEM's column and row) and the
+    stations as the DEM's (column, row)."""
 
     ceiling: np.ndarray
     steepest: np.ndarray
+    cell_x: np.ndarray
+    cell_y: np.ndarray
     cell_col: np.ndarray
     cell_row: np.ndarray
     station_col: np.ndarray
@@ -237,27 +240,17 @@ class _Sight:
     def of(cls, plan: FlightPlan, boxes: np.ndarray, gx: np.ndarray, gy: np.ndarray) -> _Sight:
         dem, epsg, st = plan.settings.dem, plan.area.utm_epsg, plan.stations
         assert dem is not None  # the ground is a DEM's
-        reach = 0.5 * float(np.max(np.hypot(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])))
-        radius = reach / plan.area.scale_factor
-        ceiling, steepest = dem.ceiling(st.x, st.y, epsg, radius), dem.steepest(st.x, st.y, epsg, radius)
-        return cls(ceiling, steepest, *dem.pixels(gx, gy, epsg), *dem.pixels(st.x, st.y, epsg))
-
-
-def _kept(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, inside: np.ndarray, ncell: int) -> np.ndarray:
-    """Which cells keep the promise on the (station, cell) pairs given: in every pass, the
-    images of its best strip and its distinct strips."""
-    st = plan.stations
-    passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
-    keeps = inside.copy()
-    for p in unique_sorted(passes):
-        sel = passes[station] == p
-        uniq, count = np.unique(st.strip[station[sel]].astype(np.int64) * ncell + flat[sel], return_counts=True)
-        where = uniq % ncell
-        best = np.zeros(ncell, dtype=np.int64)
-        np.maximum.at(best, where, count)
-        distinct = np.bincount(where, minlength=ncell)
-        keeps &= (best >= plan.coverage.forward_images) & (distinct >= plan.coverage.side_strips)
-    return keeps
+        sc, sr = dem.pixels(st.x, st.y, epsg)
+        # the reach in the DEM's own columns and rows: from each station to the farthest
+        # corner of its own box (a footprint over a slope is not centred on its station)
+        corners = [dem.pixels(boxes[:, i], boxes[:, j], epsg) for i in (0, 2) for j in (1, 3)]
+        reach_c = max(float(np.max(np.abs(c - sc))) for c, _ in corners) if len(sc) else 0.0
+        reach_r = max(float(np.max(np.abs(r - sr))) for _, r in corners) if len(sr) else 0.0
+        mid = len(st.x) // 2
+        cell_m = dem.pixel_metres(float(st.x[mid]), float(st.y[mid]), epsg) if len(st.x) else (1.0, 1.0)
+        ceiling = dem.ceiling(sc, sr, reach_c, reach_r)
+        steepest = dem.steepest(sc, sr, reach_c, reach_r, cell_m)
+        return cls(ceiling, steepest, gx, gy, *dem.pixels(gx, gy, epsg), sc, sr)
 
 
 def _seen_pairs(
@@ -305,8 +298,9 @@ def _in_sight(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.nda
     cells = np.hypot(dc, dr)  # DEM cells from the cell to below the camera
     # a ray that climbs from its cell faster than the ground near the station can rise
     # (a hundredth more, for the grid's scale) is never under it
-    climbs = rise / np.maximum(cells * dem.resolution_m, 1e-9)
-    free = climbs > 1.01 * seeing.steepest[station]
+    st = plan.stations
+    run = np.hypot(st.x[station] - seeing.cell_x[flat], st.y[station] - seeing.cell_y[flat]) / plan.area.scale_factor
+    free = rise / np.maximum(run, 1e-9) > 1.01 * seeing.steepest[station]
     with np.errstate(invalid="ignore", divide="ignore"):
         reach = np.where(
             (rise > 0) & (cells > 0) & ~free,
