@@ -1541,7 +1541,9 @@ def test_cancel_stops_the_stages_after_the_plan(qgis, tmp_path, alg, stage):
         )
     else:
         params["OUTPUT_REPORT_DIR"] = str(tmp_path / "report")
-    with pytest.raises(QgsProcessingException, match=f"cancelled during {stage}"):
+    with pytest.raises(QgsProcessingException, match=f"cancelled during {stage}") as raised:
         processing.run(f"flightplan:{alg}", params, feedback=_CancelIn.feedback(stage))
     if alg == "survey_report":
         assert not list((tmp_path / "report").glob("*_report.*"))  # no page half-written
+    else:  # the missions are flown once written: the message says they are there
+        assert list((tmp_path / "m").glob("*.plan")) and "mission files are written" in str(raised.value)

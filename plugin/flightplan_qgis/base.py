@@ -451,7 +451,12 @@ def source_name(source, fallback: str) -> str:
     name = getattr(source, "sourceName", lambda: fallback)() or fallback
     if name != ITERATION_LAYER or source.featureCount() != 1:
         return name
-    feature = next(source.getFeatures())
+    from qgis.core import QgsFeatureRequest
+
+    from .compat import SKIP_GEOMETRY_CHECKS
+
+    # as the layer is read: an invalid polygon is the repair's to mend, not a reason to stop
+    feature = next(source.getFeatures(QgsFeatureRequest(), SKIP_GEOMETRY_CHECKS))
     by_lower = {f.name().lower(): f.name() for f in source.fields()}
     for key in NAME_FIELDS:
         if key in by_lower:

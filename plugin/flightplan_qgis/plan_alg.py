@@ -358,6 +358,26 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, self.ALT_FRAME, context)],
         )
 
+    def _as_flown(self, plan, files, path, feedback):
+        """Each mission written flown as its target flies it, its promise on the photos taken
+        logged; a cancel says the files are written (they are, before they are flown)."""
+        from flightplan_gis.errors import Cancelled
+        from flightplan_gis.flown import as_flown_by_format
+        from flightplan_gis.summary_text import as_flown_lines
+
+        try:
+            with cancellable(feedback):
+                flown = as_flown_by_format(plan, files)
+        except Cancelled:
+            raise Cancelled(
+                self.tr(
+                    "cancelled during the missions as flown: the mission files are written in {folder}, "
+                    "their photos as flown are not counted"
+                ).format(folder=path)
+            ) from None
+        for line in as_flown_lines(flown):
+            feedback.pushInfo(line)
+
     def _process(self, parameters, context, feedback):
         from flightplan_gis.export import write_outputs
         from flightplan_gis.export.layers import layers as plan_layers
@@ -431,13 +451,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             feedback.pushInfo(self.tr("Wrote {files}").format(files=", ".join(f.name for f in files)))
             for said in mission_warnings(plan, fmts, mission):
                 feedback.pushWarning(in_dialog_words(said))
-            from flightplan_gis.flown import as_flown_by_format
-            from flightplan_gis.summary_text import as_flown_lines
-
-            with cancellable(feedback):  # each mission flown as its target flies it
-                flown = as_flown_by_format(plan, files)
-            for line in as_flown_lines(flown):
-                feedback.pushInfo(line)
+            self._as_flown(plan, files, path, feedback)
             out[self.OUTPUT_MISSION_DIR] = path
         feedback.setProgress(100)
         s = plan.summary()  # the library's typed summary, as the CLI's --json prints it
