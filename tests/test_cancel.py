@@ -178,10 +178,12 @@ def test_the_ground_count_polls_a_block_of_pairs_at_a_time(hill, monkeypatch):
     """The ground count tests its (footprint, cell) pairs in blocks, a poll each, and the
     blocks count what all the pairs at once do."""
     fps = ground_promise.ground_footprints(hill)
-    whole = ground_promise.promise_on_the_ground(hill, fps)
+    whole = ground_promise.promise_on_the_ground(hill, fps, sight=True)
     monkeypatch.setattr(ground_promise, "PAIRS_A_POLL", 10_000)
-    seen, blocks = _polls(lambda: ground_promise.promise_on_the_ground(hill, fps))
+    seen, blocks = _polls(lambda: ground_promise.promise_on_the_ground(hill, fps, sight=True))
     assert blocks.measured == whole.measured
+    assert blocks.in_sight is not None and whole.in_sight is not None  # the line of sight in blocks too
+    assert blocks.in_sight[0] == whole.in_sight[0] and blocks.in_sight[2] == whole.in_sight[2]
     assert blocks.highest_above_m == whole.highest_above_m
     assert np.array_equal(blocks.short_along_xy, whole.short_along_xy)
     boxes = ground_promise.shapely.bounds(fps)
