@@ -6,8 +6,8 @@ their ratios (the machine's load slows both sides alike):
 - a 400 x 300 m area with a round no-fly zone of 64 and of 1000 vertices (test camera, 25 m);
 - a 6 km² wavy disc outlined with 500 and with 50,000 vertices (DJI Phantom 4 RTK, GSD 2 cm).
 
-The hunt of issue #17 measured 165 s for the 1000-vertex zone and 292 s for the 50k-vertex
-area; the goal is under 5 s each.
+An earlier hunt for wrong plans measured 165 s for the 1000-vertex zone and 292 s for the
+50k-vertex area; the goal is under 5 s each.
 
     python bench/bench_vertices.py
 """

@@ -1,4 +1,4 @@
-"""Photos as flown: where each was taken from and where it looked (issue #16, first part).
+"""Photos as flown: where each was taken from and where it looked.
 
 :func:`read_photo` reads a JPEG's (or TIFF's) EXIF with Pillow, from the file's header only
 (a TIFF's XMP from its tag 700, wherever it lies), and the makers' XMP with a hardened XML

@@ -186,8 +186,8 @@ print(p.images, len(files), cov.promised if cov.on_ground else -1, round(float(p
 
 
 def test_no_private_name_is_imported_across_modules():
-    """Issue #29: a module's underscored names are its own; what another module needs is
-    public. The library and the plugin, every `from X import _name`."""
+    """A module's underscored names are its own; what another module needs is public.
+    The library and the plugin, every `from X import _name`."""
     import ast
 
     found = []
@@ -204,8 +204,8 @@ def test_no_private_name_is_imported_across_modules():
 
 
 def test_the_command_lines_choices_are_the_librarys():
-    """Issue #29: each choice is one enum (flightplan_gis.choices); the command line offers
-    its words, and the plugin's lists are built from it (read from the plugin's source)."""
+    """Each choice is one enum (flightplan_gis.choices); the command line offers its words,
+    and the plugin's lists are built from it (read from the plugin's source)."""
     import argparse
     import ast
 

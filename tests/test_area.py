@@ -203,8 +203,8 @@ def test_a_small_plan_imports_no_pandas():
 def test_convergence_of_many_stations_is_projs(lon0, lat0, span):
     """Past a few thousand stations the meridian convergence is interpolated on a grid of
     PROJ's values: within 1e-6 degrees of PROJ's own at each, even 2.9 degrees off the central
-    meridian at 60 N over 4 x 2 degrees (issue #30: PROJ's factors at 267,000 stations took
-    0.3 s of a 2 s plan)."""
+    meridian at 60 N over 4 x 2 degrees (PROJ's factors at 267,000 stations took 0.3 s of a
+    2 s plan)."""
     import numpy as np
 
     from flightplan_gis.area import CONVERGENCE_EXACT_UP_TO, proj_of, utm_epsg_for

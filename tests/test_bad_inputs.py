@@ -65,7 +65,7 @@ def test_every_corpus_file_has_an_expected_error():
         (["--home", "200,151"], "latitude"),
         (["--azimuth", "north"], "number"),
         (["--endurance-min", "0.2"], "endurance"),
-        # issue #17, cases 4, 5 and 10: absurd values a real aircraft or camera does not have
+        # absurd values a real aircraft or camera does not have
         (["--max-speed", "0.004"], "0.5 to 40"),
         (["--epoch", "1e6"], "0.1 to 3600"),
         (["--epoch", "1000"], "slower than the 0.5 m/s"),

@@ -1,6 +1,6 @@
-"""The battery split measured on the path flown (issue #25, row 3): with a no-fly wall
-between the take-off point and the area, every flight — its length rebuilt from the written
-flight lines, not the planner's own figure — fits the usable battery."""
+"""The battery split measured on the path flown: with a no-fly wall between the take-off
+point and the area, every flight — its length rebuilt from the written flight lines, not
+the planner's own figure — fits the usable battery."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Issue #28: the printed lower bound on images is one, for the area, not for the strips chosen.
+"""The printed lower bound on images is one, for the area, not for the strips chosen.
 
 A bound is checked against plans that keep the promise with fewer images than the planner
 flies: built here, not by the planner. Every strip is a dense one (forward views a point) or

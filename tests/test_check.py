@@ -1,7 +1,7 @@
-"""After the flight (issue #16): photo sets built from a plan's stations, written as DJI-like
-JPEGs (attribute and element XMP in turn), checked against the promise; then with photos
-removed, some 15 m too high, some tilted 20 degrees and some with a long exposure: the check
-finds those gaps where those photos were and names their causes."""
+"""After the flight: photo sets built from a plan's stations, written as DJI-like JPEGs
+(attribute and element XMP in turn), checked against the promise; then with photos removed,
+some 15 m too high, some tilted 20 degrees and some with a long exposure: the check finds
+those gaps where those photos were and names their causes."""
 
 import datetime as dt
 

@@ -1,7 +1,7 @@
-"""The photo check on folders as they come off a card (issue #25, rows 6, 11, 12 and 18), as
-classes: copies of photos, a shot on the ground or at the horizon, impossible altitudes and
-unreadable EXIF numbers are left out by name, never a traceback and never a wrong verdict.
-The verdict with copies is held against the same folder without them."""
+"""The photo check on folders as they come off a card, as classes: copies of photos, a shot
+on the ground or at the horizon, impossible altitudes and unreadable EXIF numbers are left
+out by name, never a traceback and never a wrong verdict. The verdict with copies is held
+against the same folder without them."""
 
 import json
 import shutil

@@ -1,11 +1,11 @@
-"""Issue #28: corridor mapping from a centreline and a width.
+"""Corridor mapping from a centreline and a width.
 
-The camera of the issue's comparison (tests/test_narrow_areas.py: a footprint 150 m across
-and 100 m along at 100 m, 80/60 %), a corridor 100 m wide about: a straight line, polylines
-with a 30°, 90° and 150° bend, and an S-curve whose arms come within 40 m of each other. The
-promise is counted by tests/independent.py on the footprints the plan writes to its
-GeoPackage, over the buffered centreline computed here (shapely, not the planner's area),
-with a footprint's strip being its offset line: the same flight line on both sides of a bend.
+The camera of tests/test_narrow_areas.py (a footprint 150 m across and 100 m along at 100 m,
+80/60 %), a corridor 100 m wide about: a straight line, polylines with a 30°, 90° and 150°
+bend, and an S-curve whose arms come within 40 m of each other. The promise is counted by
+tests/independent.py on the footprints the plan writes to its GeoPackage, over the buffered
+centreline computed here (shapely, not the planner's area), with a footprint's strip being
+its offset line: the same flight line on both sides of a bend.
 """
 
 from __future__ import annotations

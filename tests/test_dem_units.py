@@ -1,7 +1,7 @@
-"""Every vertical unit a DEM declares is honoured or refused (issue #25, row 5): a band unit
-in feet, a compound CRS whose vertical axis is in feet, an unknown unit, two that disagree.
-The DEMs are written here with rasterio and the expected ground is computed by hand (feet
-times 0.3048), not by the code under test."""
+"""Every vertical unit a DEM declares is honoured or refused: a band unit in feet, a
+compound CRS whose vertical axis is in feet, an unknown unit, two that disagree. The DEMs
+are written here with rasterio and the expected ground is computed by hand (feet times
+0.3048), not by the code under test."""
 
 import numpy as np
 import pytest
@@ -78,7 +78,7 @@ def test_a_plan_over_a_dem_in_feet_flies_its_height_above_the_real_ground(tmp_pa
 
 def test_a_high_plan_reads_as_much_dem_as_its_stations_need(tmp_path):
     """A DEM 2 km around the field and a plan at 400 m: the stations and footprints reach
-    ~500 m past the field, beyond the fixed 200 m margin that was read (issue #25, row 13)."""
+    ~500 m past the field, beyond the fixed 200 m margin that was read."""
     import json
     import subprocess
     import sys

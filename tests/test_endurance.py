@@ -1,4 +1,4 @@
-"""Issue #27: a plan is never printed as one flight longer than the aircraft flies.
+"""A plan is never printed as one flight longer than the aircraft flies.
 
 A camera built into its aircraft carries the maker's rated flight time (cameras.toml,
 ``endurance_min``); without --endurance-min the plan is split by it, keeping the reserve,

@@ -1,5 +1,5 @@
-"""A photo's faults and a gap's causes as sets of flags (issue #29), written in the words the
-outputs have always used."""
+"""A photo's faults and a gap's causes as sets of flags, written in the words the outputs
+have always used."""
 
 import shapely
 

@@ -1,5 +1,5 @@
-"""Issue #29: each option defined once (flightplan_gis.fields), the command line's options and
-the dialog's parameters built from it, and the library's messages in each shell's words."""
+"""Each option defined once (flightplan_gis.fields), the command line's options and the
+dialog's parameters built from it, and the library's messages in each shell's words."""
 
 from __future__ import annotations
 

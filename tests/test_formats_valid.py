@@ -1,4 +1,4 @@
-"""Every export as its target software reads it (issue #15).
+"""Every export as its target software reads it.
 
 - KML/KMZ against the OGC KML 2.2 and Google gx schemas (``tests/data/kml22``);
 - DJI WPML against the elements, nesting and order of DJI's own sample files
@@ -107,7 +107,7 @@ def test_kml_and_kmz_valid_against_the_ogc_schema(cases, schema, case, tmp_path)
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["flat", "home_nofly", "hill_follow", "split"])
 def test_kml_home_placemark_and_lines_from_the_ground(cases, case, tmp_path):
-    """Issue #15: no home placemark, the line started at home already at flight height, and
+    """No home placemark, the line started at home already at flight height, and
     single-flight plans repeated their first vertex."""
     plan = cases[case]
     root = ET.fromstring(_kml_docs(tmp_path, plan)[0])

@@ -1,4 +1,4 @@
-"""Issue #18: lengths are ground metres, not UTM grid metres.
+"""Lengths are ground metres, not UTM grid metres.
 
 On the UTM grid a ground metre is k grid metres (k = 0.9996 on the central meridian, about
 1.001 at a zone's edge). The layout is drawn on the grid with the base and spacing times k,

@@ -1,12 +1,12 @@
-"""Issues #18 and #27: the overlap on the real ground, checked by rays cast from every
-written station through its image onto the DEM (tests/raycast.py, its own code, not the
-planner's), the promise counted on those footprints (tests/independent.py).
+"""The overlap on the real ground, checked by rays cast from every written station
+through its image onto the DEM (tests/raycast.py, its own code, not the planner's), the
+promise counted on those footprints (tests/independent.py).
 
-Over the hill sample the plans kept 80/60 % only under the nadir (issue #18). The fit was
-then judged by every pair of neighbouring photos overlapping by the target, the whole plan
-narrowed by its worst pair: many times the images the promise needs (issue #27). It is now
-judged by the promise itself on the ground: every point seen by 5 images of one strip and
-from 2 strips; the flat control keeps the flat plan's figures.
+Over the hill sample the plans kept 80/60 % only under the nadir. The fit was then judged
+by every pair of neighbouring photos overlapping by the target, the whole plan narrowed by
+its worst pair: many times the images the promise needs. It is now judged by the promise
+itself on the ground: every point seen by 5 images of one strip and from 2 strips; the
+flat control keeps the flat plan's figures.
 """
 
 import numpy as np
@@ -23,7 +23,7 @@ from tests.helpers import EPSG, ORIGIN, area_from_metres, imaging_setup, rotated
 from tests.independent import promise_share
 from tests.raycast import from_raster, plan_footprints, plan_overlaps
 
-#: issue #27's bar: the promise on the ray-cast ground on at least this share of the area
+#: the promise on the ray-cast ground on at least this share of the area
 KEPT = 0.999
 
 
@@ -105,7 +105,7 @@ def test_overlap_on_the_hill_sample(db, mode):
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     plan = plan_survey(area, setup, PlanSettings(height_m=60, dem=dem, terrain=mode, terrain_tolerance_m=4))
     _check(plan, from_raster(SAMPLES / "hill_dem.tif", area.utm_epsg))
-    # at a cost a surveyor accepts: issue #27's 1.5 times the flat plan's images
+    # at a cost a surveyor accepts: at most 1.5 times the flat plan's images
     flat = plan_survey(area, setup, PlanSettings(height_m=60))
     assert plan.images <= 1.5 * flat.images, (plan.images, flat.images)
 

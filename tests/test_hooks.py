@@ -1,5 +1,5 @@
-"""Progress and cancelling from inside the planner (issue #12): the stages report in order,
-a cancel stops the run with the one exception, and a cancelled write leaves no file."""
+"""Progress and cancelling from inside the planner: the stages report in order, a
+cancel stops the run with the one exception, and a cancelled write leaves no file."""
 
 import pytest
 

@@ -1,6 +1,6 @@
-"""No silent wrong plan (issue #17): the cases of the 248-case hunt that exited 0 with a wrong
-plan, each checked against an independent computation (pyproj geodesics, the zone rules,
-areas on the ellipsoid, coverage counted from footprints)."""
+"""No silent wrong plan: the cases of the 248-case hunt that exited 0 with a wrong plan,
+each checked against an independent computation (pyproj geodesics, the zone rules, areas
+on the ellipsoid, coverage counted from footprints)."""
 
 import numpy as np
 import pytest
@@ -189,7 +189,7 @@ def test_station_count_is_guarded_before_layout():
 
 
 def test_no_fly_zone_outside_the_area_changes_nothing():
-    """Issue #17, case 1: a zone wholly outside the area was refused ('no photo segment')."""
+    """A zone wholly outside the area was refused ('no photo segment')."""
     area = area_from_metres(rotated_rect(400, 300, 0))
     nf = area.project(area_from_metres(shapely.box(400, 400, 450, 450)).wgs84)
     free = plan_survey(area, imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90))

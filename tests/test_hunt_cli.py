@@ -1,5 +1,5 @@
-"""No silent wrong plan (issue #17), at the command line: tracebacks that became one line,
-valid inputs that were refused, and runs that changed the output folder when they failed."""
+"""No silent wrong plan at the command line: tracebacks that became one line, valid inputs
+that were refused, and runs that changed the output folder when they failed."""
 
 import errno
 import json

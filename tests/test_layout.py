@@ -240,9 +240,9 @@ def test_segment_order_equals_the_brute_force_greedy(seed):
 
 @pytest.mark.slow
 def test_the_strips_lines_at_once_equal_them_one_by_one():
-    """The layout merges every zone-free strip's station ranges into runs and lines at once
-    (issue #30); on 3,000 random sets of strips, ranges and gaps it gives what the one-strip
-    routine gives strip by strip."""
+    """The layout merges every zone-free strip's station ranges into runs and lines at once;
+    on 3,000 random sets of strips, ranges and gaps it gives what the one-strip routine
+    gives strip by strip."""
     from flightplan_gis.planning.layout import _lines_of_strips, _strip_lines_of
 
     rng = np.random.default_rng(0)

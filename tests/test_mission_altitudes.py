@@ -1,4 +1,4 @@
-"""Issue #27: missions fly what the summary prints, in every altitude frame and firmware.
+"""Missions fly what the summary prints, in every altitude frame and firmware.
 
 Each written mission's waypoints are read back (QGroundControl's .plan as JSON, WPL with
 pymavlink) and flown by a model of each frame's semantics between waypoints: above home

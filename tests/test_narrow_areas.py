@@ -1,11 +1,11 @@
-"""Issue #28: areas narrower than a footprint get the fewest strips that keep the promise.
+"""Areas narrower than a footprint get the fewest strips that keep the promise.
 
 One camera (13.2 x 8.8 mm, 8.8 mm lens, 100 m, 80/60 %, long side across: a footprint of
-150 m across and 100 m along, as the issue's comparison used), rectangles 1000 m long and 0.3
-to 1.5 footprints wide at three azimuths. The fewest strips is found here by brute force
-(any spacing up to the nominal one, evenly placed), the fewest stations a strip by brute
-force on the lattice (tests/test_promise.py), and the promise is counted on the footprints
-the plan writes to its GeoPackage.
+150 m across and 100 m along), rectangles 1000 m long and 0.3 to 1.5 footprints wide at
+three azimuths. The fewest strips is found here by brute force (any spacing up to the
+nominal one, evenly placed), the fewest stations a strip by brute force on the lattice
+(tests/test_promise.py), and the promise is counted on the footprints the plan writes to
+its GeoPackage.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
-"""The package as a user installs it (issue #24): the wheel and the sdist built by
-``python -m build``, checked by ``twine check``, the wheel installed into a fresh venv outside
-the tree, and the installed ``flightplan`` run on a bundled sample with ``--format all``. An
-editable install, or a test inside the tree, would hide a module left out of the wheel.
+"""The package as a user installs it: the wheel and the sdist built by ``python -m build``,
+checked by ``twine check``, the wheel installed into a fresh venv outside the tree, and the
+installed ``flightplan`` run on a bundled sample with ``--format all``. An editable install,
+or a test inside the tree, would hide a module left out of the wheel.
 """
 
 import json

@@ -3,9 +3,9 @@
 Real photos of nine more cameras (senseFly, DJI's XT S, H20T and X3, MicaSense's RedEdge,
 RedEdge-M and Altum, FLIR's Duo Pro R, Workswell's WIRIS; their sources and licences in
 ``tests/data/real_photos/NEW_SOURCES.md``) held to ExifTool 12.57's reading of the original
-files (``exiftool_new.json``, not this project's reader); and the defects of issue #39 on
-photos the test writes itself where no public photo shows them (DJI's Mini 2 and 3, a
-senseFly compact's XMP, damaged copies, a hostile XMP, whole-second times)."""
+files (``exiftool_new.json``, not this project's reader); and known defects on photos the
+test writes itself where no public photo shows them (DJI's Mini 2 and 3, a senseFly
+compact's XMP, damaged copies, a hostile XMP, whole-second times)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """DJI XMP inside a TIFF, where DJI's P4 Multispectral and XT2 put it: after the pixels,
-past the first 512 KiB the JPEG reader looks at (issue #26, item 3). The TIFF is written
-here byte by byte (Pillow puts tag data before the pixels), its layout as those cameras'."""
+past the first 512 KiB the JPEG reader looks at. The TIFF is written here byte by byte
+(Pillow puts tag data before the pixels), its layout as those cameras'."""
 
 import struct
 
@@ -92,9 +92,9 @@ def test_the_xmp_after_a_tiffs_pixels_is_read(tmp_path):
 @pytest.mark.parametrize("size, ratio", [((4000, 2250), 16 / 9), ((5280, 3956), None), ((3956, 5280), None)])
 def test_the_footprint_follows_the_image_as_recorded(tmp_path, db, size, ratio):
     """A 16:9 frame of a 4:3 sensor (the Mavic 3 Enterprise at 4000 x 2250) sees a crop of it:
-    the footprint keeps the sensor's width and loses height (issue #26, item 2); the camera's
-    full frame, either way up, keeps the sensor's aspect. Expected sizes from the sensor's
-    millimetres and the focal length, not from the code under test."""
+    the footprint keeps the sensor's width and loses height; the camera's full frame, either
+    way up, keeps the sensor's aspect. Expected sizes from the sensor's millimetres and the
+    focal length, not from the code under test."""
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.check import check_photos
     from flightplan_gis.imaging import ImagingSetup

@@ -1,6 +1,6 @@
-"""Photos as flown (issue #16, first part): EXIF and DJI XMP read back from JPEGs the test
-writes itself (Pillow), in both of DJI's XMP forms, and a tilted photo's footprint against an
-independent projection (the test's own rotation matrices) to 1 cm on flat ground."""
+"""Photos as flown: EXIF and DJI XMP read back from JPEGs the test writes itself (Pillow), in
+both of DJI's XMP forms, and a tilted photo's footprint against an independent projection
+(the test's own rotation matrices) to 1 cm on flat ground."""
 
 import math
 

@@ -1,4 +1,4 @@
-"""Issue #29: a written plan reads back typed, as it was planned.
+"""A written plan reads back typed, as it was planned.
 
 The GeoPackage's plan_summary table holds every figure as text; read_plan gives the same
 PlanSummary the plan printed (equal field by field, floats exactly), for flat, DEM,

@@ -2,7 +2,7 @@
 Python has no pip) and the import that keeps a wheel's bundled GEOS apart from QGIS's.
 
 The GEOS test reproduces what ``qgis.bin`` does: the system's GEOS loaded into the global
-symbol scope before shapely's wheel is imported (issue #23: ``free(): invalid size`` in the
+symbol scope before shapely's wheel is imported (which gave ``free(): invalid size`` in the
 QGIS desktop on the first plan). It runs in QGIS's Python (/usr/bin/python3), not the venv.
 """
 

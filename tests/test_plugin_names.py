@@ -1,7 +1,7 @@
 """The plugin's parameter and output names are class constants, as QGIS's own algorithms
-have them (issue #29): each name is written once, where its algorithm defines it, and every
-parameter built, read or returned names it through the constant. Read from the source (no
-QGIS needed); inside QGIS, tests/test_qgis_plugin.py runs the algorithms themselves."""
+have them: each name is written once, where its algorithm defines it, and every parameter
+built, read or returned names it through the constant. Read from the source (no QGIS
+needed); inside QGIS, tests/test_qgis_plugin.py runs the algorithms themselves."""
 
 import ast
 from pathlib import Path

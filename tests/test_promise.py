@@ -67,8 +67,8 @@ def _fewest_on_a_lattice(length, footprint, spacing, views, step=0.25, phases=64
 @pytest.mark.slow
 @pytest.mark.parametrize("deg", [0, 30, 45])
 def test_rectangle_1000_by_100_four_strips_at_the_bound(deg, p4rtk, tmp_path):
-    """Issue #14: the 1000 x 100 m rectangle at GSD 2 cm had 5 strips, 255 images and 2.75 km
-    flown outside the area (bench/quality_before.json); with the outer strips inset by the
+    """The 1000 x 100 m rectangle at GSD 2 cm had 5 strips, 255 images and 2.75 km flown
+    outside the area (bench/quality_before.json); with the outer strips inset by the
     side-overlap slack it needs 4, and stations run past the ends only as far as the forward
     promise needs."""
     area = area_from_metres(rotated_rect(1000, 100, deg))
@@ -153,9 +153,9 @@ def test_a_gap_is_reported_and_written(tmp_path):
 
 
 def test_no_fly_corner_keeps_the_rest_of_the_plan():
-    """Issue #17, case 1: a 40 m no-fly square in one corner of a 400 x 300 m area took the
-    plan from 1274 images to 45 (an empty intersection read as a blocked strip). The zone
-    may remove its own stations, never the strips that miss it."""
+    """A 40 m no-fly square in one corner of a 400 x 300 m area took the plan from 1274
+    images to 45 (an empty intersection read as a blocked strip). The zone may remove its
+    own stations, never the strips that miss it."""
     area = area_from_metres(rotated_rect(400, 300, 0))
     free = plan_survey(area, imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90))
     nf = area.project(area_from_metres(shapely.box(160, 110, 200, 150)).wgs84)
@@ -166,8 +166,8 @@ def test_no_fly_corner_keeps_the_rest_of_the_plan():
 
 
 def test_auto_azimuth_on_the_football_field_is_its_edge(p4rtk, tmp_path):
-    """Issue #14: the field was planned at 95.7° (its own time estimate) where the promise
-    broke at the corners (92.5 %); an edge direction within 1 % of the best time wins."""
+    """The field was planned at 95.7° (its own time estimate) where the promise broke at
+    the corners (92.5 %); an edge direction within 1 % of the best time wins."""
     from flightplan_gis.area import SurveyArea
 
     area = SurveyArea.read(SAMPLES / "football_field.kml")
@@ -180,8 +180,8 @@ def test_auto_azimuth_on_the_football_field_is_its_edge(p4rtk, tmp_path):
     assert share == 1.0
     if min(abs((p.grid_azimuth_deg - e + 90) % 180 - 90) for e in edges) < 0.01:
         return
-    # Issue #28: narrower than a footprint, two strips closer together see the whole field at
-    # other azimuths too; an azimuth off the edges is chosen only when it is more than 1 %
+    # narrower than a footprint, two strips closer together see the whole field at other
+    # azimuths too; an azimuth off the edges is chosen only when it is more than 1 %
     # faster than every edge direction, with no more images: on the layouts the azimuth is
     # chosen on, before run ends are left to the neighbouring strips
     laid = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, stagger_ends=False))

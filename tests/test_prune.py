@@ -1,4 +1,4 @@
-"""Issue #28: strip ends staggered, each run ending where its neighbours see to the rest.
+"""Strip ends staggered, each run ending where its neighbours see to the rest.
 
 The planner's strips each kept the promise on their own band; a run's end stations are now
 dropped where the neighbouring strips already give those points their images of one strip

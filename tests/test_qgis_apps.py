@@ -1,8 +1,8 @@
-"""The plugin in QGIS's own executables, as a new QGIS user has it (issue #23): a fresh
-profile, the plugin from its ZIP, *Install dependencies*, then the algorithms, in
-``qgis_process.bin`` (headless) and in the desktop ``qgis.bin`` under Xvfb, with QGIS's pip
-present and hidden. Each plan is held against the command line's numbers for the same area
-and camera. Run by scripts/qgis-tests.sh (``-m qgis``); under CI=true a skip is a failure.
+"""The plugin in QGIS's own executables, as a new QGIS user has it: a fresh profile, the
+plugin from its ZIP, *Install dependencies*, then the algorithms, in ``qgis_process.bin``
+(headless) and in the desktop ``qgis.bin`` under Xvfb, with QGIS's pip present and hidden.
+Each plan is held against the command line's numbers for the same area and camera. Run by
+scripts/qgis-tests.sh (``-m qgis``); under CI=true a skip is a failure.
 """
 
 import json

@@ -464,8 +464,8 @@ def test_the_plugin_path_needs_no_gdal_python_stack(qgis, tmp_path, monkeypatch)
 
 
 def test_invalid_polygon_then_a_valid_run(qgis, tmp_path):
-    """Issue #13: after a layer with an invalid polygon the next run segfaulted QGIS 3.22. Now
-    the library's one-line reason comes back in the dialog's words, the next run plans, and
+    """After a layer with an invalid polygon the next run segfaulted QGIS 3.22. Now the
+    library's one-line reason comes back in the dialog's words, the next run plans, and
     'Repair invalid polygons' plans the bow-tie itself."""
     from qgis.core import QgsProcessingException, QgsVectorLayer
 
@@ -518,7 +518,7 @@ def test_outputs_load_styled_and_named_after_the_area(qgis, tmp_path):
 
 
 def test_plan_corridor_equals_the_library(qgis, tmp_path, db):
-    """Issue #28: a corridor from a line layer and a width, as the library plans it."""
+    """A corridor from a line layer and a width, as the library plans it."""
     import json
 
     import processing

@@ -1,8 +1,8 @@
-"""Readers that trusted a name, a count or a letter (issue #25, rows 1, 2, 4 and 9), checked as
-classes on inputs of their own: every feature of a name is kept, every ring of a KML polygon
-is kept or the polygon refused, the planner's own GeoPackage reads as its survey area, and a
-hemisphere letter is never taken for a unit. Areas are measured with pyproj's geodesic,
-independently of the code under test."""
+"""Readers that trusted a name, a count or a letter, checked as classes on inputs of their
+own: every feature of a name is kept, every ring of a KML polygon is kept or the polygon
+refused, the planner's own GeoPackage reads as its survey area, and a hemisphere letter is
+never taken for a unit. Areas are measured with pyproj's geodesic, independently of the code
+under test."""
 
 import json
 import zipfile
@@ -181,7 +181,7 @@ def test_a_camera_whose_pixels_are_not_square_is_refused(tmp_path, w_px, h_px, o
 
 def test_the_summary_counts_the_strips_the_files_hold(tmp_path, db):
     """Two parcels 600 m apart: the lattice strips between them are empty and no file holds
-    them; the summary's strip count is the stations' (issue #25 row 15)."""
+    them; the summary's strip count is the stations'."""
     import geopandas as gpd
 
     from flightplan_gis.export import write_outputs
@@ -244,7 +244,7 @@ def test_an_overlap_given_as_a_fraction_is_refused_and_all_combines(tmp_path):
 def test_every_output_states_the_aircrafts_yaw_the_mission_flies(tmp_path, long_side):
     """heading_deg is the track; yaw_deg in the CSV and the GeoPackage is the heading the
     .plan commands (CONDITION_YAW), a quarter turn off the track for a long-side-along plan
-    (issue #25, row 17: the files said 90 where the .plan yawed to 180)."""
+    (the files said 90 where the .plan yawed to 180)."""
     import csv
     import subprocess
     import sys

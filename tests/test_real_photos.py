@@ -1,5 +1,5 @@
-"""The photo check on photos real cameras wrote (issue #26): DJI Zenmuse XT and XT2 TIFFs,
-a DJI Mavic 2 Pro JPEG, a Parrot Sequoia band TIFF and RGB JPEG, a FLIR Vue Pro TIFF
+"""The photo check on photos real cameras wrote: DJI Zenmuse XT and XT2 TIFFs, a DJI
+Mavic 2 Pro JPEG, a Parrot Sequoia band TIFF and RGB JPEG, a FLIR Vue Pro TIFF
 (tests/data/real_photos, their source and licence beside them). Every expected value is
 what ExifTool 12.57 reads from the original files (``exiftool -n``), recorded here; the
 geometry is checked with an independent pin-hole projection and pyproj's geodesics."""

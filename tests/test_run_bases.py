@@ -1,5 +1,5 @@
-"""Issue #27: over a DEM the base is fitted per run, where the real ground needs it, and every
-mission carries each segment's own trigger distance.
+"""Over a DEM the base is fitted per run, where the real ground needs it, and every mission
+carries each segment's own trigger distance.
 
 The plan is follow mode at 60 m over tests/test_terrain_promise.py's 150 m of fractal relief
 (Phantom 4 RTK, 80/60 %), where the flat ground's base leaves cells short of images along the

@@ -1,8 +1,8 @@
-"""The walk of the settings through the planner (issue #29): the pipeline hands them to each
-stage that needs them, and each stage is entered with them once for every plan it builds,
-never from another stage. Traced with ``sys.setprofile`` on real plans: flat ground with
-both sensor sides planned, and a follow-mode plan over fractal terrain, which the ground fit
-plans again on narrower figures (tests/test_terrain_promise.py's DEM)."""
+"""The walk of the settings through the planner: the pipeline hands them to each stage that
+needs them, and each stage is entered with them once for every plan it builds, never from
+another stage. Traced with ``sys.setprofile`` on real plans: flat ground with both sensor
+sides planned, and a follow-mode plan over fractal terrain, which the ground fit plans again
+on narrower figures (tests/test_terrain_promise.py's DEM)."""
 
 import sys
 from collections import Counter

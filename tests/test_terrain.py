@@ -199,8 +199,8 @@ def test_dem_without_crs_and_with_nodata(tmp_path):
     with pytest.raises(TerrainError, match="no CRS"):
         Dem.open(slope_dem(tmp_path / "n.tif", with_crs=False), area.utm, area.utm_epsg)
     # a hole (nodata enclosed by data: a lake, a gap between tiles) is planned over from its
-    # rim's highest ground, and said (#41); nodata at the DEM's own border that leaves part of
-    # the area without ground is refused
+    # rim's highest ground, and said; nodata at the DEM's own border that leaves part of the
+    # area without ground is refused
     holes = slope_dem(tmp_path / "h.tif", nodata_box=(slice(190, 210), slice(190, 210)))
     p = plan_over(area, holes)
     assert any("no data over 10,000 m²" in n and "rim" in n for n in p.notes), p.notes
@@ -304,17 +304,17 @@ def _dem_at(lon, lat):
 
 @pytest.mark.slow
 def test_strip_mode_warns_when_the_terrain_lifts_it_above_the_limit(hill_plans):
-    """Issue #18: strip mode gave no warning although its stations reach 172.5 m above the
-    ground (a flat plan at 130 m warns): the warning comes from the highest height above the
-    ground any station reaches under its footprint."""
+    """Strip mode gave no warning although its stations reach 172.5 m above the ground (a
+    flat plan at 130 m warns): the warning comes from the highest height above the ground
+    any station reaches under its footprint."""
     s, f = hill_plans["strip"], hill_plans["follow"]
     st = s.stations
     top = np.max(st.alt_amsl_m - _dem_at(st.lon, st.lat))
     assert top > 120  # the test's own DEM reading: the hill really lifts the strips that high
     said = [w for w in s.warnings if "above the lowest ground its photos see" in w]
     assert len(said) == 1
-    # issue #27: measured on the real footprints, not on rectangles: at least as high as the
-    # camera is above the lowest ground where its border rays (tests/raycast.py) land
+    # measured on the real footprints, not on rectangles: at least as high as the camera is
+    # above the lowest ground where its border rays (tests/raycast.py) land
     import re
 
     import shapely
@@ -332,11 +332,11 @@ def test_strip_mode_warns_when_the_terrain_lifts_it_above_the_limit(hill_plans):
 
 
 def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plans, tmp_path):
-    """Issue #18: --alt-frame terrain wrote 60.0 m on every waypoint of a strip-mode plan whose
-    stations are 63.5-172.5 m above the ground. For PX4 (QGC's "calculated above terrain")
-    each waypoint carries its height above the ground under it: plus the DEM's ground there it
-    gives the strip's altitude. Issue #27: ArduPilot's terrain frame would hold that height
-    between the waypoints, flying another plan; refused, with the way out."""
+    """--alt-frame terrain wrote 60.0 m on every waypoint of a strip-mode plan whose stations
+    are 63.5-172.5 m above the ground. For PX4 (QGC's "calculated above terrain") each
+    waypoint carries its height above the ground under it: plus the DEM's ground there it
+    gives the strip's altitude. ArduPilot's terrain frame would hold that height between the
+    waypoints, flying another plan; refused, with the way out."""
     from flightplan_gis.export import write_outputs
 
     s = hill_plans["strip"]
@@ -359,9 +359,9 @@ def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plan
 
 
 def test_geopackage_lines_carry_every_waypoint_in_the_stations_frame(hill_plans, tmp_path):
-    """Issue #15: over a DEM the flight lines stayed at the flying height while the stations
-    were AMSL, and a terrain-follow line had 60 vertices for 143 waypoints. Now each line
-    passes through every station at the station's own altitude, and through every waypoint."""
+    """Over a DEM the flight lines stayed at the flying height while the stations were AMSL,
+    and a terrain-follow line had 60 vertices for 143 waypoints. Now each line passes through
+    every station at the station's own altitude, and through every waypoint."""
     import shapely
 
     from flightplan_gis.export.common import strip_waypoints

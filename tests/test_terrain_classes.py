@@ -1,8 +1,8 @@
-"""Terrain plans as classes (issue #25, rows 7 and 8): strip mode flies each strip above the
-highest DEM cell under its footprints, whatever lies between sampling lines (a mast one cell
-wide, at several places across a strip); a follow-mode plan that could only be flown at a
-crawl is refused, not printed. The check reads the footprints from the written GeoPackage
-and the DEM's cells directly."""
+"""Terrain plans as classes: strip mode flies each strip above the highest DEM cell under
+its footprints, whatever lies between sampling lines (a mast one cell wide, at several
+places across a strip); a follow-mode plan that could only be flown at a crawl is refused,
+not printed. The check reads the footprints from the written GeoPackage and the DEM's cells
+directly."""
 
 import numpy as np
 import pytest

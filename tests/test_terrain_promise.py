@@ -1,12 +1,12 @@
-"""Issue #27: the promise on the real ground, at a cost a surveyor accepts.
+"""The promise on the real ground, at a cost a surveyor accepts.
 
 Over six DEMs built here (a ridge across and one along the strips, 150 m of fractal relief,
 an 80 m cliff, a 60 m pit, flat ground), in both terrain modes, every written station's
 footprint is cast onto the DEM by tests/raycast.py (its own ray caster: first crossing, then
 bisection) and the promise counted on 40,000 points by tests/independent.py: it holds on
 99.9 % of the area wherever the plan prints 100 %, the printed count is the ground's, and a
-terrain plan costs at most 1.5 times the flat plan's images (the issue's bar for slopes up
-to 35 degrees; the fractal's and the pit's steepest cells are steeper) and 2.5 times over an
+terrain plan costs at most 1.5 times the flat plan's images (the bar for slopes up to
+35 degrees; the fractal's and the pit's steepest cells are steeper) and 2.5 times over an
 80 m cliff face (76 degrees). Following an 80 m cliff one cell wide needs a climb no aircraft
 makes at survey speed: refused, with the way out.
 """

@@ -1,6 +1,6 @@
-"""The ground fit (issue #27): over a DEM, the base and the strip spacing are narrowed where
-the ground needs it, and the runs and outermost strips extended, until the promise holds on
-the real ground: each cell of the DEM's ground projected into every image (:mod:`.ground`).
+"""The ground fit: over a DEM, the base and the strip spacing are narrowed where the ground
+needs it, and the runs and outermost strips extended, until the promise holds on the real
+ground: each cell of the DEM's ground projected into every image (:mod:`.ground`).
 
 The fit is judged by the promise itself (every point seen by floor(1/(1-forward)) images of
 one strip and from floor(1/(1-side)) strips), not by a pair measure: the share two unequal

@@ -1,7 +1,7 @@
-"""The promise on the real ground (issue #27): over a DEM, the promise is counted on the
-ground each photo sees, not on the rectangles a level ground at each station's height would
-give. Where the ground at the area's edge rises above the ground under the last stations,
-the real footprints reach less far than the rectangles, and only this count sees it.
+"""The promise on the real ground: over a DEM, the promise is counted on the ground each
+photo sees, not on the rectangles a level ground at each station's height would give. Where
+the ground at the area's edge rises above the ground under the last stations, the real
+footprints reach less far than the rectangles, and only this count sees it.
 
 The count is a raster of the area (UTM, cell centres inside the area, holes excluded, each at
 the DEM's height): a cell is in an image when the ray from the camera to it lies within the

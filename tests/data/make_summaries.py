@@ -2,15 +2,15 @@
 
     python tests/data/make_summaries.py tests/data/summaries.json
 
-The file was first written on commit 14f27a5, before the speed work of issue #19, and
-written again when issue #18 made lengths ground metres (areas on the ellipsoid, +0.03 to
-0.05 %; the layout at the UTM scale factor; path lengths +0.01 %; no image count changed);
-given the key images_promise_bound by issue #28 (no other figure changed); split by the
-Phantom 4 RTK's rated 30 min when no endurance is given, or warned of (issue #27: the hill
-site's 57.3 min in 1 flight are 3 flights; the quarry's 43 min with a Sony is warned of);
-and with the run ends left to neighbouring strips where they keep the promise (issue #28:
-21 to 34 % fewer images on the football field, 18 % on the paddock, 8 % on the hill site,
-the promise still counted 100 %; the crosshatch unchanged).
+The file was first written on commit 14f27a5, before the planner's speed work, and written
+again when lengths became ground metres (areas on the ellipsoid, +0.03 to 0.05 %; the
+layout at the UTM scale factor; path lengths +0.01 %; no image count changed); given the
+key images_promise_bound (no other figure changed); split by the Phantom 4 RTK's rated
+30 min when no endurance is given, or warned of (the hill site's 57.3 min in 1 flight are
+3 flights; the quarry's 43 min with a Sony is warned of); and with the run ends left to
+neighbouring strips where they keep the promise (21 to 34 % fewer images on the football
+field, 18 % on the paddock, 8 % on the hill site, the promise still counted 100 %; the
+crosshatch unchanged).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
