@@ -189,19 +189,12 @@ def dem_steps(scale: float, out: Path):
     from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
     from flightplan_gis.terrain import Dem
-    from tests.helpers import EPSG, ORIGIN, area_from_metres, rotated_rect
+    from tests.helpers import EPSG, ORIGIN, area_from_metres, fractal_relief, rotated_rect
 
     k = math.sqrt(scale * 16)  # scale 1/4 (the default): a 3 km square DEM of 4 m cells
     res, n = 4.0, int(375 * k)
     x0, y0 = ORIGIN[0] - n * res / 2, ORIGIN[1] + n * res / 2
-    rng = np.random.default_rng(3)
-    f = np.fft.fftfreq(n)
-    kk = np.hypot(*np.meshgrid(f, f))
-    kk[0, 0] = 1.0
-    spec = (rng.normal(size=(n, n)) + 1j * rng.normal(size=(n, n))) / kk**1.6 * np.exp(-((2 * kk) ** 2))
-    spec[0, 0] = 0.0
-    z = np.real(np.fft.ifft2(spec))
-    z = (z - z.min()) / np.ptp(z) * 150.0 + 300.0
+    z = fractal_relief(n) + 300.0
     gx, gy = np.meshgrid(np.arange(n) - n / 2, np.arange(n) - n / 2)
     z[np.hypot(gx - n / 8, gy) < n / 20] = np.nan  # a lake the DEM does not see
     dem = Dem.from_array(z, (res, 0, x0, 0, -res, y0), CRS.from_epsg(EPSG).to_wkt())

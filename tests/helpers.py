@@ -86,3 +86,43 @@ class Block(importlib.abc.MetaPathFinder):
             raise ImportError(f"{name} is blocked")
 sys.meta_path.insert(0, Block())
 """
+
+
+class PageLinks:
+    """An HTML page's element ids, its links and image sources, and its tags, as a browser
+    finds them (html.parser)."""
+
+    def __init__(self, html: str):
+        from html.parser import HTMLParser
+
+        self.ids: set[str] = set()
+        self.refs: list[str] = []
+        self.tags: set[str] = set()
+        page = self
+
+        class _Reader(HTMLParser):
+            def handle_starttag(self, tag, attrs):
+                page.tags.add(tag)
+                a = dict(attrs)
+                if a.get("id"):
+                    page.ids.add(a["id"])
+                for key in ("href", "src"):
+                    if a.get(key):
+                        page.refs.append(a[key])
+
+        reader = _Reader()
+        reader.feed(html)
+        reader.close()
+
+
+def fractal_relief(n: int, relief: float = 150.0, seed: int = 3) -> np.ndarray:
+    """An n x n fractal terrain by spectral synthesis (a 1/f^1.6 spectrum, the shortest
+    wavelengths damped), scaled to 0 .. ``relief`` metres."""
+    rng = np.random.default_rng(seed)
+    f = np.fft.fftfreq(n)
+    k = np.hypot(*np.meshgrid(f, f))
+    k[0, 0] = 1.0
+    spec = (rng.normal(size=(n, n)) + 1j * rng.normal(size=(n, n))) / k**1.6 * np.exp(-((2 * k) ** 2))
+    spec[0, 0] = 0.0
+    z = np.real(np.fft.ifft2(spec))
+    return (z - z.min()) / np.ptp(z) * relief

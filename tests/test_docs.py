@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import re
 import sys
-from html.parser import HTMLParser
 
 import pytest
 
 from tests.conftest import ROOT
+from tests.helpers import PageLinks
 
 GUIDE = ROOT / "docs" / "guide"
 sys.path.insert(0, str(ROOT / "scripts"))
@@ -96,31 +96,12 @@ def test_slugs_are_githubs():
     assert [a for _, _, a in build_docs.headings("# A\n\n## A\n\n## A\n")] == ["a", "a-1", "a-2"]
 
 
-class _Page(HTMLParser):
-    def __init__(self):
-        super().__init__()
-        self.ids, self.refs, self.tags = set(), [], set()
-
-    def handle_starttag(self, tag, attrs):
-        self.tags.add(tag)
-        a = dict(attrs)
-        if a.get("id"):
-            self.ids.add(a["id"])
-        for key in ("href", "src"):
-            if a.get(key):
-                self.refs.append(a[key])
-
-
 def test_the_pages_build_with_their_links_images_tables_and_code(tmp_path):
     out = build_docs.build(tmp_path / "docs")
     built = {p.name: p for p in out.glob("*.html")}
     assert set(built) == {p.with_suffix(".html").name for p in GUIDE.glob("*.md")}
     assert (out / "style.css").is_file()
-    pages = {}
-    for name, path in built.items():
-        page = _Page()
-        page.feed(path.read_text(encoding="utf-8"))
-        pages[name] = page
+    pages = {name: PageLinks(path.read_text(encoding="utf-8")) for name, path in built.items()}
     for name, page in pages.items():
         for ref in page.refs:
             if re.match(r"^[a-z]+:", ref):

@@ -20,13 +20,13 @@ from tests.helpers import area_from_metres, rotated_rect
 from tests.test_promise import _fewest_on_a_lattice, written_promise
 
 CAMERA = Camera(
-    name="issue 28 camera",
+    name="comparison camera",
     sensor_width_mm=13.2,
     sensor_height_mm=8.8,
     image_width_px=5472,
     image_height_px=3648,
     focal_mm=(8.8,),
-    source="issue #28's comparison camera",
+    source="the camera of the peers' comparison",
 )
 SETUP = ImagingSetup(CAMERA, 8.8, forward=0.8, side=0.6, long_side="across")
 ACROSS, ALONG, SPACING, BASE = 150.0, 100.0, 60.0, 20.0

@@ -92,30 +92,20 @@ def test_the_zip_carries_the_guide_as_the_plugins_help(tmp_path):
     """help/index.html and help/plugin.html, with plugin.html's anchors for each algorithm's
     Help; every relative link and image of the pages resolves inside the ZIP, anchors too."""
     import posixpath
-    from html.parser import HTMLParser
+
+    from tests.helpers import PageLinks
 
     sys.path.insert(0, str(ROOT / "scripts"))
     from build_plugin import build
 
-    class Page(HTMLParser):
-        def __init__(self):
-            super().__init__()
-            self.ids, self.refs = set(), []
-
-        def handle_starttag(self, tag, attrs):
-            a = dict(attrs)
-            if a.get("id"):
-                self.ids.add(a["id"])
-            for key in ("href", "src"):
-                if a.get(key):
-                    self.refs.append(a[key])
-
     with zipfile.ZipFile(build(tmp_path / "flightplan_qgis.zip")) as z:
         names = set(z.namelist())
-        pages = {n: Page() for n in names if n.startswith("flightplan_qgis/help/") and n.endswith(".html")}
+        pages = {
+            n: PageLinks(z.read(n).decode("utf-8"))
+            for n in names
+            if n.startswith("flightplan_qgis/help/") and n.endswith(".html")
+        }
         assert {"flightplan_qgis/help/index.html", "flightplan_qgis/help/plugin.html"} <= set(pages)
-        for name, page in pages.items():
-            page.feed(z.read(name).decode("utf-8"))
         anchors = {
             "plan-survey",
             "plan-corridor",

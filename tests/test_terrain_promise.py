@@ -22,7 +22,7 @@ from flightplan_gis.errors import InputError
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.terrain import Dem
-from tests.helpers import EPSG, ONE_FLIGHT, ORIGIN, area_from_metres, rotated_rect
+from tests.helpers import EPSG, ONE_FLIGHT, ORIGIN, area_from_metres, fractal_relief, rotated_rect
 from tests.independent import promise_share
 from tests.raycast import Grid, plan_footprints, promise_by_projection
 
@@ -31,23 +31,11 @@ X0, Y0 = ORIGIN[0] - N * RES / 2, ORIGIN[1] + N * RES / 2
 GX, GY = np.meshgrid(X0 + (np.arange(N) + 0.5) * RES - ORIGIN[0], Y0 - (np.arange(N) + 0.5) * RES - ORIGIN[1])
 
 
-def _fractal(relief: float = 150.0, seed: int = 3) -> np.ndarray:
-    """Spectral synthesis: a 1/f^1.6 spectrum, the shortest wavelengths damped."""
-    rng = np.random.default_rng(seed)
-    f = np.fft.fftfreq(N)
-    k = np.hypot(*np.meshgrid(f, f))
-    k[0, 0] = 1.0
-    spec = (rng.normal(size=(N, N)) + 1j * rng.normal(size=(N, N))) / k**1.6 * np.exp(-((2 * k) ** 2))
-    spec[0, 0] = 0.0
-    z = np.real(np.fft.ifft2(spec))
-    return (z - z.min()) / np.ptp(z) * relief
-
-
 SURFACES = {
     "flat": np.zeros_like(GX),
     "ridge_across": 60.0 * np.exp(-((GX / 90.0) ** 2)),
     "ridge_along": 60.0 * np.exp(-((GY / 90.0) ** 2)),
-    "fractal": _fractal(),
+    "fractal": fractal_relief(N),
     "cliff": np.where(GX > 0, 80.0, 0.0),
     "cliff_face": np.clip((GX + 10.0) / 20.0, 0.0, 1.0) * 80.0,  # 80 m over 20 m: a 76 degree face
     "pit": -60.0 * np.exp(-((np.hypot(GX, GY) / 80.0) ** 4)),

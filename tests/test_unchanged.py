@@ -1,7 +1,7 @@
 """The summaries of the sample areas and the thesis's options table equal the recorded ones
 (tests/data/summaries.json, written by tests/data/make_summaries.py): first recorded before
 the planner's speed work, which changed no result, and again after the change to ground
-metres, which changed areas and lengths by hundredths of a percent)."""
+metres, which changed areas and lengths by hundredths of a percent."""
 
 import json
 import math
