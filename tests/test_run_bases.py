@@ -148,9 +148,47 @@ def test_only_the_strip_pairs_that_need_it_are_closer(ridged):
     assert 0 < closer.sum() < len(gaps), (gaps.round(2), spacing)
     assert np.allclose(gaps[~closer], spacing, atol=0.01)
     assert any("flown closer" in n for n in plan.notes)
-    # the promise counted independently: every ground point projected into every image
+    # the promise in the frames counted independently: every ground point projected into every
+    # image; the planner's in the frames is its promise in sight and the share hidden together
     share = promise_by_projection(plan, Grid(z, X0, Y0, RES, RES))
-    assert plan.coverage.promised == 1.0 and share >= 0.999, share
+    cov = plan.coverage
+    assert share >= 0.999 and cov.promised + (cov.hidden or 0.0) == pytest.approx(1.0, abs=1e-6), (share, cov)
+
+
+@pytest.mark.slow
+def test_the_ridges_hide_their_valleys_as_an_independent_counter_sees(ridged, tmp_path):
+    """Ridges 50 m high every 45 m hide the floor of the valleys between them from the
+    cameras of the neighbouring strips: tests/los.py, its own line of sight, counts what the
+    written stations see on the DEM written out, and the planner's promise in sight and its
+    hidden share agree with it, within what the planner's 2 m cells make of hidden bands a
+    few metres wide every 45 m (its count on cells of 1 m and of 2 m differs by 1.3 points)."""
+    import rasterio
+    from rasterio.transform import from_origin
+
+    from tests import los
+
+    plan, z = ridged
+    dem = tmp_path / "ridges.tif"
+    with rasterio.open(
+        dem,
+        "w",
+        driver="GTiff",
+        width=z.shape[1],
+        height=z.shape[0],
+        count=1,
+        dtype="float64",
+        crs=f"EPSG:{EPSG}",
+        transform=from_origin(X0, Y0, RES, RES),
+    ) as out:
+        out.write(z, 1)
+    area = tmp_path / "area.geojson"
+    area.write_text(json.dumps({"type": "Feature", "properties": {}, "geometry": shapely.geometry.mapping(AREA.wgs84)}))
+    write_outputs(plan, tmp_path / "plan", ["gpkg"])
+    count = los.count(tmp_path / "plan" / "test.gpkg", dem, area, cell_m=1.0)
+    cov = plan.coverage
+    assert count.hidden > 0.05  # the control: the ridges do hide ground
+    assert abs(cov.promised - count.promised_sight) < 0.01, (cov.promised, count.promised_sight)
+    assert abs(cov.hidden - count.hidden) < 0.01, (cov.hidden, count.hidden)
 
 
 @pytest.mark.slow
