@@ -155,3 +155,25 @@ def test_the_windows_about_a_station_reach_as_far_on_the_ground_in_any_crs(crs):
         assert cw == pytest.approx(0.5 * ch, rel=0.01)
     else:
         assert cw == pytest.approx(1.0, rel=0.01) and ch == pytest.approx(1.0, rel=0.01)
+
+
+@pytest.mark.slow
+def test_the_hidden_share_reaches_every_output(city, tmp_path):
+    """The share the building hides, in the JSON's coverage, the GeoPackage's summary and the
+    report's table, as the plan counted it."""
+    import json
+
+    import pyogrio
+
+    from flightplan_gis.export import write_outputs
+    from flightplan_gis.report import write_report
+
+    _, plan = city
+    assert plan.summary().to_dict()["coverage"]["hidden"] == plan.coverage.hidden
+    write_outputs(plan, tmp_path / "out", ["gpkg"])
+    table = pyogrio.read_dataframe(tmp_path / "out" / "test.gpkg", layer="plan_summary")
+    written = json.loads(table.set_index("key").loc["coverage", "value"])
+    assert written["hidden"] == plan.coverage.hidden and written["promised"] == plan.coverage.promised
+    html = next(p for p in write_report(plan, tmp_path / "report") if p.suffix == ".html")
+    text = html.read_text(encoding="utf-8")
+    assert "Hidden by the relief" in text and f"{plan.coverage.hidden * 100:.1f}" in text
