@@ -1495,7 +1495,10 @@ def test_each_feature_of_a_per_feature_run_has_its_own_outputs(qgis, tmp_path):
     from qgis.core import QgsProcessingContext, QgsProcessingFeatureSource
 
     c = QgsProcessingContext()
-    lon = [float(source_name(QgsProcessingFeatureSource(x, c), "area").split("_")[2][:-1]) for x in (unnamed, other)]
+    lon = [
+        float(source_name(QgsProcessingFeatureSource(x, c), "area", g).split("_")[2][:-1])
+        for x, g in ((unnamed, moved), (other, field))
+    ]
     assert abs(lon[0] - lon[1]) == pytest.approx(0.01, abs=1e-5)
 
 

@@ -383,11 +383,12 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         source = self.parameterAsSource(parameters, self.INPUT, context)
         if source is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
-        name = source_name(source, "area")
+        geom = source_to_wgs84(source, context, feedback)
+        name = source_name(source, "area", geom)
         repair = (
             self.parameterAsBool(parameters, self.REPAIR, context) if self.parameterDefinition(self.REPAIR) else False
         )
-        return SurveyArea.from_geometry(source_to_wgs84(source, context, feedback), name=safe_name(name), repair=repair)
+        return SurveyArea.from_geometry(geom, name=safe_name(name), repair=repair)
 
     def _dem(self, parameters, context, area, margin_m=None):
         """The DEM under the area (and ``margin_m`` around it, the library's default without
@@ -444,10 +445,11 @@ def cancellable(feedback):
     return hooks.running(cancelled=feedback.isCanceled if feedback is not None else None)
 
 
-def source_name(source, fallback: str) -> str:
+def source_name(source, fallback: str, wgs84) -> str:
     """The name a plan takes from its input (its outputs' names, its files' stem): the layer's
     name; in a per-feature run, the feature's own name (a name-like field), else the place it
-    lies (lon/lat of its centroid), so that each feature's outputs and files are its own."""
+    lies (``wgs84``, the feature as read: its centroid's latitude and longitude), so that each
+    feature's outputs and files are its own."""
     name = getattr(source, "sourceName", lambda: fallback)() or fallback
     if name != ITERATION_LAYER or source.featureCount() != 1:
         return name
@@ -461,18 +463,11 @@ def source_name(source, fallback: str) -> str:
     for key in NAME_FIELDS:
         if key in by_lower:
             value = feature[by_lower[key]]
-            if value not in (None, "") and str(value).strip() and str(value) != "NULL":
-                return str(value).strip()
-    from qgis.core import QgsCoordinateReferenceSystem, QgsCoordinateTransform, QgsProject
-
-    point = feature.geometry().centroid()
-    point.transform(
-        QgsCoordinateTransform(
-            source.sourceCrs(), QgsCoordinateReferenceSystem("EPSG:4326"), QgsProject.instance().transformContext()
-        )
-    )
-    pt = point.asPoint()
-    return f"{fallback}_{abs(pt.y()):.5f}{'N' if pt.y() >= 0 else 'S'}_{abs(pt.x()):.5f}{'E' if pt.x() >= 0 else 'W'}"
+            text = "" if value is None else str(value).strip()
+            if text and text != "NULL":
+                return text
+    pt = wgs84.centroid
+    return f"{fallback}_{abs(pt.y):.5f}{'N' if pt.y >= 0 else 'S'}_{abs(pt.x):.5f}{'E' if pt.x >= 0 else 'W'}"
 
 
 def safe_name(name):

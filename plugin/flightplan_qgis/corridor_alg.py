@@ -58,8 +58,9 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
         source = self.parameterAsSource(parameters, self.INPUT, context)
         if source is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, self.INPUT))
-        name = source_name(source, "corridor")
-        line = shapely.line_merge(source_to_wgs84(source, context, feedback, kind="line"))
+        geom = source_to_wgs84(source, context, feedback, kind="line")
+        name = source_name(source, "corridor", geom)
+        line = shapely.line_merge(geom)
         if line.geom_type != "LineString":
             raise QgsProcessingException(
                 self.tr(
