@@ -132,14 +132,16 @@ def promise_on_the_ground(
     gx, gy = np.meshgrid(cx, cy)
     inside = shapely.contains_xy(plan.area.utm, gx, gy).ravel()
     assert plan.settings.dem is not None  # the ground is a DEM's
-    ground = plan.settings.dem.sample(gx.ravel(), gy.ravel(), plan.area.utm_epsg)
+    # the cells on the DEM's own grid once: their ground, and the line of sight's march
+    pixels = plan.settings.dem.pixels(gx.ravel(), gy.ravel(), plan.area.utm_epsg)
+    ground = plan.settings.dem.sample_pixels(*pixels)
     # every footprint's candidate cells: those of its bounding box
     c0 = np.clip(np.ceil((boxes[:, 0] - minx) / cell - 0.5), 0, nu).astype(np.int64)
     c1 = np.clip(np.floor((boxes[:, 2] - minx) / cell - 0.5), -1, nu - 1).astype(np.int64)
     r0 = np.clip(np.ceil((boxes[:, 1] - miny) / cell - 0.5), 0, nv).astype(np.int64)
     r1 = np.clip(np.floor((boxes[:, 3] - miny) / cell - 0.5), -1, nv - 1).astype(np.int64)
     w, h = np.maximum(c1 - c0 + 1, 0), np.maximum(r1 - r0 + 1, 0)
-    seeing = _Sight.of(plan, boxes, gx.ravel(), gy.ravel()) if sight else None
+    seeing = _Sight.of(plan, boxes, (gx.ravel(), gy.ravel()), pixels) if sight else None
     station, flat, in_sight = _seen_pairs(plan, (c0, r0, w, h), (cx, cy, nu), ground, seeing)
     lowest = np.full(len(fps), np.inf)
     np.minimum.at(lowest, station, np.where(np.isnan(ground[flat]), np.inf, ground[flat]))
@@ -237,7 +239,15 @@ class _Sight:
     station_row: np.ndarray
 
     @classmethod
-    def of(cls, plan: FlightPlan, boxes: np.ndarray, gx: np.ndarray, gy: np.ndarray) -> _Sight:
+    def of(
+        cls,
+        plan: FlightPlan,
+        boxes: np.ndarray,
+        cells_xy: tuple[np.ndarray, np.ndarray],
+        cells_px: tuple[np.ndarray, np.ndarray],
+    ) -> _Sight:
+        """The sight of the raster's cells (``cells_xy`` on the UTM grid, ``cells_px`` the same
+        as the DEM's column and row) from the plan's stations."""
         dem, epsg, st = plan.settings.dem, plan.area.utm_epsg, plan.stations
         assert dem is not None  # the ground is a DEM's
         sc, sr = dem.pixels(st.x, st.y, epsg)
@@ -250,7 +260,8 @@ class _Sight:
         cell_m = dem.pixel_metres(float(st.x[mid]), float(st.y[mid]), epsg) if len(st.x) else (1.0, 1.0)
         ceiling = dem.ceiling(sc, sr, reach_c, reach_r)
         steepest = dem.steepest(sc, sr, reach_c, reach_r, cell_m)
-        return cls(ceiling, steepest, gx, gy, *dem.pixels(gx, gy, epsg), sc, sr)
+        (cx, cy), (ccol, crow) = cells_xy, cells_px
+        return cls(ceiling, steepest, cx, cy, ccol, crow, sc, sr)
 
 
 def _seen_pairs(
