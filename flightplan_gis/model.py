@@ -163,6 +163,12 @@ class FlightSegment:
     line: int = 0  # the flight line it lies on, counted in flight order (runs of one line: no turn)
     #: the layout's line it lies on: (pass from 1, the line's index among the pass's)
     key: tuple[int, int] = (0, 0)
+    #: each profile leg's speed over the ground (m/s), where some leg is flown slower than the
+    #: plan's speed (follow mode over steep ground); (): every leg at the plan's speed
+    speeds: tuple[float, ...] = ()
+    #: the speed of the leg into it from the segment before it on its line (m/s), where that
+    #: leg is flown slower than the plan's speed; None: at the plan's speed
+    speed_in: float | None = None
 
 
 @dataclass(frozen=True)
@@ -362,7 +368,42 @@ class FlightPlan:
             notes=tuple(render(n, shell) for n in tuple(self.area.notes) + tuple(self.notes)),
             position_error_m=self.settings.position_error_m,
             **self._wind_figures(),
+            **self._slow_figures(),
         )
+
+    def _slow_figures(self) -> dict:
+        slow = [s for s in self.segments if s.speeds]
+        if not slow:
+            return {}
+        lengths, flown_slow = 0.0, 0.0
+        for s in self.segments:
+            p = np.asarray(s.profile, dtype=float)[:, :2]
+            legs = np.hypot(*np.diff(p, axis=0).T) if len(p) > 1 else np.zeros(0)
+            lengths += float(legs.sum())
+            if s.speeds:
+                flown_slow += float(legs[np.asarray(s.speeds) < self.speed_ms - 1e-9].sum())
+        return {
+            "slowest_ms": min(min(s.speeds) for s in slow),
+            "slow_share": round(flown_slow / lengths, 4) if lengths > 0 else 0.0,
+        }
+
+    def station_speed_ms(self) -> np.ndarray:
+        """The speed over the ground at which each station is photographed (m/s): the plan's,
+        slower on a follow-mode plan's slow stretches (at a stretch's end the slower)."""
+        st = self.stations
+        out = np.full(len(st), float(self.speed_ms))
+        for s in self.segments:
+            if not s.speeds:
+                continue
+            p = np.asarray(s.profile, dtype=float)[:, :2]
+            cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+            sl = slice(s.first, s.last + 1)
+            d = np.hypot(st.x[sl] - p[0, 0], st.y[sl] - p[0, 1])
+            v = np.asarray(s.speeds, dtype=float)
+            i = np.clip(np.searchsorted(cum, d, side="right") - 1, 0, len(v) - 1)
+            at_vertex = (np.abs(cum[i] - d) < 1e-6) & (i > 0)
+            out[sl] = np.where(at_vertex, np.minimum(v[i], v[np.maximum(i - 1, 0)]), v[i])
+        return out
 
     @property
     def fastest_ms(self) -> float:

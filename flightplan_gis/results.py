@@ -73,6 +73,8 @@ class Counted:
 WIND_KEYS = frozenset(
     ("wind_ms", "wind_from_deg", "airframe", "ground_speed_min_ms", "ground_speed_max_ms", "battery_min")
 )
+#: The keys only a plan flown slower somewhere has (follow mode over steep ground).
+SLOW_KEYS = frozenset(("slowest_ms", "slow_share"))
 
 
 @dataclass(frozen=True)
@@ -134,6 +136,11 @@ class PlanSummary:
     ground_speed_max_ms: float | None = None
     #: in the wind: the battery the flights draw, in minutes of the calm-air survey's draw
     battery_min: float | None = None
+    #: the slowest speed any photo line is flown at (m/s; follow mode slows down where the
+    #: ground is steep), and the share of the photo lines' length flown slower than
+    #: ``speed_ms``; None: every photo line at ``speed_ms``
+    slowest_ms: float | None = None
+    slow_share: float | None = None
 
     def to_dict(self) -> dict:
         """The summary as JSON keys and values (lists for tuples, the coverage as a dict);
@@ -141,7 +148,7 @@ class PlanSummary:
         out = {}
         for f in fields(self):
             v = getattr(self, f.name)
-            if v is None and f.name in WIND_KEYS:
+            if v is None and f.name in WIND_KEYS | SLOW_KEYS:
                 continue
             out[f.name] = v.to_dict() if isinstance(v, Coverage) else list(v) if isinstance(v, tuple) else v
         return out

@@ -19,6 +19,8 @@ class Kind(StrEnum):
     PROMISE_SHORT = "promise_short"
     #: the aircraft higher above some ground than the height warning allows
     HIGH_ABOVE = "high_above"
+    #: follow mode slower than the survey speed where the ground is steep
+    SLOW_STRETCHES = "slow_stretches"
 
 
 class Said(str):

@@ -44,6 +44,11 @@ def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list
         f"{s.sigma_z_all_rays_mm:.1f} mm with all rays along the strip)",
         f"Speed         {s.speed_ms:.2f} m/s"
         + (" through the air" if s.airframe == "fixed-wing" else "")
+        + (
+            f", down to {s.slowest_ms:.2f} m/s on {s.slow_share * 100:.0f} % of the photo lines (steep ground)"
+            if s.slowest_ms is not None and s.slow_share is not None
+            else ""
+        )
         + f" (trigger interval allows {s.max_speed_ms:.2f} m/s"
         + (" over the ground" if s.airframe == "fixed-wing" else "")
         + f"); shutter 1/{1 / s.shutter_s:.0f} s or faster",

@@ -52,30 +52,6 @@ def test_a_crag_just_outside_a_footprint_raises_the_ground_at_its_edge():
     assert dem.highest_under(poly, EPSG) >= on_edge
 
 
-def test_a_battery_refusal_in_follow_mode_names_the_slow_speed_it_comes_from(db):
-    """Over a cliff follow mode slows to a crawl, and a battery that cannot reach a station
-    was refused as if the station were too far; the message now gives the speed and its
-    cause, and strip mode as the way out."""
-    from flightplan_gis.errors import InputError
-    from flightplan_gis.imaging import ImagingSetup
-    from flightplan_gis.plan import PlanSettings, plan_survey
-    from tests.helpers import area_from_metres
-
-    area = area_from_metres(shapely.box(-150, -150, 150, 150))
-    x0, y0 = 500_000.0 - 400, 5_000_000.0 + 400
-    n = 80
-    z = np.tile(100.0 + 30.0 * np.clip(np.arange(n) - 38, 0, 6), (n, 1))  # a bank of 72 deg, 180 m high
-    dem = Dem.from_array(z, (RES, 0.0, x0, 0.0, -RES, y0), CRS.from_epsg(EPSG).to_wkt())
-    setup = ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29)
-    lon, lat = area.lonlat([500_000.0 - 390], [5_000_000.0])
-    home = (float(lon[0]), float(lat[0]))
-    follow = PlanSettings(height_m=60, dem=dem, terrain="follow", endurance_min=6, reserve=0.2, home_lonlat=home)
-    with pytest.raises(InputError) as e:
-        plan_survey(area, setup, follow)
-    msg = str(e.value)
-    assert "m/s" in msg and "steepest slope" in msg and "strip" in msg
-
-
 @pytest.mark.parametrize(
     "armed_at, stopped_in",
     [("the promise on the ground", "ray cast"), ("coverage", "coverage")],

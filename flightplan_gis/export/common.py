@@ -32,6 +32,9 @@ class Waypoint:
     segment: int = 0  # index of the segment in the flight
     above_ground_m: float | None = None  # over the DEM's ground under the waypoint; None without a DEM
     yaw_deg: float = 0.0  # the aircraft's heading that lays the image as planned (see camera_yaw)
+    #: the speed over the ground on the leg to the next waypoint (m/s), where a slow stretch
+    #: sets it (follow mode over steep ground); None: the mission's speed
+    speed_ms: float | None = None
 
 
 @dataclass(frozen=True)
@@ -165,6 +168,50 @@ def _detours(plan, segs) -> tuple[dict[int, list], list]:
     return before, after
 
 
+def _climb_limited(pts: list, speed: float, climb: float, k: float) -> list:
+    """The waypoints with every leg along a flight line (both ends on one line of one flight:
+    the photo legs, the overruns, approaches and legs between the runs of a line) slowed where
+    its own slope needs more than ``climb`` m/s at its speed: an approach at the next run's
+    height, or an overrun on along the last leg's climb, can be steeper than the ground."""
+    out = list(pts)
+    for i in range(len(out) - 1):
+        a, b = out[i], out[i + 1]
+        if a[5].line != b[5].line or a[5].flight != b[5].flight:
+            continue
+        rise = abs(b[2] - a[2])
+        if rise < 1e-3:
+            continue
+        need = _floor(climb * math.dist(a[:2], b[:2]) / k / rise, 0.01)
+        if need < (speed if a[6] is None else a[6]):
+            out[i] = (*a[:6], need)
+    return out
+
+
+def _approach_z(pts: list, s, lead_in, same_line: bool) -> float:
+    """A run's approach's altitude: its first station's, or between two runs of one line on
+    the straight way up (or down) from the last run's end to it."""
+    z = s.profile[0][2]
+    if same_line and pts and pts[-1][3] == WpKind.END:
+        px, py, pz = pts[-1][:3]
+        span = math.dist((px, py), s.start)
+        z = pz + (z - pz) * (math.dist((px, py), lead_in) / span if span > 1e-6 else 1.0)
+    return z
+
+
+def _speed_on(segs, n: int) -> float | None:
+    """The speed on from segment ``n``'s end: the next segment's way in, where it is on the
+    same line of the same flight and slow (None: the mission's)."""
+    nxt = segs[n + 1] if n + 1 < len(segs) else None
+    if nxt is None or nxt.line != segs[n].line or nxt.flight != segs[n].flight:
+        return None
+    return nxt.speed_in
+
+
+def _slower(a: float | None, b: float | None) -> float | None:
+    """The slower of two leg speeds (None: the mission's)."""
+    return b if a is None else a if b is None else min(a, b)
+
+
 def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> list[Waypoint]:
     """Per photo segment a waypoint at its first station (trigger on), the terrain-following
     waypoints between (trigger stays on), and its last station (trigger off), in flight order;
@@ -178,10 +225,14 @@ def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> lis
     segs = flight_segments(plan, flight)
     no_fly = plan.settings.no_fly
     before, after = _detours(plan, segs) if no_fly is not None and not no_fly.is_empty else ({}, [])
-    pts = []  # (x, y, alt, kind, segment number, segment)
+    pts = []  # (x, y, alt, kind, segment number, segment, speed on the leg from it or None)
     for n, s in enumerate(segs):
         u = _unit(s, plan)
-        pts += [(*p, s.profile[0][2], WpKind.LEAD, n, s) for p in before.get(n, ())]
+        same_line = n > 0 and segs[n - 1].line == s.line and segs[n - 1].flight == s.flight
+        into = s.speed_in if same_line else None  # from the last run's end on this line
+        # the approach at the slower of that and the run's first leg's speed
+        first_speed = _slower(into, s.speeds[0] if s.speeds else None)
+        pts += [(*p, s.profile[0][2], WpKind.LEAD, n, s, None) for p in before.get(n, ())]
         last = len(s.profile) - 1
         lead_in = s.lead_in if s.lead_in is not None and s.lead_in != s.start else None
         if style.approach_m > 0 and (lead_in is None or math.dist(lead_in, s.start) < style.approach_m):
@@ -196,12 +247,13 @@ def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> lis
                 a *= 0.5  # the way to the approach would cut a zone: a shorter one
             lead_in = (s.start[0] - u[0] * a, s.start[1] - u[1] * a) if a > 0.05 else lead_in
         if lead_in is not None:
-            pts.append((*lead_in, s.profile[0][2], WpKind.LEAD, n, s))
+            pts.append((*lead_in, _approach_z(pts, s, lead_in, same_line), WpKind.LEAD, n, s, first_speed))
         if style.single_shots and s.first == s.last:
-            pts.append((*s.start, s.profile[0][2], WpKind.SHOT, n, s))
+            pts.append((*s.start, s.profile[0][2], WpKind.SHOT, n, s, None))
         else:
             for k, (x, y, z) in enumerate(s.profile[:-1]):
-                pts.append((x, y, z, WpKind.START if k == 0 else WpKind.FOLLOW, n, s))
+                leg = s.speeds[k] if s.speeds else None
+                pts.append((x, y, z, WpKind.START if k == 0 else WpKind.FOLLOW, n, s, leg))
             o = style.overrun_m
             lead_out = s.lead_out if s.lead_out is not None and s.lead_out != s.end else None
             if lead_out is not None:
@@ -214,14 +266,22 @@ def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> lis
                 px, py, pz = s.profile[last - 1]
                 run = math.dist((px, py), (x, y))
                 z += (z - pz) / run * o if run > 1e-6 else 0.0
-            pts.append((x + u[0] * o, y + u[1] * o, z, WpKind.END, n, s))
+            pts.append((x + u[0] * o, y + u[1] * o, z, WpKind.END, n, s, _speed_on(segs, n)))
         if s.lead_out is not None and s.lead_out != s.end:
-            pts.append((*s.lead_out, s.profile[-1][2], WpKind.LEAD, n, s))
+            pts.append((*s.lead_out, s.profile[-1][2], WpKind.LEAD, n, s, None))
     if segs:
-        pts += [(*p, segs[-1].profile[-1][2], WpKind.LEAD, len(segs) - 1, segs[-1]) for p in after]
+        pts += [(*p, segs[-1].profile[-1][2], WpKind.LEAD, len(segs) - 1, segs[-1], None) for p in after]
     if not pts:
         return []
     pts = _fit_legs(pts, style, plan.area.scale_factor)
+    if plan.settings.dem is not None and plan.settings.terrain == TerrainMode.FOLLOW:
+        pts = _climb_limited(pts, float(plan.speed_ms), float(plan.settings.max_climb_ms), plan.area.scale_factor)
+    return _waypoints(plan, pts)
+
+
+def _waypoints(plan, pts: list) -> list[Waypoint]:
+    """The points (grid x, y, altitude above home, kind, segment number, segment, leg speed)
+    as waypoints, with their height above the DEM's ground where there is one."""
     x, y = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
     lon, lat = plan.area.lonlat(x, y)
     above = [None] * len(pts)
@@ -230,8 +290,10 @@ def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> lis
         ground = dem.sample_checked(x, y, plan.area.utm_epsg, "waypoints")
         above = (np.array([p[2] for p in pts]) + plan.home_ground_m - ground).tolist()
     return [
-        Waypoint(float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n, ag, camera_yaw(plan, s.heading_deg))
-        for (_, _, z, kind, n, s), lo, la, ag in zip(pts, lon, lat, above)
+        Waypoint(
+            float(lo), float(la), float(z), kind, s.strip, s.heading_deg, n, ag, camera_yaw(plan, s.heading_deg), v
+        )
+        for (_, _, z, kind, n, s, v), lo, la, ag in zip(pts, lon, lat, above)
     ]
 
 
@@ -269,6 +331,7 @@ def _fit_legs(pts: list, style: Style, k: float) -> list:
                         WpKind.FOLLOW if inside else WpKind.LEAD,
                         p[4],
                         p[5],
+                        q[6],  # on the leg from q: its speed
                     )
                 )
         out.append(p)
@@ -325,6 +388,23 @@ def speed_type(plan) -> int:
     return SPEED_TYPE_AIRSPEED if plan.settings.airframe == "fixed-wing" else SPEED_TYPE_GROUNDSPEED
 
 
+def leg_speed(wp: Waypoint, speed: float) -> float:
+    """The speed written for the leg from ``wp`` to the next (m/s, rounded down to the cm/s):
+    its slow stretch's, else the mission's ``speed``."""
+    if wp.speed_ms is None:
+        return speed
+    return round(min(speed, _floor(wp.speed_ms, 0.01)), 2)
+
+
+def waypoint_speeds(wps: list[Waypoint], speed: float) -> list[float]:
+    """The speed written at each waypoint of a format that carries one a waypoint (Litchi, DJI
+    WPML, DJI Fly; m/s): the slower of the legs into and out of it (:func:`leg_speed`), so that
+    a slow leg is flown slow whether the aircraft takes a waypoint's speed for the leg to it
+    or the leg from it."""
+    out = [leg_speed(wp, speed) for wp in wps]
+    return [min(v, out[i - 1]) if i else v for i, v in enumerate(out)]
+
+
 def trigger_distance(base: float, speed: float, style: Style) -> float:
     """The trigger distance written for a segment's base (m, rounded down to the millimetre):
     less what the aircraft flies between two checks of the trigger, so that no two photos are
@@ -345,6 +425,7 @@ def mission_items(plan, flight: int | None, style: Style | None = None) -> list[
     speed = mission_speed(plan, segs, style)
     items = [Item(Do.TAKE_OFF, wps[0]), Item(Do.SPEED, value=speed)]
     turned = not yaw_is_track(plan)
+    now = speed
     for i, wp in enumerate(wps):
         items.append(Item(Do.WAYPOINT, wp))
         if wp.kind == WpKind.START:
@@ -355,6 +436,10 @@ def mission_items(plan, flight: int | None, style: Style | None = None) -> list[
             items.append(Item(Do.TRIGGER_OFF, wp))
         elif wp.kind == WpKind.SHOT:
             items.append(Item(Do.PHOTO, wp))
+        leg = leg_speed(wp, speed)
+        if i + 1 < len(wps) and leg != now:  # the next leg's speed, before a yaw holds the commands
+            items.append(Item(Do.SPEED, wp, leg))
+            now = leg
         if turned and i + 1 < len(wps):  # after the camera: ArduPilot holds the commands after a yaw
             items.append(Item(Do.YAW, wp, wps[i + 1].yaw_deg))
     items.append(Item(Do.RETURN))
@@ -581,7 +666,7 @@ def heights_on_autopilot_terrain(plan) -> tuple[float, float, float]:
     (:mod:`..flown.terrain_grid`, sampled on this DEM): each station's own height above the
     ground, plus how much more the grid rises from home there than the DEM does; and the
     fastest climb or descent (m/s) holding that height from station to station of a strip
-    takes at the plan's speed."""
+    takes at the speed flown there (the faster of the two stations')."""
     from ..flown.terrain_grid import AutopilotTerrain
 
     dem, area = plan.settings.dem, plan.area
@@ -601,8 +686,9 @@ def heights_on_autopilot_terrain(plan) -> tuple[float, float, float]:
     alt = np.asarray(st.height_agl_m, dtype=float) + rise_grid
     same = (np.diff(st.strip) == 0) & (np.diff(st.flight) == 0)
     run = np.hypot(np.diff(st.x), np.diff(st.y))
+    v = plan.station_speed_ms()
     with np.errstate(invalid="ignore", divide="ignore"):
-        rate = np.abs(np.diff(alt)) / run * float(plan.speed_ms)
+        rate = np.abs(np.diff(alt)) / run * np.maximum(v[:-1], v[1:])
     rate = rate[same & (run > 0) & np.isfinite(rate)]
     climb = float(rate.max()) if rate.size else 0.0
     flown = flown[np.isfinite(flown)]

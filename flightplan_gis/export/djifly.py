@@ -36,6 +36,7 @@ from .common import (
     camera_yaw,
     parts_of,
     strip_waypoints,
+    waypoint_speeds,
     write_wpmz,
     yaw_is_track,
 )
@@ -163,13 +164,13 @@ def _action(g, aid: int, func: str) -> ET.Element:
     return _w(a, "actionActuatorFuncParam")
 
 
-def _placemark(folder, plan, wp: Waypoint, index: int, ids: list[int]) -> None:
+def _placemark(folder, plan, wp: Waypoint, index: int, ids: list[int], v: float) -> None:
     pm = ET.SubElement(folder, f"{{{KML_NS}}}Placemark")
     pt = ET.SubElement(pm, f"{{{KML_NS}}}Point")
     ET.SubElement(pt, f"{{{KML_NS}}}coordinates").text = f"{wp.lon:.8f},{wp.lat:.8f}"
     _w(pm, "index", index)
     _w(pm, "executeHeight", round(wp.alt_rel_home_m, 2))
-    _w(pm, "waypointSpeed", speed(plan))
+    _w(pm, "waypointSpeed", v)
     h = _w(pm, "waypointHeadingParam")
     turned = not yaw_is_track(plan)
     _w(h, "waypointHeadingMode", "smoothTransition" if turned else "followWayline")
@@ -187,8 +188,8 @@ def _placemark(folder, plan, wp: Waypoint, index: int, ids: list[int]) -> None:
         if index == 0:  # the gimbal to nadir before any photo
             p = _action(g, ids[1], "gimbalRotate")
             ids[1] += 1
-            for k, v in (("gimbalHeadingYawBase", "aircraft"), *NADIR_GIMBAL):  # as DJI Fly's own
-                _w(p, k, v)
+            for k, val in (("gimbalHeadingYawBase", "aircraft"), *NADIR_GIMBAL):  # as DJI Fly's own
+                _w(p, k, val)
         if wp.kind == WpKind.SHOT:
             p = _action(g, ids[1], "takePhoto")
             ids[1] += 1
@@ -213,8 +214,9 @@ def documents(plan, flight: int | None = None, part: int = 0) -> tuple[bytes, by
     _w(folder, "duration", 0)
     _w(folder, "autoFlightSpeed", speed(plan))
     ids = [1, 1]  # the next action group's and action's ids, counted over the file
-    for n, wp in enumerate(allw[a:b]):
-        _placemark(folder, plan, wp, n, ids)
+    mine = allw[a:b]
+    for n, (wp, v) in enumerate(zip(mine, waypoint_speeds(mine, speed(plan)))):
+        _placemark(folder, plan, wp, n, ids, v)
     out = []
     for root in (template, waylines):
         ET.indent(root, space="  ")

@@ -20,6 +20,7 @@ from .common import (
     parts_of,
     strip_waypoints,
     trigger_distance,
+    waypoint_speeds,
 )
 
 TAKE_PHOTO = 1  # Litchi's action type
@@ -76,7 +77,8 @@ def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
     segs = flight_segments(plan, flight)
     speed = mission_speed(plan, segs, LITCHI_STYLE)
     out = []
-    for wp in wps:
+    speeds = waypoint_speeds(wps, speed)
+    for wp, v in zip(wps, speeds):
         actions = [-1, 0] * 15
         if wp.kind in (WpKind.END, WpKind.SHOT):
             actions[0:2] = [TAKE_PHOTO, 0]
@@ -85,7 +87,7 @@ def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
         out.append(
             [f"{wp.lat:.8f}", f"{wp.lon:.8f}", f"{wp.alt_rel_home_m:.2f}", f"{wp.yaw_deg % 360:.1f}", 0, 0, 2, -90]
             + actions
-            + [0, f"{speed:.2f}", 0, 0, 0, 0, -1, dist]
+            + [0, f"{v:.2f}", 0, 0, 0, 0, -1, dist]
         )
     return out
 

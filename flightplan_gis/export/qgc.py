@@ -125,6 +125,8 @@ def _photo_items(plan, items, alt_frame, frame, mode, first_jump: int, accept_m:
             )
         elif it.do is Do.YAW:  # ArduPilot: the heading to the next waypoint
             out.append(_item(jump, CONDITION_YAW, FRAME_MISSION, [round(it.value, 2), 0, 0, 0, 0, 0, 0]))
+        elif it.do is Do.SPEED:  # a slow stretch's speed, or back to the survey's
+            out.append(_item(jump, DO_CHANGE_SPEED, FRAME_MISSION, [speed_type(plan), it.value, -1, 0, 0, 0, 0]))
         elif it.do is Do.TRIGGER_ON:  # param 3: the first photo at once
             out.append(_item(jump, DO_SET_CAM_TRIGG_DIST, FRAME_MISSION, [it.value, 0, 1, 0, 0, 0, 0]))
         elif it.do in (Do.TRIGGER_OFF, Do.PHOTO):  # off, and one photo at once (the run's last)
@@ -175,8 +177,15 @@ def build(plan, flight: int | None = None, mission: MissionOptions | None = None
 
 def survey_fits(plan) -> None:
     """Refuses a plan that QGroundControl's Survey item cannot hold: a plan whose segments
-    have trigger distances of their own (the ground fit's narrowed stretches). A corridor is
+    have trigger distances of their own (the ground fit's narrowed stretches) or speeds of
+    their own (follow mode's slow stretches). A corridor is
     written as QGC's Corridor Scan item."""
+    if any(s.speeds for s in plan.segments):
+        raise InputError(
+            "the plan flies slower over steep ground than elsewhere, and QGroundControl's Survey item holds one "
+            "speed and re-plans with it when edited: leave out ⟦qgc_survey⟧ (the plain waypoints change the speed "
+            "where the ground needs it)"
+        )
     distances = {round(s.trigger_distance_m, 3) for s in plan.segments}
     if len(distances) > 1:
         raise InputError(

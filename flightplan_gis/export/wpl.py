@@ -74,6 +74,8 @@ def rows(plan, flight: int | None = None, mission: MissionOptions | None = None)
             )
         elif it.do is Do.YAW:
             out.append([len(out), 0, 3, CONDITION_YAW, round(it.value, 2), 0, 0, 0, 0, 0, 0, 1])
+        elif it.do is Do.SPEED:  # a slow stretch's speed, or back to the survey's
+            out.append([len(out), 0, 3, DO_CHANGE_SPEED, speed_type(plan), it.value, -1, 0, 0, 0, 0, 1])
         elif it.do in (Do.TRIGGER_ON, Do.TRIGGER_OFF, Do.PHOTO):  # param 3: one photo at once, on and off
             on = it.do is Do.TRIGGER_ON
             out.append([len(out), 0, 3, DO_SET_CAM_TRIGG_DIST, it.value if on else 0, 0, 1, 0, 0, 0, 0, 1])

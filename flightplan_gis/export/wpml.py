@@ -39,6 +39,7 @@ from .common import (
     mission_items,
     mission_speed,
     photo_spans,
+    waypoint_speeds,
     write_wpmz,
     yaw_is_track,
 )
@@ -202,6 +203,7 @@ def _template_folder(doc, plan, wps, spans) -> None:
     _w(folder, "globalUseStraightLine", 1)
     track = yaw_is_track(plan)
     group = 0
+    speeds = waypoint_speeds(wps, _speed(plan))
     for i, wp in enumerate(wps):
         pm = _point(folder, wp)
         _w(pm, "index", i)
@@ -209,7 +211,9 @@ def _template_folder(doc, plan, wps, spans) -> None:
         _w(pm, "ellipsoidHeight", h)
         _w(pm, "height", h)
         _w(pm, "useGlobalHeight", int(math.isclose(h, round(plan.height_m, 2))))
-        _w(pm, "useGlobalSpeed", 1)
+        if speeds[i] < _speed(plan):  # a slow stretch's
+            _w(pm, "waypointSpeed", speeds[i])
+        _w(pm, "useGlobalSpeed", int(speeds[i] >= _speed(plan)))
         _w(pm, "useGlobalHeadingParam", int(track))
         _w(pm, "useGlobalTurnParam", 1)
         _w(pm, "useStraightLine", 1)
@@ -229,11 +233,12 @@ def _waylines_folder(doc, plan, wps, spans) -> None:
     _w(folder, "autoFlightSpeed", _speed(plan))
     track = yaw_is_track(plan)
     group = 0
+    speeds = waypoint_speeds(wps, _speed(plan))
     for i, wp in enumerate(wps):
         pm = _point(folder, wp)
         _w(pm, "index", i)
         _w(pm, "executeHeight", round(wp.alt_rel_home_m, 2))
-        _w(pm, "waypointSpeed", _speed(plan))
+        _w(pm, "waypointSpeed", speeds[i])
         if track:
             _heading_param(pm, "waypointHeadingParam", "followWayline")
         else:
@@ -265,7 +270,7 @@ def _signed(deg: float) -> float:
 
 def wayline_length(plan, wps) -> tuple[float, float]:
     """The wayline's length (m, along the ellipsoid and through the height changes) and its
-    duration (s): at the survey speed, plus the plan's turn time at every stop-and-turn
+    duration (s): each leg at its speed, plus the plan's turn time at every stop-and-turn
     waypoint between the first and the last."""
     from pyproj import Geod
 
@@ -275,9 +280,12 @@ def wayline_length(plan, wps) -> tuple[float, float]:
     lat = [w.lat for w in wps]
     _, _, d = Geod(ellps="WGS84").inv(lon[:-1], lat[:-1], lon[1:], lat[1:])
     dz = [b.alt_rel_home_m - a.alt_rel_home_m for a, b in zip(wps[:-1], wps[1:])]
-    length = float(sum(math.hypot(a, b) for a, b in zip(d, dz)))
+    legs = [math.hypot(a, b) for a, b in zip(d, dz)]
+    speeds = waypoint_speeds(wps, _speed(plan))
     turns = sum(1 for a, b in zip(wps[:-1], wps[1:]) if a.segment != b.segment)
-    return length, length / _speed(plan) + turns * float(plan.settings.turn_s)
+    # each leg at the slower of its two waypoints' speeds (whichever the aircraft takes)
+    duration = sum(m / min(u, v) for m, u, v in zip(legs, speeds[:-1], speeds[1:]))
+    return float(sum(legs)), duration + turns * float(plan.settings.turn_s)
 
 
 def _document(build_folder, plan, route, enums, home_alt, author: bool) -> bytes:

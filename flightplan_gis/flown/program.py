@@ -5,8 +5,9 @@ The readers (:mod:`.readers`) turn each written file into :class:`Step` records 
 target's own terms; :func:`fly` flies them. Nothing here reads the plan: a mission is judged
 by what is in its file.
 
-The aircraft flies straight from waypoint to waypoint at the file's speed (corners are not
-cut: the photos are taken on the straight runs). A target that does not stop at a waypoint
+The aircraft flies straight from waypoint to waypoint at the file's speed, each leg at its
+own where the file sets one (corners are not cut, speed changes are at once: the photos are
+taken on the straight runs). A target that does not stop at a waypoint
 counts it reached ``accept_m`` before it (the acceptance radius) and runs its commands there.
 """
 
@@ -57,6 +58,9 @@ class Step:
     actions: tuple[Action, ...] = ()
     #: a terrain-frame waypoint's height above the autopilot's terrain (None: another frame)
     above_terrain_m: float | None = None
+    #: the speed on the leg to it, where the file sets one of its own (m/s over the ground; a
+    #: fixed wing's through the air); None: the mission's
+    speed_ms: float | None = None
 
 
 @dataclass(frozen=True)
@@ -138,9 +142,12 @@ def fly(steps: list[Step], speed_ms: float, target: Target, terrain=None, air: A
     reached = np.array([0.0] + [arc[i] - min(steps[i].accept_m, leg[i - 1]) for i in range(1, len(steps))], dtype=float)
     reached = np.maximum.accumulate(reached)
     clock = None
-    if air is not None:  # the time at each waypoint, each leg at its own ground speed
-        gs = np.maximum(air.ground_speed(_bearing(np.diff(x), np.diff(y))), 1e-6)
-        clock = np.concatenate([[0.0], np.cumsum(leg / gs)])
+    # each leg's commanded speed: the mission's, or the one the file sets for it
+    commanded = np.array([speed_ms if st.speed_ms is None else st.speed_ms for st in steps[1:]], dtype=float)
+    varied = bool(np.any(np.abs(commanded - speed_ms) > 1e-9))
+    if air is not None or varied:  # the time at each waypoint, each leg at its own ground speed
+        gs = commanded if air is None else air.ground_speed(_bearing(np.diff(x), np.diff(y))) * commanded / speed_ms
+        clock = np.concatenate([[0.0], np.cumsum(leg / np.maximum(gs, 1e-6))])
     path = _Path(x, y, z, arc, steps, clock)
     shots: list[float] = []  # the photos' arc positions: one-off photos
     series: list[float] = []  # and the photos of a series (the distance trigger, equal distances)

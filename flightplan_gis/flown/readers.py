@@ -104,7 +104,8 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
         return _alt(frame, alt, lon, lat, home_amsl, ground)
 
     steps: list[Step] = []
-    speed = 0.0
+    speed = 0.0  # the speed now: the last DO_CHANGE_SPEED's
+    first = 0.0  # the mission's: the first DO_CHANGE_SPEED's
     notes: list[str] = []
 
     def add(action: Action) -> None:
@@ -124,7 +125,10 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
             # PX4 takes a waypoint's own radius (param 2); ArduPilot's Copter ignores it
             radius = p[1] if firmware == "px4" and p[1] > 0 else radius_default
             above = p[6] if frame in (FRAME_TERRAIN, 11) else None
-            steps.append(Step(lon, lat, alt_of(frame, p[6], lon, lat), radius, yaw, above_terrain_m=above))
+            leg = speed if speed > 0 and first > 0 and abs(speed - first) > 1e-9 else None
+            steps.append(
+                Step(lon, lat, alt_of(frame, p[6], lon, lat), radius, yaw, above_terrain_m=above, speed_ms=leg)
+            )
         elif command == NAV_RTL:
             alt = steps[-1].alt_rel_m if steps else 0.0
             steps.append(Step(home_lon, home_lat, alt))
@@ -134,11 +138,12 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
             if p[3] != 0:
                 notes.append("a relative CONDITION_YAW is flown as absolute")
             add(Action(Camera.YAW, p[0] % 360.0))
-        elif command == DO_CHANGE_SPEED:
+        elif command == DO_CHANGE_SPEED:  # from the next leg on
             speed = p[1] if p[1] > 0 else speed
+            first = first or speed
         else:
             notes.append(f"MAVLink command {command} is not simulated")
-    return Mission(steps, speed, target, tuple(dict.fromkeys(notes)), terrain=rise)
+    return Mission(steps, first, target, tuple(dict.fromkeys(notes)), terrain=rise)
 
 
 def read_plan(path, ground: Ground | None = None, accept_m: float | None = None) -> Mission:
@@ -204,7 +209,18 @@ def read_litchi(path) -> Mission:
             )
         )
         speeds.append(float(r["speed(m/s)"]))
-    return Mission(steps, max(speeds) if speeds else 0.0, TARGETS["litchi"])
+    top = max(speeds) if speeds else 0.0
+    return Mission(_leg_speeds(steps, speeds, top), top, TARGETS["litchi"])
+
+
+def _leg_speeds(steps: list[Step], speeds: list[float], base: float) -> list[Step]:
+    """The steps with each leg at the speed of the waypoint it starts from (Litchi's and
+    WPML's waypoint speed: to the next waypoint), where that differs from the mission's
+    ``base``."""
+    return [
+        st if i == 0 or speeds[i - 1] <= 0 or abs(speeds[i - 1] - base) < 1e-9 else replace(st, speed_ms=speeds[i - 1])
+        for i, st in enumerate(steps)
+    ]
 
 
 _K = "{http://www.opengis.net/kml/2.2}"
@@ -266,6 +282,7 @@ def read_wpml(path, target: str = "dji") -> Mission:
         raise InputError("only WPML heights relative to the take-off point are flown here")
     speed = float(w.t(folder, "autoFlightSpeed", 0.0))
     steps: list[Step] = []
+    speeds: list[float] = []
     nadir = False
     notes: list[str] = []
     for pm in folder.findall(f"{_K}Placemark"):
@@ -285,9 +302,10 @@ def read_wpml(path, target: str = "dji") -> Mission:
             raise InputError(f"WPML waypoint index {w.t(pm, 'index')} out of order")
         height = float(w.t(pm, "executeHeight"))
         steps.append(Step(lon, lat, height, 0.0, heading, mode == "smoothTransition", tuple(actions)))
+        speeds.append(float(w.t(pm, "waypointSpeed", speed)))
     if not nadir:
         notes.append("the gimbal is never turned to nadir: the photos look wherever it was")
-    return Mission(steps, speed, TARGETS[target], tuple(dict.fromkeys(notes)))
+    return Mission(_leg_speeds(steps, speeds, speed), speed, TARGETS[target], tuple(dict.fromkeys(notes)))
 
 
 def read_mission(path, ground: Ground | None = None, accept_m: float | None = None) -> Mission:

@@ -29,8 +29,22 @@ class Altitudes:
     alt_amsl: np.ndarray | None
     home_ground: float | None
     profiles: list  # per run: (distance along the run, altitude above home)
-    speed: float
+    speed: float  # the survey speed (m/s over the ground)
     warnings: tuple[str, ...]
+    #: per run, the stretches flown slower than ``speed`` (follow mode over steep ground):
+    #: (from, to along the run in grid metres, m/s), in order; () : the whole run at ``speed``
+    stretches: tuple = ()
+    #: per run, the speed of the leg into it from the run before it on its line, where that
+    #: leg is flown slower than ``speed`` (None: at ``speed``); () : none is
+    gaps: tuple = ()
+
+    def run_stretches(self, k: int) -> tuple:
+        """Run ``k``'s slow stretches."""
+        return self.stretches[k] if self.stretches else ()
+
+    def gap_speed(self, k: int) -> float | None:
+        """The speed of the leg into run ``k`` from the run before it on its line (None: ``speed``)."""
+        return self.gaps[k] if self.gaps else None
 
 
 def altitudes(
@@ -48,7 +62,9 @@ def altitudes(
     ground = dem.sample_checked(seq.x, seq.y, epsg, "camera stations")
     home_ground = float(dem.sample_checked([home_xy[0]], [home_xy[1]], epsg, "home point")[0])
     step = terrain_mod.profile_step(dem)
-    warnings = []
+    warnings: list[str] = []
+    stretches: tuple = ()
+    gaps: tuple = ()
     if settings.terrain != TerrainMode.FOLLOW:
         alt_amsl, zprof = _strip_altitudes(
             runs, dem, epsg, step, 0.5 * float(g.footprint_across_m), height, n, 0.5 * float(g.footprint_along_m)
@@ -57,20 +73,27 @@ def altitudes(
         alt_amsl, zprof, steepest = _follow_altitudes(
             seq, dem, epsg, step, height, settings.terrain_tolerance_m, ground
         )
-        if steepest > 0 and speed * steepest > settings.max_climb_ms:
-            slow = settings.max_climb_ms / steepest
-            if slow < settings.min_speed_ms:
-                raise InputError(
-                    f"following this terrain (slopes up to {math.degrees(math.atan(steepest)):.0f} deg) at no more "
-                    f"than {settings.max_climb_ms:g} m/s climb needs a speed of {slow:.2f} m/s, below the "
-                    f"{settings.min_speed_ms:g} m/s the aircraft holds (⟦min_speed_ms⟧): use ⟦terrain⟧ strip, raise "
-                    "⟦max_climb_ms⟧, or fly higher"
-                )
-            warnings.append(
-                f"speed lowered to {slow:.2f} m/s so that following the terrain (slopes up to "
-                f"{math.degrees(math.atan(steepest)):.0f} deg) needs no more than {settings.max_climb_ms:g} m/s climb"
+        zprof, stretches, gaps = _slow_stretches(zprof, speed, settings.max_climb_ms, runs)
+        slowest = min([v for st in stretches for _, _, v in st] + [g for g in gaps if g is not None], default=speed)
+        if slowest < settings.min_speed_ms:
+            raise InputError(
+                f"following this terrain (slopes up to {math.degrees(math.atan(steepest)):.0f} deg) at no more "
+                f"than {settings.max_climb_ms:g} m/s climb needs a speed of {slowest:.2f} m/s, below the "
+                f"{settings.min_speed_ms:g} m/s the aircraft holds (⟦min_speed_ms⟧): use ⟦terrain⟧ strip, raise "
+                "⟦max_climb_ms⟧, or fly higher"
             )
-            speed = slow
+        if slowest < speed:
+            count = sum(len(st) for st in stretches)
+            slow_m = sum(s1 - s0 for st in stretches for s0, s1, _ in st)
+            warnings.append(
+                Said(
+                    f"speed lowered to as little as {slowest:.2f} m/s on {count} stretch{'es' if count > 1 else ''} "
+                    f"of the photo lines ({slow_m / max(float(run_len.sum()), 1e-9) * 100:.0f} % of their length) "
+                    f"so that following the terrain (slopes up to {math.degrees(math.atan(steepest)):.0f} deg) "
+                    f"needs no more than {settings.max_climb_ms:g} m/s climb; {speed:.2f} m/s elsewhere",
+                    Kind.SLOW_STRETCHES,
+                )
+            )
     agl = alt_amsl - ground
     if np.any(agl <= 0):
         raise InputError("at this height the aircraft would be below the ground somewhere; fly higher")
@@ -93,7 +116,9 @@ def altitudes(
             )
         )
     profiles = [(ps, pz - home_ground) for ps, pz in zprof]
-    return Altitudes(agl, alt_amsl - home_ground, ground, alt_amsl, home_ground, profiles, speed, tuple(warnings))
+    return Altitudes(
+        agl, alt_amsl - home_ground, ground, alt_amsl, home_ground, profiles, speed, tuple(warnings), stretches, gaps
+    )
 
 
 def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: float, n: int, half_along: float = 0.0):
@@ -156,6 +181,104 @@ def _follow_altitudes(seq: Sequence, dem, epsg: int, step: float, height: float,
         alt_amsl[r.first : r.last + 1] = np.interp(offset[r.first : r.last + 1], ws, wz)
         zprof.append((ws, wz))
     return alt_amsl, zprof, steepest
+
+
+#: a slow stretch starts this long (at the survey speed) before the steep ground it is for,
+#: and ends as long after it: the aircraft slows down before the climb, not on it
+SLOW_LEAD_S = 2.0
+#: two slow stretches of a run less than this apart (seconds at the survey speed) are flown
+#: as one: the aircraft does not speed up for a few seconds between them
+SLOW_MERGE_S = 5.0
+
+
+def _slow_stretches(zprof: list, speed: float, climb: float, runs=None) -> tuple[list, tuple, tuple]:
+    """Where follow mode must fly slower than ``speed`` (m/s) to climb or descend no faster
+    than ``climb`` (m/s): on the profile legs steeper than ``climb / speed``, each stretch of
+    them (with :data:`SLOW_LEAD_S` before and after, and stretches closer than
+    :data:`SLOW_MERGE_S` joined) at the speed its steepest leg allows, rounded down to the
+    cm/s. The runs flown on straight along one line (``runs``: their :class:`Run` records;
+    None: every profile a line of its own) are taken as one profile, the legs between them
+    included.
+
+    The profiles with a vertex at every stretch's ends inside a run (the altitudes
+    unchanged); per run its stretches ``(from, to, m/s)`` along it; and per run the speed of
+    the leg into it from the run before on its line (None: the survey speed). ``()`` for
+    both where no leg is steep."""
+    n = len(zprof)
+    chains: list[list[int]] = []
+    for k in range(n):
+        if k and runs is not None and runs[k].continues:
+            chains[-1].append(k)
+        else:
+            chains.append([k])
+    out_prof = list(zprof)
+    out_st: list[tuple] = [()] * n
+    gaps: list[float | None] = [None] * n
+    for chain in chains:
+        offs = [0.0]
+        for k in chain[1:]:
+            offs.append(math.dist(runs[chain[0]].start, runs[k].start))
+        ws = np.concatenate([zprof[k][0] + o for k, o in zip(chain, offs)])
+        wz = np.concatenate([zprof[k][1] for k in chain])
+        line = _line_stretches(ws, wz, speed, climb)
+        if not line:
+            continue
+        for j, (k, o) in enumerate(zip(chain, offs)):
+            ps, pz = zprof[k]
+            lo, hi = float(ps[0]) + o, float(ps[-1]) + o
+            mine = tuple((max(a, lo) - o, min(b, hi) - o, v) for a, b, v in line if b > lo + 1e-6 and a < hi - 1e-6)
+            if mine:
+                cuts = np.array([c for a, b, _ in mine for c in (a, b)])
+                ns = np.unique(np.concatenate([ps, cuts]))
+                out_prof[k] = (ns, np.interp(ns, ps, pz))
+                out_st[k] = mine
+            if j:  # the leg into this run from the last one's end
+                g0 = float(zprof[chain[j - 1]][0][-1]) + offs[j - 1]
+                over = [v for a, b, v in line if b > g0 + 1e-6 and a < lo - 1e-6]
+                gaps[k] = min(over) if over else None
+    if not any(out_st) and not any(g is not None for g in gaps):
+        return out_prof, (), ()
+    return out_prof, tuple(out_st), tuple(gaps)
+
+
+def _line_stretches(ws: np.ndarray, wz: np.ndarray, speed: float, climb: float) -> list[tuple]:
+    """One line's slow stretches ``(from, to, m/s)`` along its profile (``ws`` ascending)."""
+    if len(ws) < 2:
+        return []
+    lead, join = SLOW_LEAD_S * speed, SLOW_MERGE_S * speed
+    slope = np.abs(np.diff(wz)) / np.maximum(np.diff(ws), 1e-9)
+    with np.errstate(divide="ignore"):
+        need = np.where(slope > 0, climb / slope, np.inf)
+    found: list[list[float]] = []  # [from, to, speed]
+    for k in np.flatnonzero(need < speed - 1e-9).tolist():
+        s0, s1 = max(float(ws[0]), float(ws[k]) - lead), min(float(ws[-1]), float(ws[k + 1]) + lead)
+        v = math.floor(float(need[k]) * 100.0 + 1e-9) / 100.0
+        if found and s0 - found[-1][1] < join:
+            found[-1][1] = max(found[-1][1], s1)
+            found[-1][2] = min(found[-1][2], v)
+        else:
+            found.append([s0, s1, v])
+    return [(a, b, v) for a, b, v in found]
+
+
+def speed_along(stretches: tuple, s, speed: float) -> np.ndarray:
+    """The speed (m/s) at distances ``s`` along a run with these slow stretches; at a
+    stretch's ends the slower."""
+    s = np.asarray(s, dtype=float)
+    v = np.full(s.shape, float(speed))
+    for s0, s1, vs in stretches:
+        v = np.where((s >= s0 - 1e-6) & (s <= s1 + 1e-6), np.minimum(v, vs), v)
+    return v
+
+
+def time_lost(stretches: tuple, s, speed: float, scale: float = 1.0) -> np.ndarray:
+    """The seconds the slow stretches add to flying from a run's start to distances ``s``
+    along it (grid metres; ``scale`` grid metres a ground metre) over flying it at ``speed``."""
+    s = np.asarray(s, dtype=float)
+    out = np.zeros(s.shape)
+    for s0, s1, vs in stretches:
+        out += np.clip(s - s0, 0.0, s1 - s0) / scale * (1.0 / vs - 1.0 / speed)
+    return out
 
 
 def _highest_above_ground(seq: Sequence, alt_amsl, agl, dem, epsg: int, g: Figures) -> float:

@@ -9,11 +9,10 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from ..choices import TerrainMode
 from ..errors import InputError
 from ..model import Flight, FlightSegment, PlanSettings
 from ..wind import Kinematics
-from .altitudes import Altitudes
+from .altitudes import Altitudes, speed_along, time_lost
 from .sequence import Sequence
 from .transits import Router, polyline_length
 
@@ -154,11 +153,28 @@ def route(
         t_station = before[seq.run] + seq.offset * per_m[seq.run]
     line = np.array([r.line for r in runs])
     t_station = t_station + (line[seq.run] - line[0]) * settings.turn_s * pace.turn_burn()
+    if alt.stretches or alt.gaps:  # the seconds the slow stretches add (in the wind at the run's draw)
+        t_station = t_station + _lost_before(seq, alt, scale) * run_burn[seq.run]
     flights_idx = _split_flights(seq.x, seq.y, t_station, home_xy, speed, settings, router, pace)
     flight = np.zeros(len(seq.x), dtype=int)
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         flight[i0 : i1 + 1] = fnum
     segments = _cut_runs(seq, alt, flights_idx, flight, leads, base, settings.turnaround_m * scale, scale)
+    flights = _flights(segments, flights_idx, home_xy, router, settings, pace, alt, scale)
+    no_fly = settings.no_fly
+    if no_fly is not None and not no_fly.is_empty:
+        inside = no_fly.buffer(-1e-3)  # along a zone's edge is outside it
+        for fl in flights:
+            if inside.intersection(shapely.LineString(fl.path)).length > 1e-3:
+                raise InputError(
+                    f"flight {fl.number} cannot reach every segment without crossing a no-fly zone; "
+                    "move the home point or split the area"
+                )
+    return Route(flights, segments, sum(f.length_m for f in flights), sum(f.time_s for f in flights))
+
+
+def _flights(segments, flights_idx, home_xy, router, settings: PlanSettings, pace: Pace, alt: Altitudes, scale):
+    """Each flight's record: its path from home through its segments and back, its time."""
     flights = []
     by_flight: dict[int, list[FlightSegment]] = {}
     for s in segments:
@@ -175,26 +191,50 @@ def route(
                     path.append(pt)
         path.extend(router.path(segs[-1].lead_out, home_xy)[1:])
         turns = settings.turn_s * (len({s.line for s in segs}) - 1)
-        flights.append(_flight(fnum, i0, i1, path, turns, pace))
-    no_fly = settings.no_fly
-    if no_fly is not None and not no_fly.is_empty:
-        inside = no_fly.buffer(-1e-3)  # along a zone's edge is outside it
-        for fl in flights:
-            if inside.intersection(shapely.LineString(fl.path)).length > 1e-3:
-                raise InputError(
-                    f"flight {fl.number} cannot reach every segment without crossing a no-fly zone; "
-                    "move the home point or split the area"
-                )
-    return Route(flights, segments, sum(f.length_m for f in flights), sum(f.time_s for f in flights))
+        slow = sum(segment_time_lost(s, alt.speed, scale) for s in segs)
+        for s_prev, s in zip(segs[:-1], segs[1:]):  # the slow legs between the runs of a line
+            if s.speed_in is not None:
+                slow += math.dist(s_prev.end, s.start) / scale * (1.0 / s.speed_in - 1.0 / alt.speed)
+        flights.append(_flight(fnum, i0, i1, path, turns, pace, slow))
+    return flights
 
 
-def _flight(number: int, i0: int, i1: int, path, turns_s: float, pace: Pace) -> Flight:
-    """A flight's record: its path's length (ground metres), time and, in the wind, battery."""
+def _lost_before(seq: Sequence, alt: Altitudes, scale: float) -> np.ndarray:
+    """The seconds the slow stretches add before each station, over the whole sequence."""
+    runs = seq.runs
+    lost_in = np.zeros(len(seq.x))
+    lost_run = np.zeros(len(runs))
+    lost_gap = np.zeros(len(runs))
+    for k, r in enumerate(runs):
+        st = alt.run_stretches(k)
+        if st:
+            lost_in[r.first : r.last + 1] = time_lost(st, seq.offset[r.first : r.last + 1], alt.speed, scale)
+            lost_run[k] = float(time_lost(st, [r.length_m], alt.speed, scale)[0])
+        v = alt.gap_speed(k)
+        if v is not None and k:  # the leg into it from the run before on its line
+            lost_gap[k] = math.dist(runs[k - 1].end, r.start) / scale * (1.0 / v - 1.0 / alt.speed)
+    lost_before = np.concatenate([[0.0], np.cumsum(lost_run[:-1])]) + np.cumsum(lost_gap)
+    return lost_before[seq.run] + lost_in
+
+
+def _flight(number: int, i0: int, i1: int, path, turns_s: float, pace: Pace, slow_s: float = 0.0) -> Flight:
+    """A flight's record: its path's length (ground metres), time and, in the wind, battery.
+    ``slow_s``: the seconds its slow stretches add (drawn, in the wind, at the calm draw)."""
     length = polyline_length(path)
     if pace.kinematics is None:
-        return Flight(number, i0, i1, tuple(path), length / pace.scale, length / pace.speed + turns_s)
+        return Flight(number, i0, i1, tuple(path), length / pace.scale, length / pace.speed + turns_s + slow_s)
     t, burnt = pace.path(path)
-    return Flight(number, i0, i1, tuple(path), length / pace.scale, t + turns_s, burnt + turns_s * pace.turn_burn())
+    burnt += turns_s * pace.turn_burn() + slow_s
+    return Flight(number, i0, i1, tuple(path), length / pace.scale, t + turns_s + slow_s, burnt)
+
+
+def segment_time_lost(seg: FlightSegment, speed: float, scale: float = 1.0) -> float:
+    """The seconds a segment's slower legs add over flying it at ``speed`` (m/s)."""
+    if not seg.speeds:
+        return 0.0
+    p = np.asarray(seg.profile, dtype=float)
+    legs = np.hypot(np.diff(p[:, 0]), np.diff(p[:, 1])) / scale
+    return float(np.sum(legs * (1.0 / np.asarray(seg.speeds, dtype=float) - 1.0 / speed)))
 
 
 def _cut_runs(
@@ -223,6 +263,11 @@ def _cut_runs(
             lead_in = leads[k][0] if a == r.first else _shift(start, r.heading_deg, -lead)
             lead_out = leads[k][1] if b == r.last + 1 else _shift(end, r.heading_deg, lead)
             trigger = r.spacing_m / scale if r.spacing_m else base  # a narrowed run's own, in ground metres
+            st = alt.run_stretches(k)
+            # each profile leg's speed, where a slow stretch lies on the segment
+            speeds = tuple(speed_along(st, 0.5 * (svals[1:] + svals[:-1]), alt.speed).tolist()) if st else ()
+            if speeds and min(speeds) >= alt.speed:
+                speeds = ()
             segments.append(
                 FlightSegment(
                     int(flight[a]),
@@ -238,6 +283,8 @@ def _cut_runs(
                     lead_out,
                     r.line,
                     r.key,
+                    speeds,
+                    alt.gap_speed(k) if a == r.first and r.continues else None,
                 )
             )
     return segments
@@ -265,11 +312,6 @@ def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, rout
         ok = total <= usable
         if not ok[0]:
             slow = ""
-            if settings.dem is not None and settings.terrain == TerrainMode.FOLLOW:
-                slow = (
-                    f"; {speed:.2f} m/s is the speed at which following the terrain's steepest slope keeps the "
-                    "height: strip mode (⟦terrain⟧ strip) flies at the survey speed"
-                )
             if pace.kinematics is not None:
                 slow += f"; in the {pace.kinematics.wind} wind that takes {(t_out + back[i0]) / 60:.0f} min of battery"
             raise InputError(
