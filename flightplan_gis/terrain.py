@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -366,6 +366,13 @@ class Dem:
         out[on] = top[br[on], bc[on]]
         return np.where(np.isneginf(out), off, out)
 
+    @cached_property
+    def block_tops(self) -> BlockTops:
+        """The highest cell centre of every square of 2 x 2 blocks of cells, for each block
+        side of :data:`BLOCK_SIDES` (:class:`BlockTops`): the line of sight's bounds, built
+        once a DEM."""
+        return BlockTops.of(self.data)
+
     def highest_under(self, polygon_utm, utm_epsg: int, what: str = "the footprints") -> float:
         """The highest ground under a UTM polygon as :meth:`sample` interpolates it: the
         highest of every cell centre that shapes the bilinear surface anywhere on the polygon
@@ -416,6 +423,61 @@ class Dem:
                 "fill its gaps or use another DEM"
             )
         return z
+
+
+#: the block sides (DEM cells) of :class:`BlockTops`, finest first
+BLOCK_SIDES = (2, 4, 8, 16, 32, 64)
+
+
+@dataclass(frozen=True)
+class BlockTops:
+    """Upper bounds of a DEM's bilinear surface over any square of cells: for each block side
+    B of :data:`BLOCK_SIDES`, the highest cell centre of the 2 x 2 blocks of B x B cells whose
+    first is block (i, j), flattened into ``tops`` (level l's grid starts at ``offset[l]``,
+    ``width[l]`` blocks a row; nodata lowest). Every centre of columns c .. c + B and rows
+    r .. r + B lies in level l's square at (r // B, c // B), so a run of samples whose four
+    centres span no more than B + 1 columns and rows is bounded by one look-up."""
+
+    tops: np.ndarray
+    offset: np.ndarray
+    width: np.ndarray
+    side: np.ndarray
+
+    @classmethod
+    def of(cls, data: np.ndarray) -> BlockTops:
+        z = np.where(np.isnan(data), -np.inf, data)
+        tops, offset, width = [], [], []
+        done = 0
+        level, side = z, 1
+        for b in BLOCK_SIDES:
+            k = b // side  # the previous level's blocks a side of this one's
+            h, w = level.shape
+            nbr, nbc = -(-h // k), -(-w // k)
+            padded = np.full((nbr * k, nbc * k), -np.inf)
+            padded[:h, :w] = level
+            level, side = padded.reshape(nbr, k, nbc, k).max(axis=(1, 3)), b
+            grown = np.pad(level, ((0, 1), (0, 1)), constant_values=-np.inf)
+            square = np.maximum(np.maximum(grown[:-1, :-1], grown[1:, :-1]), np.maximum(grown[:-1, 1:], grown[1:, 1:]))
+            tops.append(square.ravel())
+            offset.append(done)
+            width.append(nbc)
+            done += square.size
+        return cls(
+            np.concatenate(tops),
+            np.array(offset, dtype=np.int64),
+            np.array(width, dtype=np.int64),
+            np.array(BLOCK_SIDES, dtype=np.int64),
+        )
+
+    def bound(self, level: np.ndarray, col, row, shape: tuple[int, int]) -> np.ndarray:
+        """The highest centre of the square at level ``level`` (index into
+        :data:`BLOCK_SIDES`) whose first cell holds the whole-numbered (col, row), clipped to
+        a DEM of ``shape`` (rows, columns)."""
+        h, w = shape
+        side = self.side[level]
+        c = np.clip(col, 0, w - 1) // side
+        r = np.clip(row, 0, h - 1) // side
+        return self.tops[self.offset[level] + r * self.width[level] + c]
 
 
 #: the least DEM margin read around an area (m)

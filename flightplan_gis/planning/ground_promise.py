@@ -142,7 +142,7 @@ def promise_on_the_ground(
     r1 = np.clip(np.floor((boxes[:, 3] - miny) / cell - 0.5), -1, nv - 1).astype(np.int64)
     w, h = np.maximum(c1 - c0 + 1, 0), np.maximum(r1 - r0 + 1, 0)
     seeing = _Sight.of(plan, boxes, (gx.ravel(), gy.ravel()), pixels) if sight else None
-    station, flat, in_sight = _seen_pairs(plan, (c0, r0, w, h), (cx, cy, nu), ground, seeing)
+    station, flat, in_sight = _seen_pairs(plan, (c0, r0, w, h), (cx, cy, nu), ground, seeing, inside)
     lowest = np.full(len(fps), np.inf)
     np.minimum.at(lowest, station, np.where(np.isnan(ground[flat]), np.inf, ground[flat]))
     hit = inside[flat]
@@ -265,12 +265,13 @@ class _Sight:
 
 
 def _seen_pairs(
-    plan: FlightPlan, boxes, grid, ground, seeing: _Sight | None = None
+    plan: FlightPlan, boxes, grid, ground, seeing: _Sight | None = None, inside: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The (station, cell) pairs where the station's image sees the cell: every cell of each
     footprint's box (``boxes``: its first column and row, width and height in cells) tested
     by :func:`_in_image`, :data:`PAIRS_A_POLL` pairs at a time; and for each whether the
-    camera sees it (:func:`_in_sight`, with ``seeing``; all True without)."""
+    camera sees it (:func:`_in_sight`, with ``seeing``, for the cells ``inside`` the area,
+    or every cell; all True without)."""
     c0, r0, w, h = boxes
     cx, cy, nu = grid
     n = w * h
@@ -288,8 +289,11 @@ def _seen_pairs(
         out_flat.append(flat)
         if seeing is None:
             out_sight.append(np.ones(len(s), dtype=bool))
-        else:
-            out_sight.append(_in_sight(plan, s, flat, ground[flat], seeing))
+        else:  # the cells off the area count no image: only their ground is kept
+            sight = np.ones(len(s), dtype=bool)
+            on = np.flatnonzero(inside[flat]) if inside is not None else np.arange(len(s))
+            sight[on] = _in_sight(plan, s[on], flat[on], ground[flat[on]], seeing)
+            out_sight.append(sight)
     return np.concatenate(out_station), np.concatenate(out_flat), np.concatenate(out_sight)
 
 
@@ -321,16 +325,84 @@ def _in_sight(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.nda
     steps = np.ceil(reach * cells / SIGHT_STEP).astype(np.int64)  # the march's steps, the last at ``reach``
     visible = np.ones(len(z), dtype=bool)
     active = np.flatnonzero(steps > 0)
-    k = 1
-    while active.size:
-        hooks.poll()
-        frac = np.minimum(k * SIGHT_STEP / cells[active], reach[active])
-        gz = dem.sample_pixels(c0[active] + dc[active] * frac, r0[active] + dr[active] * frac)
-        hid = np.nan_to_num(gz, nan=-np.inf) > z[active] + rise[active] * frac + SIGHT_TOLERANCE_M
-        visible[active[hid]] = False
-        active = active[~hid & (steps[active] > k)]
-        k += 1
+    hidden = _march(
+        dem,
+        (c0[active], r0[active], dc[active], dr[active]),
+        cells[active],
+        reach[active],
+        steps[active],
+        (z[active], rise[active]),
+    )
+    visible[active[hidden]] = False
     return visible
+
+
+#: the march's spans: at level 0 one step, sampled; at level l a run of steps bounded by one
+#: look-up in :class:`.terrain.BlockTops`'s level l - 1 (its samples' cells span less than
+#: its block side)
+_SPANS = np.array([1] + [int((b - 1) / SIGHT_STEP) for b in terrain_mod.BLOCK_SIDES], dtype=np.int64)
+
+
+def _march(dem, start, cells, reach, steps, ray) -> np.ndarray:
+    """Whether the ground hides each ray: the march of :func:`_in_sight` from each cell
+    (``start``: its fractional column and row and the columns and rows to below the camera)
+    in ``steps`` steps of :data:`SIGHT_STEP` DEM cells (``cells`` to the camera, the last at
+    the share ``reach`` of the way), hidden where a step's ground rises above the ray (``ray``:
+    its ground and its rise to the camera) by more than :data:`SIGHT_TOLERANCE_M`. The same
+    steps are judged as one at a time, but a run of them is passed over at once where the
+    highest cell centre about it (:attr:`.terrain.Dem.block_tops`) stays below the ray at
+    the run's first step: a run that passes, the next is longer; one that fails, shorter,
+    down to a single step sampled."""
+    c0, r0, dc, dr = start
+    z, rise = ray
+    tops = dem.block_tops
+    shape = dem.data.shape
+    hidden = np.zeros(len(z), dtype=bool)
+    idx = np.arange(len(z))
+    k = np.ones(len(z), dtype=np.int64)  # the next step to judge
+    level = np.ones(len(z), dtype=np.int64)
+    hold = np.zeros(len(z), dtype=np.int64)  # no longer runs before this step: a run failed there
+    top = len(_SPANS) - 1
+    while idx.size:
+        hooks.poll()
+        frac = np.minimum(k * SIGHT_STEP / cells, reach)
+        line = z + rise * frac + SIGHT_TOLERANCE_M  # the ray at step k, and below it after
+        hid = np.zeros(len(idx), dtype=bool)
+        passed = np.zeros(len(idx), dtype=bool)
+        one = level == 0
+        if one.any():
+            gz = dem.sample_pixels(c0[one] + dc[one] * frac[one], r0[one] + dr[one] * frac[one])
+            hid[one] = np.nan_to_num(gz, nan=-np.inf) > line[one]
+            passed[one] = ~hid[one]
+        run = ~one
+        if run.any():
+            last = np.minimum(k[run] + _SPANS[level[run]] - 1, steps[run])
+            f1 = np.minimum(last * SIGHT_STEP / cells[run], reach[run])
+            ca, cb = c0[run] + dc[run] * frac[run], c0[run] + dc[run] * f1
+            ra, rb = r0[run] + dr[run] * frac[run], r0[run] + dr[run] * f1
+            cmin, rmin = np.floor(np.minimum(ca, cb)).astype(np.int64), np.floor(np.minimum(ra, rb)).astype(np.int64)
+            cmax, rmax = np.floor(np.maximum(ca, cb)).astype(np.int64), np.floor(np.maximum(ra, rb)).astype(np.int64)
+            side = tops.side[level[run] - 1]
+            # the four centres about every sample lie in the square's columns and rows
+            fits = (cmax - cmin < side) & (rmax - rmin < side)
+            bound = tops.bound(level[run] - 1, cmin, rmin, shape)
+            ok = fits & (bound + 1e-6 <= line[run])
+            passed[run] = ok
+            step_to = np.where(ok, last, k[run] - 1)
+            hold[run] = np.where(ok, hold[run], np.maximum(hold[run], last))
+        # advance: a passed step or run moves on, a failed run is tried shorter
+        span = np.where(one, 1, 0)
+        if run.any():
+            span[run] = np.where(passed[run], step_to - k[run] + 1, 0)
+        k = k + span
+        up = passed & (k > hold)
+        level = np.where(up, np.minimum(level + 1, top), np.where(passed, level, np.maximum(level - 1, 0)))
+        hidden[idx[hid]] = True
+        keep = ~hid & (k <= steps)
+        idx, k, level, hold = idx[keep], k[keep], level[keep], hold[keep]
+        c0, r0, dc, dr, cells, reach, steps = (v[keep] for v in (c0, r0, dc, dr, cells, reach, steps))
+        z, rise = z[keep], rise[keep]
+    return hidden
 
 
 def _in_image(plan: FlightPlan, station: np.ndarray, x, y, z) -> np.ndarray:
