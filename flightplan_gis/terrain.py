@@ -322,8 +322,9 @@ class Dem:
         interpolates it: the highest cell centre of the blocks of cells around the point's
         (blocks at least the reach and a cell's diagonal wide, so every centre that shapes
         the surface that near lies in one of the nine); the DEM's highest off it."""
-        z = np.where(np.isnan(self.data), -np.inf, self.data)
-        return self._near_most(z, col, row, reach_cols, reach_rows, float(np.nanmax(self.data)))
+        sc, sr = _block_sides(reach_cols, reach_rows)
+        blocks = self._blocks(("ceiling", sc, sr), sc, sr, self._heights_band)
+        return _near_most(blocks, sc, sr, col, row, float(np.nanmax(self.data)))
 
     def steepest(self, col, row, reach_cols: float, reach_rows: float, cell_m: tuple[float, float]) -> np.ndarray:
         """An upper bound of the ground's slope (rise over run on the ground, in any
@@ -332,39 +333,62 @@ class Dem:
         surface is never steeper than the hypotenuse of its steepest differences along the
         rows and the columns, each over its cell's side on the ground (``cell_m``: width,
         height); infinite where nodata or the DEM's edge is near."""
-        z = self.data
-        along = np.abs(np.diff(z, axis=1))  # (h, w - 1): between the columns
-        down = np.abs(np.diff(z, axis=0))  # (h - 1, w): between the rows
-        # a square of four centres: its two differences each way (NaN where either is nodata)
-        gx = np.maximum(along[:-1, :], along[1:, :]) / max(cell_m[0], 1e-9)
-        gy = np.maximum(down[:, :-1], down[:, 1:]) / max(cell_m[1], 1e-9)
-        slope = np.hypot(gx, gy)  # (h - 1, w - 1), the square whose top-left centre is (r, c)
-        square = np.full(z.shape, np.inf)
-        square[:-1, :-1] = np.where(np.isnan(slope), np.inf, slope)
-        return self._near_most(square, col, row, reach_cols + 1.0, reach_rows + 1.0, np.inf)
+        sc, sr = _block_sides(reach_cols + 1.0, reach_rows + 1.0)
+        cw, ch = (float(v) for v in cell_m)
 
-    def _near_most(self, values: np.ndarray, col, row, reach_cols: float, reach_rows: float, off: float) -> np.ndarray:
-        """The greatest of ``values`` (a grid of the DEM's shape) within ``reach_cols``
-        columns and ``reach_rows`` rows of each fractional (column, row), from above: the
-        blocks of cells about the point's; ``off`` off the DEM."""
-        h, w = values.shape
-        sc = max(1, math.ceil(reach_cols + 1.5))  # columns a block
-        sr = max(1, math.ceil(reach_rows + 1.5))  # rows a block
+        def band(r0: int, r1: int) -> np.ndarray:
+            return self._slopes_band(r0, r1, cw, ch)
+
+        blocks = self._blocks(("steepest", sc, sr, cw, ch), sc, sr, band)
+        return _near_most(blocks, sc, sr, col, row, np.inf)
+
+    def _heights_band(self, r0: int, r1: int) -> np.ndarray:
+        """Rows ``r0`` to ``r1`` of the elevations, nodata lowest."""
+        z = self.data[r0:r1]
+        return np.where(np.isnan(z), -np.inf, z)
+
+    def _slopes_band(self, r0: int, r1: int, cw: float, ch: float) -> np.ndarray:
+        """Rows ``r0`` to ``r1`` of the squares' slopes (:meth:`steepest`): the square whose
+        top-left centre is (r, c), infinite where nodata or the DEM's edge is near."""
+        h = self.data.shape[0]
+        z = self.data[r0 : min(r1 + 1, h)]
+        along = np.abs(np.diff(z, axis=1))  # between the columns
+        down = np.abs(np.diff(z, axis=0))  # between the rows
+        # a square of four centres: its two differences each way (NaN where either is nodata)
+        gx = np.maximum(along[:-1, :], along[1:, :]) / max(cw, 1e-9)
+        gy = np.maximum(down[:, :-1], down[:, 1:]) / max(ch, 1e-9)
+        slope = np.hypot(gx, gy)
+        square = np.full((r1 - r0, z.shape[1]), np.inf)
+        square[: slope.shape[0], :-1] = np.where(np.isnan(slope), np.inf, slope)
+        return square
+
+    def _blocks(self, key: tuple, sc: int, sr: int, band) -> np.ndarray:
+        """The greatest of a grid of the DEM's shape over every block of ``sc`` columns and
+        ``sr`` rows, the grid made ``band`` by band of rows (``band(r0, r1)``: rows r0 to r1)
+        so no copy of the whole DEM is made; kept for the next count (``key``)."""
+        cache = self._block_cache
+        if key in cache:
+            return cache[key]
+        h, w = self.data.shape
         nbr, nbc = -(-h // sr), -(-w // sc)
-        padded = np.full((nbr * sr, nbc * sc), -np.inf)
-        padded[:h, :w] = values
-        blocks = padded.reshape(nbr, sr, nbc, sc).max(axis=(1, 3))
-        grown = np.pad(blocks, 1, constant_values=-np.inf)
-        top = blocks.copy()
-        for dr in (0, 1, 2):
-            for dc in (0, 1, 2):
-                np.maximum(top, grown[dr : dr + nbr, dc : dc + nbc], out=top)
-        col, row = np.asarray(col, dtype=float), np.asarray(row, dtype=float)
-        bc, br = np.floor((col + 0.5) / sc).astype(np.int64), np.floor((row + 0.5) / sr).astype(np.int64)
-        on = (bc >= 0) & (bc < nbc) & (br >= 0) & (br < nbr)
-        out = np.full(np.shape(col), off)
-        out[on] = top[br[on], bc[on]]
-        return np.where(np.isneginf(out), off, out)
+        out = np.empty((nbr, nbc))
+        rows = sr * max(1, BAND_CELLS // max(w * sr, 1))  # rows a band, whole blocks
+        for r0 in range(0, h, rows):
+            hooks.poll()
+            r1 = min(h, r0 + rows)
+            values = band(r0, r1)
+            n = -(-(r1 - r0) // sr)
+            padded = np.full((n * sr, nbc * sc), -np.inf)
+            padded[: r1 - r0, :w] = values
+            out[r0 // sr : r0 // sr + n] = padded.reshape(n, sr, nbc, sc).max(axis=(1, 3))
+        if len(cache) >= 8:
+            cache.pop(next(iter(cache)))
+        cache[key] = out
+        return out
+
+    @cached_property
+    def _block_cache(self) -> dict:
+        return {}
 
     @cached_property
     def block_tops(self) -> BlockTops:
@@ -423,6 +447,35 @@ class Dem:
                 "fill its gaps or use another DEM"
             )
         return z
+
+
+#: the cells of a band of rows :meth:`Dem.ceiling` and :meth:`Dem.steepest` read at once
+BAND_CELLS = 4_000_000
+
+
+def _block_sides(reach_cols: float, reach_rows: float) -> tuple[int, int]:
+    """The columns and rows of the blocks about a point that hold every cell centre within
+    the reach of it (:func:`_near_most`)."""
+    return max(1, math.ceil(reach_cols + 1.5)), max(1, math.ceil(reach_rows + 1.5))
+
+
+def _near_most(blocks: np.ndarray, sc: int, sr: int, col, row, off: float) -> np.ndarray:
+    """The greatest of a grid's blocks of ``sc`` columns and ``sr`` rows (``blocks``, from
+    :meth:`Dem._blocks`) in the block of each fractional (column, row) and the eight about
+    it: every value within ``sc - 1.5`` columns and ``sr - 1.5`` rows of the point, from
+    above; ``off`` off the DEM."""
+    nbr, nbc = blocks.shape
+    grown = np.pad(blocks, 1, constant_values=-np.inf)
+    top = blocks.copy()
+    for dr in (0, 1, 2):
+        for dc in (0, 1, 2):
+            np.maximum(top, grown[dr : dr + nbr, dc : dc + nbc], out=top)
+    col, row = np.asarray(col, dtype=float), np.asarray(row, dtype=float)
+    bc, br = np.floor((col + 0.5) / sc).astype(np.int64), np.floor((row + 0.5) / sr).astype(np.int64)
+    on = (bc >= 0) & (bc < nbc) & (br >= 0) & (br < nbr)
+    out = np.full(np.shape(col), off)
+    out[on] = top[br[on], bc[on]]
+    return np.where(np.isneginf(out), off, out)
 
 
 #: the block sides (DEM cells) of :class:`BlockTops`, finest first

@@ -275,18 +275,25 @@ def _seen_pairs(
     c0, r0, w, h = boxes
     cx, cy, nu = grid
     n = w * h
-    station = np.repeat(np.arange(len(n)), n)
-    k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)  # the pair's rank in its box
     wide = np.maximum(w, 1)
-    out_station, out_flat, out_sight = [station[:0]], [station[:0]], [np.ones(0, dtype=bool)]
-    for p0 in range(0, len(station), PAIRS_A_POLL):
+    # the stations' pairs in runs of whole stations, about PAIRS_A_POLL pairs a run: the
+    # pairs of every box are never held at once
+    before = np.concatenate([[0], np.cumsum(n)])
+    out_station, out_flat, out_sight = [np.zeros(0, np.int32)], [np.zeros(0, np.int32)], [np.ones(0, dtype=bool)]
+    first = 0
+    while first < len(n):
         hooks.checkpoint("the promise on the ground", counts=False)
-        s, kk = station[p0 : p0 + PAIRS_A_POLL], k[p0 : p0 + PAIRS_A_POLL]
+        last = max(first + 1, int(np.searchsorted(before, before[first] + PAIRS_A_POLL, side="right")) - 1)
+        last = min(last, len(n))
+        count = n[first:last]
+        s = np.repeat(np.arange(first, last), count)
+        kk = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)  # the pair's rank in its box
+        first = last
         flat = (r0[s] + kk // wide[s]) * nu + (c0[s] + kk % wide[s])
         seen = _in_image(plan, s, cx[flat % nu], cy[flat // nu], ground[flat])
         s, flat = s[seen], flat[seen]
-        out_station.append(s)
-        out_flat.append(flat)
+        out_station.append(s.astype(np.int32))
+        out_flat.append(flat.astype(np.int32))
         if seeing is None:
             out_sight.append(np.ones(len(s), dtype=bool))
         else:  # the cells off the area count no image: only their ground is kept
@@ -367,41 +374,35 @@ def _march(dem, start, cells, reach, steps, ray) -> np.ndarray:
         hooks.poll()
         frac = np.minimum(k * SIGHT_STEP / cells, reach)
         line = z + rise * frac + SIGHT_TOLERANCE_M  # the ray at step k, and below it after
+        ca, ra = c0 + dc * frac, r0 + dr * frac
+        # every pair's run (a single step at level 0): its last step, and the square about it
+        last = np.minimum(k + _SPANS[level] - 1, steps)
+        f1 = np.minimum(last * SIGHT_STEP / cells, reach)
+        cb, rb = c0 + dc * f1, r0 + dr * f1
+        cmin, cmax = np.floor(np.minimum(ca, cb)).astype(np.int64), np.floor(np.maximum(ca, cb)).astype(np.int64)
+        rmin, rmax = np.floor(np.minimum(ra, rb)).astype(np.int64), np.floor(np.maximum(ra, rb)).astype(np.int64)
+        at = np.maximum(level - 1, 0)
+        side = tops.side[at]
+        # the four centres about every sample lie in the square's columns and rows
+        passed = (cmax - cmin < side) & (rmax - rmin < side) & (level > 0)
+        passed &= tops.bound(at, cmin, rmin, shape) + 1e-6 <= line
+        one = np.flatnonzero(level == 0)
         hid = np.zeros(len(idx), dtype=bool)
-        passed = np.zeros(len(idx), dtype=bool)
-        one = level == 0
-        if one.any():
-            gz = dem.sample_pixels(c0[one] + dc[one] * frac[one], r0[one] + dr[one] * frac[one])
+        if one.size:  # single steps, sampled
+            gz = dem.sample_pixels(ca[one], ra[one])
             hid[one] = np.nan_to_num(gz, nan=-np.inf) > line[one]
             passed[one] = ~hid[one]
-        run = ~one
-        if run.any():
-            last = np.minimum(k[run] + _SPANS[level[run]] - 1, steps[run])
-            f1 = np.minimum(last * SIGHT_STEP / cells[run], reach[run])
-            ca, cb = c0[run] + dc[run] * frac[run], c0[run] + dc[run] * f1
-            ra, rb = r0[run] + dr[run] * frac[run], r0[run] + dr[run] * f1
-            cmin, rmin = np.floor(np.minimum(ca, cb)).astype(np.int64), np.floor(np.minimum(ra, rb)).astype(np.int64)
-            cmax, rmax = np.floor(np.maximum(ca, cb)).astype(np.int64), np.floor(np.maximum(ra, rb)).astype(np.int64)
-            side = tops.side[level[run] - 1]
-            # the four centres about every sample lie in the square's columns and rows
-            fits = (cmax - cmin < side) & (rmax - rmin < side)
-            bound = tops.bound(level[run] - 1, cmin, rmin, shape)
-            ok = fits & (bound + 1e-6 <= line[run])
-            passed[run] = ok
-            step_to = np.where(ok, last, k[run] - 1)
-            hold[run] = np.where(ok, hold[run], np.maximum(hold[run], last))
-        # advance: a passed step or run moves on, a failed run is tried shorter
-        span = np.where(one, 1, 0)
-        if run.any():
-            span[run] = np.where(passed[run], step_to - k[run] + 1, 0)
-        k = k + span
+        # a failed run: no longer runs until past its last step
+        hold = np.where(passed | (level == 0), hold, np.maximum(hold, last))
+        k = np.where(passed, last + 1, k)
         up = passed & (k > hold)
         level = np.where(up, np.minimum(level + 1, top), np.where(passed, level, np.maximum(level - 1, 0)))
         hidden[idx[hid]] = True
-        keep = ~hid & (k <= steps)
-        idx, k, level, hold = idx[keep], k[keep], level[keep], hold[keep]
-        c0, r0, dc, dr, cells, reach, steps = (v[keep] for v in (c0, r0, dc, dr, cells, reach, steps))
-        z, rise = z[keep], rise[keep]
+        keep = np.flatnonzero(~hid & (k <= steps))
+        if keep.size < len(idx):
+            idx, k, level, hold = idx[keep], k[keep], level[keep], hold[keep]
+            c0, r0, dc, dr, cells, reach, steps = (v[keep] for v in (c0, r0, dc, dr, cells, reach, steps))
+            z, rise = z[keep], rise[keep]
     return hidden
 
 
