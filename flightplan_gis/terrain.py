@@ -83,10 +83,11 @@ ELEVATION_RANGE_M = (-500.0, 9000.0)
 def _check_elevations(z: np.ndarray, path: str) -> None:
     """Refuse elevations no terrain has: a DEM in centimetres, or in feet or decimetres that
     does not say so, an image read as a DEM."""
-    finite = z[np.isfinite(z)]
-    if not finite.size:
+    finite = np.isfinite(z)  # a mask, not a copy of the elevations
+    if not finite.any():
         return
-    lo, hi = float(finite.min()), float(finite.max())
+    lo = float(np.min(z, where=finite, initial=np.inf))
+    hi = float(np.max(z, where=finite, initial=-np.inf))
     low, high = ELEVATION_RANGE_M
     if lo < low or hi > high:
         raise TerrainError(
@@ -201,13 +202,15 @@ class Dem:
                 area_utm, utm_epsg, src.crs.to_wkt(), full, src.width, src.height, str(path), margin_m
             )
             try:
-                band = src.read(1, window=rasterio.windows.Window(c0, r0, w, h), masked=True).astype("float64")
+                band = src.read(1, window=rasterio.windows.Window(c0, r0, w, h), masked=True)
             except Exception as exc:  # a damaged or truncated file
                 del exc
                 raise TerrainError(
                     f"the DEM {path} cannot be read: the file is damaged or truncated; export it again"
                 ) from None
-            data = np.where(np.ma.getmaskarray(band), np.nan, np.ma.getdata(band))
+            data = np.ma.getdata(band).astype("float64")  # one copy of the window, NaN where masked
+            data[np.ma.getmaskarray(band)] = np.nan
+            del band
             unit = src.units[0] if src.units else None
             return cls.from_array(data, cls.shifted(full, c0, r0), src.crs.to_wkt(), str(path), unit=unit)
 

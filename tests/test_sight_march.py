@@ -1,0 +1,122 @@
+"""The line of sight's march over a DEM's block tops judges the same steps as a march one
+step at a time, and the bounds it passes runs over by hold every sample under them; the
+ceiling and steepest slope reduced a band of rows at a time are those of the whole DEM."""
+
+import math
+
+import numpy as np
+import pytest
+from pyproj import CRS
+
+from flightplan_gis import terrain
+from flightplan_gis.planning import ground_promise as gp
+from flightplan_gis.terrain import Dem
+from tests.helpers import EPSG, fractal_relief
+
+
+def city(n: int = 256, seed: int = 5) -> Dem:
+    """Relief with box buildings and a few nodata cells, 0.5 m cells."""
+    rng = np.random.default_rng(seed)
+    z = fractal_relief(n, relief=20.0, seed=seed) + 50.0
+    for _ in range(60):
+        r, c = rng.integers(0, n - 20, 2)
+        bh, bw = rng.integers(4, 20, 2)
+        z[r : r + bh, c : c + bw] = z[r : r + bh, c : c + bw].max() + rng.uniform(3, 20)
+    z[rng.integers(0, n, 40), rng.integers(0, n, 40)] = np.nan
+    return Dem.from_array(z, (0.5, 0, 0.0, 0, -0.5, n * 0.5), CRS.from_epsg(EPSG).to_wkt())
+
+
+def one_step_at_a_time(dem, c0, r0, dc, dr, cells, reach, steps, z, rise):
+    """The march as it was: every step sampled."""
+    hidden = np.zeros(len(z), dtype=bool)
+    active = np.flatnonzero(steps > 0)
+    k = 1
+    while active.size:
+        frac = np.minimum(k * gp.SIGHT_STEP / cells[active], reach[active])
+        gz = dem.sample_pixels(c0[active] + dc[active] * frac, r0[active] + dr[active] * frac)
+        hid = np.nan_to_num(gz, nan=-np.inf) > z[active] + rise[active] * frac + gp.SIGHT_TOLERANCE_M
+        hidden[active[hid]] = True
+        active = active[~hid & (steps[active] > k)]
+        k += 1
+    return hidden
+
+
+def rays(dem: Dem, m: int, seed: int = 1):
+    """``m`` rays from the DEM's ground towards cameras 20 to 90 m above it, some reaching
+    off the DEM."""
+    rng = np.random.default_rng(seed)
+    h, w = dem.data.shape
+    c0, r0 = rng.uniform(-3, w + 3, m), rng.uniform(-3, h + 3, m)
+    sc, sr = c0 + rng.uniform(-120, 120, m), r0 + rng.uniform(-120, 120, m)
+    z = np.nan_to_num(dem.sample_pixels(c0, r0), nan=50.0)
+    rise = rng.uniform(20, 90, m)
+    dc, dr = sc - c0, sr - r0
+    cells = np.hypot(dc, dr)
+    reach = rng.uniform(0.05, 1.0, m)
+    steps = np.ceil(reach * cells / gp.SIGHT_STEP).astype(np.int64)
+    return c0, r0, dc, dr, cells, reach, steps, z, rise
+
+
+def test_the_march_over_block_tops_hides_what_one_step_at_a_time_hides():
+    dem = city()
+    c0, r0, dc, dr, cells, reach, steps, z, rise = rays(dem, 20_000)
+    want = one_step_at_a_time(dem, c0, r0, dc, dr, cells, reach, steps, z, rise)
+    on = steps > 0
+    got = np.zeros(len(z), dtype=bool)
+    got[on] = gp._march(dem, (c0[on], r0[on], dc[on], dr[on]), cells[on], reach[on], steps[on], (z[on], rise[on]))
+    # the buildings hide a fair share, and leave most seen: neither answer is the test's
+    assert 0.05 < want.mean() < 0.95, want.mean()
+    assert np.array_equal(got, want), np.flatnonzero(got != want)[:10]
+
+
+@pytest.mark.parametrize("level", range(len(terrain.BLOCK_SIDES)))
+def test_a_block_top_holds_every_sample_whose_centres_lie_in_its_square(level):
+    """Samples whose four centres span no more than the block side and one: each at or
+    under the bound the square of its least centre gives."""
+    dem = city()
+    tops = dem.block_tops
+    side = int(terrain.BLOCK_SIDES[level])
+    rng = np.random.default_rng(level)
+    h, w = dem.data.shape
+    corner_c, corner_r = rng.integers(-2, w + 2, 5000), rng.integers(-2, h + 2, 5000)
+    # a sample anywhere whose floor is within side - 1 of the corner
+    col = corner_c + rng.uniform(0, side - 1 + 0.999, 5000)
+    row = corner_r + rng.uniform(0, side - 1 + 0.999, 5000)
+    z = dem.sample_pixels(col, row)
+    bound = tops.bound(np.full(5000, level), corner_c, corner_r, (h, w))
+    ok = np.isnan(z) | (z <= bound + 1e-9)
+    assert ok.all(), np.column_stack([col, row, z, bound])[~ok][:5]
+    # and it is no bound of the whole DEM: a square's top is often below the highest
+    assert (bound < np.nanmax(dem.data) - 1.0).mean() > 0.3
+
+
+def whole(dem: Dem, values: np.ndarray, col, row, reach_c, reach_r, off):
+    """The ceiling's and steepest slope's reduction as it was, over the whole grid at once."""
+    h, w = values.shape
+    sc, sr = max(1, math.ceil(reach_c + 1.5)), max(1, math.ceil(reach_r + 1.5))
+    nbr, nbc = -(-h // sr), -(-w // sc)
+    padded = np.full((nbr * sr, nbc * sc), -np.inf)
+    padded[:h, :w] = values
+    blocks = padded.reshape(nbr, sr, nbc, sc).max(axis=(1, 3))
+    return terrain._near_most(blocks, sc, sr, col, row, off)
+
+
+@pytest.mark.parametrize("reach", [(0.0, 0.0), (3.2, 7.9), (40.0, 25.5)])
+def test_the_ceiling_and_slope_by_bands_are_the_whole_dem_s(monkeypatch, reach):
+    monkeypatch.setattr(terrain, "BAND_CELLS", 3000)  # many bands of a few rows
+    dem = city(n=203)
+    rng = np.random.default_rng(2)
+    col, row = rng.uniform(-5, 208, 3000), rng.uniform(-5, 208, 3000)
+    z = dem.data
+    ceiling = whole(dem, np.where(np.isnan(z), -np.inf, z), col, row, *reach, float(np.nanmax(z)))
+    along, down = np.abs(np.diff(z, axis=1)), np.abs(np.diff(z, axis=0))
+    cell = (0.5, 0.5)
+    slope = np.hypot(np.maximum(along[:-1], along[1:]) / cell[0], np.maximum(down[:, :-1], down[:, 1:]) / cell[1])
+    square = np.full(z.shape, np.inf)
+    square[:-1, :-1] = np.where(np.isnan(slope), np.inf, slope)
+    steep = whole(dem, square, col, row, reach[0] + 1.0, reach[1] + 1.0, np.inf)
+    assert np.array_equal(dem.ceiling(col, row, *reach), ceiling)
+    assert np.array_equal(dem.steepest(col, row, *reach, cell), steep)
+    assert np.array_equal(dem.ceiling(col, row, *reach), ceiling)  # kept, and the same
+    # nodata makes some slopes infinite; near enough points miss it (a wide reach meets it everywhere)
+    assert np.isinf(steep).any() and (reach[0] > 10 or np.isfinite(steep).any())
