@@ -13,6 +13,7 @@ import json
 import math
 import xml.etree.ElementTree as ET
 import zipfile
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -248,8 +249,13 @@ def test_qgcs_survey_item_is_refused_for_a_plan_of_several_speeds(bank):
     from flightplan_gis.export.qgc import build
 
     plan, _ = bank
-    with pytest.raises(InputError, match="one speed"):
+    with pytest.raises(InputError, match="Survey item holds one"):
         build(plan, 1, MissionOptions(qgc_survey=True))
+    # one trigger distance (the bank's runs have their own): refused for its speeds
+    d = plan.segments[0].trigger_distance_m
+    one_base = replace(plan, segments=tuple(replace(s, trigger_distance_m=d) for s in plan.segments))
+    with pytest.raises(InputError, match="slower over steep ground.*holds one speed"):
+        build(one_base, 1, MissionOptions(qgc_survey=True))
 
 
 def test_a_stretch_starts_before_the_steep_ground_and_joins_its_neighbour():

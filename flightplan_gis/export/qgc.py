@@ -180,18 +180,18 @@ def survey_fits(plan) -> None:
     have trigger distances of their own (the ground fit's narrowed stretches) or speeds of
     their own (follow mode's slow stretches). A corridor is
     written as QGC's Corridor Scan item."""
-    if any(s.speeds for s in plan.segments):
-        raise InputError(
-            "the plan flies slower over steep ground than elsewhere, and QGroundControl's Survey item holds one "
-            "speed and re-plans with it when edited: leave out ⟦qgc_survey⟧ (the plain waypoints change the speed "
-            "where the ground needs it)"
-        )
     distances = {round(s.trigger_distance_m, 3) for s in plan.segments}
     if len(distances) > 1:
         raise InputError(
             f"the ground needs a narrower base on some stretches (trigger distances {min(distances):g} to "
             f"{max(distances):g} m), and QGroundControl's Survey item holds one and re-plans with it when edited: "
             "leave out ⟦qgc_survey⟧ (the plain waypoints carry each segment's own)"
+        )
+    if any(s.speeds for s in plan.segments):
+        raise InputError(
+            "the plan flies slower over steep ground than elsewhere, and QGroundControl's Survey item holds one "
+            "speed and re-plans with it when edited: leave out ⟦qgc_survey⟧ (the plain waypoints change the speed "
+            "where the ground needs it)"
         )
 
 
