@@ -75,10 +75,6 @@ class PlanSettings:
     def __post_init__(self):
         if self.corridor is not None and self.crosshatch:
             raise InputError("a corridor is flown along its centreline: leave out ⟦crosshatch⟧")
-        if self.corridor is not None and self.dem is not None:
-            raise InputError(
-                "a corridor is planned over flat ground: leave out ⟦dem⟧ (terrain corridors are not planned yet)"
-            )
         if (self.height_m is None) == (self.gsd_m is None):
             raise InputError("give exactly one of ⟦height_m⟧ and ⟦gsd_m⟧")
         if self.height_m is not None:

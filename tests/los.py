@@ -20,7 +20,8 @@ The model, all of it in the DSM's own CRS (stations and cells carried there with
   ``TOLERANCE_M`` above the ray;
 - a cell keeps the promise in a pass where the images of its best strip number at least
   ``forward`` and its distinct strips at least ``side``; it keeps it when it does in every
-  pass. Counted twice: on the frames alone and on what is seen.
+  pass (a corridor's legs are one pass: its strips run on from leg to leg). Counted twice:
+  on the frames alone and on what is seen.
 """
 
 from __future__ import annotations
@@ -181,9 +182,10 @@ class Cells:
     cell_m: float
 
 
-def cells_of(area_path: Path, dsm: Surface, cell_m: float = 1.0) -> Cells:
-    """Cells of ``cell_m`` over the area (its polygons' union, read in any CRS), centres inside."""
-    area = pyogrio.read_dataframe(area_path)
+def cells_of(area_path: Path, dsm: Surface, cell_m: float = 1.0, layer: str | None = None) -> Cells:
+    """Cells of ``cell_m`` over the area (its polygons' union, read in any CRS; ``layer``:
+    the file's layer that holds it), centres inside."""
+    area = pyogrio.read_dataframe(area_path, layer=layer)
     to_dsm = Transformer.from_crs(CRS.from_user_input(area.crs), dsm.crs, always_xy=True)
     poly = shapely.transform(
         shapely.union_all(area.geometry.to_numpy()), lambda c: np.column_stack(to_dsm.transform(c[:, 0], c[:, 1]))
@@ -254,11 +256,15 @@ def seen(st: Stations, cells: Cells, dsm: Surface, station: np.ndarray, cell: np
     return out
 
 
-def kept(st: Stations, station: np.ndarray, cell: np.ndarray, ncells: int, forward: int, side: int) -> np.ndarray:
-    """Which cells keep the promise on the pairs given, in every pass."""
+def kept(
+    st: Stations, station: np.ndarray, cell: np.ndarray, ncells: int, forward: int, side: int, one_pass: bool = False
+) -> np.ndarray:
+    """Which cells keep the promise on the pairs given, in every pass (``one_pass``: every
+    station of one pass, a corridor's legs, whose strips run on from leg to leg)."""
     keeps = np.ones(ncells, dtype=bool)
-    for p in np.unique(st.pass_no):
-        sel = st.pass_no[station] == p
+    passes = np.ones_like(st.pass_no) if one_pass else st.pass_no
+    for p in np.unique(passes):
+        sel = passes[station] == p
         strips = np.unique(st.strip)
         index = np.searchsorted(strips, st.strip[station[sel]])
         per_strip = np.zeros((ncells, len(strips)), dtype=np.int64)
@@ -299,12 +305,15 @@ def count(
     forward: int = 5,
     side: int = 2,
     cell_m: float = 1.0,
+    corridor: bool = False,
+    area_layer: str | None = None,
 ) -> Count:
-    """The promise of the plan in ``gpkg`` over the DSM, counted with and without occlusion."""
+    """The promise of the plan in ``gpkg`` over the DSM, counted with and without occlusion;
+    ``corridor``: the legs counted as one pass (a strip is its offset line on every leg)."""
     dsm = Surface(dsm_path)
     camera = camera or camera_of(gpkg)
     st = stations_of(gpkg, dsm.crs)
-    cells = cells_of(area_path, dsm, cell_m)
+    cells = cells_of(area_path, dsm, cell_m, area_layer)
     k = scale_factor(dsm.crs, float(cells.x.mean()), float(cells.y.mean()))
     tan_along, tan_across = camera.half_angles()
     station, cell = in_frame_pairs(st, cells, tan_along, tan_across, k)
@@ -312,8 +321,8 @@ def count(
     n = len(cells.x)
     return Count(
         cells,
-        kept(st, station, cell, n, forward, side),
-        kept(st, station[visible], cell[visible], n, forward, side),
+        kept(st, station, cell, n, forward, side, corridor),
+        kept(st, station[visible], cell[visible], n, forward, side, corridor),
         len(station),
         int((~visible).sum()),
     )

@@ -125,7 +125,7 @@ def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: flo
     """Strip mode: each strip at the highest ground under its footprints (every DEM cell of
     the band the run's footprints cover, ``half`` each side and ``half_along`` past its end
     stations) plus the height. The stations' AMSL altitudes and each run's profile."""
-    strip_top: dict[int, float] = {}
+    strip_top: dict[tuple, float] = {}  # (pass, strip): a corridor's strip flies each leg at its own
     for r in runs:
         a_rad = math.radians(r.heading_deg)
         ux, uy = math.sin(a_rad), math.cos(a_rad)  # along the strip
@@ -142,11 +142,11 @@ def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: flo
         )
         centre = float(terrain_mod.strip_profile(dem, r.start, r.end, epsg, step)[3].max())  # the bilinear ground
         top = max(centre, dem.highest_under(band, epsg, f"strip {r.strip}'s footprints"))
-        strip_top[r.strip] = max(strip_top.get(r.strip, -math.inf), top)
+        strip_top[r.key[0], r.strip] = max(strip_top.get((r.key[0], r.strip), -math.inf), top)
     alt_amsl = np.empty(n)
     zprof = []
     for r in runs:
-        z = strip_top[r.strip] + height
+        z = strip_top[r.key[0], r.strip] + height
         alt_amsl[r.first : r.last + 1] = z
         zprof.append((np.array([0.0, r.length_m]), np.array([z, z])))
     return alt_amsl, zprof

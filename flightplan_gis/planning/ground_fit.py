@@ -27,7 +27,7 @@ from .. import photogrammetry as pg
 from ..arrays import unique_sorted
 from ..results import percent
 from ..said import Kind, Said, without
-from .ground_promise import ground_footprints, promise_on_the_ground, reach_shares
+from .ground_promise import counted_passes, ground_footprints, promise_on_the_ground, reach_shares
 
 if TYPE_CHECKING:
     from ..imaging import Figures, ImagingSetup
@@ -160,7 +160,7 @@ def short_gaps(counted: OnTheGround, chunk: int = 512) -> set[tuple[int, int]]:
     pts, passes = counted.short_across_xy, counted.short_across_pass
     st = counted.plan.stations
     out: set[tuple[int, int]] = set()
-    own_pass = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    own_pass = counted_passes(counted.plan)
     for p in unique_sorted(passes) if len(passes) else ():
         mine = np.flatnonzero(own_pass == p)
         order = mine[np.argsort(st.strip[mine], kind="stable")]

@@ -174,6 +174,16 @@ class _Raster:
     inside: np.ndarray
 
 
+def counted_passes(plan: FlightPlan) -> np.ndarray:
+    """Each station's pass as the promise counts it: each pass of a crosshatch keeps the
+    promise on its own, while a corridor's legs are one pass, a strip being its offset line
+    on every leg (a cell at a bend seen by both legs' photos)."""
+    st = plan.stations
+    if st.pass_no is None or plan.settings.corridor is not None:
+        return np.ones(len(st), dtype=int)
+    return st.pass_no
+
+
 def _tally(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raster) -> tuple:
     """The promise on the (station, cell) pairs given: the :class:`.Coverage` fields it
     measures, the gaps (UTM; None where there is none), which cells keep it, and the cells
@@ -184,7 +194,7 @@ def _tally(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raste
     inside, ncell = grid.inside, grid.nu * grid.nv
     cells = int(inside.sum())
     total = np.bincount(flat, minlength=ncell)
-    passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
+    passes = counted_passes(plan)
     keeps = inside.copy()
     shorts: list[tuple] = []  # per pass: the cells short along the strips, their strips, short across, pass
     worst_images = worst_strips = math.inf

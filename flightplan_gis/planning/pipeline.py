@@ -82,9 +82,11 @@ def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings
     utm = area.utm
     centre = (utm.centroid.x, utm.centroid.y)
     if settings.corridor is not None:
-        # one pass a leg, on the leg's share, its strips centred on the leg
+        # one pass a leg, on the leg's share, its strips centred on the leg; the ground fit's
+        # strip pairs closed up on every leg (the promise counts the legs as one pass)
         legs = _flown_legs(settings)
-        passes = [lay.layout_pass(leg.part, leg.azimuth_deg, pr, settings.no_fly, leg.centre) for leg in legs]
+        mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
+        passes = [lay.layout_pass(leg.part, leg.azimuth_deg, pr, settings.no_fly, leg.centre, mine) for leg in legs]
         if not any(p.segments for p in passes):
             raise InputError("no photo segment could be laid out (is the corridor inside a no-fly zone?)")
         return passes
