@@ -52,8 +52,9 @@ _UNITS = {
 def vertical_scale(unit: str | None, crs: CRS, path: str) -> float:
     """Metres per elevation unit of a DEM, from the unit its band declares and the vertical
     axis of its CRS (a compound CRS such as EPSG:32756+8228, NAVD88 height in feet). Every
-    unit declared is honoured; one that is unknown, or two that disagree, are refused: a DEM
-    in feet read as metres puts the aircraft hundreds of metres off its height."""
+    unit declared is honoured; one that is unknown, or two that disagree, are refused, and so
+    is a DEM laid out in feet that declares none: a DEM in feet read as metres puts the
+    aircraft hundreds of metres off its height."""
     scales = []
     name = (unit or "").strip().lower()
     if name:
@@ -72,7 +73,25 @@ def vertical_scale(unit: str | None, crs: CRS, path: str) -> float:
             f"the DEM {path} declares two vertical units, {scales[0][0]} and {scales[1][0]}: "
             "correct the one that is wrong (gdal_edit.py)"
         )
+    feet = _horizontal_feet(crs)
+    if not scales and feet:
+        # a DEM laid out in feet (a US state plane) almost always holds feet, and feet read as
+        # metres look like any other terrain: the plan flies 3.3 times its height off the ground
+        raise TerrainError(
+            f"the DEM {path} is laid out in {feet} and declares no unit for its elevations: say which they are "
+            "(gdal_edit.py -units ft, or -units m)"
+        )
     return scales[0][1] if scales else 1.0
+
+
+def _horizontal_feet(crs: CRS) -> str | None:
+    """The name of the foot a DEM's horizontal CRS measures in (None: not feet)."""
+    horizontal = next((s for s in crs.sub_crs_list if not s.is_vertical), crs) if crs.is_compound else crs
+    for axis in horizontal.axis_info[:2]:
+        name = (axis.unit_name or "").lower()
+        if "foot" in name or "feet" in name:
+            return axis.unit_name
+    return None
 
 
 #: Elevations a DEM of the earth's land can hold (m): the Dead Sea shore is at -430 m,

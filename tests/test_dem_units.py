@@ -116,3 +116,49 @@ def test_a_high_plan_reads_as_much_dem_as_its_stations_need(tmp_path):
             ImagingSetup(cam, 12.29),
             PlanSettings(height_m=400, dem=Dem.open(path, AREA.utm, AREA.utm_epsg, margin_m=200.0), terrain="strip"),
         )
+
+
+def _feet_crs():
+    """A transverse Mercator on the field's own meridian, in US survey feet (a state plane's kind)."""
+    lon, _ = AREA.lonlat([AREA.utm.centroid.x], [AREA.utm.centroid.y])
+    return CRS.from_proj4(
+        f"+proj=tmerc +lat_0=0 +lon_0={float(lon[0])} +k=0.9999 +x_0=0 +y_0=0 +ellps=GRS80 +units=us-ft"
+    )
+
+
+def _feet_dem(path, units=None, value=1000.0):
+    from pyproj import Transformer
+
+    crs = _feet_crs()
+    lon, lat = AREA.lonlat([AREA.utm.centroid.x], [AREA.utm.centroid.y])
+    x, y = Transformer.from_crs(4326, crs, always_xy=True).transform(float(lon[0]), float(lat[0]))
+    with rasterio.open(
+        path,
+        "w",
+        driver="GTiff",
+        width=400,
+        height=400,
+        count=1,
+        dtype="float32",
+        crs=rasterio.crs.CRS.from_wkt(crs.to_wkt()),
+        transform=from_origin(x - 6000, y + 6000, 30, 30),  # 12,000 ft around the field
+    ) as dst:
+        dst.write(np.full((400, 400), value, dtype="float32"), 1)
+        if units is not None:
+            dst.units = (units,)
+    return path
+
+
+def test_a_dem_laid_out_in_feet_that_declares_no_vertical_unit_is_refused(tmp_path):
+    """A state-plane DEM in feet with no vertical unit: its 1,000 (feet) read as metres is
+    plausible ground, and the plan flew 3.3 times its height off the real ground. It is
+    refused with the way out; declared, either unit is honoured."""
+    from flightplan_gis.errors import FlightPlanError
+
+    with pytest.raises(TerrainError, match="laid out in .*foot.* declares no unit") as e:
+        _ground(_feet_dem(tmp_path / "undeclared.tif"))
+    assert isinstance(e.value, FlightPlanError) and "gdal_edit.py -units ft" in str(e.value)  # exit 2, one line
+    assert _ground(_feet_dem(tmp_path / "ft.tif", "ft")) == pytest.approx(304.8)
+    assert _ground(_feet_dem(tmp_path / "m.tif", "metre")) == pytest.approx(1000.0)
+    # in metres, undeclared: metres, as before
+    assert _ground(_dem(tmp_path / "plain.tif", CRS.from_epsg(AREA.utm_epsg))) == pytest.approx(1000.0)
