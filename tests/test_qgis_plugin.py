@@ -571,6 +571,66 @@ def test_plan_corridor_equals_the_library(qgis, tmp_path, db):
     assert plan.coverage.promised == 1.0
 
 
+def test_plan_corridor_over_a_dem_equals_the_library(qgis, tmp_path, db):
+    """*Plan corridor survey* with a DEM (read by QGIS's GDAL) in follow mode: the stations
+    and their altitudes the library gives, the promise kept on the ground."""
+    import json
+
+    import processing
+    import shapely
+    from osgeo import gdal
+    from qgis.core import QgsRasterLayer, QgsVectorLayer
+
+    from flightplan_gis.corridor import corridor_area
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.terrain import Dem
+
+    coords = [[151.5390, -32.8950], [151.5440, -32.8920], [151.5490, -32.8935]]
+    geometry = {"type": "LineString", "coordinates": coords}
+    path = tmp_path / "ridge_road.geojson"
+    path.write_text(
+        json.dumps(
+            {"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {}, "geometry": geometry}]}
+        )
+    )
+    res = processing.run(
+        "flightplan:plan_corridor",
+        {
+            "INPUT": QgsVectorLayer(str(path), "road", "ogr"),
+            "CORRIDOR_WIDTH_M": 80,
+            "CAMERA": "DJI Mavic 3 Enterprise",
+            "HEIGHT_M": 60,
+            "DEM": QgsRasterLayer(str(SAMPLES / "hill_dem.tif"), "dem"),
+            "TERRAIN": 1,  # follow
+            "OUTPUT_STATIONS": "memory:",
+            "OUTPUT_FOOTPRINTS": "memory:",
+            "OUTPUT_LINES": "memory:",
+        },
+    )
+    ds = gdal.Open(str(SAMPLES / "hill_dem.tif"))
+    g, band = ds.GetGeoTransform(), ds.GetRasterBand(1)
+    dem = Dem.from_array(
+        band.ReadAsArray(),
+        (g[1], g[2], g[0], g[4], g[5], g[3]),
+        ds.GetProjection(),
+        str(SAMPLES / "hill_dem.tif"),
+        nodata=band.GetNoDataValue(),
+    )
+    area, cor = corridor_area(shapely.from_geojson(json.dumps(geometry)), 80.0, "ridge_road")
+    plan = plan_survey(
+        area,
+        ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29),
+        PlanSettings(height_m=60, dem=dem, terrain="follow", corridor=cor, long_side="auto"),
+    )
+    feats = sorted(res["OUTPUT_STATIONS"].getFeatures(), key=lambda f: f["seq"])
+    st = np.array([[f["lon"], f["lat"], f["alt_amsl_m"]] for f in feats], dtype=float)
+    assert len(st) == plan.images == res["IMAGES"] and plan.strips >= 2
+    assert np.allclose(st[:, 0], plan.stations.lon, atol=1e-9) and np.allclose(st[:, 1], plan.stations.lat, atol=1e-9)
+    assert np.allclose(st[:, 2], plan.stations.alt_amsl_m, atol=1e-6)
+    assert plan.coverage.on_ground and plan.coverage.promised == 1.0
+
+
 def test_every_parameter_has_help_and_the_menu_opens_the_plan(qgis, monkeypatch):
     """setHelp on every parameter, a help link to a page shipped in the ZIP (the built help
     page's section of the algorithm, or the README where the ZIP has no built pages), and a
