@@ -415,9 +415,15 @@ class Dem:
     @cached_property
     def block_tops(self) -> BlockTops:
         """The highest cell centre of every square of 2 x 2 blocks of cells, for each block
-        side of :data:`BLOCK_SIDES` (:class:`BlockTops`): the line of sight's bounds, built
-        once a DEM."""
+        side of :data:`BLOCK_SIDES` (:class:`BlockTops`), nodata lowest: the line of sight's
+        bounds, built once a DEM."""
         return BlockTops.of(self.data)
+
+    @cached_property
+    def block_tops_nodata_high(self) -> BlockTops:
+        """:attr:`block_tops` with nodata highest: the ray cast's bounds (a ray over nodata
+        meets the ground below its camera), built once a DEM."""
+        return BlockTops.of(self.data, nodata=np.inf)
 
     def highest_under(self, polygon_utm, utm_epsg: int, what: str = "the footprints") -> float:
         """The highest ground under a UTM polygon as :meth:`sample` interpolates it: the
@@ -444,14 +450,13 @@ class Dem:
             )
         c0, c1 = max(0, int(np.floor(cols.min())) - 1), min(w, int(np.ceil(cols.max())) + 1)
         r0, r1 = max(0, int(np.floor(rows.min())) - 1), min(h, int(np.ceil(rows.max())) + 1)
-        cc, rr = np.meshgrid(np.arange(c0, c1) + 0.5, np.arange(r0, r1) + 0.5)
-        cx, cy = c + a * cc + b * rr, f + d * cc + e * rr
         # a point's bilinear elevation is drawn from the four cell centres around it, each up to
         # a cell's diagonal away: every centre that near the polygon shapes the ground on it (half
         # the diagonal, the cells whose area meets it, let the surface at a footprint's edge rise
         # above the highest found: 45 photos of 1,568 flew 2 m low on a real mountain)
         reach = math.hypot(abs(a) + abs(b), abs(d) + abs(e))
-        under = shapely.contains_xy(poly.buffer(reach, quad_segs=2), cx, cy)
+        grown = poly.buffer(reach, quad_segs=2)
+        under = _centres_in(grown, self.transform, (c0, r0, c1, r1))
         z = self.data[r0:r1, c0:c1][under]
         if not z.size or not np.isfinite(z).all():
             raise TerrainError(
@@ -469,6 +474,42 @@ class Dem:
                 "fill its gaps or use another DEM"
             )
         return z
+
+
+#: the side (cells) of the tiles :func:`_centres_in` settles whole
+TILE_CELLS = 32
+
+
+def _centres_in(polygon, transform, window: tuple[int, int, int, int]) -> np.ndarray:
+    """Which cell centres of the window (c0, r0, c1, r1) lie in ``polygon`` (the raster's
+    CRS; ``shapely.contains_xy``), as a (rows, columns) mask: tiles of :data:`TILE_CELLS`
+    cells a side wholly inside the polygon or off it are settled at once, and only the
+    centres of the tiles its boundary crosses are tested one by one."""
+    import shapely
+
+    a, b, c, d, e, f = transform
+    c0, r0, c1, r1 = window
+    nh, nw = r1 - r0, c1 - c0
+    t = TILE_CELLS
+    nr, nc = -(-nh // t), -(-nw // t)
+    # each tile as the cells' own extent: its centres lie half a cell inside it
+    tr, tc = np.meshgrid(np.arange(nr) * t, np.arange(nc) * t, indexing="ij")
+    lo_c, lo_r = c0 + tc.ravel(), r0 + tr.ravel()
+    hi_c, hi_r = c0 + np.minimum(tc.ravel() + t, nw), r0 + np.minimum(tr.ravel() + t, nh)
+    cols = np.stack([lo_c, hi_c, hi_c, lo_c], axis=1).astype(float)
+    rows = np.stack([lo_r, lo_r, hi_r, hi_r], axis=1).astype(float)
+    tiles = shapely.polygons(np.stack([c + a * cols + b * rows, f + d * cols + e * rows], axis=-1))
+    shapely.prepare(polygon)
+    state = np.where(
+        shapely.contains_properly(polygon, tiles), 2, np.where(shapely.intersects(polygon, tiles), 1, 0)
+    ).astype(np.int8)
+    cell = state.reshape(nr, nc)[(np.arange(nh) // t)[:, None], (np.arange(nw) // t)[None, :]]
+    under = cell == 2
+    edge = np.flatnonzero(cell.ravel() == 1)
+    if edge.size:
+        cc, rr = (c0 + edge % nw) + 0.5, (r0 + edge // nw) + 0.5
+        under.ravel()[edge] = shapely.contains_xy(polygon, c + a * cc + b * rr, f + d * cc + e * rr)
+    return under
 
 
 #: the cells of a band of rows :meth:`Dem.ceiling` and :meth:`Dem.steepest` read at once
@@ -519,8 +560,8 @@ class BlockTops:
     side: np.ndarray
 
     @classmethod
-    def of(cls, data: np.ndarray) -> BlockTops:
-        z = np.where(np.isnan(data), -np.inf, data)
+    def of(cls, data: np.ndarray, nodata: float = -np.inf) -> BlockTops:
+        z = np.where(np.isnan(data), nodata, data)
         tops, offset, width = [], [], []
         done = 0
         level, side = z, 1
@@ -618,18 +659,7 @@ def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22
     stp = step.reshape(-1)
     start = under(t0.reshape(-1))
     hi[start] = lo[start]  # at or under the ground already where the march begins
-    active = np.flatnonzero(~start)
-    k = 1
-    while active.size:
-        hooks.checkpoint("the ray cast onto the DEM", counts=False)  # a cancel stops it within a step
-        t = np.minimum(t0.reshape(-1)[active] + k * stp[active], t1.reshape(-1)[active])
-        hit = under(t, active)
-        done = active[hit]
-        hi[done], lo[done] = t[hit], np.maximum(t[hit] - stp[done], t0.reshape(-1)[done])
-        left = ~hit & (t < t1.reshape(-1)[active])
-        lo[active[left]] = t[left]
-        active = active[left]
-        k += 1
+    _march_down(dem, utm_epsg, (rx, ry, ra, rdx, rdy), t0.reshape(-1), t1.reshape(-1), stp, under, (lo, hi), ~start)
     todo = np.flatnonzero(hi > lo)
     for _ in range(iterations):
         if not todo.size:
@@ -640,6 +670,82 @@ def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22
         hi[todo[down]] = mid[down]
         lo[todo[~down]] = mid[~down]
     return (0.5 * (lo + hi)).reshape(shape)
+
+
+def _march_down(dem: Dem, utm_epsg: int, rays, t0, t1, stp, under, bracket, todo) -> None:
+    """The march of :func:`ray_depths` for the rays ``todo``: from depth ``t0`` in steps of
+    ``stp`` (capped at ``t1``), the first step at or under the ground found, its depth and
+    the step's before written into ``bracket`` (lo, hi); a ray that reaches ``t1`` above it
+    has lo = t1. The same steps are judged as one at a time, but a run of them is passed
+    over at once where the highest cell centre about its track
+    (:attr:`Dem.block_tops_nodata_high`, a cell's diagonal to spare) lies below the ray at
+    the run's last step: a run that passes, the next is longer; one that fails, shorter, down
+    to a single step sampled (``under``)."""
+    rx, ry, ra, rdx, rdy = rays
+    lo, hi = bracket
+    tops = dem.block_tops_nodata_high
+    h, w = dem.data.shape
+    idx = np.flatnonzero(todo)
+    if not idx.size:
+        return
+    # the cells a step moves, on the DEM's grid
+    c_a, r_a = dem.pixels(rx[idx] + rdx[idx] * t0[idx], ry[idx] + rdy[idx] * t0[idx], utm_epsg)
+    c_b, r_b = dem.pixels(
+        rx[idx] + rdx[idx] * (t0[idx] + stp[idx]), ry[idx] + rdy[idx] * (t0[idx] + stp[idx]), utm_epsg
+    )
+    move = np.maximum(np.maximum(np.abs(c_b - c_a), np.abs(r_b - r_a)), 1e-9)
+    # each level's run: its track spans at most its block side less three cells
+    sides = np.asarray(BLOCK_SIDES, dtype=float)
+    spans = np.maximum(1, np.floor((sides[None, :] - 3.0) / move[:, None])).astype(np.int64)
+    spans[:, sides < 4] = 0  # too small a block to hold a track with a cell to spare
+    # the first level whose run is more than one step (nl + 1: none), a ray's
+    first = np.where((spans > 1).any(axis=1), np.argmax(spans > 1, axis=1) + 1, len(BLOCK_SIDES) + 1)
+    k = np.ones(len(idx), dtype=np.int64)
+    level = np.zeros(len(idx), dtype=np.int64)  # 0: one step sampled; l: BLOCK_SIDES[l - 1]
+    hold = np.zeros(len(idx), dtype=np.int64)
+    nl = len(BLOCK_SIDES)
+    rows = np.arange(len(idx))
+    while idx.size:
+        hooks.checkpoint("the ray cast onto the DEM", counts=False)  # a cancel stops it within a step
+        t = np.minimum(t0[idx] + k * stp[idx], t1[idx])
+        passed = np.zeros(len(idx), dtype=bool)
+        hit = np.zeros(len(idx), dtype=bool)
+        last = k.copy()
+        one = np.flatnonzero(level == 0)
+        if one.size:
+            hit[one] = under(t[one], idx[one])
+            passed[one] = ~hit[one]
+        run = np.flatnonzero(level > 0)
+        if run.size:
+            i = idx[run]
+            span = spans[rows[run], level[run] - 1]
+            last[run] = k[run] + span - 1
+            tl = np.minimum(t0[i] + last[run] * stp[i], t1[i])
+            ca, ra_ = dem.pixels(rx[i] + rdx[i] * t[run], ry[i] + rdy[i] * t[run], utm_epsg)
+            cb, rb = dem.pixels(rx[i] + rdx[i] * tl, ry[i] + rdy[i] * tl, utm_epsg)
+            cmin, cmax = np.floor(np.minimum(ca, cb)), np.floor(np.maximum(ca, cb))
+            rmin, rmax = np.floor(np.minimum(ra_, rb)), np.floor(np.maximum(ra_, rb))
+            side = tops.side[level[run] - 1]
+            # a cell to spare each side (the track need not be straight on the DEM's grid),
+            # and wholly on the DEM (off it the ground is the nadir's)
+            fits = (cmax - cmin <= side - 3) & (rmax - rmin <= side - 3)
+            fits &= (cmin >= 1) & (rmin >= 1) & (cmax <= w - 3) & (rmax <= h - 3)
+            bound = tops.bound(level[run] - 1, cmin.astype(np.int64) - 1, rmin.astype(np.int64) - 1, (h, w))
+            passed[run] = fits & (bound + 1e-6 < ra[i] - tl)
+            t[run] = np.where(passed[run], tl, t[run])
+            hold[run] = np.where(passed[run], hold[run], np.maximum(hold[run], last[run]))
+        done = idx[hit]
+        hi[done], lo[done] = t[hit], np.maximum(t[hit] - stp[done], t0[done])
+        lo[idx[passed]] = t[passed]
+        k = np.where(passed, last + 1, k)
+        up = passed & (k > hold)
+        # up a level (from single steps to the first whose run is more than one), or down
+        f = first[rows]
+        rise = np.where(level == 0, f, np.minimum(level + 1, nl))
+        fall = np.where(level - 1 < f, 0, level - 1)
+        level = np.where(up, np.where(rise > nl, 0, rise), np.where(passed, level, fall))
+        keep = np.flatnonzero(~hit & (t < t1[idx]))
+        idx, k, level, hold, rows = idx[keep], k[keep], level[keep], hold[keep], rows[keep]
 
 
 #: the bisection steps of a footprint's rays (after the march): 2^-26 of the depth range

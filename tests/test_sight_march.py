@@ -120,3 +120,95 @@ def test_the_ceiling_and_slope_by_bands_are_the_whole_dem_s(monkeypatch, reach):
     assert np.array_equal(dem.ceiling(col, row, *reach), ceiling)  # kept, and the same
     # nodata makes some slopes infinite; near enough points miss it (a wide reach meets it everywhere)
     assert np.isinf(steep).any() and (reach[0] > 10 or np.isfinite(steep).any())
+
+
+def ray_depths_one_step(dem, epsg, xc, yc, ac, dx, dy, iterations):
+    """The ray cast's march as it was: every step sampled, then bisected."""
+    shape = np.broadcast_shapes(dx.shape, dy.shape, xc.shape, ac.shape)
+    zmin, zmax = float(np.nanmin(dem.data)), float(np.nanmax(dem.data))
+    nadir = np.nan_to_num(dem.sample(xc.ravel(), yc.ravel(), epsg), nan=zmin).reshape(xc.shape)
+    rx, ry, ra, rn, rdx, rdy = (np.broadcast_to(v, shape).reshape(-1) for v in (xc, yc, ac, nadir, dx, dy))
+
+    def under(t, sel=slice(None)):
+        gz = dem.sample(rx[sel] + rdx[sel] * t, ry[sel] + rdy[sel] * t, epsg)
+        return ra[sel] - t <= np.where(np.isnan(gz), rn[sel], gz)
+
+    a = np.broadcast_to(ac, shape)
+    t0 = np.maximum(a - zmax, 0.0).reshape(-1)
+    t1 = np.maximum(a - zmin + 1.0, t0.reshape(shape)).reshape(-1)
+    slope = np.broadcast_to(np.hypot(dx, dy), shape).reshape(-1)
+    step = np.maximum(
+        terrain.MARCH_CELL * dem.resolution_m / np.maximum(slope, 1e-9), (t1 - t0) / terrain.MAX_MARCH_STEPS
+    )
+    stp = np.minimum(np.maximum(step, 1e-6), np.maximum(t1 - t0, 1e-6))
+    lo, hi = t0.copy(), t1.copy()
+    start = under(t0)
+    hi[start] = lo[start]
+    active = np.flatnonzero(~start)
+    k = 1
+    while active.size:
+        t = np.minimum(t0[active] + k * stp[active], t1[active])
+        hit = under(t, active)
+        done = active[hit]
+        hi[done], lo[done] = t[hit], np.maximum(t[hit] - stp[done], t0[done])
+        left = ~hit & (t < t1[active])
+        lo[active[left]] = t[left]
+        active = active[left]
+        k += 1
+    todo = np.flatnonzero(hi > lo)
+    for _ in range(iterations):
+        mid = 0.5 * (lo[todo] + hi[todo])
+        down = under(mid, todo)
+        hi[todo[down]] = mid[down]
+        lo[todo[~down]] = mid[~down]
+    return (0.5 * (lo + hi)).reshape(shape)
+
+
+@pytest.mark.parametrize("crs", ["utm", "geographic"])
+def test_the_ray_cast_over_block_tops_meets_the_ground_where_one_step_at_a_time_does(crs):
+    """Rays from cameras over buildings, nodata and past the DEM's edge, in the plan's UTM
+    zone and over a geographic twin of the DEM: the same depths to the last bit."""
+    from pyproj import Transformer
+
+    from tests.helpers import ORIGIN
+
+    n = 256
+    base = city(n)
+    if crs == "utm":
+        dem = Dem.from_array(base.data, (0.5, 0, ORIGIN[0], 0, -0.5, ORIGIN[1] + n * 0.5), CRS.from_epsg(EPSG).to_wkt())
+    else:
+        lon, lat = Transformer.from_crs(EPSG, 4326, always_xy=True).transform(ORIGIN[0], ORIGIN[1] + n * 0.5)
+        d = 0.5 / 111_320.0
+        dem = Dem.from_array(
+            base.data, (d / math.cos(math.radians(lat)), 0, lon, 0, -d, lat), CRS.from_epsg(4326).to_wkt()
+        )
+    rng = np.random.default_rng(4)
+    m = 400
+    xc = ORIGIN[0] + rng.uniform(-10, n * 0.5 + 10, m)[:, None]
+    yc = ORIGIN[1] + rng.uniform(-10, n * 0.5 + 10, m)[:, None]
+    ac = rng.uniform(90, 160, m)[:, None]
+    ang = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    dx, dy = 0.6 * np.sin(ang)[None, :] * np.ones((m, 1)), 0.45 * np.cos(ang)[None, :] * np.ones((m, 1))
+    got = terrain.ray_depths(dem, EPSG, xc, yc, ac, dx, dy, terrain.RAY_ITERATIONS)
+    want = ray_depths_one_step(dem, EPSG, xc, yc, ac, dx, dy, terrain.RAY_ITERATIONS)
+    assert np.array_equal(got, want), np.flatnonzero(got != want)[:10]
+    # the rays meet roofs and open ground at many depths, and some run off the DEM
+    assert np.ptp(got) > 30.0
+
+
+@pytest.mark.parametrize("transform", [(0.5, 0.0, 100.0, 0.0, -0.5, 300.0), (0.4, 0.1, 100.0, 0.12, -0.45, 300.0)])
+def test_the_centres_under_a_polygon_by_tiles_are_those_tested_one_by_one(transform):
+    """Tiles wholly inside or off a footprint-like polygon settled at once: the same centres as
+    every centre tested, on a north-up grid and a rotated, sheared one."""
+    import shapely
+
+    a, b, c, d, e, f = transform
+    ring = shapely.Point(160.0, 220.0).buffer(45.0, quad_segs=3)
+    poly = shapely.union(ring, shapely.box(120.0, 150.0, 230.0, 185.0)).buffer(0.8, quad_segs=2)
+    window = (3, 7, 420, 391)
+    c0, r0, c1, r1 = window
+    cc, rr = np.meshgrid(np.arange(c0, c1) + 0.5, np.arange(r0, r1) + 0.5)
+    want = shapely.contains_xy(poly, c + a * cc + b * rr, f + d * cc + e * rr)
+    got = terrain._centres_in(poly, transform, window)
+    assert 0.05 < want.mean() < 0.6, want.mean()
+    assert np.array_equal(got, want)
