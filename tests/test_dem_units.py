@@ -17,9 +17,11 @@ from tests.conftest import SAMPLES
 AREA = SurveyArea.read(SAMPLES / "football_field.geojson")
 
 
-def _dem(path, crs, units=None, value=1000.0):
+def _dem(path, crs, units=None, value=1000.0, corner=None, cell=10.0):
+    """A GeoTIFF of one elevation, 400 cells square: by default the field's own UTM zone, 2 km
+    around it; ``corner``: its top-left corner in ``crs``."""
     c = AREA.utm.centroid
-    # the field's own UTM zone, 2 km around it, 10 m cells
+    x0, y0 = corner if corner is not None else (c.x - 2000, c.y + 2000)
     with rasterio.open(
         path,
         "w",
@@ -29,7 +31,7 @@ def _dem(path, crs, units=None, value=1000.0):
         count=1,
         dtype="float32",
         crs=rasterio.crs.CRS.from_wkt(crs.to_wkt()),
-        transform=from_origin(c.x - 2000, c.y + 2000, 10, 10),
+        transform=from_origin(x0, y0, cell, cell),
     ) as dst:
         dst.write(np.full((400, 400), value, dtype="float32"), 1)
         if units is not None:
@@ -126,27 +128,14 @@ def _feet_crs():
     )
 
 
-def _feet_dem(path, units=None, value=1000.0):
+def _feet_dem(path, units=None):
+    """12,000 ft around the field in :func:`_feet_crs`, 30 ft cells."""
     from pyproj import Transformer
 
     crs = _feet_crs()
     lon, lat = AREA.lonlat([AREA.utm.centroid.x], [AREA.utm.centroid.y])
     x, y = Transformer.from_crs(4326, crs, always_xy=True).transform(float(lon[0]), float(lat[0]))
-    with rasterio.open(
-        path,
-        "w",
-        driver="GTiff",
-        width=400,
-        height=400,
-        count=1,
-        dtype="float32",
-        crs=rasterio.crs.CRS.from_wkt(crs.to_wkt()),
-        transform=from_origin(x - 6000, y + 6000, 30, 30),  # 12,000 ft around the field
-    ) as dst:
-        dst.write(np.full((400, 400), value, dtype="float32"), 1)
-        if units is not None:
-            dst.units = (units,)
-    return path
+    return _dem(path, crs, units, corner=(x - 6000, y + 6000), cell=30.0)
 
 
 def test_a_dem_laid_out_in_feet_that_declares_no_vertical_unit_is_refused(tmp_path):

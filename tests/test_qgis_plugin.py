@@ -571,6 +571,23 @@ def test_plan_corridor_equals_the_library(qgis, tmp_path, db):
     assert plan.coverage.promised == 1.0
 
 
+def _hill_dem_by_gdal():
+    """The hill sample's whole DEM, read here with QGIS's GDAL (the plugin reads a window of it)."""
+    from osgeo import gdal
+
+    from flightplan_gis.terrain import Dem
+
+    ds = gdal.Open(str(SAMPLES / "hill_dem.tif"))
+    g, band = ds.GetGeoTransform(), ds.GetRasterBand(1)
+    return Dem.from_array(
+        band.ReadAsArray(),
+        (g[1], g[2], g[0], g[4], g[5], g[3]),
+        ds.GetProjection(),
+        str(SAMPLES / "hill_dem.tif"),
+        nodata=band.GetNoDataValue(),
+    )
+
+
 def test_plan_corridor_over_a_dem_equals_the_library(qgis, tmp_path, db):
     """*Plan corridor survey* with a DEM (read by QGIS's GDAL) in follow mode: the stations
     and their altitudes the library gives, the promise kept on the ground."""
@@ -578,13 +595,11 @@ def test_plan_corridor_over_a_dem_equals_the_library(qgis, tmp_path, db):
 
     import processing
     import shapely
-    from osgeo import gdal
     from qgis.core import QgsRasterLayer, QgsVectorLayer
 
     from flightplan_gis.corridor import corridor_area
     from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.terrain import Dem
 
     coords = [[151.5390, -32.8950], [151.5440, -32.8920], [151.5490, -32.8935]]
     geometry = {"type": "LineString", "coordinates": coords}
@@ -608,15 +623,7 @@ def test_plan_corridor_over_a_dem_equals_the_library(qgis, tmp_path, db):
             "OUTPUT_LINES": "memory:",
         },
     )
-    ds = gdal.Open(str(SAMPLES / "hill_dem.tif"))
-    g, band = ds.GetGeoTransform(), ds.GetRasterBand(1)
-    dem = Dem.from_array(
-        band.ReadAsArray(),
-        (g[1], g[2], g[0], g[4], g[5], g[3]),
-        ds.GetProjection(),
-        str(SAMPLES / "hill_dem.tif"),
-        nodata=band.GetNoDataValue(),
-    )
+    dem = _hill_dem_by_gdal()
     area, cor = corridor_area(shapely.from_geojson(json.dumps(geometry)), 80.0, "ridge_road")
     plan = plan_survey(
         area,
@@ -933,7 +940,6 @@ def test_plan_with_dem_home_endurance_and_no_fly_equals_the_library(qgis, tmp_pa
     from flightplan_gis.area import SurveyArea, read_no_fly
     from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
-    from flightplan_gis.terrain import Dem
 
     area = SurveyArea.read(SAMPLES / "hill_site.geojson")
     c = area.utm.centroid
@@ -978,17 +984,7 @@ def test_plan_with_dem_home_endurance_and_no_fly_equals_the_library(qgis, tmp_pa
     )
     # the dialog's default trigger interval is the Phantom 4 RTK's own 2.5 s (its minimum)
     cam = db.get("DJI Phantom 4 RTK")
-    from osgeo import gdal  # the whole raster, read here (the plugin reads a window of it)
-
-    ds = gdal.Open(str(SAMPLES / "hill_dem.tif"))
-    g, band = ds.GetGeoTransform(), ds.GetRasterBand(1)
-    dem = Dem.from_array(
-        band.ReadAsArray(),
-        (g[1], g[2], g[0], g[4], g[5], g[3]),
-        ds.GetProjection(),
-        str(SAMPLES / "hill_dem.tif"),
-        nodata=band.GetNoDataValue(),
-    )
+    dem = _hill_dem_by_gdal()
     plan = plan_survey(
         area,
         ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s),
