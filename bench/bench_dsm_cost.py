@@ -5,9 +5,9 @@ Writes a synthetic 0.5 m DSM GeoTIFF (40 m of fractal relief with blocks of buil
 area rotated 12°, and plans it with the command line (``flightplan plan AREA --dem DSM``,
 a DJI Mavic 3 Enterprise at 60 m, the default strip terrain mode, the promise counted in
 the cameras' sight), then plans the same area without ``--dem`` (flat ground). Each plan
-runs in its own process; its wall time and peak memory (the child's ``ru_maxrss``, read by
-``os.wait4``) are printed beside the flat plan's, and their ratios, measured in the same
-run: a busy machine slows both alike. No time is asserted.
+runs in its own process, forked from a small launcher; its wall time and peak memory (its
+``ru_maxrss``, read by ``os.wait4``) are printed beside the flat plan's, and their ratios,
+measured in the same run: a busy machine slows both alike. No time is asserted.
 
     python bench/bench_dsm_cost.py              # 2 km², 0.5 m cells
     python bench/bench_dsm_cost.py --quick      # 0.1 km² (a smoke run)
@@ -132,27 +132,38 @@ def write_dsm(path: Path, bounds, res: float, seed: int = 7) -> tuple[int, int]:
     return w, h
 
 
+#: runs the plan and reports its own child's peak memory: a child forked from a large process
+#: starts with that process's resident size as its peak, so the plan is forked from this
+#: small launcher, not from the benchmark holding the DSM it wrote
+LAUNCHER = (
+    "import os, subprocess, sys, time\n"
+    "t = time.perf_counter()\n"
+    "p = subprocess.Popen(sys.argv[1:])\n"
+    "_, status, usage = os.wait4(p.pid, 0)\n"
+    "wall = time.perf_counter() - t\n"
+    "sys.stderr.write(f'\\nLAUNCHED {os.waitstatus_to_exitcode(status)} {wall} {usage.ru_maxrss}\\n')\n"
+)
+
+
 def run_plan(area: Path, dem: Path | None) -> tuple[float, float, dict]:
-    """One plan from the command line in its own process: wall time (s), peak memory (MB)
-    and its JSON."""
+    """One plan from the command line in its own process: wall time (s), peak memory (MB,
+    its ``ru_maxrss``) and its JSON."""
     args = [sys.executable, "-m", "flightplan_gis", "plan", str(area), "--camera", CAMERA]
     args += ["--height", str(HEIGHT_M), "--json"]
     if dem is not None:
         args += ["--dem", str(dem)]
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
-        t = time.perf_counter()
-        proc = subprocess.Popen(args, stdout=out, stderr=err, cwd=ROOT)
-        _, status, usage = os.wait4(proc.pid, 0)
-        wall = time.perf_counter() - t
-        proc.returncode = os.waitstatus_to_exitcode(status)
+        subprocess.run([sys.executable, "-c", LAUNCHER, *args], stdout=out, stderr=err, cwd=ROOT, check=False)
         out.seek(0)
         err.seek(0)
-        if proc.returncode:
-            raise SystemExit(f"plan failed ({proc.returncode}): {err.read().decode()[-2000:]}")
+        said = err.read().decode()
+        code, wall, rss = said.rsplit("LAUNCHED ", 1)[1].split()
+        if int(code):
+            raise SystemExit(f"plan failed ({code}): {said[-2000:]}")
         plan = json.loads(out.read())
     # ru_maxrss is in KiB on Linux, bytes on macOS
-    mb = usage.ru_maxrss / (1024 * 1024 if sys.platform == "darwin" else 1024)
-    return wall, mb, plan
+    mb = int(rss) / (1024 * 1024 if sys.platform == "darwin" else 1024)
+    return float(wall), mb, plan
 
 
 def main() -> int:
