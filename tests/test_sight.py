@@ -177,3 +177,33 @@ def test_the_hidden_share_reaches_every_output(city, tmp_path):
     html = next(p for p in write_report(plan, tmp_path / "report") if p.suffix == ".html")
     text = html.read_text(encoding="utf-8")
     assert "Hidden by the relief" in text and f"{plan.coverage.hidden * 100:.1f}" in text
+
+
+@pytest.mark.slow
+def test_of_the_sensors_two_ways_round_only_the_plan_kept_is_counted_in_sight(monkeypatch):
+    """With the long side chosen by the plan (``auto``) both ways round are planned and the
+    faster kept; the line of sight, the costliest count over a DSM, is run for that one
+    alone, and the plan is the one each way round planned with its long side given gives."""
+    from flightplan_gis.planning import ground_fit
+
+    z = 300.0 + np.where(BUILDING, TALL, 0.0)
+    dem = Dem.from_array(z, (RES, 0, X0, 0, -RES, Y0), CRS.from_epsg(EPSG).to_wkt())
+    cam = CameraDatabase.load().get("DJI Mavic 3 Enterprise")
+    counted = []
+    real = ground_fit.in_sight
+
+    def traced(c):
+        counted.append(c.plan.setup.long_side)
+        return real(c)
+
+    monkeypatch.setattr(ground_fit, "in_sight", traced)
+
+    def plan(side):
+        settings = PlanSettings(height_m=60.0, dem=dem, long_side=side, endurance_min=ONE_FLIGHT, position_error_m=0)
+        return plan_survey(AREA, ImagingSetup(cam, 12.29), settings)
+
+    auto = plan("auto")
+    assert counted == [auto.setup.long_side]
+    one = plan(auto.setup.long_side)
+    assert (one.images, one.flight_time_s, one.coverage) == (auto.images, auto.flight_time_s, auto.coverage)
+    assert auto.coverage.hidden is not None and auto.coverage.hidden > 0

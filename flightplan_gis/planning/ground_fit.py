@@ -69,7 +69,7 @@ class Replan(Protocol):
 
 def fit_to_the_ground(
     setup: ImagingSetup, settings: PlanSettings, g: Figures, plan: FlightPlan, replan: Replan
-) -> FlightPlan:
+) -> Fitted:
     """The plan over a DEM: the first plan (``plan``, on the flat ground's figures ``g``)
     narrowed and extended until the promise holds on the ground (:data:`GROUND_FITS` steps
     at most), on the first plan's azimuth, by ``replan``; the plan with the best promise, the
@@ -117,23 +117,41 @@ def fit_to_the_ground(
         ground_forward_min=round(float(fwd.min()) if fwd.size else 1.0, 4),
         ground_side_min=round(float(side.min()) if side.size else 1.0, 4),
     )
-    out = in_sight(replace(best, plan=replace(best.plan, coverage=cov)))
-    cov = out.coverage
-    if cov.promised < 1.0 and not cov.hidden:
-        out = replace(
-            out,
-            warnings=without(out.warnings, Kind.PROMISE_SHORT)
-            + (
-                Said(
-                    f"the overlap promise ({cov.forward_images} images of one strip, {cov.side_strips} strips) is "
-                    f"kept on {percent(cov.promised)} % of the area on the real ground (the DEM's cells projected "
-                    "into the images), short of it where the ground rises or falls too steeply for this height; fly "
-                    "higher. The gaps are in the outputs' promise_gaps layer",
-                    Kind.PROMISE_SHORT,
+    return Fitted(replace(best, plan=replace(best.plan, coverage=cov)))
+
+
+@dataclass(frozen=True)
+class Fitted:
+    """A plan fitted to the ground, its promise counted in the images' frames; :meth:`seen`
+    counts it on what the cameras see. Apart, so that of two plans (the sensor's two ways
+    round) only the one kept is counted in sight: the choice between them does not depend
+    on it."""
+
+    counted: OnTheGround
+
+    @property
+    def plan(self) -> FlightPlan:
+        return self.counted.plan
+
+    def seen(self) -> FlightPlan:
+        """The plan with its promise counted in the cameras' sight (:func:`in_sight`), and said."""
+        out = in_sight(self.counted)
+        cov = out.coverage
+        if cov.promised < 1.0 and not cov.hidden:
+            out = replace(
+                out,
+                warnings=without(out.warnings, Kind.PROMISE_SHORT)
+                + (
+                    Said(
+                        f"the overlap promise ({cov.forward_images} images of one strip, {cov.side_strips} strips) is "
+                        f"kept on {percent(cov.promised)} % of the area on the real ground (the DEM's cells "
+                        "projected into the images), short of it where the ground rises or falls too steeply for this "
+                        "height; fly higher. The gaps are in the outputs' promise_gaps layer",
+                        Kind.PROMISE_SHORT,
+                    ),
                 ),
-            ),
-        )
-    return out
+            )
+        return out
 
 
 @dataclass(frozen=True)

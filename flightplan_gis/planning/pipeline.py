@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -30,6 +31,9 @@ from .coverage import coverage
 from .figures import Flying, figures_for, promise_of
 from .route import flight_of, route
 from .sequence import sequence_corridor, sequence_stations
+
+if TYPE_CHECKING:
+    from .ground_fit import Fitted
 
 #: A take-off point farther from the area than this is a typing error, not a plan.
 HOME_MAX_KM = 50.0
@@ -301,19 +305,33 @@ STAGES = ("strips", "stations", "altitudes", "route", "coverage")
 
 
 def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
+    """The plan, with the sensor's long side as asked, or of both ways round the faster (then
+    the fewer images); over a DEM only the plan kept is counted in its cameras' sight."""
     if settings.long_side == LongSide.AUTO:
         plans = [_plan(area, replace(setup, long_side=side), settings) for side in pg.LONG_SIDES]
-        return min(plans, key=lambda p: (round(p.flight_time_s, 1), p.images))
+        return _seen(min(plans, key=lambda p: (round(_bare(p).flight_time_s, 1), _bare(p).images)))
     if settings.long_side is not None:
         setup = replace(setup, long_side=settings.long_side)
-    return _plan(area, setup, settings)
+    return _seen(_plan(area, setup, settings))
+
+
+def _bare(plan: FlightPlan | Fitted) -> FlightPlan:
+    """A plan, or a plan fitted to the ground (:class:`.ground_fit.Fitted`) not yet counted in sight."""
+    return plan if isinstance(plan, FlightPlan) else plan.plan
+
+
+def _seen(plan: FlightPlan | Fitted) -> FlightPlan:
+    """A plan, its promise counted in its cameras' sight where it is fitted to the ground."""
+    return plan if isinstance(plan, FlightPlan) else plan.seen()
 
 
 #: An auto azimuth whose plan misses the promise is replaced by the next of this many.
 AZIMUTH_RETRIES = 3
 
 
-def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
+def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan | Fitted:
+    """The plan on the setup's figures; over a DEM fitted to the ground, not yet counted in
+    its cameras' sight (:meth:`.ground_fit.Fitted.seen`)."""
     fly = figures_for(setup, settings)
     plan = plan_with(area, setup, settings, fly)
     if settings.dem is None:
