@@ -257,12 +257,12 @@ def _said_narrowed(plan: FlightPlan, closer: GapShares) -> FlightPlan:
     return replace(plan, notes=plan.notes + (note,), coverage=cov)
 
 
-def counted_on_the_ground(plan: FlightPlan, fine: bool = False) -> OnTheGround:
+def counted_on_the_ground(plan: FlightPlan, fine: bool = False, sight: bool = False) -> OnTheGround:
     """The plan with the promise counted on the ground its images see (:mod:`.ground`) in
-    place of the level rectangles the layout was drawn with; ``fine``: on the fine cells,
-    counted in sight of the cameras too (the count a plan is said to keep the promise by)."""
+    place of the level rectangles the layout was drawn with; ``fine``: on the fine cells (the
+    count a plan is said to keep the promise by); ``sight``: in sight of the cameras too."""
     fps = ground_footprints(plan)
-    count = promise_on_the_ground(plan, fps, fine, sight=fine)
+    count = promise_on_the_ground(plan, fps, fine, sight=sight)
     measured, gaps, top = count.measured, count.gaps, count.highest_above_m
     cov = replace(plan.coverage, **measured, on_ground=True)
     # the layout's warnings on level rectangles give way to the ground's
