@@ -91,7 +91,7 @@ def fit_to_the_ground(
             counted_on_the_ground(replace(plan, settings=chosen)), replan, fixed, (shares, closer)
         )
         if fitted.plan.coverage.promised >= 1.0:  # said kept only on the fine cells
-            fitted = counted_on_the_ground(fitted.plan, fine=True)
+            fitted = counted_on_the_ground(fitted.plan, fine=True, footprints=fitted.footprints)
         plan = replace(
             fitted.plan, coverage=replace(fitted.plan.coverage, ground_narrowed=(round(kf, 4), round(ks, 4)))
         )
@@ -257,11 +257,14 @@ def _said_narrowed(plan: FlightPlan, closer: GapShares) -> FlightPlan:
     return replace(plan, notes=plan.notes + (note,), coverage=cov)
 
 
-def counted_on_the_ground(plan: FlightPlan, fine: bool = False, sight: bool = False) -> OnTheGround:
+def counted_on_the_ground(
+    plan: FlightPlan, fine: bool = False, sight: bool = False, footprints: np.ndarray | None = None
+) -> OnTheGround:
     """The plan with the promise counted on the ground its images see (:mod:`.ground`) in
     place of the level rectangles the layout was drawn with; ``fine``: on the fine cells (the
-    count a plan is said to keep the promise by); ``sight``: in sight of the cameras too."""
-    fps = ground_footprints(plan)
+    count a plan is said to keep the promise by); ``sight``: in sight of the cameras too;
+    ``footprints``: the stations' footprints on the ground, where they are cast already."""
+    fps = ground_footprints(plan) if footprints is None else footprints
     count = promise_on_the_ground(plan, fps, fine, sight=sight)
     measured, gaps, top = count.measured, count.gaps, count.highest_above_m
     cov = replace(plan.coverage, **measured, on_ground=True)
