@@ -71,13 +71,27 @@ def half_angles(
 
 
 def in_image(
-    dx: Num, dy: Num, depth: Num, heading_rad: Num, tan_along: float, tan_across: float, slack_m: float = 0.0
+    dx: Num,
+    dy: Num,
+    depth: Num,
+    heading_rad: Num | None,
+    tan_along: float,
+    tan_across: float,
+    slack_m: float = 0.0,
+    sin_cos: tuple[Num, Num] | None = None,
 ) -> np.ndarray:
     """Whether ground points ``dx``, ``dy`` (ground metres east and north of the camera) and
     ``depth`` below it lie inside a nadir image turned to ``heading_rad`` (from grid north):
-    the ray to each within the image's half-angles, less ``slack_m`` on every side."""
-    u = dx * np.sin(heading_rad) + dy * np.cos(heading_rad)  # along the heading
-    v = dx * np.cos(heading_rad) - dy * np.sin(heading_rad)  # to its right
+    the ray to each within the image's half-angles, less ``slack_m`` on every side.
+    ``sin_cos``: the heading's sine and cosine, where they are known (``heading_rad`` unused)."""
+    if sin_cos is None:
+        assert heading_rad is not None, "in_image needs the heading or its sine and cosine"
+        s: Num = np.sin(heading_rad)
+        c: Num = np.cos(heading_rad)
+    else:
+        s, c = sin_cos
+    u = dx * s + dy * c  # along the heading
+    v = dx * c - dy * s  # to its right
     with np.errstate(invalid="ignore"):
         return (depth > 0) & (np.abs(u) <= tan_along * depth - slack_m) & (np.abs(v) <= tan_across * depth - slack_m)
 

@@ -425,10 +425,12 @@ def _in_image(plan: FlightPlan, station: np.ndarray, x, y, z) -> np.ndarray:
     st = plan.stations
     tan_along, tan_across = half_angles(plan)
     k = plan.area.scale_factor
-    h = np.radians(np.asarray(st.grid_heading_deg, dtype=float))[station]
+    h = np.radians(np.asarray(st.grid_heading_deg, dtype=float))
     dx, dy = (x - st.x[station]) / k, (y - st.y[station]) / k
     depth = np.asarray(st.alt_amsl_m, dtype=float)[station] - z
-    return pg.in_image(dx, dy, depth, h, tan_along, tan_across)
+    # the heading's sine and cosine a station, not a pair: the same values, a fraction of the work
+    turn = (np.sin(h)[station], np.cos(h)[station])
+    return pg.in_image(dx, dy, depth, None, tan_along, tan_across, sin_cos=turn)
 
 
 def _short_cells(plan: FlightPlan, keyed, counts, inside, grid, pass_no: int) -> tuple:
