@@ -10,6 +10,7 @@ import json
 import math
 
 import numpy as np
+import pytest
 from pyproj import CRS
 
 from flightplan_gis.export import mission_warnings, write_outputs
@@ -51,6 +52,7 @@ def flown_heights(plan):
     return st.height_agl_m + rise - (ground - home_dem)
 
 
+@pytest.mark.slow
 def test_over_a_hill_the_terrain_frame_is_said_to_fly_out_of_tolerance(hill_plans):
     """The hill sample, 60 ± 4 m in follow mode: over ArduPilot's 100 m grid the photos are
     taken between the figures the warning gives (the test's own grid), some outside the
@@ -65,6 +67,7 @@ def test_over_a_hill_the_terrain_frame_is_said_to_fly_out_of_tolerance(hill_plan
     assert not mission_warnings(plan, ["qgc", "wpl"], MissionOptions(firmware="ardupilot", alt_frame="amsl"))
 
 
+@pytest.mark.slow
 def test_the_simulated_flight_holds_its_height_above_the_grid_between_the_waypoints(hill_plans, tmp_path):
     """The .plan flown by the simulator over ArduPilot's grid: at every photo, the height
     above home is the waypoints' height above the terrain (linear between them) plus the

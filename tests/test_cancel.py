@@ -125,6 +125,7 @@ def _runs(name, db, flat, hill, missions, flown_photos, folder):
     }[name]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stage", STAGES)
 def test_a_cancel_stops_each_stage_from_within(stage, db, flat, hill, missions, flown_photos, tmp_path, monkeypatch):
     owner, attr, run_name, said = STAGES[stage]
@@ -174,6 +175,7 @@ def test_the_planning_stages_poll_a_strip_at_a_time(flat):
     assert seen["azimuth search"] >= 10  # each azimuth laid out exactly
 
 
+@pytest.mark.slow
 def test_the_ground_count_polls_a_block_of_pairs_at_a_time(hill, monkeypatch):
     """The ground count tests its (footprint, cell) pairs in blocks, a poll each, and the
     blocks count what all the pairs at once do."""
@@ -192,6 +194,7 @@ def test_the_ground_count_polls_a_block_of_pairs_at_a_time(hill, monkeypatch):
     assert seen["the promise on the ground"] >= 0.5 * pairs / 10_000
 
 
+@pytest.mark.slow
 def test_the_ray_cast_polls_a_step_at_a_time(hill):
     seen, _ = _polls(lambda: ground_promise.ground_footprints(hill))
     assert seen["the ray cast onto the DEM"] >= 20  # the march's steps and the bisection's
@@ -211,6 +214,7 @@ def test_the_photo_check_and_reading_poll_a_photo_at_a_time(flat, flown_photos, 
     assert seen["reading the photos"] == len(read) == 6
 
 
+@pytest.mark.slow
 def test_ground_control_and_the_report_poll_as_they_go(flat, tmp_path):
     seen, gc = _polls(lambda: ground_control.place(flat))
     assert seen["placing ground control"] >= len(gc.points)  # a pick at a time

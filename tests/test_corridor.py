@@ -215,6 +215,7 @@ def test_random_centrelines_keep_the_promise_without_loops(pts, width, tmp_path)
         assert shapely.is_simple(LineString(np.column_stack([st.x[sel], st.y[sel]]))), strip_no
 
 
+@pytest.mark.slow
 def test_a_curve_coming_back_near_itself_keeps_each_arm_apart(plans):
     """The S-curve's arms 40 m apart at their edges: each point belongs to its nearest leg,
     so no leg's share reaches across to the other arm (wider than the corridor)."""
@@ -257,6 +258,7 @@ def test_the_command_line_plans_a_corridor_from_a_line_file(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.slow
 def test_a_corridor_is_written_as_qgroundcontrols_corridor_scan(plans, tmp_path):
     """--qgc-survey writes a corridor as QGroundControl's own Corridor Scan item, with the keys
     its loader requires (CorridorScanComplexItem::_loadWorker: version 2, CorridorWidth,

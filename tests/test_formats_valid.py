@@ -227,6 +227,7 @@ def _wpml(plan, tmp_path, **mission):
         return {k: z.read(f"wpmz/{k}") for k in ("template.kml", "waylines.wpml")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["flat", "hill_follow"])
 def test_wpml_shaped_as_djis_samples(cases, dji_samples, case, tmp_path):
     docs = _wpml(cases[case], tmp_path)
@@ -254,6 +255,7 @@ def test_wpml_shaped_as_djis_samples(cases, dji_samples, case, tmp_path):
                 assert all(_in_order(k, s_order[parent]) for k in kids), parent
 
 
+@pytest.mark.slow
 def test_wpml_aircraft_payload_and_take_off_point(cases, tmp_path):
     ns = {"k": KML[1:-1], "w": "http://www.dji.com/wpmz/1.0.2"}
     plan = cases["hill_follow"]
@@ -299,6 +301,7 @@ def test_wpml_aircraft_payload_and_take_off_point(cases, tmp_path):
     assert float(root.findtext(".//w:duration", namespaces=ns)) >= length / plan.speed_ms
 
 
+@pytest.mark.slow
 def test_wpml_home_alt_and_no_ref_point_when_unknown(cases, tmp_path):
     flat = cases["flat"]
     assert b"takeOffRefPoint" not in _wpml(flat, tmp_path / "a")["waylines.wpml"]
@@ -427,6 +430,7 @@ def _plan_file(plan, tmp_path, **kw):
     return [json.loads(f.read_text()) for f in files]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["flat", "hill_follow", "split"])
 def test_qgc_survey_item_loads_by_qgcs_rules(cases, case, tmp_path):
     plan = cases[case]
@@ -456,6 +460,7 @@ def test_qgc_survey_item_loads_by_qgcs_rules(cases, case, tmp_path):
             assert "TerrainAdjustTolerance" in survey["TransectStyleComplexItem"]
 
 
+@pytest.mark.slow
 def test_qgc_firmware_frames_and_home_altitude(cases, tmp_path):
     hill, flat = cases["hill_follow"], cases["flat"]
     ap = _plan_file(hill, tmp_path / "ap", firmware="ardupilot", alt_frame="terrain")[0]["mission"]

@@ -3,6 +3,8 @@
 import pickle
 import re
 
+import pytest
+
 from flightplan_gis.said import Kind, Said, without
 from tests.conftest import ROOT
 
@@ -29,6 +31,7 @@ def test_the_library_filters_no_warning_by_its_words():
     assert not found, found
 
 
+@pytest.mark.slow
 def test_over_a_dem_the_grounds_warnings_replace_the_layouts(hill_plans):
     """The hill plans: at most one warning of each kind, the ground's (its words say so)."""
     for plan in hill_plans.values():

@@ -52,6 +52,7 @@ def test_a_crag_just_outside_a_footprint_raises_the_ground_at_its_edge():
     assert dem.highest_under(poly, EPSG) >= on_edge
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "armed_at, stopped_in",
     [("the promise on the ground", "ray cast"), ("coverage", "coverage")],

@@ -75,6 +75,7 @@ def test_slope_strip_never_below_target(tmp_path):
     assert p.coverage.seen_2 == 1.0
 
 
+@pytest.mark.slow
 def test_hill_follow_and_strip(hill_plans):
     f, s = hill_plans["follow"], hill_plans["strip"]
     assert np.all(np.abs(f.stations.height_agl_m - 60) <= 4 + 1e-6)
@@ -163,6 +164,7 @@ def test_heights_round_trip_through_every_export(hill_plans, tmp_path, db):
     assert start["command"] == 16 and start["frame"] == 10 and start["params"][6] == 60
 
 
+@pytest.mark.slow
 def test_follow_waypoints_between_strip_ends(hill_plans):
     p = hill_plans["follow"]
     assert max(len(s.profile) for s in p.segments) > 2  # waypoints inserted over the hill
@@ -194,6 +196,7 @@ def test_dem_that_misses_part_of_the_area(tmp_path):
         Dem.open(path, moved.utm, moved.utm_epsg)
 
 
+@pytest.mark.slow
 def test_dem_without_crs_and_with_nodata(tmp_path):
     area = area_from_metres(rotated_rect(600, 300, 0))
     with pytest.raises(TerrainError, match="no CRS"):
@@ -331,6 +334,7 @@ def test_strip_mode_warns_when_the_terrain_lifts_it_above_the_limit(hill_plans):
     assert not any("above the lowest ground its photos see" in w for w in f.warnings)  # follow holds 60 +- 4 m
 
 
+@pytest.mark.slow
 def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plans, tmp_path):
     """--alt-frame terrain wrote 60.0 m on every waypoint of a strip-mode plan whose stations
     are 63.5-172.5 m above the ground. For PX4 (QGC's "calculated above terrain") each
@@ -358,6 +362,7 @@ def test_terrain_frame_gives_each_waypoint_its_own_height_above_ground(hill_plan
     assert alt.min() >= 60 - 0.05 and alt.max() > 100  # not 60.0 everywhere
 
 
+@pytest.mark.slow
 def test_geopackage_lines_carry_every_waypoint_in_the_stations_frame(hill_plans, tmp_path):
     """Over a DEM the flight lines stayed at the flying height while the stations were AMSL,
     and a terrain-follow line had 60 vertices for 143 waypoints. Now each line passes through

@@ -340,6 +340,7 @@ def _cli(*args):
     )
 
 
+@pytest.mark.slow
 def test_wind_refusals_are_one_line(tmp_path):
     # the Mini 4 Pro is rated for 10.7 m/s (cameras.toml)
     r = _cli("--camera", "DJI Mini 4 Pro", "--height", "60", "--wind", "11@N", "--out", str(tmp_path / "o"))
@@ -383,6 +384,7 @@ def test_a_fixed_wing_counts_the_crab_of_its_own_strips(area):
     assert best.images <= max(along.images, across.images)
 
 
+@pytest.mark.slow
 def test_the_report_shows_the_wind_and_each_flight(area, tmp_path):
     from flightplan_gis.report import write_report
 
