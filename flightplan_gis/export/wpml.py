@@ -194,7 +194,8 @@ def _template_folder(doc, plan, wps, spans) -> None:
     _w(cs, "coordinateMode", "WGS84")
     _w(cs, "heightMode", "relativeToStartPoint")
     _w(cs, "positioningType", "GPS")
-    _w(folder, "autoFlightSpeed", _speed(plan))
+    top = _speed(plan)
+    _w(folder, "autoFlightSpeed", top)
     _w(folder, "globalHeight", round(plan.height_m, 2))
     _w(folder, "caliFlightEnable", 0)
     _w(folder, "gimbalPitchMode", "manual")
@@ -203,7 +204,7 @@ def _template_folder(doc, plan, wps, spans) -> None:
     _w(folder, "globalUseStraightLine", 1)
     track = yaw_is_track(plan)
     group = 0
-    speeds = waypoint_speeds(wps, _speed(plan))
+    speeds = waypoint_speeds(wps, top)
     for i, wp in enumerate(wps):
         pm = _point(folder, wp)
         _w(pm, "index", i)
@@ -211,9 +212,9 @@ def _template_folder(doc, plan, wps, spans) -> None:
         _w(pm, "ellipsoidHeight", h)
         _w(pm, "height", h)
         _w(pm, "useGlobalHeight", int(math.isclose(h, round(plan.height_m, 2))))
-        if speeds[i] < _speed(plan):  # a slow stretch's
+        if speeds[i] < top:  # a slow stretch's
             _w(pm, "waypointSpeed", speeds[i])
-        _w(pm, "useGlobalSpeed", int(speeds[i] >= _speed(plan)))
+        _w(pm, "useGlobalSpeed", int(speeds[i] >= top))
         _w(pm, "useGlobalHeadingParam", int(track))
         _w(pm, "useGlobalTurnParam", 1)
         _w(pm, "useStraightLine", 1)
@@ -230,10 +231,11 @@ def _waylines_folder(doc, plan, wps, spans) -> None:
     distance, duration = wayline_length(plan, wps)
     _w(folder, "distance", round(distance, 2))
     _w(folder, "duration", round(duration, 1))
-    _w(folder, "autoFlightSpeed", _speed(plan))
+    top = _speed(plan)
+    _w(folder, "autoFlightSpeed", top)
     track = yaw_is_track(plan)
     group = 0
-    speeds = waypoint_speeds(wps, _speed(plan))
+    speeds = waypoint_speeds(wps, top)
     for i, wp in enumerate(wps):
         pm = _point(folder, wp)
         _w(pm, "index", i)
