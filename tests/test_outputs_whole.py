@@ -185,3 +185,33 @@ def test_a_run_that_waits_too_long_is_refused_in_one_line(tmp_path, monkeypatch)
         t.join()
     assert got and "another run" in str(got[0]) and "\n" not in str(got[0])
     assert not list(out.iterdir())
+
+
+_IN_A_CALLBACK = """
+import os, signal, sys, weakref
+from flightplan_gis.cli import app
+app._install_interrupts()
+class Held: pass
+held = Held()
+def gone(_):  # a weakref's callback, as an import's module lock has: Python only prints its exceptions
+    os.kill(os.getpid(), signal.{sig})
+    for _ in range(100_000): pass
+ref = weakref.ref(held, gone)
+try:
+    del held
+    for _ in range(10_000_000): pass
+    print("lost")
+except KeyboardInterrupt:
+    print("unwound")
+"""
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGINT"])
+def test_a_signal_inside_a_callback_still_unwinds_the_run(sig):
+    """A signal whose handler runs inside a callback (exceptions there are printed and dropped)
+    is raised again after it: the run unwinds, with no traceback on stderr."""
+    run = subprocess.run(
+        [sys.executable, "-c", _IN_A_CALLBACK.format(sig=sig)], capture_output=True, text=True, timeout=120
+    )
+    assert run.stdout.strip() == "unwound", (run.stdout, run.stderr)
+    assert "Traceback" not in run.stderr, run.stderr

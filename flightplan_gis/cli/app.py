@@ -66,17 +66,39 @@ def _terminate(signum, frame):
     raise KeyboardInterrupt  # unwinds through the staged outputs, which remove their temporary files
 
 
-def main(argv=None) -> int:
+def _interrupt_again(unraisable) -> None:
+    """``sys.unraisablehook``: an interrupt that landed in code whose exceptions Python only
+    prints (a weakref's callback, a ``__del__``, as an import's module lock has) is handed to
+    the main thread again, to be raised where the run can unwind, not lost with a traceback."""
+    import _thread
+    import threading
+
+    if issubclass(unraisable.exc_type, KeyboardInterrupt):
+        # from another thread, a moment later: raised here, it would be lost again in this hook
+        threading.Timer(0.01, _thread.interrupt_main).start()
+        return
+    sys.__unraisablehook__(unraisable)
+
+
+def _install_interrupts() -> None:
+    """SIGTERM and SIGHUP unwind as Ctrl-C does; none of them is lost inside a callback."""
     import signal
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _terminate)
+    if hasattr(signal, "SIGHUP"):  # the terminal closed
+        signal.signal(signal.SIGHUP, _terminate)
+    sys.unraisablehook = _interrupt_again
+
+
+def main(argv=None) -> int:
 
     from ..atomic import committed
 
     committed.clear()
     parser = build_parser()
     if argv is None:  # the command itself, not a caller's main(argv)
-        signal.signal(signal.SIGTERM, _terminate)
-        if hasattr(signal, "SIGHUP"):  # the terminal closed
-            signal.signal(signal.SIGHUP, _terminate)
+        _install_interrupts()
     try:
         argv = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
         args, extra = parser.parse_known_args(argv)
