@@ -226,6 +226,12 @@ def _km2(m2: float) -> str:
     return f"{km2:,.0f} km²" if km2 >= 10 else f"{km2:.3g} km²"
 
 
+def outline_of(geom: BaseGeometry) -> BaseGeometry:
+    """A polygon (or several) with its holes filled: the ground a flight that stays inside it
+    may fly over."""
+    return shapely.union_all([Polygon(p.exterior.coords) for p in shapely.get_parts(geom)])
+
+
 def _as_multi(polys) -> MultiPolygon | Polygon:
     if len(polys) == 1:
         return polys[0]

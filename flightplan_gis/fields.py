@@ -260,6 +260,14 @@ FIELDS: dict[str, Field] = {
         ),
         Field("no_fly", "--no-fly", "No-fly zones", "NO_FLY"),
         Field(
+            "stay_inside",
+            "--stay-inside",
+            "Stay inside the area",
+            "STAY_INSIDE",
+            help="keep the flight path inside the area's outline (its holes may be flown over; give them as --no-fly "
+            "if not): no station outside, the promise kept only where stations inside reach, and said where not",
+        ),
+        Field(
             "height_warning_m",
             "--height-warning",
             "Height warning",

@@ -12,7 +12,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from . import photogrammetry as pg
-from .area import SurveyArea
+from .area import SurveyArea, outline_of
 from .choices import Airframe, LongSide, TerrainMode
 from .corridor import Corridor
 from .errors import InputError
@@ -49,6 +49,10 @@ class PlanSettings:
     endurance_min: float | None = None
     reserve: float = 0.20  # share of the endurance kept in reserve
     no_fly: BaseGeometry | None = None  # UTM, in the area's zone
+    #: the flight path kept inside the area's outline (its holes may be flown over), but for
+    #: the way from a take-off point outside it; the promise is then kept only where stations
+    #: inside reach (flightplan_gis.planning.inside)
+    stay_inside: bool = False
     height_warning_m: float = DEFAULT_HEIGHT_WARNING_M
     dem: Dem | None = field(default=None, compare=False, repr=False)
     terrain: str = "strip"  # with a DEM: "strip" (one altitude a strip) or "follow"
@@ -317,6 +321,7 @@ class FlightPlan:
         t = self.target
         gsd = self.station_gsd_m()
         within = float(np.mean(np.abs(gsd / float(t.gsd_m) - 1.0) <= 0.10)) if len(gsd) else 0.0
+        out_m, far_m = self.outside_figures()
         return PlanSummary(
             area_name=self.area.name,
             utm_epsg=self.area.utm_epsg,
@@ -363,9 +368,26 @@ class FlightPlan:
             warnings=tuple(render(w, shell) for w in self.warnings),
             notes=tuple(render(n, shell) for n in tuple(self.area.notes) + tuple(self.notes)),
             position_error_m=self.settings.position_error_m,
+            outside_m=round(out_m, 1),
+            farthest_out_m=round(far_m, 1),
             **self._wind_figures(),
             **self._slow_figures(),
         )
+
+    def outside_figures(self) -> tuple[float, float]:
+        """Metres of the flight path outside the area's outline (its holes are inside) and the
+        farthest it goes out (m), as the flights' paths are: take-off, transits, photo lines."""
+        shape = outline_of(self.area.utm)
+        lines = [shapely.LineString(f.path) for f in self.flights if len(f.path) > 1]
+        if not lines:
+            return 0.0, 0.0
+        out = shapely.difference(shapely.multilinestrings(lines), shape)
+        k = self.area.scale_factor
+        length = float(shapely.length(out)) / k
+        if length <= 0.0:
+            return 0.0, 0.0
+        pts = shapely.points(shapely.get_coordinates(shapely.segmentize(out, 1.0)))
+        return length, float(shapely.distance(pts, shape).max()) / k
 
     def _slow_figures(self) -> dict:
         slow = [s for s in self.segments if s.speeds]

@@ -141,6 +141,10 @@ class PlanSummary:
     #: ``speed_ms``; None: every photo line at ``speed_ms``
     slowest_ms: float | None = None
     slow_share: float | None = None
+    #: metres of the flight path outside the area's outline (holes count as inside), and the
+    #: farthest it goes out (m); None in a summary written before they were counted
+    outside_m: float | None = None
+    farthest_out_m: float | None = None
 
     def to_dict(self) -> dict:
         """The summary as JSON keys and values (lists for tuples, the coverage as a dict);

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from .fields import Shell
-from .results import percent
+from .results import PlanSummary, percent
 
 
 def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list[str]:
@@ -61,7 +61,8 @@ def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list
             else []
         ),
         f"Flight        {s.path_length_m / 1000:.2f} km, {s.flight_time_min:.1f} min in {s.flights} flight(s)"
-        + (f", the battery of {s.battery_min:.1f} min in calm air" if s.battery_min is not None else ""),
+        + (f", the battery of {s.battery_min:.1f} min in calm air" if s.battery_min is not None else "")
+        + _outside(s),
         f"Promise       {percent(cov.promised)} % of the area seen by ≥{cov.forward_images} images of one strip "
         f"and from ≥{cov.side_strips} strips"
         + (" on the real ground (every ground cell of the DEM projected into the images)" if cov.on_ground else "")
@@ -112,3 +113,13 @@ def _warning_lines(s, warnings: bool) -> list[str]:
         for w in s.warnings:
             lines.append(f"Warning       {w}")
     return lines
+
+
+def _outside(s: PlanSummary) -> str:
+    """How much of the path is flown beyond the area's outline, and how far out."""
+    if not s.outside_m or not s.path_length_m:
+        return "" if s.outside_m is None else "; none of it outside the area's outline"
+    return (
+        f"; {s.outside_m / 1000:.2f} km of it ({100 * s.outside_m / s.path_length_m:.0f} %) outside the area's "
+        f"outline, up to {s.farthest_out_m:.0f} m out"
+    )

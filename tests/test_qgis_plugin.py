@@ -928,6 +928,50 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
         project.removeMapLayer(lyr.id())
 
 
+def test_plan_staying_inside_equals_the_library(qgis, tmp_path, db):
+    """*Stay inside the area*: the stations the library gives with ``stay_inside``, none of them
+    outside the paddock's outline, and the flight lines inside it too."""
+    from dataclasses import replace
+
+    import processing
+    import shapely
+    from qgis.core import QgsVectorLayer
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+
+    res = processing.run(
+        "flightplan:plan_survey",
+        {
+            "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock", "ogr"),
+            "CAMERA": "DJI Mavic 3 Enterprise",
+            "HEIGHT_M": 60,
+            "STAY_INSIDE": True,
+            "OUTPUT_STATIONS": "memory:",
+            "OUTPUT_FOOTPRINTS": "memory:",
+            "OUTPUT_LINES": "memory:",
+        },
+    )
+    cam = db.get("DJI Mavic 3 Enterprise")
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    settings = PlanSettings(height_m=60, long_side="auto")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    plan = plan_survey(area, setup, replace(settings, stay_inside=True))
+    free = plan_survey(area, setup, settings)
+    feats = sorted(res["OUTPUT_STATIONS"].getFeatures(), key=lambda f: f["seq"])
+    st = np.array([[f["lon"], f["lat"]] for f in feats], dtype=float)
+    assert len(st) == plan.images == res["IMAGES"] < free.images
+    assert np.allclose(st[:, 0], plan.stations.lon, atol=1e-9) and np.allclose(st[:, 1], plan.stations.lat, atol=1e-9)
+    outline = shapely.Polygon(area.wgs84.exterior.coords).buffer(1e-7)
+    assert shapely.contains_xy(outline, st[:, 0], st[:, 1]).all()
+    # the flight lines, in the plan's UTM zone as the dialog writes them by default
+    utm = shapely.Polygon(area.utm.exterior.coords).buffer(0.01)
+    lines = [shapely.from_wkt(f.geometry().asWkt()) for f in res["OUTPUT_LINES"].getFeatures()]
+    assert lines and all(shapely.force_2d(g).difference(utm).length < 0.01 for g in lines)
+    assert plan.coverage.promised < 1.0
+
+
 def test_plan_with_dem_home_endurance_and_no_fly_equals_the_library(qgis, tmp_path, db):
     """Parity with ``flightplan plan``: the dialog's DEM (read by QGIS's GDAL), home point,
     endurance and no-fly layer give the stations, flights and altitudes the library gives."""

@@ -89,6 +89,7 @@ def _add_plan_args(p) -> None:
     add_field(f, "endurance_min")
     add_field(f, "reserve")
     add_field(f, "no_fly", metavar="FILE", help="polygons the flight path must never enter")
+    add_field(f, "stay_inside", action="store_true")
     add_field(f, "height_warning_m")
     w = p.add_argument_group("wind")
     add_field(
@@ -174,6 +175,7 @@ def build_plan(args, progress=None):
         endurance_min=args.endurance_min,
         reserve=args.reserve / 100.0,
         no_fly=no_fly,
+        stay_inside=args.stay_inside,
         height_warning_m=args.height_warning,
         dem=dem,
         terrain=args.terrain,

@@ -23,6 +23,7 @@ from ..results import percent
 from ..said import Kind, Said
 from . import bends as joints
 from . import image_bound as bound
+from . import inside
 from . import layout as lay
 from . import run_ends as prune_mod
 from .altitudes import altitudes
@@ -115,7 +116,12 @@ def _azimuths(
     if settings.azimuth_deg is not None:
         return [(float(settings.azimuth_deg) - area.convergence_deg) % 180.0]
     pace = None if kinematics is None else _line_pace(kinematics, area)
-    return rank_azimuths(area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy, pace=pace)
+    ranked = rank_azimuths(area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy, pace=pace)
+    if settings.stay_inside:
+        # strips along the outline's longest sides lose the least ground at their ends: tried first
+        edges = inside.long_sides(area.utm, INSIDE_SIDES)
+        return [*edges, *(a for a in ranked if all(abs((a - e + 90.0) % 180.0 - 90.0) > 0.25 for e in edges))]
+    return ranked
 
 
 def _line_pace(kin, area: SurveyArea):
@@ -152,6 +158,7 @@ def plan_survey(
         settings, endurance_note = _endurance(setup, settings)
         settings, position_note = _position_error(setup, settings)
         settings, wind_note = _wind_limit(setup, settings)
+        settings = _kept_inside(area, settings)
         plan = _plan_sides(area, setup, settings)
     warnings = plan.warnings
     if settings.endurance_min is None and plan.flight_time_s > UNSPLIT_WARNING_S:
@@ -169,8 +176,38 @@ def plan_survey(
         + ((position_note,) if position_note else ())
         + ((wind_note,) if wind_note else ())
         + _wind_notes(plan)
-        + _corridor_notes(settings),
+        + _corridor_notes(settings)
+        + _inside_notes(plan),
     )
+
+
+def _kept_inside(area: SurveyArea, settings: PlanSettings) -> PlanSettings:
+    """With ``stay_inside``, the ground around the outline joins the no-fly zones."""
+    if not settings.stay_inside:
+        return settings
+    ring = inside.keep_out(area.utm, _home(area, settings))
+    nf = settings.no_fly
+    return replace(settings, no_fly=ring if nf is None or nf.is_empty else shapely.union(ring, nf))
+
+
+def _inside_notes(plan: FlightPlan) -> tuple[str, ...]:
+    """What staying inside cost, in a sentence: the way in from outside, the promise lost."""
+    if not plan.settings.stay_inside:
+        return ()
+    text = "the flight path stays inside the area's outline (⟦stay_inside⟧)"
+    out_m, _ = plan.outside_figures()
+    if out_m > 0.5:
+        text += f", but for {out_m / plan.area.scale_factor:,.0f} m to and from the take-off point outside it"
+    gaps = plan.promise_gaps
+    if plan.coverage.promised < 1.0 and gaps is not None and not gaps.is_empty:
+        edge = plan.area.utm.boundary
+        deep = float(shapely.distance(shapely.points(shapely.get_coordinates(gaps)), edge).max())
+        text += (
+            f": the promise is kept on {percent(plan.coverage.promised)} % of the area; the ground it misses lies "
+            f"up to {deep / plan.area.scale_factor:.0f} m in from the area's edge, which only stations "
+            "outside it reach (leave out ⟦stay_inside⟧ to keep the promise there)"
+        )
+    return (text,)
 
 
 def _corridor_notes(settings: PlanSettings) -> tuple[str, ...]:
@@ -327,6 +364,9 @@ def _seen(plan: FlightPlan | Fitted) -> FlightPlan:
 
 #: An auto azimuth whose plan misses the promise is replaced by the next of this many.
 AZIMUTH_RETRIES = 3
+#: With ``stay_inside``, the directions of this many of the outline's longest sides are tried
+#: too (before the fastest), and the plan keeping the promise on the most ground wins.
+INSIDE_SIDES = 3
 
 
 def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan | Fitted:
@@ -371,9 +411,8 @@ def plan_with(
     home_xy = _home(area, settings)
     hooks.checkpoint("azimuth search")
     best: FlightPlan | None = None
-    for az in _azimuths(area, pr, fly.speed_ms * area.scale_factor, settings, home_xy, fly.kinematics)[
-        :AZIMUTH_RETRIES
-    ]:
+    retries = AZIMUTH_RETRIES + (INSIDE_SIDES if settings.stay_inside else 0)
+    for az in _azimuths(area, pr, fly.speed_ms * area.scale_factor, settings, home_xy, fly.kinematics)[:retries]:
         mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
         plan = _assemble(area, setup, settings, pr_az, az, home_xy, mine)
         if best is None or plan.coverage.promised > best.coverage.promised + 1e-9:

@@ -25,8 +25,10 @@ class Router:
             # subset of the grown outline's vertices, so every node stays clear of the zone)
             grown = self.zone.buffer(clearance * 1.5, quad_segs=2, join_style="mitre").simplify(0.5 * clearance)
             nodes = []
-            for poly in shapely.get_parts(grown):
-                nodes.extend(list(poly.exterior.coords)[:-1])
+            for ring in shapely.get_rings(shapely.get_parts(grown)):
+                # the holes' corners too: a zone around the free ground (all but the area) is
+                # flown round on the inside of its hole
+                nodes.extend(shapely.get_coordinates(ring)[:-1].tolist())
             self.nodes = np.asarray(nodes, dtype=float)
 
     def _clear(self, p, q) -> bool:

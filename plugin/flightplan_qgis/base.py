@@ -148,6 +148,7 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
     OUTPUT_REPORT_DIR = "OUTPUT_REPORT_DIR"
     REPAIR = "REPAIR"
     SIDE_OVERLAP = FIELDS["side"].param
+    STAY_INSIDE = FIELDS["stay_inside"].param
     TERRAIN = "TERRAIN"
 
     #: What each parameter means, shown as its help in the dialog (the others show their label).
@@ -194,6 +195,12 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         ),
         CROSSHATCH: QT_TRANSLATE_NOOP(
             "FlightPlanGIS", "Fly a second pass at 90 degrees (for 3D models of buildings and cliffs)."
+        ),
+        STAY_INSIDE: QT_TRANSLATE_NOOP(
+            "FlightPlanGIS",
+            "Keep the flight path inside the area's outline (its holes may be flown over; give them as no-fly zones "
+            "if not): no photo is taken outside, so the promise is kept only where photos inside reach, and the "
+            "log says how much of the area that is.",
         ),
         HOME: QT_TRANSLATE_NOOP(
             "FlightPlanGIS", "The take-off and landing point; blank: the start of the first strip."

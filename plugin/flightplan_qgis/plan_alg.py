@@ -115,6 +115,9 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
                 self.NO_FLY, self.tr("No-fly zones"), [TYPE_VECTOR_POLYGON], optional=True
             )
         )
+        self.addParameter(
+            QgsProcessingParameterBoolean(self.STAY_INSIDE, self.tr("Stay inside the area (no photo outside)"), False)
+        )
         if not self.corridor:
             self.addParameter(
                 QgsProcessingParameterBoolean(self.CROSSHATCH, self.tr("Crosshatch (second pass at 90°)"), False)
@@ -290,6 +293,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             gsd_m=FIELDS["gsd_m"].value(gsd),
             azimuth_deg=az,
             no_fly=no_fly,
+            stay_inside=self.parameterAsBool(parameters, self.STAY_INSIDE, context),
             long_side=self._long_side(parameters, context),
             crosshatch=False if self.corridor else self.parameterAsBool(parameters, self.CROSSHATCH, context),
             corridor=getattr(self, "_corridor", None),

@@ -1,0 +1,187 @@
+"""A flight kept inside the area's outline (--stay-inside), and the path outside the outline
+counted in every summary.
+
+Each check reads what the run wrote: the QGroundControl .plan's and the WPL's positions and
+the GeoPackage's footprints, projected with pyproj and measured with shapely against the
+outline read from the input file. The promise is counted from the footprints by
+``tests/independent.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import geopandas as gpd
+import numpy as np
+import pytest
+import shapely
+import shapely.ops
+from pyproj import Geod, Transformer
+from shapely.geometry import LineString, Polygon, shape
+
+from tests.conftest import SAMPLES
+from tests.helpers import flightplan_in_process
+from tests.independent import promise_share
+
+CAMERA = ["--camera", "DJI Phantom 4 RTK", "--focal", "8.8", "--gsd", "2"]
+#: A path on the outline is inside it; the files round positions to 1e-8 degree (a millimetre)
+ON_THE_EDGE_M = 0.05
+
+
+def _utm_of(lon: float, lat: float) -> Transformer:
+    zone = int((lon + 180) // 6) + 1
+    return Transformer.from_crs(4326, (32600 if lat >= 0 else 32700) + zone, always_xy=True)
+
+
+def _outline(path) -> tuple[Polygon, Transformer]:
+    """The input's outline (holes filled), in UTM, and the transformer to it."""
+    geoms = [shape(f["geometry"]) for f in json.loads(path.read_text())["features"]]
+    rings = [Polygon(p.exterior.coords) for g in geoms for p in shapely.get_parts(g)]
+    c = shapely.union_all(rings).centroid
+    to = _utm_of(c.x, c.y)
+    return shapely.transform(shapely.union_all(rings), lambda xy: np.column_stack(to.transform(*xy.T))), to
+
+
+def _qgc_path(path, to: Transformer) -> LineString:
+    """The .plan as the aircraft flies it: from home, through every item with a position, home."""
+    mission = json.loads(path.read_text())["mission"]
+    home = mission["plannedHomePosition"]
+    pts = [(home[1], home[0])]
+    for item in mission["items"]:
+        p = item.get("params", [])
+        if item.get("command") in (16, 22) and p[4] is not None and p[5] is not None:
+            pts.append((p[5], p[4]))
+    pts.append(pts[0])
+    x, y = to.transform(*np.array(pts).T)
+    return LineString(np.column_stack([x, y]))
+
+
+def _wpl_path(path, to: Transformer) -> LineString:
+    """The WPL's home (row 0) and waypoints (command 16), then home again."""
+    rows = [r.split("\t") for r in path.read_text().splitlines()[1:]]
+    pts = [(float(r[9]), float(r[8])) for r in rows if int(r[0]) == 0 or int(r[3]) == 16]
+    pts.append(pts[0])
+    x, y = to.transform(*np.array(pts).T)
+    return LineString(np.column_stack([x, y]))
+
+
+def _outside_m(line: LineString, outline: Polygon) -> float:
+    return float(shapely.length(shapely.difference(line, outline.buffer(ON_THE_EDGE_M))))
+
+
+def _run(tmp_path, area, name: str, *extra):
+    out = tmp_path / name
+    run = flightplan_in_process("plan", area, *CAMERA, "--format", "qgc,wpl,gpkg", "--out", out, "--json", *extra)
+    assert run.returncode == 0, run.stderr
+    return json.loads(run.stdout), out
+
+
+def _promise(out, stem: str, area_file) -> float:
+    """The promise counted on the input's area (holes out) from the GeoPackage's footprints."""
+    area = gpd.read_file(area_file).to_crs(4326)
+    fp = gpd.read_file(out / f"{stem}.gpkg", layer="footprints")
+    utm = area.estimate_utm_crs()
+    fp = fp.to_crs(utm)
+    share, _ = promise_share(area.to_crs(utm).union_all(), list(fp.geometry), fp["strip"], fp["pass"], 0.8, 0.6)
+    return share
+
+
+@pytest.fixture(scope="module")
+def paddock(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("paddock")
+    area = SAMPLES / "paddock_with_dam.geojson"
+    return area, _run(tmp, area, "free"), _run(tmp, area, "inside", "--stay-inside")
+
+
+def test_the_flight_stays_inside_the_outline_in_every_mission(paddock):
+    area, (free, free_out), (kept, kept_out) = paddock
+    outline, to = _outline(area)
+    for out, stem in ((free_out, "paddock_with_dam"), (kept_out, "paddock_with_dam")):
+        assert (out / f"{stem}.plan").exists() and (out / f"{stem}.waypoints").exists()
+    # without it the photo lines run past the ends: the check can fail
+    assert _outside_m(_qgc_path(free_out / "paddock_with_dam.plan", to), outline) > 300.0
+    assert _outside_m(_qgc_path(kept_out / "paddock_with_dam.plan", to), outline) < 0.5
+    assert _outside_m(_wpl_path(kept_out / "paddock_with_dam.waypoints", to), outline) < 0.5
+
+
+def test_staying_inside_says_what_the_promise_loses(paddock):
+    area, (free, free_out), (kept, kept_out) = paddock
+    # counted from the written footprints: the free plan keeps it everywhere, the one inside does not
+    assert _promise(free_out, "paddock_with_dam", area) >= 0.999
+    counted = _promise(kept_out, "paddock_with_dam", area)
+    assert counted < 0.95
+    assert abs(counted - kept["coverage"]["promised"]) < 0.01
+    note = next(n for n in kept["notes"] if "stays inside" in n)
+    assert f"kept on {100 * kept['coverage']['promised']:.1f} %" in note
+    # the ground it misses lies along the edge: within half a footprint of it (109 m along the strips)
+    deep = float(note.split("lies up to ")[1].split(" m in")[0])
+    assert 0 < deep <= kept["footprint_along_m"] / 2 + 1
+    assert kept["images"] < free["images"] and kept["path_length_m"] < free["path_length_m"]
+
+
+def test_the_summary_counts_the_path_outside_the_outline(paddock):
+    """The figure is the plan's path's, as its length is (the GeoPackage's flight lines); a
+    mission flies a little more outside, its run-ins to the first photo of each line."""
+    area, (free, free_out), (kept, _) = paddock
+    outline, to = _outline(area)
+    flights = gpd.read_file(free_out / "paddock_with_dam.gpkg", layer="flight_lines").to_crs(to.target_crs)
+    line = shapely.force_2d(shapely.union_all(list(flights.geometry)))
+    out = shapely.difference(line, outline)
+    mission = _outside_m(_qgc_path(free_out / "paddock_with_dam.plan", to), outline)
+    assert float(out.length) <= mission <= 1.25 * float(out.length)
+    k = _scale_factor(outline, to)
+    assert free["outside_m"] == pytest.approx(float(out.length) / k, rel=0.02, abs=2.0)
+    far = float(shapely.distance(shapely.points(shapely.get_coordinates(shapely.segmentize(out, 0.5))), outline).max())
+    assert free["farthest_out_m"] == pytest.approx(far / k, abs=1.0)
+    assert kept["outside_m"] == 0.0 and kept["farthest_out_m"] == 0.0
+
+
+def _scale_factor(outline: Polygon, to: Transformer) -> float:
+    """Grid metres a ground metre at the outline's centre, by a pyproj geodesic."""
+    c = outline.centroid
+    back = Transformer.from_crs(to.target_crs, 4326, always_xy=True)
+    (lon0, lon1), (lat0, lat1) = back.transform([c.x, c.x + 1000.0], [c.y, c.y])
+    return 1000.0 / Geod(ellps="WGS84").inv(lon0, lat0, lon1, lat1)[2]
+
+
+def _l_shape_file(tmp_path):
+    """A 600 m x 450 m L: its strips cross the notch, so the way between them must go round inside."""
+    to_lonlat = Transformer.from_crs(32633, 4326, always_xy=True)
+    m = [(0, 0), (600, 0), (600, 200), (200, 200), (200, 450), (0, 450), (0, 0)]
+    ring = [to_lonlat.transform(500000 + x, 5000000 + y) for x, y in m]
+    fc = {"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {"name": "ell"},
+          "geometry": {"type": "Polygon", "coordinates": [ring]}}]}  # fmt: skip
+    path = tmp_path / "ell.geojson"
+    path.write_text(json.dumps(fc))
+    return path
+
+
+@pytest.mark.parametrize("azimuth", ["0", "90", None])
+def test_a_concave_area_is_flown_round_on_the_inside(tmp_path, azimuth):
+    area = _l_shape_file(tmp_path)
+    extra = ["--azimuth", azimuth] if azimuth else []
+    kept, out = _run(tmp_path, area, "inside", "--stay-inside", *extra)
+    outline, to = _outline(area)
+    for line in (_qgc_path(out / "ell.plan", to), _wpl_path(out / "ell.waypoints", to)):
+        assert _outside_m(line, outline) < 0.5
+    assert kept["coverage"]["promised"] > 0.6
+
+
+def test_a_take_off_point_outside_keeps_one_straight_way_in(paddock, tmp_path):
+    area, *_ = paddock
+    outline, to = _outline(area)
+    back = Transformer.from_crs(to.target_crs, 4326, always_xy=True)
+    x0, y0, x1, y1 = outline.bounds
+    home_xy = (x0 - 120.0, (y0 + y1) / 2)  # 120 m west of the westmost point
+    lon, lat = back.transform(*home_xy)
+    kept, out = _run(tmp_path, area, "home", "--stay-inside", f"--home={lat:.7f},{lon:.7f}")
+    line = _qgc_path(out / "paddock_with_dam.plan", to)
+    outside = shapely.difference(line, outline.buffer(ON_THE_EDGE_M))
+    assert outside.length > 100.0  # out to the take-off point and back
+    # every metre outside lies on the way in: near the line from home to the nearest ground
+    near = shapely.ops.nearest_points(shapely.Point(home_xy), outline)[1]
+    lane = LineString([home_xy, near]).buffer(2 * 15.0 + 1.0)
+    assert float(shapely.length(shapely.difference(outside, lane))) < 0.5
+    assert math.isclose(kept["outside_m"], outside.length / _scale_factor(outline, to), rel_tol=0.05)
+    assert any("take-off point outside it" in n for n in kept["notes"])
