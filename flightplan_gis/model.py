@@ -4,6 +4,7 @@ gives (:class:`FlightPlan` with its :class:`Stations`, segments and flights). Th
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -29,6 +30,9 @@ if TYPE_CHECKING:
 DEFAULT_HEIGHT_WARNING_M = 120.0
 #: Time lost in each turn (s) unless the user says otherwise.
 DEFAULT_TURN_S = 6.0
+#: How far beyond what a plan stays inside the ground it keeps out of reaches (m): any path
+#: that left would have to cross it.
+AROUND_INSIDE_M = 500.0
 #: The most camera stations a plan may have; a larger one is refused before it is laid out.
 MAX_STATIONS = 5_000_000
 
@@ -53,6 +57,9 @@ class PlanSettings:
     #: the way from a take-off point outside it; the promise is then kept only where stations
     #: inside reach (flightplan_gis.planning.inside)
     stay_inside: bool = False
+    #: with ``stay_inside``: what the path stays in, the outline and the way in from a take-off
+    #: point outside it (UTM; the planner sets it)
+    inside_of: BaseGeometry | None = field(default=None, compare=False, repr=False)
     height_warning_m: float = DEFAULT_HEIGHT_WARNING_M
     dem: Dem | None = field(default=None, compare=False, repr=False)
     terrain: str = "strip"  # with a DEM: "strip" (one altitude a strip) or "follow"
@@ -75,6 +82,17 @@ class PlanSettings:
     max_wind_ms: float | None = None
     #: the fastest it flies through the air (m/s); None: the aircraft's, else ``max_speed_ms``
     max_airspeed_ms: float | None = None
+
+    @functools.cached_property
+    def avoid(self) -> BaseGeometry | None:
+        """What the path keeps out of: the no-fly zones, and with ``inside_of`` the ground
+        around it (a ring far enough out that no path goes round it)."""
+        if self.inside_of is None:
+            return self.no_fly
+        frame = shapely.box(*self.inside_of.bounds).buffer(AROUND_INSIDE_M, join_style="mitre")
+        ring = frame.difference(self.inside_of)
+        nf = self.no_fly
+        return ring if nf is None or nf.is_empty else shapely.union(ring, nf)
 
     def __post_init__(self):
         if self.corridor is not None and self.crosshatch:

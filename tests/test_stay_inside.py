@@ -185,3 +185,57 @@ def test_a_take_off_point_outside_keeps_one_straight_way_in(paddock, tmp_path):
     assert float(shapely.length(shapely.difference(outside, lane))) < 0.5
     assert math.isclose(kept["outside_m"], outside.length / _scale_factor(outline, to), rel_tol=0.05)
     assert any("take-off point outside it" in n for n in kept["notes"])
+    # the fence lets the aircraft take off and come home: its inclusion polygon holds the lane
+    (inclusion, fence), *others = _fence_polygons(out / "paddock_with_dam.plan")
+    assert inclusion and not others
+    pts = _positions(out / "paddock_with_dam.plan")
+    assert shapely.contains_xy(fence, lon, lat) and shapely.contains_xy(fence.buffer(1e-7), pts[:, 0], pts[:, 1]).all()
+
+
+def _fence_polygons(plan_file) -> list[tuple[bool, Polygon]]:
+    """The .plan's geoFence polygons as (inclusion, polygon in lon/lat)."""
+    fence = json.loads(plan_file.read_text())["geoFence"]
+    return [(p["inclusion"], Polygon([(lon, lat) for lat, lon in p["polygon"]])) for p in fence["polygons"]]
+
+
+def _wpl_fence(path) -> list[tuple[int, Polygon]]:
+    """ArduPilot's fence file: (command, polygon) for each run of vertex rows (param 1 counts them)."""
+    rows = [r.split("\t") for r in path.read_text().splitlines()[1:]]
+    out, k = [], 0
+    while k < len(rows):
+        n = int(float(rows[k][4]))
+        out.append((int(rows[k][3]), Polygon([(float(r[9]), float(r[8])) for r in rows[k : k + n]])))
+        k += n
+    return out
+
+
+def _positions(plan_file) -> np.ndarray:
+    """(lon, lat) of the .plan's home and of every item with a position."""
+    mission = json.loads(plan_file.read_text())["mission"]
+    home = mission["plannedHomePosition"]
+    pts = [(home[1], home[0])]
+    pts += [(i["params"][5], i["params"][4]) for i in mission["items"] if i.get("command") in (16, 22)]
+    return np.array(pts, dtype=float)
+
+
+def test_the_autopilot_is_fenced_inside_the_area(paddock, tmp_path):
+    """PX4 and ArduPilot hold the aircraft inside: one inclusion polygon in the .plan's geoFence
+    and ArduPilot's fence file (MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION, 5001), holding home
+    and every waypoint; a free plan writes no fence."""
+    area, (_, free_out), (_, kept_out) = paddock
+    assert _fence_polygons(free_out / "paddock_with_dam.plan") == []
+    assert not (free_out / "paddock_with_dam_fence.waypoints").exists()
+    outline, to = _outline(area)
+    back = Transformer.from_crs(to.target_crs, 4326, always_xy=True)
+    lonlat_outline = shapely.transform(outline, lambda xy: np.column_stack(back.transform(*xy.T)))
+    for out in (kept_out,):
+        fences = _fence_polygons(out / "paddock_with_dam.plan")
+        assert [inc for inc, _ in fences] == [True]
+        inc = fences[0][1]
+        pts = _positions(out / "paddock_with_dam.plan")
+        assert shapely.contains_xy(inc.buffer(1e-7), pts[:, 0], pts[:, 1]).all()
+        # the fence is the outline (grown by at most a few metres where ArduPilot's 70 points need it)
+        assert inc.symmetric_difference(lonlat_outline).area < 0.02 * lonlat_outline.area
+        ardupilot = _wpl_fence(out / "paddock_with_dam_fence.waypoints")
+        assert [cmd for cmd, _ in ardupilot] == [5001]
+        assert ardupilot[0][1].equals_exact(inc, 1e-8)

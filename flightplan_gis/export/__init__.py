@@ -254,7 +254,7 @@ def _write_outputs(plan, out: Path, formats: list[Format], layers: LayerOptions,
     if plan.ground_control is not None:  # the field crew's list, whatever the formats
         jobs.append((out / f"{name}{GCPS_SUFFIX}", "gcps", (None, 0)))
     fence_file = out / f"{name}{FENCE_SUFFIX}"
-    fenced = Format.WPL in formats and plan.settings.no_fly is not None and not plan.settings.no_fly.is_empty
+    fenced = Format.WPL in formats and fence.fenced(plan)
     if fenced:  # ArduPilot's own fence beside its mission
         jobs.append((fence_file, "fence", (None, 0)))
     writers: dict[Format | str, Callable] = {

@@ -223,7 +223,7 @@ def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> lis
     """
     style = style or Style()
     segs = flight_segments(plan, flight)
-    no_fly = plan.settings.no_fly
+    no_fly = plan.settings.avoid
     before, after = _detours(plan, segs) if no_fly is not None and not no_fly.is_empty else ({}, [])
     pts = []  # (x, y, alt, kind, segment number, segment, speed on the leg from it or None)
     for n, s in enumerate(segs):

@@ -1,10 +1,10 @@
-"""A flight kept inside the area's outline (``PlanSettings.stay_inside``): the ground around
-the area as one more no-fly zone, so the layout drops the stations outside, the transits go
-round inside and the run-ins stop at the outline, as for any zone.
-
-The zone is a ring: a frame around the area (and the take-off point) less the area's outline.
-A take-off point outside the outline keeps a straight way in: a lane from it to the nearest
-ground well inside, wide enough for the transits' clearance.
+"""A flight kept inside the area's outline (``PlanSettings.stay_inside``): what it stays in
+(``PlanSettings.inside_of``), and the ground around that kept out of as a no-fly zone is
+(``PlanSettings.avoid``), so the layout drops the stations outside, the transits go round
+inside and the run-ins stop at the outline. A take-off point outside the outline keeps a
+straight way in: a lane from it to the nearest ground well inside, wide enough for the
+transits' clearance. The missions' fence holds it as an inclusion polygon
+(:mod:`flightplan_gis.export.fence`).
 """
 
 from __future__ import annotations
@@ -17,9 +17,6 @@ from shapely.ops import nearest_points
 
 from ..area import outline_of
 
-#: How far the ring reaches beyond the area and the take-off point (m): any path that left
-#: the outline would have to cross it.
-FRAME_M = 500.0
 #: The half-width of the lane from a take-off point outside the outline (m): three times the
 #: transits' clearance (flightplan_gis.planning.transits), so a path fits down it.
 LANE_HALF_M = 15.0
@@ -37,17 +34,12 @@ def way_in(area_utm: BaseGeometry, home_xy) -> BaseGeometry | None:
     return MultiPoint([home, entry]).buffer(LANE_HALF_M).convex_hull
 
 
-def keep_out(area_utm: BaseGeometry, home_xy=None) -> BaseGeometry:
-    """The ground the path keeps out of: around the outline, but for the way in from
-    ``home_xy`` (grid metres; None: the plan takes off from its first station)."""
+def kept_in(area_utm: BaseGeometry, home_xy=None) -> BaseGeometry:
+    """What the path stays in: the outline, and the way in from a take-off point outside it
+    (``home_xy``, grid metres; None: the plan takes off from its first station)."""
     shape = outline_of(area_utm)
-    reach = shape if home_xy is None else shapely.union(shape, Point(home_xy))
-    frame = shapely.box(*shapely.bounds(reach)).buffer(FRAME_M, join_style="mitre")
-    ring = frame.difference(shape)
     lane = way_in(area_utm, home_xy) if home_xy is not None else None
-    if lane is not None:
-        ring = ring.difference(lane)
-    return ring
+    return shape if lane is None else shapely.union(shape, lane)
 
 
 def long_sides(area_utm: BaseGeometry, n: int) -> list[float]:

@@ -74,7 +74,7 @@ def _home(area: SurveyArea, settings: PlanSettings):
         )
     hx, hy = area.xy([lon], [lat])
     home_xy = (float(hx[0]), float(hy[0]))
-    no_fly = settings.no_fly
+    no_fly = settings.avoid
     if no_fly is not None and not no_fly.is_empty and no_fly.contains(shapely.Point(home_xy)):
         raise InputError("the home point lies inside a no-fly zone; take off elsewhere")
     return home_xy
@@ -91,15 +91,15 @@ def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings
         # strip pairs closed up on every leg (the promise counts the legs as one pass)
         legs = _flown_legs(settings)
         mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
-        passes = [lay.layout_pass(leg.part, leg.azimuth_deg, pr, settings.no_fly, leg.centre, mine) for leg in legs]
+        passes = [lay.layout_pass(leg.part, leg.azimuth_deg, pr, settings.avoid, leg.centre, mine) for leg in legs]
         if not any(p.segments for p in passes):
             raise InputError("no photo segment could be laid out (is the corridor inside a no-fly zone?)")
         return passes
     mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
-    passes = [lay.layout_pass(utm, az, pr, settings.no_fly, centre, mine)]
+    passes = [lay.layout_pass(utm, az, pr, settings.avoid, centre, mine)]
     if settings.crosshatch:  # its strips numbered on from the first pass's
         mine = {k - passes[0].strips: v for (pn, k), v in gaps.items() if pn == 2}
-        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.no_fly, centre, mine))
+        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.avoid, centre, mine))
     if not any(p.segments for p in passes):
         raise InputError("no photo segment could be laid out (is the area inside a no-fly zone?)")
     return passes
@@ -108,7 +108,7 @@ def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings
 def _azimuths(
     area: SurveyArea, pr: lay.Promise, speed: float, settings: PlanSettings, home_xy, kinematics=None
 ) -> list[float]:
-    no_fly = settings.no_fly
+    no_fly = settings.avoid
     if no_fly is not None and not no_fly.is_empty and area.utm.difference(no_fly).area < 1e-6 * area.utm.area:
         raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
     if settings.corridor is not None:
@@ -182,12 +182,11 @@ def plan_survey(
 
 
 def _kept_inside(area: SurveyArea, settings: PlanSettings) -> PlanSettings:
-    """With ``stay_inside``, the ground around the outline joins the no-fly zones."""
+    """With ``stay_inside``, what the path stays in: the ground around it is kept out of as a
+    no-fly zone is (``PlanSettings.avoid``)."""
     if not settings.stay_inside:
         return settings
-    ring = inside.keep_out(area.utm, _home(area, settings))
-    nf = settings.no_fly
-    return replace(settings, no_fly=ring if nf is None or nf.is_empty else shapely.union(ring, nf))
+    return replace(settings, inside_of=inside.kept_in(area.utm, _home(area, settings)))
 
 
 def _inside_notes(plan: FlightPlan) -> tuple[str, ...]:

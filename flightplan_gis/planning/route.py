@@ -126,7 +126,7 @@ def route(
     and the turnaround become grid metres for the times, lengths are reported in ground metres.
     ``kinematics``: the aircraft in the plan's wind (None: calm air), true headings being grid
     headings plus ``conv_deg``; the battery split counts the battery each leg draws."""
-    router = Router(settings.no_fly)
+    router = Router(settings.avoid)
     runs = seq.runs
     speed = alt.speed * scale  # grid metres a second
     pace = Pace(speed, kinematics, scale, conv_deg)
@@ -161,7 +161,7 @@ def route(
         flight[i0 : i1 + 1] = fnum
     segments = _cut_runs(seq, alt, flights_idx, flight, leads, base, settings.turnaround_m * scale, scale)
     flights = _flights(segments, flights_idx, home_xy, router, settings, pace, alt, scale)
-    no_fly = settings.no_fly
+    no_fly = settings.avoid
     if no_fly is not None and not no_fly.is_empty:
         inside = no_fly.buffer(-1e-3)  # along a zone's edge is outside it
         for fl in flights:
