@@ -239,3 +239,32 @@ def test_the_autopilot_is_fenced_inside_the_area(paddock, tmp_path):
         ardupilot = _wpl_fence(out / "paddock_with_dam_fence.waypoints")
         assert [cmd for cmd, _ in ardupilot] == [5001]
         assert ardupilot[0][1].equals_exact(inc, 1e-8)
+
+
+def _fields_file(tmp_path, name, boxes):
+    to_lonlat = Transformer.from_crs(32633, 4326, always_xy=True)
+    feats = []
+    for b in boxes:
+        ring = [list(to_lonlat.transform(500000 + x, 5000000 + y)) for x, y in shapely.box(*b).exterior.coords]
+        feats.append({"type": "Feature", "properties": {}, "geometry": {"type": "Polygon", "coordinates": [ring]}})
+    path = tmp_path / f"{name}.geojson"
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("boxes", "said"),
+    [
+        ([(0, 0, 300, 200), (500, 0, 800, 200)], "the area is 2 pieces apart from each other"),
+        ([(0, 0, 30, 20)], "no photo can be taken inside the area's outline"),
+    ],
+)
+def test_a_plan_that_cannot_stay_inside_is_refused_in_one_line(tmp_path, boxes, said):
+    area = _fields_file(tmp_path, "fields", boxes)
+    run = flightplan_in_process("plan", area, *CAMERA, "--stay-inside", "--out", tmp_path / "out")
+    assert run.returncode == 2
+    assert run.stderr.startswith(f"flightplan: error: {said}") and run.stderr.count("\n") == 1, run.stderr
+    assert "--stay-inside" in run.stderr and "Traceback" not in run.stderr
+    assert not (tmp_path / "out").exists()
+    # without it both plan
+    assert flightplan_in_process("plan", area, *CAMERA, "--out", tmp_path / "free").returncode == 0

@@ -13,7 +13,7 @@ import shapely
 
 from .. import hooks
 from .. import photogrammetry as pg
-from ..area import SurveyArea
+from ..area import SurveyArea, outline_of
 from ..arrays import unique_sorted
 from ..choices import LongSide
 from ..errors import InputError
@@ -93,7 +93,7 @@ def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings
         mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
         passes = [lay.layout_pass(leg.part, leg.azimuth_deg, pr, settings.avoid, leg.centre, mine) for leg in legs]
         if not any(p.segments for p in passes):
-            raise InputError("no photo segment could be laid out (is the corridor inside a no-fly zone?)")
+            raise InputError(_nothing_laid_out(settings, "corridor"))
         return passes
     mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
     passes = [lay.layout_pass(utm, az, pr, settings.avoid, centre, mine)]
@@ -101,8 +101,17 @@ def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings
         mine = {k - passes[0].strips: v for (pn, k), v in gaps.items() if pn == 2}
         passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.avoid, centre, mine))
     if not any(p.segments for p in passes):
-        raise InputError("no photo segment could be laid out (is the area inside a no-fly zone?)")
+        raise InputError(_nothing_laid_out(settings, "area"))
     return passes
+
+
+def _nothing_laid_out(settings: PlanSettings, what: str) -> str:
+    if settings.stay_inside:
+        return (
+            f"no photo can be taken inside the {what}'s outline on this layout (⟦stay_inside⟧): it is too small for "
+            "the footprints' spacing; fly lower, or leave out ⟦stay_inside⟧"
+        )
+    return f"no photo segment could be laid out (is the {what} inside a no-fly zone?)"
 
 
 def _azimuths(
@@ -186,6 +195,12 @@ def _kept_inside(area: SurveyArea, settings: PlanSettings) -> PlanSettings:
     no-fly zone is (``PlanSettings.avoid``)."""
     if not settings.stay_inside:
         return settings
+    parts = len(shapely.get_parts(outline_of(area.utm)))
+    if parts > 1:
+        raise InputError(
+            f"the area is {parts} pieces apart from each other: a path that stays inside it (⟦stay_inside⟧) cannot go "
+            "from one to the next; plan each piece on its own, or leave out ⟦stay_inside⟧"
+        )
     return replace(settings, inside_of=inside.kept_in(area.utm, _home(area, settings)))
 
 
