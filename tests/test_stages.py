@@ -21,8 +21,8 @@ from tests.helpers import EPSG, ONE_FLIGHT
 PIPELINE = "flightplan_gis.planning.pipeline"
 #: the stages that take the settings, and the pipeline's function each is entered from once
 ONCE_PER = {
-    "flightplan_gis.planning.figures": "_plan",  # once a sensor side
-    "flightplan_gis.planning.ground_fit": "_plan",
+    "flightplan_gis.planning.figures": "_first",  # once a sensor side
+    "flightplan_gis.planning.ground_fit": "_fitted",
     "flightplan_gis.planning.altitudes": "_assemble",  # once a plan laid out
     "flightplan_gis.planning.route": "_assemble",
 }
@@ -47,6 +47,8 @@ def _walk(area, setup, settings):
         if caller == mod or code.co_name == "__init__":
             return
         args = code.co_varnames[: code.co_argcount + code.co_kwonlyargcount]
+        if args[:1] == ("self",) and isinstance(frame.f_locals.get("self"), PlanSettings):
+            return  # the settings' own properties (PlanSettings.avoid), not a stage
         if any(isinstance(frame.f_locals.get(a), PlanSettings) for a in args):
             entries[(mod, caller)] += 1
 
@@ -76,7 +78,7 @@ def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground):
     stages = {mod for mod, _ in entries} - {PIPELINE}
     callers = {caller for mod, caller in entries if mod != PIPELINE}
     assert callers == {PIPELINE}, entries  # no stage hands the settings to another
-    sides = calls["_plan"]
+    sides = calls["_first"]
     assert sides == (2 if ground == "flat" else 1)
     if ground != "flat":
         assert calls["_assemble"] > 1  # the ground fit planned again
@@ -86,3 +88,30 @@ def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground):
             continue
         assert entries[(mod, PIPELINE)] == calls[per], (mod, entries[(mod, PIPELINE)], per, calls[per])
     assert stages <= set(ONCE_PER), stages - set(ONCE_PER)  # a stage not named here takes no settings
+
+
+@pytest.mark.slow
+def test_over_a_dem_the_slower_sensor_side_is_not_fitted_to_the_ground(db):
+    """With the long side auto over the hill DEM, the side whose first plan is already slower
+    than the other's plan fitted to the ground is not fitted (the fit only slows a plan): the
+    ground fit runs once, and the plan is the faster of the two sides planned each on its own."""
+    from dataclasses import replace
+
+    from flightplan_gis.terrain import margin_for
+
+    area = SurveyArea.read(SAMPLES / "hill_site.geojson")
+    cam = db.get("DJI Mavic 3 Enterprise")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg, margin_m=margin_for(setup, 60.0, None, 0.0))
+    settings = PlanSettings(height_m=60.0, dem=dem, long_side="auto", endurance_min=ONE_FLIGHT)
+    entries, calls = _walk(area, setup, settings)
+    assert calls["_first"] == 2 and calls["_fitted"] == 1, calls
+    auto = plan_survey(area, setup, settings)
+    each = [plan_survey(area, setup, replace(settings, long_side=side)) for side in ("along", "across")]
+    best = min(each, key=lambda p: (round(p.flight_time_s, 1), p.images))
+    other = max(each, key=lambda p: (round(p.flight_time_s, 1), p.images))
+    assert other.flight_time_s > best.flight_time_s  # the case this is about: one side clearly slower
+    assert auto.setup.long_side == best.setup.long_side
+    assert auto.images == best.images and auto.flight_time_s == best.flight_time_s
+    assert (auto.stations.x == best.stations.x).all() and (auto.stations.alt_amsl_m == best.stations.alt_amsl_m).all()
+    assert auto.coverage == best.coverage

@@ -359,16 +359,25 @@ def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     """The plan, with the sensor's long side as asked, or of both ways round the faster (then
     the fewer images); over a DEM only the plan kept is counted in its cameras' sight."""
     if settings.long_side == LongSide.AUTO:
-        plans = [_plan(area, replace(setup, long_side=side), settings) for side in pg.LONG_SIDES]
-        return _seen(min(plans, key=lambda p: (round(_bare(p).flight_time_s, 1), _bare(p).images)))
+        firsts = [_first(area, replace(setup, long_side=side), settings) for side in pg.LONG_SIDES]
+        if settings.dem is None:
+            return min((plan for _, plan in firsts), key=_faster)
+        # over a DEM the faster first plan is fitted to the ground first; the fit never makes a
+        # plan faster (it narrows the base, so flies slower, and reaches farther), so the other
+        # is fitted only where its first plan is not already slower than the fitted one
+        (fly, plan), (other_fly, other) = sorted(firsts, key=lambda first: _faster(first[1]))
+        fitted = [_fitted(area, plan.setup, settings, fly, plan)]
+        if _faster(other) <= _faster(fitted[0].plan):
+            fitted.append(_fitted(area, other.setup, settings, other_fly, other))
+        return min(fitted, key=lambda f: _faster(f.plan)).seen()
     if settings.long_side is not None:
         setup = replace(setup, long_side=settings.long_side)
     return _seen(_plan(area, setup, settings))
 
 
-def _bare(plan: FlightPlan | Fitted) -> FlightPlan:
-    """A plan, or a plan fitted to the ground (:class:`.ground_fit.Fitted`) not yet counted in sight."""
-    return plan if isinstance(plan, FlightPlan) else plan.plan
+def _faster(plan: FlightPlan) -> tuple[float, int]:
+    """Which of two plans is kept: the faster, then the one of fewer images."""
+    return round(plan.flight_time_s, 1), plan.images
 
 
 def _seen(plan: FlightPlan | Fitted) -> FlightPlan:
@@ -386,10 +395,20 @@ INSIDE_SIDES = 3
 def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan | Fitted:
     """The plan on the setup's figures; over a DEM fitted to the ground, not yet counted in
     its cameras' sight (:meth:`.ground_fit.Fitted.seen`)."""
-    fly = figures_for(setup, settings)
-    plan = plan_with(area, setup, settings, fly)
+    fly, plan = _first(area, setup, settings)
     if settings.dem is None:
         return plan
+    return _fitted(area, setup, settings, fly, plan)
+
+
+def _first(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> tuple[Flying, FlightPlan]:
+    """The setup's figures and the plan on them, before any fit to the ground."""
+    fly = figures_for(setup, settings)
+    return fly, plan_with(area, setup, settings, fly)
+
+
+def _fitted(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, fly: Flying, plan: FlightPlan) -> Fitted:
+    """The first plan over a DEM fitted to the ground (:func:`.ground_fit.fit_to_the_ground`)."""
     from .ground_fit import fit_to_the_ground
 
     def replan(fixed: PlanSettings, g: Figures, speed: float, reach=(1.0, 1.0), narrowed=None, closer=None):
