@@ -476,34 +476,49 @@ class Dem:
         return z
 
 
-#: the side (cells) of the tiles :func:`_centres_in` settles whole
-TILE_CELLS = 32
+#: the sides (cells) of the tiles :func:`_centres_in` settles whole, coarsest first (each a
+#: multiple of the next): the tiles its boundary crosses are split into the next ones
+TILE_SIDES = (32, 8)
 
 
 def _centres_in(polygon, transform, window: tuple[int, int, int, int]) -> np.ndarray:
     """Which cell centres of the window (c0, r0, c1, r1) lie in ``polygon`` (the raster's
-    CRS; ``shapely.contains_xy``), as a (rows, columns) mask: tiles of :data:`TILE_CELLS`
-    cells a side wholly inside the polygon or off it are settled at once, and only the
-    centres of the tiles its boundary crosses are tested one by one."""
+    CRS; ``shapely.contains_xy``), as a (rows, columns) mask: tiles of :data:`TILE_SIDES`
+    cells a side wholly inside the polygon or off it are settled at once, those its boundary
+    crosses split into smaller tiles, and only the centres of the smallest tiles it crosses
+    are tested one by one."""
     import shapely
 
     a, b, c, d, e, f = transform
     c0, r0, c1, r1 = window
     nh, nw = r1 - r0, c1 - c0
-    t = TILE_CELLS
-    nr, nc = -(-nh // t), -(-nw // t)
-    # each tile as the cells' own extent: its centres lie half a cell inside it
-    tr, tc = np.meshgrid(np.arange(nr) * t, np.arange(nc) * t, indexing="ij")
-    lo_c, lo_r = c0 + tc.ravel(), r0 + tr.ravel()
-    hi_c, hi_r = c0 + np.minimum(tc.ravel() + t, nw), r0 + np.minimum(tr.ravel() + t, nh)
-    cols = np.stack([lo_c, hi_c, hi_c, lo_c], axis=1).astype(float)
-    rows = np.stack([lo_r, lo_r, hi_r, hi_r], axis=1).astype(float)
-    tiles = shapely.polygons(np.stack([c + a * cols + b * rows, f + d * cols + e * rows], axis=-1))
     shapely.prepare(polygon)
-    state = np.where(
-        shapely.contains_properly(polygon, tiles), 2, np.where(shapely.intersects(polygon, tiles), 1, 0)
-    ).astype(np.int8)
-    cell = state.reshape(nr, nc)[(np.arange(nh) // t)[:, None], (np.arange(nw) // t)[None, :]]
+
+    def states(side: int, tr: np.ndarray, tc: np.ndarray) -> np.ndarray:
+        """2 for tiles wholly inside, 1 for those the boundary crosses, 0 for those off it;
+        each tile as the cells' own extent (its centres lie half a cell inside it)."""
+        lo_c, lo_r = c0 + tc * side, r0 + tr * side
+        hi_c, hi_r = c0 + np.minimum(tc * side + side, nw), r0 + np.minimum(tr * side + side, nh)
+        cols = np.stack([lo_c, hi_c, hi_c, lo_c], axis=1).astype(float)
+        rows = np.stack([lo_r, lo_r, hi_r, hi_r], axis=1).astype(float)
+        tiles = shapely.polygons(np.stack([c + a * cols + b * rows, f + d * cols + e * rows], axis=-1))
+        inside = shapely.contains_properly(polygon, tiles)
+        return np.where(inside, 2, np.where(shapely.intersects(polygon, tiles), 1, 0)).astype(np.int8)
+
+    grid = np.zeros((0, 0), dtype=np.int8)
+    side = TILE_SIDES[0]
+    for n, side in enumerate(TILE_SIDES):
+        nr, nc = -(-nh // side), -(-nw // side)
+        if n == 0:
+            tr, tc = np.meshgrid(np.arange(nr), np.arange(nc), indexing="ij")
+            grid = states(side, tr.ravel(), tc.ravel()).reshape(nr, nc)
+        else:  # each tile the boundary crosses, split into the smaller ones
+            k = TILE_SIDES[n - 1] // side
+            grid = np.repeat(np.repeat(grid, k, axis=0), k, axis=1)[:nr, :nc]
+            er, ec = np.nonzero(grid == 1)
+            if er.size:
+                grid[er, ec] = states(side, er, ec)
+    cell = grid[(np.arange(nh) // side)[:, None], (np.arange(nw) // side)[None, :]]
     under = cell == 2
     edge = np.flatnonzero(cell.ravel() == 1)
     if edge.size:
