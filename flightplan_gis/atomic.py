@@ -61,7 +61,7 @@ def temp_path_for(final: Path) -> Path:
     return Path(name)
 
 
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     with staged([Path(path)]) as (tmp,):
         tmp.write_text(text, encoding="utf-8")
 

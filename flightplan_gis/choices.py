@@ -11,7 +11,7 @@ class Choice(str, Enum):  # noqa: UP042 - not StrEnum: QGIS builds on Python 3.9
     """A choice whose value is the word a user types (and a str, so it compares as one)."""
 
     def __str__(self) -> str:
-        return self.value
+        return str(self.value)
 
     @classmethod
     def words(cls) -> tuple[str, ...]:

@@ -49,9 +49,10 @@ def undulation(lon: ArrayLike, lat: ArrayLike) -> np.ndarray:
     j0 = np.floor(j).astype(int) % cols
     j1 = (j0 + 1) % cols  # the grid wraps at 180 degrees
     fi, fj = i - i0, j - np.floor(j)
-    return (
+    n: np.ndarray = (
         g[i0, j0] * (1 - fi) * (1 - fj)
         + g[i0, j1] * (1 - fi) * fj
         + g[i0 + 1, j0] * fi * (1 - fj)
         + g[i0 + 1, j1] * fi * fj
     )
+    return n

@@ -163,4 +163,5 @@ class Figures:
 
     @property
     def footprint_diagonal_half_m(self) -> np.ndarray:
-        return 0.5 * np.hypot(self.footprint_along_m, self.footprint_across_m)
+        half: np.ndarray = 0.5 * np.hypot(self.footprint_along_m, self.footprint_across_m)
+        return half

@@ -8,6 +8,7 @@ adapter at the edge (pyogrio); the planning core does not import it.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,7 +28,7 @@ class WrittenPlan:
     strip: np.ndarray
 
 
-def read_plan(path, option: str = "⟦plan⟧") -> WrittenPlan:
+def read_plan(path: str | os.PathLike[str], option: str = "⟦plan⟧") -> WrittenPlan:
     """The plan GeoPackage at ``path`` (``option``: how the user named it, for the message)."""
     import pyogrio
 

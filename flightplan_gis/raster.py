@@ -7,7 +7,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 
-def cells_to_polygons(mask: np.ndarray, minu, minv, cell) -> BaseGeometry:
+def cells_to_polygons(mask: np.ndarray, minu: float, minv: float, cell: float) -> BaseGeometry:
     """A raster mask's cells (row r, column c at minu + c·cell, minv + r·cell) as polygons:
     one box per run of cells in a row, merged."""
     pad = np.pad(mask, ((0, 0), (1, 1))).astype(np.int8)

@@ -33,7 +33,9 @@ class Said(str):
         obj.kind = kind
         return obj
 
-    def __reduce__(self):  # pickled with its kind (the plugin's worker threads copy plans)
+    def __reduce__(
+        self,
+    ) -> tuple[type[Said], tuple[str, Kind]]:  # pickled with its kind (the plugin's worker threads copy plans)
         return (Said, (str(self), self.kind))
 
 
