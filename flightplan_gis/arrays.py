@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def unique_sorted(a) -> np.ndarray:
+def unique_sorted(a: ArrayLike) -> np.ndarray:
     """The sorted distinct values of ``a`` (flattened), as ``np.unique(a)`` gives them for
     numbers without NaN.
 
@@ -15,4 +16,5 @@ def unique_sorted(a) -> np.ndarray:
     s = np.sort(np.ravel(a))
     if len(s) < 2:
         return s
-    return s[np.concatenate([[True], s[1:] != s[:-1]])]
+    distinct: np.ndarray = s[np.concatenate([[True], s[1:] != s[:-1]])]
+    return distinct

@@ -414,7 +414,7 @@ def ref(name: str) -> str:
 def render(text: str, shell: Shell = Shell.CLI) -> str:
     """``text`` with each field named as ``shell`` names it: a flag, or a quoted label."""
 
-    def word(m: re.Match) -> str:
+    def word(m: re.Match[str]) -> str:
         f = FIELDS.get(m.group(1))
         if f is None:
             return m.group(0)

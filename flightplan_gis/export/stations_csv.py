@@ -12,15 +12,20 @@ model); ``ground_m`` and ``alt_amsl_m`` are in the DEM's vertical datum.
 from __future__ import annotations
 
 import io
+import os
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .layers import station_yaw
 
+if TYPE_CHECKING:
+    from ..model import FlightPlan
+
 HEADER = "seq,lon,lat,height_m,strip,flight,heading_deg,yaw_deg,alt_rel_home_m,easting_m,northing_m,utm_epsg"
 
 
-def write(plan, path) -> None:
+def write(plan: FlightPlan, path: str | os.PathLike[str]) -> None:
     st = plan.stations
     buf = io.StringIO()
     cols = [
@@ -40,6 +45,7 @@ def write(plan, path) -> None:
     fmt = ["%d", "%.8f", "%.8f", "%.2f", "%d", "%d", "%.2f", "%.2f", "%.2f", "%.3f", "%.3f", "%d"]
     header = HEADER
     if st.ground_m is not None:
+        assert st.alt_amsl_m is not None  # set with ground_m, from the DEM
         cols += [st.ground_m, st.alt_amsl_m]
         fmt += ["%.2f", "%.2f"]
         header += ",ground_m,alt_amsl_m"
@@ -52,12 +58,13 @@ def write(plan, path) -> None:
 GCPS_HEADER = "id,role,easting_m,northing_m,utm_epsg,lon,lat,ground_m,images,strips,flights,photos"
 
 
-def write_gcps(plan, path) -> None:
+def write_gcps(plan: FlightPlan, path: str | os.PathLike[str]) -> None:
     """The ground control points and checkpoints, one a row, for the GNSS rover: the survey's
     UTM coordinates and WGS84 degrees; ``ground_m`` from the DEM (blank without one);
     ``images`` and ``strips``: the photos of one flight and the strips that see it;
     ``photos``: their station numbers (the stations list's ``seq``)."""
     gc = plan.ground_control
+    assert gc is not None  # written only for a plan with ground control
     lines = [GCPS_HEADER]
     for p in gc.points:
         ground = "" if p.ground_m is None else f"{p.ground_m:.2f}"

@@ -12,6 +12,7 @@ Symbols are written with ``<prop k= v=>`` pairs, which every QGIS 3 reads.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from xml.sax.saxutils import quoteattr
 
 #: The QGIS version the documents declare (the oldest the project supports).
@@ -148,7 +149,7 @@ def _styles() -> dict[str, tuple[str, str]]:
 STYLES = _styles()
 
 
-def style_rows(layer_names, date: str) -> dict | None:
+def style_rows(layer_names: Iterable[str], date: str) -> dict[str, list[str] | list[bool]] | None:
     """The ``layer_styles`` table's columns for the styled layers among ``layer_names`` (None
     when there is none), each its layer's default style, dated ``date``."""
     names = [n for n in layer_names if n in STYLES]

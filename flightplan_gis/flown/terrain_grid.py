@@ -21,6 +21,7 @@ import math
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 #: ArduPilot's default TERRAIN_SPACING (m), AP_Terrain.cpp
 TERRAIN_SPACING_M = 100.0
@@ -52,7 +53,7 @@ class AutopilotTerrain:
     def __call__(self, lon: float, lat: float) -> float:
         return float(self.many([lon], [lat])[0])
 
-    def many(self, lon, lat) -> np.ndarray:
+    def many(self, lon: ArrayLike, lat: ArrayLike) -> np.ndarray:
         """The terrain height at many points: each grid point sampled once (``ground`` is
         asked per point of the grid, a few hundred a km², not per query), bilinear
         between them, vectorised."""
@@ -62,14 +63,14 @@ class AutopilotTerrain:
         fy = (lon - lon0) * LATLON_TO_M * np.cos(np.radians(lat)) / self.spacing  # east
         ix, iy = np.floor(fx).astype(int), np.floor(fy).astype(int)
         fx, fy = fx - ix, fy - iy
-        h = {}
+        h: dict[tuple[int, int], np.ndarray] = {}
         for dx in (0, 1):
             for dy in (0, 1):
                 keys = np.column_stack([lat0, lon0, ix + dx, iy + dy])
                 nodes, back = np.unique(keys, axis=0, return_inverse=True)
                 heights = np.array([self._node(*map(int, k)) for k in nodes], dtype=float)
                 h[dx, dy] = heights[np.ravel(back)]
-        z = (1 - fy) * ((1 - fx) * h[0, 0] + fx * h[1, 0]) + fy * ((1 - fx) * h[0, 1] + fx * h[1, 1])
+        z: np.ndarray = (1 - fy) * ((1 - fx) * h[0, 0] + fx * h[1, 0]) + fy * ((1 - fx) * h[0, 1] + fx * h[1, 1])
         off = ~np.isfinite(z)  # a grid point off the DEM's window: the ground itself there
         for k in np.flatnonzero(off):
             z[k] = float(self.ground(float(lon[k]), float(lat[k])))

@@ -33,6 +33,7 @@ import math
 
 import numpy as np
 import shapely
+from shapely.geometry.base import BaseGeometry
 
 #: Azimuth step of the lattices (degrees): 180 lattices cover every azimuth.
 STEP_DEG = 1.0
@@ -56,7 +57,9 @@ def area_count(area_m2: float, along_m: float, across_m: float, forward: int, si
     return int(math.ceil(views(forward, side) * area_m2 / (along_m * across_m) - 1e-9))
 
 
-def lattice_count(poly, along: float, across: float, step_deg: float = STEP_DEG, phases: int = PHASES) -> int | None:
+def lattice_count(
+    poly: BaseGeometry, along: float, across: float, step_deg: float = STEP_DEG, phases: int = PHASES
+) -> int | None:
     """The fewest lattice points inside ``poly`` over all azimuths (each the best of
     ``phases``² phases), the lattice spaced just over a footprint ``along x across`` (the
     polygon's units) turned by up to half of ``step_deg``: any image at that azimuth, within
@@ -98,7 +101,7 @@ def lattice_count(poly, along: float, across: float, step_deg: float = STEP_DEG,
 
 
 def images_lower_bound(
-    poly, area_m2: float, along_m: float, across_m: float, forward: int, side: int, scale: float = 1.0
+    poly: BaseGeometry, area_m2: float, along_m: float, across_m: float, forward: int, side: int, scale: float = 1.0
 ) -> int:
     """The larger of the area and lattice counts for ``poly`` (a polygon or multipolygon in grid metres, ``scale`` of
     them to a ground metre) with a footprint ``along_m x across_m`` (ground metres)."""

@@ -15,7 +15,9 @@ def ring_edges(g: BaseGeometry) -> np.ndarray:
     return np.column_stack([coords[:-1][same], coords[1:][same]])
 
 
-def scanline(edges: np.ndarray, vs: np.ndarray, shift=None):
+def scanline(
+    edges: np.ndarray, vs: np.ndarray, shift: tuple[np.ndarray, np.ndarray] | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where horizontal lines v = vs cut a polygon, by the even-odd rule, vectorised.
 
     ``edges`` from :func:`ring_edges` (in the same frame); ``vs`` sorted ascending. Returns
