@@ -17,6 +17,7 @@ photo, a strip being its offset line on any leg.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NamedTuple
@@ -75,7 +76,7 @@ class Corridor:
         return out
 
 
-def check_width(width_m) -> float:
+def check_width(width_m: object) -> float:
     lo, hi = WIDTH_RANGE_M
     if isinstance(width_m, bool) or not isinstance(width_m, (int, float)) or not math.isfinite(width_m):
         raise InputError(f"corridor width must be a number of metres, got {width_m!r}")
@@ -101,7 +102,7 @@ class Centreline(NamedTuple):
     notes: tuple[str, ...] = ()
 
 
-def read_centreline(path, layer: str | None = None, feature: str | None = None) -> Centreline:
+def read_centreline(path: str | os.PathLike[str], layer: str | None = None, feature: str | None = None) -> Centreline:
     """The one line of a file (KML path, GeoJSON, GeoPackage or Shapefile line layer), lon/lat,
     and a name for the outputs; pieces that meet end to end are merged into one line."""
     from .area_files import one_layer_of, read_frame, safe_name
@@ -180,7 +181,7 @@ def corridor_area(
     return area, Corridor(legs=legs, width_m=width_m)
 
 
-def _legs(line: LineString, corridor_utm, width: float) -> tuple[Leg, ...]:
+def _legs(line: LineString, corridor_utm: BaseGeometry, width: float) -> tuple[Leg, ...]:
     """The simplified centreline's legs, each with the share of the corridor nearest it."""
     simple = line.simplify(SIMPLIFY_SHARE * width, preserve_topology=False)
     pts = np.asarray(simple.coords)

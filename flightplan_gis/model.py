@@ -57,9 +57,10 @@ class PlanSettings:
     #: the way from a take-off point outside it; the promise is then kept only where stations
     #: inside reach (flightplan_gis.planning.inside)
     stay_inside: bool = False
-    #: with ``stay_inside``: what the path stays in, the outline and the way in from a take-off
-    #: point outside it (UTM; the planner sets it)
+    #: with ``stay_inside``: what the photos and the path stay in, the area's outline (UTM; the
+    #: planner sets it), and the way in from a take-off point outside it, the path's alone
     inside_of: BaseGeometry | None = field(default=None, compare=False, repr=False)
+    way_in: BaseGeometry | None = field(default=None, compare=False, repr=False)
     height_warning_m: float = DEFAULT_HEIGHT_WARNING_M
     dem: Dem | None = field(default=None, compare=False, repr=False)
     terrain: str = "strip"  # with a DEM: "strip" (one altitude a strip) or "follow"
@@ -86,11 +87,28 @@ class PlanSettings:
     @functools.cached_property
     def avoid(self) -> BaseGeometry | None:
         """What the path keeps out of: the no-fly zones, and with ``inside_of`` the ground
-        around it (a ring far enough out that no path goes round it)."""
-        if self.inside_of is None:
+        around it and its way in (a ring far enough out that no path goes round it)."""
+        return self._around(self.fenced_in)
+
+    @functools.cached_property
+    def avoid_photos(self) -> BaseGeometry | None:
+        """Where no photo is laid out: :attr:`avoid`, and the way in too (it is flown, not
+        photographed)."""
+        return self._around(self.inside_of)
+
+    @property
+    def fenced_in(self) -> BaseGeometry | None:
+        """What the path stays in: ``inside_of`` and the way in; None: no such bound."""
+        if self.inside_of is None or self.way_in is None:
+            return self.inside_of
+        return shapely.union(self.inside_of, self.way_in)
+
+    def _around(self, inside: BaseGeometry | None) -> BaseGeometry | None:
+        if inside is None:
             return self.no_fly
-        frame = shapely.box(*self.inside_of.bounds).buffer(AROUND_INSIDE_M, join_style="mitre")
-        ring = frame.difference(self.inside_of)
+        reach = self.fenced_in if self.fenced_in is not None else inside
+        frame = shapely.box(*reach.bounds).buffer(AROUND_INSIDE_M, join_style="mitre")
+        ring = frame.difference(inside)
         nf = self.no_fly
         return ring if nf is None or nf.is_empty else shapely.union(ring, nf)
 
@@ -396,12 +414,15 @@ class FlightPlan:
         """Metres of the flight path outside the area's outline (its holes are inside) and the
         farthest it goes out (m), as the flights' paths are: take-off, transits, photo lines."""
         shape = outline_of(self.area.utm)
-        lines = [shapely.LineString(f.path) for f in self.flights if len(f.path) > 1]
-        if not lines:
+        legs = [np.stack([p[:-1], p[1:]], axis=1) for p in (np.asarray(f.path, dtype=float) for f in self.flights)]
+        legs = [g for g in legs if len(g)]
+        if not legs:
             return 0.0, 0.0
-        out = shapely.difference(shapely.multilinestrings(lines), shape)
+        # leg by leg: a leg flown out and back again counts twice (an overlay of the whole path
+        # would merge them)
+        out = shapely.difference(shapely.linestrings(np.concatenate(legs)), shape)
         k = self.area.scale_factor
-        length = float(shapely.length(out)) / k
+        length = float(shapely.length(out).sum()) / k
         if length <= 0.0:
             return 0.0, 0.0
         pts = shapely.points(shapely.get_coordinates(shapely.segmentize(out, 1.0)))

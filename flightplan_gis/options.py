@@ -41,9 +41,9 @@ class OptionsTable:
     setup: ImagingSetup
     dx_m: float
     dy_m: float
-    rows: tuple[dict, ...]
+    rows: tuple[dict[str, float], ...]  # the counts are ints
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         s = self.setup
         return {
             "camera": s.camera.name,
@@ -147,7 +147,7 @@ def format_table(table: OptionsTable) -> str:
     return "\n".join([notes, "", *out, "", legend])
 
 
-def write_csv(table: OptionsTable, path: str | os.PathLike) -> None:
+def write_csv(table: OptionsTable, path: str | os.PathLike[str]) -> None:
     from .atomic import atomic_write_text
 
     keys = list(table.rows[0].keys())

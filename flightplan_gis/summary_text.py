@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import TYPE_CHECKING
+
 from .fields import Shell
 from .results import PlanSummary, percent
 
+if TYPE_CHECKING:
+    from .flown import AsFlown
+    from .model import FlightPlan
 
-def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list[str]:
+
+def summary_lines(plan: FlightPlan, warnings: bool = True, shell: Shell = Shell.CLI) -> list[str]:
     """The plan's summary as the command line prints it, a line a figure, each with its unit;
     its notes, and its warnings unless ``warnings`` is False (a shell that shows them its own
     way)."""
@@ -77,6 +84,7 @@ def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list
             "they see"
         )
     if cov.ground_forward_min is not None:
+        assert cov.ground_narrowed is not None and cov.ground_side_min is not None  # measured together
         kf, ks = cov.ground_narrowed
         lines.append(
             f"On the ground neighbouring photos overlap ≥{cov.ground_forward_min * 100:.1f} % forward and "
@@ -97,7 +105,7 @@ def summary_lines(plan, warnings: bool = True, shell: Shell = Shell.CLI) -> list
     return lines + _warning_lines(s, warnings)
 
 
-def as_flown_lines(results) -> list[str]:
+def as_flown_lines(results: Iterable[AsFlown]) -> list[str]:
     """The promise on the photos each written mission takes, flown as its target flies it
     (:func:`flightplan_gis.flown.as_flown`), a line a format."""
     return [
@@ -107,7 +115,7 @@ def as_flown_lines(results) -> list[str]:
     ]
 
 
-def _warning_lines(s, warnings: bool) -> list[str]:
+def _warning_lines(s: PlanSummary, warnings: bool) -> list[str]:
     lines = []
     if warnings:
         for w in s.warnings:

@@ -185,6 +185,9 @@ def test_a_take_off_point_outside_keeps_one_straight_way_in(paddock, tmp_path):
     assert float(shapely.length(shapely.difference(outside, lane))) < 0.5
     assert math.isclose(kept["outside_m"], outside.length / _scale_factor(outline, to), rel_tol=0.05)
     assert any("take-off point outside it" in n for n in kept["notes"])
+    # the way in is flown, never photographed: every station inside the outline
+    st = gpd.read_file(out / "paddock_with_dam.gpkg", layer="camera_stations").to_crs(to.target_crs)
+    assert shapely.contains_xy(outline.buffer(ON_THE_EDGE_M), st.geometry.x, st.geometry.y).all()
     # the fence lets the aircraft take off and come home: its inclusion polygon holds the lane
     (inclusion, fence), *others = _fence_polygons(out / "paddock_with_dam.plan")
     assert inclusion and not others
@@ -226,19 +229,21 @@ def test_the_autopilot_is_fenced_inside_the_area(paddock, tmp_path):
     assert _fence_polygons(free_out / "paddock_with_dam.plan") == []
     assert not (free_out / "paddock_with_dam_fence.waypoints").exists()
     outline, to = _outline(area)
-    back = Transformer.from_crs(to.target_crs, 4326, always_xy=True)
-    lonlat_outline = shapely.transform(outline, lambda xy: np.column_stack(back.transform(*xy.T)))
-    for out in (kept_out,):
-        fences = _fence_polygons(out / "paddock_with_dam.plan")
-        assert [inc for inc, _ in fences] == [True]
-        inc = fences[0][1]
-        pts = _positions(out / "paddock_with_dam.plan")
-        assert shapely.contains_xy(inc.buffer(1e-7), pts[:, 0], pts[:, 1]).all()
-        # the fence is the outline (grown by at most a few metres where ArduPilot's 70 points need it)
-        assert inc.symmetric_difference(lonlat_outline).area < 0.02 * lonlat_outline.area
-        ardupilot = _wpl_fence(out / "paddock_with_dam_fence.waypoints")
-        assert [cmd for cmd, _ in ardupilot] == [5001]
-        assert ardupilot[0][1].equals_exact(inc, 1e-8)
+    fences = _fence_polygons(kept_out / "paddock_with_dam.plan")
+    assert [inc for inc, _ in fences] == [True]
+    inc = fences[0][1]
+    pts = _positions(kept_out / "paddock_with_dam.plan")
+    assert shapely.contains_xy(inc, pts[:, 0], pts[:, 1]).all()
+    # the fence is the outline with room for the position error: 2 m beyond it (the Phantom 4
+    # RTK's 0.1 m doubled is less), a metre more at most where ArduPilot's 70 points need it
+    fence = shapely.transform(inc, lambda xy: np.column_stack(to.transform(*xy.T)))
+    assert fence.contains(outline.buffer(1.9)) and outline.buffer(3.0, join_style="mitre").contains(fence)
+    ring = fence.exterior
+    x, y = to.transform(pts[:, 0], pts[:, 1])
+    assert float(shapely.distance(shapely.points(x, y), ring).min()) > 1.9  # no waypoint on the fence
+    ardupilot = _wpl_fence(kept_out / "paddock_with_dam_fence.waypoints")
+    assert [cmd for cmd, _ in ardupilot] == [5001]
+    assert ardupilot[0][1].equals_exact(inc, 1e-8)
 
 
 def _fields_file(tmp_path, name, boxes):
@@ -268,3 +273,28 @@ def test_a_plan_that_cannot_stay_inside_is_refused_in_one_line(tmp_path, boxes, 
     assert not (tmp_path / "out").exists()
     # without it both plan
     assert flightplan_in_process("plan", area, *CAMERA, "--out", tmp_path / "free").returncode == 0
+
+
+def test_a_turnaround_stops_at_the_outline(paddock, tmp_path):
+    """The straight run before and after every line (--turnaround) is cut short at the edge:
+    the plan is flown inside, with no refusal."""
+    area, *_ = paddock
+    kept, out = _run(tmp_path, area, "turn", "--stay-inside", "--turnaround", "20")
+    outline, to = _outline(area)
+    assert _outside_m(_qgc_path(out / "paddock_with_dam.plan", to), outline) < 0.5
+    free, free_out = _run(tmp_path, area, "turn_free", "--turnaround", "20")
+    assert free["path_length_m"] > kept["path_length_m"]
+
+
+def test_a_leg_flown_out_and_back_counts_twice(tmp_path):
+    """A long thin field and a take-off point off its end: the way in is flown out and back,
+    and the summary's metres outside are both ways, as the .plan flies them."""
+    area = _fields_file(tmp_path, "thin", [(0, 0, 600, 60)])
+    outline, to = _outline(area)
+    back = Transformer.from_crs(to.target_crs, 4326, always_xy=True)
+    x0, y0, x1, y1 = outline.bounds
+    lon, lat = back.transform(x0 - 200.0, (y0 + y1) / 2)
+    kept, out = _run(tmp_path, area, "thin", "--stay-inside", f"--home={lat:.7f},{lon:.7f}")
+    flown = _outside_m(_qgc_path(out / "thin.plan", to), outline) / _scale_factor(outline, to)
+    assert flown > 380.0  # 200 m out and 200 m back, less the ends inside the lane
+    assert kept["outside_m"] == pytest.approx(flown, rel=0.03)

@@ -8,6 +8,9 @@ from __future__ import annotations
 import argparse
 import re
 import sys
+from collections.abc import Sequence
+from types import FrameType
+from typing import NoReturn
 
 from .. import __version__
 from ..errors import FlightPlanError
@@ -48,7 +51,7 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
-def _refuse_extra(args, extra: list[str]) -> None:
+def _refuse_extra(args: argparse.Namespace, extra: list[str]) -> None:
     """Arguments no option took, said in the words of the command they were given to."""
     from pathlib import Path
 
@@ -62,11 +65,11 @@ def _refuse_extra(args, extra: list[str]) -> None:
     raise FlightPlanError(f"{prog}: unrecognized arguments: {' '.join(extra)} (see {prog} --help)")
 
 
-def _terminate(signum, frame):
+def _terminate(signum: int, frame: FrameType | None) -> NoReturn:
     raise KeyboardInterrupt  # unwinds through the staged outputs, which remove their temporary files
 
 
-def _interrupt_again(unraisable) -> None:
+def _interrupt_again(unraisable: sys.UnraisableHookArgs) -> None:
     """``sys.unraisablehook``: an interrupt that landed in code whose exceptions Python only
     prints (a weakref's callback, a ``__del__``, as an import's module lock has) is handed to
     the main thread again, to be raised where the run can unwind, not lost with a traceback."""
@@ -91,7 +94,7 @@ def _install_interrupts() -> None:
     sys.unraisablehook = _interrupt_again
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
 
     from ..atomic import committed
 
@@ -107,7 +110,8 @@ def main(argv=None) -> int:
         if getattr(args, "command", None) is None:
             parser.print_help()
             return EXIT_USAGE
-        return args.func(args) or 0
+        code: int = args.func(args) or 0
+        return code
     except FlightPlanError as exc:
         print(f"flightplan: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

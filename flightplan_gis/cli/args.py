@@ -7,9 +7,14 @@ from __future__ import annotations
 import argparse
 import math
 import re
+from typing import TYPE_CHECKING
 
 from ..errors import InputError
 from ..fields import FIELDS
+
+if TYPE_CHECKING:
+    from ..camera import CameraDatabase
+    from ..imaging import ImagingSetup
 
 EXIT_USAGE = 2
 
@@ -206,13 +211,13 @@ def load_area(args):
     )
 
 
-def camera_db(args):
+def camera_db(args: argparse.Namespace) -> CameraDatabase:
     from ..camera import CameraDatabase
 
     return CameraDatabase.load(extra_files=args.cameras)
 
 
-def setup_from_args(args, db=None):
+def setup_from_args(args: argparse.Namespace, db: CameraDatabase | None = None) -> ImagingSetup:
     from ..imaging import ImagingSetup
 
     db = db or camera_db(args)

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 
 from ..errors import InputError
+from .args import Parser
 from .args import camera_db as _camera_db
 
 
-def add_command(sub) -> None:
+def add_command(sub: argparse._SubParsersAction[Parser]) -> None:
     c = sub.add_parser("cameras", help="list the camera database, or show one camera")
     c.add_argument("action", nargs="?", choices=("list", "show"), help="list (default) or show NAME")
     c.add_argument("name", nargs="*", help="camera name for show")
@@ -16,7 +18,7 @@ def add_command(sub) -> None:
     c.set_defaults(func=cmd_cameras)
 
 
-def cmd_cameras(args) -> int:
+def cmd_cameras(args: argparse.Namespace) -> int:
     db = _camera_db(args)
     if args.action == "show":
         if not args.name:

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 
-from .args import METRES, POSITIVE_MM, number_type, triple_type
+from .args import METRES, POSITIVE_MM, Parser, number_type, triple_type
 from .args import setup_from_args as _setup
 
 
-def add_command(sub) -> None:
+def add_command(sub: argparse._SubParsersAction[Parser]) -> None:
     g = sub.add_parser("georef", help="direct georeferencing error budget")
     g.add_argument("--height", type=METRES, required=True, help="flying height above ground (m)")
     g.add_argument("--speed", type=number_type("speed (m/s)", 0, 100), required=True, help="ground speed (m/s)")
@@ -43,7 +44,7 @@ def add_command(sub) -> None:
     g.set_defaults(func=cmd_georef, forward=80.0, side=60.0, epoch=2.0, long_side="along", pixel_error=0.5)
 
 
-def cmd_georef(args) -> int:
+def cmd_georef(args: argparse.Namespace) -> int:
     from .. import georef
 
     corner = None

@@ -9,6 +9,7 @@ from enum import Enum, StrEnum
 import numpy as np
 
 from ..choices import Airframe, AltFrame, Firmware, LongSide, TerrainMode
+from ..planning.transits import free_length
 
 
 class WpKind(StrEnum):
@@ -104,21 +105,6 @@ def check_items(plan, firmware: str, style: Style) -> None:
 
 def flight_segments(plan, flight: int | None):
     return [s for s in plan.segments if flight is None or s.flight == flight]
-
-
-def _free(p, u, length: float, no_fly) -> float:
-    """How far from ``p`` along the unit vector ``u`` (up to ``length``) stays out of the no-fly
-    zones, less half a metre where one is met."""
-    if length <= 0 or no_fly is None or no_fly.is_empty:
-        return max(0.0, length)
-    import shapely
-
-    line = shapely.LineString([p, (p[0] + u[0] * length, p[1] + u[1] * length)])
-    if not line.intersects(no_fly):
-        return length
-    hit = line.intersection(no_fly)
-    first = min(line.project(shapely.Point(c)) for c in shapely.get_coordinates(hit))
-    return max(0.0, first - 0.5)
 
 
 def _crosses(a, b, no_fly) -> bool:
@@ -239,7 +225,7 @@ def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> lis
             a = style.approach_m
             if n > 0 and segs[n - 1].line == s.line and segs[n - 1].flight == s.flight:  # runs of one line
                 a = min(a, 0.5 * math.dist(segs[n - 1].end, s.start))
-            a = _free(s.start, (-u[0], -u[1]), a, no_fly)
+            a = free_length(s.start, (-u[0], -u[1]), a, no_fly)
             prev = pts[-1][:2] if pts else None
             while (
                 a > 0.05 and prev is not None and _crosses(prev, (s.start[0] - u[0] * a, s.start[1] - u[1] * a), no_fly)
@@ -260,7 +246,7 @@ def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> lis
                 o = min(o, 0.5 * math.dist(s.end, lead_out))
             if n + 1 < len(segs) and segs[n + 1].line == s.line:
                 o = min(o, 0.5 * math.dist(s.end, segs[n + 1].start))
-            o = _free(s.end, u, o, no_fly)
+            o = free_length(s.end, u, o, no_fly)
             x, y, z = s.profile[last]
             if last > 0 and o > 0:  # on along the last leg's climb, so the last station is flown at its height
                 px, py, pz = s.profile[last - 1]

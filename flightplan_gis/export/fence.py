@@ -34,16 +34,31 @@ def fenced(plan) -> bool:
 
 def zones(plan) -> list[tuple[bool, list[tuple[float, float]]]]:
     """The fence's polygons as (inclusion, (lat, lon) vertices): what the plan stays inside
-    (``--stay-inside``: the outline and the way in), then each no-fly zone's outline; open
+    (``--stay-inside``: the outline and the way in, grown by :func:`inclusion_margin_m`), then
+    each no-fly zone's outline; open
     rings of at most MAX_VERTICES, grown where they had to be simplified (an inclusion so
     still holds the whole path, an exclusion the whole zone)."""
     out = []
-    for inclusion, geom in ((True, plan.settings.inside_of), (False, plan.settings.no_fly)):
+    inside = plan.settings.fenced_in
+    if inside is not None:  # room for the aircraft's position error along the edge
+        inside = inside.buffer(inclusion_margin_m(plan) * plan.area.scale_factor, join_style="mitre")
+    for inclusion, geom in ((True, inside), (False, plan.settings.no_fly)):
         if geom is None or geom.is_empty:
             continue
         for part in shapely.get_parts(geom):
             out.append((inclusion, _vertices(plan, part)))
     return out
+
+
+#: The least room the inclusion fence leaves beyond the path's edge (m); it leaves twice the
+#: plan's position error where that is more: a photo line along the outline flown that far off
+#: breaches no fence.
+INCLUSION_MARGIN_M = 2.0
+
+
+def inclusion_margin_m(plan) -> float:
+    """How far the inclusion fence lies beyond what the plan stays in (ground metres)."""
+    return max(INCLUSION_MARGIN_M, 2.0 * float(plan.settings.position_error_m or 0.0))
 
 
 def _vertices(plan, part) -> list[tuple[float, float]]:

@@ -1,10 +1,10 @@
 """A flight kept inside the area's outline (``PlanSettings.stay_inside``): what it stays in
 (``PlanSettings.inside_of``), and the ground around that kept out of as a no-fly zone is
-(``PlanSettings.avoid``), so the layout drops the stations outside, the transits go round
-inside and the run-ins stop at the outline. A take-off point outside the outline keeps a
-straight way in: a lane from it to the nearest ground well inside, wide enough for the
-transits' clearance. The missions' fence holds it as an inclusion polygon
-(:mod:`flightplan_gis.export.fence`).
+(``PlanSettings.avoid``, ``avoid_photos``), so the layout drops the stations outside, the
+transits go round inside and the run-ins stop at the outline. A take-off point outside the
+outline keeps a straight way in (``PlanSettings.way_in``): a lane from it to the nearest
+ground well inside, wide enough for the transits' clearance, flown but never photographed.
+The missions' fence holds both as an inclusion polygon (:mod:`flightplan_gis.export.fence`).
 """
 
 from __future__ import annotations
@@ -32,14 +32,6 @@ def way_in(area_utm: BaseGeometry, home_xy) -> BaseGeometry | None:
     target = deep if not deep.is_empty else shape
     _, entry = nearest_points(home, target)
     return MultiPoint([home, entry]).buffer(LANE_HALF_M).convex_hull
-
-
-def kept_in(area_utm: BaseGeometry, home_xy=None) -> BaseGeometry:
-    """What the path stays in: the outline, and the way in from a take-off point outside it
-    (``home_xy``, grid metres; None: the plan takes off from its first station)."""
-    shape = outline_of(area_utm)
-    lane = way_in(area_utm, home_xy) if home_xy is not None else None
-    return shape if lane is None else shapely.union(shape, lane)
 
 
 def long_sides(area_utm: BaseGeometry, n: int) -> list[float]:

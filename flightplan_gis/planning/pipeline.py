@@ -91,15 +91,17 @@ def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings
         # strip pairs closed up on every leg (the promise counts the legs as one pass)
         legs = _flown_legs(settings)
         mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
-        passes = [lay.layout_pass(leg.part, leg.azimuth_deg, pr, settings.avoid, leg.centre, mine) for leg in legs]
+        passes = [
+            lay.layout_pass(leg.part, leg.azimuth_deg, pr, settings.avoid_photos, leg.centre, mine) for leg in legs
+        ]
         if not any(p.segments for p in passes):
             raise InputError(_nothing_laid_out(settings, "corridor"))
         return passes
     mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
-    passes = [lay.layout_pass(utm, az, pr, settings.avoid, centre, mine)]
+    passes = [lay.layout_pass(utm, az, pr, settings.avoid_photos, centre, mine)]
     if settings.crosshatch:  # its strips numbered on from the first pass's
         mine = {k - passes[0].strips: v for (pn, k), v in gaps.items() if pn == 2}
-        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.avoid, centre, mine))
+        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.avoid_photos, centre, mine))
     if not any(p.segments for p in passes):
         raise InputError(_nothing_laid_out(settings, "area"))
     return passes
@@ -117,7 +119,7 @@ def _nothing_laid_out(settings: PlanSettings, what: str) -> str:
 def _azimuths(
     area: SurveyArea, pr: lay.Promise, speed: float, settings: PlanSettings, home_xy, kinematics=None
 ) -> list[float]:
-    no_fly = settings.avoid
+    no_fly = settings.avoid_photos
     if no_fly is not None and not no_fly.is_empty and area.utm.difference(no_fly).area < 1e-6 * area.utm.area:
         raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
     if settings.corridor is not None:
@@ -201,7 +203,9 @@ def _kept_inside(area: SurveyArea, settings: PlanSettings) -> PlanSettings:
             f"the area is {parts} pieces apart from each other: a path that stays inside it (⟦stay_inside⟧) cannot go "
             "from one to the next; plan each piece on its own, or leave out ⟦stay_inside⟧"
         )
-    return replace(settings, inside_of=inside.kept_in(area.utm, _home(area, settings)))
+    home = _home(area, settings)
+    lane = inside.way_in(area.utm, home) if home is not None else None
+    return replace(settings, inside_of=outline_of(area.utm), way_in=lane)
 
 
 def _inside_notes(plan: FlightPlan) -> tuple[str, ...]:
@@ -211,9 +215,15 @@ def _inside_notes(plan: FlightPlan) -> tuple[str, ...]:
     text = "the flight path stays inside the area's outline (⟦stay_inside⟧)"
     out_m, _ = plan.outside_figures()
     if out_m > 0.5:
-        text += f", but for {out_m / plan.area.scale_factor:,.0f} m to and from the take-off point outside it"
+        text += f", but for {out_m:,.0f} m to and from the take-off point outside it"
     gaps = plan.promise_gaps
-    if plan.coverage.promised < 1.0 and gaps is not None and not gaps.is_empty:
+    nf = plan.settings.no_fly
+    if plan.coverage.promised < 1.0 and nf is not None and not nf.is_empty:
+        text += (
+            f": the promise is kept on {percent(plan.coverage.promised)} % of the area, short along its edge and "
+            "where the no-fly zones take the photos"
+        )
+    elif plan.coverage.promised < 1.0 and gaps is not None and not gaps.is_empty:
         edge = plan.area.utm.boundary
         deep = float(shapely.distance(shapely.points(shapely.get_coordinates(gaps)), edge).max())
         text += (

@@ -14,7 +14,7 @@ from ..model import Flight, FlightSegment, PlanSettings
 from ..wind import Kinematics
 from .altitudes import Altitudes, speed_along, time_lost
 from .sequence import Sequence
-from .transits import Router, polyline_length
+from .transits import Router, free_length, polyline_length
 
 
 def flight_of(flights, n: int) -> np.ndarray:
@@ -24,15 +24,16 @@ def flight_of(flights, n: int) -> np.ndarray:
     return out
 
 
-def _leads(seq: Sequence, lead: float):
-    """Turnaround run-in and run-out of every run: only where a flight line starts or ends."""
+def _leads(seq: Sequence, lead: float, zone=None):
+    """Turnaround run-in and run-out of every run: only where a flight line starts or ends,
+    each stopped short of the no-fly zones (``zone``)."""
     runs = seq.runs
     out = []
     for k, r in enumerate(runs):
         a = math.radians(r.heading_deg)
         dx, dy = math.sin(a), math.cos(a)
-        li_len = 0.0 if r.continues else lead
-        lo_len = 0.0 if k + 1 < len(runs) and runs[k + 1].continues else lead
+        li_len = 0.0 if r.continues else free_length(r.start, (-dx, -dy), lead, zone)
+        lo_len = 0.0 if k + 1 < len(runs) and runs[k + 1].continues else free_length(r.end, (dx, dy), lead, zone)
         out.append(
             (
                 (r.start[0] - li_len * dx, r.start[1] - li_len * dy),
@@ -130,7 +131,7 @@ def route(
     runs = seq.runs
     speed = alt.speed * scale  # grid metres a second
     pace = Pace(speed, kinematics, scale, conv_deg)
-    leads = _leads(seq, settings.turnaround_m * scale)
+    leads = _leads(seq, settings.turnaround_m * scale, settings.avoid)
     run_len = np.array([r.length_m for r in runs])
     run_gs, run_burn = pace.on([r.heading_deg for r in runs])
     transit = np.zeros(len(runs))  # grid metres (calm air) or battery seconds (wind)

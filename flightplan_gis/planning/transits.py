@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import heapq
-import math
 
 import numpy as np
 import shapely
@@ -63,27 +62,34 @@ class Router:
     def _search(self, pts: list, stop: int | None = None) -> tuple[np.ndarray, dict[int, int]]:
         """Dijkstra from ``pts[0]`` over the visibility graph of ``pts`` (the start, maybe a
         goal, the zones' corners): each point's shortest distance (inf: unreachable) and its
-        predecessor; stops early once ``stop`` is settled."""
+        predecessor; stops early once ``stop`` is settled. Each settled point's sight lines
+        to the points it would bring nearer are tested at once."""
+        xy = np.asarray(pts, dtype=float)
         dist = np.full(len(pts), np.inf)
         dist[0] = 0.0
         prev: dict[int, int] = {}
         heap = [(0.0, 0)]
-        done: set[int] = set()
+        done = np.zeros(len(pts), dtype=bool)
         while heap:
             d, i = heapq.heappop(heap)
-            if i in done:
+            if done[i]:
                 continue
-            done.add(i)
+            done[i] = True
             if i == stop:
                 break
-            for j in range(1, len(pts)):
-                if j in done or not self._clear(pts[i], pts[j]):
-                    continue
-                nd = d + math.dist(pts[i], pts[j])
-                if nd < dist[j]:
-                    dist[j] = nd
-                    prev[j] = i
-                    heapq.heappush(heap, (nd, j))
+            cand = np.flatnonzero(~done)
+            nd = d + np.hypot(xy[cand, 0] - xy[i, 0], xy[cand, 1] - xy[i, 1])
+            nearer = nd < dist[cand]
+            cand, nd = cand[nearer], nd[nearer]
+            if not cand.size:
+                continue
+            if self.zone is not None:
+                clear = ~shapely.intersects(self.core, _segments((xy[i, 0], xy[i, 1]), xy[cand, 0], xy[cand, 1]))
+                cand, nd = cand[clear], nd[clear]
+            for j, v in zip(cand.tolist(), nd.tolist()):
+                dist[j] = v
+                prev[j] = i
+                heapq.heappush(heap, (v, j))
         return dist, prev
 
     def _node_distances(self, p) -> np.ndarray:
@@ -115,3 +121,16 @@ def _segments(p, xs, ys):
 def polyline_length(pts) -> float:
     a = np.asarray(pts, dtype=float)
     return float(np.hypot(*np.diff(a, axis=0).T).sum()) if len(a) > 1 else 0.0
+
+
+def free_length(p, u, length: float, zone: BaseGeometry | None) -> float:
+    """How far from ``p`` along the unit vector ``u`` (up to ``length``) stays out of ``zone``
+    (no-fly zones), less half a metre where it meets one."""
+    if length <= 0 or zone is None or zone.is_empty:
+        return max(0.0, length)
+    line = LineString([p, (p[0] + u[0] * length, p[1] + u[1] * length)])
+    if not line.intersects(zone):
+        return length
+    hit = line.intersection(zone)
+    first = min(line.project(shapely.Point(c)) for c in shapely.get_coordinates(hit))
+    return max(0.0, first - 0.5)
