@@ -16,6 +16,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from .errors import CameraError, InputError
 
@@ -138,7 +139,7 @@ class Camera:
             )
         return float(focal_mm)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return {
             "name": self.name,
             "sensor_width_mm": self.sensor_width_mm,
@@ -161,6 +162,9 @@ class Camera:
         }
 
 
+#: A camera file's [[camera]] table: its values are whatever the file holds (tomllib types them Any)
+_Table = dict[str, Any]
+
 #: What real survey cameras have: sensors from 1 to 100 mm, images from 100 to 100,000 pixels.
 _RANGES = {
     "sensor_width_mm": (1.0, 100.0),
@@ -170,7 +174,7 @@ _RANGES = {
 }
 
 
-def _check_exif_models(raw: dict, where: str, label: str) -> None:
+def _check_exif_models(raw: _Table, where: str, label: str) -> None:
     models = raw.get("exif_model", [])
     if (
         not isinstance(models, list)
@@ -187,7 +191,7 @@ def _check_exif_models(raw: dict, where: str, label: str) -> None:
 SQUARE_PIXEL_TOLERANCE = 0.03
 
 
-def _check_square_pixels(raw: dict, where: str, label: str) -> None:
+def _check_square_pixels(raw: _Table, where: str, label: str) -> None:
     """The sensor and the image must have one aspect: the planner takes one pixel size for both
     sides, and a mismatch gives one side a ground pixel several times the printed one."""
     pitch_w = raw["sensor_width_mm"] / raw["image_width_px"] * 1000
@@ -258,7 +262,7 @@ def _check_entry(raw: object, where: str, index: int) -> Camera:
     )
 
 
-def _check_dji(raw: dict, where: str, label: str) -> None:
+def _check_dji(raw: _Table, where: str, label: str) -> None:
     """``dji_payload = [type, sub_type]`` and ``dji_aircraft = ["m300", ...]`` come together."""
     fly = raw.get("dji_fly")
     if fly is not None and (
@@ -307,7 +311,7 @@ def parse_cameras(text: str, where: str) -> list[Camera]:
     return cameras
 
 
-def load_camera_file(path: str | os.PathLike) -> list[Camera]:
+def load_camera_file(path: str | os.PathLike[str]) -> list[Camera]:
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -335,7 +339,9 @@ class CameraDatabase:
             self._by_key[cam.name.casefold()] = cam
 
     @classmethod
-    def load(cls, extra_files: list[str | os.PathLike] | None = None, use_user_file: bool = True) -> CameraDatabase:
+    def load(
+        cls, extra_files: list[str | os.PathLike[str]] | None = None, use_user_file: bool = True
+    ) -> CameraDatabase:
         shipped = resources.files("flightplan_gis").joinpath("data/cameras.toml").read_text(encoding="utf-8")
         cameras = parse_cameras(shipped, "flightplan_gis/data/cameras.toml")
         files: list[Path] = []

@@ -50,7 +50,7 @@ class GeorefBudget:
         """The horizontal GNSS term (the JSON key ``position_m``)."""
         return self.position_h_m
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         d = asdict(self)
         d["position_m"] = self.position_m
         return d
@@ -120,7 +120,7 @@ class GeorefRequirement:
     yaw_deg: float | None
     sync_ms: float | None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         return asdict(self)
 
 
@@ -162,7 +162,8 @@ def rotation_body_to_ned(roll_rad: float, pitch_rad: float, yaw_rad: float) -> n
     rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return rz @ ry @ rx
+    r: np.ndarray = rz @ ry @ rx
+    return r
 
 
 def camera_centre_from_antenna(
@@ -177,4 +178,5 @@ def camera_centre_from_antenna(
     ``antenna_ned`` may be one position (3,) or many (n, 3) with one attitude.
     """
     r = rotation_body_to_ned(math.radians(roll_deg), math.radians(pitch_deg), math.radians(yaw_deg))
-    return np.asarray(antenna_ned, dtype=float) - r @ np.asarray(lever_arm_body, dtype=float)
+    centre: np.ndarray = np.asarray(antenna_ned, dtype=float) - r @ np.asarray(lever_arm_body, dtype=float)
+    return centre

@@ -6,7 +6,7 @@ description, the GeoPackage's ``plan_summary`` table and the QGIS plugin read th
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -36,7 +36,7 @@ class Coverage:
     #: counts what the cameras see); None where nothing in a frame is hidden
     hidden: float | None = None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         """The fields, those that do not apply (None) left out."""
         out = {}
         for f in fields(self):
@@ -46,7 +46,7 @@ class Coverage:
         return out
 
     @classmethod
-    def from_dict(cls, d: dict) -> Coverage:
+    def from_dict(cls, d: Mapping[str, Any]) -> Coverage:
         """The coverage of :meth:`to_dict` (keys left out are None, or their defaults)."""
         kw = {f.name: d[f.name] for f in fields(cls) if f.name in d}
         if kw.get("ground_narrowed") is not None:
@@ -146,7 +146,7 @@ class PlanSummary:
     outside_m: float | None = None
     farthest_out_m: float | None = None
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, object]:
         """The summary as JSON keys and values (lists for tuples, the coverage as a dict);
         the wind's keys only for a plan flown in a wind."""
         out = {}
@@ -158,7 +158,7 @@ class PlanSummary:
         return out
 
     @classmethod
-    def from_dict(cls, d: dict) -> PlanSummary:
+    def from_dict(cls, d: Mapping[str, Any]) -> PlanSummary:
         """The summary of :meth:`to_dict`, typed again. A key a plan written by an older
         version lacks is None (``images_lower_bound`` was ``images_own_bands``)."""
         d = dict(d)

@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import photogrammetry as pg
 from ..choices import Airframe, TerrainMode
@@ -52,9 +53,9 @@ class Flying:
     speed_ms: float
     warnings: tuple[str, ...] = ()
     #: the ground fit's narrower stretches: ((pass, line, lattice interval), share of the base) pairs
-    narrowed: tuple = ()
+    narrowed: tuple[tuple[tuple[int, int, int], float], ...] = ()
     #: the ground fit's closer strip pairs: ((pass, first strip), share of the spacing) pairs
-    closer: tuple = ()
+    closer: tuple[tuple[tuple[int, int], float], ...] = ()
     #: how the aircraft goes over the ground in the plan's wind (its speed: ``speed_ms``); None: calm air
     kinematics: Kinematics | None = None
     #: how much smaller on every side the promise counts each footprint (m): the position
@@ -77,7 +78,7 @@ def crab_slack_m(along_m: float, across_m: float, crab_deg: float) -> float:
     return max(0.0, (a * (co - 1.0) + b * si) / (co + si), (a * si + b * (co - 1.0)) / (co + si))
 
 
-def figures_for(setup: ImagingSetup, settings: PlanSettings, tracks_deg=None) -> Flying:
+def figures_for(setup: ImagingSetup, settings: PlanSettings, tracks_deg: ArrayLike | None = None) -> Flying:
     """The height, the layout's and the target's figures, the speed and their warnings.
     ``tracks_deg``: in the wind, the true tracks the photos are taken on (a fixed wing's
     airspeed and crab are then theirs); None: any track."""
@@ -133,7 +134,12 @@ def _flying(setup: ImagingSetup, settings: PlanSettings, height: float, slack: f
 
 
 def _in_the_wind(
-    setup: ImagingSetup, settings: PlanSettings, height: float, slack: float, wind: Wind, tracks_deg=None
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    height: float,
+    slack: float,
+    wind: Wind,
+    tracks_deg: ArrayLike | None = None,
 ) -> Flying:
     """The figures in ``wind``. A multirotor flies the calm plan's ground speed where its
     airspeed allows. A fixed wing flies an airspeed at which the tail wind's ground speed
