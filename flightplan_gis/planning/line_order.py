@@ -4,8 +4,10 @@ boustrophedon, the nearest cell's entry next (a grid of buckets keeps it near li
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .layout import Segment
 
@@ -16,7 +18,7 @@ def _cells(segments: list[Segment]) -> list[list[int]]:
     for i, s in enumerate(segments):
         by_strip.setdefault(s.strip, []).append(i)
 
-    def overlaps(i, j):
+    def overlaps(i: int, j: int) -> bool:
         a, b = segments[i], segments[j]
         return a.u0 <= b.u1 and b.u0 <= a.u1
 
@@ -42,7 +44,7 @@ def _cells(segments: list[Segment]) -> list[list[int]]:
     return cells
 
 
-def order_segments(segments: list[Segment], start_uv=None) -> list[tuple[int, bool]]:
+def order_segments(segments: list[Segment], start_uv: ArrayLike | None = None) -> list[tuple[int, bool]]:
     """Flight order: (segment index, reversed?) cell by cell, nearest cell next.
 
     Each cell can be entered at either end of its first or its last line; the next cell is
@@ -103,13 +105,13 @@ class _NearestEntry:
     def lowest(self) -> int:
         return int(np.flatnonzero(self.alive)[0])
 
-    def remove(self, idx) -> None:
+    def remove(self, idx: Iterable[int]) -> None:
         for i in idx:
             if self.alive[i]:
                 self.alive[i] = False
                 self.buckets[tuple(self.keys[i].tolist())].remove(i)
 
-    def pop_nearest(self, pos) -> int:
+    def pop_nearest(self, pos: np.ndarray) -> int:
         px, py = float(pos[0]), float(pos[1])
         ca, cb = (int(math.floor((px - self.lo[0]) / self.size)), int(math.floor((py - self.lo[1]) / self.size)))
         best = (math.inf, -1)

@@ -24,6 +24,24 @@ def flight_of(flights, n: int) -> np.ndarray:
     return out
 
 
+#: The routers of the last few zones: a plan's layouts (azimuths, sensor sides, ground fits)
+#: route round the same zones, and a router keeps what each of its corners sees.
+_ROUTERS: dict[bytes, Router] = {}
+_ROUTERS_KEPT = 2
+
+
+def _router(zone) -> Router:
+    """The router round ``zone`` (no-fly zones; None: none), made once for the same zones."""
+    if zone is None or zone.is_empty:
+        return Router(None)
+    key = shapely.to_wkb(zone)
+    router = _ROUTERS.pop(key, None) or Router(zone)
+    _ROUTERS[key] = router  # the last used, last
+    while len(_ROUTERS) > _ROUTERS_KEPT:
+        del _ROUTERS[next(iter(_ROUTERS))]
+    return router
+
+
 def _leads(seq: Sequence, lead: float, zone=None):
     """Turnaround run-in and run-out of every run: only where a flight line starts or ends,
     each stopped short of the no-fly zones (``zone``)."""
@@ -127,7 +145,7 @@ def route(
     and the turnaround become grid metres for the times, lengths are reported in ground metres.
     ``kinematics``: the aircraft in the plan's wind (None: calm air), true headings being grid
     headings plus ``conv_deg``; the battery split counts the battery each leg draws."""
-    router = Router(settings.avoid)
+    router = _router(settings.avoid)
     runs = seq.runs
     speed = alt.speed * scale  # grid metres a second
     pace = Pace(speed, kinematics, scale, conv_deg)

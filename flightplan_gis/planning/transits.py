@@ -29,6 +29,22 @@ class Router:
                 # flown round on the inside of its hole
                 nodes.extend(shapely.get_coordinates(ring)[:-1].tolist())
             self.nodes = np.asarray(nodes, dtype=float)
+        self._seen: dict[int, np.ndarray] = {}  # node -> which nodes it sees, found once a router
+
+    def _node_sight(self, k: int) -> np.ndarray:
+        """Which corners the corner ``k`` sees (one vectorised test, kept for every search)."""
+        row = self._seen.get(k)
+        if row is None:
+            nx, ny = self.nodes[k]
+            row = self._sight_from((float(nx), float(ny)), self.nodes)
+            self._seen[k] = row
+        return row
+
+    def _sight_from(self, p, xy: np.ndarray) -> np.ndarray:
+        """Whether the straight line from ``p`` to each point ``xy`` stays out of the zones."""
+        if self.zone is None or not len(xy):
+            return np.ones(len(xy), dtype=bool)
+        return ~shapely.intersects(self.core, _segments(p, xy[:, 0], xy[:, 1]))
 
     def _clear(self, p, q) -> bool:
         if self.zone is None:
@@ -51,20 +67,28 @@ class Router:
         bi = np.flatnonzero(blocked)
         qx, qy = xs[bi], ys[bi]
         best = np.full(len(bi), np.inf)
-        for k in np.flatnonzero(np.isfinite(node_d)).tolist():
+        # the nearest corners first: a corner's sight is tested only to the points it would
+        # bring nearer than the best way found
+        reached = np.flatnonzero(np.isfinite(node_d))
+        for k in reached[np.argsort(node_d[reached], kind="stable")].tolist():
             nx, ny = self.nodes[k]
-            clear = ~shapely.intersects(self.core, _segments((nx, ny), qx, qy))
             cand = node_d[k] + np.hypot(qx - nx, qy - ny)
-            best = np.where(clear & (cand < best), cand, best)
+            nearer = np.flatnonzero(cand < best)
+            if not nearer.size:
+                continue
+            clear = ~shapely.intersects(self.core, _segments((nx, ny), qx[nearer], qy[nearer]))
+            best[nearer[clear]] = cand[nearer[clear]]
         d[bi] = np.where(np.isfinite(best), best, d[bi])  # no way around: the straight line, as path()
         return d
 
     def _search(self, pts: list, stop: int | None = None) -> tuple[np.ndarray, dict[int, int]]:
         """Dijkstra from ``pts[0]`` over the visibility graph of ``pts`` (the start, maybe a
-        goal, the zones' corners): each point's shortest distance (inf: unreachable) and its
-        predecessor; stops early once ``stop`` is settled. Each settled point's sight lines
-        to the points it would bring nearer are tested at once."""
+        goal, then the zones' corners): each point's shortest distance (inf: unreachable) and
+        its predecessor; stops early once ``stop`` is settled. What the start and the goal see
+        is tested once a search, what the corners see once a router."""
         xy = np.asarray(pts, dtype=float)
+        extra = len(pts) - len(self.nodes)  # the start, and the goal where there is one
+        sight = [self._sight_from((xy[e, 0], xy[e, 1]), xy) for e in range(extra)]
         dist = np.full(len(pts), np.inf)
         dist[0] = 0.0
         prev: dict[int, int] = {}
@@ -83,10 +107,12 @@ class Router:
             cand, nd = cand[nearer], nd[nearer]
             if not cand.size:
                 continue
-            if self.zone is not None:
-                clear = ~shapely.intersects(self.core, _segments((xy[i, 0], xy[i, 1]), xy[cand, 0], xy[cand, 1]))
-                cand, nd = cand[clear], nd[clear]
-            for j, v in zip(cand.tolist(), nd.tolist()):
+            if i < extra:
+                row = sight[i]
+            else:  # a corner: what it sees of the corners, and whether the start and goal see it
+                row = np.concatenate([[sight[e][i] for e in range(extra)], self._node_sight(i - extra)])
+            clear = row[cand]
+            for j, v in zip(cand[clear].tolist(), nd[clear].tolist()):
                 dist[j] = v
                 prev[j] = i
                 heapq.heappush(heap, (v, j))
