@@ -4,6 +4,7 @@ and times."""
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,6 +29,7 @@ def flight_of(flights, n: int) -> np.ndarray:
 #: route round the same zones, and a router keeps what each of its corners sees.
 _ROUTERS: dict[bytes, Router] = {}
 _ROUTERS_KEPT = 2
+_ROUTERS_LOCK = threading.Lock()
 
 
 def _router(zone) -> Router:
@@ -35,10 +37,11 @@ def _router(zone) -> Router:
     if zone is None or zone.is_empty:
         return Router(None)
     key = shapely.to_wkb(zone)
-    router = _ROUTERS.pop(key, None) or Router(zone)
-    _ROUTERS[key] = router  # the last used, last
-    while len(_ROUTERS) > _ROUTERS_KEPT:
-        del _ROUTERS[next(iter(_ROUTERS))]
+    with _ROUTERS_LOCK:  # plans may run in threads at once (the QGIS plugin's algorithms)
+        router = _ROUTERS.pop(key, None) or Router(zone)
+        _ROUTERS[key] = router  # the last used, last
+        while len(_ROUTERS) > _ROUTERS_KEPT:
+            del _ROUTERS[next(iter(_ROUTERS))]
     return router
 
 
