@@ -11,6 +11,7 @@ points by ``tests/independent.py`` (no planner code). The "before" columns are r
 work (4875f2e); the "after" columns are measured in this run.
 
     python bench/quality.py                 # the table, before and after
+    python bench/quality.py --stay-inside   # the same with the path kept inside each area
     python bench/quality.py --record FILE   # write this run's rows as JSON
 """
 
@@ -29,6 +30,7 @@ sys.path.insert(0, str(ROOT))
 
 from flightplan_gis.area import SurveyArea  # noqa: E402
 from flightplan_gis.camera import CameraDatabase  # noqa: E402
+from flightplan_gis.errors import FlightPlanError  # noqa: E402
 from flightplan_gis.imaging import ImagingSetup  # noqa: E402
 from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
 from tests.helpers import area_from_metres, rotated_rect  # noqa: E402
@@ -80,8 +82,8 @@ def areas():
     return out
 
 
-def measure(area, setup) -> dict:
-    p = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
+def measure(area, setup, stay_inside: bool = False) -> dict:
+    p = plan_survey(area, setup, PlanSettings(gsd_m=0.02, stay_inside=stay_inside))
     fps = p.footprints()
     npass = getattr(p.stations, "pass_", None)
     passes = npass if npass is not None else (p.stations.strip > 10**9)
@@ -103,10 +105,20 @@ def measure(area, setup) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--record", metavar="FILE", help="write this run's rows as JSON")
+    ap.add_argument(
+        "--stay-inside",
+        action="store_true",
+        help="plan with --stay-inside (the before columns stay the recorded ones; holes count as outside)",
+    )
     args = ap.parse_args(argv)
     db = CameraDatabase.load(use_user_file=False)
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
-    rows = {name: measure(area, setup) for name, area in areas()}
+    rows = {}
+    for name, area in areas():
+        try:
+            rows[name] = measure(area, setup, args.stay_inside)
+        except FlightPlanError as exc:  # an area that cannot be flown inside (pieces apart, too small)
+            print(f"{name}: {exc}", file=sys.stderr)
     if args.record:
         Path(args.record).write_text(json.dumps(rows, indent=2) + "\n")
         return 0
