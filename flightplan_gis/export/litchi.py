@@ -10,6 +10,9 @@ segments (98 waypoints) that fly in order; legs are 0.6 to 1999 m (Litchi's limi
 
 from __future__ import annotations
 
+import os
+from typing import TYPE_CHECKING
+
 from ..errors import ExportError
 from .common import (
     DJI_MAX_SPEED_MS,
@@ -22,6 +25,9 @@ from .common import (
     trigger_distance,
     waypoint_speeds,
 )
+
+if TYPE_CHECKING:
+    from ..model import FlightPlan
 
 TAKE_PHOTO = 1  # Litchi's action type
 MAX_WAYPOINTS = 99
@@ -52,11 +58,11 @@ HEADER = (
 )
 
 
-def parts(plan, flight: int | None) -> int:
+def parts(plan: FlightPlan, flight: int | None) -> int:
     return len(parts_of(strip_waypoints(plan, flight, LITCHI_STYLE), PER_PART))
 
 
-def check_limits(plan) -> None:
+def check_limits(plan: FlightPlan) -> None:
     """Refuses a plan Litchi cannot fly, before any file is written."""
     from ..errors import InputError
 
@@ -67,7 +73,7 @@ def check_limits(plan) -> None:
         )
 
 
-def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
+def rows(plan: FlightPlan, flight: int | None = None, part: int = 0) -> list[list[object]]:
     check_limits(plan)
     allw = strip_waypoints(plan, flight, LITCHI_STYLE)
     a, b = parts_of(allw, PER_PART)[part]
@@ -76,7 +82,7 @@ def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
         raise ExportError("Litchi takes altitudes from -200 to 500 m above take-off; this plan flies higher")
     segs = flight_segments(plan, flight)
     speed = mission_speed(plan, segs, LITCHI_STYLE)
-    out = []
+    out: list[list[object]] = []
     speeds = waypoint_speeds(wps, speed)
     for wp, v in zip(wps, speeds):
         actions = [-1, 0] * 15
@@ -92,7 +98,7 @@ def rows(plan, flight: int | None = None, part: int = 0) -> list[list]:
     return out
 
 
-def write(plan, path, flight: int | None = None, part: int = 0) -> None:
+def write(plan: FlightPlan, path: str | os.PathLike[str], flight: int | None = None, part: int = 0) -> None:
     lines = [",".join(HEADER)] + [",".join(str(v) for v in r) for r in rows(plan, flight, part)]
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write("\n".join(lines) + "\n")

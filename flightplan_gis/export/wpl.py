@@ -8,11 +8,15 @@ are relative to home (frame 3) by default, or AMSL (frame 0) or terrain (frame 1
 
 from __future__ import annotations
 
+import os
+from typing import TYPE_CHECKING
+
 from ..choices import AltFrame
 from .common import (
     ALT_FRAMES,
     ARDUPILOT_STYLE,
     Do,
+    Item,
     MissionOptions,
     Waypoint,
     check_frame,
@@ -25,8 +29,11 @@ from .common import (
 )
 from .qgc import CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST, NAV_RTL, NAV_TAKEOFF, NAV_WAYPOINT
 
+if TYPE_CHECKING:
+    from ..model import FlightPlan
 
-def rows(plan, flight: int | None = None, mission: MissionOptions | None = None) -> list[list]:
+
+def rows(plan: FlightPlan, flight: int | None = None, mission: MissionOptions | None = None) -> list[list[float]]:
     alt_frame = (mission or MissionOptions()).alt_frame
     check_frame(plan, alt_frame)
     if alt_frame == AltFrame.TERRAIN:
@@ -83,19 +90,21 @@ def rows(plan, flight: int | None = None, mission: MissionOptions | None = None)
     return out
 
 
-def _fmt(v) -> str:
+def _fmt(v: float) -> str:
     if isinstance(v, int):
         return str(v)
     return f"{v:.8f}".rstrip("0").rstrip(".") if v != int(v) else f"{v:.6f}"
 
 
-def write(plan, path, flight: int | None = None, mission: MissionOptions | None = None) -> None:
+def write(
+    plan: FlightPlan, path: str | os.PathLike[str], flight: int | None = None, mission: MissionOptions | None = None
+) -> None:
     lines = ["QGC WPL 110"] + ["\t".join(_fmt(v) for v in r) for r in rows(plan, flight, mission)]
     with open(path, "w", encoding="utf-8", newline="\n") as fh:
         fh.write("\n".join(lines) + "\n")
 
 
-def _wp(item) -> Waypoint:
+def _wp(item: Item) -> Waypoint:
     """A waypoint item's waypoint (every WAYPOINT item carries one)."""
     assert item.wp is not None, item
     return item.wp
