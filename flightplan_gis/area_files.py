@@ -177,6 +177,8 @@ def _frame_to_wgs84(df, where: str):
     with np.errstate(invalid="ignore"):
         bounds = Transformer.from_crs(crs, _WGS84, always_xy=True).transform_bounds(*df.total_bounds)
     t, notes = to_wgs84(crs, bounds, where)
+    if t is None:  # WGS 84 itself in another axis order (OGC:CRS84): read as lon/lat already
+        return df.set_crs(4326, allow_override=True), list(notes)
     dense = shapely.segmentize(geoms, step)
 
     def fn(xy):

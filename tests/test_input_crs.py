@@ -332,3 +332,19 @@ def test_a_damaged_kmz_is_refused_naming_its_member(tmp_path, how):
     assert "\n" not in str(e.value)
     r = flightplan_in_process("plan", bad, "--camera", "Canon EOS 6D", "--focal", "24", "--height", "20")
     assert r.returncode == 2 and "Traceback" not in r.stderr and "doc.kml" in r.stderr
+
+
+@pytest.mark.parametrize("crs", ["OGC:CRS84", "EPSG:4326"])
+def test_an_area_in_wgs84_with_longitude_first_reads_as_in_epsg_4326(tmp_path, crs):
+    """OGC:CRS84 (WGS 84 with longitude first, GeoJSON's and many GeoPackages' CRS) is WGS 84:
+    read as it is, the same area as the sample's, where it failed with an AttributeError."""
+    import json
+
+    fc = json.loads((SAMPLES / "paddock_with_dam.geojson").read_text())
+    path = tmp_path / "paddock.gpkg"
+    gpd.GeoDataFrame.from_features(fc["features"], crs=crs).to_file(path, driver="GPKG")
+    got, want = SurveyArea.read(path), SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    assert got.utm_epsg == want.utm_epsg
+    assert got.utm.symmetric_difference(want.utm).area < 1e-6 * want.utm.area
+    run = flightplan_in_process("plan", path, "--camera", "DJI Phantom 4 RTK", "--gsd", "2", "--json")
+    assert run.returncode == 0 and "Traceback" not in run.stderr, run.stderr
