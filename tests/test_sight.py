@@ -207,23 +207,3 @@ def test_of_the_sensors_two_ways_round_only_the_plan_kept_is_counted_in_sight(mo
     one = plan(auto.setup.long_side)
     assert (one.images, one.flight_time_s, one.coverage) == (auto.images, auto.flight_time_s, auto.coverage)
     assert auto.coverage.hidden is not None and auto.coverage.hidden > 0
-
-
-@pytest.mark.slow
-def test_the_count_in_sight_from_the_fine_counts_pairs_is_the_count_afresh(city):
-    """The count in sight of the plan kept starts from the pairs its fine count found in the
-    images' frames: the same figures, gaps and hidden share as the count made afresh."""
-    from flightplan_gis.planning import ground_promise as gp
-
-    _, plan = city
-    fps = gp.ground_footprints(plan)
-    fine = gp.promise_on_the_ground(plan, fps, fine=True)
-    assert fine.frames is not None and len(fine.frames.station) > 1000
-    kept = gp.promise_on_the_ground(plan, fps, fine=True, sight=True, frames=fine.frames)
-    afresh = gp.promise_on_the_ground(plan, fps, fine=True, sight=True)
-    assert afresh.frames is None  # only a fine count without sight keeps its pairs
-    assert kept.in_sight is not None and afresh.in_sight is not None
-    (m1, g1, h1), (m2, g2, h2) = kept.in_sight, afresh.in_sight
-    assert m1 == m2 and h1 == h2 and h1 is not None
-    assert g1 is not None and g2 is not None and g1.equals(g2)
-    assert kept.measured == afresh.measured == fine.measured

@@ -27,7 +27,7 @@ from .. import photogrammetry as pg
 from ..arrays import unique_sorted
 from ..results import percent
 from ..said import Kind, Said, without
-from .ground_promise import Frames, counted_passes, ground_footprints, promise_on_the_ground, reach_shares
+from .ground_promise import counted_passes, ground_footprints, promise_on_the_ground, reach_shares
 
 if TYPE_CHECKING:
     from ..imaging import Figures, ImagingSetup
@@ -170,8 +170,6 @@ class OnTheGround:
     #: the count on what the cameras see, where it was counted with this one
     #: (:attr:`.ground_promise.GroundCount.in_sight`)
     in_sight: tuple | None = None
-    #: a fine count's pairs in the frames, for its count in sight (:class:`.ground_promise.Frames`)
-    frames: Frames | None = field(default=None, repr=False)
 
 
 def short_gaps(counted: OnTheGround, chunk: int = 512) -> set[tuple[int, int]]:
@@ -291,7 +289,6 @@ def counted_on_the_ground(
         count.short_across_pass,
         fine,
         count.in_sight,
-        count.frames,
     )
 
 
@@ -304,7 +301,7 @@ def in_sight(counted: OnTheGround) -> FlightPlan:
     plan = counted.plan
     seen = counted.in_sight
     if seen is None:
-        seen = promise_on_the_ground(plan, counted.footprints, counted.fine, sight=True, frames=counted.frames).in_sight
+        seen = promise_on_the_ground(plan, counted.footprints, counted.fine, sight=True).in_sight
         assert seen is not None  # counted in sight
     measured, gaps, hidden = seen
     if all(plan.coverage.to_dict().get(k) == v for k, v in measured.items()):

@@ -21,7 +21,7 @@ trees and crests of a DSM hide the ground behind them; the share they hide is co
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -103,41 +103,17 @@ class GroundCount:
     #: the gaps, as above) and the share of the area that keeps the promise in the images'
     #: frames but not in sight (the DEM's relief hides it); None when not counted
     in_sight: tuple[dict, BaseGeometry | None, float | None] | None = None
-    #: of a fine count not in sight: its (station, cell) pairs in the images' frames, kept for
-    #: the count in sight of the same plan (:class:`Frames`)
-    frames: Frames | None = None
-
-
-@dataclass(frozen=True)
-class Frames:
-    """A count's raster and its (station, cell) pairs in the images' frames on the area's
-    cells: what a count in sight of the same plan and footprints starts from."""
-
-    boxes: np.ndarray
-    grid: _Raster
-    cells_xy: tuple[np.ndarray, np.ndarray]
-    pixels: tuple[np.ndarray, np.ndarray]
-    ground: np.ndarray
-    station: np.ndarray
-    flat: np.ndarray
-    lowest: np.ndarray
 
 
 def promise_on_the_ground(
-    plan: FlightPlan,
-    fps: np.ndarray | None = None,
-    fine: bool = False,
-    sight: bool = False,
-    frames: Frames | None = None,
+    plan: FlightPlan, fps: np.ndarray | None = None, fine: bool = False, sight: bool = False
 ) -> GroundCount:
     """The promise counted on the ground cells each image sees (:class:`GroundCount`);
     ``fine``: on cells half as large (:data:`FINE`), the count a plan is said to keep the
     promise by: the slivers between photos' edges on rough ground can be narrower than a
     cell; ``sight``: a cell in an image's frame counts only where its camera sees it, and the
-    share hidden is counted; ``frames``: the pairs in the frames a count without sight of this
-    plan, on these footprints and cells, found already (only their sight is judged)."""
-    if frames is not None:
-        return _counted(plan, frames, _sight_of(plan, frames) if sight else None)
+    share hidden is counted."""
+    st = plan.stations
     fps = ground_footprints(plan) if fps is None else fps
     # every ground point an image may see lies within its outline's box, widened by a fifth
     # of it each way: between two border rays the outline bulges out over lower ground
@@ -172,39 +148,15 @@ def promise_on_the_ground(
     hit = inside[flat]
     station, flat, in_sight = station[hit], flat[hit], in_sight[hit]
     grid = _Raster(minx, miny, cell, nu, nv, cx, cy, inside)
-    framed = Frames(boxes, grid, (gx.ravel(), gy.ravel()), pixels, ground, station, flat, lowest)
-    count = _counted(plan, framed, in_sight if sight else None)
-    # a fine count keeps its pairs for the count in sight of the plan kept
-    return replace(count, frames=framed) if fine and not sight else count
-
-
-def _sight_of(plan: FlightPlan, frames: Frames) -> np.ndarray:
-    """Whether each of the frames' pairs is in its camera's sight (:func:`_in_sight`),
-    :data:`PAIRS_A_POLL` pairs at a time."""
-    seeing = _Sight.of(plan, frames.boxes, frames.cells_xy, frames.pixels)
-    station, flat, ground = frames.station, frames.flat, frames.ground
-    out = np.ones(len(station), dtype=bool)
-    for lo in range(0, len(station), PAIRS_A_POLL):
-        hooks.checkpoint("the promise on the ground", counts=False)
-        s, f = station[lo : lo + PAIRS_A_POLL], flat[lo : lo + PAIRS_A_POLL]
-        out[lo : lo + PAIRS_A_POLL] = _in_sight(plan, s, f, ground[f], seeing)
-    return out
-
-
-def _counted(plan: FlightPlan, frames: Frames, in_sight: np.ndarray | None) -> GroundCount:
-    """The count on the frames' pairs, and with ``in_sight`` (each pair's sight) on what the
-    cameras see too."""
-    station, flat, grid = frames.station, frames.flat, frames.grid
     measured, gaps, keeps, shorts = _tally(plan, station, flat, grid)
     seen = None
-    if in_sight is not None:  # the count on what the cameras see, and what keeps the promise only in the frames
+    if sight:  # the count on what the cameras see, and what keeps the promise only in the frames
         seen_measured, seen_gaps, seen_keeps, _ = _tally(plan, station[in_sight], flat[in_sight], grid)
         lost = int((keeps & ~seen_keeps).sum())
-        hidden = max(round(lost / max(int(grid.inside.sum()), 1), 6), 1e-6) if lost else None
+        hidden = max(round(lost / max(int(inside.sum()), 1), 6), 1e-6) if lost else None
         seen = (seen_measured, seen_gaps, hidden)
     along_xy, along_strip, across_xy, across_pass = shorts
-    top = _highest_above(plan.stations, frames.lowest)
-    return GroundCount(measured, gaps, top, along_xy, along_strip, across_xy, across_pass, seen)
+    return GroundCount(measured, gaps, _highest_above(st, lowest), along_xy, along_strip, across_xy, across_pass, seen)
 
 
 @dataclass(frozen=True)
