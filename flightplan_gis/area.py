@@ -9,10 +9,13 @@ from __future__ import annotations
 import functools
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING, TypedDict, Unpack
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 from pyproj import CRS, Transformer
 from shapely.geometry import MultiPolygon, Polygon
@@ -21,6 +24,9 @@ from shapely.geometry.base import BaseGeometry
 from .area_files import DENSIFY_DEG, polygons_only, read_polygons
 from .coords import parse_corners
 from .errors import AreaError
+
+if TYPE_CHECKING:
+    from pyproj import Proj
 
 #: Default upper bound of a survey area (km²); ``max_area_km2`` overrides it.
 MAX_AREA_KM2 = 1000.0
@@ -34,13 +40,13 @@ _WGS84 = CRS.from_epsg(4326)
 
 
 @functools.lru_cache(maxsize=64)
-def transformer(src, dst) -> Transformer:
+def transformer(src: int | str | CRS, dst: int | str | CRS) -> Transformer:
     """A lon/lat-ordered pyproj Transformer, built once a pair (building one takes ms)."""
     return Transformer.from_crs(src, dst, always_xy=True)
 
 
 @functools.lru_cache(maxsize=16)
-def proj_of(epsg: int):
+def proj_of(epsg: int) -> Proj:
     from pyproj import Proj
 
     return Proj(f"EPSG:{epsg}")
@@ -86,7 +92,7 @@ CONVERGENCE_EXACT_UP_TO = 5000
 CONVERGENCE_GRID = 65
 
 
-def _repair(g, where: str):
+def _repair(g: BaseGeometry, where: str) -> MultiPolygon | Polygon:
     """--repair: each polygon becomes its outer ring made valid, less its holes made valid.
 
     A repair never adds area and never drops a hole: a hole that reaches outside its outer
@@ -97,7 +103,7 @@ def _repair(g, where: str):
         return _repair_parts(g, where)
 
 
-def _repair_parts(g, where: str):
+def _repair_parts(g: BaseGeometry, where: str) -> MultiPolygon | Polygon:
     parts = []
     for poly in polygons_only(g):
         shell = shapely.union_all(polygons_only(shapely.make_valid(Polygon(poly.exterior))))
@@ -120,7 +126,7 @@ def _repair_parts(g, where: str):
     return _as_multi(out)
 
 
-def _geodesic_area(g) -> float:
+def _geodesic_area(g: BaseGeometry) -> float:
     """Area on the WGS84 ellipsoid (m²), holes subtracted (rings oriented first)."""
     from pyproj import Geod
     from shapely.geometry.polygon import orient
@@ -129,7 +135,7 @@ def _geodesic_area(g) -> float:
     return sum(float(geod.geometry_area_perimeter(orient(p, 1.0))[0]) for p in polygons_only(g))
 
 
-def _checked_lonlat(g, label: str):
+def _checked_lonlat(g: BaseGeometry, label: str) -> tuple[BaseGeometry, float]:
     """Latitudes and longitudes in range, and the area shifted east by 360 degrees when it
     crosses the antimeridian: (the geometry, the shift)."""
     minx, miny, maxx, maxy = g.bounds
@@ -162,7 +168,7 @@ def _checked_lonlat(g, label: str):
     return g, shift
 
 
-def _valid_or_repaired(g, label: str, repair: bool):
+def _valid_or_repaired(g: BaseGeometry, label: str, repair: bool) -> MultiPolygon | Polygon:
     """An invalid polygon repaired when asked, else refused with the reason and the place."""
     if repair:
         return _repair(g, label)
@@ -179,7 +185,9 @@ def _valid_or_repaired(g, label: str, repair: bool):
     raise AreaError(f"{label}: the polygon is not valid: {what}{where}; fix it or pass ⟦repair⟧")
 
 
-def _projected_checked(g, epsg: int, label: str, max_area_km2: float, chosen: bool = False):
+def _projected_checked(
+    g: BaseGeometry, epsg: int, label: str, max_area_km2: float, chosen: bool = False
+) -> Polygon | MultiPolygon:
     """The area densified and projected into ``epsg``, refused when larger than the limit,
     distorted by the zone beyond MAX_ZONE_AREA_ERROR, or too small to survey; ``chosen``:
     the zone is the user's (--utm-epsg), so a distortion is said to be the zone's fault."""
@@ -232,10 +240,18 @@ def outline_of(geom: BaseGeometry) -> BaseGeometry:
     return shapely.union_all([Polygon(p.exterior.coords) for p in shapely.get_parts(geom)])
 
 
-def _as_multi(polys) -> MultiPolygon | Polygon:
+def _as_multi(polys: Sequence[Polygon]) -> MultiPolygon | Polygon:
     if len(polys) == 1:
         return polys[0]
     return MultiPolygon(polys)
+
+
+class _Checks(TypedDict, total=False):
+    """How :meth:`SurveyArea.from_geometry` checks an area, besides its name and source."""
+
+    repair: bool
+    max_area_km2: float
+    utm_epsg: int | None
 
 
 # --- the survey area --------------------------------------------------------------------------
@@ -253,23 +269,24 @@ class SurveyArea:
     source: str = ""
     notes: tuple[str, ...] = field(default_factory=tuple)
 
-    def to_utm(self):
+    def to_utm(self) -> Transformer:
         return transformer(4326, self.utm_epsg)
 
-    def to_wgs84(self):
+    def to_wgs84(self) -> Transformer:
         return transformer(self.utm_epsg, 4326)
 
-    def lonlat(self, x, y):
+    def lonlat(self, x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """UTM metres -> lon, lat degrees (arrays); lon normalised to -180..180."""
         lon, lat = self.to_wgs84().transform(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         lon = (np.asarray(lon) + 180.0) % 360.0 - 180.0
         return lon, np.asarray(lat)
 
-    def xy(self, lon, lat):
+    def xy(self, lon: npt.ArrayLike, lat: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         lon = np.asarray(lon, dtype=float)
         if self.lon_shift:
             lon = np.where(lon < 0, lon + self.lon_shift, lon)
-        return self.to_utm().transform(lon, np.asarray(lat, dtype=float))
+        x, y = self.to_utm().transform(lon, np.asarray(lat, dtype=float))
+        return x, y
 
     @property
     def convergence_deg(self) -> float:
@@ -277,7 +294,7 @@ class SurveyArea:
         c = self.wgs84.centroid
         return float(proj_of(self.utm_epsg).get_factors(c.x, c.y).meridian_convergence)
 
-    def convergence_at(self, lon, lat) -> np.ndarray:
+    def convergence_at(self, lon: npt.ArrayLike, lat: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Meridian convergence (deg) at each point: true azimuth = grid azimuth + this.
 
         PROJ's own at every point of a few thousand; for more, PROJ's on a grid of
@@ -299,12 +316,13 @@ class SurveyArea:
         i = np.minimum(fx.astype(int), n - 2)
         j = np.minimum(fy.astype(int), n - 2)
         tx, ty = fx - i, fy - j
-        return (
+        out: npt.NDArray[np.float64] = (
             g[j, i] * (1 - tx) * (1 - ty)
             + g[j, i + 1] * tx * (1 - ty)
             + g[j + 1, i] * (1 - tx) * ty
             + g[j + 1, i + 1] * tx * ty
         )
+        return out
 
     @functools.cached_property
     def area_m2(self) -> float:
@@ -329,7 +347,7 @@ class SurveyArea:
                 geom_wgs84, lambda c: np.column_stack([np.where(c[:, 0] < 0, c[:, 0] + shift, c[:, 0]), c[:, 1]])
             )
 
-        def fn(coords):
+        def fn(coords: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
             x, y = t.transform(coords[:, 0], coords[:, 1])
             return np.column_stack([x, y])
 
@@ -381,7 +399,7 @@ class SurveyArea:
         return cls(name=name, wgs84=g, utm_epsg=epsg, utm=utm, lon_shift=shift, source=source, notes=tuple(notes))
 
     @classmethod
-    def from_corners(cls, text: str, name: str = "corners", **kw) -> SurveyArea:
+    def from_corners(cls, text: str, name: str = "corners", **kw: Unpack[_Checks]) -> SurveyArea:
         """The NW;NE;SE;SW corners (Wade 2014, Appendix A) as a polygon."""
         pts = parse_corners(text)
         return cls.from_geometry(Polygon(pts), name=name, source="corners", **kw)
@@ -389,7 +407,7 @@ class SurveyArea:
     @classmethod
     def read(
         cls,
-        path: str | os.PathLike,
+        path: str | os.PathLike[str],
         layer: str | None = None,
         feature: str | None = None,
         repair: bool = False,
@@ -405,7 +423,7 @@ class SurveyArea:
         return replace(area, notes=got.notes + area.notes) if got.notes else area
 
 
-def read_no_fly(path, area: SurveyArea) -> Polygon | MultiPolygon:
+def read_no_fly(path: str | os.PathLike[str], area: SurveyArea) -> Polygon | MultiPolygon:
     """No-fly zones from a file, in the area's UTM zone."""
     geom = read_polygons(path, no_fly=True).geom
     if not geom.is_valid:

@@ -19,7 +19,7 @@ import os
 import warnings
 
 from pyproj import CRS, Transformer
-from pyproj.datadir import get_user_data_dir
+from pyproj.datadir import get_user_data_dir  # type: ignore[attr-defined, unused-ignore]  # re-exported, no __all__
 from pyproj.transformer import AreaOfInterest, TransformerGroup
 
 from .errors import AreaError
@@ -79,7 +79,9 @@ def _with_system_grids() -> None:
             append_data_dir(d)
 
 
-def to_wgs84(crs: CRS, bounds: tuple[float, float, float, float] | None, where: str):
+def to_wgs84(
+    crs: CRS, bounds: tuple[float, float, float, float] | None, where: str
+) -> tuple[Transformer | None, tuple[str, ...]]:
     """The transformer (``always_xy``) that takes ``crs`` to WGS 84 lon/lat over ``bounds``
     (lon/lat, roughly), and the notes it calls for; ``(None, ())`` when ``crs`` is WGS 84.
 

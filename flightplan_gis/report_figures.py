@@ -5,13 +5,15 @@ chart."""
 from __future__ import annotations
 
 import io
+from types import ModuleType
 
 import numpy as np
 
 from . import hooks
 
 
-def mpl_pyplot():
+def mpl_pyplot() -> ModuleType:
+    """matplotlib.pyplot on the Agg backend, in the reports' style."""
     import warnings
 
     from .errors import require

@@ -9,7 +9,10 @@ strip, height, GSD, blur, tilt and flags), ``photo_centres`` (where each was tak
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 import shapely
@@ -17,12 +20,44 @@ import shapely
 from ..export.layers import Layer
 from .faults import ONE_BY_ONE, Fault, in_words
 
+if TYPE_CHECKING:
+    from ..area import SurveyArea
+    from .verdict import CheckResult
+
 
 def _name(path: str) -> str:
     return Path(path).name
 
 
-def summary(result, area, skipped=()) -> dict:
+class CheckSummary(TypedDict):
+    """The check's verdict in numbers (:func:`summary`)."""
+
+    area_name: str
+    area_m2: float
+    photos: int
+    skipped: int
+    usable: int
+    too_high: int
+    tilted: int
+    blurred: int
+    outside_area: int
+    strips: int
+    promised_pct: float
+    forward_images: int
+    side_strips: int
+    gaps: int
+    gap_m2: float
+    gap_m2_by_cause: dict[str, float]
+    planned_height_m: float
+    planned_gsd_cm: float
+    gsd_cm_median: float
+    gsd_cm_max: float
+    blur_px_max: float
+    height_m_median: float
+    heights: str
+
+
+def summary(result: CheckResult, area: SurveyArea, skipped: Sequence[tuple[str, str]] = ()) -> CheckSummary:
     """The verdict in numbers, the keys of ``--json`` and the ``check_summary`` table."""
     r = result
     causes = [c for c in (*ONE_BY_ONE, Fault(0)) if any(g.put_down_to(c) for g in r.gaps)]
@@ -56,7 +91,7 @@ def summary(result, area, skipped=()) -> dict:
     }
 
 
-def layers(result, area, skipped=()) -> dict[str, Layer]:
+def layers(result: CheckResult, area: SurveyArea, skipped: Sequence[tuple[str, str]] = ()) -> dict[str, Layer]:
     r = result
     crs = f"EPSG:{area.utm_epsg}"
     attrs = {
@@ -125,7 +160,7 @@ def layers(result, area, skipped=()) -> dict[str, Layer]:
     }
 
 
-def write_kml(result, area, path) -> None:
+def write_kml(result: CheckResult, area: SurveyArea, path: str | os.PathLike[str]) -> None:
     """Google Earth: the area, the gaps (red, with their cause), the flagged photos'
     footprints (orange) and every photo's position (its balloon: file, strip, height, GSD,
     blur, tilt and flags)."""

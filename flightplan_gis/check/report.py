@@ -8,23 +8,44 @@ from __future__ import annotations
 
 import base64
 import html
+from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
+from shapely.geometry.base import BaseGeometry
 
 from ..fields import render
 from ..report import CSS
 from ..report_figures import mpl_pyplot, png_bytes
 from .faults import Fault
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..area import SurveyArea
+    from ..model import FlightPlan
+    from .layers import CheckSummary
+    from .verdict import CheckResult
+
 CAUSE_COLOURS = {"missing photos": "#d62728", "too_high": "#9467bd", "tilted": "#1f77b4", "blurred": "#8c564b"}
 
 
-def gap_map(area_utm, footprints, faults, gaps, causes, lines=(), title: str = "", epsg: int | None = None):
+def gap_map(
+    area_utm: BaseGeometry,
+    footprints: Iterable[BaseGeometry],
+    faults: Iterable[Fault],
+    gaps: Iterable[BaseGeometry],
+    causes: Iterable[str],
+    lines: Iterable[BaseGeometry] = (),
+    title: str = "",
+    epsg: int | None = None,
+) -> Figure:
     """The area's outline, every footprint as flown (the flagged ones filled orange), the gaps
     filled by cause and labelled with their area, and the reflight's lines dashed."""
-    plt = mpl_pyplot()
+    mpl_pyplot()  # matplotlib on Agg, in the reports' style
+    import matplotlib.pyplot as plt
     from matplotlib.collections import PolyCollection
 
     fig, ax = plt.subplots(figsize=(8, 6), dpi=110)
@@ -82,7 +103,7 @@ def gap_map(area_utm, footprints, faults, gaps, causes, lines=(), title: str = "
     return fig
 
 
-def _map_of(result, area, again=None):
+def _map_of(result: CheckResult, area: SurveyArea, again: FlightPlan | None = None) -> Figure:
     lines = [shapely.LineString(np.asarray(f.path)) for f in again.flights] if again is not None else []
     title = (
         f"{area.name}: promise kept on {100 * result.promised:.1f} % ({len(result.photos)} photos, "
@@ -100,7 +121,14 @@ def _map_of(result, area, again=None):
     )
 
 
-def render_html(result, area, summary: dict, skipped=(), per_strip=None, again=None) -> str:
+def render_html(
+    result: CheckResult,
+    area: SurveyArea,
+    summary: CheckSummary,
+    skipped: Sequence[tuple[str, str]] = (),
+    per_strip: Sequence[tuple[int, int, int]] | None = None,
+    again: FlightPlan | None = None,
+) -> str:
     s = summary
     rule = result.rules()
     png = png_bytes(_map_of(result, area, again))

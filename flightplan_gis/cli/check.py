@@ -322,7 +322,7 @@ def cmd_check(args) -> int:
     if args.json:
         from ..check.layers import summary
 
-        out = summary(result, area, skipped)
+        out: dict[str, object] = dict(summary(result, area, skipped))  # and more keys below
         out["gap_polygons"] = [{"cause": g.cause, "area_m2": round(g.area_m2, 1)} for g in result.gaps]
         if per_strip:
             out["per_strip"] = [{"strip": s, "planned": n, "taken": t} for s, n, t in per_strip]
