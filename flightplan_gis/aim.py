@@ -39,7 +39,7 @@ class Aim:
     tan_height: npt.ArrayLike
 
     @classmethod
-    def nadir(cls, heading_deg, tan_along: float, tan_across: float) -> Aim:
+    def nadir(cls, heading_deg: npt.ArrayLike, tan_along: float, tan_across: float) -> Aim:
         """A camera looking straight down with its image's top to ``heading_deg`` (grid), the
         image's height along that heading: the planner's stations."""
         return cls(heading_deg, -90.0, 0.0, tan_across, tan_along)
@@ -60,7 +60,8 @@ class Aim:
         th = np.atleast_1d(np.asarray(self.tan_height, dtype=float))[:, None]
         u = np.concatenate([t, one, -t, -one])[None, :] * tw
         v = np.concatenate([-one, t, one, -t])[None, :] * th
-        return fwd[:, None, :] + u[:, :, None] * right[:, None, :] + v[:, :, None] * up[:, None, :]
+        out: np.ndarray = fwd[:, None, :] + u[:, :, None] * right[:, None, :] + v[:, :, None] * up[:, None, :]
+        return out
 
     def rays(self, edge: int = 9, centre: bool = False) -> np.ndarray:
         """The rays of :meth:`border` (and, with ``centre``, the optical axis after them). An
@@ -82,23 +83,28 @@ class Aim:
 
 def sees_sky(rays: np.ndarray) -> np.ndarray:
     """Per image: part of its border looks at or above the horizon (no ground footprint)."""
-    return np.any(rays[..., 2] >= -1e-9, axis=-1)
+    sky: np.ndarray = np.any(rays[..., 2] >= -1e-9, axis=-1)
+    return sky
 
 
-def footprints(x, y, height_m, aim: Aim, edge: int = 9) -> np.ndarray:
+def footprints(x: npt.ArrayLike, y: npt.ArrayLike, height_m: npt.ArrayLike, aim: Aim, edge: int = 9) -> np.ndarray:
     """The ground points (east, north) each image's border sees from cameras ``height_m``
     above a horizontal ground at (x, y): shape (n, 4 * (edge - 1), 2)."""
     x, y, h = (np.atleast_1d(np.asarray(v, dtype=float)) for v in (x, y, height_m))
     dx, dy = aim.descent(edge=edge)
-    return np.stack([x[:, None] + h[:, None] * dx, y[:, None] + h[:, None] * dy], axis=-1)
+    out: np.ndarray = np.stack([x[:, None] + h[:, None] * dx, y[:, None] + h[:, None] * dy], axis=-1)
+    return out
 
 
 def footprint(x: float, y: float, height_m: float, aim: Aim, edge: int = 9) -> np.ndarray:
     """One image's ground border, shape (4 * (edge - 1), 2): see :func:`footprints`."""
-    return footprints(x, y, height_m, aim, edge)[0]
+    one: np.ndarray = footprints(x, y, height_m, aim, edge)[0]
+    return one
 
 
-def from_body_attitude(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def from_body_attitude(
+    yaw_deg: npt.ArrayLike, pitch_deg: npt.ArrayLike, roll_deg: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A camera fixed looking down with its image's top toward the nose, on a body at the
     aircraft angles (yaw clockwise from north, pitch nose-up, roll right side down; applied
     yaw, pitch, roll): its (yaw, pitch, roll) in this module's convention, where -90 pitch
@@ -120,7 +126,9 @@ def from_body_attitude(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.nda
     return yaw, pitch, roll
 
 
-def camera_axes(yaw_deg, pitch_deg, roll_deg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def camera_axes(
+    yaw_deg: npt.ArrayLike, pitch_deg: npt.ArrayLike, roll_deg: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The camera's optical axis, image-right and image-up as east-north-up unit vectors
     (shape (3,) for scalars, (n, 3) for arrays of n photos), in the module's rotation order."""
     y, p, r = (np.radians(np.asarray(v, dtype=float)) for v in (yaw_deg, pitch_deg, roll_deg))

@@ -368,10 +368,11 @@ def _attitude(x: dict) -> tuple[float | None, float, float, str]:
         (SENSEFLY, ("Heading", "PitchAngle", "RollAngle"), "body"),
     ):
         body = [_float(x, f"{prefix}{k}") for k in names]
+        got = [v for v in body if v is not None]
         # all three exactly nought is what a camera writes with no attitude source (FLIR's Vue
         # Pro without its aircraft link): not a measurement
-        if all(v is not None for v in body) and any(body):
-            yaw, pitch, roll = (float(v) for v in from_body_attitude(*body))
+        if len(got) == len(body) and any(got):
+            yaw, pitch, roll = (float(v) for v in from_body_attitude(*got))
             return yaw, pitch, roll, source
     if pitch is not None:  # all zero
         return None, -90.0, 0.0, "none"

@@ -19,26 +19,33 @@ keeps the aircraft out of all of it, holes included.
 
 from __future__ import annotations
 
+import os
+from typing import TYPE_CHECKING
+
 import shapely
+from shapely.geometry import Polygon
+
+if TYPE_CHECKING:
+    from ..model import FlightPlan
 
 FENCE_INCLUSION_VERTEX = 5001
 FENCE_EXCLUSION_VERTEX = 5002
 MAX_VERTICES = 70  # ArduPilot's polygon fence
 
 
-def fenced(plan) -> bool:
+def fenced(plan: FlightPlan) -> bool:
     """Whether the plan has a fence: no-fly zones, or ground it stays inside."""
     nf = plan.settings.no_fly
     return plan.settings.inside_of is not None or (nf is not None and not nf.is_empty)
 
 
-def zones(plan) -> list[tuple[bool, list[tuple[float, float]]]]:
+def zones(plan: FlightPlan) -> list[tuple[bool, list[tuple[float, float]]]]:
     """The fence's polygons as (inclusion, (lat, lon) vertices): what the plan stays inside
     (``--stay-inside``: the outline and the way in, grown by :func:`inclusion_margin_m`), then
     each no-fly zone's outline; open
     rings of at most MAX_VERTICES, grown where they had to be simplified (an inclusion so
     still holds the whole path, an exclusion the whole zone)."""
-    out = []
+    out: list[tuple[bool, list[tuple[float, float]]]] = []
     inside = plan.settings.fenced_in
     if inside is not None:  # room for the aircraft's position error along the edge
         inside = inside.buffer(inclusion_margin_m(plan) * plan.area.scale_factor, join_style="mitre")
@@ -56,12 +63,12 @@ def zones(plan) -> list[tuple[bool, list[tuple[float, float]]]]:
 INCLUSION_MARGIN_M = 2.0
 
 
-def inclusion_margin_m(plan) -> float:
+def inclusion_margin_m(plan: FlightPlan) -> float:
     """How far the inclusion fence lies beyond what the plan stays in (ground metres)."""
     return max(INCLUSION_MARGIN_M, 2.0 * float(plan.settings.position_error_m or 0.0))
 
 
-def _vertices(plan, part) -> list[tuple[float, float]]:
+def _vertices(plan: FlightPlan, part: Polygon) -> list[tuple[float, float]]:
     ring = shapely.Polygon(part.exterior)
     tol = 0.5
     while len(ring.exterior.coords) - 1 > MAX_VERTICES:
@@ -72,7 +79,7 @@ def _vertices(plan, part) -> list[tuple[float, float]]:
     return [(float(a), float(o)) for a, o in zip(lat, lon)]
 
 
-def geofence(plan) -> dict:
+def geofence(plan: FlightPlan) -> dict[str, object]:
     """The ``.plan``'s ``geoFence`` object."""
     return {
         "circles": [],
@@ -84,7 +91,7 @@ def geofence(plan) -> dict:
     }
 
 
-def write_wpl(plan, path) -> None:
+def write_wpl(plan: FlightPlan, path: str | os.PathLike[str]) -> None:
     """ArduPilot's fence file: the polygons' vertices as inclusion and exclusion items."""
     lines = ["QGC WPL 110"]
     for inclusion, z in zones(plan):

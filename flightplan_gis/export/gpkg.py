@@ -7,15 +7,22 @@ for the same plan.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
 import geopandas as gpd
 import pandas as pd
 import pyogrio
 
 from ..errors import ExportError
-from .layers import layers
+from .layers import Layer, layers
+
+if TYPE_CHECKING:
+    from ..model import FlightPlan
 
 
-def frame_of(layer):
+def frame_of(layer: Layer) -> pd.DataFrame:
     """A layer as a GeoDataFrame (a DataFrame for a table)."""
     if layer.geometry is None:
         return pd.DataFrame(layer.columns)
@@ -24,7 +31,7 @@ def frame_of(layer):
     )
 
 
-def frames(plan, crs: str = "utm", alt_frame: str | None = None) -> dict:
+def frames(plan: FlightPlan, crs: str = "utm", alt_frame: str | None = None) -> dict[str, gpd.GeoDataFrame]:
     """Every spatial layer as a GeoDataFrame, by name."""
     return {name: frame_of(layer) for name, layer in layers(plan, crs, alt_frame).items() if layer.geometry is not None}
 
@@ -33,7 +40,7 @@ def frames(plan, crs: str = "utm", alt_frame: str | None = None) -> dict:
 FIXED_DATE = "2000-01-01T00:00:00.000Z"
 
 
-def write(plan, path, crs: str = "utm", alt_frame: str | None = None) -> None:
+def write(plan: FlightPlan, path: str | os.PathLike[str], crs: str = "utm", alt_frame: str | None = None) -> None:
     write_layers(layers(plan, crs, alt_frame), path)
 
 
@@ -43,7 +50,7 @@ def write(plan, path, crs: str = "utm", alt_frame: str | None = None) -> None:
 WRITE_OPTIONS = {"OGR_CURRENT_DATE": FIXED_DATE, "OGR_SQLITE_SYNCHRONOUS": "OFF"}
 
 
-def write_layers(named_layers: dict, path) -> None:
+def write_layers(named_layers: Mapping[str, Layer], path: str | os.PathLike[str]) -> None:
     """Core layers (:class:`.layers.Layer`) into one GeoPackage, each with its description."""
     old = {k: pyogrio.get_gdal_config_option(k) for k in WRITE_OPTIONS}
     pyogrio.set_gdal_config_options(WRITE_OPTIONS)
@@ -58,7 +65,7 @@ def write_layers(named_layers: dict, path) -> None:
 GPKG_VERSION = "1.2"
 
 
-def _write_layers(named_layers: dict, path) -> None:
+def _write_layers(named_layers: Mapping[str, Layer], path: str | os.PathLike[str]) -> None:
     from .styles import style_rows
 
     try:

@@ -22,7 +22,7 @@ from ..area import outline_of
 LANE_HALF_M = 15.0
 
 
-def way_in(area_utm: BaseGeometry, home_xy) -> BaseGeometry | None:
+def way_in(area_utm: BaseGeometry, home_xy: tuple[float, float]) -> BaseGeometry | None:
     """The lane from a take-off point outside the outline into it; None for one inside."""
     shape = outline_of(area_utm)
     home = Point(home_xy)
