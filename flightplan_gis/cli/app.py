@@ -74,11 +74,13 @@ def _interrupt_again(unraisable: sys.UnraisableHookArgs) -> None:
     prints (a weakref's callback, a ``__del__``, as an import's module lock has) is handed to
     the main thread again, to be raised where the run can unwind, not lost with a traceback."""
     import _thread
+    import contextlib
     import threading
 
     if issubclass(unraisable.exc_type, KeyboardInterrupt):
         # from another thread, a moment later: raised here, it would be lost again in this hook
-        threading.Timer(0.01, _thread.interrupt_main).start()
+        with contextlib.suppress(RuntimeError):  # no new thread once the interpreter is ending
+            threading.Timer(0.01, _thread.interrupt_main).start()
         return
     sys.__unraisablehook__(unraisable)
 
