@@ -5,11 +5,16 @@ chart."""
 from __future__ import annotations
 
 import io
+from collections.abc import Mapping, Sequence
 from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import hooks
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def mpl_pyplot() -> ModuleType:
@@ -215,7 +220,7 @@ def _flights(ax, plan, px: float, lines_apart: bool, left_out: list[str]) -> Non
         left_out.append("flight lines")
 
 
-def compare_chart(rows):
+def compare_chart(rows: Sequence[Mapping[str, object]]) -> Figure:
     """Bar chart of flight time, height accuracy and pixel size for several setups
     (as the thesis's figures 26, 27 and 33)."""
     plt = mpl_pyplot()

@@ -13,6 +13,7 @@ from ..errors import InputError
 from ..fields import FIELDS
 
 if TYPE_CHECKING:
+    from ..area import SurveyArea
     from ..camera import CameraDatabase
     from ..imaging import ImagingSetup
 
@@ -191,7 +192,7 @@ def add_area(p, positional: bool = True) -> None:
     )
 
 
-def load_area(args):
+def load_area(args: argparse.Namespace) -> SurveyArea:
     from ..area import SurveyArea
 
     if (args.area is None) == (args.corners is None):

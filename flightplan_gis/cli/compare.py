@@ -2,14 +2,22 @@
 
 from __future__ import annotations
 
+import argparse
 import json
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, TypedDict
 
 from ..errors import InputError
-from .args import add_area, add_height, add_imaging, load_area
+from .args import Parser, add_area, add_height, add_imaging, load_area
 from .args import camera_db as _camera_db
 
+if TYPE_CHECKING:
+    from ..area import SurveyArea
+    from ..imaging import ImagingSetup
+    from ..model import PlanSettings
 
-def add_command(sub) -> None:
+
+def add_command(sub: argparse._SubParsersAction[Parser]) -> None:
     c = sub.add_parser("compare", help="several cameras and lenses side by side for one area")
     add_area(c)
     c.add_argument(
@@ -26,7 +34,7 @@ def add_command(sub) -> None:
     c.set_defaults(func=cmd_compare)
 
 
-def parse_setup(text: str):
+def parse_setup(text: str) -> tuple[str, float | None]:
     """``CAMERA@FOCAL`` (or ``CAMERA`` for a fixed lens) -> (name, focal or None)."""
     name, _, focal = text.rpartition("@") if "@" in text else (text, "", "")
     if not name.strip():
@@ -39,10 +47,27 @@ def parse_setup(text: str):
     return name.strip(), None
 
 
-def compare_rows(area, setups, settings) -> list[dict]:
+class CompareRow(TypedDict):
+    """One setup's plan in numbers (:func:`compare_rows`)."""
+
+    setup: str
+    camera: str
+    focal_mm: float
+    height_m: float
+    images: int
+    strips: int
+    flight_time_min: float
+    gsd_mm: float
+    sigma_xy_mm: float
+    sigma_z_mm: float
+
+
+def compare_rows(
+    area: SurveyArea, setups: Sequence[tuple[str, ImagingSetup]], settings: PlanSettings
+) -> list[CompareRow]:
     from ..plan import plan_survey
 
-    rows = []
+    rows: list[CompareRow] = []
     for label, setup in setups:
         p = plan_survey(area, setup, settings)
         s = p.summary()
@@ -63,13 +88,13 @@ def compare_rows(area, setups, settings) -> list[dict]:
     return rows
 
 
-def cmd_compare(args) -> int:
+def cmd_compare(args: argparse.Namespace) -> int:
     from ..imaging import ImagingSetup
     from ..plan import PlanSettings
 
     area = load_area(args)
     db = _camera_db(args)
-    setups = []
+    setups: list[tuple[str, ImagingSetup]] = []
     for text in args.setup:
         name, focal = parse_setup(text)
         cam = db.get(name)

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
+from typing import TYPE_CHECKING, TypedDict
 
 from ..errors import InputError
-from .args import METRES, STEP, add_area, add_imaging, count_type, load_area, size_type
+from .args import METRES, STEP, Parser, add_area, add_imaging, count_type, load_area, size_type
 from .args import setup_from_args as _setup
 
+if TYPE_CHECKING:
+    from ..area import SurveyArea
 
-def add_command(sub) -> None:
+
+def add_command(sub: argparse._SubParsersAction[Parser]) -> None:
     o = sub.add_parser("options", help="the WADE_flight2014 options table for an area")
     a = o.add_argument_group("the area (one of --size, --area, --corners)")
     a.add_argument("--size", type=size_type, help="Dx x Dy in metres, e.g. 100x60")
@@ -26,7 +31,7 @@ def add_command(sub) -> None:
     o.set_defaults(func=cmd_options)
 
 
-def _options_extent(args):
+def _options_extent(args: argparse.Namespace) -> tuple[float | None, float | None, SurveyArea | None]:
     """Dx, Dy (m) for the options table, and the area when one was given."""
     given = [x for x in (args.size, args.area, args.corners) if x is not None]
     if len(given) != 1:
@@ -36,12 +41,17 @@ def _options_extent(args):
     return None, None, load_area(args)
 
 
-def cmd_options(args) -> int:
+class _Home(TypedDict):
+    home_lonlat: list[float]
+    home_to_centre_m: float
+
+
+def cmd_options(args: argparse.Namespace) -> int:
     from ..options import flight_options, format_table, write_csv
 
     setup = _setup(args)
     dx, dy, area = _options_extent(args)
-    home: dict | None = None
+    home: _Home | None = None
     if args.home is not None:
         if area is None:
             raise InputError("--home needs a located area: give --corners or --area instead of --size")
@@ -56,6 +66,7 @@ def cmd_options(args) -> int:
 
         table = area_options(area, setup, args.min_height, args.step, args.count)
     else:
+        assert dx is not None and dy is not None  # --size, when no area was given
         table = flight_options(setup, dx, dy, args.min_height, args.step, args.count)
     if args.csv:
         write_csv(table, args.csv)
