@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import heapq
+from collections.abc import Sequence
 
 import numpy as np
 import shapely
+from numpy.typing import ArrayLike
 from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 
@@ -40,18 +42,19 @@ class Router:
             self._seen[k] = row
         return row
 
-    def _sight_from(self, p, xy: np.ndarray) -> np.ndarray:
+    def _sight_from(self, p: Sequence[float], xy: np.ndarray) -> np.ndarray:
         """Whether the straight line from ``p`` to each point ``xy`` stays out of the zones."""
         if self.zone is None or not len(xy):
             return np.ones(len(xy), dtype=bool)
-        return ~shapely.intersects(self.core, _segments(p, xy[:, 0], xy[:, 1]))
+        seen: np.ndarray = ~shapely.intersects(self.core, _segments(p, xy[:, 0], xy[:, 1]))
+        return seen
 
-    def _clear(self, p, q) -> bool:
+    def _clear(self, p: Sequence[float], q: Sequence[float]) -> bool:
         if self.zone is None:
             return True
         return not self.core.intersects(LineString([p, q]))
 
-    def lengths_from(self, p, xs, ys) -> np.ndarray:
+    def lengths_from(self, p: Sequence[float], xs: ArrayLike, ys: ArrayLike) -> np.ndarray:
         """The shortest path lengths from ``p`` to every point (xs, ys) around the zones, as
         :meth:`path` flies them: a straight line where it is clear, else through the zones'
         corners (one shortest-path search from ``p``, then one vectorised visibility test a
@@ -81,7 +84,7 @@ class Router:
         d[bi] = np.where(np.isfinite(best), best, d[bi])  # no way around: the straight line, as path()
         return d
 
-    def _search(self, pts: list, stop: int | None = None) -> tuple[np.ndarray, dict[int, int]]:
+    def _search(self, pts: Sequence[Sequence[float]], stop: int | None = None) -> tuple[np.ndarray, dict[int, int]]:
         """Dijkstra from ``pts[0]`` over the visibility graph of ``pts`` (the start, maybe a
         goal, then the zones' corners): each point's shortest distance (inf: unreachable) and
         its predecessor; stops early once ``stop`` is settled. What the start and the goal see
@@ -118,11 +121,11 @@ class Router:
                 heapq.heappush(heap, (v, j))
         return dist, prev
 
-    def _node_distances(self, p) -> np.ndarray:
+    def _node_distances(self, p: tuple[float, float]) -> np.ndarray:
         """Shortest path lengths from ``p`` to each routing corner (inf where none reaches)."""
         return self._search([p] + [tuple(n) for n in self.nodes])[0][1:]
 
-    def path(self, p, q) -> list[tuple[float, float]]:
+    def path(self, p: Sequence[float], q: Sequence[float]) -> list[tuple[float, float]]:
         """Vertices from p to q (both included) avoiding the zones."""
         p, q = (float(p[0]), float(p[1])), (float(q[0]), float(q[1]))
         if self._clear(p, q):
@@ -137,19 +140,20 @@ class Router:
         return [pts[i] for i in reversed(out)]
 
 
-def _segments(p, xs, ys):
+def _segments(p: Sequence[float], xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
     """Line segments from the point p to each (xs, ys), as one shapely array."""
     n = len(xs)
     starts = np.broadcast_to(np.asarray(p, dtype=float), (n, 2))
-    return shapely.linestrings(np.stack([starts, np.column_stack([xs, ys])], axis=1))
+    lines: np.ndarray = shapely.linestrings(np.stack([starts, np.column_stack([xs, ys])], axis=1))
+    return lines
 
 
-def polyline_length(pts) -> float:
+def polyline_length(pts: Sequence[Sequence[float]]) -> float:
     a = np.asarray(pts, dtype=float)
     return float(np.hypot(*np.diff(a, axis=0).T).sum()) if len(a) > 1 else 0.0
 
 
-def free_length(p, u, length: float, zone: BaseGeometry | None) -> float:
+def free_length(p: Sequence[float], u: Sequence[float], length: float, zone: BaseGeometry | None) -> float:
     """How far from ``p`` along the unit vector ``u`` (up to ``length``) stays out of ``zone``
     (no-fly zones), less half a metre where it meets one."""
     if length <= 0 or zone is None or zone.is_empty:
@@ -158,5 +162,5 @@ def free_length(p, u, length: float, zone: BaseGeometry | None) -> float:
     if not line.intersects(zone):
         return length
     hit = line.intersection(zone)
-    first = min(line.project(shapely.Point(c)) for c in shapely.get_coordinates(hit))
+    first: float = min(line.project(shapely.Point(c)) for c in shapely.get_coordinates(hit))
     return max(0.0, first - 0.5)
