@@ -18,10 +18,12 @@ wherever it had some.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
 import shapely
+from shapely.geometry.base import BaseGeometry
 
 from ..arrays import unique_sorted
 from . import layout as lay
@@ -40,11 +42,21 @@ MARGIN_SHARE = 0.01
 #: Edges of footprints closer than this (m) are one cell edge.
 EDGE_TOL = 1e-6
 
+#: A run: (strip, its v, first and last lattice index, its segment's index in the pass).
+_Run = tuple[int, float, int, int, int]
+#: Each station's cell index ranges for one size of footprint: (u from, u to, v from, v to),
+#: each "to" exclusive.
+_Ranges = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+#: Which cells meet the area, and each footprint size's ranges.
+_Cells = tuple[np.ndarray, list[_Ranges]]
+#: A station's cells (rows, columns) and their counts without it.
+_Change = tuple[slice, slice, np.ndarray, np.ndarray]
 
-def prune_run_ends(p: lay.Pass, pr: lay.Promise, area) -> lay.Pass:
+
+def prune_run_ends(p: lay.Pass, pr: lay.Promise, area: BaseGeometry) -> lay.Pass:
     """The pass with the run-end stations the promise does not need dropped (``area``: the
     UTM polygon; ``pr``: the promise in grid metres). Unchanged when it is too large."""
-    runs = [(sg.strip, sg.v, a, b, si) for si, sg in enumerate(p.segments) for a, b in sg.runs]
+    runs: list[_Run] = [(sg.strip, sg.v, a, b, si) for si, sg in enumerate(p.segments) for a, b in sg.runs]
     counts_of = np.array([b - a + 1 for _, _, a, b, _ in runs], dtype=np.int64)
     if not runs or int(counts_of.sum()) > MAX_STATIONS:
         return p
@@ -66,7 +78,9 @@ def prune_run_ends(p: lay.Pass, pr: lay.Promise, area) -> lay.Pass:
     return _rebuilt(p, runs, firsts, counts_of, drop)
 
 
-def _cells(p: lay.Pass, area, u, v, halves, strips: int):
+def _cells(
+    p: lay.Pass, area: BaseGeometry, u: np.ndarray, v: np.ndarray, halves: Sequence[tuple[float, float]], strips: int
+) -> _Cells | None:
     """The cells of the footprints' edges, whole and shrunk (``halves``), in the strip frame:
     (which cells meet the area, each station's cell index ranges for each footprint), or None
     when too many."""
@@ -80,7 +94,7 @@ def _cells(p: lay.Pass, area, u, v, halves, strips: int):
     # a cell whose centre is in the area meets it; of the others only those near its outline
     # can, and those are tested as boxes
     shapely.prepare(a)
-    inside = shapely.contains_xy(a, 0.5 * (cu0 + cu1), 0.5 * (cv0 + cv1))
+    inside: np.ndarray = shapely.contains_xy(a, 0.5 * (cu0 + cu1), 0.5 * (cv0 + cv1))
     reach = 0.5 * float(max(np.diff(ue).max(), np.diff(ve).max())) * 1.5
     near = ~inside & shapely.intersects_xy(a.buffer(reach, join_style="mitre"), 0.5 * (cu0 + cu1), 0.5 * (cv0 + cv1))
     if near.any():
@@ -107,7 +121,7 @@ class _Count:
     Each strip's images are kept only on its own rows of cells (those its footprints reach),
     a few strips' width, not the whole frame's."""
 
-    def __init__(self, inside, ranges, strip_of, strips: int, pr: lay.Promise):
+    def __init__(self, inside: np.ndarray, ranges: _Ranges, strip_of: np.ndarray, strips: int, pr: lay.Promise):
         self.i0, self.i1, self.k0, self.k1 = ranges
         self.pr = pr
         rows, cols = inside.shape
@@ -131,7 +145,7 @@ class _Count:
             self.nd[r0:r1] += g >= 1
         self.kept = inside & (self.nkf >= 1) & (self.nd >= pr.side)
 
-    def without(self, s: int, strip: int):
+    def without(self, s: int, strip: int) -> _Change | None:
         """The counts of station ``s``'s cells without it, or None where a cell that kept the
         promise would lose it."""
         rows, cols = slice(self.k0[s], self.k1[s]), slice(self.i0[s], self.i1[s])
@@ -143,14 +157,16 @@ class _Count:
             return None
         return rows, cols, nkf, nd
 
-    def drop(self, s: int, strip: int, change) -> None:
+    def drop(self, s: int, strip: int, change: _Change) -> None:
         rows, cols, nkf, nd = change
         r0 = self.row0[strip]
         self.grid[strip][self.k0[s] - r0 : self.k1[s] - r0, cols] -= 1
         self.nkf[rows, cols], self.nd[rows, cols] = nkf, nd
 
 
-def _dropped(cells, strip, firsts, counts_of, pr: lay.Promise) -> np.ndarray:
+def _dropped(
+    cells: _Cells, strip: np.ndarray, firsts: np.ndarray, counts_of: np.ndarray, pr: lay.Promise
+) -> np.ndarray:
     """Greedily, from each run's two ends inwards: the stations without which every cell
     keeps the promise it kept, counted with the whole footprints and with footprints shrunk by
     the margin (so that what had room to spare keeps it)."""
@@ -168,13 +184,14 @@ def _dropped(cells, strip, firsts, counts_of, pr: lay.Promise) -> np.ndarray:
                 if any(ch is None for ch in changes):
                     break
                 for c, ch in zip(counts, changes):
+                    assert ch is not None  # none is, as tested above
                     c.drop(s, strip_of[s], ch)
                 drop[s] = True
                 s += step
     return drop
 
 
-def _rebuilt(p: lay.Pass, runs, firsts, counts_of, drop) -> lay.Pass:
+def _rebuilt(p: lay.Pass, runs: list[_Run], firsts: np.ndarray, counts_of: np.ndarray, drop: np.ndarray) -> lay.Pass:
     """The pass with the dropped stations taken off its runs' ends."""
     new_runs: dict[int, list[tuple[int, int]]] = {si: [] for si in range(len(p.segments))}
     for r, (_, _, a0, _, si) in enumerate(runs):
@@ -201,4 +218,5 @@ def _edges(x: np.ndarray) -> np.ndarray:
     """Sorted cell edges, those closer than EDGE_TOL merged."""
     x = np.sort(x)
     keep = np.concatenate([[True], np.diff(x) > EDGE_TOL])
-    return x[keep]
+    edges: np.ndarray = x[keep]
+    return edges
