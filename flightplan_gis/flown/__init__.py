@@ -7,16 +7,21 @@ can do), not on the planner's stations.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import hooks
 from .program import Air, Flown, fly
 from .readers import ACCEPT_RADIUS_M, Ground, read_mission
+
+if TYPE_CHECKING:
+    from ..model import FlightPlan
+    from ..photos import Photo
 
 __all__ = ["ACCEPT_RADIUS_M", "Air", "AsFlown", "Flown", "air_of", "as_flown", "as_flown_by_format", "fly_file"]
 
@@ -30,7 +35,12 @@ TARGET_OF = {
 }
 
 
-def fly_file(path, ground: Ground | None = None, accept_m: float | None = None, air_for=None) -> Flown:
+def fly_file(
+    path: str | Path,
+    ground: Ground | None = None,
+    accept_m: float | None = None,
+    air_for: Callable[[float], Air | None] | None = None,
+) -> Flown:
     """The photos one mission file takes, flown by its target; ``accept_m``: a MAVLink
     vehicle's acceptance radius (None: the firmware's default, ACCEPT_RADIUS_M); ``air_for``:
     the file's speed -> the wind it is flown in (:func:`air_of`; None: calm air)."""
@@ -41,7 +51,7 @@ def fly_file(path, ground: Ground | None = None, accept_m: float | None = None, 
     return replace(fly(m.steps, m.speed_ms, m.target, terrain=m.terrain, air=air), notes=m.notes)
 
 
-def air_of(plan, file_speed_ms: float | None = None) -> Air | None:
+def air_of(plan: FlightPlan, file_speed_ms: float | None = None) -> Air | None:
     """The wind of ``plan`` as its missions meet it (None: calm air): the plan's kinematics
     at the speed its file flies, the crab of a fixed wing, and a camera whose trigger takes a
     photo every trigger interval at the most (the one-off photos, such as a run's last, are
@@ -67,7 +77,7 @@ class AsFlown:
     notes: tuple[str, ...] = ()
 
 
-def _photos(flown: Sequence[Flown]):
+def _photos(flown: Sequence[Flown]) -> list[Photo]:
     from ..photos import Photo
 
     t0 = datetime(2020, 1, 1, tzinfo=UTC)
@@ -101,7 +111,7 @@ def _photos(flown: Sequence[Flown]):
     return out
 
 
-def as_flown(plan, files: Sequence[Path], label: str, position_error_m: float | None = None) -> AsFlown:
+def as_flown(plan: FlightPlan, files: Sequence[Path], label: str, position_error_m: float | None = None) -> AsFlown:
     """The promise kept by the photos that ``files`` (one format's, every flight of ``plan``)
     take, each footprint shrunk by the position error (the plan's, unless given)."""
     from ..check import check_photos
@@ -138,7 +148,7 @@ def as_flown(plan, files: Sequence[Path], label: str, position_error_m: float | 
     return AsFlown(label, len(files), len(photos), float(r.promised), float(e or 0.0), notes)
 
 
-def _mount_deg(plan) -> float:
+def _mount_deg(plan: FlightPlan) -> float:
     """How far a fixed wing's camera is turned from a drone camera's on its airframe: a
     quarter turn where the plan lays the long side along the strip (a drone's camera has its
     image width across the aircraft, and the photo check reads a photo's yaw so; a fixed
@@ -149,7 +159,7 @@ def _mount_deg(plan) -> float:
     return 90.0 if fixed and plan.setup.long_side == LongSide.ALONG else 0.0
 
 
-def as_flown_by_format(plan, files: Sequence[Path]) -> list[AsFlown]:
+def as_flown_by_format(plan: FlightPlan, files: Sequence[Path]) -> list[AsFlown]:
     """:func:`as_flown` for each mission format among ``files`` (the other files left out)."""
     out = []
     for end, label in TARGET_OF.items():
@@ -169,7 +179,7 @@ def as_flown_by_format(plan, files: Sequence[Path]) -> list[AsFlown]:
 MAX_CELLS = 4_000_000
 
 
-def _cell(plan) -> float:
+def _cell(plan: FlightPlan) -> float:
     """The count's cell (m): an eighth of the base or spacing, coarser where the area would
     take more than MAX_CELLS (a 100 km² plan is counted in seconds, not minutes)."""
     import math
@@ -178,7 +188,7 @@ def _cell(plan) -> float:
     return max(min(float(g.base_m), float(g.line_spacing_m)) / 8.0, math.sqrt(plan.area.area_m2 / MAX_CELLS))
 
 
-def _strips(plan, photos) -> dict[str, int]:
+def _strips(plan: FlightPlan, photos: Sequence[Photo]) -> dict[str, int]:
     """Each photo's strip: its nearest station's (a strip is the plan's notion: a corridor's
     offset line through its bends is one). Where a photo is taken is the file's, not this."""
     import shapely
@@ -190,7 +200,7 @@ def _strips(plan, photos) -> dict[str, int]:
     return {p.path: int(st.strip[i]) for p, i in zip(photos, nearest)}
 
 
-def _ground(plan) -> Ground | None:
+def _ground(plan: FlightPlan) -> Ground | None:
     """The DEM's ground under a point, for a terrain-frame mission (None without a DEM)."""
     dem = plan.settings.dem
     if dem is None or plan.home_ground_m is None:
