@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 from shapely.geometry.base import BaseGeometry
 
@@ -112,7 +113,7 @@ class PlanSettings:
         nf = self.no_fly
         return ring if nf is None or nf.is_empty else shapely.union(ring, nf)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.corridor is not None and self.crosshatch:
             raise InputError("a corridor is flown along its centreline: leave out ⟦crosshatch⟧")
         if (self.height_m is None) == (self.gsd_m is None):
@@ -193,7 +194,8 @@ class FlightSegment:
     end: tuple[float, float]
     heading_deg: float
     trigger_distance_m: float
-    profile: tuple = ()  # waypoints along the segment: ((x, y, alt_rel_home_m), ...), start to end
+    #: waypoints along the segment: ((x, y, alt_rel_home_m), ...), start to end
+    profile: tuple[tuple[float, float, float], ...] = ()
     lead_in: tuple[float, float] | None = None  # where the straight run-in starts (turnaround)
     lead_out: tuple[float, float] | None = None  # where the run-out ends
     line: int = 0  # the flight line it lies on, counted in flight order (runs of one line: no turn)
@@ -220,7 +222,13 @@ class Flight:
     battery_s: float | None = None
 
 
-def footprint_corners(x, y, grid_heading_deg, half_along, half_across) -> np.ndarray:
+def footprint_corners(
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    grid_heading_deg: npt.ArrayLike,
+    half_along: npt.ArrayLike,
+    half_across: npt.ArrayLike,
+) -> npt.NDArray[np.float64]:
     """(n, 4, 2) corners of rectangles centred on (x, y), turned to the grid headings, with
     the given half sizes along and across the track (arrays or scalars)."""
     hu, hv = np.asarray(half_along, dtype=float)[..., None], np.asarray(half_across, dtype=float)[..., None]
@@ -251,7 +259,7 @@ class Shots:
     #: turned footprint holds)
     turned: bool = True
 
-    def footprint_half_sizes(self):
+    def footprint_half_sizes(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Half the footprint along and across the strip at every station (m), from its
         height, less the slack."""
         cam = self.setup.camera
@@ -277,7 +285,26 @@ class Shots:
 
     def footprints(self) -> np.ndarray:
         """Footprint polygons (UTM), one per station, in station order (shapely array)."""
-        return shapely.polygons(self.footprint_corners())
+        polygons: np.ndarray = shapely.polygons(self.footprint_corners())
+        return polygons
+
+
+class _SlowFigures(TypedDict, total=False):
+    """A plan's slow stretches, for its summary (none: every leg at the plan's speed)."""
+
+    slowest_ms: float
+    slow_share: float
+
+
+class _WindFigures(TypedDict, total=False):
+    """A plan's figures in the wind, for its summary (none: calm air)."""
+
+    wind_ms: float
+    wind_from_deg: float
+    airframe: str
+    ground_speed_min_ms: float
+    ground_speed_max_ms: float
+    battery_min: float | None
 
 
 @dataclass(frozen=True)
@@ -339,7 +366,7 @@ class FlightPlan:
         """The plan's stations as the photos they take."""
         return Shots(self.area, self.setup, self.figures, self.stations)
 
-    def footprint_half_sizes(self):
+    def footprint_half_sizes(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Half the footprint along and across the strip at every station (m), from its height."""
         return self.shots.footprint_half_sizes()
 
@@ -428,7 +455,7 @@ class FlightPlan:
         pts = shapely.points(shapely.get_coordinates(shapely.segmentize(out, 1.0)))
         return length, float(shapely.distance(pts, shape).max()) / k
 
-    def _slow_figures(self) -> dict:
+    def _slow_figures(self) -> _SlowFigures:
         slow = [s for s in self.segments if s.speeds]
         if not slow:
             return {}
@@ -471,7 +498,7 @@ class FlightPlan:
             return self.speed_ms
         return max(self.speed_ms, float(self.kinematics.ground_speed(self.stations.heading_deg).max()))
 
-    def _wind_figures(self) -> dict:
+    def _wind_figures(self) -> _WindFigures:
         kin = self.kinematics
         if kin is None:
             return {}

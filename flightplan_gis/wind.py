@@ -31,6 +31,7 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from .choices import Airframe
 from .errors import InputError
@@ -56,7 +57,7 @@ class Wind:
     speed_ms: float
     from_deg: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (math.isfinite(self.speed_ms) and 0.0 <= self.speed_ms <= MAX_WIND_MS):
             raise InputError(
                 f"a wind of {self.speed_ms:g} m/s cannot be flown in: give ⟦wind⟧ from 0 to {MAX_WIND_MS:g} m/s"
@@ -74,7 +75,7 @@ class Wind:
         """The direction the air moves towards."""
         return (self.from_deg + 180.0) % 360.0
 
-    def components(self, track_deg) -> tuple[np.ndarray, np.ndarray]:
+    def components(self, track_deg: npt.ArrayLike) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """The wind along each track (tail wind positive) and across it (from the left
         positive), m/s."""
         a = np.radians(np.asarray(track_deg, dtype=float) - self.to_deg)
@@ -107,7 +108,7 @@ def parse_wind(text: str) -> Wind:
 _P0, _PI, _UTIP, _V0, _D0, _RHO, _S, _A = 79.8563, 88.6279, 120.0, 4.03, 0.6, 1.225, 0.05, 0.503
 
 
-def rotary_power_w(v_air) -> np.ndarray:
+def rotary_power_w(v_air: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """A rotary-wing aircraft's power at airspeed ``v_air`` (m/s): Zeng et al. (2019) eq. (12)."""
     v = np.asarray(v_air, dtype=float)
     blade = _P0 * (1.0 + 3.0 * v**2 / _UTIP**2)
@@ -131,7 +132,7 @@ class Kinematics:
     def holds_ground_speed(self) -> bool:
         return self.airframe == Airframe.MULTIROTOR
 
-    def ground_speed(self, track_deg) -> np.ndarray:
+    def ground_speed(self, track_deg: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """The ground speed on each track (m/s); 0 where the aircraft cannot make way."""
         along, across = self.wind.components(track_deg)
         if self.holds_ground_speed:
@@ -145,12 +146,12 @@ class Kinematics:
         gs = np.where(need <= top, self.speed_ms, most)
         return np.maximum(gs, 0.0)
 
-    def airspeed(self, track_deg) -> np.ndarray:
+    def airspeed(self, track_deg: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """The airspeed flown on each track (m/s)."""
         along, across = self.wind.components(track_deg)
         return np.hypot(self.ground_speed(track_deg) - along, across)
 
-    def crab_deg(self, track_deg) -> np.ndarray:
+    def crab_deg(self, track_deg: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """The nose's heading less the track (deg, clockwise: a wind from the left turns it
         left, negative); the camera's too for a fixed wing. A multirotor keeps its camera on
         the track: 0."""
@@ -159,7 +160,7 @@ class Kinematics:
         _, across = self.wind.components(track_deg)
         return -np.degrees(np.arcsin(np.clip(across / self.speed_ms, -1.0, 1.0)))
 
-    def burn(self, track_deg) -> np.ndarray:
+    def burn(self, track_deg: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Battery drawn per second on each track, as a share of the calm-air survey's (≥ 1)."""
         if not self.holds_ground_speed:
             return np.ones(np.shape(track_deg), dtype=float)
