@@ -6,7 +6,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 import shapely
+from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
 from .. import hooks
@@ -18,7 +20,7 @@ from . import layout as lay
 from .scanlines import ring_edges, scanline
 
 
-def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000):
+def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000) -> Counted:
     """The promise, measured: the share of the area (holes excluded) seen by at least
     ``pr.forward`` images of one strip and from at least ``pr.side`` strips, in every pass;
     and the shares seen by one and by two images. Returns (figures, gaps as a UTM geometry
@@ -59,7 +61,15 @@ def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000
     return Counted(coverage_record(fails, cells, seen, (worst_images, worst_strips), pr, cell, gaps), gaps)
 
 
-def coverage_record(fails, cells: int, seen, worst: tuple, pr: lay.Promise, cell: float, gaps) -> Coverage:
+def coverage_record(
+    fails: npt.NDArray[np.bool_],
+    cells: int,
+    seen: np.ndarray,
+    worst: tuple[float, float],
+    pr: lay.Promise,
+    cell: float,
+    gaps: BaseGeometry | None,
+) -> Coverage:
     """The figures of a count of the promise on ``cells`` cells of the area: the share that
     keeps it (``fails``: the cells that do not), the worst cell's images of one strip and
     strips (``worst``), the shares in one image and in two (``seen``: each cell's images),
@@ -78,7 +88,15 @@ def coverage_record(fails, cells: int, seen, worst: tuple, pr: lay.Promise, cell
     )
 
 
-def _counted(passes: np.ndarray, strips: np.ndarray, pr: lay.Promise, cells_of, inside, nu: int, nv: int):
+def _counted(
+    passes: np.ndarray,
+    strips: np.ndarray,
+    pr: lay.Promise,
+    cells_of: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    inside: npt.NDArray[np.bool_],
+    nu: int,
+    nv: int,
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.int32], float, float]:
     """Per pass, each cell's images of its best strip and the strips that see it: where the
     promise holds in every pass, all images a cell is in, and the worst cell's images and strips."""
     i0, i1, j0, j1 = cells_of
@@ -109,7 +127,9 @@ def _counted(passes: np.ndarray, strips: np.ndarray, pr: lay.Promise, cells_of, 
     return keeps, total, worst_images, worst_strips
 
 
-def _rect_counts(i0, i1, j0, j1, nrows: int, ncols: int) -> np.ndarray:
+def _rect_counts(
+    i0: np.ndarray, i1: np.ndarray, j0: np.ndarray, j1: np.ndarray, nrows: int, ncols: int
+) -> npt.NDArray[np.int32]:
     """How many of the rectangles [i0..i1] x [j0..j1] (cell indices) cover each cell."""
     diff = np.zeros((nrows + 1, ncols + 1), dtype=np.int32)
     np.add.at(diff, (j0, i0), 1)
@@ -119,7 +139,7 @@ def _rect_counts(i0, i1, j0, j1, nrows: int, ncols: int) -> np.ndarray:
     return diff.cumsum(axis=0).cumsum(axis=1)[:nrows, :ncols]
 
 
-def _inside_cells(a, minu, minv, cell, nu, nv) -> np.ndarray:
+def _inside_cells(a: BaseGeometry, minu: float, minv: float, cell: float, nu: int, nv: int) -> npt.NDArray[np.bool_]:
     """Cells whose centre lies in the (turned) area, by a scanline (even-odd rule)."""
     cv = minv + (np.arange(nv) + 0.5) * cell
     row, ua, ub = scanline(ring_edges(a), cv)
@@ -131,7 +151,9 @@ def _inside_cells(a, minu, minv, cell, nu, nv) -> np.ndarray:
     return mark.cumsum(axis=1)[:, :nu] > 0
 
 
-def _gap_geometry(fails: np.ndarray, minu, minv, cell, az, c, area_utm) -> BaseGeometry:
+def _gap_geometry(
+    fails: npt.NDArray[np.bool_], minu: float, minv: float, cell: float, az: float, c: Point, area_utm: BaseGeometry
+) -> BaseGeometry:
     """The failing cells as polygons (UTM): row runs merged, turned back from the strip
     frame, clipped to the area."""
     merged = cells_to_polygons(fails, minu, minv, cell)
