@@ -9,7 +9,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 import shapely
+from shapely.geometry.base import BaseGeometry
 
 from .. import hooks
 from .. import photogrammetry as pg
@@ -198,7 +200,12 @@ def check_photos(
     )
 
 
-def _unchecked(photos, inside, level_heights=None, judged=None) -> tuple[str, ...]:
+def _unchecked(
+    photos: Sequence[Photo],
+    inside: npt.NDArray[np.bool_],
+    level_heights: np.ndarray | None = None,
+    judged: npt.ArrayLike | None = None,
+) -> tuple[str, ...]:
     """What the check had to assume, said rather than passed over; ``level_heights``: the
     heights above the take-off point when the ground was taken as level (no DEM)."""
     out = []
@@ -268,7 +275,9 @@ def _shrunk(fps: np.ndarray, slack_m: float, block: int = 2048) -> np.ndarray:
 CELLS_A_POLL = 250_000
 
 
-def _counts(area_utm, fps, strip, usable, cell_m):
+def _counts(
+    area_utm: BaseGeometry, fps: np.ndarray, strip: np.ndarray, usable: npt.NDArray[np.bool_], cell_m: float
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.int32], npt.NDArray[np.int32], tuple[float, float]]:
     """On a raster of the area: the most photos of one strip and the strips seeing each cell."""
     minx, miny, maxx, maxy = area_utm.bounds
     nu, nv = max(1, int(math.ceil((maxx - minx) / cell_m))), max(1, int(math.ceil((maxy - miny) / cell_m)))
@@ -297,7 +306,7 @@ def _counts(area_utm, fps, strip, usable, cell_m):
     return inside, best, distinct, (minx, miny)
 
 
-def _passes(heading, strip) -> np.ndarray:
+def _passes(heading: np.ndarray, strip: np.ndarray) -> npt.NDArray[np.int_]:
     """Each photo's pass of a crosshatch flight: 1 for the strips along the first strip's
     direction (either way), 2 for those across it."""
     along = np.array([np.median(heading[strip == s] % 180.0) for s in np.unique(strip)])
@@ -315,7 +324,16 @@ def _faults(bad: dict[Fault, np.ndarray], i: int) -> Fault:
     return out
 
 
-def _promise(area_utm, fps, usable, strip, pass_no, n_passes: int, views, cell_m: float):
+def _promise(
+    area_utm: BaseGeometry,
+    fps: np.ndarray,
+    usable: npt.NDArray[np.bool_],
+    strip: np.ndarray,
+    pass_no: np.ndarray,
+    n_passes: int,
+    views: tuple[int, int],
+    cell_m: float,
+) -> tuple[float, BaseGeometry | None]:
     """The share of the area that keeps the promise with the usable photos (in each of the
     ``n_passes`` passes), and where it fails (polygons, UTM; None where it holds)."""
     keeps: np.ndarray | None = None
@@ -333,7 +351,9 @@ def _promise(area_utm, fps, usable, strip, pass_no, n_passes: int, views, cell_m
     return promised, cells_to_polygons(fails, minx, miny, cell_m).intersection(area_utm)
 
 
-def _put_down(fails, nominal, flags, cell_m: float) -> tuple[Gap, ...]:
+def _put_down(
+    fails: BaseGeometry | None, nominal: np.ndarray, flags: Sequence[Fault], cell_m: float
+) -> tuple[Gap, ...]:
     """Each gap (a part of ``fails`` of four cells or more), put down to the faults of the
     flagged photos that were to cover at least half of it (their ``nominal`` footprints)."""
     if fails is None:
@@ -363,7 +383,9 @@ def _put_down(fails, nominal, flags, cell_m: float) -> tuple[Gap, ...]:
     return tuple(gaps)
 
 
-def planned_vs_taken(result: CheckResult, x, y, strip, base_m: float) -> list[tuple[int, int, int]]:
+def planned_vs_taken(
+    result: CheckResult, x: npt.ArrayLike, y: npt.ArrayLike, strip: npt.ArrayLike, base_m: float
+) -> list[tuple[int, int, int]]:
     """Per planned strip: (strip, stations planned, stations with a photo taken within half a
     base of them), from a plan's stations (UTM x, y and strip)."""
     x, y, strip = (np.asarray(v) for v in (x, y, strip))
@@ -373,7 +395,7 @@ def planned_vs_taken(result: CheckResult, x, y, strip, base_m: float) -> list[tu
     return [(int(s), int(np.sum(strip == s)), int(np.sum(taken & (strip == s)))) for s in np.unique(strip)]
 
 
-def reflight_area(result: CheckResult, area):
+def reflight_area(result: CheckResult, area: SurveyArea) -> SurveyArea | None:
     """The gaps as a survey area of their own (in the area's UTM zone), for a plan that flies
     them alone; None when there is no gap."""
     from shapely.geometry import MultiPolygon
