@@ -7,7 +7,8 @@ from __future__ import annotations
 import argparse
 import math
 import re
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from ..errors import InputError
 from ..fields import FIELDS
@@ -23,14 +24,16 @@ EXIT_USAGE = 2
 class Parser(argparse.ArgumentParser):
     """argparse whose errors are one line (what was wrong, how to get help)."""
 
-    def error(self, message):
+    def error(self, message: str) -> NoReturn:
         raise InputError(f"{self.prog}: {message} (see {self.prog} --help)")
 
 
 # --- argument types: each says what was wrong in one line ------------------------------------
 
 
-def number_type(kind: str, low=None, high=None, low_open=False):
+def number_type(
+    kind: str, low: float | None = None, high: float | None = None, low_open: bool = False
+) -> Callable[[str], float]:
     def parse(text: str) -> float:
         try:
             v = float(text)
@@ -80,7 +83,7 @@ def triple_type(text: str) -> tuple[float, float, float]:
     return parts[0], parts[1], parts[2]
 
 
-def field_type(name: str):
+def field_type(name: str) -> Callable[[str], float]:
     """The argument type of the field ``name`` (:mod:`..fields`): a number in its range."""
     f = FIELDS[name]
     parse = number_type(f.kind, f.low, f.high)
@@ -99,7 +102,7 @@ def field_type(name: str):
     return percent
 
 
-def add_field(group, name: str, **kw):
+def add_field(group: argparse._ActionsContainer, name: str, **kw: Any) -> argparse.Action:
     """The option of the field ``name``: its flag, and for a number its range, its unit as
     the metavar and its default in the help. ``kw`` as ``add_argument``'s."""
     f = FIELDS[name]
@@ -163,13 +166,13 @@ def add_imaging(p: argparse.ArgumentParser, camera: bool = True, auto_side: bool
     add_field(g, "pixel_error")
 
 
-def add_height(p) -> None:
+def add_height(p: argparse._ActionsContainer) -> None:
     h = p.add_mutually_exclusive_group(required=True)
     add_field(h, "height_m")
     add_field(h, "gsd_m")
 
 
-def add_area(p, positional: bool = True) -> None:
+def add_area(p: argparse._ActionsContainer, positional: bool = True) -> None:
     """The survey area's options, the same for every command that reads an area: the file
     (``AREA``, or ``--area FILE`` where the command takes other kinds of area too) or its
     corners, and how it is read."""
