@@ -22,9 +22,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 from shapely.geometry.base import BaseGeometry
 
@@ -35,7 +36,7 @@ from ..aim import Aim
 from ..arrays import unique_sorted
 
 if TYPE_CHECKING:
-    from ..model import FlightPlan
+    from ..model import FlightPlan, Stations
 
 #: the raster's cell: this share of the shorter of the base and the strip spacing, made coarser
 #: when the footprints' cells would make more (footprint, cell) pairs than MAX_PAIRS
@@ -83,6 +84,24 @@ def _cell(plan: FlightPlan, boxes: np.ndarray, share: float = CELL_SHARE) -> flo
     return max(cell, math.sqrt((maxx - minx) * (maxy - miny) / 4_000_000))
 
 
+class Measured(TypedDict):
+    """The :class:`.Coverage` fields a count on the ground measures."""
+
+    promised: float
+    images_min: int
+    strips_min: int
+    seen_1: float
+    seen_2: float
+    cell_m: float
+    cells: int
+    gap_m2: float | None
+
+
+#: the cells short of images along a strip (centres, UTM, shape (m, 2), and each one's strip)
+#: and short of strips (centres, and each one's pass)
+_Shorts = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
 @dataclass(frozen=True)
 class GroundCount:
     """The promise counted on the ground cells each image sees: the :class:`.Coverage` fields
@@ -92,7 +111,7 @@ class GroundCount:
     centres, UTM, shape (m, 2), and for each the strip that sees it most) and the cells short
     of strips (their centres, and each one's pass)."""
 
-    measured: dict
+    measured: Measured
     gaps: BaseGeometry | None
     highest_above_m: float
     short_along_xy: np.ndarray
@@ -102,7 +121,7 @@ class GroundCount:
     #: with ``sight``: the promise counted on what the cameras see (the measured fields and
     #: the gaps, as above) and the share of the area that keeps the promise in the images'
     #: frames but not in sight (the DEM's relief hides it); None when not counted
-    in_sight: tuple[dict, BaseGeometry | None, float | None] | None = None
+    in_sight: tuple[Measured, BaseGeometry | None, float | None] | None = None
 
 
 def promise_on_the_ground(
@@ -184,7 +203,9 @@ def counted_passes(plan: FlightPlan) -> np.ndarray:
     return st.pass_no
 
 
-def _tally(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raster) -> tuple:
+def _tally(
+    plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raster
+) -> tuple[Measured, BaseGeometry | None, npt.NDArray[np.bool_], _Shorts]:
     """The promise on the (station, cell) pairs given: the :class:`.Coverage` fields it
     measures, the gaps (UTM; None where there is none), which cells keep it, and the cells
     short of images along a strip and short of strips (:class:`GroundCount`'s four)."""
@@ -196,7 +217,7 @@ def _tally(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raste
     total = np.bincount(flat, minlength=ncell)
     passes = counted_passes(plan)
     keeps = inside.copy()
-    shorts: list[tuple] = []  # per pass: the cells short along the strips, their strips, short across, pass
+    shorts: list[_Shorts] = []  # per pass: the cells short along the strips, their strips, short across, pass
     worst_images = worst_strips = math.inf
     for p in unique_sorted(passes):
         hooks.checkpoint("the promise on the ground", counts=False)
@@ -218,7 +239,7 @@ def _tally(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raste
     if fails.any():
         gaps = shapely.intersection(cells_to_polygons(fails, grid.minx, grid.miny, grid.cell), plan.area.utm)
     on = total[inside]
-    measured = {
+    measured: Measured = {
         "promised": round(1.0 - float(fails.sum()) / max(cells, 1), 6),
         "images_min": int(worst_images),
         "strips_min": int(worst_strips),
@@ -228,7 +249,8 @@ def _tally(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raste
         "cells": cells,
         "gap_m2": round(float(gaps.area), 1) if gaps is not None else None,
     }
-    return measured, gaps, keeps, tuple(np.concatenate([s[i] for s in shorts]) for i in range(4))
+    along_xy, along_strip, across_xy, across_pass = (np.concatenate([s[i] for s in shorts]) for i in range(4))
+    return measured, gaps, keeps, (along_xy, along_strip, across_xy, across_pass)
 
 
 @dataclass(frozen=True)
@@ -275,7 +297,12 @@ class _Sight:
 
 
 def _seen_pairs(
-    plan: FlightPlan, boxes, grid, ground, seeing: _Sight | None = None, inside: np.ndarray | None = None
+    plan: FlightPlan,
+    boxes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    grid: tuple[np.ndarray, np.ndarray, int],
+    ground: np.ndarray,
+    seeing: _Sight | None = None,
+    inside: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The (station, cell) pairs where the station's image sees the cell: every cell of each
     footprint's box (``boxes``: its first column and row, width and height in cells) tested
@@ -360,7 +387,14 @@ def _in_sight(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.nda
 _SPANS = np.array([1] + [int((b - 1) / SIGHT_STEP) for b in terrain_mod.BLOCK_SIDES], dtype=np.int64)
 
 
-def _march(dem, start, cells, reach, steps, ray) -> np.ndarray:
+def _march(
+    dem: terrain_mod.Dem,
+    start: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    cells: np.ndarray,
+    reach: np.ndarray,
+    steps: np.ndarray,
+    ray: tuple[np.ndarray, np.ndarray],
+) -> npt.NDArray[np.bool_]:
     """Whether the ground hides each ray: the march of :func:`_in_sight` from each cell
     (``start``: its fractional column and row and the columns and rows to below the camera)
     in ``steps`` steps of :data:`SIGHT_STEP` DEM cells (``cells`` to the camera, the last at
@@ -416,7 +450,7 @@ def _march(dem, start, cells, reach, steps, ray) -> np.ndarray:
     return hidden
 
 
-def _in_image(plan: FlightPlan, station: np.ndarray, x, y, z) -> np.ndarray:
+def _in_image(plan: FlightPlan, station: np.ndarray, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
     """Whether each ground point (x, y on the UTM grid, z in the DEM's datum) lies inside the
     image of its station (nadir, turned to its grid heading): the ray from the camera to the
     point within the image's half-angles, the grid's distances made ground metres. Points
@@ -433,7 +467,14 @@ def _in_image(plan: FlightPlan, station: np.ndarray, x, y, z) -> np.ndarray:
     return pg.in_image(dx, dy, depth, None, tan_along, tan_across, sin_cos=turn)
 
 
-def _short_cells(plan: FlightPlan, keyed, counts, inside, grid, pass_no: int) -> tuple:
+def _short_cells(
+    plan: FlightPlan,
+    keyed: tuple[np.ndarray, np.ndarray, np.ndarray],
+    counts: tuple[np.ndarray, np.ndarray],
+    inside: np.ndarray,
+    grid: tuple[np.ndarray, np.ndarray, int],
+    pass_no: int,
+) -> _Shorts:
     """One pass's cells short of images along a strip (centres, and each one's best strip, the
     last of any tie) and short of strips (centres, and the pass): ``keyed`` the (strip, cell)
     keys with their images and cells, ``counts`` each cell's best strip's images and strips."""
@@ -453,7 +494,7 @@ def _short_cells(plan: FlightPlan, keyed, counts, inside, grid, pass_no: int) ->
     )
 
 
-def _highest_above(st, lowest: np.ndarray) -> float:
+def _highest_above(st: Stations, lowest: np.ndarray) -> float:
     """The greatest height a camera is above the lowest ground its footprint sees (the
     ground under the camera where the footprint's cells have no data)."""
     under = np.asarray(st.ground_m, dtype=float)
