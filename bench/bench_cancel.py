@@ -61,7 +61,7 @@ STAGES = {
     "corridor coverage": ("flightplan_gis.planning.bends", "corridor_coverage"),
     "the ray cast onto the DEM": ("flightplan_gis.terrain", "ray_depths"),
     "the promise on the ground": ("flightplan_gis.planning.ground_fit", "promise_on_the_ground"),
-    "the ground fit": ("flightplan_gis.planning.ground_fit", "fit_to_the_ground"),
+    "the ground fit": ("flightplan_gis.planning.pipeline", "_fitted"),
     "placing ground control": ("flightplan_gis.ground_control", "place"),
     "writing the outputs": ("flightplan_gis.export", "_write_outputs"),
     "the missions as flown": ("flightplan_gis.flown", "as_flown_by_format"),

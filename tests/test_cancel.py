@@ -91,7 +91,7 @@ STAGES = {
     "DEM holes": (Dem, "with_holes_filled", "holed DEM plan", "filling the DEM's holes"),
     "ray cast": (terrain, "ray_depths", "DEM plan", "the ray cast onto the DEM"),
     "promise on the ground": (ground_fit, "promise_on_the_ground", "DEM plan", "the promise on the ground"),
-    "ground fit": (ground_fit, "fit_to_the_ground", "DEM plan", "the promise on the ground"),
+    "ground fit": (pipeline, "_fitted", "DEM plan", "the promise on the ground"),
     "corridor bends": (pipeline.joints, "prune_joints", "corridor plan", "the corridor's bends"),
     "corridor stations": (pipeline, "sequence_corridor", "corridor plan", "stations"),
     "corridor coverage": (pipeline.joints, "corridor_coverage", "corridor plan", "coverage"),

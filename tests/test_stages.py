@@ -4,6 +4,7 @@ another stage. Traced with ``sys.setprofile`` on real plans: flat ground with bo
 sides planned, and a follow-mode plan over fractal terrain, which the ground fit plans again
 on narrower figures (tests/test_terrain_promise.py's DEM)."""
 
+import inspect
 import sys
 from collections import Counter
 
@@ -33,10 +34,13 @@ def _walk(area, setup, settings):
     the calls of the pipeline's own functions."""
     entries: Counter = Counter()
     calls: Counter = Counter()
+    resumed: set = set()  # a generator's frame is "called" again at each resume: entered once
 
     def profile(frame, event, arg):
-        if event != "call":
+        if event != "call" or frame in resumed:
             return
+        if frame.f_code.co_flags & inspect.CO_GENERATOR:
+            resumed.add(frame)
         mod = frame.f_globals.get("__name__", "")
         if not mod.startswith("flightplan_gis"):
             return
@@ -115,3 +119,62 @@ def test_over_a_dem_the_slower_sensor_side_is_not_fitted_to_the_ground(db):
     assert auto.images == best.images and auto.flight_time_s == best.flight_time_s
     assert (auto.stations.x == best.stations.x).all() and (auto.stations.alt_amsl_m == best.stations.alt_amsl_m).all()
     assert auto.coverage == best.coverage
+
+
+#: the planner's stages: none runs while the ground fit is on the call stack
+PLANNER = {
+    PIPELINE,
+    *(
+        f"flightplan_gis.planning.{m}"
+        for m in ("figures", "azimuth", "layout", "run_ends", "bends", "sequence", "altitudes", "route", "coverage")
+    ),
+}
+
+
+@pytest.mark.slow
+def test_the_ground_fit_asks_for_layouts_and_calls_no_stage(db):
+    """The ground fit is a refiner: it yields each layout it wants judged (a ground_fit.Edit)
+    and the pipeline lays it out and sends the plan back; no stage of the planner runs with
+    the fit on the call stack (it handed the fit a re-planner before), and the pipeline lays
+    out one plan for the first and one for each edit, each through every stage once."""
+    from flightplan_gis.planning.ground_fit import Edit
+    from tests.test_terrain_promise import AREA, RES, SURFACES, X0, Y0
+
+    wkt = CRS.from_epsg(EPSG).to_wkt()
+    dem = Dem.from_array(SURFACES["fractal"] + 300.0, (RES, 0, X0, 0, -RES, Y0), wkt)
+    settings = PlanSettings(height_m=60.0, dem=dem, terrain="follow", long_side="across", endurance_min=ONE_FLIGHT)
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    inside_fit: Counter = Counter()
+    calls: Counter = Counter()
+    edits = []
+
+    def profile(frame, event, arg):
+        if event != "call":
+            return
+        mod = frame.f_globals.get("__name__", "")
+        if frame.f_code.co_name == "__init__" and isinstance(frame.f_locals.get("self"), Edit):
+            edits.append(frame)
+        if mod not in PLANNER:
+            return
+        calls[(mod, frame.f_code.co_name)] += 1
+        up = frame.f_back
+        while up is not None:
+            if up.f_globals.get("__name__") == "flightplan_gis.planning.ground_fit":
+                inside_fit[(mod, frame.f_code.co_name)] += 1
+                break
+            up = up.f_back
+
+    sys.setprofile(profile)
+    try:
+        plan = plan_survey(AREA, setup, settings)
+    finally:
+        sys.setprofile(None)
+    assert not inside_fit, inside_fit
+    assert edits, "the fit asked for no layout: the case this is about is a plan fitted again"
+    assert calls[(PIPELINE, "plan_with")] == 1 + len(edits)
+    for stage in ("_assemble", "_passes"):
+        assert calls[(PIPELINE, stage)] == 1 + len(edits), (stage, calls[(PIPELINE, stage)])
+    stages = ("sequence", "sequence_stations"), ("altitudes", "altitudes"), ("route", "route"), ("coverage", "coverage")
+    for mod, fn in stages:
+        assert calls[(f"flightplan_gis.planning.{mod}", fn)] == 1 + len(edits), (mod, calls)
+    assert plan.coverage.on_ground

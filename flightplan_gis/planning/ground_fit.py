@@ -16,8 +16,9 @@ The pair overlaps on the ground are still measured and printed, as figures.
 from __future__ import annotations
 
 import math
+from collections.abc import Generator
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING
 
 import numpy as np
 import shapely
@@ -51,31 +52,32 @@ RunShares = dict[tuple[int, int, int], float]
 GapShares = dict[tuple[int, int], float]
 
 
-class Replan(Protocol):
-    """The pipeline's planner on other figures: the settings (the azimuth fixed), the layout's
-    figures, the speed, the shares of the footprint the edges count on, the stretches whose
-    base is narrowed and the strip pairs closed up (a share of the layout's each)."""
+@dataclass(frozen=True)
+class Edit:
+    """A layout the fit asks the planner for, on the first plan's azimuth and figures: the
+    speed, the shares of the footprint the runs' ends and the outermost strips count on, the
+    stretches whose base is narrowed and the strip pairs closed up (a share of the layout's
+    each). The fit yields it; the planner lays it out and sends the plan back."""
 
-    def __call__(
-        self,
-        fixed: PlanSettings,
-        g: Figures,
-        speed: float,
-        reach: tuple[float, float] = ...,
-        narrowed: RunShares | None = ...,
-        closer: GapShares | None = ...,
-    ) -> FlightPlan: ...
+    speed_ms: float
+    reach: tuple[float, float] = (1.0, 1.0)
+    narrowed: RunShares = field(default_factory=dict)
+    closer: GapShares = field(default_factory=dict)
 
 
-def fit_to_the_ground(
-    setup: ImagingSetup, settings: PlanSettings, g: Figures, plan: FlightPlan, replan: Replan
-) -> Fitted:
+#: The fit as the planner drives it: it yields the layouts it wants judged, is sent each one's
+#: plan, and returns the plan fitted.
+Refiner = Generator[Edit, "FlightPlan", "Fitted"]
+
+
+def fit_to_the_ground(setup: ImagingSetup, settings: PlanSettings, g: Figures, plan: FlightPlan) -> Refiner:
     """The plan over a DEM: the first plan (``plan``, on the flat ground's figures ``g``)
     narrowed and extended until the promise holds on the ground (:data:`GROUND_FITS` steps
-    at most), on the first plan's azimuth, by ``replan``; the plan with the best promise, the
-    first found, is kept, its promise and pair overlaps on the ground measured and said."""
+    at most). A refiner: each layout it tries is an :class:`Edit` it yields, and the planner
+    sends back that layout's plan (on the first plan's azimuth); it returns the plan with the
+    best promise, the first found, its promise and pair overlaps on the ground measured and
+    said. The fit calls no stage of the planner itself."""
     chosen = settings
-    fixed = settings if settings.azimuth_deg is not None else replace(settings, azimuth_deg=plan.azimuth_deg)
     shares: RunShares = {}
     closer: GapShares = {}
     best: OnTheGround | None = None
@@ -86,10 +88,8 @@ def fit_to_the_ground(
             speed = min(float(pg.max_speed_ms(float(g.base_m) * kf, setup.epoch_s)), settings.max_speed_ms)
             if speed < settings.min_speed_ms:  # a base narrower than the slowest survey speed allows
                 break
-            plan = replan(fixed, g, speed, narrowed=dict(shares), closer=dict(closer))
-        fitted = kept_at_the_edges(
-            counted_on_the_ground(replace(plan, settings=chosen)), replan, fixed, (shares, closer)
-        )
+            plan = yield Edit(speed, narrowed=dict(shares), closer=dict(closer))
+        fitted = yield from kept_at_the_edges(counted_on_the_ground(replace(plan, settings=chosen)), (shares, closer))
         if fitted.plan.coverage.promised >= 1.0:  # said kept only on the fine cells
             fitted = counted_on_the_ground(fitted.plan, fine=True, footprints=fitted.footprints)
         plan = replace(
@@ -323,13 +323,14 @@ def in_sight(counted: OnTheGround) -> FlightPlan:
 
 
 def kept_at_the_edges(
-    counted: OnTheGround, replan: Replan, fixed: PlanSettings, denser: tuple[RunShares, GapShares]
-) -> OnTheGround:
+    counted: OnTheGround, denser: tuple[RunShares, GapShares]
+) -> Generator[Edit, FlightPlan, OnTheGround]:
     """Where the ground at the area's edge rises above the ground under the last stations,
     their real footprints reach less far than the layout counted: the runs are extended and
     the outermost strips moved out by the shortfall (the least share of its nominal
     half-length and half-width any station's footprint reaches on the ground), up to
-    :data:`EDGE_FITS` times, while the promise on the ground improves."""
+    :data:`EDGE_FITS` times, while the promise on the ground improves (each a layout yielded,
+    as by :func:`fit_to_the_ground`)."""
     reach = (1.0, 1.0)
     for _ in range(EDGE_FITS):
         plan = counted.plan
@@ -340,7 +341,7 @@ def kept_at_the_edges(
             break
         reach = (max(reach[0] * min(fa, 0.999), MIN_REACH), max(reach[1] * min(fc, 0.999), MIN_REACH))
         speed = min(float(plan.figures.max_speed_ms), plan.settings.max_speed_ms)
-        other = replan(fixed, plan.figures, speed, reach, dict(denser[0]), dict(denser[1]))
+        other = yield Edit(speed, reach, dict(denser[0]), dict(denser[1]))
         other_counted = counted_on_the_ground(replace(other, settings=plan.settings))
         if other_counted.plan.coverage.promised <= plan.coverage.promised:
             break

@@ -17,7 +17,7 @@ from ..area import SurveyArea, outline_of
 from ..arrays import unique_sorted
 from ..choices import LongSide
 from ..errors import InputError
-from ..imaging import Figures, ImagingSetup
+from ..imaging import ImagingSetup
 from ..model import MAX_STATIONS, FlightPlan, PlanSettings, Shots, Stations
 from ..results import percent
 from ..said import Kind, Said
@@ -418,21 +418,27 @@ def _first(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> tup
 
 
 def _fitted(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, fly: Flying, plan: FlightPlan) -> Fitted:
-    """The first plan over a DEM fitted to the ground (:func:`.ground_fit.fit_to_the_ground`)."""
-    from .ground_fit import fit_to_the_ground
+    """The first plan over a DEM fitted to the ground: each layout the fit asks for
+    (:class:`.ground_fit.Edit`: a speed, the edges' reach, the stretches narrowed and the
+    strip pairs closed up) laid out on the first plan's azimuth and sent back to it, until it
+    returns its plan (:func:`.ground_fit.fit_to_the_ground`)."""
+    from . import ground_fit
 
-    def replan(fixed: PlanSettings, g: Figures, speed: float, reach=(1.0, 1.0), narrowed=None, closer=None):
-        """The plan again on other figures: the ground fit's narrowed stretches and strip pairs."""
-        again = replace(
-            fly,
-            layout=g,
-            speed_ms=speed,
-            narrowed=tuple(sorted((narrowed or {}).items())),
-            closer=tuple(sorted((closer or {}).items())),
-        )
-        return plan_with(area, setup, fixed, again, reach)
-
-    return fit_to_the_ground(setup, settings, fly.layout, plan, replan)
+    fixed = settings if settings.azimuth_deg is not None else replace(settings, azimuth_deg=plan.azimuth_deg)
+    fit = ground_fit.fit_to_the_ground(setup, settings, fly.layout, plan)
+    try:
+        edit = next(fit)
+        while True:
+            again = replace(
+                fly,
+                speed_ms=edit.speed_ms,
+                narrowed=tuple(sorted(edit.narrowed.items())),
+                closer=tuple(sorted(edit.closer.items())),
+            )
+            edit = fit.send(plan_with(area, setup, fixed, again, edit.reach))
+    except StopIteration as done:
+        fitted: Fitted = done.value
+        return fitted
 
 
 def plan_with(
