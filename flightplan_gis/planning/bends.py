@@ -18,11 +18,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 
 from .. import hooks
 from ..arrays import unique_sorted
 from ..model import Shots, footprint_corners
+from ..promise import keeps
 from . import layout as lay
 from .run_ends import with_runs
 
@@ -73,7 +75,8 @@ def _stations(passes) -> dict[str, np.ndarray]:
 
 def _add(cols, p: lay.Pass, pi: int, si: int, sg: lay.Segment, j: np.ndarray) -> None:
     x, y = lay.unturn(p.x0 + j * p.base, np.full(len(j), sg.v), p.azimuth_deg, *p.centre)
-    for key, val in zip(COLUMNS, (x, y, p.azimuth_deg, sg.strip, pi, si, j)):
+    vals: tuple[npt.ArrayLike, ...] = (x, y, p.azimuth_deg, sg.strip, pi, si, j)
+    for key, val in zip(COLUMNS, vals):
         cols[key].append(np.broadcast_to(val, j.shape))
 
 
@@ -385,8 +388,8 @@ class _Window:
 
 
 def _keeps(counts: np.ndarray, pr: lay.Promise) -> np.ndarray:
-    """Which faces keep the promise: the forward images of one strip, and the strips."""
-    return ((counts >= pr.forward).sum(axis=0) >= 1) & ((counts >= 1).sum(axis=0) >= pr.side)
+    """Which faces keep the promise (``counts``: each strip's images of each face)."""
+    return keeps(counts.max(axis=0, initial=0), (counts >= 1).sum(axis=0), (pr.forward, pr.side))
 
 
 def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000):
@@ -394,7 +397,7 @@ def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000):
     any leg: at the centres of a grid of cells over the corridor (as :func:`.plan.coverage`
     counts, an eighth of the smaller of base and spacing apart), each photo's footprint turned
     with its leg. Returns (figures, gaps as a UTM geometry or None)."""
-    from ..raster import cells_to_polygons
+    from ..promise import PromiseCount
     from ..results import Counted, Coverage
     from .coverage import coverage_record
 
@@ -429,18 +432,11 @@ def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000):
         hit &= ok
         which, ri, ci = np.nonzero(hit)
         np.add.at(counts, (strip_of[n][which], rows[which, ri], cols[which, ci]), 1)
-    counts = counts[:, :ny, :nx]
-    best = counts.max(axis=0)
-    distinct = (counts > 0).sum(axis=0)
-    total = counts.sum(axis=0)
-    keeps = (best >= pr.forward) & (distinct >= pr.side)
-    cells = int(inside.sum())
-    if cells == 0:
+    if not inside.any():
         return Counted(Coverage(promised=0.0, cell_m=cell))
-    fails = inside & ~keeps
-    gaps = None
-    if fails.any():
-        gaps = shapely.intersection(cells_to_polygons(fails, x0, y0, cell), area)
-    seen = total[inside]
-    worst = (best[inside].min(), distinct[inside].min())
-    return Counted(coverage_record(fails, cells, seen, worst, pr, cell, gaps), gaps)
+    count = PromiseCount(inside, (pr.forward, pr.side))  # the legs as one pass
+    for of_strip in counts[:, :ny, :nx]:
+        count.strip(of_strip)
+    count.end_pass()
+    gaps = count.gaps(x0, y0, cell, area)
+    return Counted(coverage_record(count, pr, cell, gaps), gaps)

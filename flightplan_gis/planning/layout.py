@@ -27,9 +27,11 @@ Per-station work is numpy; Python loops run over strips, segments and cells only
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 from shapely.geometry.base import BaseGeometry
 
@@ -37,8 +39,13 @@ from .. import hooks
 
 _EPS = 1e-9
 
+#: coordinates, or places along and across the strips (m), one a point
+_Xy = npt.NDArray[np.float64]
+#: lattice indices of stations, one a piece
+_Js = npt.NDArray[np.int64]
 
-def turn(x, y, az_deg: float, cx: float, cy: float):
+
+def turn(x: npt.ArrayLike, y: npt.ArrayLike, az_deg: float, cx: float, cy: float) -> tuple[_Xy, _Xy]:
     """UTM -> strip frame (along, across) about the centre (cx, cy)."""
     a = math.radians(az_deg)
     s, c = math.sin(a), math.cos(a)
@@ -46,19 +53,19 @@ def turn(x, y, az_deg: float, cx: float, cy: float):
     return dx * s + dy * c, -dx * c + dy * s
 
 
-def unturn(u, v, az_deg: float, cx: float, cy: float):
+def unturn(u: npt.ArrayLike, v: npt.ArrayLike, az_deg: float, cx: float, cy: float) -> tuple[_Xy, _Xy]:
     """Strip frame -> UTM."""
     a = math.radians(az_deg)
     s, c = math.sin(a), math.cos(a)
-    u, v = np.asarray(u), np.asarray(v)
-    return cx + u * s - v * c, cy + u * c + v * s
+    ua, va = np.asarray(u), np.asarray(v)
+    return cx + ua * s - va * c, cy + ua * c + va * s
 
 
 def turn_geom(g: BaseGeometry, az_deg: float, cx: float, cy: float) -> BaseGeometry:
     return shapely.transform(g, lambda xy: np.column_stack(turn(xy[:, 0], xy[:, 1], az_deg, cx, cy)))
 
 
-def extent(g: BaseGeometry, az_deg: float, centre=None) -> tuple[float, float]:
+def extent(g: BaseGeometry, az_deg: float, centre: tuple[float, float] | None = None) -> tuple[float, float]:
     """The geometry's extent along and across strips at ``az_deg``: the thesis's Dx, Dy."""
     cx, cy = centre if centre is not None else (g.centroid.x, g.centroid.y)
     minu, minv, maxu, maxv = turn_geom(g, az_deg, cx, cy).bounds
@@ -86,7 +93,7 @@ class Segment:
     #: ends and spaces its stations evenly between them, at most that share of the base apart.
     narrowed: tuple[float, ...] = ()
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not self.runs:
             object.__setattr__(self, "runs", ((self.j0, self.j1),))
 
@@ -195,7 +202,7 @@ def strip_lines(width_v: tuple[float, float], pr: Promise, gaps: dict[int, float
     return np.array(out)
 
 
-def _bands(vs: np.ndarray, pr: Promise, minv: float, maxv: float):
+def _bands(vs: np.ndarray, pr: Promise, minv: float, maxv: float) -> tuple[_Xy, _Xy]:
     """Each strip's band of responsibility: the points for which it is one of the ``side``
     nearest strips. The outer ``side`` strips answer for everything beyond them."""
     n = len(vs)
@@ -205,7 +212,7 @@ def _bands(vs: np.ndarray, pr: Promise, minv: float, maxv: float):
     return lo, hi
 
 
-def _needed_ranges(u0, u1, x0, pr: Promise):
+def _needed_ranges(u0: np.ndarray, u1: np.ndarray, x0: float | np.ndarray, pr: Promise) -> tuple[_Js, _Js]:
     """The fewest consecutive stations that give every point of [u0, u1] ``forward`` images.
 
     A point u is seen by the stations within ``reach`` of it. The end u1 needs the first
@@ -225,7 +232,9 @@ def _needed_ranges(u0, u1, x0, pr: Promise):
     return j0, j1
 
 
-def phase_and_bound(strip_of, u0, u1, pr: Promise, candidates: int = 32) -> tuple[float, int]:
+def phase_and_bound(
+    strip_of: npt.ArrayLike, u0: np.ndarray, u1: np.ndarray, pr: Promise, candidates: int = 32
+) -> tuple[float, int]:
     """The lattice phase x0 in [0, base) that needs the fewest stations, and the lower bound.
 
     Pieces sorted by (strip, u0). For each candidate phase, every strip's stations are the
@@ -249,7 +258,9 @@ def phase_and_bound(strip_of, u0, u1, pr: Promise, candidates: int = 32) -> tupl
     return float(phases[best, 0]), int(per_strip.min(axis=0).sum())
 
 
-def _strip_lines_of(ranges: list[tuple[int, int]], blocked: list[tuple[int, int]], max_gap: int):
+def _strip_lines_of(
+    ranges: list[tuple[int, int]], blocked: list[tuple[int, int]], max_gap: int
+) -> list[list[tuple[int, int]]]:
     """Station index ranges of one strip -> flight lines, each a list of photo runs.
 
     Runs closer than ``max_gap`` stations share a line (flown on with the camera off).
@@ -293,7 +304,9 @@ def _segment(k: int, runs: list[tuple[int, int]], vs: np.ndarray, x0: float, bas
     return Segment(k + 1, float(vs[k]), x0 + ja * base, x0 + jb * base, ja, jb, tuple(runs))
 
 
-def _lines_of_strips(owner: np.ndarray, j0: np.ndarray, j1: np.ndarray, max_gap: int):
+def _lines_of_strips(
+    owner: np.ndarray, j0: np.ndarray, j1: np.ndarray, max_gap: int
+) -> Iterator[tuple[int, list[tuple[int, int]]]]:
     """:func:`_strip_lines_of` for many strips without no-fly ranges, vectorised: each
     strip's station ranges (``owner`` sorted) merged into runs, and runs closer than
     ``max_gap`` stations joined into one line. Yields (strip index, runs) in strip order."""
@@ -317,7 +330,9 @@ def _lines_of_strips(owner: np.ndarray, j0: np.ndarray, j1: np.ndarray, max_gap:
         yield int(rk[i]), list(zip(ra[i:j], rb[i:j]))
 
 
-def _blocked_stations(lines_geom, nf, x0: float, base: float) -> dict[int, list[tuple[int, int]]]:
+def _blocked_stations(
+    lines_geom: np.ndarray, nf: BaseGeometry, x0: float, base: float
+) -> dict[int, list[tuple[int, int]]]:
     """Each strip's no-fly ranges on the lattice: (a, c) with stations a..c in or on a zone
     (c = a - 1 when the zone lies between two stations). Strips that miss every zone have none."""
     hits = shapely.intersection(lines_geom, nf)
@@ -339,7 +354,7 @@ def _blocked_stations(lines_geom, nf, x0: float, base: float) -> dict[int, list[
 DIRECT_CLIP_WORK = 1_000_000
 
 
-def _clip_bands(a, u0: float, u1: float, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def _clip_bands(a: BaseGeometry, u0: float, u1: float, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """The area's pieces in each band [lo, hi] (bands sorted by lo).
 
     Clipping by a rectangle is much cheaper than an overlay; halving the bands recursively
@@ -352,7 +367,7 @@ def _clip_bands(a, u0: float, u1: float, lo: np.ndarray, hi: np.ndarray) -> np.n
             out[i] = shapely.clip_by_rect(a, u0, lo[i], u1, hi[i])
         return out
 
-    def rec(g, idx):
+    def rec(g: BaseGeometry, idx: npt.NDArray[np.intp]) -> None:
         if len(idx) <= 4:
             for i in idx:
                 out[i] = shapely.clip_by_rect(g, u0, lo[i], u1, hi[i])
@@ -370,7 +385,7 @@ def layout_pass(
     az_deg: float,
     pr: Promise,
     no_fly: BaseGeometry | None = None,
-    centre=None,
+    centre: tuple[float, float] | None = None,
     gaps: dict[int, float] | None = None,
 ) -> Pass:
     """Strips, flight lines and photo runs of one pass at ``az_deg`` that keep the promise;
