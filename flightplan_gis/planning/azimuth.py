@@ -7,6 +7,7 @@ import math
 from collections.abc import Callable
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 from shapely.geometry.base import BaseGeometry
 
@@ -21,15 +22,18 @@ from .layout import Pass, Promise, strip_lines
 from .line_order import order_segments
 from .scanlines import ring_edges, scanline
 
+#: an azimuth laid out exactly: (its estimated flight time, its stations, the grid azimuth)
+_Ranked = tuple[float, int, float]
+
 
 def rank_azimuths(
-    area_utm,
+    area_utm: BaseGeometry,
     pr: lay.Promise,
     speed: float,
     turn_s: float,
-    no_fly=None,
+    no_fly: BaseGeometry | None = None,
     shortlist: int = 6,
-    start_xy=None,
+    start_xy: tuple[float, float] | None = None,
     pace: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> list[float]:
     """Grid azimuths, best first, by the flight time of their exact layouts.
@@ -50,9 +54,9 @@ def rank_azimuths(
     flown = area_utm.difference(no_fly) if no_fly is not None and not no_fly.is_empty else area_utm
     edges_xy = ring_edges(flown)
 
-    cache: dict[float, tuple] = {}
+    cache: dict[float, _Ranked] = {}
 
-    def exact(az):
+    def exact(az: float) -> _Ranked:
         az = round(float(az) % 180.0, 6)
         if az not in cache:
             hooks.checkpoint("azimuth search", counts=False)
@@ -84,12 +88,14 @@ def rank_azimuths(
     return [o[2] for o in order]
 
 
-def choose_azimuth(area_utm, pr: lay.Promise, speed: float, turn_s: float, no_fly=None) -> float:
+def choose_azimuth(
+    area_utm: BaseGeometry, pr: lay.Promise, speed: float, turn_s: float, no_fly: BaseGeometry | None = None
+) -> float:
     """The best grid azimuth (see :func:`rank_azimuths`)."""
     return rank_azimuths(area_utm, pr, speed, turn_s, no_fly)[0]
 
 
-def best_extent(area: SurveyArea, setup: ImagingSetup, height_m: float):
+def best_extent(area: SurveyArea, setup: ImagingSetup, height_m: float) -> tuple[float, float, float]:
     """Dx (along the strips) and Dy (across) of the area at its best azimuth, and the azimuth."""
     g = setup.at(height_m)
     az = choose_azimuth(area.utm, promise_of(setup, g), float(g.max_speed_ms), DEFAULT_TURN_S)
@@ -154,7 +160,12 @@ QUICK_BATCH_EDGES = 400_000
 
 
 def quick_estimates(
-    edges_xy: np.ndarray, azimuths, centre, pr: Promise, speed: float | np.ndarray, turn_s: float
+    edges_xy: np.ndarray,
+    azimuths: npt.ArrayLike,
+    centre: tuple[float, float],
+    pr: Promise,
+    speed: float | np.ndarray,
+    turn_s: float,
 ) -> np.ndarray:
     """A coarse flight-time estimate at each azimuth from the strips' centre lines.
 
@@ -196,10 +207,11 @@ def quick_estimates(
     k = np.maximum(pieces, 1)
     past = 2.0 * ((pr.forward - 1) * pr.base - pr.reach)
     hops = np.array([(len(vs) - 1) * pr.spacing_for(hi - lo) for vs, lo, hi in zip(lines, minv, maxv)])
-    return (length + k * past + hops) / speed + turn_s * (k - 1)
+    times: np.ndarray = (length + k * past + hops) / speed + turn_s * (k - 1)
+    return times
 
 
-def estimate_time(p: Pass, speed: float, turn_s: float, start_uv=None) -> float:
+def estimate_time(p: Pass, speed: float, turn_s: float, start_uv: tuple[float, float] | None = None) -> float:
     """Flight-time estimate of a pass: photo lines, turns and the hops between lines (no
     no-fly detours), from ``start_uv`` when given."""
     if not p.segments:
@@ -216,5 +228,6 @@ def estimate_time(p: Pass, speed: float, turn_s: float, start_uv=None) -> float:
         dist += abs(b - a)
         pos = (b, s.v)
     if start_uv is not None:
+        assert pos is not None  # it starts at start_uv
         dist += math.hypot(pos[0] - start_uv[0], pos[1] - start_uv[1])
     return dist / speed + turn_s * (len(order) - 1)

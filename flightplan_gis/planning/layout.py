@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 import numpy.typing as npt
@@ -45,7 +46,13 @@ _Xy = npt.NDArray[np.float64]
 _Js = npt.NDArray[np.int64]
 
 
-def turn(x: npt.ArrayLike, y: npt.ArrayLike, az_deg: float, cx: float, cy: float) -> tuple[_Xy, _Xy]:
+@overload
+def turn(x: float, y: float, az_deg: float, cx: float, cy: float) -> tuple[float, float]: ...
+@overload
+def turn(x: npt.ArrayLike, y: npt.ArrayLike, az_deg: float, cx: float, cy: float) -> tuple[_Xy, _Xy]: ...
+def turn(
+    x: npt.ArrayLike, y: npt.ArrayLike, az_deg: float, cx: float, cy: float
+) -> tuple[float, float] | tuple[_Xy, _Xy]:
     """UTM -> strip frame (along, across) about the centre (cx, cy)."""
     a = math.radians(az_deg)
     s, c = math.sin(a), math.cos(a)
