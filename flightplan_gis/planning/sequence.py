@@ -52,6 +52,10 @@ class Sequence:
     lattice: np.ndarray | None = None
 
 
+#: lines in flight order: (segment index, flown reversed)
+_Order = list[tuple[int, bool]]
+
+
 @dataclass(frozen=True)
 class _Laid:
     """One pass's stations in flight order (strip frame) and its photo runs' figures."""
@@ -68,15 +72,15 @@ class _Laid:
     lattice: np.ndarray  # each station's place on the pass's lattice, in bases
 
 
-def _stations_of_pass(p: lay.Pass, order, strip_offset: int, line_offset: int) -> _Laid:
+def _stations_of_pass(p: lay.Pass, order: _Order, strip_offset: int, line_offset: int) -> _Laid:
     """One pass's stations in flight order (strip frame), vectorised per photo run: on the
     lattice, or evenly between the run's ends where the ground fit narrowed its base."""
     runs: list[tuple[int, int, int, bool, int, int]] = []  # (line, start, end, reversed, segment, run)
-    for li, (i, rev) in enumerate(order):
+    for li, (i, back) in enumerate(order):
         idx = list(range(len(p.segments[i].runs)))
-        for r in idx[::-1] if rev else idx:
+        for r in idx[::-1] if back else idx:
             a, b = p.segments[i].runs[r]
-            runs.append((li + line_offset, a, b, rev, i, r))
+            runs.append((li + line_offset, a, b, back, i, r))
     ja = np.array([r[1] for r in runs], dtype=np.int64)
     jb = np.array([r[2] for r in runs], dtype=np.int64)
     rev = np.array([r[3] for r in runs], dtype=bool)
@@ -109,11 +113,11 @@ def _share(segment: lay.Segment, run: int) -> float:
     return segment.narrowed[run] if segment.narrowed else 1.0
 
 
-def _nearer_home(p: lay.Pass, order, home_uv):
+def _nearer_home(p: lay.Pass, order: _Order, home_uv: tuple[float, float]) -> _Order:
     """The order or its reverse, whichever starts and ends nearer home (the lines between are
     the same length both ways)."""
 
-    def ends(o):
+    def ends(o: _Order) -> float:
         (i, r), (k, q) = o[0], o[-1]
         a, b = p.segments[i], p.segments[k]
         entry = (a.u1 if r else a.u0, a.v)
@@ -124,9 +128,9 @@ def _nearer_home(p: lay.Pass, order, home_uv):
     return back if ends(back) < ends(order) - 1e-6 else order
 
 
-def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
+def sequence_stations(passes: list[lay.Pass], home_xy: tuple[float, float] | None) -> Sequence:
     """Order every pass's lines (nearest to home first) and lay out their stations."""
-    blocks: list[tuple] = []
+    blocks: list[_Block] = []
     strip_offset = line_offset = n_done = 0
     pos_xy = home_xy
     for pass_no, p in enumerate(passes, start=1):
@@ -147,11 +151,11 @@ def sequence_stations(passes: list[lay.Pass], home_xy) -> Sequence:
     return _sequence_of(blocks)
 
 
-def sequence_corridor(passes: list[lay.Pass], home_xy) -> Sequence:
+def sequence_corridor(passes: list[lay.Pass], home_xy: tuple[float, float] | None) -> Sequence:
     """A corridor's offset lines in order: strip 0 of every leg from the first leg to the
     last, strip 1 back from the last to the first, and so on; strip ``i`` of each leg keeps
     the number ``i`` (the same offset from the centreline), each leg is a pass."""
-    blocks: list[tuple] = []
+    blocks: list[_Block] = []
     n_done = line_offset = 0
     numbers = sorted({sg.strip for p in passes for sg in p.segments})
     for n, i in enumerate(numbers):
@@ -172,7 +176,13 @@ def sequence_corridor(passes: list[lay.Pass], home_xy) -> Sequence:
     return _sequence_of(blocks)
 
 
-def _block(p: lay.Pass, order, strip_offset: int, line_offset: int, n_done: int, pass_no: int, runs_before: int):
+#: one pass's lines: (x, y, strip, heading, run index, runs, pass numbers, lattice places)
+_Block = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[Run], np.ndarray, np.ndarray]
+
+
+def _block(
+    p: lay.Pass, order: _Order, strip_offset: int, line_offset: int, n_done: int, pass_no: int, runs_before: int
+) -> _Block:
     """One pass's lines in ``order``: (x, y, strip, heading, run index, runs, pass numbers)."""
     laid = _stations_of_pass(p, order, strip_offset, line_offset)
     strip, heading, counts, lines = laid.strip, laid.heading, laid.counts, laid.lines
@@ -199,7 +209,7 @@ def _block(p: lay.Pass, order, strip_offset: int, line_offset: int, n_done: int,
     return x, y, strip, heading, laid.run_of + runs_before, runs, np.full(len(x), pass_no), laid.lattice
 
 
-def _sequence_of(blocks) -> Sequence:
+def _sequence_of(blocks: list[_Block]) -> Sequence:
     runs: list[Run] = [r for b in blocks for r in b[5]]
     x, y = np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])
     run = np.concatenate([b[4] for b in blocks]).astype(int)
