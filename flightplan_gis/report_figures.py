@@ -14,7 +14,11 @@ import numpy as np
 from . import hooks
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+
+    from .imaging import ImagingSetup
+    from .model import FlightPlan
 
 
 def mpl_pyplot() -> ModuleType:
@@ -38,12 +42,14 @@ def mpl_pyplot() -> ModuleType:
     return plt
 
 
-def height_plot(setup, chosen_m: float, max_m: float | None = None):
+def height_plot(setup: ImagingSetup, chosen_m: float, max_m: float | None = None) -> Figure:
     """Gp, planimetric and height accuracy against the flying height (thesis figs. 23, 25)."""
     plt = mpl_pyplot()
     top = max_m or max(160.0, 1.5 * chosen_m)
     h = np.linspace(5.0, top, 200)
     g = setup.at(h)
+    fig: Figure
+    ax: Axes
     fig, ax = plt.subplots(figsize=(7.0, 3.6), dpi=110)
     ax.plot(h, g.gsd_m * 1000, label="Ground pixel size Gp")
     ax.plot(h, g.sigma_xy_m * 1000, label=f"Planimetric σ ({setup.pixel_error:g} px)")
@@ -72,17 +78,18 @@ LEGEND_FLIGHTS = 8
 LABEL_PX = 14.0
 
 
-def map_scale(plan) -> float:
+def map_scale(plan: FlightPlan) -> float:
     """Metres of the plan's extent per pixel of the map."""
     x0, y0, x1, y1 = plan.area.utm.bounds
     for fl in plan.flights:
         p = np.asarray(fl.path)
         x0, y0 = min(x0, p[:, 0].min()), min(y0, p[:, 1].min())
         x1, y1 = max(x1, p[:, 0].max()), max(y1, p[:, 1].max())
-    return max((x1 - x0) / MAP_PX[0], (y1 - y0) / MAP_PX[1], 1e-9)
+    scale: float = max((x1 - x0) / MAP_PX[0], (y1 - y0) / MAP_PX[1], 1e-9)
+    return scale
 
 
-def plan_map(plan, max_footprints: int = 1500):
+def plan_map(plan: FlightPlan, max_footprints: int = 1500) -> Figure:
     """The plan on a map in UTM metres: area, holes, no-fly zones, flight path, stations,
     footprints (thinned), home; each drawn only where a reader can tell its parts apart at
     the map's scale (a 100 km² plan shows its flights, not 40,000 dots), and the title says
@@ -91,6 +98,8 @@ def plan_map(plan, max_footprints: int = 1500):
     import shapely
 
     hooks.poll()
+    fig: Figure
+    ax: Axes
     fig, ax = plt.subplots(figsize=(7.0, 5.6), dpi=110)
     g = plan.figures
     px = map_scale(plan)
@@ -100,9 +109,15 @@ def plan_map(plan, max_footprints: int = 1500):
         from matplotlib.collections import PolyCollection
 
         # every footprint in one collection: one artist, drawn once
+        corners = plan.footprint_corners()[::step]
         ax.add_collection(
             PolyCollection(
-                plan.footprint_corners()[::step], facecolors="#2ca02c", alpha=0.04, edgecolors="#2ca02c", linewidths=0.2
+                # matplotlib's stub asks for a Sequence; its set_verts takes an (n, 4, 2) array whole
+                corners,  # type: ignore[arg-type]
+                facecolors="#2ca02c",
+                alpha=0.04,
+                edgecolors="#2ca02c",
+                linewidths=0.2,
             )
         )
     else:
@@ -120,7 +135,7 @@ def plan_map(plan, max_footprints: int = 1500):
             x, y = poly.exterior.xy
             ax.fill(x, y, facecolor="#d62728", alpha=0.25, edgecolor="#d62728", lw=1.5)
     hooks.poll()
-    _flights(ax, plan, px, g.line_spacing_m / px >= LINE_PX, left_out)
+    _flights(ax, plan, px, bool(g.line_spacing_m / px >= LINE_PX), left_out)
     hooks.poll()
     if g.base_m / px >= STATION_PX:
         st = plan.stations
@@ -149,7 +164,7 @@ def plan_map(plan, max_footprints: int = 1500):
     return fig
 
 
-def _ground_control(ax, plan) -> None:
+def _ground_control(ax: Axes, plan: FlightPlan) -> None:
     """The ground control points (red) and checkpoints (blue), each labelled with its id."""
     gc = plan.ground_control
     if gc is None:
@@ -165,7 +180,7 @@ def _ground_control(ax, plan) -> None:
             ax.annotate(p.id, (p.x, p.y), xytext=(4, 4), textcoords="offset points", fontsize=6, color=colour, zorder=6)
 
 
-def _wind_arrow(ax, plan) -> None:
+def _wind_arrow(ax: Axes, plan: FlightPlan) -> None:
     """In the wind, an arrow in the map's lower left corner pointing where the air goes (on
     the grid: true direction less the meridian convergence), labelled as a report gives it."""
     kin = plan.kinematics
@@ -186,7 +201,7 @@ def _wind_arrow(ax, plan) -> None:
     )
 
 
-def _flights(ax, plan, px: float, lines_apart: bool, left_out: list[str]) -> None:
+def _flights(ax: Axes, plan: FlightPlan, px: float, lines_apart: bool, left_out: list[str]) -> None:
     """Each flight's path; where its lines merge at this scale, the ground it covers as one
     shape (its path's outline) instead; beyond LEGEND_FLIGHTS flights, numbered on the map."""
     import shapely
@@ -224,6 +239,7 @@ def compare_chart(rows: Sequence[Mapping[str, object]]) -> Figure:
     """Bar chart of flight time, height accuracy and pixel size for several setups
     (as the thesis's figures 26, 27 and 33)."""
     plt = mpl_pyplot()
+    fig: Figure
     fig, axes = plt.subplots(1, 3, figsize=(9.0, 3.4), dpi=110)
     labels = [r["setup"] for r in rows]
     for ax, key, title in zip(
@@ -242,7 +258,7 @@ def compare_chart(rows: Sequence[Mapping[str, object]]) -> Figure:
     return fig
 
 
-def png_bytes(fig) -> bytes:
+def png_bytes(fig: Figure) -> bytes:
     buf = io.BytesIO()
     hooks.poll()  # the figure drawn, before it is rendered
     fig.savefig(buf, format="png", metadata={"Software": None})
