@@ -102,7 +102,7 @@ STAGES = {
     "a mission flown": (flown, "fly", "as flown", "the missions as flown"),
     "the check of the missions": (check, "check_photos", "as flown", "the photo check (the missions as flown)"),
     "reading the photos": (photos, "read_photos", "read photos", "reading the photos"),
-    "photo check": (check.verdict, "_counts", "check photos", "the photo check"),
+    "photo check": (check.verdict, "_count_pass", "check photos", "the photo check"),
     "report": (report, "write_report", "report", "the report"),
     "report pages": (report, "render_pdf", "report", "the report"),
 }

@@ -19,6 +19,7 @@ from ..aim import Aim, footprints
 from ..errors import InputError
 from ..heights import photo_heights
 from ..photos import Photo, one_band_per_capture, recorded_tangents, screen
+from ..promise import PromiseCount
 from .faults import ONE_BY_ONE, Fault, Gap
 from .photos import attitudes, project, speeds, strips_of
 
@@ -275,10 +276,8 @@ def _shrunk(fps: np.ndarray, slack_m: float, block: int = 2048) -> np.ndarray:
 CELLS_A_POLL = 250_000
 
 
-def _counts(
-    area_utm: BaseGeometry, fps: np.ndarray, strip: np.ndarray, usable: npt.NDArray[np.bool_], cell_m: float
-) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.int32], npt.NDArray[np.int32], tuple[float, float]]:
-    """On a raster of the area: the most photos of one strip and the strips seeing each cell."""
+def _raster(area_utm: BaseGeometry, cell_m: float) -> tuple[np.ndarray, np.ndarray, npt.NDArray[np.bool_]]:
+    """The centres of a raster of ``cell_m`` cells over the area's bounds, and which lie in it."""
     minx, miny, maxx, maxy = area_utm.bounds
     nu, nv = max(1, int(math.ceil((maxx - minx) / cell_m))), max(1, int(math.ceil((maxy - miny) / cell_m)))
     cx, cy = np.meshgrid(minx + (np.arange(nu) + 0.5) * cell_m, miny + (np.arange(nv) + 0.5) * cell_m)
@@ -287,23 +286,33 @@ def _counts(
     for r0 in range(0, nv, rows):  # the area's cells, a block of rows a poll
         hooks.checkpoint("the photo check", counts=False)
         inside[r0 : r0 + rows] = shapely.contains_xy(area_utm, cx[r0 : r0 + rows], cy[r0 : r0 + rows])
-    best = np.zeros((nv, nu), dtype=np.int32)
-    distinct = np.zeros((nv, nu), dtype=np.int32)
+    return cx, cy, inside
+
+
+def _count_pass(
+    count: PromiseCount,
+    cells: tuple[np.ndarray, np.ndarray, float, float],
+    fps: np.ndarray,
+    strip: np.ndarray,
+    cell_m: float,
+) -> None:
+    """One pass's photos (``fps``, their strips ``strip``) counted, a strip at a time: each
+    photo's cells that its footprint contains (``cells``: the raster's centres and its lower
+    left corner)."""
+    cx, cy, minx, miny = cells
+    nv, nu = cx.shape
     boxes = shapely.bounds(fps)
-    hooks.checkpoint("the photo check", counts=False)
-    shapely.prepare(fps)  # many points a polygon: prepared, in place (the same geometries)
-    for s in np.unique(strip[usable]):
-        count = np.zeros((nv, nu), dtype=np.int32)
-        for i in np.flatnonzero(usable & (strip == s)):
+    for s in np.unique(strip):
+        mine = np.zeros((nv, nu), dtype=np.int32)
+        for i in np.flatnonzero(strip == s):
             hooks.checkpoint("the photo check", counts=False)  # a photo's cells at a time
             x0, y0, x1, y1 = boxes[i]
             c0, c1 = max(0, int((x0 - minx) / cell_m)), min(nu, int((x1 - minx) / cell_m) + 1)
             r0, r1 = max(0, int((y0 - miny) / cell_m)), min(nv, int((y1 - miny) / cell_m) + 1)
             if c1 > c0 and r1 > r0:
-                count[r0:r1, c0:c1] += shapely.contains_xy(fps[i], cx[r0:r1, c0:c1], cy[r0:r1, c0:c1])
-        np.maximum(best, count, out=best)
-        distinct += count > 0
-    return inside, best, distinct, (minx, miny)
+                mine[r0:r1, c0:c1] += shapely.contains_xy(fps[i], cx[r0:r1, c0:c1], cy[r0:r1, c0:c1])
+        count.strip(mine)
+    count.end_pass()
 
 
 def _passes(heading: np.ndarray, strip: np.ndarray) -> npt.NDArray[np.int_]:
@@ -336,19 +345,15 @@ def _promise(
 ) -> tuple[float, BaseGeometry | None]:
     """The share of the area that keeps the promise with the usable photos (in each of the
     ``n_passes`` passes), and where it fails (polygons, UTM; None where it holds)."""
-    keeps: np.ndarray | None = None
+    cx, cy, inside = _raster(area_utm, cell_m)
+    count = PromiseCount(inside, views)
+    hooks.checkpoint("the photo check", counts=False)
+    shapely.prepare(fps)  # many points a polygon: prepared, in place (the same geometries)
+    minx, miny = area_utm.bounds[:2]
     for p in range(1, n_passes + 1):
-        inside, best, distinct, (minx, miny) = _counts(area_utm, fps, strip, usable & (pass_no == p), cell_m)
-        this = (best >= views[0]) & (distinct >= views[1])
-        keeps = this if keeps is None else keeps & this
-    assert keeps is not None  # n_passes >= 1
-    fails = inside & ~keeps
-    promised = 1.0 - float(fails.sum()) / max(1, int(inside.sum()))
-    if not fails.any():
-        return promised, None
-    from ..raster import cells_to_polygons
-
-    return promised, cells_to_polygons(fails, minx, miny, cell_m).intersection(area_utm)
+        mine = usable & (pass_no == p)
+        _count_pass(count, (cx, cy, minx, miny), fps[mine], strip[mine], cell_m)
+    return count.promised, count.gaps(minx, miny, cell_m, area_utm)
 
 
 def _put_down(

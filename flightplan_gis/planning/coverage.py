@@ -14,6 +14,7 @@ from shapely.geometry.base import BaseGeometry
 from .. import hooks
 from ..arrays import unique_sorted
 from ..model import Shots
+from ..promise import PromiseCount
 from ..raster import cells_to_polygons
 from ..results import Counted, Coverage
 from . import layout as lay
@@ -54,38 +55,16 @@ def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000
     j0 = np.clip(np.ceil((v - ev - minv) / cell - 0.5), 0, nv).astype(int)
     j1 = np.clip(np.floor((v + ev - minv) / cell - 0.5), -1, nv - 1).astype(int)
     passes = st.pass_no if st.pass_no is not None else np.ones(len(st), dtype=int)
-    keeps, total, worst_images, worst_strips = _counted(passes, st.strip, pr, (i0, i1, j0, j1), inside, nu, nv)
-    seen = total[inside]
-    fails = inside & ~keeps
+    count = _counted(passes, st.strip, pr, (i0, i1, j0, j1), inside, nu, nv)
+    fails = count.fails
     gaps = _gap_geometry(fails, minu, minv, cell, az, c, plan.area.utm) if fails.any() else None
-    return Counted(coverage_record(fails, cells, seen, (worst_images, worst_strips), pr, cell, gaps), gaps)
+    return Counted(coverage_record(count, pr, cell, gaps), gaps)
 
 
-def coverage_record(
-    fails: npt.NDArray[np.bool_],
-    cells: int,
-    seen: np.ndarray,
-    worst: tuple[float, float],
-    pr: lay.Promise,
-    cell: float,
-    gaps: BaseGeometry | None,
-) -> Coverage:
-    """The figures of a count of the promise on ``cells`` cells of the area: the share that
-    keeps it (``fails``: the cells that do not), the worst cell's images of one strip and
-    strips (``worst``), the shares in one image and in two (``seen``: each cell's images),
-    the cell size and the gaps' area."""
-    return Coverage(
-        promised=round(1.0 - float(fails.sum()) / cells, 6),
-        forward_images=pr.forward,
-        side_strips=pr.side,
-        images_min=int(worst[0]),
-        strips_min=int(worst[1]),
-        seen_1=round(float((seen >= 1).mean()), 6),
-        seen_2=round(float((seen >= 2).mean()), 6),
-        cell_m=round(cell, 3),
-        cells=cells,
-        gap_m2=round(float(gaps.area), 1) if gaps is not None else None,
-    )
+def coverage_record(count: PromiseCount, pr: lay.Promise, cell: float, gaps: BaseGeometry | None) -> Coverage:
+    """The :class:`~flightplan_gis.results.Coverage` of a count of the promise on cells
+    ``cell`` metres wide, its gaps ``gaps``."""
+    return Coverage(forward_images=pr.forward, side_strips=pr.side, **count.measured(cell, gaps))
 
 
 def _counted(
@@ -96,16 +75,12 @@ def _counted(
     inside: npt.NDArray[np.bool_],
     nu: int,
     nv: int,
-) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.int32], float, float]:
-    """Per pass, each cell's images of its best strip and the strips that see it: where the
-    promise holds in every pass, all images a cell is in, and the worst cell's images and strips."""
+) -> PromiseCount:
+    """The promise counted (:class:`~flightplan_gis.promise.PromiseCount`), a pass at a time
+    and in it a strip at a time: each strip's images at every cell of its own block."""
     i0, i1, j0, j1 = cells_of
-    total = np.zeros((nv, nu), dtype=np.int32)
-    keeps = np.ones((nv, nu), dtype=bool)
-    worst_images, worst_strips = math.inf, math.inf
+    count = PromiseCount(inside, (pr.forward, pr.side))
     for pno in unique_sorted(passes):
-        best = np.zeros((nv, nu), dtype=np.int32)  # images of the best strip
-        distinct = np.zeros((nv, nu), dtype=np.int32)  # strips that see the cell
         sel = np.flatnonzero(passes == pno)
         order = sel[np.argsort(strips[sel], kind="stable")]
         for idx in np.split(order, np.flatnonzero(np.diff(strips[order])) + 1):
@@ -116,15 +91,10 @@ def _counted(
             # the strip's own block of cells: its rows and its columns
             r0, r1 = int(j0[idx].min()), int(j1[idx].max())
             c0, c1 = int(i0[idx].min()), int(i1[idx].max())
-            count = _rect_counts(i0[idx] - c0, i1[idx] - c0, j0[idx] - r0, j1[idx] - r0, r1 - r0 + 1, c1 - c0 + 1)
-            block = (slice(r0, r1 + 1), slice(c0, c1 + 1))
-            np.maximum(best[block], count, out=best[block])
-            distinct[block] += count > 0
-            total[block] += count
-        keeps &= (best >= pr.forward) & (distinct >= pr.side)
-        worst_images = min(worst_images, int(best[inside].min()))
-        worst_strips = min(worst_strips, int(distinct[inside].min()))
-    return keeps, total, worst_images, worst_strips
+            rects = _rect_counts(i0[idx] - c0, i1[idx] - c0, j0[idx] - r0, j1[idx] - r0, r1 - r0 + 1, c1 - c0 + 1)
+            count.strip(rects, (slice(r0, r1 + 1), slice(c0, c1 + 1)))
+        count.end_pass()
+    return count
 
 
 def _rect_counts(

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, TypedDict
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -34,6 +34,7 @@ from .. import photogrammetry as pg
 from .. import terrain as terrain_mod
 from ..aim import Aim
 from ..arrays import unique_sorted
+from ..promise import Measured, PromiseCount
 
 if TYPE_CHECKING:
     from ..model import FlightPlan, Stations
@@ -82,19 +83,6 @@ def _cell(plan: FlightPlan, boxes: np.ndarray, share: float = CELL_SHARE) -> flo
     minx, miny = float(boxes[:, 0].min()), float(boxes[:, 1].min())
     maxx, maxy = float(boxes[:, 2].max()), float(boxes[:, 3].max())
     return max(cell, math.sqrt((maxx - minx) * (maxy - miny) / 4_000_000))
-
-
-class Measured(TypedDict):
-    """The :class:`.Coverage` fields a count on the ground measures."""
-
-    promised: float
-    images_min: int
-    strips_min: int
-    seen_1: float
-    seen_2: float
-    cell_m: float
-    cells: int
-    gap_m2: float | None
 
 
 #: the cells short of images along a strip (centres, UTM, shape (m, 2), and each one's strip)
@@ -206,51 +194,24 @@ def counted_passes(plan: FlightPlan) -> np.ndarray:
 def _tally(
     plan: FlightPlan, station: np.ndarray, flat: np.ndarray, grid: _Raster
 ) -> tuple[Measured, BaseGeometry | None, npt.NDArray[np.bool_], _Shorts]:
-    """The promise on the (station, cell) pairs given: the :class:`.Coverage` fields it
-    measures, the gaps (UTM; None where there is none), which cells keep it, and the cells
-    short of images along a strip and short of strips (:class:`GroundCount`'s four)."""
-    from ..raster import cells_to_polygons
-
+    """The promise on the (station, cell) pairs given (:class:`~flightplan_gis.promise.PromiseCount`,
+    a pass at a time): the :class:`.Coverage` fields it measures, the gaps (UTM; None where
+    there is none), which cells keep it, and the cells short of images along a strip and
+    short of strips (:class:`GroundCount`'s four)."""
     st = plan.stations
-    inside, ncell = grid.inside, grid.nu * grid.nv
-    cells = int(inside.sum())
-    total = np.bincount(flat, minlength=ncell)
+    inside = grid.inside
     passes = counted_passes(plan)
-    keeps = inside.copy()
+    count = PromiseCount(inside, (plan.coverage.forward_images, plan.coverage.side_strips))
     shorts: list[_Shorts] = []  # per pass: the cells short along the strips, their strips, short across, pass
-    worst_images = worst_strips = math.inf
     for p in unique_sorted(passes):
         hooks.checkpoint("the promise on the ground", counts=False)
         sel = passes[station] == p
-        key = st.strip[station[sel]].astype(np.int64) * ncell + flat[sel]
-        uniq, count = np.unique(key, return_counts=True)
-        where = uniq % ncell
-        best = np.zeros(ncell, dtype=np.int64)
-        np.maximum.at(best, where, count)
-        distinct = np.bincount(where, minlength=ncell)
-        keeps &= (best >= plan.coverage.forward_images) & (distinct >= plan.coverage.side_strips)
-        shorts.append(
-            _short_cells(plan, (uniq, count, where), (best, distinct), inside, (grid.cx, grid.cy, grid.nu), p)
-        )
-        worst_images = min(worst_images, int(best[inside].min()) if cells else 0)
-        worst_strips = min(worst_strips, int(distinct[inside].min()) if cells else 0)
-    fails = (inside & ~keeps).reshape(grid.nv, grid.nu)
-    gaps = None
-    if fails.any():
-        gaps = shapely.intersection(cells_to_polygons(fails, grid.minx, grid.miny, grid.cell), plan.area.utm)
-    on = total[inside]
-    measured: Measured = {
-        "promised": round(1.0 - float(fails.sum()) / max(cells, 1), 6),
-        "images_min": int(worst_images),
-        "strips_min": int(worst_strips),
-        "seen_1": round(float((on >= 1).mean()), 6) if cells else 0.0,
-        "seen_2": round(float((on >= 2).mean()), 6) if cells else 0.0,
-        "cell_m": round(grid.cell, 3),
-        "cells": cells,
-        "gap_m2": round(float(gaps.area), 1) if gaps is not None else None,
-    }
+        keyed = count.pairs(st.strip[station[sel]], flat[sel])
+        shorts.append(_short_cells(plan, keyed, (count.best, count.distinct), inside, (grid.cx, grid.cy, grid.nu), p))
+        count.end_pass()
+    gaps = count.gaps(grid.minx, grid.miny, grid.cell, plan.area.utm, (grid.nv, grid.nu))
     along_xy, along_strip, across_xy, across_pass = (np.concatenate([s[i] for s in shorts]) for i in range(4))
-    return measured, gaps, keeps, (along_xy, along_strip, across_xy, across_pass)
+    return count.measured(grid.cell, gaps), gaps, inside & count.holds, (along_xy, along_strip, across_xy, across_pass)
 
 
 @dataclass(frozen=True)
