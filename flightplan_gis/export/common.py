@@ -3,13 +3,20 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from enum import Enum, StrEnum
+from typing import TYPE_CHECKING, overload
 
 import numpy as np
 
 from ..choices import Airframe, AltFrame, Firmware, LongSide, TerrainMode
 from ..planning.transits import free_length
+
+if TYPE_CHECKING:
+    from shapely.geometry.base import BaseGeometry
+
+    from ..model import Flight, FlightPlan, FlightSegment
 
 
 class WpKind(StrEnum):
@@ -36,6 +43,11 @@ class Waypoint:
     #: the speed over the ground on the leg to the next waypoint (m/s), where a slow stretch
     #: sets it (follow mode over steep ground); None: the mission's speed
     speed_ms: float | None = None
+
+
+#: a waypoint as the exports lay it out, before it is one: (grid x, y, altitude above home,
+#: kind, segment number, segment, speed on the leg from it or None)
+_Point = tuple[float, float, float, WpKind, int, "FlightSegment", float | None]
 
 
 @dataclass(frozen=True)
@@ -88,7 +100,7 @@ DJI_MAX_SPEED_MS = 15.0
 MAX_ITEMS = {Firmware.PX4.value: 500, Firmware.ARDUPILOT.value: 650}
 
 
-def check_items(plan, firmware: str, style: Style) -> None:
+def check_items(plan: FlightPlan, firmware: str, style: Style) -> None:
     """Refuses a plan a flight of which has more mission items than the autopilot stores."""
     from ..errors import InputError
 
@@ -103,20 +115,21 @@ def check_items(plan, firmware: str, style: Style) -> None:
             )
 
 
-def flight_segments(plan, flight: int | None):
+def flight_segments(plan: FlightPlan, flight: int | None) -> list[FlightSegment]:
     return [s for s in plan.segments if flight is None or s.flight == flight]
 
 
-def _crosses(a, b, no_fly) -> bool:
+def _crosses(a: tuple[float, float], b: tuple[float, float], no_fly: BaseGeometry | None) -> bool:
     """Whether the straight leg from a to b enters a no-fly zone."""
     if no_fly is None or no_fly.is_empty:
         return False
     import shapely
 
-    return shapely.LineString([a, b]).intersection(no_fly).length > 1e-6
+    crosses: bool = shapely.LineString([a, b]).intersection(no_fly).length > 1e-6
+    return crosses
 
 
-def _unit(s, plan) -> tuple[float, float]:
+def _unit(s: FlightSegment, plan: FlightPlan) -> tuple[float, float]:
     """A segment's direction on the grid (a run of one station: its station's heading)."""
     dx, dy = s.end[0] - s.start[0], s.end[1] - s.start[1]
     n = float(np.hypot(dx, dy))
@@ -126,12 +139,14 @@ def _unit(s, plan) -> tuple[float, float]:
     return float(np.sin(a)), float(np.cos(a))
 
 
-def _detours(plan, segs) -> tuple[dict[int, list], list]:
+def _detours(
+    plan: FlightPlan, segs: list[FlightSegment]
+) -> tuple[dict[int, list[tuple[float, float]]], list[tuple[float, float]]]:
     """The route's transit vertices (around the no-fly zones) before each segment (by its
     number in ``segs``) and after the last, home left out: read off the flights' paths, where
     each segment's start and end are vertices."""
-    before: dict[int, list] = {}
-    after: list = []
+    before: dict[int, list[tuple[float, float]]] = {}
+    after: list[tuple[float, float]] = []
     by_flight: dict[int, list[int]] = {}
     for n, s in enumerate(segs):
         by_flight.setdefault(s.flight, []).append(n)
@@ -139,14 +154,15 @@ def _detours(plan, segs) -> tuple[dict[int, list], list]:
         mine = by_flight.get(fl.number)
         if not mine:
             continue
-        path = [tuple(p) for p in fl.path]
+        path = [(x, y) for x, y in fl.path]
         k = 1  # after home
         for n in mine:
             s = segs[n]
             i = next(j for j in range(k, len(path)) if path[j] == tuple(s.start))
             via = [p for p in path[k:i] if p not in (tuple(s.lead_in or ()), tuple(s.start))]
-            if n != mine[0] and segs[n - 1].lead_out is not None:
-                via = [p for p in via if p != tuple(segs[n - 1].lead_out)]
+            out_before = segs[n - 1].lead_out
+            if n != mine[0] and out_before is not None:
+                via = [p for p in via if p != tuple(out_before)]
             before[n] = via
             k = next(j for j in range(i, len(path)) if path[j] == tuple(s.end)) + 1
         last = segs[mine[-1]]
@@ -154,7 +170,7 @@ def _detours(plan, segs) -> tuple[dict[int, list], list]:
     return before, after
 
 
-def _climb_limited(pts: list, speed: float, climb: float, k: float) -> list:
+def _climb_limited(pts: list[_Point], speed: float, climb: float, k: float) -> list[_Point]:
     """The waypoints with every leg along a flight line (both ends on one line of one flight:
     the photo legs, the overruns, approaches and legs between the runs of a line) slowed where
     its own slope needs more than ``climb`` m/s at its speed: an approach at the next run's
@@ -173,7 +189,7 @@ def _climb_limited(pts: list, speed: float, climb: float, k: float) -> list:
     return out
 
 
-def _approach_z(pts: list, s, lead_in, same_line: bool) -> float:
+def _approach_z(pts: list[_Point], s: FlightSegment, lead_in: tuple[float, float], same_line: bool) -> float:
     """A run's approach's altitude: its first station's, or between two runs of one line on
     the straight way up (or down) from the last run's end to it."""
     z = s.profile[0][2]
@@ -184,7 +200,7 @@ def _approach_z(pts: list, s, lead_in, same_line: bool) -> float:
     return z
 
 
-def _speed_on(segs, n: int) -> float | None:
+def _speed_on(segs: list[FlightSegment], n: int) -> float | None:
     """The speed on from segment ``n``'s end: the next segment's way in, where it is on the
     same line of the same flight and slow (None: the mission's)."""
     nxt = segs[n + 1] if n + 1 < len(segs) else None
@@ -198,7 +214,7 @@ def _slower(a: float | None, b: float | None) -> float | None:
     return b if a is None else a if b is None else min(a, b)
 
 
-def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> list[Waypoint]:
+def strip_waypoints(plan: FlightPlan, flight: int | None, style: Style | None = None) -> list[Waypoint]:
     """Per photo segment a waypoint at its first station (trigger on), the terrain-following
     waypoints between (trigger stays on), and its last station (trigger off), in flight order;
     where the target needs them (``style``), an approach before the first and the last moved on
@@ -211,7 +227,7 @@ def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> lis
     segs = flight_segments(plan, flight)
     no_fly = plan.settings.avoid
     before, after = _detours(plan, segs) if no_fly is not None and not no_fly.is_empty else ({}, [])
-    pts = []  # (x, y, alt, kind, segment number, segment, speed on the leg from it or None)
+    pts: list[_Point] = []  # (x, y, alt, kind, segment number, segment, speed on the leg from it or None)
     for n, s in enumerate(segs):
         u = _unit(s, plan)
         same_line = n > 0 and segs[n - 1].line == s.line and segs[n - 1].flight == s.flight
@@ -265,7 +281,7 @@ def strip_waypoints(plan, flight: int | None, style: Style | None = None) -> lis
     return _waypoints(plan, pts)
 
 
-def _waypoints(plan, pts: list) -> list[Waypoint]:
+def _waypoints(plan: FlightPlan, pts: list[_Point]) -> list[Waypoint]:
     """The points (grid x, y, altitude above home, kind, segment number, segment, leg speed)
     as waypoints, with their height above the DEM's ground where there is one."""
     x, y = np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
@@ -283,7 +299,7 @@ def _waypoints(plan, pts: list) -> list[Waypoint]:
     ]
 
 
-def _fit_legs(pts: list, style: Style, k: float) -> list:
+def _fit_legs(pts: list[_Point], style: Style, k: float) -> list[_Point]:
     """The waypoints with no leg shorter or longer than the target takes (``k``: the grid's
     scale factor): a camera-off waypoint too close to the one before is left out, and a long leg
     is cut into equal ones (inside a run by terrain-following waypoints, the trigger on)."""
@@ -351,7 +367,7 @@ def _floor(v: float, step: float) -> float:
     return math.floor(round(v / step, 6)) * step
 
 
-def mission_speed(plan, segs, style: Style) -> float:
+def mission_speed(plan: FlightPlan, segs: list[FlightSegment], style: Style) -> float:
     """The speed written (m/s, rounded down to the cm/s): the plan's, or, where the trigger is
     checked at intervals, the speed at which a photo every trigger interval, each up to one
     check late, still comes within the narrowest segment's base: base / (interval + check)."""
@@ -368,7 +384,7 @@ def mission_speed(plan, segs, style: Style) -> float:
 SPEED_TYPE_AIRSPEED, SPEED_TYPE_GROUNDSPEED = 0, 1
 
 
-def speed_type(plan) -> int:
+def speed_type(plan: FlightPlan) -> int:
     """The speed a mission's DO_CHANGE_SPEED sets: a multirotor's over the ground, a fixed
     wing's through the air."""
     return SPEED_TYPE_AIRSPEED if plan.settings.airframe == "fixed-wing" else SPEED_TYPE_GROUNDSPEED
@@ -399,7 +415,7 @@ def trigger_distance(base: float, speed: float, style: Style) -> float:
     return round(_floor(base - late, 0.001), 3)
 
 
-def mission_items(plan, flight: int | None, style: Style | None = None) -> list[Item]:
+def mission_items(plan: FlightPlan, flight: int | None, style: Style | None = None) -> list[Item]:
     """A flight's mission, once for every format: take-off, speed, then per photo segment its
     waypoints with the trigger on at the first (photos every segment's base, written so that
     none falls further apart) and off at the last with one last photo, a yaw command after every
@@ -462,7 +478,7 @@ NADIR_GIMBAL = (
 )
 
 
-def write_wpmz(path, template: bytes, waylines: bytes) -> None:
+def write_wpmz(path: str | os.PathLike[str], template: bytes, waylines: bytes) -> None:
     """A WPML KMZ: ``wpmz/template.kml`` and ``wpmz/waylines.wpml``, with fixed times (the
     same plan gives the same bytes)."""
     import zipfile
@@ -489,7 +505,11 @@ def photo_spans(items: list[Item]) -> list[tuple[int, int, float]]:
     return spans
 
 
-def camera_yaw(plan, track_deg):
+@overload
+def camera_yaw(plan: FlightPlan, track_deg: float) -> float: ...
+@overload
+def camera_yaw(plan: FlightPlan, track_deg: np.ndarray) -> np.ndarray: ...
+def camera_yaw(plan: FlightPlan, track_deg: float | np.ndarray) -> float | np.ndarray:
     """The aircraft heading (deg from true north, 0..360) that lays the image as planned, for
     one track or a numpy array of them.
 
@@ -502,25 +522,25 @@ def camera_yaw(plan, track_deg):
     return (track_deg + (0.0 if yaw_is_track(plan) else 90.0)) % 360.0
 
 
-def yaw_is_track(plan) -> bool:
+def yaw_is_track(plan: FlightPlan) -> bool:
     """Whether the aircraft's heading is its track: for a fixed wing always (it cannot turn
     off it), for a multirotor unless the long side is laid along the strip."""
     return plan.settings.airframe == Airframe.FIXED_WING or plan.setup.long_side != LongSide.ALONG
 
 
-def flight_line_xyz(plan, fl, segs, frame: str = "home") -> np.ndarray:
+def flight_line_xyz(plan: FlightPlan, fl: Flight, segs: list[FlightSegment], frame: str = "home") -> np.ndarray:
     """A flight's line in the area's UTM frame with a vertex at every waypoint (the
     terrain-following ones too), ``segs`` its photo runs in order. It starts and ends at home
     on the ground, so the climb and the descent are drawn, and no vertex repeats the one
     before it. Z in the altitude frame: above home, AMSL (the DEM's datum), or above the
     ground under each vertex (the DEM's, or flat ground at the home's level)."""
-    path = [tuple(p) for p in fl.path]
+    path = [(x, y) for x, y in fl.path]
     pts: list[tuple[float, float, float]] = [(*path[0], 0.0)]
     k, z = 1, segs[0].profile[0][2]
     for s in segs:
         i = next(j for j in range(k, len(path)) if path[j] == s.start)
         pts += [(*p, z) for p in path[k:i]]
-        pts += [tuple(v) for v in s.profile]
+        pts += [(vx, vy, vz) for vx, vy, vz in s.profile]
         z = s.profile[-1][2]
         k = next(j for j in range(i, len(path)) if path[j] == s.end) + 1
     pts += [(*p, z) for p in path[k:-1]] + [(*path[-1], 0.0)]
@@ -537,7 +557,7 @@ def flight_line_xyz(plan, fl, segs, frame: str = "home") -> np.ndarray:
     return xyz
 
 
-def ground_known(plan) -> bool:
+def ground_known(plan: FlightPlan) -> bool:
     return plan.stations.ground_m is not None
 
 
@@ -570,7 +590,7 @@ class LayerOptions:
 FIRMWARE = {Firmware.PX4.value: 12, Firmware.ARDUPILOT.value: 3}
 
 
-def home_amsl(plan, mission: MissionOptions | None) -> float | None:
+def home_amsl(plan: FlightPlan, mission: MissionOptions | None) -> float | None:
     """The take-off point's ground elevation AMSL: the DEM's, else the one given, else unknown."""
     if plan.home_ground_m is not None:
         return float(plan.home_ground_m)
@@ -581,7 +601,7 @@ def home_amsl(plan, mission: MissionOptions | None) -> float | None:
 ALT_FRAMES = {AltFrame.HOME.value: (3, 1), AltFrame.AMSL.value: (0, 2), AltFrame.TERRAIN.value: (10, 4)}
 
 
-def mission_altitude(plan, wp: Waypoint, frame: str) -> float:
+def mission_altitude(plan: FlightPlan, wp: Waypoint, frame: str) -> float:
     """A waypoint's altitude in a MAVLink frame: above home, above the DEM's datum, or above
     the terrain: over a DEM the waypoint's own height above the ground under it (a strip flown
     at one altitude is higher above a valley than above a ridge), on flat ground the height."""
@@ -592,7 +612,7 @@ def mission_altitude(plan, wp: Waypoint, frame: str) -> float:
     return float(wp.above_ground_m) if wp.above_ground_m is not None else float(plan.height_m)
 
 
-def check_frame(plan, frame: str, option: str = "alt_frame") -> None:
+def check_frame(plan: FlightPlan, frame: str, option: str = "alt_frame") -> None:
     """``frame`` fits ``plan``; ``option``: the field that gave it (for the message)."""
     from ..errors import InputError
 
@@ -602,7 +622,7 @@ def check_frame(plan, frame: str, option: str = "alt_frame") -> None:
         raise InputError(f"⟦{option}⟧ amsl needs the ground elevation: give ⟦dem⟧")
 
 
-def terrain_frame_flies_the_plan(plan, how: str) -> None:
+def terrain_frame_flies_the_plan(plan: FlightPlan, how: str) -> None:
     """MAV_FRAME 10 (GLOBAL_TERRAIN_ALT), as ArduPilot flies it, holds the height above its
     terrain data between two waypoints, interpolated between theirs. A follow-mode plan's
     heights above the ground stay within the tolerance between its waypoints, and so are
@@ -620,7 +640,7 @@ def terrain_frame_flies_the_plan(plan, how: str) -> None:
         )
 
 
-def terrain_frame_warning(plan) -> str | None:
+def terrain_frame_warning(plan: FlightPlan) -> str | None:
     """What ArduPilot's terrain frame does to a plan over a DEM, when it takes the photos out
     of the plan's height tolerance: it holds the height above ArduPilot's own terrain grid,
     not above this DEM (:func:`heights_on_autopilot_terrain`); None within it, or without a
@@ -646,7 +666,7 @@ def terrain_frame_warning(plan) -> str | None:
     )
 
 
-def heights_on_autopilot_terrain(plan) -> tuple[float, float, float]:
+def heights_on_autopilot_terrain(plan: FlightPlan) -> tuple[float, float, float]:
     """The lowest and highest height above this DEM's ground at which the stations are
     photographed when a terrain-frame mission is flown over ArduPilot's terrain grid
     (:mod:`..flown.terrain_grid`, sampled on this DEM): each station's own height above the
@@ -656,6 +676,7 @@ def heights_on_autopilot_terrain(plan) -> tuple[float, float, float]:
     from ..flown.terrain_grid import AutopilotTerrain
 
     dem, area = plan.settings.dem, plan.area
+    assert dem is not None  # the plan is over a DEM
 
     def ground(lon: float, lat: float) -> float:
         x, y = area.xy([lon], [lat])
