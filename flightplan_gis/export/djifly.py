@@ -25,7 +25,9 @@ and what is assumed):
 
 from __future__ import annotations
 
+import os
 import xml.etree.ElementTree as ET
+from typing import TYPE_CHECKING
 
 from ..errors import InputError
 from .common import (
@@ -41,6 +43,9 @@ from .common import (
     yaw_is_track,
 )
 
+if TYPE_CHECKING:
+    from ..model import FlightPlan
+
 KML_NS = "http://www.opengis.net/kml/2.2"
 NS = "http://www.uav.com/wpmz/1.0.2"  # the namespace of the missions DJI Fly writes itself
 MAX_WAYPOINTS = 99
@@ -50,7 +55,7 @@ TURN_MODE = "toPointAndStopWithDiscontinuityCurvature"
 FILE_TIME_MS = 1577836800000
 
 
-def unavailable(plan) -> str | None:
+def unavailable(plan: FlightPlan) -> str | None:
     """Why this plan can have no DJI Fly mission (its camera), or None when it can."""
     cam = plan.setup.camera
     if cam.dji_fly is None:
@@ -61,14 +66,14 @@ def unavailable(plan) -> str | None:
     return None
 
 
-def check(plan) -> None:
+def check(plan: FlightPlan) -> None:
     """Refuses a plan DJI Fly cannot fly, before any file is written."""
     why = unavailable(plan)
     if why:
         raise InputError(why)
 
 
-def waypoints(plan, flight: int | None) -> list[Waypoint]:
+def waypoints(plan: FlightPlan, flight: int | None) -> list[Waypoint]:
     """A flight's waypoints as DJI Fly flies them: the route's camera-off waypoints (the
     approaches, the ways around the no-fly zones) and a waypoint at every camera station."""
     st = plan.stations
@@ -97,31 +102,31 @@ def waypoints(plan, flight: int | None) -> list[Waypoint]:
     return out
 
 
-def parts(plan, flight: int | None) -> int:
+def parts(plan: FlightPlan, flight: int | None) -> int:
     return len(parts_of(waypoints(plan, flight), MAX_WAYPOINTS))
 
 
-def _w(parent, tag: str, text=None) -> ET.Element:
+def _w(parent: ET.Element, tag: str, text: str | float | None = None) -> ET.Element:
     el = ET.SubElement(parent, f"{{{NS}}}{tag}")
     if text is not None:
         el.text = text if isinstance(text, str) else _num(text)
     return el
 
 
-def _num(v) -> str:
+def _num(v: float) -> str:
     if isinstance(v, int):
         return str(v)
     return f"{v:.6f}".rstrip("0").rstrip(".") or "0"
 
 
-def speed(plan) -> float:
+def speed(plan: FlightPlan) -> float:
     """The speed written: the plan's, at most MAX_SPEED_MS (rounded down to the cm/s)."""
     import math
 
     return math.floor(min(float(plan.speed_ms), MAX_SPEED_MS) * 100 + 1e-9) / 100
 
 
-def _mission_config(doc, plan) -> None:
+def _mission_config(doc: ET.Element, plan: FlightPlan) -> None:
     cfg = _w(doc, "missionConfig")
     _w(cfg, "flyToWaylineMode", "safely")
     _w(cfg, "finishAction", "goHome")
@@ -129,6 +134,7 @@ def _mission_config(doc, plan) -> None:
     _w(cfg, "executeRCLostAction", "goBack")
     _w(cfg, "globalTransitionalSpeed", speed(plan))
     drone = _w(cfg, "droneInfo")
+    assert plan.setup.camera.dji_fly is not None  # refused before (check)
     enum, sub = plan.setup.camera.dji_fly
     _w(drone, "droneEnumValue", int(enum))
     _w(drone, "droneSubEnumValue", int(sub))
@@ -146,7 +152,7 @@ def _document(author: bool) -> tuple[ET.Element, ET.Element]:
     return root, doc
 
 
-def _group(pm, gid: int, index: int) -> ET.Element:
+def _group(pm: ET.Element, gid: int, index: int) -> ET.Element:
     g = _w(pm, "actionGroup")
     _w(g, "actionGroupId", gid)
     _w(g, "actionGroupStartIndex", index)
@@ -157,14 +163,14 @@ def _group(pm, gid: int, index: int) -> ET.Element:
     return g
 
 
-def _action(g, aid: int, func: str) -> ET.Element:
+def _action(g: ET.Element, aid: int, func: str) -> ET.Element:
     a = _w(g, "action")
     _w(a, "actionId", aid)
     _w(a, "actionActuatorFunc", func)
     return _w(a, "actionActuatorFuncParam")
 
 
-def _placemark(folder, plan, wp: Waypoint, index: int, ids: list[int], v: float) -> None:
+def _placemark(folder: ET.Element, plan: FlightPlan, wp: Waypoint, index: int, ids: list[int], v: float) -> None:
     pm = ET.SubElement(folder, f"{{{KML_NS}}}Placemark")
     pt = ET.SubElement(pm, f"{{{KML_NS}}}Point")
     ET.SubElement(pt, f"{{{KML_NS}}}coordinates").text = f"{wp.lon:.8f},{wp.lat:.8f}"
@@ -197,7 +203,7 @@ def _placemark(folder, plan, wp: Waypoint, index: int, ids: list[int], v: float)
             _w(p, "useGlobalPayloadLensIndex", 0)
 
 
-def documents(plan, flight: int | None = None, part: int = 0) -> tuple[bytes, bytes]:
+def documents(plan: FlightPlan, flight: int | None = None, part: int = 0) -> tuple[bytes, bytes]:
     """``template.kml`` and ``waylines.wpml`` of one part of one flight, as UTF-8 bytes."""
     check(plan)
     allw = waypoints(plan, flight)
@@ -224,5 +230,5 @@ def documents(plan, flight: int | None = None, part: int = 0) -> tuple[bytes, by
     return out[0], out[1]
 
 
-def write(plan, path, flight: int | None = None, part: int = 0) -> None:
+def write(plan: FlightPlan, path: str | os.PathLike[str], flight: int | None = None, part: int = 0) -> None:
     write_wpmz(path, *documents(plan, flight, part))
