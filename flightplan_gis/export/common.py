@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum, StrEnum
 from typing import TYPE_CHECKING, overload
@@ -367,7 +368,7 @@ def _floor(v: float, step: float) -> float:
     return math.floor(round(v / step, 6)) * step
 
 
-def mission_speed(plan: FlightPlan, segs: list[FlightSegment], style: Style) -> float:
+def mission_speed(plan: FlightPlan, segs: Sequence[FlightSegment], style: Style) -> float:
     """The speed written (m/s, rounded down to the cm/s): the plan's, or, where the trigger is
     checked at intervals, the speed at which a photo every trigger interval, each up to one
     check late, still comes within the narrowest segment's base: base / (interval + check)."""

@@ -24,7 +24,10 @@ string formatting.
 from __future__ import annotations
 
 import math
+import os
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from ..camera import DJI_AIRCRAFT
 from ..errors import InputError
@@ -33,7 +36,9 @@ from .common import (
     DJI_STYLE,
     NADIR_GIMBAL,
     Do,
+    Item,
     MissionOptions,
+    Waypoint,
     WpKind,
     home_amsl,
     mission_items,
@@ -44,12 +49,20 @@ from .common import (
     yaw_is_track,
 )
 
+if TYPE_CHECKING:
+    from ..model import FlightPlan
+
 KML_NS = "http://www.opengis.net/kml/2.2"
 WPML_NS = "http://www.dji.com/wpmz/1.0.2"
 TURN_MODE = "toPointAndStopWithDiscontinuityCurvature"  # stop at each waypoint: square turns, as planned
 
+#: each run of photos by its first waypoint's number: (its last waypoint's, its trigger distance)
+_Spans = dict[int, tuple[int, float]]
+#: the aircraft's and the payload's enums (:func:`aircraft`)
+_Enums = tuple[int, int, int, int]
 
-def aircraft(plan, drone: str | None) -> tuple[int, int, int, int]:
+
+def aircraft(plan: FlightPlan, drone: str | None) -> _Enums:
     """(droneEnumValue, droneSubEnumValue, payloadEnumValue, payloadSubEnumValue) for the
     plan's camera on ``drone``; a clear error where DJI Pilot 2 cannot fly it."""
     cam = plan.setup.camera
@@ -79,7 +92,7 @@ def aircraft(plan, drone: str | None) -> tuple[int, int, int, int]:
     return d, dsub, cam.dji_payload[0], cam.dji_payload[1]
 
 
-def unavailable(plan, drone: str | None = None) -> str | None:
+def unavailable(plan: FlightPlan, drone: str | None = None) -> str | None:
     """Why this plan can have no WPML mission (the camera or aircraft), or None when it can."""
     try:
         aircraft(plan, drone)
@@ -88,20 +101,20 @@ def unavailable(plan, drone: str | None = None) -> str | None:
     return None
 
 
-def _w(parent, tag: str, text=None) -> ET.Element:
+def _w(parent: ET.Element, tag: str, text: str | float | None = None) -> ET.Element:
     el = ET.SubElement(parent, f"{{{WPML_NS}}}{tag}")
     if text is not None:
         el.text = _num(text) if not isinstance(text, str) else text
     return el
 
 
-def _num(v) -> str:
+def _num(v: float) -> str:
     if isinstance(v, int):
         return str(v)
     return f"{v:.6f}".rstrip("0").rstrip(".") or "0"
 
 
-def _mission_config(parent, plan, enums, home_alt) -> None:
+def _mission_config(parent: ET.Element, plan: FlightPlan, enums: _Enums, home_alt: float | None) -> None:
     cfg = _w(parent, "missionConfig")
     _w(cfg, "flyToWaylineMode", "safely")
     _w(cfg, "finishAction", "goHome")
@@ -123,7 +136,7 @@ def _mission_config(parent, plan, enums, home_alt) -> None:
     _w(payload, "payloadPositionIndex", 0)
 
 
-def _heading_param(parent, tag: str, mode: str, angle: float = 0.0, enable: bool = False) -> None:
+def _heading_param(parent: ET.Element, tag: str, mode: str, angle: float = 0.0, enable: bool = False) -> None:
     h = _w(parent, tag)
     _w(h, "waypointHeadingMode", mode)
     _w(h, "waypointHeadingAngle", round(angle, 1))
@@ -133,14 +146,14 @@ def _heading_param(parent, tag: str, mode: str, angle: float = 0.0, enable: bool
     _w(h, "waypointHeadingPoiIndex", 0)
 
 
-def _point(parent, wp) -> ET.Element:
+def _point(parent: ET.Element, wp: Waypoint) -> ET.Element:
     pm = ET.SubElement(parent, f"{{{KML_NS}}}Placemark")
     pt = ET.SubElement(pm, f"{{{KML_NS}}}Point")
     ET.SubElement(pt, f"{{{KML_NS}}}coordinates").text = f"{wp.lon:.8f},{wp.lat:.8f}"
     return pm
 
 
-def _actions(pm, spans, i: int, group: int, kind: WpKind) -> int:
+def _actions(pm: ET.Element, spans: _Spans, i: int, group: int, kind: WpKind) -> int:
     """The waypoint's action groups (nadir gimbal at the first, equal-distance photos from
     each segment's start to its end, one photo on reaching its end or a run of one station);
     returns the next free group id."""
@@ -166,7 +179,7 @@ def _actions(pm, spans, i: int, group: int, kind: WpKind) -> int:
     return group
 
 
-def _group(pm, gid: int, start: int, end: int, trigger: str, param=None) -> ET.Element:
+def _group(pm: ET.Element, gid: int, start: int, end: int, trigger: str, param: float | None = None) -> ET.Element:
     g = _w(pm, "actionGroup")
     _w(g, "actionGroupId", gid)
     _w(g, "actionGroupStartIndex", start)
@@ -179,14 +192,14 @@ def _group(pm, gid: int, start: int, end: int, trigger: str, param=None) -> ET.E
     return g
 
 
-def _action(group, aid: int, func: str) -> ET.Element:
+def _action(group: ET.Element, aid: int, func: str) -> ET.Element:
     a = _w(group, "action")
     _w(a, "actionId", aid)
     _w(a, "actionActuatorFunc", func)
     return _w(a, "actionActuatorFuncParam")
 
 
-def _template_folder(doc, plan, wps, spans) -> None:
+def _template_folder(doc: ET.Element, plan: FlightPlan, wps: list[Waypoint], spans: _Spans) -> None:
     folder = ET.SubElement(doc, f"{{{KML_NS}}}Folder")
     _w(folder, "templateType", "waypoint")
     _w(folder, "templateId", 0)
@@ -223,7 +236,7 @@ def _template_folder(doc, plan, wps, spans) -> None:
         group = _actions(pm, spans, i, group, wp.kind)
 
 
-def _waylines_folder(doc, plan, wps, spans) -> None:
+def _waylines_folder(doc: ET.Element, plan: FlightPlan, wps: list[Waypoint], spans: _Spans) -> None:
     folder = ET.SubElement(doc, f"{{{KML_NS}}}Folder")
     _w(folder, "templateId", 0)
     _w(folder, "executeHeightMode", "relativeToStartPoint")
@@ -252,11 +265,11 @@ def _waylines_folder(doc, plan, wps, spans) -> None:
         group = _actions(pm, spans, i, group, wp.kind)
 
 
-def _speed(plan) -> float:
+def _speed(plan: FlightPlan) -> float:
     return mission_speed(plan, plan.segments, DJI_STYLE)
 
 
-def check_limits(plan) -> None:
+def check_limits(plan: FlightPlan) -> None:
     """Refuses a plan DJI's waypoint missions cannot fly, before any file is written."""
     if plan.speed_ms > DJI_MAX_SPEED_MS + 1e-9:
         raise InputError(
@@ -270,7 +283,7 @@ def _signed(deg: float) -> float:
     return (deg + 180.0) % 360.0 - 180.0
 
 
-def wayline_length(plan, wps) -> tuple[float, float]:
+def wayline_length(plan: FlightPlan, wps: list[Waypoint]) -> tuple[float, float]:
     """The wayline's length (m, along the ellipsoid and through the height changes) and its
     duration (s): each leg at its speed, plus the plan's turn time at every stop-and-turn
     waypoint between the first and the last."""
@@ -290,7 +303,14 @@ def wayline_length(plan, wps) -> tuple[float, float]:
     return float(sum(legs)), duration + turns * float(plan.settings.turn_s)
 
 
-def _document(build_folder, plan, route, enums, home_alt, author: bool) -> bytes:
+def _document(
+    build_folder: Callable[[ET.Element, FlightPlan, list[Waypoint], _Spans], None],
+    plan: FlightPlan,
+    route: tuple[list[Waypoint], _Spans],
+    enums: _Enums,
+    home_alt: float | None,
+    author: bool,
+) -> bytes:
     ET.register_namespace("", KML_NS)
     ET.register_namespace("wpml", WPML_NS)
     root = ET.Element(f"{{{KML_NS}}}kml")
@@ -300,16 +320,19 @@ def _document(build_folder, plan, route, enums, home_alt, author: bool) -> bytes
     _mission_config(doc, plan, enums, home_alt)
     build_folder(doc, plan, *route)
     ET.indent(root, space="  ")
-    return ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
+    text: bytes = ET.tostring(root, encoding="utf-8", xml_declaration=True) + b"\n"
+    return text
 
 
-def documents(plan, flight: int | None = None, mission: MissionOptions | None = None) -> tuple[bytes, bytes]:
+def documents(
+    plan: FlightPlan, flight: int | None = None, mission: MissionOptions | None = None
+) -> tuple[bytes, bytes]:
     """``template.kml`` and ``waylines.wpml`` of one flight, as UTF-8 bytes."""
     mission = mission or MissionOptions()
     enums = aircraft(plan, mission.drone)
     check_limits(plan)
     items = mission_items(plan, flight, DJI_STYLE)
-    wps = [it.wp for it in items if it.do is Do.WAYPOINT]
+    wps = [_wp(it) for it in items if it.do is Do.WAYPOINT]
     spans = {first: (last, dist) for first, last, dist in photo_spans(items)}  # photos from first to last
     home_alt = home_amsl(plan, mission)
     return (
@@ -318,5 +341,13 @@ def documents(plan, flight: int | None = None, mission: MissionOptions | None = 
     )
 
 
-def write(plan, path, flight: int | None = None, mission: MissionOptions | None = None) -> None:
+def write(
+    plan: FlightPlan, path: str | os.PathLike[str], flight: int | None = None, mission: MissionOptions | None = None
+) -> None:
     write_wpmz(path, *documents(plan, flight, mission))
+
+
+def _wp(item: Item) -> Waypoint:
+    """A waypoint item's waypoint (every WAYPOINT item carries one)."""
+    assert item.wp is not None, item
+    return item.wp
