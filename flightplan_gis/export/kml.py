@@ -10,6 +10,10 @@ ground and tessellated. Each station's balloon shows its sequence, strip, height
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterable, Iterator, Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 import shapely
 import simplekml
@@ -17,6 +21,11 @@ import simplekml.base
 
 from .. import hooks
 from .common import flight_line_xyz
+
+if TYPE_CHECKING:
+    from shapely.geometry.base import BaseGeometry
+
+    from ..model import FlightPlan, FlightSegment
 
 #: simplekml names objects by bare numbers, which are not XML names (xs:ID): prefixed here.
 ID_PREFIX = "fp"
@@ -28,7 +37,7 @@ def kml_style(
     fill: str | None = None,
     icon_scale: float | None = None,
     icon: str = "http://maps.google.com/mapfiles/kml/shapes/camera.png",
-):
+) -> simplekml.Style:
     s = simplekml.Style()
     s.linestyle.color = color
     s.linestyle.width = width
@@ -42,11 +51,11 @@ def kml_style(
     return s
 
 
-def _ring(coords):
+def _ring(coords: Iterable[Iterable[float]]) -> list[tuple[float, float]]:
     return [(float(x), float(y)) for x, y in coords]
 
 
-def build(plan):
+def build(plan: FlightPlan) -> tuple[simplekml.Kml, str, str]:
     """The document with its styles and the small folders (area, no-fly zones, promise gaps,
     flight lines, home), and the ids of the station and footprint styles."""
     # simplekml numbers its ids from a process-wide counter: restart it so that the same
@@ -90,7 +99,9 @@ def build(plan):
     return doc, styles["station"].id, styles["footprint"].id
 
 
-def clamped_polygon(folder, name: str, rings, style) -> None:
+def clamped_polygon(
+    folder: simplekml.Folder, name: str, rings: Sequence[Iterable[Iterable[float]]], style: simplekml.Style
+) -> None:
     """A polygon on the ground: lon/lat rings, the first the outer one."""
     pg = folder.newpolygon(
         name=name, outerboundaryis=_ring(_unshift(rings[0])), innerboundaryis=[_ring(_unshift(r)) for r in rings[1:]]
@@ -100,7 +111,7 @@ def clamped_polygon(folder, name: str, rings, style) -> None:
     pg.style = style
 
 
-def _area_folders(doc, plan, styles, has_gaps: bool) -> None:
+def _area_folders(doc: simplekml.Kml, plan: FlightPlan, styles: dict[str, simplekml.Style], has_gaps: bool) -> None:
     """The survey area, the no-fly zones and the promise's gaps, clamped to the ground."""
     f_area = doc.newfolder(name="Survey area")
     for poly in _parts(plan.area.wgs84):
@@ -132,12 +143,12 @@ def _area_folders(doc, plan, styles, has_gaps: bool) -> None:
             clamped_polygon(f_gap, "gap", rings, styles["gap"])
 
 
-def _line_folder(doc, plan, styles, absolute: bool) -> None:
+def _line_folder(doc: simplekml.Kml, plan: FlightPlan, styles: dict[str, simplekml.Style], absolute: bool) -> None:
     """The flight lines, from home on the ground through every waypoint back down to home,
     and the home placemark."""
     mode = simplekml.AltitudeMode.absolute if absolute else simplekml.AltitudeMode.relativetoground
     f_lines = doc.newfolder(name="Flight lines")
-    by_flight: dict[int, list] = {}
+    by_flight: dict[int, list[FlightSegment]] = {}
     for sg in plan.segments:
         by_flight.setdefault(sg.flight, []).append(sg)
     for fl in plan.flights:
@@ -172,7 +183,7 @@ def _line_folder(doc, plan, styles, absolute: bool) -> None:
             pt.style = styles["gcp" if p.role == "control" else "check"]
 
 
-def _station_folder(plan, style_id: str, chunk: int = 20_000):
+def _station_folder(plan: FlightPlan, style_id: str, chunk: int = 20_000) -> Iterator[str]:
     """The camera stations folder as KML text, streamed in chunks (one Placemark a station,
     elements in the OGC schema's order); written directly, not through simplekml objects,
     so a million stations take seconds and little memory."""
@@ -203,7 +214,7 @@ def _station_folder(plan, style_id: str, chunk: int = 20_000):
     yield "</Folder>"
 
 
-def _footprint_folder(plan, step: int, style_id: str, chunk: int = 20_000):
+def _footprint_folder(plan: FlightPlan, step: int, style_id: str, chunk: int = 20_000) -> Iterator[str]:
     """Every ``step``-th footprint, clamped to the ground, as streamed KML text."""
     title = "Footprints" + (f" (every {step}th)" if step > 1 else "")
     corners = plan.footprint_corners()[::step]
@@ -223,7 +234,7 @@ def _footprint_folder(plan, step: int, style_id: str, chunk: int = 20_000):
     yield "</Folder>"
 
 
-def document_chunks(plan, footprint_step: int = 1):
+def document_chunks(plan: FlightPlan, footprint_step: int = 1) -> Iterator[str]:
     """The whole KML document as text chunks: simplekml for the document, its styles and the
     small folders; the stations and footprints streamed after them."""
     doc, station_style, fp_style = build(plan)
@@ -256,17 +267,17 @@ def schema_order(text: str) -> str:
     return head + name + desc + styles + text[m.end() :]
 
 
-def _parts(g):
+def _parts(g: BaseGeometry | np.ndarray) -> list[BaseGeometry]:
     if isinstance(g, np.ndarray):
         return list(g)
     return list(getattr(g, "geoms", [g]))
 
 
-def _unshift(coords):
+def _unshift(coords: Iterable[Iterable[float]]) -> list[tuple[float, float]]:
     return [(((x + 180.0) % 360.0) - 180.0, y) for x, y in coords]
 
 
-def write(plan, path, footprint_step: int = 1, kmz: bool = False) -> None:
+def write(plan: FlightPlan, path: str | os.PathLike[str], footprint_step: int = 1, kmz: bool = False) -> None:
     chunks = document_chunks(plan, footprint_step)
     if not kmz:
         with open(path, "w", encoding="utf-8") as fh:
