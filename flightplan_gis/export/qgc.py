@@ -24,6 +24,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from ..choices import AltFrame, Firmware, LongSide, TerrainMode
 from ..errors import InputError
@@ -35,8 +38,10 @@ from .common import (
     PX4_STYLE,
     SPEED_TYPE_AIRSPEED,
     Do,
+    Item,
     MissionOptions,
     Style,
+    Waypoint,
     check_frame,
     home_amsl,
     mission_altitude,
@@ -45,6 +50,9 @@ from .common import (
     terrain_frame_flies_the_plan,
     yaw_is_track,
 )
+
+if TYPE_CHECKING:
+    from ..model import FlightPlan
 
 NAV_WAYPOINT, NAV_TAKEOFF, NAV_RTL = 16, 22, 20
 DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST = 178, 206
@@ -55,7 +63,15 @@ FRAME_MISSION, FRAME_AMSL, FRAME_REL_HOME = 2, 0, 3
 ALT_CALC_ABOVE_TERRAIN = 3  # QGroundControl's AltitudeMode: AMSL altitudes computed from terrain
 
 
-def _item(jump, command, frame, params, alt=None, mode=None, amsl=None):
+def _item(
+    jump: int,
+    command: int,
+    frame: int,
+    params: Sequence[float | None],
+    alt: float | None = None,
+    mode: int | None = None,
+    amsl: float | None = None,
+) -> dict[str, object]:
     params = [None if (isinstance(p, float) and math.isnan(p)) else p for p in params]
     d = {
         "autoContinue": True,
@@ -70,7 +86,7 @@ def _item(jump, command, frame, params, alt=None, mode=None, amsl=None):
     return d
 
 
-def frame_and_mode(plan, alt_frame: str, firmware: str) -> tuple[int, int]:
+def frame_and_mode(plan: FlightPlan, alt_frame: str, firmware: str) -> tuple[int, int]:
     """The MAV_FRAME and QGroundControl AltitudeMode of the waypoints."""
     check_frame(plan, alt_frame)
     if firmware not in FIRMWARE:
@@ -87,7 +103,7 @@ def frame_and_mode(plan, alt_frame: str, firmware: str) -> tuple[int, int]:
     return ALT_FRAMES[alt_frame]
 
 
-def _waypoint_alt(plan, wp, alt_frame: str, mode: int) -> tuple[float, float | None, float]:
+def _waypoint_alt(plan: FlightPlan, wp: Waypoint, alt_frame: str, mode: int) -> tuple[float, float | None, float]:
     """(the item's Altitude, its AMSLAltAboveTerrain, params[6]) in the chosen frame."""
     if mode == ALT_CALC_ABOVE_TERRAIN:
         amsl = round(mission_altitude(plan, wp, "amsl"), 2)
@@ -101,15 +117,17 @@ def style_of(firmware: str) -> Style:
     return ARDUPILOT_STYLE if firmware == Firmware.ARDUPILOT else PX4_STYLE
 
 
-def _photo_items(plan, items, alt_frame, frame, mode, first_jump: int, accept_m: float) -> list[dict]:
+def _photo_items(
+    plan: FlightPlan, items: list[Item], alt_frame: str, frame: int, mode: int, first_jump: int, accept_m: float
+) -> list[dict[str, object]]:
     """The photo lines' items (waypoints, yaw, camera triggers) as SimpleItems numbered from
     ``first_jump``; each waypoint counted reached within ``accept_m`` (param 2, PX4's)."""
-    out: list[dict] = []
+    out: list[dict[str, object]] = []
     turned = not yaw_is_track(plan)
     for it in items:
         jump = first_jump + len(out)
         if it.do is Do.WAYPOINT:
-            wp = it.wp
+            wp = _wp(it)
             alt, amsl, p7 = _waypoint_alt(plan, wp, alt_frame, mode)
             yaw = round(wp.yaw_deg, 2) if turned else None  # param 4: PX4 holds it
             out.append(
@@ -134,15 +152,15 @@ def _photo_items(plan, items, alt_frame, frame, mode, first_jump: int, accept_m:
     return out
 
 
-def build(plan, flight: int | None = None, mission: MissionOptions | None = None) -> dict:
+def build(plan: FlightPlan, flight: int | None = None, mission: MissionOptions | None = None) -> dict[str, object]:
     mission = mission or MissionOptions()
     alt_frame = mission.alt_frame
     frame, mode = frame_and_mode(plan, alt_frame, mission.firmware)
     style = style_of(mission.firmware)
     steps = mission_items(plan, flight, style)
-    wps = [it.wp for it in steps if it.do is Do.WAYPOINT]
+    wps = [_wp(it) for it in steps if it.do is Do.WAYPOINT]
     home_lon, home_lat = plan.home_lonlat
-    h, amsl, p7 = _waypoint_alt(plan, steps[0].wp, alt_frame, mode)
+    h, amsl, p7 = _waypoint_alt(plan, _wp(steps[0]), alt_frame, mode)
     items = [
         _item(1, NAV_TAKEOFF, frame, [0, 0, 0, None, home_lat, home_lon, p7], h, mode, amsl),
         _item(2, DO_CHANGE_SPEED, FRAME_MISSION, [speed_type(plan), steps[1].value, -1, 0, 0, 0, 0]),
@@ -175,7 +193,7 @@ def build(plan, flight: int | None = None, mission: MissionOptions | None = None
     }
 
 
-def survey_fits(plan) -> None:
+def survey_fits(plan: FlightPlan) -> None:
     """Refuses a plan that QGroundControl's Survey item cannot hold: a plan whose segments
     have trigger distances of their own (the ground fit's narrowed stretches) or speeds of
     their own (follow mode's slow stretches). A corridor is
@@ -195,7 +213,9 @@ def survey_fits(plan) -> None:
         )
 
 
-def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
+def survey_item(
+    plan: FlightPlan, flight: int | None, wps: list[Waypoint], photo: list[dict[str, object]], mode: int
+) -> dict[str, object]:
     """QGroundControl's Survey complex item (version 5, TransectStyleComplexItem version 2,
     CameraCalc version 2) over the plan's photo lines, as QGC's SurveyComplexItem saves it."""
     # the survey's polygon: the area's largest part (QGC's survey has no holes or parts)
@@ -214,12 +234,15 @@ def survey_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
     }
 
 
-def corridor_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
+def corridor_item(
+    plan: FlightPlan, flight: int | None, wps: list[Waypoint], photo: list[dict[str, object]], mode: int
+) -> dict[str, object]:
     """QGroundControl's Corridor Scan complex item (version 2, as QGC's CorridorScanComplexItem
     saves it): the centreline as its polyline, the corridor's width, and the plan's photo
     lines as the stored items, which QGC flies until the corridor is edited (an edit lays
     ceil(width / spacing) offset lines of its own)."""
     c = plan.settings.corridor
+    assert c is not None  # the item of a corridor's plan
     pts = [c.legs[0].start] + [leg.end for leg in c.legs]
     lon, lat = plan.area.lonlat([p[0] for p in pts], [p[1] for p in pts])
     return {
@@ -233,7 +256,9 @@ def corridor_item(plan, flight, wps, photo: list[dict], mode: int) -> dict:
     }
 
 
-def _transect(plan, flight, wps, photo: list[dict], mode: int) -> dict:
+def _transect(
+    plan: FlightPlan, flight: int | None, wps: list[Waypoint], photo: list[dict[str, object]], mode: int
+) -> dict[str, object]:
     """The TransectStyleComplexItem (version 2) of a Survey or Corridor Scan item: the camera
     calculation, the stored items and the transects' settings."""
     cam, s, st = plan.setup.camera, plan.settings, plan.stations
@@ -283,6 +308,14 @@ def _transect(plan, flight, wps, photo: list[dict], mode: int) -> dict:
     return transect
 
 
-def write(plan, path, flight: int | None = None, mission: MissionOptions | None = None) -> None:
+def write(
+    plan: FlightPlan, path: str | os.PathLike[str], flight: int | None = None, mission: MissionOptions | None = None
+) -> None:
     with open(path, "w", encoding="utf-8") as fh:
         json.dump(build(plan, flight, mission=mission), fh, indent=1, allow_nan=False)
+
+
+def _wp(item: Item) -> Waypoint:
+    """The waypoint of an item that carries one (the take-off, and every WAYPOINT item)."""
+    assert item.wp is not None, item
+    return item.wp
