@@ -13,12 +13,20 @@ layer's description and by the lines' ``z_reference``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 
 from .common import flight_line_xyz
+
+if TYPE_CHECKING:
+    from shapely.geometry.base import BaseGeometry
+
+    from ..model import Flight, FlightPlan, FlightSegment
 
 
 @dataclass(frozen=True)
@@ -27,7 +35,7 @@ class Layer:
     geometry type, and a description of what it holds."""
 
     name: str
-    columns: dict
+    columns: dict[str, np.ndarray]
     geometry: np.ndarray | None
     crs: str | None
     geometry_type: str | None
@@ -37,7 +45,7 @@ class Layer:
         return len(next(iter(self.columns.values()))) if self.columns else 0
 
 
-def station_yaw(plan) -> np.ndarray:
+def station_yaw(plan: FlightPlan) -> np.ndarray:
     """Each station's aircraft heading (deg from true north) as the mission files command it
     (``common.camera_yaw``): the track, or a quarter turn off it for a long-side-along plan."""
     from .common import camera_yaw
@@ -45,7 +53,7 @@ def station_yaw(plan) -> np.ndarray:
     return np.asarray(camera_yaw(plan, np.asarray(plan.stations.heading_deg, dtype=float)), dtype=float)
 
 
-def station_table(plan) -> dict:
+def station_table(plan: FlightPlan) -> dict[str, np.ndarray]:
     """The station attributes every GIS output shares (the plugin's sinks too)."""
     st = plan.stations
     out = {
@@ -58,6 +66,7 @@ def station_table(plan) -> dict:
         "alt_rel_home_m": st.alt_rel_home_m,
     }
     if st.ground_m is not None:
+        assert st.alt_amsl_m is not None  # over a DEM, as the ground
         out["alt_amsl_m"] = st.alt_amsl_m
         out["ground_m"] = st.ground_m
     out["heading_deg"] = np.round(st.heading_deg, 3)  # the track: the direction flown
@@ -66,13 +75,13 @@ def station_table(plan) -> dict:
     return out
 
 
-def _reproject(plan, geoms, crs: str):
+def _reproject(plan: FlightPlan, geoms: np.ndarray, crs: str) -> tuple[np.ndarray, str]:
     if crs == "utm":
         return geoms, f"EPSG:{plan.area.utm_epsg}"
     t = plan.area.to_wgs84()
     shifted = bool(plan.area.lon_shift)
 
-    def fn(xy):
+    def fn(xy: np.ndarray) -> np.ndarray:
         lon, lat = t.transform(xy[:, 0], xy[:, 1])
         lon = np.asarray(lon)
         # across the antimeridian: continuous longitudes 0..360 first, split below
@@ -100,7 +109,7 @@ Z_REFERENCE = {
 }
 
 
-def z_frame(plan, alt_frame: str | None) -> str:
+def z_frame(plan: FlightPlan, alt_frame: str | None) -> str:
     """The GeoPackage's altitude frame: the one asked for, else AMSL over a DEM, else above home."""
     if alt_frame is not None:
         from .common import check_frame
@@ -110,12 +119,14 @@ def z_frame(plan, alt_frame: str | None) -> str:
     return "amsl" if plan.stations.alt_amsl_m is not None else "home"
 
 
-def station_z(plan, frame: str) -> np.ndarray:
+def station_z(plan: FlightPlan, frame: str) -> np.ndarray:
     st = plan.stations
-    return {"home": st.alt_rel_home_m, "amsl": st.alt_amsl_m, "terrain": st.height_agl_m}[frame]
+    z = {"home": st.alt_rel_home_m, "amsl": st.alt_amsl_m, "terrain": st.height_agl_m}[frame]
+    assert z is not None  # amsl over a DEM only (z_frame)
+    return z
 
 
-def layers(plan, crs: str = "utm", alt_frame: str | None = None) -> dict[str, Layer]:
+def layers(plan: FlightPlan, crs: str = "utm", alt_frame: str | None = None) -> dict[str, Layer]:
     """Every layer of the plan, by name, in the order they are written."""
     st = plan.stations
     frame = z_frame(plan, alt_frame)
@@ -126,18 +137,20 @@ def layers(plan, crs: str = "utm", alt_frame: str | None = None) -> dict[str, La
         pts, crs_name = shapely.points(st.lon, st.lat, z), "EPSG:4326"
     zref = Z_REFERENCE[frame]
 
-    def layer(name, columns, geometry, kind, z_said=False):
+    def layer(
+        name: str, columns: Mapping[str, npt.ArrayLike], geometry: np.ndarray | None, kind: str, z_said: bool = False
+    ) -> Layer:
         text = DESCRIPTION[name] + (f". {zref}" if z_said else "")
         return Layer(name, {k: np.asarray(v) for k, v in columns.items()}, geometry, crs_name, kind, text)
 
-    out = {}
+    out: dict[str, Layer] = {}
     out["survey_area"] = layer(
         "survey_area",
         {"name": [plan.area.name], "area_m2": [plan.area.area_m2]},
         _reproject(plan, np.array([plan.area.utm]), crs)[0],
         "MultiPolygon",
     )
-    by_flight: dict[int, list] = {}
+    by_flight: dict[int, list[FlightSegment]] = {}
     for seg in plan.segments:
         by_flight.setdefault(seg.flight, []).append(seg)
     lines = np.array([_line_3d(plan, fl, by_flight[fl.number], crs, frame) for fl in plan.flights], dtype=object)
@@ -231,7 +244,7 @@ def layers(plan, crs: str = "utm", alt_frame: str | None = None) -> dict[str, La
     return out
 
 
-def _line_3d(plan, fl, segs, crs: str, frame: str):
+def _line_3d(plan: FlightPlan, fl: Flight, segs: list[FlightSegment], crs: str, frame: str) -> BaseGeometry:
     """A flight's line through every waypoint, Z in the layer's altitude frame."""
     xyz = flight_line_xyz(plan, fl, segs, frame)
     line2d, _ = _reproject(plan, np.array([shapely.linestrings(xyz[:, :2])], dtype=object), crs)
