@@ -10,8 +10,9 @@ last stopped.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Iterable, Sequence
 from pathlib import Path
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 from ..atomic import staged
@@ -68,7 +69,7 @@ def parse_formats(text: str) -> list[Format]:
 KML_FOOTPRINTS_AUTO = 5000
 
 
-def check_footprint_step(plan, footprints: str) -> int:
+def check_footprint_step(plan: FlightPlan | None, footprints: str) -> int:
     """0 = no footprints, else every Nth."""
     if footprints in ("none", "0"):
         return 0
@@ -89,19 +90,19 @@ def check_footprint_step(plan, footprints: str) -> int:
     return n
 
 
-def _kml():
+def _kml() -> ModuleType:
     from . import kml
 
     return kml
 
 
-def _gpkg():
+def _gpkg() -> ModuleType:
     from . import gpkg
 
     return gpkg
 
 
-def _mission_files(out: Path, name: str, formats) -> list[Path]:
+def _mission_files(out: Path, name: str, formats: Iterable[Format | str]) -> list[Path]:
     """The per-flight mission files of area ``name`` in ``out`` in these formats, in any split
     (``_f2``, ``_p3`` or the unsplit name)."""
     import re
@@ -117,14 +118,14 @@ def _mission_files(out: Path, name: str, formats) -> list[Path]:
     return sorted(found)
 
 
-def _stale_mission_files(out: Path, name: str, formats, finals) -> list[Path]:
+def _stale_mission_files(out: Path, name: str, formats: Iterable[Format | str], finals: Iterable[Path]) -> list[Path]:
     """Mission files of an earlier run of the same area in another split that this run does
     not write: left beside the new ones they would be flown by mistake."""
     keep = set(finals)
     return [p for p in _mission_files(out, name, formats) if p not in keep]
 
 
-def other_plans_files(out_dir, name: str, formats) -> list[Path]:
+def other_plans_files(out_dir: str | os.PathLike[str], name: str, formats: Collection[Format | str]) -> list[Path]:
     """Mission files of this area's name in ``out_dir`` in formats this run did not write: an
     earlier plan's, which no longer match this one (a ``--format gpkg`` rerun beside an older
     five-flight ``.plan``). Not removed (they were not asked for), but named."""
@@ -135,7 +136,9 @@ def other_plans_files(out_dir, name: str, formats) -> list[Path]:
 MULTIROTOR_ONLY = (Format.LITCHI, Format.WPML, Format.DJIFLY)
 
 
-def mission_formats(plan, formats, drone: str | None = None, every: bool = False) -> tuple[list[Format], list[str]]:
+def mission_formats(
+    plan: FlightPlan, formats: Iterable[Format | str], drone: str | None = None, every: bool = False
+) -> tuple[list[Format], list[str]]:
     """The formats this plan is written to, and a note for each one left out: the one rule of
     the command line and the QGIS plugin. ``every``: the formats were not chosen one by one
     (``--format all``, the plugin's defaults), so a format that cannot carry this plan (WPML
@@ -143,34 +146,34 @@ def mission_formats(plan, formats, drone: str | None = None, every: bool = False
     given) is left out with a note; chosen by name, it is an error when written."""
     from . import djifly, wpml
 
-    formats = [Format(f) for f in formats]
+    written = [Format(f) for f in formats]
     notes = []
     if plan.settings.airframe == Airframe.FIXED_WING:
-        dji = [f for f in formats if f in MULTIROTOR_ONLY]
+        dji = [f for f in written if f in MULTIROTOR_ONLY]
         if dji and not every:
             raise InputError(
                 f"{', '.join(dji)} missions are flown by DJI's multirotors, not a fixed wing: write the qgc or wpl "
                 "format (⟦airframe⟧ fixed-wing)"
             )
         for f in dji:
-            formats.remove(f)
+            written.remove(f)
             notes.append(f"no {f} mission written: DJI's apps fly multirotors, and this plan is a fixed wing's")
-    if every and Format.WPML in formats:
+    if every and Format.WPML in written:
         why = wpml.unavailable(plan, drone)
         if why:
-            formats.remove(Format.WPML)
+            written.remove(Format.WPML)
             notes.append(f"no DJI WPML mission written: {why}")
-    if every and Format.DJIFLY in formats:
+    if every and Format.DJIFLY in written:
         why = djifly.unavailable(plan)
         if why:
-            formats.remove(Format.DJIFLY)
+            written.remove(Format.DJIFLY)
             notes.append(f"no DJI Fly mission written: {why}")
-    return formats, notes
+    return written, notes
 
 
 def write_outputs(
     plan: FlightPlan,
-    out_dir: str | os.PathLike,
+    out_dir: str | os.PathLike[str],
     formats: Sequence[Format | str],
     layers: LayerOptions | None = None,
     mission: MissionOptions | None = None,
@@ -189,7 +192,7 @@ def write_outputs(
         return _write_outputs(plan, Path(out_dir), chosen, layers or LayerOptions(), mission or MissionOptions())
 
 
-def mission_warnings(plan, formats, mission: MissionOptions) -> list[str]:
+def mission_warnings(plan: FlightPlan, formats: Collection[Format], mission: MissionOptions) -> list[str]:
     """What the written missions will fly otherwise than planned, said with the figures: a
     terrain frame ArduPilot holds above its own terrain grid (:func:`.common.terrain_frame_warning`)."""
     from .common import terrain_frame_warning
@@ -201,7 +204,7 @@ def mission_warnings(plan, formats, mission: MissionOptions) -> list[str]:
     return [said] if said else []
 
 
-def check_inputs(plan, formats: list[Format], layers: LayerOptions, mission: MissionOptions) -> None:
+def check_inputs(plan: FlightPlan, formats: list[Format], layers: LayerOptions, mission: MissionOptions) -> None:
     """Every input error of these formats, and every target limit the plan breaks, before the
     first file is written."""
     from . import djifly, litchi, qgc, wpml
@@ -230,7 +233,9 @@ def check_inputs(plan, formats: list[Format], layers: LayerOptions, mission: Mis
         check_frame(plan, layers.gpkg_frame, "gpkg_frame")
 
 
-def _write_outputs(plan, out: Path, formats: list[Format], layers: LayerOptions, mission: MissionOptions) -> list[Path]:
+def _write_outputs(
+    plan: FlightPlan, out: Path, formats: list[Format], layers: LayerOptions, mission: MissionOptions
+) -> list[Path]:
     from . import djifly, fence, litchi, qgc, stations_csv, wpl, wpml  # simplekml, GDAL only when asked for
 
     if out.exists() and not out.is_dir():
@@ -238,7 +243,9 @@ def _write_outputs(plan, out: Path, formats: list[Format], layers: LayerOptions,
     check_inputs(plan, formats, layers, mission)
     name = plan.area.name
     step = check_footprint_step(plan, layers.footprints)
-    jobs: list[tuple[Path, Format | str, tuple]] = []  # (final path, format or "fence", (flight, part))
+    jobs: list[
+        tuple[Path, Format | str, tuple[int | None, int]]
+    ] = []  # (final path, format or "fence", (flight, part))
     flights = [f.number for f in plan.flights]
     for chosen in formats:
         suffix, per_flight = SUFFIX[chosen]
@@ -257,7 +264,7 @@ def _write_outputs(plan, out: Path, formats: list[Format], layers: LayerOptions,
     fenced = Format.WPL in formats and fence.fenced(plan)
     if fenced:  # ArduPilot's own fence beside its mission
         jobs.append((fence_file, "fence", (None, 0)))
-    writers: dict[Format | str, Callable] = {
+    writers: dict[Format | str, Callable[[Path, tuple[int | None, int]], None]] = {
         Format.KML: lambda p, f: _kml().write(plan, p, footprint_step=step),
         Format.KMZ: lambda p, f: _kml().write(plan, p, footprint_step=step, kmz=True),
         Format.GPKG: lambda p, f: _gpkg().write(plan, p, crs=layers.crs, alt_frame=layers.gpkg_frame),
