@@ -27,15 +27,25 @@ said, not filled silently.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 
 from . import hooks
 from . import photogrammetry as pg
 from .errors import InputError
+
+if TYPE_CHECKING:
+    from shapely.geometry.base import BaseGeometry
+
+    from .area import SurveyArea
+    from .check.verdict import CheckResult
+    from .model import FlightPlan
 
 #: SG Eye UK: 5 control points up to 10 acres (4.05 ha), one more each further 10 acres.
 BASE_COUNT, BASE_AREA_HA = 5, 4.05
@@ -60,7 +70,7 @@ class Rules:
     spacing_px: float = SPACING_PX
     inset_m: float | None = None  # None: one strip spacing
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.count is not None and not 3 <= self.count <= 500:
             raise InputError(f"give 3 to 500 control points (⟦gcps⟧), got {self.count}")
         if self.checkpoints is not None and not 0 <= self.checkpoints <= 500:
@@ -114,7 +124,7 @@ def count_for(area_m2: float, rules: Rules) -> int:
     return BASE_COUNT + max(0, math.ceil((ha - BASE_AREA_HA) / BASE_AREA_HA - 1e-9))
 
 
-def seen_by(plan, x, y) -> tuple[np.ndarray, np.ndarray]:
+def seen_by(plan: FlightPlan, x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """The (point, station) pairs where the station's photo sees the ground point (x, y):
     the ray from the camera to the point, on the DEM's ground where there is one, within the
     image less the position error on every side."""
@@ -141,7 +151,7 @@ def seen_by(plan, x, y) -> tuple[np.ndarray, np.ndarray]:
     return pi[ok], si[ok]
 
 
-def _counts(plan, pi: np.ndarray, si: np.ndarray, n: int):
+def _counts(plan: FlightPlan, pi: np.ndarray, si: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Per point: the photos of the one flight that sees it most, and that flight's strips."""
     st = plan.stations
     fl = np.asarray(st.flight)[si]
@@ -160,7 +170,7 @@ def _counts(plan, pi: np.ndarray, si: np.ndarray, n: int):
     return best_images, best_strips
 
 
-def _grid(region, step: float) -> np.ndarray:
+def _grid(region: BaseGeometry, step: float) -> np.ndarray:
     minx, miny, maxx, maxy = region.bounds
     xs = np.arange(minx + step / 2, maxx, step)
     ys = np.arange(miny + step / 2, maxy, step)
@@ -169,10 +179,11 @@ def _grid(region, step: float) -> np.ndarray:
     if not len(pts):
         return pts
     inside = shapely.contains_xy(region, pts[:, 0], pts[:, 1])
-    return pts[inside]
+    kept: np.ndarray = pts[inside]
+    return kept
 
 
-def _far_first(cands: np.ndarray, chosen: list[int], count: int, also=None) -> list[int]:
+def _far_first(cands: np.ndarray, chosen: list[int], count: int, also: np.ndarray | None = None) -> list[int]:
     """Greedy farthest-point picks among ``cands`` (indices into it) from ``chosen`` and the
     points ``also``: each pick the candidate farthest from everything picked."""
     picked = list(chosen)
@@ -191,7 +202,7 @@ def _far_first(cands: np.ndarray, chosen: list[int], count: int, also=None) -> l
     return out
 
 
-def place(plan, rules: Rules | None = None, candidates_xy: np.ndarray | None = None) -> GroundControl:
+def place(plan: FlightPlan, rules: Rules | None = None, candidates_xy: np.ndarray | None = None) -> GroundControl:
     """Control points and checkpoints for ``plan`` by ``rules``: among ``candidates_xy`` (UTM,
     the user's own points) or a grid over the area inset by a strip spacing."""
     hooks.checkpoint("placing ground control", counts=False)
@@ -243,7 +254,7 @@ def place(plan, rules: Rules | None = None, candidates_xy: np.ndarray | None = N
     )
 
 
-def _regions(plan, rules: Rules, problems: list[str]):
+def _regions(plan: FlightPlan, rules: Rules, problems: list[str]) -> tuple[BaseGeometry, BaseGeometry, float]:
     """The area less its no-fly zones, the same inset by the rules' margin (where points go),
     and the candidates' grid step (grid metres)."""
     area, g = plan.area, plan.figures
@@ -264,9 +275,16 @@ def _regions(plan, rules: Rules, problems: list[str]):
     return region, inner, step
 
 
-def _own_kept(inner, cands, images, strips, good, problems: list[str]) -> np.ndarray:
+def _own_kept(
+    inner: BaseGeometry,
+    cands: np.ndarray,
+    images: np.ndarray,
+    strips: np.ndarray,
+    good: np.ndarray,
+    problems: list[str],
+) -> np.ndarray:
     """Which of the user's candidates lie where points may go; each one left out said, with why."""
-    outside = ~shapely.contains_xy(inner, cands[:, 0], cands[:, 1])
+    outside: np.ndarray = ~shapely.contains_xy(inner, cands[:, 0], cands[:, 1])
     for i in np.flatnonzero(outside | ~good):
         why = (
             "outside the area less its inset, or in a no-fly zone"
@@ -277,7 +295,9 @@ def _own_kept(inner, cands, images, strips, good, problems: list[str]) -> np.nda
     return ~outside
 
 
-def _seeds(plan, inner, vc: np.ndarray, radius: float, own: bool, problems: list[str]) -> list[int]:
+def _seeds(
+    plan: FlightPlan, inner: BaseGeometry, vc: np.ndarray, radius: float, own: bool, problems: list[str]
+) -> list[int]:
     """The first picks: nearest the corners of the inner area's bounding rectangle, then its
     centre; a corner with no well-seen ground near it said."""
     area = plan.area
@@ -300,7 +320,7 @@ def _seeds(plan, inner, vc: np.ndarray, radius: float, own: bool, problems: list
     return seeds
 
 
-def _cover(region, vc: np.ndarray, chosen: list[int], radius: float, step: float) -> list[int]:
+def _cover(region: BaseGeometry, vc: np.ndarray, chosen: list[int], radius: float, step: float) -> list[int]:
     """``chosen`` and more picks until every point of the region is within ``radius`` of one."""
     sample = _grid(region, max(step, math.sqrt(region.area / MAX_CANDIDATES)))
     chosen = list(chosen)
@@ -319,12 +339,22 @@ def _cover(region, vc: np.ndarray, chosen: list[int], radius: float, step: float
     return chosen
 
 
-def _ll(area, x: float, y: float) -> str:
+def _ll(area: SurveyArea, x: float, y: float) -> str:
     lon, lat = area.lonlat([x], [y])
     return f"{float(lat[0]):.5f}, {float(lon[0]):.5f}"
 
 
-def _point(plan, k: int, role: str, xy, pi, si, cand: int, images, strips) -> Point:
+def _point(
+    plan: FlightPlan,
+    k: int,
+    role: str,
+    xy: np.ndarray,
+    pi: np.ndarray,
+    si: np.ndarray,
+    cand: int,
+    images: np.ndarray,
+    strips: np.ndarray,
+) -> Point:
     st = plan.stations
     mine = si[pi == cand]
     lon, lat = plan.area.lonlat([xy[0]], [xy[1]])
@@ -345,7 +375,7 @@ def _point(plan, k: int, role: str, xy, pi, si, cand: int, images, strips) -> Po
     )
 
 
-def parse_gcps(text: str):
+def parse_gcps(text: str) -> tuple[int | None, str | None]:
     """``--gcps``: ``auto``, a count, or a file of the user's candidate points."""
     t = (text or "").strip()
     if t.lower() == "auto":
@@ -384,7 +414,14 @@ class Found:
     too_few: bool
 
 
-def found_in_photos(result, x, y, names, min_images: int = MIN_IMAGES, min_strips: int = MIN_STRIPS) -> list[Found]:
+def found_in_photos(
+    result: CheckResult,
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    names: Iterable[str],
+    min_images: int = MIN_IMAGES,
+    min_strips: int = MIN_STRIPS,
+) -> list[Found]:
     """For each point (UTM ``x``, ``y``), the usable photos of a photo check's ``result`` whose
     footprints hold it and their strips; a point seen by fewer than ``min_images`` photos or
     from fewer than ``min_strips`` strips is flagged."""
