@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -14,19 +15,22 @@ from ..errors import InputError
 from ..heights import Heights
 
 if TYPE_CHECKING:
-    pass
+    from ..area import SurveyArea
+    from ..camera import Camera, CameraDatabase
+    from ..photos import Photo
+    from ..terrain import Dem
 
 
 TURN_DEG = 30.0  # a new strip where the track turns more
 
 
-def _legs(x, y) -> tuple[np.ndarray, np.ndarray]:
+def _legs(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each leg's grid direction (deg) and length, from photo i to photo i + 1."""
     dx, dy = np.diff(x), np.diff(y)
     return np.degrees(np.arctan2(dx, dy)) % 360.0, np.hypot(dx, dy)
 
 
-def _track_heading(x, y) -> np.ndarray:
+def _track_heading(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Each photo's grid heading from the shorter of its two legs (along a strip the legs
     are a base long; the legs of a turn are longer)."""
     if len(x) < 2:
@@ -39,8 +43,9 @@ def _track_heading(x, y) -> np.ndarray:
     return np.where(after <= before, a_after, a_before)
 
 
-def _turned(a, b) -> np.ndarray:
-    return np.abs((a - b + 180.0) % 360.0 - 180.0) > TURN_DEG
+def _turned(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    turned: np.ndarray = np.abs((a - b + 180.0) % 360.0 - 180.0) > TURN_DEG
+    return turned
 
 
 #: With whole-second photo times a strip's speed is its length over its duration, judged
@@ -48,14 +53,16 @@ def _turned(a, b) -> np.ndarray:
 COARSE_STRIP_S = 10.0
 
 
-def coarse_times(photos) -> bool:
+def coarse_times(photos: Iterable[Photo]) -> bool:
     """Whether the photos' times are whole seconds (no SubSecTimeOriginal): too coarse for
     the speed between two photos taken a second or two apart."""
     times = [p.time for p in photos if p.time is not None]
     return bool(times) and all(t.microsecond == 0 for t in times)
 
 
-def speeds(x, y, photos, strip=None) -> tuple[np.ndarray, np.ndarray]:
+def speeds(
+    x: np.ndarray, y: np.ndarray, photos: Sequence[Photo], strip: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Ground speed at each photo (grid m/s) and whether it was judged: the aircraft's own
     record where it wrote one (DJI's FlightXSpeed/YSpeed); else from the times, the slower
     of its two legs; with whole-second times (:func:`coarse_times`), its strip's length over
@@ -83,7 +90,7 @@ def speeds(x, y, photos, strip=None) -> tuple[np.ndarray, np.ndarray]:
     return np.nan_to_num(v, nan=0.0), judged | recorded
 
 
-def strips_of(x, y, heading) -> np.ndarray:
+def strips_of(x: np.ndarray, y: np.ndarray, heading: np.ndarray) -> np.ndarray:
     """Strip numbers in flight order: a new strip where the leg between two photos leaves the
     heading of either (the turn between two strips)."""
     if len(x) < 2:
@@ -93,7 +100,7 @@ def strips_of(x, y, heading) -> np.ndarray:
     return np.concatenate([[1], 1 + np.cumsum(new)]).astype(int)
 
 
-def camera_of(db, photos, hint: str = "⟦camera⟧"):
+def camera_of(db: CameraDatabase, photos: Iterable[Photo], hint: str = "⟦camera⟧") -> Camera:
     """The database's camera that the photos' EXIF make and model name (``exif_model``); an
     InputError when it names none, or several."""
     seen = {(p.make, p.model) for p in photos}
@@ -106,13 +113,15 @@ def camera_of(db, photos, hint: str = "⟦camera⟧"):
         )
     if len(cams) > 1:
         raise InputError(
-            f"the photos come from {len(cams)} cameras ({', '.join(sorted(c.name for c in cams))}); "
+            f"the photos come from {len(cams)} cameras ({', '.join(sorted(c.name for c in cams if c is not None))}); "
             "check each camera's photos in a folder of their own"
         )
-    return cams.pop()
+    cam = cams.pop()
+    assert cam is not None  # refused above
+    return cam
 
 
-def focal_of(camera, photos) -> float:
+def focal_of(camera: Camera, photos: Iterable[Photo]) -> float:
     """The lens: the photos' EXIF focal length (their median), unless the camera has one
     fixed lens that the EXIF does not match within 5 % (then the database's)."""
     exif = [p.focal_mm for p in photos if p.focal_mm]
@@ -126,12 +135,14 @@ def focal_of(camera, photos) -> float:
 SIZE_TOLERANCE = 0.02
 
 
-def _median(values) -> float | None:
+def _median(values: Iterable[float | None]) -> float | None:
     v = [x for x in values if x]
     return float(np.median(v)) if v else None
 
 
-def as_taken(db, photos, camera, focal_mm: float, given_by: str = "the plan"):
+def as_taken(
+    db: CameraDatabase, photos: Sequence[Photo], camera: Camera, focal_mm: float, given_by: str = "the plan"
+) -> tuple[Camera, float, tuple[str, ...]]:
     """The camera, lens and frame the photos were taken with, against ``camera`` and
     ``focal_mm`` (the plan's): the photos' own where their EXIF says otherwise, each change
     said in a note. A camera the EXIF names; a lens the EXIF focal length gives (a fixed
@@ -144,6 +155,7 @@ def as_taken(db, photos, camera, focal_mm: float, given_by: str = "the plan"):
     named = {db.identify(make, model) for make, model in seen}
     if len(named) == 1 and None not in named:
         own = named.pop()
+        assert own is not None  # None is not among them
         if own.name != camera.name:
             notes.append(
                 f"the photos were taken with a {own.name} (EXIF model {', '.join(sorted(m for _, m in seen))}), "
@@ -159,15 +171,17 @@ def as_taken(db, photos, camera, focal_mm: float, given_by: str = "the plan"):
     return camera, focal_mm, tuple(notes + said)
 
 
-def _frame(db, photos, camera, focal_mm: float, models: set[str]):
+def _frame(
+    db: CameraDatabase, photos: Sequence[Photo], camera: Camera, focal_mm: float, models: set[str]
+) -> tuple[Camera, float, list[str]]:
     """The camera whose frame the photos' image size is (see :func:`as_taken`)."""
     import dataclasses
 
-    sized = [p for p in photos if p.width_px and p.height_px]
+    sized = [(p.width_px, p.height_px) for p in photos if p.width_px and p.height_px]
     if not sized:
         return camera, focal_mm, []
-    w = float(np.median([max(p.width_px, p.height_px) for p in sized]))
-    h = float(np.median([min(p.width_px, p.height_px) for p in sized]))
+    w = float(np.median([max(pw, ph) for pw, ph in sized]))
+    h = float(np.median([min(pw, ph) for pw, ph in sized]))
     cw, ch = camera.image_width_px, camera.image_height_px
     same_long = abs(w / cw - 1.0) <= SIZE_TOLERANCE
     if same_long and abs(h / ch - 1.0) <= SIZE_TOLERANCE:
@@ -221,7 +235,9 @@ def _frame(db, photos, camera, focal_mm: float, models: set[str]):
     )
 
 
-def attitudes(photos, x, y, convergence_deg, long_side: str):
+def attitudes(
+    photos: Sequence[Photo], x: np.ndarray, y: np.ndarray, convergence_deg: float, long_side: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The track's grid heading at every photo (the strips are found from it), and each
     camera's grid yaw, pitch and roll: the gimbal's yaw, else the aircraft's (FlightYawDegree:
     a camera fixed to the body looks where the body does, turned as the plan turned it),
@@ -238,7 +254,9 @@ def attitudes(photos, x, y, convergence_deg, long_side: str):
     return track, yaw, pitch, roll
 
 
-def project(area, x, y, aim: Aim, dem, heights: Heights):
+def project(
+    area: SurveyArea, x: np.ndarray, y: np.ndarray, aim: Aim, dem: Dem | None, heights: Heights
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Footprint polygons (UTM), each image centre's depth below the camera to the ground, and
     the cosine of its optical axis off nadir. Over a DEM, the rays from the camera's altitude
     meet the DEM; else the ground is level at the take-off point."""
@@ -249,6 +267,7 @@ def project(area, x, y, aim: Aim, dem, heights: Heights):
     else:
         from ..terrain import ray_depths
 
+        assert dem is not None  # altitudes are the DEM's heights (photo_heights)
         t = ray_depths(dem, area.utm_epsg, x[:, None], y[:, None], heights.altitude[:, None], dx, dy)
     pts = np.stack([x[:, None] + dx[:, :-1] * t[:, :-1], y[:, None] + dy[:, :-1] * t[:, :-1]], axis=-1)
     return shapely.polygons(pts), t[:, -1], -np.atleast_2d(aim.axes()[0])[:, 2]
