@@ -27,10 +27,13 @@ The attitude is in :mod:`.aim`'s convention, where the footprints are cast.
 from __future__ import annotations
 
 import math
+import os
 import re
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -96,7 +99,7 @@ class Photo:
     speed_ms: float | None = None
 
 
-def _ratio(v) -> float:
+def _ratio(v: Any) -> float:
     """An EXIF rational as a float; a ValueError for one that is no number (0/0, 1/0)."""
     try:
         out = float(v)
@@ -110,7 +113,7 @@ def _ratio(v) -> float:
     return out
 
 
-def _optional_ratio(ifd, tag: int) -> float | None:
+def _optional_ratio(ifd: Mapping[int, Any], tag: int) -> float | None:
     """An optional EXIF number (exposure, focal length): None when absent or unreadable."""
     if tag not in ifd:
         return None
@@ -125,7 +128,7 @@ def _optional_ratio(ifd, tag: int) -> float | None:
 FRAME_MIN_PX = 640
 
 
-def _aspect(size) -> float | None:
+def _aspect(size: Iterable[Any]) -> float | None:
     """The image's long side over its short one; None for a size that is no size, or a thumbnail's."""
     try:
         w, h = (int(v) for v in size)
@@ -136,7 +139,7 @@ def _aspect(size) -> float | None:
     return max(w, h) / min(w, h)
 
 
-def _dms(values, ref: str) -> float:
+def _dms(values: object, ref: str) -> float:
     if not isinstance(values, (tuple, list)) or len(values) != 3:
         n = len(values) if isinstance(values, (tuple, list)) else 1
         raise ValueError(f"it has {n} value(s) where EXIF gives degrees, minutes and seconds")
@@ -145,7 +148,7 @@ def _dms(values, ref: str) -> float:
     return -deg if ref in ("S", "W") else deg
 
 
-def _xmp_fields(head: bytes) -> dict:
+def _xmp_fields(head: bytes) -> dict[str, str]:
     """The XMP fields of :data:`XMP_NAMESPACES` (attributes, elements, the items of an
     ``rdf:Seq``/``rdf:Bag`` joined by commas), keyed by prefix and local name (DJI's bare)."""
     # the packet in its x:xmpmeta wrapper, or bare (FLIR's Vue Pro writes an rdf:RDF alone)
@@ -170,7 +173,7 @@ def _xmp_fields(head: bytes) -> dict:
         prefix = _prefix_of(ns)
         return None if prefix is None else prefix + local
 
-    out = {}
+    out: dict[str, str] = {}
     for el in root.iter():
         for name, value in el.attrib.items():
             k = key(name)
@@ -200,7 +203,7 @@ _XMP_ATTR = re.compile(rb'([\w.-]+):([\w.-]+)\s*=\s*"([^"]*)"')
 _XMP_ELEMENT = re.compile(rb"<([\w.-]+):([\w.-]+)>([^<]*)</\1:\2>")
 
 
-def _xmp_fields_leniently(packet: bytes) -> dict:
+def _xmp_fields_leniently(packet: bytes) -> dict[str, str]:
     """The fields of a packet an XML parser refuses (a namespace declared twice on one
     element): its ``prefix:Name="value"`` attributes and ``<prefix:Name>value</...>``
     elements, for the prefixes declared with a namespace of :data:`XMP_NAMESPACES`."""
@@ -209,7 +212,7 @@ def _xmp_fields_leniently(packet: bytes) -> dict:
         prefix = _prefix_of(uri.decode("utf-8", "replace"))
         if prefix is not None:
             prefixes[name] = prefix
-    out = {}
+    out: dict[str, str] = {}
     for rx in (_XMP_ATTR, _XMP_ELEMENT):
         for pre, local, value in rx.findall(packet):
             if pre in prefixes and value.strip():
@@ -217,7 +220,7 @@ def _xmp_fields_leniently(packet: bytes) -> dict:
     return out
 
 
-def _float(fields: dict, key: str) -> float | None:
+def _float(fields: Mapping[str, str], key: str) -> float | None:
     """A field as a number: decimal (DJI writes "+1.00") or a rational ("0/100")."""
     text = str(fields.get(key, "")).replace("+", "").strip()
     try:
@@ -229,7 +232,7 @@ def _float(fields: dict, key: str) -> float | None:
         return None
 
 
-def _gps(gps, name: str) -> tuple[float, float, float | None]:
+def _gps(gps: Mapping[int, Any], name: str) -> tuple[float, float, float | None]:
     """The EXIF GPS latitude, longitude and altitude; an InputError for none, or one that
     cannot be a fix."""
     if 2 not in gps or 4 not in gps:
@@ -250,7 +253,7 @@ def _gps(gps, name: str) -> tuple[float, float, float | None]:
     return lat, lon, gps_alt
 
 
-def _time(sub, exif) -> datetime | None:
+def _time(sub: Mapping[int, Any], exif: Mapping[int, Any]) -> datetime | None:
     """DateTimeOriginal (else DateTime) with SubSecTimeOriginal."""
     when = sub.get(0x9003) or exif.get(0x0132)
     try:
@@ -263,7 +266,7 @@ def _time(sub, exif) -> datetime | None:
     return time
 
 
-def read_photo(path) -> Photo:
+def read_photo(path: str | os.PathLike[str]) -> Photo:
     """One photo's position, altitude, attitude and exposure; an InputError names a photo
     without a GPS position."""
     from .errors import require
@@ -342,7 +345,7 @@ def read_photo(path) -> Photo:
     )
 
 
-def _pixels(size) -> tuple[int | None, int | None]:
+def _pixels(size: Iterable[Any]) -> tuple[int | None, int | None]:
     try:
         w, h = (int(v) for v in size)
     except (TypeError, ValueError):
@@ -350,7 +353,7 @@ def _pixels(size) -> tuple[int | None, int | None]:
     return (w, h) if min(w, h) > 0 and max(w, h) >= FRAME_MIN_PX else (None, None)
 
 
-def _attitude(x: dict) -> tuple[float | None, float, float, str]:
+def _attitude(x: Mapping[str, str]) -> tuple[float | None, float, float, str]:
     """(yaw, pitch, roll, source) in this module's convention: DJI's gimbal angles, else the
     Pix4D camera namespace's body attitude (:func:`from_body_attitude`), else nadir with no
     yaw."""
@@ -379,7 +382,7 @@ def _attitude(x: dict) -> tuple[float | None, float, float, str]:
     return _float(x, "GimbalYawDegree"), -90.0, _float(x, "GimbalRollDegree") or 0.0, "none"
 
 
-def as_mounted(photos, pitch_deg: float) -> list[Photo]:
+def as_mounted(photos: Iterable[Photo], pitch_deg: float) -> list[Photo]:
     """The photos that record no attitude (``attitude_from`` "none": DJI's Mini 2 and 3, a
     fixed compact) at the camera's pitch as the user states it was mounted (-90: straight
     down, what the check assumes otherwise); the others as they are."""
@@ -393,7 +396,7 @@ def as_mounted(photos, pitch_deg: float) -> list[Photo]:
     ]
 
 
-def recorded_tangents(photos, tan_width: float, tan_height: float) -> tuple[np.ndarray, np.ndarray]:
+def recorded_tangents(photos: Iterable[Photo], tan_width: float, tan_height: float) -> tuple[np.ndarray, np.ndarray]:
     """Each photo's half-angle tangents as the image was recorded: an image of another aspect
     than the sensor's (16:9 on a 4:3 sensor, 4:3 on a 3:2 one) is a centred crop that keeps
     the sensor's width or its height, whichever the aspect allows; unknown: the full sensor."""
@@ -405,14 +408,14 @@ def recorded_tangents(photos, tan_width: float, tan_height: float) -> tuple[np.n
     return tw, th
 
 
-def screen(photos, tan_width: float, tan_height: float) -> tuple[list[Photo], list[tuple[str, str]]]:
+def screen(photos: Sequence[Photo], tan_width: float, tan_height: float) -> tuple[list[Photo], list[tuple[str, str]]]:
     """The photos a check can use, and the others with why, each by its file name: a copy of
     another photo (the same time, position and heights: ``DJI_0001 (1).JPG``), one taken at or
     below the take-off point (a RelativeAltitude of zero or less: on the ground, or a sign
     error), and one whose image sees the horizon (a gimbal-level test shot). Vectorised."""
     keep = np.ones(len(photos), dtype=bool)
     why: dict[int, str] = {}
-    seen: dict[tuple, int] = {}
+    seen: dict[tuple[datetime, float, float, float | None, float | None, float | None], int] = {}
     for i, p in enumerate(photos):
         if p.time is not None:
             key = (p.time, round(p.lat, 8), round(p.lon, 8), p.rel_alt_m, p.abs_alt_m, p.gps_alt_m)
@@ -432,14 +435,14 @@ def screen(photos, tan_width: float, tan_height: float) -> tuple[list[Photo], li
     return [p for p, k in zip(photos, keep) if k], dropped
 
 
-def one_band_per_capture(photos) -> tuple[list[Photo], list[str]]:
+def one_band_per_capture(photos: Sequence[Photo]) -> tuple[list[Photo], list[str]]:
     """A multispectral rig writes one image per band of each capture (MicaSense five TIFFs,
     Parrot's Sequoia four): counted apart, one capture would be several photos. The bands of
     a capture share its capture id (``MicaSense:CaptureId``, DJI's and the Sequoia's ``CaptureUUID``), else its
     time to the microsecond and its position; one band is kept per capture, the band of the
     first capture's first image (by file name), and the rest are said in one sentence.
     Photos of no band, or of several (an RGB image: "Red, Green, Blue"), pass unchanged."""
-    groups: dict[tuple, list[int]] = {}
+    groups: dict[tuple[object, ...], list[int]] = {}
     for i, p in enumerate(photos):
         if p.band and "," not in p.band:
             key = ("id", p.capture) if p.capture else ("at", p.time, round(p.lat, 6), round(p.lon, 6))
@@ -453,7 +456,7 @@ def one_band_per_capture(photos) -> tuple[list[Photo], list[str]]:
     for g in order:
         keep = min(g, key=lambda i: (photos[i].band != band, photos[i].path))
         drop.update(i for i in g if i != keep)
-    bands = sorted({photos[i].band for g in order for i in g if photos[i].band})
+    bands = sorted({b for g in order for i in g if (b := photos[i].band)})
     note = (
         f"{sum(len(g) for g in order)} images are {len(order)} multispectral captures of {len(bands)} bands "
         f"({', '.join(str(b) for b in bands)}): one band a capture is checked, the {band} band"
@@ -465,7 +468,7 @@ def one_band_per_capture(photos) -> tuple[list[Photo], list[str]]:
 PHOTO_SUFFIXES = (".jpg", ".jpeg", ".tif", ".tiff", ".dng")
 
 
-def read_photos(folder) -> tuple[list[Photo], list[tuple[str, str]]]:
+def read_photos(folder: str | os.PathLike[str]) -> tuple[list[Photo], list[tuple[str, str]]]:
     """Every photo in ``folder`` (not its subfolders) and the files skipped, each with why
     (no GPS position, not a readable image). An InputError when the folder has no photo
     that can be checked."""
@@ -479,7 +482,8 @@ def read_photos(folder) -> tuple[list[Photo], list[tuple[str, str]]]:
         )
     from . import hooks
 
-    photos, skipped = [], []
+    photos: list[Photo] = []
+    skipped: list[tuple[str, str]] = []
     for f in files:
         hooks.checkpoint("reading the photos", counts=False)
         try:
@@ -515,7 +519,7 @@ DAMAGE_SAMPLE_BYTES = 256 * 1024
 BLANK_SHARE = 0.98
 
 
-def image_damage(path) -> str | None:
+def image_damage(path: str | os.PathLike[str]) -> str | None:
     """Why a photo's image cannot be what was seen, or None: a JPEG cut short (no end-of-image
     marker in its last bytes) or a TIFF whose strips or tiles run past the file's end, and
     image data that is all zeros (a failed copy). The structure is checked, not the pixels
@@ -531,7 +535,7 @@ def image_damage(path) -> str | None:
     return None
 
 
-def _jpeg_damage(fh, size: int) -> str | None:
+def _jpeg_damage(fh: BinaryIO, size: int) -> str | None:
     pos = 2
     while True:  # the markers up to the start of scan
         fh.seek(pos)
@@ -556,7 +560,7 @@ def _jpeg_damage(fh, size: int) -> str | None:
     return None
 
 
-def _jpeg_decode_damage(path) -> str | None:
+def _jpeg_decode_damage(path: str) -> str | None:
     from PIL import Image
 
     try:
@@ -568,7 +572,7 @@ def _jpeg_decode_damage(path) -> str | None:
     return None
 
 
-def _tiff_damage(path: Path, fh, size: int) -> str | None:
+def _tiff_damage(path: Path, fh: BinaryIO, size: int) -> str | None:
     from PIL import Image
 
     try:
