@@ -45,7 +45,6 @@ if TYPE_CHECKING:
 
     from .area import SurveyArea
     from .check.verdict import CheckResult
-    from .model import FlightPlan
 
 #: SG Eye UK: 5 control points up to 10 acres (4.05 ha), one more each further 10 acres.
 BASE_COUNT, BASE_AREA_HA = 5, 4.05
@@ -124,7 +123,7 @@ def count_for(area_m2: float, rules: Rules) -> int:
     return BASE_COUNT + max(0, math.ceil((ha - BASE_AREA_HA) / BASE_AREA_HA - 1e-9))
 
 
-def seen_by(plan: FlightPlan, x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+def seen_by(plan, x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """The (point, station) pairs where the station's photo sees the ground point (x, y):
     the ray from the camera to the point, on the DEM's ground where there is one, within the
     image less the position error on every side."""
@@ -151,7 +150,7 @@ def seen_by(plan: FlightPlan, x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[np.nd
     return pi[ok], si[ok]
 
 
-def _counts(plan: FlightPlan, pi: np.ndarray, si: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+def _counts(plan, pi: np.ndarray, si: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Per point: the photos of the one flight that sees it most, and that flight's strips."""
     st = plan.stations
     fl = np.asarray(st.flight)[si]
@@ -202,7 +201,7 @@ def _far_first(cands: np.ndarray, chosen: list[int], count: int, also: np.ndarra
     return out
 
 
-def place(plan: FlightPlan, rules: Rules | None = None, candidates_xy: np.ndarray | None = None) -> GroundControl:
+def place(plan, rules: Rules | None = None, candidates_xy: np.ndarray | None = None) -> GroundControl:
     """Control points and checkpoints for ``plan`` by ``rules``: among ``candidates_xy`` (UTM,
     the user's own points) or a grid over the area inset by a strip spacing."""
     hooks.checkpoint("placing ground control", counts=False)
@@ -254,7 +253,7 @@ def place(plan: FlightPlan, rules: Rules | None = None, candidates_xy: np.ndarra
     )
 
 
-def _regions(plan: FlightPlan, rules: Rules, problems: list[str]) -> tuple[BaseGeometry, BaseGeometry, float]:
+def _regions(plan, rules: Rules, problems: list[str]) -> tuple[BaseGeometry, BaseGeometry, float]:
     """The area less its no-fly zones, the same inset by the rules' margin (where points go),
     and the candidates' grid step (grid metres)."""
     area, g = plan.area, plan.figures
@@ -295,9 +294,7 @@ def _own_kept(
     return ~outside
 
 
-def _seeds(
-    plan: FlightPlan, inner: BaseGeometry, vc: np.ndarray, radius: float, own: bool, problems: list[str]
-) -> list[int]:
+def _seeds(plan, inner: BaseGeometry, vc: np.ndarray, radius: float, own: bool, problems: list[str]) -> list[int]:
     """The first picks: nearest the corners of the inner area's bounding rectangle, then its
     centre; a corner with no well-seen ground near it said."""
     area = plan.area
@@ -345,7 +342,7 @@ def _ll(area: SurveyArea, x: float, y: float) -> str:
 
 
 def _point(
-    plan: FlightPlan,
+    plan,
     k: int,
     role: str,
     xy: np.ndarray,

@@ -5,9 +5,13 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Iterable
+from collections.abc import Sequence as Seq
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 
 from ..errors import InputError
@@ -17,8 +21,14 @@ from .altitudes import Altitudes, speed_along, time_lost
 from .sequence import Sequence
 from .transits import Router, free_length, polyline_length
 
+if TYPE_CHECKING:
+    from shapely.geometry.base import BaseGeometry
 
-def flight_of(flights, n: int) -> np.ndarray:
+#: a run's turnaround: where its run-in starts and its run-out ends, and their lengths
+_Lead = tuple[tuple[float, float], tuple[float, float], float, float]
+
+
+def flight_of(flights: Iterable[Flight], n: int) -> np.ndarray:
     out = np.zeros(n, dtype=int)
     for f in flights:
         out[f.first : f.last + 1] = f.number
@@ -32,7 +42,7 @@ _ROUTERS_KEPT = 2
 _ROUTERS_LOCK = threading.Lock()
 
 
-def _router(zone) -> Router:
+def _router(zone: BaseGeometry | None) -> Router:
     """The router round ``zone`` (no-fly zones; None: none), made once for the same zones."""
     if zone is None or zone.is_empty:
         return Router(None)
@@ -45,11 +55,11 @@ def _router(zone) -> Router:
     return router
 
 
-def _leads(seq: Sequence, lead: float, zone=None):
+def _leads(seq: Sequence, lead: float, zone: BaseGeometry | None = None) -> list[_Lead]:
     """Turnaround run-in and run-out of every run: only where a flight line starts or ends,
     each stopped short of the no-fly zones (``zone``)."""
     runs = seq.runs
-    out = []
+    out: list[_Lead] = []
     for k, r in enumerate(runs):
         a = math.radians(r.heading_deg)
         dx, dy = math.sin(a), math.cos(a)
@@ -66,7 +76,7 @@ def _leads(seq: Sequence, lead: float, zone=None):
     return out
 
 
-def _shift(p, grid_heading_deg: float, d: float):
+def _shift(p: tuple[float, float], grid_heading_deg: float, d: float) -> tuple[float, float]:
     a = math.radians(grid_heading_deg)
     return (p[0] + d * math.sin(a), p[1] + d * math.cos(a))
 
@@ -82,7 +92,7 @@ class Pace:
     scale: float = 1.0
     conv_deg: float = 0.0
 
-    def on(self, grid_heading_deg) -> tuple[np.ndarray, np.ndarray]:
+    def on(self, grid_heading_deg: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """(ground speed in grid m/s, battery draw) on each grid heading."""
         h = np.asarray(grid_heading_deg, dtype=float)
         if self.kinematics is None:
@@ -90,7 +100,7 @@ class Pace:
         true = h + self.conv_deg
         return self.kinematics.ground_speed(true) * self.scale, self.kinematics.burn(true)
 
-    def path(self, pts) -> tuple[float, float]:
+    def path(self, pts: Seq[Seq[float]]) -> tuple[float, float]:
         """(time, battery seconds) of flying the polyline ``pts`` (grid metres)."""
         if self.kinematics is None:
             t = polyline_length(pts) / self.speed
@@ -107,7 +117,9 @@ class Pace:
     def turn_burn(self) -> float:
         return 1.0 if self.kinematics is None else self.kinematics.hover_burn
 
-    def between(self, p, xs, ys, lengths, outward: bool) -> np.ndarray:
+    def between(
+        self, p: Seq[float], xs: npt.ArrayLike, ys: npt.ArrayLike, lengths: np.ndarray, outward: bool
+    ) -> np.ndarray:
         """Battery seconds from ``p`` to each point (``outward``) or back, over ``lengths``
         (the router's): straight lines in their own wind, or, where a no-fly detour makes
         the path longer than the straight line, at the slowest ground speed and the most
@@ -137,7 +149,7 @@ def route(
     seq: Sequence,
     alt: Altitudes,
     settings: PlanSettings,
-    home_xy,
+    home_xy: tuple[float, float],
     base: float,
     scale: float = 1.0,
     kinematics: Kinematics | None = None,
@@ -195,7 +207,16 @@ def route(
     return Route(flights, segments, sum(f.length_m for f in flights), sum(f.time_s for f in flights))
 
 
-def _flights(segments, flights_idx, home_xy, router, settings: PlanSettings, pace: Pace, alt: Altitudes, scale):
+def _flights(
+    segments: list[FlightSegment],
+    flights_idx: list[tuple[int, int]],
+    home_xy: tuple[float, float],
+    router: Router,
+    settings: PlanSettings,
+    pace: Pace,
+    alt: Altitudes,
+    scale: float,
+) -> list[Flight]:
     """Each flight's record: its path from home through its segments and back, its time."""
     flights = []
     by_flight: dict[int, list[FlightSegment]] = {}
@@ -203,15 +224,15 @@ def _flights(segments, flights_idx, home_xy, router, settings: PlanSettings, pac
         by_flight.setdefault(s.flight, []).append(s)
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         segs = by_flight[fnum]
-        path = list(router.path(home_xy, segs[0].lead_in))
+        path = list(router.path(home_xy, _lead(segs[0].lead_in)))
         prevs: list[FlightSegment | None] = [None, *segs[:-1]]
         for s_prev, s in zip(prevs, segs):
             if s_prev is not None:
-                path.extend(router.path(s_prev.lead_out, s.lead_in)[1:])
+                path.extend(router.path(_lead(s_prev.lead_out), _lead(s.lead_in))[1:])
             for pt in (s.start, s.end, s.lead_out):
                 if pt is not None and pt != path[-1]:
                     path.append(pt)
-        path.extend(router.path(segs[-1].lead_out, home_xy)[1:])
+        path.extend(router.path(_lead(segs[-1].lead_out), home_xy)[1:])
         turns = settings.turn_s * (len({s.line for s in segs}) - 1)
         slow = sum(segment_time_lost(s, alt.speed, scale) for s in segs)
         for s_prev, s in zip(segs[:-1], segs[1:]):  # the slow legs between the runs of a line
@@ -219,6 +240,12 @@ def _flights(segments, flights_idx, home_xy, router, settings: PlanSettings, pac
                 slow += math.dist(s_prev.end, s.start) / scale * (1.0 / s.speed_in - 1.0 / alt.speed)
         flights.append(_flight(fnum, i0, i1, path, turns, pace, slow))
     return flights
+
+
+def _lead(p: tuple[float, float] | None) -> tuple[float, float]:
+    """A segment's run-in start or run-out end: the route's segments have both (:func:`_cut_runs`)."""
+    assert p is not None
+    return p
 
 
 def _lost_before(seq: Sequence, alt: Altitudes, scale: float) -> np.ndarray:
@@ -236,10 +263,13 @@ def _lost_before(seq: Sequence, alt: Altitudes, scale: float) -> np.ndarray:
         if v is not None and k:  # the leg into it from the run before on its line
             lost_gap[k] = math.dist(runs[k - 1].end, r.start) / scale * (1.0 / v - 1.0 / alt.speed)
     lost_before = np.concatenate([[0.0], np.cumsum(lost_run[:-1])]) + np.cumsum(lost_gap)
-    return lost_before[seq.run] + lost_in
+    lost: np.ndarray = lost_before[seq.run] + lost_in
+    return lost
 
 
-def _flight(number: int, i0: int, i1: int, path, turns_s: float, pace: Pace, slow_s: float = 0.0) -> Flight:
+def _flight(
+    number: int, i0: int, i1: int, path: list[tuple[float, float]], turns_s: float, pace: Pace, slow_s: float = 0.0
+) -> Flight:
     """A flight's record: its path's length (ground metres), time and, in the wind, battery.
     ``slow_s``: the seconds its slow stretches add (drawn, in the wind, at the calm draw)."""
     length = polyline_length(path)
@@ -260,8 +290,15 @@ def segment_time_lost(seg: FlightSegment, speed: float, scale: float = 1.0) -> f
 
 
 def _cut_runs(
-    seq: Sequence, alt: Altitudes, flights_idx, flight, leads, base: float, lead: float, scale: float
-) -> list:
+    seq: Sequence,
+    alt: Altitudes,
+    flights_idx: list[tuple[int, int]],
+    flight: np.ndarray,
+    leads: list[_Lead],
+    base: float,
+    lead: float,
+    scale: float,
+) -> list[FlightSegment]:
     """FlightSegments: the runs, cut where a flight ends, with their altitude profiles."""
     offset = seq.offset
     segments: list[FlightSegment] = []
@@ -312,7 +349,16 @@ def _cut_runs(
     return segments
 
 
-def _split_flights(x, y, t_station, home_xy, speed, settings: PlanSettings, router, pace: Pace):
+def _split_flights(
+    x: np.ndarray,
+    y: np.ndarray,
+    t_station: np.ndarray,
+    home_xy: tuple[float, float],
+    speed: float,
+    settings: PlanSettings,
+    router: Router,
+    pace: Pace,
+) -> list[tuple[int, int]]:
     """Station index ranges of the flights that each fit a battery (with the reserve).
     ``t_station``: the battery seconds drawn before each station, counted along the whole
     sequence (in calm air its time)."""
