@@ -314,16 +314,17 @@ class Dem:
         window or over nodata."""
         col, row = np.asarray(col, dtype=float), np.asarray(row, dtype=float)
         h, w = self.data.shape
-        c0 = np.floor(col).astype(int)
-        r0 = np.floor(row).astype(int)
-        fc, fr = col - c0, row - r0
+        below_c, below_r = np.floor(col), np.floor(row)
+        fc, fr = col - below_c, row - below_r
+        c0, r0 = below_c.astype(np.intp), below_r.astype(np.intp)
         c0c, c1c = np.clip(c0, 0, w - 1), np.clip(c0 + 1, 0, w - 1)
-        r0c, r1c = np.clip(r0, 0, h - 1), np.clip(r0 + 1, 0, h - 1)
+        r0c, r1c = np.clip(r0, 0, h - 1) * w, np.clip(r0 + 1, 0, h - 1) * w  # first cells of their rows
+        flat, gc, gr = self._flat, 1 - fc, 1 - fr  # the four centres taken from the flat cells
         z = (
-            self.data[r0c, c0c] * (1 - fc) * (1 - fr)
-            + self.data[r0c, c1c] * fc * (1 - fr)
-            + self.data[r1c, c0c] * (1 - fc) * fr
-            + self.data[r1c, c1c] * fc * fr
+            flat.take(r0c + c0c) * gc * gr
+            + flat.take(r0c + c1c) * fc * gr
+            + flat.take(r1c + c0c) * gc * fr
+            + flat.take(r1c + c1c) * fc * fr
         )
         outside = (col < -0.5) | (row < -0.5) | (col > w - 0.5) | (row > h - 0.5)
         return np.where(outside, np.nan, z)
@@ -409,6 +410,11 @@ class Dem:
         return out
 
     @cached_property
+    def _flat(self) -> np.ndarray:
+        """The cells as one flat array, row after row (a view where the window is contiguous)."""
+        return np.ascontiguousarray(self.data).reshape(-1)
+
+    @cached_property
     def _block_cache(self) -> dict:
         return {}
 
@@ -422,7 +428,10 @@ class Dem:
     @cached_property
     def block_tops_nodata_high(self) -> BlockTops:
         """:attr:`block_tops` with nodata highest: the ray cast's bounds (a ray over nodata
-        meets the ground below its camera), built once a DEM."""
+        meets the ground below its camera), built once a DEM; the same as :attr:`block_tops`
+        over a DEM with no nodata."""
+        if not np.isnan(self.data).any():
+            return self.block_tops
         return BlockTops.of(self.data, nodata=np.inf)
 
     def highest_under(self, polygon_utm, utm_epsg: int, what: str = "the footprints") -> float:
@@ -456,14 +465,81 @@ class Dem:
         # above the highest found: 45 photos of 1,568 flew 2 m low on a real mountain)
         reach = math.hypot(abs(a) + abs(b), abs(d) + abs(e))
         grown = poly.buffer(reach, quad_segs=2)
-        under = _centres_in(grown, self.transform, (c0, r0, c1, r1))
-        z = self.data[r0:r1, c0:c1][under]
-        if not z.size or not np.isfinite(z).all():
+        top = self._highest_centre_in(grown, (c0, r0, c1, r1))
+        if not np.isfinite(top):
             raise TerrainError(
                 f"the DEM {self.path} has no data under part of {what} (nodata cells): fill its holes "
                 "(gdal_fillnodata.py) or use a DEM without them there"
             )
-        return float(z.max())
+        return top
+
+    def _highest_centre_in(self, polygon, window: tuple[int, int, int, int]) -> float:
+        """The highest of the cells of the window (c0, r0, c1, r1) whose centres lie in
+        ``polygon`` (the DEM's CRS; ``shapely.contains_xy``): NaN where one of them is nodata,
+        -inf where none is. The DEM's tiles of :data:`TILE_SIDES` cells a side (aligned on its
+        grid) wholly inside the polygon and the window give their highest cell at once
+        (:meth:`_blocks`), those off either are passed over, those the polygon's boundary or
+        the window's edge crosses are split into smaller tiles, and only the centres of the
+        smallest such tiles are tested one by one."""
+        import shapely
+
+        a, b, c, d, e, f = self.transform
+        c0, r0, c1, r1 = window
+        h, w = self.data.shape
+        shapely.prepare(polygon)
+
+        def states(side: int, tr: np.ndarray, tc: np.ndarray) -> np.ndarray:
+            """2 for tiles wholly inside the polygon and the window, 1 for those a boundary
+            crosses, 0 for those off either; each tile as its cells' own extent."""
+            lo_c, lo_r = tc * side, tr * side
+            hi_c, hi_r = np.minimum(lo_c + side, w), np.minimum(lo_r + side, h)
+            cols = np.stack([lo_c, hi_c, hi_c, lo_c], axis=1).astype(float)
+            rows = np.stack([lo_r, lo_r, hi_r, hi_r], axis=1).astype(float)
+            tiles = shapely.polygons(np.stack([c + a * cols + b * rows, f + d * cols + e * rows], axis=-1))
+            state = np.where(
+                shapely.contains_properly(polygon, tiles), 2, np.where(shapely.intersects(polygon, tiles), 1, 0)
+            )
+            whole = (lo_c >= c0) & (hi_c <= c1) & (lo_r >= r0) & (hi_r <= r1)
+            meets = (hi_c > c0) & (lo_c < c1) & (hi_r > r0) & (lo_r < r1)
+            return np.where(meets, np.where((state == 2) & ~whole, 1, state), 0)
+
+        side = TILE_SIDES[0]
+        tr, tc = (
+            v.ravel()
+            for v in np.meshgrid(
+                np.arange(r0 // side, -(-r1 // side)), np.arange(c0 // side, -(-c1 // side)), indexing="ij"
+            )
+        )
+        top = -np.inf
+        for n, side in enumerate(TILE_SIDES):
+            state = states(side, tr, tc)
+            whole = state == 2
+            if whole.any():
+                blocks = self._blocks(("highest", side), side, side, lambda lo, hi: self.data[lo:hi])
+                top = max(top, float(np.max(blocks[tr[whole], tc[whole]])))
+                if math.isnan(top) or np.isnan(blocks[tr[whole], tc[whole]]).any():
+                    return math.nan
+            tr, tc = tr[state == 1], tc[state == 1]
+            if n + 1 < len(TILE_SIDES):  # each tile a boundary crosses, split into the smaller ones
+                k = side // TILE_SIDES[n + 1]
+                sub = np.arange(k)
+                tr = (tr[:, None, None] * k + sub[None, :, None] + 0 * sub[None, None, :]).ravel()
+                tc = (tc[:, None, None] * k + 0 * sub[None, :, None] + sub[None, None, :]).ravel()
+        # the cells of the smallest tiles a boundary crosses, in the window, tested one by one
+        off = np.arange(side)
+        rr = (tr[:, None, None] * side + off[None, :, None] + 0 * off[None, None, :]).ravel()
+        cc = (tc[:, None, None] * side + 0 * off[None, :, None] + off[None, None, :]).ravel()
+        mine = (cc >= c0) & (cc < c1) & (rr >= r0) & (rr < r1)
+        rr, cc = rr[mine], cc[mine]
+        if rr.size:
+            x, y = cc + 0.5, rr + 0.5
+            hit = shapely.contains_xy(polygon, c + a * x + b * y, f + d * x + e * y)
+            if hit.any():
+                z = self.data[rr[hit], cc[hit]]
+                if np.isnan(z).any():
+                    return math.nan
+                top = max(top, float(z.max()))
+        return top
 
     def sample_checked(self, x_utm, y_utm, utm_epsg: int, what: str) -> np.ndarray:
         z = self.sample(x_utm, y_utm, utm_epsg)
@@ -476,55 +552,9 @@ class Dem:
         return z
 
 
-#: the sides (cells) of the tiles :func:`_centres_in` settles whole, coarsest first (each a
+#: the sides (cells) of the tiles :meth:`Dem._highest_centre_in` settles whole, coarsest first (each a
 #: multiple of the next): the tiles its boundary crosses are split into the next ones
 TILE_SIDES = (32, 8)
-
-
-def _centres_in(polygon, transform, window: tuple[int, int, int, int]) -> np.ndarray:
-    """Which cell centres of the window (c0, r0, c1, r1) lie in ``polygon`` (the raster's
-    CRS; ``shapely.contains_xy``), as a (rows, columns) mask: tiles of :data:`TILE_SIDES`
-    cells a side wholly inside the polygon or off it are settled at once, those its boundary
-    crosses split into smaller tiles, and only the centres of the smallest tiles it crosses
-    are tested one by one."""
-    import shapely
-
-    a, b, c, d, e, f = transform
-    c0, r0, c1, r1 = window
-    nh, nw = r1 - r0, c1 - c0
-    shapely.prepare(polygon)
-
-    def states(side: int, tr: np.ndarray, tc: np.ndarray) -> np.ndarray:
-        """2 for tiles wholly inside, 1 for those the boundary crosses, 0 for those off it;
-        each tile as the cells' own extent (its centres lie half a cell inside it)."""
-        lo_c, lo_r = c0 + tc * side, r0 + tr * side
-        hi_c, hi_r = c0 + np.minimum(tc * side + side, nw), r0 + np.minimum(tr * side + side, nh)
-        cols = np.stack([lo_c, hi_c, hi_c, lo_c], axis=1).astype(float)
-        rows = np.stack([lo_r, lo_r, hi_r, hi_r], axis=1).astype(float)
-        tiles = shapely.polygons(np.stack([c + a * cols + b * rows, f + d * cols + e * rows], axis=-1))
-        inside = shapely.contains_properly(polygon, tiles)
-        return np.where(inside, 2, np.where(shapely.intersects(polygon, tiles), 1, 0)).astype(np.int8)
-
-    grid = np.zeros((0, 0), dtype=np.int8)
-    side = TILE_SIDES[0]
-    for n, side in enumerate(TILE_SIDES):
-        nr, nc = -(-nh // side), -(-nw // side)
-        if n == 0:
-            tr, tc = np.meshgrid(np.arange(nr), np.arange(nc), indexing="ij")
-            grid = states(side, tr.ravel(), tc.ravel()).reshape(nr, nc)
-        else:  # each tile the boundary crosses, split into the smaller ones
-            k = TILE_SIDES[n - 1] // side
-            grid = np.repeat(np.repeat(grid, k, axis=0), k, axis=1)[:nr, :nc]
-            er, ec = np.nonzero(grid == 1)
-            if er.size:
-                grid[er, ec] = states(side, er, ec)
-    cell = grid[(np.arange(nh) // side)[:, None], (np.arange(nw) // side)[None, :]]
-    under = cell == 2
-    edge = np.flatnonzero(cell.ravel() == 1)
-    if edge.size:
-        cc, rr = (c0 + edge % nw) + 0.5, (r0 + edge // nw) + 0.5
-        under.ravel()[edge] = shapely.contains_xy(polygon, c + a * cc + b * rr, f + d * cc + e * rr)
-    return under
 
 
 #: the cells of a band of rows :meth:`Dem.ceiling` and :meth:`Dem.steepest` read at once
@@ -584,7 +614,7 @@ class BlockTops:
             k = b // side  # the previous level's blocks a side of this one's
             h, w = level.shape
             nbr, nbc = -(-h // k), -(-w // k)
-            padded = np.full((nbr * k, nbc * k), -np.inf)
+            padded = np.full((nbr * k, nbc * k), -np.inf, dtype=level.dtype)  # the DEM's own floats: a max is exact
             padded[:h, :w] = level
             level, side = padded.reshape(nbr, k, nbc, k).max(axis=(1, 3)), b
             grown = np.pad(level, ((0, 1), (0, 1)), constant_values=-np.inf)
@@ -594,7 +624,7 @@ class BlockTops:
             width.append(nbc)
             done += square.size
         return cls(
-            np.concatenate(tops),
+            np.asarray(np.concatenate(tops), dtype=np.float64),
             np.array(offset, dtype=np.int64),
             np.array(width, dtype=np.int64),
             np.array(BLOCK_SIDES, dtype=np.int64),

@@ -197,18 +197,38 @@ def test_the_ray_cast_over_block_tops_meets_the_ground_where_one_step_at_a_time_
 
 
 @pytest.mark.parametrize("transform", [(0.5, 0.0, 100.0, 0.0, -0.5, 300.0), (0.4, 0.1, 100.0, 0.12, -0.45, 300.0)])
-def test_the_centres_under_a_polygon_by_tiles_are_those_tested_one_by_one(transform):
-    """Tiles wholly inside or off a footprint-like polygon settled at once: the same centres as
-    every centre tested, on a north-up grid and a rotated, sheared one."""
+def test_the_highest_centre_under_a_polygon_by_tiles_is_that_of_the_centres_tested_one_by_one(transform):
+    """The DEM's own tiles wholly inside a polygon and the window give their highest cell at
+    once: the same as the highest of every centre under it tested one by one (NaN where one is
+    nodata, -inf where none lies under it), for polygons across the window's edges too."""
     import shapely
 
+    rng = np.random.default_rng(11)
+    n = 300
+    z = fractal_relief(n, relief=30.0, seed=2) + 50.0
+    holed = z.copy()
+    holed[rng.integers(0, n, 6), rng.integers(0, n, 6)] = np.nan
     a, b, c, d, e, f = transform
-    ring = shapely.Point(160.0, 220.0).buffer(45.0, quad_segs=3)
-    poly = shapely.union(ring, shapely.box(120.0, 150.0, 230.0, 185.0)).buffer(0.8, quad_segs=2)
-    window = (3, 7, 420, 391)
-    c0, r0, c1, r1 = window
-    cc, rr = np.meshgrid(np.arange(c0, c1) + 0.5, np.arange(r0, r1) + 0.5)
-    want = shapely.contains_xy(poly, c + a * cc + b * rr, f + d * cc + e * rr)
-    got = terrain._centres_in(poly, transform, window)
-    assert 0.05 < want.mean() < 0.6, want.mean()
-    assert np.array_equal(got, want)
+    seen = set()
+    for data in (z, holed):
+        dem = Dem.from_array(data, transform, CRS.from_epsg(EPSG).to_wkt())
+        for k in range(24):
+            x, y = c + rng.uniform(10, 130), f - rng.uniform(10, 120)
+            poly = shapely.Point(x, y).buffer(rng.uniform(1.0, 40.0), quad_segs=3)
+            if k % 2:  # a long thin strip across the window's edges
+                poly = shapely.affinity.rotate(shapely.box(x - 30, y - 3, x + 30, y + 3), rng.uniform(0, 180))
+            window = (
+                int(rng.integers(0, 60)),
+                int(rng.integers(0, 60)),
+                int(rng.integers(200, 300)),
+                int(rng.integers(200, 300)),
+            )
+            c0, r0, c1, r1 = window
+            cc, rr = np.meshgrid(np.arange(c0, c1) + 0.5, np.arange(r0, r1) + 0.5)
+            under = shapely.contains_xy(poly, c + a * cc + b * rr, f + d * cc + e * rr)
+            values = data[r0:r1, c0:c1][under]
+            want = -np.inf if not values.size else np.nan if np.isnan(values).any() else float(values.max())
+            got = dem._highest_centre_in(poly, window)
+            assert got == want or (np.isnan(got) and np.isnan(want)), (k, got, want)
+            seen.add("none" if want == -np.inf else "nodata" if np.isnan(want) else "some")
+    assert seen >= {"some", "nodata"}, seen

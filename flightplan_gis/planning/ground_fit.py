@@ -28,7 +28,14 @@ from .. import photogrammetry as pg
 from ..arrays import unique_sorted
 from ..results import percent
 from ..said import Kind, Said, without
-from .ground_promise import counted_passes, ground_footprints, promise_on_the_ground, reach_shares
+from .ground_promise import (
+    Framed,
+    counted_passes,
+    ground_footprints,
+    in_sight_of,
+    promise_on_the_ground,
+    reach_shares,
+)
 
 if TYPE_CHECKING:
     from ..imaging import Figures, ImagingSetup
@@ -170,6 +177,8 @@ class OnTheGround:
     #: the count on what the cameras see, where it was counted with this one
     #: (:attr:`.ground_promise.GroundCount.in_sight`)
     in_sight: tuple | None = None
+    #: the fine count's pairs in the frames (:attr:`.ground_promise.GroundCount.framed`)
+    framed: Framed | None = None
 
 
 def short_gaps(counted: OnTheGround, chunk: int = 512) -> set[tuple[int, int]]:
@@ -265,7 +274,8 @@ def counted_on_the_ground(
     count a plan is said to keep the promise by); ``sight``: in sight of the cameras too;
     ``footprints``: the stations' footprints on the ground, where they are cast already."""
     fps = ground_footprints(plan) if footprints is None else footprints
-    count = promise_on_the_ground(plan, fps, fine, sight=sight)
+    # the fine count's pairs are kept: the count in sight of the plan kept marches them
+    count = promise_on_the_ground(plan, fps, fine, sight=sight, keep=fine and not sight)
     measured, gaps, top = count.measured, count.gaps, count.highest_above_m
     cov = replace(plan.coverage, **measured, on_ground=True)
     # the layout's warnings on level rectangles give way to the ground's
@@ -289,6 +299,7 @@ def counted_on_the_ground(
         count.short_across_pass,
         fine,
         count.in_sight,
+        count.framed,
     )
 
 
@@ -300,7 +311,9 @@ def in_sight(counted: OnTheGround) -> FlightPlan:
     nothing hidden is returned as it is."""
     plan = counted.plan
     seen = counted.in_sight
-    if seen is None:
+    if seen is None and counted.framed is not None:
+        seen = in_sight_of(plan, counted.framed)
+    elif seen is None:
         seen = promise_on_the_ground(plan, counted.footprints, counted.fine, sight=True).in_sight
         assert seen is not None  # counted in sight
     measured, gaps, hidden = seen

@@ -49,6 +49,8 @@ FINE = 2.0 / (1.0 + math.sqrt(5.0))
 MAX_PAIRS = 20_000_000
 #: the (footprint, cell) pairs tested between two polls for a cancel
 PAIRS_A_POLL = 2_000_000
+#: the line of sight is marched on this many pairs at a time (its arrays stay in the caches)
+SIGHT_PAIRS = 1 << 17
 #: the line of sight is marched from the ground towards the camera in steps of this share of
 #: a DEM cell (a wall or a mast one cell wide is met)
 SIGHT_STEP = 0.25
@@ -110,16 +112,20 @@ class GroundCount:
     #: the gaps, as above) and the share of the area that keeps the promise in the images'
     #: frames but not in sight (the DEM's relief hides it); None when not counted
     in_sight: tuple[Measured, BaseGeometry | None, float | None] | None = None
+    #: without ``sight`` and with ``keep``: the pairs found in the images' frames, for
+    #: :func:`in_sight_of` to march only them
+    framed: Framed | None = None
 
 
 def promise_on_the_ground(
-    plan: FlightPlan, fps: np.ndarray | None = None, fine: bool = False, sight: bool = False
+    plan: FlightPlan, fps: np.ndarray | None = None, fine: bool = False, sight: bool = False, keep: bool = False
 ) -> GroundCount:
     """The promise counted on the ground cells each image sees (:class:`GroundCount`);
     ``fine``: on cells half as large (:data:`FINE`), the count a plan is said to keep the
     promise by: the slivers between photos' edges on rough ground can be narrower than a
     cell; ``sight``: a cell in an image's frame counts only where its camera sees it, and the
-    share hidden is counted."""
+    share hidden is counted; ``keep`` (without ``sight``): the pairs found in the frames are
+    kept (:attr:`GroundCount.framed`), for :func:`in_sight_of` to count the sight on later."""
     st = plan.stations
     fps = ground_footprints(plan) if fps is None else fps
     # every ground point an image may see lies within its outline's box, widened by a fifth
@@ -163,7 +169,43 @@ def promise_on_the_ground(
         hidden = max(round(lost / max(int(inside.sum()), 1), 6), 1e-6) if lost else None
         seen = (seen_measured, seen_gaps, hidden)
     along_xy, along_strip, across_xy, across_pass = shorts
-    return GroundCount(measured, gaps, _highest_above(st, lowest), along_xy, along_strip, across_xy, across_pass, seen)
+    framed = Framed(grid, ground, pixels, boxes, station, flat, keeps) if keep and not sight else None
+    highest = _highest_above(st, lowest)
+    return GroundCount(measured, gaps, highest, along_xy, along_strip, across_xy, across_pass, seen, framed)
+
+
+@dataclass(frozen=True)
+class Framed:
+    """A count's (station, cell) pairs in the images' frames on the area's cells, and what
+    the count in sight needs beside them: the raster, its cells' ground and their DEM
+    columns and rows, the footprints' boxes (UTM), and which cells kept the promise."""
+
+    grid: _Raster
+    ground: np.ndarray
+    pixels: tuple[np.ndarray, np.ndarray]
+    boxes: np.ndarray
+    station: np.ndarray
+    flat: np.ndarray
+    keeps: npt.NDArray[np.bool_]
+
+
+def in_sight_of(plan: FlightPlan, framed: Framed) -> tuple[Measured, BaseGeometry | None, float | None]:
+    """The promise counted on what the cameras see, from the pairs a count found in the
+    frames (:attr:`GroundCount.framed`): :attr:`GroundCount.in_sight` as
+    :func:`promise_on_the_ground` with ``sight`` gives it, without finding the pairs again.
+    The march runs :data:`SIGHT_PAIRS` pairs at a time."""
+    grid, station, flat = framed.grid, framed.station, framed.flat
+    gx, gy = np.meshgrid(grid.cx, grid.cy)
+    seeing = _Sight.of(plan, framed.boxes, (gx.ravel(), gy.ravel()), framed.pixels)
+    visible = np.ones(len(station), dtype=bool)
+    for lo in range(0, len(station), SIGHT_PAIRS):
+        hooks.checkpoint("the promise on the ground", counts=False)
+        part = slice(lo, lo + SIGHT_PAIRS)
+        visible[part] = _in_sight(plan, station[part], flat[part], framed.ground[flat[part]], seeing)
+    seen_measured, seen_gaps, seen_keeps, _ = _tally(plan, station[visible], flat[visible], grid)
+    lost = int((framed.keeps & ~seen_keeps).sum())
+    hidden = max(round(lost / max(int(grid.inside.sum()), 1), 6), 1e-6) if lost else None
+    return seen_measured, seen_gaps, hidden
 
 
 @dataclass(frozen=True)
@@ -386,12 +428,13 @@ def _march(
         cb, rb = c0 + dc * f1, r0 + dr * f1
         cmin, cmax = np.floor(np.minimum(ca, cb)).astype(np.int64), np.floor(np.maximum(ca, cb)).astype(np.int64)
         rmin, rmax = np.floor(np.minimum(ra, rb)).astype(np.int64), np.floor(np.maximum(ra, rb)).astype(np.int64)
-        at = np.maximum(level - 1, 0)
-        side = tops.side[at]
-        # the four centres about every sample lie in the square's columns and rows
-        passed = (cmax - cmin < side) & (rmax - rmin < side) & (level > 0)
-        passed &= tops.bound(at, cmin, rmin, shape) + 1e-6 <= line
-        one = np.flatnonzero(level == 0)
+        one, runs = np.flatnonzero(level == 0), np.flatnonzero(level > 0)
+        passed = np.zeros(len(idx), dtype=bool)
+        if runs.size:  # the four centres about every sample lie in the square's columns and rows
+            at, lo_c, lo_r = level[runs] - 1, cmin[runs], rmin[runs]
+            side = tops.side[at]
+            fits = (cmax[runs] - lo_c < side) & (rmax[runs] - lo_r < side)
+            passed[runs] = fits & (tops.bound(at, lo_c, lo_r, shape) + 1e-6 <= line[runs])
         hid = np.zeros(len(idx), dtype=bool)
         if one.size:  # single steps, sampled
             gz = dem.sample_pixels(ca[one], ra[one])
