@@ -4,9 +4,12 @@ follow mode (:class:`Altitudes`)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
+from collections.abc import Sequence as Seq
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 
 from .. import terrain as terrain_mod
@@ -16,7 +19,12 @@ from ..errors import InputError
 from ..imaging import Figures
 from ..model import PlanSettings, footprint_corners
 from ..said import Kind, Said
-from .sequence import Sequence
+from .sequence import Run, Sequence
+
+#: a run's altitude profile: distances along it (grid metres) and the altitudes there
+_Profile = tuple[np.ndarray, np.ndarray]
+#: a slow stretch of a run: (from, to along the run in grid metres, m/s)
+_Stretch = tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -28,17 +36,17 @@ class Altitudes:
     ground: np.ndarray | None
     alt_amsl: np.ndarray | None
     home_ground: float | None
-    profiles: list  # per run: (distance along the run, altitude above home)
+    profiles: list[_Profile]  # per run: (distance along the run, altitude above home)
     speed: float  # the survey speed (m/s over the ground)
     warnings: tuple[str, ...]
     #: per run, the stretches flown slower than ``speed`` (follow mode over steep ground):
     #: (from, to along the run in grid metres, m/s), in order; () : the whole run at ``speed``
-    stretches: tuple = ()
+    stretches: tuple[tuple[_Stretch, ...], ...] = ()
     #: per run, the speed of the leg into it from the run before it on its line, where that
     #: leg is flown slower than ``speed`` (None: at ``speed``); () : none is
-    gaps: tuple = ()
+    gaps: tuple[float | None, ...] = ()
 
-    def run_stretches(self, k: int) -> tuple:
+    def run_stretches(self, k: int) -> tuple[_Stretch, ...]:
         """Run ``k``'s slow stretches."""
         return self.stretches[k] if self.stretches else ()
 
@@ -48,7 +56,13 @@ class Altitudes:
 
 
 def altitudes(
-    seq: Sequence, area: SurveyArea, settings: PlanSettings, g: Figures, height: float, speed: float, home_xy
+    seq: Sequence,
+    area: SurveyArea,
+    settings: PlanSettings,
+    g: Figures,
+    height: float,
+    speed: float,
+    home_xy: tuple[float, float],
 ) -> Altitudes:
     """Station heights: constant over flat ground, or fitted to the DEM (strip or follow)."""
     n = len(seq.x)
@@ -63,8 +77,8 @@ def altitudes(
     home_ground = float(dem.sample_checked([home_xy[0]], [home_xy[1]], epsg, "home point")[0])
     step = terrain_mod.profile_step(dem)
     warnings: list[str] = []
-    stretches: tuple = ()
-    gaps: tuple = ()
+    stretches: tuple[tuple[_Stretch, ...], ...] = ()
+    gaps: tuple[float | None, ...] = ()
     if settings.terrain != TerrainMode.FOLLOW:
         alt_amsl, zprof = _strip_altitudes(
             runs, dem, epsg, step, 0.5 * float(g.footprint_across_m), height, n, 0.5 * float(g.footprint_along_m)
@@ -121,11 +135,20 @@ def altitudes(
     )
 
 
-def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: float, n: int, half_along: float = 0.0):
+def _strip_altitudes(
+    runs: Seq[Run],
+    dem: terrain_mod.Dem,
+    epsg: int,
+    step: float,
+    half: float,
+    height: float,
+    n: int,
+    half_along: float = 0.0,
+) -> tuple[np.ndarray, list[_Profile]]:
     """Strip mode: each strip at the highest ground under its footprints (every DEM cell of
     the band the run's footprints cover, ``half`` each side and ``half_along`` past its end
     stations) plus the height. The stations' AMSL altitudes and each run's profile."""
-    strip_top: dict[tuple, float] = {}  # (pass, strip): a corridor's strip flies each leg at its own
+    strip_top: dict[tuple[int, int], float] = {}  # (pass, strip): a corridor's strip flies each leg at its own
     for r in runs:
         a_rad = math.radians(r.heading_deg)
         ux, uy = math.sin(a_rad), math.cos(a_rad)  # along the strip
@@ -144,7 +167,7 @@ def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: flo
         top = max(centre, dem.highest_under(band, epsg, f"strip {r.strip}'s footprints"))
         strip_top[r.key[0], r.strip] = max(strip_top.get((r.key[0], r.strip), -math.inf), top)
     alt_amsl = np.empty(n)
-    zprof = []
+    zprof: list[_Profile] = []
     for r in runs:
         z = strip_top[r.key[0], r.strip] + height
         alt_amsl[r.first : r.last + 1] = z
@@ -152,14 +175,22 @@ def _strip_altitudes(runs, dem, epsg: int, step: float, half: float, height: flo
     return alt_amsl, zprof
 
 
-def _follow_altitudes(seq: Sequence, dem, epsg: int, step: float, height: float, tol: float, ground=None):
+def _follow_altitudes(
+    seq: Sequence,
+    dem: terrain_mod.Dem,
+    epsg: int,
+    step: float,
+    height: float,
+    tol: float,
+    ground: np.ndarray | None = None,
+) -> tuple[np.ndarray, list[_Profile], float]:
     """Follow mode: ground + height along each run, fitted (Douglas-Peucker) within 0.8 x the
     tolerance; a station the fit leaves more than the tolerance off (the ground jumps between
     the profile's samples: a cliff edge) gets a vertex of its own at its ground + height. The
     stations' AMSL altitudes, each run's profile, and the steepest slope flown."""
     offset = seq.offset
     alt_amsl = np.empty(len(seq.x))
-    zprof = []
+    zprof: list[_Profile] = []
     steepest = 0.0
     for r in seq.runs:
         sd, _, _, gz = terrain_mod.strip_profile(dem, r.start, r.end, epsg, step)
@@ -191,7 +222,9 @@ SLOW_LEAD_S = 2.0
 SLOW_MERGE_S = 5.0
 
 
-def _slow_stretches(zprof: list, speed: float, climb: float, runs=None) -> tuple[list, tuple, tuple]:
+def _slow_stretches(
+    zprof: list[_Profile], speed: float, climb: float, runs: Seq[Run] | None = None
+) -> tuple[list[_Profile], tuple[tuple[_Stretch, ...], ...], tuple[float | None, ...]]:
     """Where follow mode must fly slower than ``speed`` (m/s) to climb or descend no faster
     than ``climb`` (m/s): on the profile legs steeper than ``climb / speed``, each stretch of
     them (with :data:`SLOW_LEAD_S` before and after, and stretches closer than
@@ -212,11 +245,12 @@ def _slow_stretches(zprof: list, speed: float, climb: float, runs=None) -> tuple
         else:
             chains.append([k])
     out_prof = list(zprof)
-    out_st: list[tuple] = [()] * n
+    out_st: list[tuple[_Stretch, ...]] = [()] * n
     gaps: list[float | None] = [None] * n
     for chain in chains:
         offs = [0.0]
         for k in chain[1:]:
+            assert runs is not None  # a chain of several runs is of their lines
             offs.append(math.dist(runs[chain[0]].start, runs[k].start))
         ws = np.concatenate([zprof[k][0] + o for k, o in zip(chain, offs)])
         wz = np.concatenate([zprof[k][1] for k in chain])
@@ -241,7 +275,7 @@ def _slow_stretches(zprof: list, speed: float, climb: float, runs=None) -> tuple
     return out_prof, tuple(out_st), tuple(gaps)
 
 
-def _line_stretches(ws: np.ndarray, wz: np.ndarray, speed: float, climb: float) -> list[tuple]:
+def _line_stretches(ws: np.ndarray, wz: np.ndarray, speed: float, climb: float) -> list[_Stretch]:
     """One line's slow stretches ``(from, to, m/s)`` along its profile (``ws`` ascending)."""
     if len(ws) < 2:
         return []
@@ -261,7 +295,7 @@ def _line_stretches(ws: np.ndarray, wz: np.ndarray, speed: float, climb: float) 
     return [(a, b, v) for a, b, v in found]
 
 
-def speed_along(stretches: tuple, s, speed: float) -> np.ndarray:
+def speed_along(stretches: Iterable[_Stretch], s: npt.ArrayLike, speed: float) -> np.ndarray:
     """The speed (m/s) at distances ``s`` along a run with these slow stretches; at a
     stretch's ends the slower."""
     s = np.asarray(s, dtype=float)
@@ -271,7 +305,7 @@ def speed_along(stretches: tuple, s, speed: float) -> np.ndarray:
     return v
 
 
-def time_lost(stretches: tuple, s, speed: float, scale: float = 1.0) -> np.ndarray:
+def time_lost(stretches: Iterable[_Stretch], s: npt.ArrayLike, speed: float, scale: float = 1.0) -> np.ndarray:
     """The seconds the slow stretches add to flying from a run's start to distances ``s``
     along it (grid metres; ``scale`` grid metres a ground metre) over flying it at ``speed``."""
     s = np.asarray(s, dtype=float)
@@ -281,7 +315,9 @@ def time_lost(stretches: tuple, s, speed: float, scale: float = 1.0) -> np.ndarr
     return out
 
 
-def _highest_above_ground(seq: Sequence, alt_amsl, agl, dem, epsg: int, g: Figures) -> float:
+def _highest_above_ground(
+    seq: Sequence, alt_amsl: np.ndarray, agl: np.ndarray, dem: terrain_mod.Dem, epsg: int, g: Figures
+) -> float:
     """The greatest height above the ground any station reaches over the lowest ground under
     its footprint (the station and its four corners on the DEM)."""
     scale = agl / float(g.height_m)  # footprints grow with the height above the ground
