@@ -15,7 +15,9 @@ in each of which every strip's images are one number.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -27,6 +29,15 @@ from ..model import Shots, footprint_corners
 from ..promise import keeps
 from . import layout as lay
 from .run_ends import with_runs
+
+if TYPE_CHECKING:
+    from shapely.geometry.base import BaseGeometry
+
+    from ..corridor import Leg
+    from ..results import Counted
+
+#: every station as arrays, by column (:data:`COLUMNS`)
+_Stations = dict[str, np.ndarray]
 
 #: Stations dropped at most at each end of a bend.
 MAX_DROP = 12
@@ -42,7 +53,7 @@ COVERAGE_CHUNK = 200
 COLUMNS = ("x", "y", "az", "strip", "pass", "seg", "j")
 
 
-def prune_joints(passes: list[lay.Pass], legs, pr: lay.Promise, area) -> list[lay.Pass]:
+def prune_joints(passes: list[lay.Pass], legs: Sequence[Leg], pr: lay.Promise, area: BaseGeometry) -> list[lay.Pass]:
     """The passes (one a leg, in order) with each offset line's loops about the bends taken
     out and the stations about each bend that the promise, counted with every leg's photos,
     does not need."""
@@ -64,27 +75,27 @@ def prune_joints(passes: list[lay.Pass], legs, pr: lay.Promise, area) -> list[la
     return out
 
 
-def _stations(passes) -> dict[str, np.ndarray]:
+def _stations(passes: Sequence[lay.Pass]) -> _Stations:
     """Every station as arrays: x, y, grid azimuth, strip, pass, segment, lattice index."""
-    cols: dict[str, list] = {key: [] for key in COLUMNS}
+    cols: dict[str, list[np.ndarray]] = {key: [] for key in COLUMNS}
     for pi, p in enumerate(passes):
         for si, sg in enumerate(p.segments):
             _add(cols, p, pi, si, sg, np.concatenate([np.arange(a, b + 1) for a, b in sg.runs]))
     return _joined(cols)
 
 
-def _add(cols, p: lay.Pass, pi: int, si: int, sg: lay.Segment, j: np.ndarray) -> None:
+def _add(cols: dict[str, list[np.ndarray]], p: lay.Pass, pi: int, si: int, sg: lay.Segment, j: np.ndarray) -> None:
     x, y = lay.unturn(p.x0 + j * p.base, np.full(len(j), sg.v), p.azimuth_deg, *p.centre)
     vals: tuple[npt.ArrayLike, ...] = (x, y, p.azimuth_deg, sg.strip, pi, si, j)
     for key, val in zip(COLUMNS, vals):
         cols[key].append(np.broadcast_to(val, j.shape))
 
 
-def _joined(cols) -> dict[str, np.ndarray]:
+def _joined(cols: dict[str, list[np.ndarray]]) -> _Stations:
     return {key: np.concatenate(v) if v else np.zeros(0) for key, v in cols.items()}
 
 
-def _path(st, strip: int) -> np.ndarray:
+def _path(st: _Stations, strip: int) -> np.ndarray:
     """Strip ``strip``'s stations (indices into ``st``) in the order its offset line flies
     them: leg by leg, along each leg."""
     mine = np.flatnonzero(st["strip"] == strip)
@@ -102,7 +113,7 @@ class Loop:
     inside: tuple[tuple[int, int, int], ...]  # (pass, segment, lattice index) of each station
 
 
-def _first_loop(passes, strip: int) -> Loop | None:
+def _first_loop(passes: Sequence[lay.Pass], strip: int) -> Loop | None:
     st = _stations(passes)
     order = _path(st, strip)
     if len(order) < 4:
@@ -125,7 +136,9 @@ def _first_loop(passes, strip: int) -> Loop | None:
     )
 
 
-def _untangle(passes, strip: int, loop: Loop, half, pr: lay.Promise, area):
+def _untangle(
+    passes: list[lay.Pass], strip: int, loop: Loop, half: tuple[float, float], pr: lay.Promise, area: BaseGeometry
+) -> list[lay.Pass] | None:
     """The passes with ``loop`` taken out of strip ``strip``'s line, or None where no way
     found keeps every face about it what it kept: the stations in the loop of one leg (the
     one flown into it, or out of it) are kept and the rest dropped, then runs are extended
@@ -149,7 +162,7 @@ def _untangle(passes, strip: int, loop: Loop, half, pr: lay.Promise, area):
     )
     loops_before = {int(t) for t in w.strips if t != strip and _first_loop(passes, int(t)) is not None}
     base_on, base_counts = w.on.copy(), w.counts.copy()
-    best = None
+    best: tuple[int, list[lay.Pass]] | None = None
     for owner, after in ((loop.first, True), (loop.last, False)):
         gone = in_loop[w.st["pass"][in_loop] != owner]
         if not w.movable[gone].all():
@@ -173,7 +186,14 @@ def _untangle(passes, strip: int, loop: Loop, half, pr: lay.Promise, area):
     return None if best is None else best[1]
 
 
-def _drop_ends(passes, k: int, vertex, half, pr: lay.Promise, area):
+def _drop_ends(
+    passes: list[lay.Pass],
+    k: int,
+    vertex: tuple[float, float],
+    half: tuple[float, float],
+    pr: lay.Promise,
+    area: BaseGeometry,
+) -> list[lay.Pass]:
     """The passes without the stations about bend ``k`` that neither leg needs: each strip's
     dropped from the bend outwards, alternately from each leg, while every face keeps what it
     kept and the offset line still does not cross itself."""
@@ -202,14 +222,15 @@ def _drop_ends(passes, k: int, vertex, half, pr: lay.Promise, area):
     return w.applied(passes)
 
 
-def _key(p, s, j) -> np.ndarray:
-    return (np.asarray(p, dtype=np.int64) * 4096 + np.asarray(s, dtype=np.int64)) * 1_000_003 + np.asarray(j)
+def _key(p: npt.ArrayLike, s: npt.ArrayLike, j: npt.ArrayLike) -> np.ndarray:
+    key: np.ndarray = (np.asarray(p, dtype=np.int64) * 4096 + np.asarray(s, dtype=np.int64)) * 1_000_003 + np.asarray(j)
+    return key
 
 
-def _extensions(passes, ends) -> dict[str, np.ndarray]:
+def _extensions(passes: Sequence[lay.Pass], ends: Iterable[tuple[int, int, bool]]) -> _Stations:
     """Stations that could be added: for each (pass, strip, after), MAX_EXTEND lattice
     stations beyond the strip's last station on the pass (after) or before its first."""
-    cols: dict[str, list] = {key: [] for key in COLUMNS}
+    cols: dict[str, list[np.ndarray]] = {key: [] for key in COLUMNS}
     for pi, strip, after in ends:
         p = passes[pi]
         mine = [si for si, sg in enumerate(p.segments) if sg.strip == strip]
@@ -226,7 +247,7 @@ class _Window:
     """The stations about a point (those flown and those that could be added), the faces
     their footprints' outlines cut the window into, and each strip's images in each face."""
 
-    def __init__(self, st, on, movable, member, pr: lay.Promise):
+    def __init__(self, st: _Stations, on: np.ndarray, movable: np.ndarray, member: np.ndarray, pr: lay.Promise) -> None:
         self.st, self.on, self.movable, self.member, self.pr = st, on, movable, member, pr
         self.extra = ~on  # the stations that could be added (none flown yet)
         self.strips, self.strip_of = np.unique(st["strip"], return_inverse=True)
@@ -234,7 +255,16 @@ class _Window:
         self.kept = _keeps(self.counts, pr)  # what the legs' own layouts keep: kept to the end
 
     @classmethod
-    def about(cls, passes, ext, centre, movable_r: float, half, pr: lay.Promise, area) -> _Window | None:
+    def about(
+        cls,
+        passes: Sequence[lay.Pass],
+        ext: _Stations | None,
+        centre: tuple[float, float],
+        movable_r: float,
+        half: tuple[float, float],
+        pr: lay.Promise,
+        area: BaseGeometry,
+    ) -> _Window | None:
         st = _stations(passes)
         n_on = len(st["x"])
         if ext is not None and len(ext["x"]):
@@ -282,10 +312,10 @@ class _Window:
     def strip_index(self, strip: int) -> int:
         return int(np.searchsorted(self.strips, strip))
 
-    def holds(self, counts) -> bool:
+    def holds(self, counts: np.ndarray) -> bool:
         return bool((~self.kept | _keeps(counts, self.pr)).all())
 
-    def trial(self, s: int, add=(), remove=()) -> np.ndarray:
+    def trial(self, s: int, add: Iterable[int] = (), remove: Iterable[int] = ()) -> np.ndarray:
         c = self.counts.copy()
         for n in add:
             c[s] += self.member[n]
@@ -311,7 +341,7 @@ class _Window:
         order = np.argsort(self.st["j"][mine])
         return mine[order if after else order[::-1]]
 
-    def deficit(self, counts) -> tuple[int, int]:
+    def deficit(self, counts: np.ndarray) -> tuple[int, int]:
         """How far the faces kept before are from keeping the promise now: the forward images
         their best strip lacks and the strips; then the images every strip lacks (so that a
         station on a strip not yet the best counts too)."""
@@ -364,7 +394,7 @@ class _Window:
         same = (self.st["pass"] == self.st["pass"][n]) & (self.st["seg"] == self.st["seg"][n])
         return int((same & self.on).sum()) > 1
 
-    def applied(self, passes) -> list[lay.Pass]:
+    def applied(self, passes: Sequence[lay.Pass]) -> list[lay.Pass]:
         """The passes with this window's stations as they now are."""
         out = list(passes)
         for pi in unique_sorted(self.st["pass"]).astype(int):
@@ -392,7 +422,7 @@ def _keeps(counts: np.ndarray, pr: lay.Promise) -> np.ndarray:
     return keeps(counts.max(axis=0, initial=0), (counts >= 1).sum(axis=0), (pr.forward, pr.side))
 
 
-def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000):
+def corridor_coverage(plan: Shots, pr: lay.Promise, max_cells: int = 4_000_000) -> Counted:
     """The promise of a corridor counted with every photo, a strip being its offset line on
     any leg: at the centres of a grid of cells over the corridor (as :func:`.plan.coverage`
     counts, an eighth of the smaller of base and spacing apart), each photo's footprint turned
