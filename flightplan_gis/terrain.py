@@ -14,6 +14,7 @@ mode, at height - tolerance in ``follow`` mode, so the overlap never drops below
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
@@ -606,7 +607,8 @@ class BlockTops:
 
     @classmethod
     def of(cls, data: np.ndarray, nodata: float = -np.inf) -> BlockTops:
-        z = np.where(np.isnan(data), nodata, data)
+        nan = np.isnan(data)
+        z = np.where(nan, nodata, data) if nan.any() else data
         tops, offset, width = [], [], []
         done = 0
         level, side = z, 1
@@ -614,9 +616,13 @@ class BlockTops:
             k = b // side  # the previous level's blocks a side of this one's
             h, w = level.shape
             nbr, nbc = -(-h // k), -(-w // k)
-            padded = np.full((nbr * k, nbc * k), -np.inf, dtype=level.dtype)  # the DEM's own floats: a max is exact
-            padded[:h, :w] = level
-            level, side = padded.reshape(nbr, k, nbc, k).max(axis=(1, 3)), b
+            padded = level
+            if (nbr * k, nbc * k) != (h, w):
+                padded = np.full((nbr * k, nbc * k), -np.inf, dtype=level.dtype)
+                padded[:h, :w] = level
+            # the greatest of each k x k block: of its k * k strided views (a max is exact)
+            views = [padded[i::k, j::k] for i in range(k) for j in range(k)]
+            level, side = functools.reduce(np.maximum, views[1:], views[0].copy()), b
             grown = np.pad(level, ((0, 1), (0, 1)), constant_values=-np.inf)
             square = np.maximum(np.maximum(grown[:-1, :-1], grown[1:, :-1]), np.maximum(grown[:-1, 1:], grown[1:, 1:]))
             tops.append(square.ravel())
