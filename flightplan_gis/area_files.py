@@ -8,16 +8,26 @@ import re
 import warnings
 import zipfile
 import zlib
+from collections.abc import Callable
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 import shapely
 from pyproj import CRS
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .errors import AreaError
+
+if TYPE_CHECKING:
+    import os
+
+    import geopandas as gpd
+
+#: an area file's features as a plain reader reads them: (name, polygons) each
+_Features = list[tuple[str, list[Polygon]]]
 
 #: Safety limits on KMZ archives: uncompressed size, and size over compressed size.
 KMZ_MAX_BYTES = 256 * 1024 * 1024
@@ -97,7 +107,7 @@ def _member(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path) -> bytes:
     raise AreaError(f"{path}: its member {info.filename} {why}; re-save the KMZ (or extract and give its .kml)")
 
 
-def read_frame(path: Path, layer: str | None):
+def read_frame(path: Path, layer: str | None) -> gpd.GeoDataFrame:
     """Read every layer (or one) with geopandas' pyogrio engine into one GeoDataFrame (EPSG:4326)."""
     import geopandas as gpd
     import pandas as pd
@@ -154,7 +164,7 @@ DENSIFY_DEG = 0.001
 SOURCE_DENSIFY_M = 50.0
 
 
-def _frame_to_wgs84(df, where: str):
+def _frame_to_wgs84(df: gpd.GeoDataFrame, where: str) -> tuple[gpd.GeoDataFrame, list[str] | tuple[str, ...]]:
     """A frame in another CRS, densified in it and taken to WGS 84 lon/lat by the
     transformation PROJ ranks first for the frame's place (:mod:`.datum`): the frame and
     the notes about its datum shift."""
@@ -181,7 +191,7 @@ def _frame_to_wgs84(df, where: str):
         return df.set_crs(4326, allow_override=True), list(notes)
     dense = shapely.segmentize(geoms, step)
 
-    def fn(xy):
+    def fn(xy: np.ndarray) -> np.ndarray:
         x, y = t.transform(xy[:, 0], xy[:, 1])
         return np.column_stack([x, y])
 
@@ -207,7 +217,7 @@ def _own_area_layer(layers: list[str]) -> str | None:
     return None
 
 
-def one_layer_of(path: Path, df, kind: str, has) -> object:
+def one_layer_of(path: Path, df: gpd.GeoDataFrame, kind: str, has: Callable[[BaseGeometry | None], object]) -> object:
     """A frame read from every layer of a multi-layer source, cut to the one layer with
     ``kind`` features; refused when several have them, since which is meant cannot be told
     (a KML's folders are not layers to its users: their features are all taken)."""
@@ -222,7 +232,7 @@ def one_layer_of(path: Path, df, kind: str, has) -> object:
     return df
 
 
-def _read_layer(path: Path, name: str):
+def _read_layer(path: Path, name: str) -> gpd.GeoDataFrame:
     import geopandas as gpd
 
     try:
@@ -249,7 +259,7 @@ def _wkb_type(w: bytes) -> int:
     return (t & 0x0FFFFFFF) % 1000
 
 
-def _read_layer_leniently(path: Path, name: str):
+def _read_layer_leniently(path: Path, name: str) -> gpd.GeoDataFrame | None:
     """A layer whose features shapely cannot all build (a one-point gx:Track beside the area's
     polygon): read as WKB and keep the features that are geometries; None if none is."""
     import geopandas as gpd
@@ -342,7 +352,9 @@ class Polygons(NamedTuple):
     notes: tuple[str, ...] = ()
 
 
-def read_polygons(path, layer: str | None = None, feature: str | None = None, no_fly: bool = False) -> Polygons:
+def read_polygons(
+    path: str | os.PathLike[str], layer: str | None = None, feature: str | None = None, no_fly: bool = False
+) -> Polygons:
     """All polygons of a file (lon/lat) as one geometry, and a name for the outputs;
     ``no_fly``: the file is the no-fly zones' (for the messages)."""
     path = Path(path)
@@ -394,7 +406,7 @@ def read_polygons(path, layer: str | None = None, feature: str | None = None, no
     return Polygons(geom, safe_name(name), tuple(df.attrs.get("notes", ())))
 
 
-def _pick_feature(path: Path, features: list[tuple[str, list[Polygon]]], feature: str | None):
+def _pick_feature(path: Path, features: _Features, feature: str | None) -> Polygons:
     """(name, polygons) features -> the area (all, or the one named) and its output name."""
     if feature is not None:
         # every feature of that name, as the GeoPackage path takes them: two parcels both
@@ -409,7 +421,7 @@ def _pick_feature(path: Path, features: list[tuple[str, list[Polygon]]], feature
     return Polygons(geom, safe_name(feature if feature is not None else path.stem))
 
 
-def _read_plain(path: Path, suffix: str, data: bytes | None = None):
+def _read_plain(path: Path, suffix: str, data: bytes | None = None) -> _Features | None:
     """Plain KML and GeoJSON polygons read without GDAL (a small plan starts in a third of
     the time): a list of (name, polygons), or None to let GDAL read the file (and word any
     error) whenever it holds anything this reader does not fully understand."""
@@ -423,28 +435,28 @@ def _read_plain(path: Path, suffix: str, data: bytes | None = None):
     return None
 
 
-def _ring(coords) -> np.ndarray | None:
+def _ring(coords: npt.ArrayLike) -> np.ndarray | None:
     a = np.asarray(coords, dtype=float)
     if a.ndim != 2 or a.shape[0] < 4 or a.shape[1] < 2 or not np.isfinite(a).all() or not (a[0] == a[-1]).all():
         return None
     return a[:, :2]
 
 
-def _plain_geojson(data: bytes):
+def _plain_geojson(data: bytes) -> _Features | None:
     import json
 
     doc = json.loads(data.decode("utf-8"))
     if not isinstance(doc, dict) or "crs" in doc:
         return None  # a pre-RFC 7946 CRS member: GDAL knows them
     items = doc["features"] if doc.get("type") == "FeatureCollection" else [doc]
-    out = []
+    out: _Features = []
     for f in items:
         g = f.get("geometry") if f.get("type") == "Feature" else f
         props = (f.get("properties") or {}) if f.get("type") == "Feature" else {}
         if g is None or g.get("type") not in ("Polygon", "MultiPolygon"):
             return None
         parts = [g["coordinates"]] if g["type"] == "Polygon" else g["coordinates"]
-        polys = []
+        polys: list[Polygon] = []
         for rings in parts:
             rr = [_ring(r) for r in rings]
             if not rr or any(r is None for r in rr):
@@ -455,7 +467,7 @@ def _plain_geojson(data: bytes):
     return out or None
 
 
-def _plain_kml(data: bytes):
+def _plain_kml(data: bytes) -> _Features | None:
     import xml.etree.ElementTree as ET
 
     low = data.lower()
@@ -465,10 +477,10 @@ def _plain_kml(data: bytes):
     kml = "{http://www.opengis.net/kml/2.2}"
     if not root.tag.startswith(kml):
         return None
-    out = []
+    out: _Features = []
     for pm in root.iter(f"{kml}Placemark"):
         name = (pm.findtext(f"{kml}name") or "").strip()
-        polys = []
+        polys: list[Polygon] = []
         for poly in pm.iter(f"{kml}Polygon"):
             outer = poly.findall(f"{kml}outerBoundaryIs/{kml}LinearRing/{kml}coordinates")
             inner = poly.findall(f"{kml}innerBoundaryIs/{kml}LinearRing/{kml}coordinates")
@@ -523,7 +535,7 @@ def polygons_only(geom: BaseGeometry | None) -> list[Polygon]:
     return [p for p in out if not p.is_empty]
 
 
-def read_points(path, layer: str | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
+def read_points(path: str | os.PathLike[str], layer: str | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """The points of a file (lon, lat in WGS 84, and each one's name): a CSV with ``lon`` and
     ``lat`` columns (this planner's ``_gcps.csv`` among them), or any vector file's point
     features (GeoJSON, KML/KMZ, GeoPackage, Shapefile); in this planner's own outputs, their
