@@ -3,21 +3,40 @@ and a plan that flies them again."""
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import InputError
 from ..export import FORMATS, every_format, mission_formats, parse_formats
 from ..fields import render
-from .args import METRES, PERCENT, POSITIVE_MM, add_area, add_field, camera_db, load_area, number_type
+from .args import METRES, PERCENT, POSITIVE_MM, Parser, add_area, add_field, camera_db, load_area, number_type
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..area import SurveyArea
+    from ..check.verdict import CheckResult
+    from ..choices import Format
+    from ..ground_control import Found
+    from ..imaging import ImagingSetup
+    from ..model import FlightPlan, PlanSettings
+    from ..photos import Photo
+    from ..plan_file import WrittenPlan
+    from ..terrain import Dem
+
+    #: per planned strip: (strip, stations planned, stations with a photo taken)
+    PerStrip = list[tuple[int, int, int]]
 
 #: ``check --exit-code``: the exit status when the promise has gaps (as ``git diff --exit-code``)
 GAPS_FOUND = 1
 
 
-def add_command(sub) -> None:
+def add_command(sub: argparse._SubParsersAction[Parser]) -> None:
     c = sub.add_parser("check", help="check a flight's photos against the overlap promise: gaps, causes, reflight")
     c.add_argument("photos", metavar="PHOTOS_DIR", help="folder of the flight's photos (JPEG, TIFF, DNG)")
     add_area(c, positional=False)
@@ -85,7 +104,9 @@ def add_command(sub) -> None:
     c.set_defaults(func=cmd_check)
 
 
-def _setup(args, photos, plan):
+def _setup(
+    args: argparse.Namespace, photos: Sequence[Photo], plan: WrittenPlan | None
+) -> tuple[ImagingSetup, tuple[str, ...]]:
     """The camera (--camera, the plan's, else the photos' EXIF), lens and overlaps, as the
     photos were taken (:func:`..check.as_taken`), and what was changed from the plan's."""
     from ..check import as_taken, camera_of, focal_of
@@ -112,11 +133,12 @@ def _setup(args, photos, plan):
     ), notes
 
 
-def _home_ground(args, area, dem):
+def _home_ground(args: argparse.Namespace, area: SurveyArea, dem: Dem | None) -> float | None:
     """The take-off point's ground elevation: --home-alt, else --home sampled on the DEM
     (without a DEM --home only starts the reflight)."""
     if args.home_alt is not None:
-        return args.home_alt
+        given: float = args.home_alt
+        return given
     if args.home and dem is not None:
         from ..coords import parse_point
 
@@ -126,7 +148,7 @@ def _home_ground(args, area, dem):
     return None
 
 
-def _planned_height(args, plan) -> tuple[float | None, str]:
+def _planned_height(args: argparse.Namespace, plan: WrittenPlan | None) -> tuple[float | None, str]:
     if args.height is not None:
         return args.height, "--height"
     if plan:
@@ -134,7 +156,7 @@ def _planned_height(args, plan) -> tuple[float | None, str]:
     return None, "the photos' median"
 
 
-def _reflight_terrain(args, plan, dem):
+def _reflight_terrain(args: argparse.Namespace, plan: WrittenPlan | None, dem: Dem | None) -> str | None:
     """The reflight's terrain mode: the plan's over its DEM (which --dem must give again), or
     strip mode over a --dem without a plan; None for flat ground."""
     terrain = (plan.summary.terrain or None) if plan else None
@@ -147,7 +169,15 @@ def _reflight_terrain(args, plan, dem):
     return terrain
 
 
-def _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch):
+def _reflight_settings(
+    args: argparse.Namespace,
+    plan: WrittenPlan | None,
+    dem: Dem | None,
+    terrain: str | None,
+    setup: ImagingSetup,
+    height: float,
+    crosshatch: bool,
+) -> PlanSettings:
     """The reflight's settings: the plan's height, sensor side, crosshatch and terrain, from
     --home or the plan's take-off point."""
     from ..coords import parse_point
@@ -169,7 +199,18 @@ def _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch):
     )
 
 
-def run_check(args):
+def run_check(
+    args: argparse.Namespace,
+) -> tuple[
+    CheckResult,
+    SurveyArea,
+    list[tuple[str, str]],
+    ImagingSetup,
+    tuple[float, str],
+    PerStrip | None,
+    list[Path],
+    FlightPlan | None,
+]:
     """Read, check and (with --out) write: the result, the area, the skipped files, the
     setup, the planned height and its source, planned-versus-taken, the files, the reflight."""
     from ..check import check_photos, planned_vs_taken
@@ -212,7 +253,7 @@ def run_check(args):
     per_strip = None
     if plan:
         x, y = area.xy(plan.lon, plan.lat)
-        per_strip = planned_vs_taken(result, x, y, plan.strip, setup.at(height).base_m)
+        per_strip = planned_vs_taken(result, x, y, plan.strip, float(setup.at(height).base_m))
     settings = _reflight_settings(args, plan, dem, terrain, setup, height, crosshatch) if args.reflight else None
     written, again = (
         _write(args, result, area, skipped, settings, setup, formats, per_strip) if args.out else ([], None)
@@ -220,7 +261,16 @@ def run_check(args):
     return result, area, skipped, setup, (height, height_from), per_strip, written, again
 
 
-def _write(args, result, area, skipped, settings, setup, formats, per_strip):
+def _write(
+    args: argparse.Namespace,
+    result: CheckResult,
+    area: SurveyArea,
+    skipped: list[tuple[str, str]],
+    settings: PlanSettings | None,
+    setup: ImagingSetup,
+    formats: list[Format],
+    per_strip: PerStrip | None,
+) -> tuple[list[Path], FlightPlan | None]:
     from ..atomic import staged
     from ..check import reflight_area
     from ..check.layers import layers, summary, write_kml
@@ -231,13 +281,15 @@ def _write(args, result, area, skipped, settings, setup, formats, per_strip):
 
     out = Path(args.out)
     finals = [out / "check.gpkg", out / "check.kml", out / "check_report.html"]
-    written, again = list(finals), None
+    written: list[Path] = list(finals)
+    again: FlightPlan | None = None
     with staged(finals) as (gpkg, kml, report):
         write_layers(layers(result, area, skipped), gpkg)
         write_kml(result, area, kml)
         if args.reflight:
             gaps = reflight_area(result, area)
             if gaps is not None:
+                assert settings is not None  # made with --reflight
                 again = plan_survey(gaps, setup, settings)
         report.write_text(
             render_html(result, area, summary(result, area, skipped), skipped, per_strip, again), encoding="utf-8"
@@ -250,7 +302,15 @@ def _write(args, result, area, skipped, settings, setup, formats, per_strip):
     return written, again
 
 
-def format_verdict(result, area, skipped, setup, height, per_strip, again=None) -> str:
+def format_verdict(
+    result: CheckResult,
+    area: SurveyArea,
+    skipped: Sequence[tuple[str, str]],
+    setup: ImagingSetup,
+    height: tuple[float, str],
+    per_strip: PerStrip | None,
+    again: FlightPlan | None = None,
+) -> str:
     from ..check.faults import Fault
     from ..check.layers import summary
 
@@ -295,7 +355,12 @@ def format_verdict(result, area, skipped, setup, height, per_strip, again=None) 
     return "\n".join(lines)
 
 
-def _points_found(args, points, result, area):
+def _points_found(
+    args: argparse.Namespace,
+    points: tuple[np.ndarray, np.ndarray, list[str]] | None,
+    result: CheckResult,
+    area: SurveyArea,
+) -> list[Found] | None:
     """The surveyed points of ``--gcps`` (``points``: their lon, lat and names) in the photos
     (None without them)."""
     if points is None:
@@ -311,7 +376,7 @@ def _points_found(args, points, result, area):
     )
 
 
-def cmd_check(args) -> int:
+def cmd_check(args: argparse.Namespace) -> int:
     points = None
     if getattr(args, "gcps", None):
         from ..area_files import read_points
@@ -352,12 +417,12 @@ def cmd_check(args) -> int:
             print(f"wrote {w}")
     for f, why in skipped:
         print(f"flightplan: warning: skipped {f}: {why}", file=sys.stderr)
-    for w in result.warnings:
-        print(f"flightplan: warning: {render(w)}", file=sys.stderr)
-    for f in found or []:
-        if f.too_few:
+    for said in result.warnings:
+        print(f"flightplan: warning: {render(said)}", file=sys.stderr)
+    for gcp in found or []:
+        if gcp.too_few:
             print(
-                f"flightplan: warning: point {f.name} is in {len(f.photos)} photos from {f.strips} strip(s), "
+                f"flightplan: warning: point {gcp.name} is in {len(gcp.photos)} photos from {gcp.strips} strip(s), "
                 f"fewer than the {int(args.gcp_images)} photos from {int(args.gcp_strips)} strips the rules ask",
                 file=sys.stderr,
             )
