@@ -452,8 +452,7 @@ class FlightPlan:
         length = float(shapely.length(out).sum()) / k
         if length <= 0.0:
             return 0.0, 0.0
-        pts = shapely.points(shapely.get_coordinates(shapely.segmentize(out, 1.0)))
-        return length, float(shapely.distance(pts, shape).max()) / k
+        return length, _farthest_out(out, shape) / k
 
     def _slow_figures(self) -> _SlowFigures:
         slow = [s for s in self.segments if s.speeds]
@@ -514,3 +513,32 @@ class FlightPlan:
                 round(sum(f.battery_s or f.time_s for f in self.flights) / 60.0, 2) if kin.holds_ground_speed else None
             ),
         }
+
+
+def _farthest_out(out: np.ndarray, shape: BaseGeometry) -> float:
+    """The farthest from ``shape`` (polygons) of the points every metre along
+    the lines ``out`` outside it (grid metres), walking only the lines that can hold it: the
+    distance to a shape changes by no more than the distance moved, so no point of a line lies
+    farther out than its farthest vertex by more than half its length, and a line that falls
+    short of the farthest vertex of all is passed over. Outside a polygon the distance to it is
+    the distance to the nearest edge of its rings, found in a tree of their edges."""
+    parts = shapely.get_parts(out)
+    parts = parts[~shapely.is_empty(parts)]
+    if not len(parts):
+        return 0.0
+    corner, ring = shapely.get_coordinates(shapely.get_parts(shapely.boundary(shape)), return_index=True)
+    same = ring[1:] == ring[:-1]  # an edge joins two corners of one ring
+    edges = shapely.STRtree(shapely.linestrings(np.stack([corner[:-1][same], corner[1:][same]], axis=1)))
+
+    def away(xy: np.ndarray) -> np.ndarray:
+        _, metres = edges.query_nearest(shapely.points(xy), return_distance=True, all_matches=False)
+        return np.asarray(metres, dtype=float)
+
+    xy, part = shapely.get_coordinates(parts, return_index=True)
+    at_vertex = away(xy)
+    vertex_most = np.full(len(parts), -np.inf)
+    np.maximum.at(vertex_most, part, at_vertex)
+    farthest = float(at_vertex.max())
+    could = parts[vertex_most + 0.5 * shapely.length(parts) >= farthest]
+    pts = shapely.get_coordinates(shapely.segmentize(could, 1.0))
+    return max(farthest, float(away(pts).max())) if len(pts) else farthest

@@ -298,3 +298,23 @@ def test_a_leg_flown_out_and_back_counts_twice(tmp_path):
     flown = _outside_m(_qgc_path(out / "thin.plan", to), outline) / _scale_factor(outline, to)
     assert flown > 380.0  # 200 m out and 200 m back, less the ends inside the lane
     assert kept["outside_m"] == pytest.approx(flown, rel=0.03)
+
+
+def test_the_farthest_point_out_walks_only_the_lines_that_can_hold_it():
+    """The farthest point out, found walking only the lines that can hold it, is the farthest
+    of every point a metre apart along every line (the definition), on outlines of one and
+    two parts, with holes, for random paths."""
+    from flightplan_gis.model import _farthest_out
+
+    rng = np.random.default_rng(4)
+    for t in range(60):
+        shape = shapely.Point(0, 0).buffer(rng.uniform(50, 100), quad_segs=int(rng.integers(2, 16)))
+        if t % 2:
+            shape = shapely.union(shape, shapely.box(150, -20, 260, 40))
+        if t % 3 == 0:
+            shape = shapely.difference(shape, shapely.Point(0, 0).buffer(10))
+        legs = rng.uniform(-300, 300, (int(rng.integers(1, 30)), 2, 2))
+        out = shapely.difference(shapely.linestrings(legs), shape)
+        every = shapely.get_coordinates(shapely.segmentize(out, 1.0))
+        want = float(shapely.distance(shapely.points(every), shape).max()) if len(every) else 0.0
+        assert _farthest_out(out, shape) == want
