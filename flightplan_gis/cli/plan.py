@@ -3,9 +3,13 @@ outputs or the report."""
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -15,14 +19,21 @@ from ..errors import InputError
 from ..export import FORMATS, parse_formats
 from ..fields import render
 from ..summary_text import as_flown_lines, summary_lines
-from .args import add_area, add_field, add_height, add_imaging, load_area
+from .args import Parser, add_area, add_field, add_height, add_imaging, load_area
 from .args import setup_from_args as _setup
+
+if TYPE_CHECKING:
+    from ..area import SurveyArea
+    from ..corridor import Corridor
+    from ..export.common import MissionOptions
+    from ..hooks import Progress as ProgressHook
+    from ..model import FlightPlan
 
 #: What ``plan --out`` writes when no --format is given.
 DEFAULT_FORMATS = "kml,gpkg,csv"
 
 
-def add_commands(sub) -> None:
+def add_commands(sub: argparse._SubParsersAction[Parser]) -> None:
     """``plan`` and ``report``."""
     p = sub.add_parser("plan", help="plan a survey area: strips, camera stations, outputs")
     _add_plan_args(p)
@@ -75,7 +86,7 @@ def add_commands(sub) -> None:
     r.set_defaults(func=cmd_report)
 
 
-def _add_plan_args(p) -> None:
+def _add_plan_args(p: argparse.ArgumentParser) -> None:
     add_area(p)
     add_imaging(p, auto_side=True)
     add_height(p)
@@ -138,7 +149,7 @@ def _add_plan_args(p) -> None:
     add_field(t, "max_climb_ms")
 
 
-def build_plan(args, progress=None):
+def build_plan(args: argparse.Namespace, progress: Callable[[str, str], None] | None = None) -> FlightPlan:
     from ..area import read_no_fly
     from ..coords import parse_point
     from ..plan import PlanSettings, plan_survey
@@ -202,7 +213,7 @@ def whole(name: str, value: float) -> int:
     return int(value)
 
 
-def with_ground_control(plan, args):
+def with_ground_control(plan: FlightPlan, args: argparse.Namespace) -> FlightPlan:
     """The plan with its ground control placed by ``--gcps`` and its rules."""
     from ..area_files import read_points
     from ..ground_control import Rules, parse_gcps, place
@@ -222,7 +233,7 @@ def with_ground_control(plan, args):
     return dataclasses.replace(plan, ground_control=place(plan, rules, cands))
 
 
-def load_corridor(args):
+def load_corridor(args: argparse.Namespace) -> tuple[SurveyArea, Corridor]:
     """The corridor's area and legs from --corridor-width and its centreline (AREA as a line
     file, or --centreline)."""
     from ..corridor import corridor_area, parse_points, read_centreline
@@ -245,14 +256,14 @@ def load_corridor(args):
     )
 
 
-def format_summary(plan) -> str:
+def format_summary(plan: FlightPlan) -> str:
     return "\n".join(summary_lines(plan))
 
 
 class Progress:
     """Stages of a long run on stderr (rich), only when stderr is a terminal."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.console = None
         if sys.stderr.isatty():
             from rich.console import Console
@@ -263,14 +274,14 @@ class Progress:
         if self.console is not None:
             self.console.log(f"[bold]{stage}[/bold] {detail}")
 
-    def hook(self):
+    def hook(self) -> ProgressHook | None:
         """The library's progress hook (stage, done, total), or None off a terminal."""
         if self.console is None:
             return None
         return lambda stage, done, total: self(stage, f"({done} of about {total})")
 
 
-def _mission(args, plan):
+def _mission(args: argparse.Namespace, plan: FlightPlan) -> MissionOptions:
     from ..export.common import MissionOptions
 
     if args.home_alt is not None and plan.home_ground_m is not None:
@@ -287,7 +298,7 @@ def _mission(args, plan):
     )
 
 
-def _checked_args(args) -> tuple[list, list[str]]:
+def _checked_args(args: argparse.Namespace) -> tuple[list[Format], list[str]]:
     """The formats (checked before the work, with or without --out), and the options given
     that only --out uses."""
     given = args.format
@@ -301,7 +312,7 @@ def _checked_args(args) -> tuple[list, list[str]]:
     return formats, unused
 
 
-def cmd_plan(args) -> int:
+def cmd_plan(args: argparse.Namespace) -> int:
     from ..export import (
         check_footprint_step,
         every_format,
@@ -318,7 +329,7 @@ def cmd_plan(args) -> int:
     progress("reading", args.area or "corners")
     plan = build_plan(args, progress)
     progress("footprints", f"{plan.images:,} stations on {plan.strips} strips, coverage checked")
-    written: list = []
+    written: list[Path] = []
     notes: list[str] = []
     warned: list[str] = []
     if args.out:
@@ -347,8 +358,9 @@ def cmd_plan(args) -> int:
         progress("as flown", "the missions flown as their targets fly them")
         flown = as_flown_by_format(plan, written)
     if args.json:
-        out = plan.summary().to_dict()
-        out["warnings"] = list(out.get("warnings", [])) + [render(w) for w in warned]
+        summary = plan.summary()
+        out = summary.to_dict()
+        out["warnings"] = list(summary.warnings) + [render(w) for w in warned]
         if plan.ground_control is not None:
             out["ground_control"] = [dataclasses.asdict(p) for p in plan.ground_control.points]
             out["ground_control_problems"] = list(plan.ground_control.problems)
@@ -371,8 +383,8 @@ def cmd_plan(args) -> int:
                     f"KML footprints thinned to every {step}th of {plan.images:,} to keep Google Earth usable "
                     "(--footprints all writes them all; the GeoPackage has them all)"
                 )
-    for w in (*plan.warnings, *warned):
-        print(f"flightplan: warning: {render(w)}", file=sys.stderr)
+    for said in (*plan.warnings, *warned):
+        print(f"flightplan: warning: {render(said)}", file=sys.stderr)
     if not args.out and unused:
         notes.append(f"{' and '.join(unused)} without --out: no file was written; give --out DIR")
     for n in notes:
@@ -380,7 +392,7 @@ def cmd_plan(args) -> int:
     return 0
 
 
-def cmd_report(args) -> int:
+def cmd_report(args: argparse.Namespace) -> int:
     from ..errors import require
     from ..report import write_report
 
