@@ -38,8 +38,11 @@ from .ground_promise import (
 )
 
 if TYPE_CHECKING:
+    from shapely.geometry.base import BaseGeometry
+
     from ..imaging import Figures, ImagingSetup
     from ..model import FlightPlan, PlanSettings, Stations
+    from ..promise import Measured
 
 #: each narrowing step scales the base (or the spacing) by this
 FIT_STEP = 0.95
@@ -176,7 +179,7 @@ class OnTheGround:
     fine: bool = False  # counted on the fine cells
     #: the count on what the cameras see, where it was counted with this one
     #: (:attr:`.ground_promise.GroundCount.in_sight`)
-    in_sight: tuple | None = None
+    in_sight: tuple[Measured, BaseGeometry | None, float | None] | None = None
     #: the fine count's pairs in the frames (:attr:`.ground_promise.GroundCount.framed`)
     framed: Framed | None = None
 
@@ -375,11 +378,11 @@ def ground_overlaps(plan: FlightPlan, fps: np.ndarray) -> tuple[np.ndarray, np.n
     return fwd, _shared(fps[a], fps[b])
 
 
-def _shared(fa, fb) -> np.ndarray:
+def _shared(fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
     if len(fa) == 0:
         return np.array([])
     inter = shapely.area(shapely.intersection(fa, fb))
-    return np.minimum(inter / shapely.area(fa), inter / shapely.area(fb))
+    return np.asarray(np.minimum(inter / shapely.area(fa), inter / shapely.area(fb)), dtype=float)
 
 
 def _side_neighbours(st: Stations, spacing: float, base: float) -> tuple[np.ndarray, np.ndarray]:

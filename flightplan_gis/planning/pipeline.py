@@ -34,7 +34,12 @@ from .route import flight_of, route
 from .sequence import sequence_corridor, sequence_stations
 
 if TYPE_CHECKING:
+    from ..corridor import Leg
+    from ..wind import Kinematics
     from .ground_fit import Fitted
+
+#: the ground fit's strip pairs closed up: ((pass, first strip numbered over the plan), share of the spacing)
+GapPairs = tuple[tuple[tuple[int, int], float], ...]
 
 #: A take-off point farther from the area than this is a typing error, not a plan.
 HOME_MAX_KM = 50.0
@@ -48,13 +53,13 @@ def _distance_to_area_m(area: SurveyArea, lon: float, lat: float) -> float:
     c = area.utm.centroid
     clon, clat = (float(v[0]) for v in area.lonlat([c.x], [c.y]))
     _, _, d = Geod(ellps="WGS84").inv(clon, clat, lon, lat)
-    radius = shapely.hausdorff_distance(c, area.utm)
+    radius = float(shapely.hausdorff_distance(c, area.utm))
     if d > radius + 2 * HOME_MAX_KM * 1000:
-        return d - radius
-    return area.utm.distance(shapely.Point(*(float(v[0]) for v in area.xy([lon], [lat]))))
+        return float(d) - radius
+    return float(area.utm.distance(shapely.Point(*(float(v[0]) for v in area.xy([lon], [lat])))))
 
 
-def _home(area: SurveyArea, settings: PlanSettings):
+def _home(area: SurveyArea, settings: PlanSettings) -> tuple[float, float] | None:
     if settings.home_lonlat is None:
         return None
     lon, lat = settings.home_lonlat
@@ -80,7 +85,9 @@ def _home(area: SurveyArea, settings: PlanSettings):
     return home_xy
 
 
-def _passes(area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings, closer=()) -> list[lay.Pass]:
+def _passes(
+    area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings, closer: GapPairs = ()
+) -> list[lay.Pass]:
     """The passes' layouts; ``closer``: the ground fit's strip pairs ((pass, first strip
     numbered over the plan), share of the spacing)."""
     gaps = dict(closer)
@@ -117,7 +124,12 @@ def _nothing_laid_out(settings: PlanSettings, what: str) -> str:
 
 
 def _azimuths(
-    area: SurveyArea, pr: lay.Promise, speed: float, settings: PlanSettings, home_xy, kinematics=None
+    area: SurveyArea,
+    pr: lay.Promise,
+    speed: float,
+    settings: PlanSettings,
+    home_xy: tuple[float, float] | None,
+    kinematics: Kinematics | None = None,
 ) -> list[float]:
     no_fly = settings.avoid_photos
     if no_fly is not None and not no_fly.is_empty and area.utm.difference(no_fly).area < 1e-6 * area.utm.area:
@@ -135,13 +147,13 @@ def _azimuths(
     return ranked
 
 
-def _line_pace(kin, area: SurveyArea):
+def _line_pace(kin: Kinematics, area: SurveyArea) -> Callable[[np.ndarray], np.ndarray]:
     """The speed that gives the battery a line draws at each grid azimuth, its lines flown
     both ways in turn: a metre costs the mean of each way's draw over its ground speed (grid
     metres a second)."""
     k, conv = area.scale_factor, area.convergence_deg
 
-    def pace(grid_az):
+    def pace(grid_az: np.ndarray) -> np.ndarray:
         a = np.asarray(grid_az, dtype=float) + conv
         cost = 0.5 * (kin.burn(a) / kin.ground_speed(a) + kin.burn(a + 180.0) / kin.ground_speed(a + 180.0))
         return k / cost
@@ -442,7 +454,11 @@ def _fitted(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, fly: 
 
 
 def plan_with(
-    area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, fly: Flying, reach=(1.0, 1.0)
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    fly: Flying,
+    reach: tuple[float, float] = (1.0, 1.0),
 ) -> FlightPlan:
     """The plan on the layout's figures ``fly.layout``; ``reach``: the shares of the
     footprint's length and width the layout counts on at the runs' ends and the outermost
@@ -485,7 +501,15 @@ def plan_with(
     return best
 
 
-def _on_its_tracks(area, setup, settings, fly: Flying, pr: lay.Promise, az: float, reach):
+def _on_its_tracks(
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    fly: Flying,
+    pr: lay.Promise,
+    az: float,
+    reach: tuple[float, float],
+) -> tuple[Flying, lay.Promise]:
     """A fixed wing's figures in the wind for the strips at grid azimuth ``az``: its airspeed
     and crab on their tracks (both ways, and the crosshatch's) instead of the worst any track
     takes; the figures as they are otherwise (calm air, a multirotor, a DEM's ground fit, a
@@ -501,7 +525,15 @@ def _on_its_tracks(area, setup, settings, fly: Flying, pr: lay.Promise, az: floa
     return mine, pr_az
 
 
-def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan:
+def _assemble(
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    pr: lay.Promise,
+    az: float,
+    home_xy: tuple[float, float] | None,
+    fly: Flying,
+) -> FlightPlan:
     """One plan at the grid azimuth ``az``: its strips and stations (the run ends and a
     corridor's bends pruned), sequence, altitudes, route, and the promise counted on it."""
     g, height, speed = fly.layout, fly.height_m, fly.speed_ms
@@ -556,7 +588,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
         crab_deg=None if kin is None or kin.holds_ground_speed else kin.crab_deg((seq.heading + conv) % 360.0),
     )
     segments = [replace(s, heading_deg=(s.heading_deg + conv[s.first]) % 360.0) for s in segments]
-    conv = area.convergence_deg
+    grid_conv = area.convergence_deg
     pieces = [(leg.part, leg.azimuth_deg) for leg in _flown_legs(settings)] if settings.corridor else [(area.utm, az)]
     images_thesis = sum(
         int(pg.images_thesis(*lay.extent(poly, a), float(g.base_m), float(g.line_spacing_m))[2]) for poly, a in pieces
@@ -581,7 +613,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
         figures=g,
         target=fly.target,
         height_m=height,
-        azimuth_deg=float((az + conv) % 180.0),
+        azimuth_deg=float((az + grid_conv) % 180.0),
         grid_azimuth_deg=float(az),
         # the strips flown: the lattice's strips that hold stations (two parcels far apart
         # leave lattice strips between them empty, and no file holds those)
@@ -606,7 +638,7 @@ def _assemble(area, setup, settings, pr, az, home_xy, fly: Flying) -> FlightPlan
     )
 
 
-def _narrowed_runs(passes: list[lay.Pass], shares: dict) -> list[lay.Pass]:
+def _narrowed_runs(passes: list[lay.Pass], shares: dict[tuple[int, int, int], float]) -> list[lay.Pass]:
     """The passes with the stretches the ground fit narrowed (``shares``: (pass from 1, line,
     j) -> the base between lattice stations j and j + 1, as a share of the pass's): each run
     cut into its stretches, a narrowed one holding both its ends, flown on along the line."""
@@ -629,7 +661,7 @@ def _narrowed_runs(passes: list[lay.Pass], shares: dict) -> list[lay.Pass]:
     return out
 
 
-def _stretches(a: int, b: int, interval_shares: list[float]):
+def _stretches(a: int, b: int, interval_shares: list[float]) -> list[tuple[int, int, float]]:
     """Run (a, b) cut where its intervals' shares change: (first, last, share) in order; a
     narrowed stretch keeps both its ends, a lattice one gives them up to it."""
     if b == a:
@@ -683,7 +715,7 @@ def _prunable(settings: PlanSettings) -> bool:
     return settings.stagger_ends and settings.dem is None and not settings.crosshatch
 
 
-def _narrow_notes(passes, spacing: float, side: int, k: float) -> tuple[str, ...]:
+def _narrow_notes(passes: list[lay.Pass], spacing: float, side: int, k: float) -> tuple[str, ...]:
     """A pass across an extent narrower than a footprint flies its strips closer together
     than the nominal spacing (:meth:`.layout.Promise.spacing_for`; ``k``: the UTM scale factor
     of the layout's grid metres): said, in ground metres."""
@@ -697,7 +729,7 @@ def _narrow_notes(passes, spacing: float, side: int, k: float) -> tuple[str, ...
     )
 
 
-def _flown_legs(settings: PlanSettings):
+def _flown_legs(settings: PlanSettings) -> list[Leg]:
     """The corridor's legs that have a share of it (one pass each, in order)."""
     assert settings.corridor is not None
     return [leg for leg in settings.corridor.legs if not leg.part.is_empty]
