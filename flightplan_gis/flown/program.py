@@ -17,10 +17,18 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import Enum
+from typing import TYPE_CHECKING, overload
 
 import numpy as np
+import numpy.typing as npt
 
 from .. import hooks
+
+if TYPE_CHECKING:
+    from pyproj import Transformer
+
+#: the autopilot's terrain's rise from home at points (arrays of lon, lat)
+Rise = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 #: the photos or trigger checks a loop of the flight handles between two polls for a cancel
 POLL_EVERY = 1024
@@ -108,7 +116,7 @@ class Flown:
         return len(self.lon)
 
 
-def _frame(steps: list[Step]):
+def _frame(steps: list[Step]) -> Transformer:
     """An azimuthal equidistant frame about the first waypoint (the local frame PX4 flies in):
     x east, y north, ground metres."""
     from pyproj import Transformer
@@ -119,11 +127,17 @@ def _frame(steps: list[Step]):
     )
 
 
-def _bearing(dx, dy):
+@overload
+def _bearing(dx: float, dy: float) -> float: ...
+@overload
+def _bearing(dx: np.ndarray, dy: np.ndarray) -> np.ndarray: ...
+def _bearing(dx: npt.ArrayLike, dy: npt.ArrayLike) -> float | np.ndarray:
     return np.degrees(np.arctan2(dx, dy)) % 360.0
 
 
-def fly(steps: list[Step], speed_ms: float, target: Target, terrain=None, air: Air | None = None) -> Flown:
+def fly(
+    steps: list[Step], speed_ms: float, target: Target, terrain: Rise | None = None, air: Air | None = None
+) -> Flown:
     """The photos taken flying ``steps`` at ``speed_ms``. ``terrain``: the autopilot's
     terrain's rise from home at a point (lon, lat), which a terrain-frame leg holds its
     height above all along it (the height itself linear between the two waypoints').
@@ -197,7 +211,9 @@ def fly(steps: list[Step], speed_ms: float, target: Target, terrain=None, air: A
     )
 
 
-def _as_taken(path, shots: list[float], series: list[float], held: dict, speed_ms: float, air: Air | None):
+def _as_taken(
+    path: _Path, shots: list[float], series: list[float], held: dict[int, float], speed_ms: float, air: Air | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The photos due at arc positions ``shots`` (one-off) and ``series`` (a trigger's) as
     taken, in order: their times (each leg at its ground speed in the wind), the series'
     photos the camera can take at its rate, and the camera's headings (a crab turned in)."""
@@ -234,7 +250,9 @@ def _taken(t: np.ndarray, least_s: float) -> np.ndarray:
     return keep
 
 
-def _above_terrain(path, s, pz, lon, lat, terrain):
+def _above_terrain(
+    path: _Path, s: npt.ArrayLike, pz: np.ndarray, lon: npt.ArrayLike, lat: npt.ArrayLike, terrain: Rise
+) -> np.ndarray:
     """Photo altitudes (above home) on terrain-frame legs: the height above terrain, linear
     between the leg's waypoints, plus the terrain's rise from home under the photo
     (``terrain`` takes arrays of lon and lat)."""
@@ -255,7 +273,15 @@ def _above_terrain(path, s, pz, lon, lat, terrain):
 class _Path:
     """The straight legs between the waypoints, by arc length."""
 
-    def __init__(self, x, y, z, arc, steps, clock=None):
+    def __init__(
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        z: np.ndarray,
+        arc: np.ndarray,
+        steps: list[Step],
+        clock: np.ndarray | None = None,
+    ) -> None:
         self.x, self.y, self.z, self.arc, self.steps = x, y, z, arc, steps
         #: the time at each waypoint in the wind (None: calm air, one speed)
         self.clock = clock
@@ -267,9 +293,11 @@ class _Path:
         dt = self.clock[i] - self.clock[i - 1]
         return float((self.arc[i] - self.arc[i - 1]) / dt) if dt > 0 else calm
 
-    def arc_at(self, t):
+    def arc_at(self, t: np.ndarray) -> np.ndarray:
         """Where the aircraft is (arc metres) at times ``t`` in the wind."""
-        return np.interp(t, self.clock, self.arc)
+        assert self.clock is not None  # in the wind
+        where: np.ndarray = np.interp(t, self.clock, self.arc)
+        return where
 
     def leg_of(self, s: float) -> int:
         """The leg (its end waypoint's index, from 1) the arc position ``s`` lies on; at a
@@ -278,12 +306,12 @@ class _Path:
         i = int(np.searchsorted(self.arc, s - 1e-9, side="left"))
         return min(max(i, 1), len(self.arc) - 1)
 
-    def legs_of(self, s) -> np.ndarray:
+    def legs_of(self, s: npt.ArrayLike) -> np.ndarray:
         """:meth:`leg_of` of every arc position of the array ``s``."""
         i = np.searchsorted(self.arc, np.asarray(s, dtype=float) - 1e-9, side="left")
         return np.clip(i, 1, len(self.arc) - 1)
 
-    def at(self, s):
+    def at(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         s = np.asarray(s, dtype=float)
         return np.interp(s, self.arc, self.x), np.interp(s, self.arc, self.y), np.interp(s, self.arc, self.z)
 
@@ -305,7 +333,9 @@ class _Path:
         return (prev + f * turn) % 360.0
 
 
-def _distance_shots(path: _Path, s0: float, s1: float, d: float, ref: float, speed: float, target: Target):
+def _distance_shots(
+    path: _Path, s0: float, s1: float, d: float, ref: float, speed: float, target: Target
+) -> list[float]:
     """The distance trigger between arc positions s0 and s1: a photo each time the straight
     distance from the last photo (or the point where it was switched on, ``ref``) reaches
     ``d``, checked ``target.trigger_rate_hz`` times a second (every check a step further)."""
