@@ -329,7 +329,8 @@ def _seen_pairs(
         s = np.repeat(np.arange(first, last), count)
         kk = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)  # the pair's rank in its box
         first = last
-        flat = (r0[s] + kk // wide[s]) * nu + (c0[s] + kk % wide[s])
+        row, col = np.divmod(kk, wide[s])  # the pair's row and column in its box
+        flat = (r0[s] + row) * nu + (c0[s] + col)
         seen = _in_image(plan, s, cx[flat % nu], cy[flat // nu], ground[flat])
         s, flat = s[seen], flat[seen]
         out_station.append(s.astype(np.int32))
