@@ -141,6 +141,7 @@ def _check_takeoff(
 ) -> None:
     if x is None or epsg is None:
         return
+    assert y is not None  # given with x
     ground = dem.sample(x, y, epsg)
     ground = ground[np.isfinite(ground)]
     if not ground.size:

@@ -16,11 +16,13 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from pyproj import CRS, Transformer
 
 from . import hooks
@@ -28,7 +30,12 @@ from .choices import TerrainMode
 from .errors import TerrainError
 
 if TYPE_CHECKING:
+    import os
+
+    from shapely.geometry.base import BaseGeometry
+
     from .aim import Aim
+    from .imaging import ImagingSetup
 
 MODES = TerrainMode.words()
 
@@ -123,13 +130,19 @@ class Dem:
 
     path: str
     data: np.ndarray  # float64, NaN where nodata
-    transform: tuple  # affine a, b, c, d, e, f
+    transform: tuple[float, ...]  # affine a, b, c, d, e, f
     crs_wkt: str
     resolution_m: float
 
     @classmethod
     def from_array(
-        cls, data, transform, crs_wkt: str, path: str = "array", nodata=None, unit: str | None = None
+        cls,
+        data: npt.ArrayLike,
+        transform: Sequence[float],
+        crs_wkt: str,
+        path: str = "array",
+        nodata: float | None = None,
+        unit: str | None = None,
     ) -> Dem:
         """A DEM from an elevation array and its affine transform (a, b, c, d, e, f: x = a col
         + b row + c, y = d col + e row + f, at cell corners) in the CRS ``crs_wkt``; ``nodata``
@@ -156,7 +169,14 @@ class Dem:
 
     @staticmethod
     def window(
-        area_utm, utm_epsg: int, crs_wkt: str, transform, width: int, height: int, path: str, margin_m: float = 200.0
+        area_utm: BaseGeometry,
+        utm_epsg: int,
+        crs_wkt: str,
+        transform: Sequence[float],
+        width: int,
+        height: int,
+        path: str,
+        margin_m: float = 200.0,
     ) -> tuple[int, int, int, int]:
         """The pixel window (col, row, width, height) of a raster that covers ``area_utm``
         grown by ``margin_m``, one pixel more on every side; refused when the raster misses
@@ -189,13 +209,13 @@ class Dem:
         return c0, r0, max(1, c1 - c0), max(1, r1 - r0)
 
     @staticmethod
-    def shifted(transform, col: int, row: int) -> tuple:
+    def shifted(transform: Sequence[float], col: int, row: int) -> tuple[float, float, float, float, float, float]:
         """The affine transform of a window starting at (col, row)."""
         a, b, c, d, e, f = transform
         return (a, b, c + a * col + b * row, d, e, f + d * col + e * row)
 
     @classmethod
-    def open(cls, path, area_utm, utm_epsg: int, margin_m: float = 200.0) -> Dem:
+    def open(cls, path: str | os.PathLike[str], area_utm: BaseGeometry, utm_epsg: int, margin_m: float = 200.0) -> Dem:
         """Read the window of the GeoTIFF ``path`` that covers ``area_utm`` (grown by
         ``margin_m``) with rasterio: the command line's raster adapter."""
         from .errors import require
@@ -298,11 +318,11 @@ class Dem:
             return "geoid", vertical[0].name
         return "geoid", "sea level (the DEM declares no vertical datum)"
 
-    def sample(self, x_utm, y_utm, utm_epsg: int) -> np.ndarray:
+    def sample(self, x_utm: npt.ArrayLike, y_utm: npt.ArrayLike, utm_epsg: int) -> np.ndarray:
         """Bilinear elevations at UTM points; NaN outside the window or over nodata."""
         return self.sample_pixels(*self.pixels(x_utm, y_utm, utm_epsg))
 
-    def pixels(self, x_utm, y_utm, utm_epsg: int) -> tuple[np.ndarray, np.ndarray]:
+    def pixels(self, x_utm: npt.ArrayLike, y_utm: npt.ArrayLike, utm_epsg: int) -> tuple[np.ndarray, np.ndarray]:
         """UTM points as the DEM's fractional (column, row), cell centres at whole numbers."""
         t = _to_dem(utm_epsg, self.crs_wkt)
         x, y = t.transform(np.asarray(x_utm, dtype=float), np.asarray(y_utm, dtype=float))
@@ -310,7 +330,7 @@ class Dem:
         det = a * e - b * d
         return ((x - c) * e - (y - f) * b) / det - 0.5, ((y - f) * a - (x - c) * d) / det - 0.5
 
-    def sample_pixels(self, col, row) -> np.ndarray:
+    def sample_pixels(self, col: npt.ArrayLike, row: npt.ArrayLike) -> np.ndarray:
         """Bilinear elevations at fractional (column, row) of :meth:`pixels`; NaN outside the
         window or over nodata."""
         col, row = np.asarray(col, dtype=float), np.asarray(row, dtype=float)
@@ -340,7 +360,7 @@ class Dem:
         x, y = _to_dem(utm_epsg, self.crs_wkt).transform(a * cc + b * rr + c, d * cc + e * rr + f, direction="INVERSE")
         return float(math.hypot(x[1] - x[0], y[1] - y[0])), float(math.hypot(x[2] - x[0], y[2] - y[0]))
 
-    def ceiling(self, col, row, reach_cols: float, reach_rows: float) -> np.ndarray:
+    def ceiling(self, col: np.ndarray, row: np.ndarray, reach_cols: float, reach_rows: float) -> np.ndarray:
         """An upper bound of the ground within ``reach_cols`` columns and ``reach_rows`` rows
         of each fractional (column, row) of :meth:`pixels`, as :meth:`sample_pixels`
         interpolates it: the highest cell centre of the blocks of cells around the point's
@@ -350,7 +370,9 @@ class Dem:
         blocks = self._blocks(("ceiling", sc, sr), sc, sr, self._heights_band)
         return _near_most(blocks, sc, sr, col, row, float(np.nanmax(self.data)))
 
-    def steepest(self, col, row, reach_cols: float, reach_rows: float, cell_m: tuple[float, float]) -> np.ndarray:
+    def steepest(
+        self, col: np.ndarray, row: np.ndarray, reach_cols: float, reach_rows: float, cell_m: tuple[float, float]
+    ) -> np.ndarray:
         """An upper bound of the ground's slope (rise over run on the ground, in any
         direction) within the reach of each fractional (column, row), as
         :meth:`sample_pixels` interpolates it: between four cell centres the bilinear
@@ -386,7 +408,7 @@ class Dem:
         square[: slope.shape[0], :-1] = np.where(np.isnan(slope), np.inf, slope)
         return square
 
-    def _blocks(self, key: tuple, sc: int, sr: int, band) -> np.ndarray:
+    def _blocks(self, key: tuple[object, ...], sc: int, sr: int, band: Callable[[int, int], np.ndarray]) -> np.ndarray:
         """The greatest of a grid of the DEM's shape over every block of ``sc`` columns and
         ``sr`` rows, the grid made ``band`` by band of rows (``band(r0, r1)``: rows r0 to r1)
         so no copy of the whole DEM is made; kept for the next count (``key``)."""
@@ -416,7 +438,7 @@ class Dem:
         return np.ascontiguousarray(self.data).reshape(-1)
 
     @cached_property
-    def _block_cache(self) -> dict:
+    def _block_cache(self) -> dict[tuple[object, ...], np.ndarray]:
         return {}
 
     @cached_property
@@ -435,7 +457,7 @@ class Dem:
             return self.block_tops
         return BlockTops.of(self.data, nodata=np.inf)
 
-    def highest_under(self, polygon_utm, utm_epsg: int, what: str = "the footprints") -> float:
+    def highest_under(self, polygon_utm: BaseGeometry, utm_epsg: int, what: str = "the footprints") -> float:
         """The highest ground under a UTM polygon as :meth:`sample` interpolates it: the
         highest of every cell centre that shapes the bilinear surface anywhere on the polygon
         (the four centres around each of its points: within a cell's diagonal of it), not
@@ -474,7 +496,7 @@ class Dem:
             )
         return top
 
-    def _highest_centre_in(self, polygon, window: tuple[int, int, int, int]) -> float:
+    def _highest_centre_in(self, polygon: BaseGeometry, window: tuple[int, int, int, int]) -> float:
         """The highest of the cells of the window (c0, r0, c1, r1) whose centres lie in
         ``polygon`` (the DEM's CRS; ``shapely.contains_xy``): NaN where one of them is nodata,
         -inf where none is. The DEM's tiles of :data:`TILE_SIDES` cells a side (aligned on its
@@ -542,7 +564,7 @@ class Dem:
                 top = max(top, float(z.max()))
         return top
 
-    def sample_checked(self, x_utm, y_utm, utm_epsg: int, what: str) -> np.ndarray:
+    def sample_checked(self, x_utm: npt.ArrayLike, y_utm: npt.ArrayLike, utm_epsg: int, what: str) -> np.ndarray:
         z = self.sample(x_utm, y_utm, utm_epsg)
         bad = ~np.isfinite(z)
         if bad.any():
@@ -568,7 +590,7 @@ def _block_sides(reach_cols: float, reach_rows: float) -> tuple[int, int]:
     return max(1, math.ceil(reach_cols + 1.5)), max(1, math.ceil(reach_rows + 1.5))
 
 
-def _near_most(blocks: np.ndarray, sc: int, sr: int, col, row, off: float) -> np.ndarray:
+def _near_most(blocks: np.ndarray, sc: int, sr: int, col: np.ndarray, row: np.ndarray, off: float) -> np.ndarray:
     """The greatest of a grid's blocks of ``sc`` columns and ``sr`` rows (``blocks``, from
     :meth:`Dem._blocks`) in the block of each fractional (column, row) and the eight about
     it: every value within ``sc - 1.5`` columns and ``sr - 1.5`` rows of the point, from
@@ -636,7 +658,7 @@ class BlockTops:
             np.array(BLOCK_SIDES, dtype=np.int64),
         )
 
-    def bound(self, level: np.ndarray, col, row, shape: tuple[int, int]) -> np.ndarray:
+    def bound(self, level: np.ndarray, col: np.ndarray, row: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
         """The highest centre of the square at level ``level`` (index into
         :data:`BLOCK_SIDES`) whose first cell holds the whole-numbered (col, row), clipped to
         a DEM of ``shape`` (rows, columns)."""
@@ -644,14 +666,17 @@ class BlockTops:
         side = self.side[level]
         c = np.clip(col, 0, w - 1) // side
         r = np.clip(row, 0, h - 1) // side
-        return self.tops[self.offset[level] + r * self.width[level] + c]
+        top: np.ndarray = self.tops[self.offset[level] + r * self.width[level] + c]
+        return top
 
 
 #: the least DEM margin read around an area (m)
 MIN_MARGIN_M = 200.0
 
 
-def margin_for(setup, height_m: float | None, gsd_m: float | None = None, turnaround_m: float = 0.0) -> float:
+def margin_for(
+    setup: ImagingSetup, height_m: float | None, gsd_m: float | None = None, turnaround_m: float = 0.0
+) -> float:
     """How far past the area a plan's DEM must be read: the stations lie up to a footprint
     past its edges (the strips' end stations, the outer strips), and each footprint reaches
     half its diagonal further; the turnaround runs out past them. At least 200 m. A fixed
@@ -676,7 +701,16 @@ MAX_MARCH_STEPS = 1024
 MARCH_CELL = 0.25
 
 
-def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22) -> np.ndarray:
+def ray_depths(
+    dem: Dem,
+    utm_epsg: int,
+    xc: npt.ArrayLike,
+    yc: npt.ArrayLike,
+    ac: npt.ArrayLike,
+    dx: npt.ArrayLike,
+    dy: npt.ArrayLike,
+    iterations: int = 22,
+) -> np.ndarray:
     """How far below cameras at (xc, yc, ac) (UTM east, north, AMSL altitude; shape (n, 1)) rays that move (dx, dy)
     per metre of descent (shape (n, m)) first meet the DEM's ground: the least depth t where
     the altitude less t reaches the ground at (xc + dx t, yc + dy t). Each ray is marched
@@ -694,11 +728,12 @@ def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22
     # every ray's camera, nadir ground and direction, flattened
     rx, ry, ra, rn, rdx, rdy = (np.broadcast_to(v, shape).reshape(-1) for v in (xc, yc, ac, nadir, dx, dy))
 
-    def under(t, idx=None):
+    def under(t: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
         """Whether each ray (or the rays ``idx``, flattened) is at or under the ground at depth t."""
         sel = slice(None) if idx is None else idx
         gz = dem.sample(rx[sel] + rdx[sel] * t, ry[sel] + rdy[sel] * t, utm_epsg)
-        return ra[sel] - t <= np.where(np.isnan(gz), rn[sel], gz)
+        below: np.ndarray = ra[sel] - t <= np.where(np.isnan(gz), rn[sel], gz)
+        return below
 
     a = np.broadcast_to(ac, shape)
     t0 = np.maximum(a - zmax, 0.0)  # above the highest ground the ray meets nothing
@@ -723,7 +758,17 @@ def ray_depths(dem: Dem, utm_epsg: int, xc, yc, ac, dx, dy, iterations: int = 22
     return (0.5 * (lo + hi)).reshape(shape)
 
 
-def _march_down(dem: Dem, utm_epsg: int, rays, t0, t1, stp, under, bracket, todo) -> None:
+def _march_down(
+    dem: Dem,
+    utm_epsg: int,
+    rays: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    t0: np.ndarray,
+    t1: np.ndarray,
+    stp: np.ndarray,
+    under: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    bracket: tuple[np.ndarray, np.ndarray],
+    todo: np.ndarray,
+) -> None:
     """The march of :func:`ray_depths` for the rays ``todo``: from depth ``t0`` in steps of
     ``stp`` (capped at ``t1``), the first step at or under the ground found, its depth and
     the step's before written into ``bracket`` (lo, hi); a ray that reaches ``t1`` above it
@@ -803,7 +848,16 @@ def _march_down(dem: Dem, utm_epsg: int, rays, t0, t1, stp, under, bracket, todo
 RAY_ITERATIONS = 26
 
 
-def ray_footprints(dem: Dem, utm_epsg: int, x, y, alt_amsl, aim: Aim, scale: float = 1.0, edge: int = 4) -> np.ndarray:
+def ray_footprints(
+    dem: Dem,
+    utm_epsg: int,
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    alt_amsl: npt.ArrayLike,
+    aim: Aim,
+    scale: float = 1.0,
+    edge: int = 4,
+) -> np.ndarray:
     """Each camera's footprint on the DEM's ground: the rays of ``aim`` through ``edge`` points
     a side of the image border (:meth:`.aim.Aim.rays`), from the cameras at (x, y) (UTM) and
     ``alt_amsl``, marched to the first ground they meet (:func:`ray_depths`); ``scale`` is the
@@ -814,7 +868,8 @@ def ray_footprints(dem: Dem, utm_epsg: int, x, y, alt_amsl, aim: Aim, scale: flo
     dx, dy = aim.descent(scale, edge)
     xc, yc = np.asarray(x, dtype=float)[:, None], np.asarray(y, dtype=float)[:, None]
     depth = ray_depths(dem, utm_epsg, xc, yc, np.asarray(alt_amsl, dtype=float)[:, None], dx, dy, RAY_ITERATIONS)
-    return shapely.polygons(np.stack([xc + dx * depth, yc + dy * depth], axis=-1))
+    polygons: np.ndarray = shapely.polygons(np.stack([xc + dx * depth, yc + dy * depth], axis=-1))
+    return polygons
 
 
 def douglas_peucker(s: np.ndarray, z: np.ndarray, tol: float) -> np.ndarray:
@@ -844,7 +899,9 @@ def profile_step(dem: Dem) -> float:
     return max(1.0, 0.5 * dem.resolution_m)
 
 
-def strip_profile(dem: Dem, start, end, utm_epsg: int, step: float):
+def strip_profile(
+    dem: Dem, start: Sequence[float], end: Sequence[float], utm_epsg: int, step: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Ground along a segment: distances from the start, points and elevations."""
     length = math.dist(start, end)
     n = max(2, int(math.ceil(length / step)) + 1)

@@ -70,6 +70,7 @@ def ground_footprints(plan: FlightPlan, edge: int = 9) -> np.ndarray:
     image border's rays draw on the ground (``edge`` rays a side)."""
     st = plan.stations
     assert plan.settings.dem is not None  # the ground is a DEM's
+    assert st.alt_amsl_m is not None  # and the stations' altitudes are on it
     aim = Aim.nadir(st.grid_heading_deg, *half_angles(plan))
     # the footprint's ground metres are the scale factor longer on the UTM grid the stations are in
     k = plan.area.scale_factor
