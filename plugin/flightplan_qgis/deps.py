@@ -51,6 +51,8 @@ import os
 import shutil
 import subprocess
 import sys
+from collections.abc import Callable, Collection, Iterable
+from types import ModuleType
 
 from .i18n import tr
 
@@ -99,7 +101,7 @@ def _loaded_libraries() -> list[str]:
         return []
 
 
-def _extension_modules(package) -> list[str]:
+def _extension_modules(package: ModuleType) -> list[str]:
     """The dotted names of a package's compiled modules (every ``.so``/``.pyd`` under it)."""
     root = os.path.dirname(getattr(package, "__file__", "") or "")
     if not root:
@@ -116,7 +118,7 @@ def _extension_modules(package) -> list[str]:
     return sorted(names)
 
 
-def isolated_import(name: str):
+def isolated_import(name: str) -> ModuleType:
     """Import a compiled package so that the libraries it bundles bind to themselves, not to
     QGIS's copies of them (see the module's text); returns the module."""
     if name in sys.modules:
@@ -173,7 +175,7 @@ def _usable(name: str) -> bool:
     return True
 
 
-def missing(names=None) -> list[str]:
+def missing(names: Iterable[str] | None = None) -> list[str]:
     """The pip requirements of the packages that cannot be imported (or are too old)."""
     return [PACKAGES[n][0] for n in (REQUIRED if names is None else names) if not _usable(n)]
 
@@ -217,7 +219,7 @@ def has_pip() -> bool:
     return r.returncode == 0
 
 
-def pip_command(requirements, wheels: str | None = None) -> list[str]:
+def pip_command(requirements: Iterable[str], wheels: str | None = None) -> list[str]:
     """The pip command that installs ``requirements`` into the private folder, from PyPI or
     from a folder of wheels (offline)."""
     cmd = [
@@ -237,7 +239,7 @@ def pip_command(requirements, wheels: str | None = None) -> list[str]:
     return cmd + list(requirements)
 
 
-def offline_hint(requirements) -> str:
+def offline_hint(requirements: Iterable[str]) -> str:
     """How to install without internet: wheels downloaded elsewhere, given as the folder."""
     py = f"{sys.version_info.major}.{sys.version_info.minor}"
     reqs = " ".join(f'"{r}"' for r in requirements)
@@ -263,14 +265,19 @@ def qgis_fetch(url: str) -> bytes:
     return bytes(blocking.reply().content())
 
 
-def _forget(names) -> None:
+def _forget(names: Collection[str]) -> None:
     """A too-old copy imported earlier must not linger once a new one is installed."""
     for mod in list(sys.modules):
         if any(mod == n or mod.startswith(n + ".") for n in names):
             del sys.modules[mod]
 
 
-def install(requirements, wheels: str | None = None, log=print, use_pip: bool | None = None) -> str:
+def install(
+    requirements: Iterable[str],
+    wheels: str | None = None,
+    log: Callable[[str], None] = print,
+    use_pip: bool | None = None,
+) -> str:
     """Install into the private folder and make it importable now (no restart). Returns how:
     "pip", or "wheels" (the plugin's own installer, where QGIS's Python has no pip)."""
     from . import wheels as wheel_installer
@@ -306,7 +313,7 @@ def install(requirements, wheels: str | None = None, log=print, use_pip: bool | 
     return how
 
 
-def install_hint(names) -> str:
+def install_hint(names: Collection[str]) -> str:
     why = "; ".join(f"{n}: {problems[n]}" for n in problems if PACKAGES.get(n, ("",))[0] in names)
     return tr(
         "Flight Plan GIS needs these Python packages in QGIS's Python: {packages}. Run Processing > Flight Plan "

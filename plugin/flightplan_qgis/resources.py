@@ -1,6 +1,12 @@
 """The plugin's icons and help pages, from its own folder (the ZIP's)."""
 
+from __future__ import annotations
+
 import os
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from qgis.PyQt.QtGui import QIcon
 
 HERE = os.path.dirname(__file__)
 ICONS = os.path.join(HERE, "icons")
@@ -23,20 +29,20 @@ ANCHORS = {
 }
 
 
-def icon_path(name):
+def icon_path(name: str) -> str:
     """The SVG of ``name`` (an algorithm's name, or "provider"), else the plugin's own icon."""
     path = os.path.join(ICONS, f"{name}.svg")
     return path if os.path.isfile(path) else PLUGIN_ICON
 
 
-def icon(name=None):
+def icon(name: str | None = None) -> QIcon:
     """The QIcon of ``name`` (see icon_path); without one, the plugin's own."""
     from qgis.PyQt.QtGui import QIcon
 
     return QIcon(PLUGIN_ICON if name is None else icon_path(name))
 
 
-def help_url(name):
+def help_url(name: str) -> str:
     """The help of algorithm ``name``: its section of the built help page when the ZIP has
     it, else the README's plugin section."""
     from qgis.PyQt.QtCore import QUrl
