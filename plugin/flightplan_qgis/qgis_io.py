@@ -1,7 +1,11 @@
 """QGIS's layers in and out: a feature source to the library's lon/lat geometry (WKB), the
 library's arrays to a sink in one addFeatures."""
 
-from qgis.core import (
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from qgis.core import (  # type: ignore[attr-defined]  # QGIS's stubs have no QgsProcessingException
     QgsCoordinateReferenceSystem,
     QgsCoordinateTransform,
     QgsFeature,
@@ -19,10 +23,21 @@ from qgis.core import (
 from .compat import DISTANCE_METRES, FIELD_DOUBLE, FIELD_INT, FIELD_STRING, SKIP_GEOMETRY_CHECKS, WKB_NO_GEOMETRY
 from .i18n import tr
 
+if TYPE_CHECKING:
+    from qgis.core import QgsFeatureSource, QgsFeedback, QgsProcessingAlgorithm, QgsProcessingContext
+    from shapely.geometry.base import BaseGeometry
+
+    from flightplan_gis.export.layers import Layer
+
 WGS84 = QgsCoordinateReferenceSystem("EPSG:4326")
 
 
-def source_to_wgs84(source, context, feedback=None, kind="polygon"):
+def source_to_wgs84(
+    source: QgsFeatureSource,
+    context: QgsProcessingContext,
+    feedback: QgsFeedback | None = None,
+    kind: str = "polygon",
+) -> BaseGeometry:
     """A feature source's geometries (``kind`` for the message) as one shapely geometry in
     EPSG:4326 (via WKB)."""
     import shapely
@@ -56,7 +71,7 @@ def source_to_wgs84(source, context, feedback=None, kind="polygon"):
     return shapely.union_all(geoms) if len(geoms) > 1 else geoms[0]
 
 
-def _densify_step(crs):
+def _densify_step(crs: QgsCoordinateReferenceSystem) -> float | None:
     """The spacing, in the layer's units, at which a projected layer's edges are densified
     before they are taken to lon/lat (the library's ``SOURCE_DENSIFY_M`` for files); None
     for a geographic layer."""
@@ -73,18 +88,26 @@ class Sinks:
     parameters, in one CRS (the layers' UTM geometry turned into it by ``xform`` where the
     output CRS is another), checking ``feedback`` for a cancel."""
 
-    def __init__(self, alg, parameters, context, crs, feedback=None, xform=None):
+    def __init__(
+        self,
+        alg: QgsProcessingAlgorithm,
+        parameters: dict[str, Any],
+        context: QgsProcessingContext,
+        crs: QgsCoordinateReferenceSystem,
+        feedback: QgsFeedback | None = None,
+        xform: QgsCoordinateTransform | None = None,
+    ) -> None:
         self.alg, self.parameters, self.context = alg, parameters, context
         self.crs, self.feedback, self.xform = crs, feedback, xform
 
-    def write(self, name, layer, wkb_type):
+    def write(self, name: str, layer: Layer, wkb_type: QgsWkbTypes.Type) -> str:
         """One of the library's layers (flightplan_gis.export.layers: numpy columns and
         shapely geometries, no geopandas) into the sink of parameter ``name``, in one
         addFeatures call; the sink's destination."""
         return _write_sink(self, name, layer, wkb_type)
 
 
-def _write_sink(sinks: Sinks, name, layer, wkb_type):
+def _write_sink(sinks: Sinks, name: str, layer: Layer, wkb_type: QgsWkbTypes.Type) -> str:
     alg, parameters, context = sinks.alg, sinks.parameters, sinks.context
     crs, feedback, xform = sinks.crs, sinks.feedback, sinks.xform
     import shapely
@@ -108,7 +131,7 @@ def _write_sink(sinks: Sinks, name, layer, wkb_type):
 
             raise Cancelled(tr("cancelled while writing the outputs"))
         f = QgsFeature(fields)
-        if geo:
+        if wkbs is not None:  # geo
             g = QgsGeometry()
             g.fromWkb(wkbs[i])
             if xform is not None:

@@ -5,6 +5,10 @@ sequence, flight lines with arrows in the flying direction, no-fly zones hatched
 loaded into the project is named after its area ("Footprints – paddock_with_dam").
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, cast
+
 from qgis.core import (
     QgsArrowSymbolLayer,
     QgsFillSymbol,
@@ -24,14 +28,33 @@ from qgis.PyQt.QtGui import QColor
 
 from .i18n import tr
 
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
-def footprints_renderer():
+    from qgis.core import (
+        QgsAbstractVectorLayerLabeling,
+        QgsCategorizedSymbolRenderer,
+        QgsFeatureRenderer,
+        QgsLayerTreeGroup,
+        QgsLayerTreeNode,
+        QgsMapLayer,
+        QgsProcessingContext,
+        QgsProcessingFeedback,
+        QgsRuleBasedRenderer,
+        QgsVectorLayer,
+    )
+
+    #: an output's style: the layer's title, its renderer, its labels or None
+    Style = tuple[str, Callable[[], QgsFeatureRenderer], Callable[[], QgsAbstractVectorLayerLabeling] | None]
+
+
+def footprints_renderer() -> QgsSingleSymbolRenderer:
     return QgsSingleSymbolRenderer(
         QgsFillSymbol.createSimple({"color": "0,0,0,0", "outline_color": "46,125,50,140", "outline_width": "0.2"})
     )
 
 
-def stations_renderer():
+def stations_renderer() -> QgsSingleSymbolRenderer:
     return QgsSingleSymbolRenderer(
         QgsMarkerSymbol.createSimple(
             {
@@ -50,7 +73,7 @@ def stations_renderer():
 LABEL_SCALE = 2500
 
 
-def stations_labels():
+def stations_labels() -> QgsVectorLayerSimpleLabeling:
     pal = QgsPalLayerSettings()
     pal.fieldName = "seq"
     pal.scaleVisibility = True
@@ -63,7 +86,7 @@ def stations_labels():
     return QgsVectorLayerSimpleLabeling(pal)
 
 
-def lines_renderer():
+def lines_renderer() -> QgsSingleSymbolRenderer:
     arrow = QgsArrowSymbolLayer()
     arrow.setIsCurved(False)
     arrow.setIsRepeated(True)
@@ -77,14 +100,14 @@ def lines_renderer():
     return QgsSingleSymbolRenderer(symbol)
 
 
-def area_renderer():
+def area_renderer() -> QgsSingleSymbolRenderer:
     """The survey area's outline, bold, drawn above the footprints so it stays readable."""
     return QgsSingleSymbolRenderer(
         QgsFillSymbol.createSimple({"color": "0,0,0,0", "outline_color": "21,101,192,255", "outline_width": "0.7"})
     )
 
 
-def no_fly_renderer():
+def no_fly_renderer() -> QgsSingleSymbolRenderer:
     symbol = QgsFillSymbol.createSimple({"color": "0,0,0,0", "outline_color": "198,40,40,255", "outline_width": "0.5"})
     hatch = QgsLinePatternFillSymbolLayer()
     hatch.setLineAngle(45)
@@ -94,7 +117,7 @@ def no_fly_renderer():
     return QgsSingleSymbolRenderer(symbol)
 
 
-def gcps_renderer():
+def gcps_renderer() -> QgsCategorizedSymbolRenderer:
     """Ground control points red, checkpoints blue: crosses by their role."""
     from qgis.core import QgsCategorizedSymbolRenderer, QgsRendererCategory
 
@@ -110,7 +133,7 @@ def gcps_renderer():
     return QgsCategorizedSymbolRenderer("role", cats)
 
 
-def gcps_labels():
+def gcps_labels() -> QgsVectorLayerSimpleLabeling:
     pal = QgsPalLayerSettings()
     pal.fieldName = "id"
     fmt = QgsTextFormat()
@@ -119,17 +142,17 @@ def gcps_labels():
     return QgsVectorLayerSimpleLabeling(pal)
 
 
-def gaps_renderer():
+def gaps_renderer() -> QgsSingleSymbolRenderer:
     return QgsSingleSymbolRenderer(
         QgsFillSymbol.createSimple({"color": "214,39,40,150", "outline_color": "120,20,20,255", "outline_width": "0.4"})
     )
 
 
-def flown_renderer():
+def flown_renderer() -> QgsRuleBasedRenderer:
     """Photo footprints as flown: outlines, the flagged ones filled orange."""
     from qgis.core import QgsRuleBasedRenderer
 
-    root = QgsRuleBasedRenderer.Rule(None)
+    root = QgsRuleBasedRenderer.Rule(None)  # type: ignore[arg-type]  # a rule without a symbol: QGIS's stubs want one
     for expr, props, label in (
         (
             "\"faults\" <> ''",
@@ -149,7 +172,7 @@ def flown_renderer():
 
 #: The photo check's outputs (flightplan:check_photos), top to bottom: the gaps above the
 #: footprints, whose flagged fill would otherwise cover the gaps blamed on them
-CHECK_STYLES = {
+CHECK_STYLES: dict[str, Style] = {
     "OUTPUT_GAPS": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Gaps"), gaps_renderer, None),
     "OUTPUT_FOOTPRINTS": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Photo footprints as flown"), flown_renderer, None),
 }
@@ -157,7 +180,7 @@ CHECK_STYLES = {
 #: output parameter -> (the layer's title, its renderer, its labels or None), top to bottom:
 #: the order they are stacked in the layer tree (the footprints at the bottom, where their
 #: hundreds of outlines hide nothing)
-STYLES = {
+STYLES: dict[str, Style] = {
     "OUTPUT_GCPS": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Ground control"), gcps_renderer, gcps_labels),
     "OUTPUT_STATIONS": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Camera stations"), stations_renderer, stations_labels),
     "OUTPUT_LINES": (QT_TRANSLATE_NOOP("FlightPlanGIS", "Flight lines"), lines_renderer, None),
@@ -172,11 +195,20 @@ class Styler(QgsProcessingLayerPostProcessorInterface):
     """Applies one output's style when QGIS loads it, and puts it in its place among the
     run's other outputs."""
 
-    def __init__(self, renderer, labels, rank, run):
+    def __init__(
+        self,
+        renderer: Callable[[], QgsFeatureRenderer],
+        labels: Callable[[], QgsAbstractVectorLayerLabeling] | None,
+        rank: int,
+        run: str,
+    ) -> None:
         super().__init__()
         self.renderer, self.labels, self.rank, self.run = renderer, labels, rank, run
 
-    def postProcessLayer(self, layer, context, feedback):
+    def postProcessLayer(
+        self, layer: QgsMapLayer, context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> None:
+        layer = cast("QgsVectorLayer", layer)  # the outputs styled are the algorithms' feature sinks
         layer.setRenderer(self.renderer())
         if self.labels is not None:
             layer.setLabeling(self.labels())
@@ -187,13 +219,13 @@ class Styler(QgsProcessingLayerPostProcessorInterface):
         layer.triggerRepaint()
 
 
-def _run_tag(node) -> str:
+def _run_tag(node: QgsLayerTreeNode) -> str:
     """A layer-tree node's "run:rank" tag: the run of this plugin that loaded it, else ''."""
     layer = node.layer() if hasattr(node, "layer") else None
     return str(layer.customProperty(RANK, "")) if layer is not None else ""
 
 
-def stack_run(project, run: str) -> None:
+def stack_run(project: QgsProject, run: str) -> None:
     """Reorder one run's loaded outputs in their layer-tree group: by rank, where the first of
     them stands (each output is loaded on top of the last, so footprints would hide the rest),
     and as one block above an earlier run's, never inside it (QGIS loads a layer above the one
@@ -206,7 +238,7 @@ def stack_run(project, run: str) -> None:
             ours.append((int(tag.split(":")[1]), node))
     if not ours:
         return
-    parent = ours[0][1].parent()
+    parent = cast("QgsLayerTreeGroup", ours[0][1].parent())  # a layer's parent: a group, or the root
     ours = [(r, n) for r, n in ours if n.parent() is parent]
     children = parent.children()
     mine = {id(n) for _, n in ours}
@@ -231,10 +263,12 @@ def stack_run(project, run: str) -> None:
         children = parent.children()
 
 
-_keep = []  # the post-processors must outlive the algorithm's run
+_keep: list[Styler] = []  # the post-processors must outlive the algorithm's run
 
 
-def style_outputs(context, outputs: dict, area_name: str, styles: dict | None = None) -> None:
+def style_outputs(
+    context: QgsProcessingContext, outputs: dict[str, Any], area_name: str, styles: dict[str, Style] | None = None
+) -> None:
     """Name every output that will be loaded after its area, and style it when it is."""
     import uuid
 
