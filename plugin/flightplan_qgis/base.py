@@ -2,7 +2,11 @@
 the translation of the library's errors into the dialog's words), the choice lists and the
 parameters built from the library's fields."""
 
-from qgis.core import (
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, TypeVar, cast
+
+from qgis.core import (  # type: ignore[attr-defined]  # QGIS's stubs have no QgsProcessingException
     QgsProcessingAlgorithm,
     QgsProcessingException,
     QgsProcessingParameterEnum,
@@ -19,6 +23,26 @@ from . import resources
 from .compat import ADVANCED, NUMBER_DOUBLE
 from .i18n import tr, tr_options
 from .qgis_io import source_to_wgs84
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from contextlib import AbstractContextManager
+
+    from qgis.core import (
+        QgsFeedback,
+        QgsProcessingContext,
+        QgsProcessingFeatureSource,
+        QgsProcessingFeedback,
+        QgsProcessingParameterDefinition,
+    )
+    from qgis.PyQt.QtGui import QIcon
+    from shapely.geometry.base import BaseGeometry
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.terrain import Dem
+
+_T = TypeVar("_T")
 
 # the library's choices, in its order (the dialog keeps them by index)
 LONG_SIDES = list(SENSOR_SIDES)
@@ -62,7 +86,7 @@ DEFAULT_FORMATS = [
 DEFAULT_HEIGHT_M = 60.0  # the dialog's flying height: a common mapping height, below the 120 m limits
 
 
-def camera_names():
+def camera_names() -> list[str]:
     from flightplan_gis.camera import CameraDatabase
 
     return CameraDatabase.load().names()
@@ -72,7 +96,9 @@ def camera_names():
 DEFAULT_CAMERA = "DJI Mavic 3 Enterprise"
 
 
-def camera_parameter(name, description, cameras, default=None):
+def camera_parameter(
+    name: str, description: str, cameras: list[str], default: str | None = None
+) -> QgsProcessingParameterEnum:
     """A camera list whose value is the camera's name (static strings), so a saved model or
     script keeps its camera when cameras are added to the database."""
     default = default or (DEFAULT_CAMERA if DEFAULT_CAMERA in cameras else cameras[0])
@@ -80,12 +106,19 @@ def camera_parameter(name, description, cameras, default=None):
     return QgsProcessingParameterEnum(name, description, options=cameras, defaultValue=default, usesStaticStrings=True)
 
 
-def focal_parameter():
+def focal_parameter() -> QgsProcessingParameterNumber:
     """The lens's focal length; 0 takes a fixed-lens camera's own lens."""
     return field_parameter("focal_mm", 0.0, label=tr("Focal length (mm; 0 = the camera's fixed lens)"), low=0.0)
 
 
-def field_parameter(name, default=None, optional=False, label=None, low=None, param=None):
+def field_parameter(
+    name: str,
+    default: float | None = None,
+    optional: bool = False,
+    label: str | None = None,
+    low: float | None = None,
+    param: str | None = None,
+) -> QgsProcessingParameterNumber:
     """The dialog's number parameter of the library's field ``name``
     (:mod:`flightplan_gis.fields`): its parameter name, label with the unit, range and
     default, as the command line's option has them. ``label`` (translated already) replaces
@@ -93,24 +126,42 @@ def field_parameter(name, default=None, optional=False, label=None, low=None, pa
     value the dialog reads as "the default" (0); ``param`` names a parameter of another
     meaning of the same field (the check's planned height)."""
     f = FIELDS[name]
-    if not (param or f.param):
+    prm_name = param or f.param
+    if not prm_name:
         raise ValueError(f"the field {name} has no dialog parameter")
-    kw = {}
+    kw: dict[str, float] = {}
+    floor = f.low if low is None else low
+    if floor is not None:  # every number field has its floor
+        kw["minValue"] = floor
     if f.high is not None:
         kw["maxValue"] = f.high
     value = f.default if default is None else default
     prm = QgsProcessingParameterNumber(
-        param or f.param,
+        prm_name,
         label or tr(f.dialog_label),
         NUMBER_DOUBLE,
         value,
         optional=optional,
-        minValue=f.low if low is None else low,
         **kw,
     )
     # the dialog's spin box shows the value as the unit needs it, not as "0.000000"
     prm.setMetadata({"widget_wrapper": {"decimals": f.decimals}})
     return prm
+
+
+def param_name(field: str) -> str:
+    """The name of the dialog parameter of the library's field ``field``
+    (:mod:`flightplan_gis.fields`)."""
+    name = FIELDS[field].param
+    if not name:
+        raise ValueError(f"the field {field} has no dialog parameter")
+    return name
+
+
+def field_value(field: str, typed: float) -> float:
+    """The library's value of the number ``typed`` in the dialog for the field ``field``
+    (``Field.value``, which keeps a number a number)."""
+    return cast(float, FIELDS[field].value(typed))
 
 
 def in_dialog_words(text: str) -> str:
@@ -121,20 +172,20 @@ def in_dialog_words(text: str) -> str:
 class BaseAlgorithm(QgsProcessingAlgorithm):
     # the parameters' and outputs' names (saved models and scripts keep them)
     ALT_FRAME = "ALT_FRAME"
-    AZIMUTH = FIELDS["azimuth_deg"].param
+    AZIMUTH = param_name("azimuth_deg")
     CAMERA = "CAMERA"
     CAMERAS_FILE = "CAMERAS_FILE"
     CAMERA_NAME = "CAMERA_NAME"
     CROSSHATCH = "CROSSHATCH"
     DEM = "DEM"
     DRONE = "DRONE"
-    ENDURANCE_MIN = FIELDS["endurance_min"].param
-    EPOCH_S = FIELDS["epoch_s"].param
-    FOCAL_MM = FIELDS["focal_mm"].param
-    FORWARD_OVERLAP = FIELDS["forward"].param
+    ENDURANCE_MIN = param_name("endurance_min")
+    EPOCH_S = param_name("epoch_s")
+    FOCAL_MM = param_name("focal_mm")
+    FORWARD_OVERLAP = param_name("forward")
     GCPS_FILE = "GCPS_FILE"
-    GSD_CM = FIELDS["gsd_m"].param
-    HEIGHT_M = FIELDS["height_m"].param
+    GSD_CM = param_name("gsd_m")
+    HEIGHT_M = param_name("height_m")
     HOME = "HOME"
     INPUT = "INPUT"
     LONG_SIDE = "LONG_SIDE"
@@ -147,8 +198,8 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
     OUTPUT_MISSION_DIR = "OUTPUT_MISSION_DIR"
     OUTPUT_REPORT_DIR = "OUTPUT_REPORT_DIR"
     REPAIR = "REPAIR"
-    SIDE_OVERLAP = FIELDS["side"].param
-    STAY_INSIDE = FIELDS["stay_inside"].param
+    SIDE_OVERLAP = param_name("side")
+    STAY_INSIDE = param_name("stay_inside")
     TERRAIN = "TERRAIN"
 
     #: What each parameter means, shown as its help in the dialog (the others show their label).
@@ -225,12 +276,12 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
             "FlightPlanGIS",
             "The DJI aircraft of the WPML mission, for a camera that flies on several; blank: the camera's only one.",
         ),
-        FIELDS["wind"].param: QT_TRANSLATE_NOOP(
+        param_name("wind"): QT_TRANSLATE_NOOP(
             "FlightPlanGIS",
             "The day's wind as SPEED@FROM: the speed in m/s and the direction it blows from, in degrees or a "
             "compass point (8@270, 8@W); blank: calm.",
         ),
-        FIELDS["gcps"].param: QT_TRANSLATE_NOOP(
+        param_name("gcps"): QT_TRANSLATE_NOOP(
             "FlightPlanGIS",
             "Place ground control points and checkpoints with the plan: auto (by the area and the spacing rule) "
             "or a count of control points; blank: none.",
@@ -271,13 +322,18 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         ),
     }
 
-    def tr(self, text):
+    def tr(self, text: str) -> str:
         return tr(text)
 
     #: help texts of this algorithm's own, over HELP's
     own_help: dict[str, str] = {}
 
-    def addParameter(self, param, createOutput=True):
+    #: the camera list's entries (set by each algorithm's initAlgorithm)
+    _cameras: list[str]
+    #: the sensor sides the dialog offers (set by _imaging_params)
+    _long_sides: list[str]
+
+    def addParameter(self, param: QgsProcessingParameterDefinition, createOutput: bool = True) -> bool:
         name = param.name()
         field = next((f for f in FIELDS.values() if f.param == name), None)
         text = (
@@ -291,7 +347,9 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
     #: packages beyond the planner's this algorithm needs (said before it runs)
     needs: tuple[str, ...] = ()
 
-    def processAlgorithm(self, parameters, context, feedback):
+    def processAlgorithm(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> dict[str, Any]:
         """:meth:`_process`, with the library's errors one line in the dialog's words."""
         if self.needs:
             from . import deps
@@ -301,25 +359,27 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
                 raise QgsProcessingException(deps.install_hint(lacking))
         return run_translated(lambda: self._process(parameters, context, feedback))
 
-    def _process(self, parameters, context, feedback):
+    def _process(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> dict[str, Any]:
         raise NotImplementedError
 
-    def helpUrl(self):
+    def helpUrl(self) -> str:
         return resources.help_url(self.name())
 
-    def icon(self):
+    def icon(self) -> QIcon:
         return resources.icon(self.name())
 
-    def group(self):
+    def group(self) -> str:
         return self.tr("Flight planning")
 
-    def groupId(self):
+    def groupId(self) -> str:
         return "flightplanning"
 
-    def createInstance(self):
+    def createInstance(self) -> BaseAlgorithm:
         return type(self)()
 
-    def _imaging_params(self, with_epoch=True, auto_side=False):
+    def _imaging_params(self, with_epoch: bool = True, auto_side: bool = False) -> None:
         self._long_sides = PLAN_LONG_SIDES if auto_side else LONG_SIDES
         self.addParameter(camera_parameter(self.CAMERA, self.tr("Camera"), self._cameras))
         for prm in (
@@ -348,10 +408,10 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
             )
         )
 
-    def _long_side(self, parameters, context) -> str:
+    def _long_side(self, parameters: dict[str, Any], context: QgsProcessingContext) -> str:
         return self._long_sides[self.parameterAsEnum(parameters, self.LONG_SIDE, context)]
 
-    def _setup(self, parameters, context):
+    def _setup(self, parameters: dict[str, Any], context: QgsProcessingContext) -> ImagingSetup:
         from flightplan_gis.camera import CameraDatabase
         from flightplan_gis.imaging import ImagingSetup
 
@@ -376,15 +436,17 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         return ImagingSetup(
             camera=cam,
             focal_mm=cam.resolve_focal(focal if focal > 0 else None),
-            forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, self.FORWARD_OVERLAP, context)),
-            side=FIELDS["side"].value(self.parameterAsDouble(parameters, self.SIDE_OVERLAP, context)),
+            forward=field_value("forward", self.parameterAsDouble(parameters, self.FORWARD_OVERLAP, context)),
+            side=field_value("side", self.parameterAsDouble(parameters, self.SIDE_OVERLAP, context)),
             epoch_s=epoch if epoch > 0 else cam.default_interval_s,
             long_side="along"
             if self._long_side(parameters, context) == "auto"
             else self._long_side(parameters, context),
         )
 
-    def _area(self, parameters, context, feedback):
+    def _area(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsFeedback | None
+    ) -> SurveyArea:
         from flightplan_gis.area import SurveyArea
 
         source = self.parameterAsSource(parameters, self.INPUT, context)
@@ -397,7 +459,13 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
         )
         return SurveyArea.from_geometry(geom, name=safe_name(name), repair=repair)
 
-    def _dem(self, parameters, context, area, margin_m=None):
+    def _dem(
+        self,
+        parameters: dict[str, Any],
+        context: QgsProcessingContext,
+        area: SurveyArea,
+        margin_m: float | None = None,
+    ) -> Dem | None:
         """The DEM under the area (and ``margin_m`` around it, the library's default without
         one), read with GDAL (QGIS's own) into the library's Dem."""
         layer = self.parameterAsRasterLayer(parameters, self.DEM, context)
@@ -421,7 +489,7 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
             )
         g = ds.GetGeoTransform()
         full = (g[1], g[2], g[0], g[4], g[5], g[3])
-        extra = {} if margin_m is None else {"margin_m": margin_m}
+        extra: dict[str, float] = {} if margin_m is None else {"margin_m": margin_m}
         c0, r0, w, h = Dem.window(area.utm, area.utm_epsg, wkt, full, ds.RasterXSize, ds.RasterYSize, path, **extra)
         band = ds.GetRasterBand(1)
         return Dem.from_array(
@@ -444,7 +512,7 @@ NAME_FIELDS = ("name", "title", "label", "id", "fid")
 ITERATION_LAYER = "output"
 
 
-def cancellable(feedback):
+def cancellable(feedback: QgsFeedback | None) -> AbstractContextManager[None]:
     """The library's calls inside stop within their stages when the dialog's Cancel is
     pressed (:mod:`flightplan_gis.hooks`), as a plan's own stages do."""
     from flightplan_gis import hooks
@@ -452,7 +520,7 @@ def cancellable(feedback):
     return hooks.running(cancelled=feedback.isCanceled if feedback is not None else None)
 
 
-def source_name(source, fallback: str, wgs84) -> str:
+def source_name(source: QgsProcessingFeatureSource, fallback: str, wgs84: BaseGeometry) -> str:
     """The name a plan takes from its input (its outputs' names, its files' stem): the layer's
     name; in a per-feature run, the feature's own name (a name-like field), else the place it
     lies (``wgs84``, the feature as read: its centroid's latitude and longitude), so that each
@@ -466,7 +534,7 @@ def source_name(source, fallback: str, wgs84) -> str:
 
     # as the layer is read: an invalid polygon is the repair's to mend, not a reason to stop
     feature = next(source.getFeatures(QgsFeatureRequest(), SKIP_GEOMETRY_CHECKS))
-    by_lower = {f.name().lower(): f.name() for f in source.fields()}
+    by_lower = {f.name().lower(): f.name() for f in source.fields()}  # type: ignore[attr-defined]  # stubs: no QgsFields.__iter__
     for key in NAME_FIELDS:
         if key in by_lower:
             value = feature[by_lower[key]]
@@ -477,12 +545,12 @@ def source_name(source, fallback: str, wgs84) -> str:
     return f"{fallback}_{abs(pt.y):.5f}{'N' if pt.y >= 0 else 'S'}_{abs(pt.x):.5f}{'E' if pt.x >= 0 else 'W'}"
 
 
-def safe_name(name):
+def safe_name(name: object) -> str:
     keep = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in str(name))
     return keep.strip("_") or "area"
 
 
-def run_translated(fn):
+def run_translated(fn: Callable[[], _T]) -> _T:
     """Turn the library's user errors into Processing errors (one line, no traceback), in the
     dialog's words."""
     from flightplan_gis.errors import FlightPlanError

@@ -2,7 +2,11 @@
 ``flightplan check`` does it, with QGIS reading the area and the DEM and writing the layers.
 The checking is the library's (``flightplan_gis.check``)."""
 
-from qgis.core import (
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from qgis.core import (  # type: ignore[attr-defined]  # QGIS's stubs have no QgsProcessingException
     QgsCoordinateReferenceSystem,
     QgsProcessingException,
     QgsProcessingOutputNumber,
@@ -19,7 +23,6 @@ from qgis.core import (
 from qgis.PyQt.QtCore import QT_TRANSLATE_NOOP
 
 from flightplan_gis.choices import Format
-from flightplan_gis.fields import FIELDS
 
 from .base import (
     LONG_SIDES,
@@ -28,10 +31,23 @@ from .base import (
     camera_parameter,
     cancellable,
     field_parameter,
-    tr_options,
+    field_value,
+    param_name,
 )
 from .compat import ADVANCED, FOLDER, TYPE_VECTOR_POLYGON, WKB_POLYGON
+from .i18n import tr_options
 from .qgis_io import WGS84, Sinks
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from qgis.core import QgsProcessingContext, QgsProcessingFeedback
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.check import CheckResult
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.photos import Photo
+    from flightplan_gis.terrain import Dem
 
 #: the camera list's first entry (the list's values are its strings: this one is never translated)
 FROM_PHOTOS = "(from the photos' EXIF)"
@@ -43,7 +59,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
     CHECK_HEIGHT_M = "CHECK_HEIGHT_M"
     GAPS = "GAPS"
     GAP_M2 = "GAP_M2"
-    HOME_ALT_M = FIELDS["home_alt_m"].param
+    HOME_ALT_M = param_name("home_alt_m")
     OUTPUT_GAPS = "OUTPUT_GAPS"
     OUTPUT_REFLIGHT_DIR = "OUTPUT_REFLIGHT_DIR"
     PHOTOS = "PHOTOS"
@@ -52,6 +68,8 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
     USABLE = "USABLE"
 
     needs = ("PIL", "defusedxml")  # the photos' EXIF and XMP
+    #: the library's notes on the frame as the photos recorded it (set by _check_setup)
+    _taken: tuple[str, ...]
     #: this algorithm's own help texts (a crosshatch here is the flight's, not a plan's)
     own_help = {
         PHOTOS_DIR: QT_TRANSLATE_NOOP(
@@ -65,7 +83,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         CHECK_HEIGHT_M: QT_TRANSLATE_NOOP(
             "FlightPlanGIS", "The planned height above the ground (m); blank: the photos' median."
         ),
-        FIELDS["mount_pitch_deg"].param: QT_TRANSLATE_NOOP(
+        param_name("mount_pitch_deg"): QT_TRANSLATE_NOOP(
             "FlightPlanGIS",
             "The camera's pitch as mounted (deg; -90 straight down), for photos that "
             "record no attitude (DJI's Mini 2 and Mini 3 write every gimbal angle as zero).",
@@ -90,13 +108,13 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         ),
     }
 
-    def name(self):
+    def name(self) -> str:
         return "check_photos"
 
-    def displayName(self):
+    def displayName(self) -> str:
         return self.tr("Check flight photos")
 
-    def shortHelpString(self):
+    def shortHelpString(self) -> str:
         return self.tr(
             "Checks a flight's photos against the overlap promise over the survey area: each photo's footprint "
             "through its gimbal's attitude (DJI XMP) onto the DEM or level ground, the photos too high, tilted or "
@@ -106,7 +124,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             "gives a 'missing photos' gap there and the share of the area that keeps the promise."
         )
 
-    def initAlgorithm(self, config=None):
+    def initAlgorithm(self, config: dict[str, Any] | None = None) -> None:
         self._cameras = [FROM_PHOTOS] + camera_names()
         self.addParameter(QgsProcessingParameterFile(self.PHOTOS_DIR, self.tr("Photos folder"), behavior=FOLDER))
         self.addParameter(
@@ -175,7 +193,9 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         ):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
 
-    def _check_setup(self, parameters, context, photos):
+    def _check_setup(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, photos: Sequence[Photo]
+    ) -> ImagingSetup:
         from flightplan_gis.camera import CameraDatabase
         from flightplan_gis.check import as_taken, camera_of, focal_of
         from flightplan_gis.imaging import ImagingSetup
@@ -197,12 +217,14 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         return ImagingSetup(
             camera=cam,
             focal_mm=focal,
-            forward=FIELDS["forward"].value(self.parameterAsDouble(parameters, self.FORWARD_OVERLAP, context)),
-            side=FIELDS["side"].value(self.parameterAsDouble(parameters, self.SIDE_OVERLAP, context)),
+            forward=field_value("forward", self.parameterAsDouble(parameters, self.FORWARD_OVERLAP, context)),
+            side=field_value("side", self.parameterAsDouble(parameters, self.SIDE_OVERLAP, context)),
             long_side=LONG_SIDES[self.parameterAsEnum(parameters, self.LONG_SIDE, context)],
         )
 
-    def _home_ground(self, parameters, context, area, dem):
+    def _home_ground(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, area: SurveyArea, dem: Dem | None
+    ) -> float | None:
         if parameters.get(self.HOME_ALT_M) not in (None, ""):
             return self.parameterAsDouble(parameters, self.HOME_ALT_M, context)
         if parameters.get(self.HOME) in (None, ""):
@@ -218,7 +240,9 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         x, y = area.xy([pt.x()], [pt.y()])
         return float(dem.sample_checked(x, y, area.utm_epsg, "take-off point")[0])
 
-    def _process(self, parameters, context, feedback):
+    def _process(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> dict[str, Any]:
         from flightplan_gis.check import check_photos
         from flightplan_gis.check.layers import layers, summary
         from flightplan_gis.photos import as_mounted, read_photos
@@ -227,7 +251,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         feedback.pushInfo(self.tr("Reading the photos in {folder}").format(folder=folder))
         with cancellable(feedback):
             photos, skipped = read_photos(folder)
-        pitch = self.parameterAsDouble(parameters, FIELDS["mount_pitch_deg"].param, context)
+        pitch = self.parameterAsDouble(parameters, param_name("mount_pitch_deg"), context)
         photos = as_mounted(photos, pitch)
         for f, why in skipped:
             feedback.pushWarning(self.tr("Skipped {file}: {why}").format(file=f, why=why))
@@ -273,7 +297,7 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         crs = QgsCoordinateReferenceSystem(f"EPSG:{area.utm_epsg}")
         lay = layers(result, area, skipped)
         sinks = Sinks(self, parameters, context, crs, feedback)
-        out = {
+        out: dict[str, Any] = {
             self.OUTPUT_FOOTPRINTS: sinks.write(self.OUTPUT_FOOTPRINTS, lay["photo_footprints"], WKB_POLYGON),
             self.OUTPUT_GAPS: sinks.write(self.OUTPUT_GAPS, lay["gaps"], WKB_POLYGON),
         }
@@ -295,7 +319,14 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         )
         return out
 
-    def _points(self, parameters, context, feedback, result, area):
+    def _points(
+        self,
+        parameters: dict[str, Any],
+        context: QgsProcessingContext,
+        feedback: QgsProcessingFeedback,
+        result: CheckResult,
+        area: SurveyArea,
+    ) -> None:
         """The surveyed points in the photos (``flightplan check --gcps``), logged; the ones
         seen by too few photos as warnings."""
         path = self.parameterAsFile(parameters, self.GCPS_FILE, context) if parameters.get(self.GCPS_FILE) else ""
@@ -311,7 +342,17 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
         for line, f in zip(found_lines(found, MIN_IMAGES, MIN_STRIPS), found):
             (feedback.pushWarning if f.too_few else feedback.pushInfo)(line)
 
-    def _reflight(self, parameters, context, feedback, result, area, setup, height, dem):
+    def _reflight(
+        self,
+        parameters: dict[str, Any],
+        context: QgsProcessingContext,
+        feedback: QgsProcessingFeedback,
+        result: CheckResult,
+        area: SurveyArea,
+        setup: ImagingSetup,
+        height: float,
+        dem: Dem | None,
+    ) -> str:
         """A plan over the gaps: the same camera, height and overlaps, over the DEM (strip mode)
         when one is given, from the take-off point when one is given."""
         from flightplan_gis.check import reflight_area
@@ -330,7 +371,10 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             home_lonlat=home,
             crosshatch=self.parameterAsBool(parameters, self.CROSSHATCH, context),
         )
-        again = plan_survey(reflight_area(result, area), setup, settings, cancelled=feedback.isCanceled)
+        # None when no gap has a polygon part: the caller checks only that there are gaps, not
+        # this (the command line does)
+        gaps = reflight_area(result, area)
+        again = plan_survey(gaps, setup, settings, cancelled=feedback.isCanceled)  # type: ignore[arg-type]
         # the command line's rule: every mission format this reflight can be written to, and why not WPML
         fmts, notes = mission_formats(
             again, [Format.QGC, Format.WPL, Format.LITCHI, Format.CSV, Format.WPML], None, every=True

@@ -1,21 +1,31 @@
 """*Plan corridor survey* (``flightplan:plan_corridor``): a line layer and a width."""
 
-from qgis.core import QgsProcessingException, QgsProcessingParameterFeatureSource
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from qgis.core import (  # type: ignore[attr-defined]  # QGIS's stubs have no QgsProcessingException
+    QgsProcessingException,
+    QgsProcessingParameterFeatureSource,
+)
 from qgis.PyQt.QtCore import QT_TRANSLATE_NOOP
 
-from flightplan_gis.fields import FIELDS
-
-from .base import field_parameter, safe_name, source_name
+from .base import field_parameter, param_name, safe_name, source_name
 from .compat import TYPE_VECTOR_LINE
 from .plan_alg import PlanSurveyAlgorithm
 from .qgis_io import source_to_wgs84
+
+if TYPE_CHECKING:
+    from qgis.core import QgsFeedback, QgsProcessingContext
+
+    from flightplan_gis.area import SurveyArea
 
 
 class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
     """'Plan survey' along a centreline: a line layer and a width (flightplan_gis.corridor)."""
 
     # the parameters' and outputs' names (saved models and scripts keep them)
-    CORRIDOR_WIDTH_M = FIELDS["corridor_width_m"].param
+    CORRIDOR_WIDTH_M = param_name("corridor_width_m")
 
     corridor = True
     own_help = {
@@ -26,13 +36,13 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
         )
     }
 
-    def name(self):
+    def name(self) -> str:
         return "plan_corridor"
 
-    def displayName(self):
+    def displayName(self) -> str:
         return self.tr("Plan corridor survey")
 
-    def shortHelpString(self):
+    def shortHelpString(self) -> str:
         return self.tr(
             "Plans a corridor survey (a road, river, pipeline or power line) from its centreline and a width: "
             "the corridor is shared between the centreline's straight legs, each flown with strips parallel to "
@@ -42,7 +52,7 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
             "2 offset lines of 210 camera stations."
         )
 
-    def _area_inputs(self):
+    def _area_inputs(self) -> None:
         self.addParameter(
             QgsProcessingParameterFeatureSource(
                 self.INPUT, self.tr("Corridor centreline (one line)"), [TYPE_VECTOR_LINE]
@@ -50,7 +60,9 @@ class PlanCorridorAlgorithm(PlanSurveyAlgorithm):
         )
         self.addParameter(field_parameter("corridor_width_m", 60.0))
 
-    def _area(self, parameters, context, feedback):
+    def _area(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsFeedback | None
+    ) -> SurveyArea:
         import shapely
 
         from flightplan_gis.corridor import corridor_area

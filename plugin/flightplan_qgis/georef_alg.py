@@ -1,9 +1,16 @@
 """*Georeferencing budget* (``flightplan:georef_budget``): what GNSS/IMU must give."""
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 from qgis.core import QgsProcessingOutputNumber, QgsProcessingParameterFileDestination, QgsProcessingParameterNumber
 
 from .base import BaseAlgorithm, camera_names, camera_parameter, focal_parameter
 from .compat import NUMBER_DOUBLE
+
+if TYPE_CHECKING:
+    from qgis.core import QgsProcessingContext, QgsProcessingFeedback
 
 
 class GeorefBudgetAlgorithm(BaseAlgorithm):
@@ -21,19 +28,19 @@ class GeorefBudgetAlgorithm(BaseAlgorithm):
     YAW_DEG = "YAW_DEG"
     YAW_M = "YAW_M"
 
-    def name(self):
+    def name(self) -> str:
         return "georef_budget"
 
-    def displayName(self):
+    def displayName(self) -> str:
         return self.tr("Direct georeferencing budget")
 
-    def shortHelpString(self):
+    def shortHelpString(self) -> str:
         return self.tr(
             "Ground error of each direct georeferencing term (GNSS position, roll/pitch, yaw at the image "
             "corner, time synchronisation) and combined, horizontal and vertical, in metres (1 sigma)."
         )
 
-    def initAlgorithm(self, config=None):
+    def initAlgorithm(self, config: dict[str, Any] | None = None) -> None:
         self._cameras = camera_names()
         for key, desc, default in (
             (self.HEIGHT_M, self.tr("Flying height above ground (m)"), 50.0),
@@ -59,7 +66,9 @@ class GeorefBudgetAlgorithm(BaseAlgorithm):
         for key in (self.POSITION_M, self.TILT_M, self.YAW_M, self.SYNC_M, self.HORIZONTAL_M, self.VERTICAL_M):
             self.addOutput(QgsProcessingOutputNumber(key, self.tr(key.lower())))
 
-    def _process(self, parameters, context, feedback):
+    def _process(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> dict[str, Any]:
         from flightplan_gis import georef
         from flightplan_gis.camera import CameraDatabase
         from flightplan_gis.imaging import ImagingSetup
@@ -90,7 +99,7 @@ class GeorefBudgetAlgorithm(BaseAlgorithm):
             v[self.SYNC_MS] / 1000.0,
             corner,
         )
-        out = {
+        out: dict[str, Any] = {
             self.POSITION_M: b.position_m,
             self.TILT_M: b.tilt_m,
             self.YAW_M: b.yaw_m,

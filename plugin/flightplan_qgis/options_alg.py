@@ -1,5 +1,9 @@
 """*Flight options* (``flightplan:flight_options``): the WADE options table."""
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsProcessingParameterFeatureSink,
@@ -12,6 +16,9 @@ from .base import BaseAlgorithm, camera_names
 from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, TYPE_VECTOR_ANY, TYPE_VECTOR_POLYGON, WKB_NO_GEOMETRY
 from .qgis_io import Sinks
 
+if TYPE_CHECKING:
+    from qgis.core import QgsProcessingContext, QgsProcessingFeedback
+
 
 class FlightOptionsAlgorithm(BaseAlgorithm):
     # the parameters' and outputs' names (saved models and scripts keep them)
@@ -20,19 +27,19 @@ class FlightOptionsAlgorithm(BaseAlgorithm):
     OUTPUT = "OUTPUT"
     STEP_M = "STEP_M"
 
-    def name(self):
+    def name(self) -> str:
         return "flight_options"
 
-    def displayName(self):
+    def displayName(self) -> str:
         return self.tr("Flight options table (WADE_flight2014)")
 
-    def shortHelpString(self):
+    def shortHelpString(self) -> str:
         return self.tr(
             "The WADE_flight2014 options table for the layer's area: eight flying heights side by side with "
             "GSD, footprint, base, strips, images, accuracies, speed, shutter and flight time."
         )
 
-    def initAlgorithm(self, config=None):
+    def initAlgorithm(self, config: dict[str, Any] | None = None) -> None:
         self._cameras = camera_names()
         self.addParameter(
             QgsProcessingParameterFeatureSource(self.INPUT, self.tr("Survey area (polygons)"), [TYPE_VECTOR_POLYGON])
@@ -62,7 +69,9 @@ class FlightOptionsAlgorithm(BaseAlgorithm):
             )
         )
 
-    def _process(self, parameters, context, feedback):
+    def _process(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> dict[str, Any]:
         import numpy as np
 
         from flightplan_gis.atomic import atomic_write_text

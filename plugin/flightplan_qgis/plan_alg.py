@@ -1,5 +1,9 @@
 """*Plan survey* (``flightplan:plan_survey``): the library's plan as layers and mission files."""
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Literal, overload
+
 from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsCoordinateTransform,
@@ -30,8 +34,9 @@ from .base import (
     camera_names,
     cancellable,
     field_parameter,
+    field_value,
     in_dialog_words,
-    tr_options,
+    param_name,
 )
 from .compat import (
     ADVANCED,
@@ -44,7 +49,19 @@ from .compat import (
     WKB_POINT_Z,
     WKB_POLYGON,
 )
+from .i18n import tr_options
 from .qgis_io import WGS84, Sinks, source_to_wgs84
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from qgis.core import QgsProcessingContext, QgsProcessingFeedback, QgsProcessingParameterDefinition
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.export.common import MissionOptions
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.model import FlightPlan, PlanSettings
+    from flightplan_gis.wind import Wind
 
 
 class PlanSurveyAlgorithm(BaseAlgorithm):
@@ -54,32 +71,32 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
     FLIGHT_TIME_MIN = "FLIGHT_TIME_MIN"
     GSD_CM_OUT = "GSD_CM_OUT"
     IMAGES = "IMAGES"
-    MAX_CLIMB_MS = FIELDS["max_climb_ms"].param
-    MAX_SPEED_MS = FIELDS["max_speed_ms"].param
-    MIN_SPEED_MS = FIELDS["min_speed_ms"].param
+    MAX_CLIMB_MS = param_name("max_climb_ms")
+    MAX_SPEED_MS = param_name("max_speed_ms")
+    MIN_SPEED_MS = param_name("min_speed_ms")
     OUTPUT_LINES = "OUTPUT_LINES"
     OUTPUT_STATIONS = "OUTPUT_STATIONS"
-    POSITION_ERROR_M = FIELDS["position_error_m"].param
+    POSITION_ERROR_M = param_name("position_error_m")
     QGC_SURVEY = "QGC_SURVEY"
-    RESERVE_PCT = FIELDS["reserve"].param
+    RESERVE_PCT = param_name("reserve")
     STRIPS = "STRIPS"
-    TERRAIN_TOLERANCE_M = FIELDS["terrain_tolerance_m"].param
-    TURNAROUND_M = FIELDS["turnaround_m"].param
-    TURN_TIME_S = FIELDS["turn_s"].param
-    WIND = FIELDS["wind"].param
-    GCPS = FIELDS["gcps"].param
+    TERRAIN_TOLERANCE_M = param_name("terrain_tolerance_m")
+    TURNAROUND_M = param_name("turnaround_m")
+    TURN_TIME_S = param_name("turn_s")
+    WIND = param_name("wind")
+    GCPS = param_name("gcps")
     OUTPUT_GCPS = "OUTPUT_GCPS"
-    AIRFRAME = FIELDS["airframe"].param
-    MAX_WIND_MS = FIELDS["max_wind_ms"].param
-    MAX_AIRSPEED_MS = FIELDS["max_airspeed_ms"].param
+    AIRFRAME = param_name("airframe")
+    MAX_WIND_MS = param_name("max_wind_ms")
+    MAX_AIRSPEED_MS = param_name("max_airspeed_ms")
 
-    def name(self):
+    def name(self) -> str:
         return "plan_survey"
 
-    def displayName(self):
+    def displayName(self) -> str:
         return self.tr("Plan survey")
 
-    def shortHelpString(self):
+    def shortHelpString(self) -> str:
         return self.tr(
             "Plans a photogrammetric UAV survey over the input polygons: strips at the best azimuth, camera "
             "stations, footprints and flight lines (Wade 2014 method), keeping every point in 5 photos of a strip "
@@ -92,13 +109,13 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
     #: a corridor's plan: strips follow each leg of the centreline (no azimuth, no crosshatch)
     corridor = False
 
-    def _area_inputs(self):
+    def _area_inputs(self) -> None:
         self.addParameter(
             QgsProcessingParameterFeatureSource(self.INPUT, self.tr("Survey area (polygons)"), [TYPE_VECTOR_POLYGON])
         )
         self.addParameter(QgsProcessingParameterBoolean(self.REPAIR, self.tr("Repair invalid polygons"), False))
 
-    def _plan_inputs(self):
+    def _plan_inputs(self) -> None:
         """The plan's inputs, shared with the report."""
         self._area_inputs()
         self._imaging_params(auto_side=True)
@@ -124,7 +141,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             )
         self._flight_params()
 
-    def initAlgorithm(self, config=None):
+    def initAlgorithm(self, config: dict[str, Any] | None = None) -> None:
         self._cameras = camera_names()
         self._plan_inputs()
         self.addParameter(
@@ -185,9 +202,9 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         ):
             self.addOutput(QgsProcessingOutputNumber(key, desc))
 
-    def _flight_params(self):
+    def _flight_params(self) -> None:
         """The flight, terrain and mission settings of ``flightplan plan`` (advanced)."""
-        adv = []
+        adv: list[QgsProcessingParameterDefinition] = []
         adv.append(
             QgsProcessingParameterPoint(
                 self.HOME, self.tr("Take-off point (blank: the first strip's start)"), optional=True
@@ -260,11 +277,22 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             prm.setFlags(prm.flags() | ADVANCED)
             self.addParameter(prm)
 
-    def _settings(self, parameters, context, feedback, area, setup):
+    def _settings(
+        self,
+        parameters: dict[str, Any],
+        context: QgsProcessingContext,
+        feedback: QgsProcessingFeedback | None,
+        area: SurveyArea,
+        setup: ImagingSetup,
+    ) -> PlanSettings:
         """PlanSettings from the dialog, as ``flightplan plan`` builds them from its options."""
         from flightplan_gis.plan import PlanSettings
 
-        def number(name, optional=False):
+        @overload
+        def number(name: str, optional: Literal[False] = False) -> float: ...
+        @overload
+        def number(name: str, optional: Literal[True]) -> float | None: ...
+        def number(name: str, optional: bool = False) -> float | None:
             """An optional number left blank is None; the others take their defaults (also when
             a script leaves them out)."""
             value = parameters.get(name, self.parameterDefinition(name).defaultValue())
@@ -299,7 +327,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             corridor=getattr(self, "_corridor", None),
             home_lonlat=home,
             endurance_min=number(self.ENDURANCE_MIN, True),
-            reserve=FIELDS["reserve"].value(number(self.RESERVE_PCT)),
+            reserve=field_value("reserve", number(self.RESERVE_PCT)),
             max_speed_ms=number(self.MAX_SPEED_MS),
             min_speed_ms=number(self.MIN_SPEED_MS),
             turn_s=number(self.TURN_TIME_S),
@@ -315,7 +343,13 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             max_airspeed_ms=number(self.MAX_AIRSPEED_MS, True),
         )
 
-    def _ground_control(self, parameters, context, feedback, plan):
+    def _ground_control(
+        self,
+        parameters: dict[str, Any],
+        context: QgsProcessingContext,
+        feedback: QgsProcessingFeedback,
+        plan: FlightPlan,
+    ) -> FlightPlan:
         """The plan with ground control placed (``flightplan plan --gcps``), its lines logged."""
         text = self.parameterAsString(parameters, self.GCPS, context) if parameters.get(self.GCPS) else ""
         if not text.strip():
@@ -334,14 +368,21 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             feedback.pushInfo(line)
         return replace(plan, ground_control=gc)
 
-    def _wind(self, parameters, context):
+    def _wind(self, parameters: dict[str, Any], context: QgsProcessingContext) -> Wind | None:
         """The wind typed in the dialog (None: calm), read as the command line reads --wind."""
         from flightplan_gis.wind import parse_wind
 
         text = self.parameterAsString(parameters, self.WIND, context) if parameters.get(self.WIND) else ""
         return parse_wind(text) if text.strip() else None
 
-    def _dem_margin(self, parameters, context, setup, height, gsd):
+    def _dem_margin(
+        self,
+        parameters: dict[str, Any],
+        context: QgsProcessingContext,
+        setup: ImagingSetup,
+        height: float | None,
+        gsd: float | None,
+    ) -> float | None:
         """The library's DEM margin for this plan (terrain.margin_for), as the command line reads it."""
         if self.parameterAsRasterLayer(parameters, self.DEM, context) is None:
             return None
@@ -351,7 +392,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         gsd_m = gsd / 100.0 if gsd is not None else None
         return margin_for(setup, height, gsd_m, turnaround)
 
-    def _mission(self, parameters, context):
+    def _mission(self, parameters: dict[str, Any], context: QgsProcessingContext) -> MissionOptions:
         from flightplan_gis.export.common import MissionOptions
 
         drone = parameters.get(self.DRONE)
@@ -362,7 +403,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             alt_frame=ALT_FRAMES[self.parameterAsEnum(parameters, self.ALT_FRAME, context)],
         )
 
-    def _as_flown(self, plan, files, path, feedback):
+    def _as_flown(self, plan: FlightPlan, files: list[Path], path: str, feedback: QgsProcessingFeedback) -> None:
         """Each mission written flown as its target flies it, its promise on the photos taken
         logged; a cancel says the files are written (they are, before they are flown)."""
         from flightplan_gis.errors import Cancelled
@@ -382,7 +423,9 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
         for line in as_flown_lines(flown):
             feedback.pushInfo(line)
 
-    def _process(self, parameters, context, feedback):
+    def _process(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> dict[str, Any]:
         from flightplan_gis.export import write_outputs
         from flightplan_gis.export.layers import layers as plan_layers
         from flightplan_gis.plan import plan_survey
@@ -418,7 +461,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             crs = wanted
         layers = plan_layers(plan, "utm")
         sinks = Sinks(self, parameters, context, crs, feedback, xform)
-        out = {}
+        out: dict[str, Any] = {}
         out[self.OUTPUT_STATIONS] = sinks.write(self.OUTPUT_STATIONS, layers["camera_stations"], WKB_POINT_Z)
         feedback.setProgress(60)
         out[self.OUTPUT_FOOTPRINTS] = sinks.write(self.OUTPUT_FOOTPRINTS, layers["footprints"], WKB_POLYGON)

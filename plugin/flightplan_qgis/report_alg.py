@@ -1,32 +1,44 @@
 """*Survey report* (``flightplan:survey_report``): the plan's HTML and PDF report."""
 
-from qgis.core import QgsProcessingException, QgsProcessingParameterFolderDestination
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from qgis.core import (  # type: ignore[attr-defined]  # QGIS's stubs have no QgsProcessingException
+    QgsProcessingException,
+    QgsProcessingParameterFolderDestination,
+)
 
 from .base import camera_names, cancellable, in_dialog_words
 from .plan_alg import PlanSurveyAlgorithm
+
+if TYPE_CHECKING:
+    from qgis.core import QgsProcessingContext, QgsProcessingFeedback
 
 
 class SurveyReportAlgorithm(PlanSurveyAlgorithm):
     """The survey report (HTML and PDF) of the plan the dialog describes."""
 
-    def name(self):
+    def name(self) -> str:
         return "survey_report"
 
-    def displayName(self):
+    def displayName(self) -> str:
         return self.tr("Survey report")
 
-    def shortHelpString(self):
+    def shortHelpString(self) -> str:
         return self.tr(
             "Plans the survey as 'Plan survey' does and writes its report: map, summary, options table, "
             "camera settings, georeferencing budget and assumptions, as HTML and PDF (needs matplotlib)."
         )
 
-    def initAlgorithm(self, config=None):
+    def initAlgorithm(self, config: dict[str, Any] | None = None) -> None:
         self._cameras = camera_names()
         self._plan_inputs()
         self.addParameter(QgsProcessingParameterFolderDestination(self.OUTPUT_REPORT_DIR, self.tr("Report folder")))
 
-    def _process(self, parameters, context, feedback):
+    def _process(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> dict[str, Any]:
         try:
             import matplotlib  # noqa: F401
         except ImportError:
