@@ -1,7 +1,11 @@
 """The ``flightplan:install_dependencies`` algorithm: the packages QGIS lacks, into the
 profile's private folder, and every other algorithm registered at once."""
 
-from qgis.core import (
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from qgis.core import (  # type: ignore[attr-defined]  # QGIS's stubs have no QgsProcessingException
     QgsApplication,
     QgsProcessingAlgorithm,
     QgsProcessingException,
@@ -14,6 +18,10 @@ from . import deps, resources
 from .compat import FOLDER, NO_THREADING
 from .i18n import tr
 
+if TYPE_CHECKING:
+    from qgis.core import QgsProcessingContext, QgsProcessingFeedback
+    from qgis.PyQt.QtGui import QIcon
+
 
 class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
     # the parameters' and outputs' names (saved models and scripts keep them)
@@ -22,19 +30,19 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
     PHOTO_CHECK = "PHOTO_CHECK"
     WHEELS = "WHEELS"
 
-    def name(self):
+    def name(self) -> str:
         return "install_dependencies"
 
-    def displayName(self):
+    def displayName(self) -> str:
         return tr("Install dependencies")
 
-    def group(self):
+    def group(self) -> str:
         return tr("Set-up")
 
-    def groupId(self):
+    def groupId(self) -> str:
         return "setup"
 
-    def shortHelpString(self):
+    def shortHelpString(self) -> str:
         return tr(
             "Installs the Python packages Flight Plan GIS needs and QGIS lacks (shapely 2, simplekml for KML "
             "mission files, defusedxml and Pillow for the photo check) into a folder of your QGIS profile: "
@@ -43,21 +51,21 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
             "Offline, give a folder of wheels downloaded elsewhere; a failed run's message gives the command."
         )
 
-    def createInstance(self):
+    def createInstance(self) -> InstallDependenciesAlgorithm:
         return type(self)()
 
-    def flags(self):
+    def flags(self) -> QgsProcessingAlgorithm.Flags:
         # on QGIS's main thread: it re-registers the provider's algorithms, which the
         # Processing toolbox shows, and QGIS's GUI objects live on that thread
         return super().flags() | NO_THREADING
 
-    def helpUrl(self):
+    def helpUrl(self) -> str:
         return resources.help_url(self.name())
 
-    def icon(self):
+    def icon(self) -> QIcon:
         return resources.icon(self.name())
 
-    def initAlgorithm(self, config=None):
+    def initAlgorithm(self, config: dict[str, Any] | None = None) -> None:
         wheels = QgsProcessingParameterFile(
             self.WHEELS,
             tr("Folder of downloaded wheels (offline install)"),
@@ -87,7 +95,9 @@ class InstallDependenciesAlgorithm(QgsProcessingAlgorithm):
         self.addParameter(photo)
         self.addOutput(QgsProcessingOutputString(self.FOLDER, tr("Package folder")))
 
-    def processAlgorithm(self, parameters, context, feedback):
+    def processAlgorithm(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> dict[str, Any]:
         wheels = self.parameterAsFile(parameters, self.WHEELS, context) or None
         names = list(deps.REQUIRED) + (["simplekml"] if self.parameterAsBool(parameters, self.KML, context) else [])
         if self.parameterAsBool(parameters, self.PHOTO_CHECK, context):

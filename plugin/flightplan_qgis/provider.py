@@ -1,27 +1,39 @@
 """The Processing provider ``flightplan``: every algorithm when the packages are there,
 else only ``install_dependencies``."""
 
-from qgis.core import QgsProcessingAlgorithm, QgsProcessingException, QgsProcessingProvider
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from qgis.core import (  # type: ignore[attr-defined]  # QGIS's stubs have no QgsProcessingException
+    QgsProcessingAlgorithm,
+    QgsProcessingException,
+    QgsProcessingProvider,
+)
 
 from . import deps, resources
 from .i18n import tr
 from .install import InstallDependenciesAlgorithm
 
+if TYPE_CHECKING:
+    from qgis.core import QgsProcessingContext, QgsProcessingFeedback
+    from qgis.PyQt.QtGui import QIcon
+
 
 class FlightplanProvider(QgsProcessingProvider):
-    def id(self):
+    def id(self) -> str:
         return "flightplan"
 
-    def name(self):
+    def name(self) -> str:
         return tr("Flight Plan GIS")
 
-    def longName(self):
+    def longName(self) -> str:
         return tr("Flight Plan GIS: photogrammetric UAV survey planning")
 
-    def icon(self):
+    def icon(self) -> QIcon:
         return resources.icon("provider")
 
-    def loadAlgorithms(self):
+    def loadAlgorithms(self) -> None:
         self.addAlgorithm(InstallDependenciesAlgorithm())
         if deps.missing():
             # each algorithm stands in the toolbox and answers ``qgis_process run`` with what to
@@ -63,30 +75,32 @@ class NeedsDependencies(QgsProcessingAlgorithm):
     """An algorithm whose packages are not installed yet: its help and its run say which and
     how to install them."""
 
-    def __init__(self, name: str, title: str):
+    def __init__(self, name: str, title: str) -> None:
         super().__init__()
         self._name, self._title = name, title
 
-    def createInstance(self):
+    def createInstance(self) -> NeedsDependencies:
         return NeedsDependencies(self._name, self._title)
 
-    def name(self):
+    def name(self) -> str:
         return self._name
 
-    def displayName(self):
+    def displayName(self) -> str:
         return tr("{title} (install dependencies first)").format(title=tr(self._title))
 
-    def shortHelpString(self):
+    def shortHelpString(self) -> str:
         return deps.install_hint(deps.missing())
 
-    def icon(self):
+    def icon(self) -> QIcon:
         return resources.icon(self._name)
 
-    def helpUrl(self):
+    def helpUrl(self) -> str:
         return resources.help_url(self._name)
 
-    def initAlgorithm(self, config=None):
+    def initAlgorithm(self, config: dict[str, Any] | None = None) -> None:
         pass
 
-    def processAlgorithm(self, parameters, context, feedback):
+    def processAlgorithm(
+        self, parameters: dict[str, Any], context: QgsProcessingContext, feedback: QgsProcessingFeedback
+    ) -> dict[str, Any]:
         raise QgsProcessingException(deps.install_hint(deps.missing()))
