@@ -80,10 +80,24 @@ test: venv qgis-deps lint
 check: venv
 	$(PY) -m pytest -q -m "not slow and not qgis"
 
+# the plugin is checked strict (plugin/mypy.ini) against QGIS's own stubs: qgis and PyQt5 alone are
+# linked into build/mypy-stubs/ (the system's numpy and the rest beside them would clash with the
+# venv's; QGIS_SITE= names another folder holding them); without QGIS that check is skipped with
+# the reason, under CI=true it fails
 lint: venv
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/mypy
+	@site=$${QGIS_SITE:-/usr/lib/python3/dist-packages}; \
+	if [ -f $$site/qgis/_core.pyi ] && [ -d $$site/PyQt5 ]; then \
+		mkdir -p build/mypy-stubs && ln -sfn $$site/qgis build/mypy-stubs/qgis && \
+		ln -sfn $$site/PyQt5 build/mypy-stubs/PyQt5 && \
+		echo "$(VENV)/bin/mypy --config-file plugin/mypy.ini" && $(VENV)/bin/mypy --config-file plugin/mypy.ini; \
+	else \
+		msg="QGIS plugin type check skipped: no QGIS stubs in $$site/qgis (python3-qgis; make test installs it on Debian)"; \
+		if [ "$${CI:-}" = "true" ]; then echo "CI=true: $$msg" >&2; exit 1; fi; \
+		echo "$$msg" >&2; \
+	fi
 
 test-long: venv
 	HYPOTHESIS_PROFILE=long $(PY) -m pytest -q tests/test_properties.py
