@@ -88,7 +88,7 @@ class PromiseCount:
     ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.int64]]:
         """This pass's images as (strip, flat cell index) pairs, one a pair of an image and a
         cell it sees, for a raster counted as one flat array: every strip at once. Returns
-        the (strip, cell) keys counted (``strip * cells + cell``), the images of each and
+        the (strip, cell) keys counted (``strip * n + cell``, ``n`` the raster's cells), the images of each and
         its cell."""
         n = self.inside.size
         key = strip.astype(np.int64) * n + cell
@@ -138,8 +138,8 @@ class PromiseCount:
         on = self.total[self.inside]
         return {
             "promised": round(self.promised, 6),
-            "images_min": int(self.worst_images),
-            "strips_min": int(self.worst_strips),
+            "images_min": int(self.worst_images) if math.isfinite(self.worst_images) else 0,
+            "strips_min": int(self.worst_strips) if math.isfinite(self.worst_strips) else 0,
             "seen_1": round(float((on >= 1).mean()), 6) if cells else 0.0,
             "seen_2": round(float((on >= 2).mean()), 6) if cells else 0.0,
             "cell_m": round(cell_m, 3),

@@ -146,12 +146,14 @@ class Dem:
     ) -> Dem:
         """A DEM from an elevation array and its affine transform (a, b, c, d, e, f: x = a col
         + b row + c, y = d col + e row + f, at cell corners) in the CRS ``crs_wkt``; ``nodata``
-        cells become NaN; ``unit``: the band's declared unit (with the CRS's vertical axis, see
+        cells (and infinite ones) become NaN; ``unit``: the band's declared unit (with the CRS's vertical axis, see
         :func:`vertical_scale`), the elevations converted to metres. No raster library needed:
         any shell can read the raster its way."""
         z = np.asarray(data, dtype="float64")
         if nodata is not None and np.isfinite(nodata):
             z = np.where(z == nodata, np.nan, z)
+        if np.isinf(z).any():  # an infinite elevation (a nodata of -inf, say) is no ground either
+            z = np.where(np.isinf(z), np.nan, z)
         crs = CRS.from_wkt(crs_wkt)
         horizontal = crs.sub_crs_list[0] if crs.is_compound and crs.sub_crs_list else crs
         if not (horizontal.is_geographic or horizontal.is_projected):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -64,7 +65,8 @@ def test_only_the_runs_that_need_it_are_narrowed(fitted):
 @pytest.mark.slow
 def test_each_segment_is_photographed_at_its_own_trigger_distance(fitted):
     """Along each segment the stations lie the segment's trigger distance apart on the
-    ellipsoid, and the speed lets the camera keep up on the narrowest."""
+    ellipsoid, and each segment's speed lets the camera keep up on it: the narrowed ones
+    flown slower, the rest at the survey speed."""
     plan, _ = fitted
     st = plan.stations
     for s in plan.segments:
@@ -73,26 +75,58 @@ def test_each_segment_is_photographed_at_its_own_trigger_distance(fitted):
             continue
         _, _, d = GEOD.inv(lon[:-1], lat[:-1], lon[1:], lat[1:])
         assert np.allclose(d, s.trigger_distance_m, atol=0.005), (s.key, d.min(), d.max(), s.trigger_distance_m)
-    least = min(s.trigger_distance_m for s in plan.segments)
-    assert plan.speed_ms <= least / plan.setup.epoch_s + 1e-9
+    for s in plan.segments:
+        fastest = max(s.speeds) if s.speeds else plan.speed_ms
+        assert fastest <= s.trigger_distance_m / plan.setup.epoch_s + 1e-9, (s.key, fastest, s.trigger_distance_m)
+    assert any(not s.speeds for s in plan.segments)  # not slow everywhere
 
 
 @pytest.mark.slow
 def test_every_mission_carries_each_segments_trigger_distance(fitted, tmp_path):
+    """Each segment's trigger distance in every format, less what the aircraft flies between
+    two of ArduPilot's trigger checks (50 Hz) at the fastest it flies that segment as written:
+    no two photos more than the segment's base apart, and none written shorter than the
+    mission's top speed needs."""
     plan, _ = fitted
     want = np.array([s.trigger_distance_m for s in plan.segments])
     assert len(set(want.round(3))) > 1
-    # ArduPilot's 650 items (PX4 stores 500, fewer than this one-flight plan has)
+    # the plan split into flights of 15 minutes: ArduPilot stores 650 items a mission
+    plan = replace(plan, settings=replace(plan.settings, endurance_min=15))
+    plan = plan_survey(plan.area, plan.setup, plan.settings)
+    want = np.array([s.trigger_distance_m for s in plan.segments])
     written = write_outputs(plan, tmp_path, ["qgc", "wpl", "litchi"], mission=MissionOptions(firmware="ardupilot"))
-    files = {f.suffix: f for f in written}
-    items = json.loads(files[".plan"].read_text())["mission"]["items"]
-    speed = next(it["params"][1] for it in items if it.get("command") == 178)
-    late = speed / 50.0  # what the aircraft flies between two of ArduPilot's trigger checks
-    qgc = np.array([it["params"][0] for it in items if it.get("command") == 206 and it["params"][0] > 0])
-    assert np.all(qgc <= want - late + 1e-9) and np.all(qgc >= want - late - 1e-3)
-    rows = [line.split("\t") for line in files[".waypoints"].read_text().splitlines()[1:]]
-    wpl = np.array([float(r[4]) for r in rows if int(r[3]) == 206 and float(r[4]) > 0])
-    assert np.all(wpl <= want - late + 1e-9) and np.all(wpl >= want - late - 1e-3)
+
+    def distances(rows):
+        """(trigger distance, fastest speed in effect while it is on, the mission's top speed)
+        of each segment, from a mission's (command, p1, p2) rows in order."""
+        out, now, top, on = [], None, 0.0, None
+        for command, p1, p2 in rows:
+            if command == 178:
+                now = p2
+                top = max(top, p2)
+                if on is not None:
+                    on[1] = max(on[1], p2)
+            elif command == 206 and p1 > 0:
+                on = [p1, now]
+            elif command == 206 and on is not None:
+                out.append(on)
+                on = None
+        return [(d, v, top) for d, v in out]
+
+    plan_rows, wpl_rows = [], []
+    for f in sorted(written):
+        if f.suffix == ".plan":
+            items = json.loads(f.read_text())["mission"]["items"]
+            plan_rows += distances([(it.get("command"), *it["params"][:2]) for it in items if "params" in it])
+        elif f.suffix == ".waypoints":
+            rows = [line.split("\t") for line in f.read_text().splitlines()[1:]]
+            wpl_rows += distances([(int(r[3]), float(r[4]), float(r[5])) for r in rows])
+    for got in (plan_rows, wpl_rows):
+        assert len(got) == len(want)
+        d, v, top = (np.array(c) for c in zip(*got))
+        assert np.all(d <= want - v / 50.0 + 1e-9)  # the photos no more than a base apart
+        assert np.all(d >= want - top / 50.0 - 1e-3)  # and not needlessly closer
+        assert (v < top - 0.01).any()  # the narrowed segments flown slower than the rest
     litchi = []  # each part file's trigger distance at each waypoint; a segment starts where it turns on
     for f in written:
         if f.name.endswith("_litchi.csv"):

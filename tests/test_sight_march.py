@@ -232,3 +232,21 @@ def test_the_highest_centre_under_a_polygon_by_tiles_is_that_of_the_centres_test
             assert got == want or (np.isnan(got) and np.isnan(want)), (k, got, want)
             seen.add("none" if want == -np.inf else "nodata" if np.isnan(want) else "some")
     assert seen >= {"some", "nodata"}, seen
+
+
+def test_infinite_elevations_are_nodata():
+    """A DEM whose nodata is -inf (or that holds infinities) reads them as nodata: the highest
+    ground under a footprint over them is refused, not planned over the ground around them."""
+    import shapely
+
+    from flightplan_gis.terrain import TerrainError
+
+    z = np.full((100, 100), 50.0)
+    z[40:45, 40:45] = -np.inf
+    z[80, 80] = np.inf
+    dem = Dem.from_array(z, (1.0, 0, 0, 0, -1.0, 100.0), CRS.from_epsg(EPSG).to_wkt(), nodata=-np.inf)
+    assert np.isnan(dem.data[40:45, 40:45]).all() and np.isnan(dem.data[80, 80])
+    assert np.isfinite(dem.data).sum() == 100 * 100 - 26
+    with pytest.raises(TerrainError, match="no data under part of the footprints"):
+        dem.highest_under(shapely.box(30, 40, 70, 70), EPSG)
+    assert dem.highest_under(shapely.box(5, 70, 25, 95), EPSG) == 50.0

@@ -161,14 +161,15 @@ def test_a_battery_no_longer_refuses_the_plan_over_a_bank(bank):
 def test_every_mission_climbs_no_faster_than_the_aircraft_can(bank, end):
     """On every leg of every flight the speed written times the leg's slope stays within
     the 3 m/s climb; and the missions are not slow everywhere: most of the photo legs' length
-    is flown at the survey speed."""
+    is flown at the survey speed (the slow legs are the bank's climbs and the stretches the
+    ground fit narrowed there, each at its own speed)."""
     plan, files = bank
     found = _files(files, end)
     assert len(found) == len(plan.flights)
     worst, fast, slow = 0.0, 0.0, 0.0
     for f in found:
         d, dz, v, along = READERS[end](f)
-        top = float(v.max())  # the flight's survey speed as written (its narrowest base's)
+        top = float(v.max())  # the flight's survey speed as written
         assert plan.speed_ms - 0.5 < top <= plan.speed_ms
         move = (d > 0.05) & along
         rate = np.abs(dz[move]) / d[move] * v[move]
@@ -176,7 +177,7 @@ def test_every_mission_climbs_no_faster_than_the_aircraft_can(bank, end):
         slow += float(d[along & (v < top - 0.005)].sum())
         fast += float(d[along & (v >= top - 0.005)].sum())
     assert worst <= CLIMB + 0.02, (end, worst)
-    assert slow > 0 and fast > 2 * slow, (end, fast, slow)
+    assert slow > 0 and fast > slow, (end, fast, slow)
 
 
 @pytest.mark.slow
@@ -291,3 +292,73 @@ def test_a_slow_leg_is_written_slow_at_both_its_waypoints():
     got = waypoint_speeds([wp(None), wp(2.345), wp(None), wp(None)], 8.0)
     assert got == [8.0, 2.34, 2.34, 8.0]
     assert math.isclose(waypoint_speeds([wp(9.0)], 8.0)[0], 8.0)
+
+
+def test_a_run_narrowed_to_its_own_base_is_a_slow_stretch_of_its_line_only():
+    """Three runs flown on along one line, the middle one capped (its base narrowed) at
+    4.567 m/s where the survey speed is 10 m/s: its stretch runs from 2 s (20 m) before it to
+    20 m after it, at 4.56 m/s (the cap rounded down to the cm/s), the legs between the runs
+    too; the first and last runs keep 10 m/s beyond it. Level ground and an infinite climb
+    (strip mode): nothing else is slow."""
+    from flightplan_gis.planning.altitudes import _slow_stretches
+    from flightplan_gis.planning.sequence import Run
+
+    def run(k, x0, x1, cont):
+        return Run(line=0, strip=0, first=k, last=k, heading_deg=90.0, start=(x0, 0.0), end=(x1, 0.0), continues=cont)
+
+    runs = [run(0, 0.0, 200.0, False), run(1, 210.0, 300.0, True), run(2, 310.0, 600.0, True)]
+    prof = [(np.array([0.0, r.length_m]), np.full(2, 50.0)) for r in runs]
+    _, st, gaps = _slow_stretches(prof, 10.0, math.inf, runs, [None, 4.567, None])
+    # along the line the middle run is 210 to 300 m: slow from 190 to 320 m
+    assert st[0] == ((190.0, 200.0, 4.56),), st
+    assert st[1] == ((0.0, 90.0, 4.56),) and st[2] == ((0.0, 10.0, 4.56),)
+    assert gaps == (None, 4.56, 4.56)  # the legs into the middle run and out of it
+    assert _slow_stretches(prof, 10.0, math.inf, runs, [None, None, None])[1] == ()
+    assert _slow_stretches(prof, 10.0, math.inf, runs, [None, 12.0, None])[1] == ()  # a cap above the speed
+
+
+@pytest.mark.slow
+def test_over_rough_ground_only_the_narrowed_stretches_fly_slower(db, tmp_path):
+    """The ground fit narrows the base on stretches of the lines over fractal relief (follow
+    mode): each of them is flown at a speed that takes a photo every trigger interval there
+    (its trigger distance over the camera's 2.5 s), the rest of the lines at the survey speed,
+    and the plan flies in less time than at the narrowest stretch's speed throughout. Flown as
+    PX4 flies its .plan, ArduPilot its WPL and Litchi its CSV, the photos keep the promise."""
+    from flightplan_gis import flown
+    from flightplan_gis.export import write_outputs
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from tests.helpers import EPSG as AREA_EPSG
+    from tests.test_terrain_promise import AREA, RES, SURFACES, X0, Y0
+
+    epoch = 2.5
+    wkt = CRS.from_epsg(AREA_EPSG).to_wkt()
+    dem = Dem.from_array(SURFACES["fractal"] + 300.0, (RES, 0, X0, 0, -RES, Y0), wkt)
+    settings = PlanSettings(height_m=60.0, dem=dem, terrain="follow", long_side="across", endurance_min=15)
+    plan = plan_survey(AREA, ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=epoch), settings)
+    base = float(plan.figures.base_m)
+    narrow = [s for s in plan.segments if s.trigger_distance_m < base * (1 - 1e-9)]
+    assert narrow and plan.coverage.ground_narrowed[0] < 1.0  # the case this is about
+    for s in plan.segments:
+        p = np.asarray(s.profile, dtype=float)[:, :2]
+        legs = np.hypot(*np.diff(p, axis=0).T)
+        v = np.asarray(s.speeds, dtype=float) if s.speeds else np.full(len(legs), plan.speed_ms)
+        assert (v <= s.trigger_distance_m / epoch + 1e-6).all(), (s.key, v.max(), s.trigger_distance_m)
+    full = [s for s in plan.segments if not s.speeds]
+    assert full, "every segment slowed: the survey speed is flown nowhere"
+    # the photo lines at their own speeds, against all of them at the narrowest stretch's speed
+    # (as the whole plan was flown before)
+    narrowest = min(s.trigger_distance_m for s in plan.segments) / epoch
+    own = at_narrowest = 0.0
+    for s in plan.segments:
+        legs = np.hypot(*np.diff(np.asarray(s.profile, dtype=float)[:, :2], axis=0).T)
+        v = np.asarray(s.speeds, dtype=float) if s.speeds else np.full(len(legs), plan.speed_ms)
+        own += float((legs / v).sum())
+        at_narrowest += float(legs.sum()) / min(narrowest, plan.speed_ms)
+    assert own < 0.95 * at_narrowest, (own, at_narrowest)
+    assert 0 < plan.summary().slow_share < 0.5
+    files = write_outputs(plan, tmp_path, ["qgc", "wpl", "litchi"])
+    flights = flown.as_flown_by_format(plan, files)  # each format's files flown as its target flies them
+    assert len(flights) == 3
+    for each in flights:
+        assert each.promised >= 0.999, (each.label, each.promised)

@@ -276,10 +276,28 @@ def strip_waypoints(plan: FlightPlan, flight: int | None, style: Style | None = 
         pts += [(*p, segs[-1].profile[-1][2], WpKind.LEAD, len(segs) - 1, segs[-1], None) for p in after]
     if not pts:
         return []
+    pts = _capped(plan, pts, style)
     pts = _fit_legs(pts, style, plan.area.scale_factor)
     if plan.settings.dem is not None and plan.settings.terrain == TerrainMode.FOLLOW:
         pts = _climb_limited(pts, float(plan.speed_ms), float(plan.settings.max_climb_ms), plan.area.scale_factor)
     return _waypoints(plan, pts)
+
+
+def _capped(plan: FlightPlan, pts: list[_Point], style: Style) -> list[_Point]:
+    """The points with the legs of each narrowed segment (its approach, its photo legs) no
+    faster than its cap (:func:`segment_cap`)."""
+    caps = {id(s): segment_cap(plan, s, style) for s in {id(p[5]): p[5] for p in pts}.values()}
+    if not any(c is not None for c in caps.values()):
+        return pts
+    out: list[_Point] = []
+    for i, (x, y, z, kind, n, s, v) in enumerate(pts):
+        cap = caps[id(s)]
+        # the approach: the point just before the segment's first station
+        approach = kind == WpKind.LEAD and i + 1 < len(pts) and pts[i + 1][3] == WpKind.START and pts[i + 1][4] == n
+        if cap is not None and (approach or kind in (WpKind.START, WpKind.FOLLOW)):
+            v = cap if v is None else min(v, cap)
+        out.append((x, y, z, kind, n, s, v))
+    return out
 
 
 def _waypoints(plan: FlightPlan, pts: list[_Point]) -> list[Waypoint]:
@@ -371,13 +389,32 @@ def _floor(v: float, step: float) -> float:
 def mission_speed(plan: FlightPlan, segs: Sequence[FlightSegment], style: Style) -> float:
     """The speed written (m/s, rounded down to the cm/s): the plan's, or, where the trigger is
     checked at intervals, the speed at which a photo every trigger interval, each up to one
-    check late, still comes within the narrowest segment's base: base / (interval + check)."""
+    check late, still comes within the narrowest base of the segments flown at it: base /
+    (interval + check). A segment the ground fit narrowed is flown slower on its own
+    (:func:`segment_cap`), not the whole flight."""
     v = float(plan.speed_ms)
     if style.trigger_rate_hz > 0 and segs:
-        b = min(float(s.trigger_distance_m) for s in segs)
+        wide = [s for s in segs if not narrowed(plan, s)] or list(segs)
+        b = min(float(s.trigger_distance_m) for s in wide)
         # a fixed wing's speed is its airspeed: downwind its ground speed is this much more
         tail = plan.fastest_ms - v
         v = min(v, b / (plan.setup.epoch_s + 1.0 / style.trigger_rate_hz) - tail)
+    return round(_floor(v, 0.01), 2)
+
+
+def narrowed(plan: FlightPlan, s: FlightSegment) -> bool:
+    """Whether the ground fit narrowed the segment's base below the layout's."""
+    return float(s.trigger_distance_m) < float(plan.figures.base_m) * (1.0 - 1e-9)
+
+
+def segment_cap(plan: FlightPlan, s: FlightSegment, style: Style) -> float | None:
+    """The most a narrowed segment is flown at where the trigger is checked at intervals (m/s,
+    rounded down to the cm/s): a photo every trigger interval, each up to one check late,
+    within its own base; None for a segment not narrowed or a trigger not checked so."""
+    if style.trigger_rate_hz <= 0 or not narrowed(plan, s):
+        return None
+    tail = plan.fastest_ms - float(plan.speed_ms)
+    v = float(s.trigger_distance_m) / (plan.setup.epoch_s + 1.0 / style.trigger_rate_hz) - tail
     return round(_floor(v, 0.01), 2)
 
 
@@ -432,9 +469,10 @@ def mission_items(plan: FlightPlan, flight: int | None, style: Style | None = No
     for i, wp in enumerate(wps):
         items.append(Item(Do.WAYPOINT, wp))
         if wp.kind == WpKind.START:
-            items.append(
-                Item(Do.TRIGGER_ON, wp, trigger_distance(float(segs[wp.segment].trigger_distance_m), speed, style))
-            )
+            seg = segs[wp.segment]
+            cap = segment_cap(plan, seg, style)
+            fastest = speed if cap is None else min(speed, cap)  # the late distance at its own speed
+            items.append(Item(Do.TRIGGER_ON, wp, trigger_distance(float(seg.trigger_distance_m), fastest, style)))
         elif wp.kind == WpKind.END:
             items.append(Item(Do.TRIGGER_OFF, wp))
         elif wp.kind == WpKind.SHOT:

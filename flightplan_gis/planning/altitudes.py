@@ -63,8 +63,13 @@ def altitudes(
     height: float,
     speed: float,
     home_xy: tuple[float, float],
+    caps: Seq[float | None] = (),
 ) -> Altitudes:
-    """Station heights: constant over flat ground, or fitted to the DEM (strip or follow)."""
+    """Station heights: constant over flat ground, or fitted to the DEM (strip or follow).
+    ``caps``: per run, the most it may be flown at (m/s; None: ``speed``), a run whose base is
+    narrower than the layout's taking a photo every trigger interval; a run capped below
+    ``speed`` is flown slower from :data:`SLOW_LEAD_S` before it to as long after it, as a
+    slow stretch of its line, the rest of the plan at ``speed``."""
     n = len(seq.x)
     runs = seq.runs
     run_len = np.array([r.length_m for r in runs])
@@ -79,15 +84,19 @@ def altitudes(
     warnings: list[str] = []
     stretches: tuple[tuple[_Stretch, ...], ...] = ()
     gaps: tuple[float | None, ...] = ()
+    capped = any(c is not None and c < speed for c in caps)
     if settings.terrain != TerrainMode.FOLLOW:
         alt_amsl, zprof = _strip_altitudes(
             runs, dem, epsg, step, 0.5 * float(g.footprint_across_m), height, n, 0.5 * float(g.footprint_along_m)
         )
+        if capped:  # a strip's altitude is level along its line: only the capped runs slow it
+            zprof, stretches, gaps = _slow_stretches(zprof, speed, math.inf, runs, caps)
     else:
         alt_amsl, zprof, steepest = _follow_altitudes(
             seq, dem, epsg, step, height, settings.terrain_tolerance_m, ground
         )
-        zprof, stretches, gaps = _slow_stretches(zprof, speed, settings.max_climb_ms, runs)
+        level = zprof
+        zprof, stretches, gaps = _slow_stretches(level, speed, settings.max_climb_ms, runs)
         slowest = min([v for st in stretches for _, _, v in st] + [g for g in gaps if g is not None], default=speed)
         if slowest < settings.min_speed_ms:
             raise InputError(
@@ -108,6 +117,8 @@ def altitudes(
                     Kind.SLOW_STRETCHES,
                 )
             )
+        if capped:  # the climbs' stretches and the capped runs', together
+            zprof, stretches, gaps = _slow_stretches(level, speed, settings.max_climb_ms, runs, caps)
     agl = alt_amsl - ground
     if np.any(agl <= 0):
         raise InputError("at this height the aircraft would be below the ground somewhere; fly higher")
@@ -223,7 +234,11 @@ SLOW_MERGE_S = 5.0
 
 
 def _slow_stretches(
-    zprof: list[_Profile], speed: float, climb: float, runs: Seq[Run] | None = None
+    zprof: list[_Profile],
+    speed: float,
+    climb: float,
+    runs: Seq[Run] | None = None,
+    caps: Seq[float | None] = (),
 ) -> tuple[list[_Profile], tuple[tuple[_Stretch, ...], ...], tuple[float | None, ...]]:
     """Where follow mode must fly slower than ``speed`` (m/s) to climb or descend no faster
     than ``climb`` (m/s): on the profile legs steeper than ``climb / speed``, each stretch of
@@ -231,7 +246,9 @@ def _slow_stretches(
     :data:`SLOW_MERGE_S` joined) at the speed its steepest leg allows, rounded down to the
     cm/s. The runs flown on straight along one line (``runs``: their :class:`Run` records;
     None: every profile a line of its own) are taken as one profile, the legs between them
-    included.
+    included. ``caps``: per run, the most it may be flown at (None: ``speed``): a run capped
+    below ``speed`` is a stretch of its line too, from :data:`SLOW_LEAD_S` before it to as
+    long after it, at its cap rounded down to the cm/s.
 
     The profiles with a vertex at every stretch's ends inside a run (the altitudes
     unchanged); per run its stretches ``(from, to, m/s)`` along it; and per run the speed of
@@ -255,6 +272,9 @@ def _slow_stretches(
         ws = np.concatenate([zprof[k][0] + o for k, o in zip(chain, offs)])
         wz = np.concatenate([zprof[k][1] for k in chain])
         line = _line_stretches(ws, wz, speed, climb)
+        if caps:
+            ends = [(float(zprof[k][0][0]) + o, float(zprof[k][0][-1]) + o, caps[k]) for k, o in zip(chain, offs)]
+            line = _with_caps(line, ends, speed, float(ws[0]), float(ws[-1]))
         if not line:
             continue
         for j, (k, o) in enumerate(zip(chain, offs)):
@@ -293,6 +313,32 @@ def _line_stretches(ws: np.ndarray, wz: np.ndarray, speed: float, climb: float) 
         else:
             found.append([s0, s1, v])
     return [(a, b, v) for a, b, v in found]
+
+
+def _with_caps(
+    line: list[_Stretch], runs: list[tuple[float, float, float | None]], speed: float, first: float, last: float
+) -> list[_Stretch]:
+    """A line's slow stretches (``line``, in order) with those of its runs capped below
+    ``speed`` (``runs``: each run's (from, to) along the line and its cap): each from
+    :data:`SLOW_LEAD_S` before the run to as long after it (within the line, ``first`` to
+    ``last``), at its cap rounded down to the cm/s; stretches closer than
+    :data:`SLOW_MERGE_S` flown as one, at the slower."""
+    lead, join = SLOW_LEAD_S * speed, SLOW_MERGE_S * speed
+    added = [
+        (max(first, a - lead), min(last, b + lead), math.floor(c * 100.0 + 1e-9) / 100.0)
+        for a, b, c in runs
+        if c is not None and c < speed
+    ]
+    if not added:
+        return line
+    merged: list[list[float]] = []
+    for s0, s1, v in sorted([*line, *added]):
+        if merged and s0 - merged[-1][1] < join:
+            merged[-1][1] = max(merged[-1][1], s1)
+            merged[-1][2] = min(merged[-1][2], v)
+        else:
+            merged.append([s0, s1, v])
+    return [(a, b, v) for a, b, v in merged]
 
 
 def speed_along(stretches: Iterable[_Stretch], s: npt.ArrayLike, speed: float) -> np.ndarray:

@@ -88,6 +88,7 @@ def fit_to_the_ground(setup: ImagingSetup, settings: PlanSettings, g: Figures, p
     best promise, the first found, its promise and pair overlaps on the ground measured and
     said. The fit calls no stage of the planner itself."""
     chosen = settings
+    survey_speed = plan.speed_ms
     shares: RunShares = {}
     closer: GapShares = {}
     best: OnTheGround | None = None
@@ -95,10 +96,11 @@ def fit_to_the_ground(setup: ImagingSetup, settings: PlanSettings, g: Figures, p
         hooks.checkpoint("the promise on the ground")
         kf, ks = min(shares.values(), default=1.0), min(closer.values(), default=1.0)
         if step:
-            speed = min(float(pg.max_speed_ms(float(g.base_m) * kf, setup.epoch_s)), settings.max_speed_ms)
-            if speed < settings.min_speed_ms:  # a base narrower than the slowest survey speed allows
+            slowest = min(float(pg.max_speed_ms(float(g.base_m) * kf, setup.epoch_s)), settings.max_speed_ms)
+            if slowest < settings.min_speed_ms:  # a base narrower than the slowest survey speed allows
                 break
-            plan = yield Edit(speed, narrowed=dict(shares), closer=dict(closer))
+            # the narrowed stretches are flown at their own speed, the rest at the first plan's
+            plan = yield Edit(survey_speed, narrowed=dict(shares), closer=dict(closer))
         fitted = yield from kept_at_the_edges(counted_on_the_ground(replace(plan, settings=chosen)), (shares, closer))
         if fitted.plan.coverage.promised >= 1.0:  # said kept only on the fine cells
             fitted = counted_on_the_ground(fitted.plan, fine=True, footprints=fitted.footprints)
@@ -113,6 +115,8 @@ def fit_to_the_ground(setup: ImagingSetup, settings: PlanSettings, g: Figures, p
         short_f, short_s = cov.images_min < cov.forward_images, cov.strips_min < cov.side_strips
         if not (short_f or short_s):
             break
+        if best.framed is not None:  # not held through the next count (counted again if it stays best)
+            best = replace(best, framed=None)
         if short_f:  # the stretches whose photos see a cell short along their strip, each 5 % denser
             for key in short_stretches(fitted):
                 shares[key] = shares.get(key, 1.0) * FIT_STEP

@@ -391,7 +391,9 @@ def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
         fitted = [_fitted(area, plan.setup, settings, fly, plan)]
         if _faster(other) <= _faster(fitted[0].plan):
             fitted.append(_fitted(area, other.setup, settings, other_fly, other))
-        return min(fitted, key=lambda f: _faster(f.plan)).seen()
+        kept = min(fitted, key=lambda f: _faster(f.plan))
+        fitted.clear()  # the other's pairs kept for its sight count are let go before this one's
+        return kept.seen()
     if settings.long_side is not None:
         setup = replace(setup, long_side=settings.long_side)
     return _seen(_plan(area, setup, settings))
@@ -438,19 +440,24 @@ def _fitted(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, fly: 
 
     fixed = settings if settings.azimuth_deg is not None else replace(settings, azimuth_deg=plan.azimuth_deg)
     fit = ground_fit.fit_to_the_ground(setup, settings, fly.layout, plan)
-    try:
+    try:  # only the fit's own end is caught: a StopIteration from a stage is an error
         edit = next(fit)
-        while True:
-            again = replace(
-                fly,
-                speed_ms=edit.speed_ms,
-                narrowed=tuple(sorted(edit.narrowed.items())),
-                closer=tuple(sorted(edit.closer.items())),
-            )
-            edit = fit.send(plan_with(area, setup, fixed, again, edit.reach))
     except StopIteration as done:
-        fitted: Fitted = done.value
-        return fitted
+        first: Fitted = done.value
+        return first
+    while True:
+        again = replace(
+            fly,
+            speed_ms=edit.speed_ms,
+            narrowed=tuple(sorted(edit.narrowed.items())),
+            closer=tuple(sorted(edit.closer.items())),
+        )
+        laid_out = plan_with(area, setup, fixed, again, edit.reach)
+        try:
+            edit = fit.send(laid_out)
+        except StopIteration as done:
+            fitted: Fitted = done.value
+            return fitted
 
 
 def plan_with(
@@ -553,11 +560,14 @@ def _assemble(
     seq = sequence_corridor(passes, home_xy) if settings.corridor is not None else sequence_stations(passes, home_xy)
     if home_xy is None:
         home_xy = (float(seq.x[0]), float(seq.y[0]))
-    narrowest = min((r.spacing_m for r in seq.runs if r.spacing_m), default=0.0)
-    if narrowest:  # a photo every trigger interval on the narrowest run too
-        speed = min(speed, float(pg.max_speed_ms(narrowest / area.scale_factor, setup.epoch_s)))
+    # a photo every trigger interval on a run narrowed to a base of its own: that run (and the
+    # seconds before and after it) flown slower, the rest at the survey speed
+    caps = [
+        float(pg.max_speed_ms(r.spacing_m / area.scale_factor, setup.epoch_s)) if r.spacing_m else None
+        for r in seq.runs
+    ]
     hooks.checkpoint("altitudes")
-    alt = altitudes(seq, area, settings, g, height, speed, home_xy)
+    alt = altitudes(seq, area, settings, g, height, speed, home_xy, caps)
     hooks.checkpoint("route")
     kin = None if fly.kinematics is None else replace(fly.kinematics, speed_ms=alt.speed)
     way = route(seq, alt, settings, home_xy, float(g.base_m), area.scale_factor, kin, area.convergence_deg)

@@ -371,10 +371,13 @@ class CheckPhotosAlgorithm(BaseAlgorithm):
             home_lonlat=home,
             crosshatch=self.parameterAsBool(parameters, self.CROSSHATCH, context),
         )
-        # None when no gap has a polygon part: the caller checks only that there are gaps, not
-        # this (the command line does)
         gaps = reflight_area(result, area)
-        again = plan_survey(gaps, setup, settings, cancelled=feedback.isCanceled)  # type: ignore[arg-type]
+        if gaps is None:  # gaps with no area of their own to fly over (slivers the count left as lines)
+            feedback.pushWarning(
+                self.tr("Reflight: the gaps have no area of their own to plan a flight over; no reflight written")
+            )
+            return path
+        again = plan_survey(gaps, setup, settings, cancelled=feedback.isCanceled)
         # the command line's rule: every mission format this reflight can be written to, and why not WPML
         fmts, notes = mission_formats(
             again, [Format.QGC, Format.WPL, Format.LITCHI, Format.CSV, Format.WPML], None, every=True
