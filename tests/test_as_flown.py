@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+import zipfile
 
 import numpy as np
 import pytest
@@ -19,6 +21,7 @@ import shapely
 from pyproj import Proj, Transformer
 
 from flightplan_gis.area import SurveyArea
+from flightplan_gis.errors import InputError
 from flightplan_gis.export import write_outputs
 from flightplan_gis.export.common import MissionOptions
 from flightplan_gis.flown import fly_file
@@ -239,6 +242,34 @@ def _mutate_plan_file(path, change):
     for it in doc["mission"]["items"]:
         change(it)
     path.write_text(json.dumps(doc))
+
+
+@pytest.fixture(scope="module")
+def wpml_plan(cams):
+    """A plan DJI Pilot 2 flies (the Mavic 3 Enterprise's)."""
+    return plan_survey(
+        SurveyArea.read(SAMPLES / "football_field.geojson"), _setup(cams["m3e"], "along"), PlanSettings(height_m=40)
+    )
+
+
+@pytest.mark.parametrize("tag", ["actionGroupEndIndex", "actionTriggerParam", "index", "executeHeight"])
+def test_a_wpml_file_without_an_element_the_aircraft_needs_is_said(wpml_plan, tag, tmp_path):
+    """A DJI WPML mission missing one of the elements its waypoints or photo groups are flown
+    by is the project's one-line input error naming the file and the element, not a bare
+    TypeError."""
+    f = written_missions(wpml_plan, tmp_path, formats=["wpml"])["_wpml.kmz"][0]
+    with zipfile.ZipFile(f) as z:
+        files = {n: z.read(n) for n in z.namelist()}
+    wpml, n = re.subn(rf"<wpml:{tag}>[^<]*</wpml:{tag}>".encode(), b"", files["wpmz/waylines.wpml"])
+    assert n > 0
+    files["wpmz/waylines.wpml"] = wpml
+    with zipfile.ZipFile(f, "w") as z:
+        for name, data in files.items():
+            z.writestr(name, data)
+    with pytest.raises(InputError) as e:
+        fly_file(f)
+    message = str(e.value)
+    assert f"wpml:{tag}" in message and f.name in message and "\n" not in message
 
 
 @pytest.mark.slow

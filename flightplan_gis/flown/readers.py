@@ -13,12 +13,15 @@ import json
 import math
 import xml.etree.ElementTree as ET
 import zipfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import Any, TypeVar, overload
+
+import numpy as np
 
 from ..errors import InputError
-from .program import Action, Camera, Step, Target
+from .program import Action, Camera, Rise, Step, Target
 
 #: The targets' defaults that the files do not carry.
 #: PX4: the camera_trigger module checks the distance every 50 ms (``poll_interval_usec =
@@ -44,12 +47,26 @@ CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST = 115, 178, 206
 FRAME_AMSL, FRAME_REL_HOME, FRAME_TERRAIN = 0, 3, 10
 
 Ground = Callable[[float, float], float]  # (lon, lat) -> ground elevation, on the home's datum
+#: a MAVLink mission item: command, frame and its 7 params (None: NaN, as QGC writes it)
+Row = tuple[int, int, Sequence[float | None]]
+#: the take-off point: lon, lat and its altitude (AMSL; None: not known)
+Home = tuple[float, float, float | None]
+PathLike = str | Path
+
+_T = TypeVar("_T")
 
 
 class Mission:
     """A file's steps, speed and target."""
 
-    def __init__(self, steps: list[Step], speed_ms: float, target: Target, notes: tuple[str, ...] = (), terrain=None):
+    def __init__(
+        self,
+        steps: list[Step],
+        speed_ms: float,
+        target: Target,
+        notes: tuple[str, ...] = (),
+        terrain: Rise | None = None,
+    ):
         self.steps, self.speed_ms, self.target, self.notes = steps, speed_ms, target, notes
         #: the autopilot's terrain's rise from home at (lon, lat), for terrain-frame legs
         self.terrain = terrain
@@ -70,7 +87,9 @@ def _alt(frame: int, alt: float, lon: float, lat: float, home_amsl: float | None
     raise InputError(f"MAVLink frame {frame} is not flown here")
 
 
-def _autopilot_terrain(rows, home, ground: Ground | None):
+def _autopilot_terrain(
+    rows: Sequence[Row], home: Home, ground: Ground | None
+) -> tuple[Ground | None, float | None, Rise | None]:
     """For a mission with terrain-frame items over a DEM: ArduPilot's terrain (its grid,
     :mod:`.terrain_grid`), its height at home, and its rise from home at a point; else the
     ground, home's altitude and None. ArduPilot holds such an item's height above that grid,
@@ -83,13 +102,13 @@ def _autopilot_terrain(rows, home, ground: Ground | None):
     ap = AutopilotTerrain(ground)
     at_home = ap(home_lon, home_lat)
 
-    def rise(lon, lat):  # arrays
+    def rise(lon: np.ndarray, lat: np.ndarray) -> np.ndarray:
         return ap.many(lon, lat) - at_home
 
     return ap, at_home, rise
 
 
-def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float | None) -> Mission:
+def _mavlink(rows: Sequence[Row], firmware: str, home: Home, ground: Ground | None, accept_m: float | None) -> Mission:
     """MAVLink mission items (command, frame, params[7]) as ``firmware`` runs them: a DO
     command after a waypoint runs when that waypoint is reached, in order. ``accept_m``: the
     vehicle's acceptance radius (NAV_ACC_RAD, WPNAV_RADIUS; None: its default)."""
@@ -113,8 +132,8 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
             raise InputError("a camera command before the first waypoint")
         steps[-1] = replace(steps[-1], actions=steps[-1].actions + (action,))
 
-    for command, frame, p in rows:
-        p = [math.nan if v is None else float(v) for v in p]
+    for command, frame, given in rows:
+        p = [math.nan if v is None else float(v) for v in given]
         if command == NAV_TAKEOFF:
             steps.append(Step(home_lon, home_lat, alt_of(frame, p[6], home_lon, home_lat)))
         elif command == NAV_WAYPOINT:
@@ -146,7 +165,7 @@ def _mavlink(rows, firmware: str, home, ground: Ground | None, accept_m: float |
     return Mission(steps, first, target, tuple(dict.fromkeys(notes)), terrain=rise)
 
 
-def read_plan(path, ground: Ground | None = None, accept_m: float | None = None) -> Mission:
+def read_plan(path: PathLike, ground: Ground | None = None, accept_m: float | None = None) -> Mission:
     """QGroundControl's ``.plan``: its SimpleItems, and a Survey item's stored items (which
     QGC flies until the survey is edited), for the firmware it names."""
     doc = json.loads(Path(path).read_text(encoding="utf-8"))
@@ -155,7 +174,7 @@ def read_plan(path, ground: Ground | None = None, accept_m: float | None = None)
     if firmware is None:
         raise InputError(f"firmwareType {m.get('firmwareType')} is neither PX4 (12) nor ArduPilot (3)")
     lat, lon, alt = m["plannedHomePosition"]
-    rows = []
+    rows: list[Row] = []
     for it in m["items"]:
         inner = it["TransectStyleComplexItem"]["Items"] if it.get("type") == "ComplexItem" else [it]
         rows += [(i["command"], i["frame"], i["params"]) for i in inner]
@@ -165,7 +184,7 @@ def read_plan(path, ground: Ground | None = None, accept_m: float | None = None)
     return mission
 
 
-def read_wpl(path, ground: Ground | None = None, accept_m: float | None = None) -> Mission:
+def read_wpl(path: PathLike, ground: Ground | None = None, accept_m: float | None = None) -> Mission:
     """``QGC WPL 110`` as ArduPilot's loader (Mission Planner) reads it: row 0 is home (AMSL)."""
     lines = Path(path).read_text(encoding="utf-8").splitlines()
     if not lines or not lines[0].startswith("QGC WPL 110"):
@@ -176,18 +195,18 @@ def read_wpl(path, ground: Ground | None = None, accept_m: float | None = None) 
     return _mavlink(items, "ardupilot", (float(home[9]), float(home[8]), float(home[10])), ground, accept_m)
 
 
-def read_litchi(path) -> Mission:
+def read_litchi(path: PathLike) -> Mission:
     """Litchi's mission CSV: the aircraft stops at each waypoint (curve size 0), runs its
     actions there, and turns from one waypoint's heading to the next's on the way (the
     mission's Custom heading mode); a photo distance interval takes photos from its waypoint
     to the next."""
     rows = list(csv.DictReader(io.StringIO(Path(path).read_text(encoding="utf-8"))))
     steps: list[Step] = []
-    speeds = []
+    speeds: list[float] = []
     for i, r in enumerate(rows):
         if int(float(r["altitudemode"])) != 0:
             raise InputError("Litchi altitudes above sea level are not flown here")
-        actions = []
+        actions: list[Action] = []
         for k in range(1, 16):
             kind = int(float(r[f"actiontype{k}"]))
             if kind == 1:
@@ -229,23 +248,41 @@ _WPML = ("{http://www.dji.com/wpmz/1.0.2}", "{http://www.uav.com/wpmz/1.0.2}")
 
 
 class _Wpml:
-    """A WPML document's elements in its own namespace."""
+    """A WPML document's elements in its own namespace; ``source``: the file, for the errors."""
 
-    def __init__(self, data: bytes):
+    def __init__(self, data: bytes, source: PathLike = "waylines.wpml"):
         self.ns = next((ns for ns in _WPML if ns[1:-1].encode() in data), _WPML[0])
         self.root = ET.fromstring(data)
+        self.source = source
 
-    def t(self, el, tag: str, default=None):
+    @overload
+    def t(self, el: ET.Element | None, tag: str) -> str | None: ...
+    @overload
+    def t(self, el: ET.Element | None, tag: str, default: _T) -> str | _T: ...
+    def t(self, el: ET.Element | None, tag: str, default: Any = None) -> Any:
         found = None if el is None else el.find(f"{self.ns}{tag}")
         return default if found is None or found.text is None else found.text.strip()
 
-    def all(self, el, tag: str):
+    def need(self, el: ET.Element | None, tag: str) -> str:
+        """The text of ``el``'s ``tag`` element, which the aircraft needs: a file without it
+        is said, with the element and where it is missing."""
+        text = self.t(el, tag)
+        if text is None:
+            where = "" if el is None else f" (in {el.tag.rpartition('}')[2]})"
+            raise InputError(
+                f"{self.source}: waylines.wpml lacks wpml:{tag}{where}, which the aircraft flies by: "
+                "write the mission again, or add the element"
+            )
+        return text
+
+    def all(self, el: ET.Element, tag: str) -> list[ET.Element]:
         return el.findall(f"{self.ns}{tag}")
 
 
-def _wpml_actions(w: _Wpml, pm, target: str, notes: list[str]) -> tuple[list[Action], bool]:
+def _wpml_actions(w: _Wpml, pm: ET.Element, target: str, notes: list[str]) -> tuple[list[Action], bool]:
     """A waypoint's photo actions, and whether it turns the gimbal to nadir."""
-    actions, nadir = [], False
+    actions: list[Action] = []
+    nadir = False
     for g in w.all(pm, "actionGroup"):
         trig = g.find(f"{w.ns}actionTrigger")
         kind = w.t(trig, "actionTriggerType")
@@ -261,20 +298,20 @@ def _wpml_actions(w: _Wpml, pm, target: str, notes: list[str]) -> tuple[list[Act
         elif target == "djifly":
             notes.append(f"DJI Fly runs no {kind} trigger: no photos from it")
         elif kind == "multipleDistance":
-            until = int(w.t(g, "actionGroupEndIndex"))
-            actions.append(Action(Camera.EVERY, float(w.t(trig, "actionTriggerParam")), until=until))
+            until = int(w.need(g, "actionGroupEndIndex"))
+            actions.append(Action(Camera.EVERY, float(w.need(trig, "actionTriggerParam")), until=until))
         else:
             raise InputError(f"WPML action trigger {kind} is not simulated")
     return actions, nadir
 
 
-def read_wpml(path, target: str = "dji") -> Mission:
+def read_wpml(path: PathLike, target: str = "dji") -> Mission:
     """A DJI WPML KMZ's ``waylines.wpml`` (what the aircraft executes): each waypoint flown to
     and stopped at, its heading mode, and its action groups (``reachPoint`` at the waypoint,
     ``multipleDistance`` from the group's first waypoint to its last). ``target``: ``dji``
     (DJI Pilot 2) or ``djifly`` (DJI Fly, which runs ``reachPoint`` actions alone)."""
     with zipfile.ZipFile(path) as z:
-        w = _Wpml(z.read("wpmz/waylines.wpml"))
+        w = _Wpml(z.read("wpmz/waylines.wpml"), path)
     folder = w.root.find(f"{_K}Document/{_K}Folder")
     if folder is None:
         raise InputError(f"{path} has no wayline")
@@ -298,9 +335,10 @@ def read_wpml(path, target: str = "dji") -> Mission:
             notes.append(f"turn mode {turn}: flown here as stopping at each waypoint")
         actions, turns_down = _wpml_actions(w, pm, target, notes)
         nadir = nadir or turns_down
-        if int(w.t(pm, "index")) != len(steps):
-            raise InputError(f"WPML waypoint index {w.t(pm, 'index')} out of order")
-        height = float(w.t(pm, "executeHeight"))
+        index = w.need(pm, "index")
+        if int(index) != len(steps):
+            raise InputError(f"WPML waypoint index {index} out of order")
+        height = float(w.need(pm, "executeHeight"))
         steps.append(Step(lon, lat, height, 0.0, heading, mode == "smoothTransition", tuple(actions)))
         speeds.append(float(w.t(pm, "waypointSpeed", speed)))
     if not nadir:
@@ -308,7 +346,7 @@ def read_wpml(path, target: str = "dji") -> Mission:
     return Mission(_leg_speeds(steps, speeds, speed), speed, TARGETS[target], tuple(dict.fromkeys(notes)))
 
 
-def read_mission(path, ground: Ground | None = None, accept_m: float | None = None) -> Mission:
+def read_mission(path: PathLike, ground: Ground | None = None, accept_m: float | None = None) -> Mission:
     """Any mission file this planner writes, by its name."""
     name = str(path)
     if name.endswith(".plan"):
