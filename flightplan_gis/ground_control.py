@@ -30,7 +30,7 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -45,6 +45,8 @@ if TYPE_CHECKING:
 
     from .area import SurveyArea
     from .check.verdict import CheckResult
+    from .imaging import Figures, ImagingSetup
+    from .terrain import Dem
 
 #: SG Eye UK: 5 control points up to 10 acres (4.05 ha), one more each further 10 acres.
 BASE_COUNT, BASE_AREA_HA = 5, 4.05
@@ -56,6 +58,59 @@ MIN_IMAGES, MIN_STRIPS = 9, 2
 MIN_CHECKPOINTS = 3
 #: The most candidate points examined (a grid over the area, coarser on a large one).
 MAX_CANDIDATES = 6000
+
+
+# What of a plan (:class:`flightplan_gis.model.FlightPlan`) the points are placed by, named
+# here so that this module needs nothing of the model, which holds its result.
+
+
+class _Stations(Protocol):
+    """The plan's camera stations (:class:`flightplan_gis.model.Stations`)."""
+
+    @property
+    def seq(self) -> np.ndarray: ...
+    @property
+    def strip(self) -> np.ndarray: ...
+    @property
+    def flight(self) -> np.ndarray: ...
+    @property
+    def x(self) -> np.ndarray: ...
+    @property
+    def y(self) -> np.ndarray: ...
+    @property
+    def height_agl_m(self) -> np.ndarray: ...
+    @property
+    def alt_amsl_m(self) -> np.ndarray | None: ...
+    @property
+    def grid_heading_deg(self) -> np.ndarray: ...
+
+
+class _Settings(Protocol):
+    """The plan's settings (:class:`flightplan_gis.model.PlanSettings`)."""
+
+    @property
+    def dem(self) -> Dem | None: ...
+    @property
+    def position_error_m(self) -> float | None: ...
+    @property
+    def no_fly(self) -> BaseGeometry | None: ...
+
+
+class Plan(Protocol):
+    """A flight plan as ground control is placed by it (:class:`flightplan_gis.model.FlightPlan`)."""
+
+    @property
+    def area(self) -> SurveyArea: ...
+    @property
+    def setup(self) -> ImagingSetup: ...
+    @property
+    def settings(self) -> _Settings: ...
+    @property
+    def figures(self) -> Figures: ...
+    @property
+    def target(self) -> Figures: ...
+    @property
+    def stations(self) -> _Stations: ...
 
 
 @dataclass(frozen=True)
@@ -123,7 +178,7 @@ def count_for(area_m2: float, rules: Rules) -> int:
     return BASE_COUNT + max(0, math.ceil((ha - BASE_AREA_HA) / BASE_AREA_HA - 1e-9))
 
 
-def seen_by(plan, x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+def seen_by(plan: Plan, x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """The (point, station) pairs where the station's photo sees the ground point (x, y):
     the ray from the camera to the point, on the DEM's ground where there is one, within the
     image less the position error on every side."""
@@ -150,7 +205,7 @@ def seen_by(plan, x: npt.ArrayLike, y: npt.ArrayLike) -> tuple[np.ndarray, np.nd
     return pi[ok], si[ok]
 
 
-def _counts(plan, pi: np.ndarray, si: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+def _counts(plan: Plan, pi: np.ndarray, si: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Per point: the photos of the one flight that sees it most, and that flight's strips."""
     st = plan.stations
     fl = np.asarray(st.flight)[si]
@@ -201,7 +256,7 @@ def _far_first(cands: np.ndarray, chosen: list[int], count: int, also: np.ndarra
     return out
 
 
-def place(plan, rules: Rules | None = None, candidates_xy: np.ndarray | None = None) -> GroundControl:
+def place(plan: Plan, rules: Rules | None = None, candidates_xy: np.ndarray | None = None) -> GroundControl:
     """Control points and checkpoints for ``plan`` by ``rules``: among ``candidates_xy`` (UTM,
     the user's own points) or a grid over the area inset by a strip spacing."""
     hooks.checkpoint("placing ground control", counts=False)
@@ -253,7 +308,7 @@ def place(plan, rules: Rules | None = None, candidates_xy: np.ndarray | None = N
     )
 
 
-def _regions(plan, rules: Rules, problems: list[str]) -> tuple[BaseGeometry, BaseGeometry, float]:
+def _regions(plan: Plan, rules: Rules, problems: list[str]) -> tuple[BaseGeometry, BaseGeometry, float]:
     """The area less its no-fly zones, the same inset by the rules' margin (where points go),
     and the candidates' grid step (grid metres)."""
     area, g = plan.area, plan.figures
@@ -294,7 +349,7 @@ def _own_kept(
     return ~outside
 
 
-def _seeds(plan, inner: BaseGeometry, vc: np.ndarray, radius: float, own: bool, problems: list[str]) -> list[int]:
+def _seeds(plan: Plan, inner: BaseGeometry, vc: np.ndarray, radius: float, own: bool, problems: list[str]) -> list[int]:
     """The first picks: nearest the corners of the inner area's bounding rectangle, then its
     centre; a corner with no well-seen ground near it said."""
     area = plan.area
@@ -342,7 +397,7 @@ def _ll(area: SurveyArea, x: float, y: float) -> str:
 
 
 def _point(
-    plan,
+    plan: Plan,
     k: int,
     role: str,
     xy: np.ndarray,
