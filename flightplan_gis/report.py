@@ -15,6 +15,8 @@ import base64
 import html
 import io
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, Literal, Protocol, TypedDict
 
 import numpy as np
 
@@ -24,6 +26,13 @@ from .atomic import staged
 from .fields import render
 from .options import COLUMNS, flight_options
 from .report_figures import height_plot, mpl_pyplot, plan_map, png_bytes
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .imaging import ImagingSetup
+    from .model import FlightPlan
+    from .options import OptionsTable
 
 #: Two classes of on-board positioning for the georeferencing table (assumptions, stated).
 GNSS_CLASSES = (
@@ -47,9 +56,32 @@ ISO_ADVICE = (
 # --- the report's numbers -------------------------------------------------------------------
 
 
-def aperture_text(cam: dict, k: int) -> str:
+class CameraSettings(TypedDict):
+    """:func:`camera_settings`: the shutter for 0.5 and 1 px of motion blur (s), the pixel
+    pitch (µm), and for a circle of confusion of 1 and 2 px (``coc1px``, ``coc2px``) the least
+    f-number that keeps the ground sharp, the full stop at or above it (None: beyond f/32),
+    the f-number where diffraction starts to blur more, and the hyperfocal distance at that
+    stop (m; at f/32 beyond it)."""
+
+    shutter_05px_s: float
+    shutter_1px_s: float
+    pixel_pitch_um: float
+    f_min_coc1px: float
+    f_stop_coc1px: float | None
+    f_diffraction_coc1px: float
+    hyperfocal_at_f_stop_coc1px_m: float
+    f_min_coc2px: float
+    f_stop_coc2px: float | None
+    f_diffraction_coc2px: float
+    hyperfocal_at_f_stop_coc2px_m: float
+
+
+def aperture_text(cam: CameraSettings, k: Literal[1, 2]) -> str:
     """The aperture range for a circle of confusion of k pixels, in words."""
-    lo, hi = cam[f"f_stop_coc{k}px"], cam[f"f_diffraction_coc{k}px"]
+    if k == 1:
+        lo, hi = cam["f_stop_coc1px"], cam["f_diffraction_coc1px"]
+    else:
+        lo, hi = cam["f_stop_coc2px"], cam["f_diffraction_coc2px"]
     if lo is None:
         return "no full stop up to f/32 keeps the ground sharp: fly higher or use a shorter lens"
     if lo > hi:
@@ -60,30 +92,42 @@ def aperture_text(cam: dict, k: int) -> str:
     )
 
 
-def camera_settings(plan) -> dict:
+def _aperture(nearest_m: float, focal_mm: float, coc_mm: float) -> tuple[float, float | None, float, float]:
+    """For a circle of confusion of ``coc_mm``: the least f-number that keeps the ground from
+    ``nearest_m`` on sharp, its full stop (None: beyond f/32), the diffraction limit, and the
+    hyperfocal distance at that stop (m; at f/32 beyond it)."""
+    n_min = float(pg.min_f_number_for_ground(nearest_m, focal_mm, coc_mm))
+    stop = pg.round_up_f_stop(max(n_min, 1.0))
+    diffraction = float(pg.max_f_number_for_diffraction(coc_mm))
+    return n_min, stop, diffraction, float(pg.hyperfocal_m(focal_mm, stop or 32, coc_mm))
+
+
+def camera_settings(plan: FlightPlan) -> CameraSettings:
     """Shutter, aperture and ISO advice at the plan's speed and height."""
     s = plan.setup
     cam = s.camera
     gsd_min = float(plan.station_gsd_m().min())
     nearest = float(plan.stations.height_agl_m.min())
-    out = {
+    f_min1, f_stop1, f_diffraction1, hyperfocal1 = _aperture(nearest, s.focal_mm, 1 * cam.pixel_pitch_mm)
+    f_min2, f_stop2, f_diffraction2, hyperfocal2 = _aperture(nearest, s.focal_mm, 2 * cam.pixel_pitch_mm)
+    return {
         "shutter_05px_s": float(pg.shutter_s(gsd_min, plan.fastest_ms, 0.5)),
         "shutter_1px_s": float(pg.shutter_s(gsd_min, plan.fastest_ms, 1.0)),
         "pixel_pitch_um": cam.pixel_pitch_mm * 1000,
+        "f_min_coc1px": f_min1,
+        "f_stop_coc1px": f_stop1,
+        "f_diffraction_coc1px": f_diffraction1,
+        "hyperfocal_at_f_stop_coc1px_m": hyperfocal1,
+        "f_min_coc2px": f_min2,
+        "f_stop_coc2px": f_stop2,
+        "f_diffraction_coc2px": f_diffraction2,
+        "hyperfocal_at_f_stop_coc2px_m": hyperfocal2,
     }
-    for k in (1, 2):
-        coc = k * cam.pixel_pitch_mm
-        n_min = float(pg.min_f_number_for_ground(nearest, s.focal_mm, coc))
-        out[f"f_min_coc{k}px"] = n_min
-        out[f"f_stop_coc{k}px"] = pg.round_up_f_stop(max(n_min, 1.0))
-        out[f"f_diffraction_coc{k}px"] = float(pg.max_f_number_for_diffraction(coc))
-        out[f"hyperfocal_at_f_stop_coc{k}px_m"] = float(pg.hyperfocal_m(s.focal_mm, out[f"f_stop_coc{k}px"] or 32, coc))
-    return out
 
 
-def georef_rows(plan) -> list[dict]:
+def georef_rows(plan: FlightPlan) -> list[dict[str, Any]]:
     corner = float(plan.figures.footprint_diagonal_half_m)
-    rows = []
+    rows: list[dict[str, Any]] = []
     for name, kw in GNSS_CLASSES:
         b = georef.budget(
             plan.height_m,
@@ -105,7 +149,7 @@ def georef_rows(plan) -> list[dict]:
     return rows
 
 
-def options_for(plan, count: int = 8, step_m: float = 5.0):
+def options_for(plan: FlightPlan, count: int = 8, step_m: float = 5.0) -> OptionsTable:
     """The options table around the plan's height: ``count`` heights in ``step_m`` steps,
     the chosen one among them, with up to half of them below it but none below one step."""
     from .planning import layout as lay
@@ -115,7 +159,7 @@ def options_for(plan, count: int = 8, step_m: float = 5.0):
     return flight_options(plan.setup, dx, dy, plan.height_m - below * step_m, step_m, count)
 
 
-def assumptions(plan) -> list[str]:
+def assumptions(plan: FlightPlan) -> list[str]:
     s = plan.setup
     out = [
         f"Forward overlap {s.forward * 100:g} %, side overlap {s.side * 100:g} %; the sensor's long side lies "
@@ -136,6 +180,13 @@ def assumptions(plan) -> list[str]:
 
 # --- HTML and PDF ----------------------------------------------------------------------------
 
+
+class _Pages(Protocol):
+    """The PDF being written (matplotlib's PdfPages, whose savefig its stubs leave untyped)."""
+
+    def savefig(self, figure: Figure) -> None: ...
+
+
 CSS = """
 body{font-family:'DejaVu Sans',Helvetica,Arial,sans-serif;margin:2em auto;max-width:60em;color:#222;line-height:1.35}
 h1{font-size:1.6em;margin-bottom:.2em}
@@ -147,7 +198,7 @@ img{max-width:100%}.muted{color:#666;font-size:.85em}
 """
 
 
-def _fmt(v, digits=2):
+def _fmt(v: object, digits: int = 2) -> str:
     if v is None:
         return "–"
     if isinstance(v, (int, np.integer)):
@@ -157,10 +208,10 @@ def _fmt(v, digits=2):
     return html.escape(str(v))
 
 
-def _summary_rows(plan):
+def _summary_rows(plan: FlightPlan) -> list[tuple[str, str, object, str, int]]:
     s = plan.summary()
     cov = s.coverage
-    rows = [
+    rows: list[tuple[str, str, object, str, int]] = [
         ("Area", "area_m2", s.area_m2, "m²", 0),
         ("UTM zone", "utm_epsg", s.utm_epsg, "EPSG", 0),
         ("Camera", "camera", s.camera, "", 0),
@@ -234,7 +285,7 @@ def _summary_rows(plan):
     return rows
 
 
-def _flight_rows(plan) -> list[tuple[int, float, float, float]]:
+def _flight_rows(plan: FlightPlan) -> list[tuple[int, float, float, float]]:
     """(flight, path km, time min, battery min in calm-air minutes) of every flight."""
     return [
         (f.number, f.length_m / 1000.0, f.time_s / 60.0, (f.battery_s if f.battery_s is not None else f.time_s) / 60.0)
@@ -242,7 +293,7 @@ def _flight_rows(plan) -> list[tuple[int, float, float, float]]:
     ]
 
 
-def render_html(plan, options_table, figures: dict[str, bytes]) -> str:
+def render_html(plan: FlightPlan, options_table: OptionsTable, figures: dict[str, bytes]) -> str:
     cam = camera_settings(plan)
     parts = [
         f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>Survey plan: "
@@ -335,7 +386,7 @@ def render_html(plan, options_table, figures: dict[str, bytes]) -> str:
     return "\n".join(parts)
 
 
-def _text_page(pdf, title, lines, plt):
+def _text_page(pdf: _Pages, title: str, lines: list[str], plt: ModuleType) -> None:
     fig = plt.figure(figsize=(8.27, 11.69))
     fig.text(0.07, 0.95, title, fontsize=15, weight="bold", va="top")
     y = 0.91
@@ -357,7 +408,7 @@ def _text_page(pdf, title, lines, plt):
     plt.close(fig)
 
 
-def render_pdf(plan, options_table, path, map_png: bytes | None = None) -> None:
+def render_pdf(plan: FlightPlan, options_table: OptionsTable, path: str | Path, map_png: bytes | None = None) -> None:
     plt = mpl_pyplot()
     from matplotlib.backends.backend_pdf import PdfPages
 
@@ -369,7 +420,7 @@ def render_pdf(plan, options_table, path, map_png: bytes | None = None) -> None:
         _text_page(pdf, "Camera, georeferencing and assumptions", _notes_lines(plan), plt)
 
 
-def _summary_page(pdf, plt, plan, map_png) -> None:
+def _summary_page(pdf: _Pages, plt: ModuleType, plan: FlightPlan, map_png: bytes | None) -> None:
     """Page 1: the summary and the map."""
     import matplotlib.image as mpimg
 
@@ -390,7 +441,7 @@ def _summary_page(pdf, plt, plan, map_png) -> None:
     plt.close(fig)
 
 
-def _options_page(pdf, plt, plan, options_table) -> None:
+def _options_page(pdf: _Pages, plt: ModuleType, plan: FlightPlan, options_table: OptionsTable) -> None:
     """Page 2: the options table, the plan's height marked, and the height plot."""
     import matplotlib.image as mpimg
 
@@ -421,11 +472,11 @@ def _options_page(pdf, plt, plan, options_table) -> None:
     plt.close(fig)
 
 
-def _notes_lines(plan) -> list[str]:
+def _notes_lines(plan: FlightPlan) -> list[str]:
     """Page 3's text: camera settings, the georeferencing budget, the assumptions."""
     import textwrap
 
-    def para(text, bullet=""):
+    def para(text: str, bullet: str = "") -> list[str]:
         out = textwrap.wrap(text, 105)
         return [bullet + out[0]] + ["   " + t for t in out[1:]] if bullet else out
 
@@ -451,7 +502,7 @@ def _notes_lines(plan) -> list[str]:
     return lines
 
 
-def write_report(plan, out_dir) -> list[Path]:
+def write_report(plan: FlightPlan, out_dir: str | Path) -> list[Path]:
     """Write NAME_report.html and NAME_report.pdf into ``out_dir`` (atomically)."""
     out = Path(out_dir)
     hooks.checkpoint("the report", counts=False)
@@ -470,7 +521,7 @@ def write_report(plan, out_dir) -> list[Path]:
     return finals
 
 
-def write_height_plot(setup, chosen_m: float, path) -> Path:
+def write_height_plot(setup: ImagingSetup, chosen_m: float, path: str | Path) -> Path:
     with staged([Path(path)]) as (tmp,):
         tmp.write_bytes(png_bytes(height_plot(setup, chosen_m)))
     return Path(path)
