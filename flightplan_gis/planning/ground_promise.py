@@ -21,6 +21,7 @@ trees and crests of a DSM hide the ground behind them; the share they hide is co
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -194,15 +195,20 @@ def in_sight_of(plan: FlightPlan, framed: Framed) -> tuple[Measured, BaseGeometr
     """The promise counted on what the cameras see, from the pairs a count found in the
     frames (:attr:`GroundCount.framed`): :attr:`GroundCount.in_sight` as
     :func:`promise_on_the_ground` with ``sight`` gives it, without finding the pairs again.
-    The march runs :data:`SIGHT_PAIRS` pairs at a time."""
+    The rays are fed to one march :data:`SIGHT_PAIRS` pairs at a time (:func:`_march_fed`)."""
     grid, station, flat = framed.grid, framed.station, framed.flat
     gx, gy = np.meshgrid(grid.cx, grid.cy)
     seeing = _Sight.of(plan, framed.boxes, (gx.ravel(), gy.ravel()), framed.pixels)
-    visible = np.ones(len(station), dtype=bool)
-    for lo in range(0, len(station), SIGHT_PAIRS):
-        hooks.checkpoint("the promise on the ground", counts=False)
-        part = slice(lo, lo + SIGHT_PAIRS)
-        visible[part] = _in_sight(plan, station[part], flat[part], framed.ground[flat[part]], seeing)
+    dem = plan.settings.dem
+    assert dem is not None  # the ground is a DEM's
+
+    def feed() -> Iterator[_Rays]:
+        for lo in range(0, len(station), SIGHT_PAIRS):
+            hooks.checkpoint("the promise on the ground", counts=False)
+            part = slice(lo, lo + SIGHT_PAIRS)
+            yield _rays(plan, station[part], flat[part], framed.ground[flat[part]], seeing, lo)
+
+    visible = ~_march_fed(dem, feed(), len(station))
     seen_measured, seen_gaps, seen_keeps, _ = _tally(plan, station[visible], flat[visible], grid)
     lost = int((framed.keeps & ~seen_keeps).sum())
     hidden = max(round(lost / max(int(grid.inside.sum()), 1), 6), 1e-6) if lost else None
@@ -356,6 +362,28 @@ def _in_sight(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.nda
     as the DEM's grid places them."""
     dem = plan.settings.dem
     assert dem is not None  # the ground is a DEM's
+    return ~_march_fed(dem, iter([_rays(plan, station, flat, z, seeing)]), len(z))
+
+
+#: a ray to march: the pairs' indices (into all the pairs marched), the cells' fractional DEM
+#: column and row and the columns and rows to below the camera, the DEM cells to it, the share
+#: of the way marched, the steps, and the ray's ground and rise (:func:`_march`'s arguments)
+_Rays = tuple[
+    np.ndarray,
+    tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    np.ndarray,
+    np.ndarray,
+    np.ndarray,
+    tuple[np.ndarray, np.ndarray],
+]
+
+
+def _rays(
+    plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.ndarray, seeing: _Sight, first: int = 0
+) -> _Rays:
+    """The rays :func:`_in_sight` marches for these pairs (numbered from ``first``): those
+    with a step to judge; a ray that climbs faster than the ground near its station can, or
+    whose cell is below the camera, has none."""
     rise = np.asarray(plan.stations.alt_amsl_m, dtype=float)[station] - z
     c0, r0 = seeing.cell_col[flat], seeing.cell_row[flat]
     dc, dr = seeing.station_col[station] - c0, seeing.station_row[station] - r0
@@ -372,18 +400,8 @@ def _in_sight(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.nda
             0.0,
         )
     steps = np.ceil(reach * cells / SIGHT_STEP).astype(np.int64)  # the march's steps, the last at ``reach``
-    visible = np.ones(len(z), dtype=bool)
-    active = np.flatnonzero(steps > 0)
-    hidden = _march(
-        dem,
-        (c0[active], r0[active], dc[active], dr[active]),
-        cells[active],
-        reach[active],
-        steps[active],
-        (z[active], rise[active]),
-    )
-    visible[active[hidden]] = False
-    return visible
+    a = np.flatnonzero(steps > 0)
+    return a + first, (c0[a], r0[a], dc[a], dr[a]), cells[a], reach[a], steps[a], (z[a], rise[a])
 
 
 #: the march's spans: at level 0 one step, sampled; at level l a run of steps bounded by one
@@ -408,18 +426,50 @@ def _march(
     steps are judged as one at a time, but a run of them is passed over at once where the
     highest cell centre about it (:attr:`.terrain.Dem.block_tops`) stays below the ray at
     the run's first step: a run that passes, the next is longer; one that fails, shorter,
-    down to a single step sampled."""
-    c0, r0, dc, dr = start
-    z, rise = ray
+    down to a single step sampled (:func:`_march_fed`, every ray fed at once)."""
+    n = len(steps)
+    return _march_fed(dem, iter([(np.arange(n), start, cells, reach, steps, ray)]), n)
+
+
+def _march_fed(dem: terrain_mod.Dem, feed: Iterator[_Rays], n: int) -> npt.NDArray[np.bool_]:
+    """Whether the ground hides each of ``n`` rays, marched as :func:`_march` marches them,
+    the rays taken from ``feed`` a block at a time (:func:`_rays`: their numbers among the
+    ``n``) and the next block added whenever fewer than half :data:`SIGHT_PAIRS` rays are
+    still marching: each ray's steps are its own, so the march judges the same steps; its
+    arrays stay about a block long, and the last rays of a block march with the next's
+    instead of on their own. A ray never fed is not hidden."""
     tops = dem.block_tops
     shape = dem.data.shape
-    hidden = np.zeros(len(z), dtype=bool)
-    idx = np.arange(len(z))
-    k = np.ones(len(z), dtype=np.int64)  # the next step to judge
-    level = np.ones(len(z), dtype=np.int64)
-    hold = np.zeros(len(z), dtype=np.int64)  # no longer runs before this step: a run failed there
+    hidden = np.zeros(n, dtype=bool)
+    empty_f: np.ndarray = np.zeros(0)
+    empty_i: np.ndarray = np.zeros(0, dtype=np.int64)
+    idx, k, level, hold = empty_i, empty_i, empty_i, empty_i
+    c0 = r0 = dc = dr = cells = reach = z = rise = empty_f
+    steps = empty_i
     top = len(_SPANS) - 1
-    while idx.size:
+    more = True
+    while True:
+        while more and len(idx) < SIGHT_PAIRS // 2:
+            block = next(feed, None)
+            if block is None:
+                more = False
+                break
+            i, (bc, br, bdc, bdr), bcells, breach, bsteps, (bz, brise) = block
+            m = len(i)
+            idx = np.concatenate([idx, i])
+            k = np.concatenate([k, np.ones(m, dtype=np.int64)])  # the next step to judge
+            level = np.concatenate([level, np.ones(m, dtype=np.int64)])
+            # no longer runs before this step: a run failed there
+            hold = np.concatenate([hold, np.zeros(m, dtype=np.int64)])
+            c0, r0, dc, dr = (np.concatenate([a, b]) for a, b in ((c0, bc), (r0, br), (dc, bdc), (dr, bdr)))
+            cells, reach, steps = (
+                np.concatenate([cells, bcells]),
+                np.concatenate([reach, breach]),
+                np.concatenate([steps, bsteps]),
+            )
+            z, rise = np.concatenate([z, bz]), np.concatenate([rise, brise])
+        if not idx.size:
+            break
         hooks.poll()
         frac = np.minimum(k * SIGHT_STEP / cells, reach)
         line = z + rise * frac + SIGHT_TOLERANCE_M  # the ray at step k, and below it after
