@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from typing import TYPE_CHECKING
 
@@ -539,11 +539,11 @@ class Dem:
         for n, side in enumerate(TILE_SIDES):
             state = states(side, tr, tc)
             whole = state == 2
-            if whole.any():
-                blocks = self._blocks(("highest", side), side, side, lambda lo, hi: self.data[lo:hi])
-                top = max(top, float(np.max(blocks[tr[whole], tc[whole]])))
-                if math.isnan(top) or np.isnan(blocks[tr[whole], tc[whole]]).any():
+            if whole.any():  # nodata highest: a tile holding any is no ground to plan over
+                most = float(np.max(self.block_tops_nodata_high.blocks[side][tr[whole], tc[whole]]))
+                if not math.isfinite(most):
                     return math.nan
+                top = max(top, most)
             tr, tc = tr[state == 1], tc[state == 1]
             if n + 1 < len(TILE_SIDES):  # each tile a boundary crosses, split into the smaller ones
                 k = side // TILE_SIDES[n + 1]
@@ -628,12 +628,17 @@ class BlockTops:
     offset: np.ndarray
     width: np.ndarray
     side: np.ndarray
+    #: the highest cell of every block of B x B cells (nodata as ``nodata``; past the DEM's
+    #: edge lowest), for each block side B of :data:`TILE_SIDES`: the tiles the highest ground
+    #: under a strip settles whole (:meth:`Dem._highest_centre_in`)
+    blocks: dict[int, np.ndarray] = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def of(cls, data: np.ndarray, nodata: float = -np.inf) -> BlockTops:
         nan = np.isnan(data)
         z = np.where(nan, nodata, data) if nan.any() else data
         tops, offset, width = [], [], []
+        blocks: dict[int, np.ndarray] = {}
         done = 0
         level, side = z, 1
         for b in BLOCK_SIDES:
@@ -647,6 +652,8 @@ class BlockTops:
             # the greatest of each k x k block: of its k * k strided views (a max is exact)
             views = [padded[i::k, j::k] for i in range(k) for j in range(k)]
             level, side = functools.reduce(np.maximum, views[1:], views[0].copy()), b
+            if b in TILE_SIDES:
+                blocks[b] = level
             grown = np.pad(level, ((0, 1), (0, 1)), constant_values=-np.inf)
             square = np.maximum(np.maximum(grown[:-1, :-1], grown[1:, :-1]), np.maximum(grown[:-1, 1:], grown[1:, 1:]))
             tops.append(square.ravel())
@@ -658,6 +665,7 @@ class BlockTops:
             np.array(offset, dtype=np.int64),
             np.array(width, dtype=np.int64),
             np.array(BLOCK_SIDES, dtype=np.int64),
+            blocks,
         )
 
     def bound(self, level: np.ndarray, col: np.ndarray, row: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
