@@ -250,3 +250,40 @@ def test_infinite_elevations_are_nodata():
     with pytest.raises(TerrainError, match="no data under part of the footprints"):
         dem.highest_under(shapely.box(30, 40, 70, 70), EPSG)
     assert dem.highest_under(shapely.box(5, 70, 25, 95), EPSG) == 50.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["strip", "follow"])
+def test_the_frames_cut_to_their_reach_find_the_same_cells(hill_plans, mode, monkeypatch):
+    """Each image's candidate cells cut to what its frame can reach on the lowest ground about
+    it: the same (station, cell) pairs in the frames and in sight, so the same count, as
+    testing every cell of the widened box."""
+    plan = hill_plans[mode]
+    fps = gp.ground_footprints(plan)
+    real, boxes = gp._framed_at_most, []
+
+    def recorded(plan, box, ground, grid):
+        boxes.append((box, real(plan, box, ground, grid)))
+        return boxes[-1][1]
+
+    monkeypatch.setattr(gp, "_framed_at_most", recorded)
+    cut = gp.promise_on_the_ground(plan, fps, fine=True, sight=True, keep=False)
+    ((wide, narrow),) = boxes
+
+    def cells(b):
+        c0, r0, c1, r1 = b
+        return int((np.maximum(c1 - c0 + 1, 0) * np.maximum(r1 - r0 + 1, 0)).sum())
+
+    assert cells(narrow) < 0.9 * cells(wide)  # the cut tests fewer cells
+    calls = []
+
+    def whole(plan, box, ground, grid):
+        calls.append(box)
+        return box
+
+    monkeypatch.setattr(gp, "_framed_at_most", whole)
+    every = gp.promise_on_the_ground(plan, fps, fine=True, sight=True, keep=False)
+    assert calls  # the uncut boxes were tested
+    assert cut.measured == every.measured and cut.in_sight[0] == every.in_sight[0]
+    assert cut.highest_above_m == every.highest_above_m
+    assert np.array_equal(cut.short_along_xy, every.short_along_xy)

@@ -155,6 +155,7 @@ def promise_on_the_ground(
     c1 = np.clip(np.floor((boxes[:, 2] - minx) / cell - 0.5), -1, nu - 1).astype(np.int64)
     r0 = np.clip(np.ceil((boxes[:, 1] - miny) / cell - 0.5), 0, nv).astype(np.int64)
     r1 = np.clip(np.floor((boxes[:, 3] - miny) / cell - 0.5), -1, nv - 1).astype(np.int64)
+    c0, r0, c1, r1 = _framed_at_most(plan, (c0, r0, c1, r1), ground.reshape(nv, nu), (minx, miny, cell))
     w, h = np.maximum(c1 - c0 + 1, 0), np.maximum(r1 - r0 + 1, 0)
     seeing = _Sight.of(plan, boxes, (gx.ravel(), gy.ravel()), pixels) if sight else None
     station, flat, in_sight = _seen_pairs(plan, (c0, r0, w, h), (cx, cy, nu), ground, seeing, inside)
@@ -174,6 +175,59 @@ def promise_on_the_ground(
     framed = Framed(grid, ground, pixels, boxes, station, flat, keeps) if keep and not sight else None
     highest = _highest_above(st, lowest)
     return GroundCount(measured, gaps, highest, along_xy, along_strip, across_xy, across_pass, seen, framed)
+
+
+#: the raster's cells a side of the blocks whose lowest ground bounds a frame's reach
+FLOOR_BLOCK = 8
+
+
+def _framed_at_most(
+    plan: FlightPlan,
+    box: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    ground: np.ndarray,
+    grid: tuple[float, float, float],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each station's candidate cells (``box``: first and last column and row of the raster,
+    whose ``ground`` is (rows, columns) and whose first cell's corner and size are ``grid``)
+    cut to those its image can frame: a cell is in the image only where its offsets from the
+    camera are within the half-angles times its depth (:func:`_in_image`), and no depth is
+    more than the camera's height above the lowest ground of the blocks of
+    :data:`FLOOR_BLOCK` cells the box meets; the frame on that ground, turned to the
+    station's heading, bounds every cell the image holds (a cell's margin to spare). The same
+    cells are found in the frames, fewer tested."""
+    c0, r0, c1, r1 = box
+    minx, miny, cell = grid
+    nv, nu = ground.shape
+    b = FLOOR_BLOCK
+    nbr, nbc = -(-nv // b), -(-nu // b)
+    padded = np.full((nbr * b, nbc * b), np.inf)
+    padded[:nv, :nu] = np.where(np.isnan(ground), np.inf, ground)  # nodata is in no image
+    floors = padded.reshape(nbr, b, nbc, b).min(axis=(1, 3))
+    br0, br1 = np.clip(r0 // b, 0, nbr - 1), np.clip(r1 // b, 0, nbr - 1)
+    bc0, bc1 = np.clip(c0 // b, 0, nbc - 1), np.clip(c1 // b, 0, nbc - 1)
+    low = np.full(len(c0), np.inf)
+    for dr in range(int(np.max(br1 - br0, initial=0)) + 1):
+        for dc in range(int(np.max(bc1 - bc0, initial=0)) + 1):
+            rr, cc = np.minimum(br0 + dr, br1), np.minimum(bc0 + dc, bc1)
+            np.minimum(low, floors[rr, cc], out=low)
+    st = plan.stations
+    depth = np.asarray(st.alt_amsl_m, dtype=float) - low  # the deepest any framed cell can be
+    tan_along, tan_across = half_angles(plan)
+    k = plan.area.scale_factor
+    a, c = np.maximum(depth, 0.0) * tan_along * k, np.maximum(depth, 0.0) * tan_across * k  # grid metres
+    h = np.radians(np.asarray(st.grid_heading_deg, dtype=float))
+    sx, sy = a * np.abs(np.sin(h)) + c * np.abs(np.cos(h)), a * np.abs(np.cos(h)) + c * np.abs(np.sin(h))
+    with np.errstate(invalid="ignore"):
+        fc0 = np.floor((st.x - sx - minx) / cell - 0.5) - 1
+        fc1 = np.ceil((st.x + sx - minx) / cell - 0.5) + 1
+        fr0 = np.floor((st.y - sy - miny) / cell - 0.5) - 1
+        fr1 = np.ceil((st.y + sy - miny) / cell - 0.5) + 1
+    ok = np.isfinite(depth)  # a box over nodata only frames nothing: left as it is (none found)
+    c0 = np.where(ok, np.maximum(c0, np.nan_to_num(fc0, nan=0.0).astype(np.int64)), c0)
+    c1 = np.where(ok, np.minimum(c1, np.nan_to_num(fc1, nan=0.0).astype(np.int64)), c1)
+    r0 = np.where(ok, np.maximum(r0, np.nan_to_num(fr0, nan=0.0).astype(np.int64)), r0)
+    r1 = np.where(ok, np.minimum(r1, np.nan_to_num(fr1, nan=0.0).astype(np.int64)), r1)
+    return c0, r0, c1, r1
 
 
 @dataclass(frozen=True)
