@@ -303,10 +303,26 @@ def _line_stretches(ws: np.ndarray, wz: np.ndarray, speed: float, climb: float) 
     slope = np.abs(np.diff(wz)) / np.maximum(np.diff(ws), 1e-9)
     with np.errstate(divide="ignore"):
         need = np.where(slope > 0, climb / slope, np.inf)
+    steep = np.flatnonzero(need < speed - 1e-9).tolist()
+    return _joined(
+        (
+            (max(float(ws[0]), float(ws[k]) - lead), min(float(ws[-1]), float(ws[k + 1]) + lead), _cm(float(need[k])))
+            for k in steep
+        ),
+        join,
+    )
+
+
+def _cm(v: float) -> float:
+    """A speed rounded down to the cm/s."""
+    return math.floor(v * 100.0 + 1e-9) / 100.0
+
+
+def _joined(stretches: Iterable[_Stretch], join: float) -> list[_Stretch]:
+    """Stretches ``(from, to, m/s)`` in order of their starts, those less than ``join`` apart
+    flown as one, at the slower."""
     found: list[list[float]] = []  # [from, to, speed]
-    for k in np.flatnonzero(need < speed - 1e-9).tolist():
-        s0, s1 = max(float(ws[0]), float(ws[k]) - lead), min(float(ws[-1]), float(ws[k + 1]) + lead)
-        v = math.floor(float(need[k]) * 100.0 + 1e-9) / 100.0
+    for s0, s1, v in stretches:
         if found and s0 - found[-1][1] < join:
             found[-1][1] = max(found[-1][1], s1)
             found[-1][2] = min(found[-1][2], v)
@@ -324,21 +340,8 @@ def _with_caps(
     ``last``), at its cap rounded down to the cm/s; stretches closer than
     :data:`SLOW_MERGE_S` flown as one, at the slower."""
     lead, join = SLOW_LEAD_S * speed, SLOW_MERGE_S * speed
-    added = [
-        (max(first, a - lead), min(last, b + lead), math.floor(c * 100.0 + 1e-9) / 100.0)
-        for a, b, c in runs
-        if c is not None and c < speed
-    ]
-    if not added:
-        return line
-    merged: list[list[float]] = []
-    for s0, s1, v in sorted([*line, *added]):
-        if merged and s0 - merged[-1][1] < join:
-            merged[-1][1] = max(merged[-1][1], s1)
-            merged[-1][2] = min(merged[-1][2], v)
-        else:
-            merged.append([s0, s1, v])
-    return [(a, b, v) for a, b, v in merged]
+    added = [(max(first, a - lead), min(last, b + lead), _cm(c)) for a, b, c in runs if c is not None and c < speed]
+    return _joined(sorted([*line, *added]), join) if added else line
 
 
 def speed_along(stretches: Iterable[_Stretch], s: npt.ArrayLike, speed: float) -> np.ndarray:
