@@ -14,7 +14,7 @@ are tested as they are. A plan is said to keep the promise on a finer count (:da
 of cells that no whole number of makes a base.
 
 With ``sight``, a cell in an image's frame counts only where the camera sees it
-(:func:`_in_sight`): the ground between them never rises above the ray, so the roofs, walls,
+(:func:`in_sight_of`): the ground between them never rises above the ray, so the roofs, walls,
 trees and crests of a DSM hide the ground behind them; the share they hide is counted too.
 """
 
@@ -157,24 +157,20 @@ def promise_on_the_ground(
     r1 = np.clip(np.floor((boxes[:, 3] - miny) / cell - 0.5), -1, nv - 1).astype(np.int64)
     c0, r0, c1, r1 = _framed_at_most(plan, (c0, r0, c1, r1), ground.reshape(nv, nu), (minx, miny, cell))
     w, h = np.maximum(c1 - c0 + 1, 0), np.maximum(r1 - r0 + 1, 0)
-    seeing = _Sight.of(plan, boxes, (gx.ravel(), gy.ravel()), pixels) if sight else None
-    station, flat, in_sight = _seen_pairs(plan, (c0, r0, w, h), (cx, cy, nu), ground, seeing, inside)
+    station, flat = _seen_pairs(plan, (c0, r0, w, h), (cx, cy, nu), ground)
     lowest = np.full(len(fps), np.inf)
     np.minimum.at(lowest, station, np.where(np.isnan(ground[flat]), np.inf, ground[flat]))
-    hit = inside[flat]
-    station, flat, in_sight = station[hit], flat[hit], in_sight[hit]
+    hit = inside[flat]  # the cells off the area count no image: only their ground is kept
+    station, flat = station[hit], flat[hit]
     grid = _Raster(minx, miny, cell, nu, nv, cx, cy, inside)
     measured, gaps, keeps, shorts = _tally(plan, station, flat, grid)
-    seen = None
-    if sight:  # the count on what the cameras see, and what keeps the promise only in the frames
-        seen_measured, seen_gaps, seen_keeps, _ = _tally(plan, station[in_sight], flat[in_sight], grid)
-        lost = int((keeps & ~seen_keeps).sum())
-        hidden = max(round(lost / max(int(inside.sum()), 1), 6), 1e-6) if lost else None
-        seen = (seen_measured, seen_gaps, hidden)
+    framed = Framed(grid, ground, pixels, boxes, station, flat, keeps)
+    # the count on what the cameras see, and what keeps the promise only in the frames
+    seen = in_sight_of(plan, framed) if sight else None
     along_xy, along_strip, across_xy, across_pass = shorts
-    framed = Framed(grid, ground, pixels, boxes, station, flat, keeps) if keep and not sight else None
     highest = _highest_above(st, lowest)
-    return GroundCount(measured, gaps, highest, along_xy, along_strip, across_xy, across_pass, seen, framed)
+    kept = framed if keep and not sight else None
+    return GroundCount(measured, gaps, highest, along_xy, along_strip, across_xy, across_pass, seen, kept)
 
 
 #: the raster's cells a side of the blocks whose lowest ground bounds a frame's reach
@@ -246,10 +242,10 @@ class Framed:
 
 
 def in_sight_of(plan: FlightPlan, framed: Framed) -> tuple[Measured, BaseGeometry | None, float | None]:
-    """The promise counted on what the cameras see, from the pairs a count found in the
-    frames (:attr:`GroundCount.framed`): :attr:`GroundCount.in_sight` as
-    :func:`promise_on_the_ground` with ``sight`` gives it, without finding the pairs again.
-    The rays are fed to one march :data:`SIGHT_PAIRS` pairs at a time (:func:`_march_fed`)."""
+    """The promise counted on what the cameras see (:attr:`GroundCount.in_sight`: the
+    measured fields, the gaps, the share hidden), from the pairs a count found in the frames
+    (:class:`Framed`): a pair counts only where its camera sees its cell (:func:`_rays`). The
+    rays are fed to one march :data:`SIGHT_PAIRS` pairs at a time (:func:`_march_fed`)."""
     grid, station, flat = framed.grid, framed.station, framed.flat
     gx, gy = np.meshgrid(grid.cx, grid.cy)
     seeing = _Sight.of(plan, framed.boxes, (gx.ravel(), gy.ravel()), framed.pixels)
@@ -365,14 +361,10 @@ def _seen_pairs(
     boxes: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     grid: tuple[np.ndarray, np.ndarray, int],
     ground: np.ndarray,
-    seeing: _Sight | None = None,
-    inside: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray]:
     """The (station, cell) pairs where the station's image sees the cell: every cell of each
     footprint's box (``boxes``: its first column and row, width and height in cells) tested
-    by :func:`_in_image`, :data:`PAIRS_A_POLL` pairs at a time; and for each whether the
-    camera sees it (:func:`_in_sight`, with ``seeing``, for the cells ``inside`` the area,
-    or every cell; all True without)."""
+    by :func:`_in_image`, :data:`PAIRS_A_POLL` pairs at a time."""
     c0, r0, w, h = boxes
     cx, cy, nu = grid
     n = w * h
@@ -380,7 +372,7 @@ def _seen_pairs(
     # the stations' pairs in runs of whole stations, about PAIRS_A_POLL pairs a run: the
     # pairs of every box are never held at once
     before = np.concatenate([[0], np.cumsum(n)])
-    out_station, out_flat, out_sight = [np.zeros(0, np.int32)], [np.zeros(0, np.int32)], [np.ones(0, dtype=bool)]
+    out_station, out_flat = [np.zeros(0, np.int32)], [np.zeros(0, np.int32)]
     first = 0
     while first < len(n):
         hooks.checkpoint("the promise on the ground", counts=False)
@@ -393,30 +385,9 @@ def _seen_pairs(
         row, col = np.divmod(kk, wide[s])  # the pair's row and column in its box
         flat = (r0[s] + row) * nu + (c0[s] + col)
         seen = _in_image(plan, s, cx[flat % nu], cy[flat // nu], ground[flat])
-        s, flat = s[seen], flat[seen]
-        out_station.append(s.astype(np.int32))
-        out_flat.append(flat.astype(np.int32))
-        if seeing is None:
-            out_sight.append(np.ones(len(s), dtype=bool))
-        else:  # the cells off the area count no image: only their ground is kept
-            sight = np.ones(len(s), dtype=bool)
-            on = np.flatnonzero(inside[flat]) if inside is not None else np.arange(len(s))
-            sight[on] = _in_sight(plan, s[on], flat[on], ground[flat[on]], seeing)
-            out_sight.append(sight)
-    return np.concatenate(out_station), np.concatenate(out_flat), np.concatenate(out_sight)
-
-
-def _in_sight(plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.ndarray, seeing: _Sight) -> np.ndarray:
-    """Whether each raster cell (``flat``, its ground at ``z`` in the DEM's datum) is in sight
-    of its station's camera: the ground between them, followed from the cell towards the
-    camera in steps of :data:`SIGHT_STEP` of a DEM cell, never rises :data:`SIGHT_TOLERANCE_M`
-    above the ray; followed no farther than where the ray climbs above the station's
-    ceiling, and not at all where the ray climbs faster than the ground near the station can.
-    The march runs on the DEM's own cells, between the cell and the ground below the camera
-    as the DEM's grid places them."""
-    dem = plan.settings.dem
-    assert dem is not None  # the ground is a DEM's
-    return ~_march_fed(dem, iter([_rays(plan, station, flat, z, seeing)]), len(z))
+        out_station.append(s[seen].astype(np.int32))
+        out_flat.append(flat[seen].astype(np.int32))
+    return np.concatenate(out_station), np.concatenate(out_flat)
 
 
 #: a ray to march: the pairs' indices (into all the pairs marched), the cells' fractional DEM
@@ -435,9 +406,14 @@ _Rays = tuple[
 def _rays(
     plan: FlightPlan, station: np.ndarray, flat: np.ndarray, z: np.ndarray, seeing: _Sight, first: int = 0
 ) -> _Rays:
-    """The rays :func:`_in_sight` marches for these pairs (numbered from ``first``): those
-    with a step to judge; a ray that climbs faster than the ground near its station can, or
-    whose cell is below the camera, has none."""
+    """The rays marched for these pairs (numbered from ``first``) to tell whether each raster
+    cell (``flat``, its ground at ``z`` in the DEM's datum) is in sight of its station's
+    camera: the ground between them, followed from the cell towards the camera in steps of
+    :data:`SIGHT_STEP` of a DEM cell (on the DEM's own cells, to the ground below the camera as
+    the DEM's grid places it), never rises :data:`SIGHT_TOLERANCE_M` above the ray; followed
+    no farther than where the ray climbs above the station's ceiling. Only the rays with a
+    step to judge: one that climbs faster than the ground near its station can, or whose cell
+    is below the camera, has none."""
     rise = np.asarray(plan.stations.alt_amsl_m, dtype=float)[station] - z
     c0, r0 = seeing.cell_col[flat], seeing.cell_row[flat]
     dc, dr = seeing.station_col[station] - c0, seeing.station_row[station] - r0
@@ -472,7 +448,7 @@ def _march(
     steps: np.ndarray,
     ray: tuple[np.ndarray, np.ndarray],
 ) -> npt.NDArray[np.bool_]:
-    """Whether the ground hides each ray: the march of :func:`_in_sight` from each cell
+    """Whether the ground hides each ray: the march of :func:`in_sight_of` from each cell
     (``start``: its fractional column and row and the columns and rows to below the camera)
     in ``steps`` steps of :data:`SIGHT_STEP` DEM cells (``cells`` to the camera, the last at
     the share ``reach`` of the way), hidden where a step's ground rises above the ray (``ray``:
