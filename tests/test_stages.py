@@ -1,6 +1,6 @@
 """The walk of the settings through the planner: the pipeline hands them to each stage that
-needs them, and each stage is entered with them once for every plan it builds, never from
-another stage. Traced with ``sys.setprofile`` on real plans: flat ground with both sensor
+needs them, and each stage is entered with them once for every layout it builds, never from
+another stage; the route (the tail) once for every plan, not for the layouts tried on the way. Traced with ``sys.setprofile`` on real plans: flat ground with both sensor
 sides planned, and a follow-mode plan over fractal terrain, which the ground fit plans again
 on narrower figures (tests/test_terrain_promise.py's DEM)."""
 
@@ -8,6 +8,7 @@ import inspect
 import sys
 from collections import Counter
 
+import numpy as np
 import pytest
 from pyproj import CRS
 
@@ -24,9 +25,9 @@ PIPELINE = "flightplan_gis.planning.pipeline"
 ONCE_PER = {
     "flightplan_gis.planning.figures": "_first",  # once a sensor side
     "flightplan_gis.planning.ground_fit": "_fitted",
-    "flightplan_gis.planning.altitudes": "_assemble",  # once a plan laid out
-    "flightplan_gis.planning.route": "_assemble",
+    "flightplan_gis.planning.altitudes": "_assemble",  # once a layout
 }
+ROUTE = "flightplan_gis.planning.route"
 
 
 def _walk(area, setup, settings):
@@ -45,8 +46,8 @@ def _walk(area, setup, settings):
         if not mod.startswith("flightplan_gis"):
             return
         code = frame.f_code
-        if mod == PIPELINE:
-            calls[code.co_name] += 1
+        if mod in (PIPELINE, ROUTE):
+            calls[code.co_name if mod == PIPELINE else (mod, code.co_name)] += 1
         caller = frame.f_back.f_globals.get("__name__", "") if frame.f_back else ""
         if caller == mod or code.co_name == "__init__":
             return
@@ -85,13 +86,16 @@ def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground):
     sides = calls["_first"]
     assert sides == (2 if ground == "flat" else 1)
     if ground != "flat":
-        assert calls["_assemble"] > 1  # the ground fit planned again
+        assert calls["_assemble"] > 1  # the ground fit laid out again
+    # the tail once a plan: each sensor side's plan is routed (their flight times choose between
+    # them), the layouts the ground fit tried are not
+    assert calls[(ROUTE, "route")] == sides, calls[(ROUTE, "route")]
     for mod, per in ONCE_PER.items():
         if mod == "flightplan_gis.planning.ground_fit" and ground == "flat":
             assert entries[(mod, PIPELINE)] == 0
             continue
         assert entries[(mod, PIPELINE)] == calls[per], (mod, entries[(mod, PIPELINE)], per, calls[per])
-    assert stages <= set(ONCE_PER), stages - set(ONCE_PER)  # a stage not named here takes no settings
+    assert stages <= set(ONCE_PER) | {ROUTE}, stages - set(ONCE_PER)  # a stage not named here takes no settings
 
 
 @pytest.mark.slow
@@ -142,11 +146,14 @@ def test_the_ground_fit_asks_for_layouts_and_calls_no_stage(db):
 
     wkt = CRS.from_epsg(EPSG).to_wkt()
     dem = Dem.from_array(SURFACES["fractal"] + 300.0, (RES, 0, X0, 0, -RES, Y0), wkt)
-    settings = PlanSettings(height_m=60.0, dem=dem, terrain="follow", long_side="across", endurance_min=ONE_FLIGHT)
+    settings = PlanSettings(
+        height_m=60.0, dem=dem, terrain="follow", long_side="across", endurance_min=14.0
+    )  # a few batteries
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     inside_fit: Counter = Counter()
     calls: Counter = Counter()
     edits = []
+    counted = []  # the plans the fit counts on the ground
 
     def profile(frame, event, arg):
         if event != "call":
@@ -154,6 +161,8 @@ def test_the_ground_fit_asks_for_layouts_and_calls_no_stage(db):
         mod = frame.f_globals.get("__name__", "")
         if frame.f_code.co_name == "__init__" and isinstance(frame.f_locals.get("self"), Edit):
             edits.append(frame)
+        if mod == "flightplan_gis.planning.ground_fit" and frame.f_code.co_name == "counted_on_the_ground":
+            counted.append(frame.f_locals["plan"])
         if mod not in PLANNER:
             return
         calls[(mod, frame.f_code.co_name)] += 1
@@ -174,7 +183,12 @@ def test_the_ground_fit_asks_for_layouts_and_calls_no_stage(db):
     assert calls[(PIPELINE, "plan_with")] == 1 + len(edits)
     for stage in ("_assemble", "_passes"):
         assert calls[(PIPELINE, stage)] == 1 + len(edits), (stage, calls[(PIPELINE, stage)])
-    stages = ("sequence", "sequence_stations"), ("altitudes", "altitudes"), ("route", "route"), ("coverage", "coverage")
+    stages = ("sequence", "sequence_stations"), ("altitudes", "altitudes"), ("coverage", "coverage")
     for mod, fn in stages:
         assert calls[(f"flightplan_gis.planning.{mod}", fn)] == 1 + len(edits), (mod, calls)
-    assert plan.coverage.on_ground
+    # the tail once, on the layout kept: the layouts the fit judges are not routed, so what it
+    # reads of their runs (the ends' reach, the pairs along a run) is never a battery's cut
+    assert calls[(ROUTE, "route")] == 1, calls[(ROUTE, "route")]
+    assert counted and all(not p.flights and len(p.segments) == int(p.stations.segment.max()) + 1 for p in counted)
+    assert all((np.diff(p.stations.segment) >= 0).all() for p in counted)
+    assert len(plan.flights) > 1 and plan.path_length_m > 0 and plan.coverage.on_ground

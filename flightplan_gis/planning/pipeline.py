@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -18,7 +19,7 @@ from ..arrays import unique_sorted
 from ..choices import LongSide
 from ..errors import InputError
 from ..imaging import ImagingSetup
-from ..model import MAX_STATIONS, FlightPlan, PlanSettings, Shots, Stations
+from ..model import MAX_STATIONS, FlightPlan, FlightSegment, PlanSettings, Shots, Stations
 from ..results import percent
 from ..said import Kind, Said
 from . import bends as joints
@@ -26,12 +27,12 @@ from . import image_bound as bound
 from . import inside
 from . import layout as lay
 from . import run_ends as prune_mod
-from .altitudes import altitudes
+from .altitudes import Altitudes, altitudes
 from .azimuth import rank_azimuths
 from .coverage import coverage
 from .figures import Flying, figures_for, promise_of
-from .route import flight_of, route
-from .sequence import sequence_corridor, sequence_stations
+from .route import Route, flight_of, route, runs_as_segments
+from .sequence import Sequence, sequence_corridor, sequence_stations
 
 if TYPE_CHECKING:
     from ..corridor import Leg
@@ -374,29 +375,30 @@ def _promise_bound(plan: FlightPlan) -> int | None:
 
 
 #: The stages of one layout, in order (each a :func:`hooks.checkpoint`).
-STAGES = ("strips", "stations", "altitudes", "route", "coverage")
+STAGES = ("strips", "stations", "altitudes", "coverage", "route")
 
 
 def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
     """The plan, with the sensor's long side as asked, or of both ways round the faster (then
-    the fewer images); over a DEM only the plan kept is counted in its cameras' sight."""
+    the fewer images); over a DEM only the plan kept is counted in its cameras' sight. Each
+    side's plan is routed once (:class:`Tail`): the layouts tried on the way are not."""
     if settings.long_side == LongSide.AUTO:
         firsts = [_first(area, replace(setup, long_side=side), settings) for side in pg.LONG_SIDES]
         if settings.dem is None:
-            return min((plan for _, plan in firsts), key=_faster)
+            return min((first.routed() for _, first in firsts), key=_faster)
         # over a DEM the faster first plan is fitted to the ground first; the fit never makes a
         # plan faster (it narrows the base, so flies slower, and reaches farther), so the other
         # is fitted only where its first plan is not already slower than the fitted one
-        (fly, plan), (other_fly, other) = sorted(firsts, key=lambda first: _faster(first[1]))
-        fitted = [_fitted(area, plan.setup, settings, fly, plan)]
-        if _faster(other) <= _faster(fitted[0].plan):
-            fitted.append(_fitted(area, other.setup, settings, other_fly, other))
-        kept = min(fitted, key=lambda f: _faster(f.plan))
+        (fly, first), (other_fly, other) = sorted(firsts, key=lambda f: _faster(f[1].routed()))
+        fitted = [_fitted(area, first.plan.setup, settings, fly, first)]
+        if _faster(other.routed()) <= _faster(fitted[0].routed()):
+            fitted.append(_fitted(area, other.plan.setup, settings, other_fly, other))
+        kept = min(fitted, key=lambda f: _faster(f.routed()))
         fitted.clear()  # the other's pairs kept for its sight count are let go before this one's
         return kept.seen()
     if settings.long_side is not None:
         setup = replace(setup, long_side=settings.long_side)
-    return _seen(_plan(area, setup, settings))
+    return _plan(area, setup, settings)
 
 
 def _faster(plan: FlightPlan) -> tuple[float, int]:
@@ -404,9 +406,83 @@ def _faster(plan: FlightPlan) -> tuple[float, int]:
     return round(plan.flight_time_s, 1), plan.images
 
 
-def _seen(plan: FlightPlan | Fitted) -> FlightPlan:
-    """A plan, its promise counted in its cameras' sight where it is fitted to the ground."""
-    return plan if isinstance(plan, FlightPlan) else plan.seen()
+@dataclass(frozen=True)
+class Tail:
+    """What routes a layout once it is chosen: its stations' sequence and altitudes, and the
+    figures the route flies them with. The route (transits, the battery split, the flights'
+    paths and times) is made once, on the first ask (:attr:`route`), whichever of the plan's
+    versions (counted on the ground, in sight) it is asked for."""
+
+    seq: Sequence
+    alt: Altitudes
+    settings: PlanSettings
+    home_xy: tuple[float, float]
+    base: float  # the trigger distance of a run on the layout's base (ground metres)
+    scale: float  # grid metres a ground metre
+    kinematics: Kinematics | None
+    grid_conv_deg: float  # the area's grid convergence (true = grid + it)
+    conv: np.ndarray  # each station's own convergence
+
+    @cached_property
+    def route(self) -> Route:
+        hooks.checkpoint("route")
+        return route(
+            self.seq, self.alt, self.settings, self.home_xy, self.base, self.scale, self.kinematics, self.grid_conv_deg
+        )
+
+    def routed(self, plan: FlightPlan) -> FlightPlan:
+        """``plan`` (this layout's, as laid out or counted since) with its route: each
+        station's segment (a run the battery split cut in two is two segments) and flight,
+        the segments, the flights, the path's length and time."""
+        way, n = self.route, len(self.seq.x)
+        seg_first = np.array([s.first for s in way.segments], dtype=np.int_)
+        stations = replace(
+            plan.stations,
+            segment=np.searchsorted(seg_first, np.arange(n), side="right") - 1,
+            flight=flight_of(way.flights, n),
+        )
+        return replace(
+            plan,
+            stations=stations,
+            segments=self.true_headings(way.segments),
+            flights=tuple(way.flights),
+            path_length_m=way.length_m,
+            flight_time_s=way.time_s,
+        )
+
+    def true_headings(self, segments: list[FlightSegment]) -> tuple[FlightSegment, ...]:
+        """The segments' headings from true north (each at its first station's convergence)."""
+        return tuple(replace(s, heading_deg=(s.heading_deg + self.conv[s.first]) % 360.0) for s in segments)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A layout laid out and its promise counted, not routed: its segments are its runs (no
+    battery cuts them), it has no flights, and its path and time are not known (NaN). The
+    planner's choices between layouts (azimuths, the ground fit's edits) read the promise;
+    only the layout chosen goes through its :class:`Tail`."""
+
+    plan: FlightPlan
+    tail: Tail
+
+    def routed(self) -> FlightPlan:
+        return self.tail.routed(self.plan)
+
+
+@dataclass(frozen=True)
+class FittedCandidate:
+    """A plan fitted to the ground (:class:`.ground_fit.Fitted`) and the tail of the layout it
+    is."""
+
+    fitted: Fitted
+    tail: Tail
+
+    def routed(self) -> FlightPlan:
+        return self.tail.routed(self.fitted.plan)
+
+    def seen(self) -> FlightPlan:
+        """Routed, its promise counted in its cameras' sight."""
+        return self.tail.routed(self.fitted.seen())
 
 
 #: An auto azimuth whose plan misses the promise is replaced by the next of this many.
@@ -416,35 +492,40 @@ AZIMUTH_RETRIES = 3
 INSIDE_SIDES = 3
 
 
-def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan | Fitted:
-    """The plan on the setup's figures; over a DEM fitted to the ground, not yet counted in
-    its cameras' sight (:meth:`.ground_fit.Fitted.seen`)."""
-    fly, plan = _first(area, setup, settings)
+def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
+    """The plan on the setup's figures, routed; over a DEM fitted to the ground and counted in
+    its cameras' sight."""
+    fly, first = _first(area, setup, settings)
     if settings.dem is None:
-        return plan
-    return _fitted(area, setup, settings, fly, plan)
+        return first.routed()
+    return _fitted(area, setup, settings, fly, first).seen()
 
 
-def _first(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> tuple[Flying, FlightPlan]:
-    """The setup's figures and the plan on them, before any fit to the ground."""
+def _first(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> tuple[Flying, Candidate]:
+    """The setup's figures and the layout on them, before any fit to the ground."""
     fly = figures_for(setup, settings)
     return fly, plan_with(area, setup, settings, fly)
 
 
-def _fitted(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, fly: Flying, plan: FlightPlan) -> Fitted:
-    """The first plan over a DEM fitted to the ground: each layout the fit asks for
+def _fitted(
+    area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, fly: Flying, first: Candidate
+) -> FittedCandidate:
+    """The first layout over a DEM fitted to the ground: each layout the fit asks for
     (:class:`.ground_fit.Edit`: a speed, the edges' reach, the stretches narrowed and the
     strip pairs closed up) laid out on the first plan's azimuth and sent back to it, until it
-    returns its plan (:func:`.ground_fit.fit_to_the_ground`)."""
+    returns its plan (:func:`.ground_fit.fit_to_the_ground`), with the tail of the layout that
+    plan is."""
     from . import ground_fit
 
+    plan = first.plan
     fixed = settings if settings.azimuth_deg is not None else replace(settings, azimuth_deg=plan.azimuth_deg)
+    # the layouts sent, by their stations: the fit returns one of them, counted
+    tails = [(plan.stations, first.tail)]
     fit = ground_fit.fit_to_the_ground(setup, settings, fly.layout, plan)
     try:  # only the fit's own end is caught: a StopIteration from a stage is an error
         edit = next(fit)
     except StopIteration as done:
-        first: Fitted = done.value
-        return first
+        return FittedCandidate(done.value, first.tail)
     while True:
         again = replace(
             fly,
@@ -453,11 +534,14 @@ def _fitted(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, fly: 
             closer=tuple(sorted(edit.closer.items())),
         )
         laid_out = plan_with(area, setup, fixed, again, edit.reach)
+        tails.append((laid_out.plan.stations, laid_out.tail))
         try:
-            edit = fit.send(laid_out)
+            edit = fit.send(laid_out.plan)
         except StopIteration as done:
             fitted: Fitted = done.value
-            return fitted
+            break
+    tail = next(t for st, t in tails if st is fitted.plan.stations)
+    return FittedCandidate(fitted, tail)
 
 
 def plan_with(
@@ -466,8 +550,8 @@ def plan_with(
     settings: PlanSettings,
     fly: Flying,
     reach: tuple[float, float] = (1.0, 1.0),
-) -> FlightPlan:
-    """The plan on the layout's figures ``fly.layout``; ``reach``: the shares of the
+) -> Candidate:
+    """The layout on the figures ``fly.layout``, counted, not routed; ``reach``: the shares of the
     footprint's length and width the layout counts on at the runs' ends and the outermost
     strips (below 1 over ground that rises at the edges: the runs reach farther, the strips
     lie farther out)."""
@@ -482,30 +566,31 @@ def plan_with(
         )
     home_xy = _home(area, settings)
     hooks.checkpoint("azimuth search")
-    best: FlightPlan | None = None
+    best: Candidate | None = None
     retries = AZIMUTH_RETRIES + (INSIDE_SIDES if settings.stay_inside else 0)
     for az in _azimuths(area, pr, fly.speed_ms * area.scale_factor, settings, home_xy, fly.kinematics)[:retries]:
         mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
-        plan = _assemble(area, setup, settings, pr_az, az, home_xy, mine)
-        if best is None or plan.coverage.promised > best.coverage.promised + 1e-9:
-            best = plan
-        if plan.coverage.promised >= 1.0:
+        laid = _assemble(area, setup, settings, pr_az, az, home_xy, mine)
+        if best is None or laid.plan.coverage.promised > best.plan.coverage.promised + 1e-9:
+            best = laid
+        if laid.plan.coverage.promised >= 1.0:
             break
     assert best is not None  # _azimuths gives at least one azimuth
-    if best.coverage.promised < 1.0:
-        best = replace(
-            best,
-            warnings=best.warnings
+    plan = best.plan
+    if plan.coverage.promised < 1.0:
+        plan = replace(
+            plan,
+            warnings=plan.warnings
             + (
                 Said(
                     f"the overlap promise ({pr.forward} images of one strip, {pr.side} strips) is kept on "
-                    f"{percent(best.coverage.promised)} % of the area; the gaps are in the outputs' promise_gaps "
+                    f"{percent(plan.coverage.promised)} % of the area; the gaps are in the outputs' promise_gaps "
                     "layer",
                     Kind.PROMISE_SHORT,
                 ),
             ),
         )
-    return best
+    return replace(best, plan=plan)
 
 
 def _on_its_tracks(
@@ -540,9 +625,10 @@ def _assemble(
     az: float,
     home_xy: tuple[float, float] | None,
     fly: Flying,
-) -> FlightPlan:
-    """One plan at the grid azimuth ``az``: its strips and stations (the run ends and a
-    corridor's bends pruned), sequence, altitudes, route, and the promise counted on it."""
+) -> Candidate:
+    """One layout at the grid azimuth ``az``: its strips and stations (the run ends and a
+    corridor's bends pruned), sequence and altitudes, and the promise counted on it; routed
+    only if it is chosen (:class:`Tail`)."""
     g, height, speed = fly.layout, fly.height_m, fly.speed_ms
     hooks.checkpoint("strips")
     passes = _passes(area, pr, az, settings, fly.closer)
@@ -568,21 +654,16 @@ def _assemble(
     ]
     hooks.checkpoint("altitudes")
     alt = altitudes(seq, area, settings, g, height, speed, home_xy, caps)
-    hooks.checkpoint("route")
     kin = None if fly.kinematics is None else replace(fly.kinematics, speed_ms=alt.speed)
-    way = route(seq, alt, settings, home_xy, float(g.base_m), area.scale_factor, kin, area.convergence_deg)
-    flights, segments = way.flights, way.segments
     n = len(seq.x)
     lon, lat = area.lonlat(seq.x, seq.y)
     conv = area.convergence_at(lon, lat)  # each station's own: true heading = grid heading + it
-    # each station's segment of FlightPlan.segments: a run the battery split cut in two is two
-    # segments, so the run's index is not it
-    seg_first = np.array([s.first for s in segments], dtype=np.int_)
+    tail = Tail(seq, alt, settings, home_xy, float(g.base_m), area.scale_factor, kin, area.convergence_deg, conv)
     stations = Stations(
         seq=np.arange(1, n + 1),
         strip=seq.strip,
-        segment=np.searchsorted(seg_first, np.arange(n), side="right") - 1,
-        flight=flight_of(flights, n),
+        segment=np.asarray(seq.run, dtype=np.int_),  # until it is routed, a segment is a run
+        flight=np.zeros(n, dtype=np.int_),
         x=seq.x,
         y=seq.y,
         lon=lon,
@@ -597,7 +678,7 @@ def _assemble(
         lattice=seq.lattice,
         crab_deg=None if kin is None or kin.holds_ground_speed else kin.crab_deg((seq.heading + conv) % 360.0),
     )
-    segments = [replace(s, heading_deg=(s.heading_deg + conv[s.first]) % 360.0) for s in segments]
+    segments = tail.true_headings(runs_as_segments(seq, alt, settings, float(g.base_m), area.scale_factor))
     grid_conv = area.convergence_deg
     pieces = [(leg.part, leg.azimuth_deg) for leg in _flown_legs(settings)] if settings.corridor else [(area.utm, az)]
     images_thesis = sum(
@@ -614,9 +695,9 @@ def _assemble(
         # the run ends dropped were counted exactly; a plan short of the promise anyway (a
         # no-fly zone) is laid out again as it was, and the better of the two kept
         whole = _assemble(area, setup, replace(settings, stagger_ends=False), pr, az, home_xy, fly)
-        if whole.coverage.promised > cov.promised:
+        if whole.plan.coverage.promised > cov.promised:
             return whole
-    return FlightPlan(
+    plan = FlightPlan(
         area=area,
         setup=setup,
         settings=settings,
@@ -629,12 +710,12 @@ def _assemble(
         # leave lattice strips between them empty, and no file holds those)
         strips=int(len(unique_sorted(stations.strip))),
         stations=stations,
-        segments=tuple(segments),
-        flights=tuple(flights),
+        segments=segments,
+        flights=(),
         home_xy=home_xy,
         speed_ms=alt.speed,
-        path_length_m=way.length_m,
-        flight_time_s=way.time_s,
+        path_length_m=math.nan,  # the tail's
+        flight_time_s=math.nan,
         images_thesis=images_thesis,
         coverage=cov,
         promise_gaps=counted.gaps,
@@ -646,6 +727,7 @@ def _assemble(
         kinematics=kin,
         crab_slack_m=fly.crab_slack_m,
     )
+    return Candidate(plan, tail)
 
 
 def _narrowed_runs(passes: list[lay.Pass], shares: dict[tuple[int, int, int], float]) -> list[lay.Pass]:

@@ -207,6 +207,17 @@ def route(
     return Route(flights, segments, sum(f.length_m for f in flights), sum(f.time_s for f in flights))
 
 
+def runs_as_segments(
+    seq: Sequence, alt: Altitudes, settings: PlanSettings, base: float, scale: float = 1.0
+) -> list[FlightSegment]:
+    """The runs as photo segments before the route: one a run, uncut by any battery, in no
+    flight yet (flight 0); their turnarounds and profiles as :func:`route` gives them."""
+    n = len(seq.x)
+    lead = settings.turnaround_m * scale
+    leads = _leads(seq, lead, settings.avoid)
+    return _cut_runs(seq, alt, [(0, n - 1)], np.zeros(n, dtype=int), leads, base, lead, scale)
+
+
 def _flights(
     segments: list[FlightSegment],
     flights_idx: list[tuple[int, int]],
