@@ -26,7 +26,7 @@ def test_progress_reports_every_stage_in_order(inputs):
     stages = [s for s, _, _ in seen]
     assert stages[0] == "azimuth search"
     first = [stages.index(s) for s in STAGES]
-    assert first == sorted(first)  # strips, stations, altitudes, route, coverage
+    assert first == sorted(first)  # strips, stations, altitudes, coverage, route
     done = [d for _, d, _ in seen]
     assert done == list(range(1, len(done) + 1)) and all(d < t for _, d, t in seen)
     assert plan.images > 0
