@@ -45,6 +45,12 @@ MAX_DROP = 12
 MAX_EXTEND = 12
 #: Loops taken out of one offset line at most (a few a bend).
 MAX_UNTANGLE = 64
+#: A station this far (m) past its line's meeting at a bend still joins it on (rounding).
+JOIN_TOL = 1e-3
+#: A line flown on through a bend may swing its heading this much (degrees) past the bend
+#: either side of the chord between its legs' runs, and never more than MAX_SWING_DEG.
+JOIN_SLACK_DEG = 30.0
+MAX_SWING_DEG = 140.0
 #: Faces thinner than this many of the promise's margins are slivers, not ground.
 SLIVER_TOLS = 4
 #: Stations whose footprints the corridor's coverage rasterises at once.
@@ -71,8 +77,167 @@ def prune_joints(passes: list[lay.Pass], legs: Sequence[Leg], pr: lay.Promise, a
             out = untangled
     for k in range(len(out) - 1):
         hooks.checkpoint("the corridor's bends", counts=False)  # a bend at a time
+        out = _join(out, k, legs[k].end, half, pr, area)
+    for k in range(len(out) - 1):
+        hooks.checkpoint("the corridor's bends", counts=False)  # a bend at a time
         out = _drop_ends(out, k, legs[k].end, half, pr, area)
     return out
+
+
+def _end_segment(p: lay.Pass, strip: int, last: bool) -> int | None:
+    """The index of strip ``strip``'s last segment on pass ``p`` (or its first), None: none."""
+    mine = [si for si, sg in enumerate(p.segments) if sg.strip == strip]
+    if not mine:
+        return None
+    return max(mine, key=lambda i: p.segments[i].u0) if last else min(mine, key=lambda i: p.segments[i].u0)
+
+
+def meeting(p: lay.Pass, v: float, q: lay.Pass, w: float) -> tuple[float, float] | None:
+    """Where pass ``p``'s line at ``v`` (across) meets pass ``q``'s at ``w``: its place along
+    each (strip frames); None where they are parallel."""
+    x0, y0 = lay.unturn(0.0, v, p.azimuth_deg, *p.centre)
+    x1, y1 = lay.unturn(0.0, w, q.azimuth_deg, *q.centre)
+    a, b = math.radians(p.azimuth_deg), math.radians(q.azimuth_deg)
+    m = np.array([[math.sin(a), -math.sin(b)], [math.cos(a), -math.cos(b)]])
+    if abs(np.linalg.det(m)) < 1e-9:
+        return None
+    t = np.linalg.solve(m, np.array([float(x1 - x0), float(y1 - y0)]))
+    return float(t[0]), float(t[1])
+
+
+def _join(
+    passes: list[lay.Pass],
+    k: int,
+    vertex: tuple[float, float],
+    half: tuple[float, float],
+    pr: lay.Promise,
+    area: BaseGeometry,
+) -> list[lay.Pass]:
+    """The passes with every offset line flown on through bend ``k``: leg ``k``'s run on
+    each line stops at the line's meeting with leg ``k + 1``'s (the offset lines'
+    intersection: inside the bend where they cross, outside where they would), and leg
+    ``k + 1``'s starts there, so the line turns once, the bend's way, on the chord between
+    them. The stations past the meeting are dropped; where the faces about the bend then
+    lack what they kept, runs are extended up to their meetings (this line's or the others'),
+    a station at a time, the one that helps most first. A bend where that cannot keep every
+    face what it had is left as it was."""
+    p, q = passes[k], passes[k + 1]
+    if abs(_signed(p.azimuth_deg, q.azimuth_deg)) > MAX_SWING_DEG:
+        return passes  # a hairpin: the lines turn around there whatever the stations
+    limits: dict[tuple[int, int], tuple[float, bool]] = {}  # (pass, segment): (u of the meeting, after it)
+    for strip in sorted({sg.strip for sg in p.segments} & {sg.strip for sg in q.segments}):
+        si, ti = _end_segment(p, strip, True), _end_segment(q, strip, False)
+        assert si is not None and ti is not None
+        at = meeting(p, p.segments[si].v, q, q.segments[ti].v)
+        if at is None:
+            continue
+        limits[(k, si)] = (at[0], False)
+        limits[(k + 1, ti)] = (at[1], True)
+    if not limits:
+        return passes
+    ext = _extensions(passes, [(pi, passes[pi].segments[si].strip, pi == k) for pi, si in limits])
+
+    def beyond(st: _Stations) -> np.ndarray:
+        """Which stations lie past their line's meeting (leg k's after it, leg k + 1's before)."""
+        out = np.zeros(len(st["x"]), dtype=bool)
+        for (pi, si), (u_at, starts) in limits.items():
+            here = (st["pass"] == pi) & (st["seg"] == si)
+            u = passes[pi].x0 + st["j"] * passes[pi].base
+            out |= here & ((u < u_at - JOIN_TOL) if starts else (u > u_at + JOIN_TOL))
+        return out
+
+    if len(ext["x"]):
+        ext = {key: v[~beyond(ext)] for key, v in ext.items()}
+    st = _stations(passes)
+    cut = beyond(st)
+    if not cut.any():
+        return passes
+    reach = np.hypot(st["x"][cut] - vertex[0], st["y"][cut] - vertex[1]).max()
+    if len(ext["x"]):
+        reach = max(reach, np.hypot(ext["x"] - vertex[0], ext["y"] - vertex[1]).max())
+    w = _Window.about(passes, ext, vertex, float(reach) + 1.0, half, pr, area)
+    if w is None:
+        return passes
+    gone = np.flatnonzero(beyond(w.st) & w.on)
+    if not w.movable[gone].all():
+        return passes
+    # a segment keeps a station: one wholly past its meeting is left as it was
+    for n in gone:
+        same = (w.st["pass"] == w.st["pass"][n]) & (w.st["seg"] == w.st["seg"][n]) & w.on
+        if not (same & ~np.isin(np.arange(len(same)), gone)).any():
+            return passes
+    w.on[gone] = False
+    w.extra[gone] = True  # to be flown again where the faces need them
+    w.recount()
+    turn = _signed(passes[k].azimuth_deg, passes[k + 1].azimuth_deg)
+    # every line flown on through the bend; where the faces need more, the lines turned back
+    if not (_join_on(w, k, turn, ()) or _join_on(w, k, turn, tuple(range(len(w.strips))))):
+        return passes
+    return w.applied(passes)
+
+
+def _signed(h0: float, h1: float) -> float:
+    """The turn (degrees, left negative) from grid heading ``h0`` to ``h1``."""
+    return (h1 - h0 + 180.0) % 360.0 - 180.0
+
+
+def flies_on(p: npt.ArrayLike, q: npt.ArrayLike, h0: float, h1: float) -> bool:
+    """Whether the chord from ``p`` (the last station on heading ``h0``) to ``q`` (the first
+    on ``h1``) turns the bend's way, swinging the heading by at most the bend and
+    :data:`JOIN_SLACK_DEG` either side of the chord (within a turnaround's 150° less a
+    margin): the line is flown on through the bend, no turnaround. A bend sharper than
+    :data:`MAX_SWING_DEG` is a turnaround itself: never flown on."""
+    bend = abs(_signed(h0, h1))
+    if bend > MAX_SWING_DEG:
+        return False
+    d = np.subtract(q, p)
+    if math.hypot(*d) < 0.5:
+        return True
+    hc = math.degrees(math.atan2(d[0], d[1]))
+    swing = abs(_signed(h0, hc)) + abs(_signed(hc, h1))
+    return swing <= max(bend, min(bend + 2.0 * JOIN_SLACK_DEG, MAX_SWING_DEG)) + 1e-6
+
+
+def _join_on(w: _Window, k: int, turn: float, free: tuple[int, ...]) -> bool:
+    """Stations added about bend ``k``, a station at a time, the one that brings the faces
+    nearest what they kept first: the next of a line's run on leg ``k`` or the one before
+    its run on leg ``k + 1``, only where its line is still flown on through the bend
+    (:func:`flies_on`) but on the lines ``free`` (the window's strip indices), until every
+    face keeps what it kept; whether they do."""
+    h0 = float(w.st["az"][w.st["pass"] == k][0]) if (w.st["pass"] == k).any() else 0.0
+    h1 = (h0 + turn) % 360.0
+    xy = np.column_stack([w.st["x"], w.st["y"]])
+
+    def end(s: int, pi: int, last: bool) -> int | None:
+        mine = np.flatnonzero((w.st["pass"] == pi) & (w.strip_of == s) & w.on)
+        if not len(mine):
+            return None
+        return int(mine[np.argmax(w.st["j"][mine]) if last else np.argmin(w.st["j"][mine])])
+
+    need = w.deficit(w.counts)
+    while need[0] > 0:
+        hooks.checkpoint("the corridor's bends", counts=False)  # a station added at a time
+        best = None
+        for s in range(len(w.strips)):
+            for pi, after in ((k, True), (k + 1, False)):
+                front = w.candidates(s, pi, after)
+                if not len(front):
+                    continue
+                n = int(front[0])
+                if s not in free:
+                    p, q = (n, end(s, k + 1, False)) if after else (end(s, k, True), n)
+                    if p is not None and q is not None and not flies_on(xy[p], xy[q], h0, h1):
+                        continue
+                trial = w.counts.copy()
+                trial[s] += w.member[n]
+                d = w.deficit(trial)
+                if d < need and (best is None or d < best[0]):
+                    best = (d, n, trial)
+        if best is None:
+            return False
+        need, n, w.counts = best
+        w.on[n] = True
+    return True
 
 
 def _stations(passes: Sequence[lay.Pass]) -> _Stations:

@@ -4,13 +4,14 @@ first; a corridor's offset lines leg by leg (:class:`Sequence`, :class:`Run`).""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .. import hooks
 from ..errors import InputError
 from . import layout as lay
+from .bends import flies_on
 from .line_order import order_segments
 
 
@@ -154,23 +155,40 @@ def sequence_stations(passes: list[lay.Pass], home_xy: tuple[float, float] | Non
 def sequence_corridor(passes: list[lay.Pass], home_xy: tuple[float, float] | None) -> Sequence:
     """A corridor's offset lines in order: strip 0 of every leg from the first leg to the
     last, strip 1 back from the last to the first, and so on; strip ``i`` of each leg keeps
-    the number ``i`` (the same offset from the centreline), each leg is a pass."""
+    the number ``i`` (the same offset from the centreline), each leg is a pass. Each offset
+    line is one flight line, its legs' runs flown on one into the next (:attr:`Run.continues`:
+    no turnaround between them) across each bend it flies on through; the aircraft turns
+    around at the corridor's ends, and at a bend only where its pieces overlap."""
     blocks: list[_Block] = []
-    n_done = line_offset = 0
+    n_done = line = 0
     numbers = sorted({sg.strip for p in passes for sg in p.segments})
     for n, i in enumerate(numbers):
         back = n % 2 == 1
         legs = list(enumerate(passes, start=1))
+        before: Run | None = None  # the offset line's last run so far
         for pass_no, p in reversed(legs) if back else legs:
             hooks.poll()  # a leg's line at a time
             mine = sorted((k for k, sg in enumerate(p.segments) if sg.strip == i), key=lambda k: p.segments[k].u0)
             if not mine:
                 continue
             order = [(k, back) for k in (reversed(mine) if back else mine)]
-            block = _block(p, order, 0, line_offset, n_done, pass_no, sum(len(b[5]) for b in blocks))
+            block = _block(p, order, 0, 0, n_done, pass_no, sum(len(b[5]) for b in blocks))
+            runs = block[5]
+            for r, run in enumerate(runs):
+                # the runs of a segment, and the next piece of the offset line where the
+                # way to it flies on (over a gap, across a bend: :func:`.bends.flies_on`),
+                # are one flight line; a piece the line turns back to starts the next
+                on = before is not None and (
+                    (r > 0 and run.key == runs[r - 1].key)
+                    or flies_on(before.end, run.start, before.heading_deg, run.heading_deg)
+                )
+                if before is not None and not on:
+                    line += 1
+                runs[r] = replace(run, line=line, continues=on)
+                before = runs[r]
             blocks.append(block)
             n_done += len(block[0])
-            line_offset += len(order)
+        line += 1
     if not blocks:
         raise InputError("no photo segment could be laid out along the corridor")
     return _sequence_of(blocks)
