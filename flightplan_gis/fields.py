@@ -268,6 +268,15 @@ FIELDS: dict[str, Field] = {
             "if not): no station outside, the promise kept only where stations inside reach, and said where not",
         ),
         Field(
+            "dense_ends",
+            "--dense-ends",
+            "Dense line ends",
+            "DENSE_ENDS",
+            help="draw each flight line's last stations in towards the area's edge, spaced closer (flown slower "
+            "there), where the promise still holds: the same images, less flown outside the area; each end stretch "
+            "is a segment of its own in the missions",
+        ),
+        Field(
             "height_warning_m",
             "--height-warning",
             "Height warning",

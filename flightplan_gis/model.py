@@ -70,6 +70,9 @@ class PlanSettings:
     long_side: str | None = None  # "along", "across", "auto" (the faster); None: the imaging setup's
     #: run ends left to the neighbouring strips where they keep the promise (flightplan_gis.planning.run_ends)
     stagger_ends: bool = True
+    #: the flight lines' end stations drawn in towards the area's edge, spaced closer, where
+    #: they keep the promise (flightplan_gis.planning.dense_ends)
+    dense_ends: bool = False
     #: a corridor's legs (flightplan_gis.corridor): strips parallel to each leg on its share
     corridor: Corridor | None = field(default=None, compare=False, repr=False)
     #: how far from its station each photo may be taken (m): the aircraft's position error; the

@@ -1,7 +1,8 @@
 """The walk of the settings through the planner: the pipeline hands them to each stage that
 needs them, and each stage is entered with them once for every layout it builds, never from
-another stage; the route (the tail) once for every plan, not for the layouts tried on the way. Traced with ``sys.setprofile`` on real plans: flat ground with both sensor
-sides planned, and a follow-mode plan over fractal terrain, which the ground fit plans again
+another stage; the route (the tail) once for every plan, not for the layouts tried on the
+way. Traced with ``sys.setprofile`` on real plans: flat ground with both sensor sides
+planned, and a follow-mode plan over fractal terrain, which the ground fit lays out again
 on narrower figures (tests/test_terrain_promise.py's DEM)."""
 
 import inspect

@@ -23,6 +23,7 @@ from ..model import MAX_STATIONS, FlightPlan, FlightSegment, PlanSettings, Shots
 from ..results import percent
 from ..said import Kind, Said
 from . import bends as joints
+from . import dense_ends as dense
 from . import image_bound as bound
 from . import inside
 from . import layout as lay
@@ -629,7 +630,6 @@ def _assemble(
     """One layout at the grid azimuth ``az``: its strips and stations (the run ends and a
     corridor's bends pruned), sequence and altitudes, and the promise counted on it; routed
     only if it is chosen (:class:`Tail`)."""
-    g, height, speed = fly.layout, fly.height_m, fly.speed_ms
     hooks.checkpoint("strips")
     passes = _passes(area, pr, az, settings, fly.closer)
     if fly.narrowed:  # the ground fit's runs with a base of their own
@@ -642,6 +642,62 @@ def _assemble(
         passes = [prune_mod.prune_run_ends(p, pr, part) for p, part in zip(passes, parts)]
         if settings.corridor is not None:  # and about the bends, counted with both legs' photos
             passes = joints.prune_joints(passes, _flown_legs(settings), pr, area.utm)
+    laid = _dense_ends(area, setup, settings, pr, az, home_xy, fly, passes, laid_out)
+    if laid is None:
+        laid = _counted(area, setup, settings, pr, az, home_xy, fly, passes, laid_out)
+    if pruned and laid.plan.coverage.promised < 1.0:
+        # the run ends dropped were counted exactly; a plan short of the promise anyway (a
+        # no-fly zone) is laid out again as it was, and the better of the two kept
+        whole = _assemble(area, setup, replace(settings, stagger_ends=False), pr, az, home_xy, fly)
+        if whole.plan.coverage.promised > laid.plan.coverage.promised:
+            return whole
+    return laid
+
+
+def _dense_ends(
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    pr: lay.Promise,
+    az: float,
+    home_xy: tuple[float, float] | None,
+    fly: Flying,
+    passes: list[lay.Pass],
+    laid_out: int,
+) -> Candidate | None:
+    """The layout with its line ends drawn in towards the area's edge (:mod:`.dense_ends`),
+    where that keeps the promise everywhere: every end drawn in as far as it lies outside,
+    counted, and the ends near a gap drawn in a base less until it holds. None where no end
+    is drawn in (over a DEM, along a corridor, or no end outside), or the promise is not kept
+    with any drawn in."""
+    if not settings.dense_ends or settings.dem is not None or settings.corridor is not None:
+        return None
+    draw = dense.proposed(passes, pr, area.utm)
+    reach = 0.5 * math.hypot(pr.along, pr.across)
+    for _ in range(dense.MOST_BASES + 1):
+        if not draw:
+            return None
+        drawn = dense.drawn_in(passes, draw, pr.forward)
+        laid = _counted(area, setup, settings, pr, az, home_xy, fly, drawn, laid_out)
+        if laid.plan.coverage.promised >= 1.0:
+            return laid
+        draw = dense.back_off(draw, dense.end_points(drawn, draw), laid.plan.promise_gaps, reach)
+    return None
+
+
+def _counted(
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    pr: lay.Promise,
+    az: float,
+    home_xy: tuple[float, float] | None,
+    fly: Flying,
+    passes: list[lay.Pass],
+    laid_out: int,
+) -> Candidate:
+    """The passes' stations in sequence, at their altitudes, and the promise counted on them."""
+    g, height, speed = fly.layout, fly.height_m, fly.speed_ms
     hooks.checkpoint("stations")
     seq = sequence_corridor(passes, home_xy) if settings.corridor is not None else sequence_stations(passes, home_xy)
     if home_xy is None:
@@ -691,12 +747,6 @@ def _assemble(
     else:
         counted = coverage(shots, az, pr)
     cov = counted.coverage
-    if pruned and cov.promised < 1.0:
-        # the run ends dropped were counted exactly; a plan short of the promise anyway (a
-        # no-fly zone) is laid out again as it was, and the better of the two kept
-        whole = _assemble(area, setup, replace(settings, stagger_ends=False), pr, az, home_xy, fly)
-        if whole.plan.coverage.promised > cov.promised:
-            return whole
     plan = FlightPlan(
         area=area,
         setup=setup,

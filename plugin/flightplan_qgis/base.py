@@ -200,6 +200,7 @@ class BaseAlgorithm(QgsProcessingAlgorithm):
     REPAIR = "REPAIR"
     SIDE_OVERLAP = param_name("side")
     STAY_INSIDE = param_name("stay_inside")
+    DENSE_ENDS = param_name("dense_ends")
     TERRAIN = "TERRAIN"
 
     #: What each parameter means, shown as its help in the dialog (the others show their label).

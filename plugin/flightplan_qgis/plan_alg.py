@@ -139,6 +139,11 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             self.addParameter(
                 QgsProcessingParameterBoolean(self.CROSSHATCH, self.tr("Crosshatch (second pass at 90°)"), False)
             )
+            self.addParameter(
+                QgsProcessingParameterBoolean(
+                    self.DENSE_ENDS, self.tr("Dense line ends (less flown outside the area)"), False
+                )
+            )
         self._flight_params()
 
     def initAlgorithm(self, config: dict[str, Any] | None = None) -> None:
@@ -322,6 +327,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             azimuth_deg=az,
             no_fly=no_fly,
             stay_inside=self.parameterAsBool(parameters, self.STAY_INSIDE, context),
+            dense_ends=False if self.corridor else self.parameterAsBool(parameters, self.DENSE_ENDS, context),
             long_side=self._long_side(parameters, context),
             crosshatch=False if self.corridor else self.parameterAsBool(parameters, self.CROSSHATCH, context),
             corridor=getattr(self, "_corridor", None),

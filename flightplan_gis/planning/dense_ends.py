@@ -1,0 +1,166 @@
+"""Dense line ends: a flight line's last stations drawn in towards the area's edge.
+
+On the pass's lattice a line's first and last ``forward`` stations must lie so that the
+area's edge sees ``forward`` images of the strip: the outermost station ends up a third of a
+footprint or more past the edge, and the aircraft flies that far over the neighbours (and
+turns out there). The same ``forward`` stations spaced closer, the last one drawn in ``k``
+bases, keep the edge's images: a point sees a station within half a footprint of it, and the
+stations between the line's ``forward``-th from its end and the end all lie within that of
+the edge when they are drawn in towards it. No station is added: the end stretch holds its
+``forward`` stations ``(m - k) / m`` of a base apart (``m = forward - 1``), flown at that share
+of the survey speed (a photo every trigger interval), and the line is ``k`` bases shorter.
+
+The draw is a proposal judged by the one promise counter (:mod:`flightplan_gis.promise`):
+the pipeline counts the plan with every end drawn in, and where the promise falls short it
+draws the ends near the gaps in one base less, until it holds (:func:`back_off`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from . import layout as lay
+
+#: A line end is drawn in by at most this many bases (its end stretch then at half the base
+#: with five images of a strip).
+MOST_BASES = 2
+#: An end stretch is never spaced closer than this share of the base (its speed's share).
+LEAST_SHARE = 0.5
+
+#: a line end: (pass index, segment index, 0 for its start or 1 for its end)
+End = tuple[int, int, int]
+#: each line end drawn in, by how many bases
+Draw = dict[End, int]
+
+
+def proposed(passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry) -> Draw:
+    """How far to draw each line end in: its outermost station's distance outside the area,
+    in bases rounded up, at most :data:`MOST_BASES`, and never so far that its end stretch
+    is spaced closer than :data:`LEAST_SHARE` of the base (``pr.forward`` stations)."""
+    m = pr.forward - 1
+    if m < 1:
+        return {}
+    most = min(MOST_BASES, int(np.floor(m * (1.0 - LEAST_SHARE) + 1e-9)))
+    keys: list[End] = []
+    u: list[float] = []
+    v: list[float] = []
+    frames: list[tuple[float, tuple[float, float]]] = []
+    for pi, p in enumerate(passes):
+        for si, sg in enumerate(p.segments):
+            for side, j in ((0, sg.runs[0][0]), (1, sg.runs[-1][1])):
+                keys.append((pi, si, side))
+                u.append(p.x0 + j * p.base)
+                v.append(sg.v)
+                frames.append((p.azimuth_deg, p.centre))
+    if not keys or most < 1:
+        return {}
+    ua, va = np.array(u), np.array(v)
+    x = np.empty(len(keys))
+    y = np.empty(len(keys))
+    for az, c in set(frames):
+        sel = np.array([f == (az, c) for f in frames])
+        x[sel], y[sel] = lay.unturn(ua[sel], va[sel], az, c[0], c[1])
+    out_m = shapely.distance(shapely.points(np.column_stack([x, y])), area)
+    out: Draw = {}
+    for key, d in zip(keys, out_m.tolist()):
+        p = passes[key[0]]
+        sg = p.segments[key[1]]
+        k = min(most, int(np.ceil(d / p.base - 1e-9)))
+        a, b = sg.runs[0] if key[2] == 0 else sg.runs[-1]
+        if k > 0 and b - a >= 1:
+            out[key] = k
+    return out
+
+
+def drawn_in(passes: list[lay.Pass], draw: Draw, forward: int) -> list[lay.Pass]:
+    """The passes with each line end in ``draw`` drawn in by its bases: the line's end
+    stretch of ``forward`` stations spaced closer (:attr:`.layout.Segment.narrowed`), the
+    stations between it and the other end on the lattice as they were."""
+    if not draw:
+        return passes
+    m = forward - 1
+    out = []
+    for pi, p in enumerate(passes):
+        segs = list(p.segments)
+        for si, sg in enumerate(segs):
+            ks, ke = draw.get((pi, si, 0), 0), draw.get((pi, si, 1), 0)
+            if ks or ke:
+                segs[si] = _drawn_segment(sg, ks, ke, m, p)
+        out.append(replace(p, segments=tuple(segs)))
+    return out
+
+
+def _drawn_segment(sg: lay.Segment, ks: int, ke: int, m: int, p: lay.Pass) -> lay.Segment:
+    runs = list(sg.runs)
+    shares = list(sg.narrowed) if sg.narrowed else [1.0] * len(runs)
+    if len(runs) == 1:
+        pieces = _stretches(runs[0][0], runs[0][1], ks, ke, m)
+        runs, shares = [(a, b) for a, b, _ in pieces], [s for _, _, s in pieces]
+    else:
+        first = _stretches(runs[0][0], runs[0][1], ks, 0, m)
+        last = _stretches(runs[-1][0], runs[-1][1], 0, ke, m)
+        middle = list(zip(runs[1:-1], shares[1:-1]))
+        runs = [(a, b) for a, b, _ in first] + [r for r, _ in middle] + [(a, b) for a, b, _ in last]
+        shares = [s for _, _, s in first] + [s for _, s in middle] + [s for _, _, s in last]
+    j0, j1 = runs[0][0], runs[-1][1]
+    narrowed = tuple(shares) if any(s < 1.0 for s in shares) else ()
+    return replace(sg, runs=tuple(runs), narrowed=narrowed, j0=j0, j1=j1, u0=p.x0 + j0 * p.base, u1=p.x0 + j1 * p.base)
+
+
+def _stretches(a: int, b: int, ks: int, ke: int, m: int) -> list[tuple[int, int, float]]:
+    """Run (a, b) with its start drawn in ``ks`` bases and its end ``ke``: (first, last,
+    share of the base) of each stretch, in order, the run's stations as many as before. An
+    end stretch holds the ``m + 1`` stations from the end; a run too short for both its own
+    is one stretch, its stations spaced evenly between its new ends."""
+    if ks == 0 and ke == 0:
+        return [(a, b, 1.0)]
+    span = b - a
+    if span < 2 * m + 1 and ks and ke or span < m:
+        left = span - ks - ke
+        if left < 1 or left / span < LEAST_SHARE:
+            return [(a, b, 1.0)]
+        return [(a + ks, b - ke, left / span)]
+    out: list[tuple[int, int, float]] = []
+    lo, hi = a, b
+    if ks:
+        out.append((a + ks, a + m, (m - ks) / m))
+        lo = a + m + 1
+    tail = [(b - m, b - ke, (m - ke) / m)] if ke else []
+    if ke:
+        hi = b - m - 1
+    if lo <= hi:
+        out.append((lo, hi, 1.0))
+    return out + tail
+
+
+def back_off(draw: Draw, ends_xy: dict[End, tuple[float, float]], gaps: BaseGeometry | None, reach: float) -> Draw:
+    """The draw with the ends near the promise's gaps (their outermost station within
+    ``reach`` of one) drawn in one base less; the rest as they were."""
+    if gaps is None or gaps.is_empty or not draw:
+        return {}
+    keys = list(draw)
+    pts = shapely.points(np.array([ends_xy[k] for k in keys], dtype=float))
+    near = shapely.distance(pts, gaps) <= reach
+    out = dict(draw)
+    for key, hit in zip(keys, near.tolist()):
+        if hit:
+            out[key] -= 1
+            if out[key] <= 0:
+                del out[key]
+    return out
+
+
+def end_points(passes: list[lay.Pass], draw: Draw) -> dict[End, tuple[float, float]]:
+    """Where each line end in ``draw`` has its outermost station (UTM)."""
+    out: dict[End, tuple[float, float]] = {}
+    for pi, si, side in draw:
+        p = passes[pi]
+        sg = p.segments[si]
+        u = sg.u0 if side == 0 else sg.u1
+        x, y = lay.unturn(u, sg.v, p.azimuth_deg, p.centre[0], p.centre[1])
+        out[(pi, si, side)] = (float(x), float(y))
+    return out

@@ -1,0 +1,105 @@
+"""Dense line ends (``PlanSettings.dense_ends``): each flight line's last stations drawn in
+towards the area's edge, spaced closer. The promise is counted independently, from the
+plans' footprint polygons (``tests.independent``) and from the photos each mission takes as
+its flight software flies it (``tests.test_as_flown``), never by the planner's own count;
+the share of the path outside the area is measured from the written flight paths."""
+
+from __future__ import annotations
+
+import statistics
+
+import numpy as np
+import pytest
+import shapely
+
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.imaging import ImagingSetup
+from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import dense_ends
+from tests.conftest import SAMPLES
+from tests.independent import length_outside, promise_share
+
+
+@pytest.fixture(scope="module")
+def p4rtk(db):
+    return ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+
+
+def _independent_share(plan) -> float:
+    passes = np.ones(len(plan.stations), dtype=int)
+    share, _ = promise_share(
+        plan.area.utm, plan.footprints(), plan.stations.strip, passes, plan.setup.forward, plan.setup.side
+    )
+    return share
+
+
+def _outside_m(plan) -> float:
+    return length_outside([shapely.LineString(f.path) for f in plan.flights], plan.area.utm)
+
+
+@pytest.mark.parametrize("a,b,ks,ke", [(0, 30, 2, 2), (0, 30, 1, 0), (0, 30, 0, 2), (3, 9, 2, 2), (5, 8, 1, 1)])
+def test_a_drawn_run_keeps_its_stations_and_spaces_them_no_closer_than_half_a_base(a, b, ks, ke):
+    m = 4  # five images of one strip
+    pieces = dense_ends._stretches(a, b, ks, ke, m)
+    # as the sequence lays a narrowed stretch out: its ends and evenly between, share * base apart
+    count = sum(int(np.ceil((hi - lo) / s - 1e-9)) + 1 if s < 1 else hi - lo + 1 for lo, hi, s in pieces)
+    assert count == b - a + 1
+    assert all(s >= dense_ends.LEAST_SHARE for _, _, s in pieces)
+    first, last = pieces[0][0], pieces[-1][1]
+    drawn = len(pieces) > 1 or pieces[0][2] < 1
+    assert (first, last) == ((a + ks, b - ke) if drawn else (a, b))
+    assert all(hi < lo2 for (_, hi, _), (lo2, _, _) in zip(pieces[:-1], pieces[1:]))  # in order, no station twice
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["paddock_with_dam.geojson", "quarry_l_shape.geojson", "hill_site.geojson"])
+def test_dense_ends_keep_the_promise_with_no_more_images_and_less_flown_outside(name, p4rtk):
+    area = SurveyArea.read(SAMPLES / name)
+    lattice = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    dense = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, dense_ends=True))
+    assert dense.coverage.promised == 1.0
+    assert _independent_share(dense) >= 0.9999
+    assert dense.images <= lattice.images
+    assert _outside_m(dense) < 0.6 * _outside_m(lattice)
+    assert dense.path_length_m < lattice.path_length_m
+    # the end stretches are segments of their own, each with a trigger distance no closer than
+    # half the base, and the rest of the plan on the base
+    base = float(dense.figures.base_m)
+    trig = np.array([s.trigger_distance_m for s in dense.segments])
+    assert (trig < base - 1e-6).any() and (trig >= dense_ends.LEAST_SHARE * base - 1e-6).all()
+
+
+@pytest.mark.slow
+def test_the_median_share_of_the_path_outside_is_at_most_a_tenth(p4rtk):
+    """bench/quality.py's ten areas, the Phantom 4 RTK at GSD 2 cm: the median share of the
+    path flown outside the area, with the ends on the lattice and drawn in."""
+    from bench.quality import areas
+
+    shares = {True: [], False: []}
+    for _, area in areas():
+        for dense in (False, True):
+            plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, dense_ends=dense))
+            if dense:
+                assert _independent_share(plan) >= 0.9999
+            shares[dense].append(_outside_m(plan) / plan.path_length_m)
+    assert statistics.median(shares[False]) > 0.10  # the case this is about
+    assert statistics.median(shares[True]) <= 0.10, shares[True]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "name,cam,side", [("paddock_with_dam.geojson", "m3e", "along"), ("quarry_l_shape.geojson", "p4rtk", "along")]
+)
+def test_dense_ends_keep_the_promise_as_flown(name, cam, side, db, tmp_path):
+    from tests.test_as_flown import _setup, flown_share, written_missions
+
+    c = db.get({"m3e": "DJI Mavic 3 Enterprise", "p4rtk": "DJI Phantom 4 RTK"}[cam])
+    plan = plan_survey(SurveyArea.read(SAMPLES / name), _setup(c, side), PlanSettings(height_m=100, dense_ends=True))
+    assert plan.coverage.promised == 1.0
+    assert any(s.trigger_distance_m < float(plan.figures.base_m) - 1e-6 for s in plan.segments)
+    for fw in ("px4", "ardupilot"):
+        by = written_missions(plan, tmp_path / fw, fw, None if fw == "px4" else ["qgc"])
+        for suf, files in by.items():
+            share, photos = flown_share(plan, files)
+            assert share >= 0.999, (fw, suf, share)
+            assert plan.images <= photos <= plan.images + 2 * len(plan.segments) + 2, (fw, suf, photos)
