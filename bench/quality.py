@@ -12,6 +12,7 @@ work (4875f2e); the "after" columns are measured in this run.
 
     python bench/quality.py                 # the table, before and after
     python bench/quality.py --stay-inside   # the same with the path kept inside each area
+    python bench/quality.py --dense-ends    # the same with the lines' ends drawn in (--dense-ends)
     python bench/quality.py --record FILE   # write this run's rows as JSON
 """
 
@@ -82,8 +83,8 @@ def areas():
     return out
 
 
-def measure(area, setup, stay_inside: bool = False) -> dict:
-    p = plan_survey(area, setup, PlanSettings(gsd_m=0.02, stay_inside=stay_inside))
+def measure(area, setup, stay_inside: bool = False, dense_ends: bool = False) -> dict:
+    p = plan_survey(area, setup, PlanSettings(gsd_m=0.02, stay_inside=stay_inside, dense_ends=dense_ends))
     fps = p.footprints()
     npass = getattr(p.stations, "pass_", None)
     passes = npass if npass is not None else (p.stations.strip > 10**9)
@@ -110,13 +111,18 @@ def main(argv=None) -> int:
         action="store_true",
         help="plan with --stay-inside (the before columns stay the recorded ones; holes count as outside)",
     )
+    ap.add_argument(
+        "--dense-ends",
+        action="store_true",
+        help="plan with --dense-ends (the before columns stay the recorded ones)",
+    )
     args = ap.parse_args(argv)
     db = CameraDatabase.load(use_user_file=False)
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     rows = {}
     for name, area in areas():
         try:
-            rows[name] = measure(area, setup, args.stay_inside)
+            rows[name] = measure(area, setup, args.stay_inside, args.dense_ends)
         except FlightPlanError as exc:  # an area that cannot be flown inside (pieces apart, too small)
             print(f"{name}: {exc}", file=sys.stderr)
     if args.record:
@@ -155,6 +161,10 @@ def main(argv=None) -> int:
             f"{pair('path_km', '{:.2f}')} | {pair('outside_km', '{:.2f}')} | {outside} | "
             f"{pair('promised', '{:.1f}', 100)} |"
         )
+    shares = sorted(r["outside_km"] / r["path_km"] for r in rows.values() if r["path_km"])
+    if shares:
+        mid = 0.5 * (shares[(len(shares) - 1) // 2] + shares[len(shares) // 2])
+        print(f"\nmedian share of the path outside the area: {100 * mid:.1f} %")
     return 0
 
 
