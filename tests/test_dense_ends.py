@@ -62,6 +62,8 @@ def test_dense_ends_keep_the_promise_with_no_more_images_and_less_flown_outside(
     assert dense.images <= lattice.images
     assert _outside_m(dense) < 0.6 * _outside_m(lattice)
     assert dense.path_length_m < lattice.path_length_m
+    assert any("line ends drawn in towards the area's edge" in n for n in dense.notes)
+    assert not any("line ends drawn in" in n for n in lattice.notes)
     # the end stretches are segments of their own, each with a trigger distance no closer than
     # half the base, and the rest of the plan on the base
     base = float(dense.figures.base_m)
@@ -103,3 +105,19 @@ def test_dense_ends_keep_the_promise_as_flown(name, cam, side, db, tmp_path):
             share, photos = flown_share(plan, files)
             assert share >= 0.999, (fw, suf, share)
             assert plan.images <= photos <= plan.images + 2 * len(plan.segments) + 2, (fw, suf, photos)
+
+
+def test_qgroundcontrols_survey_item_is_refused_with_dense_ends_and_nothing_written(p4rtk, tmp_path):
+    """QGroundControl's Survey item holds one trigger distance: a plan with its ends drawn in
+    cannot be one, and the message says why and what to leave out."""
+    from flightplan_gis.errors import InputError
+    from flightplan_gis.export import write_outputs
+    from flightplan_gis.export.common import MissionOptions
+
+    plan = plan_survey(
+        SurveyArea.read(SAMPLES / "football_field.geojson"), p4rtk, PlanSettings(gsd_m=0.02, dense_ends=True)
+    )
+    assert len({round(s.trigger_distance_m, 3) for s in plan.segments}) > 1
+    with pytest.raises(InputError, match=r"ends are drawn in.*dense.ends.*leave out"):
+        write_outputs(plan, tmp_path / "out", ["qgc"], mission=MissionOptions(qgc_survey=True))
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())

@@ -195,13 +195,18 @@ def build(plan: FlightPlan, flight: int | None = None, mission: MissionOptions |
 
 def survey_fits(plan: FlightPlan) -> None:
     """Refuses a plan that QGroundControl's Survey item cannot hold: a plan whose segments
-    have trigger distances of their own (the ground fit's narrowed stretches) or speeds of
+    have trigger distances of their own (the ground fit's narrowed stretches, dense line ends) or speeds of
     their own (follow mode's slow stretches). A corridor is
     written as QGC's Corridor Scan item."""
     distances = {round(s.trigger_distance_m, 3) for s in plan.segments}
     if len(distances) > 1:
+        why = (
+            "the lines' ends are drawn in on a narrower base (⟦dense_ends⟧)"
+            if plan.settings.dense_ends
+            else "the ground needs a narrower base on some stretches"
+        )
         raise InputError(
-            f"the ground needs a narrower base on some stretches (trigger distances {min(distances):g} to "
+            f"{why} (trigger distances {min(distances):g} to "
             f"{max(distances):g} m), and QGroundControl's Survey item holds one and re-plans with it when edited: "
             "leave out ⟦qgc_survey⟧ (the plain waypoints carry each segment's own)"
         )

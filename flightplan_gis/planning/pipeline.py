@@ -680,9 +680,21 @@ def _dense_ends(
         drawn = dense.drawn_in(passes, draw, pr.forward)
         laid = _counted(area, setup, settings, pr, az, home_xy, fly, drawn, laid_out)
         if laid.plan.coverage.promised >= 1.0:
-            return laid
+            return replace(laid, plan=replace(laid.plan, notes=laid.plan.notes + (_dense_note(laid.plan, draw),)))
         draw = dense.back_off(draw, dense.end_points(drawn, draw), laid.plan.promise_gaps, reach)
     return None
+
+
+def _dense_note(plan: FlightPlan, draw: dense.Draw) -> str:
+    """What drawing the line ends in did, in a sentence."""
+    base = float(plan.figures.base_m)
+    closest = min(s.trigger_distance_m for s in plan.segments)
+    slowest = float(pg.max_speed_ms(closest, plan.setup.epoch_s))
+    return (
+        f"{len(draw)} line ends drawn in towards the area's edge by up to {max(draw.values())} bases "
+        f"(⟦dense_ends⟧): their last {plan.coverage.forward_images} photos down to {closest:.2f} m apart "
+        f"({closest / base * 100:.0f} % of the base), flown at down to {min(slowest, plan.speed_ms):.2f} m/s"
+    )
 
 
 def _counted(
