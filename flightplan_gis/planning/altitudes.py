@@ -265,10 +265,7 @@ def _slow_stretches(
     out_st: list[tuple[_Stretch, ...]] = [()] * n
     gaps: list[float | None] = [None] * n
     for chain in chains:
-        offs = [0.0]
-        for k in chain[1:]:
-            assert runs is not None  # a chain of several runs is of their lines
-            offs.append(math.dist(runs[chain[0]].start, runs[k].start))
+        offs = _chain_offsets([runs[k] for k in chain] if runs is not None else [])
         ws = np.concatenate([zprof[k][0] + o for k, o in zip(chain, offs)])
         wz = np.concatenate([zprof[k][1] for k in chain])
         line = _line_stretches(ws, wz, speed, climb)
@@ -293,6 +290,20 @@ def _slow_stretches(
     if not any(out_st) and not any(g is not None for g in gaps):
         return out_prof, (), ()
     return out_prof, tuple(out_st), tuple(gaps)
+
+
+def _chain_offsets(chain: Seq[Run]) -> list[float]:
+    """Where each run of a chain flown on along one line starts, in metres flown from the
+    first's start: each run's length and the leg from its end to the next one's start added
+    up. On a straight line that is each start's distance from the first's; a corridor's line
+    flown on through a bend turns there, and the straight distance would fall short of what is
+    flown (and run backwards after a second bend)."""
+    offs = [0.0]
+    for prev, r in zip(chain[:-1], chain[1:]):
+        flown = offs[-1] + prev.length_m + math.dist(prev.end, r.start)
+        straight = math.dist(chain[0].start, r.start)
+        offs.append(straight if abs(flown - straight) <= 1e-6 * max(1.0, flown) else flown)
+    return offs
 
 
 def _line_stretches(ws: np.ndarray, wz: np.ndarray, speed: float, climb: float) -> list[_Stretch]:
