@@ -972,6 +972,44 @@ def test_plan_staying_inside_equals_the_library(qgis, tmp_path, db):
     assert plan.coverage.promised < 1.0
 
 
+def test_plan_with_dense_ends_equals_the_library(qgis, tmp_path, db):
+    """*Dense line ends*: the stations the library gives with ``dense_ends`` (the lines' end
+    stretches spaced closer, their own trigger distances), as many images as without it."""
+    from dataclasses import replace
+
+    import processing
+    from qgis.core import QgsVectorLayer
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+
+    res = processing.run(
+        "flightplan:plan_survey",
+        {
+            "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock", "ogr"),
+            "CAMERA": "DJI Mavic 3 Enterprise",
+            "HEIGHT_M": 60,
+            "DENSE_ENDS": True,
+            "OUTPUT_STATIONS": "memory:",
+            "OUTPUT_FOOTPRINTS": "memory:",
+            "OUTPUT_LINES": "memory:",
+        },
+    )
+    cam = db.get("DJI Mavic 3 Enterprise")
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    settings = PlanSettings(height_m=60, long_side="auto")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    plan = plan_survey(area, setup, replace(settings, dense_ends=True))
+    lattice = plan_survey(area, setup, settings)
+    feats = sorted(res["OUTPUT_STATIONS"].getFeatures(), key=lambda f: f["seq"])
+    st = np.array([[f["lon"], f["lat"]] for f in feats], dtype=float)
+    assert len(st) == plan.images == res["IMAGES"] <= lattice.images
+    assert np.allclose(st[:, 0], plan.stations.lon, atol=1e-9) and np.allclose(st[:, 1], plan.stations.lat, atol=1e-9)
+    assert not np.allclose(plan.stations.lon[: len(lattice.stations)], lattice.stations.lon[: len(plan.stations)])
+    assert any("line ends drawn in" in n for n in plan.notes)
+
+
 def test_plan_with_dem_home_endurance_and_no_fly_equals_the_library(qgis, tmp_path, db):
     """Parity with ``flightplan plan``: the dialog's DEM (read by QGIS's GDAL), home point,
     endurance and no-fly layer give the stations, flights and altitudes the library gives."""
