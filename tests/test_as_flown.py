@@ -166,8 +166,14 @@ SAMPLE_CASES = [
 def test_every_format_keeps_the_promise_as_flown_on_the_samples(name, cam, side, cams, tmp_path):
     plan = plan_survey(SurveyArea.read(SAMPLES / name), _setup(cams[cam], side), PlanSettings(height_m=100))
     assert plan.coverage.promised == 1.0
+    assert_kept_as_flown(plan, tmp_path)
+
+
+def assert_kept_as_flown(plan, folder):
+    """Every mission format, PX4's and ArduPilot's ``.plan`` both, keeps the promise on the
+    photos it takes as flown, with at most two photos more a segment than the plan's."""
     for fw in ("px4", "ardupilot"):
-        by = written_missions(plan, tmp_path / fw, fw, None if fw == "px4" else ["qgc"])
+        by = written_missions(plan, folder / fw, fw, None if fw == "px4" else ["qgc"])
         for suf, files in by.items():
             share, photos = flown_share(plan, files)
             assert share >= 0.999, (fw, suf, share)

@@ -93,18 +93,13 @@ def test_the_median_share_of_the_path_outside_is_at_most_a_tenth(p4rtk):
     "name,cam,side", [("paddock_with_dam.geojson", "m3e", "along"), ("quarry_l_shape.geojson", "p4rtk", "along")]
 )
 def test_dense_ends_keep_the_promise_as_flown(name, cam, side, db, tmp_path):
-    from tests.test_as_flown import _setup, flown_share, written_missions
+    from tests.test_as_flown import _setup, assert_kept_as_flown
 
     c = db.get({"m3e": "DJI Mavic 3 Enterprise", "p4rtk": "DJI Phantom 4 RTK"}[cam])
     plan = plan_survey(SurveyArea.read(SAMPLES / name), _setup(c, side), PlanSettings(height_m=100, dense_ends=True))
     assert plan.coverage.promised == 1.0
     assert any(s.trigger_distance_m < float(plan.figures.base_m) - 1e-6 for s in plan.segments)
-    for fw in ("px4", "ardupilot"):
-        by = written_missions(plan, tmp_path / fw, fw, None if fw == "px4" else ["qgc"])
-        for suf, files in by.items():
-            share, photos = flown_share(plan, files)
-            assert share >= 0.999, (fw, suf, share)
-            assert plan.images <= photos <= plan.images + 2 * len(plan.segments) + 2, (fw, suf, photos)
+    assert_kept_as_flown(plan, tmp_path)
 
 
 def test_qgroundcontrols_survey_item_is_refused_with_dense_ends_and_nothing_written(p4rtk, tmp_path):
