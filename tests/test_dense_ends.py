@@ -116,3 +116,26 @@ def test_qgroundcontrols_survey_item_is_refused_with_dense_ends_and_nothing_writ
     with pytest.raises(InputError, match=r"ends are drawn in.*dense.ends.*leave out"):
         write_outputs(plan, tmp_path / "out", ["qgc"], mission=MissionOptions(qgc_survey=True))
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_each_end_stretch_is_flown_no_faster_than_a_photo_every_trigger_interval(p4rtk):
+    """Over flat ground as over a DEM, a stretch spaced closer than the base is a slow
+    stretch of its line: its legs' speeds (the ones every mission writes) give the camera its
+    trigger interval between two photos, and the plan's time counts them."""
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, dense_ends=True))
+    base, epoch = float(plan.figures.base_m), p4rtk.epoch_s
+    dense = [s for s in plan.segments if s.trigger_distance_m < base - 1e-6]
+    assert dense
+    for s in dense:
+        assert s.speeds, s  # a speed of its own on every leg
+        assert max(s.speeds) * epoch <= s.trigger_distance_m + 1e-6, (max(s.speeds), s.trigger_distance_m)
+    assert plan.speed_ms * epoch > min(s.trigger_distance_m for s in dense)  # the case this is about
+    # the time: the path at the survey speed, and what the slow legs add on top
+    k = plan.area.scale_factor
+    extra = 0.0
+    for s in dense:
+        legs = np.hypot(*np.diff(np.asarray(s.profile)[:, :2], axis=0).T) / k
+        extra += float(np.sum(legs * (1.0 / np.asarray(s.speeds) - 1.0 / plan.speed_ms)))
+    assert extra > 0
+    assert plan.flight_time_s >= plan.path_length_m / plan.speed_ms + extra - 1e-6

@@ -75,16 +75,20 @@ def altitudes(
     run_len = np.array([r.length_m for r in runs])
     flat = [(np.array([0.0, L]), np.array([height, height])) for L in run_len]
     dem = settings.dem
+    capped = any(c is not None and c < speed for c in caps)
     if dem is None:
-        return Altitudes(np.full(n, height), np.full(n, height), None, None, None, flat, speed, ())
+        stretches: tuple[tuple[_Stretch, ...], ...] = ()
+        gaps: tuple[float | None, ...] = ()
+        if capped:  # level lines: only the capped runs slow them
+            flat, stretches, gaps = _slow_stretches(flat, speed, math.inf, runs, caps)
+        return Altitudes(np.full(n, height), np.full(n, height), None, None, None, flat, speed, (), stretches, gaps)
     epsg = area.utm_epsg
     ground = dem.sample_checked(seq.x, seq.y, epsg, "camera stations")
     home_ground = float(dem.sample_checked([home_xy[0]], [home_xy[1]], epsg, "home point")[0])
     step = terrain_mod.profile_step(dem)
     warnings: list[str] = []
-    stretches: tuple[tuple[_Stretch, ...], ...] = ()
-    gaps: tuple[float | None, ...] = ()
-    capped = any(c is not None and c < speed for c in caps)
+    stretches = ()
+    gaps = ()
     if settings.terrain != TerrainMode.FOLLOW:
         alt_amsl, zprof = _strip_altitudes(
             runs, dem, epsg, step, 0.5 * float(g.footprint_across_m), height, n, 0.5 * float(g.footprint_along_m)
