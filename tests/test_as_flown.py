@@ -24,7 +24,8 @@ from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError
 from flightplan_gis.export import write_outputs
 from flightplan_gis.export.common import MissionOptions
-from flightplan_gis.flown import fly_file
+from flightplan_gis.flown import air_of, fly_file
+from flightplan_gis.flown.program import Air
 from flightplan_gis.flown.readers import read_plan
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
@@ -132,10 +133,21 @@ def written_missions(plan, folder, firmware="px4", formats=None):
     }
 
 
+def camera_air(plan, file_speed_ms):
+    """The air a mission meets, its camera held to its trigger interval (a photo due sooner
+    after the last is not taken): the plan's wind (``flown.air_of``), or in calm air each
+    leg at its commanded speed."""
+    air = air_of(plan, file_speed_ms)
+    if air is not None:
+        return air
+    speed = float(file_speed_ms or plan.speed_ms)
+    return Air(lambda track: np.full(np.shape(track), speed), None, float(plan.setup.epoch_s))
+
+
 def flown_share(plan, files, slack=None, centreline=None, accept_m=None, points=40_000):
     """The share of the area that keeps the promise on the photos ``files`` take."""
     e = plan.settings.position_error_m if slack is None else slack
-    flown = [fly_file(f, accept_m=accept_m) for f in files]
+    flown = [fly_file(f, accept_m=accept_m, air_for=lambda v: camera_air(plan, v)) for f in files]
     fps, heading, x, y = footprints(plan, flown, plan.area.utm_epsg, e)
     spacing = float(plan.figures.line_spacing_m)
     strips, passes = strips_by_offset(x, y, spacing, centreline)
@@ -169,13 +181,14 @@ def test_every_format_keeps_the_promise_as_flown_on_the_samples(name, cam, side,
     assert_kept_as_flown(plan, tmp_path)
 
 
-def assert_kept_as_flown(plan, folder):
+def assert_kept_as_flown(plan, folder, centreline=None):
     """Every mission format, PX4's and ArduPilot's ``.plan`` both, keeps the promise on the
-    photos it takes as flown, with at most two photos more a segment than the plan's."""
+    photos it takes as flown, with at most two photos more a segment than the plan's
+    (``centreline``: a corridor's, UTM, its photos' strips found from it)."""
     for fw in ("px4", "ardupilot"):
         by = written_missions(plan, folder / fw, fw, None if fw == "px4" else ["qgc"])
         for suf, files in by.items():
-            share, photos = flown_share(plan, files)
+            share, photos = flown_share(plan, files, centreline=centreline)
             assert share >= 0.999, (fw, suf, share)
             assert plan.images <= photos <= plan.images + 2 * len(plan.segments) + 2, (fw, suf, photos)
 

@@ -301,3 +301,15 @@ def test_each_offset_line_is_one_flight_line_but_where_it_turns_back(name, cases
             assert j.turnarounds == 0, (name, a.line, j)
     _, bends = turnarounds(cases[name])
     assert len({s.line for s in segs}) <= plan.strips + sum(bends), (name, len({s.line for s in segs}))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
+def test_the_promise_holds_on_the_photos_each_mission_takes(name, cases, tmp_path):
+    """The lines flown on through the bends, as PX4 and ArduPilot fly the ``.plan``, and as
+    Mission Planner, Litchi and DJI Pilot 2 fly theirs (``flightplan_gis.flown``): the promise
+    counted on the photos they take (tests/test_as_flown.py), each up to the position error off."""
+    from tests.test_as_flown import assert_kept_as_flown
+
+    case = cases[name]
+    assert_kept_as_flown(case.plan, tmp_path, centreline=case.centreline_utm)

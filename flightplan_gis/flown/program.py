@@ -221,7 +221,7 @@ def _as_taken(
     many = np.sort(np.array(series, dtype=float))
     clock = path.clock
     if air is not None and air.min_interval_s > 0 and len(many) and clock is not None:
-        many = many[_taken(np.interp(many, path.arc, clock), air.min_interval_s)]
+        many = many[_taken(np.interp(many, path.arc, clock), air.min_interval_s, _turned_around(path, many))]
     s = np.sort(np.concatenate([one, many]))
     t = s / speed_ms if clock is None else np.interp(s, path.arc, clock)
     heading = np.empty(len(s), dtype=float)
@@ -236,15 +236,40 @@ def _as_taken(
     return s, t, heading
 
 
-def _taken(t: np.ndarray, least_s: float) -> np.ndarray:
+#: Between two photos the path turns around when its heading swings this much in all (deg).
+TURNAROUND_DEG = 150.0
+
+
+def _turned_around(path: _Path, s: np.ndarray) -> np.ndarray:
+    """Which photos at arc positions ``s`` (in order) the path reaches from the one before
+    through a turnaround (:data:`TURNAROUND_DEG` of heading or more at its waypoints): the
+    aircraft slows to turn there, which the clock of straight legs does not hold."""
+    h = _bearing(np.diff(path.x), np.diff(path.y))
+    long = np.diff(path.arc) > 1e-6
+    h, at = h[long], path.arc[1:][long]  # each leg's heading, and the arc of the waypoint it ends at
+    turns = np.abs((np.diff(h) + 180.0) % 360.0 - 180.0)
+    out = np.zeros(len(s), dtype=bool)
+    if len(h) < 2:
+        return out
+    swung = np.concatenate([[0.0], np.cumsum(turns)])  # the turning done by each leg's start
+    # between two photos, the turns at the waypoints from the first's to the second's, both
+    # included: a photo on a turn's waypoint (a line's last, the next line's first) is on it
+    upto = swung[np.searchsorted(at[:-1], s, side="right")]
+    since = swung[np.searchsorted(at[:-1], s, side="left")]
+    out[1:] = upto[1:] - since[:-1] >= TURNAROUND_DEG - 1e-9
+    return out
+
+
+def _taken(t: np.ndarray, least_s: float, fresh: np.ndarray | None = None) -> np.ndarray:
     """Which photos due at times ``t`` (in order) a camera that needs ``least_s`` between two
-    takes: each one due that long after the last taken."""
+    takes: each one due that long after the last taken, or (``fresh``) after a turnaround."""
     keep = np.zeros(len(t), dtype=bool)
     last = -math.inf
+    new = np.zeros(len(t), dtype=bool) if fresh is None else fresh
     for k, v in enumerate(t.tolist()):
         if k % POLL_EVERY == 0:
             hooks.checkpoint("the missions as flown", counts=False)
-        if v - last >= least_s - 1e-9:
+        if new[k] or v - last >= least_s - 1e-9:
             keep[k] = True
             last = v
     return keep

@@ -1,0 +1,39 @@
+"""The as-flown simulation holds the camera to its trigger interval in calm air as in the
+wind (``flightplan_gis.flown.air_of``): a photo due sooner than the interval after the last
+is not taken, but for the first after a turnaround, whose time (the aircraft slowing to turn)
+the clock of straight legs does not hold."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flightplan_gis.flown.program import _Path, _taken, _turned_around
+
+
+def _path(pts):
+    a = np.asarray(pts, dtype=float)
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(a, axis=0).T))])
+    return _Path(a[:, 0], a[:, 1], np.zeros(len(a)), arc, [], arc / 10.0)  # 10 m/s
+
+
+def test_a_photo_too_soon_on_a_straight_line_is_not_taken():
+    path = _path([(0, 0), (0, 100)])
+    s = np.array([0.0, 20.0, 30.0, 50.0])  # the third 1 s after the second, at 10 m/s
+    keep = _taken(s / 10.0, 2.0, _turned_around(path, s))
+    assert keep.tolist() == [True, True, False, True]
+
+
+def test_the_first_photo_after_a_turnaround_is_taken_however_soon():
+    # out 50 m north, 10 m east, back south: a U-turn of two right angles
+    path = _path([(0, 0), (0, 50), (10, 50), (10, 0)])
+    s = np.array([30.0, 50.0, 60.0, 80.0])  # 50: the first corner; 60: after the second
+    fresh = _turned_around(path, s)
+    assert fresh.tolist() == [False, False, True, False]
+    assert _taken(s / 10.0, 2.0, fresh).tolist() == [True, True, True, True]
+
+
+def test_a_bend_is_not_a_turnaround():
+    path = _path([(0, 0), (0, 50), (30, 90)])  # a 37 degree bend
+    s = np.array([40.0, 50.0, 60.0])
+    assert not _turned_around(path, s).any()
+    assert _taken(s / 10.0, 2.0, _turned_around(path, s)).tolist() == [True, False, True]
