@@ -52,7 +52,8 @@ def summary_lines(plan: FlightPlan, warnings: bool = True, shell: Shell = Shell.
         f"Speed         {s.speed_ms:.2f} m/s"
         + (" through the air" if s.airframe == "fixed-wing" else "")
         + (
-            f", down to {s.slowest_ms:.2f} m/s on {s.slow_share * 100:.0f} % of the photo lines (steep ground)"
+            f", down to {s.slowest_ms:.2f} m/s on {s.slow_share * 100:.0f} % of the photo lines (steep ground, or "
+            "a stretch spaced closer than the base)"
             if s.slowest_ms is not None and s.slow_share is not None
             else ""
         )

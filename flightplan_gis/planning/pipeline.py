@@ -689,7 +689,7 @@ def _dense_note(plan: FlightPlan, draw: dense.Draw) -> str:
     """What drawing the line ends in did, in a sentence."""
     base = float(plan.figures.base_m)
     closest = min(s.trigger_distance_m for s in plan.segments)
-    slowest = float(pg.max_speed_ms(closest, plan.setup.epoch_s))
+    slowest = min((v for s in plan.segments for v in s.speeds), default=plan.speed_ms)  # as flown
     return (
         f"{len(draw)} line ends drawn in towards the area's edge by up to {max(draw.values())} bases "
         f"(⟦dense_ends⟧): their last {plan.coverage.forward_images} photos down to {closest:.2f} m apart "
