@@ -42,29 +42,20 @@ def proposed(passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry) -> Dra
     in bases rounded up, at most :data:`MOST_BASES`, and never so far that its end stretch
     is spaced closer than :data:`LEAST_SHARE` of the base (``pr.forward`` stations)."""
     m = pr.forward - 1
-    if m < 1:
-        return {}
     most = min(MOST_BASES, int(np.floor(m * (1.0 - LEAST_SHARE) + 1e-9)))
-    keys: list[End] = []
-    u: list[float] = []
-    v: list[float] = []
-    frames: list[tuple[float, tuple[float, float]]] = []
-    for pi, p in enumerate(passes):
-        for si, sg in enumerate(p.segments):
-            for side, j in ((0, sg.runs[0][0]), (1, sg.runs[-1][1])):
-                keys.append((pi, si, side))
-                u.append(p.x0 + j * p.base)
-                v.append(sg.v)
-                frames.append((p.azimuth_deg, p.centre))
-    if not keys or most < 1:
+    if most < 1:
         return {}
-    ua, va = np.array(u), np.array(v)
-    x = np.empty(len(keys))
-    y = np.empty(len(keys))
-    for az, c in set(frames):
-        sel = np.array([f == (az, c) for f in frames])
-        x[sel], y[sel] = lay.unturn(ua[sel], va[sel], az, c[0], c[1])
-    out_m = shapely.distance(shapely.points(np.column_stack([x, y])), area)
+    keys: list[End] = []
+    xy: list[np.ndarray] = []
+    for pi, p in enumerate(passes):  # each line's two outermost stations, from the pass's frame
+        js = np.array([(sg.runs[0][0], sg.runs[-1][1]) for sg in p.segments], dtype=float).reshape(-1, 2)
+        vs = np.array([sg.v for sg in p.segments], dtype=float)
+        x, y = lay.unturn((p.x0 + js * p.base).ravel(), np.repeat(vs, 2), p.azimuth_deg, *p.centre)
+        xy.append(np.column_stack([x, y]))
+        keys += [(pi, si, side) for si in range(len(p.segments)) for side in (0, 1)]
+    if not keys:
+        return {}
+    out_m = shapely.distance(shapely.points(np.concatenate(xy)), area)
     out: Draw = {}
     for key, d in zip(keys, out_m.tolist()):
         p = passes[key[0]]
@@ -119,7 +110,7 @@ def _stretches(a: int, b: int, ks: int, ke: int, m: int) -> list[tuple[int, int,
     if ks == 0 and ke == 0:
         return [(a, b, 1.0)]
     span = b - a
-    if span < 2 * m + 1 and ks and ke or span < m:
+    if (ks and ke and span < 2 * m + 1) or span < m:  # no room for an end stretch of its own each
         left = span - ks - ke
         if left < 1 or left / span < LEAST_SHARE:
             return [(a, b, 1.0)]
@@ -139,7 +130,8 @@ def _stretches(a: int, b: int, ks: int, ke: int, m: int) -> list[tuple[int, int,
 
 def back_off(draw: Draw, ends_xy: dict[End, tuple[float, float]], gaps: BaseGeometry | None, reach: float) -> Draw:
     """The draw with the ends near the promise's gaps (their outermost station within
-    ``reach`` of one) drawn in one base less; the rest as they were."""
+    ``reach`` of one) drawn in one base less; the rest as they were. With no gap to go by
+    (``gaps`` empty), none is drawn in."""
     if gaps is None or gaps.is_empty or not draw:
         return {}
     keys = list(draw)

@@ -36,6 +36,8 @@ from .route import Route, flight_of, route, runs_as_segments
 from .sequence import Sequence, sequence_corridor, sequence_stations
 
 if TYPE_CHECKING:
+    from shapely.geometry.base import BaseGeometry
+
     from ..corridor import Leg
     from ..wind import Kinematics
     from .ground_fit import Fitted
@@ -541,7 +543,8 @@ def _fitted(
         except StopIteration as done:
             fitted: Fitted = done.value
             break
-    tail = next(t for st, t in tails if st is fitted.plan.stations)
+    tail = next((t for st, t in tails if st is fitted.plan.stations), None)
+    assert tail is not None, "the ground fit returned a plan it was not sent"
     return FittedCandidate(fitted, tail)
 
 
@@ -642,9 +645,12 @@ def _assemble(
         passes = [prune_mod.prune_run_ends(p, pr, part) for p, part in zip(passes, parts)]
         if settings.corridor is not None:  # and about the bends, counted with both legs' photos
             passes = joints.prune_joints(passes, _flown_legs(settings), pr, area.utm)
-    laid = _dense_ends(area, setup, settings, pr, az, home_xy, fly, passes, laid_out)
-    if laid is None:
-        laid = _counted(area, setup, settings, pr, az, home_xy, fly, passes, laid_out)
+
+    def counted(ps: list[lay.Pass]) -> Candidate:
+        return _counted(area, setup, settings, pr, az, home_xy, fly, ps, laid_out)
+
+    dense_ok = settings.dense_ends and settings.dem is None and settings.corridor is None
+    laid = (_dense_ends(passes, pr, area.utm, counted) if dense_ok else None) or counted(passes)
     if pruned and laid.plan.coverage.promised < 1.0:
         # the run ends dropped were counted exactly; a plan short of the promise anyway (a
         # no-fly zone) is laid out again as it was, and the better of the two kept
@@ -655,30 +661,19 @@ def _assemble(
 
 
 def _dense_ends(
-    area: SurveyArea,
-    setup: ImagingSetup,
-    settings: PlanSettings,
-    pr: lay.Promise,
-    az: float,
-    home_xy: tuple[float, float] | None,
-    fly: Flying,
-    passes: list[lay.Pass],
-    laid_out: int,
+    passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry, counted: Callable[[list[lay.Pass]], Candidate]
 ) -> Candidate | None:
-    """The layout with its line ends drawn in towards the area's edge (:mod:`.dense_ends`),
-    where that keeps the promise everywhere: every end drawn in as far as it lies outside,
-    counted, and the ends near a gap drawn in a base less until it holds. None where no end
-    is drawn in (over a DEM, along a corridor, or no end outside), or the promise is not kept
-    with any drawn in."""
-    if not settings.dense_ends or settings.dem is not None or settings.corridor is not None:
-        return None
-    draw = dense.proposed(passes, pr, area.utm)
+    """The layout with its line ends drawn in towards the edge of ``area`` (UTM;
+    :mod:`.dense_ends`), where that keeps the promise everywhere: every end drawn in as far as
+    it lies outside, ``counted``, and the ends near a gap drawn in a base less until it holds.
+    None where no end lies outside, or the promise is not kept with any drawn in."""
+    draw = dense.proposed(passes, pr, area)
     reach = 0.5 * math.hypot(pr.along, pr.across)
     for _ in range(dense.MOST_BASES + 1):
         if not draw:
             return None
         drawn = dense.drawn_in(passes, draw, pr.forward)
-        laid = _counted(area, setup, settings, pr, az, home_xy, fly, drawn, laid_out)
+        laid = counted(drawn)
         if laid.plan.coverage.promised >= 1.0:
             return replace(laid, plan=replace(laid.plan, notes=laid.plan.notes + (_dense_note(laid.plan, draw),)))
         draw = dense.back_off(draw, dense.end_points(drawn, draw), laid.plan.promise_gaps, reach)
