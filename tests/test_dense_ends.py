@@ -60,6 +60,8 @@ def test_dense_ends_keep_the_promise_with_no_more_images_and_less_flown_outside(
     assert dense.coverage.promised == 1.0
     assert _independent_share(dense) >= 0.9999
     assert dense.images <= lattice.images
+    # the lines' ends are most of what the lattice flies outside: bench/quality.py measures
+    # 1.25 -> 0.42 km on the paddock, 2.00 -> 0.69 on the quarry, 3.44 -> 1.67 on the hill site
     assert _outside_m(dense) < 0.6 * _outside_m(lattice)
     assert dense.path_length_m < lattice.path_length_m
     assert any("line ends drawn in towards the area's edge" in n for n in dense.notes)
