@@ -25,7 +25,7 @@ class WpKind(StrEnum):
 
     LEAD = "lead"  # the run-in or run-out of a turnaround, or a run's approach: camera off
     START = "start"  # a photo segment's first station: trigger on
-    FOLLOW = "follow"  # a terrain-following waypoint inside a segment: the trigger stays on
+    FOLLOW = "follow"  # inside a segment (terrain following, a joined run's slow-down): the trigger stays on
     END = "end"  # a segment's last station (or past it, by the overrun): trigger off, one last photo
     SHOT = "shot"  # a run of one station: one photo
 
@@ -75,6 +75,11 @@ class Style:
     #: the shortest and longest leg between two waypoints the target takes (m, ground); 0: any
     min_leg_m: float = 0.0
     max_leg_m: float = 0.0
+    #: a run that goes on along its line at another base or speed (dense line ends, the
+    #: ground fit's narrowed stretches) is joined, not stopped and started: the trigger stays
+    #: on, and one trigger distance (with a photo at once, where the count restarts) changes it
+    #: where the new base begins (:func:`_join`). MAVLink's DO_SET_CAM_TRIGG_DIST does so.
+    joins: bool = False
 
 
 #: MAVLink: PX4 counts a waypoint reached within its param 2 (else NAV_ACC_RAD, 10 m); ArduPilot's
@@ -83,8 +88,8 @@ class Style:
 #: ArduPilot's AP_Camera at 50 Hz.
 ACCEPT_M = 2.0
 APPROACH_M = 10.0
-PX4_STYLE = Style(APPROACH_M, ACCEPT_M, 20.0, accept_m=ACCEPT_M)
-ARDUPILOT_STYLE = Style(APPROACH_M, ACCEPT_M, 50.0, accept_m=ACCEPT_M)
+PX4_STYLE = Style(APPROACH_M, ACCEPT_M, 20.0, accept_m=ACCEPT_M, joins=True)
+ARDUPILOT_STYLE = Style(APPROACH_M, ACCEPT_M, 50.0, accept_m=ACCEPT_M, joins=True)
 #: DJI WPML: the aircraft stops at each waypoint; the approach makes it arrive at a run facing along
 #: it. Legs of 0.5 to 2000 m: DJI's Mobile SDK waypoint limits (DJIWaypointMission), the ones DJI
 #: publishes (its WPML reference gives none).
@@ -215,6 +220,110 @@ def _slower(a: float | None, b: float | None) -> float | None:
     return b if a is None else a if b is None else min(a, b)
 
 
+class Join(Enum):
+    """How a run goes on into the next run of its line where the target joins them
+    (``Style.joins``): the trigger stays on across, and one trigger distance, with its photo
+    at once, switches to the next run's base."""
+
+    #: the gap to the next run is its own base: switched at this run's last station, so the
+    #: next photos fall a base on, on the next run's stations
+    AT_END = "at end"
+    #: the gap is no wider than this run's base: this run's trigger runs on through it, and
+    #: the next run's first station switches (slowed down for it at this run's last station)
+    THROUGH = "through"
+
+
+def _join(
+    plan: FlightPlan, segs: list[FlightSegment], n: int, before: dict[int, list[tuple[float, float]]], style: Style
+) -> Join | None:
+    """How segment ``n`` goes on into segment ``n + 1`` (None: stopped and started): joined
+    where the target joins runs, both lie straight on one line of one flight at one height,
+    nothing is flown between them, and the gap is the next run's base or no wider than this
+    run's."""
+    if not style.joins or n + 1 >= len(segs):
+        return None
+    s, t = segs[n], segs[n + 1]
+    if t.line != s.line or t.flight != s.flight or before.get(n + 1) or s.first == s.last or t.first == t.last:
+        return None
+    if (s.lead_out is not None and s.lead_out != s.end) or (t.lead_in is not None and t.lead_in != t.start):
+        return None
+    if abs(s.profile[-1][2] - t.profile[0][2]) > 0.01 or abs(s.profile[-2][2] - s.profile[-1][2]) > 0.01:
+        return None
+    u, v = _unit(s, plan), _unit(t, plan)
+    gx, gy = t.start[0] - s.end[0], t.start[1] - s.end[1]
+    g = math.hypot(gx, gy)
+    if g < 1e-6 or u[0] * v[0] + u[1] * v[1] < 1.0 - 1e-9 or abs(u[0] * gy - u[1] * gx) > 1e-6 * g + 1e-6:
+        return None
+    if gx * u[0] + gy * u[1] <= 0:
+        return None
+    g /= plan.area.scale_factor  # ground metres, as the bases
+    tol = 1e-4 * g
+    if abs(g - float(t.trigger_distance_m)) <= tol:
+        return Join.AT_END
+    if g <= float(s.trigger_distance_m) + tol:
+        return Join.THROUGH
+    return None
+
+
+def _slows(plan: FlightPlan, s: FlightSegment, t: FlightSegment, style: Style) -> bool:
+    """Whether run ``t``, joined on from ``s``, is flown slower than ``s``'s end."""
+    if t.speed_in is not None:
+        return True
+    cs, ct = segment_cap(plan, s, style), segment_cap(plan, t, style)
+    return ct is not None and (cs is None or ct < cs)
+
+
+def _lead_in(
+    plan: FlightPlan, segs: list[FlightSegment], n: int, pts: list[_Point], style: Style, no_fly: BaseGeometry | None
+) -> tuple[float, float] | None:
+    """Where segment ``n``'s run-in starts: its turnaround's, or an approach the target's
+    ``approach_m`` along its line (shorter between two runs of a line, and kept out of the
+    no-fly zones, as is the way to it); None: none."""
+    s = segs[n]
+    lead_in = s.lead_in if s.lead_in is not None and s.lead_in != s.start else None
+    if style.approach_m <= 0 or (lead_in is not None and math.dist(lead_in, s.start) >= style.approach_m):
+        return lead_in
+    u = _unit(s, plan)
+    a = style.approach_m
+    if n > 0 and segs[n - 1].line == s.line and segs[n - 1].flight == s.flight:  # runs of one line
+        a = min(a, 0.5 * math.dist(segs[n - 1].end, s.start))
+    a = free_length(s.start, (-u[0], -u[1]), a, no_fly)
+    prev = pts[-1][:2] if pts else None
+    while a > 0.05 and prev is not None and _crosses(prev, (s.start[0] - u[0] * a, s.start[1] - u[1] * a), no_fly):
+        a *= 0.5  # the way to the approach would cut a zone: a shorter one
+    return (s.start[0] - u[0] * a, s.start[1] - u[1] * a) if a > 0.05 else lead_in
+
+
+def _run_end(
+    plan: FlightPlan, segs: list[FlightSegment], n: int, join: Join | None, style: Style, no_fly: BaseGeometry | None
+) -> list[_Point]:
+    """The waypoint past segment ``n``'s last station by the target's overrun (reached at
+    it): the trigger off there, or, joined on into the next run (``join``), that run's base
+    switched on there (:attr:`Join.AT_END`), or its slow-down there (:attr:`Join.THROUGH`)."""
+    s = segs[n]
+    u = _unit(s, plan)
+    last = len(s.profile) - 1
+    o = style.overrun_m
+    if s.lead_out is not None and s.lead_out != s.end:
+        o = min(o, 0.5 * math.dist(s.end, s.lead_out))
+    if n + 1 < len(segs) and segs[n + 1].line == s.line:
+        o = min(o, 0.5 * math.dist(s.end, segs[n + 1].start))
+    o = free_length(s.end, u, o, no_fly)
+    x, y, z = s.profile[last]
+    if last > 0 and o > 0:  # on along the last leg's climb, so the last station is flown at its height
+        px, py, pz = s.profile[last - 1]
+        run = math.dist((px, py), (x, y))
+        z += (z - pz) / run * o if run > 1e-6 else 0.0
+    past = (x + u[0] * o, y + u[1] * o, z)
+    if join is Join.AT_END:  # the next run's base on from this last station
+        t = segs[n + 1]
+        return [(*past, WpKind.START, n + 1, t, t.speeds[0] if t.speeds else None)]
+    if join is Join.THROUGH:  # the trigger on through the gap, slowed here for the next run
+        t = segs[n + 1]
+        return [(*past, WpKind.FOLLOW, n + 1, t, t.speed_in)] if _slows(plan, s, t, style) else []
+    return [(*past, WpKind.END, n, s, _speed_on(segs, n))]
+
+
 def strip_waypoints(plan: FlightPlan, flight: int | None, style: Style | None = None) -> list[Waypoint]:
     """Per photo segment a waypoint at its first station (trigger on), the terrain-following
     waypoints between (trigger stays on), and its last station (trigger off), in flight order;
@@ -228,48 +337,28 @@ def strip_waypoints(plan: FlightPlan, flight: int | None, style: Style | None = 
     segs = flight_segments(plan, flight)
     no_fly = plan.settings.avoid
     before, after = _detours(plan, segs) if no_fly is not None and not no_fly.is_empty else ({}, [])
+    joins = [_join(plan, segs, n, before, style) for n in range(len(segs))]
     pts: list[_Point] = []  # (x, y, alt, kind, segment number, segment, speed on the leg from it or None)
     for n, s in enumerate(segs):
-        u = _unit(s, plan)
         same_line = n > 0 and segs[n - 1].line == s.line and segs[n - 1].flight == s.flight
+        joined = joins[n - 1] if n > 0 else None  # how the run before goes on into this one
         into = s.speed_in if same_line else None  # from the last run's end on this line
         # the approach at the slower of that and the run's first leg's speed
         first_speed = _slower(into, s.speeds[0] if s.speeds else None)
         pts += [(*p, s.profile[0][2], WpKind.LEAD, n, s, None) for p in before.get(n, ())]
-        last = len(s.profile) - 1
-        lead_in = s.lead_in if s.lead_in is not None and s.lead_in != s.start else None
-        if style.approach_m > 0 and (lead_in is None or math.dist(lead_in, s.start) < style.approach_m):
-            a = style.approach_m
-            if n > 0 and segs[n - 1].line == s.line and segs[n - 1].flight == s.flight:  # runs of one line
-                a = min(a, 0.5 * math.dist(segs[n - 1].end, s.start))
-            a = free_length(s.start, (-u[0], -u[1]), a, no_fly)
-            prev = pts[-1][:2] if pts else None
-            while (
-                a > 0.05 and prev is not None and _crosses(prev, (s.start[0] - u[0] * a, s.start[1] - u[1] * a), no_fly)
-            ):
-                a *= 0.5  # the way to the approach would cut a zone: a shorter one
-            lead_in = (s.start[0] - u[0] * a, s.start[1] - u[1] * a) if a > 0.05 else lead_in
-        if lead_in is not None:
-            pts.append((*lead_in, _approach_z(pts, s, lead_in, same_line), WpKind.LEAD, n, s, first_speed))
+        if joined is None:  # flown into on its line with the trigger on: no approach
+            lead_in = _lead_in(plan, segs, n, pts, style, no_fly)
+            if lead_in is not None:
+                pts.append((*lead_in, _approach_z(pts, s, lead_in, same_line), WpKind.LEAD, n, s, first_speed))
         if style.single_shots and s.first == s.last:
             pts.append((*s.start, s.profile[0][2], WpKind.SHOT, n, s, None))
         else:
             for k, (x, y, z) in enumerate(s.profile[:-1]):
+                if k == 0 and joined is Join.AT_END:
+                    continue  # its base was switched on at the last run's end
                 leg = s.speeds[k] if s.speeds else None
                 pts.append((x, y, z, WpKind.START if k == 0 else WpKind.FOLLOW, n, s, leg))
-            o = style.overrun_m
-            lead_out = s.lead_out if s.lead_out is not None and s.lead_out != s.end else None
-            if lead_out is not None:
-                o = min(o, 0.5 * math.dist(s.end, lead_out))
-            if n + 1 < len(segs) and segs[n + 1].line == s.line:
-                o = min(o, 0.5 * math.dist(s.end, segs[n + 1].start))
-            o = free_length(s.end, u, o, no_fly)
-            x, y, z = s.profile[last]
-            if last > 0 and o > 0:  # on along the last leg's climb, so the last station is flown at its height
-                px, py, pz = s.profile[last - 1]
-                run = math.dist((px, py), (x, y))
-                z += (z - pz) / run * o if run > 1e-6 else 0.0
-            pts.append((x + u[0] * o, y + u[1] * o, z, WpKind.END, n, s, _speed_on(segs, n)))
+            pts += _run_end(plan, segs, n, joins[n], style, no_fly)
         if s.lead_out is not None and s.lead_out != s.end:
             pts.append((*s.lead_out, s.profile[-1][2], WpKind.LEAD, n, s, None))
     if segs:
