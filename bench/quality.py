@@ -3,7 +3,9 @@
 For each area (DJI Phantom 4 RTK, GSD 2 cm, 80 % forward, 60 % side): strips, images, the
 fewest images that keep the promise on the strips chosen, the lower bound for the area
 (``flightplan_gis.planning.image_bound``: any plan of parallel strips) and the images' ratio to it, path
-length, the length flown outside the area and its share of the path, and
+length and its ratio to the path's lower bound (``flightplan_gis.planning.path_bound``: any
+plan of these strips, from home and back), the length flown outside the area and its share
+of the path, and
 ``promised`` — the share of the area that keeps the promise (5 images of one strip, seen
 from 2 strips), counted independently from the plan's footprint polygons at about 40,000
 points by ``tests/independent.py`` (no planner code). The "before" columns are read from
@@ -97,6 +99,7 @@ def measure(area, setup, stay_inside: bool = False, dense_ends: bool = False) ->
         "lower_bound": s.images_own_bands,
         "promise_bound": s.images_promise_bound,
         "path_km": round(p.path_length_m / 1000, 3),
+        "path_bound_km": None if s.path_promise_bound_m is None else round(s.path_promise_bound_m / 1000, 3),
         "outside_km": round(length_outside(lines, area.utm) / 1000, 3),
         "promised": round(share, 4),
         "long_side": s.long_side,
@@ -138,6 +141,7 @@ def main(argv=None) -> int:
         "promise bound",
         "images ÷ bound",
         "path km",
+        "path ÷ bound",
         "outside km",
         "outside %",
         "promised %",
@@ -156,9 +160,11 @@ def main(argv=None) -> int:
         least, bound = r["lower_bound"], r["promise_bound"]
         ratio = f"{r['images'] / bound:.2f}" if bound else "–"
         outside = f"{100 * r['outside_km'] / r['path_km']:.0f}" if r["path_km"] else "–"
+        path_bound = r.get("path_bound_km")
+        path_ratio = f"{r['path_km'] / path_bound:.2f}" if path_bound else "–"
         print(
             f"| {name} | {pair('strips')} | {pair('images')} | {least} | {bound} | {ratio} | "
-            f"{pair('path_km', '{:.2f}')} | {pair('outside_km', '{:.2f}')} | {outside} | "
+            f"{pair('path_km', '{:.2f}')} | {path_ratio} | {pair('outside_km', '{:.2f}')} | {outside} | "
             f"{pair('promised', '{:.1f}', 100)} |"
         )
     shares = sorted(r["outside_km"] / r["path_km"] for r in rows.values() if r["path_km"])

@@ -436,9 +436,44 @@ class FlightPlan:
             position_error_m=self.settings.position_error_m,
             outside_m=round(out_m, 1),
             farthest_out_m=round(far_m, 1),
+            path_promise_bound_m=None if self.path_promise_bound_m is None else round(self.path_promise_bound_m, 1),
             **self._wind_figures(),
             **self._slow_figures(),
         )
+
+    @functools.cached_property
+    def path_promise_bound_m(self) -> float | None:
+        """The shortest path (ground metres) any plan of these strips flies to keep the promise
+        where this one keeps it, from its home and back (:mod:`flightplan_gis.planning.path_bound`).
+        None over a DEM (the footprints are not the flat ones it counts on) and along a
+        corridor (its strips bend)."""
+        s = self.settings
+        if s.dem is not None or s.corridor is not None or not len(self.stations):
+            return None
+        from .planning import path_bound as pb
+
+        k, g, cell = self.area.scale_factor, self.figures, self.coverage.cell_m
+        slack = (s.position_error_m or 0.0) + self.crab_slack_m
+        region = self.area.utm
+        if self.promise_gaps is not None and not self.promise_gaps.is_empty:
+            region = shapely.difference(region, self.promise_gaps)
+        region = shapely.buffer(region, -cell * pb.HALF_DIAGONAL) if cell > 0 else region
+        st = self.stations
+        passes = pb.strips_of(
+            st.x, st.y, st.strip, st.pass_no if st.pass_no is not None else np.ones(len(st)), st.grid_heading_deg
+        )
+        found = pb.path_bound(
+            region,
+            passes,
+            (float(g.footprint_along_m) - 2.0 * slack) * k + cell,
+            (float(g.footprint_across_m) - 2.0 * slack) * k + cell,
+            float(g.base_m) * k,
+            pg.promised_views(self.setup.forward),
+            pg.promised_views(self.setup.side),
+            self.home_xy,
+            s.avoid,
+        )
+        return None if found is None else found / k
 
     def outside_figures(self) -> tuple[float, float]:
         """Metres of the flight path outside the area's outline (its holes are inside) and the

@@ -235,6 +235,13 @@ def _summary_rows(plan: FlightPlan) -> list[tuple[str, str, object, str, int]]:
         ("Flights", "flights", s.flights, "", 0),
         ("Flight time", "flight_time_min", s.flight_time_min, "min", 1),
         ("Path length", "path_length_m", s.path_length_m, "m", 0),
+        (
+            "Path length (lower bound for the promise, these strips)",
+            "path_promise_bound_m",
+            s.path_promise_bound_m,
+            "m",
+            0,
+        ),
         ("Speed", "speed_ms", s.speed_ms, "m/s", 2),
         ("Planimetric σ", "sigma_xy_mm", s.sigma_xy_mm, "mm", 1),
         ("Height σ (pair)", "sigma_z_mm", s.sigma_z_mm, "mm", 1),

@@ -145,6 +145,10 @@ class PlanSummary:
     #: farthest it goes out (m); None in a summary written before they were counted
     outside_m: float | None = None
     farthest_out_m: float | None = None
+    #: the shortest path (m) any plan of these strips flies to keep the promise where this one
+    #: keeps it, from its home and back (flightplan_gis.planning.path_bound); None over a DEM,
+    #: along a corridor, and in a summary written before it was counted
+    path_promise_bound_m: float | None = None
 
     def to_dict(self) -> dict[str, object]:
         """The summary as JSON keys and values (lists for tuples, the coverage as a dict);

@@ -71,6 +71,7 @@ def summary_lines(plan: FlightPlan, warnings: bool = True, shell: Shell = Shell.
         f"Flight        {s.path_length_m / 1000:.2f} km, {s.flight_time_min:.1f} min in {s.flights} flight(s)"
         + (f", the battery of {s.battery_min:.1f} min in calm air" if s.battery_min is not None else "")
         + _outside(s),
+        *_path_bound(s),
         f"Promise       {percent(cov.promised)} % of the area seen by ≥{cov.forward_images} images of one strip "
         f"and from ≥{cov.side_strips} strips"
         + (" on the real ground (every ground cell of the DEM projected into the images)" if cov.on_ground else "")
@@ -122,6 +123,18 @@ def _warning_lines(s: PlanSummary, warnings: bool) -> list[str]:
         for w in s.warnings:
             lines.append(f"Warning       {w}")
     return lines
+
+
+def _path_bound(s: PlanSummary) -> list[str]:
+    """The shortest path any plan of these strips flies to keep the promise, and this one's
+    ratio to it (:mod:`flightplan_gis.planning.path_bound`); no line where none is counted."""
+    if not s.path_promise_bound_m or not s.path_length_m:
+        return []
+    where = "on this area" if s.coverage.promised >= 1.0 else "where this one keeps it"
+    return [
+        f"Path bound    any plan of these strips flies at least {s.path_promise_bound_m / 1000:.2f} km to keep the "
+        f"promise {where}; this one flies {s.path_length_m / s.path_promise_bound_m:.2f}x that"
+    ]
 
 
 def _outside(s: PlanSummary) -> str:

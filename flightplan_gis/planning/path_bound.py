@@ -1,0 +1,368 @@
+"""A lower bound on the flight path of any plan that flies this plan's strips and keeps the promise.
+
+**What it bounds.** The plans that take their photos on the strips of this plan: its azimuth
+and its lines' offsets across (any of its lines, any stretch of them; a crosshatch's two
+passes each on its own); that keep the promise on this area (each point seen by ``forward``
+images of one strip and from ``side`` strips, with each photo's nadir footprint
+``along x across`` less the position error on every side, flat ground); whose photos on a
+strip lie no closer than :data:`~flightplan_gis.planning.dense_ends.LEAST_SHARE` of the
+base apart (the closest the planner spaces them); and that fly from the plan's home and back,
+in any number of flights. Two assumptions about how they fly:
+
+* *A strip is flown along between close photos*: between two photos of one strip at most a
+  footprint's length apart, the aircraft flies straight along the strip and takes no other
+  strip's photo, unless a zone it keeps out of (a no-fly zone; with ``stay_inside`` the
+  ground around the area) lies across the strip between them. Every strip plan flies so; the
+  planner leaves a line only where it takes no photo for twice the footprint's length.
+* *A crosshatch flies one pass and then the other.*
+
+**The promise as it is counted.** The planner counts the promise at the centres of raster
+cells (``coverage.cell_m``): a point of the area a half cell's diagonal in from its edge
+lies within half a cell, along and across, of a counted centre, so the bound takes each
+footprint a cell longer and wider, the area that far in from its edge, and leaves out the
+plan's promise gaps (where it does not keep the promise, nor does this bound ask it).
+
+**Which points a strip must see.** A point is seen by a strip only if it lies within half a
+footprint across of the strip's line; where exactly ``side`` lines lie that close (between
+two neighbouring lines at 60 % side overlap, the middle half of their gap, and the edge
+beyond the outermost line), every one of them must see the point: have a photo within half
+a footprint along of it. The rest of the area (near a line, where three lines reach) may be
+seen by any ``side`` of its lines, and asks no line for anything here.
+
+**The bound** (grid metres here; the caller gives ground metres) adds up three parts:
+
+1. *Photo runs.* On each line the stretch it must see is a union of intervals ``[q0, q1]``
+   (after cutting the line where it crosses a zone kept out of, each side of the zone asked
+   only for what the other side's photos cannot see). The photos that see one interval are
+   at most a footprint apart, so (first assumption) they are flown in one run, from at most
+   ``q0 + along/2`` to at least ``q1 - along/2``: ``max(0, q1 - q0 - along)``. Two intervals
+   of a line are flown in one run (the run then spans both) or in two (a transit more); each
+   line takes the cheaper (a dynamic programme over its intervals).
+2. *Forward images at the ends.* Where exactly ``side`` lines must see a stretch's end point
+   ``u``, one of them must also give it ``forward`` images: ``forward`` photos within half a
+   footprint of ``u``, spaced at least ``LEAST_SHARE * base``, so that line's run reaches
+   ``(forward - 1) * LEAST_SHARE * base`` farther than seeing ``u`` needs. Which line does
+   it is the plan's choice: the bound adds, at each line's first and at its last end, the
+   most a set of such ends that share no line's end asks (disjoint windows of ``side``
+   neighbouring lines, a weighted interval scheduling), each end at what the cheapest of its
+   lines would pay. An end that lies in any of its lines' inner intervals asks nothing.
+3. *Transits and home.* Every run is flown, so at least ``runs - 1`` transits between runs of
+   different lines, each at least the least spacing of the lines, and the legs from home to
+   the nearest run and back; and, as the runs go along the strips, the transits and the
+   legs home cross the strips at least twice the across extent of the runs and home:
+   ``max((runs - 1) * spacing + 2 * home, 2 * across extent)``. A crosshatch adds its
+   passes' runs and transits, and the legs home once.
+
+4. *The span.* Some photo gives the area's farthest point along the strips its forward
+   images, so lies at least ``along/2 - (forward - 1) * LEAST_SHARE * base`` short of it,
+   and so at the other end; a closed path through those two photos and home is at least
+   twice their span along and twice the runs' and home's across, in length the hypotenuse
+   of the two. This holds for any path and bounds areas shorter than a footprint, where
+   the runs ask little. The bound is the largest of the sums of 1 to 3 and this one.
+
+The bound is at most the path of any plan of that kind, and the planner's plans are of it
+(``tests/test_path_bound.py`` checks it). What it leaves to the plan: the photo runs that no
+point asks for on its own (the planner flies each line as far as its band's forward images
+need, not only as far as its neighbours leave to it), the stretch a line is flown across a
+gap of the area (camera off), the transits' length along the strips, the turnaround run-in
+and run-out, and a flight's legs home beyond the first.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+import shapely
+from shapely.geometry.base import BaseGeometry
+
+from . import layout as lay
+from .dense_ends import LEAST_SHARE
+
+_Xy = npt.NDArray[np.float64]
+#: Slack (m) on the comparisons of places along a line.
+_EPS = 1e-6
+#: How far in from the area's edge (in raster cells) every point lies within half a cell,
+#: along and across, of a cell centre inside the area: half a cell's diagonal.
+HALF_DIAGONAL = 0.5 * math.sqrt(2.0) * (1.0 + 1e-6)
+
+
+@dataclass(frozen=True)
+class Strips:
+    """One pass's lines: its grid azimuth (deg) and each line's offset across (grid metres
+    in the strip frame about ``centre``), sorted."""
+
+    azimuth_deg: float
+    centre: tuple[float, float]
+    vs: _Xy
+
+
+def strips_of(
+    x: npt.ArrayLike, y: npt.ArrayLike, strip: npt.ArrayLike, pass_no: npt.ArrayLike, grid_heading_deg: npt.ArrayLike
+) -> list[Strips]:
+    """The passes' lines of a plan's stations (grid coordinates; each station's strip, pass
+    and grid heading): each pass's azimuth from its stations' headings, each line's offset
+    the mean of its stations'."""
+    xs, ys = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if not len(xs):
+        return []
+    st, pn = np.asarray(strip), np.asarray(pass_no)
+    hd = np.radians(np.asarray(grid_heading_deg, dtype=float))
+    centre = (float(xs.mean()), float(ys.mean()))
+    out = []
+    for p in np.unique(pn).tolist():
+        m = pn == p
+        # the headings both ways along a line: their doubled angle's mean
+        az = 0.5 * math.degrees(math.atan2(float(np.sin(2 * hd[m]).mean()), float(np.cos(2 * hd[m]).mean())))
+        _, v = lay.turn(xs[m], ys[m], az % 180.0, *centre)
+        keys, inv = np.unique(st[m], return_inverse=True)
+        vs = np.bincount(inv, weights=v) / np.bincount(inv)
+        out.append(Strips(az % 180.0, centre, np.sort(vs)))
+    return out
+
+
+@dataclass(frozen=True)
+class _PassTerms:
+    """One pass's parts of the bound (grid metres)."""
+
+    runs_split: float  # every line's intervals each in a run of its own
+    runs_and_transits: float  # the cheaper grouping with a spacing a run (one run a line: no transit)
+    spacing: float  # the least spacing of the lines with runs (inf: one line)
+    forward: float  # the ends' forward images
+    home_m: float  # from home to the nearest run
+    across_m: float  # the runs' and home's extent across the strips
+    odd_m: float  # the length along the strips spanned by an odd number of the least runs
+    box_m: float  # a closed path round the places some photos must reach, and home
+
+
+def path_bound(
+    region: BaseGeometry,
+    passes: list[Strips],
+    along: float,
+    across: float,
+    base: float,
+    forward: int,
+    side: int,
+    home_xy: tuple[float, float],
+    keep_out: BaseGeometry | None = None,
+) -> float | None:
+    """The bound (module docstring) on ``region`` (grid metres: the ground the promise is
+    kept on) for the lines of ``passes`` with footprints ``along x across`` and photos at
+    least ``LEAST_SHARE * base`` apart (grid metres), from ``home_xy`` and back; ``keep_out``:
+    the zones the path keeps out of. None where no line must see anything."""
+    if region.is_empty or not passes:
+        return None
+    shapely.prepare(region)
+    terms = [_pass_terms(region, sp, along, across, base, forward, side, home_xy, keep_out) for sp in passes]
+    got = [t for t in terms if t is not None]
+    if not got:
+        return None
+    home = min(t.home_m for t in got)
+    box = max(t.box_m for t in got)
+    if len(got) == 1:
+        t = got[0]
+        transits = t.runs_and_transits - (t.spacing if math.isfinite(t.spacing) else 0.0)
+        crossings = math.hypot(max(0.0, t.odd_m - t.forward), 2.0 * t.across_m)
+        return max(box, t.forward + max(transits + 2.0 * home, t.runs_split + crossings))
+    # a crosshatch: each pass's runs and transits, one after the other, and home once
+    passes_m = sum(t.forward + t.runs_and_transits - (t.spacing if math.isfinite(t.spacing) else 0.0) for t in got)
+    return max(box, passes_m + 2.0 * home)
+
+
+def _pass_terms(
+    region: BaseGeometry,
+    sp: Strips,
+    a: float,
+    across: float,
+    base: float,
+    forward: int,
+    side: int,
+    home_xy: tuple[float, float],
+    keep_out: BaseGeometry | None,
+) -> _PassTerms | None:
+    vs = np.asarray(sp.vs, dtype=float)
+    if not len(vs):
+        return None
+    cx, cy = sp.centre
+    reg = lay.turn_geom(region, sp.azimuth_deg, cx, cy)
+    minu, minv, maxu, maxv = reg.bounds
+    half = 0.5 * across
+    # the stretches across where the lines within half a footprint stay the same
+    bp = np.unique(np.concatenate([vs - half, vs + half, [minv, maxv]]))
+    bp = bp[(bp >= minv) & (bp <= maxv)]
+    lo, hi = bp[:-1], bp[1:]
+    mid = 0.5 * (lo + hi)
+    k0 = np.searchsorted(vs, mid - half, side="left")
+    k1 = np.searchsorted(vs, mid + half, side="right")
+    forced = np.flatnonzero((k1 - k0 == side) & (hi - lo > _EPS))
+    if not len(forced):
+        return None
+    pieces = np.array(
+        [shapely.clip_by_rect(reg, minu - 1.0, float(lo[i]), maxu + 1.0, float(hi[i])) for i in forced], dtype=object
+    )
+    parts, idx = shapely.get_parts(pieces, return_index=True)
+    if not len(parts):
+        return None
+    keep = shapely.area(parts) > 0
+    parts, idx = parts[keep], idx[keep]
+    if not len(parts):
+        return None
+    pb = shapely.bounds(parts)
+    pu0, pu1 = pb[:, 0], pb[:, 2]
+    start = k0[forced][idx]  # each part's first line; it asks `side` lines from it
+    win = start[:, None] + np.arange(side)[None, :]
+    line = win.ravel()
+    c_line, c0, c1 = _merged(line, np.repeat(pu0, side), np.repeat(pu1, side))
+    if keep_out is not None and not keep_out.is_empty:
+        c_line, c0, c1 = _cut(c_line, c0, c1, vs, a, lay.turn_geom(keep_out, sp.azimuth_deg, cx, cy), minu, maxu)
+    if not len(c_line):
+        return None
+    n = len(vs)
+    ext = np.maximum(0.0, c1 - c0 - a)
+    used = np.unique(c_line)
+    gaps = np.diff(vs[used])
+    spacing = float(gaps.min()) if len(gaps) else math.inf
+    # each line's first and last interval
+    first = np.flatnonzero(np.r_[True, c_line[1:] != c_line[:-1]])
+    last = np.r_[first[1:] - 1, len(c_line) - 1]
+    grouped = 0.0
+    for f, e in zip(first.tolist(), last.tolist()):
+        grouped += _grouped(c0[f : e + 1], c1[f : e + 1], a, spacing)
+    nan = np.full(n, np.nan)
+    f0, f1, l0, l1 = nan.copy(), nan.copy(), nan.copy(), nan.copy()
+    f0[c_line[first]], f1[c_line[first]] = c0[first], c1[first]
+    l0[c_line[last]], l1[c_line[last]] = c0[last], c1[last]
+    reach = (forward - 1) * LEAST_SHARE * base
+    # the gain each line of a part's window pays to give its end point the forward images
+    wl = np.clip(win, 0, n - 1)
+    with np.errstate(invalid="ignore"):
+        ur = pu1[:, None]
+        inside_r = (l0[wl] - _EPS <= ur) & (ur <= l1[wl] + _EPS)
+        gain_r = np.maximum(0.0, ur + reach - l0[wl] - a) - np.maximum(0.0, l1[wl] - l0[wl] - a)
+        ul = pu0[:, None]
+        inside_l = (f0[wl] - _EPS <= ul) & (ul <= f1[wl] + _EPS)
+        gain_l = np.maximum(0.0, f1[wl] - ul + reach - a) - np.maximum(0.0, f1[wl] - f0[wl] - a)
+    w_r = np.where(inside_r.all(axis=1), np.where(inside_r, gain_r, 0.0).min(axis=1), 0.0)
+    w_l = np.where(inside_l.all(axis=1), np.where(inside_l, gain_l, 0.0).min(axis=1), 0.0)
+    fwd = _scheduled(start, w_r, side, n) + _scheduled(start, w_l, side, n)
+    # home: to the nearest place a run's photos may be
+    hu, hv = lay.turn(home_xy[0], home_xy[1], sp.azimuth_deg, cx, cy)
+    du = np.maximum(0.0, np.maximum(c0 - 0.5 * a - hu, hu - c1 - 0.5 * a))
+    home = float(np.hypot(du, vs[c_line] - hv).min())
+    top, bottom = max(float(vs[used].max()), hv), min(float(vs[used].min()), hv)
+    # some photo gives the area's farthest point along its forward images, and so lies at least
+    # that far out: a closed path through those photos and home spans both ways
+    far, near = max(maxu - 0.5 * a + reach, float(hu)), min(minu + 0.5 * a - reach, float(hu))
+    box = math.hypot(2.0 * max(0.0, far - near), 2.0 * (top - bottom))
+    return _PassTerms(float(ext.sum()), grouped, spacing, fwd, home, top - bottom, _odd(c0, c1, a), box)
+
+
+def _odd(c0: _Xy, c1: _Xy, a: float) -> float:
+    """The length along the strips spanned by an odd number of the least runs
+    ``[c0 + a/2, c1 - a/2]``: a closed path crosses every place along an even number of
+    times, so there the transits and the legs home cross it at least once."""
+    long = c1 - c0 > a
+    if not long.any():
+        return 0.0
+    at = np.concatenate([c0[long] + 0.5 * a, c1[long] - 0.5 * a])
+    step = np.concatenate([np.ones(int(long.sum())), -np.ones(int(long.sum()))])
+    order = np.argsort(at, kind="stable")
+    count = np.cumsum(step[order])[:-1]
+    return float(np.diff(at[order])[np.round(count).astype(np.int64) % 2 == 1].sum())
+
+
+def _merged(line: npt.NDArray[np.int64], u0: _Xy, u1: _Xy) -> tuple[npt.NDArray[np.int64], _Xy, _Xy]:
+    """Each line's intervals merged where they overlap or touch: (line, start, end) of each
+    union's pieces, by line and then along it."""
+    order = np.lexsort((u0, line))
+    ln, a, b = line[order], u0[order] - u0.min(), u1[order] - u0.min()
+    span = float(b.max()) + 1.0
+    shift = ln.astype(float) * 2.0 * span  # every line's places above the last line's
+    reach = np.maximum.accumulate(b + shift) - shift
+    new = np.r_[True, (ln[1:] != ln[:-1]) | (a[1:] > reach[:-1] + _EPS)]
+    s = np.flatnonzero(new)
+    e = np.r_[s[1:] - 1, len(a) - 1]
+    return ln[s], a[s] + u0.min(), reach[e] + u0.min()
+
+
+def _cut(
+    c_line: npt.NDArray[np.int64],
+    c0: _Xy,
+    c1: _Xy,
+    vs: _Xy,
+    a: float,
+    zones: BaseGeometry,
+    minu: float,
+    maxu: float,
+) -> tuple[npt.NDArray[np.int64], _Xy, _Xy]:
+    """The intervals with each line cut where it crosses a zone ``[z0, z1]``: what only the
+    photos on one side of it can see, each side on its own; the stretch
+    ``(min(z0, z1 - a/2), max(z1, z0 + a/2))`` (seen from either side, or from neither) left out."""
+    used = np.unique(c_line)
+    ends = np.stack(
+        [
+            np.column_stack([np.full(len(used), minu - 2 * a), vs[used]]),
+            np.column_stack([np.full(len(used), maxu + 2 * a), vs[used]]),
+        ],
+        axis=1,
+    )
+    hits = shapely.intersection(shapely.linestrings(ends), zones)
+    parts, own = shapely.get_parts(hits, return_index=True)
+    keep = ~shapely.is_empty(parts)
+    parts, own = parts[keep], own[keep]
+    if not len(parts):
+        return c_line, c0, c1
+    zb = shapely.bounds(parts)
+    z0, z1 = zb[:, 0], zb[:, 2]
+    r0, r1 = np.minimum(z0, z1 - 0.5 * a), np.maximum(z1, z0 + 0.5 * a)
+    cut: dict[int, list[tuple[float, float]]] = {}
+    for k, x0, x1 in zip(used[own].tolist(), r0.tolist(), r1.tolist()):
+        cut.setdefault(int(k), []).append((x0, x1))
+    out_l: list[int] = []
+    out0: list[float] = []
+    out1: list[float] = []
+    for k, x0, x1 in zip(c_line.tolist(), c0.tolist(), c1.tolist()):
+        pieces = [(x0, x1)]
+        for r_lo, r_hi in cut.get(int(k), ()):
+            pieces = [q for p in pieces for q in _minus(p, r_lo, r_hi)]
+        for p0, p1 in pieces:
+            out_l.append(int(k))
+            out0.append(p0)
+            out1.append(p1)
+    return np.asarray(out_l, dtype=np.int64), np.asarray(out0, dtype=float), np.asarray(out1, dtype=float)
+
+
+def _minus(p: tuple[float, float], lo: float, hi: float) -> list[tuple[float, float]]:
+    """Interval ``p`` less the open interval ``(lo, hi)``."""
+    a, b = p
+    if hi <= a or lo >= b:
+        return [p]
+    return [q for q in ((a, lo), (hi, b)) if q[1] >= q[0]]
+
+
+def _grouped(c0: _Xy, c1: _Xy, a: float, spacing: float) -> float:
+    """The least over the ways of flying one line's intervals (sorted) in runs of
+    neighbouring intervals of the runs' lengths and a spacing a run; one line alone (no
+    spacing, ``inf``) flies them in one run."""
+    if not math.isfinite(spacing):
+        return max(0.0, float(c1[-1] - c0[0]) - a)
+    best = np.zeros(len(c0) + 1)
+    for t in range(1, len(c0) + 1):
+        best[t] = float(np.min(best[:t] + np.maximum(0.0, c1[t - 1] - c0[:t] - a))) + spacing
+    return float(best[-1])
+
+
+def _scheduled(start: npt.NDArray[np.int64], weight: _Xy, side: int, n: int) -> float:
+    """The most the ends ask that share no line: windows ``[start, start + side)`` of
+    ``weight`` each, at most one on a line (weighted interval scheduling over the lines)."""
+    w = np.zeros(n + 1)
+    if len(start):
+        np.maximum.at(w, np.clip(start, 0, n), weight)
+    best = np.zeros(n + side + 1)  # best[j]: the most from windows that end before line j
+    for j in range(n):
+        best[j + 1] = max(best[j + 1], best[j])
+        if w[j] > 0:
+            best[j + side] = max(best[j + side], best[j] + w[j])
+    return float(best.max())
