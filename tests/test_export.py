@@ -14,7 +14,7 @@ import shapely
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import ExportError
 from flightplan_gis.export import write_outputs
-from flightplan_gis.export.common import LayerOptions
+from flightplan_gis.export.common import LayerOptions, MissionOptions
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
 from tests.conftest import SAMPLES
@@ -28,7 +28,10 @@ def plans(db):
     out = {}
     for name in ("football_field", "paddock_with_dam"):
         area = SurveyArea.read(SAMPLES / f"{name}.kml")
-        out[name] = plan_survey(area, ImagingSetup(db.get("Canon EOS 6D"), 24), PlanSettings(height_m=30))
+        # the lattice's ends: one segment a line, switched on and off once (a line's runs at
+        # several bases, joined in the missions, have tests of their own: tests/test_joined_runs.py)
+        settings = PlanSettings(height_m=30, dense_ends=False)
+        out[name] = plan_survey(area, ImagingSetup(db.get("Canon EOS 6D"), 24), settings)
     return out
 
 
@@ -306,7 +309,9 @@ def test_turnaround_waypoints_in_missions(db, tmp_path):
 
     area = SurveyArea.read(SAMPLES / "football_field.kml")
     plan = plan_survey(
-        area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=30, turnaround_m=20)
+        area,
+        ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29),
+        PlanSettings(height_m=30, turnaround_m=20, dense_ends=False),  # a segment a line
     )
     write_outputs(plan, tmp_path, ["wpl", "litchi", "wpml"])
     loader = mavwp.MAVWPLoader()
@@ -356,7 +361,7 @@ def test_missions_turn_the_aircraft_for_the_planned_sensor_side(side, tmp_path, 
     p = plan_survey(
         SurveyArea.read(SAMPLES / "paddock_with_dam.kml"),
         ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29, epoch_s=2.5),
-        PlanSettings(gsd_m=0.02, long_side=side),
+        PlanSettings(gsd_m=0.02, long_side=side, dense_ends=False),  # a segment a line
     )
     write_outputs(p, tmp_path, ["qgc", "litchi", "wpml"])
     turn = 90.0 if side == "along" else 0.0
@@ -370,11 +375,20 @@ def test_missions_turn_the_aircraft_for_the_planned_sensor_side(side, tmp_path, 
         geod.inv(nav[a]["params"][5], nav[a]["params"][4], nav[b]["params"][5], nav[b]["params"][4])[0] % 360
         for a, b in multi
     ]  # start and end of each photo line
+    # PX4 rejects a mission with a CONDITION_YAW in it ("Mission rejected: unsupported command",
+    # PX4-Autopilot's navigator FeasibilityChecker): its .plan turns the aircraft by param 4 alone
+    assert not yaws
     if side == "across":
-        assert not yaws and all(i["params"][3] is None for i in nav)
+        assert all(i["params"][3] is None for i in nav)
     else:
-        # PX4: each waypoint's yaw (param 4); ArduPilot: a CONDITION_YAW after each waypoint, the
-        # next leg's heading, after the camera's command (ArduPilot holds the commands after a yaw)
+        for (a, _), b in zip(multi, bearing):
+            assert abs((nav[a]["params"][3] - (b + turn) + 180) % 360 - 180) < 0.05
+        # ArduPilot: a CONDITION_YAW after each waypoint, the next leg's heading, after the
+        # camera's command (ArduPilot holds the commands after a yaw)
+        write_outputs(p, tmp_path / "ardupilot", ["qgc"], mission=MissionOptions(firmware="ardupilot"))
+        items = json.loads((tmp_path / "ardupilot" / "paddock_with_dam.plan").read_text())["mission"]["items"]
+        nav = [i for i in items if i["command"] == 16]
+        yaws = [i for i in items if i["command"] == 115]
         assert len(yaws) == len(nav) - 1
         after = []
         for k, it in enumerate(items):

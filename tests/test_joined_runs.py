@@ -76,3 +76,30 @@ def test_joined_runs_keep_it_at_any_acceptance_radius_up_to_the_overrun(drawn, a
         files = written_missions(drawn, tmp_path / fw, fw, ["qgc"])[".plan"]
         share, _ = flown_share(drawn, files, accept_m=accept)
         assert share >= 0.999, (fw, accept, share)
+
+
+def test_px4_gets_no_condition_yaw_and_the_simulator_knows_px4_rejects_one(db, tmp_path):
+    """PX4 rejects a mission with a MAV_CMD_CONDITION_YAW in it (its navigator's
+    FeasibilityChecker lists the commands it flies, and CONDITION_YAW is not one): a plan that
+    turns the aircraft to its track writes PX4 each waypoint's yaw (param 4) and no
+    CONDITION_YAW, ArduPilot a CONDITION_YAW after each waypoint; a PX4 file with one takes no
+    photo as flown."""
+    from flightplan_gis.export.common import MissionOptions
+    from flightplan_gis.flown import fly_file
+
+    setup = ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29, epoch_s=2.5, long_side="along")
+    plan = plan_survey(SurveyArea.read(SAMPLES / "football_field.geojson"), setup, PlanSettings(height_m=40))
+    px4 = _plan_items(plan, tmp_path / "px4")
+    assert not [it for it in px4 if it["command"] == 115]
+    assert all(it["params"][3] is not None for it in px4 if it["command"] == WAYPOINT)
+    write_outputs(plan, tmp_path / "ap", ["qgc"], mission=MissionOptions(firmware="ardupilot"))
+    (ap,) = (tmp_path / "ap").glob("*.plan")
+    assert [it for it in json.loads(ap.read_text())["mission"]["items"] if it["command"] == 115]
+    # the ArduPilot items under PX4's name: rejected on upload, no photo
+    (f,) = (tmp_path / "px4").glob("*.plan")
+    assert len(fly_file(f)) >= plan.images
+    doc = json.loads(ap.read_text())
+    doc["mission"]["firmwareType"] = json.loads(f.read_text())["mission"]["firmwareType"]
+    f.write_text(json.dumps(doc))
+    flown = fly_file(f)
+    assert len(flown) == 0 and any("PX4 rejects the mission" in n for n in flown.notes)

@@ -116,6 +116,8 @@ def area():
 
 def _multirotor(area, wind=None, **kw):
     setup = ImagingSetup(DB.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    # the lattice's ends: every leg at the survey's airspeed, as the time oracle flies them
+    kw.setdefault("dense_ends", False)
     return plan_survey(area, setup, PlanSettings(height_m=100.0, wind=wind, turn_s=0.0, **kw))
 
 
@@ -410,6 +412,8 @@ def test_a_fixed_wings_missions_fly_its_track(area, tmp_path):
     assert not [r for r in rows if int(r[3]) == 115]
     # the control: the same camera on a multirotor, long side along, is turned
     multi = plan_survey(area, plan.setup, replace(plan.settings, airframe="multirotor", wind=None))
-    write_outputs(multi, tmp_path / "m", formats=["qgc"])
+    write_outputs(multi, tmp_path / "m", formats=["qgc", "wpl"])
     m = json.loads(next((tmp_path / "m").glob("*.plan")).read_text())["mission"]
-    assert [it for it in m["items"] if it["command"] == 115]
+    assert all(it["params"][3] is not None for it in m["items"] if it["command"] == 16)  # PX4: param 4
+    rows = [r.split("\t") for r in next((tmp_path / "m").glob("*.waypoints")).read_text().splitlines()[1:]]
+    assert [r for r in rows if int(r[3]) == 115]  # ArduPilot: a CONDITION_YAW

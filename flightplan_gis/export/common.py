@@ -80,6 +80,10 @@ class Style:
     #: on, and one trigger distance (with a photo at once, where the count restarts) changes it
     #: where the new base begins (:func:`_join`). MAVLink's DO_SET_CAM_TRIGG_DIST does so.
     joins: bool = False
+    #: the heading held to each next waypoint is a MAV_CMD_CONDITION_YAW after each waypoint
+    #: (ArduPilot's way; PX4 takes each waypoint's yaw, param 4, and rejects a mission with a
+    #: CONDITION_YAW in it: FeasibilityChecker's "unsupported command")
+    condition_yaw: bool = False
 
 
 #: MAVLink: PX4 counts a waypoint reached within its param 2 (else NAV_ACC_RAD, 10 m); ArduPilot's
@@ -89,7 +93,7 @@ class Style:
 ACCEPT_M = 2.0
 APPROACH_M = 10.0
 PX4_STYLE = Style(APPROACH_M, ACCEPT_M, 20.0, accept_m=ACCEPT_M, joins=True)
-ARDUPILOT_STYLE = Style(APPROACH_M, ACCEPT_M, 50.0, accept_m=ACCEPT_M, joins=True)
+ARDUPILOT_STYLE = Style(APPROACH_M, ACCEPT_M, 50.0, accept_m=ACCEPT_M, joins=True, condition_yaw=True)
 #: DJI WPML: the aircraft stops at each waypoint; the approach makes it arrive at a run facing along
 #: it. Legs of 0.5 to 2000 m: DJI's Mobile SDK waypoint limits (DJIWaypointMission), the ones DJI
 #: publishes (its WPML reference gives none).
@@ -553,7 +557,7 @@ def mission_items(plan: FlightPlan, flight: int | None, style: Style | None = No
     segs = flight_segments(plan, flight)
     speed = mission_speed(plan, segs, style)
     items = [Item(Do.TAKE_OFF, wps[0]), Item(Do.SPEED, value=speed)]
-    turned = not yaw_is_track(plan)
+    turned = style.condition_yaw and not yaw_is_track(plan)
     now = speed
     for i, wp in enumerate(wps):
         items.append(Item(Do.WAYPOINT, wp))

@@ -44,6 +44,10 @@ ACCEPT_RADIUS_M = {"px4": 10.0, "ardupilot": 2.0}
 
 NAV_WAYPOINT, NAV_RTL, NAV_TAKEOFF = 16, 20, 22
 CONDITION_YAW, DO_CHANGE_SPEED, DO_SET_CAM_TRIGG_DIST = 115, 178, 206
+#: the commands PX4 refuses a whole mission for ("Mission rejected: item N: unsupported command",
+#: PX4-Autopilot's navigator FeasibilityChecker::checkMissionItemValidity, which lists the ones
+#: it flies); ArduPilot flies CONDITION_YAW
+PX4_REJECTS = frozenset({CONDITION_YAW})
 FRAME_AMSL, FRAME_REL_HOME, FRAME_TERRAIN = 0, 3, 10
 
 Ground = Callable[[float, float], float]  # (lon, lat) -> ground elevation, on the home's datum
@@ -162,6 +166,10 @@ def _mavlink(rows: Sequence[Row], firmware: str, home: Home, ground: Ground | No
             first = first or speed
         else:
             notes.append(f"MAVLink command {command} is not simulated")
+    if firmware == "px4" and any(command in PX4_REJECTS for command, _, _ in rows):
+        # PX4 checks a mission when it is uploaded and flies none of a mission it rejects
+        steps = [replace(s, actions=()) for s in steps]
+        notes.append("PX4 rejects the mission (MAV_CMD_CONDITION_YAW is an unsupported command): no photo is taken")
     return Mission(steps, first, target, tuple(dict.fromkeys(notes)), terrain=rise)
 
 
