@@ -263,13 +263,8 @@ def test_the_aircraft_turns_around_at_most_twice_at_a_bend(name, cases):
     assert ends == case.plan.strips - 1, (name, ends)
 
 
-#: The L's outer line turns back at its 90° bend (its legs' runs overlap past the meeting
-#: for the outer corner's forward images): 5.5 % over, not yet within 5 %.
-OVER_5_PERCENT = pytest.mark.xfail(strict=True, reason="the outer line turns back at the 90° bend")
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [pytest.param(n, marks=OVER_5_PERCENT) if n == "L 90°" else n for n in NAMES])
+@pytest.mark.parametrize("name", NAMES)
 def test_the_path_is_within_5_percent_of_the_offset_lines(name, cases):
     """The path from the first photo to the last is within 5 % of the offset lines' own
     length plus the end turns."""
@@ -313,3 +308,80 @@ def test_the_promise_holds_on_the_photos_each_mission_takes(name, cases, tmp_pat
 
     case = cases[name]
     assert_kept_as_flown(case.plan, tmp_path, centreline=case.centreline_utm)
+
+
+def _outer_and_inner(plan) -> tuple[int, int]:
+    """The strips of the outer and the inner offset line at the first bend."""
+    legs = [leg for leg in plan.settings.corridor.legs if not leg.part.is_empty]
+    a, b = np.subtract(legs[0].end, legs[0].start), np.subtract(legs[1].end, legs[1].start)
+    left = np.sign(a[0] * b[1] - a[1] * b[0])  # the turn's way (grid x east, y north)
+    st = plan.stations
+    first = np.asarray(st.pass_no) == 1
+    side = {}
+    for s in np.unique(np.asarray(st.strip)):
+        mine = first & (np.asarray(st.strip) == s)
+        dx, dy = np.asarray(st.x)[mine] - legs[0].start[0], np.asarray(st.y)[mine] - legs[0].start[1]
+        side[int(s)] = float(np.mean(a[0] * dy - a[1] * dx)) * left  # > 0: inside the bend
+    return min(side, key=side.get), max(side, key=side.get)
+
+
+@pytest.mark.slow
+def test_at_the_right_angle_the_outer_line_turns_back_and_the_inner_flies_on(cases):
+    """The L's outer corner needs one line's runs to overlap past their meeting (the corner's
+    forward images of one strip): the outer line's, whose hop back to the next leg is short,
+    not the inner line's, which would fly out across the corner and back. The inner line
+    flies on through the bend."""
+    plan = cases["L 90°"].plan
+    outer, inner = _outer_and_inner(plan)
+    turned = {}
+    for a, b, j in zip(plan.segments[:-1], plan.segments[1:], joins(plan)):
+        if a.strip == b.strip:  # on one offset line: at the bend (the end turns change line)
+            turned[a.strip] = turned.get(a.strip, 0) + j.turnarounds
+    assert turned == {outer: 1, inner: 0}, (turned, outer, inner)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
+def test_the_shortest_way_through_the_bends_costs_no_path_images_or_turnarounds(name, cases, monkeypatch):
+    """Each corridor planned again without the search for the shortest way through its bends
+    (:func:`flightplan_gis.planning.bends._shortest`): with it, the path is no longer, the
+    images no more, the turnarounds at the bends no more, and the promise counted without the
+    photos a camera may skip at a bend (:func:`_skippable`) holds on no less of the corridor."""
+    from flightplan_gis.planning import bends
+
+    monkeypatch.setattr(bends, "_shortest", lambda passes, *args: passes)
+    before = road_case() if name == "road 60 m" else metres_case(LINES[name])
+    after = cases[name]
+    assert photo_path_m(after.plan) <= photo_path_m(before.plan) + 0.01, name
+    assert after.plan.images <= before.plan.images, name
+    assert sum(turnarounds(after)[1]) <= sum(turnarounds(before)[1]), name
+    # nor relies on a photo the camera may skip: the promise without them holds no less
+    assert unskipped_share(after) >= unskipped_share(before) - 1e-9, name
+
+
+def _skippable(plan) -> list[int]:
+    """The stations a camera held to its trigger interval may skip: the first of each photo
+    segment flown on from the one before it on its flight line (no turnaround) closer than a
+    base (Litchi restarts its distance interval at each waypoint with a photo at once)."""
+    base = float(plan.figures.base_m)
+    segs = plan.segments
+    return [
+        b.first
+        for a, b in zip(segs[:-1], segs[1:])
+        if a.line == b.line and a.flight == b.flight and math.dist(a.end, b.start) < base - 1e-3
+    ]
+
+
+def unskipped_share(case: Case) -> float:
+    """The promise counted independently on the plan's footprints (a strip its offset line)
+    without the photos a camera may skip (:func:`_skippable`)."""
+    plan = case.plan
+    keep = np.ones(len(plan.stations), dtype=bool)
+    keep[_skippable(plan)] = False
+    k = plan.area.scale_factor
+    corridor = case.centreline_utm.buffer(case.width_m / 2 * k, cap_style="flat", join_style="round", quad_segs=16)
+    fps = plan.footprints()[keep]
+    share, _ = promise_share(
+        corridor, fps, np.asarray(plan.stations.strip)[keep], np.zeros(len(fps)), case.forward, case.side
+    )
+    return share
