@@ -235,6 +235,9 @@ SLOW_LEAD_S = 2.0
 #: two slow stretches of a run less than this apart (seconds at the survey speed) are flown
 #: as one: the aircraft does not speed up for a few seconds between them
 SLOW_MERGE_S = 5.0
+#: a slow stretch's end this close to its run's end (m along the run) is taken at the run's
+#: end: no waypoint a few millimetres from a station (DJI and Litchi take no leg under 0.6 m)
+SNAP_M = 1.0
 
 
 def _slow_stretches(
@@ -281,7 +284,11 @@ def _slow_stretches(
         for j, (k, o) in enumerate(zip(chain, offs)):
             ps, pz = zprof[k]
             lo, hi = float(ps[0]) + o, float(ps[-1]) + o
-            mine = tuple((max(a, lo) - o, min(b, hi) - o, v) for a, b, v in line if b > lo + 1e-6 and a < hi - 1e-6)
+            mine = tuple(
+                (lo - o if a < lo + SNAP_M else a - o, hi - o if b > hi - SNAP_M else b - o, v)
+                for a, b, v in line
+                if b > lo + SNAP_M and a < hi - SNAP_M
+            )
             if mine:
                 cuts = np.array([c for a, b, _ in mine for c in (a, b)])
                 ns = np.unique(np.concatenate([ps, cuts]))
