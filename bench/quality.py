@@ -5,24 +5,29 @@ fewest images that keep the promise on the strips chosen, the lower bound for th
 (``flightplan_gis.planning.image_bound``: any plan of parallel strips) and the images' ratio to it, path
 length and its ratio to the path's lower bound (``flightplan_gis.planning.path_bound``: any
 plan of these strips, from home and back), the length flown outside the area and its share
-of the path, and
+of the path, the farthest the path goes out of the area's outline against half a footprint
+(along the strips), and
 ``promised`` — the share of the area that keeps the promise (5 images of one strip, seen
 from 2 strips), counted independently from the plan's footprint polygons at about 40,000
 points by ``tests/independent.py`` (no planner code). The "before" columns are read from
 ``bench/quality_before.json``, recorded with ``--record`` on the commit before the promise
-work (4875f2e); the "after" columns are measured in this run.
+work (4875f2e), or measured on another commit (``--against``, in a worktree of it, by its
+own copy of this script); the "after" columns are measured in this run.
 
-    python bench/quality.py                 # the table, before and after
-    python bench/quality.py --stay-inside   # the same with the path kept inside each area
-    python bench/quality.py --dense-ends    # the same with the lines' ends drawn in (--dense-ends)
-    python bench/quality.py --record FILE   # write this run's rows as JSON
+    python bench/quality.py                   # the table, before and after (and 10 random concave areas)
+    python bench/quality.py --against HEAD~1  # the same against the previous commit
+    python bench/quality.py --stay-inside     # the same with the path kept inside each area
+    python bench/quality.py --no-dense-ends   # the same with the lines' ends on the lattice
+    python bench/quality.py --record FILE     # write this run's rows as JSON
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import shapely
@@ -85,7 +90,37 @@ def areas():
     return out
 
 
-def measure(area, setup, stay_inside: bool = False, dense_ends: bool = False) -> dict:
+def random_areas(n: int):
+    """``n`` random concave areas (seeded, the same every run): star polygons of 6 to 11
+    corners 150 to 450 m from their centre."""
+    import math
+
+    import numpy as np
+
+    out = []
+    for seed in range(n):
+        rng = np.random.default_rng(1000 + seed)
+        k = int(rng.integers(6, 12))
+        ang = np.sort(rng.uniform(0, 2 * math.pi, k))
+        r = rng.uniform(150, 450, k)
+        poly = shapely.Polygon(np.column_stack([r * np.cos(ang), r * np.sin(ang)])).buffer(0)
+        out.append((f"random concave {seed + 1} ({poly.area / 1e4:.0f} ha)", area_from_metres(poly, f"random{seed}")))
+    return out
+
+
+def farthest_out(lines, outline) -> float:
+    """The farthest (m) a point of the flight lines lies out of ``outline`` (holes filled)."""
+    pts = shapely.points(shapely.get_coordinates(shapely.segmentize(shapely.MultiLineString(lines), 1.0)))
+    return float(shapely.distance(pts, outline).max()) if len(pts) else 0.0
+
+
+def filled(area):
+    """The area's outline: its holes filled."""
+    parts = getattr(area, "geoms", [area])
+    return shapely.union_all([shapely.Polygon(p.exterior) for p in parts])
+
+
+def measure(area, setup, stay_inside: bool = False, dense_ends: bool = True) -> dict:
     p = plan_survey(area, setup, PlanSettings(gsd_m=0.02, stay_inside=stay_inside, dense_ends=dense_ends))
     fps = p.footprints()
     npass = getattr(p.stations, "pass_", None)
@@ -101,6 +136,8 @@ def measure(area, setup, stay_inside: bool = False, dense_ends: bool = False) ->
         "path_km": round(p.path_length_m / 1000, 3),
         "path_bound_km": None if s.path_promise_bound_m is None else round(s.path_promise_bound_m / 1000, 3),
         "outside_km": round(length_outside(lines, area.utm) / 1000, 3),
+        "farthest_out_m": round(farthest_out(lines, filled(area.utm)) / area.scale_factor, 1),
+        "half_footprint_m": round(0.5 * float(p.figures.footprint_along_m), 1),
         "promised": round(share, 4),
         "long_side": s.long_side,
     }
@@ -115,15 +152,18 @@ def main(argv=None) -> int:
         help="plan with --stay-inside (the before columns stay the recorded ones; holes count as outside)",
     )
     ap.add_argument(
-        "--dense-ends",
-        action="store_true",
-        help="plan with --dense-ends (the before columns stay the recorded ones)",
+        "--no-dense-ends",
+        dest="dense_ends",
+        action="store_false",
+        help="plan with --no-dense-ends: the lines' ends on the lattice (the before columns as they are)",
     )
+    ap.add_argument("--against", metavar="REV", help="the before columns measured on this commit (a git revision)")
+    ap.add_argument("--random", type=int, default=10, metavar="N", help="random concave areas to add (default 10)")
     args = ap.parse_args(argv)
     db = CameraDatabase.load(use_user_file=False)
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     rows = {}
-    for name, area in areas():
+    for name, area in areas() + random_areas(args.random):
         try:
             rows[name] = measure(area, setup, args.stay_inside, args.dense_ends)
         except FlightPlanError as exc:  # an area that cannot be flown inside (pieces apart, too small)
@@ -131,8 +171,12 @@ def main(argv=None) -> int:
     if args.record:
         Path(args.record).write_text(json.dumps(rows, indent=2) + "\n")
         return 0
-    before_file = Path(__file__).with_name("quality_before.json")
-    before = json.loads(before_file.read_text()) if before_file.exists() else {}
+    if args.against:
+        before = measured_at(args.against, args)
+        print(f"before: {args.against}; after: this tree")
+    else:
+        before_file = Path(__file__).with_name("quality_before.json")
+        before = json.loads(before_file.read_text()) if before_file.exists() else {}
     head = (
         "area",
         "strips",
@@ -144,6 +188,8 @@ def main(argv=None) -> int:
         "path ÷ bound",
         "outside km",
         "outside %",
+        "farthest out m",
+        "½ footprint m",
         "promised %",
     )
     print("| " + " | ".join(head) + " |")
@@ -165,13 +211,33 @@ def main(argv=None) -> int:
         print(
             f"| {name} | {pair('strips')} | {pair('images')} | {least} | {bound} | {ratio} | "
             f"{pair('path_km', '{:.2f}')} | {path_ratio} | {pair('outside_km', '{:.2f}')} | {outside} | "
-            f"{pair('promised', '{:.1f}', 100)} |"
+            f"{pair('farthest_out_m', '{:.0f}')} | {r['half_footprint_m']:.0f} | {pair('promised', '{:.1f}', 100)} |"
         )
     shares = sorted(r["outside_km"] / r["path_km"] for r in rows.values() if r["path_km"])
     if shares:
         mid = 0.5 * (shares[(len(shares) - 1) // 2] + shares[len(shares) // 2])
         print(f"\nmedian share of the path outside the area: {100 * mid:.1f} %")
+    far = [r["farthest_out_m"] / r["half_footprint_m"] for r in rows.values() if r.get("half_footprint_m")]
+    if far:
+        print(f"farthest point out of the outline: at most {max(far):.2f} of half a footprint")
     return 0
+
+
+def measured_at(rev: str, args: argparse.Namespace) -> dict:
+    """The rows another commit's planner gives, measured by that commit's own copy of this
+    script in a temporary git worktree (its columns as it has them)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tree, out = Path(tmp) / "tree", Path(tmp) / "rows.json"
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", str(tree), rev], check=True)
+        try:
+            cmd = [sys.executable, str(tree / "bench" / "quality.py"), "--record", str(out)]
+            if "--random" in (tree / "bench" / "quality.py").read_text():
+                cmd += ["--random", str(args.random)]
+            cmd += ["--stay-inside"] if args.stay_inside else []
+            subprocess.run(cmd, cwd=tree, check=True)
+            return json.loads(out.read_text())
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], check=True)
 
 
 if __name__ == "__main__":

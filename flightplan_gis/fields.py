@@ -273,8 +273,9 @@ FIELDS: dict[str, Field] = {
             "Dense line ends",
             "DENSE_ENDS",
             help="draw each flight line's last stations in towards the area's edge, spaced closer (flown slower "
-            "there), where the promise still holds: the same images, less flown outside the area; each end stretch "
-            "is a segment of its own in the missions",
+            "there), where the promise still holds: the same images, less flown outside the area (on by default "
+            "over flat ground, and off with --qgc-survey, whose survey item holds one trigger distance; "
+            "--no-dense-ends: every line's ends on its base)",
         ),
         Field(
             "height_warning_m",

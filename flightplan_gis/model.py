@@ -71,8 +71,9 @@ class PlanSettings:
     #: run ends left to the neighbouring strips where they keep the promise (flightplan_gis.planning.run_ends)
     stagger_ends: bool = True
     #: the flight lines' end stations drawn in towards the area's edge, spaced closer, where
-    #: they keep the promise (flightplan_gis.planning.dense_ends)
-    dense_ends: bool = False
+    #: they keep the promise (flightplan_gis.planning.dense_ends); over flat ground, not along
+    #: a corridor. False: every line's ends on the lattice of its base
+    dense_ends: bool = True
     #: a corridor's legs (flightplan_gis.corridor): strips parallel to each leg on its share
     corridor: Corridor | None = field(default=None, compare=False, repr=False)
     #: how far from its station each photo may be taken (m): the aircraft's position error; the

@@ -52,8 +52,12 @@ def summary_lines(plan: FlightPlan, warnings: bool = True, shell: Shell = Shell.
         f"Speed         {s.speed_ms:.2f} m/s"
         + (" through the air" if s.airframe == "fixed-wing" else "")
         + (
-            f", down to {s.slowest_ms:.2f} m/s on {s.slow_share * 100:.0f} % of the photo lines (steep ground, or "
-            "a stretch spaced closer than the base)"
+            f", down to {s.slowest_ms:.2f} m/s on {s.slow_share * 100:.0f} % of the photo lines "
+            + (
+                "(steep ground, or a stretch spaced closer than the base)"
+                if s.terrain is not None
+                else "(the stretches spaced closer than the base)"
+            )
             if s.slowest_ms is not None and s.slow_share is not None
             else ""
         )

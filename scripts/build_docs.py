@@ -71,9 +71,9 @@ def _invocation(formatter: argparse.HelpFormatter, action: argparse.Action) -> s
     if not action.option_strings:
         return formatter._metavar_formatter(action, action.dest)(1)[0]
     if action.nargs == 0:
-        return ", ".join(action.option_strings)
+        return "`, `".join(action.option_strings)  # each flag in its own code span
     args = formatter._format_args(action, action.dest.upper())
-    return ", ".join(f"{o} {args}" for o in action.option_strings)
+    return "`, `".join(f"{o} {args}" for o in action.option_strings)
 
 
 def _help(formatter: argparse.HelpFormatter, action: argparse.Action) -> str:

@@ -14,6 +14,7 @@ import json
 import math
 import re
 import zipfile
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -345,7 +346,15 @@ def test_the_written_trigger_distance_leaves_room_for_the_trigger_checks(along_p
     d = [a.value for s in m.steps for a in s.actions if a.camera.value == "distance" and a.value > 0]
     base = float(along_plan.figures.base_m)
     assert d and all(v <= base - m.speed_ms * 0.05 + 1e-6 for v in d)
-    assert min(d) / m.speed_ms >= along_plan.setup.epoch_s - 1e-3
+    # every leg flown with the trigger on, at its own speed (a line end's closer base slower)
+    on, legs = 0.0, []
+    for a, b in zip(m.steps[:-1], m.steps[1:]):
+        for act in a.actions:
+            if act.camera.value == "distance":
+                on = act.value
+        if on > 0:
+            legs.append(on / (m.speed_ms if b.speed_ms is None else b.speed_ms))
+    assert len(legs) > len(d) and min(legs) >= along_plan.setup.epoch_s - 1e-3
     assert m.speed_ms <= along_plan.speed_ms
 
 
@@ -370,11 +379,13 @@ def test_without_the_slack_a_small_error_breaks_the_promise(cams, tmp_path):
     footprints 10 cm short on every side; with the position error in the plan it keeps it.
     Litchi flies the distances exactly (no slack of its own from trigger checks)."""
     area = SurveyArea.read(SAMPLES / "quarry_l_shape.geojson")
-    exact = plan_survey(area, _setup(cams["p4rtk"], "across"), PlanSettings(height_m=100, position_error_m=0.0))
+    # the lattice's ends (drawn in, the ends' closer photos see the edges with some slack of their own)
+    lattice = PlanSettings(height_m=100, dense_ends=False)
+    exact = plan_survey(area, _setup(cams["p4rtk"], "across"), replace(lattice, position_error_m=0.0))
     files = written_missions(exact, tmp_path / "exact", "px4", ["litchi"])["_litchi.csv"]
     assert flown_share(exact, files, slack=0.0)[0] >= 0.999
     assert flown_share(exact, files, slack=0.1)[0] < 0.999
-    kept = plan_survey(area, _setup(cams["p4rtk"], "across"), PlanSettings(height_m=100, position_error_m=0.1))
+    kept = plan_survey(area, _setup(cams["p4rtk"], "across"), replace(lattice, position_error_m=0.1))
     files = written_missions(kept, tmp_path / "kept", "px4", ["litchi"])["_litchi.csv"]
     assert flown_share(kept, files, slack=0.1)[0] >= 0.999
 
@@ -394,8 +405,10 @@ def test_a_plan_over_a_dem_keeps_it_as_flown(hill_plans, tmp_path):
 def test_qgroundcontrols_survey_item_flies_its_stored_items(cams, tmp_path):
     """QGroundControl flies a Survey item's stored items until the survey is edited: the same
     photos as the plain waypoints."""
-    plan = plan_survey(
-        SurveyArea.read(SAMPLES / "quarry_l_shape.geojson"), _setup(cams["p4rtk"], "across"), PlanSettings(height_m=100)
+    plan = plan_survey(  # one trigger distance, as QGC's survey holds (the command line plans so for it)
+        SurveyArea.read(SAMPLES / "quarry_l_shape.geojson"),
+        _setup(cams["p4rtk"], "across"),
+        PlanSettings(height_m=100, dense_ends=False),
     )
     plain = write_outputs(plan, tmp_path / "plain", ["qgc"])
     survey = write_outputs(plan, tmp_path / "survey", ["qgc"], mission=MissionOptions(qgc_survey=True))

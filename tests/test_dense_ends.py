@@ -55,7 +55,7 @@ def test_a_drawn_run_keeps_its_stations_and_spaces_them_no_closer_than_half_a_ba
 @pytest.mark.parametrize("name", ["paddock_with_dam.geojson", "quarry_l_shape.geojson", "hill_site.geojson"])
 def test_dense_ends_keep_the_promise_with_no_more_images_and_less_flown_outside(name, p4rtk):
     area = SurveyArea.read(SAMPLES / name)
-    lattice = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    lattice = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, dense_ends=False))
     dense = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, dense_ends=True))
     assert dense.coverage.promised == 1.0
     assert _independent_share(dense) >= 0.9999

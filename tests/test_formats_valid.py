@@ -176,6 +176,7 @@ DOCUMENTED = {
     "/kml/Document/missionConfig/takeOffRefPoint",
     "/kml/Document/missionConfig/takeOffRefPointAGLHeight",
     "/kml/Document/Folder/Placemark/waypointHeadingParam",  # template: with useGlobalHeadingParam 0
+    "/kml/Document/Folder/Placemark/waypointSpeed",  # template: with useGlobalSpeed 0 (a slow stretch's)
 }
 
 
@@ -433,7 +434,11 @@ def _plan_file(plan, tmp_path, **kw):
 @pytest.mark.slow
 @pytest.mark.parametrize("case", ["flat", "hill_follow", "split"])
 def test_qgc_survey_item_loads_by_qgcs_rules(cases, case, tmp_path):
+    from dataclasses import replace
+
     plan = cases[case]
+    if plan.settings.dense_ends:  # as the command line plans for --qgc-survey: one trigger distance
+        plan = plan_survey(plan.area, plan.setup, replace(plan.settings, dense_ends=False))
     frame = "amsl" if case == "hill_follow" else "home"
     for n, doc in enumerate(_plan_file(plan, tmp_path, qgc_survey=True, alt_frame=frame), start=1):
         items = doc["mission"]["items"]

@@ -36,7 +36,10 @@ def test_geodesic_base_and_spacing_equal_the_planned(where, lon, lat):
     base, spacing = float(plan.figures.base_m), float(plan.figures.line_spacing_m)
     same = st.segment[1:] == st.segment[:-1]
     _, _, d = GEOD.inv(st.lon[:-1][same], st.lat[:-1][same], st.lon[1:][same], st.lat[1:][same])
-    assert np.abs(d - base).max() < 0.005, (where, np.abs(d - base).max())
+    # each segment on its own base: the layout's, or a line end's drawn in closer (dense ends)
+    planned = np.array([plan.segments[i].trigger_distance_m for i in st.segment[:-1][same]])
+    assert (np.abs(planned - base) < 1e-9).mean() > 0.5  # most stations on the layout's base
+    assert np.abs(d - planned).max() < 0.005, (where, np.abs(d - planned).max())
     # side: a station and the station of the next strip beside it (the pass shares one lattice)
     h = np.radians(st.grid_heading_deg[0])
     u = st.x * np.sin(h) + st.y * np.cos(h)

@@ -109,13 +109,16 @@ def test_best_azimuth_clearly_better_on_a_sawtooth():
     best = plan(geom)
     edge = time_at(geom, longest_edge_azimuth(area_from_metres(geom).utm))
     # flying across has ~5x the turns; the run-outs past the ends are short, so the distance
-    # flown is about the same both ways and the turns make the difference (~7 %)
-    assert best.flight_time_s < 0.95 * edge.flight_time_s
+    # flown is about the same both ways and the turns make the difference (~7 % with the
+    # lines' ends on the lattice, ~4 % with them drawn in, which shortens the many short lines
+    # across more than the few along)
+    assert best.flight_time_s < 0.97 * edge.flight_time_s
     assert best.strips * 2 < edge.strips
 
 
 def test_stations_share_one_phase_and_run_past_the_ends():
-    p = plan(rotated_rect(300, 100, 0), azimuth_deg=None, position_error_m=0.0)
+    # the lattice: every line's ends on its base (dense ends draw them in: tests/test_dense_ends.py)
+    p = plan(rotated_rect(300, 100, 0), azimuth_deg=None, position_error_m=0.0, dense_ends=False)
     st = p.stations
     u, v = lay.turn(st.x, st.y, p.grid_azimuth_deg, *map(float, p.area.utm.centroid.coords[0]))
     k = p.area.scale_factor  # the layout is on the UTM grid: a ground metre is k grid metres
@@ -130,10 +133,10 @@ def test_hole_is_not_photographed_and_strips_split():
     outer = rotated_rect(600, 400, 0)
     hole = rotated_rect(300, 200, 0)
     p = plan(Polygon(outer.exterior.coords, [hole.exterior.coords]), azimuth_deg=None)
-    segs_per_strip = {}
+    lines_per_strip: dict[int, set[int]] = {}
     for s in p.segments:
-        segs_per_strip[s.strip] = segs_per_strip.get(s.strip, 0) + 1
-    assert max(segs_per_strip.values()) == 2  # strips over the hole are split
+        lines_per_strip.setdefault(s.strip, set()).add(s.line)
+    assert max(len(v) for v in lines_per_strip.values()) == 2  # strips over the hole are split
     # no station over the hole's inside beyond the along-strip margin
     a = p.area.utm
     hole_utm = shapely.Polygon(list(a.interiors[0].coords))
@@ -189,7 +192,8 @@ def test_turnaround_lengthens_each_strip_by_twice_the_run():
     a = plan(rotated_rect(400, 200, 0), azimuth_deg=None)
     b = plan(rotated_rect(400, 200, 0), azimuth_deg=a.azimuth_deg, turnaround_m=30.0)
     assert b.images == a.images
-    assert b.path_length_m > a.path_length_m + 2 * 30.0 * len(a.segments) * 0.9
+    lines = len({s.line for s in a.segments})  # a line's runs are flown on, one turnaround each end
+    assert b.path_length_m > a.path_length_m + 2 * 30.0 * lines * 0.9
     s = b.segments[0]
     k = b.area.scale_factor  # 30 ground metres on the grid
     assert math.dist(s.lead_in, s.start) == pytest.approx(30.0 * k) and math.dist(s.end, s.lead_out) == pytest.approx(

@@ -9,6 +9,7 @@ import json
 import math
 import xml.etree.ElementTree as ET
 import zipfile
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -125,9 +126,14 @@ def test_mavlink_missions_longer_than_the_autopilot_stores_are_refused(db, tmp_p
     area = area_from_metres(shapely.box(0, 0, 4000, 300), "long")  # 167 short strips across it
     c = area.wgs84.centroid
     one = plan_survey(area, setup, PlanSettings(height_m=40, azimuth_deg=0, endurance_min=ONE_FLIGHT))
+    assert len(one.segments) > len({s.line for s in one.segments})  # its lines' ends drawn in
     for fmt, fw, limit in (("qgc", "px4", 500), ("wpl", "ardupilot", 650)):
-        with pytest.raises(InputError, match=rf"more than the {limit}.*endurance"):
+        with pytest.raises(InputError, match=rf"more than the {limit}.*endurance.*dense.ends off"):
             write_outputs(one, tmp_path / fmt, [fmt], mission=MissionOptions(firmware=fw))
+    # on the lattice a line is one segment: the refusal has no dense ends to name
+    lattice = replace(one, settings=replace(one.settings, dense_ends=False))
+    with pytest.raises(InputError, match=r"flights$"):
+        write_outputs(lattice, tmp_path / "lattice", ["qgc"])
     split = plan_survey(area, setup, PlanSettings(height_m=40, azimuth_deg=0, endurance_min=45, home_lonlat=(c.x, c.y)))
     files = write_outputs(split, tmp_path / "split", ["qgc", "wpl"])
     for f in files:

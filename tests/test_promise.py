@@ -240,7 +240,9 @@ def test_turns_are_counted_per_line_not_per_run():
     outer = rotated_rect(800, 400, 0)
     pond = shapely.Point(0, 0).buffer(120, quad_segs=16)
     geom = shapely.Polygon(outer.exterior.coords, [pond.exterior.coords])
-    p = plan_survey(area_from_metres(geom), imaging_setup(), PlanSettings(height_m=25, azimuth_deg=90))
+    # the lattice's ends, flown at one speed: the time is the path's and the turns' alone
+    settings = PlanSettings(height_m=25, azimuth_deg=90, dense_ends=False)
+    p = plan_survey(area_from_metres(geom), imaging_setup(), settings)
     lines = len({s.line for s in p.segments})
     assert lines < len(p.segments)
     fl = p.flights[0]

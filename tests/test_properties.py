@@ -133,5 +133,7 @@ def test_exports_always_read_back(geom, height, split):
                 n_off += sum(1 for w in wps if w.command == 206 and w.param1 == 0 and w.param3 == 1)
             if f.suffix == ".plan":
                 json.loads(f.read_text())
-        # each segment's run switched on at its first waypoint and off, with a last photo, at its last
-        assert n_on == n_off == len(p.segments) and n_nav >= 2 * len(p.segments)
+        # each segment's run switched on at its first waypoint; off, with a last photo, at the end
+        # of each line, and of each segment not joined on into the next at another base
+        lines = len({(s.flight, s.line) for s in p.segments})
+        assert n_on == len(p.segments) and lines <= n_off <= len(p.segments) and n_nav >= 2 * lines

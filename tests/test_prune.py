@@ -57,8 +57,14 @@ def test_every_run_end_is_needed(plans):
     p = plans["paddock"]
     fps = np.asarray(p.footprints(), dtype=object)
     st = p.stations
-    ends = sorted({s.first for s in p.segments} | {s.last for s in p.segments})
-    for i in ends:
+    ends = {s.first for s in p.segments} | {s.last for s in p.segments}
+    # a run spaced closer at its ends (dense ends) is segments meeting a base apart: not its ends
+    base = float(p.figures.base_m) * p.area.scale_factor
+    for s, t in zip(p.segments[:-1], p.segments[1:]):
+        if s.line == t.line and np.hypot(t.start[0] - s.end[0], t.start[1] - s.end[1]) <= base * 1.001:
+            ends -= {s.last, t.first}
+    assert len(ends) >= 2 * len({s.line for s in p.segments})
+    for i in sorted(ends):
         keep = np.ones(len(fps), dtype=bool)
         keep[i] = False
         share, _ = promise_share(p.area.utm, fps[keep], st.strip[keep], st.pass_no[keep], 0.8, 0.6)

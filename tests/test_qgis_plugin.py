@@ -973,8 +973,9 @@ def test_plan_staying_inside_equals_the_library(qgis, tmp_path, db):
 
 
 def test_plan_with_dense_ends_equals_the_library(qgis, tmp_path, db):
-    """*Dense line ends*: the stations the library gives with ``dense_ends`` (the lines' end
-    stretches spaced closer, their own trigger distances), as many images as without it."""
+    """*Dense line ends*, ticked by default: the stations the library gives with ``dense_ends``
+    (the lines' end stretches spaced closer, their own trigger distances), as many images as
+    without it; unticked, the lattice's."""
     from dataclasses import replace
 
     import processing
@@ -990,7 +991,18 @@ def test_plan_with_dense_ends_equals_the_library(qgis, tmp_path, db):
             "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock", "ogr"),
             "CAMERA": "DJI Mavic 3 Enterprise",
             "HEIGHT_M": 60,
-            "DENSE_ENDS": True,
+            "OUTPUT_STATIONS": "memory:",
+            "OUTPUT_FOOTPRINTS": "memory:",
+            "OUTPUT_LINES": "memory:",
+        },
+    )
+    off = processing.run(
+        "flightplan:plan_survey",
+        {
+            "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock", "ogr"),
+            "CAMERA": "DJI Mavic 3 Enterprise",
+            "HEIGHT_M": 60,
+            "DENSE_ENDS": False,
             "OUTPUT_STATIONS": "memory:",
             "OUTPUT_FOOTPRINTS": "memory:",
             "OUTPUT_LINES": "memory:",
@@ -1001,7 +1013,10 @@ def test_plan_with_dense_ends_equals_the_library(qgis, tmp_path, db):
     settings = PlanSettings(height_m=60, long_side="auto")
     setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
     plan = plan_survey(area, setup, replace(settings, dense_ends=True))
-    lattice = plan_survey(area, setup, settings)
+    lattice = plan_survey(area, setup, replace(settings, dense_ends=False))
+    assert off["IMAGES"] == lattice.images
+    assert off["FLIGHT_TIME_MIN"] == pytest.approx(lattice.flight_time_s / 60, abs=0.06)
+    assert res["FLIGHT_TIME_MIN"] == pytest.approx(plan.flight_time_s / 60, abs=0.06)
     feats = sorted(res["OUTPUT_STATIONS"].getFeatures(), key=lambda f: f["seq"])
     st = np.array([[f["lon"], f["lat"]] for f in feats], dtype=float)
     assert len(st) == plan.images == res["IMAGES"] <= lattice.images

@@ -26,7 +26,7 @@ PIPELINE = "flightplan_gis.planning.pipeline"
 ONCE_PER = {
     "flightplan_gis.planning.figures": "_first",  # once a sensor side
     "flightplan_gis.planning.ground_fit": "_fitted",
-    "flightplan_gis.planning.altitudes": "_assemble",  # once a layout
+    "flightplan_gis.planning.altitudes": "_counted",  # once a layout counted (dense ends' drawn in too)
 }
 ROUTE = "flightplan_gis.planning.route"
 

@@ -91,16 +91,22 @@ def _promise(out, stem: str, area_file) -> float:
 def paddock(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("paddock")
     area = SAMPLES / "paddock_with_dam.geojson"
-    return area, _run(tmp, area, "free"), _run(tmp, area, "inside", "--stay-inside")
+    # free: every line's ends on the lattice, past the area's edge (the most flown outside)
+    return area, _run(tmp, area, "free", "--no-dense-ends"), _run(tmp, area, "inside", "--stay-inside")
 
 
-def test_the_flight_stays_inside_the_outline_in_every_mission(paddock):
+def test_the_flight_stays_inside_the_outline_in_every_mission(paddock, tmp_path):
     area, (free, free_out), (kept, kept_out) = paddock
     outline, to = _outline(area)
     for out, stem in ((free_out, "paddock_with_dam"), (kept_out, "paddock_with_dam")):
         assert (out / f"{stem}.plan").exists() and (out / f"{stem}.waypoints").exists()
     # without it the photo lines run past the ends: the check can fail
-    assert _outside_m(_qgc_path(free_out / "paddock_with_dam.plan", to), outline) > 300.0
+    lattice = _outside_m(_qgc_path(free_out / "paddock_with_dam.plan", to), outline)
+    assert lattice > 300.0
+    # by default the ends are drawn in: most of that is not flown, but some is
+    _, dense_out = _run(tmp_path, area, "dense")
+    dense = _outside_m(_qgc_path(dense_out / "paddock_with_dam.plan", to), outline)
+    assert 0.5 < dense < 0.4 * lattice
     assert _outside_m(_qgc_path(kept_out / "paddock_with_dam.plan", to), outline) < 0.5
     assert _outside_m(_wpl_path(kept_out / "paddock_with_dam.waypoints", to), outline) < 0.5
 

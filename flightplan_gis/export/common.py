@@ -119,9 +119,16 @@ def check_items(plan: FlightPlan, firmware: str, style: Style) -> None:
         n = len(mission_items(plan, f.number, style)) + 1  # and the home, item 0
         if n > limit:
             name = "PX4" if firmware == Firmware.PX4 else "ArduPilot (a board with 16 KB of storage)"
+            drawn = plan.settings.dense_ends and len(plan.segments) > len({(s.flight, s.line) for s in plan.segments})
             raise InputError(
                 f"flight {f.number}'s mission has {n} items, more than the {limit} {name} stores: give a shorter "
                 "⟦endurance_min⟧ to split the plan into more, shorter flights"
+                + (
+                    ", or plan with ⟦dense_ends⟧ off (its lines' end stretches take a speed and a trigger "
+                    "distance each)"
+                    if drawn
+                    else ""
+                )
             )
 
 

@@ -209,6 +209,7 @@ def survey_fits(plan: FlightPlan) -> None:
             f"{why} (trigger distances {min(distances):g} to "
             f"{max(distances):g} m), and QGroundControl's Survey item holds one and re-plans with it when edited: "
             "leave out ⟦qgc_survey⟧ (the plain waypoints carry each segment's own)"
+            + (", or plan with ⟦dense_ends⟧ off" if plan.settings.dense_ends else "")
         )
     if any(s.speeds for s in plan.segments):
         raise InputError(

@@ -16,7 +16,7 @@ from .. import hooks
 from .. import photogrammetry as pg
 from ..area import SurveyArea, outline_of
 from ..arrays import unique_sorted
-from ..choices import LongSide
+from ..choices import Airframe, LongSide
 from ..errors import InputError
 from ..imaging import ImagingSetup
 from ..model import MAX_STATIONS, FlightPlan, FlightSegment, PlanSettings, Shots, Stations
@@ -649,7 +649,13 @@ def _assemble(
     def counted(ps: list[lay.Pass]) -> Candidate:
         return _counted(area, setup, settings, pr, az, home_xy, fly, ps, laid_out)
 
-    dense_ok = settings.dense_ends and settings.dem is None and settings.corridor is None
+    # a fixed wing flies no slower for an end stretch; a DEM's and a corridor's ends stay on the lattice
+    dense_ok = (
+        settings.dense_ends
+        and settings.dem is None
+        and settings.corridor is None
+        and settings.airframe != Airframe.FIXED_WING
+    )
     laid = (_dense_ends(passes, pr, area.utm, counted) if dense_ok else None) or counted(passes)
     if pruned and laid.plan.coverage.promised < 1.0:
         # the run ends dropped were counted exactly; a plan short of the promise anyway (a

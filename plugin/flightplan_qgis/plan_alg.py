@@ -102,7 +102,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             "stations, footprints and flight lines (Wade 2014 method), keeping every point in 5 photos of a strip "
             "and 2 strips at 80/60 % overlap. Give a flying height or a ground pixel size; a DEM keeps the "
             "overlap on the real ground. Optionally writes missions for flight software into a folder.\n\n"
-            "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives 1,351 camera stations on 18 "
+            "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives 1,296 camera stations on 27 "
             "strips, their footprints and the flight line; with a mission folder, a .plan for QGroundControl too."
         )
 
@@ -141,7 +141,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             )
             self.addParameter(
                 QgsProcessingParameterBoolean(
-                    self.DENSE_ENDS, self.tr("Dense line ends (less flown outside the area)"), False
+                    self.DENSE_ENDS, self.tr("Dense line ends (less flown outside the area)"), True
                 )
             )
         self._flight_params()
@@ -327,7 +327,10 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             azimuth_deg=az,
             no_fly=no_fly,
             stay_inside=self.parameterAsBool(parameters, self.STAY_INSIDE, context),
-            dense_ends=False if self.corridor else self.parameterAsBool(parameters, self.DENSE_ENDS, context),
+            # QGroundControl's survey item holds one trigger distance: its plans keep the lattice's
+            dense_ends=not self.corridor
+            and self.parameterAsBool(parameters, self.DENSE_ENDS, context)
+            and not self.parameterAsBool(parameters, self.QGC_SURVEY, context),
             long_side=self._long_side(parameters, context),
             crosshatch=False if self.corridor else self.parameterAsBool(parameters, self.CROSSHATCH, context),
             corridor=getattr(self, "_corridor", None),

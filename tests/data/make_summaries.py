@@ -10,7 +10,9 @@ key images_promise_bound (no other figure changed); split by the Phantom 4 RTK's
 3 flights; the quarry's 43 min with a Sony is warned of); and with the run ends left to
 neighbouring strips where they keep the promise (21 to 34 % fewer images on the football
 field, 18 % on the paddock, 8 % on the hill site, the promise still counted 100 %; the
-crosshatch unchanged).
+crosshatch unchanged); and with the flight lines' ends drawn in towards the edge by default
+(no image count changed; paths 11 to 24 % shorter, the path outside the outline from 324 to
+200 m on the football field, 1,198 to 394 m on the paddock, 1,882 to 0 m on the hill site).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
