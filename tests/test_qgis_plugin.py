@@ -928,31 +928,38 @@ def test_check_photos_equals_the_library_and_plans_the_reflight(qgis, tmp_path, 
         project.removeMapLayer(lyr.id())
 
 
-def test_plan_staying_inside_equals_the_library(qgis, tmp_path, db):
-    """*Stay inside the area*: the stations the library gives with ``stay_inside``, none of them
-    outside the paddock's outline, and the flight lines inside it too."""
-    from dataclasses import replace
-
+def _paddock_m3e_at_60(**params):
+    """The plan algorithm on the paddock sample with the Mavic 3 Enterprise at 60 m, its
+    layers in memory, with ``params`` added."""
     import processing
-    import shapely
     from qgis.core import QgsVectorLayer
 
-    from flightplan_gis.area import SurveyArea
-    from flightplan_gis.imaging import ImagingSetup
-    from flightplan_gis.plan import PlanSettings, plan_survey
-
-    res = processing.run(
+    return processing.run(
         "flightplan:plan_survey",
         {
             "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock", "ogr"),
             "CAMERA": "DJI Mavic 3 Enterprise",
             "HEIGHT_M": 60,
-            "STAY_INSIDE": True,
             "OUTPUT_STATIONS": "memory:",
             "OUTPUT_FOOTPRINTS": "memory:",
             "OUTPUT_LINES": "memory:",
+            **params,
         },
     )
+
+
+def test_plan_staying_inside_equals_the_library(qgis, tmp_path, db):
+    """*Stay inside the area*: the stations the library gives with ``stay_inside``, none of them
+    outside the paddock's outline, and the flight lines inside it too."""
+    from dataclasses import replace
+
+    import shapely
+
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+
+    res = _paddock_m3e_at_60(STAY_INSIDE=True)
     cam = db.get("DJI Mavic 3 Enterprise")
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     settings = PlanSettings(height_m=60, long_side="auto")
@@ -978,36 +985,12 @@ def test_plan_with_dense_ends_equals_the_library(qgis, tmp_path, db):
     without it; unticked, the lattice's."""
     from dataclasses import replace
 
-    import processing
-    from qgis.core import QgsVectorLayer
-
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
 
-    res = processing.run(
-        "flightplan:plan_survey",
-        {
-            "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock", "ogr"),
-            "CAMERA": "DJI Mavic 3 Enterprise",
-            "HEIGHT_M": 60,
-            "OUTPUT_STATIONS": "memory:",
-            "OUTPUT_FOOTPRINTS": "memory:",
-            "OUTPUT_LINES": "memory:",
-        },
-    )
-    off = processing.run(
-        "flightplan:plan_survey",
-        {
-            "INPUT": QgsVectorLayer(str(SAMPLES / "paddock_with_dam.geojson"), "paddock", "ogr"),
-            "CAMERA": "DJI Mavic 3 Enterprise",
-            "HEIGHT_M": 60,
-            "DENSE_ENDS": False,
-            "OUTPUT_STATIONS": "memory:",
-            "OUTPUT_FOOTPRINTS": "memory:",
-            "OUTPUT_LINES": "memory:",
-        },
-    )
+    res = _paddock_m3e_at_60()
+    off = _paddock_m3e_at_60(DENSE_ENDS=False)
     cam = db.get("DJI Mavic 3 Enterprise")
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     settings = PlanSettings(height_m=60, long_side="auto")
