@@ -141,3 +141,20 @@ def test_each_end_stretch_is_flown_no_faster_than_a_photo_every_trigger_interval
         extra += float(np.sum(legs * (1.0 / np.asarray(s.speeds) - 1.0 / plan.speed_ms)))
     assert extra > 0
     assert plan.flight_time_s >= plan.path_length_m / plan.speed_ms + extra - 1e-6
+
+
+def test_the_distance_out_of_the_area_is_shapelys_on_holes_and_parts():
+    """The ends' distance out of the area, read off a tree of its edges, equals shapely's
+    distance to the polygon (0 inside, to the rim inside a hole, to the nearer part)."""
+    outer = shapely.box(0, 0, 400, 300)
+    hole = shapely.Point(200, 150).buffer(60)
+    area = shapely.MultiPolygon(
+        [shapely.Polygon(outer.exterior.coords, [hole.exterior.coords]), shapely.box(600, 0, 700, 90)]
+    )
+    rng = np.random.default_rng(7)
+    xy = np.column_stack([rng.uniform(-150, 850, 2000), rng.uniform(-150, 450, 2000)])
+    want = shapely.distance(shapely.points(xy), area)
+    got = dense_ends.distance_out(xy, area)
+    assert (want == 0).any() and (want > 0).any()
+    assert shapely.contains_xy(hole, xy[:, 0], xy[:, 1]).any()  # points in the hole: out of the area
+    assert np.allclose(got, want, atol=1e-9)

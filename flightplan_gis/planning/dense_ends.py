@@ -55,7 +55,7 @@ def proposed(passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry) -> Dra
         keys += [(pi, si, side) for si in range(len(p.segments)) for side in (0, 1)]
     if not keys:
         return {}
-    out_m = shapely.distance(shapely.points(np.concatenate(xy)), area)
+    out_m = distance_out(np.concatenate(xy), area)
     out: Draw = {}
     for key, d in zip(keys, out_m.tolist()):
         p = passes[key[0]]
@@ -64,6 +64,25 @@ def proposed(passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry) -> Dra
         a, b = sg.runs[0] if key[2] == 0 else sg.runs[-1]
         if k > 0 and b - a >= 1:
             out[key] = k
+    return out
+
+
+def distance_out(xy: np.ndarray, area: BaseGeometry) -> np.ndarray:
+    """Each point's distance (``xy``: an (n, 2) array) from ``area``, 0 inside it: the
+    nearest of its boundary's edges in a tree, for an outline of many vertices."""
+    out = np.zeros(len(xy))
+    shapely.prepare(area)
+    far = ~shapely.intersects_xy(area, xy[:, 0], xy[:, 1])
+    if not far.any():
+        return out
+    rings = [shapely.get_coordinates(r) for r in shapely.get_parts(shapely.boundary(area))]
+    a = np.concatenate([r[:-1] for r in rings])
+    b = np.concatenate([r[1:] for r in rings])
+    edges = shapely.linestrings(np.stack([a, b], axis=1))
+    (which, _), dist = shapely.STRtree(edges).query_nearest(
+        shapely.points(xy[far]), return_distance=True, all_matches=False
+    )
+    out[np.flatnonzero(far)[which]] = dist
     return out
 
 
