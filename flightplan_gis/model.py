@@ -62,6 +62,10 @@ class PlanSettings:
     #: planner sets it), and the way in from a take-off point outside it, the path's alone
     inside_of: BaseGeometry | None = field(default=None, compare=False, repr=False)
     way_in: BaseGeometry | None = field(default=None, compare=False, repr=False)
+    #: where the transits (the turns, the ways between runs, to and from home) keep within
+    #: where they can go round (UTM): the outline grown by half a footprint, set by the
+    #: planner for each sensor side (:attr:`avoid_transits`); None: anywhere
+    reach_of: BaseGeometry | None = field(default=None, compare=False, repr=False)
     height_warning_m: float = DEFAULT_HEIGHT_WARNING_M
     dem: Dem | None = field(default=None, compare=False, repr=False)
     terrain: str = "strip"  # with a DEM: "strip" (one altitude a strip) or "follow"
@@ -94,6 +98,19 @@ class PlanSettings:
         """What the path keeps out of: the no-fly zones, and with ``inside_of`` the ground
         around it and its way in (a ring far enough out that no path goes round it)."""
         return self._around(self.fenced_in)
+
+    @property
+    def avoid_transits(self) -> BaseGeometry | None:
+        """What the transits are routed round: :attr:`avoid`, and the ground beyond
+        ``reach_of`` (only where a way round it is found: a transit from or to a point beyond
+        it is flown straight, as :class:`~flightplan_gis.planning.transits.Router` flies a
+        blocked one)."""
+        if self.reach_of is None or self.inside_of is not None:
+            return self.avoid
+        frame = shapely.box(*self.reach_of.bounds).buffer(AROUND_INSIDE_M, join_style="mitre")
+        ring = frame.difference(self.reach_of)
+        nf = self.avoid
+        return ring if nf is None or nf.is_empty else shapely.union(ring, nf)
 
     @functools.cached_property
     def avoid_photos(self) -> BaseGeometry | None:

@@ -347,7 +347,8 @@ def strip_waypoints(plan: FlightPlan, flight: int | None, style: Style | None = 
     style = style or Style()
     segs = flight_segments(plan, flight)
     no_fly = plan.settings.avoid
-    before, after = _detours(plan, segs) if no_fly is not None and not no_fly.is_empty else ({}, [])
+    routed = plan.settings.avoid_transits  # the transits' detours: round the zones, within reach
+    before, after = _detours(plan, segs) if routed is not None and not routed.is_empty else ({}, [])
     joins = [_join(plan, segs, n, before, style) for n in range(len(segs))]
     pts: list[_Point] = []  # (x, y, alt, kind, segment number, segment, speed on the leg from it or None)
     for n, s in enumerate(segs):

@@ -507,7 +507,26 @@ def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> Flig
 def _first(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> tuple[Flying, Candidate]:
     """The setup's figures and the layout on them, before any fit to the ground."""
     fly = figures_for(setup, settings)
-    return fly, plan_with(area, setup, settings, fly)
+    return fly, plan_with(area, setup, _within_reach(area, settings, fly), fly)
+
+
+#: the share of the transits' reach the outline is thinned by before it is grown by the rest
+REACH_THIN = 0.02
+
+
+def _within_reach(area: SurveyArea, settings: PlanSettings, fly: Flying) -> PlanSettings:
+    """The settings with the ground the transits keep within (``PlanSettings.reach_of``):
+    the outline grown by half the footprint's length, which no station's photos see past
+    along its strip; not along a corridor (its own bends), for a fixed wing (its turns need
+    their room) or inside the outline (``stay_inside``: stricter)."""
+    if settings.corridor is not None or settings.stay_inside or settings.airframe == Airframe.FIXED_WING:
+        return settings
+    half = 0.5 * float(fly.layout.footprint_along_m) * area.scale_factor
+    # an outline of many vertices thinned first (by a fiftieth of the reach, given back in the
+    # growth), so the router has few corners; the reach stays within half a footprint
+    thin = REACH_THIN * half
+    outline = shapely.simplify(outline_of(area.utm), thin)
+    return replace(settings, reach_of=shapely.buffer(outline, half - thin, quad_segs=4))
 
 
 def _fitted(
@@ -522,6 +541,7 @@ def _fitted(
 
     plan = first.plan
     fixed = settings if settings.azimuth_deg is not None else replace(settings, azimuth_deg=plan.azimuth_deg)
+    fixed = _within_reach(area, fixed, fly)
     # the layouts sent, by their stations: the fit returns one of them, counted
     tails = [(plan.stations, first.tail)]
     fit = ground_fit.fit_to_the_ground(setup, settings, fly.layout, plan)

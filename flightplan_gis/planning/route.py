@@ -19,7 +19,7 @@ from ..model import Flight, FlightSegment, PlanSettings
 from ..wind import Kinematics
 from .altitudes import Altitudes, speed_along, time_lost
 from .sequence import Sequence
-from .transits import Router, free_length, polyline_length
+from .transits import Router, WithinReach, free_length, polyline_length
 
 if TYPE_CHECKING:
     from shapely.geometry.base import BaseGeometry
@@ -160,7 +160,10 @@ def route(
     and the turnaround become grid metres for the times, lengths are reported in ground metres.
     ``kinematics``: the aircraft in the plan's wind (None: calm air), true headings being grid
     headings plus ``conv_deg``; the battery split counts the battery each leg draws."""
-    router = _router(settings.avoid)
+    hard = _router(settings.avoid)
+    wide = settings.avoid_transits
+    # round the ground beyond the plan's reach too, where a way round it is found
+    router: Router | WithinReach = hard if wide is settings.avoid else WithinReach(_router(wide), hard)
     runs = seq.runs
     speed = alt.speed * scale  # grid metres a second
     pace = Pace(speed, kinematics, scale, conv_deg)
@@ -222,7 +225,7 @@ def _flights(
     segments: list[FlightSegment],
     flights_idx: list[tuple[int, int]],
     home_xy: tuple[float, float],
-    router: Router,
+    router: Router | WithinReach,
     settings: PlanSettings,
     pace: Pace,
     alt: Altitudes,
@@ -367,7 +370,7 @@ def _split_flights(
     home_xy: tuple[float, float],
     speed: float,
     settings: PlanSettings,
-    router: Router,
+    router: Router | WithinReach,
     pace: Pace,
 ) -> list[tuple[int, int]]:
     """Station index ranges of the flights that each fit a battery (with the reserve).

@@ -164,3 +164,27 @@ def free_length(p: Sequence[float], u: Sequence[float], length: float, zone: Bas
     hit = line.intersection(zone)
     first: float = min(line.project(shapely.Point(c)) for c in shapely.get_coordinates(hit))
     return max(0.0, first - 0.5)
+
+
+class WithinReach:
+    """Transits routed round a wider zone where they can (``soft``: the no-fly zones and the
+    ground beyond the plan's reach), else round the no-fly zones alone (``hard``): a way the
+    wider zone leaves no room for is never a way through a no-fly zone."""
+
+    def __init__(self, soft: Router, hard: Router):
+        self.soft, self.hard = soft, hard
+
+    def path(self, p: Sequence[float], q: Sequence[float]) -> list[tuple[float, float]]:
+        """:meth:`Router.path` round the wider zone, or round the no-fly zones where that
+        one crosses them."""
+        way = self.soft.path(p, q)
+        if self.hard.zone is None or not self.hard.core.intersects(LineString(way)):
+            return way
+        return self.hard.path(p, q)
+
+    def lengths_from(self, p: Sequence[float], xs: ArrayLike, ys: ArrayLike) -> np.ndarray:
+        """The lengths of the ways :meth:`path` flies: a way round the wider zone is no
+        shorter than one round the no-fly zones alone, and where the wider zone leaves none
+        (its straight line, shorter) the one round the no-fly zones is flown."""
+        d = self.soft.lengths_from(p, xs, ys)
+        return d if self.hard.zone is None else np.maximum(d, self.hard.lengths_from(p, xs, ys))
