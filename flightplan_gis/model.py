@@ -99,18 +99,14 @@ class PlanSettings:
         around it and its way in (a ring far enough out that no path goes round it)."""
         return self._around(self.fenced_in)
 
-    @property
+    @functools.cached_property
     def avoid_transits(self) -> BaseGeometry | None:
-        """What the transits are routed round: :attr:`avoid`, and the ground beyond
-        ``reach_of`` (only where a way round it is found: a transit from or to a point beyond
-        it is flown straight, as :class:`~flightplan_gis.planning.transits.Router` flies a
-        blocked one)."""
+        """What the transits are routed round where a way round is found
+        (:class:`~flightplan_gis.planning.transits.WithinReach`): :attr:`avoid`, and the ground
+        beyond ``reach_of``."""
         if self.reach_of is None or self.inside_of is not None:
             return self.avoid
-        frame = shapely.box(*self.reach_of.bounds).buffer(AROUND_INSIDE_M, join_style="mitre")
-        ring = frame.difference(self.reach_of)
-        nf = self.avoid
-        return ring if nf is None or nf.is_empty else shapely.union(ring, nf)
+        return self._around(self.reach_of)
 
     @functools.cached_property
     def avoid_photos(self) -> BaseGeometry | None:

@@ -948,6 +948,19 @@ def _paddock_m3e_at_60(**params):
     )
 
 
+def _paddock_m3e_at_60_in_the_library(db):
+    """The same plan's area, setup and settings as the dialog gives the library (its defaults:
+    the camera's focal length and trigger interval, the faster sensor side)."""
+    from flightplan_gis.area import SurveyArea
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings
+
+    cam = db.get("DJI Mavic 3 Enterprise")
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    return area, setup, PlanSettings(height_m=60, long_side="auto")
+
+
 def test_plan_staying_inside_equals_the_library(qgis, tmp_path, db):
     """*Stay inside the area*: the stations the library gives with ``stay_inside``, none of them
     outside the paddock's outline, and the flight lines inside it too."""
@@ -955,15 +968,10 @@ def test_plan_staying_inside_equals_the_library(qgis, tmp_path, db):
 
     import shapely
 
-    from flightplan_gis.area import SurveyArea
-    from flightplan_gis.imaging import ImagingSetup
-    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.plan import plan_survey
 
     res = _paddock_m3e_at_60(STAY_INSIDE=True)
-    cam = db.get("DJI Mavic 3 Enterprise")
-    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
-    settings = PlanSettings(height_m=60, long_side="auto")
-    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    area, setup, settings = _paddock_m3e_at_60_in_the_library(db)
     plan = plan_survey(area, setup, replace(settings, stay_inside=True))
     free = plan_survey(area, setup, settings)
     feats = sorted(res["OUTPUT_STATIONS"].getFeatures(), key=lambda f: f["seq"])
@@ -985,16 +993,11 @@ def test_plan_with_dense_ends_equals_the_library(qgis, tmp_path, db):
     without it; unticked, the lattice's."""
     from dataclasses import replace
 
-    from flightplan_gis.area import SurveyArea
-    from flightplan_gis.imaging import ImagingSetup
-    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.plan import plan_survey
 
     res = _paddock_m3e_at_60()
     off = _paddock_m3e_at_60(DENSE_ENDS=False)
-    cam = db.get("DJI Mavic 3 Enterprise")
-    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
-    settings = PlanSettings(height_m=60, long_side="auto")
-    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    area, setup, settings = _paddock_m3e_at_60_in_the_library(db)
     plan = plan_survey(area, setup, replace(settings, dense_ends=True))
     lattice = plan_survey(area, setup, replace(settings, dense_ends=False))
     assert off["IMAGES"] == lattice.images

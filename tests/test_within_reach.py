@@ -64,10 +64,12 @@ def test_no_path_goes_farther_out_than_half_a_footprint(seed, p4rtk, monkeypatch
 
 def test_a_no_fly_zone_the_reach_leaves_no_way_round_is_still_kept_out_of(p4rtk):
     """Where the ground beyond the reach and a no-fly zone together leave no way, the transit
-    goes round the no-fly zone alone: never through it."""
+    goes round the no-fly zone alone: never through it. A wall across the area and 250 m past
+    both its sides: the one way between its halves goes round an end of the wall, beyond the
+    reach (routed round both, the route finds no way and refuses the plan)."""
     area = area_from_metres(shapely.box(-300, -150, 300, 150))
     c = area.utm.centroid
-    wall = shapely.box(c.x - 10, c.y - 400, c.x + 10, c.y + 120)  # from far outside into the area
+    wall = shapely.box(c.x - 10, c.y - 400, c.x + 10, c.y + 400)
     plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, no_fly=wall))
     for f in plan.flights:
         assert wall.buffer(-1e-3).intersection(shapely.LineString(f.path)).length < 1e-3
