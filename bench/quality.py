@@ -18,6 +18,7 @@ own copy of this script); the "after" columns are measured in this run.
     python bench/quality.py --against HEAD~1  # the same against the previous commit
     python bench/quality.py --stay-inside     # the same with the path kept inside each area
     python bench/quality.py --no-dense-ends   # the same with the lines' ends on the lattice
+    python bench/quality.py --outside-weight 0  # the azimuth and sensor side chosen by flight time alone
     python bench/quality.py --record FILE     # write this run's rows as JSON
 """
 
@@ -120,8 +121,11 @@ def filled(area):
     return shapely.union_all([shapely.Polygon(p.exterior) for p in parts])
 
 
-def measure(area, setup, stay_inside: bool = False, dense_ends: bool = True) -> dict:
-    p = plan_survey(area, setup, PlanSettings(gsd_m=0.02, stay_inside=stay_inside, dense_ends=dense_ends))
+def measure(
+    area, setup, stay_inside: bool = False, dense_ends: bool = True, outside_weight: float | None = None
+) -> dict:
+    weight = {} if outside_weight is None else {"outside_weight": outside_weight}
+    p = plan_survey(area, setup, PlanSettings(gsd_m=0.02, stay_inside=stay_inside, dense_ends=dense_ends, **weight))
     fps = p.footprints()
     npass = getattr(p.stations, "pass_", None)
     passes = npass if npass is not None else (p.stations.strip > 10**9)
@@ -157,6 +161,12 @@ def main(argv=None) -> int:
         action="store_false",
         help="plan with --no-dense-ends: the lines' ends on the lattice (the before columns as they are)",
     )
+    ap.add_argument(
+        "--outside-weight",
+        type=float,
+        metavar="W",
+        help="plan with --outside-weight W (default: the planner's; the before columns as they are)",
+    )
     ap.add_argument("--against", metavar="REV", help="the before columns measured on this commit (a git revision)")
     ap.add_argument("--random", type=int, default=10, metavar="N", help="random concave areas to add (default 10)")
     args = ap.parse_args(argv)
@@ -165,7 +175,7 @@ def main(argv=None) -> int:
     rows = {}
     for name, area in areas() + random_areas(args.random):
         try:
-            rows[name] = measure(area, setup, args.stay_inside, args.dense_ends)
+            rows[name] = measure(area, setup, args.stay_inside, args.dense_ends, args.outside_weight)
         except FlightPlanError as exc:  # an area that cannot be flown inside (pieces apart, too small)
             print(f"{name}: {exc}", file=sys.stderr)
     if args.record:

@@ -258,6 +258,18 @@ FIELDS: dict[str, Field] = {
             0.01,
             help="the share of the battery kept in reserve",
         ),
+        Field(
+            "outside_weight",
+            "--outside-weight",
+            "Weight of the path outside",
+            "OUTSIDE_WEIGHT",
+            "",
+            0.0,
+            100.0,
+            1.0,
+            help="how much more a metre flown outside the area's outline costs than one inside, when the strips' "
+            "direction and the sensor's side are chosen (0: by flight time alone)",
+        ),
         Field("no_fly", "--no-fly", "No-fly zones", "NO_FLY"),
         Field(
             "stay_inside",

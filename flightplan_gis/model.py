@@ -54,6 +54,10 @@ class PlanSettings:
     endurance_min: float | None = None
     reserve: float = 0.20  # share of the endurance kept in reserve
     no_fly: BaseGeometry | None = None  # UTM, in the area's zone
+    #: each metre of the path outside the area's outline (its holes filled) counts this much
+    #: more than a metre inside when the azimuth and the sensor's side are chosen (their cost
+    #: is the flight time); 0: the flight time alone
+    outside_weight: float = 1.0
     #: the flight path kept inside the area's outline (its holes may be flown over), but for
     #: the way from a take-off point outside it; the promise is then kept only where stations
     #: inside reach (flightplan_gis.planning.inside)
@@ -153,6 +157,7 @@ class PlanSettings:
         if self.endurance_min is not None:
             check_field("endurance_min", self.endurance_min)
         check_field("reserve", self.reserve)
+        check_field("outside_weight", self.outside_weight)
         if self.terrain not in TerrainMode.words():
             raise InputError(f"terrain mode must be strip or follow, got {self.terrain!r}")
         check_field("terrain_tolerance_m", self.terrain_tolerance_m)
@@ -451,6 +456,7 @@ class FlightPlan:
             outside_m=round(out_m, 1),
             farthest_out_m=round(far_m, 1),
             path_promise_bound_m=None if self.path_promise_bound_m is None else round(self.path_promise_bound_m, 1),
+            outside_weight=self.settings.outside_weight,
             **self._wind_figures(),
             **self._slow_figures(),
         )

@@ -26,6 +26,7 @@ from .atomic import staged
 from .fields import render
 from .options import COLUMNS, flight_options
 from .report_figures import height_plot, mpl_pyplot, plan_map, png_bytes
+from .summary_text import auto_side
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -229,7 +230,7 @@ def _summary_rows(plan: FlightPlan) -> list[tuple[str, str, object, str, int]]:
             "Sensor long side",
             "long_side",
             s.long_side,
-            "the strip" + (" (auto: the faster)" if s.long_side_auto else ""),
+            "the strip" + (f" (auto: {auto_side(s)})" if s.long_side_auto else ""),
             0,
         ),
         ("Flights", "flights", s.flights, "", 0),

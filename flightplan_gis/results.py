@@ -149,6 +149,10 @@ class PlanSummary:
     #: keeps it, from its home and back (flightplan_gis.planning.path_bound); None over a DEM,
     #: along a corridor, and in a summary written before it was counted
     path_promise_bound_m: float | None = None
+    #: how much more a metre of the path outside the outline cost than one inside when the
+    #: azimuth and the sensor's side were chosen (PlanSettings.outside_weight); None in a
+    #: summary written before it was weighed
+    outside_weight: float | None = None
 
     def to_dict(self) -> dict[str, object]:
         """The summary as JSON keys and values (lists for tuples, the coverage as a dict);

@@ -22,7 +22,7 @@ def summary_lines(plan: FlightPlan, warnings: bool = True, shell: Shell = Shell.
     lines = [
         f"Survey area   {s.area_name}: {s.area_m2:,.0f} m² ({s.area_m2 / 1e4:.2f} ha), UTM EPSG:{s.utm_epsg}",
         f"Camera        {s.camera}, {s.focal_mm:g} mm, long side {s.long_side} the strip"
-        + (" (auto: the faster)" if s.long_side_auto else ""),
+        + (f" (auto: {auto_side(s)})" if s.long_side_auto else ""),
         f"Height        {s.height_m:.1f} m above ground; GSD {s.gsd_cm:.2f} cm"
         + (
             f" ({s.gsd_cm_min:.2f} to {s.gsd_cm_max:.2f} cm over the terrain, "
@@ -141,11 +141,18 @@ def _path_bound(s: PlanSummary) -> list[str]:
     ]
 
 
+def auto_side(s: PlanSummary) -> str:
+    """How ``--long-side auto`` chose: by flight time, with the path outside weighed in."""
+    w = s.outside_weight or 0.0
+    return f"the faster, a metre outside counted as {1 + w:g}" if w > 0 else "the faster"
+
+
 def _outside(s: PlanSummary) -> str:
     """How much of the path is flown beyond the area's outline, and how far out."""
     if not s.outside_m or not s.path_length_m:
         return "" if s.outside_m is None else "; none of it outside the area's outline"
-    return (
-        f"; {s.outside_m / 1000:.2f} km of it ({100 * s.outside_m / s.path_length_m:.0f} %) outside the area's "
-        f"outline, up to {s.farthest_out_m:.0f} m out"
-    )
+    # under 100 m in metres and the farthest under 10 m to a tenth: never "0.00 km (1 %) ... 0 m out"
+    length = f"{s.outside_m:.0f} m" if s.outside_m < 100.0 else f"{s.outside_m / 1000:.2f} km"
+    far = s.farthest_out_m or 0.0
+    share = 100 * s.outside_m / s.path_length_m
+    return f"; {length} of it ({share:.0f} %) outside the area's outline, up to {far:.{1 if far < 10.0 else 0}f} m out"

@@ -142,7 +142,7 @@ def test_dji_fly_is_refused_for_other_cameras_and_left_out_of_all(db, tmp_path):
 def test_the_command_line_prints_the_promise_as_dji_fly_flies_it(tmp_path):
     r = flightplan_in_process(
         "plan", str(SAMPLES / "football_field.geojson"), "--camera", "DJI Mini 4 Pro", "--height", "50",
-        "--out", str(tmp_path), "--format", "djifly",
+        "--out", str(tmp_path), "--format", "djifly", "--outside-weight", "0",
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
     line = next(ln for ln in r.stdout.splitlines() if ln.startswith("As flown      DJI Fly"))

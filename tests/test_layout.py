@@ -63,9 +63,9 @@ def min_width_azimuth(poly):
 def test_convex_strip_bound(name):
     """Issue: for convex areas, strips <= ceil(width / spacing) + 1 at the best azimuth, the width
     measured across the strips; and the best azimuth is no slower than flying along the
-    narrowest width (the fewest strips)."""
+    narrowest width (the fewest strips), chosen by flight time alone."""
     geom = CONVEX[name]
-    p = plan(geom)
+    p = plan(geom, outside_weight=0.0)
     spacing = float(p.figures.line_spacing_m)
     c = p.area.utm.centroid
     _, v0, _, v1 = lay.turn_geom(p.area.utm, p.grid_azimuth_deg, c.x, c.y).bounds

@@ -1689,3 +1689,21 @@ def test_cancel_stops_the_stages_after_the_plan(qgis, tmp_path, alg, stage):
         assert not list((tmp_path / "report").glob("*_report.*"))  # no page half-written
     else:  # the missions are flown once written: the message says they are there
         assert list((tmp_path / "m").glob("*.plan")) and "mission files are written" in str(raised.value)
+
+
+def test_plan_weighs_the_path_outside_as_the_library(qgis, db):
+    """*Weight of the path outside*: the dialog's value reaches the library's choice of the
+    strips' azimuth (on the paddock, a weight of 0 and the default give different plans)."""
+    from dataclasses import replace
+
+    from flightplan_gis.plan import plan_survey
+
+    area, setup, settings = _paddock_m3e_at_60_in_the_library(db)
+    for w in (0.0, 1.0):
+        res = _paddock_m3e_at_60(OUTSIDE_WEIGHT=w)
+        plan = plan_survey(area, setup, replace(settings, outside_weight=w))
+        feats = sorted(res["OUTPUT_STATIONS"].getFeatures(), key=lambda f: f["seq"])
+        assert len(feats) == plan.images == res["IMAGES"]
+        assert np.allclose([f["lon"] for f in feats], plan.stations.lon, atol=1e-9)
+    by_time = plan_survey(area, setup, replace(settings, outside_weight=0.0))
+    assert by_time.images != plan.images

@@ -101,6 +101,7 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     add_field(f, "reserve")
     add_field(f, "no_fly", metavar="FILE", help="polygons the flight path must never enter")
     add_field(f, "stay_inside", action="store_true")
+    add_field(f, "outside_weight", metavar="W")
     add_field(f, "dense_ends", action=argparse.BooleanOptionalAction, default=None)
     add_field(f, "height_warning_m")
     w = p.add_argument_group("wind")
@@ -188,6 +189,7 @@ def build_plan(args: argparse.Namespace, progress: Callable[[str, str], None] | 
         reserve=args.reserve / 100.0,
         no_fly=no_fly,
         stay_inside=args.stay_inside,
+        outside_weight=args.outside_weight,
         # QGroundControl's survey item holds one trigger distance: its plans keep the lattice's
         dense_ends=not getattr(args, "qgc_survey", False) if args.dense_ends is None else args.dense_ends,
         height_warning_m=args.height_warning,

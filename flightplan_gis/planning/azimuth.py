@@ -12,11 +12,12 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from .. import hooks
-from ..area import SurveyArea
+from ..area import SurveyArea, outline_of
 from ..arrays import unique_sorted
 from ..imaging import ImagingSetup
 from ..model import DEFAULT_TURN_S
 from . import layout as lay
+from .dense_ends import LEAST_SHARE
 from .figures import promise_of
 from .layout import Pass, Promise, strip_lines
 from .line_order import order_segments
@@ -35,11 +36,13 @@ def rank_azimuths(
     shortlist: int = 6,
     start_xy: tuple[float, float] | None = None,
     pace: Callable[[np.ndarray], np.ndarray] | None = None,
+    outside_weight: float = 0.0,
 ) -> list[float]:
     """Grid azimuths, best first, by the flight time of their exact layouts.
 
     The cost is the flight time with turns and the hops between lines (from and back to
-    ``start_xy`` when given), images the tie-break. Every edge direction and a 5-degree
+    ``start_xy`` when given), each metre of it outside the area's outline (its holes filled)
+    counted ``1 + outside_weight`` times, images the tie-break. Every edge direction and a 5-degree
     sweep are screened with a quick scanline estimate; the best ``shortlist`` and the four
     longest edge directions are laid out exactly, and the best is refined in half-degree
     steps. An edge direction within 1 % of the best time wins, so a rectangle is flown along
@@ -53,6 +56,7 @@ def rank_azimuths(
         area_utm = area_utm.simplify(SEARCH_TOLERANCE * min(pr.base, pr.spacing), preserve_topology=True)
     flown = area_utm.difference(no_fly) if no_fly is not None and not no_fly.is_empty else area_utm
     edges_xy = ring_edges(flown)
+    outline = outline_of(area_utm) if outside_weight > 0.0 else None
 
     cache: dict[float, _Ranked] = {}
 
@@ -63,7 +67,10 @@ def rank_azimuths(
             p = lay.layout_pass(area_utm, az, pr, no_fly, centre)
             start = lay.turn(start_xy[0], start_xy[1], az, *centre) if start_xy is not None else None
             v = speed if pace is None else float(pace(np.array([az]))[0])
-            cache[az] = (round(estimate_time(p, v, turn_s, start), 1), p.stations, az)
+            t = estimate_time(p, v, turn_s, start)
+            if outline is not None and math.isfinite(t):
+                t += outside_weight * estimate_outside(p, lay.turn_geom(outline, az, *centre), pr, start) / v
+            cache[az] = (round(t, 1), p.stations, az)
         return cache[az]
 
     coarse = candidate_azimuths(area_utm, sweep_deg=5.0)
@@ -211,23 +218,54 @@ def quick_estimates(
     return times
 
 
+def estimate_path(
+    p: Pass, start_uv: tuple[float, float] | None = None, ends: tuple[np.ndarray, np.ndarray] | None = None
+) -> np.ndarray:
+    """The estimated path of a pass (strip frame, (n, 2)): its photo lines in flight order
+    and the straight hops between them (no no-fly detours), from and back to ``start_uv``
+    when given; ``ends``: each line's first and last place along, where not its segment's."""
+    segs = list(p.segments)
+    pts = [] if start_uv is None else [start_uv]
+    for i, rev in order_segments(segs, start_uv):
+        s = segs[i]
+        u0, u1 = (s.u0, s.u1) if ends is None else (float(ends[0][i]), float(ends[1][i]))
+        a, b = (u1, u0) if rev else (u0, u1)
+        pts += [(a, s.v), (b, s.v)]
+    if start_uv is not None:
+        pts.append(start_uv)
+    return np.asarray(pts, dtype=float).reshape(-1, 2)
+
+
 def estimate_time(p: Pass, speed: float, turn_s: float, start_uv: tuple[float, float] | None = None) -> float:
     """Flight-time estimate of a pass: photo lines, turns and the hops between lines (no
     no-fly detours), from ``start_uv`` when given."""
     if not p.segments:
         return math.inf
-    segs = list(p.segments)
-    order = order_segments(segs, start_uv)
-    dist = 0.0
-    pos = start_uv
-    for i, rev in order:
-        s = segs[i]
-        a, b = (s.u1, s.u0) if rev else (s.u0, s.u1)
-        if pos is not None:
-            dist += math.hypot(a - pos[0], s.v - pos[1])
-        dist += abs(b - a)
-        pos = (b, s.v)
-    if start_uv is not None:
-        assert pos is not None  # it starts at start_uv
-        dist += math.hypot(pos[0] - start_uv[0], pos[1] - start_uv[1])
-    return dist / speed + turn_s * (len(order) - 1)
+    dist = float(np.hypot(*np.diff(estimate_path(p, start_uv), axis=0).T).sum())
+    return dist / speed + turn_s * (len(p.segments) - 1)
+
+
+def estimate_outside(
+    p: Pass, outline_uv: BaseGeometry, pr: Promise, start_uv: tuple[float, float] | None = None
+) -> float:
+    """The length (m) of the pass's estimated path (:func:`estimate_path`) outside
+    ``outline_uv`` (the area's outline in the strip frame), leg by leg, each line's ends
+    drawn in as the dense ends draw them (:mod:`.dense_ends`): to the outline grown by what a
+    station's footprint reaches beyond its end stretch's forward images."""
+    if not p.segments:
+        return 0.0
+    segs = p.segments
+    u0 = np.array([s.u0 for s in segs])
+    u1 = np.array([s.u1 for s in segs])
+    v = np.array([s.v for s in segs])
+    grow = max(0.0, pr.reach - (pr.forward - 1) * LEAST_SHARE * pr.base)
+    lines = shapely.linestrings(np.stack([np.column_stack([u0, v]), np.column_stack([u1, v])], axis=1))
+    cut = shapely.intersection(lines, outline_uv.buffer(grow) if grow > 0 else outline_uv)
+    box = shapely.bounds(cut)  # nan where a line lies wholly beyond: flown as laid out
+    seen = ~np.isnan(box[:, 0])
+    ends = (np.where(seen, box[:, 0], u0), np.where(seen, box[:, 2], u1))
+    pts = estimate_path(p, start_uv, ends)
+    if len(pts) < 2:
+        return 0.0
+    legs = shapely.linestrings(np.stack([pts[:-1], pts[1:]], axis=1))
+    return float(shapely.length(shapely.difference(legs, outline_uv)).sum())

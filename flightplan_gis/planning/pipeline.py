@@ -143,7 +143,12 @@ def _azimuths(
     if settings.azimuth_deg is not None:
         return [(float(settings.azimuth_deg) - area.convergence_deg) % 180.0]
     pace = None if kinematics is None else _line_pace(kinematics, area)
-    ranked = rank_azimuths(area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy, pace=pace)
+    # a crosshatch flies both of an azimuth's passes whichever is first: its outside is not
+    # the first pass's, and the azimuth is chosen by flight time (the sensor's side weighs it)
+    weight = 0.0 if settings.crosshatch else settings.outside_weight
+    ranked = rank_azimuths(
+        area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy, pace=pace, outside_weight=weight
+    )
     if settings.stay_inside:
         # strips along the outline's longest sides lose the least ground at their ends: tried first
         edges = inside.long_sides(area.utm, INSIDE_SIDES)
@@ -405,8 +410,11 @@ def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
 
 
 def _faster(plan: FlightPlan) -> tuple[float, int]:
-    """Which of two plans is kept: the faster, then the one of fewer images."""
-    return round(plan.flight_time_s, 1), plan.images
+    """Which of two plans is kept: the faster, each metre outside the area's outline counted
+    ``1 + outside_weight`` times (at the survey speed), then the one of fewer images."""
+    w = plan.settings.outside_weight
+    outside_s = w * plan.outside_figures()[0] / plan.speed_ms if w > 0.0 and plan.speed_ms > 0.0 else 0.0
+    return round(plan.flight_time_s + outside_s, 1), plan.images
 
 
 @dataclass(frozen=True)

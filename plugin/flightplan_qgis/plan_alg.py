@@ -82,6 +82,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
     STRIPS = "STRIPS"
     TERRAIN_TOLERANCE_M = param_name("terrain_tolerance_m")
     TURNAROUND_M = param_name("turnaround_m")
+    OUTSIDE_WEIGHT = param_name("outside_weight")
     TURN_TIME_S = param_name("turn_s")
     WIND = param_name("wind")
     GCPS = param_name("gcps")
@@ -102,7 +103,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             "stations, footprints and flight lines (Wade 2014 method), keeping every point in 5 photos of a strip "
             "and 2 strips at 80/60 % overlap. Give a flying height or a ground pixel size; a DEM keeps the "
             "overlap on the real ground. Optionally writes missions for flight software into a folder.\n\n"
-            "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives 1,296 camera stations on 27 "
+            "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives 1,297 camera stations on 27 "
             "strips, their footprints and the flight line; with a mission folder, a .plan for QGroundControl too."
         )
 
@@ -220,7 +221,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
                 "endurance_min", optional=True, label=self.tr("Battery endurance (min; blank: the aircraft's)")
             )
         )
-        for name in ("reserve", "max_speed_ms", "min_speed_ms", "turn_s", "turnaround_m"):
+        for name in ("reserve", "max_speed_ms", "min_speed_ms", "turn_s", "turnaround_m", "outside_weight"):
             adv.append(field_parameter(name))
         adv.append(
             field_parameter(
@@ -341,6 +342,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             min_speed_ms=number(self.MIN_SPEED_MS),
             turn_s=number(self.TURN_TIME_S),
             turnaround_m=number(self.TURNAROUND_M),
+            outside_weight=number(self.OUTSIDE_WEIGHT),
             dem=self._dem(parameters, context, area, self._dem_margin(parameters, context, setup, height, gsd)),
             terrain=TERRAIN_MODES[self.parameterAsEnum(parameters, self.TERRAIN, context)],
             terrain_tolerance_m=number(self.TERRAIN_TOLERANCE_M),

@@ -12,7 +12,9 @@ neighbouring strips where they keep the promise (21 to 34 % fewer images on the 
 field, 18 % on the paddock, 8 % on the hill site, the promise still counted 100 %; the
 crosshatch unchanged); and with the flight lines' ends drawn in towards the edge by default
 (no image count changed; paths 11 to 24 % shorter, the path outside the outline from 324 to
-200 m on the football field, 1,198 to 394 m on the paddock, 1,882 to 0 m on the hill site).
+200 m on the football field, 1,198 to 394 m on the paddock, 1,882 to 0 m on the hill site);
+and with the path outside the outline weighed in the choice of the azimuth (the football
+field with the 6D at 20 m turned 2 degrees, 200.1 to 197.6 m outside; nothing else changed).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
