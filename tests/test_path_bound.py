@@ -244,3 +244,118 @@ def test_none_over_a_dem_and_no_line(p4):
     p = plan_survey(area, p4, PlanSettings(gsd_m=0.02, dem=dem))
     assert p.path_promise_bound_m is None and p.summary().path_promise_bound_m is None
     assert not [ln for ln in summary_lines(p) if ln.startswith("Path bound")]
+
+
+# --- short lines: the run that takes the forward images is at least their span --------------
+
+SHORT, REACH = 10.0, (F - 1) * LEAST_SHARE * BASE  # a 10 m x 30 m box on the four lines; 15 m
+
+
+def _short_plan():
+    """Stations (u, v) over the 10 m x 30 m box: the two middle lines take five photos each,
+    LEAST_SHARE of the base apart (one run of REACH), which give every point its five
+    images; the outer two one photo each; flown from the first station round and back. Every
+    point is seen from two lines, and the bands that only two lines see ask one of them for
+    the five images: a run of REACH on a line of each of the windows (0, 1) and (2, 3)."""
+    d = LEAST_SHARE * BASE
+    run = -2.5 + d * np.arange(F)  # -2.5 .. 12.5: every photo sees the whole box
+    rows = [np.array([-2.5]), run, run[::-1], np.array([-2.5])]
+    xy = np.concatenate([np.column_stack([u, np.full(len(u), v)]) for u, v in zip(rows, LINES)])
+    strip = np.concatenate([np.full(len(u), k) for k, u in enumerate(rows)])
+    return xy, strip
+
+
+def _promise_kept(xy, strip, length, lines=LINES):
+    """As _keeps_the_promise, over a box ``length`` long on ``lines``."""
+    u = np.linspace(0.0, length, 401)
+    v = np.linspace(0.0, lines[-1], 121)
+    eps = 1e-9
+    images = np.stack(
+        [(np.abs(u[:, None] - xy[strip == k, 0][None, :]) <= A / 2 + eps).sum(axis=1) for k in range(len(lines))]
+    )
+    near = np.abs(v[:, None] - lines[None, :]) <= W / 2 + eps
+    seen = (near[:, :, None] & (images[None, :, :] > 0)).sum(axis=1)
+    best = np.where(near[:, :, None], images[None, :, :], 0).max(axis=1)
+    return bool(((seen >= SIDE) & (best >= F)).all())
+
+
+def test_a_short_box_is_met_exactly_by_a_plan_built_by_hand():
+    """Every line's stretch is shorter than a footprint less REACH, so seeing it asks for no
+    run at all; the five images still ask for two runs of REACH. The hand plan flies those
+    two runs, the across legs and the way back, and nothing else: the bound is its path."""
+    xy, strip = _short_plan()
+    assert _promise_kept(xy, strip, SHORT)
+    assert np.diff(np.sort(xy[strip == 1, 0])).min() >= LEAST_SHARE * BASE - 1e-9
+    path = float(np.hypot(*np.diff(np.vstack([xy, xy[:1]]), axis=0).T).sum())
+    assert path == pytest.approx(2 * REACH + 2 * LINES[-1])  # 90 m
+    region = shapely.box(0.0, 0.0, SHORT, LINES[-1])
+    passes = [pb.Strips(90.0, (0.0, 0.0), LINES)]
+    b = pb.path_bound(region, passes, A, W, BASE, F, SIDE, (float(xy[0, 0]), float(xy[0, 1])))
+    assert b is not None and b <= path + 1e-9 and b >= path - 1e-6, (b, path)
+
+
+def test_the_short_hand_plan_needs_both_its_runs():
+    """Its runs have no photo to spare: one photo fewer on either middle line, or the outer
+    line's photo dropped, and some point loses its five images or its second strip."""
+    xy, strip = _short_plan()
+    for k in (1, 2, 0):
+        drop = np.flatnonzero(strip == k)[0]
+        assert not _promise_kept(np.delete(xy, drop, axis=0), np.delete(strip, drop), SHORT)
+
+
+def test_the_short_lines_gain_counts_one_run_for_a_lines_two_ends():
+    """The box 10 m x 10 m on the lines 0 and 1 (one window): one run of REACH on line 0
+    gives both ends of the band their five images. The best plan flies it, out to one photo
+    on line 1 and back: 40 m; the bound counts REACH once (twice would stand above it)."""
+    lines = LINES[:2]
+    run = -2.5 + LEAST_SHARE * BASE * np.arange(F)
+    xy = np.vstack([np.column_stack([run, np.zeros(F)]), [[5.0, lines[1]]]])
+    strip = np.r_[np.zeros(F, dtype=int), 1]
+    assert _promise_kept(xy, strip, SHORT, lines)
+    path = float(np.hypot(*np.diff(np.vstack([xy, xy[:1]]), axis=0).T).sum())
+    assert path == pytest.approx(40.0)
+    region = shapely.box(0.0, 0.0, SHORT, lines[-1])
+    b = pb.path_bound(region, [pb.Strips(90.0, (0.0, 0.0), lines)], A, W, BASE, F, SIDE, (-2.5, 0.0))
+    assert b is not None and REACH + 2 * lines[-1] - 1e-6 <= b <= path + 1e-9, (b, path)
+
+
+def _spiky(rng):
+    """A random star with sharp, narrow spikes: many lines cross a spike on a short stretch."""
+    n = int(rng.integers(5, 9))
+    ang = np.sort(rng.uniform(0, 2 * math.pi, n))
+    outer = np.column_stack([np.cos(ang), np.sin(ang)]) * rng.uniform(150, 400, n)[:, None]
+    mid = ang + np.diff(np.r_[ang, ang[0] + 2 * math.pi]) / 2
+    inner = np.column_stack([np.cos(mid), np.sin(mid)]) * rng.uniform(30, 80, n)[:, None]
+    pts = np.stack([outer, inner], axis=1).reshape(-1, 2)
+    return Polygon(pts).buffer(0)
+
+
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow), pytest.param(2, marks=pytest.mark.slow)])
+def test_never_above_the_plans_of_spiky_areas_where_short_lines_count(seed, monkeypatch):
+    """Spiky areas, the settings drawn as for the random concave ones (a crosshatch, no-fly
+    zones, the path kept inside, several flights): the bound stays under every plan, and on
+    some of them the short lines' runs raise it."""
+    raised = []
+    short_ends = pb._short_ends
+
+    def watched(*args):
+        got = short_ends(*args)
+        raised.append(bool((got[0] > args[4] + 1e-9).any() or (got[1] > args[5] + 1e-9).any()))
+        return got
+
+    monkeypatch.setattr(pb, "_short_ends", watched)
+    rng = np.random.default_rng(100 + seed)
+    planned = 0
+    for _ in range(6):
+        poly = _spiky(rng)
+        setup = imaging_setup(forward=float(rng.uniform(0.6, 0.9)), side=float(rng.uniform(0.2, 0.8)))
+        kw = _random_settings(rng, poly)
+        try:
+            p = plan_survey(area_from_metres(poly), setup, PlanSettings(**kw))
+        except FlightPlanError:
+            continue
+        if p.path_promise_bound_m is not None:
+            _within(p)
+            planned += 1
+    assert planned >= 3
+    assert any(raised)

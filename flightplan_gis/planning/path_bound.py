@@ -46,6 +46,23 @@ seen by any ``side`` of its lines, and asks no line for anything here.
    most a set of such ends that share no line's end asks (disjoint windows of ``side``
    neighbouring lines, a weighted interval scheduling), each end at what the cheapest of its
    lines would pay. An end that lies in any of its lines' inner intervals asks nothing.
+
+   *2b. Short lines.* On a line whose stretch is a single interval ``[q0, q1]``, the photos
+   that see it and those that give an end ``u`` its forward images lie within a footprint
+   of each other, so in one run ``[x, y]``: ``x <= q0 + a/2``, ``y >= q1 - a/2`` (seeing
+   the interval), and the ``forward`` photos within half a footprint of ``u`` span
+   ``reach = (forward - 1) * LEAST_SHARE * base``, so ``y - x >= reach``,
+   ``y >= u - a/2 + reach`` and ``x <= u + a/2 - reach``. The run is at least
+   ``max(reach, max of the y's least - min of the x's most)`` long, and the end's gain is
+   that less the interval's photo run of part 1 (at least the gain above; on an interval
+   shorter than a footprint less ``reach`` the gain above is 0, this one ``reach``); not on
+   a line a zone kept out of comes within a footprint of (its photos may lie in two runs). When
+   the same line pays for its first and its last end, the one run holds both ends' photos
+   and pays at least the same bound taken over both ends' constraints at once; the gains
+   are then halved (each the larger of the half and the gain above), or left as above,
+   whichever keeps every pair of the line's first and last ends within that. (A line of
+   several intervals keeps the gains above: flown in one run, its gaps already give the
+   run its length.)
 3. *Transits and home.* Every run is flown, so at least ``runs - 1`` transits between runs of
    different lines, each at least the least spacing of the lines, and the legs from home to
    the nearest run and back; and, as the runs go along the strips, the transits and the
@@ -230,8 +247,7 @@ def _pass_terms(
     grouped = 0.0
     for f, e in zip(first.tolist(), last.tolist()):
         grouped += _grouped(c0[f : e + 1], c1[f : e + 1], a, spacing)
-    nan = np.full(n, np.nan)
-    f0, f1, l0, l1 = nan.copy(), nan.copy(), nan.copy(), nan.copy()
+    f0, f1, l0, l1 = (np.full(n, np.nan) for _ in range(4))
     f0[c_line[first]], f1[c_line[first]] = c0[first], c1[first]
     l0[c_line[last]], l1[c_line[last]] = c0[last], c1[last]
     reach = (forward - 1) * LEAST_SHARE * base
@@ -244,9 +260,13 @@ def _pass_terms(
         ul = pu0[:, None]
         inside_l = (f0[wl] - _EPS <= ul) & (ul <= f1[wl] + _EPS)
         gain_l = np.maximum(0.0, f1[wl] - ul + reach - a) - np.maximum(0.0, f1[wl] - f0[wl] - a)
-    w_r = np.where(inside_r.all(axis=1), np.where(inside_r, gain_r, 0.0).min(axis=1), 0.0)
-    w_l = np.where(inside_l.all(axis=1), np.where(inside_l, gain_l, 0.0).min(axis=1), 0.0)
-    fwd = _scheduled(start, w_r, side, n) + _scheduled(start, w_l, side, n)
+    single = _single_lines(c_line, first, last, (f0, f1), vs, a, _turned(keep_out, sp))
+    gain_r, gain_l = _short_ends(wl, single, inside_r, inside_l, gain_r, gain_l, ur, ul, (f0, f1), a, reach)
+    # each end at its cheapest line's gain, where it lies in every line's end interval
+    fwd = sum(
+        _scheduled(start, np.where(ins.all(axis=1), np.where(ins, g, 0.0).min(axis=1), 0.0), side, n)
+        for ins, g in ((inside_r, gain_r), (inside_l, gain_l))
+    )
     # home: to the nearest place a run's photos may be
     hu, hv = lay.turn(home_xy[0], home_xy[1], sp.azimuth_deg, cx, cy)
     du = np.maximum(0.0, np.maximum(c0 - 0.5 * a - hu, hu - c1 - 0.5 * a))
@@ -257,6 +277,81 @@ def _pass_terms(
     far, near = max(maxu - 0.5 * a + reach, float(hu)), min(minu + 0.5 * a - reach, float(hu))
     box = math.hypot(2.0 * max(0.0, far - near), 2.0 * (top - bottom))
     return _PassTerms(float(ext.sum()), grouped, spacing, fwd, home, top - bottom, _odd(c0, c1, a), box)
+
+
+def _turned(zones: BaseGeometry | None, sp: Strips) -> BaseGeometry | None:
+    """``zones`` in the strip frame of ``sp``; None where there are none."""
+    if zones is None or zones.is_empty:
+        return None
+    return lay.turn_geom(zones, sp.azimuth_deg, *sp.centre)
+
+
+def _single_lines(
+    c_line: npt.NDArray[np.int64],
+    first: npt.NDArray[np.int64],
+    last: npt.NDArray[np.int64],
+    q: tuple[_Xy, _Xy],
+    vs: _Xy,
+    a: float,
+    zones: BaseGeometry | None,
+) -> npt.NDArray[np.bool_]:
+    """The lines whose stretch is a single interval (``q``: each line's ``[q0, q1]``) that no
+    zone kept out of (``zones``, in the strip frame) comes within a footprint of: a zone there
+    may part its photos into two runs."""
+    single = np.zeros(len(vs), dtype=bool)
+    single[c_line[first[first == last]]] = True
+    if zones is not None and single.any():
+        ks = np.flatnonzero(single)
+        near = np.stack([np.column_stack([q[0][ks] - a, vs[ks]]), np.column_stack([q[1][ks] + a, vs[ks]])], axis=1)
+        single[ks[shapely.intersects(shapely.linestrings(near), zones)]] = False
+    return single
+
+
+def _short_ends(
+    wl: npt.NDArray[np.int64],
+    single: npt.NDArray[np.bool_],
+    inside_r: npt.NDArray[np.bool_],
+    inside_l: npt.NDArray[np.bool_],
+    gain_r: _Xy,
+    gain_l: _Xy,
+    ur: _Xy,
+    ul: _Xy,
+    q: tuple[_Xy, _Xy],
+    a: float,
+    reach: float,
+) -> tuple[_Xy, _Xy]:
+    """The ends' gains (part x window line) on the lines of a single interval ``[q0, q1]``
+    (``single``), raised to what the run pays to take the forward images at all (part 2b of the
+    module docstring): a run ``[x, y]`` that sees the interval (``x <= q0 + a/2``,
+    ``y >= q1 - a/2``) and holds ``forward`` photos within half a footprint of an end ``u``
+    (``x <= u + a/2 - reach``, ``y >= u - a/2 + reach``, ``y - x >= reach``) is at least
+    ``max(reach, max(y's) - min(x's))`` long. Where one line's two ends could share their
+    photos, each end counts the larger of the old gain and half the new, or the old alone,
+    whichever keeps every pair of its ends within what the one run must pay for both."""
+    gr, gl = gain_r.copy(), gain_l.copy()
+    s_, t_ = q[0] + 0.5 * a, q[1] - 0.5 * a
+    for k in np.flatnonzero(single).tolist():
+        s, t = float(s_[k]), float(t_[k])
+        least = max(0.0, t - s)
+        rp, rc = np.nonzero((wl == k) & inside_r)
+        lp, lc = np.nonzero((wl == k) & inside_l)
+        yr, xr = ur[rp, 0] - 0.5 * a + reach, ur[rp, 0] + 0.5 * a - reach
+        yl, xl = ul[lp, 0] - 0.5 * a + reach, ul[lp, 0] + 0.5 * a - reach
+        new_r = np.maximum(reach, np.maximum(t, yr) - np.minimum(s, xr)) - least
+        new_l = np.maximum(reach, np.maximum(t, yl) - np.minimum(s, xl)) - least
+        hi = np.maximum(np.maximum(t, yr)[:, None], yl[None, :])
+        lo = np.minimum(np.minimum(s, xr)[:, None], xl[None, :])
+        both = np.maximum(reach, hi - lo) - least  # (right end, left end): one run holds both
+        old_r, old_l = gain_r[rp, rc], gain_l[lp, lc]
+        for cand_r, cand_l in (
+            (new_r, new_l),
+            (np.maximum(old_r, 0.5 * new_r), np.maximum(old_l, 0.5 * new_l)),
+            (old_r, old_l),
+        ):
+            if not len(cand_r) or not len(cand_l) or bool((cand_r[:, None] + cand_l[None, :] <= both + _EPS).all()):
+                gr[rp, rc], gl[lp, lc] = np.maximum(old_r, cand_r), np.maximum(old_l, cand_l)
+                break
+    return gr, gl
 
 
 def _odd(c0: _Xy, c1: _Xy, a: float) -> float:
