@@ -505,7 +505,10 @@ class FlightPlan:
             return 0.0, 0.0
         # leg by leg: a leg flown out and back again counts twice (an overlay of the whole path
         # would merge them)
-        out = shapely.difference(shapely.linestrings(np.concatenate(legs)), shape)
+        lines = shapely.linestrings(np.concatenate(legs))
+        shapely.prepare(shape)
+        beyond = ~shapely.contains(shape, lines)  # the legs inside have nothing outside
+        out = shapely.difference(lines[beyond], shape)
         k = self.area.scale_factor
         length = float(shapely.length(out).sum()) / k
         if length <= 0.0:

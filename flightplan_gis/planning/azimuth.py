@@ -56,7 +56,7 @@ def rank_azimuths(
         area_utm = area_utm.simplify(SEARCH_TOLERANCE * min(pr.base, pr.spacing), preserve_topology=True)
     flown = area_utm.difference(no_fly) if no_fly is not None and not no_fly.is_empty else area_utm
     edges_xy = ring_edges(flown)
-    outline = outline_of(area_utm) if outside_weight > 0.0 else None
+    outside = _Outside(outline_of(area_utm), pr) if outside_weight > 0.0 else None
 
     cache: dict[float, _Ranked] = {}
 
@@ -67,9 +67,10 @@ def rank_azimuths(
             p = lay.layout_pass(area_utm, az, pr, no_fly, centre)
             start = lay.turn(start_xy[0], start_xy[1], az, *centre) if start_xy is not None else None
             v = speed if pace is None else float(pace(np.array([az]))[0])
-            t = estimate_time(p, v, turn_s, start)
-            if outline is not None and math.isfinite(t):
-                t += outside_weight * estimate_outside(p, lay.turn_geom(outline, az, *centre), pr, start) / v
+            order = order_segments(list(p.segments), start)
+            t = estimate_time(p, v, turn_s, start, order)
+            if outside is not None and math.isfinite(t):
+                t += outside_weight * outside.of(p, az, centre, start, order) / v
             cache[az] = (round(t, 1), p.stations, az)
         return cache[az]
 
@@ -219,14 +220,18 @@ def quick_estimates(
 
 
 def estimate_path(
-    p: Pass, start_uv: tuple[float, float] | None = None, ends: tuple[np.ndarray, np.ndarray] | None = None
+    p: Pass,
+    start_uv: tuple[float, float] | None = None,
+    ends: tuple[np.ndarray, np.ndarray] | None = None,
+    order: list[tuple[int, bool]] | None = None,
 ) -> np.ndarray:
     """The estimated path of a pass (strip frame, (n, 2)): its photo lines in flight order
-    and the straight hops between them (no no-fly detours), from and back to ``start_uv``
-    when given; ``ends``: each line's first and last place along, where not its segment's."""
+    (``order``, else :func:`.order_segments`'s) and the straight hops between them (no no-fly
+    detours), from and back to ``start_uv`` when given; ``ends``: each line's first and last
+    place along, where not its segment's."""
     segs = list(p.segments)
     pts = [] if start_uv is None else [start_uv]
-    for i, rev in order_segments(segs, start_uv):
+    for i, rev in order_segments(segs, start_uv) if order is None else order:
         s = segs[i]
         u0, u1 = (s.u0, s.u1) if ends is None else (float(ends[0][i]), float(ends[1][i]))
         a, b = (u1, u0) if rev else (u0, u1)
@@ -236,36 +241,68 @@ def estimate_path(
     return np.asarray(pts, dtype=float).reshape(-1, 2)
 
 
-def estimate_time(p: Pass, speed: float, turn_s: float, start_uv: tuple[float, float] | None = None) -> float:
+def estimate_time(
+    p: Pass,
+    speed: float,
+    turn_s: float,
+    start_uv: tuple[float, float] | None = None,
+    order: list[tuple[int, bool]] | None = None,
+) -> float:
     """Flight-time estimate of a pass: photo lines, turns and the hops between lines (no
     no-fly detours), from ``start_uv`` when given."""
     if not p.segments:
         return math.inf
-    dist = float(np.hypot(*np.diff(estimate_path(p, start_uv), axis=0).T).sum())
+    dist = float(np.hypot(*np.diff(estimate_path(p, start_uv, order=order), axis=0).T).sum())
     return dist / speed + turn_s * (len(p.segments) - 1)
 
 
-def estimate_outside(
-    p: Pass, outline_uv: BaseGeometry, pr: Promise, start_uv: tuple[float, float] | None = None
-) -> float:
-    """The length (m) of the pass's estimated path (:func:`estimate_path`) outside
-    ``outline_uv`` (the area's outline in the strip frame), leg by leg, each line's ends
-    drawn in as the dense ends draw them (:mod:`.dense_ends`): to the outline grown by what a
-    station's footprint reaches beyond its end stretch's forward images."""
-    if not p.segments:
-        return 0.0
-    segs = p.segments
-    u0 = np.array([s.u0 for s in segs])
-    u1 = np.array([s.u1 for s in segs])
-    v = np.array([s.v for s in segs])
-    grow = max(0.0, pr.reach - (pr.forward - 1) * LEAST_SHARE * pr.base)
-    lines = shapely.linestrings(np.stack([np.column_stack([u0, v]), np.column_stack([u1, v])], axis=1))
-    cut = shapely.intersection(lines, outline_uv.buffer(grow) if grow > 0 else outline_uv)
-    box = shapely.bounds(cut)  # nan where a line lies wholly beyond: flown as laid out
-    seen = ~np.isnan(box[:, 0])
-    ends = (np.where(seen, box[:, 0], u0), np.where(seen, box[:, 2], u1))
-    pts = estimate_path(p, start_uv, ends)
-    if len(pts) < 2:
-        return 0.0
-    legs = shapely.linestrings(np.stack([pts[:-1], pts[1:]], axis=1))
-    return float(shapely.length(shapely.difference(legs, outline_uv)).sum())
+#: The estimate of the path outside compares an outline of more than this many vertices on a
+#: copy simplified by this share of the smaller of base and spacing.
+OUTSIDE_SIMPLIFY_ABOVE = 500
+OUTSIDE_TOLERANCE = 0.05
+
+
+class _Outside:
+    """The length (m) of a pass's estimated path (:func:`estimate_path`) outside the area's
+    outline (its holes filled), leg by leg, each line's ends drawn in as the dense ends draw
+    them (:mod:`.dense_ends`): to the outline grown by what a station's footprint reaches
+    beyond its end stretch's forward images. The outline and its growth are made once, and
+    turned to each azimuth."""
+
+    def __init__(self, outline: BaseGeometry, pr: Promise):
+        if shapely.get_num_coordinates(outline) > OUTSIDE_SIMPLIFY_ABOVE:  # a metre or so changes no choice
+            outline = outline.simplify(OUTSIDE_TOLERANCE * min(pr.base, pr.spacing), preserve_topology=True)
+        self.outline = outline
+        grow = max(0.0, pr.reach - (pr.forward - 1) * LEAST_SHARE * pr.base)
+        self.grown = outline.buffer(grow) if grow > 0 else outline
+
+    def of(
+        self,
+        p: Pass,
+        az: float,
+        centre: tuple[float, float],
+        start_uv: tuple[float, float] | None = None,
+        order: list[tuple[int, bool]] | None = None,
+    ) -> float:
+        if not p.segments:
+            return 0.0
+        outline, grown = (lay.turn_geom(g, az, *centre) for g in (self.outline, self.grown))
+        shapely.prepare(outline)
+        shapely.prepare(grown)
+        segs = p.segments
+        u0 = np.array([s.u0 for s in segs])
+        u1 = np.array([s.u1 for s in segs])
+        v = np.array([s.v for s in segs])
+        lines = shapely.linestrings(np.stack([np.column_stack([u0, v]), np.column_stack([u1, v])], axis=1))
+        a, b = u0.copy(), u1.copy()
+        part = np.flatnonzero(~shapely.contains(grown, lines))  # the others keep their ends
+        if len(part):
+            box = shapely.bounds(shapely.intersection(lines[part], grown))
+            seen = ~np.isnan(box[:, 0])  # a line wholly beyond is flown as laid out
+            a[part[seen]], b[part[seen]] = box[seen, 0], box[seen, 2]
+        pts = estimate_path(p, start_uv, (a, b), order)
+        if len(pts) < 2:
+            return 0.0
+        legs = shapely.linestrings(np.stack([pts[:-1], pts[1:]], axis=1))
+        out = ~shapely.contains(outline, legs)
+        return float(shapely.length(shapely.difference(legs[out], outline)).sum()) if out.any() else 0.0
