@@ -325,6 +325,19 @@ class SurveyArea:
         return out
 
     @functools.cached_property
+    def outline(self) -> BaseGeometry:
+        """The UTM polygon with its holes filled (:func:`outline_of`), made once."""
+        return outline_of(self.utm)
+
+    @functools.cached_property
+    def outline_edges(self) -> tuple[np.ndarray, shapely.STRtree]:
+        """The outline's ring edges ((n, 2, 2) segments) and a tree of them, made once."""
+        corner, ring = shapely.get_coordinates(shapely.get_parts(shapely.boundary(self.outline)), return_index=True)
+        same = ring[1:] == ring[:-1]  # an edge joins two corners of one ring
+        edges = np.stack([corner[:-1][same], corner[1:][same]], axis=1)
+        return edges, shapely.STRtree(shapely.linestrings(edges))
+
+    @functools.cached_property
     def area_m2(self) -> float:
         """The area on the WGS84 ellipsoid (m²), not on the UTM grid."""
         return _geodesic_area(self.wgs84)

@@ -14,7 +14,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from . import photogrammetry as pg
-from .area import SurveyArea, outline_of
+from .area import SurveyArea
 from .choices import Airframe, LongSide, TerrainMode
 from .corridor import Corridor
 from .errors import InputError
@@ -495,25 +495,29 @@ class FlightPlan:
         )
         return None if found is None else found / k
 
-    def outside_figures(self) -> tuple[float, float]:
-        """Metres of the flight path outside the area's outline (its holes are inside) and the
-        farthest it goes out (m), as the flights' paths are: take-off, transits, photo lines."""
-        shape = outline_of(self.area.utm)
+    @functools.cached_property
+    def _outside(self) -> np.ndarray:
+        """The pieces of the flight path outside the area's outline (grid metres), leg by leg: a
+        leg flown out and back again counts twice (an overlay of the whole path would merge
+        them)."""
         legs = [np.stack([p[:-1], p[1:]], axis=1) for p in (np.asarray(f.path, dtype=float) for f in self.flights)]
         legs = [g for g in legs if len(g)]
         if not legs:
-            return 0.0, 0.0
-        # leg by leg: a leg flown out and back again counts twice (an overlay of the whole path
-        # would merge them)
-        lines = shapely.linestrings(np.concatenate(legs))
-        shapely.prepare(shape)
-        beyond = ~shapely.contains(shape, lines)  # the legs inside have nothing outside
-        out = shapely.difference(lines[beyond], shape)
-        k = self.area.scale_factor
-        length = float(shapely.length(out).sum()) / k
+            return np.empty(0, dtype=object)
+        return outside_pieces(np.concatenate(legs), self.area.outline, self.area.outline_edges)
+
+    def outside_length_m(self) -> float:
+        """Metres of the flight path outside the area's outline (its holes are inside), as the
+        flights' paths are: take-off, transits, photo lines."""
+        return float(shapely.length(self._outside).sum()) / self.area.scale_factor
+
+    def outside_figures(self) -> tuple[float, float]:
+        """:meth:`outside_length_m` and the farthest the path goes out (m)."""
+        length = self.outside_length_m()
         if length <= 0.0:
             return 0.0, 0.0
-        return length, _farthest_out(out, shape) / k
+        far = _farthest_out(self._outside, self.area.outline, self.area.outline_edges[1])
+        return length, far / self.area.scale_factor
 
     def _slow_figures(self) -> _SlowFigures:
         slow = [s for s in self.segments if s.speeds]
@@ -576,7 +580,63 @@ class FlightPlan:
         }
 
 
-def _farthest_out(out: np.ndarray, shape: BaseGeometry) -> float:
+#: A piece of a leg this close (m) to the outline is along it, not outside.
+ON_EDGE_M = 1e-6
+
+
+def outside_pieces(
+    legs: np.ndarray, shape: BaseGeometry, edges: tuple[np.ndarray, shapely.STRtree] | None = None
+) -> np.ndarray:
+    """The pieces of the straight legs ``legs`` ((n, 2, 2) segments) outside the polygons
+    ``shape`` (its boundary counts as inside), as linestrings, leg by leg: each leg cut where
+    it meets the rings' edges (found in a tree of them) and each piece kept whose middle lies
+    outside, so that an outline of many vertices costs what the legs that cross it do, not a
+    polygon overlay a leg. ``edges``: the rings' edges and their tree
+    (:attr:`.SurveyArea.outline_edges`), else made here."""
+    legs = np.asarray(legs, dtype=float).reshape(-1, 2, 2)
+    if edges is None:
+        ring = _ring_edges(shape)
+        edges = ring, shapely.STRtree(shapely.linestrings(ring))
+    segs, tree = edges
+    shapely.prepare(shape)
+    leg_i, edge_j = tree.query(shapely.linestrings(legs), predicate="intersects")
+    p, r = legs[leg_i, 0], legs[leg_i, 1] - legs[leg_i, 0]
+    q, e = segs[edge_j, 0], segs[edge_j, 1] - segs[edge_j, 0]
+    cross = r[:, 0] * e[:, 1] - r[:, 1] * e[:, 0]
+    qp = q - p
+    rr = np.maximum((r * r).sum(axis=1), 1e-300)
+    crossing = np.abs(cross) > 1e-12 * np.sqrt(rr * np.maximum((e * e).sum(axis=1), 1e-300))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_cross = (qp[:, 0] * e[:, 1] - qp[:, 1] * e[:, 0]) / cross
+    # along a leg: where it crosses an edge, or (an edge along it) where the edge's ends lie
+    t_ends = np.stack([(qp * r).sum(axis=1), ((qp + e) * r).sum(axis=1)], axis=1) / rr[:, None]
+    cuts_i = np.concatenate(
+        [leg_i[crossing], np.repeat(leg_i[~crossing], 2), np.arange(len(legs)), np.arange(len(legs))]
+    )
+    cuts_t = np.concatenate([t_cross[crossing], t_ends[~crossing].ravel(), np.zeros(len(legs)), np.ones(len(legs))])
+    cuts_t = np.clip(cuts_t, 0.0, 1.0)
+    order = np.lexsort((cuts_t, cuts_i))
+    ci, ct = cuts_i[order], cuts_t[order]
+    piece = (ci[1:] == ci[:-1]) & (ct[1:] > ct[:-1] + 1e-12)
+    i, t0, t1 = ci[:-1][piece], ct[:-1][piece], ct[1:][piece]
+    a, d = legs[i, 0], legs[i, 1] - legs[i, 0]
+    mid = a + 0.5 * (t0 + t1)[:, None] * d
+    # a piece along an edge is on the boundary (inside), to within a micrometre of it
+    out = ~shapely.intersects_xy(shape, mid[:, 0], mid[:, 1])
+    out[out] = ~shapely.dwithin(shape, shapely.points(mid[out]), ON_EDGE_M)
+    ends = np.stack([a[out] + t0[out, None] * d[out], a[out] + t1[out, None] * d[out]], axis=1)
+    pieces: np.ndarray = shapely.linestrings(ends) if len(ends) else np.empty(0, dtype=object)
+    return pieces
+
+
+def _ring_edges(shape: BaseGeometry) -> np.ndarray:
+    """The edges of a polygon's rings, as (n, 2, 2) segments."""
+    corner, ring = shapely.get_coordinates(shapely.get_parts(shapely.boundary(shape)), return_index=True)
+    same = ring[1:] == ring[:-1]  # an edge joins two corners of one ring
+    return np.stack([corner[:-1][same], corner[1:][same]], axis=1)
+
+
+def _farthest_out(out: np.ndarray, shape: BaseGeometry, tree: shapely.STRtree | None = None) -> float:
     """The farthest from ``shape`` (polygons) of the points every metre along
     the lines ``out`` outside it (grid metres), walking only the lines that can hold it: the
     distance to a shape changes by no more than the distance moved, so no point of a line lies
@@ -587,9 +647,7 @@ def _farthest_out(out: np.ndarray, shape: BaseGeometry) -> float:
     parts = parts[~shapely.is_empty(parts)]
     if not len(parts):
         return 0.0
-    corner, ring = shapely.get_coordinates(shapely.get_parts(shapely.boundary(shape)), return_index=True)
-    same = ring[1:] == ring[:-1]  # an edge joins two corners of one ring
-    edges = shapely.STRtree(shapely.linestrings(np.stack([corner[:-1][same], corner[1:][same]], axis=1)))
+    edges = shapely.STRtree(shapely.linestrings(_ring_edges(shape))) if tree is None else tree
 
     def away(xy: np.ndarray) -> np.ndarray:
         _, metres = edges.query_nearest(shapely.points(xy), return_distance=True, all_matches=False)

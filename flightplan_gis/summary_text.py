@@ -142,9 +142,10 @@ def _path_bound(s: PlanSummary) -> list[str]:
 
 
 def auto_side(s: PlanSummary) -> str:
-    """How ``--long-side auto`` chose: by flight time, with the path outside weighed in."""
+    """How ``--long-side auto`` chose: by flight time, with the path outside weighed in (each
+    metre counted ``1 + outside_weight`` times)."""
     w = s.outside_weight or 0.0
-    return f"the faster, a metre outside counted as {1 + w:g}" if w > 0 else "the faster"
+    return f"the cheaper in flight time, a metre outside counted as {1 + w:g}" if w > 0 else "the faster"
 
 
 def _outside(s: PlanSummary) -> str:

@@ -89,3 +89,131 @@ def test_a_short_length_outside_is_said_in_metres():
     assert "5 m of it (1 %)" in few and "up to 0.4 m out" in few
     many = _outside(SimpleNamespace(outside_m=1420.0, path_length_m=22570.0, farthest_out_m=12.0))
     assert "1.42 km of it (6 %)" in many and "up to 12 m out" in many
+
+
+def _dearer(a, b, w):
+    """Whether plan ``a`` costs more than plan ``b`` as flown: flight time with each metre
+    outside the outline (measured here) counted ``1 + w`` times, at the faster one's speed."""
+    v = max(a.speed_ms, b.speed_ms)
+    cost = [p.flight_time_s + w * _outside_m(p) / v for p in (a, b)]
+    return cost[0] > cost[1] + 0.5  # the summary's own cost is rounded to a tenth of a second
+
+
+@pytest.mark.parametrize("seed", [53, 59, 61, 67])
+def test_the_weight_never_gives_a_plan_dearer_than_flight_time_alone(seed):
+    """Stars, some with a hole, and boxes, at random heights: the plan with the weight costs
+    no more than the plan by flight time alone, by the weighed cost counted on their flights'
+    paths (the azimuth search weighs estimates; the planner routes both and keeps the cheaper).
+    The sensor's side is chosen at one speed for both, so the faster side's metres outside
+    are not cheaper."""
+    import numpy as np
+    from shapely import affinity
+
+    from tests.helpers import area_from_metres, imaging_setup
+    from tests.test_path_bound import _star
+
+    rng = np.random.default_rng(seed)
+    box = shapely.box(0, 0, rng.uniform(50, 600), rng.uniform(20, 200))
+    poly = _star(rng) if seed % 2 else affinity.rotate(box, rng.uniform(0, 180))
+    height = float(rng.uniform(30, 80))
+    area = area_from_metres(poly)
+    for side in ("auto", "along", "across"):
+        plans = [
+            plan_survey(area, imaging_setup(), PlanSettings(height_m=height, long_side=side, outside_weight=w))
+            for w in (0.0, 1.0)
+        ]
+        assert not _dearer(plans[1], plans[0], 1.0), (side, [(p.flight_time_s, _outside_m(p)) for p in plans])
+
+
+@pytest.mark.parametrize("name,width", [("bend 30", 40.0), ("straight", 250.0)])
+def test_the_weight_chooses_nothing_along_a_corridor(name, width):
+    """A corridor's legs fix its azimuths: its sensor side is the faster whatever the weight
+    (these two corridors' faster sides fly more outside than the others)."""
+    from flightplan_gis.corridor import corridor_area
+    from tests.test_corridor import LINES, SETUP, lonlat
+
+    area, cor = corridor_area(lonlat(LINES[name]), width, "c")
+    plans = [
+        plan_survey(area, SETUP, PlanSettings(height_m=100, long_side="auto", corridor=cor, outside_weight=w))
+        for w in (0.0, 1.0, 100.0)
+    ]
+    assert len({(p.setup.long_side, p.images, round(p.flight_time_s, 3)) for p in plans}) == 1
+
+
+@pytest.mark.parametrize("seed", [48, 53, 59, 70])
+def test_auto_takes_no_side_slower_and_more_outside_than_the_other(seed):
+    """A metre outside weighs the same on either sensor side (at the faster side's speed):
+    on these random areas (Phantom 4 RTK) the faster-flying side takes more time and flies
+    more outside, and ``auto`` does not take it."""
+    import numpy as np
+    from shapely import affinity
+
+    from flightplan_gis.camera import CameraDatabase
+    from tests.helpers import area_from_metres
+    from tests.test_path_bound import _star
+
+    cam = CameraDatabase.load(use_user_file=False).get("DJI Phantom 4 RTK")
+    setup = ImagingSetup(cam, 8.8, epoch_s=2.5)
+    rng = np.random.default_rng(seed)
+    if seed % 2:
+        poly = _star(rng)
+    else:
+        poly = affinity.rotate(shapely.box(0, 0, rng.uniform(50, 600), rng.uniform(20, 200)), rng.uniform(0, 180))
+    area = area_from_metres(poly)
+    height = float(rng.uniform(30, 80))
+    plans = {
+        s: plan_survey(area, setup, PlanSettings(height_m=height, long_side=s)) for s in ("along", "across", "auto")
+    }
+    auto = plans["auto"]
+    other = plans["across" if auto.setup.long_side == "along" else "along"]
+    assert not (auto.flight_time_s > other.flight_time_s and _outside_m(auto) > _outside_m(other)), [
+        (s, p.flight_time_s, _outside_m(p)) for s, p in plans.items()
+    ]
+
+
+def test_a_reflight_weighs_the_path_outside_as_its_plan_did(db):
+    """The photo check's reflight is planned with the weight the plan was (its summary's)."""
+    import argparse
+    from types import SimpleNamespace
+
+    from flightplan_gis.cli.check import _reflight_settings
+
+    cam = db.get("DJI Mavic 3 Enterprise")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    args = argparse.Namespace(home=None)
+    for w in (0.0, 3.0):
+        plan = SimpleNamespace(summary=SimpleNamespace(outside_weight=w, home_lonlat=None))
+        assert _reflight_settings(args, plan, None, None, setup, 60.0, False).outside_weight == w
+    old = SimpleNamespace(summary=SimpleNamespace(outside_weight=None, home_lonlat=None))  # written before it was
+    assert (
+        _reflight_settings(args, old, None, None, setup, 60.0, False).outside_weight
+        == PlanSettings(height_m=1).outside_weight
+    )
+
+
+def test_outside_pieces_are_shapely_s_difference_leg_by_leg():
+    """The pieces of legs outside a polygon (its edges cut in a tree, not an overlay a leg)
+    measure what shapely's difference does: random star polygons, some with a hole, random
+    legs, legs along the outline's edges and legs of no length."""
+    import numpy as np
+
+    from flightplan_gis.model import outside_pieces
+
+    rng = np.random.default_rng(7)
+    for _ in range(100):
+        k = int(rng.integers(3, 12))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        rad = rng.uniform(50, 300, k)
+        poly = shapely.Polygon(np.column_stack([rad * np.cos(ang), rad * np.sin(ang)])).buffer(0)
+        poly = max(shapely.get_parts(poly), key=lambda g: g.area)
+        hole = shapely.Point(0, 0).buffer(20)
+        if rng.random() < 0.5 and poly.buffer(-5).contains(hole):
+            poly = shapely.Polygon(poly.exterior.coords, [hole.exterior.coords])
+        legs = rng.uniform(-350, 350, (40, 2, 2))
+        ring = np.asarray(poly.exterior.coords)
+        n = min(5, len(ring) - 1)
+        legs[:n] = np.stack([ring[:n], ring[1 : n + 1]], axis=1)  # along the edges: inside
+        legs[5:8, 1] = legs[5:8, 0]
+        want = shapely.length(shapely.difference(shapely.linestrings(legs), poly)).sum()
+        got = shapely.length(outside_pieces(legs, poly)).sum()
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-6)

@@ -178,8 +178,8 @@ def _reflight_settings(
     height: float,
     crosshatch: bool,
 ) -> PlanSettings:
-    """The reflight's settings: the plan's height, sensor side, crosshatch and terrain, from
-    --home or the plan's take-off point."""
+    """The reflight's settings: the plan's height, sensor side, crosshatch, terrain and weight
+    on the path outside, from --home or the plan's take-off point."""
     from ..coords import parse_point
     from ..plan import PlanSettings
 
@@ -189,7 +189,7 @@ def _reflight_settings(
     elif plan and plan.summary.home_lonlat:
         hlon, hlat = plan.summary.home_lonlat
         home = (float(hlon), float(hlat))
-    return PlanSettings(
+    settings = PlanSettings(
         height_m=height,
         long_side=setup.long_side,
         crosshatch=crosshatch,
@@ -197,6 +197,9 @@ def _reflight_settings(
         dem=dem if terrain else None,
         terrain=terrain or "strip",
     )
+    if plan is not None and plan.summary.outside_weight is not None:  # a plan written before it was: the default
+        settings = dataclasses.replace(settings, outside_weight=plan.summary.outside_weight)
+    return settings
 
 
 def run_check(

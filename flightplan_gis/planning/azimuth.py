@@ -38,7 +38,24 @@ def rank_azimuths(
     pace: Callable[[np.ndarray], np.ndarray] | None = None,
     outside_weight: float = 0.0,
 ) -> list[float]:
-    """Grid azimuths, best first, by the flight time of their exact layouts.
+    """Grid azimuths, best first, by the flight time of their exact layouts (the first of
+    :func:`rank_azimuths_both`)."""
+    return rank_azimuths_both(area_utm, pr, speed, turn_s, no_fly, shortlist, start_xy, pace, outside_weight)[0]
+
+
+def rank_azimuths_both(
+    area_utm: BaseGeometry,
+    pr: lay.Promise,
+    speed: float,
+    turn_s: float,
+    no_fly: BaseGeometry | None = None,
+    shortlist: int = 6,
+    start_xy: tuple[float, float] | None = None,
+    pace: Callable[[np.ndarray], np.ndarray] | None = None,
+    outside_weight: float = 0.0,
+) -> tuple[list[float], float]:
+    """Grid azimuths, best first, by the flight time of their exact layouts, and the best by
+    the flight time alone (the first, with no weight on the path outside).
 
     The cost is the flight time with turns and the hops between lines (from and back to
     ``start_xy`` when given), each metre of it outside the area's outline (its holes filled)
@@ -47,7 +64,8 @@ def rank_azimuths(
     longest edge directions are laid out exactly, and the best is refined in half-degree
     steps. An edge direction within 1 % of the best time wins, so a rectangle is flown along
     its sides. ``pace``: in the wind, the speed at each grid azimuth that gives the battery
-    its lines draw (the cost is then the battery's time, not the clock's).
+    its lines draw (the cost is then the battery's time, not the clock's). The best by time
+    alone is the azimuth no weight would choose: it is refined before the weighed best is.
     """
     centre = (area_utm.centroid.x, area_utm.centroid.y)
     # a detailed outline is compared on a copy simplified far below the strip spacing (a
@@ -58,7 +76,8 @@ def rank_azimuths(
     edges_xy = ring_edges(flown)
     outside = _Outside(outline_of(area_utm), pr) if outside_weight > 0.0 else None
 
-    cache: dict[float, _Ranked] = {}
+    cache: dict[float, _Ranked] = {}  # by the cost, the path outside weighed
+    by_time: dict[float, _Ranked] = {}  # by the flight time alone
 
     def exact(az: float) -> _Ranked:
         az = round(float(az) % 180.0, 6)
@@ -69,9 +88,11 @@ def rank_azimuths(
             v = speed if pace is None else float(pace(np.array([az]))[0])
             order = order_segments(list(p.segments), start)
             t = estimate_time(p, v, turn_s, start, order)
+            weighed = t
             if outside is not None and math.isfinite(t):
-                t += outside_weight * outside.of(p, az, centre, start, order) / v
-            cache[az] = (round(t, 1), p.stations, az)
+                weighed += outside_weight * outside.of(p, az, centre, start, order) / v
+            cache[az] = (round(weighed, 1), p.stations, az)
+            by_time[az] = (round(t, 1), p.stations, az)
         return cache[az]
 
     coarse = candidate_azimuths(area_utm, sweep_deg=5.0)
@@ -82,13 +103,24 @@ def rank_azimuths(
         exact(a)
     for a in edge_dirs:
         exact(a)
-    best = min(cache.values())
-    for a in best[2] + np.arange(-2.0, 2.5, 0.5):
+    # refined by flight time alone first: the azimuths laid out so far are the ones no weight
+    # would lay out, and the first of them by time is the one it would choose
+    for a in min(by_time.values())[2] + np.arange(-2.0, 2.5, 0.5):
         exact(a)
-    best = min(cache.values())
-    edges = [cache[round(float(a) % 180.0, 6)] for a in edge_dirs]
+    first_by_time = _ordered(dict(by_time), edge_dirs)[0]
+    if outside is not None:
+        for a in min(cache.values())[2] + np.arange(-2.0, 2.5, 0.5):
+            exact(a)
+    return _ordered(cache, edge_dirs), first_by_time
+
+
+def _ordered(costs: dict[float, _Ranked], edge_dirs: np.ndarray) -> list[float]:
+    """The azimuths laid out, the cheapest first; an edge direction within 1 % of the
+    cheapest first of all."""
+    best = min(costs.values())
+    edges = [costs[round(float(a) % 180.0, 6)] for a in edge_dirs]
     near = [e for e in edges if e[0] <= best[0] * 1.01]
-    order = sorted(cache.values())
+    order = sorted(costs.values())
     if near:
         top = min(near)
         order.remove(top)

@@ -29,7 +29,7 @@ from . import inside
 from . import layout as lay
 from . import run_ends as prune_mod
 from .altitudes import Altitudes, altitudes
-from .azimuth import rank_azimuths
+from .azimuth import rank_azimuths_both
 from .coverage import coverage
 from .figures import Flying, figures_for, promise_of
 from .route import Route, flight_of, route, runs_as_segments
@@ -134,26 +134,30 @@ def _azimuths(
     settings: PlanSettings,
     home_xy: tuple[float, float] | None,
     kinematics: Kinematics | None = None,
-) -> list[float]:
+) -> tuple[list[float], float | None]:
+    """The grid azimuths to try, best first, and the best by flight time alone where the
+    weight on the path outside put another first (None: the same, or nothing weighed)."""
     no_fly = settings.avoid_photos
     if no_fly is not None and not no_fly.is_empty and area.utm.difference(no_fly).area < 1e-6 * area.utm.area:
         raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
     if settings.corridor is not None:
-        return [settings.corridor.legs[0].azimuth_deg % 180.0]  # each leg flies its own
+        return [settings.corridor.legs[0].azimuth_deg % 180.0], None  # each leg flies its own
     if settings.azimuth_deg is not None:
-        return [(float(settings.azimuth_deg) - area.convergence_deg) % 180.0]
+        return [(float(settings.azimuth_deg) - area.convergence_deg) % 180.0], None
     pace = None if kinematics is None else _line_pace(kinematics, area)
     # a crosshatch flies both of an azimuth's passes whichever is first: its outside is not
-    # the first pass's, and the azimuth is chosen by flight time (the sensor's side weighs it)
-    weight = 0.0 if settings.crosshatch else settings.outside_weight
-    ranked = rank_azimuths(
+    # the first pass's, and the azimuth is chosen by flight time (the sensor's side weighs it);
+    # a path kept inside has nothing outside to weigh
+    many = shapely.get_num_coordinates(area.utm) > WEIGHED_VERTICES
+    weight = 0.0 if settings.crosshatch or settings.stay_inside or many else settings.outside_weight
+    ranked, by_time = rank_azimuths_both(
         area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy, pace=pace, outside_weight=weight
     )
     if settings.stay_inside:
         # strips along the outline's longest sides lose the least ground at their ends: tried first
         edges = inside.long_sides(area.utm, INSIDE_SIDES)
-        return [*edges, *(a for a in ranked if all(abs((a - e + 90.0) % 180.0 - 90.0) > 0.25 for e in edges))]
-    return ranked
+        return [*edges, *(a for a in ranked if all(abs((a - e + 90.0) % 180.0 - 90.0) > 0.25 for e in edges))], None
+    return ranked, (by_time if weight > 0.0 and abs(by_time - ranked[0]) > 1e-9 else None)
 
 
 def _line_pace(kin: Kinematics, area: SurveyArea) -> Callable[[np.ndarray], np.ndarray]:
@@ -391,17 +395,21 @@ def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     the fewer images); over a DEM only the plan kept is counted in its cameras' sight. Each
     side's plan is routed once (:class:`Tail`): the layouts tried on the way are not."""
     if settings.long_side == LongSide.AUTO:
-        firsts = [_first(area, replace(setup, long_side=side), settings) for side in pg.LONG_SIDES]
+        sides = [replace(setup, long_side=side) for side in pg.LONG_SIDES]
+        # a metre outside weighs the same time on either side: at the faster side's speed
+        speed = max(figures_for(side, settings).speed_ms for side in sides)
+        firsts = [_first(area, side, settings, speed) for side in sides]
+        cheaper = cost_key(speed)
         if settings.dem is None:
-            return min((first.routed() for _, first in firsts), key=_faster)
-        # over a DEM the faster first plan is fitted to the ground first; the fit never makes a
-        # plan faster (it narrows the base, so flies slower, and reaches farther), so the other
-        # is fitted only where its first plan is not already slower than the fitted one
-        (fly, first), (other_fly, other) = sorted(firsts, key=lambda f: _faster(f[1].routed()))
+            return min((first.routed() for _, first in firsts), key=cheaper)
+        # over a DEM the cheaper first plan is fitted to the ground first; the fit never makes a
+        # plan cheaper (it narrows the base, so flies slower, and reaches farther), so the other
+        # is fitted only where its first plan is not already dearer than the fitted one
+        (fly, first), (other_fly, other) = sorted(firsts, key=lambda f: cheaper(f[1].routed()))
         fitted = [_fitted(area, first.plan.setup, settings, fly, first)]
-        if _faster(other.routed()) <= _faster(fitted[0].routed()):
+        if cheaper(other.routed()) <= cheaper(fitted[0].routed()):
             fitted.append(_fitted(area, other.plan.setup, settings, other_fly, other))
-        kept = min(fitted, key=lambda f: _faster(f.routed()))
+        kept = min(fitted, key=lambda f: cheaper(f.routed()))
         fitted.clear()  # the other's pairs kept for its sight count are let go before this one's
         return kept.seen()
     if settings.long_side is not None:
@@ -409,12 +417,20 @@ def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     return _plan(area, setup, settings)
 
 
-def _faster(plan: FlightPlan) -> tuple[float, int]:
-    """Which of two plans is kept: the faster, each metre outside the area's outline counted
-    ``1 + outside_weight`` times (at the survey speed), then the one of fewer images."""
-    w = plan.settings.outside_weight
-    outside_s = w * plan.outside_figures()[0] / plan.speed_ms if w > 0.0 and plan.speed_ms > 0.0 else 0.0
-    return round(plan.flight_time_s + outside_s, 1), plan.images
+def cost_key(speed_ms: float) -> Callable[[FlightPlan], tuple[float, int]]:
+    """Which of two routed plans is kept: the one of least flight time with each metre of its
+    path outside the area's outline counted ``1 + outside_weight`` times at ``speed_ms`` (one
+    speed for every plan compared: a metre outside weighs the same whichever flies it), then
+    the one of fewer images. Along a corridor the flight time alone: its legs fix its
+    azimuths, and the weight chooses nothing there."""
+    v = speed_ms
+
+    def key(plan: FlightPlan) -> tuple[float, int]:
+        w = 0.0 if plan.settings.corridor is not None else plan.settings.outside_weight
+        outside_s = w * plan.outside_length_m() / v if w > 0.0 and v > 0.0 else 0.0
+        return round(plan.flight_time_s + outside_s, 1), plan.images
+
+    return key
 
 
 @dataclass(frozen=True)
@@ -498,6 +514,21 @@ class FittedCandidate:
 
 #: An auto azimuth whose plan misses the promise is replaced by the next of this many.
 AZIMUTH_RETRIES = 3
+#: With a weight on the path outside, this many azimuths after the best by the weighed
+#: estimate (each this far from the others) are routed beside it and the best by flight time
+#: alone, and the cheapest as flown is kept.
+ROUTED_AZIMUTHS = 2
+ROUTED_APART_DEG = 1.0
+#: An outline of more than this many vertices has its azimuth chosen by flight time alone
+#: (each layout compared costs more, and its edges are too short to turn the strips to).
+WEIGHED_VERTICES = 5000
+
+
+def _turn_deg(a: float, b: float) -> float:
+    """How far apart two strip azimuths are (deg, 0 to 90: a strip has no direction)."""
+    return abs((a - b + 90.0) % 180.0 - 90.0)
+
+
 #: With ``stay_inside``, the directions of this many of the outline's longest sides are tried
 #: too (before the fastest), and the plan keeping the promise on the most ground wins.
 INSIDE_SIDES = 3
@@ -512,10 +543,14 @@ def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> Flig
     return _fitted(area, setup, settings, fly, first).seen()
 
 
-def _first(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> tuple[Flying, Candidate]:
-    """The setup's figures and the layout on them, before any fit to the ground."""
+def _first(
+    area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, speed_ms: float | None = None
+) -> tuple[Flying, Candidate]:
+    """The setup's figures and the layout on them, before any fit to the ground; ``speed_ms``:
+    the speed a metre outside the area is weighed at (:func:`cost_key`; None: the figures')."""
     fly = figures_for(setup, settings)
-    return fly, plan_with(area, setup, _within_reach(area, settings, fly), fly)
+    weigh = fly.speed_ms if speed_ms is None else speed_ms
+    return fly, plan_with(area, setup, _within_reach(area, settings, fly), fly, weigh_ms=weigh)
 
 
 #: the share of the transits' reach the outline is thinned by before it is grown by the rest
@@ -582,8 +617,11 @@ def plan_with(
     settings: PlanSettings,
     fly: Flying,
     reach: tuple[float, float] = (1.0, 1.0),
+    weigh_ms: float | None = None,
 ) -> Candidate:
-    """The layout on the figures ``fly.layout``, counted, not routed; ``reach``: the shares of the
+    """The layout on the figures ``fly.layout``, counted, not routed (but where the azimuth by
+    flight time alone is compared with the one the path outside weighed chose, both routed at
+    ``weigh_ms``, :func:`cost_key`; None: the figures' speed); ``reach``: the shares of the
     footprint's length and width the layout counts on at the runs' ends and the outermost
     strips (below 1 over ground that rises at the edges: the runs reach farther, the strips
     lie farther out)."""
@@ -600,14 +638,33 @@ def plan_with(
     hooks.checkpoint("azimuth search")
     best: Candidate | None = None
     retries = AZIMUTH_RETRIES + (INSIDE_SIDES if settings.stay_inside else 0)
-    for az in _azimuths(area, pr, fly.speed_ms * area.scale_factor, settings, home_xy, fly.kinematics)[:retries]:
+    ranked, by_time = _azimuths(area, pr, fly.speed_ms * area.scale_factor, settings, home_xy, fly.kinematics)
+
+    def laid_at(az: float) -> Candidate:
         mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
-        laid = _assemble(area, setup, settings, pr_az, az, home_xy, mine)
+        return _assemble(area, setup, settings, pr_az, az, home_xy, mine)
+
+    best_az = ranked[0]
+    for az in ranked[:retries]:
+        laid = laid_at(az)
         if best is None or laid.plan.coverage.promised > best.plan.coverage.promised + 1e-9:
-            best = laid
+            best, best_az = laid, az
         if laid.plan.coverage.promised >= 1.0:
             break
     assert best is not None  # _azimuths gives at least one azimuth
+    if by_time is not None:
+        # the path outside was weighed on estimates: the azimuth by flight time alone and the
+        # next best by the weighed cost are routed too, and the cheapest as flown kept, so the
+        # weight never gives a dearer plan than flight time alone
+        key = cost_key(fly.speed_ms if weigh_ms is None else weigh_ms)
+        apart = [a for a in ranked[1:] if min(_turn_deg(a, b) for b in (best_az, by_time)) > ROUTED_APART_DEG]
+        cost = key(best.routed())
+        for az in [by_time, *apart[:ROUTED_AZIMUTHS]]:
+            if _turn_deg(az, best_az) < 1e-9:
+                continue
+            alt = laid_at(az)
+            if alt.plan.coverage.promised >= best.plan.coverage.promised - 1e-9 and key(alt.routed()) < cost:
+                best, cost = alt, key(alt.routed())
     plan = best.plan
     if plan.coverage.promised < 1.0:
         plan = replace(
