@@ -49,7 +49,7 @@ GOAL_S = 1.0
 #: stage -> the function (module, attribute) a call of it is
 STAGES = {
     "filling the DEM's holes": ("flightplan_gis.terrain", "Dem.with_holes_filled"),
-    "azimuth search": ("flightplan_gis.planning.pipeline", "rank_azimuths"),
+    "azimuth search": ("flightplan_gis.planning.pipeline", "rank_azimuths_both"),
     "strips": ("flightplan_gis.planning.pipeline", "_passes"),
     "run ends": ("flightplan_gis.planning.run_ends", "prune_run_ends"),
     "corridor bends": ("flightplan_gis.planning.bends", "prune_joints"),

@@ -620,6 +620,8 @@ def outside_pieces(
     piece = (ci[1:] == ci[:-1]) & (ct[1:] > ct[:-1] + 1e-12)
     i, t0, t1 = ci[:-1][piece], ct[:-1][piece], ct[1:][piece]
     a, d = legs[i, 0], legs[i, 1] - legs[i, 0]
+    real = np.hypot(d[:, 0], d[:, 1]) * (t1 - t0) > 1e-9  # a leg of no length has no piece
+    i, t0, t1, a, d = i[real], t0[real], t1[real], a[real], d[real]
     mid = a + 0.5 * (t0 + t1)[:, None] * d
     # a piece along an edge is on the boundary (inside), to within a micrometre of it
     out = ~shapely.intersects_xy(shape, mid[:, 0], mid[:, 1])

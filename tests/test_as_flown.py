@@ -249,11 +249,12 @@ def test_any_acceptance_radius_up_to_the_overrun_keeps_it(accept, cams, tmp_path
 
 @pytest.fixture(scope="module")
 def along_plan(cams):
-    """The Phantom 4 RTK's: its 0.1 m position error leaves the runs' ends no other slack."""
+    """The Phantom 4 RTK's: its 0.1 m position error leaves the runs' ends no other slack (at
+    the azimuth flight time alone chooses)."""
     return plan_survey(
         SurveyArea.read(SAMPLES / "paddock_with_dam.geojson"),
         _setup(cams["p4rtk"], "along"),
-        PlanSettings(height_m=100),
+        PlanSettings(height_m=100, outside_weight=0.0),
     )
 
 

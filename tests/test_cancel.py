@@ -84,7 +84,7 @@ def _photo_folder(flat, folder):
 
 #: stage -> (where it is, how a run reaches it, the stage its cancel names)
 STAGES = {
-    "azimuth search": (pipeline, "rank_azimuths", "flat plan", "azimuth search"),
+    "azimuth search": (pipeline, "rank_azimuths_both", "flat plan", "azimuth search"),
     "strips": (pipeline, "_passes", "flat plan", "strips"),
     "stations": (pipeline, "sequence_stations", "flat plan", "stations"),
     "coverage": (pipeline, "coverage", "flat plan", "coverage"),

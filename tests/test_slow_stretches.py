@@ -53,6 +53,7 @@ def bank(tmp_path_factory):
         endurance_min=6,
         reserve=0.2,
         home_lonlat=(float(lon[0]), float(lat[0])),
+        outside_weight=0.0,  # the fastest azimuth: the lines east and west, across the bank
     )
     plan = plan_survey(area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), settings)
     out = tmp_path_factory.mktemp("bank")

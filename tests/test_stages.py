@@ -71,7 +71,8 @@ def _walk(area, setup, settings):
 def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground):
     if ground == "flat":
         area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
-        settings = PlanSettings(height_m=80.0, long_side="auto", endurance_min=ONE_FLIGHT)
+        # by flight time alone: the weight on the path outside routes more than one azimuth a side
+        settings = PlanSettings(height_m=80.0, long_side="auto", endurance_min=ONE_FLIGHT, outside_weight=0.0)
     else:
         from tests.test_terrain_promise import AREA, RES, SURFACES, X0, Y0
 
@@ -112,7 +113,8 @@ def test_over_a_dem_the_slower_sensor_side_is_not_fitted_to_the_ground(db):
     cam = db.get("DJI Mavic 3 Enterprise")
     setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
     dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg, margin_m=margin_for(setup, 60.0, None, 0.0))
-    settings = PlanSettings(height_m=60.0, dem=dem, long_side="auto", endurance_min=ONE_FLIGHT)
+    # by flight time alone, as the best below is chosen
+    settings = PlanSettings(height_m=60.0, dem=dem, long_side="auto", endurance_min=ONE_FLIGHT, outside_weight=0.0)
     entries, calls = _walk(area, setup, settings)
     assert calls["_first"] == 2 and calls["_fitted"] == 1, calls
     auto = plan_survey(area, setup, settings)
@@ -193,3 +195,21 @@ def test_the_ground_fit_asks_for_layouts_and_calls_no_stage(db):
     assert counted and all(not p.flights and len(p.segments) == int(p.stations.segment.max()) + 1 for p in counted)
     assert all((np.diff(p.stations.segment) >= 0).all() for p in counted)
     assert len(plan.flights) > 1 and plan.path_length_m > 0 and plan.coverage.on_ground
+
+
+@pytest.mark.slow
+def test_with_the_path_outside_weighed_each_side_routes_at_most_its_compared_azimuths(db):
+    """The weight on the path outside routes, on each sensor side, the azimuth it puts first,
+    the one flight time alone would choose and the next few by its estimate, and no more; the
+    plan kept is one of them and keeps the promise."""
+    from flightplan_gis.planning.pipeline import ROUTED_AZIMUTHS
+
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    cam = db.get("DJI Mavic 3 Enterprise")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    settings = PlanSettings(height_m=60.0, long_side="auto", endurance_min=ONE_FLIGHT)
+    _, calls = _walk(area, setup, settings)
+    assert calls["_first"] == 2
+    routed = calls[(ROUTE, "route")]
+    assert 2 < routed <= 2 * (2 + ROUTED_AZIMUTHS), routed  # the paddock's azimuths are compared
+    assert plan_survey(area, setup, settings).coverage.promised == 1.0

@@ -396,9 +396,10 @@ def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
     side's plan is routed once (:class:`Tail`): the layouts tried on the way are not."""
     if settings.long_side == LongSide.AUTO:
         sides = [replace(setup, long_side=side) for side in pg.LONG_SIDES]
+        figures = [figures_for(side, settings) for side in sides]
         # a metre outside weighs the same time on either side: at the faster side's speed
-        speed = max(figures_for(side, settings).speed_ms for side in sides)
-        firsts = [_first(area, side, settings, speed) for side in sides]
+        speed = max(f.speed_ms for f in figures)
+        firsts = [_first(area, side, settings, speed, f) for side, f in zip(sides, figures)]
         cheaper = cost_key(speed)
         if settings.dem is None:
             return min((first.routed() for _, first in firsts), key=cheaper)
@@ -544,11 +545,16 @@ def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> Flig
 
 
 def _first(
-    area: SurveyArea, setup: ImagingSetup, settings: PlanSettings, speed_ms: float | None = None
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    speed_ms: float | None = None,
+    figures: Flying | None = None,
 ) -> tuple[Flying, Candidate]:
-    """The setup's figures and the layout on them, before any fit to the ground; ``speed_ms``:
-    the speed a metre outside the area is weighed at (:func:`cost_key`; None: the figures')."""
-    fly = figures_for(setup, settings)
+    """The setup's figures (``figures``, else made here) and the layout on them, before any
+    fit to the ground; ``speed_ms``: the speed a metre outside the area is weighed at
+    (:func:`cost_key`; None: the figures')."""
+    fly = figures_for(setup, settings) if figures is None else figures
     weigh = fly.speed_ms if speed_ms is None else speed_ms
     return fly, plan_with(area, setup, _within_reach(area, settings, fly), fly, weigh_ms=weigh)
 
