@@ -217,3 +217,17 @@ def test_outside_pieces_are_shapely_s_difference_leg_by_leg():
         want = shapely.length(shapely.difference(shapely.linestrings(legs), poly)).sum()
         got = shapely.length(outside_pieces(legs, poly)).sum()
         assert got == pytest.approx(want, rel=1e-9, abs=1e-6)
+
+
+def test_a_leg_of_no_length_outside_has_no_piece():
+    """Two path points alike outside the outline (a waypoint written twice) give no piece, and
+    the farthest point out is measured on the others."""
+    import numpy as np
+
+    from flightplan_gis.model import _farthest_out, outside_pieces
+
+    square = shapely.box(0, 0, 100, 100)
+    legs = np.array([[[150.0, 50.0], [150.0, 50.0]], [[50.0, 50.0], [130.0, 50.0]]])
+    pieces = outside_pieces(legs, square)
+    assert len(pieces) == 1 and shapely.length(pieces[0]) == pytest.approx(30.0)
+    assert _farthest_out(pieces, square) == pytest.approx(30.0)
