@@ -231,3 +231,25 @@ def test_a_leg_of_no_length_outside_has_no_piece():
     pieces = outside_pieces(legs, square)
     assert len(pieces) == 1 and shapely.length(pieces[0]) == pytest.approx(30.0)
     assert _farthest_out(pieces, square) == pytest.approx(30.0)
+
+
+def test_an_edge_a_hair_off_north_is_searched_as_north():
+    """A strip azimuth a hair below 180 degrees is 0: the search keeps an outline's edge drawn
+    0.00003 degrees off north (as a reprojected, densified copy has it) as north, whose
+    lattice starts from the same end, not as 179.99997, whose lattice would be mirrored."""
+    from shapely import affinity
+
+    from flightplan_gis.planning.azimuth import _key, rank_azimuths_both
+    from flightplan_gis.planning.figures import promise_of
+    from tests.helpers import imaging_setup
+
+    assert _key(179.99997) == 0.0 and _key(-0.00003) == 0.0 and _key(180.0) == 0.0
+    assert _key(90.0000004) == 90.0 and _key(179.9) == 179.9
+    setup = imaging_setup()
+    pr = promise_of(setup, setup.at(40.0))
+    # a trapezoid whose longest edge is north-south: the search lays that edge's direction out
+    shape = shapely.Polygon([(0, -300), (150, -300), (60, 300), (0, 300)])
+    for turn in (0.0, -0.00003):
+        ranked, by_time = rank_azimuths_both(affinity.rotate(shape, turn, origin=(0, 0)), pr, 5.0, 6.0)
+        assert all(a < 180.0 - 1e-4 for a in ranked)
+        assert any(abs(a) < 1e-3 for a in ranked), ranked

@@ -80,7 +80,7 @@ def rank_azimuths_both(
     by_time: dict[float, _Ranked] = {}  # by the flight time alone
 
     def exact(az: float) -> _Ranked:
-        az = round(float(az) % 180.0, 6)
+        az = _key(az)
         if az not in cache:
             hooks.checkpoint("azimuth search", counts=False)
             p = lay.layout_pass(area_utm, az, pr, no_fly, centre)
@@ -114,11 +114,23 @@ def rank_azimuths_both(
     return _ordered(cache, edge_dirs), first_by_time
 
 
+#: A strip azimuth this close below 180 degrees is 0: the same strips, whose lattice would
+#: otherwise start from the other end (an edge drawn a hair off north, as a reprojected and
+#: densified outline has it, would mirror the plan).
+WRAP_DEG = 1e-4
+
+
+def _key(az: float) -> float:
+    """An azimuth as the search keeps it: in [0, 180), to a millionth of a degree."""
+    a = round(float(az) % 180.0, 6)
+    return 0.0 if a >= 180.0 - WRAP_DEG else a
+
+
 def _ordered(costs: dict[float, _Ranked], edge_dirs: np.ndarray) -> list[float]:
     """The azimuths laid out, the cheapest first; an edge direction within 1 % of the
     cheapest first of all."""
     best = min(costs.values())
-    edges = [costs[round(float(a) % 180.0, 6)] for a in edge_dirs]
+    edges = [costs[_key(a)] for a in edge_dirs]
     near = [e for e in edges if e[0] <= best[0] * 1.01]
     order = sorted(costs.values())
     if near:
