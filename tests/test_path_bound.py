@@ -118,19 +118,24 @@ def _random_settings(rng, poly):
 def test_never_above_the_plans_of_random_concave_areas(seed):
     """Random areas, overlaps and settings: dense ends or not, a crosshatch, the path kept
     inside, a fixed azimuth, several flights, a no-fly zone, a take-off point away."""
-    rng = np.random.default_rng(seed)
     planned = 0
-    for _ in range(6):
-        poly = _star(rng)
-        setup = imaging_setup(forward=float(rng.uniform(0.6, 0.9)), side=float(rng.uniform(0.2, 0.8)))
-        kw = _random_settings(rng, poly)
-        try:
-            p = plan_survey(area_from_metres(poly), setup, PlanSettings(**kw))
-        except FlightPlanError:
-            continue
+    for p in _random_plans(np.random.default_rng(seed), _star):
         _within(p)
         planned += 1
     assert planned >= 3
+
+
+def _random_plans(rng, draw, count=6):
+    """The plans of ``count`` areas ``draw(rng)`` gives, each with random overlaps and
+    settings (:func:`_random_settings`); those refused left out."""
+    for _ in range(count):
+        poly = draw(rng)
+        setup = imaging_setup(forward=float(rng.uniform(0.6, 0.9)), side=float(rng.uniform(0.2, 0.8)))
+        kw = _random_settings(rng, poly)
+        try:
+            yield plan_survey(area_from_metres(poly), setup, PlanSettings(**kw))
+        except FlightPlanError:
+            continue
 
 
 @pytest.mark.parametrize("dense, most", [(True, 1.02), (False, 1.05)])
@@ -344,16 +349,8 @@ def test_never_above_the_plans_of_spiky_areas_where_short_lines_count(seed, monk
         return got
 
     monkeypatch.setattr(pb, "_short_ends", watched)
-    rng = np.random.default_rng(100 + seed)
     planned = 0
-    for _ in range(6):
-        poly = _spiky(rng)
-        setup = imaging_setup(forward=float(rng.uniform(0.6, 0.9)), side=float(rng.uniform(0.2, 0.8)))
-        kw = _random_settings(rng, poly)
-        try:
-            p = plan_survey(area_from_metres(poly), setup, PlanSettings(**kw))
-        except FlightPlanError:
-            continue
+    for p in _random_plans(np.random.default_rng(100 + seed), _spiky):
         if p.path_promise_bound_m is not None:
             _within(p)
             planned += 1
