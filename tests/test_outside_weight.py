@@ -253,3 +253,38 @@ def test_an_edge_a_hair_off_north_is_searched_as_north():
         ranked, by_time = rank_azimuths_both(affinity.rotate(shape, turn, origin=(0, 0)), pr, 5.0, 6.0)
         assert all(a < 180.0 - 1e-4 for a in ranked)
         assert any(abs(a) < 1e-3 for a in ranked), ranked
+
+
+def test_an_azimuth_that_cannot_be_flown_is_no_choice():
+    """Of the azimuths compared as flown, one whose route is refused (a no-fly zone in the way)
+    or that lays nothing out is passed over; the cheapest of the others is kept, and where the
+    first cannot be routed either, another that can."""
+    from types import SimpleNamespace
+
+    from flightplan_gis.planning.pipeline import _cheapest_as_flown
+
+    def candidate(cost, promised=1.0):
+        def routed():
+            if cost is None:
+                raise InputError("flight 1 cannot reach every segment without crossing a no-fly zone")
+            return SimpleNamespace(cost=cost)
+
+        return SimpleNamespace(
+            plan=SimpleNamespace(coverage=SimpleNamespace(promised=promised)), routed=routed, cost=cost
+        )
+
+    laid = {10.0: candidate(None), 20.0: candidate((90.0, 5)), 30.0: candidate((80.0, 5), promised=0.9)}
+
+    def laid_at(az):
+        if az == 40.0:
+            raise InputError("no photo segment could be laid out")
+        return laid[az]
+
+    def key(plan):
+        return plan.cost
+
+    first = candidate((100.0, 5))
+    assert _cheapest_as_flown(first, 0.0, [10.0, 20.0, 30.0, 40.0], laid_at, key) is laid[20.0]
+    refused = candidate(None)
+    assert _cheapest_as_flown(refused, 0.0, [10.0, 20.0], laid_at, key) is laid[20.0]
+    assert _cheapest_as_flown(refused, 0.0, [10.0, 40.0], laid_at, key) is refused

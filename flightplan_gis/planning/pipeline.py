@@ -663,14 +663,11 @@ def plan_with(
         # next best by the weighed cost are routed too, and the cheapest as flown kept, so the
         # weight never gives a dearer plan than flight time alone
         key = cost_key(fly.speed_ms if weigh_ms is None else weigh_ms)
-        apart = [a for a in ranked[1:] if min(_turn_deg(a, b) for b in (best_az, by_time)) > ROUTED_APART_DEG]
-        cost = key(best.routed())
-        for az in [by_time, *apart[:ROUTED_AZIMUTHS]]:
-            if _turn_deg(az, best_az) < 1e-9:
-                continue
-            alt = laid_at(az)
-            if alt.plan.coverage.promised >= best.plan.coverage.promised - 1e-9 and key(alt.routed()) < cost:
-                best, cost = alt, key(alt.routed())
+        others = [
+            by_time,
+            *(a for a in ranked[1:] if min(_turn_deg(a, b) for b in (best_az, by_time)) > ROUTED_APART_DEG),
+        ]
+        best = _cheapest_as_flown(best, best_az, others[: 1 + ROUTED_AZIMUTHS], laid_at, key)
     plan = best.plan
     if plan.coverage.promised < 1.0:
         plan = replace(
@@ -686,6 +683,40 @@ def plan_with(
             ),
         )
     return replace(best, plan=plan)
+
+
+def _cheapest_as_flown(
+    best: Candidate,
+    best_az: float,
+    others: list[float],
+    laid_at: Callable[[float], Candidate],
+    key: Callable[[FlightPlan], tuple[float, int]],
+) -> Candidate:
+    """Of ``best`` and the layouts at the azimuths ``others`` that keep the promise as well,
+    the cheapest routed (``key``); one that cannot be routed (a no-fly zone in the way, a
+    battery short of a station) or laid out is no choice, and where even ``best`` cannot be,
+    the one kept says why when it is routed."""
+
+    def cost_of(c: Candidate) -> tuple[float, int] | None:
+        try:
+            return key(c.routed())
+        except InputError:
+            return None
+
+    cost = cost_of(best)
+    for az in others:
+        if _turn_deg(az, best_az) < 1e-9:
+            continue
+        try:
+            alt = laid_at(az)
+        except InputError:  # nothing laid out at that azimuth
+            continue
+        if alt.plan.coverage.promised < best.plan.coverage.promised - 1e-9:
+            continue
+        alt_cost = cost_of(alt)
+        if alt_cost is not None and (cost is None or alt_cost < cost):
+            best, cost = alt, alt_cost
+    return best
 
 
 def _on_its_tracks(
