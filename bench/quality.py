@@ -223,10 +223,18 @@ def main(argv=None) -> int:
             f"{pair('path_km', '{:.2f}')} | {path_ratio} | {pair('outside_km', '{:.2f}')} | {outside} | "
             f"{pair('farthest_out_m', '{:.0f}')} | {r['half_footprint_m']:.0f} | {pair('promised', '{:.1f}', 100)} |"
         )
-    shares = sorted(r["outside_km"] / r["path_km"] for r in rows.values() if r["path_km"])
-    if shares:
-        mid = 0.5 * (shares[(len(shares) - 1) // 2] + shares[len(shares) // 2])
-        print(f"\nmedian share of the path outside the area: {100 * mid:.1f} %")
+
+    def median(names):
+        shares = sorted(rows[n]["outside_km"] / rows[n]["path_km"] for n in names if rows[n]["path_km"])
+        return 0.5 * (shares[(len(shares) - 1) // 2] + shares[len(shares) // 2]) if shares else None
+
+    everything = median(rows)
+    if everything is not None:
+        print(f"\nmedian share of the path outside the area: {100 * everything:.1f} %", end="")
+        named = median([n for n in rows if not n.startswith("random")])
+        drawn = median([n for n in rows if n.startswith("random")])
+        parts = [f"{what} {100 * m:.1f} %" for what, m in (("named areas", named), ("random", drawn)) if m is not None]
+        print(f" ({', '.join(parts)})" if drawn is not None else "")
     far = [r["farthest_out_m"] / r["half_footprint_m"] for r in rows.values() if r.get("half_footprint_m")]
     if far:
         print(f"farthest point out of the outline: at most {max(far):.2f} of half a footprint")
