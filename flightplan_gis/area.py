@@ -332,9 +332,9 @@ class SurveyArea:
     @functools.cached_property
     def outline_edges(self) -> tuple[np.ndarray, shapely.STRtree]:
         """The outline's ring edges ((n, 2, 2) segments) and a tree of them, made once."""
-        corner, ring = shapely.get_coordinates(shapely.get_parts(shapely.boundary(self.outline)), return_index=True)
-        same = ring[1:] == ring[:-1]  # an edge joins two corners of one ring
-        edges = np.stack([corner[:-1][same], corner[1:][same]], axis=1)
+        from .planning.scanlines import ring_edges
+
+        edges = ring_edges(self.outline).reshape(-1, 2, 2)
         return edges, shapely.STRtree(shapely.linestrings(edges))
 
     @functools.cached_property

@@ -20,6 +20,7 @@ from .corridor import Corridor
 from .errors import InputError
 from .fields import Shell, render
 from .imaging import Figures, ImagingSetup, check_field
+from .planning.scanlines import ring_edges
 from .results import Coverage, PlanSummary
 from .terrain import Dem
 from .wind import Kinematics, Wind
@@ -595,7 +596,7 @@ def outside_pieces(
     (:attr:`.SurveyArea.outline_edges`), else made here."""
     legs = np.asarray(legs, dtype=float).reshape(-1, 2, 2)
     if edges is None:
-        ring = _ring_edges(shape)
+        ring = ring_edges(shape).reshape(-1, 2, 2)
         edges = ring, shapely.STRtree(shapely.linestrings(ring))
     segs, tree = edges
     shapely.prepare(shape)
@@ -631,13 +632,6 @@ def outside_pieces(
     return pieces
 
 
-def _ring_edges(shape: BaseGeometry) -> np.ndarray:
-    """The edges of a polygon's rings, as (n, 2, 2) segments."""
-    corner, ring = shapely.get_coordinates(shapely.get_parts(shapely.boundary(shape)), return_index=True)
-    same = ring[1:] == ring[:-1]  # an edge joins two corners of one ring
-    return np.stack([corner[:-1][same], corner[1:][same]], axis=1)
-
-
 def _farthest_out(out: np.ndarray, shape: BaseGeometry, tree: shapely.STRtree | None = None) -> float:
     """The farthest from ``shape`` (polygons) of the points every metre along
     the lines ``out`` outside it (grid metres), walking only the lines that can hold it: the
@@ -649,7 +643,7 @@ def _farthest_out(out: np.ndarray, shape: BaseGeometry, tree: shapely.STRtree | 
     parts = parts[~shapely.is_empty(parts)]
     if not len(parts):
         return 0.0
-    edges = shapely.STRtree(shapely.linestrings(_ring_edges(shape))) if tree is None else tree
+    edges = shapely.STRtree(shapely.linestrings(ring_edges(shape).reshape(-1, 2, 2))) if tree is None else tree
 
     def away(xy: np.ndarray) -> np.ndarray:
         _, metres = edges.query_nearest(shapely.points(xy), return_distance=True, all_matches=False)

@@ -107,7 +107,7 @@ def rank_azimuths_both(
     # would lay out, and the first of them by time is the one it would choose
     for a in min(by_time.values())[2] + np.arange(-2.0, 2.5, 0.5):
         exact(a)
-    first_by_time = _ordered(dict(by_time), edge_dirs)[0]
+    first_by_time = _ordered(by_time, edge_dirs)[0]
     if outside is not None:
         for a in min(cache.values())[2] + np.arange(-2.0, 2.5, 0.5):
             exact(a)

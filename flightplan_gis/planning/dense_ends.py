@@ -24,6 +24,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from . import layout as lay
+from .scanlines import ring_edges
 
 #: A line end is drawn in by at most this many bases (its end stretch then at half the base
 #: with five images of a strip).
@@ -75,10 +76,7 @@ def distance_out(xy: np.ndarray, area: BaseGeometry) -> np.ndarray:
     far = ~shapely.intersects_xy(area, xy[:, 0], xy[:, 1])
     if not far.any():
         return out
-    rings = [shapely.get_coordinates(r) for r in shapely.get_parts(shapely.boundary(area))]
-    a = np.concatenate([r[:-1] for r in rings])
-    b = np.concatenate([r[1:] for r in rings])
-    edges = shapely.linestrings(np.stack([a, b], axis=1))
+    edges = shapely.linestrings(ring_edges(area).reshape(-1, 2, 2))
     (which, _), dist = shapely.STRtree(edges).query_nearest(
         shapely.points(xy[far]), return_distance=True, all_matches=False
     )

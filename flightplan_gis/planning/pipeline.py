@@ -156,7 +156,7 @@ def _azimuths(
     if settings.stay_inside:
         # strips along the outline's longest sides lose the least ground at their ends: tried first
         edges = inside.long_sides(area.utm, INSIDE_SIDES)
-        return [*edges, *(a for a in ranked if all(abs((a - e + 90.0) % 180.0 - 90.0) > 0.25 for e in edges))], None
+        return [*edges, *(a for a in ranked if all(_turn_deg(a, e) > 0.25 for e in edges))], None
     return ranked, (by_time if weight > 0.0 and abs(by_time - ranked[0]) > 1e-9 else None)
 
 
@@ -391,9 +391,11 @@ STAGES = ("strips", "stations", "altitudes", "coverage", "route")
 
 
 def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> FlightPlan:
-    """The plan, with the sensor's long side as asked, or of both ways round the faster (then
-    the fewer images); over a DEM only the plan kept is counted in its cameras' sight. Each
-    side's plan is routed once (:class:`Tail`): the layouts tried on the way are not."""
+    """The plan, with the sensor's long side as asked, or of both ways round the cheaper
+    (:func:`cost_key`: the faster, its path outside weighed; then the fewer images); over a
+    DEM only the plan kept is counted in its cameras' sight. Each side's plan is routed once
+    (:class:`Tail`): the layouts tried on the way are not, but for the azimuths the weight
+    compares as flown (:func:`_cheapest_as_flown`)."""
     if settings.long_side == LongSide.AUTO:
         sides = [replace(setup, long_side=side) for side in pg.LONG_SIDES]
         figures = [figures_for(side, settings) for side in sides]
@@ -424,11 +426,10 @@ def cost_key(speed_ms: float) -> Callable[[FlightPlan], tuple[float, int]]:
     speed for every plan compared: a metre outside weighs the same whichever flies it), then
     the one of fewer images. Along a corridor the flight time alone: its legs fix its
     azimuths, and the weight chooses nothing there."""
-    v = speed_ms
 
     def key(plan: FlightPlan) -> tuple[float, int]:
         w = 0.0 if plan.settings.corridor is not None else plan.settings.outside_weight
-        outside_s = w * plan.outside_length_m() / v if w > 0.0 and v > 0.0 else 0.0
+        outside_s = w * plan.outside_length_m() / speed_ms if w > 0.0 and speed_ms > 0.0 else 0.0
         return round(plan.flight_time_s + outside_s, 1), plan.images
 
     return key
@@ -574,7 +575,7 @@ def _within_reach(area: SurveyArea, settings: PlanSettings, fly: Flying) -> Plan
     # an outline of many vertices thinned first (by a fiftieth of the reach, given back in the
     # growth), so the router has few corners; the reach stays within half a footprint
     thin = REACH_THIN * half
-    outline = shapely.simplify(outline_of(area.utm), thin)
+    outline = shapely.simplify(area.outline, thin)
     return replace(settings, reach_of=shapely.buffer(outline, half - thin, quad_segs=4))
 
 
