@@ -27,6 +27,7 @@ from .wind import Kinematics, Wind
 
 if TYPE_CHECKING:
     from .ground_control import GroundControl
+    from .planning.path_bound import Rows, Strips
 
 #: Height above ground that triggers a warning (m): the common regulatory limit.
 DEFAULT_HEIGHT_WARNING_M = 120.0
@@ -475,26 +476,54 @@ class FlightPlan:
 
         k, g, cell = self.area.scale_factor, self.figures, self.coverage.cell_m
         slack = (s.position_error_m or 0.0) + self.crab_slack_m
-        region = self.area.utm
-        if self.promise_gaps is not None and not self.promise_gaps.is_empty:
-            region = shapely.difference(region, self.promise_gaps)
-        region = shapely.buffer(region, -cell * pb.HALF_DIAGONAL) if cell > 0 else region
         st = self.stations
         passes = pb.strips_of(
             st.x, st.y, st.strip, st.pass_no if st.pass_no is not None else np.ones(len(st)), st.grid_heading_deg
         )
+        rows = self._counted_rows(passes)
+        region = self.area.utm
+        if rows is None:  # the ground a half cell's diagonal in, each footprint a cell larger
+            if self.promise_gaps is not None and not self.promise_gaps.is_empty:
+                region = shapely.difference(region, self.promise_gaps)
+            region = shapely.buffer(region, -cell * pb.HALF_DIAGONAL) if cell > 0 else region
+        grown = cell if rows is None else 0.0
         found = pb.path_bound(
             region,
             passes,
-            (float(g.footprint_along_m) - 2.0 * slack) * k + cell,
-            (float(g.footprint_across_m) - 2.0 * slack) * k + cell,
+            (float(g.footprint_along_m) - 2.0 * slack) * k + grown,
+            (float(g.footprint_across_m) - 2.0 * slack) * k + grown,
             float(g.base_m) * k,
             pg.promised_views(self.setup.forward),
             pg.promised_views(self.setup.side),
             self.home_xy,
             s.avoid,
+            rows,
         )
         return None if found is None else found / k
+
+    def _counted_rows(self, passes: list[Strips]) -> Rows | None:
+        """The centres of the cells this plan's promise is counted and kept on, as the path
+        bound's rows (:func:`~flightplan_gis.planning.path_bound.cell_rows`): one pass, its
+        cells those the count used. None otherwise (the bound then takes the ground a half
+        cell in and the footprints a cell larger)."""
+        from .planning import cells
+        from .planning import path_bound as pb
+        from .planning.layout import unturn
+
+        if len(passes) != 1:
+            return None
+        g = self.figures
+        r = cells.raster(self.area.utm, self.grid_azimuth_deg, float(g.base_m), float(g.line_spacing_m))
+        if abs(r.cell - self.coverage.cell_m) > 1e-9 * r.cell:
+            return None
+        kept = r.inside
+        if self.promise_gaps is not None and not self.promise_gaps.is_empty:
+            rr, cc = np.nonzero(kept)
+            u, v = r.minu + (cc + 0.5) * r.cell, r.minv + (rr + 0.5) * r.cell
+            x, y = unturn(u, v, r.az_deg, *r.centre)
+            kept = kept.copy()
+            kept[rr, cc] = ~shapely.dwithin(self.promise_gaps, shapely.points(x, y), 1e-6)
+        return pb.cell_rows(kept, r.minu, r.minv, r.cell, (r.az_deg, *r.centre), passes[0])
 
     @functools.cached_property
     def _outside(self) -> np.ndarray:

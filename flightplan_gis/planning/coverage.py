@@ -3,8 +3,6 @@ strip at every cell, the gaps as polygons."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import numpy.typing as npt
 import shapely
@@ -18,7 +16,7 @@ from ..promise import PromiseCount
 from ..raster import cells_to_polygons
 from ..results import Counted, Coverage
 from . import layout as lay
-from .scanlines import ring_edges, scanline
+from .cells import raster
 
 
 def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000) -> Counted:
@@ -32,16 +30,9 @@ def coverage(plan: Shots, az: float, pr: lay.Promise, max_cells: int = 4_000_000
     cell centre.
     """
     st = plan.stations
-    c = plan.area.utm.centroid
-    a = lay.turn_geom(plan.area.utm, az, c.x, c.y)
-    minu, minv, maxu, maxv = a.bounds
     g = plan.figures
-    cell = max(
-        min(float(g.base_m), float(g.line_spacing_m)) / 8.0, math.sqrt((maxu - minu) * (maxv - minv) / max_cells)
-    )
-    nu = max(1, int(math.ceil((maxu - minu) / cell)))
-    nv = max(1, int(math.ceil((maxv - minv) / cell)))
-    inside = _inside_cells(a, minu, minv, cell, nu, nv)
+    r = raster(plan.area.utm, az, float(g.base_m), float(g.line_spacing_m), max_cells)
+    c, minu, minv, cell, nu, nv, inside = Point(r.centre), r.minu, r.minv, r.cell, r.nu, r.nv, r.inside
     cells = int(inside.sum())
     if cells == 0:
         return Counted(Coverage(promised=0.0, cell_m=cell))
@@ -107,18 +98,6 @@ def _rect_counts(
     np.add.at(diff, (j1 + 1, i0), -1)
     np.add.at(diff, (j1 + 1, i1 + 1), 1)
     return diff.cumsum(axis=0).cumsum(axis=1)[:nrows, :ncols]
-
-
-def _inside_cells(a: BaseGeometry, minu: float, minv: float, cell: float, nu: int, nv: int) -> npt.NDArray[np.bool_]:
-    """Cells whose centre lies in the (turned) area, by a scanline (even-odd rule)."""
-    cv = minv + (np.arange(nv) + 0.5) * cell
-    row, ua, ub = scanline(ring_edges(a), cv)
-    ia = np.clip(np.ceil((ua - minu) / cell - 0.5), 0, nu).astype(int)
-    ib = np.clip(np.ceil((ub - minu) / cell - 0.5), 0, nu).astype(int)
-    mark = np.zeros((nv, nu + 1), dtype=np.int32)
-    np.add.at(mark, (row, ia), 1)
-    np.add.at(mark, (row, ib), -1)
-    return mark.cumsum(axis=1)[:, :nu] > 0
 
 
 def _gap_geometry(

@@ -10,17 +10,21 @@ base apart (the closest the planner spaces them); and that fly from the plan's h
 in any number of flights. Two assumptions about how they fly:
 
 * *A strip is flown along between close photos*: between two photos of one strip at most a
-  footprint's length apart, the aircraft flies straight along the strip and takes no other
+  footprint's length (and a cell) apart, the aircraft flies straight along the strip and takes no other
   strip's photo, unless a zone it keeps out of (a no-fly zone; with ``stay_inside`` the
   ground around the area) lies across the strip between them. Every strip plan flies so; the
   planner leaves a line only where it takes no photo for twice the footprint's length.
 * *A crosshatch flies one pass and then the other.*
 
 **The promise as it is counted.** The planner counts the promise at the centres of raster
-cells (``coverage.cell_m``): a point of the area a half cell's diagonal in from its edge
-lies within half a cell, along and across, of a counted centre, so the bound takes each
-footprint a cell longer and wider, the area that far in from its edge, and leaves out the
-plan's promise gaps (where it does not keep the promise, nor does this bound ask it).
+cells (``coverage.cell_m``; :func:`~flightplan_gis.planning.cells.raster`). On one pass
+the bound asks it at those centres, less the plan's promise gaps (where it does not keep
+the promise, nor does this bound ask it), row by row (:class:`Rows`); each row's stretch of
+centres asks for its whole length (its points a cell apart: the photos that see them are
+at most a footprint and a cell apart). Where the cells are not at hand (a crosshatch), a
+point of the area a half cell's diagonal in from its edge lies within half a cell, along
+and across, of a counted centre, so the bound takes each footprint a cell longer and wider
+and the area that far in from its edge.
 
 **Which points a strip must see.** A point is seen by a strip only if it lies within half a
 footprint across of the strip's line; where exactly ``side`` lines lie that close (between
@@ -34,18 +38,24 @@ seen by any ``side`` of its lines, and asks no line for anything here.
 1. *Photo runs.* On each line the stretch it must see is a union of intervals ``[q0, q1]``
    (after cutting the line where it crosses a zone kept out of, each side of the zone asked
    only for what the other side's photos cannot see). The photos that see one interval are
-   at most a footprint apart, so (first assumption) they are flown in one run, from at most
-   ``q0 + along/2`` to at least ``q1 - along/2``: ``max(0, q1 - q0 - along)``. Two intervals
+   at most a footprint apart (a footprint and a cell, on a row of cell centres), so (first
+   assumption) they are flown in one run, from at most ``q0 + along/2`` to at least
+   ``q1 - along/2``: ``max(0, q1 - q0 - along)``. Two intervals
    of a line are flown in one run (the run then spans both) or in two (a transit more); each
    line takes the cheaper (a dynamic programme over its intervals).
 2. *Forward images at the ends.* Where exactly ``side`` lines must see a stretch's end point
    ``u``, one of them must also give it ``forward`` images: ``forward`` photos within half a
    footprint of ``u``, spaced at least ``LEAST_SHARE * base``, so that line's run reaches
    ``(forward - 1) * LEAST_SHARE * base`` farther than seeing ``u`` needs. Which line does
-   it is the plan's choice: the bound adds, at each line's first and at its last end, the
-   most a set of such ends that share no line's end asks (disjoint windows of ``side``
-   neighbouring lines, a weighted interval scheduling), each end at what the cheapest of its
-   lines would pay. An end that lies in any of its lines' inner intervals asks nothing.
+   it is the plan's choice, and ends may share a line: a line that gives several ends their
+   images reaches as far as the farthest of them asks, once. So at the lines' first ends, and
+   again at their last, the bound adds the least total over every choice of a line for each
+   end, each line paying the most its ends ask of it, an end at what its line would pay
+   (:func:`_least_raise`: exact, by a dynamic programme along the lines; never less than
+   the ends of disjoint windows of ``side`` neighbouring lines ask, which it falls back to
+   where the programme's states would be too many). An end that lies in any of its lines'
+   inner intervals asks nothing. On a slanted edge, where each line reaches a step beyond
+   the one before, every end asks the next line for the step's shortfall.
 
    *2b. Short lines.* On a line whose stretch is a single interval ``[q0, q1]``, the photos
    that see it and those that give an end ``u`` its forward images lie within a footprint
@@ -104,6 +114,8 @@ _EPS = 1e-6
 #: How far in from the area's edge (in raster cells) every point lies within half a cell,
 #: along and across, of a cell centre inside the area: half a cell's diagonal.
 HALF_DIAGONAL = 0.5 * math.sqrt(2.0) * (1.0 + 1e-6)
+#: The most states (the raises of a window's other lines) the forward images' programme keeps.
+MAX_STATES = 20_000
 
 
 @dataclass(frozen=True)
@@ -164,15 +176,21 @@ def path_bound(
     side: int,
     home_xy: tuple[float, float],
     keep_out: BaseGeometry | None = None,
+    rows: Rows | None = None,
 ) -> float | None:
     """The bound (module docstring) on ``region`` (grid metres: the ground the promise is
     kept on) for the lines of ``passes`` with footprints ``along x across`` and photos at
     least ``LEAST_SHARE * base`` apart (grid metres), from ``home_xy`` and back; ``keep_out``:
-    the zones the path keeps out of. None where no line must see anything."""
-    if region.is_empty or not passes:
+    the zones the path keeps out of. ``rows``: instead of ``region``, the points the promise
+    is kept at (one pass; :func:`cell_rows`). None where no line must see anything."""
+    if rows is not None:
+        if len(passes) != 1 or not len(rows.v):
+            return None
+    elif region.is_empty or not passes:
         return None
-    shapely.prepare(region)
-    terms = [_pass_terms(region, sp, along, across, base, forward, side, home_xy, keep_out) for sp in passes]
+    else:
+        shapely.prepare(region)
+    terms = [_pass_terms(region, sp, along, across, base, forward, side, home_xy, keep_out, rows) for sp in passes]
     got = [t for t in terms if t is not None]
     if not got:
         return None
@@ -198,37 +216,16 @@ def _pass_terms(
     side: int,
     home_xy: tuple[float, float],
     keep_out: BaseGeometry | None,
+    rows: Rows | None = None,
 ) -> _PassTerms | None:
     vs = np.asarray(sp.vs, dtype=float)
     if not len(vs):
         return None
     cx, cy = sp.centre
-    reg = lay.turn_geom(region, sp.azimuth_deg, cx, cy)
-    minu, minv, maxu, maxv = reg.bounds
-    half = 0.5 * across
-    # the stretches across where the lines within half a footprint stay the same
-    bp = np.unique(np.concatenate([vs - half, vs + half, [minv, maxv]]))
-    bp = bp[(bp >= minv) & (bp <= maxv)]
-    lo, hi = bp[:-1], bp[1:]
-    mid = 0.5 * (lo + hi)
-    k0 = np.searchsorted(vs, mid - half, side="left")
-    k1 = np.searchsorted(vs, mid + half, side="right")
-    forced = np.flatnonzero((k1 - k0 == side) & (hi - lo > _EPS))
-    if not len(forced):
+    got = _row_parts(rows, vs, across, side) if rows is not None else _region_parts(region, sp, vs, across, side)
+    if got is None:
         return None
-    pieces = np.array(
-        [shapely.clip_by_rect(reg, minu - 1.0, float(lo[i]), maxu + 1.0, float(hi[i])) for i in forced], dtype=object
-    )
-    parts, idx = shapely.get_parts(pieces, return_index=True)
-    if not len(parts):
-        return None
-    keep = shapely.area(parts) > 0
-    parts, idx = parts[keep], idx[keep]
-    if not len(parts):
-        return None
-    pb = shapely.bounds(parts)
-    pu0, pu1 = pb[:, 0], pb[:, 2]
-    start = k0[forced][idx]  # each part's first line; it asks `side` lines from it
+    pu0, pu1, start, (minu, maxu) = got
     win = start[:, None] + np.arange(side)[None, :]
     line = win.ravel()
     c_line, c0, c1 = _merged(line, np.repeat(pu0, side), np.repeat(pu1, side))
@@ -262,9 +259,10 @@ def _pass_terms(
         gain_l = np.maximum(0.0, f1[wl] - ul + reach - a) - np.maximum(0.0, f1[wl] - f0[wl] - a)
     single = _single_lines(c_line, first, last, (f0, f1), vs, a, _turned(keep_out, sp))
     gain_r, gain_l = _short_ends(wl, single, inside_r, inside_l, gain_r, gain_l, ur, ul, (f0, f1), a, reach)
-    # each end at its cheapest line's gain, where it lies in every line's end interval
+    # the ends that lie in every line's end interval of their window, each line's raise the
+    # most of the ends it serves, the ends shared out at the least total
     fwd = sum(
-        _scheduled(start, np.where(ins.all(axis=1), np.where(ins, g, 0.0).min(axis=1), 0.0), side, n)
+        _least_raise(start, np.where(ins, g, 0.0), ins.all(axis=1), side, n)
         for ins, g in ((inside_r, gain_r), (inside_l, gain_l))
     )
     # home: to the nearest place a run's photos may be
@@ -277,6 +275,91 @@ def _pass_terms(
     far, near = max(maxu - 0.5 * a + reach, float(hu)), min(minu + 0.5 * a - reach, float(hu))
     box = math.hypot(2.0 * max(0.0, far - near), 2.0 * (top - bottom))
     return _PassTerms(float(ext.sum()), grouped, spacing, fwd, home, top - bottom, _odd(c0, c1, a), box)
+
+
+@dataclass(frozen=True)
+class Rows:
+    """Points the promise is kept at, as rows across the strips: each stretch of a row its
+    place across ``v`` and its first and last point along, ``u0`` and ``u1`` (grid metres
+    in one pass's strip frame); every point of a stretch between them lies no farther than
+    ``step`` from the next, and the bound asks for the stretch's whole length."""
+
+    v: _Xy
+    u0: _Xy
+    u1: _Xy
+
+
+#: What a pass's ground asks of its lines: each part's first and last place along, the first
+#: of the ``side`` lines that must see it, and the ground's least and most place along.
+_Parts = tuple[_Xy, _Xy, npt.NDArray[np.int64], tuple[float, float]]
+
+
+def _region_parts(region: BaseGeometry, sp: Strips, vs: _Xy, across: float, side: int) -> _Parts | None:
+    """The pieces of ``region`` (grid metres) where exactly ``side`` lines lie within half a
+    footprint across, each with its bounds along the strips and its first line."""
+    reg = lay.turn_geom(region, sp.azimuth_deg, *sp.centre)
+    minu, minv, maxu, maxv = reg.bounds
+    half = 0.5 * across
+    # the stretches across where the lines within half a footprint stay the same
+    bp = np.unique(np.concatenate([vs - half, vs + half, [minv, maxv]]))
+    bp = bp[(bp >= minv) & (bp <= maxv)]
+    lo, hi = bp[:-1], bp[1:]
+    mid = 0.5 * (lo + hi)
+    k0 = np.searchsorted(vs, mid - half, side="left")
+    k1 = np.searchsorted(vs, mid + half, side="right")
+    forced = np.flatnonzero((k1 - k0 == side) & (hi - lo > _EPS))
+    if not len(forced):
+        return None
+    pieces = np.array(
+        [shapely.clip_by_rect(reg, minu - 1.0, float(lo[i]), maxu + 1.0, float(hi[i])) for i in forced], dtype=object
+    )
+    parts, idx = shapely.get_parts(pieces, return_index=True)
+    if not len(parts):
+        return None
+    keep = shapely.area(parts) > 0
+    parts, idx = parts[keep], idx[keep]
+    if not len(parts):
+        return None
+    pb = shapely.bounds(parts)
+    return pb[:, 0], pb[:, 2], k0[forced][idx], (minu, maxu)
+
+
+def _row_parts(rows: Rows, vs: _Xy, across: float, side: int) -> _Parts | None:
+    """The stretches of ``rows`` that exactly ``side`` lines lie within half a footprint of
+    (a line at that distance, to a hair, counted as within: it asks less), and their first
+    line."""
+    half = 0.5 * across + _EPS
+    k0 = np.searchsorted(vs, rows.v - half, side="left")
+    k1 = np.searchsorted(vs, rows.v + half, side="right")
+    forced = np.flatnonzero(k1 - k0 == side)
+    if not len(forced):
+        return None
+    return rows.u0[forced], rows.u1[forced], k0[forced], (float(rows.u0.min()), float(rows.u1.max()))
+
+
+def cell_rows(
+    mask: npt.NDArray[np.bool_], minu: float, minv: float, cell: float, frame: tuple[float, float, float], sp: Strips
+) -> Rows | None:
+    """The centres of the cells ``mask`` marks (``[row, column]``, ``cell`` wide from
+    ``(minu, minv)`` in the strip frame ``frame`` = (grid azimuth, centre x, centre y)) as
+    :class:`Rows` in the strip frame of ``sp``; None where the two frames' azimuths differ."""
+    az, fx, fy = frame
+    if abs((sp.azimuth_deg - az + 90.0) % 180.0 - 90.0) > 1e-6:
+        return None
+    padded = np.pad(mask, ((0, 0), (1, 1)))
+    step = np.diff(padded.astype(np.int8), axis=1)
+    r_on, c_on = np.nonzero(step == 1)  # row-major: each row's stretches in order
+    r_off, c_off = np.nonzero(step == -1)
+    u0 = minu + (c_on + 0.5) * cell
+    u1 = minu + (c_off - 0.5) * cell
+    v = minv + (r_on + 0.5) * cell
+    # from the raster's frame to the pass's: the same azimuth, another centre (and, by the
+    # doubled headings' mean, maybe the opposite sense)
+    x0, y0 = lay.unturn(u0, v, az, fx, fy)
+    x1, y1 = lay.unturn(u1, v, az, fx, fy)
+    a0, b0 = lay.turn(x0, y0, sp.azimuth_deg, *sp.centre)
+    a1, b1 = lay.turn(x1, y1, sp.azimuth_deg, *sp.centre)
+    return Rows(0.5 * (b0 + b1), np.minimum(a0, a1), np.maximum(a0, a1))
 
 
 def _turned(zones: BaseGeometry | None, sp: Strips) -> BaseGeometry | None:
@@ -447,6 +530,62 @@ def _grouped(c0: _Xy, c1: _Xy, a: float, spacing: float) -> float:
     for t in range(1, len(c0) + 1):
         best[t] = float(np.min(best[:t] + np.maximum(0.0, c1[t - 1] - c0[:t] - a))) + spacing
     return float(best[-1])
+
+
+def _least_raise(start: npt.NDArray[np.int64], gain: _Xy, ends: npt.NDArray[np.bool_], side: int, n: int) -> float:
+    """The least total of the lines' raises ``c_k >= 0`` such that every end (``ends``: the
+    rows of ``gain`` that ask) has a line ``start + i`` of its window with
+    ``c_{start + i} >= gain[row, i]``: a line that gives several ends their forward images
+    reaches as far as the farthest of them asks, once.
+
+    Exact, by a dynamic programme along the lines whose state is the raises of the window's
+    other ``side - 1`` lines; each line's raise is 0 or one of the gains asked of it. Where
+    the states would be too many, the most that ends sharing no line ask
+    (:func:`_scheduled`, at most the least total)."""
+    rows = np.flatnonzero(ends & (gain.max(axis=1) > _EPS)) if len(gain) else np.empty(0, dtype=np.int64)
+    if not len(rows):
+        return 0.0
+    rows = _undominated(rows, start, gain)
+    g, s0 = gain[rows], start[rows]
+    levels: list[list[float]] = [[0.0] for _ in range(n)]
+    for i in range(side):
+        for k, v in zip((s0 + i).tolist(), g[:, i].tolist()):
+            if v > _EPS:
+                levels[k].append(v)
+    levels = [sorted(set(lv)) for lv in levels]
+    closing: dict[int, list[int]] = {}  # the ends whose window's last line is k
+    for r, k in enumerate((s0 + side - 1).tolist()):
+        closing.setdefault(k, []).append(r)
+    states: dict[tuple[float, ...], float] = {(0.0,) * (side - 1): 0.0}
+    for k in range(n):
+        nxt: dict[tuple[float, ...], float] = {}
+        asks = closing.get(k, [])
+        for state, cost in states.items():
+            for c in levels[k]:
+                window = (*state, c)
+                if all(any(window[i] >= g[r, i] - _EPS for i in range(side)) for r in asks):
+                    key = window[1:]
+                    if cost + c < nxt.get(key, math.inf):
+                        nxt[key] = cost + c
+        states = nxt
+        if len(states) > MAX_STATES:
+            return _scheduled(s0, g.min(axis=1), side, n)
+    return min(states.values())
+
+
+def _undominated(rows: npt.NDArray[np.int64], start: npt.NDArray[np.int64], gain: _Xy) -> npt.NDArray[np.int64]:
+    """Of the ends ``rows``, those no other end of the same window asks at least as much of
+    on every line (a raise that serves it serves them; of equal ends, the first)."""
+    keep = []
+    for s in np.unique(start[rows]).tolist():
+        mine = rows[start[rows] == s]
+        g = gain[mine]
+        ge = (g[None, :, :] >= g[:, None, :] - _EPS).all(axis=2)  # [i, j]: j asks at least i's
+        strict = (g[None, :, :] > g[:, None, :] + _EPS).any(axis=2)
+        earlier = np.arange(len(mine))[None, :] < np.arange(len(mine))[:, None]
+        beaten = (ge & (strict | earlier)).any(axis=1)
+        keep.append(mine[~beaten])
+    return np.concatenate(keep) if keep else rows
 
 
 def _scheduled(start: npt.NDArray[np.int64], weight: _Xy, side: int, n: int) -> float:

@@ -14,7 +14,9 @@ crosshatch unchanged); and with the flight lines' ends drawn in towards the edge
 (no image count changed; paths 11 to 24 % shorter, the path outside the outline from 324 to
 200 m on the football field, 1,198 to 394 m on the paddock, 1,882 to 0 m on the hill site);
 and with the path outside the outline weighed in the choice of the azimuth (the football
-field with the 6D at 20 m turned 2.5 degrees, 200.1 to 196.9 m outside; nothing else changed).
+field with the 6D at 20 m turned 2.5 degrees, 200.1 to 196.9 m outside; nothing else changed);
+and with the path bound asking the forward images of every end and the promise on the
+counted cells (path_promise_bound_m 0.3 to 1.4 % higher; nothing else changed).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
