@@ -480,7 +480,9 @@ class FlightPlan:
         passes = pb.strips_of(
             st.x, st.y, st.strip, st.pass_no if st.pass_no is not None else np.ones(len(st)), st.grid_heading_deg
         )
-        rows = self._counted_rows(passes)
+        # a zone kept out of cuts the lines at its own edges, not at the cells': on the ground
+        kept_out = s.avoid is not None and not s.avoid.is_empty
+        rows = None if kept_out else self._counted_rows(passes)
         region = self.area.utm
         if rows is None:  # the ground a half cell's diagonal in, each footprint a cell larger
             if self.promise_gaps is not None and not self.promise_gaps.is_empty:

@@ -150,3 +150,84 @@ def test_the_cells_ask_more_than_the_ground_a_half_cell_in_and_stay_under_the_pl
     half_in = again.path_promise_bound_m
     assert half_in is not None and again.path_length_m == pytest.approx(p.path_length_m)
     assert half_in < on_cells, (half_in, on_cells)
+
+
+# --- the runs and transits along: a closed path crosses every place an even number of times ---
+
+
+def test_a_place_one_run_lies_over_is_crossed_again():
+    """One least run [0, 10] (an interval of 0 .. 10 + a): the path flies it and back, 10 m
+    along beyond it; a run more over [10, 14] (an end's forward images) makes that 14."""
+    a = 37.5
+    c0, c1 = np.array([-a / 2]), np.array([10.0 + a / 2])
+    assert pb._odd(c0, c1, a) == pytest.approx(10.0)
+    assert pb._odd(c0, c1, a, (np.array([10.0]), np.array([14.0]))) == pytest.approx(18.0)
+    # two runs over a place are flown there twice already: nothing more
+    assert pb._odd(np.r_[c0, c0], np.r_[c1, c1], a) == pytest.approx(0.0)
+
+
+def test_the_runs_more_count_only_windows_that_share_no_line():
+    """Three last ends, windows (0, 1), (1, 2), (2, 3), each asking past every line's least
+    run over the same stretch: line 1 or 2 may serve two of them, so two runs more there,
+    not three."""
+    a, reach, side, n = 37.5, 15.0, 2, 4
+    start = np.array([0, 1, 2])
+    wl = start[:, None] + np.arange(side)[None, :]
+    l0, l1 = np.full(n, 0.0), np.full(n, 100.0)  # every line's last interval [0, 100]
+    f0, f1 = l0.copy(), l1.copy()
+    ur = np.full(3, 100.0)  # each window's end at 100: the run reaches 100 - a/2 + reach
+    asks = (np.ones(3, dtype=bool), np.zeros(3, dtype=bool))  # last ends ask, first ends not
+    got0, got1 = pb._forced_cover(start, wl, asks, (np.zeros(3), ur), (f0, f1, l0, l1), a, reach, side)
+    assert len(got0) == 2
+    assert np.allclose(got0, 100.0 - a / 2) and np.allclose(got1, 100.0 - a / 2 + reach)
+
+
+SLANT, LEN = 1.0, 300.0  # a parallelogram: u from v to LEN + v, v from 0 to 30
+A, W, BASE, F = 37.5, 25.0, 7.5, 5  # footprint along and across, base, forward images
+
+
+def _slanted_plan():
+    """Every line of the four photographs all the ground within half a footprint across of it
+    with five images, its end stretches LEAST_SHARE of the base apart: the promise kept, and a
+    plan of these strips. Flown end to end and back to its first photo."""
+    from flightplan_gis.planning.dense_ends import LEAST_SHARE
+
+    d, reach = LEAST_SHARE * BASE, (F - 1) * LEAST_SHARE * BASE
+    rows = []
+    for v in (0.0, 10.0, 20.0, 30.0):
+        lo_v, hi_v = max(0.0, v - W / 2), min(30.0, v + W / 2)
+        lo, hi = SLANT * lo_v, LEN + SLANT * hi_v  # the ground this line's footprints reach
+        first, last = lo + A / 2 - reach, hi - A / 2 + reach
+        inner = np.linspace(first + reach, last - reach, int(np.ceil((last - first - 2 * reach) / BASE)) + 1)
+        rows.append(np.r_[first + d * np.arange(F - 1), inner, last - reach + d * np.arange(1, F)])
+    order = [r if k % 2 == 0 else r[::-1] for k, r in enumerate(rows)]
+    xy = np.concatenate([np.column_stack([u, np.full(len(u), 10.0 * k)]) for k, u in enumerate(order)])
+    strip = np.concatenate([np.full(len(u), k) for k, u in enumerate(order)])
+    return xy, strip
+
+
+def _slanted_promise(xy, strip):
+    v = np.linspace(0.0, 30.0, 61)
+    t = np.linspace(0.0, 1.0, 1201)
+    uu, vv = (SLANT * v[:, None] + LEN * t[None, :]).ravel(), np.repeat(v, len(t))
+    lines = np.array([0.0, 10.0, 20.0, 30.0])
+    eps = 1e-9
+    images = np.stack([(np.abs(uu[:, None] - xy[strip == k, 0][None, :]) <= A / 2 + eps).sum(axis=1) for k in range(4)])
+    near = (np.abs(vv[None, :] - lines[:, None]) <= W / 2 + eps) & (images > 0)
+    best = np.where(np.abs(vv[None, :] - lines[:, None]) <= W / 2 + eps, images, 0).max(axis=0)
+    return bool(((near.sum(axis=0) >= 2) & (best >= F)).all())
+
+
+def test_a_slanted_edge_asks_the_runs_along_and_stays_under_a_plan(monkeypatch):
+    xy, strip = _slanted_plan()
+    assert _slanted_promise(xy, strip)
+    assert not _slanted_promise(xy[strip != 0], strip[strip != 0])  # the count can fail
+    path = float(np.hypot(*np.diff(np.vstack([xy, xy[:1]]), axis=0).T).sum())
+    region = shapely.Polygon([(0, 0), (LEN, 0), (LEN + 30 * SLANT, 30), (30 * SLANT, 30)])
+    passes = [pb.Strips(90.0, (0.0, 0.0), np.array([0.0, 10.0, 20.0, 30.0]))]
+    home = (float(xy[0, 0]), float(xy[0, 1]))
+    b = pb.path_bound(region, passes, A, W, BASE, F, 2, home)
+    assert b is not None and b <= path, (b, path)
+    monkeypatch.setattr(pb, "_forced_cover", lambda *args: (np.empty(0), np.empty(0)))
+    without = pb.path_bound(region, passes, A, W, BASE, F, 2, home)
+    assert without is not None and without < b, (without, b)

@@ -80,6 +80,17 @@ seen by any ``side`` of its lines, and asks no line for anything here.
    ``max((runs - 1) * spacing + 2 * home, 2 * across extent)``. A crosshatch adds its
    passes' runs and transits, and the legs home once.
 
+   *3b. Along the strips* (one pass, no zone kept out of). A closed path crosses every place
+   along the strips an even number of times, and each run over a place crosses it once; so
+   where ``c`` runs lie over a place, the runs and the transits together fly along there at
+   least ``2 * ceil(c / 2)`` times. Over every place lie at least its least runs (part 1),
+   and one run more for each of the ends that share no line (part 2's windows) whose forward
+   images reach there beyond every one of its lines' least runs: the line that takes them
+   holds them in the run that sees its end interval (:func:`_forced_cover`). What that
+   flies along beyond the runs' least length and the ends' forward images the transits fly,
+   and as they also cross the strips twice their extent, they are at least the hypotenuse
+   of the two (:func:`_odd`); more runs only add to both.
+
 4. *The span.* Some photo gives the area's farthest point along the strips its forward
    images, so lies at least ``along/2 - (forward - 1) * LEAST_SHARE * base`` short of it,
    and so at the other end; a closed path through those two photos and home is at least
@@ -91,8 +102,8 @@ The bound is at most the path of any plan of that kind, and the planner's plans 
 (``tests/test_path_bound.py`` checks it). What it leaves to the plan: the photo runs that no
 point asks for on its own (the planner flies each line as far as its band's forward images
 need, not only as far as its neighbours leave to it), the stretch a line is flown across a
-gap of the area (camera off), the transits' length along the strips, the turnaround run-in
-and run-out, and a flight's legs home beyond the first.
+gap of the area (camera off), the transits' length along the strips beyond what part 3b
+asks, the turnaround run-in and run-out, and a flight's legs home beyond the first.
 """
 
 from __future__ import annotations
@@ -162,7 +173,7 @@ class _PassTerms:
     forward: float  # the ends' forward images
     home_m: float  # from home to the nearest run
     across_m: float  # the runs' and home's extent across the strips
-    odd_m: float  # the length along the strips spanned by an odd number of the least runs
+    odd_m: float  # what the runs and the transits fly along beyond the least runs (:func:`_odd`)
     box_m: float  # a closed path round the places some photos must reach, and home
 
 
@@ -274,15 +285,20 @@ def _pass_terms(
     # that far out: a closed path through those photos and home spans both ways
     far, near = max(maxu - 0.5 * a + reach, float(hu)), min(minu + 0.5 * a - reach, float(hu))
     box = math.hypot(2.0 * max(0.0, far - near), 2.0 * (top - bottom))
-    return _PassTerms(float(ext.sum()), grouped, spacing, fwd, home, top - bottom, _odd(c0, c1, a), box)
+    extra = None
+    if keep_out is None or keep_out.is_empty:  # a zone may part a line's photos into two runs
+        ins = (inside_r.all(axis=1), inside_l.all(axis=1))
+        extra = _forced_cover(start, wl, ins, (pu0, pu1), (f0, f1, l0, l1), a, reach, side)
+    return _PassTerms(float(ext.sum()), grouped, spacing, fwd, home, top - bottom, _odd(c0, c1, a, extra), box)
 
 
 @dataclass(frozen=True)
 class Rows:
     """Points the promise is kept at, as rows across the strips: each stretch of a row its
     place across ``v`` and its first and last point along, ``u0`` and ``u1`` (grid metres
-    in one pass's strip frame); every point of a stretch between them lies no farther than
-    ``step`` from the next, and the bound asks for the stretch's whole length."""
+    in one pass's strip frame). The points of a stretch lie a raster cell apart
+    (:func:`cell_rows`), and the bound asks for the stretch's whole length: the photos that
+    see them are at most a footprint and a cell apart (the module's first assumption)."""
 
     v: _Xy
     u0: _Xy
@@ -344,7 +360,7 @@ def cell_rows(
     ``(minu, minv)`` in the strip frame ``frame`` = (grid azimuth, centre x, centre y)) as
     :class:`Rows` in the strip frame of ``sp``; None where the two frames' azimuths differ."""
     az, fx, fy = frame
-    if abs((sp.azimuth_deg - az + 90.0) % 180.0 - 90.0) > 1e-6:
+    if abs((sp.azimuth_deg - az + 90.0) % 180.0 - 90.0) > 1e-9:  # a 10 km row then 2e-7 m askew
         return None
     padded = np.pad(mask, ((0, 0), (1, 1)))
     step = np.diff(padded.astype(np.int8), axis=1)
@@ -437,18 +453,100 @@ def _short_ends(
     return gr, gl
 
 
-def _odd(c0: _Xy, c1: _Xy, a: float) -> float:
-    """The length along the strips spanned by an odd number of the least runs
-    ``[c0 + a/2, c1 - a/2]``: a closed path crosses every place along an even number of
-    times, so there the transits and the legs home cross it at least once."""
+def _odd(c0: _Xy, c1: _Xy, a: float, extra: tuple[_Xy, _Xy] | None = None) -> float:
+    """What the runs and the transits (and the legs home) fly along the strips beyond the
+    least runs ``[c0 + a/2, c1 - a/2]``: a closed path crosses every place along an even
+    number of times, and the runs there at least as many times as there are least runs
+    over it, and more where ``extra`` (intervals ``[e0, e1]``, each one run more over it:
+    :func:`_forced_cover`) says; so it flies along at least ``2 * ceil(c / 2)`` at each place
+    where ``c`` runs lie, and this is that less the least runs' length."""
     long = c1 - c0 > a
-    if not long.any():
+    s0, s1 = c0[long] + 0.5 * a, c1[long] - 0.5 * a
+    least = float((s1 - s0).sum())
+    if extra is not None:
+        s0, s1 = np.concatenate([s0, extra[0]]), np.concatenate([s1, extra[1]])
+    if not len(s0):
         return 0.0
-    at = np.concatenate([c0[long] + 0.5 * a, c1[long] - 0.5 * a])
-    step = np.concatenate([np.ones(int(long.sum())), -np.ones(int(long.sum()))])
+    at = np.concatenate([s0, s1])
+    step = np.concatenate([np.ones(len(s0)), -np.ones(len(s0))])
     order = np.argsort(at, kind="stable")
-    count = np.cumsum(step[order])[:-1]
-    return float(np.diff(at[order])[np.round(count).astype(np.int64) % 2 == 1].sum())
+    count = np.round(np.cumsum(step[order])[:-1]).astype(np.int64)
+    flown = float((np.diff(at[order]) * 2 * ((count + 1) // 2)).sum())
+    return max(0.0, flown - least)
+
+
+def _forced_cover(
+    start: npt.NDArray[np.int64],
+    wl: npt.NDArray[np.int64],
+    ends: tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]],
+    u: tuple[_Xy, _Xy],  # each part's first and last place along
+    q: tuple[_Xy, _Xy, _Xy, _Xy],
+    a: float,
+    reach: float,
+    side: int,
+) -> tuple[_Xy, _Xy]:
+    """The places along where the runs must lie over more than the least runs: (starts, ends)
+    of intervals, each one run more (``ends``: the parts' last ends that ask, and their first
+    ends that ask; ``q``: each line's first and last interval).
+
+    An end ``u`` of a part (``ends``: those that lie in every line's end interval of their
+    window ``start, .., start + side - 1``) is seen by every line of its window, and one of
+    them gives it ``forward`` photos within half a footprint: that line's run holds them and
+    the photo that sees ``u``, so it reaches from its end interval's least run out to at
+    least ``u - a/2 + reach`` (a last end; a first end mirrored), where no least run of
+    that line lies. Which line is the plan's, so what is sure is the stretch beyond every
+    window line's least run end: ``[max(l0 + a/2, l1 - a/2), u - a/2 + reach]``. At each
+    place the windows that share no line each add a run (two ends whose windows share a
+    line may be served by one run), and a last end's and a first end's lines are never the
+    same there (a line's first end lies before its last)."""
+    f0, f1, l0, l1 = q
+    reach_r = np.maximum(l0 + 0.5 * a, l1 - 0.5 * a)  # each line: beyond its last least run
+    reach_l = np.minimum(f1 - 0.5 * a, f0 + 0.5 * a)
+    out0: list[_Xy] = []
+    out1: list[_Xy] = []
+    for last, mine, uu in ((False, ends[1], u[0]), (True, ends[0], u[1])):
+        if not mine.any():
+            continue
+        w = wl[mine]
+        if last:
+            lo, hi = reach_r[w].max(axis=1), uu[mine] - 0.5 * a + reach
+        else:
+            lo, hi = uu[mine] + 0.5 * a - reach, reach_l[w].min(axis=1)
+        ok = hi > lo + _EPS
+        if not ok.any():
+            continue
+        s0, g0, g1 = _window_unions(start[mine][ok], lo[ok], hi[ok])
+        cuts = np.unique(np.concatenate([g0, g1]))
+        mid = 0.5 * (cuts[:-1] + cuts[1:])
+        on = (g0[None, :] < mid[:, None]) & (mid[:, None] < g1[None, :])  # (stretch, end)
+        for k in np.flatnonzero(on.any(axis=1)).tolist():
+            picked, free = 0, -1
+            for s in np.unique(s0[on[k]]).tolist():  # the most windows sharing no line: earliest first
+                if s > free:
+                    picked, free = picked + 1, s + side - 1
+            out0.append(np.full(picked, cuts[k]))
+            out1.append(np.full(picked, cuts[k + 1]))
+    if not out0:
+        return np.empty(0), np.empty(0)
+    return np.concatenate(out0), np.concatenate(out1)
+
+
+def _window_unions(start: npt.NDArray[np.int64], g0: _Xy, g1: _Xy) -> tuple[npt.NDArray[np.int64], _Xy, _Xy]:
+    """The intervals ``[g0, g1]`` of each window (its first line ``start``) merged where they
+    overlap: a window adds one run over a place however many of its ends reach there."""
+    order = np.lexsort((g0, start))
+    s, a, b = start[order], g0[order], g1[order]
+    keep_s: list[int] = []
+    keep_a: list[float] = []
+    keep_b: list[float] = []
+    for k, x0, x1 in zip(s.tolist(), a.tolist(), b.tolist()):
+        if keep_s and keep_s[-1] == k and x0 <= keep_b[-1]:
+            keep_b[-1] = max(keep_b[-1], x1)
+        else:
+            keep_s.append(k)
+            keep_a.append(x0)
+            keep_b.append(x1)
+    return np.asarray(keep_s, dtype=np.int64), np.asarray(keep_a), np.asarray(keep_b)
 
 
 def _merged(line: npt.NDArray[np.int64], u0: _Xy, u1: _Xy) -> tuple[npt.NDArray[np.int64], _Xy, _Xy]:
@@ -580,8 +678,8 @@ def _undominated(rows: npt.NDArray[np.int64], start: npt.NDArray[np.int64], gain
     for s in np.unique(start[rows]).tolist():
         mine = rows[start[rows] == s]
         g = gain[mine]
-        ge = (g[None, :, :] >= g[:, None, :] - _EPS).all(axis=2)  # [i, j]: j asks at least i's
-        strict = (g[None, :, :] > g[:, None, :] + _EPS).any(axis=2)
+        ge = (g[None, :, :] >= g[:, None, :]).all(axis=2)  # [i, j]: j asks at least i's
+        strict = (g[None, :, :] > g[:, None, :]).any(axis=2)  # exact: the order is transitive
         earlier = np.arange(len(mine))[None, :] < np.arange(len(mine))[:, None]
         beaten = (ge & (strict | earlier)).any(axis=1)
         keep.append(mine[~beaten])

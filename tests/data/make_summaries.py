@@ -16,7 +16,8 @@ crosshatch unchanged); and with the flight lines' ends drawn in towards the edge
 and with the path outside the outline weighed in the choice of the azimuth (the football
 field with the 6D at 20 m turned 2.5 degrees, 200.1 to 196.9 m outside; nothing else changed);
 and with the path bound asking the forward images of every end and the promise on the
-counted cells (path_promise_bound_m 0.3 to 1.4 % higher; nothing else changed).
+counted cells (path_promise_bound_m 0.3 to 1.4 % higher; nothing else changed), and the runs and
+transits along asked by the parity of the places they cross (the bound up to 2.3 % higher).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
