@@ -13,6 +13,12 @@ of the survey speed (a photo every trigger interval), and the line is ``k`` base
 The draw is a proposal judged by the one promise counter (:mod:`flightplan_gis.promise`):
 the pipeline counts the plan with every end drawn in, and where the promise falls short it
 draws the ends near the gaps in one base less, until it holds (:func:`back_off`).
+
+An end drawn in the most whose outermost station still lies outside the area is then slid in
+off the lattice (:func:`slides`): its end stretch, a run of its own, moved in along the line
+as far as it still lies outside, by at most half a base, so that its first station stays half
+a base, and a trigger interval at the stretch's speed, from the station before it. The slides
+are judged by the same counter, those near a gap taken back (:func:`slides_off`).
 """
 
 from __future__ import annotations
@@ -31,6 +37,8 @@ from .scanlines import ring_edges
 MOST_BASES = 2
 #: An end stretch is never spaced closer than this share of the base (its speed's share).
 LEAST_SHARE = 0.5
+#: An end is slid in off the lattice only by more than this share of the base.
+SLIDE_LEAST = 0.01
 
 #: a line end: (pass index, segment index, 0 for its start or 1 for its end)
 End = tuple[int, int, int]
@@ -143,6 +151,60 @@ def _stretches(a: int, b: int, ks: int, ke: int, m: int) -> list[tuple[int, int,
     if lo <= hi:
         out.append((lo, hi, 1.0))
     return out + tail
+
+
+#: each line end slid in off the lattice: by what share of the base
+Slide = dict[End, float]
+
+
+def slides(drawn: list[lay.Pass], draw: Draw, area: BaseGeometry, forward: int) -> Slide:
+    """How far to slide in, off the lattice, each end drawn in the most (``drawn``: the
+    passes with ``draw`` drawn in) whose end stretch is a run of its own and whose outermost
+    station still lies outside ``area``: that far, and at most so far that the stretch's
+    first station stays :data:`LEAST_SHARE` of the base, and a trigger interval at the
+    stretch's speed, from the station before it (the stretch flown at ``(m - k) / m`` of the
+    speed, its gap ``1 - s`` of a base: ``s <= k / m``)."""
+    m = forward - 1
+    keys = [k for k, n in draw.items() if n >= min(MOST_BASES, int(np.floor(m * (1.0 - LEAST_SHARE) + 1e-9)))]
+    keys = [k for k in keys if len(drawn[k[0]].segments[k[1]].runs) >= 2]
+    if not keys:
+        return {}
+    ends = end_points(drawn, dict.fromkeys(keys, 1))
+    out_m = distance_out(np.array([ends[k] for k in keys], dtype=float), area)
+    out: Slide = {}
+    for key, d in zip(keys, out_m.tolist()):
+        p = drawn[key[0]]
+        most = min(1.0 - LEAST_SHARE, draw[key] / m)
+        s = min(most, d / p.base)
+        if s > SLIDE_LEAST:
+            out[key] = round(s, 6)
+    return out
+
+
+def slid_in(passes: list[lay.Pass], slide: Slide) -> list[lay.Pass]:
+    """The drawn passes with each end in ``slide`` moved in along its line by its share of the
+    base: its end stretch (a run of its own) and the line's end with it."""
+    if not slide:
+        return passes
+    out = []
+    for pi, p in enumerate(passes):
+        segs = list(p.segments)
+        for si, sg in enumerate(segs):
+            s0, s1 = slide.get((pi, si, 0), 0.0), slide.get((pi, si, 1), 0.0)
+            if s0 or s1:
+                segs[si] = replace(sg, shift=(s0, s1), u0=sg.u0 + s0 * p.base, u1=sg.u1 - s1 * p.base)
+        out.append(replace(p, segments=tuple(segs)))
+    return out
+
+
+def slides_off(slide: Slide, ends_xy: dict[End, tuple[float, float]], gaps: BaseGeometry | None, reach: float) -> Slide:
+    """The slides less those of the ends near the promise's gaps (their outermost station
+    within ``reach`` of one); none where there is no gap to go by."""
+    if gaps is None or gaps.is_empty or not slide:
+        return {}
+    keys = list(slide)
+    near = shapely.distance(shapely.points(np.array([ends_xy[k] for k in keys], dtype=float)), gaps) <= reach
+    return {k: slide[k] for k, hit in zip(keys, near.tolist()) if not hit}
 
 
 def back_off(draw: Draw, ends_xy: dict[End, tuple[float, float]], gaps: BaseGeometry | None, reach: float) -> Draw:

@@ -99,6 +99,10 @@ class Segment:
     #: needs more images along it); empty: every run on the lattice. A narrowed run keeps its
     #: ends and spaces its stations evenly between them, at most that share of the base apart.
     narrowed: tuple[float, ...] = ()
+    #: how far its first and its last run are moved in along the line, off the lattice (in
+    #: bases): an end stretch of its own slid in (:func:`.dense_ends.slid_in`); ``u0`` and
+    #: ``u1`` moved with them
+    shift: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         if not self.runs:

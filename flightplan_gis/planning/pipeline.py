@@ -789,6 +789,11 @@ def _assemble(
     return laid
 
 
+#: How many times the ends' slides off the lattice are counted, those near a gap taken back
+#: each time, before the plan keeps its ends on the lattice.
+SLIDE_TRIES = 2
+
+
 def _dense_ends(
     passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry, counted: Callable[[list[lay.Pass]], Candidate]
 ) -> Candidate | None:
@@ -804,18 +809,47 @@ def _dense_ends(
         drawn = dense.drawn_in(passes, draw, pr.forward)
         laid = counted(drawn)
         if laid.plan.coverage.promised >= 1.0:
-            return replace(laid, plan=replace(laid.plan, notes=laid.plan.notes + (_dense_note(laid.plan, draw),)))
+            laid, slide = _slid_in(drawn, draw, pr, area, counted, laid)
+            note = _dense_note(laid.plan, draw, slide)
+            return replace(laid, plan=replace(laid.plan, notes=laid.plan.notes + (note,)))
         draw = dense.back_off(draw, dense.end_points(drawn, draw), laid.plan.promise_gaps, reach)
     return None
 
 
-def _dense_note(plan: FlightPlan, draw: dense.Draw) -> str:
+def _slid_in(
+    drawn: list[lay.Pass],
+    draw: dense.Draw,
+    pr: lay.Promise,
+    area: BaseGeometry,
+    counted: Callable[[list[lay.Pass]], Candidate],
+    laid: Candidate,
+) -> tuple[Candidate, dense.Slide]:
+    """``laid`` (``drawn``, keeping the promise) with the ends drawn in the most slid in off
+    the lattice as far as they still lie outside (:func:`.dense_ends.slides`), where that
+    keeps the promise: ``counted``, and the slides near a gap taken back until it holds."""
+    slide = dense.slides(drawn, draw, area, pr.forward)
+    reach = 0.5 * math.hypot(pr.along, pr.across)
+    for _ in range(SLIDE_TRIES):
+        if not slide:
+            break
+        slid = dense.slid_in(drawn, slide)
+        got = counted(slid)
+        if got.plan.coverage.promised >= 1.0:
+            return got, slide
+        slide = dense.slides_off(slide, dense.end_points(slid, dict.fromkeys(slide, 1)), got.plan.promise_gaps, reach)
+    return laid, {}
+
+
+def _dense_note(plan: FlightPlan, draw: dense.Draw, slide: dense.Slide | None = None) -> str:
     """What drawing the line ends in did, in a sentence."""
     base = float(plan.figures.base_m)
     closest = min(s.trigger_distance_m for s in plan.segments)
     slowest = min((v for s in plan.segments for v in s.speeds), default=plan.speed_ms)  # as flown
+    slid = (
+        f", {len(slide)} of them a further {max(slide.values()) * base:.1f} m or less, off the lattice" if slide else ""
+    )
     return (
-        f"{len(draw)} line ends drawn in towards the area's edge by up to {max(draw.values())} bases "
+        f"{len(draw)} line ends drawn in towards the area's edge by up to {max(draw.values())} bases{slid} "
         f"(⟦dense_ends⟧): their last {plan.coverage.forward_images} photos down to {closest:.2f} m apart "
         f"({closest / base * 100:.0f} % of the base), flown at down to {min(slowest, plan.speed_ms):.2f} m/s"
     )

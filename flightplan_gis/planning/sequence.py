@@ -49,7 +49,7 @@ class Sequence:
     runs: tuple[Run, ...]
     offset: np.ndarray  # distance of each station from its run's first station (m)
     #: each station's place on its pass's lattice, in bases from the lattice's origin (a whole
-    #: number on the lattice; between two where the ground fit narrowed the run)
+    #: number on the lattice; between two where a run is narrowed or slid in off it)
     lattice: np.ndarray | None = None
 
 
@@ -75,7 +75,8 @@ class _Laid:
 
 def _stations_of_pass(p: lay.Pass, order: _Order, strip_offset: int, line_offset: int) -> _Laid:
     """One pass's stations in flight order (strip frame), vectorised per photo run: on the
-    lattice, or evenly between the run's ends where the ground fit narrowed its base."""
+    lattice, or evenly between the run's ends where its base is narrowed (the ground fit, a
+    dense end), each run moved as far off the lattice as its segment's shift says."""
     runs: list[tuple[int, int, int, bool, int, int]] = []  # (line, start, end, reversed, segment, run)
     for li, (i, back) in enumerate(order):
         idx = list(range(len(p.segments[i].runs)))
@@ -87,6 +88,8 @@ def _stations_of_pass(p: lay.Pass, order: _Order, strip_offset: int, line_offset
     rev = np.array([r[3] for r in runs], dtype=bool)
     seg = np.array([r[4] for r in runs], dtype=np.int_)
     share = np.array([_share(p.segments[r[4]], r[5]) for r in runs], dtype=float)
+    # a segment's first run moved in by its shift's first share of the base, its last back
+    moved = np.array([_moved(p.segments[r[4]], r[5]) for r in runs], dtype=float)
     span = jb - ja
     narrow = share < 1.0
     counts = np.where(narrow & (span > 0), np.ceil(span / np.where(narrow, share, 1.0) - 1e-9) + 1, span + 1)
@@ -95,10 +98,10 @@ def _stations_of_pass(p: lay.Pass, order: _Order, strip_offset: int, line_offset
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
     k = np.arange(counts.sum()) - np.repeat(starts, counts)  # index within the run
     j = np.where(rev[run_of], jb[run_of] - k, ja[run_of] + k)
-    u = p.x0 + j * p.base
+    u = p.x0 + (j + moved[run_of]) * p.base
     spacing = np.where(narrow & (counts > 1), span * p.base / np.maximum(counts - 1, 1), 0.0)
     if narrow.any():
-        ua, ub = p.x0 + ja * p.base, p.x0 + jb * p.base
+        ua, ub = p.x0 + (ja + moved) * p.base, p.x0 + (jb + moved) * p.base
         t = k * spacing[run_of]
         evenly = np.where(rev[run_of], ub[run_of] - t, ua[run_of] + t)
         u = np.where(narrow[run_of], evenly, u)
@@ -112,6 +115,12 @@ def _stations_of_pass(p: lay.Pass, order: _Order, strip_offset: int, line_offset
 
 def _share(segment: lay.Segment, run: int) -> float:
     return segment.narrowed[run] if segment.narrowed else 1.0
+
+
+def _moved(segment: lay.Segment, run: int) -> float:
+    """How far run ``run`` of ``segment`` lies off the lattice, in bases along the line."""
+    first, last = segment.shift
+    return (first if run == 0 else 0.0) - (last if run == len(segment.runs) - 1 else 0.0)
 
 
 def _nearer_home(p: lay.Pass, order: _Order, home_uv: tuple[float, float]) -> _Order:

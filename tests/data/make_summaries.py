@@ -17,7 +17,9 @@ and with the path outside the outline weighed in the choice of the azimuth (the 
 field with the 6D at 20 m turned 2.5 degrees, 200.1 to 196.9 m outside; nothing else changed);
 and with the path bound asking the forward images of every end and the promise on the
 counted cells (path_promise_bound_m 0.3 to 1.4 % higher; nothing else changed), and the runs and
-transits along asked by the parity of the places they cross (the bound up to 2.3 % higher).
+transits along asked by the parity of the places they cross (the bound up to 2.3 % higher);
+and with the lines' ends slid in off the lattice where they still lie outside (no image count
+changed; two paths -0.5 and +0.2 %, their path outside 5 and 14 % less).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
