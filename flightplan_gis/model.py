@@ -456,7 +456,7 @@ class FlightPlan:
             notes=tuple(render(n, shell) for n in tuple(self.area.notes) + tuple(self.notes)),
             position_error_m=self.settings.position_error_m,
             outside_m=round(out_m, 1),
-            farthest_out_m=round(far_m, 1),
+            farthest_out_m=round(far_m, 2 if far_m < 0.1 else 1),
             path_promise_bound_m=None if self.path_promise_bound_m is None else round(self.path_promise_bound_m, 1),
             outside_weight=self.settings.outside_weight,
             **self._wind_figures(),

@@ -152,8 +152,14 @@ def _outside(s: PlanSummary) -> str:
     """How much of the path is flown beyond the area's outline, and how far out."""
     if not s.outside_m or not s.path_length_m:
         return "" if s.outside_m is None else "; none of it outside the area's outline"
-    # under 100 m in metres and the farthest under 10 m to a tenth: never "0.00 km (1 %) ... 0 m out"
-    length = f"{s.outside_m:.0f} m" if s.outside_m < 100.0 else f"{s.outside_m / 1000:.2f} km"
+    # under 100 m in metres and the farthest under 10 m to a tenth, under 0.1 m to a
+    # hundredth: never "0.00 km (1 %) ... 0 m out", nor "0 m of it (0 %) ... 0.0 m out"
+    if s.outside_m < 0.5:
+        length = "under 1 m"
+    else:
+        length = f"{s.outside_m:.0f} m" if s.outside_m < 100.0 else f"{s.outside_m / 1000:.2f} km"
     far = s.farthest_out_m or 0.0
     share = 100 * s.outside_m / s.path_length_m
-    return f"; {length} of it ({share:.0f} %) outside the area's outline, up to {far:.{1 if far < 10.0 else 0}f} m out"
+    pct = "under 1 %" if share < 0.5 else f"{share:.0f} %"
+    digits = 2 if far < 0.1 else 1 if far < 10.0 else 0
+    return f"; {length} of it ({pct}) outside the area's outline, up to {far:.{digits}f} m out"

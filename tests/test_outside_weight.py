@@ -15,6 +15,7 @@ from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import pipeline
 from tests.helpers import flightplan_in_process
 from tests.independent import length_outside, promise_share
 
@@ -36,7 +37,10 @@ def _outside_m(plan) -> float:
     return length_outside(legs, outline) / plan.area.scale_factor
 
 
-def test_a_weight_on_the_path_outside_flies_less_of_it_outside_and_keeps_the_promise(db):
+def test_a_weight_on_the_path_outside_flies_less_of_it_outside_and_keeps_the_promise(db, monkeypatch):
+    # the strips centred, as the weight found them (moving them across flies this paddock's
+    # weight 0 a third less outside too: tests/test_strip_shift.py)
+    monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())
     area, setup, settings = _paddock(db)
     by_time = plan_survey(area, setup, replace(settings, outside_weight=0.0))
     weighed = plan_survey(area, setup, replace(settings, outside_weight=1.0))
@@ -288,3 +292,17 @@ def test_an_azimuth_that_cannot_be_flown_is_no_choice():
     refused = candidate(None)
     assert _cheapest_as_flown(refused, 0.0, [10.0, 20.0], laid_at, key) is laid[20.0]
     assert _cheapest_as_flown(refused, 0.0, [10.0, 40.0], laid_at, key) is refused
+
+
+def test_a_path_a_hair_outside_says_so_in_hundredths_not_as_none_or_zero():
+    """Under half a metre outside: not "0 m of it (0 %) ... up to 0.0 m out", which reads
+    as none and as some at once."""
+    from types import SimpleNamespace
+
+    from flightplan_gis.summary_text import _outside
+
+    hair = _outside(SimpleNamespace(outside_m=0.3, path_length_m=4900.0, farthest_out_m=0.04))
+    assert hair == "; under 1 m of it (under 1 %) outside the area's outline, up to 0.04 m out"
+    some = _outside(SimpleNamespace(outside_m=42.0, path_length_m=4200.0, farthest_out_m=3.21))
+    assert some == "; 42 m of it (1 %) outside the area's outline, up to 3.2 m out"
+    assert _outside(SimpleNamespace(outside_m=0.0, path_length_m=4200.0, farthest_out_m=0.0)).startswith("; none")

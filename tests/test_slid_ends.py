@@ -12,7 +12,7 @@ import shapely
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.planning import dense_ends
+from flightplan_gis.planning import dense_ends, slides
 from flightplan_gis.planning import layout as lay
 from tests.conftest import SAMPLES
 from tests.independent import length_outside, promise_share
@@ -149,3 +149,60 @@ def test_slid_ends_keep_the_promise_as_flown(name, cam, side, db, tmp_path):
     plan = plan_survey(SurveyArea.read(SAMPLES / name), _setup(c, side), PlanSettings(gsd_m=0.02))
     assert _off(plan).any()  # some end slid in: the case this is about
     assert_kept_as_flown(plan, tmp_path)
+
+
+# --- the slides' own limits, on a pass built by hand ------------------------------------------
+
+
+def _one_line_pass(runs, narrowed, base=10.0):
+    seg = lay.Segment(1, 0.0, runs[0][0] * base, runs[-1][1] * base, runs[0][0], runs[-1][1], tuple(runs), narrowed)
+    return lay.Pass(90.0, (0.0, 0.0), 0.0, base, 30.0, 1, (seg,))  # at 90° the strip frame is (x, y)
+
+
+def test_a_line_of_two_end_stretches_shares_the_gap_between_them():
+    """Both ends drawn in the most, their stretches the line's only runs, one base apart, and
+    both far outside: slid in, they may not close the gap to under half a base."""
+    from flightplan_gis.planning.sequence import station_places
+
+    drawn = [_one_line_pass([(2, 4), (5, 7)], (0.5, 0.5))]
+    area = shapely.box(30.0, -50.0, 45.0, 50.0)  # both ends 25 m and more outside
+    slide = dense_ends.slides(drawn, {(0, 0, 0): 2, (0, 0, 1): 2}, area, 5)
+    assert set(slide) == {(0, 0, 0), (0, 0, 1)}
+    assert sum(slide.values()) <= 1.0 - dense_ends.LEAST_SHARE + 1e-9
+    u, _, _ = station_places(dense_ends.slid_in(drawn, slide)[0])
+    assert np.diff(np.sort(u)).min() >= dense_ends.LEAST_SHARE * 10.0 - 1e-9
+    # one end alone slides its whole half base
+    alone = dense_ends.slides(drawn, {(0, 0, 1): 2}, area, 5)
+    assert alone == {(0, 0, 1): pytest.approx(0.5)}
+
+
+def test_the_exact_count_finds_a_sliver_a_moved_photo_opens():
+    """One line, two images a point: photos 10 m apart with 20 m footprints see every point
+    twice, edge to edge; one moved 0.3 m leaves a 0.3 m sliver seen once."""
+    from flightplan_gis.planning.run_ends import lost_cells
+
+    p = _one_line_pass([(0, 10)], ())
+    pr = lay.Promise(forward=2, side=1, base=10.0, spacing=30.0, along=20.0, across=20.0)
+    area = shapely.box(10.0, -5.0, 90.0, 5.0)
+    u = np.arange(0.0, 101.0, 10.0)
+    before = (u, np.zeros(len(u)), np.ones(len(u), dtype=int))
+    moved = u.copy()
+    moved[5] += 0.3
+    assert len(lost_cells(p, before, before, pr, area)) == 0
+    lost = lost_cells(p, before, (moved, before[1], before[2]), pr, area)
+    assert len(lost) and np.all((lost[:, 0] > 40.0) & (lost[:, 0] < 40.3 + 1e-6)), lost  # the sliver, at 40 to 40.3 m
+    closer = u.copy()
+    closer[10] -= 0.3  # the last photo moved in: past the area's end, nothing lost
+    assert len(lost_cells(p, before, (closer, before[1], before[2]), pr, area)) == 0
+
+
+def test_the_loss_is_laid_at_the_end_whose_stretch_opened_it():
+    """One line, two images a point, its last run slid back 3 m: the area's far end sees one
+    photo; the slide is the one named, and none where nothing is lost."""
+    pr = lay.Promise(forward=2, side=1, base=10.0, spacing=30.0, along=20.0, across=20.0)
+    drawn = [_one_line_pass([(0, 7), (8, 10)], ())]
+    area = shapely.box(5.0, -5.0, 100.0, 5.0)
+    slide = {(0, 0, 1): 0.3}
+    assert slides.sliding_losses(drawn, dense_ends.slid_in(drawn, slide), slide, pr, area) == {(0, 0, 1)}
+    inner = shapely.box(5.0, -5.0, 85.0, 5.0)  # the area ends before the moved photos matter
+    assert slides.sliding_losses(drawn, dense_ends.slid_in(drawn, slide), slide, pr, inner) == set()

@@ -41,6 +41,7 @@ def p4rtk(db):
 
 @pytest.mark.parametrize("seed", [2, 6])
 def test_no_path_goes_farther_out_than_half_a_footprint(seed, p4rtk, monkeypatch, tmp_path):
+    monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())  # the strips centred, the control's as the plan's
     area = _star(seed)
     outline = shapely.Polygon(area.utm.exterior)
     plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))

@@ -17,8 +17,11 @@ draws the ends near the gaps in one base less, until it holds (:func:`back_off`)
 An end drawn in the most whose outermost station still lies outside the area is then slid in
 off the lattice (:func:`slides`): its end stretch, a run of its own, moved in along the line
 as far as it still lies outside, by at most half a base, so that its first station stays half
-a base, and a trigger interval at the stretch's speed, from the station before it. The slides
-are judged by the same counter, those near a gap taken back (:func:`slides_off`).
+a base, and a trigger interval at the stretch's speed, from the station before it. A slide puts
+footprint edges off the lattice, where a sliver between two of them may lie between the
+raster's cells: every point that kept the promise must keep it, counted exactly as the run
+ends are (:func:`.slides.sliding_losses`), and then the same counter judges them, those near a gap
+taken back (:func:`slides_off`).
 """
 
 from __future__ import annotations
@@ -178,6 +181,21 @@ def slides(drawn: list[lay.Pass], draw: Draw, area: BaseGeometry, forward: int) 
         s = min(most, d / p.base)
         if s > SLIDE_LEAST:
             out[key] = round(s, 6)
+    # a line of two runs whose both ends slide: the two share the gap between the runs, which
+    # keeps LEAST_SHARE of the base (and a trigger interval at the stretches' speed)
+    for pi, si, _ in [k for k in out if k[2] == 0 and (k[0], k[1], 1) in out]:
+        runs = drawn[pi].segments[si].runs
+        if len(runs) != 2:
+            continue
+        room = max(0.0, runs[1][0] - runs[0][1] - LEAST_SHARE)
+        s0, s1 = out[(pi, si, 0)], out[(pi, si, 1)]
+        if s0 + s1 > room:
+            f = room / (s0 + s1)
+            for key, s in (((pi, si, 0), s0), ((pi, si, 1), s1)):
+                if s * f > SLIDE_LEAST:
+                    out[key] = round(s * f, 6)
+                else:
+                    del out[key]
     return out
 
 

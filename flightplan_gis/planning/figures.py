@@ -56,6 +56,9 @@ class Flying:
     narrowed: tuple[tuple[tuple[int, int, int], float], ...] = ()
     #: the ground fit's closer strip pairs: ((pass, first strip), share of the spacing) pairs
     closer: tuple[tuple[tuple[int, int], float], ...] = ()
+    #: the strips moved across by this share (-1 to 1) of the room their count leaves
+    #: (:func:`.layout.strip_lines`); 0: centred on the area
+    strips_shift: float = 0.0
     #: how the aircraft goes over the ground in the plan's wind (its speed: ``speed_ms``); None: calm air
     kinematics: Kinematics | None = None
     #: how much smaller on every side the promise counts each footprint (m): the position

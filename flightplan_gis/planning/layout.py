@@ -1,4 +1,4 @@
-"""Strips and camera stations: best azimuth, strips centred on the area, stations on one phase.
+"""Strips and camera stations: best azimuth, strips centred (or moved within their room), stations on one phase.
 
 All geometry here is in the area's UTM zone (metres). A layout works in a frame turned so
 that the strips run along +x: for an azimuth a (clockwise from north) the along-strip unit
@@ -11,7 +11,9 @@ strips, at the least cost.
 - Strips: centred on the area's across-strip extent H, the outer ones inset by the
   side-overlap slack W/2 - (side - 1) * spacing, so an edge point still has ``side`` strips
   within half a footprint: max(side, ceil((H - 2 * inset) / spacing) + 1) lines (a
-  1000 m x 100 m rectangle at 10 m spacing and a 25 m footprint: 11 strips).
+  1000 m x 100 m rectangle at 10 m spacing and a 25 m footprint: 11 strips). Those lines
+  span more than H - 2 * inset: the pipeline may move them across by up to half the excess
+  either way (:func:`strip_room`), and keeps the placement cheapest as flown.
 - Each strip answers for the band of area of which it is one of the ``side`` nearest strips
   (the outer ``side`` strips for everything beyond them). Each piece of a band needs the
   stations that give its two ends ``forward`` images; all stations sit on one lattice
@@ -193,17 +195,21 @@ class Promise:
         return max(n, self.side)
 
 
-def strip_lines(width_v: tuple[float, float], pr: Promise, gaps: dict[int, float] | None = None) -> np.ndarray:
-    """Strip positions across (v), centred on the extent [minv, maxv]. ``gaps``: the ground
-    fit's narrower pairs (strip k, from 1, and k + 1 -> their spacing as a share of the
-    layout's): the first strip stays, the others close up, and strips are added beyond the
-    last until one lies where the layout's last did."""
+def strip_lines(
+    width_v: tuple[float, float], pr: Promise, gaps: dict[int, float] | None = None, shift: float = 0.0
+) -> np.ndarray:
+    """Strip positions across (v), centred on the extent [minv, maxv], or moved across by
+    ``shift`` (-1 to 1) of the room the strips' count leaves: the outer strips may lie up to
+    the inset from the edges, and as many strips span more than that (:func:`strip_room`).
+    ``gaps``: the ground fit's narrower pairs (strip k, from 1, and k + 1 -> their spacing as
+    a share of the layout's): the first strip stays, the others close up, and strips are
+    added beyond the last until one lies where the layout's last did (not moved)."""
     minv, maxv = width_v
     n = pr.strips_for(maxv - minv)
     spacing = pr.spacing_for(maxv - minv)
     vs = 0.5 * (minv + maxv) + (np.arange(n) - (n - 1) / 2.0) * spacing
     if not gaps:
-        return vs
+        return vs + shift * strip_room(width_v, pr) if shift else vs
     steps = [spacing * gaps.get(k, 1.0) for k in range(1, n)]
     out = [float(vs[0])]
     for step in steps:
@@ -211,6 +217,18 @@ def strip_lines(width_v: tuple[float, float], pr: Promise, gaps: dict[int, float
     while out[-1] < vs[-1] - 1e-9:  # the last where the layout's last was, never beyond it
         out.append(min(out[-1] + spacing * gaps.get(len(out), 1.0), float(vs[-1])))
     return np.array(out)
+
+
+def strip_room(width_v: tuple[float, float], pr: Promise) -> float:
+    """How far across (m) the strips centred on the extent may move either way and still
+    have the outer ones within the inset of its edges: half of what their span exceeds the
+    extent less twice the inset by. 0 across an extent narrower than a footprint."""
+    minv, maxv = width_v
+    width = maxv - minv
+    n = pr.strips_for(width)
+    if n < 2 or pr.narrow(width):
+        return 0.0
+    return max(0.0, 0.5 * ((n - 1) * pr.spacing_for(width) - (width - 2.0 * pr.inset)) - pr.tol)
 
 
 def _bands(vs: np.ndarray, pr: Promise, minv: float, maxv: float) -> tuple[_Xy, _Xy]:
@@ -398,15 +416,17 @@ def layout_pass(
     no_fly: BaseGeometry | None = None,
     centre: tuple[float, float] | None = None,
     gaps: dict[int, float] | None = None,
+    shift: float = 0.0,
 ) -> Pass:
     """Strips, flight lines and photo runs of one pass at ``az_deg`` that keep the promise;
-    ``gaps``: the strip pairs the ground fit closed up (:func:`strip_lines`). It polls for
-    a cancel in the stage that runs it (the azimuth search, the strips)."""
+    ``gaps``: the strip pairs the ground fit closed up, ``shift``: the strips moved across by
+    that share of their room (:func:`strip_lines`). It polls for a cancel in the stage that
+    runs it (the azimuth search, the strips)."""
     hooks.poll()
     cx, cy = centre if centre is not None else (area.centroid.x, area.centroid.y)
     a = turn_geom(area, az_deg, cx, cy)
     minu, minv, maxu, maxv = a.bounds
-    vs = strip_lines((minv, maxv), pr, gaps)
+    vs = strip_lines((minv, maxv), pr, gaps, shift)
     n = len(vs)
     lo, hi = _bands(vs, pr, minv, maxv)
     pieces = _clip_bands(a, minu - 1.0, maxu + 1.0, lo, hi)

@@ -25,7 +25,7 @@ from ..said import Kind, Said
 from . import bends as joints
 from . import dense_ends as dense
 from . import image_bound as bound
-from . import inside
+from . import inside, slides
 from . import layout as lay
 from . import run_ends as prune_mod
 from .altitudes import Altitudes, altitudes
@@ -90,10 +90,11 @@ def _home(area: SurveyArea, settings: PlanSettings) -> tuple[float, float] | Non
 
 
 def _passes(
-    area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings, closer: GapPairs = ()
+    area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings, closer: GapPairs = (), shift: float = 0.0
 ) -> list[lay.Pass]:
     """The passes' layouts; ``closer``: the ground fit's strip pairs ((pass, first strip
-    numbered over the plan), share of the spacing)."""
+    numbered over the plan), share of the spacing); ``shift``: the strips moved across by
+    that share of their room (not a corridor's)."""
     gaps = dict(closer)
     utm = area.utm
     centre = (utm.centroid.x, utm.centroid.y)
@@ -109,10 +110,10 @@ def _passes(
             raise InputError(_nothing_laid_out(settings, "corridor"))
         return passes
     mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
-    passes = [lay.layout_pass(utm, az, pr, settings.avoid_photos, centre, mine)]
+    passes = [lay.layout_pass(utm, az, pr, settings.avoid_photos, centre, mine, shift)]
     if settings.crosshatch:  # its strips numbered on from the first pass's
         mine = {k - passes[0].strips: v for (pn, k), v in gaps.items() if pn == 2}
-        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.avoid_photos, centre, mine))
+        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.avoid_photos, centre, mine, shift))
     if not any(p.segments for p in passes):
         raise InputError(_nothing_laid_out(settings, "area"))
     return passes
@@ -669,6 +670,25 @@ def plan_with(
             *(a for a in ranked[1:] if min(_turn_deg(a, b) for b in (best_az, by_time)) > ROUTED_APART_DEG),
         ]
         best = _cheapest_as_flown(best, best_az, others[: 1 + ROUTED_AZIMUTHS], laid_at, key)
+    if _shifts_tried(area, settings, fly, best):
+        # the strips moved across within their room, the cheapest as flown kept: at the
+        # azimuth kept, and at the one flight time alone chooses (so the weight never gives a
+        # plan dearer than weight 0, which moves its strips there)
+        key = cost_key(fly.speed_ms if weigh_ms is None else weigh_ms)
+        azimuths = [best.plan.grid_azimuth_deg]
+        if by_time is not None and _turn_deg(by_time, azimuths[0]) > 1e-9:
+            azimuths.append(by_time)
+
+        def shifted(at: tuple[float, float]) -> Candidate:
+            az, shift = at
+            mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
+            return _assemble(area, setup, settings, pr_az, az, home_xy, replace(mine, strips_shift=shift))
+
+        tries = [(az, s) for az in azimuths for s in STRIP_SHIFTS]  # each centred was routed already
+        best, (az_kept, shift) = _cheapest_shift(best, tries, shifted, key)
+        if shift:
+            note = _shift_note(area, pr, shift, az_kept)
+            best = replace(best, plan=replace(best.plan, notes=best.plan.notes + (note,)))
     plan = best.plan
     if plan.coverage.promised < 1.0:
         plan = replace(
@@ -720,6 +740,65 @@ def _cheapest_as_flown(
     return best
 
 
+def _shifts_tried(area: SurveyArea, settings: PlanSettings, fly: Flying, best: Candidate) -> bool:
+    """Whether the strips are moved across within their room (:data:`STRIP_SHIFTS`): on flat
+    ground (a DEM's ground fit lays out its own), for a plan of at most :data:`SHIFT_STATIONS`
+    stations and an outline of at most :data:`WEIGHED_VERTICES` vertices (the layouts and
+    routes it adds are a plan's own cost again, for what is a small share of a large plan)."""
+    return (
+        settings.dem is None
+        and settings.corridor is None
+        and not fly.closer
+        and fly.strips_shift == 0.0
+        and len(best.plan.stations) <= SHIFT_STATIONS
+        and shapely.get_num_coordinates(area.utm) <= WEIGHED_VERTICES
+    )
+
+
+def _cheapest_shift(
+    best: Candidate,
+    tries: list[tuple[float, float]],
+    laid_at: Callable[[tuple[float, float]], Candidate],
+    key: Callable[[FlightPlan], tuple[float, int]],
+) -> tuple[Candidate, tuple[float, float]]:
+    """Of ``best`` and the layouts ``tries`` (each a grid azimuth and the share of their room
+    its strips are moved across by) that keep the promise as well, the cheapest routed
+    (``key``), and its azimuth and shift; a layout that cannot be routed or laid out is no
+    choice."""
+
+    def cost_of(c: Candidate) -> tuple[float, int] | None:
+        try:
+            return key(c.routed())
+        except InputError:
+            return None
+
+    cost, kept = cost_of(best), (best.plan.grid_azimuth_deg, 0.0)
+    if cost is None:
+        return best, kept
+    for at in tries:
+        try:
+            alt = laid_at(at)
+        except InputError:
+            continue
+        if alt.plan.coverage.promised < best.plan.coverage.promised - 1e-9:
+            continue
+        alt_cost = cost_of(alt)
+        if alt_cost is not None and alt_cost < cost:
+            best, cost, kept = alt, alt_cost, at
+    return best, kept
+
+
+def _shift_note(area: SurveyArea, pr: lay.Promise, shift: float, az: float) -> str:
+    """What moving the strips across did, in a sentence."""
+    utm = area.utm
+    _, minv, _, maxv = lay.turn_geom(utm, az, utm.centroid.x, utm.centroid.y).bounds
+    moved = abs(shift) * lay.strip_room((minv, maxv), pr) / area.scale_factor
+    return (
+        f"the strips moved {moved:.1f} m across from centred on the area, within the room their count leaves "
+        f"(the cheapest as flown of {len(STRIP_SHIFTS) + 1} placements)"
+    )
+
+
 def _on_its_tracks(
     area: SurveyArea,
     setup: ImagingSetup,
@@ -757,7 +836,7 @@ def _assemble(
     corridor's bends pruned), sequence and altitudes, and the promise counted on it; routed
     only if it is chosen (:class:`Tail`)."""
     hooks.checkpoint("strips")
-    passes = _passes(area, pr, az, settings, fly.closer)
+    passes = _passes(area, pr, az, settings, fly.closer, fly.strips_shift)
     if fly.narrowed:  # the ground fit's runs with a base of their own
         passes = _narrowed_runs(passes, dict(fly.narrowed))
     laid_out = sum(p.stations for p in passes)
@@ -788,6 +867,12 @@ def _assemble(
             return whole
     return laid
 
+
+#: The shares of their room the strips are moved across by, at the azimuth kept, and the
+#: cheapest as flown kept (:func:`_cheapest_shift`).
+STRIP_SHIFTS = (-1.0, -0.5, 0.5, 1.0)
+#: The most stations a plan may have for its strips to be moved across (:func:`_shifts_tried`).
+SHIFT_STATIONS = 5_000
 
 #: How many times the ends' slides off the lattice are counted, those near a gap taken back
 #: each time, before the plan keeps its ends on the lattice.
@@ -826,13 +911,21 @@ def _slid_in(
 ) -> tuple[Candidate, dense.Slide]:
     """``laid`` (``drawn``, keeping the promise) with the ends drawn in the most slid in off
     the lattice as far as they still lie outside (:func:`.dense_ends.slides`), where that
-    keeps the promise: ``counted``, and the slides near a gap taken back until it holds."""
+    keeps the promise: every point that kept it keeps it, counted exactly (the slides by a
+    lost point taken back, :func:`.slides.sliding_losses`), and ``counted``, the slides
+    near a gap taken back until it holds."""
     slide = dense.slides(drawn, draw, area, pr.forward)
     reach = 0.5 * math.hypot(pr.along, pr.across)
-    for _ in range(SLIDE_TRIES):
-        if not slide:
-            break
+    tries = 0
+    while slide and tries < SLIDE_TRIES:
         slid = dense.slid_in(drawn, slide)
+        lost = slides.sliding_losses(drawn, slid, slide, pr, area)  # a sliver between the raster's cells
+        if lost is None:
+            break
+        if lost:
+            slide = {k: s for k, s in slide.items() if k not in lost}
+            continue
+        tries += 1
         got = counted(slid)
         if got.plan.coverage.promised >= 1.0:
             return got, slide

@@ -78,6 +78,43 @@ def prune_run_ends(p: lay.Pass, pr: lay.Promise, area: BaseGeometry) -> lay.Pass
     return _rebuilt(p, runs, firsts, counts_of, drop)
 
 
+def lost_cells(
+    p: lay.Pass,
+    before: tuple[np.ndarray, np.ndarray, np.ndarray],
+    after: tuple[np.ndarray, np.ndarray, np.ndarray],
+    pr: lay.Promise,
+    area: BaseGeometry,
+) -> np.ndarray | None:
+    """The cells of ``area`` (UTM) that keep the promise with the stations ``before`` and not
+    with the stations ``after`` (each (u, v, strip) in the frame of pass ``p``, every strip in
+    both), counted exactly as the run ends are (cells of both sets' footprint edges, each
+    footprint a tolerance smaller): their centres (n, 2) in the frame; None where the cells
+    are too many."""
+    (ub, vb, sb), (ua, va, sa) = before, after
+    half = (0.5 * pr.along - pr.tol, 0.5 * pr.across - pr.tol)
+    strips, strip_of = np.unique(np.concatenate([sb, sa]), return_inverse=True)
+    u, v = np.concatenate([ub, ua]), np.concatenate([vb, va])
+    cells = _cells(p, area, u, v, (half,), len(strips))
+    if cells is None:
+        return None
+    inside, (ranges,) = cells
+    n = len(ub)
+    kept = [
+        _Count(
+            inside,
+            (ranges[0][part], ranges[1][part], ranges[2][part], ranges[3][part]),
+            strip_of[part],
+            len(strips),
+            pr,
+        ).kept
+        for part in (slice(0, n), slice(n, None))
+    ]
+    rows, cols = np.nonzero(kept[0] & ~kept[1])
+    ue = _edges(np.concatenate([u - half[0], u + half[0]]))
+    ve = _edges(np.concatenate([v - half[1], v + half[1]]))
+    return np.column_stack([0.5 * (ue[cols] + ue[cols + 1]), 0.5 * (ve[rows] + ve[rows + 1])])
+
+
 def _cells(
     p: lay.Pass, area: BaseGeometry, u: np.ndarray, v: np.ndarray, halves: Sequence[tuple[float, float]], strips: int
 ) -> _Cells | None:

@@ -113,6 +113,13 @@ def _stations_of_pass(p: lay.Pass, order: _Order, strip_offset: int, line_offset
     return _Laid(u, v, strip, heading, run_of, counts, lines, spacing, keys, (u - p.x0) / p.base)
 
 
+def station_places(p: lay.Pass) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every station of pass ``p`` in its strip frame: (u, v, strip), as the sequence lays
+    them out (the runs narrowed and moved as their segments say)."""
+    laid = _stations_of_pass(p, [(i, False) for i in range(len(p.segments))], 0, 0)
+    return laid.u, laid.v, laid.strip
+
+
 def _share(segment: lay.Segment, run: int) -> float:
     return segment.narrowed[run] if segment.narrowed else 1.0
 

@@ -19,7 +19,10 @@ and with the path bound asking the forward images of every end and the promise o
 counted cells (path_promise_bound_m 0.3 to 1.4 % higher; nothing else changed), and the runs and
 transits along asked by the parity of the places they cross (the bound up to 2.3 % higher);
 and with the lines' ends slid in off the lattice where they still lie outside (no image count
-changed; two paths -0.5 and +0.2 %, their path outside 5 and 14 % less).
+changed; two paths -0.5 and +0.2 %, their path outside 5 and 14 % less); and with the strips
+moved across within their room and the slides counted exactly (the football field with the 6D
+at 20 m at 90.0 degrees, not 87.5: 1,014 to 993 m, 197 to 110 m outside; the quarry's crosshatch
+1,877 to 1,461 m outside; no image count changed).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
