@@ -26,7 +26,9 @@ taken back (:func:`slides_off`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
+from typing import TypeVar
 
 import numpy as np
 import shapely
@@ -99,16 +101,30 @@ def drawn_in(passes: list[lay.Pass], draw: Draw, forward: int) -> list[lay.Pass]
     """The passes with each line end in ``draw`` drawn in by its bases: the line's end
     stretch of ``forward`` stations spaced closer (:attr:`.layout.Segment.narrowed`), the
     stations between it and the other end on the lattice as they were."""
-    if not draw:
-        return passes
     m = forward - 1
+    return _each_line(passes, draw, 0, lambda sg, ks, ke, p: _drawn_segment(sg, ks, ke, m, p))
+
+
+_V = TypeVar("_V", int, float)
+
+
+def _each_line(
+    passes: list[lay.Pass],
+    ends: dict[End, _V],
+    none: _V,
+    edit: Callable[[lay.Segment, _V, _V, lay.Pass], lay.Segment],
+) -> list[lay.Pass]:
+    """The passes with every line that has an end in ``ends`` edited by ``edit`` (its
+    segment, its first and its last end's value, ``none`` where it has none, its pass)."""
+    if not ends:
+        return passes
     out = []
     for pi, p in enumerate(passes):
         segs = list(p.segments)
         for si, sg in enumerate(segs):
-            ks, ke = draw.get((pi, si, 0), 0), draw.get((pi, si, 1), 0)
-            if ks or ke:
-                segs[si] = _drawn_segment(sg, ks, ke, m, p)
+            first, last = ends.get((pi, si, 0), none), ends.get((pi, si, 1), none)
+            if first or last:
+                segs[si] = edit(sg, first, last, p)
         out.append(replace(p, segments=tuple(segs)))
     return out
 
@@ -202,17 +218,12 @@ def slides(drawn: list[lay.Pass], draw: Draw, area: BaseGeometry, forward: int) 
 def slid_in(passes: list[lay.Pass], slide: Slide) -> list[lay.Pass]:
     """The drawn passes with each end in ``slide`` moved in along its line by its share of the
     base: its end stretch (a run of its own) and the line's end with it."""
-    if not slide:
-        return passes
-    out = []
-    for pi, p in enumerate(passes):
-        segs = list(p.segments)
-        for si, sg in enumerate(segs):
-            s0, s1 = slide.get((pi, si, 0), 0.0), slide.get((pi, si, 1), 0.0)
-            if s0 or s1:
-                segs[si] = replace(sg, shift=(s0, s1), u0=sg.u0 + s0 * p.base, u1=sg.u1 - s1 * p.base)
-        out.append(replace(p, segments=tuple(segs)))
-    return out
+    return _each_line(
+        passes,
+        slide,
+        0.0,
+        lambda sg, s0, s1, p: replace(sg, shift=(s0, s1), u0=sg.u0 + s0 * p.base, u1=sg.u1 - s1 * p.base),
+    )
 
 
 def slides_off(slide: Slide, ends_xy: dict[End, tuple[float, float]], gaps: BaseGeometry | None, reach: float) -> Slide:
