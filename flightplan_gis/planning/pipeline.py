@@ -687,7 +687,7 @@ def plan_with(
         tries = [(az, s) for az in azimuths for s in STRIP_SHIFTS]  # each centred was routed already
         best, (az_kept, shift) = _cheapest_shift(best, tries, shifted, key)
         if shift:
-            note = _shift_note(area, pr, shift, az_kept)
+            note = _shift_note(area, _on_its_tracks(area, setup, settings, fly, pr, az_kept, reach)[1], shift, az_kept)
             best = replace(best, plan=replace(best.plan, notes=best.plan.notes + (note,)))
     plan = best.plan
     if plan.coverage.promised < 1.0:
@@ -795,7 +795,7 @@ def _shift_note(area: SurveyArea, pr: lay.Promise, shift: float, az: float) -> s
     moved = abs(shift) * lay.strip_room((minv, maxv), pr) / area.scale_factor
     return (
         f"the strips moved {moved:.1f} m across from centred on the area, within the room their count leaves "
-        f"(the cheapest as flown of {len(STRIP_SHIFTS) + 1} placements)"
+        "(the cheapest as flown of the placements tried: centred, and a half and the whole of that room either way)"
     )
 
 
