@@ -179,6 +179,7 @@ def test_a_line_of_two_end_stretches_shares_the_gap_between_them():
 def test_the_exact_count_finds_a_sliver_a_moved_photo_opens():
     """One line, two images a point: photos 10 m apart with 20 m footprints see every point
     twice, edge to edge; one moved 0.3 m leaves a 0.3 m sliver seen once."""
+    from flightplan_gis.planning import run_ends
     from flightplan_gis.planning.run_ends import lost_cells
 
     p = _one_line_pass([(0, 10)], ())
@@ -190,7 +191,10 @@ def test_the_exact_count_finds_a_sliver_a_moved_photo_opens():
     moved[5] += 0.3
     assert len(lost_cells(p, before, before, pr, area)) == 0
     lost = lost_cells(p, before, (moved, before[1], before[2]), pr, area)
-    assert len(lost) and np.all((lost[:, 0] > 40.0) & (lost[:, 0] < 40.3 + 1e-6)), lost  # the sliver, at 40 to 40.3 m
+    # the sliver, at 40 to 40.3 m, and with each footprint the margin smaller the room to spare by it
+    margin = max(run_ends.MARGIN_M, run_ends.MARGIN_SHARE * 20.0)
+    assert len(lost) and np.all((lost[:, 0] > 40.0) & (lost[:, 0] < 40.3 + margin + 1e-6)), lost
+    assert np.any(lost[:, 0] < 40.3)
     closer = u.copy()
     closer[10] -= 0.3  # the last photo moved in: past the area's end, nothing lost
     assert len(lost_cells(p, before, (closer, before[1], before[2]), pr, area)) == 0
@@ -206,3 +210,31 @@ def test_the_loss_is_laid_at_the_end_whose_stretch_opened_it():
     assert slides.sliding_losses(drawn, dense_ends.slid_in(drawn, slide), slide, pr, area) == {(0, 0, 1)}
     inner = shapely.box(5.0, -5.0, 85.0, 5.0)  # the area ends before the moved photos matter
     assert slides.sliding_losses(drawn, dense_ends.slid_in(drawn, slide), slide, pr, inner) == set()
+
+
+def test_two_end_stretches_keep_a_trigger_interval_between_them_at_their_speed():
+    """Five photos' lines at 75 % forward (four images): the stretches two thirds of a base
+    apart, flown at two thirds of the speed, so the gap between them keeps two thirds of a
+    base, not half, however far both ends lie outside."""
+    from flightplan_gis.planning.sequence import station_places
+
+    line = [_one_line_pass([(0, 7)], ())]
+    draw = {(0, 0, 0): 1, (0, 0, 1): 1}
+    drawn = dense_ends.drawn_in(line, draw, 4)
+    assert drawn[0].segments[0].runs == ((1, 3), (4, 6))  # the line's only runs, one base apart
+    slide = dense_ends.slides(drawn, draw, shapely.box(16.0, -50.0, 54.0, 50.0), 4)
+    assert set(slide) == {(0, 0, 0), (0, 0, 1)}
+    u, _, _ = station_places(dense_ends.slid_in(drawn, slide)[0])
+    assert np.diff(np.sort(u)).min() >= 10.0 * 2 / 3 - 1e-9, np.diff(np.sort(u))
+
+
+def test_an_end_run_too_short_to_be_drawn_in_does_not_slide():
+    """The first run of three stations has no room for a stretch of its own: it stays on the
+    lattice and on the base, and is not slid; the last end is."""
+    line = [_one_line_pass([(0, 3), (12, 20)], ())]
+    draw = {(0, 0, 0): 2, (0, 0, 1): 2}
+    drawn = dense_ends.drawn_in(line, draw, 5)
+    sg = drawn[0].segments[0]
+    assert sg.runs[0] == (0, 3) and sg.narrowed[0] == 1.0 and sg.narrowed[-1] < 1.0
+    slide = dense_ends.slides(drawn, draw, shapely.box(60.0, -50.0, 150.0, 50.0), 5)
+    assert set(slide) == {(0, 0, 1)}

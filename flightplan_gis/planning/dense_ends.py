@@ -178,14 +178,14 @@ Slide = dict[End, float]
 
 def slides(drawn: list[lay.Pass], draw: Draw, area: BaseGeometry, forward: int) -> Slide:
     """How far to slide in, off the lattice, each end drawn in the most (``drawn``: the
-    passes with ``draw`` drawn in) whose end stretch is a run of its own and whose outermost
+    passes with ``draw`` drawn in) whose end stretch, spaced closer, is a run of its own and whose outermost
     station still lies outside ``area``: that far, and at most so far that the stretch's
     first station stays :data:`LEAST_SHARE` of the base, and a trigger interval at the
     stretch's speed, from the station before it (the stretch flown at ``(m - k) / m`` of the
     speed, its gap ``1 - s`` of a base: ``s <= k / m``)."""
     m = forward - 1
     keys = [k for k, n in draw.items() if n >= min(MOST_BASES, int(np.floor(m * (1.0 - LEAST_SHARE) + 1e-9)))]
-    keys = [k for k in keys if len(drawn[k[0]].segments[k[1]].runs) >= 2]
+    keys = [k for k in keys if _own_stretch(drawn[k[0]].segments[k[1]], k[2])]
     if not keys:
         return {}
     ends = end_points(drawn, dict.fromkeys(keys, 1))
@@ -196,23 +196,37 @@ def slides(drawn: list[lay.Pass], draw: Draw, area: BaseGeometry, forward: int) 
         most = min(1.0 - LEAST_SHARE, draw[key] / m)
         s = min(most, d / p.base)
         if s > SLIDE_LEAST:
-            out[key] = round(s, 6)
+            out[key] = _down(s)
     # a line of two runs whose both ends slide: the two share the gap between the runs, which
-    # keeps LEAST_SHARE of the base (and a trigger interval at the stretches' speed)
+    # keeps LEAST_SHARE of the base and a trigger interval at the stretches' speed (the
+    # stretches' share of it: the slower of the two is flown no faster than the closer)
     for pi, si, _ in [k for k in out if k[2] == 0 and (k[0], k[1], 1) in out]:
-        runs = drawn[pi].segments[si].runs
-        if len(runs) != 2:
+        sg = drawn[pi].segments[si]
+        if len(sg.runs) != 2:
             continue
-        room = max(0.0, runs[1][0] - runs[0][1] - LEAST_SHARE)
+        room = max(0.0, sg.runs[1][0] - sg.runs[0][1] - max(LEAST_SHARE, *sg.narrowed))
         s0, s1 = out[(pi, si, 0)], out[(pi, si, 1)]
         if s0 + s1 > room:
             f = room / (s0 + s1)
             for key, s in (((pi, si, 0), s0), ((pi, si, 1), s1)):
                 if s * f > SLIDE_LEAST:
-                    out[key] = round(s * f, 6)
+                    out[key] = _down(s * f)
                 else:
                     del out[key]
     return out
+
+
+def _down(s: float) -> float:
+    """``s`` rounded down to a millionth: a slide never more than it may be."""
+    return float(np.floor(s * 1e6) / 1e6)
+
+
+def _own_stretch(sg: lay.Segment, side: int) -> bool:
+    """Whether the segment's first (``side`` 0) or last run is an end stretch drawn in (spaced
+    closer than the base) with another run beside it."""
+    if len(sg.runs) < 2 or not sg.narrowed:
+        return False
+    return sg.narrowed[0 if side == 0 else -1] < 1.0
 
 
 def slid_in(passes: list[lay.Pass], slide: Slide) -> list[lay.Pass]:

@@ -670,7 +670,7 @@ def plan_with(
             *(a for a in ranked[1:] if min(_turn_deg(a, b) for b in (best_az, by_time)) > ROUTED_APART_DEG),
         ]
         best = _cheapest_as_flown(best, best_az, others[: 1 + ROUTED_AZIMUTHS], laid_at, key)
-    if _shifts_tried(area, settings, fly, best):
+    if _shifts_tried(area, settings, fly, expected):
         # the strips moved across within their room, the cheapest as flown kept: at the
         # azimuth kept, and at the one flight time alone chooses (so the weight never gives a
         # plan dearer than weight 0, which moves its strips there)
@@ -684,7 +684,11 @@ def plan_with(
             mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
             return _assemble(area, setup, settings, pr_az, az, home_xy, replace(mine, strips_shift=shift))
 
-        tries = [(az, s) for az in azimuths for s in STRIP_SHIFTS]  # each centred was routed already
+        # each centred was routed already; an azimuth whose strips have no room is not moved
+        roomy = [
+            az for az in azimuths if _room_m(area, _on_its_tracks(area, setup, settings, fly, pr, az, reach)[1], az)
+        ]
+        tries = [(az, s) for az in roomy for s in STRIP_SHIFTS]
         best, (az_kept, shift) = _cheapest_shift(best, tries, shifted, key)
         if shift:
             note = _shift_note(area, _on_its_tracks(area, setup, settings, fly, pr, az_kept, reach)[1], shift, az_kept)
@@ -740,19 +744,29 @@ def _cheapest_as_flown(
     return best
 
 
-def _shifts_tried(area: SurveyArea, settings: PlanSettings, fly: Flying, best: Candidate) -> bool:
+def _shifts_tried(area: SurveyArea, settings: PlanSettings, fly: Flying, expected: float) -> bool:
     """Whether the strips are moved across within their room (:data:`STRIP_SHIFTS`): on flat
-    ground (a DEM's ground fit lays out its own), for a plan of at most :data:`SHIFT_STATIONS`
-    stations and an outline of at most :data:`WEIGHED_VERTICES` vertices (the layouts and
-    routes it adds are a plan's own cost again, for what is a small share of a large plan)."""
+    ground (a DEM's ground fit lays out its own), for an area of at most :data:`SHIFT_STATIONS`
+    stations as the base and spacing tile it (``expected``: the same whatever the weight on
+    the path outside) and an outline of at most :data:`WEIGHED_VERTICES` vertices (the
+    layouts and routes it adds are a plan's own cost again, for what is a small share of a
+    large plan)."""
     return (
         settings.dem is None
         and settings.corridor is None
         and not fly.closer
         and fly.strips_shift == 0.0
-        and len(best.plan.stations) <= SHIFT_STATIONS
+        and expected <= SHIFT_STATIONS
         and shapely.get_num_coordinates(area.utm) <= WEIGHED_VERTICES
     )
+
+
+def _room_m(area: SurveyArea, pr: lay.Promise, az: float) -> float:
+    """How far (grid metres) the strips at grid azimuth ``az`` may move across either way
+    (:func:`.layout.strip_room`)."""
+    utm = area.utm
+    _, minv, _, maxv = lay.turn_geom(utm, az, utm.centroid.x, utm.centroid.y).bounds
+    return lay.strip_room((minv, maxv), pr)
 
 
 def _cheapest_shift(
@@ -790,9 +804,7 @@ def _cheapest_shift(
 
 def _shift_note(area: SurveyArea, pr: lay.Promise, shift: float, az: float) -> str:
     """What moving the strips across did, in a sentence."""
-    utm = area.utm
-    _, minv, _, maxv = lay.turn_geom(utm, az, utm.centroid.x, utm.centroid.y).bounds
-    moved = abs(shift) * lay.strip_room((minv, maxv), pr) / area.scale_factor
+    moved = abs(shift) * _room_m(area, pr, az) / area.scale_factor
     return (
         f"the strips moved {moved:.1f} m across from centred on the area, within the room their count leaves "
         "(the cheapest as flown of the placements tried: centred, and a half and the whole of that room either way)"

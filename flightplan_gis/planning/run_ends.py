@@ -88,30 +88,36 @@ def lost_cells(
     """The cells of ``area`` (UTM) that keep the promise with the stations ``before`` and not
     with the stations ``after`` (each (u, v, strip) in the frame of pass ``p``, every strip in
     both), counted exactly as the run ends are (cells of both sets' footprint edges, each
-    footprint a tolerance smaller): their centres (n, 2) in the frame; None where the cells
-    are too many."""
+    footprint a tolerance smaller, and again with each a margin smaller, as :func:`_dropped`
+    keeps the room to spare where there was some): their centres (n, 2) in the frame; None
+    where the cells are too many."""
     (ub, vb, sb), (ua, va, sa) = before, after
     half = (0.5 * pr.along - pr.tol, 0.5 * pr.across - pr.tol)
+    m = max(MARGIN_M, MARGIN_SHARE * min(pr.along, pr.across))
+    halves = (half, (half[0] - m, half[1] - m))
     strips, strip_of = np.unique(np.concatenate([sb, sa]), return_inverse=True)
     u, v = np.concatenate([ub, ua]), np.concatenate([vb, va])
-    cells = _cells(p, area, u, v, (half,), len(strips))
+    cells = _cells(p, area, u, v, halves, len(strips))
     if cells is None:
         return None
-    inside, (ranges,) = cells
+    inside, ranges_of = cells
     n = len(ub)
-    kept = [
-        _Count(
-            inside,
-            (ranges[0][part], ranges[1][part], ranges[2][part], ranges[3][part]),
-            strip_of[part],
-            len(strips),
-            pr,
-        ).kept
-        for part in (slice(0, n), slice(n, None))
-    ]
-    rows, cols = np.nonzero(kept[0] & ~kept[1])
-    ue = _edges(np.concatenate([u - half[0], u + half[0]]))
-    ve = _edges(np.concatenate([v - half[1], v + half[1]]))
+    lost = np.zeros(inside.shape, dtype=bool)
+    for ranges in ranges_of:
+        kept = [
+            _Count(
+                inside,
+                (ranges[0][part], ranges[1][part], ranges[2][part], ranges[3][part]),
+                strip_of[part],
+                len(strips),
+                pr,
+            ).kept
+            for part in (slice(0, n), slice(n, None))
+        ]
+        lost |= kept[0] & ~kept[1]
+    rows, cols = np.nonzero(lost)
+    ue = _edges(np.concatenate([u - h[0] for h in halves] + [u + h[0] for h in halves]))
+    ve = _edges(np.concatenate([v - h[1] for h in halves] + [v + h[1] for h in halves]))
     return np.column_stack([0.5 * (ue[cols] + ue[cols + 1]), 0.5 * (ve[rows] + ve[rows + 1])])
 
 

@@ -22,7 +22,8 @@ and with the lines' ends slid in off the lattice where they still lie outside (n
 changed; two paths -0.5 and +0.2 %, their path outside 5 and 14 % less); and with the strips
 moved across within their room and the slides counted exactly (the football field with the 6D
 at 20 m at 90.0 degrees, not 87.5: 1,014 to 993 m, 197 to 110 m outside; the quarry's crosshatch
-1,877 to 1,461 m outside; no image count changed).
+1,877 to 1,461 m outside; no image count changed); and with the slides' gaps kept a trigger interval
+and their room to spare (the quarry's crosshatch 17,106 to 17,109 m, 1,461 to 1,590 m outside).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
