@@ -17,6 +17,7 @@ from flightplan_gis.area import SurveyArea
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.model import PlanSettings
 from flightplan_gis.plan import plan_survey
+from flightplan_gis.planning import pipeline
 from flightplan_gis.terrain import Dem
 from tests.conftest import SAMPLES
 from tests.helpers import EPSG, ONE_FLIGHT
@@ -68,7 +69,9 @@ def _walk(area, setup, settings):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("ground", ["flat", "fractal_follow"])
-def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground):
+def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground, monkeypatch):
+    # the strips centred: moving them across routes more layouts a side (counted below)
+    monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())
     if ground == "flat":
         area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
         # by flight time alone: the weight on the path outside routes more than one azimuth a side
@@ -198,11 +201,13 @@ def test_the_ground_fit_asks_for_layouts_and_calls_no_stage(db):
 
 
 @pytest.mark.slow
-def test_with_the_path_outside_weighed_each_side_routes_at_most_its_compared_azimuths(db):
+def test_with_the_path_outside_weighed_each_side_routes_at_most_its_compared_azimuths(db, monkeypatch):
     """The weight on the path outside routes, on each sensor side, the azimuth it puts first,
     the one flight time alone would choose and the next few by its estimate, and no more; the
     plan kept is one of them and keeps the promise."""
     from flightplan_gis.planning.pipeline import ROUTED_AZIMUTHS
+
+    monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())  # the strips centred (their moves: below)
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     cam = db.get("DJI Mavic 3 Enterprise")
@@ -213,3 +218,18 @@ def test_with_the_path_outside_weighed_each_side_routes_at_most_its_compared_azi
     routed = calls[(ROUTE, "route")]
     assert 2 < routed <= 2 * (2 + ROUTED_AZIMUTHS), routed  # the paddock's azimuths are compared
     assert plan_survey(area, setup, settings).coverage.promised == 1.0
+
+
+@pytest.mark.slow
+def test_moving_the_strips_routes_each_shift_at_two_azimuths_a_side_at_most(db):
+    """With the strips moved across, each sensor side routes, besides its compared azimuths,
+    each shift at the azimuth kept and at the one flight time alone would choose, no more."""
+    from flightplan_gis.planning.pipeline import ROUTED_AZIMUTHS, STRIP_SHIFTS
+
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    cam = db.get("DJI Mavic 3 Enterprise")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    settings = PlanSettings(height_m=60.0, long_side="auto", endurance_min=ONE_FLIGHT)
+    _, calls = _walk(area, setup, settings)
+    routed = calls[(ROUTE, "route")]
+    assert 2 * (2 + len(STRIP_SHIFTS)) <= routed <= 2 * (2 + ROUTED_AZIMUTHS + 2 * len(STRIP_SHIFTS)), routed
