@@ -758,7 +758,20 @@ def _shifts_tried(area: SurveyArea, settings: PlanSettings, fly: Flying, expecte
         and fly.strips_shift == 0.0
         and expected <= SHIFT_STATIONS
         and shapely.get_num_coordinates(area.utm) <= WEIGHED_VERTICES
+        and _concave(area)
     )
+
+
+def _concave(area: SurveyArea) -> bool:
+    """Whether the area has a hole or its outline is concave (short of its convex hull by more
+    than :data:`CONVEX_SHARE` of it): only there does a strip's place across decide what it
+    must fly, a sliver of an arm or of a hole's rim; across a convex field moving the strips
+    moves their ends along the edges, and the layouts it adds would cost the plan's time
+    again for little."""
+    parts = shapely.get_parts(area.utm)
+    if any(shapely.get_num_interior_rings(p) for p in parts):
+        return True
+    return bool(area.outline.area < (1.0 - CONVEX_SHARE) * shapely.convex_hull(area.outline).area)
 
 
 def _room_m(area: SurveyArea, pr: lay.Promise, az: float) -> float:
@@ -885,6 +898,14 @@ def _assemble(
 STRIP_SHIFTS = (-1.0, -0.5, 0.5, 1.0)
 #: The most stations a plan may have for its strips to be moved across (:func:`_shifts_tried`).
 SHIFT_STATIONS = 5_000
+#: An outline short of its convex hull by at most this share of it is taken as convex: its
+#: strips stay centred (:func:`_concave`).
+CONVEX_SHARE = 0.01
+
+#: The most stations a plan may have for its ends to be slid in off the lattice: the exact
+#: count of a larger one's cells is mostly too large to make (:func:`.run_ends.lost_cells`),
+#: and the slides a small share of its path.
+SLIDE_STATIONS = 5_000
 
 #: How many times the ends' slides off the lattice are counted, those near a gap taken back
 #: each time, before the plan keeps its ends on the lattice.
@@ -921,11 +942,14 @@ def _slid_in(
     counted: Callable[[list[lay.Pass]], Candidate],
     laid: Candidate,
 ) -> tuple[Candidate, dense.Slide]:
-    """``laid`` (``drawn``, keeping the promise) with the ends drawn in the most slid in off
-    the lattice as far as they still lie outside (:func:`.dense_ends.slides`), where that
+    """``laid`` (``drawn``, keeping the promise; at most :data:`SLIDE_STATIONS` stations) with
+    the ends drawn in the most slid in off the lattice as far as they still lie outside
+    (:func:`.dense_ends.slides`), where that
     keeps the promise: every point that kept it keeps it, counted exactly (the slides by a
     lost point taken back, :func:`.slides.sliding_losses`), and ``counted``, the slides
     near a gap taken back until it holds."""
+    if sum(p.stations for p in drawn) > SLIDE_STATIONS:  # the exact count would not be made
+        return laid, {}
     slide = dense.slides(drawn, draw, area, pr.forward)
     reach = 0.5 * math.hypot(pr.along, pr.across)
     tries = 0

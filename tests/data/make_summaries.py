@@ -20,10 +20,9 @@ counted cells (path_promise_bound_m 0.3 to 1.4 % higher; nothing else changed), 
 transits along asked by the parity of the places they cross (the bound up to 2.3 % higher);
 and with the lines' ends slid in off the lattice where they still lie outside (no image count
 changed; two paths -0.5 and +0.2 %, their path outside 5 and 14 % less); and with the strips
-moved across within their room and the slides counted exactly (the football field with the 6D
-at 20 m at 90.0 degrees, not 87.5: 1,014 to 993 m, 197 to 110 m outside; the quarry's crosshatch
-1,877 to 1,461 m outside; no image count changed); and with the slides' gaps kept a trigger interval
-and their room to spare (the quarry's crosshatch 17,106 to 17,109 m, 1,461 to 1,590 m outside).
+moved across within their room on concave outlines and the slides counted exactly, their gaps
+kept a trigger interval and their room to spare (the quarry's crosshatch 17,106 to 17,109 m,
+1,877 to 1,590 m outside; no image count changed).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
