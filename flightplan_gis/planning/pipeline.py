@@ -7,7 +7,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 import shapely
@@ -679,19 +679,18 @@ def plan_with(
         if by_time is not None and _turn_deg(by_time, azimuths[0]) > 1e-9:
             azimuths.append(by_time)
 
+        tracks = {az: _on_its_tracks(area, setup, settings, fly, pr, az, reach) for az in azimuths}
+
         def shifted(at: tuple[float, float]) -> Candidate:
             az, shift = at
-            mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
+            mine, pr_az = tracks[az]
             return _assemble(area, setup, settings, pr_az, az, home_xy, replace(mine, strips_shift=shift))
 
         # each centred was routed already; an azimuth whose strips have no room is not moved
-        roomy = [
-            az for az in azimuths if _room_m(area, _on_its_tracks(area, setup, settings, fly, pr, az, reach)[1], az)
-        ]
-        tries = [(az, s) for az in roomy for s in STRIP_SHIFTS]
+        tries = [(az, s) for az in azimuths if _room_m(area, tracks[az][1], az) for s in STRIP_SHIFTS]
         best, (az_kept, shift) = _cheapest_shift(best, tries, shifted, key)
         if shift:
-            note = _shift_note(area, _on_its_tracks(area, setup, settings, fly, pr, az_kept, reach)[1], shift, az_kept)
+            note = _shift_note(area, tracks[az_kept][1], shift, az_kept)
             best = replace(best, plan=replace(best.plan, notes=best.plan.notes + (note,)))
     plan = best.plan
     if plan.coverage.promised < 1.0:
@@ -721,27 +720,43 @@ def _cheapest_as_flown(
     the cheapest routed (``key``); one that cannot be routed (a no-fly zone in the way, a
     battery short of a station) or laid out is no choice, and where even ``best`` cannot be,
     the one kept says why when it is routed."""
+    return _cheapest(best, [az for az in others if _turn_deg(az, best_az) >= 1e-9], laid_at, key)[0]
 
-    def cost_of(c: Candidate) -> tuple[float, int] | None:
-        try:
-            return key(c.routed())
-        except InputError:
-            return None
 
-    cost = cost_of(best)
-    for az in others:
-        if _turn_deg(az, best_az) < 1e-9:
-            continue
+_T = TypeVar("_T")
+
+
+def _cost_as_flown(c: Candidate, key: Callable[[FlightPlan], tuple[float, int]]) -> tuple[float, int] | None:
+    """``key`` of the candidate routed; None where it cannot be routed."""
+    try:
+        return key(c.routed())
+    except InputError:
+        return None
+
+
+def _cheapest(
+    best: Candidate,
+    tries: list[_T],
+    laid_at: Callable[[_T], Candidate],
+    key: Callable[[FlightPlan], tuple[float, int]],
+) -> tuple[Candidate, int | None]:
+    """Of ``best`` and the layouts ``laid_at`` each of ``tries`` that keep the promise as well,
+    the cheapest routed (``key``), and the index of its try (None: ``best``); a layout that
+    cannot be laid out or routed is no choice, and a ``best`` that cannot be routed gives way
+    to any that can."""
+    cost: tuple[float, int] | None = _cost_as_flown(best, key)
+    kept: int | None = None
+    for i, at in enumerate(tries):
         try:
-            alt = laid_at(az)
-        except InputError:  # nothing laid out at that azimuth
+            alt = laid_at(at)
+        except InputError:  # nothing laid out there
             continue
         if alt.plan.coverage.promised < best.plan.coverage.promised - 1e-9:
             continue
-        alt_cost = cost_of(alt)
+        alt_cost = _cost_as_flown(alt, key)
         if alt_cost is not None and (cost is None or alt_cost < cost):
-            best, cost = alt, alt_cost
-    return best
+            best, cost, kept = alt, alt_cost, i
+    return best, kept
 
 
 def _shifts_tried(area: SurveyArea, settings: PlanSettings, fly: Flying, expected: float) -> bool:
@@ -791,28 +806,11 @@ def _cheapest_shift(
     """Of ``best`` and the layouts ``tries`` (each a grid azimuth and the share of their room
     its strips are moved across by) that keep the promise as well, the cheapest routed
     (``key``), and its azimuth and shift; a layout that cannot be routed or laid out is no
-    choice."""
-
-    def cost_of(c: Candidate) -> tuple[float, int] | None:
-        try:
-            return key(c.routed())
-        except InputError:
-            return None
-
-    cost, kept = cost_of(best), (best.plan.grid_azimuth_deg, 0.0)
-    if cost is None:
-        return best, kept
-    for at in tries:
-        try:
-            alt = laid_at(at)
-        except InputError:
-            continue
-        if alt.plan.coverage.promised < best.plan.coverage.promised - 1e-9:
-            continue
-        alt_cost = cost_of(alt)
-        if alt_cost is not None and alt_cost < cost:
-            best, cost, kept = alt, alt_cost, at
-    return best, kept
+    choice, and a ``best`` that cannot be routed is kept (it says why when it is)."""
+    if _cost_as_flown(best, key) is None:
+        return best, (best.plan.grid_azimuth_deg, 0.0)
+    kept, won = _cheapest(best, tries, laid_at, key)
+    return kept, (kept.plan.grid_azimuth_deg, 0.0) if won is None else tries[won]
 
 
 def _shift_note(area: SurveyArea, pr: lay.Promise, shift: float, az: float) -> str:

@@ -47,8 +47,8 @@ _Run = tuple[int, float, int, int, int]
 #: Each station's cell index ranges for one size of footprint: (u from, u to, v from, v to),
 #: each "to" exclusive.
 _Ranges = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-#: Which cells meet the area, and each footprint size's ranges.
-_Cells = tuple[np.ndarray, list[_Ranges]]
+#: Which cells meet the area, each footprint size's ranges, and the cells' edges (along, across).
+_Cells = tuple[np.ndarray, list[_Ranges], tuple[np.ndarray, np.ndarray]]
 #: A station's cells (rows, columns) and their counts without it.
 _Change = tuple[slice, slice, np.ndarray, np.ndarray]
 
@@ -100,7 +100,7 @@ def lost_cells(
     cells = _cells(p, area, u, v, halves, len(strips))
     if cells is None:
         return None
-    inside, ranges_of = cells
+    inside, ranges_of, (ue, ve) = cells
     n = len(ub)
     lost = np.zeros(inside.shape, dtype=bool)
     for ranges in ranges_of:
@@ -116,8 +116,6 @@ def lost_cells(
         ]
         lost |= kept[0] & ~kept[1]
     rows, cols = np.nonzero(lost)
-    ue = _edges(np.concatenate([u - h[0] for h in halves] + [u + h[0] for h in halves]))
-    ve = _edges(np.concatenate([v - h[1] for h in halves] + [v + h[1] for h in halves]))
     return np.column_stack([0.5 * (ue[cols] + ue[cols + 1]), 0.5 * (ve[rows] + ve[rows + 1])])
 
 
@@ -153,7 +151,7 @@ def _cells(
         )
         for h in halves
     ]
-    return inside, ranges
+    return inside, ranges, (ue, ve)
 
 
 class _Count:
@@ -213,7 +211,7 @@ def _dropped(
     """Greedily, from each run's two ends inwards: the stations without which every cell
     keeps the promise it kept, counted with the whole footprints and with footprints shrunk by
     the margin (so that what had room to spare keeps it)."""
-    inside, ranges = cells
+    inside, ranges, _ = cells
     strips, strip_of = np.unique(strip, return_inverse=True)
     counts = [_Count(inside, r, strip_of, len(strips), pr) for r in ranges]
     drop = np.zeros(len(strip), dtype=bool)
