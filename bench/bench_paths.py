@@ -4,8 +4,9 @@ Prints, measured in one run, each case beside its baseline and the ratio:
 
 - a 10 km² disc outlined with 100,000 vertices against its 10-vertex twin (goal <= 2x);
 - 100 km² with 1000 ponds against the same square without them (goal <= 3x);
-- ordering 2000 cells of photo lines against 200 (a linear order gives about 10x; the goal
-  is 2000 cells in under 0.5 s);
+- ordering 2000 cells of photo lines against 200, nearest entry first (a linear order gives
+  about 10x; the goal is 2000 cells in under 0.5 s), and the search that shortens the order's
+  hops on the 200 against the nearest-first order alone;
 - the battery split of a 4 km² plan into many flights against one flight;
 - the start-up of a small `flightplan plan --json` against `python -c "import numpy,
   shapely, pyproj"` (goal under 0.4 s);
@@ -73,6 +74,19 @@ def staggered_segments(cells: int):
     return segs
 
 
+def _ordering() -> list[tuple[str, float, float]]:
+    """The nearest-first order of 2000 cells against 200, and the search after it on the 200."""
+    small, big = staggered_segments(200), staggered_segments(2000)
+    assert len(ordering._cells(big)) == 2000
+    base, _ = best(lambda: ordering.nearest_first(small, (0.0, 0.0)))
+    t, _ = best(lambda: ordering.nearest_first(big, (0.0, 0.0)))
+    searched, _ = best(lambda: ordering.order_segments(small, (0.0, 0.0)))
+    return [
+        ("segment order, 2000 vs 200 cells", t, base),
+        ("order search + nearest first vs nearest, 200", searched, base),
+    ]
+
+
 def main() -> int:
     cam = CameraDatabase.load(use_user_file=False).get("DJI Phantom 4 RTK")
     setup = ImagingSetup(cam, 8.8, epoch_s=2.5)
@@ -92,11 +106,7 @@ def main() -> int:
     base, _ = best(plan_of(shapely.box(-5000, -5000, 5000, 5000)), repeat=1)
     t, _ = best(plan_of(ponds(1000)), repeat=1)
     rows.append(("100 km², 1000 ponds vs none", t, base))
-    small, big = staggered_segments(200), staggered_segments(2000)
-    assert len(ordering._cells(big)) == 2000
-    base, _ = best(lambda: ordering.order_segments(small, (0.0, 0.0)))
-    t, _ = best(lambda: ordering.order_segments(big, (0.0, 0.0)))
-    rows.append(("segment order, 2000 vs 200 cells", t, base))
+    rows += _ordering()
     field = area_from_metres(shapely.box(-1000, -1000, 1000, 1000))
     home = tuple(float(v[0]) for v in field.lonlat([500000.0], [5000000.0]))
     field40 = area_from_metres(shapely.box(0, 0, 800, 500))  # 40 ha

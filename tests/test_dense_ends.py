@@ -16,6 +16,7 @@ from flightplan_gis.area import SurveyArea
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.planning import dense_ends
+from flightplan_gis.planning import layout as lay
 from tests.conftest import SAMPLES
 from tests.independent import length_outside, promise_share
 
@@ -158,3 +159,31 @@ def test_the_distance_out_of_the_area_is_shapelys_on_holes_and_parts():
     assert (want == 0).any() and (want > 0).any()
     assert shapely.contains_xy(hole, xy[:, 0], xy[:, 1]).any()  # points in the hole: out of the area
     assert np.allclose(got, want, atol=1e-9)
+
+
+@pytest.mark.parametrize("span,out0,out1", [(4, 56.2, 12.5), (4, 12.5, 56.2), (5, 40.0, 40.0), (6, 60.0, 30.0)])
+def test_a_short_line_with_both_ends_out_is_drawn_in_as_far_as_its_spacing_allows(span, out0, out1):
+    """A line of one run too short for an end stretch at each end (a short line along a slanted
+    edge): both ends drawn in by what they lie outside would space its stations closer than
+    half a base, so the end less far out gives up its draw first; the end farther out still
+    comes in, and the run's stations stay at least half a base apart."""
+    base = 20.0
+    sg = lay.Segment(1, 0.0, 0.0, span * base, 0, span, runs=((0, span),))
+    p = lay.Pass(0.0, (0.0, 0.0), 0.0, base, 30.0, 1, (sg,))
+    pr = lay.Promise(forward=5, side=2, base=base, spacing=30.0, along=100.0, across=75.0)
+    # the outline: a box the line's two ends lie out0 and out1 outside of
+    area = shapely.box(out0, -50.0, span * base - out1, 50.0)
+    draw = dense_ends.proposed([p], pr, area)
+    ks, ke = draw.get((0, 0, 0), 0), draw.get((0, 0, 1), 0)
+    assert ks + ke > 0
+    far, near = (ks, ke) if out0 >= out1 else (ke, ks)
+    assert far == min(2, int(np.ceil(max(out0, out1) / base)))  # the farther end drawn in fully
+    left = span - ks - ke
+    assert left >= 1 and left / span >= dense_ends.LEAST_SHARE
+    # what was given up could not be kept: a base more on the nearer end spaces them too close
+    wanted = min(2, int(np.ceil(min(out0, out1) / base)))
+    if near < wanted:
+        assert (span - ks - ke - 1) / span < dense_ends.LEAST_SHARE or span - ks - ke - 1 < 1
+    pieces = dense_ends._stretches(0, span, ks, ke, pr.forward - 1)
+    assert all(s >= dense_ends.LEAST_SHARE for _, _, s in pieces)
+    assert (pieces[0][0], pieces[-1][1]) == (ks, span - ke)

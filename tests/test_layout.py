@@ -239,7 +239,7 @@ def test_segment_order_equals_the_brute_force_greedy(seed):
             segs.append(lay.Segment(k + 1, k * 25.0, u0, u1, 0, 0))
             u = u1
     start = (float(rng.uniform(-600, 600)), float(rng.uniform(-100, 800)))
-    assert ordering.order_segments(segs, start) == _greedy_reference(segs, start)
+    assert ordering.nearest_first(segs, start) == _greedy_reference(segs, start)
 
 
 @pytest.mark.slow

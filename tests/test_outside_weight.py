@@ -23,12 +23,14 @@ SAMPLES = Path(__file__).resolve().parent.parent / "sample_areas"
 
 
 def _paddock(db):
-    """The paddock sample with the Mavic 3 Enterprise at 60 m, the faster sensor side: flown
-    by flight time alone, 14 % of its path is outside the paddock's outline."""
+    """The paddock sample with the Mavic 3 Enterprise at 80 m, the faster sensor side: flown
+    by flight time alone, 19 % of its path is outside the paddock's outline (at 60 m the
+    lines' order flies the azimuth of least time with the least outside too, and the weight
+    has nothing to choose)."""
     cam = db.get("DJI Mavic 3 Enterprise")
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
-    return area, setup, PlanSettings(height_m=60, long_side="auto")
+    return area, setup, PlanSettings(height_m=80, long_side="auto")
 
 
 def _outside_m(plan) -> float:
@@ -70,7 +72,7 @@ def test_the_command_line_takes_the_weight(tmp_path):
     for w in ("0", "1"):
         r = flightplan_in_process(
             "plan", str(SAMPLES / "paddock_with_dam.geojson"), "--camera", "DJI Mavic 3 Enterprise",
-            "--height", "60", "--out", str(tmp_path / w), "--format", "kml", "--outside-weight", w,
+            "--height", "80", "--out", str(tmp_path / w), "--format", "kml", "--outside-weight", w,
         )  # fmt: skip
         assert r.returncode == 0, r.stderr
         runs[w] = next(ln for ln in r.stdout.splitlines() if ln.startswith("Strips"))
@@ -271,7 +273,7 @@ def test_an_azimuth_that_cannot_be_flown_is_no_choice():
         def routed():
             if cost is None:
                 raise InputError("flight 1 cannot reach every segment without crossing a no-fly zone")
-            return SimpleNamespace(cost=cost)
+            return SimpleNamespace(cost=cost, settings=SimpleNamespace(reach_of=None))  # no reach to keep within
 
         return SimpleNamespace(
             plan=SimpleNamespace(coverage=SimpleNamespace(promised=promised)), routed=routed, cost=cost

@@ -16,7 +16,7 @@ from pyproj import Transformer
 from flightplan_gis.export import write_outputs
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.planning import pipeline
+from flightplan_gis.planning import line_order, pipeline
 from tests.helpers import area_from_metres
 
 
@@ -39,7 +39,7 @@ def p4rtk(db):
     return ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
 
 
-@pytest.mark.parametrize("seed", [2, 6])
+@pytest.mark.parametrize("seed", [6, 15])
 def test_no_path_goes_farther_out_than_half_a_footprint(seed, p4rtk, monkeypatch, tmp_path):
     monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())  # the strips centred, the control's as the plan's
     area = _star(seed)
@@ -55,12 +55,16 @@ def test_no_path_goes_farther_out_than_half_a_footprint(seed, p4rtk, monkeypatch
     lonlat = [(it["params"][5], it["params"][4]) for it in items if it["command"] == 16]
     wps = np.column_stack(to_utm.transform(*np.array(lonlat).T))
     assert _farthest([shapely.LineString(wps)], outline) <= half + 1e-6
-    # the control: with the transits anywhere, the same area's path goes farther out
+    # the control: with the transits anywhere, the same area's path goes farther out (both
+    # with the lines nearest first: the order's search alone keeps this star's path within)
+    monkeypatch.setattr(line_order, "SEARCH_LINES", 0)
+    near = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    assert _farthest([shapely.LineString(f.path) for f in near.flights], outline) <= half + 1e-6
     monkeypatch.setattr(pipeline, "_within_reach", lambda area, settings, fly: settings)
     free = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
-    assert free.images == plan.images
+    assert free.images == near.images
     assert _farthest([shapely.LineString(f.path) for f in free.flights], outline) > half
-    assert plan.path_length_m <= 1.02 * free.path_length_m  # and the way round costs little
+    assert near.path_length_m <= 1.02 * free.path_length_m  # and the way round costs little
 
 
 def test_a_no_fly_zone_the_reach_leaves_no_way_round_is_still_kept_out_of(p4rtk):
@@ -74,3 +78,23 @@ def test_a_no_fly_zone_the_reach_leaves_no_way_round_is_still_kept_out_of(p4rtk)
     plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02, no_fly=wall))
     for f in plan.flights:
         assert wall.buffer(-1e-3).intersection(shapely.LineString(f.path)).length < 1e-3
+
+
+def test_of_the_layouts_compared_one_whose_path_stays_within_reach_is_kept(p4rtk, monkeypatch):
+    """A star whose cheapest layout by flight time (its path outside weighed) flies a photo
+    line 57 m out of the outline, past half the footprint's 54.7 m (at that azimuth a line
+    crosses a notch): of the layouts the planner routes, it keeps the cheapest that stays
+    within (the strips centred, as the control was found)."""
+    monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())
+    area = _star(29)
+    outline = shapely.Polygon(area.utm.exterior)
+    plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    half = 0.5 * float(plan.figures.footprint_along_m) * area.scale_factor
+    assert plan.coverage.promised == 1.0
+    assert _farthest([shapely.LineString(f.path) for f in plan.flights], outline) <= half + 1e-6
+    # the control: by the cost alone the plan goes farther out, and costs no more
+    monkeypatch.setattr(pipeline, "_beyond_reach", lambda plan: False)
+    cheapest = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    assert _farthest([shapely.LineString(f.path) for f in cheapest.flights], outline) > half
+    key = pipeline.cost_key(cheapest.speed_ms)
+    assert key(cheapest) <= key(plan)

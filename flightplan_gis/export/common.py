@@ -284,6 +284,14 @@ def _slows(plan: FlightPlan, s: FlightSegment, t: FlightSegment, style: Style) -
     return ct is not None and (cs is None or ct < cs)
 
 
+def _along_zone(plan: FlightPlan, no_fly: BaseGeometry | None) -> BaseGeometry | None:
+    """What an approach or an overrun along its line stops short of: the no-fly zones, and
+    the ground beyond the transits' reach where the plan keeps them within it (the path's
+    turns do; a run's approach or overrun past its end must too)."""
+    wide = plan.settings.avoid_transits
+    return no_fly if wide is None or wide.is_empty else wide
+
+
 def _lead_in(
     plan: FlightPlan, segs: list[FlightSegment], n: int, pts: list[_Point], style: Style, no_fly: BaseGeometry | None
 ) -> tuple[float, float] | None:
@@ -298,7 +306,7 @@ def _lead_in(
     a = style.approach_m
     if n > 0 and segs[n - 1].line == s.line and segs[n - 1].flight == s.flight:  # runs of one line
         a = min(a, 0.5 * math.dist(segs[n - 1].end, s.start))
-    a = free_length(s.start, (-u[0], -u[1]), a, no_fly)
+    a = free_length(s.start, (-u[0], -u[1]), a, _along_zone(plan, no_fly))
     prev = pts[-1][:2] if pts else None
     while a > 0.05 and prev is not None and _crosses(prev, (s.start[0] - u[0] * a, s.start[1] - u[1] * a), no_fly):
         a *= 0.5  # the way to the approach would cut a zone: a shorter one
@@ -319,7 +327,7 @@ def _run_end(
         o = min(o, 0.5 * math.dist(s.end, s.lead_out))
     if n + 1 < len(segs) and segs[n + 1].line == s.line:
         o = min(o, 0.5 * math.dist(s.end, segs[n + 1].start))
-    o = free_length(s.end, u, o, no_fly)
+    o = free_length(s.end, u, o, _along_zone(plan, no_fly))
     x, y, z = s.profile[last]
     if last > 0 and o > 0:  # on along the last leg's climb, so the last station is flown at its height
         px, py, pz = s.profile[last - 1]
@@ -331,7 +339,13 @@ def _run_end(
         return [(*past, WpKind.START, n + 1, t, t.speeds[0] if t.speeds else None)]
     if join is Join.THROUGH:  # the trigger on through the gap, slowed here for the next run
         t = segs[n + 1]
-        return [(*past, WpKind.FOLLOW, n + 1, t, t.speed_in)] if _slows(plan, s, t, style) else []
+        if not _slows(plan, s, t, style):
+            return []
+        # this run's trigger distance is on over the gap: no faster there than this run's last
+        # leg and its cap (a dense end's stretch flown into its line's next run is slower than
+        # the gap's own speed, its trigger distance shorter)
+        own = _slower(s.speeds[-1] if s.speeds else None, segment_cap(plan, s, style))
+        return [(*past, WpKind.FOLLOW, n + 1, t, _slower(t.speed_in, own))]
     return [(*past, WpKind.END, n, s, _speed_on(segs, n))]
 
 

@@ -86,6 +86,8 @@ def rank_azimuths_both(
             p = lay.layout_pass(area_utm, az, pr, no_fly, centre)
             start = lay.turn(start_xy[0], start_xy[1], az, *centre) if start_xy is not None else None
             v = speed if pace is None else float(pace(np.array([az]))[0])
+            # the shortest order (its path outside is estimated on it below; the sequence of
+            # the layout kept weighs it in its order too)
             order = order_segments(list(p.segments), start)
             t = estimate_time(p, v, turn_s, start, order)
             weighed = t

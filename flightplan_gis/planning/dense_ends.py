@@ -78,6 +78,33 @@ def proposed(passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry) -> Dra
         a, b = sg.runs[0] if key[2] == 0 else sg.runs[-1]
         if k > 0 and b - a >= 1:
             out[key] = k
+    return _fitted(out, passes, m)
+
+
+def _fitted(draw: Draw, passes: list[lay.Pass], m: int) -> Draw:
+    """The draw with a line of one run too short for both its ends' draws (:func:`_stretches`:
+    its stations, spaced evenly between its new ends, closer than :data:`LEAST_SHARE` of the
+    base) drawn in as far as it can be: the end drawn in less given up first, a base at a
+    time, so that the end farther out still comes in."""
+    out = dict(draw)
+    for pi, si, _ in [k for k in draw if k[2] == 0 and (k[0], k[1], 1) in draw]:
+        sg = passes[pi].segments[si]
+        if len(sg.runs) != 1:
+            continue
+        span = sg.runs[0][1] - sg.runs[0][0]
+        if span >= 2 * m + 1:  # an end stretch of its own each
+            continue
+        ks, ke = out[(pi, si, 0)], out[(pi, si, 1)]
+        while ks and ke and (span - ks - ke < 1 or (span - ks - ke) / span < LEAST_SHARE):
+            if ke <= ks:
+                ke -= 1
+            else:
+                ks -= 1
+        for side, k in ((0, ks), (1, ke)):
+            if k:
+                out[(pi, si, side)] = k
+            else:
+                del out[(pi, si, side)]
     return out
 
 

@@ -1,15 +1,28 @@
 """The photo lines in flight order: cells of adjacent strips joined one to one, flown
-boustrophedon, the nearest cell's entry next (a grid of buckets keeps it near linear)."""
+boustrophedon, the nearest cell's entry next (a grid of buckets keeps it near linear); then
+the hops between the lines shortened by a local search over the order (:func:`shorter`).
+
+The nearest entry next leaves long hops where the shape makes it walk into a corner: a
+comb's teeth, a field whose strips cross an inlet, lines left behind and flown last. The
+search moves a line, or two or three in a row, to another place in the order, either way
+round, and flies a stretch of the order backwards (2-opt), one move at a time, the one that
+shortens the closed path the most, until none does. The hops it counts are straight lines
+between the lines' ends, from home and back where there is one (a closed tour otherwise: the
+plan then starts and ends at its first station); the lines' own lengths are the same in every
+order, as is the number of turns."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
+from shapely.geometry.base import BaseGeometry
 
 from .layout import Segment
+from .scanlines import ring_edges
 
 
 def _cells(segments: list[Segment]) -> list[list[int]]:
@@ -44,7 +57,46 @@ def _cells(segments: list[Segment]) -> list[list[int]]:
     return cells
 
 
-def order_segments(segments: list[Segment], start_uv: ArrayLike | None = None) -> list[tuple[int, bool]]:
+#: A line order: (segment index, flown reversed), in flight order.
+Order = list[tuple[int, bool]]
+
+#: A pass of more lines than this keeps the nearest-entry order: each move of the search
+#: compares every pair of places in the order.
+SEARCH_LINES = 300
+#: The search stops after this many moves a line (each shortens the path; it stops sooner
+#: where no move does).
+MOVES_A_LINE = 8
+#: A move is taken only where it shortens the path by more than this (grid metres).
+SHORTER_BY = 1e-6
+
+
+@dataclass(frozen=True)
+class Outside:
+    """What a hop outside the area costs the search: the area's outline (its holes filled) in
+    the pass's strip frame, and each metre outside counted ``1 + weight`` times (the plan's
+    outside weight)."""
+
+    outline: BaseGeometry
+    weight: float
+
+
+def order_segments(
+    segments: list[Segment],
+    start_uv: ArrayLike | None = None,
+    outside: Outside | None = None,
+    end: End = None,
+) -> Order:
+    """Flight order: (segment index, reversed?), the nearest entry first
+    (:func:`nearest_first`) and then shortened (:func:`shorter`, ``end`` where the path goes
+    after the last line); with ``outside``, the shortest order made cheaper again with the
+    path outside weighed, so it never costs more, weighed, than the order with no weight."""
+    shortest = shorter(segments, nearest_first(segments, start_uv), start_uv, None, end)
+    if outside is None or outside.weight <= 0.0:
+        return shortest
+    return shorter(segments, shortest, start_uv, outside, end)
+
+
+def nearest_first(segments: list[Segment], start_uv: ArrayLike | None = None) -> Order:
     """Flight order: (segment index, reversed?) cell by cell, nearest cell next.
 
     Each cell can be entered at either end of its first or its last line; the next cell is
@@ -68,7 +120,7 @@ def order_segments(segments: list[Segment], start_uv: ArrayLike | None = None) -
                 exit_[c, k] = (last.u0 if last_rev else last.u1, last.v)
     nearest = _NearestEntry(entry.reshape(-1, 2))
     pos = np.asarray(start_uv, dtype=float) if start_uv is not None else None
-    order: list[tuple[int, bool]] = []
+    order: Order = []
     for _ in range(ncell):
         flat = nearest.lowest() if pos is None else nearest.pop_nearest(pos)
         c, k = divmod(flat, 4)
@@ -79,6 +131,219 @@ def order_segments(segments: list[Segment], start_uv: ArrayLike | None = None) -
             rev = not rev
         pos = exit_[c, k]
     return order
+
+
+#: Where the path goes after a pass's last line: back to its start (None), to a point, or
+#: on anywhere (``"free"``: the next pass starts where this one ends).
+End = tuple[float, float] | str | None
+
+
+def shorter(
+    segments: list[Segment],
+    order: Order,
+    start_uv: ArrayLike | None = None,
+    outside: Outside | None = None,
+    end: End = None,
+) -> Order:
+    """``order`` with its hops shortened: the path through the lines' ends from ``start_uv``
+    to ``end`` (back to ``start_uv``, a point, or ``"free"``: anywhere; with no start, a
+    closed tour) made cheaper one move at a time, the move that saves most first, until no
+    move does or :data:`MOVES_A_LINE` a line are made. A move takes a line, or two or three
+    that follow each other, out of the order and puts them in another place, either way round
+    (or-opt), or flies a stretch of the order backwards, each of its lines the other way
+    (2-opt). A hop costs its length, and with ``outside`` its length outside the outline
+    ``outside.weight`` times more (:func:`hop_costs`). Never costlier than ``order``;
+    ``order`` itself on a pass of more than :data:`SEARCH_LINES` lines."""
+    n = len(order)
+    if n < 2 or n > SEARCH_LINES:
+        return order
+    pts = np.array([[(s.u0, s.v), (s.u1, s.v)] for s in segments], dtype=float).reshape(-1, 2)
+    node = [i for i, _ in order]
+    back = [bool(r) for _, r in order]
+    home = start_uv is not None
+    if home:  # the ends: a node of no length first, entered at the end and left from the start
+        start = np.asarray(start_uv, dtype=float).reshape(2)
+        to = start if end is None or isinstance(end, str) else np.asarray(end, dtype=float).reshape(2)
+        pts = np.concatenate([pts, to.reshape(1, 2), start.reshape(1, 2)])
+        node, back = [len(segments)] + node, [False] + back
+    cost = hop_costs(pts, outside)
+    if home and end == "free":
+        cost[:, 2 * len(segments)] = 0.0  # the last line's end goes on, at no cost here
+    near = _nearest(cost)
+    for _ in range(MOVES_A_LINE * n):
+        found = _best(cost, near, node, back, fixed_first=home)
+        if found is None:
+            break
+        gain, move = found
+        if gain >= -SHORTER_BY:
+            break
+        node, back = move(node, back)
+    if home:  # the ends' node stays first
+        node, back = node[1:], back[1:]
+    return list(zip(node, back))
+
+
+_Move = tuple[float, Callable[[list[int], list[bool]], tuple[list[int], list[bool]]]]
+
+
+#: The outside part of the hops' cost is counted only where hops times the outline's edges
+#: are at most this many (else the hops cost their length alone).
+OUTSIDE_WORK = 2_000_000
+#: A stretch of a hop whose midpoint is this close to the outline (m) is on it, not outside.
+ON_EDGE_M = 1e-7
+
+
+def hop_costs(pts: np.ndarray, outside: Outside | None = None) -> np.ndarray:
+    """What the straight hop between every two of ``pts`` ((k, 2), strip frame) costs: its
+    length, and with ``outside`` its length outside the outline ``outside.weight`` times
+    more: where it crosses the outline's edges it goes in or out, and the stretches between
+    are outside where their midpoints are."""
+    d: np.ndarray = np.hypot(pts[:, None, 0] - pts[None, :, 0], pts[:, None, 1] - pts[None, :, 1])
+    if outside is None or outside.weight <= 0.0 or len(pts) < 2:
+        return d
+    edges = ring_edges(outside.outline).reshape(-1, 2, 2)
+    i, j = np.triu_indices(len(pts), 1)
+    if not len(edges) or len(i) * len(edges) > OUTSIDE_WORK:
+        return d
+    p, r = pts[i], pts[j] - pts[i]  # each hop p + t r, 0 <= t <= 1
+    a, s = edges[:, 0], edges[:, 1] - edges[:, 0]
+    den = r[:, None, 0] * s[None, :, 1] - r[:, None, 1] * s[None, :, 0]
+    qp = a[None, :, :] - p[:, None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (qp[..., 0] * s[None, :, 1] - qp[..., 1] * s[None, :, 0]) / den
+        w = (qp[..., 0] * r[:, None, 1] - qp[..., 1] * r[:, None, 0]) / den
+    hit = (np.abs(den) > 1e-12) & (t > 0.0) & (t < 1.0) & (w >= 0.0) & (w <= 1.0)
+    # a hop that crosses no edge lies all inside or all outside: as its ends do that lie off
+    # the outline's edges (a point on an edge, a rounding off it, may be either)
+    inside, on = _where(pts, edges)
+    side = np.where(on, 0, np.where(inside, 1, -1))
+    which = np.where(side[i] != 0, side[i], side[j])
+    share = (which < 0).astype(float)
+    cut = np.flatnonzero(hit.any(axis=1) | (which == 0))
+    if len(cut):  # the stretches between the crossings: outside where their midpoints are
+        cuts = np.sort(np.where(hit[cut], t[cut], np.inf), axis=1)
+        cuts = np.concatenate([np.zeros((len(cut), 1)), np.minimum(cuts, 1.0), np.ones((len(cut), 1))], axis=1)
+        lo, hi = cuts[:, :-1], cuts[:, 1:]
+        rows, cols = np.nonzero(hi > lo + 1e-12)
+        mid = p[cut[rows]] + (0.5 * (lo + hi))[rows, cols, None] * r[cut[rows]]
+        # a stretch along an edge is inside, as the plan's outside length counts it
+        inside, on = _where(mid, edges)
+        out = ~(inside | on)
+        part = np.zeros(len(cut))
+        np.add.at(part, rows[out], (hi - lo)[rows[out], cols[out]])
+        share[cut] = part
+    extra = np.zeros_like(d)
+    extra[i, j] = outside.weight * share * d[i, j]
+    cost: np.ndarray = d + extra + extra.T
+    return cost
+
+
+def _where(xy: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Whether each point ``xy`` ((m, 2)) lies inside the rings of ``edges`` ((e, 2, 2)), by the
+    even-odd rule, and whether it lies within :data:`ON_EDGE_M` of an edge."""
+    (x0, y0), (x1, y1) = edges[:, 0].T, edges[:, 1].T
+    px, py = xy[:, 0, None], xy[:, 1, None]
+    straddle = (y0 > py) != (y1 > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
+    inside = (straddle & (px < cross)).sum(axis=1) % 2 == 1
+    dx, dy = x1 - x0, y1 - y0
+    length2 = dx * dx + dy * dy
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.clip(np.where(length2 > 0, ((px - x0) * dx + (py - y0) * dy) / length2, 0.0), 0.0, 1.0)
+    near = np.hypot(px - (x0 + f * dx), py - (y0 + f * dy)).min(axis=1) <= ON_EDGE_M
+    return inside, near
+
+
+#: The search's moves make only hops to each point's this many nearest points (by cost).
+NEAREST = 10
+
+
+def _nearest(cost: np.ndarray) -> np.ndarray:
+    """Each point's :data:`NEAREST` nearest other points by ``cost`` (all of them where
+    there are fewer)."""
+    k = min(NEAREST, len(cost) - 1)
+    c = cost + np.diag(np.full(len(cost), np.inf))
+    near: np.ndarray = np.argpartition(c, k - 1, axis=1)[:, :k] if k < len(cost) - 1 else np.argsort(c, axis=1)[:, :k]
+    return near
+
+
+def _best(
+    cost: np.ndarray, near: np.ndarray, node: list[int], back: list[bool], fixed_first: bool = False
+) -> _Move | None:
+    """The move that shortens the closed path most, of those whose new hops go to a point's
+    nearest points (``near``): a 2-opt, the stretch ``a..b`` of the order flown backwards
+    (the place before ``a`` then hops to ``b``'s exit, ``a``'s entry to the place after
+    ``b``; a stretch and the rest of the cycle flown backwards are one move, so the whole
+    cycle is left out), or an or-opt, one to three places ``a..`` taken out (the place before
+    them hops to the place after) and put between the places ``c`` and ``c + 1``, in their
+    order or backwards. ``fixed_first``: no move takes the first place (the path's ends)."""
+    n = len(node)
+    idx, flip = np.asarray(node), np.asarray(back, dtype=np.int64)
+    entry, exit_ = 2 * idx + flip, 2 * idx + 1 - flip  # each place's points, as it is flown
+    place = np.zeros(len(near), dtype=np.int64)
+    leaves = np.zeros(len(near), dtype=bool)
+    place[entry], place[exit_] = np.arange(n), np.arange(n)
+    leaves[exit_] = True
+
+    def hops(frm: np.ndarray, exits: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(place p, place q) where ``frm[p]``'s nearest points hold q's exit (or entry)."""
+        q = near[frm]
+        rows, cols = np.nonzero(leaves[q] == exits)
+        return rows, place[q[rows, cols]]
+
+    ex, ee, xx, xe = hops(entry, True), hops(entry, False), hops(exit_, True), hops(exit_, False)
+    moves: list[tuple[float, str, int, int, int, bool]] = []
+    # 2-opt: the place before a hops to b's exit, or a's entry to the place after b
+    a = np.concatenate([(xx[0] + 1) % n, ee[0]])
+    b = np.concatenate([xx[1], (ee[1] - 1) % n])
+    keep = (b >= a) & ~((a == 0) & (b == n - 1)) & (a >= int(fixed_first))
+    a, b = a[keep], b[keep]
+    if len(a):
+        p, q = exit_[(a - 1) % n], entry[(b + 1) % n]
+        gain = cost[p, exit_[b]] + cost[entry[a], q] - cost[p, entry[a]] - cost[exit_[b], q]
+        k = int(np.argmin(gain))
+        moves.append((float(gain[k]), "reverse", int(a[k]), int(b[k]), 0, False))
+    for length in (1, 2, 3):
+        if n < length + 2:
+            break
+        # the hop into the block from c (to its entry, or backwards to its last exit), or out
+        # of it to c + 1 (from its last exit, or backwards from its entry)
+        a = np.concatenate([ex[0], xx[0] - length + 1, xe[0] - length + 1, ee[0]])
+        c = np.concatenate([ex[1], xx[1], (xe[1] - 1) % n, (ee[1] - 1) % n])
+        # not beside the block, nor in it
+        keep = (a >= int(fixed_first)) & (a <= n - length) & ((c - (a - 1)) % n > length)
+        a, c = a[keep], c[keep]
+        if not len(a):
+            continue
+        last = a + length - 1
+        before, after = exit_[(a - 1) % n], entry[(last + 1) % n]
+        out = cost[before, entry[a]] + cost[exit_[last], after] - cost[before, after]
+        at, nxt = exit_[c], entry[(c + 1) % n]
+        stay = cost[at, nxt]
+        ahead = cost[at, entry[a]] + cost[exit_[last], nxt] - stay
+        backwards = cost[at, exit_[last]] + cost[entry[a], nxt] - stay
+        gain = np.minimum(ahead, backwards) - out
+        k = int(np.argmin(gain))
+        moves.append((float(gain[k]), "move", int(a[k]), int(c[k]), length, bool(backwards[k] < ahead[k])))
+    if not moves:
+        return None
+    gain_m, kind, lo, hi, length, rev = min(moves, key=lambda m: m[0])
+
+    def apply(node: list[int], back: list[bool]) -> tuple[list[int], list[bool]]:
+        if kind == "reverse":
+            return (
+                node[:lo] + node[lo : hi + 1][::-1] + node[hi + 1 :],
+                back[:lo] + [not r for r in back[lo : hi + 1][::-1]] + back[hi + 1 :],
+            )
+        block, flips = node[lo : lo + length], back[lo : lo + length]
+        if rev:
+            block, flips = block[::-1], [not r for r in flips[::-1]]
+        rest, rest_back = node[:lo] + node[lo + length :], back[:lo] + back[lo + length :]
+        pos = (hi if hi < lo else hi - length) + 1  # after place ``hi`` in what is left
+        return rest[:pos] + block + rest[pos:], rest_back[:pos] + flips + rest_back[pos:]
+
+    return gain_m, apply
 
 
 class _NearestEntry:

@@ -726,12 +726,25 @@ def _cheapest_as_flown(
 _T = TypeVar("_T")
 
 
-def _cost_as_flown(c: Candidate, key: Callable[[FlightPlan], tuple[float, int]]) -> tuple[float, int] | None:
-    """``key`` of the candidate routed; None where it cannot be routed."""
+def _cost_as_flown(c: Candidate, key: Callable[[FlightPlan], tuple[float, int]]) -> tuple[bool, float, int] | None:
+    """``key`` of the candidate routed, after whether its path goes farther out of the outline
+    than its transits keep within (:func:`_beyond_reach`: a plan that stays within beats one
+    that does not); None where it cannot be routed."""
     try:
-        return key(c.routed())
+        plan = c.routed()
     except InputError:
         return None
+    return (_beyond_reach(plan), *key(plan))
+
+
+def _beyond_reach(plan: FlightPlan) -> bool:
+    """Whether the plan's path goes farther out of the area's outline than half a footprint's
+    length, the reach its transits keep within (``PlanSettings.reach_of``): a line over a
+    notch of the outline, or its end station, may, at one azimuth and not at another."""
+    if plan.settings.reach_of is None:
+        return False
+    _, far = plan.outside_figures()
+    return far > 0.5 * float(plan.figures.footprint_along_m) + 1e-6
 
 
 def _cheapest(
@@ -744,7 +757,7 @@ def _cheapest(
     the cheapest routed (``key``), and the index of its try (None: ``best``); a layout that
     cannot be laid out or routed is no choice, and a ``best`` that cannot be routed gives way
     to any that can."""
-    cost: tuple[float, int] | None = _cost_as_flown(best, key)
+    cost: tuple[bool, float, int] | None = _cost_as_flown(best, key)
     kept: int | None = None
     for i, at in enumerate(tries):
         try:
@@ -996,7 +1009,10 @@ def _counted(
     """The passes' stations in sequence, at their altitudes, and the promise counted on them."""
     g, height, speed = fly.layout, fly.height_m, fly.speed_ms
     hooks.checkpoint("stations")
-    seq = sequence_corridor(passes, home_xy) if settings.corridor is not None else sequence_stations(passes, home_xy)
+    if settings.corridor is not None:
+        seq = sequence_corridor(passes, home_xy)
+    else:
+        seq = sequence_stations(passes, home_xy, area.outline, settings.outside_weight)
     if home_xy is None:
         home_xy = (float(seq.x[0]), float(seq.y[0]))
     # a photo every trigger interval on a run narrowed to a base of its own: that run (and the

@@ -7,12 +7,13 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from shapely.geometry.base import BaseGeometry
 
 from .. import hooks
 from ..errors import InputError
 from . import layout as lay
 from .bends import flies_on
-from .line_order import order_segments
+from .line_order import End, Outside, order_segments
 
 
 @dataclass(frozen=True)
@@ -145,17 +146,35 @@ def _nearer_home(p: lay.Pass, order: _Order, home_uv: tuple[float, float]) -> _O
     return back if ends(back) < ends(order) - 1e-6 else order
 
 
-def sequence_stations(passes: list[lay.Pass], home_xy: tuple[float, float] | None) -> Sequence:
-    """Order every pass's lines (nearest to home first) and lay out their stations."""
+def sequence_stations(
+    passes: list[lay.Pass],
+    home_xy: tuple[float, float] | None,
+    outline: BaseGeometry | None = None,
+    outside_weight: float = 0.0,
+) -> Sequence:
+    """Order every pass's lines (nearest to home first, the hops then shortened, each metre
+    outside ``outline`` (UTM; the area's, its holes filled) counted ``1 + outside_weight``
+    times: :func:`.line_order.order_segments`) and lay out their stations."""
     blocks: list[_Block] = []
     strip_offset = line_offset = n_done = 0
     pos_xy = home_xy
+    flown = [k for k, p in enumerate(passes) if p.segments]
     for pass_no, p in enumerate(passes, start=1):
         hooks.poll()  # a pass at a time
         if not p.segments:
             continue
         start_uv = lay.turn(pos_xy[0], pos_xy[1], p.azimuth_deg, *p.centre) if pos_xy is not None else None
-        order = order_segments(list(p.segments), start_uv)
+        outside = None
+        if outline is not None and outside_weight > 0.0:
+            outside = Outside(lay.turn_geom(outline, p.azimuth_deg, *p.centre), outside_weight)
+        # a pass before the last goes on to the next from where it ends; the last back home
+        # (with no home, to the first pass's first station)
+        end: End = "free" if pass_no - 1 != flown[-1] else None
+        if end is None and len(flown) > 1:
+            back_home = home_xy if home_xy is not None else (float(blocks[0][0][0]), float(blocks[0][1][0]))
+            hu, hv = lay.turn(back_home[0], back_home[1], p.azimuth_deg, *p.centre)
+            end = (float(hu), float(hv))
+        order = order_segments(list(p.segments), start_uv, outside, end)
         if start_uv is not None and len(passes) == 1:
             order = _nearer_home(p, order, start_uv)
         block = _block(p, order, strip_offset, line_offset, n_done, pass_no, sum(len(b[5]) for b in blocks))

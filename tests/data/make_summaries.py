@@ -22,7 +22,10 @@ and with the lines' ends slid in off the lattice where they still lie outside (n
 changed; two paths -0.5 and +0.2 %, their path outside 5 and 14 % less); and with the strips
 moved across within their room on concave outlines and the slides counted exactly, their gaps
 kept a trigger interval and their room to spare (the quarry's crosshatch 17,106 to 17,109 m,
-1,877 to 1,590 m outside; no image count changed).
+1,877 to 1,590 m outside; no image count changed); and with the lines flown in a searched
+order (the hill site 24,227 to 23,549 m; the paddock from a home point 5,977 to 5,380 m, 374
+to 554 m outside; the quarry's crosshatch 17,109 to 17,255 m, 1,590 to 1,331 m outside; no
+image count changed).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
