@@ -89,6 +89,15 @@ def strips_by_offset(x, y, spacing: float, centreline=None):
     within 45 degrees), a strip per offset across it (or from the corridor's centreline),
     offsets more than a third of the spacing apart starting a new one."""
     d = track_of(x, y) % 180.0
+    # a photo alone on its line (a single shot) has only transits to the photos beside it: it
+    # takes the track of the nearest photo in a run (its legs a base, the median's order)
+    leg = np.hypot(np.diff(x), np.diff(y))
+    near = np.minimum(np.concatenate([[np.inf], leg]), np.concatenate([leg, [np.inf]]))
+    alone = near > 3.0 * np.median(near)
+    if alone.any() and not alone.all():
+        runs = np.flatnonzero(~alone)
+        for i in np.flatnonzero(alone):
+            d[i] = d[runs[np.argmin(np.abs(runs - i))]]
     first = d[0]
     passes = np.where(np.abs((d - first + 90.0) % 180.0 - 90.0) < 45.0, 1, 2)
     if centreline is not None:  # a corridor's legs are one pass, each strip an offset line

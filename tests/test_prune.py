@@ -97,3 +97,26 @@ def test_crosshatch_and_dem_plans_are_left_as_laid_out(monkeypatch, db):
     dem = Dem.open(SAMPLES / "hill_dem.tif", area.utm, area.utm_epsg)
     plan_survey(area, SETUP, PlanSettings(height_m=80, dem=dem, endurance_min=ONE_FLIGHT))
     plan_survey(area, SETUP, PlanSettings(height_m=80, crosshatch=True, endurance_min=ONE_FLIGHT))
+
+
+@pytest.mark.slow
+def test_a_comb_gives_up_the_stations_its_gaps_do_not_need():
+    """The comb of bench/quality.py: the lines over the gaps between its teeth need photos only
+    where they cross the spine; the run ends give up all the others, however many (there
+    were at most eight an end, and ten photos flew down into each gap). Without any one run's
+    last station in a gap, some point loses the promise (counted independently)."""
+    from bench.quality import comb
+
+    area = area_from_metres(comb())
+    p = plan_survey(area, SETUP, PlanSettings(gsd_m=0.02, endurance_min=ONE_FLIGHT))
+    fps = np.asarray(p.footprints(), dtype=object)
+    st = p.stations
+    # a station over a gap: its nadir point outside the comb
+    out = ~shapely.contains_xy(area.utm, st.x, st.y)
+    ends = sorted(({s.first for s in p.segments} | {s.last for s in p.segments}) & set(np.flatnonzero(out).tolist()))
+    assert ends
+    for i in ends:
+        keep = np.ones(len(fps), dtype=bool)
+        keep[i] = False
+        share, _ = promise_share(area.utm, fps[keep], st.strip[keep], st.pass_no[keep], 0.8, 0.6)
+        assert share < 1.0, i

@@ -285,9 +285,10 @@ def _slows(plan: FlightPlan, s: FlightSegment, t: FlightSegment, style: Style) -
 
 
 def _along_zone(plan: FlightPlan, no_fly: BaseGeometry | None) -> BaseGeometry | None:
-    """What an approach or an overrun along its line stops short of: the no-fly zones, and
-    the ground beyond the transits' reach where the plan keeps them within it (the path's
-    turns do; a run's approach or overrun past its end must too)."""
+    """What an approach along its line stops short of: the no-fly zones, and the ground beyond
+    the transits' reach where the plan keeps them within it (the path's turns do; a run's
+    approach, tens of metres before its first photo, must too; its overrun, a metre or two
+    past the last, is the trigger's and stops short of the no-fly zones alone)."""
     wide = plan.settings.avoid_transits
     return no_fly if wide is None or wide.is_empty else wide
 
@@ -327,7 +328,7 @@ def _run_end(
         o = min(o, 0.5 * math.dist(s.end, s.lead_out))
     if n + 1 < len(segs) and segs[n + 1].line == s.line:
         o = min(o, 0.5 * math.dist(s.end, segs[n + 1].start))
-    o = free_length(s.end, u, o, _along_zone(plan, no_fly))
+    o = free_length(s.end, u, o, no_fly)
     x, y, z = s.profile[last]
     if last > 0 and o > 0:  # on along the last leg's climb, so the last station is flown at its height
         px, py, pz = s.profile[last - 1]

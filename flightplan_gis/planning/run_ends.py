@@ -32,8 +32,10 @@ from . import layout as lay
 #: strip's ends, a small share of a large plan, and the count grows with the area).
 MAX_STATIONS = 20_000
 MAX_CELLS = 8_000_000
-#: Stations dropped at most from each end of a run.
-MAX_DROP = 8
+#: Stations dropped at most from each end of a run: as many as the promise lets go (a
+#: line across a comb's gap, or along an edge its neighbour covers, may need none of a
+#: stretch longer than a few bases).
+MAX_DROP = 10_000
 #: A cell that keeps the promise with every footprint this much smaller (m, or this share of
 #: the footprint's smaller side) keeps it so after the ends are dropped: room for the camera
 #: positions' errors where the layout had it.

@@ -103,7 +103,7 @@ class PlanSurveyAlgorithm(BaseAlgorithm):
             "stations, footprints and flight lines (Wade 2014 method), keeping every point in 5 photos of a strip "
             "and 2 strips at 80/60 % overlap. Give a flying height or a ground pixel size; a DEM keeps the "
             "overlap on the real ground. Optionally writes missions for flight software into a folder.\n\n"
-            "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives 1,268 camera stations on 27 "
+            "Example: the paddock sample with a Canon EOS 6D, 24 mm, at 30 m gives 1,265 camera stations on 27 "
             "strips, their footprints and the flight line; with a mission folder, a .plan for QGroundControl too."
         )
 
