@@ -50,7 +50,7 @@ def cases(db):
     paddock = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     hill = SurveyArea.read(SAMPLES / "hill_site.geojson")
     c = paddock.utm.centroid
-    nofly = shapely.Point(c.x + 60, c.y).buffer(25)
+    nofly = shapely.Point(c.x + 60, c.y).buffer(40)  # wide enough that the promise has gaps round it
     dem = Dem.open(SAMPLES / "hill_dem.tif", hill.utm, hill.utm_epsg)
     hc = hill.utm.centroid
     hlon, hlat = (float(v[0]) for v in hill.lonlat([hc.x - 200], [hc.y - 150]))

@@ -157,3 +157,70 @@ def test_the_comb_is_flown_cheaper_with_its_order_searched(monkeypatch):
         0.005,
     )
     assert share == 1.0
+
+
+def test_a_hop_through_a_vertex_or_along_an_edge_is_counted_as_shapely_counts_it():
+    """Rounding puts a crossing through a vertex a hair off both its edges: the hop from inside
+    a turned square out through its corner is still outside past the corner; and a hop along a
+    U's top edges across the mouth of its notch is outside over the mouth alone (shapely's
+    length outside the outline grown by a micrometre: along an edge is on it)."""
+    from shapely import affinity
+
+    square = affinity.rotate(shapely.box(0, 0, 10, 10), 37, origin=(3, 3))
+    u = affinity.rotate(
+        shapely.Polygon([(0, 0), (10, 0), (10, 10), (6, 10), (6, 4), (2, 4), (2, 10), (0, 10)]), 37, origin=(3, 3)
+    )
+
+    def turned(p):
+        return affinity.rotate(shapely.Point(p), 37, origin=(3, 3)).coords[0]
+
+    for outline, a, b in (
+        (square, (4, 1), (-8, -2)),
+        (u, (0, 10), (8, 10)),
+        (u, (-2, 10), (12, 10)),
+        (u, (1, 10), (10, 10)),
+    ):
+        pts = np.array([turned(a), turned(b)])
+        cost = ordering.hop_costs(pts, ordering.Outside(outline, 1.0))
+        line = shapely.LineString(pts)
+        # a stretch along an edge is on the outline (turned, a rounding off it either way)
+        grown = outline.buffer(1e-6)
+        assert cost[0, 1] == pytest.approx(line.length + line.difference(grown).length, abs=1e-5), (a, b)
+
+
+def test_a_far_start_and_lines_that_end_at_one_place_are_ordered_at_once():
+    """One photo's line (its ends one point) and a home 95 m away: the buckets of the nearest
+    entry are a hair wide, and the search by rings around the start would not end; the far
+    start is searched point by point."""
+    one = [lay.Segment(1, 0.0, 5.0, 5.0, 0, 0)]
+    assert ordering.order_segments(one, (100.0, 0.0)) == [(0, False)]
+    same = [lay.Segment(k + 1, 0.0, 5.0, 5.0, 0, 0) for k in range(4)]
+    assert sorted(i for i, _ in ordering.order_segments(same, (-300.0, 40.0))) == [0, 1, 2, 3]
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_a_first_pass_with_no_home_is_an_open_path(seed):
+    """A crosshatch's first pass with no home point starts anywhere and goes on to the next
+    pass from where it ends: neither end's hop is flown, and the search never makes the
+    path between them longer than nearest first's."""
+    rng = np.random.default_rng(900 + seed)
+    segs = _segments(rng)
+    greedy = ordering.nearest_first(segs, None)
+    found = ordering.order_segments(segs, None, None, "free")
+    assert sorted(i for i, _ in found) == list(range(len(segs)))
+
+    def open_path(order):
+        pts = []
+        for i, rev in order:
+            s = segs[i]
+            pts += [(s.u1, s.v), (s.u0, s.v)] if rev else [(s.u0, s.v), (s.u1, s.v)]
+        return sum(math.dist(pts[k], pts[k + 1]) for k in range(1, len(pts) - 1, 2))
+
+    assert open_path(found) <= open_path(greedy) + 1e-6
+
+
+def test_the_weight_is_counted_on_a_pass_of_75_lines_over_a_200_edge_outline():
+    disc = shapely.Point(0, 0).buffer(100, quad_segs=50)
+    pts = np.random.default_rng(0).uniform(-150, 150, (152, 2))
+    weighed = ordering.hop_costs(pts, ordering.Outside(disc, 5.0))
+    assert (weighed > ordering.hop_costs(pts) + 1e-9).any()

@@ -308,6 +308,15 @@ OUTSIDE_SIMPLIFY_ABOVE = 500
 OUTSIDE_TOLERANCE = 0.05
 
 
+def outside_outline(outline: BaseGeometry, pr: Promise) -> BaseGeometry:
+    """The outline the path outside is weighed on: of more than
+    :data:`OUTSIDE_SIMPLIFY_ABOVE` vertices, simplified within :data:`OUTSIDE_TOLERANCE` of the
+    smaller of the base and the spacing (a metre or so changes no choice)."""
+    if shapely.get_num_coordinates(outline) > OUTSIDE_SIMPLIFY_ABOVE:
+        return outline.simplify(OUTSIDE_TOLERANCE * min(pr.base, pr.spacing), preserve_topology=True)
+    return outline
+
+
 class _Outside:
     """The length (m) of a pass's estimated path (:func:`estimate_path`) outside the area's
     outline (its holes filled), leg by leg, each line's ends drawn in as the dense ends draw
@@ -316,9 +325,7 @@ class _Outside:
     turned to each azimuth."""
 
     def __init__(self, outline: BaseGeometry, pr: Promise):
-        if shapely.get_num_coordinates(outline) > OUTSIDE_SIMPLIFY_ABOVE:  # a metre or so changes no choice
-            outline = outline.simplify(OUTSIDE_TOLERANCE * min(pr.base, pr.spacing), preserve_topology=True)
-        self.outline = outline
+        self.outline = outline = outside_outline(outline, pr)
         grow = max(0.0, pr.reach - (pr.forward - 1) * LEAST_SHARE * pr.base)
         self.grown = outline.buffer(grow) if grow > 0 else outline
 

@@ -147,28 +147,31 @@ def shorter(
 ) -> Order:
     """``order`` with its hops shortened: the path through the lines' ends from ``start_uv``
     to ``end`` (back to ``start_uv``, a point, or ``"free"``: anywhere; with no start, a
-    closed tour) made cheaper one move at a time, the move that saves most first, until no
-    move does or :data:`MOVES_A_LINE` a line are made. A move takes a line, or two or three
-    that follow each other, out of the order and puts them in another place, either way round
-    (or-opt), or flies a stretch of the order backwards, each of its lines the other way
-    (2-opt). A hop costs its length, and with ``outside`` its length outside the outline
-    ``outside.weight`` times more (:func:`hop_costs`). Never costlier than ``order``;
-    ``order`` itself on a pass of more than :data:`SEARCH_LINES` lines."""
+    closed tour, or with a free end a path from anywhere) made cheaper one move at a time,
+    the move that saves most first, until no move does or :data:`MOVES_A_LINE` a line are
+    made. A move takes a line, or two or three that follow each other, out of the order and
+    puts them in another place, either way round (or-opt), or flies a stretch of the order
+    backwards, each of its lines the other way (2-opt). A hop costs its length, and with
+    ``outside`` its length outside the outline ``outside.weight`` times more
+    (:func:`hop_costs`). Never costlier than ``order``; ``order`` itself on a pass of more
+    than :data:`SEARCH_LINES` lines."""
     n = len(order)
     if n < 2 or n > SEARCH_LINES:
         return order
     pts = np.array([[(s.u0, s.v), (s.u1, s.v)] for s in segments], dtype=float).reshape(-1, 2)
     node = [i for i, _ in order]
     back = [bool(r) for _, r in order]
-    home = start_uv is not None
+    home = start_uv is not None or end == "free"
     if home:  # the ends: a node of no length first, entered at the end and left from the start
-        start = np.asarray(start_uv, dtype=float).reshape(2)
+        start = np.asarray(start_uv if start_uv is not None else pts[0], dtype=float).reshape(2)
         to = start if end is None or isinstance(end, str) else np.asarray(end, dtype=float).reshape(2)
         pts = np.concatenate([pts, to.reshape(1, 2), start.reshape(1, 2)])
         node, back = [len(segments)] + node, [False] + back
     cost = hop_costs(pts, outside)
     if home and end == "free":
         cost[:, 2 * len(segments)] = 0.0  # the last line's end goes on, at no cost here
+    if start_uv is None and end == "free":
+        cost[2 * len(segments) + 1, :] = 0.0  # and the first line starts anywhere
     near = _nearest(cost)
     for _ in range(MOVES_A_LINE * n):
         found = _best(cost, near, node, back, fixed_first=home)
@@ -187,17 +190,22 @@ _Move = tuple[float, Callable[[list[int], list[bool]], tuple[list[int], list[boo
 
 
 #: The outside part of the hops' cost is counted only where hops times the outline's edges
-#: are at most this many (else the hops cost their length alone).
-OUTSIDE_WORK = 2_000_000
+#: are at most this many (else the hops cost their length alone), this many at a time.
+OUTSIDE_WORK = 8_000_000
+CHUNK = 1_000_000
 #: A stretch of a hop whose midpoint is this close to the outline (m) is on it, not outside.
 ON_EDGE_M = 1e-7
+#: A crossing this share of an edge's length beyond its end is a crossing through its vertex.
+ON_VERTEX = 1e-9
 
 
 def hop_costs(pts: np.ndarray, outside: Outside | None = None) -> np.ndarray:
     """What the straight hop between every two of ``pts`` ((k, 2), strip frame) costs: its
     length, and with ``outside`` its length outside the outline ``outside.weight`` times
     more: where it crosses the outline's edges it goes in or out, and the stretches between
-    are outside where their midpoints are."""
+    are outside where their midpoints are (:func:`_outside_share`). The hops are counted in
+    chunks of :data:`CHUNK` hops times edges; past :data:`OUTSIDE_WORK` of them in all (a pass
+    of some 140 lines over a 200-edge outline) the hops cost their length alone."""
     d: np.ndarray = np.hypot(pts[:, None, 0] - pts[None, :, 0], pts[:, None, 1] - pts[None, :, 1])
     if outside is None or outside.weight <= 0.0 or len(pts) < 2:
         return d
@@ -205,6 +213,23 @@ def hop_costs(pts: np.ndarray, outside: Outside | None = None) -> np.ndarray:
     i, j = np.triu_indices(len(pts), 1)
     if not len(edges) or len(i) * len(edges) > OUTSIDE_WORK:
         return d
+    # a hop that crosses no edge lies all inside or all outside: as its ends do that lie off
+    # the outline's edges (a point on an edge, a rounding off it, may be either)
+    inside, on = _where(pts, edges)
+    side = np.where(on, 0, np.where(inside, 1, -1))
+    share = np.empty(len(i))
+    step = max(1, CHUNK // len(edges))
+    for k in range(0, len(i), step):
+        share[k : k + step] = _outside_share(pts, i[k : k + step], j[k : k + step], side, edges)
+    extra = np.zeros_like(d)
+    extra[i, j] = outside.weight * share * d[i, j]
+    cost: np.ndarray = d + extra + extra.T
+    return cost
+
+
+def _outside_share(pts: np.ndarray, i: np.ndarray, j: np.ndarray, side: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """The share of each hop ``pts[i] -> pts[j]`` outside the rings of ``edges`` (``side``:
+    each point inside 1, outside -1, on an edge 0)."""
     p, r = pts[i], pts[j] - pts[i]  # each hop p + t r, 0 <= t <= 1
     a, s = edges[:, 0], edges[:, 1] - edges[:, 0]
     den = r[:, None, 0] * s[None, :, 1] - r[:, None, 1] * s[None, :, 0]
@@ -212,14 +237,11 @@ def hop_costs(pts: np.ndarray, outside: Outside | None = None) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         t = (qp[..., 0] * s[None, :, 1] - qp[..., 1] * s[None, :, 0]) / den
         w = (qp[..., 0] * r[:, None, 1] - qp[..., 1] * r[:, None, 0]) / den
-    hit = (np.abs(den) > 1e-12) & (t > 0.0) & (t < 1.0) & (w >= 0.0) & (w <= 1.0)
-    # a hop that crosses no edge lies all inside or all outside: as its ends do that lie off
-    # the outline's edges (a point on an edge, a rounding off it, may be either)
-    inside, on = _where(pts, edges)
-    side = np.where(on, 0, np.where(inside, 1, -1))
+    # through a vertex a rounding may put the crossing a hair off both its edges: kept on each
+    hit = (np.abs(den) > 1e-12) & (t > 0.0) & (t < 1.0) & (w >= -ON_VERTEX) & (w <= 1.0 + ON_VERTEX)
     which = np.where(side[i] != 0, side[i], side[j])
-    share = (which < 0).astype(float)
-    cut = np.flatnonzero(hit.any(axis=1) | (which == 0))
+    share: np.ndarray = (which < 0).astype(float)
+    cut = np.flatnonzero(hit.any(axis=1) | (which == 0) | (side[i] * side[j] < 0))
     if len(cut):  # the stretches between the crossings: outside where their midpoints are
         cuts = np.sort(np.where(hit[cut], t[cut], np.inf), axis=1)
         cuts = np.concatenate([np.zeros((len(cut), 1)), np.minimum(cuts, 1.0), np.ones((len(cut), 1))], axis=1)
@@ -232,26 +254,26 @@ def hop_costs(pts: np.ndarray, outside: Outside | None = None) -> np.ndarray:
         part = np.zeros(len(cut))
         np.add.at(part, rows[out], (hi - lo)[rows[out], cols[out]])
         share[cut] = part
-    extra = np.zeros_like(d)
-    extra[i, j] = outside.weight * share * d[i, j]
-    cost: np.ndarray = d + extra + extra.T
-    return cost
+    return share
 
 
 def _where(xy: np.ndarray, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Whether each point ``xy`` ((m, 2)) lies inside the rings of ``edges`` ((e, 2, 2)), by the
-    even-odd rule, and whether it lies within :data:`ON_EDGE_M` of an edge."""
+    even-odd rule, and whether it lies within :data:`ON_EDGE_M` of an edge (a chunk of
+    :data:`CHUNK` points times edges at a time)."""
+    inside, near = np.zeros(len(xy), dtype=bool), np.zeros(len(xy), dtype=bool)
     (x0, y0), (x1, y1) = edges[:, 0].T, edges[:, 1].T
-    px, py = xy[:, 0, None], xy[:, 1, None]
-    straddle = (y0 > py) != (y1 > py)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cross = x0 + (py - y0) * (x1 - x0) / (y1 - y0)
-    inside = (straddle & (px < cross)).sum(axis=1) % 2 == 1
     dx, dy = x1 - x0, y1 - y0
     length2 = dx * dx + dy * dy
-    with np.errstate(divide="ignore", invalid="ignore"):
-        f = np.clip(np.where(length2 > 0, ((px - x0) * dx + (py - y0) * dy) / length2, 0.0), 0.0, 1.0)
-    near = np.hypot(px - (x0 + f * dx), py - (y0 + f * dy)).min(axis=1) <= ON_EDGE_M
+    step = max(1, CHUNK // len(edges))
+    for k in range(0, len(xy), step):
+        px, py = xy[k : k + step, 0, None], xy[k : k + step, 1, None]
+        straddle = (y0 > py) != (y1 > py)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cross = x0 + (py - y0) * dx / dy
+            f = np.clip(np.where(length2 > 0, ((px - x0) * dx + (py - y0) * dy) / length2, 0.0), 0.0, 1.0)
+        inside[k : k + step] = (straddle & (px < cross)).sum(axis=1) % 2 == 1
+        near[k : k + step] = np.hypot(px - (x0 + f * dx), py - (y0 + f * dy)).min(axis=1) <= ON_EDGE_M
     return inside, near
 
 
@@ -346,6 +368,10 @@ def _best(
     return gain_m, apply
 
 
+#: A position more buckets than this beyond the points' buckets is searched point by point.
+FAR_BUCKETS = 64
+
+
 class _NearestEntry:
     """Points in a uniform grid of buckets: the nearest one left to a position (ties: the
     lowest index), found by searching rings of buckets outwards. Near-linear over a whole
@@ -380,6 +406,16 @@ class _NearestEntry:
         px, py = float(pos[0]), float(pos[1])
         ca, cb = (int(math.floor((px - self.lo[0]) / self.size)), int(math.floor((py - self.lo[1]) / self.size)))
         best = (math.inf, -1)
+        top = self.keys.max(axis=0)
+        if max(-ca, ca - int(top[0]), -cb, cb - int(top[1])) > FAR_BUCKETS:
+            # far beyond the buckets (a home away from lines that all end at one place, whose
+            # buckets are a hair wide): every point left compared, as the rings would
+            for i in np.flatnonzero(self.alive).tolist():
+                x, y = self.pts[i]
+                d = math.hypot(x - px, y - py)
+                if (d, i) < best:
+                    best = (d, i)
+            return best[1]
         r = 0
         while best[0] >= max(r - 1, 0) * self.size and r <= self.reach + abs(ca) + abs(cb):
             for a in range(ca - r, ca + r + 1):

@@ -29,7 +29,7 @@ from . import inside, slides
 from . import layout as lay
 from . import run_ends as prune_mod
 from .altitudes import Altitudes, altitudes
-from .azimuth import rank_azimuths_both
+from .azimuth import outside_outline, rank_azimuths_both
 from .coverage import coverage
 from .figures import Flying, figures_for, promise_of
 from .route import Route, flight_of, route, runs_as_segments
@@ -1012,7 +1012,7 @@ def _counted(
     if settings.corridor is not None:
         seq = sequence_corridor(passes, home_xy)
     else:
-        seq = sequence_stations(passes, home_xy, area.outline, settings.outside_weight)
+        seq = sequence_stations(passes, home_xy, outside_outline(area.outline, pr), settings.outside_weight)
     if home_xy is None:
         home_xy = (float(seq.x[0]), float(seq.y[0]))
     # a photo every trigger interval on a run narrowed to a base of its own: that run (and the

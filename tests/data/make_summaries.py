@@ -25,7 +25,8 @@ kept a trigger interval and their room to spare (the quarry's crosshatch 17,106 
 1,877 to 1,590 m outside; no image count changed); and with the lines flown in a searched
 order (the hill site 24,227 to 23,549 m; the paddock from a home point 5,977 to 5,380 m, 374
 to 554 m outside; the quarry's crosshatch 17,109 to 17,255 m, 1,590 to 1,331 m outside; no
-image count changed).
+image count changed), and its first pass, with no home point, searched as a path open at
+both ends (the quarry's crosshatch 17,255 to 16,480 m, 1,331 to 1,223 m outside).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
