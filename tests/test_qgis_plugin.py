@@ -995,9 +995,12 @@ def test_plan_with_dense_ends_equals_the_library(qgis, tmp_path, db):
 
     from flightplan_gis.plan import plan_survey
 
-    res = _paddock_m3e_at_60()
-    off = _paddock_m3e_at_60(DENSE_ENDS=False)
+    # the sensor's long side along the strips for both (the faster side of each may differ,
+    # and the other side takes other images)
+    res = _paddock_m3e_at_60(LONG_SIDE=1)
+    off = _paddock_m3e_at_60(DENSE_ENDS=False, LONG_SIDE=1)
     area, setup, settings = _paddock_m3e_at_60_in_the_library(db)
+    settings = replace(settings, long_side="along")
     plan = plan_survey(area, setup, replace(settings, dense_ends=True))
     lattice = plan_survey(area, setup, replace(settings, dense_ends=False))
     assert off["IMAGES"] == lattice.images
@@ -1693,14 +1696,16 @@ def test_cancel_stops_the_stages_after_the_plan(qgis, tmp_path, alg, stage):
 
 def test_plan_weighs_the_path_outside_as_the_library(qgis, db):
     """*Weight of the path outside*: the dialog's value reaches the library's choice of the
-    strips' azimuth (on the paddock, a weight of 0 and the default give different plans)."""
+    strips' azimuth (on the paddock at 80 m, a weight of 0 and the default give different plans;
+    at 60 m the lines' order flies the azimuth of least time with the least outside too)."""
     from dataclasses import replace
 
     from flightplan_gis.plan import plan_survey
 
     area, setup, settings = _paddock_m3e_at_60_in_the_library(db)
+    settings = replace(settings, height_m=80)
     for w in (0.0, 1.0):
-        res = _paddock_m3e_at_60(OUTSIDE_WEIGHT=w)
+        res = _paddock_m3e_at_60(OUTSIDE_WEIGHT=w, HEIGHT_M=80)
         plan = plan_survey(area, setup, replace(settings, outside_weight=w))
         feats = sorted(res["OUTPUT_STATIONS"].getFeatures(), key=lambda f: f["seq"])
         assert len(feats) == plan.images == res["IMAGES"]
