@@ -392,6 +392,7 @@ class _NearestEntry:
         self.keys = keys
         self.alive = np.ones(len(pts), dtype=bool)
         self.reach = int(np.abs(keys).max()) + 2
+        self.top = keys.max(axis=0)  # the last bucket on each axis
 
     def lowest(self) -> int:
         return int(np.flatnonzero(self.alive)[0])
@@ -406,8 +407,7 @@ class _NearestEntry:
         px, py = float(pos[0]), float(pos[1])
         ca, cb = (int(math.floor((px - self.lo[0]) / self.size)), int(math.floor((py - self.lo[1]) / self.size)))
         best = (math.inf, -1)
-        top = self.keys.max(axis=0)
-        if max(-ca, ca - int(top[0]), -cb, cb - int(top[1])) > FAR_BUCKETS:
+        if max(-ca, ca - int(self.top[0]), -cb, cb - int(self.top[1])) > FAR_BUCKETS:
             # far beyond the buckets (a home away from lines that all end at one place, whose
             # buckets are a hair wide): every point left compared, as the rings would
             for i in np.flatnonzero(self.alive).tolist():
