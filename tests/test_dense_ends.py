@@ -18,6 +18,7 @@ from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.planning import dense_ends
 from flightplan_gis.planning import layout as lay
 from tests.conftest import SAMPLES
+from tests.helpers import area_from_metres
 from tests.independent import length_outside, promise_share
 
 
@@ -187,3 +188,39 @@ def test_a_short_line_with_both_ends_out_is_drawn_in_as_far_as_its_spacing_allow
     pieces = dense_ends._stretches(0, span, ks, ke, pr.forward - 1)
     assert all(s >= dense_ends.LEAST_SHARE for _, _, s in pieces)
     assert (pieces[0][0], pieces[-1][1]) == (ks, span - ke)
+
+
+def test_a_gap_takes_back_first_only_the_ends_near_it_drawn_in_the_least():
+    """Where the promise falls short with every end drawn in, the ends near each gap are drawn
+    in a base less: first, of those near a gap, only the ones drawn in the least (an edge
+    line's end drawn in a base beside an end drawn in two); then every one near a gap."""
+    draw = {(0, 0, 1): 1, (0, 1, 1): 2, (0, 5, 1): 2, (0, 9, 1): 2}
+    ends = {(0, 0, 1): (100.0, 0.0), (0, 1, 1): (100.0, 30.0), (0, 5, 1): (100.0, 150.0), (0, 9, 1): (100.0, 400.0)}
+    gaps = shapely.MultiPolygon([shapely.box(110.0, -10.0, 120.0, 10.0), shapely.box(110.0, 140.0, 120.0, 160.0)])
+    reach = 40.0  # ends 0 and 1 near the first gap, end 5 near the second, end 9 near none
+    first = dense_ends.back_off(draw, ends, gaps, reach, least_first=True)
+    assert first == {(0, 1, 1): 2, (0, 5, 1): 1, (0, 9, 1): 2}
+    every = dense_ends.back_off(draw, ends, gaps, reach)
+    assert every == {(0, 1, 1): 1, (0, 5, 1): 1, (0, 9, 1): 2}
+    assert dense_ends.back_off(draw, ends, shapely.Polygon(), reach, least_first=True) == {}
+
+
+def test_the_least_drawn_ends_taken_back_first_fly_a_pond_field_shorter_with_the_promise_kept(p4rtk, monkeypatch):
+    """A 500 m x 350 m field with a pond (bench/quality.py's): drawn in fully, each corner's
+    edge line loses the corner's views. Taking back that line's end alone keeps the line
+    beside it, which gives the edge its images, drawn in two bases; taking back both ends
+    at once (as before) left it a base further out. bench/quality.py: 6.88 -> 6.79 km,
+    1.16 -> 1.09 km outside."""
+    from flightplan_gis.planning import pipeline
+
+    outer = shapely.box(0, 0, 500, 350)
+    pond = shapely.Point(260, 170).buffer(70, quad_segs=8)
+    area = area_from_metres(shapely.Polygon(outer.exterior.coords, [pond.exterior.coords]), "pond")
+    least = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    with monkeypatch.context() as m:
+        m.setattr(pipeline, "LEAST_FIRST", 0)
+        every = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    assert least.coverage.promised == 1.0 and _independent_share(least) == 1.0
+    assert least.images <= every.images
+    assert least.path_length_m < 0.995 * every.path_length_m, (least.path_length_m, every.path_length_m)
+    assert _outside_m(least) < 0.97 * _outside_m(every), (_outside_m(least), _outside_m(every))

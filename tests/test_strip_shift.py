@@ -55,11 +55,13 @@ def _centred(area, setup, monkeypatch, **kw):
 
 def test_the_comb_is_flown_with_its_strips_moved_no_dearer_and_the_promise_kept(p4, monkeypatch):
     """The comb: centred, a strip lies a hair from each outer tooth's inner edge and must fly
-    the tooth for a sliver; moved across, it need not. (The lines nearest first, as the sliver
-    was found: the order's search takes much of its cost out of the centred plan too.)"""
+    the tooth for a sliver; moved across, it need not. (The lines nearest first, and every end
+    near a gap drawn in a base less at once, as the sliver was found: the order's search and
+    the least drawn ends taken back first take much of its cost out of the centred plan too.)"""
     from flightplan_gis.planning import line_order
 
     monkeypatch.setattr(line_order, "SEARCH_LINES", 0)
+    monkeypatch.setattr(pipeline, "LEAST_FIRST", 0)
     area = area_from_metres(comb())
     moved = plan_survey(area, p4, PlanSettings(gsd_m=0.02))
     centred = _centred(area, p4, monkeypatch)

@@ -12,7 +12,8 @@ of the survey speed (a photo every trigger interval), and the line is ``k`` base
 
 The draw is a proposal judged by the one promise counter (:mod:`flightplan_gis.promise`):
 the pipeline counts the plan with every end drawn in, and where the promise falls short it
-draws the ends near the gaps in one base less, until it holds (:func:`back_off`).
+draws the ends near the gaps in one base less, until it holds (:func:`back_off`): first, of
+the ends near each gap, only those drawn in the least, then all of them.
 
 An end drawn in the most whose outermost station still lies outside the area is then slid in
 off the lattice (:func:`slides`): its end stretch, a run of its own, moved in along the line
@@ -277,21 +278,35 @@ def slides_off(slide: Slide, ends_xy: dict[End, tuple[float, float]], gaps: Base
     return {k: slide[k] for k, hit in zip(keys, near.tolist()) if not hit}
 
 
-def back_off(draw: Draw, ends_xy: dict[End, tuple[float, float]], gaps: BaseGeometry | None, reach: float) -> Draw:
+def back_off(
+    draw: Draw,
+    ends_xy: dict[End, tuple[float, float]],
+    gaps: BaseGeometry | None,
+    reach: float,
+    least_first: bool = False,
+) -> Draw:
     """The draw with the ends near the promise's gaps (their outermost station within
-    ``reach`` of one) drawn in one base less; the rest as they were. With no gap to go by
-    (``gaps`` empty), none is drawn in."""
+    ``reach`` of one) drawn in one base less; the rest as they were. ``least_first``: of the
+    ends near each gap, only those drawn in the least (an edge line's end drawn in a base,
+    beside a line whose end gives the edge its images drawn in two: the first is the one that
+    took a corner's views, and the second the one that shortens the path most). With no gap
+    to go by (``gaps`` empty), none is drawn in."""
     if gaps is None or gaps.is_empty or not draw:
         return {}
     keys = list(draw)
     pts = shapely.points(np.array([ends_xy[k] for k in keys], dtype=float))
-    near = shapely.distance(pts, gaps) <= reach
+    hit: set[End] = set()
+    for gap in shapely.get_parts(gaps):
+        near = np.flatnonzero(shapely.distance(pts, gap) <= reach)
+        if least_first and len(near):
+            least = min(draw[keys[i]] for i in near)
+            near = near[[draw[keys[i]] == least for i in near]]
+        hit.update(keys[i] for i in near)
     out = dict(draw)
-    for key, hit in zip(keys, near.tolist()):
-        if hit:
-            out[key] -= 1
-            if out[key] <= 0:
-                del out[key]
+    for key in hit:
+        out[key] -= 1
+        if out[key] <= 0:
+            del out[key]
     return out
 
 

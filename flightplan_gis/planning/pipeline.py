@@ -923,16 +923,23 @@ SLIDE_STATIONS = 5_000
 SLIDE_TRIES = 2
 
 
+#: How many times the promise's shortfall with the ends drawn in takes back, at each gap, only
+#: the ends near it drawn in the least (:func:`.dense_ends.back_off`), before it takes back
+#: every end near a gap.
+LEAST_FIRST = 1
+
+
 def _dense_ends(
     passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry, counted: Callable[[list[lay.Pass]], Candidate]
 ) -> Candidate | None:
     """The layout with its line ends drawn in towards the edge of ``area`` (UTM;
     :mod:`.dense_ends`), where that keeps the promise everywhere: every end drawn in as far as
-    it lies outside, ``counted``, and the ends near a gap drawn in a base less until it holds.
+    it lies outside, ``counted``, and the ends near a gap drawn in a base less until it holds
+    (the first time only those drawn in the least, at each gap).
     None where no end lies outside, or the promise is not kept with any drawn in."""
     draw = dense.proposed(passes, pr, area)
     reach = 0.5 * math.hypot(pr.along, pr.across)
-    for _ in range(dense.MOST_BASES + 1):
+    for tried in range(LEAST_FIRST + dense.MOST_BASES + 1):
         if not draw:
             return None
         drawn = dense.drawn_in(passes, draw, pr.forward)
@@ -941,7 +948,8 @@ def _dense_ends(
             laid, slide = _slid_in(drawn, draw, pr, area, counted, laid)
             note = _dense_note(laid.plan, draw, slide)
             return replace(laid, plan=replace(laid.plan, notes=laid.plan.notes + (note,)))
-        draw = dense.back_off(draw, dense.end_points(drawn, draw), laid.plan.promise_gaps, reach)
+        ends = dense.end_points(drawn, draw)
+        draw = dense.back_off(draw, ends, laid.plan.promise_gaps, reach, least_first=tried < LEAST_FIRST)
     return None
 
 

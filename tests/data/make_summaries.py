@@ -26,7 +26,11 @@ kept a trigger interval and their room to spare (the quarry's crosshatch 17,106 
 order (the hill site 24,227 to 23,549 m; the paddock from a home point 5,977 to 5,380 m, 374
 to 554 m outside; the quarry's crosshatch 17,109 to 17,255 m, 1,590 to 1,331 m outside; no
 image count changed), and its first pass, with no home point, searched as a path open at
-both ends (the quarry's crosshatch 17,255 to 16,480 m, 1,331 to 1,223 m outside).
+both ends (the quarry's crosshatch 17,255 to 16,480 m, 1,331 to 1,223 m outside); and with the
+ends near a gap taken back the least drawn in first (the football field with the 6D at 20 m
+1,014 to 973 m, 197 to 163 m outside; the paddock from a home point on a 12 min battery 5,380
+to 6,016 m and 12.33 to 13.72 min: its two flights cut one closed order, which the ends
+drawn in otherwise changed).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
