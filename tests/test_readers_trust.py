@@ -369,13 +369,14 @@ def test_a_rerun_names_an_earlier_plans_mission_files_and_a_wrong_zone(tmp_path)
 
 def test_each_station_names_its_own_segment_when_a_flight_splits_a_run(db):
     """Stations.segment indexes FlightPlan.segments (it held the run's index: a run the battery
-    split cut in two put its second half's stations in the wrong segment)."""
+    split cut in two put its second half's stations in the wrong segment). A 3 min battery:
+    some of its flights start mid-strip."""
     from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.plan import PlanSettings, plan_survey
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     plan = plan_survey(
-        area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=60, endurance_min=7)
+        area, ImagingSetup(db.get("DJI Mavic 3 Enterprise"), 12.29), PlanSettings(height_m=60, endurance_min=3)
     )
     assert len(plan.flights) > 1
     split = sum(1 for f in plan.flights[1:] if plan.stations.strip[f.first] == plan.stations.strip[f.first - 1])

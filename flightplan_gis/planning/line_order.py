@@ -227,6 +227,26 @@ def hop_costs(pts: np.ndarray, outside: Outside | None = None) -> np.ndarray:
     return cost
 
 
+def legs_outside(origin: tuple[float, float], x: np.ndarray, y: np.ndarray, outline: BaseGeometry) -> np.ndarray:
+    """The length of the straight leg from ``origin`` to each point (``x``, ``y``) outside
+    ``outline``, counted on the outline's edges as :func:`hop_costs` counts the hops (in
+    chunks of :data:`CHUNK` legs times edges)."""
+    pts = np.concatenate([np.asarray([origin], dtype=float), np.column_stack([x, y])])
+    edges = ring_edges(outline).reshape(-1, 2, 2)
+    if not len(edges) or not len(x):
+        return np.zeros(len(x))
+    inside, on = _where(pts, edges)
+    side = np.where(on, 0, np.where(inside, 1, -1))
+    j = np.arange(1, len(pts))
+    share = np.empty(len(j))
+    step = max(1, CHUNK // len(edges))
+    for k in range(0, len(j), step):
+        to = j[k : k + step]
+        share[k : k + step] = _outside_share(pts, np.zeros(len(to), dtype=np.int64), to, side, edges)
+    out: np.ndarray = share * np.hypot(pts[1:, 0] - pts[0, 0], pts[1:, 1] - pts[0, 1])
+    return out
+
+
 def _outside_share(pts: np.ndarray, i: np.ndarray, j: np.ndarray, side: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """The share of each hop ``pts[i] -> pts[j]`` outside the rings of ``edges`` (``side``:
     each point inside 1, outside -1, on an edge 0)."""

@@ -452,12 +452,21 @@ class Tail:
     kinematics: Kinematics | None
     grid_conv_deg: float  # the area's grid convergence (true = grid + it)
     conv: np.ndarray  # each station's own convergence
+    outline: BaseGeometry | None = None  # the area's, its holes filled: the battery split weighs its legs outside
 
     @cached_property
     def route(self) -> Route:
         hooks.checkpoint("route")
         return route(
-            self.seq, self.alt, self.settings, self.home_xy, self.base, self.scale, self.kinematics, self.grid_conv_deg
+            self.seq,
+            self.alt,
+            self.settings,
+            self.home_xy,
+            self.base,
+            self.scale,
+            self.kinematics,
+            self.grid_conv_deg,
+            self.outline,
         )
 
     def routed(self, plan: FlightPlan) -> FlightPlan:
@@ -1035,7 +1044,9 @@ def _counted(
     n = len(seq.x)
     lon, lat = area.lonlat(seq.x, seq.y)
     conv = area.convergence_at(lon, lat)  # each station's own: true heading = grid heading + it
-    tail = Tail(seq, alt, settings, home_xy, float(g.base_m), area.scale_factor, kin, area.convergence_deg, conv)
+    tail = Tail(
+        seq, alt, settings, home_xy, float(g.base_m), area.scale_factor, kin, area.convergence_deg, conv, area.outline
+    )
     stations = Stations(
         seq=np.arange(1, n + 1),
         strip=seq.strip,

@@ -14,10 +14,12 @@ import numpy as np
 import numpy.typing as npt
 import shapely
 
+from .. import hooks
 from ..errors import InputError
 from ..model import Flight, FlightSegment, PlanSettings
 from ..wind import Kinematics
 from .altitudes import Altitudes, speed_along, time_lost
+from .line_order import legs_outside
 from .sequence import Sequence
 from .transits import Router, WithinReach, free_length, polyline_length
 
@@ -154,12 +156,15 @@ def route(
     scale: float = 1.0,
     kinematics: Kinematics | None = None,
     conv_deg: float = 0.0,
+    outline: BaseGeometry | None = None,
 ) -> Route:
     """Transits around no-fly zones, the battery split, and each flight's path and time.
     Paths are drawn on the UTM grid, where a ground metre is ``scale`` grid metres: speeds
     and the turnaround become grid metres for the times, lengths are reported in ground metres.
     ``kinematics``: the aircraft in the plan's wind (None: calm air), true headings being grid
-    headings plus ``conv_deg``; the battery split counts the battery each leg draws."""
+    headings plus ``conv_deg``; the battery split counts the battery each leg draws, and
+    chooses its cuts with each metre of the legs home outside ``outline`` (the area's, its
+    holes filled) weighed as the plan weighs it."""
     hard = _router(settings.avoid)
     wide = settings.avoid_transits
     # round the ground beyond the plan's reach too, where a way round it is found
@@ -192,7 +197,7 @@ def route(
     t_station = t_station + (line[seq.run] - line[0]) * settings.turn_s * pace.turn_burn()
     if alt.stretches or alt.gaps:  # the seconds the slow stretches add (in the wind at the run's draw)
         t_station = t_station + _lost_before(seq, alt, scale) * run_burn[seq.run]
-    flights_idx = _split_flights(seq.x, seq.y, t_station, home_xy, speed, settings, router, pace)
+    flights_idx = _split_flights(seq.x, seq.y, t_station, home_xy, speed, settings, router, pace, outline)
     flight = np.zeros(len(seq.x), dtype=int)
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         flight[i0 : i1 + 1] = fnum
@@ -372,10 +377,20 @@ def _split_flights(
     settings: PlanSettings,
     router: Router | WithinReach,
     pace: Pace,
+    outline: BaseGeometry | None = None,
 ) -> list[tuple[int, int]]:
-    """Station index ranges of the flights that each fit a battery (with the reserve).
+    """Station index ranges of the flights that each fit a battery (with the reserve): the
+    fewest flights, and of those the least battery in all, each metre of their legs home
+    outside ``outline`` (straight) counted ``1 + outside_weight`` times at the plan's speed.
     ``t_station``: the battery seconds drawn before each station, counted along the whole
-    sequence (in calm air its time)."""
+    sequence (in calm air its time).
+
+    A flight from station ``i`` to station ``j`` draws the leg out to ``i``, the sequence from
+    ``i`` to ``j`` and the leg back from ``j``; it may end at any station up to the first it
+    cannot get back from. A dynamic programme over each flight's first station finds the cuts:
+    flying each battery as far as it goes cuts the sequence wherever the battery runs out,
+    and the legs home from there and out again may be long where an earlier cut, nearer
+    home, costs no flight more."""
     n = len(x)
     if settings.endurance_min is None:
         return [(0, n - 1)]
@@ -384,28 +399,48 @@ def _split_flights(
     lengths = router.lengths_from(home_xy, x, y)
     back = pace.between(home_xy, x, y, lengths, outward=False)
     there = back if pace.kinematics is None else pace.between(home_xy, x, y, lengths, outward=True)
-    out = []
-    i0 = 0
-    while i0 < n:
-        t_out = there[i0]
+    alone = np.flatnonzero(there + back > usable)
+    if len(alone):  # a station no flight can fly out to and back from
+        i0 = int(alone[0])
+        slow = ""
+        if pace.kinematics is not None:
+            slow += f"; in the {pace.kinematics.wind} wind that takes {(there[i0] + back[i0]) / 60:.0f} min of battery"
+        raise InputError(
+            f"a {settings.endurance_min:g} min battery ({(1 - settings.reserve) * 100:.0f} % usable) cannot "
+            f"fly out at {speed:.2f} m/s to a station {lengths[i0] / 1000:.1f} km from the take-off point "
+            f"and back ({2 * lengths[i0] / speed / 60:.0f} min): take off closer to it, plan the area in parts, "
+            f"or raise ⟦endurance_min⟧{slow}"
+        )
+    if there[0] + t_station[-1] - t_station[0] + back[-1] <= usable:
+        return [(0, n - 1)]
+    # what a cut costs besides the battery: the legs home outside the outline, weighed
+    extra = np.zeros(n)
+    w = settings.outside_weight
+    if outline is not None and w > 0.0 and not outline.is_empty:
+        extra = w * legs_outside(home_xy, x, y, outline) / speed
+    # flights[k], drawn[k]: the fewest flights, and their least cost, that fly the stations
+    # before k and end at station k - 1; start[k]: the first station of the last of them
+    flights = np.full(n + 1, np.iinfo(np.int64).max, dtype=np.int64)
+    drawn = np.full(n + 1, np.inf)
+    start = np.zeros(n + 1, dtype=np.int64)
+    flights[0], drawn[0] = 0, 0.0
+    for i0 in range(n):
+        if i0 % 512 == 0:
+            hooks.poll()
         # only stations reached within the usable time can be in this flight: a window
         end = min(n, int(np.searchsorted(t_station, t_station[i0] + usable, side="right")) + 1)
-        total = t_out + (t_station[i0:end] - t_station[i0]) + back[i0:end]
-        ok = total <= usable
-        if not ok[0]:
-            slow = ""
-            if pace.kinematics is not None:
-                slow += f"; in the {pace.kinematics.wind} wind that takes {(t_out + back[i0]) / 60:.0f} min of battery"
-            raise InputError(
-                f"a {settings.endurance_min:g} min battery ({(1 - settings.reserve) * 100:.0f} % usable) cannot "
-                f"fly out at {speed:.2f} m/s to a station {lengths[i0] / 1000:.1f} km from the take-off point "
-                f"and back ({2 * lengths[i0] / speed / 60:.0f} min): take off closer to it, plan the area in parts, "
-                f"or raise ⟦endurance_min⟧{slow}"
-            )
-        bad = np.flatnonzero(~ok)
-        i1 = i0 + (int(bad[0]) - 1 if len(bad) else end - 1 - i0)
-        out.append((i0, i1))
-        i0 = i1 + 1
-        if len(out) > 10000:
-            raise InputError("more than 10000 flights: raise ⟦endurance_min⟧")
-    return out
+        total = there[i0] + (t_station[i0:end] - t_station[i0]) + back[i0:end]
+        bad = np.flatnonzero(total > usable)
+        m = int(bad[0]) if len(bad) else end - i0  # it ends at one of these (the first always fits)
+        to = np.arange(i0 + 1, i0 + 1 + m)
+        f, d = flights[i0] + 1, drawn[i0] + total[:m] + extra[i0] + extra[i0 : i0 + m]
+        better = (f < flights[to]) | ((f == flights[to]) & (d < drawn[to] - 1e-9))
+        flights[to[better]], drawn[to[better]], start[to[better]] = f, d[better], i0
+    if flights[n] > 10000:
+        raise InputError("more than 10000 flights: raise ⟦endurance_min⟧")
+    out: list[tuple[int, int]] = []
+    k = n
+    while k > 0:
+        out.append((int(start[k]), k - 1))
+        k = int(start[k])
+    return out[::-1]

@@ -30,7 +30,10 @@ both ends (the quarry's crosshatch 17,255 to 16,480 m, 1,331 to 1,223 m outside)
 ends near a gap taken back the least drawn in first (the football field with the 6D at 20 m
 1,014 to 973 m, 197 to 163 m outside; the paddock from a home point on a 12 min battery 5,380
 to 6,016 m and 12.33 to 13.72 min: its two flights cut one closed order, which the ends
-drawn in otherwise changed).
+drawn in otherwise changed); and with a plan of several flights cut into the fewest, where
+their legs home cost least, a metre of them outside weighed (the hill site with the Phantom at
+60 m 23,549 to 22,486 m, 60.39 to 57.72 min; the paddock from a home point 6,016 to 5,576 m,
+13.72 to 12.87 min).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 

@@ -1,0 +1,107 @@
+"""The battery split (``planning.route._split_flights``): the fewest flights that each fit a
+battery with its reserve, and of those the least battery in all, checked against every way of
+cutting a short sequence into flights; and what that saves on plans of several flights."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from flightplan_gis.area import SurveyArea
+from flightplan_gis.imaging import ImagingSetup
+from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning.route import Pace, _split_flights
+from tests.conftest import SAMPLES
+
+
+class _Straight:
+    """A router with no zone: every way a straight line."""
+
+    def lengths_from(self, p, xs, ys):
+        return np.hypot(np.asarray(xs, dtype=float) - p[0], np.asarray(ys, dtype=float) - p[1])
+
+
+def _every_cut(x, y, t, home, speed, usable, weighed=None):
+    """(flights, cost, ranges) of the cheapest way to cut the sequence, of all of them: a
+    flight flies out to its first station, on along the sequence, and back from its last, and
+    from each station on the way it can still get back within the battery; its cost is that
+    battery, and ``weighed`` (seconds) for each leg home besides."""
+    n = len(x)
+    out = [math.dist(home, (a, b)) / speed for a, b in zip(x, y)]
+    weighed = np.zeros(n) if weighed is None else weighed
+    best = None
+    for cuts in itertools.product((False, True), repeat=n - 1):
+        starts = [0] + [i + 1 for i, c in enumerate(cuts) if c]
+        ranges = list(zip(starts, [s - 1 for s in starts[1:]] + [n - 1]))
+        drawn = 0.0
+        for a, b in ranges:
+            if any(out[a] + t[k] - t[a] + out[k] > usable + 1e-9 for k in range(a, b + 1)):
+                break
+            drawn += out[a] + t[b] - t[a] + out[b] + weighed[a] + weighed[b]
+        else:
+            if best is None or (len(ranges), drawn) < (best[0], best[1] - 1e-9):
+                best = (len(ranges), drawn, ranges)
+    return best
+
+
+@pytest.mark.parametrize("seed,weight", [(s, 0.0) for s in range(8)] + [(s, 3.0) for s in range(8, 14)])
+def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, weight):
+    """With an outside weight, each metre of a leg home outside the area's outline costs the
+    weight more (shapely's length of the leg outside, at the plan's speed)."""
+    rng = np.random.default_rng(seed)
+    speed = 10.0
+    # a boustrophedon's stations: lines 40 m apart, three to five stations a line
+    x, y, cx = [], [], 0.0
+    for line in range(5):
+        k = int(rng.integers(2, 4))
+        ys = np.linspace(0.0, 300.0, k)[:: 1 if line % 2 == 0 else -1]
+        x += [cx] * k
+        y += ys.tolist()
+        cx += 40.0
+    x, y = np.array(x[:12]), np.array(y[:12])  # at most 12: every cut of them is tried
+    n = len(x)
+    t = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)) / speed)])
+    home = (float(rng.uniform(-50, 200)), float(rng.uniform(-100, 400)))
+    far = max(math.dist(home, p) for p in zip(x, y)) / speed
+    usable = 2 * far + float(rng.uniform(0.2, 0.45)) * t[-1]  # two to four flights
+    settings = PlanSettings(height_m=60.0, endurance_min=usable / 60.0 / 0.8, reserve=0.2, outside_weight=weight)
+    outline = shapely.box(-20.0, -20.0, 180.0, 320.0).difference(shapely.box(60.0, 100.0, 200.0, 200.0))
+    legs = shapely.linestrings([[home, (a, b)] for a, b in zip(x, y)])
+    weighed = weight * shapely.length(shapely.difference(legs, outline)) / speed
+    got = _split_flights(x, y, t, home, speed, settings, _Straight(), Pace(speed), outline)
+    flights, drawn, _ = _every_cut(x, y, t, home, speed, usable, weighed)
+    assert flights > 1
+    assert [a for a, _ in got][0] == 0 and got[-1][1] == n - 1
+    assert all(b + 1 == c for (_, b), (c, _) in zip(got[:-1], got[1:]))  # every station once, in order
+    assert len(got) == flights
+    mine = sum(
+        math.dist(home, (x[a], y[a])) / speed
+        + t[b]
+        - t[a]
+        + math.dist((x[b], y[b]), home) / speed
+        + weighed[a]
+        + weighed[b]
+        for a, b in got
+    )
+    assert mine == pytest.approx(drawn, abs=1e-6)
+
+
+def test_a_plan_of_several_flights_cuts_them_where_the_legs_home_cost_least(db):
+    """The paddock with the Phantom 4 RTK at GSD 2 cm from a home point at its corner, on an
+    8 min battery: three flights either way. Each battery flown as far as it went, the legs
+    home came to 6.67 km in all and 997 s of flight; cut where the legs home cost least, 5.76
+    km and 865 s (tests/data/summaries.json's paddock case, with a 12 min battery)."""
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=db.get("DJI Phantom 4 RTK").default_interval_s)
+    plan = plan_survey(
+        SurveyArea.read(SAMPLES / "paddock_with_dam.kml"),
+        setup,
+        PlanSettings(gsd_m=0.02, endurance_min=8.0, home_lonlat=(151.5555, -32.7385)),
+    )
+    usable = 8.0 * 60 * (1 - plan.settings.reserve)
+    assert len(plan.flights) == 3
+    assert all(f.time_s <= usable + 1e-6 for f in plan.flights)
+    assert plan.path_length_m < 6000.0, plan.path_length_m
