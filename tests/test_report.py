@@ -240,3 +240,26 @@ def test_the_map_of_a_field_draws_every_station_and_footprint(db):
     assert points == plan.images + 1 and polys == plan.images
     assert not [t for t in texts if "too dense" in t.get_text()]
     assert "camera stations" in legend and "flight path" in legend
+
+
+def test_compare_weighs_the_path_outside_as_a_plan_does(db):
+    """``compare --outside-weight`` chooses each setup's azimuth and sensor side as
+    ``plan --outside-weight`` does: the quarry with the Canon EOS 6D at 60 m flies 20.16 min
+    by flight time alone (1.4 km outside) and 20.81 min with a metre outside counted six times
+    (0.24 km outside)."""
+    area = SAMPLES / "quarry_l_shape.geojson"
+    cam = db.get("Canon EOS 6D")
+    times = {}
+    for w in ("0", "5"):
+        r = run("compare", str(area), "--setup", "Canon EOS 6D@24", "--height", "60", "--outside-weight", w, "--json")
+        assert r.returncode == 0, r.stderr
+        times[w] = json.loads(r.stdout)[0]["flight_time_min"]
+        plan = plan_survey(
+            SurveyArea.read(area),
+            ImagingSetup(cam, 24.0, epoch_s=cam.default_interval_s),
+            PlanSettings(height_m=60, outside_weight=float(w)),
+        )
+        assert times[w] == plan.summary().flight_time_min
+    assert times["0"] < times["5"]
+    bad = run("compare", str(area), "--setup", "Canon EOS 6D@24", "--height", "60", "--outside-weight", "-1")
+    assert bad.returncode == 2 and "--outside-weight" in bad.stderr and "Traceback" not in bad.stderr

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, TypedDict
 
 from ..errors import InputError
-from .args import Parser, add_area, add_height, add_imaging, load_area
+from .args import Parser, add_area, add_field, add_height, add_imaging, load_area
 from .args import camera_db as _camera_db
 
 if TYPE_CHECKING:
@@ -29,6 +29,7 @@ def add_command(sub: argparse._SubParsersAction[Parser]) -> None:
     )
     add_height(c)
     add_imaging(c, camera=False, auto_side=True)
+    add_field(c, "outside_weight", metavar="W")
     c.add_argument("--json", action="store_true")
     c.add_argument("--plot", metavar="FILE.png", help="draw the comparison as a bar chart")
     c.set_defaults(func=cmd_compare)
@@ -113,7 +114,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
             )
         )
     settings = PlanSettings(
-        height_m=args.height, gsd_m=args.gsd / 100 if args.gsd is not None else None, long_side=args.long_side
+        height_m=args.height,
+        gsd_m=args.gsd / 100 if args.gsd is not None else None,
+        long_side=args.long_side,
+        outside_weight=args.outside_weight,
     )
     rows = compare_rows(area, setups, settings)
     if args.plot:
