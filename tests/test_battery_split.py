@@ -14,6 +14,7 @@ import shapely
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import route
 from flightplan_gis.planning.route import Pace, _split_flights
 from tests.conftest import SAMPLES
 
@@ -49,7 +50,7 @@ def _every_cut(x, y, t, home, speed, usable, weighed=None):
 
 
 @pytest.mark.parametrize("seed,weight", [(s, 0.0) for s in range(8)] + [(s, 3.0) for s in range(8, 14)])
-def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, weight):
+def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, weight, monkeypatch):
     """With an outside weight, each metre of a leg home outside the area's outline costs the
     weight more (shapely's length of the leg outside, at the plan's speed)."""
     rng = np.random.default_rng(seed)
@@ -72,7 +73,8 @@ def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, wei
     outline = shapely.box(-20.0, -20.0, 180.0, 320.0).difference(shapely.box(60.0, 100.0, 200.0, 200.0))
     legs = shapely.linestrings([[home, (a, b)] for a, b in zip(x, y)])
     weighed = weight * shapely.length(shapely.difference(legs, outline)) / speed
-    got = _split_flights(x, y, t, home, speed, settings, _Straight(), Pace(speed), outline)
+    # every station a possible end: the cuts compared with every way there is of cutting
+    got = _split_flights(x, y, t, home, speed, settings, _Straight(), Pace(speed), outline, np.arange(n))
     flights, drawn, _ = _every_cut(x, y, t, home, speed, usable, weighed)
     assert flights > 1
     assert [a for a, _ in got][0] == 0 and got[-1][1] == n - 1
@@ -88,6 +90,33 @@ def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, wei
         for a, b in got
     )
     assert mine == pytest.approx(drawn, abs=1e-6)
+    # a plan too large to cut at every station, ends at the runs' ends only (here none): never
+    # more flights, nor more cost, than flying each battery as far as it goes
+    monkeypatch.setattr(route, "SPLIT_STATIONS", 0)
+    few = _split_flights(x, y, t, home, speed, settings, _Straight(), Pace(speed), outline)
+    far, i = [], 0
+    while i < n:  # as far as it goes: the last station it can still get back from
+        j = i
+        while j + 1 < n and all(
+            math.dist(home, (x[i], y[i])) / speed + t[k] - t[i] + math.dist((x[k], y[k]), home) / speed <= usable
+            for k in range(i, j + 2)
+        ):
+            j += 1
+        far.append((i, j))
+        i = j + 1
+
+    def cost(ranges):
+        return sum(
+            math.dist(home, (x[a], y[a])) / speed
+            + t[b]
+            - t[a]
+            + math.dist((x[b], y[b]), home) / speed
+            + weighed[a]
+            + weighed[b]
+            for a, b in ranges
+        )
+
+    assert len(few) <= len(far) and (len(few) < len(far) or cost(few) <= cost(far) + 1e-6)
 
 
 def test_a_plan_of_several_flights_cuts_them_where_the_legs_home_cost_least(db):

@@ -19,7 +19,7 @@ from ..errors import InputError
 from ..model import Flight, FlightSegment, PlanSettings
 from ..wind import Kinematics
 from .altitudes import Altitudes, speed_along, time_lost
-from .line_order import legs_outside
+from .line_order import OUTSIDE_WORK, legs_outside
 from .sequence import Sequence
 from .transits import Router, WithinReach, free_length, polyline_length
 
@@ -197,7 +197,8 @@ def route(
     t_station = t_station + (line[seq.run] - line[0]) * settings.turn_s * pace.turn_burn()
     if alt.stretches or alt.gaps:  # the seconds the slow stretches add (in the wind at the run's draw)
         t_station = t_station + _lost_before(seq, alt, scale) * run_burn[seq.run]
-    flights_idx = _split_flights(seq.x, seq.y, t_station, home_xy, speed, settings, router, pace, outline)
+    last = np.flatnonzero(np.diff(seq.run) != 0)  # each run's last station but the sequence's
+    flights_idx = _split_flights(seq.x, seq.y, t_station, home_xy, speed, settings, router, pace, outline, last)
     flight = np.zeros(len(seq.x), dtype=int)
     for fnum, (i0, i1) in enumerate(flights_idx, start=1):
         flight[i0 : i1 + 1] = fnum
@@ -368,6 +369,17 @@ def _cut_runs(
     return segments
 
 
+#: A plan of at most this many stations may cut a flight at any of them (the programme then
+#: compares every station with every other a battery reaches); a larger one at its runs' ends
+#: and where each battery flown as far as it goes would cut.
+SPLIT_STATIONS = 2_000
+
+
+def _edges(geom: BaseGeometry) -> int:
+    """How many edges the rings of ``geom`` have."""
+    return int(shapely.get_num_coordinates(geom)) - len(shapely.get_rings(geom))
+
+
 def _split_flights(
     x: np.ndarray,
     y: np.ndarray,
@@ -378,19 +390,24 @@ def _split_flights(
     router: Router | WithinReach,
     pace: Pace,
     outline: BaseGeometry | None = None,
+    run_ends: npt.ArrayLike = (),
 ) -> list[tuple[int, int]]:
     """Station index ranges of the flights that each fit a battery (with the reserve): the
     fewest flights, and of those the least battery in all, each metre of their legs home
-    outside ``outline`` (straight) counted ``1 + outside_weight`` times at the plan's speed.
+    outside ``outline`` (straight) counted ``1 + outside_weight`` times at the plan's speed
+    (where stations times the outline's edges are at most :data:`.line_order.OUTSIDE_WORK`,
+    as for the lines' hops; past that, the battery alone).
     ``t_station``: the battery seconds drawn before each station, counted along the whole
     sequence (in calm air its time).
 
     A flight from station ``i`` to station ``j`` draws the leg out to ``i``, the sequence from
     ``i`` to ``j`` and the leg back from ``j``; it may end at any station up to the first it
-    cannot get back from. A dynamic programme over each flight's first station finds the cuts:
-    flying each battery as far as it goes cuts the sequence wherever the battery runs out,
-    and the legs home from there and out again may be long where an earlier cut, nearer
-    home, costs no flight more."""
+    cannot get back from. A dynamic programme over each flight's first station finds the cuts,
+    at any station of a plan of at most :data:`SPLIT_STATIONS`, else each at a run's end
+    (``run_ends``: each run's last station) or where flying each battery as far as it goes
+    would cut: that cuts the sequence wherever the battery runs out, and the
+    legs home from there and out again may be long where an earlier cut, nearer home, costs
+    no flight more."""
     n = len(x)
     if settings.endurance_min is None:
         return [(0, n - 1)]
@@ -416,31 +433,63 @@ def _split_flights(
     # what a cut costs besides the battery: the legs home outside the outline, weighed
     extra = np.zeros(n)
     w = settings.outside_weight
-    if outline is not None and w > 0.0 and not outline.is_empty:
+    if outline is not None and w > 0.0 and not outline.is_empty and n * _edges(outline) <= OUTSIDE_WORK:
         extra = w * legs_outside(home_xy, x, y, outline) / speed
-    # flights[k], drawn[k]: the fewest flights, and their least cost, that fly the stations
-    # before k and end at station k - 1; start[k]: the first station of the last of them
-    flights = np.full(n + 1, np.iinfo(np.int64).max, dtype=np.int64)
-    drawn = np.full(n + 1, np.inf)
-    start = np.zeros(n + 1, dtype=np.int64)
-    flights[0], drawn[0] = 0, 0.0
-    for i0 in range(n):
-        if i0 % 512 == 0:
-            hooks.poll()
+    # a flight ends at any station of a plan of at most SPLIT_STATIONS; else at a run's last
+    # station, or where flying each battery as far as it goes would end it (the cuts that way
+    # are always among those compared)
+    if n <= SPLIT_STATIONS:
+        run_ends = np.arange(n)
+    ends = np.union1d(_farthest_ends(t_station, there, back, usable), np.asarray(run_ends, dtype=np.int64))
+    ends = ends[(ends >= 0) & (ends < n)]
+    ends = np.union1d(ends, [n - 1])
+    # flights[k], drawn[k]: the fewest flights, and their least cost, that fly the stations up
+    # to ends[k], the last ending there; start[k]: the first station of the last of them
+    flights = np.full(len(ends), np.iinfo(np.int64).max, dtype=np.int64)
+    drawn = np.full(len(ends), np.inf)
+    start = np.zeros(len(ends), dtype=np.int64)
+    for s0 in np.concatenate([[0], ends[:-1] + 1]).tolist():
+        if s0 == 0:
+            f0, d0 = 0, 0.0
+        else:
+            k0 = int(np.searchsorted(ends, s0 - 1))
+            if flights[k0] == np.iinfo(np.int64).max:
+                continue
+            f0, d0 = int(flights[k0]), float(drawn[k0])
+        hooks.poll()
         # only stations reached within the usable time can be in this flight: a window
-        end = min(n, int(np.searchsorted(t_station, t_station[i0] + usable, side="right")) + 1)
-        total = there[i0] + (t_station[i0:end] - t_station[i0]) + back[i0:end]
+        end = min(n, int(np.searchsorted(t_station, t_station[s0] + usable, side="right")) + 1)
+        total = there[s0] + (t_station[s0:end] - t_station[s0]) + back[s0:end]
         bad = np.flatnonzero(total > usable)
-        m = int(bad[0]) if len(bad) else end - i0  # it ends at one of these (the first always fits)
-        to = np.arange(i0 + 1, i0 + 1 + m)
-        f, d = flights[i0] + 1, drawn[i0] + total[:m] + extra[i0] + extra[i0 : i0 + m]
-        better = (f < flights[to]) | ((f == flights[to]) & (d < drawn[to] - 1e-9))
-        flights[to[better]], drawn[to[better]], start[to[better]] = f, d[better], i0
-    if flights[n] > 10000:
+        last = s0 + (int(bad[0]) if len(bad) else end - s0) - 1  # it may end up to here
+        lo, hi = int(np.searchsorted(ends, s0)), int(np.searchsorted(ends, last, side="right"))
+        to = np.arange(lo, hi)
+        if not len(to):
+            continue
+        d = d0 + total[ends[to] - s0] + extra[s0] + extra[ends[to]]
+        better = (f0 + 1 < flights[to]) | ((f0 + 1 == flights[to]) & (d < drawn[to] - 1e-9))
+        flights[to[better]], drawn[to[better]], start[to[better]] = f0 + 1, d[better], s0
+    if flights[-1] > 10000:
         raise InputError("more than 10000 flights: raise ⟦endurance_min⟧")
     out: list[tuple[int, int]] = []
-    k = n
-    while k > 0:
-        out.append((int(start[k]), k - 1))
-        k = int(start[k])
+    k = len(ends) - 1
+    while True:
+        s0 = int(start[k])
+        out.append((s0, int(ends[k])))
+        if s0 == 0:
+            break
+        k = int(np.searchsorted(ends, s0 - 1))
     return out[::-1]
+
+
+def _farthest_ends(t_station: np.ndarray, there: np.ndarray, back: np.ndarray, usable: float) -> np.ndarray:
+    """The last station of each flight where each battery is flown as far as it goes (every
+    station one flight can fly out to and back from)."""
+    n, out, i0 = len(t_station), [], 0
+    while i0 < n:
+        end = min(n, int(np.searchsorted(t_station, t_station[i0] + usable, side="right")) + 1)
+        bad = np.flatnonzero(there[i0] + (t_station[i0:end] - t_station[i0]) + back[i0:end] > usable)
+        i1 = i0 + (int(bad[0]) if len(bad) else end - i0) - 1
+        out.append(i1)
+        i0 = i1 + 1
+    return np.asarray(out, dtype=np.int64)
