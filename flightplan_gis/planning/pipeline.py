@@ -1026,10 +1026,12 @@ def _counted(
     """The passes' stations in sequence, at their altitudes, and the promise counted on them."""
     g, height, speed = fly.layout, fly.height_m, fly.speed_ms
     hooks.checkpoint("stations")
+    # the outline the path outside is weighed on (along a corridor, none: its time alone)
+    weighed_on = None if settings.corridor is not None else outside_outline(area.outline, pr)
     if settings.corridor is not None:
         seq = sequence_corridor(passes, home_xy)
     else:
-        seq = sequence_stations(passes, home_xy, outside_outline(area.outline, pr), settings.outside_weight)
+        seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight)
     if home_xy is None:
         home_xy = (float(seq.x[0]), float(seq.y[0]))
     # a photo every trigger interval on a run narrowed to a base of its own: that run (and the
@@ -1045,7 +1047,7 @@ def _counted(
     lon, lat = area.lonlat(seq.x, seq.y)
     conv = area.convergence_at(lon, lat)  # each station's own: true heading = grid heading + it
     tail = Tail(
-        seq, alt, settings, home_xy, float(g.base_m), area.scale_factor, kin, area.convergence_deg, conv, area.outline
+        seq, alt, settings, home_xy, float(g.base_m), area.scale_factor, kin, area.convergence_deg, conv, weighed_on
     )
     stations = Stations(
         seq=np.arange(1, n + 1),
