@@ -116,9 +116,20 @@ def as_flown_lines(results: Iterable[AsFlown]) -> list[str]:
     (:func:`flightplan_gis.flown.as_flown`), a line a format."""
     return [
         f"As flown      {r.label}: {r.photos} photos keep the promise on {percent(r.promised)} % of the area, "
-        f"each up to {r.position_error_m:g} m off" + (f" ({'; '.join(r.notes)})" if r.notes else "")
+        f"each up to {r.position_error_m:g} m off" + (f" ({'; '.join(r.notes)})" if r.notes else "") + _held(r)
         for r in results
     ]
+
+
+def _held(r: AsFlown) -> str:
+    """What the photos a camera held to its trigger interval for every photo take keep, where
+    they keep less: a run's last photo asked for sooner after the trigger's."""
+    if r.held_photos is None or r.held_promised is None or r.held_promised >= r.promised:
+        return ""
+    return (
+        f"; a camera that takes no photo sooner than {r.interval_s:g} s after the last, a run's last photo "
+        f"included, takes {r.held_photos}, and they keep it on {percent(r.held_promised)} %"
+    )
 
 
 def _warning_lines(s: PlanSummary, warnings: bool) -> list[str]:

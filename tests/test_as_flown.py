@@ -446,3 +446,29 @@ def test_the_simulator_reads_only_the_files():
             or (isinstance(n, ast.ImportFrom) and "flightplan_gis" in (n.module or ""))
         }
         assert used <= {"errors", "program", "terrain_grid", None}, (name, used)
+
+
+def test_the_summary_says_what_a_camera_held_to_its_interval_for_every_photo_keeps(cams, tmp_path):
+    """PX4 flies a run's trigger distance a little short of the base (its checks come late), so
+    the run's last photo, asked for at its last station, comes a fraction of a second after
+    the trigger's last. A camera that takes no photo sooner than its interval after the last
+    takes fewer photos, and the summary says how many and what they keep: as counted here,
+    independently (tests/independent.py), on the photos such a camera takes."""
+    from flightplan_gis.flown import as_flown, camera_held
+    from flightplan_gis.summary_text import as_flown_lines
+
+    plan = plan_survey(
+        SurveyArea.read(SAMPLES / "paddock_with_dam.geojson"), _setup(cams["m3e"], "along"), PlanSettings(height_m=100)
+    )
+    files = written_missions(plan, tmp_path, "px4", ["qgc"])[".plan"]
+    r = as_flown(plan, files, "QGroundControl .plan (PX4)")
+    assert r.held_photos is not None and r.held_promised is not None
+    held = [fly_file(f, air_for=lambda v: camera_held(plan, v)) for f in files]
+    assert r.held_photos == sum(len(f) for f in held) < r.photos
+    fps, _, x, y = footprints(plan, held, plan.area.utm_epsg, plan.settings.position_error_m)
+    strips, passes = strips_by_offset(x, y, float(plan.figures.line_spacing_m))
+    share, _ = promise_share(plan.area.utm, fps, strips, passes, plan.setup.forward, plan.setup.side, 40_000)
+    assert abs(share - r.held_promised) <= 0.003, (share, r.held_promised)
+    assert share < r.promised  # here the run ends lose it
+    line = as_flown_lines([r])[0]
+    assert f"takes {r.held_photos}, and they keep it on" in line and "2 s after the last" in line

@@ -37,3 +37,23 @@ def test_a_bend_is_not_a_turnaround():
     s = np.array([40.0, 50.0, 60.0])
     assert not _turned_around(path, s).any()
     assert _taken(s / 10.0, 2.0, _turned_around(path, s)).tolist() == [True, False, True]
+
+
+def test_a_camera_held_to_its_interval_for_every_photo_drops_a_one_off_photo_due_too_soon():
+    """A run's last photo, asked for at its waypoint 0.3 s after the trigger's last: the
+    trigger's photos alone are held to the interval unless the camera holds every photo so."""
+    from flightplan_gis.flown.program import Air, _as_taken
+
+    path = _path([(0, 0), (0, 100)])  # 10 m/s
+    series, shots = [0.0, 25.0, 50.0, 75.0], [78.0]  # the last 0.3 s after the series' last
+
+    def speed(track):
+        return np.full(np.shape(track), 10.0)
+
+    loose, _, _ = _as_taken(path, shots, series, {1: 0.0}, 10.0, Air(speed, None, 2.0))
+    held, _, _ = _as_taken(path, shots, series, {1: 0.0}, 10.0, Air(speed, None, 2.0, one_offs_held=True))
+    assert loose.tolist() == [0.0, 25.0, 50.0, 75.0, 78.0]
+    assert held.tolist() == [0.0, 25.0, 50.0, 75.0]
+    # due an interval after the last, it is taken
+    later, _, _ = _as_taken(path, [95.0], series, {1: 0.0}, 10.0, Air(speed, None, 2.0, one_offs_held=True))
+    assert later.tolist() == [0.0, 25.0, 50.0, 75.0, 95.0]

@@ -7,6 +7,7 @@ can do), not on the planner's stations.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from datetime import UTC, datetime, timedelta
@@ -75,6 +76,12 @@ class AsFlown:
     promised: float  # share of the area
     position_error_m: float
     notes: tuple[str, ...] = ()
+    #: with the camera held to the plan's trigger interval for every photo, one-off photos
+    #: (a run's last) as well as the trigger's (:func:`camera_held`), where that takes fewer
+    #: photos: how many, and the promise on them (None: it takes them all, or the same ones)
+    held_photos: int | None = None
+    held_promised: float | None = None
+    interval_s: float = 0.0
 
 
 def _photos(flown: Sequence[Flown]) -> list[Photo]:
@@ -111,23 +118,92 @@ def _photos(flown: Sequence[Flown]) -> list[Photo]:
     return out
 
 
+def camera_held(plan: FlightPlan, file_speed_ms: float | None = None) -> Air:
+    """The air of ``plan`` as its missions meet it (:func:`air_of`; in calm air each leg at
+    its commanded speed), with a camera that takes no photo sooner than the trigger interval
+    after the last, whoever asks for it: the trigger's and the one-off photos alike."""
+    air = air_of(plan, file_speed_ms)
+    epoch = float(plan.setup.epoch_s)
+    if air is None:
+        speed = float(file_speed_ms or plan.speed_ms)
+        return Air(lambda track: np.full(np.shape(track), speed), None, epoch, one_offs_held=True)
+    return replace(air, min_interval_s=epoch, one_offs_held=True)
+
+
+#: Two photos this close (m) are one photo taken twice: holding the camera to its interval
+#: drops one of them and changes nothing the other does not see.
+SAME_PLACE_M = 0.05
+#: The mean Earth radius (m; IUGG), for centimetres between two photos.
+EARTH_R = 6_371_008.8
+
+
 def as_flown(plan: FlightPlan, files: Sequence[Path], label: str, position_error_m: float | None = None) -> AsFlown:
     """The promise kept by the photos that ``files`` (one format's, every flight of ``plan``)
-    take, each footprint shrunk by the position error (the plan's, unless given)."""
-    from ..check import check_photos
-
+    take, each footprint shrunk by the position error (the plan's, unless given); and again
+    with the camera held to the trigger interval for every photo (:func:`camera_held`), where
+    that drops a photo not taken twice at its place."""
     e = plan.settings.position_error_m if position_error_m is None else position_error_m
     ground = _ground(plan)
     flown = [fly_file(p, ground, air_for=lambda v: air_of(plan, v)) for p in files]
+    hooks.checkpoint("the missions as flown", counts=False)
+    notes = tuple(dict.fromkeys(n for f in flown for n in f.notes))
+    promised, photos = _promise_on(plan, flown, float(e or 0.0))
+    if not photos:
+        return AsFlown(label, len(files), 0, 0.0, float(e or 0.0), notes + ("the missions take no photo",))
+    held = [fly_file(p, ground, air_for=lambda v: camera_held(plan, v)) for p in files]
+    out = AsFlown(label, len(files), photos, promised, float(e or 0.0), notes, interval_s=float(plan.setup.epoch_s))
+    if not _drops_a_place(flown, held):
+        return out
+    held_promised, held_photos = _promise_on(plan, held, float(e or 0.0))
+    return replace(out, held_photos=held_photos, held_promised=held_promised)
+
+
+def _drops_a_place(flown: Sequence[Flown], held: Sequence[Flown]) -> bool:
+    """Whether the photos ``held`` take (a subsequence of ``flown``'s, flight by flight) leave
+    out one of ``flown``'s places: a photo left out farther than :data:`SAME_PLACE_M` from the
+    photos kept beside it in the order taken."""
+    for f, h in zip(flown, held):
+        if len(h) == len(f):
+            continue
+        if not len(h):
+            return True
+        # metres on a plane tangent at the flight's mean latitude: ample for centimetres
+        lat0 = math.radians(float(np.mean(f.lat)))
+        fx, fy = np.radians(f.lon) * EARTH_R * math.cos(lat0), np.radians(f.lat) * EARTH_R
+        hx, hy = np.radians(h.lon) * EARTH_R * math.cos(lat0), np.radians(h.lat) * EARTH_R
+        kept = np.zeros(len(f), dtype=bool)
+        j = 0
+        for k in range(len(f)):
+            if k % 1024 == 0:
+                hooks.checkpoint("the missions as flown", counts=False)
+            if j < len(h) and math.hypot(fx[k] - hx[j], fy[k] - hy[j]) < 1e-3:
+                kept[k], j = True, j + 1
+        left, at = np.flatnonzero(~kept), np.flatnonzero(kept)
+        if not len(at):
+            return True
+        pos = np.searchsorted(at, left)
+        near = np.full(len(left), np.inf)
+        for side in (pos - 1, pos):
+            ok = (side >= 0) & (side < len(at))
+            nb = at[side[ok]]
+            near[ok] = np.minimum(near[ok], np.hypot(fx[left[ok]] - fx[nb], fy[left[ok]] - fy[nb]))
+        if bool((near > SAME_PLACE_M).any()):
+            return True
+    return False
+
+
+def _promise_on(plan: FlightPlan, flown: Sequence[Flown], slack_m: float) -> tuple[float, int]:
+    """The share of the area that keeps the promise on the photos ``flown`` take, and how many
+    they are."""
+    from ..check import check_photos
+
     mount = _mount_deg(plan)
     if mount:  # the camera's yaw as its photos record it: turned on the airframe as mounted
         flown = [replace(f, heading_deg=(f.heading_deg + mount) % 360.0) for f in flown]
-    hooks.checkpoint("the missions as flown", counts=False)
     photos = _photos(flown)
     hooks.checkpoint("the missions as flown", counts=False)
-    notes = tuple(dict.fromkeys(n for f in flown for n in f.notes))
     if not photos:
-        return AsFlown(label, len(files), 0, 0.0, float(e or 0.0), notes + ("the missions take no photo",))
+        return 0.0, 0
     # the plan's own heights are not "too high": over a DEM a strip flies one altitude, higher
     # above the valleys than the target
     planned = max(float(plan.height_m), float(np.max(plan.stations.height_agl_m)))
@@ -140,12 +216,12 @@ def as_flown(plan: FlightPlan, files: Sequence[Path], label: str, position_error
             dem=plan.settings.dem,
             home_ground_m=plan.home_ground_m,
             crosshatch=plan.settings.crosshatch,
-            slack_m=float(e or 0.0),
+            slack_m=slack_m,
             strips=_strips(plan, photos),
             cell_m=_cell(plan),
         )
     hooks.checkpoint("the missions as flown", counts=False)
-    return AsFlown(label, len(files), len(photos), float(r.promised), float(e or 0.0), notes)
+    return float(r.promised), len(photos)
 
 
 def _mount_deg(plan: FlightPlan) -> float:

@@ -84,6 +84,10 @@ class Target:
     yaw_blocks: bool = False
     #: a photo when the distance trigger is switched on, whatever its "trigger now" (PX4)
     shot_when_on: bool = False
+    #: the aircraft stops at each waypoint (DJI WPML, DJI Fly, Litchi as written): a photo on
+    #: reaching one comes after the stop, which the clock of straight legs does not hold, so
+    #: a camera held to its interval is held so there for the trigger's photos alone
+    stops: bool = False
 
 
 @dataclass(frozen=True)
@@ -96,6 +100,9 @@ class Air:
     ground_speed: Callable[[np.ndarray], np.ndarray]
     crab: Callable[[np.ndarray], np.ndarray] | None = None
     min_interval_s: float = 0.0
+    #: the one-off photos (a run's last, a trigger's first) held to the interval too, as a
+    #: camera that takes no photo sooner after the last, whoever asks for it, holds them
+    one_offs_held: bool = False
 
 
 @dataclass(frozen=True)
@@ -194,7 +201,7 @@ def fly(
                 series += [arc[i] + kk * a.value for kk in range(count)]
     if d > 0 and ref is not None:  # never switched off: photos to the last waypoint
         series += _distance_shots(path, s_on, arc[-1], d, ref, speed_ms, target)
-    s, t, heading = _as_taken(path, shots, series, held, speed_ms, air)
+    s, t, heading = _as_taken(path, shots, series, held, speed_ms, air, target.stops)
     px, py, pz = path.at(s)
     lon, lat = tr.transform(px, py, direction="INVERSE")
     if terrain is not None:
@@ -212,14 +219,24 @@ def fly(
 
 
 def _as_taken(
-    path: _Path, shots: list[float], series: list[float], held: dict[int, float], speed_ms: float, air: Air | None
+    path: _Path,
+    shots: list[float],
+    series: list[float],
+    held: dict[int, float],
+    speed_ms: float,
+    air: Air | None,
+    stops: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The photos due at arc positions ``shots`` (one-off) and ``series`` (a trigger's) as
     taken, in order: their times (each leg at its ground speed in the wind), the series'
-    photos the camera can take at its rate, and the camera's headings (a crab turned in)."""
+    photos the camera can take at its rate (with ``air.one_offs_held``, the one-off photos'
+    too, unless the aircraft ``stops`` at the waypoints that take them), and the camera's
+    headings (a crab turned in)."""
     one = np.array(shots, dtype=float)
     many = np.sort(np.array(series, dtype=float))
     clock = path.clock
+    if air is not None and air.one_offs_held and not stops:  # a stop before a one-off: its own time
+        one, many = np.zeros(0), np.sort(np.concatenate([one, many]))
     if air is not None and air.min_interval_s > 0 and len(many) and clock is not None:
         many = many[_taken(np.interp(many, path.arc, clock), air.min_interval_s, _turned_around(path, many))]
     s = np.sort(np.concatenate([one, many]))

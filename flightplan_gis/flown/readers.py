@@ -33,9 +33,9 @@ from .program import Action, Camera, Rise, Step, Target
 TARGETS = {
     "px4": Target("PX4", trigger_rate_hz=20.0, shot_when_on=True),
     "ardupilot": Target("ArduPilot", trigger_rate_hz=50.0, yaw_blocks=True),
-    "dji": Target("DJI WPML"),
-    "litchi": Target("Litchi"),
-    "djifly": Target("DJI Fly"),
+    "dji": Target("DJI WPML", stops=True),
+    "litchi": Target("Litchi", stops=True),
+    "djifly": Target("DJI Fly", stops=True),
 }
 #: the acceptance radius a vehicle's parameters give (m), their defaults: PX4's NAV_ACC_RAD
 #: (navigator_params.c), which a waypoint's own param 2 replaces; ArduPilot Copter's
