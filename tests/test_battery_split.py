@@ -80,16 +80,19 @@ def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, wei
     assert [a for a, _ in got][0] == 0 and got[-1][1] == n - 1
     assert all(b + 1 == c for (_, b), (c, _) in zip(got[:-1], got[1:]))  # every station once, in order
     assert len(got) == flights
-    mine = sum(
-        math.dist(home, (x[a], y[a])) / speed
-        + t[b]
-        - t[a]
-        + math.dist((x[b], y[b]), home) / speed
-        + weighed[a]
-        + weighed[b]
-        for a, b in got
-    )
-    assert mine == pytest.approx(drawn, abs=1e-6)
+
+    def cost(ranges):
+        return sum(
+            math.dist(home, (x[a], y[a])) / speed
+            + t[b]
+            - t[a]
+            + math.dist((x[b], y[b]), home) / speed
+            + weighed[a]
+            + weighed[b]
+            for a, b in ranges
+        )
+
+    assert cost(got) == pytest.approx(drawn, abs=1e-6)
     # a plan too large to cut at every station, ends at the runs' ends only (here none): never
     # more flights, nor more cost, than flying each battery as far as it goes
     monkeypatch.setattr(route, "SPLIT_STATIONS", 0)
@@ -104,18 +107,6 @@ def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, wei
             j += 1
         far.append((i, j))
         i = j + 1
-
-    def cost(ranges):
-        return sum(
-            math.dist(home, (x[a], y[a])) / speed
-            + t[b]
-            - t[a]
-            + math.dist((x[b], y[b]), home) / speed
-            + weighed[a]
-            + weighed[b]
-            for a, b in ranges
-        )
-
     assert len(few) <= len(far) and (len(few) < len(far) or cost(few) <= cost(far) + 1e-6)
 
 
