@@ -56,15 +56,17 @@ def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, wei
     rng = np.random.default_rng(seed)
     speed = 10.0
     # a boustrophedon's stations: lines 40 m apart, three to five stations a line
-    x, y, cx = [], [], 0.0
+    x, y, cx, line_ends = [], [], 0.0, []
     for line in range(5):
         k = int(rng.integers(2, 4))
         ys = np.linspace(0.0, 300.0, k)[:: 1 if line % 2 == 0 else -1]
         x += [cx] * k
         y += ys.tolist()
+        line_ends.append(len(x) - 1)
         cx += 40.0
     x, y = np.array(x[:12]), np.array(y[:12])  # at most 12: every cut of them is tried
     n = len(x)
+    line_ends = [e for e in line_ends if e < n - 1]
     t = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)) / speed)])
     home = (float(rng.uniform(-50, 200)), float(rng.uniform(-100, 400)))
     far = max(math.dist(home, p) for p in zip(x, y)) / speed
@@ -73,8 +75,9 @@ def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, wei
     outline = shapely.box(-20.0, -20.0, 180.0, 320.0).difference(shapely.box(60.0, 100.0, 200.0, 200.0))
     legs = shapely.linestrings([[home, (a, b)] for a, b in zip(x, y)])
     weighed = weight * shapely.length(shapely.difference(legs, outline)) / speed
-    # every station a possible end: the cuts compared with every way there is of cutting
-    got = _split_flights(x, y, t, home, speed, settings, _Straight(), Pace(speed), outline, np.arange(n))
+    # a plan this small may end a flight at any station: the cuts compared with every way
+    # there is of cutting
+    got = _split_flights(x, y, t, home, speed, settings, _Straight(), Pace(speed), outline, line_ends)
     flights, drawn, _ = _every_cut(x, y, t, home, speed, usable, weighed)
     assert flights > 1
     assert [a for a, _ in got][0] == 0 and got[-1][1] == n - 1
@@ -93,10 +96,10 @@ def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, wei
         )
 
     assert cost(got) == pytest.approx(drawn, abs=1e-6)
-    # a plan too large to cut at every station, ends at the runs' ends only (here none): never
-    # more flights, nor more cost, than flying each battery as far as it goes
+    # a plan too large to cut at every station cuts at its runs' ends and where each battery
+    # flown as far as it goes would: never more flights, nor more cost, than that
     monkeypatch.setattr(route, "SPLIT_STATIONS", 0)
-    few = _split_flights(x, y, t, home, speed, settings, _Straight(), Pace(speed), outline)
+    few = _split_flights(x, y, t, home, speed, settings, _Straight(), Pace(speed), outline, line_ends)
     far, i = [], 0
     while i < n:  # as far as it goes: the last station it can still get back from
         j = i
@@ -108,13 +111,45 @@ def test_the_split_takes_the_fewest_flights_and_then_the_least_battery(seed, wei
         far.append((i, j))
         i = j + 1
     assert len(few) <= len(far) and (len(few) < len(far) or cost(few) <= cost(far) + 1e-6)
+    allowed = set(line_ends) | {b for _, b in far} | {n - 1}
+    assert all(b in allowed for _, b in few)
+    assert [a for a, _ in few][0] == 0 and all(b + 1 == c for (_, b), (c, _) in zip(few[:-1], few[1:]))
+    for a, b in few:  # each flight can get home from every station on its way
+        assert all(
+            math.dist(home, (x[a], y[a])) / speed + t[k] - t[a] + math.dist((x[k], y[k]), home) / speed <= usable + 1e-9
+            for k in range(a, b + 1)
+        )
+
+
+class _Given:
+    """A router and a pace whose legs home take the seconds given, station by station."""
+
+    kinematics = None
+
+    def __init__(self, seconds):
+        self.seconds = np.asarray(seconds, dtype=float)
+
+    def lengths_from(self, p, xs, ys):
+        return self.seconds
+
+    def between(self, p, xs, ys, lengths, outward):
+        return lengths
+
+
+def test_one_flight_only_where_it_gets_home_from_every_station_on_its_way():
+    """The last station near home does not make one flight of a sequence whose middle station
+    it could not get back from (legs home as a detour round a zone, or into the wind, may break
+    the triangle inequality): there the flight ends before it."""
+    x, y, t = np.zeros(3), np.zeros(3), np.array([0.0, 60.0, 90.0])
+    legs = _Given([0.0, 45.0, 0.0])  # out to the first, back from the second, back from the last
+    settings = PlanSettings(height_m=60.0, endurance_min=100.0 / 60.0 / 0.8, reserve=0.2)
+    assert _split_flights(x, y, t, (0.0, 0.0), 1.0, settings, legs, legs) == [(0, 0), (1, 2)]
 
 
 def test_a_plan_of_several_flights_cuts_them_where_the_legs_home_cost_least(db):
     """The paddock with the Phantom 4 RTK at GSD 2 cm from a home point at its corner, on an
-    8 min battery: three flights either way. Each battery flown as far as it went, the legs
-    home came to 6.67 km in all and 997 s of flight; cut where the legs home cost least, 5.76
-    km and 865 s (tests/data/summaries.json's paddock case, with a 12 min battery)."""
+    8 min battery: three flights either way. Each battery flown as far as it went, the plan
+    flew 6.68 km in 899 s; cut where the legs home cost least, 5.78 km in 789 s."""
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=db.get("DJI Phantom 4 RTK").default_interval_s)
     plan = plan_survey(
         SurveyArea.read(SAMPLES / "paddock_with_dam.kml"),

@@ -57,3 +57,19 @@ def test_a_camera_held_to_its_interval_for_every_photo_drops_a_one_off_photo_due
     # due an interval after the last, it is taken
     later, _, _ = _as_taken(path, [95.0], series, {1: 0.0}, 10.0, Air(speed, None, 2.0, one_offs_held=True))
     assert later.tolist() == [0.0, 25.0, 50.0, 75.0, 95.0]
+
+
+def test_an_aircraft_that_stops_at_each_waypoint_takes_its_waypoint_photo_after_the_stop():
+    """DJI WPML, DJI Fly and Litchi stop at each waypoint: a one-off photo there comes after
+    the stop, which the clock of straight legs does not hold, so it is not held to the
+    interval; the trigger's photos still are."""
+    from flightplan_gis.flown.program import Air, _as_taken
+
+    path = _path([(0, 0), (0, 100)])
+
+    def speed(track):
+        return np.full(np.shape(track), 10.0)
+
+    air = Air(speed, None, 2.0, one_offs_held=True)
+    stopped, _, _ = _as_taken(path, [78.0], [0.0, 25.0, 50.0, 60.0, 75.0], {1: 0.0}, 10.0, air, stops=True)
+    assert stopped.tolist() == [0.0, 25.0, 50.0, 75.0, 78.0]  # 60: 1 s after 50, not taken

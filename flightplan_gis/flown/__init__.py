@@ -159,35 +159,24 @@ def as_flown(plan: FlightPlan, files: Sequence[Path], label: str, position_error
 
 
 def _drops_a_place(flown: Sequence[Flown], held: Sequence[Flown]) -> bool:
-    """Whether the photos ``held`` take (a subsequence of ``flown``'s, flight by flight) leave
-    out one of ``flown``'s places: a photo left out farther than :data:`SAME_PLACE_M` from the
-    photos kept beside it in the order taken."""
+    """Whether the photos ``held`` take leave out one of ``flown``'s places: a photo of a
+    flight farther than :data:`SAME_PLACE_M` from every photo ``held`` takes on it (holding
+    the one-off photos may keep another of the trigger's, so the two need not share their
+    photos, nor their count)."""
+    import shapely
+
     for f, h in zip(flown, held):
-        if len(h) == len(f):
+        if not len(f):
             continue
         if not len(h):
             return True
         # metres on a plane tangent at the flight's mean latitude: ample for centimetres
         lat0 = math.radians(float(np.mean(f.lat)))
-        fx, fy = np.radians(f.lon) * EARTH_R * math.cos(lat0), np.radians(f.lat) * EARTH_R
-        hx, hy = np.radians(h.lon) * EARTH_R * math.cos(lat0), np.radians(h.lat) * EARTH_R
-        kept = np.zeros(len(f), dtype=bool)
-        j = 0
-        for k in range(len(f)):
-            if k % 1024 == 0:
-                hooks.checkpoint("the missions as flown", counts=False)
-            if j < len(h) and math.hypot(fx[k] - hx[j], fy[k] - hy[j]) < 1e-3:
-                kept[k], j = True, j + 1
-        left, at = np.flatnonzero(~kept), np.flatnonzero(kept)
-        if not len(at):
-            return True
-        pos = np.searchsorted(at, left)
-        near = np.full(len(left), np.inf)
-        for side in (pos - 1, pos):
-            ok = (side >= 0) & (side < len(at))
-            nb = at[side[ok]]
-            near[ok] = np.minimum(near[ok], np.hypot(fx[left[ok]] - fx[nb], fy[left[ok]] - fy[nb]))
-        if bool((near > SAME_PLACE_M).any()):
+        kx = EARTH_R * math.cos(lat0)
+        mine = shapely.points(np.radians(f.lon) * kx, np.radians(f.lat) * EARTH_R)
+        kept = shapely.points(np.radians(h.lon) * kx, np.radians(h.lat) * EARTH_R)
+        _, d = shapely.STRtree(kept).query_nearest(mine, return_distance=True, all_matches=False)
+        if len(d) < len(f) or bool((d > SAME_PLACE_M).any()):
             return True
     return False
 

@@ -20,6 +20,7 @@ from ..model import Flight, FlightSegment, PlanSettings
 from ..wind import Kinematics
 from .altitudes import Altitudes, speed_along, time_lost
 from .line_order import OUTSIDE_WORK, legs_outside
+from .scanlines import ring_edges
 from .sequence import Sequence
 from .transits import Router, WithinReach, free_length, polyline_length
 
@@ -377,7 +378,7 @@ SPLIT_STATIONS = 2_000
 
 def _edges(geom: BaseGeometry) -> int:
     """How many edges the rings of ``geom`` have."""
-    return int(shapely.get_num_coordinates(geom)) - len(shapely.get_rings(geom))
+    return len(ring_edges(geom))
 
 
 def _split_flights(
@@ -409,8 +410,8 @@ def _split_flights(
     legs home from there and out again may be long where an earlier cut, nearer home, costs
     no flight more."""
     n = len(x)
-    if settings.endurance_min is None:
-        return [(0, n - 1)]
+    if settings.endurance_min is None or n == 0:
+        return [(0, n - 1)] if n else []
     usable = settings.endurance_min * 60.0 * (1.0 - settings.reserve)
     # out and back as the route flies them: around the no-fly zones, not straight through
     lengths = router.lengths_from(home_xy, x, y)
@@ -428,7 +429,7 @@ def _split_flights(
             f"and back ({2 * lengths[i0] / speed / 60:.0f} min): take off closer to it, plan the area in parts, "
             f"or raise ⟦endurance_min⟧{slow}"
         )
-    if there[0] + t_station[-1] - t_station[0] + back[-1] <= usable:
+    if bool(np.all(there[0] + (t_station - t_station[0]) + back <= usable)):  # one flight, home from each
         return [(0, n - 1)]
     # what a cut costs besides the battery: the legs home outside the outline, weighed
     extra = np.zeros(n)
