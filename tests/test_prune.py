@@ -100,12 +100,18 @@ def test_crosshatch_and_dem_plans_are_left_as_laid_out(monkeypatch, db):
 
 
 @pytest.mark.slow
-def test_a_comb_gives_up_the_stations_its_gaps_do_not_need():
+def test_a_comb_gives_up_the_stations_its_gaps_do_not_need(monkeypatch):
     """The comb of bench/quality.py: the lines over the gaps between its teeth need photos only
     where they cross the spine; the run ends give up all the others, however many (there
     were at most eight an end, and ten photos flew down into each gap). Without any one run's
-    last station in a gap, some point loses the promise (counted independently)."""
+    last station in a gap, some point loses the promise (counted independently). The ends near
+    a gap all taken back at once, as when this was found: with an end stretch drawn in its two
+    bases, the station before the stretch, over a gap, may be one no point needs, and the run
+    ends are pruned before the ends are drawn in."""
     from bench.quality import comb
+    from flightplan_gis.planning import pipeline
+
+    monkeypatch.setattr(pipeline, "LEAST_FIRST", 0)
 
     area = area_from_metres(comb())
     p = plan_survey(area, SETUP, PlanSettings(gsd_m=0.02, endurance_min=ONE_FLIGHT))
