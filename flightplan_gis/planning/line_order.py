@@ -213,16 +213,8 @@ def hop_costs(pts: np.ndarray, outside: Outside | None = None) -> np.ndarray:
     i, j = np.triu_indices(len(pts), 1)
     if not len(edges) or len(i) * len(edges) > OUTSIDE_WORK:
         return d
-    # a hop that crosses no edge lies all inside or all outside: as its ends do that lie off
-    # the outline's edges (a point on an edge, a rounding off it, may be either)
-    inside, on = _where(pts, edges)
-    side = np.where(on, 0, np.where(inside, 1, -1))
-    share = np.empty(len(i))
-    step = max(1, CHUNK // len(edges))
-    for k in range(0, len(i), step):
-        share[k : k + step] = _outside_share(pts, i[k : k + step], j[k : k + step], side, edges)
     extra = np.zeros_like(d)
-    extra[i, j] = outside.weight * share * d[i, j]
+    extra[i, j] = outside.weight * _shares(pts, i, j, edges) * d[i, j]
     cost: np.ndarray = d + extra + extra.T
     return cost
 
@@ -235,16 +227,24 @@ def legs_outside(origin: tuple[float, float], x: np.ndarray, y: np.ndarray, outl
     edges = ring_edges(outline).reshape(-1, 2, 2)
     if not len(edges) or not len(x):
         return np.zeros(len(x))
-    inside, on = _where(pts, edges)
-    side = np.where(on, 0, np.where(inside, 1, -1))
     j = np.arange(1, len(pts))
-    share = np.empty(len(j))
-    step = max(1, CHUNK // len(edges))
-    for k in range(0, len(j), step):
-        to = j[k : k + step]
-        share[k : k + step] = _outside_share(pts, np.zeros(len(to), dtype=np.int64), to, side, edges)
+    share = _shares(pts, np.zeros(len(j), dtype=np.int64), j, edges)
     out: np.ndarray = share * np.hypot(pts[1:, 0] - pts[0, 0], pts[1:, 1] - pts[0, 1])
     return out
+
+
+def _shares(pts: np.ndarray, i: np.ndarray, j: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """The share of each straight line ``pts[i] -> pts[j]`` outside the rings of ``edges``
+    (:func:`_outside_share`), :data:`CHUNK` lines times edges at a time. A line that crosses no
+    edge lies all inside or all outside: as its ends do that lie off the edges (a point on an
+    edge, a rounding off it, may be either)."""
+    inside, on = _where(pts, edges)
+    side = np.where(on, 0, np.where(inside, 1, -1))
+    share = np.empty(len(i))
+    step = max(1, CHUNK // len(edges))
+    for k in range(0, len(i), step):
+        share[k : k + step] = _outside_share(pts, i[k : k + step], j[k : k + step], side, edges)
+    return share
 
 
 def _outside_share(pts: np.ndarray, i: np.ndarray, j: np.ndarray, side: np.ndarray, edges: np.ndarray) -> np.ndarray:

@@ -458,11 +458,8 @@ def _split_flights(
                 continue
             f0, d0 = int(flights[k0]), float(drawn[k0])
         hooks.poll()
-        # only stations reached within the usable time can be in this flight: a window
-        end = min(n, int(np.searchsorted(t_station, t_station[s0] + usable, side="right")) + 1)
-        total = there[s0] + (t_station[s0:end] - t_station[s0]) + back[s0:end]
-        bad = np.flatnonzero(total > usable)
-        last = s0 + (int(bad[0]) if len(bad) else end - s0) - 1  # it may end up to here
+        total = _reach(s0, t_station, there, back, usable)
+        last = s0 + len(total) - 1  # it may end up to here
         lo, hi = int(np.searchsorted(ends, s0)), int(np.searchsorted(ends, last, side="right"))
         to = np.arange(lo, hi)
         if not len(to):
@@ -488,9 +485,18 @@ def _farthest_ends(t_station: np.ndarray, there: np.ndarray, back: np.ndarray, u
     station one flight can fly out to and back from)."""
     n, out, i0 = len(t_station), [], 0
     while i0 < n:
-        end = min(n, int(np.searchsorted(t_station, t_station[i0] + usable, side="right")) + 1)
-        bad = np.flatnonzero(there[i0] + (t_station[i0:end] - t_station[i0]) + back[i0:end] > usable)
-        i1 = i0 + (int(bad[0]) if len(bad) else end - i0) - 1
+        i1 = i0 + len(_reach(i0, t_station, there, back, usable)) - 1
         out.append(i1)
         i0 = i1 + 1
     return np.asarray(out, dtype=np.int64)
+
+
+def _reach(s0: int, t_station: np.ndarray, there: np.ndarray, back: np.ndarray, usable: float) -> np.ndarray:
+    """The battery a flight from station ``s0`` draws, out and back, ending at each station it
+    may end at: up to the first it cannot get back from (``s0`` itself always fits). Only
+    stations reached within the usable time are looked at: a window."""
+    end = min(len(t_station), int(np.searchsorted(t_station, t_station[s0] + usable, side="right")) + 1)
+    total = there[s0] + (t_station[s0:end] - t_station[s0]) + back[s0:end]
+    bad = np.flatnonzero(total > usable)
+    out: np.ndarray = total[: int(bad[0])] if len(bad) else total
+    return out
