@@ -16,6 +16,7 @@ from flightplan_gis.export import write_outputs
 from flightplan_gis.export.common import PX4_STYLE, Do, mission_items
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import pipeline
 from tests.conftest import SAMPLES
 
 TRIGG_DIST, WAYPOINT = 206, 16
@@ -25,7 +26,12 @@ TRIGG_DIST, WAYPOINT = 206, 16
 def drawn(db):
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
-    return plan_survey(area, setup, PlanSettings(gsd_m=0.02, dense_ends=True))
+    # the lines in the order that flies every end stretch slid in off the lattice last on its
+    # line (flown first, a slid stretch's gap is wider than its own base and narrower than the
+    # next run's: the runs are stopped and started)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pipeline, "WEAVE", False)
+        return plan_survey(area, setup, PlanSettings(gsd_m=0.02, dense_ends=True))
 
 
 def _plan_items(plan, folder):

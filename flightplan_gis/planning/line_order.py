@@ -1,6 +1,14 @@
 """The photo lines in flight order: cells of adjacent strips joined one to one, flown
 boustrophedon, the nearest cell's entry next (a grid of buckets keeps it near linear); then
 the hops between the lines shortened by a local search over the order (:func:`shorter`).
+The same again from the cells woven (every other line out, the others back:
+:func:`woven`), and the cheaper of the two orders kept.
+
+Woven, a cell's lines are flown every other one, the hops two spacings across: where the
+lines' ends are staggered (every other line reaching farther, to give the edge its forward
+images), the hops of a boustrophedon each fly the stagger along, and the woven ones join
+lines whose ends are level. Its last line is beside its first, so a cell of an even number
+of lines ends where it began: no leg the cell's width back.
 
 The nearest entry next leaves long hops where the shape makes it walk into a corner: a
 comb's teeth, a field whose strips cross an inlet, lines left behind and flown last. The
@@ -23,6 +31,12 @@ from shapely.geometry.base import BaseGeometry
 
 from .layout import Segment
 from .scanlines import ring_edges
+
+
+def woven(cell: list[int]) -> list[int]:
+    """A cell's lines (in their order across) woven: the first, third, fifth, .. out, and
+    the others back, the last first. A cell of fewer than four lines as it is."""
+    return cell if len(cell) < 4 else cell[0::2] + cell[1::2][::-1]
 
 
 def _cells(segments: list[Segment]) -> list[list[int]]:
@@ -85,27 +99,85 @@ def order_segments(
     start_uv: ArrayLike | None = None,
     outside: Outside | None = None,
     end: End = None,
+    weave: bool | None = False,
 ) -> Order:
     """Flight order: (segment index, reversed?), the nearest entry first
     (:func:`nearest_first`) and then shortened (:func:`shorter`, ``end`` where the path goes
     after the last line); with ``outside``, the shortest order made cheaper again with the
-    path outside weighed, so it never costs more, weighed, than the order with no weight."""
-    shortest = shorter(segments, nearest_first(segments, start_uv), start_uv, None, end)
+    path outside weighed, so it never costs more, weighed, than the order with no weight.
+    ``weave``: the cells woven first (:func:`woven`), or not; None: both, and the order whose
+    hops cost less (:func:`order_cost`) kept (ties: the one not woven)."""
+    weighed = outside is not None and outside.weight > 0.0
+    best: tuple[float, Order] | None = None
+    tried: list[Order] = []
+    for weave_it in (False, True) if weave is None else (weave,):
+        first = nearest_first(segments, start_uv, weave_it)
+        if first in tried:  # no cell of four lines: the same order
+            continue
+        tried.append(first)
+        order = shorter(segments, first, start_uv, None, end)
+        if weighed:
+            order = shorter(segments, order, start_uv, outside, end)
+        cost = order_cost(segments, order, start_uv, outside if weighed else None, end)
+        if best is None or cost < best[0] - SHORTER_BY:
+            best = (cost, order)
+    return [] if best is None else best[1]
+
+
+def order_cost(
+    segments: list[Segment],
+    order: Order,
+    start_uv: ArrayLike | None = None,
+    outside: Outside | None = None,
+    end: End = None,
+) -> float:
+    """What the hops of ``order`` cost, as :func:`shorter` counts them: from ``start_uv``
+    through the lines' ends to ``end`` (back to ``start_uv``, a point, or ``"free"``: the last
+    hop costs nothing; with no start, a closed tour, or with a free end a path from the first
+    line), each hop its length, and with ``outside`` its length outside the outline
+    ``outside.weight`` times more."""
+    if not order:
+        return 0.0
+    ends = [
+        ((s.u1, s.v), (s.u0, s.v)) if rev else ((s.u0, s.v), (s.u1, s.v))
+        for s, rev in ((segments[i], r) for i, r in order)
+    ]
+    pts = np.array(ends, dtype=float).reshape(-1, 2)  # entry, exit of each line in turn
+    frm, to = list(range(1, len(pts) - 1, 2)), list(range(2, len(pts), 2))
+    if start_uv is not None:
+        start = np.asarray(start_uv, dtype=float).reshape(1, 2)
+        back = start if end is None or isinstance(end, str) else np.asarray(end, dtype=float).reshape(1, 2)
+        pts = np.concatenate([pts, start, back])
+        frm, to = frm + [len(pts) - 2], to + [0]
+        if end != "free":
+            frm, to = frm + [len(pts) - 3], to + [len(pts) - 1]
+    elif end != "free":  # a closed tour
+        frm, to = frm + [len(pts) - 1], to + [0]
+    if not frm:
+        return 0.0
+    i, j = np.asarray(frm, dtype=np.int64), np.asarray(to, dtype=np.int64)
+    d = np.hypot(pts[j, 0] - pts[i, 0], pts[j, 1] - pts[i, 1])
     if outside is None or outside.weight <= 0.0:
-        return shortest
-    return shorter(segments, shortest, start_uv, outside, end)
+        return float(d.sum())
+    edges = ring_edges(outside.outline).reshape(-1, 2, 2)
+    if not len(edges) or len(pts) * (len(pts) - 1) // 2 * len(edges) > OUTSIDE_WORK:  # as :func:`hop_costs`
+        return float(d.sum())
+    return float((d * (1.0 + outside.weight * _shares(pts, i, j, edges))).sum())
 
 
-def nearest_first(segments: list[Segment], start_uv: ArrayLike | None = None) -> Order:
+def nearest_first(segments: list[Segment], start_uv: ArrayLike | None = None, weave: bool = False) -> Order:
     """Flight order: (segment index, reversed?) cell by cell, nearest cell next.
 
     Each cell can be entered at either end of its first or its last line; the next cell is
     the one with the nearest entry (ties: the lowest cell, then from its first line, then
-    forward), found in a grid of buckets (:class:`_NearestEntry`).
+    forward), found in a grid of buckets (:class:`_NearestEntry`). ``weave``: each cell's
+    lines woven (:func:`woven`), its first and last lines those the weave starts and ends on.
     """
     if not segments:
         return []
     cells = _cells(list(segments))
+    if weave:
+        cells = [woven(c) for c in cells]
     ncell = len(cells)
     entry = np.empty((ncell, 4, 2))  # option k = 2 * from_end + rev
     exit_ = np.empty((ncell, 4, 2))

@@ -1012,6 +1012,27 @@ def _dense_note(plan: FlightPlan, draw: dense.Draw, slide: dense.Slide | None = 
     )
 
 
+#: Whether the lines' cells are woven before their order is shortened (:func:`.line_order.woven`),
+#: or not; None: both, and the cheaper order kept, in a plan that is one flight.
+WEAVE: bool | None = None
+
+#: The share of a battery's usable time a plan's path, at the survey speed, and its turns may
+#: take for the plan to be taken as one flight (:func:`_one_flight_m`): the rest for what that
+#: leaves out (the climb, the dense ends flown slower, the speed changes at the turns).
+ONE_FLIGHT_SHARE = 0.8
+
+
+def _one_flight_m(passes: list[lay.Pass], settings: PlanSettings, fly: Flying, scale: float) -> float | None:
+    """About the longest path (grid metres, ``scale`` a ground metre; at the survey speed)
+    one battery flies, less its turns at the lines' ends (:data:`ONE_FLIGHT_SHARE` of it);
+    None with no battery given."""
+    if settings.endurance_min is None:
+        return None
+    turns = max(0, sum(len(p.segments) for p in passes) - 1)
+    usable_s = ONE_FLIGHT_SHARE * settings.endurance_min * 60.0 * (1.0 - settings.reserve) - settings.turn_s * turns
+    return max(0.0, usable_s) * fly.speed_ms * scale
+
+
 def _counted(
     area: SurveyArea,
     setup: ImagingSetup,
@@ -1031,7 +1052,8 @@ def _counted(
     if settings.corridor is not None:
         seq = sequence_corridor(passes, home_xy)
     else:
-        seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight)
+        one_flight = _one_flight_m(passes, settings, fly, area.scale_factor)
+        seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE, one_flight)
     if home_xy is None:
         home_xy = (float(seq.x[0]), float(seq.y[0]))
     # a photo every trigger interval on a run narrowed to a base of its own: that run (and the

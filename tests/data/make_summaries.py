@@ -33,7 +33,10 @@ to 6,016 m and 12.33 to 13.72 min: its two flights cut one closed order, which t
 drawn in otherwise changed); and with a plan of several flights cut into the fewest, where
 their legs home cost least, a metre of them outside weighed (the hill site with the Phantom at
 60 m 23,549 to 22,486 m, 60.39 to 57.72 min; the paddock from a home point 6,016 to 5,576 m,
-13.72 to 12.87 min).
+13.72 to 12.87 min); and with the lines of a plan of one flight ordered from their cells woven
+too, the cheaper order kept (the football field with the D800 at 30 m 512.1 to 501.5 m; with
+the 6D at 20 m, the strips turned 2.5 degrees as flown cheaper, 973.4 to 967.0 m, 7.61 to
+7.57 min; no image count changed).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 

@@ -1,0 +1,116 @@
+"""The lines' cells woven (every other line out, the others back) as a second start of the
+order's search, and the cheaper order kept: never a costlier closed path than either start
+alone, the cost as measured with shapely (``tests/test_line_search``), not with the code
+under test; on a field whose lines' ends are staggered (every other line reaching farther, to
+give the edge its forward images) the path is shorter, as routed, with the same photos; a plan
+of more than one battery keeps the order not woven."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pyproj import Geod
+
+from flightplan_gis.planning import layout as lay
+from flightplan_gis.planning import line_order as ordering
+from flightplan_gis.planning import pipeline
+from tests.test_line_search import _closed_path, _segments
+
+
+def test_a_cell_is_woven_every_other_line_out_and_the_others_back():
+    assert ordering.woven([3, 4, 5, 6, 7, 8]) == [3, 5, 7, 8, 6, 4]
+    assert ordering.woven([0, 1, 2, 3, 4]) == [0, 2, 4, 3, 1]
+    assert ordering.woven([0, 1, 2]) == [0, 1, 2]  # fewer than four: as it is
+
+
+def _staggered(n: int, reach: float = 44.0, spacing: float = 29.0) -> list[lay.Segment]:
+    """``n`` lines of one cell, every other one reaching ``reach`` farther at both ends."""
+    return [lay.Segment(k + 1, k * spacing, -300.0 - reach * (k % 2), 300.0 + reach * (k % 2), 0, 0) for k in range(n)]
+
+
+@pytest.mark.parametrize("n", [6, 8, 12])
+def test_staggered_ends_are_flown_woven_with_level_hops(n):
+    """Boustrophedon, each hop flies the stagger along; woven, the hops join lines whose ends
+    are level, two spacings across, and a cell of an even number of lines ends beside its
+    start. From the first line's start: the woven closed path is the least of the two."""
+    segs = _staggered(n)
+    start = (-300.0, -29.0)
+    plain = ordering.order_segments(segs, start, weave=False)
+    woven = ordering.order_segments(segs, start, weave=True)
+    kept = ordering.order_segments(segs, start, weave=None)
+    assert sorted(i for i, _ in kept) == list(range(n))
+    lengths = [_closed_path(segs, o, start) for o in (plain, woven, kept)]
+    assert lengths[2] == pytest.approx(min(lengths[:2]), abs=1e-6)
+    assert lengths[2] < lengths[0] - 29.0
+    # woven: every hop but the one that joins the two halves level (two spacings across), and
+    # the cell's last line beside its first (the leg back across the cell saved)
+    ends = [(segs[i].u1, segs[i].u0) if rev else (segs[i].u0, segs[i].u1) for i, rev in kept]
+    across = [abs(segs[kept[k + 1][0]].v - segs[kept[k][0]].v) for k in range(n - 1)]
+    level = [abs(ends[k][1] - ends[k + 1][0]) < 1e-9 for k in range(n - 1)]
+    assert sum(level) == n - 2
+    assert all(a == pytest.approx(58.0) for a, flat in zip(across, level) if flat)
+    assert abs(segs[kept[-1][0]].v - segs[kept[0][0]].v) == pytest.approx(29.0)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_the_order_kept_is_never_costlier_than_either_start(seed):
+    rng = np.random.default_rng(900 + seed)
+    segs = _segments(rng)
+    start = None if seed % 3 == 0 else (float(rng.uniform(-600, 600)), float(rng.uniform(-200, 1200)))
+    end = "free" if seed % 5 == 1 else None
+    kept = ordering.order_segments(segs, start, None, end, weave=None)
+    assert sorted(i for i, _ in kept) == list(range(len(segs)))
+    got = _closed_path(segs, kept, start, end=end)
+    for weave in (False, True):
+        alone = ordering.order_segments(segs, start, None, end, weave=weave)
+        assert got <= _closed_path(segs, alone, start, end=end) + 1e-6
+    assert ordering.order_cost(segs, kept, start, None, end) == pytest.approx(got, abs=1e-6)
+
+
+def _geodesic_path_m(plan) -> float:
+    """The flights' paths measured on the ellipsoid from their longitudes and latitudes."""
+    geod = Geod(ellps="WGS84")
+    total = 0.0
+    for f in plan.flights:
+        xy = np.asarray(f.path, dtype=float)
+        lon, lat = plan.area.lonlat(xy[:, 0], xy[:, 1])
+        total += float(geod.line_length(lon, lat))
+    return total
+
+
+@pytest.fixture(scope="module")
+def l_shape_plans(db):
+    from bench.quality import l_shape
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from tests.helpers import area_from_metres
+
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    area = area_from_metres(l_shape())
+    out = {}
+    for weave in (None, False):
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(pipeline, "WEAVE", weave)
+            out[weave] = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
+            out[weave, "two"] = plan_survey(area, setup, PlanSettings(gsd_m=0.02, endurance_min=10.0))
+    return out
+
+
+def test_an_l_shaped_field_is_flown_shorter_woven_with_the_same_photos(l_shape_plans):
+    kept, plain = l_shape_plans[None], l_shape_plans[False]
+    assert len(kept.flights) == len(plain.flights) == 1
+    # the same stations, in another order
+    a = np.sort(np.round(np.column_stack([kept.stations.x, kept.stations.y]), 6), axis=0)
+    b = np.sort(np.round(np.column_stack([plain.stations.x, plain.stations.y]), 6), axis=0)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(kept.stations.x, plain.stations.x)
+    # measured on the ellipsoid: woven, 2 % shorter or more (bench/quality.py: 6.72 -> 6.52 km)
+    assert _geodesic_path_m(kept) < 0.98 * _geodesic_path_m(plain)
+    assert pipeline.cost_key(plain.speed_ms)(kept) < pipeline.cost_key(plain.speed_ms)(plain)
+
+
+def test_a_plan_of_two_batteries_keeps_the_order_not_woven(l_shape_plans):
+    kept, plain = l_shape_plans[None, "two"], l_shape_plans[False, "two"]
+    assert len(kept.flights) >= 2
+    assert np.array_equal(kept.stations.x, plain.stations.x)
+    assert np.array_equal(kept.stations.y, plain.stations.y)
