@@ -3,7 +3,7 @@ order's search, and the cheaper order kept: never a costlier closed path than ei
 alone, the cost as measured with shapely (``tests/test_line_search``), not with the code
 under test; on a field whose lines' ends are staggered (every other line reaching farther, to
 give the edge its forward images) the path is shorter, as routed, with the same photos; a plan
-of more than one battery keeps the order not woven."""
+cut into flights keeps the cheaper as flown of that order and the one not woven."""
 
 from __future__ import annotations
 
@@ -109,8 +109,35 @@ def test_an_l_shaped_field_is_flown_shorter_woven_with_the_same_photos(l_shape_p
     assert pipeline.cost_key(plain.speed_ms)(kept) < pipeline.cost_key(plain.speed_ms)(plain)
 
 
-def test_a_plan_of_two_batteries_keeps_the_order_not_woven(l_shape_plans):
+def test_a_plan_of_two_batteries_is_flown_in_the_cheaper_order_as_flown(l_shape_plans):
     kept, plain = l_shape_plans[None, "two"], l_shape_plans[False, "two"]
     assert len(kept.flights) >= 2
-    assert np.array_equal(kept.stations.x, plain.stations.x)
-    assert np.array_equal(kept.stations.y, plain.stations.y)
+    assert pipeline.cost_key(plain.speed_ms)(kept) <= pipeline.cost_key(plain.speed_ms)(plain)
+
+
+@pytest.mark.slow
+def test_where_the_woven_closed_path_is_dearer_cut_into_flights_the_order_not_woven_is_kept(db):
+    """Random concave area 6 of bench/quality.py on the Phantom's 30 min battery: two flights.
+    Its woven order's closed path is the shorter, but cut into two flights it flies 10.99 km
+    against 10.75 km not woven (measured when the weave came in): the plan keeps the one
+    cheaper as flown, and it keeps the promise, counted independently."""
+    from bench.quality import random_areas
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from tests.independent import promise_share
+
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    _, area = random_areas(10)[5]
+    plans = {}
+    for weave in (None, False, True):
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(pipeline, "WEAVE", weave)
+            plans[weave] = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
+    key = pipeline.cost_key(plans[None].speed_ms)
+    assert len(plans[None].flights) == len(plans[True].flights) == 2
+    assert key(plans[True]) > key(plans[False])  # the case: woven dearer as flown
+    assert key(plans[None]) == key(plans[False])
+    assert _geodesic_path_m(plans[None]) < _geodesic_path_m(plans[True])
+    st = plans[None].stations
+    share, _ = promise_share(area.utm, plans[None].footprints(), st.strip, np.ones(len(st)), 0.8, 0.6, 200_000, 0.005)
+    assert share == 1.0

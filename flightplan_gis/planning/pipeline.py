@@ -503,9 +503,25 @@ class Candidate:
 
     plan: FlightPlan
     tail: Tail
+    #: the layout's stations in the order not woven (:func:`.sequence.sequence_stations`),
+    #: made when asked; None: the plan's order is the only one
+    other: Callable[[], Sequenced] | None = None
 
     def routed(self) -> FlightPlan:
-        return self.tail.routed(self.plan)
+        """The plan routed; where it is cut into more than one flight and there is another
+        order, that one routed too, and the cheaper as flown kept (:func:`cost_key`; ties: the
+        plan's): the closed path the woven order shortens is not the one the battery split
+        flies."""
+        plan = self.tail.routed(self.plan)
+        if self.other is None or len(plan.flights) <= 1:
+            return plan
+        return min((plan, self._other_routed), key=cost_key(plan.speed_ms))
+
+    @cached_property
+    def _other_routed(self) -> FlightPlan:
+        assert self.other is not None
+        laid = self.other()
+        return laid.tail.routed(laid.on(self.plan))
 
 
 @dataclass(frozen=True)
@@ -1013,47 +1029,51 @@ def _dense_note(plan: FlightPlan, draw: dense.Draw, slide: dense.Slide | None = 
 
 
 #: Whether the lines' cells are woven before their order is shortened (:func:`.line_order.woven`),
-#: or not; None: both, and the cheaper order kept, in a plan that is one flight.
+#: or not; None: both, the cheaper closed path kept (and, in a plan cut into flights, the
+#: cheaper as flown of it and the order not woven: :class:`Candidate`).
 WEAVE: bool | None = None
 
-#: The share of a battery's usable time a plan's path, at the survey speed, and its turns may
-#: take for the plan to be taken as one flight (:func:`_one_flight_m`): the rest for what that
-#: leaves out (the climb, the dense ends flown slower, the speed changes at the turns).
-ONE_FLIGHT_SHARE = 0.8
+
+@dataclass(frozen=True)
+class Sequenced:
+    """A layout's stations in one flight order: what the order changes in its plan (the
+    stations, their runs as segments, the altitudes' figures, home where none is given: the
+    first station) and the tail that routes it."""
+
+    stations: Stations
+    segments: tuple[FlightSegment, ...]
+    home_xy: tuple[float, float]
+    speed_ms: float
+    home_ground_m: float | None
+    warnings: tuple[str, ...]
+    kinematics: Kinematics | None
+    tail: Tail
+
+    def on(self, plan: FlightPlan) -> FlightPlan:
+        """``plan`` (of the same layout, counted) with its stations in this order."""
+        return replace(
+            plan,
+            stations=self.stations,
+            segments=self.segments,
+            home_xy=self.home_xy,
+            speed_ms=self.speed_ms,
+            home_ground_m=self.home_ground_m,
+            warnings=self.warnings,
+            kinematics=self.kinematics,
+        )
 
 
-def _one_flight_m(passes: list[lay.Pass], settings: PlanSettings, fly: Flying, scale: float) -> float | None:
-    """About the longest path (grid metres, ``scale`` a ground metre; at the survey speed)
-    one battery flies, less its turns at the lines' ends (:data:`ONE_FLIGHT_SHARE` of it);
-    None with no battery given."""
-    if settings.endurance_min is None:
-        return None
-    turns = max(0, sum(len(p.segments) for p in passes) - 1)
-    usable_s = ONE_FLIGHT_SHARE * settings.endurance_min * 60.0 * (1.0 - settings.reserve) - settings.turn_s * turns
-    return max(0.0, usable_s) * fly.speed_ms * scale
-
-
-def _counted(
+def _sequenced(
+    seq: Sequence,
     area: SurveyArea,
     setup: ImagingSetup,
     settings: PlanSettings,
-    pr: lay.Promise,
-    az: float,
-    home_xy: tuple[float, float] | None,
     fly: Flying,
-    passes: list[lay.Pass],
-    laid_out: int,
-) -> Candidate:
-    """The passes' stations in sequence, at their altitudes, and the promise counted on them."""
+    home_xy: tuple[float, float] | None,
+    weighed_on: BaseGeometry | None,
+) -> Sequenced:
+    """The stations of ``seq`` at their altitudes, and the tail that routes them."""
     g, height, speed = fly.layout, fly.height_m, fly.speed_ms
-    hooks.checkpoint("stations")
-    # the outline the path outside is weighed on (along a corridor, none: its time alone)
-    weighed_on = None if settings.corridor is not None else outside_outline(area.outline, pr)
-    if settings.corridor is not None:
-        seq = sequence_corridor(passes, home_xy)
-    else:
-        one_flight = _one_flight_m(passes, settings, fly, area.scale_factor)
-        seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE, one_flight)
     if home_xy is None:
         home_xy = (float(seq.x[0]), float(seq.y[0]))
     # a photo every trigger interval on a run narrowed to a base of its own: that run (and the
@@ -1091,6 +1111,41 @@ def _counted(
         crab_deg=None if kin is None or kin.holds_ground_speed else kin.crab_deg((seq.heading + conv) % 360.0),
     )
     segments = tail.true_headings(runs_as_segments(seq, alt, settings, float(g.base_m), area.scale_factor))
+    return Sequenced(stations, segments, home_xy, alt.speed, alt.home_ground, fly.warnings + alt.warnings, kin, tail)
+
+
+def _counted(
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    pr: lay.Promise,
+    az: float,
+    home_xy: tuple[float, float] | None,
+    fly: Flying,
+    passes: list[lay.Pass],
+    laid_out: int,
+) -> Candidate:
+    """The passes' stations in sequence, at their altitudes, and the promise counted on them.
+    Its lines in the order of the cheaper closed path (their cells woven or not:
+    :func:`.sequence.sequence_stations`), and, where it may be cut into flights, in the order
+    not woven as well (:class:`Candidate`)."""
+    g, height = fly.layout, fly.height_m
+    hooks.checkpoint("stations")
+    # the outline the path outside is weighed on (along a corridor, none: its time alone)
+    weighed_on = None if settings.corridor is not None else outside_outline(area.outline, pr)
+    other: Callable[[], Sequenced] | None = None
+    if settings.corridor is not None:
+        seq = sequence_corridor(passes, home_xy)
+    else:
+        seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE)
+        if WEAVE is None and settings.endurance_min is not None and settings.dem is None:
+
+            def other() -> Sequenced:
+                plain = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, False)
+                return _sequenced(plain, area, setup, settings, fly, home_xy, weighed_on)
+
+    laid = _sequenced(seq, area, setup, settings, fly, home_xy, weighed_on)
+    stations = laid.stations
     grid_conv = area.convergence_deg
     pieces = [(leg.part, leg.azimuth_deg) for leg in _flown_legs(settings)] if settings.corridor else [(area.utm, az)]
     images_thesis = sum(
@@ -1116,24 +1171,24 @@ def _counted(
         # leave lattice strips between them empty, and no file holds those)
         strips=int(len(unique_sorted(stations.strip))),
         stations=stations,
-        segments=segments,
+        segments=laid.segments,
         flights=(),
-        home_xy=home_xy,
-        speed_ms=alt.speed,
+        home_xy=laid.home_xy,
+        speed_ms=laid.speed_ms,
         path_length_m=math.nan,  # the tail's
         flight_time_s=math.nan,
         images_thesis=images_thesis,
         coverage=cov,
         promise_gaps=counted.gaps,
-        home_ground_m=alt.home_ground,
-        warnings=fly.warnings + alt.warnings,
+        home_ground_m=laid.home_ground_m,
+        warnings=laid.warnings,
         images_own_bands=sum(p.lower_bound for p in passes),
         images_laid_out=laid_out,
         notes=_narrow_notes(passes, float(g.line_spacing_m), pr.side, area.scale_factor),
-        kinematics=kin,
+        kinematics=laid.kinematics,
         crab_slack_m=fly.crab_slack_m,
     )
-    return Candidate(plan, tail)
+    return Candidate(plan, laid.tail, other)
 
 
 def _narrowed_runs(passes: list[lay.Pass], shares: dict[tuple[int, int, int], float]) -> list[lay.Pass]:

@@ -152,37 +152,11 @@ def sequence_stations(
     outline: BaseGeometry | None = None,
     outside_weight: float = 0.0,
     weave: bool | None = None,
-    one_flight_m: float | None = None,
 ) -> Sequence:
     """Order every pass's lines (nearest to home first, the hops then shortened, each metre
     outside ``outline`` (UTM; the area's, its holes filled) counted ``1 + outside_weight``
     times: :func:`.line_order.order_segments`; ``weave``: its cells woven first, or not, or
-    (None) the cheaper of the two) and lay out their stations.
-
-    ``one_flight_m``: the longest path (grid metres) one battery flies. A path longer than
-    that is cut into flights, and the hops of the closed path are not the ones it flies: such a
-    plan is ordered with its cells not woven, as the battery split has been tuned on."""
-    seq = _sequenced(passes, home_xy, outline, outside_weight, weave)
-    if weave is None and one_flight_m is not None and _path_m(seq, home_xy) > one_flight_m:
-        return _sequenced(passes, home_xy, outline, outside_weight, False)
-    return seq
-
-
-def _path_m(seq: Sequence, home_xy: tuple[float, float] | None) -> float:
-    """The closed path through the stations in order, from home and back where there is one."""
-    x, y = seq.x, seq.y
-    if home_xy is not None:
-        x, y = np.r_[home_xy[0], x, home_xy[0]], np.r_[home_xy[1], y, home_xy[1]]
-    return float(np.hypot(np.diff(x), np.diff(y)).sum())
-
-
-def _sequenced(
-    passes: list[lay.Pass],
-    home_xy: tuple[float, float] | None,
-    outline: BaseGeometry | None,
-    outside_weight: float,
-    weave: bool | None,
-) -> Sequence:
+    (None) the cheaper of the two) and lay out their stations."""
     blocks: list[_Block] = []
     strip_offset = line_offset = n_done = 0
     pos_xy = home_xy
