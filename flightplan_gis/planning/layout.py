@@ -21,7 +21,7 @@ strips, at the least cost.
 - A strip's needed stations make photo runs; runs close together share a flight line, flown
   straight with the camera off between them; no-fly zones end a line, and transits between
   lines go around them.
-- Lines are flown cell by cell (boustrophedon inside a cell, nearest cell next).
+- Lines are flown cell by cell (boustrophedon or woven inside a cell, nearest cell next: :mod:`.line_order`).
 
 Per-station work is numpy; Python loops run over strips, segments and cells only.
 """

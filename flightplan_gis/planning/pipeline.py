@@ -515,12 +515,17 @@ class Candidate:
         plan = self.tail.routed(self.plan)
         if self.other is None or len(plan.flights) <= 1:
             return plan
-        return min((plan, self._other_routed), key=cost_key(plan.speed_ms))
+        other = self._other_routed
+        return plan if other is None else min((plan, other), key=cost_key(plan.speed_ms))
 
     @cached_property
-    def _other_routed(self) -> FlightPlan:
+    def _other_routed(self) -> FlightPlan | None:
+        """The plan in the other order, routed; None where it is the plan's own."""
         assert self.other is not None
         laid = self.other()
+        mine = self.plan.stations
+        if np.array_equal(laid.stations.x, mine.x) and np.array_equal(laid.stations.y, mine.y):
+            return None
         return laid.tail.routed(laid.on(self.plan))
 
 

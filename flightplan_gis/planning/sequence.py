@@ -1,5 +1,6 @@
-"""The stations in flight order: each pass's lines, boustrophedon, nearest the home point
-first; a corridor's offset lines leg by leg (:class:`Sequence`, :class:`Run`)."""
+"""The stations in flight order: each pass's lines, boustrophedon or woven (the cheaper:
+:mod:`.line_order`), nearest the home point first; a corridor's offset lines leg by leg
+(:class:`Sequence`, :class:`Run`)."""
 
 from __future__ import annotations
 
