@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 from pyproj import Geod
 
 from flightplan_gis.planning import layout as lay
@@ -92,7 +93,6 @@ def l_shape_plans(db):
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(pipeline, "WEAVE", weave)
             out[weave] = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
-            out[weave, "two"] = plan_survey(area, setup, PlanSettings(gsd_m=0.02, endurance_min=10.0))
     return out
 
 
@@ -109,10 +109,68 @@ def test_an_l_shaped_field_is_flown_shorter_woven_with_the_same_photos(l_shape_p
     assert pipeline.cost_key(plain.speed_ms)(kept) < pipeline.cost_key(plain.speed_ms)(plain)
 
 
-def test_a_plan_of_two_batteries_is_flown_in_the_cheaper_order_as_flown(l_shape_plans):
-    kept, plain = l_shape_plans[None, "two"], l_shape_plans[False, "two"]
-    assert len(kept.flights) >= 2
-    assert pipeline.cost_key(plain.speed_ms)(kept) <= pipeline.cost_key(plain.speed_ms)(plain)
+def _on_their_flights_paths(plan) -> float:
+    """The farthest any station lies from its own flight's path (grid metres)."""
+    st, far = plan.stations, 0.0
+    for f in plan.flights:
+        mine = st.flight == f.number
+        d = shapely.distance(shapely.points(st.x[mine], st.y[mine]), shapely.LineString(f.path))
+        far = max(far, float(d.max()))
+    return far
+
+
+def test_a_plan_cut_into_flights_keeps_the_order_not_woven_where_it_flies_cheaper(db):
+    """The L shape kept inside its outline on a 10 min battery: two flights, short of the
+    promise (the ground beyond the edge is not flown). Woven, its closed path is the shorter,
+    but cut into two flights it flies 789 s against 774 s not woven: the plan keeps the order
+    not woven, its stations on their own flights' paths, and the warning that the promise is
+    not kept everywhere."""
+    from bench.quality import l_shape
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+    from tests.helpers import area_from_metres
+
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    area = area_from_metres(l_shape())
+    plans = {}
+    for weave in (None, False, True):
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(pipeline, "WEAVE", weave)
+            plans[weave] = plan_survey(area, setup, PlanSettings(gsd_m=0.02, stay_inside=True, endurance_min=10.0))
+    key = pipeline.cost_key(plans[None].speed_ms)
+    assert len(plans[None].flights) == len(plans[True].flights) == 2
+    assert key(plans[True]) > key(plans[False])  # the case: woven dearer as flown
+    assert key(plans[None]) == key(plans[False])
+    assert np.array_equal(plans[None].stations.x, plans[False].stations.x)
+    assert _on_their_flights_paths(plans[None]) < 1e-6
+    assert plans[None].coverage.promised < 1.0
+    assert any("promise" in w for w in plans[None].warnings)
+    assert plans[None].warnings == plans[False].warnings
+
+
+def test_an_order_the_battery_cannot_fly_from_its_own_first_station_is_left_out(db):
+    """Random concave area 6 of bench/quality.py with no home point on a 3.26 min battery:
+    each order's home is its own first station, from which the order not woven has a station
+    the battery cannot reach and come back from. The plan is the woven order's, routed, not
+    an error."""
+    from bench.quality import random_areas
+    from flightplan_gis.errors import InputError
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.plan import PlanSettings, plan_survey
+
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    _, area = random_areas(10)[5]
+    settings = PlanSettings(gsd_m=0.02, endurance_min=3.26)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pipeline, "WEAVE", False)
+        with pytest.raises(InputError, match="battery"):
+            plan_survey(area, setup, settings)
+        mp.setattr(pipeline, "WEAVE", True)
+        woven = plan_survey(area, setup, settings)
+    kept = plan_survey(area, setup, settings)
+    assert len(kept.flights) == len(woven.flights) > 2
+    assert kept.flight_time_s == pytest.approx(woven.flight_time_s)
+    assert _on_their_flights_paths(kept) < 1e-6
 
 
 @pytest.mark.slow
@@ -138,6 +196,7 @@ def test_where_the_woven_closed_path_is_dearer_cut_into_flights_the_order_not_wo
     assert key(plans[True]) > key(plans[False])  # the case: woven dearer as flown
     assert key(plans[None]) == key(plans[False])
     assert _geodesic_path_m(plans[None]) < _geodesic_path_m(plans[True])
+    assert _on_their_flights_paths(plans[None]) < 1e-6
     st = plans[None].stations
     share, _ = promise_share(area.utm, plans[None].footprints(), st.strip, np.ones(len(st)), 0.8, 0.6, 200_000, 0.005)
     assert share == 1.0

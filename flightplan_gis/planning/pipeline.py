@@ -3,6 +3,7 @@ stages in order (:mod:`flightplan_gis.planning`)."""
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -520,13 +521,18 @@ class Candidate:
 
     @cached_property
     def _other_routed(self) -> FlightPlan | None:
-        """The plan in the other order, routed; None where it is the plan's own."""
+        """The plan in the other order, routed; None where it is the plan's own, or where it
+        cannot be routed (with no home point each order's home is its first station, and a
+        battery that flies the plan's flights may not reach the other's)."""
         assert self.other is not None
         laid = self.other()
         mine = self.plan.stations
         if np.array_equal(laid.stations.x, mine.x) and np.array_equal(laid.stations.y, mine.y):
             return None
-        return laid.tail.routed(laid.on(self.plan))
+        try:
+            return laid.tail.routed(laid.on(self.plan))
+        except InputError:
+            return None
 
 
 @dataclass(frozen=True)
@@ -1055,7 +1061,9 @@ class Sequenced:
     tail: Tail
 
     def on(self, plan: FlightPlan) -> FlightPlan:
-        """``plan`` (of the same layout, counted) with its stations in this order."""
+        """``plan`` (of the same layout, counted on flat ground) with its stations in this
+        order; its warnings and notes as they are (what the count and the choices since added
+        to them holds in any order, as do the altitudes' on flat ground)."""
         return replace(
             plan,
             stations=self.stations,
@@ -1063,7 +1071,6 @@ class Sequenced:
             home_xy=self.home_xy,
             speed_ms=self.speed_ms,
             home_ground_m=self.home_ground_m,
-            warnings=self.warnings,
             kinematics=self.kinematics,
         )
 
@@ -1145,6 +1152,7 @@ def _counted(
         seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE)
         if WEAVE is None and settings.endurance_min is not None and settings.dem is None:
 
+            @functools.cache  # once for this layout, whichever of its candidates asks
             def other() -> Sequenced:
                 plain = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, False)
                 return _sequenced(plain, area, setup, settings, fly, home_xy, weighed_on)
