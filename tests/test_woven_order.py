@@ -200,3 +200,26 @@ def test_where_the_woven_closed_path_is_dearer_cut_into_flights_the_order_not_wo
     st = plans[None].stations
     share, _ = promise_share(area.utm, plans[None].footprints(), st.strip, np.ones(len(st)), 0.8, 0.6, 200_000, 0.005)
     assert share == 1.0
+
+
+def test_the_order_cost_weighs_the_path_outside_where_the_search_does():
+    """The search weighs the hops outside only while hops times the outline's edges are at
+    most ``OUTSIDE_WORK``, its points the lines' ends and, where the path has ends (a start,
+    or a free end), two more: 75 lines over a 700-edge outline are weighed as a closed tour
+    (150 points) but not as a path with a free end (152), and the order's cost says so."""
+    rng = np.random.default_rng(3)
+    segs = [
+        lay.Segment(k + 1, k * 29.0, float(rng.uniform(-400, -50)), float(rng.uniform(50, 400)), 0, 0)
+        for k in range(75)
+    ]
+    ang = np.linspace(0, 2 * np.pi, 701)[:-1]
+    disc = shapely.Polygon(np.column_stack([300 * np.cos(ang), 1100 + 1200 * np.sin(ang)]))
+    assert len(ordering.ring_edges(disc).reshape(-1, 2, 2)) == 700
+    assert 150 * 149 // 2 * 700 <= ordering.OUTSIDE_WORK < 152 * 151 // 2 * 700
+    out = ordering.Outside(disc, 3.0)
+    order = [(i, bool(i % 2)) for i in range(75)]
+    closed = ordering.order_cost(segs, order, None, out, None)
+    assert closed == pytest.approx(_closed_path(segs, order, None, disc, 3.0), abs=1e-6)
+    assert closed > ordering.order_cost(segs, order, None, None, None) + 1.0
+    free = ordering.order_cost(segs, order, None, out, "free")
+    assert free == pytest.approx(ordering.order_cost(segs, order, None, None, "free"), abs=1e-9)

@@ -160,7 +160,9 @@ def order_cost(
     if outside is None or outside.weight <= 0.0:
         return float(d.sum())
     edges = ring_edges(outside.outline).reshape(-1, 2, 2)
-    if not len(edges) or len(pts) * (len(pts) - 1) // 2 * len(edges) > OUTSIDE_WORK:  # as :func:`hop_costs`
+    # the points :func:`shorter` weighs: the lines' ends, and the path's two ends where it has them
+    k = 2 * len(segments) + (2 if start_uv is not None or end == "free" else 0)
+    if not len(edges) or k * (k - 1) // 2 * len(edges) > OUTSIDE_WORK:  # as :func:`hop_costs` counts
         return float(d.sum())
     return float((d * (1.0 + outside.weight * _shares(pts, i, j, edges))).sum())
 
