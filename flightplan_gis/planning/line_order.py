@@ -100,13 +100,15 @@ def order_segments(
     outside: Outside | None = None,
     end: End = None,
     weave: bool | None = False,
+    flown: Flown | None = None,
 ) -> Order:
     """Flight order: (segment index, reversed?), the nearest entry first
     (:func:`nearest_first`) and then shortened (:func:`shorter`, ``end`` where the path goes
     after the last line); with ``outside``, the shortest order made cheaper again with the
     path outside weighed, so it never costs more, weighed, than the order with no weight.
     ``weave``: the cells woven first (:func:`woven`), or not; None: both, and the order whose
-    hops cost less (:func:`order_cost`) kept (ties: the one not woven)."""
+    hops cost less (:func:`order_cost`) kept (ties: the one not woven). ``flown``: the hops'
+    lengths as flown, which the search counts once its order holds them (:func:`shorter`)."""
     weighed = outside is not None and outside.weight > 0.0
     best: tuple[float, Order] | None = None
     tried: list[Order] = []
@@ -115,10 +117,10 @@ def order_segments(
         if first in tried:  # no cell of four lines: the same order
             continue
         tried.append(first)
-        order = shorter(segments, first, start_uv, None, end)
+        order = shorter(segments, first, start_uv, None, end, None if weighed else flown)
         if weighed:
-            order = shorter(segments, order, start_uv, outside, end)
-        cost = order_cost(segments, order, start_uv, outside if weighed else None, end)
+            order = shorter(segments, order, start_uv, outside, end, flown)
+        cost = order_cost(segments, order, start_uv, outside if weighed else None, end, flown)
         if best is None or cost < best[0] - SHORTER_BY:
             best = (cost, order)
     return [] if best is None else best[1]
@@ -130,12 +132,13 @@ def order_cost(
     start_uv: ArrayLike | None = None,
     outside: Outside | None = None,
     end: End = None,
+    flown: Flown | None = None,
 ) -> float:
     """What the hops of ``order`` cost, as :func:`shorter` counts them: from ``start_uv``
     through the lines' ends to ``end`` (back to ``start_uv``, a point, or ``"free"``: the last
     hop costs nothing; with no start, a closed tour, or with a free end a path from the first
     line), each hop its length, and with ``outside`` its length outside the outline
-    ``outside.weight`` times more."""
+    ``outside.weight`` times more; with ``flown``, each hop what it is flown longer too."""
     if not order:
         return 0.0
     ends = [
@@ -157,6 +160,21 @@ def order_cost(
         return 0.0
     i, j = np.asarray(frm, dtype=np.int64), np.asarray(to, dtype=np.int64)
     d = np.hypot(pts[j, 0] - pts[i, 0], pts[j, 1] - pts[i, 1])
+    longer = 0.0 if flown is None else float(np.maximum(0.0, flown(pts[i], pts[j]) - d).sum())
+    return longer + _weighed(segments, pts, i, j, d, start_uv, outside, end)
+
+
+def _weighed(
+    segments: list[Segment],
+    pts: np.ndarray,
+    i: np.ndarray,
+    j: np.ndarray,
+    d: np.ndarray,
+    start_uv: ArrayLike | None,
+    outside: Outside | None,
+    end: End,
+) -> float:
+    """The straight hops ``pts[i] -> pts[j]`` (lengths ``d``) as :func:`shorter` costs them."""
     if outside is None or outside.weight <= 0.0:
         return float(d.sum())
     edges = ring_edges(outside.outline).reshape(-1, 2, 2)
@@ -218,6 +236,7 @@ def shorter(
     start_uv: ArrayLike | None = None,
     outside: Outside | None = None,
     end: End = None,
+    flown: Flown | None = None,
 ) -> Order:
     """``order`` with its hops shortened: the path through the lines' ends from ``start_uv``
     to ``end`` (back to ``start_uv``, a point, or ``"free"``: anywhere; with no start, a
@@ -228,7 +247,13 @@ def shorter(
     backwards, each of its lines the other way (2-opt). A hop costs its length, and with
     ``outside`` its length outside the outline ``outside.weight`` times more
     (:func:`hop_costs`). Never costlier than ``order``; ``order`` itself on a pass of more
-    than :data:`SEARCH_LINES` lines."""
+    than :data:`SEARCH_LINES` lines.
+
+    ``flown``: how long the hops are as flown (routed round the ground the transits keep out
+    of). The search counts a hop straight until its order holds it; then, where it is flown
+    longer, it counts it so and searches again, up to :data:`FLOWN_ROUNDS` times, and keeps
+    the order of those whose hops were all counted as flown that costs least so (never more,
+    as flown, than the first)."""
     n = len(order)
     if n < 2 or n > SEARCH_LINES:
         return order
@@ -247,7 +272,60 @@ def shorter(
     if start_uv is None and end == "free":
         cost[2 * len(segments) + 1, :] = 0.0  # and the first line starts anywhere
     near = _nearest(cost)
-    for _ in range(MOVES_A_LINE * n):
+    node, back = _searched(cost, near, node, back, home, MOVES_A_LINE * n)
+    if flown is not None:
+        free = np.zeros_like(cost, dtype=bool)  # the hops that cost nothing: never flown as such
+        if home and end == "free":
+            free[:, 2 * len(segments)] = True
+        if start_uv is None and end == "free":
+            free[2 * len(segments) + 1, :] = True
+        checked = np.zeros_like(free)
+        best: tuple[float, list[int], list[bool]] | None = None  # the cheapest order as flown
+        for _ in range(FLOWN_ROUNDS):
+            frm, to = _hops(node, back)
+            new = ~free[frm, to] & ~checked[frm, to]
+            a, b = frm[new], to[new]
+            extra = np.maximum(0.0, flown(pts[a], pts[b]) - np.hypot(*(pts[b] - pts[a]).T))
+            checked[a, b] = checked[b, a] = True
+            cost[a, b] += extra
+            cost[b, a] += extra
+            # every hop of this order now costs what it flies
+            total = float(np.where(free[frm, to], 0.0, cost[frm, to]).sum())
+            if best is None or total < best[0] - SHORTER_BY:
+                best = (total, node, back)
+            if not (extra > FLOWN_BY).any():
+                break
+            node, back = _searched(cost, near, node, back, home, MOVES_A_LINE * n)
+        assert best is not None
+        node, back = best[1], best[2]
+    if home:  # the ends' node stays first
+        node, back = node[1:], back[1:]
+    return list(zip(node, back))
+
+
+#: How many times the search counts the hops of its order as flown and searches again.
+FLOWN_ROUNDS = 6
+#: A hop flown longer than straight by more than this (grid metres) is counted as flown.
+FLOWN_BY = 0.01
+
+#: How long hops are as flown: from each of the points ``(k, 2)`` to the one beside it in the
+#: other array (the pass's strip frame), at least their straight length.
+Flown = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _hops(node: list[int], back: list[bool]) -> tuple[np.ndarray, np.ndarray]:
+    """The closed order's hops: from each place's exit point to the next place's entry."""
+    idx, flip = np.asarray(node), np.asarray(back, dtype=np.int64)
+    entry, exit_ = 2 * idx + flip, 2 * idx + 1 - flip
+    return exit_, np.roll(entry, -1)
+
+
+def _searched(
+    cost: np.ndarray, near: np.ndarray, node: list[int], back: list[bool], home: bool, moves: int
+) -> tuple[list[int], list[bool]]:
+    """The order shortened by the search's moves on ``cost``, the best move first, until none
+    saves or ``moves`` are made."""
+    for _ in range(moves):
         found = _best(cost, near, node, back, fixed_first=home)
         if found is None:
             break
@@ -255,9 +333,7 @@ def shorter(
         if gain >= -SHORTER_BY:
             break
         node, back = move(node, back)
-    if home:  # the ends' node stays first
-        node, back = node[1:], back[1:]
-    return list(zip(node, back))
+    return node, back
 
 
 _Move = tuple[float, Callable[[list[int], list[bool]], tuple[list[int], list[bool]]]]

@@ -33,7 +33,7 @@ from .altitudes import Altitudes, altitudes
 from .azimuth import outside_outline, rank_azimuths_both
 from .coverage import coverage
 from .figures import Flying, figures_for, promise_of
-from .route import Route, flight_of, route, runs_as_segments
+from .route import Route, flight_of, route, runs_as_segments, transit_router
 from .sequence import Sequence, sequence_corridor, sequence_stations
 
 if TYPE_CHECKING:
@@ -1039,6 +1039,10 @@ def _dense_note(plan: FlightPlan, draw: dense.Draw, slide: dense.Slide | None = 
     )
 
 
+#: Whether the lines' order counts its hops as the transits fly them (routed round the ground
+#: beyond the plan's reach and the no-fly zones), once its order holds them.
+FLOWN_HOPS = True
+
 #: Whether the lines' cells are woven before their order is shortened (:func:`.line_order.woven`),
 #: or not; None: both, the cheaper closed path kept (and, in a plan cut into flights, the
 #: cheaper as flown of it and the order not woven: :class:`Candidate`).
@@ -1149,12 +1153,13 @@ def _counted(
     if settings.corridor is not None:
         seq = sequence_corridor(passes, home_xy)
     else:
-        seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE)
+        router = transit_router(settings) if FLOWN_HOPS else None
+        seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE, router)
         if WEAVE is None and settings.endurance_min is not None and settings.dem is None:
 
             @functools.cache  # once for this layout, whichever of its candidates asks
             def other() -> Sequenced:
-                plain = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, False)
+                plain = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, False, router)
                 return _sequenced(plain, area, setup, settings, fly, home_xy, weighed_on)
 
     laid = _sequenced(seq, area, setup, settings, fly, home_xy, weighed_on)

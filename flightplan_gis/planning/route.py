@@ -45,6 +45,14 @@ _ROUTERS_KEPT = 2
 _ROUTERS_LOCK = threading.Lock()
 
 
+def transit_router(settings: PlanSettings) -> Router | WithinReach:
+    """What the transits are routed with: round the no-fly zones, and round the ground beyond
+    the plan's reach too where a way round it is found."""
+    hard = _router(settings.avoid)
+    wide = settings.avoid_transits
+    return hard if wide is settings.avoid else WithinReach(_router(wide), hard)
+
+
 def _router(zone: BaseGeometry | None) -> Router:
     """The router round ``zone`` (no-fly zones; None: none), made once for the same zones."""
     if zone is None or zone.is_empty:
@@ -166,10 +174,7 @@ def route(
     headings plus ``conv_deg``; the battery split counts the battery each leg draws, and
     chooses its cuts with each metre of the legs home outside ``outline`` (the area's, its
     holes filled) weighed as the plan weighs it."""
-    hard = _router(settings.avoid)
-    wide = settings.avoid_transits
-    # round the ground beyond the plan's reach too, where a way round it is found
-    router: Router | WithinReach = hard if wide is settings.avoid else WithinReach(_router(wide), hard)
+    router = transit_router(settings)
     runs = seq.runs
     speed = alt.speed * scale  # grid metres a second
     pace = Pace(speed, kinematics, scale, conv_deg)

@@ -6,15 +6,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 from shapely.geometry.base import BaseGeometry
 
 from .. import hooks
 from ..errors import InputError
 from . import layout as lay
 from .bends import flies_on
-from .line_order import End, Outside, order_segments
+from .line_order import End, Flown, Outside, order_segments
 
 
 @dataclass(frozen=True)
@@ -153,11 +155,13 @@ def sequence_stations(
     outline: BaseGeometry | None = None,
     outside_weight: float = 0.0,
     weave: bool | None = None,
+    router: Routes | None = None,
 ) -> Sequence:
     """Order every pass's lines (nearest to home first, the hops then shortened, each metre
     outside ``outline`` (UTM; the area's, its holes filled) counted ``1 + outside_weight``
     times: :func:`.line_order.order_segments`; ``weave``: its cells woven first, or not, or
-    (None) the cheaper of the two) and lay out their stations."""
+    (None) the cheaper of the two; ``router``: how the transits are flown, the hops counted
+    so once the order holds them) and lay out their stations."""
     blocks: list[_Block] = []
     strip_offset = line_offset = n_done = 0
     pos_xy = home_xy
@@ -177,7 +181,8 @@ def sequence_stations(
             back_home = home_xy if home_xy is not None else (float(blocks[0][0][0]), float(blocks[0][1][0]))
             hu, hv = lay.turn(back_home[0], back_home[1], p.azimuth_deg, *p.centre)
             end = (float(hu), float(hv))
-        order = order_segments(list(p.segments), start_uv, outside, end, weave)
+        as_flown = None if router is None else _flown_in(p, router)
+        order = order_segments(list(p.segments), start_uv, outside, end, weave, as_flown)
         if start_uv is not None and len(passes) == 1:
             order = _nearer_home(p, order, start_uv)
         block = _block(p, order, strip_offset, line_offset, n_done, pass_no, sum(len(b[5]) for b in blocks))
@@ -188,6 +193,31 @@ def sequence_stations(
         pos_xy = (float(block[0][-1]), float(block[1][-1]))
     hooks.poll()
     return _sequence_of(blocks)
+
+
+class Routes(Protocol):
+    """What routes the transits (:func:`.route.transit_router`, UTM): whether straight lines
+    meet the zones they keep out of, and the lengths of the ways round from a point."""
+
+    def blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray: ...
+
+    def lengths_from(self, p: tuple[float, float], xs: ArrayLike, ys: ArrayLike) -> np.ndarray: ...
+
+
+def _flown_in(p: lay.Pass, router: Routes) -> Flown:
+    """The lengths of hops in pass ``p``'s strip frame as ``router`` flies them: straight,
+    or routed where the straight line meets a zone (those one at a time)."""
+
+    def flown(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        ax, ay = lay.unturn(a[:, 0], a[:, 1], p.azimuth_deg, *p.centre)
+        bx, by = lay.unturn(b[:, 0], b[:, 1], p.azimuth_deg, *p.centre)
+        out: np.ndarray = np.hypot(bx - ax, by - ay)
+        for k in np.flatnonzero(router.blocked(np.column_stack([ax, ay]), np.column_stack([bx, by]))).tolist():
+            way = router.lengths_from((float(ax[k]), float(ay[k])), bx[k : k + 1], by[k : k + 1])
+            out[k] = max(out[k], float(way[0]))
+        return out
+
+    return flown
 
 
 def sequence_corridor(passes: list[lay.Pass], home_xy: tuple[float, float] | None) -> Sequence:

@@ -49,6 +49,15 @@ class Router:
         seen: np.ndarray = ~shapely.intersects(self.core, _segments(p, xy[:, 0], xy[:, 1]))
         return seen
 
+    def blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Whether the straight line from each point ``a`` ((k, 2)) to the one beside it in
+        ``b`` meets the zones (one vectorised test)."""
+        if self.zone is None or not len(a):
+            return np.zeros(len(a), dtype=bool)
+        lines = shapely.linestrings(np.stack([a, b], axis=1))
+        out: np.ndarray = shapely.intersects(self.core, lines)
+        return out
+
     def _clear(self, p: Sequence[float], q: Sequence[float]) -> bool:
         if self.zone is None:
             return True
@@ -181,6 +190,12 @@ class WithinReach:
         if self.hard.zone is None or not self.hard.core.intersects(LineString(way)):
             return way
         return self.hard.path(p, q)
+
+    def blocked(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Whether the straight line from each point ``a`` to the one beside it in ``b`` meets
+        either zone."""
+        out: np.ndarray = self.soft.blocked(a, b) | self.hard.blocked(a, b)
+        return out
 
     def lengths_from(self, p: Sequence[float], xs: ArrayLike, ys: ArrayLike) -> np.ndarray:
         """The lengths of the ways :meth:`path` flies: a way round the wider zone is no
