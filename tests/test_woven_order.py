@@ -92,6 +92,7 @@ def l_shape_plans(db):
     for weave in (None, False):
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(pipeline, "WEAVE", weave)
+            mp.setattr(pipeline, "KICK", False)  # the two starts alone
             out[weave] = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
     return out
 
@@ -136,6 +137,7 @@ def test_a_plan_cut_into_flights_keeps_the_order_not_woven_where_it_flies_cheape
     for weave in (None, False, True):
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(pipeline, "WEAVE", weave)
+            mp.setattr(pipeline, "KICK", False)  # the two starts alone
             plans[weave] = plan_survey(area, setup, PlanSettings(gsd_m=0.02, stay_inside=True, endurance_min=10.0))
     key = pipeline.cost_key(plans[None].speed_ms)
     assert len(plans[None].flights) == len(plans[True].flights) == 2
@@ -190,6 +192,7 @@ def test_where_the_woven_closed_path_is_dearer_cut_into_flights_the_order_not_wo
     for weave in (None, False, True):
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(pipeline, "WEAVE", weave)
+            mp.setattr(pipeline, "KICK", False)  # the two starts alone
             plans[weave] = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
     key = pipeline.cost_key(plans[None].speed_ms)
     assert len(plans[None].flights) == len(plans[True].flights) == 2

@@ -126,6 +126,48 @@ def order_segments(
     return [] if best is None else best[1]
 
 
+#: How many times :func:`kicked` perturbs a pass's order and searches again: on a pass of
+#: ``n`` lines, at most ``KICK_WORK // n**2`` times (each search compares pairs of places).
+KICKS = 60
+KICK_WORK = 30_000
+
+
+def kicked(
+    segments: list[Segment],
+    order: Order,
+    start_uv: ArrayLike | None = None,
+    outside: Outside | None = None,
+    end: End = None,
+    flown: Flown | None = None,
+) -> Order:
+    """``order`` searched again from perturbations (an iterated local search): each time its
+    order cut in four stretches, the middle two swapped (a double bridge, which the search's
+    moves of one to three lines do not undo), then shortened by the search's moves (on the
+    straight hops, the path outside weighed); the cheaper order as flown (:func:`order_cost`)
+    kept each time. :data:`KICKS` times at most, fewer on a pass
+    of many lines (:data:`KICK_WORK`); the same perturbations for the same pass, so the same
+    plan. Never costlier than ``order``."""
+    n = len(order)
+    kicks = min(KICKS, KICK_WORK // max(1, n * n))
+    if n < 8 or kicks < 1 or n > SEARCH_LINES:
+        return order
+    weigh = outside if outside is not None and outside.weight > 0.0 else None
+    _, hops, near, home = _problem(segments, start_uv, weigh, end)  # made once, every kick searched on it
+    best, cost = order, order_cost(segments, order, start_uv, weigh, end, flown)
+    rng = np.random.default_rng(n)
+    for _ in range(kicks):
+        a, b, c = sorted(rng.choice(np.arange(1, n), 3, replace=False).tolist())
+        node, back = _nodes(best[:a] + best[b:c] + best[a:b] + best[c:], len(segments), home)
+        node, back = _searched(hops, near, node, back, home, MOVES_A_LINE * n)
+        if home:
+            node, back = node[1:], back[1:]
+        cand = list(zip(node, back))
+        got = order_cost(segments, cand, start_uv, weigh, end, flown)
+        if got < cost - SHORTER_BY:
+            best, cost = cand, got
+    return best
+
+
 def order_cost(
     segments: list[Segment],
     order: Order,
@@ -257,21 +299,8 @@ def shorter(
     n = len(order)
     if n < 2 or n > SEARCH_LINES:
         return order
-    pts = np.array([[(s.u0, s.v), (s.u1, s.v)] for s in segments], dtype=float).reshape(-1, 2)
-    node = [i for i, _ in order]
-    back = [bool(r) for _, r in order]
-    home = start_uv is not None or end == "free"
-    if home:  # the ends: a node of no length first, entered at the end and left from the start
-        start = np.asarray(start_uv if start_uv is not None else pts[0], dtype=float).reshape(2)
-        to = start if end is None or isinstance(end, str) else np.asarray(end, dtype=float).reshape(2)
-        pts = np.concatenate([pts, to.reshape(1, 2), start.reshape(1, 2)])
-        node, back = [len(segments)] + node, [False] + back
-    cost = hop_costs(pts, outside)
-    if home and end == "free":
-        cost[:, 2 * len(segments)] = 0.0  # the last line's end goes on, at no cost here
-    if start_uv is None and end == "free":
-        cost[2 * len(segments) + 1, :] = 0.0  # and the first line starts anywhere
-    near = _nearest(cost)
+    pts, cost, near, home = _problem(segments, start_uv, outside, end)
+    node, back = _nodes(order, len(segments), home)
     node, back = _searched(cost, near, node, back, home, MOVES_A_LINE * n)
     if flown is not None:
         free = np.zeros_like(cost, dtype=bool)  # the hops that cost nothing: never flown as such
@@ -301,6 +330,33 @@ def shorter(
     if home:  # the ends' node stays first
         node, back = node[1:], back[1:]
     return list(zip(node, back))
+
+
+def _problem(
+    segments: list[Segment], start_uv: ArrayLike | None, outside: Outside | None, end: End
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """What :func:`shorter` searches on: the lines' ends (and, where the path has ends, a
+    node of no length for them: entered at the end, left from the start), what each hop
+    between them costs, each point's nearest points by it, and whether that node is there."""
+    pts = np.array([[(s.u0, s.v), (s.u1, s.v)] for s in segments], dtype=float).reshape(-1, 2)
+    home = start_uv is not None or end == "free"
+    if home:
+        start = np.asarray(start_uv if start_uv is not None else pts[0], dtype=float).reshape(2)
+        to = start if end is None or isinstance(end, str) else np.asarray(end, dtype=float).reshape(2)
+        pts = np.concatenate([pts, to.reshape(1, 2), start.reshape(1, 2)])
+    cost = hop_costs(pts, outside)
+    if home and end == "free":
+        cost[:, 2 * len(segments)] = 0.0  # the last line's end goes on, at no cost here
+    if start_uv is None and end == "free":
+        cost[2 * len(segments) + 1, :] = 0.0  # and the first line starts anywhere
+    return pts, cost, _nearest(cost), home
+
+
+def _nodes(order: Order, n_segments: int, home: bool) -> tuple[list[int], list[bool]]:
+    """The order as the search's places (the ends' node first where there is one)."""
+    node = [i for i, _ in order]
+    back = [bool(r) for _, r in order]
+    return ([n_segments] + node, [False] + back) if home else (node, back)
 
 
 #: How many times the search counts the hops of its order as flown and searches again.

@@ -406,7 +406,7 @@ def _plan_sides(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -
         firsts = [_first(area, side, settings, speed, f) for side, f in zip(sides, figures)]
         cheaper = cost_key(speed)
         if settings.dem is None:
-            return min((first.routed() for _, first in firsts), key=cheaper)
+            return min((first for _, first in firsts), key=lambda c: cheaper(c.routed())).finished()
         # over a DEM the cheaper first plan is fitted to the ground first; the fit never makes a
         # plan cheaper (it narrows the base, so flies slower, and reaches farther), so the other
         # is fitted only where its first plan is not already dearer than the fitted one
@@ -507,6 +507,9 @@ class Candidate:
     #: the layout's stations in the order not woven (:func:`.sequence.sequence_stations`),
     #: made when asked; None: the plan's order is the only one
     other: Callable[[], Sequenced] | None = None
+    #: the layout's stations in its order searched again from perturbations
+    #: (:func:`.line_order.kicked`), made when asked; None: not searched so
+    kick: Callable[[], Sequenced] | None = None
 
     def routed(self) -> FlightPlan:
         """The plan routed; where it is cut into more than one flight and there is another
@@ -521,11 +524,22 @@ class Candidate:
 
     @cached_property
     def _other_routed(self) -> FlightPlan | None:
-        """The plan in the other order, routed; None where it is the plan's own, or where it
-        cannot be routed (with no home point each order's home is its first station, and a
-        battery that flies the plan's flights may not reach the other's)."""
         assert self.other is not None
-        laid = self.other()
+        return self._in(self.other())
+
+    def finished(self) -> FlightPlan:
+        """The plan kept: as :meth:`routed`, or in its order searched again from perturbations
+        (:func:`.line_order.kicked`), routed, where that is cheaper as flown (:func:`cost_key`;
+        ties: as routed). Asked of the plan kept alone: the search is the slowest of the
+        order's, and the layouts compared on the way are routed without it."""
+        plan = self.routed()
+        kicked = None if self.kick is None else self._in(self.kick())
+        return plan if kicked is None else min((plan, kicked), key=cost_key(plan.speed_ms))
+
+    def _in(self, laid: Sequenced) -> FlightPlan | None:
+        """The plan with its stations in ``laid``'s order, routed; None where that is its own
+        order, or cannot be routed (with no home point each order's home is its own first
+        station, and a battery that flies the plan's flights may not reach the other's)."""
         mine = self.plan.stations
         if np.array_equal(laid.stations.x, mine.x) and np.array_equal(laid.stations.y, mine.y):
             return None
@@ -578,7 +592,7 @@ def _plan(area: SurveyArea, setup: ImagingSetup, settings: PlanSettings) -> Flig
     its cameras' sight."""
     fly, first = _first(area, setup, settings)
     if settings.dem is None:
-        return first.routed()
+        return first.finished()
     return _fitted(area, setup, settings, fly, first).seen()
 
 
@@ -1039,6 +1053,10 @@ def _dense_note(plan: FlightPlan, draw: dense.Draw, slide: dense.Slide | None = 
     )
 
 
+#: Whether the plan kept has its lines' order searched again from perturbations
+#: (:meth:`Candidate.finished`).
+KICK = True
+
 #: Whether the lines' order counts its hops as the transits fly them (routed round the ground
 #: beyond the plan's reach and the no-fly zones), once its order holds them.
 FLOWN_HOPS = True
@@ -1150,11 +1168,19 @@ def _counted(
     # the outline the path outside is weighed on (along a corridor, none: its time alone)
     weighed_on = None if settings.corridor is not None else outside_outline(area.outline, pr)
     other: Callable[[], Sequenced] | None = None
+    kick: Callable[[], Sequenced] | None = None
     if settings.corridor is not None:
         seq = sequence_corridor(passes, home_xy)
     else:
         router = transit_router(settings) if FLOWN_HOPS else None
         seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE, router)
+        if KICK and settings.dem is None:
+
+            @functools.cache  # once for this layout, whichever of its candidates asks
+            def kick() -> Sequenced:
+                again = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE, router, True)
+                return _sequenced(again, area, setup, settings, fly, home_xy, weighed_on)
+
         if WEAVE is None and settings.endurance_min is not None and settings.dem is None:
 
             @functools.cache  # once for this layout, whichever of its candidates asks
@@ -1206,7 +1232,7 @@ def _counted(
         kinematics=laid.kinematics,
         crab_slack_m=fly.crab_slack_m,
     )
-    return Candidate(plan, laid.tail, other)
+    return Candidate(plan, laid.tail, other, kick)
 
 
 def _narrowed_runs(passes: list[lay.Pass], shares: dict[tuple[int, int, int], float]) -> list[lay.Pass]:

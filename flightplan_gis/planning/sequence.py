@@ -16,7 +16,7 @@ from .. import hooks
 from ..errors import InputError
 from . import layout as lay
 from .bends import flies_on
-from .line_order import End, Flown, Outside, order_segments
+from .line_order import End, Flown, Outside, kicked, order_segments
 
 
 @dataclass(frozen=True)
@@ -156,12 +156,14 @@ def sequence_stations(
     outside_weight: float = 0.0,
     weave: bool | None = None,
     router: Routes | None = None,
+    kick: bool = False,
 ) -> Sequence:
     """Order every pass's lines (nearest to home first, the hops then shortened, each metre
     outside ``outline`` (UTM; the area's, its holes filled) counted ``1 + outside_weight``
     times: :func:`.line_order.order_segments`; ``weave``: its cells woven first, or not, or
     (None) the cheaper of the two; ``router``: how the transits are flown, the hops counted
-    so once the order holds them) and lay out their stations."""
+    so once the order holds them; ``kick``: the order searched again from perturbations,
+    :func:`.line_order.kicked`) and lay out their stations."""
     blocks: list[_Block] = []
     strip_offset = line_offset = n_done = 0
     pos_xy = home_xy
@@ -183,6 +185,8 @@ def sequence_stations(
             end = (float(hu), float(hv))
         as_flown = None if router is None else _flown_in(p, router)
         order = order_segments(list(p.segments), start_uv, outside, end, weave, as_flown)
+        if kick:
+            order = kicked(list(p.segments), order, start_uv, outside, end, as_flown)
         if start_uv is not None and len(passes) == 1:
             order = _nearer_home(p, order, start_uv)
         block = _block(p, order, strip_offset, line_offset, n_done, pass_no, sum(len(b[5]) for b in blocks))
