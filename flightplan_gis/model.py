@@ -612,8 +612,11 @@ class FlightPlan:
         }
 
 
-#: A piece of a leg this close (m) to the outline is along it, not outside.
-ON_EDGE_M = 1e-6
+#: A piece of a leg this close (m) to the outline is along it, not outside: the line ends slid
+#: to the edge lie on it rounded down by a millionth of a base, and an area read in another
+#: CRS a millimetre or two off the same ground (a hop along the edge then flipped between
+#: inside and outside, and the order with it).
+ON_EDGE_M = 0.01
 
 
 def outside_pieces(
@@ -655,7 +658,7 @@ def outside_pieces(
     real = np.hypot(d[:, 0], d[:, 1]) * (t1 - t0) > 1e-9  # a leg of no length has no piece
     i, t0, t1, a, d = i[real], t0[real], t1[real], a[real], d[real]
     mid = a + 0.5 * (t0 + t1)[:, None] * d
-    # a piece along an edge is on the boundary (inside), to within a micrometre of it
+    # a piece along an edge is on the boundary (inside), to within ON_EDGE_M of it
     out = ~shapely.intersects_xy(shape, mid[:, 0], mid[:, 1])
     out[out] = ~shapely.dwithin(shape, shapely.points(mid[out]), ON_EDGE_M)
     ends = np.stack([a[out] + t0[out, None] * d[out], a[out] + t1[out, None] * d[out]], axis=1)

@@ -399,8 +399,9 @@ _Move = tuple[float, Callable[[list[int], list[bool]], tuple[list[int], list[boo
 #: are at most this many (else the hops cost their length alone), this many at a time.
 OUTSIDE_WORK = 8_000_000
 CHUNK = 1_000_000
-#: A stretch of a hop whose midpoint is this close to the outline (m) is on it, not outside.
-ON_EDGE_M = 1e-7
+#: A stretch of a hop whose midpoint is this close to the outline (m) is on it, not outside,
+#: as the plan's outside length counts it (:data:`flightplan_gis.model.ON_EDGE_M`).
+ON_EDGE_M = 0.01
 #: A crossing this share of an edge's length beyond its end is a crossing through its vertex.
 ON_VERTEX = 1e-9
 
