@@ -4,7 +4,8 @@ For each area (DJI Phantom 4 RTK, GSD 2 cm, 80 % forward, 60 % side): strips, im
 fewest images that keep the promise on the strips chosen, the lower bound for the area
 (``flightplan_gis.planning.image_bound``: any plan of parallel strips) and the images' ratio to it, path
 length and its ratio to the path's lower bound (``flightplan_gis.planning.path_bound``: any
-plan of these strips, from home and back), the length flown outside the area and its share
+plan of these strips, from home and back), the length flown outside the area (a leg within a
+centimetre of its edge on it) and its share
 of the path, the farthest the path goes out of the area's outline against half a footprint
 (along the strips), and
 ``promised`` — the share of the area that keeps the promise (5 images of one strip, seen
@@ -44,6 +45,9 @@ from flightplan_gis.imaging import ImagingSetup  # noqa: E402
 from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
 from tests.helpers import area_from_metres, rotated_rect  # noqa: E402
 from tests.independent import length_outside, promise_share  # noqa: E402
+
+#: A leg within this of the area's edge (m) is on it, not outside, as the planner counts it.
+ON_EDGE_M = 0.01
 
 
 def l_shape():
@@ -139,7 +143,7 @@ def measure(
         "promise_bound": s.images_promise_bound,
         "path_km": round(p.path_length_m / 1000, 3),
         "path_bound_km": None if s.path_promise_bound_m is None else round(s.path_promise_bound_m / 1000, 3),
-        "outside_km": round(length_outside(lines, area.utm) / 1000, 3),
+        "outside_km": round(length_outside(lines, area.utm, ON_EDGE_M) / 1000, 3),
         "farthest_out_m": round(farthest_out(lines, filled(area.utm)) / area.scale_factor, 1),
         "half_footprint_m": round(0.5 * float(p.figures.footprint_along_m), 1),
         "promised": round(share, 4),

@@ -69,9 +69,12 @@ def promise_share(
     return share, np.column_stack([gx[~ok], gy[~ok]])
 
 
-def length_outside(lines, area) -> float:
-    """Metres of the flight lines that lie outside the area (holes count as outside)."""
+def length_outside(lines, area, on_edge_m: float = 0.0) -> float:
+    """Metres of the flight lines that lie outside the area (holes count as outside); with
+    ``on_edge_m``, those farther than that from it (a line along the edge within it is on the
+    edge)."""
+    shape = area.buffer(on_edge_m) if on_edge_m > 0 else area
     total = 0.0
     for line in lines:
-        total += float(shapely.length(shapely.difference(line, area)))
+        total += float(shapely.length(shapely.difference(line, shape)))
     return total

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import shapely
 
+from flightplan_gis import model
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.errors import InputError
 from flightplan_gis.imaging import ImagingSetup
@@ -43,6 +44,8 @@ def test_a_weight_on_the_path_outside_flies_less_of_it_outside_and_keeps_the_pro
     # the strips centred, as the weight found them (moving them across flies this paddock's
     # weight 0 a third less outside too: tests/test_strip_shift.py)
     monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())
+    # the plan's figure to the micrometre, as shapely's difference counts it
+    monkeypatch.setattr(model, "ON_EDGE_M", 1e-6)
     area, setup, settings = _paddock(db)
     by_time = plan_survey(area, setup, replace(settings, outside_weight=0.0))
     weighed = plan_survey(area, setup, replace(settings, outside_weight=1.0))
@@ -203,8 +206,11 @@ def test_outside_pieces_are_shapely_s_difference_leg_by_leg():
     legs, legs along the outline's edges and legs of no length."""
     import numpy as np
 
+    from flightplan_gis import model
     from flightplan_gis.model import outside_pieces
 
+    mp = pytest.MonkeyPatch()
+    mp.setattr(model, "ON_EDGE_M", 1e-6)  # to the micrometre, as shapely counts it
     rng = np.random.default_rng(7)
     for _ in range(100):
         k = int(rng.integers(3, 12))
@@ -222,7 +228,8 @@ def test_outside_pieces_are_shapely_s_difference_leg_by_leg():
         legs[5:8, 1] = legs[5:8, 0]
         want = shapely.length(shapely.difference(shapely.linestrings(legs), poly)).sum()
         got = shapely.length(outside_pieces(legs, poly)).sum()
-        assert got == pytest.approx(want, rel=1e-9, abs=1e-6)
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-6), mp.undo()
+    mp.undo()
 
 
 def test_a_leg_of_no_length_outside_has_no_piece():
