@@ -126,3 +126,27 @@ def fractal_relief(n: int, relief: float = 150.0, seed: int = 3) -> np.ndarray:
     spec[0, 0] = 0.0
     z = np.real(np.fft.ifft2(spec))
     return (z - z.min()) / np.ptp(z) * relief
+
+
+def same_stations(a, b) -> bool:
+    """Whether two plans have the same stations (grid x, y to a micrometre), in any order."""
+    pa = np.sort(np.round(np.column_stack([a.stations.x, a.stations.y]), 6), axis=0)
+    pb = np.sort(np.round(np.column_stack([b.stations.x, b.stations.y]), 6), axis=0)
+    return pa.shape == pb.shape and bool(np.array_equal(pa, pb))
+
+
+def plans_switched(area, setup, settings, switch: str, values, **pinned) -> dict:
+    """``area`` planned once for each of ``values`` of the pipeline's switch ``switch`` (the
+    other switches in ``pinned`` set alike for every plan), by value."""
+    import pytest
+
+    from flightplan_gis.plan import plan_survey
+    from flightplan_gis.planning import pipeline
+
+    out = {}
+    for value in values:
+        with pytest.MonkeyPatch.context() as mp:
+            for name, v in {**pinned, switch: value}.items():
+                mp.setattr(pipeline, name, v)
+            out[value] = plan_survey(area, setup, settings)
+    return out

@@ -13,7 +13,7 @@ import pytest
 import shapely
 
 from flightplan_gis.planning import line_order as ordering
-from flightplan_gis.planning import pipeline
+from tests.helpers import plans_switched, same_stations
 from tests.test_line_search import _segments
 
 
@@ -115,20 +115,14 @@ def test_the_comb_flies_less_round_the_ground_beyond_its_reach(db):
     as routed is shorter, the same photos."""
     from bench.quality import comb
     from flightplan_gis.imaging import ImagingSetup
-    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.plan import PlanSettings
     from tests.helpers import area_from_metres
 
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     area = area_from_metres(comb())
-    plans = {}
-    for on in (True, False):
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(pipeline, "FLOWN_HOPS", on)
-            plans[on] = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
+    plans = plans_switched(area, setup, PlanSettings(gsd_m=0.02), "FLOWN_HOPS", (True, False))
     counted, straight = plans[True], plans[False]
-    a = np.sort(np.round(np.column_stack([counted.stations.x, counted.stations.y]), 6), axis=0)
-    b = np.sort(np.round(np.column_stack([straight.stations.x, straight.stations.y]), 6), axis=0)
-    assert np.array_equal(a, b)
+    assert same_stations(counted, straight)
     assert _hops_longer_than_straight_m(straight) > 200.0  # the case: a long way round
     assert _hops_longer_than_straight_m(counted) < _hops_longer_than_straight_m(straight) - 30.0
     assert counted.path_length_m < straight.path_length_m - 30.0

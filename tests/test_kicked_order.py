@@ -11,6 +11,7 @@ import pytest
 
 from flightplan_gis.planning import line_order as ordering
 from flightplan_gis.planning import pipeline
+from tests.helpers import plans_switched, same_stations
 from tests.test_flown_hops import _as_flown, _wall
 from tests.test_line_search import _closed_path, _segments
 from tests.test_woven_order import _on_their_flights_paths
@@ -47,19 +48,13 @@ def test_the_kicks_find_shorter_orders_than_the_search_alone():
 def test_random_area_7_is_flown_shorter_with_its_order_kicked(db):
     from bench.quality import random_areas
     from flightplan_gis.imaging import ImagingSetup
-    from flightplan_gis.plan import PlanSettings, plan_survey
+    from flightplan_gis.plan import PlanSettings
 
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     _, area = random_areas(10)[6]
-    plans = {}
-    for on in (True, False):
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(pipeline, "KICK", on)
-            plans[on] = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
+    plans = plans_switched(area, setup, PlanSettings(gsd_m=0.02), "KICK", (True, False))
     kicked, alone = plans[True], plans[False]
-    a = np.sort(np.round(np.column_stack([kicked.stations.x, kicked.stations.y]), 6), axis=0)
-    b = np.sort(np.round(np.column_stack([alone.stations.x, alone.stations.y]), 6), axis=0)
-    assert np.array_equal(a, b)
+    assert same_stations(kicked, alone)
     assert _on_their_flights_paths(kicked) < 1e-6
     # bench/quality.py, when the kicks came in: 8.28 -> 8.13 km
     assert kicked.path_length_m < alone.path_length_m - 50.0

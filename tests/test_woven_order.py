@@ -15,6 +15,7 @@ from pyproj import Geod
 from flightplan_gis.planning import layout as lay
 from flightplan_gis.planning import line_order as ordering
 from flightplan_gis.planning import pipeline
+from tests.helpers import same_stations
 from tests.test_line_search import _closed_path, _segments
 
 
@@ -101,9 +102,7 @@ def test_an_l_shaped_field_is_flown_shorter_woven_with_the_same_photos(l_shape_p
     kept, plain = l_shape_plans[None], l_shape_plans[False]
     assert len(kept.flights) == len(plain.flights) == 1
     # the same stations, in another order
-    a = np.sort(np.round(np.column_stack([kept.stations.x, kept.stations.y]), 6), axis=0)
-    b = np.sort(np.round(np.column_stack([plain.stations.x, plain.stations.y]), 6), axis=0)
-    assert np.array_equal(a, b)
+    assert same_stations(kept, plain)
     assert not np.array_equal(kept.stations.x, plain.stations.x)
     # measured on the ellipsoid: woven, 2 % shorter or more (bench/quality.py: 6.72 -> 6.52 km)
     assert _geodesic_path_m(kept) < 0.98 * _geodesic_path_m(plain)
