@@ -9,6 +9,7 @@ from pypdf import PdfReader
 from flightplan_gis.area import SurveyArea
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import pipeline
 from flightplan_gis.report import camera_settings, options_for, write_report
 from tests.conftest import SAMPLES
 from tests.helpers import flightplan_in_process
@@ -124,9 +125,12 @@ def run(*args):
 
 
 @pytest.mark.slow
-def test_compare_cli_thesis_figure_33(tmp_path):
+def test_compare_cli_thesis_figure_33(tmp_path, monkeypatch):
     """Wade 2014 fig. 33: with the same focal length, cameras take the same flight time;
     the Sony with a 20 mm lens is faster."""
+    # the lines' cells not woven: the 6D's and the D800's sensors, 0.1 mm apart, weave their
+    # slightly different lines a second apart (the next test)
+    monkeypatch.setattr(pipeline, "WEAVE", False)
     r = run(
         "compare",
         str(SAMPLES / "football_field.kml"),
@@ -149,6 +153,20 @@ def test_compare_cli_thesis_figure_33(tmp_path):
     assert (tmp_path / "c.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     bad = run("compare", str(SAMPLES / "football_field.kml"), "--setup", "Canon EOS 6D@wide", "--height", "20")
     assert bad.returncode == 2 and "millimetres" in bad.stderr
+
+
+def test_compare_cli_thesis_figure_33_woven_within_a_second():
+    """Wade 2014 fig. 33 as the planner flies it by default, its lines woven where that is
+    shorter: the two cameras with a 24 mm lens within a second of each other, the Sony with a
+    20 mm lens faster."""
+    r = run(
+        "compare", str(SAMPLES / "football_field.kml"), "--setup", "Canon EOS 6D@24", "--setup", "Nikon D800@24",
+        "--setup", "Sony SLT-A99@20", "--height", "20", "--json",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    assert abs(rows[0]["flight_time_min"] - rows[1]["flight_time_min"]) <= 1.0 / 60.0 + 0.005
+    assert min(rows[0]["flight_time_min"], rows[1]["flight_time_min"]) > rows[2]["flight_time_min"]
 
 
 @pytest.mark.slow

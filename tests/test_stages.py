@@ -72,6 +72,9 @@ def _walk(area, setup, settings):
 def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground, monkeypatch):
     # the strips centred: moving them across routes more layouts a side (counted below)
     monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())
+    # the plan kept not searched again from perturbations: that lays out and routes its order
+    # once more (Candidate.finished), outside the layouts counted below
+    monkeypatch.setattr(pipeline, "KICK", False)
     if ground == "flat":
         area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
         # by flight time alone: the weight on the path outside routes more than one azimuth a side
