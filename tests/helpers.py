@@ -135,17 +135,20 @@ def same_stations(a, b) -> bool:
     return pa.shape == pb.shape and bool(np.array_equal(pa, pb))
 
 
-def plans_switched(area, setup, settings, switch: str, values, **pinned) -> dict:
+def plans_switched(area, setup, settings, switch: str, values, laid_out: dict | None = None, **pinned) -> dict:
     """``area`` planned once for each of ``values`` of the pipeline's switch ``switch`` (the
-    other switches in ``pinned`` set alike for every plan), by value."""
+    other switches in ``pinned`` set alike for every plan, and the layout's in ``laid_out``),
+    by value."""
     import pytest
 
     from flightplan_gis.plan import plan_survey
-    from flightplan_gis.planning import pipeline
+    from flightplan_gis.planning import layout, pipeline
 
     out = {}
     for value in values:
         with pytest.MonkeyPatch.context() as mp:
+            for name, v in (laid_out or {}).items():
+                mp.setattr(layout, name, v)
             for name, v in {**pinned, switch: value}.items():
                 mp.setattr(pipeline, name, v)
             out[value] = plan_survey(area, setup, settings)

@@ -211,8 +211,11 @@ def test_the_least_drawn_ends_taken_back_first_fly_a_pond_field_shorter_with_the
     beside it, which gives the edge its images, drawn in two bases; taking back both ends
     at once (as before) left it a base further out. bench/quality.py: 6.88 -> 6.79 km,
     1.16 -> 1.09 km outside."""
-    from flightplan_gis.planning import pipeline
+    from flightplan_gis.planning import layout, pipeline
 
+    # the lines joined across the pond, as when the ends were first taken back so (apart, the
+    # line the pond parts is flown in two, and the two ways of taking back differ less outside)
+    monkeypatch.setattr(layout, "LINES_APART", False)
     outer = shapely.box(0, 0, 500, 350)
     pond = shapely.Point(260, 170).buffer(70, quad_segs=8)
     area = area_from_metres(shapely.Polygon(outer.exterior.coords, [pond.exterior.coords]), "pond")

@@ -116,13 +116,14 @@ def test_kml_styles_shared_and_modes(written):
 def _runs(commands):
     """(command, param 1, param 3) rows -> the positions (among the waypoints, command 16) of
     each photo run's first and last waypoint: the one before a trigger on (206, param 1 > 0)
-    and the one before the trigger off (206, param 1 = 0, one last photo: param 3 = 1)."""
+    and the one before the trigger off (206, param 1 = 0, one last photo: param 3 = 1). A new
+    distance while the trigger is on (a line's run going on at another base) goes on with it."""
     n, runs, start = -1, [], None
     for c, p1, p3 in commands:
         if c == 16:
             n += 1
         elif c == 206 and p1 > 0:
-            start = n
+            start = n if start is None else start
             assert p3 == 1  # the first photo at once
         elif c == 206:
             assert p3 == 1 and start is not None  # the run's last photo

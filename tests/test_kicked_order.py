@@ -52,7 +52,11 @@ def test_random_area_7_is_flown_shorter_with_its_order_kicked(db):
 
     setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
     _, area = random_areas(10)[6]
-    plans = plans_switched(area, setup, PlanSettings(gsd_m=0.02), "KICK", (True, False))
+    # its lines joined across their gaps, as when the kicks came in (apart, the search alone
+    # finds the order the kicks found then, and more)
+    plans = plans_switched(
+        area, setup, PlanSettings(gsd_m=0.02), "KICK", (True, False), laid_out={"LINES_APART": False}
+    )
     kicked, alone = plans[True], plans[False]
     assert same_stations(kicked, alone)
     assert _on_their_flights_paths(kicked) < 1e-6

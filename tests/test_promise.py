@@ -236,7 +236,12 @@ def test_long_side_auto_takes_the_faster(p4rtk):
     assert auto.summary().long_side_auto is True
 
 
-def test_turns_are_counted_per_line_not_per_run():
+def test_turns_are_counted_per_line_not_per_run(monkeypatch):
+    from flightplan_gis.planning import layout
+
+    # the strips the pond parts flown on across it, each a line of two runs (apart, its
+    # pieces are lines of their own)
+    monkeypatch.setattr(layout, "LINES_APART", False)
     outer = rotated_rect(800, 400, 0)
     pond = shapely.Point(0, 0).buffer(120, quad_segs=16)
     geom = shapely.Polygon(outer.exterior.coords, [pond.exterior.coords])

@@ -211,6 +211,9 @@ def test_with_the_path_outside_weighed_each_side_routes_at_most_its_compared_azi
     from flightplan_gis.planning.pipeline import ROUTED_AZIMUTHS
 
     monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())  # the strips centred (their moves: below)
+    # the plan kept not searched again from perturbations: where that finds another order it
+    # is routed once more (Candidate.finished), besides the azimuths compared
+    monkeypatch.setattr(pipeline, "KICK", False)
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     cam = db.get("DJI Mavic 3 Enterprise")

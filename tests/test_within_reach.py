@@ -16,6 +16,7 @@ from pyproj import Transformer
 from flightplan_gis.export import write_outputs
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import layout as lay
 from flightplan_gis.planning import line_order, pipeline
 from tests.helpers import area_from_metres
 
@@ -42,6 +43,10 @@ def p4rtk(db):
 @pytest.mark.parametrize("seed", [6, 15])
 def test_no_path_goes_farther_out_than_half_a_footprint(seed, p4rtk, monkeypatch, tmp_path):
     monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())  # the strips centred, the control's as the plan's
+    # the strips flown on across the gaps between the star's arms, as the control needs them
+    # (apart, seed 15's path keeps within even with the transits anywhere; the default's:
+    # :func:`test_the_lines_apart_keep_within_half_a_footprint_too`)
+    monkeypatch.setattr(lay, "LINES_APART", False)
     area = _star(seed)
     outline = shapely.Polygon(area.utm.exterior)
     plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
@@ -98,3 +103,15 @@ def test_of_the_layouts_compared_one_whose_path_stays_within_reach_is_kept(p4rtk
     assert _farthest([shapely.LineString(f.path) for f in cheapest.flights], outline) > half
     key = pipeline.cost_key(cheapest.speed_ms)
     assert key(cheapest) <= key(plan)
+
+
+@pytest.mark.parametrize("seed", [6, 15])
+def test_the_lines_apart_keep_within_half_a_footprint_too(seed, p4rtk):
+    """The stars as planned by default, each strip's pieces lines of their own (the test
+    above pins them joined): the path within half a footprint."""
+    area = _star(seed)
+    outline = shapely.Polygon(area.utm.exterior)
+    plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    half = 0.5 * float(plan.figures.footprint_along_m) * area.scale_factor
+    assert plan.coverage.promised == 1.0
+    assert _farthest([shapely.LineString(f.path) for f in plan.flights], outline) <= half + 1e-6

@@ -53,9 +53,12 @@ def rank_azimuths_both(
     start_xy: tuple[float, float] | None = None,
     pace: Callable[[np.ndarray], np.ndarray] | None = None,
     outside_weight: float = 0.0,
+    apart: bool | None = None,
 ) -> tuple[list[float], float]:
     """Grid azimuths, best first, by the flight time of their exact layouts, and the best by
-    the flight time alone (the first, with no weight on the path outside).
+    the flight time alone (the first, with no weight on the path outside); ``apart``: the
+    layouts' strips flown in pieces where a hole or a bay parts them, or not
+    (:func:`.layout.layout_pass`).
 
     The cost is the flight time with turns and the hops between lines (from and back to
     ``start_xy`` when given), each metre of it outside the area's outline (its holes filled)
@@ -83,7 +86,7 @@ def rank_azimuths_both(
         az = _key(az)
         if az not in cache:
             hooks.checkpoint("azimuth search", counts=False)
-            p = lay.layout_pass(area_utm, az, pr, no_fly, centre)
+            p = lay.layout_pass(area_utm, az, pr, no_fly, centre, apart=apart)
             start = lay.turn(start_xy[0], start_xy[1], az, *centre) if start_xy is not None else None
             v = speed if pace is None else float(pace(np.array([az]))[0])
             # the shortest order (its path outside is estimated on it below; the sequence of

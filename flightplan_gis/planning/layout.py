@@ -18,9 +18,11 @@ strips, at the least cost.
   (the outer ``side`` strips for everything beyond them). Each piece of a band needs the
   stations that give its two ends ``forward`` images; all stations sit on one lattice
   u = x0 + j * base, at the phase that needs the fewest.
-- A strip's needed stations make photo runs; runs close together share a flight line, flown
-  straight with the camera off between them; no-fly zones end a line, and transits between
-  lines go around them.
+- A strip's needed stations make photo runs, each a flight line of its own
+  (:data:`LINES_APART`): the line order flies two of a strip one into the other, straight
+  with the camera off between them, where that is cheaper, and routes them apart where a hole
+  or a bay lies between them. No-fly zones end a line, and transits between lines go around
+  them.
 - Lines are flown cell by cell (boustrophedon or woven inside a cell, nearest cell next: :mod:`.line_order`).
 
 Per-station work is numpy; Python loops run over strips, segments and cells only.
@@ -41,6 +43,12 @@ from shapely.geometry.base import BaseGeometry
 from .. import hooks
 
 _EPS = 1e-9
+#: Each run of a strip's stations a flight line of its own, where no no-fly zone crosses the
+#: strip: the line order flies two of them one into the other where that is cheaper
+#: (:func:`.sequence.flown_on`: one flight line), and routes them apart where a
+#: hole or a bay lies between them. Off: runs closer than twice the footprint's length
+#: share a line, flown straight with the camera off between them.
+LINES_APART = True
 
 #: coordinates, or places along and across the strips (m), one a point
 _Xy = npt.NDArray[np.float64]
@@ -105,6 +113,10 @@ class Segment:
     #: bases): an end stretch of its own slid in (:func:`.dense_ends.slid_in`); ``u0`` and
     #: ``u1`` moved with them
     shift: tuple[float, float] = (0.0, 0.0)
+    #: the way to it from the line before it on its strip is straight along the strip, clear
+    #: of the no-fly zones: the two flown one after the other, the one way, are one flight line
+    #: (:func:`.sequence.flown_on`)
+    flies_on: bool = True
 
     def __post_init__(self) -> None:
         if not self.runs:
@@ -328,17 +340,20 @@ def _strip_lines_of(
     return lines
 
 
-def _segment(k: int, runs: list[tuple[int, int]], vs: np.ndarray, x0: float, base: float) -> Segment:
+def _segment(
+    k: int, runs: list[tuple[int, int]], vs: np.ndarray, x0: float, base: float, flies_on: bool = True
+) -> Segment:
     ja, jb = runs[0][0], runs[-1][1]
-    return Segment(k + 1, float(vs[k]), x0 + ja * base, x0 + jb * base, ja, jb, tuple(runs))
+    return Segment(k + 1, float(vs[k]), x0 + ja * base, x0 + jb * base, ja, jb, tuple(runs), flies_on=flies_on)
 
 
 def _lines_of_strips(
-    owner: np.ndarray, j0: np.ndarray, j1: np.ndarray, max_gap: int
+    owner: np.ndarray, j0: np.ndarray, j1: np.ndarray, max_gap: int, apart: bool = False
 ) -> Iterator[tuple[int, list[tuple[int, int]]]]:
     """:func:`_strip_lines_of` for many strips without no-fly ranges, vectorised: each
-    strip's station ranges (``owner`` sorted) merged into runs, and runs closer than
-    ``max_gap`` stations joined into one line. Yields (strip index, runs) in strip order."""
+    strip's station ranges (``owner`` sorted) merged into runs where they overlap (``apart``;
+    otherwise also where they abut), and runs closer than ``max_gap`` stations joined into one
+    line. Yields (strip index, runs) in strip order."""
     if not len(owner):
         return
     order = np.lexsort((j0, owner))
@@ -348,7 +363,7 @@ def _lines_of_strips(
     span = int(b.max() - a.min()) + 2 * max_gap + 10
     shift = (np.cumsum(first) - 1) * span
     reach = np.maximum.accumulate(b + shift) - shift
-    new_run = first | (a > np.concatenate([[0], reach[:-1]]) + 1)
+    new_run = first | (a > np.concatenate([[0], reach[:-1]]) + (0 if apart else 1))
     rs = np.flatnonzero(new_run)
     run_k, run_a = k[rs], a[rs]
     run_b = reach[np.concatenate([rs[1:] - 1, [len(a) - 1]])]
@@ -417,11 +432,13 @@ def layout_pass(
     centre: tuple[float, float] | None = None,
     gaps: dict[int, float] | None = None,
     shift: float = 0.0,
+    apart: bool | None = None,
 ) -> Pass:
     """Strips, flight lines and photo runs of one pass at ``az_deg`` that keep the promise;
     ``gaps``: the strip pairs the ground fit closed up, ``shift``: the strips moved across by
-    that share of their room (:func:`strip_lines`). It polls for a cancel in the stage that
-    runs it (the azimuth search, the strips)."""
+    that share of their room (:func:`strip_lines`), ``apart``: each run of a strip's stations
+    a line of its own, or not (None: :data:`LINES_APART`). It polls for a cancel in the stage
+    that runs it (the azimuth search, the strips)."""
     hooks.poll()
     cx, cy = centre if centre is not None else (area.centroid.x, area.centroid.y)
     a = turn_geom(area, az_deg, cx, cy)
@@ -455,14 +472,16 @@ def layout_pass(
     max_gap = int(math.floor(2.0 * pr.along / pr.base))
     segments: list[Segment] = []
     free = ~np.isin(owner, np.fromiter(blocked, dtype=np.int64, count=len(blocked)))
-    # the strips that cross no zone, all at once; those that do, one by one around their zones
-    for k, runs in _lines_of_strips(owner[free], j0[free], j1[free], max_gap):
+    # the strips that cross no zone, all at once (each run of stations a line of its own where
+    # the lines stand apart); those that do, one by one around their zones
+    apart = LINES_APART if apart is None else apart
+    for k, runs in _lines_of_strips(owner[free], j0[free], j1[free], -1 if apart else max_gap, apart):
         segments.append(_segment(k, runs, vs, x0, pr.base))
     splits = np.flatnonzero(np.diff(owner[~free])) + 1
     for idx in np.split(np.flatnonzero(~free), splits) if (~free).any() else []:
         k = int(owner[idx[0]])
         for runs in _strip_lines_of(list(zip(j0[idx].tolist(), j1[idx].tolist())), blocked.get(k, []), max_gap):
-            segments.append(_segment(k, runs, vs, x0, pr.base))
+            segments.append(_segment(k, runs, vs, x0, pr.base, flies_on=False))
     hooks.poll()
     segments.sort(key=lambda sg: (sg.strip, sg.j0))
     spacing = pr.spacing_for(maxv - minv)

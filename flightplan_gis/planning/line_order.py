@@ -94,6 +94,33 @@ class Outside:
     weight: float
 
 
+def next_on_strip(segments: Iterable[Segment]) -> dict[int, int]:
+    """Each line's next along its strip (segment indices), where the way from the one to the
+    other is straight along the strip and clear of the no-fly zones
+    (:attr:`.layout.Segment.flies_on`)."""
+    segs = list(segments)
+    by_strip: dict[int, list[int]] = {}
+    for i, sg in enumerate(segs):
+        by_strip.setdefault(sg.strip, []).append(i)
+    out: dict[int, int] = {}
+    for mine in by_strip.values():
+        mine.sort(key=lambda i: segs[i].u0)
+        for i, k in zip(mine[:-1], mine[1:]):
+            if segs[i].flies_on and segs[k].flies_on and segs[k].u0 > segs[i].u1:
+                out[i] = k
+    return out
+
+
+def flown_on(nxt: dict[int, int], before: tuple[int, bool], after: tuple[int, bool]) -> bool:
+    """Whether the line ``after`` (segment index, flown reversed), flown next after ``before``,
+    is flown on into along one flight line: the next of the same strip the same way
+    (``nxt``: :func:`next_on_strip`). The aircraft then turns at neither end between them."""
+    (i, back), (k, back_k) = before, after
+    if back != back_k:
+        return False
+    return nxt.get(k) == i if back else nxt.get(i) == k
+
+
 def order_segments(
     segments: list[Segment],
     start_uv: ArrayLike | None = None,
@@ -101,6 +128,7 @@ def order_segments(
     end: End = None,
     weave: bool | None = False,
     flown: Flown | None = None,
+    join_m: float = 0.0,
 ) -> Order:
     """Flight order: (segment index, reversed?), the nearest entry first
     (:func:`nearest_first`) and then shortened (:func:`shorter`, ``end`` where the path goes
@@ -108,7 +136,9 @@ def order_segments(
     path outside weighed, so it never costs more, weighed, than the order with no weight.
     ``weave``: the cells woven first (:func:`woven`), or not; None: both, and the order whose
     hops cost less (:func:`order_cost`) kept (ties: the one not woven). ``flown``: the hops'
-    lengths as flown, which the search counts once its order holds them (:func:`shorter`)."""
+    lengths as flown, which the search counts once its order holds them (:func:`shorter`).
+    ``join_m``: what each hop that flies a line on into the next of its strip saves (a turn:
+    :func:`flown_on`), in grid metres."""
     weighed = outside is not None and outside.weight > 0.0
     best: tuple[float, Order] | None = None
     tried: list[Order] = []
@@ -117,10 +147,10 @@ def order_segments(
         if first in tried:  # no cell of four lines: the same order
             continue
         tried.append(first)
-        order = shorter(segments, first, start_uv, None, end, None if weighed else flown)
+        order = shorter(segments, first, start_uv, None, end, None if weighed else flown, join_m)
         if weighed:
-            order = shorter(segments, order, start_uv, outside, end, flown)
-        cost = order_cost(segments, order, start_uv, outside if weighed else None, end, flown)
+            order = shorter(segments, order, start_uv, outside, end, flown, join_m)
+        cost = order_cost(segments, order, start_uv, outside if weighed else None, end, flown, join_m)
         if best is None or cost < best[0] - SHORTER_BY:
             best = (cost, order)
     return [] if best is None else best[1]
@@ -139,6 +169,7 @@ def kicked(
     outside: Outside | None = None,
     end: End = None,
     flown: Flown | None = None,
+    join_m: float = 0.0,
 ) -> Order:
     """``order`` searched again from perturbations (an iterated local search): each time its
     order cut in four stretches, the middle two swapped (a double bridge, which the search's
@@ -152,8 +183,8 @@ def kicked(
     if n < 8 or kicks < 1 or n > SEARCH_LINES:
         return order
     weigh = outside if outside is not None and outside.weight > 0.0 else None
-    _, hops, near, home = _problem(segments, start_uv, weigh, end)  # made once, every kick searched on it
-    best, cost = order, order_cost(segments, order, start_uv, weigh, end, flown)
+    _, hops, near, home = _problem(segments, start_uv, weigh, end, join_m)  # made once, every kick searched on it
+    best, cost = order, order_cost(segments, order, start_uv, weigh, end, flown, join_m)
     rng = np.random.default_rng(n)
     for _ in range(kicks):
         a, b, c = sorted(rng.choice(np.arange(1, n), 3, replace=False).tolist())
@@ -162,7 +193,7 @@ def kicked(
         if home:
             node, back = node[1:], back[1:]
         cand = list(zip(node, back))
-        got = order_cost(segments, cand, start_uv, weigh, end, flown)
+        got = order_cost(segments, cand, start_uv, weigh, end, flown, join_m)
         if got < cost - SHORTER_BY:
             best, cost = cand, got
     return best
@@ -175,14 +206,20 @@ def order_cost(
     outside: Outside | None = None,
     end: End = None,
     flown: Flown | None = None,
+    join_m: float = 0.0,
 ) -> float:
     """What the hops of ``order`` cost, as :func:`shorter` counts them: from ``start_uv``
     through the lines' ends to ``end`` (back to ``start_uv``, a point, or ``"free"``: the last
     hop costs nothing; with no start, a closed tour, or with a free end a path from the first
     line), each hop its length, and with ``outside`` its length outside the outline
-    ``outside.weight`` times more; with ``flown``, each hop what it is flown longer too."""
+    ``outside.weight`` times more; with ``flown``, each hop what it is flown longer too; each
+    hop that flies a line on into the next of its strip ``join_m`` less."""
     if not order:
         return 0.0
+    joined = 0
+    if join_m:
+        nxt = next_on_strip(segments)
+        joined = sum(flown_on(nxt, a, b) for a, b in zip(order[:-1], order[1:]))
     ends = [
         ((s.u1, s.v), (s.u0, s.v)) if rev else ((s.u0, s.v), (s.u1, s.v))
         for s, rev in ((segments[i], r) for i, r in order)
@@ -203,7 +240,7 @@ def order_cost(
     i, j = np.asarray(frm, dtype=np.int64), np.asarray(to, dtype=np.int64)
     d = np.hypot(pts[j, 0] - pts[i, 0], pts[j, 1] - pts[i, 1])
     longer = 0.0 if flown is None else float(np.maximum(0.0, flown(pts[i], pts[j]) - d).sum())
-    return longer + _weighed(segments, pts, i, j, d, start_uv, outside, end)
+    return longer + _weighed(segments, pts, i, j, d, start_uv, outside, end) - joined * join_m
 
 
 def _weighed(
@@ -279,6 +316,7 @@ def shorter(
     outside: Outside | None = None,
     end: End = None,
     flown: Flown | None = None,
+    join_m: float = 0.0,
 ) -> Order:
     """``order`` with its hops shortened: the path through the lines' ends from ``start_uv``
     to ``end`` (back to ``start_uv``, a point, or ``"free"``: anywhere; with no start, a
@@ -288,8 +326,9 @@ def shorter(
     puts them in another place, either way round (or-opt), or flies a stretch of the order
     backwards, each of its lines the other way (2-opt). A hop costs its length, and with
     ``outside`` its length outside the outline ``outside.weight`` times more
-    (:func:`hop_costs`). Never costlier than ``order``; ``order`` itself on a pass of more
-    than :data:`SEARCH_LINES` lines.
+    (:func:`hop_costs`), and ``join_m`` less where it flies a line on into the next of its
+    strip (:func:`flown_on`: a turn saved). Never costlier than ``order``; ``order`` itself on
+    a pass of more than :data:`SEARCH_LINES` lines.
 
     ``flown``: how long the hops are as flown (routed round the ground the transits keep out
     of). The search counts a hop straight until its order holds it; then, where it is flown
@@ -299,7 +338,7 @@ def shorter(
     n = len(order)
     if n < 2 or n > SEARCH_LINES:
         return order
-    pts, cost, near, home = _problem(segments, start_uv, outside, end)
+    pts, cost, near, home = _problem(segments, start_uv, outside, end, join_m)
     node, back = _nodes(order, len(segments), home)
     node, back = _searched(cost, near, node, back, home, MOVES_A_LINE * n)
     if flown is not None:
@@ -333,11 +372,12 @@ def shorter(
 
 
 def _problem(
-    segments: list[Segment], start_uv: ArrayLike | None, outside: Outside | None, end: End
+    segments: list[Segment], start_uv: ArrayLike | None, outside: Outside | None, end: End, join_m: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
     """What :func:`shorter` searches on: the lines' ends (and, where the path has ends, a
     node of no length for them: entered at the end, left from the start), what each hop
-    between them costs, each point's nearest points by it, and whether that node is there."""
+    between them costs (``join_m`` less from a line's end to the next line of its strip, either
+    way: :func:`flown_on`), each point's nearest points by it, and whether that node is there."""
     pts = np.array([[(s.u0, s.v), (s.u1, s.v)] for s in segments], dtype=float).reshape(-1, 2)
     home = start_uv is not None or end == "free"
     if home:
@@ -345,6 +385,10 @@ def _problem(
         to = start if end is None or isinstance(end, str) else np.asarray(end, dtype=float).reshape(2)
         pts = np.concatenate([pts, to.reshape(1, 2), start.reshape(1, 2)])
     cost = hop_costs(pts, outside)
+    if join_m:
+        for i, k in next_on_strip(segments).items():
+            cost[2 * i + 1, 2 * k] -= join_m
+            cost[2 * k, 2 * i + 1] -= join_m
     if home and end == "free":
         cost[:, 2 * len(segments)] = 0.0  # the last line's end goes on, at no cost here
     if start_uv is None and end == "free":

@@ -9,11 +9,15 @@ strip lie no closer than :data:`~flightplan_gis.planning.dense_ends.LEAST_SHARE`
 base apart (the closest the planner spaces them); and that fly from the plan's home and back,
 in any number of flights. Two assumptions about how they fly:
 
-* *A strip is flown along between close photos*: between two photos of one strip at most a
-  footprint's length (and a cell) apart, the aircraft flies straight along the strip and takes no other
-  strip's photo, unless a zone it keeps out of (a no-fly zone; with ``stay_inside`` the
-  ground around the area) lies across the strip between them. Every strip plan flies so; the
-  planner leaves a line only where it takes no photo for twice the footprint's length.
+* *A strip is flown along between close photos of one stretch*: between two photos of one
+  strip at most a footprint's length (and a cell) apart that see one stretch of the ground the
+  strip must see (below: one interval of its line), the aircraft flies straight along the
+  strip and takes no other strip's photo, unless a zone it keeps out of (a no-fly zone; with
+  ``stay_inside`` the ground around the area) lies across the strip between them. Every strip
+  plan flies so. The planner parts a strip's photos into lines of their own only where no
+  ground of the strip's band lies between them (a hole or a bay across the band:
+  :data:`~flightplan_gis.planning.layout.LINES_APART`), so never within an interval: the
+  ground a line must see is ground of its band.
 * *A crosshatch flies one pass and then the other.*
 
 **The promise as it is counted.** The planner counts the promise at the centres of raster

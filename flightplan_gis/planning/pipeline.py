@@ -91,11 +91,18 @@ def _home(area: SurveyArea, settings: PlanSettings) -> tuple[float, float] | Non
 
 
 def _passes(
-    area: SurveyArea, pr: lay.Promise, az: float, settings: PlanSettings, closer: GapPairs = (), shift: float = 0.0
+    area: SurveyArea,
+    pr: lay.Promise,
+    az: float,
+    settings: PlanSettings,
+    closer: GapPairs = (),
+    shift: float = 0.0,
+    apart: bool | None = None,
 ) -> list[lay.Pass]:
     """The passes' layouts; ``closer``: the ground fit's strip pairs ((pass, first strip
     numbered over the plan), share of the spacing); ``shift``: the strips moved across by
-    that share of their room (not a corridor's)."""
+    that share of their room (not a corridor's); ``apart``: each run of a strip's stations a
+    line of its own, or not (None: :data:`.layout.LINES_APART`)."""
     gaps = dict(closer)
     utm = area.utm
     centre = (utm.centroid.x, utm.centroid.y)
@@ -111,10 +118,10 @@ def _passes(
             raise InputError(_nothing_laid_out(settings, "corridor"))
         return passes
     mine = {k: v for (pn, k), v in gaps.items() if pn == 1}
-    passes = [lay.layout_pass(utm, az, pr, settings.avoid_photos, centre, mine, shift)]
+    passes = [lay.layout_pass(utm, az, pr, settings.avoid_photos, centre, mine, shift, apart)]
     if settings.crosshatch:  # its strips numbered on from the first pass's
         mine = {k - passes[0].strips: v for (pn, k), v in gaps.items() if pn == 2}
-        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.avoid_photos, centre, mine, shift))
+        passes.append(lay.layout_pass(utm, (az + 90.0) % 360.0, pr, settings.avoid_photos, centre, mine, shift, apart))
     if not any(p.segments for p in passes):
         raise InputError(_nothing_laid_out(settings, "area"))
     return passes
@@ -136,9 +143,11 @@ def _azimuths(
     settings: PlanSettings,
     home_xy: tuple[float, float] | None,
     kinematics: Kinematics | None = None,
+    apart: bool | None = None,
 ) -> tuple[list[float], float | None]:
     """The grid azimuths to try, best first, and the best by flight time alone where the
-    weight on the path outside put another first (None: the same, or nothing weighed)."""
+    weight on the path outside put another first (None: the same, or nothing weighed);
+    ``apart``: as the layouts lay their strips out (:func:`.layout.layout_pass`)."""
     no_fly = settings.avoid_photos
     if no_fly is not None and not no_fly.is_empty and area.utm.difference(no_fly).area < 1e-6 * area.utm.area:
         raise InputError("the no-fly zones cover the whole survey area: nothing can be flown")
@@ -153,7 +162,7 @@ def _azimuths(
     many = shapely.get_num_coordinates(area.utm) > WEIGHED_VERTICES
     weight = 0.0 if settings.crosshatch or settings.stay_inside or many else settings.outside_weight
     ranked, by_time = rank_azimuths_both(
-        area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy, pace=pace, outside_weight=weight
+        area.utm, pr, speed, settings.turn_s, no_fly, start_xy=home_xy, pace=pace, outside_weight=weight, apart=apart
     )
     if settings.stay_inside:
         # strips along the outline's longest sides lose the least ground at their ends: tried first
@@ -696,7 +705,10 @@ def plan_with(
     hooks.checkpoint("azimuth search")
     best: Candidate | None = None
     retries = AZIMUTH_RETRIES + (INSIDE_SIDES if settings.stay_inside else 0)
-    ranked, by_time = _azimuths(area, pr, fly.speed_ms * area.scale_factor, settings, home_xy, fly.kinematics)
+    # ranked on the layouts with each strip's runs joined, as they were before the lines stood
+    # apart: the estimate counts a turn for each line, and a strip's pieces flown one into
+    # the other make none
+    ranked, by_time = _azimuths(area, pr, fly.speed_ms * area.scale_factor, settings, home_xy, fly.kinematics, False)
 
     def laid_at(az: float) -> Candidate:
         mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
@@ -742,6 +754,12 @@ def plan_with(
         if shift:
             note = _shift_note(area, tracks[az_kept][1], shift, az_kept)
             best = replace(best, plan=replace(best.plan, notes=best.plan.notes + (note,)))
+        kept_shift = shift
+    else:
+        kept_shift = fly.strips_shift
+    if JOINED_COMPARED and fly.lines_apart is None and settings.dem is None and settings.corridor is None:
+        key = cost_key(fly.speed_ms if weigh_ms is None else weigh_ms)
+        best = _joined_if_cheaper(area, setup, settings, fly, pr, reach, home_xy, best, kept_shift, key)
     plan = best.plan
     if plan.coverage.promised < 1.0:
         plan = replace(
@@ -757,6 +775,42 @@ def plan_with(
             ),
         )
     return replace(best, plan=plan)
+
+
+#: Whether the plan kept, where its layout flies some strip in pieces (:data:`.layout.LINES_APART`),
+#: is routed with those pieces joined too, and the cheaper as flown kept
+#: (:func:`_joined_if_cheaper`).
+JOINED_COMPARED = True
+
+
+def _joined_if_cheaper(
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    fly: Flying,
+    pr: lay.Promise,
+    reach: tuple[float, float],
+    home_xy: tuple[float, float] | None,
+    best: Candidate,
+    shift: float,
+    key: Callable[[FlightPlan], tuple[float, int]],
+) -> Candidate:
+    """``best``, or its layout (its azimuth, its strips moved across by ``shift``) with each
+    strip's runs joined as they were before the lines stood apart, where that keeps the
+    promise as well and is cheaper routed (``key``; ties: ``best``): a strip flown on across a
+    hole may take fewer photos (its pieces' ends each take their forward images, and give
+    fewer run-end stations to their neighbours) at no more flight time. Where the layout
+    parts no strip (a convex area's never does) ``best`` alone, nothing more laid out or
+    routed."""
+    if not lay.LINES_APART:
+        return best
+    az = best.plan.grid_azimuth_deg
+    mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
+    parts = [len(p.segments) for p in _passes(area, pr_az, az, settings, mine.closer, shift, True)]
+    if parts == [len(p.segments) for p in _passes(area, pr_az, az, settings, mine.closer, shift, False)]:
+        return best
+    joined = replace(mine, strips_shift=shift, lines_apart=False)
+    return _cheapest(best, [joined], lambda f: _assemble(area, setup, settings, pr_az, az, home_xy, f), key)[0]
 
 
 def _cheapest_as_flown(
@@ -902,7 +956,7 @@ def _on_its_tracks(
     if kin is None or kin.holds_ground_speed or settings.dem is not None or settings.corridor is not None:
         return fly, pr
     true = (az + area.convergence_deg) + np.array([0.0, 180.0] + ([90.0, 270.0] if settings.crosshatch else []))
-    mine = figures_for(setup, settings, tracks_deg=true % 360.0)
+    mine = replace(figures_for(setup, settings, tracks_deg=true % 360.0), lines_apart=fly.lines_apart)
     pr_az = promise_of(setup, mine.layout, area.scale_factor, mine.slack_m)
     if reach != (1.0, 1.0):
         pr_az = replace(pr_az, along=pr_az.along * reach[0], across=pr_az.across * reach[1])
@@ -922,7 +976,7 @@ def _assemble(
     corridor's bends pruned), sequence and altitudes, and the promise counted on it; routed
     only if it is chosen (:class:`Tail`)."""
     hooks.checkpoint("strips")
-    passes = _passes(area, pr, az, settings, fly.closer, fly.strips_shift)
+    passes = _passes(area, pr, az, settings, fly.closer, fly.strips_shift, fly.lines_apart)
     if fly.narrowed:  # the ground fit's runs with a base of their own
         passes = _narrowed_runs(passes, dict(fly.narrowed))
     laid_out = sum(p.stations for p in passes)
@@ -1173,19 +1227,26 @@ def _counted(
         seq = sequence_corridor(passes, home_xy)
     else:
         router = transit_router(settings) if FLOWN_HOPS else None
-        seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE, router)
+        # a turn saved where two lines of a strip are flown one into the other: its seconds
+        # at the survey speed, in grid metres of hop
+        join_m = settings.turn_s * fly.speed_ms * area.scale_factor
+        seq = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE, router, join_m=join_m)
         if KICK and settings.dem is None:
 
             @functools.cache  # once for this layout, whichever of its candidates asks
             def kick() -> Sequenced:
-                again = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, WEAVE, router, True)
+                again = sequence_stations(
+                    passes, home_xy, weighed_on, settings.outside_weight, WEAVE, router, True, join_m
+                )
                 return _sequenced(again, area, setup, settings, fly, home_xy, weighed_on)
 
         if WEAVE is None and settings.endurance_min is not None and settings.dem is None:
 
             @functools.cache  # once for this layout, whichever of its candidates asks
             def other() -> Sequenced:
-                plain = sequence_stations(passes, home_xy, weighed_on, settings.outside_weight, False, router)
+                plain = sequence_stations(
+                    passes, home_xy, weighed_on, settings.outside_weight, False, router, join_m=join_m
+                )
                 return _sequenced(plain, area, setup, settings, fly, home_xy, weighed_on)
 
     laid = _sequenced(seq, area, setup, settings, fly, home_xy, weighed_on)

@@ -16,7 +16,7 @@ from .. import hooks
 from ..errors import InputError
 from . import layout as lay
 from .bends import flies_on
-from .line_order import End, Flown, Outside, kicked, order_segments
+from .line_order import End, Flown, Outside, flown_on, kicked, next_on_strip, order_segments
 
 
 @dataclass(frozen=True)
@@ -82,7 +82,11 @@ def _stations_of_pass(p: lay.Pass, order: _Order, strip_offset: int, line_offset
     lattice, or evenly between the run's ends where its base is narrowed (the ground fit, a
     dense end), each run moved as far off the lattice as its segment's shift says."""
     runs: list[tuple[int, int, int, bool, int, int]] = []  # (line, start, end, reversed, segment, run)
-    for li, (i, back) in enumerate(order):
+    li = -1
+    nxt = next_on_strip(p.segments)
+    for n, (i, back) in enumerate(order):
+        if not (n and flown_on(nxt, order[n - 1], (i, back))):
+            li += 1
         idx = list(range(len(p.segments[i].runs)))
         for r in idx[::-1] if back else idx:
             a, b = p.segments[i].runs[r]
@@ -157,13 +161,15 @@ def sequence_stations(
     weave: bool | None = None,
     router: Routes | None = None,
     kick: bool = False,
+    join_m: float = 0.0,
 ) -> Sequence:
     """Order every pass's lines (nearest to home first, the hops then shortened, each metre
     outside ``outline`` (UTM; the area's, its holes filled) counted ``1 + outside_weight``
     times: :func:`.line_order.order_segments`; ``weave``: its cells woven first, or not, or
     (None) the cheaper of the two; ``router``: how the transits are flown, the hops counted
     so once the order holds them; ``kick``: the order searched again from perturbations,
-    :func:`.line_order.kicked`) and lay out their stations."""
+    :func:`.line_order.kicked`; ``join_m``: what a turn saved is worth, in grid metres of
+    hop, where two lines of a strip are flown one into the other) and lay out their stations."""
     blocks: list[_Block] = []
     strip_offset = line_offset = n_done = 0
     pos_xy = home_xy
@@ -184,16 +190,16 @@ def sequence_stations(
             hu, hv = lay.turn(back_home[0], back_home[1], p.azimuth_deg, *p.centre)
             end = (float(hu), float(hv))
         as_flown = None if router is None else _flown_in(p, router)
-        order = order_segments(list(p.segments), start_uv, outside, end, weave, as_flown)
+        order = order_segments(list(p.segments), start_uv, outside, end, weave, as_flown, join_m)
         if kick:
-            order = kicked(list(p.segments), order, start_uv, outside, end, as_flown)
+            order = kicked(list(p.segments), order, start_uv, outside, end, as_flown, join_m)
         if start_uv is not None and len(passes) == 1:
             order = _nearer_home(p, order, start_uv)
         block = _block(p, order, strip_offset, line_offset, n_done, pass_no, sum(len(b[5]) for b in blocks))
         blocks.append(block)
         n_done += len(block[0])
         strip_offset += p.strips
-        line_offset += len(order)
+        line_offset = block[5][-1].line + 1
         pos_xy = (float(block[0][-1]), float(block[1][-1]))
     hooks.poll()
     return _sequence_of(blocks)

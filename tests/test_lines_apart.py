@@ -1,0 +1,169 @@
+"""Each run of a strip's stations a flight line of its own (``layout.LINES_APART``): where a
+hole parts a strip's band, the line order routes its two pieces apart, each with its own
+ends drawn in, instead of flying the strip on across the hole with the camera off; two lines
+of a strip flown one into the other are one flight line (no turn between them), and the
+order's search counts the turn that saves. The promise and the path over the hole counted
+independently (``tests/independent.py``, shapely), not with the code under test."""
+
+from __future__ import annotations
+
+import pytest
+import shapely
+
+from flightplan_gis.plan import PlanSettings, plan_survey
+from flightplan_gis.planning import layout as lay
+from flightplan_gis.planning import line_order as ordering
+from flightplan_gis.planning.sequence import sequence_stations
+from tests.helpers import area_from_metres
+from tests.independent import length_outside, promise_share
+
+
+def _share(plan) -> float:
+    passes = plan.stations.strip > 10**9  # one pass
+    share, _ = promise_share(
+        plan.area.utm, plan.footprints(), plan.stations.strip, passes, plan.setup.forward, plan.setup.side
+    )
+    return share
+
+
+def _over(plan, ground) -> float:
+    """The length of the plan's flights over ``ground`` (UTM), by shapely."""
+    return sum(shapely.LineString(f.path).intersection(ground).length for f in plan.flights)
+
+
+def _holed(w: float, h: float, hole) -> shapely.Polygon:
+    return shapely.Polygon(shapely.box(0, 0, w, h).exterior.coords, [hole.exterior.coords])
+
+
+@pytest.mark.parametrize(
+    "outline",
+    [
+        _holed(1000.0, 130.0, shapely.box(425.0, 30.0, 575.0, 100.0)),
+        _holed(800.0, 300.0, shapely.box(320.0, 110.0, 480.0, 190.0)),
+        _holed(500.0, 350.0, shapely.Point(260, 170).buffer(70, quad_segs=8)),  # bench/quality.py's pond
+    ],
+    ids=["1000x130 m, a 150x70 m hole", "800x300 m, a 160x80 m hole", "500x350 m with a pond"],
+)
+def test_a_hole_across_a_strips_band_parts_its_line_and_the_plan_flies_shorter(db, outline):
+    """A field with a hole across the band of a strip (DJI Phantom 4 RTK, 2 cm, 80/60 %):
+    joined, the strip is flown on across the hole (with the camera off, or on where its photos
+    see both sides); apart, its two pieces are flown as lines of their own, routed apart, each
+    end drawn in over the hole. When this came in: 1000 m x 130 m, 714.0 -> 666.7 s and
+    5,767 -> 5,301 m; 800 m x 300 m, 1,210.6 -> 1,159.4 s and 9,397 -> 8,897 m; the pond field
+    (its parted strip's pieces abut on the lattice), 931.7 -> 904.7 s and 6,723 -> 6,414 m."""
+    from flightplan_gis.imaging import ImagingSetup
+
+    p4rtk = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    area = area_from_metres(outline, "holed")
+    plans = {}
+    for apart in (False, True):
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(lay, "LINES_APART", apart)
+            plans[apart] = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    joined, apart = plans[False], plans[True]
+    assert _share(joined) == 1.0 and _share(apart) == 1.0
+    assert len({s.key for s in apart.segments}) == len({s.key for s in joined.segments}) + 1  # one strip in two
+    assert apart.images <= joined.images
+    assert apart.flight_time_s < 0.98 * joined.flight_time_s
+    assert apart.path_length_m < 0.96 * joined.path_length_m
+    # the hole flown over less, and the ground outside the area in all
+    over_hole = shapely.Polygon(area.utm.interiors[0])
+    assert _over(apart, over_hole) < _over(joined, over_hole) - 100.0
+    lines = {k: [shapely.LineString(f.path) for f in p.flights] for k, p in plans.items()}
+    assert length_outside(lines[True], area.utm, 0.01) < length_outside(lines[False], area.utm, 0.01) - 100.0
+    # the path's lower bound holds for the plan flown apart
+    assert apart.summary().path_promise_bound_m <= apart.path_length_m
+
+
+def _pass(segments) -> lay.Pass:
+    # azimuth 90: the strips along +x, the frame's u = x and v = y about (0, 0)
+    return lay.Pass(90.0, (0.0, 0.0), 0.0, 20.0, 30.0, 3, tuple(segments))
+
+
+def _lines_of(seq) -> list[int]:
+    return [r.line for r in seq.runs]
+
+
+def test_two_lines_of_a_strip_flown_one_into_the_other_are_one_flight_line():
+    """Three strips, the middle one in two pieces 100 m apart, a turn worth 200 m of hop: the
+    middle strip's two pieces flown one into the other, the one way, are one flight line (the
+    second run goes on from the first: no turn between them). Where the way between them is
+    not clear (a no-fly zone parted the strip), they stay two lines."""
+    segs = [
+        lay.Segment(1, 0.0, 0.0, 1000.0, 0, 50),
+        lay.Segment(2, 30.0, 0.0, 400.0, 0, 20),
+        lay.Segment(2, 30.0, 500.0, 1000.0, 25, 50),
+        lay.Segment(3, 60.0, 0.0, 1000.0, 0, 50),
+    ]
+    seq = sequence_stations([_pass(segs)], (-50.0, 0.0), join_m=200.0)
+    strips = [r.strip for r in seq.runs]
+    assert strips.count(2) == 2
+    k = strips.index(2)
+    assert strips[k + 1] == 2  # the two pieces one after the other
+    assert seq.runs[k].line == seq.runs[k + 1].line and seq.runs[k + 1].continues
+    assert len(set(_lines_of(seq))) == 3
+    assert sorted(set(_lines_of(seq))) == [0, 1, 2]  # counted in flight order, none skipped
+
+    parted = [segs[0], lay.Segment(2, 30.0, 0.0, 400.0, 0, 20, flies_on=False)]
+    parted += [lay.Segment(2, 30.0, 500.0, 1000.0, 25, 50, flies_on=False), segs[3]]
+    seq = sequence_stations([_pass(parted)], (-50.0, 0.0), join_m=200.0)
+    assert len(set(_lines_of(seq))) == 4
+    assert not any(r.continues for r in seq.runs)
+
+
+def test_the_order_search_counts_the_turn_saved_where_two_lines_of_a_strip_join():
+    """Two pieces of a strip 200 m apart and a line between them 60 m across, from a home
+    above: the shortest hops fly the three lines each its own (551.2 m of hops); the order
+    that flies the two pieces one into the other hops 647.2 m but saves a turn. Worth 150 m,
+    the search flies them so; worth nothing, it does not."""
+    segs = [
+        lay.Segment(1, 0.0, 0.0, 100.0, 0, 5),
+        lay.Segment(1, 0.0, 300.0, 400.0, 15, 20),
+        lay.Segment(2, 60.0, 120.0, 280.0, 6, 14),
+    ]
+    home = (200.0, 100.0)
+
+    def joined(order) -> bool:
+        return any({a[0], b[0]} == {0, 1} and a[1] == b[1] for a, b in zip(order[:-1], order[1:]))
+
+    free = ordering.order_segments(segs, home)
+    assert not joined(free)
+    assert ordering.order_cost(segs, free, home) == pytest.approx(551.2, abs=0.1)
+    worth = ordering.order_segments(segs, home, join_m=150.0)
+    assert joined(worth)
+    assert ordering.order_cost(segs, worth, home) == pytest.approx(647.2, abs=0.1)
+    assert ordering.order_cost(segs, worth, home, join_m=150.0) == pytest.approx(497.2, abs=0.1)
+    assert ordering.order_cost(segs, free, home, join_m=150.0) == pytest.approx(551.2, abs=0.1)
+
+
+def test_the_plan_kept_flies_its_strips_joined_where_that_is_cheaper(db):
+    """Random concave area 2 of bench/quality.py at 40 m (DJI Phantom 4 RTK): its layout
+    flies a strip in two pieces; the same layout with the strip flown on across its gap is
+    cheaper routed, its path outside weighed (3,387.2 -> 3,353.8 s when this came in), and is
+    the plan kept. Both keep the promise as the planner counts it, at its raster cells'
+    centres, and counted independently a cell in from the edge (two of the independent
+    points, 0.3 m in from the edge, are seen from one strip only, in either plan)."""
+    from bench.quality import random_areas
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.planning import pipeline
+
+    cam = db.get("DJI Phantom 4 RTK")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    _, area = random_areas(10)[1]
+    plans = {}
+    for compared in (False, True):
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(pipeline, "JOINED_COMPARED", compared)
+            plans[compared] = plan_survey(area, setup, PlanSettings(height_m=40.0, long_side="auto"))
+    apart, kept = plans[False], plans[True]
+    key = pipeline.cost_key(apart.speed_ms)
+    assert key(kept) < key(apart)
+    assert kept.grid_azimuth_deg == apart.grid_azimuth_deg  # the same layout, its strip joined
+    assert len({s.key for s in kept.segments}) == len({s.key for s in apart.segments}) - 1
+    for plan in (kept, apart):
+        assert plan.coverage.promised == 1.0
+        inner = shapely.buffer(plan.area.utm, -plan.coverage.cell_m)
+        share, _ = promise_share(
+            inner, plan.footprints(), plan.stations.strip, plan.stations.strip > 10**9, setup.forward, setup.side
+        )
+        assert share == 1.0
