@@ -40,6 +40,18 @@ def p4rtk(db):
     return ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
 
 
+def _star_within(seed: int, setup):
+    """The star ``seed`` planned (2 cm): it keeps the promise, and its path goes no farther
+    out of its outline than half a footprint. (area, outline, plan, half a footprint)."""
+    area = _star(seed)
+    outline = shapely.Polygon(area.utm.exterior)
+    plan = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
+    half = 0.5 * float(plan.figures.footprint_along_m) * area.scale_factor
+    assert plan.coverage.promised == 1.0
+    assert _farthest([shapely.LineString(f.path) for f in plan.flights], outline) <= half + 1e-6
+    return area, outline, plan, half
+
+
 @pytest.mark.parametrize("seed", [6, 15])
 def test_no_path_goes_farther_out_than_half_a_footprint(seed, p4rtk, monkeypatch, tmp_path):
     monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())  # the strips centred, the control's as the plan's
@@ -47,12 +59,7 @@ def test_no_path_goes_farther_out_than_half_a_footprint(seed, p4rtk, monkeypatch
     # (apart, seed 15's path keeps within even with the transits anywhere; the default's:
     # :func:`test_the_lines_apart_keep_within_half_a_footprint_too`)
     monkeypatch.setattr(lay, "LINES_APART", False)
-    area = _star(seed)
-    outline = shapely.Polygon(area.utm.exterior)
-    plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
-    half = 0.5 * float(plan.figures.footprint_along_m) * area.scale_factor
-    assert plan.coverage.promised == 1.0
-    assert _farthest([shapely.LineString(f.path) for f in plan.flights], outline) <= half + 1e-6
+    area, outline, plan, half = _star_within(seed, p4rtk)
     # the missions fly it so too: the .plan's waypoints, home to home
     write_outputs(plan, tmp_path, ["qgc"])
     items = json.loads(next(tmp_path.glob("*.plan")).read_text())["mission"]["items"]
@@ -109,9 +116,4 @@ def test_of_the_layouts_compared_one_whose_path_stays_within_reach_is_kept(p4rtk
 def test_the_lines_apart_keep_within_half_a_footprint_too(seed, p4rtk):
     """The stars as planned by default, each strip's pieces lines of their own (the test
     above pins them joined): the path within half a footprint."""
-    area = _star(seed)
-    outline = shapely.Polygon(area.utm.exterior)
-    plan = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
-    half = 0.5 * float(plan.figures.footprint_along_m) * area.scale_factor
-    assert plan.coverage.promised == 1.0
-    assert _farthest([shapely.LineString(f.path) for f in plan.flights], outline) <= half + 1e-6
+    _star_within(seed, p4rtk)
