@@ -802,7 +802,7 @@ def _joined_if_cheaper(
     fewer run-end stations to their neighbours) at no more flight time. Where the layout
     parts no strip (a convex area's never does) ``best`` alone, nothing more laid out or
     routed."""
-    if not lay.LINES_APART:
+    if not lay.LINES_APART or not _may_part(area, fly):
         return best
     az = best.plan.grid_azimuth_deg
     mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
@@ -811,6 +811,21 @@ def _joined_if_cheaper(
         return best
     joined = replace(mine, strips_shift=shift, lines_apart=False)
     return _cheapest(best, [joined], lambda f: _assemble(area, setup, settings, pr_az, az, home_xy, f), key)[0]
+
+
+def _may_part(area: SurveyArea, fly: Flying) -> bool:
+    """Whether a strip may be flown in two lines at some azimuth (:data:`.layout.LINES_APART`):
+    only where a piece of the area's convex hull outside it (a hole, a bay, the ground between
+    its parts) spans, corner to corner, at least the footprint's length less two bases. A
+    strip's two pieces stand apart only where their stations do, the ground between them
+    along it some footprint less a base or more, and that ground lies in one such piece."""
+    outside = shapely.get_parts(shapely.difference(shapely.convex_hull(area.utm), area.utm))
+    if not len(outside):
+        return False
+    g = fly.layout
+    least = (float(g.footprint_along_m) - 2.0 * float(g.base_m)) * area.scale_factor
+    b = shapely.bounds(outside)
+    return bool((np.hypot(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1]) >= least).any())
 
 
 def _cheapest_as_flown(
