@@ -1,5 +1,5 @@
-"""Each run of a strip's stations a flight line of its own (``layout.LINES_APART``): where a
-hole parts a strip's band, the line order routes its two pieces apart, each with its own
+"""A strip's pieces of band a hole or a bay parts, flight lines of their own
+(``layout.LINES_APART``): the line order routes them apart, each with its own
 ends drawn in, instead of flying the strip on across the hole with the camera off; two lines
 of a strip flown one into the other are one flight line (no turn between them), and the
 order's search counts the turn that saves. The promise and the path over the hole counted
@@ -7,6 +7,9 @@ independently (``tests/independent.py``, shapely), not with the code under test.
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 import shapely
 
@@ -167,3 +170,73 @@ def test_the_plan_kept_flies_its_strips_joined_where_that_is_cheaper(db):
             inner, plan.footprints(), plan.stations.strip, plan.stations.strip > 10**9, setup.forward, setup.side
         )
         assert share == 1.0
+
+
+def test_a_slanted_slit_whose_pieces_overlap_along_the_strip_keeps_the_strip_one_line():
+    """A slit across a strip's band, slanted so that its two pieces of band overlap along the
+    strip, with one image of a strip asked (30 % forward): their stations need not overlap,
+    but ground of the band lies beside the slit all along, and the path bound asks the strip
+    for one stretch there (``path_bound._region_parts``, ``_merged``): the strip stays one
+    line, apart or not, and the bound's one stretch is what it flies."""
+    from flightplan_gis.planning import path_bound as pb
+
+    # a 100 m x 100 m footprint, 30 % forward (one image, a 70 m base), 60 % side (two strips)
+    pr = lay.Promise(forward=1, side=2, base=70.0, spacing=40.0, along=100.0, across=100.0)
+    slit = shapely.Polygon([(300, 10), (302, 10), (356, 190), (354, 190)])  # 2 m wide, 0.3 along a metre across
+    area = shapely.Polygon(shapely.box(0, 0, 700, 200).exterior.coords, [slit.exterior.coords])
+    for apart in (False, True):
+        p = lay.layout_pass(area, 90.0, pr, None, (0.0, 0.0), apart=apart)
+        assert len(p.segments) == len({s.strip for s in p.segments})  # every strip one line
+    vs = np.array(sorted({s.v for s in p.segments}))
+    sp = pb.Strips(90.0, (0.0, 0.0), vs)
+    pu0, pu1, start, _ = pb._region_parts(area, sp, vs, pr.across, pr.side)
+    line = (start[:, None] + np.arange(pr.side)[None, :]).ravel()
+    c_line, _, _ = pb._merged(line, np.repeat(pu0, pr.side), np.repeat(pu1, pr.side))
+    assert len(c_line) == len(set(c_line.tolist()))  # and the bound asks each for one stretch
+
+
+def test_the_strips_moved_across_are_said_on_the_plan_kept_joined(db):
+    """Random concave area 1 of bench/quality.py at 40 m, the sensor's long side across
+    (DJI Phantom 4 RTK): its strips moved across their room, and its layout kept with a
+    parted strip joined again; the plan says the strips moved."""
+    from bench.quality import random_areas
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.planning import pipeline
+
+    cam = db.get("DJI Phantom 4 RTK")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    _, area = random_areas(10)[0]
+    plans = {}
+    for compared in (False, True):
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(pipeline, "JOINED_COMPARED", compared)
+            plans[compared] = plan_survey(area, setup, PlanSettings(height_m=40.0, long_side="across"))
+    apart, kept = plans[False], plans[True]
+    assert len({s.key for s in kept.segments}) < len({s.key for s in apart.segments})  # joined kept
+    assert any(n.startswith("the strips moved") for n in kept.notes)
+    assert any(n.startswith("the strips moved") for n in apart.notes)
+
+
+def test_a_flight_cut_between_two_pieces_of_a_line_turns_with_a_run_in_and_a_run_out(db):
+    """A 400 m x 200 m field with a 120 m x 150 m hole, home in the hole, a 4 min battery
+    (three flights), 10 m turnarounds: where a flight ends on a piece of a line that the next
+    flight flies on from, the one still has its run-out and the other its run-in (measured
+    from the written segments, straight along the strip)."""
+    from pyproj import Transformer
+
+    from flightplan_gis.imaging import ImagingSetup
+    from tests.helpers import EPSG, ORIGIN
+
+    p4rtk = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    area = area_from_metres(_holed(400.0, 200.0, shapely.box(140, 25, 260, 175)), "ditch")
+    home = Transformer.from_crs(EPSG, 4326, always_xy=True).transform(ORIGIN[0] + 200.0, ORIGIN[1] + 100.0)
+    settings = PlanSettings(gsd_m=0.02, endurance_min=4.0, turnaround_m=10.0, home_lonlat=home)
+    plan = plan_survey(area, p4rtk, settings)
+    segs = plan.segments
+    cuts = [(a, b) for a, b in zip(segs[:-1], segs[1:]) if a.flight != b.flight]
+    assert len(cuts) >= 2
+    assert any(a.line == b.line for a, b in cuts)  # a flight cut between two runs of one line
+    k = plan.area.scale_factor
+    for a, b in cuts:
+        assert math.dist(a.end, a.lead_out) / k == pytest.approx(10.0, abs=1e-6)
+        assert math.dist(b.lead_in, b.start) / k == pytest.approx(10.0, abs=1e-6)

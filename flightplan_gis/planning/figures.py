@@ -59,7 +59,7 @@ class Flying:
     #: the strips moved across by this share (-1 to 1) of the room their count leaves
     #: (:func:`.layout.strip_lines`); 0: centred on the area
     strips_shift: float = 0.0
-    #: each run of a strip's stations a line of its own (:data:`.layout.LINES_APART`), or not;
+    #: a strip's pieces a hole or a bay parts lines of their own (:data:`.layout.LINES_APART`), or not;
     #: None: as the layout's switch says
     lines_apart: bool | None = None
     #: how the aircraft goes over the ground in the plan's wind (its speed: ``speed_ms``); None: calm air

@@ -18,11 +18,11 @@ strips, at the least cost.
   (the outer ``side`` strips for everything beyond them). Each piece of a band needs the
   stations that give its two ends ``forward`` images; all stations sit on one lattice
   u = x0 + j * base, at the phase that needs the fewest.
-- A strip's needed stations make photo runs, each a flight line of its own
-  (:data:`LINES_APART`): the line order flies two of a strip one into the other, straight
-  with the camera off between them, where that is cheaper, and routes them apart where a hole
-  or a bay lies between them. No-fly zones end a line, and transits between lines go around
-  them.
+- A strip's needed stations make photo runs; runs close together share a flight line, flown
+  straight with the camera off between them, but where a hole or a bay across the band leaves
+  no ground of it between two pieces, each is a line of its own (:data:`LINES_APART`): the
+  line order flies the one into the other where that is cheaper, and routes them apart where
+  that is. No-fly zones end a line, and transits between lines go around them.
 - Lines are flown cell by cell (boustrophedon or woven inside a cell, nearest cell next: :mod:`.line_order`).
 
 Per-station work is numpy; Python loops run over strips, segments and cells only.
@@ -43,11 +43,12 @@ from shapely.geometry.base import BaseGeometry
 from .. import hooks
 
 _EPS = 1e-9
-#: Each run of a strip's stations a flight line of its own, where no no-fly zone crosses the
-#: strip: the line order flies two of them one into the other where that is cheaper
-#: (:func:`.sequence.flown_on`: one flight line), and routes them apart where a
-#: hole or a bay lies between them. Off: runs closer than twice the footprint's length
-#: share a line, flown straight with the camera off between them.
+#: A strip's pieces of band with no ground of the band between them along the strip (a hole
+#: or a bay across the band), their stations apart, flight lines of their own, where no
+#: no-fly zone crosses the strip: the line order flies the one into the other where that is
+#: cheaper (:func:`.line_order.flown_on`: one flight line), and routes them apart where
+#: that is. Otherwise, and off, a strip's runs closer than twice the footprint's length share
+#: a line, flown straight with the camera off between them.
 LINES_APART = True
 
 #: coordinates, or places along and across the strips (m), one a point
@@ -348,26 +349,42 @@ def _segment(
 
 
 def _lines_of_strips(
-    owner: np.ndarray, j0: np.ndarray, j1: np.ndarray, max_gap: int, apart: bool = False
+    owner: np.ndarray,
+    j0: np.ndarray,
+    j1: np.ndarray,
+    max_gap: int,
+    along: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Iterator[tuple[int, list[tuple[int, int]]]]:
     """:func:`_strip_lines_of` for many strips without no-fly ranges, vectorised: each
-    strip's station ranges (``owner`` sorted) merged into runs where they overlap (``apart``;
-    otherwise also where they abut), and runs closer than ``max_gap`` stations joined into one
-    line. Yields (strip index, runs) in strip order."""
+    strip's station ranges (``owner`` sorted) merged into runs where they overlap or abut,
+    and runs closer than ``max_gap`` stations joined into one line. ``along``: each range's
+    piece of band, its first and last place along the strip; where given, a range whose
+    piece begins beyond every piece before it on its strip (no ground of the band between
+    them) and whose stations do not overlap theirs begins a line of its own
+    (:data:`LINES_APART`). Yields (strip index, runs) in strip order."""
     if not len(owner):
         return
     order = np.lexsort((j0, owner))
     k, a, b = owner[order], j0[order].astype(np.int64), j1[order].astype(np.int64)
     first = np.concatenate([[True], k[1:] != k[:-1]])
+    strip_no = np.cumsum(first) - 1
     # the running end of the ranges within each strip: offset each strip far above the last
-    span = int(b.max() - a.min()) + 2 * max_gap + 10
-    shift = (np.cumsum(first) - 1) * span
-    reach = np.maximum.accumulate(b + shift) - shift
-    new_run = first | (a > np.concatenate([[0], reach[:-1]]) + (0 if apart else 1))
+    span = int(b.max() - a.min()) + 2 * max(max_gap, 0) + 10
+    reach = np.maximum.accumulate(b + strip_no * span) - strip_no * span
+    before = np.concatenate([[0], reach[:-1]])
+    parted = np.zeros(len(a), dtype=bool)
+    if along is not None:
+        u0, u1 = along[0][order], along[1][order]
+        uspan = float(u1.max() - u0.min()) + 10.0
+        ureach = np.maximum.accumulate(u1 + strip_no * uspan) - strip_no * uspan
+        parted = ~first & (u0 > np.concatenate([[-np.inf], ureach[:-1]]) + _EPS) & (a > before)
+    new_run = first | (a > before + 1) | parted
     rs = np.flatnonzero(new_run)
     run_k, run_a = k[rs], a[rs]
     run_b = reach[np.concatenate([rs[1:] - 1, [len(a) - 1]])]
-    new_line = np.concatenate([[True], (run_k[1:] != run_k[:-1]) | (run_a[1:] - run_b[:-1] - 1 > max_gap)])
+    new_line = np.concatenate(
+        [[True], (run_k[1:] != run_k[:-1]) | (run_a[1:] - run_b[:-1] - 1 > max_gap) | parted[rs[1:]]]
+    )
     ls = np.flatnonzero(new_line).tolist() + [len(rs)]
     ra, rb, rk = run_a.tolist(), run_b.tolist(), run_k.tolist()
     for i, j in zip(ls[:-1], ls[1:]):
@@ -436,9 +453,9 @@ def layout_pass(
 ) -> Pass:
     """Strips, flight lines and photo runs of one pass at ``az_deg`` that keep the promise;
     ``gaps``: the strip pairs the ground fit closed up, ``shift``: the strips moved across by
-    that share of their room (:func:`strip_lines`), ``apart``: each run of a strip's stations
-    a line of its own, or not (None: :data:`LINES_APART`). It polls for a cancel in the stage
-    that runs it (the azimuth search, the strips)."""
+    that share of their room (:func:`strip_lines`), ``apart``: a strip's pieces of band with
+    no ground of it between them lines of their own, or not (None: :data:`LINES_APART`). It
+    polls for a cancel in the stage that runs it (the azimuth search, the strips)."""
     hooks.poll()
     cx, cy = centre if centre is not None else (area.centroid.x, area.centroid.y)
     a = turn_geom(area, az_deg, cx, cy)
@@ -472,10 +489,11 @@ def layout_pass(
     max_gap = int(math.floor(2.0 * pr.along / pr.base))
     segments: list[Segment] = []
     free = ~np.isin(owner, np.fromiter(blocked, dtype=np.int64, count=len(blocked)))
-    # the strips that cross no zone, all at once (each run of stations a line of its own where
-    # the lines stand apart); those that do, one by one around their zones
+    # the strips that cross no zone, all at once (apart: a line of its own where no ground of
+    # the band lies between two pieces); those that do, one by one around their zones
     apart = LINES_APART if apart is None else apart
-    for k, runs in _lines_of_strips(owner[free], j0[free], j1[free], -1 if apart else max_gap, apart):
+    along = (pb[free, 0], pb[free, 2]) if apart else None
+    for k, runs in _lines_of_strips(owner[free], j0[free], j1[free], max_gap, along):
         segments.append(_segment(k, runs, vs, x0, pr.base))
     splits = np.flatnonzero(np.diff(owner[~free])) + 1
     for idx in np.split(np.flatnonzero(~free), splits) if (~free).any() else []:

@@ -101,8 +101,8 @@ def _passes(
 ) -> list[lay.Pass]:
     """The passes' layouts; ``closer``: the ground fit's strip pairs ((pass, first strip
     numbered over the plan), share of the spacing); ``shift``: the strips moved across by
-    that share of their room (not a corridor's); ``apart``: each run of a strip's stations a
-    line of its own, or not (None: :data:`.layout.LINES_APART`)."""
+    that share of their room (not a corridor's); ``apart``: a strip's pieces a hole or a
+    bay parts lines of their own, or not (None: :data:`.layout.LINES_APART`)."""
     gaps = dict(closer)
     utm = area.utm
     centre = (utm.centroid.x, utm.centroid.y)
@@ -732,6 +732,7 @@ def plan_with(
             *(a for a in ranked[1:] if min(_turn_deg(a, b) for b in (best_az, by_time)) > ROUTED_APART_DEG),
         ]
         best = _cheapest_as_flown(best, best_az, others[: 1 + ROUTED_AZIMUTHS], laid_at, key)
+    kept_shift, shift_note = fly.strips_shift, None
     if _shifts_tried(area, settings, fly, expected):
         # the strips moved across within their room, the cheapest as flown kept: at the
         # azimuth kept, and at the one flight time alone chooses (so the weight never gives a
@@ -751,15 +752,14 @@ def plan_with(
         # each centred was routed already; an azimuth whose strips have no room is not moved
         tries = [(az, s) for az in azimuths if _room_m(area, tracks[az][1], az) for s in STRIP_SHIFTS]
         best, (az_kept, shift) = _cheapest_shift(best, tries, shifted, key)
-        if shift:
-            note = _shift_note(area, tracks[az_kept][1], shift, az_kept)
-            best = replace(best, plan=replace(best.plan, notes=best.plan.notes + (note,)))
         kept_shift = shift
-    else:
-        kept_shift = fly.strips_shift
+        if shift:
+            shift_note = _shift_note(area, tracks[az_kept][1], shift, az_kept)
     if JOINED_COMPARED and fly.lines_apart is None and settings.dem is None and settings.corridor is None:
         key = cost_key(fly.speed_ms if weigh_ms is None else weigh_ms)
         best = _joined_if_cheaper(area, setup, settings, fly, pr, reach, home_xy, best, kept_shift, key)
+    if shift_note is not None:  # on the layout kept, joined or not
+        best = replace(best, plan=replace(best.plan, notes=best.plan.notes + (shift_note,)))
     plan = best.plan
     if plan.coverage.promised < 1.0:
         plan = replace(
