@@ -329,6 +329,7 @@ def _cut_runs(
     offset = seq.offset
     segments: list[FlightSegment] = []
     starts = np.array([i0 for i0, _ in flights_idx])
+    cut_at = set(starts[1:].tolist())  # the stations a flight after the first starts at
     for k, r in enumerate(seq.runs):
         ps, pz = alt.profiles[k]
         p0, p1 = r.start, r.end
@@ -345,8 +346,12 @@ def _cut_runs(
                 for sv, zv in zip(svals, zvals)
             )
             start, end = (float(seq.x[a]), float(seq.y[a])), (float(seq.x[b - 1]), float(seq.y[b - 1]))
-            lead_in = leads[k][0] if a == r.first else _shift(start, r.heading_deg, -lead)
-            lead_out = leads[k][1] if b == r.last + 1 else _shift(end, r.heading_deg, lead)
+            # a flight cut inside a run, or between two runs of one line (the one flown on into
+            # the other), turns there: a run-in and a run-out of their own
+            cut_in = a != r.first or (r.continues and a in cut_at)
+            cut_out = b != r.last + 1 or (k + 1 < len(seq.runs) and seq.runs[k + 1].continues and b in cut_at)
+            lead_in = _shift(start, r.heading_deg, -lead) if cut_in else leads[k][0]
+            lead_out = _shift(end, r.heading_deg, lead) if cut_out else leads[k][1]
             trigger = r.spacing_m / scale if r.spacing_m else base  # a narrowed run's own, in ground metres
             st = alt.run_stretches(k)
             # each profile leg's speed, where a slow stretch lies on the segment
