@@ -214,6 +214,9 @@ def test_with_the_path_outside_weighed_each_side_routes_at_most_its_compared_azi
     # the plan kept not searched again from perturbations: where that finds another order it
     # is routed once more (Candidate.finished), besides the azimuths compared
     monkeypatch.setattr(pipeline, "KICK", False)
+    # nor laid out with a strip the dam parts joined again: that routes the layout kept once
+    # more (pipeline._joined_if_cheaper)
+    monkeypatch.setattr(pipeline, "JOINED_COMPARED", False)
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     cam = db.get("DJI Mavic 3 Enterprise")
