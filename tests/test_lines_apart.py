@@ -139,6 +139,25 @@ def test_the_order_search_counts_the_turn_saved_where_two_lines_of_a_strip_join(
     assert ordering.order_cost(segs, free, home, join_m=150.0) == pytest.approx(551.2, abs=0.1)
 
 
+def _joined_compared(db, index: int, long_side: str):
+    """Random concave area ``index`` of bench/quality.py at 40 m (DJI Phantom 4 RTK, the
+    sensor's long side as ``long_side`` says), planned with its layout kept as laid out and
+    with it routed joined too (``pipeline.JOINED_COMPARED``): (setup, apart, kept)."""
+    from bench.quality import random_areas
+    from flightplan_gis.imaging import ImagingSetup
+    from flightplan_gis.planning import pipeline
+
+    cam = db.get("DJI Phantom 4 RTK")
+    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
+    _, area = random_areas(10)[index]
+    plans = {}
+    for compared in (False, True):
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(pipeline, "JOINED_COMPARED", compared)
+            plans[compared] = plan_survey(area, setup, PlanSettings(height_m=40.0, long_side=long_side))
+    return setup, plans[False], plans[True]
+
+
 def test_the_plan_kept_flies_its_strips_joined_where_that_is_cheaper(db):
     """Random concave area 2 of bench/quality.py at 40 m (DJI Phantom 4 RTK): its layout
     flies a strip in two pieces; the same layout with the strip flown on across its gap is
@@ -146,19 +165,9 @@ def test_the_plan_kept_flies_its_strips_joined_where_that_is_cheaper(db):
     the plan kept. Both keep the promise as the planner counts it, at its raster cells'
     centres, and counted independently a cell in from the edge (two of the independent
     points, 0.3 m in from the edge, are seen from one strip only, in either plan)."""
-    from bench.quality import random_areas
-    from flightplan_gis.imaging import ImagingSetup
     from flightplan_gis.planning import pipeline
 
-    cam = db.get("DJI Phantom 4 RTK")
-    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
-    _, area = random_areas(10)[1]
-    plans = {}
-    for compared in (False, True):
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(pipeline, "JOINED_COMPARED", compared)
-            plans[compared] = plan_survey(area, setup, PlanSettings(height_m=40.0, long_side="auto"))
-    apart, kept = plans[False], plans[True]
+    setup, apart, kept = _joined_compared(db, 1, "auto")
     key = pipeline.cost_key(apart.speed_ms)
     assert key(kept) < key(apart)
     assert kept.grid_azimuth_deg == apart.grid_azimuth_deg  # the same layout, its strip joined
@@ -199,19 +208,7 @@ def test_the_strips_moved_across_are_said_on_the_plan_kept_joined(db):
     """Random concave area 1 of bench/quality.py at 40 m, the sensor's long side across
     (DJI Phantom 4 RTK): its strips moved across their room, and its layout kept with a
     parted strip joined again; the plan says the strips moved."""
-    from bench.quality import random_areas
-    from flightplan_gis.imaging import ImagingSetup
-    from flightplan_gis.planning import pipeline
-
-    cam = db.get("DJI Phantom 4 RTK")
-    setup = ImagingSetup(cam, cam.resolve_focal(None), epoch_s=cam.default_interval_s)
-    _, area = random_areas(10)[0]
-    plans = {}
-    for compared in (False, True):
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(pipeline, "JOINED_COMPARED", compared)
-            plans[compared] = plan_survey(area, setup, PlanSettings(height_m=40.0, long_side="across"))
-    apart, kept = plans[False], plans[True]
+    _, apart, kept = _joined_compared(db, 0, "across")
     assert len({s.key for s in kept.segments}) < len({s.key for s in apart.segments})  # joined kept
     assert any(n.startswith("the strips moved") for n in kept.notes)
     assert any(n.startswith("the strips moved") for n in apart.notes)
