@@ -116,7 +116,7 @@ class Segment:
     shift: tuple[float, float] = (0.0, 0.0)
     #: the way to it from the line before it on its strip is straight along the strip, clear
     #: of the no-fly zones: the two flown one after the other, the one way, are one flight line
-    #: (:func:`.sequence.flown_on`)
+    #: (:func:`.line_order.flown_on`)
     flies_on: bool = True
 
     def __post_init__(self) -> None:
