@@ -227,3 +227,45 @@ def test_the_least_drawn_ends_taken_back_first_fly_a_pond_field_shorter_with_the
     assert least.images <= every.images
     assert least.path_length_m < 0.995 * every.path_length_m, (least.path_length_m, every.path_length_m)
     assert _outside_m(least) < 0.97 * _outside_m(every), (_outside_m(least), _outside_m(every))
+
+
+def _star(seed: int):
+    """bench/quality.py's random concave areas: star polygons 150 to 450 m from their centre."""
+    import math
+
+    rng = np.random.default_rng(1000 + seed)
+    k = int(rng.integers(6, 12))
+    ang = np.sort(rng.uniform(0, 2 * math.pi, k))
+    r = rng.uniform(150, 450, k)
+    return area_from_metres(shapely.Polygon(np.column_stack([r * np.cos(ang), r * np.sin(ang)])).buffer(0))
+
+
+@pytest.mark.parametrize(
+    "seed,height",
+    [
+        (1, 70.0),
+        pytest.param(1, 40.0, marks=pytest.mark.slow),
+        pytest.param(3, 50.0, marks=pytest.mark.slow),
+        pytest.param(0, 70.0, marks=pytest.mark.slow),
+    ],
+)
+def test_ends_drawn_in_leave_no_sliver_between_the_rasters_cells(seed, height, p4rtk):
+    """Random concave areas with their run ends pruned and their line ends drawn in: where a
+    neighbour's end is drawn in off an edge its footprints just reached, the ground between
+    its footprints and the edge, narrower than the cells of the raster that counts the plan,
+    was left seen from one strip (8, 8, 9 and 5 of 200,000 points here, the planner's
+    own count 100 %). Counted independently at 200,000 points from the footprints, every
+    point keeps the promise, with ends still drawn in."""
+    plan = plan_survey(_star(seed), p4rtk, PlanSettings(height_m=height))
+    assert any("line ends drawn in" in n for n in plan.notes), plan.notes
+    passes = np.ones(len(plan.stations), dtype=int)
+    share, bad = promise_share(
+        plan.area.utm,
+        plan.footprints(),
+        plan.stations.strip,
+        passes,
+        plan.setup.forward,
+        plan.setup.side,
+        points=200_000,
+    )
+    assert share == 1.0, bad[:5]

@@ -208,7 +208,14 @@ def test_the_strips_moved_across_are_said_on_the_plan_kept_joined(db):
     """Random concave area 1 of bench/quality.py at 40 m, the sensor's long side across
     (DJI Phantom 4 RTK): its strips moved across their room, and its layout kept with a
     parted strip joined again; the plan says the strips moved."""
-    _, apart, kept = _joined_compared(db, 0, "across")
+    from flightplan_gis.planning import pipeline
+
+    # the line ends drawn in as the raster's count judged them, as when this came in: with the
+    # exact check (pipeline.EXACT_DRAWS) this area's ends are drawn in less, and its layout
+    # kept apart; what is asked here is the note on a layout kept joined
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(pipeline, "EXACT_DRAWS", False)
+        _, apart, kept = _joined_compared(db, 0, "across")
     assert len({s.key for s in kept.segments}) < len({s.key for s in apart.segments})  # joined kept
     assert any(n.startswith("the strips moved") for n in kept.notes)
     assert any(n.startswith("the strips moved") for n in apart.notes)

@@ -238,3 +238,26 @@ def test_an_end_run_too_short_to_be_drawn_in_does_not_slide():
     assert sg.runs[0] == (0, 3) and sg.narrowed[0] == 1.0 and sg.narrowed[-1] < 1.0
     slide = dense_ends.slides(drawn, draw, shapely.box(60.0, -50.0, 150.0, 50.0), 5)
     assert set(slide) == {(0, 0, 1)}
+
+
+def test_the_exact_count_without_its_margin_finds_the_sliver_alone():
+    """As above, counted without the room to spare: only the sliver itself, 40 to 40.3 m."""
+    from flightplan_gis.planning.run_ends import lost_cells
+
+    p = _one_line_pass([(0, 10)], ())
+    pr = lay.Promise(forward=2, side=1, base=10.0, spacing=30.0, along=20.0, across=20.0)
+    area = shapely.box(10.0, -5.0, 90.0, 5.0)
+    u = np.arange(0.0, 101.0, 10.0)
+    before = (u, np.zeros(len(u)), np.ones(len(u), dtype=int))
+    moved = u.copy()
+    moved[5] += 0.3
+    lost = lost_cells(p, before, (moved, before[1], before[2]), pr, area, margin=False)
+    assert len(lost) and np.all((lost[:, 0] > 40.0) & (lost[:, 0] < 40.3)), lost
+    with_margin = lost_cells(p, before, (moved, before[1], before[2]), pr, area)
+    assert len(with_margin) > len(lost)
+
+
+def test_ends_drawn_less_lose_a_base_each_and_those_drawn_in_one_go():
+    draw = {(0, 0, 1): 2, (0, 1, 0): 1, (1, 3, 1): 2}
+    assert dense_ends.drawn_less(draw, [(0, 0, 1), (0, 1, 0)]) == {(0, 0, 1): 1, (1, 3, 1): 2}
+    assert dense_ends.drawn_less(draw, []) == draw

@@ -27,7 +27,7 @@ taken back (:func:`slides_off`).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import replace
 from typing import TypeVar
 
@@ -302,8 +302,13 @@ def back_off(
             least = min(draw[keys[i]] for i in near)
             near = near[[draw[keys[i]] == least for i in near]]
         hit.update(keys[i] for i in near)
+    return drawn_less(draw, hit)
+
+
+def drawn_less(draw: Draw, ends: Iterable[End]) -> Draw:
+    """The draw with ``ends`` drawn in one base less (those drawn in a base, not at all)."""
     out = dict(draw)
-    for key in hit:
+    for key in ends:
         out[key] -= 1
         if out[key] <= 0:
             del out[key]

@@ -1048,13 +1048,19 @@ SLIDE_TRIES = 2
 LEAST_FIRST = 1
 
 
+#: Whether the line ends drawn in that keep the promise at the raster's cells are checked
+#: exactly too, those by which a point loses it drawn in less (:func:`_drawn_exactly`).
+EXACT_DRAWS = True
+
+
 def _dense_ends(
     passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry, counted: Callable[[list[lay.Pass]], Candidate]
 ) -> Candidate | None:
     """The layout with its line ends drawn in towards the edge of ``area`` (UTM;
     :mod:`.dense_ends`), where that keeps the promise everywhere: every end drawn in as far as
     it lies outside, ``counted``, and the ends near a gap drawn in a base less until it holds
-    (the first time only those drawn in the least, at each gap).
+    (the first time only those drawn in the least, at each gap); where it holds, the ends by
+    which a point loses it, counted exactly, drawn in less (:func:`_drawn_exactly`).
     None where no end lies outside, or the promise is not kept with any drawn in."""
     draw = dense.proposed(passes, pr, area)
     reach = 0.5 * math.hypot(pr.along, pr.across)
@@ -1063,6 +1069,12 @@ def _dense_ends(
             return None
         drawn = dense.drawn_in(passes, draw, pr.forward)
         laid = counted(drawn)
+        if laid.plan.coverage.promised >= 1.0 and EXACT_DRAWS:
+            exact, drawn = _drawn_exactly(passes, draw, pr, area)
+            if exact != draw:
+                if not exact:
+                    return None
+                draw, laid = exact, counted(drawn)
         if laid.plan.coverage.promised >= 1.0:
             laid, slide = _slid_in(drawn, draw, pr, area, counted, laid)
             note = _dense_note(laid.plan, draw, slide)
@@ -1070,6 +1082,28 @@ def _dense_ends(
         ends = dense.end_points(drawn, draw)
         draw = dense.back_off(draw, ends, laid.plan.promise_gaps, reach, least_first=tried < LEAST_FIRST)
     return None
+
+
+def _drawn_exactly(
+    passes: list[lay.Pass], draw: dense.Draw, pr: lay.Promise, area: BaseGeometry
+) -> tuple[dense.Draw, list[lay.Pass]]:
+    """``draw`` with the ends by which a point of ``area`` that keeps the promise with the
+    lines' ends on the lattice (``passes``) loses it, counted exactly
+    (:func:`.slides.sliding_losses`), drawn in a base less until none does, and the passes so
+    drawn in: an end stretch spaced closer puts its footprints' edges off the lattice, and a
+    sliver between two edges (a neighbour's end drawn in off an edge its footprints just
+    reached) may lie between the cells of the raster that counts the plan. Unchecked where
+    the exact count cannot be made (its cells too many). The area is counted two tolerances
+    (``pr.tol``) inside its edge: the footprints are counted one smaller, and a lattice
+    footprint's edge on the area's (a few millimetres off where the outline was drawn in
+    degrees) leaves no ground between them."""
+    inner = area.buffer(-2.0 * pr.tol, join_style="mitre")
+    while True:
+        drawn = dense.drawn_in(passes, draw, pr.forward)
+        lost = slides.sliding_losses(passes, drawn, draw, pr, inner, margin=False) if draw else None
+        if not lost:
+            return draw, drawn
+        draw = dense.drawn_less(draw, lost)
 
 
 def _slid_in(

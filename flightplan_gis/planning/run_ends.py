@@ -86,17 +86,18 @@ def lost_cells(
     after: tuple[np.ndarray, np.ndarray, np.ndarray],
     pr: lay.Promise,
     area: BaseGeometry,
+    margin: bool = True,
 ) -> np.ndarray | None:
     """The cells of ``area`` (UTM) that keep the promise with the stations ``before`` and not
     with the stations ``after`` (each (u, v, strip) in the frame of pass ``p``, every strip in
     both), counted exactly as the run ends are (cells of both sets' footprint edges, each
-    footprint a tolerance smaller, and again with each a margin smaller, as :func:`_dropped`
-    keeps the room to spare where there was some): their centres (n, 2) in the frame; None
-    where the cells are too many."""
+    footprint a tolerance smaller, and with ``margin`` again with each a margin smaller, as
+    :func:`_dropped` keeps the room to spare where there was some): their centres (n, 2) in
+    the frame; None where the cells are too many."""
     (ub, vb, sb), (ua, va, sa) = before, after
     half = (0.5 * pr.along - pr.tol, 0.5 * pr.across - pr.tol)
     m = max(MARGIN_M, MARGIN_SHARE * min(pr.along, pr.across))
-    halves = (half, (half[0] - m, half[1] - m))
+    halves = (half, (half[0] - m, half[1] - m)) if margin else (half,)
     strips, strip_of = np.unique(np.concatenate([sb, sa]), return_inverse=True)
     u, v = np.concatenate([ub, ua]), np.concatenate([vb, va])
     cells = _cells(p, area, u, v, halves, len(strips))

@@ -3,6 +3,8 @@ slide loses the promise at a point that kept it, counted as the run ends are cou
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
@@ -13,13 +15,19 @@ from .sequence import station_places
 
 
 def sliding_losses(
-    drawn: list[lay.Pass], slid: list[lay.Pass], slide: dict[End, float], pr: lay.Promise, area: BaseGeometry
+    drawn: list[lay.Pass],
+    slid: list[lay.Pass],
+    slide: Mapping[End, float],
+    pr: lay.Promise,
+    area: BaseGeometry,
+    margin: bool = True,
 ) -> set[End] | None:
     """The ends of ``slide`` by which some point of ``area`` that keeps the promise with the
     ends ``drawn`` loses it with them ``slid`` in, counted exactly
-    (:func:`.run_ends.lost_cells`, a pass at a time): a stretch moved off the lattice puts its
-    footprints' edges anywhere, and a sliver between two edges may lie between the raster's
-    cells. An end is by a lost point where the point lies within a footprint of its line's
+    (:func:`.run_ends.lost_cells`, a pass at a time; with ``margin`` also the room to spare):
+    a stretch moved off the lattice puts its footprints' edges anywhere, and a sliver between
+    two edges may lie between the raster's cells. The same stations in the same order, some
+    moved: an end is by a lost point where the point lies within a footprint of its line's
     moved stations. Every end where a loss lies by none; None where it cannot be counted."""
     out: set[End] = set()
     for pi, (before, after) in enumerate(zip(drawn, slid)):
@@ -27,7 +35,7 @@ def sliding_losses(
         if not mine:
             continue
         st_b, st_a = station_places(before), station_places(after)
-        lost = lost_cells(before, st_b, st_a, pr, area)
+        lost = lost_cells(before, st_b, st_a, pr, area, margin)
         if lost is None:
             return None
         if not len(lost):
