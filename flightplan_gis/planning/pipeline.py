@@ -519,6 +519,10 @@ class Candidate:
     #: the layout's stations in its order searched again from perturbations
     #: (:func:`.line_order.kicked`), made when asked; None: not searched so
     kick: Callable[[], Sequenced] | None = None
+    #: with a weight on the path outside, the order searched so by flight time alone: the
+    #: search's perturbations go their own way with and without the weight, and the weight
+    #: never gives a dearer order than flight time alone; None: no weight, or not searched
+    kick_by_time: Callable[[], Sequenced] | None = None
 
     def routed(self) -> FlightPlan:
         """The plan routed; where it is cut into more than one flight and there is another
@@ -538,12 +542,13 @@ class Candidate:
 
     def finished(self) -> FlightPlan:
         """The plan kept: as :meth:`routed`, or in its order searched again from perturbations
-        (:func:`.line_order.kicked`), routed, where that is cheaper as flown (:func:`cost_key`;
-        ties: as routed). Asked of the plan kept alone: the search is the slowest of the
+        (:func:`.line_order.kicked`; with a weight on the path outside, by flight time alone
+        too), routed, where that is cheaper as flown (:func:`cost_key`; ties: as routed, then
+        as searched with the weight). Asked of the plan kept alone: the search is the slowest of the
         order's, and the layouts compared on the way are routed without it."""
         plan = self.routed()
-        kicked = None if self.kick is None else self._in(self.kick())
-        return plan if kicked is None else min((plan, kicked), key=cost_key(plan.speed_ms))
+        searched = [self._in(k()) for k in (self.kick, self.kick_by_time) if k is not None]
+        return min([plan, *(p for p in searched if p is not None)], key=cost_key(plan.speed_ms))
 
     def _in(self, laid: Sequenced) -> FlightPlan | None:
         """The plan with its stations in ``laid``'s order, routed; None where that is its own
@@ -1272,6 +1277,7 @@ def _counted(
     weighed_on = None if settings.corridor is not None else outside_outline(area.outline, pr)
     other: Callable[[], Sequenced] | None = None
     kick: Callable[[], Sequenced] | None = None
+    kick_by_time: Callable[[], Sequenced] | None = None
     if settings.corridor is not None:
         seq = sequence_corridor(passes, home_xy)
     else:
@@ -1288,6 +1294,13 @@ def _counted(
                     passes, home_xy, weighed_on, settings.outside_weight, WEAVE, router, True, join_m
                 )
                 return _sequenced(again, area, setup, settings, fly, home_xy, weighed_on)
+
+            if weighed_on is not None and settings.outside_weight > 0.0:
+
+                @functools.cache
+                def kick_by_time() -> Sequenced:
+                    again = sequence_stations(passes, home_xy, None, 0.0, WEAVE, router, True, join_m)
+                    return _sequenced(again, area, setup, settings, fly, home_xy, weighed_on)
 
         if WEAVE is None and settings.endurance_min is not None and settings.dem is None:
 
@@ -1342,7 +1355,7 @@ def _counted(
         kinematics=laid.kinematics,
         crab_slack_m=fly.crab_slack_m,
     )
-    return Candidate(plan, laid.tail, other, kick)
+    return Candidate(plan, laid.tail, other, kick, kick_by_time)
 
 
 def _narrowed_runs(passes: list[lay.Pass], shares: dict[tuple[int, int, int], float]) -> list[lay.Pass]:
