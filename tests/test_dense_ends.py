@@ -269,3 +269,19 @@ def test_ends_drawn_in_leave_no_sliver_between_the_rasters_cells(seed, height, p
         points=200_000,
     )
     assert share == 1.0, bad[:5]
+
+
+def test_ends_drawn_in_that_cannot_be_counted_exactly_say_so(p4rtk, monkeypatch):
+    """Where the exact count's cells are too many (a plan of some 10,000 stations; here its
+    limit set low), the ends are judged at the raster's cells alone, and the plan's note on
+    them says so; a plan counted exactly says nothing of it."""
+    from flightplan_gis.planning import run_ends
+
+    area = _star(1)
+    exact = plan_survey(area, p4rtk, PlanSettings(height_m=70.0))
+    drawn = [n for n in exact.notes if "line ends drawn in" in n]
+    assert drawn and "raster's cells alone" not in drawn[0]
+    monkeypatch.setattr(run_ends, "MAX_CELLS", 1000)
+    rough = plan_survey(area, p4rtk, PlanSettings(height_m=70.0))
+    drawn = [n for n in rough.notes if "line ends drawn in" in n]
+    assert drawn and "counted at the raster's cells alone" in drawn[0], rough.notes

@@ -241,7 +241,8 @@ def test_an_end_run_too_short_to_be_drawn_in_does_not_slide():
 
 
 def test_the_exact_count_without_its_margin_finds_the_sliver_alone():
-    """As above, counted without the room to spare: only the sliver itself, 40 to 40.3 m."""
+    """The sliver of test_the_exact_count_finds_a_sliver_a_moved_photo_opens, counted without
+    the room to spare: only the sliver itself, 40 to 40.3 m."""
     from flightplan_gis.planning.run_ends import lost_cells
 
     p = _one_line_pass([(0, 10)], ())

@@ -1074,15 +1074,16 @@ def _dense_ends(
             return None
         drawn = dense.drawn_in(passes, draw, pr.forward)
         laid = counted(drawn)
+        checked = True
         if laid.plan.coverage.promised >= 1.0 and EXACT_DRAWS:
-            exact, drawn = _drawn_exactly(passes, draw, pr, area)
+            exact, drawn, checked = _drawn_exactly(passes, draw, pr, area)
             if exact != draw:
                 if not exact:
                     return None
                 draw, laid = exact, counted(drawn)
         if laid.plan.coverage.promised >= 1.0:
             laid, slide = _slid_in(drawn, draw, pr, area, counted, laid)
-            note = _dense_note(laid.plan, draw, slide)
+            note = _dense_note(laid.plan, draw, slide, checked)
             return replace(laid, plan=replace(laid.plan, notes=laid.plan.notes + (note,)))
         ends = dense.end_points(drawn, draw)
         draw = dense.back_off(draw, ends, laid.plan.promise_gaps, reach, least_first=tried < LEAST_FIRST)
@@ -1091,23 +1092,26 @@ def _dense_ends(
 
 def _drawn_exactly(
     passes: list[lay.Pass], draw: dense.Draw, pr: lay.Promise, area: BaseGeometry
-) -> tuple[dense.Draw, list[lay.Pass]]:
+) -> tuple[dense.Draw, list[lay.Pass], bool]:
     """``draw`` with the ends by which a point of ``area`` that keeps the promise with the
     lines' ends on the lattice (``passes``) loses it, counted exactly
-    (:func:`.slides.sliding_losses`), drawn in a base less until none does, and the passes so
-    drawn in: an end stretch spaced closer puts its footprints' edges off the lattice, and a
-    sliver between two edges (a neighbour's end drawn in off an edge its footprints just
-    reached) may lie between the cells of the raster that counts the plan. Unchecked where
-    the exact count cannot be made (its cells too many). The area is counted two tolerances
+    (:func:`.slides.sliding_losses`), drawn in a base less until none does, the passes so
+    drawn in, and whether the count was made: an end stretch spaced closer puts its
+    footprints' edges off the lattice, and a sliver between two edges (a neighbour's end
+    drawn in off an edge its footprints just reached) may lie between the cells of the raster
+    that counts the plan. Unchecked (False) where the exact count cannot be made (its cells
+    too many: a plan of some 10,000 stations or 100 strips). The area is counted two tolerances
     (``pr.tol``) inside its edge: the footprints are counted one smaller, and a lattice
     footprint's edge on the area's (a few millimetres off where the outline was drawn in
     degrees) leaves no ground between them."""
     inner = area.buffer(-2.0 * pr.tol, join_style="mitre")
     while True:
         drawn = dense.drawn_in(passes, draw, pr.forward)
-        lost = slides.sliding_losses(passes, drawn, draw, pr, inner, margin=False) if draw else None
+        if not draw:
+            return draw, drawn, True
+        lost = slides.sliding_losses(passes, drawn, draw, pr, inner, margin=False)
         if not lost:
-            return draw, drawn
+            return draw, drawn, lost is not None
         draw = dense.drawn_less(draw, lost)
 
 
@@ -1146,8 +1150,9 @@ def _slid_in(
     return laid, {}
 
 
-def _dense_note(plan: FlightPlan, draw: dense.Draw, slide: dense.Slide | None = None) -> str:
-    """What drawing the line ends in did, in a sentence."""
+def _dense_note(plan: FlightPlan, draw: dense.Draw, slide: dense.Slide | None = None, checked: bool = True) -> str:
+    """What drawing the line ends in did, in a sentence; and, where they were not counted
+    exactly (``checked`` False: :func:`_drawn_exactly`), what that leaves unsaid."""
     base = float(plan.figures.base_m)
     closest = min(s.trigger_distance_m for s in plan.segments)
     slowest = min((v for s in plan.segments for v in s.speeds), default=plan.speed_ms)  # as flown
@@ -1158,6 +1163,12 @@ def _dense_note(plan: FlightPlan, draw: dense.Draw, slide: dense.Slide | None = 
         f"{len(draw)} line ends drawn in towards the area's edge by up to {max(draw.values())} bases{slid} "
         f"(⟦dense_ends⟧): their last {plan.coverage.forward_images} photos down to {closest:.2f} m apart "
         f"({closest / base * 100:.0f} % of the base), flown at down to {min(slowest, plan.speed_ms):.2f} m/s"
+        + (
+            ""
+            if checked
+            else f"; counted at the raster's cells alone ({plan.coverage.cell_m:.2f} m), too many to count them "
+            "exactly: ground narrower than a cell by a drawn-in end may be seen from fewer strips"
+        )
     )
 
 
