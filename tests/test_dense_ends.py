@@ -285,3 +285,67 @@ def test_ends_drawn_in_that_cannot_be_counted_exactly_say_so(p4rtk, monkeypatch)
     rough = plan_survey(area, p4rtk, PlanSettings(height_m=70.0))
     drawn = [n for n in rough.notes if "line ends drawn in" in n]
     assert drawn and "counted at the raster's cells alone" in drawn[0], rough.notes
+
+
+def _keeps(pts, stations, pr) -> np.ndarray:
+    """Whether each point (u, v) keeps the promise with ``stations`` ((u, v, strip) in one
+    frame), each footprint ``pr``'s less its tolerance: counted point by point, here."""
+    u, v, s = stations
+    h0, h1 = 0.5 * pr.along - pr.tol, 0.5 * pr.across - pr.tol
+    sees = (np.abs(pts[:, None, 0] - u[None]) < h0) & (np.abs(pts[:, None, 1] - v[None]) < h1)
+    out = np.zeros(len(pts), dtype=bool)
+    for i, row in enumerate(sees):
+        _, counts = np.unique(s[row], return_counts=True)
+        out[i] = len(counts) >= pr.side and counts.max() >= pr.forward
+    return out
+
+
+def test_the_exact_count_in_bands_of_strips_finds_what_the_whole_count_finds(p4rtk, monkeypatch):
+    """The exact count of the drawn-in ends, made in bands of strips across where the whole
+    pass's cells are too many: on every count a random area's plan asks for, the bands lay
+    the losses at the same ends as the whole count (a band that left out a strip reaching
+    into it from the next would miss some), and each cell they give loses the promise,
+    counted point by point from the stations."""
+    from flightplan_gis.planning import pipeline, run_ends, slides
+
+    asked = []
+    whole_count = slides.sliding_losses
+
+    def both(drawn, slid, slide, pr, area, margin=True):
+        whole = whole_count(drawn, slid, slide, pr, area, margin)
+        if not margin:
+            cells = []
+
+            def banded_cells(p, before, after, pr, area, margin=True):
+                lost = run_ends._lost_in_bands(p, before, after, pr, area, margin)
+                cells.append((lost, before, after, pr))
+                return lost
+
+            with pytest.MonkeyPatch.context() as m:
+                m.setattr(slides, "lost_cells", banded_cells)
+                asked.append((whole, whole_count(drawn, slid, slide, pr, area, margin), cells))
+        return whole
+
+    monkeypatch.setattr(pipeline.slides, "sliding_losses", both)
+    plan_survey(_star(1), p4rtk, PlanSettings(height_m=70.0))
+    assert len(asked) >= 3 and any(whole for whole, _, _ in asked)
+    for whole, banded, cells in asked:
+        assert banded == whole
+        for lost, before, after, pr in cells:
+            assert lost is not None
+            if len(lost):
+                assert np.all(_keeps(lost, before, pr) & ~_keeps(lost, after, pr))
+
+
+def test_a_plan_too_large_for_the_whole_exact_count_is_counted_in_bands(p4rtk, monkeypatch):
+    """With the whole pass's cells too many for the exact count (its limit set below this
+    plan's, above its bands'), the drawn-in ends are counted in bands: the same plan as
+    counted whole, and its note says nothing of the raster's cells."""
+    from flightplan_gis.planning import run_ends
+
+    area = _star(1)
+    whole = plan_survey(area, p4rtk, PlanSettings(height_m=70.0))
+    monkeypatch.setattr(run_ends, "MAX_CELLS", 200_000)
+    banded = plan_survey(area, p4rtk, PlanSettings(height_m=70.0))
+    assert np.array_equal(whole.stations.x, banded.stations.x) and np.array_equal(whole.stations.y, banded.stations.y)
+    assert not any("raster's cells alone" in n for n in banded.notes)

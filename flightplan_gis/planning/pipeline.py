@@ -1099,8 +1099,8 @@ def _drawn_exactly(
     drawn in, and whether the count was made: an end stretch spaced closer puts its
     footprints' edges off the lattice, and a sliver between two edges (a neighbour's end
     drawn in off an edge its footprints just reached) may lie between the cells of the raster
-    that counts the plan. Unchecked (False) where the exact count cannot be made (its cells
-    too many: a plan of some 10,000 stations or 100 strips). The area is counted two tolerances
+    that counts the plan. Unchecked (False) where the exact count cannot be made (the cells
+    of a band of strips too many: :func:`.run_ends.lost_cells`). The area is counted two tolerances
     (``pr.tol``) inside its edge: the footprints are counted one smaller, and a lattice
     footprint's edge on the area's (a few millimetres off where the outline was drawn in
     degrees) leaves no ground between them."""

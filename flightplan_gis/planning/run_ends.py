@@ -18,6 +18,7 @@ wherever it had some.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -87,22 +88,25 @@ def lost_cells(
     pr: lay.Promise,
     area: BaseGeometry,
     margin: bool = True,
+    band: tuple[float, float] | None = None,
 ) -> np.ndarray | None:
     """The cells of ``area`` (UTM) that keep the promise with the stations ``before`` and not
     with the stations ``after`` (each (u, v, strip) in the frame of pass ``p``, every strip in
     both), counted exactly as the run ends are (cells of both sets' footprint edges, each
     footprint a tolerance smaller, and with ``margin`` again with each a margin smaller, as
     :func:`_dropped` keeps the room to spare where there was some): their centres (n, 2) in
-    the frame; None where the cells are too many."""
+    the frame. Where the cells of the whole pass are too many, they are counted in bands of
+    :data:`BAND_STRIPS` strips across (:func:`_lost_in_bands`); None where a band's are too.
+    ``band``: only the area between these offsets across (in the frame)."""
     (ub, vb, sb), (ua, va, sa) = before, after
     half = (0.5 * pr.along - pr.tol, 0.5 * pr.across - pr.tol)
     m = max(MARGIN_M, MARGIN_SHARE * min(pr.along, pr.across))
     halves = (half, (half[0] - m, half[1] - m)) if margin else (half,)
     strips, strip_of = np.unique(np.concatenate([sb, sa]), return_inverse=True)
     u, v = np.concatenate([ub, ua]), np.concatenate([vb, va])
-    cells = _cells(p, area, u, v, halves, len(strips))
+    cells = _cells(p, area, u, v, halves, len(strips), band)
     if cells is None:
-        return None
+        return _lost_in_bands(p, before, after, pr, area, margin) if band is None else None
     inside, ranges_of, (ue, ve) = cells
     n = len(ub)
     lost = np.zeros(inside.shape, dtype=bool)
@@ -122,17 +126,61 @@ def lost_cells(
     return np.column_stack([0.5 * (ue[cols] + ue[cols + 1]), 0.5 * (ve[rows] + ve[rows + 1])])
 
 
+#: The strips a band holds where a pass's cells are too many to count at once (:func:`lost_cells`).
+BAND_STRIPS = 8
+
+
+def _lost_in_bands(
+    p: lay.Pass,
+    before: tuple[np.ndarray, np.ndarray, np.ndarray],
+    after: tuple[np.ndarray, np.ndarray, np.ndarray],
+    pr: lay.Promise,
+    area: BaseGeometry,
+    margin: bool,
+) -> np.ndarray | None:
+    """:func:`lost_cells` in bands across the strips: each :data:`BAND_STRIPS` strips' share
+    of the area (to halfway to the next strip each side), counted with the stations of every
+    strip whose footprints reach into it (no other sees a point of it), the bands' lost cells
+    together; None where a band's cells are too many, or there is one strip."""
+    vs = np.unique(np.concatenate([before[1], after[1]]))
+    if len(vs) < 2:
+        return None
+    reach = 0.5 * pr.across
+    out: list[np.ndarray] = []
+    for i0 in range(0, len(vs), BAND_STRIPS):
+        i1 = min(i0 + BAND_STRIPS, len(vs)) - 1
+        lo = -math.inf if i0 == 0 else 0.5 * float(vs[i0 - 1] + vs[i0])
+        hi = math.inf if i1 == len(vs) - 1 else 0.5 * float(vs[i1] + vs[i1 + 1])
+        near = [(st[1] >= lo - reach) & (st[1] <= hi + reach) for st in (before, after)]
+        b, a = ((st[0][k], st[1][k], st[2][k]) for st, k in zip((before, after), near))
+        lost = lost_cells(p, b, a, pr, area, margin, (lo, hi))
+        if lost is None:
+            return None
+        out.append(lost)
+    return np.concatenate(out) if out else np.zeros((0, 2))
+
+
 def _cells(
-    p: lay.Pass, area: BaseGeometry, u: np.ndarray, v: np.ndarray, halves: Sequence[tuple[float, float]], strips: int
+    p: lay.Pass,
+    area: BaseGeometry,
+    u: np.ndarray,
+    v: np.ndarray,
+    halves: Sequence[tuple[float, float]],
+    strips: int,
+    band: tuple[float, float] | None = None,
 ) -> _Cells | None:
     """The cells of the footprints' edges, whole and shrunk (``halves``), in the strip frame:
     (which cells meet the area, each station's cell index ranges for each footprint), or None
-    when too many."""
+    when too many. ``band``: the area only between these offsets across."""
     ue = _edges(np.concatenate([u - h[0] for h in halves] + [u + h[0] for h in halves]))
     ve = _edges(np.concatenate([v - h[1] for h in halves] + [v + h[1] for h in halves]))
     if len(ue) < 2 or len(ve) < 2 or (len(ue) - 1) * (len(ve) - 1) * strips > MAX_CELLS:
         return None
     a = lay.turn_geom(area, p.azimuth_deg, *p.centre)
+    if band is not None:
+        x0, _, x1, _ = a.bounds
+        lo, hi = max(band[0], float(ve[0]) - 1.0), min(band[1], float(ve[-1]) + 1.0)
+        a = shapely.intersection(a, shapely.box(x0 - 1.0, lo, x1 + 1.0, hi)) if hi > lo else shapely.Polygon()
     cu0, cv0 = np.meshgrid(ue[:-1], ve[:-1])
     cu1, cv1 = np.meshgrid(ue[1:], ve[1:])
     # a cell whose centre is in the area meets it; of the others only those near its outline
