@@ -20,6 +20,7 @@ from flightplan_gis.planning import layout as lay
 from tests.conftest import SAMPLES
 from tests.helpers import area_from_metres
 from tests.independent import length_outside, promise_share
+from tests.test_within_reach import _star
 
 
 @pytest.fixture(scope="module")
@@ -227,17 +228,6 @@ def test_the_least_drawn_ends_taken_back_first_fly_a_pond_field_shorter_with_the
     assert least.images <= every.images
     assert least.path_length_m < 0.995 * every.path_length_m, (least.path_length_m, every.path_length_m)
     assert _outside_m(least) < 0.97 * _outside_m(every), (_outside_m(least), _outside_m(every))
-
-
-def _star(seed: int):
-    """bench/quality.py's random concave areas: star polygons 150 to 450 m from their centre."""
-    import math
-
-    rng = np.random.default_rng(1000 + seed)
-    k = int(rng.integers(6, 12))
-    ang = np.sort(rng.uniform(0, 2 * math.pi, k))
-    r = rng.uniform(150, 450, k)
-    return area_from_metres(shapely.Polygon(np.column_stack([r * np.cos(ang), r * np.sin(ang)])).buffer(0))
 
 
 @pytest.mark.parametrize(

@@ -176,12 +176,9 @@ def test_a_line_of_two_end_stretches_shares_the_gap_between_them():
     assert alone == {(0, 0, 1): pytest.approx(0.5)}
 
 
-def test_the_exact_count_finds_a_sliver_a_moved_photo_opens():
+def _sliver_case():
     """One line, two images a point: photos 10 m apart with 20 m footprints see every point
-    twice, edge to edge; one moved 0.3 m leaves a 0.3 m sliver seen once."""
-    from flightplan_gis.planning import run_ends
-    from flightplan_gis.planning.run_ends import lost_cells
-
+    twice, edge to edge; the sixth moved 0.3 m on. (pass, promise, area, photos' u, before, moved u)."""
     p = _one_line_pass([(0, 10)], ())
     pr = lay.Promise(forward=2, side=1, base=10.0, spacing=30.0, along=20.0, across=20.0)
     area = shapely.box(10.0, -5.0, 90.0, 5.0)
@@ -189,6 +186,16 @@ def test_the_exact_count_finds_a_sliver_a_moved_photo_opens():
     before = (u, np.zeros(len(u)), np.ones(len(u), dtype=int))
     moved = u.copy()
     moved[5] += 0.3
+    return p, pr, area, u, before, moved
+
+
+def test_the_exact_count_finds_a_sliver_a_moved_photo_opens():
+    """One line, two images a point: photos 10 m apart with 20 m footprints see every point
+    twice, edge to edge; one moved 0.3 m leaves a 0.3 m sliver seen once."""
+    from flightplan_gis.planning import run_ends
+    from flightplan_gis.planning.run_ends import lost_cells
+
+    p, pr, area, u, before, moved = _sliver_case()
     assert len(lost_cells(p, before, before, pr, area)) == 0
     lost = lost_cells(p, before, (moved, before[1], before[2]), pr, area)
     # the sliver, at 40 to 40.3 m, and with each footprint the margin smaller the room to spare by it
@@ -245,13 +252,7 @@ def test_the_exact_count_without_its_margin_finds_the_sliver_alone():
     the room to spare: only the sliver itself, 40 to 40.3 m."""
     from flightplan_gis.planning.run_ends import lost_cells
 
-    p = _one_line_pass([(0, 10)], ())
-    pr = lay.Promise(forward=2, side=1, base=10.0, spacing=30.0, along=20.0, across=20.0)
-    area = shapely.box(10.0, -5.0, 90.0, 5.0)
-    u = np.arange(0.0, 101.0, 10.0)
-    before = (u, np.zeros(len(u)), np.ones(len(u), dtype=int))
-    moved = u.copy()
-    moved[5] += 0.3
+    p, pr, area, u, before, moved = _sliver_case()
     lost = lost_cells(p, before, (moved, before[1], before[2]), pr, area, margin=False)
     assert len(lost) and np.all((lost[:, 0] > 40.0) & (lost[:, 0] < 40.3)), lost
     with_margin = lost_cells(p, before, (moved, before[1], before[2]), pr, area)
