@@ -19,7 +19,7 @@ from flightplan_gis.planning import dense_ends
 from flightplan_gis.planning import layout as lay
 from tests.conftest import SAMPLES
 from tests.helpers import area_from_metres
-from tests.independent import length_outside, promise_share
+from tests.independent import length_outside, promise_share, shortfall
 from tests.test_within_reach import _star
 
 
@@ -259,6 +259,10 @@ def test_ends_drawn_in_leave_no_sliver_between_the_rasters_cells(seed, height, p
         points=200_000,
     )
     assert share == 1.0, bad[:5]
+    short, gaps = shortfall(
+        plan.area.utm, plan.footprints(), plan.stations.strip, passes, plan.setup.forward, plan.setup.side
+    )
+    assert short == 0.0, gaps.wkt[:200]  # and none of the area, counted face by face
 
 
 def test_ends_drawn_in_that_cannot_be_counted_exactly_say_so(p4rtk, monkeypatch):

@@ -252,3 +252,69 @@ def test_turns_are_counted_per_line_not_per_run(monkeypatch):
     assert lines < len(p.segments)
     fl = p.flights[0]
     assert fl.time_s == pytest.approx(fl.length_m / p.speed_ms + 6.0 * (lines - 1))
+
+
+def test_the_exact_independent_count_finds_a_sliver_the_grid_points_miss():
+    """tests/independent.shortfall, on footprints drawn by hand: one strip of 20 m squares
+    10 m apart (two images each point, 50 % forward) over a 60 m x 10 m area, all seen twice
+    but a 4 cm sliver where one square stops short; and a second strip's squares, at 50 %
+    side, where the two strips' bands do not both reach. The faces find the sliver's 0.4 m²
+    exactly (a grid of points sees it or not as its points fall), and nothing where the
+    square reaches."""
+    import shapely
+
+    from tests.independent import shortfall
+
+    area = shapely.box(0.0, 0.0, 60.0, 10.0)
+    xs = np.arange(0.0, 61.0, 10.0)
+    one = [shapely.box(x - 10.0, -10.0, x + 10.0, 20.0) for x in xs]
+    one[3] = shapely.box(20.0, -10.0, 39.96, 20.0)  # stops 4 cm short of 40
+    passes = np.ones(len(one), dtype=int)
+    area_short, gaps = shortfall(area, one, np.ones(len(one), dtype=int), passes, 0.5, 0.0)
+    assert area_short == pytest.approx(0.04 * 10.0, rel=1e-6)
+    assert gaps.bounds == pytest.approx((39.96, 0.0, 40.0, 10.0))
+    whole = shortfall(
+        area, [*one[:3], shapely.box(20.0, -10.0, 40.0, 20.0), *one[4:]], np.ones(len(one)), passes, 0.5, 0.0
+    )
+    assert whole[0] == 0.0 and whole[1].is_empty
+    # two strips asked (50 % side): the first strip's squares reach y = 20, a second strip's
+    # from y = 5 up: the ground below y = 5 is seen from one strip; above it the sliver is
+    # seen twice by the second strip, and from two strips
+    two = one + [shapely.box(x - 10.0, 5.0, x + 10.0, 35.0) for x in xs]
+    strips = np.array([1] * len(one) + [2] * len(xs))
+    area_short, gaps = shortfall(area, two, strips, np.ones(len(two), dtype=int), 0.5, 0.5)
+    assert area_short == pytest.approx(60.0 * 5.0, rel=1e-9)
+    assert gaps.bounds == pytest.approx((0.0, 0.0, 60.0, 5.0))
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "star 0",
+        pytest.param("star 4", marks=pytest.mark.slow),
+        pytest.param("star 9", marks=pytest.mark.slow),
+        pytest.param("paddock_with_dam", marks=pytest.mark.slow),
+        pytest.param("quarry_l_shape", marks=pytest.mark.slow),
+        pytest.param("hill_site", marks=pytest.mark.slow),
+    ],
+)
+def test_the_written_footprints_leave_no_ground_short_of_the_promise_counted_exactly(name, p4rtk, tmp_path):
+    """bench/quality.py's areas at GSD 2 cm, the footprints read back from the GeoPackage and
+    counted face by face (tests/independent.shortfall): no ground short of the promise. Its
+    random areas 1, 5 and 10 (stars 0, 4 and 9) had 2.17, 0.03 and 2.99 m² short where a
+    neighbour's drawn-in end left a sliver between the raster's cells, the planner's count
+    and the table's 40,000 points 100 %."""
+    from flightplan_gis.area import SurveyArea
+    from tests.independent import shortfall
+    from tests.test_within_reach import _star
+
+    kml = SAMPLES / f"{name}.kml"
+    if name.startswith("star"):
+        area = _star(int(name.split()[1]))
+    else:
+        area = SurveyArea.read(kml if kml.exists() else kml.with_suffix(".geojson"))
+    p = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
+    write_outputs(p, tmp_path, ["gpkg"])
+    fp = pyogrio.read_dataframe(tmp_path / f"{p.area.name}.gpkg", layer="footprints")
+    short, gaps = shortfall(p.area.utm, fp.geometry.values, fp["strip"], fp["pass"], p.setup.forward, p.setup.side)
+    assert short == 0.0, gaps.wkt[:200]
