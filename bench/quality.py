@@ -10,7 +10,9 @@ of the path, the farthest the path goes out of the area's outline against half a
 (along the strips), and
 ``promised`` — the share of the area that keeps the promise (5 images of one strip, seen
 from 2 strips), counted independently from the plan's footprint polygons at about 40,000
-points by ``tests/independent.py`` (no planner code). The "before" columns are read from
+points by ``tests/independent.py`` (no planner code), and ``short m²``, the ground that does
+not keep it counted exactly there (each face of the arrangement the footprints' edges cut
+the area into counted once: ``tests.independent.shortfall``). The "before" columns are read from
 ``bench/quality_before.json``, recorded with ``--record`` on the commit before the promise
 work (4875f2e), or measured on another commit (``--against``, in a worktree of it, by its
 own copy of this script); the "after" columns are measured in this run.
@@ -44,7 +46,7 @@ from flightplan_gis.errors import FlightPlanError  # noqa: E402
 from flightplan_gis.imaging import ImagingSetup  # noqa: E402
 from flightplan_gis.plan import PlanSettings, plan_survey  # noqa: E402
 from tests.helpers import area_from_metres, rotated_rect  # noqa: E402
-from tests.independent import length_outside, promise_share  # noqa: E402
+from tests.independent import length_outside, promise_share, shortfall  # noqa: E402
 
 #: A leg within this of the area's edge (m) is on it, not outside, as the planner counts it.
 ON_EDGE_M = 0.01
@@ -134,6 +136,7 @@ def measure(
     npass = getattr(p.stations, "pass_", None)
     passes = npass if npass is not None else (p.stations.strip > 10**9)
     share, _ = promise_share(area.utm, fps, p.stations.strip, passes, setup.forward, setup.side)
+    short_m2, _ = shortfall(area.utm, fps, p.stations.strip, passes, setup.forward, setup.side)
     lines = [shapely.LineString(f.path) for f in p.flights]
     s = p.summary()
     return {
@@ -147,6 +150,7 @@ def measure(
         "farthest_out_m": round(farthest_out(lines, filled(area.utm)) / area.scale_factor, 1),
         "half_footprint_m": round(0.5 * float(p.figures.footprint_along_m), 1),
         "promised": round(share, 4),
+        "short_m2": round(short_m2 / area.scale_factor**2, 2),
         "long_side": s.long_side,
     }
 
@@ -205,6 +209,7 @@ def main(argv=None) -> int:
         "farthest out m",
         "½ footprint m",
         "promised %",
+        "short m²",
     )
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
@@ -225,7 +230,8 @@ def main(argv=None) -> int:
         print(
             f"| {name} | {pair('strips')} | {pair('images')} | {least} | {bound} | {ratio} | "
             f"{pair('path_km', '{:.2f}')} | {path_ratio} | {pair('outside_km', '{:.2f}')} | {outside} | "
-            f"{pair('farthest_out_m', '{:.0f}')} | {r['half_footprint_m']:.0f} | {pair('promised', '{:.1f}', 100)} |"
+            f"{pair('farthest_out_m', '{:.0f}')} | {r['half_footprint_m']:.0f} | {pair('promised', '{:.1f}', 100)} | "
+            f"{pair('short_m2', '{:.2f}')} |"
         )
 
     def median(names):
