@@ -472,3 +472,35 @@ def test_the_summary_says_what_a_camera_held_to_its_interval_for_every_photo_kee
     assert share < r.promised  # here the run ends lose it
     line = as_flown_lines([r])[0]
     assert f"takes {r.held_photos}, and they keep it on" in line and "2 s after the last" in line
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["quarry", "random 29"])
+def test_every_format_leaves_no_ground_short_as_flown_counted_exactly(case, cams, tmp_path):
+    """The photos each mission takes as flown, counted face by face
+    (``tests.independent.shortfall``), not at grid points: no ground of the area short of
+    the promise, each photo the position error off (its footprint that much smaller), but
+    faces thinner than a centimetre (the quarry's Litchi photos, their places and headings
+    rounded as its CSV writes them, leave a 3 mm sliver along an edge where the position
+    error's room is used up)."""
+    from tests.independent import shortfall
+
+    if case == "quarry":
+        plan = plan_survey(
+            SurveyArea.read(SAMPLES / "quarry_l_shape.geojson"),
+            _setup(cams["p4rtk"], "along"),
+            PlanSettings(height_m=100),
+        )
+    else:
+        plan = plan_survey(_random_area(29), _setup(cams["m3e"], "across"), PlanSettings(height_m=80))
+    e = plan.settings.position_error_m
+    for fw in ("px4", "ardupilot"):
+        by = written_missions(plan, tmp_path / fw, fw, None if fw == "px4" else ["qgc"])
+        for suf, files in by.items():
+            flown = [fly_file(f, air_for=lambda v: camera_air(plan, v)) for f in files]
+            fps, _, x, y = footprints(plan, flown, plan.area.utm_epsg, e)
+            strips, passes = strips_by_offset(x, y, float(plan.figures.line_spacing_m))
+            short, gaps = shortfall(
+                plan.area.utm, fps, strips, passes, plan.setup.forward, plan.setup.side, thinnest_m=0.01
+            )
+            assert short == 0.0, (fw, suf, short, gaps.wkt[:200])
