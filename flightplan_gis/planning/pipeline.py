@@ -34,7 +34,7 @@ from .azimuth import outside_outline, rank_azimuths_both
 from .coverage import coverage
 from .figures import Flying, figures_for, promise_of
 from .route import Route, flight_of, route, runs_as_segments, transit_router
-from .sequence import Sequence, sequence_corridor, sequence_stations
+from .sequence import Sequence, in_order, sequence_corridor, sequence_stations
 
 if TYPE_CHECKING:
     from shapely.geometry.base import BaseGeometry
@@ -1011,6 +1011,9 @@ def _assemble(
     def counted(ps: list[lay.Pass]) -> Candidate:
         return _counted(area, setup, settings, pr, az, home_xy, fly, ps, laid_out)
 
+    def checked(ps: list[lay.Pass]) -> FlightPlan:  # the promise counted, the order not searched
+        return _counted(area, setup, settings, pr, az, home_xy, fly, ps, laid_out, ordered=False).plan
+
     # a fixed wing flies no slower for an end stretch; a DEM's and a corridor's ends stay on the lattice
     dense_ok = (
         settings.dense_ends
@@ -1018,7 +1021,7 @@ def _assemble(
         and settings.corridor is None
         and settings.airframe != Airframe.FIXED_WING
     )
-    laid = (_dense_ends(passes, pr, area.utm, counted) if dense_ok else None) or counted(passes)
+    laid = (_dense_ends(passes, pr, area.utm, counted, checked) if dense_ok else None) or counted(passes)
     if pruned and laid.plan.coverage.promised < 1.0:
         # the run ends dropped were counted exactly; a plan short of the promise anyway (a
         # no-fly zone) is laid out again as it was, and the better of the two kept
@@ -1059,13 +1062,18 @@ EXACT_DRAWS = True
 
 
 def _dense_ends(
-    passes: list[lay.Pass], pr: lay.Promise, area: BaseGeometry, counted: Callable[[list[lay.Pass]], Candidate]
+    passes: list[lay.Pass],
+    pr: lay.Promise,
+    area: BaseGeometry,
+    counted: Callable[[list[lay.Pass]], Candidate],
+    checked: Callable[[list[lay.Pass]], FlightPlan],
 ) -> Candidate | None:
     """The layout with its line ends drawn in towards the edge of ``area`` (UTM;
     :mod:`.dense_ends`), where that keeps the promise everywhere: every end drawn in as far as
-    it lies outside, ``counted``, and the ends near a gap drawn in a base less until it holds
-    (the first time only those drawn in the least, at each gap); where it holds, the ends by
-    which a point loses it, counted exactly, drawn in less (:func:`_drawn_exactly`).
+    it lies outside, its promise counted (``checked``: the plan's stations in any order), and
+    the ends near a gap drawn in a base less until it holds (the first time only those drawn in
+    the least, at each gap); where it holds, the ends by which a point loses it, counted
+    exactly, drawn in less (:func:`_drawn_exactly`). The passes found ``counted`` (sequenced).
     None where no end lies outside, or the promise is not kept with any drawn in."""
     draw = dense.proposed(passes, pr, area)
     reach = 0.5 * math.hypot(pr.along, pr.across)
@@ -1073,20 +1081,21 @@ def _dense_ends(
         if not draw:
             return None
         drawn = dense.drawn_in(passes, draw, pr.forward)
-        laid = counted(drawn)
-        checked = True
-        if laid.plan.coverage.promised >= 1.0 and EXACT_DRAWS:
-            exact, drawn, checked = _drawn_exactly(passes, draw, pr, area)
+        plan = checked(drawn)
+        exactly = True
+        if plan.coverage.promised >= 1.0 and EXACT_DRAWS:
+            exact, drawn, exactly = _drawn_exactly(passes, draw, pr, area)
             if exact != draw:
                 if not exact:
                     return None
-                draw, laid = exact, counted(drawn)
-        if laid.plan.coverage.promised >= 1.0:
-            laid, slide = _slid_in(drawn, draw, pr, area, counted, laid)
-            note = _dense_note(laid.plan, draw, slide, checked)
+                draw, plan = exact, checked(drawn)
+        if plan.coverage.promised >= 1.0:
+            drawn, slide = _slid_in(drawn, draw, pr, area, checked)
+            laid = counted(drawn)
+            note = _dense_note(laid.plan, draw, slide, exactly)
             return replace(laid, plan=replace(laid.plan, notes=laid.plan.notes + (note,)))
         ends = dense.end_points(drawn, draw)
-        draw = dense.back_off(draw, ends, laid.plan.promise_gaps, reach, least_first=tried < LEAST_FIRST)
+        draw = dense.back_off(draw, ends, plan.promise_gaps, reach, least_first=tried < LEAST_FIRST)
     return None
 
 
@@ -1120,17 +1129,16 @@ def _slid_in(
     draw: dense.Draw,
     pr: lay.Promise,
     area: BaseGeometry,
-    counted: Callable[[list[lay.Pass]], Candidate],
-    laid: Candidate,
-) -> tuple[Candidate, dense.Slide]:
-    """``laid`` (``drawn``, keeping the promise; at most :data:`SLIDE_STATIONS` stations) with
+    checked: Callable[[list[lay.Pass]], FlightPlan],
+) -> tuple[list[lay.Pass], dense.Slide]:
+    """The passes ``drawn`` (keeping the promise; at most :data:`SLIDE_STATIONS` stations) with
     the ends drawn in the most slid in off the lattice as far as they still lie outside
     (:func:`.dense_ends.slides`), where that
     keeps the promise: every point that kept it keeps it, counted exactly (the slides by a
-    lost point taken back, :func:`.slides.sliding_losses`), and ``counted``, the slides
-    near a gap taken back until it holds."""
+    lost point taken back, :func:`.slides.sliding_losses`), and ``checked``, the slides
+    near a gap taken back until it holds; and the slides."""
     if sum(p.stations for p in drawn) > SLIDE_STATIONS:  # the exact count would not be made
-        return laid, {}
+        return drawn, {}
     slide = dense.slides(drawn, draw, area, pr.forward)
     reach = 0.5 * math.hypot(pr.along, pr.across)
     tries = 0
@@ -1143,11 +1151,11 @@ def _slid_in(
             slide = {k: s for k, s in slide.items() if k not in lost}
             continue
         tries += 1
-        got = counted(slid)
-        if got.plan.coverage.promised >= 1.0:
-            return got, slide
-        slide = dense.slides_off(slide, dense.end_points(slid, dict.fromkeys(slide, 1)), got.plan.promise_gaps, reach)
-    return laid, {}
+        got = checked(slid)
+        if got.coverage.promised >= 1.0:
+            return slid, slide
+        slide = dense.slides_off(slide, dense.end_points(slid, dict.fromkeys(slide, 1)), got.promise_gaps, reach)
+    return drawn, {}
 
 
 def _dense_note(plan: FlightPlan, draw: dense.Draw, slide: dense.Slide | None = None, checked: bool = True) -> str:
@@ -1277,11 +1285,13 @@ def _counted(
     fly: Flying,
     passes: list[lay.Pass],
     laid_out: int,
+    ordered: bool = True,
 ) -> Candidate:
     """The passes' stations in sequence, at their altitudes, and the promise counted on them.
     Its lines in the order of the cheaper closed path (their cells woven or not:
     :func:`.sequence.sequence_stations`), and, where it may be cut into flights, in the order
-    not woven as well (:class:`Candidate`)."""
+    not woven as well (:class:`Candidate`). ``ordered`` False: in the order laid out
+    (:func:`.sequence.in_order`), to count the promise on alone."""
     g, height = fly.layout, fly.height_m
     hooks.checkpoint("stations")
     # the outline the path outside is weighed on (along a corridor, none: its time alone)
@@ -1289,7 +1299,9 @@ def _counted(
     other: Callable[[], Sequenced] | None = None
     kick: Callable[[], Sequenced] | None = None
     kick_by_time: Callable[[], Sequenced] | None = None
-    if settings.corridor is not None:
+    if not ordered:
+        seq = in_order(passes)
+    elif settings.corridor is not None:
         seq = sequence_corridor(passes, home_xy)
     else:
         router = transit_router(settings) if FLOWN_HOPS else None

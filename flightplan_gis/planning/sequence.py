@@ -205,6 +205,23 @@ def sequence_stations(
     return _sequence_of(blocks)
 
 
+def in_order(passes: list[lay.Pass]) -> Sequence:
+    """Every pass's stations with its lines in the order they are laid out, each flown the one
+    way, its order not searched: the stations to count the promise on (which no order changes)."""
+    blocks: list[_Block] = []
+    strip_offset = line_offset = n_done = 0
+    for pass_no, p in enumerate(passes, start=1):
+        if not p.segments:
+            continue
+        order: _Order = [(i, False) for i in range(len(p.segments))]
+        block = _block(p, order, strip_offset, line_offset, n_done, pass_no, sum(len(b[5]) for b in blocks))
+        blocks.append(block)
+        n_done += len(block[0])
+        strip_offset += p.strips
+        line_offset = block[5][-1].line + 1
+    return _sequence_of(blocks)
+
+
 class Routes(Protocol):
     """What routes the transits (:func:`.route.transit_router`, UTM): whether straight lines
     meet the zones they keep out of, and the lengths of the ways round from a point."""
