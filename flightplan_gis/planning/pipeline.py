@@ -21,7 +21,7 @@ from ..choices import Airframe, LongSide
 from ..errors import InputError
 from ..imaging import ImagingSetup
 from ..model import MAX_STATIONS, FlightPlan, FlightSegment, PlanSettings, Shots, Stations
-from ..results import percent
+from ..results import Counted, percent
 from ..said import Kind, Said
 from . import bends as joints
 from . import dense_ends as dense
@@ -1011,8 +1011,8 @@ def _assemble(
     def counted(ps: list[lay.Pass]) -> Candidate:
         return _counted(area, setup, settings, pr, az, home_xy, fly, ps, laid_out)
 
-    def checked(ps: list[lay.Pass]) -> FlightPlan:  # the promise counted, the order not searched
-        return _counted(area, setup, settings, pr, az, home_xy, fly, ps, laid_out, ordered=False).plan
+    def checked(ps: list[lay.Pass]) -> Counted:  # the promise alone, on flat ground
+        return _promise_on(area, setup, pr, az, fly, ps)
 
     # a fixed wing flies no slower for an end stretch; a DEM's and a corridor's ends stay on the lattice
     dense_ok = (
@@ -1066,11 +1066,11 @@ def _dense_ends(
     pr: lay.Promise,
     area: BaseGeometry,
     counted: Callable[[list[lay.Pass]], Candidate],
-    checked: Callable[[list[lay.Pass]], FlightPlan],
+    checked: Callable[[list[lay.Pass]], Counted],
 ) -> Candidate | None:
     """The layout with its line ends drawn in towards the edge of ``area`` (UTM;
     :mod:`.dense_ends`), where that keeps the promise everywhere: every end drawn in as far as
-    it lies outside, its promise counted (``checked``: the plan's stations in any order), and
+    it lies outside, its promise counted (``checked``: on flat ground, :func:`_promise_on`), and
     the ends near a gap drawn in a base less until it holds (the first time only those drawn in
     the least, at each gap); where it holds, the ends by which a point loses it, counted
     exactly, drawn in less (:func:`_drawn_exactly`). The passes found ``counted`` (sequenced).
@@ -1081,21 +1081,21 @@ def _dense_ends(
         if not draw:
             return None
         drawn = dense.drawn_in(passes, draw, pr.forward)
-        plan = checked(drawn)
+        got = checked(drawn)
         exactly = True
-        if plan.coverage.promised >= 1.0 and EXACT_DRAWS:
+        if got.coverage.promised >= 1.0 and EXACT_DRAWS:
             exact, drawn, exactly = _drawn_exactly(passes, draw, pr, area)
             if exact != draw:
                 if not exact:
                     return None
-                draw, plan = exact, checked(drawn)
-        if plan.coverage.promised >= 1.0:
+                draw, got = exact, checked(drawn)
+        if got.coverage.promised >= 1.0:
             drawn, slide = _slid_in(drawn, draw, pr, area, checked)
             laid = counted(drawn)
             note = _dense_note(laid.plan, draw, slide, exactly)
             return replace(laid, plan=replace(laid.plan, notes=laid.plan.notes + (note,)))
         ends = dense.end_points(drawn, draw)
-        draw = dense.back_off(draw, ends, plan.promise_gaps, reach, least_first=tried < LEAST_FIRST)
+        draw = dense.back_off(draw, ends, got.gaps, reach, least_first=tried < LEAST_FIRST)
     return None
 
 
@@ -1129,7 +1129,7 @@ def _slid_in(
     draw: dense.Draw,
     pr: lay.Promise,
     area: BaseGeometry,
-    checked: Callable[[list[lay.Pass]], FlightPlan],
+    checked: Callable[[list[lay.Pass]], Counted],
 ) -> tuple[list[lay.Pass], dense.Slide]:
     """The passes ``drawn`` (keeping the promise; at most :data:`SLIDE_STATIONS` stations) with
     the ends drawn in the most slid in off the lattice as far as they still lie outside
@@ -1154,7 +1154,7 @@ def _slid_in(
         got = checked(slid)
         if got.coverage.promised >= 1.0:
             return slid, slide
-        slide = dense.slides_off(slide, dense.end_points(slid, dict.fromkeys(slide, 1)), got.promise_gaps, reach)
+        slide = dense.slides_off(slide, dense.end_points(slid, dict.fromkeys(slide, 1)), got.gaps, reach)
     return drawn, {}
 
 
@@ -1285,13 +1285,11 @@ def _counted(
     fly: Flying,
     passes: list[lay.Pass],
     laid_out: int,
-    ordered: bool = True,
 ) -> Candidate:
     """The passes' stations in sequence, at their altitudes, and the promise counted on them.
     Its lines in the order of the cheaper closed path (their cells woven or not:
     :func:`.sequence.sequence_stations`), and, where it may be cut into flights, in the order
-    not woven as well (:class:`Candidate`). ``ordered`` False: in the order laid out
-    (:func:`.sequence.in_order`), to count the promise on alone."""
+    not woven as well (:class:`Candidate`)."""
     g, height = fly.layout, fly.height_m
     hooks.checkpoint("stations")
     # the outline the path outside is weighed on (along a corridor, none: its time alone)
@@ -1299,9 +1297,7 @@ def _counted(
     other: Callable[[], Sequenced] | None = None
     kick: Callable[[], Sequenced] | None = None
     kick_by_time: Callable[[], Sequenced] | None = None
-    if not ordered:
-        seq = in_order(passes)
-    elif settings.corridor is not None:
+    if settings.corridor is not None:
         seq = sequence_corridor(passes, home_xy)
     else:
         router = transit_router(settings) if FLOWN_HOPS else None
@@ -1379,6 +1375,36 @@ def _counted(
         crab_slack_m=fly.crab_slack_m,
     )
     return Candidate(plan, laid.tail, other, kick, kick_by_time)
+
+
+def _promise_on(
+    area: SurveyArea, setup: ImagingSetup, pr: lay.Promise, az: float, fly: Flying, passes: list[lay.Pass]
+) -> Counted:
+    """The promise counted on the passes' stations over flat ground (every station at
+    ``fly.height_m``), as :func:`_counted` counts it, with none of the rest of a plan: the
+    stations in the order laid out (:func:`.sequence.in_order`; no order changes what each
+    point sees), neither sequenced nor at their altitudes."""
+    seq = in_order(passes)
+    n = len(seq.x)
+    agl = np.full(n, fly.height_m)
+    stations = Stations(
+        seq=np.arange(1, n + 1),
+        strip=seq.strip,
+        segment=np.asarray(seq.run, dtype=np.int_),
+        flight=np.zeros(n, dtype=np.int_),
+        x=seq.x,
+        y=seq.y,
+        lon=np.zeros(n),
+        lat=np.zeros(n),
+        height_agl_m=agl,
+        alt_rel_home_m=agl,
+        ground_m=None,
+        alt_amsl_m=None,
+        heading_deg=seq.heading,
+        grid_heading_deg=seq.heading,
+        pass_no=seq.pass_no,
+    )
+    return coverage(Shots(area, setup, fly.layout, stations, slack_m=fly.slack_m, turned=False), az, pr)
 
 
 def _narrowed_runs(passes: list[lay.Pass], shares: dict[tuple[int, int, int], float]) -> list[lay.Pass]:
