@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import heapq
 from collections.abc import Sequence
+from typing import TypeVar
 
 import numpy as np
 import shapely
@@ -32,6 +34,9 @@ class Router:
                 nodes.extend(shapely.get_coordinates(ring)[:-1].tolist())
             self.nodes = np.asarray(nodes, dtype=float)
         self._seen: dict[int, np.ndarray] = {}  # node -> which nodes it sees, found once a router
+        # the searches' answers, kept: a plan's orders ask the same hops again and again
+        self._from: dict[tuple[float, float], np.ndarray] = {}  # start -> its corners' distances
+        self._ways: dict[tuple[float, float, float, float], float] = {}  # (start, end) -> length
 
     def _node_sight(self, k: int) -> np.ndarray:
         """Which corners the corner ``k`` sees (one vectorised test, kept for every search)."""
@@ -72,6 +77,16 @@ class Router:
         d = np.hypot(xs - p[0], ys - p[1])
         if self.zone is None or not len(xs):
             return d
+        if len(xs) == 1:  # one hop, as the orders ask them: its length kept
+            key = (float(p[0]), float(p[1]), float(xs[0]), float(ys[0]))
+            way = self._ways.get(key)
+            if way is None:
+                way = float(self._lengths_from(p, xs, ys, d)[0])
+                _kept(self._ways, key, way)
+            return np.array([way])
+        return self._lengths_from(p, xs, ys, d)
+
+    def _lengths_from(self, p: Sequence[float], xs: np.ndarray, ys: np.ndarray, d: np.ndarray) -> np.ndarray:
         blocked = shapely.intersects(self.core, _segments((float(p[0]), float(p[1])), xs, ys))
         if not blocked.any():
             return d
@@ -131,8 +146,13 @@ class Router:
         return dist, prev
 
     def _node_distances(self, p: tuple[float, float]) -> np.ndarray:
-        """Shortest path lengths from ``p`` to each routing corner (inf where none reaches)."""
-        return self._search([p] + [tuple(n) for n in self.nodes])[0][1:]
+        """Shortest path lengths from ``p`` to each routing corner (inf where none reaches),
+        kept for the next ask from ``p``."""
+        got = self._from.get(p)
+        if got is None:
+            got = self._search([p] + [tuple(n) for n in self.nodes])[0][1:]
+            _kept(self._from, p, got)
+        return got
 
     def path(self, p: Sequence[float], q: Sequence[float]) -> list[tuple[float, float]]:
         """Vertices from p to q (both included) avoiding the zones."""
@@ -147,6 +167,22 @@ class Router:
         while out[-1] != 0:
             out.append(prev[out[-1]])
         return [pts[i] for i in reversed(out)]
+
+
+#: The most answers a router keeps of each kind (its searches' starts, its hops' lengths); past
+#: it they are let go, the oldest first.
+KEPT = 50_000
+
+_K = TypeVar("_K")
+_V = TypeVar("_V")
+
+
+def _kept(store: dict[_K, _V], key: _K, value: _V) -> None:
+    """``store[key] = value``, the oldest let go where it holds :data:`KEPT`."""
+    if len(store) >= KEPT:
+        with contextlib.suppress(StopIteration, KeyError, RuntimeError):  # another thread let it go first
+            del store[next(iter(store))]
+    store[key] = value
 
 
 def _segments(p: Sequence[float], xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
