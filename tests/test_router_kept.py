@@ -60,8 +60,9 @@ def test_a_hop_round_the_zone_is_the_way_by_its_corner():
 def test_what_is_kept_stays_within_its_bound(monkeypatch):
     monkeypatch.setattr(transits, "KEPT", 10)
     r = transits.Router(_zone())
+    monkeypatch.setattr(transits, "KEPT_DISTANCES", 16 * len(r.nodes))  # 16 starts
     a, b = _hops(40, seed=9)
     got = [float(r.lengths_from(p, [q[0]], [q[1]])[0]) for p, q in zip(a, b)]
-    assert len(r._ways) <= 10 and len(r._from) <= 10
+    assert len(r._ways) <= 10 and len(r._from) <= 16
     fresh = [float(transits.Router(_zone()).lengths_from(p, [q[0]], [q[1]])[0]) for p, q in zip(a, b)]
     assert got == fresh

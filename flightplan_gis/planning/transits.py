@@ -151,7 +151,7 @@ class Router:
         got = self._from.get(p)
         if got is None:
             got = self._search([p] + [tuple(n) for n in self.nodes])[0][1:]
-            _kept(self._from, p, got)
+            _kept(self._from, p, got, max(16, KEPT_DISTANCES // max(1, len(self.nodes))))
         return got
 
     def path(self, p: Sequence[float], q: Sequence[float]) -> list[tuple[float, float]]:
@@ -169,17 +169,18 @@ class Router:
         return [pts[i] for i in reversed(out)]
 
 
-#: The most answers a router keeps of each kind (its searches' starts, its hops' lengths); past
-#: it they are let go, the oldest first.
+#: The most hops' lengths a router keeps, and corner distances (of its searches' starts, each
+#: a distance a corner); past them they are let go, the oldest first.
 KEPT = 50_000
+KEPT_DISTANCES = 2_000_000
 
 _K = TypeVar("_K")
 _V = TypeVar("_V")
 
 
-def _kept(store: dict[_K, _V], key: _K, value: _V) -> None:
-    """``store[key] = value``, the oldest let go where it holds :data:`KEPT`."""
-    if len(store) >= KEPT:
+def _kept(store: dict[_K, _V], key: _K, value: _V, most: int | None = None) -> None:
+    """``store[key] = value``, the oldest let go where it holds ``most`` (:data:`KEPT`)."""
+    if len(store) >= (KEPT if most is None else most):
         with contextlib.suppress(StopIteration, KeyError, RuntimeError):  # another thread let it go first
             del store[next(iter(store))]
     store[key] = value
