@@ -160,3 +160,58 @@ def test_a_plan_of_several_flights_cuts_them_where_the_legs_home_cost_least(db):
     assert len(plan.flights) == 3
     assert all(f.time_s <= usable + 1e-6 for f in plan.flights)
     assert plan.path_length_m < 6000.0, plan.path_length_m
+
+
+def _cuts_one_at_a_time(ends, t, there, back, extra, usable):
+    """The split's dynamic programme written out plainly, one first station at a time in
+    order: each end keeps the fewest flights that reach it, then the least cost, a later
+    first station taking it only where it costs more than 1e-9 s less."""
+    never = np.iinfo(np.int64).max
+    flights = np.full(len(ends), never, dtype=np.int64)
+    drawn, start = np.full(len(ends), np.inf), np.zeros(len(ends), dtype=np.int64)
+    for s0 in [0] + [int(e) + 1 for e in ends[:-1]]:
+        if s0:
+            k0 = int(np.searchsorted(ends, s0 - 1))
+            if flights[k0] == never:
+                continue
+            f0, d0 = int(flights[k0]), float(drawn[k0])
+        else:
+            f0, d0 = 0, 0.0
+        for k, e in enumerate(ends.tolist()):
+            if e < s0:
+                continue
+            if any(there[s0] + t[j] - t[s0] + back[j] > usable for j in range(s0, e + 1)):
+                break
+            d = d0 + there[s0] + t[e] - t[s0] + back[e] + extra[s0] + extra[e]
+            if f0 + 1 < flights[k] or (f0 + 1 == flights[k] and d < drawn[k] - 1e-9):
+                flights[k], drawn[k], start[k] = f0 + 1, d, s0
+    return flights, start
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_cuts_made_a_layer_of_flights_at_a_time_are_the_ones_made_one_station_at_a_time(seed, monkeypatch):
+    """Random sequences (legs home that need not obey the triangle inequality, extra costs at
+    some stations, some ends left out as a large plan leaves them, ties from legs of the same
+    length): the same fewest flights to every end and the same first station of the last."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 160))
+    t = np.cumsum(rng.uniform(1.0, 20.0, n)) - 1.0
+    there = np.round(rng.uniform(5.0, 120.0, n), 0 if seed % 3 == 0 else 6)  # whole seconds: ties
+    back = there if seed % 2 else np.round(rng.uniform(5.0, 120.0, n), 6)
+    extra = np.where(rng.random(n) < 0.3, rng.uniform(0.0, 30.0, n), 0.0)
+    usable = float((there + back).max() + rng.uniform(20.0, 400.0))
+    if seed % 4 == 0 or seed == 11:  # a station every 10 s, every leg home 50 s: every cut of a flight count ties
+        t, there, back, extra = 10.0 * np.arange(n), np.full(n, 50.0), np.full(n, 50.0), np.zeros(n)
+        usable = 100.0 + float(rng.uniform(30.0, 90.0))  # three to ten stations a flight
+    ends = np.arange(n)
+    if seed >= 6:  # a large plan's: a quarter of the stations, and where each battery flown out would end
+        some = rng.choice(n, size=max(1, n // 4), replace=False)
+        ends = np.union1d(np.union1d(some, route._farthest_ends(t, there, back, usable)), [n - 1])
+    if seed >= 8:
+        monkeypatch.setattr(route, "CUT_CHUNK", 7)  # the first stations weighed a few at a time
+    flights, start = route._cuts(ends, t, there, back, extra, usable)
+    want_f, want_s = _cuts_one_at_a_time(ends, t, there, back, extra, usable)
+    np.testing.assert_array_equal(flights, want_f)
+    reached = want_f < np.iinfo(np.int64).max
+    np.testing.assert_array_equal(start[reached], want_s[reached])
+    assert reached[-1]  # every station flies alone, so the last is always reached

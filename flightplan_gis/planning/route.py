@@ -454,29 +454,7 @@ def _split_flights(
     ends = np.union1d(_farthest_ends(t_station, there, back, usable), np.asarray(run_ends, dtype=np.int64))
     ends = ends[(ends >= 0) & (ends < n)]
     ends = np.union1d(ends, [n - 1])
-    # flights[k], drawn[k]: the fewest flights, and their least cost, that fly the stations up
-    # to ends[k], the last ending there; start[k]: the first station of the last of them
-    flights = np.full(len(ends), np.iinfo(np.int64).max, dtype=np.int64)
-    drawn = np.full(len(ends), np.inf)
-    start = np.zeros(len(ends), dtype=np.int64)
-    for s0 in np.concatenate([[0], ends[:-1] + 1]).tolist():
-        if s0 == 0:
-            f0, d0 = 0, 0.0
-        else:
-            k0 = int(np.searchsorted(ends, s0 - 1))
-            if flights[k0] == np.iinfo(np.int64).max:
-                continue
-            f0, d0 = int(flights[k0]), float(drawn[k0])
-        hooks.poll()
-        total = _reach(s0, t_station, there, back, usable)
-        last = s0 + len(total) - 1  # it may end up to here
-        lo, hi = int(np.searchsorted(ends, s0)), int(np.searchsorted(ends, last, side="right"))
-        to = np.arange(lo, hi)
-        if not len(to):
-            continue
-        d = d0 + total[ends[to] - s0] + extra[s0] + extra[ends[to]]
-        better = (f0 + 1 < flights[to]) | ((f0 + 1 == flights[to]) & (d < drawn[to] - 1e-9))
-        flights[to[better]], drawn[to[better]], start[to[better]] = f0 + 1, d[better], s0
+    flights, start = _cuts(ends, t_station, there, back, extra, usable)
     if flights[-1] > 10000:
         raise InputError("more than 10000 flights: raise ⟦endurance_min⟧")
     out: list[tuple[int, int]] = []
@@ -488,6 +466,91 @@ def _split_flights(
             break
         k = int(np.searchsorted(ends, s0 - 1))
     return out[::-1]
+
+
+#: The most first stations times ends the battery split weighs at once (:func:`_cuts`).
+CUT_CHUNK = 2_000_000
+
+
+def _cuts(
+    ends: np.ndarray,
+    t_station: np.ndarray,
+    there: np.ndarray,
+    back: np.ndarray,
+    extra: np.ndarray,
+    usable: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The dynamic programme of :func:`_split_flights` over the flights' last stations
+    ``ends`` (sorted, the last station among them): for each end, the fewest flights that fly
+    the stations up to it, the last ending there (its largest integer where none does), and
+    the first station of the last of them in the way of least cost (each flight's battery, out
+    to its first station ``s``, along to its last ``e`` and back, and the extra cost of both:
+    ``there[s] - t[s] + extra[s]`` and ``t[e] + back[e] + extra[e]`` apart). A flight from
+    ``s`` may end at any end up to the first station it cannot get back from
+    (:func:`_last_stations`). The flights are added a layer at a time: every end not reached yet
+    that a flight from after an end the last layer reached reaches, at the least cost (one
+    within 1e-9 s of it from the earliest first station)."""
+    n_ends = len(ends)
+    never = np.iinfo(np.int64).max
+    flights = np.full(n_ends, never, dtype=np.int64)
+    drawn = np.full(n_ends, np.inf)
+    start = np.zeros(n_ends, dtype=np.int64)
+    firsts = np.concatenate([[0], ends[:-1] + 1])  # a flight's first station: 0, or after an end
+    last = _last_stations(firsts, t_station, there, back, usable)
+    a = there[firsts] - t_station[firsts] + extra[firsts]
+    b = t_station[ends] + back[ends] + extra[ends]
+    before = np.r_[-1, np.arange(n_ends - 1)]  # the end each first station follows (-1: none)
+    sources = np.array([0])  # the first stations of the next layer's flights (indices of firsts)
+    value = a[:1].copy()  # each one's cost: the flights before it, and its own leg out
+    f = 0
+    while len(sources):
+        hooks.poll()
+        f += 1
+        open_ = np.flatnonzero(flights == never)
+        if not len(open_):
+            break
+        e = ends[open_]
+        best = np.full(len(open_), np.inf)
+        arg = np.zeros(len(open_), dtype=np.int64)
+        step = max(1, CUT_CHUNK // len(open_))
+        for k in range(0, len(sources), step):
+            src = sources[k : k + step]
+            ok = (e[None, :] >= firsts[src, None]) & (e[None, :] <= last[src, None])
+            cand = np.where(ok, value[k : k + step, None], np.inf)
+            i = np.argmin(cand, axis=0)
+            got = cand[i, np.arange(len(open_))]
+            nearer = got < best - 1e-9
+            best[nearer], arg[nearer] = got[nearer], src[i[nearer]]
+        reached = np.isfinite(best)
+        hit = open_[reached]
+        flights[hit], drawn[hit], start[hit] = f, best[reached] + b[hit], firsts[arg[reached]]
+        sources = np.flatnonzero(np.isin(before, hit))
+        value = drawn[before[sources]] + a[sources]
+    return flights, start
+
+
+def _last_stations(
+    firsts: np.ndarray, t_station: np.ndarray, there: np.ndarray, back: np.ndarray, usable: float
+) -> np.ndarray:
+    """For each first station ``s`` of ``firsts``, the last station a flight from it may end
+    at: the one before the first ``k >= s`` it cannot get back from
+    (``there[s] + t[k] - t[s] + back[k] > usable``; ``s`` itself always fits), found for all at
+    once by halving over a sparse table of the most of ``t + back`` in each stretch."""
+    g = t_station + back
+    n = len(g)
+    limit = usable - there[firsts] + t_station[firsts]
+    table = [g]  # table[j][i]: the most of g over the 2 ** j stations from i
+    while (1 << len(table)) <= n:
+        prev, half = table[-1], 1 << (len(table) - 1)
+        table.append(np.maximum(prev[:-half], prev[half:]))
+    pos = firsts.astype(np.int64).copy()  # every station from s up to pos (not included) fits
+    for j in range(len(table) - 1, -1, -1):
+        can = pos + (1 << j) <= n
+        ok = np.zeros(len(pos), dtype=bool)
+        ok[can] = table[j][pos[can]] <= limit[can]
+        pos[ok] += 1 << j
+    out: np.ndarray = pos - 1
+    return out
 
 
 def _farthest_ends(t_station: np.ndarray, there: np.ndarray, back: np.ndarray, usable: float) -> np.ndarray:
