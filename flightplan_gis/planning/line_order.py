@@ -22,6 +22,7 @@ order, as is the number of turns."""
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -464,10 +465,28 @@ def hop_costs(pts: np.ndarray, outside: Outside | None = None) -> np.ndarray:
     i, j = np.triu_indices(len(pts), 1)
     if not len(edges) or len(i) * len(edges) > OUTSIDE_WORK:
         return d
+    key = (pts.tobytes(), edges.tobytes(), float(outside.weight))
+    kept = _COSTS.get(key)
+    if kept is not None:
+        return kept.copy()
     extra = np.zeros_like(d)
     extra[i, j] = outside.weight * _shares(pts, i, j, edges) * d[i, j]
     cost: np.ndarray = d + extra + extra.T
+    if len(pts) <= COSTS_POINTS:
+        with _COSTS_LOCK:  # plans may run in threads at once (the QGIS plugin's algorithms)
+            _COSTS[key] = cost.copy()
+            while len(_COSTS) > COSTS_KEPT:
+                del _COSTS[next(iter(_COSTS))]
     return cost
+
+
+#: The hops' costs of the last few problems, outside weighed (:func:`hop_costs`): a layout's
+#: orders (woven or not, searched again from perturbations, by time alone) ask the same ones.
+COSTS_KEPT = 16
+#: Only the costs of problems of at most this many points are kept (a megabyte or so each).
+COSTS_POINTS = 400
+_COSTS: dict[tuple[bytes, bytes, float], np.ndarray] = {}
+_COSTS_LOCK = threading.Lock()
 
 
 def legs_outside(origin: tuple[float, float], x: np.ndarray, y: np.ndarray, outline: BaseGeometry) -> np.ndarray:

@@ -191,7 +191,9 @@ def _cells(
     near = ~inside & shapely.intersects_xy(a.buffer(reach, join_style="mitre"), 0.5 * (cu0 + cu1), 0.5 * (cv0 + cv1))
     if near.any():
         boxes = shapely.box(cu0[near], cv0[near], cu1[near], cv1[near])
-        inside[near] = shapely.intersects(a, boxes) & ~shapely.touches(a, boxes)
+        meets = shapely.intersects(a, boxes)
+        meets[meets] = ~shapely.touches(a, boxes[meets])  # a box that only touches it does not meet it
+        inside[near] = meets
     # each station's cells: index ranges on both axes (its edges are cell edges)
     ranges = [
         (
