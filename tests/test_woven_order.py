@@ -94,10 +94,6 @@ def l_shape_plans(db):
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(pipeline, "WEAVE", weave)
             mp.setattr(pipeline, "KICK", False)  # the two starts alone
-            # one layout's two orders: the strips centred in both (the L's room across is a
-            # metre, and the shifts tried, a half of it either way and the whole the way the
-            # half won, may move the two orders' strips apart by half a metre)
-            mp.setattr(pipeline, "STRIP_SHIFTS", ())
             out[weave] = plan_survey(area, setup, PlanSettings(gsd_m=0.02))
     return out
 

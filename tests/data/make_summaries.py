@@ -40,9 +40,7 @@ the 6D at 20 m, the strips turned 2.5 degrees as flown cheaper, 973.4 to 967.0 m
 that order and the one not woven (the hill site with the Phantom at 60 m 22,486 to 22,245 m,
 57.72 to 57.16 min; the paddock from a home point on a 12 min battery 5,576 to 5,417 m, 12.87
 to 12.57 min, 341 to 378 m outside); and with a hop or a leg within a centimetre of the edge
-on it, not outside (the quarry's crosshatch 16,480 to 16,459 m, 1,223 to 1,042 m outside);
-and with the strips' shifts tried a half of their room either way, the whole only the way the
-half won (no figure changed; the note on the shift says so).
+on it, not outside (the quarry's crosshatch 16,480 to 16,459 m, 1,223 to 1,042 m outside).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
