@@ -966,8 +966,7 @@ def _shift_note(area: SurveyArea, pr: lay.Promise, shift: float, az: float) -> s
     moved = abs(shift) * _room_m(area, pr, az) / area.scale_factor
     return (
         f"the strips moved {moved:.1f} m across from centred on the area, within the room their count leaves "
-        "(the cheapest as flown of the placements tried: centred, a half of that room either way, and the whole of "
-        "it the way the half won)"
+        "(the cheapest as flown of the placements tried: centred, a half of that room either way, and the whole of it the way the half won)"
     )
 
 
