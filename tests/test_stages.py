@@ -241,7 +241,4 @@ def test_moving_the_strips_routes_each_shift_at_two_azimuths_a_side_at_most(db):
     settings = PlanSettings(height_m=60.0, long_side="auto", endurance_min=ONE_FLIGHT)
     _, calls = _walk(area, setup, settings)
     routed = calls[(ROUTE, "route")]
-    # a side's shifts: the first share both ways at each of the two azimuths, each next share
-    # once (the way the one before won); and the layout with its strips' pieces joined, once
-    shifts = 2 * 2 + len(STRIP_SHIFTS) - 1
-    assert 2 * (2 + 2) <= routed <= 2 * (2 + ROUTED_AZIMUTHS + shifts + 1), routed
+    assert 2 * (2 + len(STRIP_SHIFTS)) <= routed <= 2 * (2 + ROUTED_AZIMUTHS + 2 * len(STRIP_SHIFTS)), routed

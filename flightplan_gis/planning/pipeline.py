@@ -755,8 +755,8 @@ def plan_with(
             return _assemble(area, setup, settings, pr_az, az, home_xy, replace(mine, strips_shift=shift))
 
         # each centred was routed already; an azimuth whose strips have no room is not moved
-        rooms = [az for az in azimuths if _room_m(area, tracks[az][1], az)]
-        best, (az_kept, shift) = _cheapest_shift(best, rooms, shifted, key)
+        tries = [(az, s) for az in azimuths if _room_m(area, tracks[az][1], az) for s in STRIP_SHIFTS]
+        best, (az_kept, shift) = _cheapest_shift(best, tries, shifted, key)
         kept_shift = shift
         if shift:
             shift_note = _shift_note(area, tracks[az_kept][1], shift, az_kept)
@@ -936,29 +936,18 @@ def _room_m(area: SurveyArea, pr: lay.Promise, az: float) -> float:
 
 def _cheapest_shift(
     best: Candidate,
-    azimuths: list[float],
+    tries: list[tuple[float, float]],
     laid_at: Callable[[tuple[float, float]], Candidate],
     key: Callable[[FlightPlan], tuple[float, int]],
 ) -> tuple[Candidate, tuple[float, float]]:
-    """Of ``best`` and the layouts at the grid ``azimuths`` with their strips moved across by
-    shares of their room (:data:`STRIP_SHIFTS`: the first both ways at each azimuth, each next
-    only at the azimuth and the way the one before it won, none once none wins) that keep the
-    promise as well, the cheapest routed (``key``), and its azimuth and shift; a layout that
-    cannot be routed or laid out is no choice, and a ``best`` that cannot be routed is kept (it
-    says why when it is)."""
-    kept: tuple[float, float] = (best.plan.grid_azimuth_deg, 0.0)
+    """Of ``best`` and the layouts ``tries`` (each a grid azimuth and the share of their room
+    its strips are moved across by) that keep the promise as well, the cheapest routed
+    (``key``), and its azimuth and shift; a layout that cannot be routed or laid out is no
+    choice, and a ``best`` that cannot be routed is kept (it says why when it is)."""
     if _cost_as_flown(best, key) is None:
-        return best, kept
-    for i, share in enumerate(STRIP_SHIFTS):
-        if i == 0:
-            tries = [(az, way * share) for az in azimuths for way in (-1.0, 1.0)]
-        else:
-            tries = [(kept[0], math.copysign(share, kept[1]))]
-        best, won = _cheapest(best, tries, laid_at, key)
-        if won is None:
-            break
-        kept = tries[won]
-    return best, kept
+        return best, (best.plan.grid_azimuth_deg, 0.0)
+    kept, won = _cheapest(best, tries, laid_at, key)
+    return kept, (kept.plan.grid_azimuth_deg, 0.0) if won is None else tries[won]
 
 
 def _shift_note(area: SurveyArea, pr: lay.Promise, shift: float, az: float) -> str:
@@ -966,7 +955,7 @@ def _shift_note(area: SurveyArea, pr: lay.Promise, shift: float, az: float) -> s
     moved = abs(shift) * _room_m(area, pr, az) / area.scale_factor
     return (
         f"the strips moved {moved:.1f} m across from centred on the area, within the room their count leaves "
-        "(the cheapest as flown of the placements tried: centred, a half of that room either way, and the whole of it the way the half won)"
+        "(the cheapest as flown of the placements tried: centred, and a half and the whole of that room either way)"
     )
 
 
@@ -1043,9 +1032,8 @@ def _assemble(
 
 
 #: The shares of their room the strips are moved across by, at the azimuth kept, and the
-#: cheapest as flown kept (:func:`_cheapest_shift`): the first both ways, and each next only
-#: the way the one before it won.
-STRIP_SHIFTS = (0.5, 1.0)
+#: cheapest as flown kept (:func:`_cheapest_shift`).
+STRIP_SHIFTS = (-1.0, -0.5, 0.5, 1.0)
 #: The most stations a plan may have for its strips to be moved across (:func:`_shifts_tried`).
 SHIFT_STATIONS = 5_000
 #: An outline short of its convex hull by at most this share of it is taken as convex: its
