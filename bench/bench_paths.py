@@ -175,23 +175,9 @@ def main() -> int:
         ring = np.column_stack(field40.lonlat(*np.asarray(field40.utm.exterior.coords).T)).tolist()
         area_file = Path(d) / "field_40ha.geojson"
         area_file.write_text(json.dumps({"type": "Polygon", "coordinates": [ring]}))
-        plan_cpu, floor_cpu = cpu_pair(
-            [
-                sys.executable,
-                "-m",
-                "flightplan_gis.cli",
-                "plan",
-                str(area_file),
-                "--camera",
-                "DJI Phantom 4 RTK",
-                "--epoch",
-                "2.5",
-                "--gsd",
-                "2",
-                "--json",
-            ],
-            [sys.executable, "-c", "import numpy, shapely, pyproj"],
-        )
+        from bench_fields import FLOOR, plan_cmd  # this directory's: the fields' command, as they run it
+
+        plan_cpu, floor_cpu = cpu_pair(plan_cmd(area_file), FLOOR)
     rows.append(("40 ha: plan CPU vs import CPU", plan_cpu, floor_cpu))
     from flightplan_gis.area import SurveyArea
     from flightplan_gis.report import write_report
