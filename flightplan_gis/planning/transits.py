@@ -151,6 +151,7 @@ class Router:
         got = self._from.get(p)
         if got is None:
             got = self._search([p] + [tuple(n) for n in self.nodes])[0][1:]
+            got.flags.writeable = False  # kept for every later ask: no caller may change it
             _kept(self._from, p, got, max(16, KEPT_DISTANCES // max(1, len(self.nodes))))
         return got
 
