@@ -36,7 +36,7 @@ def summary_lines(plan: FlightPlan, warnings: bool = True, shell: Shell = Shell.
         + (" with a crosshatch pass" if s.crosshatch else ""),
         f"Images        {s.images} planned ("
         + (
-            f"{s.images_laid_out - s.images} run-end stations of {s.images_laid_out} left to neighbouring strips; "
+            f"{s.images_laid_out - s.images} stations of {s.images_laid_out} left to neighbouring strips; "
             if s.images_laid_out > s.images
             else ""
         )

@@ -16,7 +16,7 @@ from flightplan_gis.export import write_outputs
 from flightplan_gis.export.common import PX4_STYLE, Do, mission_items
 from flightplan_gis.imaging import ImagingSetup
 from flightplan_gis.plan import PlanSettings, plan_survey
-from flightplan_gis.planning import pipeline
+from flightplan_gis.planning import pipeline, run_ends
 from tests.conftest import SAMPLES
 
 TRIGG_DIST, WAYPOINT = 206, 16
@@ -31,6 +31,9 @@ def drawn(db):
     # next run's: the runs are stopped and started)
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(pipeline, "WEAVE", False)
+        # and the line across the dam one line, as it was laid out when this order was read
+        # (its inner stretch kept: flown apart, its pieces change the order)
+        mp.setattr(run_ends, "INNER_STRETCHES", False)
         return plan_survey(area, setup, PlanSettings(gsd_m=0.02, dense_ends=True))
 
 

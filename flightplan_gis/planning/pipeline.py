@@ -1001,7 +1001,11 @@ def _assemble(
         passes = _narrowed_runs(passes, dict(fly.narrowed))
     laid_out = sum(p.stations for p in passes)
     pruned = _prunable(settings) and (len(passes) == 1 or settings.corridor is not None)
-    if pruned:
+    ends_only: list[lay.Pass] | None = None  # the run ends alone pruned, where inner stretches went too
+    if pruned and settings.corridor is None and prune_mod.INNER_STRETCHES:
+        inner, ends = prune_mod.pruned_both(passes[0], pr, area.utm)
+        passes, ends_only = [inner], (None if inner is ends else [ends])
+    elif pruned:
         # one frame a pass: the whole area, or each corridor leg's share
         parts = [leg.part for leg in _flown_legs(settings)] if settings.corridor is not None else [area.utm]
         passes = [prune_mod.prune_run_ends(p, pr, part) for p, part in zip(passes, parts)]
@@ -1021,7 +1025,17 @@ def _assemble(
         and settings.corridor is None
         and settings.airframe != Airframe.FIXED_WING
     )
-    laid = (_dense_ends(passes, pr, area.utm, counted, checked) if dense_ok else None) or counted(passes)
+
+    def finished(ps: list[lay.Pass]) -> Candidate:
+        return (_dense_ends(ps, pr, area.utm, counted, checked) if dense_ok else None) or counted(ps)
+
+    laid = finished(passes)
+    if ends_only is not None:
+        # a line parted where an inner stretch went may fly dearer (its pieces' ends each take
+        # their forward images, a turn more): the cheaper as flown kept, ties the whole line
+        whole = finished(ends_only)
+        parted, kept = _cheapest(whole, [laid], lambda c: c, cost_key(fly.speed_ms))
+        laid = whole if kept is None else _with_note(parted, _parted_note(ends_only[0], passes[0], area.scale_factor))
     if pruned and laid.plan.coverage.promised < 1.0:
         # the run ends dropped were counted exactly; a plan short of the promise anyway (a
         # no-fly zone) is laid out again as it was, and the better of the two kept
@@ -1029,6 +1043,32 @@ def _assemble(
         if whole.plan.coverage.promised > laid.plan.coverage.promised:
             return whole
     return laid
+
+
+def _parted_note(whole: lay.Pass, parted: lay.Pass, k: float) -> str:
+    """What parting lines where an inner stretch went did, in a sentence (``k``: grid metres
+    a ground metre)."""
+    lines = len(parted.segments) - len(whole.segments)
+    widest = max(
+        (
+            (b.u0 - a.u1) / k
+            for a, b in zip(parted.segments[:-1], parted.segments[1:])
+            if a.strip == b.strip and b.u0 > a.u1 and b.flies_on
+        ),
+        default=0.0,
+    )
+    one = lines == 1
+    return (
+        f"{lines} line{'' if one else 's'} parted where the strips each side see to the ground under "
+        f"{whole.stations - parted.stations} of {'its' if one else 'their'} stations "
+        f"({'a gap' if one else 'gaps up to'} {widest:.0f} m long between photos): {'its' if one else 'their'} "
+        f"pieces are flown as lines of their own, which flies cheaper than {'the line' if one else 'each line'} whole"
+    )
+
+
+def _with_note(c: Candidate, note: str) -> Candidate:
+    """The candidate with ``note`` among its plan's notes."""
+    return replace(c, plan=replace(c.plan, notes=c.plan.notes + (note,)))
 
 
 #: The shares of their room the strips are moved across by, at the azimuth kept, and the

@@ -42,6 +42,11 @@ MAX_DROP = 10_000
 #: positions' errors where the layout had it.
 MARGIN_M = 0.5
 MARGIN_SHARE = 0.01
+#: Whether a stretch inside a run that the promise does not need (its neighbours see to it:
+#: a line across a dam whose band the strips each side cover), at least a footprint's length
+#: of stations, is dropped too where asked, and the run parted into two lines there
+#: (:func:`pruned_both`, :func:`_drop_inner`).
+INNER_STRETCHES = True
 #: Edges of footprints closer than this (m) are one cell edge.
 EDGE_TOL = 1e-6
 
@@ -59,10 +64,22 @@ _Change = tuple[slice, slice, np.ndarray, np.ndarray]
 def prune_run_ends(p: lay.Pass, pr: lay.Promise, area: BaseGeometry) -> lay.Pass:
     """The pass with the run-end stations the promise does not need dropped (``area``: the
     UTM polygon; ``pr``: the promise in grid metres). Unchanged when it is too large."""
+    return _pruned(p, pr, area, False)[0]
+
+
+def pruned_both(p: lay.Pass, pr: lay.Promise, area: BaseGeometry) -> tuple[lay.Pass, lay.Pass]:
+    """The pass pruned two ways, from one count: the run ends and the inner stretches of at
+    least a footprint's length that the promise does not need dropped, each run parted into
+    lines of their own where one went (:func:`_drop_inner`), and the run ends alone. The two
+    are the same object where no inner stretch went."""
+    return _pruned(p, pr, area, True)
+
+
+def _pruned(p: lay.Pass, pr: lay.Promise, area: BaseGeometry, inner: bool) -> tuple[lay.Pass, lay.Pass]:
     runs: list[_Run] = [(sg.strip, sg.v, a, b, si) for si, sg in enumerate(p.segments) for a, b in sg.runs]
     counts_of = np.array([b - a + 1 for _, _, a, b, _ in runs], dtype=np.int64)
     if not runs or int(counts_of.sum()) > MAX_STATIONS:
-        return p
+        return p, p
     run_of = np.repeat(np.arange(len(runs)), counts_of)
     j = np.concatenate([np.arange(a, b + 1) for _, _, a, b, _ in runs])
     u = p.x0 + j * p.base
@@ -70,15 +87,19 @@ def prune_run_ends(p: lay.Pass, pr: lay.Promise, area: BaseGeometry) -> lay.Pass
     strip = np.array([r[0] for r in runs])[run_of]
     half = (0.5 * pr.along - pr.tol, 0.5 * pr.across - pr.tol)
     m = max(MARGIN_M, MARGIN_SHARE * min(pr.along, pr.across))
-    inner = (half[0] - m, half[1] - m)
-    cells = _cells(p, area, u, v, (half, inner), len(unique_sorted(strip)))
+    inner_half = (half[0] - m, half[1] - m)
+    cells = _cells(p, area, u, v, (half, inner_half), len(unique_sorted(strip)))
     if cells is None:
-        return p
+        return p, p
     firsts = np.concatenate([[0], np.cumsum(counts_of)[:-1]])
-    drop = _dropped(cells, strip, firsts, counts_of, pr)
-    if not drop.any():
-        return p
-    return _rebuilt(p, runs, firsts, counts_of, drop)
+    # an inner stretch goes only if it spans a footprint: its two sides may then fly apart;
+    # not on a pass of runs with bases of their own (each run's base is its own)
+    least = math.ceil(pr.along / p.base - 1e-9) if inner and not any(sg.narrowed for sg in p.segments) else 0
+    ends, drop = _dropped(cells, strip, firsts, counts_of, pr, least)
+    by_ends = _rebuilt(p, runs, firsts, counts_of, ends) if ends.any() else p
+    if not (drop & ~ends).any():
+        return by_ends, by_ends
+    return _rebuilt(p, runs, firsts, counts_of, drop), by_ends
 
 
 def lost_cells(
@@ -257,13 +278,29 @@ class _Count:
         self.grid[strip][self.k0[s] - r0 : self.k1[s] - r0, cols] -= 1
         self.nkf[rows, cols], self.nd[rows, cols] = nkf, nd
 
+    def add(self, s: int, strip: int) -> None:
+        """Station ``s`` back, after :meth:`drop`: its cells' counts as they were."""
+        rows, cols = slice(self.k0[s], self.k1[s]), slice(self.i0[s], self.i1[s])
+        r0 = self.row0[strip]
+        c = self.grid[strip][self.k0[s] - r0 : self.k1[s] - r0, cols]
+        self.nkf[rows, cols] += c + 1 == self.pr.forward
+        self.nd[rows, cols] += c == 0
+        c += 1
+
 
 def _dropped(
-    cells: _Cells, strip: np.ndarray, firsts: np.ndarray, counts_of: np.ndarray, pr: lay.Promise
-) -> np.ndarray:
+    cells: _Cells,
+    strip: np.ndarray,
+    firsts: np.ndarray,
+    counts_of: np.ndarray,
+    pr: lay.Promise,
+    inner_least: int = 0,
+) -> tuple[np.ndarray, np.ndarray]:
     """Greedily, from each run's two ends inwards: the stations without which every cell
     keeps the promise it kept, counted with the whole footprints and with footprints shrunk by
-    the margin (so that what had room to spare keeps it)."""
+    the margin (so that what had room to spare keeps it); and then, with ``inner_least``, the
+    inner stretches of at least that many stations (:func:`_drop_inner`). The ends' drops, and
+    all."""
     inside, ranges, _ = cells
     strips, strip_of = np.unique(strip, return_inverse=True)
     counts = [_Count(inside, r, strip_of, len(strips), pr) for r in ranges]
@@ -282,17 +319,96 @@ def _dropped(
                     c.drop(s, strip_of[s], ch)
                 drop[s] = True
                 s += step
-    return drop
+    ends = drop.copy()
+    for first, count in zip(firsts, counts_of):
+        _drop_inner(counts, strip_of, drop, first, first + count - 1, inner_least)
+    return ends, drop
+
+
+def _drop_inner(
+    counts: list[_Count], strip_of: np.ndarray, drop: np.ndarray, first: int, last: int, least: int
+) -> None:
+    """The stretches of at least ``least`` stations inside the run ``first..last`` (its
+    ends kept) that the promise does not need, dropped. Of the stations the promise lets go
+    one at a time, each stretch is dropped from its first on while every cell keeps what it
+    kept; where a station cannot go, the stations dropped before it stay dropped if they are
+    at least ``least``, and are put back if they are fewer, and the next stretch begins after
+    it."""
+    kept = first + np.flatnonzero(~drop[first : last + 1])
+    inner = kept[1:-1]
+    if least < 1 or len(inner) < least:
+        return
+    alone = np.array([all(c.without(int(s), strip_of[s]) is not None for c in counts) for s in inner.tolist()])
+    edges = np.diff(np.concatenate([[0], alone.astype(np.int8), [0]]))
+    for a, b in zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()):
+        if b - a < least:
+            continue
+        done: list[int] = []
+        for s in [*inner[a:b].tolist(), -1]:  # -1: the block's end
+            changes = [c.without(s, strip_of[s]) for c in counts] if s >= 0 else [None]
+            if all(ch is not None for ch in changes):
+                for c, ch in zip(counts, changes):
+                    assert ch is not None
+                    c.drop(s, strip_of[s], ch)
+                done.append(s)
+                continue
+            if len(done) >= least:
+                drop[done] = True
+            else:
+                for d in reversed(done):
+                    for c in counts:
+                        c.add(d, strip_of[d])
+            done = []
 
 
 def _rebuilt(p: lay.Pass, runs: list[_Run], firsts: np.ndarray, counts_of: np.ndarray, drop: np.ndarray) -> lay.Pass:
-    """The pass with the dropped stations taken off its runs' ends."""
+    """The pass with the dropped stations taken off its runs: off their ends, and where an
+    inner stretch went, the run in two and its line parted there (:func:`_parted`)."""
     new_runs: dict[int, list[tuple[int, int]]] = {si: [] for si in range(len(p.segments))}
+    parted: dict[int, list[int]] = {}  # each segment's runs after which an inner stretch went
     for r, (_, _, a0, _, si) in enumerate(runs):
         keep = np.flatnonzero(~drop[firsts[r] : firsts[r] + counts_of[r]])
-        if len(keep):  # only ends are dropped: what is kept is one range
-            new_runs[si].append((a0 + int(keep[0]), a0 + int(keep[-1])))
-    return with_runs(p, new_runs)
+        if not len(keep):
+            continue
+        cut = np.flatnonzero(np.diff(keep) > 1)
+        starts, ends = np.r_[keep[0], keep[cut + 1]], np.r_[keep[cut], keep[-1]]
+        for i, (ja, jb) in enumerate(zip(starts.tolist(), ends.tolist())):
+            if i:
+                parted.setdefault(si, []).append(len(new_runs[si]))
+            new_runs[si].append((a0 + ja, a0 + jb))
+    return _parted(with_runs(p, new_runs), new_runs, parted)
+
+
+def _parted(p: lay.Pass, runs: dict[int, list[tuple[int, int]]], parted: dict[int, list[int]]) -> lay.Pass:
+    """The pass with each segment parted into lines of their own where an inner stretch of
+    a run went (``parted``: the segment's runs that begin one): the line order flies the one
+    on into the other where that is cheaper (:func:`.line_order.flown_on`), and routes them
+    apart where that is."""
+    if not parted:
+        return p
+    segs: list[lay.Segment] = []
+    kept = [si for si in sorted(runs) if runs[si]]  # the segments with_runs kept, in order
+    for si, sg in zip(kept, p.segments, strict=True):
+        cuts = parted.get(si, [])
+        if not cuts:
+            segs.append(sg)
+            continue
+        rs = runs[si]
+        for i0, i1 in zip([0, *cuts], [*cuts, len(rs)]):
+            piece = tuple(rs[i0:i1])
+            ja, jb = piece[0][0], piece[-1][1]
+            segs.append(
+                replace(
+                    sg,
+                    u0=p.x0 + ja * p.base,
+                    u1=p.x0 + jb * p.base,
+                    j0=ja,
+                    j1=jb,
+                    runs=piece,
+                    flies_on=sg.flies_on if i0 == 0 else True,
+                )
+            )
+    return replace(p, segments=tuple(segs))
 
 
 def with_runs(p: lay.Pass, runs: dict[int, list[tuple[int, int]]]) -> lay.Pass:

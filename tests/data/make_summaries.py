@@ -40,7 +40,10 @@ the 6D at 20 m, the strips turned 2.5 degrees as flown cheaper, 973.4 to 967.0 m
 that order and the one not woven (the hill site with the Phantom at 60 m 22,486 to 22,245 m,
 57.72 to 57.16 min; the paddock from a home point on a 12 min battery 5,576 to 5,417 m, 12.87
 to 12.57 min, 341 to 378 m outside); and with a hop or a leg within a centimetre of the edge
-on it, not outside (the quarry's crosshatch 16,480 to 16,459 m, 1,223 to 1,042 m outside).
+on it, not outside (the quarry's crosshatch 16,480 to 16,459 m, 1,223 to 1,042 m outside);
+and with a run's inner stretch that the promise does not need dropped, its line parted there
+(the paddock from a home point on a 12 min battery 212 to 205 images, 5,417 to 4,936 m, 12.57
+to 11.73 min, 378 to 332 m outside; nothing else changed).
 tests/test_unchanged.py plans the same cases and compares every figure with it.
 """
 
