@@ -142,3 +142,27 @@ def test_the_run_ends_alone_are_pruned_as_before_and_a_convex_field_has_no_inner
     assert with_inner.images == ends_only.images
     assert (with_inner.stations.x == ends_only.stations.x).all()
     assert with_inner.flight_time_s == ends_only.flight_time_s
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_stations_that_go_alone_are_found_at_once_as_one_at_a_time(seed):
+    # two strips whose rows overlap, random footprints along, a promise of 2 images of one
+    # strip seen from 2 strips: each station's answer at once equals its own count's
+    rng = np.random.default_rng(seed)
+    n = 24
+    strip_of = np.repeat([0, 1], n // 2)
+    i0 = np.concatenate([np.sort(rng.integers(0, 30, n // 2)) for _ in range(2)])
+    i1 = i0 + rng.integers(3, 9, n)
+    k0, k1 = np.where(strip_of == 0, 0, 2), np.where(strip_of == 0, 4, 6)
+    pr = lay.Promise(forward=2, side=2, base=1.0, spacing=1.0, along=5.0, across=4.0)
+    inside = rng.random((6, int(i1.max()))) < 0.9
+    count = run_ends._Count(inside, (i0, i1, k0, k1), strip_of, 2, pr)
+    for s in rng.permutation(n)[:8].tolist():  # some stations dropped first, as the ends are
+        ch = count.without(s, int(strip_of[s]))
+        if ch is not None:
+            count.drop(s, int(strip_of[s]), ch)
+    for k in (0, 1):
+        ss = np.flatnonzero(strip_of == k)
+        one_at_a_time = [count.without(int(s), k) is not None for s in ss.tolist()]
+        assert count.alone(ss, k).tolist() == one_at_a_time
+    assert any(count.without(int(s), int(strip_of[s])) is None for s in range(n))  # the control: some cannot go

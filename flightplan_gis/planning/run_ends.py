@@ -278,6 +278,26 @@ class _Count:
         self.grid[strip][self.k0[s] - r0 : self.k1[s] - r0, cols] -= 1
         self.nkf[rows, cols], self.nd[rows, cols] = nkf, nd
 
+    def alone(self, ss: np.ndarray, strip: int) -> np.ndarray:
+        """For each of the stations ``ss`` of one run on ``strip`` (their footprints on the
+        same rows of cells), whether every cell that kept the promise keeps it without that
+        station alone (:meth:`without` is not None), at once: a cell fails a station if it
+        fails with one image of that strip less, and a station goes alone if no column of its
+        cells holds a cell that fails."""
+        k0, k1 = self.k0[ss], self.k1[ss]
+        if not len(ss) or (k0 != k0[0]).any() or (k1 != k1[0]).any():
+            return np.array([self.without(int(s), strip) is not None for s in ss.tolist()], dtype=bool)
+        c0, c1 = int(self.i0[ss].min()), int(self.i1[ss].max())
+        rows, cols = slice(int(k0[0]), int(k1[0])), slice(c0, c1)
+        r0 = self.row0[strip]
+        c = self.grid[strip][int(k0[0]) - r0 : int(k1[0]) - r0, cols]
+        nkf = self.nkf[rows, cols] - (c == self.pr.forward)
+        nd = self.nd[rows, cols] - (c == 1)
+        fails = (self.kept[rows, cols] & ~((nkf >= 1) & (nd >= self.pr.side))).any(axis=0)
+        before = np.concatenate([[0], np.cumsum(fails)])
+        ok: np.ndarray = before[self.i1[ss] - c0] == before[self.i0[ss] - c0]
+        return ok
+
     def add(self, s: int, strip: int) -> None:
         """Station ``s`` back, after :meth:`drop`: its cells' counts as they were."""
         rows, cols = slice(self.k0[s], self.k1[s]), slice(self.i0[s], self.i1[s])
@@ -338,7 +358,7 @@ def _drop_inner(
     inner = kept[1:-1]
     if least < 1 or len(inner) < least:
         return
-    alone = np.array([all(c.without(int(s), strip_of[s]) is not None for c in counts) for s in inner.tolist()])
+    alone = np.logical_and.reduce([c.alone(inner, int(strip_of[first])) for c in counts])
     edges = np.diff(np.concatenate([[0], alone.astype(np.int8), [0]]))
     for a, b in zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()):
         if b - a < least:
