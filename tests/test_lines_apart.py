@@ -16,6 +16,7 @@ import shapely
 from flightplan_gis.plan import PlanSettings, plan_survey
 from flightplan_gis.planning import layout as lay
 from flightplan_gis.planning import line_order as ordering
+from flightplan_gis.planning import run_ends
 from flightplan_gis.planning.sequence import sequence_stations
 from tests.helpers import area_from_metres
 from tests.independent import length_outside, promise_share
@@ -62,6 +63,9 @@ def test_a_hole_across_a_strips_band_parts_its_line_and_the_plan_flies_shorter(d
     for apart in (False, True):
         with pytest.MonkeyPatch.context() as mp:
             mp.setattr(lay, "LINES_APART", apart)
+            # the lines parted by their bands alone, as when this came in: a run's inner
+            # stretch the promise does not need parts a line too (tests/test_inner_stretches.py)
+            mp.setattr(run_ends, "INNER_STRETCHES", False)
             plans[apart] = plan_survey(area, p4rtk, PlanSettings(gsd_m=0.02))
     joined, apart = plans[False], plans[True]
     assert _share(joined) == 1.0 and _share(apart) == 1.0

@@ -75,6 +75,9 @@ def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground, monkeyp
     # the plan kept not searched again from perturbations: that lays out and routes its order
     # once more (Candidate.finished), outside the layouts counted below
     monkeypatch.setattr(pipeline, "KICK", False)
+    # nor laid out with the line a dam parts whole again: that routes the layout kept once
+    # more (pipeline._whole_if_cheaper; counted in the test after the next)
+    monkeypatch.setattr(pipeline, "WHOLE_COMPARED", False)
     if ground == "flat":
         area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
         # by flight time alone: the weight on the path outside routes more than one azimuth a side
@@ -217,6 +220,8 @@ def test_with_the_path_outside_weighed_each_side_routes_at_most_its_compared_azi
     # nor laid out with a strip the dam parts joined again: that routes the layout kept once
     # more (pipeline._joined_if_cheaper)
     monkeypatch.setattr(pipeline, "JOINED_COMPARED", False)
+    # nor with the line a dam parts whole again, for the same reason (pipeline._whole_if_cheaper)
+    monkeypatch.setattr(pipeline, "WHOLE_COMPARED", False)
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
     cam = db.get("DJI Mavic 3 Enterprise")
@@ -242,3 +247,23 @@ def test_moving_the_strips_routes_each_shift_at_two_azimuths_a_side_at_most(db):
     _, calls = _walk(area, setup, settings)
     routed = calls[(ROUTE, "route")]
     assert 2 * (2 + len(STRIP_SHIFTS)) <= routed <= 2 * (2 + ROUTED_AZIMUTHS + 2 * len(STRIP_SHIFTS)), routed
+
+
+@pytest.mark.slow
+def test_a_parted_line_routes_the_plan_kept_once_more_with_every_line_whole(db, monkeypatch):
+    """Where the plan kept parts a line where an inner stretch went, its layout with every
+    line whole is laid out and routed once more, and no other: the walk of the first test
+    above, once with the comparison and once without."""
+    monkeypatch.setattr(pipeline, "STRIP_SHIFTS", ())
+    monkeypatch.setattr(pipeline, "KICK", False)
+    area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
+    # the side the dam's line is parted on (tests/test_inner_stretches.py), by time alone
+    settings = PlanSettings(gsd_m=0.02, long_side="along", endurance_min=ONE_FLIGHT, outside_weight=0.0)
+    setup = ImagingSetup(db.get("DJI Phantom 4 RTK"), 8.8, epoch_s=2.5)
+    assert any("line parted" in n for n in plan_survey(area, setup, settings).notes)
+    _, compared = _walk(area, setup, settings)
+    monkeypatch.setattr(pipeline, "WHOLE_COMPARED", False)
+    _, alone = _walk(area, setup, settings)
+    assert alone[(ROUTE, "route")] == 1
+    assert compared[(ROUTE, "route")] == 2
+    assert compared["_assemble"] == alone["_assemble"] + 1

@@ -62,6 +62,9 @@ class Flying:
     #: a strip's pieces a hole or a bay parts lines of their own (:data:`.layout.LINES_APART`), or not;
     #: None: as the layout's switch says
     lines_apart: bool | None = None
+    #: a run's inner stretch the promise does not need dropped and its line parted there
+    #: (:func:`.run_ends.pruned_both`), or not
+    inner_stretches: bool = True
     #: how the aircraft goes over the ground in the plan's wind (its speed: ``speed_ms``); None: calm air
     kinematics: Kinematics | None = None
     #: how much smaller on every side the promise counts each footprint (m): the position

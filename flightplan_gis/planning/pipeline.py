@@ -523,6 +523,8 @@ class Candidate:
     #: search's perturbations go their own way with and without the weight, and the weight
     #: never gives a dearer order than flight time alone; None: no weight, or not searched
     kick_by_time: Callable[[], Sequenced] | None = None
+    #: some line is parted where an inner stretch of its run went (:func:`.run_ends.pruned_both`)
+    parted: bool = False
 
     def routed(self) -> FlightPlan:
         """The plan routed; where it is cut into more than one flight and there is another
@@ -760,9 +762,7 @@ def plan_with(
         kept_shift = shift
         if shift:
             shift_note = _shift_note(area, tracks[az_kept][1], shift, az_kept)
-    if JOINED_COMPARED and fly.lines_apart is None and settings.dem is None and settings.corridor is None:
-        key = cost_key(fly.speed_ms if weigh_ms is None else weigh_ms)
-        best = _joined_if_cheaper(area, setup, settings, fly, pr, reach, home_xy, best, kept_shift, key)
+    best = _lines_compared(area, setup, settings, fly, pr, reach, home_xy, best, kept_shift, weigh_ms)
     if shift_note is not None:  # on the layout kept, joined or not
         best = replace(best, plan=replace(best.plan, notes=best.plan.notes + (shift_note,)))
     plan = best.plan
@@ -816,6 +816,67 @@ def _joined_if_cheaper(
         return best
     joined = replace(mine, strips_shift=shift, lines_apart=False)
     return _cheapest(best, [joined], lambda f: _assemble(area, setup, settings, pr_az, az, home_xy, f), key)[0]
+
+
+#: Whether the plan kept, where a line of it is parted where an inner stretch of its run went
+#: (:func:`.run_ends.pruned_both`), is routed with every line whole too, and the cheaper as
+#: flown kept (:func:`_whole_if_cheaper`).
+WHOLE_COMPARED = True
+
+
+def _lines_compared(
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    fly: Flying,
+    pr: lay.Promise,
+    reach: tuple[float, float],
+    home_xy: tuple[float, float] | None,
+    best: Candidate,
+    shift: float,
+    weigh_ms: float | None,
+) -> Candidate:
+    """``best``, or its layout with a strip's pieces joined (:func:`_joined_if_cheaper`), and
+    then, where a line of the one kept is parted where an inner stretch went, with every line
+    whole (:func:`_whole_if_cheaper`): the cheapest routed (:func:`cost_key` at ``weigh_ms``)."""
+    key = cost_key(fly.speed_ms if weigh_ms is None else weigh_ms)
+    apart = fly.lines_apart
+    if JOINED_COMPARED and fly.lines_apart is None and settings.dem is None and settings.corridor is None:
+        laid_apart = best
+        best = _joined_if_cheaper(area, setup, settings, fly, pr, reach, home_xy, best, shift, key)
+        apart = None if best is laid_apart else False
+    if best.parted and WHOLE_COMPARED:
+        best = _whole_if_cheaper(
+            area, setup, settings, replace(fly, lines_apart=apart), pr, reach, home_xy, best, shift, key
+        )
+    return best
+
+
+def _whole_if_cheaper(
+    area: SurveyArea,
+    setup: ImagingSetup,
+    settings: PlanSettings,
+    fly: Flying,
+    pr: lay.Promise,
+    reach: tuple[float, float],
+    home_xy: tuple[float, float] | None,
+    best: Candidate,
+    shift: float,
+    key: Callable[[FlightPlan], tuple[float, int]],
+) -> Candidate:
+    """``best``, a layout with some line parted where an inner stretch of its run went, or the
+    same layout (its azimuth, its strips moved across by ``shift``, its lines apart or joined
+    as ``fly`` says) with every line whole, where that is cheaper routed (``key``; ties: whole):
+    a parted line's pieces' ends each take their forward images, and it turns once more."""
+    az = best.plan.grid_azimuth_deg
+    mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
+    try:
+        whole = _assemble(
+            area, setup, settings, pr_az, az, home_xy, replace(mine, strips_shift=shift, inner_stretches=False)
+        )
+    except InputError:  # nothing laid out whole
+        return best
+    return _cheapest(whole, [best], lambda c: c, key)[0]
 
 
 def _may_part(area: SurveyArea, fly: Flying) -> bool:
@@ -976,7 +1037,11 @@ def _on_its_tracks(
     if kin is None or kin.holds_ground_speed or settings.dem is not None or settings.corridor is not None:
         return fly, pr
     true = (az + area.convergence_deg) + np.array([0.0, 180.0] + ([90.0, 270.0] if settings.crosshatch else []))
-    mine = replace(figures_for(setup, settings, tracks_deg=true % 360.0), lines_apart=fly.lines_apart)
+    mine = replace(
+        figures_for(setup, settings, tracks_deg=true % 360.0),
+        lines_apart=fly.lines_apart,
+        inner_stretches=fly.inner_stretches,
+    )
     pr_az = promise_of(setup, mine.layout, area.scale_factor, mine.slack_m)
     if reach != (1.0, 1.0):
         pr_az = replace(pr_az, along=pr_az.along * reach[0], across=pr_az.across * reach[1])
@@ -1001,10 +1066,12 @@ def _assemble(
         passes = _narrowed_runs(passes, dict(fly.narrowed))
     laid_out = sum(p.stations for p in passes)
     pruned = _prunable(settings) and (len(passes) == 1 or settings.corridor is not None)
-    ends_only: list[lay.Pass] | None = None  # the run ends alone pruned, where inner stretches went too
-    if pruned and settings.corridor is None and prune_mod.INNER_STRETCHES:
+    parted: str | None = None  # what parting lines where an inner stretch went did
+    if pruned and settings.corridor is None and prune_mod.INNER_STRETCHES and fly.inner_stretches:
         inner, ends = prune_mod.pruned_both(passes[0], pr, area.utm)
-        passes, ends_only = [inner], (None if inner is ends else [ends])
+        if inner is not ends:
+            parted = _parted_note(ends, inner, area.scale_factor)
+        passes = [inner]
     elif pruned:
         # one frame a pass: the whole area, or each corridor leg's share
         parts = [leg.part for leg in _flown_legs(settings)] if settings.corridor is not None else [area.utm]
@@ -1025,17 +1092,9 @@ def _assemble(
         and settings.corridor is None
         and settings.airframe != Airframe.FIXED_WING
     )
-
-    def finished(ps: list[lay.Pass]) -> Candidate:
-        return (_dense_ends(ps, pr, area.utm, counted, checked) if dense_ok else None) or counted(ps)
-
-    laid = finished(passes)
-    if ends_only is not None:
-        # a line parted where an inner stretch went may fly dearer (its pieces' ends each take
-        # their forward images, a turn more): the cheaper as flown kept, ties the whole line
-        whole = finished(ends_only)
-        parted, kept = _cheapest(whole, [laid], lambda c: c, cost_key(fly.speed_ms))
-        laid = whole if kept is None else _with_note(parted, _parted_note(ends_only[0], passes[0], area.scale_factor))
+    laid = (_dense_ends(passes, pr, area.utm, counted, checked) if dense_ok else None) or counted(passes)
+    if parted is not None:
+        laid = replace(laid, plan=replace(laid.plan, notes=laid.plan.notes + (parted,)), parted=True)
     if pruned and laid.plan.coverage.promised < 1.0:
         # the run ends dropped were counted exactly; a plan short of the promise anyway (a
         # no-fly zone) is laid out again as it was, and the better of the two kept
@@ -1064,11 +1123,6 @@ def _parted_note(whole: lay.Pass, parted: lay.Pass, k: float) -> str:
         f"({'a gap' if one else 'gaps up to'} {widest:.0f} m long between photos): {'its' if one else 'their'} "
         f"pieces are flown as lines of their own, which flies cheaper than {'the line' if one else 'each line'} whole"
     )
-
-
-def _with_note(c: Candidate, note: str) -> Candidate:
-    """The candidate with ``note`` among its plan's notes."""
-    return replace(c, plan=replace(c.plan, notes=c.plan.notes + (note,)))
 
 
 #: The shares of their room the strips are moved across by, at the azimuth kept, and the
