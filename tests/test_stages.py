@@ -76,7 +76,7 @@ def test_each_stage_is_entered_with_the_settings_once_a_plan(db, ground, monkeyp
     # once more (Candidate.finished), outside the layouts counted below
     monkeypatch.setattr(pipeline, "KICK", False)
     # nor laid out with the line a dam parts whole again: that routes the layout kept once
-    # more (pipeline._whole_if_cheaper; counted in the test after the next)
+    # more (pipeline._lines_compared; counted in the test after the next)
     monkeypatch.setattr(pipeline, "WHOLE_COMPARED", False)
     if ground == "flat":
         area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")
@@ -220,7 +220,7 @@ def test_with_the_path_outside_weighed_each_side_routes_at_most_its_compared_azi
     # nor laid out with a strip the dam parts joined again: that routes the layout kept once
     # more (pipeline._joined_if_cheaper)
     monkeypatch.setattr(pipeline, "JOINED_COMPARED", False)
-    # nor with the line a dam parts whole again, for the same reason (pipeline._whole_if_cheaper)
+    # nor with the line a dam parts whole again, for the same reason (pipeline._lines_compared)
     monkeypatch.setattr(pipeline, "WHOLE_COMPARED", False)
 
     area = SurveyArea.read(SAMPLES / "paddock_with_dam.geojson")

@@ -820,7 +820,7 @@ def _joined_if_cheaper(
 
 #: Whether the plan kept, where a line of it is parted where an inner stretch of its run went
 #: (:func:`.run_ends.pruned_both`), is routed with every line whole too, and the cheaper as
-#: flown kept (:func:`_whole_if_cheaper`).
+#: flown kept (:func:`_lines_compared`).
 WHOLE_COMPARED = True
 
 
@@ -838,38 +838,20 @@ def _lines_compared(
 ) -> Candidate:
     """``best``, or its layout with a strip's pieces joined (:func:`_joined_if_cheaper`), and
     then, where a line of the one kept is parted where an inner stretch went, with every line
-    whole (:func:`_whole_if_cheaper`): the cheapest routed (:func:`cost_key` at ``weigh_ms``)."""
+    whole: the cheapest routed (:func:`cost_key` at ``weigh_ms``)."""
     key = cost_key(fly.speed_ms if weigh_ms is None else weigh_ms)
     apart = fly.lines_apart
     if JOINED_COMPARED and fly.lines_apart is None and settings.dem is None and settings.corridor is None:
         laid_apart = best
         best = _joined_if_cheaper(area, setup, settings, fly, pr, reach, home_xy, best, shift, key)
         apart = None if best is laid_apart else False
-    if best.parted and WHOLE_COMPARED:
-        best = _whole_if_cheaper(
-            area, setup, settings, replace(fly, lines_apart=apart), pr, reach, home_xy, best, shift, key
-        )
-    return best
-
-
-def _whole_if_cheaper(
-    area: SurveyArea,
-    setup: ImagingSetup,
-    settings: PlanSettings,
-    fly: Flying,
-    pr: lay.Promise,
-    reach: tuple[float, float],
-    home_xy: tuple[float, float] | None,
-    best: Candidate,
-    shift: float,
-    key: Callable[[FlightPlan], tuple[float, int]],
-) -> Candidate:
-    """``best``, a layout with some line parted where an inner stretch of its run went, or the
-    same layout (its azimuth, its strips moved across by ``shift``, its lines apart or joined
-    as ``fly`` says) with every line whole, where that is cheaper routed (``key``; ties: whole):
-    a parted line's pieces' ends each take their forward images, and it turns once more."""
+    if not (best.parted and WHOLE_COMPARED):
+        return best
+    # a parted line's pieces' ends each take their forward images, and it turns once more: the
+    # same layout (its azimuth, its shift, its strips' pieces apart or joined) with every line
+    # whole, the cheaper routed kept (ties: whole)
     az = best.plan.grid_azimuth_deg
-    mine, pr_az = _on_its_tracks(area, setup, settings, fly, pr, az, reach)
+    mine, pr_az = _on_its_tracks(area, setup, settings, replace(fly, lines_apart=apart), pr, az, reach)
     try:
         whole = _assemble(
             area, setup, settings, pr_az, az, home_xy, replace(mine, strips_shift=shift, inner_stretches=False)
