@@ -166,3 +166,33 @@ def test_the_stations_that_go_alone_are_found_at_once_as_one_at_a_time(seed):
         one_at_a_time = [count.without(int(s), k) is not None for s in ss.tolist()]
         assert count.alone(ss, k).tolist() == one_at_a_time
     assert any(count.without(int(s), int(strip_of[s])) is None for s in range(n))  # the control: some cannot go
+
+
+@pytest.mark.parametrize(("seed", "forward", "side"), [(101, 1, 1), (124, 2, 1), (121, 1, 2), (153, 1, 2)])
+def test_the_stretches_that_go_at_once_are_those_that_go_one_at_a_time(seed, forward, side):
+    # one strip's run over cells the other strip also sees: whether each window of three
+    # stations can go at once equals dropping them one after the other on a copy of the count
+    import copy
+
+    rng = np.random.default_rng(seed)
+    n, least = 20, 3
+    strip_of = np.repeat([0, 1], n // 2)
+    i0 = np.concatenate([np.sort(rng.integers(0, 24, n // 2)) for _ in range(2)])
+    i1 = i0 + rng.integers(3, 9, n)
+    k0, k1 = np.where(strip_of == 0, 0, 1), np.where(strip_of == 0, 4, 5)
+    pr = lay.Promise(forward=forward, side=side, base=1.0, spacing=1.0, along=5.0, across=4.0)
+    count = run_ends._Count(rng.random((5, int(i1.max()))) < 0.9, (i0, i1, k0, k1), strip_of, 2, pr)
+    ss = np.flatnonzero(strip_of == 0)
+    at_once = count.stretches(ss, 0, least).tolist()
+    one_by_one = []
+    for a in range(len(ss) - least + 1):
+        trial, ok = copy.deepcopy(count), True
+        for s in ss[a : a + least].tolist():
+            ch = trial.without(s, 0)
+            if ch is None:
+                ok = False
+                break
+            trial.drop(s, 0, ch)
+        one_by_one.append(ok)
+    assert at_once == one_by_one
+    assert 0 < sum(one_by_one) < len(one_by_one)  # the control: some windows can go, some cannot

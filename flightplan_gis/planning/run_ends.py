@@ -298,6 +298,31 @@ class _Count:
         ok: np.ndarray = before[self.i1[ss] - c0] == before[self.i0[ss] - c0]
         return ok
 
+    def stretches(self, ss: np.ndarray, strip: int, least: int) -> np.ndarray:
+        """For each ``least`` consecutive stations of ``ss`` (one run's on ``strip``, their
+        footprints on the same rows of cells), whether every cell that kept the promise keeps
+        it without all of them at once; where their rows differ, True (not known here)."""
+        n = len(ss) - least + 1
+        k0, k1 = self.k0[ss], self.k1[ss]
+        if n < 1 or (k0 != k0[0]).any() or (k1 != k1[0]).any():
+            return np.ones(max(n, 0), dtype=bool)
+        c0, c1 = int(self.i0[ss].min()), int(self.i1[ss].max())
+        rows, cols = slice(int(k0[0]), int(k1[0])), slice(c0, c1)
+        r0 = self.row0[strip]
+        c = self.grid[strip][int(k0[0]) - r0 : int(k1[0]) - r0, cols]
+        # each window's images less on each column: the stations' columns summed a window at a time
+        col = np.arange(c0, c1)
+        sees = (self.i0[ss][:, None] <= col[None, :]) & (col[None, :] < self.i1[ss][:, None])
+        upto = np.vstack([np.zeros((1, c1 - c0), dtype=np.int64), np.cumsum(sees, axis=0)])
+        less = (upto[least:] - upto[:n])[:, None, :]  # (window, 1, column)
+        left = c[None, :, :] - less
+        f = self.pr.forward
+        nkf = self.nkf[rows, cols][None] - ((c[None] >= f) & (left < f))
+        nd = self.nd[rows, cols][None] - ((c[None] >= 1) & (left < 1))
+        fails = self.kept[rows, cols][None] & ~((nkf >= 1) & (nd >= self.pr.side))
+        ok: np.ndarray = ~fails.any(axis=(1, 2))
+        return ok
+
     def add(self, s: int, strip: int) -> None:
         """Station ``s`` back, after :meth:`drop`: its cells' counts as they were."""
         rows, cols = slice(self.k0[s], self.k1[s]), slice(self.i0[s], self.i1[s])
@@ -360,8 +385,11 @@ def _drop_inner(
         return
     alone = np.logical_and.reduce([c.alone(inner, int(strip_of[first])) for c in counts])
     edges = np.diff(np.concatenate([[0], alone.astype(np.int8), [0]]))
+    strip = int(strip_of[first])
     for a, b in zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()):
-        if b - a < least:
+        # until a stretch goes the counts are as they were (each short one is put back): where
+        # no ``least`` stations of the block can go at once, none goes
+        if b - a < least or not np.logical_and.reduce([c.stretches(inner[a:b], strip, least) for c in counts]).any():
             continue
         done: list[int] = []
         for s in [*inner[a:b].tolist(), -1]:  # -1: the block's end
