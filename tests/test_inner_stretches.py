@@ -196,3 +196,54 @@ def test_the_stretches_that_go_at_once_are_those_that_go_one_at_a_time(seed, for
         one_by_one.append(ok)
     assert at_once == one_by_one
     assert 0 < sum(one_by_one) < len(one_by_one)  # the control: some windows can go, some cannot
+
+
+def test_a_station_put_back_leaves_the_count_as_it_was():
+    # drop stations one after the other, then put them back the other way round: every
+    # strip's images, the strips with their forward images and the strips that see each cell
+    # are those of a count made afresh with every station
+    rng = np.random.default_rng(7)
+    n = 24
+    strip_of = np.repeat([0, 1], n // 2)
+    i0 = np.concatenate([np.sort(rng.integers(0, 30, n // 2)) for _ in range(2)])
+    i1 = i0 + rng.integers(3, 9, n)
+    k0, k1 = np.where(strip_of == 0, 0, 2), np.where(strip_of == 0, 4, 6)
+    pr = lay.Promise(forward=2, side=1, base=1.0, spacing=1.0, along=5.0, across=4.0)
+    inside = rng.random((6, int(i1.max()))) < 0.9
+
+    def fresh():
+        return run_ends._Count(inside, (i0, i1, k0, k1), strip_of, 2, pr)
+
+    count, gone = fresh(), []
+    for s in rng.permutation(n).tolist():
+        ch = count.without(s, int(strip_of[s]))
+        if ch is not None:
+            count.drop(s, int(strip_of[s]), ch)
+            gone.append(s)
+    assert len(gone) >= 3  # the control: some went, and the count moved
+    assert not (count.nkf == fresh().nkf).all() or not (count.nd == fresh().nd).all()
+    for s in reversed(gone):
+        count.add(s, int(strip_of[s]))
+    again = fresh()
+    for k in (0, 1):
+        assert (count.grid[k] == again.grid[k]).all()
+    assert (count.nkf == again.nkf).all() and (count.nd == again.nd).all()
+
+
+@pytest.mark.parametrize("lot", [1, 2, 5])
+def test_the_windows_counted_a_lot_at_a_time_give_the_same_answer(lot, monkeypatch):
+    # a long run's windows are counted a few at a time on their own columns: the answer is
+    # that of counting them all at once
+    rng = np.random.default_rng(124)
+    n, least = 40, 3
+    strip_of = np.repeat([0, 1], n // 2)
+    i0 = np.concatenate([np.sort(rng.integers(0, 48, n // 2)) for _ in range(2)])
+    i1 = i0 + rng.integers(3, 9, n)
+    k0, k1 = np.where(strip_of == 0, 0, 1), np.where(strip_of == 0, 4, 5)
+    pr = lay.Promise(forward=1, side=1, base=1.0, spacing=1.0, along=5.0, across=4.0)
+    count = run_ends._Count(rng.random((5, int(i1.max()))) < 0.9, (i0, i1, k0, k1), strip_of, 2, pr)
+    ss = np.flatnonzero(strip_of == 0)
+    whole = count.stretches(ss, 0, least)
+    assert 0 < whole.sum() < len(whole)  # the control: both answers occur
+    monkeypatch.setattr(run_ends, "WINDOWS_AT_ONCE", lot)
+    assert (count.stretches(ss, 0, least) == whole).all()

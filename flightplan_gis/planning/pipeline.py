@@ -858,6 +858,8 @@ def _lines_compared(
         )
     except InputError:  # nothing laid out whole
         return best
+    if whole.plan.coverage.promised < best.plan.coverage.promised - 1e-9:
+        return best  # as _cheapest keeps a try: the promise kept as well first
     return _cheapest(whole, [best], lambda c: c, key)[0]
 
 
@@ -1090,11 +1092,13 @@ def _parted_note(whole: lay.Pass, parted: lay.Pass, k: float) -> str:
     """What parting lines where an inner stretch went did, in a sentence (``k``: grid metres
     a ground metre)."""
     lines = len(parted.segments) - len(whole.segments)
+    # the gaps between a strip's lines that the whole layout has not (a hole's or a bay's)
+    apart = {(a.strip, a.j1) for a, b in zip(whole.segments[:-1], whole.segments[1:]) if a.strip == b.strip}
     widest = max(
         (
             (b.u0 - a.u1) / k
             for a, b in zip(parted.segments[:-1], parted.segments[1:])
-            if a.strip == b.strip and b.u0 > a.u1 and b.flies_on
+            if a.strip == b.strip and b.u0 > a.u1 and (a.strip, a.j1) not in apart
         ),
         default=0.0,
     )

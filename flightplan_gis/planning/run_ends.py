@@ -47,6 +47,9 @@ MARGIN_SHARE = 0.01
 #: of stations, is dropped too where asked, and the run parted into two lines there
 #: (:func:`pruned_both`, :func:`_drop_inner`).
 INNER_STRETCHES = True
+#: How many windows of an inner stretch :meth:`_Count.stretches` counts at once: each lot on
+#: the columns of its own stations, so a long run's count stays the size of a lot's.
+WINDOWS_AT_ONCE = 64
 #: Edges of footprints closer than this (m) are one cell edge.
 EDGE_TOL = 1e-6
 
@@ -301,26 +304,32 @@ class _Count:
     def stretches(self, ss: np.ndarray, strip: int, least: int) -> np.ndarray:
         """For each ``least`` consecutive stations of ``ss`` (one run's on ``strip``, their
         footprints on the same rows of cells), whether every cell that kept the promise keeps
-        it without all of them at once; where their rows differ, True (not known here)."""
+        it without all of them at once; where their rows differ, True (not known here). The
+        windows are counted :data:`WINDOWS_AT_ONCE` at a time, each lot on its own columns."""
         n = len(ss) - least + 1
         k0, k1 = self.k0[ss], self.k1[ss]
         if n < 1 or (k0 != k0[0]).any() or (k1 != k1[0]).any():
             return np.ones(max(n, 0), dtype=bool)
-        c0, c1 = int(self.i0[ss].min()), int(self.i1[ss].max())
-        rows, cols = slice(int(k0[0]), int(k1[0])), slice(c0, c1)
+        rows = slice(int(k0[0]), int(k1[0]))
         r0 = self.row0[strip]
-        c = self.grid[strip][int(k0[0]) - r0 : int(k1[0]) - r0, cols]
-        # each window's images less on each column: the stations' columns summed a window at a time
-        col = np.arange(c0, c1)
-        sees = (self.i0[ss][:, None] <= col[None, :]) & (col[None, :] < self.i1[ss][:, None])
-        upto = np.vstack([np.zeros((1, c1 - c0), dtype=np.int64), np.cumsum(sees, axis=0)])
-        less = (upto[least:] - upto[:n])[:, None, :]  # (window, 1, column)
-        left = c[None, :, :] - less
-        f = self.pr.forward
-        nkf = self.nkf[rows, cols][None] - ((c[None] >= f) & (left < f))
-        nd = self.nd[rows, cols][None] - ((c[None] >= 1) & (left < 1))
-        fails = self.kept[rows, cols][None] & ~((nkf >= 1) & (nd >= self.pr.side))
-        ok: np.ndarray = ~fails.any(axis=(1, 2))
+        grid = self.grid[strip][int(k0[0]) - r0 : int(k1[0]) - r0]
+        f, ok = self.pr.forward, np.ones(n, dtype=bool)
+        for w0 in range(0, n, WINDOWS_AT_ONCE):
+            w1 = min(n, w0 + WINDOWS_AT_ONCE)
+            mine = ss[w0 : w1 + least - 1]  # the lot's stations
+            c0, c1 = int(self.i0[mine].min()), int(self.i1[mine].max())
+            cols = slice(c0, c1)
+            c = grid[:, cols]
+            # each window's images less on each column: the stations' columns summed a window at a time
+            col = np.arange(c0, c1)
+            sees = (self.i0[mine][:, None] <= col[None, :]) & (col[None, :] < self.i1[mine][:, None])
+            upto = np.vstack([np.zeros((1, c1 - c0), dtype=np.int64), np.cumsum(sees, axis=0)])
+            less = (upto[least : least + w1 - w0] - upto[: w1 - w0])[:, None, :]  # (window, 1, column)
+            left = c[None, :, :] - less
+            nkf = self.nkf[rows, cols][None] - ((c[None] >= f) & (left < f))
+            nd = self.nd[rows, cols][None] - ((c[None] >= 1) & (left < 1))
+            fails = self.kept[rows, cols][None] & ~((nkf >= 1) & (nd >= self.pr.side))
+            ok[w0:w1] = ~fails.any(axis=(1, 2))
         return ok
 
     def add(self, s: int, strip: int) -> None:
