@@ -282,37 +282,30 @@ class _Count:
         self.nkf[rows, cols], self.nd[rows, cols] = nkf, nd
 
     def alone(self, ss: np.ndarray, strip: int) -> np.ndarray:
-        """For each of the stations ``ss`` of one run on ``strip`` (their footprints on the
-        same rows of cells), whether every cell that kept the promise keeps it without that
-        station alone (:meth:`without` is not None), at once: a cell fails a station if it
-        fails with one image of that strip less, and a station goes alone if no column of its
-        cells holds a cell that fails."""
-        k0, k1 = self.k0[ss], self.k1[ss]
-        if not len(ss) or (k0 != k0[0]).any() or (k1 != k1[0]).any():
+        """For each of the stations ``ss`` of one run on ``strip``, whether every cell that kept
+        the promise keeps it without that station alone (:meth:`without` is not None): their
+        windows of one (:meth:`stretches`), or one at a time where their rows differ."""
+        if not self._one_band(ss):
             return np.array([self.without(int(s), strip) is not None for s in ss.tolist()], dtype=bool)
-        c0, c1 = int(self.i0[ss].min()), int(self.i1[ss].max())
-        rows, cols = slice(int(k0[0]), int(k1[0])), slice(c0, c1)
-        r0 = self.row0[strip]
-        c = self.grid[strip][int(k0[0]) - r0 : int(k1[0]) - r0, cols]
-        nkf = self.nkf[rows, cols] - (c == self.pr.forward)
-        nd = self.nd[rows, cols] - (c == 1)
-        fails = (self.kept[rows, cols] & ~((nkf >= 1) & (nd >= self.pr.side))).any(axis=0)
-        before = np.concatenate([[0], np.cumsum(fails)])
-        ok: np.ndarray = before[self.i1[ss] - c0] == before[self.i0[ss] - c0]
-        return ok
+        return self.stretches(ss, strip, 1)
+
+    def _one_band(self, ss: np.ndarray) -> bool:
+        """Whether the stations ``ss`` have their footprints on the same rows of cells."""
+        return bool(len(ss)) and bool((self.k0[ss] == self.k0[ss[0]]).all() and (self.k1[ss] == self.k1[ss[0]]).all())
 
     def stretches(self, ss: np.ndarray, strip: int, least: int) -> np.ndarray:
         """For each ``least`` consecutive stations of ``ss`` (one run's on ``strip``, their
         footprints on the same rows of cells), whether every cell that kept the promise keeps
         it without all of them at once; where their rows differ, True (not known here). The
-        windows are counted :data:`WINDOWS_AT_ONCE` at a time, each lot on its own columns."""
+        windows are counted :data:`WINDOWS_AT_ONCE` at a time, each lot on its own columns: a
+        cell fails a window if it fails with that strip's images less by as many of the
+        window's stations as see it."""
         n = len(ss) - least + 1
-        k0, k1 = self.k0[ss], self.k1[ss]
-        if n < 1 or (k0 != k0[0]).any() or (k1 != k1[0]).any():
+        if n < 1 or not self._one_band(ss):
             return np.ones(max(n, 0), dtype=bool)
-        rows = slice(int(k0[0]), int(k1[0]))
-        r0 = self.row0[strip]
-        grid = self.grid[strip][int(k0[0]) - r0 : int(k1[0]) - r0]
+        k0, k1 = int(self.k0[ss[0]]), int(self.k1[ss[0]])
+        rows = slice(k0, k1)
+        grid = self.grid[strip][k0 - self.row0[strip] : k1 - self.row0[strip]]
         f, ok = self.pr.forward, np.ones(n, dtype=bool)
         for w0 in range(0, n, WINDOWS_AT_ONCE):
             w1 = min(n, w0 + WINDOWS_AT_ONCE)
@@ -392,30 +385,35 @@ def _drop_inner(
     inner = kept[1:-1]
     if least < 1 or len(inner) < least:
         return
-    alone = np.logical_and.reduce([c.alone(inner, int(strip_of[first])) for c in counts])
-    edges = np.diff(np.concatenate([[0], alone.astype(np.int8), [0]]))
     strip = int(strip_of[first])
+    alone = np.logical_and.reduce([c.alone(inner, strip) for c in counts])
+    edges = np.diff(np.concatenate([[0], alone.astype(np.int8), [0]]))
+
+    def settled(done: list[int]) -> None:  # a stretch kept if long enough, else put back
+        if len(done) >= least:
+            drop[done] = True
+            return
+        for d in reversed(done):
+            for c in counts:
+                c.add(d, strip)
+
     for a, b in zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()):
         # until a stretch goes the counts are as they were (each short one is put back): where
         # no ``least`` stations of the block can go at once, none goes
         if b - a < least or not np.logical_and.reduce([c.stretches(inner[a:b], strip, least) for c in counts]).any():
             continue
         done: list[int] = []
-        for s in [*inner[a:b].tolist(), -1]:  # -1: the block's end
-            changes = [c.without(s, strip_of[s]) for c in counts] if s >= 0 else [None]
-            if all(ch is not None for ch in changes):
-                for c, ch in zip(counts, changes):
-                    assert ch is not None
-                    c.drop(s, strip_of[s], ch)
-                done.append(s)
+        for s in inner[a:b].tolist():
+            changes = [c.without(s, strip) for c in counts]
+            if any(ch is None for ch in changes):
+                settled(done)
+                done = []
                 continue
-            if len(done) >= least:
-                drop[done] = True
-            else:
-                for d in reversed(done):
-                    for c in counts:
-                        c.add(d, strip_of[d])
-            done = []
+            for c, ch in zip(counts, changes):
+                assert ch is not None
+                c.drop(s, strip, ch)
+            done.append(s)
+        settled(done)
 
 
 def _rebuilt(p: lay.Pass, runs: list[_Run], firsts: np.ndarray, counts_of: np.ndarray, drop: np.ndarray) -> lay.Pass:
