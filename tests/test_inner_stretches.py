@@ -144,19 +144,28 @@ def test_the_run_ends_alone_are_pruned_as_before_and_a_convex_field_has_no_inner
     assert with_inner.flight_time_s == ends_only.flight_time_s
 
 
+def _two_strips(rng, n: int, span: int, offset: int, pr: lay.Promise):
+    """Two strips of ``n / 2`` stations each, their footprints 3 to 8 cells along from random
+    places within ``span``, four rows of cells across, the second strip's ``offset`` rows
+    below the first's, nine cells in ten in the area: (a maker of their count with every
+    station, each station's strip)."""
+    strip_of = np.repeat([0, 1], n // 2)
+    i0 = np.concatenate([np.sort(rng.integers(0, span, n // 2)) for _ in range(2)])
+    i1 = i0 + rng.integers(3, 9, n)
+    k0 = np.where(strip_of == 0, 0, offset)
+    inside = rng.random((offset + 4, int(i1.max()))) < 0.9
+    return (lambda: run_ends._Count(inside, (i0, i1, k0, k0 + 4), strip_of, 2, pr)), strip_of
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_stations_that_go_alone_are_found_at_once_as_one_at_a_time(seed):
     # two strips whose rows overlap, random footprints along, a promise of 2 images of one
     # strip seen from 2 strips: each station's answer at once equals its own count's
     rng = np.random.default_rng(seed)
     n = 24
-    strip_of = np.repeat([0, 1], n // 2)
-    i0 = np.concatenate([np.sort(rng.integers(0, 30, n // 2)) for _ in range(2)])
-    i1 = i0 + rng.integers(3, 9, n)
-    k0, k1 = np.where(strip_of == 0, 0, 2), np.where(strip_of == 0, 4, 6)
     pr = lay.Promise(forward=2, side=2, base=1.0, spacing=1.0, along=5.0, across=4.0)
-    inside = rng.random((6, int(i1.max()))) < 0.9
-    count = run_ends._Count(inside, (i0, i1, k0, k1), strip_of, 2, pr)
+    made, strip_of = _two_strips(rng, n, 30, 2, pr)
+    count = made()
     for s in rng.permutation(n)[:8].tolist():  # some stations dropped first, as the ends are
         ch = count.without(s, int(strip_of[s]))
         if ch is not None:
@@ -176,12 +185,9 @@ def test_the_stretches_that_go_at_once_are_those_that_go_one_at_a_time(seed, for
 
     rng = np.random.default_rng(seed)
     n, least = 20, 3
-    strip_of = np.repeat([0, 1], n // 2)
-    i0 = np.concatenate([np.sort(rng.integers(0, 24, n // 2)) for _ in range(2)])
-    i1 = i0 + rng.integers(3, 9, n)
-    k0, k1 = np.where(strip_of == 0, 0, 1), np.where(strip_of == 0, 4, 5)
     pr = lay.Promise(forward=forward, side=side, base=1.0, spacing=1.0, along=5.0, across=4.0)
-    count = run_ends._Count(rng.random((5, int(i1.max()))) < 0.9, (i0, i1, k0, k1), strip_of, 2, pr)
+    made, strip_of = _two_strips(rng, n, 24, 1, pr)
+    count = made()
     ss = np.flatnonzero(strip_of == 0)
     at_once = count.stretches(ss, 0, least).tolist()
     one_by_one = []
@@ -204,16 +210,8 @@ def test_a_station_put_back_leaves_the_count_as_it_was():
     # are those of a count made afresh with every station
     rng = np.random.default_rng(7)
     n = 24
-    strip_of = np.repeat([0, 1], n // 2)
-    i0 = np.concatenate([np.sort(rng.integers(0, 30, n // 2)) for _ in range(2)])
-    i1 = i0 + rng.integers(3, 9, n)
-    k0, k1 = np.where(strip_of == 0, 0, 2), np.where(strip_of == 0, 4, 6)
     pr = lay.Promise(forward=2, side=1, base=1.0, spacing=1.0, along=5.0, across=4.0)
-    inside = rng.random((6, int(i1.max()))) < 0.9
-
-    def fresh():
-        return run_ends._Count(inside, (i0, i1, k0, k1), strip_of, 2, pr)
-
+    fresh, strip_of = _two_strips(rng, n, 30, 2, pr)
     count, gone = fresh(), []
     for s in rng.permutation(n).tolist():
         ch = count.without(s, int(strip_of[s]))
@@ -236,12 +234,9 @@ def test_the_windows_counted_a_lot_at_a_time_give_the_same_answer(lot, monkeypat
     # that of counting them all at once
     rng = np.random.default_rng(124)
     n, least = 40, 3
-    strip_of = np.repeat([0, 1], n // 2)
-    i0 = np.concatenate([np.sort(rng.integers(0, 48, n // 2)) for _ in range(2)])
-    i1 = i0 + rng.integers(3, 9, n)
-    k0, k1 = np.where(strip_of == 0, 0, 1), np.where(strip_of == 0, 4, 5)
     pr = lay.Promise(forward=1, side=1, base=1.0, spacing=1.0, along=5.0, across=4.0)
-    count = run_ends._Count(rng.random((5, int(i1.max()))) < 0.9, (i0, i1, k0, k1), strip_of, 2, pr)
+    made, strip_of = _two_strips(rng, n, 48, 1, pr)
+    count = made()
     ss = np.flatnonzero(strip_of == 0)
     whole = count.stretches(ss, 0, least)
     assert 0 < whole.sum() < len(whole)  # the control: both answers occur
